@@ -1,0 +1,3 @@
+fn main() {
+    println!("latent-dmp: not implemented yet");
+}

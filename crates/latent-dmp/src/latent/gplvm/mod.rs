@@ -1,0 +1,1 @@
+//! GPLVM family (GPmat/fgplvm): plain GPLVM, back constraints, GPDM dynamics, SS-GPLVM.

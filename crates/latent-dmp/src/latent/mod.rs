@@ -1,0 +1,126 @@
+//! Latent models: dimensionality reduction with a generative mapping back to data space.
+//!
+//! Every method of the paper (PCA, GTM, UKR, GPLVM, back-constrained GPLVM, GPDM and the
+//! SS-GPLVM) fits on [`Sequences`](crate::Sequences) and implements [`LatentModel`]: latent
+//! points per training sample (stacked like the sequences), a batched mapping
+//! latent → data space, and, where the model has one, a predictive variance.
+//!
+//! An experiment loops over [`Method`] × [`Init`](crate::init::Init) without knowing the
+//! models; each method lives in its own file or folder below this module.
+
+use nalgebra::{DMatrix, DVector};
+use serde::{Deserialize, Serialize};
+use std::fmt;
+use std::str::FromStr;
+
+pub mod gplvm;
+
+/// A fitted latent model with a generative mapping to data space.
+pub trait LatentModel: Send + Sync {
+    /// Which method produced the model.
+    fn method(&self) -> Method;
+
+    /// Latent dimension $q$.
+    fn latent_dim(&self) -> usize;
+
+    /// Data dimension $D$.
+    fn data_dim(&self) -> usize;
+
+    /// Latent points of the training data, `N × q`, stacked like the training sequences.
+    fn latent_points(&self) -> &DMatrix<f64>;
+
+    /// Map latent points (`M × q`, one per row) to data space (`M × D`).
+    fn map_to_data(&self, z: &DMatrix<f64>) -> DMatrix<f64>;
+
+    /// Predictive variance of the mapping at each latent point (`M`), if the model has one.
+    fn predictive_variance(&self, _z: &DMatrix<f64>) -> Option<DVector<f64>> {
+        None
+    }
+}
+
+/// The dimensionality-reduction methods compared in the paper.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Method {
+    /// Principal component analysis.
+    Pca,
+    /// Generative topographic mapping (Bishop et al. 1998).
+    Gtm,
+    /// Unsupervised kernel regression (Meinicke et al. 2005).
+    Ukr,
+    /// GPLVM with an N(0, I) latent prior (GPmat/fgplvm defaults).
+    Gplvm,
+    /// GPLVM with kernel-based-regression back constraints.
+    GplvmBack,
+    /// Gaussian process dynamical model (dynamics on latent differences).
+    Gpdm,
+    /// GPLVM with the simple sequence prior (the paper's contribution).
+    SsGplvm,
+}
+
+impl Method {
+    /// All methods, in the paper's order.
+    pub const ALL: [Method; 7] = [
+        Method::Pca,
+        Method::Gtm,
+        Method::Ukr,
+        Method::Gplvm,
+        Method::GplvmBack,
+        Method::Gpdm,
+        Method::SsGplvm,
+    ];
+
+    /// Name used in files and on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            Method::Pca => "pca",
+            Method::Gtm => "gtm",
+            Method::Ukr => "ukr",
+            Method::Gplvm => "gplvm",
+            Method::GplvmBack => "gplvm-back",
+            Method::Gpdm => "gpdm",
+            Method::SsGplvm => "ss-gplvm",
+        }
+    }
+
+    /// Whether the fit depends on an initialisation of the latent points.
+    pub fn uses_init(self) -> bool {
+        !matches!(self, Method::Pca | Method::Gtm)
+    }
+}
+
+impl fmt::Display for Method {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl FromStr for Method {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        Method::ALL
+            .into_iter()
+            .find(|m| m.name() == s)
+            .ok_or_else(|| {
+                format!(
+                    "unknown method '{s}'; expected one of: {}",
+                    Method::ALL.map(Method::name).join(", ")
+                )
+            })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn method_names_round_trip() {
+        for m in Method::ALL {
+            assert_eq!(m.name().parse::<Method>().unwrap(), m);
+            let js = serde_json::to_string(&m).unwrap();
+            assert_eq!(js, format!("\"{}\"", m.name()));
+        }
+        assert!("nope".parse::<Method>().is_err());
+    }
+}

@@ -1,0 +1,449 @@
+//! Dense linear algebra: the only module that calls into `faer`.
+//!
+//! The rest of the crate works on [`nalgebra::DMatrix<f64>`] (column-major, serde-able);
+//! the decompositions here view those buffers as `faer` matrices without copying the input
+//! and run sequentially (`Par::Seq`): on matrices of a few hundred rows, threads only cost.
+//!
+//! * [`Cholesky`] — $A = L L^\top$ with GPmat's jitter escalation (`ndlutil/jitChol.m`):
+//!   a plain factorisation first, then $A + \epsilon_k I$ with
+//!   $\epsilon_k = |\overline{\operatorname{diag} A}| \cdot 10^{-6} \cdot 10^{k}$, $k = 1, 2, \dots$,
+//!   at most `max_tries` attempts in all. $\log|A| = 2 \sum_i \log L_{ii}$.
+//! * [`sym_eigen`] — $A = U \Lambda U^\top$ for symmetric $A$, eigenvalues ascending.
+//! * [`matmul`] — $C = \alpha\, \mathrm{op}(A)\, \mathrm{op}(B)$.
+//!
+//! # Example
+//! ```
+//! use latent_dmp::linalg::Cholesky;
+//! use nalgebra::DMatrix;
+//! let a = DMatrix::from_row_slice(2, 2, &[4.0, 2.0, 2.0, 3.0]);
+//! let chol = Cholesky::new(&a).unwrap();
+//! assert!((chol.log_det() - (8.0f64).ln()).abs() < 1e-12);
+//! let x = chol.solve(&DMatrix::from_row_slice(2, 1, &[1.0, 2.0]));
+//! assert!(((&a * &x)[(1, 0)] - 2.0).abs() < 1e-12);
+//! ```
+
+use faer::linalg::solvers::Solve;
+use faer::{Accum, Mat, MatMut, MatRef, Par, Side};
+use nalgebra::{DMatrix, DVector};
+
+/// Errors of the linear-algebra layer.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum LinalgError {
+    /// The matrix is not positive definite even after the last jitter attempt.
+    #[error(
+        "matrix of size {size} is not positive definite even with jitter {last_jitter:e} \
+         ({tries} attempts; first failing pivot {pivot})"
+    )]
+    NotPositiveDefinite {
+        /// Matrix dimension.
+        size: usize,
+        /// Number of factorisation attempts made.
+        tries: usize,
+        /// Jitter of the last attempt.
+        last_jitter: f64,
+        /// Index of the failing pivot in the last attempt.
+        pivot: usize,
+    },
+    /// The input contains NaN or infinite entries.
+    #[error("matrix contains a non-finite entry at ({row}, {col})")]
+    NonFinite {
+        /// Row of the first offending entry.
+        row: usize,
+        /// Column of the first offending entry.
+        col: usize,
+    },
+    /// The eigen-solver did not converge.
+    #[error("symmetric eigen-decomposition did not converge")]
+    EigenNoConvergence,
+    /// Shapes do not fit.
+    #[error("dimension mismatch: {0}")]
+    Shape(String),
+}
+
+/// View a column-major nalgebra matrix as a faer matrix (no copy).
+#[inline]
+pub(crate) fn as_faer(a: &DMatrix<f64>) -> MatRef<'_, f64> {
+    MatRef::from_column_major_slice(a.as_slice(), a.nrows(), a.ncols())
+}
+
+/// Mutable faer view of a column-major nalgebra matrix (no copy).
+#[inline]
+pub(crate) fn as_faer_mut(a: &mut DMatrix<f64>) -> MatMut<'_, f64> {
+    let (r, c) = a.shape();
+    MatMut::from_column_major_slice_mut(a.as_mut_slice(), r, c)
+}
+
+#[inline]
+fn to_nalgebra(m: MatRef<'_, f64>) -> DMatrix<f64> {
+    DMatrix::from_fn(m.nrows(), m.ncols(), |i, j| m[(i, j)])
+}
+
+/// First non-finite entry of a matrix, if any.
+pub fn find_non_finite(a: &DMatrix<f64>) -> Option<(usize, usize)> {
+    let r = a.nrows();
+    a.as_slice()
+        .iter()
+        .position(|v| !v.is_finite())
+        .map(|k| (k % r.max(1), k / r.max(1)))
+}
+
+/// Cholesky factor $L$ of a symmetric positive definite matrix, with the jitter that was
+/// needed to obtain it.
+#[derive(Debug, Clone)]
+pub struct Cholesky {
+    l: Mat<f64>,
+    jitter: f64,
+}
+
+impl Cholesky {
+    /// Default number of attempts, as GPmat's `jitChol`.
+    pub const DEFAULT_MAX_TRIES: usize = 10;
+
+    /// Factorise with GPmat's jitter escalation and [`Self::DEFAULT_MAX_TRIES`] attempts.
+    pub fn new(a: &DMatrix<f64>) -> Result<Self, LinalgError> {
+        Self::with_max_tries(a, Self::DEFAULT_MAX_TRIES)
+    }
+
+    /// Factorise with at most `max_tries` attempts (the first without jitter).
+    pub fn with_max_tries(a: &DMatrix<f64>, max_tries: usize) -> Result<Self, LinalgError> {
+        let n = a.nrows();
+        if a.ncols() != n {
+            return Err(LinalgError::Shape(format!(
+                "Cholesky of a {}x{} matrix",
+                n,
+                a.ncols()
+            )));
+        }
+        if let Some((row, col)) = find_non_finite(a) {
+            return Err(LinalgError::NonFinite { row, col });
+        }
+        let mean_diag = if n == 0 {
+            0.0
+        } else {
+            (0..n).map(|i| a[(i, i)]).sum::<f64>().abs() / n as f64
+        };
+        let base = as_faer(a);
+        let mut jitter = 0.0;
+        let mut last_pivot = 0;
+        for attempt in 0..max_tries.max(1) {
+            if attempt > 0 {
+                jitter = mean_diag * 1e-6 * 10f64.powi(attempt as i32);
+            }
+            let res = if jitter == 0.0 {
+                base.llt(Side::Lower)
+            } else {
+                let mut m = base.to_owned();
+                for i in 0..n {
+                    m[(i, i)] += jitter;
+                }
+                m.llt(Side::Lower)
+            };
+            match res {
+                Ok(llt) => {
+                    return Ok(Self {
+                        l: llt.L().to_owned(),
+                        jitter,
+                    });
+                }
+                Err(faer::linalg::cholesky::llt::factor::LltError::NonPositivePivot { index }) => {
+                    last_pivot = index;
+                }
+            }
+        }
+        Err(LinalgError::NotPositiveDefinite {
+            size: n,
+            tries: max_tries.max(1),
+            last_jitter: jitter,
+            pivot: last_pivot,
+        })
+    }
+
+    /// Dimension of the factorised matrix.
+    pub fn dim(&self) -> usize {
+        self.l.nrows()
+    }
+
+    /// Jitter added to the diagonal (0 when the plain factorisation succeeded).
+    pub fn jitter(&self) -> f64 {
+        self.jitter
+    }
+
+    /// $\log |A + \epsilon I| = 2 \sum_i \log L_{ii}$.
+    pub fn log_det(&self) -> f64 {
+        2.0 * (0..self.dim()).map(|i| self.l[(i, i)].ln()).sum::<f64>()
+    }
+
+    /// The lower-triangular factor as an nalgebra matrix.
+    pub fn l(&self) -> DMatrix<f64> {
+        to_nalgebra(self.l.as_ref())
+    }
+
+    /// $A^{-1} B$.
+    pub fn solve(&self, b: &DMatrix<f64>) -> DMatrix<f64> {
+        let mut x = b.clone();
+        self.solve_in_place(&mut x);
+        x
+    }
+
+    /// $B \leftarrow A^{-1} B$ in place.
+    pub fn solve_in_place(&self, b: &mut DMatrix<f64>) {
+        // L Lᵀ x = b: forward then backward substitution with the stored factor.
+        let mut bm = as_faer_mut(b);
+        faer::linalg::triangular_solve::solve_lower_triangular_in_place(
+            self.l.as_ref(),
+            bm.as_mut(),
+            Par::Seq,
+        );
+        faer::linalg::triangular_solve::solve_upper_triangular_in_place(
+            self.l.as_ref().transpose(),
+            bm.as_mut(),
+            Par::Seq,
+        );
+    }
+
+    /// $L^{-1} B$ (forward substitution only).
+    pub fn solve_lower(&self, b: &DMatrix<f64>) -> DMatrix<f64> {
+        let mut x = b.clone();
+        faer::linalg::triangular_solve::solve_lower_triangular_in_place(
+            self.l.as_ref(),
+            as_faer_mut(&mut x),
+            Par::Seq,
+        );
+        x
+    }
+
+    /// $A^{-1}$ (symmetric), as GPmat's `pdinv`.
+    pub fn inverse(&self) -> DMatrix<f64> {
+        let n = self.dim();
+        let mut out = DMatrix::<f64>::zeros(n, n);
+        self.inverse_into(&mut out);
+        out
+    }
+
+    /// $A^{-1}$ written into `out` (resized if needed).
+    pub fn inverse_into(&self, out: &mut DMatrix<f64>) {
+        let n = self.dim();
+        if out.shape() != (n, n) {
+            *out = DMatrix::zeros(n, n);
+        }
+        let mut mem = faer::dyn_stack::MemBuffer::new(
+            faer::linalg::cholesky::llt::inverse::inverse_scratch::<f64>(n, Par::Seq),
+        );
+        let stack = faer::dyn_stack::MemStack::new(&mut mem);
+        let mut o = as_faer_mut(out);
+        faer::linalg::cholesky::llt::inverse::inverse(o.as_mut(), self.l.as_ref(), Par::Seq, stack);
+        // faer fills the lower triangle; mirror it.
+        for j in 0..n {
+            for i in 0..j {
+                o[(i, j)] = o[(j, i)];
+            }
+        }
+    }
+}
+
+/// Symmetric eigen-decomposition $A = U \operatorname{diag}(\lambda) U^\top$ with eigenvalues
+/// in ascending order; the columns of `U` are orthonormal eigenvectors.
+pub fn sym_eigen(a: &DMatrix<f64>) -> Result<(DVector<f64>, DMatrix<f64>), LinalgError> {
+    let n = a.nrows();
+    if a.ncols() != n {
+        return Err(LinalgError::Shape(format!(
+            "eigen-decomposition of a {}x{} matrix",
+            n,
+            a.ncols()
+        )));
+    }
+    if let Some((row, col)) = find_non_finite(a) {
+        return Err(LinalgError::NonFinite { row, col });
+    }
+    // Symmetrise explicitly so that only the lower triangle matters.
+    let evd = as_faer(a)
+        .self_adjoint_eigen(Side::Lower)
+        .map_err(|_| LinalgError::EigenNoConvergence)?;
+    let s = evd.S();
+    let vals = DVector::from_fn(n, |i, _| s[i]);
+    Ok((vals, to_nalgebra(evd.U())))
+}
+
+/// Thin singular value decomposition $A = U \operatorname{diag}(s) V^\top$, singular values
+/// descending.
+pub fn thin_svd(
+    a: &DMatrix<f64>,
+) -> Result<(DMatrix<f64>, DVector<f64>, DMatrix<f64>), LinalgError> {
+    if let Some((row, col)) = find_non_finite(a) {
+        return Err(LinalgError::NonFinite { row, col });
+    }
+    let svd = as_faer(a)
+        .thin_svd()
+        .map_err(|_| LinalgError::EigenNoConvergence)?;
+    let s = svd.S();
+    let k = a.nrows().min(a.ncols());
+    Ok((
+        to_nalgebra(svd.U()),
+        DVector::from_fn(k, |i, _| s[i]),
+        to_nalgebra(svd.V()),
+    ))
+}
+
+/// Whether an operand enters a product transposed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Op {
+    /// As is.
+    N,
+    /// Transposed.
+    T,
+}
+
+/// $C \leftarrow \alpha\, \mathrm{op}(A)\, \mathrm{op}(B) + \beta_{\text{acc}} C$ where the
+/// accumulate flag keeps the old $C$ (`accumulate = true`) or replaces it.
+pub fn gemm_into(
+    c: &mut DMatrix<f64>,
+    accumulate: bool,
+    alpha: f64,
+    a: &DMatrix<f64>,
+    op_a: Op,
+    b: &DMatrix<f64>,
+    op_b: Op,
+) {
+    let fa = as_faer(a);
+    let fb = as_faer(b);
+    let fa = if op_a == Op::T { fa.transpose() } else { fa };
+    let fb = if op_b == Op::T { fb.transpose() } else { fb };
+    let acc = if accumulate {
+        Accum::Add
+    } else {
+        Accum::Replace
+    };
+    faer::linalg::matmul::matmul(as_faer_mut(c), acc, fa, fb, alpha, Par::Seq);
+}
+
+/// $\mathrm{op}(A)\, \mathrm{op}(B)$ as a new matrix.
+pub fn matmul(a: &DMatrix<f64>, op_a: Op, b: &DMatrix<f64>, op_b: Op) -> DMatrix<f64> {
+    let rows = if op_a == Op::N { a.nrows() } else { a.ncols() };
+    let cols = if op_b == Op::N { b.ncols() } else { b.nrows() };
+    let mut c = DMatrix::zeros(rows, cols);
+    gemm_into(&mut c, false, 1.0, a, op_a, b, op_b);
+    c
+}
+
+/// Solve the symmetric positive (semi)definite system $(A + \lambda I) X = B$ by Cholesky
+/// with jitter; a convenience for regularised least squares.
+pub fn solve_spd(
+    a: &DMatrix<f64>,
+    ridge: f64,
+    b: &DMatrix<f64>,
+) -> Result<DMatrix<f64>, LinalgError> {
+    let mut m = a.clone();
+    for i in 0..m.nrows() {
+        m[(i, i)] += ridge;
+    }
+    Ok(Cholesky::new(&m)?.solve(b))
+}
+
+/// General dense solve $A X = B$ by LU with partial pivoting.
+pub fn solve_general(a: &DMatrix<f64>, b: &DMatrix<f64>) -> Result<DMatrix<f64>, LinalgError> {
+    if a.nrows() != a.ncols() || a.nrows() != b.nrows() {
+        return Err(LinalgError::Shape(format!(
+            "solve of {}x{} with rhs {}x{}",
+            a.nrows(),
+            a.ncols(),
+            b.nrows(),
+            b.ncols()
+        )));
+    }
+    let lu = as_faer(a).partial_piv_lu();
+    let mut x = b.clone();
+    lu.solve_in_place(as_faer_mut(&mut x));
+    if let Some((row, col)) = find_non_finite(&x) {
+        return Err(LinalgError::NonFinite { row, col });
+    }
+    Ok(x)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    fn random_spd(n: usize, seed: u64) -> DMatrix<f64> {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let b = DMatrix::from_fn(n, n, |_, _| rng.random_range(-1.0..1.0));
+        &b * b.transpose() + DMatrix::identity(n, n) * 0.1
+    }
+
+    #[test]
+    fn cholesky_residual_and_inverse() {
+        for (n, seed) in [(1, 1), (5, 2), (40, 3), (99, 4)] {
+            let a = random_spd(n, seed);
+            let c = Cholesky::new(&a).unwrap();
+            assert_eq!(c.jitter(), 0.0);
+            let l = c.l();
+            let res = (&l * l.transpose() - &a).abs().max();
+            assert!(res < 1e-12 * n as f64 * a.abs().max(), "LLᵀ residual {res}");
+            let inv = c.inverse();
+            let id = (&a * &inv - DMatrix::identity(n, n)).abs().max();
+            assert!(id < 1e-8, "A·A⁻¹ − I = {id}");
+            let b = DMatrix::from_fn(n, 3, |i, j| (i + 2 * j) as f64);
+            let x = c.solve(&b);
+            assert!((&a * &x - &b).abs().max() < 1e-8);
+            // log-det against the eigenvalues.
+            let (vals, _) = sym_eigen(&a).unwrap();
+            let ld: f64 = vals.iter().map(|v| v.ln()).sum();
+            assert!((ld - c.log_det()).abs() < 1e-9 * n as f64);
+        }
+    }
+
+    #[test]
+    fn jitter_escalation_matches_gpmat() {
+        // Rank-one PSD matrix: plain Cholesky fails, jitter 1e-5·mean(diag) or more succeeds.
+        let v = DVector::from_vec(vec![1.0, 2.0, 3.0]);
+        let a = &v * v.transpose();
+        let c = Cholesky::new(&a).unwrap();
+        let mean_diag = 14.0 / 3.0;
+        let k = (c.jitter() / (mean_diag * 1e-6)).log10().round();
+        assert!(k >= 1.0 && k <= 9.0);
+        assert!((c.jitter() - mean_diag * 1e-6 * 10f64.powf(k)).abs() < 1e-15 * mean_diag * 1e9);
+        // Indefinite: fails after the allowed tries with a typed error.
+        let bad = DMatrix::from_row_slice(2, 2, &[1.0, 0.0, 0.0, -1.0]);
+        match Cholesky::new(&bad) {
+            Err(LinalgError::NotPositiveDefinite { tries, .. }) => assert_eq!(tries, 10),
+            other => panic!("expected NotPositiveDefinite, got {other:?}"),
+        }
+        let nan = DMatrix::from_row_slice(2, 2, &[1.0, f64::NAN, f64::NAN, 1.0]);
+        assert!(matches!(
+            Cholesky::new(&nan),
+            Err(LinalgError::NonFinite { .. })
+        ));
+    }
+
+    #[test]
+    fn eigen_residual() {
+        let a = random_spd(30, 7);
+        let (vals, u) = sym_eigen(&a).unwrap();
+        let recon = &u * DMatrix::from_diagonal(&vals) * u.transpose();
+        assert!((recon - &a).abs().max() < 1e-10);
+        assert!((u.transpose() * &u - DMatrix::identity(30, 30)).abs().max() < 1e-10);
+        for i in 1..30 {
+            assert!(vals[i] >= vals[i - 1]);
+        }
+    }
+
+    #[test]
+    fn svd_and_products() {
+        let mut rng = ChaCha8Rng::seed_from_u64(9);
+        let a = DMatrix::from_fn(12, 5, |_, _| rng.random_range(-1.0..1.0));
+        let (u, s, v) = thin_svd(&a).unwrap();
+        let recon = &u * DMatrix::from_diagonal(&s) * v.transpose();
+        assert!((recon - &a).abs().max() < 1e-12);
+        let b = DMatrix::from_fn(12, 4, |_, _| rng.random_range(-1.0..1.0));
+        let atb = matmul(&a, Op::T, &b, Op::N);
+        assert!((atb - a.transpose() * &b).abs().max() < 1e-13);
+        let aat = matmul(&a, Op::N, &a, Op::T);
+        assert!((aat - &a * a.transpose()).abs().max() < 1e-13);
+        let sq = DMatrix::from_fn(5, 5, |i, j| if i == j { 3.0 } else { 0.5 * (i + j) as f64 });
+        let rhs = DMatrix::from_fn(5, 2, |i, j| (i * j) as f64 + 1.0);
+        let x = solve_general(&sq, &rhs).unwrap();
+        assert!((&sq * x - rhs).abs().max() < 1e-12);
+    }
+}
