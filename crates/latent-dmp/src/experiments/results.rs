@@ -1,0 +1,325 @@
+//! The machine-readable results of `latent-dmp reproduce` (`results.json`).
+//!
+//! Every number of the report is in [`ReproduceResults`]; the report (Markdown, HTML, SVG/PNG
+//! figures) is rendered from this structure alone, so any figure can be re-plotted from
+//! `results.json`. Method names are those of [`crate::latent::Method`] plus `joint` (DMP in
+//! joint space, no dimensionality reduction); init names are those of [`crate::init::Init`]
+//! plus `none` for methods that take no initialisation (`joint`, `pca`, `gtm`).
+//!
+//! Error measures (see [`crate::eval`]): nMSE of a trajectory against its target, per data
+//! dimension $d$: $e_d = \frac{1}{T}\sum_t (\hat y_{td} - y_{td})^2 / \operatorname{Var}_d$,
+//! with $\operatorname{Var}_d$ the variance of dimension $d$ over all training samples;
+//! constant dimensions are excluded. Means, standard deviations and medians are taken over
+//! all per-dimension values (and all ordered pairs of punches for modulation errors).
+
+use serde::{Deserialize, Serialize};
+
+/// Version of the `results.json` schema.
+pub const RESULTS_FORMAT_VERSION: u32 = 1;
+
+/// A 2-D point `[x, y]`.
+pub type P2 = [f64; 2];
+/// A 3-D point `[x, y, z]`.
+pub type P3 = [f64; 3];
+
+/// Everything `reproduce` computes.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct ReproduceResults {
+    /// Schema version ([`RESULTS_FORMAT_VERSION`]).
+    pub format_version: u32,
+    /// What was run.
+    pub config: RunConfig,
+    /// How long it took.
+    pub timing: Timing,
+    /// Fig. 6: success ratio of interpolated arm movements per method, init and width.
+    pub fig6: Vec<Fig6Entry>,
+    /// Fig. 6, last column: one-sided paired t-test p-values against joint space.
+    pub fig6_pvalues: Vec<Fig6PValue>,
+    /// Fig. 6 under scaled success margins (sensitivity of the ratios to the margins).
+    pub fig6_margins: Vec<Fig6MarginEntry>,
+    /// Table II: reconstruction and modulation errors on the punches.
+    pub table2: Vec<Table2Row>,
+    /// Fig. 9(a): SS-GPLVM modulation error against the prior's σ² per template.
+    pub fig9a: Vec<Fig9aEntry>,
+    /// Fig. 9(b): interpolated punches between the high and the very low punch.
+    pub fig9b: Fig9b,
+    /// Fig. 2: arm trajectories generated in joint space vs in the SS-GPLVM latent space.
+    pub fig2: Fig2,
+    /// Fig. 5: the arm data set in task space (demonstrations vs movements to interpolate).
+    pub fig5: Fig5,
+    /// Fig. 7: the six initialisations of the punch data.
+    pub fig7: Vec<LatentScatter>,
+    /// Fig. 8: latent spaces of the best standard GPLVM and of the SS-GPLVM.
+    pub fig8: Vec<LatentMap>,
+    /// The paper's qualitative findings, checked on this run.
+    pub findings: Vec<Finding>,
+}
+
+/// Configuration of a `reproduce` run.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct RunConfig {
+    /// Reduced-size run.
+    pub quick: bool,
+    /// Seed of every random choice.
+    pub seed: u64,
+    /// Optimiser iterations for iterative methods.
+    pub iterations: usize,
+    /// Methods run (names).
+    pub methods: Vec<String>,
+    /// Initialisations run (names).
+    pub inits: Vec<String>,
+    /// Interpolation widths of the arm experiment.
+    pub widths: Vec<usize>,
+    /// Offsets used per width (how many of the w + 1 possible selections).
+    pub max_offsets: usize,
+    /// Samples per arm movement.
+    pub arm_samples: usize,
+    /// Frames per punch after resampling.
+    pub punch_frames: usize,
+    /// Latent dimension of the latent models.
+    pub latent_dim: usize,
+    /// σ² of the simple sequence prior.
+    pub sigma2: f64,
+    /// Success margins of the arm experiment, in words.
+    pub margins: String,
+    /// Free-form notes on choices made (documented deviations).
+    pub notes: Vec<String>,
+}
+
+/// Wall-clock timing of the run.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct Timing {
+    /// Whole run, seconds.
+    pub total_seconds: f64,
+    /// Arm experiment, seconds.
+    pub arm_seconds: f64,
+    /// Punch experiments (Table II, Figs. 7–9), seconds.
+    pub punch_seconds: f64,
+    /// Number of latent-model fits.
+    pub n_fits: usize,
+    /// Mean seconds per fit, per method.
+    pub mean_fit_seconds: Vec<(String, f64)>,
+    /// Estimated wall time of the same GPLVM-family fits with GPy, from the measured per-fit
+    /// ratio (GPy 6.3 s per 500-iteration fit of 99 points).
+    pub gpy_estimate_seconds: f64,
+    /// Threads used by the parallel fits.
+    pub threads: usize,
+}
+
+/// One cell of Fig. 6.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Fig6Entry {
+    /// Method name.
+    pub method: String,
+    /// Init name.
+    pub init: String,
+    /// Interpolation width (number of skipped movements between two demonstrations).
+    pub width: usize,
+    /// Fraction of interpolated movements scored successful.
+    pub success_ratio: f64,
+    /// Number of interpolated movements scored.
+    pub n_trials: usize,
+}
+
+/// One p-value of Fig. 6's last column.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Fig6PValue {
+    /// Method name.
+    pub method: String,
+    /// Init name.
+    pub init: String,
+    /// p-value of H0 "mean ratio ≤ joint space's" (one-sided paired t-test over widths).
+    pub p_value: f64,
+}
+
+/// Fig. 6 cell under a scaled margin.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Fig6MarginEntry {
+    /// Factor applied to every success margin.
+    pub margin_scale: f64,
+    /// Method name.
+    pub method: String,
+    /// Init name.
+    pub init: String,
+    /// Interpolation width.
+    pub width: usize,
+    /// Success ratio under the scaled margins.
+    pub success_ratio: f64,
+}
+
+/// One row of Table II.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct Table2Row {
+    /// Method name.
+    pub method: String,
+    /// Init name.
+    pub init: String,
+    /// Latent dimension.
+    pub latent_dim: usize,
+    /// Reconstruction error e_r: mean nMSE.
+    pub e_r_mean: f64,
+    /// e_r: standard deviation.
+    pub e_r_std: f64,
+    /// e_r: median.
+    pub e_r_median: f64,
+    /// Latent-space modulation error e_m^LS: mean nMSE.
+    pub e_m_ls_mean: f64,
+    /// e_m^LS: standard deviation.
+    pub e_m_ls_std: f64,
+    /// e_m^LS: median.
+    pub e_m_ls_median: f64,
+    /// Joint-space modulation error e_m^JS: mean nMSE.
+    pub e_m_js_mean: f64,
+    /// e_m^JS: standard deviation.
+    pub e_m_js_std: f64,
+    /// e_m^JS: median.
+    pub e_m_js_median: f64,
+    /// Whether the fit collapsed (signal explained as noise).
+    pub collapsed: bool,
+    /// Optimiser stop reason (empty for non-iterative methods).
+    pub stop_reason: String,
+    /// Final objective of the fit (NaN-free; 0 for non-iterative methods).
+    pub objective: f64,
+    /// The paper's e_m^JS mean for this cell, where it reports one.
+    pub paper_e_m_js_mean: Option<f64>,
+}
+
+/// One point of Fig. 9(a).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Fig9aEntry {
+    /// Template name.
+    pub template: String,
+    /// σ² of the prior.
+    pub sigma2: f64,
+    /// Mean e_m^JS.
+    pub e_m_js_mean: f64,
+    /// Median e_m^JS.
+    pub e_m_js_median: f64,
+}
+
+/// Fig. 9(a) templates and Fig. 9(b) interpolations.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct Fig9b {
+    /// Interpolated punches.
+    pub interpolants: Vec<Interpolant>,
+    /// The demonstrated punches (hand trajectories from the data).
+    pub originals: Vec<HandTrajectory>,
+    /// DMP learned on the high punch, and modulated to the very low one (hand trajectories).
+    pub dmp_learned: Vec<P3>,
+    /// DMP modulated to the very low punch.
+    pub dmp_modulated: Vec<P3>,
+    /// The templates of Fig. 9(a), as latent curves.
+    pub templates: Vec<(String, Vec<P2>)>,
+}
+
+/// One interpolated punch of Fig. 9(b).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Interpolant {
+    /// Interpolation parameter λ (0 = high punch, 1 = very low punch).
+    pub lambda: f64,
+    /// Peak height of the punch hand relative to the shoulder, metres.
+    pub peak_hand_height: f64,
+    /// Hand trajectory relative to the shoulder (metres), one point per frame.
+    pub hand: Vec<P3>,
+}
+
+/// A demonstrated punch's hand trajectory.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct HandTrajectory {
+    /// Punch label (high, low, very low).
+    pub label: String,
+    /// Peak height of the punch hand relative to the shoulder, metres.
+    pub peak_hand_height: f64,
+    /// Hand trajectory relative to the shoulder (metres).
+    pub hand: Vec<P3>,
+}
+
+/// Fig. 2: task-space (horizontal position, height) trajectories of interpolated arm
+/// movements.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct Fig2 {
+    /// Interpolation width used.
+    pub width: usize,
+    /// Ground truth of the interpolated movements.
+    pub ground_truth: Vec<Vec<P2>>,
+    /// Generated by a DMP modulated in joint space.
+    pub joint: Vec<Vec<P2>>,
+    /// Generated by a DMP modulated in the SS-GPLVM latent space.
+    pub ss_gplvm: Vec<Vec<P2>>,
+    /// Joint angles (per movement, per sample, 7 values) of the ground truth, joint-space DMP
+    /// and SS-GPLVM DMP, for the joint-angle panels.
+    pub joint_angles: Vec<(String, Vec<Vec<Vec<f64>>>)>,
+}
+
+/// Fig. 5: the arm data set in task space.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct Fig5 {
+    /// Interpolation width shown.
+    pub width: usize,
+    /// Demonstrated movements.
+    pub demos: Vec<Vec<P2>>,
+    /// Movements to be interpolated.
+    pub targets: Vec<Vec<P2>>,
+}
+
+/// Latent points coloured by sequence (Fig. 7).
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct LatentScatter {
+    /// Init name.
+    pub init: String,
+    /// Latent points (first two dimensions).
+    pub points: Vec<P2>,
+    /// Sequence index of each point.
+    pub sequence: Vec<usize>,
+    /// Sequence labels.
+    pub labels: Vec<String>,
+}
+
+/// A latent space with DMP trajectories and the GP predictive variance (Fig. 8).
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct LatentMap {
+    /// Method name.
+    pub method: String,
+    /// Init name.
+    pub init: String,
+    /// e_m^JS of this model (why it was chosen).
+    pub e_m_js_mean: f64,
+    /// Latent points and their sequences.
+    pub scatter: LatentScatter,
+    /// DMP trajectory learned on the first sequence.
+    pub learned: Vec<P2>,
+    /// DMP trajectories modulated to the other sequences.
+    pub modulated: Vec<Vec<P2>>,
+    /// Background shading.
+    pub grid: VarianceGrid,
+}
+
+/// Log predictive variance on a regular grid, row-major in y then x.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct VarianceGrid {
+    /// Smallest x.
+    pub x_min: f64,
+    /// Largest x.
+    pub x_max: f64,
+    /// Smallest y.
+    pub y_min: f64,
+    /// Largest y.
+    pub y_max: f64,
+    /// Grid points along x.
+    pub nx: usize,
+    /// Grid points along y.
+    pub ny: usize,
+    /// `ny × nx` values of log σ²(x*), index `iy * nx + ix`.
+    pub log_variance: Vec<f64>,
+}
+
+/// A qualitative claim of the paper, checked.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Finding {
+    /// The claim, as the paper makes it.
+    pub claim: String,
+    /// Whether it holds on this run.
+    pub holds: bool,
+    /// The numbers behind the verdict.
+    pub detail: String,
+}
