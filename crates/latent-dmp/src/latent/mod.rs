@@ -13,7 +13,11 @@ use serde::{Deserialize, Serialize};
 use std::fmt;
 use std::str::FromStr;
 
+pub mod error;
 pub mod gplvm;
+pub mod gtm;
+pub mod pca;
+pub mod ukr;
 
 /// A fitted latent model with a generative mapping to data space.
 pub trait LatentModel: Send + Sync {

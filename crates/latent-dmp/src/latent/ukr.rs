@@ -1,0 +1,559 @@
+//! Unsupervised kernel regression (UKR): latent points of a Nadaraya–Watson mapping fitted by
+//! leave-one-out cross-validation.
+//!
+//! # Model
+//! Given latent points $x_1, \dots, x_N \in \mathbb{R}^q$ for the data $y_1, \dots, y_N$, the
+//! mapping to data space is the Nadaraya–Watson estimator with the Gaussian kernel
+//! $K(u) = \exp(-\tfrac12 \lVert u \rVert^2)$ (unit bandwidth: the bandwidth is absorbed into
+//! the scale of the latent points),
+//!
+//! $$ f(x) = \frac{\sum_i K(x - x_i)\, y_i}{\sum_j K(x - x_j)}. $$
+//!
+//! # Objective
+//! The latent points minimise the leave-one-out reconstruction error
+//!
+//! $$ R(X) = \frac1N \sum_i \lVert y_i - f_{-i}(x_i) \rVert^2, \qquad
+//!    f_{-i}(x_i) = \sum_{j \ne i} B_{ij}\, y_j, \quad
+//!    B_{ij} = \frac{K_{ij}}{\sum_{l \ne i} K_{il}}, \ K_{ij} = K(x_i - x_j). $$
+//!
+//! With $e_i = f_{-i}(x_i) - y_i$ and
+//! $T_{ij} = \tfrac2N\, e_i^\top (y_j - f_{-i}(x_i))\, B_{ij}$, $Q = T + T^\top$, the gradient is
+//!
+//! $$ \frac{\partial R}{\partial x_a} = \sum_j Q_{aj}\, (x_j - x_a). $$
+//!
+//! Weights are computed per row relative to the nearest neighbour
+//! ($K_{ij} / K_{i,\mathrm{nn}(i)}$), which leaves $B$ unchanged and never underflows to 0/0.
+//!
+//! # Fitting
+//! 1. **Scale of the initialisation.** The LOO error depends on the scale of the latent points
+//!    (it plays the role of the kernel bandwidth). With $x^{(0)}$ the given initial points,
+//!    centred, and $\hat s$ their overall standard deviation, the start is
+//!    $X_0 = \alpha\, x^{(0)} / \hat s$ where $\alpha$ minimises $R$ over a log-spaced grid of
+//!    31 values in $[10^{-1.5}, 10^{1.5}]$, refined by golden-section search in $\log\alpha$
+//!    between the grid neighbours of the best value. python-ukr fits one scale per latent
+//!    dimension instead; a single scale keeps the shape (and the relative scale of the
+//!    dimensions) of the initialisation, which is what the comparison of initialisations in the
+//!    paper varies. [`UkrParams::scale_search`] = `false` uses $x^{(0)}$ unchanged.
+//! 2. **Optimisation.** L-BFGS (argmin, Moré–Thuente line search) on $R$ over all $Nq$
+//!    coordinates, at most [`UkrParams::max_iters`] iterations (500 like the GPLVM fits of the
+//!    paper). python-ukr uses iRprop+ with an "exaggeration" phase; neither is used here. If
+//!    the line search fails, the best point evaluated so far is kept and the reason recorded.
+//!
+//! UKR has no predictive variance ([`LatentModel::predictive_variance`] is `None`). Klanke's
+//! density regularisation is not implemented.
+//!
+//! # References
+//! * P. Meinicke, S. Klanke, R. Memisevic, H. Ritter, "Principal Surfaces from Unsupervised
+//!   Kernel Regression", IEEE TPAMI 27(9), 1379–1391, 2005.
+//! * S. Klanke, H. Ritter, "Variants of Unsupervised Kernel Regression: General Cost
+//!   Functions", Neurocomputing 70, 2007.
+//! * C. Hermes, python-ukr (`src_naive/ukr.py`).
+//! * J. Nocedal, S. J. Wright, *Numerical Optimization*, Springer 2006 (L-BFGS).
+
+use super::error::{ModelError, check_finite, invalid};
+use super::{LatentModel, Method};
+use crate::Sequences;
+use crate::linalg::{self, Op};
+use argmin::core::{CostFunction, Error as ArgminError, Executor, Gradient, State};
+use argmin::solver::linesearch::MoreThuenteLineSearch;
+use argmin::solver::quasinewton::LBFGS;
+use nalgebra::{DMatrix, DVector};
+use serde::{Deserialize, Serialize};
+use std::cell::RefCell;
+
+const MODEL: &str = "ukr";
+
+/// Parameters of [`Ukr::fit`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct UkrParams {
+    /// Maximum L-BFGS iterations. Default 500.
+    pub max_iters: u64,
+    /// L-BFGS history length. Default 10.
+    pub lbfgs_memory: usize,
+    /// Stop when the gradient norm falls below this. Default $10^{-8}$. Non-negative.
+    pub grad_tol: f64,
+    /// Stop when the objective changes by less than this between iterations. Default
+    /// $10^{-12}$. Non-negative.
+    pub cost_tol: f64,
+    /// Choose the scale of the initial latent points by a 1-D search on the LOO error first.
+    /// Default `true`.
+    pub scale_search: bool,
+}
+
+impl Default for UkrParams {
+    fn default() -> Self {
+        Self {
+            max_iters: 500,
+            lbfgs_memory: 10,
+            grad_tol: 1e-8,
+            cost_tol: 1e-12,
+            scale_search: true,
+        }
+    }
+}
+
+impl UkrParams {
+    /// Check every field.
+    pub fn validate(&self) -> Result<(), ModelError> {
+        if self.lbfgs_memory == 0 {
+            return Err(invalid(MODEL, "lbfgs_memory", 0, ">= 1"));
+        }
+        if !(self.grad_tol.is_finite() && self.grad_tol >= 0.0) {
+            return Err(invalid(
+                MODEL,
+                "grad_tol",
+                self.grad_tol,
+                "a finite non-negative number",
+            ));
+        }
+        if !(self.cost_tol.is_finite() && self.cost_tol >= 0.0) {
+            return Err(invalid(
+                MODEL,
+                "cost_tol",
+                self.cost_tol,
+                "a finite non-negative number",
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// A fitted UKR model.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Ukr {
+    params: UkrParams,
+    /// Training data, `N × D` (the mapping is a weighted mean of it).
+    y: DMatrix<f64>,
+    /// Latent points, `N × q`.
+    latent: DMatrix<f64>,
+    /// Factor applied to the initial points (1 without scale search).
+    init_scale: f64,
+    loo_init: f64,
+    loo_scaled: f64,
+    loo_final: f64,
+    iterations: u64,
+    termination: String,
+}
+
+/// Leave-one-out reconstruction error $R(X)$ of latent points `x` (`N × q`) for data `y`
+/// (`N × D`).
+///
+/// # Example
+/// ```
+/// use latent_dmp::latent::ukr::loo_error;
+/// use nalgebra::DMatrix;
+/// let y = DMatrix::from_fn(10, 3, |i, j| (i * j) as f64);
+/// let x = DMatrix::from_fn(10, 1, |i, _| i as f64);
+/// let r = loo_error(&y, &x).unwrap();
+/// assert!(r.is_finite() && r > 0.0);
+/// ```
+pub fn loo_error(y: &DMatrix<f64>, x: &DMatrix<f64>) -> Result<f64, ModelError> {
+    check_inputs(y, x)?;
+    Ok(loo(y, x, false).0)
+}
+
+/// $R(X)$ and its gradient $\partial R / \partial X$ (`N × q`).
+///
+/// # Example
+/// ```
+/// use latent_dmp::latent::ukr::loo_error_and_gradient;
+/// use nalgebra::DMatrix;
+/// let y = DMatrix::from_fn(8, 2, |i, j| ((i + j) as f64).sin());
+/// let x = DMatrix::from_fn(8, 2, |i, j| (i as f64 * 0.5) * (j as f64 - 0.5));
+/// let (r, g) = loo_error_and_gradient(&y, &x).unwrap();
+/// assert_eq!(g.shape(), (8, 2));
+/// assert!(r >= 0.0);
+/// ```
+pub fn loo_error_and_gradient(
+    y: &DMatrix<f64>,
+    x: &DMatrix<f64>,
+) -> Result<(f64, DMatrix<f64>), ModelError> {
+    check_inputs(y, x)?;
+    let (r, g) = loo(y, x, true);
+    Ok((r, g.unwrap_or_else(|| DMatrix::zeros(x.nrows(), x.ncols()))))
+}
+
+fn check_inputs(y: &DMatrix<f64>, x: &DMatrix<f64>) -> Result<(), ModelError> {
+    if y.nrows() < 2 {
+        return Err(ModelError::Shape {
+            model: MODEL,
+            what: "training data",
+            found_rows: y.nrows(),
+            found_cols: y.ncols(),
+            expected: "at least 2 rows".into(),
+        });
+    }
+    if x.nrows() != y.nrows() || x.ncols() == 0 {
+        return Err(ModelError::Shape {
+            model: MODEL,
+            what: "latent points",
+            found_rows: x.nrows(),
+            found_cols: x.ncols(),
+            expected: format!("{} x q with q >= 1", y.nrows()),
+        });
+    }
+    check_finite(y, MODEL, "training data")?;
+    check_finite(x, MODEL, "latent points")
+}
+
+/// Row-normalised kernel weights `w` (`M × N`) of query points `xq` against `x`, relative to
+/// each row's nearest point; `exclude_diagonal` drops $j = i$ (leave-one-out).
+fn nw_weights(xq: &DMatrix<f64>, x: &DMatrix<f64>, exclude_diagonal: bool) -> DMatrix<f64> {
+    let (m, n) = (xq.nrows(), x.nrows());
+    let q = x.ncols();
+    let mut d2 = DMatrix::zeros(m, n);
+    for j in 0..n {
+        for i in 0..m {
+            let mut s = 0.0;
+            for c in 0..q {
+                let t = xq[(i, c)] - x[(j, c)];
+                s += t * t;
+            }
+            d2[(i, j)] = s;
+        }
+    }
+    let mut w = DMatrix::zeros(m, n);
+    for i in 0..m {
+        let mut dmin = f64::INFINITY;
+        for j in 0..n {
+            if !(exclude_diagonal && i == j) {
+                dmin = dmin.min(d2[(i, j)]);
+            }
+        }
+        let mut s = 0.0;
+        for j in 0..n {
+            if !(exclude_diagonal && i == j) {
+                let e = (-0.5 * (d2[(i, j)] - dmin)).exp();
+                w[(i, j)] = e;
+                s += e;
+            }
+        }
+        for j in 0..n {
+            w[(i, j)] /= s;
+        }
+    }
+    w
+}
+
+fn loo(y: &DMatrix<f64>, x: &DMatrix<f64>, with_grad: bool) -> (f64, Option<DMatrix<f64>>) {
+    let n = y.nrows();
+    let b = nw_weights(x, x, true);
+    let f = linalg::matmul(&b, Op::N, y, Op::N);
+    let e = &f - y;
+    let r = e.norm_squared() / n as f64;
+    if !with_grad {
+        return (r, None);
+    }
+    // H_ij = e_i · y_j, ef_i = e_i · f_i.
+    let h = linalg::matmul(&e, Op::N, y, Op::T);
+    let ef: Vec<f64> = (0..n).map(|i| e.row(i).dot(&f.row(i))).collect();
+    let c = 2.0 / n as f64;
+    let mut t = DMatrix::zeros(n, n);
+    for j in 0..n {
+        for i in 0..n {
+            t[(i, j)] = c * (h[(i, j)] - ef[i]) * b[(i, j)];
+        }
+    }
+    let qm = &t + t.transpose();
+    let mut g = linalg::matmul(&qm, Op::N, x, Op::N);
+    for a in 0..n {
+        let rs = qm.row(a).sum();
+        for col in 0..x.ncols() {
+            g[(a, col)] -= rs * x[(a, col)];
+        }
+    }
+    (r, Some(g))
+}
+
+/// Cost and gradient on the flat column-major parameter vector, with a one-entry cache and
+/// the best point seen.
+struct LooProblem<'a> {
+    y: &'a DMatrix<f64>,
+    n: usize,
+    q: usize,
+    cache: RefCell<Option<(Vec<f64>, f64, Vec<f64>)>>,
+    best: &'a RefCell<Option<(f64, Vec<f64>)>>,
+}
+
+impl LooProblem<'_> {
+    fn eval(&self, p: &[f64]) -> Result<(f64, Vec<f64>), ArgminError> {
+        if let Some((cp, c, g)) = self.cache.borrow().as_ref() {
+            if cp.as_slice() == p {
+                return Ok((*c, g.clone()));
+            }
+        }
+        if p.iter().any(|v| !v.is_finite()) {
+            return Err(ArgminError::msg("non-finite latent coordinates"));
+        }
+        let x = DMatrix::from_column_slice(self.n, self.q, p);
+        let (c, g) = loo(self.y, &x, true);
+        let g = g.map(|g| g.as_slice().to_vec()).unwrap_or_default();
+        if !c.is_finite() || g.iter().any(|v| !v.is_finite()) {
+            return Err(ArgminError::msg("non-finite LOO error or gradient"));
+        }
+        let mut best = self.best.borrow_mut();
+        if best.as_ref().is_none_or(|(bc, _)| c < *bc) {
+            *best = Some((c, p.to_vec()));
+        }
+        *self.cache.borrow_mut() = Some((p.to_vec(), c, g.clone()));
+        Ok((c, g))
+    }
+}
+
+impl CostFunction for LooProblem<'_> {
+    type Param = Vec<f64>;
+    type Output = f64;
+    fn cost(&self, p: &Self::Param) -> Result<f64, ArgminError> {
+        Ok(self.eval(p)?.0)
+    }
+}
+
+impl Gradient for LooProblem<'_> {
+    type Param = Vec<f64>;
+    type Gradient = Vec<f64>;
+    fn gradient(&self, p: &Self::Param) -> Result<Vec<f64>, ArgminError> {
+        Ok(self.eval(p)?.1)
+    }
+}
+
+/// Scale factor α (relative to 1/ŝ) minimising the LOO error of α·x/ŝ.
+fn search_scale(y: &DMatrix<f64>, xc: &DMatrix<f64>) -> f64 {
+    let f = |log_a: f64| loo(y, &(xc * log_a.exp()), false).0;
+    let (lo, hi, npts) = (-1.5f64 * std::f64::consts::LN_10, 1.5 * std::f64::consts::LN_10, 31);
+    let step = (hi - lo) / (npts - 1) as f64;
+    let vals: Vec<f64> = (0..npts).map(|i| f(lo + step * i as f64)).collect();
+    let ibest = (0..npts)
+        .min_by(|&a, &b| vals[a].total_cmp(&vals[b]))
+        .unwrap_or(0);
+    // Golden-section search on the bracket around the best grid point.
+    let (mut a, mut b) = (
+        lo + step * ibest.saturating_sub(1) as f64,
+        lo + step * (ibest + 1).min(npts - 1) as f64,
+    );
+    let gr = (5f64.sqrt() - 1.0) / 2.0;
+    let mut c = b - gr * (b - a);
+    let mut d = a + gr * (b - a);
+    let (mut fc, mut fd) = (f(c), f(d));
+    while (b - a).abs() > 1e-3 {
+        if fc < fd {
+            b = d;
+            d = c;
+            fd = fc;
+            c = b - gr * (b - a);
+            fc = f(c);
+        } else {
+            a = c;
+            c = d;
+            fc = fd;
+            d = a + gr * (b - a);
+            fd = f(d);
+        }
+    }
+    let mid = 0.5 * (a + b);
+    // Never return something worse than the best grid point.
+    let best_grid = lo + step * ibest as f64;
+    if f(mid) <= vals[ibest] {
+        mid.exp()
+    } else {
+        best_grid.exp()
+    }
+}
+
+impl Ukr {
+    /// Fit UKR from the initial latent points `x0` (`N × q`, e.g. one of the six
+    /// initialisations).
+    ///
+    /// # Example
+    /// ```
+    /// use latent_dmp::Sequences;
+    /// use latent_dmp::latent::LatentModel;
+    /// use latent_dmp::latent::ukr::{Ukr, UkrParams};
+    /// use nalgebra::DMatrix;
+    /// let y = DMatrix::from_fn(20, 3, |i, j| ((i as f64) * 0.3 + j as f64).sin());
+    /// let seqs = Sequences::from_stacked(y, vec![10, 10]).unwrap();
+    /// let x0 = DMatrix::from_fn(20, 2, |i, j| if j == 0 { (i % 10) as f64 } else { (i / 10) as f64 });
+    /// let ukr = Ukr::fit(&seqs, &x0, &UkrParams { max_iters: 50, ..UkrParams::default() }).unwrap();
+    /// assert!(ukr.loo_final() <= ukr.loo_scaled());
+    /// assert_eq!(ukr.map_to_data(ukr.latent_points()).shape(), (20, 3));
+    /// ```
+    pub fn fit(
+        seqs: &Sequences,
+        x0: &DMatrix<f64>,
+        params: &UkrParams,
+    ) -> Result<Self, ModelError> {
+        params.validate()?;
+        let y = seqs.y();
+        check_inputs(y, x0)?;
+        let (n, q) = x0.shape();
+        let loo_init = loo(y, x0, false).0;
+        let (start, init_scale) = if params.scale_search {
+            let mut xc = x0.clone();
+            for c in 0..q {
+                let m = xc.column(c).mean();
+                xc.column_mut(c).add_scalar_mut(-m);
+            }
+            let sd = (xc.norm_squared() / (n * q) as f64).sqrt();
+            if !(sd > 0.0) {
+                return Err(ModelError::Degenerate {
+                    model: MODEL,
+                    what: "standard deviation of the initial latent points".into(),
+                    value: sd,
+                });
+            }
+            xc /= sd;
+            let alpha = search_scale(y, &xc);
+            // Translation does not change R; keep x0's mean.
+            let mut s = xc * alpha;
+            for c in 0..q {
+                let m = x0.column(c).mean();
+                s.column_mut(c).add_scalar_mut(m);
+            }
+            (s, alpha / sd)
+        } else {
+            (x0.clone(), 1.0)
+        };
+        let loo_scaled = loo(y, &start, false).0;
+
+        let best = RefCell::new(Some((loo_scaled, start.as_slice().to_vec())));
+        let problem = LooProblem {
+            y,
+            n,
+            q,
+            cache: RefCell::new(None),
+            best: &best,
+        };
+        let mk_err = |e: ArgminError| ModelError::Optimiser {
+            model: MODEL,
+            message: e.to_string(),
+        };
+        let solver = LBFGS::new(MoreThuenteLineSearch::new(), params.lbfgs_memory)
+            .with_tolerance_grad(params.grad_tol)
+            .map_err(mk_err)?
+            .with_tolerance_cost(params.cost_tol)
+            .map_err(mk_err)?;
+        let p0 = start.as_slice().to_vec();
+        let max_iters = params.max_iters;
+        let run = Executor::new(problem, solver)
+            .configure(|s| s.param(p0).max_iters(max_iters))
+            .run();
+        let (mut param, mut iterations, termination) = match run {
+            Ok(res) => {
+                let st = res.state();
+                let p = st.get_best_param().cloned();
+                (
+                    p,
+                    st.get_iter(),
+                    st.get_termination_status().to_string(),
+                )
+            }
+            Err(e) => (None, 0, format!("stopped early: {e}")),
+        };
+        // Keep whichever point is best: the optimiser's, or the best evaluated one.
+        if let Some((bc, bp)) = best.borrow().as_ref() {
+            let better = match &param {
+                Some(p) => loo(y, &DMatrix::from_column_slice(n, q, p), false).0 > *bc,
+                None => true,
+            };
+            if better {
+                param = Some(bp.clone());
+            }
+        }
+        let param = param.ok_or_else(|| ModelError::Optimiser {
+            model: MODEL,
+            message: "no point evaluated".into(),
+        })?;
+        if params.max_iters == 0 {
+            iterations = 0;
+        }
+        let latent = DMatrix::from_column_slice(n, q, &param);
+        let loo_final = loo(y, &latent, false).0;
+        Ok(Self {
+            params: params.clone(),
+            y: y.clone(),
+            latent,
+            init_scale,
+            loo_init,
+            loo_scaled,
+            loo_final,
+            iterations,
+            termination,
+        })
+    }
+
+    /// The fit parameters.
+    pub fn params(&self) -> &UkrParams {
+        &self.params
+    }
+
+    /// Factor applied to the (centred) initial points by the scale search (1 without it).
+    pub fn init_scale(&self) -> f64 {
+        self.init_scale
+    }
+
+    /// LOO error at the initial points as given.
+    pub fn loo_init(&self) -> f64 {
+        self.loo_init
+    }
+
+    /// LOO error after the scale search (the optimiser's start).
+    pub fn loo_scaled(&self) -> f64 {
+        self.loo_scaled
+    }
+
+    /// LOO error of the fitted latent points.
+    pub fn loo_final(&self) -> f64 {
+        self.loo_final
+    }
+
+    /// L-BFGS iterations done.
+    pub fn iterations(&self) -> u64 {
+        self.iterations
+    }
+
+    /// Why the optimiser stopped, in words.
+    pub fn termination(&self) -> &str {
+        &self.termination
+    }
+
+    /// Nadaraya–Watson weights of query points `z` (`M × q`) on the training latents (`M × N`,
+    /// rows sum to 1).
+    pub fn weights(&self, z: &DMatrix<f64>) -> DMatrix<f64> {
+        nw_weights(z, &self.latent, false)
+    }
+}
+
+impl LatentModel for Ukr {
+    fn method(&self) -> Method {
+        Method::Ukr
+    }
+
+    fn latent_dim(&self) -> usize {
+        self.latent.ncols()
+    }
+
+    fn data_dim(&self) -> usize {
+        self.y.ncols()
+    }
+
+    fn latent_points(&self) -> &DMatrix<f64> {
+        &self.latent
+    }
+
+    /// $f(x) = \sum_i K(x - x_i) y_i / \sum_j K(x - x_j)$ (all training points, no
+    /// leave-one-out).
+    ///
+    /// # Panics
+    /// If `z` does not have $q$ columns.
+    fn map_to_data(&self, z: &DMatrix<f64>) -> DMatrix<f64> {
+        assert_eq!(
+            z.ncols(),
+            self.latent_dim(),
+            "Ukr::map_to_data: latent points must have q columns"
+        );
+        linalg::matmul(&self.weights(z), Op::N, &self.y, Op::N)
+    }
+
+    fn predictive_variance(&self, _z: &DMatrix<f64>) -> Option<DVector<f64>> {
+        None
+    }
+}
