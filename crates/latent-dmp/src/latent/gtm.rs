@@ -19,7 +19,8 @@
 //! grid standardised column-wise ($\tilde X$, zero mean, unit sample standard deviation),
 //! the RBF weights solve the least-squares problem
 //! $\Phi_{\text{rbf}} W_{\text{rbf}} \approx \tilde X A^\top$, $A = [u_1 \sqrt{\lambda_1},\ u_2 \sqrt{\lambda_2}]$,
-//! and the bias row is the data mean. The noise variance starts at
+//! and the bias row is the data mean. The sign of each eigenvector is fixed so that its entry
+//! of largest magnitude is positive (this only mirrors the map). The noise variance starts at
 //! $\beta^{-1} = \min\big(\tfrac12\, \overline{\min_{l \ne k} \lVert c_k - c_l \rVert^2},\ \lambda_3\big)$
 //! with $c_k = \phi(x_k) W$ (netlab; the $\lambda_3$ term only when $D > 2$).
 //!
@@ -316,7 +317,14 @@ impl Gtm {
         cov /= (n - 1) as f64;
         let (vals, vecs) = linalg::sym_eigen(&cov)?;
         let lam = |i: usize| vals[d - 1 - i];
-        let a = DMatrix::from_fn(d, 2, |i, j| vecs[(i, d - 1 - j)] * lam(j).max(0.0).sqrt());
+        let mut a = DMatrix::from_fn(d, 2, |i, j| vecs[(i, d - 1 - j)] * lam(j).max(0.0).sqrt());
+        // Deterministic orientation of the map: largest-magnitude entry of each PC positive.
+        for j in 0..2 {
+            let mut col = a.column_mut(j);
+            if col[col.iamax()] < 0.0 {
+                col.neg_mut();
+            }
+        }
         // Standardised grid (sample std, as MATLAB `std`).
         let kn = self.nodes.nrows();
         let mut xs = self.nodes.clone();
