@@ -164,7 +164,10 @@ fn mapping_is_continuous_and_agrees_with_the_mixture_centres() {
         let d = (gtm.map_to_data(&xh) - &f0).norm() / h;
         assert!(d.is_finite());
         if prev.is_finite() {
-            assert!((d - prev).abs() < 0.1 * prev.max(1.0), "difference quotient {d} vs {prev}");
+            assert!(
+                (d - prev).abs() < 0.1 * prev.max(1.0),
+                "difference quotient {d} vs {prev}"
+            );
         }
         prev = d;
     }
@@ -250,8 +253,14 @@ fn defaults_serde_and_determinism() {
     fn send_sync<T: Send + Sync>() {}
     send_sync::<Gtm>();
     let d = GtmParams::default();
-    assert_eq!((d.grid_size, d.rbf_grid_size, d.max_iter, d.converged_after), (16, 4, 200, 4));
-    assert_eq!((d.rbf_width_factor, d.regularisation, d.tol), (0.3, 0.1, 1e-4));
+    assert_eq!(
+        (d.grid_size, d.rbf_grid_size, d.max_iter, d.converged_after),
+        (16, 4, 200, 4)
+    );
+    assert_eq!(
+        (d.rbf_width_factor, d.regularisation, d.tol),
+        (0.3, 0.1, 1e-4)
+    );
     let seqs = anchor_data();
     let params = GtmParams {
         max_iter: 10,

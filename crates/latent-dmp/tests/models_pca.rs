@@ -76,7 +76,10 @@ fn components_orthonormal_and_eigen_residual() {
     let c = yc.transpose() * &yc / (y.nrows() - 1) as f64;
     for j in 0..10 {
         let r = (&c * u.column(j) - u.column(j) * pca.eigenvalues()[j]).norm();
-        assert!(r < 1e-10 * pca.eigenvalues()[0], "eigenpair {j}: residual {r}");
+        assert!(
+            r < 1e-10 * pca.eigenvalues()[0],
+            "eigenpair {j}: residual {r}"
+        );
     }
     for j in 1..57 {
         assert!(pca.eigenvalues()[j] <= pca.eigenvalues()[j - 1]);
@@ -97,14 +100,23 @@ fn explained_variance_matches_scikit_learn() {
     let seqs = anchor_data();
     let golden = reference();
     let ev = golden["pca"]["explained_variance"].as_array().unwrap();
-    let evr = golden["pca"]["explained_variance_ratio"].as_array().unwrap();
+    let evr = golden["pca"]["explained_variance_ratio"]
+        .as_array()
+        .unwrap();
     let pca = Pca::fit(&seqs, &PcaParams::with_latent_dim(10)).unwrap();
     let ratio = pca.explained_variance_ratio();
     for j in 0..10 {
         let e = ev[j].as_f64().unwrap();
-        assert!((pca.eigenvalues()[j] - e).abs() < 1e-10 * e.max(1.0), "λ_{j}");
+        assert!(
+            (pca.eigenvalues()[j] - e).abs() < 1e-10 * e.max(1.0),
+            "λ_{j}"
+        );
         let r = evr[j].as_f64().unwrap();
-        assert!((ratio[j] - r).abs() < 1e-12, "ratio {j}: {} vs {r}", ratio[j]);
+        assert!(
+            (ratio[j] - r).abs() < 1e-12,
+            "ratio {j}: {} vs {r}",
+            ratio[j]
+        );
     }
 }
 
@@ -125,7 +137,10 @@ fn whitening_gives_unit_variance_and_the_same_reconstruction() {
     for j in 0..3 {
         let m = z.column(j).mean();
         let var = z.column(j).add_scalar(-m).norm_squared() / (y.nrows() - 1) as f64;
-        assert!(m.abs() < 1e-12 && (var - 1.0).abs() < 1e-12, "dim {j}: {m} {var}");
+        assert!(
+            m.abs() < 1e-12 && (var - 1.0).abs() < 1e-12,
+            "dim {j}: {m} {var}"
+        );
     }
     let d = (white.reconstruct(y) - plain.reconstruct(y)).abs().max();
     assert!(d < 1e-10, "{d}");

@@ -71,7 +71,10 @@ fn loo_gradient_matches_central_differences() {
                 max_err = max_err.max(err);
             }
         }
-        assert!(max_err < 1e-6, "case {case} (N={n}, q={q}, D={d}): rel. error {max_err}");
+        assert!(
+            max_err < 1e-6,
+            "case {case} (N={n}, q={q}, D={d}): rel. error {max_err}"
+        );
     }
 }
 
@@ -88,7 +91,10 @@ fn loo_error_matches_reference_values() {
     ] {
         let expected = g[key].as_f64().unwrap();
         let r = loo_error(y, &(&x * factor)).unwrap();
-        assert!((r - expected).abs() < 1e-10 * expected, "{key}: {r} vs {expected}");
+        assert!(
+            (r - expected).abs() < 1e-10 * expected,
+            "{key}: {r} vs {expected}"
+        );
     }
     // Collapsed latent points: every prediction is the mean of the other points.
     let mean_only = g["loo_mean_only"].as_f64().unwrap();
@@ -126,7 +132,11 @@ fn fit_from_pca_init_reduces_loo_and_reconstructs_better_than_the_mean() {
         let m = yc.column(j).mean();
         yc.column_mut(j).add_scalar_mut(-m);
     }
-    assert!(err < 0.5 * yc.norm_squared(), "{err} vs {}", yc.norm_squared());
+    assert!(
+        err < 0.5 * yc.norm_squared(),
+        "{err} vs {}",
+        yc.norm_squared()
+    );
     assert!(ukr.predictive_variance(ukr.latent_points()).is_none());
     eprintln!(
         "ukr pca-init: loo init {:.4} scaled {:.4} (scale {:.3}) final {:.4} after {} it ({})",

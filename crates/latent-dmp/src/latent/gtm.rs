@@ -26,8 +26,9 @@
 //!
 //! # EM (Bishop, Svensén & Williams 1998; netlab `gtmem`; ugtm `optimize`)
 //! * E-step, in the log domain: $\log \rho_{nk} = \tfrac D2 \log\tfrac{\beta}{2\pi}
-//!   - \tfrac\beta2 \lVert y_n - c_k \rVert^2$, responsibilities
-//!   $R_{nk} = \exp(\log\rho_{nk} - \operatorname{logsumexp}_l \log \rho_{nl})$, log-likelihood
+//!   {}- \tfrac\beta2 \lVert y_n - c_k \rVert^2$, responsibilities
+//!   $R_{nk} = \exp(\log\rho_{nk} - \operatorname{logsumexp}_l \log \rho_{nl})$,
+//!   log-likelihood
 //!   $\mathcal L = \sum_n \big(\operatorname{logsumexp}_k \log\rho_{nk} - \log K\big)$.
 //! * M-step: $(\Phi^\top G \Phi + \tfrac{\lambda}{\beta} I)\, W = \Phi^\top R^\top Y$ with
 //!   $G = \operatorname{diag}(\sum_n R_{nk})$, then
@@ -154,7 +155,12 @@ impl GtmParams {
             ));
         }
         if !(self.tol.is_finite() && self.tol >= 0.0) {
-            return Err(invalid(MODEL, "tol", self.tol, "a finite non-negative number"));
+            return Err(invalid(
+                MODEL,
+                "tol",
+                self.tol,
+                "a finite non-negative number",
+            ));
         }
         if self.converged_after == 0 {
             return Err(invalid(MODEL, "converged_after", 0, ">= 1"));
@@ -545,7 +551,11 @@ impl LatentModel for Gtm {
     /// # Panics
     /// If `z` does not have 2 columns.
     fn map_to_data(&self, z: &DMatrix<f64>) -> DMatrix<f64> {
-        assert_eq!(z.ncols(), 2, "Gtm::map_to_data: latent points must have 2 columns");
+        assert_eq!(
+            z.ncols(),
+            2,
+            "Gtm::map_to_data: latent points must have 2 columns"
+        );
         linalg::matmul(&self.basis(z), Op::N, &self.w, Op::N)
     }
 

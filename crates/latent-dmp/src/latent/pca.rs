@@ -142,7 +142,8 @@ impl Pca {
         if params.whiten {
             for j in 0..q {
                 let lam = eigenvalues[j];
-                if !(lam > f64::EPSILON * eigenvalues[0].abs().max(f64::MIN_POSITIVE)) {
+                if lam.is_nan() || lam <= f64::EPSILON * eigenvalues[0].abs().max(f64::MIN_POSITIVE)
+                {
                     return Err(ModelError::Degenerate {
                         model: MODEL,
                         what: format!("eigenvalue {} (whitening)", j + 1),

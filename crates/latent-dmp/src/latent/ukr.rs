@@ -265,13 +265,16 @@ fn loo(y: &DMatrix<f64>, x: &DMatrix<f64>, with_grad: bool) -> (f64, Option<DMat
     (r, Some(g))
 }
 
+/// Parameters, cost and gradient of the last evaluation.
+type CachedEval = (Vec<f64>, f64, Vec<f64>);
+
 /// Cost and gradient on the flat column-major parameter vector, with a one-entry cache and
 /// the best point seen.
 struct LooProblem<'a> {
     y: &'a DMatrix<f64>,
     n: usize,
     q: usize,
-    cache: RefCell<Option<(Vec<f64>, f64, Vec<f64>)>>,
+    cache: RefCell<Option<CachedEval>>,
     best: &'a RefCell<Option<(f64, Vec<f64>)>>,
 }
 
@@ -319,7 +322,11 @@ impl Gradient for LooProblem<'_> {
 /// Scale factor α (relative to 1/ŝ) minimising the LOO error of α·x/ŝ.
 fn search_scale(y: &DMatrix<f64>, xc: &DMatrix<f64>) -> f64 {
     let f = |log_a: f64| loo(y, &(xc * log_a.exp()), false).0;
-    let (lo, hi, npts) = (-1.5f64 * std::f64::consts::LN_10, 1.5 * std::f64::consts::LN_10, 31);
+    let (lo, hi, npts) = (
+        -1.5f64 * std::f64::consts::LN_10,
+        1.5 * std::f64::consts::LN_10,
+        31,
+    );
     let step = (hi - lo) / (npts - 1) as f64;
     let vals: Vec<f64> = (0..npts).map(|i| f(lo + step * i as f64)).collect();
     let ibest = (0..npts)
@@ -393,7 +400,7 @@ impl Ukr {
                 xc.column_mut(c).add_scalar_mut(-m);
             }
             let sd = (xc.norm_squared() / (n * q) as f64).sqrt();
-            if !(sd > 0.0) {
+            if sd.is_nan() || sd <= 0.0 {
                 return Err(ModelError::Degenerate {
                     model: MODEL,
                     what: "standard deviation of the initial latent points".into(),
@@ -440,11 +447,7 @@ impl Ukr {
             Ok(res) => {
                 let st = res.state();
                 let p = st.get_best_param().cloned();
-                (
-                    p,
-                    st.get_iter(),
-                    st.get_termination_status().to_string(),
-                )
+                (p, st.get_iter(), st.get_termination_status().to_string())
             }
             Err(e) => (None, 0, format!("stopped early: {e}")),
         };
