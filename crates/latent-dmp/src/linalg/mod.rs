@@ -265,11 +265,14 @@ pub fn sym_eigen(a: &DMatrix<f64>) -> Result<(DVector<f64>, DMatrix<f64>), Linal
     Ok((vals, to_nalgebra(evd.U())))
 }
 
+/// `(U, s, V)` of a thin SVD.
+pub type SvdParts = (DMatrix<f64>, DVector<f64>, DMatrix<f64>);
+
 /// Thin singular value decomposition $A = U \operatorname{diag}(s) V^\top$, singular values
 /// descending.
 pub fn thin_svd(
     a: &DMatrix<f64>,
-) -> Result<(DMatrix<f64>, DVector<f64>, DMatrix<f64>), LinalgError> {
+) -> Result<SvdParts, LinalgError> {
     if let Some((row, col)) = find_non_finite(a) {
         return Err(LinalgError::NonFinite { row, col });
     }
@@ -402,7 +405,7 @@ mod tests {
         let c = Cholesky::new(&a).unwrap();
         let mean_diag = 14.0 / 3.0;
         let k = (c.jitter() / (mean_diag * 1e-6)).log10().round();
-        assert!(k >= 1.0 && k <= 9.0);
+        assert!((1.0..=9.0).contains(&k));
         assert!((c.jitter() - mean_diag * 1e-6 * 10f64.powf(k)).abs() < 1e-15 * mean_diag * 1e9);
         // Indefinite: fails after the allowed tries with a typed error.
         let bad = DMatrix::from_row_slice(2, 2, &[1.0, 0.0, 0.0, -1.0]);
