@@ -65,8 +65,10 @@
 //!
 //! The signs $\sigma_2, \sigma_4, \sigma_6$ (the global configuration parameters
 //! $GC_2, GC_4, GC_6$ of Shimizu et al.) select one of the eight solutions; each other
-//! solution is reached by $(q_1, q_2) \to (q_1 + \pi, -q_2)$, $(q_3, q_4) \to (q_3 + \pi, -q_4)$
-//! or $(q_5, q_6, q_7) \to (q_5 + \pi, -q_6, q_7 + \pi)$. Fixing $\psi$ and the signs makes the
+//! solution is reached by flipping a sign and turning its two neighbouring roll joints by
+//! $\pi$: shoulder $(q_1, q_2, q_3) \to (q_1 + \pi, -q_2, q_3 + \pi)$, elbow
+//! $(q_3, q_4, q_5) \to (q_3 + \pi, -q_4, q_5 + \pi)$, wrist
+//! $(q_5, q_6, q_7) \to (q_5 + \pi, -q_6, q_7 + \pi)$ (angles wrapped to $(-\pi, \pi]$). Fixing $\psi$ and the signs makes the
 //! map pose ↦ $q$ a function, continuous away from the singularities $s_2 = 0$, $s_4 = 0$,
 //! $s_6 = 0$, $u \parallel e_z$ (where an error is returned) and from the $\pm\pi$ wrap of
 //! $q_1, q_3, q_5, q_7$ (outside the joint limits anyway).
