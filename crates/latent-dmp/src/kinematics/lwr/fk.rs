@@ -17,12 +17,23 @@ pub struct ArmPoints {
     pub flange: Point3<f64>,
 }
 
+/// $(\sin\alpha_i, \cos\alpha_i)$ of the [`DH`] twists, exact (±π/2 and 0).
+const ALPHA_SIN_COS: [(f64, f64); 7] = [
+    (1.0, 0.0),
+    (-1.0, 0.0),
+    (-1.0, 0.0),
+    (1.0, 0.0),
+    (1.0, 0.0),
+    (-1.0, 0.0),
+    (0.0, 1.0),
+];
+
 /// Rotation and translation of one DH step, ${}^{i-1}T_i$.
 #[inline]
 pub(super) fn dh_step(i: usize, q: f64) -> (Matrix3<f64>, Vector3<f64>) {
     let row = &DH[i];
     let (st, ct) = q.sin_cos();
-    let (sa, ca) = row.alpha.sin_cos();
+    let (sa, ca) = ALPHA_SIN_COS[i];
     // R_z(θ) R_x(α)
     let r = Matrix3::new(ct, -st * ca, st * sa, st, ct * ca, -ct * sa, 0.0, sa, ca);
     (r, Vector3::new(row.a * ct, row.a * st, row.d))
@@ -89,6 +100,20 @@ impl Lwr4 {
             elbow: Point3::from(o[3]),
             wrist: Point3::from(o[5]),
             flange: Point3::from(o[7]),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn exact_twist_table_matches_dh() {
+        for (i, row) in DH.iter().enumerate() {
+            let (s, c) = row.alpha.sin_cos();
+            assert!((s - ALPHA_SIN_COS[i].0).abs() < 1e-15);
+            assert!((c - ALPHA_SIN_COS[i].1).abs() < 1e-15);
         }
     }
 }
