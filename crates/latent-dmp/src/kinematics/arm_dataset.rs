@@ -428,6 +428,25 @@ impl ArmDataset {
         self.params.position(index)
     }
 
+    /// Ground truth of the movement at any horizontal position `u` (see
+    /// [`ArmDatasetParams::ground_truth`]).
+    ///
+    /// ```
+    /// use latent_dmp::kinematics::arm_dataset::{ArmDataset, ArmDatasetParams};
+    /// let data = ArmDataset::generate(&ArmDatasetParams::default()).unwrap();
+    /// let gt = data.ground_truth(data.position(5).unwrap()).unwrap();
+    /// assert_eq!(&gt, data.movement(5).unwrap());
+    /// ```
+    pub fn ground_truth(&self, u: f64) -> Result<ArmMovement, KinematicsError> {
+        self.params.ground_truth(u)
+    }
+
+    /// Task-space forward kinematics of a joint trajectory (see
+    /// [`ArmDatasetParams::task_space_of`]).
+    pub fn task_space_of(&self, q_traj: &DMatrix<f64>) -> Result<Vec<TaskSample>, KinematicsError> {
+        self.params.task_space_of(q_traj)
+    }
+
     /// The joint trajectories of the movements `indices` stacked as [`Sequences`]
     /// ($T \times 7$ each), e.g. the demonstrations of an interpolation experiment.
     ///

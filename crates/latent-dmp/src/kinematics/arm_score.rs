@@ -64,6 +64,22 @@ impl Default for SuccessMargins {
 }
 
 impl SuccessMargins {
+    /// The default margins with the position margin set to `fraction` of the movement
+    /// length $h_{\text{end}} - h_{\text{start}}$.
+    ///
+    /// ```
+    /// use latent_dmp::kinematics::arm_dataset::ArmDatasetParams;
+    /// use latent_dmp::kinematics::arm_score::SuccessMargins;
+    /// let m = SuccessMargins::with_position_fraction(&ArmDatasetParams::default(), 0.05);
+    /// assert!((m.position - 0.015).abs() < 1e-15);
+    /// ```
+    pub fn with_position_fraction(params: &ArmDatasetParams, fraction: f64) -> Self {
+        Self {
+            position: fraction * (params.h_end - params.h_start),
+            ..Self::default()
+        }
+    }
+
     /// Validate: every margin finite and > 0.
     pub fn check(&self) -> Result<(), KinematicsError> {
         for (name, value) in [

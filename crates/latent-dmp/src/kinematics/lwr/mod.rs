@@ -42,7 +42,7 @@
 //! the elbow *above* the shoulder–wrist line in the vertical plane and
 //! $\psi = \operatorname{atan2}(e_\perp^\top (u \times v),\; e_\perp^\top v)$ with
 //! $e_\perp = (I - u u^\top)(E - S)$ ([`Lwr4::swivel_angle`]). It is undefined when $u$ is
-//! parallel to $e_z$ ([`Singularity::ReferencePlane`]).
+//! parallel to $e_z$ ([`Singularity::ReferencePlane`](super::Singularity::ReferencePlane)).
 //!
 //! Given the flange pose $(R, p)$, $\psi$ and the three configuration signs of
 //! [`ArmConfiguration`] ([`Lwr4::inverse`]):
