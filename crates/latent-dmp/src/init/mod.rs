@@ -63,11 +63,13 @@ pub mod lle;
 pub mod ppca;
 pub mod random;
 
-pub use isomap::{IsomapParams, isomap};
+pub use isomap::{IsomapParams, geodesic_distances, isomap};
 pub use knn::KnnGraph;
-pub use laplacian::{LaplacianParams, LaplacianProblem, LeScaling, laplacian_eigenmaps};
+pub use laplacian::{
+    LaplacianParams, LaplacianProblem, LeScaling, heat_kernel_weights, laplacian_eigenmaps,
+};
 pub use lines::{LineTime, LinesParams, lines};
-pub use lle::{LleParams, LleRegularisation, lle};
+pub use lle::{LleParams, LleRegularisation, lle, reconstruction_weights};
 pub use ppca::{PpcaParams, ppca};
 pub use random::{RandomParams, random};
 
