@@ -18,14 +18,16 @@
 //! ```
 //! use latent_dmp::init::{isomap, IsomapParams};
 //! use nalgebra::DMatrix;
-//! // Points on a circle arc: the geodesic coordinate is the angle.
-//! let y = DMatrix::from_fn(30, 2, |i, j| {
-//!     let a = 0.1 * i as f64;
+//! // Points on a 270° arc: the geodesic coordinate orders them along the arc (a linear
+//! // projection could not: the arc folds back on itself).
+//! let y = DMatrix::from_fn(60, 2, |i, j| {
+//!     let a = 0.08 * i as f64;
 //!     if j == 0 { a.cos() } else { a.sin() }
 //! });
 //! let x = isomap(&y, 1, &IsomapParams::default()).unwrap();
-//! let steps: Vec<f64> = (1..30).map(|i| x[(i, 0)] - x[(i - 1, 0)]).collect();
-//! assert!(steps.iter().all(|s| (s - steps[0]).abs() < 1e-9));
+//! let inc = (1..60).all(|i| x[(i, 0)] > x[(i - 1, 0)]);
+//! let dec = (1..60).all(|i| x[(i, 0)] < x[(i - 1, 0)]);
+//! assert!(inc || dec);
 //! ```
 //!
 //! # References

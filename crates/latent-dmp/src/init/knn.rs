@@ -92,7 +92,7 @@ impl KnnGraph {
             .enumerate()
             .flat_map(|(i, nb)| nb.iter().map(move |&(j, d)| (i.min(j), i.max(j), d)))
             .collect();
-        e.sort_by(|a, b| (a.0, a.1).cmp(&(b.0, b.1)));
+        e.sort_by_key(|a| (a.0, a.1));
         e.dedup_by(|a, b| a.0 == b.0 && a.1 == b.1);
         e
     }
