@@ -3,7 +3,8 @@
 
 Run once (from the repository root) with a Python that has numpy, scipy and scikit-learn:
 
-    python scripts/sklearn_reference.py
+    python scripts/sklearn_reference.py            # writes the reference files
+    python scripts/sklearn_reference.py --timings  # only times the embeddings (BENCHMARKS-init.md)
 
 It writes crates/latent-dmp/tests/data/sklearn/{swiss_roll.csv, reference.json}. The Rust
 tests read only these files; nothing here is needed at test time.
@@ -99,6 +100,25 @@ def embeddings(y, name):
     return res
 
 
+def timings(y, reps=50):
+    """Median wall time of each embedding on the anchor data, q = 2 (single-threaded BLAS)."""
+    runs = [
+        ("pca", lambda: PCA(n_components=2, whiten=True).fit_transform(y)),
+        ("isomap", lambda: Isomap(n_neighbors=8, n_components=2).fit_transform(y)),
+        ("lle", lambda: LocallyLinearEmbedding(n_neighbors=8, n_components=2, reg=1e-3,
+                                               eigen_solver="dense").fit_transform(y)),
+        ("le (affinity + SpectralEmbedding)", lambda: SpectralEmbedding(
+            n_components=2, affinity="precomputed", random_state=0).fit_transform(heat_affinity(y))),
+    ]
+    for name, fn in runs:
+        ts = []
+        for _ in range(reps):
+            t0 = time.perf_counter()
+            fn()
+            ts.append(time.perf_counter() - t0)
+        print("%-36s fastest %8.3f ms  median %8.3f ms" % (name, min(ts) * 1e3, np.median(ts) * 1e3))
+
+
 def main():
     try:
         from threadpoolctl import threadpool_limits
@@ -107,6 +127,9 @@ def main():
     except ImportError:
         os.environ.setdefault("OMP_NUM_THREADS", "1")
     anchor = np.loadtxt(os.path.join(TESTDATA, "anchors", "gplvm_anchor_data.csv"), delimiter=",")
+    if "--timings" in sys.argv:
+        timings(anchor)
+        return
     swiss, _ = make_swiss_roll(n_samples=200, noise=0.05, random_state=7)
     os.makedirs(OUT, exist_ok=True)
     np.savetxt(os.path.join(OUT, "swiss_roll.csv"), swiss, delimiter=",", fmt="%.17g")

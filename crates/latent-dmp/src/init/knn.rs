@@ -53,16 +53,26 @@ impl KnnGraph {
             });
         }
         let d2 = squared_distances(y);
+        let mut cand: Vec<(usize, f64)> = Vec::with_capacity(n);
         let neighbours = (0..n)
             .map(|i| {
-                let mut cand: Vec<(usize, f64)> = (0..n)
-                    .filter(|&j| j != i)
-                    .map(|j| (j, d2[(i, j)]))
-                    .collect();
+                cand.clear();
+                let col = d2.column(i); // symmetric: column i = row i, contiguous
+                cand.extend(
+                    col.iter()
+                        .enumerate()
+                        .filter(|&(j, _)| j != i)
+                        .map(|(j, &s)| (j, s)),
+                );
                 // Total order: distance, then index (distances are finite).
-                cand.sort_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)));
-                cand.truncate(k);
-                cand.into_iter().map(|(j, s)| (j, s.sqrt())).collect()
+                let order =
+                    |a: &(usize, f64), b: &(usize, f64)| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0));
+                if k < cand.len() {
+                    cand.select_nth_unstable_by(k - 1, order);
+                }
+                let mut nb: Vec<(usize, f64)> = cand[..k].to_vec();
+                nb.sort_unstable_by(order);
+                nb.into_iter().map(|(j, s)| (j, s.sqrt())).collect()
             })
             .collect();
         Ok(Self { k, neighbours })
@@ -164,14 +174,15 @@ impl KnnGraph {
 /// All squared Euclidean distances $\lVert y_i - y_j \rVert^2$ by direct differences (no
 /// Gram-matrix cancellation).
 pub(crate) fn squared_distances(y: &DMatrix<f64>) -> DMatrix<f64> {
-    let n = y.nrows();
+    let (n, d) = y.shape();
     let yt = y.transpose(); // columns = points, contiguous
+    let pts = yt.as_slice();
     let mut d2 = DMatrix::zeros(n, n);
     for i in 0..n {
-        let a = yt.column(i);
+        let a = &pts[i * d..(i + 1) * d];
         for j in (i + 1)..n {
-            let b = yt.column(j);
-            let s: f64 = a.iter().zip(b.iter()).map(|(x, y)| (x - y) * (x - y)).sum();
+            let b = &pts[j * d..(j + 1) * d];
+            let s: f64 = a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum();
             d2[(i, j)] = s;
             d2[(j, i)] = s;
         }

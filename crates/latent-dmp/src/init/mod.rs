@@ -15,12 +15,12 @@
 //!
 //! | init | module | maths |
 //! |---|---|---|
-//! | [`Init::Lines`] | [`lines`] | one straight line per sequence along dimension 1, sequences offset along dimension 2 |
-//! | [`Init::Random`] | [`random`] | $x_{ij} \sim \mathcal N(0, 1)$, seeded ChaCha8 |
-//! | [`Init::Pca`] | [`ppca`] | $X = Y_c U_q \Lambda_q^{-1/2}$ (GPmat `ppcaEmbed`) |
-//! | [`Init::Isomap`] | [`isomap`] | classical MDS of kNN-graph geodesic distances |
-//! | [`Init::Lle`] | [`lle`] | bottom eigenvectors of $(I - W)^\top (I - W)$ |
-//! | [`Init::Le`] | [`laplacian`] | $L v = \lambda D v$ on a heat-kernel kNN graph |
+//! | [`Init::Lines`] | [`lines`](mod@lines) | one straight line per sequence along dimension 1, sequences offset along dimension 2 |
+//! | [`Init::Random`] | [`random`](mod@random) | $x_{ij} \sim \mathcal N(0, 1)$, seeded ChaCha8 |
+//! | [`Init::Pca`] | [`ppca`](mod@ppca) | $X = Y_c U_q \Lambda_q^{-1/2}$ (GPmat `ppcaEmbed`) |
+//! | [`Init::Isomap`] | [`isomap`](mod@isomap) | classical MDS of kNN-graph geodesic distances |
+//! | [`Init::Lle`] | [`lle`](mod@lle) | bottom eigenvectors of $(I - W)^\top (I - W)$ |
+//! | [`Init::Le`] | [`laplacian`](mod@laplacian) | $L v = \lambda D v$ on a heat-kernel kNN graph |
 //!
 //! The graph-based methods share an exact brute-force $k$-nearest-neighbour search with
 //! deterministic tie-breaking ([`knn`]).
@@ -294,8 +294,8 @@ impl InitParams {
 /// $N \times q$ latent starting points for `seqs` by the initialisation `init`.
 ///
 /// `seed` fixes every random choice (only [`Init::Random`] draws numbers; the others are
-/// deterministic functions of the data). Dispatches to [`lines`], [`random`], [`ppca`],
-/// [`isomap`], [`lle`] and [`laplacian_eigenmaps`] with the matching field of `params`.
+/// deterministic functions of the data). Dispatches to [`lines()`], [`random()`], [`ppca()`],
+/// [`isomap()`], [`lle()`] and [`laplacian_eigenmaps`] with the matching field of `params`.
 ///
 /// # Example
 /// ```
