@@ -465,3 +465,91 @@ fn defaults_and_serde() {
     send_sync::<InitParams>();
     send_sync::<InitError>();
 }
+
+#[test]
+fn laplacian_scalings_are_rescaled_kernel_widths() {
+    // The scalings divide all squared distances by one constant c, which is the same as
+    // σ → σ·√c: MaxDistance(σ) = MaxEdge(σ·d_max/e_max) = None(σ·d_max).
+    let seqs = unequal();
+    let y = seqs.y();
+    let g = KnnGraph::new(y, 6).unwrap();
+    let e_max = g.symmetric_edges().iter().fold(0.0f64, |m, e| m.max(e.2));
+    let mut d_max = 0.0f64;
+    for i in 0..y.nrows() {
+        for j in 0..y.nrows() {
+            d_max = d_max.max((y.row(i) - y.row(j)).norm());
+        }
+    }
+    let sigma = 0.19;
+    let base = LaplacianParams::default();
+    let md = laplacian_eigenmaps(
+        y,
+        2,
+        &LaplacianParams {
+            scaling: LeScaling::MaxDistance,
+            ..base
+        },
+    )
+    .unwrap();
+    let me = laplacian_eigenmaps(
+        y,
+        2,
+        &LaplacianParams {
+            sigma: sigma * d_max / e_max,
+            ..base
+        },
+    )
+    .unwrap();
+    let no = laplacian_eigenmaps(
+        y,
+        2,
+        &LaplacianParams {
+            scaling: LeScaling::None,
+            sigma: sigma * d_max,
+            ..base
+        },
+    )
+    .unwrap();
+    assert!(
+        (&md - &me).abs().max() < 1e-8,
+        "{:e}",
+        (&md - &me).abs().max()
+    );
+    assert!(
+        (&md - &no).abs().max() < 1e-8,
+        "{:e}",
+        (&md - &no).abs().max()
+    );
+    // …and the default is a different embedding (d_max/e_max ≠ 1 here).
+    let default = laplacian_eigenmaps(y, 2, &base).unwrap();
+    assert!(d_max / e_max > 1.5 && (&md - &default).abs().max() > 1e-3);
+}
+
+#[test]
+fn laplacian_normalised_is_d_half_times_generalized() {
+    // u = D^{1/2} v: the normalised-Laplacian eigenvectors are the generalized ones times
+    // D^{1/2}; both are then standardised and sign-fixed.
+    let seqs = anchor();
+    let y = seqs.y();
+    let p = LaplacianParams::default();
+    let w = heat_kernel_weights(y, &KnnGraph::new(y, p.k).unwrap(), &p).unwrap();
+    let deg: Vec<f64> = (0..y.nrows()).map(|i| w.row(i).sum()).collect();
+    let dsum: f64 = deg.iter().sum();
+    let x = laplacian_eigenmaps(y, 2, &p).unwrap();
+    let nrm = LaplacianParams {
+        problem: LaplacianProblem::Normalised,
+        ..p
+    };
+    let xn = laplacian_eigenmaps(y, 2, &nrm).unwrap();
+    let mut u = x.clone();
+    for mut c in u.column_iter_mut() {
+        let shift = c.iter().zip(&deg).map(|(a, d)| a * d).sum::<f64>() / dsum;
+        c.iter_mut()
+            .zip(&deg)
+            .for_each(|(a, d)| *a = (*a - shift) * d.sqrt());
+    }
+    latent_dmp::init::standardise(&mut u);
+    latent_dmp::init::fix_signs(&mut u);
+    let err = (&u - &xn).abs().max();
+    assert!(err < 1e-9, "{err:e}");
+}
