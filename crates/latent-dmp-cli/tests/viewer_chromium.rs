@@ -7,6 +7,7 @@
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
+use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::{Duration, Instant};
 
@@ -35,8 +36,11 @@ struct Run {
 }
 
 /// Runs headless Chromium on `page` (with URL fragment `fragment`) and extra arguments, in a
-/// fresh profile, killing it after `TIMEOUT`.
+/// fresh profile, killing it after `TIMEOUT`. One browser at a time: parallel browsers on a
+/// loaded machine starve the page's animation frames.
 fn run_chromium(binary: &Path, page: &Path, fragment: &str, extra: &[String]) -> Run {
+    static ONE_AT_A_TIME: Mutex<()> = Mutex::new(());
+    let _turn = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
     let url = format!(
         "file://{}#{fragment}",
         page.canonicalize().expect("page path").display()
