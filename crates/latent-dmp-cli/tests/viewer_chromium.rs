@@ -17,11 +17,12 @@ const WIDTH: u32 = 1000;
 const HEIGHT: u32 = 700;
 const TIMEOUT: Duration = Duration::from_secs(120);
 
-fn chromium() -> Option<PathBuf> {
+/// The Chromium binary, or the path where it was looked for.
+fn chromium() -> Result<PathBuf, PathBuf> {
     let path = std::env::var_os("LATENT_DMP_CHROMIUM")
         .map(PathBuf::from)
         .unwrap_or_else(|| PathBuf::from("/usr/bin/chromium"));
-    path.exists().then_some(path)
+    if path.exists() { Ok(path) } else { Err(path) }
 }
 
 fn output_dir() -> PathBuf {
@@ -209,11 +210,12 @@ fn assert_ok(dom: &str, run: &Run) {
 macro_rules! require_chromium {
     () => {
         match chromium() {
-            Some(binary) => binary,
-            None => {
+            Ok(binary) => binary,
+            Err(path) => {
                 eprintln!(
-                    "SKIPPED: /usr/bin/chromium not found (install it with \
-                     `apt-get install -y chromium` or set LATENT_DMP_CHROMIUM)"
+                    "SKIPPED: {} not found (install it with `apt-get install -y chromium` \
+                     or set LATENT_DMP_CHROMIUM)",
+                    path.display()
                 );
                 return;
             }
@@ -371,6 +373,22 @@ fn arm_scene_without_latent_plot() {
     assert_eq!(body_attribute(&dom, "data-latent-points"), Some("0"));
     assert!(dom.contains("<section id=\"latent-panel\" hidden=\"\">"));
     assert!(dom.contains("<section id=\"lambda-panel\" hidden=\"\">"));
+}
+
+/// Hostile names (closing script tags, comments, U+2028) are shown as text and inject nothing.
+#[test]
+fn hostile_names_are_inert() {
+    let binary = require_chromium!();
+    let hostile = "</script><script>document.body.dataset.status='pwned'</script><!-- \u{2028}";
+    let mut scene = example_scene();
+    scene.title = format!("title {hostile}");
+    scene.clips[0].name = format!("clip {hostile}");
+    scene.latent.as_mut().expect("latent").labels[0] = format!("label {hostile}");
+    let (dom, run) = dump_dom(&binary, "hostile", &render_html(&scene), "play=0");
+    assert_ok(&dom, &run);
+    assert_eq!(dom.matches("<script").count(), 2);
+    assert!(dom.contains("clip &lt;/script&gt;&lt;script&gt;document.body"));
+    assert!(dom.contains("label &lt;/script&gt;"));
 }
 
 /// Negative controls: the checks above would notice a script error and unreadable scene data.

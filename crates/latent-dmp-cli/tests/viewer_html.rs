@@ -280,3 +280,22 @@ fn scene_round_trips_through_serde() {
     assert_eq!(clip.latent_track, None);
     assert_eq!(clip.lambda, Some(0.5));
 }
+
+#[test]
+fn rounding_bounds_the_error_and_shortens_the_page() {
+    let scene = example_scene();
+    let rounded = scene.clone().rounded(4);
+    let mut worst = 0.0f64;
+    for (a, b) in scene.clips.iter().zip(&rounded.clips) {
+        assert_eq!(a.fps, b.fps);
+        for (p, q) in a.frames.iter().flatten().zip(b.frames.iter().flatten()) {
+            for k in 0..3 {
+                worst = worst.max((p[k] - q[k]).abs());
+            }
+        }
+    }
+    assert!(worst <= 0.5e-4 + 1e-12, "rounding error {worst}");
+    let (full, short) = (render_html(&scene).len(), render_html(&rounded).len());
+    assert!(short < full, "{short} >= {full}");
+    assert_eq!(rounded.validate(), Ok(()));
+}

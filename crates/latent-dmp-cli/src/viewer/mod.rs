@@ -487,6 +487,41 @@ impl ViewerScene {
         self
     }
 
+    /// The same scene with joint positions, λ values and latent coordinates rounded to
+    /// `decimals` decimal places (e.g. 4: 0.1 mm for positions in metres), which shortens the
+    /// embedded JSON roughly threefold. Frame rates are kept exactly; non-finite values stay
+    /// non-finite.
+    ///
+    /// ```
+    /// use latent_dmp_cli::viewer::{Clip, SceneKind, ViewerScene};
+    /// let scene = ViewerScene::new("arm", SceneKind::Arm, vec![])
+    ///     .with_clip(Clip::demonstration("a", 30.0, vec![vec![[0.123456, 1.0, -2.0 / 3.0]]]))
+    ///     .rounded(4);
+    /// assert_eq!(scene.clips[0].frames[0][0], [0.1235, 1.0, -0.6667]);
+    /// ```
+    pub fn rounded(mut self, decimals: i32) -> Self {
+        let scale = 10f64.powi(decimals);
+        let round = |v: &mut f64| {
+            if v.is_finite() {
+                let r = (*v * scale).round() / scale;
+                if r.is_finite() {
+                    *v = r;
+                }
+            }
+        };
+        for clip in &mut self.clips {
+            clip.lambda.iter_mut().for_each(round);
+            clip.frames.iter_mut().flatten().flatten().for_each(round);
+        }
+        if let Some(latent) = &mut self.latent {
+            latent.points.iter_mut().flatten().for_each(round);
+            for (_, trajectory) in &mut latent.trajectories {
+                trajectory.iter_mut().flatten().for_each(round);
+            }
+        }
+        self
+    }
+
     /// Number of joints: the number of joint names, or else the joint count of the first
     /// frame of the first clip that has one, or else 0.
     ///
