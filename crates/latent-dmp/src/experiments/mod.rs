@@ -1,3 +1,79 @@
-//! Experiments of the paper: the arm (Fig. 6) and the punches (Table II, Figs. 7–9).
+//! Experiments of the paper: the arm (Fig. 6, Figs. 2 and 5) and the punches (Table II,
+//! Figs. 7–9), as library functions returning [`results`] structures. Nothing here prints;
+//! progress is reported through [`Progress`].
+//!
+//! Determinism: every fit gets its own seed from [`job_seed`] (the run's seed and the job's
+//! identity), and parallel maps collect in input order, so results do not depend on the
+//! number of threads.
 
+pub mod arm;
+pub mod findings;
+pub mod modulation;
+pub mod punch;
 pub mod results;
+
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+/// Errors of the experiment layer (wrapping the errors of the stages it drives).
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum ExperimentError {
+    /// A DMP could not be learned or generated.
+    #[error("DMP: {0}")]
+    Dmp(#[from] crate::dmp::DmpError),
+    /// A latent model could not be fitted.
+    #[error("latent model: {0}")]
+    Fit(#[from] crate::latent::fit::FitError),
+    /// An error measure could not be computed.
+    #[error("evaluation: {0}")]
+    Eval(crate::eval::EvalError),
+    /// Kinematics failed.
+    #[error("kinematics: {0}")]
+    Kinematics(String),
+    /// Data could not be loaded.
+    #[error("data: {0}")]
+    Data(String),
+}
+
+/// Progress reporting of long experiments (implemented by the command-line tool).
+pub trait Progress: Sync {
+    /// `n` more units of work are planned.
+    fn add_total(&self, n: usize);
+    /// `n` units of work are done.
+    fn inc(&self, n: usize);
+}
+
+/// A [`Progress`] that only counts.
+#[derive(Debug, Default)]
+pub struct Counter {
+    /// Planned units.
+    pub total: AtomicUsize,
+    /// Finished units.
+    pub done: AtomicUsize,
+}
+
+impl Progress for Counter {
+    fn add_total(&self, n: usize) {
+        self.total.fetch_add(n, Ordering::Relaxed);
+    }
+    fn inc(&self, n: usize) {
+        self.done.fetch_add(n, Ordering::Relaxed);
+    }
+}
+
+/// Seed of one job: SplitMix64 over the run's seed and the job's identifying numbers.
+///
+/// ```
+/// use latent_dmp::experiments::job_seed;
+/// assert_eq!(job_seed(1, &[2, 3]), job_seed(1, &[2, 3]));
+/// assert_ne!(job_seed(1, &[2, 3]), job_seed(1, &[3, 2]));
+/// ```
+pub fn job_seed(seed: u64, parts: &[u64]) -> u64 {
+    fn mix(mut z: u64) -> u64 {
+        z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+    parts.iter().fold(mix(seed), |acc, &p| mix(acc ^ mix(p)))
+}

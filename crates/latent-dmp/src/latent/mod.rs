@@ -19,6 +19,8 @@ pub mod gtm;
 pub mod pca;
 pub mod ukr;
 
+pub mod identity;
+
 /// A fitted latent model with a generative mapping to data space.
 pub trait LatentModel: Send + Sync {
     /// Which method produced the model.
@@ -46,6 +48,8 @@ pub trait LatentModel: Send + Sync {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Method {
+    /// No dimensionality reduction: the DMP runs in joint (data) space.
+    Joint,
     /// Principal component analysis.
     Pca,
     /// Generative topographic mapping (Bishop et al. 1998).
@@ -63,8 +67,9 @@ pub enum Method {
 }
 
 impl Method {
-    /// All methods, in the paper's order.
-    pub const ALL: [Method; 7] = [
+    /// All methods, in the paper's order, joint space first.
+    pub const ALL: [Method; 8] = [
+        Method::Joint,
         Method::Pca,
         Method::Gtm,
         Method::Ukr,
@@ -77,6 +82,7 @@ impl Method {
     /// Name used in files and on the command line.
     pub fn name(self) -> &'static str {
         match self {
+            Method::Joint => "joint",
             Method::Pca => "pca",
             Method::Gtm => "gtm",
             Method::Ukr => "ukr",
@@ -89,7 +95,7 @@ impl Method {
 
     /// Whether the fit depends on an initialisation of the latent points.
     pub fn uses_init(self) -> bool {
-        !matches!(self, Method::Pca | Method::Gtm)
+        !matches!(self, Method::Joint | Method::Pca | Method::Gtm)
     }
 }
 

@@ -1,0 +1,319 @@
+//! One entry point for fitting any latent model of the paper: [`fit`] with a [`FitSpec`]
+//! (method, initialisation, latent dimension, iterations, prior settings, seed) returns an
+//! [`AnyModel`] that implements [`LatentModel`] and serialises with its method tag.
+//!
+//! Configuration of the paper's methods (§IV):
+//!
+//! | method | model |
+//! |---|---|
+//! | `joint` | identity (DMP in joint space) |
+//! | `pca` | PCA, `latent_dim` components (the paper: 2 and 10) |
+//! | `gtm` | GTM, 16 × 16 latent grid, 4 × 4 RBF centres |
+//! | `ukr` | UKR from the initialisation |
+//! | `gplvm` | GPLVM, N(0, I) prior, kernel rbf + bias + white learned, SCG |
+//! | `gplvm-back` | GPLVM with kbr back constraints, rbf of width 5 (γ = 1/25) |
+//! | `gpdm` | GPLVM with GPDM dynamics on differences (γ 1, var 0.01, white 1e-6, fixed) |
+//! | `ss-gplvm` | GPLVM with the simple sequence prior, σ² = 1e-3, template a line (the mean of the parallel-lines initialisation) |
+//!
+//! # Example
+//! ```
+//! use latent_dmp::latent::fit::{fit, FitSpec};
+//! use latent_dmp::latent::{LatentModel, Method};
+//! use latent_dmp::Sequences;
+//! use nalgebra::DMatrix;
+//! let y = DMatrix::from_fn(20, 3, |i, j| ((i % 10) as f64 * 0.3 + j as f64).sin());
+//! let seqs = Sequences::from_stacked(y, vec![10, 10]).unwrap();
+//! let spec = FitSpec { method: Method::SsGplvm, iterations: 20, ..FitSpec::default() };
+//! let model = fit(&spec, &seqs).unwrap();
+//! assert_eq!(model.latent_points().shape(), (20, 2));
+//! ```
+
+use super::gplvm::{
+    BackConstraint, GpdmDynamics, Gplvm, GplvmError, GplvmParams, LatentPrior,
+    SimpleSequencePrior, Template,
+};
+use super::gtm::{Gtm, GtmParams};
+use super::identity::Identity;
+use super::pca::{Pca, PcaParams};
+use super::ukr::{Ukr, UkrParams};
+use super::{LatentModel, Method, error::ModelError};
+use crate::init::{Init, InitError, InitParams, initialise, lines};
+use crate::sequences::Sequences;
+use nalgebra::{DMatrix, DVector};
+use serde::{Deserialize, Serialize};
+
+/// Errors of fitting a latent model.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum FitError {
+    /// The initialisation failed.
+    #[error("initialisation: {0}")]
+    Init(#[from] InitError),
+    /// A GPLVM-family fit failed.
+    #[error(transparent)]
+    Gplvm(#[from] GplvmError),
+    /// A PCA, GTM or UKR fit failed.
+    #[error(transparent)]
+    Model(#[from] ModelError),
+    /// The simple sequence prior needs sequences of one length.
+    #[error(
+        "the simple sequence prior needs sequences of equal length; got lengths {lengths:?} \
+         (resample them to a common number of frames)"
+    )]
+    UnequalLengths {
+        /// Lengths found.
+        lengths: Vec<usize>,
+    },
+}
+
+/// Shapes of the SS-GPLVM template (the paper's Fig. 9(a) compares several).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum TemplateKind {
+    /// A straight line: the mean of the parallel-lines initialisation (the paper's choice).
+    #[default]
+    Line,
+    /// A shallow circular arc (curvature 0.5).
+    ArcShallow,
+    /// A strongly bent circular arc (curvature 1.5).
+    ArcDeep,
+    /// An S-shaped curve.
+    SCurve,
+}
+
+impl TemplateKind {
+    /// The templates of Fig. 9(a).
+    pub const FIG9A: [TemplateKind; 4] = [
+        TemplateKind::Line,
+        TemplateKind::ArcShallow,
+        TemplateKind::ArcDeep,
+        TemplateKind::SCurve,
+    ];
+
+    /// Name used in files and on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            TemplateKind::Line => "line",
+            TemplateKind::ArcShallow => "arc-shallow",
+            TemplateKind::ArcDeep => "arc-deep",
+            TemplateKind::SCurve => "s-curve",
+        }
+    }
+
+    /// The template for sequences of `t` frames in `q` latent dimensions.
+    pub fn template(self, t: usize, q: usize) -> Result<Template, GplvmError> {
+        match self {
+            TemplateKind::Line => Template::line(t, q),
+            TemplateKind::ArcShallow => Template::arc(t, q, 0.5),
+            TemplateKind::ArcDeep => Template::arc(t, q, 1.5),
+            TemplateKind::SCurve => Template::s_curve(t, q, 0.5),
+        }
+    }
+
+    /// The template's first two coordinates, for plots.
+    pub fn curve(self, t: usize, q: usize) -> Result<Vec<[f64; 2]>, GplvmError> {
+        let m = self.template(t, q)?;
+        let m = m.matrix();
+        Ok((0..m.nrows())
+            .map(|i| [m[(i, 0)], if m.ncols() > 1 { m[(i, 1)] } else { 0.0 }])
+            .collect())
+    }
+}
+
+impl std::str::FromStr for TemplateKind {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        TemplateKind::FIG9A
+            .into_iter()
+            .find(|t| t.name() == s)
+            .ok_or_else(|| {
+                format!(
+                    "unknown template '{s}'; expected one of: {}",
+                    TemplateKind::FIG9A.map(TemplateKind::name).join(", ")
+                )
+            })
+    }
+}
+
+/// What to fit.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct FitSpec {
+    /// Method.
+    pub method: Method,
+    /// Initialisation of the latent points (methods that take one).
+    pub init: Init,
+    /// Parameters of the initialisations.
+    pub init_params: InitParams,
+    /// Latent dimension $q$ (ignored by `joint`; GTM is always 2-D).
+    pub latent_dim: usize,
+    /// Optimiser iterations (GPLVM family, UKR).
+    pub iterations: usize,
+    /// σ² of the simple sequence prior.
+    pub sigma2: f64,
+    /// Template of the simple sequence prior.
+    pub template: TemplateKind,
+    /// Inverse width γ of the back-constraint kernel (default 1/25: "width 5").
+    pub back_inverse_width: f64,
+    /// Seed of every random choice.
+    pub seed: u64,
+}
+
+impl Default for FitSpec {
+    fn default() -> Self {
+        Self {
+            method: Method::SsGplvm,
+            init: Init::Lines,
+            init_params: InitParams::default(),
+            latent_dim: 2,
+            iterations: 500,
+            sigma2: SimpleSequencePrior::DEFAULT_SIGMA2,
+            template: TemplateKind::Line,
+            back_inverse_width: BackConstraint::default().inverse_width,
+            seed: 0,
+        }
+    }
+}
+
+impl FitSpec {
+    /// The GPLVM parameters this spec stands for (GPLVM-family methods only).
+    pub fn gplvm_params(&self, seqs: &Sequences) -> Result<GplvmParams, FitError> {
+        let mut p = GplvmParams {
+            latent_dim: self.latent_dim,
+            iterations: self.iterations,
+            ..GplvmParams::default()
+        };
+        match self.method {
+            Method::GplvmBack => {
+                p.back_constraint = Some(BackConstraint {
+                    inverse_width: self.back_inverse_width,
+                })
+            }
+            Method::Gpdm => p.dynamics = Some(GpdmDynamics::default()),
+            Method::SsGplvm => {
+                let t = seqs.equal_length().ok_or_else(|| FitError::UnequalLengths {
+                    lengths: seqs.lengths().to_vec(),
+                })?;
+                let template = match self.template {
+                    // The paper: the mean over sequences of the parallel-lines initialisation.
+                    TemplateKind::Line => Template::mean_of(
+                        &lines(seqs, self.latent_dim, &self.init_params.lines)?,
+                        seqs,
+                    )?,
+                    other => other.template(t, self.latent_dim)?,
+                };
+                p.prior = LatentPrior::SimpleSequence(SimpleSequencePrior {
+                    template,
+                    sigma2: self.sigma2,
+                });
+            }
+            _ => {}
+        }
+        Ok(p)
+    }
+}
+
+/// A fitted latent model of any method.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "kebab-case")]
+#[allow(clippy::large_enum_variant)]
+pub enum AnyModel {
+    /// Joint space (identity).
+    Identity(Identity),
+    /// PCA.
+    Pca(Pca),
+    /// GTM.
+    Gtm(Gtm),
+    /// UKR.
+    Ukr(Ukr),
+    /// GPLVM family (GPLVM, back constraints, GPDM, SS-GPLVM).
+    Gplvm(Gplvm),
+}
+
+impl AnyModel {
+    fn inner(&self) -> &dyn LatentModel {
+        match self {
+            AnyModel::Identity(m) => m,
+            AnyModel::Pca(m) => m,
+            AnyModel::Gtm(m) => m,
+            AnyModel::Ukr(m) => m,
+            AnyModel::Gplvm(m) => m,
+        }
+    }
+
+    /// `(collapsed, optimiser stop reason, final objective)` for reports; non-iterative
+    /// methods give `(false, "", 0)`.
+    pub fn fit_summary(&self) -> (bool, String, f64) {
+        match self {
+            AnyModel::Gplvm(m) => (
+                m.collapse().collapsed,
+                format!("{:?}", m.report().stop),
+                m.report().objective,
+            ),
+            AnyModel::Ukr(m) => (false, m.termination().to_string(), m.loo_final()),
+            AnyModel::Gtm(m) => (
+                false,
+                format!("{:?}", m.termination()),
+                m.log_likelihood_history().last().copied().unwrap_or(0.0),
+            ),
+            _ => (false, String::new(), 0.0),
+        }
+    }
+
+    /// The GPLVM-family model, if this is one.
+    pub fn as_gplvm(&self) -> Option<&Gplvm> {
+        match self {
+            AnyModel::Gplvm(m) => Some(m),
+            _ => None,
+        }
+    }
+}
+
+impl LatentModel for AnyModel {
+    fn method(&self) -> Method {
+        self.inner().method()
+    }
+    fn latent_dim(&self) -> usize {
+        self.inner().latent_dim()
+    }
+    fn data_dim(&self) -> usize {
+        self.inner().data_dim()
+    }
+    fn latent_points(&self) -> &DMatrix<f64> {
+        self.inner().latent_points()
+    }
+    fn map_to_data(&self, z: &DMatrix<f64>) -> DMatrix<f64> {
+        self.inner().map_to_data(z)
+    }
+    fn predictive_variance(&self, z: &DMatrix<f64>) -> Option<DVector<f64>> {
+        self.inner().predictive_variance(z)
+    }
+}
+
+/// Fit the model described by `spec` to `seqs`.
+pub fn fit(spec: &FitSpec, seqs: &Sequences) -> Result<AnyModel, FitError> {
+    let x0 = |q: usize| initialise(spec.init, seqs, q, &spec.init_params, spec.seed);
+    Ok(match spec.method {
+        Method::Joint => AnyModel::Identity(Identity::fit(seqs)),
+        Method::Pca => AnyModel::Pca(Pca::fit(
+            seqs,
+            &PcaParams {
+                latent_dim: spec.latent_dim,
+                ..PcaParams::default()
+            },
+        )?),
+        Method::Gtm => AnyModel::Gtm(Gtm::fit(seqs, &GtmParams::default())?),
+        Method::Ukr => AnyModel::Ukr(Ukr::fit(
+            seqs,
+            &x0(spec.latent_dim)?,
+            &UkrParams {
+                max_iters: spec.iterations as u64,
+                ..UkrParams::default()
+            },
+        )?),
+        Method::Gplvm | Method::GplvmBack | Method::Gpdm | Method::SsGplvm => {
+            let params = spec.gplvm_params(seqs)?;
+            AnyModel::Gplvm(params.fit(seqs, &x0(spec.latent_dim)?)?)
+        }
+    })
+}
