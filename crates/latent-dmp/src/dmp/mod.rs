@@ -1,1 +1,518 @@
-//! dmp
+//! Discrete dynamic movement primitives (Table I of Bitzer & Vijayakumar 2009).
+//!
+//! One transformation system per dimension $j$, all driven by one phase $\xi$:
+//!
+//! $$\frac{1}{\tau}\dot v = \alpha_v\big(\beta_v (g - z) - v\big) + s\, f(\xi), \qquad
+//!   \frac{1}{\tau}\dot z = v, \qquad \frac{1}{\tau}\dot\xi = -\alpha_\xi \xi,$$
+//!
+//! $$f(\xi) = \xi\,\frac{\sum_{i=1}^n \Psi_i(\xi) w_i}{\sum_i \Psi_i(\xi)}, \qquad
+//!   \Psi_i(\xi) = \exp\!\big(-h_i (\xi - c_i)^2\big), \qquad
+//!   s = \frac{g - z_0}{g^* - z_0^*},$$
+//!
+//! where $z_0^*, g^*$ are the first and last demonstrated samples. Files: [`phase`] (the
+//! canonical system), [`basis`] ($c_i$, $h_i$, regressors), [`derivatives`] (not-a-knot
+//! spline), [`learn`] (weights), [`integrate`] (RK4), [`response`] (the RK4 map as a linear
+//! response, used for fast generation), [`batch`], [`stepwise`], [`serialise`].
+//!
+//! # Time convention
+//! Table I's $\tau$ is a **rate** (1/s). Learning from a demonstration of duration $T^*$ sets
+//! $\tau^* = 1/T^*$, so that the phase $\xi(t) = \exp(-\alpha_\xi \tau t)$ — always the
+//! analytic solution, never integrated — runs from 1 to $e^{-\alpha_\xi}$ over the demo,
+//! whatever its duration. A movement of duration $T$ is the same thing as $\tau = 1/T$
+//! ([`Modulation::with_duration`] / [`Modulation::with_tau`]); changing $\tau$ rescales time
+//! and nothing else: $\tau = 2\tau^*$ traces the same path in half the time. Internally
+//! everything runs in normalised time $u = \tau t \in [0, 1]$, where $v = dz/du$; reported
+//! velocities and accelerations are in the caller's time unit ($\dot z = \tau v$,
+//! $\ddot z = \tau^2\, dv/du$).
+//!
+//! # Learning
+//! Velocities and accelerations come from a not-a-knot cubic spline through the samples
+//! (non-uniform times allowed; [`derivatives`]) unless given. With $s^* = 1$ at the demo,
+//! the target forcing is
+//! $f_{\text{target}}(t) = \tau^{*-2}\ddot z - \alpha_v(\beta_v(g^* - z) - \dot z/\tau^*)$, and
+//! all dimensions share one ridge least-squares problem
+//! $W = (\Phi^\top\Phi + \lambda_{\text{eff}} I)^{-1}\Phi^\top F$ ($\Phi_{ki} = \varphi_i(\xi_k)$,
+//! one $n\times n$ Cholesky factorisation, $d$ right-hand sides; [`learn`]).
+//!
+//! # Degenerate dimensions
+//! When $\lvert g^* - z_0^*\rvert \le \max(\rho\,\text{range}^*, \epsilon)$ (range = max − min
+//! of the demonstrated dimension; $\rho$ = `degenerate_rel`, $\epsilon$ = `degenerate_abs`)
+//! the plain scaling $s$ would divide by (almost) zero. Such a dimension is flagged at learn
+//! time ([`Dmp::degenerate_dims`], [`Dmp::scaling`]) and uses the fallback
+//! [`DegenerateScaling`] instead: a translation ($s = 1$, default) or a stretch by the new gap
+//! relative to the demonstrated range, $s = \max(1, \lvert g - z_0\rvert/\text{range}^*)$.
+//! Both equal 1 for the demonstration itself, so the reproduction is unaffected.
+//!
+//! # Generation
+//! Output samples are at exactly $t_i = i\,T/(N-1)$, $i = 0, \dots, N-1$, $T = 1/\tau$ (both
+//! endpoints, exactly $N$ samples). Classical RK4 with `substeps` steps per output interval
+//! evaluates the forcing term at $t$, $t + h/2$, $t + h$ from the analytic phase. The initial
+//! state is $z = z_0$, $v = 0$, or $v = s\, v^*(0)$ (the demo's start velocity, scaled like the
+//! shape) with [`StartVelocity::Demo`]. Since Table I is linear in $(z, v)$ for a given phase,
+//! the RK4 map is affine in $(z_0, v_0, g, s\,w)$; [`Dmp::generate`] therefore evaluates RK4
+//! once per sample count on unit inputs ([`response`]) and combines the cached responses per
+//! dimension and modulation. [`integrate::integrate_direct`] is the plain per-dimension RK4
+//! loop it is tested against.
+//!
+//! # Error measure
+//! $\text{nMSE}(Y, \hat Y) = \frac{1}{d}\sum_j \frac{\frac1N\sum_i (y_{ij}-\hat y_{ij})^2}
+//! {\operatorname{var}_i(y_{ij})}$ (population variance; dimensions of zero variance are
+//! skipped), see [`nmse`].
+//!
+//! # Example
+//! ```
+//! use latent_dmp::dmp::{Dmp, DmpParams, Modulation};
+//! use nalgebra::DMatrix;
+//! let times: Vec<f64> = (0..33).map(|i| i as f64 / 32.0 * 2.0).collect();
+//! let demo = DMatrix::from_fn(33, 2, |k, j| {
+//!     let s = times[k] / 2.0;
+//!     let mj = s * s * s * (10.0 - 15.0 * s + 6.0 * s * s);
+//!     (j as f64 + 1.0) * mj + 0.3 * (std::f64::consts::PI * s).sin().powi(3)
+//! });
+//! let dmp = Dmp::learn(&DmpParams::default(), &times, &demo).unwrap();
+//! let repro = dmp.generate(&Modulation::default(), 33).unwrap();
+//! assert!(latent_dmp::dmp::nmse(&demo, &repro.pos) < 1e-5);
+//! let moved = dmp
+//!     .generate(&Modulation::default().with_goal(vec![0.5, 3.0]).with_duration(1.0), 33)
+//!     .unwrap();
+//! assert_eq!(moved.times[32], 1.0);
+//! ```
+//!
+//! # References
+//! * S. Bitzer, S. Vijayakumar, "Latent Spaces for Dynamic Movement Primitives", IEEE-RAS
+//!   Humanoids 2009, Table I.
+//! * A. J. Ijspeert, J. Nakanishi, S. Schaal, "Learning attractor landscapes for learning motor
+//!   primitives", NIPS 2002.
+//! * A. J. Ijspeert, J. Nakanishi, H. Hoffmann, P. Pastor, S. Schaal, "Dynamical movement
+//!   primitives: learning attractor models for motor behaviors", Neural Computation 25, 2013.
+
+use nalgebra::DMatrix;
+use serde::{Deserialize, Serialize};
+
+use crate::linalg::LinalgError;
+
+pub mod basis;
+pub mod batch;
+pub mod derivatives;
+pub mod integrate;
+pub mod learn;
+pub mod params;
+pub mod phase;
+pub mod response;
+pub mod serialise;
+pub mod stepwise;
+
+pub use basis::Basis;
+pub use derivatives::{finite_difference_derivatives, spline_derivatives};
+pub use params::{DegenerateScaling, Derivatives, DmpParams};
+pub use phase::{phase, time_of_phase};
+pub use serialise::FORMAT_VERSION;
+pub use stepwise::{DmpStepper, State};
+
+/// Errors of DMP learning, generation and loading.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum DmpError {
+    /// A parameter is out of its range.
+    #[error("invalid DMP parameter {name} = {value}: expected {expected}")]
+    InvalidParam {
+        /// Field name.
+        name: &'static str,
+        /// Offending value.
+        value: f64,
+        /// What was expected.
+        expected: &'static str,
+    },
+    /// The demonstration has too few samples.
+    #[error("demonstration has {found} samples; at least {min} are needed")]
+    TooFewSamples {
+        /// Samples given.
+        found: usize,
+        /// Minimum.
+        min: usize,
+    },
+    /// Times are not strictly increasing.
+    #[error("times must be strictly increasing: t[{index}] = {value} follows {previous}")]
+    NonMonotonicTimes {
+        /// Index of the offending time.
+        index: usize,
+        /// The time before it.
+        previous: f64,
+        /// The offending time.
+        value: f64,
+    },
+    /// NaN or infinity in an input.
+    #[error("{what} has a non-finite value at row {row}, column {col}")]
+    NonFinite {
+        /// Which input ("times", "positions", "velocities", "accelerations", "z0", "g").
+        what: &'static str,
+        /// Row (sample) index.
+        row: usize,
+        /// Column (dimension) index.
+        col: usize,
+    },
+    /// A matrix has the wrong shape.
+    #[error("{what} is {found_rows}x{found_cols}, expected {expected_rows}x{expected_cols}")]
+    ShapeMismatch {
+        /// Which input.
+        what: &'static str,
+        /// Expected rows.
+        expected_rows: usize,
+        /// Expected columns.
+        expected_cols: usize,
+        /// Rows found.
+        found_rows: usize,
+        /// Columns found.
+        found_cols: usize,
+    },
+    /// A modulation vector has the wrong length.
+    #[error("{what} has {found} entries but the DMP has {expected} dimensions")]
+    DimensionMismatch {
+        /// "z0" or "g".
+        what: &'static str,
+        /// Dimension of the DMP.
+        expected: usize,
+        /// Length given.
+        found: usize,
+    },
+    /// A modulation or generation setting is out of range.
+    #[error("invalid {what} = {value}: expected {expected}")]
+    InvalidModulation {
+        /// Which setting ("tau", "duration", "samples", "dt").
+        what: &'static str,
+        /// Offending value.
+        value: f64,
+        /// What was expected.
+        expected: &'static str,
+    },
+    /// A saved DMP has another format version.
+    #[error("DMP file has format_version {found:?} (None: missing); this version reads {expected}")]
+    VersionMismatch {
+        /// Version in the file (`None` when the field is missing).
+        found: Option<u64>,
+        /// Version this library reads and writes.
+        expected: u32,
+    },
+    /// A saved DMP could not be parsed or is inconsistent.
+    #[error("invalid DMP file: {message}")]
+    Format {
+        /// Parser message or the violated invariant.
+        message: String,
+    },
+    /// The weight fit failed in the linear-algebra layer.
+    #[error("weight fit failed: {0}")]
+    Linalg(#[from] LinalgError),
+}
+
+/// How the forcing term of one dimension is scaled under modulation.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Scaling {
+    /// The paper's $s = (g - z_0)/(g^* - z_0^*)$.
+    Gap,
+    /// Degenerate dimension, $s = 1$ (translation).
+    Translate,
+    /// Degenerate dimension, $s = \max(1, \lvert g - z_0\rvert/\text{range}^*)$.
+    Range,
+}
+
+/// Initial velocity of a generated movement.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum StartVelocity {
+    /// $v(0) = 0$ (default; the movement starts at rest).
+    #[default]
+    Zero,
+    /// $v(0) = s\, v^*(0)$: the demonstration's start velocity, scaled like its shape.
+    Demo,
+}
+
+/// Start, goal and time scale of a generated movement; `None` fields take the learned values.
+///
+/// # Example
+/// ```
+/// use latent_dmp::dmp::Modulation;
+/// let m = Modulation::default().with_goal(vec![1.0, 2.0]).with_duration(0.5);
+/// assert_eq!(m.tau, Some(2.0));
+/// ```
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct Modulation {
+    /// Start $z_0$ (default: the demo's first sample $z_0^*$).
+    pub z0: Option<Vec<f64>>,
+    /// Goal $g$ (default: the demo's last sample $g^*$).
+    pub g: Option<Vec<f64>>,
+    /// Rate $\tau > 0$ (default $\tau^* = 1/T^*$); the movement lasts $1/\tau$.
+    pub tau: Option<f64>,
+    /// Initial velocity (default [`StartVelocity::Zero`]).
+    pub start_velocity: StartVelocity,
+}
+
+impl Modulation {
+    /// Set the start $z_0$.
+    pub fn with_start(mut self, z0: Vec<f64>) -> Self {
+        self.z0 = Some(z0);
+        self
+    }
+
+    /// Set the goal $g$.
+    pub fn with_goal(mut self, g: Vec<f64>) -> Self {
+        self.g = Some(g);
+        self
+    }
+
+    /// Set the rate $\tau$ (1/duration).
+    pub fn with_tau(mut self, tau: f64) -> Self {
+        self.tau = Some(tau);
+        self
+    }
+
+    /// Set the duration $T$, i.e. $\tau = 1/T$.
+    pub fn with_duration(mut self, duration: f64) -> Self {
+        self.tau = Some(1.0 / duration);
+        self
+    }
+
+    /// Set the initial velocity.
+    pub fn with_start_velocity(mut self, v: StartVelocity) -> Self {
+        self.start_velocity = v;
+        self
+    }
+}
+
+/// A sampled movement: `N` times and `N × d` positions, velocities, accelerations.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct Trajectory {
+    /// Sample times $t_i = i\,T/(N-1)$.
+    pub times: Vec<f64>,
+    /// Positions, one row per sample.
+    pub pos: DMatrix<f64>,
+    /// Velocities $\dot z$.
+    pub vel: DMatrix<f64>,
+    /// Accelerations $\ddot z$.
+    pub acc: DMatrix<f64>,
+}
+
+impl Trajectory {
+    /// Number of samples `N`.
+    pub fn len(&self) -> usize {
+        self.times.len()
+    }
+
+    /// Whether the trajectory has no samples.
+    pub fn is_empty(&self) -> bool {
+        self.times.is_empty()
+    }
+
+    /// Dimension `d`.
+    pub fn dim(&self) -> usize {
+        self.pos.ncols()
+    }
+
+    /// Resize to `n × d` (reallocating only when the shape changes).
+    pub(crate) fn reshape(&mut self, n: usize, d: usize) {
+        if self.times.len() != n {
+            self.times.resize(n, 0.0);
+        }
+        for m in [&mut self.pos, &mut self.vel, &mut self.acc] {
+            if m.shape() != (n, d) {
+                *m = DMatrix::zeros(n, d);
+            }
+        }
+    }
+}
+
+/// A learned discrete DMP: weights, demonstrated start/goal/rate and per-dimension scaling.
+///
+/// Build with [`Dmp::learn`]; generate with [`Dmp::generate`], [`Dmp::generate_into`],
+/// [`Dmp::generate_batch`] or step with [`Dmp::stepper`]; save with [`Dmp::to_json`].
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(into = "serialise::DmpFile", try_from = "serialise::DmpFile")]
+pub struct Dmp {
+    pub(crate) params: DmpParams,
+    pub(crate) basis: Basis,
+    /// `n × d`, column `j` the weights of dimension `j`.
+    pub(crate) weights: DMatrix<f64>,
+    pub(crate) start: Vec<f64>,
+    pub(crate) goal: Vec<f64>,
+    pub(crate) range: Vec<f64>,
+    pub(crate) scaling: Vec<Scaling>,
+    /// $v^*(0) = dz/du$ at the start of the demo (normalised time).
+    pub(crate) start_velocity: Vec<f64>,
+    pub(crate) tau: f64,
+    pub(crate) cache: response::ResponseCache,
+}
+
+impl Dmp {
+    /// Parameters used to learn this DMP.
+    pub fn params(&self) -> &DmpParams {
+        &self.params
+    }
+
+    /// The basis functions.
+    pub fn basis(&self) -> &Basis {
+        &self.basis
+    }
+
+    /// Dimension $d$.
+    pub fn dim(&self) -> usize {
+        self.start.len()
+    }
+
+    /// Weights, `n × d` (column `j` belongs to dimension `j`).
+    pub fn weights(&self) -> &DMatrix<f64> {
+        &self.weights
+    }
+
+    /// Demonstrated start $z_0^*$.
+    pub fn start(&self) -> &[f64] {
+        &self.start
+    }
+
+    /// Demonstrated goal $g^*$.
+    pub fn goal(&self) -> &[f64] {
+        &self.goal
+    }
+
+    /// Demonstrated rate $\tau^* = 1/T^*$.
+    pub fn tau(&self) -> f64 {
+        self.tau
+    }
+
+    /// Demonstrated duration $T^* = 1/\tau^*$.
+    pub fn duration(&self) -> f64 {
+        1.0 / self.tau
+    }
+
+    /// Demonstrated range (max − min) per dimension.
+    pub fn range(&self) -> &[f64] {
+        &self.range
+    }
+
+    /// Scaling rule of each dimension.
+    pub fn scaling(&self) -> &[Scaling] {
+        &self.scaling
+    }
+
+    /// Indices of the dimensions that were found degenerate at learn time.
+    pub fn degenerate_dims(&self) -> Vec<usize> {
+        (0..self.dim())
+            .filter(|&j| self.scaling[j] != Scaling::Gap)
+            .collect()
+    }
+
+    /// The demonstration's start velocity $\dot z^*(0)$ (caller's time unit).
+    pub fn demo_start_velocity(&self) -> Vec<f64> {
+        self.start_velocity.iter().map(|v| v * self.tau).collect()
+    }
+
+    /// Forcing-term scale $s_j$ of every dimension under `m`.
+    ///
+    /// # Example
+    /// ```
+    /// # use latent_dmp::dmp::{Dmp, DmpParams, Modulation};
+    /// # use nalgebra::DMatrix;
+    /// let times: Vec<f64> = (0..10).map(|i| i as f64).collect();
+    /// let demo = DMatrix::from_fn(10, 1, |k, _| (k as f64 / 9.0).powi(2));
+    /// let dmp = Dmp::learn(&DmpParams::default(), &times, &demo).unwrap();
+    /// let s = dmp.amplification(&Modulation::default().with_goal(vec![2.0])).unwrap();
+    /// assert!((s[0] - 2.0).abs() < 1e-12);
+    /// ```
+    pub fn amplification(&self, m: &Modulation) -> Result<Vec<f64>, DmpError> {
+        self.check_modulation(m)?;
+        Ok((0..self.dim()).map(|j| self.resolve(m, j).2).collect())
+    }
+
+    /// Validate the lengths and values of a modulation; returns $\tau$.
+    pub(crate) fn check_modulation(&self, m: &Modulation) -> Result<f64, DmpError> {
+        let d = self.dim();
+        for (what, v) in [("z0", &m.z0), ("g", &m.g)] {
+            if let Some(v) = v {
+                if v.len() != d {
+                    return Err(DmpError::DimensionMismatch {
+                        what,
+                        expected: d,
+                        found: v.len(),
+                    });
+                }
+                if let Some(col) = v.iter().position(|x| !x.is_finite()) {
+                    return Err(DmpError::NonFinite { what, row: 0, col });
+                }
+            }
+        }
+        let tau = m.tau.unwrap_or(self.tau);
+        if !(tau.is_finite() && tau > 0.0) {
+            return Err(DmpError::InvalidModulation {
+                what: "tau",
+                value: tau,
+                expected: "a finite rate > 0 (duration = 1/tau)",
+            });
+        }
+        Ok(tau)
+    }
+
+    /// $(z_0, g, s, v_0)$ of dimension `j` under a checked modulation ($v_0$ normalised).
+    #[inline]
+    pub(crate) fn resolve(&self, m: &Modulation, j: usize) -> (f64, f64, f64, f64) {
+        let z0 = m.z0.as_ref().map_or(self.start[j], |v| v[j]);
+        let g = m.g.as_ref().map_or(self.goal[j], |v| v[j]);
+        let s = match self.scaling[j] {
+            Scaling::Gap => (g - z0) / (self.goal[j] - self.start[j]),
+            Scaling::Translate => 1.0,
+            Scaling::Range => {
+                if self.range[j] > self.params.degenerate_abs {
+                    ((g - z0).abs() / self.range[j]).max(1.0)
+                } else {
+                    1.0
+                }
+            }
+        };
+        let v0 = match m.start_velocity {
+            StartVelocity::Zero => 0.0,
+            StartVelocity::Demo => s * self.start_velocity[j],
+        };
+        (z0, g, s, v0)
+    }
+}
+
+/// Normalised mean squared error of `estimate` against `reference` (both `N × d`): the mean
+/// over dimensions of MSE / population variance of the reference dimension. Dimensions with
+/// zero variance are skipped; if all are, the plain mean squared error is returned. Shapes
+/// must agree (otherwise `f64::NAN`).
+///
+/// # Example
+/// ```
+/// use latent_dmp::dmp::nmse;
+/// use nalgebra::DMatrix;
+/// let y = DMatrix::from_row_slice(4, 1, &[0.0, 1.0, 2.0, 3.0]);
+/// let e = y.add_scalar(0.1);
+/// assert!((nmse(&y, &e) - 0.01 / 1.25).abs() < 1e-12);
+/// ```
+pub fn nmse(reference: &DMatrix<f64>, estimate: &DMatrix<f64>) -> f64 {
+    if reference.shape() != estimate.shape() || reference.nrows() == 0 {
+        return f64::NAN;
+    }
+    let n = reference.nrows() as f64;
+    let (mut acc, mut count, mut plain) = (0.0, 0usize, 0.0);
+    for j in 0..reference.ncols() {
+        let r = reference.column(j);
+        let mean = r.mean();
+        let var = r.iter().map(|x| (x - mean) * (x - mean)).sum::<f64>() / n;
+        let mse = r
+            .iter()
+            .zip(estimate.column(j).iter())
+            .map(|(a, b)| (a - b) * (a - b))
+            .sum::<f64>()
+            / n;
+        plain += mse;
+        if var > 0.0 {
+            acc += mse / var;
+            count += 1;
+        }
+    }
+    if count > 0 {
+        acc / count as f64
+    } else {
+        plain / reference.ncols() as f64
+    }
+}

@@ -1,0 +1,192 @@
+//! Velocities and accelerations of a demonstration from a not-a-knot cubic spline.
+//!
+//! The samples $(u_k, y_k)$, $k = 0, \dots, K-1$ ($K \ge 4$, strictly increasing, possibly
+//! non-uniform $u_k$) are interpolated per column by the $C^2$ cubic spline whose third
+//! derivative is also continuous at $u_1$ and $u_{K-2}$ (MATLAB's `spline`, SciPy's
+//! `CubicSpline(bc_type="not-a-knot")`). With $\Delta_k = u_{k+1} - u_k$ and
+//! $\delta_k = (y_{k+1} - y_k)/\Delta_k$, the knot slopes $s_k$ solve the tridiagonal system
+//!
+//! $$\Delta_k s_{k-1} + 2(\Delta_{k-1} + \Delta_k) s_k + \Delta_{k-1} s_{k+1}
+//!   = 3(\Delta_k \delta_{k-1} + \Delta_{k-1} \delta_k), \quad 0 < k < K-1,$$
+//!
+//! closed by $\Delta_1 s_0 + (u_2 - u_0) s_1 = ((\Delta_0 + 2(u_2-u_0))\Delta_1\delta_0 +
+//! \Delta_0^2 \delta_1)/(u_2 - u_0)$ and its mirror image at the end. The second derivative at
+//! a knot is that of the Hermite cubic on the interval to its right,
+//! $y''_k = (6\delta_k - 4 s_k - 2 s_{k+1})/\Delta_k$ (the last from the left,
+//! $(-6\delta + 2 s_{K-2} + 4 s_{K-1})/\Delta_{K-2}$). Slopes are $O(\Delta^3)$-accurate and
+//! second derivatives $O(\Delta^2)$ for smooth data; the system is factorised once and
+//! serves every column.
+//!
+//! # References
+//! * C. de Boor, *A Practical Guide to Splines*, Springer 1978, ch. IV (not-a-knot condition).
+
+use nalgebra::DMatrix;
+
+/// First and second derivatives at the knots of the not-a-knot cubic spline through the
+/// columns of `y` (`K × d`) at the strictly increasing abscissae `u` (`K ≥ 4`, unchecked
+/// here: [`Dmp::learn`](super::Dmp::learn) validates its inputs).
+///
+/// # Example
+/// ```
+/// use latent_dmp::dmp::spline_derivatives;
+/// use nalgebra::DMatrix;
+/// // A cubic is reproduced exactly.
+/// let u = [0.0, 0.3, 0.5, 0.9, 1.0];
+/// let y = DMatrix::from_fn(5, 1, |k, _| u[k].powi(3));
+/// let (dy, ddy) = spline_derivatives(&u, &y);
+/// for k in 0..5 {
+///     assert!((dy[(k, 0)] - 3.0 * u[k] * u[k]).abs() < 1e-12);
+///     assert!((ddy[(k, 0)] - 6.0 * u[k]).abs() < 1e-11);
+/// }
+/// ```
+pub fn spline_derivatives(u: &[f64], y: &DMatrix<f64>) -> (DMatrix<f64>, DMatrix<f64>) {
+    let k = u.len();
+    let d = y.ncols();
+    let mut dy = DMatrix::zeros(k, d);
+    let mut ddy = DMatrix::zeros(k, d);
+    if k < 4 || y.nrows() != k {
+        return (dy, ddy);
+    }
+    let dx: Vec<f64> = (0..k - 1).map(|i| u[i + 1] - u[i]).collect();
+    // Tridiagonal system: sub[i] s_{i-1} + diag[i] s_i + sup[i] s_{i+1} = rhs[i].
+    let mut sub = vec![0.0; k];
+    let mut diag = vec![0.0; k];
+    let mut sup = vec![0.0; k];
+    let d0 = u[2] - u[0];
+    let d1 = u[k - 1] - u[k - 3];
+    diag[0] = dx[1];
+    sup[0] = d0;
+    for i in 1..k - 1 {
+        sub[i] = dx[i];
+        diag[i] = 2.0 * (dx[i - 1] + dx[i]);
+        sup[i] = dx[i - 1];
+    }
+    sub[k - 1] = d1;
+    diag[k - 1] = dx[k - 2];
+    // Thomas factorisation (shared by all columns).
+    let mut cp = vec![0.0; k];
+    let mut denom = vec![0.0; k];
+    denom[0] = diag[0];
+    cp[0] = sup[0] / denom[0];
+    for i in 1..k {
+        denom[i] = diag[i] - sub[i] * cp[i - 1];
+        cp[i] = sup[i] / denom[i];
+    }
+    let mut slope = vec![0.0; k - 1];
+    let mut rhs = vec![0.0; k];
+    for j in 0..d {
+        let col = y.column(j);
+        for i in 0..k - 1 {
+            slope[i] = (col[i + 1] - col[i]) / dx[i];
+        }
+        rhs[0] = ((dx[0] + 2.0 * d0) * dx[1] * slope[0] + dx[0] * dx[0] * slope[1]) / d0;
+        for i in 1..k - 1 {
+            rhs[i] = 3.0 * (dx[i] * slope[i - 1] + dx[i - 1] * slope[i]);
+        }
+        rhs[k - 1] = (dx[k - 2] * dx[k - 2] * slope[k - 3]
+            + (2.0 * d1 + dx[k - 2]) * dx[k - 3] * slope[k - 2])
+            / d1;
+        // Forward sweep then back substitution.
+        rhs[0] /= denom[0];
+        for i in 1..k {
+            rhs[i] = (rhs[i] - sub[i] * rhs[i - 1]) / denom[i];
+        }
+        for i in (0..k - 1).rev() {
+            rhs[i] -= cp[i] * rhs[i + 1];
+        }
+        let s = &rhs;
+        let mut dcol = dy.column_mut(j);
+        for i in 0..k {
+            dcol[i] = s[i];
+        }
+        let mut acol = ddy.column_mut(j);
+        for i in 0..k - 1 {
+            acol[i] = (6.0 * slope[i] - 4.0 * s[i] - 2.0 * s[i + 1]) / dx[i];
+        }
+        acol[k - 1] = (-6.0 * slope[k - 2] + 2.0 * s[k - 2] + 4.0 * s[k - 1]) / dx[k - 2];
+    }
+    (dy, ddy)
+}
+
+/// Fornberg's weights for the derivatives of order 0..=`order` at `x0` from the values at
+/// the nodes `x`: `w[k][i]` multiplies $y(x_i)$ in the $k$-th derivative.
+pub(crate) fn fornberg_weights(x0: f64, x: &[f64], order: usize, w: &mut [Vec<f64>]) {
+    let n = x.len();
+    for row in w.iter_mut() {
+        row.iter_mut().for_each(|v| *v = 0.0);
+    }
+    let mut c1 = 1.0;
+    let mut c4 = x[0] - x0;
+    w[0][0] = 1.0;
+    for i in 1..n {
+        let mn = i.min(order);
+        let mut c2 = 1.0;
+        let c5 = c4;
+        c4 = x[i] - x0;
+        for j in 0..i {
+            let c3 = x[i] - x[j];
+            c2 *= c3;
+            if j == i - 1 {
+                for k in (1..=mn).rev() {
+                    w[k][i] = c1 * (k as f64 * w[k - 1][i - 1] - c5 * w[k][i - 1]) / c2;
+                }
+                w[0][i] = -c1 * c5 * w[0][i - 1] / c2;
+            }
+            for k in (1..=mn).rev() {
+                w[k][j] = (c4 * w[k][j] - k as f64 * w[k - 1][j]) / c3;
+            }
+            w[0][j] *= c4 / c3;
+        }
+        c1 = c2;
+    }
+}
+
+/// First and second derivatives at the samples by finite differences on `points`
+/// consecutive samples (centred where possible, one-sided at the ends), with Fornberg's
+/// weights for arbitrary spacing. For smooth data the error is $O(\Delta^{p-1})$ for the
+/// first and $O(\Delta^{p-2})$ for the second derivative ($p$ = `points`, at least 3,
+/// capped at the number of samples).
+///
+/// # Example
+/// ```
+/// use latent_dmp::dmp::finite_difference_derivatives;
+/// use nalgebra::DMatrix;
+/// // A polynomial of degree < points is differentiated exactly, also on a non-uniform grid.
+/// let u = [0.0, 0.1, 0.25, 0.3, 0.5, 0.65, 0.8, 0.9, 1.0];
+/// let y = DMatrix::from_fn(9, 1, |k, _| u[k].powi(5) - u[k]);
+/// let (dy, ddy) = finite_difference_derivatives(&u, &y, 7);
+/// for k in 0..9 {
+///     assert!((dy[(k, 0)] - (5.0 * u[k].powi(4) - 1.0)).abs() < 1e-9);
+///     assert!((ddy[(k, 0)] - 20.0 * u[k].powi(3)).abs() < 1e-7);
+/// }
+/// ```
+pub fn finite_difference_derivatives(
+    u: &[f64],
+    y: &DMatrix<f64>,
+    points: usize,
+) -> (DMatrix<f64>, DMatrix<f64>) {
+    let k = u.len();
+    let d = y.ncols();
+    let mut dy = DMatrix::zeros(k, d);
+    let mut ddy = DMatrix::zeros(k, d);
+    let p = points.max(3).min(k);
+    if k < 3 || y.nrows() != k {
+        return (dy, ddy);
+    }
+    let mut w = vec![vec![0.0; p]; 3];
+    for i in 0..k {
+        let first = i.saturating_sub(p / 2).min(k - p);
+        fornberg_weights(u[i], &u[first..first + p], 2, &mut w);
+        for j in 0..d {
+            let col = y.column(j);
+            let (mut a, mut b) = (0.0, 0.0);
+            for q in 0..p {
+                a += w[1][q] * col[first + q];
+                b += w[2][q] * col[first + q];
+            }
+            dy[(i, j)] = a;
+            ddy[(i, j)] = b;
+        }
+    }
+    (dy, ddy)
+}

@@ -1,0 +1,283 @@
+//! Learning the weights from one demonstration.
+//!
+//! Given samples $z_k$ at times $t_k$ ($K \ge 4$, strictly increasing), with
+//! $T^* = t_{K-1} - t_0$, $\tau^* = 1/T^*$, normalised times $u_k = (t_k - t_0)/T^*$ and phase
+//! $\xi_k = e^{-\alpha_\xi u_k}$, the derivatives in normalised time $z' = \dot z/\tau^*$,
+//! $z'' = \ddot z/\tau^{*2}$ come from a not-a-knot cubic spline ([`super::derivatives`]) or
+//! from the caller. The target forcing term (the transformation system solved for $f$ with
+//! $s^* = 1$) is
+//!
+//! $$F_{kj} = z''_{kj} - \alpha_v\big(\beta_v (g^*_j - z_{kj}) - z'_{kj}\big),$$
+//!
+//! and the weights of all $d$ dimensions solve one ridge problem with the shared regressors
+//! $\Phi_{ki} = \varphi_i(\xi_k)$:
+//!
+//! $$W = (\Phi^\top\Phi + \lambda_{\text{eff}} I)^{-1} \Phi^\top F, \qquad
+//!   \lambda_{\text{eff}} = \lambda\, \operatorname{tr}(\Phi^\top\Phi)/n,$$
+//!
+//! factorised once by [`crate::linalg::Cholesky`]. The relative ridge ($\lambda = 10^{-9}$ by
+//! default) keeps the weights bounded when a basis function sees few samples, and is
+//! invariant to the number of samples and the phase scale.
+//!
+//! # References
+//! * S. Schaal, J. Peters, J. Nakanishi, A. Ijspeert, "Learning movement primitive libraries
+//!   through imitation", ISRR 2003 (locally weighted / global regression of the weights).
+
+use nalgebra::DMatrix;
+
+use super::{Basis, Dmp, DmpError, DmpParams, Scaling, response::ResponseCache};
+use crate::linalg::{self, Cholesky, Op};
+
+/// Fewest samples a demonstration must have (the not-a-knot spline needs four).
+pub const MIN_SAMPLES: usize = 4;
+
+impl Dmp {
+    /// Learn from positions (`K × d`, one row per sample) at `times` (length `K`); velocities
+    /// and accelerations come from a not-a-knot cubic spline.
+    ///
+    /// # Example
+    /// ```
+    /// use latent_dmp::dmp::{Dmp, DmpParams};
+    /// use nalgebra::DMatrix;
+    /// let times: Vec<f64> = (0..20).map(|i| 0.1 * i as f64).collect();
+    /// let demo = DMatrix::from_fn(20, 3, |k, j| (j as f64 + 1.0) * (k as f64 / 19.0).powi(2));
+    /// let dmp = Dmp::learn(&DmpParams::default(), &times, &demo).unwrap();
+    /// assert_eq!(dmp.dim(), 3);
+    /// assert!((dmp.duration() - 1.9).abs() < 1e-12);
+    /// assert!(dmp.degenerate_dims().is_empty());
+    /// ```
+    pub fn learn(
+        params: &DmpParams,
+        times: &[f64],
+        positions: &DMatrix<f64>,
+    ) -> Result<Self, DmpError> {
+        let (t0, duration) = check_demo(params, times, positions)?;
+        let u: Vec<f64> = times.iter().map(|t| (t - t0) / duration).collect();
+        let (dz, ddz) = match params.derivatives {
+            super::Derivatives::Spline => super::spline_derivatives(&u, positions),
+            super::Derivatives::FiniteDifference { points } => {
+                super::finite_difference_derivatives(&u, positions, points)
+            }
+        };
+        fit(params, &u, duration, positions, &dz, &ddz)
+    }
+
+    /// Learn from `K` equally spaced samples spanning `duration`.
+    ///
+    /// # Example
+    /// ```
+    /// use latent_dmp::dmp::{Dmp, DmpParams};
+    /// use nalgebra::DMatrix;
+    /// let demo = DMatrix::from_fn(8, 1, |k, _| (k as f64).sqrt());
+    /// let dmp = Dmp::learn_uniform(&DmpParams::default(), 2.0, &demo).unwrap();
+    /// assert_eq!(dmp.tau(), 0.5);
+    /// ```
+    pub fn learn_uniform(
+        params: &DmpParams,
+        duration: f64,
+        positions: &DMatrix<f64>,
+    ) -> Result<Self, DmpError> {
+        if !(duration.is_finite() && duration > 0.0) {
+            return Err(DmpError::InvalidModulation {
+                what: "duration",
+                value: duration,
+                expected: "a finite duration > 0",
+            });
+        }
+        let k = positions.nrows();
+        let times: Vec<f64> = (0..k)
+            .map(|i| {
+                if i + 1 == k {
+                    duration
+                } else {
+                    i as f64 * duration / (k.max(2) - 1) as f64
+                }
+            })
+            .collect();
+        Self::learn(params, &times, positions)
+    }
+
+    /// Learn from positions with given velocities and accelerations (same shape, caller's
+    /// time unit).
+    ///
+    /// # Example
+    /// ```
+    /// use latent_dmp::dmp::{Dmp, DmpParams};
+    /// use nalgebra::DMatrix;
+    /// let times: Vec<f64> = (0..10).map(|i| i as f64 / 9.0).collect();
+    /// let z = DMatrix::from_fn(10, 1, |k, _| times[k].powi(2));
+    /// let v = DMatrix::from_fn(10, 1, |k, _| 2.0 * times[k]);
+    /// let a = DMatrix::from_element(10, 1, 2.0);
+    /// let dmp = Dmp::learn_with_derivatives(&DmpParams::default(), &times, &z, &v, &a).unwrap();
+    /// assert!(dmp.demo_start_velocity()[0].abs() < 1e-15);
+    /// ```
+    pub fn learn_with_derivatives(
+        params: &DmpParams,
+        times: &[f64],
+        positions: &DMatrix<f64>,
+        velocities: &DMatrix<f64>,
+        accelerations: &DMatrix<f64>,
+    ) -> Result<Self, DmpError> {
+        let (t0, duration) = check_demo(params, times, positions)?;
+        for (what, m) in [("velocities", velocities), ("accelerations", accelerations)] {
+            check_matrix(what, m, positions.nrows(), positions.ncols())?;
+        }
+        let u: Vec<f64> = times.iter().map(|t| (t - t0) / duration).collect();
+        let dz = velocities * duration;
+        let ddz = accelerations * (duration * duration);
+        fit(params, &u, duration, positions, &dz, &ddz)
+    }
+}
+
+fn check_matrix(
+    what: &'static str,
+    m: &DMatrix<f64>,
+    rows: usize,
+    cols: usize,
+) -> Result<(), DmpError> {
+    if m.shape() != (rows, cols) {
+        return Err(DmpError::ShapeMismatch {
+            what,
+            expected_rows: rows,
+            expected_cols: cols,
+            found_rows: m.nrows(),
+            found_cols: m.ncols(),
+        });
+    }
+    if let Some((row, col)) = linalg::find_non_finite(m) {
+        return Err(DmpError::NonFinite { what, row, col });
+    }
+    Ok(())
+}
+
+/// Validate parameters, times and positions; returns $(t_0, T^*)$.
+fn check_demo(
+    params: &DmpParams,
+    times: &[f64],
+    positions: &DMatrix<f64>,
+) -> Result<(f64, f64), DmpError> {
+    params.validate()?;
+    let k = times.len();
+    if k < MIN_SAMPLES {
+        return Err(DmpError::TooFewSamples {
+            found: k,
+            min: MIN_SAMPLES,
+        });
+    }
+    if positions.ncols() == 0 {
+        return Err(DmpError::ShapeMismatch {
+            what: "positions",
+            expected_rows: k,
+            expected_cols: 1,
+            found_rows: positions.nrows(),
+            found_cols: 0,
+        });
+    }
+    check_matrix("positions", positions, k, positions.ncols())?;
+    if let Some(row) = times.iter().position(|t| !t.is_finite()) {
+        return Err(DmpError::NonFinite {
+            what: "times",
+            row,
+            col: 0,
+        });
+    }
+    for i in 1..k {
+        if times[i] <= times[i - 1] {
+            return Err(DmpError::NonMonotonicTimes {
+                index: i,
+                previous: times[i - 1],
+                value: times[i],
+            });
+        }
+    }
+    let duration = times[k - 1] - times[0];
+    if !(duration.is_finite() && duration > 0.0) {
+        return Err(DmpError::InvalidModulation {
+            what: "duration",
+            value: duration,
+            expected: "a finite demonstration duration > 0",
+        });
+    }
+    Ok((times[0], duration))
+}
+
+/// The shared ridge fit (inputs validated, derivatives in normalised time).
+fn fit(
+    params: &DmpParams,
+    u: &[f64],
+    duration: f64,
+    z: &DMatrix<f64>,
+    dz: &DMatrix<f64>,
+    ddz: &DMatrix<f64>,
+) -> Result<Dmp, DmpError> {
+    let (k, d) = z.shape();
+    let n = params.n_basis;
+    let (a, b) = (params.alpha_v, params.beta_v);
+    let basis = Basis::new(params);
+
+    let mut phi = DMatrix::zeros(k, n);
+    let mut row = vec![0.0; n];
+    for (i, &ui) in u.iter().enumerate() {
+        basis.regressors(super::phase(params.alpha_xi, ui), &mut row);
+        for (c, &r) in row.iter().enumerate() {
+            phi[(i, c)] = r;
+        }
+    }
+
+    let start: Vec<f64> = (0..d).map(|j| z[(0, j)]).collect();
+    let goal: Vec<f64> = (0..d).map(|j| z[(k - 1, j)]).collect();
+    let mut target = DMatrix::zeros(k, d);
+    for j in 0..d {
+        for i in 0..k {
+            target[(i, j)] = ddz[(i, j)] - a * (b * (goal[j] - z[(i, j)]) - dz[(i, j)]);
+        }
+    }
+
+    let mut gram = linalg::matmul(&phi, Op::T, &phi, Op::N);
+    let trace: f64 = (0..n).map(|i| gram[(i, i)]).sum();
+    let lambda = params.ridge * trace / n as f64;
+    for i in 0..n {
+        gram[(i, i)] += lambda;
+    }
+    let mut weights = linalg::matmul(&phi, Op::T, &target, Op::N);
+    Cholesky::new(&gram)?.solve_in_place(&mut weights);
+    if let Some((row, col)) = linalg::find_non_finite(&weights) {
+        return Err(DmpError::NonFinite {
+            what: "weights",
+            row,
+            col,
+        });
+    }
+
+    let mut range = Vec::with_capacity(d);
+    let mut scaling = Vec::with_capacity(d);
+    for j in 0..d {
+        let col = z.column(j);
+        let r = col.max() - col.min();
+        range.push(r);
+        let gap = (goal[j] - start[j]).abs();
+        let threshold = (params.degenerate_rel * r).max(params.degenerate_abs);
+        scaling.push(if gap <= threshold {
+            match params.degenerate_scaling {
+                super::DegenerateScaling::Translate => Scaling::Translate,
+                super::DegenerateScaling::Range => Scaling::Range,
+            }
+        } else {
+            Scaling::Gap
+        });
+    }
+    let start_velocity = (0..d).map(|j| dz[(0, j)]).collect();
+
+    Ok(Dmp {
+        params: params.clone(),
+        basis,
+        weights,
+        start,
+        goal,
+        range,
+        scaling,
+        start_velocity,
+        tau: 1.0 / duration,
+        cache: ResponseCache::default(),
+    })
+}
