@@ -56,7 +56,7 @@
 //!
 //! # Error measure
 //! $\text{nMSE}(Y, \hat Y) = \frac{1}{d}\sum_j \frac{\frac1N\sum_i (y_{ij}-\hat y_{ij})^2}
-//! {\operatorname{var}_i(y_{ij})}$ (population variance; dimensions of zero variance are
+//! {\operatorname{var}_i(y_{ij})}$ (population variance; numerically constant dimensions are
 //! skipped), see [`nmse`].
 //!
 //! # Example
@@ -476,9 +476,10 @@ impl Dmp {
 }
 
 /// Normalised mean squared error of `estimate` against `reference` (both `N × d`): the mean
-/// over dimensions of MSE / population variance of the reference dimension. Dimensions with
-/// zero variance are skipped; if all are, the plain mean squared error is returned. Shapes
-/// must agree (otherwise `f64::NAN`).
+/// over dimensions of MSE / population variance of the reference dimension. Numerically
+/// constant dimensions (standard deviation $\le 64\,\epsilon \max_i \lvert y_{ij}\rvert$,
+/// i.e. rounding noise) are skipped; if all are, the plain mean squared error is returned.
+/// Shapes must agree (otherwise `f64::NAN`).
 ///
 /// # Example
 /// ```
@@ -505,7 +506,8 @@ pub fn nmse(reference: &DMatrix<f64>, estimate: &DMatrix<f64>) -> f64 {
             .sum::<f64>()
             / n;
         plain += mse;
-        if var > 0.0 {
+        let floor = 64.0 * f64::EPSILON * r.amax();
+        if var > floor * floor {
             acc += mse / var;
             count += 1;
         }
