@@ -1,0 +1,50 @@
+//! The hot paths allocate nothing: a counting global allocator around `generate_into`
+//! (cached responses, shaped output) and `DmpStepper::step`.
+
+use latent_dmp::dmp::{Dmp, DmpParams, Modulation, Trajectory};
+use nalgebra::DMatrix;
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+struct Counting;
+static ALLOCS: AtomicUsize = AtomicUsize::new(0);
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, l: Layout) -> *mut u8 {
+        ALLOCS.fetch_add(1, Ordering::SeqCst);
+        unsafe { System.alloc(l) }
+    }
+    unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
+        unsafe { System.dealloc(p, l) }
+    }
+    unsafe fn realloc(&self, p: *mut u8, l: Layout, n: usize) -> *mut u8 {
+        ALLOCS.fetch_add(1, Ordering::SeqCst);
+        unsafe { System.realloc(p, l, n) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+#[test]
+fn generate_into_and_step_do_not_allocate() {
+    let k = 33;
+    let y = DMatrix::from_fn(k, 57, |i, j| ((i * (j + 1)) as f64 / 100.0).sin());
+    let dmp = Dmp::learn_uniform(&DmpParams::default(), 1.0, &y).unwrap();
+    let m = Modulation::default().with_goal(vec![1.0; 57]).with_tau(2.0);
+    dmp.precompute(k).unwrap();
+    let mut out = Trajectory::default();
+    dmp.generate_into(&m, k, &mut out).unwrap();
+    let mut st = dmp.stepper(&m).unwrap();
+
+    let before = ALLOCS.load(Ordering::SeqCst);
+    for _ in 0..10 {
+        dmp.generate_into(&m, k, &mut out).unwrap();
+    }
+    for _ in 0..100 {
+        st.step(1e-3).unwrap();
+    }
+    let after = ALLOCS.load(Ordering::SeqCst);
+    assert_eq!(after - before, 0, "allocations in the hot paths");
+    assert!(out.pos.iter().all(|v| v.is_finite()));
+}
