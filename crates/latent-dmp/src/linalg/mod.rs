@@ -360,6 +360,227 @@ pub fn solve_general(a: &DMatrix<f64>, b: &DMatrix<f64>) -> Result<DMatrix<f64>,
     Ok(x)
 }
 
+// ===========================================================================================
+// Preallocated routines for hot loops (GP objectives evaluated thousands of times).
+// ===========================================================================================
+
+/// A Cholesky factorisation working in preallocated buffers: the factor, the scratch memory
+/// of `faer` and the jitter of the last factorisation are kept and reused, so that repeated
+/// factorisations of matrices of one size allocate nothing.
+///
+/// Jitter escalation is GPmat's (`jitChol`, see [`Cholesky`]).
+///
+/// # Example
+/// ```
+/// use latent_dmp::linalg::CholeskyWorkspace;
+/// use nalgebra::DMatrix;
+/// let a = DMatrix::from_row_slice(2, 2, &[4.0, 2.0, 2.0, 3.0]);
+/// let mut ws = CholeskyWorkspace::new(2);
+/// ws.factor(&a, 10).unwrap();
+/// assert!((ws.log_det() - 8f64.ln()).abs() < 1e-12);
+/// let mut inv = DMatrix::zeros(2, 2);
+/// ws.inverse_into(&mut inv);
+/// assert!(((&a * &inv) - DMatrix::identity(2, 2)).abs().max() < 1e-12);
+/// ```
+pub struct CholeskyWorkspace {
+    n: usize,
+    l: DMatrix<f64>,
+    mem: faer::dyn_stack::MemBuffer,
+    jitter: f64,
+}
+
+impl std::fmt::Debug for CholeskyWorkspace {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("CholeskyWorkspace")
+            .field("n", &self.n)
+            .field("jitter", &self.jitter)
+            .finish_non_exhaustive()
+    }
+}
+
+impl Clone for CholeskyWorkspace {
+    fn clone(&self) -> Self {
+        let mut c = Self::new(self.n);
+        c.l.copy_from(&self.l);
+        c.jitter = self.jitter;
+        c
+    }
+}
+
+impl CholeskyWorkspace {
+    /// Buffers for `n × n` matrices.
+    pub fn new(n: usize) -> Self {
+        use faer::dyn_stack::StackReq;
+        let req = StackReq::any_of(&[
+            faer::linalg::cholesky::llt::factor::cholesky_in_place_scratch::<f64>(
+                n,
+                Par::Seq,
+                Default::default(),
+            ),
+            faer::linalg::cholesky::llt::inverse::inverse_scratch::<f64>(n, Par::Seq),
+        ]);
+        Self {
+            n,
+            l: DMatrix::zeros(n, n),
+            mem: faer::dyn_stack::MemBuffer::new(req),
+            jitter: 0.0,
+        }
+    }
+
+    /// Matrix size the buffers are made for.
+    pub fn dim(&self) -> usize {
+        self.n
+    }
+
+    /// Factorise `a` (only its lower triangle is read) with GPmat's jitter escalation, at most
+    /// `max_tries` attempts. Returns the jitter added to the diagonal (0 for the plain
+    /// factorisation).
+    pub fn factor(&mut self, a: &DMatrix<f64>, max_tries: usize) -> Result<f64, LinalgError> {
+        let n = self.n;
+        if a.shape() != (n, n) {
+            return Err(LinalgError::Shape(format!(
+                "Cholesky workspace of size {n} given a {}x{} matrix",
+                a.nrows(),
+                a.ncols()
+            )));
+        }
+        for j in 0..n {
+            for i in j..n {
+                if !a[(i, j)].is_finite() {
+                    return Err(LinalgError::NonFinite { row: i, col: j });
+                }
+            }
+        }
+        let mean_diag = if n == 0 {
+            0.0
+        } else {
+            (0..n).map(|i| a[(i, i)]).sum::<f64>().abs() / n as f64
+        };
+        let mut jitter = 0.0;
+        let mut last_pivot = 0;
+        let tries = max_tries.max(1);
+        for attempt in 0..tries {
+            if attempt > 0 {
+                jitter = mean_diag * 1e-6 * 10f64.powi(attempt as i32);
+            }
+            // Copy the lower triangle (with jitter) into the factor buffer.
+            for j in 0..n {
+                let src = &a.as_slice()[j * n + j..(j + 1) * n];
+                let dst = &mut self.l.as_mut_slice()[j * n + j..(j + 1) * n];
+                dst.copy_from_slice(src);
+                dst[0] += jitter;
+            }
+            let stack = faer::dyn_stack::MemStack::new(&mut self.mem);
+            let res = faer::linalg::cholesky::llt::factor::cholesky_in_place(
+                as_faer_mut(&mut self.l),
+                Default::default(),
+                Par::Seq,
+                stack,
+                Default::default(),
+            );
+            match res {
+                Ok(_) => {
+                    self.jitter = jitter;
+                    return Ok(jitter);
+                }
+                Err(faer::linalg::cholesky::llt::factor::LltError::NonPositivePivot { index }) => {
+                    last_pivot = index;
+                }
+            }
+        }
+        Err(LinalgError::NotPositiveDefinite {
+            size: n,
+            tries,
+            last_jitter: jitter,
+            pivot: last_pivot,
+        })
+    }
+
+    /// Jitter of the last successful factorisation.
+    pub fn jitter(&self) -> f64 {
+        self.jitter
+    }
+
+    /// $\log|A + \epsilon I| = 2\sum_i \log L_{ii}$ of the last factorisation.
+    pub fn log_det(&self) -> f64 {
+        2.0 * (0..self.n).map(|i| self.l[(i, i)].ln()).sum::<f64>()
+    }
+
+    /// $B \leftarrow L^{-1} B$.
+    pub fn solve_lower_in_place(&self, b: &mut DMatrix<f64>) {
+        faer::linalg::triangular_solve::solve_lower_triangular_in_place(
+            as_faer(&self.l),
+            as_faer_mut(b),
+            Par::Seq,
+        );
+    }
+
+    /// $B \leftarrow L^{-\top} B$.
+    pub fn solve_upper_in_place(&self, b: &mut DMatrix<f64>) {
+        faer::linalg::triangular_solve::solve_upper_triangular_in_place(
+            as_faer(&self.l).transpose(),
+            as_faer_mut(b),
+            Par::Seq,
+        );
+    }
+
+    /// $B \leftarrow A^{-1} B$.
+    pub fn solve_in_place(&self, b: &mut DMatrix<f64>) {
+        self.solve_lower_in_place(b);
+        self.solve_upper_in_place(b);
+    }
+
+    /// $A^{-1}$ (full symmetric matrix) written into `out` (resized if needed).
+    pub fn inverse_into(&mut self, out: &mut DMatrix<f64>) {
+        let n = self.n;
+        if out.shape() != (n, n) {
+            *out = DMatrix::zeros(n, n);
+        }
+        let stack = faer::dyn_stack::MemStack::new(&mut self.mem);
+        faer::linalg::cholesky::llt::inverse::inverse(
+            as_faer_mut(out),
+            as_faer(&self.l),
+            Par::Seq,
+            stack,
+        );
+        mirror_lower(out);
+    }
+}
+
+/// Copy the strictly lower triangle of a square matrix onto its upper triangle.
+pub fn mirror_lower(a: &mut DMatrix<f64>) {
+    let n = a.nrows();
+    let s = a.as_mut_slice();
+    for j in 0..n {
+        for i in j + 1..n {
+            s[i * n + j] = s[j * n + i];
+        }
+    }
+}
+
+/// $C \leftarrow \alpha A A^\top + [\text{accumulate}]\, C$ on the lower triangle of $C$
+/// (the strict upper triangle is left untouched); a symmetric rank-$k$ update.
+pub fn syrk_lower_into(c: &mut DMatrix<f64>, accumulate: bool, alpha: f64, a: &DMatrix<f64>) {
+    use faer::linalg::matmul::triangular::BlockStructure;
+    let fa = as_faer(a);
+    let acc = if accumulate {
+        Accum::Add
+    } else {
+        Accum::Replace
+    };
+    faer::linalg::matmul::triangular::matmul(
+        as_faer_mut(c),
+        BlockStructure::TriangularLower,
+        acc,
+        fa,
+        BlockStructure::Rectangular,
+        fa.transpose(),
+        BlockStructure::Rectangular,
+        alpha,
+        Par::Seq,
+    );
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -445,5 +666,37 @@ mod tests {
         let rhs = DMatrix::from_fn(5, 2, |i, j| (i * j) as f64 + 1.0);
         let x = solve_general(&sq, &rhs).unwrap();
         assert!((&sq * x - rhs).abs().max() < 1e-12);
+    }
+
+    #[test]
+    fn workspace_cholesky_matches_plain() {
+        for (n, seed) in [(1, 11), (7, 12), (99, 13)] {
+            let a = random_spd(n, seed);
+            let mut ws = CholeskyWorkspace::new(n);
+            assert_eq!(ws.factor(&a, 10).unwrap(), 0.0);
+            let c = Cholesky::new(&a).unwrap();
+            assert!((ws.log_det() - c.log_det()).abs() < 1e-10 * n as f64);
+            let mut inv = DMatrix::zeros(n, n);
+            ws.inverse_into(&mut inv);
+            assert!((&a * &inv - DMatrix::identity(n, n)).abs().max() < 1e-8);
+            let b = DMatrix::from_fn(n, 4, |i, j| (i as f64 - j as f64).sin());
+            let mut x = b.clone();
+            ws.solve_in_place(&mut x);
+            assert!((&a * &x - &b).abs().max() < 1e-8);
+            let mut w = b.clone();
+            ws.solve_lower_in_place(&mut w);
+            let l = c.l();
+            assert!((&l * &w - &b).abs().max() < 1e-9);
+            let mut c2 = DMatrix::from_element(n, n, 7.0);
+            syrk_lower_into(&mut c2, false, 0.5, &b);
+            mirror_lower(&mut c2);
+            assert!((c2 - (&b * b.transpose()) * 0.5).abs().max() < 1e-12);
+        }
+        let v = DVector::from_vec(vec![1.0, 2.0, 3.0]);
+        let rank1 = &v * v.transpose();
+        let mut ws = CholeskyWorkspace::new(3);
+        let jit = ws.factor(&rank1, 10).unwrap();
+        assert!(jit > 0.0);
+        assert_eq!(jit, Cholesky::new(&rank1).unwrap().jitter());
     }
 }

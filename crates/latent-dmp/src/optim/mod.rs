@@ -1,1 +1,231 @@
-//! optim
+//! Gradient-based minimisers for smooth objectives: netlab's scaled conjugate gradients
+//! (the optimiser of GPmat/fgplvm and of the paper) and L-BFGS (through `argmin`).
+//!
+//! Both minimise an [`Objective`] that returns $f(x)$ and writes $\nabla f(x)$; a non-finite
+//! value marks a point where the objective is not defined (for a GP: a covariance that is not
+//! positive definite even with jitter). Every run ends with an [`OptimReport`]: why it
+//! stopped, iterations, final objective, evaluation counts and the number of trial steps
+//! rejected because the objective was not finite.
+//!
+//! # Example
+//! ```
+//! use latent_dmp::optim::{minimise, Objective, Optimiser, OptimOptions};
+//! struct Quad;
+//! impl Objective for Quad {
+//!     fn dim(&self) -> usize { 2 }
+//!     fn value_and_gradient(&mut self, x: &[f64], g: &mut [f64]) -> f64 {
+//!         g[0] = 2.0 * (x[0] - 1.0);
+//!         g[1] = 20.0 * (x[1] + 2.0);
+//!         (x[0] - 1.0).powi(2) + 10.0 * (x[1] + 2.0).powi(2)
+//!     }
+//! }
+//! let (x, rep) = minimise(Optimiser::Scg, &mut Quad, &[0.0, 0.0], &OptimOptions::default()).unwrap();
+//! assert!((x[0] - 1.0).abs() < 1e-3 && (x[1] + 2.0).abs() < 1e-3);
+//! assert!(rep.objective < 1e-6);
+//! ```
+//!
+//! # References
+//! * M. F. Møller, "A scaled conjugate gradient algorithm for fast supervised learning",
+//!   *Neural Networks* 6(4), 525–533, 1993.
+//! * I. T. Nabney, *NETLAB: Algorithms for Pattern Recognition*, Springer 2002 (`scg.m`).
+//! * J. Nocedal, "Updating quasi-Newton matrices with limited storage", *Math. Comp.* 35,
+//!   773–782, 1980; argmin's `LBFGS` with the Moré–Thuente line search.
+
+pub mod lbfgs;
+pub mod scg;
+
+pub use lbfgs::{LbfgsOptions, lbfgs};
+pub use scg::{ScgOptions, scg};
+
+use serde::{Deserialize, Serialize};
+
+/// A differentiable objective $f : \mathbb R^n \to \mathbb R$.
+pub trait Objective {
+    /// Number of variables $n$.
+    fn dim(&self) -> usize;
+
+    /// $f(x)$, writing $\nabla f(x)$ into `grad` (length $n$). A non-finite return value (or a
+    /// non-finite gradient entry) marks $x$ as outside the domain.
+    fn value_and_gradient(&mut self, x: &[f64], grad: &mut [f64]) -> f64;
+}
+
+/// Which minimiser to use.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+#[non_exhaustive]
+pub enum Optimiser {
+    /// netlab scaled conjugate gradients (GPmat's default, the paper's optimiser).
+    #[default]
+    Scg,
+    /// Limited-memory BFGS with the Moré–Thuente line search (argmin).
+    Lbfgs,
+}
+
+/// Options shared by both minimisers.
+///
+/// Defaults: 500 iterations (the paper), netlab tolerances `options(2) = options(3) = 1e-4`,
+/// L-BFGS memory 10.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct OptimOptions {
+    /// Maximum number of iterations (netlab `options(14)`).
+    pub max_iterations: usize,
+    /// Step tolerance: SCG stops when $\max_i|\alpha d_i|$ is below it **and** the
+    /// function change is below `f_tolerance` (netlab `options(2)`).
+    pub x_tolerance: f64,
+    /// Function-change tolerance (netlab `options(3)`); L-BFGS uses it as argmin's cost
+    /// tolerance.
+    pub f_tolerance: f64,
+    /// L-BFGS history length.
+    pub lbfgs_memory: usize,
+}
+
+impl Default for OptimOptions {
+    fn default() -> Self {
+        Self {
+            max_iterations: 500,
+            x_tolerance: 1e-4,
+            f_tolerance: 1e-4,
+            lbfgs_memory: 10,
+        }
+    }
+}
+
+impl OptimOptions {
+    /// Check that the options are usable.
+    pub fn validate(&self) -> Result<(), OptimError> {
+        if !(self.x_tolerance >= 0.0) {
+            return Err(OptimError::InvalidOption {
+                name: "x_tolerance",
+                value: self.x_tolerance,
+            });
+        }
+        if !(self.f_tolerance >= 0.0) {
+            return Err(OptimError::InvalidOption {
+                name: "f_tolerance",
+                value: self.f_tolerance,
+            });
+        }
+        if self.lbfgs_memory == 0 {
+            return Err(OptimError::InvalidOption {
+                name: "lbfgs_memory",
+                value: 0.0,
+            });
+        }
+        Ok(())
+    }
+}
+
+/// Why a minimiser stopped.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+#[non_exhaustive]
+pub enum StopReason {
+    /// The iteration limit was reached.
+    MaxIterations,
+    /// Step and function change both below their tolerances (netlab's rule).
+    Converged,
+    /// The gradient vanished exactly.
+    ZeroGradient,
+    /// The search direction vanished ($d^\top d < \varepsilon$).
+    ZeroDirection,
+    /// The solver reported convergence (L-BFGS gradient or cost tolerance).
+    SolverConverged,
+    /// The solver stopped for another reason (L-BFGS line-search failure...); the best
+    /// point seen is returned.
+    SolverExit(String),
+}
+
+/// What happened during a minimisation; kept with fitted models.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct OptimReport {
+    /// The minimiser used.
+    pub optimiser: Optimiser,
+    /// Why it stopped.
+    pub stop: StopReason,
+    /// Iterations performed.
+    pub iterations: usize,
+    /// $f$ at the start.
+    pub initial_objective: f64,
+    /// $f$ at the returned point.
+    pub objective: f64,
+    /// Function values requested by the algorithm (netlab's `options(10)`).
+    pub function_evaluations: usize,
+    /// Gradients requested by the algorithm (netlab's `options(11)`).
+    pub gradient_evaluations: usize,
+    /// Distinct objective evaluations actually computed (value and gradient share one).
+    pub evaluations: usize,
+    /// Trial steps rejected (SCG: comparison ratio $\Delta < 0$), including non-finite ones.
+    pub rejected_steps: usize,
+    /// Trial steps rejected because $f$ or $\nabla f$ was not finite there.
+    pub non_finite_steps: usize,
+    /// Curvature probes at $x + \sigma d$ with a non-finite gradient (SCG then uses zero
+    /// curvature information for that direction).
+    pub non_finite_probes: usize,
+    /// $f$ after every iteration (netlab's `flog`; for L-BFGS the best value per iteration is
+    /// not recorded and this holds the start and the end).
+    pub trace: Vec<f64>,
+}
+
+/// Errors of the minimisers.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum OptimError {
+    /// The starting point has a non-finite objective or gradient.
+    #[error("objective is not finite at the starting point (f = {value})")]
+    NonFiniteStart {
+        /// The value found.
+        value: f64,
+    },
+    /// The starting point has the wrong length.
+    #[error("starting point has {found} entries, the objective has {expected} variables")]
+    Dimension {
+        /// Variables of the objective.
+        expected: usize,
+        /// Length of the starting point.
+        found: usize,
+    },
+    /// An option is out of range.
+    #[error("optimiser option {name} = {value} is out of range")]
+    InvalidOption {
+        /// Option name.
+        name: &'static str,
+        /// Offending value.
+        value: f64,
+    },
+    /// The L-BFGS backend failed before any usable point was found.
+    #[error("L-BFGS failed: {0}")]
+    Backend(String),
+}
+
+/// Minimise with the chosen optimiser.
+pub fn minimise<O: Objective + ?Sized>(
+    optimiser: Optimiser,
+    obj: &mut O,
+    x0: &[f64],
+    opts: &OptimOptions,
+) -> Result<(Vec<f64>, OptimReport), OptimError> {
+    match optimiser {
+        Optimiser::Scg => scg(
+            obj,
+            x0,
+            &ScgOptions {
+                max_iterations: opts.max_iterations,
+                x_tolerance: opts.x_tolerance,
+                f_tolerance: opts.f_tolerance,
+            },
+        ),
+        Optimiser::Lbfgs => lbfgs(
+            obj,
+            x0,
+            &LbfgsOptions {
+                max_iterations: opts.max_iterations,
+                memory: opts.lbfgs_memory,
+                f_tolerance: opts.f_tolerance,
+            },
+        ),
+    }
+}
+
+pub(crate) fn all_finite(v: &[f64]) -> bool {
+    v.iter().all(|x| x.is_finite())
+}

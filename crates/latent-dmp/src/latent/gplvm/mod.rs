@@ -1,1 +1,482 @@
-//! GPLVM family (GPmat/fgplvm): plain GPLVM, back constraints, GPDM dynamics, SS-GPLVM.
+//! The GPLVM family of GPmat/fgplvm: GPLVM, back-constrained GPLVM, GPDM and the paper's
+//! SS-GPLVM (GPLVM with the simple sequence prior).
+//!
+//! Model (Lawrence 2005; GPmat `fgplvm` defaults, ftc): the centred data
+//! $M = Y - \mathbf 1\bar y^\top$ (not scaled, output scales fixed to 1) are $D$ independent
+//! GPs of the latent points $X$ with the kernel rbf + bias + white
+//! ([`KernelParams`]); latent points and kernel parameters minimise
+//!
+//! $$f = \tfrac D2\log|K| + \tfrac12\operatorname{tr}(K^{-1}MM^\top) + \tfrac{ND}2\log2\pi
+//!   - \log p(X)$$
+//!
+//! with initial $\theta_0 = (\gamma, \sigma_f^2, \sigma_b^2, \sigma_w^2) = (1, 1, e^{-2}, e^{-2})$.
+//! Variants, by configuration of [`GplvmParams`]:
+//!
+//! | method | configuration | $\log p(X)$ |
+//! |---|---|---|
+//! | [`Method::Gplvm`] | `prior: Gaussian` (default) | $\sum\log\mathcal N(x_{ij}; 0, 1)$ |
+//! | [`Method::SsGplvm`] | `prior: SimpleSequence` | [simple sequence prior](prior) |
+//! | [`Method::GplvmBack`] | `back_constraint: Some(..)` | as the prior; $X = K_{bc}A + \mathbf 1b^\top$ ([back]) |
+//! | [`Method::Gpdm`] | `dynamics: Some(..)` | [GPDM dynamics](dynamics) (replaces the prior) |
+//!
+//! The objective and its gradient are in [`objective`]; the optimiser is netlab SCG (or
+//! L-BFGS), 500 iterations as in the paper. A fit whose signal variance collapses relative to
+//! the noise ($\sigma_f^2/\sigma_w^2 <$ `collapse_ratio`, default $10^{-2}$: the data explained
+//! as white noise) is flagged in [`Collapse`], not rejected. New poses are projected with
+//! [`Gplvm::project`] ([project]).
+//!
+//! # Example
+//! ```
+//! use latent_dmp::latent::gplvm::GplvmParams;
+//! use latent_dmp::latent::{LatentModel, Method};
+//! use latent_dmp::Sequences;
+//! use nalgebra::DMatrix;
+//! let y = DMatrix::from_fn(20, 4, |i, j| ((i as f64) * 0.3 + j as f64).sin());
+//! let seqs = Sequences::from_stacked(y, vec![10, 10]).unwrap();
+//! let x0 = DMatrix::from_fn(20, 2, |i, j| ((i % 10) as f64 / 9.0 - 0.5) * (1.0 - j as f64) + 0.1 * j as f64 * (i / 10) as f64);
+//! let params = GplvmParams { iterations: 30, ..GplvmParams::default() };
+//! let model = params.fit(&seqs, &x0).unwrap();
+//! assert_eq!(model.method(), Method::Gplvm);
+//! assert!(model.report().objective < model.report().initial_objective);
+//! let ymap = model.map_to_data(model.latent_points());
+//! assert_eq!(ymap.shape(), (20, 4));
+//! ```
+//!
+//! # References
+//! * N. D. Lawrence, "Probabilistic non-linear principal component analysis with Gaussian
+//!   process latent variable models", *JMLR* 6, 2005.
+//! * S. Bitzer, S. Vijayakumar, "Latent Spaces for Dynamic Movement Primitives", Humanoids
+//!   2009, §III-B and §IV-B.
+//! * GPmat `fgplvm` toolbox (`fgplvmCreate.m`, `fgplvmOptions.m`, `fgplvmOptimise.m`),
+//!   github.com/SheffieldML/GPmat.
+
+pub mod back;
+pub mod dynamics;
+pub mod objective;
+pub mod prior;
+pub mod project;
+
+pub use back::BackConstraint;
+pub use dynamics::GpdmDynamics;
+pub use objective::GplvmObjective;
+pub use prior::{LatentPrior, SimpleSequencePrior, Template};
+pub use project::{PointObjective, ProjectionOptions};
+
+use super::{LatentModel, Method};
+use crate::Sequences;
+use crate::gp::{GpError, GpPosterior, KernelParams, Transform};
+use crate::linalg::LinalgError;
+use crate::optim::{OptimError, OptimOptions, OptimReport, Optimiser, ScgOptions, minimise, scg};
+use nalgebra::{DMatrix, DVector};
+use serde::{Deserialize, Serialize};
+
+/// Errors of the GPLVM family.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum GplvmError {
+    /// A matrix or vector has the wrong size.
+    #[error("{what}: expected {expected}, found {found}")]
+    Shape {
+        /// Which quantity.
+        what: &'static str,
+        /// Expected size.
+        expected: usize,
+        /// Size found.
+        found: usize,
+    },
+    /// A sequence does not have the template's length (simple sequence prior).
+    #[error("sequence {sequence} has {length} frames but the template has {template}")]
+    TemplateLength {
+        /// Index of the sequence.
+        sequence: usize,
+        /// Its length.
+        length: usize,
+        /// Template length.
+        template: usize,
+    },
+    /// A parameter is out of range.
+    #[error("parameter {name} = {value} must be {expected}")]
+    InvalidParameter {
+        /// Parameter name.
+        name: &'static str,
+        /// Offending value.
+        value: f64,
+        /// What was expected.
+        expected: &'static str,
+    },
+    /// NaN or infinity in an input.
+    #[error("{what} has a non-finite value at ({row}, {col})")]
+    NonFinite {
+        /// Which input.
+        what: &'static str,
+        /// Row.
+        row: usize,
+        /// Column.
+        col: usize,
+    },
+    /// A covariance is not positive definite even with jitter.
+    #[error(transparent)]
+    Linalg(#[from] LinalgError),
+    /// GP layer error.
+    #[error(transparent)]
+    Gp(#[from] GpError),
+    /// Optimiser error (e.g. the objective is not finite at the initial point).
+    #[error(transparent)]
+    Optim(#[from] OptimError),
+}
+
+/// Parameters of a GPLVM fit.
+///
+/// Defaults (GPmat `fgplvmOptions` + the paper): latent dimension 2, 500 iterations of netlab
+/// SCG with tolerances $10^{-4}$, kernel parameters through `exp`, initial kernel
+/// $(1, 1, e^{-2}, e^{-2})$, $\mathcal N(0, I)$ prior, no back constraint, no dynamics,
+/// collapse ratio $10^{-2}$, 10 Cholesky jitter attempts.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct GplvmParams {
+    /// Latent dimension $q$.
+    pub latent_dim: usize,
+    /// Iterations of the optimiser (netlab `options(14)`).
+    pub iterations: usize,
+    /// Optimiser.
+    pub optimiser: Optimiser,
+    /// SCG step tolerance (netlab `options(2)`).
+    pub x_tolerance: f64,
+    /// SCG function-change tolerance (netlab `options(3)`).
+    pub f_tolerance: f64,
+    /// Transform of the positive kernel parameters.
+    pub transform: Transform,
+    /// Initial kernel parameters.
+    pub initial_kernel: KernelParams,
+    /// Latent prior (ignored when `dynamics` is set, as in GPmat).
+    pub prior: LatentPrior,
+    /// Kernel-based-regression back constraint.
+    pub back_constraint: Option<BackConstraint>,
+    /// GPDM dynamics (fixed kernel, differences, frozen bias).
+    pub dynamics: Option<GpdmDynamics>,
+    /// Collapse threshold on $\sigma_f^2 / \sigma_w^2$.
+    pub collapse_ratio: f64,
+    /// Cholesky attempts with escalating jitter (GPmat `jitChol`: 10).
+    pub max_jitter_tries: usize,
+}
+
+impl Default for GplvmParams {
+    fn default() -> Self {
+        Self {
+            latent_dim: 2,
+            iterations: 500,
+            optimiser: Optimiser::Scg,
+            x_tolerance: 1e-4,
+            f_tolerance: 1e-4,
+            transform: Transform::Exp,
+            initial_kernel: KernelParams::default(),
+            prior: LatentPrior::Gaussian,
+            back_constraint: None,
+            dynamics: None,
+            collapse_ratio: 1e-2,
+            max_jitter_tries: crate::linalg::Cholesky::DEFAULT_MAX_TRIES,
+        }
+    }
+}
+
+/// Signal-to-noise check of a fitted model.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Collapse {
+    /// $\sigma_f^2 / \sigma_w^2$ at the end of the fit.
+    pub ratio: f64,
+    /// Threshold used.
+    pub threshold: f64,
+    /// `ratio < threshold`: the latent space explains (almost) nothing, the data are modelled
+    /// as white noise.
+    pub collapsed: bool,
+}
+
+impl GplvmParams {
+    /// The method this configuration implements: GPDM if dynamics are set, else SS-GPLVM with
+    /// the simple sequence prior, else back-constrained GPLVM with a back constraint, else
+    /// GPLVM.
+    pub fn method(&self) -> Method {
+        if self.dynamics.is_some() {
+            Method::Gpdm
+        } else if matches!(self.prior, LatentPrior::SimpleSequence(_)) {
+            Method::SsGplvm
+        } else if self.back_constraint.is_some() {
+            Method::GplvmBack
+        } else {
+            Method::Gplvm
+        }
+    }
+
+    /// Check the parameters against the data and the initial latent points.
+    pub fn validate(&self, seqs: &Sequences, x0: &DMatrix<f64>) -> Result<(), GplvmError> {
+        if self.latent_dim == 0 {
+            return Err(GplvmError::InvalidParameter {
+                name: "latent_dim",
+                value: 0.0,
+                expected: ">= 1",
+            });
+        }
+        if x0.shape() != (seqs.n_points(), self.latent_dim) {
+            return Err(GplvmError::Shape {
+                what: if x0.nrows() != seqs.n_points() {
+                    "initial latent points (rows)"
+                } else {
+                    "initial latent points (columns = latent_dim)"
+                },
+                expected: if x0.nrows() != seqs.n_points() {
+                    seqs.n_points()
+                } else {
+                    self.latent_dim
+                },
+                found: if x0.nrows() != seqs.n_points() {
+                    x0.nrows()
+                } else {
+                    x0.ncols()
+                },
+            });
+        }
+        if let Some((row, col)) = crate::linalg::find_non_finite(x0) {
+            return Err(GplvmError::NonFinite {
+                what: "initial latent points",
+                row,
+                col,
+            });
+        }
+        self.initial_kernel.validate()?;
+        for (name, v) in [
+            ("x_tolerance", self.x_tolerance),
+            ("f_tolerance", self.f_tolerance),
+            ("collapse_ratio", self.collapse_ratio),
+        ] {
+            if !(v >= 0.0 && v.is_finite()) {
+                return Err(GplvmError::InvalidParameter {
+                    name,
+                    value: v,
+                    expected: "finite and >= 0",
+                });
+            }
+        }
+        if self.max_jitter_tries == 0 {
+            return Err(GplvmError::InvalidParameter {
+                name: "max_jitter_tries",
+                value: 0.0,
+                expected: ">= 1",
+            });
+        }
+        if let LatentPrior::SimpleSequence(p) = &self.prior {
+            p.validate(seqs, self.latent_dim)?;
+        }
+        if let Some(b) = &self.back_constraint {
+            b.validate()?;
+        }
+        if let Some(d) = &self.dynamics {
+            d.validate()?;
+        }
+        Ok(())
+    }
+
+    /// Fit the model to `seqs` starting from latent points `x0` (`N × q`, any
+    /// initialisation).
+    pub fn fit(&self, seqs: &Sequences, x0: &DMatrix<f64>) -> Result<Gplvm, GplvmError> {
+        let mut obj = GplvmObjective::new(self, seqs, x0)?;
+        let p0 = obj.initial_point();
+        let (p, report) = minimise(
+            self.optimiser,
+            &mut obj,
+            &p0,
+            &OptimOptions {
+                max_iterations: self.iterations,
+                x_tolerance: self.x_tolerance,
+                f_tolerance: self.f_tolerance,
+                ..OptimOptions::default()
+            },
+        )?;
+        // Re-evaluate at the returned point to leave its factorisation in the buffers.
+        obj.evaluate(&p, None)?;
+        let (x, kernel) = obj.unpack(&p)?;
+        let posterior = GpPosterior::fit(&x, seqs.y(), kernel)?;
+        let ratio = kernel.rbf_variance / kernel.white_variance;
+        Ok(Gplvm {
+            method: self.method(),
+            params: self.clone(),
+            latent: x,
+            kernel,
+            data_mean: posterior.output_mean().clone(),
+            y: seqs.y().clone(),
+            lengths: seqs.lengths().to_vec(),
+            dynamics_bias: obj.dynamics_bias(),
+            back_weights: obj.back_weights(&p),
+            jitter: posterior.jitter(),
+            report,
+            collapse: Collapse {
+                ratio,
+                threshold: self.collapse_ratio,
+                collapsed: ratio < self.collapse_ratio,
+            },
+            posterior,
+        })
+    }
+}
+
+/// A fitted GPLVM-family model.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Gplvm {
+    method: Method,
+    params: GplvmParams,
+    latent: DMatrix<f64>,
+    kernel: KernelParams,
+    data_mean: DVector<f64>,
+    y: DMatrix<f64>,
+    lengths: Vec<usize>,
+    dynamics_bias: Option<Vec<f64>>,
+    back_weights: Option<(DMatrix<f64>, Vec<f64>)>,
+    jitter: f64,
+    report: OptimReport,
+    collapse: Collapse,
+    posterior: GpPosterior,
+}
+
+impl Gplvm {
+    /// The parameters the model was fitted with.
+    pub fn params(&self) -> &GplvmParams {
+        &self.params
+    }
+
+    /// Learned kernel parameters.
+    pub fn kernel(&self) -> &KernelParams {
+        &self.kernel
+    }
+
+    /// Mean of the training data (added back by the mapping).
+    pub fn data_mean(&self) -> &DVector<f64> {
+        &self.data_mean
+    }
+
+    /// Lengths of the training sequences.
+    pub fn sequence_lengths(&self) -> &[usize] {
+        &self.lengths
+    }
+
+    /// What the optimiser did.
+    pub fn report(&self) -> &OptimReport {
+        &self.report
+    }
+
+    /// Signal-to-noise collapse check.
+    pub fn collapse(&self) -> &Collapse {
+        &self.collapse
+    }
+
+    /// Jitter added to $K$ for the final posterior (0 if none was needed).
+    pub fn jitter(&self) -> f64 {
+        self.jitter
+    }
+
+    /// Frozen GPDM bias (GPDM models only).
+    pub fn dynamics_bias(&self) -> Option<&[f64]> {
+        self.dynamics_bias.as_deref()
+    }
+
+    /// Back-constraint weights $(A, b)$ (back-constrained models only).
+    pub fn back_weights(&self) -> Option<(&DMatrix<f64>, &[f64])> {
+        self.back_weights.as_ref().map(|(a, b)| (a, b.as_slice()))
+    }
+
+    /// The GP posterior latent → data.
+    pub fn posterior(&self) -> &GpPosterior {
+        &self.posterior
+    }
+
+    /// Posterior mean in data space at latent points `z` (`M × q`).
+    pub fn try_map_to_data(&self, z: &DMatrix<f64>) -> Result<DMatrix<f64>, GplvmError> {
+        Ok(self.posterior.mean(z)?)
+    }
+
+    /// Posterior variance at latent points `z` (notes: includes bias and white).
+    pub fn try_predictive_variance(&self, z: &DMatrix<f64>) -> Result<DVector<f64>, GplvmError> {
+        Ok(self.posterior.variance(z)?)
+    }
+
+    /// Project new poses `y` (`M × D`, one per row) into the latent space: for each row, the
+    /// latent point maximising the point likelihood (+ the Gaussian prior where configured),
+    /// from the latent point of the nearest training pose. Returns `M × q`.
+    pub fn project(
+        &self,
+        y: &DMatrix<f64>,
+        opts: &ProjectionOptions,
+    ) -> Result<DMatrix<f64>, GplvmError> {
+        let d = self.y.ncols();
+        if y.ncols() != d {
+            return Err(GplvmError::Shape {
+                what: "poses to project (columns)",
+                expected: d,
+                found: y.ncols(),
+            });
+        }
+        if let Some((row, col)) = crate::linalg::find_non_finite(y) {
+            return Err(GplvmError::NonFinite {
+                what: "poses to project",
+                row,
+                col,
+            });
+        }
+        let q = self.latent.ncols();
+        let gaussian = matches!(self.params.prior, LatentPrior::Gaussian);
+        let mut out = DMatrix::zeros(y.nrows(), q);
+        for m in 0..y.nrows() {
+            let row: Vec<f64> = y.row(m).iter().copied().collect();
+            let nearest = (0..self.y.nrows())
+                .map(|i| {
+                    let dist: f64 = (0..d).map(|j| (self.y[(i, j)] - row[j]).powi(2)).sum();
+                    (i, dist)
+                })
+                .fold((0, f64::INFINITY), |a, b| if b.1 < a.1 { b } else { a })
+                .0;
+            let start: Vec<f64> = self.latent.row(nearest).iter().copied().collect();
+            let mut obj = PointObjective::new(&self.posterior, row, gaussian);
+            let (x, _) = scg(
+                &mut obj,
+                &start,
+                &ScgOptions {
+                    max_iterations: opts.iterations,
+                    x_tolerance: opts.x_tolerance,
+                    f_tolerance: opts.f_tolerance,
+                },
+            )?;
+            for (j, v) in x.iter().enumerate() {
+                out[(m, j)] = *v;
+            }
+        }
+        Ok(out)
+    }
+}
+
+impl LatentModel for Gplvm {
+    fn method(&self) -> Method {
+        self.method
+    }
+
+    fn latent_dim(&self) -> usize {
+        self.latent.ncols()
+    }
+
+    fn data_dim(&self) -> usize {
+        self.data_mean.len()
+    }
+
+    fn latent_points(&self) -> &DMatrix<f64> {
+        &self.latent
+    }
+
+    /// Posterior mean + data mean. Latent points with the wrong number of columns or
+    /// non-finite entries give an empty `0 × D` matrix; use [`Gplvm::try_map_to_data`] for
+    /// the typed error.
+    fn map_to_data(&self, z: &DMatrix<f64>) -> DMatrix<f64> {
+        self.try_map_to_data(z)
+            .unwrap_or_else(|_| DMatrix::zeros(0, self.data_mean.len()))
+    }
+
+    /// Posterior variance including bias and white; `None` for invalid latent points.
+    fn predictive_variance(&self, z: &DMatrix<f64>) -> Option<DVector<f64>> {
+        self.try_predictive_variance(z).ok()
+    }
+}

@@ -1,0 +1,236 @@
+//! The compound kernel rbf + bias + white of GPmat (`kernCreate(X, {'rbf','bias','white'})`).
+//!
+//! $$k(x, x') = \sigma_f^2 \exp\!\big(-\tfrac{\gamma}{2}\lVert x - x'\rVert^2\big)
+//!   + \sigma_b^2 + \sigma_w^2\,\delta(x, x'),$$
+//!
+//! the white term only on the diagonal of the training covariance $K(X, X)$, never in
+//! cross-covariances. Parameters in GPmat order $(\gamma, \sigma_f^2, \sigma_b^2, \sigma_w^2)$;
+//! $\gamma$ multiplies $r^2/2$, so the length scale is $\ell = \gamma^{-1/2}$.
+//!
+//! Gradients of a function $L$ of $K$ with $G = \partial L / \partial K$ (symmetric):
+//!
+//! * $\partial L/\partial\gamma = -\tfrac12 \sum_{ij} G_{ij} K^{\mathrm{rbf}}_{ij} r^2_{ij}$,
+//!   $\partial L/\partial\sigma_f^2 = \sum_{ij} G_{ij} e^{-\gamma r_{ij}^2/2}$,
+//!   $\partial L/\partial\sigma_b^2 = \sum_{ij} G_{ij}$,
+//!   $\partial L/\partial\sigma_w^2 = \operatorname{tr} G$;
+//! * $\partial L/\partial x_i = -2\gamma \sum_j G_{ij} K^{\mathrm{rbf}}_{ij}(x_i - x_j)$
+//!   (the factor 2 from the symmetry of $K$; bias and white have no input gradient).
+//!
+//! # References
+//! * GPmat `kern/rbfKernCompute.m`, `rbfKernGradient.m`, `rbfKernGradX.m`,
+//!   `biasKernParamInit.m`, `whiteKernParamInit.m`, `kernGradient.m`.
+
+use super::{GpError, Transform};
+use nalgebra::DMatrix;
+use serde::{Deserialize, Serialize};
+
+/// Parameters of the rbf + bias + white kernel, in GPmat order.
+///
+/// Defaults are GPmat's initial values: $\gamma = 1$, $\sigma_f^2 = 1$,
+/// $\sigma_b^2 = \sigma_w^2 = e^{-2}$.
+///
+/// ```
+/// use latent_dmp::gp::KernelParams;
+/// let k = KernelParams::default();
+/// assert_eq!(k.to_array(), [1.0, 1.0, (-2f64).exp(), (-2f64).exp()]);
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct KernelParams {
+    /// rbf inverse width $\gamma$ (GPmat `inverseWidth`).
+    pub inverse_width: f64,
+    /// rbf variance $\sigma_f^2$.
+    pub rbf_variance: f64,
+    /// bias variance $\sigma_b^2$.
+    pub bias_variance: f64,
+    /// white-noise variance $\sigma_w^2$.
+    pub white_variance: f64,
+}
+
+impl Default for KernelParams {
+    fn default() -> Self {
+        Self {
+            inverse_width: 1.0,
+            rbf_variance: 1.0,
+            bias_variance: (-2f64).exp(),
+            white_variance: (-2f64).exp(),
+        }
+    }
+}
+
+impl KernelParams {
+    /// Number of parameters.
+    pub const COUNT: usize = 4;
+
+    /// $(\gamma, \sigma_f^2, \sigma_b^2, \sigma_w^2)$.
+    pub fn to_array(&self) -> [f64; 4] {
+        [
+            self.inverse_width,
+            self.rbf_variance,
+            self.bias_variance,
+            self.white_variance,
+        ]
+    }
+
+    /// From $(\gamma, \sigma_f^2, \sigma_b^2, \sigma_w^2)$.
+    pub fn from_array(a: [f64; 4]) -> Self {
+        Self {
+            inverse_width: a[0],
+            rbf_variance: a[1],
+            bias_variance: a[2],
+            white_variance: a[3],
+        }
+    }
+
+    /// Check that every parameter is finite and strictly positive.
+    pub fn validate(&self) -> Result<(), GpError> {
+        const NAMES: [&str; 4] = [
+            "inverse_width",
+            "rbf_variance",
+            "bias_variance",
+            "white_variance",
+        ];
+        for (name, v) in NAMES.iter().zip(self.to_array()) {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(GpError::InvalidParameter {
+                    name,
+                    value: v,
+                    expected: "finite and > 0",
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// Unconstrained optimisation variables of the parameters.
+    pub fn to_unconstrained(&self, t: Transform) -> [f64; 4] {
+        self.to_array().map(|v| t.to_unconstrained(v))
+    }
+
+    /// Parameters from unconstrained optimisation variables.
+    pub fn from_unconstrained(a: &[f64], t: Transform) -> Self {
+        Self::from_array([
+            t.to_param(a[0]),
+            t.to_param(a[1]),
+            t.to_param(a[2]),
+            t.to_param(a[3]),
+        ])
+    }
+
+    /// $k(x, x) = \sigma_f^2 + \sigma_b^2 + \sigma_w^2$ (GPmat `kernDiagCompute`).
+    pub fn diag(&self) -> f64 {
+        self.rbf_variance + self.bias_variance + self.white_variance
+    }
+
+    /// Cross-covariance $k(a_i, b_j)$ without the white term (`A` is `M × q`, `B` is `N × q`).
+    pub fn cross(&self, a: &DMatrix<f64>, b: &DMatrix<f64>) -> DMatrix<f64> {
+        let r2 = cross_sqdist(a, b);
+        r2.map(|r| self.rbf_variance * (-0.5 * self.inverse_width * r).exp() + self.bias_variance)
+    }
+
+    /// Training covariance $K(X, X)$ including the white diagonal.
+    ///
+    /// ```
+    /// use latent_dmp::gp::KernelParams;
+    /// use nalgebra::DMatrix;
+    /// let k = KernelParams::default();
+    /// let x = DMatrix::from_row_slice(2, 1, &[0.0, 1.0]);
+    /// let kk = k.train(&x);
+    /// assert!((kk[(0, 1)] - ((-0.5f64).exp() + (-2f64).exp())).abs() < 1e-15);
+    /// assert!((kk[(0, 0)] - k.diag()).abs() < 1e-15);
+    /// ```
+    pub fn train(&self, x: &DMatrix<f64>) -> DMatrix<f64> {
+        let n = x.nrows();
+        let mut k = self.cross(x, x);
+        for i in 0..n {
+            k[(i, i)] = self.diag();
+        }
+        k
+    }
+
+    /// Gradient of $L$ with respect to $(\gamma, \sigma_f^2, \sigma_b^2, \sigma_w^2)$ given
+    /// $G = \partial L/\partial K$ (symmetric), the squared distances $R^2$ and
+    /// $E = e^{-\gamma R^2/2}$.
+    pub fn param_gradient(&self, g: &DMatrix<f64>, r2: &DMatrix<f64>, e: &DMatrix<f64>) -> [f64; 4] {
+        let mut s_ger2 = 0.0;
+        let mut s_ge = 0.0;
+        let mut s_g = 0.0;
+        for ((gv, ev), rv) in g.iter().zip(e.iter()).zip(r2.iter()) {
+            let ge = gv * ev;
+            s_ge += ge;
+            s_ger2 += ge * rv;
+            s_g += gv;
+        }
+        let tr = g.diagonal().sum();
+        [
+            -0.5 * self.rbf_variance * s_ger2,
+            s_ge,
+            s_g,
+            tr,
+        ]
+    }
+}
+
+/// Squared Euclidean distances between the rows of `a` (`M × q`) and of `b` (`N × q`).
+pub fn cross_sqdist(a: &DMatrix<f64>, b: &DMatrix<f64>) -> DMatrix<f64> {
+    let q = a.ncols();
+    DMatrix::from_fn(a.nrows(), b.nrows(), |i, j| {
+        let mut s = 0.0;
+        for k in 0..q {
+            let d = a[(i, k)] - b[(j, k)];
+            s += d * d;
+        }
+        s
+    })
+}
+
+/// Squared distances between the rows of `x` written into the square `r2` (exactly symmetric,
+/// zero diagonal).
+pub fn sqdist_into(x: &DMatrix<f64>, r2: &mut DMatrix<f64>) {
+    let n = x.nrows();
+    let q = x.ncols();
+    if r2.shape() != (n, n) {
+        *r2 = DMatrix::zeros(n, n);
+    }
+    let xs = x.as_slice();
+    let rs = r2.as_mut_slice();
+    for j in 0..n {
+        rs[j * n + j] = 0.0;
+        for i in j + 1..n {
+            let mut s = 0.0;
+            for k in 0..q {
+                let d = xs[k * n + i] - xs[k * n + j];
+                s += d * d;
+            }
+            rs[j * n + i] = s;
+            rs[i * n + j] = s;
+        }
+    }
+}
+
+/// Input gradient of the rbf part: with $H = G \circ K^{\mathrm{rbf}}$ (symmetric),
+/// `out` $\mathrel{+}= -2\gamma\,(\operatorname{diag}(H\mathbf 1) X - H X)$, i.e.
+/// $\partial L/\partial x_i = -2\gamma \sum_j H_{ij}(x_i - x_j)$.
+pub fn rbf_input_gradient_acc(
+    gamma: f64,
+    h: &DMatrix<f64>,
+    x: &DMatrix<f64>,
+    out: &mut DMatrix<f64>,
+) {
+    let n = x.nrows();
+    let q = x.ncols();
+    let hs = h.as_slice();
+    let xs = x.as_slice();
+    let os = out.as_mut_slice();
+    for k in 0..q {
+        let xk = &xs[k * n..(k + 1) * n];
+        for i in 0..n {
+            let col = &hs[i * n..(i + 1) * n]; // column i == row i (symmetric)
+            let xi = xk[i];
+            let mut s = 0.0;
+            for j in 0..n {
+                s += col[j] * (xi - xk[j]);
+            }
+            os[k * n + i] += -2.0 * gamma * s;
+        }
+    }
+}

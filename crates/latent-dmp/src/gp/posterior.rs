@@ -1,0 +1,237 @@
+//! GP posterior (predictive) mean and variance at new inputs.
+//!
+//! With $K = K(X, X)$ (white on the diagonal), $k_* = k(X, x_*)$ (no white term),
+//! $\alpha = K^{-1}(Y - \mathbf 1\bar y^\top)$:
+//!
+//! $$\mu(x_*) = k_*^\top \alpha + \bar y, \qquad
+//!   \sigma^2(x_*) = k(x_*, x_*) - k_*^\top K^{-1} k_*, \quad
+//!   k(x_*, x_*) = \sigma_f^2 + \sigma_b^2 + \sigma_w^2,$$
+//!
+//! the same variance for every output dimension (GPmat `gpPosteriorMeanVar`, whose
+//! `kernDiagCompute` includes bias and white).
+//!
+//! Point log likelihood of a new output $y_*$ (GPmat `fgplvmPointLogLikelihood`, used to
+//! project new data into the latent space), with $r = y_* - \mu(x_*)$:
+//!
+//! $$\ell(x_*) = -\tfrac D2\log\sigma^2 - \tfrac{\lVert r\rVert^2}{2\sigma^2} - \tfrac D2\log 2\pi,$$
+//! $$\frac{\partial \ell}{\partial x_*} = \sum_i \frac{\partial k_{*i}}{\partial x_*}
+//!   \Big[\frac{(\alpha r)_i}{\sigma^2}
+//!   - 2\,(K^{-1}k_*)_i\Big(\frac{\lVert r\rVert^2}{2\sigma^4} - \frac{D}{2\sigma^2}\Big)\Big],
+//!   \quad \frac{\partial k_{*i}}{\partial x_*} = -\gamma (x_* - x_i)\,\sigma_f^2
+//!   e^{-\gamma\lVert x_* - x_i\rVert^2/2}.$$
+//!
+//! # References
+//! * GPmat `gp/gpPosteriorMeanVar.m`, `fgplvm/fgplvmPointLogLikelihood.m`,
+//!   `fgplvm/fgplvmPointGradient.m`.
+//! * Rasmussen & Williams 2006, eqs. (2.25)–(2.26).
+
+use super::{GaussianLikelihood, GpError, KernelParams, LN_2PI};
+use nalgebra::{DMatrix, DVector};
+use serde::{Deserialize, Serialize};
+
+/// A GP conditioned on training inputs and centred outputs.
+///
+/// # Example
+/// ```
+/// use latent_dmp::gp::{GpPosterior, KernelParams};
+/// use nalgebra::{DMatrix, DVector};
+/// let x = DMatrix::from_row_slice(3, 1, &[-1.0, 0.0, 1.0]);
+/// let y = DMatrix::from_row_slice(3, 1, &[0.5, 1.0, 0.5]);
+/// let k = KernelParams { white_variance: 1e-8, ..KernelParams::default() };
+/// let post = GpPosterior::fit(&x, &y, k).unwrap();
+/// let mu = post.mean(&x).unwrap();
+/// assert!((&mu - &y).abs().max() < 1e-6);
+/// assert!(post.variance(&x).unwrap().max() < 1e-6);
+/// ```
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct GpPosterior {
+    x: DMatrix<f64>,
+    params: KernelParams,
+    mean: DVector<f64>,
+    alpha: DMatrix<f64>,
+    kinv: DMatrix<f64>,
+    jitter: f64,
+}
+
+impl GpPosterior {
+    /// Condition on inputs `x` (`N × q`) and outputs `y` (`N × D`); outputs are centred by their
+    /// column means as GPmat's `gpCreate` does.
+    pub fn fit(x: &DMatrix<f64>, y: &DMatrix<f64>, params: KernelParams) -> Result<Self, GpError> {
+        params.validate()?;
+        if x.nrows() != y.nrows() {
+            return Err(GpError::Shape {
+                what: "outputs (rows)",
+                expected: x.nrows(),
+                found: y.nrows(),
+            });
+        }
+        if let Some((row, col)) = crate::linalg::find_non_finite(x) {
+            return Err(GpError::NonFinite { what: "inputs", row, col });
+        }
+        if let Some((row, col)) = crate::linalg::find_non_finite(y) {
+            return Err(GpError::NonFinite { what: "outputs", row, col });
+        }
+        let n = x.nrows();
+        let mean = DVector::from_fn(y.ncols(), |j, _| {
+            if n == 0 { 0.0 } else { y.column(j).sum() / n as f64 }
+        });
+        let mut m = y.clone();
+        for j in 0..y.ncols() {
+            m.column_mut(j).add_scalar_mut(-mean[j]);
+        }
+        let mut gl = GaussianLikelihood::new(n, y.ncols());
+        gl.k_mut().copy_from(&params.train(x));
+        gl.evaluate(&m, true)?;
+        Ok(Self {
+            x: x.clone(),
+            params,
+            mean,
+            alpha: gl.alpha().clone(),
+            kinv: gl.kinv().clone(),
+            jitter: gl.jitter(),
+        })
+    }
+
+    /// Build from precomputed parts ($\alpha = K^{-1}M$, $K^{-1}$, output mean).
+    pub fn from_parts(
+        x: DMatrix<f64>,
+        params: KernelParams,
+        mean: DVector<f64>,
+        alpha: DMatrix<f64>,
+        kinv: DMatrix<f64>,
+        jitter: f64,
+    ) -> Result<Self, GpError> {
+        let n = x.nrows();
+        if alpha.nrows() != n {
+            return Err(GpError::Shape { what: "alpha (rows)", expected: n, found: alpha.nrows() });
+        }
+        if kinv.shape() != (n, n) {
+            return Err(GpError::Shape { what: "K^-1 (rows)", expected: n, found: kinv.nrows() });
+        }
+        if mean.len() != alpha.ncols() {
+            return Err(GpError::Shape { what: "mean", expected: alpha.ncols(), found: mean.len() });
+        }
+        Ok(Self { x, params, mean, alpha, kinv, jitter })
+    }
+
+    /// Training inputs.
+    pub fn inputs(&self) -> &DMatrix<f64> {
+        &self.x
+    }
+
+    /// Kernel parameters.
+    pub fn params(&self) -> &KernelParams {
+        &self.params
+    }
+
+    /// Output mean $\bar y$.
+    pub fn output_mean(&self) -> &DVector<f64> {
+        &self.mean
+    }
+
+    /// Jitter added to $K$ when it was factorised.
+    pub fn jitter(&self) -> f64 {
+        self.jitter
+    }
+
+    /// Output dimension $D$.
+    pub fn output_dim(&self) -> usize {
+        self.alpha.ncols()
+    }
+
+    fn check_inputs(&self, z: &DMatrix<f64>) -> Result<(), GpError> {
+        if z.ncols() != self.x.ncols() {
+            return Err(GpError::Shape {
+                what: "test inputs (columns)",
+                expected: self.x.ncols(),
+                found: z.ncols(),
+            });
+        }
+        if let Some((row, col)) = crate::linalg::find_non_finite(z) {
+            return Err(GpError::NonFinite { what: "test inputs", row, col });
+        }
+        Ok(())
+    }
+
+    /// Posterior mean $\mu(z_m)$ for every row of `z` (`M × D`).
+    pub fn mean(&self, z: &DMatrix<f64>) -> Result<DMatrix<f64>, GpError> {
+        self.check_inputs(z)?;
+        let ks = self.params.cross(z, &self.x);
+        let mut mu = crate::linalg::matmul(&ks, crate::linalg::Op::N, &self.alpha, crate::linalg::Op::N);
+        for j in 0..mu.ncols() {
+            mu.column_mut(j).add_scalar_mut(self.mean[j]);
+        }
+        Ok(mu)
+    }
+
+    /// Posterior variance $\sigma^2(z_m)$ for every row of `z` (includes bias and white).
+    pub fn variance(&self, z: &DMatrix<f64>) -> Result<DVector<f64>, GpError> {
+        self.check_inputs(z)?;
+        let ks = self.params.cross(z, &self.x);
+        let v = crate::linalg::matmul(&ks, crate::linalg::Op::N, &self.kinv, crate::linalg::Op::N);
+        let diag = self.params.diag();
+        Ok(DVector::from_fn(z.nrows(), |m, _| {
+            diag - ks.row(m).dot(&v.row(m))
+        }))
+    }
+
+    /// Point log likelihood $\ell(x_*)$ of output `y` (length $D$) at input `xs` (length $q$),
+    /// with its gradient written into `grad` (length $q$). Returns a non-finite value only when
+    /// the predictive variance is not positive.
+    pub fn point_log_likelihood(&self, xs: &[f64], y: &[f64], grad: &mut [f64]) -> f64 {
+        let n = self.x.nrows();
+        let q = self.x.ncols();
+        let d = self.alpha.ncols();
+        let p = &self.params;
+        // k_*, its rbf part and the distances.
+        let mut krbf = vec![0.0; n];
+        let mut kstar = vec![0.0; n];
+        for i in 0..n {
+            let mut r2 = 0.0;
+            for k in 0..q {
+                let t = xs[k] - self.x[(i, k)];
+                r2 += t * t;
+            }
+            krbf[i] = p.rbf_variance * (-0.5 * p.inverse_width * r2).exp();
+            kstar[i] = krbf[i] + p.bias_variance;
+        }
+        let mut resid = vec![0.0; d];
+        for j in 0..d {
+            let mut mu = self.mean[j];
+            for i in 0..n {
+                mu += kstar[i] * self.alpha[(i, j)];
+            }
+            resid[j] = y[j] - mu;
+        }
+        let mut kik = vec![0.0; n];
+        let mut quad = 0.0;
+        for j in 0..n {
+            let mut s = 0.0;
+            for i in 0..n {
+                s += self.kinv[(i, j)] * kstar[i];
+            }
+            kik[j] = s;
+            quad += s * kstar[j];
+        }
+        let var = p.diag() - quad;
+        let rr: f64 = resid.iter().map(|r| r * r).sum();
+        let df = d as f64;
+        let ll = -0.5 * df * var.ln() - 0.5 * rr / var - 0.5 * df * LN_2PI;
+        let dvar = 0.5 * rr / (var * var) - 0.5 * df / var;
+        for g in grad.iter_mut() {
+            *g = 0.0;
+        }
+        for i in 0..n {
+            let mut ar = 0.0;
+            for j in 0..d {
+                ar += self.alpha[(i, j)] * resid[j];
+            }
+            let w = ar / var - 2.0 * kik[i] * dvar;
+            let c = -p.inverse_width * krbf[i] * w;
+            for k in 0..q {
+                grad[k] += c * (xs[k] - self.x[(i, k)]);
+            }
+        }
+        if var > 0.0 { ll } else { f64::NAN }
+    }
+}
