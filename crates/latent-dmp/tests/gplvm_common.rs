@@ -21,7 +21,11 @@ pub fn anchor_data() -> DMatrix<f64> {
     let mut rows: Vec<Vec<f64>> = Vec::new();
     for rec in rdr.records() {
         let rec = rec.expect("record");
-        rows.push(rec.iter().map(|v| v.trim().parse::<f64>().expect("number")).collect());
+        rows.push(
+            rec.iter()
+                .map(|v| v.trim().parse::<f64>().expect("number"))
+                .collect(),
+        );
     }
     let (n, d) = (rows.len(), rows[0].len());
     DMatrix::from_fn(n, d, |i, j| rows[i][j])

@@ -29,7 +29,11 @@ fn ppca_start_matches_reference() {
     for i in 0..3 {
         for j in 0..2 {
             let r = rows[i][j].as_f64().unwrap();
-            assert!((x0[(i, j)].abs() - r.abs()).abs() < 1e-10, "X0[{i},{j}] = {} vs {r}", x0[(i, j)]);
+            assert!(
+                (x0[(i, j)].abs() - r.abs()).abs() < 1e-10,
+                "X0[{i},{j}] = {} vs {r}",
+                x0[(i, j)]
+            );
         }
     }
     // whitened: unit sample variance
@@ -51,7 +55,9 @@ fn gplvm_objective_and_gradient_at_init() {
     assert_eq!(p.len(), 99 * 2 + 4);
     let mut grad = vec![0.0; p.len()];
     let f = obj.evaluate(&p, Some(&mut grad)).unwrap();
-    let f_ref = g["objective_at_init"]["gplvm_gaussian_prior"].as_f64().unwrap();
+    let f_ref = g["objective_at_init"]["gplvm_gaussian_prior"]
+        .as_f64()
+        .unwrap();
     assert!(rel(f, f_ref) < 1e-9, "f = {f:.12} vs {f_ref:.12}");
     assert!(rel(f, 1452.951092762787) < 1e-9);
     let norm = grad.iter().map(|v| v * v).sum::<f64>().sqrt();
@@ -62,7 +68,11 @@ fn gplvm_objective_and_gradient_at_init() {
     for k in 0..4 {
         let r = first4[k].as_f64().unwrap();
         // X0 columns agree with the reference up to sign: compare magnitudes.
-        assert!((grad[k].abs() - r.abs()).abs() < 1e-7 * r.abs().max(1.0), "g[{k}] {} vs {r}", grad[k]);
+        assert!(
+            (grad[k].abs() - r.abs()).abs() < 1e-7 * r.abs().max(1.0),
+            "g[{k}] {} vs {r}",
+            grad[k]
+        );
     }
     let kg = &g["gradient_at_init"]["kernel_logparam_grads"];
     for k in 0..4 {
@@ -110,7 +120,9 @@ fn back_constrained_objective_at_init() {
     assert_eq!(params.method(), Method::GplvmBack);
     assert_eq!(params.back_constraint.unwrap().inverse_width, 1.0 / 25.0);
     let f = f_at_init(&params);
-    let r = golden()["objective_at_init"]["back_constrained"].as_f64().unwrap();
+    let r = golden()["objective_at_init"]["back_constrained"]
+        .as_f64()
+        .unwrap();
     // The reference interpolates with a 1e-8 ridge, this with GPmat's jittered Cholesky:
     // both reproduce X0 to ~1e-9, hence the looser tolerance.
     assert!(rel(f, r) < 1e-6, "f = {f:.10} vs {r:.10}");
@@ -126,7 +138,9 @@ fn scg_500_iterations_reaches_reference_end_state() {
     let model = GplvmParams::default().fit(&seqs, &x0).unwrap();
     let el = t0.elapsed();
     let rep = model.report();
-    let f_ref = g["D1 ref+netlab-scg forced 500 it"]["f_end"].as_f64().unwrap();
+    let f_ref = g["D1 ref+netlab-scg forced 500 it"]["f_end"]
+        .as_f64()
+        .unwrap();
     let f_gpy = g["gpy_fits"]["C1 gpmat-like, paramz SCG forced 500 it"]["f_end"]
         .as_f64()
         .unwrap();
@@ -145,10 +159,18 @@ fn scg_500_iterations_reaches_reference_end_state() {
     assert_eq!(rep.stop, StopReason::MaxIterations);
     assert_eq!(rep.iterations, 500);
     assert_eq!(rep.function_evaluations, 501);
-    assert!(rel(rep.objective, f_ref) < 5e-3, "f_end {} vs {f_ref}", rep.objective);
+    assert!(
+        rel(rep.objective, f_ref) < 5e-3,
+        "f_end {} vs {f_ref}",
+        rep.objective
+    );
     assert!(rel(rep.objective, f_gpy) < 5e-3);
     let w_ref = th_ref[3].as_f64().unwrap();
-    assert!(rel(k.white_variance, w_ref) < 0.05, "white {} vs {w_ref}", k.white_variance);
+    assert!(
+        rel(k.white_variance, w_ref) < 0.05,
+        "white {} vs {w_ref}",
+        k.white_variance
+    );
     // netlab on this start rejects the first 4 steps: the trace starts with 5 equal values.
     let f0 = rep.trace[0];
     assert!(rel(f0, 1452.951092762787) < 1e-9);
@@ -157,7 +179,9 @@ fn scg_500_iterations_reaches_reference_end_state() {
     }
     assert!(rep.trace[5] < f0, "step 5 accepted");
     // the reference's flog every 50 iterations: same trajectory within 0.5 %
-    let every = g["D1 ref+netlab-scg forced 500 it"]["flog_every50"].as_array().unwrap();
+    let every = g["D1 ref+netlab-scg forced 500 it"]["flog_every50"]
+        .as_array()
+        .unwrap();
     for (k50, v) in every.iter().enumerate() {
         let v = v.as_f64().unwrap();
         let ours = rep.trace[k50 * 50];

@@ -150,7 +150,12 @@ impl KernelParams {
     /// Gradient of $L$ with respect to $(\gamma, \sigma_f^2, \sigma_b^2, \sigma_w^2)$ given
     /// $G = \partial L/\partial K$ (symmetric), the squared distances $R^2$ and
     /// $E = e^{-\gamma R^2/2}$.
-    pub fn param_gradient(&self, g: &DMatrix<f64>, r2: &DMatrix<f64>, e: &DMatrix<f64>) -> [f64; 4] {
+    pub fn param_gradient(
+        &self,
+        g: &DMatrix<f64>,
+        r2: &DMatrix<f64>,
+        e: &DMatrix<f64>,
+    ) -> [f64; 4] {
         let mut s_ger2 = 0.0;
         let mut s_ge = 0.0;
         let mut s_g = 0.0;
@@ -161,12 +166,7 @@ impl KernelParams {
             s_g += gv;
         }
         let tr = g.diagonal().sum();
-        [
-            -0.5 * self.rbf_variance * s_ger2,
-            s_ge,
-            s_g,
-            tr,
-        ]
+        [-0.5 * self.rbf_variance * s_ger2, s_ge, s_g, tr]
     }
 }
 

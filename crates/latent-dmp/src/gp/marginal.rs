@@ -8,9 +8,11 @@
 //!   \frac{\partial \log p}{\partial K} = \tfrac12\big(\alpha\alpha^\top - d\,K^{-1}\big),
 //!   \qquad \frac{\partial \log p}{\partial M} = -\alpha .$$
 //!
-//! Computed from $K = LL^\top$ (GPmat jitter escalation): $W = L^{-1}M$,
-//! $\operatorname{tr}(K^{-1}MM^\top) = \lVert W\rVert_F^2$, $\alpha = L^{-\top}W$,
-//! $K^{-1} = L^{-\top}L^{-1}$ (about $n^3 + 3n^2 d$ flops with the gradient).
+//! Computed from $K = LL^\top$ (GPmat jitter escalation). Value only: $W = L^{-1}M$,
+//! $\operatorname{tr}(K^{-1}MM^\top) = \lVert W\rVert_F^2$. With the gradient:
+//! $K^{-1} = L^{-\top}L^{-1}$, $\alpha = K^{-1}M$,
+//! $\operatorname{tr}(K^{-1}MM^\top) = \sum_{ij}\alpha_{ij}M_{ij}$ (about $n^3 + 3n^2 d$
+//! flops).
 //!
 //! # References
 //! * GPmat `gp/gpLogLikelihood.m`, `gp/gpLogLikeGradients.m`, `ndlutil/pdinv.m`,
@@ -18,7 +20,7 @@
 //! * C. E. Rasmussen and C. K. I. Williams, *Gaussian Processes for Machine Learning*, MIT
 //!   Press 2006, §2.2 and §5.4.1.
 
-use crate::linalg::{CholeskyWorkspace, LinalgError, mirror_lower, syrk_lower_into};
+use crate::linalg::{CholeskyWorkspace, LinalgError, Op, gemm_into, mirror_lower, syrk_lower_into};
 use nalgebra::DMatrix;
 
 /// $\log 2\pi$.
@@ -95,21 +97,26 @@ impl GaussianLikelihood {
         }
         self.chol.factor(&self.k, self.max_tries)?;
         let logdet = self.chol.log_det();
-        self.alpha.copy_from(m);
-        self.chol.solve_lower_in_place(&mut self.alpha);
-        let quad = self.alpha.norm_squared();
         let (n, d) = (self.n as f64, self.d as f64);
-        let ll = -0.5 * d * logdet - 0.5 * quad - 0.5 * n * d * LN_2PI;
-        if gradient {
-            self.chol.solve_upper_in_place(&mut self.alpha);
+        let quad = if gradient {
+            // K^{-1} is needed for the gradient anyway: α = K^{-1}M by one product is cheaper
+            // than two triangular solves at these sizes.
             self.chol.inverse_into(&mut self.kinv);
+            gemm_into(&mut self.alpha, false, 1.0, &self.kinv, Op::N, m, Op::N);
             // gK = ½ αα^T − (d/2) K^{-1}
             self.gk.copy_from(&self.kinv);
             self.gk.scale_mut(-0.5 * d);
             syrk_lower_into(&mut self.gk, true, 0.5, &self.alpha);
             mirror_lower(&mut self.gk);
-        }
-        Ok(ll)
+            self.alpha.dot(m)
+        } else {
+            self.alpha.copy_from(m);
+            self.chol.solve_lower_in_place(&mut self.alpha);
+            let quad = self.alpha.norm_squared();
+            self.chol.solve_upper_in_place(&mut self.alpha);
+            quad
+        };
+        Ok(-0.5 * d * logdet - 0.5 * quad - 0.5 * n * d * LN_2PI)
     }
 
     /// Jitter added by the last factorisation.

@@ -66,14 +66,26 @@ impl GpPosterior {
             });
         }
         if let Some((row, col)) = crate::linalg::find_non_finite(x) {
-            return Err(GpError::NonFinite { what: "inputs", row, col });
+            return Err(GpError::NonFinite {
+                what: "inputs",
+                row,
+                col,
+            });
         }
         if let Some((row, col)) = crate::linalg::find_non_finite(y) {
-            return Err(GpError::NonFinite { what: "outputs", row, col });
+            return Err(GpError::NonFinite {
+                what: "outputs",
+                row,
+                col,
+            });
         }
         let n = x.nrows();
         let mean = DVector::from_fn(y.ncols(), |j, _| {
-            if n == 0 { 0.0 } else { y.column(j).sum() / n as f64 }
+            if n == 0 {
+                0.0
+            } else {
+                y.column(j).sum() / n as f64
+            }
         });
         let mut m = y.clone();
         for j in 0..y.ncols() {
@@ -103,15 +115,34 @@ impl GpPosterior {
     ) -> Result<Self, GpError> {
         let n = x.nrows();
         if alpha.nrows() != n {
-            return Err(GpError::Shape { what: "alpha (rows)", expected: n, found: alpha.nrows() });
+            return Err(GpError::Shape {
+                what: "alpha (rows)",
+                expected: n,
+                found: alpha.nrows(),
+            });
         }
         if kinv.shape() != (n, n) {
-            return Err(GpError::Shape { what: "K^-1 (rows)", expected: n, found: kinv.nrows() });
+            return Err(GpError::Shape {
+                what: "K^-1 (rows)",
+                expected: n,
+                found: kinv.nrows(),
+            });
         }
         if mean.len() != alpha.ncols() {
-            return Err(GpError::Shape { what: "mean", expected: alpha.ncols(), found: mean.len() });
+            return Err(GpError::Shape {
+                what: "mean",
+                expected: alpha.ncols(),
+                found: mean.len(),
+            });
         }
-        Ok(Self { x, params, mean, alpha, kinv, jitter })
+        Ok(Self {
+            x,
+            params,
+            mean,
+            alpha,
+            kinv,
+            jitter,
+        })
     }
 
     /// Training inputs.
@@ -148,7 +179,11 @@ impl GpPosterior {
             });
         }
         if let Some((row, col)) = crate::linalg::find_non_finite(z) {
-            return Err(GpError::NonFinite { what: "test inputs", row, col });
+            return Err(GpError::NonFinite {
+                what: "test inputs",
+                row,
+                col,
+            });
         }
         Ok(())
     }
@@ -157,7 +192,8 @@ impl GpPosterior {
     pub fn mean(&self, z: &DMatrix<f64>) -> Result<DMatrix<f64>, GpError> {
         self.check_inputs(z)?;
         let ks = self.params.cross(z, &self.x);
-        let mut mu = crate::linalg::matmul(&ks, crate::linalg::Op::N, &self.alpha, crate::linalg::Op::N);
+        let mut mu =
+            crate::linalg::matmul(&ks, crate::linalg::Op::N, &self.alpha, crate::linalg::Op::N);
         for j in 0..mu.ncols() {
             mu.column_mut(j).add_scalar_mut(self.mean[j]);
         }

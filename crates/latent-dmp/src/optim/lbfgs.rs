@@ -87,7 +87,9 @@ impl<O: Objective + ?Sized> CostFunction for Problem<'_, '_, O> {
         if inner.last_f.is_finite() && all_finite(&inner.last_g) {
             Ok(inner.last_f)
         } else {
-            Err(argmin::core::Error::msg("objective not finite at a trial point"))
+            Err(argmin::core::Error::msg(
+                "objective not finite at a trial point",
+            ))
         }
     }
 }
@@ -102,7 +104,9 @@ impl<O: Objective + ?Sized> Gradient for Problem<'_, '_, O> {
         if inner.last_f.is_finite() && all_finite(&inner.last_g) {
             Ok(inner.last_g.clone())
         } else {
-            Err(argmin::core::Error::msg("gradient not finite at a trial point"))
+            Err(argmin::core::Error::msg(
+                "gradient not finite at a trial point",
+            ))
         }
     }
 }

@@ -94,7 +94,10 @@ pub fn scg<O: Objective + ?Sized>(
             found: x0.len(),
         });
     }
-    for (name, v) in [("x_tolerance", opts.x_tolerance), ("f_tolerance", opts.f_tolerance)] {
+    for (name, v) in [
+        ("x_tolerance", opts.x_tolerance),
+        ("f_tolerance", opts.f_tolerance),
+    ] {
         if !(v >= 0.0) {
             return Err(OptimError::InvalidOption { name, value: v });
         }

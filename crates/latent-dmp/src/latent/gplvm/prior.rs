@@ -215,7 +215,9 @@ impl Template {
     pub fn line(t: usize, q: usize) -> Result<Self, GplvmError> {
         Self::check(t, q)?;
         let r = unit_ramp(t);
-        Ok(Self(DMatrix::from_fn(t, q, |i, j| if j == 0 { r[i] } else { 0.0 })))
+        Ok(Self(DMatrix::from_fn(t, q, |i, j| {
+            if j == 0 { r[i] } else { 0.0 }
+        })))
     }
 
     /// A circular arc of curvature `curvature` (1/radius, sign = side of the bulge) with the
