@@ -1,7 +1,7 @@
 //! The compound kernel rbf + bias + white of GPmat (`kernCreate(X, {'rbf','bias','white'})`).
 //!
-//! $$k(x, x') = \sigma_f^2 \exp\!\big(-\tfrac{\gamma}{2}\lVert x - x'\rVert^2\big)
-//!   + \sigma_b^2 + \sigma_w^2\,\delta(x, x'),$$
+//! $$k(x, x') = \sigma_f^2 \exp\!\big(-\tfrac{\gamma}{2}\lVert x - x'\rVert^2\big) +
+//!   \sigma_b^2 + \sigma_w^2\,\delta(x, x'),$$
 //!
 //! the white term only on the diagonal of the training covariance $K(X, X)$, never in
 //! cross-covariances. Parameters in GPmat order $(\gamma, \sigma_f^2, \sigma_b^2, \sigma_w^2)$;

@@ -2,8 +2,8 @@
 //!
 //! For targets $M$ ($n \times d$, one GP per column sharing $K$):
 //!
-//! $$\log p(M \mid K) = -\tfrac d2 \log|K| - \tfrac12 \operatorname{tr}(K^{-1} M M^\top)
-//!   - \tfrac{n d}{2}\log 2\pi,$$
+//! $$\log p(M \mid K) = -\tfrac d2 \log|K| - \tfrac12 \operatorname{tr}(K^{-1} M M^\top) -
+//!   \tfrac{n d}{2}\log 2\pi,$$
 //! $$\alpha = K^{-1} M, \qquad
 //!   \frac{\partial \log p}{\partial K} = \tfrac12\big(\alpha\alpha^\top - d\,K^{-1}\big),
 //!   \qquad \frac{\partial \log p}{\partial M} = -\alpha .$$

@@ -1,7 +1,7 @@
 //! Gaussian processes with GPmat's compound kernel rbf + bias + white.
 //!
-//! * [`KernelParams`] — $k(x,x') = \sigma_f^2 e^{-\gamma\lVert x-x'\rVert^2/2} + \sigma_b^2
-//!   + \sigma_w^2\delta(x,x')$ with its parameter and input gradients ([`kernel`]).
+//! * [`KernelParams`] — $k(x,x') = \sigma_f^2 e^{-\gamma\lVert x-x'\rVert^2/2} + \sigma_b^2 +
+//!   \sigma_w^2\delta(x,x')$ with its parameter and input gradients ([`kernel`]).
 //! * [`Transform`] — positive parameters optimised as $a = \log\theta$ (default) or through
 //!   the soft-plus ([`transform`]).
 //! * [`GaussianLikelihood`] — $\log p(M\mid K)$ and $\partial \log p/\partial K$ in

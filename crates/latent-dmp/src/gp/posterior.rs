@@ -15,8 +15,8 @@
 //!
 //! $$\ell(x_*) = -\tfrac D2\log\sigma^2 - \tfrac{\lVert r\rVert^2}{2\sigma^2} - \tfrac D2\log 2\pi,$$
 //! $$\frac{\partial \ell}{\partial x_*} = \sum_i \frac{\partial k_{*i}}{\partial x_*}
-//!   \Big[\frac{(\alpha r)_i}{\sigma^2}
-//!   - 2\,(K^{-1}k_*)_i\Big(\frac{\lVert r\rVert^2}{2\sigma^4} - \frac{D}{2\sigma^2}\Big)\Big],
+//!   \Big[\frac{(\alpha r)_i}{\sigma^2} -
+//!   2\,(K^{-1}k_*)_i\Big(\frac{\lVert r\rVert^2}{2\sigma^4} - \frac{D}{2\sigma^2}\Big)\Big],
 //!   \quad \frac{\partial k_{*i}}{\partial x_*} = -\gamma (x_* - x_i)\,\sigma_f^2
 //!   e^{-\gamma\lVert x_* - x_i\rVert^2/2}.$$
 //!
@@ -214,6 +214,7 @@ impl GpPosterior {
     /// Point log likelihood $\ell(x_*)$ of output `y` (length $D$) at input `xs` (length $q$),
     /// with its gradient written into `grad` (length $q$). Returns a non-finite value only when
     /// the predictive variance is not positive.
+    #[allow(clippy::needless_range_loop)]
     pub fn point_log_likelihood(&self, xs: &[f64], y: &[f64], grad: &mut [f64]) -> f64 {
         let n = self.x.nrows();
         let q = self.x.ncols();

@@ -145,7 +145,7 @@ pub fn lbfgs<O: Objective + ?Sized>(
             value: 0.0,
         });
     }
-    if !(opts.f_tolerance >= 0.0) {
+    if opts.f_tolerance.is_nan() || opts.f_tolerance < 0.0 {
         return Err(OptimError::InvalidOption {
             name: "f_tolerance",
             value: opts.f_tolerance,

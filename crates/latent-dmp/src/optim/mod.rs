@@ -93,13 +93,13 @@ impl Default for OptimOptions {
 impl OptimOptions {
     /// Check that the options are usable.
     pub fn validate(&self) -> Result<(), OptimError> {
-        if !(self.x_tolerance >= 0.0) {
+        if self.x_tolerance.is_nan() || self.x_tolerance < 0.0 {
             return Err(OptimError::InvalidOption {
                 name: "x_tolerance",
                 value: self.x_tolerance,
             });
         }
-        if !(self.f_tolerance >= 0.0) {
+        if self.f_tolerance.is_nan() || self.f_tolerance < 0.0 {
             return Err(OptimError::InvalidOption {
                 name: "f_tolerance",
                 value: self.f_tolerance,

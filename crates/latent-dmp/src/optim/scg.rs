@@ -98,7 +98,7 @@ pub fn scg<O: Objective + ?Sized>(
         ("x_tolerance", opts.x_tolerance),
         ("f_tolerance", opts.f_tolerance),
     ] {
-        if !(v >= 0.0) {
+        if v.is_nan() || v < 0.0 {
             return Err(OptimError::InvalidOption { name, value: v });
         }
     }

@@ -8,8 +8,8 @@
 //! to the mean of the initial differences, computed once and frozen (`gpCreate` inside
 //! `gpDynamicsCreate`). With $M_d = (X_{\text{out}} - X_{\text{in}}) - \mathbf 1 b^\top$:
 //!
-//! $$L_{\text{dyn}} = -\tfrac q2\log|K_d| - \tfrac12\operatorname{tr}(K_d^{-1}M_dM_d^\top)
-//!   - \tfrac{N_{\text{dyn}} q}{2}\log 2\pi,$$
+//! $$L_{\text{dyn}} = -\tfrac q2\log|K_d| - \tfrac12\operatorname{tr}(K_d^{-1}M_dM_d^\top) -
+//!   \tfrac{N_{\text{dyn}} q}{2}\log 2\pi,$$
 //!
 //! gradient: $\partial L/\partial X_{\text{out}} = -\alpha_d$,
 //! $\partial L/\partial X_{\text{in}} = \alpha_d + $ (rbf input gradient through $K_d$ with

@@ -6,8 +6,8 @@
 //! GPs of the latent points $X$ with the kernel rbf + bias + white
 //! ([`KernelParams`]); latent points and kernel parameters minimise
 //!
-//! $$f = \tfrac D2\log|K| + \tfrac12\operatorname{tr}(K^{-1}MM^\top) + \tfrac{ND}2\log2\pi
-//!   - \log p(X)$$
+//! $$f = \tfrac D2\log|K| + \tfrac12\operatorname{tr}(K^{-1}MM^\top) + \tfrac{ND}2\log2\pi -
+//!   \log p(X)$$
 //!
 //! with initial $\theta_0 = (\gamma, \sigma_f^2, \sigma_b^2, \sigma_w^2) = (1, 1, e^{-2}, e^{-2})$.
 //! Variants, by configuration of [`GplvmParams`]:

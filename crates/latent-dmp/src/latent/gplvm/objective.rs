@@ -4,8 +4,8 @@
 //! With $M = Y - \mathbf 1\bar y^\top$ (centred, not scaled; output scales fixed to 1) and
 //! $K = K(X, X)$ of the rbf + bias + white kernel:
 //!
-//! $$f(X, \theta) = \tfrac D2\log|K| + \tfrac12\operatorname{tr}(K^{-1}MM^\top)
-//!   + \tfrac{ND}{2}\log 2\pi - \log p(X),$$
+//! $$f(X, \theta) = \tfrac D2\log|K| + \tfrac12\operatorname{tr}(K^{-1}MM^\top) +
+//!   \tfrac{ND}{2}\log 2\pi - \log p(X),$$
 //!
 //! $\log p(X)$ the latent prior ([`LatentPrior`](super::LatentPrior)) or, with dynamics, the
 //! GPDM term ([`GpdmDynamics`](super::GpdmDynamics)) instead. Gradients through
