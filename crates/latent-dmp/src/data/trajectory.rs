@@ -1,0 +1,269 @@
+//! Joint trajectories as CSV or NPY files: one row per sample, one column per joint.
+//!
+//! CSV: comma-separated, optional header (the first row is a header when any of its fields
+//! is not a number), `#` comment lines, every row with the same number of fields, all
+//! values finite. NPY: a 2-D `float64` array (C or Fortran order), rows are samples.
+//!
+//! # References
+//! - RFC 4180, "Common Format and MIME Type for CSV Files".
+//! - NumPy enhancement proposal NEP 1, "A simple file format for NumPy arrays".
+
+use super::DataError;
+use nalgebra::DMatrix;
+use std::io::{Read, Write};
+use std::path::Path;
+
+/// A joint trajectory: optional column names and the `T × D` samples.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Trajectory {
+    /// Column names from a CSV header.
+    pub names: Option<Vec<String>>,
+    /// Samples, one row each.
+    pub data: DMatrix<f64>,
+}
+
+/// Read a CSV or NPY trajectory, chosen by the extension (`.npy` → NPY, else CSV).
+pub fn read_trajectory(path: impl AsRef<Path>) -> Result<Trajectory, DataError> {
+    let path = path.as_ref();
+    if path
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("npy"))
+    {
+        Ok(Trajectory {
+            names: None,
+            data: read_trajectory_npy(path)?,
+        })
+    } else {
+        read_trajectory_csv(path)
+    }
+}
+
+/// Read a CSV trajectory file.
+///
+/// ```
+/// # fn main() -> Result<(), latent_dmp::data::DataError> {
+/// use latent_dmp::data::trajectory::parse_trajectory_csv;
+/// let t = parse_trajectory_csv("q1,q2\n0.5,1\n0.25,2\n".as_bytes(), "demo.csv")?;
+/// assert_eq!(t.names.unwrap(), ["q1", "q2"]);
+/// assert_eq!(t.data[(1, 0)], 0.25);
+/// # Ok(()) }
+/// ```
+pub fn read_trajectory_csv(path: impl AsRef<Path>) -> Result<Trajectory, DataError> {
+    let path = path.as_ref();
+    let name = path.display().to_string();
+    let f = std::fs::File::open(path).map_err(|e| DataError::io(&name, e))?;
+    parse_trajectory_csv(std::io::BufReader::new(f), &name)
+}
+
+/// Parse CSV trajectory text; `file` names it in errors.
+pub fn parse_trajectory_csv(reader: impl Read, file: &str) -> Result<Trajectory, DataError> {
+    let mut rdr = csv::ReaderBuilder::new()
+        .has_headers(false)
+        .flexible(true)
+        .comment(Some(b'#'))
+        .trim(csv::Trim::All)
+        .from_reader(reader);
+    let mut names = None;
+    let mut values = Vec::new();
+    let mut ncols = None;
+    let mut nrows = 0;
+    let mut record = csv::StringRecord::new();
+    let mut last_line = 0;
+    loop {
+        let ok = rdr.read_record(&mut record).map_err(|e| {
+            let line = e.position().map_or(last_line + 1, |p| p.line() as usize);
+            DataError::Syntax {
+                file: file.into(),
+                line,
+                expected: "a CSV record".into(),
+                found: e.to_string(),
+            }
+        })?;
+        if !ok {
+            break;
+        }
+        let line = record
+            .position()
+            .map_or(last_line + 1, |p| p.line() as usize);
+        last_line = line;
+        if record.len() == 1 && record[0].is_empty() {
+            continue;
+        }
+        if names.is_none() && ncols.is_none() && record.iter().any(|f| f.parse::<f64>().is_err()) {
+            names = Some(record.iter().map(str::to_string).collect::<Vec<_>>());
+            ncols = Some(record.len());
+            continue;
+        }
+        let expected = *ncols.get_or_insert(record.len());
+        if record.len() != expected {
+            return Err(DataError::ChannelCount {
+                file: file.into(),
+                line,
+                what: format!("row {}", nrows + 1),
+                expected,
+                found: record.len(),
+            });
+        }
+        for (k, f) in record.iter().enumerate() {
+            match f.parse::<f64>() {
+                Ok(v) if v.is_finite() => values.push(v),
+                _ => {
+                    return Err(DataError::NotANumber {
+                        file: file.into(),
+                        line,
+                        column: k + 1,
+                        expected: match &names {
+                            Some(n) => format!("value of column {:?}", n[k]),
+                            None => format!("value of column {}", k + 1),
+                        },
+                        found: f.to_string(),
+                    });
+                }
+            }
+        }
+        nrows += 1;
+    }
+    let Some(d) = ncols.filter(|_| nrows > 0) else {
+        return Err(DataError::UnexpectedEof {
+            file: file.into(),
+            line: last_line,
+            expected: "at least one row of numbers".into(),
+        });
+    };
+    Ok(Trajectory {
+        names,
+        data: DMatrix::from_row_slice(nrows, d, &values),
+    })
+}
+
+/// Write a trajectory as CSV (header if `names` is given), values in shortest round-trip
+/// form.
+pub fn write_trajectory_csv(
+    path: impl AsRef<Path>,
+    data: &DMatrix<f64>,
+    names: Option<&[String]>,
+) -> Result<(), DataError> {
+    let path = path.as_ref();
+    let file = path.display().to_string();
+    let f = std::fs::File::create(path).map_err(|e| DataError::io(&file, e))?;
+    write_trajectory_csv_to(std::io::BufWriter::new(f), data, names, &file)
+}
+
+/// Write CSV to any writer.
+pub fn write_trajectory_csv_to(
+    mut w: impl Write,
+    data: &DMatrix<f64>,
+    names: Option<&[String]>,
+    file: &str,
+) -> Result<(), DataError> {
+    let io = |e| DataError::io(file, e);
+    if let Some(n) = names {
+        if n.len() != data.ncols() {
+            return Err(DataError::Invalid(format!(
+                "{} names for {} columns",
+                n.len(),
+                data.ncols()
+            )));
+        }
+        if n.iter()
+            .any(|s| s.contains([',', '"', '\n']) || s.parse::<f64>().is_ok())
+        {
+            return Err(DataError::Invalid(
+                "column names must not contain commas, quotes or newlines, nor be numbers".into(),
+            ));
+        }
+        writeln!(w, "{}", n.join(",")).map_err(io)?;
+    }
+    if let Some((r, c)) = super::first_non_finite(data) {
+        return Err(DataError::Invalid(format!(
+            "non-finite value at row {r}, column {c}"
+        )));
+    }
+    let mut line = String::new();
+    for r in 0..data.nrows() {
+        line.clear();
+        for c in 0..data.ncols() {
+            if c > 0 {
+                line.push(',');
+            }
+            line.push_str(&format!("{:?}", data[(r, c)]));
+        }
+        line.push('\n');
+        w.write_all(line.as_bytes()).map_err(io)?;
+    }
+    w.flush().map_err(io)
+}
+
+/// Read a 2-D float64 NPY file.
+pub fn read_trajectory_npy(path: impl AsRef<Path>) -> Result<DMatrix<f64>, DataError> {
+    let path = path.as_ref();
+    let name = path.display().to_string();
+    let bytes = std::fs::read(path).map_err(|e| DataError::io(&name, e))?;
+    parse_trajectory_npy(&bytes, &name)
+}
+
+/// Decode NPY bytes (2-D float64).
+pub fn parse_trajectory_npy(bytes: &[u8], file: &str) -> Result<DMatrix<f64>, DataError> {
+    let err = |reason: String| DataError::Npy {
+        file: file.into(),
+        reason,
+    };
+    let npy = npyz::NpyFile::new(bytes).map_err(|e| err(format!("not an NPY file: {e}")))?;
+    let shape = npy.shape().to_vec();
+    if shape.len() != 2 {
+        return Err(err(format!(
+            "expected a 2-D array (samples × joints), found shape {shape:?}"
+        )));
+    }
+    let (r, c) = (shape[0] as usize, shape[1] as usize);
+    let order = npy.order();
+    let dtype = format!("{:?}", npy.dtype());
+    let data = npy
+        .data::<f64>()
+        .map_err(|_| err(format!("expected dtype float64, found {dtype}")))?;
+    let mut v = Vec::with_capacity(r * c);
+    for x in data {
+        v.push(x.map_err(|e| err(format!("truncated data: {e}")))?);
+    }
+    if v.len() != r * c {
+        return Err(err(format!("expected {} values, found {}", r * c, v.len())));
+    }
+    let m = match order {
+        npyz::Order::C => DMatrix::from_row_slice(r, c, &v),
+        npyz::Order::Fortran => DMatrix::from_column_slice(r, c, &v),
+    };
+    if let Some((i, j)) = super::first_non_finite(&m) {
+        return Err(err(format!("non-finite value at row {i}, column {j}")));
+    }
+    Ok(m)
+}
+
+/// Write a 2-D float64 NPY file (C order).
+pub fn write_trajectory_npy(path: impl AsRef<Path>, data: &DMatrix<f64>) -> Result<(), DataError> {
+    let path = path.as_ref();
+    let file = path.display().to_string();
+    let f = std::fs::File::create(path).map_err(|e| DataError::io(&file, e))?;
+    write_trajectory_npy_to(std::io::BufWriter::new(f), data, &file)
+}
+
+/// Write NPY to any writer.
+pub fn write_trajectory_npy_to(
+    w: impl Write,
+    data: &DMatrix<f64>,
+    file: &str,
+) -> Result<(), DataError> {
+    use npyz::WriterBuilder;
+    let io = |e| DataError::io(file, e);
+    let mut wr = npyz::WriteOptions::<f64>::new()
+        .default_dtype()
+        .shape(&[data.nrows() as u64, data.ncols() as u64])
+        .writer(w)
+        .begin_nd()
+        .map_err(io)?;
+    for r in 0..data.nrows() {
+        for c in 0..data.ncols() {
+            wr.push(&data[(r, c)]).map_err(io)?;
+        }
+    }
+    wr.finish().map_err(io)
+}
