@@ -36,7 +36,9 @@ pub fn generate(
     g: &DVector<f64>,
     n: usize,
 ) -> Result<DMatrix<f64>, ExperimentError> {
-    let m = Modulation::new(z0.clone(), g.clone());
+    let m = Modulation::default()
+        .with_start(z0.as_slice().to_vec())
+        .with_goal(g.as_slice().to_vec());
     Ok(dmp.generate(&m, n)?.pos)
 }
 

@@ -416,3 +416,46 @@ pub fn fig9b(
         templates: Vec::new(),
     })
 }
+
+/// Load the three training punches of `data_dir/punches.json` (every 2nd frame, resampled to
+/// `frames` poses each) with the hand-trajectory function of the punching (left) hand:
+/// wrist point relative to the shoulder, metres, Y up, root at the origin.
+pub fn load_training(
+    data_dir: impl AsRef<std::path::Path>,
+    frames: usize,
+) -> Result<PunchData, ExperimentError> {
+    use crate::data::punches::Hand;
+    use crate::data::{AngleUnit, FkOptions, load_punch_set, training_punches};
+    let dir = data_dir.as_ref();
+    let err = |e: crate::data::DataError| ExperimentError::Data(e.to_string());
+    let (seqs, layout, skel) = training_punches(dir, 2, Some(frames)).map_err(err)?;
+    let set = load_punch_set(dir.join("punches.json")).map_err(err)?;
+    let labels = set.training.iter().map(|p| p.label.clone()).collect();
+    let hand = set.training.first().map(|p| p.hand).unwrap_or(Hand::L);
+    let shoulder = skel.require_bone(hand.shoulder_bone()).map_err(err)?;
+    let wrist = skel.require_bone(hand.wrist_bone()).map_err(err)?;
+    let base = vec![0.0; skel.n_channels()];
+    let f = move |poses: &DMatrix<f64>| -> Vec<P3> {
+        let run = || -> Result<Vec<P3>, crate::data::DataError> {
+            let motion = layout.motion_from_poses(&skel, poses, &base, AngleUnit::Degrees, 1)?;
+            let pos = motion.positions(
+                &skel,
+                FkOptions {
+                    zero_root_translation: true,
+                },
+            )?;
+            Ok((0..pos.n_frames())
+                .map(|i| {
+                    let v = pos.end(i, wrist) - pos.start(i, shoulder);
+                    [v.x, v.y, v.z]
+                })
+                .collect())
+        };
+        run().unwrap_or_default()
+    };
+    Ok(PunchData {
+        seqs,
+        labels,
+        hand: Box::new(f),
+    })
+}

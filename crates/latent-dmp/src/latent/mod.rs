@@ -19,6 +19,7 @@ pub mod gtm;
 pub mod pca;
 pub mod ukr;
 
+pub mod fit;
 pub mod identity;
 
 /// A fitted latent model with a generative mapping to data space.
