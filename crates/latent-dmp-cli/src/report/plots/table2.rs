@@ -1,0 +1,95 @@
+//! Table II as a chart: joint-space modulation error e_m^JS (mean nMSE, log axis) per method
+//! and init as horizontal bars, the paper's value as a black cross where it reports one.
+
+use plotters::coord::Shift;
+use plotters::prelude::*;
+
+use latent_dmp::experiments::results::ReproduceResults;
+
+use super::{DrawResult, Plot, font, log_range, series_color};
+use crate::report::names::{ordered_methods, ordered_rows, row_label};
+
+/// Bars: (label, method index, ours, paper).
+pub(crate) struct Table2Plot {
+    bars: Vec<(String, usize, f64, Option<f64>)>,
+}
+
+/// Builds the chart (`None` when Table II was not run).
+pub(crate) fn build(r: &ReproduceResults) -> Option<Table2Plot> {
+    if r.table2.is_empty() {
+        return None;
+    }
+    let methods = ordered_methods(r.table2.iter().map(|t| t.method.as_str()));
+    let rows = ordered_rows(
+        r.table2
+            .iter()
+            .map(|t| (t.method.as_str(), t.init.as_str())),
+    );
+    let bars = rows
+        .iter()
+        .filter_map(|(m, i)| {
+            let t = r.table2.iter().find(|t| &t.method == m && &t.init == i)?;
+            let mi = methods.iter().position(|x| x == m).unwrap_or(0);
+            Some((row_label(m, i), mi, t.e_m_js_mean, t.paper_e_m_js_mean))
+        })
+        .collect();
+    Some(Table2Plot { bars })
+}
+
+impl Plot for Table2Plot {
+    fn size(&self) -> (u32, u32) {
+        (900, 120 + 24 * self.bars.len() as u32)
+    }
+
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult<DB> {
+        let n = self.bars.len() as i32;
+        let xr = log_range(
+            self.bars
+                .iter()
+                .flat_map(|b| [b.2, b.3.unwrap_or(f64::NAN)]),
+        );
+        let x0 = xr.start;
+        let labels: Vec<String> = self.bars.iter().map(|b| b.0.clone()).collect();
+        let mut chart = ChartBuilder::on(root)
+            .caption("Joint-space modulation error e_m^JS (Table II)", font(20))
+            .margin(14)
+            .x_label_area_size(45)
+            .y_label_area_size(190)
+            .build_cartesian_2d(xr.log_scale(), (0..n).into_segmented())?;
+        let label_of = |v: &SegmentValue<i32>| match v {
+            SegmentValue::CenterOf(i) if *i >= 0 && *i < n => labels[(n - 1 - *i) as usize].clone(),
+            _ => String::new(),
+        };
+        chart
+            .configure_mesh()
+            .disable_y_mesh()
+            .y_labels(self.bars.len().max(1))
+            .y_label_formatter(&label_of)
+            .x_label_formatter(&|v| format!("{v:.0e}"))
+            .x_desc("e_m^JS, mean nMSE (log scale); bars: this run, ✕: paper")
+            .label_style(font(13))
+            .axis_desc_style(font(14))
+            .light_line_style(RGBColor(235, 235, 235))
+            .draw()?;
+        for (k, (_, mi, ours, paper)) in self.bars.iter().enumerate() {
+            let y = n - 1 - k as i32;
+            if ours.is_finite() && *ours > 0.0 {
+                chart.draw_series(std::iter::once(Rectangle::new(
+                    [
+                        (x0, SegmentValue::Exact(y)),
+                        (*ours, SegmentValue::Exact(y + 1)),
+                    ],
+                    series_color(*mi).mix(0.85).filled(),
+                )))?;
+            }
+            if let Some(p) = paper.filter(|p| p.is_finite() && *p > 0.0) {
+                chart.draw_series(std::iter::once(Cross::new(
+                    (p, SegmentValue::CenterOf(y)),
+                    7,
+                    BLACK.stroke_width(3),
+                )))?;
+            }
+        }
+        Ok(())
+    }
+}
