@@ -5,10 +5,21 @@ use latent_dmp::experiments::results::{LatentScatter, P2, P3, ReproduceResults};
 
 struct Scan(Vec<String>);
 
+/// Words for a non-finite value (the report never prints `NaN`/`inf` tokens).
+fn describe(x: f64) -> &'static str {
+    if x.is_nan() {
+        "not a number"
+    } else if x > 0.0 {
+        "+∞"
+    } else {
+        "−∞"
+    }
+}
+
 impl Scan {
     fn num(&mut self, at: impl FnOnce() -> String, x: f64) {
         if !x.is_finite() {
-            self.0.push(format!("{} = {x}", at()));
+            self.0.push(format!("{}: {}", at(), describe(x)));
         }
     }
 
@@ -64,7 +75,7 @@ pub fn non_finite(r: &ReproduceResults) -> Vec<String> {
         s.num(
             || {
                 format!(
-                    "fig6_margins[×{}, {}/{}/w{}]",
+                    "fig6_margins[×{}, {}/{}/w{}].success_ratio",
                     e.margin_scale, e.method, e.init, e.width
                 )
             },
@@ -186,7 +197,7 @@ mod tests {
         r.fig9b.dmp_learned.push([0.0, f64::INFINITY, 0.0]);
         let found = non_finite(&r);
         assert_eq!(found.len(), 2, "{found:?}");
-        assert!(found[0].contains("table2[gplvm/lle].e_m_js_std"));
+        assert_eq!(found[0], "table2[gplvm/lle].e_m_js_std: not a number");
         assert!(found[1].contains("fig9b.dmp_learned: 1"));
     }
 }
