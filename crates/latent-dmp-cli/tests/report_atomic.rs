@@ -20,7 +20,11 @@ fn failing_writer_keeps_previous_file_and_leaves_no_temp() {
     assert_eq!(err.to_string(), "simulated failure midway");
     assert_eq!(fs::read(&path).unwrap(), b"previous complete report\n");
     assert!(leftover_temp_files(&path).unwrap().is_empty());
-    assert_eq!(fs::read_dir(dir.path()).unwrap().count(), 1, "only the target remains");
+    assert_eq!(
+        fs::read_dir(dir.path()).unwrap().count(),
+        1,
+        "only the target remains"
+    );
 }
 
 #[test]
@@ -80,6 +84,9 @@ fn concurrent_writers_each_leave_a_complete_file() {
     }
     let content = fs::read(&path).unwrap();
     assert_eq!(content.len(), 10_000);
-    assert!(content.iter().all(|&b| b == content[0]), "one writer's bytes, whole");
+    assert!(
+        content.iter().all(|&b| b == content[0]),
+        "one writer's bytes, whole"
+    );
     assert!(leftover_temp_files(&path).unwrap().is_empty());
 }

@@ -36,7 +36,10 @@ fn external_references(html: &str) -> Vec<String> {
         let mut rest = html;
         while let Some(i) = rest.find(key) {
             let after = &rest[i + key.len()..];
-            let v: String = after.chars().take_while(|c| *c != '"' && *c != ')').collect();
+            let v: String = after
+                .chars()
+                .take_while(|c| *c != '"' && *c != ')')
+                .collect();
             if v.contains("//") || v.starts_with("data:") && v.contains("http") {
                 found.push(v);
             }
@@ -53,15 +56,37 @@ fn check_report_dir(dir: &Path, r: &ReproduceResults) {
     for stem in FIGURES {
         let svg_path = dir.join("figures").join(format!("{stem}.svg"));
         let svg = read(&svg_path);
-        assert!(svg.trim_start().starts_with("<svg"), "{stem}.svg starts with <svg");
-        assert!(svg.trim_end().ends_with("</svg>"), "{stem}.svg ends with </svg>");
-        assert!(svg.contains("<text"), "{stem}.svg has text (titles, labels)");
-        assert!(!svg.contains("NaN") && !svg.contains("inf"), "{stem}.svg is NaN-free");
+        assert!(
+            svg.trim_start().starts_with("<svg"),
+            "{stem}.svg starts with <svg"
+        );
+        assert!(
+            svg.trim_end().ends_with("</svg>"),
+            "{stem}.svg ends with </svg>"
+        );
+        assert!(
+            svg.contains("<text"),
+            "{stem}.svg has text (titles, labels)"
+        );
+        assert!(
+            !svg.contains("NaN") && !svg.contains("inf"),
+            "{stem}.svg is NaN-free"
+        );
         let png = fs::read(dir.join("figures").join(format!("{stem}.png"))).unwrap();
-        assert!(png.len() > 1000, "{stem}.png non-trivial ({} bytes)", png.len());
+        assert!(
+            png.len() > 1000,
+            "{stem}.png non-trivial ({} bytes)",
+            png.len()
+        );
         assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n", "{stem}.png signature");
-        assert!(md.contains(&format!("](figures/{stem}.svg)")), "report.md embeds {stem}");
-        assert!(html.contains(&format!("<figure id=\"{stem}\"")), "index.html inlines {stem}");
+        assert!(
+            md.contains(&format!("](figures/{stem}.svg)")),
+            "report.md embeds {stem}"
+        );
+        assert!(
+            html.contains(&format!("<figure id=\"{stem}\"")),
+            "index.html inlines {stem}"
+        );
     }
     // Markdown content.
     assert!(md.starts_with("# "), "title");
@@ -74,25 +99,51 @@ fn check_report_dir(dir: &Path, r: &ReproduceResults) {
     assert!(md.contains("## Fig. 6"), "Fig. 6 section");
     assert!(md.contains("| method / init | w = 1 |"), "Fig. 6 table");
     assert!(md.contains("Estimated wall time of the same GPLVM-family fits with GPy"));
-    assert!(md.contains("0.75 ± 1.11") && md.contains("5.38 ± 7.02"), "paper values quoted");
+    assert!(
+        md.contains("0.75 ± 1.11") && md.contains("5.38 ± 7.02"),
+        "paper values quoted"
+    );
     assert!(md.contains("nMSE"), "definitions");
     for f in &r.findings {
         let mark = if f.holds { "✔" } else { "✘" };
-        assert!(md.contains(&format!("**{mark} {}**", f.claim)), "finding {}", f.claim);
+        assert!(
+            md.contains(&format!("**{mark} {}**", f.claim)),
+            "finding {}",
+            f.claim
+        );
     }
     // One Table II row per fixture row, one Fig. 6 row per method × init.
-    let t2_rows = md.lines().filter(|l| !l.starts_with("| method") && l.contains(" ± ") && l.matches(" | ").count() >= 10).count();
+    let t2_rows = md
+        .lines()
+        .filter(|l| {
+            !l.starts_with("| method") && l.contains(" ± ") && l.matches(" | ").count() >= 10
+        })
+        .count();
     assert_eq!(t2_rows, r.table2.len(), "Table II rows");
     // HTML is self-contained and has the same sections.
     assert!(html.starts_with("<!DOCTYPE html>") && html.trim_end().ends_with("</html>"));
-    assert!(!html.contains("http://") && !html.contains("https://"), "no URLs in index.html");
-    assert!(external_references(&html).is_empty(), "{:?}", external_references(&html));
+    assert!(
+        !html.contains("http://") && !html.contains("https://"),
+        "no URLs in index.html"
+    );
+    assert!(
+        external_references(&html).is_empty(),
+        "{:?}",
+        external_references(&html)
+    );
     assert!(html.contains("<style>") && html.contains("<table>"));
     assert!(html.contains("Table II"));
     assert!(html.contains("mocap.cs.cmu.edu") && html.contains("NSF EIA-0196217"));
-    assert_eq!(html.matches("<svg").count(), FIGURES.len(), "all SVGs inlined");
+    assert_eq!(
+        html.matches("<svg").count(),
+        FIGURES.len(),
+        "all SVGs inlined"
+    );
     for text in [&md, &html] {
-        assert!(!text.contains("NaN") && !text.contains("inf "), "NaN-free text");
+        assert!(
+            !text.contains("NaN") && !text.contains("inf "),
+            "NaN-free text"
+        );
     }
 }
 
@@ -105,7 +156,11 @@ fn fixture_renders_every_file() {
     assert_eq!(written.len(), 2 * FIGURES.len() + 2, "{written:?}");
     for p in &written {
         assert!(p.starts_with(&out), "{} inside out dir", p.display());
-        assert!(fs::metadata(p).unwrap().len() > 0, "{} non-empty", p.display());
+        assert!(
+            fs::metadata(p).unwrap().len() > 0,
+            "{} non-empty",
+            p.display()
+        );
     }
     check_report_dir(&out, &r);
     let md = read(&out.join("report.md"));
@@ -130,7 +185,11 @@ fn fixture_renders_every_file() {
 fn empty_results_say_not_run() {
     let dir = tempfile::tempdir().unwrap();
     let written = report::render(&ReproduceResults::default(), dir.path()).unwrap();
-    assert_eq!(written.len(), 2, "only report.md and index.html: {written:?}");
+    assert_eq!(
+        written.len(),
+        2,
+        "only report.md and index.html: {written:?}"
+    );
     let md = read(&dir.path().join("report.md"));
     for section in ["Table II", "Fig. 6", "Fig. 9(a)", "Fig. 9(b)", "margins"] {
         assert!(md.contains("## ") && md.contains(section), "{section}");
@@ -160,15 +219,25 @@ fn non_finite_numbers_are_shown_as_na_and_flagged() {
     report::render(&r, dir.path()).unwrap();
     let md = read(&dir.path().join("report.md"));
     assert!(md.contains("n/a ± n/a"), "NaN e_m^JS shown as n/a");
-    assert!(md.contains("table2\\[gplvm/custom\\].e_m_js_mean: not a number"), "flagged: {md}");
+    assert!(
+        md.contains("table2\\[gplvm/custom\\].e_m_js_mean: not a number"),
+        "flagged: {md}"
+    );
     assert!(md.contains("fig9b.dmp_learned: 1 non-finite"));
     assert!(md.contains("fig8\\[gplvm/isomap\\].grid.log_variance: 1 non-finite"));
-    assert!(md.contains("success_ratio: +∞"), "{}", &md[md.find("## Data checks").unwrap()..]);
+    assert!(
+        md.contains("success_ratio: +∞"),
+        "{}",
+        &md[md.find("## Data checks").unwrap()..]
+    );
     assert!(md.contains("timing.gpy_estimate_seconds: not a number"));
     // Figures still drawn, without NaN coordinates.
     for stem in FIGURES {
         let svg = read(&dir.path().join("figures").join(format!("{stem}.svg")));
-        assert!(!svg.contains("NaN") && !svg.contains("inf"), "{stem}.svg NaN-free");
+        assert!(
+            !svg.contains("NaN") && !svg.contains("inf"),
+            "{stem}.svg NaN-free"
+        );
     }
     let html = read(&dir.path().join("index.html"));
     assert!(!html.contains("NaN"), "index.html NaN-free");

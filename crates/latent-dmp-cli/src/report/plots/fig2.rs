@@ -178,7 +178,7 @@ impl Plot for Fig2JointsPlot<'_> {
                 .configure_mesh()
                 .x_labels(5)
                 .y_labels(5)
-                .label_style(font(11))
+                .label_style(font(12))
                 .light_line_style(RGBColor(240, 240, 240))
                 .draw()?;
             for (si, (name, ms)) in self.data.joint_angles.iter().enumerate() {

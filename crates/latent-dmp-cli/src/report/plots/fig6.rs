@@ -24,7 +24,7 @@ pub(crate) struct Fig6Plot {
 }
 
 const LEFT: i32 = 200;
-const TOP: i32 = 70;
+const TOP: i32 = 96;
 const CELL_W: i32 = 60;
 const CELL_H: i32 = 26;
 const P_W: i32 = 78;

@@ -6,12 +6,12 @@ use plotters::prelude::*;
 
 use latent_dmp::experiments::results::ReproduceResults;
 
-use super::{DrawResult, Extent, Plot, font, series_color};
+use super::{DrawResult, Extent, Plot, font, method_color, side_legend};
 use crate::report::names::{method_label, ordered_methods};
 
-/// One line per method: `(label, [(scale, mean ratio)])`.
+/// One line per method: `(label, colour, [(scale, mean ratio)])`.
 pub(crate) struct MarginsPlot {
-    lines: Vec<(String, Vec<(f64, f64)>)>,
+    lines: Vec<(String, RGBColor, Vec<(f64, f64)>)>,
 }
 
 /// Mean success ratio per method and margin scale, in the paper's method order, over the
@@ -54,25 +54,27 @@ pub(crate) fn build(r: &ReproduceResults) -> Option<MarginsPlot> {
     Some(MarginsPlot {
         lines: method_means(r)
             .into_iter()
-            .map(|(m, p)| (method_label(&m), p))
+            .enumerate()
+            .map(|(i, (m, p))| (method_label(&m), method_color(&m, i), p))
             .collect(),
     })
 }
 
 impl Plot for MarginsPlot {
     fn size(&self) -> (u32, u32) {
-        (860, 560)
+        (980, 560)
     }
 
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult<DB> {
         let mut ext = Extent::default();
-        for (_, pts) in &self.lines {
+        for (_, _, pts) in &self.lines {
             for &(s, _) in pts {
                 ext.add(s, 0.5);
             }
         }
         let (xr, _) = ext.ranges(0.05);
-        let mut chart = ChartBuilder::on(root)
+        let (plot_area, legend_area) = root.split_horizontally(800);
+        let mut chart = ChartBuilder::on(&plot_area)
             .caption("Success ratio under scaled success margins", font(20))
             .margin(14)
             .x_label_area_size(45)
@@ -86,23 +88,13 @@ impl Plot for MarginsPlot {
             .axis_desc_style(font(14))
             .light_line_style(RGBColor(238, 238, 238))
             .draw()?;
-        for (i, (label, pts)) in self.lines.iter().enumerate() {
-            let c = series_color(i);
-            chart
-                .draw_series(LineSeries::new(pts.iter().copied(), c.stroke_width(2)))?
-                .label(label.clone())
-                .legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(3))
-                });
+        for (_, c, pts) in &self.lines {
+            chart.draw_series(LineSeries::new(pts.iter().copied(), c.stroke_width(2)))?;
             chart.draw_series(pts.iter().map(|&p| Circle::new(p, 4, c.filled())))?;
         }
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperLeft)
-            .background_style(WHITE.mix(0.85))
-            .border_style(RGBColor(160, 160, 160))
-            .label_font(font(14))
-            .draw()?;
+        let entries: Vec<(String, RGBColor)> =
+            self.lines.iter().map(|(l, c, _)| (l.clone(), *c)).collect();
+        side_legend(&legend_area, (10, 70), &entries)?;
         Ok(())
     }
 }

@@ -89,7 +89,7 @@ impl Plot for Fig7Plot<'_> {
                 .configure_mesh()
                 .x_labels(5)
                 .y_labels(5)
-                .label_style(font(11))
+                .label_style(font(13))
                 .light_line_style(RGBColor(240, 240, 240))
                 .draw()?;
             draw_scatter(&mut chart, s, k == 0)?;

@@ -1,6 +1,6 @@
 //! Fig. 8: selected latent spaces. Background: log GP predictive variance (light = low
 //! variance, i.e. high confidence; dark = high variance); dots: latent points coloured by punch
-//! as in Fig. 7; yellow line: DMP learned on the first punch; dark grey lines: the DMP
+//! as in Fig. 7 (under the lines); yellow line: DMP learned on the first punch; dark grey lines: the DMP
 //! modulated to the other punches.
 
 use plotters::coord::Shift;
@@ -98,7 +98,7 @@ impl Plot for Fig8Plot<'_> {
                 .disable_mesh()
                 .x_labels(5)
                 .y_labels(5)
-                .label_style(font(12))
+                .label_style(font(13))
                 .draw()?;
             let (lo, hi) = cells
                 .iter()
@@ -110,6 +110,7 @@ impl Plot for Fig8Plot<'_> {
                 let g = (250.0 - 170.0 * t).round() as u8;
                 Rectangle::new([(c.0, c.1), (c.2, c.3)], RGBColor(g, g, g).filled())
             }))?;
+            draw_scatter(&mut chart, &m.scatter, false)?;
             let grey = RGBColor(64, 64, 64);
             for t in &m.modulated {
                 let pts: Vec<(f64, f64)> = t
@@ -133,7 +134,6 @@ impl Plot for Fig8Plot<'_> {
                 learned,
                 RGBColor(255, 210, 0).stroke_width(3),
             ))?;
-            draw_scatter(&mut chart, &m.scatter, false)?;
         }
         Ok(())
     }

@@ -1,4 +1,4 @@
-//! Fig. 9(a): influence of the simple sequence prior's settings. Left: the templates Z̄ as
+//! Fig. 9(a): influence of the simple sequence prior's settings. Left: the templates as
 //! latent curves; right: SS-GPLVM joint-space modulation error e_m^JS (mean) against the
 //! prior's noise variance σ² on log-log axes, one line per template.
 
@@ -66,7 +66,7 @@ impl Plot for Fig9aPlot<'_> {
         }
         let (xr, yr) = ext.ranges(0.08);
         let mut chart = ChartBuilder::on(&left)
-            .caption("templates Z̄", font(16))
+            .caption("template curves", font(16))
             .margin(12)
             .x_label_area_size(35)
             .y_label_area_size(50)
@@ -75,7 +75,7 @@ impl Plot for Fig9aPlot<'_> {
             .configure_mesh()
             .x_desc("z₁")
             .y_desc("z₂")
-            .label_style(font(12))
+            .label_style(font(13))
             .axis_desc_style(font(14))
             .light_line_style(RGBColor(240, 240, 240))
             .draw()?;
@@ -104,7 +104,7 @@ impl Plot for Fig9aPlot<'_> {
             .y_desc("e_m^JS (mean nMSE)")
             .x_label_formatter(&|v| format!("{v:.0e}"))
             .y_label_formatter(&|v| format!("{v:.0e}"))
-            .label_style(font(12))
+            .label_style(font(13))
             .axis_desc_style(font(14))
             .light_line_style(RGBColor(240, 240, 240))
             .draw()?;

@@ -114,6 +114,43 @@ pub(crate) fn punch_color(label: &str, index: usize) -> RGBColor {
     }
 }
 
+/// A fixed colour per method name, shared by all figures (joint space black, SS-GPLVM red).
+pub(crate) fn method_color(name: &str, fallback: usize) -> RGBColor {
+    match name {
+        "joint" => RGBColor(20, 20, 20),
+        "pca" => RGBColor(255, 127, 14),
+        "gtm" => RGBColor(188, 189, 34),
+        "ukr" => RGBColor(140, 86, 75),
+        "gplvm" => RGBColor(31, 119, 180),
+        "gplvm-back" => RGBColor(148, 103, 189),
+        "gpdm" => RGBColor(23, 170, 190),
+        "ss-gplvm" => RGBColor(214, 39, 40),
+        _ => series_color(fallback),
+    }
+}
+
+/// Draws a legend of coloured line samples and labels, top-down from `(x, y)`.
+pub(crate) fn side_legend<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    (x, y): (i32, i32),
+    entries: &[(String, RGBColor)],
+) -> DrawResult<DB> {
+    use plotters::style::text_anchor::{HPos, Pos, VPos};
+    for (k, (label, c)) in entries.iter().enumerate() {
+        let yy = y + 24 * k as i32;
+        area.draw(&PathElement::new(
+            vec![(x, yy), (x + 26, yy)],
+            c.stroke_width(3),
+        ))?;
+        area.draw(&Text::new(
+            label.clone(),
+            (x + 34, yy),
+            font(14).pos(Pos::new(HPos::Left, VPos::Center)),
+        ))?;
+    }
+    Ok(())
+}
+
 /// A qualitative palette (Tableau 10).
 pub(crate) fn series_color(i: usize) -> RGBColor {
     const P: [RGBColor; 10] = [

@@ -6,12 +6,13 @@ use plotters::prelude::*;
 
 use latent_dmp::experiments::results::ReproduceResults;
 
-use super::{DrawResult, Plot, font, log_range, series_color};
+use super::{DrawResult, Plot, font, log_range, method_color};
 use crate::report::names::{ordered_methods, ordered_rows, row_label};
+use plotters::style::text_anchor::{HPos, Pos, VPos};
 
-/// Bars: (label, method index, ours, paper).
+/// Bars: (label, colour, ours, paper).
 pub(crate) struct Table2Plot {
-    bars: Vec<(String, usize, f64, Option<f64>)>,
+    bars: Vec<(String, RGBColor, f64, Option<f64>)>,
 }
 
 /// Builds the chart (`None` when Table II was not run).
@@ -30,7 +31,12 @@ pub(crate) fn build(r: &ReproduceResults) -> Option<Table2Plot> {
         .filter_map(|(m, i)| {
             let t = r.table2.iter().find(|t| &t.method == m && &t.init == i)?;
             let mi = methods.iter().position(|x| x == m).unwrap_or(0);
-            Some((row_label(m, i), mi, t.e_m_js_mean, t.paper_e_m_js_mean))
+            Some((
+                row_label(m, i),
+                method_color(m, mi),
+                t.e_m_js_mean,
+                t.paper_e_m_js_mean,
+            ))
         })
         .collect();
     Some(Table2Plot { bars })
@@ -42,50 +48,45 @@ impl Plot for Table2Plot {
     }
 
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult<DB> {
-        let n = self.bars.len() as i32;
+        let n = self.bars.len();
         let xr = log_range(
             self.bars
                 .iter()
                 .flat_map(|b| [b.2, b.3.unwrap_or(f64::NAN)]),
         );
         let x0 = xr.start;
-        let labels: Vec<String> = self.bars.iter().map(|b| b.0.clone()).collect();
+        // Row k (from the top) is centred at y = n − 1 − k.
         let mut chart = ChartBuilder::on(root)
             .caption("Joint-space modulation error e_m^JS (Table II)", font(20))
             .margin(14)
             .x_label_area_size(45)
             .y_label_area_size(190)
-            .build_cartesian_2d(xr.log_scale(), (0..n).into_segmented())?;
-        let label_of = |v: &SegmentValue<i32>| match v {
-            SegmentValue::CenterOf(i) if *i >= 0 && *i < n => labels[(n - 1 - *i) as usize].clone(),
-            _ => String::new(),
-        };
+            .build_cartesian_2d(xr.log_scale(), -0.6f64..n as f64 - 0.4)?;
         chart
             .configure_mesh()
             .disable_y_mesh()
-            .y_labels(self.bars.len().max(1))
-            .y_label_formatter(&label_of)
+            .y_labels(0)
             .x_label_formatter(&|v| format!("{v:.0e}"))
             .x_desc("e_m^JS, mean nMSE (log scale); bars: this run, ✕: paper")
             .label_style(font(13))
             .axis_desc_style(font(14))
             .light_line_style(RGBColor(235, 235, 235))
             .draw()?;
-        for (k, (_, mi, ours, paper)) in self.bars.iter().enumerate() {
-            let y = n - 1 - k as i32;
+        let right = Pos::new(HPos::Right, VPos::Center);
+        for (k, (label, c, ours, paper)) in self.bars.iter().enumerate() {
+            let y = (n - 1 - k) as f64;
+            let (px, py) = chart.backend_coord(&(x0, y));
+            root.draw(&Text::new(label.clone(), (px - 8, py), font(13).pos(right)))?;
             if ours.is_finite() && *ours > 0.0 {
                 chart.draw_series(std::iter::once(Rectangle::new(
-                    [
-                        (x0, SegmentValue::Exact(y)),
-                        (*ours, SegmentValue::Exact(y + 1)),
-                    ],
-                    series_color(*mi).mix(0.85).filled(),
+                    [(x0, y - 0.38), (*ours, y + 0.38)],
+                    c.mix(0.85).filled(),
                 )))?;
             }
             if let Some(p) = paper.filter(|p| p.is_finite() && *p > 0.0) {
                 chart.draw_series(std::iter::once(Cross::new(
-                    (p, SegmentValue::CenterOf(y)),
-                    7,
+                    (p, y),
+                    6,
                     BLACK.stroke_width(3),
                 )))?;
             }
