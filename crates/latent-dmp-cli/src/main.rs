@@ -2,6 +2,7 @@
 //! evaluate and view new movements.
 
 use clap::{Parser, Subcommand};
+use latent_dmp_cli::reproduce::{self, ReproduceOptions};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -27,21 +28,49 @@ enum Command {
         /// Seed of every random choice.
         #[arg(long, default_value_t = 1)]
         seed: u64,
+        /// Folder with the vendored data (punches.json, cmu/); default `data/` of the
+        /// repository.
+        #[arg(long)]
+        data: Option<PathBuf>,
     },
+}
+
+/// `data/` in the current folder if it holds the punch windows, else the repository's.
+fn default_data_dir() -> PathBuf {
+    let here = PathBuf::from("data");
+    if here.join("punches.json").exists() {
+        return here;
+    }
+    PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../data"))
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let res = match cli.command {
-        Command::Reproduce { out, quick, seed } => {
-            let _ = (out, quick, seed);
-            println!("latent-dmp reproduce: not implemented yet");
-            Ok(())
-        }
+        Command::Reproduce {
+            out,
+            quick,
+            seed,
+            data,
+        } => reproduce::run(&ReproduceOptions {
+            out: out.clone(),
+            quick,
+            seed,
+            data_dir: data.unwrap_or_else(default_data_dir),
+            progress: true,
+        })
+        .map(|r| {
+            eprintln!(
+                "reproduce finished in {:.1} s ({} fits); wrote {}",
+                r.timing.total_seconds,
+                r.timing.n_fits,
+                out.join("index.html").display()
+            );
+        }),
     };
     match res {
         Ok(()) => ExitCode::SUCCESS,
-        Err::<(), anyhow::Error>(e) => {
+        Err(e) => {
             eprintln!("error: {e:#}");
             ExitCode::FAILURE
         }

@@ -277,6 +277,5 @@ fn notes() -> Vec<String> {
 
 /// Load the three training punches from the vendored data.
 pub fn load_punches(data_dir: &Path, frames: usize) -> Result<PunchData> {
-    let _ = (data_dir, frames);
-    anyhow::bail!("punch data loading is not wired yet")
+    Ok(punch::load_training(data_dir, frames)?)
 }
