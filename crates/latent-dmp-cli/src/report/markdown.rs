@@ -78,6 +78,18 @@ fn table(t: &Table) -> String {
     s
 }
 
+/// Short alternative text of a figure: its caption's bold lead (`Fig. 6.`), else the stem.
+fn alt_text(caption: &Rich, stem: &str) -> String {
+    caption
+        .0
+        .iter()
+        .find_map(|i| match i {
+            Inline::Strong(t) => Some(t.trim_end_matches('.').to_string()),
+            _ => None,
+        })
+        .unwrap_or_else(|| format!("figure {stem}"))
+}
+
 /// Renders the document; `figures` tells which figures exist and their file names.
 pub fn render(doc: &Document, figures: &[FigureFiles]) -> String {
     let mut s = format!("# {}\n\n", escape(&doc.title));
@@ -104,7 +116,7 @@ pub fn render(doc: &Document, figures: &[FigureFiles]) -> String {
             }
             Block::Figure { stem, caption } => match figures.iter().find(|f| &f.stem == stem) {
                 Some(f) => {
-                    let alt = escape(&caption.plain());
+                    let alt = escape(&alt_text(caption, stem));
                     let png = f
                         .png
                         .as_ref()

@@ -420,7 +420,7 @@ fn margins(doc: &mut Document, r: &ReproduceResults, figures: &[FigureFiles]) {
     scales.sort_by(f64::total_cmp);
     scales.dedup();
     let mut header = vec![rich("method")];
-    header.extend(scales.iter().map(|s| lit(format!("×{}", num(*s)))));
+    header.extend(scales.iter().map(|s| lit(format!("×{s}"))));
     let mut align = vec![Align::Left];
     align.extend(std::iter::repeat_n(Align::Right, scales.len()));
     let body = means

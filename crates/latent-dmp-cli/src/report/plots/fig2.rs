@@ -150,7 +150,7 @@ impl Plot for Fig2JointsPlot<'_> {
     }
 
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult<DB> {
-        let cols = self.n_joints.min(4).max(1);
+        let cols = self.n_joints.clamp(1, 4);
         let rows = (self.n_joints + 1).div_ceil(cols);
         let root = root.titled("Joint angles of the interpolated movements", font(20))?;
         let areas = root.split_evenly((rows, cols));

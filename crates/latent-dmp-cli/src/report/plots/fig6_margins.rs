@@ -9,9 +9,17 @@ use latent_dmp::experiments::results::ReproduceResults;
 use super::{DrawResult, Extent, Plot, font, method_color, side_legend};
 use crate::report::names::{method_label, ordered_methods};
 
-/// One line per method: `(label, colour, [(scale, mean ratio)])`.
+/// One method's line.
+struct Line {
+    label: String,
+    color: RGBColor,
+    /// `(margin scale, mean ratio)`.
+    points: Vec<(f64, f64)>,
+}
+
+/// One line per method.
 pub(crate) struct MarginsPlot {
-    lines: Vec<(String, RGBColor, Vec<(f64, f64)>)>,
+    lines: Vec<Line>,
 }
 
 /// Mean success ratio per method and margin scale, in the paper's method order, over the
@@ -55,7 +63,11 @@ pub(crate) fn build(r: &ReproduceResults) -> Option<MarginsPlot> {
         lines: method_means(r)
             .into_iter()
             .enumerate()
-            .map(|(i, (m, p))| (method_label(&m), method_color(&m, i), p))
+            .map(|(i, (m, points))| Line {
+                label: method_label(&m),
+                color: method_color(&m, i),
+                points,
+            })
             .collect(),
     })
 }
@@ -67,7 +79,7 @@ impl Plot for MarginsPlot {
 
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult<DB> {
         let mut ext = Extent::default();
-        for (_, _, pts) in &self.lines {
+        for Line { points: pts, .. } in &self.lines {
             for &(s, _) in pts {
                 ext.add(s, 0.5);
             }
@@ -88,12 +100,20 @@ impl Plot for MarginsPlot {
             .axis_desc_style(font(14))
             .light_line_style(RGBColor(238, 238, 238))
             .draw()?;
-        for (_, c, pts) in &self.lines {
+        for Line {
+            color: c,
+            points: pts,
+            ..
+        } in &self.lines
+        {
             chart.draw_series(LineSeries::new(pts.iter().copied(), c.stroke_width(2)))?;
             chart.draw_series(pts.iter().map(|&p| Circle::new(p, 4, c.filled())))?;
         }
-        let entries: Vec<(String, RGBColor)> =
-            self.lines.iter().map(|(l, c, _)| (l.clone(), *c)).collect();
+        let entries: Vec<(String, RGBColor)> = self
+            .lines
+            .iter()
+            .map(|l| (l.label.clone(), l.color))
+            .collect();
         side_legend(&legend_area, (10, 70), &entries)?;
         Ok(())
     }
