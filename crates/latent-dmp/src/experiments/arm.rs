@@ -191,6 +191,7 @@ pub fn jobs(cfg: &ArmConfig) -> Vec<(FitSpec, usize, usize)> {
                     latent_dim: cfg.latent_dim,
                     iterations: cfg.iterations,
                     sigma2: cfg.sigma2,
+                    grow_k_until_connected: true,
                     seed: job_seed(
                         cfg.seed,
                         &[6, spec.method as u64, spec.init as u64, w as u64, o as u64],

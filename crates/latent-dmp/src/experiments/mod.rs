@@ -19,13 +19,13 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 #[non_exhaustive]
 pub enum ExperimentError {
     /// A DMP could not be learned or generated.
-    #[error("DMP: {0}")]
+    #[error(transparent)]
     Dmp(#[from] crate::dmp::DmpError),
     /// A latent model could not be fitted.
-    #[error("latent model: {0}")]
+    #[error(transparent)]
     Fit(#[from] crate::latent::fit::FitError),
     /// An error measure could not be computed.
-    #[error("evaluation: {0}")]
+    #[error(transparent)]
     Eval(crate::eval::EvalError),
     /// Kinematics failed.
     #[error("kinematics: {0}")]

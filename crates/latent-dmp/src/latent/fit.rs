@@ -47,7 +47,7 @@ use serde::{Deserialize, Serialize};
 #[non_exhaustive]
 pub enum FitError {
     /// The initialisation failed.
-    #[error("initialisation: {0}")]
+    #[error(transparent)]
     Init(#[from] InitError),
     /// A GPLVM-family fit failed.
     #[error(transparent)]
@@ -157,6 +157,12 @@ pub struct FitSpec {
     pub back_inverse_width: f64,
     /// Seed of every random choice.
     pub seed: u64,
+    /// When the kNN graph of Isomap, LLE or Laplacian eigenmaps is disconnected, grow `k`
+    /// by one until it is connected (at most to `3k`) instead of failing. Off by default
+    /// (the paper's k); the arm experiment turns it on, since its k are not given in the
+    /// paper and small demonstration subsets can split into separate movements. The `k`
+    /// actually used is in the returned init parameters.
+    pub grow_k_until_connected: bool,
 }
 
 impl Default for FitSpec {
@@ -171,6 +177,7 @@ impl Default for FitSpec {
             template: TemplateKind::Line,
             back_inverse_width: BackConstraint::default().inverse_width,
             seed: 0,
+            grow_k_until_connected: false,
         }
     }
 }
@@ -290,9 +297,43 @@ impl LatentModel for AnyModel {
     }
 }
 
+/// Initial latent points of `spec` for `seqs`, with the connectivity fallback of
+/// [`FitSpec::grow_k_until_connected`]; returns the points and the parameters used.
+pub fn initial_latents(
+    spec: &FitSpec,
+    seqs: &Sequences,
+    q: usize,
+) -> Result<(DMatrix<f64>, InitParams), FitError> {
+    let mut params = spec.init_params.clone();
+    loop {
+        match initialise(spec.init, seqs, q, &params, spec.seed) {
+            Ok(x) => return Ok((x, params)),
+            Err(InitError::DisconnectedGraph { method, k, .. }) if spec.grow_k_until_connected => {
+                let k0 = match method {
+                    Init::Isomap => spec.init_params.isomap.k,
+                    Init::Lle => spec.init_params.lle.k,
+                    _ => spec.init_params.laplacian.k,
+                };
+                if k + 1 > 3 * k0 || k + 1 >= seqs.n_points() {
+                    return Err(initialise(spec.init, seqs, q, &params, spec.seed)
+                        .err()
+                        .map(FitError::Init)
+                        .expect("failed above"));
+                }
+                match method {
+                    Init::Isomap => params.isomap.k = k + 1,
+                    Init::Lle => params.lle.k = k + 1,
+                    _ => params.laplacian.k = k + 1,
+                }
+            }
+            Err(e) => return Err(e.into()),
+        }
+    }
+}
+
 /// Fit the model described by `spec` to `seqs`.
 pub fn fit(spec: &FitSpec, seqs: &Sequences) -> Result<AnyModel, FitError> {
-    let x0 = |q: usize| initialise(spec.init, seqs, q, &spec.init_params, spec.seed);
+    let x0 = |q: usize| initial_latents(spec, seqs, q).map(|(x, _)| x);
     Ok(match spec.method {
         Method::Joint => AnyModel::Identity(Identity::fit(seqs)),
         Method::Pca => AnyModel::Pca(Pca::fit(
