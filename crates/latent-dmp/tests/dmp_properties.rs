@@ -516,3 +516,50 @@ fn basis_layout_follows_the_documented_rules() {
         assert!(phi.iter().all(|v| v.is_finite()));
     }
 }
+
+#[test]
+fn derivative_estimators_are_exact_on_polynomials_on_random_grids() {
+    // Not-a-knot splines reproduce cubics; p-point differences reproduce degree p - 1.
+    let mut rng = ChaCha8Rng::seed_from_u64(77);
+    for k in [4, 5, 9, 33] {
+        let mut u: Vec<f64> = (0..k)
+            .map(|i| i as f64 + rng.random_range(-0.35..0.35))
+            .collect();
+        u[0] = 0.0;
+        let scale = u[k - 1];
+        u.iter_mut().for_each(|x| *x /= scale);
+        let c: Vec<f64> = (0..7).map(|_| rng.random_range(-1.0..1.0)).collect();
+        let poly = |x: f64, deg: usize| -> (f64, f64, f64) {
+            let (mut y, mut dy, mut ddy) = (0.0, 0.0, 0.0);
+            for (p, &cp) in c.iter().enumerate().take(deg + 1) {
+                y += cp * x.powi(p as i32);
+                if p >= 1 {
+                    dy += cp * p as f64 * x.powi(p as i32 - 1);
+                }
+                if p >= 2 {
+                    ddy += cp * (p * (p - 1)) as f64 * x.powi(p as i32 - 2);
+                }
+            }
+            (y, dy, ddy)
+        };
+        for (deg, spline) in [(3, true), (6, false)] {
+            let y = DMatrix::from_fn(k, 2, |i, j| poly(u[i], deg).0 * (j as f64 + 1.0));
+            let (dy, ddy) = if spline {
+                spline_derivatives(&u, &y)
+            } else {
+                finite_difference_derivatives(&u, &y, 7)
+            };
+            if !spline && k < 7 {
+                continue; // fewer samples than the stencil: lower order, not exact
+            }
+            for i in 0..k {
+                let (_, d1, d2) = poly(u[i], deg);
+                for j in 0..2 {
+                    let f = j as f64 + 1.0;
+                    assert!((dy[(i, j)] - f * d1).abs() < 1e-8, "k {k} spline {spline}");
+                    assert!((ddy[(i, j)] - f * d2).abs() < 1e-6, "k {k} spline {spline}");
+                }
+            }
+        }
+    }
+}

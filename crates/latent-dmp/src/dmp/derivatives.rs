@@ -31,7 +31,7 @@ use nalgebra::DMatrix;
 /// use latent_dmp::dmp::spline_derivatives;
 /// use nalgebra::DMatrix;
 /// // A cubic is reproduced exactly.
-/// let u = [0.0, 0.3, 0.5, 0.9, 1.0];
+/// let u: [f64; 5] = [0.0, 0.3, 0.5, 0.9, 1.0];
 /// let y = DMatrix::from_fn(5, 1, |k, _| u[k].powi(3));
 /// let (dy, ddy) = spline_derivatives(&u, &y);
 /// for k in 0..5 {
@@ -62,7 +62,7 @@ pub fn spline_derivatives(u: &[f64], y: &DMatrix<f64>) -> (DMatrix<f64>, DMatrix
         sup[i] = dx[i - 1];
     }
     sub[k - 1] = d1;
-    diag[k - 1] = dx[k - 2];
+    diag[k - 1] = dx[k - 3];
     // Thomas factorisation (shared by all columns).
     let mut cp = vec![0.0; k];
     let mut denom = vec![0.0; k];
@@ -152,7 +152,7 @@ pub(crate) fn fornberg_weights(x0: f64, x: &[f64], order: usize, w: &mut [Vec<f6
 /// use latent_dmp::dmp::finite_difference_derivatives;
 /// use nalgebra::DMatrix;
 /// // A polynomial of degree < points is differentiated exactly, also on a non-uniform grid.
-/// let u = [0.0, 0.1, 0.25, 0.3, 0.5, 0.65, 0.8, 0.9, 1.0];
+/// let u: [f64; 9] = [0.0, 0.1, 0.25, 0.3, 0.5, 0.65, 0.8, 0.9, 1.0];
 /// let y = DMatrix::from_fn(9, 1, |k, _| u[k].powi(5) - u[k]);
 /// let (dy, ddy) = finite_difference_derivatives(&u, &y, 7);
 /// for k in 0..9 {
@@ -173,19 +173,53 @@ pub fn finite_difference_derivatives(
     if k < 3 || y.nrows() != k {
         return (dy, ddy);
     }
+    // Stencil weights per sample (shared by all columns), then contiguous column sweeps.
     let mut w = vec![vec![0.0; p]; 3];
+    let mut w1 = vec![0.0; k * p];
+    let mut w2 = vec![0.0; k * p];
+    let mut first = vec![0usize; k];
     for i in 0..k {
-        let first = i.saturating_sub(p / 2).min(k - p);
-        fornberg_weights(u[i], &u[first..first + p], 2, &mut w);
-        for j in 0..d {
-            let col = y.column(j);
-            let (mut a, mut b) = (0.0, 0.0);
-            for q in 0..p {
-                a += w[1][q] * col[first + q];
-                b += w[2][q] * col[first + q];
+        first[i] = i.saturating_sub(p / 2).min(k - p);
+        fornberg_weights(u[i], &u[first[i]..first[i] + p], 2, &mut w);
+        w1[i * p..(i + 1) * p].copy_from_slice(&w[1]);
+        w2[i * p..(i + 1) * p].copy_from_slice(&w[2]);
+    }
+    // Interior rows use the centred stencil: sweep q outermost so the inner loop over rows
+    // is a contiguous multiply-add (vectorisable); boundary rows are done one by one.
+    let half = p / 2;
+    let (lo, hi) = (half, k - p + half + 1); // rows whose stencil starts at i - half
+    let mut w1q = vec![0.0; p * k];
+    let mut w2q = vec![0.0; p * k];
+    for i in lo..hi {
+        for q in 0..p {
+            w1q[q * k + i] = w1[i * p + q];
+            w2q[q * k + i] = w2[i * p + q];
+        }
+    }
+    let ys = y.as_slice();
+    let (dys, ddys) = (dy.as_mut_slice(), ddy.as_mut_slice());
+    for j in 0..d {
+        let col = &ys[j * k..(j + 1) * k];
+        let (dcol, acol) = (&mut dys[j * k..(j + 1) * k], &mut ddys[j * k..(j + 1) * k]);
+        for q in 0..p {
+            let shifted = &col[q + lo - half..q + hi - half];
+            let (a, b) = (&w1q[q * k + lo..q * k + hi], &w2q[q * k + lo..q * k + hi]);
+            let (da, db) = (&mut dcol[lo..hi], &mut acol[lo..hi]);
+            for r in 0..hi - lo {
+                da[r] += a[r] * shifted[r];
+                db[r] += b[r] * shifted[r];
             }
-            dy[(i, j)] = a;
-            ddy[(i, j)] = b;
+        }
+        for i in (0..lo).chain(hi..k) {
+            let c = &col[first[i]..first[i] + p];
+            let (a, b) = (&w1[i * p..(i + 1) * p], &w2[i * p..(i + 1) * p]);
+            let (mut da, mut db) = (0.0, 0.0);
+            for q in 0..p {
+                da += a[q] * c[q];
+                db += b[q] * c[q];
+            }
+            dcol[i] = da;
+            acol[i] = db;
         }
     }
     (dy, ddy)

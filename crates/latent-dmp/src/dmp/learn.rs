@@ -223,13 +223,19 @@ fn fit(
             phi[(i, c)] = r;
         }
     }
-
     let start: Vec<f64> = (0..d).map(|j| z[(0, j)]).collect();
     let goal: Vec<f64> = (0..d).map(|j| z[(k - 1, j)]).collect();
-    let mut target = DMatrix::zeros(k, d);
-    for j in 0..d {
-        for i in 0..k {
-            target[(i, j)] = ddz[(i, j)] - a * (b * (goal[j] - z[(i, j)]) - dz[(i, j)]);
+
+    // F = z'' - α(β(g* - z) - z'), column by column.
+    let mut target = ddz.clone();
+    {
+        let (zs, dzs) = (z.as_slice(), dz.as_slice());
+        for (j, col) in target.as_mut_slice().chunks_exact_mut(k).enumerate() {
+            let (zc, dc) = (&zs[j * k..(j + 1) * k], &dzs[j * k..(j + 1) * k]);
+            let g = goal[j];
+            for i in 0..k {
+                col[i] -= a * (b * (g - zc[i]) - dc[i]);
+            }
         }
     }
 

@@ -103,10 +103,14 @@ impl DmpStepper<'_> {
         let dmp = self.dmp;
         dmp.basis
             .regressors(super::phase(dmp.params.alpha_xi, u), &mut self.phi);
-        for (j, o) in out.iter_mut().enumerate() {
-            let w = dmp.weights.column(j);
-            let f: f64 = self.phi.iter().zip(w.iter()).map(|(p, w)| p * w).sum();
-            *o = self.s[j] * f;
+        let n = self.phi.len();
+        for ((o, w), s) in out
+            .iter_mut()
+            .zip(dmp.weights.as_slice().chunks_exact(n))
+            .zip(&self.s)
+        {
+            let f: f64 = self.phi.iter().zip(w).map(|(p, w)| p * w).sum();
+            *o = s * f;
         }
     }
 
