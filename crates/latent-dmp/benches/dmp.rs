@@ -2,6 +2,7 @@
 //! functions, generate one 33-sample movement with a new start and goal (warm: responses
 //! cached; cold: including the one-off response build), a batch of 100 modulations, and
 //! one stepper step.
+#![allow(clippy::needless_range_loop)]
 
 use divan::{Bencher, black_box};
 use latent_dmp::dmp::{Dmp, DmpParams, Modulation, Trajectory};

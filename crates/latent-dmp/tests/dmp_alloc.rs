@@ -1,5 +1,6 @@
 //! The hot paths allocate nothing: a counting global allocator around `generate_into`
 //! (cached responses, shaped output) and `DmpStepper::step`.
+#![allow(clippy::needless_range_loop)]
 
 use latent_dmp::dmp::{Dmp, DmpParams, Modulation, Trajectory};
 use nalgebra::DMatrix;

@@ -1,5 +1,6 @@
 //! DMP API contracts: typed errors, defaults, serialisation, batch generation, the Range
 //! fallback, auto traits.
+#![allow(clippy::needless_range_loop)]
 
 use latent_dmp::dmp::{
     DegenerateScaling, Derivatives, Dmp, DmpError, DmpParams, FORMAT_VERSION, Modulation, Scaling,

@@ -1,5 +1,6 @@
 //! Numerical properties of the DMP engine: reproduction accuracy, the affine goal scaling,
 //! time rescaling, sampling, degenerate dimensions, RK4 order and the weight fit.
+#![allow(clippy::needless_range_loop)]
 
 use latent_dmp::dmp::{
     Basis, DegenerateScaling, Derivatives, Dmp, DmpParams, Modulation, Scaling, StartVelocity,
@@ -18,7 +19,6 @@ const D: usize = 57;
 fn demo_a(seed: u64, times: &[f64]) -> DMatrix<f64> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let (t0, dur) = (times[0], times[times.len() - 1] - times[0]);
-    DMatrix::from_fn(times.len(), D, |_, _| 0.0).map_with_location(|_, _, _| 0.0);
     let mut y = DMatrix::zeros(times.len(), D);
     for j in 0..D {
         let z0: f64 = rng.random_range(-1.0..1.0);
@@ -439,7 +439,6 @@ fn weights_satisfy_the_ridge_normal_equations() {
             Derivatives::FiniteDifference { points } => {
                 finite_difference_derivatives(&u, &y, points)
             }
-            _ => unreachable!(),
         };
         let basis = Basis::new(&p);
         let n = basis.len();
