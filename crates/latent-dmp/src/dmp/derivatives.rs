@@ -224,3 +224,42 @@ pub fn finite_difference_derivatives(
     }
     (dy, ddy)
 }
+
+/// The finite-difference derivatives as dense `K × K` operators $(D_1, D_2)$ (banded,
+/// `points` non-zeros per row): `finite_difference_derivatives(u, y, p)` equals
+/// $(D_1 Y, D_2 Y)$.
+pub(crate) fn finite_difference_operators(
+    u: &[f64],
+    points: usize,
+) -> (DMatrix<f64>, DMatrix<f64>) {
+    let k = u.len();
+    let p = points.max(3).min(k);
+    let mut d1 = DMatrix::zeros(k, k);
+    let mut d2 = DMatrix::zeros(k, k);
+    let mut w = vec![vec![0.0; p]; 3];
+    // On a uniform grid (to 1e-12 of a step) every centred row has the same weights.
+    let h = (u[k - 1] - u[0]) / (k - 1) as f64;
+    let uniform = (1..k).all(|i| ((u[i] - u[i - 1]) - h).abs() <= 1e-12 * h);
+    let half = p / 2;
+    let mut centred: Option<(Vec<f64>, Vec<f64>)> = None;
+    for i in 0..k {
+        let first = i.saturating_sub(half).min(k - p);
+        let interior = first + half == i;
+        if let (true, true, Some((c1, c2))) = (uniform, interior, centred.as_ref()) {
+            for q in 0..p {
+                d1[(i, first + q)] = c1[q];
+                d2[(i, first + q)] = c2[q];
+            }
+            continue;
+        }
+        fornberg_weights(u[i], &u[first..first + p], 2, &mut w);
+        for q in 0..p {
+            d1[(i, first + q)] = w[1][q];
+            d2[(i, first + q)] = w[2][q];
+        }
+        if uniform && interior {
+            centred = Some((w[1].clone(), w[2].clone()));
+        }
+    }
+    (d1, d2)
+}

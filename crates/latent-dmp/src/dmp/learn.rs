@@ -15,7 +15,12 @@
 //! $$W = (\Phi^\top\Phi + \lambda_{\text{eff}} I)^{-1} \Phi^\top F, \qquad
 //!   \lambda_{\text{eff}} = \lambda\, \operatorname{tr}(\Phi^\top\Phi)/n,$$
 //!
-//! factorised once by [`crate::linalg::Cholesky`]. The relative ridge ($\lambda = 10^{-9}$ by
+//! factorised once by [`crate::linalg::Cholesky`]. When the derivatives are estimated
+//! ([`Dmp::learn`]) they are linear in the positions, $Z' = D_1 Z$, $Z'' = D_2 Z$ (banded
+//! finite-difference or dense spline operators), so
+//! $F = L Z - \alpha_v\beta_v \mathbf 1 g^{*\top}$ with $L = D_2 + \alpha_v D_1 + \alpha_v\beta_v I$
+//! and $W = (A^{-1}\Phi^\top L) Z - \alpha_v\beta_v (A^{-1}\Phi^\top\mathbf 1) g^{*\top}$: the
+//! solve has $K + 1$ right-hand sides and the cost in $d$ is one $n \times K \times d$ product. The relative ridge ($\lambda = 10^{-9}$ by
 //! default) keeps the weights bounded when a basis function sees few samples, and is
 //! invariant to the number of samples and the phase scale.
 //!
@@ -53,13 +58,15 @@ impl Dmp {
     ) -> Result<Self, DmpError> {
         let (t0, duration) = check_demo(params, times, positions)?;
         let u: Vec<f64> = times.iter().map(|t| (t - t0) / duration).collect();
-        let (dz, ddz) = match params.derivatives {
-            super::Derivatives::Spline => super::spline_derivatives(&u, positions),
+        let k = u.len();
+        // The derivative estimates are linear in the positions: Z' = D1 Z, Z'' = D2 Z.
+        let (d1, d2) = match params.derivatives {
+            super::Derivatives::Spline => super::spline_derivatives(&u, &DMatrix::identity(k, k)),
             super::Derivatives::FiniteDifference { points } => {
-                super::finite_difference_derivatives(&u, positions, points)
+                super::derivatives::finite_difference_operators(&u, points)
             }
         };
-        fit(params, &u, duration, positions, &dz, &ddz)
+        fit_linear(params, &u, duration, positions, &d1, &d2)
     }
 
     /// Learn from `K` equally spaced samples spanning `duration`.
@@ -201,6 +208,78 @@ fn check_demo(
     Ok((times[0], duration))
 }
 
+/// Regressors $\Phi$ (`K × n`) and the Cholesky factor of $\Phi^\top\Phi + \lambda_{\text{eff}} I$.
+fn regression(
+    params: &DmpParams,
+    basis: &Basis,
+    u: &[f64],
+) -> Result<(DMatrix<f64>, Cholesky), DmpError> {
+    let n = params.n_basis;
+    let mut phi = DMatrix::zeros(u.len(), n);
+    let mut row = vec![0.0; n];
+    for (i, &ui) in u.iter().enumerate() {
+        basis.regressors(super::phase(params.alpha_xi, ui), &mut row);
+        for (c, &r) in row.iter().enumerate() {
+            phi[(i, c)] = r;
+        }
+    }
+    let mut gram = linalg::matmul(&phi, Op::T, &phi, Op::N);
+    let trace: f64 = (0..n).map(|i| gram[(i, i)]).sum();
+    let lambda = params.ridge * trace / n as f64;
+    for i in 0..n {
+        gram[(i, i)] += lambda;
+    }
+    Ok((phi, Cholesky::new(&gram)?))
+}
+
+/// The ridge fit with linear derivative operators: with
+/// $L = D_2 + \alpha_v D_1 + \alpha_v\beta_v I$ the targets are
+/// $F = L Z - \alpha_v\beta_v \mathbf 1 g^{*\top}$, so
+/// $W = (A^{-1}\Phi^\top L) Z - \alpha_v\beta_v (A^{-1}\Phi^\top \mathbf 1) g^{*\top}$:
+/// one solve with $K + 1$ right-hand sides and one product, whatever $d$.
+fn fit_linear(
+    params: &DmpParams,
+    u: &[f64],
+    duration: f64,
+    z: &DMatrix<f64>,
+    d1: &DMatrix<f64>,
+    d2: &DMatrix<f64>,
+) -> Result<Dmp, DmpError> {
+    let (k, d) = z.shape();
+    let (a, b) = (params.alpha_v, params.beta_v);
+    let basis = Basis::new(params);
+    let (phi, chol) = regression(params, &basis, u)?;
+    let mut l = d2 + d1 * a;
+    for i in 0..k {
+        l[(i, i)] += a * b;
+    }
+    // [Φᵀ L | Φᵀ 1], then A⁻¹ of both.
+    let mut rhs = DMatrix::zeros(params.n_basis, k + 1);
+    let pl = linalg::matmul(&phi, Op::T, &l, Op::N);
+    rhs.columns_mut(0, k).copy_from(&pl);
+    for c in 0..params.n_basis {
+        rhs[(c, k)] = phi.column(c).sum();
+    }
+    chol.solve_in_place(&mut rhs);
+    let m = rhs.columns(0, k).into_owned();
+    let mut weights = linalg::matmul(&m, Op::N, z, Op::N);
+    let goal: Vec<f64> = (0..d).map(|j| z[(k - 1, j)]).collect();
+    for (j, col) in weights
+        .as_mut_slice()
+        .chunks_exact_mut(params.n_basis)
+        .enumerate()
+    {
+        let ab_g = a * b * goal[j];
+        for (c, w) in col.iter_mut().enumerate() {
+            *w -= ab_g * rhs[(c, k)];
+        }
+    }
+    let start_velocity: Vec<f64> = (0..d)
+        .map(|j| (0..k).map(|q| d1[(0, q)] * z[(q, j)]).sum())
+        .collect();
+    finish(params, basis, duration, z, weights, start_velocity)
+}
+
 /// The shared ridge fit (inputs validated, derivatives in normalised time).
 fn fit(
     params: &DmpParams,
@@ -211,21 +290,10 @@ fn fit(
     ddz: &DMatrix<f64>,
 ) -> Result<Dmp, DmpError> {
     let (k, d) = z.shape();
-    let n = params.n_basis;
     let (a, b) = (params.alpha_v, params.beta_v);
     let basis = Basis::new(params);
-
-    let mut phi = DMatrix::zeros(k, n);
-    let mut row = vec![0.0; n];
-    for (i, &ui) in u.iter().enumerate() {
-        basis.regressors(super::phase(params.alpha_xi, ui), &mut row);
-        for (c, &r) in row.iter().enumerate() {
-            phi[(i, c)] = r;
-        }
-    }
-    let start: Vec<f64> = (0..d).map(|j| z[(0, j)]).collect();
+    let (phi, chol) = regression(params, &basis, u)?;
     let goal: Vec<f64> = (0..d).map(|j| z[(k - 1, j)]).collect();
-
     // F = z'' - α(β(g* - z) - z'), column by column.
     let mut target = ddz.clone();
     {
@@ -238,15 +306,22 @@ fn fit(
             }
         }
     }
-
-    let mut gram = linalg::matmul(&phi, Op::T, &phi, Op::N);
-    let trace: f64 = (0..n).map(|i| gram[(i, i)]).sum();
-    let lambda = params.ridge * trace / n as f64;
-    for i in 0..n {
-        gram[(i, i)] += lambda;
-    }
     let mut weights = linalg::matmul(&phi, Op::T, &target, Op::N);
-    Cholesky::new(&gram)?.solve_in_place(&mut weights);
+    chol.solve_in_place(&mut weights);
+    let start_velocity = (0..d).map(|j| dz[(0, j)]).collect();
+    finish(params, basis, duration, z, weights, start_velocity)
+}
+
+/// Degeneracy tests and assembly of the learned DMP.
+fn finish(
+    params: &DmpParams,
+    basis: Basis,
+    duration: f64,
+    z: &DMatrix<f64>,
+    weights: DMatrix<f64>,
+    start_velocity: Vec<f64>,
+) -> Result<Dmp, DmpError> {
+    let (k, d) = z.shape();
     if let Some((row, col)) = linalg::find_non_finite(&weights) {
         return Err(DmpError::NonFinite {
             what: "weights",
@@ -254,16 +329,20 @@ fn fit(
             col,
         });
     }
-
+    let mut start = Vec::with_capacity(d);
+    let mut goal = Vec::with_capacity(d);
     let mut range = Vec::with_capacity(d);
     let mut scaling = Vec::with_capacity(d);
-    for j in 0..d {
-        let col = z.column(j);
-        let r = col.max() - col.min();
-        range.push(r);
-        let gap = (goal[j] - start[j]).abs();
+    for col in z.as_slice().chunks_exact(k) {
+        let (lo, hi) = col
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &x| {
+                (lo.min(x), hi.max(x))
+            });
+        let r = hi - lo;
+        let (z0, g) = (col[0], col[k - 1]);
         let threshold = (params.degenerate_rel * r).max(params.degenerate_abs);
-        scaling.push(if gap <= threshold {
+        scaling.push(if (g - z0).abs() <= threshold {
             match params.degenerate_scaling {
                 super::DegenerateScaling::Translate => Scaling::Translate,
                 super::DegenerateScaling::Range => Scaling::Range,
@@ -271,8 +350,10 @@ fn fit(
         } else {
             Scaling::Gap
         });
+        start.push(z0);
+        goal.push(g);
+        range.push(r);
     }
-    let start_velocity = (0..d).map(|j| dz[(0, j)]).collect();
 
     Ok(Dmp {
         params: params.clone(),
