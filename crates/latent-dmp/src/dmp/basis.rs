@@ -12,7 +12,9 @@
 //!
 //! The normalisation is evaluated with the smallest exponent factored out
 //! ($\Psi_i \propto \exp(-h_i(\xi-c_i)^2 + m)$, $m = \min_k h_k (\xi - c_k)^2$), so the
-//! denominator never underflows, whatever $\xi$.
+//! denominator never underflows, whatever $\xi$. Terms with $h_i(\xi-c_i)^2 - m > 36$ (relative
+//! size below $\epsilon/2$, so they cannot change the normalising sum) are set to zero
+//! without evaluating the exponential.
 //!
 //! # References
 //! * A. J. Ijspeert, J. Nakanishi, H. Hoffmann, P. Pastor, S. Schaal, "Dynamical movement
@@ -21,6 +23,9 @@
 use serde::{Deserialize, Serialize};
 
 use super::DmpParams;
+
+/// Exponent beyond which $\Psi_i / \max_k \Psi_k = e^{-36} < \epsilon/2$ is set to 0.
+const NEGLIGIBLE: f64 = 36.0;
 
 /// Centres and widths of the basis functions.
 ///
@@ -101,7 +106,9 @@ impl Basis {
         }
         let mut sum = 0.0;
         for o in out.iter_mut() {
-            *o = (m - *o).exp();
+            let e = *o - m;
+            // exp(-36) < ε/2: such a term cannot change the sum (whose largest term is 1).
+            *o = if e > NEGLIGIBLE { 0.0 } else { (-e).exp() };
             sum += *o;
         }
         // sum >= 1 (the minimum term is exp(0)).
