@@ -213,6 +213,7 @@ fn new_start_and_goal_is_the_affine_map_of_the_reproduction() {
             "gen {e_gen:e} repro {e_repro:e}"
         );
         assert!(e_gen < 1e-5, "gen nMSE {e_gen:e}");
+        println!("seed {seed}: repro nMSE {e_repro:e}, gen nMSE {e_gen:e}, max s {smax:.2}");
         // Velocities and accelerations scale likewise.
         for j in 0..D {
             for i in 0..K {
