@@ -9,7 +9,7 @@
 //!   \Psi_i(\xi) = \exp\!\big(-h_i (\xi - c_i)^2\big), \qquad
 //!   s = \frac{g - z_0}{g^* - z_0^*},$$
 //!
-//! where $z_0^*, g^*$ are the first and last demonstrated samples. Files: [`phase`] (the
+//! where $z_0^*, g^*$ are the first and last demonstrated samples. Files: [`phase`](mod@phase) (the
 //! canonical system), [`basis`] ($c_i$, $h_i$, regressors), [`derivatives`] (not-a-knot
 //! spline), [`learn`] (weights), [`integrate`] (RK4), [`response`] (the RK4 map as a linear
 //! response, used for fast generation), [`batch`], [`stepwise`], [`serialise`].
