@@ -87,6 +87,9 @@ pub struct BvhJoint {
     pub channel_offset: usize,
 }
 
+/// Joint positions and end-site positions (`None` for joints without one) of a frame.
+pub type BvhPose = (Vec<Vector3<f64>>, Vec<Option<Vector3<f64>>>);
+
 /// A BVH file: hierarchy and motion.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Bvh {
@@ -117,10 +120,7 @@ impl Bvh {
     }
 
     /// Forward kinematics of one frame: joint positions and end-site positions.
-    pub fn forward(
-        &self,
-        frame: &[f64],
-    ) -> Result<(Vec<Vector3<f64>>, Vec<Option<Vector3<f64>>>), DataError> {
+    pub fn forward(&self, frame: &[f64]) -> Result<BvhPose, DataError> {
         if frame.len() != self.n_channels {
             return Err(DataError::Invalid(format!(
                 "frame has {} values, the BVH {} channels",
@@ -622,7 +622,7 @@ pub fn motion_to_bvh(
     let mut values = Vec::with_capacity(nf * n_channels);
     for i in 0..nf {
         let frame = motion.frame(i);
-        for (j, &b) in order.iter().enumerate() {
+        for ((j, &b), local_j) in order.iter().enumerate().zip(&local) {
             if b == 0 {
                 let t = if opts.zero_root_translation {
                     Vector3::zeros()
@@ -637,7 +637,7 @@ pub fn motion_to_bvh(
                 };
                 values.extend(t.iter());
             }
-            let e = orders[j].decompose(&local[j][i]);
+            let e = orders[j].decompose(&local_j[i]);
             values.extend(e.iter().map(|a| a.to_degrees()));
         }
     }

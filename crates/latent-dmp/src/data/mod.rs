@@ -44,7 +44,9 @@ pub use amc::{
     AmcReader, AmcWriteOptions, Motion, Positions, parse_amc, read_amc, save_amc, write_amc,
 };
 pub use asf::{parse_asf, read_asf};
-pub use bvh::{Bvh, BvhChannel, BvhJoint, motion_to_bvh, parse_bvh, read_bvh, save_bvh, write_bvh};
+pub use bvh::{
+    Bvh, BvhChannel, BvhJoint, BvhPose, motion_to_bvh, parse_bvh, read_bvh, save_bvh, write_bvh,
+};
 pub use error::DataError;
 pub use euler::{Axis, EulerOrder, unwrap_angle};
 pub use pose::{PoseLayout, PoseSource, RootOrientation};

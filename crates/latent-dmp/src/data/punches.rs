@@ -161,7 +161,7 @@ impl Default for PunchWindowParams {
 
 impl PunchWindowParams {
     fn check(&self) -> Result<(), DataError> {
-        if !(self.fraction > 0.0 && self.fraction < 1.0) || !(self.fps > 0.0) {
+        if !(self.fraction > 0.0 && self.fraction < 1.0 && self.fps > 0.0) {
             return Err(DataError::Invalid(format!(
                 "punch window parameters: fraction {} must be in (0, 1), fps {} positive",
                 self.fraction, self.fps

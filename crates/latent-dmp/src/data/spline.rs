@@ -74,7 +74,7 @@ impl Tridiagonal {
                 d[i + 1] = temp - fact * d[i + 1];
                 if i + 2 < n {
                     du2[i] = du[i + 1];
-                    du[i + 1] = -fact * du[i + 1];
+                    du[i + 1] *= -fact;
                 }
                 swap[i] = true;
             }
@@ -372,10 +372,10 @@ mod tests {
             }
         }
         let e = 1e-9;
-        for i in 1..n - 1 {
+        for (i, &xi) in x.iter().enumerate().take(n - 1).skip(1) {
             for o in 1..3 {
-                let l = s.derivative(x[i] - e, o);
-                let r = s.derivative(x[i] + e, o);
+                let l = s.derivative(xi - e, o);
+                let r = s.derivative(xi + e, o);
                 for c in 0..3 {
                     assert!((l[c] - r[c]).abs() < 1e-6, "C{o} at knot {i}");
                 }
