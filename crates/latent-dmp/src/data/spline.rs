@@ -419,6 +419,45 @@ mod tests {
     }
 
     #[test]
+    fn linear_data_stays_linear_and_endpoints_are_kept() {
+        let mut rng = ChaCha8Rng::seed_from_u64(9);
+        for n in [2, 3, 4, 27, 37] {
+            let y = DMatrix::from_fn(n, 2, |i, j| 0.3 - 1.7 * i as f64 + j as f64);
+            for t in [2, 5, 33] {
+                let r = resample(&y, t).unwrap();
+                for k in 0..t {
+                    let x = (n - 1) as f64 * k as f64 / (t - 1) as f64;
+                    for j in 0..2 {
+                        let want = 0.3 - 1.7 * x + j as f64;
+                        assert!((r[(k, j)] - want).abs() < 1e-12, "n={n} t={t} k={k}");
+                    }
+                }
+            }
+            let z = DMatrix::from_fn(n, 3, |_, _| rng.random_range(-1.0..1.0));
+            let r = resample(&z, 33).unwrap();
+            assert_eq!(r.row(0), z.row(0));
+            assert!((r.row(32) - z.row(n - 1)).abs().max() < 1e-14);
+        }
+    }
+
+    #[test]
+    fn matches_scipy_not_a_knot_golden_values() {
+        let text = include_str!("../../tests/data/spline/not_a_knot_golden.json");
+        let g: serde_json::Value = serde_json::from_str(text).unwrap();
+        let v = |k: &str| -> Vec<f64> {
+            g[k].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect()
+        };
+        let (x, y, t) = (v("x"), v("y"), v("t"));
+        let s = CubicSpline::not_a_knot(&x, &DMatrix::from_column_slice(y.len(), 1, &y)).unwrap();
+        for (o, key) in ["value", "d1", "d2"].iter().enumerate() {
+            for (ti, want) in t.iter().zip(v(key)) {
+                let got = s.derivative(*ti, o)[0];
+                assert!((got - want).abs() < 1e-12 * want.abs().max(1.0), "{key} at {ti}");
+            }
+        }
+    }
+
+    #[test]
     fn rejects_bad_knots() {
         let y = DMatrix::from_element(3, 1, 1.0);
         assert!(CubicSpline::not_a_knot(&[0.0, 1.0, 1.0], &y).is_err());
