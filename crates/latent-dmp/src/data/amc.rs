@@ -223,6 +223,22 @@ fn parse_frame_number(t: &[u8]) -> Option<usize> {
 
 impl<'s, R: BufRead> AmcReader<'s, R> {
     /// Read the header (comments, keywords) up to the first frame number.
+    ///
+    /// ```
+    /// # fn main() -> Result<(), latent_dmp::data::DataError> {
+    /// use latent_dmp::data::{read_asf, AmcReader};
+    /// let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../../data/cmu/");
+    /// let skel = read_asf(format!("{dir}13.asf"))?;
+    /// let file = std::fs::File::open(format!("{dir}13_17.amc")).unwrap();
+    /// let mut reader = AmcReader::new(std::io::BufReader::new(file), &skel, "13_17.amc")?;
+    /// let mut frame = vec![0.0; skel.n_channels()];
+    /// let mut count = 0;
+    /// while let Some(_number) = reader.next_frame(&mut frame)? {
+    ///     count += 1; // one frame at a time, nothing else kept
+    /// }
+    /// assert_eq!(count, 4840);
+    /// # Ok(()) }
+    /// ```
     pub fn new(reader: R, skel: &'s Skeleton, file: &str) -> Result<Self, DataError> {
         let mut r = Self {
             reader,

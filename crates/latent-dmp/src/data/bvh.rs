@@ -424,6 +424,19 @@ pub fn parse_bvh(reader: impl BufRead, file: &str) -> Result<Bvh, DataError> {
 }
 
 /// Write BVH text (tab-indented, values in shortest round-trip form).
+///
+/// ```
+/// # fn main() -> Result<(), latent_dmp::data::DataError> {
+/// use latent_dmp::data::{read_asf, read_amc, motion_to_bvh, write_bvh, parse_bvh, FkOptions};
+/// let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../../data/cmu/");
+/// let skel = read_asf(format!("{dir}13.asf"))?;
+/// let m = read_amc(format!("{dir}13_17.amc"), &skel)?.window(1, 3)?;
+/// let bvh = motion_to_bvh(&skel, &m, 1.0 / 120.0, FkOptions::default())?;
+/// let mut text = Vec::new();
+/// write_bvh(&mut text, &bvh, "out.bvh")?;
+/// assert_eq!(parse_bvh(&text[..], "out.bvh")?, bvh);
+/// # Ok(()) }
+/// ```
 pub fn write_bvh(mut w: impl Write, bvh: &Bvh, file: &str) -> Result<(), DataError> {
     use std::fmt::Write as _;
     let io = |e| DataError::io(file, e);

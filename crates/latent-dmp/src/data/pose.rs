@@ -242,6 +242,23 @@ impl PoseLayout {
     /// The skeleton frame (in `unit`) of a pose vector. Channels that the pose does not hold
     /// come from `base` (a frame in `unit`): the root translation, and the root orientation
     /// when dropped; with [`RootOrientation::RelativeYaw`] the yaw of `base` is added back.
+    ///
+    /// ```
+    /// # fn main() -> Result<(), latent_dmp::data::DataError> {
+    /// use latent_dmp::data::{read_asf, read_amc, PoseLayout, RootOrientation};
+    /// let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../../data/cmu/");
+    /// let skel = read_asf(format!("{dir}13.asf"))?;
+    /// let m = read_amc(format!("{dir}13_17.amc"), &skel)?.window(364, 364)?;
+    /// let layout = PoseLayout::new(&skel, RootOrientation::YawPitchRoll)?;
+    /// let pose: Vec<f64> = layout.poses(&skel, &m)?.row(0).iter().copied().collect();
+    /// let frame = layout.frame_from_pose(&skel, &pose, m.frame(0), m.unit)?;
+    /// let again: Vec<f64> = layout
+    ///     .poses(&skel, &latent_dmp::data::Motion::from_matrix(
+    ///         &skel, 1, m.unit, &nalgebra::DMatrix::from_row_slice(1, frame.len(), &frame))?)?
+    ///     .row(0).iter().copied().collect();
+    /// assert!(pose.iter().zip(&again).all(|(a, b)| (a - b).abs() < 1e-10));
+    /// # Ok(()) }
+    /// ```
     pub fn frame_from_pose(
         &self,
         skel: &Skeleton,

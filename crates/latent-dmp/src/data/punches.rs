@@ -276,6 +276,22 @@ pub fn punch_window(
 
 /// Frame of full extension and the elevation (radians) of the shoulder-to-wrist line above
 /// the horizontal there.
+///
+/// ```
+/// # fn main() -> Result<(), latent_dmp::data::DataError> {
+/// use latent_dmp::data::{read_asf, read_amc, FkOptions, FrameWindow};
+/// use latent_dmp::data::{elevation_at_extension, peak_wrist_height, punches::Hand};
+/// let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../../data/cmu/");
+/// let skel = read_asf(format!("{dir}13.asf"))?;
+/// let pos = read_amc(format!("{dir}13_17.amc"), &skel)?.positions(&skel, FkOptions::default())?;
+/// let high = FrameWindow::new(2578, 2647)?;
+/// let (frame, elev) = elevation_at_extension(&skel, &pos, Hand::L, high)?;
+/// assert_eq!(frame, 2597);
+/// assert!((elev.to_degrees() - 9.3).abs() < 0.06);
+/// let (_, height) = peak_wrist_height(&skel, &pos, Hand::L, high)?;
+/// assert!(height > 0.05); // metres above the shoulder
+/// # Ok(()) }
+/// ```
 pub fn elevation_at_extension(
     skel: &Skeleton,
     pos: &Positions,

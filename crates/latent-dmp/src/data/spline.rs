@@ -445,14 +445,21 @@ mod tests {
         let text = include_str!("../../tests/data/spline/not_a_knot_golden.json");
         let g: serde_json::Value = serde_json::from_str(text).unwrap();
         let v = |k: &str| -> Vec<f64> {
-            g[k].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect()
+            g[k].as_array()
+                .unwrap()
+                .iter()
+                .map(|x| x.as_f64().unwrap())
+                .collect()
         };
         let (x, y, t) = (v("x"), v("y"), v("t"));
         let s = CubicSpline::not_a_knot(&x, &DMatrix::from_column_slice(y.len(), 1, &y)).unwrap();
         for (o, key) in ["value", "d1", "d2"].iter().enumerate() {
             for (ti, want) in t.iter().zip(v(key)) {
                 let got = s.derivative(*ti, o)[0];
-                assert!((got - want).abs() < 1e-12 * want.abs().max(1.0), "{key} at {ti}");
+                assert!(
+                    (got - want).abs() < 1e-12 * want.abs().max(1.0),
+                    "{key} at {ti}"
+                );
             }
         }
     }

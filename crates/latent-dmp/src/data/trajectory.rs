@@ -138,6 +138,19 @@ pub fn parse_trajectory_csv(reader: impl Read, file: &str) -> Result<Trajectory,
 
 /// Write a trajectory as CSV (header if `names` is given), values in shortest round-trip
 /// form.
+///
+/// ```
+/// # fn main() -> Result<(), latent_dmp::data::DataError> {
+/// use latent_dmp::data::{read_trajectory_csv, write_trajectory_csv};
+/// let y = nalgebra::DMatrix::from_fn(3, 2, |i, j| 0.1 * (i + 2 * j) as f64);
+/// let names = vec!["q1".to_string(), "q2".to_string()];
+/// let path = std::env::temp_dir().join(format!("traj-doc-{}.csv", std::process::id()));
+/// write_trajectory_csv(&path, &y, Some(&names))?;
+/// let t = read_trajectory_csv(&path)?;
+/// assert_eq!((t.names, t.data), (Some(names), y));
+/// # std::fs::remove_file(&path).unwrap();
+/// # Ok(()) }
+/// ```
 pub fn write_trajectory_csv(
     path: impl AsRef<Path>,
     data: &DMatrix<f64>,
@@ -239,6 +252,17 @@ pub fn parse_trajectory_npy(bytes: &[u8], file: &str) -> Result<DMatrix<f64>, Da
 }
 
 /// Write a 2-D float64 NPY file (C order).
+///
+/// ```
+/// # fn main() -> Result<(), latent_dmp::data::DataError> {
+/// use latent_dmp::data::{read_trajectory_npy, write_trajectory_npy};
+/// let y = nalgebra::DMatrix::from_fn(4, 3, |i, j| i as f64 - 0.5 * j as f64);
+/// let path = std::env::temp_dir().join(format!("traj-doc-{}.npy", std::process::id()));
+/// write_trajectory_npy(&path, &y)?;
+/// assert_eq!(read_trajectory_npy(&path)?, y);
+/// # std::fs::remove_file(&path).unwrap();
+/// # Ok(()) }
+/// ```
 pub fn write_trajectory_npy(path: impl AsRef<Path>, data: &DMatrix<f64>) -> Result<(), DataError> {
     let path = path.as_ref();
     let file = path.display().to_string();
