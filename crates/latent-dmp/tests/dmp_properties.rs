@@ -1,5 +1,6 @@
 //! Numerical properties of the DMP engine: reproduction accuracy, the affine goal scaling,
 //! time rescaling, sampling, degenerate dimensions, RK4 order and the weight fit.
+#![allow(clippy::needless_range_loop)]
 
 use latent_dmp::dmp::{
     Basis, DegenerateScaling, Derivatives, Dmp, DmpParams, Modulation, Scaling, StartVelocity,
@@ -18,7 +19,6 @@ const D: usize = 57;
 fn demo_a(seed: u64, times: &[f64]) -> DMatrix<f64> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let (t0, dur) = (times[0], times[times.len() - 1] - times[0]);
-    DMatrix::from_fn(times.len(), D, |_, _| 0.0).map_with_location(|_, _, _| 0.0);
     let mut y = DMatrix::zeros(times.len(), D);
     for j in 0..D {
         let z0: f64 = rng.random_range(-1.0..1.0);
@@ -213,6 +213,7 @@ fn new_start_and_goal_is_the_affine_map_of_the_reproduction() {
             "gen {e_gen:e} repro {e_repro:e}"
         );
         assert!(e_gen < 1e-5, "gen nMSE {e_gen:e}");
+        println!("seed {seed}: repro nMSE {e_repro:e}, gen nMSE {e_gen:e}, max s {smax:.2}");
         // Velocities and accelerations scale likewise.
         for j in 0..D {
             for i in 0..K {
@@ -439,7 +440,6 @@ fn weights_satisfy_the_ridge_normal_equations() {
             Derivatives::FiniteDifference { points } => {
                 finite_difference_derivatives(&u, &y, points)
             }
-            _ => unreachable!(),
         };
         let basis = Basis::new(&p);
         let n = basis.len();
@@ -514,5 +514,52 @@ fn basis_layout_follows_the_documented_rules() {
         let sum: f64 = phi.iter().sum();
         assert!((sum - xi).abs() < 1e-14 * xi.max(1.0), "xi {xi}: {sum}");
         assert!(phi.iter().all(|v| v.is_finite()));
+    }
+}
+
+#[test]
+fn derivative_estimators_are_exact_on_polynomials_on_random_grids() {
+    // Not-a-knot splines reproduce cubics; p-point differences reproduce degree p - 1.
+    let mut rng = ChaCha8Rng::seed_from_u64(77);
+    for k in [4, 5, 9, 33] {
+        let mut u: Vec<f64> = (0..k)
+            .map(|i| i as f64 + rng.random_range(-0.35..0.35))
+            .collect();
+        u[0] = 0.0;
+        let scale = u[k - 1];
+        u.iter_mut().for_each(|x| *x /= scale);
+        let c: Vec<f64> = (0..7).map(|_| rng.random_range(-1.0..1.0)).collect();
+        let poly = |x: f64, deg: usize| -> (f64, f64, f64) {
+            let (mut y, mut dy, mut ddy) = (0.0, 0.0, 0.0);
+            for (p, &cp) in c.iter().enumerate().take(deg + 1) {
+                y += cp * x.powi(p as i32);
+                if p >= 1 {
+                    dy += cp * p as f64 * x.powi(p as i32 - 1);
+                }
+                if p >= 2 {
+                    ddy += cp * (p * (p - 1)) as f64 * x.powi(p as i32 - 2);
+                }
+            }
+            (y, dy, ddy)
+        };
+        for (deg, spline) in [(3, true), (6, false)] {
+            let y = DMatrix::from_fn(k, 2, |i, j| poly(u[i], deg).0 * (j as f64 + 1.0));
+            let (dy, ddy) = if spline {
+                spline_derivatives(&u, &y)
+            } else {
+                finite_difference_derivatives(&u, &y, 7)
+            };
+            if !spline && k < 7 {
+                continue; // fewer samples than the stencil: lower order, not exact
+            }
+            for i in 0..k {
+                let (_, d1, d2) = poly(u[i], deg);
+                for j in 0..2 {
+                    let f = j as f64 + 1.0;
+                    assert!((dy[(i, j)] - f * d1).abs() < 1e-8, "k {k} spline {spline}");
+                    assert!((ddy[(i, j)] - f * d2).abs() < 1e-6, "k {k} spline {spline}");
+                }
+            }
+        }
     }
 }

@@ -74,7 +74,7 @@ impl Tridiagonal {
                 d[i + 1] = temp - fact * d[i + 1];
                 if i + 2 < n {
                     du2[i] = du[i + 1];
-                    du[i + 1] = -fact * du[i + 1];
+                    du[i + 1] *= -fact;
                 }
                 swap[i] = true;
             }
@@ -372,10 +372,10 @@ mod tests {
             }
         }
         let e = 1e-9;
-        for i in 1..n - 1 {
+        for (i, &xi) in x.iter().enumerate().take(n - 1).skip(1) {
             for o in 1..3 {
-                let l = s.derivative(x[i] - e, o);
-                let r = s.derivative(x[i] + e, o);
+                let l = s.derivative(xi - e, o);
+                let r = s.derivative(xi + e, o);
                 for c in 0..3 {
                     assert!((l[c] - r[c]).abs() < 1e-6, "C{o} at knot {i}");
                 }
@@ -414,6 +414,52 @@ mod tests {
                 }
                 let norm: f64 = xs.iter().map(|v| v.abs()).sum::<f64>() + 1.0;
                 assert!(r.abs() < 1e-12 * norm * 4.0, "n={n} residual {r}");
+            }
+        }
+    }
+
+    #[test]
+    fn linear_data_stays_linear_and_endpoints_are_kept() {
+        let mut rng = ChaCha8Rng::seed_from_u64(9);
+        for n in [2, 3, 4, 27, 37] {
+            let y = DMatrix::from_fn(n, 2, |i, j| 0.3 - 1.7 * i as f64 + j as f64);
+            for t in [2, 5, 33] {
+                let r = resample(&y, t).unwrap();
+                for k in 0..t {
+                    let x = (n - 1) as f64 * k as f64 / (t - 1) as f64;
+                    for j in 0..2 {
+                        let want = 0.3 - 1.7 * x + j as f64;
+                        assert!((r[(k, j)] - want).abs() < 1e-12, "n={n} t={t} k={k}");
+                    }
+                }
+            }
+            let z = DMatrix::from_fn(n, 3, |_, _| rng.random_range(-1.0..1.0));
+            let r = resample(&z, 33).unwrap();
+            assert_eq!(r.row(0), z.row(0));
+            assert!((r.row(32) - z.row(n - 1)).abs().max() < 1e-14);
+        }
+    }
+
+    #[test]
+    fn matches_scipy_not_a_knot_golden_values() {
+        let text = include_str!("../../tests/data/spline/not_a_knot_golden.json");
+        let g: serde_json::Value = serde_json::from_str(text).unwrap();
+        let v = |k: &str| -> Vec<f64> {
+            g[k].as_array()
+                .unwrap()
+                .iter()
+                .map(|x| x.as_f64().unwrap())
+                .collect()
+        };
+        let (x, y, t) = (v("x"), v("y"), v("t"));
+        let s = CubicSpline::not_a_knot(&x, &DMatrix::from_column_slice(y.len(), 1, &y)).unwrap();
+        for (o, key) in ["value", "d1", "d2"].iter().enumerate() {
+            for (ti, want) in t.iter().zip(v(key)) {
+                let got = s.derivative(*ti, o)[0];
+                assert!(
+                    (got - want).abs() < 1e-12 * want.abs().max(1.0),
+                    "{key} at {ti}"
+                );
             }
         }
     }
