@@ -17,7 +17,9 @@ struct Cli {
 #[derive(Debug, Subcommand)]
 enum Command {
     /// Regenerate every table and figure of the paper on the shipped data.
-    #[command(after_help = "Examples:\n  latent-dmp reproduce\n  latent-dmp reproduce --quick --out /tmp/report --seed 7")]
+    #[command(
+        after_help = "Examples:\n  latent-dmp reproduce\n  latent-dmp reproduce --quick --out /tmp/report --seed 7"
+    )]
     Reproduce {
         /// Output folder (results.json, report.md, index.html, figures/, models/).
         #[arg(long, default_value = "report")]

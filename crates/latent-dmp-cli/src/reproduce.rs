@@ -143,17 +143,25 @@ pub fn run(opts: &ReproduceOptions) -> Result<ReproduceResults> {
 
     // Arm: Figs. 2, 5, 6.
     let t_arm = Instant::now();
-    let arm_data = ArmDataset::generate(&acfg.dataset)
-        .map_err(|e| anyhow::anyhow!("arm data set: {e}"))?;
+    let arm_data =
+        ArmDataset::generate(&acfg.dataset).map_err(|e| anyhow::anyhow!("arm data set: {e}"))?;
     let b = bar(&mp, "Fig. 6", opts.progress);
     let jobs = arm::run(&arm_data, &acfg, &b)?;
     b.0.finish();
     let (fig6, fig6_pvalues, fig6_margins) = arm::summarise(&jobs, &acfg)?;
-    let fig_w = if acfg.widths.contains(&5) { 5 } else { acfg.widths[0] };
+    let fig_w = if acfg.widths.contains(&5) {
+        5
+    } else {
+        acfg.widths[0]
+    };
     let fig5 = arm::fig5(&arm_data, fig_w);
     let pick = |m: Method| {
-        jobs.iter()
-            .find(|j| j.method == m && j.width == fig_w && j.offset == 0 && (j.init == "lines" || j.init == "none"))
+        jobs.iter().find(|j| {
+            j.method == m
+                && j.width == fig_w
+                && j.offset == 0
+                && (j.init == "lines" || j.init == "none")
+        })
     };
     let fig2 = match (pick(Method::Joint), pick(Method::SsGplvm)) {
         (Some(j), Some(s)) => arm::fig2(&arm_data, j, s),
@@ -165,7 +173,12 @@ pub fn run(opts: &ReproduceOptions) -> Result<ReproduceResults> {
     let models_dir = opts.out.join("models");
     std::fs::create_dir_all(&models_dir)?;
     for f in &fits {
-        let name = format!("{}-{}-q{}.json", f.method.name(), f.init, f.model.latent_dim());
+        let name = format!(
+            "{}-{}-q{}.json",
+            f.method.name(),
+            f.init,
+            f.model.latent_dim()
+        );
         let js = serde_json::to_vec(&f.model)?;
         crate::fsio::write_atomic(&models_dir.join(name), &js)?;
     }
@@ -182,8 +195,16 @@ pub fn run(opts: &ReproduceOptions) -> Result<ReproduceResults> {
             None => per_method.push((name, f.seconds, 1)),
         }
     }
-    let gp_family = [Method::Gplvm, Method::GplvmBack, Method::Gpdm, Method::SsGplvm];
-    let gp_fits = fits.iter().filter(|f| gp_family.contains(&f.method)).count();
+    let gp_family = [
+        Method::Gplvm,
+        Method::GplvmBack,
+        Method::Gpdm,
+        Method::SsGplvm,
+    ];
+    let gp_fits = fits
+        .iter()
+        .filter(|f| gp_family.contains(&f.method))
+        .count();
     let mut results = ReproduceResults {
         format_version: RESULTS_FORMAT_VERSION,
         config: RunConfig {
@@ -215,7 +236,8 @@ pub fn run(opts: &ReproduceOptions) -> Result<ReproduceResults> {
                 .into_iter()
                 .map(|(n, s, c)| (n, s / c as f64))
                 .collect(),
-            gpy_estimate_seconds: (gp_fits + fig9a.len()) as f64 * GPY_SECONDS_PER_FIT
+            gpy_estimate_seconds: (gp_fits + fig9a.len()) as f64
+                * GPY_SECONDS_PER_FIT
                 * pcfg.iterations as f64
                 / 500.0,
             threads: rayon::current_num_threads(),

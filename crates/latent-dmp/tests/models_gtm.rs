@@ -70,8 +70,8 @@ fn default_fit_matches_reference_em_trace() {
     let z0 = golden["latent_first_rows"].as_array().unwrap();
     for (i, row) in z0.iter().enumerate() {
         let row = floats(row);
-        for c in 0..2 {
-            assert!((gtm.latent_points()[(i, c)] - row[c]).abs() < 1e-8);
+        for (c, v) in row.iter().take(2).enumerate() {
+            assert!((gtm.latent_points()[(i, c)] - v).abs() < 1e-8);
         }
     }
     let at = floats(&golden["map_at"]);

@@ -277,6 +277,9 @@ mod tests {
             paired_t_test_greater(&[0.5, 0.5], &[0.5, 0.5]).unwrap(),
             1.0
         );
-        assert_eq!(paired_t_test_greater(&[1.0, 1.0], &[0.0, 0.0]).unwrap(), 0.0);
+        assert_eq!(
+            paired_t_test_greater(&[1.0, 1.0], &[0.0, 0.0]).unwrap(),
+            0.0
+        );
     }
 }

@@ -230,11 +230,14 @@ fn scaled(m: &SuccessMargins, s: f64) -> SuccessMargins {
     }
 }
 
+/// Fig. 6 cells, p-values and the margin sensitivity.
+pub type Fig6Summary = (Vec<Fig6Entry>, Vec<Fig6PValue>, Vec<Fig6MarginEntry>);
+
 /// Fig. 6 cells, p-values and the margin sensitivity from the jobs.
 pub fn summarise(
     jobs: &[ArmJob],
     cfg: &ArmConfig,
-) -> Result<(Vec<Fig6Entry>, Vec<Fig6PValue>, Vec<Fig6MarginEntry>), ExperimentError> {
+) -> Result<Fig6Summary, ExperimentError> {
     let mut keys: Vec<(Method, String)> = Vec::new();
     for j in jobs {
         let k = (j.method, j.init.clone());
@@ -357,7 +360,10 @@ pub fn fig2(data: &ArmDataset, joint: &ArmJob, ss: &ArmJob) -> Fig2 {
         joint: joint.generated.iter().map(|(_, q)| task_of(q)).collect(),
         ss_gplvm: ss.generated.iter().map(|(_, q)| task_of(q)).collect(),
         joint_angles: vec![
-            ("ground truth".into(), truth.iter().map(|q| rows(q)).collect()),
+            (
+                "ground truth".into(),
+                truth.iter().map(|q| rows(q)).collect(),
+            ),
             (
                 "joint space".into(),
                 joint.generated.iter().map(|(_, q)| rows(q)).collect(),

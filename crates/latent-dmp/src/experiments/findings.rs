@@ -115,7 +115,9 @@ pub fn check(r: &ReproduceResults) -> Vec<Finding> {
             };
             let ss_spread = spread(&ss.iter().map(|x| x.e_m_js_mean).collect::<Vec<_>>());
             let gp_spread = if gp.len() > 1 {
-                Some(spread(&gp.iter().map(|x| x.e_m_js_mean).collect::<Vec<_>>()))
+                Some(spread(
+                    &gp.iter().map(|x| x.e_m_js_mean).collect::<Vec<_>>(),
+                ))
             } else {
                 None
             };

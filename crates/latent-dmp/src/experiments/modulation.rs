@@ -105,12 +105,8 @@ pub fn modulation_errors(
             let zj = seqs.split_rows(z, j);
             let (z0, g) = endpoints(&zj);
             let gen_z = generate(&dmp, &z0, &g, zj.nrows())?;
-            out.e_m_ls.extend(nmse_per_dim(
-                &gen_z,
-                &zj,
-                &latent_var,
-                Some(&latent_mask),
-            )?);
+            out.e_m_ls
+                .extend(nmse_per_dim(&gen_z, &zj, &latent_var, Some(&latent_mask))?);
             let gen_y = model.map_to_data(&gen_z);
             out.e_m_js.extend(nmse_per_dim(
                 &gen_y,

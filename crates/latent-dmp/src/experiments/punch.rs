@@ -9,8 +9,8 @@
 
 use super::modulation::{self, ModulationErrors, endpoints, lerp};
 use super::results::{
-    Fig9aEntry, Fig9b, HandTrajectory, Interpolant, LatentMap, LatentScatter, P2, P3,
-    Table2Row, VarianceGrid,
+    Fig9aEntry, Fig9b, HandTrajectory, Interpolant, LatentMap, LatentScatter, P2, P3, Table2Row,
+    VarianceGrid,
 };
 use super::{ExperimentError, Progress, job_seed};
 use crate::dmp::DmpParams;
@@ -22,6 +22,9 @@ use crate::sequences::Sequences;
 use nalgebra::{DMatrix, DVector};
 use rayon::prelude::*;
 
+/// Maps a pose matrix (`T × D`) to hand positions relative to the shoulder.
+pub type HandFn = Box<dyn Fn(&DMatrix<f64>) -> Vec<P3> + Send + Sync>;
+
 /// The punch data set: poses of the three training punches and what is needed to turn poses
 /// back into hand positions.
 pub struct PunchData {
@@ -30,7 +33,7 @@ pub struct PunchData {
     /// Labels of the sequences (high, low, very low).
     pub labels: Vec<String>,
     /// Maps a pose matrix (`T × D`) to the punch hand's positions relative to the shoulder.
-    pub hand: Box<dyn Fn(&DMatrix<f64>) -> Vec<P3> + Send + Sync>,
+    pub hand: HandFn,
 }
 
 /// Configuration of the punch experiment.
@@ -327,7 +330,10 @@ pub fn latent_map(fit: &PunchFit, data: &PunchData, grid_n: usize) -> LatentMap 
         y_min = y_min.min(z[(i, 1)]);
         y_max = y_max.max(z[(i, 1)]);
     }
-    let (mx, my) = (0.15 * (x_max - x_min).max(1e-6), 0.15 * (y_max - y_min).max(1e-6));
+    let (mx, my) = (
+        0.15 * (x_max - x_min).max(1e-6),
+        0.15 * (y_max - y_min).max(1e-6),
+    );
     let (x_min, x_max, y_min, y_max) = (x_min - mx, x_max + mx, y_min - my, y_max + my);
     let mut pts = DMatrix::zeros(grid_n * grid_n, z.ncols());
     for iy in 0..grid_n {
@@ -342,7 +348,9 @@ pub fn latent_map(fit: &PunchFit, data: &PunchData, grid_n: usize) -> LatentMap 
         .predictive_variance(&pts)
         .map(|v| v.iter().map(|x| x.max(1e-300).ln()).collect())
         .unwrap_or_default();
-    let js = Summary::of(&fit.errors.e_m_js).map(|s| s.mean).unwrap_or(f64::NAN);
+    let js = Summary::of(&fit.errors.e_m_js)
+        .map(|s| s.mean)
+        .unwrap_or(f64::NAN);
     LatentMap {
         method: fit.method.name().to_string(),
         init: fit.init.clone(),

@@ -131,12 +131,15 @@ impl fmt::Display for Init {
 impl FromStr for Init {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, Self::Err> {
-        Init::ALL.into_iter().find(|m| m.name() == s).ok_or_else(|| {
-            format!(
-                "unknown initialisation '{s}'; expected one of: {}",
-                Init::ALL.map(Init::name).join(", ")
-            )
-        })
+        Init::ALL
+            .into_iter()
+            .find(|m| m.name() == s)
+            .ok_or_else(|| {
+                format!(
+                    "unknown initialisation '{s}'; expected one of: {}",
+                    Init::ALL.map(Init::name).join(", ")
+                )
+            })
     }
 }
 

@@ -29,8 +29,8 @@
 //! ```
 
 use super::gplvm::{
-    BackConstraint, GpdmDynamics, Gplvm, GplvmError, GplvmParams, LatentPrior,
-    SimpleSequencePrior, Template,
+    BackConstraint, GpdmDynamics, Gplvm, GplvmError, GplvmParams, LatentPrior, SimpleSequencePrior,
+    Template,
 };
 use super::gtm::{Gtm, GtmParams};
 use super::identity::Identity;
@@ -198,9 +198,11 @@ impl FitSpec {
             }
             Method::Gpdm => p.dynamics = Some(GpdmDynamics::default()),
             Method::SsGplvm => {
-                let t = seqs.equal_length().ok_or_else(|| FitError::UnequalLengths {
-                    lengths: seqs.lengths().to_vec(),
-                })?;
+                let t = seqs
+                    .equal_length()
+                    .ok_or_else(|| FitError::UnequalLengths {
+                        lengths: seqs.lengths().to_vec(),
+                    })?;
                 let template = match self.template {
                     // The paper: the mean over sequences of the parallel-lines initialisation.
                     TemplateKind::Line => Template::mean_of(

@@ -26,7 +26,9 @@ pub struct Identity {
 impl Identity {
     /// "Fit" on the training sequences.
     pub fn fit(seqs: &Sequences) -> Self {
-        Self { y: seqs.y().clone() }
+        Self {
+            y: seqs.y().clone(),
+        }
     }
 }
 

@@ -270,9 +270,7 @@ pub type SvdParts = (DMatrix<f64>, DVector<f64>, DMatrix<f64>);
 
 /// Thin singular value decomposition $A = U \operatorname{diag}(s) V^\top$, singular values
 /// descending.
-pub fn thin_svd(
-    a: &DMatrix<f64>,
-) -> Result<SvdParts, LinalgError> {
+pub fn thin_svd(a: &DMatrix<f64>) -> Result<SvdParts, LinalgError> {
     if let Some((row, col)) = find_non_finite(a) {
         return Err(LinalgError::NonFinite { row, col });
     }
