@@ -86,7 +86,7 @@ fn arm_config(quick: bool, seed: u64) -> ArmConfig {
         c.inits = vec![Init::Lines, Init::Pca];
         c.methods = vec![Method::Pca, Method::Gplvm, Method::SsGplvm];
         c.iterations = 100;
-        c.dataset.n_samples = 12;
+        c.dataset.n_samples = 8;
     }
     c
 }
@@ -106,6 +106,7 @@ pub fn run(opts: &ReproduceOptions) -> Result<ReproduceResults> {
     let b = bar(&mp, "Table II", opts.progress);
     let fits = punch::table2(&data, &pcfg, &b)?;
     b.0.finish();
+    log(opts, &format!("Table II: {} fits in {:.1} s", fits.len(), t_punch.elapsed().as_secs_f64()));
     let mut table2 = Vec::new();
     for f in &fits {
         table2.push(f.row()?);
@@ -113,6 +114,7 @@ pub fn run(opts: &ReproduceOptions) -> Result<ReproduceResults> {
     let b = bar(&mp, "Fig. 9(a)", opts.progress);
     let fig9a = punch::fig9a(&data, &pcfg, &b)?;
     b.0.finish();
+    log(opts, &format!("Fig. 9(a): {} fits, {:.1} s so far", fig9a.len(), t_punch.elapsed().as_secs_f64()));
     let best_gplvm = fits
         .iter()
         .filter(|f| f.method == Method::Gplvm)
@@ -148,6 +150,7 @@ pub fn run(opts: &ReproduceOptions) -> Result<ReproduceResults> {
     let b = bar(&mp, "Fig. 6", opts.progress);
     let jobs = arm::run(&arm_data, &acfg, &b)?;
     b.0.finish();
+    log(opts, &format!("Fig. 6: {} arm jobs in {:.1} s", jobs.len(), t_arm.elapsed().as_secs_f64()));
     let (fig6, fig6_pvalues, fig6_margins) = arm::summarise(&jobs, &acfg)?;
     let fig_w = if acfg.widths.contains(&5) {
         5
@@ -260,6 +263,14 @@ pub fn run(opts: &ReproduceOptions) -> Result<ReproduceResults> {
     crate::fsio::write_atomic(&opts.out.join("results.json"), &js)?;
     crate::report::render(&results, &opts.out)?;
     Ok(results)
+}
+
+/// A line on stderr when progress bars are off or stderr is not a terminal.
+fn log(opts: &ReproduceOptions, msg: &str) {
+    use std::io::IsTerminal;
+    if opts.progress && !std::io::stderr().is_terminal() {
+        eprintln!("{msg}");
+    }
 }
 
 fn table2_js(rows: &[latent_dmp::experiments::results::Table2Row], m: Method, init: &str) -> f64 {

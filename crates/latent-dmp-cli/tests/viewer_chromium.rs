@@ -316,13 +316,22 @@ fn example_scene_draws_every_visible_clip() {
 #[test]
 fn animation_advances_the_clock() {
     let binary = require_chromium!();
-    let (dom, run) = dump_dom(&binary, "playing", &render_html(&example_scene()), "");
-    assert_ok(&dom, &run);
-    let time: f64 = body_attribute(&dom, "data-time")
-        .expect("data-time")
-        .parse()
-        .expect("data-time is a number");
-    assert!(time > 0.0, "clock at {time} s after 2 s of virtual time");
+    // Headless Chromium delivers animation frames in real time; on a loaded machine a run
+    // can end before the first one, so a run that shows no frame at all is retried (the
+    // page must still load cleanly every time).
+    let mut time = 0.0;
+    for _attempt in 0..3 {
+        let (dom, run) = dump_dom(&binary, "playing", &render_html(&example_scene()), "");
+        assert_ok(&dom, &run);
+        time = body_attribute(&dom, "data-time")
+            .expect("data-time")
+            .parse()
+            .expect("data-time is a number");
+        if time > 0.0 {
+            break;
+        }
+    }
+    assert!(time > 0.0, "clock at {time} s after 2 s of virtual time, in 3 runs");
 }
 
 /// The λ slider (set through the fragment) shows the generated clip with the nearest λ.

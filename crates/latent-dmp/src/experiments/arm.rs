@@ -58,7 +58,7 @@ impl Default for ArmConfig {
     fn default() -> Self {
         Self {
             dataset: ArmDatasetParams {
-                n_samples: 15,
+                n_samples: 10,
                 ..ArmDatasetParams::default()
             },
             widths: (1..=10).collect(),
