@@ -234,3 +234,144 @@ pub fn rbf_input_gradient_acc(
         }
     }
 }
+
+/// Fill the lower triangles (diagonal included) of $R^2$, $E = e^{-\gamma R^2/2}$ and
+/// $K = \sigma_f^2 E + \sigma_b^2 + \sigma_w^2 I$ for the rows of `x`, column by column
+/// (contiguous writes; the strict upper triangles are not touched).
+pub fn train_lower_into(
+    p: &KernelParams,
+    x: &DMatrix<f64>,
+    r2: &mut DMatrix<f64>,
+    e: &mut DMatrix<f64>,
+    k: &mut DMatrix<f64>,
+) {
+    let n = x.nrows();
+    let q = x.ncols();
+    let xs = x.as_slice();
+    let (half_gamma, sf2, sb2) = (-0.5 * p.inverse_width, p.rbf_variance, p.bias_variance);
+    let r2s = r2.as_mut_slice();
+    let es = e.as_mut_slice();
+    let ks = k.as_mut_slice();
+    for j in 0..n {
+        let lo = j * n + j;
+        let hi = (j + 1) * n;
+        let rc = &mut r2s[lo..hi];
+        rc.fill(0.0);
+        for c in 0..q {
+            let xc = &xs[c * n + j..(c + 1) * n];
+            let xj = xc[0];
+            for (r, xi) in rc.iter_mut().zip(xc) {
+                let d = xi - xj;
+                *r += d * d;
+            }
+        }
+        rc[0] = 0.0;
+        let ec = &mut es[lo..hi];
+        for (ev, r) in ec.iter_mut().zip(rc.iter()) {
+            *ev = (half_gamma * r).exp();
+        }
+        let kc = &mut ks[lo..hi];
+        for (kv, ev) in kc.iter_mut().zip(ec.iter()) {
+            *kv = sf2 * ev + sb2;
+        }
+        kc[0] += p.white_variance;
+    }
+}
+
+/// Parameter gradient $(\partial L/\partial\gamma, \partial L/\partial\sigma_f^2,
+/// \partial L/\partial\sigma_b^2, \partial L/\partial\sigma_w^2)$ and input gradient (added
+/// into `gx`) from the lower triangles of a symmetric $G = \partial L/\partial K$, $R^2$ and
+/// $E$ — the same quantities as [`KernelParams::param_gradient`] and
+/// [`rbf_input_gradient_acc`] in one pass over $N(N+1)/2$ entries.
+pub fn gradients_lower_acc(
+    p: &KernelParams,
+    g: &DMatrix<f64>,
+    r2: &DMatrix<f64>,
+    e: &DMatrix<f64>,
+    x: &DMatrix<f64>,
+    gx: &mut DMatrix<f64>,
+    hbuf: &mut Vec<f64>,
+) -> [f64; 4] {
+    let n = x.nrows();
+    let q = x.ncols();
+    let (gs, rs, es) = (g.as_slice(), r2.as_slice(), e.as_slice());
+    let xs = x.as_slice();
+    let gxs = gx.as_mut_slice();
+    hbuf.resize(n, 0.0);
+    let sf2 = p.rbf_variance;
+    // h_ij = −2γ G_ij K^rbf_ij, so that the input gradient is Σ_j h_ij (x_i − x_j).
+    let hscale = -2.0 * p.inverse_width * sf2;
+    // Off-diagonal sums (counted twice at the end) in 4 lanes.
+    let mut a_g = [0.0f64; 4];
+    let mut a_ge = [0.0f64; 4];
+    let mut a_ger2 = [0.0f64; 4];
+    let mut diag = 0.0;
+    for j in 0..n {
+        diag += gs[j * n + j];
+        let lo = j * n + j + 1;
+        let hi = (j + 1) * n;
+        let len = hi - lo;
+        let (gc, rc, ec) = (&gs[lo..hi], &rs[lo..hi], &es[lo..hi]);
+        let h = &mut hbuf[..len];
+        let mut gch = gc.chunks_exact(4);
+        let mut rch = rc.chunks_exact(4);
+        let mut ech = ec.chunks_exact(4);
+        let mut hch = h.chunks_exact_mut(4);
+        for (((g4, r4), e4), h4) in (&mut gch).zip(&mut rch).zip(&mut ech).zip(&mut hch) {
+            for l in 0..4 {
+                let ge = g4[l] * e4[l];
+                a_g[l] += g4[l];
+                a_ge[l] += ge;
+                a_ger2[l] += ge * r4[l];
+                h4[l] = hscale * ge;
+            }
+        }
+        for (((gv, rv), ev), hv) in gch
+            .remainder()
+            .iter()
+            .zip(rch.remainder())
+            .zip(ech.remainder())
+            .zip(hch.into_remainder())
+        {
+            let ge = gv * ev;
+            a_g[0] += gv;
+            a_ge[0] += ge;
+            a_ger2[0] += ge * rv;
+            *hv = hscale * ge;
+        }
+        // Input gradient: t_ij = h_ij (x_i − x_j) goes to +i and −j.
+        for c in 0..q {
+            let (before, after) = gxs[c * n..(c + 1) * n].split_at_mut(j + 1);
+            let xc = &xs[c * n + j..(c + 1) * n];
+            let xj = xc[0];
+            let mut acc = [0.0f64; 4];
+            let mut gxch = after.chunks_exact_mut(4);
+            let mut xch = xc[1..].chunks_exact(4);
+            let mut hch = h.chunks_exact(4);
+            for ((g4, x4), h4) in (&mut gxch).zip(&mut xch).zip(&mut hch) {
+                for l in 0..4 {
+                    let t = h4[l] * (x4[l] - xj);
+                    g4[l] += t;
+                    acc[l] += t;
+                }
+            }
+            let mut rest = 0.0;
+            for ((gv, xv), hv) in gxch
+                .into_remainder()
+                .iter_mut()
+                .zip(xch.remainder())
+                .zip(hch.remainder())
+            {
+                let t = hv * (xv - xj);
+                *gv += t;
+                rest += t;
+            }
+            before[j] -= (acc[0] + acc[1]) + (acc[2] + acc[3]) + rest;
+        }
+    }
+    let sum4 = |a: [f64; 4]| (a[0] + a[1]) + (a[2] + a[3]);
+    let s_g = 2.0 * sum4(a_g) + diag;
+    let s_ge = 2.0 * sum4(a_ge) + diag;
+    let s_ger2 = 2.0 * sum4(a_ger2);
+    [-0.5 * sf2 * s_ger2, s_ge, s_g, diag]
+}

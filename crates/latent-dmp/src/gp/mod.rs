@@ -21,7 +21,10 @@ pub mod marginal;
 pub mod posterior;
 pub mod transform;
 
-pub use kernel::{KernelParams, cross_sqdist, rbf_input_gradient_acc, sqdist_into};
+pub use kernel::{
+    KernelParams, cross_sqdist, gradients_lower_acc, rbf_input_gradient_acc, sqdist_into,
+    train_lower_into,
+};
 pub use marginal::{GaussianLikelihood, LN_2PI};
 pub use posterior::GpPosterior;
 pub use transform::{TRANSFORM_LIMIT, Transform};

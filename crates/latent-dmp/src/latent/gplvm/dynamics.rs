@@ -25,7 +25,7 @@
 
 use super::GplvmError;
 use crate::Sequences;
-use crate::gp::{GaussianLikelihood, rbf_input_gradient_acc, sqdist_into};
+use crate::gp::{GaussianLikelihood, KernelParams, gradients_lower_acc, train_lower_into};
 use crate::linalg::LinalgError;
 use nalgebra::DMatrix;
 use serde::{Deserialize, Serialize};
@@ -113,7 +113,8 @@ pub(crate) struct DynamicsTerm {
     xin: DMatrix<f64>,
     md: DMatrix<f64>,
     r2: DMatrix<f64>,
-    h: DMatrix<f64>,
+    e: DMatrix<f64>,
+    hbuf: Vec<f64>,
     gxin: DMatrix<f64>,
     gl: GaussianLikelihood,
 }
@@ -136,7 +137,8 @@ impl DynamicsTerm {
             xin: DMatrix::zeros(nd, q),
             md: DMatrix::zeros(nd, q),
             r2: DMatrix::zeros(nd, nd),
-            h: DMatrix::zeros(nd, nd),
+            e: DMatrix::zeros(nd, nd),
+            hbuf: vec![0.0; nd],
             gxin: DMatrix::zeros(nd, q),
             gl: GaussianLikelihood::new(nd, q).with_max_tries(max_tries),
         }
@@ -149,42 +151,32 @@ impl DynamicsTerm {
         grad: Option<&mut DMatrix<f64>>,
     ) -> Result<f64, LinalgError> {
         let q = x.ncols();
-        let nd = self.ind_in.len();
         for j in 0..q {
             for (r, (&i, &o)) in self.ind_in.iter().zip(&self.ind_out).enumerate() {
                 self.xin[(r, j)] = x[(i, j)];
                 self.md[(r, j)] = x[(o, j)] - x[(i, j)] - self.bias[j];
             }
         }
-        sqdist_into(&self.xin, &mut self.r2);
-        let (g, v, w) = (
-            self.kernel.inverse_width,
-            self.kernel.variance,
-            self.kernel.white_variance,
-        );
-        {
-            let k = self.gl.k_mut();
-            for (kv, rv) in k.iter_mut().zip(self.r2.iter()) {
-                *kv = v * (-0.5 * g * rv).exp();
-            }
-            for i in 0..nd {
-                k[(i, i)] += w;
-            }
-        }
+        let kp = KernelParams {
+            inverse_width: self.kernel.inverse_width,
+            rbf_variance: self.kernel.variance,
+            bias_variance: 0.0,
+            white_variance: self.kernel.white_variance,
+        };
+        train_lower_into(&kp, &self.xin, &mut self.r2, &mut self.e, self.gl.k_mut());
         let want = grad.is_some();
         let ll = self.gl.evaluate(&self.md, want)?;
         if let Some(gx) = grad {
-            // H = dL/dK ∘ K_rbf
-            let k = self.gl.k();
-            let dk = self.gl.dk();
-            for ((hv, dv), kv) in self.h.iter_mut().zip(dk.iter()).zip(k.iter()) {
-                *hv = dv * kv;
-            }
-            for i in 0..nd {
-                self.h[(i, i)] = dk[(i, i)] * v;
-            }
             self.gxin.fill(0.0);
-            rbf_input_gradient_acc(g, &self.h, &self.xin, &mut self.gxin);
+            gradients_lower_acc(
+                &kp,
+                self.gl.dk(),
+                &self.r2,
+                &self.e,
+                &self.xin,
+                &mut self.gxin,
+                &mut self.hbuf,
+            );
             let alpha = self.gl.alpha();
             for j in 0..q {
                 for (r, (&i, &o)) in self.ind_in.iter().zip(&self.ind_out).enumerate() {

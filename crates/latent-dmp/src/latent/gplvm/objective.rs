@@ -35,7 +35,9 @@ use super::back::BackConstraint;
 use super::dynamics::DynamicsTerm;
 use super::{GplvmError, GplvmParams, LatentPrior};
 use crate::Sequences;
-use crate::gp::{GaussianLikelihood, KernelParams, Transform, rbf_input_gradient_acc};
+use crate::gp::{
+    GaussianLikelihood, KernelParams, Transform, gradients_lower_acc, train_lower_into,
+};
 use crate::linalg::{LinalgError, Op, gemm_into};
 use crate::optim::Objective;
 use nalgebra::DMatrix;
@@ -71,7 +73,7 @@ pub struct GplvmObjective {
     a: DMatrix<f64>,
     r2: DMatrix<f64>,
     e: DMatrix<f64>,
-    h: DMatrix<f64>,
+    hbuf: Vec<f64>,
     gx: DMatrix<f64>,
     ga: DMatrix<f64>,
     gl: GaussianLikelihood,
@@ -132,7 +134,7 @@ impl GplvmObjective {
             a: DMatrix::zeros(n, q),
             r2: DMatrix::zeros(n, n),
             e: DMatrix::zeros(n, n),
-            h: DMatrix::zeros(n, n),
+            hbuf: vec![0.0; n],
             gx: DMatrix::zeros(n, q),
             ga: DMatrix::zeros(n, q),
             gl: GaussianLikelihood::new(n, d).with_max_tries(tries),
@@ -247,39 +249,8 @@ impl GplvmObjective {
             }
         }
         let kp = KernelParams::from_unconstrained(&p[p.len() - 4..], self.transform);
-        let (gamma, sf2, sb2, sw2) = (
-            kp.inverse_width,
-            kp.rbf_variance,
-            kp.bias_variance,
-            kp.white_variance,
-        );
-        // Distances, E = exp(-γ r²/2) and K, lower triangle computed once and mirrored.
-        {
-            let xs = self.x.as_slice();
-            let r2 = self.r2.as_mut_slice();
-            let e = self.e.as_mut_slice();
-            let k = self.gl.k_mut().as_mut_slice();
-            for jc in 0..n {
-                r2[jc * n + jc] = 0.0;
-                e[jc * n + jc] = 1.0;
-                k[jc * n + jc] = sf2 + sb2 + sw2;
-                for i in jc + 1..n {
-                    let mut s = 0.0;
-                    for c in 0..q {
-                        let t = xs[c * n + i] - xs[c * n + jc];
-                        s += t * t;
-                    }
-                    let ev = (-0.5 * gamma * s).exp();
-                    let kv = sf2 * ev + sb2;
-                    r2[jc * n + i] = s;
-                    r2[i * n + jc] = s;
-                    e[jc * n + i] = ev;
-                    e[i * n + jc] = ev;
-                    k[jc * n + i] = kv;
-                    k[i * n + jc] = kv;
-                }
-            }
-        }
+        // Lower triangles of R², E = exp(−γR²/2) and K (all that the factorisation reads).
+        train_lower_into(&kp, &self.x, &mut self.r2, &mut self.e, self.gl.k_mut());
         let want = grad.is_some();
         let mut ll = match self.gl.evaluate(&self.m, want) {
             Ok(v) => v,
@@ -291,12 +262,15 @@ impl GplvmObjective {
         let mut gth = [0.0; 4];
         if want {
             self.gx.fill(0.0);
-            let dk = self.gl.dk();
-            gth = kp.param_gradient(dk, &self.r2, &self.e);
-            for ((hv, dv), ev) in self.h.iter_mut().zip(dk.iter()).zip(self.e.iter()) {
-                *hv = sf2 * dv * ev;
-            }
-            rbf_input_gradient_acc(gamma, &self.h, &self.x, &mut self.gx);
+            gth = gradients_lower_acc(
+                &kp,
+                self.gl.dk(),
+                &self.r2,
+                &self.e,
+                &self.x,
+                &mut self.gx,
+                &mut self.hbuf,
+            );
         }
         // Latent prior or dynamics.
         if let Some(dynt) = self.dynamics.as_mut() {
