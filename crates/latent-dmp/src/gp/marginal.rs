@@ -103,11 +103,18 @@ impl GaussianLikelihood {
             // than two triangular solves at these sizes.
             self.chol.inverse_into(&mut self.kinv);
             gemm_into(&mut self.alpha, false, 1.0, &self.kinv, Op::N, m, Op::N);
-            // gK = ½ αα^T − (d/2) K^{-1}
-            self.gk.copy_from(&self.kinv);
-            self.gk.scale_mut(-0.5 * d);
-            syrk_lower_into(&mut self.gk, true, 0.5, &self.alpha);
-            mirror_lower(&mut self.gk);
+            // gK = ½ αα^T − (d/2) K^{-1}, lower triangle only.
+            syrk_lower_into(&mut self.gk, false, 0.5, &self.alpha);
+            let nn = self.n;
+            let (gs, ks) = (self.gk.as_mut_slice(), self.kinv.as_slice());
+            for j in 0..nn {
+                for (gv, kv) in gs[j * nn + j..(j + 1) * nn]
+                    .iter_mut()
+                    .zip(&ks[j * nn + j..(j + 1) * nn])
+                {
+                    *gv -= 0.5 * d * kv;
+                }
+            }
             self.alpha.dot(m)
         } else {
             self.alpha.copy_from(m);
@@ -124,6 +131,13 @@ impl GaussianLikelihood {
         self.chol.jitter()
     }
 
+    /// $\partial \log p/\partial K$ as a full symmetric matrix (a copy).
+    pub fn dk_full(&self) -> DMatrix<f64> {
+        let mut g = self.gk.clone();
+        mirror_lower(&mut g);
+        g
+    }
+
     /// $\alpha = K^{-1}M$ (after a gradient evaluation).
     pub fn alpha(&self) -> &DMatrix<f64> {
         &self.alpha
@@ -134,7 +148,9 @@ impl GaussianLikelihood {
         &self.kinv
     }
 
-    /// $\partial \log p/\partial K$ (after a gradient evaluation).
+    /// $\partial \log p/\partial K$ (after a gradient evaluation). The matrix is symmetric
+    /// and only its **lower triangle** (diagonal included) is written; see
+    /// [`dk_full`](Self::dk_full).
     pub fn dk(&self) -> &DMatrix<f64> {
         &self.gk
     }
