@@ -192,3 +192,48 @@ fn scg_500_iterations_reaches_reference_end_state() {
     assert_eq!(model.latent_points().shape(), (99, 2));
     let _ = KernelParams::default();
 }
+
+/// SS-GPLVM and GPDM, 500 SCG iterations without the early stop (as the reference's
+/// `stop_early=False` runs D3/D4): end objectives within 0.5 %.
+#[test]
+fn scg_500_iterations_ss_gplvm_and_gpdm_reach_reference_end_states() {
+    let g = golden();
+    let seqs = anchor_sequences();
+    let x0 = ppca(seqs.y(), 2);
+    let template = Template::mean_of(&x0, &seqs).unwrap();
+    let forced = GplvmParams {
+        x_tolerance: 0.0,
+        f_tolerance: 0.0,
+        ..GplvmParams::default()
+    };
+    for (label, params) in [
+        (
+            "D4 ref SS-GPLVM + netlab-scg forced 500 it",
+            GplvmParams {
+                prior: LatentPrior::SimpleSequence(SimpleSequencePrior::new(template)),
+                ..forced.clone()
+            },
+        ),
+        (
+            "D3 ref GPDM + netlab-scg forced 500 it",
+            GplvmParams {
+                dynamics: Some(GpdmDynamics::default()),
+                ..forced.clone()
+            },
+        ),
+    ] {
+        let model = params.fit(&seqs, &x0).unwrap();
+        let rep = model.report();
+        let f_ref = g[label]["f_end"].as_f64().unwrap();
+        let n_f = g[label]["n_f"].as_u64().unwrap() as usize;
+        eprintln!("{label}: f_end {:.6} vs {f_ref:.6}", rep.objective);
+        assert_eq!(rep.iterations, 500);
+        assert_eq!(rep.function_evaluations, n_f);
+        assert!(
+            rel(rep.objective, f_ref) < 5e-3,
+            "{label}: {} vs {f_ref}",
+            rep.objective
+        );
+        assert!(!model.collapse().collapsed);
+    }
+}
