@@ -516,3 +516,19 @@ fn projection_recovers_training_latent_points() {
         Err(GplvmError::Shape { .. })
     ));
 }
+
+#[test]
+fn vectorised_exponential_matches_std_within_two_ulp() {
+    use latent_dmp::gp::kernel::exp_nonpositive;
+    let mut worst = 0.0f64;
+    let mut x = 0.0f64;
+    while x > -708.0 {
+        let e = x.exp();
+        worst = worst.max((exp_nonpositive(x) - e).abs() / e);
+        x -= 7.31e-4;
+    }
+    assert!(worst <= 2.0 * f64::EPSILON, "max relative error {worst:e}");
+    assert_eq!(exp_nonpositive(0.0), 1.0);
+    assert!(exp_nonpositive(-1e4) > 0.0 && exp_nonpositive(-1e4) < 1e-307);
+    assert!(exp_nonpositive(f64::NAN).is_nan());
+}

@@ -237,8 +237,40 @@ pub fn rbf_input_gradient_acc(
 
 /// Fill the lower triangles (diagonal included) of $R^2$, $E = e^{-\gamma R^2/2}$ and
 /// $K = \sigma_f^2 E + \sigma_b^2 + \sigma_w^2 I$ for the rows of `x`, column by column
-/// (contiguous writes; the strict upper triangles are not touched).
+/// (contiguous writes; the strict upper triangles are not touched). The exponential is
+/// [`exp_nonpositive`] (vectorised; within 2 ulp of `f64::exp`).
 pub fn train_lower_into(
+    p: &KernelParams,
+    x: &DMatrix<f64>,
+    r2: &mut DMatrix<f64>,
+    e: &mut DMatrix<f64>,
+    k: &mut DMatrix<f64>,
+) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU supports AVX2 (checked just above).
+            unsafe { train_lower_avx2(p, x, r2, e, k) };
+            return;
+        }
+    }
+    train_lower_impl(p, x, r2, e, k);
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn train_lower_avx2(
+    p: &KernelParams,
+    x: &DMatrix<f64>,
+    r2: &mut DMatrix<f64>,
+    e: &mut DMatrix<f64>,
+    k: &mut DMatrix<f64>,
+) {
+    train_lower_impl(p, x, r2, e, k);
+}
+
+#[inline(always)]
+fn train_lower_impl(
     p: &KernelParams,
     x: &DMatrix<f64>,
     r2: &mut DMatrix<f64>,
@@ -268,7 +300,7 @@ pub fn train_lower_into(
         rc[0] = 0.0;
         let ec = &mut es[lo..hi];
         for (ev, r) in ec.iter_mut().zip(rc.iter()) {
-            *ev = (half_gamma * r).exp();
+            *ev = exp_nonpositive(half_gamma * r);
         }
         let kc = &mut ks[lo..hi];
         for (kv, ev) in kc.iter_mut().zip(ec.iter()) {
@@ -284,6 +316,40 @@ pub fn train_lower_into(
 /// $E$ — the same quantities as [`KernelParams::param_gradient`] and
 /// [`rbf_input_gradient_acc`] in one pass over $N(N+1)/2$ entries.
 pub fn gradients_lower_acc(
+    p: &KernelParams,
+    g: &DMatrix<f64>,
+    r2: &DMatrix<f64>,
+    e: &DMatrix<f64>,
+    x: &DMatrix<f64>,
+    gx: &mut DMatrix<f64>,
+    hbuf: &mut Vec<f64>,
+) -> [f64; 4] {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU supports AVX2 (checked just above).
+            return unsafe { gradients_lower_avx2(p, g, r2, e, x, gx, hbuf) };
+        }
+    }
+    gradients_lower_impl(p, g, r2, e, x, gx, hbuf)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn gradients_lower_avx2(
+    p: &KernelParams,
+    g: &DMatrix<f64>,
+    r2: &DMatrix<f64>,
+    e: &DMatrix<f64>,
+    x: &DMatrix<f64>,
+    gx: &mut DMatrix<f64>,
+    hbuf: &mut Vec<f64>,
+) -> [f64; 4] {
+    gradients_lower_impl(p, g, r2, e, x, gx, hbuf)
+}
+
+#[inline(always)]
+fn gradients_lower_impl(
     p: &KernelParams,
     g: &DMatrix<f64>,
     r2: &DMatrix<f64>,
@@ -374,4 +440,59 @@ pub fn gradients_lower_acc(
     let s_ge = 2.0 * sum4(a_ge) + diag;
     let s_ger2 = 2.0 * sum4(a_ger2);
     [-0.5 * sf2 * s_ger2, s_ge, s_g, diag]
+}
+
+/// $e^x$ for $x \le 0$ by Cody–Waite range reduction and a degree-13 polynomial, written so
+/// that loops over it vectorise (no library call, no branch): $x$ is clamped to
+/// $[-708, 0]$ (so $e^{-708} \approx 3\cdot10^{-308}$ stands for smaller values, which only
+/// ever enter sums next to terms of order one), $k = \operatorname{round}(x/\ln 2)$ by the
+/// $1.5\cdot 2^{52}$ shift, $r = x - k\ln 2$ in two parts ($|r| \le \ln 2 / 2$),
+/// $e^x = 2^k \sum_{i=0}^{13} r^i/i!$ (truncation $< 10^{-17}$). NaN gives NaN.
+///
+/// ```
+/// use latent_dmp::gp::kernel::exp_nonpositive;
+/// for x in [0.0, -1e-3, -0.5, -3.7, -50.0, -700.0] {
+///     let rel = (exp_nonpositive(x) - x.exp()).abs() / x.exp();
+///     assert!(rel < 5e-16, "{x}: {rel:e}");
+/// }
+/// ```
+#[inline(always)]
+pub fn exp_nonpositive(x: f64) -> f64 {
+    const SHIFT: f64 = 6_755_399_441_055_744.0; // 1.5 · 2^52
+    // fdlibm's two-part ln 2 (the high part has 32 significant bits, so k·LN2_HI is exact).
+    const LN2_HI: f64 = f64::from_bits(0x3fe6_2e42_fee0_0000);
+    const LN2_LO: f64 = f64::from_bits(0x3dea_39ef_3579_3c76);
+    const C: [f64; 14] = [
+        1.0,
+        1.0,
+        1.0 / 2.0,
+        1.0 / 6.0,
+        1.0 / 24.0,
+        1.0 / 120.0,
+        1.0 / 720.0,
+        1.0 / 5_040.0,
+        1.0 / 40_320.0,
+        1.0 / 362_880.0,
+        1.0 / 3_628_800.0,
+        1.0 / 39_916_800.0,
+        1.0 / 479_001_600.0,
+        1.0 / 6_227_020_800.0,
+    ];
+    let nan = x.is_nan();
+    let x = x.clamp(-708.0, 0.0);
+    let t = x * std::f64::consts::LOG2_E + SHIFT;
+    let kf = t - SHIFT;
+    let r = (x - kf * LN2_HI) - kf * LN2_LO;
+    // Estrin's scheme (short dependency chains, so that vector lanes pipeline).
+    let r2 = r * r;
+    let r4 = r2 * r2;
+    let r8 = r4 * r4;
+    let q0 = (C[0] + C[1] * r) + (C[2] + C[3] * r) * r2;
+    let q1 = (C[4] + C[5] * r) + (C[6] + C[7] * r) * r2;
+    let q2 = (C[8] + C[9] * r) + (C[10] + C[11] * r) * r2;
+    let q3 = C[12] + C[13] * r;
+    let p = (q0 + q1 * r4) + (q2 + q3 * r4) * r8;
+    let k = (t.to_bits() as i64).wrapping_sub(SHIFT.to_bits() as i64);
+    let scale = f64::from_bits(((k + 1023) as u64) << 52);
+    if nan { f64::NAN } else { p * scale }
 }
