@@ -532,3 +532,34 @@ fn vectorised_exponential_matches_std_within_two_ulp() {
     assert!(exp_nonpositive(-1e4) > 0.0 && exp_nonpositive(-1e4) < 1e-307);
     assert!(exp_nonpositive(f64::NAN).is_nan());
 }
+
+#[test]
+fn defaults_and_auto_traits() {
+    fn send_sync<T: Send + Sync>() {}
+    send_sync::<Gplvm>();
+    send_sync::<GplvmParams>();
+    send_sync::<GplvmObjective>();
+    let p = GplvmParams::default();
+    assert_eq!(p.latent_dim, 2);
+    assert_eq!(p.iterations, 500);
+    assert_eq!(p.optimiser, Optimiser::Scg);
+    assert_eq!(p.transform, latent_dmp::gp::Transform::Exp);
+    assert_eq!(p.prior, LatentPrior::Gaussian);
+    assert_eq!((p.x_tolerance, p.f_tolerance), (1e-4, 1e-4));
+    assert_eq!(p.max_jitter_tries, 10);
+    assert!(p.back_constraint.is_none() && p.dynamics.is_none());
+    assert_eq!(
+        p.initial_kernel.to_array(),
+        [1.0, 1.0, (-2f64).exp(), (-2f64).exp()]
+    );
+    let d = GpdmDynamics::default();
+    assert_eq!(
+        (d.inverse_width, d.variance, d.white_variance),
+        (1.0, 0.01, 1e-6)
+    );
+    assert_eq!(BackConstraint::default().inverse_width, 0.04);
+    assert_eq!(SimpleSequencePrior::DEFAULT_SIGMA2, 1e-3);
+    assert_eq!(ScgOptions::default().max_iterations, 500);
+    let js = serde_json::to_string(&p).unwrap();
+    assert_eq!(serde_json::from_str::<GplvmParams>(&js).unwrap(), p);
+}

@@ -4,7 +4,8 @@
 //! $(s_k, y_k) = (x_{k+1} - x_k, \nabla f_{k+1} - \nabla f_k)$; the line search enforces the
 //! strong Wolfe conditions. Values and gradients are cached per point (argmin asks for them
 //! separately). A non-finite objective at a line-search trial point ends the run; the best
-//! finite point seen so far is returned with [`StopReason::SolverExit`].
+//! finite point seen so far is returned with [`StopReason::SolverExit`] (the iteration count is
+//! then not known and reported as 0).
 //!
 //! # References
 //! * J. Nocedal, S. J. Wright, *Numerical Optimization*, 2nd ed., Springer 2006, Alg. 7.5.

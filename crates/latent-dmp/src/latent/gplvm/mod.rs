@@ -276,6 +276,20 @@ impl GplvmParams {
 
     /// Fit the model to `seqs` starting from latent points `x0` (`N × q`, any
     /// initialisation).
+    ///
+    /// ```
+    /// use latent_dmp::latent::gplvm::{GplvmParams, GpdmDynamics};
+    /// use latent_dmp::latent::{LatentModel, Method};
+    /// use latent_dmp::Sequences;
+    /// use nalgebra::DMatrix;
+    /// let y = DMatrix::from_fn(16, 3, |i, j| ((i as f64) * 0.4 + j as f64).sin());
+    /// let seqs = Sequences::from_stacked(y, vec![8, 8]).unwrap();
+    /// let x0 = DMatrix::from_fn(16, 2, |i, j| if j == 0 { (i % 8) as f64 / 7.0 - 0.5 } else { (i / 8) as f64 - 0.5 });
+    /// let params = GplvmParams { iterations: 20, dynamics: Some(GpdmDynamics::default()), ..GplvmParams::default() };
+    /// let model = params.fit(&seqs, &x0).unwrap();
+    /// assert_eq!(model.method(), Method::Gpdm);
+    /// assert_eq!(model.report().iterations, 20);
+    /// ```
     pub fn fit(&self, seqs: &Sequences, x0: &DMatrix<f64>) -> Result<Gplvm, GplvmError> {
         let mut obj = GplvmObjective::new(self, seqs, x0)?;
         let p0 = obj.initial_point();
@@ -306,6 +320,7 @@ impl GplvmParams {
             dynamics_bias: obj.dynamics_bias(),
             back_weights: obj.back_weights(&p),
             jitter: posterior.jitter(),
+            max_fit_jitter: obj.max_jitter(),
             report,
             collapse: Collapse {
                 ratio,
@@ -330,6 +345,7 @@ pub struct Gplvm {
     dynamics_bias: Option<Vec<f64>>,
     back_weights: Option<(DMatrix<f64>, Vec<f64>)>,
     jitter: f64,
+    max_fit_jitter: f64,
     report: OptimReport,
     collapse: Collapse,
     posterior: GpPosterior,
@@ -371,6 +387,11 @@ impl Gplvm {
         self.jitter
     }
 
+    /// Largest jitter any objective evaluation of the fit needed (GPmat `jitChol` escalation).
+    pub fn max_fit_jitter(&self) -> f64 {
+        self.max_fit_jitter
+    }
+
     /// Frozen GPDM bias (GPDM models only).
     pub fn dynamics_bias(&self) -> Option<&[f64]> {
         self.dynamics_bias.as_deref()
@@ -399,6 +420,21 @@ impl Gplvm {
     /// Project new poses `y` (`M × D`, one per row) into the latent space: for each row, the
     /// latent point maximising the point likelihood (+ the Gaussian prior where configured),
     /// from the latent point of the nearest training pose. Returns `M × q`.
+    ///
+    /// ```
+    /// use latent_dmp::latent::gplvm::{GplvmParams, ProjectionOptions};
+    /// use latent_dmp::latent::LatentModel;
+    /// use latent_dmp::Sequences;
+    /// use nalgebra::DMatrix;
+    /// let y = DMatrix::from_fn(16, 3, |i, j| ((i as f64) * 0.4 + j as f64).sin());
+    /// let seqs = Sequences::from_stacked(y.clone(), vec![8, 8]).unwrap();
+    /// let x0 = DMatrix::from_fn(16, 2, |i, j| if j == 0 { (i % 8) as f64 / 7.0 - 0.5 } else { (i / 8) as f64 - 0.5 });
+    /// let model = GplvmParams { iterations: 50, ..GplvmParams::default() }.fit(&seqs, &x0).unwrap();
+    /// let z = model.project(&y.rows(3, 1).into_owned(), &ProjectionOptions::default()).unwrap();
+    /// assert_eq!(z.shape(), (1, 2));
+    /// let back = model.map_to_data(&z);
+    /// assert!((back.row(0) - y.row(3)).norm() < 0.1 * y.row(3).norm());
+    /// ```
     pub fn project(
         &self,
         y: &DMatrix<f64>,

@@ -79,6 +79,7 @@ pub struct GplvmObjective {
     gl: GaussianLikelihood,
     last_error: Option<LinalgError>,
     back_jitter: f64,
+    max_jitter: f64,
 }
 
 impl GplvmObjective {
@@ -140,6 +141,7 @@ impl GplvmObjective {
             gl: GaussianLikelihood::new(n, d).with_max_tries(tries),
             last_error: None,
             back_jitter,
+            max_jitter: 0.0,
         })
     }
 
@@ -201,6 +203,12 @@ impl GplvmObjective {
     /// Jitter added to the dynamics covariance at the last evaluation.
     pub fn dynamics_jitter(&self) -> f64 {
         self.dynamics.as_ref().map_or(0.0, |d| d.jitter())
+    }
+
+    /// Largest jitter added to $K$ or to the dynamics covariance by any successful
+    /// evaluation so far.
+    pub fn max_jitter(&self) -> f64 {
+        self.max_jitter
     }
 
     /// Jitter needed to interpolate the initial points through the back constraint.
@@ -311,6 +319,10 @@ impl GplvmObjective {
             }
         }
         self.last_error = None;
+        self.max_jitter = self
+            .max_jitter
+            .max(self.gl.jitter())
+            .max(self.dynamics_jitter());
         Ok(-ll)
     }
 }
