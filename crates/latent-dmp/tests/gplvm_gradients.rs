@@ -194,11 +194,14 @@ fn projection_objective_gradient() {
         let post = GpPosterior::fit(&x0, seqs.y(), k).unwrap();
         for gaussian in [false, true] {
             let y: Vec<f64> = (0..4).map(|_| rng.random_range(-1.0..1.0)).collect();
-            let mut obj = PointObjective::new(&post, y, gaussian);
+            let mut obj = PointObjective::new(&post, y, gaussian).unwrap();
             let xs = [rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0)];
             let err = fd_error(&mut obj, &xs);
             assert!(err < TOL, "seed {seed}: projection FD error {err:e}");
+            let mut g1 = [0.0; 1];
+            assert!(post.point_log_likelihood(&xs, &[0.0; 4], &mut g1).is_err());
         }
+        assert!(PointObjective::new(&post, vec![0.0; 3], true).is_err());
     }
 }
 

@@ -185,7 +185,8 @@ pub fn cross_sqdist(a: &DMatrix<f64>, b: &DMatrix<f64>) -> DMatrix<f64> {
 
 /// Squared distances between the rows of `x` written into the square `r2` (exactly symmetric,
 /// zero diagonal).
-pub fn sqdist_into(x: &DMatrix<f64>, r2: &mut DMatrix<f64>) {
+#[cfg(test)]
+fn sqdist_into(x: &DMatrix<f64>, r2: &mut DMatrix<f64>) {
     let n = x.nrows();
     let q = x.ncols();
     if r2.shape() != (n, n) {
@@ -210,12 +211,8 @@ pub fn sqdist_into(x: &DMatrix<f64>, r2: &mut DMatrix<f64>) {
 /// Input gradient of the rbf part: with $H = G \circ K^{\mathrm{rbf}}$ (symmetric),
 /// `out` $\mathrel{+}= -2\gamma\,(\operatorname{diag}(H\mathbf 1) X - H X)$, i.e.
 /// $\partial L/\partial x_i = -2\gamma \sum_j H_{ij}(x_i - x_j)$.
-pub fn rbf_input_gradient_acc(
-    gamma: f64,
-    h: &DMatrix<f64>,
-    x: &DMatrix<f64>,
-    out: &mut DMatrix<f64>,
-) {
+#[cfg(test)]
+fn rbf_input_gradient_acc(gamma: f64, h: &DMatrix<f64>, x: &DMatrix<f64>, out: &mut DMatrix<f64>) {
     let n = x.nrows();
     let q = x.ncols();
     let hs = h.as_slice();
@@ -239,7 +236,7 @@ pub fn rbf_input_gradient_acc(
 /// $K = \sigma_f^2 E + \sigma_b^2 + \sigma_w^2 I$ for the rows of `x`, column by column
 /// (contiguous writes; the strict upper triangles are not touched). The exponential is
 /// [`exp_nonpositive`] (vectorised; within 2 ulp of `f64::exp`).
-pub fn train_lower_into(
+pub(crate) fn train_lower_into(
     p: &KernelParams,
     x: &DMatrix<f64>,
     r2: &mut DMatrix<f64>,
@@ -314,8 +311,8 @@ fn train_lower_impl(
 /// \partial L/\partial\sigma_b^2, \partial L/\partial\sigma_w^2)$ and input gradient (added
 /// into `gx`) from the lower triangles of a symmetric $G = \partial L/\partial K$, $R^2$ and
 /// $E$ — the same quantities as [`KernelParams::param_gradient`] and
-/// [`rbf_input_gradient_acc`] in one pass over $N(N+1)/2$ entries.
-pub fn gradients_lower_acc(
+/// the full-matrix input gradient in one pass over $N(N+1)/2$ entries.
+pub(crate) fn gradients_lower_acc(
     p: &KernelParams,
     g: &DMatrix<f64>,
     r2: &DMatrix<f64>,
@@ -495,4 +492,56 @@ pub fn exp_nonpositive(x: f64) -> f64 {
     let k = (t.to_bits() as i64).wrapping_sub(SHIFT.to_bits() as i64);
     let scale = f64::from_bits(((k + 1023) as u64) << 52);
     if nan { f64::NAN } else { p * scale }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    /// The fused lower-triangle passes equal the plain full-matrix formulas.
+    #[test]
+    fn fused_passes_match_full_matrix_formulas() {
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        for n in [1usize, 3, 7, 30] {
+            let x = DMatrix::from_fn(n, 2, |_, _| rng.random_range(-2.0..2.0));
+            let p = KernelParams {
+                inverse_width: 0.7,
+                rbf_variance: 1.3,
+                bias_variance: 0.2,
+                white_variance: 0.05,
+            };
+            let (mut r2, mut e, mut k) = (
+                DMatrix::zeros(n, n),
+                DMatrix::zeros(n, n),
+                DMatrix::zeros(n, n),
+            );
+            train_lower_into(&p, &x, &mut r2, &mut e, &mut k);
+            let kfull = p.train(&x);
+            let mut r2full = DMatrix::zeros(n, n);
+            sqdist_into(&x, &mut r2full);
+            let efull = r2full.map(|r| (-0.5 * p.inverse_width * r).exp());
+            for j in 0..n {
+                for i in j..n {
+                    assert!((k[(i, j)] - kfull[(i, j)]).abs() < 1e-15);
+                    assert!((r2[(i, j)] - r2full[(i, j)]).abs() < 1e-14);
+                    assert!((e[(i, j)] - efull[(i, j)]).abs() < 1e-15);
+                }
+            }
+            let gm = DMatrix::from_fn(n, n, |_, _| rng.random_range(-1.0..1.0));
+            let g = &gm + gm.transpose();
+            let mut gx = DMatrix::zeros(n, 2);
+            let mut hbuf = Vec::new();
+            let th = gradients_lower_acc(&p, &g, &r2, &e, &x, &mut gx, &mut hbuf);
+            let th_full = p.param_gradient(&g, &r2full, &efull);
+            let h = g.component_mul(&efull) * p.rbf_variance;
+            let mut gx_full = DMatrix::zeros(n, 2);
+            rbf_input_gradient_acc(p.inverse_width, &h, &x, &mut gx_full);
+            for k in 0..4 {
+                assert!((th[k] - th_full[k]).abs() < 1e-12 * (1.0 + th_full[k].abs()));
+            }
+            assert!((gx - gx_full).abs().max() < 1e-12);
+        }
+    }
 }

@@ -21,10 +21,8 @@ pub mod marginal;
 pub mod posterior;
 pub mod transform;
 
-pub use kernel::{
-    KernelParams, cross_sqdist, gradients_lower_acc, rbf_input_gradient_acc, sqdist_into,
-    train_lower_into,
-};
+pub use kernel::{KernelParams, cross_sqdist, exp_nonpositive};
+pub(crate) use kernel::{gradients_lower_acc, train_lower_into};
 pub use marginal::{GaussianLikelihood, LN_2PI};
 pub use posterior::GpPosterior;
 pub use transform::{TRANSFORM_LIMIT, Transform};

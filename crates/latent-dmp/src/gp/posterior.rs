@@ -212,13 +212,31 @@ impl GpPosterior {
     }
 
     /// Point log likelihood $\ell(x_*)$ of output `y` (length $D$) at input `xs` (length $q$),
-    /// with its gradient written into `grad` (length $q$). Returns a non-finite value only when
-    /// the predictive variance is not positive.
+    /// with its gradient written into `grad` (length $q$). The value is NaN when the
+    /// predictive variance is not positive; wrong lengths are a [`GpError::Shape`].
     #[allow(clippy::needless_range_loop)]
-    pub fn point_log_likelihood(&self, xs: &[f64], y: &[f64], grad: &mut [f64]) -> f64 {
+    pub fn point_log_likelihood(
+        &self,
+        xs: &[f64],
+        y: &[f64],
+        grad: &mut [f64],
+    ) -> Result<f64, GpError> {
         let n = self.x.nrows();
         let q = self.x.ncols();
         let d = self.alpha.ncols();
+        for (what, expected, found) in [
+            ("latent point", q, xs.len()),
+            ("gradient buffer", q, grad.len()),
+            ("pose", d, y.len()),
+        ] {
+            if expected != found {
+                return Err(GpError::Shape {
+                    what,
+                    expected,
+                    found,
+                });
+            }
+        }
         let p = &self.params;
         // k_*, its rbf part and the distances.
         let mut krbf = vec![0.0; n];
@@ -269,6 +287,6 @@ impl GpPosterior {
                 grad[k] += c * (xs[k] - self.x[(i, k)]);
             }
         }
-        if var > 0.0 { ll } else { f64::NAN }
+        Ok(if var > 0.0 { ll } else { f64::NAN })
     }
 }

@@ -468,7 +468,7 @@ impl Gplvm {
                 .fold((0, f64::INFINITY), |a, b| if b.1 < a.1 { b } else { a })
                 .0;
             let start: Vec<f64> = self.latent.row(nearest).iter().copied().collect();
-            let mut obj = PointObjective::new(&self.posterior, row, gaussian);
+            let mut obj = PointObjective::new(&self.posterior, row, gaussian)?;
             let (x, _) = scg(
                 &mut obj,
                 &start,

@@ -7,7 +7,7 @@
 //! $$f(X, \theta) = \tfrac D2\log|K| + \tfrac12\operatorname{tr}(K^{-1}MM^\top) +
 //!   \tfrac{ND}{2}\log 2\pi - \log p(X),$$
 //!
-//! $\log p(X)$ the latent prior ([`LatentPrior`](super::LatentPrior)) or, with dynamics, the
+//! $\log p(X)$ the latent prior ([`LatentPrior`]) or, with dynamics, the
 //! GPDM term ([`GpdmDynamics`](super::GpdmDynamics)) instead. Gradients through
 //! $G = \partial\log p(M\mid K)/\partial K = \tfrac12(\alpha\alpha^\top - DK^{-1})$,
 //! $\alpha = K^{-1}M$:

@@ -5,7 +5,7 @@
 //!
 //! $$x_* = \arg\max_x\; \log\mathcal N\big(y_*;\ \mu(x),\ \sigma^2(x) I_D\big) + \log p(x),$$
 //!
-//! $\mu, \sigma^2$ as in [`GpPosterior`](crate::gp::GpPosterior); $\log p(x)$ is the
+//! $\mu, \sigma^2$ as in [`GpPosterior`]; $\log p(x)$ is the
 //! $\mathcal N(0, I)$ prior for models configured with [`LatentPrior::Gaussian`](super::LatentPrior)
 //! (also for GPDM models, whose underlying prior setting GPmat keeps for single points) and 0
 //! otherwise (the simple sequence prior is a prior over whole sequences). The search starts
@@ -16,7 +16,7 @@
 //! * GPmat `fgplvm/fgplvmOptimisePoint.m`, `fgplvmPointObjective.m`,
 //!   `fgplvmPointLogLikelihood.m`.
 
-use crate::gp::{GpPosterior, LN_2PI};
+use crate::gp::{GpError, GpPosterior, LN_2PI};
 use crate::optim::Objective;
 use serde::{Deserialize, Serialize};
 
@@ -54,12 +54,23 @@ pub struct PointObjective<'a> {
 impl<'a> PointObjective<'a> {
     /// The objective for pose `y` (length $D$) under `posterior`, with or without the
     /// $\mathcal N(0, I)$ prior.
-    pub fn new(posterior: &'a GpPosterior, y: Vec<f64>, gaussian_prior: bool) -> Self {
-        Self {
+    pub fn new(
+        posterior: &'a GpPosterior,
+        y: Vec<f64>,
+        gaussian_prior: bool,
+    ) -> Result<Self, GpError> {
+        if y.len() != posterior.output_dim() {
+            return Err(GpError::Shape {
+                what: "pose",
+                expected: posterior.output_dim(),
+                found: y.len(),
+            });
+        }
+        Ok(Self {
             posterior,
             y,
             gaussian_prior,
-        }
+        })
     }
 }
 
@@ -69,7 +80,9 @@ impl Objective for PointObjective<'_> {
     }
 
     fn value_and_gradient(&mut self, x: &[f64], grad: &mut [f64]) -> f64 {
-        let mut ll = self.posterior.point_log_likelihood(x, &self.y, grad);
+        let Ok(mut ll) = self.posterior.point_log_likelihood(x, &self.y, grad) else {
+            return f64::NAN;
+        };
         if self.gaussian_prior {
             for (g, v) in grad.iter_mut().zip(x) {
                 ll -= 0.5 * (v * v + LN_2PI);
