@@ -74,6 +74,11 @@ fn check_tol(params: GplvmParams, seed: u64, tol: f64) {
     let mut obj = GplvmObjective::new(&params, &seqs, &x0).unwrap();
     let p = obj.initial_point();
     let err = fd_error(&mut obj, &p);
+    eprintln!(
+        "{:?} {:?} seed {seed}: max FD error {err:.2e}",
+        params.method(),
+        params.transform
+    );
     assert!(
         err < tol,
         "seed {seed}: FD error {err:e} for {:?}",
@@ -197,6 +202,7 @@ fn projection_objective_gradient() {
             let mut obj = PointObjective::new(&post, y, gaussian).unwrap();
             let xs = [rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0)];
             let err = fd_error(&mut obj, &xs);
+            eprintln!("projection seed {seed}: max FD error {err:.2e}");
             assert!(err < TOL, "seed {seed}: projection FD error {err:e}");
             let mut g1 = [0.0; 1];
             assert!(post.point_log_likelihood(&xs, &[0.0; 4], &mut g1).is_err());
