@@ -7,7 +7,7 @@
 //! $$f(X, \theta) = \tfrac D2\log|K| + \tfrac12\operatorname{tr}(K^{-1}MM^\top) +
 //!   \tfrac{ND}{2}\log 2\pi - \log p(X),$$
 //!
-//! $\log p(X)$ the latent prior ([`LatentPrior`](super::LatentPrior)) or, with dynamics, the
+//! $\log p(X)$ the latent prior ([`LatentPrior`]) or, with dynamics, the
 //! GPDM term ([`GpdmDynamics`](super::GpdmDynamics)) instead. Gradients through
 //! $G = \partial\log p(M\mid K)/\partial K = \tfrac12(\alpha\alpha^\top - DK^{-1})$,
 //! $\alpha = K^{-1}M$:
@@ -35,7 +35,9 @@ use super::back::BackConstraint;
 use super::dynamics::DynamicsTerm;
 use super::{GplvmError, GplvmParams, LatentPrior};
 use crate::Sequences;
-use crate::gp::{GaussianLikelihood, KernelParams, Transform, rbf_input_gradient_acc};
+use crate::gp::{
+    GaussianLikelihood, KernelParams, Transform, gradients_lower_acc, train_lower_into,
+};
 use crate::linalg::{LinalgError, Op, gemm_into};
 use crate::optim::Objective;
 use nalgebra::DMatrix;
@@ -71,12 +73,13 @@ pub struct GplvmObjective {
     a: DMatrix<f64>,
     r2: DMatrix<f64>,
     e: DMatrix<f64>,
-    h: DMatrix<f64>,
+    hbuf: Vec<f64>,
     gx: DMatrix<f64>,
     ga: DMatrix<f64>,
     gl: GaussianLikelihood,
     last_error: Option<LinalgError>,
     back_jitter: f64,
+    max_jitter: f64,
 }
 
 impl GplvmObjective {
@@ -132,12 +135,13 @@ impl GplvmObjective {
             a: DMatrix::zeros(n, q),
             r2: DMatrix::zeros(n, n),
             e: DMatrix::zeros(n, n),
-            h: DMatrix::zeros(n, n),
+            hbuf: vec![0.0; n],
             gx: DMatrix::zeros(n, q),
             ga: DMatrix::zeros(n, q),
             gl: GaussianLikelihood::new(n, d).with_max_tries(tries),
             last_error: None,
             back_jitter,
+            max_jitter: 0.0,
         })
     }
 
@@ -201,6 +205,12 @@ impl GplvmObjective {
         self.dynamics.as_ref().map_or(0.0, |d| d.jitter())
     }
 
+    /// Largest jitter added to $K$ or to the dynamics covariance by any successful
+    /// evaluation so far.
+    pub fn max_jitter(&self) -> f64 {
+        self.max_jitter
+    }
+
     /// Jitter needed to interpolate the initial points through the back constraint.
     pub fn back_jitter(&self) -> f64 {
         self.back_jitter
@@ -247,39 +257,8 @@ impl GplvmObjective {
             }
         }
         let kp = KernelParams::from_unconstrained(&p[p.len() - 4..], self.transform);
-        let (gamma, sf2, sb2, sw2) = (
-            kp.inverse_width,
-            kp.rbf_variance,
-            kp.bias_variance,
-            kp.white_variance,
-        );
-        // Distances, E = exp(-γ r²/2) and K, lower triangle computed once and mirrored.
-        {
-            let xs = self.x.as_slice();
-            let r2 = self.r2.as_mut_slice();
-            let e = self.e.as_mut_slice();
-            let k = self.gl.k_mut().as_mut_slice();
-            for jc in 0..n {
-                r2[jc * n + jc] = 0.0;
-                e[jc * n + jc] = 1.0;
-                k[jc * n + jc] = sf2 + sb2 + sw2;
-                for i in jc + 1..n {
-                    let mut s = 0.0;
-                    for c in 0..q {
-                        let t = xs[c * n + i] - xs[c * n + jc];
-                        s += t * t;
-                    }
-                    let ev = (-0.5 * gamma * s).exp();
-                    let kv = sf2 * ev + sb2;
-                    r2[jc * n + i] = s;
-                    r2[i * n + jc] = s;
-                    e[jc * n + i] = ev;
-                    e[i * n + jc] = ev;
-                    k[jc * n + i] = kv;
-                    k[i * n + jc] = kv;
-                }
-            }
-        }
+        // Lower triangles of R², E = exp(−γR²/2) and K (all that the factorisation reads).
+        train_lower_into(&kp, &self.x, &mut self.r2, &mut self.e, self.gl.k_mut());
         let want = grad.is_some();
         let mut ll = match self.gl.evaluate(&self.m, want) {
             Ok(v) => v,
@@ -291,12 +270,15 @@ impl GplvmObjective {
         let mut gth = [0.0; 4];
         if want {
             self.gx.fill(0.0);
-            let dk = self.gl.dk();
-            gth = kp.param_gradient(dk, &self.r2, &self.e);
-            for ((hv, dv), ev) in self.h.iter_mut().zip(dk.iter()).zip(self.e.iter()) {
-                *hv = sf2 * dv * ev;
-            }
-            rbf_input_gradient_acc(gamma, &self.h, &self.x, &mut self.gx);
+            gth = gradients_lower_acc(
+                &kp,
+                self.gl.dk(),
+                &self.r2,
+                &self.e,
+                &self.x,
+                &mut self.gx,
+                &mut self.hbuf,
+            );
         }
         // Latent prior or dynamics.
         if let Some(dynt) = self.dynamics.as_mut() {
@@ -337,6 +319,10 @@ impl GplvmObjective {
             }
         }
         self.last_error = None;
+        self.max_jitter = self
+            .max_jitter
+            .max(self.gl.jitter())
+            .max(self.dynamics_jitter());
         Ok(-ll)
     }
 }
