@@ -1,0 +1,133 @@
+//! `latent-dmp reproduce --quick` end to end: the command runs on the vendored data, writes
+//! every promised file, and `results.json` follows its schema.
+
+use latent_dmp::experiments::results::{RESULTS_FORMAT_VERSION, ReproduceResults};
+use serde_json::Value;
+use std::path::Path;
+use std::process::Command;
+
+const METHODS: [&str; 8] = [
+    "joint",
+    "pca",
+    "gtm",
+    "ukr",
+    "gplvm",
+    "gplvm-back",
+    "gpdm",
+    "ss-gplvm",
+];
+const INITS: [&str; 7] = ["none", "lines", "random", "pca", "isomap", "lle", "le"];
+
+fn finite(v: &Value, what: &str) -> f64 {
+    let x = v
+        .as_f64()
+        .unwrap_or_else(|| panic!("{what} is not a number: {v}"));
+    assert!(x.is_finite(), "{what} = {x}");
+    x
+}
+
+fn check_schema(js: &Value) {
+    for key in [
+        "format_version",
+        "config",
+        "timing",
+        "fig6",
+        "fig6_pvalues",
+        "table2",
+        "fig9a",
+        "fig9b",
+        "findings",
+    ] {
+        assert!(js.get(key).is_some(), "results.json lacks key {key}");
+    }
+    assert_eq!(js["format_version"], RESULTS_FORMAT_VERSION);
+    let fig6 = js["fig6"].as_array().expect("fig6 is a list");
+    assert!(!fig6.is_empty());
+    for e in fig6 {
+        assert!(METHODS.contains(&e["method"].as_str().unwrap()));
+        assert!(INITS.contains(&e["init"].as_str().unwrap()));
+        assert!(e["width"].as_u64().unwrap() >= 1);
+        let r = finite(&e["success_ratio"], "success_ratio");
+        assert!((0.0..=1.0).contains(&r));
+    }
+    for p in js["fig6_pvalues"].as_array().unwrap() {
+        assert!(METHODS.contains(&p["method"].as_str().unwrap()));
+        let v = finite(&p["p_value"], "p_value");
+        assert!((0.0..=1.0).contains(&v));
+    }
+    let table2 = js["table2"].as_array().expect("table2 is a list");
+    let mut methods_seen = Vec::new();
+    for row in table2 {
+        let m = row["method"].as_str().unwrap();
+        assert!(METHODS.contains(&m), "method {m}");
+        assert!(INITS.contains(&row["init"].as_str().unwrap()));
+        for k in [
+            "e_r_mean",
+            "e_r_std",
+            "e_m_ls_mean",
+            "e_m_ls_std",
+            "e_m_js_mean",
+            "e_m_js_std",
+        ] {
+            assert!(finite(&row[k], k) >= 0.0, "{k} negative");
+        }
+        methods_seen.push(m.to_string());
+    }
+    for m in ["joint", "pca", "ss-gplvm", "gplvm"] {
+        assert!(methods_seen.iter().any(|x| x == m), "Table II lacks {m}");
+    }
+    for e in js["fig9a"].as_array().unwrap() {
+        assert!(e["template"].is_string());
+        assert!(finite(&e["sigma2"], "sigma2") > 0.0);
+        finite(&e["e_m_js_mean"], "fig9a e_m_js_mean");
+    }
+    let interp = js["fig9b"]["interpolants"].as_array().unwrap();
+    assert_eq!(interp.len(), 9);
+    for i in interp {
+        let l = finite(&i["lambda"], "lambda");
+        assert!(l > 0.0 && l < 1.0);
+        finite(&i["peak_hand_height"], "peak_hand_height");
+    }
+    assert!(finite(&js["timing"]["total_seconds"], "total_seconds") > 0.0);
+}
+
+#[test]
+fn quick_reproduce_writes_a_valid_report() {
+    let out = std::env::temp_dir().join(format!("latent-dmp-quick-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
+    let status = Command::new(env!("CARGO_BIN_EXE_latent-dmp"))
+        .args(["reproduce", "--quick", "--seed", "3", "--out"])
+        .arg(&out)
+        .status()
+        .expect("the binary runs");
+    assert!(status.success(), "reproduce --quick failed: {status}");
+    for f in ["results.json", "report.md", "index.html"] {
+        let p = out.join(f);
+        assert!(
+            std::fs::metadata(&p).map(|m| m.len() > 0).unwrap_or(false),
+            "{} missing or empty",
+            p.display()
+        );
+    }
+    assert!(Path::new(&out.join("figures/fig6.svg")).exists());
+    assert!(
+        std::fs::read_dir(out.join("models")).unwrap().count() > 0,
+        "no fitted models written"
+    );
+    let text = std::fs::read_to_string(out.join("results.json")).unwrap();
+    let js: Value = serde_json::from_str(&text).unwrap();
+    check_schema(&js);
+    // The typed schema parses too, and fitted models re-load.
+    let typed: ReproduceResults = serde_json::from_str(&text).unwrap();
+    assert!(typed.config.quick);
+    let model = std::fs::read_dir(out.join("models"))
+        .unwrap()
+        .next()
+        .unwrap()
+        .unwrap()
+        .path();
+    let m: latent_dmp::latent::fit::AnyModel =
+        serde_json::from_str(&std::fs::read_to_string(model).unwrap()).unwrap();
+    let _ = latent_dmp::latent::LatentModel::latent_dim(&m);
+    let _ = std::fs::remove_dir_all(&out);
+}
