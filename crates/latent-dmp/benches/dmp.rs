@@ -1,5 +1,5 @@
 //! DMP benchmarks: learn from a 57-dimensional, 33-sample demonstration with 20 basis
-//! functions, generate one 33-sample movement with a new start and goal (warm: responses
+//! functions (warm: learn operator cached for these times; cold: including its build), generate one 33-sample movement with a new start and goal (warm: responses
 //! cached; cold: including the one-off response build), a batch of 100 modulations, and
 //! one stepper step.
 #![allow(clippy::needless_range_loop)]
@@ -54,6 +54,17 @@ fn learn(b: Bencher) {
     let (t, y) = demo();
     let p = DmpParams::default();
     b.bench(|| Dmp::learn(black_box(&p), black_box(&t), black_box(&y)).unwrap());
+}
+
+#[divan::bench]
+fn learn_cold(b: Bencher) {
+    // Including the one-off build of the learn operator for these times and parameters.
+    let (t, y) = demo();
+    let p = DmpParams::default();
+    b.bench_local(|| {
+        Dmp::clear_learn_cache();
+        Dmp::learn(black_box(&p), black_box(&t), black_box(&y)).unwrap()
+    });
 }
 
 #[divan::bench]

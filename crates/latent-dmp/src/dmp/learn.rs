@@ -19,8 +19,10 @@
 //! ([`Dmp::learn`]) they are linear in the positions, $Z' = D_1 Z$, $Z'' = D_2 Z$ (banded
 //! finite-difference or dense spline operators), so
 //! $F = L Z - \alpha_v\beta_v \mathbf 1 g^{*\top}$ with $L = D_2 + \alpha_v D_1 + \alpha_v\beta_v I$
-//! and $W = (A^{-1}\Phi^\top L) Z - \alpha_v\beta_v (A^{-1}\Phi^\top\mathbf 1) g^{*\top}$: the
-//! solve has $K + 1$ right-hand sides and the cost in $d$ is one $n \times K \times d$ product. The relative ridge ($\lambda = 10^{-9}$ by
+//! and, as $g^* = Z^\top e_{K-1}$, $W = P Z$ with one $n \times K$ operator $P$ that depends
+//! only on the sample times and the parameters; it is built once (one solve with $K + 1$
+//! right-hand sides) and cached ([`super::projection`]), so a learn costs one
+//! $n \times K \times d$ product. The relative ridge ($\lambda = 10^{-9}$ by
 //! default) keeps the weights bounded when a basis function sees few samples, and is
 //! invariant to the number of samples and the phase scale.
 //!
@@ -30,8 +32,9 @@
 
 use nalgebra::DMatrix;
 
+use super::projection::{Projection, regression};
 use super::{Basis, Dmp, DmpError, DmpParams, Scaling, response::ResponseCache};
-use crate::linalg::{self, Cholesky, Op};
+use crate::linalg::{self, Op};
 
 /// Fewest samples a demonstration must have (the not-a-knot spline needs four).
 pub const MIN_SAMPLES: usize = 4;
@@ -58,15 +61,9 @@ impl Dmp {
     ) -> Result<Self, DmpError> {
         let (t0, duration) = check_demo(params, times, positions)?;
         let u: Vec<f64> = times.iter().map(|t| (t - t0) / duration).collect();
-        let k = u.len();
-        // The derivative estimates are linear in the positions: Z' = D1 Z, Z'' = D2 Z.
-        let (d1, d2) = match params.derivatives {
-            super::Derivatives::Spline => super::spline_derivatives(&u, &DMatrix::identity(k, k)),
-            super::Derivatives::FiniteDifference { points } => {
-                super::derivatives::finite_difference_operators(&u, points)
-            }
-        };
-        fit_linear(params, &u, duration, positions, &d1, &d2)
+        // W = P Z with P cached per (u, params); see `projection`.
+        let proj = super::projection::get(params, &u)?;
+        fit_projected(params, duration, positions, &proj)
     }
 
     /// Learn from `K` equally spaced samples spanning `duration`.
@@ -208,76 +205,37 @@ fn check_demo(
     Ok((times[0], duration))
 }
 
-/// Regressors $\Phi$ (`K × n`) and the Cholesky factor of $\Phi^\top\Phi + \lambda_{\text{eff}} I$.
-fn regression(
+/// The fit with linear derivative operators, $W = P Z$ and $v^*(0) = (e_0^\top D_1) Z$
+/// ([`super::projection`]): one $n \times K \times d$ product.
+fn fit_projected(
     params: &DmpParams,
-    basis: &Basis,
-    u: &[f64],
-) -> Result<(DMatrix<f64>, Cholesky), DmpError> {
-    let n = params.n_basis;
-    let mut phi = DMatrix::zeros(u.len(), n);
-    let mut row = vec![0.0; n];
-    for (i, &ui) in u.iter().enumerate() {
-        basis.regressors(super::phase(params.alpha_xi, ui), &mut row);
-        for (c, &r) in row.iter().enumerate() {
-            phi[(i, c)] = r;
-        }
-    }
-    let mut gram = linalg::matmul(&phi, Op::T, &phi, Op::N);
-    let trace: f64 = (0..n).map(|i| gram[(i, i)]).sum();
-    let lambda = params.ridge * trace / n as f64;
-    for i in 0..n {
-        gram[(i, i)] += lambda;
-    }
-    Ok((phi, Cholesky::new(&gram)?))
-}
-
-/// The ridge fit with linear derivative operators: with
-/// $L = D_2 + \alpha_v D_1 + \alpha_v\beta_v I$ the targets are
-/// $F = L Z - \alpha_v\beta_v \mathbf 1 g^{*\top}$, so
-/// $W = (A^{-1}\Phi^\top L) Z - \alpha_v\beta_v (A^{-1}\Phi^\top \mathbf 1) g^{*\top}$:
-/// one solve with $K + 1$ right-hand sides and one product, whatever $d$.
-fn fit_linear(
-    params: &DmpParams,
-    u: &[f64],
     duration: f64,
     z: &DMatrix<f64>,
-    d1: &DMatrix<f64>,
-    d2: &DMatrix<f64>,
+    proj: &Projection,
 ) -> Result<Dmp, DmpError> {
     let (k, d) = z.shape();
-    let (a, b) = (params.alpha_v, params.beta_v);
-    let basis = Basis::new(params);
-    let (phi, chol) = regression(params, &basis, u)?;
-    let mut l = d2 + d1 * a;
-    for i in 0..k {
-        l[(i, i)] += a * b;
-    }
-    // [Φᵀ L | Φᵀ 1], then A⁻¹ of both.
-    let mut rhs = DMatrix::zeros(params.n_basis, k + 1);
-    let pl = linalg::matmul(&phi, Op::T, &l, Op::N);
-    rhs.columns_mut(0, k).copy_from(&pl);
-    for c in 0..params.n_basis {
-        rhs[(c, k)] = phi.column(c).sum();
-    }
-    chol.solve_in_place(&mut rhs);
-    let m = rhs.columns(0, k).into_owned();
-    let mut weights = linalg::matmul(&m, Op::N, z, Op::N);
-    let goal: Vec<f64> = (0..d).map(|j| z[(k - 1, j)]).collect();
-    for (j, col) in weights
-        .as_mut_slice()
-        .chunks_exact_mut(params.n_basis)
-        .enumerate()
-    {
-        let ab_g = a * b * goal[j];
-        for (c, w) in col.iter_mut().enumerate() {
-            *w -= ab_g * rhs[(c, k)];
-        }
-    }
-    let start_velocity: Vec<f64> = (0..d)
-        .map(|j| (0..k).map(|q| d1[(0, q)] * z[(q, j)]).sum())
+    let mut weights = DMatrix::zeros(proj.p.nrows(), d);
+    linalg::gemm_into(&mut weights, false, 1.0, &proj.p, Op::N, z, Op::N);
+    let (first, row) = (proj.v0_first, &proj.v0[..]);
+    let start_velocity: Vec<f64> = z
+        .as_slice()
+        .chunks_exact(k)
+        .map(|col| {
+            col[first..first + row.len()]
+                .iter()
+                .zip(row)
+                .map(|(x, w)| x * w)
+                .sum()
+        })
         .collect();
-    finish(params, basis, duration, z, weights, start_velocity)
+    finish(
+        params,
+        proj.basis.clone(),
+        duration,
+        z,
+        weights,
+        start_velocity,
+    )
 }
 
 /// The shared ridge fit (inputs validated, derivatives in normalised time).

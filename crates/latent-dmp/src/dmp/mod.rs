@@ -11,8 +11,9 @@
 //!
 //! where $z_0^*, g^*$ are the first and last demonstrated samples. Files: [`phase`](mod@phase) (the
 //! canonical system), [`basis`] ($c_i$, $h_i$, regressors), [`derivatives`] (not-a-knot
-//! spline), [`learn`] (weights), [`integrate`] (RK4), [`response`] (the RK4 map as a linear
-//! response, used for fast generation), [`batch`], [`stepwise`], [`serialise`].
+//! spline, finite differences), [`learn`] (weights), [`projection`] (the cached learn
+//! operator), [`integrate`] (RK4), [`response`] (the RK4 map as a linear response, used for
+//! fast generation), [`batch`], [`stepwise`], [`serialise`].
 //!
 //! # Time convention
 //! Table I's $\tau$ is a **rate** (1/s). Learning from a demonstration of duration $T^*$ sets
@@ -26,13 +27,15 @@
 //! $\ddot z = \tau^2\, dv/du$).
 //!
 //! # Learning
-//! Velocities and accelerations come from a not-a-knot cubic spline through the samples
-//! (non-uniform times allowed; [`derivatives`]) unless given. With $s^* = 1$ at the demo,
+//! Velocities and accelerations come from finite differences (7 points by default) or a
+//! not-a-knot cubic spline through the samples (non-uniform times allowed; [`derivatives`])
+//! unless given. With $s^* = 1$ at the demo,
 //! the target forcing is
 //! $f_{\text{target}}(t) = \tau^{*-2}\ddot z - \alpha_v(\beta_v(g^* - z) - \dot z/\tau^*)$, and
 //! all dimensions share one ridge least-squares problem
 //! $W = (\Phi^\top\Phi + \lambda_{\text{eff}} I)^{-1}\Phi^\top F$ ($\Phi_{ki} = \varphi_i(\xi_k)$,
-//! one $n\times n$ Cholesky factorisation, $d$ right-hand sides; [`learn`]).
+//! one $n\times n$ Cholesky factorisation; [`learn`]). With estimated derivatives the solution
+//! is one cached linear operator of the positions ([`projection`]).
 //!
 //! # Degenerate dimensions
 //! When $\lvert g^* - z_0^*\rvert \le \max(\rho\,\text{range}^*, \epsilon)$ (range = max − min
@@ -98,6 +101,7 @@ pub mod integrate;
 pub mod learn;
 pub mod params;
 pub mod phase;
+pub mod projection;
 pub mod response;
 pub mod serialise;
 pub mod stepwise;
