@@ -148,10 +148,51 @@ fn check_matrix(
             found_cols: m.ncols(),
         });
     }
-    if let Some((row, col)) = linalg::find_non_finite(m) {
-        return Err(DmpError::NonFinite { what, row, col });
+    if !all_finite(m.as_slice()) {
+        if let Some((row, col)) = linalg::find_non_finite(m) {
+            return Err(DmpError::NonFinite { what, row, col });
+        }
     }
     Ok(())
+}
+
+/// Whether every entry is finite: a branch-free scan of the exponent bits (vectorisable;
+/// the position of a failure is then found by [`linalg::find_non_finite`]).
+fn all_finite(v: &[f64]) -> bool {
+    const EXP: u64 = 0x7ff0_0000_0000_0000;
+    let mut bad = [0u64; 4];
+    let chunks = v.chunks_exact(4);
+    let tail = chunks.remainder();
+    for c in chunks {
+        for (b, x) in bad.iter_mut().zip(c) {
+            *b |= u64::from(x.to_bits() & EXP == EXP);
+        }
+    }
+    for x in tail {
+        bad[0] |= u64::from(x.to_bits() & EXP == EXP);
+    }
+    bad == [0; 4]
+}
+
+/// Minimum and maximum of a non-empty slice of finite values (branch-free, four lanes).
+fn min_max(v: &[f64]) -> (f64, f64) {
+    let mut lo = [v[0]; 4];
+    let mut hi = [v[0]; 4];
+    let chunks = v.chunks_exact(4);
+    let tail = chunks.remainder();
+    for c in chunks {
+        for ((l, h), &x) in lo.iter_mut().zip(hi.iter_mut()).zip(c) {
+            *l = if x < *l { x } else { *l };
+            *h = if x > *h { x } else { *h };
+        }
+    }
+    for &x in tail {
+        lo[0] = if x < lo[0] { x } else { lo[0] };
+        hi[0] = if x > hi[0] { x } else { hi[0] };
+    }
+    let lo = lo[0].min(lo[1]).min(lo[2].min(lo[3]));
+    let hi = hi[0].max(hi[1]).max(hi[2].max(hi[3]));
+    (lo, hi)
 }
 
 /// Validate parameters, times and positions; returns $(t_0, T^*)$.
@@ -280,23 +321,21 @@ fn finish(
     start_velocity: Vec<f64>,
 ) -> Result<Dmp, DmpError> {
     let (k, d) = z.shape();
-    if let Some((row, col)) = linalg::find_non_finite(&weights) {
-        return Err(DmpError::NonFinite {
-            what: "weights",
-            row,
-            col,
-        });
+    if !all_finite(weights.as_slice()) {
+        if let Some((row, col)) = linalg::find_non_finite(&weights) {
+            return Err(DmpError::NonFinite {
+                what: "weights",
+                row,
+                col,
+            });
+        }
     }
     let mut start = Vec::with_capacity(d);
     let mut goal = Vec::with_capacity(d);
     let mut range = Vec::with_capacity(d);
     let mut scaling = Vec::with_capacity(d);
     for col in z.as_slice().chunks_exact(k) {
-        let (lo, hi) = col
-            .iter()
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &x| {
-                (lo.min(x), hi.max(x))
-            });
+        let (lo, hi) = min_max(col);
         let r = hi - lo;
         let (z0, g) = (col[0], col[k - 1]);
         let threshold = (params.degenerate_rel * r).max(params.degenerate_abs);
@@ -325,4 +364,32 @@ fn finish(
         tau: 1.0 / duration,
         cache: ResponseCache::default(),
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    #[test]
+    fn scans_agree_with_the_plain_folds() {
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        for len in 1..=13 {
+            let v: Vec<f64> = (0..len).map(|_| rng.random_range(-10.0..10.0)).collect();
+            let lo = v.iter().copied().fold(f64::INFINITY, f64::min);
+            let hi = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+            assert_eq!(min_max(&v), (lo, hi), "len {len}");
+            assert!(all_finite(&v));
+            for i in 0..len {
+                for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+                    let mut w = v.clone();
+                    w[i] = bad;
+                    assert!(!all_finite(&w), "len {len}, index {i}, {bad}");
+                }
+            }
+        }
+        assert!(all_finite(&[]));
+        assert!(all_finite(&[f64::MAX, f64::MIN_POSITIVE, 5e-324, -0.0]));
+    }
 }
