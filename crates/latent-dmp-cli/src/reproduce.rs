@@ -172,7 +172,7 @@ pub fn run(opts: &ReproduceOptions) -> Result<ReproduceResults> {
             t_arm.elapsed().as_secs_f64()
         ),
     );
-    let (fig6, fig6_pvalues, fig6_margins) = arm::summarise(&jobs, &acfg)?;
+    let (fig6, fig6_pvalues, fig6_margins, fig6_floor) = arm::summarise(&jobs, &acfg)?;
     let fig_w = if acfg.widths.contains(&5) {
         5
     } else {
@@ -269,6 +269,7 @@ pub fn run(opts: &ReproduceOptions) -> Result<ReproduceResults> {
         fig6,
         fig6_pvalues,
         fig6_margins,
+        fig6_floor,
         table2,
         fig9a,
         fig9b,

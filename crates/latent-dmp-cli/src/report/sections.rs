@@ -71,6 +71,7 @@ pub fn build(r: &ReproduceResults, figures: &[FigureFiles], problems: &[String])
     table2(&mut doc, r, figures);
     fig6(&mut doc, r, figures);
     margins(&mut doc, r, figures);
+    floor(&mut doc, r);
     arm_figures(&mut doc, r, figures);
     latent_figures(&mut doc, r, figures);
     fig9a(&mut doc, r, figures);
@@ -451,6 +452,50 @@ fn margins(doc: &mut Document, r: &ReproduceResults, figures: &[FigureFiles]) {
         rich(
             "**Margins sensitivity.** Mean success ratio over inits and widths against the factor applied to all success margins, one line per method. A ranking that holds across scales does not depend on the exact margins.",
         ),
+    );
+}
+
+/// The reproduction floor of Fig. 6: demonstrated movements reproduced by modulation alone.
+fn floor(doc: &mut Document, r: &ReproduceResults) {
+    if r.fig6_floor.is_empty() {
+        return;
+    }
+    doc.heading(3, "Reproduction floor", "floor");
+    let mut keys: Vec<(String, String)> = Vec::new();
+    for e in &r.fig6_floor {
+        let k = (e.method.clone(), e.init.clone());
+        if !keys.contains(&k) {
+            keys.push(k);
+        }
+    }
+    let header = vec![rich("method"), rich("init"), rich("demos reproduced"), rich("trials")];
+    let align = vec![Align::Left, Align::Left, Align::Right, Align::Right];
+    let rows = keys
+        .iter()
+        .map(|(m, i)| {
+            let cells: Vec<_> = r
+                .fig6_floor
+                .iter()
+                .filter(|e| &e.method == m && &e.init == i)
+                .collect();
+            let n: usize = cells.iter().map(|e| e.n_trials).sum();
+            let ok: f64 = cells
+                .iter()
+                .map(|e| e.success_ratio * e.n_trials as f64)
+                .sum();
+            vec![
+                lit(method_label(m)),
+                lit(i.clone()),
+                lit(fixed(if n == 0 { 0.0 } else { ok / n as f64 }, 2)),
+                lit(n.to_string()),
+            ]
+        })
+        .collect();
+    doc.table(
+        Some(lit(
+            "Fraction of the demonstrated movements themselves that pass the success margins when the DMP learned on the first demonstration is modulated to their own latent start and goal (no interpolation). This bounds what interpolation can reach with these margins.".to_string(),
+        )),
+        Table { header, align, rows },
     );
 }
 

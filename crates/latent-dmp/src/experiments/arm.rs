@@ -104,6 +104,9 @@ pub struct ArmJob {
     pub errors: Vec<(usize, TrajectoryErrors)>,
     /// Generated joint trajectories of the interpolated movements (kept for figures).
     pub generated: Vec<(usize, DMatrix<f64>)>,
+    /// Errors of the demonstrated movements reproduced by modulation (DMP learned on the
+    /// first demonstration, modulated to each demonstration's own start and goal).
+    pub floor: Vec<(usize, TrajectoryErrors)>,
 }
 
 /// Run one job: fit, learn, modulate, interpolate, score.
@@ -127,6 +130,14 @@ pub fn run_job(
     let ends: Vec<_> = (0..seqs.n_seq())
         .map(|s| endpoints(&seqs.split_rows(z, s)))
         .collect();
+    let err = |e: crate::kinematics::KinematicsError| ExperimentError::Kinematics(e.to_string());
+    let mut floor = Vec::with_capacity(demos.len());
+    for (s, &k) in demos.iter().enumerate() {
+        let zt = modulation::generate(&dmp, &ends[s].0, &ends[s].1, t)?;
+        let q = model.map_to_data(&zt);
+        let u = data.position(k).map_err(err)?;
+        floor.push((k, trajectory_errors(data.params(), &q, u).map_err(err)?));
+    }
     let mut errors = Vec::new();
     let mut generated = Vec::new();
     for (pair, win) in demos.windows(2).enumerate() {
@@ -157,6 +168,7 @@ pub fn run_job(
         offset,
         errors,
         generated,
+        floor,
     })
 }
 
@@ -230,8 +242,13 @@ fn scaled(m: &SuccessMargins, s: f64) -> SuccessMargins {
     }
 }
 
-/// Fig. 6 cells, p-values and the margin sensitivity.
-pub type Fig6Summary = (Vec<Fig6Entry>, Vec<Fig6PValue>, Vec<Fig6MarginEntry>);
+/// Fig. 6 cells, p-values, the margin sensitivity and the reproduction floor.
+pub type Fig6Summary = (
+    Vec<Fig6Entry>,
+    Vec<Fig6PValue>,
+    Vec<Fig6MarginEntry>,
+    Vec<Fig6Entry>,
+);
 
 /// Fig. 6 cells, p-values and the margin sensitivity from the jobs.
 pub fn summarise(jobs: &[ArmJob], cfg: &ArmConfig) -> Result<Fig6Summary, ExperimentError> {
@@ -260,8 +277,26 @@ pub fn summarise(jobs: &[ArmJob], cfg: &ArmConfig) -> Result<Fig6Summary, Experi
     };
     let mut fig6 = Vec::new();
     let mut margins = Vec::new();
+    let mut floor = Vec::new();
     for (m, init) in &keys {
         for &w in &cfg.widths {
+            let demos: Vec<&TrajectoryErrors> = jobs
+                .iter()
+                .filter(|j| j.method == *m && j.init == *init && j.width == w)
+                .flat_map(|j| j.floor.iter().map(|(_, e)| e))
+                .collect();
+            let ok = demos.iter().filter(|e| e.within(&cfg.margins)).count();
+            floor.push(Fig6Entry {
+                method: m.name().to_string(),
+                init: init.clone(),
+                width: w,
+                success_ratio: if demos.is_empty() {
+                    0.0
+                } else {
+                    ok as f64 / demos.len() as f64
+                },
+                n_trials: demos.len(),
+            });
             let (r, n) = ratio(*m, init, w, &cfg.margins);
             fig6.push(Fig6Entry {
                 method: m.name().to_string(),
@@ -307,7 +342,7 @@ pub fn summarise(jobs: &[ArmJob], cfg: &ArmConfig) -> Result<Fig6Summary, Experi
             p_value: p,
         });
     }
-    Ok((fig6, pvalues, margins))
+    Ok((fig6, pvalues, margins, floor))
 }
 
 fn task_p2(m: &DMatrix<f64>) -> Vec<P2> {

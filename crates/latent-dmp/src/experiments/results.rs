@@ -37,6 +37,11 @@ pub struct ReproduceResults {
     pub fig6_pvalues: Vec<Fig6PValue>,
     /// Fig. 6 under scaled success margins (sensitivity of the ratios to the margins).
     pub fig6_margins: Vec<Fig6MarginEntry>,
+    /// The floor of Fig. 6: fraction of the *demonstrated* movements that the DMP learned on
+    /// the first demonstration reproduces within the margins when modulated to their own
+    /// latent start and goal (no interpolation involved).
+    #[serde(default)]
+    pub fig6_floor: Vec<Fig6Entry>,
     /// Table II: reconstruction and modulation errors on the punches.
     pub table2: Vec<Table2Row>,
     /// Fig. 9(a): SS-GPLVM modulation error against the prior's σ² per template.
