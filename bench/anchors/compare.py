@@ -84,14 +84,15 @@ TOL_EMBED = {
 # --------------------------------------------------------------------------- helpers
 def median_time(fn, reps, min_total=0.0, max_reps=None):
     """Median wall time (s) of ``fn()``; at least ``reps`` calls, more until ``min_total``
-    seconds have been spent (up to ``max_reps``). Returns (median, n_calls, last result)."""
+    seconds have been spent (up to ``max_reps``). Returns ((median, fastest), n_calls,
+    last result)."""
     ts, out = [], None
     max_reps = max_reps or max(reps, 100000)
     while len(ts) < reps or (sum(ts) < min_total and len(ts) < max_reps):
         t0 = time.perf_counter()
         out = fn()
         ts.append(time.perf_counter() - t0)
-    return float(np.median(ts)), len(ts), out
+    return (float(np.median(ts)), float(np.min(ts))), len(ts), out
 
 
 def nmse(ref, est):
@@ -362,20 +363,24 @@ def main():
     pd = run_pydmps(w, reps)
     info["loadavg_end"] = "%.2f %.2f %.2f" % os.getloadavg()
 
-    rows = []   # (workload, anchor, anchor s, latent-dmp s)
+    def rt(d, key):
+        """(median, fastest) of a latent-dmp timing."""
+        return (d[key + "median_s"], d[key + "min_s"])
+
+    rows = []   # (workload, anchor, anchor (median, fastest), latent-dmp (median, fastest))
     rows.append(("GPLVM fit, 500 SCG iterations", "GPy 1.15 (paramz SCG)", gpy["fit_s"],
-                 rust["gplvm_fit"]["median_s"]))
+                 rt(rust["gplvm_fit"], "")))
     rows.append(("GPLVM objective + gradient", "GPy 1.15", gpy["eval_s"],
-                 rust["objective_gradient"]["median_s"]))
+                 rt(rust["objective_gradient"], "")))
     for key in ("pca", "isomap", "lle", "le"):
         rows.append((skl[key]["label"], "scikit-learn " + info["sklearn"], skl[key]["s"],
-                     rust["embeddings"][key]["median_s"]))
+                     rt(rust["embeddings"][key], "")))
     rd = rust["dmp"]
     for lib, res in (("movement-primitives " + info["movement_primitives"], mp),
                      ("pydmps " + info["pydmps"], pd)):
-        rows.append(("DMP learn (57 x 33, 20 basis)", lib, res["learn_s"], rd["learn_s"]))
+        rows.append(("DMP learn (57 x 33, 20 basis)", lib, res["learn_s"], rt(rd, "learn_")))
         rows.append(("DMP generate, new start/goal", lib, res["generate_s"],
-                     rd["generate_cold_s"]))
+                     rt(rd, "generate_cold_")))
 
     checks = []   # (name, value text, threshold text, ok)
 
@@ -428,16 +433,21 @@ def main():
     print("latent-dmp: %s\n" % rust.get("version", "?"))
     w1 = max(len(r[0]) for r in rows)
     w2 = max(len(r[1]) for r in rows)
-    print("| %-*s | %-*s | %10s | %10s | %8s |" % (w1, "workload", w2, "anchor", "anchor",
-                                                  "latent-dmp", "ratio"))
-    print("|%s|%s|%s|%s|%s|" % ("-" * (w1 + 2), "-" * (w2 + 2), "-" * 12, "-" * 12, "-" * 10))
+    print("Times: median (fastest) of the repetitions; ratio = anchor / latent-dmp, of the "
+          "medians (of the fastest).")
+    print("| %-*s | %-*s | %20s | %20s | %19s |" % (w1, "workload", w2, "anchor", "anchor",
+                                                    "latent-dmp", "ratio"))
+    print("|%s|%s|%s|%s|%s|" % ("-" * (w1 + 2), "-" * (w2 + 2), "-" * 22, "-" * 22, "-" * 21))
     table = []
     for name, lib, ta, tr in rows:
-        ratio = ta / tr
-        table.append(dict(workload=name, anchor=lib, anchor_s=ta, latent_dmp_s=tr,
-                          ratio=ratio))
-        print("| %-*s | %-*s | %10s | %10s | %7.1fx |" % (w1, name, w2, lib, fmt_time(ta),
-                                                          fmt_time(tr), ratio))
+        ratio, ratio_min = ta[0] / tr[0], ta[1] / tr[1]
+        table.append(dict(workload=name, anchor=lib, anchor_median_s=ta[0],
+                          anchor_min_s=ta[1], latent_dmp_median_s=tr[0],
+                          latent_dmp_min_s=tr[1], ratio=ratio, ratio_fastest=ratio_min))
+        print("| %-*s | %-*s | %20s | %20s | %19s |" % (
+            w1, name, w2, lib, "%s (%s)" % (fmt_time(ta[0]), fmt_time(ta[1])),
+            "%s (%s)" % (fmt_time(tr[0]), fmt_time(tr[1])),
+            "%.1fx (%.1fx)" % (ratio, ratio_min)))
     print("\nDMP accuracy (nMSE; generalisation against the affine-scaled demonstration):")
     print("| %-22s | %10s | %10s |" % ("library", "repro", "gen"))
     print("|%s|%s|%s|" % ("-" * 24, "-" * 12, "-" * 12))
@@ -446,13 +456,13 @@ def main():
                         ("pydmps", pd["repro_nmse"], pd["gen_nmse"])):
         print("| %-22s | %10.2e | %10.2e |" % (lib, rn, gn))
     print("latent-dmp generate with a warm response cache: %s (cold: %s)"
-          % (fmt_time(rd["generate_warm_s"]), fmt_time(rd["generate_cold_s"])))
+          % (fmt_time(rd["generate_warm_median_s"]), fmt_time(rd["generate_cold_median_s"])))
     print("GPLVM fit function evaluations: latent-dmp %s, GPy %d"
           % (rf.get("function_evaluations"), gpy["function_evaluations"]))
     print("\nAgreement checks:")
     for name, value, limit, ok in checks:
         print("  [%s] %s: %s (%s)" % ("ok" if ok else "FAIL", name, value, limit))
-    slower = [t for t in table if t["ratio"] < 1.0]
+    slower = [t for t in table if t["ratio"] < 1.0 or t["ratio_fastest"] < 1.0]
     print("\nlatent-dmp faster on every row: %s" % ("yes" if not slower else
           "no (%s)" % "; ".join(t["workload"] + " vs " + t["anchor"] for t in slower)))
 
@@ -460,7 +470,7 @@ def main():
         (k, v) for k, v in rust.items() if k not in ("embeddings", "dmp")),
         gpy=gpy, sklearn={k: dict(label=v["label"], s=v["s"], reps=v["reps"])
                           for k, v in skl.items()},
-        rust_embedding_times={k: v["median_s"] for k, v in rust["embeddings"].items()},
+        rust_embedding_times={k: rt(v, "") for k, v in rust["embeddings"].items()},
         rust_dmp={k: v for k, v in rd.items() if k not in ("repro", "gen")},
         embedding_agreement=embed, movement_primitives=mp, pydmps=pd,
         dmp_nmse=dict(latent_dmp=dict(repro=ours_repro, gen=ours_gen)),

@@ -9,6 +9,7 @@
 #                 must be outside the repository)
 #   ANCHORS_OUT   JSON record of the run (default $ANCHORS_VENV/last-run.json)
 #   PYTHON        interpreter used to create the environment (default python3)
+#   CARGO_TARGET_DIR  honoured as by cargo (default target/ in the repository)
 #
 # The Python side runs with BLAS and OpenMP single-threaded. Exit status 1 if an agreement
 # check fails.
@@ -44,7 +45,9 @@ fi
 
 echo "== building the latent-dmp workloads (release)"
 (cd "$ROOT" && cargo build --release --quiet -p latent-dmp --example anchor_workloads)
-BIN="$ROOT/target/release/examples/anchor_workloads"
+TARGET="${CARGO_TARGET_DIR:-$ROOT/target}"
+case "$TARGET" in /*) ;; *) TARGET="$ROOT/$TARGET" ;; esac
+BIN="$TARGET/release/examples/anchor_workloads"
 
 echo "== running (this takes a few minutes)"
 export OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 MKL_NUM_THREADS=1

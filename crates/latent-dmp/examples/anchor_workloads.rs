@@ -67,8 +67,16 @@ struct Reps {
     min_total: f64,
 }
 
-/// Median wall time of `f` in seconds, the number of calls, and the last result.
-fn median_time<T>(reps: Reps, mut f: impl FnMut() -> T) -> (f64, usize, T) {
+/// Median and fastest wall time of the repetitions, in seconds.
+#[derive(Clone, Copy)]
+struct Timing {
+    median: f64,
+    fastest: f64,
+}
+
+/// Wall time of `f` in seconds (median and fastest call), the number of calls, and the last
+/// result.
+fn median_time<T>(reps: Reps, mut f: impl FnMut() -> T) -> (Timing, usize, T) {
     let mut times = Vec::new();
     let mut spent = 0.0;
     loop {
@@ -77,8 +85,7 @@ fn median_time<T>(reps: Reps, mut f: impl FnMut() -> T) -> (f64, usize, T) {
         let dt = t0.elapsed().as_secs_f64();
         times.push(dt);
         spent += dt;
-        if times.len() >= reps.min_reps && (spent >= reps.min_total || times.len() >= 1_000_000)
-        {
+        if times.len() >= reps.min_reps && (spent >= reps.min_total || times.len() >= 1_000_000) {
             times.sort_by(f64::total_cmp);
             let n = times.len();
             let median = if n % 2 == 1 {
@@ -86,7 +93,11 @@ fn median_time<T>(reps: Reps, mut f: impl FnMut() -> T) -> (f64, usize, T) {
             } else {
                 0.5 * (times[n / 2 - 1] + times[n / 2])
             };
-            return (median, n, out);
+            let timing = Timing {
+                median,
+                fastest: times[0],
+            };
+            return (timing, n, out);
         }
     }
 }
@@ -142,7 +153,7 @@ fn gplvm_workloads(seqs: &Sequences, quick: bool) -> Result<(Value, Value), Box<
     let f0 = f0?;
     let grad_norm = grad.iter().map(|v| v * v).sum::<f64>().sqrt();
     let eval_json = json!({
-        "median_s": t_eval, "reps": n_eval, "objective": f0, "gradient_norm": grad_norm,
+        "median_s": t_eval.median, "min_s": t_eval.fastest, "reps": n_eval, "objective": f0, "gradient_norm": grad_norm,
     });
 
     let reps = Reps {
@@ -154,7 +165,7 @@ fn gplvm_workloads(seqs: &Sequences, quick: bool) -> Result<(Value, Value), Box<
     let r = model.report();
     let k = model.kernel();
     let fit_json = json!({
-        "median_s": t_fit, "reps": n_fit,
+        "median_s": t_fit.median, "min_s": t_fit.fastest, "reps": n_fit,
         "objective": r.objective, "initial_objective": r.initial_objective,
         "iterations": r.iterations, "function_evaluations": r.function_evaluations,
         "gradient_evaluations": r.gradient_evaluations, "evaluations": r.evaluations,
@@ -164,6 +175,9 @@ fn gplvm_workloads(seqs: &Sequences, quick: bool) -> Result<(Value, Value), Box<
     });
     Ok((fit_json, eval_json))
 }
+
+/// One embedding of the anchor data.
+type EmbeddingJob<'a> = dyn Fn() -> Result<DMatrix<f64>, InitError> + 'a;
 
 fn embedding_workloads(y: &DMatrix<f64>, quick: bool) -> Result<Value, Box<dyn Error>> {
     let reps = Reps {
@@ -175,9 +189,12 @@ fn embedding_workloads(y: &DMatrix<f64>, quick: bool) -> Result<Value, Box<dyn E
         reg: LleRegularisation::Always { reg: 1e-3 },
     };
     let mut out = serde_json::Map::new();
-    let jobs: [(&str, Box<dyn Fn() -> Result<DMatrix<f64>, InitError>>); 4] = [
+    let jobs: [(&str, Box<EmbeddingJob>); 4] = [
         ("pca", Box::new(|| ppca(y, 2, &PpcaParams::default()))),
-        ("isomap", Box::new(|| isomap(y, 2, &IsomapParams::default()))),
+        (
+            "isomap",
+            Box::new(|| isomap(y, 2, &IsomapParams::default())),
+        ),
         ("lle", Box::new(|| lle(y, 2, &lle_params))),
         (
             "le",
@@ -189,7 +206,7 @@ fn embedding_workloads(y: &DMatrix<f64>, quick: bool) -> Result<Value, Box<dyn E
         let x = x?;
         out.insert(
             name.to_string(),
-            json!({"median_s": t, "reps": n, "x": rows_of(&x)}),
+            json!({"median_s": t.median, "min_s": t.fastest, "reps": n, "x": rows_of(&x)}),
         );
     }
     Ok(Value::Object(out))
@@ -223,9 +240,12 @@ fn dmp_workloads(spec: &DmpSpec, quick: bool) -> Result<Value, Box<dyn Error>> {
     let warm = warm?;
     let max_diff = (&warm.pos - &gen_traj.pos).abs().max();
     Ok(json!({
-        "learn_s": t_learn, "learn_reps": n_learn,
-        "generate_cold_s": t_cold, "generate_cold_reps": n_cold,
-        "generate_warm_s": t_warm, "generate_warm_reps": n_warm,
+        "learn_median_s": t_learn.median, "learn_min_s": t_learn.fastest,
+        "learn_reps": n_learn,
+        "generate_cold_median_s": t_cold.median, "generate_cold_min_s": t_cold.fastest,
+        "generate_cold_reps": n_cold,
+        "generate_warm_median_s": t_warm.median, "generate_warm_min_s": t_warm.fastest,
+        "generate_warm_reps": n_warm,
         "warm_cold_max_diff": max_diff,
         "degenerate_dims": dmp.degenerate_dims(),
         "repro": rows_of(&repro.pos), "gen": rows_of(&gen_traj.pos),
