@@ -347,7 +347,7 @@ def main():
     args = ap.parse_args()
     warnings.filterwarnings("ignore")
     import threadpoolctl
-    limiter = threadpoolctl.threadpool_limits(limits=1)  # noqa: F841 (kept alive)
+    limits = threadpoolctl.threadpool_limits(limits=1)   # BLAS / OpenMP: 1 thread
 
     info = machine_info()
     y = np.loadtxt(DATA_CSV, delimiter=",")
@@ -362,6 +362,7 @@ def main():
     mp = run_movement_primitives(w, reps)
     pd = run_pydmps(w, reps)
     info["loadavg_end"] = "%.2f %.2f %.2f" % os.getloadavg()
+    limits.restore_original_limits()
 
     def rt(d, key):
         """(median, fastest) of a latent-dmp timing."""
