@@ -468,7 +468,12 @@ fn floor(doc: &mut Document, r: &ReproduceResults) {
             keys.push(k);
         }
     }
-    let header = vec![rich("method"), rich("init"), rich("demos reproduced"), rich("trials")];
+    let header = vec![
+        rich("method"),
+        rich("init"),
+        rich("demos reproduced"),
+        rich("trials"),
+    ];
     let align = vec![Align::Left, Align::Left, Align::Right, Align::Right];
     let rows = keys
         .iter()
