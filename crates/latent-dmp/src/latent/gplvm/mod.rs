@@ -55,6 +55,7 @@ pub mod dynamics;
 pub mod objective;
 pub mod prior;
 pub mod project;
+pub mod sparse;
 
 pub use back::BackConstraint;
 pub use dynamics::GpdmDynamics;
