@@ -1,0 +1,266 @@
+//! Sparse GPLVM fits: the anchor data with $M = 30$ against the full model, the
+//! inducing-point posterior against the dense GP posterior for $M = N$, inducing-point
+//! initialisation, validation, serde.
+
+mod gplvm_common;
+use gplvm_common::*;
+
+use latent_dmp::Sequences;
+use latent_dmp::gp::GpPosterior;
+use latent_dmp::latent::gplvm::sparse::{
+    Approximation, InducingInit, SparseGplvm, SparseGplvmParams,
+};
+use latent_dmp::latent::gplvm::{
+    BackConstraint, GplvmError, GplvmParams, LatentPrior, SimpleSequencePrior, Template,
+};
+use latent_dmp::latent::{LatentModel, Method};
+use nalgebra::DMatrix;
+
+/// $\lVert \mu(X) - Y\rVert_F / \lVert Y - \mathbf 1\bar y^\top\rVert_F$ at the fitted latent
+/// points.
+fn relative_reconstruction(model: &dyn LatentModel, y: &DMatrix<f64>) -> f64 {
+    let yhat = model.map_to_data(model.latent_points());
+    let (n, d) = y.shape();
+    let mut yc = y.clone();
+    for j in 0..d {
+        let m = y.column(j).sum() / n as f64;
+        yc.column_mut(j).add_scalar_mut(-m);
+    }
+    (&yhat - y).norm() / yc.norm()
+}
+
+/// Mean over the training points of the predictive variance of the model.
+fn mean_variance(model: &dyn LatentModel) -> f64 {
+    model
+        .predictive_variance(model.latent_points())
+        .unwrap()
+        .mean()
+}
+
+#[test]
+fn anchor_fit_with_30_inducing_points_is_close_to_the_full_model() {
+    let seqs = anchor_sequences();
+    let x0 = ppca(seqs.y(), 2);
+    let base = GplvmParams::default(); // 500 SCG iterations, as the paper
+    let t0 = std::time::Instant::now();
+    let full = base.fit(&seqs, &x0).unwrap();
+    let t_full = t0.elapsed().as_secs_f64();
+    let e_full = relative_reconstruction(&full, seqs.y());
+    eprintln!(
+        "full: f = {:.3}, reconstruction {e_full:.4}, mean variance {:.3e}, {t_full:.2} s",
+        full.report().objective,
+        mean_variance(&full)
+    );
+    for approx in [Approximation::Dtc, Approximation::Fitc] {
+        let params = SparseGplvmParams {
+            base: base.clone(),
+            approximation: approx,
+            inducing_points: 30,
+            ..SparseGplvmParams::default()
+        };
+        let t0 = std::time::Instant::now();
+        let model = params.fit(&seqs, &x0).unwrap();
+        let t = t0.elapsed().as_secs_f64();
+        let e = relative_reconstruction(&model, seqs.y());
+        eprintln!(
+            "{approx:?} M = 30: f = {:.3}, reconstruction {e:.4}, mean variance {:.3e}, noise {:.3e}, {t:.2} s, {:?} after {} iterations",
+            model.report().objective,
+            mean_variance(&model),
+            model.kernel().white_variance,
+            model.report().stop,
+            model.report().iterations
+        );
+        assert!(model.report().objective < model.report().initial_objective);
+        assert!(!model.collapse().collapsed);
+        // measured: full 0.0140, DTC 0.0144, FITC 0.0143
+        assert!(e < 1.25 * e_full, "{approx:?}: {e} vs full {e_full}");
+    }
+}
+
+#[test]
+fn m_equals_n_posterior_matches_the_dense_posterior() {
+    let seqs = anchor_sequences();
+    let x0 = ppca(seqs.y(), 2);
+    let n = seqs.n_points();
+    let base = GplvmParams {
+        iterations: 0,
+        ..GplvmParams::default()
+    };
+    let dense = GpPosterior::fit(&x0, seqs.y(), base.initial_kernel).unwrap();
+    let z = DMatrix::from_fn(7, 2, |i, j| (i as f64 * 0.37 + j as f64).sin() * 1.5);
+    let mu_d = dense.mean(&z).unwrap();
+    let var_d = dense.variance(&z).unwrap();
+    for approx in [Approximation::Dtc, Approximation::Fitc] {
+        let model = SparseGplvmParams {
+            base: base.clone(),
+            approximation: approx,
+            inducing_points: n,
+            kuu_jitter: 1e-9,
+            ..SparseGplvmParams::default()
+        }
+        .fit(&seqs, &x0)
+        .unwrap();
+        assert_eq!(model.report().iterations, 0);
+        assert_eq!(model.inducing_inputs(), &x0);
+        let mu = model.map_to_data(&z);
+        let var = model.predictive_variance(&z).unwrap();
+        let dm = (&mu - &mu_d).abs().max() / mu_d.abs().max();
+        let dv = (&var - &var_d).abs().max() / var_d.abs().max();
+        eprintln!("{approx:?} M = N: relative mean gap {dm:.2e}, variance gap {dv:.2e}");
+        assert!(dm < 1e-5 && dv < 1e-5, "{approx:?}: {dm} {dv}");
+    }
+}
+
+#[test]
+fn simple_sequence_prior_fit_and_serde_round_trip() {
+    let seqs = anchor_sequences();
+    let x0 = ppca(seqs.y(), 2);
+    let template = Template::mean_of(&x0, &seqs).unwrap();
+    let params = SparseGplvmParams {
+        base: GplvmParams {
+            iterations: 50,
+            prior: LatentPrior::SimpleSequence(SimpleSequencePrior::new(template)),
+            ..GplvmParams::default()
+        },
+        approximation: Approximation::Fitc,
+        inducing_points: 20,
+        inducing_init: InducingInit::KMeansPlusPlus { seed: 7 },
+        ..SparseGplvmParams::default()
+    };
+    let model = params.fit(&seqs, &x0).unwrap();
+    assert_eq!(model.method(), Method::SsGplvm);
+    assert_eq!((model.latent_dim(), model.data_dim()), (2, 57));
+    assert_eq!(model.sequence_lengths(), &[33, 33, 33]);
+    assert!(model.report().objective < model.report().initial_objective);
+    // deterministic
+    let again = params.fit(&seqs, &x0).unwrap();
+    assert_eq!(again, model);
+    // serde
+    let js = serde_json::to_string(&model).unwrap();
+    let back: SparseGplvm = serde_json::from_str(&js).unwrap();
+    assert_eq!(back, model);
+    let z = model.latent_points().rows(0, 5).into_owned();
+    assert_eq!(back.map_to_data(&z), model.map_to_data(&z));
+    // variance: positive, grows far from the data, bounded by k(x, x)
+    let var = model.predictive_variance(model.latent_points()).unwrap();
+    let far = model
+        .predictive_variance(&DMatrix::from_row_slice(1, 2, &[50.0, 50.0]))
+        .unwrap();
+    assert!(var.min() > 0.0 && var.max() < far[0]);
+    assert!(far[0] <= model.kernel().diag() * (1.0 + 1e-12));
+    // invalid latent points
+    let bad = DMatrix::zeros(2, 3);
+    assert_eq!(model.map_to_data(&bad).nrows(), 0);
+    assert!(model.predictive_variance(&bad).is_none());
+    assert!(matches!(
+        model.try_map_to_data(&bad),
+        Err(GplvmError::Shape { .. })
+    ));
+    let nan = DMatrix::from_element(1, 2, f64::NAN);
+    assert!(matches!(
+        model.try_predictive_variance(&nan),
+        Err(GplvmError::NonFinite { .. })
+    ));
+}
+
+#[test]
+fn inducing_initialisation() {
+    let x0 = DMatrix::from_fn(11, 2, |i, j| i as f64 + 0.5 * j as f64);
+    let ev = InducingInit::EvenlySpaced.select(&x0, 3).unwrap();
+    // rows ⌊(2k+1)·11/6⌋ = 1, 5, 9
+    assert_eq!(ev.column(0).as_slice(), &[1.0, 5.0, 9.0]);
+    assert_eq!(InducingInit::EvenlySpaced.select(&x0, 11).unwrap(), x0);
+    // k-means++: distinct rows of X0, seeded
+    let km = InducingInit::KMeansPlusPlus { seed: 1 }
+        .select(&x0, 6)
+        .unwrap();
+    let mut rows: Vec<i64> = km.column(0).iter().map(|v| *v as i64).collect();
+    assert_eq!(km, InducingInit::KMeansPlusPlus { seed: 1 }.select(&x0, 6).unwrap());
+    rows.sort_unstable();
+    rows.dedup();
+    assert_eq!(rows.len(), 6);
+    assert_eq!(
+        InducingInit::KMeansPlusPlus { seed: 1 }
+            .select(&x0, 11)
+            .unwrap()
+            .nrows(),
+        11
+    );
+    // k-means++ spreads: with two far clusters and M = 2 both clusters are hit
+    let two = DMatrix::from_fn(20, 1, |i, _| if i < 10 { i as f64 * 1e-3 } else { 100.0 });
+    for seed in 0..10 {
+        let s = InducingInit::KMeansPlusPlus { seed }.select(&two, 2).unwrap();
+        assert!((s[(0, 0)] - s[(1, 0)]).abs() > 50.0, "seed {seed}");
+    }
+    assert!(matches!(
+        InducingInit::EvenlySpaced.select(&x0, 12),
+        Err(GplvmError::Shape { .. })
+    ));
+    assert!(matches!(
+        InducingInit::Given(DMatrix::zeros(3, 1)).select(&x0, 3),
+        Err(GplvmError::Shape { .. })
+    ));
+}
+
+#[test]
+fn validation_errors() {
+    let y = DMatrix::from_fn(10, 2, |i, j| (i as f64 * 0.3 + j as f64).sin());
+    let seqs = Sequences::from_stacked(y, vec![10]).unwrap();
+    let x0 = DMatrix::from_fn(10, 2, |i, j| (i + j) as f64 * 0.1);
+    let ok = SparseGplvmParams {
+        inducing_points: 4,
+        ..SparseGplvmParams::default()
+    };
+    assert!(ok.validate(&seqs, &x0).is_ok());
+    let too_many = SparseGplvmParams {
+        inducing_points: 11,
+        ..ok.clone()
+    };
+    assert_eq!(
+        too_many.validate(&seqs, &x0),
+        Err(GplvmError::Shape {
+            what: "inducing points (between 1 and the number of latent points)",
+            expected: 10,
+            found: 11
+        })
+    );
+    let back = SparseGplvmParams {
+        base: GplvmParams {
+            back_constraint: Some(BackConstraint::default()),
+            ..GplvmParams::default()
+        },
+        ..ok.clone()
+    };
+    assert!(matches!(
+        back.fit(&seqs, &x0),
+        Err(GplvmError::InvalidParameter {
+            name: "back_constraint",
+            ..
+        })
+    ));
+    let jit = SparseGplvmParams {
+        kuu_jitter: -1.0,
+        ..ok.clone()
+    };
+    assert!(matches!(
+        jit.validate(&seqs, &x0),
+        Err(GplvmError::InvalidParameter {
+            name: "kuu_jitter",
+            ..
+        })
+    ));
+    let mut bad_x0 = x0.clone();
+    bad_x0[(3, 1)] = f64::INFINITY;
+    assert!(matches!(
+        ok.fit(&seqs, &bad_x0),
+        Err(GplvmError::NonFinite { row: 3, col: 1, .. })
+    ));
+    // defaults
+    let d = SparseGplvmParams::default();
+    assert_eq!(d.approximation, Approximation::Fitc);
+    assert_eq!((d.inducing_points, d.kuu_jitter), (100, 1e-6));
+    assert_eq!(d.inducing_init, InducingInit::EvenlySpaced);
+    assert_eq!(d.base, GplvmParams::default());
+    let js = serde_json::to_string(&d).unwrap();
+    assert_eq!(serde_json::from_str::<SparseGplvmParams>(&js).unwrap(), d);
+}
