@@ -96,7 +96,10 @@ fn check(approx: Approximation, prior: LatentPrior, transform: Transform, seed: 
     for (name, range) in blocks {
         let err = fd_error(&mut obj, &p, &g, range);
         eprintln!("{approx:?} {transform:?} seed {seed} {name}: max FD error {err:.2e}");
-        assert!(err < TOL, "{approx:?} seed {seed} {name}: FD error {err:.2e}");
+        assert!(
+            err < TOL,
+            "{approx:?} seed {seed} {name}: FD error {err:.2e}"
+        );
     }
 }
 
@@ -189,7 +192,10 @@ fn m_equals_n_reduces_to_the_full_objective() {
             eprintln!(
                 "{approx:?} eps {eps:e}: |f_sparse − f_full| = {gap:.3e} (bound {bound:.3e}, f = {f_full:.6})"
             );
-            assert!(gap <= 2.0 * bound, "{approx:?} eps {eps}: gap {gap} > 2·{bound}");
+            assert!(
+                gap <= 2.0 * bound,
+                "{approx:?} eps {eps}: gap {gap} > 2·{bound}"
+            );
             // ∂f/∂x_i of the full model = ∂f/∂x_i + ∂f/∂x_u,i of the sparse one; kernel
             // gradients agree.
             let nq = n * 2;
@@ -204,7 +210,10 @@ fn m_equals_n_reduces_to_the_full_objective() {
             }
             eprintln!("{approx:?} eps {eps:e}: max relative gradient gap {worst:.3e}");
             // First order in ε as well (measured: DTC 149ε, FITC 0.03ε).
-            assert!(worst < 1e3 * eps, "{approx:?} eps {eps}: gradient gap {worst}");
+            assert!(
+                worst < 1e3 * eps,
+                "{approx:?} eps {eps}: gradient gap {worst}"
+            );
         }
     }
 }

@@ -175,7 +175,12 @@ fn inducing_initialisation() {
         .select(&x0, 6)
         .unwrap();
     let mut rows: Vec<i64> = km.column(0).iter().map(|v| *v as i64).collect();
-    assert_eq!(km, InducingInit::KMeansPlusPlus { seed: 1 }.select(&x0, 6).unwrap());
+    assert_eq!(
+        km,
+        InducingInit::KMeansPlusPlus { seed: 1 }
+            .select(&x0, 6)
+            .unwrap()
+    );
     rows.sort_unstable();
     rows.dedup();
     assert_eq!(rows.len(), 6);
@@ -189,7 +194,9 @@ fn inducing_initialisation() {
     // k-means++ spreads: with two far clusters and M = 2 both clusters are hit
     let two = DMatrix::from_fn(20, 1, |i, _| if i < 10 { i as f64 * 1e-3 } else { 100.0 });
     for seed in 0..10 {
-        let s = InducingInit::KMeansPlusPlus { seed }.select(&two, 2).unwrap();
+        let s = InducingInit::KMeansPlusPlus { seed }
+            .select(&two, 2)
+            .unwrap();
         assert!((s[(0, 0)] - s[(1, 0)]).abs() > 50.0, "seed {seed}");
     }
     assert!(matches!(

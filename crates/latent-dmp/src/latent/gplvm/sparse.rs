@@ -604,11 +604,25 @@ impl SparseObjective {
         let (sf2, sb2, s2) = (kp.rbf_variance, kp.bias_variance, kp.white_variance);
         let fitc = self.approximation == Approximation::Fitc;
         // K_uu (full) and K_uf = Φ buffer before the solve.
-        cross_into(&kp, &self.xu, &self.xu, &mut self.r2uu, &mut self.euu, &mut self.kuu);
+        cross_into(
+            &kp,
+            &self.xu,
+            &self.xu,
+            &mut self.r2uu,
+            &mut self.euu,
+            &mut self.kuu,
+        );
         for i in 0..m {
             self.kuu[(i, i)] += self.eps;
         }
-        cross_into(&kp, &self.xu, &self.x, &mut self.r2uf, &mut self.euf, &mut self.phi);
+        cross_into(
+            &kp,
+            &self.xu,
+            &self.x,
+            &mut self.r2uf,
+            &mut self.euf,
+            &mut self.phi,
+        );
         if let Err(e) = self.chol_uu.factor(&self.kuu, self.max_tries) {
             return self.fail(e);
         }
@@ -677,7 +691,15 @@ impl SparseObjective {
         self.ht.copy_from(&self.ainv);
         self.ht *= df;
         gemm_into(&mut self.ht, true, 1.0, &self.bt, Op::N, &self.bt, Op::T);
-        gemm_into(&mut self.hphi, false, 1.0, &self.ht, Op::N, &self.phi, Op::N);
+        gemm_into(
+            &mut self.hphi,
+            false,
+            1.0,
+            &self.ht,
+            Op::N,
+            &self.phi,
+            Op::N,
+        );
         gemm_into(&mut self.bty, false, 1.0, &self.bt, Op::N, &self.y, Op::T);
         // g_λ and Ĝ_uf = (B̃Yᵀ − H̃Φ)Λ^{-1} − 2[FITC]Φ diag(g_λ), written into bty.
         let mut sum_glam = 0.0;
@@ -721,7 +743,15 @@ impl SparseObjective {
                     *o = v * gl;
                 }
             }
-            gemm_into(&mut self.guu, true, 1.0, &self.hphi, Op::N, &self.phi, Op::T);
+            gemm_into(
+                &mut self.guu,
+                true,
+                1.0,
+                &self.hphi,
+                Op::N,
+                &self.phi,
+                Op::T,
+            );
         }
         // Back to K: G_uf = L^{-T}Ĝ_uf, G_uu = L^{-T}Ĝ_uu L^{-1} (symmetrised).
         self.chol_uu.solve_upper_in_place(&mut self.bty);
