@@ -106,7 +106,14 @@ pub fn run(opts: &ReproduceOptions) -> Result<ReproduceResults> {
     let b = bar(&mp, "Table II", opts.progress);
     let fits = punch::table2(&data, &pcfg, &b)?;
     b.0.finish();
-    log(opts, &format!("Table II: {} fits in {:.1} s", fits.len(), t_punch.elapsed().as_secs_f64()));
+    log(
+        opts,
+        &format!(
+            "Table II: {} fits in {:.1} s",
+            fits.len(),
+            t_punch.elapsed().as_secs_f64()
+        ),
+    );
     let mut table2 = Vec::new();
     for f in &fits {
         table2.push(f.row()?);
@@ -114,7 +121,14 @@ pub fn run(opts: &ReproduceOptions) -> Result<ReproduceResults> {
     let b = bar(&mp, "Fig. 9(a)", opts.progress);
     let fig9a = punch::fig9a(&data, &pcfg, &b)?;
     b.0.finish();
-    log(opts, &format!("Fig. 9(a): {} fits, {:.1} s so far", fig9a.len(), t_punch.elapsed().as_secs_f64()));
+    log(
+        opts,
+        &format!(
+            "Fig. 9(a): {} fits, {:.1} s so far",
+            fig9a.len(),
+            t_punch.elapsed().as_secs_f64()
+        ),
+    );
     let best_gplvm = fits
         .iter()
         .filter(|f| f.method == Method::Gplvm)
@@ -150,7 +164,14 @@ pub fn run(opts: &ReproduceOptions) -> Result<ReproduceResults> {
     let b = bar(&mp, "Fig. 6", opts.progress);
     let jobs = arm::run(&arm_data, &acfg, &b)?;
     b.0.finish();
-    log(opts, &format!("Fig. 6: {} arm jobs in {:.1} s", jobs.len(), t_arm.elapsed().as_secs_f64()));
+    log(
+        opts,
+        &format!(
+            "Fig. 6: {} arm jobs in {:.1} s",
+            jobs.len(),
+            t_arm.elapsed().as_secs_f64()
+        ),
+    );
     let (fig6, fig6_pvalues, fig6_margins) = arm::summarise(&jobs, &acfg)?;
     let fig_w = if acfg.widths.contains(&5) {
         5

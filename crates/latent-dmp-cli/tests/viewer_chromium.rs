@@ -331,7 +331,10 @@ fn animation_advances_the_clock() {
             break;
         }
     }
-    assert!(time > 0.0, "clock at {time} s after 2 s of virtual time, in 3 runs");
+    assert!(
+        time > 0.0,
+        "clock at {time} s after 2 s of virtual time, in 3 runs"
+    );
 }
 
 /// The λ slider (set through the fragment) shows the generated clip with the nearest λ.

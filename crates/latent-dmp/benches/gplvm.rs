@@ -1,12 +1,13 @@
 //! GPLVM benchmarks on the anchor data (N = 99, D = 57, q = 2): one objective + gradient and
-//! full 500-iteration SCG fits (GPLVM, SS-GPLVM, GPDM).
+//! full 500-iteration SCG fits (GPLVM, SS-GPLVM, GPDM), and the dense kernels of one evaluation
+//! at N = 99 (Cholesky, inverse from the factor, α = K⁻¹M, ½ααᵀ) to show the linear-algebra floor.
 
 use divan::Bencher;
 use latent_dmp::Sequences;
 use latent_dmp::latent::gplvm::{
     GpdmDynamics, GplvmObjective, GplvmParams, LatentPrior, SimpleSequencePrior, Template,
 };
-use latent_dmp::linalg::sym_eigen;
+use latent_dmp::linalg::{CholeskyWorkspace, Op, gemm_into, sym_eigen, syrk_lower_into};
 use nalgebra::DMatrix;
 
 fn main() {
@@ -98,4 +99,55 @@ fn fit_gpdm_scg_500(b: Bencher) {
         ..GplvmParams::default()
     };
     b.bench_local(|| params.fit(&seqs, &x0).unwrap());
+}
+
+/// A well-conditioned covariance of the anchor size (rbf + bias + white at the PPCA start).
+fn anchor_k() -> (DMatrix<f64>, DMatrix<f64>) {
+    let (seqs, x0) = anchor();
+    let p = latent_dmp::gp::KernelParams::default();
+    (p.train(&x0), seqs.y().clone())
+}
+
+#[divan::bench]
+fn dense_cholesky_99(b: Bencher) {
+    let (k, _) = anchor_k();
+    let mut ws = CholeskyWorkspace::new(k.nrows());
+    b.bench_local(|| ws.factor(divan::black_box(&k), 10).unwrap());
+}
+
+#[divan::bench]
+fn dense_inverse_from_factor_99(b: Bencher) {
+    let (k, _) = anchor_k();
+    let mut ws = CholeskyWorkspace::new(k.nrows());
+    ws.factor(&k, 10).unwrap();
+    let mut inv = DMatrix::zeros(k.nrows(), k.nrows());
+    b.bench_local(|| ws.inverse_into(divan::black_box(&mut inv)));
+}
+
+#[divan::bench]
+fn dense_alpha_gemm_99x57(b: Bencher) {
+    let (k, y) = anchor_k();
+    let mut ws = CholeskyWorkspace::new(k.nrows());
+    ws.factor(&k, 10).unwrap();
+    let mut inv = DMatrix::zeros(k.nrows(), k.nrows());
+    ws.inverse_into(&mut inv);
+    let mut alpha = DMatrix::zeros(y.nrows(), y.ncols());
+    b.bench_local(|| {
+        gemm_into(
+            &mut alpha,
+            false,
+            1.0,
+            &inv,
+            Op::N,
+            divan::black_box(&y),
+            Op::N,
+        )
+    });
+}
+
+#[divan::bench]
+fn dense_syrk_lower_99x57(b: Bencher) {
+    let (k, y) = anchor_k();
+    let mut c = DMatrix::zeros(k.nrows(), k.nrows());
+    b.bench_local(|| syrk_lower_into(&mut c, false, 0.5, divan::black_box(&y)));
 }
