@@ -19,6 +19,14 @@ fn fmt(v: f64) -> String {
     }
 }
 
+/// Number of Fig. 6 p-values below 0.05 for the SS-GPLVM (`ss = true`) or the other methods.
+fn significant(r: &ReproduceResults, ss: bool) -> usize {
+    r.fig6_pvalues
+        .iter()
+        .filter(|p| (p.method == "ss-gplvm") == ss && p.p_value < 0.05)
+        .count()
+}
+
 /// Check every finding that the run has the numbers for.
 pub fn check(r: &ReproduceResults) -> Vec<Finding> {
     let mut out = Vec::new();
@@ -236,12 +244,17 @@ pub fn check(r: &ReproduceResults) -> Vec<Finding> {
                 holds: ss_mean >= 0.5 && ss_mean > best_other.0,
                 detail: format!(
                     "mean ratio for widths ≤ 5: SS-GPLVM {:.2} (over {} inits), joint space \
-                     {:.2}, best other {:.2} ({})",
+                     {:.2}, best other {:.2} ({}); p < 0.05 against joint space for {} of {} \
+                     SS-GPLVM inits and {} of {} other method × init cells",
                     ss_mean,
                     ss_vals.len(),
                     joint,
                     best_other.0,
-                    best_other.1
+                    best_other.1,
+                    significant(r, true),
+                    r.fig6_pvalues.iter().filter(|p| p.method == "ss-gplvm").count(),
+                    significant(r, false),
+                    r.fig6_pvalues.iter().filter(|p| p.method != "ss-gplvm").count(),
                 ),
             });
         }
