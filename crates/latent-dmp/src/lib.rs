@@ -29,6 +29,7 @@ pub mod kinematics;
 pub mod latent;
 pub mod linalg;
 pub mod optim;
+pub mod pipeline;
 pub mod sequences;
 
 pub use sequences::{SequenceError, Sequences};

@@ -200,6 +200,71 @@ impl GpPosterior {
         Ok(mu)
     }
 
+    /// $\alpha = K^{-1}(Y - \mathbf 1\bar y^\top)$, `N × D`.
+    pub fn alpha(&self) -> &DMatrix<f64> {
+        &self.alpha
+    }
+
+    /// As [`GpPosterior::mean`], writing $\mu(z_m)$ into `out` (`M × D`) with the
+    /// cross-covariance $k(Z, X)$ in `ks` (`M × N`); both are reshaped only when their shape
+    /// differs, so repeated calls with one `M` allocate nothing.
+    ///
+    /// ```
+    /// use latent_dmp::gp::{GpPosterior, KernelParams};
+    /// use nalgebra::DMatrix;
+    /// let x = DMatrix::from_row_slice(3, 1, &[-1.0, 0.0, 1.0]);
+    /// let y = DMatrix::from_row_slice(3, 2, &[0.5, 1.0, 1.0, 2.0, 0.5, 0.0]);
+    /// let post = GpPosterior::fit(&x, &y, KernelParams::default()).unwrap();
+    /// let z = DMatrix::from_row_slice(2, 1, &[0.3, -0.7]);
+    /// let (mut ks, mut out) = (DMatrix::zeros(0, 0), DMatrix::zeros(0, 0));
+    /// post.mean_into(&z, &mut ks, &mut out).unwrap();
+    /// assert!((&out - post.mean(&z).unwrap()).abs().max() < 1e-12);
+    /// ```
+    pub fn mean_into(
+        &self,
+        z: &DMatrix<f64>,
+        ks: &mut DMatrix<f64>,
+        out: &mut DMatrix<f64>,
+    ) -> Result<(), GpError> {
+        self.check_inputs(z)?;
+        let (m, n, q, d) = (
+            z.nrows(),
+            self.x.nrows(),
+            self.x.ncols(),
+            self.alpha.ncols(),
+        );
+        if ks.shape() != (m, n) {
+            *ks = DMatrix::zeros(m, n);
+        }
+        if out.shape() != (m, d) {
+            *out = DMatrix::zeros(m, d);
+        }
+        let p = &self.params;
+        for i in 0..n {
+            for r in 0..m {
+                let mut r2 = 0.0;
+                for k in 0..q {
+                    let t = z[(r, k)] - self.x[(i, k)];
+                    r2 += t * t;
+                }
+                ks[(r, i)] = p.rbf_variance * (-0.5 * p.inverse_width * r2).exp() + p.bias_variance;
+            }
+        }
+        crate::linalg::gemm_into(
+            out,
+            false,
+            1.0,
+            ks,
+            crate::linalg::Op::N,
+            &self.alpha,
+            crate::linalg::Op::N,
+        );
+        for j in 0..d {
+            out.column_mut(j).add_scalar_mut(self.mean[j]);
+        }
+        Ok(())
+    }
+
     /// Posterior variance $\sigma^2(z_m)$ for every row of `z` (includes bias and white).
     pub fn variance(&self, z: &DMatrix<f64>) -> Result<DVector<f64>, GpError> {
         self.check_inputs(z)?;

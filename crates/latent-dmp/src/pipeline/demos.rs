@@ -1,0 +1,422 @@
+//! Loading demonstrations: motion capture (ASF/AMC or BVH) segments, or joint-trajectory
+//! files (CSV or NPY), as stacked pose sequences with their body and provenance.
+//!
+//! Motion capture: each segment `start:end` (file frame numbers, inclusive) is cut from the
+//! recording, every `every`-th frame kept (default 2: 120 fps → 60 fps, close to the paper's
+//! rate), turned into pose vectors ([`crate::data::pose`] for ASF/AMC; all rotation channels
+//! in radians, unwrapped along the segment, for BVH) and, when `frames` is given, resampled
+//! to that many poses with the not-a-knot spline ([`crate::data::resample`]; the paper
+//! resamples its punches to 33 poses). A segment's duration is $(n-1)/\text{fps}$ over its
+//! recorded frames. Trajectory files are used as they are (one demonstration per file,
+//! `fps` rows per second for the duration), resampled when `frames` is given.
+//!
+//! Loading *like* a fitted model (for evaluation) reuses the model's skeleton and pose
+//! layout, so new demonstrations have the same pose vectors, and checks the dimensions.
+//!
+//! # References
+//! * S. Bitzer, S. Vijayakumar, "Latent Spaces for Dynamic Movement Primitives", Humanoids
+//!   2009, §IV-B (subsampling, spline resampling to equal lengths).
+
+use super::body::bvh_rotation_channels;
+use super::{Body, LatentDmpModel, PipelineError};
+use crate::data::punches::Hand;
+use crate::data::{
+    AngleUnit, DataError, FrameWindow, PoseLayout, RootOrientation, read_amc, read_asf, read_bvh,
+    read_trajectory, resample, unwrap_angle,
+};
+use crate::sequences::Sequences;
+use nalgebra::DMatrix;
+use serde::{Deserialize, Serialize};
+use std::path::PathBuf;
+
+/// Where demonstrations come from.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "kebab-case")]
+pub enum DemoSource {
+    /// Segments of an AMC recording with its ASF skeleton (`asf: None`: the skeleton of the
+    /// model the demonstrations are loaded like). No segment: the whole recording.
+    Amc {
+        /// Skeleton file.
+        asf: Option<PathBuf>,
+        /// Motion file.
+        amc: PathBuf,
+        /// Frame windows (AMC frame numbers, inclusive).
+        segments: Vec<FrameWindow>,
+    },
+    /// Segments of a BVH recording (frames numbered from 1). No segment: the whole file.
+    Bvh {
+        /// The file.
+        bvh: PathBuf,
+        /// Frame windows (1-based, inclusive).
+        segments: Vec<FrameWindow>,
+    },
+    /// One joint trajectory per file (CSV with optional header, or NPY).
+    Files(Vec<PathBuf>),
+}
+
+/// Options of [`load_demonstrations`].
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct LoadOptions {
+    /// Keep every `every`-th recorded frame of motion capture (default 2).
+    pub every: usize,
+    /// Resample every demonstration to this many poses (default `None`: keep lengths).
+    pub frames: Option<usize>,
+    /// Frames per second: of AMC recordings (default 120) and of trajectory files (default
+    /// 60); BVH files carry their own frame time.
+    pub fps: Option<f64>,
+    /// Punching hand whose height is the task parameter (default left).
+    pub hand: Hand,
+}
+
+impl Default for LoadOptions {
+    fn default() -> Self {
+        Self {
+            every: 2,
+            frames: None,
+            fps: None,
+            hand: Hand::L,
+        }
+    }
+}
+
+impl LoadOptions {
+    fn validate(&self) -> Result<(), PipelineError> {
+        if self.every == 0 {
+            return Err(PipelineError::invalid("every", self.every, "at least 1"));
+        }
+        if let Some(t) = self.frames
+            && t < 4
+        {
+            return Err(PipelineError::invalid(
+                "frames",
+                t,
+                "at least 4 poses per demonstration",
+            ));
+        }
+        if let Some(f) = self.fps
+            && !(f > 0.0 && f.is_finite())
+        {
+            return Err(PipelineError::invalid(
+                "fps",
+                f,
+                "a positive number of frames per second",
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// Provenance of one demonstration.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct DemoMeta {
+    /// Label (file name and segment).
+    pub label: String,
+    /// File it came from.
+    pub source: String,
+    /// Segment of the file, if one was cut.
+    pub segment: Option<FrameWindow>,
+    /// Poses before resampling.
+    pub recorded_frames: usize,
+    /// Duration of the recorded movement, seconds.
+    pub duration: f64,
+}
+
+/// Demonstrations ready for fitting: pose sequences and what a model needs to keep.
+#[derive(Debug, Clone)]
+pub struct Demonstrations {
+    /// Stacked pose sequences.
+    pub seqs: Sequences,
+    /// The body the poses belong to.
+    pub body: Body,
+    /// Names of the pose channels.
+    pub channel_names: Vec<String>,
+    /// One entry per demonstration.
+    pub demos: Vec<DemoMeta>,
+    /// Punching hand.
+    pub hand: Hand,
+}
+
+fn segment_error(file: &str, e: DataError) -> PipelineError {
+    match e {
+        DataError::WindowOutOfRange {
+            start,
+            end,
+            first,
+            last,
+        } => PipelineError::Segment {
+            file: file.to_string(),
+            start,
+            end,
+            first,
+            last,
+        },
+        other => other.into(),
+    }
+}
+
+fn finish(y: DMatrix<f64>, frames: Option<usize>) -> Result<DMatrix<f64>, PipelineError> {
+    match frames {
+        Some(t) if t != y.nrows() => Ok(resample(&y, t)?),
+        _ => Ok(y),
+    }
+}
+
+fn label(file: &str, seg: Option<FrameWindow>) -> String {
+    let name = std::path::Path::new(file)
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_else(|| file.to_string());
+    match seg {
+        Some(w) => format!("{name} {}:{}", w.start, w.end),
+        None => name,
+    }
+}
+
+/// Load demonstrations from `src` (see the [module docs](self)); with `like`, reuse that
+/// model's skeleton and layout and check that the poses have its dimension.
+///
+/// # Errors
+/// Missing or malformed files ([`DataError`], naming file and line), segments outside the
+/// recording ([`PipelineError::Segment`]), too short demonstrations, dimension mismatches.
+///
+/// # Example
+/// ```
+/// use latent_dmp::data::FrameWindow;
+/// use latent_dmp::pipeline::{load_demonstrations, DemoSource, LoadOptions};
+/// let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../../data/cmu/");
+/// let src = DemoSource::Amc {
+///     asf: Some(format!("{dir}13.asf").into()),
+///     amc: format!("{dir}13_17.amc").into(),
+///     segments: vec![FrameWindow::new(2578, 2647).unwrap(), FrameWindow::new(348, 405).unwrap()],
+/// };
+/// let opts = LoadOptions { frames: Some(33), ..LoadOptions::default() };
+/// let demos = load_demonstrations(&src, &opts, None).unwrap();
+/// assert_eq!(demos.seqs.lengths(), &[33, 33]);
+/// assert_eq!(demos.demos[1].recorded_frames, 29);
+/// ```
+pub fn load_demonstrations(
+    src: &DemoSource,
+    opts: &LoadOptions,
+    like: Option<&LatentDmpModel>,
+) -> Result<Demonstrations, PipelineError> {
+    opts.validate()?;
+    let mut seqs = Vec::new();
+    let mut demos = Vec::new();
+    let (body, names) = match src {
+        DemoSource::Amc { asf, amc, segments } => {
+            let (skel, layout) = match (asf, like.map(|m| &m.body)) {
+                (Some(a), _) => {
+                    let skel = read_asf(a)?;
+                    let layout = match like.map(|m| &m.body) {
+                        Some(Body::Asf { layout, .. }) => layout.clone(),
+                        _ => PoseLayout::new(&skel, RootOrientation::default())?,
+                    };
+                    (skel, layout)
+                }
+                (
+                    None,
+                    Some(Body::Asf {
+                        skeleton, layout, ..
+                    }),
+                ) => (skeleton.clone(), layout.clone()),
+                (None, _) => {
+                    return Err(PipelineError::invalid(
+                        "skeleton",
+                        "none",
+                        "an ASF file for the AMC recording",
+                    ));
+                }
+            };
+            let file = amc.display().to_string();
+            let motion = read_amc(amc, &skel)?;
+            let fps = opts.fps.unwrap_or(120.0);
+            let windows: Vec<Option<FrameWindow>> = if segments.is_empty() {
+                vec![None]
+            } else {
+                segments.iter().copied().map(Some).collect()
+            };
+            for w in windows {
+                let clip = match w {
+                    Some(w) => motion
+                        .window(w.start, w.end)
+                        .map_err(|e| segment_error(&file, e))?,
+                    None => motion.clone(),
+                };
+                let n = clip.n_frames();
+                let y = layout.poses(&skel, &clip.subsample(opts.every)?)?;
+                check_length(&file, w, y.nrows())?;
+                demos.push(DemoMeta {
+                    label: label(&file, w),
+                    source: file.clone(),
+                    segment: w,
+                    recorded_frames: y.nrows(),
+                    duration: (n.max(2) - 1) as f64 / fps,
+                });
+                seqs.push(finish(y, opts.frames)?);
+            }
+            let names = layout.names.clone();
+            let base = vec![0.0; skel.n_channels()];
+            (
+                Body::Asf {
+                    skeleton: skel,
+                    layout,
+                    unit: AngleUnit::Degrees,
+                    base,
+                },
+                names,
+            )
+        }
+        DemoSource::Bvh { bvh, segments } => {
+            let file = bvh.display().to_string();
+            let rec = read_bvh(bvh)?;
+            let (rot, names) = bvh_rotation_channels(&rec);
+            let nf = rec.n_frames();
+            if nf == 0 {
+                return Err(DataError::Invalid(format!("{file}: no frames")).into());
+            }
+            let fps = 1.0 / rec.frame_time;
+            let windows: Vec<Option<FrameWindow>> = if segments.is_empty() {
+                vec![None]
+            } else {
+                segments.iter().copied().map(Some).collect()
+            };
+            for w in windows {
+                let (a, b) = match w {
+                    Some(w) if w.start >= 1 && w.end <= nf && w.start <= w.end => {
+                        (w.start - 1, w.end - 1)
+                    }
+                    Some(w) => {
+                        return Err(PipelineError::Segment {
+                            file,
+                            start: w.start,
+                            end: w.end,
+                            first: 1,
+                            last: nf,
+                        });
+                    }
+                    None => (0, nf - 1),
+                };
+                let rows: Vec<usize> = (a..=b).step_by(opts.every).collect();
+                let mut y = DMatrix::zeros(rows.len(), rot.len());
+                for (i, &r) in rows.iter().enumerate() {
+                    let f = rec.frame(r);
+                    for (k, &c) in rot.iter().enumerate() {
+                        let v = f[c].to_radians();
+                        y[(i, k)] = if i == 0 {
+                            v
+                        } else {
+                            unwrap_angle(v, y[(i - 1, k)])
+                        };
+                    }
+                }
+                check_length(&file, w, y.nrows())?;
+                demos.push(DemoMeta {
+                    label: label(&file, w),
+                    source: file.clone(),
+                    segment: w,
+                    recorded_frames: y.nrows(),
+                    duration: (b - a).max(1) as f64 / fps,
+                });
+                seqs.push(finish(y, opts.frames)?);
+            }
+            let base = rec.frame(0).to_vec();
+            let mut hierarchy = rec;
+            hierarchy.values.clear();
+            (
+                Body::Bvh {
+                    hierarchy,
+                    rotation_channels: rot,
+                    base,
+                },
+                names,
+            )
+        }
+        DemoSource::Files(files) => {
+            if files.is_empty() {
+                return Err(PipelineError::invalid(
+                    "demonstrations",
+                    "none",
+                    "at least one file",
+                ));
+            }
+            let fps = opts.fps.unwrap_or(60.0);
+            let mut names: Option<Vec<String>> = None;
+            let mut dim = None;
+            for f in files {
+                let file = f.display().to_string();
+                let t = read_trajectory(f)?;
+                if let Some(d) = dim
+                    && t.data.ncols() != d
+                {
+                    return Err(PipelineError::Shape {
+                        what: format!("{file}: columns (those of the first demonstration)"),
+                        expected: d,
+                        found: t.data.ncols(),
+                    });
+                }
+                dim = Some(t.data.ncols());
+                if names.is_none() {
+                    names = t.names.clone();
+                }
+                check_length(&file, None, t.data.nrows())?;
+                demos.push(DemoMeta {
+                    label: label(&file, None),
+                    source: file,
+                    segment: None,
+                    recorded_frames: t.data.nrows(),
+                    duration: (t.data.nrows() - 1) as f64 / fps,
+                });
+                seqs.push(finish(t.data, opts.frames)?);
+            }
+            let d = dim.unwrap_or(0);
+            let names = names.unwrap_or_else(|| (0..d).map(|j| format!("q{j}")).collect());
+            let body = match like {
+                Some(m) => m.body.clone(),
+                None => Body::None,
+            };
+            (body, names)
+        }
+    };
+    let seqs = Sequences::new(&seqs)?;
+    if let Some(m) = like {
+        let d = m.channel_names.len();
+        if seqs.dim() != d {
+            return Err(PipelineError::Shape {
+                what: "pose dimension of the new demonstrations (the model's)".into(),
+                expected: d,
+                found: seqs.dim(),
+            });
+        }
+    }
+    let body = match (&body, like) {
+        (Body::Asf { .. }, _) => {
+            let mut body = body;
+            if let Body::Asf { layout, .. } = &mut body
+                && like.is_none()
+            {
+                layout.mark_constant(seqs.y(), 1e-9)?;
+            }
+            body
+        }
+        _ => body,
+    };
+    Ok(Demonstrations {
+        seqs,
+        body,
+        channel_names: names,
+        demos,
+        hand: opts.hand,
+    })
+}
+
+fn check_length(file: &str, w: Option<FrameWindow>, n: usize) -> Result<(), PipelineError> {
+    if n < 4 {
+        return Err(PipelineError::invalid(
+            "demonstration length",
+            format!("{n} poses ({})", label(file, w)),
+            "at least 4 poses",
+        ));
+    }
+    Ok(())
+}

@@ -1,0 +1,550 @@
+//! Evaluation of a fitted model: the paper's errors on its own demonstrations, and how well
+//! it reproduces **new** demonstrations.
+//!
+//! **Own demonstrations** (§IV-B): reconstruction error $e_r$, modulation errors
+//! $e_m^{LS}$ and $e_m^{JS}$ of a DMP learned on each demonstration's latent trajectory and
+//! modulated to every other one's latent start and goal
+//! ([`modulation_errors`](crate::experiments::modulation::modulation_errors)), summarised as
+//! mean, standard deviation and median over the per-dimension values.
+//!
+//! **New demonstrations** $Y$ ($T \times D$, loaded like the training ones, compared sample by
+//! sample in normalised time): the model's DMP generates $T$ samples, mapped to joint space,
+//! for three choices of $z_0, g$:
+//!
+//! 1. *endpoint projection* (`e_m_js`): $z_0, g$ = the latent projections of $Y$'s first and
+//!    last poses ([`Gplvm::project`](crate::latent::gplvm::Gplvm::project) for the GPLVM
+//!    family; for models without a projection the latent point of the training pose nearest
+//!    in joint space; joint space: the poses themselves);
+//! 2. *best modulation* (`e_fit_js`): $z_0, g$ minimising the nMSE below over all $2q$
+//!    numbers, by L-BFGS with central finite-difference gradients. The objective is not
+//!    convex (the GP mean flattens away from the data), so candidate starts are scored
+//!    first: every pairing of a start and a goal from {the endpoint projection, each training
+//!    demonstration's, the midpoint of each pair of demonstrations'}, and for the SS-GPLVM
+//!    the best translation of the template, $z_0 = \bar z_1 + o$, $g = \bar z_T + o$ over
+//!    $o \in \mathbb R^q$ (itself fitted by L-BFGS, reported as `e_fit_translation_js`);
+//!    L-BFGS then runs from the best few (`fit_runs`). τ is not
+//!    optimised: with the sample count fixed to $T$ in normalised time it leaves the sampled
+//!    path unchanged;
+//! 3. *task parameter* (`e_task_js`): $z_0, g$ from the task regression at $Y$'s measured peak
+//!    wrist height (extrapolated linearly when outside the demonstrated range; flagged).
+//!
+//! Each is compared with $Y$ by the nMSE normalised by the **training** data's per-dimension
+//! variance, constant channels excluded, averaged over dimensions
+//! ($\frac{1}{|\mathcal D|}\sum_{d\in\mathcal D}\frac{1}{T}\sum_t (\hat y_{td}-y_{td})^2/
+//! \operatorname{Var}_d$), and for bodies with the hand by the hand-trajectory RMS
+//! $\sqrt{\frac1T\sum_t\lVert\hat v_t - v_t\rVert^2}$ in cm. Baselines: the training
+//! demonstration with the lowest nMSE against $Y$ (resampled to $T$ poses) copied unchanged
+//! (an oracle choice, favourable to the baseline), and a joint-space DMP learned on the first
+//! training demonstration with $Y$'s first and last poses as start and goal.
+//!
+//! # References
+//! * S. Bitzer, S. Vijayakumar, "Latent Spaces for Dynamic Movement Primitives", Humanoids
+//!   2009, §IV-B (error measures).
+//! * GPmat `fgplvmOptimisePoint` (projection of new poses).
+
+use super::demos::Demonstrations;
+use super::{Generator, LatentDmpModel, PipelineError};
+use crate::data::resample;
+use crate::dmp::Dmp;
+use crate::eval::{Summary, nmse_per_dim, varying_dims};
+use crate::experiments::modulation::{self, modulation_errors};
+use crate::latent::LatentModel;
+use crate::latent::fit::AnyModel;
+use crate::latent::gplvm::{LatentPrior, ProjectionOptions};
+use crate::optim::{Objective, OptimOptions, Optimiser, minimise};
+use nalgebra::{DMatrix, DVector, Vector3};
+use serde::{Deserialize, Serialize};
+
+/// Options of [`evaluate`]. Defaults: GPmat projection options; best modulation by 3 L-BFGS
+/// runs of at most 100 iterations from the 3 best candidate starts.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct EvaluateOptions {
+    /// Projection of new poses (GPLVM family).
+    pub projection: ProjectionOptions,
+    /// L-BFGS iterations per start of the best-modulation search.
+    pub fit_iterations: usize,
+    /// L-BFGS runs of the best-modulation search, from the best candidate starts.
+    pub fit_runs: usize,
+}
+
+impl Default for EvaluateOptions {
+    fn default() -> Self {
+        Self {
+            projection: ProjectionOptions::default(),
+            fit_iterations: 100,
+            fit_runs: 3,
+        }
+    }
+}
+
+/// Results of one new demonstration (nMSE values are means over the varying dimensions).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct NewDemoEvaluation {
+    /// File it came from.
+    pub source: String,
+    /// Segment `start:end`, if one was cut.
+    pub segment: Option<String>,
+    /// Label.
+    pub label: String,
+    /// Poses compared.
+    pub frames: usize,
+    /// How the endpoints were projected (`gplvm-projection`, `nearest-pose`, `identity`).
+    pub projection: String,
+    /// (1) Endpoint projection.
+    pub e_m_js: f64,
+    /// (2) Best modulation.
+    pub e_fit_js: f64,
+    /// (2') Best translation of the SS-GPLVM template.
+    pub e_fit_translation_js: Option<f64>,
+    /// (3) Task parameter.
+    pub e_task_js: Option<f64>,
+    /// Baseline: nearest training demonstration copied.
+    pub copy_nearest_js: f64,
+    /// Which training demonstration that was.
+    pub copy_nearest: String,
+    /// Baseline: joint-space DMP with the new start and goal.
+    pub joint_dmp_js: f64,
+    /// Measured task parameter of the new demonstration.
+    pub task_value: Option<f64>,
+    /// Whether the task regression extrapolated.
+    pub task_extrapolated: bool,
+    /// Hand RMS (cm) of (1).
+    pub hand_rmse_cm: Option<f64>,
+    /// Hand RMS (cm) of (2).
+    pub fit_hand_rmse_cm: Option<f64>,
+    /// Hand RMS (cm) of (3).
+    pub task_hand_rmse_cm: Option<f64>,
+    /// Hand RMS (cm) of the copied demonstration.
+    pub copy_nearest_hand_rmse_cm: Option<f64>,
+    /// Hand RMS (cm) of the joint-space DMP.
+    pub joint_dmp_hand_rmse_cm: Option<f64>,
+    /// Latent start of (2).
+    pub fit_z0: Vec<f64>,
+    /// Latent goal of (2).
+    pub fit_g: Vec<f64>,
+}
+
+/// Output of [`evaluate`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Evaluation {
+    /// Reconstruction error on the training demonstrations.
+    pub e_r: Summary,
+    /// Latent-space modulation error (all ordered pairs).
+    pub e_m_ls: Summary,
+    /// Joint-space modulation error (all ordered pairs).
+    pub e_m_js: Summary,
+    /// New demonstrations.
+    pub new: Vec<NewDemoEvaluation>,
+}
+
+/// Mean nMSE against a target, with the training normalisation.
+struct Scorer<'a> {
+    var: DVector<f64>,
+    mask: Vec<bool>,
+    target: &'a DMatrix<f64>,
+}
+
+impl Scorer<'_> {
+    fn score(&self, pred: &DMatrix<f64>) -> Result<f64, PipelineError> {
+        let e = nmse_per_dim(pred, self.target, &self.var, Some(&self.mask))?;
+        Ok(e.iter().sum::<f64>() / e.len().max(1) as f64)
+    }
+
+    /// The same value without allocating, for the optimiser (`INFINITY` on a shape error).
+    fn score_fast(&self, pred: &DMatrix<f64>) -> f64 {
+        if pred.shape() != self.target.shape() {
+            return f64::INFINITY;
+        }
+        let t = self.target.nrows() as f64;
+        let mut s = 0.0;
+        let mut n = 0usize;
+        for d in 0..self.target.ncols() {
+            if !self.mask[d] {
+                continue;
+            }
+            n += 1;
+            let mut se = 0.0;
+            for i in 0..self.target.nrows() {
+                se += (pred[(i, d)] - self.target[(i, d)]).powi(2);
+            }
+            s += se / t / self.var[d];
+        }
+        s / n.max(1) as f64
+    }
+}
+
+/// The best-modulation objective over $(z_0, g)$ or a template offset $o$.
+struct ModulationFit<'g, 'm, 's> {
+    generator: &'g mut Generator<'m>,
+    scorer: &'s Scorer<'s>,
+    /// Template ends for the translation mode.
+    ends: Option<(Vec<f64>, Vec<f64>)>,
+    q: usize,
+    z0: Vec<f64>,
+    g: Vec<f64>,
+    xp: Vec<f64>,
+}
+
+impl ModulationFit<'_, '_, '_> {
+    fn split(&mut self, x: &[f64]) {
+        let q = self.q;
+        match &self.ends {
+            None => {
+                self.z0.copy_from_slice(&x[..q]);
+                self.g.copy_from_slice(&x[q..]);
+            }
+            Some((a, b)) => {
+                for k in 0..q {
+                    self.z0[k] = a[k] + x[k];
+                    self.g[k] = b[k] + x[k];
+                }
+            }
+        }
+    }
+
+    fn value(&mut self, x: &[f64]) -> f64 {
+        self.split(x);
+        match self.generator.generate(&self.z0, &self.g) {
+            Ok(y) => self.scorer.score_fast(y),
+            Err(_) => f64::INFINITY,
+        }
+    }
+}
+
+impl Objective for ModulationFit<'_, '_, '_> {
+    fn dim(&self) -> usize {
+        if self.ends.is_some() {
+            self.q
+        } else {
+            2 * self.q
+        }
+    }
+
+    fn value_and_gradient(&mut self, x: &[f64], grad: &mut [f64]) -> f64 {
+        let f = self.value(x);
+        let mut xp = std::mem::take(&mut self.xp);
+        xp.clear();
+        xp.extend_from_slice(x);
+        for k in 0..x.len() {
+            let h = 1e-5 * x[k].abs().max(1.0);
+            xp[k] = x[k] + h;
+            let fp = self.value(&xp);
+            xp[k] = x[k] - h;
+            let fm = self.value(&xp);
+            xp[k] = x[k];
+            grad[k] = (fp - fm) / (2.0 * h);
+        }
+        self.xp = xp;
+        f
+    }
+}
+
+fn hand_rmse_cm(a: &[Vector3<f64>], b: &[Vector3<f64>]) -> Option<f64> {
+    if a.len() != b.len() || a.is_empty() {
+        return None;
+    }
+    let s: f64 = a.iter().zip(b).map(|(p, q)| (p - q).norm_squared()).sum();
+    Some(100.0 * (s / a.len() as f64).sqrt())
+}
+
+/// Latent points of poses `y` for models without a projection: the latent point of the
+/// nearest training pose (joint space: the pose itself).
+fn nearest_latent(model: &LatentDmpModel, y: &DMatrix<f64>) -> DMatrix<f64> {
+    let z = model.latent.latent_points();
+    if let AnyModel::Identity(_) = model.latent {
+        return y.clone();
+    }
+    let train = model.training.y();
+    DMatrix::from_fn(y.nrows(), z.ncols(), |m, k| {
+        let best = (0..train.nrows())
+            .map(|i| (i, (train.row(i) - y.row(m)).norm_squared()))
+            .fold((0, f64::INFINITY), |a, b| if b.1 < a.1 { b } else { a })
+            .0;
+        z[(best, k)]
+    })
+}
+
+/// Project the first and last poses of `y`; returns `(z0, g, method)`.
+fn project_endpoints(
+    model: &LatentDmpModel,
+    y: &DMatrix<f64>,
+    opts: &ProjectionOptions,
+) -> Result<(Vec<f64>, Vec<f64>, &'static str), PipelineError> {
+    let last = y.nrows() - 1;
+    let ends = DMatrix::from_fn(2, y.ncols(), |r, c| y[(if r == 0 { 0 } else { last }, c)]);
+    let (z, how) = match &model.latent {
+        AnyModel::Gplvm(m) => (m.project(&ends, opts)?, "gplvm-projection"),
+        AnyModel::Identity(_) => (ends.clone(), "identity"),
+        _ => (nearest_latent(model, &ends), "nearest-pose"),
+    };
+    Ok((
+        z.row(0).iter().copied().collect(),
+        z.row(1).iter().copied().collect(),
+        how,
+    ))
+}
+
+/// Template ends $(\bar z_1, \bar z_T)$ of an SS-GPLVM model.
+fn template_ends(model: &LatentDmpModel) -> Option<(Vec<f64>, Vec<f64>)> {
+    let m = model.latent.as_gplvm()?;
+    match &m.params().prior {
+        LatentPrior::SimpleSequence(p) if m.params().dynamics.is_none() => {
+            let t = p.template.matrix();
+            let last = t.nrows().checked_sub(1)?;
+            Some((
+                t.row(0).iter().copied().collect(),
+                t.row(last).iter().copied().collect(),
+            ))
+        }
+        _ => None,
+    }
+}
+
+/// Evaluate every candidate, run L-BFGS from the `runs` best ones; best `(value, x)`.
+fn best_of(
+    obj: &mut ModulationFit<'_, '_, '_>,
+    candidates: &[Vec<f64>],
+    runs: usize,
+    iterations: usize,
+) -> (f64, Vec<f64>) {
+    let opts = OptimOptions {
+        max_iterations: iterations,
+        f_tolerance: 1e-10,
+        ..OptimOptions::default()
+    };
+    let mut scored: Vec<(f64, &Vec<f64>)> = candidates.iter().map(|c| (obj.value(c), c)).collect();
+    scored.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let mut best = (scored[0].0, scored[0].1.clone());
+    for &(f0, s) in scored.iter().take(runs) {
+        if !f0.is_finite() {
+            continue;
+        }
+        // A failed run (line search error) leaves the start as it is.
+        if let Ok((x, _)) = minimise(Optimiser::Lbfgs, obj, s, &opts) {
+            let f = obj.value(&x);
+            if f < best.0 {
+                best = (f, x);
+            }
+        }
+    }
+    best
+}
+
+/// Candidate starts of the best-modulation search: every combination of a start from
+/// {projection, each demonstration's $z_0$, midpoints of pairs} with a goal from the same
+/// set of goals.
+fn candidate_starts(model: &LatentDmpModel, z0p: &[f64], gp: &[f64]) -> Vec<Vec<f64>> {
+    let mut zs = vec![z0p.to_vec()];
+    let mut gs = vec![gp.to_vec()];
+    let r = &model.demos;
+    for i in 0..r.len() {
+        zs.push(r[i].z0.clone());
+        gs.push(r[i].g.clone());
+        for j in i + 1..r.len() {
+            let mid = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(p, q)| 0.5 * (p + q)).collect();
+            zs.push(mid(&r[i].z0, &r[j].z0));
+            gs.push(mid(&r[i].g, &r[j].g));
+        }
+    }
+    let mut out = Vec::with_capacity(zs.len() * gs.len());
+    for z in &zs {
+        for g in &gs {
+            out.push([z.clone(), g.clone()].concat());
+        }
+    }
+    out
+}
+
+/// Evaluate `model` on its own demonstrations and on `new` ones (see the
+/// [module docs](self)).
+///
+/// # Errors
+/// New demonstrations of another pose dimension, failures of projection, DMP or error
+/// measures.
+///
+/// # Example
+/// ```
+/// use latent_dmp::latent::fit::FitSpec;
+/// use latent_dmp::pipeline::{evaluate, EvaluateOptions, LatentDmpModel, ModelMeta};
+/// use latent_dmp::Sequences;
+/// use nalgebra::DMatrix;
+/// let demos: Vec<DMatrix<f64>> = (0..3)
+///     .map(|s| DMatrix::from_fn(10, 3, |i, j| (1.0 + 0.2 * s as f64) * (i as f64 / 9.0 + j as f64).sin()))
+///     .collect();
+/// let seqs = Sequences::new(&demos).unwrap();
+/// let spec = FitSpec { iterations: 20, ..FitSpec::default() };
+/// let model = LatentDmpModel::fit(&seqs, &spec, ModelMeta::for_trajectories(&seqs, 10.0)).unwrap();
+/// let ev = evaluate(&model, None, &EvaluateOptions::default()).unwrap();
+/// assert!(ev.e_m_js.mean.is_finite() && ev.new.is_empty());
+/// ```
+pub fn evaluate(
+    model: &LatentDmpModel,
+    new: Option<&Demonstrations>,
+    opts: &EvaluateOptions,
+) -> Result<Evaluation, PipelineError> {
+    let var = DVector::from_vec(model.data_variance.clone());
+    let mask = varying_dims(&var);
+    let own = modulation_errors(
+        &model.latent,
+        &model.training,
+        &model.provenance.dmp,
+        &var,
+        &mask,
+        None,
+    )?;
+    let summary = |v: &[f64]| Summary::of(v).map_err(PipelineError::from);
+    let mut out = Evaluation {
+        e_r: summary(&own.e_r)?,
+        e_m_ls: summary(&own.e_m_ls)?,
+        e_m_js: summary(&own.e_m_js)?,
+        new: Vec::new(),
+    };
+    let Some(new) = new else {
+        return Ok(out);
+    };
+    if new.seqs.dim() != model.data_dim() {
+        return Err(PipelineError::Shape {
+            what: "pose dimension of the new demonstrations (the model's)".into(),
+            expected: model.data_dim(),
+            found: new.seqs.dim(),
+        });
+    }
+    let joint_dmp: Dmp = modulation::learn(&model.provenance.dmp, &model.training.sequence(0))?;
+    let has_hand = model.body.has_hand(model.hand);
+    let hand = |y: &DMatrix<f64>| -> Result<Option<Vec<Vector3<f64>>>, PipelineError> {
+        if has_hand {
+            Ok(Some(model.body.hand_vectors(y, model.hand)?))
+        } else {
+            Ok(None)
+        }
+    };
+    let rmse = |a: &Option<Vec<Vector3<f64>>>, b: &Option<Vec<Vector3<f64>>>| match (a, b) {
+        (Some(a), Some(b)) => hand_rmse_cm(a, b),
+        _ => None,
+    };
+    let q = model.latent_dim();
+    let ends = template_ends(model);
+    for (s, meta) in new.demos.iter().enumerate() {
+        let y = new.seqs.sequence(s);
+        let t = y.nrows();
+        let scorer = Scorer {
+            var: var.clone(),
+            mask: mask.clone(),
+            target: &y,
+        };
+        let real_hand = hand(&y)?;
+        let mut generator = Generator::new(model, t)?;
+
+        // (1) endpoint projection
+        let (z0p, gp, how) = project_endpoints(model, &y, &opts.projection)?;
+        let y1 = generator.generate(&z0p, &gp)?.clone();
+        let e_m_js = scorer.score(&y1)?;
+        let hand_rmse = rmse(&hand(&y1)?, &real_hand);
+
+        // (2) best modulation, and the template translation for the SS-GPLVM
+        let mut starts = candidate_starts(model, &z0p, &gp);
+        let mut e_translation = None;
+        if let Some((a, b)) = &ends {
+            let offset: Vec<f64> = (0..q)
+                .map(|k| 0.5 * ((z0p[k] - a[k]) + (gp[k] - b[k])))
+                .collect();
+            let mut obj = ModulationFit {
+                generator: &mut generator,
+                scorer: &scorer,
+                ends: Some((a.clone(), b.clone())),
+                q,
+                z0: vec![0.0; q],
+                g: vec![0.0; q],
+                xp: Vec::new(),
+            };
+            let (f, o) = best_of(&mut obj, &[offset, vec![0.0; q]], 2, opts.fit_iterations);
+            if f.is_finite() {
+                e_translation = Some(f);
+                starts.push(
+                    (0..2 * q)
+                        .map(|k| {
+                            if k < q {
+                                a[k] + o[k]
+                            } else {
+                                b[k - q] + o[k - q]
+                            }
+                        })
+                        .collect(),
+                );
+            }
+        }
+        let mut obj = ModulationFit {
+            generator: &mut generator,
+            scorer: &scorer,
+            ends: None,
+            q,
+            z0: vec![0.0; q],
+            g: vec![0.0; q],
+            xp: Vec::new(),
+        };
+        let (_, x) = best_of(&mut obj, &starts, opts.fit_runs, opts.fit_iterations);
+        let (fit_z0, fit_g) = (x[..q].to_vec(), x[q..].to_vec());
+        let y2 = generator.generate(&fit_z0, &fit_g)?.clone();
+        let e_fit_js = scorer.score(&y2)?;
+        let fit_hand = rmse(&hand(&y2)?, &real_hand);
+
+        // (3) task parameter
+        let (mut task_value, mut e_task, mut task_hand, mut extrapolated) =
+            (None, None, None, false);
+        if let (Some(reg), true) = (&model.task, has_hand) {
+            let h = model.body.peak_hand_height(&y, model.hand)?;
+            let p = reg.predict(h, true)?;
+            let y3 = generator.generate(&p.z0, &p.g)?.clone();
+            task_value = Some(h);
+            extrapolated = p.extrapolated;
+            e_task = Some(scorer.score(&y3)?);
+            task_hand = rmse(&hand(&y3)?, &real_hand);
+        }
+
+        // baselines
+        let mut copy = (f64::INFINITY, 0usize, DMatrix::zeros(0, 0));
+        for k in 0..model.training.n_seq() {
+            let yk = model.training.sequence(k);
+            let yk = if yk.nrows() == t {
+                yk
+            } else {
+                resample(&yk, t)?
+            };
+            let e = scorer.score(&yk)?;
+            if e < copy.0 {
+                copy = (e, k, yk);
+            }
+        }
+        let copy_hand = rmse(&hand(&copy.2)?, &real_hand);
+        let (first, last) = modulation::endpoints(&y);
+        let yj = modulation::generate(&joint_dmp, &first, &last, t)?;
+        let joint_dmp_js = scorer.score(&yj)?;
+        let joint_hand = rmse(&hand(&yj)?, &real_hand);
+
+        out.new.push(NewDemoEvaluation {
+            source: meta.source.clone(),
+            segment: meta.segment.map(|w| format!("{}:{}", w.start, w.end)),
+            label: meta.label.clone(),
+            frames: t,
+            projection: how.to_string(),
+            e_m_js,
+            e_fit_js,
+            e_fit_translation_js: e_translation,
+            e_task_js: e_task,
+            copy_nearest_js: copy.0,
+            copy_nearest: model.demos[copy.1].meta.label.clone(),
+            joint_dmp_js,
+            task_value,
+            task_extrapolated: extrapolated,
+            hand_rmse_cm: hand_rmse,
+            fit_hand_rmse_cm: fit_hand,
+            task_hand_rmse_cm: task_hand,
+            copy_nearest_hand_rmse_cm: copy_hand,
+            joint_dmp_hand_rmse_cm: joint_hand,
+            fit_z0,
+            fit_g,
+        });
+    }
+    Ok(out)
+}

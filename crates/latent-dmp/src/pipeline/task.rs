@@ -1,0 +1,145 @@
+//! Task-parameter regression: from a measured task parameter $h$ (for punches, the peak
+//! wrist height above the shoulder in metres) to the DMP's latent start, goal and duration.
+//!
+//! **Piecewise-linear interpolation** along the demonstrations sorted by $h$: with knots
+//! $h_1 < \dots < h_K$ and their latent $(z_0^{(k)}, g^{(k)}, T^{(k)})$, a value
+//! $h \in [h_k, h_{k+1}]$ gives
+//!
+//! $$\lambda = \frac{h - h_k}{h_{k+1} - h_k}, \qquad
+//!   z_0(h) = (1-\lambda) z_0^{(k)} + \lambda z_0^{(k+1)}$$
+//!
+//! and likewise $g(h)$, $T(h)$. Outside $[h_1, h_K]$ the end segments are extended linearly,
+//! only when extrapolation is asked for. Demonstrations with equal $h$ (within $10^{-9}$) are
+//! merged into one knot (their mean).
+//!
+//! Why this regression: with the paper's three demonstrations it is exactly the paper's
+//! interpolation of $z_0, g$ between two neighbouring demonstrations, with $\lambda$ read off
+//! the task parameter; it reproduces every demonstration at its own $h$ (a least-squares line
+//! through three points would not), and it needs no parameter. Its limitation is the paper's
+//! own finding: the latent space need not be linear in the task parameter, so an intermediate
+//! $h$ gives an intermediate, not an exact, punch height.
+//!
+//! # References
+//! * S. Bitzer, S. Vijayakumar, "Latent Spaces for Dynamic Movement Primitives", Humanoids
+//!   2009, §IV-B and Fig. 9(b) (interpolated punches are denser towards one end).
+
+use super::PipelineError;
+use serde::{Deserialize, Serialize};
+
+/// One knot of the regression.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TaskKnot {
+    /// Task parameter value.
+    pub value: f64,
+    /// Latent start.
+    pub z0: Vec<f64>,
+    /// Latent goal.
+    pub g: Vec<f64>,
+    /// Duration, seconds.
+    pub duration: f64,
+}
+
+/// Piecewise-linear task-parameter regression (see the [module docs](self)).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TaskRegression {
+    /// What the parameter is (e.g. "peak wrist height above the shoulder (m)").
+    pub parameter: String,
+    /// Knots sorted by value (at least two).
+    pub knots: Vec<TaskKnot>,
+}
+
+/// Output of [`TaskRegression::predict`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TaskPrediction {
+    /// Latent start.
+    pub z0: Vec<f64>,
+    /// Latent goal.
+    pub g: Vec<f64>,
+    /// Duration, seconds.
+    pub duration: f64,
+    /// Whether the value lay outside the demonstrated range.
+    pub extrapolated: bool,
+}
+
+impl TaskRegression {
+    /// Build from unsorted knots; `None` with fewer than two distinct values.
+    ///
+    /// ```
+    /// use latent_dmp::pipeline::{TaskKnot, TaskRegression};
+    /// let k = |v: f64, z: f64| TaskKnot { value: v, z0: vec![z], g: vec![2.0 * z], duration: 1.0 };
+    /// let r = TaskRegression::new("h", vec![k(0.3, 3.0), k(0.1, 1.0), k(0.2, 1.5)]).unwrap();
+    /// let p = r.predict(0.25, false).unwrap();
+    /// assert!((p.z0[0] - 2.25).abs() < 1e-12 && (p.g[0] - 4.5).abs() < 1e-12);
+    /// assert!(r.predict(0.5, false).is_err());
+    /// assert!((r.predict(0.4, true).unwrap().z0[0] - 4.5).abs() < 1e-12);
+    /// ```
+    pub fn new(parameter: impl Into<String>, mut knots: Vec<TaskKnot>) -> Option<Self> {
+        knots.retain(|k| k.value.is_finite());
+        knots.sort_by(|a, b| a.value.total_cmp(&b.value));
+        let mut merged: Vec<(TaskKnot, usize)> = Vec::new();
+        for k in knots {
+            match merged.last_mut() {
+                Some((m, c)) if (k.value - m.value).abs() <= 1e-9 => {
+                    let n = *c as f64;
+                    let blend = |a: &mut Vec<f64>, b: &[f64]| {
+                        for (x, y) in a.iter_mut().zip(b) {
+                            *x = (*x * n + y) / (n + 1.0);
+                        }
+                    };
+                    blend(&mut m.z0, &k.z0);
+                    blend(&mut m.g, &k.g);
+                    m.duration = (m.duration * n + k.duration) / (n + 1.0);
+                    *c += 1;
+                }
+                _ => merged.push((k, 1)),
+            }
+        }
+        (merged.len() >= 2).then(|| Self {
+            parameter: parameter.into(),
+            knots: merged.into_iter().map(|(k, _)| k).collect(),
+        })
+    }
+
+    /// Smallest and largest demonstrated value.
+    pub fn range(&self) -> (f64, f64) {
+        (self.knots[0].value, self.knots[self.knots.len() - 1].value)
+    }
+
+    /// $z_0(h)$, $g(h)$, $T(h)$; outside the demonstrated range an error unless
+    /// `extrapolate`.
+    pub fn predict(&self, value: f64, extrapolate: bool) -> Result<TaskPrediction, PipelineError> {
+        if !value.is_finite() {
+            return Err(PipelineError::invalid(
+                "task value",
+                value,
+                "a finite number",
+            ));
+        }
+        let (min, max) = self.range();
+        let outside = value < min || value > max;
+        if outside && !extrapolate {
+            return Err(PipelineError::TaskOutOfRange { value, min, max });
+        }
+        let k = self.knots.len();
+        let seg = self
+            .knots
+            .windows(2)
+            .position(|w| value <= w[1].value)
+            .unwrap_or(k - 2);
+        let (a, b) = (&self.knots[seg], &self.knots[seg + 1]);
+        let lambda = (value - a.value) / (b.value - a.value);
+        let lerp = |x: &[f64], y: &[f64]| -> Vec<f64> {
+            x.iter()
+                .zip(y)
+                .map(|(p, q)| (1.0 - lambda) * p + lambda * q)
+                .collect()
+        };
+        Ok(TaskPrediction {
+            z0: lerp(&a.z0, &b.z0),
+            g: lerp(&a.g, &b.g),
+            duration: ((1.0 - lambda) * a.duration + lambda * b.duration)
+                .max(1e-3 * a.duration.min(b.duration)),
+            extrapolated: outside,
+        })
+    }
+}

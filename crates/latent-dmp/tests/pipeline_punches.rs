@@ -1,0 +1,317 @@
+//! The pipeline on the three training punches of CMU 13_17: fit, generate, save/load, task
+//! regression and evaluation, checked by properties (reproduction of the demonstrations,
+//! agreement with the generic mapping, recovery of a known modulation).
+
+use latent_dmp::data::punches::Hand;
+use latent_dmp::data::{FrameWindow, load_punch_set};
+use latent_dmp::latent::LatentModel;
+use latent_dmp::latent::fit::FitSpec;
+use latent_dmp::pipeline::{
+    DemoSource, EvaluateOptions, Generator, LatentDmpModel, LoadOptions, ModelMeta, PipelineError,
+    Request, evaluate, load_demonstrations,
+};
+use std::path::PathBuf;
+use std::sync::OnceLock;
+
+fn data_dir() -> PathBuf {
+    PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../data"))
+}
+
+fn source(windows: Vec<FrameWindow>) -> DemoSource {
+    let d = data_dir();
+    DemoSource::Amc {
+        asf: Some(d.join("cmu/13.asf")),
+        amc: d.join("cmu/13_17.amc"),
+        segments: windows,
+    }
+}
+
+fn training_windows() -> Vec<FrameWindow> {
+    let set = load_punch_set(data_dir().join("punches.json")).unwrap();
+    set.training.iter().map(|p| p.window).collect()
+}
+
+fn model() -> &'static LatentDmpModel {
+    static M: OnceLock<LatentDmpModel> = OnceLock::new();
+    M.get_or_init(|| {
+        let opts = LoadOptions {
+            frames: Some(33),
+            ..LoadOptions::default()
+        };
+        let demos = load_demonstrations(&source(training_windows()), &opts, None).unwrap();
+        let (seqs, meta) = ModelMeta::from_demonstrations(demos, vec!["test".into()]);
+        let spec = FitSpec {
+            iterations: 60,
+            seed: 3,
+            ..FitSpec::default()
+        };
+        LatentDmpModel::fit(&seqs, &spec, meta).unwrap()
+    })
+}
+
+#[test]
+fn model_holds_demonstrations_and_task_values() {
+    let m = model();
+    assert_eq!(m.demos.len(), 3);
+    assert_eq!(m.data_dim(), 59);
+    assert_eq!(m.latent_dim(), 2);
+    assert_eq!(m.frames(), Some(33));
+    // Recorded punch windows at 60 Hz: 35, 29, 33 poses (data README).
+    let rec: Vec<usize> = m.demos.iter().map(|d| d.meta.recorded_frames).collect();
+    assert_eq!(rec, vec![35, 29, 33]);
+    let h: Vec<f64> = m.demos.iter().map(|d| d.task_value.unwrap()).collect();
+    // high > low > very low
+    assert!(h[0] > h[1] && h[1] > h[2], "{h:?}");
+    let reg = m.task.as_ref().expect("task regression");
+    assert_eq!(reg.knots.len(), 3);
+    assert!((m.demos[0].meta.duration - 69.0 / 120.0).abs() < 1e-12);
+}
+
+#[test]
+fn generator_agrees_with_the_generic_mapping() {
+    let m = model();
+    let mut g = Generator::new(m, 33).unwrap();
+    let r = &m.demos[2];
+    let fast = g.generate(&r.z0, &r.g).unwrap().clone();
+    let slow = m.latent.map_to_data(g.latent());
+    let diff = (&fast - &slow).abs().max();
+    assert!(diff < 1e-10, "{diff}");
+}
+
+#[test]
+fn interpolation_endpoints_are_the_modulated_demonstrations() {
+    let m = model();
+    for (i, j) in [(0, 2), (1, 0)] {
+        let a = m.generate(&Request::interpolate(i, j, 0.0), 33).unwrap();
+        let b = m.generate(&Request::interpolate(j, i, 1.0), 33).unwrap();
+        assert!((&a.joints - &b.joints).abs().max() < 1e-12);
+        assert_eq!(a.z0, m.demos[i].z0);
+        assert_eq!(a.g, m.demos[i].g);
+        // The DMP starts and ends at the latent start and goal.
+        let last = a.latent.nrows() - 1;
+        for k in 0..2 {
+            assert!((a.latent[(0, k)] - m.demos[i].z0[k]).abs() < 1e-12);
+            assert!((a.latent[(last, k)] - m.demos[i].g[k]).abs() < 0.05);
+        }
+    }
+    // Learned on demo 0: λ = 0 from demo 0 reproduces its latent trajectory closely.
+    let a = m.generate(&Request::interpolate(0, 1, 0.0), 33).unwrap();
+    let z0 = m.training.split_rows(m.latent.latent_points(), 0);
+    let var = latent_dmp::eval::column_variance(m.latent.latent_points());
+    let e = latent_dmp::eval::nmse_per_dim(&a.latent, &z0, &var, None).unwrap();
+    let e = e.iter().sum::<f64>() / e.len() as f64;
+    assert!(e < 1e-2, "latent reproduction nMSE {e}");
+}
+
+#[test]
+fn tau_changes_the_duration_only() {
+    let m = model();
+    let a = m.generate(&Request::interpolate(0, 2, 0.5), 33).unwrap();
+    let b = m
+        .generate(&Request::interpolate(0, 2, 0.5).with_tau(2.0), 33)
+        .unwrap();
+    assert_eq!(a.joints, b.joints);
+    assert!((a.duration - 2.0 * b.duration).abs() < 1e-12);
+    let d = 0.5 * (m.demos[0].meta.duration + m.demos[2].meta.duration);
+    assert!((a.duration - d).abs() < 1e-12);
+    assert!((a.frame_time - d / 32.0).abs() < 1e-12);
+}
+
+#[test]
+fn task_regression_reproduces_each_demonstration_and_orders_heights() {
+    let m = model();
+    for r in &m.demos {
+        let v = r.task_value.unwrap();
+        let (z0, g, _) = m.resolve(&Request::task(v)).unwrap();
+        for k in 0..2 {
+            assert!((z0[k] - r.z0[k]).abs() < 1e-12);
+            assert!((g[k] - r.g[k]).abs() < 1e-12);
+        }
+    }
+    let (lo, hi) = m.task.as_ref().unwrap().range();
+    assert!(matches!(
+        m.resolve(&Request::task(hi + 0.1)),
+        Err(PipelineError::TaskOutOfRange { .. })
+    ));
+    assert!(m.resolve(&Request::task(lo - 0.1).extrapolating()).is_ok());
+}
+
+#[test]
+fn interpolated_punch_height_lies_between_the_demonstrations() {
+    let m = model();
+    let g = m.generate(&Request::interpolate(0, 2, 0.5), 33).unwrap();
+    let h = m.body.peak_hand_height(&g.joints, Hand::L).unwrap();
+    let (h0, h2) = (
+        m.demos[0].task_value.unwrap(),
+        m.demos[2].task_value.unwrap(),
+    );
+    assert!(h < h0 && h > h2, "{h2} < {h} < {h0}");
+}
+
+#[test]
+fn bad_requests_are_errors() {
+    let m = model();
+    assert!(matches!(
+        m.generate(&Request::interpolate(0, 2, 1.5), 33),
+        Err(PipelineError::LambdaOutOfRange { .. })
+    ));
+    assert!(
+        m.generate(&Request::interpolate(0, 2, 1.5).extrapolating(), 33)
+            .is_ok()
+    );
+    assert!(matches!(
+        m.generate(&Request::interpolate(0, 7, 0.5), 33),
+        Err(PipelineError::DemoIndex { index: 7, count: 3 })
+    ));
+    assert!(matches!(
+        m.generate(&Request::explicit(vec![0.0], vec![0.0, 0.0]), 33),
+        Err(PipelineError::Shape { .. })
+    ));
+    assert!(
+        m.generate(&Request::interpolate(0, 1, 0.5).with_tau(0.0), 33)
+            .is_err()
+    );
+    assert!(m.generate(&Request::interpolate(0, 1, 0.5), 1).is_err());
+}
+
+#[test]
+fn json_round_trip_and_format_version() {
+    let m = model();
+    let text = m.to_json().unwrap();
+    let back = LatentDmpModel::from_json(&text, "m.json").unwrap();
+    let req = Request::interpolate(0, 2, 0.3);
+    assert_eq!(
+        m.generate(&req, 33).unwrap().joints,
+        back.generate(&req, 33).unwrap().joints
+    );
+    let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    v["format_version"] = serde_json::json!(99);
+    let e = LatentDmpModel::from_json(&v.to_string(), "old.json").unwrap_err();
+    assert!(matches!(e, PipelineError::FormatVersion { .. }), "{e}");
+    assert!(e.to_string().contains("old.json") && e.to_string().contains("99"));
+    v.as_object_mut().unwrap().remove("format_version");
+    let e = LatentDmpModel::from_json(&v.to_string(), "x.json").unwrap_err();
+    assert!(e.to_string().contains("none"), "{e}");
+    assert!(LatentDmpModel::from_json("{", "y.json").is_err());
+}
+
+#[test]
+fn best_modulation_recovers_a_movement_of_the_model() {
+    // A "new demonstration" generated by the model itself from known (z0, g): the best
+    // modulation must find an equally good fit (nMSE ~ 0), the endpoint projection must be
+    // close, and the copy baseline cannot be exact.
+    let m = model();
+    let z0 = vec![
+        0.6 * m.demos[0].z0[0] + 0.4 * m.demos[1].z0[0],
+        0.6 * m.demos[0].z0[1] + 0.4 * m.demos[1].z0[1],
+    ];
+    let g = vec![
+        0.3 * m.demos[0].g[0] + 0.7 * m.demos[2].g[0],
+        0.3 * m.demos[0].g[1] + 0.7 * m.demos[2].g[1],
+    ];
+    let target = m.generate(&Request::explicit(z0, g), 30).unwrap().joints;
+    let mut demos = load_demonstrations(
+        &source(vec![FrameWindow::new(3449, 3525).unwrap()]),
+        &LoadOptions::default(),
+        Some(m),
+    )
+    .unwrap();
+    demos.seqs = latent_dmp::Sequences::new(&[target]).unwrap();
+    let ev = evaluate(m, Some(&demos), &EvaluateOptions::default()).unwrap();
+    let n = &ev.new[0];
+    assert!(n.e_fit_js < 1e-6, "best modulation {}", n.e_fit_js);
+    assert!(n.e_fit_js <= n.e_m_js);
+    assert!(n.copy_nearest_js > 10.0 * n.e_fit_js);
+    assert!(n.fit_hand_rmse_cm.unwrap() < 0.5);
+}
+
+#[test]
+fn evaluation_of_new_jabs_is_finite_and_consistent() {
+    let m = model();
+    let demos = load_demonstrations(
+        &source(vec![
+            FrameWindow::new(3449, 3525).unwrap(),
+            FrameWindow::new(1172, 1241).unwrap(),
+        ]),
+        &LoadOptions::default(),
+        Some(m),
+    )
+    .unwrap();
+    let ev = evaluate(m, Some(&demos), &EvaluateOptions::default()).unwrap();
+    assert!(ev.e_r.mean.is_finite() && ev.e_m_ls.mean.is_finite());
+    assert_eq!(ev.new.len(), 2);
+    for n in &ev.new {
+        assert_eq!(n.projection, "gplvm-projection");
+        for v in [
+            n.e_m_js,
+            n.e_fit_js,
+            n.e_task_js.unwrap(),
+            n.copy_nearest_js,
+            n.joint_dmp_js,
+            n.hand_rmse_cm.unwrap(),
+            n.fit_hand_rmse_cm.unwrap(),
+            n.copy_nearest_hand_rmse_cm.unwrap(),
+        ] {
+            assert!(v.is_finite() && v >= 0.0, "{n:?}");
+        }
+        // the optimum starts from the projection and from every training (z0, g)
+        assert!(n.e_fit_js <= n.e_m_js + 1e-12);
+        assert!(n.e_fit_js <= n.e_fit_translation_js.unwrap() + 1e-12);
+    }
+}
+
+#[test]
+fn segments_outside_the_recording_name_the_file() {
+    let e = load_demonstrations(
+        &source(vec![FrameWindow::new(4800, 4900).unwrap()]),
+        &LoadOptions::default(),
+        None,
+    )
+    .unwrap_err();
+    let s = e.to_string();
+    assert!(
+        s.contains("13_17.amc") && s.contains("4800:4900") && s.contains("4840"),
+        "{s}"
+    );
+}
+
+#[test]
+fn pca_and_joint_models_generate_through_the_same_api() {
+    use latent_dmp::latent::Method;
+    let opts = LoadOptions {
+        frames: Some(33),
+        ..LoadOptions::default()
+    };
+    let demos = load_demonstrations(&source(training_windows()), &opts, None).unwrap();
+    for method in [Method::Joint, Method::Pca] {
+        let (seqs, meta) = ModelMeta::from_demonstrations(demos.clone(), vec![]);
+        let spec = FitSpec {
+            method,
+            ..FitSpec::default()
+        };
+        let m = LatentDmpModel::fit(&seqs, &spec, meta).unwrap();
+        let g = m.generate(&Request::interpolate(0, 2, 0.5), 33).unwrap();
+        assert_eq!(g.joints.shape(), (33, 59));
+        let new = load_demonstrations(
+            &source(vec![FrameWindow::new(4423, 4477).unwrap()]),
+            &LoadOptions::default(),
+            Some(&m),
+        )
+        .unwrap();
+        let ev = evaluate(
+            &m,
+            Some(&new),
+            &EvaluateOptions {
+                fit_iterations: 20,
+                ..EvaluateOptions::default()
+            },
+        )
+        .unwrap();
+        assert!(ev.new[0].e_fit_js <= ev.new[0].e_m_js + 1e-12);
+        if method == Method::Joint {
+            // joint space: the projection is the poses, and the model's DMP is the baseline
+            assert_eq!(ev.new[0].projection, "identity");
+            assert!((ev.new[0].e_m_js - ev.new[0].joint_dmp_js).abs() < 1e-9);
+        }
+    }
+}
