@@ -1,7 +1,13 @@
 //! `latent-dmp`: reproduce the paper, fit latent DMP models to demonstrations, generate,
 //! evaluate and view new movements.
 
+mod commands;
+
 use clap::{Parser, Subcommand};
+use commands::evaluate::EvaluateArgs;
+use commands::fit::FitArgs;
+use commands::generate::GenerateArgs;
+use commands::view::ViewArgs;
 use latent_dmp_cli::reproduce::{self, ReproduceOptions};
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -35,6 +41,34 @@ enum Command {
         #[arg(long)]
         data: Option<PathBuf>,
     },
+    /// Fit a latent DMP model to demonstrations (motion capture or joint trajectories).
+    #[command(after_help = "Examples:
+  latent-dmp fit --asf data/cmu/13.asf --amc data/cmu/13_17.amc \\
+      --segment 2578:2647 --segment 348:405 --segment 3905:3970 --frames 33 --out punches.json
+  latent-dmp fit --bvh recording.bvh --segment 10:80 --segment 120:190 --frames 33 --out m.json
+  latent-dmp fit --demo a.csv --demo b.csv --demo c.npy --method gplvm --init pca --out m.json
+
+The ss-gplvm prior needs demonstrations of equal length: give --frames T to resample them.")]
+    Fit(FitArgs),
+    /// Generate new movements from a fitted model (.csv, .npy, .amc or .bvh by extension).
+    #[command(after_help = "Examples:
+  latent-dmp generate --model punches.json --between 0 2 --at 0.5 --out mid.amc
+  latent-dmp generate --model punches.json --at 0,0.25,0.5 --out punch.bvh
+      (writes punch.lambda-0.bvh, punch.lambda-0.25.bvh, punch.lambda-0.5.bvh)
+  latent-dmp generate --model punches.json --hand-height 0.1 --tau 2 --out fast.bvh
+  latent-dmp generate --model m.json --z0 -1.5,0.2 --goal 1.6,0.1 --frames 50 --out new.csv")]
+    Generate(GenerateArgs),
+    /// Errors of a model on its demonstrations and on new ones (table or --json).
+    #[command(after_help = "Examples:
+  latent-dmp evaluate --model punches.json
+  latent-dmp evaluate --model punches.json --amc data/cmu/13_17.amc \\
+      --segment 3449:3525 --segment 2020:2096 --json")]
+    Evaluate(EvaluateArgs),
+    /// Write a self-contained HTML viewer of a model's movements and latent space.
+    #[command(after_help = "Examples:
+  latent-dmp view --model punches.json --out punches.html
+  latent-dmp view --model punches.json --input mid.amc --at 0,0.5,1 --out page.html")]
+    View(ViewArgs),
 }
 
 /// `data/` in the current folder if it holds the punch windows, else the repository's.
@@ -69,11 +103,15 @@ fn main() -> ExitCode {
                 out.join("index.html").display()
             );
         }),
+        Command::Fit(args) => commands::fit::run(&args).map(|s| eprintln!("{s}")),
+        Command::Generate(args) => commands::generate::run(&args).map(|s| eprintln!("{s}")),
+        Command::Evaluate(args) => commands::evaluate::run(&args).map(|s| print!("{s}")),
+        Command::View(args) => commands::view::run(&args).map(|s| eprintln!("{s}")),
     };
     match res {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {e:#}");
+            eprintln!("error: {}", format!("{e:#}").replace('\n', " "));
             ExitCode::FAILURE
         }
     }

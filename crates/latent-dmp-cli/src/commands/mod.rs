@@ -1,0 +1,161 @@
+//! The `fit`, `generate`, `evaluate` and `view` commands, one file each, and the options
+//! they share (demonstration inputs, name parsing, output paths).
+
+pub mod evaluate;
+pub mod fit;
+pub mod generate;
+pub mod view;
+
+use anyhow::{Context, Result, bail};
+use clap::Args;
+use latent_dmp::data::FrameWindow;
+use latent_dmp::data::punches::Hand;
+use latent_dmp::pipeline::{DemoSource, LoadOptions};
+use std::path::{Path, PathBuf};
+
+/// Demonstrations given on the command line (shared by `fit` and `evaluate`).
+#[derive(Debug, Clone, Args)]
+pub struct DemoArgs {
+    /// ASF skeleton of the AMC recording (`evaluate`: default the model's skeleton).
+    #[arg(long, value_name = "FILE")]
+    pub asf: Option<PathBuf>,
+    /// AMC motion capture recording; cut into demonstrations with --segment.
+    #[arg(long, value_name = "FILE", conflicts_with_all = ["bvh", "demos"])]
+    pub amc: Option<PathBuf>,
+    /// BVH recording; cut into demonstrations with --segment (frames numbered from 1).
+    #[arg(long, value_name = "FILE", conflicts_with = "demos")]
+    pub bvh: Option<PathBuf>,
+    /// Joint-trajectory file (CSV with optional header row, or NPY), one demonstration per
+    /// file; repeat for several.
+    #[arg(long = "demo", value_name = "FILE")]
+    pub demos: Vec<PathBuf>,
+    /// Frame window START:END (inclusive file frame numbers) of one demonstration; repeat.
+    #[arg(long = "segment", value_name = "START:END")]
+    pub segments: Vec<String>,
+    /// Keep every K-th recorded frame of motion capture.
+    #[arg(long, value_name = "K", default_value_t = 2)]
+    pub every: usize,
+    /// Resample every demonstration to T poses (needed by the ss-gplvm prior when the
+    /// demonstrations have different lengths).
+    #[arg(long, value_name = "T")]
+    pub frames: Option<usize>,
+    /// Frames per second of AMC recordings (default 120) or trajectory files (default 60).
+    #[arg(long)]
+    pub fps: Option<f64>,
+    /// Punching hand whose peak height is the task parameter: L or R.
+    #[arg(long, default_value = "L")]
+    pub hand: String,
+}
+
+impl DemoArgs {
+    /// Whether any demonstration input was given.
+    pub fn given(&self) -> bool {
+        self.amc.is_some() || self.bvh.is_some() || !self.demos.is_empty()
+    }
+
+    /// The demonstration source; `asf_optional` lets `evaluate` use the model's skeleton.
+    pub fn source(&self, asf_optional: bool) -> Result<DemoSource> {
+        let segments = self
+            .segments
+            .iter()
+            .map(|s| parse_segment(s))
+            .collect::<Result<Vec<_>>>()?;
+        for p in self
+            .asf
+            .iter()
+            .chain(&self.amc)
+            .chain(&self.bvh)
+            .chain(&self.demos)
+        {
+            require_file(p)?;
+        }
+        if let Some(amc) = &self.amc {
+            if self.asf.is_none() && !asf_optional {
+                bail!("--amc needs its skeleton: add --asf FILE");
+            }
+            return Ok(DemoSource::Amc {
+                asf: self.asf.clone(),
+                amc: amc.clone(),
+                segments,
+            });
+        }
+        if self.asf.is_some() {
+            bail!("--asf is given without --amc");
+        }
+        if let Some(bvh) = &self.bvh {
+            return Ok(DemoSource::Bvh {
+                bvh: bvh.clone(),
+                segments,
+            });
+        }
+        if !segments.is_empty() {
+            bail!("--segment applies to --amc or --bvh recordings, not to --demo files");
+        }
+        if self.demos.is_empty() {
+            bail!("no demonstrations: give --asf F --amc F --segment S:E, --bvh F, or --demo F");
+        }
+        Ok(DemoSource::Files(self.demos.clone()))
+    }
+
+    /// Loading options.
+    pub fn options(&self) -> Result<LoadOptions> {
+        let hand = match self.hand.as_str() {
+            "L" | "l" | "left" => Hand::L,
+            "R" | "r" | "right" => Hand::R,
+            other => bail!("unknown hand '{other}'; expected L or R"),
+        };
+        Ok(LoadOptions {
+            every: self.every,
+            frames: self.frames,
+            fps: self.fps,
+            hand,
+        })
+    }
+}
+
+/// `START:END` as a frame window.
+pub fn parse_segment(s: &str) -> Result<FrameWindow> {
+    let bad = || {
+        anyhow::anyhow!("invalid segment '{s}': expected START:END with frame numbers START ≤ END")
+    };
+    let (a, b) = s.split_once(':').ok_or_else(bad)?;
+    let a: usize = a.trim().parse().map_err(|_| bad())?;
+    let b: usize = b.trim().parse().map_err(|_| bad())?;
+    FrameWindow::new(a, b).map_err(|_| bad())
+}
+
+/// An error naming `p` unless it is an existing file.
+pub fn require_file(p: &Path) -> Result<()> {
+    if !p.is_file() {
+        bail!("{}: no such file", p.display());
+    }
+    Ok(())
+}
+
+/// Comma-separated numbers (also accepted repeated).
+pub fn parse_numbers(items: &[String], what: &str) -> Result<Vec<f64>> {
+    let mut out = Vec::new();
+    for item in items {
+        for tok in item.split(',').map(str::trim).filter(|t| !t.is_empty()) {
+            let v: f64 = tok
+                .parse()
+                .ok()
+                .filter(|v: &f64| v.is_finite())
+                .with_context(|| format!("invalid {what} '{tok}': expected a finite number"))?;
+            out.push(v);
+        }
+    }
+    Ok(out)
+}
+
+/// The command line, for provenance.
+pub fn command_line() -> Vec<String> {
+    std::env::args().collect()
+}
+
+/// Lower-case extension of a path.
+pub fn extension(p: &Path) -> String {
+    p.extension()
+        .map(|e| e.to_string_lossy().to_ascii_lowercase())
+        .unwrap_or_default()
+}
