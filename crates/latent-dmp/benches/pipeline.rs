@@ -1,0 +1,91 @@
+//! Pipeline benchmarks on the three training punches of CMU 13_17 (3 × 33 poses, 59
+//! channels): generating one new punch (DMP in latent space + GP mean mapping, allocation
+//! free), the allocating `generate` API, fitting the SS-GPLVM model (500 iterations) and
+//! evaluating one new jab.
+
+use divan::Bencher;
+use latent_dmp::Sequences;
+use latent_dmp::data::{FrameWindow, load_punch_set};
+use latent_dmp::latent::fit::FitSpec;
+use latent_dmp::pipeline::{
+    DemoSource, EvaluateOptions, Generator, LatentDmpModel, LoadOptions, ModelMeta, Request,
+    evaluate, load_demonstrations,
+};
+use std::path::PathBuf;
+use std::sync::OnceLock;
+
+fn main() {
+    divan::main();
+}
+
+fn data() -> PathBuf {
+    PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../data"))
+}
+
+fn source(windows: Vec<FrameWindow>) -> DemoSource {
+    DemoSource::Amc {
+        asf: Some(data().join("cmu/13.asf")),
+        amc: data().join("cmu/13_17.amc"),
+        segments: windows,
+    }
+}
+
+fn training() -> &'static (Sequences, ModelMeta) {
+    static T: OnceLock<(Sequences, ModelMeta)> = OnceLock::new();
+    T.get_or_init(|| {
+        let set = load_punch_set(data().join("punches.json")).unwrap();
+        let src = source(set.training.iter().map(|p| p.window).collect());
+        let opts = LoadOptions {
+            frames: Some(33),
+            ..LoadOptions::default()
+        };
+        ModelMeta::from_demonstrations(load_demonstrations(&src, &opts, None).unwrap(), vec![])
+    })
+}
+
+fn model() -> &'static LatentDmpModel {
+    static M: OnceLock<LatentDmpModel> = OnceLock::new();
+    M.get_or_init(|| {
+        let (seqs, meta) = training();
+        LatentDmpModel::fit(seqs, &FitSpec::default(), meta.clone()).unwrap()
+    })
+}
+
+#[divan::bench]
+fn generate_one_punch(bencher: Bencher) {
+    let m = model();
+    let mut generator = Generator::new(m, 33).unwrap();
+    let (z0, _, _) = m.resolve(&Request::interpolate(0, 2, 0.5)).unwrap();
+    let (_, g, _) = m.resolve(&Request::interpolate(0, 2, 0.5)).unwrap();
+    bencher.bench_local(|| {
+        divan::black_box(generator.generate(&z0, &g).unwrap()[(16, 10)]);
+    });
+}
+
+#[divan::bench]
+fn generate_api_one_punch(bencher: Bencher) {
+    let m = model();
+    let req = Request::interpolate(0, 2, 0.5);
+    bencher.bench_local(|| divan::black_box(m.generate(&req, 33).unwrap()));
+}
+
+#[divan::bench(sample_count = 5, sample_size = 1)]
+fn fit_three_punches_ss_gplvm_500(bencher: Bencher) {
+    let (seqs, meta) = training();
+    let spec = FitSpec::default();
+    bencher.bench_local(|| divan::black_box(LatentDmpModel::fit(seqs, &spec, meta.clone())));
+}
+
+#[divan::bench(sample_count = 5, sample_size = 1)]
+fn evaluate_one_new_jab(bencher: Bencher) {
+    let m = model();
+    let new = load_demonstrations(
+        &source(vec![FrameWindow::new(3449, 3525).unwrap()]),
+        &LoadOptions::default(),
+        Some(m),
+    )
+    .unwrap();
+    bencher.bench_local(|| {
+        divan::black_box(evaluate(m, Some(&new), &EvaluateOptions::default()).unwrap())
+    });
+}
