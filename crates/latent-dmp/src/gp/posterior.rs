@@ -227,12 +227,7 @@ impl GpPosterior {
         out: &mut DMatrix<f64>,
     ) -> Result<(), GpError> {
         self.check_inputs(z)?;
-        let (m, n, q, d) = (
-            z.nrows(),
-            self.x.nrows(),
-            self.x.ncols(),
-            self.alpha.ncols(),
-        );
+        let (m, n, d) = (z.nrows(), self.x.nrows(), self.alpha.ncols());
         if ks.shape() != (m, n) {
             *ks = DMatrix::zeros(m, n);
         }
@@ -385,8 +380,9 @@ fn fill_cross_covariance_body(ks: &mut [f64], z: &[f64], x: &DMatrix<f64>, p: &K
 #[inline(always)]
 pub(crate) fn exp_nonpositive(x: f64) -> f64 {
     const LOG2E: f64 = std::f64::consts::LOG2_E;
-    const LN2_HI: f64 = 0.693_147_180_369_123_816_49;
-    const LN2_LO: f64 = 1.908_214_929_270_587_700_02e-10;
+    // fdlibm's split of ln 2: 6.93147180369123816490e-01 and 1.90821492927058770002e-10.
+    const LN2_HI: f64 = f64::from_bits(0x3fe6_2e42_fee0_0000);
+    const LN2_LO: f64 = f64::from_bits(0x3dea_39ef_3579_3c76);
     const MAGIC: f64 = 6_755_399_441_055_744.0; // 1.5 · 2^52
     let x = x.clamp(-708.0, 0.0);
     let kf = x * LOG2E + MAGIC;
