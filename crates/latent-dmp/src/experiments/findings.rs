@@ -252,9 +252,15 @@ pub fn check(r: &ReproduceResults) -> Vec<Finding> {
                     best_other.0,
                     best_other.1,
                     significant(r, true),
-                    r.fig6_pvalues.iter().filter(|p| p.method == "ss-gplvm").count(),
+                    r.fig6_pvalues
+                        .iter()
+                        .filter(|p| p.method == "ss-gplvm")
+                        .count(),
                     significant(r, false),
-                    r.fig6_pvalues.iter().filter(|p| p.method != "ss-gplvm").count(),
+                    r.fig6_pvalues
+                        .iter()
+                        .filter(|p| p.method != "ss-gplvm")
+                        .count(),
                 ),
             });
         }
