@@ -225,10 +225,41 @@ pub fn run(opts: &ReproduceOptions) -> Result<ReproduceResults> {
         Method::Gpdm,
         Method::SsGplvm,
     ];
-    let gp_fits = fits
+    // GPy estimate from the measured per-fit ratio: GPy needs GPY_SECONDS_PER_FIT for a
+    // 500-iteration fit of 99 points (the anchor problem, 99 × 57); our plain-GPLVM punch fits
+    // are the same size (99 × 59), so their mean time gives the ratio, applied to the time of
+    // every GPLVM-family fit of the run (punches, Fig. 9(a) and the arm).
+    let is_gp = |m: Method| gp_family.contains(&m);
+    let punch_gp: Vec<f64> = fits
         .iter()
-        .filter(|f| gp_family.contains(&f.method))
-        .count();
+        .filter(|f| f.method == Method::Gplvm)
+        .map(|f| f.seconds)
+        .collect();
+    let ours_per_fit = punch_gp.iter().sum::<f64>() / punch_gp.len().max(1) as f64;
+    let gpy_ratio = if ours_per_fit > 0.0 {
+        GPY_SECONDS_PER_FIT * pcfg.iterations as f64 / 500.0 / ours_per_fit
+    } else {
+        0.0
+    };
+    let ss_mean = {
+        let v: Vec<f64> = fits
+            .iter()
+            .filter(|f| f.method == Method::SsGplvm)
+            .map(|f| f.seconds)
+            .collect();
+        v.iter().sum::<f64>() / v.len().max(1) as f64
+    };
+    let gp_seconds: f64 = fits
+        .iter()
+        .filter(|f| is_gp(f.method))
+        .map(|f| f.seconds)
+        .sum::<f64>()
+        + fig9a.len() as f64 * ss_mean
+        + jobs
+            .iter()
+            .filter(|j| is_gp(j.method))
+            .map(|j| j.fit_seconds)
+            .sum::<f64>();
     let mut results = ReproduceResults {
         format_version: RESULTS_FORMAT_VERSION,
         config: RunConfig {
@@ -260,10 +291,7 @@ pub fn run(opts: &ReproduceOptions) -> Result<ReproduceResults> {
                 .into_iter()
                 .map(|(n, s, c)| (n, s / c as f64))
                 .collect(),
-            gpy_estimate_seconds: (gp_fits + fig9a.len()) as f64
-                * GPY_SECONDS_PER_FIT
-                * pcfg.iterations as f64
-                / 500.0,
+            gpy_estimate_seconds: gp_seconds * gpy_ratio / rayon::current_num_threads() as f64,
             threads: rayon::current_num_threads(),
         },
         fig6,

@@ -104,6 +104,8 @@ pub struct ArmJob {
     pub errors: Vec<(usize, TrajectoryErrors)>,
     /// Generated joint trajectories of the interpolated movements (kept for figures).
     pub generated: Vec<(usize, DMatrix<f64>)>,
+    /// Wall time of the latent-model fit, seconds.
+    pub fit_seconds: f64,
     /// Errors of the demonstrated movements reproduced by modulation (DMP learned on the
     /// first demonstration, modulated to each demonstration's own start and goal).
     pub floor: Vec<(usize, TrajectoryErrors)>,
@@ -122,7 +124,9 @@ pub fn run_job(
     let seqs = data
         .joint_sequences(&demos)
         .map_err(|e| ExperimentError::Kinematics(e.to_string()))?;
+    let t0 = std::time::Instant::now();
     let model: AnyModel = crate::latent::fit::fit(spec, &seqs)?;
+    let fit_seconds = t0.elapsed().as_secs_f64();
     let z = model.latent_points();
     let first = seqs.split_rows(z, 0);
     let dmp = modulation::learn(&cfg.dmp, &first)?;
@@ -168,6 +172,7 @@ pub fn run_job(
         offset,
         errors,
         generated,
+        fit_seconds,
         floor,
     })
 }

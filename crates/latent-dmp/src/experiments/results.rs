@@ -104,8 +104,9 @@ pub struct Timing {
     pub n_fits: usize,
     /// Mean seconds per fit, per method.
     pub mean_fit_seconds: Vec<(String, f64)>,
-    /// Estimated wall time of the same GPLVM-family fits with GPy, from the measured per-fit
-    /// ratio (GPy 6.3 s per 500-iteration fit of 99 points).
+    /// Estimated wall time of the run's GPLVM-family fits with GPy (on the same threads):
+    /// their time here times the measured per-fit ratio, GPy's 6.3 s per 500-iteration fit
+    /// of 99 points over this run's mean plain-GPLVM punch fit (99 points).
     pub gpy_estimate_seconds: f64,
     /// Threads used by the parallel fits.
     pub threads: usize,
