@@ -25,6 +25,7 @@ pub mod eval;
 pub mod experiments;
 pub mod gp;
 pub mod init;
+mod json;
 pub mod kinematics;
 pub mod latent;
 pub mod linalg;

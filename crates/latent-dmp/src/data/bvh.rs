@@ -212,6 +212,11 @@ impl<R: BufRead> Tokens<R> {
     }
 }
 
+/// Deepest joint nesting accepted (the root is depth 0); deeper files are rejected rather
+/// than recursed into.
+pub const BVH_MAX_DEPTH: usize = 256;
+
+#[allow(clippy::too_many_arguments)]
 fn parse_joint<R: BufRead>(
     tk: &mut Tokens<R>,
     name: String,
@@ -220,7 +225,14 @@ fn parse_joint<R: BufRead>(
     joints: &mut Vec<BvhJoint>,
     names: &mut HashMap<String, usize>,
     n_channels: &mut usize,
+    depth: usize,
 ) -> Result<(), DataError> {
+    if depth > BVH_MAX_DEPTH {
+        return Err(tk.cur(name_line).syntax(
+            format!("joints nested at most {BVH_MAX_DEPTH} deep"),
+            format!("JOINT {name}"),
+        ));
+    }
     if names.contains_key(&name) {
         return Err(DataError::DuplicateBone {
             file: tk.file.clone(),
@@ -276,7 +288,7 @@ fn parse_joint<R: BufRead>(
             }
             "JOINT" => {
                 let (jn, jl) = tk.next("a joint name")?;
-                parse_joint(tk, jn, jl, Some(me), joints, names, n_channels)?;
+                parse_joint(tk, jn, jl, Some(me), joints, names, n_channels, depth + 1)?;
             }
             "End" => {
                 tk.expect("Site")?;
@@ -343,6 +355,7 @@ pub fn parse_bvh(reader: impl BufRead, file: &str) -> Result<Bvh, DataError> {
         &mut joints,
         &mut names,
         &mut n_channels,
+        0,
     )?;
     if !tk.fill()? {
         return Err(DataError::MissingSection {
@@ -367,7 +380,12 @@ pub fn parse_bvh(reader: impl BufRead, file: &str) -> Result<Bvh, DataError> {
     if let Some((t, l)) = tk.queue.pop_front() {
         return Err(tk.cur(l).syntax("end of the Frame Time line", t));
     }
-    let mut values = Vec::with_capacity(n_frames * n_channels);
+    let total = n_frames.checked_mul(n_channels).ok_or_else(|| {
+        tk.cur(fl)
+            .syntax("a frame count that fits in memory", ft.clone())
+    })?;
+    // The header is untrusted: grow with the frames actually read beyond a modest reserve.
+    let mut values = Vec::with_capacity(total.min(1 << 16));
     let mut got = 0;
     loop {
         tk.buf.clear();

@@ -221,6 +221,7 @@ pub fn parse_trajectory_npy(bytes: &[u8], file: &str) -> Result<DMatrix<f64>, Da
         file: file.into(),
         reason,
     };
+    let data_bytes = check_npy_header(bytes).map_err(err)?;
     let npy = npyz::NpyFile::new(bytes).map_err(|e| err(format!("not an NPY file: {e}")))?;
     let shape = npy.shape().to_vec();
     if shape.len() != 2 {
@@ -229,12 +230,16 @@ pub fn parse_trajectory_npy(bytes: &[u8], file: &str) -> Result<DMatrix<f64>, Da
         )));
     }
     let (r, c) = (shape[0] as usize, shape[1] as usize);
+    let n = r
+        .checked_mul(c)
+        .ok_or_else(|| err(format!("shape {shape:?} has more values than memory")))?;
     let order = npy.order();
     let dtype = format!("{:?}", npy.dtype());
     let data = npy
         .data::<f64>()
         .map_err(|_| err(format!("expected dtype float64, found {dtype}")))?;
-    let mut v = Vec::with_capacity(r * c);
+    // The header is untrusted: reserve no more than the data bytes can hold.
+    let mut v = Vec::with_capacity(n.min(data_bytes / 8));
     for x in data {
         v.push(x.map_err(|e| err(format!("truncated data: {e}")))?);
     }
@@ -249,6 +254,86 @@ pub fn parse_trajectory_npy(bytes: &[u8], file: &str) -> Result<DMatrix<f64>, Da
         return Err(err(format!("non-finite value at row {i}, column {j}")));
     }
     Ok(m)
+}
+
+/// Largest NPY header accepted, in bytes (NumPy's own default limit, `max_header_size`).
+pub const NPY_MAX_HEADER: usize = 10_000;
+
+/// Checks of an NPY preamble and header made before decoding, so that a hostile header can
+/// neither allocate nor overflow: magic and version, a header length within the file and at
+/// most [`NPY_MAX_HEADER`] bytes, bracket nesting of at most 8 levels, and every `shape`
+/// entry a tuple of integers whose product of dimensions (times 8 bytes) fits in `usize`.
+/// Returns the number of bytes after the header.
+fn check_npy_header(bytes: &[u8]) -> Result<usize, String> {
+    if bytes.len() < 10 || &bytes[..6] != b"\x93NUMPY" {
+        return Err("not an NPY file: magic not found".into());
+    }
+    let (len, start) = match bytes[6] {
+        1 => (u16::from_le_bytes([bytes[8], bytes[9]]) as usize, 10),
+        2 | 3 => match bytes.get(8..12) {
+            Some(b) => (u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as usize, 12),
+            None => return Err("truncated preamble".into()),
+        },
+        v => {
+            return Err(format!(
+                "not an NPY file: unsupported version {v}.{}",
+                bytes[7]
+            ));
+        }
+    };
+    if len > NPY_MAX_HEADER {
+        return Err(format!(
+            "header of {len} bytes, more than the {NPY_MAX_HEADER} accepted"
+        ));
+    }
+    let Some(header) = bytes.get(start..start + len) else {
+        return Err(format!(
+            "truncated header: {len} bytes announced, {} present",
+            bytes.len() - start
+        ));
+    };
+    let text = String::from_utf8_lossy(header);
+    let (mut depth, mut quote) = (0usize, None);
+    for ch in text.chars() {
+        match (quote, ch) {
+            (Some(q), c) if c == q => quote = None,
+            (Some(_), _) => {}
+            (None, '\'' | '"') => quote = Some(ch),
+            (None, '(' | '[' | '{') => {
+                depth += 1;
+                if depth > 8 {
+                    return Err("header nests brackets more than 8 levels deep".into());
+                }
+            }
+            (None, ')' | ']' | '}') => depth = depth.saturating_sub(1),
+            _ => {}
+        }
+    }
+    for key in ["'shape'", "\"shape\""] {
+        for (at, _) in text.match_indices(key) {
+            let rest = text[at + key.len()..].trim_start();
+            let Some(rest) = rest.strip_prefix(':') else {
+                continue;
+            };
+            let rest = rest.trim_start();
+            let Some(inner) = rest
+                .strip_prefix(['(', '['])
+                .and_then(|r| r.find([')', ']']).map(|e| &r[..e]))
+            else {
+                return Err("header shape is not a tuple".into());
+            };
+            let mut total = 8usize;
+            for d in inner.split(',').map(str::trim).filter(|d| !d.is_empty()) {
+                let d: usize = d
+                    .parse()
+                    .map_err(|_| format!("header shape entry {d:?} is not a dimension"))?;
+                total = total
+                    .checked_mul(d)
+                    .ok_or_else(|| format!("header shape ({inner}) has more values than memory"))?;
+            }
+        }
+    }
+    Ok(bytes.len() - start - len)
 }
 
 /// Write a 2-D float64 NPY file (C order).

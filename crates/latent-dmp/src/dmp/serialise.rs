@@ -145,6 +145,7 @@ impl Dmp {
             serde_json::from_str(json).map_err(|e| DmpError::Format {
                 message: format!("line {}, column {}: {e}", e.line(), e.column()),
             })?;
+        crate::json::check_matrix_shapes(&value).map_err(|message| DmpError::Format { message })?;
         let found = value.get("format_version").and_then(|v| v.as_u64());
         if found != Some(u64::from(FORMAT_VERSION)) {
             return Err(DmpError::VersionMismatch {

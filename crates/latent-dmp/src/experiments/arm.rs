@@ -234,10 +234,7 @@ fn scaled(m: &SuccessMargins, s: f64) -> SuccessMargins {
 pub type Fig6Summary = (Vec<Fig6Entry>, Vec<Fig6PValue>, Vec<Fig6MarginEntry>);
 
 /// Fig. 6 cells, p-values and the margin sensitivity from the jobs.
-pub fn summarise(
-    jobs: &[ArmJob],
-    cfg: &ArmConfig,
-) -> Result<Fig6Summary, ExperimentError> {
+pub fn summarise(jobs: &[ArmJob], cfg: &ArmConfig) -> Result<Fig6Summary, ExperimentError> {
     let mut keys: Vec<(Method, String)> = Vec::new();
     for j in jobs {
         let k = (j.method, j.init.clone());

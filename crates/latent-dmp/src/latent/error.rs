@@ -71,6 +71,12 @@ pub enum ModelError {
         /// Iteration at which it happened.
         iteration: usize,
     },
+    /// A model file could not be decoded.
+    #[error("invalid model file: {message}")]
+    Format {
+        /// Decoder message (with its line and column) or the violated check.
+        message: String,
+    },
     /// The optimiser failed before producing any usable point.
     #[error("{model}: optimiser failed: {message}")]
     Optimiser {

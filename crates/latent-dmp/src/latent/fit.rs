@@ -269,6 +269,42 @@ impl AnyModel {
         }
     }
 
+    /// Serialise to JSON (tagged with `kind`).
+    pub fn to_json(&self) -> Result<String, ModelError> {
+        serde_json::to_string(self).map_err(|e| ModelError::Format {
+            message: e.to_string(),
+        })
+    }
+
+    /// Load from JSON written by [`AnyModel::to_json`] (or any serde_json serialisation of an
+    /// `AnyModel`). Matrix shapes whose entry count overflows are rejected before decoding
+    /// (see the crate's JSON checks), so no input panics.
+    ///
+    /// ```
+    /// use latent_dmp::latent::fit::{fit, AnyModel, FitSpec};
+    /// use latent_dmp::latent::Method;
+    /// use latent_dmp::Sequences;
+    /// use nalgebra::DMatrix;
+    /// let y = DMatrix::from_fn(8, 3, |i, j| (i as f64 * 0.4 + j as f64).sin());
+    /// let seqs = Sequences::from_stacked(y, vec![8]).unwrap();
+    /// let spec = FitSpec { method: Method::Pca, ..FitSpec::default() };
+    /// let model = fit(&spec, &seqs).unwrap();
+    /// let back = AnyModel::from_json(&model.to_json().unwrap()).unwrap();
+    /// assert_eq!(back, model);
+    /// assert!(AnyModel::from_json(r#"{"kind":"identity","y":[[],4294967296,4294967296]}"#).is_err());
+    /// ```
+    pub fn from_json(json: &str) -> Result<Self, ModelError> {
+        let fmt = |e: serde_json::Error| ModelError::Format {
+            message: format!("line {}, column {}: {e}", e.line(), e.column()),
+        };
+        let value: serde_json::Value = serde_json::from_str(json).map_err(fmt)?;
+        crate::json::check_matrix_shapes(&value)
+            .map_err(|message| ModelError::Format { message })?;
+        serde_json::from_value(value).map_err(|e| ModelError::Format {
+            message: e.to_string(),
+        })
+    }
+
     /// The GPLVM-family model, if this is one.
     pub fn as_gplvm(&self) -> Option<&Gplvm> {
         match self {
