@@ -265,16 +265,14 @@ pub const NPY_MAX_HEADER: usize = 10_000;
 /// entry a tuple of integers whose product of dimensions (times 8 bytes) fits in `usize`.
 /// Returns the number of bytes after the header.
 fn check_npy_header(bytes: &[u8]) -> Result<usize, String> {
-    if bytes.len() < 10 || &bytes[..6] != b"\x93NUMPY" {
+    if bytes.len() < 8 || &bytes[..6] != b"\x93NUMPY" {
         return Err("not an NPY file: magic not found".into());
     }
-    let (len, start) = match bytes[6] {
-        1 => (u16::from_le_bytes([bytes[8], bytes[9]]) as usize, 10),
-        2 | 3 => match bytes.get(8..12) {
-            Some(b) => (u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as usize, 12),
-            None => return Err("truncated preamble".into()),
-        },
-        v => {
+    let (len, start) = match (bytes[6], bytes.get(8..12)) {
+        (1, _) if bytes.len() >= 10 => (u16::from_le_bytes([bytes[8], bytes[9]]) as usize, 10),
+        (2 | 3, Some(b)) => (u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as usize, 12),
+        (1..=3, _) => return Err("truncated preamble".into()),
+        (v, _) => {
             return Err(format!(
                 "not an NPY file: unsupported version {v}.{}",
                 bytes[7]

@@ -1,0 +1,223 @@
+//! Hostile headers and structures: readers and model loaders reject them with a typed error,
+//! without allocating what the header claims, overflowing, or recursing without bound
+//! (regressions of the fuzzing findings, see docs/FUZZING.md), and every committed fuzz
+//! corpus file replays without a panic.
+
+use latent_dmp::data::bvh::BVH_MAX_DEPTH;
+use latent_dmp::data::trajectory::parse_trajectory_csv;
+use latent_dmp::data::trajectory::{NPY_MAX_HEADER, parse_trajectory_npy};
+use latent_dmp::data::{DataError, parse_amc, parse_asf, parse_bvh};
+use latent_dmp::dmp::{Dmp, DmpError, DmpParams};
+use latent_dmp::latent::error::ModelError;
+use latent_dmp::latent::fit::AnyModel;
+use nalgebra::DMatrix;
+
+/// An NPY v1 file with the given header dictionary and raw data bytes.
+fn npy(dict: &str, data: &[u8]) -> Vec<u8> {
+    let mut h = dict.to_string();
+    while (10 + h.len() + 1) % 64 != 0 {
+        h.push(' ');
+    }
+    h.push('\n');
+    let mut out = b"\x93NUMPY\x01\x00".to_vec();
+    out.extend_from_slice(&(h.len() as u16).to_le_bytes());
+    out.extend_from_slice(h.as_bytes());
+    out.extend_from_slice(data);
+    out
+}
+
+fn npy_reason(bytes: &[u8]) -> String {
+    match parse_trajectory_npy(bytes, "x.npy") {
+        Err(DataError::Npy { reason, .. }) => reason,
+        other => panic!("expected an NPY error, got {other:?}"),
+    }
+}
+
+#[test]
+fn npy_header_shapes_cannot_overflow_or_allocate() {
+    let f8 = 1.5f64.to_le_bytes();
+    // product overflows u64
+    let r = npy_reason(&npy(
+        "{'descr': '<f8', 'fortran_order': False, 'shape': (4294967296, 4294967296), }",
+        &f8,
+    ));
+    assert!(r.contains("more values than memory"), "{r}");
+    // product fits, but would be 2^62 values: no reservation, a count mismatch instead
+    let r = npy_reason(&npy(
+        "{'descr': '<f8', 'fortran_order': False, 'shape': (2147483648, 2147483648), }",
+        &f8,
+    ));
+    assert!(!r.is_empty());
+    // 10^12 frames claimed, one value present
+    let r = npy_reason(&npy(
+        "{'descr': '<f8', 'fortran_order': False, 'shape': (1000000000000, 1), }",
+        &f8,
+    ));
+    assert!(r.contains("truncated") || r.contains("expected"), "{r}");
+    // the well-formed file still reads
+    let ok = npy(
+        "{'descr': '<f8', 'fortran_order': False, 'shape': (1, 1), }",
+        &f8,
+    );
+    assert_eq!(
+        parse_trajectory_npy(&ok, "x.npy").unwrap(),
+        DMatrix::from_element(1, 1, 1.5)
+    );
+}
+
+#[test]
+fn npy_header_length_and_nesting_are_bounded() {
+    // v2 header announcing 4 GiB
+    let mut b = b"\x93NUMPY\x02\x00".to_vec();
+    b.extend_from_slice(&u32::MAX.to_le_bytes());
+    b.extend_from_slice(b"{}");
+    assert!(npy_reason(&b).contains("accepted"));
+    // announced length beyond the file
+    let mut b = b"\x93NUMPY\x01\x00".to_vec();
+    b.extend_from_slice(&500u16.to_le_bytes());
+    b.extend_from_slice(b"{'descr'");
+    assert!(npy_reason(&b).contains("truncated header"));
+    // a header longer than NumPy's limit
+    let long = format!("{{'descr': '<f8', 'x': '{}'}}", "a".repeat(NPY_MAX_HEADER));
+    let mut b = b"\x93NUMPY\x02\x00".to_vec();
+    b.extend_from_slice(&(long.len() as u32).to_le_bytes());
+    b.extend_from_slice(long.as_bytes());
+    assert!(npy_reason(&b).contains("accepted"));
+    // deep nesting inside the Python literal
+    let deep = format!("{{'descr': {}'<f8'{}}}", "(".repeat(3000), ")".repeat(3000));
+    let mut b = b"\x93NUMPY\x01\x00".to_vec();
+    b.extend_from_slice(&(deep.len() as u16).to_le_bytes());
+    b.extend_from_slice(deep.as_bytes());
+    assert!(npy_reason(&b).contains("levels deep"));
+    // short preambles
+    assert!(npy_reason(b"\x93NUMPY\x02\x00\x01").contains("preamble"));
+    assert!(npy_reason(b"\x93NUM").contains("magic"));
+}
+
+fn bvh_chain(depth: usize, frames: &str) -> String {
+    let mut s = String::from(
+        "HIERARCHY\nROOT j0\n{\nOFFSET 0 0 0\nCHANNELS 3 Xrotation Yrotation Zrotation\n",
+    );
+    for k in 1..=depth {
+        s.push_str(&format!("JOINT j{k}\n{{\nOFFSET 0 1 0\n"));
+    }
+    s.push_str("End Site\n{\nOFFSET 0 1 0\n}\n");
+    for _ in 0..=depth {
+        s.push_str("}\n");
+    }
+    s.push_str(&format!("MOTION\nFrames: {frames}\nFrame Time: 0.01\n"));
+    s
+}
+
+#[test]
+fn bvh_frame_count_is_not_trusted() {
+    // 10^12 frames claimed, one present: a frame-count error, no reservation
+    let text = bvh_chain(0, "1000000000000") + "1 2 3\n";
+    match parse_bvh(text.as_bytes(), "big.bvh") {
+        Err(DataError::FrameNumber {
+            expected, found, ..
+        }) => assert_eq!((expected, found), (1_000_000_000_000, 1)),
+        other => panic!("{other:?}"),
+    }
+    // frames × channels overflows usize
+    let text = bvh_chain(0, &u64::MAX.to_string()) + "1 2 3\n";
+    let e = parse_bvh(text.as_bytes(), "big.bvh").unwrap_err();
+    assert!(matches!(e, DataError::Syntax { line: 12, .. }), "{e:?}");
+}
+
+#[test]
+fn bvh_nesting_is_bounded() {
+    let ok = bvh_chain(BVH_MAX_DEPTH, "1") + "0 0 0\n";
+    let b = parse_bvh(ok.as_bytes(), "deep.bvh").unwrap();
+    assert_eq!(b.joints.len(), BVH_MAX_DEPTH + 1);
+    let text = bvh_chain(BVH_MAX_DEPTH + 1, "1") + "0 0 0\n";
+    let e = parse_bvh(text.as_bytes(), "deeper.bvh").unwrap_err();
+    assert!(e.to_string().contains("nested at most"), "{e}");
+    // far deeper than any stack would take if recursed into
+    let text = bvh_chain(200_000, "1");
+    assert!(parse_bvh(text.as_bytes(), "deepest.bvh").is_err());
+}
+
+#[test]
+fn json_matrix_shapes_cannot_overflow() {
+    let e =
+        AnyModel::from_json(r#"{"kind":"identity","y":[[],4294967296,4294967296]}"#).unwrap_err();
+    assert!(matches!(e, ModelError::Format { .. }), "{e:?}");
+    assert!(
+        e.to_string().contains("y claims 4294967296 x 4294967296"),
+        "{e}"
+    );
+    // exact length mismatch is nalgebra's own check
+    let e = AnyModel::from_json(r#"{"kind":"identity","y":[[1.0],2,2]}"#).unwrap_err();
+    assert!(e.to_string().contains("components"), "{e}");
+    assert!(AnyModel::from_json("{").is_err());
+
+    let demo = DMatrix::from_fn(10, 2, |k, j| (k * (j + 1)) as f64);
+    let dmp = Dmp::learn_uniform(&DmpParams::default(), 1.0, &demo).unwrap();
+    let mut v: serde_json::Value = serde_json::from_str(&dmp.to_json().unwrap()).unwrap();
+    v["params"]["n_basis"] = serde_json::json!(1u64 << 63);
+    v["weights"] = serde_json::json!([[], 1u64 << 63, 2]);
+    let e = Dmp::from_json(&v.to_string()).unwrap_err();
+    assert!(matches!(e, DmpError::Format { .. }), "{e:?}");
+    assert!(e.to_string().contains("weights"), "{e}");
+}
+
+#[test]
+fn asf_amc_csv_pathological_lines() {
+    // long lines, odd bytes and truncations are errors, not panics
+    let long = "x".repeat(1 << 16);
+    assert!(parse_asf(long.as_bytes(), "a.asf").is_err());
+    assert!(parse_asf(&b":root\n order \xff\n"[..], "a.asf").is_err());
+    assert!(parse_trajectory_csv(&b"1,2\n\"3\n"[..], "a.csv").is_err());
+    let skel = latent_dmp::data::read_asf(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/bad_inputs/mini.asf"
+    ))
+    .unwrap();
+    // the largest frame number the reader takes, then one that would overflow the sequence
+    let e = parse_amc(
+        &b"999999999999999999\nroot 0 0 0 0 0 0\n"[..],
+        &skel,
+        "a.amc",
+    );
+    assert!(e.is_err());
+    assert!(parse_amc(&b"9999999999999999999\n"[..], &skel, "a.amc").is_err());
+}
+
+/// Every committed fuzz corpus file, through the reader of its target.
+#[test]
+fn fuzz_corpora_replay_without_panic() {
+    let root = std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../../fuzz/corpus"));
+    let Ok(dirs) = std::fs::read_dir(root) else {
+        return;
+    };
+    let skel = latent_dmp::data::read_asf(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../data/cmu/13.asf"
+    ))
+    .unwrap();
+    let mut replayed = 0;
+    for dir in dirs {
+        let dir = dir.unwrap().path();
+        let target = dir.file_name().unwrap().to_string_lossy().to_string();
+        for f in std::fs::read_dir(&dir).unwrap() {
+            let bytes = std::fs::read(f.unwrap().path()).unwrap();
+            let text = String::from_utf8_lossy(&bytes);
+            match target.as_str() {
+                "asf" => drop(parse_asf(&bytes[..], "f")),
+                "amc" => drop(parse_amc(&bytes[..], &skel, "f")),
+                "bvh" => drop(parse_bvh(&bytes[..], "f")),
+                "csv" => drop(parse_trajectory_csv(&bytes[..], "f")),
+                "npy" => drop(parse_trajectory_npy(&bytes, "f")),
+                "dmp_json" => drop(Dmp::from_json(&text)),
+                "model_json" => drop(AnyModel::from_json(&text)),
+                "results_json" => drop(serde_json::from_str::<
+                    latent_dmp::experiments::results::ReproduceResults,
+                >(&text)),
+                _ => continue,
+            }
+            replayed += 1;
+        }
+    }
+    assert!(replayed > 0, "corpora present but nothing replayed");
+}
