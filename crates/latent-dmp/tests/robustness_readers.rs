@@ -221,3 +221,91 @@ fn fuzz_corpora_replay_without_panic() {
     }
     assert!(replayed > 0, "corpora present but nothing replayed");
 }
+
+/// Writes the generated seeds of the fuzz corpora (`fuzz/corpus/<target>/seed_*`): a BVH
+/// converted from three CMU frames, small valid CSV/NPY trajectories, a learned DMP, one
+/// small fitted model per method family and reproduction results with one Table II row.
+/// Run with `cargo test --release -p latent-dmp --test robustness_readers -- --ignored`.
+#[test]
+#[ignore = "writes the fuzz seed corpora"]
+fn write_fuzz_seeds() {
+    use latent_dmp::data::{FkOptions, motion_to_bvh, read_amc, read_asf, write_bvh};
+    use latent_dmp::experiments::results::{ReproduceResults, Table2Row};
+    use latent_dmp::latent::Method;
+    use latent_dmp::latent::fit::{FitSpec, fit};
+    let root = std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../../fuzz/corpus"));
+    let put = |target: &str, name: &str, bytes: &[u8]| {
+        let dir = root.join(target);
+        std::fs::create_dir_all(&dir).unwrap();
+        std::fs::write(dir.join(format!("seed_{name}")), bytes).unwrap();
+    };
+    let cmu = concat!(env!("CARGO_MANIFEST_DIR"), "/../../data/cmu/");
+    let skel = read_asf(format!("{cmu}13.asf")).unwrap();
+    let m = read_amc(format!("{cmu}13_17.amc"), &skel)
+        .unwrap()
+        .window(2578, 2580)
+        .unwrap();
+    let bvh = motion_to_bvh(&skel, &m, 1.0 / 120.0, FkOptions::default()).unwrap();
+    let mut text = Vec::new();
+    write_bvh(&mut text, &bvh, "seed.bvh").unwrap();
+    put("bvh", "13_17.bvh", &text);
+
+    let y = DMatrix::from_fn(6, 3, |i, j| (i as f64 * 0.4 + j as f64).sin());
+    let mut csv = Vec::new();
+    let names: Vec<String> = ["q1", "q2", "q3"].map(String::from).to_vec();
+    latent_dmp::data::trajectory::write_trajectory_csv_to(&mut csv, &y, Some(&names), "s").unwrap();
+    put("csv", "header.csv", &csv);
+    let mut npy = Vec::new();
+    latent_dmp::data::trajectory::write_trajectory_npy_to(&mut npy, &y, "s").unwrap();
+    put("npy", "c_order.npy", &npy);
+
+    let dmp = Dmp::learn_uniform(
+        &DmpParams {
+            n_basis: 5,
+            ..DmpParams::default()
+        },
+        1.0,
+        &y,
+    )
+    .unwrap();
+    put("dmp_json", "dmp.json", dmp.to_json().unwrap().as_bytes());
+
+    let y = DMatrix::from_fn(16, 5, |i, j| {
+        ((i % 8) as f64 * 0.37 * (j + 1) as f64 + j as f64).cos()
+    });
+    let seqs = latent_dmp::Sequences::from_stacked(y, vec![8, 8]).unwrap();
+    for method in [
+        Method::Joint,
+        Method::Pca,
+        Method::Gtm,
+        Method::Ukr,
+        Method::SsGplvm,
+    ] {
+        let spec = FitSpec {
+            method,
+            iterations: 5,
+            ..FitSpec::default()
+        };
+        let model = fit(&spec, &seqs).unwrap();
+        put(
+            "model_json",
+            method.name(),
+            model.to_json().unwrap().as_bytes(),
+        );
+    }
+
+    let results = ReproduceResults {
+        table2: vec![Table2Row {
+            method: "ss-gplvm".into(),
+            init: "lines".into(),
+            e_m_js_mean: 0.02,
+            ..Table2Row::default()
+        }],
+        ..ReproduceResults::default()
+    };
+    put(
+        "results_json",
+        "results.json",
+        serde_json::to_string(&results).unwrap().as_bytes(),
+    );
+}
