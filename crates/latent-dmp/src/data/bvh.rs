@@ -5,7 +5,8 @@
 //! `End Site { OFFSET x y z }` blocks, each joint with `OFFSET x y z` and
 //! `CHANNELS n c1 … cn` (`Xposition Yposition Zposition Xrotation Yrotation Zrotation`);
 //! then `MOTION`, `Frames: N`, `Frame Time: dt` and `N` lines of all channel values (joints
-//! in file order), angles in degrees.
+//! in file order), angles in degrees. Joints nest at most [`BVH_MAX_DEPTH`] levels; the
+//! frame count of the header is checked against the frames present, never reserved up front.
 //!
 //! Forward kinematics: the local rotation of joint $j$ is the product of its rotation
 //! channels in the listed order, $Q_j = R_{c_1}(\theta_1) R_{c_2}(\theta_2) \cdots$;

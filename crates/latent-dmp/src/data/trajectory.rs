@@ -2,7 +2,9 @@
 //!
 //! CSV: comma-separated, optional header (the first row is a header when any of its fields
 //! is not a number), `#` comment lines, every row with the same number of fields, all
-//! values finite. NPY: a 2-D `float64` array (C or Fortran order), rows are samples.
+//! values finite. NPY: a 2-D `float64` array (C or Fortran order), rows are samples; the
+//! header is checked before decoding (at most [`NPY_MAX_HEADER`] bytes, shallow nesting, a
+//! shape whose value count fits in memory), and nothing is reserved beyond the data bytes.
 //!
 //! # References
 //! - RFC 4180, "Common Format and MIME Type for CSV Files".
