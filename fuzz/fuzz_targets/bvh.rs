@@ -8,7 +8,8 @@ use libfuzzer_sys::fuzz_target;
 fuzz_target!(|data: &[u8]| {
     if let Ok(bvh) = parse_bvh(data, "fuzz.bvh") {
         if bvh.n_frames() > 0 {
-            bvh.forward(bvh.frame(0)).expect("a frame of the file has its channel count");
+            bvh.forward(bvh.frame(0))
+                .expect("a frame of the file has its channel count");
         }
         let mut text = Vec::new();
         write_bvh(&mut text, &bvh, "out.bvh").expect("a parsed BVH writes");

@@ -17,7 +17,12 @@ fuzz_target!(|data: &[u8]| {
         assert_eq!(back.goal(), dmp.goal());
         // Integration cost grows with the basis size and the RK4 substeps, which a file
         // sets; keep each input cheap.
-        if dmp.params().n_basis * dmp.params().substeps * dmp.dim() <= 4096 {
+        let p = dmp.params();
+        if p.n_basis
+            .saturating_mul(p.substeps)
+            .saturating_mul(dmp.dim())
+            <= 4096
+        {
             let _ = dmp.generate(&Modulation::default(), 8);
         }
     }
