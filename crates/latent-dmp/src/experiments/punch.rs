@@ -299,12 +299,6 @@ pub fn scatter(z: &DMatrix<f64>, seqs: &Sequences, labels: &[String], init: &str
 /// the log predictive variance on a grid.
 pub fn latent_map(fit: &PunchFit, data: &PunchData, grid_n: usize) -> LatentMap {
     let z = fit.model.latent_points();
-    let learned = fit
-        .errors
-        .generated
-        .iter()
-        .find(|(i, j, _)| *i == 1 && *j == 0)
-        .map(|(_, _, g)| g.clone());
     // The learned DMP's own reproduction is not stored; show the DMP learned on sequence 0
     // reproduced (modulated to its own endpoints).
     let z0 = data.seqs.split_rows(z, 0);
@@ -315,7 +309,6 @@ pub fn latent_map(fit: &PunchFit, data: &PunchData, grid_n: usize) -> LatentMap 
         })
         .map(|m| to_p2(&m))
         .unwrap_or_default();
-    let _ = learned;
     let modulated = fit
         .errors
         .generated
