@@ -125,6 +125,13 @@ fn dense_inverse_from_factor_99(b: Bencher) {
 }
 
 #[divan::bench]
+fn dense_spd_block_inverse_99(b: Bencher) {
+    let (k, _) = anchor_k();
+    let mut ws = latent_dmp::linalg::SpdInverseWorkspace::new(k.nrows());
+    b.bench_local(|| ws.invert(divan::black_box(&k), 10).unwrap());
+}
+
+#[divan::bench]
 fn dense_alpha_gemm_99x57(b: Bencher) {
     let (k, y) = anchor_k();
     let mut ws = CholeskyWorkspace::new(k.nrows());

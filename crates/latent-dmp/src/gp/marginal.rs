@@ -8,11 +8,12 @@
 //!   \frac{\partial \log p}{\partial K} = \tfrac12\big(\alpha\alpha^\top - d\,K^{-1}\big),
 //!   \qquad \frac{\partial \log p}{\partial M} = -\alpha .$$
 //!
-//! Computed from $K = LL^\top$ (GPmat jitter escalation). Value only: $W = L^{-1}M$,
-//! $\operatorname{tr}(K^{-1}MM^\top) = \lVert W\rVert_F^2$. With the gradient:
-//! $K^{-1} = L^{-\top}L^{-1}$, $\alpha = K^{-1}M$,
-//! $\operatorname{tr}(K^{-1}MM^\top) = \sum_{ij}\alpha_{ij}M_{ij}$ (about $n^3 + 3n^2 d$
-//! flops).
+//! Value only: from $K = LL^\top$ (GPmat jitter escalation), $W = L^{-1}M$,
+//! $\operatorname{tr}(K^{-1}MM^\top) = \lVert W\rVert_F^2$. With the gradient: $K^{-1}$ and
+//! $\log|K|$ from [`SpdInverseWorkspace`](crate::linalg::SpdInverseWorkspace) (the same
+//! jitter escalation; the arithmetic of `potrf` + `potri` arranged as matrix products),
+//! $\alpha = K^{-1}M$, $\operatorname{tr}(K^{-1}MM^\top) = \sum_{ij}\alpha_{ij}M_{ij}$
+//! (about $n^3 + 3n^2 d$ flops).
 //!
 //! # References
 //! * GPmat `gp/gpLogLikelihood.m`, `gp/gpLogLikeGradients.m`, `ndlutil/pdinv.m`,
@@ -20,7 +21,10 @@
 //! * C. E. Rasmussen and C. K. I. Williams, *Gaussian Processes for Machine Learning*, MIT
 //!   Press 2006, §2.2 and §5.4.1.
 
-use crate::linalg::{CholeskyWorkspace, LinalgError, Op, gemm_into, mirror_lower, syrk_lower_into};
+use crate::linalg::{
+    CholeskyWorkspace, LinalgError, Op, SpdInverseWorkspace, gemm_into, mirror_lower,
+    syrk_lower_into,
+};
 use nalgebra::DMatrix;
 
 /// $\log 2\pi$.
@@ -46,8 +50,9 @@ pub struct GaussianLikelihood {
     d: usize,
     k: DMatrix<f64>,
     chol: CholeskyWorkspace,
+    spd: SpdInverseWorkspace,
+    jitter: f64,
     alpha: DMatrix<f64>,
-    kinv: DMatrix<f64>,
     gk: DMatrix<f64>,
     max_tries: usize,
 }
@@ -60,8 +65,9 @@ impl GaussianLikelihood {
             d,
             k: DMatrix::zeros(n, n),
             chol: CholeskyWorkspace::new(n),
+            spd: SpdInverseWorkspace::new(n),
+            jitter: 0.0,
             alpha: DMatrix::zeros(n, d),
-            kinv: DMatrix::zeros(n, n),
             gk: DMatrix::zeros(n, n),
             max_tries: crate::linalg::Cholesky::DEFAULT_MAX_TRIES,
         }
@@ -95,18 +101,17 @@ impl GaussianLikelihood {
                 self.d
             )));
         }
-        self.chol.factor(&self.k, self.max_tries)?;
-        let logdet = self.chol.log_det();
         let (n, d) = (self.n as f64, self.d as f64);
-        let quad = if gradient {
+        let (logdet, quad) = if gradient {
             // K^{-1} is needed for the gradient anyway: α = K^{-1}M by one product is cheaper
             // than two triangular solves at these sizes.
-            self.chol.inverse_into(&mut self.kinv);
-            gemm_into(&mut self.alpha, false, 1.0, &self.kinv, Op::N, m, Op::N);
+            self.jitter = self.spd.invert(&self.k, self.max_tries)?;
+            let kinv = self.spd.inverse();
+            gemm_into(&mut self.alpha, false, 1.0, kinv, Op::N, m, Op::N);
             // gK = ½ αα^T − (d/2) K^{-1}, lower triangle only.
             syrk_lower_into(&mut self.gk, false, 0.5, &self.alpha);
             let nn = self.n;
-            let (gs, ks) = (self.gk.as_mut_slice(), self.kinv.as_slice());
+            let (gs, ks) = (self.gk.as_mut_slice(), kinv.as_slice());
             for j in 0..nn {
                 for (gv, kv) in gs[j * nn + j..(j + 1) * nn]
                     .iter_mut()
@@ -115,20 +120,21 @@ impl GaussianLikelihood {
                     *gv -= 0.5 * d * kv;
                 }
             }
-            self.alpha.dot(m)
+            (self.spd.log_det(), self.alpha.dot(m))
         } else {
+            self.jitter = self.chol.factor(&self.k, self.max_tries)?;
             self.alpha.copy_from(m);
             self.chol.solve_lower_in_place(&mut self.alpha);
             let quad = self.alpha.norm_squared();
             self.chol.solve_upper_in_place(&mut self.alpha);
-            quad
+            (self.chol.log_det(), quad)
         };
         Ok(-0.5 * d * logdet - 0.5 * quad - 0.5 * n * d * LN_2PI)
     }
 
     /// Jitter added by the last factorisation.
     pub fn jitter(&self) -> f64 {
-        self.chol.jitter()
+        self.jitter
     }
 
     /// $\partial \log p/\partial K$ as a full symmetric matrix (a copy).
@@ -145,7 +151,7 @@ impl GaussianLikelihood {
 
     /// $K^{-1}$ (after a gradient evaluation).
     pub fn kinv(&self) -> &DMatrix<f64> {
-        &self.kinv
+        self.spd.inverse()
     }
 
     /// $\partial \log p/\partial K$ (after a gradient evaluation). The matrix is symmetric

@@ -23,6 +23,7 @@
 //! ```
 
 use faer::linalg::solvers::Solve;
+use faer::prelude::{Reborrow, ReborrowMut};
 use faer::{Accum, Mat, MatMut, MatRef, Par, Side};
 use nalgebra::{DMatrix, DVector};
 
@@ -497,6 +498,32 @@ impl CholeskyWorkspace {
         })
     }
 
+    /// One plain factorisation of the lower triangle of `a` (no jitter, no finiteness check);
+    /// the failing pivot otherwise.
+    fn factor_once(&mut self, a: &DMatrix<f64>) -> Result<(), usize> {
+        let n = self.n;
+        for j in 0..n {
+            let src = &a.as_slice()[j * n + j..(j + 1) * n];
+            self.l.as_mut_slice()[j * n + j..(j + 1) * n].copy_from_slice(src);
+        }
+        let stack = faer::dyn_stack::MemStack::new(&mut self.mem);
+        match faer::linalg::cholesky::llt::factor::cholesky_in_place(
+            as_faer_mut(&mut self.l),
+            Default::default(),
+            Par::Seq,
+            stack,
+            Default::default(),
+        ) {
+            Ok(_) => {
+                self.jitter = 0.0;
+                Ok(())
+            }
+            Err(faer::linalg::cholesky::llt::factor::LltError::NonPositivePivot { index }) => {
+                Err(index)
+            }
+        }
+    }
+
     /// Jitter of the last successful factorisation.
     pub fn jitter(&self) -> f64 {
         self.jitter
@@ -545,6 +572,448 @@ impl CholeskyWorkspace {
             stack,
         );
         mirror_lower(out);
+    }
+}
+
+/// Inverse and log-determinant of a symmetric positive definite matrix, in preallocated
+/// buffers, with GPmat's jitter escalation (see [`Cholesky`]); the same arithmetic as
+/// LAPACK's `potrf` + `potri`, organised so that nearly all of it is matrix products.
+///
+/// The inverse Cholesky factor is built recursively: for
+/// $A = \begin{pmatrix} A_{11} & A_{21}^\top \\ A_{21} & A_{22}\end{pmatrix}$,
+///
+/// $$L_{11}^{-1} \text{ (recursively)}, \quad L_{21} = A_{21}L_{11}^{-\top}, \quad
+///   S = A_{22} - L_{21}L_{21}^\top, \quad L_{22}^{-1} \text{ (recursively, from } S),
+///   \quad (L^{-1})_{21} = -L_{22}^{-1}L_{21}L_{11}^{-1},$$
+///
+/// down to blocks of at most 16 rows (unblocked Cholesky and `dtrti2`); then
+/// $A^{-1} = L^{-\top}L^{-1}$ and $\log|A| = 2\sum_i \log L_{ii}$. The flop count is $n^3$,
+/// as for `potrf` + `potri`, but at the sizes of a GPLVM (n ≈ 100) the products run at
+/// several times the speed of triangular solves. A non-positive pivot fails the attempt
+/// exactly as a failed Cholesky does, and the next attempt adds jitter. Matrices above 256
+/// rows go through faer's Cholesky and inverse instead. Written by hand:
+/// `faer` has the kernels (used here) but no explicit SPD inverse in this form.
+///
+/// # References
+/// * N. J. Higham, *Accuracy and Stability of Numerical Algorithms*, 2nd ed., SIAM 2002,
+///   §10 (Cholesky) and §14 (inverting triangular and SPD matrices).
+/// * E. Elmroth, F. Gustavson, I. Jonsson, B. Kågström, "Recursive blocked algorithms and
+///   hybrid data structures for dense matrix library software", *SIAM Review* 46(1), 2004.
+///
+/// # Example
+/// ```
+/// use latent_dmp::linalg::SpdInverseWorkspace;
+/// use nalgebra::DMatrix;
+/// let a = DMatrix::from_fn(40, 40, |i, j| if i == j { 2.0 } else { 1.0 / (1 + i + j) as f64 });
+/// let mut ws = SpdInverseWorkspace::new(40);
+/// assert_eq!(ws.invert(&a, 10).unwrap(), 0.0);
+/// let id = &a * ws.inverse();
+/// assert!((id - DMatrix::identity(40, 40)).abs().max() < 1e-12);
+/// ```
+#[derive(Debug, Clone)]
+pub struct SpdInverseWorkspace {
+    n: usize,
+    inv: DMatrix<f64>,
+    scratch: Vec<f64>,
+    large: Option<CholeskyWorkspace>,
+    log_det: f64,
+    jitter: f64,
+}
+
+/// Largest block factorised and inverted unblocked by [`SpdInverseWorkspace`].
+const SPD_LEAF: usize = 16;
+
+/// Largest matrix [`SpdInverseWorkspace`] inverts by its own recursion; above it the
+/// doubled product flops outweigh the savings and faer's Cholesky + inverse are used
+/// (measured: 63 vs 77 µs at n = 99, 312 vs 354 µs at n = 200, 3.9 vs 3.2 ms at n = 500).
+const SPD_BLOCKED_MAX: usize = 256;
+
+impl SpdInverseWorkspace {
+    /// Buffers for `n × n` matrices.
+    pub fn new(n: usize) -> Self {
+        let large = (n > SPD_BLOCKED_MAX).then(|| CholeskyWorkspace::new(n));
+        Self {
+            n,
+            inv: DMatrix::zeros(n, n),
+            scratch: if large.is_some() {
+                Vec::new()
+            } else {
+                vec![0.0; Self::scratch_len(n)]
+            },
+            large,
+            log_det: 0.0,
+            jitter: 0.0,
+        }
+    }
+
+    fn scratch_len(n: usize) -> usize {
+        if n <= SPD_LEAF {
+            0
+        } else {
+            let (n1, n2) = Self::split(n);
+            n1 * n2 + Self::scratch_len(n1.max(n2))
+        }
+    }
+
+    /// Block sizes of one recursion step: the leading block a multiple of 8 rows (aligned
+    /// SIMD panels in the products).
+    fn split(n: usize) -> (usize, usize) {
+        let n1 = ((n / 2).div_ceil(8) * 8).min(n - 1);
+        (n1, n - n1)
+    }
+
+    /// Matrix size the buffers are made for.
+    pub fn dim(&self) -> usize {
+        self.n
+    }
+
+    /// Invert `a` (only its lower triangle is read) with GPmat's jitter escalation, at most
+    /// `max_tries` attempts. Returns the jitter added to the diagonal (0 without).
+    pub fn invert(&mut self, a: &DMatrix<f64>, max_tries: usize) -> Result<f64, LinalgError> {
+        let n = self.n;
+        if a.shape() != (n, n) {
+            return Err(LinalgError::Shape(format!(
+                "SPD inverse workspace of size {n} given a {}x{} matrix",
+                a.nrows(),
+                a.ncols()
+            )));
+        }
+        for j in 0..n {
+            for i in j..n {
+                if !a[(i, j)].is_finite() {
+                    return Err(LinalgError::NonFinite { row: i, col: j });
+                }
+            }
+        }
+        let mean_diag = if n == 0 {
+            0.0
+        } else {
+            (0..n).map(|i| a[(i, i)]).sum::<f64>().abs() / n as f64
+        };
+        let mut jitter = 0.0;
+        let mut last_pivot = 0;
+        let tries = max_tries.max(1);
+        for attempt in 0..tries {
+            if attempt > 0 {
+                jitter = mean_diag * 1e-6 * 10f64.powi(attempt as i32);
+            }
+            // Lower triangle (with jitter) in, strict upper triangle zero.
+            for j in 0..n {
+                let src = &a.as_slice()[j * n + j..(j + 1) * n];
+                let col = &mut self.inv.as_mut_slice()[j * n..(j + 1) * n];
+                col[..j].fill(0.0);
+                col[j..].copy_from_slice(src);
+                col[j] += jitter;
+            }
+            if let Some(chol) = self.large.as_mut() {
+                // Large matrices: faer's blocked Cholesky and inverse (triangular kernels win
+                // once the blocks are big; see `SPD_BLOCKED_MAX`).
+                match chol.factor_once(&self.inv) {
+                    Ok(()) => {
+                        self.log_det = chol.log_det();
+                        chol.inverse_into(&mut self.inv);
+                        self.jitter = jitter;
+                        return Ok(jitter);
+                    }
+                    Err(pivot) => {
+                        last_pivot = pivot;
+                        continue;
+                    }
+                }
+            }
+            match chol_inverse_rec(as_faer_mut(&mut self.inv), &mut self.scratch, 0) {
+                Ok(ld) => {
+                    // A⁻¹ = L⁻ᵀ L⁻¹ (LAPACK `dlauum`), lower triangle, then mirrored.
+                    lauum_rec(as_faer_mut(&mut self.inv), &mut self.scratch);
+                    mirror_lower(&mut self.inv);
+                    self.log_det = ld;
+                    self.jitter = jitter;
+                    return Ok(jitter);
+                }
+                Err(pivot) => last_pivot = pivot,
+            }
+        }
+        Err(LinalgError::NotPositiveDefinite {
+            size: n,
+            tries,
+            last_jitter: jitter,
+            pivot: last_pivot,
+        })
+    }
+
+    /// $(A + \epsilon I)^{-1}$ of the last successful [`invert`](Self::invert) (full
+    /// symmetric matrix).
+    pub fn inverse(&self) -> &DMatrix<f64> {
+        &self.inv
+    }
+
+    /// $\log|A + \epsilon I|$ of the last successful inversion.
+    pub fn log_det(&self) -> f64 {
+        self.log_det
+    }
+
+    /// Jitter of the last successful inversion.
+    pub fn jitter(&self) -> f64 {
+        self.jitter
+    }
+}
+
+/// Overwrite the lower triangle of the SPD block `w` with $L^{-1}$, the inverse of its
+/// Cholesky factor; returns $\log|w|$, or the (global) index of the first non-positive pivot.
+///
+/// The strict upper triangle of `w` must be zero and stays zero, so that triangular
+/// operands are plain matrices for the products (twice the flops of triangular products,
+/// but without the copies those make at these sizes).
+///
+/// With $L_{21} = A_{21}L_{11}^{-\top}$ and $S = A_{22} - L_{21}L_{21}^\top = L_{22}L_{22}^\top$:
+/// $(L^{-1})_{21} = -L_{22}^{-1}L_{21}L_{11}^{-1}$.
+fn chol_inverse_rec(
+    mut w: MatMut<'_, f64>,
+    scratch: &mut [f64],
+    offset: usize,
+) -> Result<f64, usize> {
+    use faer::linalg::matmul::matmul;
+    let n = w.nrows();
+    if n <= SPD_LEAF {
+        return chol_inverse_leaf(w, offset);
+    }
+    let (n1, n2) = SpdInverseWorkspace::split(n);
+    let (p_buf, rest) = scratch.split_at_mut(n1 * n2);
+    let (mut a11, _, mut a21, mut a22) = w.rb_mut().split_at_mut(n1, n1);
+    let ld1 = chol_inverse_rec(a11.rb_mut(), rest, offset)?;
+    let mut p = MatMut::from_column_major_slice_mut(p_buf, n2, n1);
+    // P = L21 = A21 L11⁻ᵀ.
+    matmul(
+        p.rb_mut(),
+        Accum::Replace,
+        a21.rb(),
+        a11.rb().transpose(),
+        1.0,
+        Par::Seq,
+    );
+    // S = A22 − L21 L21ᵀ (lower triangle).
+    syrk_lower_view(a22.rb_mut(), p.rb(), -1.0);
+    let ld2 = chol_inverse_rec(a22.rb_mut(), rest, offset + n1)?;
+    // A21 ← L22⁻¹ L21, then P ← −A21 L11⁻¹ and back into A21.
+    matmul(
+        a21.rb_mut(),
+        Accum::Replace,
+        a22.rb(),
+        p.rb(),
+        1.0,
+        Par::Seq,
+    );
+    matmul(
+        p.rb_mut(),
+        Accum::Replace,
+        a21.rb(),
+        a11.rb(),
+        -1.0,
+        Par::Seq,
+    );
+    a21.copy_from(p.rb());
+    Ok(ld1 + ld2)
+}
+
+/// $C \leftarrow C + \alpha\,AA^\top$ on the lower triangle of `c`.
+fn syrk_lower_view(c: MatMut<'_, f64>, a: MatRef<'_, f64>, alpha: f64) {
+    use faer::linalg::matmul::triangular::{BlockStructure as B, matmul as tri};
+    tri(
+        c,
+        B::TriangularLower,
+        Accum::Add,
+        a,
+        B::Rectangular,
+        a.transpose(),
+        B::Rectangular,
+        alpha,
+        Par::Seq,
+    );
+}
+
+/// Lower triangle of $M^\top M$ for the lower-triangular `m` (zero strict upper triangle), in
+/// place (LAPACK `dlauum`, recursively): with $M = \begin{pmatrix}M_{11}&0\\M_{21}&M_{22}
+/// \end{pmatrix}$, $(M^\top M)_{11} = M_{11}^\top M_{11} + M_{21}^\top M_{21}$,
+/// $(M^\top M)_{21} = M_{22}^\top M_{21}$, $(M^\top M)_{22} = M_{22}^\top M_{22}$.
+/// The strict upper triangle stays zero.
+fn lauum_rec(mut m: MatMut<'_, f64>, scratch: &mut [f64]) {
+    use faer::linalg::matmul::matmul;
+    let n = m.nrows();
+    if n <= SPD_LEAF {
+        lauum_leaf(m);
+        return;
+    }
+    let (n1, n2) = SpdInverseWorkspace::split(n);
+    let (p_buf, rest) = scratch.split_at_mut(n1 * n2);
+    let (mut m11, _, mut m21, m22) = m.rb_mut().split_at_mut(n1, n1);
+    lauum_rec(m11.rb_mut(), rest);
+    {
+        use faer::linalg::matmul::triangular::{BlockStructure as B, matmul as tri};
+        tri(
+            m11.rb_mut(),
+            B::TriangularLower,
+            Accum::Add,
+            m21.rb().transpose(),
+            B::Rectangular,
+            m21.rb(),
+            B::Rectangular,
+            1.0,
+            Par::Seq,
+        );
+    }
+    let mut p = MatMut::from_column_major_slice_mut(p_buf, n2, n1);
+    matmul(
+        p.rb_mut(),
+        Accum::Replace,
+        m22.rb().transpose(),
+        m21.rb(),
+        1.0,
+        Par::Seq,
+    );
+    m21.copy_from(p.rb());
+    lauum_rec(m22, rest);
+}
+
+/// Leaf of [`chol_inverse_rec`] (at most [`SPD_LEAF`] rows), on a compact copy: Cholesky
+/// $A = LL^\top$ (right-looking), then $L^{-1}$ in place (LAPACK `dtrti2`).
+fn chol_inverse_leaf(mut w: MatMut<'_, f64>, offset: usize) -> Result<f64, usize> {
+    let n = w.nrows();
+    let mut buf = [0.0f64; SPD_LEAF * SPD_LEAF];
+    let a = &mut buf[..n * n];
+    for j in 0..n {
+        for i in j..n {
+            a[j * n + i] = w[(i, j)];
+        }
+    }
+    let log_det = leaf_kernels::chol_trtri(a, n).map_err(|j| offset + j)?;
+    for j in 0..n {
+        for i in j..n {
+            w[(i, j)] = a[j * n + i];
+        }
+    }
+    Ok(log_det)
+}
+
+/// Leaf of [`lauum_rec`], on a compact copy (LAPACK `dlauu2`).
+fn lauum_leaf(mut m: MatMut<'_, f64>) {
+    let n = m.nrows();
+    let mut buf = [0.0f64; SPD_LEAF * SPD_LEAF];
+    let a = &mut buf[..n * n];
+    for j in 0..n {
+        for i in j..n {
+            a[j * n + i] = m[(i, j)];
+        }
+    }
+    leaf_kernels::lauum(a, n);
+    for j in 0..n {
+        for i in j..n {
+            m[(i, j)] = a[j * n + i];
+        }
+    }
+}
+
+/// Unblocked kernels on compact column-major `n × n` arrays (lower triangles), compiled
+/// twice: for the baseline target and with AVX2, chosen at run time. No floating-point
+/// contraction or reordering either way, so both give the same results.
+mod leaf_kernels {
+    /// Cholesky in place then $L^{-1}$ in place; $\log|A|$ or the first failing pivot.
+    pub(super) fn chol_trtri(a: &mut [f64], n: usize) -> Result<f64, usize> {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU supports AVX2 (checked just above).
+            return unsafe { chol_trtri_avx2(a, n) };
+        }
+        chol_trtri_generic(a, n)
+    }
+
+    /// Lower triangle of $L^\top L$ in place.
+    pub(super) fn lauum(a: &mut [f64], n: usize) {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU supports AVX2 (checked just above).
+            unsafe { lauum_avx2(a, n) };
+            return;
+        }
+        lauum_generic(a, n)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn chol_trtri_avx2(a: &mut [f64], n: usize) -> Result<f64, usize> {
+        chol_trtri_generic(a, n)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn lauum_avx2(a: &mut [f64], n: usize) {
+        lauum_generic(a, n)
+    }
+
+    #[inline(always)]
+    fn chol_trtri_generic(a: &mut [f64], n: usize) -> Result<f64, usize> {
+        // log|A| = 2 Σ log L_jj, from running products (one logarithm per leaf unless the
+        // product leaves the comfortable range of f64).
+        let mut log_det = 0.0;
+        let mut prod = 1.0f64;
+        for j in 0..n {
+            let (left, right) = a.split_at_mut((j + 1) * n);
+            let col_j = &mut left[j * n..];
+            let d = col_j[j];
+            if d.is_nan() || d <= 0.0 {
+                return Err(j);
+            }
+            let ljj = d.sqrt();
+            prod *= ljj;
+            if !(1e-100..=1e100).contains(&prod) {
+                log_det += 2.0 * prod.ln();
+                prod = 1.0;
+            }
+            col_j[j] = ljj;
+            let r = 1.0 / ljj;
+            for v in &mut col_j[j + 1..] {
+                *v *= r;
+            }
+            let col_j = &col_j[..];
+            for (k, col_k) in (j + 1..n).zip(right.chunks_exact_mut(n)) {
+                let lkj = col_j[k];
+                for (x, l) in col_k[k..].iter_mut().zip(&col_j[k..]) {
+                    *x -= l * lkj;
+                }
+            }
+        }
+        log_det += 2.0 * prod.ln();
+        // L⁻¹ in place, last column first: x = L[j+1.., j] ← −(1/L_jj) L⁻¹[j+1.., j+1..] x.
+        for j in (0..n).rev() {
+            let (left, right) = a.split_at_mut((j + 1) * n);
+            let col_j = &mut left[j * n..];
+            let inv_jj = 1.0 / col_j[j];
+            col_j[j] = inv_jj;
+            for (k, col_k) in (j + 1..n).zip(right.chunks_exact(n)).rev() {
+                let t = col_j[k];
+                for (x, l) in col_j[k + 1..].iter_mut().zip(&col_k[k + 1..]) {
+                    *x += t * l;
+                }
+                col_j[k] = t * col_k[k];
+            }
+            for v in &mut col_j[j + 1..] {
+                *v *= -inv_jj;
+            }
+        }
+        Ok(log_det)
+    }
+
+    #[inline(always)]
+    fn lauum_generic(a: &mut [f64], n: usize) {
+        // (LᵀL)[i, j] = Σ_{k ≥ i} L[k, i] L[k, j] for i ≥ j, overwriting column j top-down.
+        for j in 0..n {
+            let (left, right) = a.split_at_mut((j + 1) * n);
+            let col_j = &mut left[j * n..];
+            // i = j first: it reads only column j.
+            col_j[j] = col_j[j..].iter().map(|v| v * v).sum();
+            for (i, col_i) in (j + 1..n).zip(right.chunks_exact(n)) {
+                col_j[i] = col_i[i..].iter().zip(&col_j[i..]).map(|(x, y)| x * y).sum();
+            }
+        }
     }
 }
 
@@ -637,6 +1106,88 @@ mod tests {
             Cholesky::new(&nan),
             Err(LinalgError::NonFinite { .. })
         ));
+    }
+
+    #[test]
+    fn spd_block_inverse_matches_cholesky() {
+        for (n, seed) in [
+            (1, 21),
+            (2, 22),
+            (16, 23),
+            (17, 24),
+            (33, 25),
+            (99, 26),
+            (150, 27),
+            (300, 30),
+        ] {
+            let a = random_spd(n, seed);
+            let mut ws = SpdInverseWorkspace::new(n);
+            assert_eq!(ws.invert(&a, 10).unwrap(), 0.0);
+            let c = Cholesky::new(&a).unwrap();
+            let inv = ws.inverse();
+            let res = (&a * inv - DMatrix::identity(n, n)).abs().max();
+            assert!(res < 1e-9, "n = {n}: A·A⁻¹ − I = {res}");
+            assert!(
+                (inv - inv.transpose()).abs().max() == 0.0,
+                "symmetric output"
+            );
+            let d = (inv - c.inverse()).abs().max() / c.inverse().abs().max();
+            assert!(
+                d < 1e-10,
+                "n = {n}: differs from the Cholesky inverse by {d}"
+            );
+            assert!((ws.log_det() - c.log_det()).abs() < 1e-10 * n as f64);
+        }
+    }
+
+    #[test]
+    fn spd_block_inverse_jitter_and_errors() {
+        // Rank one: the plain attempt fails, and the jitter is the one Cholesky needs.
+        for n in [3, 40] {
+            let v = DVector::from_fn(n, |i, _| 1.0 + i as f64);
+            let a = &v * v.transpose();
+            let mut ws = SpdInverseWorkspace::new(n);
+            let jit = ws.invert(&a, 10).unwrap();
+            assert!(jit > 0.0);
+            assert_eq!(jit, Cholesky::new(&a).unwrap().jitter());
+            let mut aj = a.clone();
+            for i in 0..n {
+                aj[(i, i)] += jit;
+            }
+            // Ill-conditioned (κ ≈ ‖v‖²/jitter): as accurate as the Cholesky-based inverse.
+            let res = (&aj * ws.inverse() - DMatrix::identity(n, n)).abs().max();
+            let chol_res = (&aj * Cholesky::new(&aj).unwrap().inverse() - DMatrix::identity(n, n))
+                .abs()
+                .max();
+            assert!(
+                res <= 10.0 * chol_res + 1e-12,
+                "residual {res} vs Cholesky {chol_res}"
+            );
+        }
+        // Indefinite in the trailing block: a typed error naming a pivot in that block.
+        let mut bad = random_spd(30, 28);
+        bad[(29, 29)] = -50.0;
+        let mut ws = SpdInverseWorkspace::new(30);
+        match ws.invert(&bad, 1) {
+            Err(LinalgError::NotPositiveDefinite { tries, pivot, .. }) => {
+                assert_eq!(tries, 1);
+                assert!(pivot >= 16, "pivot {pivot}");
+            }
+            other => panic!("expected NotPositiveDefinite, got {other:?}"),
+        }
+        let mut nan = random_spd(20, 29);
+        nan[(7, 3)] = f64::NAN;
+        assert_eq!(
+            ws_err(&nan),
+            Some(LinalgError::NonFinite { row: 7, col: 3 })
+        );
+        let mut ws0 = SpdInverseWorkspace::new(0);
+        assert_eq!(ws0.invert(&DMatrix::zeros(0, 0), 10).unwrap(), 0.0);
+        assert_eq!(ws0.log_det(), 0.0);
+    }
+
+    fn ws_err(a: &DMatrix<f64>) -> Option<LinalgError> {
+        SpdInverseWorkspace::new(a.nrows()).invert(a, 10).err()
     }
 
     #[test]
