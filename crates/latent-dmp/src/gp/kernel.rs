@@ -245,12 +245,29 @@ pub(crate) fn train_lower_into(
 ) {
     #[cfg(target_arch = "x86_64")]
     {
+        if std::arch::is_x86_feature_detected!("avx512f") {
+            // SAFETY: the CPU supports AVX-512F (checked just above).
+            unsafe { train_lower_avx512(p, x, r2, e, k) };
+            return;
+        }
         if std::arch::is_x86_feature_detected!("avx2") {
             // SAFETY: the CPU supports AVX2 (checked just above).
             unsafe { train_lower_avx2(p, x, r2, e, k) };
             return;
         }
     }
+    train_lower_impl(p, x, r2, e, k);
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+fn train_lower_avx512(
+    p: &KernelParams,
+    x: &DMatrix<f64>,
+    r2: &mut DMatrix<f64>,
+    e: &mut DMatrix<f64>,
+    k: &mut DMatrix<f64>,
+) {
     train_lower_impl(p, x, r2, e, k);
 }
 
@@ -323,11 +340,29 @@ pub(crate) fn gradients_lower_acc(
 ) -> [f64; 4] {
     #[cfg(target_arch = "x86_64")]
     {
+        if std::arch::is_x86_feature_detected!("avx512f") {
+            // SAFETY: the CPU supports AVX-512F (checked just above).
+            return unsafe { gradients_lower_avx512(p, g, r2, e, x, gx, hbuf) };
+        }
         if std::arch::is_x86_feature_detected!("avx2") {
             // SAFETY: the CPU supports AVX2 (checked just above).
             return unsafe { gradients_lower_avx2(p, g, r2, e, x, gx, hbuf) };
         }
     }
+    gradients_lower_impl(p, g, r2, e, x, gx, hbuf)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+fn gradients_lower_avx512(
+    p: &KernelParams,
+    g: &DMatrix<f64>,
+    r2: &DMatrix<f64>,
+    e: &DMatrix<f64>,
+    x: &DMatrix<f64>,
+    gx: &mut DMatrix<f64>,
+    hbuf: &mut Vec<f64>,
+) -> [f64; 4] {
     gradients_lower_impl(p, g, r2, e, x, gx, hbuf)
 }
 

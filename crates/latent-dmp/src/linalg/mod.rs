@@ -913,11 +913,16 @@ fn lauum_leaf(mut m: MatMut<'_, f64>) {
 }
 
 /// Unblocked kernels on compact column-major `n × n` arrays (lower triangles), compiled
-/// twice: for the baseline target and with AVX2, chosen at run time. No floating-point
+/// for the baseline target, with AVX2 and with AVX-512F, chosen at run time. No floating-point
 /// contraction or reordering either way, so both give the same results.
 mod leaf_kernels {
     /// Cholesky in place then $L^{-1}$ in place; $\log|A|$ or the first failing pivot.
     pub(super) fn chol_trtri(a: &mut [f64], n: usize) -> Result<f64, usize> {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx512f") {
+            // SAFETY: the CPU supports AVX-512F (checked just above).
+            return unsafe { chol_trtri_avx512(a, n) };
+        }
         #[cfg(target_arch = "x86_64")]
         if std::arch::is_x86_feature_detected!("avx2") {
             // SAFETY: the CPU supports AVX2 (checked just above).
@@ -929,11 +934,29 @@ mod leaf_kernels {
     /// Lower triangle of $L^\top L$ in place.
     pub(super) fn lauum(a: &mut [f64], n: usize) {
         #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx512f") {
+            // SAFETY: the CPU supports AVX-512F (checked just above).
+            unsafe { lauum_avx512(a, n) };
+            return;
+        }
+        #[cfg(target_arch = "x86_64")]
         if std::arch::is_x86_feature_detected!("avx2") {
             // SAFETY: the CPU supports AVX2 (checked just above).
             unsafe { lauum_avx2(a, n) };
             return;
         }
+        lauum_generic(a, n)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f")]
+    unsafe fn chol_trtri_avx512(a: &mut [f64], n: usize) -> Result<f64, usize> {
+        chol_trtri_generic(a, n)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f")]
+    unsafe fn lauum_avx512(a: &mut [f64], n: usize) {
         lauum_generic(a, n)
     }
 
