@@ -143,7 +143,7 @@ pub fn run(opts: &ReproduceOptions) -> Result<ReproduceResults> {
         .or_else(|| fits.iter().find(|f| f.method == Method::SsGplvm));
     let mut fig8 = Vec::new();
     for f in [best_gplvm, ss_lines].into_iter().flatten() {
-        fig8.push(punch::latent_map(f, &data, 40));
+        fig8.push(punch::latent_map(f, &data, &pcfg.dmp, 40));
     }
     let mut fig9b = match ss_lines {
         Some(f) => punch::fig9b(f, &data, 0, 2, pcfg.n_interpolants, &pcfg.dmp)?,

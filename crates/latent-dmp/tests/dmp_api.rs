@@ -57,6 +57,20 @@ fn invalid_params_are_typed_errors() {
         ),
         (
             DmpParams {
+                substeps: DmpParams::MAX_SUBSTEPS + 1,
+                ..base.clone()
+            },
+            "substeps",
+        ),
+        (
+            DmpParams {
+                n_basis: DmpParams::MAX_BASIS + 1,
+                ..base.clone()
+            },
+            "n_basis",
+        ),
+        (
+            DmpParams {
                 alpha_v: 0.0,
                 ..base.clone()
             },
@@ -284,6 +298,13 @@ fn json_round_trip_and_version_check() {
         Dmp::from_json("{ not json"),
         Err(DmpError::Format { .. })
     ));
+    // A file asking for unbounded integration work is refused, not run.
+    let mut costly = v.clone();
+    costly["params"]["substeps"] = serde_json::json!(1_000_000_000u64);
+    match Dmp::from_json(&costly.to_string()) {
+        Err(DmpError::Format { message }) => assert!(message.contains("substeps"), "{message}"),
+        other => panic!("expected a format error, got {other:?}"),
+    }
 }
 
 #[test]

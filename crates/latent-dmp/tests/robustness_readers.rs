@@ -309,3 +309,119 @@ fn write_fuzz_seeds() {
         serde_json::to_string(&results).unwrap().as_bytes(),
     );
 }
+
+/// Model files whose parts parse but do not fit together (a hand-edited or truncated model):
+/// for every method, every matrix of the file with its last row or last column dropped
+/// either is rejected with a typed error, or loads into a model that still maps its own
+/// latent points to data space without panicking; for the models with several parts, the
+/// mismatches are caught (at least one rejection naming the inconsistency).
+#[test]
+fn inconsistent_model_files_are_rejected() {
+    use latent_dmp::Sequences;
+    use latent_dmp::latent::fit::{FitSpec, fit};
+    use latent_dmp::latent::{LatentModel, Method};
+    let y = DMatrix::from_fn(24, 4, |i, j| {
+        ((i % 12) as f64 * 0.3 + j as f64).sin() + (i / 12) as f64
+    });
+    let seqs = Sequences::from_stacked(y, vec![12, 12]).unwrap();
+    for method in Method::ALL {
+        let spec = FitSpec {
+            method,
+            iterations: 5,
+            ..FitSpec::default()
+        };
+        let model = fit(&spec, &seqs).unwrap();
+        let json = model.to_json().unwrap();
+        let back = AnyModel::from_json(&json).unwrap();
+        assert_eq!(back.latent_dim(), model.latent_dim(), "{method:?}");
+        let v: serde_json::Value = serde_json::from_str(&json).unwrap();
+        let mut paths = Vec::new();
+        matrices(&v, &mut Vec::new(), &mut paths);
+        assert!(!paths.is_empty(), "{method:?}");
+        let mut rejected = 0;
+        for path in &paths {
+            for drop_col in [false, true] {
+                let mut w = v.clone();
+                if !truncate(pointer_mut(&mut w, path), drop_col) {
+                    continue;
+                }
+                match AnyModel::from_json(&w.to_string()) {
+                    Err(ModelError::Format { message }) => {
+                        assert!(!message.is_empty());
+                        rejected += 1;
+                    }
+                    Err(other) => panic!("{method:?} {path:?}: unexpected error {other:?}"),
+                    Ok(m) => {
+                        let z = m.latent_points().clone();
+                        let out = std::panic::catch_unwind(|| {
+                            let _ = m.predictive_variance(&z);
+                            m.map_to_data(&z)
+                        });
+                        let out = out.unwrap_or_else(|_| {
+                            panic!(
+                                "{method:?}: {path:?} (drop column {drop_col}) loads, then panics"
+                            )
+                        });
+                        assert_eq!(out.ncols(), m.data_dim(), "{method:?} {path:?}");
+                    }
+                }
+            }
+        }
+        if method != Method::Joint {
+            assert!(rejected > 0, "{method:?}: no truncation was caught");
+        }
+    }
+}
+
+/// Paths (object keys) to every nalgebra matrix `[data, rows, cols]` in a JSON value.
+fn matrices(v: &serde_json::Value, path: &mut Vec<String>, out: &mut Vec<Vec<String>>) {
+    match v {
+        serde_json::Value::Object(map) => {
+            for (k, x) in map {
+                path.push(k.clone());
+                matrices(x, path, out);
+                path.pop();
+            }
+        }
+        serde_json::Value::Array(a)
+            if a.len() == 3 && a[0].is_array() && a[1].is_u64() && a[2].is_u64() =>
+        {
+            out.push(path.clone());
+        }
+        _ => {}
+    }
+}
+
+/// Drop the last row (or column) of a column-major `[data, rows, cols]` matrix; false when
+/// it has only one.
+fn truncate(m: &mut serde_json::Value, drop_col: bool) -> bool {
+    let (rows, cols) = (
+        m[1].as_u64().unwrap() as usize,
+        m[2].as_u64().unwrap() as usize,
+    );
+    let data: Vec<f64> = m[0]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect();
+    if drop_col {
+        if cols < 2 {
+            return false;
+        }
+        *m = serde_json::json!([data[..rows * (cols - 1)].to_vec(), rows, cols - 1]);
+    } else {
+        if rows < 2 {
+            return false;
+        }
+        let kept: Vec<f64> = (0..cols)
+            .flat_map(|c| data[c * rows..c * rows + rows - 1].to_vec())
+            .collect();
+        *m = serde_json::json!([kept, rows - 1, cols]);
+    }
+    true
+}
+
+fn pointer_mut<'a>(v: &'a mut serde_json::Value, path: &[String]) -> &'a mut serde_json::Value {
+    path.iter().fold(v, |v, k| &mut v[k.as_str()])
+}

@@ -134,6 +134,13 @@ impl Default for DmpParams {
 }
 
 impl DmpParams {
+    /// Largest accepted `n_basis` (a bound on the work a model file can ask for; far above
+    /// any useful basis for demonstrations of a few hundred samples).
+    pub const MAX_BASIS: usize = 10_000;
+    /// Largest accepted `substeps` (RK4 with 4 substeps is already exact to ~1e-10 on
+    /// the DMP's smooth dynamics).
+    pub const MAX_SUBSTEPS: usize = 1_000;
+
     /// Check every field; the first violation is returned as [`DmpError::InvalidParam`].
     pub fn validate(&self) -> Result<(), DmpError> {
         let bad = |name: &'static str, value: f64, expected: &'static str| {
@@ -143,11 +150,11 @@ impl DmpParams {
                 expected,
             })
         };
-        if self.n_basis < 1 {
-            return bad("n_basis", self.n_basis as f64, "an integer >= 1");
+        if !(1..=Self::MAX_BASIS).contains(&self.n_basis) {
+            return bad("n_basis", self.n_basis as f64, "an integer in 1..=10000");
         }
-        if self.substeps < 1 {
-            return bad("substeps", self.substeps as f64, "an integer >= 1");
+        if !(1..=Self::MAX_SUBSTEPS).contains(&self.substeps) {
+            return bad("substeps", self.substeps as f64, "an integer in 1..=1000");
         }
         for (name, v) in [
             ("alpha_v", self.alpha_v),

@@ -295,14 +295,15 @@ pub fn scatter(z: &DMatrix<f64>, seqs: &Sequences, labels: &[String], init: &str
     }
 }
 
-/// Fig. 8 panel: latent points, learned (on sequence 0) and modulated DMP trajectories, and
-/// the log predictive variance on a grid.
-pub fn latent_map(fit: &PunchFit, data: &PunchData, grid_n: usize) -> LatentMap {
+/// Fig. 8 panel: latent points, learned (on sequence 0, with the experiment's DMP
+/// parameters `dmp`) and modulated DMP trajectories, and the log predictive variance on a
+/// grid.
+pub fn latent_map(fit: &PunchFit, data: &PunchData, dmp: &DmpParams, grid_n: usize) -> LatentMap {
     let z = fit.model.latent_points();
     // The learned DMP's own reproduction is not stored; show the DMP learned on sequence 0
     // reproduced (modulated to its own endpoints).
     let z0 = data.seqs.split_rows(z, 0);
-    let learned_traj = modulation::learn(&DmpParams::default(), &z0)
+    let learned_traj = modulation::learn(dmp, &z0)
         .and_then(|d| {
             let (a, b) = endpoints(&z0);
             modulation::generate(&d, &a, &b, z0.nrows())

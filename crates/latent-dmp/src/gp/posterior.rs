@@ -54,6 +54,33 @@ pub struct GpPosterior {
 }
 
 impl GpPosterior {
+    /// Shapes and values of a deserialised posterior conditioned on the `N × q` inputs `x`
+    /// with `d` outputs (used by the model-file readers).
+    pub(crate) fn check_consistency(&self, x: &DMatrix<f64>, d: usize) -> Result<(), String> {
+        use crate::latent::fit::{expect_finite, expect_shape};
+        let n = x.nrows();
+        if self.x != *x {
+            return Err("posterior inputs differ from the latent points".into());
+        }
+        if self.mean.len() != d {
+            return Err(format!(
+                "posterior mean has {} entries, expected {d}",
+                self.mean.len()
+            ));
+        }
+        expect_shape("posterior weights", &self.alpha, n, d)?;
+        expect_shape("posterior inverse covariance", &self.kinv, n, n)?;
+        self.params.validate().map_err(|e| e.to_string())?;
+        for (name, v) in [
+            ("posterior mean", self.mean.as_slice()),
+            ("posterior weights", self.alpha.as_slice()),
+            ("posterior inverse covariance", self.kinv.as_slice()),
+        ] {
+            expect_finite(name, v)?;
+        }
+        Ok(())
+    }
+
     /// Condition on inputs `x` (`N × q`) and outputs `y` (`N × D`); outputs are centred by their
     /// column means as GPmat's `gpCreate` does.
     pub fn fit(x: &DMatrix<f64>, y: &DMatrix<f64>, params: KernelParams) -> Result<Self, GpError> {

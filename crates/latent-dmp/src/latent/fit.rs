@@ -300,8 +300,26 @@ impl AnyModel {
         let value: serde_json::Value = serde_json::from_str(json).map_err(fmt)?;
         crate::json::check_matrix_shapes(&value)
             .map_err(|message| ModelError::Format { message })?;
-        serde_json::from_value(value).map_err(|e| ModelError::Format {
+        let model: Self = serde_json::from_value(value).map_err(|e| ModelError::Format {
             message: e.to_string(),
+        })?;
+        model.check_consistency()?;
+        Ok(model)
+    }
+
+    /// Check that the parts of a model fit together (shapes, finiteness, positive
+    /// parameters), so that a model read from a file maps latent points without panicking.
+    /// [`from_json`](Self::from_json) calls it; a model made by a fit always passes.
+    pub fn check_consistency(&self) -> Result<(), ModelError> {
+        let res = match self {
+            AnyModel::Identity(m) => m.check_consistency(),
+            AnyModel::Pca(m) => m.check_consistency(),
+            AnyModel::Gtm(m) => m.check_consistency(),
+            AnyModel::Ukr(m) => m.check_consistency(),
+            AnyModel::Gplvm(m) => m.check_consistency(),
+        };
+        res.map_err(|message| ModelError::Format {
+            message: format!("inconsistent {:?} model: {message}", self.method()),
         })
     }
 
@@ -395,4 +413,30 @@ pub fn fit(spec: &FitSpec, seqs: &Sequences) -> Result<AnyModel, FitError> {
             AnyModel::Gplvm(params.fit(seqs, &x0(spec.latent_dim)?)?)
         }
     })
+}
+
+/// Shape check of a deserialised model part: `Err("name is RxC, expected rxc")`.
+pub(crate) fn expect_shape(
+    name: &str,
+    m: &nalgebra::DMatrix<f64>,
+    rows: usize,
+    cols: usize,
+) -> Result<(), String> {
+    if m.shape() == (rows, cols) {
+        Ok(())
+    } else {
+        Err(format!(
+            "{name} is {}x{}, expected {rows}x{cols}",
+            m.nrows(),
+            m.ncols()
+        ))
+    }
+}
+
+/// Finiteness check of a deserialised model part.
+pub(crate) fn expect_finite(name: &str, v: &[f64]) -> Result<(), String> {
+    match v.iter().position(|x| !x.is_finite()) {
+        None => Ok(()),
+        Some(k) => Err(format!("{name} has a non-finite entry (element {k})")),
+    }
 }

@@ -200,6 +200,30 @@ fn square_grid(k: usize) -> DMatrix<f64> {
 }
 
 impl Gtm {
+    /// Shapes and values of a deserialised model (see `AnyModel::check_consistency`).
+    pub(crate) fn check_consistency(&self) -> Result<(), String> {
+        use super::fit::{expect_finite, expect_shape};
+        let m = self.centres.nrows();
+        expect_shape("basis centres", &self.centres, m, 2)?;
+        expect_shape("grid nodes", &self.nodes, self.nodes.nrows(), 2)?;
+        expect_shape("weights", &self.w, m + 1, self.w.ncols())?;
+        expect_shape("latent points", &self.latent, self.latent.nrows(), 2)?;
+        for (name, v) in [
+            ("basis centres", self.centres.as_slice()),
+            ("grid nodes", self.nodes.as_slice()),
+            ("weights", self.w.as_slice()),
+            ("latent points", self.latent.as_slice()),
+        ] {
+            expect_finite(name, v)?;
+        }
+        for (name, v) in [("rbf_variance", self.rbf_variance), ("beta", self.beta)] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(format!("{name} = {v} is not a finite value > 0"));
+            }
+        }
+        Ok(())
+    }
+
     /// Fit a GTM by EM.
     ///
     /// # Example

@@ -24,6 +24,11 @@ pub struct Identity {
 }
 
 impl Identity {
+    /// Shapes and values of a deserialised model (see `AnyModel::check_consistency`).
+    pub(crate) fn check_consistency(&self) -> Result<(), String> {
+        super::fit::expect_finite("training data", self.y.as_slice())
+    }
+
     /// "Fit" on the training sequences.
     pub fn fit(seqs: &Sequences) -> Self {
         Self {

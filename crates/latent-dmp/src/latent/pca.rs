@@ -95,6 +95,32 @@ pub struct Pca {
 }
 
 impl Pca {
+    /// Shapes and values of a deserialised model (see `AnyModel::check_consistency`).
+    pub(crate) fn check_consistency(&self) -> Result<(), String> {
+        use super::fit::{expect_finite, expect_shape};
+        let (d, q) = (self.mean.len(), self.params.latent_dim);
+        expect_shape("components", &self.components, d, q)?;
+        if self.eigenvalues.len() < q {
+            return Err(format!(
+                "{} eigenvalues for {q} latent dimensions",
+                self.eigenvalues.len()
+            ));
+        }
+        expect_shape("latent points", &self.latent, self.latent.nrows(), q)?;
+        for (name, v) in [
+            ("mean", self.mean.as_slice()),
+            ("components", self.components.as_slice()),
+            ("eigenvalues", self.eigenvalues.as_slice()),
+            ("latent points", self.latent.as_slice()),
+        ] {
+            expect_finite(name, v)?;
+        }
+        if self.eigenvalues.iter().any(|&l| l < 0.0) {
+            return Err("negative eigenvalue".into());
+        }
+        Ok(())
+    }
+
     /// Fit PCA to the stacked training sequences.
     ///
     /// # Example

@@ -367,6 +367,22 @@ fn search_scale(y: &DMatrix<f64>, xc: &DMatrix<f64>) -> f64 {
 }
 
 impl Ukr {
+    /// Shapes and values of a deserialised model (see `AnyModel::check_consistency`).
+    pub(crate) fn check_consistency(&self) -> Result<(), String> {
+        use super::fit::{expect_finite, expect_shape};
+        expect_shape(
+            "latent points",
+            &self.latent,
+            self.y.nrows(),
+            self.latent.ncols(),
+        )?;
+        if self.latent.ncols() == 0 {
+            return Err("no latent dimensions".into());
+        }
+        expect_finite("training data", self.y.as_slice())?;
+        expect_finite("latent points", self.latent.as_slice())
+    }
+
     /// Fit UKR from the initial latent points `x0` (`N × q`, e.g. one of the six
     /// initialisations).
     ///

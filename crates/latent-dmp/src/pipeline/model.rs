@@ -488,6 +488,10 @@ impl LatentDmpModel {
         }
         let model: Self = serde_json::from_value(value)
             .map_err(|e| bad(format!("not a latent-dmp model: {e}")))?;
+        model
+            .latent
+            .check_consistency()
+            .map_err(|e| bad(e.to_string()))?;
         model.check().map_err(|e| bad(e.to_string()))?;
         Ok(model)
     }

@@ -353,6 +353,44 @@ pub struct Gplvm {
 }
 
 impl Gplvm {
+    /// Shapes and values of a deserialised model (see `AnyModel::check_consistency`).
+    pub(crate) fn check_consistency(&self) -> Result<(), String> {
+        use crate::latent::fit::{expect_finite, expect_shape};
+        let (n, q, d) = (
+            self.latent.nrows(),
+            self.latent.ncols(),
+            self.data_mean.len(),
+        );
+        if q == 0 {
+            return Err("no latent dimensions".into());
+        }
+        expect_shape("training data", &self.y, n, d)?;
+        if self.lengths.iter().sum::<usize>() != n {
+            return Err(format!(
+                "sequence lengths sum to {}, there are {n} latent points",
+                self.lengths.iter().sum::<usize>()
+            ));
+        }
+        self.kernel.validate().map_err(|e| e.to_string())?;
+        for (name, v) in [
+            ("latent points", self.latent.as_slice()),
+            ("training data", self.y.as_slice()),
+            ("data mean", self.data_mean.as_slice()),
+        ] {
+            expect_finite(name, v)?;
+        }
+        if let Some((a, b)) = &self.back_weights {
+            expect_shape("back-constraint weights", a, n, q)?;
+            if b.len() != q {
+                return Err(format!(
+                    "back-constraint bias has {} entries, expected {q}",
+                    b.len()
+                ));
+            }
+        }
+        self.posterior.check_consistency(&self.latent, d)
+    }
+
     /// The parameters the model was fitted with.
     pub fn params(&self) -> &GplvmParams {
         &self.params
