@@ -115,8 +115,10 @@ impl Pca {
         ] {
             expect_finite(name, v)?;
         }
-        if self.eigenvalues.iter().any(|&l| l < 0.0) {
-            return Err("negative eigenvalue".into());
+        // The leading q scale the whitened latent space (round-off may leave the trailing
+        // ones slightly negative).
+        if self.eigenvalues.iter().take(q).any(|&l| l < 0.0) {
+            return Err("negative leading eigenvalue".into());
         }
         Ok(())
     }
