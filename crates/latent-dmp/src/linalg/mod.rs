@@ -108,6 +108,7 @@ impl Cholesky {
 
     /// Factorise with at most `max_tries` attempts (the first without jitter).
     pub fn with_max_tries(a: &DMatrix<f64>, max_tries: usize) -> Result<Self, LinalgError> {
+        let _simd = SimdStateGuard;
         let n = a.nrows();
         if a.ncols() != n {
             return Err(LinalgError::Shape(format!(
@@ -189,6 +190,7 @@ impl Cholesky {
 
     /// $B \leftarrow A^{-1} B$ in place.
     pub fn solve_in_place(&self, b: &mut DMatrix<f64>) {
+        let _simd = SimdStateGuard;
         // L Lᵀ x = b: forward then backward substitution with the stored factor.
         let mut bm = as_faer_mut(b);
         faer::linalg::triangular_solve::solve_lower_triangular_in_place(
@@ -205,6 +207,7 @@ impl Cholesky {
 
     /// $L^{-1} B$ (forward substitution only).
     pub fn solve_lower(&self, b: &DMatrix<f64>) -> DMatrix<f64> {
+        let _simd = SimdStateGuard;
         let mut x = b.clone();
         faer::linalg::triangular_solve::solve_lower_triangular_in_place(
             self.l.as_ref(),
@@ -224,6 +227,7 @@ impl Cholesky {
 
     /// $A^{-1}$ written into `out` (resized if needed).
     pub fn inverse_into(&self, out: &mut DMatrix<f64>) {
+        let _simd = SimdStateGuard;
         let n = self.dim();
         if out.shape() != (n, n) {
             *out = DMatrix::zeros(n, n);
@@ -246,6 +250,7 @@ impl Cholesky {
 /// Symmetric eigen-decomposition $A = U \operatorname{diag}(\lambda) U^\top$ with eigenvalues
 /// in ascending order; the columns of `U` are orthonormal eigenvectors.
 pub fn sym_eigen(a: &DMatrix<f64>) -> Result<(DVector<f64>, DMatrix<f64>), LinalgError> {
+    let _simd = SimdStateGuard;
     let n = a.nrows();
     if a.ncols() != n {
         return Err(LinalgError::Shape(format!(
@@ -272,6 +277,7 @@ pub type SvdParts = (DMatrix<f64>, DVector<f64>, DMatrix<f64>);
 /// Thin singular value decomposition $A = U \operatorname{diag}(s) V^\top$, singular values
 /// descending.
 pub fn thin_svd(a: &DMatrix<f64>) -> Result<SvdParts, LinalgError> {
+    let _simd = SimdStateGuard;
     if let Some((row, col)) = find_non_finite(a) {
         return Err(LinalgError::NonFinite { row, col });
     }
@@ -317,6 +323,40 @@ pub fn gemm_into(
         Accum::Replace
     };
     faer::linalg::matmul::matmul(as_faer_mut(c), acc, fa, fb, alpha, Par::Seq);
+    clear_upper_simd_state();
+}
+
+/// Clear the upper halves of the vector registers after faer's matrix-product kernels.
+///
+/// The AVX-512 micro-kernels of faer's x86 matrix product return with the upper register
+/// state dirty; until a `vzeroupper`, every legacy-SSE instruction that follows (most of
+/// this crate and libm's `exp` wrapper are compiled for baseline x86-64) pays a
+/// state-transition penalty. Measured on an AVX-512 Xeon: a DMP's response build (5 000
+/// `exp` calls after one product) took 570 µs instead of 100 µs.
+#[inline]
+pub(crate) fn clear_upper_simd_state() {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx") {
+        // SAFETY: the CPU supports AVX (checked just above).
+        unsafe { zero_upper() }
+    }
+}
+
+/// Calls [`clear_upper_simd_state`] when dropped: put at the top of every function that
+/// runs faer kernels, so that each return path clears the state.
+struct SimdStateGuard;
+
+impl Drop for SimdStateGuard {
+    #[inline]
+    fn drop(&mut self) {
+        clear_upper_simd_state();
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx")]
+fn zero_upper() {
+    std::arch::x86_64::_mm256_zeroupper();
 }
 
 /// $\mathrm{op}(A)\, \mathrm{op}(B)$ as a new matrix.
@@ -344,6 +384,7 @@ pub fn solve_spd(
 
 /// General dense solve $A X = B$ by LU with partial pivoting.
 pub fn solve_general(a: &DMatrix<f64>, b: &DMatrix<f64>) -> Result<DMatrix<f64>, LinalgError> {
+    let _simd = SimdStateGuard;
     if a.nrows() != a.ncols() || a.nrows() != b.nrows() {
         return Err(LinalgError::Shape(format!(
             "solve of {}x{} with rhs {}x{}",
@@ -438,6 +479,7 @@ impl CholeskyWorkspace {
     /// `max_tries` attempts. Returns the jitter added to the diagonal (0 for the plain
     /// factorisation).
     pub fn factor(&mut self, a: &DMatrix<f64>, max_tries: usize) -> Result<f64, LinalgError> {
+        let _simd = SimdStateGuard;
         let n = self.n;
         if a.shape() != (n, n) {
             return Err(LinalgError::Shape(format!(
@@ -501,6 +543,7 @@ impl CholeskyWorkspace {
     /// One plain factorisation of the lower triangle of `a` (no jitter, no finiteness check);
     /// the failing pivot otherwise.
     fn factor_once(&mut self, a: &DMatrix<f64>) -> Result<(), usize> {
+        let _simd = SimdStateGuard;
         let n = self.n;
         for j in 0..n {
             let src = &a.as_slice()[j * n + j..(j + 1) * n];
@@ -536,6 +579,7 @@ impl CholeskyWorkspace {
 
     /// $B \leftarrow L^{-1} B$.
     pub fn solve_lower_in_place(&self, b: &mut DMatrix<f64>) {
+        let _simd = SimdStateGuard;
         faer::linalg::triangular_solve::solve_lower_triangular_in_place(
             as_faer(&self.l),
             as_faer_mut(b),
@@ -545,6 +589,7 @@ impl CholeskyWorkspace {
 
     /// $B \leftarrow L^{-\top} B$.
     pub fn solve_upper_in_place(&self, b: &mut DMatrix<f64>) {
+        let _simd = SimdStateGuard;
         faer::linalg::triangular_solve::solve_upper_triangular_in_place(
             as_faer(&self.l).transpose(),
             as_faer_mut(b),
@@ -554,12 +599,14 @@ impl CholeskyWorkspace {
 
     /// $B \leftarrow A^{-1} B$.
     pub fn solve_in_place(&self, b: &mut DMatrix<f64>) {
+        let _simd = SimdStateGuard;
         self.solve_lower_in_place(b);
         self.solve_upper_in_place(b);
     }
 
     /// $A^{-1}$ (full symmetric matrix) written into `out` (resized if needed).
     pub fn inverse_into(&mut self, out: &mut DMatrix<f64>) {
+        let _simd = SimdStateGuard;
         let n = self.n;
         if out.shape() != (n, n) {
             *out = DMatrix::zeros(n, n);
@@ -670,6 +717,7 @@ impl SpdInverseWorkspace {
     /// Invert `a` (only its lower triangle is read) with GPmat's jitter escalation, at most
     /// `max_tries` attempts. Returns the jitter added to the diagonal (0 without).
     pub fn invert(&mut self, a: &DMatrix<f64>, max_tries: usize) -> Result<f64, LinalgError> {
+        let _simd = SimdStateGuard;
         let n = self.n;
         if a.shape() != (n, n) {
             return Err(LinalgError::Shape(format!(
@@ -772,7 +820,6 @@ fn chol_inverse_rec(
     scratch: &mut [f64],
     offset: usize,
 ) -> Result<f64, usize> {
-    use faer::linalg::matmul::matmul;
     let n = w.nrows();
     if n <= SPD_LEAF {
         return chol_inverse_leaf(w, offset);
@@ -783,36 +830,28 @@ fn chol_inverse_rec(
     let ld1 = chol_inverse_rec(a11.rb_mut(), rest, offset)?;
     let mut p = MatMut::from_column_major_slice_mut(p_buf, n2, n1);
     // P = L21 = A21 L11⁻ᵀ.
-    matmul(
+    gemm_view(
         p.rb_mut(),
         Accum::Replace,
         a21.rb(),
         a11.rb().transpose(),
         1.0,
-        Par::Seq,
     );
     // S = A22 − L21 L21ᵀ (lower triangle).
     syrk_lower_view(a22.rb_mut(), p.rb(), -1.0);
     let ld2 = chol_inverse_rec(a22.rb_mut(), rest, offset + n1)?;
     // A21 ← L22⁻¹ L21, then P ← −A21 L11⁻¹ and back into A21.
-    matmul(
-        a21.rb_mut(),
-        Accum::Replace,
-        a22.rb(),
-        p.rb(),
-        1.0,
-        Par::Seq,
-    );
-    matmul(
-        p.rb_mut(),
-        Accum::Replace,
-        a21.rb(),
-        a11.rb(),
-        -1.0,
-        Par::Seq,
-    );
+    gemm_view(a21.rb_mut(), Accum::Replace, a22.rb(), p.rb(), 1.0);
+    gemm_view(p.rb_mut(), Accum::Replace, a21.rb(), a11.rb(), -1.0);
     a21.copy_from(p.rb());
     Ok(ld1 + ld2)
+}
+
+/// $C \leftarrow \alpha A B + [\text{accumulate}]\,C$ on views (faer's product, then
+/// [`clear_upper_simd_state`]).
+fn gemm_view(dst: MatMut<'_, f64>, acc: Accum, a: MatRef<'_, f64>, b: MatRef<'_, f64>, alpha: f64) {
+    faer::linalg::matmul::matmul(dst, acc, a, b, alpha, Par::Seq);
+    clear_upper_simd_state();
 }
 
 /// $C \leftarrow C + \alpha\,AA^\top$ on the lower triangle of `c`.
@@ -829,6 +868,7 @@ fn syrk_lower_view(c: MatMut<'_, f64>, a: MatRef<'_, f64>, alpha: f64) {
         alpha,
         Par::Seq,
     );
+    clear_upper_simd_state();
 }
 
 /// Lower triangle of $M^\top M$ for the lower-triangular `m` (zero strict upper triangle), in
@@ -837,7 +877,6 @@ fn syrk_lower_view(c: MatMut<'_, f64>, a: MatRef<'_, f64>, alpha: f64) {
 /// $(M^\top M)_{21} = M_{22}^\top M_{21}$, $(M^\top M)_{22} = M_{22}^\top M_{22}$.
 /// The strict upper triangle stays zero.
 fn lauum_rec(mut m: MatMut<'_, f64>, scratch: &mut [f64]) {
-    use faer::linalg::matmul::matmul;
     let n = m.nrows();
     if n <= SPD_LEAF {
         lauum_leaf(m);
@@ -860,15 +899,15 @@ fn lauum_rec(mut m: MatMut<'_, f64>, scratch: &mut [f64]) {
             1.0,
             Par::Seq,
         );
+        clear_upper_simd_state();
     }
     let mut p = MatMut::from_column_major_slice_mut(p_buf, n2, n1);
-    matmul(
+    gemm_view(
         p.rb_mut(),
         Accum::Replace,
         m22.rb().transpose(),
         m21.rb(),
         1.0,
-        Par::Seq,
     );
     m21.copy_from(p.rb());
     lauum_rec(m22, rest);
@@ -1054,6 +1093,7 @@ pub fn mirror_lower(a: &mut DMatrix<f64>) {
 /// $C \leftarrow \alpha A A^\top + [\text{accumulate}]\, C$ on the lower triangle of $C$
 /// (the strict upper triangle is left untouched); a symmetric rank-$k$ update.
 pub fn syrk_lower_into(c: &mut DMatrix<f64>, accumulate: bool, alpha: f64, a: &DMatrix<f64>) {
+    let _simd = SimdStateGuard;
     use faer::linalg::matmul::triangular::BlockStructure;
     let fa = as_faer(a);
     let acc = if accumulate {
