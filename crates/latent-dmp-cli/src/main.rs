@@ -40,6 +40,11 @@ enum Command {
         /// repository.
         #[arg(long)]
         data: Option<PathBuf>,
+        /// GPy's time for one 500-iteration SCG fit of the 99 × 57 anchor problem on this
+        /// machine, for the report's GPy estimate (measure it with bench/anchors/run.sh;
+        /// default: the anchors' recorded 6.3 s).
+        #[arg(long, default_value_t = reproduce::GPY_SECONDS_PER_FIT)]
+        gpy_seconds_per_fit: f64,
     },
     /// Fit a latent DMP model to demonstrations (motion capture or joint trajectories).
     #[command(after_help = "Examples:
@@ -88,8 +93,10 @@ fn main() -> ExitCode {
             quick,
             seed,
             data,
+            gpy_seconds_per_fit,
         } => reproduce::run(&ReproduceOptions {
             out: out.clone(),
+            gpy_seconds_per_fit,
             quick,
             seed,
             data_dir: data.unwrap_or_else(default_data_dir),

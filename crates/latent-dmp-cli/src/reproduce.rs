@@ -29,6 +29,9 @@ pub struct ReproduceOptions {
     pub data_dir: PathBuf,
     /// Show progress bars.
     pub progress: bool,
+    /// GPy's seconds per 500-iteration fit of the anchor problem, for the GPy estimate
+    /// (default [`GPY_SECONDS_PER_FIT`]).
+    pub gpy_seconds_per_fit: f64,
 }
 
 /// GPy's wall time for one 500-iteration SCG fit of the 99 × 57 anchor problem (seconds,
@@ -94,6 +97,12 @@ fn arm_config(quick: bool, seed: u64) -> ArmConfig {
 /// Run everything and write the outputs; returns the results.
 pub fn run(opts: &ReproduceOptions) -> Result<ReproduceResults> {
     let start = Instant::now();
+    if !(opts.gpy_seconds_per_fit.is_finite() && opts.gpy_seconds_per_fit > 0.0) {
+        anyhow::bail!(
+            "--gpy-seconds-per-fit must be a positive number of seconds, got {}",
+            opts.gpy_seconds_per_fit
+        );
+    }
     std::fs::create_dir_all(&opts.out)
         .with_context(|| format!("cannot create output folder {}", opts.out.display()))?;
     let mp = MultiProgress::new();
@@ -237,7 +246,7 @@ pub fn run(opts: &ReproduceOptions) -> Result<ReproduceResults> {
         .collect();
     let ours_per_fit = punch_gp.iter().sum::<f64>() / punch_gp.len().max(1) as f64;
     let gpy_ratio = if ours_per_fit > 0.0 {
-        GPY_SECONDS_PER_FIT * pcfg.iterations as f64 / 500.0 / ours_per_fit
+        opts.gpy_seconds_per_fit * pcfg.iterations as f64 / 500.0 / ours_per_fit
     } else {
         0.0
     };
@@ -292,6 +301,7 @@ pub fn run(opts: &ReproduceOptions) -> Result<ReproduceResults> {
                 .map(|(n, s, c)| (n, s / c as f64))
                 .collect(),
             gpy_estimate_seconds: gp_seconds * gpy_ratio / rayon::current_num_threads() as f64,
+            gpy_seconds_per_fit: opts.gpy_seconds_per_fit,
             threads: rayon::current_num_threads(),
         },
         fig6,

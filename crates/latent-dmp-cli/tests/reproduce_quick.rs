@@ -41,6 +41,7 @@ fn check_schema(js: &Value) {
         assert!(js.get(key).is_some(), "results.json lacks key {key}");
     }
     assert_eq!(js["format_version"], RESULTS_FORMAT_VERSION);
+    assert!(finite(&js["timing"]["gpy_seconds_per_fit"], "gpy_seconds_per_fit") > 0.0);
     let fig6 = js["fig6"].as_array().expect("fig6 is a list");
     assert!(!fig6.is_empty());
     for e in fig6 {

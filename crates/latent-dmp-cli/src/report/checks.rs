@@ -53,6 +53,7 @@ pub fn non_finite(r: &ReproduceResults) -> Vec<String> {
         ("arm_seconds", t.arm_seconds),
         ("punch_seconds", t.punch_seconds),
         ("gpy_estimate_seconds", t.gpy_estimate_seconds),
+        ("gpy_seconds_per_fit", t.gpy_seconds_per_fit),
     ] {
         s.num(|| format!("timing.{name}"), v);
     }

@@ -197,9 +197,11 @@ fn timing(doc: &mut Document, r: &ReproduceResults) {
         String::new()
     };
     doc.para(lit(format!(
-        "Estimated wall time of the same GPLVM-family fits with GPy: {}{speed} (from the measured \
-         GPy time of 6.3 s per 500-iteration SCG fit of 99 points on the same kind of machine).",
-        duration(t.gpy_estimate_seconds)
+        "Estimated wall time of the same GPLVM-family fits with GPy: {}{speed} (from a GPy \
+         time of {} s per 500-iteration SCG fit of 99 points; the option --gpy-seconds-per-fit sets \
+         the figure measured on this machine by bench/anchors/run.sh).",
+        duration(t.gpy_estimate_seconds),
+        num(t.gpy_seconds_per_fit)
     )));
 }
 

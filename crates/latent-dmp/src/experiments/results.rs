@@ -105,11 +105,20 @@ pub struct Timing {
     /// Mean seconds per fit, per method.
     pub mean_fit_seconds: Vec<(String, f64)>,
     /// Estimated wall time of the run's GPLVM-family fits with GPy (on the same threads):
-    /// their time here times the measured per-fit ratio, GPy's 6.3 s per 500-iteration fit
-    /// of 99 points over this run's mean plain-GPLVM punch fit (99 points).
+    /// their time here times the measured per-fit ratio, GPy's time per 500-iteration fit
+    /// of 99 points (`gpy_seconds_per_fit`) over this run's mean plain-GPLVM punch fit (99
+    /// points).
     pub gpy_estimate_seconds: f64,
+    /// GPy's seconds per 500-iteration fit of the 99 × 57 anchor problem used for the
+    /// estimate (6.3 s, the anchors' record, unless measured and given).
+    #[serde(default = "default_gpy_seconds_per_fit")]
+    pub gpy_seconds_per_fit: f64,
     /// Threads used by the parallel fits.
     pub threads: usize,
+}
+
+fn default_gpy_seconds_per_fit() -> f64 {
+    6.3
 }
 
 /// One cell of Fig. 6.
