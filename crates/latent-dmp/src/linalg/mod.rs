@@ -89,6 +89,52 @@ pub fn find_non_finite(a: &DMatrix<f64>) -> Option<(usize, usize)> {
         .map(|k| (k % r.max(1), k / r.max(1)))
 }
 
+/// GPmat's jitter escalation (`jitChol`): `attempt(0)` first, then
+/// `attempt(|mean diag a| · 1e-6 · 10^k)` for k = 1, 2, …, at most `max_tries` calls in all,
+/// until one succeeds; `attempt` returns the failing pivot otherwise. Returns the jitter of
+/// the successful attempt.
+fn escalate_jitter(
+    a: &DMatrix<f64>,
+    max_tries: usize,
+    mut attempt: impl FnMut(f64) -> Result<(), usize>,
+) -> Result<f64, LinalgError> {
+    let n = a.nrows();
+    let mean_diag = if n == 0 {
+        0.0
+    } else {
+        (0..n).map(|i| a[(i, i)]).sum::<f64>().abs() / n as f64
+    };
+    let tries = max_tries.max(1);
+    let mut jitter = 0.0;
+    let mut last_pivot = 0;
+    for k in 0..tries {
+        if k > 0 {
+            jitter = mean_diag * 1e-6 * 10f64.powi(k as i32);
+        }
+        match attempt(jitter) {
+            Ok(()) => return Ok(jitter),
+            Err(pivot) => last_pivot = pivot,
+        }
+    }
+    Err(LinalgError::NotPositiveDefinite {
+        size: n,
+        tries,
+        last_jitter: jitter,
+        pivot: last_pivot,
+    })
+}
+
+/// First non-finite entry of the lower triangle (diagonal included) of a square matrix.
+fn lower_non_finite(a: &DMatrix<f64>) -> Option<(usize, usize)> {
+    let n = a.nrows();
+    (0..n).find_map(|j| {
+        a.as_slice()[j * n + j..(j + 1) * n]
+            .iter()
+            .position(|v| !v.is_finite())
+            .map(|k| (j + k, j))
+    })
+}
+
 /// Cholesky factor $L$ of a symmetric positive definite matrix, with the jitter that was
 /// needed to obtain it.
 #[derive(Debug, Clone)]
@@ -120,18 +166,9 @@ impl Cholesky {
         if let Some((row, col)) = find_non_finite(a) {
             return Err(LinalgError::NonFinite { row, col });
         }
-        let mean_diag = if n == 0 {
-            0.0
-        } else {
-            (0..n).map(|i| a[(i, i)]).sum::<f64>().abs() / n as f64
-        };
         let base = as_faer(a);
-        let mut jitter = 0.0;
-        let mut last_pivot = 0;
-        for attempt in 0..max_tries.max(1) {
-            if attempt > 0 {
-                jitter = mean_diag * 1e-6 * 10f64.powi(attempt as i32);
-            }
+        let mut l = None;
+        let jitter = escalate_jitter(a, max_tries, |jitter| {
             let res = if jitter == 0.0 {
                 base.llt(Side::Lower)
             } else {
@@ -143,21 +180,17 @@ impl Cholesky {
             };
             match res {
                 Ok(llt) => {
-                    return Ok(Self {
-                        l: llt.L().to_owned(),
-                        jitter,
-                    });
+                    l = Some(llt.L().to_owned());
+                    Ok(())
                 }
                 Err(faer::linalg::cholesky::llt::factor::LltError::NonPositivePivot { index }) => {
-                    last_pivot = index;
+                    Err(index)
                 }
             }
-        }
-        Err(LinalgError::NotPositiveDefinite {
-            size: n,
-            tries: max_tries.max(1),
-            last_jitter: jitter,
-            pivot: last_pivot,
+        })?;
+        Ok(Self {
+            l: l.expect("set by the successful attempt"),
+            jitter,
         })
     }
 
@@ -488,66 +521,24 @@ impl CholeskyWorkspace {
                 a.ncols()
             )));
         }
-        for j in 0..n {
-            for i in j..n {
-                if !a[(i, j)].is_finite() {
-                    return Err(LinalgError::NonFinite { row: i, col: j });
-                }
-            }
+        if let Some((row, col)) = lower_non_finite(a) {
+            return Err(LinalgError::NonFinite { row, col });
         }
-        let mean_diag = if n == 0 {
-            0.0
-        } else {
-            (0..n).map(|i| a[(i, i)]).sum::<f64>().abs() / n as f64
-        };
-        let mut jitter = 0.0;
-        let mut last_pivot = 0;
-        let tries = max_tries.max(1);
-        for attempt in 0..tries {
-            if attempt > 0 {
-                jitter = mean_diag * 1e-6 * 10f64.powi(attempt as i32);
-            }
-            // Copy the lower triangle (with jitter) into the factor buffer.
-            for j in 0..n {
-                let src = &a.as_slice()[j * n + j..(j + 1) * n];
-                let dst = &mut self.l.as_mut_slice()[j * n + j..(j + 1) * n];
-                dst.copy_from_slice(src);
-                dst[0] += jitter;
-            }
-            let stack = faer::dyn_stack::MemStack::new(&mut self.mem);
-            let res = faer::linalg::cholesky::llt::factor::cholesky_in_place(
-                as_faer_mut(&mut self.l),
-                Default::default(),
-                Par::Seq,
-                stack,
-                Default::default(),
-            );
-            match res {
-                Ok(_) => {
-                    self.jitter = jitter;
-                    return Ok(jitter);
-                }
-                Err(faer::linalg::cholesky::llt::factor::LltError::NonPositivePivot { index }) => {
-                    last_pivot = index;
-                }
-            }
-        }
-        Err(LinalgError::NotPositiveDefinite {
-            size: n,
-            tries,
-            last_jitter: jitter,
-            pivot: last_pivot,
-        })
+        let jitter = escalate_jitter(a, max_tries, |jitter| self.factor_once(a, jitter))?;
+        self.jitter = jitter;
+        Ok(jitter)
     }
 
-    /// One plain factorisation of the lower triangle of `a` (no jitter, no finiteness check);
-    /// the failing pivot otherwise.
-    fn factor_once(&mut self, a: &DMatrix<f64>) -> Result<(), usize> {
+    /// One factorisation of the lower triangle of `a` plus `jitter` on the diagonal (no
+    /// finiteness check); the failing pivot otherwise.
+    fn factor_once(&mut self, a: &DMatrix<f64>, jitter: f64) -> Result<(), usize> {
         let _simd = SimdStateGuard;
         let n = self.n;
         for j in 0..n {
             let src = &a.as_slice()[j * n + j..(j + 1) * n];
-            self.l.as_mut_slice()[j * n + j..(j + 1) * n].copy_from_slice(src);
+            let dst = &mut self.l.as_mut_slice()[j * n + j..(j + 1) * n];
+            dst.copy_from_slice(src);
+            dst[0] += jitter;
         }
         let stack = faer::dyn_stack::MemStack::new(&mut self.mem);
         match faer::linalg::cholesky::llt::factor::cholesky_in_place(
@@ -558,7 +549,7 @@ impl CholeskyWorkspace {
             Default::default(),
         ) {
             Ok(_) => {
-                self.jitter = 0.0;
+                self.jitter = jitter;
                 Ok(())
             }
             Err(faer::linalg::cholesky::llt::factor::LltError::NonPositivePivot { index }) => {
@@ -726,67 +717,37 @@ impl SpdInverseWorkspace {
                 a.ncols()
             )));
         }
-        for j in 0..n {
-            for i in j..n {
-                if !a[(i, j)].is_finite() {
-                    return Err(LinalgError::NonFinite { row: i, col: j });
-                }
-            }
+        if let Some((row, col)) = lower_non_finite(a) {
+            return Err(LinalgError::NonFinite { row, col });
         }
-        let mean_diag = if n == 0 {
-            0.0
-        } else {
-            (0..n).map(|i| a[(i, i)]).sum::<f64>().abs() / n as f64
-        };
-        let mut jitter = 0.0;
-        let mut last_pivot = 0;
-        let tries = max_tries.max(1);
-        for attempt in 0..tries {
-            if attempt > 0 {
-                jitter = mean_diag * 1e-6 * 10f64.powi(attempt as i32);
+        let (inv, scratch, large) = (&mut self.inv, &mut self.scratch, &mut self.large);
+        let mut log_det = 0.0;
+        let jitter = escalate_jitter(a, max_tries, |jitter| {
+            if let Some(chol) = large.as_mut() {
+                // Large matrices: faer's blocked Cholesky and inverse (triangular kernels win
+                // once the blocks are big; see `SPD_BLOCKED_MAX`).
+                chol.factor_once(a, jitter)?;
+                log_det = chol.log_det();
+                chol.inverse_into(inv);
+                return Ok(());
             }
             // Lower triangle (with jitter) in, strict upper triangle zero.
             for j in 0..n {
                 let src = &a.as_slice()[j * n + j..(j + 1) * n];
-                let col = &mut self.inv.as_mut_slice()[j * n..(j + 1) * n];
+                let col = &mut inv.as_mut_slice()[j * n..(j + 1) * n];
                 col[..j].fill(0.0);
                 col[j..].copy_from_slice(src);
                 col[j] += jitter;
             }
-            if let Some(chol) = self.large.as_mut() {
-                // Large matrices: faer's blocked Cholesky and inverse (triangular kernels win
-                // once the blocks are big; see `SPD_BLOCKED_MAX`).
-                match chol.factor_once(&self.inv) {
-                    Ok(()) => {
-                        self.log_det = chol.log_det();
-                        chol.inverse_into(&mut self.inv);
-                        self.jitter = jitter;
-                        return Ok(jitter);
-                    }
-                    Err(pivot) => {
-                        last_pivot = pivot;
-                        continue;
-                    }
-                }
-            }
-            match chol_inverse_rec(as_faer_mut(&mut self.inv), &mut self.scratch, 0) {
-                Ok(ld) => {
-                    // A⁻¹ = L⁻ᵀ L⁻¹ (LAPACK `dlauum`), lower triangle, then mirrored.
-                    lauum_rec(as_faer_mut(&mut self.inv), &mut self.scratch);
-                    mirror_lower(&mut self.inv);
-                    self.log_det = ld;
-                    self.jitter = jitter;
-                    return Ok(jitter);
-                }
-                Err(pivot) => last_pivot = pivot,
-            }
-        }
-        Err(LinalgError::NotPositiveDefinite {
-            size: n,
-            tries,
-            last_jitter: jitter,
-            pivot: last_pivot,
-        })
+            log_det = chol_inverse_rec(as_faer_mut(inv), scratch, 0)?;
+            // A⁻¹ = L⁻ᵀ L⁻¹ (LAPACK `dlauum`), lower triangle, then mirrored.
+            lauum_rec(as_faer_mut(inv), scratch);
+            mirror_lower(inv);
+            Ok(())
+        })?;
+        self.log_det = log_det;
+        self.jitter = jitter;
+        Ok(jitter)
     }
 
     /// $(A + \epsilon I)^{-1}$ of the last successful [`invert`](Self::invert) (full
