@@ -1,6 +1,6 @@
 //! Latent model files (`AnyModel` through serde_json, behind `AnyModel::from_json`'s matrix
-//! shape checks): any input is decoded or rejected, and a decoded model serialises to JSON
-//! that decodes to the same model.
+//! shape and consistency checks): any input is decoded or rejected, a decoded model maps its
+//! own latent points to data space, and it serialises to JSON that decodes to the same model.
 #![no_main]
 
 use latent_dmp::latent::LatentModel;
@@ -13,6 +13,9 @@ fuzz_target!(|data: &[u8]| {
     };
     if let Ok(model) = AnyModel::from_json(text) {
         let _ = (model.method(), model.latent_points().shape());
+        let z = model.latent_points().clone();
+        assert_eq!(model.map_to_data(&z).ncols(), model.data_dim());
+        let _ = model.predictive_variance(&z);
         let json = model.to_json().expect("a decoded model serialises");
         let back = AnyModel::from_json(&json).expect("a written model decodes");
         assert_eq!(back, model);

@@ -210,7 +210,16 @@ fn fuzz_corpora_replay_without_panic() {
                 "csv" => drop(parse_trajectory_csv(&bytes[..], "f")),
                 "npy" => drop(parse_trajectory_npy(&bytes, "f")),
                 "dmp_json" => drop(Dmp::from_json(&text)),
-                "model_json" => drop(AnyModel::from_json(&text)),
+                "model_json" => {
+                    // A model that decodes maps its own latent points without panicking.
+                    if let Ok(m) = AnyModel::from_json(&text) {
+                        use latent_dmp::latent::LatentModel;
+                        let z = m.latent_points().clone();
+                        let y = m.map_to_data(&z);
+                        assert_eq!(y.ncols(), m.data_dim());
+                        let _ = m.predictive_variance(&z);
+                    }
+                }
                 "results_json" => drop(serde_json::from_str::<
                     latent_dmp::experiments::results::ReproduceResults,
                 >(&text)),
@@ -424,4 +433,38 @@ fn truncate(m: &mut serde_json::Value, drop_col: bool) -> bool {
 
 fn pointer_mut<'a>(v: &'a mut serde_json::Value, path: &[String]) -> &'a mut serde_json::Value {
     path.iter().fold(v, |v, k| &mut v[k.as_str()])
+}
+
+/// Sequence lengths that overflow when added are an inconsistency, not a panic.
+#[test]
+fn overflowing_sequence_lengths_are_rejected() {
+    use latent_dmp::Sequences;
+    use latent_dmp::latent::Method;
+    use latent_dmp::latent::fit::{FitSpec, fit};
+    let y = DMatrix::from_fn(16, 3, |i, j| ((i % 8) as f64 * 0.4 + j as f64).sin());
+    let seqs = Sequences::from_stacked(y, vec![8, 8]).unwrap();
+    let spec = FitSpec {
+        method: Method::SsGplvm,
+        iterations: 3,
+        ..FitSpec::default()
+    };
+    let json = fit(&spec, &seqs).unwrap().to_json().unwrap();
+    let mut v: serde_json::Value = serde_json::from_str(&json).unwrap();
+    fn set_lengths(v: &mut serde_json::Value) -> bool {
+        match v {
+            serde_json::Value::Object(map) => {
+                if let Some(l) = map.get_mut("lengths") {
+                    *l = serde_json::json!([u64::MAX, 17]);
+                    return true;
+                }
+                map.values_mut().any(set_lengths)
+            }
+            _ => false,
+        }
+    }
+    assert!(set_lengths(&mut v), "the model file has sequence lengths");
+    match AnyModel::from_json(&v.to_string()) {
+        Err(ModelError::Format { message }) => assert!(message.contains("lengths"), "{message}"),
+        other => panic!("expected a format error, got {other:?}"),
+    }
 }

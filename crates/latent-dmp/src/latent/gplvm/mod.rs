@@ -365,10 +365,14 @@ impl Gplvm {
             return Err("no latent dimensions".into());
         }
         expect_shape("training data", &self.y, n, d)?;
-        if self.lengths.iter().sum::<usize>() != n {
+        let total = self
+            .lengths
+            .iter()
+            .try_fold(0usize, |acc, &l| acc.checked_add(l));
+        if total != Some(n) {
             return Err(format!(
-                "sequence lengths sum to {}, there are {n} latent points",
-                self.lengths.iter().sum::<usize>()
+                "sequence lengths {:?} do not add up to the {n} latent points",
+                &self.lengths[..self.lengths.len().min(8)]
             ));
         }
         self.kernel.validate().map_err(|e| e.to_string())?;
