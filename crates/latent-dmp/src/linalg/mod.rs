@@ -880,17 +880,9 @@ fn chol_inverse_leaf(mut w: MatMut<'_, f64>, offset: usize) -> Result<f64, usize
     let n = w.nrows();
     let mut buf = [0.0f64; SPD_LEAF * SPD_LEAF];
     let a = &mut buf[..n * n];
-    for j in 0..n {
-        for i in j..n {
-            a[j * n + i] = w[(i, j)];
-        }
-    }
+    leaf_copy_in(w.rb(), a);
     let log_det = leaf_kernels::chol_trtri(a, n).map_err(|j| offset + j)?;
-    for j in 0..n {
-        for i in j..n {
-            w[(i, j)] = a[j * n + i];
-        }
-    }
+    leaf_copy_out(a, w.rb_mut());
     Ok(log_det)
 }
 
@@ -899,16 +891,41 @@ fn lauum_leaf(mut m: MatMut<'_, f64>) {
     let n = m.nrows();
     let mut buf = [0.0f64; SPD_LEAF * SPD_LEAF];
     let a = &mut buf[..n * n];
-    for j in 0..n {
-        for i in j..n {
-            a[j * n + i] = m[(i, j)];
-        }
-    }
+    leaf_copy_in(m.rb(), a);
     leaf_kernels::lauum(a, n);
-    for j in 0..n {
-        for i in j..n {
-            m[(i, j)] = a[j * n + i];
-        }
+    leaf_copy_out(a, m.rb_mut());
+}
+
+/// Lower triangle of the column-major view `w` into the compact array `a` (`n × n`).
+fn leaf_copy_in(w: MatRef<'_, f64>, a: &mut [f64]) {
+    let n = w.nrows();
+    if n == 0 {
+        return;
+    }
+    for (j, dst) in a.chunks_exact_mut(n).enumerate() {
+        let col = w
+            .col(j)
+            .try_as_col_major()
+            .expect("column-major view")
+            .as_slice();
+        dst[j..].copy_from_slice(&col[j..]);
+    }
+}
+
+/// Lower triangle of the compact array `a` back into the view `w`.
+fn leaf_copy_out(a: &[f64], mut w: MatMut<'_, f64>) {
+    let n = w.nrows();
+    if n == 0 {
+        return;
+    }
+    for (j, src) in a.chunks_exact(n).enumerate() {
+        let col = w
+            .rb_mut()
+            .col_mut(j)
+            .try_as_col_major_mut()
+            .expect("column-major view")
+            .as_slice_mut();
+        col[j..].copy_from_slice(&src[j..]);
     }
 }
 
@@ -1042,11 +1059,19 @@ mod leaf_kernels {
 
 /// Copy the strictly lower triangle of a square matrix onto its upper triangle.
 pub fn mirror_lower(a: &mut DMatrix<f64>) {
+    // In 16 × 16 tiles, so that the strided writes of a tile share their cache lines.
+    const B: usize = 16;
     let n = a.nrows();
     let s = a.as_mut_slice();
-    for j in 0..n {
-        for i in j + 1..n {
-            s[i * n + j] = s[j * n + i];
+    for jb in (0..n).step_by(B) {
+        let je = (jb + B).min(n);
+        for ib in (jb..n).step_by(B) {
+            let ie = (ib + B).min(n);
+            for j in jb..je {
+                for i in ib.max(j + 1)..ie {
+                    s[i * n + j] = s[j * n + i];
+                }
+            }
         }
     }
 }
