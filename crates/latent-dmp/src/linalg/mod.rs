@@ -355,8 +355,7 @@ pub fn gemm_into(
     } else {
         Accum::Replace
     };
-    faer::linalg::matmul::matmul(as_faer_mut(c), acc, fa, fb, alpha, Par::Seq);
-    clear_upper_simd_state();
+    gemm_view(as_faer_mut(c), acc, fa, fb, alpha);
 }
 
 /// Clear the upper halves of the vector registers after faer's matrix-product kernels.
@@ -524,9 +523,7 @@ impl CholeskyWorkspace {
         if let Some((row, col)) = lower_non_finite(a) {
             return Err(LinalgError::NonFinite { row, col });
         }
-        let jitter = escalate_jitter(a, max_tries, |jitter| self.factor_once(a, jitter))?;
-        self.jitter = jitter;
-        Ok(jitter)
+        escalate_jitter(a, max_tries, |jitter| self.factor_once(a, jitter))
     }
 
     /// One factorisation of the lower triangle of `a` plus `jitter` on the diagonal (no
@@ -590,7 +587,6 @@ impl CholeskyWorkspace {
 
     /// $B \leftarrow A^{-1} B$.
     pub fn solve_in_place(&self, b: &mut DMatrix<f64>) {
-        let _simd = SimdStateGuard;
         self.solve_lower_in_place(b);
         self.solve_upper_in_place(b);
     }
@@ -799,7 +795,7 @@ fn chol_inverse_rec(
         1.0,
     );
     // S = A22 − L21 L21ᵀ (lower triangle).
-    syrk_lower_view(a22.rb_mut(), p.rb(), -1.0);
+    syrk_lower_view(a22.rb_mut(), Accum::Add, p.rb(), -1.0);
     let ld2 = chol_inverse_rec(a22.rb_mut(), rest, offset + n1)?;
     // A21 ← L22⁻¹ L21, then P ← −A21 L11⁻¹ and back into A21.
     gemm_view(a21.rb_mut(), Accum::Replace, a22.rb(), p.rb(), 1.0);
@@ -815,13 +811,14 @@ fn gemm_view(dst: MatMut<'_, f64>, acc: Accum, a: MatRef<'_, f64>, b: MatRef<'_,
     clear_upper_simd_state();
 }
 
-/// $C \leftarrow C + \alpha\,AA^\top$ on the lower triangle of `c`.
-fn syrk_lower_view(c: MatMut<'_, f64>, a: MatRef<'_, f64>, alpha: f64) {
+/// $C \leftarrow \alpha\,AA^\top + [\text{accumulate}]\,C$ on the lower triangle of `c`
+/// (faer's triangular product, then [`clear_upper_simd_state`]).
+fn syrk_lower_view(c: MatMut<'_, f64>, acc: Accum, a: MatRef<'_, f64>, alpha: f64) {
     use faer::linalg::matmul::triangular::{BlockStructure as B, matmul as tri};
     tri(
         c,
         B::TriangularLower,
-        Accum::Add,
+        acc,
         a,
         B::Rectangular,
         a.transpose(),
@@ -847,21 +844,8 @@ fn lauum_rec(mut m: MatMut<'_, f64>, scratch: &mut [f64]) {
     let (p_buf, rest) = scratch.split_at_mut(n1 * n2);
     let (mut m11, _, mut m21, m22) = m.rb_mut().split_at_mut(n1, n1);
     lauum_rec(m11.rb_mut(), rest);
-    {
-        use faer::linalg::matmul::triangular::{BlockStructure as B, matmul as tri};
-        tri(
-            m11.rb_mut(),
-            B::TriangularLower,
-            Accum::Add,
-            m21.rb().transpose(),
-            B::Rectangular,
-            m21.rb(),
-            B::Rectangular,
-            1.0,
-            Par::Seq,
-        );
-        clear_upper_simd_state();
-    }
+    // M11ᵀM11 += M21ᵀM21 (lower triangle).
+    syrk_lower_view(m11.rb_mut(), Accum::Add, m21.rb().transpose(), 1.0);
     let mut p = MatMut::from_column_major_slice_mut(p_buf, n2, n1);
     gemm_view(
         p.rb_mut(),
@@ -1079,25 +1063,12 @@ pub fn mirror_lower(a: &mut DMatrix<f64>) {
 /// $C \leftarrow \alpha A A^\top + [\text{accumulate}]\, C$ on the lower triangle of $C$
 /// (the strict upper triangle is left untouched); a symmetric rank-$k$ update.
 pub fn syrk_lower_into(c: &mut DMatrix<f64>, accumulate: bool, alpha: f64, a: &DMatrix<f64>) {
-    let _simd = SimdStateGuard;
-    use faer::linalg::matmul::triangular::BlockStructure;
-    let fa = as_faer(a);
     let acc = if accumulate {
         Accum::Add
     } else {
         Accum::Replace
     };
-    faer::linalg::matmul::triangular::matmul(
-        as_faer_mut(c),
-        BlockStructure::TriangularLower,
-        acc,
-        fa,
-        BlockStructure::Rectangular,
-        fa.transpose(),
-        BlockStructure::Rectangular,
-        alpha,
-        Par::Seq,
-    );
+    syrk_lower_view(as_faer_mut(c), acc, as_faer(a), alpha);
 }
 
 #[cfg(test)]
