@@ -34,9 +34,7 @@ pub struct ReproduceOptions {
     pub gpy_seconds_per_fit: f64,
 }
 
-/// GPy's wall time for one 500-iteration SCG fit of the 99 × 57 anchor problem (seconds,
-/// ../shared/anchors, same machine kind).
-pub const GPY_SECONDS_PER_FIT: f64 = 6.3;
+pub use latent_dmp::experiments::results::GPY_SECONDS_PER_FIT;
 
 struct Bar(ProgressBar);
 

@@ -110,15 +110,20 @@ pub struct Timing {
     /// points).
     pub gpy_estimate_seconds: f64,
     /// GPy's seconds per 500-iteration fit of the 99 × 57 anchor problem used for the
-    /// estimate (6.3 s, the anchors' record, unless measured and given).
+    /// estimate ([`GPY_SECONDS_PER_FIT`] unless measured and given; also the value read from
+    /// results written before the field existed).
     #[serde(default = "default_gpy_seconds_per_fit")]
     pub gpy_seconds_per_fit: f64,
     /// Threads used by the parallel fits.
     pub threads: usize,
 }
 
+/// GPy's wall time for one 500-iteration SCG fit of the 99 × 57 anchor problem (seconds,
+/// the anchors' record on the same machine kind).
+pub const GPY_SECONDS_PER_FIT: f64 = 6.3;
+
 fn default_gpy_seconds_per_fit() -> f64 {
-    6.3
+    GPY_SECONDS_PER_FIT
 }
 
 /// One cell of Fig. 6.
