@@ -28,20 +28,19 @@ fn walk(v: &Value, path: &mut Vec<String>) -> Result<(), String> {
                     Value::Number(c) => c.as_u64(),
                     _ => Some(1),
                 };
-                if let (Some(r), Some(c)) = (r.as_u64(), cols) {
-                    if r.checked_mul(c)
+                if let (Some(r), Some(c)) = (r.as_u64(), cols)
+                    && r.checked_mul(c)
                         .and_then(|n| usize::try_from(n).ok())
                         .is_none()
-                    {
-                        let at = if path.is_empty() {
-                            "the top level".to_string()
-                        } else {
-                            path.join(".")
-                        };
-                        return Err(format!(
-                            "matrix at {at} claims {r} x {c} entries, more than memory holds"
-                        ));
-                    }
+                {
+                    let at = if path.is_empty() {
+                        "the top level".to_string()
+                    } else {
+                        path.join(".")
+                    };
+                    return Err(format!(
+                        "matrix at {at} claims {r} x {c} entries, more than memory holds"
+                    ));
                 }
             }
             for (k, item) in items.iter().enumerate() {

@@ -32,5 +32,6 @@ pub mod linalg;
 pub mod optim;
 pub mod pipeline;
 pub mod sequences;
+mod simd;
 
 pub use sequences::{SequenceError, Sequences};

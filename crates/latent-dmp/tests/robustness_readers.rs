@@ -15,7 +15,7 @@ use nalgebra::DMatrix;
 /// An NPY v1 file with the given header dictionary and raw data bytes.
 fn npy(dict: &str, data: &[u8]) -> Vec<u8> {
     let mut h = dict.to_string();
-    while (10 + h.len() + 1) % 64 != 0 {
+    while !(10 + h.len() + 1).is_multiple_of(64) {
         h.push(' ');
     }
     h.push('\n');

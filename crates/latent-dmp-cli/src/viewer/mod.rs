@@ -646,19 +646,18 @@ fn validate_latent(latent: &LatentPlot) -> Result<(), ViewerError> {
             sequence: latent.sequence.len(),
         });
     }
-    if !latent.labels.is_empty() {
-        if let Some((point, &sequence)) = latent
+    if !latent.labels.is_empty()
+        && let Some((point, &sequence)) = latent
             .sequence
             .iter()
             .enumerate()
             .find(|&(_, &s)| s >= latent.labels.len())
-        {
-            return Err(ViewerError::LatentLabelMissing {
-                point,
-                sequence,
-                labels: latent.labels.len(),
-            });
-        }
+    {
+        return Err(ViewerError::LatentLabelMissing {
+            point,
+            sequence,
+            labels: latent.labels.len(),
+        });
     }
     let finite = |p: &[f64; 2]| p.iter().all(|v| v.is_finite());
     if let Some(index) = latent.points.iter().position(|p| !finite(p)) {
@@ -689,7 +688,7 @@ fn validate_latent(latent: &LatentPlot) -> Result<(), ViewerError> {
 /// # Ok::<(), latent_dmp_cli::viewer::ViewerError>(())
 /// ```
 pub fn frames_from_matrix(positions: &DMatrix<f64>) -> Result<Vec<Vec<[f64; 3]>>, ViewerError> {
-    if positions.ncols() % 3 != 0 {
+    if !positions.ncols().is_multiple_of(3) {
         return Err(ViewerError::FlatColumns {
             columns: positions.ncols(),
         });

@@ -325,15 +325,15 @@ impl<'s, R: BufRead> AmcReader<'s, R> {
         let Some((frame, header_line)) = self.pending.take() else {
             return Ok(None);
         };
-        if let Some(e) = self.expected_next {
-            if frame != e {
-                return Err(DataError::FrameNumber {
-                    file: self.file.clone(),
-                    line: header_line,
-                    expected: e,
-                    found: frame,
-                });
-            }
+        if let Some(e) = self.expected_next
+            && frame != e
+        {
+            return Err(DataError::FrameNumber {
+                file: self.file.clone(),
+                line: header_line,
+                expected: e,
+                found: frame,
+            });
         }
         self.expected_next = Some(frame + 1);
         self.stamp += 1;

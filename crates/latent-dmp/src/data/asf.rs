@@ -93,7 +93,7 @@ fn parse_vec3(cur: &Cursor, toks: &[&str], what: &str) -> Result<Vector3<f64>, D
 fn parse_limits(cur: &Cursor, text: &str, out: &mut Vec<(f64, f64)>) -> Result<(), DataError> {
     let cleaned = text.replace(['(', ')'], " ");
     let toks: Vec<&str> = cleaned.split_whitespace().collect();
-    if toks.is_empty() || toks.len() % 2 != 0 {
+    if toks.is_empty() || !toks.len().is_multiple_of(2) {
         return Err(cur.syntax("limit pairs \"(min max)\"", text.trim()));
     }
     let num = |t: &str, k: usize| -> Result<f64, DataError> {

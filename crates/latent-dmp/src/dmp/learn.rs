@@ -148,10 +148,10 @@ fn check_matrix(
             found_cols: m.ncols(),
         });
     }
-    if !all_finite(m.as_slice()) {
-        if let Some((row, col)) = linalg::find_non_finite(m) {
-            return Err(DmpError::NonFinite { what, row, col });
-        }
+    if !all_finite(m.as_slice())
+        && let Some((row, col)) = linalg::find_non_finite(m)
+    {
+        return Err(DmpError::NonFinite { what, row, col });
     }
     Ok(())
 }
@@ -321,14 +321,14 @@ fn finish(
     start_velocity: Vec<f64>,
 ) -> Result<Dmp, DmpError> {
     let (k, d) = z.shape();
-    if !all_finite(weights.as_slice()) {
-        if let Some((row, col)) = linalg::find_non_finite(&weights) {
-            return Err(DmpError::NonFinite {
-                what: "weights",
-                row,
-                col,
-            });
-        }
+    if !all_finite(weights.as_slice())
+        && let Some((row, col)) = linalg::find_non_finite(&weights)
+    {
+        return Err(DmpError::NonFinite {
+            what: "weights",
+            row,
+            col,
+        });
     }
     let mut start = Vec::with_capacity(d);
     let mut goal = Vec::with_capacity(d);

@@ -178,14 +178,14 @@ impl DmpParams {
                 return bad(name, v, "a finite value >= 0");
             }
         }
-        if let Derivatives::FiniteDifference { points } = self.derivatives {
-            if points < 3 {
-                return bad(
-                    "derivatives.points",
-                    points as f64,
-                    "a stencil of >= 3 points",
-                );
-            }
+        if let Derivatives::FiniteDifference { points } = self.derivatives
+            && points < 3
+        {
+            return bad(
+                "derivatives.points",
+                points as f64,
+                "a stencil of >= 3 points",
+            );
         }
         Ok(())
     }

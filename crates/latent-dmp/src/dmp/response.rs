@@ -65,13 +65,13 @@ impl ResponseCache {
     }
 
     fn insert(&self, r: Arc<Response>) {
-        if let Ok(mut v) = self.0.lock() {
-            if v.iter().all(|e| e.n != r.n) {
-                if v.len() >= CACHE_ENTRIES {
-                    v.remove(0);
-                }
-                v.push(r);
+        if let Ok(mut v) = self.0.lock()
+            && v.iter().all(|e| e.n != r.n)
+        {
+            if v.len() >= CACHE_ENTRIES {
+                v.remove(0);
             }
+            v.push(r);
         }
     }
 

@@ -232,55 +232,18 @@ fn rbf_input_gradient_acc(gamma: f64, h: &DMatrix<f64>, x: &DMatrix<f64>, out: &
     }
 }
 
-/// Fill the lower triangles (diagonal included) of $R^2$, $E = e^{-\gamma R^2/2}$ and
-/// $K = \sigma_f^2 E + \sigma_b^2 + \sigma_w^2 I$ for the rows of `x`, column by column
-/// (contiguous writes; the strict upper triangles are not touched). The exponential is
-/// [`exp_nonpositive`] (vectorised; within 2 ulp of `f64::exp`).
-pub(crate) fn train_lower_into(
-    p: &KernelParams,
-    x: &DMatrix<f64>,
-    r2: &mut DMatrix<f64>,
-    e: &mut DMatrix<f64>,
-    k: &mut DMatrix<f64>,
-) {
-    #[cfg(target_arch = "x86_64")]
-    {
-        if std::arch::is_x86_feature_detected!("avx512f") {
-            // SAFETY: the CPU supports AVX-512F (checked just above).
-            unsafe { train_lower_avx512(p, x, r2, e, k) };
-            return;
-        }
-        if std::arch::is_x86_feature_detected!("avx2") {
-            // SAFETY: the CPU supports AVX2 (checked just above).
-            unsafe { train_lower_avx2(p, x, r2, e, k) };
-            return;
-        }
-    }
-    train_lower_impl(p, x, r2, e, k);
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f")]
-fn train_lower_avx512(
-    p: &KernelParams,
-    x: &DMatrix<f64>,
-    r2: &mut DMatrix<f64>,
-    e: &mut DMatrix<f64>,
-    k: &mut DMatrix<f64>,
-) {
-    train_lower_impl(p, x, r2, e, k);
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-fn train_lower_avx2(
-    p: &KernelParams,
-    x: &DMatrix<f64>,
-    r2: &mut DMatrix<f64>,
-    e: &mut DMatrix<f64>,
-    k: &mut DMatrix<f64>,
-) {
-    train_lower_impl(p, x, r2, e, k);
+crate::simd::multiversion! {
+    /// Fill the lower triangles (diagonal included) of $R^2$, $E = e^{-\gamma R^2/2}$ and
+    /// $K = \sigma_f^2 E + \sigma_b^2 + \sigma_w^2 I$ for the rows of `x`, column by column
+    /// (contiguous writes; the strict upper triangles are not touched). The exponential is
+    /// [`exp_nonpositive`] (vectorised; within 2 ulp of `f64::exp`).
+    pub(crate) fn train_lower_into(
+        p: &KernelParams,
+        x: &DMatrix<f64>,
+        r2: &mut DMatrix<f64>,
+        e: &mut DMatrix<f64>,
+        k: &mut DMatrix<f64>,
+    ) => train_lower_impl
 }
 
 #[inline(always)]
@@ -324,60 +287,21 @@ fn train_lower_impl(
     }
 }
 
-/// Parameter gradient $(\partial L/\partial\gamma, \partial L/\partial\sigma_f^2,
-/// \partial L/\partial\sigma_b^2, \partial L/\partial\sigma_w^2)$ and input gradient (added
-/// into `gx`) from the lower triangles of a symmetric $G = \partial L/\partial K$, $R^2$ and
-/// $E$ — the same quantities as [`KernelParams::param_gradient`] and
-/// the full-matrix input gradient in one pass over $N(N+1)/2$ entries.
-pub(crate) fn gradients_lower_acc(
-    p: &KernelParams,
-    g: &DMatrix<f64>,
-    r2: &DMatrix<f64>,
-    e: &DMatrix<f64>,
-    x: &DMatrix<f64>,
-    gx: &mut DMatrix<f64>,
-    hbuf: &mut Vec<f64>,
-) -> [f64; 4] {
-    #[cfg(target_arch = "x86_64")]
-    {
-        if std::arch::is_x86_feature_detected!("avx512f") {
-            // SAFETY: the CPU supports AVX-512F (checked just above).
-            return unsafe { gradients_lower_avx512(p, g, r2, e, x, gx, hbuf) };
-        }
-        if std::arch::is_x86_feature_detected!("avx2") {
-            // SAFETY: the CPU supports AVX2 (checked just above).
-            return unsafe { gradients_lower_avx2(p, g, r2, e, x, gx, hbuf) };
-        }
-    }
-    gradients_lower_impl(p, g, r2, e, x, gx, hbuf)
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f")]
-fn gradients_lower_avx512(
-    p: &KernelParams,
-    g: &DMatrix<f64>,
-    r2: &DMatrix<f64>,
-    e: &DMatrix<f64>,
-    x: &DMatrix<f64>,
-    gx: &mut DMatrix<f64>,
-    hbuf: &mut Vec<f64>,
-) -> [f64; 4] {
-    gradients_lower_impl(p, g, r2, e, x, gx, hbuf)
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-fn gradients_lower_avx2(
-    p: &KernelParams,
-    g: &DMatrix<f64>,
-    r2: &DMatrix<f64>,
-    e: &DMatrix<f64>,
-    x: &DMatrix<f64>,
-    gx: &mut DMatrix<f64>,
-    hbuf: &mut Vec<f64>,
-) -> [f64; 4] {
-    gradients_lower_impl(p, g, r2, e, x, gx, hbuf)
+crate::simd::multiversion! {
+    /// Parameter gradient $(\partial L/\partial\gamma, \partial L/\partial\sigma_f^2,
+    /// \partial L/\partial\sigma_b^2, \partial L/\partial\sigma_w^2)$ and input gradient (added
+    /// into `gx`) from the lower triangles of a symmetric $G = \partial L/\partial K$, $R^2$ and
+    /// $E$ — the same quantities as [`KernelParams::param_gradient`] and
+    /// the full-matrix input gradient in one pass over $N(N+1)/2$ entries.
+    pub(crate) fn gradients_lower_acc(
+        p: &KernelParams,
+        g: &DMatrix<f64>,
+        r2: &DMatrix<f64>,
+        e: &DMatrix<f64>,
+        x: &DMatrix<f64>,
+        gx: &mut DMatrix<f64>,
+        hbuf: &mut Vec<f64>,
+    ) -> [f64; 4] => gradients_lower_impl
 }
 
 #[inline(always)]
@@ -534,6 +458,27 @@ mod tests {
     use super::*;
     use rand::{Rng, SeedableRng};
     use rand_chacha::ChaCha8Rng;
+
+    #[test]
+    fn exp_nonpositive_matches_std_exp() {
+        let mut rng = ChaCha8Rng::seed_from_u64(7);
+        let mut worst = 0.0f64;
+        for i in 0..200_000 {
+            // dense near 0 (the kernel's range), and the whole domain
+            let x: f64 = if i % 2 == 0 {
+                -rng.random::<f64>() * 40.0
+            } else {
+                -rng.random::<f64>() * 708.0
+            };
+            let (a, b) = (exp_nonpositive(x), x.exp());
+            worst = worst.max(((a - b) / b).abs());
+        }
+        assert!(worst < 1e-15, "worst relative error {worst:e}");
+        assert_eq!(exp_nonpositive(0.0), 1.0);
+        assert_eq!(exp_nonpositive(-1e-300), 1.0);
+        assert!(exp_nonpositive(-800.0) < 1e-300);
+        assert!(exp_nonpositive(-800.0) >= 0.0);
+    }
 
     /// The fused lower-triangle passes equal the plain full-matrix formulas.
     #[test]

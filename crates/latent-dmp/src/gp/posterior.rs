@@ -25,7 +25,7 @@
 //!   `fgplvm/fgplvmPointGradient.m`.
 //! * Rasmussen & Williams 2006, eqs. (2.25)–(2.26).
 
-use super::{GaussianLikelihood, GpError, KernelParams, LN_2PI};
+use super::{GaussianLikelihood, GpError, KernelParams, LN_2PI, exp_nonpositive};
 use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
 
@@ -368,29 +368,16 @@ impl GpPosterior {
     }
 }
 
-/// $k(z_r, x_i)$ (rbf + bias) into the column-major `m × n` slice `ks`, for the column-major
-/// `m × q` test inputs `z`. The loops are compiled twice, for the baseline target and with
-/// AVX2 enabled (chosen at run time); both perform the same IEEE operations in the same order
-/// (no fused multiply-add), so the results are bit-identical on every machine.
-fn fill_cross_covariance(ks: &mut [f64], z: &[f64], x: &DMatrix<f64>, p: &KernelParams) {
-    #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx2") {
-        // SAFETY: the CPU supports AVX2 (checked just above).
-        unsafe { fill_cross_covariance_avx2(ks, z, x, p) };
-        return;
-    }
-    fill_cross_covariance_body(ks, z, x, p);
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-unsafe fn fill_cross_covariance_avx2(
-    ks: &mut [f64],
-    z: &[f64],
-    x: &DMatrix<f64>,
-    p: &KernelParams,
-) {
-    fill_cross_covariance_body(ks, z, x, p);
+crate::simd::multiversion! {
+    /// $k(z_r, x_i)$ (rbf + bias) into the column-major `m × n` slice `ks`, for the
+    /// column-major `m × q` test inputs `z` (vectorised loops, the same results on every
+    /// machine: [`multiversion!`](crate::simd::multiversion)).
+    fn fill_cross_covariance(
+        ks: &mut [f64],
+        z: &[f64],
+        x: &DMatrix<f64>,
+        p: &KernelParams,
+    ) => fill_cross_covariance_body
 }
 
 #[inline(always)]
@@ -415,88 +402,11 @@ fn fill_cross_covariance_body(ks: &mut [f64], z: &[f64], x: &DMatrix<f64>, p: &K
     }
 }
 
-/// $e^x$ for $x \le 0$ (0 below $-708$), branch-free so that loops over it vectorise.
-///
-/// Range reduction $x = n\ln 2 + r$, $|r| \le \tfrac12\ln 2$ ($n$ by the round-to-nearest
-/// magic constant $1.5\cdot 2^{52}$, $\ln 2$ split into a high part exact in 32 bits and a
-/// low part), $e^r$ by its Taylor polynomial of degree 13 (truncation error
-/// $< |r|^{14}/14! < 3\cdot 10^{-18}$) in Horner form, and $2^n$ assembled from its exponent
-/// bits. Agrees with `f64::exp` to a few ulp (tested).
-#[inline(always)]
-pub(crate) fn exp_nonpositive(x: f64) -> f64 {
-    const LOG2E: f64 = std::f64::consts::LOG2_E;
-    // fdlibm's split of ln 2: 6.93147180369123816490e-01 and 1.90821492927058770002e-10.
-    const LN2_HI: f64 = f64::from_bits(0x3fe6_2e42_fee0_0000);
-    const LN2_LO: f64 = f64::from_bits(0x3dea_39ef_3579_3c76);
-    const MAGIC: f64 = 6_755_399_441_055_744.0; // 1.5 · 2^52
-    let x = x.clamp(-708.0, 0.0);
-    let kf = x * LOG2E + MAGIC;
-    let n = kf - MAGIC;
-    let r = (x - n * LN2_HI) - n * LN2_LO;
-    const C: [f64; 14] = [
-        1.0,
-        1.0,
-        0.5,
-        1.0 / 6.0,
-        1.0 / 24.0,
-        1.0 / 120.0,
-        1.0 / 720.0,
-        1.0 / 5_040.0,
-        1.0 / 40_320.0,
-        1.0 / 362_880.0,
-        1.0 / 3_628_800.0,
-        1.0 / 39_916_800.0,
-        1.0 / 479_001_600.0,
-        1.0 / 6_227_020_800.0,
-    ];
-    let p = C[13];
-    let p = p * r + C[12];
-    let p = p * r + C[11];
-    let p = p * r + C[10];
-    let p = p * r + C[9];
-    let p = p * r + C[8];
-    let p = p * r + C[7];
-    let p = p * r + C[6];
-    let p = p * r + C[5];
-    let p = p * r + C[4];
-    let p = p * r + C[3];
-    let p = p * r + C[2];
-    let p = p * r + C[1];
-    let p = p * r + C[0];
-    let bits = kf
-        .to_bits()
-        .wrapping_sub(MAGIC.to_bits())
-        .wrapping_add(1023)
-        << 52;
-    p * f64::from_bits(bits)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
     use rand::{Rng, SeedableRng};
     use rand_chacha::ChaCha8Rng;
-
-    #[test]
-    fn exp_nonpositive_matches_std_exp() {
-        let mut rng = ChaCha8Rng::seed_from_u64(7);
-        let mut worst = 0.0f64;
-        for i in 0..200_000 {
-            // dense near 0 (the kernel's range), and the whole domain
-            let x: f64 = if i % 2 == 0 {
-                -rng.random::<f64>() * 40.0
-            } else {
-                -rng.random::<f64>() * 708.0
-            };
-            let (a, b) = (exp_nonpositive(x), x.exp());
-            worst = worst.max(((a - b) / b).abs());
-        }
-        assert!(worst < 1e-15, "worst relative error {worst:e}");
-        assert_eq!(exp_nonpositive(0.0), 1.0);
-        assert_eq!(exp_nonpositive(-1e-300), 1.0);
-        assert!(exp_nonpositive(-800.0) < 1e-300);
-        assert!(exp_nonpositive(-800.0) >= 0.0);
-    }
 
     #[test]
     fn mean_into_matches_mean_on_random_inputs() {

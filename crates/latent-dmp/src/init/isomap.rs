@@ -36,7 +36,7 @@
 //! * N. D. Lawrence, GPmat / mltools `isomapEmbed.m`.
 
 use super::knn::KnnGraph;
-use super::{Init, InitError, check_finite, check_q, finish};
+use super::{Init, InitError, finish};
 use crate::linalg::sym_eigen;
 use nalgebra::DMatrix;
 use serde::{Deserialize, Serialize};
@@ -79,18 +79,7 @@ pub fn isomap(
     params: &IsomapParams,
 ) -> Result<DMatrix<f64>, InitError> {
     params.validate()?;
-    check_finite(y)?;
-    let n = y.nrows();
-    if n <= params.k {
-        return Err(InitError::TooFewPoints {
-            method: Init::Isomap,
-            n,
-            k: params.k,
-        });
-    }
-    check_q(Init::Isomap, q, y, n - 1)?;
-    let graph = KnnGraph::new(y, params.k)?;
-    graph.require_connected(Init::Isomap)?;
+    let graph = KnnGraph::for_embedding(Init::Isomap, y, params.k, q)?;
     let g = geodesic_distances(&graph);
     Ok(finish(classical_mds(&g, q, Init::Isomap)?))
 }

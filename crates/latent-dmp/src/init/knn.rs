@@ -154,6 +154,26 @@ impl KnnGraph {
         label
     }
 
+    /// The graph of a neighbourhood embedding of the rows of `y` into `q` dimensions, after
+    /// the checks Isomap, LLE and Laplacian eigenmaps share, in this order: finite data,
+    /// $N > k$, $1 \le q < N$, a connected graph.
+    pub(crate) fn for_embedding(
+        method: super::Init,
+        y: &DMatrix<f64>,
+        k: usize,
+        q: usize,
+    ) -> Result<Self, InitError> {
+        super::check_finite(y)?;
+        let n = y.nrows();
+        if n <= k {
+            return Err(InitError::TooFewPoints { method, n, k });
+        }
+        super::check_q(method, q, y, n - 1)?;
+        let graph = Self::new(y, k)?;
+        graph.require_connected(method)?;
+        Ok(graph)
+    }
+
     /// `Ok` if the symmetrised graph is connected, else [`InitError::DisconnectedGraph`].
     pub(crate) fn require_connected(&self, method: super::Init) -> Result<(), InitError> {
         let components = self.components();

@@ -56,7 +56,7 @@
 //! * scikit-learn, `sklearn.manifold.SpectralEmbedding`.
 
 use super::knn::{KnnGraph, squared_distances};
-use super::{Init, InitError, bottom_vectors, check_finite, check_q, finish};
+use super::{Init, InitError, bottom_vectors, finish};
 use crate::linalg::sym_eigen;
 use nalgebra::DMatrix;
 use serde::{Deserialize, Serialize};
@@ -143,18 +143,8 @@ pub fn laplacian_eigenmaps(
     params: &LaplacianParams,
 ) -> Result<DMatrix<f64>, InitError> {
     params.validate()?;
-    check_finite(y)?;
+    let graph = KnnGraph::for_embedding(Init::Le, y, params.k, q)?;
     let n = y.nrows();
-    if n <= params.k {
-        return Err(InitError::TooFewPoints {
-            method: Init::Le,
-            n,
-            k: params.k,
-        });
-    }
-    check_q(Init::Le, q, y, n - 1)?;
-    let graph = KnnGraph::new(y, params.k)?;
-    graph.require_connected(Init::Le)?;
     let w = heat_kernel_weights(y, &graph, params)?;
     let deg: Vec<f64> = (0..n).map(|i| w.row(i).sum()).collect();
     let isq: Vec<f64> = deg.iter().map(|d| 1.0 / d.sqrt()).collect();

@@ -47,7 +47,7 @@
 //! * scikit-learn, `sklearn.manifold.LocallyLinearEmbedding` (`barycenter_weights`).
 
 use super::knn::KnnGraph;
-use super::{Init, InitError, bottom_vectors, check_finite, check_q, finish};
+use super::{Init, InitError, bottom_vectors, finish};
 use crate::linalg::{Op, matmul, solve_general, sym_eigen};
 use nalgebra::DMatrix;
 use serde::{Deserialize, Serialize};
@@ -126,18 +126,8 @@ impl LleParams {
 /// disconnected graph, a singular unregularised local Gram matrix.
 pub fn lle(y: &DMatrix<f64>, q: usize, params: &LleParams) -> Result<DMatrix<f64>, InitError> {
     params.validate()?;
-    check_finite(y)?;
+    let graph = KnnGraph::for_embedding(Init::Lle, y, params.k, q)?;
     let n = y.nrows();
-    if n <= params.k {
-        return Err(InitError::TooFewPoints {
-            method: Init::Lle,
-            n,
-            k: params.k,
-        });
-    }
-    check_q(Init::Lle, q, y, n - 1)?;
-    let graph = KnnGraph::new(y, params.k)?;
-    graph.require_connected(Init::Lle)?;
     let w = reconstruction_weights(y, &graph, params.reg)?;
     let mut iw = -w;
     for i in 0..n {

@@ -280,10 +280,10 @@ struct LooProblem<'a> {
 
 impl LooProblem<'_> {
     fn eval(&self, p: &[f64]) -> Result<(f64, Vec<f64>), ArgminError> {
-        if let Some((cp, c, g)) = self.cache.borrow().as_ref() {
-            if cp.as_slice() == p {
-                return Ok((*c, g.clone()));
-            }
+        if let Some((cp, c, g)) = self.cache.borrow().as_ref()
+            && cp.as_slice() == p
+        {
+            return Ok((*c, g.clone()));
         }
         if p.iter().any(|v| !v.is_finite()) {
             return Err(ArgminError::msg("non-finite latent coordinates"));

@@ -914,63 +914,17 @@ fn leaf_copy_out(a: &[f64], mut w: MatMut<'_, f64>) {
 }
 
 /// Unblocked kernels on compact column-major `n × n` arrays (lower triangles), compiled
-/// for the baseline target, with AVX2 and with AVX-512F, chosen at run time. No floating-point
-/// contraction or reordering either way, so both give the same results.
+/// for the baseline target, with AVX2 and with AVX-512F, chosen at run time
+/// ([`multiversion!`](crate::simd::multiversion); the same results on every path).
 mod leaf_kernels {
-    /// Cholesky in place then $L^{-1}$ in place; $\log|A|$ or the first failing pivot.
-    pub(super) fn chol_trtri(a: &mut [f64], n: usize) -> Result<f64, usize> {
-        #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx512f") {
-            // SAFETY: the CPU supports AVX-512F (checked just above).
-            return unsafe { chol_trtri_avx512(a, n) };
-        }
-        #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx2") {
-            // SAFETY: the CPU supports AVX2 (checked just above).
-            return unsafe { chol_trtri_avx2(a, n) };
-        }
-        chol_trtri_generic(a, n)
+    crate::simd::multiversion! {
+        /// Cholesky in place then $L^{-1}$ in place; $\log|A|$ or the first failing pivot.
+        pub(super) fn chol_trtri(a: &mut [f64], n: usize) -> Result<f64, usize> => chol_trtri_generic
     }
 
-    /// Lower triangle of $L^\top L$ in place.
-    pub(super) fn lauum(a: &mut [f64], n: usize) {
-        #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx512f") {
-            // SAFETY: the CPU supports AVX-512F (checked just above).
-            unsafe { lauum_avx512(a, n) };
-            return;
-        }
-        #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx2") {
-            // SAFETY: the CPU supports AVX2 (checked just above).
-            unsafe { lauum_avx2(a, n) };
-            return;
-        }
-        lauum_generic(a, n)
-    }
-
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx512f")]
-    unsafe fn chol_trtri_avx512(a: &mut [f64], n: usize) -> Result<f64, usize> {
-        chol_trtri_generic(a, n)
-    }
-
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx512f")]
-    unsafe fn lauum_avx512(a: &mut [f64], n: usize) {
-        lauum_generic(a, n)
-    }
-
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
-    unsafe fn chol_trtri_avx2(a: &mut [f64], n: usize) -> Result<f64, usize> {
-        chol_trtri_generic(a, n)
-    }
-
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
-    unsafe fn lauum_avx2(a: &mut [f64], n: usize) {
-        lauum_generic(a, n)
+    crate::simd::multiversion! {
+        /// Lower triangle of $L^\top L$ in place.
+        pub(super) fn lauum(a: &mut [f64], n: usize) => lauum_generic
     }
 
     #[inline(always)]
