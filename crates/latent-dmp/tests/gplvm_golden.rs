@@ -2,8 +2,8 @@
 //! (`gplvm_reference.py`, same data, same PPCA start), and a 500-iteration SCG fit against the
 //! reference's and GPy's end states.
 
-mod gplvm_common;
-use gplvm_common::*;
+mod common;
+use common::*;
 
 use latent_dmp::gp::KernelParams;
 use latent_dmp::latent::gplvm::{

@@ -5,8 +5,10 @@
 //! truncation error is $O(h^2 f''')$, the rounding error about $\varepsilon |f| / h \approx
 //! 10^{-8}$ for $|f| \sim 100$).
 
-use latent_dmp::Sequences;
-use latent_dmp::gp::{GpPosterior, KernelParams, Transform};
+mod common;
+use common::{fd_error_over, random_kernel, random_problem};
+
+use latent_dmp::gp::{GpPosterior, Transform};
 use latent_dmp::latent::gplvm::{
     BackConstraint, GpdmDynamics, GplvmObjective, GplvmParams, LatentPrior, PointObjective,
     SimpleSequencePrior, Template,
@@ -19,45 +21,13 @@ use rand_chacha::ChaCha8Rng;
 const H: f64 = 1e-6;
 const TOL: f64 = 1e-6;
 
-fn random_problem(seed: u64, n_seq: usize, t: usize, d: usize) -> (Sequences, DMatrix<f64>) {
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let n = n_seq * t;
-    let x: DMatrix<f64> = DMatrix::from_fn(n, 2, |_, _| rng.random_range(-1.5..1.5));
-    let w = DMatrix::from_fn(2, d, |_, _| rng.random_range(-1.0..1.0));
-    let noise = DMatrix::from_fn(n, d, |_, _| rng.random_range(-0.1..0.1));
-    let y = (&x * &w).map(|v: f64| v.sin()) + noise;
-    let x0 = x + DMatrix::from_fn(n, 2, |_, _| rng.random_range(-0.2..0.2));
-    (Sequences::from_stacked(y, vec![t; n_seq]).unwrap(), x0)
-}
-
-fn random_kernel(rng: &mut ChaCha8Rng) -> KernelParams {
-    KernelParams {
-        inverse_width: rng.random_range(0.3..2.0),
-        rbf_variance: rng.random_range(0.3..2.0),
-        bias_variance: rng.random_range(0.05..0.5),
-        white_variance: rng.random_range(0.01..0.2),
-    }
-}
-
 /// Max relative FD error over all coordinates.
 fn fd_error(obj: &mut dyn Objective, p: &[f64]) -> f64 {
     let n = obj.dim();
     let mut g = vec![0.0; n];
     let f0 = obj.value_and_gradient(p, &mut g);
     assert!(f0.is_finite());
-    let mut scratch = vec![0.0; n];
-    let mut worst = 0.0f64;
-    for i in 0..n {
-        let mut pp = p.to_vec();
-        pp[i] += H;
-        let fp = obj.value_and_gradient(&pp, &mut scratch);
-        pp[i] -= 2.0 * H;
-        let fm = obj.value_and_gradient(&pp, &mut scratch);
-        let fd = (fp - fm) / (2.0 * H);
-        let err = (fd - g[i]).abs() / 1f64.max(fd.abs()).max(g[i].abs());
-        worst = worst.max(err);
-    }
-    worst
+    fd_error_over(obj, p, &g, 0..n, H)
 }
 
 fn check(params: GplvmParams, seed: u64) {

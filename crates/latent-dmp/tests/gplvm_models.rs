@@ -1,7 +1,7 @@
 //! Optimisers, posterior, fitted models, projections and error paths of the GPLVM family.
 
-mod gplvm_common;
-use gplvm_common::*;
+mod common;
+use common::*;
 
 use latent_dmp::Sequences;
 use latent_dmp::gp::{GpPosterior, KernelParams};

@@ -1,6 +1,9 @@
 //! Properties of the initialisations: standardisation, the exact lines layout, determinism,
 //! typed errors, LLE weight optimality and the Laplacian eigen-residual.
 
+mod common;
+use common::anchor_sequences;
+
 use latent_dmp::Sequences;
 use latent_dmp::init::{
     Init, InitError, InitParams, KnnGraph, LaplacianParams, LaplacianProblem, LeScaling, LineTime,
@@ -11,26 +14,6 @@ use nalgebra::DMatrix;
 use proptest::prelude::*;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-
-fn anchor() -> Sequences {
-    let path = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/tests/data/anchors/gplvm_anchor_data.csv"
-    );
-    let text = std::fs::read_to_string(path).unwrap();
-    let rows: Vec<Vec<f64>> = text
-        .lines()
-        .filter(|l| !l.trim().is_empty())
-        .map(|l| {
-            l.split(',')
-                .filter(|s| !s.trim().is_empty())
-                .map(|s| s.trim().parse().unwrap())
-                .collect()
-        })
-        .collect();
-    let y = DMatrix::from_fn(rows.len(), rows[0].len(), |i, j| rows[i][j]);
-    Sequences::from_stacked(y, vec![33, 33, 33]).unwrap()
-}
 
 /// Unequal-length noisy sequences of a smooth movement (lengths 20, 31, 26; D = 6).
 fn unequal() -> Sequences {
@@ -66,7 +49,7 @@ fn moments(x: &DMatrix<f64>) -> (f64, f64) {
 #[test]
 fn every_init_is_standardised_and_deterministic() {
     let p = InitParams::default();
-    for (name, seqs) in [("anchor", anchor()), ("unequal", unequal())] {
+    for (name, seqs) in [("anchor", anchor_sequences()), ("unequal", unequal())] {
         for q in [1usize, 2, 3] {
             for init in Init::ALL {
                 if init == Init::Lines && q == 3 {
@@ -91,7 +74,7 @@ fn every_init_is_standardised_and_deterministic() {
 
 #[test]
 fn random_depends_on_seed_only() {
-    let seqs = anchor();
+    let seqs = anchor_sequences();
     let p = InitParams::default();
     let a = initialise(Init::Random, &seqs, 2, &p, 1).unwrap();
     let b = initialise(Init::Random, &seqs, 2, &p, 2).unwrap();
@@ -409,7 +392,7 @@ fn lle_weights_are_constrained_minimisers() {
 
 #[test]
 fn laplacian_generalized_eigen_residual() {
-    let seqs = anchor();
+    let seqs = anchor_sequences();
     let y = seqs.y();
     let p = LaplacianParams::default();
     let w = heat_kernel_weights(y, &KnnGraph::new(y, p.k).unwrap(), &p).unwrap();
@@ -529,7 +512,7 @@ fn laplacian_scalings_are_rescaled_kernel_widths() {
 fn laplacian_normalised_is_d_half_times_generalized() {
     // u = D^{1/2} v: the normalised-Laplacian eigenvectors are the generalized ones times
     // D^{1/2}; both are then standardised and sign-fixed.
-    let seqs = anchor();
+    let seqs = anchor_sequences();
     let y = seqs.y();
     let p = LaplacianParams::default();
     let w = heat_kernel_weights(y, &KnnGraph::new(y, p.k).unwrap(), &p).unwrap();

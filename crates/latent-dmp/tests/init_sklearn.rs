@@ -6,6 +6,9 @@
 //! * `procrustes`: $\min_{s, R^\top R = I} \lVert A - s B R \rVert_F / \lVert A \rVert_F$;
 //! * `max_abs`: the largest entry of $|A - B|$ after applying our sign convention to $B$.
 
+mod common;
+use common::read_csv;
+
 use latent_dmp::init::{
     IsomapParams, KnnGraph, LaplacianParams, LleParams, LleRegularisation, PpcaParams, fix_signs,
     geodesic_distances, heat_kernel_weights, isomap, laplacian_eigenmaps, lle, ppca, standardise,
@@ -19,21 +22,6 @@ fn data_dir() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/data")
 }
 
-fn read_csv(path: PathBuf) -> DMatrix<f64> {
-    let text = std::fs::read_to_string(&path).unwrap();
-    let rows: Vec<Vec<f64>> = text
-        .lines()
-        .filter(|l| !l.trim().is_empty())
-        .map(|l| {
-            l.split(',')
-                .filter(|s| !s.trim().is_empty())
-                .map(|s| s.trim().parse().unwrap())
-                .collect()
-        })
-        .collect();
-    DMatrix::from_fn(rows.len(), rows[0].len(), |i, j| rows[i][j])
-}
-
 fn reference() -> Value {
     let text = std::fs::read_to_string(data_dir().join("sklearn/reference.json")).unwrap();
     serde_json::from_str(&text).unwrap()
@@ -41,12 +29,12 @@ fn reference() -> Value {
 
 fn dataset(name: &str) -> DMatrix<f64> {
     match name {
-        "anchor" => read_csv(data_dir().join("anchors/gplvm_anchor_data.csv")),
+        "anchor" => read_csv(&data_dir().join("anchors/gplvm_anchor_data.csv")),
         "anchor40" => {
-            let y = read_csv(data_dir().join("anchors/gplvm_anchor_data.csv"));
+            let y = read_csv(&data_dir().join("anchors/gplvm_anchor_data.csv"));
             y.rows(0, 40).into_owned()
         }
-        "swiss_roll" => read_csv(data_dir().join("sklearn/swiss_roll.csv")),
+        "swiss_roll" => read_csv(&data_dir().join("sklearn/swiss_roll.csv")),
         _ => unreachable!(),
     }
 }

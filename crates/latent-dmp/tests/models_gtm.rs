@@ -1,41 +1,13 @@
 //! GTM: EM monotonicity, stable responsibilities, continuous mapping, golden EM trace.
 
+mod common;
+use common::{anchor_sequences, floats, models_reference};
+
 use latent_dmp::Sequences;
 use latent_dmp::latent::error::ModelError;
 use latent_dmp::latent::gtm::{Gtm, GtmLatentPosition, GtmParams, GtmTermination};
 use latent_dmp::latent::{LatentModel, Method};
 use nalgebra::DMatrix;
-
-fn anchor_data() -> Sequences {
-    let path = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/tests/data/anchors/gplvm_anchor_data.csv"
-    );
-    let text = std::fs::read_to_string(path).unwrap();
-    let rows: Vec<Vec<f64>> = text
-        .lines()
-        .filter(|l| !l.trim().is_empty())
-        .map(|l| l.split(',').map(|v| v.trim().parse().unwrap()).collect())
-        .collect();
-    let y = DMatrix::from_fn(rows.len(), rows[0].len(), |i, j| rows[i][j]);
-    Sequences::from_stacked(y, vec![33, 33, 33]).unwrap()
-}
-
-fn reference() -> serde_json::Value {
-    let path = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/tests/data/models/models_reference.json"
-    );
-    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
-}
-
-fn floats(v: &serde_json::Value) -> Vec<f64> {
-    v.as_array()
-        .unwrap()
-        .iter()
-        .map(|x| x.as_f64().unwrap())
-        .collect()
-}
 
 /// Each entry at least the previous one, up to `rel` of its magnitude.
 fn assert_non_decreasing(h: &[f64], rel: f64, what: &str) {
@@ -52,9 +24,9 @@ fn assert_non_decreasing(h: &[f64], rel: f64, what: &str) {
 
 #[test]
 fn default_fit_matches_reference_em_trace() {
-    let seqs = anchor_data();
+    let seqs = anchor_sequences();
     let gtm = Gtm::fit(&seqs, &GtmParams::default()).unwrap();
-    let golden = &reference()["gtm"];
+    let golden = &models_reference()["gtm"];
     let hist = floats(&golden["loglik_history"]);
     let iters = golden["iterations"].as_u64().unwrap() as usize;
     assert_eq!(gtm.iterations(), iters);
@@ -83,7 +55,7 @@ fn default_fit_matches_reference_em_trace() {
 
 #[test]
 fn em_never_decreases_the_penalised_log_likelihood() {
-    let seqs = anchor_data();
+    let seqs = anchor_sequences();
     for (k, m, s, lambda) in [(16, 4, 0.3, 0.1), (10, 3, 1.0, 1.0), (6, 5, 0.5, 0.01)] {
         let params = GtmParams {
             grid_size: k,
@@ -102,7 +74,7 @@ fn em_never_decreases_the_penalised_log_likelihood() {
 
 #[test]
 fn em_without_regularisation_never_decreases_the_log_likelihood() {
-    let seqs = anchor_data();
+    let seqs = anchor_sequences();
     let params = GtmParams {
         grid_size: 8,
         regularisation: 0.0,
@@ -111,7 +83,7 @@ fn em_without_regularisation_never_decreases_the_log_likelihood() {
     };
     let gtm = Gtm::fit(&seqs, &params).unwrap();
     assert_non_decreasing(gtm.log_likelihood_history(), 1e-9, "log-likelihood");
-    let golden = floats(&reference()["gtm_lambda0_k8"]["loglik_history"]);
+    let golden = floats(&models_reference()["gtm_lambda0_k8"]["loglik_history"]);
     assert_eq!(gtm.log_likelihood_history().len(), golden.len());
     let last = *golden.last().unwrap();
     assert!((gtm.log_likelihood_history().last().unwrap() - last).abs() < 1e-7 * last.abs());
@@ -120,7 +92,7 @@ fn em_without_regularisation_never_decreases_the_log_likelihood() {
 #[test]
 fn responsibilities_are_stable_distributions() {
     // Scaling the data by 1e3 makes β‖y − c‖² huge: exp would underflow without log-sum-exp.
-    let seqs = anchor_data();
+    let seqs = anchor_sequences();
     let big = Sequences::from_stacked(seqs.y() * 1e3, seqs.lengths().to_vec()).unwrap();
     for s in [&seqs, &big] {
         let gtm = Gtm::fit(
@@ -148,7 +120,7 @@ fn responsibilities_are_stable_distributions() {
 
 #[test]
 fn mapping_is_continuous_and_agrees_with_the_mixture_centres() {
-    let seqs = anchor_data();
+    let seqs = anchor_sequences();
     let gtm = Gtm::fit(&seqs, &GtmParams::default()).unwrap();
     assert_eq!(gtm.method(), Method::Gtm);
     assert_eq!((gtm.latent_dim(), gtm.data_dim()), (2, 57));
@@ -180,7 +152,7 @@ fn mapping_is_continuous_and_agrees_with_the_mixture_centres() {
 
 #[test]
 fn mode_positions_are_grid_nodes() {
-    let seqs = anchor_data();
+    let seqs = anchor_sequences();
     let gtm = Gtm::fit(
         &seqs,
         &GtmParams {
@@ -200,7 +172,7 @@ fn mode_positions_are_grid_nodes() {
 
 #[test]
 fn invalid_parameters_are_rejected() {
-    let seqs = anchor_data();
+    let seqs = anchor_sequences();
     let bad = [
         GtmParams {
             grid_size: 1,
@@ -261,7 +233,7 @@ fn defaults_serde_and_determinism() {
         (d.rbf_width_factor, d.regularisation, d.tol),
         (0.3, 0.1, 1e-4)
     );
-    let seqs = anchor_data();
+    let seqs = anchor_sequences();
     let params = GtmParams {
         max_iter: 10,
         ..GtmParams::default()

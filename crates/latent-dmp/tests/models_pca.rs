@@ -1,37 +1,17 @@
 //! PCA as a generative latent model: residuals, orthonormality, golden explained variances.
 
+mod common;
+use common::{anchor_sequences, models_reference};
+
 use latent_dmp::Sequences;
 use latent_dmp::latent::error::ModelError;
 use latent_dmp::latent::pca::{Pca, PcaParams};
 use latent_dmp::latent::{LatentModel, Method};
 use nalgebra::DMatrix;
 
-fn anchor_data() -> Sequences {
-    let path = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/tests/data/anchors/gplvm_anchor_data.csv"
-    );
-    let text = std::fs::read_to_string(path).unwrap();
-    let rows: Vec<Vec<f64>> = text
-        .lines()
-        .filter(|l| !l.trim().is_empty())
-        .map(|l| l.split(',').map(|v| v.trim().parse().unwrap()).collect())
-        .collect();
-    let y = DMatrix::from_fn(rows.len(), rows[0].len(), |i, j| rows[i][j]);
-    Sequences::from_stacked(y, vec![33, 33, 33]).unwrap()
-}
-
-fn reference() -> serde_json::Value {
-    let path = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/tests/data/models/models_reference.json"
-    );
-    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
-}
-
 #[test]
 fn full_rank_reconstruction_is_exact() {
-    let seqs = anchor_data();
+    let seqs = anchor_sequences();
     let y = seqs.y();
     let pca = Pca::fit(&seqs, &PcaParams::with_latent_dim(57)).unwrap();
     let recon = pca.map_to_data(pca.latent_points());
@@ -43,7 +23,7 @@ fn full_rank_reconstruction_is_exact() {
 
 #[test]
 fn residual_equals_discarded_eigenvalues() {
-    let seqs = anchor_data();
+    let seqs = anchor_sequences();
     let y = seqs.y();
     let n = y.nrows() as f64;
     for q in [1, 2, 10, 30, 56] {
@@ -61,7 +41,7 @@ fn residual_equals_discarded_eigenvalues() {
 
 #[test]
 fn components_orthonormal_and_eigen_residual() {
-    let seqs = anchor_data();
+    let seqs = anchor_sequences();
     let y = seqs.y();
     let pca = Pca::fit(&seqs, &PcaParams::with_latent_dim(10)).unwrap();
     let u = pca.components();
@@ -97,8 +77,8 @@ fn components_orthonormal_and_eigen_residual() {
 
 #[test]
 fn explained_variance_matches_scikit_learn() {
-    let seqs = anchor_data();
-    let golden = reference();
+    let seqs = anchor_sequences();
+    let golden = models_reference();
     let ev = golden["pca"]["explained_variance"].as_array().unwrap();
     let evr = golden["pca"]["explained_variance_ratio"]
         .as_array()
@@ -122,7 +102,7 @@ fn explained_variance_matches_scikit_learn() {
 
 #[test]
 fn whitening_gives_unit_variance_and_the_same_reconstruction() {
-    let seqs = anchor_data();
+    let seqs = anchor_sequences();
     let y = seqs.y();
     let plain = Pca::fit(&seqs, &PcaParams::with_latent_dim(3)).unwrap();
     let white = Pca::fit(
@@ -149,7 +129,7 @@ fn whitening_gives_unit_variance_and_the_same_reconstruction() {
 
 #[test]
 fn projection_of_training_data_is_the_latent_points() {
-    let seqs = anchor_data();
+    let seqs = anchor_sequences();
     let pca = Pca::fit(&seqs, &PcaParams::default()).unwrap();
     assert_eq!(pca.method(), Method::Pca);
     assert_eq!((pca.latent_dim(), pca.data_dim()), (2, 57));
@@ -159,7 +139,7 @@ fn projection_of_training_data_is_the_latent_points() {
 
 #[test]
 fn errors_and_validation() {
-    let seqs = anchor_data();
+    let seqs = anchor_sequences();
     for q in [0, 58] {
         assert!(matches!(
             Pca::fit(&seqs, &PcaParams::with_latent_dim(q)),
@@ -199,7 +179,7 @@ fn serde_round_trip_and_auto_traits() {
     fn send_sync<T: Send + Sync>() {}
     send_sync::<Pca>();
     send_sync::<PcaParams>();
-    let seqs = anchor_data();
+    let seqs = anchor_sequences();
     let pca = Pca::fit(&seqs, &PcaParams::default()).unwrap();
     let js = serde_json::to_string(&pca).unwrap();
     let back: Pca = serde_json::from_str(&js).unwrap();

@@ -1,5 +1,8 @@
 //! UKR: LOO objective and its gradient, fitting from initial points, the mapping.
 
+mod common;
+use common::{anchor_sequences, models_reference};
+
 use latent_dmp::Sequences;
 use latent_dmp::latent::error::ModelError;
 use latent_dmp::latent::pca::{Pca, PcaParams};
@@ -9,29 +12,6 @@ use nalgebra::DMatrix;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
-
-fn anchor_data() -> Sequences {
-    let path = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/tests/data/anchors/gplvm_anchor_data.csv"
-    );
-    let text = std::fs::read_to_string(path).unwrap();
-    let rows: Vec<Vec<f64>> = text
-        .lines()
-        .filter(|l| !l.trim().is_empty())
-        .map(|l| l.split(',').map(|v| v.trim().parse().unwrap()).collect())
-        .collect();
-    let y = DMatrix::from_fn(rows.len(), rows[0].len(), |i, j| rows[i][j]);
-    Sequences::from_stacked(y, vec![33, 33, 33]).unwrap()
-}
-
-fn reference() -> serde_json::Value {
-    let path = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/tests/data/models/models_reference.json"
-    );
-    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
-}
 
 /// GPmat's whitened PPCA embedding (the paper's PCA initialisation).
 fn ppca_init(seqs: &Sequences, q: usize) -> DMatrix<f64> {
@@ -80,10 +60,10 @@ fn loo_gradient_matches_central_differences() {
 
 #[test]
 fn loo_error_matches_reference_values() {
-    let seqs = anchor_data();
+    let seqs = anchor_sequences();
     let y = seqs.y();
     let x = ppca_init(&seqs, 2);
-    let g = &reference()["ukr"];
+    let g = &models_reference()["ukr"];
     for (factor, key) in [
         (1.0, "loo_ppca2"),
         (0.5, "loo_ppca2_times_0_5"),
@@ -107,7 +87,7 @@ fn loo_error_matches_reference_values() {
 
 #[test]
 fn fit_from_pca_init_reduces_loo_and_reconstructs_better_than_the_mean() {
-    let seqs = anchor_data();
+    let seqs = anchor_sequences();
     let y = seqs.y();
     let x0 = ppca_init(&seqs, 2);
     let ukr = Ukr::fit(&seqs, &x0, &UkrParams::default()).unwrap();
@@ -151,7 +131,7 @@ fn fit_from_pca_init_reduces_loo_and_reconstructs_better_than_the_mean() {
 
 #[test]
 fn fit_from_random_init_is_deterministic_and_improves() {
-    let seqs = anchor_data();
+    let seqs = anchor_sequences();
     let mut rng = ChaCha8Rng::seed_from_u64(7);
     let x0 = randn(&mut rng, 99, 2);
     let params = UkrParams {
@@ -183,7 +163,7 @@ fn fit_from_random_init_is_deterministic_and_improves() {
 
 #[test]
 fn mapping_weights_are_normalised_and_stable_far_away() {
-    let seqs = anchor_data();
+    let seqs = anchor_sequences();
     let x0 = ppca_init(&seqs, 2);
     let ukr = Ukr::fit(
         &seqs,
@@ -215,7 +195,7 @@ fn mapping_weights_are_normalised_and_stable_far_away() {
 
 #[test]
 fn invalid_inputs_are_rejected() {
-    let seqs = anchor_data();
+    let seqs = anchor_sequences();
     let p = UkrParams::default();
     assert!(matches!(
         Ukr::fit(&seqs, &DMatrix::zeros(98, 2), &p),

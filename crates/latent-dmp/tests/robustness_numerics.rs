@@ -3,9 +3,9 @@
 //! (duplicate inputs, vanishing white noise) are handled by Cholesky jitter or a typed error,
 //! never by NaN results.
 
-mod gplvm_common;
+mod common;
 
-use gplvm_common::{S, T, anchor_data, ppca};
+use common::{S, T, anchor_data, ppca};
 use latent_dmp::Sequences;
 use latent_dmp::gp::{GpError, GpPosterior, KernelParams};
 use latent_dmp::latent::LatentModel;

@@ -5,6 +5,9 @@
 //! FD tolerance: $|g_{fd} - g| \le 10^{-6}\max(1, |g|, |g_{fd}|)$ with step $h = 10^{-6}$, per
 //! coordinate, reported separately for the blocks $X$, $X_u$ and each kernel parameter.
 
+mod common;
+use common::{fd_error_over, random_kernel, random_problem};
+
 use latent_dmp::Sequences;
 use latent_dmp::gp::{KernelParams, Transform};
 use latent_dmp::latent::gplvm::sparse::{
@@ -22,41 +25,9 @@ use rand_chacha::ChaCha8Rng;
 const H: f64 = 1e-6;
 const TOL: f64 = 1e-6;
 
-fn random_problem(seed: u64, n_seq: usize, t: usize, d: usize) -> (Sequences, DMatrix<f64>) {
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let n = n_seq * t;
-    let x: DMatrix<f64> = DMatrix::from_fn(n, 2, |_, _| rng.random_range(-1.5..1.5));
-    let w = DMatrix::from_fn(2, d, |_, _| rng.random_range(-1.0..1.0));
-    let noise = DMatrix::from_fn(n, d, |_, _| rng.random_range(-0.1..0.1));
-    let y = (&x * &w).map(|v: f64| v.sin()) + noise;
-    let x0 = x + DMatrix::from_fn(n, 2, |_, _| rng.random_range(-0.2..0.2));
-    (Sequences::from_stacked(y, vec![t; n_seq]).unwrap(), x0)
-}
-
-fn random_kernel(rng: &mut ChaCha8Rng) -> KernelParams {
-    KernelParams {
-        inverse_width: rng.random_range(0.3..2.0),
-        rbf_variance: rng.random_range(0.3..2.0),
-        bias_variance: rng.random_range(0.05..0.5),
-        white_variance: rng.random_range(0.01..0.2),
-    }
-}
-
 /// Worst relative FD error over the coordinates in `range`.
 fn fd_error(obj: &mut dyn Objective, p: &[f64], g: &[f64], range: std::ops::Range<usize>) -> f64 {
-    let mut scratch = vec![0.0; p.len()];
-    let mut worst = 0.0f64;
-    for i in range {
-        let mut pp = p.to_vec();
-        pp[i] += H;
-        let fp = obj.value_and_gradient(&pp, &mut scratch);
-        pp[i] -= 2.0 * H;
-        let fm = obj.value_and_gradient(&pp, &mut scratch);
-        let fd = (fp - fm) / (2.0 * H);
-        let err = (fd - g[i]).abs() / 1f64.max(fd.abs()).max(g[i].abs());
-        worst = worst.max(err);
-    }
-    worst
+    fd_error_over(obj, p, g, range, H)
 }
 
 fn check(approx: Approximation, prior: LatentPrior, transform: Transform, seed: u64) {

@@ -2,8 +2,8 @@
 //! inducing-point posterior against the dense GP posterior for $M = N$, inducing-point
 //! initialisation, validation, serde.
 
-mod gplvm_common;
-use gplvm_common::*;
+mod common;
+use common::*;
 
 use latent_dmp::Sequences;
 use latent_dmp::gp::GpPosterior;
