@@ -6,28 +6,13 @@ use latent_dmp::Sequences;
 use latent_dmp::latent::fit::FitSpec;
 use latent_dmp::pipeline::{Generator, LatentDmpModel, ModelMeta};
 use nalgebra::DMatrix;
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::atomic::Ordering;
 
-struct Counting;
-static ALLOCS: AtomicUsize = AtomicUsize::new(0);
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, l: Layout) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::SeqCst);
-        unsafe { System.alloc(l) }
-    }
-    unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
-        unsafe { System.dealloc(p, l) }
-    }
-    unsafe fn realloc(&self, p: *mut u8, l: Layout, n: usize) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::SeqCst);
-        unsafe { System.realloc(p, l, n) }
-    }
-}
+mod common;
+use common::{ALLOCS, CountingAllocator};
 
 #[global_allocator]
-static GLOBAL: Counting = Counting;
+static GLOBAL: CountingAllocator = CountingAllocator;
 
 #[test]
 fn generating_a_movement_does_not_allocate() {
@@ -58,6 +43,13 @@ fn generating_a_movement_does_not_allocate() {
     }
     let after = ALLOCS.load(Ordering::SeqCst);
     assert_eq!(after - before, 0, "allocations while generating");
+    // Positive control: the counter sees an allocation, so the zero above is measured.
+    let probe = std::hint::black_box(vec![0u8; 64]);
+    assert!(
+        ALLOCS.load(Ordering::SeqCst) > after,
+        "the counting allocator is not installed"
+    );
+    drop(probe);
     assert_eq!(generator.poses().shape(), (t, d));
     assert!(generator.poses().iter().all(|v| v.is_finite()));
 }

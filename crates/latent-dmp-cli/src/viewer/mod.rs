@@ -729,7 +729,7 @@ pub fn render_html(scene: &ViewerScene) -> String {
     // Serialising these plain data types cannot fail (no maps, no custom serialisers); the
     // fallback keeps the function total and lets the page report the missing scene.
     let json = serde_json::to_string(scene).unwrap_or_else(|_| "null".to_owned());
-    let title = escape_html(&scene.title);
+    let title = crate::report::html::escape(&scene.title);
     let mut html = String::with_capacity(json.len() + VIEWER_JS.len() + VIEWER_CSS.len() + 4096);
     html.push_str(concat!(
         "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n",
@@ -787,22 +787,6 @@ const BODY: &str = r#"<body data-status="loading">
 </main>
 "#;
 
-/// Escapes `&`, `<`, `>`, `"` and `'` for HTML text and attribute values.
-fn escape_html(text: &str) -> String {
-    let mut out = String::with_capacity(text.len());
-    for c in text.chars() {
-        match c {
-            '&' => out.push_str("&amp;"),
-            '<' => out.push_str("&lt;"),
-            '>' => out.push_str("&gt;"),
-            '"' => out.push_str("&quot;"),
-            '\'' => out.push_str("&#39;"),
-            _ => out.push(c),
-        }
-    }
-    out
-}
-
 /// Rewrites characters that could end or confuse a `<script>` element as JSON `\uXXXX`
 /// escapes. In serialised JSON they occur only inside strings, where the escape denotes the
 /// same character.
@@ -838,7 +822,7 @@ mod tests {
     #[test]
     fn html_escape_covers_markup_characters() {
         assert_eq!(
-            escape_html(r#"<a href="x">'&'</a>"#),
+            crate::report::html::escape(r#"<a href="x">'&'</a>"#),
             "&lt;a href=&quot;x&quot;&gt;&#39;&amp;&#39;&lt;/a&gt;"
         );
     }
