@@ -1,13 +1,12 @@
 //! Bad inputs: each gives a non-zero exit, one error line on stderr naming the problem, and
 //! no output file (a pre-existing output file is left unchanged).
 
+mod common;
+use common::data;
+
 use std::path::PathBuf;
 use std::process::Command;
 use std::sync::OnceLock;
-
-fn data() -> PathBuf {
-    PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../data"))
-}
 
 fn asf() -> String {
     data().join("cmu/13.asf").display().to_string()

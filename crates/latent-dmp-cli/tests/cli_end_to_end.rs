@@ -3,30 +3,15 @@
 //! evaluate on the four other left jabs; several λ, CSV/NPY output, a BVH-recorded model and
 //! a joint-trajectory model.
 
+mod common;
+use common::{data, run, s};
+
 use latent_dmp::data::punches::Hand;
 use latent_dmp::data::{
     FkOptions, FrameWindow, load_punch_set, motion_to_bvh, peak_wrist_height, read_amc, read_asf,
     read_bvh, read_trajectory, save_bvh,
 };
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-
-fn data() -> PathBuf {
-    PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../data"))
-}
-
-fn run(args: &[&str]) -> Output {
-    let out = Command::new(env!("CARGO_BIN_EXE_latent-dmp"))
-        .args(args)
-        .output()
-        .expect("run latent-dmp");
-    assert!(
-        out.status.success(),
-        "latent-dmp {args:?} failed:\n{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    out
-}
+use std::path::Path;
 
 fn segments(which: &str) -> Vec<String> {
     let set = load_punch_set(data().join("punches.json")).unwrap();
@@ -37,10 +22,6 @@ fn segments(which: &str) -> Vec<String> {
     list.iter()
         .map(|p| format!("{}:{}", p.window.start, p.window.end))
         .collect()
-}
-
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
 }
 
 fn mocap_args(which: &str) -> Vec<String> {

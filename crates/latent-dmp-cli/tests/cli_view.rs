@@ -5,31 +5,13 @@
 //! The Chromium case is skipped (with a message) when `/usr/bin/chromium` is absent; set
 //! `LATENT_DMP_CHROMIUM` to use another binary.
 
+mod common;
+use common::{body_attribute, chromium, data, run, s};
+
 use latent_dmp_cli::viewer::{SCENE_ELEMENT_ID, ViewerScene};
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output, Stdio};
+use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
-
-fn data() -> PathBuf {
-    PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../data"))
-}
-
-fn run(args: &[&str]) -> Output {
-    let out = Command::new(env!("CARGO_BIN_EXE_latent-dmp"))
-        .args(args)
-        .output()
-        .expect("run latent-dmp");
-    assert!(
-        out.status.success(),
-        "latent-dmp {args:?} failed:\n{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    out
-}
-
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
-}
 
 fn fit_punches(dir: &Path) -> PathBuf {
     let model = dir.join("punches.json");
@@ -171,14 +153,6 @@ fn joint_trajectory_models_show_a_chain_and_the_latent_plot() {
     assert_eq!(scene.latent.unwrap().points.len(), 60);
 }
 
-/// The Chromium binary, or the path where it was looked for.
-fn chromium() -> Result<PathBuf, PathBuf> {
-    let path = std::env::var_os("LATENT_DMP_CHROMIUM")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| PathBuf::from("/usr/bin/chromium"));
-    if path.exists() { Ok(path) } else { Err(path) }
-}
-
 /// Headless Chromium on `page` with `extra` arguments; (stdout, stderr).
 fn chromium_run(binary: &Path, page: &Path, extra: &str) -> (String, String) {
     let profile = page.with_extension("profile");
@@ -229,14 +203,6 @@ fn chromium_run(binary: &Path, page: &Path, extra: &str) -> (String, String) {
     }
     let _ = std::fs::remove_dir_all(&profile);
     (stdout.join().unwrap(), stderr.join().unwrap())
-}
-
-fn body_attribute<'a>(dom: &'a str, name: &str) -> Option<&'a str> {
-    let start = dom.find("<body")?;
-    let tag = &dom[start..start + dom[start..].find('>')?];
-    let key = format!("{name}=\"");
-    let from = tag.find(&key)? + key.len();
-    Some(&tag[from..from + tag[from..].find('"')?])
 }
 
 #[test]

@@ -5,6 +5,9 @@
 //! use another binary. The page is written to `target/viewer-check/` so that a failing run
 //! leaves the page, the DOM dump and the screenshot for inspection.
 
+mod common;
+use common::{body_attribute, chromium};
+
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::sync::Mutex;
@@ -16,14 +19,6 @@ use latent_dmp_cli::viewer::{Clip, SceneKind, ViewerScene, example_scene, render
 const WIDTH: u32 = 1000;
 const HEIGHT: u32 = 700;
 const TIMEOUT: Duration = Duration::from_secs(120);
-
-/// The Chromium binary, or the path where it was looked for.
-fn chromium() -> Result<PathBuf, PathBuf> {
-    let path = std::env::var_os("LATENT_DMP_CHROMIUM")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| PathBuf::from("/usr/bin/chromium"));
-    if path.exists() { Ok(path) } else { Err(path) }
-}
 
 fn output_dir() -> PathBuf {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../target/viewer-check");
@@ -103,15 +98,6 @@ fn run_chromium(binary: &Path, page: &Path, fragment: &str, extra: &[String]) ->
             stderr.join().expect("stderr reader")
         },
     }
-}
-
-/// Value of attribute `name` in the `<body …>` start tag of a DOM dump.
-fn body_attribute<'a>(dom: &'a str, name: &str) -> Option<&'a str> {
-    let start = dom.find("<body")?;
-    let tag = &dom[start..start + dom[start..].find('>')?];
-    let key = format!("{name}=\"");
-    let from = tag.find(&key)? + key.len();
-    Some(&tag[from..from + tag[from..].find('"')?])
 }
 
 /// Colours (`#rrggbb`) of the clip rows whose clip is visible, from a DOM dump.
