@@ -120,6 +120,14 @@ def timings(y, reps=50):
 
 
 def main():
+    import argparse
+
+    ap = argparse.ArgumentParser(
+        description="Reference embeddings from scikit-learn for the init tests (writes "
+        "crates/latent-dmp/tests/data/sklearn/); --timings only times them.")
+    ap.add_argument("--timings", action="store_true",
+                    help="only time the embeddings on the anchor data (writes nothing)")
+    args = ap.parse_args()
     try:
         from threadpoolctl import threadpool_limits
 
@@ -127,7 +135,7 @@ def main():
     except ImportError:
         os.environ.setdefault("OMP_NUM_THREADS", "1")
     anchor = np.loadtxt(os.path.join(TESTDATA, "anchors", "gplvm_anchor_data.csv"), delimiter=",")
-    if "--timings" in sys.argv:
+    if args.timings:
         timings(anchor)
         return
     swiss, _ = make_swiss_roll(n_samples=200, noise=0.05, random_state=7)
