@@ -276,14 +276,14 @@ fn segments_outside_the_recording_name_the_file() {
 }
 
 #[test]
-fn pca_and_joint_models_generate_through_the_same_api() {
+fn joint_pca_gtm_and_ukr_models_generate_and_evaluate_through_the_same_api() {
     use latent_dmp::latent::Method;
     let opts = LoadOptions {
         frames: Some(33),
         ..LoadOptions::default()
     };
     let demos = load_demonstrations(&source(training_windows()), &opts, None).unwrap();
-    for method in [Method::Joint, Method::Pca] {
+    for method in [Method::Joint, Method::Pca, Method::Gtm, Method::Ukr] {
         let (seqs, meta) = ModelMeta::from_demonstrations(demos.clone(), vec![]);
         let spec = FitSpec {
             method,
@@ -308,6 +308,14 @@ fn pca_and_joint_models_generate_through_the_same_api() {
         )
         .unwrap();
         assert!(ev.new[0].e_fit_js <= ev.new[0].e_m_js + 1e-12);
+        assert!(ev.new[0].e_m_js.is_finite(), "{method:?}");
+        let expected = match method {
+            Method::Joint => "identity",
+            Method::Pca => "pca-projection",
+            Method::Gtm => "gtm-posterior",
+            _ => "nearest-pose",
+        };
+        assert_eq!(ev.new[0].projection, expected);
         if method == Method::Joint {
             // joint space: the projection is the poses, and the model's DMP is the baseline
             assert_eq!(ev.new[0].projection, "identity");

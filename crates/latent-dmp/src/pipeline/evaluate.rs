@@ -89,7 +89,11 @@ pub struct NewDemoEvaluation {
     pub label: String,
     /// Poses compared.
     pub frames: usize,
-    /// How the endpoints were projected (`gplvm-projection`, `nearest-pose`, `identity`).
+    /// How the endpoints were projected: `gplvm-projection` (latent point optimised under
+    /// the GPLVM, GPmat's `fgplvmOptimisePoint`), `pca-projection` (least-squares latent
+    /// point), `gtm-posterior` (GTM's latent position of the pose: posterior mean or mode,
+    /// as the model's `latent_position`), `nearest-pose` (UKR: the latent point of the
+    /// nearest training pose) or `identity` (joint space).
     pub projection: String,
     /// (1) Endpoint projection.
     pub e_m_js: f64,
@@ -275,8 +279,10 @@ fn project_endpoints(
     let ends = DMatrix::from_fn(2, y.ncols(), |r, c| y[(if r == 0 { 0 } else { last }, c)]);
     let (z, how) = match &model.latent {
         AnyModel::Gplvm(m) => (m.project(&ends, opts)?, "gplvm-projection"),
+        AnyModel::Pca(m) => (m.try_project(&ends)?, "pca-projection"),
+        AnyModel::Gtm(m) => (m.project(&ends)?.1, "gtm-posterior"),
         AnyModel::Identity(_) => (ends.clone(), "identity"),
-        _ => (nearest_latent(model, &ends), "nearest-pose"),
+        AnyModel::Ukr(_) => (nearest_latent(model, &ends), "nearest-pose"),
     };
     Ok((
         z.row(0).iter().copied().collect(),

@@ -108,6 +108,9 @@ pub enum PipelineError {
     /// A GPLVM operation (mapping, projection) failed.
     #[error(transparent)]
     Gplvm(#[from] crate::latent::gplvm::GplvmError),
+    /// An operation of PCA, GTM or UKR (mapping, projection) failed.
+    #[error(transparent)]
+    Model(#[from] crate::latent::error::ModelError),
     /// The GP mapping failed.
     #[error(transparent)]
     Gp(#[from] crate::gp::GpError),
