@@ -4,7 +4,7 @@
 //! Joint positions: ASF models show the skeleton (bone end points by forward kinematics, root
 //! at the origin), BVH models their hierarchy; models of plain joint trajectories have no
 //! kinematics and are drawn as the generic planar chain of
-//! [`Body`](latent_dmp::pipeline::Body) (a picture of the first channels, not a robot).
+//! [`Body`] (a picture of the first channels, not a robot).
 //! `--input` files: `.csv`/`.npy` pose trajectories, `.amc` (ASF models) and `.bvh` (BVH
 //! models, or ASF models for BVH files converted from their motions: joints matched by
 //! bone name).

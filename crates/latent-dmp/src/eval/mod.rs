@@ -20,7 +20,7 @@
 //!
 //! **One-sided paired t-test** (Fig. 6, last column): for success ratios $a_w$ of a method and
 //! $b_w$ of joint space over widths $w$, $d_w = a_w - b_w$,
-//! $t = \bar d / (s_d/\sqrt{n})$ and $p = 1 - F_{t,n-1}(t)$ for $H_0: \mathbb{E}[d] \le 0$.
+//! $t = \bar d / (s_d/\sqrt{n})$ and $p = 1 - F_{t,n-1}(t)$ for $H_0: \mathbb{E}(d) \le 0$.
 //!
 //! # Example
 //! ```

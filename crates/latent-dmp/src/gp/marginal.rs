@@ -10,7 +10,7 @@
 //!
 //! Value only: from $K = LL^\top$ (GPmat jitter escalation), $W = L^{-1}M$,
 //! $\operatorname{tr}(K^{-1}MM^\top) = \lVert W\rVert_F^2$. With the gradient: $K^{-1}$ and
-//! $\log|K|$ from [`SpdInverseWorkspace`](crate::linalg::SpdInverseWorkspace) (the same
+//! $\log|K|$ from [`SpdInverseWorkspace`] (the same
 //! jitter escalation; the arithmetic of `potrf` + `potri` arranged as matrix products),
 //! $\alpha = K^{-1}M$, $\operatorname{tr}(K^{-1}MM^\top) = \sum_{ij}\alpha_{ij}M_{ij}$
 //! (about $n^3 + 3n^2 d$ flops).

@@ -4,7 +4,7 @@
 //! **Own demonstrations** (§IV-B): reconstruction error $e_r$, modulation errors
 //! $e_m^{LS}$ and $e_m^{JS}$ of a DMP learned on each demonstration's latent trajectory and
 //! modulated to every other one's latent start and goal
-//! ([`modulation_errors`](crate::experiments::modulation::modulation_errors)), summarised as
+//! ([`modulation_errors`]), summarised as
 //! mean, standard deviation and median over the per-dimension values.
 //!
 //! **New demonstrations** $Y$ ($T \times D$, loaded like the training ones, compared sample by

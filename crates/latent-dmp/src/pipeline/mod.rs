@@ -3,7 +3,7 @@
 //! This module is the library side of the `latent-dmp fit | generate | evaluate | view`
 //! commands. A [`LatentDmpModel`] holds everything needed to generate:
 //!
-//! 1. a latent model $y = f(z)$ fitted to all demonstrations ([`AnyModel`], any method of the
+//! 1. a latent model $y = f(z)$ fitted to all demonstrations ([`AnyModel`](crate::latent::fit::AnyModel), any method of the
 //!    paper; the SS-GPLVM by default);
 //! 2. a DMP learned on the **first** demonstration's latent trajectory $Z^{(1)}$ in
 //!    normalised time $u_i = i/(T-1) \in [0, 1]$ (as in
