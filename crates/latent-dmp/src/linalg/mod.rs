@@ -27,6 +27,8 @@ use faer::prelude::{Reborrow, ReborrowMut};
 use faer::{Accum, Mat, MatMut, MatRef, Par, Side};
 use nalgebra::{DMatrix, DVector};
 
+mod spd_tiles;
+
 /// Errors of the linear-algebra layer.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[non_exhaustive]
@@ -623,10 +625,14 @@ impl CholeskyWorkspace {
 /// down to blocks of at most 16 rows (unblocked Cholesky and `dtrti2`); then
 /// $A^{-1} = L^{-\top}L^{-1}$ and $\log|A| = 2\sum_i \log L_{ii}$. The flop count is $n^3$,
 /// as for `potrf` + `potri`, but at the sizes of a GPLVM (n ≈ 100) the products run at
-/// several times the speed of triangular solves. A non-positive pivot fails the attempt
-/// exactly as a failed Cholesky does, and the next attempt adds jitter. Matrices above 256
-/// rows go through faer's Cholesky and inverse instead. Written by hand:
-/// `faer` has the kernels (used here) but no explicit SPD inverse in this form.
+/// several times the speed of triangular solves. On CPUs with AVX-512F and FMA the same three
+/// steps (Cholesky, inverse factor, $L^{-\top}L^{-1}$) run instead on 8 × 8 register tiles
+/// with fused multiply–adds (`spd_tiles`: 35 against 53 µs at n = 99); the two agree to
+/// rounding. A non-positive pivot fails the attempt exactly as a failed Cholesky does, and
+/// the next attempt adds jitter. Matrices above 256 rows go through faer's Cholesky and
+/// inverse instead. Written by hand: `faer` has the kernels (used here) but no explicit SPD
+/// inverse in this form, and its products spend most of their time in setup and packing on
+/// blocks this small.
 ///
 /// # References
 /// * N. J. Higham, *Accuracy and Stability of Numerical Algorithms*, 2nd ed., SIAM 2002,
@@ -650,6 +656,7 @@ pub struct SpdInverseWorkspace {
     inv: DMatrix<f64>,
     scratch: Vec<f64>,
     large: Option<CholeskyWorkspace>,
+    tiles: Option<spd_tiles::SpdTiles>,
     log_det: f64,
     jitter: f64,
 }
@@ -666,18 +673,32 @@ impl SpdInverseWorkspace {
     /// Buffers for `n × n` matrices.
     pub fn new(n: usize) -> Self {
         let large = (n > SPD_BLOCKED_MAX).then(|| CholeskyWorkspace::new(n));
+        let tiles =
+            (large.is_none() && spd_tiles::available()).then(|| spd_tiles::SpdTiles::new(n));
         Self {
             n,
             inv: DMatrix::zeros(n, n),
-            scratch: if large.is_some() {
-                Vec::new()
-            } else {
+            scratch: if large.is_none() && tiles.is_none() {
                 vec![0.0; Self::scratch_len(n)]
+            } else {
+                Vec::new()
             },
+            tiles,
             large,
             log_det: 0.0,
             jitter: 0.0,
         }
+    }
+
+    /// Buffers for `n × n` matrices that always use the recursion of faer products, also
+    /// where the tile kernel is available (tests of both paths on one machine).
+    #[cfg(test)]
+    pub(crate) fn new_recursive(n: usize) -> Self {
+        let mut ws = Self::new(n);
+        if ws.tiles.take().is_some() {
+            ws.scratch = vec![0.0; Self::scratch_len(n)];
+        }
+        ws
     }
 
     fn scratch_len(n: usize) -> usize {
@@ -717,8 +738,13 @@ impl SpdInverseWorkspace {
             return Err(LinalgError::NonFinite { row, col });
         }
         let (inv, scratch, large) = (&mut self.inv, &mut self.scratch, &mut self.large);
+        let tiles = &mut self.tiles;
         let mut log_det = 0.0;
         let jitter = escalate_jitter(a, max_tries, |jitter| {
+            if let Some(t) = tiles.as_mut() {
+                log_det = t.invert(a, jitter, inv)?;
+                return Ok(());
+            }
             if let Some(chol) = large.as_mut() {
                 // Large matrices: faer's blocked Cholesky and inverse (triangular kernels win
                 // once the blocks are big; see `SPD_BLOCKED_MAX`).
@@ -1084,84 +1110,100 @@ mod tests {
 
     #[test]
     fn spd_block_inverse_matches_cholesky() {
-        for (n, seed) in [
-            (1, 21),
-            (2, 22),
-            (16, 23),
-            (17, 24),
-            (33, 25),
-            (99, 26),
-            (150, 27),
-            (300, 30),
-        ] {
-            let a = random_spd(n, seed);
-            let mut ws = SpdInverseWorkspace::new(n);
-            assert_eq!(ws.invert(&a, 10).unwrap(), 0.0);
-            let c = Cholesky::new(&a).unwrap();
-            let inv = ws.inverse();
-            let res = (&a * inv - DMatrix::identity(n, n)).abs().max();
-            assert!(res < 1e-9, "n = {n}: A·A⁻¹ − I = {res}");
-            assert!(
-                (inv - inv.transpose()).abs().max() == 0.0,
-                "symmetric output"
-            );
-            let d = (inv - c.inverse()).abs().max() / c.inverse().abs().max();
-            assert!(
-                d < 1e-10,
-                "n = {n}: differs from the Cholesky inverse by {d}"
-            );
-            assert!((ws.log_det() - c.log_det()).abs() < 1e-10 * n as f64);
+        for (name, make) in SPD_PATHS {
+            for (n, seed) in [
+                (1, 21),
+                (2, 22),
+                (7, 31),
+                (8, 32),
+                (9, 33),
+                (16, 23),
+                (17, 24),
+                (33, 25),
+                (99, 26),
+                (104, 34),
+                (150, 27),
+                (256, 35),
+                (257, 36),
+                (300, 30),
+            ] {
+                let a = random_spd(n, seed);
+                let mut ws = make(n);
+                assert_eq!(ws.invert(&a, 10).unwrap(), 0.0);
+                let c = Cholesky::new(&a).unwrap();
+                let inv = ws.inverse();
+                let res = (&a * inv - DMatrix::identity(n, n)).abs().max();
+                assert!(res < 1e-9, "{name}, n = {n}: A·A⁻¹ − I = {res}");
+                assert!(
+                    (inv - inv.transpose()).abs().max() == 0.0,
+                    "{name}: symmetric output"
+                );
+                let d = (inv - c.inverse()).abs().max() / c.inverse().abs().max();
+                assert!(
+                    d < 1e-10,
+                    "{name}, n = {n}: differs from the Cholesky inverse by {d}"
+                );
+                assert!((ws.log_det() - c.log_det()).abs() < 1e-10 * n as f64);
+            }
         }
     }
+
+    type MakeWorkspace = fn(usize) -> SpdInverseWorkspace;
+
+    /// The two ways of [`SpdInverseWorkspace`] at n ≤ 256: the tile kernel where the CPU has
+    /// it (else the recursion again) and the recursion of faer products.
+    const SPD_PATHS: [(&str, MakeWorkspace); 2] = [
+        ("default", SpdInverseWorkspace::new),
+        ("recursive", SpdInverseWorkspace::new_recursive),
+    ];
 
     #[test]
     fn spd_block_inverse_jitter_and_errors() {
-        // Rank one: the plain attempt fails, and the jitter is the one Cholesky needs.
-        for n in [3, 40] {
-            let v = DVector::from_fn(n, |i, _| 1.0 + i as f64);
-            let a = &v * v.transpose();
-            let mut ws = SpdInverseWorkspace::new(n);
-            let jit = ws.invert(&a, 10).unwrap();
-            assert!(jit > 0.0);
-            assert_eq!(jit, Cholesky::new(&a).unwrap().jitter());
-            let mut aj = a.clone();
-            for i in 0..n {
-                aj[(i, i)] += jit;
-            }
-            // Ill-conditioned (κ ≈ ‖v‖²/jitter): as accurate as the Cholesky-based inverse.
-            let res = (&aj * ws.inverse() - DMatrix::identity(n, n)).abs().max();
-            let chol_res = (&aj * Cholesky::new(&aj).unwrap().inverse() - DMatrix::identity(n, n))
+        for (name, make) in SPD_PATHS {
+            // Rank one: the plain attempt fails, and the jitter is the one Cholesky needs.
+            for n in [3, 40] {
+                let v = DVector::from_fn(n, |i, _| 1.0 + i as f64);
+                let a = &v * v.transpose();
+                let mut ws = make(n);
+                let jit = ws.invert(&a, 10).unwrap();
+                assert!(jit > 0.0);
+                assert_eq!(jit, Cholesky::new(&a).unwrap().jitter());
+                let mut aj = a.clone();
+                for i in 0..n {
+                    aj[(i, i)] += jit;
+                }
+                // Ill-conditioned (κ ≈ ‖v‖²/jitter): as accurate as the Cholesky inverse.
+                let res = (&aj * ws.inverse() - DMatrix::identity(n, n)).abs().max();
+                let chol_res = (&aj * Cholesky::new(&aj).unwrap().inverse()
+                    - DMatrix::identity(n, n))
                 .abs()
                 .max();
-            assert!(
-                res <= 10.0 * chol_res + 1e-12,
-                "residual {res} vs Cholesky {chol_res}"
-            );
-        }
-        // Indefinite in the trailing block: a typed error naming a pivot in that block.
-        let mut bad = random_spd(30, 28);
-        bad[(29, 29)] = -50.0;
-        let mut ws = SpdInverseWorkspace::new(30);
-        match ws.invert(&bad, 1) {
-            Err(LinalgError::NotPositiveDefinite { tries, pivot, .. }) => {
-                assert_eq!(tries, 1);
-                assert!(pivot >= 16, "pivot {pivot}");
+                assert!(
+                    res <= 10.0 * chol_res + 1e-12,
+                    "{name}: residual {res} vs Cholesky {chol_res}"
+                );
             }
-            other => panic!("expected NotPositiveDefinite, got {other:?}"),
+            // Indefinite in the trailing block: a typed error naming a pivot in that block.
+            let mut bad = random_spd(30, 28);
+            bad[(29, 29)] = -50.0;
+            let mut ws = make(30);
+            match ws.invert(&bad, 1) {
+                Err(LinalgError::NotPositiveDefinite { tries, pivot, .. }) => {
+                    assert_eq!(tries, 1);
+                    assert!(pivot >= 16, "{name}: pivot {pivot}");
+                }
+                other => panic!("{name}: expected NotPositiveDefinite, got {other:?}"),
+            }
+            let mut nan = random_spd(20, 29);
+            nan[(7, 3)] = f64::NAN;
+            assert_eq!(
+                make(20).invert(&nan, 10).err(),
+                Some(LinalgError::NonFinite { row: 7, col: 3 })
+            );
+            let mut ws0 = make(0);
+            assert_eq!(ws0.invert(&DMatrix::zeros(0, 0), 10).unwrap(), 0.0);
+            assert_eq!(ws0.log_det(), 0.0);
         }
-        let mut nan = random_spd(20, 29);
-        nan[(7, 3)] = f64::NAN;
-        assert_eq!(
-            ws_err(&nan),
-            Some(LinalgError::NonFinite { row: 7, col: 3 })
-        );
-        let mut ws0 = SpdInverseWorkspace::new(0);
-        assert_eq!(ws0.invert(&DMatrix::zeros(0, 0), 10).unwrap(), 0.0);
-        assert_eq!(ws0.log_det(), 0.0);
-    }
-
-    fn ws_err(a: &DMatrix<f64>) -> Option<LinalgError> {
-        SpdInverseWorkspace::new(a.nrows()).invert(a, 10).err()
     }
 
     #[test]
