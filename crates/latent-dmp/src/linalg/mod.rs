@@ -10,6 +10,9 @@
 //!   at most `max_tries` attempts in all. $\log|A| = 2 \sum_i \log L_{ii}$.
 //! * [`sym_eigen`] — $A = U \Lambda U^\top$ for symmetric $A$, eigenvalues ascending.
 //! * [`matmul`] — $C = \alpha\, \mathrm{op}(A)\, \mathrm{op}(B)$.
+//! * [`SpdInverseWorkspace`] — $A^{-1}$ and $\log|A|$ of an SPD matrix for the GP gradient,
+//!   with the same jitter escalation: on 8 × 8 register tiles where the CPU has AVX-512F and
+//!   FMA (`spd_tiles`, written by hand), otherwise by a recursion of faer products.
 //!
 //! # Example
 //! ```
