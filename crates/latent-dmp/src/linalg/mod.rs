@@ -632,8 +632,8 @@ impl CholeskyWorkspace {
 /// steps (Cholesky, inverse factor, $L^{-\top}L^{-1}$) run instead on 8 × 8 register tiles
 /// with fused multiply–adds (`spd_tiles`: 35 against 53 µs at n = 99); the two agree to
 /// rounding. A non-positive pivot fails the attempt exactly as a failed Cholesky does, and
-/// the next attempt adds jitter. Matrices above 256 rows go through faer's Cholesky and
-/// inverse instead. Written by hand: `faer` has the kernels (used here) but no explicit SPD
+/// the next attempt adds jitter. Matrices above 512 rows (256 without the tile kernel) go
+/// through faer's Cholesky and inverse instead. Written by hand: `faer` has the kernels (used here) but no explicit SPD
 /// inverse in this form, and its products spend most of their time in setup and packing on
 /// blocks this small.
 ///
@@ -672,12 +672,19 @@ const SPD_LEAF: usize = 16;
 /// (measured: 63 vs 77 µs at n = 99, 312 vs 354 µs at n = 200, 3.9 vs 3.2 ms at n = 500).
 const SPD_BLOCKED_MAX: usize = 256;
 
+/// Largest matrix [`SpdInverseWorkspace`] inverts on register tiles (where the CPU has
+/// them); above it faer's blocked kernels win (measured with jitter-free SPD matrices: tiles
+/// 8.7 / 39 / 202 / 394 / 651 µs and 2.9 ms against faer's Cholesky + inverse 24 / 80 / 369 /
+/// 632 / 973 µs and 3.3 ms at n = 50 / 99 / 200 / 256 / 300 / 500; 14.5 against 12.6 ms at
+/// n = 800).
+const SPD_TILES_MAX: usize = 512;
+
 impl SpdInverseWorkspace {
     /// Buffers for `n × n` matrices.
     pub fn new(n: usize) -> Self {
-        let large = (n > SPD_BLOCKED_MAX).then(|| CholeskyWorkspace::new(n));
         let tiles =
-            (large.is_none() && spd_tiles::available()).then(|| spd_tiles::SpdTiles::new(n));
+            (n <= SPD_TILES_MAX && spd_tiles::available()).then(|| spd_tiles::SpdTiles::new(n));
+        let large = (tiles.is_none() && n > SPD_BLOCKED_MAX).then(|| CholeskyWorkspace::new(n));
         Self {
             n,
             inv: DMatrix::zeros(n, n),
@@ -693,13 +700,18 @@ impl SpdInverseWorkspace {
         }
     }
 
-    /// Buffers for `n × n` matrices that always use the recursion of faer products, also
-    /// where the tile kernel is available (tests of both paths on one machine).
+    /// Buffers for `n × n` matrices that never use the tile kernel, as on a CPU without it:
+    /// the recursion of faer products up to 256 rows, faer's Cholesky and inverse above
+    /// (tests of both paths on one machine).
     #[cfg(test)]
     pub(crate) fn new_recursive(n: usize) -> Self {
         let mut ws = Self::new(n);
         if ws.tiles.take().is_some() {
-            ws.scratch = vec![0.0; Self::scratch_len(n)];
+            if n > SPD_BLOCKED_MAX {
+                ws.large = Some(CholeskyWorkspace::new(n));
+            } else {
+                ws.scratch = vec![0.0; Self::scratch_len(n)];
+            }
         }
         ws
     }
@@ -1129,6 +1141,8 @@ mod tests {
                 (256, 35),
                 (257, 36),
                 (300, 30),
+                (512, 37),
+                (513, 38),
             ] {
                 let a = random_spd(n, seed);
                 let mut ws = make(n);
@@ -1153,8 +1167,8 @@ mod tests {
 
     type MakeWorkspace = fn(usize) -> SpdInverseWorkspace;
 
-    /// The two ways of [`SpdInverseWorkspace`] at n ≤ 256: the tile kernel where the CPU has
-    /// it (else the recursion again) and the recursion of faer products.
+    /// The two ways of [`SpdInverseWorkspace`]: the default (the tile kernel where the CPU
+    /// has it) and the one of CPUs without it.
     const SPD_PATHS: [(&str, MakeWorkspace); 2] = [
         ("default", SpdInverseWorkspace::new),
         ("recursive", SpdInverseWorkspace::new_recursive),
