@@ -1174,6 +1174,48 @@ mod tests {
         ("recursive", SpdInverseWorkspace::new_recursive),
     ];
 
+    /// The tile kernel and the recursion agree on random SPD matrices of random sizes, from
+    /// well-conditioned to κ ≈ 1e10 (eigenvalues spread by a random orthogonal basis), in the
+    /// inverse, the log-determinant and the jitter the escalation settles on.
+    #[test]
+    fn spd_paths_agree_on_random_matrices() {
+        let mut rng = ChaCha8Rng::seed_from_u64(41);
+        for case in 0..40 {
+            let n = rng.random_range(1..=72usize);
+            let decades = if case % 2 == 0 { 2.0 } else { 10.0 };
+            let (_, q) = sym_eigen(&random_spd(n, 100 + case)).unwrap();
+            let lam = DVector::from_fn(n, |i, _| {
+                10f64.powf(-decades * i as f64 / (n.max(2) - 1) as f64)
+            });
+            let a = {
+                let m = &q * DMatrix::from_diagonal(&lam) * q.transpose();
+                (&m + m.transpose()) * 0.5
+            };
+            let (mut t, mut r) = (
+                SpdInverseWorkspace::new(n),
+                SpdInverseWorkspace::new_recursive(n),
+            );
+            let (jt, jr) = (t.invert(&a, 10).unwrap(), r.invert(&a, 10).unwrap());
+            assert_eq!(jt, jr, "n = {n}: jitter");
+            let scale = r.inverse().abs().max();
+            let d = (t.inverse() - r.inverse()).abs().max() / scale;
+            // Both are backward stable: their difference is bounded by κ·ε.
+            let bound = 64.0 * f64::EPSILON * 10f64.powf(decades) * n as f64;
+            assert!(
+                d <= bound,
+                "n = {n}, κ = 1e{decades}: inverses differ by {d:e} > {bound:e}"
+            );
+            // Each pivot's relative error is bounded by κ·ε too, so log|A| differs by at most
+            // about n·κ·ε.
+            assert!(
+                (t.log_det() - r.log_det()).abs() <= bound,
+                "n = {n}: log-determinants {} and {}",
+                t.log_det(),
+                r.log_det()
+            );
+        }
+    }
+
     #[test]
     fn spd_block_inverse_jitter_and_errors() {
         for (name, make) in SPD_PATHS {
