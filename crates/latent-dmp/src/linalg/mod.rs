@@ -129,6 +129,22 @@ fn escalate_jitter(
     })
 }
 
+/// The input of a workspace made for `n × n` matrices: the shape, then a finite lower
+/// triangle (all that the factorisations read).
+fn check_workspace_input(what: &str, n: usize, a: &DMatrix<f64>) -> Result<(), LinalgError> {
+    if a.shape() != (n, n) {
+        return Err(LinalgError::Shape(format!(
+            "{what} of size {n} given a {}x{} matrix",
+            a.nrows(),
+            a.ncols()
+        )));
+    }
+    match lower_non_finite(a) {
+        Some((row, col)) => Err(LinalgError::NonFinite { row, col }),
+        None => Ok(()),
+    }
+}
+
 /// First non-finite entry of the lower triangle (diagonal included) of a square matrix.
 fn lower_non_finite(a: &DMatrix<f64>) -> Option<(usize, usize)> {
     let n = a.nrows();
@@ -517,17 +533,7 @@ impl CholeskyWorkspace {
     /// factorisation).
     pub fn factor(&mut self, a: &DMatrix<f64>, max_tries: usize) -> Result<f64, LinalgError> {
         let _simd = SimdStateGuard;
-        let n = self.n;
-        if a.shape() != (n, n) {
-            return Err(LinalgError::Shape(format!(
-                "Cholesky workspace of size {n} given a {}x{} matrix",
-                a.nrows(),
-                a.ncols()
-            )));
-        }
-        if let Some((row, col)) = lower_non_finite(a) {
-            return Err(LinalgError::NonFinite { row, col });
-        }
+        check_workspace_input("Cholesky workspace", self.n, a)?;
         escalate_jitter(a, max_tries, |jitter| self.factor_once(a, jitter))
     }
 
@@ -657,11 +663,20 @@ impl CholeskyWorkspace {
 pub struct SpdInverseWorkspace {
     n: usize,
     inv: DMatrix<f64>,
-    scratch: Vec<f64>,
-    large: Option<CholeskyWorkspace>,
-    tiles: Option<spd_tiles::SpdTiles>,
+    path: SpdPath,
     log_det: f64,
     jitter: f64,
+}
+
+/// How [`SpdInverseWorkspace`] inverts, chosen by size and CPU, with its buffers.
+#[derive(Debug, Clone)]
+enum SpdPath {
+    /// 8 × 8 register tiles (`spd_tiles`).
+    Tiles(spd_tiles::SpdTiles),
+    /// The recursion of faer products, with its scratch for the off-diagonal blocks.
+    Recursive(Vec<f64>),
+    /// faer's blocked Cholesky and inverse.
+    Faer(CholeskyWorkspace),
 }
 
 /// Largest block factorised and inverted unblocked by [`SpdInverseWorkspace`].
@@ -682,38 +697,38 @@ const SPD_TILES_MAX: usize = 512;
 impl SpdInverseWorkspace {
     /// Buffers for `n × n` matrices.
     pub fn new(n: usize) -> Self {
-        let tiles =
-            (n <= SPD_TILES_MAX && spd_tiles::available()).then(|| spd_tiles::SpdTiles::new(n));
-        let large = (tiles.is_none() && n > SPD_BLOCKED_MAX).then(|| CholeskyWorkspace::new(n));
+        let path = if n <= SPD_TILES_MAX && spd_tiles::available() {
+            SpdPath::Tiles(spd_tiles::SpdTiles::new(n))
+        } else {
+            Self::without_tiles(n)
+        };
         Self {
             n,
             inv: DMatrix::zeros(n, n),
-            scratch: if large.is_none() && tiles.is_none() {
-                vec![0.0; Self::scratch_len(n)]
-            } else {
-                Vec::new()
-            },
-            tiles,
-            large,
+            path,
             log_det: 0.0,
             jitter: 0.0,
         }
     }
 
-    /// Buffers for `n × n` matrices that never use the tile kernel, as on a CPU without it:
-    /// the recursion of faer products up to 256 rows, faer's Cholesky and inverse above
+    /// The path of a CPU without the tile kernel: the recursion of faer products up to
+    /// 256 rows, faer's Cholesky and inverse above.
+    fn without_tiles(n: usize) -> SpdPath {
+        if n > SPD_BLOCKED_MAX {
+            SpdPath::Faer(CholeskyWorkspace::new(n))
+        } else {
+            SpdPath::Recursive(vec![0.0; Self::scratch_len(n)])
+        }
+    }
+
+    /// Buffers for `n × n` matrices that never use the tile kernel, as on a CPU without it
     /// (tests of both paths on one machine).
     #[cfg(test)]
     pub(crate) fn new_recursive(n: usize) -> Self {
-        let mut ws = Self::new(n);
-        if ws.tiles.take().is_some() {
-            if n > SPD_BLOCKED_MAX {
-                ws.large = Some(CholeskyWorkspace::new(n));
-            } else {
-                ws.scratch = vec![0.0; Self::scratch_len(n)];
-            }
+        Self {
+            path: Self::without_tiles(n),
+            ..Self::new(n)
         }
-        ws
     }
 
     fn scratch_len(n: usize) -> usize {
@@ -742,32 +757,25 @@ impl SpdInverseWorkspace {
     pub fn invert(&mut self, a: &DMatrix<f64>, max_tries: usize) -> Result<f64, LinalgError> {
         let _simd = SimdStateGuard;
         let n = self.n;
-        if a.shape() != (n, n) {
-            return Err(LinalgError::Shape(format!(
-                "SPD inverse workspace of size {n} given a {}x{} matrix",
-                a.nrows(),
-                a.ncols()
-            )));
-        }
-        if let Some((row, col)) = lower_non_finite(a) {
-            return Err(LinalgError::NonFinite { row, col });
-        }
-        let (inv, scratch, large) = (&mut self.inv, &mut self.scratch, &mut self.large);
-        let tiles = &mut self.tiles;
+        check_workspace_input("SPD inverse workspace", n, a)?;
+        let (inv, path) = (&mut self.inv, &mut self.path);
         let mut log_det = 0.0;
         let jitter = escalate_jitter(a, max_tries, |jitter| {
-            if let Some(t) = tiles.as_mut() {
-                log_det = t.invert(a, jitter, inv)?;
-                return Ok(());
-            }
-            if let Some(chol) = large.as_mut() {
-                // Large matrices: faer's blocked Cholesky and inverse (triangular kernels win
-                // once the blocks are big; see `SPD_BLOCKED_MAX`).
-                chol.factor_once(a, jitter)?;
-                log_det = chol.log_det();
-                chol.inverse_into(inv);
-                return Ok(());
-            }
+            let scratch = match path {
+                SpdPath::Tiles(t) => {
+                    log_det = t.invert(a, jitter, inv)?;
+                    return Ok(());
+                }
+                SpdPath::Faer(chol) => {
+                    // Large matrices: faer's blocked Cholesky and inverse (triangular kernels
+                    // win once the blocks are big; see `SPD_BLOCKED_MAX`).
+                    chol.factor_once(a, jitter)?;
+                    log_det = chol.log_det();
+                    chol.inverse_into(inv);
+                    return Ok(());
+                }
+                SpdPath::Recursive(scratch) => scratch,
+            };
             // Lower triangle (with jitter) in, strict upper triangle zero.
             for j in 0..n {
                 let src = &a.as_slice()[j * n + j..(j + 1) * n];

@@ -112,6 +112,14 @@ fn invert_avx512(
     invert_impl(s, a, jitter, out)
 }
 
+/// `col += a·s`, one fused multiply–add per entry (one vector instruction).
+#[inline(always)]
+fn fma_col(col: &mut [f64; B], a: &[f64; B], s: f64) {
+    for r in 0..B {
+        col[r] = a[r].mul_add(s, col[r]);
+    }
+}
+
 /// $C + \sigma A B^\top$ ($\sigma = \pm 1$), by value so that the accumulator stays in
 /// registers across a loop of products.
 #[inline(always)]
@@ -120,9 +128,7 @@ fn acc_abt(mut c: Tile, a: &Tile, b: &Tile, negate: bool) -> Tile {
         let am = a[m];
         for (cc, col) in c.iter_mut().enumerate() {
             let bv = if negate { -b[m][cc] } else { b[m][cc] };
-            for r in 0..B {
-                col[r] = am[r].mul_add(bv, col[r]);
-            }
+            fma_col(col, &am, bv);
         }
     }
     c
@@ -135,9 +141,7 @@ fn acc_ab(mut c: Tile, a: &Tile, b: &Tile, negate: bool) -> Tile {
         let am = a[m];
         for (col, bc) in c.iter_mut().zip(b) {
             let bv = if negate { -bc[m] } else { bc[m] };
-            for r in 0..B {
-                col[r] = am[r].mul_add(bv, col[r]);
-            }
+            fma_col(col, &am, bv);
         }
     }
     c
@@ -180,10 +184,7 @@ fn chol_tile(c: &mut Tile, prod: &mut f64, log_det: &mut f64) -> Result<(), usiz
         cj[j] = ljj;
         c[j] = cj;
         for (k, ck) in c.iter_mut().enumerate().skip(j + 1) {
-            let lkj = -cj[k];
-            for r in 0..B {
-                ck[r] = cj[r].mul_add(lkj, ck[r]);
-            }
+            fma_col(ck, &cj, -cj[k]);
         }
     }
     for (j, col) in c.iter_mut().enumerate() {
@@ -213,10 +214,7 @@ fn trtri_tile(l: &Tile) -> Tile {
         for m in 0..B {
             let xm = v[m] * inv_diag[m];
             v[m] = xm;
-            let nxm = -xm;
-            for r in 0..B {
-                v[r] = strict[m][r].mul_add(nxm, v[r]);
-            }
+            fma_col(&mut v, &strict[m], -xm);
         }
         *xc = v;
     }
