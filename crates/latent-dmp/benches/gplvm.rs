@@ -7,48 +7,22 @@ use latent_dmp::Sequences;
 use latent_dmp::latent::gplvm::{
     GpdmDynamics, GplvmObjective, GplvmParams, LatentPrior, SimpleSequencePrior, Template,
 };
-use latent_dmp::linalg::{CholeskyWorkspace, Op, gemm_into, sym_eigen, syrk_lower_into};
+use latent_dmp::linalg::{CholeskyWorkspace, Op, gemm_into, syrk_lower_into};
 use nalgebra::DMatrix;
+
+// The integration tests' helpers (anchor data, PPCA start).
+#[path = "../tests/common/mod.rs"]
+mod common;
 
 fn main() {
     divan::main();
 }
 
+/// The anchor sequences and their PPCA start (GPmat's `ppcaEmbed`).
 fn anchor() -> (Sequences, DMatrix<f64>) {
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("tests/data/anchors/gplvm_anchor_data.csv");
-    let mut rdr = csv::ReaderBuilder::new()
-        .has_headers(false)
-        .from_path(path)
-        .expect("anchor data");
-    let rows: Vec<Vec<f64>> = rdr
-        .records()
-        .map(|r| {
-            r.expect("record")
-                .iter()
-                .map(|v| v.trim().parse().expect("number"))
-                .collect()
-        })
-        .collect();
-    let y = DMatrix::from_fn(rows.len(), rows[0].len(), |i, j| rows[i][j]);
-    let (n, d) = y.shape();
-    let mut yc = y.clone();
-    for j in 0..d {
-        let m = y.column(j).sum() / n as f64;
-        yc.column_mut(j).add_scalar_mut(-m);
-    }
-    let c = (yc.transpose() * &yc) / (n as f64 - 1.0);
-    let (vals, vecs) = sym_eigen(&c).expect("eigen");
-    let mut x0 = DMatrix::zeros(n, 2);
-    for k in 0..2 {
-        let idx = d - 1 - k;
-        let col = &yc * vecs.column(idx) / vals[idx].sqrt();
-        x0.set_column(k, &col);
-    }
-    (
-        Sequences::from_stacked(y, vec![33; 3]).expect("sequences"),
-        x0,
-    )
+    let seqs = common::anchor_sequences();
+    let x0 = common::ppca(seqs.y(), 2);
+    (seqs, x0)
 }
 
 #[divan::bench]

@@ -9,23 +9,12 @@ use latent_dmp::latent::pca::{Pca, PcaParams};
 use latent_dmp::latent::ukr::{Ukr, UkrParams, loo_error_and_gradient};
 use nalgebra::DMatrix;
 
+// The integration tests' helpers (anchor data, PPCA start).
+#[path = "../tests/common/mod.rs"]
+mod common;
+
 fn main() {
     divan::main();
-}
-
-fn anchor_data() -> Sequences {
-    let path = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/tests/data/anchors/gplvm_anchor_data.csv"
-    );
-    let text = std::fs::read_to_string(path).expect("anchor data");
-    let rows: Vec<Vec<f64>> = text
-        .lines()
-        .filter(|l| !l.trim().is_empty())
-        .map(|l| l.split(',').map(|v| v.trim().parse().unwrap()).collect())
-        .collect();
-    let y = DMatrix::from_fn(rows.len(), rows[0].len(), |i, j| rows[i][j]);
-    Sequences::from_stacked(y, vec![33, 33, 33]).unwrap()
 }
 
 fn ppca(seqs: &Sequences) -> DMatrix<f64> {
@@ -38,21 +27,21 @@ fn ppca(seqs: &Sequences) -> DMatrix<f64> {
 
 #[divan::bench(args = [2, 10])]
 fn pca_fit(bencher: Bencher, q: usize) {
-    let seqs = anchor_data();
+    let seqs = common::anchor_sequences();
     let p = PcaParams::with_latent_dim(q);
     bencher.bench(|| Pca::fit(divan::black_box(&seqs), &p).unwrap());
 }
 
 #[divan::bench(sample_count = 10)]
 fn gtm_fit_default(bencher: Bencher) {
-    let seqs = anchor_data();
+    let seqs = common::anchor_sequences();
     let p = GtmParams::default();
     bencher.bench(|| Gtm::fit(divan::black_box(&seqs), &p).unwrap());
 }
 
 #[divan::bench(sample_count = 10)]
 fn gtm_fit_200_iterations(bencher: Bencher) {
-    let seqs = anchor_data();
+    let seqs = common::anchor_sequences();
     let p = GtmParams {
         tol: 0.0,
         ..GtmParams::default()
@@ -62,7 +51,7 @@ fn gtm_fit_200_iterations(bencher: Bencher) {
 
 #[divan::bench(sample_count = 5)]
 fn ukr_fit_500_iterations(bencher: Bencher) {
-    let seqs = anchor_data();
+    let seqs = common::anchor_sequences();
     let x0 = ppca(&seqs);
     let p = UkrParams::default();
     bencher.bench(|| Ukr::fit(divan::black_box(&seqs), &x0, &p).unwrap());
@@ -70,7 +59,7 @@ fn ukr_fit_500_iterations(bencher: Bencher) {
 
 #[divan::bench]
 fn ukr_loo_objective_and_gradient(bencher: Bencher) {
-    let seqs = anchor_data();
+    let seqs = common::anchor_sequences();
     let x0 = ppca(&seqs);
     bencher.bench(|| loo_error_and_gradient(seqs.y(), divan::black_box(&x0)).unwrap());
 }
@@ -82,7 +71,7 @@ fn sequence_latents(m: &dyn LatentModel) -> DMatrix<f64> {
 
 #[divan::bench]
 fn map_33_points_pca(bencher: Bencher) {
-    let seqs = anchor_data();
+    let seqs = common::anchor_sequences();
     let m = Pca::fit(&seqs, &PcaParams::default()).unwrap();
     let z = sequence_latents(&m);
     bencher.bench(|| m.map_to_data(divan::black_box(&z)));
@@ -90,7 +79,7 @@ fn map_33_points_pca(bencher: Bencher) {
 
 #[divan::bench]
 fn map_33_points_gtm(bencher: Bencher) {
-    let seqs = anchor_data();
+    let seqs = common::anchor_sequences();
     let m = Gtm::fit(&seqs, &GtmParams::default()).unwrap();
     let z = sequence_latents(&m);
     bencher.bench(|| m.map_to_data(divan::black_box(&z)));
@@ -98,7 +87,7 @@ fn map_33_points_gtm(bencher: Bencher) {
 
 #[divan::bench]
 fn map_33_points_ukr(bencher: Bencher) {
-    let seqs = anchor_data();
+    let seqs = common::anchor_sequences();
     let x0 = ppca(&seqs);
     let p = UkrParams {
         max_iters: 50,

@@ -1,5 +1,6 @@
-//! Helpers shared by the integration tests: the anchor data and its PPCA start, golden and
-//! reference values, random GPLVM problems and central finite differences.
+//! Helpers shared by the integration tests (and included by the benchmarks): the anchor data
+//! and its PPCA start, golden and reference values, random GPLVM problems and central finite
+//! differences.
 #![allow(dead_code)]
 
 use latent_dmp::Sequences;
