@@ -1,4 +1,5 @@
-//! UKR: LOO objective and its gradient, fitting from initial points, the mapping.
+//! UKR: LOO objective and its gradient, fitting from initial points, the mapping, projection of
+//! new poses.
 
 mod common;
 use common::{anchor_sequences, models_reference};
@@ -6,8 +7,11 @@ use common::{anchor_sequences, models_reference};
 use latent_dmp::Sequences;
 use latent_dmp::latent::error::ModelError;
 use latent_dmp::latent::pca::{Pca, PcaParams};
-use latent_dmp::latent::ukr::{Ukr, UkrParams, loo_error, loo_error_and_gradient};
-use latent_dmp::latent::{LatentModel, Method};
+use latent_dmp::latent::ukr::{
+    Ukr, UkrParams, UkrPointObjective, loo_error, loo_error_and_gradient,
+};
+use latent_dmp::latent::{LatentModel, Method, ProjectionOptions};
+use latent_dmp::optim::Objective;
 use nalgebra::DMatrix;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -233,4 +237,163 @@ fn invalid_inputs_are_rejected() {
     fn send_sync<T: Send + Sync>() {}
     send_sync::<Ukr>();
     assert_eq!(UkrParams::default().max_iters, 500);
+}
+
+#[test]
+fn projection_gradient_matches_central_differences() {
+    let mut rng = ChaCha8Rng::seed_from_u64(2005_0303);
+    for case in 0..8 {
+        let n = rng.random_range(3..15);
+        let q = rng.random_range(1..4);
+        let d = rng.random_range(1..6);
+        let y = randn(&mut rng, n, d);
+        let x0 = randn(&mut rng, n, q) * [0.5, 1.5][case % 2];
+        let seqs = Sequences::from_stacked(y.clone(), vec![n]).unwrap();
+        let params = UkrParams {
+            max_iters: 5,
+            scale_search: false,
+            ..UkrParams::default()
+        };
+        let ukr = Ukr::fit(&seqs, &x0, &params).unwrap();
+        let target: Vec<f64> = (0..d).map(|_| rng.sample(StandardNormal)).collect();
+        let mut obj = UkrPointObjective::new(&ukr, target.clone()).unwrap();
+        assert_eq!(obj.dim(), q);
+        // points near the data and well outside it
+        let spread = [0.5, 1.0, 3.0][case % 3];
+        let x: Vec<f64> = (0..q)
+            .map(|_| spread * rng.sample::<f64, _>(StandardNormal))
+            .collect();
+        let mut g = vec![0.0; q];
+        let e = obj.value_and_gradient(&x, &mut g);
+        // E is the squared distance of the mapping's output to the target
+        let f = ukr.map_to_data(&DMatrix::from_row_slice(1, q, &x));
+        let direct: f64 = (0..d).map(|j| (f[(0, j)] - target[j]).powi(2)).sum();
+        assert!(
+            (e - direct).abs() <= 1e-12 * direct.max(1.0),
+            "{e} vs {direct}"
+        );
+        let h = 1e-6;
+        let mut scratch = vec![0.0; q];
+        for c in 0..q {
+            let (mut xp, mut xm) = (x.clone(), x.clone());
+            xp[c] += h;
+            xm[c] -= h;
+            let fd = (obj.value_and_gradient(&xp, &mut scratch)
+                - obj.value_and_gradient(&xm, &mut scratch))
+                / (2.0 * h);
+            let scale = g.iter().fold(1e-3f64, |a, v| a.max(v.abs()));
+            assert!(
+                (fd - g[c]).abs() / scale < 1e-6,
+                "case {case} (N={n}, q={q}, D={d}) dim {c}: fd {fd} vs analytic {}",
+                g[c]
+            );
+        }
+    }
+}
+
+#[test]
+fn projection_recovers_poses_of_the_mapping_and_improves_on_its_start() {
+    let seqs = anchor_sequences();
+    let x0 = ppca_init(&seqs, 2);
+    let ukr = Ukr::fit(
+        &seqs,
+        &x0,
+        &UkrParams {
+            max_iters: 50,
+            ..UkrParams::default()
+        },
+    )
+    .unwrap();
+    let lat = ukr.latent_points();
+    let recon = ukr.map_to_data(lat);
+    // Poses the mapping produces between consecutive training latent points: the
+    // projection finds a latent point reproducing each of them.
+    let mut rng = ChaCha8Rng::seed_from_u64(11);
+    let picks: Vec<(usize, f64)> = (0..6)
+        .map(|_| (rng.random_range(0..32), rng.random_range(0.2..0.8)))
+        .collect();
+    let z = DMatrix::from_fn(picks.len(), 2, |r, c| {
+        let (i, t) = picks[r];
+        (1.0 - t) * lat[(i, c)] + t * lat[(i + 1, c)]
+    });
+    let targets = ukr.map_to_data(&z);
+    let opts = ProjectionOptions {
+        iterations: 500,
+        x_tolerance: 1e-10,
+        f_tolerance: 1e-14,
+    };
+    let zp = ukr.project(&targets, &opts).unwrap();
+    assert_eq!(zp.shape(), (picks.len(), 2));
+    let back = ukr.map_to_data(&zp);
+    for r in 0..picks.len() {
+        let err = (back.row(r) - targets.row(r)).norm();
+        // the best training reconstruction, the search's start, is a poorer fit
+        let start = (0..recon.nrows())
+            .map(|i| (recon.row(i) - targets.row(r)).norm())
+            .fold(f64::INFINITY, f64::min);
+        assert!(err <= start + 1e-12, "pose {r}: {err} > start {start}");
+        // measured: residuals 1e-9 to 2e-7 from starts at 0.17 to 0.46
+        assert!(
+            err < 1e-3 * start,
+            "pose {r}: residual {err}, start {start}"
+        );
+    }
+    // Noisy poses: never worse than the start, deterministic.
+    let noisy = &targets + randn(&mut rng, picks.len(), 57) * 0.05;
+    let a = ukr.project(&noisy, &ProjectionOptions::default()).unwrap();
+    let b = ukr.project(&noisy, &ProjectionOptions::default()).unwrap();
+    assert_eq!(a, b);
+    let fa = ukr.map_to_data(&a);
+    for r in 0..picks.len() {
+        let err = (fa.row(r) - noisy.row(r)).norm();
+        let start = (0..recon.nrows())
+            .map(|i| (recon.row(i) - noisy.row(r)).norm())
+            .fold(f64::INFINITY, f64::min);
+        assert!(
+            err <= start + 1e-12,
+            "noisy pose {r}: {err} > start {start}"
+        );
+    }
+}
+
+#[test]
+fn projection_rejects_bad_poses_with_typed_errors() {
+    let seqs = anchor_sequences();
+    let ukr = Ukr::fit(
+        &seqs,
+        &ppca_init(&seqs, 2),
+        &UkrParams {
+            max_iters: 0,
+            ..UkrParams::default()
+        },
+    )
+    .unwrap();
+    let opts = ProjectionOptions::default();
+    assert!(matches!(
+        ukr.project(&DMatrix::zeros(2, 56), &opts),
+        Err(ModelError::Shape { found_cols: 56, .. })
+    ));
+    let mut y = DMatrix::zeros(2, 57);
+    y[(1, 4)] = f64::NAN;
+    assert!(matches!(
+        ukr.project(&y, &opts),
+        Err(ModelError::NonFinite { row: 1, col: 4, .. })
+    ));
+    assert!(matches!(
+        UkrPointObjective::new(&ukr, vec![0.0; 3]),
+        Err(ModelError::Shape { found_cols: 3, .. })
+    ));
+    let bad = ProjectionOptions {
+        x_tolerance: -1.0,
+        ..opts
+    };
+    assert!(matches!(
+        ukr.project(&DMatrix::zeros(1, 57), &bad),
+        Err(ModelError::Optimiser { model: "ukr", .. })
+    ));
+    // no poses: no latent points
+    assert_eq!(
+        ukr.project(&DMatrix::zeros(0, 57), &opts).unwrap().shape(),
+        (0, 2)
+    );
 }

@@ -313,7 +313,8 @@ fn joint_pca_gtm_and_ukr_models_generate_and_evaluate_through_the_same_api() {
             Method::Joint => "identity",
             Method::Pca => "pca-projection",
             Method::Gtm => "gtm-posterior",
-            _ => "nearest-pose",
+            Method::Ukr => "ukr-projection",
+            _ => "gplvm-projection",
         };
         assert_eq!(ev.new[0].projection, expected);
         if method == Method::Joint {

@@ -45,6 +45,30 @@ pub trait LatentModel: Send + Sync {
     }
 }
 
+/// Options for projecting new poses into a fitted latent space by optimising their latent
+/// points with netlab SCG ([`Gplvm::project`](gplvm::Gplvm::project),
+/// [`Ukr::project`](ukr::Ukr::project)). Defaults: 200 iterations, netlab tolerances
+/// $10^{-4}$ on step and function change (GPmat `fgplvmOptimisePoint`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct ProjectionOptions {
+    /// Maximum SCG iterations per pose.
+    pub iterations: usize,
+    /// SCG step tolerance.
+    pub x_tolerance: f64,
+    /// SCG function-change tolerance.
+    pub f_tolerance: f64,
+}
+
+impl Default for ProjectionOptions {
+    fn default() -> Self {
+        Self {
+            iterations: 200,
+            x_tolerance: 1e-4,
+            f_tolerance: 1e-4,
+        }
+    }
+}
+
 /// The dimensionality-reduction methods compared in the paper.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]

@@ -39,6 +39,18 @@
 //!    paper). python-ukr uses iRprop+ with an "exaggeration" phase; neither is used here. If
 //!    the line search fails, the best point evaluated so far is kept and the reason recorded.
 //!
+//! # Projection
+//! A new pose $y_*$ is mapped to the latent point that reconstructs it best (Meinicke et al.
+//! 2005, §3.2, the UKR projection $g(y)$),
+//!
+//! $$ x_* = \arg\min_x E(x), \qquad E(x) = \lVert f(x) - y_* \rVert^2, \qquad
+//!    \nabla E(x) = 2 \sum_i b_i(x)\, r^\top (y_i - f(x))\, (x_i - x), $$
+//!
+//! with $r = f(x) - y_*$ and $b_i(x) = K(x - x_i)/\sum_j K(x - x_j)$. The search starts from
+//! the training latent point whose reconstruction $f(x_i)$ is nearest to $y_*$ and runs netlab
+//! SCG ([`Ukr::project`]), as the GPLVM projection does. $E$ is flat far from the data
+//! ($f$ tends to the nearest training pose), so the search does not run away.
+//!
 //! UKR has no predictive variance ([`LatentModel::predictive_variance`] is `None`). Klanke's
 //! density regularisation is not implemented.
 //!
@@ -51,9 +63,10 @@
 //! * J. Nocedal, S. J. Wright, *Numerical Optimization*, Springer 2006 (L-BFGS).
 
 use super::error::{ModelError, check_finite, invalid};
-use super::{LatentModel, Method};
+use super::{LatentModel, Method, ProjectionOptions};
 use crate::Sequences;
 use crate::linalg::{self, Op};
+use crate::optim::{Objective, ScgOptions, scg};
 use argmin::core::{CostFunction, Error as ArgminError, Executor, Gradient, State};
 use argmin::solver::linesearch::MoreThuenteLineSearch;
 use argmin::solver::quasinewton::LBFGS;
@@ -538,6 +551,173 @@ impl Ukr {
     /// rows sum to 1).
     pub fn weights(&self, z: &DMatrix<f64>) -> DMatrix<f64> {
         nw_weights(z, &self.latent, false)
+    }
+
+    /// Project poses `y` (`M × D`) into the latent space (`M × q`): for each pose the latent
+    /// point minimising the squared reconstruction error $\lVert f(x) - y\rVert^2$, by SCG
+    /// from the training latent point whose reconstruction is nearest (module docs,
+    /// *Projection*). Poses are projected independently.
+    ///
+    /// # Errors
+    /// [`ModelError::Shape`] if `y` does not have $D$ columns, [`ModelError::NonFinite`] for
+    /// a NaN or infinite entry, [`ModelError::Optimiser`] for unusable `opts`.
+    ///
+    /// # Example
+    /// ```
+    /// # use latent_dmp::Sequences;
+    /// # use latent_dmp::latent::{LatentModel, ProjectionOptions};
+    /// # use latent_dmp::latent::ukr::{Ukr, UkrParams};
+    /// # use nalgebra::DMatrix;
+    /// let t = |i: usize| i as f64 / 19.0;
+    /// let y = DMatrix::from_fn(20, 3, |i, j| (t(i) * (j + 1) as f64).sin());
+    /// let x0 = DMatrix::from_fn(20, 1, |i, _| 4.0 * t(i));
+    /// let seqs = Sequences::from_stacked(y.clone(), vec![20]).unwrap();
+    /// let params = UkrParams { max_iters: 0, scale_search: false, ..UkrParams::default() };
+    /// let ukr = Ukr::fit(&seqs, &x0, &params).unwrap();
+    /// // a pose the mapping produces between two training points is recovered
+    /// let target = ukr.map_to_data(&DMatrix::from_element(1, 1, 2.1));
+    /// let z = ukr.project(&target, &ProjectionOptions::default()).unwrap();
+    /// let back = ukr.map_to_data(&z);
+    /// assert!((back - target).norm() < 1e-3);
+    /// ```
+    pub fn project(
+        &self,
+        y: &DMatrix<f64>,
+        opts: &ProjectionOptions,
+    ) -> Result<DMatrix<f64>, ModelError> {
+        if y.ncols() != self.y.ncols() {
+            return Err(ModelError::Shape {
+                model: MODEL,
+                what: "poses to project",
+                found_rows: y.nrows(),
+                found_cols: y.ncols(),
+                expected: format!("any x {}", self.y.ncols()),
+            });
+        }
+        check_finite(y, MODEL, "poses to project")?;
+        let q = self.latent.ncols();
+        let recon = self.map_to_data(&self.latent);
+        let scg_opts = ScgOptions {
+            max_iterations: opts.iterations,
+            x_tolerance: opts.x_tolerance,
+            f_tolerance: opts.f_tolerance,
+        };
+        let mut out = DMatrix::zeros(y.nrows(), q);
+        for m in 0..y.nrows() {
+            let target: Vec<f64> = y.row(m).iter().copied().collect();
+            let nearest = (0..recon.nrows())
+                .map(|i| (i, (recon.row(i) - y.row(m)).norm_squared()))
+                .fold((0, f64::INFINITY), |a, b| if b.1 < a.1 { b } else { a })
+                .0;
+            let start: Vec<f64> = self.latent.row(nearest).iter().copied().collect();
+            let mut obj = UkrPointObjective::new(self, target)?;
+            let (x, _) = scg(&mut obj, &start, &scg_opts).map_err(|e| ModelError::Optimiser {
+                model: MODEL,
+                message: e.to_string(),
+            })?;
+            for (c, v) in x.iter().enumerate() {
+                out[(m, c)] = *v;
+            }
+        }
+        Ok(out)
+    }
+}
+
+/// The squared reconstruction error $E(x) = \lVert f(x) - y_*\rVert^2$ of one pose under a
+/// fitted [`Ukr`], with its gradient (module docs, *Projection*), as an optimisation objective
+/// over one latent point. Weights are taken relative to the nearest training latent point, as
+/// in the mapping.
+#[derive(Debug, Clone)]
+pub struct UkrPointObjective<'a> {
+    model: &'a Ukr,
+    target: Vec<f64>,
+    w: Vec<f64>,
+    f: Vec<f64>,
+    r: Vec<f64>,
+}
+
+impl<'a> UkrPointObjective<'a> {
+    /// The objective for pose `target` (length $D$).
+    ///
+    /// # Errors
+    /// [`ModelError::Shape`] for a length other than $D$, [`ModelError::NonFinite`] for a NaN
+    /// or infinite entry.
+    pub fn new(model: &'a Ukr, target: Vec<f64>) -> Result<Self, ModelError> {
+        let d = model.y.ncols();
+        if target.len() != d {
+            return Err(ModelError::Shape {
+                model: MODEL,
+                what: "pose",
+                found_rows: 1,
+                found_cols: target.len(),
+                expected: format!("1 x {d}"),
+            });
+        }
+        if let Some(col) = target.iter().position(|v| !v.is_finite()) {
+            return Err(ModelError::NonFinite {
+                model: MODEL,
+                what: "pose",
+                row: 0,
+                col,
+            });
+        }
+        Ok(Self {
+            model,
+            target,
+            w: vec![0.0; model.y.nrows()],
+            f: vec![0.0; d],
+            r: vec![0.0; d],
+        })
+    }
+}
+
+impl Objective for UkrPointObjective<'_> {
+    fn dim(&self) -> usize {
+        self.model.latent.ncols()
+    }
+
+    fn value_and_gradient(&mut self, x: &[f64], grad: &mut [f64]) -> f64 {
+        let (lat, y) = (&self.model.latent, &self.model.y);
+        let (n, q, d) = (y.nrows(), lat.ncols(), y.ncols());
+        let mut dmin = f64::INFINITY;
+        for (i, w) in self.w.iter_mut().enumerate() {
+            let d2: f64 = (0..q).map(|c| (x[c] - lat[(i, c)]).powi(2)).sum();
+            *w = d2;
+            dmin = dmin.min(d2);
+        }
+        if !dmin.is_finite() {
+            grad.fill(f64::NAN);
+            return f64::NAN;
+        }
+        let mut s = 0.0;
+        for w in &mut self.w {
+            *w = (-0.5 * (*w - dmin)).exp();
+            s += *w;
+        }
+        for w in &mut self.w {
+            *w /= s;
+        }
+        // f = Σ_i b_i y_i, r = f − y*
+        for (j, fj) in self.f.iter_mut().enumerate() {
+            let col = &y.as_slice()[j * n..(j + 1) * n];
+            *fj = col.iter().zip(&self.w).map(|(a, b)| a * b).sum();
+        }
+        for ((r, f), t) in self.r.iter_mut().zip(&self.f).zip(&self.target) {
+            *r = f - t;
+        }
+        let r = &self.r;
+        let e: f64 = r.iter().map(|v| v * v).sum();
+        let rf: f64 = r.iter().zip(&self.f).map(|(a, b)| a * b).sum();
+        // ∇E = 2 Σ_i b_i (r·y_i − r·f)(x_i − x)
+        grad.fill(0.0);
+        for i in 0..n {
+            let ry: f64 = (0..d).map(|j| r[j] * y[(i, j)]).sum();
+            let ci = 2.0 * self.w[i] * (ry - rf);
+            for (c, g) in grad.iter_mut().enumerate() {
+                *g += ci * (lat[(i, c)] - x[c]);
+            }
+        }
+        e
     }
 }
 

@@ -12,9 +12,11 @@
 //! for three choices of $z_0, g$:
 //!
 //! 1. *endpoint projection* (`e_m_js`): $z_0, g$ = the latent projections of $Y$'s first and
-//!    last poses ([`Gplvm::project`](crate::latent::gplvm::Gplvm::project) for the GPLVM
-//!    family; for models without a projection the latent point of the training pose nearest
-//!    in joint space; joint space: the poses themselves);
+//!    last poses, by each model's own projection:
+//!    [`Gplvm::project`](crate::latent::gplvm::Gplvm::project) for the GPLVM family,
+//!    [`Pca::try_project`](crate::latent::pca::Pca::try_project),
+//!    [`Gtm::project`](crate::latent::gtm::Gtm::project),
+//!    [`Ukr::project`](crate::latent::ukr::Ukr::project); joint space: the poses themselves;
 //! 2. *best modulation* (`e_fit_js`): $z_0, g$ minimising the nMSE below over all $2q$
 //!    numbers, by L-BFGS with central finite-difference gradients. The objective is not
 //!    convex (the GP mean flattens away from the data), so candidate starts are scored
@@ -48,7 +50,6 @@ use crate::data::resample;
 use crate::dmp::Dmp;
 use crate::eval::{Summary, nmse_per_dim, varying_dims};
 use crate::experiments::modulation::{self, modulation_errors};
-use crate::latent::LatentModel;
 use crate::latent::fit::AnyModel;
 use crate::latent::gplvm::{LatentPrior, ProjectionOptions};
 use crate::optim::{Objective, OptimOptions, Optimiser, minimise};
@@ -92,8 +93,8 @@ pub struct NewDemoEvaluation {
     /// How the endpoints were projected: `gplvm-projection` (latent point optimised under
     /// the GPLVM, GPmat's `fgplvmOptimisePoint`), `pca-projection` (least-squares latent
     /// point), `gtm-posterior` (GTM's latent position of the pose: posterior mean or mode,
-    /// as the model's `latent_position`), `nearest-pose` (UKR: the latent point of the
-    /// nearest training pose) or `identity` (joint space).
+    /// as the model's `latent_position`), `ukr-projection` (latent point minimising the UKR
+    /// reconstruction error) or `identity` (joint space).
     pub projection: String,
     /// (1) Endpoint projection.
     pub e_m_js: f64,
@@ -252,23 +253,6 @@ fn hand_rmse_cm(a: &[Vector3<f64>], b: &[Vector3<f64>]) -> Option<f64> {
     Some(100.0 * (s / a.len() as f64).sqrt())
 }
 
-/// Latent points of poses `y` for models without a projection: the latent point of the
-/// nearest training pose (joint space: the pose itself).
-fn nearest_latent(model: &LatentDmpModel, y: &DMatrix<f64>) -> DMatrix<f64> {
-    let z = model.latent.latent_points();
-    if let AnyModel::Identity(_) = model.latent {
-        return y.clone();
-    }
-    let train = model.training.y();
-    DMatrix::from_fn(y.nrows(), z.ncols(), |m, k| {
-        let best = (0..train.nrows())
-            .map(|i| (i, (train.row(i) - y.row(m)).norm_squared()))
-            .fold((0, f64::INFINITY), |a, b| if b.1 < a.1 { b } else { a })
-            .0;
-        z[(best, k)]
-    })
-}
-
 /// Project the first and last poses of `y`; returns `(z0, g, method)`.
 fn project_endpoints(
     model: &LatentDmpModel,
@@ -282,7 +266,7 @@ fn project_endpoints(
         AnyModel::Pca(m) => (m.try_project(&ends)?, "pca-projection"),
         AnyModel::Gtm(m) => (m.project(&ends)?.1, "gtm-posterior"),
         AnyModel::Identity(_) => (ends.clone(), "identity"),
-        AnyModel::Ukr(_) => (nearest_latent(model, &ends), "nearest-pose"),
+        AnyModel::Ukr(m) => (m.project(&ends, opts)?, "ukr-projection"),
     };
     Ok((
         z.row(0).iter().copied().collect(),

@@ -57,11 +57,12 @@ pub mod prior;
 pub mod project;
 pub mod sparse;
 
+pub use crate::latent::ProjectionOptions;
 pub use back::BackConstraint;
 pub use dynamics::GpdmDynamics;
 pub use objective::GplvmObjective;
 pub use prior::{LatentPrior, SimpleSequencePrior, Template};
-pub use project::{PointObjective, ProjectionOptions};
+pub use project::PointObjective;
 
 use super::{LatentModel, Method};
 use crate::Sequences;

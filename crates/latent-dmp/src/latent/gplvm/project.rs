@@ -18,29 +18,6 @@
 
 use crate::gp::{GpError, GpPosterior, LN_2PI};
 use crate::optim::Objective;
-use serde::{Deserialize, Serialize};
-
-/// Options of [`Gplvm::project`](super::Gplvm::project). Defaults: 200 SCG iterations,
-/// netlab tolerances $10^{-4}$ on step and function change.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct ProjectionOptions {
-    /// Maximum SCG iterations per pose.
-    pub iterations: usize,
-    /// SCG step tolerance.
-    pub x_tolerance: f64,
-    /// SCG function-change tolerance.
-    pub f_tolerance: f64,
-}
-
-impl Default for ProjectionOptions {
-    fn default() -> Self {
-        Self {
-            iterations: 200,
-            x_tolerance: 1e-4,
-            f_tolerance: 1e-4,
-        }
-    }
-}
 
 /// $-\big[\log\mathcal N(y_*; \mu(x), \sigma^2(x)I) + \log p(x)\big]$ as an optimisation
 /// objective over one latent point.
