@@ -1,6 +1,6 @@
 //! Sparse GPLVM fits: the anchor data with $M = 30$ against the full model, the
 //! inducing-point posterior against the dense GP posterior for $M = N$, inducing-point
-//! initialisation, validation, serde.
+//! initialisation, validation, serde, projection of new poses.
 
 mod common;
 use common::*;
@@ -11,10 +11,14 @@ use latent_dmp::latent::gplvm::sparse::{
     Approximation, InducingInit, SparseGplvm, SparseGplvmParams,
 };
 use latent_dmp::latent::gplvm::{
-    BackConstraint, GplvmError, GplvmParams, LatentPrior, SimpleSequencePrior, Template,
+    BackConstraint, GplvmError, GplvmParams, LatentPrior, PointObjective, SimpleSequencePrior,
+    Template,
 };
-use latent_dmp::latent::{LatentModel, Method};
+use latent_dmp::latent::{LatentModel, Method, ProjectionOptions};
+use latent_dmp::optim::Objective;
 use nalgebra::DMatrix;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
 
 /// $\lVert \mu(X) - Y\rVert_F / \lVert Y - \mathbf 1\bar y^\top\rVert_F$ at the fitted latent
 /// points.
@@ -270,4 +274,173 @@ fn validation_errors() {
     assert_eq!(d.base, GplvmParams::default());
     let js = serde_json::to_string(&d).unwrap();
     assert_eq!(serde_json::from_str::<SparseGplvmParams>(&js).unwrap(), d);
+}
+
+/// A FITC model on a random problem (48 points, 12 inducing points, 60 SCG iterations).
+fn small_fitc(prior: LatentPrior) -> (Sequences, SparseGplvm) {
+    let (seqs, x0) = random_problem(31, 4, 12, 5);
+    let params = SparseGplvmParams {
+        base: GplvmParams {
+            iterations: 60,
+            prior,
+            ..GplvmParams::default()
+        },
+        inducing_points: 12,
+        ..SparseGplvmParams::default()
+    };
+    let model = params.fit(&seqs, &x0).unwrap();
+    (seqs, model)
+}
+
+#[test]
+fn sparse_posterior_view_matches_the_model() {
+    for approx in [Approximation::Dtc, Approximation::Fitc] {
+        let (seqs, x0) = random_problem(17, 3, 10, 4);
+        let model = SparseGplvmParams {
+            base: GplvmParams {
+                iterations: 30,
+                ..GplvmParams::default()
+            },
+            approximation: approx,
+            inducing_points: 9,
+            ..SparseGplvmParams::default()
+        }
+        .fit(&seqs, &x0)
+        .unwrap();
+        let post = model.posterior().unwrap();
+        assert_eq!(post.inputs(), model.inducing_inputs());
+        let z = DMatrix::from_fn(9, 2, |i, j| (i as f64 * 0.61 + 2.0 * j as f64).sin() * 2.0);
+        let dm = (post.mean(&z).unwrap() - model.map_to_data(&z)).abs().max();
+        let dv = (post.variance(&z).unwrap() - model.predictive_variance(&z).unwrap())
+            .abs()
+            .max();
+        assert!(dm < 1e-12 && dv < 1e-12, "{approx:?}: {dm:e} {dv:e}");
+    }
+}
+
+/// The point-likelihood gradient holds for any symmetric positive semi-definite matrix in
+/// place of $K^{-1}$, which is what the sparse projection relies on ($K_{uu}^{-1} - A^{-1}$).
+/// Random well-conditioned parts are used: a fitted model's $K_{uu}^{-1} - A^{-1}$ cancels
+/// several digits in the variance, which drowns central differences in rounding noise.
+#[test]
+fn point_gradient_holds_for_any_symmetric_precision() {
+    let mut rng = ChaCha8Rng::seed_from_u64(2007);
+    for trial in 0..10 {
+        let m = rng.random_range(2..15);
+        let q = rng.random_range(1..4);
+        let d = rng.random_range(1..6);
+        let kernel = random_kernel(&mut rng);
+        let xu = DMatrix::from_fn(m, q, |_, _| rng.random_range(-1.5..1.5));
+        let alpha = DMatrix::from_fn(m, d, |_, _| rng.random_range(-1.0..1.0));
+        let mean = nalgebra::DVector::from_fn(d, |_, _| rng.random_range(-1.0..1.0));
+        let s = DMatrix::from_fn(m, m, |_, _| rng.random_range(-1.0..1.0));
+        let xs: Vec<f64> = (0..q).map(|_| rng.random_range(-2.0..2.0)).collect();
+        let at = DMatrix::from_row_slice(1, q, &xs);
+        // shrink W = c S Sᵀ until the variance at xs is at least half the prior variance
+        let mut c = 1.0 / m as f64;
+        let post = loop {
+            let w = &s * s.transpose() * c;
+            let post =
+                GpPosterior::from_parts(xu.clone(), kernel, mean.clone(), alpha.clone(), w, 0.0)
+                    .unwrap();
+            if post.variance(&at).unwrap()[0] >= 0.5 * kernel.diag() {
+                break post;
+            }
+            c *= 0.5;
+        };
+        let y: Vec<f64> = (0..d).map(|_| rng.random_range(-1.5..1.5)).collect();
+        let mut obj = PointObjective::new(&post, y, trial % 2 == 0).unwrap();
+        let mut g = vec![0.0; q];
+        assert!(obj.value_and_gradient(&xs, &mut g).is_finite());
+        let err = fd_error_over(&mut obj, &xs, &g, 0..q, 1e-6);
+        assert!(err < 1e-6, "trial {trial} (M={m}, q={q}, D={d}): {err:e}");
+    }
+}
+
+#[test]
+fn sparse_projection_recovers_poses_of_the_mapping_and_beats_its_start() {
+    for prior in [LatentPrior::Gaussian, LatentPrior::None] {
+        let (seqs, model) = small_fitc(prior.clone());
+        let lat = model.latent_points();
+        let recon = model.map_to_data(lat);
+        // poses the mapping produces between consecutive latent points of a sequence
+        let z = DMatrix::from_fn(5, 2, |r, c| {
+            let i = 2 * r + 1;
+            0.4 * lat[(i, c)] + 0.6 * lat[(i + 1, c)]
+        });
+        let targets = model.map_to_data(&z);
+        let opts = ProjectionOptions {
+            iterations: 500,
+            x_tolerance: 1e-10,
+            f_tolerance: 1e-12,
+        };
+        let zp = model.project(&targets, &opts).unwrap();
+        let back = model.map_to_data(&zp);
+        let post = model.posterior().unwrap();
+        let gaussian = matches!(prior, LatentPrior::Gaussian);
+        for r in 0..5 {
+            let nearest = (0..recon.nrows())
+                .min_by(|&a, &b| {
+                    let da = (recon.row(a) - targets.row(r)).norm();
+                    let db = (recon.row(b) - targets.row(r)).norm();
+                    da.total_cmp(&db)
+                })
+                .unwrap();
+            let y: Vec<f64> = targets.row(r).iter().copied().collect();
+            let mut obj = PointObjective::new(&post, y, gaussian).unwrap();
+            let mut g = vec![0.0; 2];
+            let start: Vec<f64> = lat.row(nearest).iter().copied().collect();
+            let x: Vec<f64> = zp.row(r).iter().copied().collect();
+            let f_start = obj.value_and_gradient(&start, &mut g);
+            let f_end = obj.value_and_gradient(&x, &mut g);
+            assert!(f_end <= f_start, "{prior:?} pose {r}: {f_end} > {f_start}");
+            let mut g0 = vec![0.0; 2];
+            obj.value_and_gradient(&start, &mut g0);
+            obj.value_and_gradient(&x, &mut g);
+            let zt: Vec<f64> = z.row(r).iter().copied().collect();
+            let f_true = obj.value_and_gradient(&zt, &mut [0.0; 2]);
+            // A stationary point at least as likely as the point that generated the pose
+            // (the likelihood's variance term moves the optimum slightly off it, so the
+            // pose is not reproduced exactly). Measured: |g| falls by 1e-8 to 1e-13, the
+            // reconstruction error by 13 to 900 times.
+            assert!(
+                f_end <= f_true + 1e-9 * f_true.abs(),
+                "{prior:?} pose {r}: {f_end} > {f_true}"
+            );
+            let (gn, gn0) = (g[0].hypot(g[1]), g0[0].hypot(g0[1]));
+            assert!(
+                gn <= 1e-4 * gn0,
+                "{prior:?} pose {r}: |g| {gn:e} from {gn0:e}"
+            );
+            let err = (back.row(r) - targets.row(r)).norm();
+            let err0 = (recon.row(nearest) - targets.row(r)).norm();
+            assert!(
+                err < 0.5 * err0,
+                "{prior:?} pose {r}: {err:e} vs start {err0:e}"
+            );
+        }
+        assert_eq!(model.project(&targets, &opts).unwrap(), zp);
+        assert_eq!(seqs.y().ncols(), model.data_dim());
+    }
+}
+
+#[test]
+fn sparse_projection_rejects_bad_poses_with_typed_errors() {
+    let (_, model) = small_fitc(LatentPrior::Gaussian);
+    let opts = ProjectionOptions::default();
+    assert!(matches!(
+        model.project(&DMatrix::zeros(1, 4), &opts),
+        Err(GplvmError::Shape { found: 4, .. })
+    ));
+    let mut y = DMatrix::zeros(3, 5);
+    y[(2, 1)] = f64::INFINITY;
+    assert!(matches!(
+        model.project(&y, &opts),
+        Err(GplvmError::NonFinite { row: 2, col: 1, .. })
+    ));
+    let bad = ProjectionOptions {
+        f_tolerance: f64::NAN,
+        ..opts
+    };
+    assert!(model.project(&DMatrix::zeros(1, 5), &bad).is_err());
 }

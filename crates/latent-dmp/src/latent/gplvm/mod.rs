@@ -68,7 +68,7 @@ use super::{LatentModel, Method};
 use crate::Sequences;
 use crate::gp::{GpError, GpPosterior, KernelParams, Transform};
 use crate::linalg::LinalgError;
-use crate::optim::{OptimError, OptimOptions, OptimReport, Optimiser, ScgOptions, minimise, scg};
+use crate::optim::{OptimError, OptimOptions, OptimReport, Optimiser, minimise};
 use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
 
@@ -484,49 +484,8 @@ impl Gplvm {
         y: &DMatrix<f64>,
         opts: &ProjectionOptions,
     ) -> Result<DMatrix<f64>, GplvmError> {
-        let d = self.y.ncols();
-        if y.ncols() != d {
-            return Err(GplvmError::Shape {
-                what: "poses to project (columns)",
-                expected: d,
-                found: y.ncols(),
-            });
-        }
-        if let Some((row, col)) = crate::linalg::find_non_finite(y) {
-            return Err(GplvmError::NonFinite {
-                what: "poses to project",
-                row,
-                col,
-            });
-        }
-        let q = self.latent.ncols();
         let gaussian = matches!(self.params.prior, LatentPrior::Gaussian);
-        let mut out = DMatrix::zeros(y.nrows(), q);
-        for m in 0..y.nrows() {
-            let row: Vec<f64> = y.row(m).iter().copied().collect();
-            let nearest = (0..self.y.nrows())
-                .map(|i| {
-                    let dist: f64 = (0..d).map(|j| (self.y[(i, j)] - row[j]).powi(2)).sum();
-                    (i, dist)
-                })
-                .fold((0, f64::INFINITY), |a, b| if b.1 < a.1 { b } else { a })
-                .0;
-            let start: Vec<f64> = self.latent.row(nearest).iter().copied().collect();
-            let mut obj = PointObjective::new(&self.posterior, row, gaussian)?;
-            let (x, _) = scg(
-                &mut obj,
-                &start,
-                &ScgOptions {
-                    max_iterations: opts.iterations,
-                    x_tolerance: opts.x_tolerance,
-                    f_tolerance: opts.f_tolerance,
-                },
-            )?;
-            for (j, v) in x.iter().enumerate() {
-                out[(m, j)] = *v;
-            }
-        }
-        Ok(out)
+        project::project_poses(&self.posterior, &self.latent, &self.y, y, gaussian, opts)
     }
 }
 

@@ -12,12 +12,21 @@
 //! from the latent point of the nearest training pose (Euclidean distance in data space) and
 //! runs netlab SCG. Poses of a sequence are projected independently.
 //!
+//! The sparse models ([`SparseGplvm::project`](super::sparse::SparseGplvm::project)) have the
+//! same predictive form with the inducing inputs in place of the training inputs,
+//! $\alpha_u$ in place of $\alpha$ and $K_{uu}^{-1} - A^{-1}$ in place of $K^{-1}$, so the
+//! same objective serves them; they start from the latent point whose *reconstruction*
+//! $\mu(x_i)$ is nearest, as they keep no training poses.
+//!
 //! # References
 //! * GPmat `fgplvm/fgplvmOptimisePoint.m`, `fgplvmPointObjective.m`,
 //!   `fgplvmPointLogLikelihood.m`.
 
+use super::GplvmError;
 use crate::gp::{GpError, GpPosterior, LN_2PI};
-use crate::optim::Objective;
+use crate::latent::ProjectionOptions;
+use crate::optim::{Objective, ScgOptions, scg};
+use nalgebra::DMatrix;
 
 /// $-\big[\log\mathcal N(y_*; \mu(x), \sigma^2(x)I) + \log p(x)\big]$ as an optimisation
 /// objective over one latent point.
@@ -71,4 +80,54 @@ impl Objective for PointObjective<'_> {
         }
         -ll
     }
+}
+
+/// Project poses `y` (`M × D`) one by one under `posterior`, each from the row of `latent`
+/// whose pose (row of `poses`, data space) is nearest; `M × q`.
+pub(crate) fn project_poses(
+    posterior: &GpPosterior,
+    latent: &DMatrix<f64>,
+    poses: &DMatrix<f64>,
+    y: &DMatrix<f64>,
+    gaussian_prior: bool,
+    opts: &ProjectionOptions,
+) -> Result<DMatrix<f64>, GplvmError> {
+    let d = posterior.output_dim();
+    if y.ncols() != d {
+        return Err(GplvmError::Shape {
+            what: "poses to project (columns)",
+            expected: d,
+            found: y.ncols(),
+        });
+    }
+    if let Some((row, col)) = crate::linalg::find_non_finite(y) {
+        return Err(GplvmError::NonFinite {
+            what: "poses to project",
+            row,
+            col,
+        });
+    }
+    let scg_opts = ScgOptions {
+        max_iterations: opts.iterations,
+        x_tolerance: opts.x_tolerance,
+        f_tolerance: opts.f_tolerance,
+    };
+    let mut out = DMatrix::zeros(y.nrows(), latent.ncols());
+    for m in 0..y.nrows() {
+        let row: Vec<f64> = y.row(m).iter().copied().collect();
+        let nearest = (0..poses.nrows())
+            .map(|i| {
+                let dist: f64 = (0..d).map(|j| (poses[(i, j)] - row[j]).powi(2)).sum();
+                (i, dist)
+            })
+            .fold((0, f64::INFINITY), |a, b| if b.1 < a.1 { b } else { a })
+            .0;
+        let start: Vec<f64> = latent.row(nearest).iter().copied().collect();
+        let mut obj = PointObjective::new(posterior, row, gaussian_prior)?;
+        let (x, _) = scg(&mut obj, &start, &scg_opts)?;
+        for (j, v) in x.iter().enumerate() {
+            out[(m, j)] = *v;
+        }
+    }
+    Ok(out)
 }

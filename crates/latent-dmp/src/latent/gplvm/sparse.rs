@@ -65,7 +65,13 @@
 //! **Prediction** (GPmat `gpPosteriorMeanVar`): $\mu(x_*) = k_{*u}\alpha_u + \bar y$ with
 //! $\alpha_u = A^{-1}K_{uf}\Lambda^{-1}Y = L^{-\top}\tilde B$, and
 //! $\sigma^2(x_*) = \sigma_f^2 + \sigma_b^2 + \sigma_w^2 - k_{*u}(K_{uu}^{-1} - A^{-1})k_{u*}$
-//! with $K_{uu}^{-1} - A^{-1} = L^{-\top}(I - \tilde A^{-1})L^{-1}$.
+//! with $K_{uu}^{-1} - A^{-1} = L^{-\top}(I - \tilde A^{-1})L^{-1}$. This stored form cancels
+//! digits in $\sigma^2$ when $K_{uu}$ is ill-conditioned (a few digits on small fitted
+//! models).
+//!
+//! **Projection** of new poses ([`SparseGplvm::project`]): the full model's point likelihood
+//! (GPmat `fgplvmOptimisePoint`) under this predictive distribution, which has the form of a
+//! GP posterior on the inducing inputs ([`SparseGplvm::posterior`]).
 //!
 //! **Inducing inputs** start at $M$ of the initial latent points, chosen deterministically
 //! ([`InducingInit`]; GPmat takes a random subset, `randperm`), and are optimised with the
@@ -1032,6 +1038,66 @@ impl SparseGplvm {
         Ok(DVector::from_fn(z.nrows(), |i, _| {
             kdiag - kzu.row(i).dot(&kw.row(i))
         }))
+    }
+
+    /// The sparse predictive distribution as a [`GpPosterior`](crate::gp::GpPosterior)
+    /// conditioned on the inducing inputs: $\mu(x) = k_{xu}\alpha_u + \bar y$,
+    /// $\sigma^2(x) = k(x, x) - k_{xu}(K_{uu}^{-1} - A^{-1})k_{ux}$ — the same values as
+    /// [`SparseGplvm::try_map_to_data`] and [`SparseGplvm::try_predictive_variance`], with the
+    /// posterior's point likelihood and its gradient.
+    pub fn posterior(&self) -> Result<crate::gp::GpPosterior, GplvmError> {
+        Ok(crate::gp::GpPosterior::from_parts(
+            self.inducing.clone(),
+            self.kernel,
+            self.data_mean.clone(),
+            self.alpha_u.clone(),
+            self.var_w.clone(),
+            self.jitter,
+        )?)
+    }
+
+    /// Project new poses `y` (`M × D`) into the latent space (`M × q`): for each pose the
+    /// latent point maximising the point likelihood under the sparse predictive distribution
+    /// (+ the $\mathcal N(0, I)$ prior where configured), by netlab SCG from the training
+    /// latent point whose reconstruction is nearest. Same objective as
+    /// [`Gplvm::project`](super::Gplvm::project), with the inducing inputs, $\alpha_u$ and
+    /// $K_{uu}^{-1} - A^{-1}$ in place of the training inputs, $\alpha$ and $K^{-1}$.
+    ///
+    /// # Errors
+    /// [`GplvmError::Shape`] if `y` does not have $D$ columns, [`GplvmError::NonFinite`] for
+    /// a NaN or infinite entry, an optimiser error for unusable `opts`.
+    ///
+    /// # Example
+    /// ```
+    /// use latent_dmp::latent::gplvm::sparse::SparseGplvmParams;
+    /// use latent_dmp::latent::gplvm::{GplvmParams, ProjectionOptions};
+    /// use latent_dmp::latent::LatentModel;
+    /// use latent_dmp::Sequences;
+    /// use nalgebra::DMatrix;
+    /// let y = DMatrix::from_fn(24, 3, |i, j| ((i as f64) * 0.3 + j as f64).sin());
+    /// let seqs = Sequences::from_stacked(y.clone(), vec![12, 12]).unwrap();
+    /// let x0 = DMatrix::from_fn(24, 2, |i, j| {
+    ///     if j == 0 { (i % 12) as f64 / 11.0 - 0.5 } else { (i / 12) as f64 - 0.5 }
+    /// });
+    /// let params = SparseGplvmParams {
+    ///     base: GplvmParams { iterations: 50, ..GplvmParams::default() },
+    ///     inducing_points: 8,
+    ///     ..SparseGplvmParams::default()
+    /// };
+    /// let model = params.fit(&seqs, &x0).unwrap();
+    /// let z = model.project(&y.rows(5, 1).into_owned(), &ProjectionOptions::default()).unwrap();
+    /// let back = model.map_to_data(&z);
+    /// assert!((back.row(0) - y.row(5)).norm() < 0.1 * y.row(5).norm());
+    /// ```
+    pub fn project(
+        &self,
+        y: &DMatrix<f64>,
+        opts: &crate::latent::ProjectionOptions,
+    ) -> Result<DMatrix<f64>, GplvmError> {
+        let posterior = self.posterior()?;
+        let recon = self.try_map_to_data(&self.latent)?;
+        let gaussian = matches!(self.params.base.prior, LatentPrior::Gaussian);
+        super::project::project_poses(&posterior, &self.latent, &recon, y, gaussian, opts)
     }
 }
 
