@@ -301,6 +301,32 @@ fn unknown_method_and_init_names() {
 }
 
 #[test]
+fn inducing_points_without_a_sparse_form_or_out_of_range() {
+    check_fails(
+        &fit_args(&[
+            "--segment",
+            "2578:2647",
+            "--method",
+            "gpdm",
+            "--inducing",
+            "10",
+        ]),
+        Some("m.json"),
+        &["available for gplvm and ss-gplvm", "not for gpdm"],
+    );
+    check_fails(
+        &fit_args(&["--segment", "2578:2647", "--inducing", "0"]),
+        Some("m.json"),
+        &["inducing_points = 0", "at least 1"],
+    );
+    check_fails(
+        &fit_args(&["--segment", "2578:2647", "--inducing", "1000"]),
+        Some("m.json"),
+        &["inducing points", "1000"],
+    );
+}
+
+#[test]
 fn help_shows_examples_for_each_command() {
     for cmd in ["fit", "generate", "evaluate", "view"] {
         let out = Command::new(env!("CARGO_BIN_EXE_latent-dmp"))

@@ -1,7 +1,7 @@
 //! End to end through the built binary: fit the three training punches, generate at λ = 0.5
 //! to AMC and BVH, re-read both with the project's readers and check the punch height;
 //! evaluate on the four other left jabs; several λ, CSV/NPY output, a BVH-recorded model and
-//! a joint-trajectory model.
+//! a joint-trajectory model; a sparse model.
 
 mod common;
 use common::{data, run, s};
@@ -310,4 +310,55 @@ fn bvh_recording_and_trajectory_files_fit_and_generate() {
         s(&out),
     ]);
     assert_eq!(read_trajectory(&out).unwrap().data.nrows(), 33);
+}
+
+#[test]
+fn sparse_model_fits_generates_and_evaluates_from_the_command_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let model = dir.path().join("sparse.json");
+    let mut fit: Vec<String> = vec!["fit".into()];
+    fit.extend(mocap_args("training"));
+    fit.extend(
+        [
+            "--frames",
+            "33",
+            "--iters",
+            "40",
+            "--inducing",
+            "30",
+            "--out",
+            s(&model),
+        ]
+        .map(String::from),
+    );
+    let out = run(&fit.iter().map(String::as_str).collect::<Vec<_>>());
+    let summary = String::from_utf8_lossy(&out.stderr);
+    assert!(summary.contains("sparse, 30 inducing points"), "{summary}");
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&model).unwrap()).unwrap();
+    assert_eq!(v["latent"]["kind"], "sparse-gplvm");
+    assert_eq!(v["provenance"]["spec"]["inducing_points"], 30);
+    let bvh = dir.path().join("mid.bvh");
+    run(&[
+        "generate",
+        "--model",
+        s(&model),
+        "--between",
+        "0",
+        "2",
+        "--at",
+        "0.5",
+        "--out",
+        s(&bvh),
+    ]);
+    assert_eq!(read_bvh(&bvh).unwrap().n_frames(), 33);
+    // one new jab: the recording and its first segment, the model's skeleton
+    let mut eval: Vec<String> = vec!["evaluate".into(), "--model".into(), s(&model).into()];
+    eval.extend(mocap_args("left_jabs").into_iter().skip(2).take(4));
+    eval.push("--json".into());
+    let out = run(&eval.iter().map(String::as_str).collect::<Vec<_>>());
+    let r: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON output");
+    let new = r["new"].as_array().unwrap();
+    assert_eq!(new.len(), 1);
+    assert_eq!(new[0]["projection"], "sparse-gplvm-projection");
 }

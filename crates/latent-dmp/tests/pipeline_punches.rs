@@ -324,3 +324,75 @@ fn joint_pca_gtm_and_ukr_models_generate_and_evaluate_through_the_same_api() {
         }
     }
 }
+
+#[test]
+fn sparse_ss_gplvm_fits_generates_and_evaluates_like_the_full_model() {
+    use latent_dmp::latent::Method;
+    use latent_dmp::latent::fit::{AnyModel, FitError};
+    let opts = LoadOptions {
+        frames: Some(33),
+        ..LoadOptions::default()
+    };
+    let demos = load_demonstrations(&source(training_windows()), &opts, None).unwrap();
+    let (seqs, meta) = ModelMeta::from_demonstrations(demos.clone(), vec![]);
+    let spec = FitSpec {
+        iterations: 60,
+        seed: 3,
+        inducing_points: Some(30),
+        ..FitSpec::default()
+    };
+    let m = LatentDmpModel::fit(&seqs, &spec, meta).unwrap();
+    assert!(matches!(m.latent, AnyModel::SparseGplvm(_)));
+    assert_eq!(m.latent.method(), Method::SsGplvm);
+    assert_eq!(m.latent.latent_points().shape(), (99, 2));
+    // the interpolated punch lies between the demonstrations, as with the full model
+    let g = m.generate(&Request::interpolate(0, 2, 0.5), 33).unwrap();
+    let h = m.body.peak_hand_height(&g.joints, Hand::L).unwrap();
+    let (h0, h2) = (
+        m.demos[0].task_value.unwrap(),
+        m.demos[2].task_value.unwrap(),
+    );
+    assert!(h < h0 && h > h2, "{h2} < {h} < {h0}");
+    let back = LatentDmpModel::from_json(&m.to_json().unwrap(), "sparse.json").unwrap();
+    assert_eq!(back.latent, m.latent);
+    let new = load_demonstrations(
+        &source(vec![FrameWindow::new(3449, 3525).unwrap()]),
+        &LoadOptions::default(),
+        Some(&m),
+    )
+    .unwrap();
+    let ev = evaluate(&m, Some(&new), &EvaluateOptions::default()).unwrap();
+    let n = &ev.new[0];
+    assert_eq!(n.projection, "sparse-gplvm-projection");
+    assert!(n.e_m_js.is_finite() && n.e_fit_js <= n.e_m_js + 1e-12);
+    // the template's translations are candidates, as for the full SS-GPLVM
+    assert!(n.e_fit_js <= n.e_fit_translation_js.unwrap() + 1e-12);
+
+    // methods without a sparse form, and impossible inducing counts, are errors
+    for (method, count) in [(Method::Gpdm, 30), (Method::Pca, 30), (Method::SsGplvm, 0)] {
+        let (seqs, meta) = ModelMeta::from_demonstrations(demos.clone(), vec![]);
+        let spec = FitSpec {
+            method,
+            iterations: 5,
+            inducing_points: Some(count),
+            ..FitSpec::default()
+        };
+        match LatentDmpModel::fit(&seqs, &spec, meta) {
+            Err(PipelineError::Fit(FitError::SparseUnavailable { method: m })) => {
+                assert_eq!(m, method)
+            }
+            Err(PipelineError::Invalid { name, .. }) => {
+                assert_eq!((name, count), ("inducing_points", 0))
+            }
+            other => panic!("{method:?} with {count}: {other:?}"),
+        }
+    }
+    let (seqs, meta) = ModelMeta::from_demonstrations(demos, vec![]);
+    let spec = FitSpec {
+        iterations: 5,
+        inducing_points: Some(100),
+        ..FitSpec::default()
+    };
+    let e = LatentDmpModel::fit(&seqs, &spec, meta).unwrap_err();
+    assert!(e.to_string().contains("inducing points"), "{e}");
+}

@@ -302,6 +302,17 @@ fn write_fuzz_seeds() {
             model.to_json().unwrap().as_bytes(),
         );
     }
+    let sparse = FitSpec {
+        method: Method::SsGplvm,
+        iterations: 5,
+        inducing_points: Some(4),
+        ..FitSpec::default()
+    };
+    put(
+        "model_json",
+        "sparse-ss-gplvm",
+        fit(&sparse, &seqs).unwrap().to_json().unwrap().as_bytes(),
+    );
 
     let results = ReproduceResults {
         table2: vec![Table2Row {
@@ -320,7 +331,8 @@ fn write_fuzz_seeds() {
 }
 
 /// Model files whose parts parse but do not fit together (a hand-edited or truncated model):
-/// for every method, every matrix of the file with its last row or last column dropped
+/// for every method (and the sparse GPLVM and SS-GPLVM), every matrix of the file with its
+/// last row or last column dropped
 /// either is rejected with a typed error, or loads into a model that still maps its own
 /// latent points to data space without panicking; for the models with several parts, the
 /// mismatches are caught (at least one rejection naming the inconsistency).
@@ -333,13 +345,30 @@ fn inconsistent_model_files_are_rejected() {
         ((i % 12) as f64 * 0.3 + j as f64).sin() + (i / 12) as f64
     });
     let seqs = Sequences::from_stacked(y, vec![12, 12]).unwrap();
-    for method in Method::ALL {
-        let spec = FitSpec {
+    let mut specs: Vec<FitSpec> = Method::ALL
+        .into_iter()
+        .map(|method| FitSpec {
             method,
             iterations: 5,
             ..FitSpec::default()
-        };
+        })
+        .collect();
+    // the sparse variants
+    for method in [Method::Gplvm, Method::SsGplvm] {
+        specs.push(FitSpec {
+            method,
+            iterations: 5,
+            inducing_points: Some(6),
+            ..FitSpec::default()
+        });
+    }
+    for spec in specs {
+        let method = spec.method;
         let model = fit(&spec, &seqs).unwrap();
+        assert_eq!(
+            matches!(model, AnyModel::SparseGplvm(_)),
+            spec.inducing_points.is_some()
+        );
         let json = model.to_json().unwrap();
         let back = AnyModel::from_json(&json).unwrap();
         assert_eq!(back.latent_dim(), model.latent_dim(), "{method:?}");

@@ -62,8 +62,12 @@ pub fn table(model: &latent_dmp::pipeline::LatentDmpModel, ev: &Evaluation) -> S
     let spec = &model.provenance.spec;
     let _ = writeln!(
         s,
-        "model: {} (q = {}), {} demonstrations",
+        "model: {}{} (q = {}), {} demonstrations",
         spec.method,
+        match spec.inducing_points {
+            Some(m) => format!(", sparse with {m} inducing points"),
+            None => String::new(),
+        },
         model.latent_dim(),
         model.demos.len()
     );

@@ -34,6 +34,11 @@ pub struct FitArgs {
     /// Template of the simple sequence prior: line, arc-shallow, arc-deep, s-curve.
     #[arg(long, default_value = "line")]
     pub template: String,
+    /// Fit gplvm or ss-gplvm with the sparse FITC approximation and M inducing points
+    /// (for long demonstrations: cost O(N M²) instead of O(N³)). Default: the full GP, as in
+    /// the paper.
+    #[arg(long, value_name = "M")]
+    pub inducing: Option<usize>,
     /// Seed of every random choice.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
@@ -65,6 +70,7 @@ pub fn run(args: &FitArgs) -> Result<String> {
         sigma2: args.sigma2,
         template,
         seed: args.seed,
+        inducing_points: args.inducing,
         ..FitSpec::default()
     };
     let (seqs, meta) = ModelMeta::from_demonstrations(demos, command_line());
@@ -74,8 +80,12 @@ pub fn run(args: &FitArgs) -> Result<String> {
         .with_context(|| format!("cannot write {}", args.out.display()))?;
     let p = &model.provenance;
     Ok(format!(
-        "fitted {} (q = {}) to {} demonstrations, {} poses × {} channels{}{}; wrote {}",
+        "fitted {}{} (q = {}) to {} demonstrations, {} poses × {} channels{}{}; wrote {}",
         method,
+        match args.inducing {
+            Some(m) => format!(" (sparse, {m} inducing points)"),
+            None => String::new(),
+        },
         model.latent_dim(),
         seqs.n_seq(),
         seqs.n_points(),

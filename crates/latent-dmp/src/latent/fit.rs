@@ -15,6 +15,11 @@
 //! | `gpdm` | GPLVM with GPDM dynamics on differences (γ 1, var 0.01, white 1e-6, fixed) |
 //! | `ss-gplvm` | GPLVM with the simple sequence prior, σ² = 1e-3, template a line (the mean of the parallel-lines initialisation) |
 //!
+//! For long demonstrations, [`FitSpec::inducing_points`] replaces the full GP of `gplvm` and
+//! `ss-gplvm` by its FITC approximation with $M$ inducing points
+//! ([`SparseGplvm`], $O(NM^2)$ per evaluation instead of
+//! $O(N^3)$). The paper fits the full model (the default).
+//!
 //! # Example
 //! ```
 //! use latent_dmp::latent::fit::{fit, FitSpec};
@@ -28,6 +33,7 @@
 //! assert_eq!(model.latent_points().shape(), (20, 2));
 //! ```
 
+use super::gplvm::sparse::{SparseGplvm, SparseGplvmParams};
 use super::gplvm::{
     BackConstraint, GpdmDynamics, Gplvm, GplvmError, GplvmParams, LatentPrior, SimpleSequencePrior,
     Template,
@@ -63,6 +69,15 @@ pub enum FitError {
     UnequalLengths {
         /// Lengths found.
         lengths: Vec<usize>,
+    },
+    /// The sparse approximation was asked for a method that has none.
+    #[error(
+        "inducing points (the sparse approximation) are available for gplvm and ss-gplvm, \
+         not for {method}"
+    )]
+    SparseUnavailable {
+        /// The method asked for.
+        method: Method,
     },
 }
 
@@ -163,6 +178,10 @@ pub struct FitSpec {
     /// paper and small demonstration subsets can split into separate movements. The `k`
     /// actually used is in the returned init parameters.
     pub grow_k_until_connected: bool,
+    /// Fit `gplvm` or `ss-gplvm` with the sparse FITC approximation and this many inducing
+    /// points ($1 \le M \le N$; GPmat `numActive`) instead of the full GP. `None` (the
+    /// default, the paper's setting) fits the full model. Other methods reject it.
+    pub inducing_points: Option<usize>,
 }
 
 impl Default for FitSpec {
@@ -178,6 +197,7 @@ impl Default for FitSpec {
             back_inverse_width: BackConstraint::default().inverse_width,
             seed: 0,
             grow_k_until_connected: false,
+            inducing_points: None,
         }
     }
 }
@@ -237,6 +257,8 @@ pub enum AnyModel {
     Ukr(Ukr),
     /// GPLVM family (GPLVM, back constraints, GPDM, SS-GPLVM).
     Gplvm(Gplvm),
+    /// Sparse (inducing-point) GPLVM or SS-GPLVM.
+    SparseGplvm(SparseGplvm),
 }
 
 impl AnyModel {
@@ -247,6 +269,7 @@ impl AnyModel {
             AnyModel::Gtm(m) => m,
             AnyModel::Ukr(m) => m,
             AnyModel::Gplvm(m) => m,
+            AnyModel::SparseGplvm(m) => m,
         }
     }
 
@@ -255,6 +278,11 @@ impl AnyModel {
     pub fn fit_summary(&self) -> (bool, String, f64) {
         match self {
             AnyModel::Gplvm(m) => (
+                m.collapse().collapsed,
+                format!("{:?}", m.report().stop),
+                m.report().objective,
+            ),
+            AnyModel::SparseGplvm(m) => (
                 m.collapse().collapsed,
                 format!("{:?}", m.report().stop),
                 m.report().objective,
@@ -317,6 +345,7 @@ impl AnyModel {
             AnyModel::Gtm(m) => m.check_consistency(),
             AnyModel::Ukr(m) => m.check_consistency(),
             AnyModel::Gplvm(m) => m.check_consistency(),
+            AnyModel::SparseGplvm(m) => m.check_consistency(),
         };
         res.map_err(|message| ModelError::Format {
             message: format!("inconsistent {:?} model: {message}", self.method()),
@@ -390,6 +419,21 @@ pub fn initial_latents(
 /// Fit the model described by `spec` to `seqs`.
 pub fn fit(spec: &FitSpec, seqs: &Sequences) -> Result<AnyModel, FitError> {
     let x0 = |q: usize| initial_latents(spec, seqs, q).map(|(x, _)| x);
+    if let Some(m) = spec.inducing_points {
+        if !matches!(spec.method, Method::Gplvm | Method::SsGplvm) {
+            return Err(FitError::SparseUnavailable {
+                method: spec.method,
+            });
+        }
+        let params = SparseGplvmParams {
+            base: spec.gplvm_params(seqs)?,
+            inducing_points: m,
+            ..SparseGplvmParams::default()
+        };
+        return Ok(AnyModel::SparseGplvm(
+            params.fit(seqs, &x0(spec.latent_dim)?)?,
+        ));
+    }
     Ok(match spec.method {
         Method::Joint => AnyModel::Identity(Identity::fit(seqs)),
         Method::Pca => AnyModel::Pca(Pca::fit(

@@ -91,8 +91,8 @@ pub struct NewDemoEvaluation {
     /// Poses compared.
     pub frames: usize,
     /// How the endpoints were projected: `gplvm-projection` (latent point optimised under
-    /// the GPLVM, GPmat's `fgplvmOptimisePoint`), `pca-projection` (least-squares latent
-    /// point), `gtm-posterior` (GTM's latent position of the pose: posterior mean or mode,
+    /// the GPLVM, GPmat's `fgplvmOptimisePoint`), `sparse-gplvm-projection` (the same under
+    /// a sparse model), `pca-projection` (least-squares latent point), `gtm-posterior` (GTM's latent position of the pose: posterior mean or mode,
     /// as the model's `latent_position`), `ukr-projection` (latent point minimising the UKR
     /// reconstruction error) or `identity` (joint space).
     pub projection: String,
@@ -263,6 +263,7 @@ fn project_endpoints(
     let ends = DMatrix::from_fn(2, y.ncols(), |r, c| y[(if r == 0 { 0 } else { last }, c)]);
     let (z, how) = match &model.latent {
         AnyModel::Gplvm(m) => (m.project(&ends, opts)?, "gplvm-projection"),
+        AnyModel::SparseGplvm(m) => (m.project(&ends, opts)?, "sparse-gplvm-projection"),
         AnyModel::Pca(m) => (m.try_project(&ends)?, "pca-projection"),
         AnyModel::Gtm(m) => (m.project(&ends)?.1, "gtm-posterior"),
         AnyModel::Identity(_) => (ends.clone(), "identity"),
@@ -277,9 +278,13 @@ fn project_endpoints(
 
 /// Template ends $(\bar z_1, \bar z_T)$ of an SS-GPLVM model.
 fn template_ends(model: &LatentDmpModel) -> Option<(Vec<f64>, Vec<f64>)> {
-    let m = model.latent.as_gplvm()?;
-    match &m.params().prior {
-        LatentPrior::SimpleSequence(p) if m.params().dynamics.is_none() => {
+    let prior = match &model.latent {
+        AnyModel::Gplvm(m) if m.params().dynamics.is_none() => &m.params().prior,
+        AnyModel::SparseGplvm(m) => &m.params().base.prior,
+        _ => return None,
+    };
+    match prior {
+        LatentPrior::SimpleSequence(p) => {
             let t = p.template.matrix();
             let last = t.nrows().checked_sub(1)?;
             Some((

@@ -246,6 +246,9 @@ fn validate_spec(spec: &FitSpec) -> Result<(), PipelineError> {
             "a positive finite number",
         ));
     }
+    if spec.inducing_points == Some(0) {
+        return Err(PipelineError::invalid("inducing_points", 0, "at least 1"));
+    }
     if !(spec.back_inverse_width > 0.0 && spec.back_inverse_width.is_finite()) {
         return Err(PipelineError::invalid(
             "back_inverse_width",

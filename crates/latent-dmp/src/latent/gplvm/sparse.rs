@@ -945,6 +945,54 @@ pub struct SparseGplvm {
 }
 
 impl SparseGplvm {
+    /// Shapes and values of a deserialised model (see `AnyModel::check_consistency`).
+    pub(crate) fn check_consistency(&self) -> Result<(), String> {
+        use crate::latent::fit::{expect_finite, expect_shape};
+        let (n, q, d) = (
+            self.latent.nrows(),
+            self.latent.ncols(),
+            self.data_mean.len(),
+        );
+        let m = self.inducing.nrows();
+        if q == 0 {
+            return Err("no latent dimensions".into());
+        }
+        if m == 0 {
+            return Err("no inducing points".into());
+        }
+        if self.method != self.params.method() {
+            return Err(format!(
+                "method {:?} does not match its parameters ({:?})",
+                self.method,
+                self.params.method()
+            ));
+        }
+        expect_shape("inducing inputs", &self.inducing, m, q)?;
+        expect_shape("alpha_u", &self.alpha_u, m, d)?;
+        expect_shape("K_uu^-1 - A^-1", &self.var_w, m, m)?;
+        let total = self
+            .lengths
+            .iter()
+            .try_fold(0usize, |acc, &l| acc.checked_add(l));
+        if total != Some(n) {
+            return Err(format!(
+                "sequence lengths {:?} do not add up to the {n} latent points",
+                &self.lengths[..self.lengths.len().min(8)]
+            ));
+        }
+        self.kernel.validate().map_err(|e| e.to_string())?;
+        for (name, v) in [
+            ("latent points", self.latent.as_slice()),
+            ("inducing inputs", self.inducing.as_slice()),
+            ("alpha_u", self.alpha_u.as_slice()),
+            ("K_uu^-1 - A^-1", self.var_w.as_slice()),
+            ("data mean", self.data_mean.as_slice()),
+        ] {
+            expect_finite(name, v)?;
+        }
+        Ok(())
+    }
+
     /// The parameters the model was fitted with.
     pub fn params(&self) -> &SparseGplvmParams {
         &self.params
