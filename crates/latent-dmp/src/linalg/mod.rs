@@ -11,8 +11,9 @@
 //! * [`sym_eigen`] — $A = U \Lambda U^\top$ for symmetric $A$, eigenvalues ascending.
 //! * [`matmul`] — $C = \alpha\, \mathrm{op}(A)\, \mathrm{op}(B)$.
 //! * [`SpdInverseWorkspace`] — $A^{-1}$ and $\log|A|$ of an SPD matrix for the GP gradient,
-//!   with the same jitter escalation: on 8 × 8 register tiles where the CPU has AVX-512F and
-//!   FMA (`spd_tiles`, written by hand), otherwise by a recursion of faer products.
+//!   with the same jitter escalation: on 8 × 8 register tiles where the CPU has fused
+//!   multiply–add (AVX-512F or AVX2 with FMA, aarch64; `spd_tiles`, written by hand, bitwise
+//!   the same result on all of them), otherwise by a recursion of faer products.
 //!
 //! # Example
 //! ```
@@ -634,10 +635,11 @@ impl CholeskyWorkspace {
 /// down to blocks of at most 16 rows (unblocked Cholesky and `dtrti2`); then
 /// $A^{-1} = L^{-\top}L^{-1}$ and $\log|A| = 2\sum_i \log L_{ii}$. The flop count is $n^3$,
 /// as for `potrf` + `potri`, but at the sizes of a GPLVM (n ≈ 100) the products run at
-/// several times the speed of triangular solves. On CPUs with AVX-512F and FMA the same three
-/// steps (Cholesky, inverse factor, $L^{-\top}L^{-1}$) run instead on 8 × 8 register tiles
-/// with fused multiply–adds (`spd_tiles`: 35 against 53 µs at n = 99); the two agree to
-/// rounding. A non-positive pivot fails the attempt exactly as a failed Cholesky does, and
+/// several times the speed of triangular solves. On CPUs with fused multiply–add (AVX-512F
+/// or AVX2 with FMA, aarch64) the same three steps (Cholesky, inverse factor,
+/// $L^{-\top}L^{-1}$) run instead on 8 × 8 register tiles with fused multiply–adds
+/// (`spd_tiles`: 35 against 53 µs at n = 99 on AVX-512), bitwise the same on every such CPU;
+/// the recursion agrees with it to rounding. A non-positive pivot fails the attempt exactly as a failed Cholesky does, and
 /// the next attempt adds jitter. Matrices above 512 rows (256 without the tile kernel) go
 /// through faer's Cholesky and inverse instead. Written by hand: `faer` has the kernels (used here) but no explicit SPD
 /// inverse in this form, and its products spend most of their time in setup and packing on

@@ -18,9 +18,13 @@
 //!
 //! $n^3$ flops in all (plus the padding), like LAPACK's `potrf` + `potri`, with
 //! $\log|A| = 2\sum_i \log L_{ii}$. The multiply–adds are fused (`mul_add`), so the kernel
-//! is used only where the CPU has AVX-512F and FMA ([`available`]): one tile accumulator is
-//! 8 of the 32 vector registers. Elsewhere the SPD inverse keeps its recursion of faer
-//! products (the two agree to rounding). The accumulators are passed by value so that they
+//! is used only where the CPU has hardware FMA ([`available`]): AVX-512F (one tile
+//! accumulator is 8 of the 32 vector registers), AVX2 (16 of 16) or aarch64. Fused
+//! multiply–adds are exactly rounded and every entry sees the same ones in the same order
+//! whatever the vector width, so the result is bitwise the same on all of them; the fits,
+//! whose 500-iteration paths amplify rounding, then give the same numbers on any FMA
+//! machine. Without FMA the SPD inverse keeps its recursion of faer products (the two
+//! agree to rounding only). The accumulators are passed by value so that they
 //! stay in registers across a loop of tile products; tiles are copied in and out by whole
 //! 8-entry columns.
 //!
@@ -57,13 +61,20 @@ fn at(i: usize, j: usize) -> usize {
     i * (i + 1) / 2 + j
 }
 
-/// Whether this CPU runs the tile kernel (x86-64 with AVX-512F and FMA).
+/// Whether this CPU runs the tile kernel: it needs hardware fused multiply–add (x86-64 with
+/// FMA and AVX-512F or AVX2; every aarch64 CPU).
 pub(super) fn available() -> bool {
     #[cfg(target_arch = "x86_64")]
     {
-        std::arch::is_x86_feature_detected!("avx512f") && std::arch::is_x86_feature_detected!("fma")
+        std::arch::is_x86_feature_detected!("fma")
+            && (std::arch::is_x86_feature_detected!("avx512f")
+                || std::arch::is_x86_feature_detected!("avx2"))
     }
-    #[cfg(not(target_arch = "x86_64"))]
+    #[cfg(target_arch = "aarch64")]
+    {
+        true
+    }
+    #[cfg(not(any(target_arch = "x86_64", target_arch = "aarch64")))]
     {
         false
     }
@@ -92,12 +103,23 @@ impl SpdTiles {
         out: &mut DMatrix<f64>,
     ) -> Result<f64, usize> {
         #[cfg(target_arch = "x86_64")]
-        if available() {
-            // SAFETY: the CPU supports AVX-512F and FMA (checked just above).
-            return unsafe { invert_avx512(self, a, jitter, out) };
+        {
+            if std::arch::is_x86_feature_detected!("avx512f")
+                && std::arch::is_x86_feature_detected!("fma")
+            {
+                // SAFETY: the CPU supports AVX-512F and FMA (checked just above).
+                return unsafe { invert_avx512(self, a, jitter, out) };
+            }
+            if std::arch::is_x86_feature_detected!("avx2")
+                && std::arch::is_x86_feature_detected!("fma")
+            {
+                // SAFETY: the CPU supports AVX2 and FMA (checked just above).
+                return unsafe { invert_avx2(self, a, jitter, out) };
+            }
         }
-        // Correct everywhere, but slow without hardware FMA; not selected there.
-        invert_impl(self, a, jitter, out)
+        // The same arithmetic everywhere (each `mul_add` is exactly rounded), but slow
+        // without hardware FMA; not selected there.
+        invert_impl::<B>(self, a, jitter, out)
     }
 }
 
@@ -109,7 +131,22 @@ fn invert_avx512(
     jitter: f64,
     out: &mut DMatrix<f64>,
 ) -> Result<f64, usize> {
-    invert_impl(s, a, jitter, out)
+    invert_impl::<B>(s, a, jitter, out)
+}
+
+/// The same kernel with two 4-lane vectors per tile column and accumulators of 4 tile
+/// columns (8 of the 16 vector registers): every entry goes through the same fused
+/// multiply–adds in the same order as on AVX-512, so the results are bitwise those of the
+/// AVX-512 path.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+fn invert_avx2(
+    s: &mut SpdTiles,
+    a: &DMatrix<f64>,
+    jitter: f64,
+    out: &mut DMatrix<f64>,
+) -> Result<f64, usize> {
+    invert_impl::<4>(s, a, jitter, out)
 }
 
 /// `col += a·s`, one fused multiply–add per entry (one vector instruction).
@@ -120,31 +157,73 @@ fn fma_col(col: &mut [f64; B], a: &[f64; B], s: f64) {
     }
 }
 
-/// $C + \sigma A B^\top$ ($\sigma = \pm 1$), by value so that the accumulator stays in
-/// registers across a loop of products.
+/// Columns `c0 .. c0 + H` of $C + \sigma A B^\top$ ($\sigma = \pm 1$), with `c` those
+/// columns of $C$; by value so that the accumulator stays in registers across a loop of
+/// products. Every entry gets the same fused multiply–adds in the same order whatever `H`.
 #[inline(always)]
-fn acc_abt(mut c: Tile, a: &Tile, b: &Tile, negate: bool) -> Tile {
+fn acc_abt_part<const H: usize>(
+    mut c: [[f64; B]; H],
+    c0: usize,
+    a: &Tile,
+    b: &Tile,
+    negate: bool,
+) -> [[f64; B]; H] {
     for m in 0..B {
         let am = a[m];
         for (cc, col) in c.iter_mut().enumerate() {
-            let bv = if negate { -b[m][cc] } else { b[m][cc] };
-            fma_col(col, &am, bv);
+            let bv = b[m][c0 + cc];
+            fma_col(col, &am, if negate { -bv } else { bv });
         }
     }
     c
 }
 
-/// $C + \sigma A B$ ($\sigma = \pm 1$), by value (see [`acc_abt`]).
+/// Columns `c0 .. c0 + H` of $C + \sigma A B$ (see [`acc_abt_part`]).
 #[inline(always)]
-fn acc_ab(mut c: Tile, a: &Tile, b: &Tile, negate: bool) -> Tile {
+fn acc_ab_part<const H: usize>(
+    mut c: [[f64; B]; H],
+    c0: usize,
+    a: &Tile,
+    b: &Tile,
+    negate: bool,
+) -> [[f64; B]; H] {
     for m in 0..B {
         let am = a[m];
-        for (col, bc) in c.iter_mut().zip(b) {
-            let bv = if negate { -bc[m] } else { bc[m] };
-            fma_col(col, &am, bv);
+        for (cc, col) in c.iter_mut().enumerate() {
+            let bv = b[c0 + cc][m];
+            fma_col(col, &am, if negate { -bv } else { bv });
         }
     }
     c
+}
+
+/// $C + \sigma A B^\top$ on a whole tile.
+#[inline(always)]
+fn acc_abt(c: Tile, a: &Tile, b: &Tile, negate: bool) -> Tile {
+    acc_abt_part::<B>(c, 0, a, b, negate)
+}
+
+/// $C + \sigma A B$ on a whole tile.
+#[inline(always)]
+fn acc_ab(c: Tile, a: &Tile, b: &Tile, negate: bool) -> Tile {
+    acc_ab_part::<B>(c, 0, a, b, negate)
+}
+
+/// `f` over the tile `c` in chunks of `H` columns: `f(columns h .. h + H, h)` returns them
+/// updated. A loop of products inside `f` then keeps an `8 × H` accumulator in registers
+/// (`H = 8` with 32 vector registers, `H = 4` with 16); since each column of a product
+/// depends only on its own column of the accumulator, the result is the same for every `H`.
+#[inline(always)]
+fn by_chunks<const H: usize>(
+    c: &mut Tile,
+    mut f: impl FnMut([[f64; B]; H], usize) -> [[f64; B]; H],
+) {
+    for h in (0..B).step_by(H) {
+        let mut part = [[0.0; B]; H];
+        part.copy_from_slice(&c[h..h + H]);
+        let part = f(part, h);
+        c[h..h + H].copy_from_slice(&part);
+    }
 }
 
 #[inline(always)]
@@ -221,8 +300,9 @@ fn trtri_tile(l: &Tile) -> Tile {
     x
 }
 
+/// The kernel, with accumulators of `H` tile columns (`H` divides 8; see [`by_chunks`]).
 #[inline(always)]
-fn invert_impl(
+fn invert_impl<const H: usize>(
     s: &mut SpdTiles,
     a: &DMatrix<f64>,
     jitter: f64,
@@ -266,19 +346,25 @@ fn invert_impl(
     let (mut prod, mut log_det) = (1.0f64, 0.0f64);
     for j in 0..t {
         let mut c = s.tiles[at(j, j)];
-        for k in 0..j {
-            let l = &s.tiles[at(j, k)];
-            c = acc_abt(c, l, l, true);
-        }
+        by_chunks::<H>(&mut c, |mut p, h| {
+            for k in 0..j {
+                let l = &s.tiles[at(j, k)];
+                p = acc_abt_part(p, h, l, l, true);
+            }
+            p
+        });
         let d = &mut s.tiles[at(j, j)];
         *d = c;
         chol_tile(d, &mut prod, &mut log_det).map_err(|p| j * B + p)?;
         s.diag_inv[j] = trtri_tile(&s.tiles[at(j, j)]);
         for i in j + 1..t {
             let mut c = s.tiles[at(i, j)];
-            for k in 0..j {
-                c = acc_abt(c, &s.tiles[at(i, k)], &s.tiles[at(j, k)], true);
-            }
+            by_chunks::<H>(&mut c, |mut p, h| {
+                for k in 0..j {
+                    p = acc_abt_part(p, h, &s.tiles[at(i, k)], &s.tiles[at(j, k)], true);
+                }
+                p
+            });
             s.tiles[at(i, j)] = acc_abt(ZERO, &c, &s.diag_inv[j], false);
         }
     }
@@ -288,9 +374,12 @@ fn invert_impl(
         s.tiles[at(j, j)] = s.diag_inv[j];
         for i in j + 1..t {
             let mut acc = ZERO;
-            for k in j..i {
-                acc = acc_ab(acc, &s.tiles[at(i, k)], &s.tiles[at(k, j)], false);
-            }
+            by_chunks::<H>(&mut acc, |mut p, h| {
+                for k in j..i {
+                    p = acc_ab_part(p, h, &s.tiles[at(i, k)], &s.tiles[at(k, j)], false);
+                }
+                p
+            });
             s.tiles[at(i, j)] = acc_ab(ZERO, &s.diag_inv[i], &acc, true);
         }
     }
@@ -304,9 +393,12 @@ fn invert_impl(
         for i in j..t {
             let r1 = (n - i * B).min(B);
             let mut acc = ZERO;
-            for k in i..t {
-                acc = acc_ab(acc, &s.xt[at(k, i)], &s.tiles[at(k, j)], false);
-            }
+            by_chunks::<H>(&mut acc, |mut p, h| {
+                for k in i..t {
+                    p = acc_ab_part(p, h, &s.xt[at(k, i)], &s.tiles[at(k, j)], false);
+                }
+                p
+            });
             store(dst, n, i * B, j * B, &acc, r1, c1);
             if i != j {
                 store(dst, n, j * B, i * B, &transpose(&acc), c1, r1);
@@ -335,6 +427,68 @@ fn store(
             *seg = *col;
         } else {
             dst[base..base + rows].copy_from_slice(&col[..rows]);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    /// The kernel this CPU dispatches to (AVX-512 or AVX2 with FMA) and the portable build
+    /// of the same source (each `mul_add` a call to the exactly rounded libm `fma`), with
+    /// whole-tile and 4-column accumulators, give bitwise the same inverse and
+    /// log-determinant, also when a pivot fails: the property that makes the fits' results
+    /// the same on every FMA machine.
+    #[test]
+    fn dispatched_and_portable_kernels_agree_bitwise() {
+        let mut rng = ChaCha8Rng::seed_from_u64(8);
+        let mut sizes: Vec<usize> = (0..24).map(|_| rng.random_range(1..=130)).collect();
+        sizes.extend([8, 99, 512]);
+        for (case, &n) in sizes.iter().enumerate() {
+            let m = DMatrix::from_fn(n, n + 3, |_, _| rng.random_range(-1.0..1.0));
+            let mut a = &m * m.transpose() / n as f64;
+            if case % 5 == 4 {
+                // indefinite: both must fail at the same pivot
+                a[(n / 2, n / 2)] = -1.0;
+            }
+            let jitter = if case % 3 == 0 { 1e-6 } else { 0.0 };
+            let (mut fast, mut portable) = (SpdTiles::new(n), SpdTiles::new(n));
+            let (mut out_f, mut out_p) = (DMatrix::zeros(n, n), DMatrix::zeros(n, n));
+            let rf = fast.invert(&a, jitter, &mut out_f);
+            let rp = invert_impl::<B>(&mut portable, &a, jitter, &mut out_p);
+            // the 4-column accumulators of the AVX2 path, in the portable build
+            let mut half = SpdTiles::new(n);
+            let mut out_h = DMatrix::zeros(n, n);
+            let rh = invert_impl::<4>(&mut half, &a, jitter, &mut out_h);
+            assert_eq!(
+                rh.map(f64::to_bits),
+                rp.map(f64::to_bits),
+                "n = {n}: 4-column chunks"
+            );
+            if rh.is_ok() {
+                assert!(
+                    out_h
+                        .iter()
+                        .zip(out_p.iter())
+                        .all(|(x, y)| x.to_bits() == y.to_bits()),
+                    "n = {n}: 4-column chunks change the inverse"
+                );
+            }
+            match (rf, rp) {
+                (Ok(lf), Ok(lp)) => {
+                    assert_eq!(lf.to_bits(), lp.to_bits(), "n = {n}: log-determinant");
+                    let same = out_f
+                        .iter()
+                        .zip(out_p.iter())
+                        .all(|(x, y)| x.to_bits() == y.to_bits());
+                    assert!(same, "n = {n}: inverses differ");
+                }
+                (Err(pf), Err(pp)) => assert_eq!(pf, pp, "n = {n}: failing pivot"),
+                (f, p) => panic!("n = {n}: {f:?} vs {p:?}"),
+            }
         }
     }
 }
