@@ -117,9 +117,15 @@ impl SpdTiles {
                 return unsafe { invert_avx2(self, a, jitter, out) };
             }
         }
-        // The same arithmetic everywhere (each `mul_add` is exactly rounded), but slow
-        // without hardware FMA; not selected there.
-        invert_impl::<B>(self, a, jitter, out)
+        if cfg!(target_arch = "aarch64") {
+            // FMA in the base instruction set; 32 two-lane registers, so 4-column
+            // accumulators (16 of them) as on AVX2.
+            invert_impl::<4>(self, a, jitter, out)
+        } else {
+            // The same arithmetic everywhere (each `mul_add` is exactly rounded), but slow
+            // without hardware FMA; not selected there.
+            invert_impl::<B>(self, a, jitter, out)
+        }
     }
 }
 
