@@ -1,6 +1,6 @@
 //! Generating a new movement (DMP in latent space + GP mean mapping) allocates nothing after
 //! warm-up: a counting global allocator around `Generator::generate` for a 33-frame,
-//! 57-dimensional movement of an SS-GPLVM model.
+//! 57-dimensional movement of an SS-GPLVM model, full and sparse.
 
 use latent_dmp::Sequences;
 use latent_dmp::latent::fit::FitSpec;
@@ -27,13 +27,20 @@ fn generating_a_movement_does_not_allocate() {
         })
         .collect();
     let seqs = Sequences::new(&demos).unwrap();
-    let spec = FitSpec {
-        iterations: 20,
-        ..FitSpec::default()
-    };
-    let model =
-        LatentDmpModel::fit(&seqs, &spec, ModelMeta::for_trajectories(&seqs, 60.0)).unwrap();
-    let mut generator = Generator::new(&model, t).unwrap();
+    for inducing_points in [None, Some(20)] {
+        let spec = FitSpec {
+            iterations: 20,
+            inducing_points,
+            ..FitSpec::default()
+        };
+        let model =
+            LatentDmpModel::fit(&seqs, &spec, ModelMeta::for_trajectories(&seqs, 60.0)).unwrap();
+        check_no_allocation(&model, t, d);
+    }
+}
+
+fn check_no_allocation(model: &LatentDmpModel, t: usize, d: usize) {
+    let mut generator = Generator::new(model, t).unwrap();
     let (z0, g) = (model.demos[1].z0.clone(), model.demos[2].g.clone());
     generator.generate(&z0, &g).unwrap();
 

@@ -353,6 +353,14 @@ fn sparse_ss_gplvm_fits_generates_and_evaluates_like_the_full_model() {
         m.demos[2].task_value.unwrap(),
     );
     assert!(h < h0 && h > h2, "{h2} < {h} < {h0}");
+    // the generator's preallocated path agrees with the generic mapping
+    let mut generator = Generator::new(&m, 33).unwrap();
+    let fast = generator
+        .generate(&m.demos[1].z0, &m.demos[2].g)
+        .unwrap()
+        .clone();
+    let slow = m.latent.map_to_data(generator.latent());
+    assert!((&fast - &slow).abs().max() < 1e-10);
     let back = LatentDmpModel::from_json(&m.to_json().unwrap(), "sparse.json").unwrap();
     assert_eq!(back.latent, m.latent);
     let new = load_demonstrations(

@@ -7,8 +7,12 @@
 //! [`Generator::generate`] then runs the DMP with the given $z_0, g$ and maps the trajectory
 //! with $\hat Y = k(Z_*, X)\alpha + \mathbf 1\bar y^\top$
 //! ([`GpPosterior::mean_into`](crate::gp::GpPosterior::mean_into)) without allocating, for the
-//! GPLVM family and joint space (identity). PCA, GTM and UKR models go through
+//! GPLVM family and joint space (identity); sparse models the same way through their
+//! posterior on the inducing inputs ([`SparseGplvm::posterior`], $k(Z_*, X_u)$, `n × M`,
+//! built once by [`Generator::new`]). PCA, GTM and UKR models go through
 //! [`LatentModel::map_to_data`], which allocates its result.
+//!
+//! [`SparseGplvm::posterior`]: crate::latent::gplvm::sparse::SparseGplvm::posterior
 //!
 //! # References
 //! * S. Bitzer, S. Vijayakumar, "Latent Spaces for Dynamic Movement Primitives", Humanoids
@@ -16,6 +20,7 @@
 
 use super::{LatentDmpModel, PipelineError};
 use crate::dmp::{Modulation, Trajectory};
+use crate::gp::GpPosterior;
 use crate::latent::LatentModel;
 use crate::latent::fit::AnyModel;
 use nalgebra::DMatrix;
@@ -47,6 +52,8 @@ pub struct Generator<'a> {
     traj: Trajectory,
     ks: DMatrix<f64>,
     out: DMatrix<f64>,
+    /// The posterior of a sparse model on its inducing inputs.
+    sparse: Option<GpPosterior>,
 }
 
 impl<'a> Generator<'a> {
@@ -60,7 +67,14 @@ impl<'a> Generator<'a> {
         let mut traj = Trajectory::default();
         // Shapes the output once.
         model.dmp.generate_into(&modulation, n, &mut traj)?;
-        let nt = model.latent.latent_points().nrows();
+        let sparse = match &model.latent {
+            AnyModel::SparseGplvm(m) => Some(m.posterior()?),
+            _ => None,
+        };
+        let nt = match &sparse {
+            Some(p) => p.inputs().nrows(),
+            None => model.latent.latent_points().nrows(),
+        };
         Ok(Self {
             model,
             n,
@@ -68,6 +82,7 @@ impl<'a> Generator<'a> {
             traj,
             ks: DMatrix::zeros(n, nt),
             out: DMatrix::zeros(n, model.latent.data_dim()),
+            sparse,
         })
     }
 
@@ -102,6 +117,10 @@ impl<'a> Generator<'a> {
             AnyModel::Gplvm(m) => {
                 m.posterior()
                     .mean_into(&self.traj.pos, &mut self.ks, &mut self.out)?;
+            }
+            AnyModel::SparseGplvm(_) => {
+                let post = self.sparse.as_ref().expect("built by Generator::new");
+                post.mean_into(&self.traj.pos, &mut self.ks, &mut self.out)?;
             }
             AnyModel::Identity(_) => self.out.copy_from(&self.traj.pos),
             other => {
