@@ -693,8 +693,10 @@ const SPD_BLOCKED_MAX: usize = 256;
 /// them); above it faer's blocked kernels win (measured on an AVX-512 Xeon with jitter-free
 /// SPD matrices: tiles 8.7 / 39 / 202 / 394 / 651 µs and 2.9 ms against faer's Cholesky +
 /// inverse 24 / 80 / 369 / 632 / 973 µs and 3.3 ms at n = 50 / 99 / 200 / 256 / 300 / 500;
-/// 14.5 against 12.6 ms at n = 800). The bound is the same on every CPU, so that which
-/// kernel a size gets, and with it the rounding, does not depend on the machine.
+/// 14.5 against 12.6 ms at n = 800; on a Zen 3 EPYC with AVX2, tiles 52 / 277 / 549 / 863 /
+/// 1956 / 4131 µs against 87 / 414 / 755 / 1154 / 2372 / 5835 µs at n = 99 / 200 / 256 / 300 /
+/// 400 / 512). The bound is the same on every CPU, so that which kernel a size gets, and
+/// with it the rounding, does not depend on the machine.
 const SPD_TILES_MAX: usize = 512;
 
 impl SpdInverseWorkspace {
