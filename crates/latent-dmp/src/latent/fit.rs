@@ -477,6 +477,22 @@ pub(crate) fn expect_shape(
     }
 }
 
+/// Check of a deserialised model's sequence lengths: they add up to its `n` latent points
+/// (an overflowing sum is an inconsistency, not a wrap).
+pub(crate) fn expect_lengths(lengths: &[usize], n: usize) -> Result<(), String> {
+    let total = lengths
+        .iter()
+        .try_fold(0usize, |acc, &l| acc.checked_add(l));
+    if total == Some(n) {
+        Ok(())
+    } else {
+        Err(format!(
+            "sequence lengths {:?} do not add up to the {n} latent points",
+            &lengths[..lengths.len().min(8)]
+        ))
+    }
+}
+
 /// Finiteness check of a deserialised model part.
 pub(crate) fn expect_finite(name: &str, v: &[f64]) -> Result<(), String> {
     match v.iter().position(|x| !x.is_finite()) {

@@ -69,6 +69,47 @@ impl Default for ProjectionOptions {
     }
 }
 
+/// Project each row of `y` to the latent point minimising `objective(row)` by netlab SCG,
+/// starting from the row of `latent` whose entry in `poses` (data space, one row per latent
+/// point) is nearest to it; `M × q`. `optim_error` converts an optimiser failure. The loop of
+/// the GPLVM, sparse GPLVM and UKR projections.
+pub(crate) fn project_rows<O, E>(
+    latent: &DMatrix<f64>,
+    poses: &DMatrix<f64>,
+    y: &DMatrix<f64>,
+    opts: &ProjectionOptions,
+    mut objective: impl FnMut(Vec<f64>) -> Result<O, E>,
+    optim_error: impl Fn(crate::optim::OptimError) -> E,
+) -> Result<DMatrix<f64>, E>
+where
+    O: crate::optim::Objective,
+{
+    let d = y.ncols();
+    let scg_opts = crate::optim::ScgOptions {
+        max_iterations: opts.iterations,
+        x_tolerance: opts.x_tolerance,
+        f_tolerance: opts.f_tolerance,
+    };
+    let mut out = DMatrix::zeros(y.nrows(), latent.ncols());
+    for m in 0..y.nrows() {
+        let row: Vec<f64> = y.row(m).iter().copied().collect();
+        let nearest = (0..poses.nrows())
+            .map(|i| {
+                let dist: f64 = (0..d).map(|j| (poses[(i, j)] - row[j]).powi(2)).sum();
+                (i, dist)
+            })
+            .fold((0, f64::INFINITY), |a, b| if b.1 < a.1 { b } else { a })
+            .0;
+        let start: Vec<f64> = latent.row(nearest).iter().copied().collect();
+        let mut obj = objective(row)?;
+        let (x, _) = crate::optim::scg(&mut obj, &start, &scg_opts).map_err(&optim_error)?;
+        for (j, v) in x.iter().enumerate() {
+            out[(m, j)] = *v;
+        }
+    }
+    Ok(out)
+}
+
 /// The dimensionality-reduction methods compared in the paper.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]

@@ -63,10 +63,10 @@
 //! * J. Nocedal, S. J. Wright, *Numerical Optimization*, Springer 2006 (L-BFGS).
 
 use super::error::{ModelError, check_finite, invalid};
-use super::{LatentModel, Method, ProjectionOptions};
+use super::{LatentModel, Method, ProjectionOptions, project_rows};
 use crate::Sequences;
 use crate::linalg::{self, Op};
-use crate::optim::{Objective, ScgOptions, scg};
+use crate::optim::Objective;
 use argmin::core::{CostFunction, Error as ArgminError, Executor, Gradient, State};
 use argmin::solver::linesearch::MoreThuenteLineSearch;
 use argmin::solver::quasinewton::LBFGS;
@@ -595,31 +595,18 @@ impl Ukr {
             });
         }
         check_finite(y, MODEL, "poses to project")?;
-        let q = self.latent.ncols();
         let recon = self.map_to_data(&self.latent);
-        let scg_opts = ScgOptions {
-            max_iterations: opts.iterations,
-            x_tolerance: opts.x_tolerance,
-            f_tolerance: opts.f_tolerance,
-        };
-        let mut out = DMatrix::zeros(y.nrows(), q);
-        for m in 0..y.nrows() {
-            let target: Vec<f64> = y.row(m).iter().copied().collect();
-            let nearest = (0..recon.nrows())
-                .map(|i| (i, (recon.row(i) - y.row(m)).norm_squared()))
-                .fold((0, f64::INFINITY), |a, b| if b.1 < a.1 { b } else { a })
-                .0;
-            let start: Vec<f64> = self.latent.row(nearest).iter().copied().collect();
-            let mut obj = UkrPointObjective::new(self, target)?;
-            let (x, _) = scg(&mut obj, &start, &scg_opts).map_err(|e| ModelError::Optimiser {
+        project_rows(
+            &self.latent,
+            &recon,
+            y,
+            opts,
+            |target| UkrPointObjective::new(self, target),
+            |e| ModelError::Optimiser {
                 model: MODEL,
                 message: e.to_string(),
-            })?;
-            for (c, v) in x.iter().enumerate() {
-                out[(m, c)] = *v;
-            }
-        }
-        Ok(out)
+            },
+        )
     }
 }
 

@@ -92,9 +92,10 @@ pub struct NewDemoEvaluation {
     pub frames: usize,
     /// How the endpoints were projected: `gplvm-projection` (latent point optimised under
     /// the GPLVM, GPmat's `fgplvmOptimisePoint`), `sparse-gplvm-projection` (the same under
-    /// a sparse model), `pca-projection` (least-squares latent point), `gtm-posterior` (GTM's latent position of the pose: posterior mean or mode,
-    /// as the model's `latent_position`), `ukr-projection` (latent point minimising the UKR
-    /// reconstruction error) or `identity` (joint space).
+    /// a sparse model), `pca-projection` (least-squares latent point), `gtm-posterior`
+    /// (GTM's latent position of the pose: posterior mean or mode, as the model's
+    /// `latent_position`), `ukr-projection` (latent point minimising the UKR reconstruction
+    /// error) or `identity` (joint space).
     pub projection: String,
     /// (1) Endpoint projection.
     pub e_m_js: f64,

@@ -113,17 +113,14 @@ impl<'a> Generator<'a> {
         self.model
             .dmp
             .generate_into(&self.modulation, self.n, &mut self.traj)?;
-        match &self.model.latent {
-            AnyModel::Gplvm(m) => {
-                m.posterior()
-                    .mean_into(&self.traj.pos, &mut self.ks, &mut self.out)?;
-            }
-            AnyModel::SparseGplvm(_) => {
-                let post = self.sparse.as_ref().expect("built by Generator::new");
-                post.mean_into(&self.traj.pos, &mut self.ks, &mut self.out)?;
-            }
-            AnyModel::Identity(_) => self.out.copy_from(&self.traj.pos),
-            other => {
+        let posterior = match &self.model.latent {
+            AnyModel::Gplvm(m) => Some(m.posterior()),
+            _ => self.sparse.as_ref(),
+        };
+        match (posterior, &self.model.latent) {
+            (Some(post), _) => post.mean_into(&self.traj.pos, &mut self.ks, &mut self.out)?,
+            (None, AnyModel::Identity(_)) => self.out.copy_from(&self.traj.pos),
+            (None, other) => {
                 let y = other.map_to_data(&self.traj.pos);
                 if y.shape() != self.out.shape() {
                     return Err(PipelineError::Shape {

@@ -25,7 +25,7 @@
 use super::GplvmError;
 use crate::gp::{GpError, GpPosterior, LN_2PI};
 use crate::latent::ProjectionOptions;
-use crate::optim::{Objective, ScgOptions, scg};
+use crate::optim::Objective;
 use nalgebra::DMatrix;
 
 /// $-\big[\log\mathcal N(y_*; \mu(x), \sigma^2(x)I) + \log p(x)\big]$ as an optimisation
@@ -107,27 +107,12 @@ pub(crate) fn project_poses(
             col,
         });
     }
-    let scg_opts = ScgOptions {
-        max_iterations: opts.iterations,
-        x_tolerance: opts.x_tolerance,
-        f_tolerance: opts.f_tolerance,
-    };
-    let mut out = DMatrix::zeros(y.nrows(), latent.ncols());
-    for m in 0..y.nrows() {
-        let row: Vec<f64> = y.row(m).iter().copied().collect();
-        let nearest = (0..poses.nrows())
-            .map(|i| {
-                let dist: f64 = (0..d).map(|j| (poses[(i, j)] - row[j]).powi(2)).sum();
-                (i, dist)
-            })
-            .fold((0, f64::INFINITY), |a, b| if b.1 < a.1 { b } else { a })
-            .0;
-        let start: Vec<f64> = latent.row(nearest).iter().copied().collect();
-        let mut obj = PointObjective::new(posterior, row, gaussian_prior)?;
-        let (x, _) = scg(&mut obj, &start, &scg_opts)?;
-        for (j, v) in x.iter().enumerate() {
-            out[(m, j)] = *v;
-        }
-    }
-    Ok(out)
+    crate::latent::project_rows(
+        latent,
+        poses,
+        y,
+        opts,
+        |row| PointObjective::new(posterior, row, gaussian_prior).map_err(GplvmError::from),
+        GplvmError::from,
+    )
 }

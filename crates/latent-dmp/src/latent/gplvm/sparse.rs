@@ -947,7 +947,7 @@ pub struct SparseGplvm {
 impl SparseGplvm {
     /// Shapes and values of a deserialised model (see `AnyModel::check_consistency`).
     pub(crate) fn check_consistency(&self) -> Result<(), String> {
-        use crate::latent::fit::{expect_finite, expect_shape};
+        use crate::latent::fit::{expect_finite, expect_lengths, expect_shape};
         let (n, q, d) = (
             self.latent.nrows(),
             self.latent.ncols(),
@@ -970,16 +970,7 @@ impl SparseGplvm {
         expect_shape("inducing inputs", &self.inducing, m, q)?;
         expect_shape("alpha_u", &self.alpha_u, m, d)?;
         expect_shape("K_uu^-1 - A^-1", &self.var_w, m, m)?;
-        let total = self
-            .lengths
-            .iter()
-            .try_fold(0usize, |acc, &l| acc.checked_add(l));
-        if total != Some(n) {
-            return Err(format!(
-                "sequence lengths {:?} do not add up to the {n} latent points",
-                &self.lengths[..self.lengths.len().min(8)]
-            ));
-        }
+        expect_lengths(&self.lengths, n)?;
         self.kernel.validate().map_err(|e| e.to_string())?;
         for (name, v) in [
             ("latent points", self.latent.as_slice()),
