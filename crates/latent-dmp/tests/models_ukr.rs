@@ -26,6 +26,17 @@ fn ppca_init(seqs: &Sequences, q: usize) -> DMatrix<f64> {
     Pca::fit(seqs, &p).unwrap().latent_points().clone()
 }
 
+/// UKR on the anchor data from the PPCA initialisation, `max_iters` L-BFGS iterations.
+fn anchor_ukr(max_iters: u64) -> (Sequences, Ukr) {
+    let seqs = anchor_sequences();
+    let params = UkrParams {
+        max_iters,
+        ..UkrParams::default()
+    };
+    let ukr = Ukr::fit(&seqs, &ppca_init(&seqs, 2), &params).unwrap();
+    (seqs, ukr)
+}
+
 fn randn(rng: &mut ChaCha8Rng, r: usize, c: usize) -> DMatrix<f64> {
     DMatrix::from_fn(r, c, |_, _| rng.sample::<f64, _>(StandardNormal))
 }
@@ -167,17 +178,7 @@ fn fit_from_random_init_is_deterministic_and_improves() {
 
 #[test]
 fn mapping_weights_are_normalised_and_stable_far_away() {
-    let seqs = anchor_sequences();
-    let x0 = ppca_init(&seqs, 2);
-    let ukr = Ukr::fit(
-        &seqs,
-        &x0,
-        &UkrParams {
-            max_iters: 20,
-            ..UkrParams::default()
-        },
-    )
-    .unwrap();
+    let (seqs, ukr) = anchor_ukr(20);
     let z = DMatrix::from_row_slice(3, 2, &[0.0, 0.0, 0.3, -0.7, 1e4, -1e4]);
     let w = ukr.weights(&z);
     for i in 0..3 {
@@ -293,17 +294,7 @@ fn projection_gradient_matches_central_differences() {
 
 #[test]
 fn projection_recovers_poses_of_the_mapping_and_improves_on_its_start() {
-    let seqs = anchor_sequences();
-    let x0 = ppca_init(&seqs, 2);
-    let ukr = Ukr::fit(
-        &seqs,
-        &x0,
-        &UkrParams {
-            max_iters: 50,
-            ..UkrParams::default()
-        },
-    )
-    .unwrap();
+    let (_, ukr) = anchor_ukr(50);
     let lat = ukr.latent_points();
     let recon = ukr.map_to_data(lat);
     // Poses the mapping produces between consecutive training latent points: the
@@ -358,16 +349,7 @@ fn projection_recovers_poses_of_the_mapping_and_improves_on_its_start() {
 
 #[test]
 fn projection_rejects_bad_poses_with_typed_errors() {
-    let seqs = anchor_sequences();
-    let ukr = Ukr::fit(
-        &seqs,
-        &ppca_init(&seqs, 2),
-        &UkrParams {
-            max_iters: 0,
-            ..UkrParams::default()
-        },
-    )
-    .unwrap();
+    let (_, ukr) = anchor_ukr(0);
     let opts = ProjectionOptions::default();
     assert!(matches!(
         ukr.project(&DMatrix::zeros(2, 56), &opts),

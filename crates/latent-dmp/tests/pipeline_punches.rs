@@ -7,8 +7,8 @@ use latent_dmp::data::{FrameWindow, load_punch_set};
 use latent_dmp::latent::LatentModel;
 use latent_dmp::latent::fit::FitSpec;
 use latent_dmp::pipeline::{
-    DemoSource, EvaluateOptions, Generator, LatentDmpModel, LoadOptions, ModelMeta, PipelineError,
-    Request, evaluate, load_demonstrations,
+    DemoSource, Demonstrations, EvaluateOptions, Generator, LatentDmpModel, LoadOptions, ModelMeta,
+    PipelineError, Request, evaluate, load_demonstrations,
 };
 use std::path::PathBuf;
 use std::sync::OnceLock;
@@ -31,14 +31,19 @@ fn training_windows() -> Vec<FrameWindow> {
     set.training.iter().map(|p| p.window).collect()
 }
 
+/// The three training punches, resampled to 33 frames.
+fn training_demos() -> Demonstrations {
+    let opts = LoadOptions {
+        frames: Some(33),
+        ..LoadOptions::default()
+    };
+    load_demonstrations(&source(training_windows()), &opts, None).unwrap()
+}
+
 fn model() -> &'static LatentDmpModel {
     static M: OnceLock<LatentDmpModel> = OnceLock::new();
     M.get_or_init(|| {
-        let opts = LoadOptions {
-            frames: Some(33),
-            ..LoadOptions::default()
-        };
-        let demos = load_demonstrations(&source(training_windows()), &opts, None).unwrap();
+        let demos = training_demos();
         let (seqs, meta) = ModelMeta::from_demonstrations(demos, vec!["test".into()]);
         let spec = FitSpec {
             iterations: 60,
@@ -278,11 +283,7 @@ fn segments_outside_the_recording_name_the_file() {
 #[test]
 fn joint_pca_gtm_and_ukr_models_generate_and_evaluate_through_the_same_api() {
     use latent_dmp::latent::Method;
-    let opts = LoadOptions {
-        frames: Some(33),
-        ..LoadOptions::default()
-    };
-    let demos = load_demonstrations(&source(training_windows()), &opts, None).unwrap();
+    let demos = training_demos();
     for method in [Method::Joint, Method::Pca, Method::Gtm, Method::Ukr] {
         let (seqs, meta) = ModelMeta::from_demonstrations(demos.clone(), vec![]);
         let spec = FitSpec {
@@ -329,11 +330,7 @@ fn joint_pca_gtm_and_ukr_models_generate_and_evaluate_through_the_same_api() {
 fn sparse_ss_gplvm_fits_generates_and_evaluates_like_the_full_model() {
     use latent_dmp::latent::Method;
     use latent_dmp::latent::fit::{AnyModel, FitError};
-    let opts = LoadOptions {
-        frames: Some(33),
-        ..LoadOptions::default()
-    };
-    let demos = load_demonstrations(&source(training_windows()), &opts, None).unwrap();
+    let demos = training_demos();
     let (seqs, meta) = ModelMeta::from_demonstrations(demos.clone(), vec![]);
     let spec = FitSpec {
         iterations: 60,
