@@ -8,7 +8,7 @@ use latent_dmp::experiments::punch::{self, PunchConfig, PunchData};
 use latent_dmp::experiments::results::{
     LatentScatter, RESULTS_FORMAT_VERSION, ReproduceResults, RunConfig, Timing,
 };
-use latent_dmp::experiments::{Progress, findings};
+use latent_dmp::experiments::{Progress, dmp_sensitivity, findings};
 use latent_dmp::init::Init;
 use latent_dmp::kinematics::arm_dataset::ArmDataset;
 use latent_dmp::latent::fit::TemplateKind;
@@ -125,6 +125,18 @@ pub fn run(opts: &ReproduceOptions) -> Result<ReproduceResults> {
     for f in &fits {
         table2.push(f.row()?);
     }
+    let t_sens = Instant::now();
+    let dmp_grid = dmp_sensitivity::grid(&pcfg.dmp, opts.quick);
+    let dmp_sensitivity = dmp_sensitivity::study(&fits, &data, &dmp_grid)?;
+    log(
+        opts,
+        &format!(
+            "DMP sensitivity: {} parameter sets x {} models in {:.1} s",
+            dmp_grid.len(),
+            fits.len(),
+            t_sens.elapsed().as_secs_f64()
+        ),
+    );
     let b = bar(&mp, "Fig. 9(a)", opts.progress);
     let fig9a = punch::fig9a(&data, &pcfg, &b)?;
     b.0.finish();
@@ -281,6 +293,7 @@ pub fn run(opts: &ReproduceOptions) -> Result<ReproduceResults> {
             punch_frames: 33,
             latent_dim: pcfg.latent_dim,
             sigma2: pcfg.sigma2,
+            dmp: pcfg.dmp.clone(),
             margins: format!(
                 "position ≤ {:.1} cm, swivel ≤ {:.1}°, orientation ≤ {:.1}° at every sample",
                 acfg.margins.position * 100.0,
@@ -314,6 +327,7 @@ pub fn run(opts: &ReproduceOptions) -> Result<ReproduceResults> {
         fig7,
         fig8,
         findings: Vec::new(),
+        dmp_sensitivity,
     };
     results.findings = findings::check(&results);
     results.timing.total_seconds = start.elapsed().as_secs_f64();

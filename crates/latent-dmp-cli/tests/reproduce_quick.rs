@@ -121,6 +121,37 @@ fn quick_reproduce_writes_a_valid_report() {
     // The typed schema parses too, and fitted models re-load.
     let typed: ReproduceResults = serde_json::from_str(&text).unwrap();
     assert!(typed.config.quick);
+    // The DMP sensitivity study: every parameter set of the quick grid for every Table II
+    // model, the run's own DMP parameters among them, and its section and figure rendered.
+    let grid = latent_dmp::experiments::dmp_sensitivity::grid(&typed.config.dmp, true);
+    assert_eq!(typed.dmp_sensitivity.len(), grid.len() * typed.table2.len());
+    let summaries = latent_dmp::experiments::dmp_sensitivity::summarise(&typed.dmp_sensitivity);
+    assert!(summaries.iter().any(|c| c.is(&typed.config.dmp)));
+    for row in &typed.dmp_sensitivity {
+        assert!(
+            row.e_m_js_mean.is_finite() && row.e_m_js_mean >= 0.0,
+            "{row:?}"
+        );
+        assert!(row.reproduction_nmse.is_finite() && row.reproduction_nmse >= 0.0);
+    }
+    // The study's default row equals Table II's value for the same model.
+    for t in &typed.table2 {
+        let row = typed
+            .dmp_sensitivity
+            .iter()
+            .find(|r| {
+                r.method == t.method
+                    && r.init == t.init
+                    && r.latent_dim == t.latent_dim
+                    && r.derivatives == typed.config.dmp.derivatives.name()
+                    && r.n_basis == typed.config.dmp.n_basis
+            })
+            .expect("default row");
+        assert_eq!(row.e_m_js_mean, t.e_m_js_mean, "{} {}", t.method, t.init);
+    }
+    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(report.contains("DMP learning parameters"));
+    assert!(Path::new(&out.join("figures/dmp_sensitivity.svg")).exists());
     let model = std::fs::read_dir(out.join("models"))
         .unwrap()
         .next()

@@ -30,7 +30,7 @@ fn defaults_are_the_documented_ones() {
     assert_eq!(p.degenerate_rel, 1e-2);
     assert_eq!(p.degenerate_abs, 1e-10);
     assert_eq!(p.degenerate_scaling, DegenerateScaling::Translate);
-    assert_eq!(p.derivatives, Derivatives::FiniteDifference { points: 7 });
+    assert_eq!(p.derivatives, Derivatives::RepeatedGradient);
     assert!(p.validate().is_ok());
     let m = Modulation::default();
     assert!(m.z0.is_none() && m.g.is_none() && m.tau.is_none());

@@ -105,9 +105,21 @@ fn random_modulation(dmp: &Dmp, rng: &mut ChaCha8Rng) -> Modulation {
     Modulation::default().with_start(z0).with_goal(g)
 }
 
+/// Parameters with the 7-point stencil: the tests of the transformation system's properties
+/// (affine modulation, degenerate dimensions, non-uniform times) check bounds of 1e-5 that
+/// the default second-order estimator (reproduction nMSE ~4e-4 on these demonstrations, see
+/// `every_derivative_estimator_reproduces_smooth_demos_at_its_documented_accuracy`) does
+/// not resolve.
+fn accurate() -> DmpParams {
+    DmpParams {
+        derivatives: Derivatives::FiniteDifference { points: 7 },
+        ..DmpParams::default()
+    }
+}
+
 #[test]
 fn reproduction_of_smooth_demos_reaches_1e_5() {
-    let p = DmpParams::default();
+    let p = accurate();
     let mut worst: f64 = 0.0;
     for seed in 0..8 {
         let dur = 0.5 + seed as f64;
@@ -149,6 +161,55 @@ fn reproduction_of_smooth_demos_reaches_1e_5() {
     println!("worst reproduction nMSE (57 x 33, 16 demos): {worst:e}");
 }
 
+/// Worst reproduction nMSE of the 16 smooth demonstrations of
+/// `reproduction_of_smooth_demos_reaches_1e_5` (uniform sample times) under `p`.
+fn worst_uniform_reproduction(p: &DmpParams) -> f64 {
+    let mut worst: f64 = 0.0;
+    for seed in 0..8 {
+        let times = uniform_times(K, 0.5 + seed as f64);
+        for (y, sv) in [
+            (demo_a(seed, &times), StartVelocity::Zero),
+            (demo_b(seed, &times), StartVelocity::Demo),
+        ] {
+            let dmp = Dmp::learn(p, &times, &y).unwrap();
+            let m = Modulation::default().with_start_velocity(sv);
+            let repro = dmp.generate(&m, K).unwrap().pos;
+            worst = worst.max(nmse(&y, &repro));
+        }
+    }
+    worst
+}
+
+#[test]
+fn every_derivative_estimator_reproduces_smooth_demos_at_its_documented_accuracy() {
+    // The accuracies documented in dmp/params.rs, measured with these demonstrations (57
+    // dimensions x 33 uniform samples): the second-order estimators (the default among them)
+    // reach a few 1e-4, the smoothing differentiator ~1e-3, the high-order stencils 1e-6.
+    // Each bound is the measured worst case rounded up to the next 1-2-5 step.
+    for (der, bound) in [
+        (Derivatives::RepeatedGradient, 5e-4),
+        (Derivatives::CentralDifference, 2e-4),
+        (
+            Derivatives::SavitzkyGolay {
+                window: 7,
+                order: 3,
+            },
+            2e-3,
+        ),
+        (Derivatives::FiniteDifference { points: 5 }, 2e-6),
+        (Derivatives::FiniteDifference { points: 7 }, 1e-6),
+        (Derivatives::Spline, 2e-5),
+    ] {
+        let p = DmpParams {
+            derivatives: der,
+            ..DmpParams::default()
+        };
+        let e = worst_uniform_reproduction(&p);
+        println!("{}: worst reproduction nMSE {e:e}", der.name());
+        assert!(e <= bound, "{}: {e:e} > {bound:e}", der.name());
+    }
+}
+
 #[test]
 fn spline_derivatives_option_is_close_and_documented_worse() {
     let p = DmpParams {
@@ -167,7 +228,7 @@ fn spline_derivatives_option_is_close_and_documented_worse() {
     );
     let e_fd = nmse(
         &y,
-        &Dmp::learn(&DmpParams::default(), &times, &y)
+        &Dmp::learn(&accurate(), &times, &y)
             .unwrap()
             .generate(&Modulation::default(), K)
             .unwrap()
@@ -184,7 +245,7 @@ fn new_start_and_goal_is_the_affine_map_of_the_reproduction() {
     for seed in 0..4 {
         let times = uniform_times(K, 1.0 + seed as f64);
         let y = demo_a(seed, &times);
-        let dmp = Dmp::learn(&DmpParams::default(), &times, &y).unwrap();
+        let dmp = Dmp::learn(&accurate(), &times, &y).unwrap();
         assert!(dmp.degenerate_dims().is_empty());
         let repro = dmp.generate(&Modulation::default(), K).unwrap();
         let e_repro = nmse(&y, &repro.pos);
@@ -304,7 +365,7 @@ fn degenerate_dimension_is_reported_finite_and_bounded() {
     ] {
         let p = DmpParams {
             degenerate_scaling: policy,
-            ..DmpParams::default()
+            ..accurate()
         };
         let dmp = Dmp::learn(&p, &times, &y).unwrap();
         assert_eq!(dmp.degenerate_dims(), vec![3, 4]);
@@ -440,6 +501,10 @@ fn weights_satisfy_the_ridge_normal_equations() {
             Derivatives::FiniteDifference { points } => {
                 finite_difference_derivatives(&u, &y, points)
             }
+            other => {
+                let (d1, d2) = latent_dmp::dmp::derivative_operators(&u, other);
+                (&d1 * &y, &d2 * &y)
+            }
         };
         let basis = Basis::new(&p);
         let n = basis.len();
@@ -561,5 +626,84 @@ fn derivative_estimators_are_exact_on_polynomials_on_random_grids() {
                 }
             }
         }
+    }
+}
+
+#[test]
+fn second_order_and_smoothing_estimators_are_exact_on_quadratics_and_converge_at_order_two() {
+    let mut rng = ChaCha8Rng::seed_from_u64(77);
+    let estimators = [
+        Derivatives::CentralDifference,
+        Derivatives::RepeatedGradient,
+        Derivatives::SavitzkyGolay {
+            window: 7,
+            order: 3,
+        },
+        Derivatives::SavitzkyGolay {
+            window: 9,
+            order: 2,
+        },
+    ];
+    // Exact on quadratics, on random non-uniform grids.
+    for trial in 0..6 {
+        let k = 8 + 5 * trial;
+        let mut u: Vec<f64> = vec![0.0];
+        for _ in 1..k {
+            let last = u[u.len() - 1];
+            u.push(last + rng.random_range(0.5..1.5));
+        }
+        let end = u[k - 1];
+        u.iter_mut().for_each(|x| *x /= end);
+        let (a, b, c) = (
+            rng.random_range(-2.0..2.0),
+            rng.random_range(-2.0..2.0),
+            rng.random_range(-2.0..2.0),
+        );
+        let y = DMatrix::from_fn(k, 1, |i, _| a * u[i] * u[i] + b * u[i] + c);
+        for der in estimators {
+            let (d1, d2) = latent_dmp::dmp::derivative_operators(&u, der);
+            let (dy, ddy) = (&d1 * &y, &d2 * &y);
+            for i in 0..k {
+                assert!(
+                    (dy[(i, 0)] - (2.0 * a * u[i] + b)).abs() < 1e-8,
+                    "{der:?} k {k}"
+                );
+                assert!((ddy[(i, 0)] - 2.0 * a).abs() < 1e-6, "{der:?} k {k}");
+            }
+        }
+    }
+    // Order of y'' for sin(3u): the max error falls by about 4x when the step halves
+    // (second order), inside and at the ends; the repeated gradient (D1 D1 divides the
+    // O(h^2) error of the first pass by h there) and the quadratic Savitzky-Golay fit (whose
+    // constant y'' is read off-centre there) are first order in their end rows.
+    let f = |u: f64| (3.0 * u).sin();
+    let ddf = |u: f64| -9.0 * (3.0 * u).sin();
+    for der in estimators {
+        let err = |k: usize, skip: usize| {
+            let u: Vec<f64> = (0..k).map(|i| i as f64 / (k - 1) as f64).collect();
+            let y = DMatrix::from_fn(k, 1, |i, _| f(u[i]));
+            let (_, d2) = latent_dmp::dmp::derivative_operators(&u, der);
+            let ddy = &d2 * &y;
+            (skip..k - skip)
+                .map(|i| (ddy[(i, 0)] - ddf(u[i])).abs())
+                .fold(0.0f64, f64::max)
+        };
+        // Rows at least 2 samples (4 at the finer grid: the same u) from the ends.
+        let inside = err(33, 4) / err(65, 8);
+        let whole = err(33, 0) / err(65, 0);
+        println!(
+            "{}: y'' error ratio on halving the step: inside {inside:.2}, whole {whole:.2}",
+            der.name()
+        );
+        assert!(
+            (3.0..6.0).contains(&inside),
+            "{der:?}: inside ratio {inside}"
+        );
+        let first_order_ends = matches!(
+            der,
+            Derivatives::RepeatedGradient | Derivatives::SavitzkyGolay { order: 2, .. }
+        );
+        let whole_range = if first_order_ends { 1.7..2.5 } else { 3.0..6.0 };
+        assert!(whole_range.contains(&whole), "{der:?}: whole ratio {whole}");
     }
 }

@@ -16,6 +16,7 @@
 //! | `fig8` | latent spaces with variance shading, learned and modulated DMPs |
 //! | `fig9a` | templates of the sequence prior and e_m^JS against σ² (log-log) |
 //! | `fig9b` | punch-hand trajectories of interpolated DMPs (forward x, height y) |
+//! | `dmp_sensitivity` | SS-GPLVM e_m^JS and reproduction nMSE against the DMP's basis size, per derivative estimator |
 //!
 //! Tables and text report every number of the results; a non-finite number is shown as
 //! `n/a`, left out of the figures, and listed under "Data checks". Sections the run did not
@@ -114,6 +115,11 @@ fn render_figures(r: &ReproduceResults, problems: &mut Vec<String>) -> Vec<Rende
     out.extend(render_one("fig8", plots::fig8::build(r), problems));
     out.extend(render_one("fig9a", plots::fig9a::build(r), problems));
     out.extend(render_one("fig9b", plots::fig9b::build(r), problems));
+    out.extend(render_one(
+        "dmp_sensitivity",
+        plots::dmp_sensitivity::build(r),
+        problems,
+    ));
     out
 }
 

@@ -76,6 +76,7 @@ pub fn build(r: &ReproduceResults, figures: &[FigureFiles], problems: &[String])
     latent_figures(&mut doc, r, figures);
     fig9a(&mut doc, r, figures);
     fig9b(&mut doc, r, figures);
+    dmp_sensitivity(&mut doc, r, figures);
     findings(&mut doc, r);
     definitions(&mut doc, r);
     data_checks(&mut doc, problems);
@@ -638,6 +639,185 @@ fn fig9a(doc: &mut Document, r: &ReproduceResults, figures: &[FigureFiles]) {
         rich(
             "**Fig. 9(a).** Left: the templates Z̄ of the simple sequence prior as latent curves; right: SS-GPLVM e_{m}^{JS} (mean) against σ² on log-log axes, one line per template. \
               Paper: errors are low as long as σ² is low enough, the exact value does not matter; one of its templates gives unacceptable results, the others show that the exact template matters little.",
+        ),
+    );
+}
+
+fn dmp_sensitivity(doc: &mut Document, r: &ReproduceResults, figures: &[FigureFiles]) {
+    use latent_dmp::experiments::dmp_sensitivity::summarise;
+    doc.heading(
+        2,
+        "DMP learning parameters — what the modulation error depends on",
+        "dmp-sensitivity",
+    );
+    let all = summarise(&r.dmp_sensitivity);
+    if all.is_empty() {
+        not_run(doc, "the DMP sensitivity study");
+        return;
+    }
+    doc.para(rich(
+        "The fitted punch models of Table II, re-evaluated with other DMP learning parameters (a DMP costs microseconds; the latent models are not refitted). \
+         e_{m}^{JS} is Table II's measure (one DMP modulated to the other punches); the reproduction nMSE is each punch's DMP run to its own latent start and goal, in latent space. \
+         SS-GPLVM columns: mean over the initialisations of the per-fit mean e_{m}^{JS}; standard: the same over GPLVM, GPLVM+back and GPDM.",
+    ));
+    let default = &r.config.dmp;
+    let same_rest = |s: &latent_dmp::experiments::dmp_sensitivity::ConfigSummary| {
+        s.width_overlap == default.width_overlap
+            && s.substeps == default.substeps
+            && s.degenerate_rel == default.degenerate_rel
+    };
+    let mut estimators: Vec<String> = Vec::new();
+    let mut bases: Vec<usize> = Vec::new();
+    for c in all.iter().filter(|c| same_rest(c)) {
+        if !estimators.contains(&c.derivatives) {
+            estimators.push(c.derivatives.clone());
+        }
+        if !bases.contains(&c.n_basis) {
+            bases.push(c.n_basis);
+        }
+    }
+    bases.sort_unstable();
+    let mut header = vec![rich("derivatives")];
+    header.extend(bases.iter().map(|n| lit(format!("n = {n}"))));
+    header.extend([
+        lit(format!("SS inits ≤ 0.1 (n = {})", default.n_basis)),
+        lit(format!("standard (n = {})", default.n_basis)),
+        lit(format!("reproduction (n = {})", default.n_basis)),
+    ]);
+    let mut align = vec![Align::Left];
+    align.extend(std::iter::repeat_n(Align::Right, bases.len() + 3));
+    let rows = estimators
+        .iter()
+        .map(|e| {
+            let label = if *e == default.derivatives.name() {
+                format!("{e} (default)")
+            } else {
+                e.clone()
+            };
+            let mut row = vec![lit(label)];
+            for n in &bases {
+                let c = all
+                    .iter()
+                    .find(|c| same_rest(c) && &c.derivatives == e && c.n_basis == *n);
+                row.push(lit(c.map(|c| num(c.ss_mean)).unwrap_or_else(|| "–".into())));
+            }
+            let at = all
+                .iter()
+                .find(|c| same_rest(c) && &c.derivatives == e && c.n_basis == default.n_basis);
+            row.extend(match at {
+                Some(c) => [
+                    lit(format!("{} of {}", c.ss_below, c.ss_count)),
+                    lit(num(c.standard_mean)),
+                    lit(num(c.ss_reproduction)),
+                ],
+                None => [lit("–"), lit("–"), lit("–")],
+            });
+            row
+        })
+        .collect();
+    doc.table(
+        Some(rich(
+            "SS-GPLVM e_{m}^{JS} (mean over initialisations) per derivative estimator and number of basis functions n.",
+        )),
+        Table {
+            header,
+            align,
+            rows,
+        },
+    );
+    // One field at a time around the default.
+    let varied: Vec<(
+        String,
+        &latent_dmp::experiments::dmp_sensitivity::ConfigSummary,
+    )> = all
+        .iter()
+        .filter(|c| c.derivatives == default.derivatives.name() && c.n_basis == default.n_basis)
+        .map(|c| {
+            let what = if c.width_overlap != default.width_overlap {
+                format!("width overlap ρ = {}", num(c.width_overlap))
+            } else if c.substeps != default.substeps {
+                format!("RK4 substeps = {}", c.substeps)
+            } else if c.degenerate_rel != default.degenerate_rel {
+                format!("degenerate threshold = {}", num(c.degenerate_rel))
+            } else {
+                "default".into()
+            };
+            (what, c)
+        })
+        .collect();
+    if varied.len() > 1 {
+        let header = [
+            "setting",
+            "SS-GPLVM mean",
+            "SS-GPLVM max",
+            "SS inits ≤ 0.1",
+            "standard",
+            "joint space",
+        ]
+        .iter()
+        .map(|h| rich(h))
+        .collect();
+        let rows = varied
+            .iter()
+            .map(|(what, c)| {
+                vec![
+                    lit(what.clone()),
+                    lit(num(c.ss_mean)),
+                    lit(num(c.ss_max)),
+                    lit(format!("{} of {}", c.ss_below, c.ss_count)),
+                    lit(num(c.standard_mean)),
+                    lit(c.joint.map(num).unwrap_or_else(|| "–".into())),
+                ]
+            })
+            .collect();
+        doc.table(
+            Some(lit(format!(
+                "One parameter at a time around the default ({}, n = {}): e_m^JS means.",
+                default.derivatives.name(),
+                default.n_basis
+            ))),
+            Table {
+                header,
+                align: vec![
+                    Align::Left,
+                    Align::Right,
+                    Align::Right,
+                    Align::Right,
+                    Align::Right,
+                    Align::Right,
+                ],
+                rows,
+            },
+        );
+    }
+    // Random-initialisation fits against the lines fit of the same method.
+    let objectives: Vec<String> = ["gplvm", "gplvm-back", "gpdm", "ss-gplvm"]
+        .iter()
+        .filter_map(|m| {
+            let row = |i: &str| r.table2.iter().find(|t| t.method == *m && t.init == i);
+            let (l, x) = (row("lines")?, row("random")?);
+            Some(format!(
+                "{}: random {} (e_m^JS {}) against lines {} ({})",
+                method_label(m),
+                fixed(x.objective, 1),
+                num(x.e_m_js_mean),
+                fixed(l.objective, 1),
+                num(l.e_m_js_mean)
+            ))
+        })
+        .collect();
+    if !objectives.is_empty() {
+        doc.para(lit(format!(
+            "Final objectives (−log posterior, lower is better) of the random-initialisation fits: {}.",
+            objectives.join("; ")
+        )));
+    }
+    figure(
+        doc,
+        figures,
+        "dmp_sensitivity",
+        rich(
+            "**DMP sensitivity.** SS-GPLVM e_{m}^{JS} (left) and latent reproduction nMSE (right), means over initialisations, against the number of basis functions, one line per derivative estimator.",
         ),
     );
 }

@@ -1,4 +1,33 @@
-//! Velocities and accelerations of a demonstration from a not-a-knot cubic spline.
+//! Velocities and accelerations of a demonstration: not-a-knot cubic spline, finite
+//! differences, second-order central differences and Savitzky–Golay smoothing differentiators.
+//!
+//! Every estimator is linear in the samples, $Y' = D_1 Y$, $Y'' = D_2 Y$, with `K × K`
+//! operators that depend only on the abscissae ([`derivative_operators`]); the DMP's weight fit
+//! uses those operators directly ([`super::projection`]). The estimators:
+//!
+//! * **Central differences** ([`Derivatives::CentralDifference`](super::Derivatives)): the
+//!   three-point centred stencils inside, $y'_k pprox (y_{k+1} - y_{k-1})/(2\Delta)$,
+//!   $y''_k pprox (y_{k+1} - 2y_k + y_{k-1})/\Delta^2$ on a uniform grid (Fornberg weights on
+//!   non-uniform ones), and second-order one-sided stencils at the ends (three points for
+//!   $y'$, four for $y''$). Second order everywhere; the smallest noise gain of the
+//!   stencils here: a sample-to-sample wiggle of amplitude $\epsilon$ gives
+//!   $|y''| \le 4\epsilon/\Delta^2$.
+//! * **Repeated gradient** ([`Derivatives::RepeatedGradient`](super::Derivatives)): $D_1$ as
+//!   above (NumPy's `gradient(y, edge_order=2)`) and $D_2 = D_1 D_1$, what DMP libraries that
+//!   call `np.gradient` twice compute (movement_primitives, pydmps). Its second derivative
+//!   spans five samples and is blind to the highest frequency ($(-1)^k$ has $D_1 y = 0$
+//!   inside).
+//! * **Finite differences on `p` points** ([`finite_difference_derivatives`]): Fornberg
+//!   weights, centred where possible; order $p-1$ / $p-2$, and a noise gain that grows with
+//!   $p$ (for $p = 7$, $|y''| \le 7.6\,\epsilon/\Delta^2$ inside and far more in the
+//!   one-sided end rows).
+//! * **Savitzky–Golay** ([`Derivatives::SavitzkyGolay`](super::Derivatives)): the derivatives
+//!   at $u_k$ of the least-squares polynomial of degree `order` through the `window` samples
+//!   centred on $k$ (shifted at the ends). A smoothing differentiator: exact for polynomials
+//!   of degree $\le$ `order`, it attenuates wiggles shorter than the window.
+//! * **Not-a-knot cubic spline** ([`spline_derivatives`]), described next.
+//!
+//! ## Not-a-knot spline
 //!
 //! The samples $(u_k, y_k)$, $k = 0, \dots, K-1$ ($K \ge 4$, strictly increasing, possibly
 //! non-uniform $u_k$) are interpolated per column by the $C^2$ cubic spline whose third
@@ -19,8 +48,14 @@
 //!
 //! # References
 //! * C. de Boor, *A Practical Guide to Splines*, Springer 1978, ch. IV (not-a-knot condition).
+//! * B. Fornberg, "Generation of finite difference formulas on arbitrarily spaced grids",
+//!   Math. Comp. 51, 1988.
+//! * A. Savitzky, M. J. E. Golay, "Smoothing and differentiation of data by simplified least
+//!   squares procedures", Anal. Chem. 36, 1964.
 
 use nalgebra::DMatrix;
+
+use super::Derivatives;
 
 /// First and second derivatives at the knots of the not-a-knot cubic spline through the
 /// columns of `y` (`K × d`) at the strictly increasing abscissae `u` (`K ≥ 4`, unchecked
@@ -259,6 +294,121 @@ pub(crate) fn finite_difference_operators(
         }
         if uniform && interior {
             centred = Some((w[1].clone(), w[2].clone()));
+        }
+    }
+    (d1, d2)
+}
+
+/// The derivative estimator `how` at the strictly increasing abscissae `u` as dense `K × K`
+/// operators $(D_1, D_2)$: $Y' = D_1 Y$, $Y'' = D_2 Y$ (see the [module docs](self)).
+/// `u` needs at least four samples (unchecked here: [`Dmp::learn`](super::Dmp::learn)
+/// validates its inputs); stencils wider than `K` are narrowed to `K`.
+///
+/// # Example
+/// ```
+/// use latent_dmp::dmp::{Derivatives, derivative_operators};
+/// use nalgebra::DMatrix;
+/// // Every estimator differentiates a quadratic exactly.
+/// let u: Vec<f64> = (0..9).map(|k| k as f64 / 8.0).collect();
+/// let y = DMatrix::from_fn(9, 1, |k, _| 3.0 * u[k] * u[k] - u[k]);
+/// for how in [
+///     Derivatives::CentralDifference,
+///     Derivatives::RepeatedGradient,
+///     Derivatives::SavitzkyGolay { window: 7, order: 3 },
+///     Derivatives::FiniteDifference { points: 5 },
+///     Derivatives::Spline,
+/// ] {
+///     let (d1, d2) = derivative_operators(&u, how);
+///     let (dy, ddy) = (&d1 * &y, &d2 * &y);
+///     for k in 0..9 {
+///         assert!((dy[(k, 0)] - (6.0 * u[k] - 1.0)).abs() < 1e-9, "{how:?}");
+///         assert!((ddy[(k, 0)] - 6.0).abs() < 1e-7, "{how:?}");
+///     }
+/// }
+/// ```
+pub fn derivative_operators(u: &[f64], how: Derivatives) -> (DMatrix<f64>, DMatrix<f64>) {
+    let k = u.len();
+    match how {
+        Derivatives::Spline => spline_derivatives(u, &DMatrix::identity(k, k)),
+        Derivatives::FiniteDifference { points } => finite_difference_operators(u, points),
+        Derivatives::CentralDifference => {
+            let d1 = second_order_first_derivative(u);
+            let mut d2 = DMatrix::zeros(k, k);
+            let mut w = vec![vec![0.0; 4]; 3];
+            for i in 0..k {
+                let (first, p) = if i == 0 {
+                    (0, 4.min(k))
+                } else if i == k - 1 {
+                    (k - 4.min(k), 4.min(k))
+                } else {
+                    (i - 1, 3)
+                };
+                fornberg_weights(u[i], &u[first..first + p], 2, &mut w);
+                for q in 0..p {
+                    d2[(i, first + q)] = w[2][q];
+                }
+            }
+            (d1, d2)
+        }
+        Derivatives::RepeatedGradient => {
+            let d1 = second_order_first_derivative(u);
+            let d2 = &d1 * &d1;
+            (d1, d2)
+        }
+        Derivatives::SavitzkyGolay { window, order } => savitzky_golay_operators(u, window, order),
+    }
+}
+
+/// NumPy's `gradient(y, u, edge_order=2)` as an operator: centred three-point weights inside,
+/// one-sided three-point weights at the ends (Fornberg weights: exact for quadratics on any
+/// grid).
+fn second_order_first_derivative(u: &[f64]) -> DMatrix<f64> {
+    let k = u.len();
+    let mut d1 = DMatrix::zeros(k, k);
+    let mut w = vec![vec![0.0; 3]; 2];
+    for i in 0..k {
+        let first = i.saturating_sub(1).min(k.saturating_sub(3));
+        let p = 3.min(k);
+        fornberg_weights(u[i], &u[first..first + p], 1, &mut w);
+        for q in 0..p {
+            d1[(i, first + q)] = w[1][q];
+        }
+    }
+    d1
+}
+
+/// Savitzky–Golay differentiators on arbitrary abscissae: row `i` holds the weights of the
+/// first and second derivative at `u[i]` of the least-squares polynomial of degree `order`
+/// through the `window` samples centred on `i` (shifted inside at the ends). The local
+/// abscissae are scaled by the mean spacing so that the normal equations stay well
+/// conditioned; `window` is narrowed to `K` and `order` to `window − 1`.
+fn savitzky_golay_operators(
+    u: &[f64],
+    window: usize,
+    order: usize,
+) -> (DMatrix<f64>, DMatrix<f64>) {
+    let k = u.len();
+    let w = window.clamp(1, k);
+    let m = order.min(w - 1) + 1;
+    let h = (u[k - 1] - u[0]) / (k - 1) as f64;
+    let mut d1 = DMatrix::zeros(k, k);
+    let mut d2 = DMatrix::zeros(k, k);
+    for i in 0..k {
+        let first = i.saturating_sub(w / 2).min(k - w);
+        let v = DMatrix::from_fn(w, m, |r, c| ((u[first + r] - u[i]) / h).powi(c as i32));
+        // Weights of the polynomial coefficients: (VᵀV)⁻¹Vᵀ, by the SVD's pseudo-inverse
+        // (well conditioned on scaled abscissae; the SVD also covers a degenerate window).
+        let pinv = match v.clone().pseudo_inverse(1e-12) {
+            Ok(p) => p,
+            Err(_) => continue,
+        };
+        for r in 0..w {
+            if m > 1 {
+                d1[(i, first + r)] = pinv[(1, r)] / h;
+            }
+            if m > 2 {
+                d2[(i, first + r)] = 2.0 * pinv[(2, r)] / (h * h);
+            }
         }
     }
     (d1, d2)

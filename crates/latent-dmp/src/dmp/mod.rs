@@ -107,7 +107,7 @@ pub mod serialise;
 pub mod stepwise;
 
 pub use basis::Basis;
-pub use derivatives::{finite_difference_derivatives, spline_derivatives};
+pub use derivatives::{derivative_operators, finite_difference_derivatives, spline_derivatives};
 pub use params::{DegenerateScaling, Derivatives, DmpParams};
 pub use phase::{phase, time_of_phase};
 pub use serialise::FORMAT_VERSION;

@@ -12,7 +12,7 @@
 //! | `degenerate_rel` | $10^{-2}$ | a dimension is degenerate when $\lvert g^* - z_0^*\rvert \le \max(\text{rel}\cdot\text{range}, \text{abs})$ |
 //! | `degenerate_abs` | $10^{-10}$ | absolute floor of that test (constant dimensions) |
 //! | `degenerate_scaling` | [`DegenerateScaling::Translate`] | the scaling used by degenerate dimensions |
-//! | `derivatives` | 7-point finite differences | velocity/acceleration estimator of `learn` |
+//! | `derivatives` | [`Derivatives::RepeatedGradient`] | velocity/acceleration estimator of `learn` |
 //!
 //! Why $\alpha_\xi = -\ln 0.01$: the forcing term carries the factor $\xi$, so at the end of
 //! the demonstration it keeps 1 % of its authority. A faster decay (the common
@@ -20,13 +20,39 @@
 //! a demo that is not exactly at rest at its end, which worsens the conditioning of the
 //! least-squares problem; a slower one leaves a large forcing term after $T^*$.
 //!
-//! Why $\rho = 0.8$ and 7-point finite differences: on smooth random 57-dimensional,
-//! 33-sample demonstrations (tests/dmp_properties.rs) the reproduction nMSE is 1.7e-5 with the
-//! cubic spline and $\rho = 0.5$, 1.3e-5 with the spline and $\rho = 0.8$, and 3e-7 with 7-point
-//! differences and $\rho = 0.8$ (1.4e-7 with exact derivatives). The $O(\Delta^2)$ error of
-//! the spline's second derivative dominates; broader basis functions make the forcing term
-//! between samples well determined by the samples. High-order differences amplify noise:
-//! smooth noisy data first, or use [`Derivatives::Spline`].
+//! ## Why the repeated gradient, 20 basis functions and $\rho = 0.8$
+//!
+//! The DMP exists to be *modulated*: learned on one demonstration and run to another start
+//! and goal. The defaults are chosen on that measure — Table II's $e_m^{JS}$ of every fitted
+//! punch model of `reproduce` (the study of [`crate::experiments::dmp_sensitivity`], in the
+//! report and in `results.json` under `dmp_sensitivity`) — and not on the reproduction of the
+//! demonstration itself. Measured (seed 1, the 34 fitted models of Table II; SS-GPLVM columns
+//! are the six initialisations' mean $e_m^{JS}$; "standard" is the mean over GPLVM,
+//! back-constrained GPLVM and GPDM × six inits; "smooth" the worst reproduction nMSE of 16
+//! smooth synthetic 57 × 33 demonstrations, tests/dmp_properties.rs):
+//!
+//! | derivatives | n = 10 | 15 | 20 | 30 | 50 | SS inits ≤ 0.1 (n = 20) | standard (n = 20) | smooth |
+//! |---|---|---|---|---|---|---|---|---|
+//! | repeated gradient (default) | 0.148 | 0.150 | **0.149** | 0.150 | 0.149 | 4 of 6 | 0.875 | 3.6e-4 |
+//! | Savitzky–Golay 7/3 | 0.150 | 0.152 | 0.153 | 0.153 | 0.153 | 3 | 0.873 | 1.3e-3 |
+//! | central differences | 0.165 | 0.164 | 0.160 | 0.165 | 0.166 | 3 | 0.879 | 1.5e-4 |
+//! | not-a-knot spline | 0.177 | 0.176 | 0.169 | 0.180 | 0.186 | 1 | 0.877 | 1.7e-5 |
+//! | 5-point differences | 0.199 | 0.191 | 0.181 | 0.184 | 0.187 | 1 | 0.886 | 1.3e-6 |
+//! | 7-point differences (earlier default) | 0.317 | 0.281 | 0.255 | 0.246 | 0.252 | 0 | 0.912 | 4.3e-7 |
+//!
+//! The ranking is the same at every basis size and for the standard methods, and it is the
+//! *inverse* of the ranking on smooth demonstrations: the more accurate a stencil on smooth
+//! data, the larger its gain on the sample-to-sample wiggles of a fitted latent trajectory
+//! (the 7-point stencil's one-sided end rows most of all), which the forcing term learns and
+//! the modulation factor $s = (g - z_0)/(g^* - z_0^*)$ stretches. The repeated gradient —
+//! NumPy's `gradient` applied twice, as the common DMP libraries do — is blind to the
+//! highest frequency and wins on the measure the DMP is for, at a reproduction nMSE of
+//! $4\cdot 10^{-4}$ on smooth data (the 7-point stencil stays available for accurate
+//! reproduction, [`Derivatives::FiniteDifference`]). The number of basis functions barely
+//! matters between 10 and 50 (±1 %), nor do the RK4 substeps (1–8); the width overlap and the
+//! degenerate threshold are swept in the study too. So the paper's "a wide range of choices
+//! gives good results" holds for $n$, $\rho$ and the integrator, and does not hold for the
+//! derivative estimator, which alone moves the SS-GPLVM's modulation error by 1.7×.
 //!
 //! Why `degenerate_rel` = 1 %: with the plain scaling a non-degenerate dimension is stretched
 //! by $s = (g - z_0)/(g^* - z_0^*)$; the test bounds that stretch to at most
@@ -57,7 +83,7 @@ pub enum DegenerateScaling {
 }
 
 /// How [`Dmp::learn`](super::Dmp::learn) estimates velocities and accelerations.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Derivatives {
     /// Not-a-knot cubic spline ([`super::spline_derivatives`]; second derivatives
@@ -69,11 +95,67 @@ pub enum Derivatives {
         /// Stencil width $p \ge 3$.
         points: usize,
     },
+    /// Second-order central differences: three-point centred stencils inside, second-order
+    /// one-sided stencils at the ends ([`super::derivatives`]).
+    CentralDifference,
+    /// NumPy's `gradient(·, edge_order=2)` applied twice, $D_2 = D_1 D_1$ (the estimator of
+    /// DMP libraries that differentiate with `np.gradient`). The default (see the module
+    /// docs for why).
+    #[default]
+    RepeatedGradient,
+    /// Savitzky–Golay smoothing differentiator: derivatives of the local least-squares
+    /// polynomial of degree `order` over `window` samples.
+    SavitzkyGolay {
+        /// Samples per local fit, `order + 2 ..= 1001`.
+        window: usize,
+        /// Polynomial degree, `2 ..= 10`.
+        order: usize,
+    },
 }
 
-impl Default for Derivatives {
-    fn default() -> Self {
-        Self::FiniteDifference { points: 7 }
+impl Derivatives {
+    /// Short name used in reports and on the command line: `spline`, `fd7`, `central`,
+    /// `gradient2`, `sg7-3`.
+    pub fn name(&self) -> String {
+        match *self {
+            Self::Spline => "spline".into(),
+            Self::FiniteDifference { points } => format!("fd{points}"),
+            Self::CentralDifference => "central".into(),
+            Self::RepeatedGradient => "gradient2".into(),
+            Self::SavitzkyGolay { window, order } => format!("sg{window}-{order}"),
+        }
+    }
+}
+
+impl std::str::FromStr for Derivatives {
+    type Err = String;
+    /// Parse a [`Derivatives::name`].
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        let bad = || {
+            format!(
+                "unknown derivative estimator '{s}': expected spline, central, gradient2, fdP \
+                 (P >= 3 points) or sgW-O (window W, polynomial order O)"
+            )
+        };
+        match s {
+            "spline" => return Ok(Self::Spline),
+            "central" => return Ok(Self::CentralDifference),
+            "gradient2" => return Ok(Self::RepeatedGradient),
+            _ => {}
+        }
+        if let Some(p) = s.strip_prefix("fd") {
+            return p
+                .parse()
+                .map(|points| Self::FiniteDifference { points })
+                .map_err(|_| bad());
+        }
+        if let Some((w, o)) = s.strip_prefix("sg").and_then(|r| r.split_once('-')) {
+            return match (w.parse(), o.parse()) {
+                (Ok(window), Ok(order)) => Ok(Self::SavitzkyGolay { window, order }),
+                _ => Err(bad()),
+            };
+        }
+        Err(bad())
     }
 }
 
@@ -110,8 +192,8 @@ pub struct DmpParams {
     pub degenerate_abs: f64,
     /// Scaling of degenerate dimensions (default [`DegenerateScaling::Translate`]).
     pub degenerate_scaling: DegenerateScaling,
-    /// Derivative estimator of [`Dmp::learn`](super::Dmp::learn) (default 7-point finite
-    /// differences).
+    /// Derivative estimator of [`Dmp::learn`](super::Dmp::learn) (default
+    /// [`Derivatives::RepeatedGradient`]).
     pub derivatives: Derivatives,
 }
 
@@ -178,14 +260,27 @@ impl DmpParams {
                 return bad(name, v, "a finite value >= 0");
             }
         }
-        if let Derivatives::FiniteDifference { points } = self.derivatives
-            && points < 3
-        {
-            return bad(
-                "derivatives.points",
-                points as f64,
-                "a stencil of >= 3 points",
-            );
+        match self.derivatives {
+            Derivatives::FiniteDifference { points } if !(3..=1001).contains(&points) => {
+                return bad(
+                    "derivatives.points",
+                    points as f64,
+                    "a stencil of 3..=1001 points",
+                );
+            }
+            Derivatives::SavitzkyGolay { order, .. } if !(2..=10).contains(&order) => {
+                return bad("derivatives.order", order as f64, "a degree in 2..=10");
+            }
+            Derivatives::SavitzkyGolay { window, order }
+                if !(order + 2..=1001).contains(&window) =>
+            {
+                return bad(
+                    "derivatives.window",
+                    window as f64,
+                    "order + 2 ..= 1001 samples",
+                );
+            }
+            _ => {}
         }
         Ok(())
     }

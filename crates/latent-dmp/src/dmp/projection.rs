@@ -143,12 +143,7 @@ pub(crate) fn cached_entries() -> usize {
 pub(crate) fn build(params: &DmpParams, u: &[f64]) -> Result<Projection, DmpError> {
     let k = u.len();
     let (a, b) = (params.alpha_v, params.beta_v);
-    let (d1, d2) = match params.derivatives {
-        Derivatives::Spline => super::spline_derivatives(u, &DMatrix::identity(k, k)),
-        Derivatives::FiniteDifference { points } => {
-            super::derivatives::finite_difference_operators(u, points)
-        }
-    };
+    let (d1, d2) = super::derivative_operators(u, params.derivatives);
     let basis = Basis::new(params);
     let (phi, chol) = regression(params, &basis, u)?;
     let mut l = d2 + &d1 * a;
@@ -404,6 +399,15 @@ mod tests {
             (1, Derivatives::default()),
             (2, Derivatives::Spline),
             (3, Derivatives::FiniteDifference { points: 4 }),
+            (4, Derivatives::CentralDifference),
+            (5, Derivatives::RepeatedGradient),
+            (
+                6,
+                Derivatives::SavitzkyGolay {
+                    window: 7,
+                    order: 3,
+                },
+            ),
         ] {
             let p = DmpParams {
                 derivatives: der,
@@ -416,6 +420,10 @@ mod tests {
                 Derivatives::Spline => crate::dmp::spline_derivatives(&u, &z),
                 Derivatives::FiniteDifference { points } => {
                     crate::dmp::finite_difference_derivatives(&u, &z, points)
+                }
+                other => {
+                    let (d1, d2) = crate::dmp::derivative_operators(&u, other);
+                    (&d1 * &z, &d2 * &z)
                 }
             };
             let a = Dmp::learn(&p, &t, &z).unwrap();

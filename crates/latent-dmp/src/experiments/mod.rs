@@ -7,6 +7,7 @@
 //! number of threads.
 
 pub mod arm;
+pub mod dmp_sensitivity;
 pub mod findings;
 pub mod modulation;
 pub mod punch;

@@ -58,6 +58,39 @@ pub struct ReproduceResults {
     pub fig8: Vec<LatentMap>,
     /// The paper's qualitative findings, checked on this run.
     pub findings: Vec<Finding>,
+    /// DMP learning parameters against the modulation error of every fitted punch model
+    /// ([`super::dmp_sensitivity`]).
+    #[serde(default)]
+    pub dmp_sensitivity: Vec<DmpSensitivityRow>,
+}
+
+/// One (DMP parameter set, fitted punch model) cell of the DMP sensitivity study.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct DmpSensitivityRow {
+    /// Derivative estimator ([`Derivatives::name`](crate::dmp::Derivatives::name)).
+    pub derivatives: String,
+    /// Number of basis functions.
+    pub n_basis: usize,
+    /// Overlap of neighbouring basis functions.
+    pub width_overlap: f64,
+    /// RK4 steps per output interval.
+    pub substeps: usize,
+    /// Relative degenerate-dimension threshold.
+    pub degenerate_rel: f64,
+    /// Latent method.
+    pub method: String,
+    /// Initialisation (`none` where the method takes none).
+    pub init: String,
+    /// Latent dimension (PCA appears with 2 and 10).
+    pub latent_dim: usize,
+    /// Mean $e_m^{JS}$ over data dimensions and ordered pairs.
+    pub e_m_js_mean: f64,
+    /// Median $e_m^{JS}$.
+    pub e_m_js_median: f64,
+    /// Reproduction nMSE in latent space (each sequence's DMP to its own endpoints).
+    pub reproduction_nmse: f64,
+    /// Held-out joint-space nMSE of the ground-truth benchmark, where it was run.
+    pub held_out_js: Option<f64>,
 }
 
 /// Configuration of a `reproduce` run.
@@ -89,6 +122,10 @@ pub struct RunConfig {
     pub margins: String,
     /// Free-form notes on choices made (documented deviations).
     pub notes: Vec<String>,
+    /// DMP parameters of every experiment (results written before this field existed read
+    /// as [`DmpParams::default`](crate::dmp::DmpParams)).
+    #[serde(default)]
+    pub dmp: crate::dmp::DmpParams,
 }
 
 /// Wall-clock timing of the run.
