@@ -23,6 +23,7 @@ pub mod data;
 pub mod dmp;
 pub mod eval;
 pub mod experiments;
+pub mod fsio;
 pub mod gp;
 pub mod init;
 mod json;

@@ -6,7 +6,7 @@ use clap::Args;
 use latent_dmp::init::Init;
 use latent_dmp::latent::Method;
 use latent_dmp::latent::fit::{FitSpec, TemplateKind};
-use latent_dmp::pipeline::{LatentDmpModel, ModelMeta, load_demonstrations};
+use latent_dmp::pipeline::{LatentDmpModel, PipelineError, load_demonstrations};
 use latent_dmp_cli::fsio;
 use std::path::PathBuf;
 
@@ -55,13 +55,6 @@ pub fn run(args: &FitArgs) -> Result<String> {
     let source = args.demos.source(false)?;
     let opts = args.demos.options()?;
     let demos = load_demonstrations(&source, &opts, None)?;
-    if method == Method::SsGplvm && demos.seqs.equal_length().is_none() {
-        bail!(
-            "the demonstrations have different lengths {:?} but the ss-gplvm prior needs equal \
-             lengths: resample them with --frames T",
-            demos.seqs.lengths()
-        );
-    }
     let spec = FitSpec {
         method,
         init,
@@ -73,8 +66,11 @@ pub fn run(args: &FitArgs) -> Result<String> {
         inducing_points: args.inducing,
         ..FitSpec::default()
     };
-    let (seqs, meta) = ModelMeta::from_demonstrations(demos, command_line());
-    let model = LatentDmpModel::fit(&seqs, &spec, meta).context("fit failed")?;
+    let (n_seq, n_points, dim) = (demos.seqs.n_seq(), demos.seqs.n_points(), demos.seqs.dim());
+    let model = match LatentDmpModel::fit_demonstrations(demos, &spec, command_line()) {
+        Err(e @ PipelineError::UnequalLengths { .. }) => bail!(e),
+        other => other.context("fit failed")?,
+    };
     let json = model.to_json()?;
     fsio::write_atomic(&args.out, json.as_bytes())
         .with_context(|| format!("cannot write {}", args.out.display()))?;
@@ -87,9 +83,9 @@ pub fn run(args: &FitArgs) -> Result<String> {
             None => String::new(),
         },
         model.latent_dim(),
-        seqs.n_seq(),
-        seqs.n_points(),
-        seqs.dim(),
+        n_seq,
+        n_points,
+        dim,
         if p.stop_reason.is_empty() {
             String::new()
         } else {

@@ -5,13 +5,10 @@
 //! `punch.lambda-0.25.amc` and `punch.lambda-0.75.amc`. Every movement is generated before
 //! the first file is written, and each file is written atomically.
 
-use super::{extension, parse_numbers, require_file};
+use super::{parse_numbers, require_file};
 use anyhow::{Context, Result, bail};
 use clap::Args;
-use latent_dmp::data::trajectory::{write_trajectory_csv_to, write_trajectory_npy_to};
-use latent_dmp::data::{AmcWriteOptions, write_amc, write_bvh};
-use latent_dmp::pipeline::{Generated, LatentDmpModel, Request};
-use latent_dmp_cli::fsio;
+use latent_dmp::pipeline::{LatentDmpModel, MovementFormat, Request, convert, write_converted};
 use std::path::{Path, PathBuf};
 
 /// Options of `generate`.
@@ -49,28 +46,6 @@ pub struct GenerateArgs {
     pub out: PathBuf,
 }
 
-/// Output formats.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Format {
-    Csv,
-    Npy,
-    Amc,
-    Bvh,
-}
-
-fn format_of(p: &Path) -> Result<Format> {
-    Ok(match extension(p).as_str() {
-        "csv" => Format::Csv,
-        "npy" => Format::Npy,
-        "amc" => Format::Amc,
-        "bvh" => Format::Bvh,
-        other => bail!(
-            "{}: unknown output format '.{other}'; expected .csv, .npy, .amc or .bvh",
-            p.display()
-        ),
-    })
-}
-
 /// `dir/stem.lambda-<λ>.ext`.
 pub fn lambda_path(out: &Path, lambda: f64) -> PathBuf {
     let stem = out
@@ -90,48 +65,9 @@ pub fn load_model(p: &Path) -> Result<LatentDmpModel> {
     Ok(LatentDmpModel::load(p)?)
 }
 
-/// Write one movement to `path` in `format`.
-fn write(model: &LatentDmpModel, g: &Generated, path: &Path, format: Format) -> Result<()> {
-    let name = path.display().to_string();
-    // Convert first, so that a conversion error leaves no file behind.
-    match format {
-        Format::Csv => fsio::write_atomic_with(path, |w| -> Result<()> {
-            Ok(write_trajectory_csv_to(
-                w,
-                &g.joints,
-                Some(&model.channel_names),
-                &name,
-            )?)
-        }),
-        Format::Npy => fsio::write_atomic_with(path, |w| -> Result<()> {
-            Ok(write_trajectory_npy_to(w, &g.joints, &name)?)
-        }),
-        Format::Amc => {
-            let motion = model.body.motion(&g.joints)?;
-            let latent_dmp::pipeline::Body::Asf { skeleton, .. } = &model.body else {
-                unreachable!("motion() succeeds only for ASF bodies")
-            };
-            fsio::write_atomic_with(path, |w| -> Result<()> {
-                Ok(write_amc(
-                    w,
-                    skeleton,
-                    &motion,
-                    AmcWriteOptions::default(),
-                    &name,
-                )?)
-            })
-        }
-        Format::Bvh => {
-            let bvh = model.body.bvh(&g.joints, g.frame_time)?;
-            fsio::write_atomic_with(path, |w| -> Result<()> { Ok(write_bvh(w, &bvh, &name)?) })
-        }
-    }
-    .with_context(|| format!("cannot write {name}"))
-}
-
 /// Run `generate`; returns a summary line.
 pub fn run(args: &GenerateArgs) -> Result<String> {
-    let format = format_of(&args.out)?;
+    let format = MovementFormat::of_path(&args.out)?;
     let lambdas = parse_numbers(&args.at, "λ")?;
     let explicit = args.z0.is_some() || args.goal.is_some();
     let modes = [!lambdas.is_empty(), explicit, args.hand_height.is_some()]
@@ -153,10 +89,7 @@ pub fn run(args: &GenerateArgs) -> Result<String> {
         bail!("λ = {l} is outside [0, 1]; pass --extrapolate to extrapolate");
     }
     let model = load_model(&args.model)?;
-    let n = match args.frames.or(model.frames()) {
-        Some(n) => n,
-        None => model.training.lengths()[0],
-    };
+    let n = args.frames.unwrap_or_else(|| model.default_samples());
     let with = |r: Request| {
         let r = match args.tau {
             Some(t) => r.with_tau(t),
@@ -209,21 +142,16 @@ pub fn run(args: &GenerateArgs) -> Result<String> {
         let g = model
             .generate(&req, n)
             .with_context(|| format!("cannot generate {what}"))?;
-        // Conversions are checked for every movement before anything is written.
-        match format {
-            Format::Amc => {
-                model.body.motion(&g.joints)?;
-            }
-            Format::Bvh => {
-                model.body.bvh(&g.joints, g.frame_time)?;
-            }
-            _ => {}
-        }
         done.push((path, g));
     }
+    // Every movement is converted before anything is written.
+    let converted = done
+        .iter()
+        .map(|(_, g)| convert(&model, &g.joints, g.frame_time, format))
+        .collect::<Result<Vec<_>, _>>()?;
     let mut names = Vec::new();
-    for (path, g) in &done {
-        write(&model, g, path, format)?;
+    for ((path, _), movement) in done.iter().zip(&converted) {
+        write_converted(&model, movement, path)?;
         names.push(path.display().to_string());
     }
     Ok(format!(

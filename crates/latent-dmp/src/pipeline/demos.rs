@@ -24,7 +24,7 @@ use crate::data::{
     AngleUnit, DataError, FrameWindow, PoseLayout, RootOrientation, read_amc, read_asf, read_bvh,
     read_trajectory, resample, unwrap_angle,
 };
-use crate::sequences::Sequences;
+use crate::sequences::{SequenceError, Sequences};
 use nalgebra::DMatrix;
 use serde::{Deserialize, Serialize};
 use std::path::PathBuf;
@@ -135,6 +135,154 @@ pub struct Demonstrations {
     pub demos: Vec<DemoMeta>,
     /// Punching hand.
     pub hand: Hand,
+    /// Task parameter of every demonstration given by the caller (`None`: measured from the
+    /// body, as the peak wrist height, where the body has the hand). Used by
+    /// [`LatentDmpModel::fit_demonstrations`] for the task regression and by
+    /// [`evaluate`](super::evaluate()) for the task-parameter reproduction.
+    pub task_values: Option<Vec<f64>>,
+}
+
+impl Demonstrations {
+    /// Demonstrations from joint trajectories in memory (each `T_s × D`, one row per pose),
+    /// treated like trajectory files: `opts.fps` rows per second (default 60) for the
+    /// duration, resampled to `opts.frames` poses when given; the body is `like`'s (or none)
+    /// and the channels are named `q0, q1, …` unless `names` is given.
+    ///
+    /// # Errors
+    /// No demonstration, fewer than 4 poses, unequal column counts, non-finite values (named
+    /// by demonstration, row and column), a wrong number of names, invalid options.
+    ///
+    /// # Example
+    /// ```
+    /// use latent_dmp::pipeline::{Demonstrations, LoadOptions};
+    /// use nalgebra::DMatrix;
+    /// let a = DMatrix::from_fn(20, 2, |i, j| (i * (j + 1)) as f64);
+    /// let b = DMatrix::from_fn(25, 2, |i, j| (i + j) as f64);
+    /// let opts = LoadOptions { frames: Some(10), ..LoadOptions::default() };
+    /// let d = Demonstrations::from_arrays(vec![a, b], None, &opts, None).unwrap();
+    /// assert_eq!(d.seqs.lengths(), &[10, 10]);
+    /// assert_eq!(d.demos[1].recorded_frames, 25);
+    /// ```
+    pub fn from_arrays(
+        arrays: Vec<DMatrix<f64>>,
+        names: Option<Vec<String>>,
+        opts: &LoadOptions,
+        like: Option<&LatentDmpModel>,
+    ) -> Result<Self, PipelineError> {
+        opts.validate()?;
+        if arrays.is_empty() {
+            return Err(PipelineError::invalid(
+                "demonstrations",
+                "none",
+                "at least one",
+            ));
+        }
+        let fps = opts.fps.unwrap_or(60.0);
+        let d = arrays[0].ncols();
+        let mut seqs = Vec::with_capacity(arrays.len());
+        let mut demos = Vec::with_capacity(arrays.len());
+        for (index, y) in arrays.into_iter().enumerate() {
+            if y.ncols() != d {
+                return Err(SequenceError::DimensionMismatch {
+                    index,
+                    expected: d,
+                    found: y.ncols(),
+                }
+                .into());
+            }
+            if let Some((row, col)) = crate::linalg::find_non_finite(&y) {
+                return Err(SequenceError::NonFinite { index, row, col }.into());
+            }
+            let label = format!("demonstration {index}");
+            check_length(&label, None, y.nrows())?;
+            demos.push(DemoMeta {
+                label,
+                source: String::new(),
+                segment: None,
+                recorded_frames: y.nrows(),
+                duration: (y.nrows() - 1) as f64 / fps,
+            });
+            seqs.push(finish(y, opts.frames)?);
+        }
+        let names = match names {
+            Some(n) if n.len() != d => {
+                return Err(PipelineError::Shape {
+                    what: "channel names".into(),
+                    expected: d,
+                    found: n.len(),
+                });
+            }
+            Some(n) => n,
+            None => (0..d).map(|j| format!("q{j}")).collect(),
+        };
+        let seqs = Sequences::new(&seqs)?;
+        if let Some(m) = like {
+            check_model_dim(m, &seqs)?;
+        }
+        Ok(Self {
+            seqs,
+            body: like.map_or(Body::None, |m| m.body.clone()),
+            channel_names: names,
+            demos,
+            hand: opts.hand,
+            task_values: None,
+        })
+    }
+
+    /// The same demonstrations resampled to `frames` poses each (not-a-knot spline, as
+    /// [`LoadOptions::frames`]); sequences of that length are kept as they are.
+    ///
+    /// # Errors
+    /// `frames < 4`, spline errors.
+    pub fn resampled(mut self, frames: usize) -> Result<Self, PipelineError> {
+        LoadOptions {
+            frames: Some(frames),
+            ..LoadOptions::default()
+        }
+        .validate()?;
+        let seqs = (0..self.seqs.n_seq())
+            .map(|s| finish(self.seqs.sequence(s), Some(frames)))
+            .collect::<Result<Vec<_>, _>>()?;
+        self.seqs = Sequences::new(&seqs)?;
+        Ok(self)
+    }
+
+    /// Set the task parameter of every demonstration (one finite value each).
+    ///
+    /// # Errors
+    /// A wrong count or a non-finite value.
+    pub fn with_task_values(mut self, values: Vec<f64>) -> Result<Self, PipelineError> {
+        check_task_values(&values, self.seqs.n_seq())?;
+        self.task_values = Some(values);
+        Ok(self)
+    }
+}
+
+/// One finite task value per demonstration.
+pub(crate) fn check_task_values(values: &[f64], n: usize) -> Result<(), PipelineError> {
+    if values.len() != n {
+        return Err(PipelineError::Shape {
+            what: "task values (one per demonstration)".into(),
+            expected: n,
+            found: values.len(),
+        });
+    }
+    if let Some(v) = values.iter().find(|v| !v.is_finite()) {
+        return Err(PipelineError::invalid("task value", v, "a finite number"));
+    }
+    Ok(())
+}
+
+fn check_model_dim(m: &LatentDmpModel, seqs: &Sequences) -> Result<(), PipelineError> {
+    let d = m.channel_names.len();
+    if seqs.dim() != d {
+        return Err(PipelineError::Shape {
+            what: "pose dimension of the new demonstrations (the model's)".into(),
+            expected: d,
+            found: seqs.dim(),
+        });
+    }
+    Ok(())
 }
 
 fn segment_error(file: &str, e: DataError) -> PipelineError {
@@ -380,14 +528,7 @@ pub fn load_demonstrations(
     };
     let seqs = Sequences::new(&seqs)?;
     if let Some(m) = like {
-        let d = m.channel_names.len();
-        if seqs.dim() != d {
-            return Err(PipelineError::Shape {
-                what: "pose dimension of the new demonstrations (the model's)".into(),
-                expected: d,
-                found: seqs.dim(),
-            });
-        }
+        check_model_dim(m, &seqs)?;
     }
     let body = match (&body, like) {
         (Body::Asf { .. }, _) => {
@@ -407,6 +548,7 @@ pub fn load_demonstrations(
         channel_names: names,
         demos,
         hand: opts.hand,
+        task_values: None,
     })
 }
 

@@ -68,6 +68,7 @@ pub mod demos;
 pub mod evaluate;
 pub mod generator;
 pub mod model;
+pub mod output;
 pub mod task;
 
 pub use body::{Body, JointPositions};
@@ -75,8 +76,10 @@ pub use demos::{DemoMeta, DemoSource, Demonstrations, LoadOptions, load_demonstr
 pub use evaluate::{EvaluateOptions, Evaluation, NewDemoEvaluation, evaluate};
 pub use generator::Generator;
 pub use model::{
-    DemoRecord, FORMAT_VERSION, Generated, LatentDmpModel, ModelMeta, Provenance, Request, Target,
+    DemoRecord, FORMAT_VERSION, FitReport, GIVEN_TASK_PARAMETER, Generated, LatentDmpModel,
+    ModelMeta, Provenance, Request, Target,
 };
+pub use output::{Converted, MovementFormat, convert, write_converted, write_movement};
 pub use task::{TaskKnot, TaskPrediction, TaskRegression};
 
 use crate::data::DataError;
@@ -191,6 +194,24 @@ pub enum PipelineError {
         min: f64,
         /// Largest demonstrated value.
         max: f64,
+    },
+    /// Demonstrations of different lengths for a method that needs one length.
+    #[error(
+        "the demonstrations have different lengths {lengths:?} but the ss-gplvm prior needs \
+         equal lengths: resample them to T poses (--frames T; Python: frames=T)"
+    )]
+    UnequalLengths {
+        /// Poses per demonstration.
+        lengths: Vec<usize>,
+    },
+    /// A file could not be written.
+    #[error("cannot write {file}: {source}")]
+    Io {
+        /// The file.
+        file: String,
+        /// The I/O error.
+        #[source]
+        source: std::io::Error,
     },
     /// A vector or matrix has the wrong size.
     #[error("{what}: expected {expected}, found {found}")]

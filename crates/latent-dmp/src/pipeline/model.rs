@@ -8,16 +8,16 @@
 //! * S. Bitzer, S. Vijayakumar, "Latent Spaces for Dynamic Movement Primitives", Humanoids
 //!   2009, §III (learn on one sequence, modulate $z_0$ and $g$, interpolate).
 
-use super::demos::{DemoMeta, Demonstrations};
+use super::demos::{DemoMeta, Demonstrations, check_task_values};
 use super::{Body, Generator, PipelineError, TaskKnot, TaskRegression};
 use crate::data::punches::Hand;
 use crate::dmp::{Dmp, DmpParams};
 use crate::eval::column_variance;
 use crate::experiments::modulation;
 use crate::latent::fit::{AnyModel, FitSpec, fit};
-use crate::latent::{LatentModel, Method};
+use crate::latent::{LatentModel, Method, ProjectionOptions};
 use crate::sequences::Sequences;
-use nalgebra::DMatrix;
+use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
 
 /// Version of the model file format written and read by this library.
@@ -232,6 +232,22 @@ pub struct Generated {
     pub frame_time: f64,
 }
 
+/// How the latent model's fit ended ([`LatentDmpModel::fit_report`]).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct FitReport {
+    /// Why the optimiser stopped (empty for non-iterative methods).
+    pub stop_reason: String,
+    /// Optimiser iterations done (`None` for non-iterative methods).
+    pub iterations: Option<usize>,
+    /// Final objective (0 for non-iterative methods).
+    pub objective: f64,
+    /// Whether the GPLVM signal collapsed into noise.
+    pub collapsed: bool,
+}
+
+/// Description of caller-given task values in a model's task regression.
+pub const GIVEN_TASK_PARAMETER: &str = "task parameter (given with the demonstrations)";
+
 fn validate_spec(spec: &FitSpec) -> Result<(), PipelineError> {
     if spec.method != Method::Joint && spec.latent_dim == 0 {
         return Err(PipelineError::invalid("latent_dim", 0, "at least 1"));
@@ -271,7 +287,7 @@ impl LatentDmpModel {
     /// use latent_dmp::latent::{fit::FitSpec, Method};
     /// use latent_dmp::pipeline::{LatentDmpModel, ModelMeta};
     /// use latent_dmp::Sequences;
-    /// use nalgebra::DMatrix;
+    /// use nalgebra::{DMatrix, DVector};
     /// let demos: Vec<DMatrix<f64>> = (0..2)
     ///     .map(|s| DMatrix::from_fn(10, 2, |i, j| (s as f64 + 1.0) * (i as f64 / 9.0).powi(j as i32 + 1)))
     ///     .collect();
@@ -355,6 +371,178 @@ impl LatentDmpModel {
                 collapsed,
                 library_version: env!("CARGO_PKG_VERSION").to_string(),
             },
+        })
+    }
+
+    /// Fit `spec` to loaded demonstrations: the [`fit`](Self::fit) of their sequences and
+    /// meta data, with `inputs` as provenance; task values given with the demonstrations
+    /// ([`Demonstrations::task_values`]) replace the measured ones. This is what
+    /// `latent-dmp fit` and the Python package's `fit` run.
+    ///
+    /// # Errors
+    /// Demonstrations of unequal lengths for the SS-GPLVM
+    /// ([`PipelineError::UnequalLengths`]), and those of [`fit`](Self::fit).
+    ///
+    /// # Example
+    /// ```
+    /// use latent_dmp::latent::fit::FitSpec;
+    /// use latent_dmp::pipeline::{Demonstrations, LatentDmpModel, LoadOptions};
+    /// use nalgebra::DMatrix;
+    /// let demos: Vec<DMatrix<f64>> = (0..3)
+    ///     .map(|s| DMatrix::from_fn(12 + s, 2, |i, j| (1.0 + 0.2 * s as f64) * (i as f64 / 9.0 + j as f64).sin()))
+    ///     .collect();
+    /// let opts = LoadOptions { frames: Some(12), ..LoadOptions::default() };
+    /// let d = Demonstrations::from_arrays(demos, None, &opts, None).unwrap()
+    ///     .with_task_values(vec![0.1, 0.2, 0.3]).unwrap();
+    /// let spec = FitSpec { iterations: 20, ..FitSpec::default() };
+    /// let model = LatentDmpModel::fit_demonstrations(d, &spec, vec![]).unwrap();
+    /// assert_eq!(model.demos[2].task_value, Some(0.3));
+    /// assert!(model.task.is_some());
+    /// ```
+    pub fn fit_demonstrations(
+        mut demos: Demonstrations,
+        spec: &FitSpec,
+        inputs: Vec<String>,
+    ) -> Result<Self, PipelineError> {
+        if spec.method == Method::SsGplvm && demos.seqs.equal_length().is_none() {
+            return Err(PipelineError::UnequalLengths {
+                lengths: demos.seqs.lengths().to_vec(),
+            });
+        }
+        let task_values = demos.task_values.take();
+        let (seqs, meta) = ModelMeta::from_demonstrations(demos, inputs);
+        let mut model = Self::fit(&seqs, spec, meta)?;
+        if let Some(v) = task_values {
+            model.set_task_values(&v)?;
+        }
+        Ok(model)
+    }
+
+    /// Replace every demonstration's task parameter by `values` (one each) and rebuild the
+    /// task regression on them ([`TaskRegression`]; none with fewer than two distinct
+    /// values).
+    ///
+    /// # Errors
+    /// A wrong count or a non-finite value.
+    pub fn set_task_values(&mut self, values: &[f64]) -> Result<(), PipelineError> {
+        check_task_values(values, self.demos.len())?;
+        for (r, &v) in self.demos.iter_mut().zip(values) {
+            r.task_value = Some(v);
+        }
+        let knots = self
+            .demos
+            .iter()
+            .map(|r| TaskKnot {
+                value: r.task_value.unwrap_or(f64::NAN),
+                z0: r.z0.clone(),
+                g: r.g.clone(),
+                duration: r.meta.duration,
+            })
+            .collect();
+        self.task = TaskRegression::new(GIVEN_TASK_PARAMETER, knots);
+        Ok(())
+    }
+
+    /// How the latent model's fit ended.
+    pub fn fit_report(&self) -> FitReport {
+        let p = &self.provenance;
+        let iterations = match &self.latent {
+            AnyModel::Gplvm(m) => Some(m.report().iterations),
+            AnyModel::SparseGplvm(m) => Some(m.report().iterations),
+            AnyModel::Ukr(m) => usize::try_from(m.iterations()).ok(),
+            AnyModel::Gtm(m) => Some(m.iterations()),
+            _ => None,
+        };
+        FitReport {
+            stop_reason: p.stop_reason.clone(),
+            iterations,
+            objective: p.objective,
+            collapsed: p.collapsed,
+        }
+    }
+
+    /// Poses per generated movement when none is asked for: the training demonstrations'
+    /// common length, else the first one's (as `latent-dmp generate`).
+    pub fn default_samples(&self) -> usize {
+        self.frames().unwrap_or(self.training.lengths()[0])
+    }
+
+    /// Latent points of poses `y` (`M × D`, one per row), by each model's own projection
+    /// (the GPLVM family: latent-point optimisation, GPmat's `fgplvmOptimisePoint`; least
+    /// squares for PCA; the posterior latent position for GTM; the reconstruction-error
+    /// minimum for UKR; the poses themselves in joint space), with the name of the method.
+    ///
+    /// # Errors
+    /// Poses of another dimension, non-finite values, projection failures.
+    pub fn project(
+        &self,
+        y: &DMatrix<f64>,
+        opts: &ProjectionOptions,
+    ) -> Result<(DMatrix<f64>, &'static str), PipelineError> {
+        if y.ncols() != self.data_dim() {
+            return Err(PipelineError::Shape {
+                what: "poses to project (columns)".into(),
+                expected: self.data_dim(),
+                found: y.ncols(),
+            });
+        }
+        if let Some((row, col)) = crate::linalg::find_non_finite(y) {
+            return Err(PipelineError::invalid(
+                "pose",
+                format!("{} at row {row}, column {col}", y[(row, col)]),
+                "a finite number",
+            ));
+        }
+        Ok(match &self.latent {
+            AnyModel::Gplvm(m) => (m.project(y, opts)?, "gplvm-projection"),
+            AnyModel::SparseGplvm(m) => (m.project(y, opts)?, "sparse-gplvm-projection"),
+            AnyModel::Pca(m) => (m.try_project(y)?, "pca-projection"),
+            AnyModel::Gtm(m) => (m.project(y)?.1, "gtm-posterior"),
+            AnyModel::Identity(_) => (y.clone(), "identity"),
+            AnyModel::Ukr(m) => (m.project(y, opts)?, "ukr-projection"),
+        })
+    }
+
+    /// The generative mapping of latent points `z` (`M × q`) to poses (`M × D`), and the
+    /// predictive variance at each point where the model has one (the GPLVM family).
+    ///
+    /// # Errors
+    /// Points of another dimension, non-finite points or poses.
+    pub fn map(
+        &self,
+        z: &DMatrix<f64>,
+    ) -> Result<(DMatrix<f64>, Option<DVector<f64>>), PipelineError> {
+        if z.ncols() != self.latent_dim() {
+            return Err(PipelineError::Shape {
+                what: "latent points (columns)".into(),
+                expected: self.latent_dim(),
+                found: z.ncols(),
+            });
+        }
+        if let Some((row, col)) = crate::linalg::find_non_finite(z) {
+            return Err(PipelineError::invalid(
+                "latent coordinate",
+                format!("{} at row {row}, column {col}", z[(row, col)]),
+                "a finite number",
+            ));
+        }
+        let y = self.latent.map_to_data(z);
+        if let Some((row, col)) = crate::linalg::find_non_finite(&y) {
+            return Err(PipelineError::NonFinite { row, col });
+        }
+        Ok((y, self.latent.predictive_variance(z)))
+    }
+
+    /// Write the model file atomically ([`crate::fsio`]): an error leaves no partial file.
+    ///
+    /// # Errors
+    /// Serialisation or I/O errors ([`PipelineError::Io`]).
+    pub fn save(&self, path: impl AsRef<std::path::Path>) -> Result<(), PipelineError> {
+        let path = path.as_ref();
+        let json = self.to_json()?;
+        crate::fsio::write_atomic(path, json.as_bytes()).map_err(|source| PipelineError::Io {
+            file: path.display().to_string(),
+            source,
         })
     }
 

@@ -33,7 +33,7 @@ static COUNTER: AtomicU64 = AtomicU64::new(0);
 /// ```
 /// let dir = tempfile::tempdir()?;
 /// let path = dir.path().join("hello.txt");
-/// latent_dmp_cli::fsio::write_atomic(&path, b"hello")?;
+/// latent_dmp::fsio::write_atomic(&path, b"hello")?;
 /// assert_eq!(std::fs::read(&path)?, b"hello");
 /// # Ok::<(), std::io::Error>(())
 /// ```
@@ -56,7 +56,7 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> io::Result<()> {
 /// use std::io::Write;
 /// let dir = tempfile::tempdir()?;
 /// let path = dir.path().join("numbers.txt");
-/// latent_dmp_cli::fsio::write_atomic_with(&path, |w| {
+/// latent_dmp::fsio::write_atomic_with(&path, |w| {
 ///     for i in 0..3 {
 ///         writeln!(w, "{i}")?;
 ///     }
@@ -97,8 +97,8 @@ where
 /// ```
 /// let dir = tempfile::tempdir()?;
 /// let path = dir.path().join("a.txt");
-/// latent_dmp_cli::fsio::write_atomic(&path, b"a")?;
-/// assert!(latent_dmp_cli::fsio::leftover_temp_files(&path)?.is_empty());
+/// latent_dmp::fsio::write_atomic(&path, b"a")?;
+/// assert!(latent_dmp::fsio::leftover_temp_files(&path)?.is_empty());
 /// # Ok::<(), std::io::Error>(())
 /// ```
 pub fn leftover_temp_files(path: &Path) -> io::Result<Vec<PathBuf>> {
