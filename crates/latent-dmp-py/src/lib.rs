@@ -1,1 +1,127 @@
-pub fn x(){}
+//! Python bindings of latent-dmp: the extension module `latent_dmp._latent_dmp`, re-exported
+//! by the `latent_dmp` package (`python/latent_dmp/__init__.py`, typed by its `.pyi` stub).
+//!
+//! The layer is thin: every number comes from `latent_dmp::pipeline`, called exactly as the
+//! `latent-dmp` command calls it, so a Python fit with the same data and seed equals the
+//! command's model and generation equals `latent-dmp generate` (tested bitwise by the pytest
+//! suite). Arrays are numpy float64 `(n_steps, n_dims)` ([`convert`]); library errors become
+//! `ValueError` or `OSError` with the library's message; fits, projections and evaluations
+//! release the GIL.
+
+use latent_dmp::init::Init;
+use latent_dmp::latent::Method;
+use latent_dmp::latent::fit::{FitSpec, TemplateKind};
+use latent_dmp::pipeline::LatentDmpModel;
+use pyo3::prelude::*;
+use std::path::PathBuf;
+
+mod convert;
+mod demos;
+mod model;
+
+use convert::{py_err, value_error};
+use demos::{PyDemonstrations, demonstrations_of};
+use model::PyModel;
+
+/// Fit a latent DMP model to demonstrations, as ``latent-dmp fit`` does.
+///
+/// ``demos``: a list of float64 arrays ``(n_steps, n_dims)`` (lists and other dtypes are
+/// converted), or the :class:`Demonstrations` of a reader (which keep the skeleton, so the
+/// model can write AMC/BVH and knows the hand height). ``method``: ``joint``, ``pca``,
+/// ``gtm``, ``ukr``, ``gplvm``, ``gplvm-back``, ``gpdm``, ``ss-gplvm``; ``init``: ``lines``,
+/// ``random``, ``pca``, ``isomap``, ``lle``, ``le``; ``iterations``: optimiser iterations;
+/// ``sigma2`` and ``template`` (``line``, ``arc-shallow``, ``arc-deep``, ``s-curve``): the
+/// simple sequence prior; ``frames``: resample every demonstration to that many poses
+/// (not-a-knot spline; the ss-gplvm needs equal lengths); ``task_values``: one task
+/// parameter per demonstration (replaces the measured hand height); ``inducing``: a sparse
+/// fit with that many inducing points; ``seed`` fixes every random choice. The GIL is
+/// released while fitting.
+///
+/// Example::
+///
+///     import numpy as np, latent_dmp
+///     t = np.linspace(0, 1, 20)[:, None]
+///     demos = [np.hstack([np.sin(a * t), np.cos(a * t), a * t]) for a in (1.0, 1.5, 2.0)]
+///     model = latent_dmp.fit(demos, iterations=50, seed=0)
+#[pyfunction]
+#[pyo3(signature = (demos, *, method="ss-gplvm", init="lines", latent_dim=2, iterations=500, sigma2=1e-3, frames=None, task_values=None, seed=0, template="line", inducing=None))]
+#[allow(clippy::too_many_arguments)]
+fn fit(
+    py: Python<'_>,
+    demos: &Bound<'_, PyAny>,
+    method: &str,
+    init: &str,
+    latent_dim: usize,
+    iterations: usize,
+    sigma2: f64,
+    frames: Option<usize>,
+    task_values: Option<&Bound<'_, PyAny>>,
+    seed: u64,
+    template: &str,
+    inducing: Option<usize>,
+) -> PyResult<PyModel> {
+    let method: Method = method.parse().map_err(value_error)?;
+    let init: Init = init.parse().map_err(value_error)?;
+    let template: TemplateKind = template.parse().map_err(value_error)?;
+    let (mut d, inputs) = demonstrations_of(demos, frames, None)?;
+    if let Some(v) = task_values {
+        let values: Vec<f64> = v.extract().map_err(|_| {
+            value_error(
+                "task_values: expected one number per demonstration (vector task parameters \
+                 are not supported by the task regression)",
+            )
+        })?;
+        d = d.with_task_values(values).map_err(py_err)?;
+    }
+    let spec = FitSpec {
+        method,
+        init,
+        latent_dim,
+        iterations,
+        sigma2,
+        template,
+        seed,
+        inducing_points: inducing,
+        ..FitSpec::default()
+    };
+    let inner = py
+        .detach(|| LatentDmpModel::fit_demonstrations(d, &spec, inputs))
+        .map_err(py_err)?;
+    Ok(PyModel { inner })
+}
+
+/// Read a model file written by ``latent-dmp fit`` or :meth:`Model.save`.
+///
+/// Example::
+///
+///     model = latent_dmp.load("punches.json")
+#[pyfunction]
+fn load(py: Python<'_>, path: PathBuf) -> PyResult<PyModel> {
+    let text = std::fs::read_to_string(&path).map_err(|e| {
+        let msg = format!("{}: cannot read: {e}", path.display());
+        match e.kind() {
+            std::io::ErrorKind::NotFound => pyo3::exceptions::PyFileNotFoundError::new_err(msg),
+            _ => pyo3::exceptions::PyOSError::new_err(msg),
+        }
+    })?;
+    let file = path.display().to_string();
+    let inner = py
+        .detach(|| LatentDmpModel::from_json(&text, &file))
+        .map_err(py_err)?;
+    Ok(PyModel { inner })
+}
+
+/// The extension module.
+#[pymodule]
+fn _latent_dmp(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<PyModel>()?;
+    m.add_class::<PyDemonstrations>()?;
+    m.add_function(wrap_pyfunction!(fit, m)?)?;
+    m.add_function(wrap_pyfunction!(load, m)?)?;
+    m.add_function(wrap_pyfunction!(demos::read_amc, m)?)?;
+    m.add_function(wrap_pyfunction!(demos::read_bvh, m)?)?;
+    m.add_function(wrap_pyfunction!(demos::read_csv, m)?)?;
+    m.add_function(wrap_pyfunction!(demos::read_npy, m)?)?;
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    Ok(())
+}

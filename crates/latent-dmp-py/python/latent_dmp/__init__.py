@@ -1,0 +1,43 @@
+"""latent-dmp: dynamic movement primitives in latent spaces (Bitzer & Vijayakumar 2009).
+
+Fit a model to a few demonstrations, generate new movements from it, evaluate it, and read
+and write motion capture, with the same numbers as the ``latent-dmp`` command.
+
+Example::
+
+    import latent_dmp
+    demos, names = latent_dmp.read_amc("data/cmu/13.asf", "data/cmu/13_17.amc",
+        [(2578, 2647), (348, 405), (3905, 3970)], frames=33)
+    model = latent_dmp.fit(demos, seed=0)
+    mid = model.generate(between=(0, 2), at=0.5)        # numpy (33, 59)
+    model.write_bvh("mid.bvh", mid)
+"""
+
+from ._latent_dmp import (
+    Demonstrations,
+    Model,
+    __version__,
+    fit,
+    load,
+    read_amc,
+    read_bvh,
+    read_csv,
+    read_npy,
+)
+
+__all__ = [
+    "Demonstrations",
+    "Model",
+    "__version__",
+    "fit",
+    "load",
+    "read_amc",
+    "read_bvh",
+    "read_csv",
+    "read_npy",
+]
+
+
+def _model_from_json(text: str) -> Model:
+    """Rebuild a pickled :class:`Model` from its model-file JSON."""
+    return Model.from_json(text)

@@ -1,0 +1,117 @@
+//! Conversions between numpy arrays and nalgebra matrices, and from library errors to Python
+//! exceptions.
+//!
+//! Arrays are float64, shaped `(n_steps, n_dims)` (one row per pose or latent point). Inputs
+//! that are not float64 arrays (lists, integer arrays, …) go through `numpy.asarray(x,
+//! dtype=float64)`; complex arrays, arrays of another rank and objects numpy cannot convert
+//! are a `ValueError` naming the argument. Outputs are fresh C-ordered arrays.
+
+use latent_dmp::data::DataError;
+use latent_dmp::pipeline::PipelineError;
+use nalgebra::DMatrix;
+use numpy::ndarray::{Array1, Array2, ArrayView2};
+use numpy::{PyArray1, PyArray2, PyReadonlyArray2};
+use pyo3::exceptions::{PyFileNotFoundError, PyOSError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+/// A library error as a Python exception carrying its message: `OSError` (or
+/// `FileNotFoundError`) for input/output failures, `ValueError` for everything else.
+pub fn py_err(e: PipelineError) -> PyErr {
+    let msg = e.to_string();
+    let io = match &e {
+        PipelineError::Io { source, .. } => Some(source.kind()),
+        PipelineError::Data(DataError::Io { source, .. }) => Some(source.kind()),
+        _ => None,
+    };
+    match io {
+        Some(std::io::ErrorKind::NotFound) => PyFileNotFoundError::new_err(msg),
+        Some(_) => PyOSError::new_err(msg),
+        None => PyValueError::new_err(msg),
+    }
+}
+
+/// `ValueError(msg)`.
+pub fn value_error(msg: impl Into<String>) -> PyErr {
+    PyValueError::new_err(msg.into())
+}
+
+fn view_to_matrix(a: ArrayView2<'_, f64>) -> DMatrix<f64> {
+    DMatrix::from_fn(a.nrows(), a.ncols(), |i, j| a[[i, j]])
+}
+
+/// A 2-D float64 array (or anything `numpy.asarray` turns into one) as a matrix; `what`
+/// names the argument in errors.
+pub fn to_matrix(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<DMatrix<f64>> {
+    if let Ok(a) = obj.extract::<PyReadonlyArray2<'_, f64>>() {
+        return Ok(view_to_matrix(a.as_array()));
+    }
+    let py = obj.py();
+    let np = py.import("numpy")?;
+    if let Ok(kind) = obj
+        .getattr("dtype")
+        .and_then(|d| d.getattr("kind"))
+        .and_then(|k| k.extract::<String>())
+        && kind == "c"
+    {
+        return Err(value_error(format!(
+            "{what}: expected real numbers, found a complex array"
+        )));
+    }
+    let kwargs = PyDict::new(py);
+    kwargs.set_item("dtype", np.getattr("float64")?)?;
+    let arr = np
+        .call_method("asarray", (obj,), Some(&kwargs))
+        .map_err(|e| {
+            value_error(format!(
+                "{what}: expected a 2-D array of numbers (n_steps, n_dims): {}",
+                e.value(py)
+            ))
+        })?;
+    match arr.extract::<PyReadonlyArray2<'_, f64>>() {
+        Ok(a) => Ok(view_to_matrix(a.as_array())),
+        Err(_) => {
+            let shape: Vec<usize> = arr
+                .getattr("shape")
+                .and_then(|s| s.extract())
+                .unwrap_or_default();
+            Err(value_error(format!(
+                "{what}: expected a 2-D array (n_steps, n_dims), found shape {shape:?}"
+            )))
+        }
+    }
+}
+
+/// A 1-D vector of numbers (list, tuple or array) as a `Vec`; `what` names it in errors.
+pub fn to_vector(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<Vec<f64>> {
+    if let Ok(v) = obj.extract::<Vec<f64>>() {
+        return Ok(v);
+    }
+    let py = obj.py();
+    let np = py.import("numpy")?;
+    let kwargs = PyDict::new(py);
+    kwargs.set_item("dtype", np.getattr("float64")?)?;
+    let arr = np
+        .call_method("asarray", (obj,), Some(&kwargs))
+        .map_err(|e| value_error(format!("{what}: expected numbers: {}", e.value(py))))?;
+    let ndim: usize = arr.getattr("ndim")?.extract()?;
+    if ndim != 1 {
+        return Err(value_error(format!(
+            "{what}: expected a 1-D vector of numbers, found a {ndim}-D array"
+        )));
+    }
+    arr.call_method0("tolist")?.extract()
+}
+
+/// A matrix as a new C-ordered `(rows, cols)` float64 array.
+pub fn to_numpy<'py>(py: Python<'py>, m: &DMatrix<f64>) -> Bound<'py, PyArray2<f64>> {
+    PyArray2::from_owned_array(
+        py,
+        Array2::from_shape_fn((m.nrows(), m.ncols()), |(i, j)| m[(i, j)]),
+    )
+}
+
+/// A vector as a new 1-D float64 array.
+pub fn vec_to_numpy<'py>(py: Python<'py>, v: &[f64]) -> Bound<'py, PyArray1<f64>> {
+    PyArray1::from_owned_array(py, Array1::from(v.to_vec()))
+}

@@ -1,0 +1,301 @@
+//! `latent_dmp.Demonstrations` and the readers: motion capture segments and joint-trajectory
+//! files loaded exactly as `latent-dmp fit` loads them.
+
+use crate::convert::{py_err, to_matrix, to_numpy, value_error};
+use latent_dmp::data::punches::Hand;
+use latent_dmp::data::trajectory::{read_trajectory_csv, read_trajectory_npy};
+use latent_dmp::data::FrameWindow;
+use latent_dmp::pipeline::{self, DemoSource, LoadOptions};
+use numpy::PyArray2;
+use pyo3::prelude::*;
+use pyo3::types::PyList;
+use std::path::PathBuf;
+
+/// Demonstrations loaded by a reader: a sequence of float64 arrays ``(n_steps, n_dims)``
+/// that also keeps the body (skeleton or BVH hierarchy), the channel names and the recorded
+/// durations, so that :func:`fit` gives the same model as ``latent-dmp fit`` on the same
+/// files.
+///
+/// Indexing returns a copy of one demonstration; ``list(demos)`` gives plain arrays (a fit of
+/// plain arrays has no body and no hand-height task parameter).
+///
+/// Example::
+///
+///     demos, names = latent_dmp.read_amc("data/cmu/13.asf", "data/cmu/13_17.amc",
+///                                        [(2578, 2647), (348, 405)], frames=33)
+///     len(demos), demos[0].shape      # (2, (33, 59))
+#[pyclass(module = "latent_dmp", name = "Demonstrations", frozen)]
+pub struct PyDemonstrations {
+    pub inner: pipeline::Demonstrations,
+    pub inputs: Vec<String>,
+}
+
+#[pymethods]
+impl PyDemonstrations {
+    fn __len__(&self) -> usize {
+        self.inner.seqs.n_seq()
+    }
+
+    fn __getitem__<'py>(&self, py: Python<'py>, index: isize) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let n = self.inner.seqs.n_seq() as isize;
+        let i = if index < 0 { index + n } else { index };
+        if !(0..n).contains(&i) {
+            return Err(pyo3::exceptions::PyIndexError::new_err(format!(
+                "demonstration {index} does not exist; there are {n}"
+            )));
+        }
+        Ok(to_numpy(py, &self.inner.seqs.sequence(i as usize)))
+    }
+
+    fn __iter__<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let list = PyList::new(
+            py,
+            (0..self.inner.seqs.n_seq()).map(|s| to_numpy(py, &self.inner.seqs.sequence(s))),
+        )?;
+        list.try_iter().map(Bound::into_any)
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "Demonstrations(n={}, lengths={:?}, n_dims={}, body='{}')",
+            self.inner.seqs.n_seq(),
+            self.inner.seqs.lengths(),
+            self.inner.seqs.dim(),
+            self.inner.body.kind()
+        )
+    }
+
+    /// Names of the pose channels (one per column).
+    #[getter]
+    fn channel_names(&self) -> Vec<String> {
+        self.inner.channel_names.clone()
+    }
+
+    /// Label of every demonstration (file name and segment).
+    #[getter]
+    fn labels(&self) -> Vec<String> {
+        self.inner.demos.iter().map(|d| d.label.clone()).collect()
+    }
+
+    /// Recorded duration of every demonstration, seconds.
+    #[getter]
+    fn durations(&self) -> Vec<f64> {
+        self.inner.demos.iter().map(|d| d.duration).collect()
+    }
+
+    /// Kind of body: ``"asf"``, ``"bvh"`` or ``"none"``.
+    #[getter]
+    fn body(&self) -> &'static str {
+        self.inner.body.kind()
+    }
+}
+
+fn parse_hand(hand: &str) -> PyResult<Hand> {
+    match hand {
+        "L" | "l" | "left" => Ok(Hand::L),
+        "R" | "r" | "right" => Ok(Hand::R),
+        other => Err(value_error(format!("unknown hand '{other}'; expected L or R"))),
+    }
+}
+
+/// Segments as `(start, end)` pairs or `"start:end"` strings.
+fn parse_segments(segments: Option<&Bound<'_, PyAny>>) -> PyResult<Vec<FrameWindow>> {
+    let Some(segments) = segments else {
+        return Ok(Vec::new());
+    };
+    let mut out = Vec::new();
+    for item in segments.try_iter()? {
+        let item = item?;
+        let (a, b) = if let Ok(s) = item.extract::<String>() {
+            let bad = || {
+                value_error(format!(
+                    "invalid segment '{s}': expected START:END with frame numbers START ≤ END"
+                ))
+            };
+            let (a, b) = s.split_once(':').ok_or_else(bad)?;
+            (
+                a.trim().parse::<usize>().map_err(|_| bad())?,
+                b.trim().parse::<usize>().map_err(|_| bad())?,
+            )
+        } else {
+            let (a, b): (i64, i64) = item.extract().map_err(|_| {
+                value_error(format!(
+                    "invalid segment {item}: expected a pair (start, end) of frame numbers"
+                ))
+            })?;
+            if a < 0 || b < 0 {
+                return Err(value_error(format!(
+                    "invalid segment ({a}, {b}): frame numbers are not negative"
+                )));
+            }
+            (a as usize, b as usize)
+        };
+        out.push(FrameWindow::new(a, b).map_err(|e| py_err(e.into()))?);
+    }
+    Ok(out)
+}
+
+fn load(
+    py: Python<'_>,
+    src: DemoSource,
+    opts: LoadOptions,
+    inputs: String,
+) -> PyResult<(PyDemonstrations, Vec<String>)> {
+    let d = py
+        .detach(|| pipeline::load_demonstrations(&src, &opts, None))
+        .map_err(py_err)?;
+    let names = d.channel_names.clone();
+    Ok((
+        PyDemonstrations {
+            inner: d,
+            inputs: vec![inputs],
+        },
+        names,
+    ))
+}
+
+fn options(every: usize, frames: Option<usize>, fps: Option<f64>, hand: &str) -> PyResult<LoadOptions> {
+    Ok(LoadOptions {
+        every,
+        frames,
+        fps,
+        hand: parse_hand(hand)?,
+    })
+}
+
+/// Segments of an ASF/AMC recording as demonstrations, as ``latent-dmp fit --asf --amc``
+/// reads them.
+///
+/// ``segments``: frame windows ``(start, end)`` (inclusive AMC frame numbers; or
+/// ``"start:end"`` strings); none: the whole recording. Every ``every``-th frame is kept;
+/// ``frames`` resamples every demonstration to that many poses (not-a-knot spline); ``fps``
+/// is the recording's rate (default 120); ``hand`` the punching hand whose peak height is the
+/// task parameter.
+///
+/// Returns ``(demos, channel_names)``; ``demos`` is a :class:`Demonstrations`.
+///
+/// Example::
+///
+///     demos, names = latent_dmp.read_amc("data/cmu/13.asf", "data/cmu/13_17.amc",
+///         [(2578, 2647), (348, 405), (3905, 3970)], frames=33)
+///     model = latent_dmp.fit(demos)
+#[pyfunction]
+#[pyo3(signature = (asf, amc, segments=None, every=2, frames=None, fps=None, hand="L"))]
+#[allow(clippy::too_many_arguments)]
+pub fn read_amc(
+    py: Python<'_>,
+    asf: PathBuf,
+    amc: PathBuf,
+    segments: Option<&Bound<'_, PyAny>>,
+    every: usize,
+    frames: Option<usize>,
+    fps: Option<f64>,
+    hand: &str,
+) -> PyResult<(PyDemonstrations, Vec<String>)> {
+    let segments = parse_segments(segments)?;
+    let inputs = format!(
+        "latent_dmp.read_amc({}, {}, {} segments, every={every}, frames={frames:?})",
+        asf.display(),
+        amc.display(),
+        segments.len()
+    );
+    let src = DemoSource::Amc {
+        asf: Some(asf),
+        amc,
+        segments,
+    };
+    load(py, src, options(every, frames, fps, hand)?, inputs)
+}
+
+/// Segments of a BVH recording as demonstrations (frames numbered from 1), as
+/// ``latent-dmp fit --bvh`` reads them: every rotation channel in radians, unwrapped along
+/// each segment. Arguments as :func:`read_amc` (the frame rate is the file's).
+///
+/// Example::
+///
+///     demos, names = latent_dmp.read_bvh("walk.bvh", [(10, 80), (120, 190)], frames=33)
+#[pyfunction]
+#[pyo3(signature = (path, segments=None, every=2, frames=None, hand="L"))]
+pub fn read_bvh(
+    py: Python<'_>,
+    path: PathBuf,
+    segments: Option<&Bound<'_, PyAny>>,
+    every: usize,
+    frames: Option<usize>,
+    hand: &str,
+) -> PyResult<(PyDemonstrations, Vec<String>)> {
+    let segments = parse_segments(segments)?;
+    let inputs = format!(
+        "latent_dmp.read_bvh({}, {} segments, every={every}, frames={frames:?})",
+        path.display(),
+        segments.len()
+    );
+    let src = DemoSource::Bvh {
+        bvh: path,
+        segments,
+    };
+    load(py, src, options(every, frames, None, hand)?, inputs)
+}
+
+/// A joint trajectory from a CSV file (one row per pose, optional header row of channel
+/// names), as ``latent-dmp fit --demo`` reads it. Returns ``(array, names or None)``.
+///
+/// Example::
+///
+///     y, names = latent_dmp.read_csv("demo.csv")
+#[pyfunction]
+pub fn read_csv(py: Python<'_>, path: PathBuf) -> PyResult<(Bound<'_, PyArray2<f64>>, Option<Vec<String>>)> {
+    let t = read_trajectory_csv(&path).map_err(|e| py_err(e.into()))?;
+    Ok((to_numpy(py, &t.data), t.names))
+}
+
+/// A joint trajectory from a 2-D float NPY file, as ``latent-dmp fit --demo`` reads it.
+///
+/// Example::
+///
+///     y = latent_dmp.read_npy("demo.npy")
+#[pyfunction]
+pub fn read_npy(py: Python<'_>, path: PathBuf) -> PyResult<Bound<'_, PyArray2<f64>>> {
+    let y = read_trajectory_npy(&path).map_err(|e| py_err(e.into()))?;
+    Ok(to_numpy(py, &y))
+}
+
+/// Demonstrations from a Python argument: a [`PyDemonstrations`] as loaded, or a sequence of
+/// 2-D arrays (plain trajectories, resampled to `frames` when given). Returns the
+/// demonstrations and their provenance.
+pub fn demonstrations_of(
+    demos: &Bound<'_, PyAny>,
+    frames: Option<usize>,
+    like: Option<&latent_dmp::pipeline::LatentDmpModel>,
+) -> PyResult<(pipeline::Demonstrations, Vec<String>)> {
+    if let Ok(d) = demos.cast::<PyDemonstrations>() {
+        let d = d.get();
+        let inner = match frames {
+            Some(t) => d.inner.clone().resampled(t).map_err(py_err)?,
+            None => d.inner.clone(),
+        };
+        return Ok((inner, d.inputs.clone()));
+    }
+    if demos.is_instance_of::<pyo3::types::PyString>() {
+        return Err(value_error(
+            "demonstrations: expected a list of 2-D arrays (n_steps, n_dims), found a string",
+        ));
+    }
+    let iter = demos.try_iter().map_err(|_| {
+        value_error(format!(
+            "demonstrations: expected a list of 2-D arrays (n_steps, n_dims), found {}",
+            demos.get_type().name().map(|n| n.to_string()).unwrap_or_default()
+        ))
+    })?;
+    let mut arrays = Vec::new();
+    for (s, item) in iter.enumerate() {
+        arrays.push(to_matrix(&item?, &format!("demonstration {s}"))?);
+    }
+    let opts = LoadOptions {
+        frames,
+        ..LoadOptions::default()
+    };
+    let inputs = vec![format!("{} arrays from Python", arrays.len())];
+    let d = pipeline::Demonstrations::from_arrays(arrays, None, &opts, like).map_err(py_err)?;
+    Ok((d, inputs))
+}

@@ -1,0 +1,470 @@
+//! `latent_dmp.Model`: a fitted latent DMP model ([`LatentDmpModel`]) and what it does.
+
+use crate::convert::{py_err, to_matrix, to_numpy, to_vector, value_error, vec_to_numpy};
+use crate::demos::demonstrations_of;
+use latent_dmp::latent::ProjectionOptions;
+use latent_dmp::pipeline::{
+    self, Converted, EvaluateOptions, LatentDmpModel, MovementFormat, Request, convert,
+    write_converted,
+};
+use nalgebra::DMatrix;
+use numpy::ndarray::Array3;
+use numpy::{PyArray2, PyArray3};
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyTuple};
+use std::path::PathBuf;
+
+/// A fitted latent DMP model: a latent model of the demonstrations' poses, a DMP learned on
+/// the first demonstration's latent trajectory, every demonstration's latent start and goal,
+/// and (where known) the task parameter of each.
+///
+/// Made by :func:`fit` or :func:`load`; pickles (as its JSON model file), so it crosses
+/// process boundaries (multiprocessing, Ray, Dask).
+///
+/// Example::
+///
+///     model = latent_dmp.fit(demos, seed=0)
+///     y = model.generate(between=(0, 2), at=0.5)     # (n, D)
+#[pyclass(module = "latent_dmp", name = "Model", frozen)]
+pub struct PyModel {
+    pub inner: LatentDmpModel,
+}
+
+/// The start/goal part of a request.
+enum Mode {
+    Interpolate(usize, usize, Vec<f64>, bool),
+    Explicit(Vec<f64>, Vec<f64>),
+    Task(f64),
+}
+
+fn index(v: i64, what: &str) -> PyResult<usize> {
+    usize::try_from(v).map_err(|_| value_error(format!("{what} = {v}: expected an index ≥ 0")))
+}
+
+impl PyModel {
+    fn pose_to_latent(&self, pose: &Bound<'_, PyAny>, what: &str) -> PyResult<Vec<f64>> {
+        let v = to_vector(pose, what)?;
+        let y = DMatrix::from_row_slice(1, v.len(), &v);
+        let (z, _) = self
+            .inner
+            .project(&y, &ProjectionOptions::default())
+            .map_err(py_err)?;
+        Ok(z.row(0).iter().copied().collect())
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn mode(
+        &self,
+        between: Option<(i64, i64)>,
+        at: Option<&Bound<'_, PyAny>>,
+        z0: Option<&Bound<'_, PyAny>>,
+        goal: Option<&Bound<'_, PyAny>>,
+        task: Option<f64>,
+        start_pose: Option<&Bound<'_, PyAny>>,
+        goal_pose: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Mode> {
+        let explicit = z0.is_some() || goal.is_some() || start_pose.is_some() || goal_pose.is_some();
+        let modes = [at.is_some(), explicit, task.is_some()]
+            .iter()
+            .filter(|&&b| b)
+            .count();
+        if modes != 1 {
+            return Err(value_error(
+                "give exactly one of: at=λ [between=(i, j)], a start (z0= or start_pose=) with a \
+                 goal (goal= or goal_pose=), task=h",
+            ));
+        }
+        if between.is_some() && at.is_none() {
+            return Err(value_error("between=(i, j) needs at=λ"));
+        }
+        if let Some(at) = at {
+            let (i, j) = match between {
+                Some((i, j)) => (index(i, "between[0]")?, index(j, "between[1]")?),
+                None => (0, self.inner.demos.len() - 1),
+            };
+            return Ok(match at.extract::<f64>() {
+                Ok(l) => Mode::Interpolate(i, j, vec![l], true),
+                Err(_) => Mode::Interpolate(i, j, to_vector(at, "at")?, false),
+            });
+        }
+        if let Some(h) = task {
+            return Ok(Mode::Task(h));
+        }
+        let start = match (z0, start_pose) {
+            (Some(_), Some(_)) => return Err(value_error("give z0= or start_pose=, not both")),
+            (Some(z), None) => to_vector(z, "z0")?,
+            (None, Some(p)) => self.pose_to_latent(p, "start_pose")?,
+            (None, None) => return Err(value_error("a goal needs a start: z0= or start_pose=")),
+        };
+        let end = match (goal, goal_pose) {
+            (Some(_), Some(_)) => return Err(value_error("give goal= or goal_pose=, not both")),
+            (Some(g), None) => to_vector(g, "goal")?,
+            (None, Some(p)) => self.pose_to_latent(p, "goal_pose")?,
+            (None, None) => return Err(value_error("a start needs a goal: goal= or goal_pose=")),
+        };
+        Ok(Mode::Explicit(start, end))
+    }
+
+    /// The requests of a mode, and whether the result is one movement (not a stack).
+    fn requests(mode: Mode, tau: f64, extrapolate: bool) -> (Vec<Request>, bool) {
+        let with = |r: Request| {
+            let r = r.with_tau(tau);
+            if extrapolate { r.extrapolating() } else { r }
+        };
+        match mode {
+            Mode::Interpolate(i, j, ls, single) => (
+                ls.into_iter()
+                    .map(|l| with(Request::interpolate(i, j, l)))
+                    .collect(),
+                single,
+            ),
+            Mode::Explicit(z0, g) => (vec![with(Request::explicit(z0, g))], true),
+            Mode::Task(h) => (vec![with(Request::task(h))], true),
+        }
+    }
+
+    fn write_as(
+        &self,
+        path: PathBuf,
+        poses: &Bound<'_, PyAny>,
+        frame_time: Option<f64>,
+        format: Option<MovementFormat>,
+    ) -> PyResult<()> {
+        let y = to_matrix(poses, "poses")?;
+        let format = match format {
+            Some(f) => f,
+            None => MovementFormat::of_path(&path).map_err(py_err)?,
+        };
+        let frame_time = frame_time.unwrap_or_else(|| {
+            self.inner.demos[0].meta.duration / (y.nrows().max(2) - 1) as f64
+        });
+        let movement: Converted<'_> =
+            convert(&self.inner, &y, frame_time, format).map_err(py_err)?;
+        write_converted(&self.inner, &movement, &path).map_err(py_err)
+    }
+}
+
+#[pymethods]
+impl PyModel {
+    /// Generate a new movement; returns float64 poses ``(n, D)``, or ``(len(at), n, D)`` when
+    /// ``at`` is a sequence of λ.
+    ///
+    /// Give exactly one of:
+    ///
+    /// * ``at=λ`` (with ``between=(i, j)``, default the first and the last demonstration):
+    ///   start, goal and duration interpolated between demonstrations ``i`` (λ = 0) and
+    ///   ``j`` (λ = 1); ``at`` may be a sequence of λ;
+    /// * a latent start (``z0=``, or ``start_pose=`` projected into the latent space) and a
+    ///   latent goal (``goal=``, or ``goal_pose=``);
+    /// * ``task=h``: start, goal and duration from the task regression (for punches: the peak
+    ///   wrist height above the shoulder, m).
+    ///
+    /// ``tau`` rescales time (the movement lasts T/τ; the sampled poses do not change), ``n``
+    /// is the number of poses (default the training length), ``extrapolate`` allows λ
+    /// outside [0, 1] and task values outside the demonstrated range. The same numbers as
+    /// ``latent-dmp generate``.
+    ///
+    /// Example::
+    ///
+    ///     mid = model.generate(between=(0, 2), at=0.5)
+    ///     many = model.generate(at=[0.0, 0.5, 1.0], n=50)     # (3, 50, D)
+    #[pyo3(signature = (*, between=None, at=None, z0=None, goal=None, task=None, start_pose=None, goal_pose=None, tau=1.0, n=None, extrapolate=false))]
+    #[allow(clippy::too_many_arguments)]
+    fn generate<'py>(
+        &self,
+        py: Python<'py>,
+        between: Option<(i64, i64)>,
+        at: Option<&Bound<'py, PyAny>>,
+        z0: Option<&Bound<'py, PyAny>>,
+        goal: Option<&Bound<'py, PyAny>>,
+        task: Option<f64>,
+        start_pose: Option<&Bound<'py, PyAny>>,
+        goal_pose: Option<&Bound<'py, PyAny>>,
+        tau: f64,
+        n: Option<usize>,
+        extrapolate: bool,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let mode = self.mode(between, at, z0, goal, task, start_pose, goal_pose)?;
+        let (reqs, single) = Self::requests(mode, tau, extrapolate);
+        let n = n.unwrap_or_else(|| self.inner.default_samples());
+        if single {
+            let g = self.inner.generate(&reqs[0], n).map_err(py_err)?;
+            return Ok(to_numpy(py, &g.joints).into_any());
+        }
+        let d = self.inner.data_dim();
+        let mut out = Array3::<f64>::zeros((reqs.len(), n, d));
+        for (k, r) in reqs.iter().enumerate() {
+            let g = self.inner.generate(r, n).map_err(py_err)?;
+            for i in 0..n {
+                for j in 0..d {
+                    out[[k, i, j]] = g.joints[(i, j)];
+                }
+            }
+        }
+        Ok(PyArray3::from_owned_array(py, out).into_any())
+    }
+
+    /// The latent start, goal and duration (seconds, after τ) of a request given like
+    /// :meth:`generate`'s: a dict ``{"z0", "goal", "duration"}`` (stacked over λ when ``at``
+    /// is a sequence). The frame time of an ``n``-pose movement is ``duration / (n - 1)``.
+    ///
+    /// Example::
+    ///
+    ///     r = model.resolve(between=(0, 2), at=0.5)
+    ///     r["z0"], r["goal"], r["duration"]
+    #[pyo3(signature = (*, between=None, at=None, z0=None, goal=None, task=None, start_pose=None, goal_pose=None, tau=1.0, extrapolate=false))]
+    #[allow(clippy::too_many_arguments)]
+    fn resolve<'py>(
+        &self,
+        py: Python<'py>,
+        between: Option<(i64, i64)>,
+        at: Option<&Bound<'py, PyAny>>,
+        z0: Option<&Bound<'py, PyAny>>,
+        goal: Option<&Bound<'py, PyAny>>,
+        task: Option<f64>,
+        start_pose: Option<&Bound<'py, PyAny>>,
+        goal_pose: Option<&Bound<'py, PyAny>>,
+        tau: f64,
+        extrapolate: bool,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let mode = self.mode(between, at, z0, goal, task, start_pose, goal_pose)?;
+        let (reqs, single) = Self::requests(mode, tau, extrapolate);
+        let mut z0s = Vec::new();
+        let mut gs = Vec::new();
+        let mut ds = Vec::new();
+        for r in &reqs {
+            let (z, g, d) = self.inner.resolve(r).map_err(py_err)?;
+            z0s.push(z);
+            gs.push(g);
+            ds.push(d);
+        }
+        let dict = PyDict::new(py);
+        if single {
+            dict.set_item("z0", vec_to_numpy(py, &z0s[0]))?;
+            dict.set_item("goal", vec_to_numpy(py, &gs[0]))?;
+            dict.set_item("duration", ds[0])?;
+        } else {
+            let q = self.inner.latent_dim();
+            let stack = |v: &[Vec<f64>]| DMatrix::from_fn(v.len(), q, |i, j| v[i][j]);
+            dict.set_item("z0", to_numpy(py, &stack(&z0s)))?;
+            dict.set_item("goal", to_numpy(py, &stack(&gs)))?;
+            dict.set_item("duration", vec_to_numpy(py, &ds))?;
+        }
+        Ok(dict)
+    }
+
+    /// Latent points ``(n, q)`` of poses ``(n, D)``, by the model's own projection (the
+    /// GPLVM family: the latent point maximising the pose's likelihood, GPmat's
+    /// ``fgplvmOptimisePoint``; PCA: least squares; GTM: posterior position; UKR: minimum
+    /// reconstruction error; joint space: the poses).
+    ///
+    /// Example::
+    ///
+    ///     z = model.project(demos[0][[0, -1]])     # first and last pose → (2, q)
+    fn project<'py>(
+        &self,
+        py: Python<'py>,
+        poses: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let y = to_matrix(poses, "poses")?;
+        let (z, _) = py
+            .detach(|| self.inner.project(&y, &ProjectionOptions::default()))
+            .map_err(py_err)?;
+        Ok(to_numpy(py, &z))
+    }
+
+    /// The generative mapping of latent points ``(n, q)`` to poses ``(n, D)``; with
+    /// ``return_var=True`` returns ``(poses, variance)``, the predictive variance ``(n,)`` at
+    /// each point where the model has one (the GPLVM family), else ``None``.
+    ///
+    /// Example::
+    ///
+    ///     y, var = model.map(model.latent_points, return_var=True)
+    #[pyo3(signature = (latent, return_var=false))]
+    fn map<'py>(
+        &self,
+        py: Python<'py>,
+        latent: &Bound<'py, PyAny>,
+        return_var: bool,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let z = to_matrix(latent, "latent")?;
+        let (y, var) = self.inner.map(&z).map_err(py_err)?;
+        let y = to_numpy(py, &y).into_any();
+        if !return_var {
+            return Ok(y);
+        }
+        let var = match var {
+            Some(v) => vec_to_numpy(py, v.as_slice()).into_any(),
+            None => py.None().into_bound(py),
+        };
+        Ok(PyTuple::new(py, [y, var])?.into_any())
+    }
+
+    /// Latent points of the training poses ``(N, q)``, the demonstrations stacked.
+    #[getter]
+    fn latent_points<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        use latent_dmp::latent::LatentModel;
+        to_numpy(py, self.inner.latent.latent_points())
+    }
+
+    /// Number of demonstrations.
+    #[getter]
+    fn n_demos(&self) -> usize {
+        self.inner.demos.len()
+    }
+
+    /// Latent dimension q.
+    #[getter]
+    fn latent_dim(&self) -> usize {
+        self.inner.latent_dim()
+    }
+
+    /// Names of the pose channels (D).
+    #[getter]
+    fn channel_names(&self) -> Vec<String> {
+        self.inner.channel_names.clone()
+    }
+
+    /// The latent model's method (``"ss-gplvm"``, ``"gplvm"``, ``"pca"``, …).
+    #[getter]
+    fn method(&self) -> &'static str {
+        self.inner.provenance.spec.method.name()
+    }
+
+    /// Task parameter of every demonstration (``None`` where unknown).
+    #[getter]
+    fn task_values(&self) -> Vec<Option<f64>> {
+        self.inner.demos.iter().map(|d| d.task_value).collect()
+    }
+
+    /// How the fit ended: ``{"stop_reason", "iterations", "objective", "collapsed"}``.
+    #[getter]
+    fn fit_report<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let r = self.inner.fit_report();
+        let d = PyDict::new(py);
+        d.set_item("stop_reason", r.stop_reason)?;
+        d.set_item("iterations", r.iterations)?;
+        d.set_item("objective", r.objective)?;
+        d.set_item("collapsed", r.collapsed)?;
+        Ok(d)
+    }
+
+    /// The paper's errors on the model's own demonstrations and, for ``new_demos`` (a
+    /// :class:`Demonstrations` or a list of ``(n, D)`` arrays), three ways of reproducing
+    /// each beside two baselines: a dict with the keys of ``latent-dmp evaluate --json``.
+    /// ``task_values`` (one per new demonstration) replaces their measured task parameter.
+    ///
+    /// Example::
+    ///
+    ///     ev = model.evaluate()
+    ///     ev["e_m_js"]["mean"]
+    #[pyo3(signature = (new_demos=None, task_values=None, *, fit_iterations=100))]
+    fn evaluate<'py>(
+        &self,
+        py: Python<'py>,
+        new_demos: Option<&Bound<'py, PyAny>>,
+        task_values: Option<Vec<f64>>,
+        fit_iterations: usize,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let new = match new_demos {
+            Some(d) => {
+                let (mut d, _) = demonstrations_of(d, None, Some(&self.inner))?;
+                if let Some(v) = task_values {
+                    d = d.with_task_values(v).map_err(py_err)?;
+                }
+                Some(d)
+            }
+            None if task_values.is_some() => {
+                return Err(value_error("task_values are for new_demos, which are not given"));
+            }
+            None => None,
+        };
+        let opts = EvaluateOptions {
+            fit_iterations,
+            ..EvaluateOptions::default()
+        };
+        let json = py
+            .detach(|| {
+                pipeline::evaluate(&self.inner, new.as_ref(), &opts)
+                    .map_err(|e| e.to_string())
+                    .and_then(|ev| serde_json::to_string(&ev).map_err(|e| e.to_string()))
+            })
+            .map_err(value_error)?;
+        py.import("json")?.call_method1("loads", (json,))
+    }
+
+    /// Write the model file (the JSON of ``latent-dmp fit --out``) atomically.
+    ///
+    /// Example::
+    ///
+    ///     model.save("punches.json")
+    fn save(&self, path: PathBuf) -> PyResult<()> {
+        self.inner.save(&path).map_err(py_err)
+    }
+
+    /// The model file's JSON text.
+    fn to_json(&self) -> PyResult<String> {
+        self.inner.to_json().map_err(py_err)
+    }
+
+    /// A model from the JSON text of a model file.
+    ///
+    /// Example::
+    ///
+    ///     same = latent_dmp.Model.from_json(model.to_json())
+    #[staticmethod]
+    fn from_json(text: &str) -> PyResult<Self> {
+        LatentDmpModel::from_json(text, "model")
+            .map(|inner| Self { inner })
+            .map_err(py_err)
+    }
+
+    /// Write poses ``(n, D)`` in the format of the file's extension (``.csv``, ``.npy``,
+    /// ``.amc``, ``.bvh``), atomically, as ``latent-dmp generate --out`` does.
+    /// ``frame_time`` (seconds between poses; BVH) defaults to the first demonstration's
+    /// duration over ``n - 1``.
+    ///
+    /// Example::
+    ///
+    ///     model.write("mid.csv", mid)
+    #[pyo3(signature = (path, poses, frame_time=None))]
+    fn write(&self, path: PathBuf, poses: &Bound<'_, PyAny>, frame_time: Option<f64>) -> PyResult<()> {
+        self.write_as(path, poses, frame_time, None)
+    }
+
+    /// Write poses ``(n, D)`` as an AMC motion file of the model's ASF skeleton.
+    ///
+    /// Example::
+    ///
+    ///     model.write_amc("mid.amc", model.generate(between=(0, 2), at=0.5))
+    fn write_amc(&self, path: PathBuf, poses: &Bound<'_, PyAny>) -> PyResult<()> {
+        self.write_as(path, poses, None, Some(MovementFormat::Amc))
+    }
+
+    /// Write poses ``(n, D)`` as a BVH motion file (the model's ASF skeleton or BVH
+    /// hierarchy), ``frame_time`` seconds between poses (default as :meth:`write`).
+    ///
+    /// Example::
+    ///
+    ///     r = model.resolve(between=(0, 2), at=0.5)
+    ///     model.write_bvh("mid.bvh", mid, frame_time=r["duration"] / (len(mid) - 1))
+    #[pyo3(signature = (path, poses, frame_time=None))]
+    fn write_bvh(&self, path: PathBuf, poses: &Bound<'_, PyAny>, frame_time: Option<f64>) -> PyResult<()> {
+        self.write_as(path, poses, frame_time, Some(MovementFormat::Bvh))
+    }
+
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<(Bound<'py, PyAny>, (String,))> {
+        let f = py.import("latent_dmp")?.getattr("_model_from_json")?;
+        Ok((f, (self.to_json()?,)))
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "Model(method='{}', n_demos={}, latent_dim={}, n_dims={})",
+            self.method(),
+            self.inner.demos.len(),
+            self.inner.latent_dim(),
+            self.inner.data_dim()
+        )
+    }
+}
