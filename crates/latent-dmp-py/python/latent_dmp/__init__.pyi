@@ -1,0 +1,133 @@
+"""Type stubs of the latent_dmp package (the extension module latent_dmp._latent_dmp)."""
+
+from collections.abc import Iterator, Sequence
+from os import PathLike
+from typing import Any, Literal, Optional, Union, overload
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+__version__: str
+
+_Path = Union[str, "PathLike[str]"]
+_Array = NDArray[np.float64]
+_Segment = Union[tuple[int, int], str]
+
+class Demonstrations:
+    """Demonstrations loaded by a reader: a sequence of float64 arrays (n_steps, n_dims)
+    that keeps the body, channel names and durations."""
+
+    def __len__(self) -> int: ...
+    def __getitem__(self, index: int) -> _Array: ...
+    def __iter__(self) -> Iterator[_Array]: ...
+    @property
+    def channel_names(self) -> list[str]: ...
+    @property
+    def labels(self) -> list[str]: ...
+    @property
+    def durations(self) -> list[float]: ...
+    @property
+    def body(self) -> str: ...
+
+class Model:
+    """A fitted latent DMP model."""
+
+    def generate(
+        self,
+        *,
+        between: Optional[tuple[int, int]] = None,
+        at: Union[float, Sequence[float], NDArray[Any], None] = None,
+        z0: Optional[ArrayLike] = None,
+        goal: Optional[ArrayLike] = None,
+        task: Optional[float] = None,
+        start_pose: Optional[ArrayLike] = None,
+        goal_pose: Optional[ArrayLike] = None,
+        tau: float = 1.0,
+        n: Optional[int] = None,
+        extrapolate: bool = False,
+    ) -> _Array: ...
+    def resolve(
+        self,
+        *,
+        between: Optional[tuple[int, int]] = None,
+        at: Union[float, Sequence[float], NDArray[Any], None] = None,
+        z0: Optional[ArrayLike] = None,
+        goal: Optional[ArrayLike] = None,
+        task: Optional[float] = None,
+        start_pose: Optional[ArrayLike] = None,
+        goal_pose: Optional[ArrayLike] = None,
+        tau: float = 1.0,
+        extrapolate: bool = False,
+    ) -> dict[str, Any]: ...
+    def project(self, poses: ArrayLike) -> _Array: ...
+    @overload
+    def map(self, latent: ArrayLike, return_var: Literal[False] = False) -> _Array: ...
+    @overload
+    def map(
+        self, latent: ArrayLike, return_var: Literal[True]
+    ) -> tuple[_Array, Optional[_Array]]: ...
+    @property
+    def latent_points(self) -> _Array: ...
+    @property
+    def n_demos(self) -> int: ...
+    @property
+    def latent_dim(self) -> int: ...
+    @property
+    def channel_names(self) -> list[str]: ...
+    @property
+    def method(self) -> str: ...
+    @property
+    def task_values(self) -> list[Optional[float]]: ...
+    @property
+    def fit_report(self) -> dict[str, Any]: ...
+    def evaluate(
+        self,
+        new_demos: Union[Demonstrations, Sequence[ArrayLike], None] = None,
+        task_values: Optional[Sequence[float]] = None,
+        *,
+        fit_iterations: int = 100,
+    ) -> dict[str, Any]: ...
+    def save(self, path: _Path) -> None: ...
+    def to_json(self) -> str: ...
+    @staticmethod
+    def from_json(text: str) -> Model: ...
+    def write(self, path: _Path, poses: ArrayLike, frame_time: Optional[float] = None) -> None: ...
+    def write_amc(self, path: _Path, poses: ArrayLike) -> None: ...
+    def write_bvh(
+        self, path: _Path, poses: ArrayLike, frame_time: Optional[float] = None
+    ) -> None: ...
+
+def fit(
+    demos: Union[Demonstrations, Sequence[ArrayLike]],
+    *,
+    method: str = "ss-gplvm",
+    init: str = "lines",
+    latent_dim: int = 2,
+    iterations: int = 500,
+    sigma2: float = 1e-3,
+    frames: Optional[int] = None,
+    task_values: Optional[Sequence[float]] = None,
+    seed: int = 0,
+    template: str = "line",
+    inducing: Optional[int] = None,
+) -> Model: ...
+def load(path: _Path) -> Model: ...
+def read_amc(
+    asf: _Path,
+    amc: _Path,
+    segments: Optional[Sequence[_Segment]] = None,
+    every: int = 2,
+    frames: Optional[int] = None,
+    fps: Optional[float] = None,
+    hand: str = "L",
+) -> tuple[Demonstrations, list[str]]: ...
+def read_bvh(
+    path: _Path,
+    segments: Optional[Sequence[_Segment]] = None,
+    every: int = 2,
+    frames: Optional[int] = None,
+    hand: str = "L",
+) -> tuple[Demonstrations, list[str]]: ...
+def read_csv(path: _Path) -> tuple[_Array, Optional[list[str]]]: ...
+def read_npy(path: _Path) -> _Array: ...
+def _model_from_json(text: str) -> Model: ...

@@ -1,0 +1,191 @@
+"""Every entry of the Python API on the punches and on small synthetic demonstrations."""
+
+from __future__ import annotations
+
+import threading
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import latent_dmp
+from conftest import AMC, ASF, NEW_JAB, toy_demos
+
+
+def test_readers_give_the_punches(punches: latent_dmp.Demonstrations) -> None:
+    assert len(punches) == 3
+    assert punches.body == "asf"
+    assert len(punches.channel_names) == 59
+    assert all(d.shape == (33, 59) and d.dtype == np.float64 for d in punches)
+    assert punches[-1].shape == (33, 59)
+    assert punches.labels[0] == "13_17.amc 2578:2647"
+    # 70 recorded frames at 120 fps
+    assert punches.durations[0] == pytest.approx(69 / 120)
+    raw, names = latent_dmp.read_amc(ASF, AMC, ["348:405"], every=1)
+    assert len(raw) == 1 and raw[0].shape == (58, 59) and names == punches.channel_names
+    with pytest.raises(IndexError):
+        punches[3]
+
+
+def test_model_properties(model: latent_dmp.Model) -> None:
+    assert model.n_demos == 3
+    assert model.latent_dim == 2
+    assert model.method == "ss-gplvm"
+    assert len(model.channel_names) == 59
+    assert model.latent_points.shape == (99, 2)
+    report = model.fit_report
+    assert set(report) == {"stop_reason", "iterations", "objective", "collapsed"}
+    assert report["iterations"] == 500 and report["collapsed"] is False
+    assert np.isfinite(report["objective"])
+    heights = [h for h in model.task_values if h is not None]
+    assert len(heights) == 3 and heights[0] > heights[2]
+    assert "ss-gplvm" in repr(model)
+
+
+def test_generate_modes(model: latent_dmp.Model, punches: latent_dmp.Demonstrations) -> None:
+    mid = model.generate(between=(0, 2), at=0.5)
+    assert mid.shape == (33, 59) and mid.dtype == np.float64 and mid.flags["C_CONTIGUOUS"]
+    # the default pair is the first and the last demonstration
+    assert np.array_equal(model.generate(at=0.5), mid)
+    many = model.generate(at=[0.0, 0.5, 1.0], n=40)
+    assert many.shape == (3, 40, 59)
+    assert np.array_equal(many[1], model.generate(at=0.5, n=40))
+    assert np.array_equal(model.generate(at=np.array([0.5]))[0], mid)
+    r = model.resolve(between=(0, 2), at=0.5)
+    assert r["z0"].shape == (2,) and r["goal"].shape == (2,)
+    explicit = model.generate(z0=r["z0"], goal=list(r["goal"]))
+    assert np.array_equal(explicit, mid)
+    # tau changes the duration, not the sampled poses
+    assert np.array_equal(model.generate(at=0.5, tau=2.0), mid)
+    assert model.resolve(at=0.5, tau=2.0)["duration"] == pytest.approx(r["duration"] / 2)
+    stacked = model.resolve(at=[0.0, 1.0])
+    assert stacked["z0"].shape == (2, 2) and stacked["duration"].shape == (2,)
+    # task: the demonstrated height reproduces the demonstration's latent start and goal
+    h = model.task_values[1]
+    assert h is not None
+    rt = model.resolve(task=h)
+    rd = model.resolve(between=(1, 1), at=0.0)
+    assert np.allclose(rt["z0"], rd["z0"], atol=1e-12) and np.allclose(rt["goal"], rd["goal"], atol=1e-12)
+    assert model.generate(task=h).shape == (33, 59)
+    # poses: the start and goal projected into the latent space
+    first, last = punches[0][0], punches[0][-1]
+    from_poses = model.generate(start_pose=first, goal_pose=last)
+    z = model.project(np.vstack([first, last]))
+    assert np.array_equal(from_poses, model.generate(z0=z[0], goal=z[1]))
+    assert model.generate(at=1.5, extrapolate=True).shape == (33, 59)
+
+
+def test_project_and_map(model: latent_dmp.Model, punches: latent_dmp.Demonstrations) -> None:
+    z = model.project(punches[0])
+    assert z.shape == (33, 2)
+    # projecting a training pose lands near its latent point
+    assert np.linalg.norm(z[0] - model.latent_points[0]) < 0.5
+    y = model.map(model.latent_points)
+    assert y.shape == (99, 59)
+    y2, var = model.map(model.latent_points[:5], return_var=True)
+    assert np.array_equal(y2, y[:5])
+    assert var is not None and var.shape == (5,) and np.all(var > 0)
+    pca = latent_dmp.fit(toy_demos(), method="pca")
+    _, none = pca.map(np.zeros((2, 2)), return_var=True)
+    assert none is None
+    assert pca.project(toy_demos()[0]).shape == (20, 2)
+
+
+def test_fit_options_and_lists() -> None:
+    demos = toy_demos(lengths=[20, 25, 18])
+    m = latent_dmp.fit(demos, frames=16, iterations=30, latent_dim=3, seed=4)
+    assert m.latent_points.shape == (48, 3) and m.fit_report["iterations"] <= 30
+    # lists of lists and integer arrays are converted
+    as_lists = [d.tolist() for d in toy_demos()]
+    a = latent_dmp.fit(as_lists, method="gplvm", init="pca", iterations=20)
+    b = latent_dmp.fit(toy_demos(), method="gplvm", init="pca", iterations=20)
+    assert a.to_json() == b.to_json()
+    ints = [np.arange(40).reshape(20, 2) * (s + 1) for s in range(2)]
+    assert latent_dmp.fit(ints, method="pca").channel_names == ["q0", "q1"]
+    assert latent_dmp.fit(toy_demos(), method="ukr", iterations=10).method == "ukr"
+    assert latent_dmp.fit(toy_demos(), method="joint").latent_dim == 3
+    assert latent_dmp.fit(toy_demos(), template="arc-shallow", sigma2=1e-5, iterations=10).n_demos == 3
+    # seeds: the same seed gives the same model, another seed another one (random init)
+    r1 = latent_dmp.fit(toy_demos(), init="random", iterations=10, seed=1)
+    r2 = latent_dmp.fit(toy_demos(), init="random", iterations=10, seed=1)
+    r3 = latent_dmp.fit(toy_demos(), init="random", iterations=10, seed=2)
+    assert r1.to_json() == r2.to_json() and r1.to_json() != r3.to_json()
+
+
+def test_task_values() -> None:
+    m = latent_dmp.fit(toy_demos(), task_values=[1.0, 2.0, 3.0], iterations=20)
+    assert m.task_values == [1.0, 2.0, 3.0]
+    r = m.resolve(task=2.5)
+    a, b = m.resolve(between=(1, 2), at=0.5), r
+    assert np.allclose(a["z0"], b["z0"], atol=1e-12)
+    assert m.generate(task=1.0).shape == (20, 3)
+    with pytest.raises(ValueError, match="outside the demonstrated range"):
+        m.generate(task=5.0)
+    ev = m.evaluate(toy_demos()[:1], task_values=[1.0])
+    assert ev["new"][0]["task_value"] == 1.0 and ev["new"][0]["e_task_js"] is not None
+    plain = latent_dmp.fit(toy_demos(), iterations=20)
+    assert plain.task_values == [None, None, None]
+    with pytest.raises(ValueError, match="no task-parameter regression"):
+        plain.generate(task=1.0)
+
+
+def test_evaluate(model: latent_dmp.Model) -> None:
+    own = model.evaluate()
+    assert set(own) == {"e_r", "e_m_ls", "e_m_js", "new"} and own["new"] == []
+    assert set(own["e_m_js"]) >= {"mean", "std", "median"}
+    new, _ = latent_dmp.read_amc(ASF, AMC, [NEW_JAB])
+    ev = model.evaluate(new, fit_iterations=5)
+    row = ev["new"][0]
+    assert row["segment"] == "3449:3525" and row["frames"] == 39
+    assert row["projection"] == "gplvm-projection"
+    assert row["hand_rmse_cm"] is not None and row["e_m_js"] > 0
+    # plain arrays are evaluated too (no body: no hand errors)
+    ev2 = model.evaluate([new[0]], fit_iterations=5)
+    assert ev2["new"][0]["e_m_js"] == row["e_m_js"]
+
+
+def test_save_load_and_json(model: latent_dmp.Model, tmp_path: Path) -> None:
+    p = tmp_path / "m.json"
+    model.save(p)
+    back = latent_dmp.load(str(p))
+    assert back.to_json() == model.to_json()
+    assert np.array_equal(back.generate(at=0.5), model.generate(at=0.5))
+    assert latent_dmp.Model.from_json(model.to_json()).to_json() == model.to_json()
+
+
+def test_writers_and_file_readers(model: latent_dmp.Model, tmp_path: Path) -> None:
+    mid = model.generate(between=(0, 2), at=0.5)
+    model.write(tmp_path / "mid.csv", mid)
+    y, names = latent_dmp.read_csv(tmp_path / "mid.csv")
+    assert names == model.channel_names and np.allclose(y, mid, rtol=1e-12, atol=1e-15)
+    model.write(tmp_path / "mid.npy", mid)
+    assert np.array_equal(latent_dmp.read_npy(tmp_path / "mid.npy"), mid)
+    assert np.array_equal(np.load(tmp_path / "mid.npy"), mid)
+    model.write_amc(tmp_path / "mid.amc", mid)
+    assert (tmp_path / "mid.amc").read_text().count("\nlradius") == 33
+    model.write_bvh(tmp_path / "mid.bvh", mid, frame_time=0.02)
+    text = (tmp_path / "mid.bvh").read_text()
+    assert "Frames: 33" in text and "Frame Time: 0.02" in text
+    # the written BVH reads back as demonstrations of a BVH body
+    bvh, bnames = latent_dmp.read_bvh(tmp_path / "mid.bvh", [(1, 33)], every=1)
+    assert bvh.body == "bvh" and bvh[0].shape[0] == 33 and len(bnames) == bvh[0].shape[1]
+    m2 = latent_dmp.fit(bvh, method="pca")
+    m2.write_bvh(tmp_path / "again.bvh", m2.generate(at=0.0))
+    assert "Frames: 33" in (tmp_path / "again.bvh").read_text()
+
+
+def test_fits_release_the_gil() -> None:
+    """Fits in threads run and give the serial results (the GIL is released inside)."""
+    demos = toy_demos()
+    serial = [latent_dmp.fit(demos, sigma2=s, iterations=40).to_json() for s in (1e-3, 1e-4)]
+    out: dict[float, str] = {}
+
+    def work(s: float) -> None:
+        out[s] = latent_dmp.fit(demos, sigma2=s, iterations=40).to_json()
+
+    threads = [threading.Thread(target=work, args=(s,)) for s in (1e-3, 1e-4)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert [out[1e-3], out[1e-4]] == serial
