@@ -2,9 +2,9 @@
 //! files loaded exactly as `latent-dmp fit` loads them.
 
 use crate::convert::{py_err, to_matrix, to_numpy, value_error};
+use latent_dmp::data::FrameWindow;
 use latent_dmp::data::punches::Hand;
 use latent_dmp::data::trajectory::{read_trajectory_csv, read_trajectory_npy};
-use latent_dmp::data::FrameWindow;
 use latent_dmp::pipeline::{self, DemoSource, LoadOptions};
 use numpy::PyArray2;
 use pyo3::prelude::*;
@@ -36,7 +36,11 @@ impl PyDemonstrations {
         self.inner.seqs.n_seq()
     }
 
-    fn __getitem__<'py>(&self, py: Python<'py>, index: isize) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    fn __getitem__<'py>(
+        &self,
+        py: Python<'py>,
+        index: isize,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let n = self.inner.seqs.n_seq() as isize;
         let i = if index < 0 { index + n } else { index };
         if !(0..n).contains(&i) {
@@ -94,7 +98,9 @@ fn parse_hand(hand: &str) -> PyResult<Hand> {
     match hand {
         "L" | "l" | "left" => Ok(Hand::L),
         "R" | "r" | "right" => Ok(Hand::R),
-        other => Err(value_error(format!("unknown hand '{other}'; expected L or R"))),
+        other => Err(value_error(format!(
+            "unknown hand '{other}'; expected L or R"
+        ))),
     }
 }
 
@@ -154,7 +160,12 @@ fn load(
     ))
 }
 
-fn options(every: usize, frames: Option<usize>, fps: Option<f64>, hand: &str) -> PyResult<LoadOptions> {
+fn options(
+    every: usize,
+    frames: Option<usize>,
+    fps: Option<f64>,
+    hand: &str,
+) -> PyResult<LoadOptions> {
     Ok(LoadOptions {
         every,
         frames,
@@ -237,6 +248,9 @@ pub fn read_bvh(
     load(py, src, options(every, frames, None, hand)?, inputs)
 }
 
+/// An array with its column names, if any.
+type NamedArray<'py> = (Bound<'py, PyArray2<f64>>, Option<Vec<String>>);
+
 /// A joint trajectory from a CSV file (one row per pose, optional header row of channel
 /// names), as ``latent-dmp fit --demo`` reads it. Returns ``(array, names or None)``.
 ///
@@ -244,7 +258,7 @@ pub fn read_bvh(
 ///
 ///     y, names = latent_dmp.read_csv("demo.csv")
 #[pyfunction]
-pub fn read_csv(py: Python<'_>, path: PathBuf) -> PyResult<(Bound<'_, PyArray2<f64>>, Option<Vec<String>>)> {
+pub fn read_csv(py: Python<'_>, path: PathBuf) -> PyResult<NamedArray<'_>> {
     let t = read_trajectory_csv(&path).map_err(|e| py_err(e.into()))?;
     Ok((to_numpy(py, &t.data), t.names))
 }
@@ -284,7 +298,11 @@ pub fn demonstrations_of(
     let iter = demos.try_iter().map_err(|_| {
         value_error(format!(
             "demonstrations: expected a list of 2-D arrays (n_steps, n_dims), found {}",
-            demos.get_type().name().map(|n| n.to_string()).unwrap_or_default()
+            demos
+                .get_type()
+                .name()
+                .map(|n| n.to_string())
+                .unwrap_or_default()
         ))
     })?;
     let mut arrays = Vec::new();

@@ -63,7 +63,8 @@ impl PyModel {
         start_pose: Option<&Bound<'_, PyAny>>,
         goal_pose: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Mode> {
-        let explicit = z0.is_some() || goal.is_some() || start_pose.is_some() || goal_pose.is_some();
+        let explicit =
+            z0.is_some() || goal.is_some() || start_pose.is_some() || goal_pose.is_some();
         let modes = [at.is_some(), explicit, task.is_some()]
             .iter()
             .filter(|&&b| b)
@@ -135,9 +136,8 @@ impl PyModel {
             Some(f) => f,
             None => MovementFormat::of_path(&path).map_err(py_err)?,
         };
-        let frame_time = frame_time.unwrap_or_else(|| {
-            self.inner.demos[0].meta.duration / (y.nrows().max(2) - 1) as f64
-        });
+        let frame_time = frame_time
+            .unwrap_or_else(|| self.inner.demos[0].meta.duration / (y.nrows().max(2) - 1) as f64);
         let movement: Converted<'_> =
             convert(&self.inner, &y, frame_time, format).map_err(py_err)?;
         write_converted(&self.inner, &movement, &path).map_err(py_err)
@@ -375,7 +375,9 @@ impl PyModel {
                 Some(d)
             }
             None if task_values.is_some() => {
-                return Err(value_error("task_values are for new_demos, which are not given"));
+                return Err(value_error(
+                    "task_values are for new_demos, which are not given",
+                ));
             }
             None => None,
         };
@@ -428,7 +430,12 @@ impl PyModel {
     ///
     ///     model.write("mid.csv", mid)
     #[pyo3(signature = (path, poses, frame_time=None))]
-    fn write(&self, path: PathBuf, poses: &Bound<'_, PyAny>, frame_time: Option<f64>) -> PyResult<()> {
+    fn write(
+        &self,
+        path: PathBuf,
+        poses: &Bound<'_, PyAny>,
+        frame_time: Option<f64>,
+    ) -> PyResult<()> {
         self.write_as(path, poses, frame_time, None)
     }
 
@@ -449,7 +456,12 @@ impl PyModel {
     ///     r = model.resolve(between=(0, 2), at=0.5)
     ///     model.write_bvh("mid.bvh", mid, frame_time=r["duration"] / (len(mid) - 1))
     #[pyo3(signature = (path, poses, frame_time=None))]
-    fn write_bvh(&self, path: PathBuf, poses: &Bound<'_, PyAny>, frame_time: Option<f64>) -> PyResult<()> {
+    fn write_bvh(
+        &self,
+        path: PathBuf,
+        poses: &Bound<'_, PyAny>,
+        frame_time: Option<f64>,
+    ) -> PyResult<()> {
         self.write_as(path, poses, frame_time, Some(MovementFormat::Bvh))
     }
 
