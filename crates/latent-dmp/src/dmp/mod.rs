@@ -111,7 +111,7 @@ pub use derivatives::{finite_difference_derivatives, spline_derivatives};
 pub use params::{DegenerateScaling, Derivatives, DmpParams};
 pub use phase::{phase, time_of_phase};
 pub use serialise::FORMAT_VERSION;
-pub use stepwise::{DmpStepper, State};
+pub use stepwise::{DmpStepper, State, phase_stop_factor};
 
 /// Errors of DMP learning, generation and loading.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -460,7 +460,18 @@ impl Dmp {
     pub(crate) fn resolve(&self, m: &Modulation, j: usize) -> (f64, f64, f64, f64) {
         let z0 = m.z0.as_ref().map_or(self.start[j], |v| v[j]);
         let g = m.g.as_ref().map_or(self.goal[j], |v| v[j]);
-        let s = match self.scaling[j] {
+        let s = self.scale_of(j, z0, g);
+        let v0 = match m.start_velocity {
+            StartVelocity::Zero => 0.0,
+            StartVelocity::Demo => s * self.start_velocity[j],
+        };
+        (z0, g, s, v0)
+    }
+
+    /// Forcing-term scale $s_j$ of dimension `j` for start `z0` and goal `g`.
+    #[inline]
+    pub(crate) fn scale_of(&self, j: usize, z0: f64, g: f64) -> f64 {
+        match self.scaling[j] {
             Scaling::Gap => (g - z0) / (self.goal[j] - self.start[j]),
             Scaling::Translate => 1.0,
             Scaling::Range => {
@@ -470,12 +481,7 @@ impl Dmp {
                     1.0
                 }
             }
-        };
-        let v0 = match m.start_velocity {
-            StartVelocity::Zero => 0.0,
-            StartVelocity::Demo => s * self.start_velocity[j],
-        };
-        (z0, g, s, v0)
+        }
     }
 }
 

@@ -547,6 +547,11 @@ impl Ukr {
         &self.termination
     }
 
+    /// Training data $y_i$, `N × D` (the mapping is their weighted mean).
+    pub fn training_data(&self) -> &DMatrix<f64> {
+        &self.y
+    }
+
     /// Nadaraya–Watson weights of query points `z` (`M × q`) on the training latents (`M × N`,
     /// rows sum to 1).
     pub fn weights(&self, z: &DMatrix<f64>) -> DMatrix<f64> {

@@ -262,14 +262,7 @@ fn project_endpoints(
 ) -> Result<(Vec<f64>, Vec<f64>, &'static str), PipelineError> {
     let last = y.nrows() - 1;
     let ends = DMatrix::from_fn(2, y.ncols(), |r, c| y[(if r == 0 { 0 } else { last }, c)]);
-    let (z, how) = match &model.latent {
-        AnyModel::Gplvm(m) => (m.project(&ends, opts)?, "gplvm-projection"),
-        AnyModel::SparseGplvm(m) => (m.project(&ends, opts)?, "sparse-gplvm-projection"),
-        AnyModel::Pca(m) => (m.try_project(&ends)?, "pca-projection"),
-        AnyModel::Gtm(m) => (m.project(&ends)?.1, "gtm-posterior"),
-        AnyModel::Identity(_) => (ends.clone(), "identity"),
-        AnyModel::Ukr(m) => (m.project(&ends, opts)?, "ukr-projection"),
-    };
+    let (z, how) = model.project_poses(&ends, opts)?;
     Ok((
         z.row(0).iter().copied().collect(),
         z.row(1).iter().copied().collect(),

@@ -143,6 +143,12 @@ impl<'a> Generator<'a> {
         &self.traj.pos
     }
 
+    /// Latent velocity of the last movement per unit of normalised time, $dz/du$ (`n × q`;
+    /// divide by the duration for velocities per second).
+    pub fn latent_velocities(&self) -> &DMatrix<f64> {
+        &self.traj.vel
+    }
+
     /// Poses of the last movement (`n × D`).
     pub fn poses(&self) -> &DMatrix<f64> {
         &self.out

@@ -27,11 +27,15 @@
 //!   $z_0 = (1-\lambda) z_0^{(i)} + \lambda z_0^{(j)}$, likewise $g$ and $T$ (the paper's
 //!   §IV-B); $\lambda \in [0, 1]$ unless extrapolation is allowed;
 //! * explicit latent start and goal;
-//! * a task parameter value $h$: $z_0(h), g(h), T(h)$ from the [`TaskRegression`].
+//! * a task parameter value $h$: $z_0(h), g(h), T(h)$ from the [`TaskRegression`];
+//! * joint-space start and goal poses, projected into the latent space by the model's own
+//!   projection ([`LatentDmpModel::project_poses`]).
 //!
 //! [`Generator`] is the allocation-free hot path (preallocated DMP output, kernel and pose
 //! buffers); [`evaluate()`] computes the paper's errors on the model's own demonstrations and
-//! three ways of reproducing new demonstrations beside two baselines.
+//! three ways of reproducing new demonstrations beside two baselines. [`Stepper`] runs a
+//! request online, one control-loop step at a time (goal and τ changes, phase stopping,
+//! joint limits), through [`PoseMap`], the mapping of one latent point and its velocity.
 //!
 //! No data normalisation is applied: poses are Euler angles in radians as in the paper, and
 //! the GP centres them by their mean (GPmat's default), stored in the fitted model.
@@ -68,6 +72,8 @@ pub mod demos;
 pub mod evaluate;
 pub mod generator;
 pub mod model;
+pub mod pose_map;
+pub mod stepper;
 pub mod task;
 
 pub use body::{Body, JointPositions};
@@ -77,6 +83,8 @@ pub use generator::Generator;
 pub use model::{
     DemoRecord, FORMAT_VERSION, Generated, LatentDmpModel, ModelMeta, Provenance, Request, Target,
 };
+pub use pose_map::PoseMap;
+pub use stepper::{Command, Goal, JointLimits, StepError, Stepper, StepperOptions};
 pub use task::{TaskKnot, TaskPrediction, TaskRegression};
 
 use crate::data::DataError;

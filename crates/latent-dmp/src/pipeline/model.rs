@@ -15,7 +15,7 @@ use crate::dmp::{Dmp, DmpParams};
 use crate::eval::column_variance;
 use crate::experiments::modulation;
 use crate::latent::fit::{AnyModel, FitSpec, fit};
-use crate::latent::{LatentModel, Method};
+use crate::latent::{LatentModel, Method, ProjectionOptions};
 use crate::sequences::Sequences;
 use nalgebra::DMatrix;
 use serde::{Deserialize, Serialize};
@@ -163,6 +163,15 @@ pub enum Target {
         /// Task parameter value.
         value: f64,
     },
+    /// Joint-space start and goal poses (length $D$ each), projected into the latent space
+    /// by the model's own projection ([`LatentDmpModel::project_poses`], default options);
+    /// duration of the first demonstration.
+    Poses {
+        /// Start pose.
+        start: Vec<f64>,
+        /// Goal pose.
+        goal: Vec<f64>,
+    },
 }
 
 /// A generation request: target, rate factor and whether extrapolation is allowed.
@@ -190,6 +199,11 @@ impl Request {
     /// From a task parameter value.
     pub fn task(value: f64) -> Self {
         Self::from(Target::Task { value })
+    }
+
+    /// From joint-space start and goal poses.
+    pub fn poses(start: Vec<f64>, goal: Vec<f64>) -> Self {
+        Self::from(Target::Poses { start, goal })
     }
 
     /// Set the rate factor τ.
@@ -220,6 +234,9 @@ impl From<Target> for Request {
 pub struct Generated {
     /// Latent trajectory (`n × q`).
     pub latent: DMatrix<f64>,
+    /// Latent velocity (`n × q`, per second); [`PoseMap::map_rows`](super::PoseMap::map_rows)
+    /// turns it into joint velocities.
+    pub latent_velocity: DMatrix<f64>,
     /// Poses (`n × D`).
     pub joints: DMatrix<f64>,
     /// Latent start used.
@@ -434,6 +451,23 @@ impl LatentDmpModel {
                     .predict(*value, req.extrapolate)?;
                 (p.z0, p.g, p.duration)
             }
+            Target::Poses { start, goal } => {
+                let d = self.data_dim();
+                let mut ends = DMatrix::zeros(2, d);
+                for (r, (what, v)) in [("start pose", start), ("goal pose", goal)]
+                    .into_iter()
+                    .enumerate()
+                {
+                    self.check_pose(what, v)?;
+                    ends.row_mut(r).copy_from_slice(v);
+                }
+                let (z, _) = self.project_poses(&ends, &ProjectionOptions::default())?;
+                (
+                    z.row(0).iter().copied().collect(),
+                    z.row(1).iter().copied().collect(),
+                    self.demos[0].meta.duration,
+                )
+            }
         };
         let tau = req.tau.unwrap_or(1.0);
         if !(tau > 0.0 && tau.is_finite()) {
@@ -446,6 +480,77 @@ impl LatentDmpModel {
         Ok((z0, g, duration / tau))
     }
 
+    /// A pose of length $D$ with finite entries, or a clear error naming `what`.
+    pub(crate) fn check_pose(&self, what: &str, v: &[f64]) -> Result<(), PipelineError> {
+        let d = self.data_dim();
+        if v.len() != d {
+            return Err(PipelineError::Shape {
+                what: what.into(),
+                expected: d,
+                found: v.len(),
+            });
+        }
+        if let Some(x) = v.iter().find(|x| !x.is_finite()) {
+            return Err(PipelineError::invalid("pose entry", x, "a finite number"));
+        }
+        Ok(())
+    }
+
+    /// Project poses (`M × D`, one per row) into the latent space (`M × q`) by the model's
+    /// own projection; also returns its name: `gplvm-projection` (latent point optimised
+    /// under the GPLVM, GPmat's `fgplvmOptimisePoint`), `sparse-gplvm-projection` (the same
+    /// under a sparse model), `pca-projection` (least-squares latent point),
+    /// `gtm-posterior` (GTM's latent position of the pose), `ukr-projection` (latent point
+    /// minimising the UKR reconstruction error) or `identity` (joint space).
+    ///
+    /// # Errors
+    /// Poses of another width, non-finite entries, projection failures.
+    ///
+    /// # Example
+    /// ```
+    /// use latent_dmp::latent::{fit::FitSpec, Method};
+    /// use latent_dmp::latent::gplvm::ProjectionOptions;
+    /// use latent_dmp::pipeline::{LatentDmpModel, ModelMeta};
+    /// use latent_dmp::Sequences;
+    /// use nalgebra::DMatrix;
+    /// let demos: Vec<DMatrix<f64>> = (0..2)
+    ///     .map(|s| DMatrix::from_fn(10, 3, |i, j| (s as f64 + 1.0) * (i as f64 / 9.0 + j as f64)))
+    ///     .collect();
+    /// let seqs = Sequences::new(&demos).unwrap();
+    /// let spec = FitSpec { method: Method::Pca, latent_dim: 1, ..FitSpec::default() };
+    /// let model = LatentDmpModel::fit(&seqs, &spec, ModelMeta::for_trajectories(&seqs, 10.0)).unwrap();
+    /// let (z, how) = model.project_poses(&demos[1].rows(0, 1).into_owned(), &ProjectionOptions::default()).unwrap();
+    /// assert_eq!((z.shape(), how), ((1, 1), "pca-projection"));
+    /// ```
+    pub fn project_poses(
+        &self,
+        poses: &DMatrix<f64>,
+        opts: &ProjectionOptions,
+    ) -> Result<(DMatrix<f64>, &'static str), PipelineError> {
+        if poses.ncols() != self.data_dim() {
+            return Err(PipelineError::Shape {
+                what: "poses to project (columns)".into(),
+                expected: self.data_dim(),
+                found: poses.ncols(),
+            });
+        }
+        if let Some((row, col)) = crate::linalg::find_non_finite(poses) {
+            return Err(PipelineError::invalid(
+                "pose entry",
+                format!("{} (pose {row}, channel {col})", poses[(row, col)]),
+                "a finite number",
+            ));
+        }
+        Ok(match &self.latent {
+            AnyModel::Gplvm(m) => (m.project(poses, opts)?, "gplvm-projection"),
+            AnyModel::SparseGplvm(m) => (m.project(poses, opts)?, "sparse-gplvm-projection"),
+            AnyModel::Pca(m) => (m.try_project(poses)?, "pca-projection"),
+            AnyModel::Gtm(m) => (m.project(poses)?.1, "gtm-posterior"),
+            AnyModel::Identity(_) => (poses.clone(), "identity"),
+            AnyModel::Ukr(m) => (m.project(poses, opts)?, "ukr-projection"),
+        })
+    }
+
     /// Generate `n` poses for `req` (see the [module docs](super)).
     ///
     /// # Errors
@@ -456,6 +561,7 @@ impl LatentDmpModel {
         generator.generate(&z0, &g)?;
         Ok(Generated {
             latent: generator.latent().clone(),
+            latent_velocity: generator.latent_velocities() / duration,
             joints: generator.poses().clone(),
             z0,
             g,

@@ -1,0 +1,354 @@
+//! The generative mapping of one latent point and its velocity, for control loops.
+//!
+//! Every mapping of the models is a weighted sum of a few fixed rows, with weights
+//! ("features") $b(z) \in \mathbb R^{n_b}$ that depend on the latent point:
+//!
+//! $$y(z) = c + W^\top b(z), \qquad \dot y = J(z)\,\dot z = W^\top \big(\nabla b(z)\,\dot
+//!   z\big),$$
+//!
+//! so one pass over the $n_b \times D$ rows gives both the pose and the joint velocity
+//! (two multiply–adds per entry; vectorised, [`multiversion!`](crate::simd::multiversion)).
+//! Only $\nabla b\,\dot z$ is formed, never the $D \times q$ Jacobian.
+//!
+//! | model | $b_i(z)$ | $(\nabla b\,\dot z)_i$ | $W$, $c$ |
+//! |---|---|---|---|
+//! | GPLVM family (posterior mean) | $k(z, x_i) = \sigma_f^2 e^{-\gamma r_i^2/2} + \sigma_b^2$ | $-\gamma\,\sigma_f^2 e^{-\gamma r_i^2/2}\,(z - x_i)^\top\dot z$ | $\alpha = K^{-1}(Y - \mathbf 1\bar y^\top)$, $\bar y$ |
+//! | sparse GPLVM | the same on the inducing inputs $x_u$ | the same | $\alpha_u$ of its posterior on $x_u$ |
+//! | PCA | $w_k z_k$ ($w_k = \sqrt{\lambda_k}$ when whitened, else 1) | $w_k \dot z_k$ | components, mean |
+//! | GTM | $\phi_m = e^{-\lVert z - \mu_m\rVert^2/2\sigma^2}$, and 1 (bias) | $-\phi_m (z - \mu_m)^\top\dot z/\sigma^2$, 0 | $W$, 0 |
+//! | UKR | $w_i = K_i/\sum_j K_j$, $K_i = e^{-\lVert z - x_i\rVert^2/2}$ | $w_i(g_i - \sum_j w_j g_j)$, $g_i = -(z - x_i)^\top \dot z$ | $Y$, 0 |
+//! | joint space | $z$ | $\dot z$ | $I$, 0 |
+//!
+//! with $r_i = \lVert z - x_i\rVert$. All Jacobians are analytic (tested against central
+//! differences). UKR weights are computed relative to the nearest training point, as in
+//! [`Ukr::weights`](crate::latent::ukr::Ukr::weights), so they never underflow to 0/0.
+//!
+//! # References
+//! * C. E. Rasmussen, C. K. I. Williams, *Gaussian Processes for Machine Learning*, MIT
+//!   Press 2006, eq. (2.25) (the posterior mean) and §9.4 (derivatives of GPs).
+//! * C. M. Bishop, M. Svensén, C. K. I. Williams, "GTM: the generative topographic mapping",
+//!   Neural Computation 10, 1998.
+//! * P. Meinicke, S. Klanke, R. Memisevic, H. Ritter, "Principal surfaces from unsupervised
+//!   kernel regression", IEEE TPAMI 27, 2005.
+
+use super::{LatentDmpModel, PipelineError};
+use crate::latent::LatentModel;
+use crate::latent::fit::AnyModel;
+use nalgebra::DMatrix;
+
+/// How the features $b(z)$ are computed.
+#[derive(Debug, Clone)]
+enum Features {
+    /// RBF + bias kernel on `x` (`n_b × q`, row-major).
+    Gp {
+        x: Vec<f64>,
+        rbf_variance: f64,
+        inverse_width: f64,
+        bias_variance: f64,
+    },
+    /// $w_k z_k$.
+    Linear { scale: Vec<f64> },
+    /// Gaussian RBFs on `centres` (`M × 2`, row-major) with variance `variance`, and a bias.
+    Gtm { centres: Vec<f64>, variance: f64 },
+    /// Nadaraya–Watson weights on `x` (`N × q`, row-major).
+    Ukr { x: Vec<f64> },
+    /// $y = z$.
+    Identity,
+}
+
+/// The mapping of one latent point and its velocity to a pose and a joint velocity, owning
+/// its data and scratch buffers (see the [module docs](self)); [`PoseMap::map`] allocates
+/// nothing.
+///
+/// # Example
+/// ```
+/// use latent_dmp::latent::{fit::FitSpec, LatentModel, Method};
+/// use latent_dmp::pipeline::{LatentDmpModel, ModelMeta, PoseMap};
+/// use latent_dmp::Sequences;
+/// use nalgebra::DMatrix;
+/// let demos: Vec<DMatrix<f64>> = (0..2)
+///     .map(|s| DMatrix::from_fn(10, 3, |i, j| (1.0 + s as f64) * (i as f64 / 9.0 + j as f64).sin()))
+///     .collect();
+/// let seqs = Sequences::new(&demos).unwrap();
+/// let spec = FitSpec { iterations: 20, ..FitSpec::default() };
+/// let model = LatentDmpModel::fit(&seqs, &spec, ModelMeta::for_trajectories(&seqs, 10.0)).unwrap();
+/// let mut map = PoseMap::new(&model).unwrap();
+/// let z = model.demos[0].z0.clone();
+/// let (mut y, mut ydot) = (vec![0.0; 3], vec![0.0; 3]);
+/// map.map(&z, &[0.0, 0.0], &mut y, &mut ydot).unwrap();
+/// let reference = model.latent.map_to_data(&DMatrix::from_row_slice(1, 2, &z));
+/// assert!((y[1] - reference[(0, 1)]).abs() < 1e-12 && ydot == vec![0.0; 3]);
+/// ```
+#[derive(Debug, Clone)]
+pub struct PoseMap {
+    features: Features,
+    q: usize,
+    d: usize,
+    /// $W$, `n_b × D`, row-major (row $i$ multiplies $b_i$).
+    rows: Vec<f64>,
+    offset: Vec<f64>,
+    b: Vec<f64>,
+    db: Vec<f64>,
+}
+
+/// Row-major copy of a column-major matrix.
+fn row_major(m: &DMatrix<f64>) -> Vec<f64> {
+    m.transpose().as_slice().to_vec()
+}
+
+impl PoseMap {
+    /// The mapping of `model`'s latent model (for sparse models: through their posterior on
+    /// the inducing inputs).
+    ///
+    /// # Errors
+    /// The sparse posterior could not be formed.
+    pub fn new(model: &LatentDmpModel) -> Result<Self, PipelineError> {
+        let (q, d) = (model.latent.latent_dim(), model.latent.data_dim());
+        let gp = |post: &crate::gp::GpPosterior| {
+            let p = post.params();
+            (
+                Features::Gp {
+                    x: row_major(post.inputs()),
+                    rbf_variance: p.rbf_variance,
+                    inverse_width: p.inverse_width,
+                    bias_variance: p.bias_variance,
+                },
+                row_major(post.alpha()),
+                post.output_mean().as_slice().to_vec(),
+            )
+        };
+        let (features, rows, offset) = match &model.latent {
+            AnyModel::Gplvm(m) => gp(m.posterior()),
+            AnyModel::SparseGplvm(m) => gp(&m.posterior()?),
+            AnyModel::Pca(m) => {
+                let scale = (0..q)
+                    .map(|k| {
+                        if m.params().whiten {
+                            m.eigenvalues()[k].sqrt()
+                        } else {
+                            1.0
+                        }
+                    })
+                    .collect();
+                // Column-major D × q components: column k is row k of W.
+                (
+                    Features::Linear { scale },
+                    m.components().as_slice().to_vec(),
+                    m.mean().as_slice().to_vec(),
+                )
+            }
+            AnyModel::Gtm(m) => (
+                Features::Gtm {
+                    centres: row_major(m.rbf_centres()),
+                    variance: m.rbf_variance(),
+                },
+                row_major(m.weights()),
+                vec![0.0; d],
+            ),
+            AnyModel::Ukr(m) => (
+                Features::Ukr {
+                    x: row_major(m.latent_points()),
+                },
+                row_major(m.training_data()),
+                vec![0.0; d],
+            ),
+            AnyModel::Identity(_) => (Features::Identity, Vec::new(), vec![0.0; d]),
+        };
+        let nb = if matches!(features, Features::Identity) {
+            0
+        } else {
+            rows.len() / d.max(1)
+        };
+        Ok(Self {
+            features,
+            q,
+            d,
+            rows,
+            offset,
+            b: vec![0.0; nb],
+            db: vec![0.0; nb],
+        })
+    }
+
+    /// Latent dimension $q$.
+    pub fn latent_dim(&self) -> usize {
+        self.q
+    }
+
+    /// Pose dimension $D$.
+    pub fn data_dim(&self) -> usize {
+        self.d
+    }
+
+    /// Pose $y(z)$ into `y` and joint velocity $J(z)\dot z$ into `ydot` (both length $D$)
+    /// for the latent point `z` and latent velocity `zdot` (length $q$).
+    ///
+    /// # Errors
+    /// [`PipelineError::Shape`] for a wrong length; the outputs are then untouched.
+    pub fn map(
+        &mut self,
+        z: &[f64],
+        zdot: &[f64],
+        y: &mut [f64],
+        ydot: &mut [f64],
+    ) -> Result<(), PipelineError> {
+        for (what, expected, found) in [
+            ("latent point", self.q, z.len()),
+            ("latent velocity", self.q, zdot.len()),
+            ("pose buffer", self.d, y.len()),
+            ("joint velocity buffer", self.d, ydot.len()),
+        ] {
+            if expected != found {
+                return Err(PipelineError::Shape {
+                    what: what.into(),
+                    expected,
+                    found,
+                });
+            }
+        }
+        let q = self.q;
+        match &self.features {
+            Features::Identity => {
+                y.copy_from_slice(z);
+                ydot.copy_from_slice(zdot);
+                return Ok(());
+            }
+            Features::Gp {
+                x,
+                rbf_variance,
+                inverse_width,
+                bias_variance,
+            } => {
+                for ((xi, b), db) in x.chunks_exact(q).zip(&mut self.b).zip(&mut self.db) {
+                    let (mut r2, mut dot) = (0.0, 0.0);
+                    for k in 0..q {
+                        let t = z[k] - xi[k];
+                        r2 += t * t;
+                        dot += t * zdot[k];
+                    }
+                    let k = rbf_variance * crate::gp::exp_nonpositive(-0.5 * inverse_width * r2);
+                    *b = k + bias_variance;
+                    *db = -inverse_width * k * dot;
+                }
+            }
+            Features::Linear { scale } => {
+                for k in 0..q {
+                    self.b[k] = scale[k] * z[k];
+                    self.db[k] = scale[k] * zdot[k];
+                }
+            }
+            Features::Gtm { centres, variance } => {
+                let m = centres.len() / 2;
+                for (c, (b, db)) in centres
+                    .chunks_exact(2)
+                    .zip(self.b.iter_mut().zip(self.db.iter_mut()))
+                {
+                    let (dx, dy) = (z[0] - c[0], z[1] - c[1]);
+                    let phi = (-(dx * dx + dy * dy) / (2.0 * variance)).exp();
+                    *b = phi;
+                    *db = -phi * (dx * zdot[0] + dy * zdot[1]) / variance;
+                }
+                self.b[m] = 1.0;
+                self.db[m] = 0.0;
+            }
+            Features::Ukr { x } => {
+                // b holds squared distances, db the directional terms g_i, first.
+                let mut dmin = f64::INFINITY;
+                for ((xi, b), db) in x.chunks_exact(q).zip(&mut self.b).zip(&mut self.db) {
+                    let (mut r2, mut dot) = (0.0, 0.0);
+                    for k in 0..q {
+                        let t = z[k] - xi[k];
+                        r2 += t * t;
+                        dot += t * zdot[k];
+                    }
+                    *b = r2;
+                    *db = -dot;
+                    dmin = dmin.min(r2);
+                }
+                let mut sum = 0.0;
+                for b in &mut self.b {
+                    *b = (-0.5 * (*b - dmin)).exp();
+                    sum += *b;
+                }
+                let mut gbar = 0.0;
+                for (b, db) in self.b.iter_mut().zip(&self.db) {
+                    *b /= sum;
+                    gbar += *b * db;
+                }
+                for (b, db) in self.b.iter().zip(&mut self.db) {
+                    *db = b * (*db - gbar);
+                }
+            }
+        }
+        combine(&self.rows, &self.b, &self.db, &self.offset, y, ydot);
+        Ok(())
+    }
+
+    /// Poses and joint velocities of a sampled latent trajectory: `latent` and `latent_vel`
+    /// (`n × q`), results `n × D` each (allocates them).
+    ///
+    /// # Errors
+    /// [`PipelineError::Shape`] for inputs of another width or length.
+    pub fn map_rows(
+        &mut self,
+        latent: &DMatrix<f64>,
+        latent_vel: &DMatrix<f64>,
+    ) -> Result<(DMatrix<f64>, DMatrix<f64>), PipelineError> {
+        if latent.shape() != latent_vel.shape() {
+            return Err(PipelineError::Shape {
+                what: "latent velocities (rows)".into(),
+                expected: latent.nrows(),
+                found: latent_vel.nrows(),
+            });
+        }
+        let n = latent.nrows();
+        let (mut pos, mut vel) = (DMatrix::zeros(n, self.d), DMatrix::zeros(n, self.d));
+        let (mut z, mut zd) = (vec![0.0; latent.ncols()], vec![0.0; latent.ncols()]);
+        let (mut y, mut yd) = (vec![0.0; self.d], vec![0.0; self.d]);
+        for i in 0..n {
+            for k in 0..z.len() {
+                z[k] = latent[(i, k)];
+                zd[k] = latent_vel[(i, k)];
+            }
+            self.map(&z, &zd, &mut y, &mut yd)?;
+            for j in 0..self.d {
+                pos[(i, j)] = y[j];
+                vel[(i, j)] = yd[j];
+            }
+        }
+        Ok((pos, vel))
+    }
+}
+
+crate::simd::multiversion! {
+    /// $y = c + \sum_i b_i W_i$, $\dot y = \sum_i \dot b_i W_i$ over the rows $W_i$ of the
+    /// row-major `rows` (vectorised across the pose dimension).
+    fn combine(
+        rows: &[f64],
+        b: &[f64],
+        db: &[f64],
+        offset: &[f64],
+        y: &mut [f64],
+        ydot: &mut [f64],
+    ) => combine_body
+}
+
+#[inline(always)]
+fn combine_body(
+    rows: &[f64],
+    b: &[f64],
+    db: &[f64],
+    offset: &[f64],
+    y: &mut [f64],
+    ydot: &mut [f64],
+) {
+    let d = y.len();
+    y.copy_from_slice(offset);
+    ydot.fill(0.0);
+    for ((row, bi), dbi) in rows.chunks_exact(d).zip(b).zip(db) {
+        for ((yj, vj), w) in y.iter_mut().zip(ydot.iter_mut()).zip(row) {
+            *yj += bi * w;
+            *vj += dbi * w;
+        }
+    }
+}
