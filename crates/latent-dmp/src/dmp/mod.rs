@@ -111,7 +111,7 @@ pub use derivatives::{finite_difference_derivatives, spline_derivatives};
 pub use params::{DegenerateScaling, Derivatives, DmpParams};
 pub use phase::{phase, time_of_phase};
 pub use serialise::FORMAT_VERSION;
-pub use stepwise::{DmpStepper, State, phase_stop_factor};
+pub use stepwise::{DmpStepper, GoalScaling, State, phase_stop_factor};
 
 /// Errors of DMP learning, generation and loading.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]

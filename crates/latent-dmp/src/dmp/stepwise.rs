@@ -18,6 +18,13 @@
 //!   z_0^*\rvert)$ per dimension (degenerate dimensions: $\Delta s = 0$ for the translation,
 //!   $\lvert\Delta s\rvert \le \lvert\Delta g\rvert/\text{range}^*$ for the range rule), and
 //!   never unbounded.
+//!
+//!   Rescaling amplifies the forcing term by $(g - z_0)/(g^* - z_0^*)$, large when the
+//!   demonstration's start and goal nearly coincide in a dimension (but not within the
+//!   degenerate threshold), and a switch late in the movement then makes a large excursion.
+//!   [`GoalScaling::Keep`] ([`DmpStepper::set_goal_with`]) keeps $s$: the acceleration then
+//!   jumps by $	au^2lpha_veta_v\,\Delta g$ only and the system converges to the new goal
+//!   along the spring–damper.
 //! * **Rate** ([`DmpStepper::set_tau`]): the scaled velocity is rescaled,
 //!   $v \leftarrow v\,\tau_{\text{old}}/\tau_{\text{new}}$, so that the velocity
 //!   $\dot z = \tau v$ is continuous; the acceleration changes with $\tau^2$. The phase keeps
@@ -74,6 +81,19 @@ pub struct State {
 #[inline]
 pub fn phase_stop_factor(alpha_e: f64, err2: f64) -> f64 {
     1.0 / (1.0 + alpha_e * err2)
+}
+
+/// What a goal change does to the forcing scale $s$ (see the [module docs](self)).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub enum GoalScaling {
+    /// $s = (g - z_0)/(g^* - z_0^*)$ for the new goal (Table I; default): a switch at $t = 0$
+    /// gives exactly the movement generated for that goal.
+    #[default]
+    Rescale,
+    /// $s$ kept: the forcing term keeps its amplitude and only the attractor moves. Where
+    /// $\lvert g^* - z_0^*\rvert$ is small, rescaling multiplies the forcing term by a large
+    /// factor; keeping it avoids that.
+    Keep,
 }
 
 /// Saved integration state of a [`DmpStepper`] (restored without allocating).
@@ -348,6 +368,15 @@ impl<'a> DmpStepper<'a> {
     /// assert!((st.state().pos[0] - 3.0).abs() < 1e-3);
     /// ```
     pub fn set_goal(&mut self, g: &[f64]) -> Result<(), DmpError> {
+        self.set_goal_with(g, GoalScaling::Rescale)
+    }
+
+    /// As [`DmpStepper::set_goal`], with the forcing scale rescaled to the new goal (Table I)
+    /// or kept ([`GoalScaling`]).
+    ///
+    /// # Errors
+    /// As [`DmpStepper::set_goal`].
+    pub fn set_goal_with(&mut self, g: &[f64], scaling: GoalScaling) -> Result<(), DmpError> {
         let d = self.g.len();
         if g.len() != d {
             return Err(DmpError::DimensionMismatch {
@@ -365,7 +394,9 @@ impl<'a> DmpStepper<'a> {
         }
         for j in 0..d {
             self.g[j] = g[j];
-            self.s[j] = self.dmp.scale_of(j, self.z0[j], g[j]);
+            if scaling == GoalScaling::Rescale {
+                self.s[j] = self.dmp.scale_of(j, self.z0[j], g[j]);
+            }
         }
         self.refresh_f0();
         self.update_state();

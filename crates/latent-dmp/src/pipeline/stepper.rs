@@ -68,7 +68,7 @@ use std::sync::Arc;
 
 use super::{LatentDmpModel, PipelineError, PoseMap, Request};
 use crate::dmp::stepwise::Snapshot;
-use crate::dmp::{DmpError, DmpStepper, Modulation, phase_stop_factor};
+use crate::dmp::{DmpError, DmpStepper, GoalScaling, Modulation, phase_stop_factor};
 use crate::latent::ProjectionOptions;
 use nalgebra::DMatrix;
 
@@ -157,6 +157,8 @@ pub struct StepperOptions {
     pub limits: Option<JointLimits>,
     /// Projection of joint-space goal poses ([`Goal::Pose`]).
     pub projection: ProjectionOptions,
+    /// What a goal change does to the DMP's forcing scale (default: rescaled, Table I).
+    pub goal_scaling: GoalScaling,
 }
 
 /// A new goal while running.
@@ -497,7 +499,7 @@ impl Stepper {
                     .g
             }
         };
-        self.dmp.set_goal(&g)?;
+        self.dmp.set_goal_with(&g, self.options.goal_scaling)?;
         Ok(())
     }
 

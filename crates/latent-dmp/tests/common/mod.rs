@@ -164,3 +164,41 @@ unsafe impl std::alloc::GlobalAlloc for CountingAllocator {
         unsafe { std::alloc::System.realloc(p, l, n) }
     }
 }
+
+/// The repository's `data/` folder.
+pub fn repo_data_dir() -> std::path::PathBuf {
+    std::path::PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../data"))
+}
+
+/// The three training punches of CMU 13_17 (`data/punches.json`), resampled to 33 poses, as
+/// the README's `fit` command loads them.
+pub fn training_punches() -> latent_dmp::pipeline::Demonstrations {
+    use latent_dmp::pipeline::{DemoSource, LoadOptions, load_demonstrations};
+    let d = repo_data_dir();
+    let set = latent_dmp::data::load_punch_set(d.join("punches.json")).expect("punch set");
+    let src = DemoSource::Amc {
+        asf: Some(d.join("cmu/13.asf")),
+        amc: d.join("cmu/13_17.amc"),
+        segments: set.training.iter().map(|p| p.window).collect(),
+    };
+    let opts = LoadOptions {
+        frames: Some(33),
+        ..LoadOptions::default()
+    };
+    load_demonstrations(&src, &opts, None).expect("training punches")
+}
+
+/// The SS-GPLVM punch model of [`training_punches`] (`iterations` SCG iterations, seed 3;
+/// `inducing`: a sparse fit with that many inducing points).
+pub fn punch_model(iterations: usize, inducing: Option<usize>) -> latent_dmp::pipeline::LatentDmpModel {
+    use latent_dmp::latent::fit::FitSpec;
+    use latent_dmp::pipeline::{LatentDmpModel, ModelMeta};
+    let (seqs, meta) = ModelMeta::from_demonstrations(training_punches(), vec!["test".into()]);
+    let spec = FitSpec {
+        iterations,
+        seed: 3,
+        inducing_points: inducing,
+        ..FitSpec::default()
+    };
+    LatentDmpModel::fit(&seqs, &spec, meta).expect("punch model")
+}

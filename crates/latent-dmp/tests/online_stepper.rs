@@ -1,0 +1,582 @@
+//! Online execution (`pipeline::Stepper`) on the three training punches of CMU 13_17 and on
+//! small models of every method: reproduction of `generate` at 1 ms steps and at varying
+//! steps, the analytic Jacobians of every mapping against central differences, goal and τ
+//! changes (continuity of the commanded position and velocity, convergence), phase stopping,
+//! joint limits, and bad input leaving the state unchanged.
+
+use latent_dmp::Sequences;
+use latent_dmp::dmp::GoalScaling;
+use latent_dmp::latent::fit::FitSpec;
+use latent_dmp::latent::{LatentModel, Method};
+use latent_dmp::pipeline::{
+    Goal, JointLimits, LatentDmpModel, ModelMeta, PoseMap, Request, StepError, Stepper,
+    StepperOptions,
+};
+use nalgebra::DMatrix;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use std::sync::{Arc, OnceLock};
+
+mod common;
+
+fn model() -> &'static Arc<LatentDmpModel> {
+    static M: OnceLock<Arc<LatentDmpModel>> = OnceLock::new();
+    M.get_or_init(|| Arc::new(common::punch_model(60, None)))
+}
+
+fn stepper(req: &Request, options: StepperOptions) -> Stepper {
+    Stepper::shared(model().clone(), req, options).unwrap()
+}
+
+fn max_abs_diff(a: &[f64], b: impl IntoIterator<Item = f64>) -> f64 {
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max)
+}
+
+/// A request half-way between the high and the very low punch whose duration is a whole
+/// number `k` of milliseconds; returns it and `k`.
+fn whole_ms_request() -> (Request, usize) {
+    let m = model();
+    let base = Request::interpolate(0, 2, 0.5);
+    let (_, _, d) = m.resolve(&base).unwrap();
+    let k = (d / 1e-3).round() as usize;
+    (base.with_tau(d / (k as f64 * 1e-3)), k)
+}
+
+#[test]
+fn stepping_at_one_millisecond_reproduces_generate() {
+    let m = model();
+    let (req, k) = whole_ms_request();
+    let generated = m.generate(&req, k + 1).unwrap();
+    assert!((generated.frame_time - 1e-3).abs() < 1e-15);
+    let (_, gen_vel) = PoseMap::new(m)
+        .unwrap()
+        .map_rows(&generated.latent, &generated.latent_velocity)
+        .unwrap();
+    let mut st = stepper(&req, StepperOptions::default());
+    let mut worst = max_abs_diff(
+        &st.command().positions,
+        generated.joints.row(0).iter().copied(),
+    );
+    let mut worst_vel = 0.0f64;
+    for i in 1..=k {
+        let cmd = st.step(1e-3, None).unwrap();
+        worst = worst.max(max_abs_diff(
+            &cmd.positions,
+            generated.joints.row(i).iter().copied(),
+        ));
+        worst_vel = worst_vel.max(max_abs_diff(
+            &cmd.velocities,
+            gen_vel.row(i).iter().copied(),
+        ));
+    }
+    eprintln!("{k} steps of 1 ms: max position difference {worst:e} rad, velocity {worst_vel:e} rad/s");
+    assert!(st.is_done(), "phase clock at the end of {k} steps");
+    assert!(worst < 1e-6, "max |stepped - generated| = {worst:e} rad");
+    // Velocities: the generator's RK4 velocity through the same Jacobian.
+    assert!(worst_vel < 1e-5, "max velocity difference {worst_vel:e} rad/s");
+    // The joints really move (the comparison is not trivially met).
+    let span = (0..m.data_dim())
+        .map(|j| {
+            let c = generated.joints.column(j);
+            c.max() - c.min()
+        })
+        .fold(0.0, f64::max);
+    assert!(span > 0.5, "largest joint excursion {span} rad");
+}
+
+#[test]
+fn varying_steps_reach_the_generated_end_pose() {
+    let m = model();
+    let req = Request::interpolate(0, 1, 0.3);
+    let generated = m.generate(&req, 33).unwrap();
+    let mut st = stepper(&req, StepperOptions::default());
+    let mut rng = ChaCha8Rng::seed_from_u64(7);
+    let mut dts: Vec<f64> = Vec::new();
+    let mut total = 0.0;
+    while total < generated.duration {
+        let dt = rng.random_range(0.4e-3..1.6e-3);
+        dts.push(dt);
+        total += dt;
+    }
+    // Scale so that the steps end exactly at the duration.
+    let scale = generated.duration / total;
+    for dt in dts {
+        st.step(dt * scale, None).unwrap();
+    }
+    assert!((st.time() - generated.duration).abs() < 1e-12);
+    let last = generated.joints.row(32);
+    let e = max_abs_diff(&st.command().positions, last.iter().copied());
+    eprintln!("varying steps: end pose within {e:e} rad");
+    assert!(e < 1e-6, "end pose differs by {e:e} rad after varying steps");
+}
+
+/// A model of `method` on small smooth data (3 sequences × 12 frames × 4 channels).
+fn small_model(method: Method, inducing: Option<usize>) -> LatentDmpModel {
+    let demos: Vec<DMatrix<f64>> = (0..3)
+        .map(|s| {
+            let a = 1.0 + 0.3 * s as f64;
+            DMatrix::from_fn(12, 4, |i, j| {
+                let u = i as f64 / 11.0;
+                a * (2.0 * u + 0.7 * j as f64).sin() + 0.2 * u * j as f64
+            })
+        })
+        .collect();
+    let seqs = Sequences::new(&demos).unwrap();
+    let spec = FitSpec {
+        method,
+        latent_dim: 2,
+        iterations: 30,
+        inducing_points: inducing,
+        ..FitSpec::default()
+    };
+    LatentDmpModel::fit(&seqs, &spec, ModelMeta::for_trajectories(&seqs, 10.0)).unwrap()
+}
+
+#[test]
+fn every_mapping_and_its_jacobian_agree_with_the_model_and_central_differences() {
+    let cases = [
+        (Method::Joint, None),
+        (Method::Pca, None),
+        (Method::Gtm, None),
+        (Method::Ukr, None),
+        (Method::Gplvm, None),
+        (Method::SsGplvm, None),
+        (Method::SsGplvm, Some(8)),
+    ];
+    let mut rng = ChaCha8Rng::seed_from_u64(11);
+    for (method, inducing) in cases {
+        let m = small_model(method, inducing);
+        let (q, d) = (m.latent_dim(), m.data_dim());
+        let mut map = PoseMap::new(&m).unwrap();
+        let pts = m.latent.latent_points();
+        let (mut y, mut yd) = (vec![0.0; d], vec![0.0; d]);
+        let (mut yp, mut ym, mut scratch) = (vec![0.0; d], vec![0.0; d], vec![0.0; d]);
+        for trial in 0..20 {
+            // Near the training points (where the mappings vary), perturbed.
+            let r = rng.random_range(0..pts.nrows());
+            let z: Vec<f64> = (0..q)
+                .map(|k| pts[(r, k)] + 0.3 * rng.random_range(-1.0..1.0))
+                .collect();
+            let zd: Vec<f64> = (0..q).map(|_| rng.random_range(-1.0..1.0)).collect();
+            map.map(&z, &zd, &mut y, &mut yd).unwrap();
+            let reference = m.latent.map_to_data(&DMatrix::from_row_slice(1, q, &z));
+            let e = max_abs_diff(&y, reference.row(0).iter().copied());
+            assert!(e < 1e-10, "{method:?}/{inducing:?} trial {trial}: mean {e:e}");
+            let h = 1e-5;
+            let zp: Vec<f64> = z.iter().zip(&zd).map(|(a, b)| a + h * b).collect();
+            let zm: Vec<f64> = z.iter().zip(&zd).map(|(a, b)| a - h * b).collect();
+            map.map(&zp, &zd, &mut yp, &mut scratch).unwrap();
+            map.map(&zm, &zd, &mut ym, &mut scratch).unwrap();
+            for j in 0..d {
+                let fd = (yp[j] - ym[j]) / (2.0 * h);
+                let err = (fd - yd[j]).abs() / 1f64.max(fd.abs());
+                assert!(
+                    err < 1e-6,
+                    "{method:?}/{inducing:?} trial {trial} channel {j}: J z' = {} vs {fd}",
+                    yd[j]
+                );
+            }
+        }
+        // Wrong lengths are errors.
+        assert!(map.map(&vec![0.0; q + 1], &zd0(q), &mut y, &mut yd).is_err());
+    }
+}
+
+fn zd0(q: usize) -> Vec<f64> {
+    vec![0.0; q]
+}
+
+#[test]
+fn every_method_steps_and_reproduces_its_generate() {
+    for (method, inducing) in [
+        (Method::Joint, None),
+        (Method::Pca, None),
+        (Method::Gtm, None),
+        (Method::Ukr, None),
+        (Method::SsGplvm, Some(8)),
+    ] {
+        let m = small_model(method, inducing);
+        let base = Request::interpolate(0, 2, 0.5);
+        let (_, _, d) = m.resolve(&base).unwrap();
+        let k = (d / 1e-3).round() as usize;
+        let req = base.with_tau(d / (k as f64 * 1e-3));
+        let generated = m.generate(&req, k + 1).unwrap();
+        let mut st = Stepper::new(&m, &req, StepperOptions::default()).unwrap();
+        let mut worst = 0.0f64;
+        for i in 1..=k {
+            let cmd = st.step(1e-3, None).unwrap();
+            worst = worst.max(max_abs_diff(
+                &cmd.positions,
+                generated.joints.row(i).iter().copied(),
+            ));
+        }
+        eprintln!("{method:?}: {worst:e}");
+        assert!(worst < 1e-6, "{method:?}: {worst:e}");
+    }
+}
+
+/// Largest change of the commanded positions and velocities from one step to the next over
+/// `steps` steps of `dt`, with `change` applied before step `at`: `(at the change, before
+/// it)` for positions and for velocities.
+fn jumps(
+    st: &mut Stepper,
+    dt: f64,
+    steps: usize,
+    at: usize,
+    change: &mut dyn FnMut(&mut Stepper),
+) -> ((f64, f64), (f64, f64)) {
+    let (mut p_at, mut p_before, mut v_at, mut v_before) = (0.0, 0.0f64, 0.0, 0.0f64);
+    let mut prev = st.command().clone();
+    for i in 0..steps {
+        if i == at {
+            change(st);
+        }
+        let cmd = st.step(dt, None).unwrap().clone();
+        let dp = max_abs_diff(&cmd.positions, prev.positions.iter().copied());
+        let dv = max_abs_diff(&cmd.velocities, prev.velocities.iter().copied());
+        if i == at {
+            (p_at, v_at) = (dp, dv);
+        } else if i < at {
+            p_before = p_before.max(dp);
+            v_before = v_before.max(dv);
+        }
+        prev = cmd;
+    }
+    ((p_at, p_before), (v_at, v_before))
+}
+
+/// Switch the goal of the first punch half-way to `new_goal` with `scaling`, at 1 ms and at
+/// 0.5 ms steps: checks continuity and convergence; returns the largest latent distance
+/// from the new goal after the switch.
+fn check_goal_switch(new_goal: &[f64], scaling: GoalScaling, name: &str) -> f64 {
+    let m = model();
+    let req = Request::interpolate(0, 0, 0.0);
+    let duration = m.resolve(&req).unwrap().2;
+    let options = StepperOptions {
+        goal_scaling: scaling,
+        ..StepperOptions::default()
+    };
+    let mut results = Vec::new();
+    let mut excursion = 0.0f64;
+    for dt in [1e-3, 0.5e-3] {
+        let mut st = stepper(&req, options.clone());
+        let half = (0.5 * duration / dt).round() as usize;
+        let g = new_goal.to_vec();
+        let r = jumps(&mut st, dt, half + 1, half, &mut |s: &mut Stepper| {
+            s.set_goal(&Goal::Latent(g.clone())).unwrap()
+        });
+        results.push(r);
+        assert_eq!(st.dmp().goal(), new_goal);
+        // Converges to the new goal's pose.
+        for _ in 0..(4.0 * duration / dt) as usize {
+            let c = st.step(dt, None).unwrap();
+            excursion = excursion.max(max_abs_diff(&c.latent, new_goal.iter().copied()));
+        }
+        let mut map = PoseMap::new(m).unwrap();
+        let (mut y, mut yd) = (vec![0.0; m.data_dim()], vec![0.0; m.data_dim()]);
+        map.map(new_goal, &[0.0, 0.0], &mut y, &mut yd).unwrap();
+        let e = max_abs_diff(&st.command().positions, y.iter().copied());
+        assert!(e < 1e-3, "{name}, dt {dt}: {e} rad from the new goal's pose");
+    }
+    let (((p1, pb1), (v1, vb1)), ((p2, _), (v2, _))) = (results[0], results[1]);
+    eprintln!(
+        "{name}: change at the switch {p1:.3e} rad (before: up to {pb1:.3e}), \
+         {v1:.3e} rad/s (before: up to {vb1:.3e}); at dt/2 {p2:.3e}, {v2:.3e}; \
+         latent excursion {excursion:.3}"
+    );
+    // At the switch the position changes by no more than a step's worth ...
+    assert!(p1 <= 1.5 * pb1, "{name}: position change {p1} vs {pb1}");
+    // ... and both changes shrink with the step: O(dt), no jump.
+    assert!(
+        p2 < 0.6 * p1 && v2 < 0.6 * v1,
+        "{name}: {p1} -> {p2}, {v1} -> {v2}"
+    );
+    excursion
+}
+
+#[test]
+fn a_goal_switch_is_continuous_and_converges_to_the_new_goal() {
+    let m = model();
+    // Table I rescaling, a goal moved along the first latent dimension.
+    let mut g = m.demos[0].g.clone();
+    g[0] += 0.4;
+    check_goal_switch(&g, GoalScaling::Rescale, "rescaled");
+    // The very low punch's goal: its second latent coordinate differs by 2.5 while the first
+    // punch's start and goal differ there by 0.026, so rescaling multiplies the forcing term
+    // by about -95; keeping the scale converges without that excursion.
+    let g2 = m.demos[2].g.clone();
+    let kept = check_goal_switch(&g2, GoalScaling::Keep, "kept scale");
+    let rescaled = check_goal_switch(&g2, GoalScaling::Rescale, "rescaled, far goal");
+    let start_gap = max_abs_diff(&m.demos[0].g, g2.iter().copied());
+    assert!(kept <= 1.5 * start_gap, "kept: excursion {kept} vs gap {start_gap}");
+    assert!(rescaled > 5.0 * kept, "rescaled excursion {rescaled} vs kept {kept}");
+}
+
+#[test]
+fn goals_from_a_pose_and_a_task_value() {
+    let m = model();
+    let req = Request::interpolate(0, 1, 0.5);
+    // A joint-space goal: the very low punch's last training pose.
+    let last = m.training.sequence(2);
+    let pose: Vec<f64> = last.row(last.nrows() - 1).iter().copied().collect();
+    let mut st = stepper(&req, StepperOptions::default());
+    st.step(1e-3, None).unwrap();
+    st.set_goal(&Goal::Pose(pose.clone())).unwrap();
+    for _ in 0..3000 {
+        st.step(1e-3, None).unwrap();
+    }
+    let (z, _) = m
+        .project_poses(
+            &DMatrix::from_row_slice(1, pose.len(), &pose),
+            &Default::default(),
+        )
+        .unwrap();
+    let e = max_abs_diff(st.dmp().goal(), z.row(0).iter().copied());
+    assert!(e < 1e-12);
+    // A task value: the goal of the regression there.
+    let h = m.demos[2].task_value.unwrap();
+    st.set_goal(&Goal::Task(h)).unwrap();
+    let p = m.task.as_ref().unwrap().predict(h, false).unwrap();
+    assert_eq!(st.dmp().goal(), p.g.as_slice());
+    // Out of range without extrapolation: an error, the goal unchanged.
+    assert!(st.set_goal(&Goal::Task(h - 1.0)).is_err());
+    assert!(st.set_goal(&Goal::Pose(vec![0.0; 3])).is_err());
+    assert!(st.set_goal(&Goal::Latent(vec![f64::NAN, 0.0])).is_err());
+    assert_eq!(st.dmp().goal(), p.g.as_slice());
+}
+
+#[test]
+fn a_start_pose_request_starts_at_its_projection() {
+    let m = model();
+    let s0 = m.training.sequence(1);
+    let start: Vec<f64> = s0.row(0).iter().copied().collect();
+    let goal: Vec<f64> = s0.row(s0.nrows() - 1).iter().copied().collect();
+    let req = Request::poses(start.clone(), goal);
+    let st = stepper(&req, StepperOptions::default());
+    let (z0, _, _) = m.resolve(&req).unwrap();
+    assert_eq!(st.dmp().start(), z0.as_slice());
+    // The commanded start is the model's reconstruction of the start pose: close to it.
+    let e = max_abs_diff(&st.command().positions, start.iter().copied());
+    assert!(e < 0.2, "start pose reconstructed within {e} rad");
+    assert!(m.generate(&req, 33).is_ok());
+    assert!(m.resolve(&Request::poses(vec![0.0; 3], vec![0.0; 3])).is_err());
+}
+
+#[test]
+fn a_tau_change_keeps_the_velocity_and_rescales_the_rest() {
+    let req = Request::interpolate(0, 2, 0.25);
+    let duration = model().resolve(&req).unwrap().2;
+    let mut results = Vec::new();
+    for dt in [1e-3, 0.5e-3] {
+        let mut st = stepper(&req, StepperOptions::default());
+        let half = (0.5 * duration / dt).round() as usize;
+        let r = jumps(&mut st, dt, half + 10, half, &mut |s: &mut Stepper| {
+            s.set_tau(2.0).unwrap()
+        });
+        results.push(r);
+        assert_eq!(st.tau(), 2.0);
+        assert!((st.duration() - duration / 2.0).abs() < 1e-12);
+        // The second half now takes a quarter of the original duration.
+        let mut n = 10;
+        while !st.is_done() {
+            st.step(dt, None).unwrap();
+            n += 1;
+        }
+        let rest = n as f64 * dt;
+        assert!(
+            (rest - 0.25 * duration).abs() < 2.0 * dt,
+            "rest {rest} s of {duration}"
+        );
+    }
+    let (((p1, pe1), (v1, _)), ((p2, _), (v2, _))) = (results[0], results[1]);
+    assert!(p1 <= 2.5 * pe1, "position change at the τ change {p1} vs {pe1}");
+    assert!(p2 < 0.6 * p1 && v2 < 0.6 * v1, "{p1} -> {p2}, {v1} -> {v2}");
+    assert!(
+        stepper(&req, StepperOptions::default())
+            .set_tau(f64::NAN)
+            .is_err()
+    );
+}
+
+#[test]
+fn phase_stopping_holds_the_phase_while_held_back_and_resumes() {
+    let req = Request::interpolate(0, 2, 0.5);
+    let options = StepperOptions {
+        phase_stop_gain: 1e3,
+        ..StepperOptions::default()
+    };
+    let mut st = stepper(&req, options);
+    let mut free = stepper(&req, StepperOptions::default());
+    let dt = 1e-3;
+    // 150 ms tracking perfectly, then held at that pose for 100 ms, then released.
+    for _ in 0..150 {
+        let y = st.command().positions.clone();
+        st.step(dt, Some(&y)).unwrap();
+        free.step(dt, None).unwrap();
+    }
+    assert!((st.phase() - free.phase()).abs() < 1e-12, "no slowing when tracking");
+    let held = st.command().positions.clone();
+    let (xi0, u0) = (st.phase(), -st.phase().ln());
+    let mut worst_rate = 0.0f64;
+    for i in 0..100 {
+        let c = st.step(dt, Some(&held)).unwrap();
+        if i >= 20 {
+            worst_rate = worst_rate.max(c.phase_rate);
+        }
+    }
+    let alpha = model().dmp.params().alpha_xi;
+    let nominal = 0.1 / st.duration(); // phase-clock advance without slowing
+    let advanced = (-st.phase().ln() - u0) / alpha;
+    assert!(
+        advanced < 0.1 * nominal,
+        "phase clock advanced {advanced} while held (nominal {nominal}; ξ {xi0} -> {})",
+        st.phase()
+    );
+    eprintln!("held 100 ms: phase clock advanced {advanced:e} (nominal {nominal:e}), rate <= {worst_rate:e}");
+    assert!(worst_rate < 0.05, "phase rate while held {worst_rate}");
+    // Released: the robot follows again and the phase runs at its nominal rate.
+    let mut rates = Vec::new();
+    for _ in 0..50 {
+        let y = st.command().positions.clone();
+        rates.push(st.step(dt, Some(&y)).unwrap().phase_rate);
+    }
+    assert!(rates.iter().all(|&r| r == 1.0), "resumed rates {rates:?}");
+    let mut n = 0;
+    while !st.is_done() {
+        let y = st.command().positions.clone();
+        st.step(dt, Some(&y)).unwrap();
+        n += 1;
+    }
+    assert!(n < 2 * (st.duration() / dt) as usize);
+}
+
+#[test]
+fn joint_limits_are_respected_and_reported() {
+    let m = model();
+    let req = Request::interpolate(0, 2, 0.5);
+    let d = m.data_dim();
+    let generated = m.generate(&req, 200).unwrap();
+    // Position limits cutting the middle 60 % of every joint's excursion, speed limits at
+    // half of the largest generated speed.
+    let (mut lo, mut hi) = (vec![0.0; d], vec![0.0; d]);
+    for j in 0..d {
+        let c = generated.joints.column(j);
+        let (a, b) = (c.min(), c.max());
+        lo[j] = a + 0.2 * (b - a);
+        hi[j] = b - 0.2 * (b - a);
+    }
+    let mut free = stepper(&req, StepperOptions::default());
+    let mut vmax = vec![0.0f64; d];
+    while !free.is_done() {
+        let c = free.step(1e-3, None).unwrap();
+        for j in 0..d {
+            vmax[j] = vmax[j].max(0.5 * c.velocities[j].abs());
+        }
+    }
+    for v in &mut vmax {
+        *v = v.max(1e-3);
+    }
+    let limits = JointLimits::unlimited(d)
+        .with_positions(lo.clone(), hi.clone())
+        .with_max_velocity(vmax.clone());
+    let options = StepperOptions {
+        limits: Some(limits),
+        ..StepperOptions::default()
+    };
+    let mut st = stepper(&req, options);
+    let dt = 1e-3;
+    let (mut clamped_steps, mut prev) = (0, st.command().positions.clone());
+    for j in 0..d {
+        assert!(prev[j] >= lo[j] && prev[j] <= hi[j]);
+    }
+    for _ in 0..2000 {
+        let c = st.step(dt, None).unwrap();
+        let flagged = (0..d)
+            .filter(|&j| c.position_clamped[j] || c.velocity_clamped[j])
+            .count();
+        assert_eq!(flagged, c.clamped);
+        clamped_steps += usize::from(c.clamped > 0);
+        for j in 0..d {
+            let p = c.positions[j];
+            assert!(p >= lo[j] && p <= hi[j], "joint {j}: {p} outside limits");
+            assert!(c.velocities[j].abs() <= vmax[j], "joint {j} speed");
+            assert!(
+                (p - prev[j]).abs() <= vmax[j] * dt * (1.0 + 1e-12),
+                "joint {j} moved faster than its limit"
+            );
+        }
+        prev = c.positions.clone();
+    }
+    assert!(clamped_steps > 100, "{clamped_steps} steps with clamping");
+    // Invalid limits are refused.
+    for bad in [
+        JointLimits::unlimited(d - 1),
+        JointLimits::unlimited(d).with_positions(hi.clone(), lo.clone()),
+        JointLimits::unlimited(d).with_max_velocity(vec![0.0; d]),
+    ] {
+        let o = StepperOptions {
+            limits: Some(bad),
+            ..StepperOptions::default()
+        };
+        assert!(Stepper::shared(m.clone(), &req, o).is_err());
+    }
+}
+
+#[test]
+fn bad_input_is_a_typed_error_and_changes_nothing() {
+    let req = Request::interpolate(0, 2, 0.5);
+    let options = StepperOptions {
+        phase_stop_gain: 10.0,
+        ..StepperOptions::default()
+    };
+    let mut st = stepper(&req, options);
+    for _ in 0..100 {
+        st.step(1e-3, None).unwrap();
+    }
+    let d = model().data_dim();
+    let before = st.clone();
+    let good = st.command().positions.clone();
+    let mut nan = good.clone();
+    nan[7] = f64::NAN;
+    let mut inf = good.clone();
+    inf[0] = f64::INFINITY;
+    for dt in [0.0, -1e-3, f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+        assert!(matches!(
+            st.step(dt, None),
+            Err(StepError::InvalidDt { .. })
+        ));
+    }
+    assert_eq!(
+        st.step(1e-3, Some(&good[..d - 1])),
+        Err(StepError::MeasuredLength {
+            expected: d,
+            found: d - 1
+        })
+    );
+    assert!(matches!(
+        st.step(1e-3, Some(&nan)),
+        Err(StepError::MeasuredNonFinite { index: 7, .. })
+    ));
+    assert!(matches!(
+        st.step(1e-3, Some(&inf)),
+        Err(StepError::MeasuredNonFinite { index: 0, .. })
+    ));
+    assert!(st.set_tau(0.0).is_err());
+    assert!(st.set_goal(&Goal::Latent(vec![1.0])).is_err());
+    // Nothing changed: the same command, and the next step equals that of the copy.
+    assert_eq!(st.command(), before.command());
+    assert_eq!(st.dmp().state(), before.dmp().state());
+    let mut copy = before.clone();
+    let a = st.step(1e-3, Some(&good)).unwrap().clone();
+    let b = copy.step(1e-3, Some(&good)).unwrap().clone();
+    assert_eq!(a, b);
+    // Bad options are refused up front.
+    let o = StepperOptions {
+        phase_stop_gain: f64::NAN,
+        ..StepperOptions::default()
+    };
+    assert!(Stepper::shared(model().clone(), &req, o).is_err());
+}
