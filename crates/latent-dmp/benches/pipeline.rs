@@ -1,15 +1,17 @@
 //! Pipeline benchmarks on the three training punches of CMU 13_17 (3 × 33 poses, 59
 //! channels): generating one new punch (DMP in latent space + GP mean mapping, allocation
-//! free), the allocating `generate` API, fitting the SS-GPLVM model (500 iterations) and
-//! evaluating one new jab.
+//! free), the allocating `generate` API, one control-loop step of the whole model
+//! (`Stepper::step`: latent DMP, GP mean and Jacobian; with phase stopping and joint limits;
+//! full and sparse models), fitting the SS-GPLVM model (500 iterations) and evaluating one new
+//! jab.
 
 use divan::Bencher;
 use latent_dmp::Sequences;
 use latent_dmp::data::{FrameWindow, load_punch_set};
 use latent_dmp::latent::fit::FitSpec;
 use latent_dmp::pipeline::{
-    DemoSource, EvaluateOptions, Generator, LatentDmpModel, LoadOptions, ModelMeta, Request,
-    evaluate, load_demonstrations,
+    DemoSource, EvaluateOptions, Generator, JointLimits, LatentDmpModel, LoadOptions, ModelMeta,
+    Request, Stepper, StepperOptions, evaluate, load_demonstrations,
 };
 use std::path::PathBuf;
 use std::sync::OnceLock;
@@ -60,6 +62,71 @@ fn generate_one_punch(bencher: Bencher) {
     bencher.bench_local(|| {
         divan::black_box(generator.generate(&z0, &g).unwrap()[(16, 10)]);
     });
+}
+
+/// The sparse SS-GPLVM of the same punches, 30 inducing points.
+fn sparse_model() -> &'static LatentDmpModel {
+    static M: OnceLock<LatentDmpModel> = OnceLock::new();
+    M.get_or_init(|| {
+        let (seqs, meta) = training();
+        let spec = FitSpec {
+            inducing_points: Some(30),
+            ..FitSpec::default()
+        };
+        LatentDmpModel::fit(seqs, &spec, meta.clone()).unwrap()
+    })
+}
+
+#[divan::bench]
+fn generate_one_punch_sparse(bencher: Bencher) {
+    let m = sparse_model();
+    let mut generator = Generator::new(m, 33).unwrap();
+    let (z0, g, _) = m.resolve(&Request::interpolate(0, 2, 0.5)).unwrap();
+    bencher.bench_local(|| {
+        divan::black_box(generator.generate(&z0, &g).unwrap()[(16, 10)]);
+    });
+}
+
+/// One 1 ms step; the stepper starts afresh every 500 steps (0.5 s, about one punch), so
+/// the steps sample the whole movement.
+fn bench_steps(bencher: Bencher, m: &LatentDmpModel, options: StepperOptions, measured: bool) {
+    let fresh = Stepper::new(m, &Request::interpolate(0, 2, 0.5), options).unwrap();
+    let mut st = fresh.clone();
+    let pose = fresh.command().positions.clone();
+    let mut k = 0usize;
+    bencher.bench_local(|| {
+        k += 1;
+        if k % 500 == 0 {
+            st.clone_from(&fresh);
+        }
+        let y = if measured { Some(&pose[..]) } else { None };
+        divan::black_box(st.step(1e-3, y).unwrap().positions[10]);
+    });
+}
+
+#[divan::bench]
+fn step_one_punch(bencher: Bencher) {
+    bench_steps(bencher, model(), StepperOptions::default(), false);
+}
+
+#[divan::bench]
+fn step_one_punch_feedback_and_limits(bencher: Bencher) {
+    let d = model().data_dim();
+    let options = StepperOptions {
+        phase_stop_gain: 100.0,
+        limits: Some(
+            JointLimits::unlimited(d)
+                .with_positions(vec![-3.0; d], vec![3.0; d])
+                .with_max_velocity(vec![20.0; d]),
+        ),
+        ..StepperOptions::default()
+    };
+    bench_steps(bencher, model(), options, true);
+}
+
+#[divan::bench]
+fn step_one_punch_sparse(bencher: Bencher) {
+    bench_steps(bencher, sparse_model(), StepperOptions::default(), false);
 }
 
 #[divan::bench]

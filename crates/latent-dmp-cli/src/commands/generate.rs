@@ -1,5 +1,14 @@
 //! `latent-dmp generate`: new movements from a fitted model, written by the extension of
-//! `--out` (`.csv`, `.npy`, `.amc`, `.bvh`).
+//! `--out` (`.csv`, `.npy`, `.amc`, `.bvh`) or by `--format`.
+//!
+//! `--format joint-trajectory` writes, for a robot controller, JSON in the layout of ROS
+//! `trajectory_msgs/JointTrajectory`: `{"joint_names": [...], "points": [{"positions": [...],
+//! "velocities": [...], "time_from_start": {"sec": S, "nanosec": N}}, ...]}` with positions
+//! in radians (the pose channels), velocities in radians per second (the model's mean mapping
+//! applied to the latent velocity through its analytic Jacobian, $\dot y = J(z)\dot z$) and
+//! `time_from_start` as ROS 2's `builtin_interfaces/Duration` (whole seconds and
+//! nanoseconds, $t_i = i\,T/(n-1)$ rounded to the nanosecond). `--time-column` adds a first
+//! column `time` (seconds) to CSV output.
 //!
 //! Several λ give one file per λ: `punch.amc` with `--at 0.25,0.75` writes
 //! `punch.lambda-0.25.amc` and `punch.lambda-0.75.amc`. Every movement is generated before
@@ -10,8 +19,10 @@ use anyhow::{Context, Result, bail};
 use clap::Args;
 use latent_dmp::data::trajectory::{write_trajectory_csv_to, write_trajectory_npy_to};
 use latent_dmp::data::{AmcWriteOptions, write_amc, write_bvh};
-use latent_dmp::pipeline::{Generated, LatentDmpModel, Request};
+use latent_dmp::pipeline::{Generated, LatentDmpModel, PoseMap, Request};
 use latent_dmp_cli::fsio;
+use serde::Serialize;
+use std::io::Write;
 use std::path::{Path, PathBuf};
 
 /// Options of `generate`.
@@ -44,9 +55,17 @@ pub struct GenerateArgs {
     /// Allow λ outside [0, 1] and hand heights outside the demonstrated range.
     #[arg(long)]
     pub extrapolate: bool,
-    /// Output file; the extension selects the format (.csv, .npy, .amc, .bvh).
+    /// Output file; the extension selects the format (.csv, .npy, .amc, .bvh) unless
+    /// --format is given.
     #[arg(long, value_name = "FILE")]
     pub out: PathBuf,
+    /// Output format: csv, npy, amc, bvh, or joint-trajectory (JSON in the layout of ROS
+    /// trajectory_msgs/JointTrajectory: joint names, positions, velocities, time from start).
+    #[arg(long, value_name = "FORMAT")]
+    pub format: Option<String>,
+    /// CSV output: add a first column `time` (seconds from the start).
+    #[arg(long)]
+    pub time_column: bool,
 }
 
 /// Output formats.
@@ -56,18 +75,91 @@ enum Format {
     Npy,
     Amc,
     Bvh,
+    JointTrajectory,
 }
 
-fn format_of(p: &Path) -> Result<Format> {
+fn format_of(p: &Path, given: Option<&str>) -> Result<Format> {
+    if let Some(f) = given {
+        return Ok(match f.to_ascii_lowercase().as_str() {
+            "csv" => Format::Csv,
+            "npy" => Format::Npy,
+            "amc" => Format::Amc,
+            "bvh" => Format::Bvh,
+            "joint-trajectory" => Format::JointTrajectory,
+            other => bail!(
+                "unknown --format '{other}'; expected csv, npy, amc, bvh or joint-trajectory"
+            ),
+        });
+    }
     Ok(match extension(p).as_str() {
         "csv" => Format::Csv,
         "npy" => Format::Npy,
         "amc" => Format::Amc,
         "bvh" => Format::Bvh,
-        other => bail!(
-            "{}: unknown output format '.{other}'; expected .csv, .npy, .amc or .bvh",
+        "json" => bail!(
+            "{}: for JSON output give --format joint-trajectory",
             p.display()
         ),
+        other => bail!(
+            "{}: unknown output format '.{other}'; expected .csv, .npy, .amc or .bvh \
+             (or --format joint-trajectory)",
+            p.display()
+        ),
+    })
+}
+
+/// `time_from_start` of a trajectory point: ROS 2 `builtin_interfaces/Duration`.
+#[derive(Debug, Serialize)]
+struct Duration {
+    sec: u64,
+    nanosec: u32,
+}
+
+impl Duration {
+    /// `t ≥ 0` seconds, rounded to the nanosecond.
+    fn from_seconds(t: f64) -> Self {
+        let ns = (t * 1e9).round() as u64;
+        Self {
+            sec: ns / 1_000_000_000,
+            nanosec: (ns % 1_000_000_000) as u32,
+        }
+    }
+}
+
+/// One point of a `trajectory_msgs/JointTrajectory`.
+#[derive(Debug, Serialize)]
+struct TrajectoryPoint {
+    positions: Vec<f64>,
+    velocities: Vec<f64>,
+    time_from_start: Duration,
+}
+
+/// The layout of `trajectory_msgs/JointTrajectory` (without the header).
+#[derive(Debug, Serialize)]
+struct JointTrajectory<'a> {
+    joint_names: &'a [String],
+    points: Vec<TrajectoryPoint>,
+}
+
+/// The joint trajectory of a generated movement (velocities through the model's Jacobian).
+fn joint_trajectory<'a>(model: &'a LatentDmpModel, g: &Generated) -> Result<JointTrajectory<'a>> {
+    let (_, vel) = PoseMap::new(model)?.map_rows(&g.latent, &g.latent_velocity)?;
+    if let Some((r, c)) = (0..vel.nrows())
+        .flat_map(|r| (0..vel.ncols()).map(move |c| (r, c)))
+        .find(|&(r, c)| !vel[(r, c)].is_finite())
+    {
+        bail!("the joint velocity is not finite at sample {r}, channel {c}");
+    }
+    let points = (0..g.joints.nrows())
+        .map(|i| TrajectoryPoint {
+            positions: g.joints.row(i).iter().copied().collect(),
+            velocities: vel.row(i).iter().copied().collect(),
+            time_from_start: Duration::from_seconds(i as f64 * g.frame_time),
+        })
+        .collect();
+    Ok(JointTrajectory {
+        joint_names: &model.channel_names,
+        points,
     })
 }
 
@@ -90,11 +182,30 @@ pub fn load_model(p: &Path) -> Result<LatentDmpModel> {
     Ok(LatentDmpModel::load(p)?)
 }
 
-/// Write one movement to `path` in `format`.
-fn write(model: &LatentDmpModel, g: &Generated, path: &Path, format: Format) -> Result<()> {
+/// Write one movement to `path` in `format` (CSV with a time column if `time_column`).
+fn write(
+    model: &LatentDmpModel,
+    g: &Generated,
+    path: &Path,
+    format: Format,
+    time_column: bool,
+) -> Result<()> {
     let name = path.display().to_string();
     // Convert first, so that a conversion error leaves no file behind.
     match format {
+        Format::Csv if time_column => {
+            let n = g.joints.nrows();
+            let mut data = g.joints.clone().insert_column(0, 0.0);
+            for i in 0..n {
+                data[(i, 0)] = i as f64 * g.frame_time;
+            }
+            let names: Vec<String> = std::iter::once("time".to_string())
+                .chain(model.channel_names.iter().cloned())
+                .collect();
+            fsio::write_atomic_with(path, |w| -> Result<()> {
+                Ok(write_trajectory_csv_to(w, &data, Some(&names), &name)?)
+            })
+        }
         Format::Csv => fsio::write_atomic_with(path, |w| -> Result<()> {
             Ok(write_trajectory_csv_to(
                 w,
@@ -103,6 +214,14 @@ fn write(model: &LatentDmpModel, g: &Generated, path: &Path, format: Format) -> 
                 &name,
             )?)
         }),
+        Format::JointTrajectory => {
+            let traj = joint_trajectory(model, g)?;
+            fsio::write_atomic_with(path, |w| -> Result<()> {
+                serde_json::to_writer(&mut *w, &traj)?;
+                w.write_all(b"\n")?;
+                Ok(())
+            })
+        }
         Format::Npy => fsio::write_atomic_with(path, |w| -> Result<()> {
             Ok(write_trajectory_npy_to(w, &g.joints, &name)?)
         }),
@@ -131,7 +250,10 @@ fn write(model: &LatentDmpModel, g: &Generated, path: &Path, format: Format) -> 
 
 /// Run `generate`; returns a summary line.
 pub fn run(args: &GenerateArgs) -> Result<String> {
-    let format = format_of(&args.out)?;
+    let format = format_of(&args.out, args.format.as_deref())?;
+    if args.time_column && format != Format::Csv {
+        bail!("--time-column applies to CSV output only");
+    }
     let lambdas = parse_numbers(&args.at, "λ")?;
     let explicit = args.z0.is_some() || args.goal.is_some();
     let modes = [!lambdas.is_empty(), explicit, args.hand_height.is_some()]
@@ -217,13 +339,16 @@ pub fn run(args: &GenerateArgs) -> Result<String> {
             Format::Bvh => {
                 model.body.bvh(&g.joints, g.frame_time)?;
             }
+            Format::JointTrajectory => {
+                joint_trajectory(&model, &g)?;
+            }
             _ => {}
         }
         done.push((path, g));
     }
     let mut names = Vec::new();
     for (path, g) in &done {
-        write(&model, g, path, format)?;
+        write(&model, g, path, format, args.time_column)?;
         names.push(path.display().to_string());
     }
     Ok(format!(

@@ -219,17 +219,16 @@ impl PoseMap {
                 inverse_width,
                 bias_variance,
             } => {
-                for ((xi, b), db) in x.chunks_exact(q).zip(&mut self.b).zip(&mut self.db) {
-                    let (mut r2, mut dot) = (0.0, 0.0);
-                    for k in 0..q {
-                        let t = z[k] - xi[k];
-                        r2 += t * t;
-                        dot += t * zdot[k];
-                    }
-                    let k = rbf_variance * crate::gp::exp_nonpositive(-0.5 * inverse_width * r2);
-                    *b = k + bias_variance;
-                    *db = -inverse_width * k * dot;
-                }
+                // Squared distances and directional terms first, then the kernel values in
+                // one vectorisable pass.
+                distances(x, z, zdot, &mut self.b, &mut self.db);
+                gp_features(
+                    &mut self.b,
+                    &mut self.db,
+                    *rbf_variance,
+                    *inverse_width,
+                    *bias_variance,
+                );
             }
             Features::Linear { scale } => {
                 for k in 0..q {
@@ -253,17 +252,11 @@ impl PoseMap {
             }
             Features::Ukr { x } => {
                 // b holds squared distances, db the directional terms g_i, first.
+                distances(x, z, zdot, &mut self.b, &mut self.db);
                 let mut dmin = f64::INFINITY;
-                for ((xi, b), db) in x.chunks_exact(q).zip(&mut self.b).zip(&mut self.db) {
-                    let (mut r2, mut dot) = (0.0, 0.0);
-                    for k in 0..q {
-                        let t = z[k] - xi[k];
-                        r2 += t * t;
-                        dot += t * zdot[k];
-                    }
-                    *b = r2;
-                    *db = -dot;
-                    dmin = dmin.min(r2);
+                for (b, db) in self.b.iter().zip(&mut self.db) {
+                    *db = -*db;
+                    dmin = dmin.min(*b);
                 }
                 let mut sum = 0.0;
                 for b in &mut self.b {
@@ -317,6 +310,52 @@ impl PoseMap {
             }
         }
         Ok((pos, vel))
+    }
+}
+
+/// $r_i^2 = \lVert z - x_i\rVert^2$ into `r2` and $(z - x_i)^\top\dot z$ into `dot`, for the
+/// rows $x_i$ of the row-major `x`.
+#[inline]
+fn distances(x: &[f64], z: &[f64], zdot: &[f64], r2: &mut [f64], dot: &mut [f64]) {
+    let q = z.len();
+    for ((xi, r), d) in x.chunks_exact(q).zip(r2).zip(dot) {
+        let (mut a, mut b) = (0.0, 0.0);
+        for k in 0..q {
+            let t = z[k] - xi[k];
+            a += t * t;
+            b += t * zdot[k];
+        }
+        *r = a;
+        *d = b;
+    }
+}
+
+crate::simd::multiversion! {
+    /// GP features from the squared distances in `b` and directional terms in `db`:
+    /// $b_i = \sigma_f^2 e^{-\gamma r_i^2/2} + \sigma_b^2$,
+    /// $\dot b_i = -\gamma\,\sigma_f^2 e^{-\gamma r_i^2/2}\,(z - x_i)^\top\dot z$.
+    fn gp_features(
+        b: &mut [f64],
+        db: &mut [f64],
+        rbf_variance: f64,
+        inverse_width: f64,
+        bias_variance: f64,
+    ) => gp_features_body
+}
+
+#[inline(always)]
+fn gp_features_body(
+    b: &mut [f64],
+    db: &mut [f64],
+    rbf_variance: f64,
+    inverse_width: f64,
+    bias_variance: f64,
+) {
+    let c = -0.5 * inverse_width;
+    for (bi, dbi) in b.iter_mut().zip(db.iter_mut()) {
+        let k = rbf_variance * crate::gp::exp_nonpositive(c * *bi);
+        *bi = k + bias_variance;
+        *dbi *= -inverse_width * k;
     }
 }
 

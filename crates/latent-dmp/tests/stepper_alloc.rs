@@ -1,0 +1,73 @@
+//! A control-loop step of the whole model (latent DMP, GP mean and Jacobian, phase stopping,
+//! joint limits) allocates nothing: a counting global allocator around `Stepper::step` for a
+//! 57-dimensional SS-GPLVM model, full and sparse.
+
+use latent_dmp::Sequences;
+use latent_dmp::latent::fit::FitSpec;
+use latent_dmp::pipeline::{
+    JointLimits, LatentDmpModel, ModelMeta, Request, Stepper, StepperOptions,
+};
+use nalgebra::DMatrix;
+use std::sync::atomic::Ordering;
+
+mod common;
+use common::{ALLOCS, CountingAllocator};
+
+#[global_allocator]
+static GLOBAL: CountingAllocator = CountingAllocator;
+
+#[test]
+fn a_step_does_not_allocate() {
+    let (t, d) = (33, 57);
+    let demos: Vec<DMatrix<f64>> = (0..3)
+        .map(|s| {
+            let a = 1.0 + 0.25 * s as f64;
+            DMatrix::from_fn(t, d, |i, j| {
+                let u = i as f64 / (t - 1) as f64;
+                a * (std::f64::consts::PI * u + 0.1 * j as f64).sin() + 0.05 * (j as f64 * u)
+            })
+        })
+        .collect();
+    let seqs = Sequences::new(&demos).unwrap();
+    for inducing_points in [None, Some(20)] {
+        let spec = FitSpec {
+            iterations: 20,
+            inducing_points,
+            ..FitSpec::default()
+        };
+        let model =
+            LatentDmpModel::fit(&seqs, &spec, ModelMeta::for_trajectories(&seqs, 60.0)).unwrap();
+        let limits = JointLimits::unlimited(d)
+            .with_positions(vec![-1.0; d], vec![1.0; d])
+            .with_max_velocity(vec![5.0; d]);
+        let options = StepperOptions {
+            phase_stop_gain: 50.0,
+            limits: Some(limits),
+            ..StepperOptions::default()
+        };
+        let mut st = Stepper::new(&model, &Request::interpolate(0, 2, 0.5), options).unwrap();
+        let measured = vec![0.1; d];
+        st.step(1e-3, Some(&measured)).unwrap();
+
+        let before = ALLOCS.load(Ordering::SeqCst);
+        for k in 0..500 {
+            let dt = if k % 2 == 0 { 1e-3 } else { 0.7e-3 };
+            let m = if k % 3 == 0 { None } else { Some(&measured[..]) };
+            st.step(dt, m).unwrap();
+        }
+        // Refused input allocates nothing either.
+        assert!(st.step(-1.0, None).is_err());
+        assert!(st.step(1e-3, Some(&measured[..3])).is_err());
+        let after = ALLOCS.load(Ordering::SeqCst);
+        assert_eq!(after - before, 0, "allocations while stepping");
+        // Positive control: the counter sees an allocation, so the zero above is measured.
+        let probe = std::hint::black_box(vec![0u8; 64]);
+        assert!(
+            ALLOCS.load(Ordering::SeqCst) > after,
+            "the counting allocator is not installed"
+        );
+        drop(probe);
+        assert!(st.command().positions.iter().all(|v| v.is_finite()));
+        assert!(st.command().clamped > 0 || st.command().phase_rate < 1.0);
+    }
+}
