@@ -18,6 +18,7 @@ use std::path::PathBuf;
 mod convert;
 mod demos;
 mod model;
+mod stepper;
 
 use convert::{py_err, value_error};
 use demos::{PyDemonstrations, demonstrations_of};
@@ -87,7 +88,9 @@ fn fit(
     let inner = py
         .detach(|| LatentDmpModel::fit_demonstrations(d, &spec, inputs))
         .map_err(py_err)?;
-    Ok(PyModel { inner })
+    Ok(PyModel {
+        inner: std::sync::Arc::new(inner),
+    })
 }
 
 /// Read a model file written by ``latent-dmp fit`` or :meth:`Model.save`.
@@ -108,7 +111,9 @@ fn load(py: Python<'_>, path: PathBuf) -> PyResult<PyModel> {
     let inner = py
         .detach(|| LatentDmpModel::from_json(&text, &file))
         .map_err(py_err)?;
-    Ok(PyModel { inner })
+    Ok(PyModel {
+        inner: std::sync::Arc::new(inner),
+    })
 }
 
 /// The extension module.
@@ -116,6 +121,7 @@ fn load(py: Python<'_>, path: PathBuf) -> PyResult<PyModel> {
 fn _latent_dmp(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyModel>()?;
     m.add_class::<PyDemonstrations>()?;
+    m.add_class::<stepper::PyStepper>()?;
     m.add_function(wrap_pyfunction!(fit, m)?)?;
     m.add_function(wrap_pyfunction!(load, m)?)?;
     m.add_function(wrap_pyfunction!(demos::read_amc, m)?)?;

@@ -2,17 +2,21 @@
 
 use crate::convert::{py_err, to_matrix, to_numpy, to_vector, value_error, vec_to_numpy};
 use crate::demos::demonstrations_of;
+use crate::stepper::PyStepper;
+use latent_dmp::dmp::GoalScaling;
 use latent_dmp::latent::ProjectionOptions;
 use latent_dmp::pipeline::{
     self, Converted, EvaluateOptions, LatentDmpModel, MovementFormat, Request, convert,
     write_converted,
 };
+use latent_dmp::pipeline::{JointLimits, Stepper, StepperOptions};
 use nalgebra::DMatrix;
 use numpy::ndarray::Array3;
 use numpy::{PyArray2, PyArray3};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
 use std::path::PathBuf;
+use std::sync::Arc;
 
 /// A fitted latent DMP model: a latent model of the demonstrations' poses, a DMP learned on
 /// the first demonstration's latent trajectory, every demonstration's latent start and goal,
@@ -27,7 +31,7 @@ use std::path::PathBuf;
 ///     y = model.generate(between=(0, 2), at=0.5)     # (n, D)
 #[pyclass(module = "latent_dmp", name = "Model", frozen)]
 pub struct PyModel {
-    pub inner: LatentDmpModel,
+    pub inner: Arc<LatentDmpModel>,
 }
 
 /// The start/goal part of a request.
@@ -47,7 +51,7 @@ impl PyModel {
         let y = DMatrix::from_row_slice(1, v.len(), &v);
         let (z, _) = self
             .inner
-            .project(&y, &ProjectionOptions::default())
+            .project_poses(&y, &ProjectionOptions::default())
             .map_err(py_err)?;
         Ok(z.row(0).iter().copied().collect())
     }
@@ -268,7 +272,7 @@ impl PyModel {
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let y = to_matrix(poses, "poses")?;
         let (z, _) = py
-            .detach(|| self.inner.project(&y, &ProjectionOptions::default()))
+            .detach(|| self.inner.project_poses(&y, &ProjectionOptions::default()))
             .map_err(py_err)?;
         Ok(to_numpy(py, &z))
     }
@@ -395,6 +399,81 @@ impl PyModel {
         py.import("json")?.call_method1("loads", (json,))
     }
 
+    /// An online stepper for a request given like :meth:`generate`'s (a start pose and a goal
+    /// pose are projected by the model). ``phase_stop_gain`` (α_e ≥ 0) slows the phase when
+    /// the measured pose lags the command; ``lower``/``upper`` (D,) and ``max_velocity``
+    /// (D,) are joint limits; ``goal_scaling`` (``"rescale"``, Table I, or ``"keep"``) is what
+    /// a goal change does to the forcing term. Stepping at ``dt = duration / (n - 1)``
+    /// reproduces :meth:`generate`.
+    ///
+    /// Example::
+    ///
+    ///     s = model.stepper(between=(0, 2), at=0.5, max_velocity=np.full(59, 20.0))
+    ///     cmd = s.step(0.001)
+    #[pyo3(signature = (*, between=None, at=None, z0=None, goal=None, task=None, start_pose=None, goal_pose=None, tau=1.0, extrapolate=false, phase_stop_gain=0.0, lower=None, upper=None, max_velocity=None, goal_scaling="rescale"))]
+    #[allow(clippy::too_many_arguments)]
+    fn stepper<'py>(
+        &self,
+        between: Option<(i64, i64)>,
+        at: Option<&Bound<'py, PyAny>>,
+        z0: Option<&Bound<'py, PyAny>>,
+        goal: Option<&Bound<'py, PyAny>>,
+        task: Option<f64>,
+        start_pose: Option<&Bound<'py, PyAny>>,
+        goal_pose: Option<&Bound<'py, PyAny>>,
+        tau: f64,
+        extrapolate: bool,
+        phase_stop_gain: f64,
+        lower: Option<&Bound<'py, PyAny>>,
+        upper: Option<&Bound<'py, PyAny>>,
+        max_velocity: Option<&Bound<'py, PyAny>>,
+        goal_scaling: &str,
+    ) -> PyResult<PyStepper> {
+        let mode = self.mode(between, at, z0, goal, task, start_pose, goal_pose)?;
+        let (reqs, single) = Self::requests(mode, tau, extrapolate);
+        if !single {
+            return Err(value_error("a stepper runs one movement: give one λ"));
+        }
+        let d = self.inner.data_dim();
+        let limits = if lower.is_some() || upper.is_some() || max_velocity.is_some() {
+            let mut l = JointLimits::unlimited(d);
+            if lower.is_some() || upper.is_some() {
+                let lo = match lower {
+                    Some(v) => to_vector(v, "lower")?,
+                    None => vec![f64::NEG_INFINITY; d],
+                };
+                let hi = match upper {
+                    Some(v) => to_vector(v, "upper")?,
+                    None => vec![f64::INFINITY; d],
+                };
+                l = l.with_positions(lo, hi);
+            }
+            if let Some(v) = max_velocity {
+                l = l.with_max_velocity(to_vector(v, "max_velocity")?);
+            }
+            Some(l)
+        } else {
+            None
+        };
+        let goal_scaling = match goal_scaling {
+            "rescale" => GoalScaling::Rescale,
+            "keep" => GoalScaling::Keep,
+            other => {
+                return Err(value_error(format!(
+                    "unknown goal_scaling '{other}'; expected rescale or keep"
+                )));
+            }
+        };
+        let options = StepperOptions {
+            phase_stop_gain,
+            limits,
+            goal_scaling,
+            ..StepperOptions::default()
+        };
+        let inner = Stepper::shared(self.inner.clone(), &reqs[0], options).map_err(py_err)?;
+        Ok(PyStepper { inner })
+    }
+
     /// Write the model file (the JSON of ``latent-dmp fit --out``) atomically.
     ///
     /// Example::
@@ -417,7 +496,9 @@ impl PyModel {
     #[staticmethod]
     fn from_json(text: &str) -> PyResult<Self> {
         LatentDmpModel::from_json(text, "model")
-            .map(|inner| Self { inner })
+            .map(|inner| Self {
+                inner: Arc::new(inner),
+            })
             .map_err(py_err)
     }
 
