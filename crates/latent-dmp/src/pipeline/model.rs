@@ -8,16 +8,16 @@
 //! * S. Bitzer, S. Vijayakumar, "Latent Spaces for Dynamic Movement Primitives", Humanoids
 //!   2009, §III (learn on one sequence, modulate $z_0$ and $g$, interpolate).
 
-use super::demos::{DemoMeta, Demonstrations};
+use super::demos::{DemoMeta, Demonstrations, check_task_values};
 use super::{Body, Generator, PipelineError, TaskKnot, TaskRegression};
 use crate::data::punches::Hand;
 use crate::dmp::{Dmp, DmpParams};
 use crate::eval::column_variance;
 use crate::experiments::modulation;
 use crate::latent::fit::{AnyModel, FitSpec, fit};
-use crate::latent::{LatentModel, Method};
+use crate::latent::{LatentModel, Method, ProjectionOptions};
 use crate::sequences::Sequences;
-use nalgebra::DMatrix;
+use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
 
 /// Version of the model file format written and read by this library.
@@ -163,6 +163,15 @@ pub enum Target {
         /// Task parameter value.
         value: f64,
     },
+    /// Joint-space start and goal poses (length $D$ each), projected into the latent space
+    /// by the model's own projection ([`LatentDmpModel::project_poses`], default options);
+    /// duration of the first demonstration.
+    Poses {
+        /// Start pose.
+        start: Vec<f64>,
+        /// Goal pose.
+        goal: Vec<f64>,
+    },
 }
 
 /// A generation request: target, rate factor and whether extrapolation is allowed.
@@ -190,6 +199,11 @@ impl Request {
     /// From a task parameter value.
     pub fn task(value: f64) -> Self {
         Self::from(Target::Task { value })
+    }
+
+    /// From joint-space start and goal poses.
+    pub fn poses(start: Vec<f64>, goal: Vec<f64>) -> Self {
+        Self::from(Target::Poses { start, goal })
     }
 
     /// Set the rate factor τ.
@@ -220,6 +234,9 @@ impl From<Target> for Request {
 pub struct Generated {
     /// Latent trajectory (`n × q`).
     pub latent: DMatrix<f64>,
+    /// Latent velocity (`n × q`, per second); [`PoseMap::map_rows`](super::PoseMap::map_rows)
+    /// turns it into joint velocities.
+    pub latent_velocity: DMatrix<f64>,
     /// Poses (`n × D`).
     pub joints: DMatrix<f64>,
     /// Latent start used.
@@ -231,6 +248,22 @@ pub struct Generated {
     /// Time between samples, seconds.
     pub frame_time: f64,
 }
+
+/// How the latent model's fit ended ([`LatentDmpModel::fit_report`]).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct FitReport {
+    /// Why the optimiser stopped (empty for non-iterative methods).
+    pub stop_reason: String,
+    /// Optimiser iterations done (`None` for non-iterative methods).
+    pub iterations: Option<usize>,
+    /// Final objective (0 for non-iterative methods).
+    pub objective: f64,
+    /// Whether the GPLVM signal collapsed into noise.
+    pub collapsed: bool,
+}
+
+/// Description of caller-given task values in a model's task regression.
+pub const GIVEN_TASK_PARAMETER: &str = "task parameter (given with the demonstrations)";
 
 fn validate_spec(spec: &FitSpec) -> Result<(), PipelineError> {
     if spec.method != Method::Joint && spec.latent_dim == 0 {
@@ -271,7 +304,7 @@ impl LatentDmpModel {
     /// use latent_dmp::latent::{fit::FitSpec, Method};
     /// use latent_dmp::pipeline::{LatentDmpModel, ModelMeta};
     /// use latent_dmp::Sequences;
-    /// use nalgebra::DMatrix;
+    /// use nalgebra::{DMatrix, DVector};
     /// let demos: Vec<DMatrix<f64>> = (0..2)
     ///     .map(|s| DMatrix::from_fn(10, 2, |i, j| (s as f64 + 1.0) * (i as f64 / 9.0).powi(j as i32 + 1)))
     ///     .collect();
@@ -358,6 +391,142 @@ impl LatentDmpModel {
         })
     }
 
+    /// Fit `spec` to loaded demonstrations: the [`fit`](Self::fit) of their sequences and
+    /// meta data, with `inputs` as provenance; task values given with the demonstrations
+    /// ([`Demonstrations::task_values`]) replace the measured ones. This is what
+    /// `latent-dmp fit` and the Python package's `fit` run.
+    ///
+    /// # Errors
+    /// Demonstrations of unequal lengths for the SS-GPLVM
+    /// ([`PipelineError::UnequalLengths`]), and those of [`fit`](Self::fit).
+    ///
+    /// # Example
+    /// ```
+    /// use latent_dmp::latent::fit::FitSpec;
+    /// use latent_dmp::pipeline::{Demonstrations, LatentDmpModel, LoadOptions};
+    /// use nalgebra::DMatrix;
+    /// let demos: Vec<DMatrix<f64>> = (0..3)
+    ///     .map(|s| DMatrix::from_fn(12 + s, 2, |i, j| (1.0 + 0.2 * s as f64) * (i as f64 / 9.0 + j as f64).sin()))
+    ///     .collect();
+    /// let opts = LoadOptions { frames: Some(12), ..LoadOptions::default() };
+    /// let d = Demonstrations::from_arrays(demos, None, &opts, None).unwrap()
+    ///     .with_task_values(vec![0.1, 0.2, 0.3]).unwrap();
+    /// let spec = FitSpec { iterations: 20, ..FitSpec::default() };
+    /// let model = LatentDmpModel::fit_demonstrations(d, &spec, vec![]).unwrap();
+    /// assert_eq!(model.demos[2].task_value, Some(0.3));
+    /// assert!(model.task.is_some());
+    /// ```
+    pub fn fit_demonstrations(
+        mut demos: Demonstrations,
+        spec: &FitSpec,
+        inputs: Vec<String>,
+    ) -> Result<Self, PipelineError> {
+        if spec.method == Method::SsGplvm && demos.seqs.equal_length().is_none() {
+            return Err(PipelineError::UnequalLengths {
+                lengths: demos.seqs.lengths().to_vec(),
+            });
+        }
+        let task_values = demos.task_values.take();
+        let (seqs, meta) = ModelMeta::from_demonstrations(demos, inputs);
+        let mut model = Self::fit(&seqs, spec, meta)?;
+        if let Some(v) = task_values {
+            model.set_task_values(&v)?;
+        }
+        Ok(model)
+    }
+
+    /// Replace every demonstration's task parameter by `values` (one each) and rebuild the
+    /// task regression on them ([`TaskRegression`]; none with fewer than two distinct
+    /// values).
+    ///
+    /// # Errors
+    /// A wrong count or a non-finite value.
+    pub fn set_task_values(&mut self, values: &[f64]) -> Result<(), PipelineError> {
+        check_task_values(values, self.demos.len())?;
+        for (r, &v) in self.demos.iter_mut().zip(values) {
+            r.task_value = Some(v);
+        }
+        let knots = self
+            .demos
+            .iter()
+            .map(|r| TaskKnot {
+                value: r.task_value.unwrap_or(f64::NAN),
+                z0: r.z0.clone(),
+                g: r.g.clone(),
+                duration: r.meta.duration,
+            })
+            .collect();
+        self.task = TaskRegression::new(GIVEN_TASK_PARAMETER, knots);
+        Ok(())
+    }
+
+    /// How the latent model's fit ended.
+    pub fn fit_report(&self) -> FitReport {
+        let p = &self.provenance;
+        let iterations = match &self.latent {
+            AnyModel::Gplvm(m) => Some(m.report().iterations),
+            AnyModel::SparseGplvm(m) => Some(m.report().iterations),
+            AnyModel::Ukr(m) => usize::try_from(m.iterations()).ok(),
+            AnyModel::Gtm(m) => Some(m.iterations()),
+            _ => None,
+        };
+        FitReport {
+            stop_reason: p.stop_reason.clone(),
+            iterations,
+            objective: p.objective,
+            collapsed: p.collapsed,
+        }
+    }
+
+    /// Poses per generated movement when none is asked for: the training demonstrations'
+    /// common length, else the first one's (as `latent-dmp generate`).
+    pub fn default_samples(&self) -> usize {
+        self.frames().unwrap_or(self.training.lengths()[0])
+    }
+
+    /// The generative mapping of latent points `z` (`M × q`) to poses (`M × D`), and the
+    /// predictive variance at each point where the model has one (the GPLVM family).
+    ///
+    /// # Errors
+    /// Points of another dimension, non-finite points or poses.
+    pub fn map(
+        &self,
+        z: &DMatrix<f64>,
+    ) -> Result<(DMatrix<f64>, Option<DVector<f64>>), PipelineError> {
+        if z.ncols() != self.latent_dim() {
+            return Err(PipelineError::Shape {
+                what: "latent points (columns)".into(),
+                expected: self.latent_dim(),
+                found: z.ncols(),
+            });
+        }
+        if let Some((row, col)) = crate::linalg::find_non_finite(z) {
+            return Err(PipelineError::invalid(
+                "latent coordinate",
+                format!("{} at row {row}, column {col}", z[(row, col)]),
+                "a finite number",
+            ));
+        }
+        let y = self.latent.map_to_data(z);
+        if let Some((row, col)) = crate::linalg::find_non_finite(&y) {
+            return Err(PipelineError::NonFinite { row, col });
+        }
+        Ok((y, self.latent.predictive_variance(z)))
+    }
+
+    /// Write the model file atomically ([`crate::fsio`]): an error leaves no partial file.
+    ///
+    /// # Errors
+    /// Serialisation or I/O errors ([`PipelineError::Io`]).
+    pub fn save(&self, path: impl AsRef<std::path::Path>) -> Result<(), PipelineError> {
+        let path = path.as_ref();
+        let json = self.to_json()?;
+        crate::fsio::write_atomic(path, json.as_bytes()).map_err(|source| PipelineError::Io {
+            file: path.display().to_string(),
+            source,
+        })
+    }
+
     /// Latent dimension $q$.
     pub fn latent_dim(&self) -> usize {
         self.dmp.dim()
@@ -434,6 +603,23 @@ impl LatentDmpModel {
                     .predict(*value, req.extrapolate)?;
                 (p.z0, p.g, p.duration)
             }
+            Target::Poses { start, goal } => {
+                let d = self.data_dim();
+                let mut ends = DMatrix::zeros(2, d);
+                for (r, (what, v)) in [("start pose", start), ("goal pose", goal)]
+                    .into_iter()
+                    .enumerate()
+                {
+                    self.check_pose(what, v)?;
+                    ends.row_mut(r).copy_from_slice(v);
+                }
+                let (z, _) = self.project_poses(&ends, &ProjectionOptions::default())?;
+                (
+                    z.row(0).iter().copied().collect(),
+                    z.row(1).iter().copied().collect(),
+                    self.demos[0].meta.duration,
+                )
+            }
         };
         let tau = req.tau.unwrap_or(1.0);
         if !(tau > 0.0 && tau.is_finite()) {
@@ -446,6 +632,77 @@ impl LatentDmpModel {
         Ok((z0, g, duration / tau))
     }
 
+    /// A pose of length $D$ with finite entries, or a clear error naming `what`.
+    pub(crate) fn check_pose(&self, what: &str, v: &[f64]) -> Result<(), PipelineError> {
+        let d = self.data_dim();
+        if v.len() != d {
+            return Err(PipelineError::Shape {
+                what: what.into(),
+                expected: d,
+                found: v.len(),
+            });
+        }
+        if let Some(x) = v.iter().find(|x| !x.is_finite()) {
+            return Err(PipelineError::invalid("pose entry", x, "a finite number"));
+        }
+        Ok(())
+    }
+
+    /// Project poses (`M × D`, one per row) into the latent space (`M × q`) by the model's
+    /// own projection; also returns its name: `gplvm-projection` (latent point optimised
+    /// under the GPLVM, GPmat's `fgplvmOptimisePoint`), `sparse-gplvm-projection` (the same
+    /// under a sparse model), `pca-projection` (least-squares latent point),
+    /// `gtm-posterior` (GTM's latent position of the pose), `ukr-projection` (latent point
+    /// minimising the UKR reconstruction error) or `identity` (joint space).
+    ///
+    /// # Errors
+    /// Poses of another width, non-finite entries, projection failures.
+    ///
+    /// # Example
+    /// ```
+    /// use latent_dmp::latent::{fit::FitSpec, Method};
+    /// use latent_dmp::latent::gplvm::ProjectionOptions;
+    /// use latent_dmp::pipeline::{LatentDmpModel, ModelMeta};
+    /// use latent_dmp::Sequences;
+    /// use nalgebra::DMatrix;
+    /// let demos: Vec<DMatrix<f64>> = (0..2)
+    ///     .map(|s| DMatrix::from_fn(10, 3, |i, j| (s as f64 + 1.0) * (i as f64 / 9.0 + j as f64)))
+    ///     .collect();
+    /// let seqs = Sequences::new(&demos).unwrap();
+    /// let spec = FitSpec { method: Method::Pca, latent_dim: 1, ..FitSpec::default() };
+    /// let model = LatentDmpModel::fit(&seqs, &spec, ModelMeta::for_trajectories(&seqs, 10.0)).unwrap();
+    /// let (z, how) = model.project_poses(&demos[1].rows(0, 1).into_owned(), &ProjectionOptions::default()).unwrap();
+    /// assert_eq!((z.shape(), how), ((1, 1), "pca-projection"));
+    /// ```
+    pub fn project_poses(
+        &self,
+        poses: &DMatrix<f64>,
+        opts: &ProjectionOptions,
+    ) -> Result<(DMatrix<f64>, &'static str), PipelineError> {
+        if poses.ncols() != self.data_dim() {
+            return Err(PipelineError::Shape {
+                what: "poses to project (columns)".into(),
+                expected: self.data_dim(),
+                found: poses.ncols(),
+            });
+        }
+        if let Some((row, col)) = crate::linalg::find_non_finite(poses) {
+            return Err(PipelineError::invalid(
+                "pose entry",
+                format!("{} (pose {row}, channel {col})", poses[(row, col)]),
+                "a finite number",
+            ));
+        }
+        Ok(match &self.latent {
+            AnyModel::Gplvm(m) => (m.project(poses, opts)?, "gplvm-projection"),
+            AnyModel::SparseGplvm(m) => (m.project(poses, opts)?, "sparse-gplvm-projection"),
+            AnyModel::Pca(m) => (m.try_project(poses)?, "pca-projection"),
+            AnyModel::Gtm(m) => (m.project(poses)?.1, "gtm-posterior"),
+            AnyModel::Identity(_) => (poses.clone(), "identity"),
+            AnyModel::Ukr(m) => (m.project(poses, opts)?, "ukr-projection"),
+        })
+    }
+
     /// Generate `n` poses for `req` (see the [module docs](super)).
     ///
     /// # Errors
@@ -456,6 +713,7 @@ impl LatentDmpModel {
         generator.generate(&z0, &g)?;
         Ok(Generated {
             latent: generator.latent().clone(),
+            latent_velocity: generator.latent_velocities() / duration,
             joints: generator.poses().clone(),
             z0,
             g,

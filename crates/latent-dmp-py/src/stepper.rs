@@ -1,0 +1,131 @@
+//! `latent_dmp.Stepper`: online execution of a model one control-loop step at a time
+//! ([`latent_dmp::pipeline::Stepper`]).
+
+use crate::convert::{py_err, to_vector, value_error, vec_to_numpy};
+use latent_dmp::pipeline::{Goal, StepError, Stepper};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+/// Online execution of a model: each :meth:`step` advances the latent DMP by ``dt`` seconds
+/// (RK4; the phase slowed by phase stopping when a measured pose is given) and maps it to a
+/// commanded pose and joint velocity (the model's mean mapping and its Jacobian), within the
+/// joint limits. Made by :meth:`Model.stepper`.
+///
+/// Example::
+///
+///     s = model.stepper(between=(0, 2), at=0.5)
+///     while not s.done:
+///         cmd = s.step(0.001)            # cmd["positions"], cmd["velocities"], …
+#[pyclass(module = "latent_dmp", name = "Stepper")]
+pub struct PyStepper {
+    pub inner: Stepper,
+}
+
+fn step_err(e: StepError) -> PyErr {
+    value_error(e.to_string())
+}
+
+#[pymethods]
+impl PyStepper {
+    /// Advance by ``dt`` seconds; ``measured`` is the measured pose ``(D,)`` for phase
+    /// stopping. Returns the command: a dict with ``time``, ``phase``, ``phase_rate``,
+    /// ``tracking_error``, ``positions`` ``(D,)``, ``velocities`` ``(D,)``, ``latent``
+    /// ``(q,)``, ``latent_velocity`` ``(q,)`` and ``clamped`` (joints limited at this step).
+    /// Bad input (``dt`` ≤ 0, a wrong or non-finite measurement) is a ``ValueError`` and
+    /// leaves the stepper unchanged.
+    ///
+    /// Example::
+    ///
+    ///     cmd = s.step(0.001, measured=robot_pose)
+    #[pyo3(signature = (dt, measured=None))]
+    fn step<'py>(
+        &mut self,
+        py: Python<'py>,
+        dt: f64,
+        measured: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let m = match measured {
+            Some(m) => Some(to_vector(m, "measured")?),
+            None => None,
+        };
+        let c = self.inner.step(dt, m.as_deref()).map_err(step_err)?;
+        let d = PyDict::new(py);
+        d.set_item("time", c.time)?;
+        d.set_item("phase", c.phase)?;
+        d.set_item("phase_rate", c.phase_rate)?;
+        d.set_item("tracking_error", c.tracking_error)?;
+        d.set_item("positions", vec_to_numpy(py, &c.positions))?;
+        d.set_item("velocities", vec_to_numpy(py, &c.velocities))?;
+        d.set_item("latent", vec_to_numpy(py, &c.latent))?;
+        d.set_item("latent_velocity", vec_to_numpy(py, &c.latent_velocity))?;
+        d.set_item("clamped", c.clamped)?;
+        Ok(d)
+    }
+
+    /// Change the goal at the next step: a latent goal ``goal=(q,)``, a joint-space pose
+    /// ``goal_pose=(D,)`` (projected by the model) or a task value ``task=h``.
+    ///
+    /// Example::
+    ///
+    ///     s.set_goal(task=0.05)
+    #[pyo3(signature = (*, goal=None, goal_pose=None, task=None))]
+    fn set_goal(
+        &mut self,
+        goal: Option<&Bound<'_, PyAny>>,
+        goal_pose: Option<&Bound<'_, PyAny>>,
+        task: Option<f64>,
+    ) -> PyResult<()> {
+        let g = match (goal, goal_pose, task) {
+            (Some(g), None, None) => Goal::Latent(to_vector(g, "goal")?),
+            (None, Some(p), None) => Goal::Pose(to_vector(p, "goal_pose")?),
+            (None, None, Some(h)) => Goal::Task(h),
+            _ => return Err(value_error("give exactly one of: goal=, goal_pose=, task=")),
+        };
+        self.inner.set_goal(&g).map_err(py_err)
+    }
+
+    /// Change the rate factor τ (the rest of the movement runs τ times as fast).
+    ///
+    /// Example::
+    ///
+    ///     s.set_tau(2.0)
+    fn set_tau(&mut self, tau: f64) -> PyResult<()> {
+        self.inner.set_tau(tau).map_err(py_err)
+    }
+
+    /// Whether the movement has reached its end (phase past the duration).
+    #[getter]
+    fn done(&self) -> bool {
+        self.inner.is_done()
+    }
+
+    /// Time since the start, seconds.
+    #[getter]
+    fn time(&self) -> f64 {
+        self.inner.time()
+    }
+
+    /// Current phase ξ of the DMP's canonical system.
+    #[getter]
+    fn phase(&self) -> f64 {
+        self.inner.phase()
+    }
+
+    /// Duration of the movement at the current τ, seconds.
+    #[getter]
+    fn duration(&self) -> f64 {
+        self.inner.duration()
+    }
+
+    /// Current rate factor τ.
+    #[getter]
+    fn tau(&self) -> f64 {
+        self.inner.tau()
+    }
+
+    /// Commanded pose of the last step (the start pose before the first step), ``(D,)``.
+    #[getter]
+    fn positions<'py>(&self, py: Python<'py>) -> Bound<'py, numpy::PyArray1<f64>> {
+        vec_to_numpy(py, &self.inner.command().positions)
+    }
+}
