@@ -14,7 +14,9 @@ fuzz_target!(|data: &[u8]| {
     if let Ok(model) = AnyModel::from_json(text) {
         let _ = (model.method(), model.latent_points().shape());
         let z = model.latent_points().clone();
-        assert_eq!(model.map_to_data(&z).ncols(), model.data_dim());
+        if let Ok(y) = model.map_to_data(&z) {
+            assert_eq!(y.ncols(), model.data_dim());
+        }
         let _ = model.predictive_variance(&z);
         let json = model.to_json().expect("a decoded model serialises");
         let back = AnyModel::from_json(&json).expect("a written model decodes");

@@ -74,7 +74,7 @@ fn map_33_points_pca(bencher: Bencher) {
     let seqs = common::anchor_sequences();
     let m = Pca::fit(&seqs, &PcaParams::default()).unwrap();
     let z = sequence_latents(&m);
-    bencher.bench(|| m.map_to_data(divan::black_box(&z)));
+    bencher.bench(|| m.map_to_data(divan::black_box(&z)).unwrap());
 }
 
 #[divan::bench]
@@ -82,7 +82,7 @@ fn map_33_points_gtm(bencher: Bencher) {
     let seqs = common::anchor_sequences();
     let m = Gtm::fit(&seqs, &GtmParams::default()).unwrap();
     let z = sequence_latents(&m);
-    bencher.bench(|| m.map_to_data(divan::black_box(&z)));
+    bencher.bench(|| m.map_to_data(divan::black_box(&z)).unwrap());
 }
 
 #[divan::bench]
@@ -95,5 +95,5 @@ fn map_33_points_ukr(bencher: Bencher) {
     };
     let m = Ukr::fit(&seqs, &x0, &p).unwrap();
     let z = sequence_latents(&m);
-    bencher.bench(|| m.map_to_data(divan::black_box(&z)));
+    bencher.bench(|| m.map_to_data(divan::black_box(&z)).unwrap());
 }

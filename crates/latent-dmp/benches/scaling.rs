@@ -55,7 +55,7 @@ fn timed<T>(f: impl FnOnce() -> T) -> (T, f64, f64) {
 }
 
 fn relative_reconstruction(model: &dyn LatentModel, y: &DMatrix<f64>) -> f64 {
-    let yhat = model.map_to_data(model.latent_points());
+    let yhat = model.map_to_data(model.latent_points()).unwrap();
     let (n, d) = y.shape();
     let mut yc = y.clone();
     for j in 0..d {

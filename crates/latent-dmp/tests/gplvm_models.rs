@@ -5,6 +5,7 @@ use common::*;
 
 use latent_dmp::Sequences;
 use latent_dmp::gp::{GpPosterior, KernelParams};
+use latent_dmp::latent::ModelError;
 use latent_dmp::latent::gplvm::{
     BackConstraint, GpdmDynamics, Gplvm, GplvmError, GplvmObjective, GplvmParams, LatentPrior,
     ProjectionOptions, SimpleSequencePrior, Template,
@@ -68,6 +69,7 @@ fn scg_and_lbfgs_agree_on_a_random_spd_quadratic() {
                 max_iterations: 500,
                 memory: 10,
                 f_tolerance: 1e-14,
+                ..LbfgsOptions::default()
             },
         )
         .unwrap();
@@ -379,22 +381,32 @@ fn fitted_model_mapping_variance_serde_and_methods() {
     assert_eq!(model.method(), Method::Gplvm);
     assert_eq!((model.latent_dim(), model.data_dim()), (2, 57));
     // mapping = posterior mean + data mean, reconstructs the training data
-    let yhat = model.map_to_data(model.latent_points());
+    let yhat = model.map_to_data(model.latent_points()).unwrap();
     let resid = (&yhat - seqs.y()).abs().max();
     let scale = seqs.y().abs().max();
     assert!(resid < 0.2 * scale, "reconstruction {resid}");
-    let var = model.predictive_variance(model.latent_points()).unwrap();
+    let var = model
+        .predictive_variance(model.latent_points())
+        .unwrap()
+        .unwrap();
     let far = model
         .predictive_variance(&DMatrix::from_row_slice(1, 2, &[50.0, 50.0]))
+        .unwrap()
         .unwrap();
     // far away k_* = σ_b² 1: the variance tends to k(x,x) − σ_b⁴ 1ᵀK⁻¹1 ∈ (σ_f² + σ_w², k(x,x)]
     let k = model.kernel();
     assert!(var.max() < far[0]);
     assert!(far[0] <= k.diag() && far[0] > k.rbf_variance + k.white_variance);
-    // invalid input to the trait methods: empty / None, typed error on try_*
+    // invalid input: typed errors through the trait and on try_*
     let bad = DMatrix::zeros(2, 3);
-    assert_eq!(model.map_to_data(&bad).nrows(), 0);
-    assert!(model.predictive_variance(&bad).is_none());
+    assert!(matches!(
+        model.map_to_data(&bad),
+        Err(ModelError::Shape { .. })
+    ));
+    assert!(matches!(
+        model.predictive_variance(&bad),
+        Err(ModelError::Shape { .. })
+    ));
     assert!(matches!(
         model.try_map_to_data(&bad),
         Err(GplvmError::Gp(_))
@@ -403,7 +415,9 @@ fn fitted_model_mapping_variance_serde_and_methods() {
     let js = serde_json::to_string(&model).unwrap();
     let back: Gplvm = serde_json::from_str(&js).unwrap();
     // (serde_json's float parsing is not bit-exact without its float_roundtrip feature)
-    let rt = (back.map_to_data(back.latent_points()) - &yhat).abs().max();
+    let rt = (back.map_to_data(back.latent_points()).unwrap() - &yhat)
+        .abs()
+        .max();
     assert!(rt < 1e-9, "round trip changed the mapping by {rt:e}");
     assert_eq!(back.report().iterations, model.report().iterations);
     assert_eq!(back.method(), model.method());
@@ -493,7 +507,7 @@ fn projection_recovers_training_latent_points() {
     let idx = [0usize, 17, 40, 98];
     let y = DMatrix::from_fn(idx.len(), 57, |r, j| seqs.y()[(idx[r], j)]);
     let z = model.project(&y, &ProjectionOptions::default()).unwrap();
-    let yhat = model.map_to_data(&z);
+    let yhat = model.map_to_data(&z).unwrap();
     for (r, &i) in idx.iter().enumerate() {
         let dz = ((z[(r, 0)] - model.latent_points()[(i, 0)]).powi(2)
             + (z[(r, 1)] - model.latent_points()[(i, 1)]).powi(2))

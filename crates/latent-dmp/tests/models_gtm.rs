@@ -4,8 +4,9 @@ mod common;
 use common::{anchor_sequences, floats, models_reference};
 
 use latent_dmp::Sequences;
+use latent_dmp::latent::StopReason;
 use latent_dmp::latent::error::ModelError;
-use latent_dmp::latent::gtm::{Gtm, GtmLatentPosition, GtmParams, GtmTermination};
+use latent_dmp::latent::gtm::{Gtm, GtmLatentPosition, GtmParams};
 use latent_dmp::latent::{LatentModel, Method};
 use nalgebra::DMatrix;
 
@@ -30,7 +31,7 @@ fn default_fit_matches_reference_em_trace() {
     let hist = floats(&golden["loglik_history"]);
     let iters = golden["iterations"].as_u64().unwrap() as usize;
     assert_eq!(gtm.iterations(), iters);
-    assert_eq!(gtm.termination(), GtmTermination::Converged);
+    assert_eq!(gtm.termination(), StopReason::Converged);
     assert_eq!(gtm.log_likelihood_history().len(), hist.len());
     for (t, (a, b)) in gtm.log_likelihood_history().iter().zip(&hist).enumerate() {
         assert!((a - b).abs() < 1e-8 * b.abs().max(1.0), "L_{t}: {a} vs {b}");
@@ -47,7 +48,9 @@ fn default_fit_matches_reference_em_trace() {
         }
     }
     let at = floats(&golden["map_at"]);
-    let y = gtm.map_to_data(&DMatrix::from_row_slice(1, 2, &at));
+    let y = gtm
+        .map_to_data(&DMatrix::from_row_slice(1, 2, &at))
+        .unwrap();
     for (j, v) in floats(&golden["map_value_first5"]).iter().enumerate() {
         assert!((y[(0, j)] - v).abs() < 1e-8 * v.abs().max(1.0), "y_{j}");
     }
@@ -126,14 +129,19 @@ fn mapping_is_continuous_and_agrees_with_the_mixture_centres() {
     assert_eq!((gtm.latent_dim(), gtm.data_dim()), (2, 57));
     // At the grid nodes the mapping gives Φ W.
     let centres = gtm.basis(gtm.nodes()) * gtm.weights();
-    assert!((gtm.map_to_data(gtm.nodes()) - centres).abs().max() < 1e-12);
+    assert!(
+        (gtm.map_to_data(gtm.nodes()).unwrap() - centres)
+            .abs()
+            .max()
+            < 1e-12
+    );
     // Between nodes: Lipschitz-continuous, ‖f(x + h) − f(x)‖ = O(h).
     let x = DMatrix::from_row_slice(1, 2, &[0.137, -0.291]);
-    let f0 = gtm.map_to_data(&x);
+    let f0 = gtm.map_to_data(&x).unwrap();
     let mut prev = f64::INFINITY;
     for h in [1e-2, 1e-3, 1e-4] {
         let xh = x.add_scalar(h);
-        let d = (gtm.map_to_data(&xh) - &f0).norm() / h;
+        let d = (gtm.map_to_data(&xh).unwrap() - &f0).norm() / h;
         assert!(d.is_finite());
         if prev.is_finite() {
             assert!(
@@ -143,10 +151,10 @@ fn mapping_is_continuous_and_agrees_with_the_mixture_centres() {
         }
         prev = d;
     }
-    let var = gtm.predictive_variance(&x).unwrap();
+    let var = gtm.predictive_variance(&x).unwrap().unwrap();
     assert!((var[0] - 1.0 / gtm.beta()).abs() < 1e-15);
     // Projection of the training data reproduces the stored latent points.
-    let (_, z) = gtm.project(seqs.y()).unwrap();
+    let (_, z) = gtm.posterior(seqs.y()).unwrap();
     assert!((z - gtm.latent_points()).abs().max() < 1e-12);
 }
 
@@ -213,9 +221,9 @@ fn invalid_parameters_are_rejected() {
         },
     )
     .unwrap();
-    assert_eq!(gtm.termination(), GtmTermination::MaxIterations);
+    assert_eq!(gtm.termination(), StopReason::MaxIterations);
     assert!(matches!(
-        gtm.project(&DMatrix::zeros(1, 3)),
+        gtm.posterior(&DMatrix::zeros(1, 3)),
         Err(ModelError::Shape { .. })
     ));
 }
@@ -246,7 +254,12 @@ fn defaults_serde_and_determinism() {
     assert_eq!(back.params(), a.params());
     assert!((back.latent_points() - a.latent_points()).abs().max() < 1e-14);
     let z = DMatrix::from_row_slice(1, 2, &[0.5, 0.25]);
-    assert!((back.map_to_data(&z) - a.map_to_data(&z)).abs().max() < 1e-12);
+    assert!(
+        (back.map_to_data(&z).unwrap() - a.map_to_data(&z).unwrap())
+            .abs()
+            .max()
+            < 1e-12
+    );
     let pj = serde_json::to_string(&params).unwrap();
     assert_eq!(serde_json::from_str::<GtmParams>(&pj).unwrap(), params);
 }

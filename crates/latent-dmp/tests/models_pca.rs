@@ -14,7 +14,7 @@ fn full_rank_reconstruction_is_exact() {
     let seqs = anchor_sequences();
     let y = seqs.y();
     let pca = Pca::fit(&seqs, &PcaParams::with_latent_dim(57)).unwrap();
-    let recon = pca.map_to_data(pca.latent_points());
+    let recon = pca.map_to_data(pca.latent_points()).unwrap();
     let res = (&recon - y).abs().max();
     assert!(res < 1e-12 * 57.0 * y.abs().max(), "residual {res}");
     let ratio_sum: f64 = pca.explained_variance_ratio().sum();
@@ -28,7 +28,7 @@ fn residual_equals_discarded_eigenvalues() {
     let n = y.nrows() as f64;
     for q in [1, 2, 10, 30, 56] {
         let pca = Pca::fit(&seqs, &PcaParams::with_latent_dim(q)).unwrap();
-        let sse = (pca.reconstruct(y) - y).norm_squared();
+        let sse = (pca.reconstruct(y).unwrap() - y).norm_squared();
         let discarded: f64 = pca.eigenvalues().iter().skip(q).sum();
         let expected = (n - 1.0) * discarded;
         let total = (n - 1.0) * pca.eigenvalues().sum();
@@ -122,9 +122,11 @@ fn whitening_gives_unit_variance_and_the_same_reconstruction() {
             "dim {j}: {m} {var}"
         );
     }
-    let d = (white.reconstruct(y) - plain.reconstruct(y)).abs().max();
+    let d = (white.reconstruct(y).unwrap() - plain.reconstruct(y).unwrap())
+        .abs()
+        .max();
     assert!(d < 1e-10, "{d}");
-    assert!((white.project(y) - z).abs().max() < 1e-12);
+    assert!((white.try_project(y).unwrap() - z).abs().max() < 1e-12);
 }
 
 #[test]
@@ -133,8 +135,17 @@ fn projection_of_training_data_is_the_latent_points() {
     let pca = Pca::fit(&seqs, &PcaParams::default()).unwrap();
     assert_eq!(pca.method(), Method::Pca);
     assert_eq!((pca.latent_dim(), pca.data_dim()), (2, 57));
-    assert!((pca.project(seqs.y()) - pca.latent_points()).abs().max() < 1e-12);
-    assert!(pca.predictive_variance(pca.latent_points()).is_none());
+    assert!(
+        (pca.try_project(seqs.y()).unwrap() - pca.latent_points())
+            .abs()
+            .max()
+            < 1e-12
+    );
+    assert!(
+        pca.predictive_variance(pca.latent_points())
+            .unwrap()
+            .is_none()
+    );
 }
 
 #[test]
@@ -187,7 +198,12 @@ fn serde_round_trip_and_auto_traits() {
     assert_eq!(back.params(), pca.params());
     assert!((back.latent_points() - pca.latent_points()).abs().max() < 1e-14);
     let z = DMatrix::from_row_slice(2, 2, &[0.3, -1.0, 2.0, 0.5]);
-    assert!((back.map_to_data(&z) - pca.map_to_data(&z)).abs().max() < 1e-13);
+    assert!(
+        (back.map_to_data(&z).unwrap() - pca.map_to_data(&z).unwrap())
+            .abs()
+            .max()
+            < 1e-13
+    );
     assert_eq!(PcaParams::default().latent_dim, 2);
     assert!(!PcaParams::default().whiten);
 }

@@ -120,7 +120,7 @@ fn fit_from_pca_init_reduces_loo_and_reconstructs_better_than_the_mean() {
     assert!((r - ukr.loo_final()).abs() < 1e-14 * r);
     assert!(ukr.iterations() > 0 && ukr.iterations() <= 500);
     // f(x_i) with all points (no leave-one-out) beats the mean by far.
-    let recon = ukr.map_to_data(ukr.latent_points());
+    let recon = ukr.map_to_data(ukr.latent_points()).unwrap();
     let err = (&recon - y).norm_squared();
     let mut yc = y.clone();
     for j in 0..yc.ncols() {
@@ -132,7 +132,11 @@ fn fit_from_pca_init_reduces_loo_and_reconstructs_better_than_the_mean() {
         "{err} vs {}",
         yc.norm_squared()
     );
-    assert!(ukr.predictive_variance(ukr.latent_points()).is_none());
+    assert!(
+        ukr.predictive_variance(ukr.latent_points())
+            .unwrap()
+            .is_none()
+    );
     eprintln!(
         "ukr pca-init: loo init {:.4} scaled {:.4} (scale {:.3}) final {:.4} after {} it ({})",
         ukr.loo_init(),
@@ -180,11 +184,11 @@ fn fit_from_random_init_is_deterministic_and_improves() {
 fn mapping_weights_are_normalised_and_stable_far_away() {
     let (seqs, ukr) = anchor_ukr(20);
     let z = DMatrix::from_row_slice(3, 2, &[0.0, 0.0, 0.3, -0.7, 1e4, -1e4]);
-    let w = ukr.weights(&z);
+    let w = ukr.weights(&z).unwrap();
     for i in 0..3 {
         assert!((w.row(i).sum() - 1.0).abs() < 1e-12);
     }
-    let y = ukr.map_to_data(&z);
+    let y = ukr.map_to_data(&z).unwrap();
     assert!(y.iter().all(|v| v.is_finite()));
     // Far away, the mapping returns the training point whose latent is nearest.
     let lat = ukr.latent_points();
@@ -267,7 +271,7 @@ fn projection_gradient_matches_central_differences() {
         let mut g = vec![0.0; q];
         let e = obj.value_and_gradient(&x, &mut g);
         // E is the squared distance of the mapping's output to the target
-        let f = ukr.map_to_data(&DMatrix::from_row_slice(1, q, &x));
+        let f = ukr.map_to_data(&DMatrix::from_row_slice(1, q, &x)).unwrap();
         let direct: f64 = (0..d).map(|j| (f[(0, j)] - target[j]).powi(2)).sum();
         assert!(
             (e - direct).abs() <= 1e-12 * direct.max(1.0),
@@ -296,7 +300,7 @@ fn projection_gradient_matches_central_differences() {
 fn projection_recovers_poses_of_the_mapping_and_improves_on_its_start() {
     let (_, ukr) = anchor_ukr(50);
     let lat = ukr.latent_points();
-    let recon = ukr.map_to_data(lat);
+    let recon = ukr.map_to_data(lat).unwrap();
     // Poses the mapping produces between consecutive training latent points: the
     // projection finds a latent point reproducing each of them.
     let mut rng = ChaCha8Rng::seed_from_u64(11);
@@ -307,7 +311,7 @@ fn projection_recovers_poses_of_the_mapping_and_improves_on_its_start() {
         let (i, t) = picks[r];
         (1.0 - t) * lat[(i, c)] + t * lat[(i + 1, c)]
     });
-    let targets = ukr.map_to_data(&z);
+    let targets = ukr.map_to_data(&z).unwrap();
     let opts = ProjectionOptions {
         iterations: 500,
         x_tolerance: 1e-10,
@@ -315,7 +319,7 @@ fn projection_recovers_poses_of_the_mapping_and_improves_on_its_start() {
     };
     let zp = ukr.project(&targets, &opts).unwrap();
     assert_eq!(zp.shape(), (picks.len(), 2));
-    let back = ukr.map_to_data(&zp);
+    let back = ukr.map_to_data(&zp).unwrap();
     for r in 0..picks.len() {
         let err = (back.row(r) - targets.row(r)).norm();
         // the best training reconstruction, the search's start, is a poorer fit
@@ -334,7 +338,7 @@ fn projection_recovers_poses_of_the_mapping_and_improves_on_its_start() {
     let a = ukr.project(&noisy, &ProjectionOptions::default()).unwrap();
     let b = ukr.project(&noisy, &ProjectionOptions::default()).unwrap();
     assert_eq!(a, b);
-    let fa = ukr.map_to_data(&a);
+    let fa = ukr.map_to_data(&a).unwrap();
     for r in 0..picks.len() {
         let err = (fa.row(r) - noisy.row(r)).norm();
         let start = (0..recon.nrows())

@@ -78,7 +78,7 @@ fn generator_agrees_with_the_generic_mapping() {
     let mut g = Generator::new(m, 33).unwrap();
     let r = &m.demos[2];
     let fast = g.generate(&r.z0, &r.g).unwrap().clone();
-    let slow = m.latent.map_to_data(g.latent());
+    let slow = m.latent.map_to_data(g.latent()).unwrap();
     let diff = (&fast - &slow).abs().max();
     assert!(diff < 1e-10, "{diff}");
 }
@@ -356,7 +356,7 @@ fn sparse_ss_gplvm_fits_generates_and_evaluates_like_the_full_model() {
         .generate(&m.demos[1].z0, &m.demos[2].g)
         .unwrap()
         .clone();
-    let slow = m.latent.map_to_data(generator.latent());
+    let slow = m.latent.map_to_data(generator.latent()).unwrap();
     assert!((&fast - &slow).abs().max() < 1e-10);
     let back = LatentDmpModel::from_json(&m.to_json().unwrap(), "sparse.json").unwrap();
     assert_eq!(back.latent, m.latent);

@@ -53,7 +53,7 @@ fn gplvm_records_non_finite_steps_and_keeps_the_last_finite_point() {
         .iter()
         .all(|v| v.is_finite() && *v > 0.0)
     );
-    assert!(all_finite(&m.map_to_data(&x0)));
+    assert!(all_finite(&m.map_to_data(&x0).unwrap()));
     // Scaled by 1e200, the objective overflows already at the start: a typed error.
     let y = anchor_data() * 1e200;
     let seqs = Sequences::from_stacked(y, vec![T; S]).unwrap();
@@ -153,8 +153,8 @@ fn gplvm_from_duplicate_latents_and_tiny_noise_stays_finite() {
             );
             assert!(all_finite(m.latent_points()));
             assert!(m.jitter().is_finite());
-            assert!(all_finite(&m.map_to_data(m.latent_points())));
-            let v = m.predictive_variance(m.latent_points()).unwrap();
+            assert!(all_finite(&m.map_to_data(m.latent_points()).unwrap()));
+            let v = m.predictive_variance(m.latent_points()).unwrap().unwrap();
             assert!(v.iter().all(|s| s.is_finite() && *s >= 0.0));
         }
         Err(e) => assert!(

@@ -215,8 +215,9 @@ fn fuzz_corpora_replay_without_panic() {
                     if let Ok(m) = AnyModel::from_json(&text) {
                         use latent_dmp::latent::LatentModel;
                         let z = m.latent_points().clone();
-                        let y = m.map_to_data(&z);
-                        assert_eq!(y.ncols(), m.data_dim());
+                        if let Ok(y) = m.map_to_data(&z) {
+                            assert_eq!(y.ncols(), m.data_dim());
+                        }
                         let _ = m.predictive_variance(&z);
                     }
                 }
@@ -400,7 +401,9 @@ fn inconsistent_model_files_are_rejected() {
                                 "{method:?}: {path:?} (drop column {drop_col}) loads, then panics"
                             )
                         });
-                        assert_eq!(out.ncols(), m.data_dim(), "{method:?} {path:?}");
+                        if let Ok(out) = out {
+                            assert_eq!(out.ncols(), m.data_dim(), "{method:?} {path:?}");
+                        }
                     }
                 }
             }

@@ -7,6 +7,7 @@ use common::*;
 
 use latent_dmp::Sequences;
 use latent_dmp::gp::GpPosterior;
+use latent_dmp::latent::ModelError;
 use latent_dmp::latent::gplvm::sparse::{
     Approximation, InducingInit, SparseGplvm, SparseGplvmParams,
 };
@@ -23,7 +24,7 @@ use rand_chacha::ChaCha8Rng;
 /// $\lVert \mu(X) - Y\rVert_F / \lVert Y - \mathbf 1\bar y^\top\rVert_F$ at the fitted latent
 /// points.
 fn relative_reconstruction(model: &dyn LatentModel, y: &DMatrix<f64>) -> f64 {
-    let yhat = model.map_to_data(model.latent_points());
+    let yhat = model.map_to_data(model.latent_points()).unwrap();
     let (n, d) = y.shape();
     let mut yc = y.clone();
     for j in 0..d {
@@ -37,6 +38,7 @@ fn relative_reconstruction(model: &dyn LatentModel, y: &DMatrix<f64>) -> f64 {
 fn mean_variance(model: &dyn LatentModel) -> f64 {
     model
         .predictive_variance(model.latent_points())
+        .unwrap()
         .unwrap()
         .mean()
 }
@@ -106,8 +108,8 @@ fn m_equals_n_posterior_matches_the_dense_posterior() {
         .unwrap();
         assert_eq!(model.report().iterations, 0);
         assert_eq!(model.inducing_inputs(), &x0);
-        let mu = model.map_to_data(&z);
-        let var = model.predictive_variance(&z).unwrap();
+        let mu = model.map_to_data(&z).unwrap();
+        let var = model.predictive_variance(&z).unwrap().unwrap();
         let dm = (&mu - &mu_d).abs().max() / mu_d.abs().max();
         let dv = (&var - &var_d).abs().max() / var_d.abs().max();
         eprintln!("{approx:?} M = N: relative mean gap {dm:.2e}, variance gap {dv:.2e}");
@@ -144,18 +146,31 @@ fn simple_sequence_prior_fit_and_serde_round_trip() {
     let back: SparseGplvm = serde_json::from_str(&js).unwrap();
     assert_eq!(back, model);
     let z = model.latent_points().rows(0, 5).into_owned();
-    assert_eq!(back.map_to_data(&z), model.map_to_data(&z));
+    assert_eq!(
+        back.map_to_data(&z).unwrap(),
+        model.map_to_data(&z).unwrap()
+    );
     // variance: positive, grows far from the data, bounded by k(x, x)
-    let var = model.predictive_variance(model.latent_points()).unwrap();
+    let var = model
+        .predictive_variance(model.latent_points())
+        .unwrap()
+        .unwrap();
     let far = model
         .predictive_variance(&DMatrix::from_row_slice(1, 2, &[50.0, 50.0]))
+        .unwrap()
         .unwrap();
     assert!(var.min() > 0.0 && var.max() < far[0]);
     assert!(far[0] <= model.kernel().diag() * (1.0 + 1e-12));
     // invalid latent points
     let bad = DMatrix::zeros(2, 3);
-    assert_eq!(model.map_to_data(&bad).nrows(), 0);
-    assert!(model.predictive_variance(&bad).is_none());
+    assert!(matches!(
+        model.map_to_data(&bad),
+        Err(ModelError::Shape { .. })
+    ));
+    assert!(matches!(
+        model.predictive_variance(&bad),
+        Err(ModelError::Shape { .. })
+    ));
     assert!(matches!(
         model.try_map_to_data(&bad),
         Err(GplvmError::Shape { .. })
@@ -310,8 +325,10 @@ fn sparse_posterior_view_matches_the_model() {
         let post = model.posterior().unwrap();
         assert_eq!(post.inputs(), model.inducing_inputs());
         let z = DMatrix::from_fn(9, 2, |i, j| (i as f64 * 0.61 + 2.0 * j as f64).sin() * 2.0);
-        let dm = (post.mean(&z).unwrap() - model.map_to_data(&z)).abs().max();
-        let dv = (post.variance(&z).unwrap() - model.predictive_variance(&z).unwrap())
+        let dm = (post.mean(&z).unwrap() - model.map_to_data(&z).unwrap())
+            .abs()
+            .max();
+        let dv = (post.variance(&z).unwrap() - model.predictive_variance(&z).unwrap().unwrap())
             .abs()
             .max();
         assert!(dm < 1e-12 && dv < 1e-12, "{approx:?}: {dm:e} {dv:e}");
@@ -362,20 +379,20 @@ fn sparse_projection_recovers_poses_of_the_mapping_and_beats_its_start() {
     for prior in [LatentPrior::Gaussian, LatentPrior::None] {
         let (seqs, model) = small_fitc(prior.clone());
         let lat = model.latent_points();
-        let recon = model.map_to_data(lat);
+        let recon = model.map_to_data(lat).unwrap();
         // poses the mapping produces between consecutive latent points of a sequence
         let z = DMatrix::from_fn(5, 2, |r, c| {
             let i = 2 * r + 1;
             0.4 * lat[(i, c)] + 0.6 * lat[(i + 1, c)]
         });
-        let targets = model.map_to_data(&z);
+        let targets = model.map_to_data(&z).unwrap();
         let opts = ProjectionOptions {
             iterations: 500,
             x_tolerance: 1e-10,
             f_tolerance: 1e-12,
         };
         let zp = model.project(&targets, &opts).unwrap();
-        let back = model.map_to_data(&zp);
+        let back = model.map_to_data(&zp).unwrap();
         let post = model.posterior().unwrap();
         let gaussian = matches!(prior, LatentPrior::Gaussian);
         for r in 0..5 {

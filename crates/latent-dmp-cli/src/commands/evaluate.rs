@@ -5,6 +5,7 @@ use super::DemoArgs;
 use super::generate::load_model;
 use anyhow::Result;
 use clap::Args;
+use latent_dmp::latent::LatentModel;
 use latent_dmp::pipeline::{EvaluateOptions, Evaluation, evaluate, load_demonstrations};
 use std::fmt::Write as _;
 use std::path::PathBuf;
@@ -59,12 +60,16 @@ fn opt(v: Option<f64>, digits: usize) -> String {
 /// The human-readable report.
 pub fn table(model: &latent_dmp::pipeline::LatentDmpModel, ev: &Evaluation) -> String {
     let mut s = String::new();
-    let spec = &model.provenance.spec;
+    let inducing = model
+        .provenance
+        .spec
+        .as_ref()
+        .and_then(|spec| spec.inducing_points);
     let _ = writeln!(
         s,
         "model: {}{} (q = {}), {} demonstrations",
-        spec.method,
-        match spec.inducing_points {
+        model.latent.name(),
+        match inducing {
             Some(m) => format!(", sparse with {m} inducing points"),
             None => String::new(),
         },

@@ -147,7 +147,7 @@ pub fn scene(
     let mut scene = ViewerScene::new(
         format!(
             "{} latent DMP: {} demonstrations",
-            model.provenance.spec.method,
+            model.latent.name(),
             model.demos.len()
         ),
         kind,

@@ -138,7 +138,7 @@ pub fn run_job(
     let mut floor = Vec::with_capacity(demos.len());
     for (s, &k) in demos.iter().enumerate() {
         let zt = modulation::generate(&dmp, &ends[s].0, &ends[s].1, t)?;
-        let q = model.map_to_data(&zt);
+        let q = model.map_to_data(&zt)?;
         let u = data.position(k).map_err(err)?;
         floor.push((k, trajectory_errors(data.params(), &q, u).map_err(err)?));
     }
@@ -151,7 +151,7 @@ pub fn run_job(
             let z0 = lerp(&ends[pair].0, &ends[pair + 1].0, lambda);
             let g = lerp(&ends[pair].1, &ends[pair + 1].1, lambda);
             let zt = modulation::generate(&dmp, &z0, &g, t)?;
-            let q = model.map_to_data(&zt);
+            let q = model.map_to_data(&zt)?;
             let u = data
                 .position(k)
                 .map_err(|e| ExperimentError::Kinematics(e.to_string()))?;

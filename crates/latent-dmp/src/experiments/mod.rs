@@ -24,6 +24,9 @@ pub enum ExperimentError {
     /// A latent model could not be fitted.
     #[error(transparent)]
     Fit(#[from] crate::latent::fit::FitError),
+    /// A latent model could not map or project.
+    #[error(transparent)]
+    Model(#[from] crate::latent::ModelError),
     /// An error measure could not be computed.
     #[error(transparent)]
     Eval(crate::eval::EvalError),

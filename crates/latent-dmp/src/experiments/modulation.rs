@@ -83,7 +83,7 @@ pub fn modulation_errors(
     learn_on: Option<usize>,
 ) -> Result<ModulationErrors, ExperimentError> {
     let z = model.latent_points();
-    let recon = model.map_to_data(z);
+    let recon = model.map_to_data(z)?;
     let e_r = nmse_per_dim(&recon, seqs.y(), data_var, Some(mask))?;
     let latent_var = crate::eval::column_variance(z);
     let latent_mask = vec![true; z.ncols()];
@@ -107,7 +107,7 @@ pub fn modulation_errors(
             let gen_z = generate(&dmp, &z0, &g, zj.nrows())?;
             out.e_m_ls
                 .extend(nmse_per_dim(&gen_z, &zj, &latent_var, Some(&latent_mask))?);
-            let gen_y = model.map_to_data(&gen_z);
+            let gen_y = model.map_to_data(&gen_z)?;
             out.e_m_js.extend(nmse_per_dim(
                 &gen_y,
                 &seqs.sequence(j),

@@ -128,7 +128,9 @@ impl PunchFit {
         let er = Summary::of(&self.errors.e_r)?;
         let ls = Summary::of(&self.errors.e_m_ls)?;
         let js = Summary::of(&self.errors.e_m_js)?;
-        let (collapsed, stop_reason, objective) = self.model.fit_summary();
+        let report = self.model.fit_report();
+        let (collapsed, stop_reason, objective) =
+            (report.collapsed, report.stop_name(), report.objective);
         Ok(Table2Row {
             method: self.method.name().to_string(),
             init: self.init.clone(),
@@ -340,6 +342,8 @@ pub fn latent_map(fit: &PunchFit, data: &PunchData, dmp: &DmpParams, grid_n: usi
     let log_variance = fit
         .model
         .predictive_variance(&pts)
+        .ok()
+        .flatten()
         .map(|v| v.iter().map(|x| x.max(1e-300).ln()).collect())
         .unwrap_or_default();
     let js = Summary::of(&fit.errors.e_m_js)
@@ -386,12 +390,14 @@ pub fn fig9b(
     let d = modulation::learn(dmp, &za)?;
     let (a0, ag) = endpoints(&za);
     let (b0, bg) = endpoints(&zb);
-    let hand_of = |zt: &DMatrix<f64>| (data.hand)(&fit.model.map_to_data(zt));
+    let hand_of = |zt: &DMatrix<f64>| -> Result<_, ExperimentError> {
+        Ok((data.hand)(&fit.model.map_to_data(zt)?))
+    };
     let mut interpolants = Vec::with_capacity(n);
     for k in 1..=n {
         let lambda = k as f64 / (n + 1) as f64;
         let zt = modulation::generate(&d, &lerp(&a0, &b0, lambda), &lerp(&ag, &bg, lambda), t)?;
-        let hand = hand_of(&zt);
+        let hand = hand_of(&zt)?;
         interpolants.push(Interpolant {
             lambda,
             peak_hand_height: peak_height(&hand),
@@ -408,8 +414,8 @@ pub fn fig9b(
             }
         })
         .collect();
-    let learned = hand_of(&modulation::generate(&d, &a0, &ag, t)?);
-    let modulated = hand_of(&modulation::generate(&d, &b0, &bg, t)?);
+    let learned = hand_of(&modulation::generate(&d, &a0, &ag, t)?)?;
+    let modulated = hand_of(&modulation::generate(&d, &b0, &bg, t)?)?;
     Ok(Fig9b {
         interpolants,
         originals,

@@ -254,26 +254,7 @@ impl GpPosterior {
         out: &mut DMatrix<f64>,
     ) -> Result<(), GpError> {
         self.check_inputs(z)?;
-        let (m, n, d) = (z.nrows(), self.x.nrows(), self.alpha.ncols());
-        if ks.shape() != (m, n) {
-            *ks = DMatrix::zeros(m, n);
-        }
-        if out.shape() != (m, d) {
-            *out = DMatrix::zeros(m, d);
-        }
-        fill_cross_covariance(ks.as_mut_slice(), z.as_slice(), &self.x, &self.params);
-        crate::linalg::gemm_into(
-            out,
-            false,
-            1.0,
-            ks,
-            crate::linalg::Op::N,
-            &self.alpha,
-            crate::linalg::Op::N,
-        );
-        for j in 0..d {
-            out.column_mut(j).add_scalar_mut(self.mean[j]);
-        }
+        posterior_mean_into(&self.x, &self.params, &self.alpha, &self.mean, z, ks, out);
         Ok(())
     }
 
@@ -381,6 +362,41 @@ crate::simd::multiversion! {
 }
 
 #[inline(always)]
+/// $\mu(z_m) = k(z_m, X)\,\alpha + \bar y$ into `out` (`M × D`) with $k(Z, X)$ in `ks`
+/// (`M × N`), both reshaped only when their shape differs; `z` must have `x.ncols()` columns
+/// (checked by the callers). The computation of [`GpPosterior::mean_into`], for posteriors
+/// kept as parts (the sparse GPLVM's posterior on its inducing inputs).
+pub(crate) fn posterior_mean_into(
+    x: &DMatrix<f64>,
+    params: &KernelParams,
+    alpha: &DMatrix<f64>,
+    mean: &DVector<f64>,
+    z: &DMatrix<f64>,
+    ks: &mut DMatrix<f64>,
+    out: &mut DMatrix<f64>,
+) {
+    let (m, n, d) = (z.nrows(), x.nrows(), alpha.ncols());
+    if ks.shape() != (m, n) {
+        *ks = DMatrix::zeros(m, n);
+    }
+    if out.shape() != (m, d) {
+        *out = DMatrix::zeros(m, d);
+    }
+    fill_cross_covariance(ks.as_mut_slice(), z.as_slice(), x, params);
+    crate::linalg::gemm_into(
+        out,
+        false,
+        1.0,
+        ks,
+        crate::linalg::Op::N,
+        alpha,
+        crate::linalg::Op::N,
+    );
+    for j in 0..d {
+        out.column_mut(j).add_scalar_mut(mean[j]);
+    }
+}
+
 fn fill_cross_covariance_body(ks: &mut [f64], z: &[f64], x: &DMatrix<f64>, p: &KernelParams) {
     let (n, q) = (x.nrows(), x.ncols());
     let m = ks.len().checked_div(n).unwrap_or(0);

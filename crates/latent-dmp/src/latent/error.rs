@@ -1,15 +1,19 @@
-//! Errors of the comparison latent models (PCA, GTM, UKR).
+//! Errors of the latent-model contract ([`LatentModel`](super::LatentModel)) and of the
+//! PCA, GTM and UKR fits.
 //!
-//! One enum, [`ModelError`], for the whole family: invalid parameters (which model, which
-//! field, what was expected), inputs of the wrong shape, non-finite inputs, failures of the
-//! linear-algebra layer (wrapped [`LinalgError`]) and optimiser failures.
+//! One enum, [`ModelError`], for every model behind the trait: invalid parameters (which
+//! model, which field, what was expected), inputs of the wrong shape, non-finite inputs,
+//! operations a model does not have, failures of the linear-algebra layer (wrapped
+//! [`LinalgError`]), of the GP layer and of the GPLVM family (wrapped), and optimiser
+//! failures.
 //!
 //! # References
 //! * linfa `linfa-reduction/src/error.rs` for the layout of a reduction-family error type.
 
 use crate::linalg::LinalgError;
 
-/// Errors of the PCA, GTM and UKR latent models.
+/// Errors of the latent models (the [`LatentModel`](super::LatentModel) operations) and of
+/// the PCA, GTM and UKR fits.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[non_exhaustive]
 pub enum ModelError {
@@ -85,9 +89,29 @@ pub enum ModelError {
         /// The optimiser's message.
         message: String,
     },
+    /// The model does not have this operation (e.g. a projection of poses).
+    #[error("{model}: {what} is not available for this model")]
+    Unsupported {
+        /// Model concerned.
+        model: &'static str,
+        /// The operation.
+        what: &'static str,
+    },
     /// A linear-algebra operation failed.
     #[error(transparent)]
     Linalg(#[from] LinalgError),
+    /// A GP operation failed.
+    #[error(transparent)]
+    Gp(#[from] crate::gp::GpError),
+    /// An operation of a GPLVM-family model failed.
+    #[error(transparent)]
+    Gplvm(Box<crate::latent::gplvm::GplvmError>),
+}
+
+impl From<crate::latent::gplvm::GplvmError> for ModelError {
+    fn from(e: crate::latent::gplvm::GplvmError) -> Self {
+        ModelError::Gplvm(Box::new(e))
+    }
 }
 
 /// `Err(NonFinite)` for the first non-finite entry of `m`.

@@ -42,7 +42,7 @@ use super::gtm::{Gtm, GtmParams};
 use super::identity::Identity;
 use super::pca::{Pca, PcaParams};
 use super::ukr::{Ukr, UkrParams};
-use super::{LatentModel, Method, error::ModelError};
+use super::{FitReport, LatentModel, MapWorkspace, Method, ProjectionOptions, error::ModelError};
 use crate::init::{Init, InitError, InitParams, initialise, lines};
 use crate::sequences::Sequences;
 use nalgebra::{DMatrix, DVector};
@@ -275,25 +275,21 @@ impl AnyModel {
 
     /// `(collapsed, optimiser stop reason, final objective)` for reports; non-iterative
     /// methods give `(false, "", 0)`.
+    #[deprecated(note = "use LatentModel::fit_report, the typed report")]
     pub fn fit_summary(&self) -> (bool, String, f64) {
+        let r = self.fit_report();
+        (r.collapsed, r.stop_name(), r.objective)
+    }
+
+    /// Which method produced the model.
+    pub fn method(&self) -> Method {
         match self {
-            AnyModel::Gplvm(m) => (
-                m.collapse().collapsed,
-                format!("{:?}", m.report().stop),
-                m.report().objective,
-            ),
-            AnyModel::SparseGplvm(m) => (
-                m.collapse().collapsed,
-                format!("{:?}", m.report().stop),
-                m.report().objective,
-            ),
-            AnyModel::Ukr(m) => (false, m.termination().to_string(), m.loo_final()),
-            AnyModel::Gtm(m) => (
-                false,
-                format!("{:?}", m.termination()),
-                m.log_likelihood_history().last().copied().unwrap_or(0.0),
-            ),
-            _ => (false, String::new(), 0.0),
+            AnyModel::Identity(m) => m.method(),
+            AnyModel::Pca(m) => m.method(),
+            AnyModel::Gtm(m) => m.method(),
+            AnyModel::Ukr(m) => m.method(),
+            AnyModel::Gplvm(m) => m.method(),
+            AnyModel::SparseGplvm(m) => m.method(),
         }
     }
 
@@ -361,9 +357,10 @@ impl AnyModel {
     }
 }
 
+/// Every operation forwards to the fitted model.
 impl LatentModel for AnyModel {
-    fn method(&self) -> Method {
-        self.inner().method()
+    fn name(&self) -> &'static str {
+        self.inner().name()
     }
     fn latent_dim(&self) -> usize {
         self.inner().latent_dim()
@@ -374,11 +371,35 @@ impl LatentModel for AnyModel {
     fn latent_points(&self) -> &DMatrix<f64> {
         self.inner().latent_points()
     }
-    fn map_to_data(&self, z: &DMatrix<f64>) -> DMatrix<f64> {
+    fn map_into(
+        &self,
+        z: &DMatrix<f64>,
+        out: &mut DMatrix<f64>,
+        work: &mut MapWorkspace,
+    ) -> Result<(), ModelError> {
+        self.inner().map_into(z, out, work)
+    }
+    fn map_to_data(&self, z: &DMatrix<f64>) -> Result<DMatrix<f64>, ModelError> {
         self.inner().map_to_data(z)
     }
-    fn predictive_variance(&self, z: &DMatrix<f64>) -> Option<DVector<f64>> {
+    fn predictive_variance(&self, z: &DMatrix<f64>) -> Result<Option<DVector<f64>>, ModelError> {
         self.inner().predictive_variance(z)
+    }
+    fn project(
+        &self,
+        y: &DMatrix<f64>,
+        opts: &ProjectionOptions,
+    ) -> Result<DMatrix<f64>, ModelError> {
+        self.inner().project(y, opts)
+    }
+    fn projection_kind(&self) -> &'static str {
+        self.inner().projection_kind()
+    }
+    fn fit_report(&self) -> FitReport {
+        self.inner().fit_report()
+    }
+    fn sequence_template(&self) -> Option<&DMatrix<f64>> {
+        self.inner().sequence_template()
     }
 }
 

@@ -62,8 +62,11 @@
 //! * I. T. Nabney, *NETLAB*, Springer 2002 (`gtm.m`, `gtminit.m`, `gtmem.m`, `rbfsetfw.m`).
 //! * H. A. Gaspar, ugtm (`ugtm/ugtm_gtm.py`, `ugtm/ugtm_core.py`).
 
-use super::error::{ModelError, check_finite, invalid};
-use super::{LatentModel, Method};
+use super::error::{ModelError, invalid};
+use super::{
+    FitReport, LatentModel, MapWorkspace, Method, ProjectionOptions, StopReason,
+    check_latent_points, check_poses, shape_output,
+};
 use crate::Sequences;
 use crate::linalg::{self, Op};
 use nalgebra::{DMatrix, DVector};
@@ -82,15 +85,11 @@ pub enum GtmLatentPosition {
     Mode,
 }
 
-/// Why EM stopped.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum GtmTermination {
-    /// `max_iter` M-steps done.
-    MaxIterations,
-    /// The log-likelihood change stayed below the tolerance long enough.
-    Converged,
-}
+/// Why EM stopped: [`StopReason::MaxIterations`] after `max_iter` M-steps,
+/// [`StopReason::Converged`] once the log-likelihood change stayed below the tolerance long
+/// enough (the stop reason shared by every iterative fit).
+#[deprecated(note = "use latent::StopReason, the stop reason of every iterative fit")]
+pub type GtmTermination = StopReason;
 
 /// Parameters of [`Gtm::fit`]; defaults are ugtm's `runGTM`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -190,7 +189,7 @@ pub struct Gtm {
     loglik: Vec<f64>,
     penalised: Vec<f64>,
     iterations: usize,
-    termination: GtmTermination,
+    termination: StopReason,
 }
 
 /// `k × k` grid on `[-1, 1]²`, row `i·k + j` = (g_i, g_j).
@@ -238,7 +237,7 @@ impl Gtm {
     /// let gtm = Gtm::fit(&seqs, &params).unwrap();
     /// assert_eq!(gtm.latent_points().shape(), (30, 2));
     /// // The mapping is defined on the whole latent plane.
-    /// let y0 = gtm.map_to_data(&DMatrix::from_row_slice(1, 2, &[0.1234, -0.5]));
+    /// let y0 = gtm.map_to_data(&DMatrix::from_row_slice(1, 2, &[0.1234, -0.5])).unwrap();
     /// assert_eq!(y0.shape(), (1, 5));
     /// ```
     pub fn fit(seqs: &Sequences, params: &GtmParams) -> Result<Self, ModelError> {
@@ -269,7 +268,7 @@ impl Gtm {
             loglik: Vec::new(),
             penalised: Vec::new(),
             iterations: 0,
-            termination: GtmTermination::MaxIterations,
+            termination: StopReason::MaxIterations,
         };
         let phi = model.basis(&model.nodes);
         model.init_netlab(y, &phi)?;
@@ -316,7 +315,7 @@ impl Gtm {
             if (ll - ll_prev).abs() / n as f64 <= params.tol {
                 within += 1;
                 if within >= params.converged_after {
-                    model.termination = GtmTermination::Converged;
+                    model.termination = StopReason::Converged;
                     break;
                 }
             } else {
@@ -461,12 +460,19 @@ impl Gtm {
         self.iterations
     }
 
-    /// Why EM stopped.
-    pub fn termination(&self) -> GtmTermination {
-        self.termination
+    /// Why EM stopped ([`StopReason::MaxIterations`] or [`StopReason::Converged`]).
+    pub fn termination(&self) -> StopReason {
+        self.termination.clone()
     }
 
-    /// Responsibilities (`M × K`) and latent posterior means (`M × 2`) of new data rows.
+    /// The method: [`Method::Gtm`].
+    pub fn method(&self) -> Method {
+        Method::Gtm
+    }
+
+    /// Responsibilities (`M × K`) and latent posterior means (`M × 2`) of new data rows
+    /// ([`LatentModel::project`] gives the latent position of the model's
+    /// [`GtmLatentPosition`]).
     ///
     /// # Example
     /// ```
@@ -476,21 +482,12 @@ impl Gtm {
     /// # let y = DMatrix::from_fn(20, 3, |i, j| ((i + j) as f64 * 0.3).cos());
     /// # let seqs = Sequences::from_stacked(y.clone(), vec![20]).unwrap();
     /// # let gtm = Gtm::fit(&seqs, &GtmParams { grid_size: 5, max_iter: 5, ..Default::default() }).unwrap();
-    /// let (r, z) = gtm.project(&y).unwrap();
+    /// let (r, z) = gtm.posterior(&y).unwrap();
     /// assert!((r.row(0).sum() - 1.0).abs() < 1e-12);
     /// assert_eq!(z.shape(), (20, 2));
     /// ```
-    pub fn project(&self, y: &DMatrix<f64>) -> Result<(DMatrix<f64>, DMatrix<f64>), ModelError> {
-        if y.ncols() != self.data_dim() {
-            return Err(ModelError::Shape {
-                model: MODEL,
-                what: "data to project",
-                found_rows: y.nrows(),
-                found_cols: y.ncols(),
-                expected: format!("any x {}", self.data_dim()),
-            });
-        }
-        check_finite(y, MODEL, "data to project")?;
+    pub fn posterior(&self, y: &DMatrix<f64>) -> Result<(DMatrix<f64>, DMatrix<f64>), ModelError> {
+        check_poses(self, y)?;
         let c = linalg::matmul(&self.basis(&self.nodes), Op::N, &self.w, Op::N);
         let (r, _) = e_step(&sq_distances(y, &c), self.beta, self.data_dim());
         let z = linalg::matmul(&r, Op::N, &self.nodes, Op::N);
@@ -554,8 +551,8 @@ fn e_step(dist: &DMatrix<f64>, beta: f64, d: usize) -> (DMatrix<f64>, f64) {
 }
 
 impl LatentModel for Gtm {
-    fn method(&self) -> Method {
-        Method::Gtm
+    fn name(&self) -> &'static str {
+        MODEL
     }
 
     fn latent_dim(&self) -> usize {
@@ -571,20 +568,57 @@ impl LatentModel for Gtm {
     }
 
     /// $y = \phi(x) W$ for every row $x$ of `z` (any point of the plane).
-    ///
-    /// # Panics
-    /// If `z` does not have 2 columns.
-    fn map_to_data(&self, z: &DMatrix<f64>) -> DMatrix<f64> {
-        assert_eq!(
-            z.ncols(),
-            2,
-            "Gtm::map_to_data: latent points must have 2 columns"
-        );
-        linalg::matmul(&self.basis(z), Op::N, &self.w, Op::N)
+    fn map_into(
+        &self,
+        z: &DMatrix<f64>,
+        out: &mut DMatrix<f64>,
+        _work: &mut MapWorkspace,
+    ) -> Result<(), ModelError> {
+        let y = self.map_to_data(z)?;
+        shape_output(out, y.nrows(), y.ncols());
+        out.copy_from(&y);
+        Ok(())
+    }
+
+    fn map_to_data(&self, z: &DMatrix<f64>) -> Result<DMatrix<f64>, ModelError> {
+        check_latent_points(self, z)?;
+        Ok(linalg::matmul(&self.basis(z), Op::N, &self.w, Op::N))
     }
 
     /// The constant noise variance $\beta^{-1}$.
-    fn predictive_variance(&self, z: &DMatrix<f64>) -> Option<DVector<f64>> {
-        Some(DVector::from_element(z.nrows(), 1.0 / self.beta))
+    fn predictive_variance(&self, z: &DMatrix<f64>) -> Result<Option<DVector<f64>>, ModelError> {
+        check_latent_points(self, z)?;
+        Ok(Some(DVector::from_element(z.nrows(), 1.0 / self.beta)))
+    }
+
+    /// The latent position of each pose under the fitted model (posterior mean of the
+    /// responsibilities, or the mode: the model's [`GtmLatentPosition`]).
+    fn project(
+        &self,
+        y: &DMatrix<f64>,
+        _opts: &ProjectionOptions,
+    ) -> Result<DMatrix<f64>, ModelError> {
+        let (r, z) = self.posterior(y)?;
+        Ok(match self.params.latent_position {
+            GtmLatentPosition::Mean => z,
+            GtmLatentPosition::Mode => DMatrix::from_fn(y.nrows(), 2, |i, c| {
+                let k = r.row(i).transpose().imax();
+                self.nodes[(k, c)]
+            }),
+        })
+    }
+
+    fn projection_kind(&self) -> &'static str {
+        "gtm-posterior"
+    }
+
+    /// EM's stop reason and iterations; the objective is the final log-likelihood.
+    fn fit_report(&self) -> FitReport {
+        FitReport {
+            stop: Some(self.termination.clone()),
+            iterations: self.iterations,
+            objective: self.loglik.last().copied().unwrap_or(0.0),
+            collapsed: false,
+        }
     }
 }

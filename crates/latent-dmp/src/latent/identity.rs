@@ -2,7 +2,10 @@
 //! paper's baseline without dimensionality reduction) run through the same code as every
 //! latent model.
 
-use super::{LatentModel, Method};
+use super::{
+    LatentModel, MapWorkspace, Method, ModelError, ProjectionOptions, check_latent_points,
+    check_poses, shape_output,
+};
 use crate::sequences::Sequences;
 use nalgebra::DMatrix;
 use serde::{Deserialize, Serialize};
@@ -16,7 +19,7 @@ use serde::{Deserialize, Serialize};
 /// use nalgebra::DMatrix;
 /// let seqs = Sequences::new(&[DMatrix::from_element(3, 2, 1.0)]).unwrap();
 /// let m = Identity::fit(&seqs);
-/// assert_eq!(m.map_to_data(m.latent_points()), *seqs.y());
+/// assert_eq!(m.map_to_data(m.latent_points()).unwrap(), *seqs.y());
 /// ```
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Identity {
@@ -29,6 +32,11 @@ impl Identity {
         super::fit::expect_finite("training data", self.y.as_slice())
     }
 
+    /// The method: [`Method::Joint`].
+    pub fn method(&self) -> Method {
+        Method::Joint
+    }
+
     /// "Fit" on the training sequences.
     pub fn fit(seqs: &Sequences) -> Self {
         Self {
@@ -38,8 +46,8 @@ impl Identity {
 }
 
 impl LatentModel for Identity {
-    fn method(&self) -> Method {
-        Method::Joint
+    fn name(&self) -> &'static str {
+        Method::Joint.name()
     }
     fn latent_dim(&self) -> usize {
         self.y.ncols()
@@ -50,7 +58,29 @@ impl LatentModel for Identity {
     fn latent_points(&self) -> &DMatrix<f64> {
         &self.y
     }
-    fn map_to_data(&self, z: &DMatrix<f64>) -> DMatrix<f64> {
-        z.clone()
+    fn map_into(
+        &self,
+        z: &DMatrix<f64>,
+        out: &mut DMatrix<f64>,
+        _work: &mut MapWorkspace,
+    ) -> Result<(), ModelError> {
+        check_latent_points(self, z)?;
+        shape_output(out, z.nrows(), z.ncols());
+        out.copy_from(z);
+        Ok(())
+    }
+
+    /// The poses themselves.
+    fn project(
+        &self,
+        y: &DMatrix<f64>,
+        _opts: &ProjectionOptions,
+    ) -> Result<DMatrix<f64>, ModelError> {
+        check_poses(self, y)?;
+        Ok(y.clone())
+    }
+
+    fn projection_kind(&self) -> &'static str {
+        "identity"
     }
 }

@@ -2,8 +2,9 @@
 //!
 //! Every method of the paper (PCA, GTM, UKR, GPLVM, back-constrained GPLVM, GPDM and the
 //! SS-GPLVM) fits on [`Sequences`](crate::Sequences) and implements [`LatentModel`]: latent
-//! points per training sample (stacked like the sequences), a batched mapping
-//! latent → data space, and, where the model has one, a predictive variance.
+//! points per training sample (stacked like the sequences), a fallible batched mapping
+//! latent → data space (into a caller's buffer or allocating), the projection of new poses,
+//! a typed [`FitReport`] and, where the model has one, a predictive variance.
 //!
 //! An experiment loops over [`Method`] × [`Init`](crate::init::Init) without knowing the
 //! models; each method lives in its own file or folder below this module.
@@ -22,10 +23,42 @@ pub mod ukr;
 pub mod fit;
 pub mod identity;
 
-/// A fitted latent model with a generative mapping to data space.
+pub use crate::optim::StopReason;
+pub use error::ModelError;
+
+/// A fitted latent model with a generative mapping to data space: the contract every
+/// latent model of this crate implements and the pipeline relies on (nothing else).
+///
+/// Every operation on user input is fallible with a typed [`ModelError`]: latent points
+/// with a column count other than [`latent_dim`](Self::latent_dim) give
+/// [`ModelError::Shape`], poses with a column count other than
+/// [`data_dim`](Self::data_dim) likewise, and a NaN or infinite entry gives
+/// [`ModelError::NonFinite`] ([`check_latent_points`], [`check_poses`]).
+///
+/// To implement a model: the four accessors and [`map_into`](Self::map_into) are required;
+/// override [`predictive_variance`](Self::predictive_variance),
+/// [`project`](Self::project) (with [`projection_kind`](Self::projection_kind)),
+/// [`fit_report`](Self::fit_report) and [`sequence_template`](Self::sequence_template)
+/// where the model has them.
+///
+/// # Example
+/// ```
+/// use latent_dmp::latent::fit::{fit, FitSpec};
+/// use latent_dmp::latent::{LatentModel, Method, ModelError};
+/// use latent_dmp::Sequences;
+/// use nalgebra::DMatrix;
+/// let y = DMatrix::from_fn(12, 3, |i, j| (i as f64 * 0.3 + j as f64).sin());
+/// let seqs = Sequences::from_stacked(y, vec![12]).unwrap();
+/// let model = fit(&FitSpec { method: Method::Pca, ..FitSpec::default() }, &seqs).unwrap();
+/// let poses = model.map_to_data(model.latent_points()).unwrap();
+/// assert_eq!(poses.shape(), (12, 3));
+/// // three latent columns for a 2-D latent space: a typed error, not a panic
+/// let wrong = DMatrix::zeros(4, 3);
+/// assert!(matches!(model.map_to_data(&wrong), Err(ModelError::Shape { .. })));
+/// ```
 pub trait LatentModel: Send + Sync {
-    /// Which method produced the model.
-    fn method(&self) -> Method;
+    /// Short name of the model (the method name for this crate's models), used in errors.
+    fn name(&self) -> &'static str;
 
     /// Latent dimension $q$.
     fn latent_dim(&self) -> usize;
@@ -36,12 +69,156 @@ pub trait LatentModel: Send + Sync {
     /// Latent points of the training data, `N × q`, stacked like the training sequences.
     fn latent_points(&self) -> &DMatrix<f64>;
 
-    /// Map latent points (`M × q`, one per row) to data space (`M × D`).
-    fn map_to_data(&self, z: &DMatrix<f64>) -> DMatrix<f64>;
+    /// Map latent points `z` (`M × q`, one per row) to data space, writing `M × D` into
+    /// `out` (reshaped only when its shape differs, so repeated calls with one `M` and one
+    /// `work` allocate nothing for models whose mapping needs no other temporary).
+    ///
+    /// # Errors
+    /// [`ModelError::Shape`] or [`ModelError::NonFinite`] for unusable `z`
+    /// ([`check_latent_points`]); errors of the model's own computation.
+    fn map_into(
+        &self,
+        z: &DMatrix<f64>,
+        out: &mut DMatrix<f64>,
+        work: &mut MapWorkspace,
+    ) -> Result<(), ModelError>;
 
-    /// Predictive variance of the mapping at each latent point (`M`), if the model has one.
-    fn predictive_variance(&self, _z: &DMatrix<f64>) -> Option<DVector<f64>> {
+    /// Map latent points `z` (`M × q`) to data space (`M × D`), allocating the result.
+    ///
+    /// # Errors
+    /// As [`map_into`](Self::map_into).
+    fn map_to_data(&self, z: &DMatrix<f64>) -> Result<DMatrix<f64>, ModelError> {
+        let mut out = DMatrix::zeros(0, 0);
+        self.map_into(z, &mut out, &mut MapWorkspace::default())?;
+        Ok(out)
+    }
+
+    /// Predictive variance of the mapping at each latent point (`M`), `None` if the model
+    /// has none.
+    ///
+    /// # Errors
+    /// [`ModelError::Shape`] or [`ModelError::NonFinite`] for unusable `z`.
+    fn predictive_variance(&self, z: &DMatrix<f64>) -> Result<Option<DVector<f64>>, ModelError> {
+        check_latent_points(self, z)?;
+        Ok(None)
+    }
+
+    /// Project poses `y` (`M × D`) into the latent space (`M × q`) by the model's own
+    /// inverse (see [`projection_kind`](Self::projection_kind)).
+    ///
+    /// # Errors
+    /// [`ModelError::Shape`] or [`ModelError::NonFinite`] for unusable `y`
+    /// ([`check_poses`]), [`ModelError::Unsupported`] for a model without a projection,
+    /// optimiser errors for unusable `opts`.
+    fn project(
+        &self,
+        y: &DMatrix<f64>,
+        _opts: &ProjectionOptions,
+    ) -> Result<DMatrix<f64>, ModelError> {
+        check_poses(self, y)?;
+        Err(ModelError::Unsupported {
+            model: self.name(),
+            what: "projection of poses",
+        })
+    }
+
+    /// How [`project`](Self::project) places a pose (a stable label for reports, e.g.
+    /// `gplvm-projection`, `pca-projection`, `identity`); `none` without a projection.
+    fn projection_kind(&self) -> &'static str {
+        "none"
+    }
+
+    /// What the fit did: stop reason, iterations, final objective, collapse. Models fitted
+    /// in closed form report [`FitReport::default`].
+    fn fit_report(&self) -> FitReport {
+        FitReport::default()
+    }
+
+    /// The template of a sequence prior (`T × q`), for models whose training sequences are
+    /// translated copies of one latent curve (the SS-GPLVM); `None` otherwise.
+    fn sequence_template(&self) -> Option<&DMatrix<f64>> {
         None
+    }
+}
+
+/// Temporaries of [`LatentModel::map_into`] kept between calls (e.g. a GP's cross-covariance
+/// $k(Z_*, X)$), so that mapping batches of one size allocates once.
+#[derive(Debug, Clone, Default)]
+pub struct MapWorkspace {
+    /// Cross-covariance buffer of GP-based mappings.
+    pub(crate) cross: DMatrix<f64>,
+}
+
+/// What a fit did, in one form for every model.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct FitReport {
+    /// Why the iterative fit stopped (SCG, L-BFGS, GTM's EM, UKR); `None` for closed-form
+    /// fits.
+    pub stop: Option<StopReason>,
+    /// Iterations performed (0 for closed-form fits).
+    pub iterations: usize,
+    /// Final objective as the method defines it (GPLVM: negative log posterior; UKR:
+    /// leave-one-out error; GTM: log-likelihood); 0 for closed-form fits.
+    pub objective: f64,
+    /// Whether the latent space collapsed (GPLVM family: signal variance ≪ noise).
+    pub collapsed: bool,
+}
+
+impl FitReport {
+    /// The stop reason's name ([`StopReason::name`]), empty for closed-form fits.
+    pub fn stop_name(&self) -> String {
+        self.stop.as_ref().map(StopReason::name).unwrap_or_default()
+    }
+}
+
+/// `Err(Shape)` unless `z` has `model.latent_dim()` columns, `Err(NonFinite)` for its first
+/// NaN or infinite entry: the check of every latent-point input of [`LatentModel`].
+///
+/// # Example
+/// ```
+/// use latent_dmp::latent::{check_latent_points, identity::Identity, ModelError};
+/// use latent_dmp::Sequences;
+/// use nalgebra::DMatrix;
+/// let m = Identity::fit(&Sequences::new(&[DMatrix::zeros(3, 2)]).unwrap());
+/// assert!(check_latent_points(&m, &DMatrix::zeros(5, 2)).is_ok());
+/// let bad = DMatrix::from_element(1, 2, f64::NAN);
+/// assert!(matches!(check_latent_points(&m, &bad), Err(ModelError::NonFinite { .. })));
+/// ```
+pub fn check_latent_points<M: LatentModel + ?Sized>(
+    model: &M,
+    z: &DMatrix<f64>,
+) -> Result<(), ModelError> {
+    check_columns(model.name(), "latent points", z, model.latent_dim())
+}
+
+/// `Err(Shape)` unless `y` has `model.data_dim()` columns, `Err(NonFinite)` for its first NaN
+/// or infinite entry: the check of every pose input of [`LatentModel`].
+pub fn check_poses<M: LatentModel + ?Sized>(model: &M, y: &DMatrix<f64>) -> Result<(), ModelError> {
+    check_columns(model.name(), "poses", y, model.data_dim())
+}
+
+fn check_columns(
+    model: &'static str,
+    what: &'static str,
+    m: &DMatrix<f64>,
+    cols: usize,
+) -> Result<(), ModelError> {
+    if m.ncols() != cols {
+        return Err(ModelError::Shape {
+            model,
+            what,
+            found_rows: m.nrows(),
+            found_cols: m.ncols(),
+            expected: format!("any x {cols}"),
+        });
+    }
+    error::check_finite(m, model, what)
+}
+
+/// Reshape `out` to `rows × cols` unless it already has that shape.
+pub(crate) fn shape_output(out: &mut DMatrix<f64>, rows: usize, cols: usize) {
+    if out.shape() != (rows, cols) {
+        *out = DMatrix::zeros(rows, cols);
     }
 }
 

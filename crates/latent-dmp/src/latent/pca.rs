@@ -31,8 +31,10 @@
 //! * S. Bitzer, S. Vijayakumar, "Latent Spaces for Dynamic Movement Primitives",
 //!   Humanoids 2009, §IV-B.1 (PCA with 2 and 10 latent dimensions).
 
-use super::error::{ModelError, check_finite, invalid};
-use super::{LatentModel, Method};
+use super::error::{ModelError, invalid};
+use super::{
+    LatentModel, MapWorkspace, Method, ProjectionOptions, check_latent_points, shape_output,
+};
 use crate::Sequences;
 use crate::linalg::{self, Op};
 use nalgebra::{DMatrix, DVector};
@@ -135,7 +137,7 @@ impl Pca {
     /// let seqs = Sequences::from_stacked(y.clone(), vec![10, 10]).unwrap();
     /// let pca = Pca::fit(&seqs, &PcaParams::with_latent_dim(4)).unwrap();
     /// // With q = D the reconstruction is exact.
-    /// let recon = pca.map_to_data(pca.latent_points());
+    /// let recon = pca.map_to_data(pca.latent_points()).unwrap();
     /// assert!((recon - y).abs().max() < 1e-10);
     /// ```
     pub fn fit(seqs: &Sequences, params: &PcaParams) -> Result<Self, ModelError> {
@@ -191,6 +193,11 @@ impl Pca {
         Ok(out)
     }
 
+    /// The method: [`Method::Pca`].
+    pub fn method(&self) -> Method {
+        Method::Pca
+    }
+
     /// The parameters of the fit.
     pub fn params(&self) -> &PcaParams {
         &self.params
@@ -224,10 +231,12 @@ impl Pca {
         })
     }
 
-    /// Project data rows (`M × D`) to latent coordinates (`M × q`), whitened if the model is.
+    /// Project data rows (`M × D`) to latent coordinates (`M × q`), whitened if the model
+    /// is: $z = (y - \bar y)\, U_q$. Also the model's [`LatentModel::project`].
     ///
-    /// # Panics
-    /// If `y` does not have $D$ columns; see [`Pca::try_project`] for a checked version.
+    /// # Errors
+    /// [`ModelError::Shape`] for a column count other than $D$, [`ModelError::NonFinite`]
+    /// for a NaN or infinite entry.
     ///
     /// # Example
     /// ```
@@ -237,35 +246,39 @@ impl Pca {
     /// # let y = DMatrix::from_fn(12, 3, |i, j| (i as f64 * 0.4 + j as f64).cos());
     /// # let seqs = Sequences::from_stacked(y.clone(), vec![12]).unwrap();
     /// let pca = Pca::fit(&seqs, &PcaParams::default()).unwrap();
-    /// let z = pca.project(&y);
+    /// let z = pca.try_project(&y).unwrap();
     /// assert_eq!(z.shape(), (12, 2));
+    /// assert!(pca.try_project(&DMatrix::zeros(1, 4)).is_err());
     /// ```
-    pub fn project(&self, y: &DMatrix<f64>) -> DMatrix<f64> {
-        self.try_project(y)
-            .expect("Pca::project: wrong number of columns")
-    }
-
-    /// Checked [`Pca::project`]: errors on a column count other than $D$ or non-finite input.
     pub fn try_project(&self, y: &DMatrix<f64>) -> Result<DMatrix<f64>, ModelError> {
-        if y.ncols() != self.data_dim() {
-            return Err(ModelError::Shape {
-                model: MODEL,
-                what: "data to project",
-                found_rows: y.nrows(),
-                found_cols: y.ncols(),
-                expected: format!("any x {}", self.data_dim()),
-            });
-        }
-        check_finite(y, MODEL, "data to project")?;
+        super::check_poses(self, y)?;
         Ok(self.project_centred(&centre(y, &self.mean)))
     }
 
     /// Project then map back: the best rank-$q$ reconstruction of `y` (`M × D`).
     ///
-    /// # Panics
-    /// If `y` does not have $D$ columns.
-    pub fn reconstruct(&self, y: &DMatrix<f64>) -> DMatrix<f64> {
-        self.map_to_data(&self.project(y))
+    /// # Errors
+    /// As [`Pca::try_project`].
+    pub fn reconstruct(&self, y: &DMatrix<f64>) -> Result<DMatrix<f64>, ModelError> {
+        Ok(self.mapping(&self.try_project(y)?))
+    }
+
+    /// $y = \bar y + z\, U_q^\top$ for checked `z`.
+    fn mapping(&self, z: &DMatrix<f64>) -> DMatrix<f64> {
+        let zs = if self.params.whiten {
+            let mut zs = z.clone();
+            for j in 0..zs.ncols() {
+                zs.column_mut(j).scale_mut(self.eigenvalues[j].sqrt());
+            }
+            zs
+        } else {
+            z.clone()
+        };
+        let mut y = linalg::matmul(&zs, Op::N, &self.components, Op::T);
+        for j in 0..y.ncols() {
+            y.column_mut(j).add_scalar_mut(self.mean[j]);
+        }
+        y
     }
 
     fn project_centred(&self, yc: &DMatrix<f64>) -> DMatrix<f64> {
@@ -289,8 +302,8 @@ fn centre(y: &DMatrix<f64>, mean: &DVector<f64>) -> DMatrix<f64> {
 }
 
 impl LatentModel for Pca {
-    fn method(&self) -> Method {
-        Method::Pca
+    fn name(&self) -> &'static str {
+        MODEL
     }
 
     fn latent_dim(&self) -> usize {
@@ -306,28 +319,34 @@ impl LatentModel for Pca {
     }
 
     /// $y = \bar y + z\, U_q^\top$ (whitened: $\bar y + z \Lambda_q^{1/2} U_q^\top$).
-    ///
-    /// # Panics
-    /// If `z` does not have $q$ columns.
-    fn map_to_data(&self, z: &DMatrix<f64>) -> DMatrix<f64> {
-        assert_eq!(
-            z.ncols(),
-            self.latent_dim(),
-            "Pca::map_to_data: latent points must have q columns"
-        );
-        let zs = if self.params.whiten {
-            let mut zs = z.clone();
-            for j in 0..zs.ncols() {
-                zs.column_mut(j).scale_mut(self.eigenvalues[j].sqrt());
-            }
-            zs
-        } else {
-            z.clone()
-        };
-        let mut y = linalg::matmul(&zs, Op::N, &self.components, Op::T);
-        for j in 0..y.ncols() {
-            y.column_mut(j).add_scalar_mut(self.mean[j]);
-        }
-        y
+    fn map_into(
+        &self,
+        z: &DMatrix<f64>,
+        out: &mut DMatrix<f64>,
+        _work: &mut MapWorkspace,
+    ) -> Result<(), ModelError> {
+        check_latent_points(self, z)?;
+        let y = self.mapping(z);
+        shape_output(out, y.nrows(), y.ncols());
+        out.copy_from(&y);
+        Ok(())
+    }
+
+    fn map_to_data(&self, z: &DMatrix<f64>) -> Result<DMatrix<f64>, ModelError> {
+        check_latent_points(self, z)?;
+        Ok(self.mapping(z))
+    }
+
+    /// The least-squares latent point ([`Pca::try_project`]).
+    fn project(
+        &self,
+        y: &DMatrix<f64>,
+        _opts: &ProjectionOptions,
+    ) -> Result<DMatrix<f64>, ModelError> {
+        self.try_project(y)
+    }
+
+    fn projection_kind(&self) -> &'static str {
+        "pca-projection"
     }
 }

@@ -34,10 +34,11 @@
 //!    dimension instead; a single scale keeps the shape (and the relative scale of the
 //!    dimensions) of the initialisation, which is what the comparison of initialisations in the
 //!    paper varies. [`UkrParams::scale_search`] = `false` uses $x^{(0)}$ unchanged.
-//! 2. **Optimisation.** L-BFGS (argmin, Moré–Thuente line search) on $R$ over all $Nq$
-//!    coordinates, at most [`UkrParams::max_iters`] iterations (500 like the GPLVM fits of the
-//!    paper). python-ukr uses iRprop+ with an "exaggeration" phase; neither is used here. If
-//!    the line search fails, the best point evaluated so far is kept and the reason recorded.
+//! 2. **Optimisation.** L-BFGS ([`optim::lbfgs`](crate::optim::lbfgs): argmin, Moré–Thuente
+//!    line search) on $R$ over all $Nq$ coordinates, at most [`UkrParams::max_iters`]
+//!    iterations (500 like the GPLVM fits of the paper). python-ukr uses iRprop+ with an
+//!    "exaggeration" phase; neither is used here. The best point evaluated is kept; if the
+//!    line search fails, the reason is recorded ([`StopReason::SolverExit`]).
 //!
 //! # Projection
 //! A new pose $y_*$ is mapped to the latent point that reconstructs it best (Meinicke et al.
@@ -63,16 +64,15 @@
 //! * J. Nocedal, S. J. Wright, *Numerical Optimization*, Springer 2006 (L-BFGS).
 
 use super::error::{ModelError, check_finite, invalid};
-use super::{LatentModel, Method, ProjectionOptions, project_rows};
+use super::{
+    FitReport, LatentModel, MapWorkspace, Method, ProjectionOptions, StopReason,
+    check_latent_points, check_poses, project_rows, shape_output,
+};
 use crate::Sequences;
 use crate::linalg::{self, Op};
-use crate::optim::Objective;
-use argmin::core::{CostFunction, Error as ArgminError, Executor, Gradient, State};
-use argmin::solver::linesearch::MoreThuenteLineSearch;
-use argmin::solver::quasinewton::LBFGS;
-use nalgebra::{DMatrix, DVector};
-use serde::{Deserialize, Serialize};
-use std::cell::RefCell;
+use crate::optim::{LbfgsOptions, Objective, OptimError};
+use nalgebra::DMatrix;
+use serde::{Deserialize, Deserializer, Serialize};
 
 const MODEL: &str = "ukr";
 
@@ -145,7 +145,26 @@ pub struct Ukr {
     loo_scaled: f64,
     loo_final: f64,
     iterations: u64,
-    termination: String,
+    #[serde(deserialize_with = "stop_reason_or_text")]
+    termination: StopReason,
+}
+
+/// A stop reason, or the argmin text that model files of earlier versions hold.
+fn stop_reason_or_text<'de, D: Deserializer<'de>>(d: D) -> Result<StopReason, D::Error> {
+    #[derive(Deserialize)]
+    #[serde(untagged)]
+    enum Stored {
+        Typed(StopReason),
+        Text(String),
+    }
+    Ok(match Stored::deserialize(d)? {
+        Stored::Typed(s) => s,
+        Stored::Text(t) => match t.as_str() {
+            "Maximum number of iterations reached" => StopReason::MaxIterations,
+            "Solver converged" | "Target cost value reached" => StopReason::SolverConverged,
+            _ => StopReason::SolverExit(t),
+        },
+    })
 }
 
 /// Leave-one-out reconstruction error $R(X)$ of latent points `x` (`N × q`) for data `y`
@@ -278,57 +297,31 @@ fn loo(y: &DMatrix<f64>, x: &DMatrix<f64>, with_grad: bool) -> (f64, Option<DMat
     (r, Some(g))
 }
 
-/// Parameters, cost and gradient of the last evaluation.
-type CachedEval = (Vec<f64>, f64, Vec<f64>);
-
-/// Cost and gradient on the flat column-major parameter vector, with a one-entry cache and
-/// the best point seen.
-struct LooProblem<'a> {
+/// The leave-one-out error $R(X)$ on the flat column-major latent coordinates, for
+/// [`optim::lbfgs`](crate::optim::lbfgs); non-finite coordinates are outside its domain.
+struct LooObjective<'a> {
     y: &'a DMatrix<f64>,
     n: usize,
     q: usize,
-    cache: RefCell<Option<CachedEval>>,
-    best: &'a RefCell<Option<(f64, Vec<f64>)>>,
 }
 
-impl LooProblem<'_> {
-    fn eval(&self, p: &[f64]) -> Result<(f64, Vec<f64>), ArgminError> {
-        if let Some((cp, c, g)) = self.cache.borrow().as_ref()
-            && cp.as_slice() == p
-        {
-            return Ok((*c, g.clone()));
-        }
+impl Objective for LooObjective<'_> {
+    fn dim(&self) -> usize {
+        self.n * self.q
+    }
+
+    fn value_and_gradient(&mut self, p: &[f64], grad: &mut [f64]) -> f64 {
         if p.iter().any(|v| !v.is_finite()) {
-            return Err(ArgminError::msg("non-finite latent coordinates"));
+            return f64::NAN;
         }
         let x = DMatrix::from_column_slice(self.n, self.q, p);
-        let (c, g) = loo(self.y, &x, true);
-        let g = g.map(|g| g.as_slice().to_vec()).unwrap_or_default();
-        if !c.is_finite() || g.iter().any(|v| !v.is_finite()) {
-            return Err(ArgminError::msg("non-finite LOO error or gradient"));
+        match loo(self.y, &x, true) {
+            (c, Some(g)) => {
+                grad.copy_from_slice(g.as_slice());
+                c
+            }
+            (_, None) => f64::NAN,
         }
-        let mut best = self.best.borrow_mut();
-        if best.as_ref().is_none_or(|(bc, _)| c < *bc) {
-            *best = Some((c, p.to_vec()));
-        }
-        *self.cache.borrow_mut() = Some((p.to_vec(), c, g.clone()));
-        Ok((c, g))
-    }
-}
-
-impl CostFunction for LooProblem<'_> {
-    type Param = Vec<f64>;
-    type Output = f64;
-    fn cost(&self, p: &Self::Param) -> Result<f64, ArgminError> {
-        Ok(self.eval(p)?.0)
-    }
-}
-
-impl Gradient for LooProblem<'_> {
-    type Param = Vec<f64>;
-    type Gradient = Vec<f64>;
-    fn gradient(&self, p: &Self::Param) -> Result<Vec<f64>, ArgminError> {
-        Ok(self.eval(p)?.1)
     }
 }
 
@@ -410,7 +403,7 @@ impl Ukr {
     /// let x0 = DMatrix::from_fn(20, 2, |i, j| if j == 0 { (i % 10) as f64 } else { (i / 10) as f64 });
     /// let ukr = Ukr::fit(&seqs, &x0, &UkrParams { max_iters: 50, ..UkrParams::default() }).unwrap();
     /// assert!(ukr.loo_final() <= ukr.loo_scaled());
-    /// assert_eq!(ukr.map_to_data(ukr.latent_points()).shape(), (20, 3));
+    /// assert_eq!(ukr.map_to_data(ukr.latent_points()).unwrap().shape(), (20, 3));
     /// ```
     pub fn fit(
         seqs: &Sequences,
@@ -450,53 +443,24 @@ impl Ukr {
         };
         let loo_scaled = loo(y, &start, false).0;
 
-        let best = RefCell::new(Some((loo_scaled, start.as_slice().to_vec())));
-        let problem = LooProblem {
-            y,
-            n,
-            q,
-            cache: RefCell::new(None),
-            best: &best,
+        let opts = LbfgsOptions {
+            max_iterations: usize::try_from(params.max_iters).unwrap_or(usize::MAX),
+            memory: params.lbfgs_memory,
+            f_tolerance: params.cost_tol,
+            grad_tolerance: params.grad_tol,
         };
-        let mk_err = |e: ArgminError| ModelError::Optimiser {
-            model: MODEL,
-            message: e.to_string(),
+        let mut objective = LooObjective { y, n, q };
+        let (param, report) = crate::optim::lbfgs(&mut objective, start.as_slice(), &opts)
+            .map_err(|e: OptimError| ModelError::Optimiser {
+                model: MODEL,
+                message: e.to_string(),
+            })?;
+        let iterations = if params.max_iters == 0 {
+            0
+        } else {
+            report.iterations as u64
         };
-        let solver = LBFGS::new(MoreThuenteLineSearch::new(), params.lbfgs_memory)
-            .with_tolerance_grad(params.grad_tol)
-            .map_err(mk_err)?
-            .with_tolerance_cost(params.cost_tol)
-            .map_err(mk_err)?;
-        let p0 = start.as_slice().to_vec();
-        let max_iters = params.max_iters;
-        let run = Executor::new(problem, solver)
-            .configure(|s| s.param(p0).max_iters(max_iters))
-            .run();
-        let (mut param, mut iterations, termination) = match run {
-            Ok(res) => {
-                let st = res.state();
-                let p = st.get_best_param().cloned();
-                (p, st.get_iter(), st.get_termination_status().to_string())
-            }
-            Err(e) => (None, 0, format!("stopped early: {e}")),
-        };
-        // Keep whichever point is best: the optimiser's, or the best evaluated one.
-        if let Some((bc, bp)) = best.borrow().as_ref() {
-            let better = match &param {
-                Some(p) => loo(y, &DMatrix::from_column_slice(n, q, p), false).0 > *bc,
-                None => true,
-            };
-            if better {
-                param = Some(bp.clone());
-            }
-        }
-        let param = param.ok_or_else(|| ModelError::Optimiser {
-            model: MODEL,
-            message: "no point evaluated".into(),
-        })?;
-        if params.max_iters == 0 {
-            iterations = 0;
-        }
+        let termination = report.stop;
         let latent = DMatrix::from_column_slice(n, q, &param);
         let loo_final = loo(y, &latent, false).0;
         Ok(Self {
@@ -542,15 +506,29 @@ impl Ukr {
         self.iterations
     }
 
-    /// Why the optimiser stopped, in words.
-    pub fn termination(&self) -> &str {
+    /// Why the optimiser stopped.
+    pub fn termination(&self) -> &StopReason {
         &self.termination
+    }
+
+    /// The method: [`Method::Ukr`].
+    pub fn method(&self) -> Method {
+        Method::Ukr
     }
 
     /// Nadaraya–Watson weights of query points `z` (`M × q`) on the training latents (`M × N`,
     /// rows sum to 1).
-    pub fn weights(&self, z: &DMatrix<f64>) -> DMatrix<f64> {
-        nw_weights(z, &self.latent, false)
+    ///
+    /// # Errors
+    /// [`ModelError::Shape`] or [`ModelError::NonFinite`] for unusable `z`.
+    pub fn weights(&self, z: &DMatrix<f64>) -> Result<DMatrix<f64>, ModelError> {
+        check_latent_points(self, z)?;
+        Ok(nw_weights(z, &self.latent, false))
+    }
+
+    /// $f(z)$ for checked `z`.
+    fn mapping(&self, z: &DMatrix<f64>) -> DMatrix<f64> {
+        linalg::matmul(&nw_weights(z, &self.latent, false), Op::N, &self.y, Op::N)
     }
 
     /// Project poses `y` (`M × D`) into the latent space (`M × q`): for each pose the latent
@@ -575,9 +553,9 @@ impl Ukr {
     /// let params = UkrParams { max_iters: 0, scale_search: false, ..UkrParams::default() };
     /// let ukr = Ukr::fit(&seqs, &x0, &params).unwrap();
     /// // a pose the mapping produces between two training points is recovered
-    /// let target = ukr.map_to_data(&DMatrix::from_element(1, 1, 2.1));
+    /// let target = ukr.map_to_data(&DMatrix::from_element(1, 1, 2.1)).unwrap();
     /// let z = ukr.project(&target, &ProjectionOptions::default()).unwrap();
-    /// let back = ukr.map_to_data(&z);
+    /// let back = ukr.map_to_data(&z).unwrap();
     /// assert!((back - target).norm() < 1e-3);
     /// ```
     pub fn project(
@@ -585,17 +563,8 @@ impl Ukr {
         y: &DMatrix<f64>,
         opts: &ProjectionOptions,
     ) -> Result<DMatrix<f64>, ModelError> {
-        if y.ncols() != self.y.ncols() {
-            return Err(ModelError::Shape {
-                model: MODEL,
-                what: "poses to project",
-                found_rows: y.nrows(),
-                found_cols: y.ncols(),
-                expected: format!("any x {}", self.y.ncols()),
-            });
-        }
-        check_finite(y, MODEL, "poses to project")?;
-        let recon = self.map_to_data(&self.latent);
+        check_poses(self, y)?;
+        let recon = self.mapping(&self.latent);
         project_rows(
             &self.latent,
             &recon,
@@ -709,8 +678,8 @@ impl Objective for UkrPointObjective<'_> {
 }
 
 impl LatentModel for Ukr {
-    fn method(&self) -> Method {
-        Method::Ukr
+    fn name(&self) -> &'static str {
+        MODEL
     }
 
     fn latent_dim(&self) -> usize {
@@ -727,19 +696,44 @@ impl LatentModel for Ukr {
 
     /// $f(x) = \sum_i K(x - x_i) y_i / \sum_j K(x - x_j)$ (all training points, no
     /// leave-one-out).
-    ///
-    /// # Panics
-    /// If `z` does not have $q$ columns.
-    fn map_to_data(&self, z: &DMatrix<f64>) -> DMatrix<f64> {
-        assert_eq!(
-            z.ncols(),
-            self.latent_dim(),
-            "Ukr::map_to_data: latent points must have q columns"
-        );
-        linalg::matmul(&self.weights(z), Op::N, &self.y, Op::N)
+    fn map_into(
+        &self,
+        z: &DMatrix<f64>,
+        out: &mut DMatrix<f64>,
+        _work: &mut MapWorkspace,
+    ) -> Result<(), ModelError> {
+        check_latent_points(self, z)?;
+        let y = self.mapping(z);
+        shape_output(out, y.nrows(), y.ncols());
+        out.copy_from(&y);
+        Ok(())
     }
 
-    fn predictive_variance(&self, _z: &DMatrix<f64>) -> Option<DVector<f64>> {
-        None
+    fn map_to_data(&self, z: &DMatrix<f64>) -> Result<DMatrix<f64>, ModelError> {
+        check_latent_points(self, z)?;
+        Ok(self.mapping(z))
+    }
+
+    /// [`Ukr::project`].
+    fn project(
+        &self,
+        y: &DMatrix<f64>,
+        opts: &ProjectionOptions,
+    ) -> Result<DMatrix<f64>, ModelError> {
+        Ukr::project(self, y, opts)
+    }
+
+    fn projection_kind(&self) -> &'static str {
+        "ukr-projection"
+    }
+
+    /// L-BFGS's stop reason and iterations; the objective is the final LOO error.
+    fn fit_report(&self) -> FitReport {
+        FitReport {
+            stop: Some(self.termination.clone()),
+            iterations: usize::try_from(self.iterations).unwrap_or(usize::MAX),
+            objective: self.loo_final,
+            collapsed: false,
+        }
     }
 }

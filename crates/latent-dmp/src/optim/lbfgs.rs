@@ -19,15 +19,23 @@ use argmin::solver::quasinewton::LBFGS;
 use serde::{Deserialize, Serialize};
 use std::cell::RefCell;
 
-/// Options of [`lbfgs`]. Defaults: 500 iterations, memory 10, cost tolerance $10^{-4}$.
+/// Options of [`lbfgs`]. Defaults: 500 iterations, memory 10, cost tolerance $10^{-4}$,
+/// gradient tolerance $\sqrt{\varepsilon} \approx 1.5 \cdot 10^{-8}$ (argmin's).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct LbfgsOptions {
     /// Maximum iterations.
     pub max_iterations: usize,
     /// History length $m$.
     pub memory: usize,
-    /// argmin's relative cost-change tolerance.
+    /// argmin's cost-change tolerance: stop when $|f_{k} - f_{k+1}|$ falls below it.
     pub f_tolerance: f64,
+    /// Stop when the gradient norm falls below this.
+    #[serde(default = "default_grad_tolerance")]
+    pub grad_tolerance: f64,
+}
+
+fn default_grad_tolerance() -> f64 {
+    f64::EPSILON.sqrt()
 }
 
 impl Default for LbfgsOptions {
@@ -36,6 +44,7 @@ impl Default for LbfgsOptions {
             max_iterations: 500,
             memory: 10,
             f_tolerance: 1e-4,
+            grad_tolerance: default_grad_tolerance(),
         }
     }
 }
@@ -146,11 +155,13 @@ pub fn lbfgs<O: Objective + ?Sized>(
             value: 0.0,
         });
     }
-    if opts.f_tolerance.is_nan() || opts.f_tolerance < 0.0 {
-        return Err(OptimError::InvalidOption {
-            name: "f_tolerance",
-            value: opts.f_tolerance,
-        });
+    for (name, value) in [
+        ("f_tolerance", opts.f_tolerance),
+        ("grad_tolerance", opts.grad_tolerance),
+    ] {
+        if value.is_nan() || value < 0.0 {
+            return Err(OptimError::InvalidOption { name, value });
+        }
     }
     let mut inner = Inner {
         obj,
@@ -172,6 +183,8 @@ pub fn lbfgs<O: Objective + ?Sized>(
     }
     let cell = RefCell::new(inner);
     let solver = LBFGS::new(MoreThuenteLineSearch::new(), opts.memory)
+        .with_tolerance_grad(opts.grad_tolerance)
+        .map_err(|e| OptimError::Backend(e.to_string()))?
         .with_tolerance_cost(opts.f_tolerance)
         .map_err(|e| OptimError::Backend(e.to_string()))?;
     let max_iters = opts.max_iterations as u64;

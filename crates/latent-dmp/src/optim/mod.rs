@@ -115,7 +115,7 @@ impl OptimOptions {
     }
 }
 
-/// Why a minimiser stopped.
+/// Why an iterative fit stopped: one enum for netlab SCG, L-BFGS, GTM's EM and UKR.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 #[non_exhaustive]
@@ -133,6 +133,33 @@ pub enum StopReason {
     /// The solver stopped for another reason (L-BFGS line-search failure...); the best
     /// point seen is returned.
     SolverExit(String),
+}
+
+impl StopReason {
+    /// A stable name for reports and model files: the variant's name (`MaxIterations`,
+    /// `Converged`, …; `SolverExit("reason")` with the reason quoted).
+    ///
+    /// ```
+    /// use latent_dmp::optim::StopReason;
+    /// assert_eq!(StopReason::MaxIterations.name(), "MaxIterations");
+    /// assert_eq!(StopReason::SolverExit("line search".into()).name(), "SolverExit(\"line search\")");
+    /// ```
+    pub fn name(&self) -> String {
+        match self {
+            StopReason::MaxIterations => "MaxIterations".into(),
+            StopReason::Converged => "Converged".into(),
+            StopReason::ZeroGradient => "ZeroGradient".into(),
+            StopReason::ZeroDirection => "ZeroDirection".into(),
+            StopReason::SolverConverged => "SolverConverged".into(),
+            StopReason::SolverExit(s) => format!("SolverExit({s:?})"),
+        }
+    }
+}
+
+impl std::fmt::Display for StopReason {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.name())
+    }
 }
 
 /// What happened during a minimisation; kept with fitted models.
@@ -221,6 +248,7 @@ pub fn minimise<O: Objective + ?Sized>(
                 max_iterations: opts.max_iterations,
                 memory: opts.lbfgs_memory,
                 f_tolerance: opts.f_tolerance,
+                ..LbfgsOptions::default()
             },
         ),
     }

@@ -12,10 +12,10 @@
 //! for three choices of $z_0, g$:
 //!
 //! 1. *endpoint projection* (`e_m_js`): $z_0, g$ = the latent projections of $Y$'s first and
-//!    last poses, by each model's own projection:
+//!    last poses, by each model's own projection ([`LatentModel::project`]):
 //!    [`Gplvm::project`](crate::latent::gplvm::Gplvm::project) for the GPLVM family,
 //!    [`Pca::try_project`](crate::latent::pca::Pca::try_project),
-//!    [`Gtm::project`](crate::latent::gtm::Gtm::project),
+//!    [`Gtm::posterior`](crate::latent::gtm::Gtm::posterior),
 //!    [`Ukr::project`](crate::latent::ukr::Ukr::project); joint space: the poses themselves;
 //! 2. *best modulation* (`e_fit_js`): $z_0, g$ minimising the nMSE below over all $2q$
 //!    numbers, by L-BFGS with central finite-difference gradients. The objective is not
@@ -50,8 +50,7 @@ use crate::data::resample;
 use crate::dmp::Dmp;
 use crate::eval::{Summary, nmse_per_dim, varying_dims};
 use crate::experiments::modulation::{self, modulation_errors};
-use crate::latent::fit::AnyModel;
-use crate::latent::gplvm::{LatentPrior, ProjectionOptions};
+use crate::latent::{LatentModel, ProjectionOptions};
 use crate::optim::{Objective, OptimOptions, Optimiser, minimise};
 use nalgebra::{DMatrix, DVector, Vector3};
 use serde::{Deserialize, Serialize};
@@ -181,8 +180,8 @@ impl Scorer<'_> {
 }
 
 /// The best-modulation objective over $(z_0, g)$ or a template offset $o$.
-struct ModulationFit<'g, 'm, 's> {
-    generator: &'g mut Generator<'m>,
+struct ModulationFit<'g, 'm, 's, M> {
+    generator: &'g mut Generator<'m, M>,
     scorer: &'s Scorer<'s>,
     /// Template ends for the translation mode.
     ends: Option<(Vec<f64>, Vec<f64>)>,
@@ -192,7 +191,7 @@ struct ModulationFit<'g, 'm, 's> {
     xp: Vec<f64>,
 }
 
-impl ModulationFit<'_, '_, '_> {
+impl<M: LatentModel> ModulationFit<'_, '_, '_, M> {
     fn split(&mut self, x: &[f64]) {
         let q = self.q;
         match &self.ends {
@@ -218,7 +217,7 @@ impl ModulationFit<'_, '_, '_> {
     }
 }
 
-impl Objective for ModulationFit<'_, '_, '_> {
+impl<M: LatentModel> Objective for ModulationFit<'_, '_, '_, M> {
     fn dim(&self) -> usize {
         if self.ends.is_some() {
             self.q
@@ -255,51 +254,34 @@ fn hand_rmse_cm(a: &[Vector3<f64>], b: &[Vector3<f64>]) -> Option<f64> {
 }
 
 /// Project the first and last poses of `y`; returns `(z0, g, method)`.
-fn project_endpoints(
-    model: &LatentDmpModel,
+fn project_endpoints<M: LatentModel>(
+    model: &LatentDmpModel<M>,
     y: &DMatrix<f64>,
     opts: &ProjectionOptions,
 ) -> Result<(Vec<f64>, Vec<f64>, &'static str), PipelineError> {
     let last = y.nrows() - 1;
     let ends = DMatrix::from_fn(2, y.ncols(), |r, c| y[(if r == 0 { 0 } else { last }, c)]);
-    let (z, how) = match &model.latent {
-        AnyModel::Gplvm(m) => (m.project(&ends, opts)?, "gplvm-projection"),
-        AnyModel::SparseGplvm(m) => (m.project(&ends, opts)?, "sparse-gplvm-projection"),
-        AnyModel::Pca(m) => (m.try_project(&ends)?, "pca-projection"),
-        AnyModel::Gtm(m) => (m.project(&ends)?.1, "gtm-posterior"),
-        AnyModel::Identity(_) => (ends.clone(), "identity"),
-        AnyModel::Ukr(m) => (m.project(&ends, opts)?, "ukr-projection"),
-    };
+    let z = model.latent.project(&ends, opts)?;
     Ok((
         z.row(0).iter().copied().collect(),
         z.row(1).iter().copied().collect(),
-        how,
+        model.latent.projection_kind(),
     ))
 }
 
-/// Template ends $(\bar z_1, \bar z_T)$ of an SS-GPLVM model.
-fn template_ends(model: &LatentDmpModel) -> Option<(Vec<f64>, Vec<f64>)> {
-    let prior = match &model.latent {
-        AnyModel::Gplvm(m) if m.params().dynamics.is_none() => &m.params().prior,
-        AnyModel::SparseGplvm(m) => &m.params().base.prior,
-        _ => return None,
-    };
-    match prior {
-        LatentPrior::SimpleSequence(p) => {
-            let t = p.template.matrix();
-            let last = t.nrows().checked_sub(1)?;
-            Some((
-                t.row(0).iter().copied().collect(),
-                t.row(last).iter().copied().collect(),
-            ))
-        }
-        _ => None,
-    }
+/// Template ends $(\bar z_1, \bar z_T)$ of a model with a sequence template (SS-GPLVM).
+fn template_ends<M: LatentModel>(model: &LatentDmpModel<M>) -> Option<(Vec<f64>, Vec<f64>)> {
+    let t = model.latent.sequence_template()?;
+    let last = t.nrows().checked_sub(1)?;
+    Some((
+        t.row(0).iter().copied().collect(),
+        t.row(last).iter().copied().collect(),
+    ))
 }
 
 /// Evaluate every candidate, run L-BFGS from the `runs` best ones; best `(value, x)`.
-fn best_of(
-    obj: &mut ModulationFit<'_, '_, '_>,
+fn best_of<M: LatentModel>(
+    obj: &mut ModulationFit<'_, '_, '_, M>,
     candidates: &[Vec<f64>],
     runs: usize,
     iterations: usize,
@@ -330,7 +312,7 @@ fn best_of(
 /// Candidate starts of the best-modulation search: every combination of a start from
 /// {projection, each demonstration's $z_0$, midpoints of pairs} with a goal from the same
 /// set of goals.
-fn candidate_starts(model: &LatentDmpModel, z0p: &[f64], gp: &[f64]) -> Vec<Vec<f64>> {
+fn candidate_starts<M>(model: &LatentDmpModel<M>, z0p: &[f64], gp: &[f64]) -> Vec<Vec<f64>> {
     let mut zs = vec![z0p.to_vec()];
     let mut gs = vec![gp.to_vec()];
     let r = &model.demos;
@@ -374,8 +356,8 @@ fn candidate_starts(model: &LatentDmpModel, z0p: &[f64], gp: &[f64]) -> Vec<Vec<
 /// let ev = evaluate(&model, None, &EvaluateOptions::default()).unwrap();
 /// assert!(ev.e_m_js.mean.is_finite() && ev.new.is_empty());
 /// ```
-pub fn evaluate(
-    model: &LatentDmpModel,
+pub fn evaluate<M: LatentModel>(
+    model: &LatentDmpModel<M>,
     new: Option<&Demonstrations>,
     opts: &EvaluateOptions,
 ) -> Result<Evaluation, PipelineError> {

@@ -5,14 +5,14 @@
 //! ([`Dmp::precompute`](crate::dmp::Dmp::precompute)) and allocates the latent trajectory
 //! (`n × q`), the cross-covariance $k(Z_*, X)$ (`n × N`) and the poses (`n × D`). Each
 //! [`Generator::generate`] then runs the DMP with the given $z_0, g$ and maps the trajectory
-//! with $\hat Y = k(Z_*, X)\alpha + \mathbf 1\bar y^\top$
-//! ([`GpPosterior::mean_into`](crate::gp::GpPosterior::mean_into)) without allocating, for the
-//! GPLVM family and joint space (identity); sparse models the same way through their
-//! posterior on the inducing inputs ([`SparseGplvm::posterior`], $k(Z_*, X_u)$, `n × M`,
-//! built once by [`Generator::new`]). PCA, GTM and UKR models go through
-//! [`LatentModel::map_to_data`], which allocates its result.
-//!
-//! [`SparseGplvm::posterior`]: crate::latent::gplvm::sparse::SparseGplvm::posterior
+//! through the model's [`LatentModel::map_into`] into the preallocated poses, with the
+//! model's temporaries in a [`MapWorkspace`] sized by a first mapping in
+//! [`Generator::new`]: for the GPLVM family
+//! $\hat Y = k(Z_*, X)\alpha + \mathbf 1\bar y^\top$
+//! ([`GpPosterior::mean_into`](crate::gp::GpPosterior::mean_into)) and joint space
+//! (identity) without allocating, sparse models the same way through their posterior on the
+//! inducing inputs ($k(Z_*, X_u)$, `n × M`); PCA, GTM and UKR compute their mapping into a
+//! temporary.
 //!
 //! # References
 //! * S. Bitzer, S. Vijayakumar, "Latent Spaces for Dynamic Movement Primitives", Humanoids
@@ -20,9 +20,8 @@
 
 use super::{LatentDmpModel, PipelineError};
 use crate::dmp::{Modulation, Trajectory};
-use crate::gp::GpPosterior;
-use crate::latent::LatentModel;
 use crate::latent::fit::AnyModel;
+use crate::latent::{LatentModel, MapWorkspace};
 use nalgebra::DMatrix;
 
 /// Preallocated generation of `n`-sample movements from one model.
@@ -45,20 +44,18 @@ use nalgebra::DMatrix;
 /// assert_eq!(poses.shape(), (10, 3));
 /// ```
 #[derive(Debug)]
-pub struct Generator<'a> {
-    model: &'a LatentDmpModel,
+pub struct Generator<'a, M = AnyModel> {
+    model: &'a LatentDmpModel<M>,
     n: usize,
     modulation: Modulation,
     traj: Trajectory,
-    ks: DMatrix<f64>,
+    work: MapWorkspace,
     out: DMatrix<f64>,
-    /// The posterior of a sparse model on its inducing inputs.
-    sparse: Option<GpPosterior>,
 }
 
-impl<'a> Generator<'a> {
+impl<'a, M: LatentModel> Generator<'a, M> {
     /// A generator of `n`-sample movements (`n ≥ 2`).
-    pub fn new(model: &'a LatentDmpModel, n: usize) -> Result<Self, PipelineError> {
+    pub fn new(model: &'a LatentDmpModel<M>, n: usize) -> Result<Self, PipelineError> {
         model.dmp.precompute(n)?;
         let q = model.dmp.dim();
         let modulation = Modulation::default()
@@ -67,22 +64,17 @@ impl<'a> Generator<'a> {
         let mut traj = Trajectory::default();
         // Shapes the output once.
         model.dmp.generate_into(&modulation, n, &mut traj)?;
-        let sparse = match &model.latent {
-            AnyModel::SparseGplvm(m) => Some(m.posterior()?),
-            _ => None,
-        };
-        let nt = match &sparse {
-            Some(p) => p.inputs().nrows(),
-            None => model.latent.latent_points().nrows(),
-        };
+        // Sizes the mapping's output and temporaries once.
+        let mut out = DMatrix::zeros(n, model.latent.data_dim());
+        let mut work = MapWorkspace::default();
+        model.latent.map_into(&traj.pos, &mut out, &mut work)?;
         Ok(Self {
             model,
             n,
             modulation,
             traj,
-            ks: DMatrix::zeros(n, nt),
-            out: DMatrix::zeros(n, model.latent.data_dim()),
-            sparse,
+            work,
+            out,
         })
     }
 
@@ -113,24 +105,15 @@ impl<'a> Generator<'a> {
         self.model
             .dmp
             .generate_into(&self.modulation, self.n, &mut self.traj)?;
-        let posterior = match &self.model.latent {
-            AnyModel::Gplvm(m) => Some(m.posterior()),
-            _ => self.sparse.as_ref(),
-        };
-        match (posterior, &self.model.latent) {
-            (Some(post), _) => post.mean_into(&self.traj.pos, &mut self.ks, &mut self.out)?,
-            (None, AnyModel::Identity(_)) => self.out.copy_from(&self.traj.pos),
-            (None, other) => {
-                let y = other.map_to_data(&self.traj.pos);
-                if y.shape() != self.out.shape() {
-                    return Err(PipelineError::Shape {
-                        what: "mapped poses (rows)".into(),
-                        expected: self.n,
-                        found: y.nrows(),
-                    });
-                }
-                self.out.copy_from(&y);
-            }
+        self.model
+            .latent
+            .map_into(&self.traj.pos, &mut self.out, &mut self.work)?;
+        if self.out.shape() != (self.n, self.model.latent.data_dim()) {
+            return Err(PipelineError::Shape {
+                what: "mapped poses (rows)".into(),
+                expected: self.n,
+                found: self.out.nrows(),
+            });
         }
         if let Some((row, col)) = crate::linalg::find_non_finite(&self.out) {
             return Err(PipelineError::NonFinite { row, col });

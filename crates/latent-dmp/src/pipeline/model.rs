@@ -96,8 +96,8 @@ pub struct DemoRecord {
 pub struct Provenance {
     /// How the inputs were given.
     pub inputs: Vec<String>,
-    /// The fit specification.
-    pub spec: FitSpec,
+    /// The fit specification (`None` for a latent model fitted outside [`fit`]).
+    pub spec: Option<FitSpec>,
     /// DMP parameters.
     pub dmp: DmpParams,
     /// Why the optimiser stopped (empty for non-iterative methods).
@@ -111,12 +111,16 @@ pub struct Provenance {
 }
 
 /// A fitted latent DMP model (see the [module docs](super)).
+///
+/// Generic over its latent model: [`AnyModel`] (the default, any method of the paper, what
+/// model files hold) or any other [`LatentModel`] given to
+/// [`LatentDmpModel::from_latent`]; generation and evaluation use only the trait.
 #[derive(Debug, Clone, Serialize, Deserialize)]
-pub struct LatentDmpModel {
+pub struct LatentDmpModel<M = AnyModel> {
     /// File format version ([`FORMAT_VERSION`]).
     pub format_version: u32,
     /// The fitted latent model.
-    pub latent: AnyModel,
+    pub latent: M,
     /// The DMP learned on the first demonstration's latent trajectory (normalised time).
     pub dmp: Dmp,
     /// Every demonstration's latent start, goal, duration and task value.
@@ -232,6 +236,20 @@ pub struct Generated {
     pub frame_time: f64,
 }
 
+/// Write `bytes` to a temporary file beside `path`, sync it and rename it over `path`.
+fn write_atomic(path: &std::path::Path, bytes: &[u8]) -> std::io::Result<()> {
+    use std::io::Write;
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => std::path::Path::new("."),
+    };
+    let mut tmp = tempfile::NamedTempFile::new_in(dir)?;
+    tmp.write_all(bytes)?;
+    tmp.as_file().sync_all()?;
+    tmp.persist(path).map_err(|e| e.error)?;
+    Ok(())
+}
+
 fn validate_spec(spec: &FitSpec) -> Result<(), PipelineError> {
     if spec.method != Method::Joint && spec.latent_dim == 0 {
         return Err(PipelineError::invalid("latent_dim", 0, "at least 1"));
@@ -259,7 +277,7 @@ fn validate_spec(spec: &FitSpec) -> Result<(), PipelineError> {
     Ok(())
 }
 
-impl LatentDmpModel {
+impl LatentDmpModel<AnyModel> {
     /// Fit the latent model of `spec` to `demos`, learn the DMP on the first demonstration's
     /// latent trajectory and build the task regression.
     ///
@@ -303,6 +321,102 @@ impl LatentDmpModel {
             return Err(PipelineError::NonFinite { row, col });
         }
         let latent = fit(spec, demos)?;
+        let mut model = LatentDmpModel::from_latent(latent, demos, meta)?;
+        model.provenance.spec = Some(spec.clone());
+        Ok(model)
+    }
+
+    /// Read a model file.
+    pub fn load(path: impl AsRef<std::path::Path>) -> Result<Self, PipelineError> {
+        let path = path.as_ref();
+        let file = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|e| PipelineError::ModelFile {
+            file: file.clone(),
+            reason: format!("cannot read: {e}"),
+        })?;
+        Self::from_json(&text, &file)
+    }
+
+    /// Write the model file `path` (JSON, the format [`load`](Self::load) reads) through a
+    /// temporary file renamed into place, so an interrupted write leaves no half-written
+    /// file.
+    pub fn save(&self, path: impl AsRef<std::path::Path>) -> Result<(), PipelineError> {
+        let path = path.as_ref();
+        let json = self.to_json()?;
+        write_atomic(path, json.as_bytes()).map_err(|e| PipelineError::ModelFile {
+            file: path.display().to_string(),
+            reason: format!("cannot write: {e}"),
+        })
+    }
+
+    /// A model from JSON text read from `file` (named in errors); the format version is
+    /// checked first.
+    pub fn from_json(text: &str, file: &str) -> Result<Self, PipelineError> {
+        let bad = |reason: String| PipelineError::ModelFile {
+            file: file.to_string(),
+            reason,
+        };
+        let value: serde_json::Value =
+            serde_json::from_str(text).map_err(|e| bad(format!("not a JSON model file: {e}")))?;
+        let version = value.get("format_version");
+        if version.and_then(|v| v.as_u64()) != Some(u64::from(FORMAT_VERSION)) {
+            return Err(PipelineError::FormatVersion {
+                file: file.to_string(),
+                found: version.map_or_else(|| "none".to_string(), |v| v.to_string()),
+                expected: FORMAT_VERSION,
+            });
+        }
+        crate::json::check_matrix_shapes(&value).map_err(bad)?;
+        let model: Self = serde_json::from_value(value)
+            .map_err(|e| bad(format!("not a latent-dmp model: {e}")))?;
+        model
+            .latent
+            .check_consistency()
+            .map_err(|e| bad(e.to_string()))?;
+        model.check().map_err(|e| bad(e.to_string()))?;
+        Ok(model)
+    }
+}
+
+impl<M: LatentModel> LatentDmpModel<M> {
+    /// A model around an already fitted latent model of any kind (the fit of
+    /// [`LatentDmpModel::fit`] after its [`fit`]): learn the DMP on the first demonstration's
+    /// latent trajectory, keep every demonstration's latent start and goal and build the task
+    /// regression. `provenance.spec` is `None`.
+    ///
+    /// # Errors
+    /// Meta data or a latent model that does not match the demonstrations, DMP errors.
+    pub fn from_latent(
+        latent: M,
+        demos: &Sequences,
+        meta: ModelMeta,
+    ) -> Result<Self, PipelineError> {
+        meta.dmp.validate()?;
+        for (what, expected, found) in [
+            ("channel names", demos.dim(), meta.channel_names.len()),
+            ("demonstration meta data", demos.n_seq(), meta.demos.len()),
+            (
+                "latent model data dimension",
+                demos.dim(),
+                latent.data_dim(),
+            ),
+            (
+                "latent points (rows)",
+                demos.n_points(),
+                latent.latent_points().nrows(),
+            ),
+        ] {
+            if expected != found {
+                return Err(PipelineError::Shape {
+                    what: what.into(),
+                    expected,
+                    found,
+                });
+            }
+        }
+        if let Some((row, col)) = crate::linalg::find_non_finite(demos.y()) {
+            return Err(PipelineError::NonFinite { row, col });
+        }
         let z = latent.latent_points().clone();
         let dmp = modulation::learn(&meta.dmp, &demos.split_rows(&z, 0))?;
         let with_hand = meta.body.has_hand(meta.hand);
@@ -334,7 +448,7 @@ impl LatentDmpModel {
             })
             .collect();
         let task = TaskRegression::new("peak wrist height above the shoulder (m)", knots);
-        let (collapsed, stop_reason, objective) = latent.fit_summary();
+        let report = latent.fit_report();
         Ok(Self {
             format_version: FORMAT_VERSION,
             latent,
@@ -348,11 +462,11 @@ impl LatentDmpModel {
             data_variance: column_variance(demos.y()).as_slice().to_vec(),
             provenance: Provenance {
                 inputs: meta.inputs,
-                spec: spec.clone(),
+                spec: None,
                 dmp: meta.dmp,
-                stop_reason,
-                objective,
-                collapsed,
+                stop_reason: report.stop_name(),
+                objective: report.objective,
+                collapsed: report.collapsed,
                 library_version: env!("CARGO_PKG_VERSION").to_string(),
             },
         })
@@ -465,49 +579,14 @@ impl LatentDmpModel {
     }
 
     /// The model as JSON.
-    pub fn to_json(&self) -> Result<String, PipelineError> {
+    pub fn to_json(&self) -> Result<String, PipelineError>
+    where
+        M: Serialize,
+    {
         serde_json::to_string(self).map_err(|e| PipelineError::ModelFile {
             file: "model".into(),
             reason: e.to_string(),
         })
-    }
-
-    /// A model from JSON text read from `file` (named in errors); the format version is
-    /// checked first.
-    pub fn from_json(text: &str, file: &str) -> Result<Self, PipelineError> {
-        let bad = |reason: String| PipelineError::ModelFile {
-            file: file.to_string(),
-            reason,
-        };
-        let value: serde_json::Value =
-            serde_json::from_str(text).map_err(|e| bad(format!("not a JSON model file: {e}")))?;
-        let version = value.get("format_version");
-        if version.and_then(|v| v.as_u64()) != Some(u64::from(FORMAT_VERSION)) {
-            return Err(PipelineError::FormatVersion {
-                file: file.to_string(),
-                found: version.map_or_else(|| "none".to_string(), |v| v.to_string()),
-                expected: FORMAT_VERSION,
-            });
-        }
-        let model: Self = serde_json::from_value(value)
-            .map_err(|e| bad(format!("not a latent-dmp model: {e}")))?;
-        model
-            .latent
-            .check_consistency()
-            .map_err(|e| bad(e.to_string()))?;
-        model.check().map_err(|e| bad(e.to_string()))?;
-        Ok(model)
-    }
-
-    /// Read a model file.
-    pub fn load(path: impl AsRef<std::path::Path>) -> Result<Self, PipelineError> {
-        let path = path.as_ref();
-        let file = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|e| PipelineError::ModelFile {
-            file: file.clone(),
-            reason: format!("cannot read: {e}"),
-        })?;
-        Self::from_json(&text, &file)
     }
 
     /// Internal consistency of a decoded model.

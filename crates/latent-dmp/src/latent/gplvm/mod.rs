@@ -38,7 +38,7 @@
 //! let model = params.fit(&seqs, &x0).unwrap();
 //! assert_eq!(model.method(), Method::Gplvm);
 //! assert!(model.report().objective < model.report().initial_objective);
-//! let ymap = model.map_to_data(model.latent_points());
+//! let ymap = model.map_to_data(model.latent_points()).unwrap();
 //! assert_eq!(ymap.shape(), (20, 4));
 //! ```
 //!
@@ -64,7 +64,9 @@ pub use objective::GplvmObjective;
 pub use prior::{LatentPrior, SimpleSequencePrior, Template};
 pub use project::PointObjective;
 
-use super::{LatentModel, Method};
+use super::{
+    FitReport, LatentModel, MapWorkspace, Method, ModelError, check_latent_points, check_poses,
+};
 use crate::Sequences;
 use crate::gp::{GpError, GpPosterior, KernelParams, Transform};
 use crate::linalg::LinalgError;
@@ -387,6 +389,11 @@ impl Gplvm {
         self.posterior.check_consistency(&self.latent, d)
     }
 
+    /// Which variant of the family the model is.
+    pub fn method(&self) -> Method {
+        self.method
+    }
+
     /// The parameters the model was fitted with.
     pub fn params(&self) -> &GplvmParams {
         &self.params
@@ -467,7 +474,7 @@ impl Gplvm {
     /// let model = GplvmParams { iterations: 50, ..GplvmParams::default() }.fit(&seqs, &x0).unwrap();
     /// let z = model.project(&y.rows(3, 1).into_owned(), &ProjectionOptions::default()).unwrap();
     /// assert_eq!(z.shape(), (1, 2));
-    /// let back = model.map_to_data(&z);
+    /// let back = model.map_to_data(&z).unwrap();
     /// assert!((back.row(0) - y.row(3)).norm() < 0.1 * y.row(3).norm());
     /// ```
     pub fn project(
@@ -481,8 +488,8 @@ impl Gplvm {
 }
 
 impl LatentModel for Gplvm {
-    fn method(&self) -> Method {
-        self.method
+    fn name(&self) -> &'static str {
+        self.method.name()
     }
 
     fn latent_dim(&self) -> usize {
@@ -497,16 +504,57 @@ impl LatentModel for Gplvm {
         &self.latent
     }
 
-    /// Posterior mean + data mean. Latent points with the wrong number of columns or
-    /// non-finite entries give an empty `0 × D` matrix; use [`Gplvm::try_map_to_data`] for
-    /// the typed error.
-    fn map_to_data(&self, z: &DMatrix<f64>) -> DMatrix<f64> {
-        self.try_map_to_data(z)
-            .unwrap_or_else(|_| DMatrix::zeros(0, self.data_mean.len()))
+    /// Posterior mean + data mean, with $k(Z_*, X)$ in the workspace
+    /// ([`GpPosterior::mean_into`]).
+    fn map_into(
+        &self,
+        z: &DMatrix<f64>,
+        out: &mut DMatrix<f64>,
+        work: &mut MapWorkspace,
+    ) -> Result<(), ModelError> {
+        check_latent_points(self, z)?;
+        Ok(self.posterior.mean_into(z, &mut work.cross, out)?)
     }
 
-    /// Posterior variance including bias and white; `None` for invalid latent points.
-    fn predictive_variance(&self, z: &DMatrix<f64>) -> Option<DVector<f64>> {
-        self.try_predictive_variance(z).ok()
+    fn map_to_data(&self, z: &DMatrix<f64>) -> Result<DMatrix<f64>, ModelError> {
+        check_latent_points(self, z)?;
+        Ok(self.posterior.mean(z)?)
+    }
+
+    /// Posterior variance including bias and white.
+    fn predictive_variance(&self, z: &DMatrix<f64>) -> Result<Option<DVector<f64>>, ModelError> {
+        check_latent_points(self, z)?;
+        Ok(Some(self.posterior.variance(z)?))
+    }
+
+    /// [`Gplvm::project`].
+    fn project(
+        &self,
+        y: &DMatrix<f64>,
+        opts: &ProjectionOptions,
+    ) -> Result<DMatrix<f64>, ModelError> {
+        check_poses(self, y)?;
+        Ok(Gplvm::project(self, y, opts)?)
+    }
+
+    fn projection_kind(&self) -> &'static str {
+        "gplvm-projection"
+    }
+
+    fn fit_report(&self) -> FitReport {
+        FitReport {
+            stop: Some(self.report.stop.clone()),
+            iterations: self.report.iterations,
+            objective: self.report.objective,
+            collapsed: self.collapse.collapsed,
+        }
+    }
+
+    /// The template of the simple sequence prior (SS-GPLVM only).
+    fn sequence_template(&self) -> Option<&DMatrix<f64>> {
+        match (&self.params.prior, self.method) {
+            (LatentPrior::SimpleSequence(p), Method::SsGplvm) => Some(p.template.matrix()),
+            _ => None,
+        }
     }
 }

@@ -97,7 +97,7 @@
 //! let model = params.fit(&seqs, &x0).unwrap();
 //! assert_eq!(model.inducing_inputs().shape(), (8, 2));
 //! assert!(model.report().objective < model.report().initial_objective);
-//! assert_eq!(model.map_to_data(model.latent_points()).shape(), (40, 3));
+//! assert_eq!(model.map_to_data(model.latent_points()).unwrap().shape(), (40, 3));
 //! ```
 //!
 //! # References
@@ -114,7 +114,9 @@
 use super::{Collapse, GplvmError, GplvmParams, LatentPrior};
 use crate::Sequences;
 use crate::gp::{KernelParams, LN_2PI, Transform, exp_nonpositive};
-use crate::latent::{LatentModel, Method};
+use crate::latent::{
+    FitReport, LatentModel, MapWorkspace, Method, ModelError, check_latent_points, check_poses,
+};
 use crate::linalg::{CholeskyWorkspace, LinalgError, Op, gemm_into, syrk_lower_into};
 use crate::optim::{Objective, OptimOptions, OptimReport, minimise};
 use nalgebra::{DMatrix, DVector};
@@ -1014,6 +1016,11 @@ impl SparseGplvm {
         &self.lengths
     }
 
+    /// Which model of the family: [`Method::Gplvm`] or [`Method::SsGplvm`].
+    pub fn method(&self) -> Method {
+        self.method
+    }
+
     /// What the optimiser did.
     pub fn report(&self) -> &OptimReport {
         &self.report
@@ -1125,7 +1132,7 @@ impl SparseGplvm {
     /// };
     /// let model = params.fit(&seqs, &x0).unwrap();
     /// let z = model.project(&y.rows(5, 1).into_owned(), &ProjectionOptions::default()).unwrap();
-    /// let back = model.map_to_data(&z);
+    /// let back = model.map_to_data(&z).unwrap();
     /// assert!((back.row(0) - y.row(5)).norm() < 0.1 * y.row(5).norm());
     /// ```
     pub fn project(
@@ -1141,8 +1148,8 @@ impl SparseGplvm {
 }
 
 impl LatentModel for SparseGplvm {
-    fn method(&self) -> Method {
-        self.method
+    fn name(&self) -> &'static str {
+        self.method.name()
     }
 
     fn latent_dim(&self) -> usize {
@@ -1157,15 +1164,66 @@ impl LatentModel for SparseGplvm {
         &self.latent
     }
 
-    /// Posterior mean through the inducing points; invalid latent points give an empty
-    /// `0 × D` matrix (see [`SparseGplvm::try_map_to_data`] for the typed error).
-    fn map_to_data(&self, z: &DMatrix<f64>) -> DMatrix<f64> {
-        self.try_map_to_data(z)
-            .unwrap_or_else(|_| DMatrix::zeros(0, self.data_mean.len()))
+    /// Posterior mean through the inducing points, $k(Z_*, X_u)\alpha_u + \bar y$ with
+    /// $k(Z_*, X_u)$ in the workspace.
+    fn map_into(
+        &self,
+        z: &DMatrix<f64>,
+        out: &mut DMatrix<f64>,
+        work: &mut MapWorkspace,
+    ) -> Result<(), ModelError> {
+        check_latent_points(self, z)?;
+        crate::gp::posterior::posterior_mean_into(
+            &self.inducing,
+            &self.kernel,
+            &self.alpha_u,
+            &self.data_mean,
+            z,
+            &mut work.cross,
+            out,
+        );
+        Ok(())
     }
 
-    /// Posterior variance including bias and noise; `None` for invalid latent points.
-    fn predictive_variance(&self, z: &DMatrix<f64>) -> Option<DVector<f64>> {
-        self.try_predictive_variance(z).ok()
+    fn map_to_data(&self, z: &DMatrix<f64>) -> Result<DMatrix<f64>, ModelError> {
+        check_latent_points(self, z)?;
+        Ok(self.try_map_to_data(z)?)
+    }
+
+    /// Posterior variance including bias and noise.
+    fn predictive_variance(&self, z: &DMatrix<f64>) -> Result<Option<DVector<f64>>, ModelError> {
+        check_latent_points(self, z)?;
+        Ok(Some(self.try_predictive_variance(z)?))
+    }
+
+    /// [`SparseGplvm::project`].
+    fn project(
+        &self,
+        y: &DMatrix<f64>,
+        opts: &crate::latent::ProjectionOptions,
+    ) -> Result<DMatrix<f64>, ModelError> {
+        check_poses(self, y)?;
+        Ok(SparseGplvm::project(self, y, opts)?)
+    }
+
+    fn projection_kind(&self) -> &'static str {
+        "sparse-gplvm-projection"
+    }
+
+    fn fit_report(&self) -> FitReport {
+        FitReport {
+            stop: Some(self.report.stop.clone()),
+            iterations: self.report.iterations,
+            objective: self.report.objective,
+            collapsed: self.collapse.collapsed,
+        }
+    }
+
+    /// The template of the simple sequence prior (SS-GPLVM only).
+    fn sequence_template(&self) -> Option<&DMatrix<f64>> {
+        match (&self.params.base.prior, self.method) {
+            (LatentPrior::SimpleSequence(p), Method::SsGplvm) => Some(p.template.matrix()),
+            _ => None,
+        }
     }
 }
