@@ -28,6 +28,7 @@ pub mod init;
 mod json;
 pub mod kinematics;
 pub mod latent;
+pub mod limits;
 pub mod linalg;
 pub mod optim;
 pub mod pipeline;

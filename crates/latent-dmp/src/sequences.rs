@@ -66,10 +66,28 @@ pub enum SequenceError {
 }
 
 /// $S$ demonstrated sequences stacked into one $N \times D$ matrix.
+///
+/// Decoding (serde) checks the same as [`Sequences::from_stacked`]: a file cannot declare
+/// lengths its data do not have.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "StoredSequences")]
 pub struct Sequences {
     y: DMatrix<f64>,
     lengths: Vec<usize>,
+}
+
+/// The serialised fields of [`Sequences`], checked by [`Sequences::from_stacked`].
+#[derive(Deserialize)]
+struct StoredSequences {
+    y: DMatrix<f64>,
+    lengths: Vec<usize>,
+}
+
+impl TryFrom<StoredSequences> for Sequences {
+    type Error = SequenceError;
+    fn try_from(s: StoredSequences) -> Result<Self, SequenceError> {
+        Sequences::from_stacked(s.y, s.lengths)
+    }
 }
 
 impl Sequences {
@@ -101,7 +119,10 @@ impl Sequences {
         if lengths.is_empty() {
             return Err(SequenceError::Empty);
         }
-        let sum: usize = lengths.iter().sum();
+        let sum = lengths
+            .iter()
+            .try_fold(0usize, |a, &l| a.checked_add(l))
+            .unwrap_or(usize::MAX);
         if sum != y.nrows() {
             return Err(SequenceError::LengthMismatch {
                 sum,

@@ -70,6 +70,19 @@ pub enum FitError {
         /// Lengths found.
         lengths: Vec<usize>,
     },
+    /// A setting is out of its range (see [`crate::limits`]).
+    #[error("invalid {name} = {value}: expected {expected}")]
+    Invalid {
+        /// Which setting.
+        name: &'static str,
+        /// The offending value, as text.
+        value: String,
+        /// What was expected.
+        expected: String,
+    },
+    /// The fit would need more memory than [`crate::limits::MEMORY_BUDGET`].
+    #[error(transparent)]
+    Limit(#[from] crate::limits::LimitError),
     /// The sparse approximation was asked for a method that has none.
     #[error(
         "inducing points (the sparse approximation) are available for gplvm and ss-gplvm, \
@@ -203,6 +216,94 @@ impl Default for FitSpec {
 }
 
 impl FitSpec {
+    /// Check the spec against the training data before anything is allocated: the latent
+    /// dimension ($1 \le q \le D$ for the methods that take one), the inducing points
+    /// ($1 \le M \le N$), the iterations (at most [`MAX_ITERATIONS`]) and the memory the
+    /// fit needs (within [`MEMORY_BUDGET`]; see [`crate::limits`]). [`fit`] calls it.
+    ///
+    /// [`MAX_ITERATIONS`]: crate::limits::MAX_ITERATIONS
+    /// [`MEMORY_BUDGET`]: crate::limits::MEMORY_BUDGET
+    ///
+    /// # Example
+    /// ```
+    /// use latent_dmp::latent::fit::{FitError, FitSpec};
+    /// use latent_dmp::Sequences;
+    /// use nalgebra::DMatrix;
+    /// let seqs = Sequences::from_stacked(DMatrix::zeros(10, 3), vec![10]).unwrap();
+    /// assert!(FitSpec::default().check(&seqs).is_ok());
+    /// let wide = FitSpec { latent_dim: 100_000, ..FitSpec::default() };
+    /// assert!(matches!(wide.check(&seqs), Err(FitError::Invalid { name: "latent_dim", .. })));
+    /// ```
+    pub fn check(&self, seqs: &Sequences) -> Result<(), FitError> {
+        let (n, d) = (seqs.n_points(), seqs.dim());
+        let invalid = |name, value: String, expected: String| FitError::Invalid {
+            name,
+            value,
+            expected,
+        };
+        let q = match self.method {
+            Method::Joint => d,
+            Method::Gtm => 2,
+            _ => self.latent_dim,
+        };
+        if !matches!(self.method, Method::Joint | Method::Gtm) && !(1..=d).contains(&q) {
+            return Err(invalid(
+                "latent_dim",
+                q.to_string(),
+                format!("1 ..= {d} (the pose dimension)"),
+            ));
+        }
+        if self.iterations > crate::limits::MAX_ITERATIONS {
+            return Err(invalid(
+                "iterations",
+                self.iterations.to_string(),
+                format!("at most {}", crate::limits::MAX_ITERATIONS),
+            ));
+        }
+        if let Some(m) = self.inducing_points
+            && !(1..=n).contains(&m)
+        {
+            return Err(invalid(
+                "inducing_points",
+                m.to_string(),
+                format!("1 ..= {n} (the training poses)"),
+            ));
+        }
+        let (nf, df, qf) = (n as f64, d as f64, q as f64);
+        let init = if !self.method.uses_init() {
+            0.0
+        } else if matches!(self.init, Init::Isomap | Init::Lle | Init::Le) {
+            4.0 * nf * nf
+        } else {
+            nf * qf + df * df
+        };
+        let model = match (self.method, self.inducing_points) {
+            (_, Some(m)) => 10.0 * nf * m as f64 + 6.0 * (m as f64).powi(2),
+            (Method::Joint, _) => nf * df,
+            (Method::Pca, _) => 3.0 * df * df,
+            (Method::Gtm, _) => {
+                let k = GtmParams::default().grid_size.pow(2) as f64;
+                4.0 * nf * k + 2.0 * k * df
+            }
+            (Method::Ukr, _) => 8.0 * nf * nf,
+            _ => 10.0 * nf * nf + 4.0 * nf * qf,
+        };
+        let hint = if self.inducing_points.is_none()
+            && matches!(self.method, Method::Gplvm | Method::SsGplvm)
+        {
+            "; fit with fewer poses (resample the demonstrations) or with the sparse \
+             approximation (inducing points, e.g. 200)"
+        } else {
+            "; fit with fewer poses (resample the demonstrations)"
+        };
+        crate::limits::check_memory(
+            4.0 * nf * df + init + model,
+            || format!("a {} fit of {n} poses × {d} channels", self.method),
+            hint,
+        )?;
+        Ok(())
+    }
+
     /// The GPLVM parameters this spec stands for (GPLVM-family methods only).
     pub fn gplvm_params(&self, seqs: &Sequences) -> Result<GplvmParams, FitError> {
         let mut p = GplvmParams {
@@ -438,7 +539,11 @@ pub fn initial_latents(
 }
 
 /// Fit the model described by `spec` to `seqs`.
+///
+/// # Errors
+/// [`FitSpec::check`] first, then the errors of the initialisation and the fit.
 pub fn fit(spec: &FitSpec, seqs: &Sequences) -> Result<AnyModel, FitError> {
+    spec.check(seqs)?;
     let x0 = |q: usize| initial_latents(spec, seqs, q).map(|(x, _)| x);
     if let Some(m) = spec.inducing_points {
         if !matches!(spec.method, Method::Gplvm | Method::SsGplvm) {

@@ -123,7 +123,7 @@ pub fn scg<O: Objective + ?Sized>(
     let mut nsuccess = 0usize;
     let mut beta = 1.0f64;
     let (mut mu, mut kappa, mut theta) = (0.0f64, 0.0f64, 0.0f64);
-    let mut trace = Vec::with_capacity(opts.max_iterations + 1);
+    let mut trace = Vec::with_capacity(opts.max_iterations.min(1 << 16) + 1);
     trace.push(fold);
 
     let mut xplus = vec![0.0; n];

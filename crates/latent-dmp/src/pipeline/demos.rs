@@ -157,7 +157,15 @@ fn segment_error(file: &str, e: DataError) -> PipelineError {
 
 fn finish(y: DMatrix<f64>, frames: Option<usize>) -> Result<DMatrix<f64>, PipelineError> {
     match frames {
-        Some(t) if t != y.nrows() => Ok(resample(&y, t)?),
+        Some(t) if t != y.nrows() => {
+            // the resampled poses, the spline's coefficients and the fit that follows
+            crate::limits::check_memory(
+                8.0 * t as f64 * y.ncols().max(1) as f64,
+                || format!("resampling a demonstration to {t} frames"),
+                "; ask for fewer frames",
+            )?;
+            Ok(resample(&y, t)?)
+        }
         _ => Ok(y),
     }
 }

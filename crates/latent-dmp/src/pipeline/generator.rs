@@ -55,9 +55,24 @@ pub struct Generator<'a, M = AnyModel> {
 
 impl<'a, M: LatentModel> Generator<'a, M> {
     /// A generator of `n`-sample movements (`n ≥ 2`).
+    ///
+    /// # Errors
+    /// `n < 2`; [`PipelineError::Limit`] when the buffers for `n` samples (estimated as
+    /// $n \times (N + D + 6q + 2K)$ numbers for $N$ training poses and $K$ DMP basis
+    /// functions) would exceed [`MEMORY_BUDGET`](crate::limits::MEMORY_BUDGET); mapping
+    /// errors.
     pub fn new(model: &'a LatentDmpModel<M>, n: usize) -> Result<Self, PipelineError> {
-        model.dmp.precompute(n)?;
         let q = model.dmp.dim();
+        let per_sample = model.latent.latent_points().nrows()
+            + model.latent.data_dim()
+            + 6 * q
+            + 2 * model.dmp.weights().nrows().max(model.dmp.weights().ncols());
+        crate::limits::check_memory(
+            n as f64 * per_sample as f64,
+            || format!("a movement of {n} frames"),
+            "; ask for fewer frames",
+        )?;
+        model.dmp.precompute(n)?;
         let modulation = Modulation::default()
             .with_start(vec![0.0; q])
             .with_goal(vec![0.0; q]);

@@ -212,6 +212,9 @@ pub enum PipelineError {
         /// What the model has.
         body: &'static str,
     },
+    /// A request would need more memory than [`crate::limits::MEMORY_BUDGET`].
+    #[error(transparent)]
+    Limit(#[from] crate::limits::LimitError),
     /// The mapping produced a non-finite value.
     #[error("the generated movement has a non-finite value at sample {row}, dimension {col}")]
     NonFinite {

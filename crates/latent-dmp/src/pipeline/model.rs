@@ -599,6 +599,11 @@ impl<M: LatentModel> LatentDmpModel<M> {
             ("training pose dimension", d, self.training.dim()),
             ("data variance", d, self.data_variance.len()),
             ("demonstrations", self.training.n_seq(), self.demos.len()),
+            (
+                "latent points (rows)",
+                self.training.n_points(),
+                self.latent.latent_points().nrows(),
+            ),
         ];
         for (what, expected, found) in checks {
             if expected != found {
