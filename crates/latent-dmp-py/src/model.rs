@@ -332,7 +332,7 @@ impl PyModel {
     /// The latent model's method (``"ss-gplvm"``, ``"gplvm"``, ``"pca"``, …).
     #[getter]
     fn method(&self) -> &'static str {
-        self.inner.provenance.spec.method.name()
+        latent_dmp::latent::LatentModel::name(&self.inner.latent)
     }
 
     /// Task parameter of every demonstration (``None`` where unknown).

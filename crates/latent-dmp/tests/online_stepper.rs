@@ -170,7 +170,10 @@ fn every_mapping_and_its_jacobian_agree_with_the_model_and_central_differences()
                 .collect();
             let zd: Vec<f64> = (0..q).map(|_| rng.random_range(-1.0..1.0)).collect();
             map.map(&z, &zd, &mut y, &mut yd).unwrap();
-            let reference = m.latent.map_to_data(&DMatrix::from_row_slice(1, q, &z));
+            let reference = m
+                .latent
+                .map_to_data(&DMatrix::from_row_slice(1, q, &z))
+                .unwrap();
             let e = max_abs_diff(&y, reference.row(0).iter().copied());
             assert!(
                 e < 1e-10,

@@ -96,8 +96,8 @@ pub struct DemoRecord {
 pub struct Provenance {
     /// How the inputs were given.
     pub inputs: Vec<String>,
-    /// The fit specification.
-    pub spec: FitSpec,
+    /// The fit specification (`None` for a latent model fitted outside [`fit`]).
+    pub spec: Option<FitSpec>,
     /// DMP parameters.
     pub dmp: DmpParams,
     /// Why the optimiser stopped (empty for non-iterative methods).
@@ -111,12 +111,16 @@ pub struct Provenance {
 }
 
 /// A fitted latent DMP model (see the [module docs](super)).
+///
+/// Generic over its latent model: [`AnyModel`] (the default, any method of the paper, what
+/// model files hold) or any other [`LatentModel`] given to
+/// [`LatentDmpModel::from_latent`]; generation and evaluation use only the trait.
 #[derive(Debug, Clone, Serialize, Deserialize)]
-pub struct LatentDmpModel {
+pub struct LatentDmpModel<M = AnyModel> {
     /// File format version ([`FORMAT_VERSION`]).
     pub format_version: u32,
     /// The fitted latent model.
-    pub latent: AnyModel,
+    pub latent: M,
     /// The DMP learned on the first demonstration's latent trajectory (normalised time).
     pub dmp: Dmp,
     /// Every demonstration's latent start, goal, duration and task value.
@@ -292,7 +296,7 @@ fn validate_spec(spec: &FitSpec) -> Result<(), PipelineError> {
     Ok(())
 }
 
-impl LatentDmpModel {
+impl LatentDmpModel<AnyModel> {
     /// Fit the latent model of `spec` to `demos`, learn the DMP on the first demonstration's
     /// latent trajectory and build the task regression.
     ///
@@ -336,59 +340,48 @@ impl LatentDmpModel {
             return Err(PipelineError::NonFinite { row, col });
         }
         let latent = fit(spec, demos)?;
-        let z = latent.latent_points().clone();
-        let dmp = modulation::learn(&meta.dmp, &demos.split_rows(&z, 0))?;
-        let with_hand = meta.body.has_hand(meta.hand);
-        let mut records = Vec::with_capacity(demos.n_seq());
-        for (s, m) in meta.demos.into_iter().enumerate() {
-            let zs = demos.split_rows(&z, s);
-            let (z0, g) = modulation::endpoints(&zs);
-            let task_value = if with_hand {
-                Some(meta.body.peak_hand_height(&demos.sequence(s), meta.hand)?)
-            } else {
-                None
-            };
-            records.push(DemoRecord {
-                meta: m,
-                z0: z0.as_slice().to_vec(),
-                g: g.as_slice().to_vec(),
-                task_value,
+        let mut model = LatentDmpModel::from_latent(latent, demos, meta)?;
+        model.provenance.spec = Some(spec.clone());
+        Ok(model)
+    }
+
+    /// Read a model file.
+    pub fn load(path: impl AsRef<std::path::Path>) -> Result<Self, PipelineError> {
+        let path = path.as_ref();
+        let file = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|e| PipelineError::ModelFile {
+            file: file.clone(),
+            reason: format!("cannot read: {e}"),
+        })?;
+        Self::from_json(&text, &file)
+    }
+
+    /// A model from JSON text read from `file` (named in errors); the format version is
+    /// checked first.
+    pub fn from_json(text: &str, file: &str) -> Result<Self, PipelineError> {
+        let bad = |reason: String| PipelineError::ModelFile {
+            file: file.to_string(),
+            reason,
+        };
+        let value: serde_json::Value =
+            serde_json::from_str(text).map_err(|e| bad(format!("not a JSON model file: {e}")))?;
+        let version = value.get("format_version");
+        if version.and_then(|v| v.as_u64()) != Some(u64::from(FORMAT_VERSION)) {
+            return Err(PipelineError::FormatVersion {
+                file: file.to_string(),
+                found: version.map_or_else(|| "none".to_string(), |v| v.to_string()),
+                expected: FORMAT_VERSION,
             });
         }
-        let knots = records
-            .iter()
-            .filter_map(|r| {
-                r.task_value.map(|v| TaskKnot {
-                    value: v,
-                    z0: r.z0.clone(),
-                    g: r.g.clone(),
-                    duration: r.meta.duration,
-                })
-            })
-            .collect();
-        let task = TaskRegression::new("peak wrist height above the shoulder (m)", knots);
-        let (collapsed, stop_reason, objective) = latent.fit_summary();
-        Ok(Self {
-            format_version: FORMAT_VERSION,
-            latent,
-            dmp,
-            demos: records,
-            channel_names: meta.channel_names,
-            body: meta.body,
-            hand: meta.hand,
-            task,
-            training: demos.clone(),
-            data_variance: column_variance(demos.y()).as_slice().to_vec(),
-            provenance: Provenance {
-                inputs: meta.inputs,
-                spec: spec.clone(),
-                dmp: meta.dmp,
-                stop_reason,
-                objective,
-                collapsed,
-                library_version: env!("CARGO_PKG_VERSION").to_string(),
-            },
-        })
+        crate::json::check_matrix_shapes(&value).map_err(bad)?;
+        let model: Self = serde_json::from_value(value)
+            .map_err(|e| bad(format!("not a latent-dmp model: {e}")))?;
+        model
+            .latent
+            .check_consistency()
+            .map_err(|e| bad(e.to_string()))?;
+        model.check().map_err(|e| bad(e.to_string()))?;
+        Ok(model)
     }
 
     /// Fit `spec` to loaded demonstrations: the [`fit`](Self::fit) of their sequences and
@@ -435,6 +428,114 @@ impl LatentDmpModel {
         Ok(model)
     }
 
+    /// Write the model file atomically ([`crate::fsio`]): an error leaves no partial file.
+    ///
+    /// # Errors
+    /// Serialisation or I/O errors ([`PipelineError::Io`]).
+    pub fn save(&self, path: impl AsRef<std::path::Path>) -> Result<(), PipelineError> {
+        let path = path.as_ref();
+        let json = self.to_json()?;
+        crate::fsio::write_atomic(path, json.as_bytes()).map_err(|source| PipelineError::Io {
+            file: path.display().to_string(),
+            source,
+        })
+    }
+}
+
+impl<M: LatentModel> LatentDmpModel<M> {
+    /// A model around an already fitted latent model of any kind (the fit of
+    /// [`LatentDmpModel::fit`] after its [`fit`]): learn the DMP on the first demonstration's
+    /// latent trajectory, keep every demonstration's latent start and goal and build the task
+    /// regression. `provenance.spec` is `None`.
+    ///
+    /// # Errors
+    /// Meta data or a latent model that does not match the demonstrations, DMP errors.
+    pub fn from_latent(
+        latent: M,
+        demos: &Sequences,
+        meta: ModelMeta,
+    ) -> Result<Self, PipelineError> {
+        meta.dmp.validate()?;
+        for (what, expected, found) in [
+            ("channel names", demos.dim(), meta.channel_names.len()),
+            ("demonstration meta data", demos.n_seq(), meta.demos.len()),
+            (
+                "latent model data dimension",
+                demos.dim(),
+                latent.data_dim(),
+            ),
+            (
+                "latent points (rows)",
+                demos.n_points(),
+                latent.latent_points().nrows(),
+            ),
+        ] {
+            if expected != found {
+                return Err(PipelineError::Shape {
+                    what: what.into(),
+                    expected,
+                    found,
+                });
+            }
+        }
+        if let Some((row, col)) = crate::linalg::find_non_finite(demos.y()) {
+            return Err(PipelineError::NonFinite { row, col });
+        }
+        let z = latent.latent_points().clone();
+        let dmp = modulation::learn(&meta.dmp, &demos.split_rows(&z, 0))?;
+        let with_hand = meta.body.has_hand(meta.hand);
+        let mut records = Vec::with_capacity(demos.n_seq());
+        for (s, m) in meta.demos.into_iter().enumerate() {
+            let zs = demos.split_rows(&z, s);
+            let (z0, g) = modulation::endpoints(&zs);
+            let task_value = if with_hand {
+                Some(meta.body.peak_hand_height(&demos.sequence(s), meta.hand)?)
+            } else {
+                None
+            };
+            records.push(DemoRecord {
+                meta: m,
+                z0: z0.as_slice().to_vec(),
+                g: g.as_slice().to_vec(),
+                task_value,
+            });
+        }
+        let knots = records
+            .iter()
+            .filter_map(|r| {
+                r.task_value.map(|v| TaskKnot {
+                    value: v,
+                    z0: r.z0.clone(),
+                    g: r.g.clone(),
+                    duration: r.meta.duration,
+                })
+            })
+            .collect();
+        let task = TaskRegression::new("peak wrist height above the shoulder (m)", knots);
+        let report = latent.fit_report();
+        Ok(Self {
+            format_version: FORMAT_VERSION,
+            latent,
+            dmp,
+            demos: records,
+            channel_names: meta.channel_names,
+            body: meta.body,
+            hand: meta.hand,
+            task,
+            training: demos.clone(),
+            data_variance: column_variance(demos.y()).as_slice().to_vec(),
+            provenance: Provenance {
+                inputs: meta.inputs,
+                spec: None,
+                dmp: meta.dmp,
+                stop_reason: report.stop_name(),
+                objective: report.objective,
+                collapsed: report.collapsed,
+                library_version: env!("CARGO_PKG_VERSION").to_string(),
+            },
+        })
+    }
+
     /// Replace every demonstration's task parameter by `values` (one each) and rebuild the
     /// task regression on them ([`TaskRegression`]; none with fewer than two distinct
     /// values).
@@ -463,13 +564,8 @@ impl LatentDmpModel {
     /// How the latent model's fit ended.
     pub fn fit_report(&self) -> FitReport {
         let p = &self.provenance;
-        let iterations = match &self.latent {
-            AnyModel::Gplvm(m) => Some(m.report().iterations),
-            AnyModel::SparseGplvm(m) => Some(m.report().iterations),
-            AnyModel::Ukr(m) => usize::try_from(m.iterations()).ok(),
-            AnyModel::Gtm(m) => Some(m.iterations()),
-            _ => None,
-        };
+        let report = self.latent.fit_report();
+        let iterations = report.stop.is_some().then_some(report.iterations);
         FitReport {
             stop_reason: p.stop_reason.clone(),
             iterations,
@@ -507,24 +603,11 @@ impl LatentDmpModel {
                 "a finite number",
             ));
         }
-        let y = self.latent.map_to_data(z);
+        let y = self.latent.map_to_data(z)?;
         if let Some((row, col)) = crate::linalg::find_non_finite(&y) {
             return Err(PipelineError::NonFinite { row, col });
         }
-        Ok((y, self.latent.predictive_variance(z)))
-    }
-
-    /// Write the model file atomically ([`crate::fsio`]): an error leaves no partial file.
-    ///
-    /// # Errors
-    /// Serialisation or I/O errors ([`PipelineError::Io`]).
-    pub fn save(&self, path: impl AsRef<std::path::Path>) -> Result<(), PipelineError> {
-        let path = path.as_ref();
-        let json = self.to_json()?;
-        crate::fsio::write_atomic(path, json.as_bytes()).map_err(|source| PipelineError::Io {
-            file: path.display().to_string(),
-            source,
-        })
+        Ok((y, self.latent.predictive_variance(z)?))
     }
 
     /// Latent dimension $q$.
@@ -693,14 +776,10 @@ impl LatentDmpModel {
                 "a finite number",
             ));
         }
-        Ok(match &self.latent {
-            AnyModel::Gplvm(m) => (m.project(poses, opts)?, "gplvm-projection"),
-            AnyModel::SparseGplvm(m) => (m.project(poses, opts)?, "sparse-gplvm-projection"),
-            AnyModel::Pca(m) => (m.try_project(poses)?, "pca-projection"),
-            AnyModel::Gtm(m) => (m.project(poses)?.1, "gtm-posterior"),
-            AnyModel::Identity(_) => (poses.clone(), "identity"),
-            AnyModel::Ukr(m) => (m.project(poses, opts)?, "ukr-projection"),
-        })
+        Ok((
+            self.latent.project(poses, opts)?,
+            self.latent.projection_kind(),
+        ))
     }
 
     /// Generate `n` poses for `req` (see the [module docs](super)).
@@ -723,49 +802,14 @@ impl LatentDmpModel {
     }
 
     /// The model as JSON.
-    pub fn to_json(&self) -> Result<String, PipelineError> {
+    pub fn to_json(&self) -> Result<String, PipelineError>
+    where
+        M: Serialize,
+    {
         serde_json::to_string(self).map_err(|e| PipelineError::ModelFile {
             file: "model".into(),
             reason: e.to_string(),
         })
-    }
-
-    /// A model from JSON text read from `file` (named in errors); the format version is
-    /// checked first.
-    pub fn from_json(text: &str, file: &str) -> Result<Self, PipelineError> {
-        let bad = |reason: String| PipelineError::ModelFile {
-            file: file.to_string(),
-            reason,
-        };
-        let value: serde_json::Value =
-            serde_json::from_str(text).map_err(|e| bad(format!("not a JSON model file: {e}")))?;
-        let version = value.get("format_version");
-        if version.and_then(|v| v.as_u64()) != Some(u64::from(FORMAT_VERSION)) {
-            return Err(PipelineError::FormatVersion {
-                file: file.to_string(),
-                found: version.map_or_else(|| "none".to_string(), |v| v.to_string()),
-                expected: FORMAT_VERSION,
-            });
-        }
-        let model: Self = serde_json::from_value(value)
-            .map_err(|e| bad(format!("not a latent-dmp model: {e}")))?;
-        model
-            .latent
-            .check_consistency()
-            .map_err(|e| bad(e.to_string()))?;
-        model.check().map_err(|e| bad(e.to_string()))?;
-        Ok(model)
-    }
-
-    /// Read a model file.
-    pub fn load(path: impl AsRef<std::path::Path>) -> Result<Self, PipelineError> {
-        let path = path.as_ref();
-        let file = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|e| PipelineError::ModelFile {
-            file: file.clone(),
-            reason: format!("cannot read: {e}"),
-        })?;
-        Self::from_json(&text, &file)
     }
 
     /// Internal consistency of a decoded model.
@@ -778,6 +822,11 @@ impl LatentDmpModel {
             ("training pose dimension", d, self.training.dim()),
             ("data variance", d, self.data_variance.len()),
             ("demonstrations", self.training.n_seq(), self.demos.len()),
+            (
+                "latent points (rows)",
+                self.training.n_points(),
+                self.latent.latent_points().nrows(),
+            ),
         ];
         for (what, expected, found) in checks {
             if expected != found {
