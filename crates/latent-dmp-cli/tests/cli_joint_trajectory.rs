@@ -43,7 +43,15 @@ fn joint_trajectory_json_and_csv_with_time() {
     let model = fit_model(dir.path());
     let json = dir.path().join("mid.json");
     let csv = dir.path().join("mid.csv");
-    let common = ["generate", "--model", s(&model), "--at", "0.5", "--frames", "400"];
+    let common = [
+        "generate",
+        "--model",
+        s(&model),
+        "--at",
+        "0.5",
+        "--frames",
+        "400",
+    ];
     let mut a = common.to_vec();
     a.extend(["--format", "joint-trajectory", "--out", s(&json)]);
     run(&a);
@@ -100,7 +108,10 @@ fn joint_trajectory_json_and_csv_with_time() {
     }
     // (The fastest channel, the right wrist, turns at over 100 rad/s for a few ms: the
     // differences need the fine sampling.)
-    assert!(worst < 0.01 * vmax, "velocity vs differences: {worst} of {vmax}");
+    assert!(
+        worst < 0.01 * vmax,
+        "velocity vs differences: {worst} of {vmax}"
+    );
     // At rest at the start.
     assert!(vel[0].iter().all(|v| v.abs() < 1e-9));
 }
@@ -110,7 +121,11 @@ fn bad_format_combinations_are_errors_without_files() {
     let dir = tempfile::tempdir().unwrap();
     let model = fit_model(dir.path());
     let cases: [(&[&str], &str, &str); 4] = [
-        (&["--time-column"], "mid.bvh", "--time-column applies to CSV"),
+        (
+            &["--time-column"],
+            "mid.bvh",
+            "--time-column applies to CSV",
+        ),
         (&["--format", "yaml"], "mid.yaml", "unknown --format 'yaml'"),
         (&[], "mid.json", "--format joint-trajectory"),
         (

@@ -96,7 +96,7 @@ fn bench_steps(bencher: Bencher, m: &LatentDmpModel, options: StepperOptions, me
     let mut k = 0usize;
     bencher.bench_local(|| {
         k += 1;
-        if k % 500 == 0 {
+        if k.is_multiple_of(500) {
             st.clone_from(&fresh);
         }
         let y = if measured { Some(&pose[..]) } else { None };

@@ -74,7 +74,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let dt = 1e-3;
     let lag = 1.0 - (-dt / 0.010f64).exp();
     let mut measured = st.command().positions.clone();
-    let (mut switched, mut step_time, mut steps, mut clamped_steps) = (false, 0.0, 0, 0);
+    let (mut switched, mut step_time, mut steps, mut clamped_steps) = (false, 0.0, 0usize, 0usize);
     println!("   t (s)   phase   rate   |measured - commanded| (rad)   clamped joints");
     // Until the phase has run out, then 500 ms more to settle (at most 10 s).
     let (mut done_at, mut settle) = (None, 0);
@@ -102,7 +102,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             settle += 1;
         }
         let cmd = st.command();
-        if steps % 50 == 0 {
+        if steps.is_multiple_of(50) {
             println!(
                 "  {:6.3}  {:6.4}  {:5.3}   {:10.4}                     {}",
                 cmd.time, cmd.phase, cmd.phase_rate, cmd.tracking_error, cmd.clamped
@@ -112,7 +112,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     // Where the movement ends: the pose of the new goal.
     let mut map = PoseMap::new(&model)?;
     let (mut goal_pose, mut v) = (vec![0.0; d], vec![0.0; d]);
-    map.map(st.dmp().goal(), &vec![0.0; model.latent_dim()], &mut goal_pose, &mut v)?;
+    map.map(
+        st.dmp().goal(),
+        &vec![0.0; model.latent_dim()],
+        &mut goal_pose,
+        &mut v,
+    )?;
     let off = st
         .command()
         .positions

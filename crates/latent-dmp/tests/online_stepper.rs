@@ -4,6 +4,8 @@
 //! changes (continuity of the commanded position and velocity, convergence), phase stopping,
 //! joint limits, and bad input leaving the state unchanged.
 
+#![allow(clippy::needless_range_loop)]
+
 use latent_dmp::Sequences;
 use latent_dmp::dmp::GoalScaling;
 use latent_dmp::latent::fit::FitSpec;
@@ -72,11 +74,16 @@ fn stepping_at_one_millisecond_reproduces_generate() {
             gen_vel.row(i).iter().copied(),
         ));
     }
-    eprintln!("{k} steps of 1 ms: max position difference {worst:e} rad, velocity {worst_vel:e} rad/s");
+    eprintln!(
+        "{k} steps of 1 ms: max position difference {worst:e} rad, velocity {worst_vel:e} rad/s"
+    );
     assert!(st.is_done(), "phase clock at the end of {k} steps");
     assert!(worst < 1e-6, "max |stepped - generated| = {worst:e} rad");
     // Velocities: the generator's RK4 velocity through the same Jacobian.
-    assert!(worst_vel < 1e-5, "max velocity difference {worst_vel:e} rad/s");
+    assert!(
+        worst_vel < 1e-5,
+        "max velocity difference {worst_vel:e} rad/s"
+    );
     // The joints really move (the comparison is not trivially met).
     let span = (0..m.data_dim())
         .map(|j| {
@@ -110,7 +117,10 @@ fn varying_steps_reach_the_generated_end_pose() {
     let last = generated.joints.row(32);
     let e = max_abs_diff(&st.command().positions, last.iter().copied());
     eprintln!("varying steps: end pose within {e:e} rad");
-    assert!(e < 1e-6, "end pose differs by {e:e} rad after varying steps");
+    assert!(
+        e < 1e-6,
+        "end pose differs by {e:e} rad after varying steps"
+    );
 }
 
 /// A model of `method` on small smooth data (3 sequences × 12 frames × 4 channels).
@@ -164,7 +174,10 @@ fn every_mapping_and_its_jacobian_agree_with_the_model_and_central_differences()
             map.map(&z, &zd, &mut y, &mut yd).unwrap();
             let reference = m.latent.map_to_data(&DMatrix::from_row_slice(1, q, &z));
             let e = max_abs_diff(&y, reference.row(0).iter().copied());
-            assert!(e < 1e-10, "{method:?}/{inducing:?} trial {trial}: mean {e:e}");
+            assert!(
+                e < 1e-10,
+                "{method:?}/{inducing:?} trial {trial}: mean {e:e}"
+            );
             let h = 1e-5;
             let zp: Vec<f64> = z.iter().zip(&zd).map(|(a, b)| a + h * b).collect();
             let zm: Vec<f64> = z.iter().zip(&zd).map(|(a, b)| a - h * b).collect();
@@ -181,7 +194,10 @@ fn every_mapping_and_its_jacobian_agree_with_the_model_and_central_differences()
             }
         }
         // Wrong lengths are errors.
-        assert!(map.map(&vec![0.0; q + 1], &zd0(q), &mut y, &mut yd).is_err());
+        assert!(
+            map.map(&vec![0.0; q + 1], &zd0(q), &mut y, &mut yd)
+                .is_err()
+        );
     }
 }
 
@@ -279,7 +295,10 @@ fn check_goal_switch(new_goal: &[f64], scaling: GoalScaling, name: &str) -> f64 
         let (mut y, mut yd) = (vec![0.0; m.data_dim()], vec![0.0; m.data_dim()]);
         map.map(new_goal, &[0.0, 0.0], &mut y, &mut yd).unwrap();
         let e = max_abs_diff(&st.command().positions, y.iter().copied());
-        assert!(e < 1e-3, "{name}, dt {dt}: {e} rad from the new goal's pose");
+        assert!(
+            e < 1e-3,
+            "{name}, dt {dt}: {e} rad from the new goal's pose"
+        );
     }
     let (((p1, pb1), (v1, vb1)), ((p2, _), (v2, _))) = (results[0], results[1]);
     eprintln!(
@@ -311,8 +330,14 @@ fn a_goal_switch_is_continuous_and_converges_to_the_new_goal() {
     let kept = check_goal_switch(&g2, GoalScaling::Keep, "kept scale");
     let rescaled = check_goal_switch(&g2, GoalScaling::Rescale, "rescaled, far goal");
     let start_gap = max_abs_diff(&m.demos[0].g, g2.iter().copied());
-    assert!(kept <= 1.5 * start_gap, "kept: excursion {kept} vs gap {start_gap}");
-    assert!(rescaled > 5.0 * kept, "rescaled excursion {rescaled} vs kept {kept}");
+    assert!(
+        kept <= 1.5 * start_gap,
+        "kept: excursion {kept} vs gap {start_gap}"
+    );
+    assert!(
+        rescaled > 5.0 * kept,
+        "rescaled excursion {rescaled} vs kept {kept}"
+    );
 }
 
 #[test]
@@ -362,7 +387,10 @@ fn a_start_pose_request_starts_at_its_projection() {
     let e = max_abs_diff(&st.command().positions, start.iter().copied());
     assert!(e < 0.2, "start pose reconstructed within {e} rad");
     assert!(m.generate(&req, 33).is_ok());
-    assert!(m.resolve(&Request::poses(vec![0.0; 3], vec![0.0; 3])).is_err());
+    assert!(
+        m.resolve(&Request::poses(vec![0.0; 3], vec![0.0; 3]))
+            .is_err()
+    );
 }
 
 #[test]
@@ -392,7 +420,10 @@ fn a_tau_change_keeps_the_velocity_and_rescales_the_rest() {
         );
     }
     let (((p1, pe1), (v1, _)), ((p2, _), (v2, _))) = (results[0], results[1]);
-    assert!(p1 <= 2.5 * pe1, "position change at the τ change {p1} vs {pe1}");
+    assert!(
+        p1 <= 2.5 * pe1,
+        "position change at the τ change {p1} vs {pe1}"
+    );
     assert!(p2 < 0.6 * p1 && v2 < 0.6 * v1, "{p1} -> {p2}, {v1} -> {v2}");
     assert!(
         stepper(&req, StepperOptions::default())
@@ -417,7 +448,10 @@ fn phase_stopping_holds_the_phase_while_held_back_and_resumes() {
         st.step(dt, Some(&y)).unwrap();
         free.step(dt, None).unwrap();
     }
-    assert!((st.phase() - free.phase()).abs() < 1e-12, "no slowing when tracking");
+    assert!(
+        (st.phase() - free.phase()).abs() < 1e-12,
+        "no slowing when tracking"
+    );
     let held = st.command().positions.clone();
     let (xi0, u0) = (st.phase(), -st.phase().ln());
     let mut worst_rate = 0.0f64;
@@ -435,7 +469,9 @@ fn phase_stopping_holds_the_phase_while_held_back_and_resumes() {
         "phase clock advanced {advanced} while held (nominal {nominal}; ξ {xi0} -> {})",
         st.phase()
     );
-    eprintln!("held 100 ms: phase clock advanced {advanced:e} (nominal {nominal:e}), rate <= {worst_rate:e}");
+    eprintln!(
+        "held 100 ms: phase clock advanced {advanced:e} (nominal {nominal:e}), rate <= {worst_rate:e}"
+    );
     assert!(worst_rate < 0.05, "phase rate while held {worst_rate}");
     // Released: the robot follows again and the phase runs at its nominal rate.
     let mut rates = Vec::new();

@@ -50,9 +50,13 @@ fn a_step_does_not_allocate() {
         st.step(1e-3, Some(&measured)).unwrap();
 
         let before = ALLOCS.load(Ordering::SeqCst);
-        for k in 0..500 {
-            let dt = if k % 2 == 0 { 1e-3 } else { 0.7e-3 };
-            let m = if k % 3 == 0 { None } else { Some(&measured[..]) };
+        for k in 0..500usize {
+            let dt = if k.is_multiple_of(2) { 1e-3 } else { 0.7e-3 };
+            let m = if k.is_multiple_of(3) {
+                None
+            } else {
+                Some(&measured[..])
+            };
             st.step(dt, m).unwrap();
         }
         // Refused input allocates nothing either.

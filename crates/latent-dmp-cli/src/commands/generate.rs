@@ -86,9 +86,9 @@ fn format_of(p: &Path, given: Option<&str>) -> Result<Format> {
             "amc" => Format::Amc,
             "bvh" => Format::Bvh,
             "joint-trajectory" => Format::JointTrajectory,
-            other => bail!(
-                "unknown --format '{other}'; expected csv, npy, amc, bvh or joint-trajectory"
-            ),
+            other => {
+                bail!("unknown --format '{other}'; expected csv, npy, amc, bvh or joint-trajectory")
+            }
         });
     }
     Ok(match extension(p).as_str() {

@@ -23,7 +23,7 @@
 //!   demonstration's start and goal nearly coincide in a dimension (but not within the
 //!   degenerate threshold), and a switch late in the movement then makes a large excursion.
 //!   [`GoalScaling::Keep`] ([`DmpStepper::set_goal_with`]) keeps $s$: the acceleration then
-//!   jumps by $	au^2lpha_veta_v\,\Delta g$ only and the system converges to the new goal
+//!   jumps by $\tau^2\alpha_v\beta_v\,\Delta g$ only and the system converges to the new goal
 //!   along the spring–damper.
 //! * **Rate** ([`DmpStepper::set_tau`]): the scaled velocity is rescaled,
 //!   $v \leftarrow v\,\tau_{\text{old}}/\tau_{\text{new}}$, so that the velocity
@@ -392,10 +392,10 @@ impl<'a> DmpStepper<'a> {
                 col,
             });
         }
-        for j in 0..d {
-            self.g[j] = g[j];
+        for (j, &gj) in g.iter().enumerate() {
+            self.g[j] = gj;
             if scaling == GoalScaling::Rescale {
-                self.s[j] = self.dmp.scale_of(j, self.z0[j], g[j]);
+                self.s[j] = self.dmp.scale_of(j, self.z0[j], gj);
             }
         }
         self.refresh_f0();

@@ -136,7 +136,7 @@ impl JointLimits {
                     "lower <= upper, neither NaN",
                 ));
             }
-            if !(vm > 0.0) {
+            if vm.is_nan() || vm <= 0.0 {
                 return Err(PipelineError::invalid(
                     "joint velocity limit",
                     format!("{vm} (joint {j})"),
@@ -355,7 +355,11 @@ impl Stepper {
             .map
             .map(&s.pos, &s.vel, &mut self.raw_pos, &mut self.raw_vel)
             .is_ok();
-        ok && self.raw_pos.iter().chain(&self.raw_vel).all(|v| v.is_finite())
+        ok && self
+            .raw_pos
+            .iter()
+            .chain(&self.raw_vel)
+            .all(|v| v.is_finite())
     }
 
     /// The command from `raw_pos`, `raw_vel` and the limits (`dt`: the step, for the rate
@@ -443,7 +447,11 @@ impl Stepper {
             Err(DmpError::InvalidModulation { .. }) => {
                 return Err(StepError::InvalidDt { value: dt });
             }
-            Err(_) => return Err(StepError::NonFinite { what: "latent state" }),
+            Err(_) => {
+                return Err(StepError::NonFinite {
+                    what: "latent state",
+                });
+            }
         }
         if !self.map_state() {
             self.dmp.restore(&self.snapshot);

@@ -190,7 +190,10 @@ pub fn training_punches() -> latent_dmp::pipeline::Demonstrations {
 
 /// The SS-GPLVM punch model of [`training_punches`] (`iterations` SCG iterations, seed 3;
 /// `inducing`: a sparse fit with that many inducing points).
-pub fn punch_model(iterations: usize, inducing: Option<usize>) -> latent_dmp::pipeline::LatentDmpModel {
+pub fn punch_model(
+    iterations: usize,
+    inducing: Option<usize>,
+) -> latent_dmp::pipeline::LatentDmpModel {
     use latent_dmp::latent::fit::FitSpec;
     use latent_dmp::pipeline::{LatentDmpModel, ModelMeta};
     let (seqs, meta) = ModelMeta::from_demonstrations(training_punches(), vec!["test".into()]);
