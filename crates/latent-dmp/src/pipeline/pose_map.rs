@@ -7,7 +7,7 @@
 //!   z\big),$$
 //!
 //! so one pass over the $n_b \times D$ rows gives both the pose and the joint velocity
-//! (two multiply–adds per entry; vectorised, [`multiversion!`](crate::simd::multiversion)).
+//! (two multiply–adds per entry, vectorised with the wider instruction sets the CPU has).
 //! Only $\nabla b\,\dot z$ is formed, never the $D \times q$ Jacobian.
 //!
 //! | model | $b_i(z)$ | $(\nabla b\,\dot z)_i$ | $W$, $c$ |
