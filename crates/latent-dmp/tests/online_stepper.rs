@@ -616,3 +616,49 @@ fn bad_input_is_a_typed_error_and_changes_nothing() {
     };
     assert!(Stepper::shared(model().clone(), &req, o).is_err());
 }
+
+#[test]
+fn dmp_stepper_changes_at_the_start_equal_a_fresh_start() {
+    use latent_dmp::dmp::{Dmp, DmpParams, Modulation};
+    let demo = DMatrix::from_fn(25, 2, |k, j| {
+        let u = k as f64 / 24.0;
+        (j as f64 + 1.0) * u * u * (3.0 - 2.0 * u) + 0.2 * (3.0 * u).sin()
+    });
+    let dmp = Dmp::learn_uniform(&DmpParams::default(), 1.0, &demo).unwrap();
+    let (g, tau) = (vec![2.5, -1.0], 1.7);
+    // Goal and rate changed before the first step (Table I rescaling) ...
+    let mut a = dmp.clone().into_stepper(&Modulation::default()).unwrap();
+    a.set_goal(&g).unwrap();
+    a.set_tau(tau).unwrap();
+    // ... equal a stepper started with them.
+    let mut b = dmp
+        .stepper(&Modulation::default().with_goal(g.clone()).with_tau(tau))
+        .unwrap();
+    for _ in 0..700 {
+        let (sa, sb) = (a.step(1e-3).unwrap().clone(), b.step(1e-3).unwrap().clone());
+        assert!(max_abs_diff(&sa.pos, sb.pos.iter().copied()) < 1e-12);
+        assert!(max_abs_diff(&sa.vel, sb.vel.iter().copied()) < 1e-12);
+    }
+    // A held phase stays; a step with a negative rate is refused.
+    let xi = a.phase();
+    a.step_slowed(1e-3, 0.0).unwrap();
+    assert_eq!(a.phase(), xi);
+    let before = a.state().clone();
+    assert!(a.step_slowed(1e-3, -1.0).is_err());
+    assert!(a.step_slowed(1e-3, f64::NAN).is_err());
+    assert_eq!(a.state(), &before);
+}
+
+#[test]
+fn the_stepper_owns_its_data() {
+    // No lifetime: it can be moved into another thread or a foreign object.
+    fn owned<T: Send + Sync + 'static>() {}
+    owned::<Stepper>();
+    owned::<latent_dmp::dmp::DmpStepper<'static>>();
+    let mut st = stepper(&Request::interpolate(0, 2, 0.5), StepperOptions::default());
+    let handle = std::thread::spawn(move || {
+        st.step(1e-3, None).unwrap();
+        st.time()
+    });
+    assert_eq!(handle.join().unwrap(), 1e-3);
+}
