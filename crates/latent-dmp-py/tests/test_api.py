@@ -189,3 +189,48 @@ def test_fits_release_the_gil() -> None:
     for t in threads:
         t.join()
     assert [out[1e-3], out[1e-4]] == serial
+
+
+def test_stepper(model: latent_dmp.Model) -> None:
+    """Stepping at the generator's frame time reproduces generate; goal and tau changes,
+    limits and bad input."""
+    mid = model.generate(between=(0, 2), at=0.5)
+    s = model.stepper(between=(0, 2), at=0.5)
+    assert s.time == 0.0 and not s.done
+    assert np.allclose(s.positions, mid[0], atol=1e-9)
+    # 16 steps of about 1 ms per frame
+    dt = s.duration / (len(mid) - 1) / 16
+    rows = [s.positions]
+    while len(rows) < len(mid):
+        for _ in range(16):
+            cmd = s.step(dt)
+        rows.append(cmd["positions"])
+    assert set(cmd) == {"time", "phase", "phase_rate", "tracking_error", "positions", "velocities",
+                        "latent", "latent_velocity", "clamped"}
+    assert cmd["velocities"].shape == (59,) and cmd["latent"].shape == (2,)
+    # RK4 at 1 ms against the generator's own integration (radians; 2.7e-6 measured, against
+    # 1.2e-3 with one step per frame)
+    assert np.max(np.abs(np.array(rows) - mid)) < 1e-5
+    # a measured pose far from the command slows the phase
+    slow = model.stepper(at=0.5, phase_stop_gain=100.0)
+    c = slow.step(0.001, measured=mid[0] + 0.5)
+    assert c["phase_rate"] < 1.0 and c["tracking_error"] > 0
+    # limits clamp
+    lim = model.stepper(at=0.5, max_velocity=np.full(59, 1e-3))
+    for _ in range(20):
+        c = lim.step(0.005)
+    assert c["clamped"] > 0 and np.all(np.abs(c["velocities"]) <= 1e-3 + 1e-12)
+    s.set_goal(task=model.task_values[0])
+    s.set_goal(goal=model.resolve(at=0.0)["goal"])
+    s.set_tau(2.0)
+    assert s.tau == 2.0
+    with pytest.raises(ValueError, match="dt"):
+        s.step(0.0)
+    with pytest.raises(ValueError, match="measured"):
+        s.step(0.001, measured=np.zeros(3))
+    with pytest.raises(ValueError, match="exactly one of"):
+        s.set_goal()
+    with pytest.raises(ValueError, match="one λ"):
+        model.stepper(at=[0.1, 0.2])
+    with pytest.raises(ValueError, match="unknown goal_scaling"):
+        model.stepper(at=0.5, goal_scaling="x")

@@ -98,7 +98,7 @@ def test_bad_generate(small: latent_dmp.Model, kwargs: dict[str, object], messag
 def test_bad_project_map_evaluate(small: latent_dmp.Model) -> None:
     with pytest.raises(ValueError, match="poses to project \\(columns\\): expected 3, found 2"):
         small.project(np.zeros((4, 2)))
-    with pytest.raises(ValueError, match="invalid pose = NaN at row 1, column 0"):
+    with pytest.raises(ValueError, match=r"invalid pose entry = NaN \(pose 1, channel 0\): expected a finite number"):
         small.project(np.array([[0.0, 0.0, 0.0], [np.nan, 0.0, 0.0]]))
     with pytest.raises(ValueError, match="latent points \\(columns\\): expected 2, found 3"):
         small.map(np.zeros((4, 3)))

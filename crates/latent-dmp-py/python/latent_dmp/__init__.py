@@ -16,6 +16,7 @@ Example::
 from ._latent_dmp import (
     Demonstrations,
     Model,
+    Stepper,
     __version__,
     fit,
     load,
@@ -28,6 +29,7 @@ from ._latent_dmp import (
 __all__ = [
     "Demonstrations",
     "Model",
+    "Stepper",
     "__version__",
     "fit",
     "load",

@@ -29,6 +29,31 @@ class Demonstrations:
     @property
     def body(self) -> str: ...
 
+class Stepper:
+    """Online execution of a model, one control-loop step at a time."""
+
+    def step(self, dt: float, measured: Optional[ArrayLike] = None) -> dict[str, Any]: ...
+    def set_goal(
+        self,
+        *,
+        goal: Optional[ArrayLike] = None,
+        goal_pose: Optional[ArrayLike] = None,
+        task: Optional[float] = None,
+    ) -> None: ...
+    def set_tau(self, tau: float) -> None: ...
+    @property
+    def done(self) -> bool: ...
+    @property
+    def time(self) -> float: ...
+    @property
+    def phase(self) -> float: ...
+    @property
+    def duration(self) -> float: ...
+    @property
+    def tau(self) -> float: ...
+    @property
+    def positions(self) -> _Array: ...
+
 class Model:
     """A fitted latent DMP model."""
 
@@ -59,6 +84,24 @@ class Model:
         tau: float = 1.0,
         extrapolate: bool = False,
     ) -> dict[str, Any]: ...
+    def stepper(
+        self,
+        *,
+        between: Optional[tuple[int, int]] = None,
+        at: Union[float, Sequence[float], NDArray[Any], None] = None,
+        z0: Optional[ArrayLike] = None,
+        goal: Optional[ArrayLike] = None,
+        task: Optional[float] = None,
+        start_pose: Optional[ArrayLike] = None,
+        goal_pose: Optional[ArrayLike] = None,
+        tau: float = 1.0,
+        extrapolate: bool = False,
+        phase_stop_gain: float = 0.0,
+        lower: Optional[ArrayLike] = None,
+        upper: Optional[ArrayLike] = None,
+        max_velocity: Optional[ArrayLike] = None,
+        goal_scaling: str = "rescale",
+    ) -> Stepper: ...
     def project(self, poses: ArrayLike) -> _Array: ...
     @overload
     def map(self, latent: ArrayLike, return_var: Literal[False] = False) -> _Array: ...

@@ -28,7 +28,9 @@
 //!    optimised: with the sample count fixed to $T$ in normalised time it leaves the sampled
 //!    path unchanged;
 //! 3. *task parameter* (`e_task_js`): $z_0, g$ from the task regression at $Y$'s measured peak
-//!    wrist height (extrapolated linearly when outside the demonstrated range; flagged).
+//!    wrist height, or at its task value when the new demonstrations carry them
+//!    ([`Demonstrations::task_values`]; extrapolated linearly when outside the demonstrated
+//!    range; flagged).
 //!
 //! Each is compared with $Y$ by the nMSE normalised by the **training** data's per-dimension
 //! variance, constant channels excluded, averaged over dimensions
@@ -399,6 +401,9 @@ pub fn evaluate(
             found: new.seqs.dim(),
         });
     }
+    if let Some(v) = &new.task_values {
+        super::demos::check_task_values(v, new.seqs.n_seq())?;
+    }
     let joint_dmp: Dmp = modulation::learn(&model.provenance.dmp, &model.training.sequence(0))?;
     let has_hand = model.body.has_hand(model.hand);
     let hand = |y: &DMatrix<f64>| -> Result<Option<Vec<Vector3<f64>>>, PipelineError> {
@@ -481,8 +486,12 @@ pub fn evaluate(
         // (3) task parameter
         let (mut task_value, mut e_task, mut task_hand, mut extrapolated) =
             (None, None, None, false);
-        if let (Some(reg), true) = (&model.task, has_hand) {
-            let h = model.body.peak_hand_height(&y, model.hand)?;
+        let given = new.task_values.as_ref().and_then(|v| v.get(s).copied());
+        if let (Some(reg), true) = (&model.task, has_hand || given.is_some()) {
+            let h = match given {
+                Some(h) => h,
+                None => model.body.peak_hand_height(&y, model.hand)?,
+            };
             let p = reg.predict(h, true)?;
             let y3 = generator.generate(&p.z0, &p.g)?.clone();
             task_value = Some(h);
