@@ -136,7 +136,7 @@ impl JointLimits {
                     "lower <= upper, neither NaN",
                 ));
             }
-            if !(vm > 0.0) {
+            if vm.is_nan() || vm <= 0.0 {
                 return Err(PipelineError::invalid(
                     "joint velocity limit",
                     format!("{vm} (joint {j})"),
