@@ -34,7 +34,9 @@ pub struct ReproduceOptions {
     pub gpy_seconds_per_fit: f64,
 }
 
-pub use latent_dmp::experiments::results::GPY_SECONDS_PER_FIT;
+/// GPy's wall time for one 500-iteration SCG fit of the 99 × 57 anchor problem (seconds,
+/// the anchors' record, `bench/anchors/run.sh`): the default of `--gpy-seconds-per-fit`.
+pub const GPY_SECONDS_PER_FIT: f64 = 6.3;
 
 struct Bar(ProgressBar);
 

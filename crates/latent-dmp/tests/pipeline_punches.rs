@@ -399,5 +399,5 @@ fn sparse_ss_gplvm_fits_generates_and_evaluates_like_the_full_model() {
         ..FitSpec::default()
     };
     let e = LatentDmpModel::fit(&seqs, &spec, meta).unwrap_err();
-    assert!(e.to_string().contains("inducing points"), "{e}");
+    assert!(e.to_string().contains("inducing_points = 100"), "{e}");
 }

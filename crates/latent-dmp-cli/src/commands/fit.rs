@@ -3,11 +3,14 @@
 use super::{DemoArgs, command_line};
 use anyhow::{Context, Result, bail};
 use clap::Args;
+use indicatif::{ProgressBar, ProgressStyle};
 use latent_dmp::init::Init;
 use latent_dmp::latent::Method;
 use latent_dmp::latent::fit::{FitSpec, TemplateKind};
+use latent_dmp::optim::Iteration;
 use latent_dmp::pipeline::{LatentDmpModel, ModelMeta, load_demonstrations};
 use latent_dmp_cli::fsio;
+use std::io::IsTerminal;
 use std::path::PathBuf;
 
 /// Options of `fit`.
@@ -45,6 +48,29 @@ pub struct FitArgs {
     /// Model file to write (JSON).
     #[arg(long, value_name = "FILE")]
     pub out: PathBuf,
+    /// No progress bar (it is drawn on stderr only when stderr is a terminal).
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+/// Poses above which a full GP (gplvm, ss-gplvm without `--inducing`) is slow enough to
+/// suggest the sparse approximation: about 1 s per iteration on 2 cores.
+const SLOW_FULL_GP_POSES: usize = 1000;
+
+/// Progress of the optimiser on stderr: iterations, objective, ETA.
+fn progress_bar(args: &FitArgs, iterations: usize) -> ProgressBar {
+    if args.quiet || !std::io::stderr().is_terminal() {
+        return ProgressBar::hidden();
+    }
+    let bar = ProgressBar::new(iterations as u64);
+    bar.set_style(
+        ProgressStyle::with_template(
+            "fit [{bar:30}] {pos}/{len} iterations, objective {msg} (ETA {eta})",
+        )
+        .unwrap_or_else(|_| ProgressStyle::default_bar())
+        .progress_chars("=> "),
+    );
+    bar
 }
 
 /// Run `fit`; returns a one-line summary.
@@ -74,7 +100,26 @@ pub fn run(args: &FitArgs) -> Result<String> {
         ..FitSpec::default()
     };
     let (seqs, meta) = ModelMeta::from_demonstrations(demos, command_line());
-    let model = LatentDmpModel::fit(&seqs, &spec, meta).context("fit failed")?;
+    spec.check(&seqs).context("fit failed")?;
+    let n = seqs.n_points();
+    if args.inducing.is_none()
+        && matches!(method, Method::Gplvm | Method::SsGplvm)
+        && n >= SLOW_FULL_GP_POSES
+        && !args.quiet
+    {
+        eprintln!(
+            "note: a full GP of {n} poses costs O(N³) per iteration; --inducing 200 (the sparse \
+             approximation) is much faster"
+        );
+    }
+    let bar = progress_bar(args, args.iters);
+    let mut observer = |it: &Iteration| {
+        bar.set_position(it.iteration as u64);
+        bar.set_message(format!("{:.6e}", it.objective));
+    };
+    let fitted = LatentDmpModel::fit_observed(&seqs, &spec, meta, &mut observer);
+    bar.finish_and_clear();
+    let model = fitted.context("fit failed")?;
     let json = model.to_json()?;
     fsio::write_atomic(&args.out, json.as_bytes())
         .with_context(|| format!("cannot write {}", args.out.display()))?;

@@ -23,7 +23,6 @@ use crate::kinematics::arm_score::{SuccessMargins, TrajectoryErrors, trajectory_
 use crate::latent::fit::{AnyModel, FitSpec};
 use crate::latent::{LatentModel, Method};
 use nalgebra::DMatrix;
-use rayon::prelude::*;
 
 /// Configuration of the arm experiment.
 #[derive(Debug, Clone)]
@@ -230,13 +229,11 @@ pub fn run(
 ) -> Result<Vec<ArmJob>, ExperimentError> {
     let jobs = jobs(cfg);
     progress.add_total(jobs.len());
-    jobs.into_par_iter()
-        .map(|(spec, w, o)| {
-            let r = run_job(data, cfg, &spec, w, o);
-            progress.inc(1);
-            r
-        })
-        .collect()
+    super::map_collect(jobs, |(spec, w, o)| {
+        let r = run_job(data, cfg, &spec, w, o);
+        progress.inc(1);
+        r
+    })
 }
 
 fn scaled(m: &SuccessMargins, s: f64) -> SuccessMargins {

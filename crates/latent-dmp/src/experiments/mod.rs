@@ -8,9 +8,11 @@
 
 pub mod arm;
 pub mod findings;
-pub mod modulation;
 pub mod punch;
 pub mod results;
+
+/// The DMP operations on latent trajectories (learn, modulate, interpolate), from the pipeline.
+pub use crate::pipeline::modulation;
 
 use std::sync::atomic::{AtomicUsize, Ordering};
 
@@ -36,6 +38,41 @@ pub enum ExperimentError {
     /// Data could not be loaded.
     #[error("data: {0}")]
     Data(String),
+    /// A pipeline operation (DMP on latent trajectories, generation) failed.
+    #[error(transparent)]
+    Pipeline(Box<crate::pipeline::PipelineError>),
+}
+
+impl From<crate::pipeline::PipelineError> for ExperimentError {
+    fn from(e: crate::pipeline::PipelineError) -> Self {
+        ExperimentError::Pipeline(Box::new(e))
+    }
+}
+
+/// `f` over `items`, in parallel with the `parallel` feature (rayon), in order either way;
+/// the first error in item order is returned.
+pub(crate) fn map_collect<T, R, E, F>(items: Vec<T>, f: F) -> Result<Vec<R>, E>
+where
+    T: Send,
+    R: Send,
+    E: Send,
+    F: Fn(T) -> Result<R, E> + Sync + Send,
+{
+    #[cfg(feature = "parallel")]
+    {
+        use rayon::prelude::*;
+        items.into_par_iter().map(f).collect()
+    }
+    #[cfg(not(feature = "parallel"))]
+    {
+        items.into_iter().map(f).collect()
+    }
+}
+
+impl From<crate::eval::EvalError> for ExperimentError {
+    fn from(e: crate::eval::EvalError) -> Self {
+        ExperimentError::Eval(e)
+    }
 }
 
 /// Progress reporting of long experiments (implemented by the command-line tool).

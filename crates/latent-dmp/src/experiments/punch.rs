@@ -20,7 +20,6 @@ use crate::latent::fit::{AnyModel, FitSpec, TemplateKind};
 use crate::latent::{LatentModel, Method};
 use crate::sequences::Sequences;
 use nalgebra::{DMatrix, DVector};
-use rayon::prelude::*;
 
 /// Maps a pose matrix (`T × D`) to hand positions relative to the shoulder.
 pub type HandFn = Box<dyn Fn(&DMatrix<f64>) -> Vec<P3> + Send + Sync>;
@@ -227,14 +226,11 @@ pub fn table2(
         }
     }
     progress.add_total(specs.len());
-    specs
-        .into_par_iter()
-        .map(|spec| {
-            let r = fit_one(data, cfg, spec, &var, &mask);
-            progress.inc(1);
-            r
-        })
-        .collect()
+    super::map_collect(specs, |spec| {
+        let r = fit_one(data, cfg, spec, &var, &mask);
+        progress.inc(1);
+        r
+    })
 }
 
 /// Fig. 9(a): SS-GPLVM e_m^JS against σ² for every template, from the random init.
@@ -261,20 +257,17 @@ pub fn fig9a(
         }
     }
     progress.add_total(specs.len());
-    specs
-        .into_par_iter()
-        .map(|spec| {
-            let fit = fit_one(data, cfg, spec.clone(), &var, &mask)?;
-            progress.inc(1);
-            let js = Summary::of(&fit.errors.e_m_js)?;
-            Ok(Fig9aEntry {
-                template: spec.template.name().to_string(),
-                sigma2: spec.sigma2,
-                e_m_js_mean: js.mean,
-                e_m_js_median: js.median,
-            })
+    super::map_collect(specs, |spec| {
+        let fit = fit_one(data, cfg, spec.clone(), &var, &mask)?;
+        progress.inc(1);
+        let js = Summary::of(&fit.errors.e_m_js)?;
+        Ok(Fig9aEntry {
+            template: spec.template.name().to_string(),
+            sigma2: spec.sigma2,
+            e_m_js_mean: js.mean,
+            e_m_js_median: js.median,
         })
-        .collect()
+    })
 }
 
 fn to_p2(m: &DMatrix<f64>) -> Vec<P2> {

@@ -110,20 +110,18 @@ pub struct Timing {
     /// points).
     pub gpy_estimate_seconds: f64,
     /// GPy's seconds per 500-iteration fit of the 99 × 57 anchor problem used for the
-    /// estimate ([`GPY_SECONDS_PER_FIT`] unless measured and given; also the value read from
-    /// results written before the field existed).
+    /// estimate (the benchmark's recorded 6.3 s unless measured and given; also the value
+    /// read from results written before the field existed).
     #[serde(default = "default_gpy_seconds_per_fit")]
     pub gpy_seconds_per_fit: f64,
     /// Threads used by the parallel fits.
     pub threads: usize,
 }
 
-/// GPy's wall time for one 500-iteration SCG fit of the 99 × 57 anchor problem (seconds,
-/// the anchors' record on the same machine kind).
-pub const GPY_SECONDS_PER_FIT: f64 = 6.3;
-
+/// GPy's seconds per fit read from results written before `gpy_seconds_per_fit` existed:
+/// the anchors' record then (the `reproduce` command's default).
 fn default_gpy_seconds_per_fit() -> f64 {
-    GPY_SECONDS_PER_FIT
+    6.3
 }
 
 /// One cell of Fig. 6.

@@ -543,6 +543,30 @@ pub fn initial_latents(
 /// # Errors
 /// [`FitSpec::check`] first, then the errors of the initialisation and the fit.
 pub fn fit(spec: &FitSpec, seqs: &Sequences) -> Result<AnyModel, FitError> {
+    fit_observed(spec, seqs, &mut crate::optim::Silent)
+}
+
+/// [`fit`], reporting every optimiser iteration of the GPLVM family's SCG fits to
+/// `observer` (for progress bars; the library prints nothing).
+///
+/// # Example
+/// ```
+/// use latent_dmp::latent::fit::{fit_observed, FitSpec};
+/// use latent_dmp::optim::Iteration;
+/// use latent_dmp::Sequences;
+/// use nalgebra::DMatrix;
+/// let y = DMatrix::from_fn(20, 3, |i, j| ((i % 10) as f64 * 0.3 + j as f64).sin());
+/// let seqs = Sequences::from_stacked(y, vec![10, 10]).unwrap();
+/// let mut last = None;
+/// let spec = FitSpec { iterations: 15, ..FitSpec::default() };
+/// fit_observed(&spec, &seqs, &mut |it: &Iteration| last = Some(it.iteration)).unwrap();
+/// assert_eq!(last, Some(15));
+/// ```
+pub fn fit_observed(
+    spec: &FitSpec,
+    seqs: &Sequences,
+    observer: &mut dyn crate::optim::Observer,
+) -> Result<AnyModel, FitError> {
     spec.check(seqs)?;
     let x0 = |q: usize| initial_latents(spec, seqs, q).map(|(x, _)| x);
     if let Some(m) = spec.inducing_points {
@@ -556,9 +580,11 @@ pub fn fit(spec: &FitSpec, seqs: &Sequences) -> Result<AnyModel, FitError> {
             inducing_points: m,
             ..SparseGplvmParams::default()
         };
-        return Ok(AnyModel::SparseGplvm(
-            params.fit(seqs, &x0(spec.latent_dim)?)?,
-        ));
+        return Ok(AnyModel::SparseGplvm(params.fit_observed(
+            seqs,
+            &x0(spec.latent_dim)?,
+            observer,
+        )?));
     }
     Ok(match spec.method {
         Method::Joint => AnyModel::Identity(Identity::fit(seqs)),
@@ -580,7 +606,7 @@ pub fn fit(spec: &FitSpec, seqs: &Sequences) -> Result<AnyModel, FitError> {
         )?),
         Method::Gplvm | Method::GplvmBack | Method::Gpdm | Method::SsGplvm => {
             let params = spec.gplvm_params(seqs)?;
-            AnyModel::Gplvm(params.fit(seqs, &x0(spec.latent_dim)?)?)
+            AnyModel::Gplvm(params.fit_observed(seqs, &x0(spec.latent_dim)?, observer)?)
         }
     })
 }

@@ -35,7 +35,7 @@ pub mod lbfgs;
 pub mod scg;
 
 pub use lbfgs::{LbfgsOptions, lbfgs};
-pub use scg::{ScgOptions, scg};
+pub use scg::{ScgOptions, scg, scg_observed};
 
 use serde::{Deserialize, Serialize};
 
@@ -47,6 +47,54 @@ pub trait Objective {
     /// $f(x)$, writing $\nabla f(x)$ into `grad` (length $n$). A non-finite return value (or a
     /// non-finite gradient entry) marks $x$ as outside the domain.
     fn value_and_gradient(&mut self, x: &[f64], grad: &mut [f64]) -> f64;
+}
+
+/// The state after one iteration of a minimiser, for progress reports.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Iteration {
+    /// Iterations done (1-based).
+    pub iteration: usize,
+    /// The iteration limit.
+    pub max_iterations: usize,
+    /// Objective at the current point.
+    pub objective: f64,
+}
+
+/// Receives every [`Iteration`] of a minimisation (e.g. to draw a progress bar). The library
+/// prints nothing itself; closures `FnMut(&Iteration)` are observers.
+///
+/// ```
+/// use latent_dmp::optim::{minimise_observed, Iteration, Objective, Optimiser, OptimOptions};
+/// struct Quad;
+/// impl Objective for Quad {
+///     fn dim(&self) -> usize { 1 }
+///     fn value_and_gradient(&mut self, x: &[f64], g: &mut [f64]) -> f64 {
+///         g[0] = 2.0 * x[0];
+///         x[0] * x[0]
+///     }
+/// }
+/// let mut seen = Vec::new();
+/// let mut record = |it: &Iteration| seen.push(it.objective);
+/// minimise_observed(Optimiser::Scg, &mut Quad, &[3.0], &OptimOptions::default(), &mut record).unwrap();
+/// assert!(!seen.is_empty() && seen.last().unwrap() < &9.0);
+/// ```
+pub trait Observer {
+    /// Called after every iteration.
+    fn iteration(&mut self, it: &Iteration);
+}
+
+impl<F: FnMut(&Iteration)> Observer for F {
+    fn iteration(&mut self, it: &Iteration) {
+        self(it)
+    }
+}
+
+/// An observer that ignores everything.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Silent;
+
+impl Observer for Silent {
+    fn iteration(&mut self, _it: &Iteration) {}
 }
 
 /// Which minimiser to use.
@@ -231,8 +279,19 @@ pub fn minimise<O: Objective + ?Sized>(
     x0: &[f64],
     opts: &OptimOptions,
 ) -> Result<(Vec<f64>, OptimReport), OptimError> {
+    minimise_observed(optimiser, obj, x0, opts, &mut Silent)
+}
+
+/// [`minimise`], reporting every SCG iteration to `observer` (L-BFGS runs report none).
+pub fn minimise_observed<O: Objective + ?Sized>(
+    optimiser: Optimiser,
+    obj: &mut O,
+    x0: &[f64],
+    opts: &OptimOptions,
+    observer: &mut dyn Observer,
+) -> Result<(Vec<f64>, OptimReport), OptimError> {
     match optimiser {
-        Optimiser::Scg => scg(
+        Optimiser::Scg => scg_observed(
             obj,
             x0,
             &ScgOptions {
@@ -240,6 +299,7 @@ pub fn minimise<O: Objective + ?Sized>(
                 x_tolerance: opts.x_tolerance,
                 f_tolerance: opts.f_tolerance,
             },
+            observer,
         ),
         Optimiser::Lbfgs => lbfgs(
             obj,

@@ -34,7 +34,10 @@
 //!   *Neural Networks* 6(4), 525–533, 1993.
 //! * I. T. Nabney, *NETLAB*, Springer 2002, `scg.m` (netlab 3.3); GPmat `optimi/scg2.m`.
 
-use super::{Objective, OptimError, OptimReport, Optimiser, StopReason, all_finite};
+use super::{
+    Iteration, Objective, Observer, OptimError, OptimReport, Optimiser, Silent, StopReason,
+    all_finite,
+};
 use serde::{Deserialize, Serialize};
 
 /// Options of [`scg`]. Defaults: 500 iterations, tolerances $10^{-4}$ (netlab/GPmat).
@@ -86,6 +89,17 @@ pub fn scg<O: Objective + ?Sized>(
     obj: &mut O,
     x0: &[f64],
     opts: &ScgOptions,
+) -> Result<(Vec<f64>, OptimReport), OptimError> {
+    scg_observed(obj, x0, opts, &mut Silent)
+}
+
+/// [`scg`], reporting every iteration (its number and the current objective) to
+/// `observer`.
+pub fn scg_observed<O: Objective + ?Sized>(
+    obj: &mut O,
+    x0: &[f64],
+    opts: &ScgOptions,
+    observer: &mut dyn Observer,
 ) -> Result<(Vec<f64>, OptimReport), OptimError> {
     let n = obj.dim();
     if x0.len() != n {
@@ -235,6 +249,11 @@ pub fn scg<O: Objective + ?Sized>(
                 *di = gamma * *di - gi;
             }
         }
+        observer.iteration(&Iteration {
+            iteration: j,
+            max_iterations: opts.max_iterations,
+            objective: fold,
+        });
         j += 1;
     }
     let report = OptimReport {

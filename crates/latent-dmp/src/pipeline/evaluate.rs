@@ -45,11 +45,11 @@
 //! * GPmat `fgplvmOptimisePoint` (projection of new poses).
 
 use super::demos::Demonstrations;
+use super::modulation::{self, modulation_errors};
 use super::{Generator, LatentDmpModel, PipelineError};
 use crate::data::resample;
 use crate::dmp::Dmp;
 use crate::eval::{Summary, nmse_per_dim, varying_dims};
-use crate::experiments::modulation::{self, modulation_errors};
 use crate::latent::{LatentModel, ProjectionOptions};
 use crate::optim::{Objective, OptimOptions, Optimiser, minimise};
 use nalgebra::{DMatrix, DVector, Vector3};

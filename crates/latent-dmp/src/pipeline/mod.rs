@@ -6,8 +6,7 @@
 //! 1. a latent model $y = f(z)$ fitted to all demonstrations ([`AnyModel`](crate::latent::fit::AnyModel), any method of the
 //!    paper; the SS-GPLVM by default);
 //! 2. a DMP learned on the **first** demonstration's latent trajectory $Z^{(1)}$ in
-//!    normalised time $u_i = i/(T-1) \in [0, 1]$ (as in
-//!    [`experiments::modulation`](crate::experiments::modulation));
+//!    normalised time $u_i = i/(T-1) \in [0, 1]$ ([`modulation`]);
 //! 3. every demonstration's latent start $z_0^{(s)}$, goal $g^{(s)}$ and recorded duration
 //!    $T^{(s)}$ (seconds); the measured task parameter (for punches: the peak wrist height
 //!    above the shoulder, metres) and its [`TaskRegression`];
@@ -68,6 +67,7 @@ pub mod demos;
 pub mod evaluate;
 pub mod generator;
 pub mod model;
+pub mod modulation;
 pub mod task;
 
 pub use body::{Body, JointPositions};

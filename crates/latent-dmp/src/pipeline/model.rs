@@ -9,12 +9,12 @@
 //!   2009, §III (learn on one sequence, modulate $z_0$ and $g$, interpolate).
 
 use super::demos::{DemoMeta, Demonstrations};
+use super::modulation;
 use super::{Body, Generator, PipelineError, TaskKnot, TaskRegression};
 use crate::data::punches::Hand;
 use crate::dmp::{Dmp, DmpParams};
 use crate::eval::column_variance;
-use crate::experiments::modulation;
-use crate::latent::fit::{AnyModel, FitSpec, fit};
+use crate::latent::fit::{AnyModel, FitSpec, fit_observed};
 use crate::latent::{LatentModel, Method};
 use crate::sequences::Sequences;
 use nalgebra::DMatrix;
@@ -96,7 +96,7 @@ pub struct DemoRecord {
 pub struct Provenance {
     /// How the inputs were given.
     pub inputs: Vec<String>,
-    /// The fit specification (`None` for a latent model fitted outside [`fit`]).
+    /// The fit specification (`None` for a latent model fitted outside [`fit`](crate::latent::fit::fit)).
     pub spec: Option<FitSpec>,
     /// DMP parameters.
     pub dmp: DmpParams,
@@ -301,6 +301,17 @@ impl LatentDmpModel<AnyModel> {
     /// assert_eq!(back.demos, model.demos);
     /// ```
     pub fn fit(demos: &Sequences, spec: &FitSpec, meta: ModelMeta) -> Result<Self, PipelineError> {
+        Self::fit_observed(demos, spec, meta, &mut crate::optim::Silent)
+    }
+
+    /// [`fit`](Self::fit), reporting every optimiser iteration of the latent model's fit to
+    /// `observer` ([`fit_observed`](crate::latent::fit::fit_observed)).
+    pub fn fit_observed(
+        demos: &Sequences,
+        spec: &FitSpec,
+        meta: ModelMeta,
+        observer: &mut dyn crate::optim::Observer,
+    ) -> Result<Self, PipelineError> {
         validate_spec(spec)?;
         meta.dmp.validate()?;
         if meta.channel_names.len() != demos.dim() {
@@ -320,7 +331,7 @@ impl LatentDmpModel<AnyModel> {
         if let Some((row, col)) = crate::linalg::find_non_finite(demos.y()) {
             return Err(PipelineError::NonFinite { row, col });
         }
-        let latent = fit(spec, demos)?;
+        let latent = fit_observed(spec, demos, observer)?;
         let mut model = LatentDmpModel::from_latent(latent, demos, meta)?;
         model.provenance.spec = Some(spec.clone());
         Ok(model)
@@ -380,7 +391,7 @@ impl LatentDmpModel<AnyModel> {
 
 impl<M: LatentModel> LatentDmpModel<M> {
     /// A model around an already fitted latent model of any kind (the fit of
-    /// [`LatentDmpModel::fit`] after its [`fit`]): learn the DMP on the first demonstration's
+    /// [`LatentDmpModel::fit`] after its [`fit`](crate::latent::fit::fit)): learn the DMP on the first demonstration's
     /// latent trajectory, keep every demonstration's latent start and goal and build the task
     /// regression. `provenance.spec` is `None`.
     ///

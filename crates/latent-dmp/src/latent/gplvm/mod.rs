@@ -70,7 +70,7 @@ use super::{
 use crate::Sequences;
 use crate::gp::{GpError, GpPosterior, KernelParams, Transform};
 use crate::linalg::LinalgError;
-use crate::optim::{OptimError, OptimOptions, OptimReport, Optimiser, minimise};
+use crate::optim::{OptimError, OptimOptions, OptimReport, Optimiser};
 use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
 
@@ -295,9 +295,19 @@ impl GplvmParams {
     /// assert_eq!(model.report().iterations, 20);
     /// ```
     pub fn fit(&self, seqs: &Sequences, x0: &DMatrix<f64>) -> Result<Gplvm, GplvmError> {
+        self.fit_observed(seqs, x0, &mut crate::optim::Silent)
+    }
+
+    /// [`fit`](Self::fit), reporting every optimiser iteration to `observer`.
+    pub fn fit_observed(
+        &self,
+        seqs: &Sequences,
+        x0: &DMatrix<f64>,
+        observer: &mut dyn crate::optim::Observer,
+    ) -> Result<Gplvm, GplvmError> {
         let mut obj = GplvmObjective::new(self, seqs, x0)?;
         let p0 = obj.initial_point();
-        let (p, report) = minimise(
+        let (p, report) = crate::optim::minimise_observed(
             self.optimiser,
             &mut obj,
             &p0,
@@ -307,6 +317,7 @@ impl GplvmParams {
                 f_tolerance: self.f_tolerance,
                 ..OptimOptions::default()
             },
+            observer,
         )?;
         // Re-evaluate at the returned point to leave its factorisation in the buffers.
         obj.evaluate(&p, None)?;

@@ -118,7 +118,7 @@ use crate::latent::{
     FitReport, LatentModel, MapWorkspace, Method, ModelError, check_latent_points, check_poses,
 };
 use crate::linalg::{CholeskyWorkspace, LinalgError, Op, gemm_into, syrk_lower_into};
-use crate::optim::{Objective, OptimOptions, OptimReport, minimise};
+use crate::optim::{Objective, OptimOptions, OptimReport};
 use nalgebra::{DMatrix, DVector};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -345,10 +345,20 @@ impl SparseGplvmParams {
     /// assert_eq!(model.report().iterations, 30);
     /// ```
     pub fn fit(&self, seqs: &Sequences, x0: &DMatrix<f64>) -> Result<SparseGplvm, GplvmError> {
+        self.fit_observed(seqs, x0, &mut crate::optim::Silent)
+    }
+
+    /// [`fit`](Self::fit), reporting every optimiser iteration to `observer`.
+    pub fn fit_observed(
+        &self,
+        seqs: &Sequences,
+        x0: &DMatrix<f64>,
+        observer: &mut dyn crate::optim::Observer,
+    ) -> Result<SparseGplvm, GplvmError> {
         let mut obj = SparseObjective::new(self, seqs, x0)?;
         let p0 = obj.initial_point();
         let b = &self.base;
-        let (p, report) = minimise(
+        let (p, report) = crate::optim::minimise_observed(
             b.optimiser,
             &mut obj,
             &p0,
@@ -358,6 +368,7 @@ impl SparseGplvmParams {
                 f_tolerance: b.f_tolerance,
                 ..OptimOptions::default()
             },
+            observer,
         )?;
         let mut g = vec![0.0; p.len()];
         obj.evaluate(&p, Some(&mut g))?;

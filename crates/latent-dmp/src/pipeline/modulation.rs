@@ -1,5 +1,5 @@
 //! Learning, modulating and interpolating DMPs on the latent trajectories of a fitted model:
-//! the operations every experiment of the paper is built from.
+//! the operations the pipeline and every experiment of the paper are built from.
 //!
 //! Time convention: every demonstrated sequence is parametrised by normalised time
 //! $t_i = i/(T-1) \in [0, 1]$, so a DMP learned on one sequence and modulated to another
@@ -11,12 +11,12 @@
 //! * *interpolate*: $z_0 = (1-\lambda) z_0^{(a)} + \lambda z_0^{(b)}$, likewise $g$.
 
 use crate::dmp::{Dmp, DmpParams, Modulation};
-use crate::eval::{EvalError, nmse_per_dim};
+use crate::eval::nmse_per_dim;
 use crate::latent::LatentModel;
 use crate::sequences::Sequences;
 use nalgebra::{DMatrix, DVector};
 
-use super::ExperimentError;
+use super::PipelineError;
 
 /// Normalised sample times $i/(T-1)$.
 pub fn unit_times(t: usize) -> Vec<f64> {
@@ -25,7 +25,7 @@ pub fn unit_times(t: usize) -> Vec<f64> {
 }
 
 /// Learn a DMP on a trajectory (`T × d`) sampled at normalised times.
-pub fn learn(params: &DmpParams, traj: &DMatrix<f64>) -> Result<Dmp, ExperimentError> {
+pub fn learn(params: &DmpParams, traj: &DMatrix<f64>) -> Result<Dmp, PipelineError> {
     Ok(Dmp::learn(params, &unit_times(traj.nrows()), traj)?)
 }
 
@@ -35,7 +35,7 @@ pub fn generate(
     z0: &DVector<f64>,
     g: &DVector<f64>,
     n: usize,
-) -> Result<DMatrix<f64>, ExperimentError> {
+) -> Result<DMatrix<f64>, PipelineError> {
     let m = Modulation::default()
         .with_start(z0.as_slice().to_vec())
         .with_goal(g.as_slice().to_vec());
@@ -81,7 +81,7 @@ pub fn modulation_errors(
     data_var: &DVector<f64>,
     mask: &[bool],
     learn_on: Option<usize>,
-) -> Result<ModulationErrors, ExperimentError> {
+) -> Result<ModulationErrors, PipelineError> {
     let z = model.latent_points();
     let recon = model.map_to_data(z)?;
     let e_r = nmse_per_dim(&recon, seqs.y(), data_var, Some(mask))?;
@@ -118,10 +118,4 @@ pub fn modulation_errors(
         }
     }
     Ok(out)
-}
-
-impl From<EvalError> for ExperimentError {
-    fn from(e: EvalError) -> Self {
-        ExperimentError::Eval(e)
-    }
 }
