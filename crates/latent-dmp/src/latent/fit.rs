@@ -250,7 +250,7 @@ impl FitSpec {
             return Err(invalid(
                 "latent_dim",
                 q.to_string(),
-                format!("1 ..= {d} (the pose dimension)"),
+                format!("at least 1 and at most {d} (the pose dimension)"),
             ));
         }
         if self.iterations > crate::limits::MAX_ITERATIONS {
@@ -266,7 +266,7 @@ impl FitSpec {
             return Err(invalid(
                 "inducing_points",
                 m.to_string(),
-                format!("1 ..= {n} (the training poses)"),
+                format!("at least 1 and at most {n} inducing points (the training poses)"),
             ));
         }
         let (nf, df, qf) = (n as f64, d as f64, q as f64);
