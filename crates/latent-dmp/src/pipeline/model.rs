@@ -9,12 +9,12 @@
 //!   2009, §III (learn on one sequence, modulate $z_0$ and $g$, interpolate).
 
 use super::demos::{DemoMeta, Demonstrations, check_task_values};
+use super::modulation;
 use super::{Body, Generator, PipelineError, TaskKnot, TaskRegression};
 use crate::data::punches::Hand;
 use crate::dmp::{Dmp, DmpParams};
 use crate::eval::column_variance;
-use crate::experiments::modulation;
-use crate::latent::fit::{AnyModel, FitSpec, fit};
+use crate::latent::fit::{AnyModel, FitSpec, fit_observed};
 use crate::latent::{LatentModel, Method, ProjectionOptions};
 use crate::sequences::Sequences;
 use nalgebra::{DMatrix, DVector};
@@ -96,7 +96,7 @@ pub struct DemoRecord {
 pub struct Provenance {
     /// How the inputs were given.
     pub inputs: Vec<String>,
-    /// The fit specification (`None` for a latent model fitted outside [`fit`]).
+    /// The fit specification (`None` for a latent model fitted outside [`fit`](crate::latent::fit::fit)).
     pub spec: Option<FitSpec>,
     /// DMP parameters.
     pub dmp: DmpParams,
@@ -320,6 +320,17 @@ impl LatentDmpModel<AnyModel> {
     /// assert_eq!(back.demos, model.demos);
     /// ```
     pub fn fit(demos: &Sequences, spec: &FitSpec, meta: ModelMeta) -> Result<Self, PipelineError> {
+        Self::fit_observed(demos, spec, meta, &mut crate::optim::Silent)
+    }
+
+    /// [`fit`](Self::fit), reporting every optimiser iteration of the latent model's fit to
+    /// `observer` ([`fit_observed`](crate::latent::fit::fit_observed)).
+    pub fn fit_observed(
+        demos: &Sequences,
+        spec: &FitSpec,
+        meta: ModelMeta,
+        observer: &mut dyn crate::optim::Observer,
+    ) -> Result<Self, PipelineError> {
         validate_spec(spec)?;
         meta.dmp.validate()?;
         if meta.channel_names.len() != demos.dim() {
@@ -339,7 +350,7 @@ impl LatentDmpModel<AnyModel> {
         if let Some((row, col)) = crate::linalg::find_non_finite(demos.y()) {
             return Err(PipelineError::NonFinite { row, col });
         }
-        let latent = fit(spec, demos)?;
+        let latent = fit_observed(spec, demos, observer)?;
         let mut model = LatentDmpModel::from_latent(latent, demos, meta)?;
         model.provenance.spec = Some(spec.clone());
         Ok(model)
@@ -410,9 +421,23 @@ impl LatentDmpModel<AnyModel> {
     /// assert!(model.task.is_some());
     /// ```
     pub fn fit_demonstrations(
+        demos: Demonstrations,
+        spec: &FitSpec,
+        inputs: Vec<String>,
+    ) -> Result<Self, PipelineError> {
+        Self::fit_demonstrations_observed(demos, spec, inputs, &mut crate::optim::Silent)
+    }
+
+    /// [`fit_demonstrations`](Self::fit_demonstrations), reporting every optimiser iteration
+    /// of the latent model's fit to `observer`.
+    ///
+    /// # Errors
+    /// As [`fit_demonstrations`](Self::fit_demonstrations).
+    pub fn fit_demonstrations_observed(
         mut demos: Demonstrations,
         spec: &FitSpec,
         inputs: Vec<String>,
+        observer: &mut dyn crate::optim::Observer,
     ) -> Result<Self, PipelineError> {
         if spec.method == Method::SsGplvm && demos.seqs.equal_length().is_none() {
             return Err(PipelineError::UnequalLengths {
@@ -421,7 +446,7 @@ impl LatentDmpModel<AnyModel> {
         }
         let task_values = demos.task_values.take();
         let (seqs, meta) = ModelMeta::from_demonstrations(demos, inputs);
-        let mut model = Self::fit(&seqs, spec, meta)?;
+        let mut model = Self::fit_observed(&seqs, spec, meta, observer)?;
         if let Some(v) = task_values {
             model.set_task_values(&v)?;
         }
@@ -444,7 +469,7 @@ impl LatentDmpModel<AnyModel> {
 
 impl<M: LatentModel> LatentDmpModel<M> {
     /// A model around an already fitted latent model of any kind (the fit of
-    /// [`LatentDmpModel::fit`] after its [`fit`]): learn the DMP on the first demonstration's
+    /// [`LatentDmpModel::fit`] after its [`fit`](crate::latent::fit::fit)): learn the DMP on the first demonstration's
     /// latent trajectory, keep every demonstration's latent start and goal and build the task
     /// regression. `provenance.spec` is `None`.
     ///
