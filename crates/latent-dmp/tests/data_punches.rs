@@ -158,6 +158,7 @@ fn elevations_match_the_data_readme() {
         .iter()
         .chain(&t.set.left_jabs)
         .chain(&t.set.right_cross)
+        .chain(&t.set.right_crosses)
     {
         let (frame, e) = elevation_at_extension(&t.skel, &t.pos, p.hand, p.window).unwrap();
         let want = p.elevation_deg.unwrap();
@@ -191,8 +192,9 @@ fn punch_windows_follow_the_speed_rule() {
         );
         assert!(w.start < p.peak && p.peak < w.end);
     }
-    // the committed left-jab windows are exactly what the function computes
-    for p in &t.set.left_jabs {
+    // the committed left-jab and right-cross windows are exactly what the function computes
+    assert_eq!(t.set.right_crosses.len(), 9);
+    for p in t.set.left_jabs.iter().chain(&t.set.right_crosses) {
         let w = punch_window(&t.skel, &t.pos, p.hand, p.peak, params).unwrap();
         assert_eq!(w, p.window, "{}", p.label);
     }

@@ -95,8 +95,12 @@ pub struct PunchSet {
     pub training: Vec<Punch>,
     /// Other straight left jabs.
     pub left_jabs: Vec<Punch>,
-    /// A right-cross triple.
+    /// A right-cross triple (published windows).
     pub right_cross: Vec<Punch>,
+    /// All straight right crosses, windows by [`punch_window`] (empty in files without
+    /// them).
+    #[serde(default)]
+    pub right_crosses: Vec<Punch>,
 }
 
 /// Load a punch set from JSON.
@@ -121,6 +125,7 @@ pub fn load_punch_set(path: impl AsRef<Path>) -> Result<PunchSet, DataError> {
         .iter()
         .chain(&set.left_jabs)
         .chain(&set.right_cross)
+        .chain(&set.right_crosses)
     {
         if p.window.end < p.window.start || p.peak < p.window.start || p.peak > p.window.end {
             return Err(DataError::Json {
