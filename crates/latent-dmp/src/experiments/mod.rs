@@ -1,5 +1,6 @@
 //! Experiments of the paper: the arm (Fig. 6, Figs. 2 and 5) and the punches (Table II,
-//! Figs. 7–9), as library functions returning [`results`] structures. Nothing here prints;
+//! Figs. 7–9), and beyond it generated movements against real ones ([`ground_truth`]), as
+//! library functions returning [`results`] structures. Nothing here prints;
 //! progress is reported through [`Progress`].
 //!
 //! Determinism: every fit gets its own seed from [`job_seed`] (the run's seed and the job's
@@ -8,6 +9,7 @@
 
 pub mod arm;
 pub mod findings;
+pub mod ground_truth;
 pub mod modulation;
 pub mod punch;
 pub mod results;
@@ -33,6 +35,15 @@ pub enum ExperimentError {
     /// Data could not be loaded.
     #[error("data: {0}")]
     Data(String),
+    /// A pipeline step (fit, generation, evaluation) failed.
+    #[error(transparent)]
+    Pipeline(Box<crate::pipeline::PipelineError>),
+}
+
+impl From<crate::pipeline::PipelineError> for ExperimentError {
+    fn from(e: crate::pipeline::PipelineError) -> Self {
+        ExperimentError::Pipeline(Box::new(e))
+    }
 }
 
 /// Progress reporting of long experiments (implemented by the command-line tool).

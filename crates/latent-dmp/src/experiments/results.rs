@@ -58,6 +58,10 @@ pub struct ReproduceResults {
     pub fig8: Vec<LatentMap>,
     /// The paper's qualitative findings, checked on this run.
     pub findings: Vec<Finding>,
+    /// Beyond the paper: generated movements against real ones (leave-one-out over the
+    /// straight left jabs and right crosses of 13_17; empty in results written before it).
+    #[serde(default)]
+    pub ground_truth: super::ground_truth::GroundTruth,
 }
 
 /// Configuration of a `reproduce` run.

@@ -27,8 +27,15 @@
 //!    L-BFGS then runs from the best few (`fit_runs`). τ is not
 //!    optimised: with the sample count fixed to $T$ in normalised time it leaves the sampled
 //!    path unchanged;
-//! 3. *task parameter* (`e_task_js`): $z_0, g$ from the task regression at $Y$'s measured peak
-//!    wrist height (extrapolated linearly when outside the demonstrated range; flagged).
+//! 3. *task parameter* (`e_task_js`): the model's task request
+//!    ([`LatentDmpModel::generate`] with [`Request::task`], the model's
+//!    [`TaskMode`](super::TaskMode)) at $Y$'s measured peak wrist height (extrapolated
+//!    when outside the demonstrated range; flagged), with its task error
+//!    (`task_peak_error_cm`) and realism ([`super::baselines`]).
+//!
+//! Beside them, the baselines and references of [`super::baselines`] for the same task value
+//! (`nearest_task_copy_*`, `blend_*`, `calibrated_blend_*`, `mean_demo_*`), and the realism of
+//! every movement.
 //!
 //! Each is compared with $Y$ by the nMSE normalised by the **training** data's per-dimension
 //! variance, constant channels excluded, averaged over dimensions
@@ -44,8 +51,9 @@
 //!   2009, §IV-B (error measures).
 //! * GPmat `fgplvmOptimisePoint` (projection of new poses).
 
+use super::baselines::{Judge, Score, baseline_movements};
 use super::demos::Demonstrations;
-use super::{Generator, LatentDmpModel, PipelineError};
+use super::{Generator, LatentDmpModel, PipelineError, Request};
 use crate::data::resample;
 use crate::dmp::Dmp;
 use crate::eval::{Summary, nmse_per_dim, varying_dims};
@@ -53,6 +61,7 @@ use crate::experiments::modulation::{self, modulation_errors};
 use crate::latent::fit::AnyModel;
 use crate::latent::gplvm::{LatentPrior, ProjectionOptions};
 use crate::optim::{Objective, OptimOptions, Optimiser, minimise};
+use crate::sequences::Sequences;
 use nalgebra::{DMatrix, DVector, Vector3};
 use serde::{Deserialize, Serialize};
 
@@ -125,6 +134,55 @@ pub struct NewDemoEvaluation {
     pub copy_nearest_hand_rmse_cm: Option<f64>,
     /// Hand RMS (cm) of the joint-space DMP.
     pub joint_dmp_hand_rmse_cm: Option<f64>,
+    /// |measured task value of (3) − requested|, cm.
+    #[serde(default)]
+    pub task_peak_error_cm: Option<f64>,
+    /// Realism of (3) ([`super::baselines`]).
+    #[serde(default)]
+    pub task_realism: Option<f64>,
+    /// Reference: mean of the training demonstrations (nMSE).
+    #[serde(default)]
+    pub mean_demo_js: Option<f64>,
+    /// Reference: mean of the training demonstrations (hand RMS, cm).
+    #[serde(default)]
+    pub mean_demo_hand_rmse_cm: Option<f64>,
+    /// Reference: mean of the training demonstrations (realism).
+    #[serde(default)]
+    pub mean_demo_realism: Option<f64>,
+    /// Baseline: training demonstration nearest in task value, copied (nMSE).
+    #[serde(default)]
+    pub nearest_task_copy_js: Option<f64>,
+    /// Baseline: nearest in task value (hand RMS, cm).
+    #[serde(default)]
+    pub nearest_task_copy_hand_rmse_cm: Option<f64>,
+    /// Baseline: nearest in task value (realism).
+    #[serde(default)]
+    pub nearest_task_copy_realism: Option<f64>,
+    /// Baseline: blend of the two demonstrations bracketing the task value, λ from the task
+    /// values (nMSE).
+    #[serde(default)]
+    pub blend_js: Option<f64>,
+    /// Baseline: blend (hand RMS, cm).
+    #[serde(default)]
+    pub blend_hand_rmse_cm: Option<f64>,
+    /// Baseline: blend (realism).
+    #[serde(default)]
+    pub blend_realism: Option<f64>,
+    /// Baseline: blend with λ calibrated to the task value (nMSE).
+    #[serde(default)]
+    pub calibrated_blend_js: Option<f64>,
+    /// Baseline: calibrated blend (hand RMS, cm).
+    #[serde(default)]
+    pub calibrated_blend_hand_rmse_cm: Option<f64>,
+    /// Baseline: calibrated blend (task error, cm).
+    #[serde(default)]
+    pub calibrated_blend_task_error_cm: Option<f64>,
+    /// Baseline: calibrated blend (realism).
+    #[serde(default)]
+    pub calibrated_blend_realism: Option<f64>,
+    /// Baseline: joint-space DMP (realism).
+    #[serde(default)]
+    pub joint_dmp_realism: Option<f64>,
     /// Latent start of (2).
     pub fit_z0: Vec<f64>,
     /// Latent goal of (2).
@@ -485,18 +543,43 @@ pub fn evaluate(
         let e_fit_js = scorer.score(&y2)?;
         let fit_hand = rmse(&hand(&y2)?, &real_hand);
 
-        // (3) task parameter
+        // (3) task parameter, the model's default task request; baselines from the task
         let (mut task_value, mut e_task, mut task_hand, mut extrapolated) =
             (None, None, None, false);
+        let mut task_scores: Option<(Score, Vec<(&'static str, Score)>)> = None;
         if let (Some(reg), true) = (&model.task, has_hand) {
             let h = model.body.peak_hand_height(&y, model.hand)?;
-            let p = reg.predict(h, true)?;
-            let y3 = generator.generate(&p.z0, &p.g)?.clone();
+            let (lo, hi) = reg.range();
+            let y3 = model.generate(&Request::task(h).extrapolating(), t)?.joints;
             task_value = Some(h);
-            extrapolated = p.extrapolated;
+            extrapolated = h < lo || h > hi;
             e_task = Some(scorer.score(&y3)?);
             task_hand = rmse(&hand(&y3)?, &real_hand);
+            let training: Vec<DMatrix<f64>> = (0..model.training.n_seq())
+                .map(|k| {
+                    let yk = model.training.sequence(k);
+                    if yk.nrows() == t {
+                        Ok(yk)
+                    } else {
+                        resample(&yk, t)
+                    }
+                })
+                .collect::<Result<_, _>>()?;
+            let training = Sequences::new(&training)?;
+            let values: Vec<f64> = model.demos.iter().filter_map(|r| r.task_value).collect();
+            let judge = Judge::new(&model.body, model.hand, model.training.y(), y.clone())?;
+            let moves = baseline_movements(&training, &values, &judge, &model.provenance.dmp)?;
+            let mut scored = Vec::with_capacity(moves.len() + 1);
+            for (name, m) in &moves {
+                scored.push((*name, judge.score(m)?));
+            }
+            task_scores = Some((judge.score(&y3)?, scored));
         }
+        let pick = |name: &str, f: fn(&Score) -> f64| {
+            task_scores
+                .as_ref()
+                .and_then(|(_, v)| v.iter().find(|(n, _)| *n == name).map(|(_, s)| f(s)))
+        };
 
         // baselines
         let mut copy = (f64::INFINITY, 0usize, DMatrix::zeros(0, 0));
@@ -517,6 +600,14 @@ pub fn evaluate(
         let yj = modulation::generate(&joint_dmp, &first, &last, t)?;
         let joint_dmp_js = scorer.score(&yj)?;
         let joint_hand = rmse(&hand(&yj)?, &real_hand);
+        let joint_realism = match (&task_scores, has_hand) {
+            (Some(_), true) => Some(
+                Judge::new(&model.body, model.hand, model.training.y(), y.clone())?
+                    .score(&yj)?
+                    .realism,
+            ),
+            _ => None,
+        };
 
         out.new.push(NewDemoEvaluation {
             source: meta.source.clone(),
@@ -538,6 +629,22 @@ pub fn evaluate(
             task_hand_rmse_cm: task_hand,
             copy_nearest_hand_rmse_cm: copy_hand,
             joint_dmp_hand_rmse_cm: joint_hand,
+            task_peak_error_cm: task_scores.as_ref().map(|(s, _)| s.task_error_cm),
+            task_realism: task_scores.as_ref().map(|(s, _)| s.realism),
+            mean_demo_js: pick("mean_demo", |s| s.js),
+            mean_demo_hand_rmse_cm: pick("mean_demo", |s| s.hand_rmse_cm),
+            mean_demo_realism: pick("mean_demo", |s| s.realism),
+            nearest_task_copy_js: pick("nearest_task_copy", |s| s.js),
+            nearest_task_copy_hand_rmse_cm: pick("nearest_task_copy", |s| s.hand_rmse_cm),
+            nearest_task_copy_realism: pick("nearest_task_copy", |s| s.realism),
+            blend_js: pick("blend", |s| s.js),
+            blend_hand_rmse_cm: pick("blend", |s| s.hand_rmse_cm),
+            blend_realism: pick("blend", |s| s.realism),
+            calibrated_blend_js: pick("calibrated_blend", |s| s.js),
+            calibrated_blend_hand_rmse_cm: pick("calibrated_blend", |s| s.hand_rmse_cm),
+            calibrated_blend_task_error_cm: pick("calibrated_blend", |s| s.task_error_cm),
+            calibrated_blend_realism: pick("calibrated_blend", |s| s.realism),
+            joint_dmp_realism: joint_realism,
             fit_z0,
             fit_g,
         });

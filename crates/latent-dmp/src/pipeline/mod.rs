@@ -5,7 +5,8 @@
 //!
 //! 1. a latent model $y = f(z)$ fitted to all demonstrations ([`AnyModel`](crate::latent::fit::AnyModel), any method of the
 //!    paper; the SS-GPLVM by default);
-//! 2. a DMP learned on the **first** demonstration's latent trajectory $Z^{(1)}$ in
+//! 2. a DMP learned on the **first** demonstration's latent trajectory $Z^{(1)}$ (or the one
+//!    [`DmpSource`] names) in
 //!    normalised time $u_i = i/(T-1) \in [0, 1]$ (as in
 //!    [`experiments::modulation`](crate::experiments::modulation));
 //! 3. every demonstration's latent start $z_0^{(s)}$, goal $g^{(s)}$ and recorded duration
@@ -27,11 +28,19 @@
 //!   $z_0 = (1-\lambda) z_0^{(i)} + \lambda z_0^{(j)}$, likewise $g$ and $T$ (the paper's
 //!   §IV-B); $\lambda \in [0, 1]$ unless extrapolation is allowed;
 //! * explicit latent start and goal;
-//! * a task parameter value $h$: $z_0(h), g(h), T(h)$ from the [`TaskRegression`].
+//! * a task parameter value $h$: $z_0(h), g(h), T(h)$ from the [`TaskRegression`], by
+//!   default calibrated so that the generated movement's measured task value is $h$
+//!   ([`TaskMode`]).
+//!
+//! The DMP is learned on the first demonstration's latent trajectory unless the model's
+//! [`DmpSource`] says otherwise (the demonstration of median task value, or the mean latent
+//! trajectory).
 //!
 //! [`Generator`] is the allocation-free hot path (preallocated DMP output, kernel and pose
 //! buffers); [`evaluate()`] computes the paper's errors on the model's own demonstrations and
-//! three ways of reproducing new demonstrations beside two baselines.
+//! three ways of reproducing new demonstrations beside the baselines of [`baselines`]
+//! (movements made from the demonstrations without a latent model, and the measures that
+//! judge a movement against a real one).
 //!
 //! No data normalisation is applied: poses are Euler angles in radians as in the paper, and
 //! the GP centres them by their mean (GPmat's default), stored in the fitted model.
@@ -63,6 +72,7 @@
 //! * N. D. Lawrence, "Probabilistic non-linear principal component analysis with Gaussian
 //!   process latent variable models", JMLR 6, 2005 (projection of new data).
 
+pub mod baselines;
 pub mod body;
 pub mod demos;
 pub mod evaluate;
@@ -75,9 +85,10 @@ pub use demos::{DemoMeta, DemoSource, Demonstrations, LoadOptions, load_demonstr
 pub use evaluate::{EvaluateOptions, Evaluation, NewDemoEvaluation, evaluate};
 pub use generator::Generator;
 pub use model::{
-    DemoRecord, FORMAT_VERSION, Generated, LatentDmpModel, ModelMeta, Provenance, Request, Target,
+    DemoRecord, DmpSource, FORMAT_VERSION, Generated, LatentDmpModel, ModelMeta, Provenance,
+    Request, Target,
 };
-pub use task::{TaskKnot, TaskPrediction, TaskRegression};
+pub use task::{TaskKnot, TaskMode, TaskPrediction, TaskRegression};
 
 use crate::data::DataError;
 

@@ -9,6 +9,7 @@
 //!   2009, §III (learn on one sequence, modulate $z_0$ and $g$, interpolate).
 
 use super::demos::{DemoMeta, Demonstrations};
+use super::task::{TaskMode, solve_nearest};
 use super::{Body, Generator, PipelineError, TaskKnot, TaskRegression};
 use crate::data::punches::Hand;
 use crate::dmp::{Dmp, DmpParams};
@@ -38,6 +39,57 @@ pub struct ModelMeta {
     pub dmp: DmpParams,
     /// How the inputs were given (e.g. the command line), for provenance.
     pub inputs: Vec<String>,
+    /// Which latent sequence the DMP is learned on (default [`DmpSource::DEFAULT`]).
+    pub dmp_source: DmpSource,
+    /// How task requests are served (default [`TaskMode::DEFAULT`]).
+    pub task_mode: TaskMode,
+}
+
+/// The latent sequence the model's DMP is learned on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum DmpSource {
+    /// The first demonstration's (the paper's §III; model files without the field).
+    #[default]
+    First,
+    /// The demonstration with the median task value (the lower median; the first without
+    /// task values).
+    MedianTask,
+    /// The mean latent trajectory over the demonstrations, sample by sample (demonstrations
+    /// of one length; otherwise the first).
+    MeanLatent,
+}
+
+impl DmpSource {
+    /// What new fits use.
+    pub const DEFAULT: DmpSource = DmpSource::First;
+
+    /// The latent trajectory to learn on, from the latent points `z` of `demos`.
+    fn sequence(self, demos: &Sequences, z: &DMatrix<f64>, records: &[DemoRecord]) -> DMatrix<f64> {
+        match self {
+            DmpSource::First => demos.split_rows(z, 0),
+            DmpSource::MedianTask => {
+                let mut v: Vec<(f64, usize)> = records
+                    .iter()
+                    .enumerate()
+                    .filter_map(|(s, r)| r.task_value.map(|h| (h, s)))
+                    .collect();
+                v.sort_by(|a, b| a.0.total_cmp(&b.0));
+                let s = v.get(v.len().saturating_sub(1) / 2).map_or(0, |p| p.1);
+                demos.split_rows(z, s)
+            }
+            DmpSource::MeanLatent => match demos.equal_length() {
+                Some(_) => {
+                    let mut m = demos.split_rows(z, 0);
+                    for s in 1..demos.n_seq() {
+                        m += demos.split_rows(z, s);
+                    }
+                    m / demos.n_seq() as f64
+                }
+                None => demos.split_rows(z, 0),
+            },
+        }
+    }
 }
 
 impl ModelMeta {
@@ -58,6 +110,8 @@ impl ModelMeta {
             hand: Hand::L,
             dmp: DmpParams::default(),
             inputs: Vec::new(),
+            dmp_source: DmpSource::DEFAULT,
+            task_mode: TaskMode::DEFAULT,
         }
     }
 
@@ -72,6 +126,8 @@ impl ModelMeta {
                 hand: d.hand,
                 dmp: DmpParams::default(),
                 inputs,
+                dmp_source: DmpSource::DEFAULT,
+                task_mode: TaskMode::DEFAULT,
             },
         )
     }
@@ -129,6 +185,9 @@ pub struct LatentDmpModel {
     pub hand: Hand,
     /// Task-parameter regression, when at least two demonstrations have distinct task values.
     pub task: Option<TaskRegression>,
+    /// Which latent sequence the DMP was learned on (files without the field: the first).
+    #[serde(default)]
+    pub dmp_source: DmpSource,
     /// The training poses.
     pub training: Sequences,
     /// Population variance of every pose channel over the training poses (normalises
@@ -304,7 +363,6 @@ impl LatentDmpModel {
         }
         let latent = fit(spec, demos)?;
         let z = latent.latent_points().clone();
-        let dmp = modulation::learn(&meta.dmp, &demos.split_rows(&z, 0))?;
         let with_hand = meta.body.has_hand(meta.hand);
         let mut records = Vec::with_capacity(demos.n_seq());
         for (s, m) in meta.demos.into_iter().enumerate() {
@@ -322,6 +380,7 @@ impl LatentDmpModel {
                 task_value,
             });
         }
+        let dmp = modulation::learn(&meta.dmp, &meta.dmp_source.sequence(demos, &z, &records))?;
         let knots = records
             .iter()
             .filter_map(|r| {
@@ -333,7 +392,11 @@ impl LatentDmpModel {
                 })
             })
             .collect();
-        let task = TaskRegression::new("peak wrist height above the shoulder (m)", knots);
+        let task =
+            TaskRegression::new("peak wrist height above the shoulder (m)", knots).map(|mut t| {
+                t.mode = meta.task_mode;
+                t
+            });
         let (collapsed, stop_reason, objective) = latent.fit_summary();
         Ok(Self {
             format_version: FORMAT_VERSION,
@@ -344,6 +407,7 @@ impl LatentDmpModel {
             body: meta.body,
             hand: meta.hand,
             task,
+            dmp_source: meta.dmp_source,
             training: demos.clone(),
             data_variance: column_variance(demos.y()).as_slice().to_vec(),
             provenance: Provenance {
@@ -356,6 +420,19 @@ impl LatentDmpModel {
                 library_version: env!("CARGO_PKG_VERSION").to_string(),
             },
         })
+    }
+
+    /// Learn the model's DMP anew on the latent sequence `source` names (its latent model,
+    /// demonstrations and task map stay).
+    ///
+    /// # Errors
+    /// DMP learning errors.
+    pub fn relearn_dmp(&mut self, source: DmpSource) -> Result<(), PipelineError> {
+        let z = self.latent.latent_points().clone();
+        let seq = source.sequence(&self.training, &z, &self.demos);
+        self.dmp = modulation::learn(&self.provenance.dmp, &seq)?;
+        self.dmp_source = source;
+        Ok(())
     }
 
     /// Latent dimension $q$.
@@ -451,8 +528,16 @@ impl LatentDmpModel {
     /// # Errors
     /// Invalid requests (index, λ, task value, τ, dimensions), `n < 2`, non-finite output.
     pub fn generate(&self, req: &Request, n: usize) -> Result<Generated, PipelineError> {
-        let (z0, g, duration) = self.resolve(req)?;
+        let (mut z0, mut g, mut duration) = self.resolve(req)?;
         let mut generator = Generator::new(self, n)?;
+        if let (Target::Task { value }, Some(reg)) = (&req.target, &self.task)
+            && reg.mode == TaskMode::Calibrated
+            && self.body.has_hand(self.hand)
+        {
+            let d;
+            (z0, g, d) = self.calibrated_task(*value, &mut generator)?;
+            duration = d / req.tau.unwrap_or(1.0);
+        }
         generator.generate(&z0, &g)?;
         Ok(Generated {
             latent: generator.latent().clone(),
@@ -462,6 +547,42 @@ impl LatentDmpModel {
             duration,
             frame_time: duration / (n.max(2) - 1) as f64,
         })
+    }
+
+    /// Latent start, goal and duration (before τ) whose generated movement has the measured
+    /// task value `value`: the task map's parameter solved on movements of `generator`
+    /// ([`TaskMode::Calibrated`], see [`super::task`]), whatever the model's mode. The
+    /// range check is the caller's ([`LatentDmpModel::resolve`]).
+    ///
+    /// # Errors
+    /// No task regression or no hand in the body; generation errors other than non-finite
+    /// poses (which count as misses).
+    pub fn calibrated_task(
+        &self,
+        value: f64,
+        generator: &mut Generator<'_>,
+    ) -> Result<(Vec<f64>, Vec<f64>, f64), PipelineError> {
+        let reg = self.task.as_ref().ok_or(PipelineError::NoTaskRegression)?;
+        if !value.is_finite() {
+            return Err(PipelineError::invalid(
+                "task value",
+                value,
+                "a finite number",
+            ));
+        }
+        let (lo, hi) = reg.range();
+        let w = hi - lo;
+        let mut f = |s: f64| -> Result<f64, PipelineError> {
+            let p = reg.predict(s, true)?;
+            match generator.generate(&p.z0, &p.g) {
+                Ok(y) => Ok(self.body.peak_hand_height(y, self.hand)? - value),
+                Err(PipelineError::NonFinite { .. }) => Ok(f64::NAN),
+                Err(e) => Err(e),
+            }
+        };
+        let (s, _) = solve_nearest(&mut f, lo - w, hi + w, 48, value)?;
+        let p = reg.predict(s, true)?;
+        Ok((p.z0, p.g, p.duration))
     }
 
     /// The model as JSON.

@@ -19,6 +19,16 @@
 //! own finding: the latent space need not be linear in the task parameter, so an intermediate
 //! $h$ gives an intermediate, not an exact, punch height.
 //!
+//! **Calibration** ([`TaskMode::Calibrated`]): the map above does not check the task value
+//! of the movement it produces (a DMP learned on one demonstration, modulated to
+//! interpolated endpoints, need not peak at the interpolated height). Generation takes
+//! microseconds, so the map is inverted numerically on generated movements: with
+//! $m(s)$ the measured task value of the movement generated from $z_0(s), g(s)$, the
+//! request $h$ is served by the root $s^*$ of $m(s) = h$ nearest $s = h$ ([`solve_nearest`]:
+//! a scan of $s$ over the range widened by its width on each side, then bisection on the sign
+//! change nearest $h$; without a sign change the scanned $s$ of the smallest $|m(s) - h|$).
+//! The duration follows $T(s^*)$.
+//!
 //! # References
 //! * S. Bitzer, S. Vijayakumar, "Latent Spaces for Dynamic Movement Primitives", Humanoids
 //!   2009, §IV-B and Fig. 9(b) (interpolated punches are denser towards one end).
@@ -39,6 +49,24 @@ pub struct TaskKnot {
     pub duration: f64,
 }
 
+/// How a task value becomes the DMP's start and goal.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum TaskMode {
+    /// $z_0(h), g(h)$ read off the piecewise-linear map (the paper's interpolation with
+    /// $\lambda$ from the task value); what model files without the field were fitted with.
+    #[default]
+    Interpolated,
+    /// The map's parameter solved so that the generated movement's measured task value
+    /// equals the request (see the [module docs](self)).
+    Calibrated,
+}
+
+impl TaskMode {
+    /// What new fits use.
+    pub const DEFAULT: TaskMode = TaskMode::Calibrated;
+}
+
 /// Piecewise-linear task-parameter regression (see the [module docs](self)).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct TaskRegression {
@@ -46,6 +74,84 @@ pub struct TaskRegression {
     pub parameter: String,
     /// Knots sorted by value (at least two).
     pub knots: Vec<TaskKnot>,
+    /// How requests are served.
+    #[serde(default)]
+    pub mode: TaskMode,
+}
+
+/// The root of `f(s) = 0` on `[lo, hi]` nearest `nominal`: `f` on `scan + 1` evenly spaced
+/// points, then bisection (to `1e-10` of the interval) on the sign change nearest
+/// `nominal`; without a sign change the scanned point of the smallest `|f|`. Returns
+/// `(s, |f(s)|)`.
+///
+/// ```
+/// use latent_dmp::pipeline::task::solve_nearest;
+/// // roots at ±1: the one nearest 0.8
+/// let (s, e) = solve_nearest(&mut |s: f64| Ok::<_, ()>(s * s - 1.0), -2.0, 2.0, 40, 0.8).unwrap();
+/// assert!((s - 1.0).abs() < 1e-8 && e < 1e-8);
+/// ```
+pub fn solve_nearest<E>(
+    f: &mut dyn FnMut(f64) -> Result<f64, E>,
+    lo: f64,
+    hi: f64,
+    scan: usize,
+    nominal: f64,
+) -> Result<(f64, f64), E> {
+    let scan = scan.max(1);
+    let grid: Vec<f64> = (0..=scan)
+        .map(|i| lo + (hi - lo) * i as f64 / scan as f64)
+        .collect();
+    let mut vals = Vec::with_capacity(grid.len());
+    for &s in &grid {
+        vals.push(f(s)?);
+    }
+    let mut best: Option<(f64, usize)> = None;
+    for i in 0..grid.len() {
+        if vals[i] == 0.0 {
+            return Ok((grid[i], 0.0));
+        }
+        if i + 1 < grid.len()
+            && vals[i].is_finite()
+            && vals[i + 1].is_finite()
+            && vals[i].signum() != vals[i + 1].signum()
+        {
+            let d = (0.5 * (grid[i] + grid[i + 1]) - nominal).abs();
+            if best.is_none_or(|b| d < b.0) {
+                best = Some((d, i));
+            }
+        }
+    }
+    let Some((_, i)) = best else {
+        let i = (0..grid.len())
+            .filter(|&i| vals[i].is_finite())
+            .min_by(|&i, &j| vals[i].abs().total_cmp(&vals[j].abs()))
+            .unwrap_or(0);
+        return Ok((grid[i], vals[i].abs()));
+    };
+    let (mut a, mut b, mut fa) = (grid[i], grid[i + 1], vals[i]);
+    let tol = 1e-10 * (hi - lo).abs().max(1e-300);
+    let mut best = if vals[i].abs() < vals[i + 1].abs() {
+        (a, vals[i].abs())
+    } else {
+        (b, vals[i + 1].abs())
+    };
+    while (b - a).abs() > tol {
+        let m = 0.5 * (a + b);
+        let fm = f(m)?;
+        if fm.abs() < best.1 {
+            best = (m, fm.abs());
+        }
+        if fm == 0.0 || !fm.is_finite() {
+            break;
+        }
+        if fm.signum() == fa.signum() {
+            a = m;
+            fa = fm;
+        } else {
+            b = m;
+        }
+    }
+    Ok(best)
 }
 
 /// Output of [`TaskRegression::predict`].
@@ -97,6 +203,7 @@ impl TaskRegression {
         (merged.len() >= 2).then(|| Self {
             parameter: parameter.into(),
             knots: merged.into_iter().map(|(k, _)| k).collect(),
+            mode: TaskMode::default(),
         })
     }
 

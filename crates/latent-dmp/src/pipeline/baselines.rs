@@ -1,0 +1,289 @@
+//! Movements a user can make from demonstrations without a latent model, and how a
+//! movement is judged against a real one.
+//!
+//! # Measures
+//! With $Y$ the real movement, $\hat Y$ another one ($T \times D$, normalised time), $v_t$,
+//! $\hat v_t$ their wrist points relative to the shoulder (metres, [`Body::hand_vectors`]):
+//!
+//! * **task error** $|h(\hat Y) - h|$ in cm, $h(\cdot) = \max_t v_{t,y}$ (the requested task
+//!   value: the real movement's);
+//! * **nMSE** in joint space, normalised by the training movements' per-channel variance,
+//!   constant channels excluded ([`crate::eval`]);
+//! * **wrist-path RMS** $\sqrt{\frac1T\sum_t\lVert\hat v_t - v_t\rVert^2}$ in cm;
+//! * **realism**: an average of misaligned movements is slower and shorter than any real
+//!   one, so it cannot score well here. With the path length $L = \sum_t \lVert v_{t+1} -
+//!   v_t\rVert$ (cm) and the peak speed in normalised time $S = (T-1)\max_t\lVert v_{t+1} -
+//!   v_t\rVert$ (cm per movement duration; free of the duration, which is not compared),
+//!   $$\text{realism} = \sqrt{\frac{\hat L}{L}\cdot\frac{\hat S}{S}},$$
+//!   1 for a movement as long and as fast as the real one, below 1 for blurred ones. $L$ and
+//!   $S$ are reported too, to set them against the range of real movements' own values.
+//!
+//! # Baselines (no latent model) and references
+//! From training movements of one length $T$ with task values $h_k$ ([`baseline_movements`]):
+//!
+//! * `nearest_task_copy`: the training movement nearest in task value, copied;
+//! * `blend`: $(1-\lambda) Y_a + \lambda Y_b$ of the two training movements bracketing $h$
+//!   (the end pair outside the range, [`bracket`]), time-normalised, with
+//!   $\lambda = (h - h_a)/(h_b - h_a)$ clamped to $[0, 1]$ (outside the range: the end
+//!   movement; extrapolating from two close task values would multiply their difference
+//!   several times over);
+//! * `calibrated_blend`: the same pair with $\lambda$ solved so that $h$ of the blend equals
+//!   the request ([`calibrate_blend`]: scan of $\lambda \in [-1, 2]$, bisection on the
+//!   crossing nearest the task-value $\lambda$, [`solve_nearest`]; the same search as
+//!   [`TaskMode::Calibrated`](super::TaskMode::Calibrated));
+//! * `joint_dmp`: a DMP in joint space learned on the nearest training movement, started at
+//!   the blended first pose and ending at the blended last pose (the clamped λ);
+//! * references, not competitors: `mean_demo` (the mean of the training movements, blind to
+//!   the task: how much of the variation the task value can explain at all) and `best_demo`
+//!   (the training movement of lowest nMSE, chosen by looking at the answer).
+//!
+//! # References
+//! * S. Balasubramanian et al., "A robust and sensitive metric for quantifying movement
+//!   smoothness", IEEE TBME 59(8), 2012 (speed-profile statistics to judge movements).
+//!
+//! # Example
+//! ```
+//! use latent_dmp::pipeline::baselines::{blend, bracket};
+//! use nalgebra::DMatrix;
+//! let (a, b, l) = bracket(&[0.3, 0.1, 0.2], 0.25).unwrap();
+//! assert_eq!((a, b), (2, 0));
+//! assert!((l - 0.5).abs() < 1e-12);
+//! let y = blend(&DMatrix::zeros(2, 1), &DMatrix::from_element(2, 1, 2.0), l);
+//! assert_eq!(y[(0, 0)], 1.0);
+//! ```
+
+use super::task::solve_nearest;
+use super::{Body, PipelineError};
+use crate::data::punches::Hand;
+use crate::dmp::DmpParams;
+use crate::eval::{column_variance, nmse_per_dim, varying_dims};
+use crate::experiments::modulation;
+use crate::sequences::Sequences;
+use nalgebra::{DMatrix, DVector, Vector3};
+use serde::{Deserialize, Serialize};
+
+/// Scores of one movement against the real one (see the [module docs](self)).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct Score {
+    /// Joint-space nMSE (training variance).
+    pub js: f64,
+    /// Wrist-path RMS relative to the shoulder, cm.
+    pub hand_rmse_cm: f64,
+    /// |task value of the movement − requested|, cm.
+    pub task_error_cm: f64,
+    /// Realism: geometric mean of the path-length and peak-speed ratios to the real movement.
+    pub realism: f64,
+    /// Wrist path length, cm.
+    pub path_length_cm: f64,
+    /// Peak wrist speed in normalised time, cm per movement duration.
+    pub peak_speed: f64,
+}
+
+/// Scores movements against one real movement, with a training set's nMSE normalisation.
+pub struct Judge<'a> {
+    body: &'a Body,
+    hand: Hand,
+    var: DVector<f64>,
+    mask: Vec<bool>,
+    real: DMatrix<f64>,
+    real_hand: Vec<Vector3<f64>>,
+    real_path: f64,
+    real_speed: f64,
+    /// The requested task value (m).
+    pub task_value: f64,
+}
+
+/// Path length (cm) and peak speed in normalised time (cm per duration) of wrist points.
+pub fn path_and_speed(v: &[Vector3<f64>]) -> (f64, f64) {
+    let steps: Vec<f64> = v.windows(2).map(|w| 100.0 * (w[1] - w[0]).norm()).collect();
+    let n = steps.len() as f64;
+    (
+        steps.iter().sum(),
+        n * steps.iter().copied().fold(0.0, f64::max),
+    )
+}
+
+impl<'a> Judge<'a> {
+    /// A judge of movements against `real` (`T × D`), with the training poses `training`
+    /// giving the nMSE normalisation.
+    pub fn new(
+        body: &'a Body,
+        hand: Hand,
+        training: &DMatrix<f64>,
+        real: DMatrix<f64>,
+    ) -> Result<Self, PipelineError> {
+        let var = column_variance(training);
+        let mask = varying_dims(&var);
+        let real_hand = hand_vectors(body, hand, &real)?;
+        let (real_path, real_speed) = path_and_speed(&real_hand);
+        let task_value = peak_height(&real_hand);
+        Ok(Self {
+            body,
+            hand,
+            var,
+            mask,
+            real,
+            real_hand,
+            real_path,
+            real_speed,
+            task_value,
+        })
+    }
+
+    /// Wrist points of the real movement.
+    pub fn real_hand(&self) -> &[Vector3<f64>] {
+        &self.real_hand
+    }
+
+    /// Score a movement (`T × D`).
+    pub fn score(&self, y: &DMatrix<f64>) -> Result<Score, PipelineError> {
+        let e = nmse_per_dim(y, &self.real, &self.var, Some(&self.mask))?;
+        let js = e.iter().sum::<f64>() / e.len().max(1) as f64;
+        let v = hand_vectors(self.body, self.hand, y)?;
+        let sq: f64 = v
+            .iter()
+            .zip(&self.real_hand)
+            .map(|(a, b)| (a - b).norm_squared())
+            .sum();
+        let hand_rmse_cm = 100.0 * (sq / v.len().max(1) as f64).sqrt();
+        let (path, speed) = path_and_speed(&v);
+        Ok(Score {
+            js,
+            hand_rmse_cm,
+            task_error_cm: 100.0 * (peak_height(&v) - self.task_value).abs(),
+            realism: ((path / self.real_path) * (speed / self.real_speed)).sqrt(),
+            path_length_cm: path,
+            peak_speed: speed,
+        })
+    }
+}
+
+fn hand_vectors(
+    body: &Body,
+    hand: Hand,
+    y: &DMatrix<f64>,
+) -> Result<Vec<Vector3<f64>>, PipelineError> {
+    body.hand_vectors(y, hand)
+}
+
+/// Task value of wrist points: the peak height $\max_t v_{t,y}$ (m).
+pub fn peak_height(v: &[Vector3<f64>]) -> f64 {
+    v.iter().map(|p| p.y).fold(f64::NEG_INFINITY, f64::max)
+}
+
+/// `(1 − λ) a + λ b`.
+pub fn blend(a: &DMatrix<f64>, b: &DMatrix<f64>, lambda: f64) -> DMatrix<f64> {
+    a * (1.0 - lambda) + b * lambda
+}
+
+/// The pair of training indices bracketing `h` among `values` (the end pair outside the
+/// range) and the task-value λ (extrapolated linearly outside): `(a, b, λ)` with
+/// `values[a] ≤ values[b]`. Needs at least two distinct values.
+pub fn bracket(values: &[f64], h: f64) -> Option<(usize, usize, f64)> {
+    let mut order: Vec<usize> = (0..values.len()).collect();
+    order.sort_by(|&i, &j| values[i].total_cmp(&values[j]));
+    order.dedup_by(|i, j| (values[*i] - values[*j]).abs() <= 1e-12);
+    if order.len() < 2 {
+        return None;
+    }
+    let k = order.len();
+    let seg = order
+        .windows(2)
+        .position(|w| h <= values[w[1]])
+        .unwrap_or(k - 2);
+    let (a, b) = (order[seg], order[seg + 1]);
+    Some((a, b, (h - values[a]) / (values[b] - values[a])))
+}
+
+/// λ such that `task(blend(a, b, λ)) = target`: [`solve_nearest`] over λ ∈ [-1, 2] (60
+/// steps) from the task-value λ `lambda0`. Returns `(λ, |error|)`.
+pub fn calibrate_blend(
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    lambda0: f64,
+    target: f64,
+    task: &dyn Fn(&DMatrix<f64>) -> Result<f64, PipelineError>,
+) -> Result<(f64, f64), PipelineError> {
+    let mut f = |l: f64| -> Result<f64, PipelineError> { Ok(task(&blend(a, b, l))? - target) };
+    solve_nearest(&mut f, -1.0, 2.0, 60, lambda0)
+}
+
+/// Movements of the baselines and references that need no latent model, for one fold:
+/// `(name, movement)` in the order nearest task copy, blend, calibrated blend, joint DMP,
+/// mean of the training movements, best training movement.
+pub fn baseline_movements(
+    training: &Sequences,
+    task_values: &[f64],
+    judge: &Judge<'_>,
+    dmp: &DmpParams,
+) -> Result<Vec<(&'static str, DMatrix<f64>)>, PipelineError> {
+    let h = judge.task_value;
+    let n = training.n_seq();
+    let seq: Vec<DMatrix<f64>> = (0..n).map(|s| training.sequence(s)).collect();
+    let t = judge.real.nrows();
+    if seq.iter().any(|y| y.nrows() != t) {
+        return Err(PipelineError::invalid(
+            "training movements",
+            "of other lengths",
+            "the real movement's length (resample them)",
+        ));
+    }
+    let nearest = (0..n)
+        .min_by(|&i, &j| {
+            (task_values[i] - h)
+                .abs()
+                .total_cmp(&(task_values[j] - h).abs())
+        })
+        .ok_or_else(|| PipelineError::invalid("training movements", 0, "at least one"))?;
+    let (a, b, lambda) = bracket(task_values, h).ok_or_else(|| {
+        PipelineError::invalid("task values", "fewer than two distinct", "at least two")
+    })?;
+    let task = |y: &DMatrix<f64>| -> Result<f64, PipelineError> {
+        Ok(peak_height(&hand_vectors(judge.body, judge.hand, y)?))
+    };
+    let (lc, _) = calibrate_blend(&seq[a], &seq[b], lambda, h, &task)?;
+    let lambda = lambda.clamp(0.0, 1.0);
+    let joint = modulation::learn(dmp, &seq[nearest])?;
+    let (a0, ag) = modulation::endpoints(&seq[a]);
+    let (b0, bg) = modulation::endpoints(&seq[b]);
+    let yj = modulation::generate(
+        &joint,
+        &modulation::lerp(&a0, &b0, lambda),
+        &modulation::lerp(&ag, &bg, lambda),
+        t,
+    )?;
+    let mut mean = DMatrix::zeros(t, training.dim());
+    for y in &seq {
+        mean += y;
+    }
+    mean /= n as f64;
+    let mut best = (f64::INFINITY, 0usize);
+    for (k, y) in seq.iter().enumerate() {
+        let s = judge.score(y)?.js;
+        if s < best.0 {
+            best = (s, k);
+        }
+    }
+    Ok(vec![
+        ("nearest_task_copy", seq[nearest].clone()),
+        ("blend", blend(&seq[a], &seq[b], lambda)),
+        ("calibrated_blend", blend(&seq[a], &seq[b], lc)),
+        ("joint_dmp", yj),
+        ("mean_demo", mean),
+        ("best_demo", seq[best.1].clone()),
+    ])
+}
+
+/// Field-wise mean of scores.
+pub fn mean_score(v: &[Score]) -> Score {
+    let n = v.len().max(1) as f64;
+    let m = |f: fn(&Score) -> f64| v.iter().map(f).sum::<f64>() / n;
+    Score {
+        js: m(|s| s.js),
+        hand_rmse_cm: m(|s| s.hand_rmse_cm),
+        task_error_cm: m(|s| s.task_error_cm),
+        realism: m(|s| s.realism),
+        path_length_cm: m(|s| s.path_length_cm),
+        peak_speed: m(|s| s.peak_speed),
+    }
+}

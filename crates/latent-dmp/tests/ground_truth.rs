@@ -1,0 +1,239 @@
+//! Generated movements against real ones: the baselines on hand-made data with known
+//! answers, the root search and the calibrated task request, and the leave-one-out
+//! benchmark's determinism across thread counts.
+
+use latent_dmp::experiments::Counter;
+use latent_dmp::experiments::ground_truth::{
+    Cell, GroundTruth, GroundTruthConfig, GroundTruthSet, load_sets, run, subset,
+};
+use latent_dmp::init::Init;
+use latent_dmp::latent::Method;
+use latent_dmp::latent::fit::FitSpec;
+use latent_dmp::pipeline::baselines::{
+    Judge, baseline_movements, blend, bracket, calibrate_blend, path_and_speed,
+};
+use latent_dmp::pipeline::task::solve_nearest;
+use latent_dmp::pipeline::{LatentDmpModel, ModelMeta, Request, TaskMode};
+use nalgebra::{DMatrix, Vector3};
+use std::path::PathBuf;
+use std::sync::OnceLock;
+
+fn sets() -> &'static [GroundTruthSet] {
+    static S: OnceLock<Vec<GroundTruthSet>> = OnceLock::new();
+    S.get_or_init(|| {
+        let dir = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../data"));
+        load_sets(dir, 2, 33).unwrap()
+    })
+}
+
+#[test]
+fn both_sets_are_loaded_with_their_hands() {
+    let s = sets();
+    assert_eq!(s.len(), 2);
+    assert_eq!((s[0].demos.demos.len(), s[1].demos.demos.len()), (7, 9));
+    assert_eq!(s[0].demos.seqs.lengths(), &[33; 7]);
+    assert_ne!(s[0].demos.hand, s[1].demos.hand);
+}
+
+#[test]
+fn solve_nearest_finds_the_root_nearest_the_nominal_value() {
+    let mut f = |s: f64| Ok::<_, ()>((s - 1.0) * (s + 1.0) * (s - 3.0));
+    for (nominal, root) in [(-2.0, -1.0), (0.8, 1.0), (2.6, 3.0)] {
+        let (s, e) = solve_nearest(&mut f, -4.0, 4.0, 40, nominal).unwrap();
+        assert!((s - root).abs() < 1e-8 && e < 1e-7, "{nominal}: {s}");
+    }
+    // no root: the scanned point of the smallest |f|
+    let (s, e) = solve_nearest(
+        &mut |s: f64| Ok::<_, ()>(1.0 + (s - 0.5).powi(2)),
+        0.0,
+        1.0,
+        10,
+        0.0,
+    )
+    .unwrap();
+    assert!((s - 0.5).abs() < 1e-12 && (e - 1.0).abs() < 1e-12);
+    // non-finite values are skipped
+    let (s, _) = solve_nearest(
+        &mut |s: f64| Ok::<_, ()>(if s < 0.0 { f64::NAN } else { s - 0.25 }),
+        -1.0,
+        1.0,
+        8,
+        0.0,
+    )
+    .unwrap();
+    assert!((s - 0.25).abs() < 1e-8);
+}
+
+#[test]
+fn bracket_and_blend_have_known_answers() {
+    let v = [0.3, 0.1, 0.2, 0.5];
+    assert_eq!(bracket(&v, 0.25), Some((2, 0, 0.5)));
+    let (a, b, l) = bracket(&v, 0.4).unwrap();
+    assert_eq!((a, b), (0, 3));
+    assert!((l - 0.5).abs() < 1e-12);
+    // outside: the end pair, λ extrapolated
+    let (a, b, l) = bracket(&v, 0.0).unwrap();
+    assert_eq!((a, b), (1, 2));
+    assert!((l + 1.0).abs() < 1e-12);
+    assert_eq!(bracket(&[0.2, 0.2], 0.1), None);
+    let y = blend(
+        &DMatrix::from_element(3, 2, 1.0),
+        &DMatrix::from_element(3, 2, 3.0),
+        0.25,
+    );
+    assert!(y.iter().all(|&x| (x - 1.5).abs() < 1e-15));
+}
+
+#[test]
+fn calibrated_blend_solves_a_linear_task_exactly() {
+    // task = largest entry of column 0; the blend of a zero movement and a ramp to 1 reaches
+    // the target at λ = target (also outside [0, 1])
+    let a = DMatrix::zeros(5, 2);
+    let b = DMatrix::from_fn(5, 2, |i, _| i as f64 / 4.0);
+    let task_p = |y: &DMatrix<f64>| Ok(y.column(0).max());
+    for target in [0.2, 0.7, 1.4] {
+        let (l, e) = calibrate_blend(&a, &b, 0.5, target, &task_p).unwrap();
+        assert!((l - target).abs() < 1e-8 && e < 1e-8, "{target}: {l}");
+    }
+}
+
+#[test]
+fn path_and_speed_of_a_straight_uniform_path() {
+    // 11 points, 1 cm apart: length 10 cm, peak speed 10 cm per duration
+    let v: Vec<Vector3<f64>> = (0..11)
+        .map(|i| Vector3::new(0.01 * i as f64, 0.0, 0.0))
+        .collect();
+    let (l, s) = path_and_speed(&v);
+    assert!((l - 10.0).abs() < 1e-12 && (s - 10.0).abs() < 1e-12);
+    // one step twice as long: peak speed doubles, the length grows by one step
+    let mut w = v.clone();
+    for p in w.iter_mut().skip(6) {
+        p.x += 0.01;
+    }
+    let (l2, s2) = path_and_speed(&w);
+    assert!((l2 - 11.0).abs() < 1e-12 && (s2 - 20.0).abs() < 1e-12);
+}
+
+#[test]
+fn baselines_reproduce_a_training_movement_asked_for_at_its_own_task_value() {
+    let set = &sets()[0];
+    let train = subset(&set.demos, &[0, 1, 2, 3]).unwrap();
+    for k in [0, 1, 3] {
+        let real = train.seqs.sequence(k);
+        let judge = Judge::new(&train.body, train.hand, train.seqs.y(), real.clone()).unwrap();
+        let values: Vec<f64> = (0..4)
+            .map(|s| {
+                train
+                    .body
+                    .peak_hand_height(&train.seqs.sequence(s), train.hand)
+                    .unwrap()
+            })
+            .collect();
+        assert!((judge.task_value - values[k]).abs() < 1e-15);
+        let moves = baseline_movements(&train.seqs, &values, &judge, &Default::default()).unwrap();
+        let get = |n: &str| &moves.iter().find(|m| m.0 == n).unwrap().1;
+        // the nearest in task value is the movement itself; so is the best training movement
+        assert_eq!(get("nearest_task_copy"), &real);
+        assert_eq!(get("best_demo"), &real);
+        let s = judge.score(&real).unwrap();
+        assert!(s.js == 0.0 && s.hand_rmse_cm == 0.0 && s.task_error_cm == 0.0);
+        assert!((s.realism - 1.0).abs() < 1e-12);
+        // the blend at λ ∈ {0, 1} of its bracketing pair is the movement itself
+        let e = (get("blend") - &real).abs().max();
+        assert!(e < 1e-12, "blend differs by {e}");
+        // the calibrated blend reaches the task value
+        let c = judge.score(get("calibrated_blend")).unwrap();
+        assert!(c.task_error_cm < 1e-6, "{}", c.task_error_cm);
+        // the mean is the mean
+        let mut mean = DMatrix::zeros(33, train.seqs.dim());
+        for s in 0..4 {
+            mean += train.seqs.sequence(s) / 4.0;
+        }
+        assert!((get("mean_demo") - mean).abs().max() < 1e-12);
+        // the joint-space DMP starts and ends at the movement's own first and last pose
+        let j = get("joint_dmp");
+        assert!((j.row(0) - real.row(0)).abs().max() < 1e-6);
+        assert!((j.row(32) - real.row(32)).abs().max() < 1e-3);
+    }
+}
+
+#[test]
+fn calibrated_task_requests_reach_the_requested_value() {
+    let set = &sets()[0];
+    let train = subset(&set.demos, &[0, 1, 2]).unwrap();
+    let (seqs, mut meta) = ModelMeta::from_demonstrations(train, Vec::new());
+    meta.task_mode = TaskMode::Calibrated;
+    let spec = FitSpec {
+        method: Method::Pca,
+        ..FitSpec::default()
+    };
+    let model = LatentDmpModel::fit(&seqs, &spec, meta).unwrap();
+    let (lo, hi) = model.task.as_ref().unwrap().range();
+    let mut interpolated = model.clone();
+    interpolated.task.as_mut().unwrap().mode = TaskMode::Interpolated;
+    let mut worst_interpolated: f64 = 0.0;
+    for i in 0..=8 {
+        let h = lo + (hi - lo) * i as f64 / 8.0;
+        let g = model.generate(&Request::task(h), 33).unwrap();
+        let got = model.body.peak_hand_height(&g.joints, model.hand).unwrap();
+        assert!(
+            (got - h).abs() < 1e-4,
+            "h {h}: calibrated movement peaks at {got}"
+        );
+        let g = interpolated.generate(&Request::task(h), 33).unwrap();
+        let got = model.body.peak_hand_height(&g.joints, model.hand).unwrap();
+        worst_interpolated = worst_interpolated.max((got - h).abs());
+    }
+    // the uncalibrated map misses (the DMP learned on one punch, modulated to others)
+    assert!(worst_interpolated > 1e-3, "{worst_interpolated}");
+    // the range check stays
+    assert!(model.generate(&Request::task(hi + 0.1), 33).is_err());
+}
+
+fn small(seed: u64) -> GroundTruthConfig {
+    let cell = |method| Cell {
+        method,
+        init: Init::Lines,
+    };
+    GroundTruthConfig {
+        cells: vec![cell(Method::Pca), cell(Method::SsGplvm)],
+        sweep_cells: Vec::new(),
+        best_modulation_cells: vec![cell(Method::SsGplvm)],
+        iterations: 8,
+        best_modulation_iterations: 3,
+        figure_cell: cell(Method::SsGplvm),
+        ..GroundTruthConfig::quick(seed)
+    }
+}
+
+fn strip(mut g: GroundTruth) -> GroundTruth {
+    g.seconds = 0.0;
+    for r in &mut g.rows {
+        r.fit_seconds = 0.0;
+    }
+    g
+}
+
+#[test]
+fn same_seed_same_numbers_whatever_the_thread_count() {
+    // the left jabs only, to keep the test short
+    let one = &sets()[..1];
+    let pool = |n| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build()
+            .unwrap()
+    };
+    let a = pool(1).install(|| run(one, &small(5), &Counter::default()).unwrap());
+    let b = pool(2).install(|| run(one, &small(5), &Counter::default()).unwrap());
+    let (a, b) = (strip(a), strip(b));
+    assert_eq!(a, b);
+    assert_eq!(a.rows.len(), 7 * 2);
+    assert_eq!(a.means.len(), 2);
+    assert_eq!(a.figures.len(), 1);
+    for r in &a.rows {
+        assert!(r.task.js.is_finite() && r.task.task_error_cm.is_finite());
+        assert_eq!(r.variants.len(), 6);
+        assert_eq!(r.best_modulation.is_some(), r.method == "ss-gplvm");
+    }
+}
