@@ -4,6 +4,7 @@
 use anyhow::{Context, Result};
 use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
 use latent_dmp::experiments::arm::{self, ArmConfig};
+use latent_dmp::experiments::ground_truth::{self, GroundTruthConfig};
 use latent_dmp::experiments::punch::{self, PunchConfig, PunchData};
 use latent_dmp::experiments::results::{
     LatentScatter, RESULTS_FORMAT_VERSION, ReproduceResults, RunConfig, Timing,
@@ -164,6 +165,24 @@ pub fn run(opts: &ReproduceOptions) -> Result<ReproduceResults> {
     let fig7 = fig7(&data, opts.seed)?;
     let punch_seconds = t_punch.elapsed().as_secs_f64();
 
+    // Beyond the paper: generated movements against real ones.
+    let gt_sets = ground_truth::load_sets(&opts.data_dir, 2, 33)?;
+    let gcfg = if opts.quick {
+        GroundTruthConfig::quick(opts.seed)
+    } else {
+        GroundTruthConfig::full(opts.seed)
+    };
+    let b = bar(&mp, "Real jabs", opts.progress);
+    let ground_truth = ground_truth::run(&gt_sets, &gcfg, &b)?;
+    b.0.finish();
+    log(
+        opts,
+        &format!(
+            "Ground truth: {} fits in {:.1} s",
+            ground_truth.n_fits, ground_truth.seconds
+        ),
+    );
+
     // Arm: Figs. 2, 5, 6.
     let t_arm = Instant::now();
     let arm_data =
@@ -214,7 +233,7 @@ pub fn run(opts: &ReproduceOptions) -> Result<ReproduceResults> {
         crate::fsio::write_atomic(&models_dir.join(name), &js)?;
     }
 
-    let n_fits = fits.len() + fig9a.len() + jobs.len();
+    let n_fits = fits.len() + fig9a.len() + jobs.len() + ground_truth.n_fits;
     let mut per_method: Vec<(String, f64, usize)> = Vec::new();
     for f in &fits {
         let name = f.method.name().to_string();
@@ -314,6 +333,7 @@ pub fn run(opts: &ReproduceOptions) -> Result<ReproduceResults> {
         fig7,
         fig8,
         findings: Vec::new(),
+        ground_truth,
     };
     results.findings = findings::check(&results);
     results.timing.total_seconds = start.elapsed().as_secs_f64();

@@ -90,6 +90,58 @@ fn check_schema(js: &Value) {
         finite(&i["peak_hand_height"], "peak_hand_height");
     }
     assert!(finite(&js["timing"]["total_seconds"], "total_seconds") > 0.0);
+    check_ground_truth(&js["ground_truth"]);
+}
+
+/// The leave-one-out benchmark on real punches: both sets, every held-out movement once per
+/// cell, finite scores, and per-cell means over them.
+fn check_ground_truth(g: &Value) {
+    let rows = g["rows"].as_array().expect("ground_truth.rows is a list");
+    let moves = g["movements"].as_array().expect("ground_truth.movements");
+    let count = |set: &str| moves.iter().filter(|m| m["set"] == set).count();
+    assert_eq!((count("left-jabs"), count("right-crosses")), (7, 9));
+    for r in rows {
+        assert!(METHODS.contains(&r["method"].as_str().unwrap()));
+        assert!(INITS.contains(&r["init"].as_str().unwrap()));
+        for k in [
+            "task_value",
+            "task_peak_error_cm",
+            "e_task_js",
+            "task_hand_rmse_cm",
+            "realism",
+        ] {
+            finite(&r[k], k);
+        }
+        for b in [
+            "nearest_task_copy",
+            "blend",
+            "calibrated_blend",
+            "joint_dmp",
+            "mean_demo",
+            "best_demo",
+        ] {
+            for k in ["js", "hand_rmse_cm", "task_error_cm", "realism"] {
+                assert!(finite(&r[b][k], k) >= 0.0, "{b}.{k}");
+            }
+        }
+    }
+    let means = g["means"].as_array().expect("ground_truth.means");
+    assert!(!means.is_empty());
+    for m in means {
+        let n = m["n"].as_u64().unwrap() as usize;
+        let set = m["set"].as_str().unwrap();
+        let held = rows
+            .iter()
+            .filter(|r| r["set"] == set && r["method"] == m["method"] && r["init"] == m["init"])
+            .count();
+        assert_eq!(
+            (n, held),
+            (count(set), count(set)),
+            "{set}: one row per movement"
+        );
+    }
+    assert!(rows.iter().any(|r| r["method"] == "ss-gplvm"));
+    assert_eq!(g["figures"].as_array().unwrap().len(), 2);
 }
 
 #[test]
@@ -111,6 +163,9 @@ fn quick_reproduce_writes_a_valid_report() {
         );
     }
     assert!(Path::new(&out.join("figures/fig6.svg")).exists());
+    assert!(Path::new(&out.join("figures/ground_truth.svg")).exists());
+    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(report.contains("Beyond the paper: generated movements against real ones"));
     assert!(
         std::fs::read_dir(out.join("models")).unwrap().count() > 0,
         "no fitted models written"

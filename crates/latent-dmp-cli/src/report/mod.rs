@@ -16,6 +16,7 @@
 //! | `fig8` | latent spaces with variance shading, learned and modulated DMPs |
 //! | `fig9a` | templates of the sequence prior and e_m^JS against σ² (log-log) |
 //! | `fig9b` | punch-hand trajectories of interpolated DMPs (forward x, height y) |
+//! | `ground_truth` | wrist paths of a held-out real punch, the generated one and the baselines |
 //!
 //! Tables and text report every number of the results; a non-finite number is shown as
 //! `n/a`, left out of the figures, and listed under "Data checks". Sections the run did not
@@ -35,6 +36,7 @@
 
 pub mod checks;
 pub mod document;
+pub mod ground_truth;
 pub mod html;
 pub mod markdown;
 pub mod names;
@@ -114,6 +116,11 @@ fn render_figures(r: &ReproduceResults, problems: &mut Vec<String>) -> Vec<Rende
     out.extend(render_one("fig8", plots::fig8::build(r), problems));
     out.extend(render_one("fig9a", plots::fig9a::build(r), problems));
     out.extend(render_one("fig9b", plots::fig9b::build(r), problems));
+    out.extend(render_one(
+        "ground_truth",
+        plots::ground_truth::build(r),
+        problems,
+    ));
     out
 }
 

@@ -76,6 +76,7 @@ pub fn build(r: &ReproduceResults, figures: &[FigureFiles], problems: &[String])
     latent_figures(&mut doc, r, figures);
     fig9a(&mut doc, r, figures);
     fig9b(&mut doc, r, figures);
+    super::ground_truth::section(&mut doc, r, figures);
     findings(&mut doc, r);
     definitions(&mut doc, r);
     data_checks(&mut doc, problems);

@@ -13,6 +13,7 @@ pub(crate) mod fig7;
 pub(crate) mod fig8;
 pub(crate) mod fig9a;
 pub(crate) mod fig9b;
+pub(crate) mod ground_truth;
 pub(crate) mod table2;
 
 use std::ops::Range;

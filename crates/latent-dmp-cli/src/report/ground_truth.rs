@@ -1,0 +1,215 @@
+//! The report section "Beyond the paper: generated movements against real ones", from
+//! `results.json`'s `ground_truth` (see [`latent_dmp::experiments::ground_truth`]).
+
+use latent_dmp::experiments::ground_truth::{GroundTruth, GroundTruthMean};
+use latent_dmp::experiments::results::ReproduceResults;
+use latent_dmp::pipeline::baselines::Score;
+
+use super::FigureFiles;
+use super::document::{Align, Block, Document, Rich, Table, lit, rich};
+use super::names::{fixed, init_label, method_label};
+
+/// The method and init of the library's default fit (the SS-GPLVM from the lines).
+const DEFAULT: (&str, &str) = ("ss-gplvm", "lines");
+
+fn cells(s: &Score, n: usize) -> Vec<Rich> {
+    vec![
+        lit(fixed(s.js, 2)),
+        lit(fixed(s.hand_rmse_cm, 1)),
+        lit(fixed(s.task_error_cm, 1)),
+        lit(fixed(s.realism, 2)),
+        lit(n.to_string()),
+    ]
+}
+
+fn header() -> (Vec<Rich>, Vec<Align>) {
+    (
+        vec![
+            rich("movement"),
+            rich("nMSE"),
+            rich("wrist RMS [cm]"),
+            rich("task error [cm]"),
+            rich("realism"),
+            rich("n"),
+        ],
+        vec![
+            Align::Left,
+            Align::Right,
+            Align::Right,
+            Align::Right,
+            Align::Right,
+            Align::Right,
+        ],
+    )
+}
+
+/// The baselines and references of a set (identical in every cell's means).
+fn baselines(m: &GroundTruthMean) -> Vec<(&'static str, Score)> {
+    let mut v = vec![
+        ("baseline: nearest task copy", m.nearest_task_copy),
+        ("baseline: blend (task λ)", m.blend),
+        ("baseline: calibrated blend", m.calibrated_blend),
+        ("baseline: joint-space DMP", m.joint_dmp),
+        ("reference: mean of the training movements", m.mean_demo),
+        ("reference: best training movement (oracle)", m.best_demo),
+    ];
+    if let Some(b) = m.best_modulation {
+        v.push(("reference: best modulation, SS-GPLVM (oracle)", b));
+    }
+    v
+}
+
+fn set_table(doc: &mut Document, g: &GroundTruth, set: &str) {
+    let means: Vec<&GroundTruthMean> = g.means.iter().filter(|m| m.set == set).collect();
+    let Some(first) = means.first() else {
+        return;
+    };
+    let (header, align) = header();
+    let mut rows = Vec::new();
+    for m in &means {
+        let mut r = vec![lit(format!(
+            "{} ({}), task-conditioned",
+            method_label(&m.method),
+            init_label(&m.init)
+        ))];
+        r.extend(cells(&m.task, m.n));
+        rows.push(r);
+    }
+    let ss = means
+        .iter()
+        .find(|m| (m.method.as_str(), m.init.as_str()) == DEFAULT)
+        .unwrap_or(first);
+    for (name, s) in baselines(ss) {
+        let mut r = vec![lit(name)];
+        r.extend(cells(&s, ss.n));
+        rows.push(r);
+    }
+    doc.table(
+        Some(lit(format!(
+            "{set}: means over the {} held-out movements (leave-one-out). nMSE in joint space \
+             (training variance), wrist-path RMS relative to the shoulder, |task value of the \
+             movement − requested| and realism (1 = as long and fast as the real movement).",
+            first.n
+        ))),
+        Table {
+            header,
+            align,
+            rows,
+        },
+    );
+    // The goals of the benchmark for the default fit.
+    let t = ss.task;
+    let competitors = [
+        ("nearest task copy", ss.nearest_task_copy),
+        ("blend", ss.blend),
+        ("calibrated blend", ss.calibrated_blend),
+        ("joint-space DMP", ss.joint_dmp),
+    ];
+    let beats = |f: fn(&Score) -> f64| {
+        competitors
+            .iter()
+            .filter(|(_, s)| f(&t) <= 0.9 * f(s))
+            .count()
+    };
+    let real: Vec<_> = g.movements.iter().filter(|m| m.set == set).collect();
+    let (lmin, lmax) = real
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |a, m| {
+            (a.0.min(m.path_length_cm), a.1.max(m.path_length_cm))
+        });
+    let (smin, smax) = real
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |a, m| {
+            (a.0.min(m.peak_speed), a.1.max(m.peak_speed))
+        });
+    let inside = |v: f64, lo: f64, hi: f64| {
+        if v >= lo && v <= hi {
+            "inside"
+        } else {
+            "outside"
+        }
+    };
+    doc.para(lit(format!(
+        "{set}, default fit ({} from the lines): task error {} cm (goal ≤ 1 cm: {}); ≥ 10 % \
+         below the baseline in nMSE for {} of 4 baselines and in wrist RMS for {} of 4; mean \
+         path length {} cm ({} the real movements' range {}–{} cm), mean peak speed {} cm per \
+         duration ({} the range {}–{}). Mean of the training movements: nMSE {}, wrist RMS {} \
+         cm, task error {} cm, realism {}.",
+        method_label(DEFAULT.0),
+        fixed(t.task_error_cm, 2),
+        if t.task_error_cm <= 1.0 {
+            "reached"
+        } else {
+            "not reached"
+        },
+        beats(|s| s.js),
+        beats(|s| s.hand_rmse_cm),
+        fixed(t.path_length_cm, 1),
+        inside(t.path_length_cm, lmin, lmax),
+        fixed(lmin, 1),
+        fixed(lmax, 1),
+        fixed(t.peak_speed, 1),
+        inside(t.peak_speed, smin, smax),
+        fixed(smin, 1),
+        fixed(smax, 1),
+        fixed(ss.mean_demo.js, 2),
+        fixed(ss.mean_demo.hand_rmse_cm, 1),
+        fixed(ss.mean_demo.task_error_cm, 1),
+        fixed(ss.mean_demo.realism, 2),
+    )));
+}
+
+/// Appends the section.
+pub fn section(doc: &mut Document, r: &ReproduceResults, figures: &[FigureFiles]) {
+    doc.heading(
+        2,
+        "Beyond the paper: generated movements against real ones",
+        "ground-truth",
+    );
+    let g = &r.ground_truth;
+    if g.rows.is_empty() {
+        doc.note("Not run: this run has no data for the ground-truth benchmark.");
+        return;
+    }
+    doc.para(lit(
+        "The paper could not judge generated punches quantitatively for want of ground truth \
+         (§V). Trial 13_17 has it: 7 straight left jabs and 9 straight right crosses of one \
+         actor. For each set and each movement in turn, every model is fitted on the other \
+         movements (every 2nd frame, 33 poses), a movement is generated for the held-out \
+         movement's measured peak wrist height with the pipeline's task request, and compared \
+         with the real movement. Baselines need no latent model: the training movement nearest \
+         in task value, the blend of the two bracketing movements (λ from the task values, and \
+         λ calibrated so that the blend reaches the requested height) and a joint-space DMP \
+         with blended endpoints. The mean of the training movements ignores the task; the best \
+         training movement and the best modulation see the answer (references, not \
+         competitors). Realism is the geometric mean of the wrist path length and peak \
+         speed ratios to the real movement: averages of misaligned movements are shorter and \
+         slower, so they score below 1.",
+    ));
+    let mut sets: Vec<&str> = Vec::new();
+    for m in &g.means {
+        if !sets.contains(&m.set.as_str()) {
+            sets.push(&m.set);
+        }
+    }
+    for set in sets {
+        set_table(doc, g, set);
+    }
+    doc.para(lit(format!(
+        "{} fits in {:.1} s (wall, in parallel).",
+        g.n_fits, g.seconds
+    )));
+    if figures.iter().any(|f| f.stem == "ground_truth") {
+        doc.blocks.push(Block::Figure {
+            stem: "ground_truth".into(),
+            caption: Rich::from(
+                "**Generated against real.** Wrist paths relative to the shoulder (forward x, \
+                 height y, metres, equal scale) of the held-out movement nearest each set's \
+                 median height: the real movement (black), the default model's task-conditioned \
+                 movement (red), and the baselines.",
+            ),
+        });
+    } else {
+        doc.note("Figure `ground_truth`: not rendered (no data in this run).");
+    }
+}
