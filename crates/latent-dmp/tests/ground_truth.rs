@@ -2,10 +2,10 @@
 //! answers, the root search and the calibrated task request, and the leave-one-out
 //! benchmark's determinism across thread counts.
 
-use latent_dmp::experiments::Counter;
 use latent_dmp::experiments::ground_truth::{
     Cell, GroundTruth, GroundTruthConfig, GroundTruthSet, load_sets, run, subset,
 };
+use latent_dmp::experiments::{Counter, modulation};
 use latent_dmp::init::Init;
 use latent_dmp::latent::Method;
 use latent_dmp::latent::fit::FitSpec;
@@ -150,10 +150,14 @@ fn baselines_reproduce_a_training_movement_asked_for_at_its_own_task_value() {
             mean += train.seqs.sequence(s) / 4.0;
         }
         assert!((get("mean_demo") - mean).abs().max() < 1e-12);
-        // the joint-space DMP starts and ends at the movement's own first and last pose
+        // the joint-space DMP is the one learned on the movement itself, run between its own
+        // first and last poses (the blended endpoints at λ ∈ {0, 1})
         let j = get("joint_dmp");
-        assert!((j.row(0) - real.row(0)).abs().max() < 1e-6);
-        assert!((j.row(32) - real.row(32)).abs().max() < 1e-3);
+        let own = modulation::learn(&Default::default(), &real).unwrap();
+        let (z0, g) = modulation::endpoints(&real);
+        let want = modulation::generate(&own, &z0, &g, 33).unwrap();
+        assert!((j - want).abs().max() < 1e-12);
+        assert!((j.row(0) - real.row(0)).abs().max() < 1e-9);
     }
 }
 

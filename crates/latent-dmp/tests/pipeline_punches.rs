@@ -256,8 +256,21 @@ fn evaluation_of_new_jabs_is_finite_and_consistent() {
             n.hand_rmse_cm.unwrap(),
             n.fit_hand_rmse_cm.unwrap(),
             n.copy_nearest_hand_rmse_cm.unwrap(),
+            n.task_peak_error_cm.unwrap(),
+            n.task_realism.unwrap(),
+            n.mean_demo_js.unwrap(),
+            n.nearest_task_copy_js.unwrap(),
+            n.blend_js.unwrap(),
+            n.calibrated_blend_js.unwrap(),
+            n.calibrated_blend_task_error_cm.unwrap(),
+            n.joint_dmp_realism.unwrap(),
         ] {
             assert!(v.is_finite() && v >= 0.0, "{n:?}");
+        }
+        // the task-conditioned movement is the model's default request: calibrated to the
+        // new jab's height when that lies inside the training range
+        if !n.task_extrapolated {
+            assert!(n.task_peak_error_cm.unwrap() < 0.5, "{n:?}");
         }
         // the optimum starts from the projection and from every training (z0, g)
         assert!(n.e_fit_js <= n.e_m_js + 1e-12);

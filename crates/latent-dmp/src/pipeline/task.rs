@@ -105,12 +105,21 @@ pub fn solve_nearest<E>(
     for &s in &grid {
         vals.push(f(s)?);
     }
+    // the scanned zero nearest `nominal`, and the sign change nearest it
+    let zero = (0..grid.len())
+        .filter(|&i| vals[i] == 0.0)
+        .min_by(|&i, &j| {
+            (grid[i] - nominal)
+                .abs()
+                .total_cmp(&(grid[j] - nominal).abs())
+        });
     let mut best: Option<(f64, usize)> = None;
     for i in 0..grid.len() {
         if vals[i] == 0.0 {
-            return Ok((grid[i], 0.0));
+            continue;
         }
         if i + 1 < grid.len()
+            && vals[i + 1] != 0.0
             && vals[i].is_finite()
             && vals[i + 1].is_finite()
             && vals[i].signum() != vals[i + 1].signum()
@@ -120,6 +129,11 @@ pub fn solve_nearest<E>(
                 best = Some((d, i));
             }
         }
+    }
+    if let Some(z) = zero
+        && best.is_none_or(|b| (grid[z] - nominal).abs() <= b.0)
+    {
+        return Ok((grid[z], 0.0));
     }
     let Some((_, i)) = best else {
         let i = (0..grid.len())
