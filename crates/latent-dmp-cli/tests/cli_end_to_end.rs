@@ -149,6 +149,19 @@ fn fit_generate_reread_and_evaluate_punches() {
             "hand_rmse_cm",
             "fit_hand_rmse_cm",
             "copy_nearest_hand_rmse_cm",
+            "task_peak_error_cm",
+            "task_realism",
+            "mean_demo_js",
+            "mean_demo_hand_rmse_cm",
+            "nearest_task_copy_js",
+            "nearest_task_copy_hand_rmse_cm",
+            "blend_js",
+            "blend_hand_rmse_cm",
+            "calibrated_blend_js",
+            "calibrated_blend_hand_rmse_cm",
+            "calibrated_blend_task_error_cm",
+            "calibrated_blend_realism",
+            "joint_dmp_realism",
         ] {
             let x = n[key].as_f64().unwrap_or(f64::NAN);
             assert!(x.is_finite() && x >= 0.0, "{seg}: {key} = {}", n[key]);

@@ -32,7 +32,8 @@ pub struct GenerateArgs {
     /// Explicit latent goal c,d,… (with --z0).
     #[arg(long, value_name = "C,D", allow_hyphen_values = true)]
     pub goal: Option<String>,
-    /// Task parameter: peak wrist height above the shoulder, metres.
+    /// Task parameter: peak wrist height above the shoulder, metres (models fitted by this
+    /// version solve for a movement that peaks at H; older model files interpolate).
     #[arg(long, value_name = "H", allow_hyphen_values = true)]
     pub hand_height: Option<f64>,
     /// Rate factor τ: the movement lasts (demonstrated duration) / τ.

@@ -22,7 +22,7 @@ fn cells(s: &Score, n: usize) -> Vec<Rich> {
     ]
 }
 
-fn header() -> (Vec<Rich>, Vec<Align>) {
+fn table_header() -> (Vec<Rich>, Vec<Align>) {
     (
         vec![
             rich("movement"),
@@ -64,7 +64,7 @@ fn set_table(doc: &mut Document, g: &GroundTruth, set: &str) {
     let Some(first) = means.first() else {
         return;
     };
-    let (header, align) = header();
+    let (header, align) = table_header();
     let mut rows = Vec::new();
     for m in &means {
         let mut r = vec![lit(format!(
@@ -97,6 +97,29 @@ fn set_table(doc: &mut Document, g: &GroundTruth, set: &str) {
             rows,
         },
     );
+    if !ss.variants.is_empty() {
+        let (head, align) = table_header();
+        let rows = ss
+            .variants
+            .iter()
+            .map(|v| {
+                let mut r = vec![lit(v.name.clone())];
+                r.extend(cells(&v.score, ss.n));
+                r
+            })
+            .collect();
+        doc.table(
+            Some(lit(format!(
+                "{set}, {} from the lines: the ways of serving the task request from the same                  fits (the latent sequence the DMP is learned on / the task map, interpolated                  or calibrated to the requested height).",
+                method_label(DEFAULT.0)
+            ))),
+            Table {
+                header: head,
+                align,
+                rows,
+            },
+        );
+    }
     // The goals of the benchmark for the default fit.
     let t = ss.task;
     let competitors = [

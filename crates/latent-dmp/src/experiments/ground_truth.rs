@@ -216,22 +216,22 @@ impl GroundTruthConfig {
         }
     }
 
-    /// A reduced grid for quick runs: joint, pca, gplvm and ss-gplvm from the lines
-    /// initialisation, 100 iterations, best modulation for the SS-GPLVM with 30 iterations.
+    /// A reduced grid for quick runs: joint, pca and ss-gplvm from the lines initialisation,
+    /// 50 iterations, best modulation for the SS-GPLVM with 20 iterations.
     pub fn quick(seed: u64) -> Self {
         let lines = |method| Cell {
             method,
             init: Init::Lines,
         };
         Self {
-            cells: [Method::Joint, Method::Pca, Method::Gplvm, Method::SsGplvm]
+            cells: [Method::Joint, Method::Pca, Method::SsGplvm]
                 .into_iter()
                 .map(lines)
                 .collect(),
             sweep_cells: Vec::new(),
             best_modulation_cells: vec![lines(Method::SsGplvm)],
-            iterations: 100,
-            best_modulation_iterations: 30,
+            iterations: 50,
+            best_modulation_iterations: 20,
             ..Self::full(seed)
         }
     }
