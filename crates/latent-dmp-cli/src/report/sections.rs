@@ -77,6 +77,7 @@ pub fn build(r: &ReproduceResults, figures: &[FigureFiles], problems: &[String])
     fig9a(&mut doc, r, figures);
     fig9b(&mut doc, r, figures);
     dmp_sensitivity(&mut doc, r, figures);
+    super::ground_truth::section(&mut doc, r, figures);
     findings(&mut doc, r);
     definitions(&mut doc, r);
     data_checks(&mut doc, problems);

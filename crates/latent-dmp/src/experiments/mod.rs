@@ -1,5 +1,6 @@
 //! Experiments of the paper: the arm (Fig. 6, Figs. 2 and 5) and the punches (Table II,
-//! Figs. 7–9), as library functions returning [`results`] structures. Nothing here prints;
+//! Figs. 7–9), and beyond it generated movements against real ones ([`ground_truth`]), as
+//! library functions returning [`results`] structures. Nothing here prints;
 //! progress is reported through [`Progress`].
 //!
 //! Determinism: every fit gets its own seed from [`job_seed`] (the run's seed and the job's
@@ -9,6 +10,7 @@
 pub mod arm;
 pub mod dmp_sensitivity;
 pub mod findings;
+pub mod ground_truth;
 pub mod punch;
 pub mod results;
 

@@ -62,6 +62,10 @@ pub struct ReproduceResults {
     /// ([`super::dmp_sensitivity`]).
     #[serde(default)]
     pub dmp_sensitivity: Vec<DmpSensitivityRow>,
+    /// Beyond the paper: generated movements against real ones (leave-one-out over the
+    /// straight left jabs and right crosses of 13_17; empty in results written before it).
+    #[serde(default)]
+    pub ground_truth: super::ground_truth::GroundTruth,
 }
 
 /// One (DMP parameter set, fitted punch model) cell of the DMP sensitivity study.
