@@ -4,7 +4,7 @@
 //! The layer is thin: every number comes from `latent_dmp::pipeline`, called exactly as the
 //! `latent-dmp` command calls it, so a Python fit with the same data and seed equals the
 //! command's model and generation equals `latent-dmp generate` (tested bitwise by the pytest
-//! suite). Arrays are numpy float64 `(n_steps, n_dims)` ([`convert`]); library errors become
+//! suite). Arrays are numpy float64 `(n_steps, n_dims)` (module `convert`); library errors become
 //! `ValueError` or `OSError` with the library's message; fits, projections and evaluations
 //! release the GIL.
 
