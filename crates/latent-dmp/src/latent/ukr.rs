@@ -34,7 +34,7 @@
 //!    dimension instead; a single scale keeps the shape (and the relative scale of the
 //!    dimensions) of the initialisation, which is what the comparison of initialisations in the
 //!    paper varies. [`UkrParams::scale_search`] = `false` uses $x^{(0)}$ unchanged.
-//! 2. **Optimisation.** L-BFGS ([`optim::lbfgs`](crate::optim::lbfgs): argmin, Moré–Thuente
+//! 2. **Optimisation.** L-BFGS ([`optim::lbfgs`](crate::optim::lbfgs()): argmin, Moré–Thuente
 //!    line search) on $R$ over all $Nq$ coordinates, at most [`UkrParams::max_iters`]
 //!    iterations (500 like the GPLVM fits of the paper). python-ukr uses iRprop+ with an
 //!    "exaggeration" phase; neither is used here. The best point evaluated is kept; if the
@@ -298,7 +298,7 @@ fn loo(y: &DMatrix<f64>, x: &DMatrix<f64>, with_grad: bool) -> (f64, Option<DMat
 }
 
 /// The leave-one-out error $R(X)$ on the flat column-major latent coordinates, for
-/// [`optim::lbfgs`](crate::optim::lbfgs); non-finite coordinates are outside its domain.
+/// [`optim::lbfgs`](crate::optim::lbfgs()); non-finite coordinates are outside its domain.
 struct LooObjective<'a> {
     y: &'a DMatrix<f64>,
     n: usize,

@@ -305,7 +305,7 @@ impl LatentDmpModel<AnyModel> {
     }
 
     /// [`fit`](Self::fit), reporting every optimiser iteration of the latent model's fit to
-    /// `observer` ([`fit_observed`](crate::latent::fit::fit_observed)).
+    /// `observer` ([`fit_observed`]).
     pub fn fit_observed(
         demos: &Sequences,
         spec: &FitSpec,
