@@ -4,11 +4,12 @@
 use anyhow::{Context, Result};
 use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
 use latent_dmp::experiments::arm::{self, ArmConfig};
+use latent_dmp::experiments::ground_truth::{self, GroundTruthConfig};
 use latent_dmp::experiments::punch::{self, PunchConfig, PunchData};
 use latent_dmp::experiments::results::{
     LatentScatter, RESULTS_FORMAT_VERSION, ReproduceResults, RunConfig, Timing,
 };
-use latent_dmp::experiments::{Progress, findings};
+use latent_dmp::experiments::{Progress, dmp_sensitivity, findings};
 use latent_dmp::init::Init;
 use latent_dmp::kinematics::arm_dataset::ArmDataset;
 use latent_dmp::latent::fit::TemplateKind;
@@ -127,6 +128,18 @@ pub fn run(opts: &ReproduceOptions) -> Result<ReproduceResults> {
     for f in &fits {
         table2.push(f.row()?);
     }
+    let t_sens = Instant::now();
+    let dmp_grid = dmp_sensitivity::grid(&pcfg.dmp, opts.quick);
+    let dmp_sensitivity = dmp_sensitivity::study(&fits, &data, &dmp_grid)?;
+    log(
+        opts,
+        &format!(
+            "DMP sensitivity: {} parameter sets x {} models in {:.1} s",
+            dmp_grid.len(),
+            fits.len(),
+            t_sens.elapsed().as_secs_f64()
+        ),
+    );
     let b = bar(&mp, "Fig. 9(a)", opts.progress);
     let fig9a = punch::fig9a(&data, &pcfg, &b)?;
     b.0.finish();
@@ -165,6 +178,24 @@ pub fn run(opts: &ReproduceOptions) -> Result<ReproduceResults> {
         .collect();
     let fig7 = fig7(&data, opts.seed)?;
     let punch_seconds = t_punch.elapsed().as_secs_f64();
+
+    // Beyond the paper: generated movements against real ones.
+    let gt_sets = ground_truth::load_sets(&opts.data_dir, 2, 33)?;
+    let gcfg = if opts.quick {
+        GroundTruthConfig::quick(opts.seed)
+    } else {
+        GroundTruthConfig::full(opts.seed)
+    };
+    let b = bar(&mp, "Real jabs", opts.progress);
+    let ground_truth = ground_truth::run(&gt_sets, &gcfg, &b)?;
+    b.0.finish();
+    log(
+        opts,
+        &format!(
+            "Ground truth: {} fits in {:.1} s",
+            ground_truth.n_fits, ground_truth.seconds
+        ),
+    );
 
     // Arm: Figs. 2, 5, 6.
     let t_arm = Instant::now();
@@ -216,7 +247,7 @@ pub fn run(opts: &ReproduceOptions) -> Result<ReproduceResults> {
         crate::fsio::write_atomic(&models_dir.join(name), &js)?;
     }
 
-    let n_fits = fits.len() + fig9a.len() + jobs.len();
+    let n_fits = fits.len() + fig9a.len() + jobs.len() + ground_truth.n_fits;
     let mut per_method: Vec<(String, f64, usize)> = Vec::new();
     for f in &fits {
         let name = f.method.name().to_string();
@@ -283,6 +314,7 @@ pub fn run(opts: &ReproduceOptions) -> Result<ReproduceResults> {
             punch_frames: 33,
             latent_dim: pcfg.latent_dim,
             sigma2: pcfg.sigma2,
+            dmp: pcfg.dmp.clone(),
             margins: format!(
                 "position ≤ {:.1} cm, swivel ≤ {:.1}°, orientation ≤ {:.1}° at every sample",
                 acfg.margins.position * 100.0,
@@ -316,6 +348,8 @@ pub fn run(opts: &ReproduceOptions) -> Result<ReproduceResults> {
         fig7,
         fig8,
         findings: Vec::new(),
+        dmp_sensitivity,
+        ground_truth,
     };
     results.findings = findings::check(&results);
     results.timing.total_seconds = start.elapsed().as_secs_f64();

@@ -142,6 +142,7 @@ fn a_custom_latent_model_runs_through_fit_generate_and_evaluate() {
             duration: 0.5,
         }],
         seqs: new_seqs,
+        task_values: None,
     };
     let ev = evaluate(&model, Some(&new), &EvaluateOptions::default()).unwrap();
     assert!(

@@ -8,7 +8,7 @@ use latent_dmp::init::Init;
 use latent_dmp::latent::Method;
 use latent_dmp::latent::fit::{FitSpec, TemplateKind};
 use latent_dmp::optim::Iteration;
-use latent_dmp::pipeline::{LatentDmpModel, ModelMeta, load_demonstrations};
+use latent_dmp::pipeline::{LatentDmpModel, PipelineError, load_demonstrations};
 use latent_dmp_cli::fsio;
 use std::io::IsTerminal;
 use std::path::PathBuf;
@@ -81,13 +81,6 @@ pub fn run(args: &FitArgs) -> Result<String> {
     let source = args.demos.source(false)?;
     let opts = args.demos.options()?;
     let demos = load_demonstrations(&source, &opts, None)?;
-    if method == Method::SsGplvm && demos.seqs.equal_length().is_none() {
-        bail!(
-            "the demonstrations have different lengths {:?} but the ss-gplvm prior needs equal \
-             lengths: resample them with --frames T",
-            demos.seqs.lengths()
-        );
-    }
     let spec = FitSpec {
         method,
         init,
@@ -99,9 +92,7 @@ pub fn run(args: &FitArgs) -> Result<String> {
         inducing_points: args.inducing,
         ..FitSpec::default()
     };
-    let (seqs, meta) = ModelMeta::from_demonstrations(demos, command_line());
-    spec.check(&seqs).context("fit failed")?;
-    let n = seqs.n_points();
+    let n = demos.seqs.n_points();
     if args.inducing.is_none()
         && matches!(method, Method::Gplvm | Method::SsGplvm)
         && n >= SLOW_FULL_GP_POSES
@@ -112,14 +103,20 @@ pub fn run(args: &FitArgs) -> Result<String> {
              approximation) is much faster"
         );
     }
+    let (n_seq, n_points, dim) = (demos.seqs.n_seq(), demos.seqs.n_points(), demos.seqs.dim());
+    spec.check(&demos.seqs).context("fit failed")?;
     let bar = progress_bar(args, args.iters);
     let mut observer = |it: &Iteration| {
         bar.set_position(it.iteration as u64);
         bar.set_message(format!("{:.6e}", it.objective));
     };
-    let fitted = LatentDmpModel::fit_observed(&seqs, &spec, meta, &mut observer);
+    let fitted =
+        LatentDmpModel::fit_demonstrations_observed(demos, &spec, command_line(), &mut observer);
     bar.finish_and_clear();
-    let model = fitted.context("fit failed")?;
+    let model = match fitted {
+        Err(e @ PipelineError::UnequalLengths { .. }) => bail!(e),
+        other => other.context("fit failed")?,
+    };
     let json = model.to_json()?;
     fsio::write_atomic(&args.out, json.as_bytes())
         .with_context(|| format!("cannot write {}", args.out.display()))?;
@@ -132,9 +129,9 @@ pub fn run(args: &FitArgs) -> Result<String> {
             None => String::new(),
         },
         model.latent_dim(),
-        seqs.n_seq(),
-        seqs.n_points(),
-        seqs.dim(),
+        n_seq,
+        n_points,
+        dim,
         if p.stop_reason.is_empty() {
             String::new()
         } else {

@@ -511,6 +511,11 @@ impl Ukr {
         &self.termination
     }
 
+    /// Training data $y_i$, `N × D` (the mapping is their weighted mean).
+    pub fn training_data(&self) -> &DMatrix<f64> {
+        &self.y
+    }
+
     /// The method: [`Method::Ukr`].
     pub fn method(&self) -> Method {
         Method::Ukr

@@ -8,16 +8,17 @@
 //! * S. Bitzer, S. Vijayakumar, "Latent Spaces for Dynamic Movement Primitives", Humanoids
 //!   2009, §III (learn on one sequence, modulate $z_0$ and $g$, interpolate).
 
-use super::demos::{DemoMeta, Demonstrations};
+use super::demos::{DemoMeta, Demonstrations, check_task_values};
 use super::modulation;
+use super::task::{TaskMode, solve_nearest};
 use super::{Body, Generator, PipelineError, TaskKnot, TaskRegression};
 use crate::data::punches::Hand;
 use crate::dmp::{Dmp, DmpParams};
 use crate::eval::column_variance;
 use crate::latent::fit::{AnyModel, FitSpec, fit_observed};
-use crate::latent::{LatentModel, Method};
+use crate::latent::{LatentModel, Method, ProjectionOptions};
 use crate::sequences::Sequences;
-use nalgebra::DMatrix;
+use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
 
 /// Version of the model file format written and read by this library.
@@ -38,6 +39,57 @@ pub struct ModelMeta {
     pub dmp: DmpParams,
     /// How the inputs were given (e.g. the command line), for provenance.
     pub inputs: Vec<String>,
+    /// Which latent sequence the DMP is learned on (default [`DmpSource::DEFAULT`]).
+    pub dmp_source: DmpSource,
+    /// How task requests are served (default [`TaskMode::DEFAULT`]).
+    pub task_mode: TaskMode,
+}
+
+/// The latent sequence the model's DMP is learned on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum DmpSource {
+    /// The first demonstration's (the paper's §III; model files without the field).
+    #[default]
+    First,
+    /// The demonstration with the median task value (the lower median; the first without
+    /// task values).
+    MedianTask,
+    /// The mean latent trajectory over the demonstrations, sample by sample (demonstrations
+    /// of one length; otherwise the first).
+    MeanLatent,
+}
+
+impl DmpSource {
+    /// What new fits use.
+    pub const DEFAULT: DmpSource = DmpSource::First;
+
+    /// The latent trajectory to learn on, from the latent points `z` of `demos`.
+    fn sequence(self, demos: &Sequences, z: &DMatrix<f64>, records: &[DemoRecord]) -> DMatrix<f64> {
+        match self {
+            DmpSource::First => demos.split_rows(z, 0),
+            DmpSource::MedianTask => {
+                let mut v: Vec<(f64, usize)> = records
+                    .iter()
+                    .enumerate()
+                    .filter_map(|(s, r)| r.task_value.map(|h| (h, s)))
+                    .collect();
+                v.sort_by(|a, b| a.0.total_cmp(&b.0));
+                let s = v.get(v.len().saturating_sub(1) / 2).map_or(0, |p| p.1);
+                demos.split_rows(z, s)
+            }
+            DmpSource::MeanLatent => match demos.equal_length() {
+                Some(_) => {
+                    let mut m = demos.split_rows(z, 0);
+                    for s in 1..demos.n_seq() {
+                        m += demos.split_rows(z, s);
+                    }
+                    m / demos.n_seq() as f64
+                }
+                None => demos.split_rows(z, 0),
+            },
+        }
+    }
 }
 
 impl ModelMeta {
@@ -58,6 +110,8 @@ impl ModelMeta {
             hand: Hand::L,
             dmp: DmpParams::default(),
             inputs: Vec::new(),
+            dmp_source: DmpSource::DEFAULT,
+            task_mode: TaskMode::DEFAULT,
         }
     }
 
@@ -72,6 +126,8 @@ impl ModelMeta {
                 hand: d.hand,
                 dmp: DmpParams::default(),
                 inputs,
+                dmp_source: DmpSource::DEFAULT,
+                task_mode: TaskMode::DEFAULT,
             },
         )
     }
@@ -133,6 +189,9 @@ pub struct LatentDmpModel<M = AnyModel> {
     pub hand: Hand,
     /// Task-parameter regression, when at least two demonstrations have distinct task values.
     pub task: Option<TaskRegression>,
+    /// Which latent sequence the DMP was learned on (files without the field: the first).
+    #[serde(default)]
+    pub dmp_source: DmpSource,
     /// The training poses.
     pub training: Sequences,
     /// Population variance of every pose channel over the training poses (normalises
@@ -167,6 +226,15 @@ pub enum Target {
         /// Task parameter value.
         value: f64,
     },
+    /// Joint-space start and goal poses (length $D$ each), projected into the latent space
+    /// by the model's own projection ([`LatentDmpModel::project_poses`], default options);
+    /// duration of the first demonstration.
+    Poses {
+        /// Start pose.
+        start: Vec<f64>,
+        /// Goal pose.
+        goal: Vec<f64>,
+    },
 }
 
 /// A generation request: target, rate factor and whether extrapolation is allowed.
@@ -194,6 +262,11 @@ impl Request {
     /// From a task parameter value.
     pub fn task(value: f64) -> Self {
         Self::from(Target::Task { value })
+    }
+
+    /// From joint-space start and goal poses.
+    pub fn poses(start: Vec<f64>, goal: Vec<f64>) -> Self {
+        Self::from(Target::Poses { start, goal })
     }
 
     /// Set the rate factor τ.
@@ -224,6 +297,9 @@ impl From<Target> for Request {
 pub struct Generated {
     /// Latent trajectory (`n × q`).
     pub latent: DMatrix<f64>,
+    /// Latent velocity (`n × q`, per second); [`PoseMap::map_rows`](super::PoseMap::map_rows)
+    /// turns it into joint velocities.
+    pub latent_velocity: DMatrix<f64>,
     /// Poses (`n × D`).
     pub joints: DMatrix<f64>,
     /// Latent start used.
@@ -236,19 +312,21 @@ pub struct Generated {
     pub frame_time: f64,
 }
 
-/// Write `bytes` to a temporary file beside `path`, sync it and rename it over `path`.
-fn write_atomic(path: &std::path::Path, bytes: &[u8]) -> std::io::Result<()> {
-    use std::io::Write;
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d,
-        _ => std::path::Path::new("."),
-    };
-    let mut tmp = tempfile::NamedTempFile::new_in(dir)?;
-    tmp.write_all(bytes)?;
-    tmp.as_file().sync_all()?;
-    tmp.persist(path).map_err(|e| e.error)?;
-    Ok(())
+/// How the latent model's fit ended ([`LatentDmpModel::fit_report`]).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct FitReport {
+    /// Why the optimiser stopped (empty for non-iterative methods).
+    pub stop_reason: String,
+    /// Optimiser iterations done (`None` for non-iterative methods).
+    pub iterations: Option<usize>,
+    /// Final objective (0 for non-iterative methods).
+    pub objective: f64,
+    /// Whether the GPLVM signal collapsed into noise.
+    pub collapsed: bool,
 }
+
+/// Description of caller-given task values in a model's task regression.
+pub const GIVEN_TASK_PARAMETER: &str = "task parameter (given with the demonstrations)";
 
 fn validate_spec(spec: &FitSpec) -> Result<(), PipelineError> {
     if spec.method != Method::Joint && spec.latent_dim == 0 {
@@ -289,7 +367,7 @@ impl LatentDmpModel<AnyModel> {
     /// use latent_dmp::latent::{fit::FitSpec, Method};
     /// use latent_dmp::pipeline::{LatentDmpModel, ModelMeta};
     /// use latent_dmp::Sequences;
-    /// use nalgebra::DMatrix;
+    /// use nalgebra::{DMatrix, DVector};
     /// let demos: Vec<DMatrix<f64>> = (0..2)
     ///     .map(|s| DMatrix::from_fn(10, 2, |i, j| (s as f64 + 1.0) * (i as f64 / 9.0).powi(j as i32 + 1)))
     ///     .collect();
@@ -348,18 +426,6 @@ impl LatentDmpModel<AnyModel> {
         Self::from_json(&text, &file)
     }
 
-    /// Write the model file `path` (JSON, the format [`load`](Self::load) reads) through a
-    /// temporary file renamed into place, so an interrupted write leaves no half-written
-    /// file.
-    pub fn save(&self, path: impl AsRef<std::path::Path>) -> Result<(), PipelineError> {
-        let path = path.as_ref();
-        let json = self.to_json()?;
-        write_atomic(path, json.as_bytes()).map_err(|e| PipelineError::ModelFile {
-            file: path.display().to_string(),
-            reason: format!("cannot write: {e}"),
-        })
-    }
-
     /// A model from JSON text read from `file` (named in errors); the format version is
     /// checked first.
     pub fn from_json(text: &str, file: &str) -> Result<Self, PipelineError> {
@@ -386,6 +452,77 @@ impl LatentDmpModel<AnyModel> {
             .map_err(|e| bad(e.to_string()))?;
         model.check().map_err(|e| bad(e.to_string()))?;
         Ok(model)
+    }
+
+    /// Fit `spec` to loaded demonstrations: the [`fit`](Self::fit) of their sequences and
+    /// meta data, with `inputs` as provenance; task values given with the demonstrations
+    /// ([`Demonstrations::task_values`]) replace the measured ones. This is what
+    /// `latent-dmp fit` and the Python package's `fit` run.
+    ///
+    /// # Errors
+    /// Demonstrations of unequal lengths for the SS-GPLVM
+    /// ([`PipelineError::UnequalLengths`]), and those of [`fit`](Self::fit).
+    ///
+    /// # Example
+    /// ```
+    /// use latent_dmp::latent::fit::FitSpec;
+    /// use latent_dmp::pipeline::{Demonstrations, LatentDmpModel, LoadOptions};
+    /// use nalgebra::DMatrix;
+    /// let demos: Vec<DMatrix<f64>> = (0..3)
+    ///     .map(|s| DMatrix::from_fn(12 + s, 2, |i, j| (1.0 + 0.2 * s as f64) * (i as f64 / 9.0 + j as f64).sin()))
+    ///     .collect();
+    /// let opts = LoadOptions { frames: Some(12), ..LoadOptions::default() };
+    /// let d = Demonstrations::from_arrays(demos, None, &opts, None).unwrap()
+    ///     .with_task_values(vec![0.1, 0.2, 0.3]).unwrap();
+    /// let spec = FitSpec { iterations: 20, ..FitSpec::default() };
+    /// let model = LatentDmpModel::fit_demonstrations(d, &spec, vec![]).unwrap();
+    /// assert_eq!(model.demos[2].task_value, Some(0.3));
+    /// assert!(model.task.is_some());
+    /// ```
+    pub fn fit_demonstrations(
+        demos: Demonstrations,
+        spec: &FitSpec,
+        inputs: Vec<String>,
+    ) -> Result<Self, PipelineError> {
+        Self::fit_demonstrations_observed(demos, spec, inputs, &mut crate::optim::Silent)
+    }
+
+    /// [`fit_demonstrations`](Self::fit_demonstrations), reporting every optimiser iteration
+    /// of the latent model's fit to `observer`.
+    ///
+    /// # Errors
+    /// As [`fit_demonstrations`](Self::fit_demonstrations).
+    pub fn fit_demonstrations_observed(
+        mut demos: Demonstrations,
+        spec: &FitSpec,
+        inputs: Vec<String>,
+        observer: &mut dyn crate::optim::Observer,
+    ) -> Result<Self, PipelineError> {
+        if spec.method == Method::SsGplvm && demos.seqs.equal_length().is_none() {
+            return Err(PipelineError::UnequalLengths {
+                lengths: demos.seqs.lengths().to_vec(),
+            });
+        }
+        let task_values = demos.task_values.take();
+        let (seqs, meta) = ModelMeta::from_demonstrations(demos, inputs);
+        let mut model = Self::fit_observed(&seqs, spec, meta, observer)?;
+        if let Some(v) = task_values {
+            model.set_task_values(&v)?;
+        }
+        Ok(model)
+    }
+
+    /// Write the model file atomically ([`crate::fsio`]): an error leaves no partial file.
+    ///
+    /// # Errors
+    /// Serialisation or I/O errors ([`PipelineError::Io`]).
+    pub fn save(&self, path: impl AsRef<std::path::Path>) -> Result<(), PipelineError> {
+        let path = path.as_ref();
+        let json = self.to_json()?;
+        crate::fsio::write_atomic(path, json.as_bytes()).map_err(|source| PipelineError::Io {
+            file: path.display().to_string(),
+            source,
+        })
     }
 }
 
@@ -429,7 +566,6 @@ impl<M: LatentModel> LatentDmpModel<M> {
             return Err(PipelineError::NonFinite { row, col });
         }
         let z = latent.latent_points().clone();
-        let dmp = modulation::learn(&meta.dmp, &demos.split_rows(&z, 0))?;
         let with_hand = meta.body.has_hand(meta.hand);
         let mut records = Vec::with_capacity(demos.n_seq());
         for (s, m) in meta.demos.into_iter().enumerate() {
@@ -447,6 +583,7 @@ impl<M: LatentModel> LatentDmpModel<M> {
                 task_value,
             });
         }
+        let dmp = modulation::learn(&meta.dmp, &meta.dmp_source.sequence(demos, &z, &records))?;
         let knots = records
             .iter()
             .filter_map(|r| {
@@ -458,7 +595,11 @@ impl<M: LatentModel> LatentDmpModel<M> {
                 })
             })
             .collect();
-        let task = TaskRegression::new("peak wrist height above the shoulder (m)", knots);
+        let task =
+            TaskRegression::new("peak wrist height above the shoulder (m)", knots).map(|mut t| {
+                t.mode = meta.task_mode;
+                t
+            });
         let report = latent.fit_report();
         Ok(Self {
             format_version: FORMAT_VERSION,
@@ -469,6 +610,7 @@ impl<M: LatentModel> LatentDmpModel<M> {
             body: meta.body,
             hand: meta.hand,
             task,
+            dmp_source: meta.dmp_source,
             training: demos.clone(),
             data_variance: column_variance(demos.y()).as_slice().to_vec(),
             provenance: Provenance {
@@ -481,6 +623,93 @@ impl<M: LatentModel> LatentDmpModel<M> {
                 library_version: env!("CARGO_PKG_VERSION").to_string(),
             },
         })
+    }
+
+    /// Replace every demonstration's task parameter by `values` (one each) and rebuild the
+    /// task regression on them ([`TaskRegression`]; none with fewer than two distinct
+    /// values).
+    ///
+    /// # Errors
+    /// A wrong count or a non-finite value.
+    pub fn set_task_values(&mut self, values: &[f64]) -> Result<(), PipelineError> {
+        check_task_values(values, self.demos.len())?;
+        for (r, &v) in self.demos.iter_mut().zip(values) {
+            r.task_value = Some(v);
+        }
+        let knots = self
+            .demos
+            .iter()
+            .map(|r| TaskKnot {
+                value: r.task_value.unwrap_or(f64::NAN),
+                z0: r.z0.clone(),
+                g: r.g.clone(),
+                duration: r.meta.duration,
+            })
+            .collect();
+        self.task = TaskRegression::new(GIVEN_TASK_PARAMETER, knots);
+        Ok(())
+    }
+
+    /// How the latent model's fit ended.
+    pub fn fit_report(&self) -> FitReport {
+        let p = &self.provenance;
+        let report = self.latent.fit_report();
+        let iterations = report.stop.is_some().then_some(report.iterations);
+        FitReport {
+            stop_reason: p.stop_reason.clone(),
+            iterations,
+            objective: p.objective,
+            collapsed: p.collapsed,
+        }
+    }
+
+    /// Poses per generated movement when none is asked for: the training demonstrations'
+    /// common length, else the first one's (as `latent-dmp generate`).
+    pub fn default_samples(&self) -> usize {
+        self.frames().unwrap_or(self.training.lengths()[0])
+    }
+
+    /// The generative mapping of latent points `z` (`M × q`) to poses (`M × D`), and the
+    /// predictive variance at each point where the model has one (the GPLVM family).
+    ///
+    /// # Errors
+    /// Points of another dimension, non-finite points or poses.
+    pub fn map(
+        &self,
+        z: &DMatrix<f64>,
+    ) -> Result<(DMatrix<f64>, Option<DVector<f64>>), PipelineError> {
+        if z.ncols() != self.latent_dim() {
+            return Err(PipelineError::Shape {
+                what: "latent points (columns)".into(),
+                expected: self.latent_dim(),
+                found: z.ncols(),
+            });
+        }
+        if let Some((row, col)) = crate::linalg::find_non_finite(z) {
+            return Err(PipelineError::invalid(
+                "latent coordinate",
+                format!("{} at row {row}, column {col}", z[(row, col)]),
+                "a finite number",
+            ));
+        }
+        let y = self.latent.map_to_data(z)?;
+        if let Some((row, col)) = crate::linalg::find_non_finite(&y) {
+            return Err(PipelineError::NonFinite { row, col });
+        }
+        Ok((y, self.latent.predictive_variance(z)?))
+    }
+
+    /// Learn the model's DMP anew on the latent sequence `source` names (its latent model,
+    /// demonstrations and task map stay).
+    ///
+    /// # Errors
+    /// DMP learning errors.
+    pub fn relearn_dmp(&mut self, source: DmpSource) -> Result<(), PipelineError> {
+        let z = self.latent.latent_points().clone();
+        let seq = source.sequence(&self.training, &z, &self.demos);
+        self.dmp = modulation::learn(&self.provenance.dmp, &seq)?;
+        self.dmp_source = source;
+        Ok(())
     }
 
     /// Latent dimension $q$.
@@ -559,6 +788,23 @@ impl<M: LatentModel> LatentDmpModel<M> {
                     .predict(*value, req.extrapolate)?;
                 (p.z0, p.g, p.duration)
             }
+            Target::Poses { start, goal } => {
+                let d = self.data_dim();
+                let mut ends = DMatrix::zeros(2, d);
+                for (r, (what, v)) in [("start pose", start), ("goal pose", goal)]
+                    .into_iter()
+                    .enumerate()
+                {
+                    self.check_pose(what, v)?;
+                    ends.row_mut(r).copy_from_slice(v);
+                }
+                let (z, _) = self.project_poses(&ends, &ProjectionOptions::default())?;
+                (
+                    z.row(0).iter().copied().collect(),
+                    z.row(1).iter().copied().collect(),
+                    self.demos[0].meta.duration,
+                )
+            }
         };
         let tau = req.tau.unwrap_or(1.0);
         if !(tau > 0.0 && tau.is_finite()) {
@@ -571,22 +817,134 @@ impl<M: LatentModel> LatentDmpModel<M> {
         Ok((z0, g, duration / tau))
     }
 
+    /// A pose of length $D$ with finite entries, or a clear error naming `what`.
+    pub(crate) fn check_pose(&self, what: &str, v: &[f64]) -> Result<(), PipelineError> {
+        let d = self.data_dim();
+        if v.len() != d {
+            return Err(PipelineError::Shape {
+                what: what.into(),
+                expected: d,
+                found: v.len(),
+            });
+        }
+        if let Some(x) = v.iter().find(|x| !x.is_finite()) {
+            return Err(PipelineError::invalid("pose entry", x, "a finite number"));
+        }
+        Ok(())
+    }
+
+    /// Project poses (`M × D`, one per row) into the latent space (`M × q`) by the model's
+    /// own projection; also returns its name: `gplvm-projection` (latent point optimised
+    /// under the GPLVM, GPmat's `fgplvmOptimisePoint`), `sparse-gplvm-projection` (the same
+    /// under a sparse model), `pca-projection` (least-squares latent point),
+    /// `gtm-posterior` (GTM's latent position of the pose), `ukr-projection` (latent point
+    /// minimising the UKR reconstruction error) or `identity` (joint space).
+    ///
+    /// # Errors
+    /// Poses of another width, non-finite entries, projection failures.
+    ///
+    /// # Example
+    /// ```
+    /// use latent_dmp::latent::{fit::FitSpec, Method};
+    /// use latent_dmp::latent::gplvm::ProjectionOptions;
+    /// use latent_dmp::pipeline::{LatentDmpModel, ModelMeta};
+    /// use latent_dmp::Sequences;
+    /// use nalgebra::DMatrix;
+    /// let demos: Vec<DMatrix<f64>> = (0..2)
+    ///     .map(|s| DMatrix::from_fn(10, 3, |i, j| (s as f64 + 1.0) * (i as f64 / 9.0 + j as f64)))
+    ///     .collect();
+    /// let seqs = Sequences::new(&demos).unwrap();
+    /// let spec = FitSpec { method: Method::Pca, latent_dim: 1, ..FitSpec::default() };
+    /// let model = LatentDmpModel::fit(&seqs, &spec, ModelMeta::for_trajectories(&seqs, 10.0)).unwrap();
+    /// let (z, how) = model.project_poses(&demos[1].rows(0, 1).into_owned(), &ProjectionOptions::default()).unwrap();
+    /// assert_eq!((z.shape(), how), ((1, 1), "pca-projection"));
+    /// ```
+    pub fn project_poses(
+        &self,
+        poses: &DMatrix<f64>,
+        opts: &ProjectionOptions,
+    ) -> Result<(DMatrix<f64>, &'static str), PipelineError> {
+        if poses.ncols() != self.data_dim() {
+            return Err(PipelineError::Shape {
+                what: "poses to project (columns)".into(),
+                expected: self.data_dim(),
+                found: poses.ncols(),
+            });
+        }
+        if let Some((row, col)) = crate::linalg::find_non_finite(poses) {
+            return Err(PipelineError::invalid(
+                "pose entry",
+                format!("{} (pose {row}, channel {col})", poses[(row, col)]),
+                "a finite number",
+            ));
+        }
+        Ok((
+            self.latent.project(poses, opts)?,
+            self.latent.projection_kind(),
+        ))
+    }
+
     /// Generate `n` poses for `req` (see the [module docs](super)).
     ///
     /// # Errors
     /// Invalid requests (index, λ, task value, τ, dimensions), `n < 2`, non-finite output.
     pub fn generate(&self, req: &Request, n: usize) -> Result<Generated, PipelineError> {
-        let (z0, g, duration) = self.resolve(req)?;
+        let (mut z0, mut g, mut duration) = self.resolve(req)?;
         let mut generator = Generator::new(self, n)?;
+        if let (Target::Task { value }, Some(reg)) = (&req.target, &self.task)
+            && reg.mode == TaskMode::Calibrated
+            && self.body.has_hand(self.hand)
+        {
+            let d;
+            (z0, g, d) = self.calibrated_task(*value, &mut generator)?;
+            duration = d / req.tau.unwrap_or(1.0);
+        }
         generator.generate(&z0, &g)?;
         Ok(Generated {
             latent: generator.latent().clone(),
+            latent_velocity: generator.latent_velocities() / duration,
             joints: generator.poses().clone(),
             z0,
             g,
             duration,
             frame_time: duration / (n.max(2) - 1) as f64,
         })
+    }
+
+    /// Latent start, goal and duration (before τ) whose generated movement has the measured
+    /// task value `value`: the task map's parameter solved on movements of `generator`
+    /// ([`TaskMode::Calibrated`], see [`super::task`]), whatever the model's mode. The
+    /// range check is the caller's ([`LatentDmpModel::resolve`]).
+    ///
+    /// # Errors
+    /// No task regression or no hand in the body; generation errors other than non-finite
+    /// poses (which count as misses).
+    pub fn calibrated_task(
+        &self,
+        value: f64,
+        generator: &mut Generator<'_, M>,
+    ) -> Result<(Vec<f64>, Vec<f64>, f64), PipelineError> {
+        let reg = self.task.as_ref().ok_or(PipelineError::NoTaskRegression)?;
+        if !value.is_finite() {
+            return Err(PipelineError::invalid(
+                "task value",
+                value,
+                "a finite number",
+            ));
+        }
+        let (lo, hi) = reg.range();
+        let w = hi - lo;
+        let mut f = |s: f64| -> Result<f64, PipelineError> {
+            let p = reg.predict(s, true)?;
+            match generator.generate(&p.z0, &p.g) {
+                Ok(y) => Ok(self.body.peak_hand_height(y, self.hand)? - value),
+                Err(PipelineError::NonFinite { .. }) => Ok(f64::NAN),
+                Err(e) => Err(e),
+            }
+        };
+        let (s, _) = solve_nearest(&mut f, lo - w, hi + w, 48, value)?;
+        let p = reg.predict(s, true)?;
+        Ok((p.z0, p.g, p.duration))
     }
 
     /// The model as JSON.
