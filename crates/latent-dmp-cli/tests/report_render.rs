@@ -7,7 +7,7 @@ use std::path::Path;
 use latent_dmp::experiments::results::{ReproduceResults, Table2Row};
 use latent_dmp_cli::report::{self, CMU_ACKNOWLEDGEMENT};
 
-const FIGURES: [&str; 10] = [
+const FIGURES: [&str; 12] = [
     "table2",
     "fig6",
     "fig6_margins",
@@ -18,6 +18,8 @@ const FIGURES: [&str; 10] = [
     "fig8",
     "fig9a",
     "fig9b",
+    "dmp_sensitivity",
+    "ground_truth",
 ];
 
 fn fixture() -> ReproduceResults {
