@@ -7,7 +7,7 @@
 //! are a `ValueError` naming the argument. Outputs are fresh C-ordered arrays.
 
 use latent_dmp::data::DataError;
-use latent_dmp::pipeline::PipelineError;
+use latent_dmp::pipeline::{PipelineError, TaskValue};
 use nalgebra::DMatrix;
 use numpy::ndarray::{Array1, Array2, ArrayView2};
 use numpy::{PyArray1, PyArray2, PyReadonlyArray2};
@@ -101,6 +101,62 @@ pub fn to_vector(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<Vec<f64>> {
         )));
     }
     arr.call_method0("tolist")?.extract()
+}
+
+/// A task value: a number, or a 1-D sequence of numbers for a vector task.
+pub fn to_task_value(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<TaskValue> {
+    if let Ok(v) = obj.extract::<f64>() {
+        return Ok(TaskValue::from(v));
+    }
+    TaskValue::new(to_vector(obj, what)?).map_err(py_err)
+}
+
+/// One task value per demonstration: a sequence of numbers (one-dimensional task), or of
+/// vectors / a 2-D array with one row per demonstration (vector task).
+pub fn to_task_values(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<Vec<TaskValue>> {
+    if let Ok(v) = obj.extract::<Vec<f64>>() {
+        return Ok(v.into_iter().map(TaskValue::from).collect());
+    }
+    if let Ok(v) = obj.extract::<Vec<Vec<f64>>>() {
+        return Ok(v.into_iter().map(TaskValue::from).collect());
+    }
+    let py = obj.py();
+    let np = py.import("numpy")?;
+    let kwargs = PyDict::new(py);
+    kwargs.set_item("dtype", np.getattr("float64")?)?;
+    let arr = np
+        .call_method("asarray", (obj,), Some(&kwargs))
+        .map_err(|e| {
+            value_error(format!(
+                "{what}: expected one number or one vector per demonstration: {}",
+                e.value(py)
+            ))
+        })?;
+    let ndim: usize = arr.getattr("ndim")?.extract()?;
+    let list = arr.call_method0("tolist")?;
+    match ndim {
+        1 => Ok(list
+            .extract::<Vec<f64>>()?
+            .into_iter()
+            .map(TaskValue::from)
+            .collect()),
+        2 => Ok(list
+            .extract::<Vec<Vec<f64>>>()?
+            .into_iter()
+            .map(TaskValue::from)
+            .collect()),
+        _ => Err(value_error(format!(
+            "{what}: expected one number or one vector per demonstration, found a {ndim}-D array"
+        ))),
+    }
+}
+
+/// A task value as Python: a float for a one-dimensional task, a list for a vector.
+pub fn task_value_to_py<'py>(py: Python<'py>, v: &TaskValue) -> PyResult<Bound<'py, PyAny>> {
+    match v.scalar() {
+        Some(x) => Ok(x.into_pyobject(py)?.into_any()),
+        None => Ok(v.as_slice().to_vec().into_pyobject(py)?.into_any()),
+    }
 }
 
 /// A matrix as a new C-ordered `(rows, cols)` float64 array.

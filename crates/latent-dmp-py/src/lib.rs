@@ -34,7 +34,8 @@ use model::PyModel;
 /// ``sigma2`` and ``template`` (``line``, ``arc-shallow``, ``arc-deep``, ``s-curve``): the
 /// simple sequence prior; ``frames``: resample every demonstration to that many poses
 /// (not-a-knot spline; the ss-gplvm needs equal lengths); ``task_values``: one task
-/// parameter per demonstration (replaces the measured hand height); ``inducing``: a sparse
+/// parameter per demonstration, a number or a vector (a list, or a 2-D array with one row
+/// per demonstration; replaces the measured hand height); ``inducing``: a sparse
 /// fit with that many inducing points; ``seed`` fixes every random choice. The GIL is
 /// released while fitting.
 ///
@@ -66,12 +67,7 @@ fn fit(
     let template: TemplateKind = template.parse().map_err(value_error)?;
     let (mut d, inputs) = demonstrations_of(demos, frames, None)?;
     if let Some(v) = task_values {
-        let values: Vec<f64> = v.extract().map_err(|_| {
-            value_error(
-                "task_values: expected one number per demonstration (vector task parameters \
-                 are not supported by the task regression)",
-            )
-        })?;
+        let values = convert::to_task_values(v, "task_values")?;
         d = d.with_task_values(values).map_err(py_err)?;
     }
     let spec = FitSpec {

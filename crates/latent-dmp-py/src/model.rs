@@ -1,12 +1,15 @@
 //! `latent_dmp.Model`: a fitted latent DMP model ([`LatentDmpModel`]) and what it does.
 
-use crate::convert::{py_err, to_matrix, to_numpy, to_vector, value_error, vec_to_numpy};
+use crate::convert::{
+    py_err, task_value_to_py, to_matrix, to_numpy, to_task_value, to_task_values, to_vector,
+    value_error, vec_to_numpy,
+};
 use crate::demos::demonstrations_of;
 use crate::stepper::PyStepper;
 use latent_dmp::dmp::GoalScaling;
 use latent_dmp::latent::ProjectionOptions;
 use latent_dmp::pipeline::{
-    self, Converted, EvaluateOptions, LatentDmpModel, MovementFormat, Request, convert,
+    self, Converted, EvaluateOptions, LatentDmpModel, MovementFormat, Request, TaskValue, convert,
     write_converted,
 };
 use latent_dmp::pipeline::{JointLimits, Stepper, StepperOptions};
@@ -38,7 +41,7 @@ pub struct PyModel {
 enum Mode {
     Interpolate(usize, usize, Vec<f64>, bool),
     Explicit(Vec<f64>, Vec<f64>),
-    Task(f64),
+    Task(TaskValue),
 }
 
 fn index(v: i64, what: &str) -> PyResult<usize> {
@@ -63,7 +66,7 @@ impl PyModel {
         at: Option<&Bound<'_, PyAny>>,
         z0: Option<&Bound<'_, PyAny>>,
         goal: Option<&Bound<'_, PyAny>>,
-        task: Option<f64>,
+        task: Option<&Bound<'_, PyAny>>,
         start_pose: Option<&Bound<'_, PyAny>>,
         goal_pose: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Mode> {
@@ -93,7 +96,7 @@ impl PyModel {
             });
         }
         if let Some(h) = task {
-            return Ok(Mode::Task(h));
+            return Ok(Mode::Task(to_task_value(h, "task")?));
         }
         let start = match (z0, start_pose) {
             (Some(_), Some(_)) => return Err(value_error("give z0= or start_pose=, not both")),
@@ -161,7 +164,7 @@ impl PyModel {
     /// * a latent start (``z0=``, or ``start_pose=`` projected into the latent space) and a
     ///   latent goal (``goal=``, or ``goal_pose=``);
     /// * ``task=h``: start, goal and duration from the task regression (for punches: the peak
-    ///   wrist height above the shoulder, m).
+    ///   wrist height above the shoulder, m); a sequence of numbers for a vector task.
     ///
     /// ``tau`` rescales time (the movement lasts T/τ; the sampled poses do not change), ``n``
     /// is the number of poses (default the training length), ``extrapolate`` allows λ
@@ -181,7 +184,7 @@ impl PyModel {
         at: Option<&Bound<'py, PyAny>>,
         z0: Option<&Bound<'py, PyAny>>,
         goal: Option<&Bound<'py, PyAny>>,
-        task: Option<f64>,
+        task: Option<&Bound<'py, PyAny>>,
         start_pose: Option<&Bound<'py, PyAny>>,
         goal_pose: Option<&Bound<'py, PyAny>>,
         tau: f64,
@@ -225,7 +228,7 @@ impl PyModel {
         at: Option<&Bound<'py, PyAny>>,
         z0: Option<&Bound<'py, PyAny>>,
         goal: Option<&Bound<'py, PyAny>>,
-        task: Option<f64>,
+        task: Option<&Bound<'py, PyAny>>,
         start_pose: Option<&Bound<'py, PyAny>>,
         goal_pose: Option<&Bound<'py, PyAny>>,
         tau: f64,
@@ -335,10 +338,20 @@ impl PyModel {
         latent_dmp::latent::LatentModel::name(&self.inner.latent)
     }
 
-    /// Task parameter of every demonstration (``None`` where unknown).
+    /// Task parameter of every demonstration: a float (a list for a vector task), ``None``
+    /// where unknown.
     #[getter]
-    fn task_values(&self) -> Vec<Option<f64>> {
-        self.inner.demos.iter().map(|d| d.task_value).collect()
+    fn task_values<'py>(&self, py: Python<'py>) -> PyResult<Vec<Option<Bound<'py, PyAny>>>> {
+        self.inner
+            .demos
+            .iter()
+            .map(|d| {
+                d.task_value
+                    .as_ref()
+                    .map(|v| task_value_to_py(py, v))
+                    .transpose()
+            })
+            .collect()
     }
 
     /// How the fit ended: ``{"stop_reason", "iterations", "objective", "collapsed"}``.
@@ -367,13 +380,14 @@ impl PyModel {
         &self,
         py: Python<'py>,
         new_demos: Option<&Bound<'py, PyAny>>,
-        task_values: Option<Vec<f64>>,
+        task_values: Option<&Bound<'py, PyAny>>,
         fit_iterations: usize,
     ) -> PyResult<Bound<'py, PyAny>> {
         let new = match new_demos {
             Some(d) => {
                 let (mut d, _) = demonstrations_of(d, None, Some(&self.inner))?;
                 if let Some(v) = task_values {
+                    let v = to_task_values(v, "task_values")?;
                     d = d.with_task_values(v).map_err(py_err)?;
                 }
                 Some(d)
@@ -418,7 +432,7 @@ impl PyModel {
         at: Option<&Bound<'py, PyAny>>,
         z0: Option<&Bound<'py, PyAny>>,
         goal: Option<&Bound<'py, PyAny>>,
-        task: Option<f64>,
+        task: Option<&Bound<'py, PyAny>>,
         start_pose: Option<&Bound<'py, PyAny>>,
         goal_pose: Option<&Bound<'py, PyAny>>,
         tau: f64,

@@ -1,7 +1,7 @@
 //! `latent_dmp.Stepper`: online execution of a model one control-loop step at a time
 //! ([`latent_dmp::pipeline::Stepper`]).
 
-use crate::convert::{py_err, to_vector, value_error, vec_to_numpy};
+use crate::convert::{py_err, to_task_value, to_vector, value_error, vec_to_numpy};
 use latent_dmp::pipeline::{Goal, StepError, Stepper};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -73,12 +73,12 @@ impl PyStepper {
         &mut self,
         goal: Option<&Bound<'_, PyAny>>,
         goal_pose: Option<&Bound<'_, PyAny>>,
-        task: Option<f64>,
+        task: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<()> {
         let g = match (goal, goal_pose, task) {
             (Some(g), None, None) => Goal::Latent(to_vector(g, "goal")?),
             (None, Some(p), None) => Goal::Pose(to_vector(p, "goal_pose")?),
-            (None, None, Some(h)) => Goal::Task(h),
+            (None, None, Some(h)) => Goal::Task(to_task_value(h, "task")?),
             _ => return Err(value_error("give exactly one of: goal=, goal_pose=, task=")),
         };
         self.inner.set_goal(&g).map_err(py_err)

@@ -37,7 +37,7 @@ def test_model_properties(model: latent_dmp.Model) -> None:
     assert set(report) == {"stop_reason", "iterations", "objective", "collapsed"}
     assert report["iterations"] == 500 and report["collapsed"] is False
     assert np.isfinite(report["objective"])
-    heights = [h for h in model.task_values if h is not None]
+    heights = [h for h in model.task_values if isinstance(h, float)]
     assert len(heights) == 3 and heights[0] > heights[2]
     assert "ss-gplvm" in repr(model)
 
@@ -127,6 +127,35 @@ def test_task_values() -> None:
     assert plain.task_values == [None, None, None]
     with pytest.raises(ValueError, match="no task-parameter regression"):
         plain.generate(task=1.0)
+
+
+def test_vector_task_values() -> None:
+    values = np.array([[0.0, 0.0], [1.0, 0.0], [0.0, 1.0], [1.0, 1.0]])
+    m = latent_dmp.fit(toy_demos(n=4), method="pca", task_values=values)
+    assert m.task_values == [[0.0, 0.0], [1.0, 0.0], [0.0, 1.0], [1.0, 1.0]]
+    # at a demonstrated value: that demonstration's latent start and goal
+    r = m.resolve(task=[0.0, 1.0])
+    at = m.resolve(between=(2, 2), at=0.0)
+    assert np.allclose(r["z0"], at["z0"], atol=1e-12) and np.allclose(r["goal"], at["goal"], atol=1e-12)
+    assert m.generate(task=np.array([0.5, 0.25])).shape == (20, 3)
+    with pytest.raises(ValueError, match="expected 2, found 1"):
+        m.generate(task=0.5)
+    with pytest.raises(ValueError, match="outside the demonstrated range"):
+        m.generate(task=[2.0, 0.0])
+    # lists of lists work too, and the model file keeps the vectors
+    m2 = latent_dmp.fit(toy_demos(n=4), method="pca", task_values=values.tolist())
+    assert m2.to_json() == m.to_json()
+    back = latent_dmp.Model.from_json(m.to_json())
+    assert np.array_equal(back.generate(task=[0.5, 0.25]), m.generate(task=[0.5, 0.25]))
+    ev = m.evaluate(toy_demos(n=1), task_values=[[0.2, 0.3]])
+    assert ev["new"][0]["task_value"] == [0.2, 0.3]
+    with pytest.raises(ValueError, match="m \\+ 1"):
+        latent_dmp.fit(toy_demos(n=3), method="pca", task_values=[[0.0, 0.0], [1.0, 1.0], [2.0, 2.0]])
+    with pytest.raises(ValueError, match="components"):
+        latent_dmp.fit(toy_demos(n=3), method="pca", task_values=[[0.0, 0.0], [1.0], [2.0, 2.0]])
+    s = m.stepper(task=[0.5, 0.5])
+    s.set_goal(task=[1.0, 1.0])
+    assert s.step(0.01)["positions"].shape == (3,)
 
 
 def test_evaluate(model: latent_dmp.Model) -> None:

@@ -57,7 +57,8 @@ def test_unequal_lengths_without_frames() -> None:
         ({"frames": 2}, "invalid frames = 2"),
         ({"task_values": [1.0]}, "task values \\(one per demonstration\\): expected 3, found 1"),
         ({"task_values": [1.0, float("nan"), 2.0]}, "task value"),
-        ({"task_values": [[1.0, 2.0]] * 3}, "one number per demonstration"),
+        ({"task_values": [[1.0, 2.0], [1.0], [2.0, 3.0]]}, "task value components"),
+        ({"task_values": [[1.0, 2.0]] * 3}, "m \\+ 1 distinct values"),
         ({"method": "pca", "inducing": 5}, "available for gplvm and ss-gplvm, not for pca"),
     ],
 )

@@ -46,7 +46,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let heights: Vec<f64> = model
         .demos
         .iter()
-        .map(|d| d.task_value.unwrap_or(f64::NAN))
+        .map(|d| d.task_scalar().unwrap_or(f64::NAN))
         .collect();
     let (high, very_low) = (heights[0], heights[2]);
 
@@ -81,7 +81,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     while settle < 500 && st.time() < 10.0 {
         let t = st.time();
         if !switched && t >= 0.5 * duration {
-            st.set_goal(&Goal::Task(very_low))?;
+            st.set_goal(&Goal::Task(very_low.into()))?;
             switched = true;
             println!("   -- goal switched at {t:.3} s");
         }

@@ -64,7 +64,7 @@ fn model_holds_demonstrations_and_task_values() {
     // Recorded punch windows at 60 Hz: 35, 29, 33 poses (data README).
     let rec: Vec<usize> = m.demos.iter().map(|d| d.meta.recorded_frames).collect();
     assert_eq!(rec, vec![35, 29, 33]);
-    let h: Vec<f64> = m.demos.iter().map(|d| d.task_value.unwrap()).collect();
+    let h: Vec<f64> = m.demos.iter().map(|d| d.task_scalar().unwrap()).collect();
     // high > low > very low
     assert!(h[0] > h[1] && h[1] > h[2], "{h:?}");
     let reg = m.task.as_ref().expect("task regression");
@@ -126,7 +126,7 @@ fn tau_changes_the_duration_only() {
 fn task_regression_reproduces_each_demonstration_and_orders_heights() {
     let m = model();
     for r in &m.demos {
-        let v = r.task_value.unwrap();
+        let v = r.task_scalar().unwrap();
         let (z0, g, _) = m.resolve(&Request::task(v)).unwrap();
         for k in 0..2 {
             assert!((z0[k] - r.z0[k]).abs() < 1e-12);
@@ -147,8 +147,8 @@ fn interpolated_punch_height_lies_between_the_demonstrations() {
     let g = m.generate(&Request::interpolate(0, 2, 0.5), 33).unwrap();
     let h = m.body.peak_hand_height(&g.joints, Hand::L).unwrap();
     let (h0, h2) = (
-        m.demos[0].task_value.unwrap(),
-        m.demos[2].task_value.unwrap(),
+        m.demos[0].task_scalar().unwrap(),
+        m.demos[2].task_scalar().unwrap(),
     );
     assert!(h < h0 && h > h2, "{h2} < {h} < {h0}");
 }
@@ -359,8 +359,8 @@ fn sparse_ss_gplvm_fits_generates_and_evaluates_like_the_full_model() {
     let g = m.generate(&Request::interpolate(0, 2, 0.5), 33).unwrap();
     let h = m.body.peak_hand_height(&g.joints, Hand::L).unwrap();
     let (h0, h2) = (
-        m.demos[0].task_value.unwrap(),
-        m.demos[2].task_value.unwrap(),
+        m.demos[0].task_scalar().unwrap(),
+        m.demos[2].task_scalar().unwrap(),
     );
     assert!(h < h0 && h > h2, "{h2} < {h} < {h0}");
     // the generator's preallocated path agrees with the generic mapping

@@ -6,7 +6,7 @@ use super::generate::load_model;
 use anyhow::Result;
 use clap::Args;
 use latent_dmp::latent::LatentModel;
-use latent_dmp::pipeline::{EvaluateOptions, Evaluation, evaluate, load_demonstrations};
+use latent_dmp::pipeline::{EvaluateOptions, Evaluation, evaluate};
 use std::fmt::Write as _;
 use std::path::PathBuf;
 
@@ -29,15 +29,21 @@ pub struct EvaluateArgs {
 
 /// Run `evaluate`; returns what to print on standard output.
 pub fn run(args: &EvaluateArgs) -> Result<String> {
-    let new_source = if args.demos.given() {
-        Some((args.demos.source(true)?, args.demos.options()?))
+    if !args.demos.given() && (!args.demos.task.is_empty() || args.demos.task_file.is_some()) {
+        anyhow::bail!(
+            "--task and --task-file give the task values of new demonstrations, which are not given"
+        );
+    }
+    if args.demos.given() {
+        // argument errors before the model is read
+        args.demos.source(true)?;
+        args.demos.options()?;
+    }
+    let model = load_model(&args.model)?;
+    let new = if args.demos.given() {
+        Some(args.demos.load(true, Some(&model))?)
     } else {
         None
-    };
-    let model = load_model(&args.model)?;
-    let new = match &new_source {
-        Some((src, opts)) => Some(load_demonstrations(src, opts, Some(&model))?),
-        None => None,
     };
     let opts = EvaluateOptions {
         fit_iterations: args.fit_iters,

@@ -8,7 +8,7 @@ use latent_dmp::init::Init;
 use latent_dmp::latent::Method;
 use latent_dmp::latent::fit::{FitSpec, TemplateKind};
 use latent_dmp::optim::Iteration;
-use latent_dmp::pipeline::{LatentDmpModel, PipelineError, load_demonstrations};
+use latent_dmp::pipeline::{LatentDmpModel, PipelineError};
 use latent_dmp_cli::fsio;
 use std::io::IsTerminal;
 use std::path::PathBuf;
@@ -78,9 +78,7 @@ pub fn run(args: &FitArgs) -> Result<String> {
     let method: Method = args.method.parse().map_err(anyhow::Error::msg)?;
     let init: Init = args.init.parse().map_err(anyhow::Error::msg)?;
     let template: TemplateKind = args.template.parse().map_err(anyhow::Error::msg)?;
-    let source = args.demos.source(false)?;
-    let opts = args.demos.options()?;
-    let demos = load_demonstrations(&source, &opts, None)?;
+    let demos = args.demos.load(false, None)?;
     let spec = FitSpec {
         method,
         init,

@@ -10,6 +10,12 @@
 //! nanoseconds, $t_i = i\,T/(n-1)$ rounded to the nanosecond). `--time-column` adds a first
 //! column `time` (seconds) to CSV output.
 //!
+//! The movement is asked for by exactly one of: `--at λ` (interpolation between two
+//! demonstrations), a start and a goal (each a latent point, `--z0`/`--goal`, or a
+//! joint-space pose from a file, `--start-pose`/`--goal-pose`, projected by the model's own
+//! projection), `--task V` (the task regression at a value of the fit's task parameter; a
+//! comma list for a vector task) or `--hand-height H` (the punch's task parameter).
+//!
 //! Several λ give one file per λ: `punch.amc` with `--at 0.25,0.75` writes
 //! `punch.lambda-0.25.amc` and `punch.lambda-0.75.amc`. Every movement is generated before
 //! the first file is written, and each file is written atomically.
@@ -18,8 +24,10 @@ use super::{extension, parse_numbers, require_file};
 use anyhow::{Context, Result, bail};
 use clap::Args;
 use latent_dmp::data::trajectory::write_trajectory_csv_to;
+use latent_dmp::latent::ProjectionOptions;
 use latent_dmp::pipeline::{
-    Generated, LatentDmpModel, MovementFormat, PoseMap, Request, convert, write_converted,
+    Generated, LatentDmpModel, MovementFormat, PoseMap, Request, TaskValue, convert, read_pose,
+    write_converted,
 };
 use latent_dmp_cli::fsio;
 use serde::Serialize;
@@ -38,12 +46,33 @@ pub struct GenerateArgs {
     /// Interpolation parameter(s) λ (comma list or repeated; 0 = demonstration I, 1 = J).
     #[arg(long = "at", value_name = "LAMBDA", allow_hyphen_values = true)]
     pub at: Vec<String>,
-    /// Explicit latent start a,b,… (with --goal).
-    #[arg(long, value_name = "A,B", allow_hyphen_values = true)]
+    /// Explicit latent start a,b,… (with --goal or --goal-pose).
+    #[arg(
+        long,
+        value_name = "A,B",
+        allow_hyphen_values = true,
+        conflicts_with = "start_pose"
+    )]
     pub z0: Option<String>,
-    /// Explicit latent goal c,d,… (with --z0).
-    #[arg(long, value_name = "C,D", allow_hyphen_values = true)]
+    /// Explicit latent goal c,d,… (with --z0 or --start-pose).
+    #[arg(
+        long,
+        value_name = "C,D",
+        allow_hyphen_values = true,
+        conflicts_with = "goal_pose"
+    )]
     pub goal: Option<String>,
+    /// Joint-space start pose from a file (CSV with optional header, or NPY: one row of the
+    /// model's channels), projected into the latent space by the model's own projection.
+    #[arg(long, value_name = "FILE")]
+    pub start_pose: Option<PathBuf>,
+    /// Joint-space goal pose from a file, as --start-pose.
+    #[arg(long, value_name = "FILE")]
+    pub goal_pose: Option<PathBuf>,
+    /// Task parameter value: a number, or comma-separated numbers for a vector task (the
+    /// values given to `fit --task`; for punches the peak wrist height, as --hand-height).
+    #[arg(long = "task", value_name = "V1,V2,…", allow_hyphen_values = true)]
+    pub task: Option<String>,
     /// Task parameter: peak wrist height above the shoulder, metres (models fitted by this
     /// version solve for a movement that peaks at H; older model files interpolate).
     #[arg(long, value_name = "H", allow_hyphen_values = true)]
@@ -54,7 +83,7 @@ pub struct GenerateArgs {
     /// Poses per movement (default: the training demonstrations' length).
     #[arg(long, value_name = "N")]
     pub frames: Option<usize>,
-    /// Allow λ outside [0, 1] and hand heights outside the demonstrated range.
+    /// Allow λ outside [0, 1] and task values (hand heights) outside the demonstrated range.
     #[arg(long)]
     pub extrapolate: bool,
     /// Output file; the extension selects the format (.csv, .npy, .amc, .bvh) unless
@@ -237,16 +266,35 @@ pub fn run(args: &GenerateArgs) -> Result<String> {
         bail!("--time-column applies to CSV output only");
     }
     let lambdas = parse_numbers(&args.at, "λ")?;
-    let explicit = args.z0.is_some() || args.goal.is_some();
-    let modes = [!lambdas.is_empty(), explicit, args.hand_height.is_some()]
-        .iter()
-        .filter(|&&b| b)
-        .count();
+    let explicit = args.z0.is_some()
+        || args.goal.is_some()
+        || args.start_pose.is_some()
+        || args.goal_pose.is_some();
+    let modes = [
+        !lambdas.is_empty(),
+        explicit,
+        args.hand_height.is_some(),
+        args.task.is_some(),
+    ]
+    .iter()
+    .filter(|&&b| b)
+    .count();
     if modes != 1 {
         bail!(
-            "give exactly one of: --at LAMBDA [--between I J], --z0 A,B --goal C,D, \
+            "give exactly one of: --at LAMBDA [--between I J], a start (--z0 A,B or \
+             --start-pose F) with a goal (--goal C,D or --goal-pose F), --task V, \
              --hand-height H"
         );
+    }
+    let task = match &args.task {
+        Some(t) => Some(TaskValue::new(parse_numbers(
+            std::slice::from_ref(t),
+            "task value",
+        )?)?),
+        None => None,
+    };
+    for p in args.start_pose.iter().chain(&args.goal_pose) {
+        require_file(p)?;
     }
     if args.between.is_some() && lambdas.is_empty() {
         bail!("--between needs --at LAMBDA");
@@ -288,16 +336,50 @@ pub fn run(args: &GenerateArgs) -> Result<String> {
             ));
         }
     } else if explicit {
-        let (Some(z0), Some(g)) = (&args.z0, &args.goal) else {
-            bail!("--z0 and --goal must be given together");
+        let latent = |s: &Option<String>| -> Result<Option<Vec<f64>>> {
+            s.as_ref()
+                .map(|v| parse_numbers(std::slice::from_ref(v), "latent coordinate"))
+                .transpose()
         };
-        let z0 = parse_numbers(std::slice::from_ref(z0), "latent coordinate")?;
-        let g = parse_numbers(std::slice::from_ref(g), "latent coordinate")?;
+        let pose = |p: &Option<PathBuf>| -> Result<Option<Vec<f64>>> {
+            Ok(p.as_ref()
+                .map(|p| read_pose(p, &model.channel_names))
+                .transpose()?)
+        };
+        let (z0, g) = (latent(&args.z0)?, latent(&args.goal)?);
+        let (start, goal) = (pose(&args.start_pose)?, pose(&args.goal_pose)?);
+        let req = match (z0, start, g, goal) {
+            (None, Some(start), None, Some(goal)) => Request::poses(start, goal),
+            (z0, start, g, goal) => {
+                let project = |v: Option<Vec<f64>>| -> Result<Option<Vec<f64>>> {
+                    let Some(v) = v else { return Ok(None) };
+                    let (z, _) = model.project_poses(
+                        &nalgebra::DMatrix::from_row_slice(1, v.len(), &v),
+                        &ProjectionOptions::default(),
+                    )?;
+                    Ok(Some(z.row(0).iter().copied().collect()))
+                };
+                let z0 = match z0 {
+                    Some(z) => z,
+                    None => project(start)?
+                        .context("a goal needs a start: --z0 A,B or --start-pose F")?,
+                };
+                let g = match g {
+                    Some(g) => g,
+                    None => project(goal)?
+                        .context("a start needs a goal: --goal C,D or --goal-pose F")?,
+                };
+                Request::explicit(z0, g)
+            }
+        };
         jobs.push((
             args.out.clone(),
-            with(Request::explicit(z0, g)),
-            "explicit z0, g".into(),
+            with(req),
+            "the given start and goal".into(),
         ));
+    } else if let Some(v) = task {
+        let what = format!("task value {v}");
+        jobs.push((args.out.clone(), with(Request::task(v)), what));
     } else if let Some(h) = args.hand_height {
         jobs.push((
             args.out.clone(),

@@ -10,7 +10,10 @@ use anyhow::{Context, Result, bail};
 use clap::Args;
 use latent_dmp::data::FrameWindow;
 use latent_dmp::data::punches::Hand;
-use latent_dmp::pipeline::{DemoSource, LoadOptions};
+use latent_dmp::pipeline::{
+    DemoSource, Demonstrations, LatentDmpModel, LoadOptions, TaskValue, load_demonstrations,
+    read_task_values,
+};
 use std::path::{Path, PathBuf};
 
 /// Demonstrations given on the command line (shared by `fit` and `evaluate`).
@@ -45,6 +48,20 @@ pub struct DemoArgs {
     /// Punching hand whose peak height is the task parameter: L or R.
     #[arg(long, default_value = "L")]
     pub hand: String,
+    /// Task parameter of one demonstration, in the order the demonstrations are given: a
+    /// number, or comma-separated numbers for a vector task; once per demonstration.
+    /// Replaces the measured hand height.
+    #[arg(
+        long = "task",
+        value_name = "V1,V2,…",
+        allow_hyphen_values = true,
+        conflicts_with = "task_file"
+    )]
+    pub task: Vec<String>,
+    /// Task parameters from a file (CSV with optional header, or NPY): one row per
+    /// demonstration, one column per component.
+    #[arg(long, value_name = "FILE")]
+    pub task_file: Option<PathBuf>,
 }
 
 impl DemoArgs {
@@ -95,6 +112,49 @@ impl DemoArgs {
             bail!("no demonstrations: give --asf F --amc F --segment S:E, --bvh F, or --demo F");
         }
         Ok(DemoSource::Files(self.demos.clone()))
+    }
+
+    /// The task values given with `--task` or `--task-file`, if any.
+    pub fn task_values(&self) -> Result<Option<Vec<TaskValue>>> {
+        if let Some(f) = &self.task_file {
+            require_file(f)?;
+            return Ok(Some(read_task_values(f)?));
+        }
+        if self.task.is_empty() {
+            return Ok(None);
+        }
+        self.task
+            .iter()
+            .map(|t| {
+                let v = parse_numbers(std::slice::from_ref(t), "task value")?;
+                Ok(TaskValue::new(v)?)
+            })
+            .collect::<Result<Vec<_>>>()
+            .map(Some)
+    }
+
+    /// Load the demonstrations (checked against `like`, the model of `evaluate`) with the
+    /// task values given on the command line.
+    pub fn load(
+        &self,
+        asf_optional: bool,
+        like: Option<&LatentDmpModel>,
+    ) -> Result<Demonstrations> {
+        let source = self.source(asf_optional)?;
+        let opts = self.options()?;
+        let tasks = self.task_values()?;
+        let mut demos = load_demonstrations(&source, &opts, like)?;
+        if let Some(v) = tasks {
+            let (n, k) = (demos.seqs.n_seq(), v.len());
+            if n != k {
+                bail!(
+                    "{k} task value(s) for {n} demonstration(s): give --task once per \
+                     demonstration (or one row each in --task-file)"
+                );
+            }
+            demos = demos.with_task_values(v)?;
+        }
+        Ok(demos)
     }
 
     /// Loading options.

@@ -12,6 +12,10 @@ __version__: str
 _Path = Union[str, "PathLike[str]"]
 _Array = NDArray[np.float64]
 _Segment = Union[tuple[int, int], str]
+# a task value: a number, or a vector for a vector task parameter
+_Task = Union[float, Sequence[float], NDArray[np.float64]]
+# one task value per demonstration: numbers, vectors, or a 2-D array (one row each)
+_TaskValues = Union[Sequence[float], Sequence[Sequence[float]], NDArray[np.float64]]
 
 class Demonstrations:
     """Demonstrations loaded by a reader: a sequence of float64 arrays (n_steps, n_dims)
@@ -38,7 +42,7 @@ class Stepper:
         *,
         goal: Optional[ArrayLike] = None,
         goal_pose: Optional[ArrayLike] = None,
-        task: Optional[float] = None,
+        task: Optional[_Task] = None,
     ) -> None: ...
     def set_tau(self, tau: float) -> None: ...
     @property
@@ -64,7 +68,7 @@ class Model:
         at: Union[float, Sequence[float], NDArray[Any], None] = None,
         z0: Optional[ArrayLike] = None,
         goal: Optional[ArrayLike] = None,
-        task: Optional[float] = None,
+        task: Optional[_Task] = None,
         start_pose: Optional[ArrayLike] = None,
         goal_pose: Optional[ArrayLike] = None,
         tau: float = 1.0,
@@ -78,7 +82,7 @@ class Model:
         at: Union[float, Sequence[float], NDArray[Any], None] = None,
         z0: Optional[ArrayLike] = None,
         goal: Optional[ArrayLike] = None,
-        task: Optional[float] = None,
+        task: Optional[_Task] = None,
         start_pose: Optional[ArrayLike] = None,
         goal_pose: Optional[ArrayLike] = None,
         tau: float = 1.0,
@@ -91,7 +95,7 @@ class Model:
         at: Union[float, Sequence[float], NDArray[Any], None] = None,
         z0: Optional[ArrayLike] = None,
         goal: Optional[ArrayLike] = None,
-        task: Optional[float] = None,
+        task: Optional[_Task] = None,
         start_pose: Optional[ArrayLike] = None,
         goal_pose: Optional[ArrayLike] = None,
         tau: float = 1.0,
@@ -120,13 +124,13 @@ class Model:
     @property
     def method(self) -> str: ...
     @property
-    def task_values(self) -> list[Optional[float]]: ...
+    def task_values(self) -> list[Optional[Union[float, list[float]]]]: ...
     @property
     def fit_report(self) -> dict[str, Any]: ...
     def evaluate(
         self,
         new_demos: Union[Demonstrations, Sequence[ArrayLike], None] = None,
-        task_values: Optional[Sequence[float]] = None,
+        task_values: Optional[_TaskValues] = None,
         *,
         fit_iterations: int = 100,
     ) -> dict[str, Any]: ...
@@ -149,7 +153,7 @@ def fit(
     iterations: int = 500,
     sigma2: float = 1e-3,
     frames: Optional[int] = None,
-    task_values: Optional[Sequence[float]] = None,
+    task_values: Optional[_TaskValues] = None,
     seed: int = 0,
     template: str = "line",
     inducing: Optional[int] = None,

@@ -130,7 +130,7 @@ pub fn subset(d: &Demonstrations, keep: &[usize]) -> Result<Demonstrations, Expe
         task_values: d
             .task_values
             .as_ref()
-            .map(|v| keep.iter().map(|&i| v[i]).collect()),
+            .map(|v| keep.iter().map(|&i| v[i].clone()).collect()),
     })
 }
 

@@ -18,7 +18,7 @@
 //!   2009, §IV-B (subsampling, spline resampling to equal lengths).
 
 use super::body::bvh_rotation_channels;
-use super::{Body, LatentDmpModel, PipelineError};
+use super::{Body, LatentDmpModel, PipelineError, TaskValue};
 use crate::data::punches::Hand;
 use crate::data::{
     AngleUnit, DataError, FrameWindow, PoseLayout, RootOrientation, read_amc, read_asf, read_bvh,
@@ -139,7 +139,7 @@ pub struct Demonstrations {
     /// body, as the peak wrist height, where the body has the hand). Used by
     /// [`LatentDmpModel::fit_demonstrations`] for the task regression and by
     /// [`evaluate`](super::evaluate()) for the task-parameter reproduction.
-    pub task_values: Option<Vec<f64>>,
+    pub task_values: Option<Vec<TaskValue>>,
 }
 
 impl Demonstrations {
@@ -247,19 +247,34 @@ impl Demonstrations {
         Ok(self)
     }
 
-    /// Set the task parameter of every demonstration (one finite value each).
+    /// Set the task parameter of every demonstration: one value each, a number
+    /// (`f64`) or a vector (`Vec<f64>`) of one dimension for all.
     ///
     /// # Errors
-    /// A wrong count or a non-finite value.
-    pub fn with_task_values(mut self, values: Vec<f64>) -> Result<Self, PipelineError> {
+    /// A wrong count, a non-finite or empty value, values of different dimensions.
+    ///
+    /// # Example
+    /// ```
+    /// use latent_dmp::pipeline::{Demonstrations, LoadOptions};
+    /// use nalgebra::DMatrix;
+    /// let demos = (0..3).map(|s| DMatrix::from_fn(10, 2, |i, j| (s + i * j) as f64)).collect();
+    /// let d = Demonstrations::from_arrays(demos, None, &LoadOptions::default(), None).unwrap();
+    /// let d = d.with_task_values(vec![vec![0.0, 1.0], vec![1.0, 0.0], vec![1.0, 1.0]]).unwrap();
+    /// assert_eq!(d.task_values.as_ref().unwrap()[2].as_slice(), &[1.0, 1.0]);
+    /// ```
+    pub fn with_task_values<V: Into<TaskValue>>(
+        mut self,
+        values: Vec<V>,
+    ) -> Result<Self, PipelineError> {
+        let values: Vec<TaskValue> = values.into_iter().map(Into::into).collect();
         check_task_values(&values, self.seqs.n_seq())?;
         self.task_values = Some(values);
         Ok(self)
     }
 }
 
-/// One finite task value per demonstration.
-pub(crate) fn check_task_values(values: &[f64], n: usize) -> Result<(), PipelineError> {
+/// One task value per demonstration, finite, all of one dimension.
+pub(crate) fn check_task_values(values: &[TaskValue], n: usize) -> Result<(), PipelineError> {
     if values.len() != n {
         return Err(PipelineError::Shape {
             what: "task values (one per demonstration)".into(),
@@ -267,8 +282,16 @@ pub(crate) fn check_task_values(values: &[f64], n: usize) -> Result<(), Pipeline
             found: values.len(),
         });
     }
-    if let Some(v) = values.iter().find(|v| !v.is_finite()) {
-        return Err(PipelineError::invalid("task value", v, "a finite number"));
+    let m = values.first().map_or(1, TaskValue::dim);
+    for v in values {
+        TaskValue::new(v.as_slice().to_vec())?;
+        if v.dim() != m {
+            return Err(PipelineError::Shape {
+                what: "task value components (the first demonstration's)".into(),
+                expected: m,
+                found: v.dim(),
+            });
+        }
     }
     Ok(())
 }
@@ -569,4 +592,66 @@ fn check_length(file: &str, w: Option<FrameWindow>, n: usize) -> Result<(), Pipe
         ));
     }
     Ok(())
+}
+
+/// One joint-space pose from a file (CSV with an optional header row, or NPY: exactly one
+/// row of `D` values), e.g. the start or goal of a generated movement. When the CSV has a
+/// header, its names must be `channel_names` (the model's).
+///
+/// # Errors
+/// The reader's (file, line and what was expected); not exactly one row; a width or header
+/// other than the model's.
+///
+/// # Example
+/// ```
+/// let dir = std::env::temp_dir().join(format!("latent-dmp-doc-pose-{}", std::process::id()));
+/// std::fs::create_dir_all(&dir).unwrap();
+/// let f = dir.join("goal.csv");
+/// std::fs::write(&f, "q0,q1\n0.5,-0.25\n").unwrap();
+/// let names = vec!["q0".to_string(), "q1".to_string()];
+/// assert_eq!(latent_dmp::pipeline::read_pose(&f, &names).unwrap(), vec![0.5, -0.25]);
+/// std::fs::remove_dir_all(&dir).unwrap();
+/// ```
+pub fn read_pose(
+    path: impl AsRef<std::path::Path>,
+    channel_names: &[String],
+) -> Result<Vec<f64>, PipelineError> {
+    let path = path.as_ref();
+    let t = crate::data::trajectory::read_trajectory(path)?;
+    if t.data.nrows() != 1 {
+        return Err(DataError::Invalid(format!(
+            "{}: expected exactly one pose (one row of values), found {} rows",
+            path.display(),
+            t.data.nrows()
+        ))
+        .into());
+    }
+    if t.data.ncols() != channel_names.len() {
+        return Err(PipelineError::Shape {
+            what: format!(
+                "{}: values in the pose (the model's channels)",
+                path.display()
+            ),
+            expected: channel_names.len(),
+            found: t.data.ncols(),
+        });
+    }
+    if let Some(names) = &t.names
+        && names.as_slice() != channel_names
+    {
+        let k = names
+            .iter()
+            .zip(channel_names)
+            .position(|(a, b)| a != b)
+            .unwrap_or(0);
+        return Err(DataError::Invalid(format!(
+            "{}: header column {} is '{}', expected the model's channel '{}'",
+            path.display(),
+            k + 1,
+            names[k],
+            channel_names[k]
+        ))
+        .into());
+    }
+    Ok(t.data.row(0).iter().copied().collect())
 }

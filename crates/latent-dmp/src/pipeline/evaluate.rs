@@ -54,7 +54,7 @@
 use super::baselines::{Judge, Score, baseline_movements};
 use super::demos::Demonstrations;
 use super::modulation::{self, modulation_errors};
-use super::{Generator, LatentDmpModel, PipelineError, Request};
+use super::{Generator, LatentDmpModel, PipelineError, Request, TaskValue};
 use crate::data::resample;
 use crate::dmp::Dmp;
 use crate::eval::{Summary, nmse_per_dim, varying_dims};
@@ -119,8 +119,9 @@ pub struct NewDemoEvaluation {
     pub copy_nearest: String,
     /// Baseline: joint-space DMP with the new start and goal.
     pub joint_dmp_js: f64,
-    /// Measured task parameter of the new demonstration.
-    pub task_value: Option<f64>,
+    /// Task parameter of the new demonstration (measured, or given): a JSON number for a
+    /// one-dimensional task, a list for a vector.
+    pub task_value: Option<TaskValue>,
     /// Whether the task regression extrapolated.
     pub task_extrapolated: bool,
     /// Hand RMS (cm) of (1).
@@ -531,21 +532,23 @@ pub fn evaluate<M: LatentModel>(
         // (3) task parameter, the model's default task request; baselines from the task
         let (mut task_value, mut e_task, mut task_hand, mut extrapolated) =
             (None, None, None, false);
-        let given = new.task_values.as_ref().and_then(|v| v.get(s).copied());
+        let given = new.task_values.as_ref().and_then(|v| v.get(s).cloned());
         let mut task_scores: Option<(Score, Vec<(&'static str, Score)>)> = None;
         if let (Some(reg), true) = (&model.task, has_hand || given.is_some()) {
             let h = match given {
                 Some(h) => h,
-                None => model.body.peak_hand_height(&y, model.hand)?,
+                None => TaskValue::from(model.body.peak_hand_height(&y, model.hand)?),
             };
-            let (lo, hi) = reg.range();
-            let y3 = model.generate(&Request::task(h).extrapolating(), t)?.joints;
+            let y3 = model
+                .generate(&Request::task(h.clone()).extrapolating(), t)?
+                .joints;
+            extrapolated = reg.outside(h.as_slice());
             task_value = Some(h);
-            extrapolated = h < lo || h > hi;
             e_task = Some(scorer.score(&y3)?);
             task_hand = rmse(&hand(&y3)?, &real_hand);
         }
-        if let (Some(_), true) = (&model.task, has_hand) {
+        let scalar_task = task_value.as_ref().and_then(TaskValue::scalar);
+        if let (Some(_), true, Some(h)) = (&model.task, has_hand, scalar_task) {
             let training: Vec<DMatrix<f64>> = (0..model.training.n_seq())
                 .map(|k| {
                     let yk = model.training.sequence(k);
@@ -557,16 +560,14 @@ pub fn evaluate<M: LatentModel>(
                 })
                 .collect::<Result<_, _>>()?;
             let training = Sequences::new(&training)?;
-            let values: Vec<f64> = model.demos.iter().filter_map(|r| r.task_value).collect();
+            let values: Vec<f64> = model.demos.iter().filter_map(|r| r.task_scalar()).collect();
             let judge = Judge::new(&model.body, model.hand, model.training.y(), y.clone())?;
             let moves = baseline_movements(&training, &values, &judge, &model.provenance.dmp)?;
             let mut scored = Vec::with_capacity(moves.len() + 1);
             for (name, m) in &moves {
                 scored.push((*name, judge.score(m)?));
             }
-            let y3 = model
-                .generate(&Request::task(task_value.unwrap_or(0.0)).extrapolating(), t)?
-                .joints;
+            let y3 = model.generate(&Request::task(h).extrapolating(), t)?.joints;
             task_scores = Some((judge.score(&y3)?, scored));
         }
         let pick = |name: &str, f: fn(&Score) -> f64| {

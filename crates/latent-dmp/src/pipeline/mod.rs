@@ -87,7 +87,9 @@ pub mod stepper;
 pub mod task;
 
 pub use body::{Body, JointPositions};
-pub use demos::{DemoMeta, DemoSource, Demonstrations, LoadOptions, load_demonstrations};
+pub use demos::{
+    DemoMeta, DemoSource, Demonstrations, LoadOptions, load_demonstrations, read_pose,
+};
 pub use evaluate::{EvaluateOptions, Evaluation, NewDemoEvaluation, evaluate};
 pub use generator::Generator;
 pub use model::{
@@ -97,7 +99,7 @@ pub use model::{
 pub use output::{Converted, MovementFormat, convert, write_converted, write_movement};
 pub use pose_map::PoseMap;
 pub use stepper::{Command, Goal, JointLimits, StepError, Stepper, StepperOptions};
-pub use task::{TaskKnot, TaskMode, TaskPrediction, TaskRegression};
+pub use task::{TaskKnot, TaskMode, TaskPrediction, TaskRegression, TaskValue, read_task_values};
 
 use crate::data::DataError;
 

@@ -11,7 +11,7 @@
 use super::demos::{DemoMeta, Demonstrations, check_task_values};
 use super::modulation;
 use super::task::{TaskMode, solve_nearest};
-use super::{Body, Generator, PipelineError, TaskKnot, TaskRegression};
+use super::{Body, Generator, PipelineError, TaskKnot, TaskRegression, TaskValue};
 use crate::data::punches::Hand;
 use crate::dmp::{Dmp, DmpParams};
 use crate::eval::column_variance;
@@ -53,7 +53,7 @@ pub enum DmpSource {
     #[default]
     First,
     /// The demonstration with the median task value (the lower median; the first without
-    /// task values).
+    /// one-dimensional task values).
     MedianTask,
     /// The mean latent trajectory over the demonstrations, sample by sample (demonstrations
     /// of one length; otherwise the first).
@@ -72,7 +72,7 @@ impl DmpSource {
                 let mut v: Vec<(f64, usize)> = records
                     .iter()
                     .enumerate()
-                    .filter_map(|(s, r)| r.task_value.map(|h| (h, s)))
+                    .filter_map(|(s, r)| r.task_scalar().map(|h| (h, s)))
                     .collect();
                 v.sort_by(|a, b| a.0.total_cmp(&b.0));
                 let s = v.get(v.len().saturating_sub(1) / 2).map_or(0, |p| p.1);
@@ -142,9 +142,17 @@ pub struct DemoRecord {
     pub z0: Vec<f64>,
     /// Latent goal $g^{(s)}$ (last latent point).
     pub g: Vec<f64>,
-    /// Measured task parameter (peak wrist height above the shoulder, metres), if the body
-    /// has the hand.
-    pub task_value: Option<f64>,
+    /// Task parameter: given with the demonstrations, or measured (peak wrist height above
+    /// the shoulder, metres) when the body has the hand. A JSON number for a
+    /// one-dimensional task, a list for a vector.
+    pub task_value: Option<TaskValue>,
+}
+
+impl DemoRecord {
+    /// The task parameter when it is one number.
+    pub fn task_scalar(&self) -> Option<f64> {
+        self.task_value.as_ref().and_then(TaskValue::scalar)
+    }
 }
 
 /// Provenance of a fit.
@@ -223,8 +231,8 @@ pub enum Target {
     },
     /// From a task parameter value through the task regression.
     Task {
-        /// Task parameter value.
-        value: f64,
+        /// Task parameter value (of the model's task dimension).
+        value: TaskValue,
     },
     /// Joint-space start and goal poses (length $D$ each), projected into the latent space
     /// by the model's own projection ([`LatentDmpModel::project_poses`], default options);
@@ -259,9 +267,11 @@ impl Request {
         Self::from(Target::Explicit { z0, g })
     }
 
-    /// From a task parameter value.
-    pub fn task(value: f64) -> Self {
-        Self::from(Target::Task { value })
+    /// From a task parameter value: a number, or a vector (`Vec<f64>`) for a vector task.
+    pub fn task(value: impl Into<TaskValue>) -> Self {
+        Self::from(Target::Task {
+            value: value.into(),
+        })
     }
 
     /// From joint-space start and goal poses.
@@ -444,13 +454,22 @@ impl LatentDmpModel<AnyModel> {
             });
         }
         crate::json::check_matrix_shapes(&value).map_err(bad)?;
-        let model: Self = serde_json::from_value(value)
+        let mut model: Self = serde_json::from_value(value)
             .map_err(|e| bad(format!("not a latent-dmp model: {e}")))?;
         model
             .latent
             .check_consistency()
             .map_err(|e| bad(e.to_string()))?;
         model.check().map_err(|e| bad(e.to_string()))?;
+        if let Some(t) = &mut model.task
+            && !t.prepare()
+        {
+            return Err(bad(
+                "the task map's vector values do not determine its interpolant (fewer than \
+                 m + 1 distinct values, or all in one affine hyperplane)"
+                    .into(),
+            ));
+        }
         Ok(model)
     }
 
@@ -476,7 +495,7 @@ impl LatentDmpModel<AnyModel> {
     ///     .with_task_values(vec![0.1, 0.2, 0.3]).unwrap();
     /// let spec = FitSpec { iterations: 20, ..FitSpec::default() };
     /// let model = LatentDmpModel::fit_demonstrations(d, &spec, vec![]).unwrap();
-    /// assert_eq!(model.demos[2].task_value, Some(0.3));
+    /// assert_eq!(model.demos[2].task_scalar(), Some(0.3));
     /// assert!(model.task.is_some());
     /// ```
     pub fn fit_demonstrations(
@@ -572,7 +591,9 @@ impl<M: LatentModel> LatentDmpModel<M> {
             let zs = demos.split_rows(&z, s);
             let (z0, g) = modulation::endpoints(&zs);
             let task_value = if with_hand {
-                Some(meta.body.peak_hand_height(&demos.sequence(s), meta.hand)?)
+                Some(TaskValue::from(
+                    meta.body.peak_hand_height(&demos.sequence(s), meta.hand)?,
+                ))
             } else {
                 None
             };
@@ -587,7 +608,7 @@ impl<M: LatentModel> LatentDmpModel<M> {
         let knots = records
             .iter()
             .filter_map(|r| {
-                r.task_value.map(|v| TaskKnot {
+                r.task_value.clone().map(|v| TaskKnot {
                     value: v,
                     z0: r.z0.clone(),
                     g: r.g.clone(),
@@ -625,28 +646,44 @@ impl<M: LatentModel> LatentDmpModel<M> {
         })
     }
 
-    /// Replace every demonstration's task parameter by `values` (one each) and rebuild the
-    /// task regression on them ([`TaskRegression`]; none with fewer than two distinct
-    /// values).
+    /// Replace every demonstration's task parameter by `values` (one each: numbers, or
+    /// vectors of one dimension) and rebuild the task regression on them
+    /// ([`TaskRegression`]; none with fewer than two distinct values).
     ///
     /// # Errors
-    /// A wrong count or a non-finite value.
-    pub fn set_task_values(&mut self, values: &[f64]) -> Result<(), PipelineError> {
-        check_task_values(values, self.demos.len())?;
-        for (r, &v) in self.demos.iter_mut().zip(values) {
-            r.task_value = Some(v);
-        }
-        let knots = self
+    /// A wrong count, a non-finite value, values of different dimensions; vector values
+    /// that do not determine the interpolant (fewer than $m + 1$ distinct values, or all in
+    /// one affine hyperplane).
+    pub fn set_task_values<V: Into<TaskValue> + Clone>(
+        &mut self,
+        values: &[V],
+    ) -> Result<(), PipelineError> {
+        let values: Vec<TaskValue> = values.iter().cloned().map(Into::into).collect();
+        check_task_values(&values, self.demos.len())?;
+        let knots: Vec<TaskKnot> = self
             .demos
             .iter()
-            .map(|r| TaskKnot {
-                value: r.task_value.unwrap_or(f64::NAN),
+            .zip(&values)
+            .map(|(r, v)| TaskKnot {
+                value: v.clone(),
                 z0: r.z0.clone(),
                 g: r.g.clone(),
                 duration: r.meta.duration,
             })
             .collect();
-        self.task = TaskRegression::new(GIVEN_TASK_PARAMETER, knots);
+        let task = TaskRegression::new(GIVEN_TASK_PARAMETER, knots);
+        let m = values.first().map_or(1, TaskValue::dim);
+        if task.is_none() && m > 1 {
+            return Err(PipelineError::invalid(
+                "task values",
+                format!("{} vectors of {m} components", values.len()),
+                "at least m + 1 distinct values, not all in one affine hyperplane",
+            ));
+        }
+        for (r, v) in self.demos.iter_mut().zip(values) {
+            r.task_value = Some(v);
+        }
+        self.task = task;
         Ok(())
     }
 
@@ -785,7 +822,7 @@ impl<M: LatentModel> LatentDmpModel<M> {
                     .task
                     .as_ref()
                     .ok_or(PipelineError::NoTaskRegression)?
-                    .predict(*value, req.extrapolate)?;
+                    .predict(value.as_slice(), req.extrapolate)?;
                 (p.z0, p.g, p.duration)
             }
             Target::Poses { start, goal } => {
@@ -894,9 +931,10 @@ impl<M: LatentModel> LatentDmpModel<M> {
         if let (Target::Task { value }, Some(reg)) = (&req.target, &self.task)
             && reg.mode == TaskMode::Calibrated
             && self.body.has_hand(self.hand)
+            && let Some(h) = value.scalar()
         {
             let d;
-            (z0, g, d) = self.calibrated_task(*value, &mut generator)?;
+            (z0, g, d) = self.calibrated_task(h, &mut generator)?;
             duration = d / req.tau.unwrap_or(1.0);
         }
         generator.generate(&z0, &g)?;
@@ -935,7 +973,7 @@ impl<M: LatentModel> LatentDmpModel<M> {
         let (lo, hi) = reg.range();
         let w = hi - lo;
         let mut f = |s: f64| -> Result<f64, PipelineError> {
-            let p = reg.predict(s, true)?;
+            let p = reg.predict(&[s], true)?;
             match generator.generate(&p.z0, &p.g) {
                 Ok(y) => Ok(self.body.peak_hand_height(y, self.hand)? - value),
                 Err(PipelineError::NonFinite { .. }) => Ok(f64::NAN),
@@ -943,7 +981,7 @@ impl<M: LatentModel> LatentDmpModel<M> {
             }
         };
         let (s, _) = solve_nearest(&mut f, lo - w, hi + w, 48, value)?;
-        let p = reg.predict(s, true)?;
+        let p = reg.predict(&[s], true)?;
         Ok((p.z0, p.g, p.duration))
     }
 
@@ -990,6 +1028,40 @@ impl<M: LatentModel> LatentDmpModel<M> {
                     expected: q,
                     found: r.z0.len().min(r.g.len()),
                 });
+            }
+        }
+        if let Some(t) = &self.task {
+            let Some(first) = t.knots.first() else {
+                return Err(PipelineError::invalid(
+                    "task map knots",
+                    "none",
+                    "at least two",
+                ));
+            };
+            let m = first.value.dim();
+            for k in &t.knots {
+                if k.z0.len() != q || k.g.len() != q {
+                    return Err(PipelineError::Shape {
+                        what: "task map latent start/goal".into(),
+                        expected: q,
+                        found: k.z0.len().min(k.g.len()),
+                    });
+                }
+                if k.value.dim() != m {
+                    return Err(PipelineError::Shape {
+                        what: "task map value components".into(),
+                        expected: m,
+                        found: k.value.dim(),
+                    });
+                }
+                TaskValue::new(k.value.as_slice().to_vec())?;
+            }
+            if t.knots.len() < 2 {
+                return Err(PipelineError::invalid(
+                    "task map knots",
+                    t.knots.len(),
+                    "at least two",
+                ));
             }
         }
         Ok(())

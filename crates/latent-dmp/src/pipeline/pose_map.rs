@@ -76,7 +76,7 @@ enum Features {
 /// let z = model.demos[0].z0.clone();
 /// let (mut y, mut ydot) = (vec![0.0; 3], vec![0.0; 3]);
 /// map.map(&z, &[0.0, 0.0], &mut y, &mut ydot).unwrap();
-/// let reference = model.latent.map_to_data(&DMatrix::from_row_slice(1, 2, &z));
+/// let reference = model.latent.map_to_data(&DMatrix::from_row_slice(1, 2, &z)).unwrap();
 /// assert!((y[1] - reference[(0, 1)]).abs() < 1e-12 && ydot == vec![0.0; 3]);
 /// ```
 #[derive(Debug, Clone)]

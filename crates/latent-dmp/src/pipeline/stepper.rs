@@ -66,7 +66,7 @@
 
 use std::sync::Arc;
 
-use super::{LatentDmpModel, PipelineError, PoseMap, Request};
+use super::{LatentDmpModel, PipelineError, PoseMap, Request, TaskValue};
 use crate::dmp::stepwise::Snapshot;
 use crate::dmp::{DmpError, DmpStepper, GoalScaling, Modulation, phase_stop_factor};
 use crate::latent::ProjectionOptions;
@@ -169,9 +169,9 @@ pub enum Goal {
     /// A joint-space goal pose (length $D$), projected into the latent space by the model's
     /// own projection ([`LatentDmpModel::project_poses`]).
     Pose(Vec<f64>),
-    /// A task value; the goal of the task regression there (extrapolating if the request
-    /// allowed it).
-    Task(f64),
+    /// A task value (a number, or a vector for a vector task); the goal of the task
+    /// regression there (extrapolating if the request allowed it).
+    Task(TaskValue),
 }
 
 /// What one step commands (and reports).
@@ -503,7 +503,7 @@ impl Stepper {
                     .task
                     .as_ref()
                     .ok_or(PipelineError::NoTaskRegression)?
-                    .predict(*h, self.extrapolate)?
+                    .predict(h.as_slice(), self.extrapolate)?
                     .g
             }
         };

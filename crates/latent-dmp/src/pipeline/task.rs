@@ -19,6 +19,30 @@
 //! own finding: the latent space need not be linear in the task parameter, so an intermediate
 //! $h$ gives an intermediate, not an exact, punch height.
 //!
+//! **Vector task parameters** ($h \in \mathbb R^m$, $m \ge 2$, e.g. a target position):
+//! the same map generalised as a polyharmonic spline of order one, the linear radial basis
+//! function with an affine tail,
+//!
+//! $$f(h) = \sum_{k=1}^K w_k \lVert h - h_k \rVert + c + A h, \qquad
+//!   \sum_k w_k = 0, \quad \sum_k w_k h_k^\top = 0,$$
+//!
+//! fitted to interpolate every knot's $(z_0^{(k)}, g^{(k)}, T^{(k)})$ exactly: the
+//! $(K + m + 1)$-square system $\begin{pmatrix}\Phi & P\\ P^\top & 0\end{pmatrix}
+//! \begin{pmatrix}W\\ C\end{pmatrix} = \begin{pmatrix}Y\\ 0\end{pmatrix}$ with
+//! $\Phi_{kl} = \lVert h_k - h_l\rVert$ and $P = (\mathbf 1, H)$ is non-singular for
+//! distinct knots that are not all in one affine hyperplane (at least $m + 1$ of them;
+//! $\lVert\cdot\rVert$ is conditionally negative definite of order one), and is solved once
+//! by LU when the map is built. Every component is first divided by the knots' range of
+//! that component, so that components in different units (metres, radians) weigh alike in
+//! $\lVert\cdot\rVert$. In one dimension this interpolant *is* the piecewise-linear
+//! map above inside the demonstrated range (piecewise linear with kinks only at the knots,
+//! and interpolating); outside it, the side conditions make both ends follow one line,
+//! $c + a h$, the chord through the first and the last knot, where the direct formula
+//! extends the end segments. The one-dimensional path keeps the direct formula. A value counts as outside the demonstrated
+//! range when any component lies outside the knots' smallest and largest value of that
+//! component (the bounding box: a convex-hull test would be stricter). Duplicated knots are
+//! merged as in one dimension.
+//!
 //! **Calibration** ([`TaskMode::Calibrated`]): the map above does not check the task value
 //! of the movement it produces (a DMP learned on one demonstration, modulated to
 //! interpolated endpoints, need not peak at the interpolated height). Generation takes
@@ -27,20 +51,136 @@
 //! request $h$ is served by the root $s^*$ of $m(s) = h$ nearest $s = h$ ([`solve_nearest`]:
 //! a scan of $s$ over the range widened by its width on each side, then bisection on the sign
 //! change nearest $h$; without a sign change the scanned $s$ of the smallest $|m(s) - h|$).
-//! The duration follows $T(s^*)$.
+//! The duration follows $T(s^*)$. Calibration needs a task function that measures a
+//! movement (the punch's peak wrist height), so it applies to one-dimensional measured task
+//! parameters; caller-given values are interpolated.
+//!
+//! * J. Duchon, "Splines minimizing rotation-invariant semi-norms in Sobolev spaces", 1977;
+//!   H. Wendland, *Scattered Data Approximation*, 2005, §8.5 (conditionally positive
+//!   definite functions, solvability of the augmented system).
 //!
 //! # References
 //! * S. Bitzer, S. Vijayakumar, "Latent Spaces for Dynamic Movement Primitives", Humanoids
 //!   2009, §IV-B and Fig. 9(b) (interpolated punches are denser towards one end).
 
 use super::PipelineError;
-use serde::{Deserialize, Serialize};
+use nalgebra::DMatrix;
+use serde::{Deserialize, Deserializer, Serialize, Serializer};
+
+/// A task parameter value: one number, or a vector of them.
+///
+/// Serialised as a JSON number when it has one component and as a list otherwise, so model
+/// files of one-dimensional tasks keep their numbers.
+///
+/// ```
+/// use latent_dmp::pipeline::TaskValue;
+/// let h = TaskValue::from(0.3);
+/// assert_eq!((h.dim(), h.scalar()), (1, Some(0.3)));
+/// assert_eq!(serde_json::to_string(&h).unwrap(), "0.3");
+/// let v: TaskValue = serde_json::from_str("[0.1, 0.2]").unwrap();
+/// assert_eq!((v.as_slice(), v.scalar()), (&[0.1, 0.2][..], None));
+/// ```
+#[derive(Debug, Clone, PartialEq)]
+pub struct TaskValue(Vec<f64>);
+
+impl TaskValue {
+    /// A value of the given components.
+    ///
+    /// # Errors
+    /// No component, or a component that is not finite.
+    pub fn new(components: Vec<f64>) -> Result<Self, PipelineError> {
+        if components.is_empty() {
+            return Err(PipelineError::invalid(
+                "task value",
+                "no component",
+                "at least one number",
+            ));
+        }
+        if let Some(v) = components.iter().find(|v| !v.is_finite()) {
+            return Err(PipelineError::invalid("task value", v, "a finite number"));
+        }
+        Ok(Self(components))
+    }
+
+    /// Number of components $m$.
+    pub fn dim(&self) -> usize {
+        self.0.len()
+    }
+
+    /// The components.
+    pub fn as_slice(&self) -> &[f64] {
+        &self.0
+    }
+
+    /// The number of a one-dimensional value.
+    pub fn scalar(&self) -> Option<f64> {
+        match self.0.as_slice() {
+            [v] => Some(*v),
+            _ => None,
+        }
+    }
+}
+
+impl From<f64> for TaskValue {
+    fn from(v: f64) -> Self {
+        Self(vec![v])
+    }
+}
+
+impl From<Vec<f64>> for TaskValue {
+    /// Unchecked; [`TaskValue::new`] checks.
+    fn from(v: Vec<f64>) -> Self {
+        Self(v)
+    }
+}
+
+impl std::fmt::Display for TaskValue {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self.scalar() {
+            Some(v) => write!(f, "{v}"),
+            None => {
+                let parts: Vec<String> = self.0.iter().map(f64::to_string).collect();
+                write!(f, "({})", parts.join(", "))
+            }
+        }
+    }
+}
+
+impl Serialize for TaskValue {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        match self.scalar() {
+            Some(v) => s.serialize_f64(v),
+            None => self.0.serialize(s),
+        }
+    }
+}
+
+impl<'de> Deserialize<'de> for TaskValue {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        #[derive(Deserialize)]
+        #[serde(untagged)]
+        enum Repr {
+            One(f64),
+            Many(Vec<f64>),
+        }
+        let v = match Repr::deserialize(d)? {
+            Repr::One(v) => vec![v],
+            Repr::Many(v) => v,
+        };
+        if v.is_empty() {
+            return Err(serde::de::Error::custom(
+                "task value: an empty list (expected a number or a list of numbers)",
+            ));
+        }
+        Ok(Self(v))
+    }
+}
 
 /// One knot of the regression.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct TaskKnot {
     /// Task parameter value.
-    pub value: f64,
+    pub value: TaskValue,
     /// Latent start.
     pub z0: Vec<f64>,
     /// Latent goal.
@@ -77,6 +217,110 @@ pub struct TaskRegression {
     /// How requests are served.
     #[serde(default)]
     pub mode: TaskMode,
+    /// Weights of the vector interpolant (see the [module docs](self)), solved from the
+    /// knots when the map is built or loaded; `None` for one-dimensional tasks.
+    #[serde(skip)]
+    surface: Option<Surface>,
+}
+
+/// The solved vector interpolant: radial weights `W` (`K × p`) and the affine tail `C`
+/// (`(m + 1) × p`), `p` = outputs per knot ($2q + 1$).
+#[derive(Debug, Clone, PartialEq)]
+struct Surface {
+    w: DMatrix<f64>,
+    c: DMatrix<f64>,
+    /// Per-component scale (the knots' range of that component).
+    scale: Vec<f64>,
+}
+
+/// The knot's outputs as one row: $z_0$, $g$, $T$.
+fn outputs(k: &TaskKnot) -> impl Iterator<Item = f64> + '_ {
+    k.z0.iter()
+        .chain(&k.g)
+        .copied()
+        .chain(std::iter::once(k.duration))
+}
+
+/// Distance of `a` and `b` with every component divided by `scale`'s.
+fn distance(a: &[f64], b: &[f64], scale: &[f64]) -> f64 {
+    a.iter()
+        .zip(b)
+        .zip(scale)
+        .map(|((x, y), s)| ((x - y) / s).powi(2))
+        .sum::<f64>()
+        .sqrt()
+}
+
+impl Surface {
+    /// Solve the augmented system of the knots; `None` when it is singular (fewer than
+    /// $m + 1$ knots, or all in one affine hyperplane).
+    fn solve(knots: &[TaskKnot]) -> Option<Self> {
+        let k = knots.len();
+        let m = knots[0].value.dim();
+        let p = outputs(&knots[0]).count();
+        let n = k + m + 1;
+        let mut scale = vec![0.0; m];
+        for (d, s) in scale.iter_mut().enumerate() {
+            let (lo, hi) = knots
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), k| {
+                    let v = k.value.as_slice()[d];
+                    (lo.min(v), hi.max(v))
+                });
+            *s = if hi > lo { hi - lo } else { 1.0 };
+        }
+        let mut a = DMatrix::zeros(n, n);
+        let mut rhs = DMatrix::zeros(n, p);
+        for (i, ki) in knots.iter().enumerate() {
+            for (j, kj) in knots.iter().enumerate() {
+                a[(i, j)] = distance(ki.value.as_slice(), kj.value.as_slice(), &scale);
+            }
+            a[(i, k)] = 1.0;
+            a[(k, i)] = 1.0;
+            for (d, &h) in ki.value.as_slice().iter().enumerate() {
+                a[(i, k + 1 + d)] = h / scale[d];
+                a[(k + 1 + d, i)] = h / scale[d];
+            }
+            for (c, y) in outputs(ki).enumerate() {
+                rhs[(i, c)] = y;
+            }
+        }
+        // scale-aware singularity test: the LU's smallest pivot against the largest
+        let lu = a.clone().lu();
+        let u = lu.u();
+        let diag: Vec<f64> = (0..n).map(|i| u[(i, i)].abs()).collect();
+        let max = diag.iter().copied().fold(0.0, f64::max);
+        let regular = max.is_finite() && max > 0.0 && diag.iter().all(|&d| d > 1e-12 * max);
+        if !regular {
+            return None;
+        }
+        let x = lu.solve(&rhs)?;
+        if x.iter().any(|v| !v.is_finite()) {
+            return None;
+        }
+        Some(Self {
+            w: x.rows(0, k).into_owned(),
+            c: x.rows(k, m + 1).into_owned(),
+            scale,
+        })
+    }
+
+    /// $f(h)$ as one row of outputs.
+    fn eval(&self, knots: &[TaskKnot], h: &[f64]) -> Vec<f64> {
+        let p = self.w.ncols();
+        let mut out = vec![0.0; p];
+        for (c, o) in out.iter_mut().enumerate() {
+            let mut v = self.c[(0, c)];
+            for (d, &x) in h.iter().enumerate() {
+                v += self.c[(1 + d, c)] * x / self.scale[d];
+            }
+            for (i, k) in knots.iter().enumerate() {
+                v += self.w[(i, c)] * distance(h, k.value.as_slice(), &self.scale);
+            }
+            *o = v;
+        }
+        out
+    }
 }
 
 /// The root of `f(s) = 0` on `[lo, hi]` nearest `nominal`: `f` on `scan + 1` evenly spaced
@@ -182,24 +426,55 @@ pub struct TaskPrediction {
 }
 
 impl TaskRegression {
-    /// Build from unsorted knots; `None` with fewer than two distinct values.
+    /// Build from unsorted knots; `None` with fewer than two distinct values, values of
+    /// different dimensions, or vector values that do not determine the interpolant
+    /// (see the [module docs](self)).
     ///
     /// ```
     /// use latent_dmp::pipeline::{TaskKnot, TaskRegression};
-    /// let k = |v: f64, z: f64| TaskKnot { value: v, z0: vec![z], g: vec![2.0 * z], duration: 1.0 };
+    /// let k = |v: f64, z: f64| TaskKnot { value: v.into(), z0: vec![z], g: vec![2.0 * z], duration: 1.0 };
     /// let r = TaskRegression::new("h", vec![k(0.3, 3.0), k(0.1, 1.0), k(0.2, 1.5)]).unwrap();
-    /// let p = r.predict(0.25, false).unwrap();
+    /// let p = r.predict(&[0.25], false).unwrap();
     /// assert!((p.z0[0] - 2.25).abs() < 1e-12 && (p.g[0] - 4.5).abs() < 1e-12);
-    /// assert!(r.predict(0.5, false).is_err());
-    /// assert!((r.predict(0.4, true).unwrap().z0[0] - 4.5).abs() < 1e-12);
+    /// assert!(r.predict(&[0.5], false).is_err());
+    /// assert!((r.predict(&[0.4], true).unwrap().z0[0] - 4.5).abs() < 1e-12);
+    ///
+    /// // a two-dimensional task: an affine map is reproduced everywhere
+    /// let k2 = |a: f64, b: f64| TaskKnot {
+    ///     value: vec![a, b].into(), z0: vec![a + 2.0 * b], g: vec![1.0 - b], duration: 1.0,
+    /// };
+    /// let r = TaskRegression::new("target", vec![k2(0.0, 0.0), k2(1.0, 0.0), k2(0.0, 1.0), k2(1.0, 1.0)]).unwrap();
+    /// let p = r.predict(&[0.25, 0.5], false).unwrap();
+    /// assert!((p.z0[0] - 1.25).abs() < 1e-12 && (p.g[0] - 0.5).abs() < 1e-12);
+    /// assert!(r.predict(&[0.25], false).is_err());
     /// ```
     pub fn new(parameter: impl Into<String>, mut knots: Vec<TaskKnot>) -> Option<Self> {
-        knots.retain(|k| k.value.is_finite());
-        knots.sort_by(|a, b| a.value.total_cmp(&b.value));
+        knots.retain(|k| k.value.dim() >= 1 && k.value.as_slice().iter().all(|v| v.is_finite()));
+        let m = knots.first()?.value.dim();
+        if knots.iter().any(|k| k.value.dim() != m) {
+            return None;
+        }
+        // sorted by value (lexicographically for vectors): equal values become neighbours
+        knots.sort_by(|a, b| {
+            a.value
+                .as_slice()
+                .iter()
+                .zip(b.value.as_slice())
+                .map(|(x, y)| x.total_cmp(y))
+                .find(|o| o.is_ne())
+                .unwrap_or(std::cmp::Ordering::Equal)
+        });
         let mut merged: Vec<(TaskKnot, usize)> = Vec::new();
         for k in knots {
-            match merged.last_mut() {
-                Some((m, c)) if (k.value - m.value).abs() <= 1e-9 => {
+            let same = |m: &TaskKnot| {
+                m.value
+                    .as_slice()
+                    .iter()
+                    .zip(k.value.as_slice())
+                    .all(|(x, y)| (x - y).abs() <= 1e-9)
+            };
+            match merged.iter_mut().find(|(m, _)| same(m)) {
+                Some((m, c)) => {
                     let n = *c as f64;
                     let blend = |a: &mut Vec<f64>, b: &[f64]| {
                         for (x, y) in a.iter_mut().zip(b) {
@@ -211,31 +486,93 @@ impl TaskRegression {
                     m.duration = (m.duration * n + k.duration) / (n + 1.0);
                     *c += 1;
                 }
-                _ => merged.push((k, 1)),
+                None => merged.push((k, 1)),
             }
         }
-        (merged.len() >= 2).then(|| Self {
+        if merged.len() < 2 {
+            return None;
+        }
+        let mut out = Self {
             parameter: parameter.into(),
             knots: merged.into_iter().map(|(k, _)| k).collect(),
             mode: TaskMode::default(),
-        })
+            surface: None,
+        };
+        out.prepare().then_some(out)
     }
 
-    /// Smallest and largest demonstrated value.
-    pub fn range(&self) -> (f64, f64) {
-        (self.knots[0].value, self.knots[self.knots.len() - 1].value)
-    }
-
-    /// $z_0(h)$, $g(h)$, $T(h)$; outside the demonstrated range an error unless
-    /// `extrapolate`.
-    pub fn predict(&self, value: f64, extrapolate: bool) -> Result<TaskPrediction, PipelineError> {
-        if !value.is_finite() {
-            return Err(PipelineError::invalid(
-                "task value",
-                value,
-                "a finite number",
-            ));
+    /// Solve the vector interpolant's weights (after loading a model file); `false` when
+    /// the knots do not determine it (see the [module docs](self)). One-dimensional maps
+    /// need nothing.
+    pub fn prepare(&mut self) -> bool {
+        if self.dim() == 1 {
+            return true;
         }
+        self.surface = Surface::solve(&self.knots);
+        self.surface.is_some()
+    }
+
+    /// Number of components $m$ of the task parameter.
+    pub fn dim(&self) -> usize {
+        self.knots[0].value.dim()
+    }
+
+    /// Smallest and largest demonstrated value of a one-dimensional task (of the first
+    /// component of a vector task: [`TaskRegression::bounds`] gives every component's).
+    pub fn range(&self) -> (f64, f64) {
+        let (lo, hi) = self.bounds();
+        (lo[0], hi[0])
+    }
+
+    /// Smallest and largest demonstrated value of every component.
+    pub fn bounds(&self) -> (Vec<f64>, Vec<f64>) {
+        let m = self.dim();
+        let mut lo = vec![f64::INFINITY; m];
+        let mut hi = vec![f64::NEG_INFINITY; m];
+        for k in &self.knots {
+            for (d, &v) in k.value.as_slice().iter().enumerate() {
+                lo[d] = lo[d].min(v);
+                hi[d] = hi[d].max(v);
+            }
+        }
+        (lo, hi)
+    }
+
+    /// Whether `value` lies outside the demonstrated range (any component outside its
+    /// bounds).
+    pub fn outside(&self, value: &[f64]) -> bool {
+        let (lo, hi) = self.bounds();
+        value
+            .iter()
+            .zip(lo.iter().zip(&hi))
+            .any(|(v, (a, b))| v < a || v > b)
+    }
+
+    /// $z_0(h)$, $g(h)$, $T(h)$ for a value of the map's dimension; outside the
+    /// demonstrated range an error unless `extrapolate`.
+    ///
+    /// # Errors
+    /// A value of another dimension or with a non-finite component; a value outside the
+    /// range without `extrapolate`.
+    pub fn predict(
+        &self,
+        value: &[f64],
+        extrapolate: bool,
+    ) -> Result<TaskPrediction, PipelineError> {
+        if value.len() != self.dim() {
+            return Err(PipelineError::Shape {
+                what: "task value components".into(),
+                expected: self.dim(),
+                found: value.len(),
+            });
+        }
+        if let Some(v) = value.iter().find(|v| !v.is_finite()) {
+            return Err(PipelineError::invalid("task value", v, "a finite number"));
+        }
+        if self.dim() > 1 {
+            return self.predict_vector(value, extrapolate);
+        }
+        let value = value[0];
         let (min, max) = self.range();
         let outside = value < min || value > max;
         if outside && !extrapolate {
@@ -245,10 +582,11 @@ impl TaskRegression {
         let seg = self
             .knots
             .windows(2)
-            .position(|w| value <= w[1].value)
+            .position(|w| value <= w[1].value.as_slice()[0])
             .unwrap_or(k - 2);
         let (a, b) = (&self.knots[seg], &self.knots[seg + 1]);
-        let lambda = (value - a.value) / (b.value - a.value);
+        let (va, vb) = (a.value.as_slice()[0], b.value.as_slice()[0]);
+        let lambda = (value - va) / (vb - va);
         let lerp = |x: &[f64], y: &[f64]| -> Vec<f64> {
             x.iter()
                 .zip(y)
@@ -262,5 +600,139 @@ impl TaskRegression {
                 .max(1e-3 * a.duration.min(b.duration)),
             extrapolated: outside,
         })
+    }
+
+    fn predict_vector(
+        &self,
+        value: &[f64],
+        extrapolate: bool,
+    ) -> Result<TaskPrediction, PipelineError> {
+        let outside = self.outside(value);
+        if outside && !extrapolate {
+            let (lo, hi) = self.bounds();
+            let d = (0..value.len())
+                .find(|&d| value[d] < lo[d] || value[d] > hi[d])
+                .unwrap_or(0);
+            return Err(PipelineError::TaskOutOfRange {
+                value: value[d],
+                min: lo[d],
+                max: hi[d],
+            });
+        }
+        let solved;
+        let surface = match &self.surface {
+            Some(s) => s,
+            None => {
+                solved = Surface::solve(&self.knots).ok_or_else(|| {
+                    PipelineError::invalid(
+                        "task values",
+                        "knots in one affine hyperplane",
+                        "at least m + 1 distinct values not all in one hyperplane",
+                    )
+                })?;
+                &solved
+            }
+        };
+        let y = surface.eval(&self.knots, value);
+        let q = self.knots[0].z0.len();
+        let min_duration = self
+            .knots
+            .iter()
+            .map(|k| k.duration)
+            .fold(f64::INFINITY, f64::min);
+        Ok(TaskPrediction {
+            z0: y[..q].to_vec(),
+            g: y[q..2 * q].to_vec(),
+            duration: y[2 * q].max(1e-3 * min_duration),
+            extrapolated: outside,
+        })
+    }
+}
+
+/// Task values from a file, one row per demonstration (CSV with an optional header row, or
+/// NPY, as [`read_trajectory`](crate::data::trajectory::read_trajectory) reads them): one
+/// column for a one-dimensional task, `m` columns for a vector.
+///
+/// # Errors
+/// The reader's (file, line and what was expected), an empty file.
+///
+/// # Example
+/// ```
+/// let dir = std::env::temp_dir().join(format!("latent-dmp-doc-task-{}", std::process::id()));
+/// std::fs::create_dir_all(&dir).unwrap();
+/// let f = dir.join("tasks.csv");
+/// std::fs::write(&f, "x,y\n0.1,0.2\n0.3,0.4\n").unwrap();
+/// let v = latent_dmp::pipeline::read_task_values(&f).unwrap();
+/// assert_eq!(v[1].as_slice(), &[0.3, 0.4]);
+/// std::fs::remove_dir_all(&dir).unwrap();
+/// ```
+pub fn read_task_values(
+    path: impl AsRef<std::path::Path>,
+) -> Result<Vec<TaskValue>, PipelineError> {
+    let path = path.as_ref();
+    let t = crate::data::trajectory::read_trajectory(path)?;
+    if t.data.nrows() == 0 || t.data.ncols() == 0 {
+        return Err(crate::data::DataError::Invalid(format!(
+            "{}: expected one row of task values per demonstration, found none",
+            path.display()
+        ))
+        .into());
+    }
+    (0..t.data.nrows())
+        .map(|i| TaskValue::new(t.data.row(i).iter().copied().collect()))
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn knot(v: Vec<f64>, z: f64, d: f64) -> TaskKnot {
+        TaskKnot {
+            value: v.into(),
+            z0: vec![z, -z],
+            g: vec![z * z],
+            duration: d,
+        }
+    }
+
+    /// In one dimension the linear-RBF interpolant with affine tail is the piecewise-linear
+    /// map inside the range, and the chord through the end knots outside it (the module
+    /// docs' claim).
+    #[test]
+    fn one_dimensional_surface_is_the_piecewise_linear_map_inside_the_range() {
+        let hs = [0.3, -0.2, 0.9, 0.5, 1.4];
+        let knots: Vec<TaskKnot> = hs
+            .iter()
+            .enumerate()
+            .map(|(i, &h)| knot(vec![h], (i as f64 * 1.7).sin(), 1.0 + 0.1 * i as f64))
+            .collect();
+        let reg = TaskRegression::new("h", knots).unwrap();
+        let surface = Surface::solve(&reg.knots).unwrap();
+        let out = |k: &TaskKnot| -> Vec<f64> { outputs(k).collect() };
+        let (first, last) = (&reg.knots[0], &reg.knots[reg.knots.len() - 1]);
+        let (h1, hk) = (first.value.as_slice()[0], last.value.as_slice()[0]);
+        for i in 0..=80 {
+            let h = -0.6 + 2.4 * i as f64 / 80.0;
+            let y = surface.eval(&reg.knots, &[h]);
+            let expected: Vec<f64> = if (h1..=hk).contains(&h) {
+                let p = reg.predict(&[h], false).unwrap();
+                p.z0.iter()
+                    .chain(&p.g)
+                    .copied()
+                    .chain([p.duration])
+                    .collect()
+            } else {
+                let l = (h - h1) / (hk - h1);
+                out(first)
+                    .iter()
+                    .zip(out(last))
+                    .map(|(a, b)| (1.0 - l) * a + l * b)
+                    .collect()
+            };
+            for (a, b) in expected.iter().zip(&y) {
+                assert!((a - b).abs() < 1e-10, "h = {h}: {a} vs {b}");
+            }
+        }
     }
 }
