@@ -345,3 +345,91 @@ fn vector_task_values_from_a_file_round_trip_and_interpolate() {
     assert!(err.contains("m + 1"), "{err}");
     assert!(!dir.path().join("x.json").exists());
 }
+
+#[test]
+fn arm_demonstrations_with_the_flange_task_function() {
+    use latent_dmp::kinematics::lwr::{JointVector, Lwr4};
+    let dir = tempfile::tempdir().unwrap();
+    // four LWR 4+ reaching movements from the zero pose to four final joint vectors
+    let finals = [
+        [0.0, 0.5, 0.0, -0.8, 0.3, 0.4, 0.0],
+        [0.3, 0.6, 0.1, -0.9, 0.2, 0.3, 0.0],
+        [-0.2, 0.4, 0.2, -0.7, 0.4, 0.5, 0.0],
+        [0.1, 0.8, -0.1, -1.1, 0.1, 0.2, 0.0],
+    ];
+    let mut args: Vec<String> = vec!["fit".into()];
+    for (k, q) in finals.iter().enumerate() {
+        let p = dir.path().join(format!("arm{k}.csv"));
+        let mut text = String::new();
+        for i in 0..25 {
+            let u = i as f64 / 24.0;
+            let s = u * u * (3.0 - 2.0 * u);
+            let row: Vec<String> = q.iter().map(|v| (s * v).to_string()).collect();
+            text.push_str(&row.join(","));
+            text.push('\n');
+        }
+        std::fs::write(&p, text).unwrap();
+        args.extend(["--demo".into(), s(&p).into()]);
+    }
+    let model = dir.path().join("arm.json");
+    args.extend(
+        [
+            "--task-function",
+            "lwr-final-flange",
+            "--method",
+            "pca",
+            "--latent-dim",
+            "7",
+            "--out",
+            s(&model),
+        ]
+        .map(String::from),
+    );
+    run(&args.iter().map(String::as_str).collect::<Vec<_>>());
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&model).unwrap()).unwrap();
+    let lwr = Lwr4::new();
+    let flange = |q: &[f64]| {
+        let p = lwr
+            .flange(&JointVector::from_column_slice(q))
+            .translation
+            .vector;
+        [p.x, p.y, p.z]
+    };
+    for (k, q) in finals.iter().enumerate() {
+        let stored: Vec<f64> = v["demos"][k]["task_value"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_f64().unwrap())
+            .collect();
+        assert!(max_abs_diff(&stored, &flange(q)) < 1e-12);
+    }
+    // generating for a demonstrated target reaches it (within the DMP's convergence)
+    let target = flange(&finals[2]);
+    let out = dir.path().join("reach.csv");
+    run(&[
+        "generate",
+        "--model",
+        s(&model),
+        "--task",
+        &format!("{},{},{}", target[0], target[1], target[2]),
+        "--out",
+        s(&out),
+    ]);
+    let y = read_trajectory(&out).unwrap().data;
+    let last: Vec<f64> = y.row(y.nrows() - 1).iter().copied().collect();
+    let e = max_abs_diff(&flange(&last), &target);
+    assert!(e < 0.01, "flange {e} m from the target");
+
+    let err = fails(&[
+        "fit",
+        "--demo",
+        s(&dir.path().join("arm0.csv")),
+        "--task-function",
+        "elbow",
+        "--out",
+        s(&dir.path().join("x.json")),
+    ]);
+    assert!(err.contains("unknown task function 'elbow'"), "{err}");
+}

@@ -11,7 +11,7 @@
 use latent_dmp::init::Init;
 use latent_dmp::latent::Method;
 use latent_dmp::latent::fit::{FitSpec, TemplateKind};
-use latent_dmp::pipeline::LatentDmpModel;
+use latent_dmp::pipeline::{LatentDmpModel, TaskFunction};
 use pyo3::prelude::*;
 use std::path::PathBuf;
 
@@ -35,7 +35,9 @@ use model::PyModel;
 /// simple sequence prior; ``frames``: resample every demonstration to that many poses
 /// (not-a-knot spline; the ss-gplvm needs equal lengths); ``task_values``: one task
 /// parameter per demonstration, a number or a vector (a list, or a 2-D array with one row
-/// per demonstration; replaces the measured hand height); ``inducing``: a sparse
+/// per demonstration; replaces the measured hand height); ``task_function``: compute it
+/// instead by a named function (``"peak-wrist-height"``, ``"lwr-final-flange"``: the KUKA
+/// LWR 4+ flange position at the last pose of 7 joint angles); ``inducing``: a sparse
 /// fit with that many inducing points; ``seed`` fixes every random choice. The GIL is
 /// released while fitting.
 ///
@@ -46,7 +48,7 @@ use model::PyModel;
 ///     demos = [np.hstack([np.sin(a * t), np.cos(a * t), a * t]) for a in (1.0, 1.5, 2.0)]
 ///     model = latent_dmp.fit(demos, iterations=50, seed=0)
 #[pyfunction]
-#[pyo3(signature = (demos, *, method="ss-gplvm", init="lines", latent_dim=2, iterations=500, sigma2=1e-3, frames=None, task_values=None, seed=0, template="line", inducing=None))]
+#[pyo3(signature = (demos, *, method="ss-gplvm", init="lines", latent_dim=2, iterations=500, sigma2=1e-3, frames=None, task_values=None, seed=0, template="line", inducing=None, task_function=None))]
 #[allow(clippy::too_many_arguments)]
 fn fit(
     py: Python<'_>,
@@ -61,14 +63,25 @@ fn fit(
     seed: u64,
     template: &str,
     inducing: Option<usize>,
+    task_function: Option<&str>,
 ) -> PyResult<PyModel> {
     let method: Method = method.parse().map_err(value_error)?;
     let init: Init = init.parse().map_err(value_error)?;
     let template: TemplateKind = template.parse().map_err(value_error)?;
     let (mut d, inputs) = demonstrations_of(demos, frames, None)?;
-    if let Some(v) = task_values {
-        let values = convert::to_task_values(v, "task_values")?;
-        d = d.with_task_values(values).map_err(py_err)?;
+    match (task_values, task_function) {
+        (Some(_), Some(_)) => {
+            return Err(value_error("give task_values= or task_function=, not both"));
+        }
+        (Some(v), None) => {
+            let values = convert::to_task_values(v, "task_values")?;
+            d = d.with_task_values(values).map_err(py_err)?;
+        }
+        (None, Some(f)) => {
+            let f: TaskFunction = f.parse().map_err(value_error)?;
+            d = d.with_task_function(f).map_err(py_err)?;
+        }
+        (None, None) => {}
     }
     let spec = FitSpec {
         method,

@@ -158,6 +158,21 @@ def test_vector_task_values() -> None:
     assert s.step(0.01)["positions"].shape == (3,)
 
 
+def test_task_function() -> None:
+    # KUKA LWR 4+ joint trajectories: the task is the flange position at the last pose
+    u = np.linspace(0.0, 1.0, 25)[:, None]
+    demos = [u * np.array([0.2 * s, 0.5, 0.1 * s, -0.8, 0.3, 0.4 - 0.1 * s, 0.0]) for s in range(4)]
+    m = latent_dmp.fit(demos, method="pca", latent_dim=7, task_function="lwr-final-flange")
+    values = m.task_values
+    assert all(isinstance(v, list) and len(v) == 3 for v in values)
+    with pytest.raises(ValueError, match="unknown task function 'x'"):
+        latent_dmp.fit(demos, method="pca", task_function="x")  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="not both"):
+        latent_dmp.fit(demos, method="pca", task_function="lwr-final-flange", task_values=[0.0] * 4)
+    with pytest.raises(ValueError, match="expected 7, found 3"):
+        latent_dmp.fit(toy_demos(), method="pca", task_function="lwr-final-flange")
+
+
 def test_evaluate(model: latent_dmp.Model) -> None:
     own = model.evaluate()
     assert set(own) == {"e_r", "e_m_ls", "e_m_js", "new"} and own["new"] == []

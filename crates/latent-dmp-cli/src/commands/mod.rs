@@ -11,8 +11,8 @@ use clap::Args;
 use latent_dmp::data::FrameWindow;
 use latent_dmp::data::punches::Hand;
 use latent_dmp::pipeline::{
-    DemoSource, Demonstrations, LatentDmpModel, LoadOptions, TaskValue, load_demonstrations,
-    read_task_values,
+    DemoSource, Demonstrations, LatentDmpModel, LoadOptions, TaskFunction, TaskValue,
+    load_demonstrations, read_task_values,
 };
 use std::path::{Path, PathBuf};
 
@@ -55,13 +55,19 @@ pub struct DemoArgs {
         long = "task",
         value_name = "V1,V2,…",
         allow_hyphen_values = true,
-        conflicts_with = "task_file"
+        conflicts_with_all = ["task_file", "task_function"]
     )]
     pub task: Vec<String>,
     /// Task parameters from a file (CSV with optional header, or NPY): one row per
     /// demonstration, one column per component.
-    #[arg(long, value_name = "FILE")]
+    #[arg(long, value_name = "FILE", conflicts_with = "task_function")]
     pub task_file: Option<PathBuf>,
+    /// Task parameter computed from every demonstration by a named function:
+    /// peak-wrist-height (punches: the hand's peak height above the shoulder, m; the default
+    /// for skeletons with the hand) or lwr-final-flange (KUKA LWR 4+ joint angles: the
+    /// flange position x,y,z at the last pose, m).
+    #[arg(long, value_name = "NAME")]
+    pub task_function: Option<String>,
 }
 
 impl DemoArgs {
@@ -143,7 +149,18 @@ impl DemoArgs {
         let source = self.source(asf_optional)?;
         let opts = self.options()?;
         let tasks = self.task_values()?;
+        let function: Option<TaskFunction> = self
+            .task_function
+            .as_deref()
+            .map(str::parse)
+            .transpose()
+            .map_err(anyhow::Error::msg)?;
         let mut demos = load_demonstrations(&source, &opts, like)?;
+        if let Some(f) = function {
+            demos = demos
+                .with_task_function(f)
+                .with_context(|| format!("task function {}", f.name()))?;
+        }
         if let Some(v) = tasks {
             let (n, k) = (demos.seqs.n_seq(), v.len());
             if n != k {

@@ -157,6 +157,7 @@ def fit(
     seed: int = 0,
     template: str = "line",
     inducing: Optional[int] = None,
+    task_function: Optional[Literal["peak-wrist-height", "lwr-final-flange"]] = None,
 ) -> Model: ...
 def load(path: _Path) -> Model: ...
 def read_amc(

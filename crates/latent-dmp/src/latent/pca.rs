@@ -117,9 +117,11 @@ impl Pca {
         ] {
             expect_finite(name, v)?;
         }
-        // The leading q scale the whitened latent space (round-off may leave the trailing
-        // ones slightly negative).
-        if self.eigenvalues.iter().take(q).any(|&l| l < 0.0) {
+        // The leading q scale the whitened latent space. Eigenvalues of a covariance are
+        // non-negative; round-off leaves those of rank-deficient data (q above the rank)
+        // slightly negative, which a fit writes and a file may hold.
+        let round_off = 1e-9 * self.eigenvalues.iter().fold(0.0f64, |a, l| a.max(l.abs()));
+        if self.eigenvalues.iter().take(q).any(|&l| l < -round_off) {
             return Err("negative leading eigenvalue".into());
         }
         Ok(())

@@ -18,7 +18,7 @@
 //!   2009, §IV-B (subsampling, spline resampling to equal lengths).
 
 use super::body::bvh_rotation_channels;
-use super::{Body, LatentDmpModel, PipelineError, TaskValue};
+use super::{Body, LatentDmpModel, PipelineError, TaskFunction, TaskValue};
 use crate::data::punches::Hand;
 use crate::data::{
     AngleUnit, DataError, FrameWindow, PoseLayout, RootOrientation, read_amc, read_asf, read_bvh,
@@ -270,6 +270,30 @@ impl Demonstrations {
         check_task_values(&values, self.seqs.n_seq())?;
         self.task_values = Some(values);
         Ok(self)
+    }
+}
+
+impl Demonstrations {
+    /// Set the task parameter of every demonstration to the value of the task function `f`
+    /// on it (for example the LWR 4+ flange position at the end of an arm movement).
+    ///
+    /// # Errors
+    /// The task function's (a body without the punching hand, poses of the wrong width).
+    ///
+    /// # Example
+    /// ```
+    /// use latent_dmp::pipeline::{Demonstrations, LoadOptions, TaskFunction};
+    /// use nalgebra::DMatrix;
+    /// let demos = (0..2).map(|s| DMatrix::from_fn(10, 7, |i, j| 0.01 * (s + i + j) as f64)).collect();
+    /// let d = Demonstrations::from_arrays(demos, None, &LoadOptions::default(), None).unwrap();
+    /// let d = d.with_task_function(TaskFunction::LwrFinalFlange).unwrap();
+    /// assert_eq!(d.task_values.as_ref().unwrap()[0].dim(), 3);
+    /// ```
+    pub fn with_task_function(self, f: TaskFunction) -> Result<Self, PipelineError> {
+        let values = (0..self.seqs.n_seq())
+            .map(|s| f.evaluate(&self.body, self.hand, &self.seqs.sequence(s)))
+            .collect::<Result<Vec<_>, _>>()?;
+        self.with_task_values(values)
     }
 }
 

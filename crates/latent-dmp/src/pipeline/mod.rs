@@ -99,7 +99,9 @@ pub use model::{
 pub use output::{Converted, MovementFormat, convert, write_converted, write_movement};
 pub use pose_map::PoseMap;
 pub use stepper::{Command, Goal, JointLimits, StepError, Stepper, StepperOptions};
-pub use task::{TaskKnot, TaskMode, TaskPrediction, TaskRegression, TaskValue, read_task_values};
+pub use task::{
+    TaskFunction, TaskKnot, TaskMode, TaskPrediction, TaskRegression, TaskValue, read_task_values,
+};
 
 use crate::data::DataError;
 

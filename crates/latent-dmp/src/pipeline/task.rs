@@ -736,3 +736,100 @@ mod tests {
         }
     }
 }
+
+/// A named task function: what a demonstration's task parameter is when it is computed from
+/// the demonstration rather than given.
+///
+/// ```
+/// use latent_dmp::pipeline::{Body, TaskFunction};
+/// use latent_dmp::data::punches::Hand;
+/// use nalgebra::DMatrix;
+/// let f: TaskFunction = "lwr-final-flange".parse().unwrap();
+/// // the LWR 4+ stretched upwards: the flange straight above the base
+/// let q = DMatrix::<f64>::zeros(5, 7);
+/// let h = f.evaluate(&Body::None, Hand::L, &q).unwrap();
+/// assert_eq!(h.dim(), 3);
+/// assert!(h.as_slice()[0].abs() < 1e-12 && h.as_slice()[2] > 1.0);
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum TaskFunction {
+    /// The punch's task parameter: peak height of the punching hand's wrist above its
+    /// shoulder over the movement, metres ([`Body::peak_hand_height`](super::Body::peak_hand_height));
+    /// needs a skeleton with the hand's shoulder and wrist. What fits of such a body use
+    /// when no task values are given.
+    PeakWristHeight,
+    /// The KUKA LWR 4+ flange position $(x, y, z)$ in the base frame, metres, at the
+    /// movement's last pose ([`Lwr4::flange`](crate::kinematics::lwr::Lwr4::flange)): the
+    /// reaching target of an arm movement; needs 7 channels of joint angles in radians.
+    LwrFinalFlange,
+}
+
+impl TaskFunction {
+    /// Every task function, by name.
+    pub const ALL: [TaskFunction; 2] =
+        [TaskFunction::PeakWristHeight, TaskFunction::LwrFinalFlange];
+
+    /// The name on the command line and in the Python package.
+    pub fn name(self) -> &'static str {
+        match self {
+            TaskFunction::PeakWristHeight => "peak-wrist-height",
+            TaskFunction::LwrFinalFlange => "lwr-final-flange",
+        }
+    }
+
+    /// The task parameter of one demonstration (`T × D` poses of `body`).
+    ///
+    /// # Errors
+    /// A body without the punching hand, poses of the wrong width or with no row.
+    pub fn evaluate(
+        self,
+        body: &super::Body,
+        hand: crate::data::punches::Hand,
+        poses: &DMatrix<f64>,
+    ) -> Result<TaskValue, PipelineError> {
+        match self {
+            TaskFunction::PeakWristHeight => {
+                if !body.has_hand(hand) {
+                    return Err(PipelineError::NoTaskRegression);
+                }
+                Ok(TaskValue::from(body.peak_hand_height(poses, hand)?))
+            }
+            TaskFunction::LwrFinalFlange => {
+                if poses.ncols() != 7 {
+                    return Err(PipelineError::Shape {
+                        what: "joint channels of the LWR 4+ (lwr-final-flange)".into(),
+                        expected: 7,
+                        found: poses.ncols(),
+                    });
+                }
+                if poses.nrows() == 0 {
+                    return Err(PipelineError::invalid("poses", "none", "at least one pose"));
+                }
+                let q = crate::kinematics::arm_dataset::joint_row(poses, poses.nrows() - 1);
+                let p = crate::kinematics::lwr::Lwr4::new()
+                    .flange(&q)
+                    .translation
+                    .vector;
+                TaskValue::new(vec![p.x, p.y, p.z])
+            }
+        }
+    }
+}
+
+impl std::str::FromStr for TaskFunction {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        Self::ALL
+            .into_iter()
+            .find(|f| f.name() == s)
+            .ok_or_else(|| {
+                let names: Vec<&str> = Self::ALL.iter().map(|f| f.name()).collect();
+                format!(
+                    "unknown task function '{s}'; expected one of: {}",
+                    names.join(", ")
+                )
+            })
+    }
+}
