@@ -89,6 +89,7 @@ fn simple_sequence_prior_gradient() {
                         prior: LatentPrior::SimpleSequence(SimpleSequencePrior {
                             template: template.clone(),
                             sigma2,
+                            task: None,
                         }),
                         ..GplvmParams::default()
                     },

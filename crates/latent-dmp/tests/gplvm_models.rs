@@ -347,6 +347,7 @@ fn parameter_validation() {
             prior: LatentPrior::SimpleSequence(SimpleSequencePrior {
                 template: Template::line(10, 2).unwrap(),
                 sigma2: 0.0,
+                task: None,
             }),
             ..GplvmParams::default()
         },

@@ -195,10 +195,7 @@ fn calibrated_task_requests_reach_the_requested_value() {
 }
 
 fn small(seed: u64) -> GroundTruthConfig {
-    let cell = |method| Cell {
-        method,
-        init: Init::Lines,
-    };
+    let cell = |method| Cell::new(method, Init::Lines);
     GroundTruthConfig {
         cells: vec![cell(Method::Pca), cell(Method::SsGplvm)],
         sweep_cells: Vec::new(),
@@ -237,7 +234,7 @@ fn same_seed_same_numbers_whatever_the_thread_count() {
     assert_eq!(a.figures.len(), 1);
     for r in &a.rows {
         assert!(r.task.js.is_finite() && r.task.task_error_cm.is_finite());
-        assert_eq!(r.variants.len(), 6);
+        assert_eq!(r.variants.len(), 12);
         assert_eq!(r.best_modulation.is_some(), r.method == "ss-gplvm");
     }
 }

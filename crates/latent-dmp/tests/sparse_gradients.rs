@@ -104,6 +104,7 @@ fn gradients_simple_sequence_prior_and_softplus() {
         LatentPrior::SimpleSequence(SimpleSequencePrior {
             template: Template::line(6, 2).unwrap(),
             sigma2: 0.5,
+            task: None,
         })
     };
     for (approx, seed) in [(Approximation::Dtc, 7), (Approximation::Fitc, 8)] {

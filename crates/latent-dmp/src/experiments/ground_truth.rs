@@ -39,13 +39,13 @@ use crate::data::{FrameWindow, load_punch_set};
 use crate::dmp::DmpParams;
 use crate::init::Init;
 use crate::latent::Method;
-use crate::latent::fit::FitSpec;
+use crate::latent::fit::{FitSpec, SequencePrior};
 use crate::pipeline::baselines::{
     Judge, Score, baseline_movements, mean_score, path_and_speed, peak_height,
 };
 use crate::pipeline::{
     DemoSource, Demonstrations, DmpSource, EvaluateOptions, LatentDmpModel, LoadOptions, ModelMeta,
-    Request, TaskMode, evaluate, load_demonstrations,
+    Request, TaskMap, TaskMode, evaluate, load_demonstrations,
 };
 use crate::sequences::Sequences;
 use nalgebra::{DMatrix, Vector3};
@@ -134,16 +134,36 @@ pub fn subset(d: &Demonstrations, keep: &[usize]) -> Result<Demonstrations, Expe
     })
 }
 
-/// One method × initialisation of the benchmark.
+/// One method × initialisation (× sequence prior) of the benchmark.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Cell {
     /// Latent model.
     pub method: Method,
     /// Initialisation (ignored by methods without one).
     pub init: Init,
+    /// Sequence prior of the SS-GPLVM (ignored by the other methods).
+    pub prior: SequencePrior,
 }
 
 impl Cell {
+    /// `method` from `init` with the paper's sequence prior.
+    pub fn new(method: Method, init: Init) -> Self {
+        Self {
+            method,
+            init,
+            prior: SequencePrior::Translation,
+        }
+    }
+
+    /// Method name as reported: the method's, with `-task` appended for the SS-GPLVM
+    /// under [`SequencePrior::TaskAligned`].
+    pub fn method_name(&self) -> String {
+        match (self.method, self.prior) {
+            (Method::SsGplvm, SequencePrior::TaskAligned) => "ss-gplvm-task".to_string(),
+            (m, _) => m.name().to_string(),
+        }
+    }
+
     /// Init name as reported (`none` for methods without an initialisation).
     pub fn init_name(&self) -> &'static str {
         if self.method.uses_init() {
@@ -185,11 +205,8 @@ impl GroundTruthConfig {
     /// initialisations on the left jabs (on the right crosses too they would double the
     /// run time of `reproduce`); 500 iterations, the library's default.
     pub fn full(seed: u64) -> Self {
-        let lines = |method| Cell {
-            method,
-            init: Init::Lines,
-        };
-        let cells: Vec<Cell> = [
+        let lines = |method| Cell::new(method, Init::Lines);
+        let mut cells: Vec<Cell> = [
             Method::Joint,
             Method::Pca,
             Method::Ukr,
@@ -201,10 +218,14 @@ impl GroundTruthConfig {
         .into_iter()
         .map(lines)
         .collect();
+        cells.push(Cell {
+            prior: SequencePrior::TaskAligned,
+            ..lines(Method::SsGplvm)
+        });
         let mut sweep_cells = Vec::new();
         for method in [Method::Gplvm, Method::SsGplvm] {
             for init in Init::ALL.into_iter().filter(|&i| i != Init::Lines) {
-                sweep_cells.push(Cell { method, init });
+                sweep_cells.push(Cell::new(method, init));
             }
         }
         Self {
@@ -223,10 +244,7 @@ impl GroundTruthConfig {
     /// A reduced grid for quick runs: joint, pca and ss-gplvm from the lines initialisation,
     /// 50 iterations, best modulation for the SS-GPLVM with 20 iterations.
     pub fn quick(seed: u64) -> Self {
-        let lines = |method| Cell {
-            method,
-            init: Init::Lines,
-        };
+        let lines = |method| Cell::new(method, Init::Lines);
         Self {
             cells: [Method::Joint, Method::Pca, Method::SsGplvm]
                 .into_iter()
@@ -246,7 +264,9 @@ impl GroundTruthConfig {
 pub struct Variant {
     /// `dmp-<source>/<mode>`: the latent sequence the DMP is learned on
     /// ([`DmpSource`]: `first`, `median-task`, `mean-latent`) and the task mode
-    /// ([`TaskMode`]: `interpolated`, `calibrated`).
+    /// ([`TaskMode`]: `interpolated`, `calibrated`), with `/line` appended for the task map
+    /// [`TaskMap::TranslationLine`] (mean latent trajectory plus a translation linear in
+    /// the task value).
     pub name: String,
     /// Its scores.
     pub score: Score,
@@ -264,6 +284,15 @@ pub fn variant_name(source: DmpSource, mode: TaskMode) -> String {
         TaskMode::Calibrated => "calibrated",
     };
     format!("dmp-{s}/{m}")
+}
+
+/// The name of a variant with task map `map` (`/line` appended for
+/// [`TaskMap::TranslationLine`]).
+pub fn variant_name_with(source: DmpSource, mode: TaskMode, map: TaskMap) -> String {
+    match map {
+        TaskMap::TranslationLine => format!("{}/line", variant_name(source, mode)),
+        _ => variant_name(source, mode),
+    }
 }
 
 /// One held-out movement under one method × initialisation.
@@ -469,21 +498,23 @@ fn model_of(
     let (train, real) = fold_of(sets, fold.set, fold.held_out)?;
     let body = &sets[fold.set].demos.body;
     let judge = Judge::new(body, train.hand, train.seqs.y(), real.clone())?;
+    let mut id = vec![
+        12,
+        fold.set as u64,
+        fold.held_out as u64,
+        cell.method as u64,
+        cell.init as u64,
+    ];
+    if cell.prior != SequencePrior::Translation {
+        id.push(cell.prior as u64);
+    }
     let spec = FitSpec {
         method: cell.method,
         init: cell.init,
         latent_dim: cfg.latent_dim,
         iterations: cfg.iterations,
-        seed: job_seed(
-            cfg.seed,
-            &[
-                12,
-                fold.set as u64,
-                fold.held_out as u64,
-                cell.method as u64,
-                cell.init as u64,
-            ],
-        ),
+        seed: job_seed(cfg.seed, &id),
+        sequence_prior: cell.prior,
         ..FitSpec::default()
     };
     let held = subset(&sets[fold.set].demos, &[fold.held_out])?;
@@ -497,25 +528,28 @@ fn model_of(
     )?;
     let task = judge.score(&g.joints)?;
     let mut variants = Vec::new();
-    for source in [
-        DmpSource::First,
-        DmpSource::MedianTask,
-        DmpSource::MeanLatent,
-    ] {
-        let mut m = model.clone();
-        m.relearn_dmp(source)?;
-        for mode in [TaskMode::Interpolated, TaskMode::Calibrated] {
-            if let Some(t) = m.task.as_mut() {
-                t.mode = mode;
+    for map in [TaskMap::PiecewiseLinear, TaskMap::TranslationLine] {
+        for source in [
+            DmpSource::First,
+            DmpSource::MedianTask,
+            DmpSource::MeanLatent,
+        ] {
+            let mut m = model.clone();
+            m.relearn_dmp(source)?;
+            m.set_task_map(map);
+            for mode in [TaskMode::Interpolated, TaskMode::Calibrated] {
+                if let Some(t) = m.task.as_mut() {
+                    t.mode = mode;
+                }
+                let y = m.generate(
+                    &Request::task(fold.task_value).extrapolating(),
+                    real.nrows(),
+                )?;
+                variants.push(Variant {
+                    name: variant_name_with(source, mode, map),
+                    score: judge.score(&y.joints)?,
+                });
             }
-            let y = m.generate(
-                &Request::task(fold.task_value).extrapolating(),
-                real.nrows(),
-            )?;
-            variants.push(Variant {
-                name: variant_name(source, mode),
-                score: judge.score(&y.joints)?,
-            });
         }
     }
     let best_modulation = if cfg.best_modulation_cells.contains(&cell) {
@@ -555,7 +589,7 @@ fn to_p3(v: &[Vector3<f64>]) -> Vec<P3> {
 /// use latent_dmp::experiments::ground_truth::{Cell, GroundTruthConfig, load_sets, run};
 /// use latent_dmp::{init::Init, latent::Method};
 /// let sets = load_sets(concat!(env!("CARGO_MANIFEST_DIR"), "/../../data"), 2, 33).unwrap();
-/// let pca = Cell { method: Method::Pca, init: Init::Lines };
+/// let pca = Cell::new(Method::Pca, Init::Lines);
 /// let cfg = GroundTruthConfig {
 ///     cells: vec![pca],
 ///     best_modulation_cells: Vec::new(),
@@ -633,7 +667,7 @@ pub fn run(
         let set = &sets[fold.set];
         out.rows.push(GroundTruthRow {
             set: set.name.clone(),
-            method: c.method.name().to_string(),
+            method: c.method_name(),
             init: c.init_name().to_string(),
             held_out: set.demos.demos[fold.held_out].label.clone(),
             task_value: fold.task_value,
@@ -660,7 +694,7 @@ pub fn run(
                 .rows
                 .iter()
                 .filter(|r| {
-                    r.set == set.name && r.method == c.method.name() && r.init == c.init_name()
+                    r.set == set.name && r.method == c.method_name() && r.init == c.init_name()
                 })
                 .collect();
             let m = |f: fn(&GroundTruthRow) -> Score| {
@@ -682,7 +716,7 @@ pub fn run(
             let bm: Option<Vec<Score>> = rows.iter().map(|r| r.best_modulation).collect();
             out.means.push(GroundTruthMean {
                 set: set.name.clone(),
-                method: c.method.name().to_string(),
+                method: c.method_name(),
                 init: c.init_name().to_string(),
                 n: rows.len(),
                 task: m(|r| r.task),
@@ -735,7 +769,7 @@ pub fn run(
         }
         out.figures.push(GroundTruthFigure {
             set: set.name.clone(),
-            method: cfg.figure_cell.method.name().to_string(),
+            method: cfg.figure_cell.method_name(),
             init: cfg.figure_cell.init_name().to_string(),
             held_out: set.demos.demos[k].label.clone(),
             task_value: h,

@@ -15,6 +15,10 @@
 //! | `gpdm` | GPLVM with GPDM dynamics on differences (γ 1, var 0.01, white 1e-6, fixed) |
 //! | `ss-gplvm` | GPLVM with the simple sequence prior, σ² = 1e-3, template a line (the mean of the parallel-lines initialisation) |
 //!
+//! Beyond the paper, [`FitSpec::sequence_prior`] = [`SequencePrior::TaskAligned`] ties the
+//! SS-GPLVM's translations to the demonstrations' task values
+//! ([`TaskAlignment`](super::gplvm::TaskAlignment)).
+//!
 //! For long demonstrations, [`FitSpec::inducing_points`] replaces the full GP of `gplvm` and
 //! `ss-gplvm` by its FITC approximation with $M$ inducing points
 //! ([`SparseGplvm`], $O(NM^2)$ per evaluation instead of
@@ -36,7 +40,7 @@
 use super::gplvm::sparse::{SparseGplvm, SparseGplvmParams};
 use super::gplvm::{
     BackConstraint, GpdmDynamics, Gplvm, GplvmError, GplvmParams, LatentPrior, SimpleSequencePrior,
-    Template,
+    TaskAlignment, Template,
 };
 use super::gtm::{Gtm, GtmParams};
 use super::identity::Identity;
@@ -163,6 +167,44 @@ impl std::str::FromStr for TemplateKind {
     }
 }
 
+/// The SS-GPLVM's sequence prior.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum SequencePrior {
+    /// The paper's: every sequence a translated template, the translation free with unit
+    /// variance.
+    #[default]
+    Translation,
+    /// Beyond the paper: the translations on a line in the sequences' task values
+    /// ([`TaskAlignment`](super::gplvm::TaskAlignment); needs [`FitSpec::task_values`]).
+    TaskAligned,
+}
+
+impl SequencePrior {
+    /// Both priors.
+    pub const ALL: [SequencePrior; 2] = [SequencePrior::Translation, SequencePrior::TaskAligned];
+
+    /// Name used in files and on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            SequencePrior::Translation => "translation",
+            SequencePrior::TaskAligned => "task-aligned",
+        }
+    }
+}
+
+impl std::str::FromStr for SequencePrior {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        SequencePrior::ALL
+            .into_iter()
+            .find(|p| p.name() == s)
+            .ok_or_else(|| {
+                format!("unknown sequence prior '{s}'; expected one of: translation, task-aligned")
+            })
+    }
+}
+
 /// What to fit.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
@@ -195,6 +237,15 @@ pub struct FitSpec {
     /// points ($1 \le M \le N$; GPmat `numActive`) instead of the full GP. `None` (the
     /// default, the paper's setting) fits the full model. Other methods reject it.
     pub inducing_points: Option<usize>,
+    /// The SS-GPLVM's sequence prior (default the paper's [`SequencePrior::Translation`]).
+    pub sequence_prior: SequencePrior,
+    /// $\sigma_b^2$ of [`SequencePrior::TaskAligned`]: variance of a translation about the
+    /// line in the task value.
+    pub translation_variance: f64,
+    /// One task value per demonstration, for [`SequencePrior::TaskAligned`]. The pipeline's
+    /// fits ([`LatentDmpModel::fit`](crate::pipeline::LatentDmpModel::fit)) fill it from
+    /// the demonstrations' given or measured task values when it is `None`.
+    pub task_values: Option<Vec<f64>>,
 }
 
 impl Default for FitSpec {
@@ -211,6 +262,9 @@ impl Default for FitSpec {
             seed: 0,
             grow_k_until_connected: false,
             inducing_points: None,
+            sequence_prior: SequencePrior::Translation,
+            translation_variance: TaskAlignment::DEFAULT_TRANSLATION_VARIANCE,
+            task_values: None,
         }
     }
 }
@@ -332,9 +386,35 @@ impl FitSpec {
                     )?,
                     other => other.template(t, self.latent_dim)?,
                 };
+                let task = match self.sequence_prior {
+                    SequencePrior::Translation => None,
+                    SequencePrior::TaskAligned => {
+                        let values = self
+                            .task_values
+                            .clone()
+                            .filter(|v| v.len() == seqs.n_seq())
+                            .ok_or_else(|| FitError::Invalid {
+                                name: "task_values",
+                                value: format!(
+                                    "{:?}",
+                                    self.task_values.as_ref().map(|v| v.len())
+                                ),
+                                expected: format!(
+                                    "one task value per demonstration ({}) for the \
+                                     task-aligned sequence prior",
+                                    seqs.n_seq()
+                                ),
+                            })?;
+                        Some(TaskAlignment {
+                            translation_variance: self.translation_variance,
+                            ..TaskAlignment::new(values)
+                        })
+                    }
+                };
                 p.prior = LatentPrior::SimpleSequence(SimpleSequencePrior {
                     template,
                     sigma2: self.sigma2,
+                    task,
                 });
             }
             _ => {}

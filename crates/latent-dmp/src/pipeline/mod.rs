@@ -97,7 +97,7 @@ pub use model::{
 pub use output::{Converted, MovementFormat, convert, write_converted, write_movement};
 pub use pose_map::PoseMap;
 pub use stepper::{Command, Goal, JointLimits, StepError, Stepper, StepperOptions};
-pub use task::{TaskKnot, TaskMode, TaskPrediction, TaskRegression};
+pub use task::{TaskKnot, TaskMap, TaskMode, TaskPrediction, TaskRegression, TranslationLine};
 
 use crate::data::DataError;
 

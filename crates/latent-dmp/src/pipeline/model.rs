@@ -10,12 +10,12 @@
 
 use super::demos::{DemoMeta, Demonstrations, check_task_values};
 use super::modulation;
-use super::task::{TaskMode, solve_nearest};
+use super::task::{TaskMap, TaskMode, TranslationLine, solve_nearest};
 use super::{Body, Generator, PipelineError, TaskKnot, TaskRegression};
 use crate::data::punches::Hand;
 use crate::dmp::{Dmp, DmpParams};
 use crate::eval::column_variance;
-use crate::latent::fit::{AnyModel, FitSpec, fit_observed};
+use crate::latent::fit::{AnyModel, FitSpec, SequencePrior, fit_observed};
 use crate::latent::{LatentModel, Method, ProjectionOptions};
 use crate::sequences::Sequences;
 use nalgebra::{DMatrix, DVector};
@@ -409,9 +409,21 @@ impl LatentDmpModel<AnyModel> {
         if let Some((row, col)) = crate::linalg::find_non_finite(demos.y()) {
             return Err(PipelineError::NonFinite { row, col });
         }
-        let latent = fit_observed(spec, demos, observer)?;
+        let mut spec = spec.clone();
+        if spec.method == Method::SsGplvm
+            && spec.sequence_prior == SequencePrior::TaskAligned
+            && spec.task_values.is_none()
+            && meta.body.has_hand(meta.hand)
+        {
+            spec.task_values = Some(
+                (0..demos.n_seq())
+                    .map(|s| meta.body.peak_hand_height(&demos.sequence(s), meta.hand))
+                    .collect::<Result<_, _>>()?,
+            );
+        }
+        let latent = fit_observed(&spec, demos, observer)?;
         let mut model = LatentDmpModel::from_latent(latent, demos, meta)?;
-        model.provenance.spec = Some(spec.clone());
+        model.provenance.spec = Some(spec);
         Ok(model)
     }
 
@@ -505,7 +517,11 @@ impl LatentDmpModel<AnyModel> {
         }
         let task_values = demos.task_values.take();
         let (seqs, meta) = ModelMeta::from_demonstrations(demos, inputs);
-        let mut model = Self::fit_observed(&seqs, spec, meta, observer)?;
+        let mut spec = spec.clone();
+        if spec.sequence_prior == SequencePrior::TaskAligned && spec.task_values.is_none() {
+            spec.task_values.clone_from(&task_values);
+        }
+        let mut model = Self::fit_observed(&seqs, &spec, meta, observer)?;
         if let Some(v) = task_values {
             model.set_task_values(&v)?;
         }
@@ -710,6 +726,42 @@ impl<M: LatentModel> LatentDmpModel<M> {
         self.dmp = modulation::learn(&self.provenance.dmp, &seq)?;
         self.dmp_source = source;
         Ok(())
+    }
+
+    /// Serve task requests by the map `map` ([`TaskMap`]): for
+    /// [`TaskMap::TranslationLine`] the mean latent trajectory plus the least-squares line of
+    /// the demonstrations' translations in their task values (see [`super::task`]). Without a
+    /// task regression, or for demonstrations of unequal lengths, nothing changes.
+    pub fn set_task_map(&mut self, map: TaskMap) {
+        let Some(reg) = self.task.as_mut() else {
+            return;
+        };
+        reg.line = None;
+        if map == TaskMap::PiecewiseLinear {
+            return;
+        }
+        let Some(t) = self.training.equal_length() else {
+            return;
+        };
+        let z = self.latent.latent_points();
+        let n = self.training.n_seq();
+        let q = z.ncols();
+        let mut mean = DMatrix::zeros(t, q);
+        for s in 0..n {
+            mean += self.training.split_rows(z, s);
+        }
+        mean /= n as f64;
+        let mut b = Vec::new();
+        let mut h = Vec::new();
+        for (s, r) in self.demos.iter().enumerate() {
+            if let Some(v) = r.task_value {
+                let d = self.training.split_rows(z, s) - &mean;
+                b.push((0..q).map(|j| d.column(j).mean()).collect::<Vec<f64>>());
+                h.push(v);
+            }
+        }
+        let row = |i: usize| mean.row(i).iter().copied().collect::<Vec<f64>>();
+        reg.line = TranslationLine::fit(row(0), row(t - 1), &b, &h);
     }
 
     /// Latent dimension $q$.

@@ -29,6 +29,14 @@
 //! change nearest $h$; without a sign change the scanned $s$ of the smallest $|m(s) - h|$).
 //! The duration follows $T(s^*)$.
 //!
+//! **Translation line** ([`TaskMap::TranslationLine`], beyond the paper; for demonstrations
+//! of one length): every latent sequence as the mean latent trajectory $\bar Z$ (the
+//! "template") plus a translation $b_s = \frac1T\sum_i (z_{s,i} - \bar z_i)$, and $b_s$
+//! regressed on $h_s$ by least squares, $b(h) = \alpha + \beta h$; a request $h$ is served by
+//! $z_0(h) = \bar z_1 + b(h)$, $g(h) = \bar z_T + b(h)$ (the duration as above). It suits
+//! the SS-GPLVM, whose sequences are translated templates; calibration works on it as on
+//! the piecewise-linear map.
+//!
 //! # References
 //! * S. Bitzer, S. Vijayakumar, "Latent Spaces for Dynamic Movement Primitives", Humanoids
 //!   2009, §IV-B and Fig. 9(b) (interpolated punches are denser towards one end).
@@ -67,6 +75,71 @@ impl TaskMode {
     pub const DEFAULT: TaskMode = TaskMode::Calibrated;
 }
 
+/// Which map from task value to latent start and goal a [`TaskRegression`] uses.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum TaskMap {
+    /// Piecewise-linear interpolation between the demonstrations (the paper's).
+    #[default]
+    PiecewiseLinear,
+    /// Mean latent trajectory plus a translation linear in the task value.
+    TranslationLine,
+}
+
+/// The translation line of [`TaskMap::TranslationLine`]: $z_0(h) = $ `start` $+ \alpha +
+/// \beta h$, $g(h) = $ `goal` $+ \alpha + \beta h$.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TranslationLine {
+    /// First point of the mean latent trajectory $\bar z_1$.
+    pub start: Vec<f64>,
+    /// Last point of the mean latent trajectory $\bar z_T$.
+    pub goal: Vec<f64>,
+    /// Intercept $\alpha$ of the translation.
+    pub intercept: Vec<f64>,
+    /// Slope $\beta$ of the translation per unit task value.
+    pub slope: Vec<f64>,
+}
+
+impl TranslationLine {
+    /// Least-squares line of the translations `b` (one row per sequence) on the task values
+    /// `h`; `None` with fewer than two distinct values.
+    pub fn fit(start: Vec<f64>, goal: Vec<f64>, b: &[Vec<f64>], h: &[f64]) -> Option<Self> {
+        let n = h.len() as f64;
+        let hm = h.iter().sum::<f64>() / n;
+        let shh: f64 = h.iter().map(|v| (v - hm).powi(2)).sum();
+        if h.len() < 2 || shh <= 1e-18 || b.len() != h.len() {
+            return None;
+        }
+        let q = start.len();
+        let mut intercept = vec![0.0; q];
+        let mut slope = vec![0.0; q];
+        for j in 0..q {
+            let bm = b.iter().map(|r| r[j]).sum::<f64>() / n;
+            let shb: f64 = b.iter().zip(h).map(|(r, v)| (v - hm) * (r[j] - bm)).sum();
+            slope[j] = shb / shh;
+            intercept[j] = bm - slope[j] * hm;
+        }
+        Some(Self {
+            start,
+            goal,
+            intercept,
+            slope,
+        })
+    }
+
+    /// $z_0(h)$ and $g(h)$.
+    pub fn at(&self, h: f64) -> (Vec<f64>, Vec<f64>) {
+        let b: Vec<f64> = self
+            .intercept
+            .iter()
+            .zip(&self.slope)
+            .map(|(a, s)| a + s * h)
+            .collect();
+        let add = |p: &[f64]| p.iter().zip(&b).map(|(x, y)| x + y).collect();
+        (add(&self.start), add(&self.goal))
+    }
+}
+
 /// Piecewise-linear task-parameter regression (see the [module docs](self)).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct TaskRegression {
@@ -77,6 +150,10 @@ pub struct TaskRegression {
     /// How requests are served.
     #[serde(default)]
     pub mode: TaskMode,
+    /// The translation line replacing the interpolation of start and goal
+    /// ([`TaskMap::TranslationLine`]); `None` (files without the field) interpolates.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub line: Option<TranslationLine>,
 }
 
 /// The root of `f(s) = 0` on `[lo, hi]` nearest `nominal`: `f` on `scan + 1` evenly spaced
@@ -218,7 +295,17 @@ impl TaskRegression {
             parameter: parameter.into(),
             knots: merged.into_iter().map(|(k, _)| k).collect(),
             mode: TaskMode::default(),
+            line: None,
         })
+    }
+
+    /// The map in use.
+    pub fn map(&self) -> TaskMap {
+        if self.line.is_some() {
+            TaskMap::TranslationLine
+        } else {
+            TaskMap::PiecewiseLinear
+        }
     }
 
     /// Smallest and largest demonstrated value.
@@ -255,9 +342,13 @@ impl TaskRegression {
                 .map(|(p, q)| (1.0 - lambda) * p + lambda * q)
                 .collect()
         };
+        let (z0, g) = match &self.line {
+            Some(l) => l.at(value),
+            None => (lerp(&a.z0, &b.z0), lerp(&a.g, &b.g)),
+        };
         Ok(TaskPrediction {
-            z0: lerp(&a.z0, &b.z0),
-            g: lerp(&a.g, &b.g),
+            z0,
+            g,
             duration: ((1.0 - lambda) * a.duration + lambda * b.duration)
                 .max(1e-3 * a.duration.min(b.duration)),
             extrapolated: outside,

@@ -61,7 +61,7 @@ pub use crate::latent::ProjectionOptions;
 pub use back::BackConstraint;
 pub use dynamics::GpdmDynamics;
 pub use objective::GplvmObjective;
-pub use prior::{LatentPrior, SimpleSequencePrior, Template};
+pub use prior::{LatentPrior, SimpleSequencePrior, TaskAlignment, Template};
 pub use project::PointObjective;
 
 use super::{

@@ -14,6 +14,34 @@
 //!   Each sequence is a translated copy of the template plus $\mathcal N(0, \sigma^2)$ noise;
 //!   the translation has unit prior variance. Every sequence must have the template's length.
 //!
+//! * [`TaskAlignment`] (beyond the paper; an option of the simple sequence prior): the
+//!   translations of the sequences are tied to their task values $h_s$ (one per sequence,
+//!   standardised to $\tilde h_s = (h_s - \bar h)/\operatorname{sd}(h)$, population sd; all
+//!   equal gives $\tilde h = 0$). For latent dimension $j$, sequence $s$ is
+//!   $z_{sj} = \bar z_j + c_{sj}\mathbf 1 + \varepsilon_{sj}$ with
+//!   $\varepsilon_{sj} \sim \mathcal N(0, \sigma^2 I_T)$ and a translation on a line in the
+//!   task value, $c_{sj} = a_j + B_j\tilde h_s + \delta_{sj}$, $a_j \sim \mathcal N(0, 1)$,
+//!   $B_j \sim \mathcal N(0, \beta^2)$, $\delta_{sj} \sim \mathcal N(0, \sigma_b^2)$. Offset
+//!   $a$ and slope $B$ are **integrated out** like the paper's translation: the translations
+//!   $c_j = (c_{1j}, \dots, c_{Sj})$ are jointly $\mathcal N(0, C)$ with
+//!   $C = \mathbf 1\mathbf 1^\top + \beta^2\tilde h\tilde h^\top + \sigma_b^2 I_S$ and the
+//!   stacked column $e_j = z_{\cdot j} - \bar z_j$ (length $ST$) is
+//!   $\mathcal N(0, C \otimes \mathbf 1\mathbf 1^\top + \sigma^2 I_{ST})$. Split into the
+//!   normalised sequence sums $u_s = \mathbf 1^\top e_{sj}/\sqrt T$ (covariance
+//!   $M = TC + \sigma^2 I_S$, $S \times S$) and the rest (covariance $\sigma^2 I$):
+//!   $$\log p_j = -\tfrac12\Big[\frac{\|e_j\|^2 - \|u\|^2}{\sigma^2} + u^\top M^{-1}u\Big]
+//!   - \tfrac12\big[S(T-1)\log\sigma^2 + \log|M| + ST\log 2\pi\big],$$
+//!   $$\frac{\partial\log p_j}{\partial e_{sj,i}} = -\frac{e_{sj,i}}{\sigma^2}
+//!   + \frac{u_s}{\sigma^2\sqrt T} - \frac{(M^{-1}u)_s}{\sqrt T},$$
+//!   one $S \times S$ Cholesky factor per evaluation. With $C = I_S$ this is exactly the
+//!   paper's prior above. Why integrate $a, B$ out rather than set them by least squares at
+//!   each evaluation (the profile likelihood): the result is a proper density with a smooth,
+//!   exact gradient, and with the 6–8 training sequences of the benchmark two free
+//!   parameters per latent dimension fitted to as many translations would absorb most of
+//!   their spread; a small $\sigma_b^2$ (default $10^{-2}$, against the unit variance of
+//!   the paper's translation) puts the sequences on a line in latent space, ordered by task
+//!   value, while the GP likelihood decides its direction and length.
+//!
 //! Templates ([`Template`]): the paper fixes $\bar Z$ "to the mean of the lines
 //! initialisation" ([`Template::mean_of`] applied to the lines initialisation reproduces that
 //! exactly); [`Template::line`], [`Template::arc`] and [`Template::s_curve`] give the shapes of
@@ -51,6 +79,97 @@ pub struct SimpleSequencePrior {
     pub template: Template,
     /// Noise variance $\sigma^2$ (the paper: $10^{-3}$).
     pub sigma2: f64,
+    /// Translations tied to the sequences' task values ([`TaskAlignment`]); `None` (the
+    /// paper's prior, what model files without the field hold) leaves each translation free
+    /// with unit variance.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub task: Option<TaskAlignment>,
+}
+
+/// The task-aligned translation of the simple sequence prior (see the [module docs](self)).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TaskAlignment {
+    /// One task value per sequence, in the order of the sequences.
+    pub values: Vec<f64>,
+    /// Variance $\sigma_b^2$ of a translation about the line.
+    pub translation_variance: f64,
+    /// Prior variance $\beta^2$ of the line's slope per unit standardised task value.
+    pub slope_variance: f64,
+}
+
+impl TaskAlignment {
+    /// Default $\sigma_b^2$.
+    pub const DEFAULT_TRANSLATION_VARIANCE: f64 = 1e-2;
+    /// Default $\beta^2$.
+    pub const DEFAULT_SLOPE_VARIANCE: f64 = 1.0;
+
+    /// Task values `values` with the default variances.
+    pub fn new(values: Vec<f64>) -> Self {
+        Self {
+            values,
+            translation_variance: Self::DEFAULT_TRANSLATION_VARIANCE,
+            slope_variance: Self::DEFAULT_SLOPE_VARIANCE,
+        }
+    }
+
+    /// The standardised task values $\tilde h$ (zero when all values are equal).
+    pub fn standardised(&self) -> Vec<f64> {
+        let n = self.values.len().max(1) as f64;
+        let mean = self.values.iter().sum::<f64>() / n;
+        let var = self.values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / n;
+        let sd = var.sqrt();
+        self.values
+            .iter()
+            .map(|v| if sd > 0.0 { (v - mean) / sd } else { 0.0 })
+            .collect()
+    }
+
+    /// The translations' covariance $C$ ($S \times S$).
+    pub fn translation_covariance(&self) -> DMatrix<f64> {
+        let h = self.standardised();
+        let s = h.len();
+        DMatrix::from_fn(s, s, |a, b| {
+            1.0 + self.slope_variance * h[a] * h[b]
+                + if a == b { self.translation_variance } else { 0.0 }
+        })
+    }
+
+    fn validate(&self, n_seq: usize) -> Result<(), GplvmError> {
+        if self.values.len() != n_seq {
+            return Err(GplvmError::Shape {
+                what: "task values of the sequence prior (one per sequence)",
+                expected: n_seq,
+                found: self.values.len(),
+            });
+        }
+        if let Some(&v) = self.values.iter().find(|v| !v.is_finite()) {
+            return Err(GplvmError::InvalidParameter {
+                name: "task value",
+                value: v,
+                expected: "finite",
+            });
+        }
+        for (name, v) in [
+            ("translation_variance", self.translation_variance),
+            ("slope_variance", self.slope_variance),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(GplvmError::InvalidParameter {
+                    name,
+                    value: v,
+                    expected: "finite and >= 0",
+                });
+            }
+        }
+        if self.translation_variance == 0.0 {
+            return Err(GplvmError::InvalidParameter {
+                name: "translation_variance",
+                value: 0.0,
+                expected: "> 0",
+            });
+        }
+        Ok(())
+    }
 }
 
 impl SimpleSequencePrior {
@@ -68,7 +187,15 @@ impl SimpleSequencePrior {
         Self {
             template,
             sigma2: Self::DEFAULT_SIGMA2,
+            task: None,
         }
+    }
+
+    /// The prior with its translations tied to the task values `values` (one per
+    /// sequence, default variances; see [`TaskAlignment`]).
+    pub fn task_aligned(mut self, values: Vec<f64>) -> Self {
+        self.task = Some(TaskAlignment::new(values));
+        self
     }
 
     /// Check $\sigma^2 > 0$, the template's width and every sequence's length.
@@ -97,12 +224,18 @@ impl SimpleSequencePrior {
                 });
             }
         }
+        if let Some(a) = &self.task {
+            a.validate(seqs.n_seq())?;
+        }
         Ok(())
     }
 
     /// $\log p(X)$ of stacked latent points `x` (sequences of the template's length, in
     /// order), adding $\nabla \log p$ into `grad`.
     pub fn log_prob_acc(&self, x: &DMatrix<f64>, grad: &mut DMatrix<f64>) -> f64 {
+        if let Some(a) = &self.task {
+            return self.task_log_prob_acc(a, x, grad);
+        }
         let z = self.template.matrix();
         let t = z.nrows();
         let q = x.ncols();
@@ -127,6 +260,61 @@ impl SimpleSequencePrior {
                     grad[(off + i, j)] -= kie;
                 }
                 ll += -0.5 * quad - 0.5 * (tf * LN_2PI + logdet);
+            }
+        }
+        ll
+    }
+}
+
+impl SimpleSequencePrior {
+    /// The task-aligned density (see the [module docs](self)); sequences beyond the task
+    /// values' count are not expected (validated before a fit).
+    fn task_log_prob_acc(
+        &self,
+        a: &TaskAlignment,
+        x: &DMatrix<f64>,
+        grad: &mut DMatrix<f64>,
+    ) -> f64 {
+        let z = self.template.matrix();
+        let t = z.nrows();
+        let q = x.ncols();
+        let s2 = self.sigma2;
+        let tf = t as f64;
+        let rt = tf.sqrt();
+        let n_seq = (x.nrows() / t.max(1)).min(a.values.len());
+        let c = a.translation_covariance();
+        let c = c.view((0, 0), (n_seq, n_seq));
+        let m = c * tf + DMatrix::identity(n_seq, n_seq) * s2;
+        let Some(chol) = m.cholesky() else {
+            return f64::NEG_INFINITY;
+        };
+        let logdet_m = 2.0 * chol.l_dirty().diagonal().iter().map(|d| d.ln()).sum::<f64>();
+        let sf = n_seq as f64;
+        let mut ll = 0.0;
+        for j in 0..q {
+            let mut u = nalgebra::DVector::zeros(n_seq);
+            let mut ee = 0.0;
+            for s in 0..n_seq {
+                let off = s * t;
+                let mut sum = 0.0;
+                for i in 0..t {
+                    let e = x[(off + i, j)] - z[(i, j)];
+                    sum += e;
+                    ee += e * e;
+                }
+                u[s] = sum / rt;
+            }
+            let w = chol.solve(&u);
+            let uu = u.dot(&u);
+            ll += -0.5 * ((ee - uu) / s2 + u.dot(&w))
+                - 0.5 * (sf * (tf - 1.0) * s2.ln() + logdet_m + sf * tf * LN_2PI);
+            for s in 0..n_seq {
+                let off = s * t;
+                let shift = u[s] / (s2 * rt) - w[s] / rt;
+                for i in 0..t {
+                    let e = x[(off + i, j)] - z[(i, j)];
+                    grad[(off + i, j)] += -e / s2 + shift;
+                }
             }
         }
         ll
