@@ -9,13 +9,15 @@
 //! ```
 //! `iterations` defaults to 500 (the library's default); `cells` is a comma-separated list
 //! of `ss-gplvm`, `ss-gplvm-task` (the task-aligned sequence prior), `ukr`, `pca`, `gplvm`,
-//! … (default `ss-gplvm,ss-gplvm-task`), all from the lines initialisation.
+//! … (default `ss-gplvm,ss-gplvm-task`), all from the lines initialisation. The
+//! environment variables `TRANSLATION_VARIANCE` and `SLOPE_VARIANCE` set $\sigma_b^2$ and
+//! $\beta^2$ of the task-aligned prior.
 
 use latent_dmp::experiments::Counter;
 use latent_dmp::experiments::ground_truth::{Cell, GroundTruthConfig, load_sets, run};
 use latent_dmp::init::Init;
 use latent_dmp::latent::Method;
-use latent_dmp::latent::fit::SequencePrior;
+use latent_dmp::latent::fit::{FitSpec, SequencePrior};
 use latent_dmp::pipeline::baselines::Score;
 
 fn cell(name: &str) -> Cell {
@@ -50,7 +52,16 @@ fn main() {
         .collect();
     let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../../data");
     let sets = load_sets(dir, 2, 33).expect("data/punches.json and its AMC file");
+    let mut base_spec = FitSpec::default();
+    let env = |k: &str| std::env::var(k).ok().map(|v| v.parse::<f64>().expect(k));
+    if let Some(v) = env("TRANSLATION_VARIANCE") {
+        base_spec.translation_variance = v;
+    }
+    if let Some(v) = env("SLOPE_VARIANCE") {
+        base_spec.slope_variance = v;
+    }
     let cfg = GroundTruthConfig {
+        base_spec,
         cells: cells.clone(),
         sweep_cells: Vec::new(),
         best_modulation_cells: Vec::new(),

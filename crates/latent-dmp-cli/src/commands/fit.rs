@@ -6,7 +6,7 @@ use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use latent_dmp::init::Init;
 use latent_dmp::latent::Method;
-use latent_dmp::latent::fit::{FitSpec, TemplateKind};
+use latent_dmp::latent::fit::{FitSpec, SequencePrior, TemplateKind};
 use latent_dmp::optim::Iteration;
 use latent_dmp::pipeline::{LatentDmpModel, PipelineError, load_demonstrations};
 use latent_dmp_cli::fsio;
@@ -37,6 +37,11 @@ pub struct FitArgs {
     /// Template of the simple sequence prior: line, arc-shallow, arc-deep, s-curve.
     #[arg(long, default_value = "line")]
     pub template: String,
+    /// Sequence prior of the SS-GPLVM: translation (the paper's: each sequence a freely
+    /// translated template) or task-aligned (the translations on a line in the
+    /// demonstrations' task values, given or measured).
+    #[arg(long, default_value = "translation")]
+    pub sequence_prior: String,
     /// Fit gplvm or ss-gplvm with the sparse FITC approximation and M inducing points
     /// (for long demonstrations: cost O(N M²) instead of O(N³)). Default: the full GP, as in
     /// the paper.
@@ -78,6 +83,7 @@ pub fn run(args: &FitArgs) -> Result<String> {
     let method: Method = args.method.parse().map_err(anyhow::Error::msg)?;
     let init: Init = args.init.parse().map_err(anyhow::Error::msg)?;
     let template: TemplateKind = args.template.parse().map_err(anyhow::Error::msg)?;
+    let sequence_prior: SequencePrior = args.sequence_prior.parse().map_err(anyhow::Error::msg)?;
     let source = args.demos.source(false)?;
     let opts = args.demos.options()?;
     let demos = load_demonstrations(&source, &opts, None)?;
@@ -90,6 +96,7 @@ pub fn run(args: &FitArgs) -> Result<String> {
         template,
         seed: args.seed,
         inducing_points: args.inducing,
+        sequence_prior,
         ..FitSpec::default()
     };
     let n = demos.seqs.n_points();

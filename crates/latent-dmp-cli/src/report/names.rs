@@ -26,6 +26,7 @@ pub fn method_label(name: &str) -> String {
         "gplvm-back" => "GPLVM+back".into(),
         "gpdm" => "GPDM".into(),
         "ss-gplvm" => "SS-GPLVM".into(),
+        "ss-gplvm-task" => "SS-GPLVM, task-aligned prior".into(),
         other => other.into(),
     }
 }

@@ -197,6 +197,9 @@ pub struct GroundTruthConfig {
     pub seed: u64,
     /// Cell and set of the figure (the held-out movement nearest the set's median height).
     pub figure_cell: Cell,
+    /// Fit settings besides method, initialisation, sequence prior, latent dimension,
+    /// iterations and seed (default [`FitSpec::default`]).
+    pub base_spec: FitSpec,
 }
 
 impl GroundTruthConfig {
@@ -238,6 +241,7 @@ impl GroundTruthConfig {
             best_modulation_iterations: 100,
             seed,
             figure_cell: lines(Method::SsGplvm),
+            base_spec: FitSpec::default(),
         }
     }
 
@@ -515,7 +519,7 @@ fn model_of(
         iterations: cfg.iterations,
         seed: job_seed(cfg.seed, &id),
         sequence_prior: cell.prior,
-        ..FitSpec::default()
+        ..cfg.base_spec.clone()
     };
     let held = subset(&sets[fold.set].demos, &[fold.held_out])?;
     let (seqs, meta) = ModelMeta::from_demonstrations(train, Vec::new());

@@ -242,6 +242,9 @@ pub struct FitSpec {
     /// $\sigma_b^2$ of [`SequencePrior::TaskAligned`]: variance of a translation about the
     /// line in the task value.
     pub translation_variance: f64,
+    /// $\beta^2$ of [`SequencePrior::TaskAligned`]: prior variance of the line's slope per
+    /// unit standardised task value.
+    pub slope_variance: f64,
     /// One task value per demonstration, for [`SequencePrior::TaskAligned`]. The pipeline's
     /// fits ([`LatentDmpModel::fit`](crate::pipeline::LatentDmpModel::fit)) fill it from
     /// the demonstrations' given or measured task values when it is `None`.
@@ -264,6 +267,7 @@ impl Default for FitSpec {
             inducing_points: None,
             sequence_prior: SequencePrior::Translation,
             translation_variance: TaskAlignment::DEFAULT_TRANSLATION_VARIANCE,
+            slope_variance: TaskAlignment::DEFAULT_SLOPE_VARIANCE,
             task_values: None,
         }
     }
@@ -407,6 +411,7 @@ impl FitSpec {
                             })?;
                         Some(TaskAlignment {
                             translation_variance: self.translation_variance,
+                            slope_variance: self.slope_variance,
                             ..TaskAlignment::new(values)
                         })
                     }
