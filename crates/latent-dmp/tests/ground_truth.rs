@@ -8,7 +8,7 @@ use latent_dmp::experiments::ground_truth::{
 use latent_dmp::experiments::{Counter, modulation};
 use latent_dmp::init::Init;
 use latent_dmp::latent::Method;
-use latent_dmp::latent::fit::FitSpec;
+use latent_dmp::latent::fit::{FitSpec, SequencePrior};
 use latent_dmp::pipeline::baselines::{
     Judge, baseline_movements, blend, bracket, calibrate_blend, path_and_speed,
 };
@@ -197,7 +197,14 @@ fn calibrated_task_requests_reach_the_requested_value() {
 fn small(seed: u64) -> GroundTruthConfig {
     let cell = |method| Cell::new(method, Init::Lines);
     GroundTruthConfig {
-        cells: vec![cell(Method::Pca), cell(Method::SsGplvm)],
+        cells: vec![
+            cell(Method::Pca),
+            cell(Method::SsGplvm),
+            Cell {
+                prior: SequencePrior::TaskAligned,
+                ..cell(Method::SsGplvm)
+            },
+        ],
         sweep_cells: Vec::new(),
         best_modulation_cells: vec![cell(Method::SsGplvm)],
         iterations: 8,
@@ -229,8 +236,9 @@ fn same_seed_same_numbers_whatever_the_thread_count() {
     let b = pool(2).install(|| run(one, &small(5), &Counter::default()).unwrap());
     let (a, b) = (strip(a), strip(b));
     assert_eq!(a, b);
-    assert_eq!(a.rows.len(), 7 * 2);
-    assert_eq!(a.means.len(), 2);
+    assert_eq!(a.rows.len(), 7 * 3);
+    assert_eq!(a.means.len(), 3);
+    assert!(a.means.iter().any(|m| m.method == "ss-gplvm-task"));
     assert_eq!(a.figures.len(), 1);
     for r in &a.rows {
         assert!(r.task.js.is_finite() && r.task.task_error_cm.is_finite());

@@ -5,6 +5,7 @@
 mod common;
 use common::{fd_error_over, random_kernel, random_problem};
 
+use latent_dmp::Sequences;
 use latent_dmp::gp::LN_2PI;
 use latent_dmp::latent::Method;
 use latent_dmp::latent::fit::{FitSpec, SequencePrior};
@@ -13,7 +14,6 @@ use latent_dmp::latent::gplvm::{
 };
 use latent_dmp::optim::Objective;
 use latent_dmp::pipeline::{LatentDmpModel, ModelMeta};
-use latent_dmp::Sequences;
 use nalgebra::{DMatrix, DVector};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -62,7 +62,10 @@ fn density_is_the_dense_normal() {
         let mut g = DMatrix::zeros(x.nrows(), q);
         let ll = p.log_prob_acc(&x, &mut g);
         let want = dense_log_prob(&p, &x);
-        assert!((ll - want).abs() < 1e-9 * want.abs().max(1.0), "{ll} vs {want}");
+        assert!(
+            (ll - want).abs() < 1e-9 * want.abs().max(1.0),
+            "{ll} vs {want}"
+        );
     }
 }
 
@@ -113,7 +116,8 @@ fn gplvm_objective_gradient_with_the_task_prior() {
 #[test]
 fn wrong_task_value_count_is_rejected() {
     let (seqs, x0) = random_problem(1, 3, 6, 4);
-    let prior = SimpleSequencePrior::new(Template::line(6, 2).unwrap()).task_aligned(vec![0.1, 0.2]);
+    let prior =
+        SimpleSequencePrior::new(Template::line(6, 2).unwrap()).task_aligned(vec![0.1, 0.2]);
     let params = GplvmParams {
         prior: LatentPrior::SimpleSequence(prior),
         iterations: 2,

@@ -203,7 +203,8 @@ pub struct GroundTruthConfig {
 }
 
 impl GroundTruthConfig {
-    /// The full grid: joint, pca, ukr, gplvm, gplvm-back, gpdm, ss-gplvm from the lines
+    /// The full grid: joint, pca, ukr, gplvm, gplvm-back, gpdm, ss-gplvm and ss-gplvm with
+    /// the task-aligned sequence prior (`ss-gplvm-task`) from the lines
     /// initialisation on both sets, and gplvm and ss-gplvm from the five other
     /// initialisations on the left jabs (on the right crosses too they would double the
     /// run time of `reproduce`); 500 iterations, the library's default.

@@ -399,10 +399,7 @@ impl FitSpec {
                             .filter(|v| v.len() == seqs.n_seq())
                             .ok_or_else(|| FitError::Invalid {
                                 name: "task_values",
-                                value: format!(
-                                    "{:?}",
-                                    self.task_values.as_ref().map(|v| v.len())
-                                ),
+                                value: format!("{:?}", self.task_values.as_ref().map(|v| v.len())),
                                 expected: format!(
                                     "one task value per demonstration ({}) for the \
                                      task-aligned sequence prior",

@@ -29,10 +29,10 @@
 //!   $\mathcal N(0, C \otimes \mathbf 1\mathbf 1^\top + \sigma^2 I_{ST})$. Split into the
 //!   normalised sequence sums $u_s = \mathbf 1^\top e_{sj}/\sqrt T$ (covariance
 //!   $M = TC + \sigma^2 I_S$, $S \times S$) and the rest (covariance $\sigma^2 I$):
-//!   $$\log p_j = -\tfrac12\Big[\frac{\|e_j\|^2 - \|u\|^2}{\sigma^2} + u^\top M^{-1}u\Big]
-//!   - \tfrac12\big[S(T-1)\log\sigma^2 + \log|M| + ST\log 2\pi\big],$$
-//!   $$\frac{\partial\log p_j}{\partial e_{sj,i}} = -\frac{e_{sj,i}}{\sigma^2}
-//!   + \frac{u_s}{\sigma^2\sqrt T} - \frac{(M^{-1}u)_s}{\sqrt T},$$
+//!   $$\log p_j = -\tfrac12\Big[\frac{\|e_j\|^2 - \|u\|^2}{\sigma^2} + u^\top M^{-1}u\Big] -
+//!   \tfrac12\big[S(T-1)\log\sigma^2 + \log|M| + ST\log 2\pi\big],$$
+//!   $$\frac{\partial\log p_j}{\partial e_{sj,i}} = -\frac{e_{sj,i}}{\sigma^2} +
+//!   \frac{u_s}{\sigma^2\sqrt T} - \frac{(M^{-1}u)_s}{\sqrt T},$$
 //!   one $S \times S$ Cholesky factor per evaluation. With $C = I_S$ this is exactly the
 //!   paper's prior above. Why integrate $a, B$ out rather than set them by least squares at
 //!   each evaluation (the profile likelihood): the result is a proper density with a smooth,
@@ -130,7 +130,11 @@ impl TaskAlignment {
         let s = h.len();
         DMatrix::from_fn(s, s, |a, b| {
             1.0 + self.slope_variance * h[a] * h[b]
-                + if a == b { self.translation_variance } else { 0.0 }
+                + if a == b {
+                    self.translation_variance
+                } else {
+                    0.0
+                }
         })
     }
 
@@ -288,7 +292,13 @@ impl SimpleSequencePrior {
         let Some(chol) = m.cholesky() else {
             return f64::NEG_INFINITY;
         };
-        let logdet_m = 2.0 * chol.l_dirty().diagonal().iter().map(|d| d.ln()).sum::<f64>();
+        let logdet_m = 2.0
+            * chol
+                .l_dirty()
+                .diagonal()
+                .iter()
+                .map(|d| d.ln())
+                .sum::<f64>();
         let sf = n_seq as f64;
         let mut ll = 0.0;
         for j in 0..q {
