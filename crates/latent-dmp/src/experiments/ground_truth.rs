@@ -22,6 +22,47 @@
 //! modulation of the model ([`evaluate()`](crate::pipeline::evaluate()); both see the answer;
 //! the latter for the cells of [`GroundTruthConfig::best_modulation_cells`]).
 //!
+//! # Task-aligned sequence prior and translation line (measured)
+//! Beyond the paper, two ways of making the SS-GPLVM's latent order follow the task were
+//! tried: the task-aligned sequence prior ([`SequencePrior::TaskAligned`],
+//! [`TaskAlignment`](crate::latent::gplvm::TaskAlignment): each sequence's translation on a
+//! line in its task value, offset and slope integrated out) and the translation-line task
+//! map ([`TaskMap::TranslationLine`]: mean latent trajectory plus the least-squares line of
+//! the translations in $h$; variants `…/line`). Leave-one-out means (500 iterations, lines
+//! initialisation, seed 0; `cargo run --release -p latent-dmp --example ground_truth`), nMSE
+//! / wrist RMS (cm) / task error (cm) / realism:
+//!
+//! | movement | left jabs (7) | right crosses (9) |
+//! |---|---|---|
+//! | SS-GPLVM, paper's prior, default (`dmp-first/calibrated`) | 1.95 / 25.0 / 0.13 / 0.89 | 1.69 / 26.2 / 0.00 / 0.99 |
+//! | paper's prior, `dmp-mean-latent/calibrated` | 1.97 / 25.3 / 0.14 / 0.93 | 1.78 / 26.3 / 0.00 / 1.13 |
+//! | paper's prior, `dmp-first/calibrated/line` | 2.27 / 26.7 / 3.08 / 0.96 | 1.64 / 27.3 / 0.00 / 0.96 |
+//! | task-aligned ($\sigma_b^2 = 10^{-2}$, $\beta^2 = 1$), default | 1.79 / 25.2 / 0.18 / 0.98 | 1.78 / 29.0 / 0.00 / 1.03 |
+//! | task-aligned, `dmp-median-task/calibrated` | 1.72 / 23.9 / 0.18 / 0.89 | 1.79 / 31.2 / 0.00 / 1.01 |
+//! | task-aligned, `dmp-mean-latent/calibrated` | 1.70 / 24.0 / 0.19 / 1.03 | 1.88 / 31.0 / 0.00 / 1.04 |
+//! | task-aligned, `dmp-first/calibrated/line` | 1.81 / 23.0 / 2.59 / 0.95 | 1.62 / 28.2 / 0.00 / 1.02 |
+//! | task-aligned, $\beta^2 = 0.1$, default | 1.79 / 25.2 / 0.18 / 0.98 | 1.76 / 30.2 / 0.00 / 1.09 |
+//! | task-aligned, $\beta^2 = 0.1$, `dmp-mean-latent/calibrated` | 1.67 / 23.3 / 0.19 / 1.22 | 1.85 / 31.1 / 0.00 / 1.06 |
+//! | task-aligned, $\sigma_b^2 = 0.1$, default | 1.90 / 24.1 / 0.18 / 0.94 | 1.82 / 29.2 / 0.15 / 1.09 |
+//! | task-aligned, $\sigma_b^2 = 0.1$, `dmp-first/calibrated/line` | 2.47 / 26.8 / 2.12 / 0.98 | 1.72 / 25.9 / 0.14 / 0.99 |
+//! | baseline: nearest task copy | 1.83 / 24.9 / 1.43 / 1.10 | 1.72 / 29.8 / 0.87 / 1.01 |
+//! | baseline: blend (task λ) | 1.57 / 22.9 / 3.83 / 0.96 | 1.38 / 27.1 / 2.43 / 0.94 |
+//! | baseline: calibrated blend | 1.70 / 24.5 / 0.33 / 1.04 | 1.54 / 27.5 / 0.00 / 0.99 |
+//! | baseline: joint-space DMP | 3.41 / 28.6 / 5.65 / 1.63 | 3.71 / 45.1 / 16.0 / 2.05 |
+//! | reference: mean of the training movements | 1.04 / 19.8 / 12.0 / 0.52 | 1.02 / 24.8 / 7.33 / 0.76 |
+//!
+//! The task-aligned prior lowers the left jabs' nMSE (1.95 → 1.79 with the default way of
+//! serving the request, 1.67 at best) but raises the right crosses' (1.69 → 1.76–1.82) and
+//! their wrist RMS (26.2 → 29–31 cm); no setting wins on both sets. The translation line
+//! helps only the right crosses' nMSE (1.62–1.64) and, calibrated, misses the left jabs'
+//! heights by 2–3 cm on average (for some held-out jabs no movement on the line reaches the
+//! requested height, and the root search returns the nearest miss). No
+//! variant comes near the benchmark's goal (10 % below every baseline: nMSE ≤ 1.41 / 1.24,
+//! wrist RMS ≤ 20.6 / 24.4 cm): every generated movement is one realistic punch, whose
+//! mean squared distance to another real punch is about twice the punches' variance (nMSE
+//! ≈ 2), while the blends average two punches and the (task-blind) mean averages all. The
+//! paper's prior stays the default.
+//!
 //! Determinism: every fit is seeded by [`job_seed`] from the run's seed and the job's
 //! identity; jobs run in parallel and are collected in order.
 //!

@@ -40,7 +40,9 @@
 //!   parameters per latent dimension fitted to as many translations would absorb most of
 //!   their spread; a small $\sigma_b^2$ (default $10^{-2}$, against the unit variance of
 //!   the paper's translation) puts the sequences on a line in latent space, ordered by task
-//!   value, while the GP likelihood decides its direction and length.
+//!   value, while the GP likelihood decides its direction and length. On the ground-truth
+//!   benchmark it did not beat the paper's prior on both sets (numbers in
+//!   [`crate::experiments::ground_truth`]), so the paper's prior stays the default.
 //!
 //! Templates ([`Template`]): the paper fixes $\bar Z$ "to the mean of the lines
 //! initialisation" ([`Template::mean_of`] applied to the lines initialisation reproduces that
