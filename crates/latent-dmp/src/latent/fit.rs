@@ -17,7 +17,7 @@
 //!
 //! Beyond the paper, [`FitSpec::sequence_prior`] = [`SequencePrior::TaskAligned`] ties the
 //! SS-GPLVM's translations to the demonstrations' task values
-//! ([`TaskAlignment`](super::gplvm::TaskAlignment)).
+//! ([`TaskAlignment`]).
 //!
 //! For long demonstrations, [`FitSpec::inducing_points`] replaces the full GP of `gplvm` and
 //! `ss-gplvm` by its FITC approximation with $M$ inducing points
@@ -176,7 +176,7 @@ pub enum SequencePrior {
     #[default]
     Translation,
     /// Beyond the paper: the translations on a line in the sequences' task values
-    /// ([`TaskAlignment`](super::gplvm::TaskAlignment); needs [`FitSpec::task_values`]).
+    /// ([`TaskAlignment`]; needs [`FitSpec::task_values`]).
     TaskAligned,
 }
 
