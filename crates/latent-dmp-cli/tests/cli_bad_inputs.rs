@@ -298,6 +298,11 @@ fn unknown_method_and_init_names() {
         Some("m.json"),
         &["unknown template 'zigzag'"],
     );
+    check_fails(
+        &fit_args(&["--segment", "2578:2647", "--sequence-prior", "free"]),
+        Some("m.json"),
+        &["unknown sequence prior 'free'", "task-aligned"],
+    );
 }
 
 #[test]
