@@ -45,15 +45,20 @@
 //! | task-aligned, $\beta^2 = 0.1$, `dmp-mean-latent/calibrated` | 1.67 / 23.3 / 0.19 / 1.22 | 1.85 / 31.1 / 0.00 / 1.06 |
 //! | task-aligned, $\sigma_b^2 = 0.1$, default | 1.90 / 24.1 / 0.18 / 0.94 | 1.82 / 29.2 / 0.15 / 1.09 |
 //! | task-aligned, $\sigma_b^2 = 0.1$, `dmp-first/calibrated/line` | 2.47 / 26.8 / 2.12 / 0.98 | 1.72 / 25.9 / 0.14 / 0.99 |
+//! | task-aligned, $\sigma_b^2 = 10^{-3}$, default | 1.76 / 25.4 / 0.23 / 1.06 | 1.65 / 27.0 / 0.00 / 1.01 |
+//! | task-aligned, $\sigma_b^2 = 10^{-3}$, `dmp-median-task/calibrated` | 1.69 / 24.3 / 0.23 / 0.94 | 1.71 / 26.6 / 0.00 / 1.02 |
+//! | task-aligned, $\sigma_b^2 = 10^{-3}$, `dmp-first/calibrated/line` | 2.03 / 25.5 / 1.27 / 1.11 | 1.65 / 27.6 / 0.00 / 1.00 |
 //! | baseline: nearest task copy | 1.83 / 24.9 / 1.43 / 1.10 | 1.72 / 29.8 / 0.87 / 1.01 |
 //! | baseline: blend (task λ) | 1.57 / 22.9 / 3.83 / 0.96 | 1.38 / 27.1 / 2.43 / 0.94 |
 //! | baseline: calibrated blend | 1.70 / 24.5 / 0.33 / 1.04 | 1.54 / 27.5 / 0.00 / 0.99 |
 //! | baseline: joint-space DMP | 3.41 / 28.6 / 5.65 / 1.63 | 3.71 / 45.1 / 16.0 / 2.05 |
 //! | reference: mean of the training movements | 1.04 / 19.8 / 12.0 / 0.52 | 1.02 / 24.8 / 7.33 / 0.76 |
 //!
-//! The task-aligned prior lowers the left jabs' nMSE (1.95 → 1.79 with the default way of
-//! serving the request, 1.67 at best) but raises the right crosses' (1.69 → 1.76–1.82) and
-//! their wrist RMS (26.2 → 29–31 cm); no setting wins on both sets. The translation line
+//! The task-aligned prior lowers the left jabs' nMSE (1.95 → 1.76–1.90 with the default way
+//! of serving the request, 1.67 at best); on the right crosses it raises nMSE and wrist RMS
+//! (1.69 → 1.76–1.82, 26.2 → 29–30 cm) unless the translations are held tight
+//! ($\sigma_b^2 = 10^{-3}$: nMSE 1.65 and 1.76, better on both sets, but wrist RMS 27.0 and
+//! 25.4 cm, worse on both). No setting wins on both measures on both sets. The translation line
 //! helps only the right crosses' nMSE (1.62–1.64) and, calibrated, misses the left jabs'
 //! heights by 2–3 cm on average (for some held-out jabs no movement on the line reaches the
 //! requested height, and the root search returns the nearest miss). No
