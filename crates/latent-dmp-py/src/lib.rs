@@ -10,7 +10,7 @@
 
 use latent_dmp::init::Init;
 use latent_dmp::latent::Method;
-use latent_dmp::latent::fit::{FitSpec, TemplateKind};
+use latent_dmp::latent::fit::{FitSpec, SequencePrior, TemplateKind};
 use latent_dmp::pipeline::{LatentDmpModel, TaskFunction};
 use pyo3::prelude::*;
 use std::path::PathBuf;
@@ -38,8 +38,9 @@ use model::PyModel;
 /// per demonstration; replaces the measured hand height); ``task_function``: compute it
 /// instead by a named function (``"peak-wrist-height"``, ``"lwr-final-flange"``: the KUKA
 /// LWR 4+ flange position at the last pose of 7 joint angles); ``inducing``: a sparse
-/// fit with that many inducing points; ``seed`` fixes every random choice. The GIL is
-/// released while fitting.
+/// fit with that many inducing points; ``sequence_prior``: ``translation`` (the paper's) or
+/// ``task-aligned`` (the SS-GPLVM's translations on a line in the task values, given or
+/// measured); ``seed`` fixes every random choice. The GIL is released while fitting.
 ///
 /// Example::
 ///
@@ -48,7 +49,7 @@ use model::PyModel;
 ///     demos = [np.hstack([np.sin(a * t), np.cos(a * t), a * t]) for a in (1.0, 1.5, 2.0)]
 ///     model = latent_dmp.fit(demos, iterations=50, seed=0)
 #[pyfunction]
-#[pyo3(signature = (demos, *, method="ss-gplvm", init="lines", latent_dim=2, iterations=500, sigma2=1e-3, frames=None, task_values=None, seed=0, template="line", inducing=None, task_function=None))]
+#[pyo3(signature = (demos, *, method="ss-gplvm", init="lines", latent_dim=2, iterations=500, sigma2=1e-3, frames=None, task_values=None, seed=0, template="line", inducing=None, task_function=None, sequence_prior="translation"))]
 #[allow(clippy::too_many_arguments)]
 fn fit(
     py: Python<'_>,
@@ -64,10 +65,12 @@ fn fit(
     template: &str,
     inducing: Option<usize>,
     task_function: Option<&str>,
+    sequence_prior: &str,
 ) -> PyResult<PyModel> {
     let method: Method = method.parse().map_err(value_error)?;
     let init: Init = init.parse().map_err(value_error)?;
     let template: TemplateKind = template.parse().map_err(value_error)?;
+    let sequence_prior: SequencePrior = sequence_prior.parse().map_err(value_error)?;
     let (mut d, inputs) = demonstrations_of(demos, frames, None)?;
     match (task_values, task_function) {
         (Some(_), Some(_)) => {
@@ -92,6 +95,7 @@ fn fit(
         template,
         seed,
         inducing_points: inducing,
+        sequence_prior,
         ..FitSpec::default()
     };
     let inner = py

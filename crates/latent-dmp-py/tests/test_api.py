@@ -105,6 +105,14 @@ def test_fit_options_and_lists() -> None:
     assert latent_dmp.fit(toy_demos(), method="ukr", iterations=10).method == "ukr"
     assert latent_dmp.fit(toy_demos(), method="joint").latent_dim == 3
     assert latent_dmp.fit(toy_demos(), template="arc-shallow", sigma2=1e-5, iterations=10).n_demos == 3
+    # the task-aligned sequence prior needs one number per demonstration and is stored
+    ta = latent_dmp.fit(toy_demos(), sequence_prior="task-aligned", task_values=[0.1, 0.2, 0.4], iterations=10)
+    assert '"sequence_prior":"task-aligned"' in ta.to_json().replace(" ", "")
+    assert ta.to_json() != latent_dmp.fit(toy_demos(), task_values=[0.1, 0.2, 0.4], iterations=10).to_json()
+    with pytest.raises(ValueError, match="one number per demonstration"):
+        latent_dmp.fit(toy_demos(), sequence_prior="task-aligned", task_values=[[0.1, 0.0]] * 3, iterations=10)
+    with pytest.raises(ValueError, match="unknown sequence prior"):
+        latent_dmp.fit(toy_demos(), sequence_prior="x", iterations=10)  # type: ignore[arg-type]
     # seeds: the same seed gives the same model, another seed another one (random init)
     r1 = latent_dmp.fit(toy_demos(), init="random", iterations=10, seed=1)
     r2 = latent_dmp.fit(toy_demos(), init="random", iterations=10, seed=1)

@@ -158,6 +158,7 @@ def fit(
     template: str = "line",
     inducing: Optional[int] = None,
     task_function: Optional[Literal["peak-wrist-height", "lwr-final-flange"]] = None,
+    sequence_prior: Literal["translation", "task-aligned"] = "translation",
 ) -> Model: ...
 def load(path: _Path) -> Model: ...
 def read_amc(

@@ -22,6 +22,52 @@
 //! modulation of the model ([`evaluate()`](crate::pipeline::evaluate()); both see the answer;
 //! the latter for the cells of [`GroundTruthConfig::best_modulation_cells`]).
 //!
+//! # Task-aligned sequence prior and translation line (measured)
+//! Beyond the paper, two ways of making the SS-GPLVM's latent order follow the task were
+//! tried: the task-aligned sequence prior ([`SequencePrior::TaskAligned`],
+//! [`TaskAlignment`](crate::latent::gplvm::TaskAlignment): each sequence's translation on a
+//! line in its task value, offset and slope integrated out) and the translation-line task
+//! map ([`TaskMap::TranslationLine`]: mean latent trajectory plus the least-squares line of
+//! the translations in $h$; variants `…/line`). Leave-one-out means (500 iterations, lines
+//! initialisation, seed 0; `cargo run --release -p latent-dmp --example ground_truth`), nMSE
+//! / wrist RMS (cm) / task error (cm) / realism:
+//!
+//! | movement | left jabs (7) | right crosses (9) |
+//! |---|---|---|
+//! | SS-GPLVM, paper's prior, default (`dmp-first/calibrated`) | 1.95 / 25.0 / 0.13 / 0.89 | 1.69 / 26.2 / 0.00 / 0.99 |
+//! | paper's prior, `dmp-mean-latent/calibrated` | 1.97 / 25.3 / 0.14 / 0.93 | 1.78 / 26.3 / 0.00 / 1.13 |
+//! | paper's prior, `dmp-first/calibrated/line` | 2.27 / 26.7 / 3.08 / 0.96 | 1.64 / 27.3 / 0.00 / 0.96 |
+//! | task-aligned ($\sigma_b^2 = 10^{-2}$, $\beta^2 = 1$), default | 1.79 / 25.2 / 0.18 / 0.98 | 1.78 / 29.0 / 0.00 / 1.03 |
+//! | task-aligned, `dmp-median-task/calibrated` | 1.72 / 23.9 / 0.18 / 0.89 | 1.79 / 31.2 / 0.00 / 1.01 |
+//! | task-aligned, `dmp-mean-latent/calibrated` | 1.70 / 24.0 / 0.19 / 1.03 | 1.88 / 31.0 / 0.00 / 1.04 |
+//! | task-aligned, `dmp-first/calibrated/line` | 1.81 / 23.0 / 2.59 / 0.95 | 1.62 / 28.2 / 0.00 / 1.02 |
+//! | task-aligned, $\beta^2 = 0.1$, default | 1.79 / 25.2 / 0.18 / 0.98 | 1.76 / 30.2 / 0.00 / 1.09 |
+//! | task-aligned, $\beta^2 = 0.1$, `dmp-mean-latent/calibrated` | 1.67 / 23.3 / 0.19 / 1.22 | 1.85 / 31.1 / 0.00 / 1.06 |
+//! | task-aligned, $\sigma_b^2 = 0.1$, default | 1.90 / 24.1 / 0.18 / 0.94 | 1.82 / 29.2 / 0.15 / 1.09 |
+//! | task-aligned, $\sigma_b^2 = 0.1$, `dmp-first/calibrated/line` | 2.47 / 26.8 / 2.12 / 0.98 | 1.72 / 25.9 / 0.14 / 0.99 |
+//! | task-aligned, $\sigma_b^2 = 10^{-3}$, default | 1.76 / 25.4 / 0.23 / 1.06 | 1.65 / 27.0 / 0.00 / 1.01 |
+//! | task-aligned, $\sigma_b^2 = 10^{-3}$, `dmp-median-task/calibrated` | 1.69 / 24.3 / 0.23 / 0.94 | 1.71 / 26.6 / 0.00 / 1.02 |
+//! | task-aligned, $\sigma_b^2 = 10^{-3}$, `dmp-first/calibrated/line` | 2.03 / 25.5 / 1.27 / 1.11 | 1.65 / 27.6 / 0.00 / 1.00 |
+//! | baseline: nearest task copy | 1.83 / 24.9 / 1.43 / 1.10 | 1.72 / 29.8 / 0.87 / 1.01 |
+//! | baseline: blend (task λ) | 1.57 / 22.9 / 3.83 / 0.96 | 1.38 / 27.1 / 2.43 / 0.94 |
+//! | baseline: calibrated blend | 1.70 / 24.5 / 0.33 / 1.04 | 1.54 / 27.5 / 0.00 / 0.99 |
+//! | baseline: joint-space DMP | 3.41 / 28.6 / 5.65 / 1.63 | 3.71 / 45.1 / 16.0 / 2.05 |
+//! | reference: mean of the training movements | 1.04 / 19.8 / 12.0 / 0.52 | 1.02 / 24.8 / 7.33 / 0.76 |
+//!
+//! The task-aligned prior lowers the left jabs' nMSE (1.95 → 1.76–1.90 with the default way
+//! of serving the request, 1.67 at best); on the right crosses it raises nMSE and wrist RMS
+//! (1.69 → 1.76–1.82, 26.2 → 29–30 cm) unless the translations are held tight
+//! ($\sigma_b^2 = 10^{-3}$: nMSE 1.65 and 1.76, better on both sets, but wrist RMS 27.0 and
+//! 25.4 cm, worse on both). No setting wins on both measures on both sets. The translation line
+//! helps only the right crosses' nMSE (1.62–1.64) and, calibrated, misses the left jabs'
+//! heights by 2–3 cm on average (for some held-out jabs no movement on the line reaches the
+//! requested height, and the root search returns the nearest miss). No
+//! variant comes near the benchmark's goal (10 % below every baseline: nMSE ≤ 1.41 / 1.24,
+//! wrist RMS ≤ 20.6 / 24.4 cm): every generated movement is one realistic punch, whose
+//! mean squared distance to another real punch is about twice the punches' variance (nMSE
+//! ≈ 2), while the blends average two punches and the (task-blind) mean averages all. The
+//! paper's prior stays the default.
+//!
 //! Determinism: every fit is seeded by [`job_seed`] from the run's seed and the job's
 //! identity; jobs run in parallel and are collected in order.
 //!
@@ -39,13 +85,13 @@ use crate::data::{FrameWindow, load_punch_set};
 use crate::dmp::DmpParams;
 use crate::init::Init;
 use crate::latent::Method;
-use crate::latent::fit::FitSpec;
+use crate::latent::fit::{FitSpec, SequencePrior};
 use crate::pipeline::baselines::{
     Judge, Score, baseline_movements, mean_score, path_and_speed, peak_height,
 };
 use crate::pipeline::{
     DemoSource, Demonstrations, DmpSource, EvaluateOptions, LatentDmpModel, LoadOptions, ModelMeta,
-    Request, TaskMode, evaluate, load_demonstrations,
+    Request, TaskMap, TaskMode, evaluate, load_demonstrations,
 };
 use crate::sequences::Sequences;
 use nalgebra::{DMatrix, Vector3};
@@ -134,16 +180,36 @@ pub fn subset(d: &Demonstrations, keep: &[usize]) -> Result<Demonstrations, Expe
     })
 }
 
-/// One method × initialisation of the benchmark.
+/// One method × initialisation (× sequence prior) of the benchmark.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Cell {
     /// Latent model.
     pub method: Method,
     /// Initialisation (ignored by methods without one).
     pub init: Init,
+    /// Sequence prior of the SS-GPLVM (ignored by the other methods).
+    pub prior: SequencePrior,
 }
 
 impl Cell {
+    /// `method` from `init` with the paper's sequence prior.
+    pub fn new(method: Method, init: Init) -> Self {
+        Self {
+            method,
+            init,
+            prior: SequencePrior::Translation,
+        }
+    }
+
+    /// Method name as reported: the method's, with `-task` appended for the SS-GPLVM
+    /// under [`SequencePrior::TaskAligned`].
+    pub fn method_name(&self) -> String {
+        match (self.method, self.prior) {
+            (Method::SsGplvm, SequencePrior::TaskAligned) => "ss-gplvm-task".to_string(),
+            (m, _) => m.name().to_string(),
+        }
+    }
+
     /// Init name as reported (`none` for methods without an initialisation).
     pub fn init_name(&self) -> &'static str {
         if self.method.uses_init() {
@@ -177,19 +243,20 @@ pub struct GroundTruthConfig {
     pub seed: u64,
     /// Cell and set of the figure (the held-out movement nearest the set's median height).
     pub figure_cell: Cell,
+    /// Fit settings besides method, initialisation, sequence prior, latent dimension,
+    /// iterations and seed (default [`FitSpec::default`]).
+    pub base_spec: FitSpec,
 }
 
 impl GroundTruthConfig {
-    /// The full grid: joint, pca, ukr, gplvm, gplvm-back, gpdm, ss-gplvm from the lines
+    /// The full grid: joint, pca, ukr, gplvm, gplvm-back, gpdm, ss-gplvm and ss-gplvm with
+    /// the task-aligned sequence prior (`ss-gplvm-task`) from the lines
     /// initialisation on both sets, and gplvm and ss-gplvm from the five other
     /// initialisations on the left jabs (on the right crosses too they would double the
     /// run time of `reproduce`); 500 iterations, the library's default.
     pub fn full(seed: u64) -> Self {
-        let lines = |method| Cell {
-            method,
-            init: Init::Lines,
-        };
-        let cells: Vec<Cell> = [
+        let lines = |method| Cell::new(method, Init::Lines);
+        let mut cells: Vec<Cell> = [
             Method::Joint,
             Method::Pca,
             Method::Ukr,
@@ -201,10 +268,14 @@ impl GroundTruthConfig {
         .into_iter()
         .map(lines)
         .collect();
+        cells.push(Cell {
+            prior: SequencePrior::TaskAligned,
+            ..lines(Method::SsGplvm)
+        });
         let mut sweep_cells = Vec::new();
         for method in [Method::Gplvm, Method::SsGplvm] {
             for init in Init::ALL.into_iter().filter(|&i| i != Init::Lines) {
-                sweep_cells.push(Cell { method, init });
+                sweep_cells.push(Cell::new(method, init));
             }
         }
         Self {
@@ -217,16 +288,14 @@ impl GroundTruthConfig {
             best_modulation_iterations: 100,
             seed,
             figure_cell: lines(Method::SsGplvm),
+            base_spec: FitSpec::default(),
         }
     }
 
     /// A reduced grid for quick runs: joint, pca and ss-gplvm from the lines initialisation,
     /// 50 iterations, best modulation for the SS-GPLVM with 20 iterations.
     pub fn quick(seed: u64) -> Self {
-        let lines = |method| Cell {
-            method,
-            init: Init::Lines,
-        };
+        let lines = |method| Cell::new(method, Init::Lines);
         Self {
             cells: [Method::Joint, Method::Pca, Method::SsGplvm]
                 .into_iter()
@@ -246,7 +315,9 @@ impl GroundTruthConfig {
 pub struct Variant {
     /// `dmp-<source>/<mode>`: the latent sequence the DMP is learned on
     /// ([`DmpSource`]: `first`, `median-task`, `mean-latent`) and the task mode
-    /// ([`TaskMode`]: `interpolated`, `calibrated`).
+    /// ([`TaskMode`]: `interpolated`, `calibrated`), with `/line` appended for the task map
+    /// [`TaskMap::TranslationLine`] (mean latent trajectory plus a translation linear in
+    /// the task value).
     pub name: String,
     /// Its scores.
     pub score: Score,
@@ -264,6 +335,15 @@ pub fn variant_name(source: DmpSource, mode: TaskMode) -> String {
         TaskMode::Calibrated => "calibrated",
     };
     format!("dmp-{s}/{m}")
+}
+
+/// The name of a variant with task map `map` (`/line` appended for
+/// [`TaskMap::TranslationLine`]).
+pub fn variant_name_with(source: DmpSource, mode: TaskMode, map: TaskMap) -> String {
+    match map {
+        TaskMap::TranslationLine => format!("{}/line", variant_name(source, mode)),
+        _ => variant_name(source, mode),
+    }
 }
 
 /// One held-out movement under one method × initialisation.
@@ -469,22 +549,24 @@ fn model_of(
     let (train, real) = fold_of(sets, fold.set, fold.held_out)?;
     let body = &sets[fold.set].demos.body;
     let judge = Judge::new(body, train.hand, train.seqs.y(), real.clone())?;
+    let mut id = vec![
+        12,
+        fold.set as u64,
+        fold.held_out as u64,
+        cell.method as u64,
+        cell.init as u64,
+    ];
+    if cell.prior != SequencePrior::Translation {
+        id.push(cell.prior as u64);
+    }
     let spec = FitSpec {
         method: cell.method,
         init: cell.init,
         latent_dim: cfg.latent_dim,
         iterations: cfg.iterations,
-        seed: job_seed(
-            cfg.seed,
-            &[
-                12,
-                fold.set as u64,
-                fold.held_out as u64,
-                cell.method as u64,
-                cell.init as u64,
-            ],
-        ),
-        ..FitSpec::default()
+        seed: job_seed(cfg.seed, &id),
+        sequence_prior: cell.prior,
+        ..cfg.base_spec.clone()
     };
     let held = subset(&sets[fold.set].demos, &[fold.held_out])?;
     let (seqs, meta) = ModelMeta::from_demonstrations(train, Vec::new());
@@ -497,25 +579,28 @@ fn model_of(
     )?;
     let task = judge.score(&g.joints)?;
     let mut variants = Vec::new();
-    for source in [
-        DmpSource::First,
-        DmpSource::MedianTask,
-        DmpSource::MeanLatent,
-    ] {
-        let mut m = model.clone();
-        m.relearn_dmp(source)?;
-        for mode in [TaskMode::Interpolated, TaskMode::Calibrated] {
-            if let Some(t) = m.task.as_mut() {
-                t.mode = mode;
+    for map in [TaskMap::PiecewiseLinear, TaskMap::TranslationLine] {
+        for source in [
+            DmpSource::First,
+            DmpSource::MedianTask,
+            DmpSource::MeanLatent,
+        ] {
+            let mut m = model.clone();
+            m.relearn_dmp(source)?;
+            m.set_task_map(map);
+            for mode in [TaskMode::Interpolated, TaskMode::Calibrated] {
+                if let Some(t) = m.task.as_mut() {
+                    t.mode = mode;
+                }
+                let y = m.generate(
+                    &Request::task(fold.task_value).extrapolating(),
+                    real.nrows(),
+                )?;
+                variants.push(Variant {
+                    name: variant_name_with(source, mode, map),
+                    score: judge.score(&y.joints)?,
+                });
             }
-            let y = m.generate(
-                &Request::task(fold.task_value).extrapolating(),
-                real.nrows(),
-            )?;
-            variants.push(Variant {
-                name: variant_name(source, mode),
-                score: judge.score(&y.joints)?,
-            });
         }
     }
     let best_modulation = if cfg.best_modulation_cells.contains(&cell) {
@@ -555,7 +640,7 @@ fn to_p3(v: &[Vector3<f64>]) -> Vec<P3> {
 /// use latent_dmp::experiments::ground_truth::{Cell, GroundTruthConfig, load_sets, run};
 /// use latent_dmp::{init::Init, latent::Method};
 /// let sets = load_sets(concat!(env!("CARGO_MANIFEST_DIR"), "/../../data"), 2, 33).unwrap();
-/// let pca = Cell { method: Method::Pca, init: Init::Lines };
+/// let pca = Cell::new(Method::Pca, Init::Lines);
 /// let cfg = GroundTruthConfig {
 ///     cells: vec![pca],
 ///     best_modulation_cells: Vec::new(),
@@ -633,7 +718,7 @@ pub fn run(
         let set = &sets[fold.set];
         out.rows.push(GroundTruthRow {
             set: set.name.clone(),
-            method: c.method.name().to_string(),
+            method: c.method_name(),
             init: c.init_name().to_string(),
             held_out: set.demos.demos[fold.held_out].label.clone(),
             task_value: fold.task_value,
@@ -660,7 +745,7 @@ pub fn run(
                 .rows
                 .iter()
                 .filter(|r| {
-                    r.set == set.name && r.method == c.method.name() && r.init == c.init_name()
+                    r.set == set.name && r.method == c.method_name() && r.init == c.init_name()
                 })
                 .collect();
             let m = |f: fn(&GroundTruthRow) -> Score| {
@@ -682,7 +767,7 @@ pub fn run(
             let bm: Option<Vec<Score>> = rows.iter().map(|r| r.best_modulation).collect();
             out.means.push(GroundTruthMean {
                 set: set.name.clone(),
-                method: c.method.name().to_string(),
+                method: c.method_name(),
                 init: c.init_name().to_string(),
                 n: rows.len(),
                 task: m(|r| r.task),
@@ -735,7 +820,7 @@ pub fn run(
         }
         out.figures.push(GroundTruthFigure {
             set: set.name.clone(),
-            method: cfg.figure_cell.method.name().to_string(),
+            method: cfg.figure_cell.method_name(),
             init: cfg.figure_cell.init_name().to_string(),
             held_out: set.demos.demos[k].label.clone(),
             task_value: h,

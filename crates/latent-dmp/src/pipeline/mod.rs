@@ -100,7 +100,8 @@ pub use output::{Converted, MovementFormat, convert, write_converted, write_move
 pub use pose_map::PoseMap;
 pub use stepper::{Command, Goal, JointLimits, StepError, Stepper, StepperOptions};
 pub use task::{
-    TaskFunction, TaskKnot, TaskMode, TaskPrediction, TaskRegression, TaskValue, read_task_values,
+    TaskFunction, TaskKnot, TaskMap, TaskMode, TaskPrediction, TaskRegression, TaskValue,
+    TranslationLine, read_task_values,
 };
 
 use crate::data::DataError;
