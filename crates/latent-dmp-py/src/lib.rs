@@ -8,6 +8,7 @@
 //! `ValueError` or `OSError` with the library's message; fits, projections and evaluations
 //! release the GIL.
 
+use latent_dmp::dmp::DmpParams;
 use latent_dmp::init::Init;
 use latent_dmp::latent::Method;
 use latent_dmp::latent::fit::{FitSpec, SequencePrior, TemplateKind};
@@ -40,7 +41,9 @@ use model::PyModel;
 /// LWR 4+ flange position at the last pose of 7 joint angles); ``inducing``: a sparse
 /// fit with that many inducing points; ``sequence_prior``: ``translation`` (the paper's) or
 /// ``task-aligned`` (the SS-GPLVM's translations on a line in the task values, given or
-/// measured); ``seed`` fixes every random choice. The GIL is released while fitting.
+/// measured); ``derivatives`` (``gradient2``, ``central``, ``spline``, ``fd7``, ``sg7-3``, …)
+/// and ``basis``: the DMP's derivative estimator and number of basis functions (defaults
+/// ``gradient2`` and 20, as ``latent-dmp fit``); ``seed`` fixes every random choice. The GIL is released while fitting.
 ///
 /// Example::
 ///
@@ -49,7 +52,7 @@ use model::PyModel;
 ///     demos = [np.hstack([np.sin(a * t), np.cos(a * t), a * t]) for a in (1.0, 1.5, 2.0)]
 ///     model = latent_dmp.fit(demos, iterations=50, seed=0)
 #[pyfunction]
-#[pyo3(signature = (demos, *, method="ss-gplvm", init="lines", latent_dim=2, iterations=500, sigma2=1e-3, frames=None, task_values=None, seed=0, template="line", inducing=None, task_function=None, sequence_prior="translation"))]
+#[pyo3(signature = (demos, *, method="ss-gplvm", init="lines", latent_dim=2, iterations=500, sigma2=1e-3, frames=None, task_values=None, seed=0, template="line", inducing=None, task_function=None, sequence_prior="translation", derivatives=None, basis=None))]
 #[allow(clippy::too_many_arguments)]
 fn fit(
     py: Python<'_>,
@@ -66,11 +69,21 @@ fn fit(
     inducing: Option<usize>,
     task_function: Option<&str>,
     sequence_prior: &str,
+    derivatives: Option<&str>,
+    basis: Option<usize>,
 ) -> PyResult<PyModel> {
     let method: Method = method.parse().map_err(value_error)?;
     let init: Init = init.parse().map_err(value_error)?;
     let template: TemplateKind = template.parse().map_err(value_error)?;
     let sequence_prior: SequencePrior = sequence_prior.parse().map_err(value_error)?;
+    let mut dmp = DmpParams::default();
+    if let Some(d) = derivatives {
+        dmp.derivatives = d.parse().map_err(value_error)?;
+    }
+    if let Some(n) = basis {
+        dmp.n_basis = n;
+    }
+    dmp.validate().map_err(|e| value_error(e.to_string()))?;
     let (mut d, inputs) = demonstrations_of(demos, frames, None)?;
     match (task_values, task_function) {
         (Some(_), Some(_)) => {
@@ -99,7 +112,13 @@ fn fit(
         ..FitSpec::default()
     };
     let inner = py
-        .detach(|| LatentDmpModel::fit_demonstrations(d, &spec, inputs))
+        .detach(|| {
+            let mut m = LatentDmpModel::fit_demonstrations(d, &spec, inputs)?;
+            if dmp != m.provenance.dmp {
+                m.set_dmp_params(dmp)?;
+            }
+            Ok::<_, latent_dmp::pipeline::PipelineError>(m)
+        })
         .map_err(py_err)?;
     Ok(PyModel {
         inner: std::sync::Arc::new(inner),

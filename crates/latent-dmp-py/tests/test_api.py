@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import threading
 from pathlib import Path
 
@@ -105,6 +106,15 @@ def test_fit_options_and_lists() -> None:
     assert latent_dmp.fit(toy_demos(), method="ukr", iterations=10).method == "ukr"
     assert latent_dmp.fit(toy_demos(), method="joint").latent_dim == 3
     assert latent_dmp.fit(toy_demos(), template="arc-shallow", sigma2=1e-5, iterations=10).n_demos == 3
+    # the DMP's learning parameters, as `latent-dmp fit --derivatives fd7 --basis 15`
+    d7 = latent_dmp.fit(toy_demos(), method="pca", derivatives="fd7", basis=15)
+    dmp = json.loads(d7.to_json())["provenance"]["dmp"]
+    assert dmp["n_basis"] == 15 and dmp["derivatives"] != json.loads(b.to_json())["provenance"]["dmp"]["derivatives"]
+    assert not np.array_equal(d7.generate(at=0.5), latent_dmp.fit(toy_demos(), method="pca").generate(at=0.5))
+    with pytest.raises(ValueError, match="unknown derivative estimator"):
+        latent_dmp.fit(toy_demos(), method="pca", derivatives="wiggle")
+    with pytest.raises(ValueError, match="n_basis"):
+        latent_dmp.fit(toy_demos(), method="pca", basis=0)
     # the task-aligned sequence prior needs one number per demonstration and is stored
     ta = latent_dmp.fit(toy_demos(), sequence_prior="task-aligned", task_values=[0.1, 0.2, 0.4], iterations=10)
     assert '"sequence_prior":"task-aligned"' in ta.to_json().replace(" ", "")

@@ -4,6 +4,7 @@ use super::{DemoArgs, command_line};
 use anyhow::{Context, Result, bail};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
+use latent_dmp::dmp::DmpParams;
 use latent_dmp::init::Init;
 use latent_dmp::latent::Method;
 use latent_dmp::latent::fit::{FitSpec, SequencePrior, TemplateKind};
@@ -47,6 +48,14 @@ pub struct FitArgs {
     /// the paper.
     #[arg(long, value_name = "M")]
     pub inducing: Option<usize>,
+    /// Derivative estimator of the DMP's learning: gradient2 (NumPy's gradient twice, the
+    /// default), central, spline, fdP (P-point finite differences, e.g. fd7) or sgW-O
+    /// (Savitzky–Golay, window W, degree O).
+    #[arg(long, value_name = "NAME")]
+    pub derivatives: Option<String>,
+    /// Basis functions of the DMP's forcing term (default 20).
+    #[arg(long, value_name = "N")]
+    pub basis: Option<usize>,
     /// Seed of every random choice.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
@@ -84,6 +93,14 @@ pub fn run(args: &FitArgs) -> Result<String> {
     let init: Init = args.init.parse().map_err(anyhow::Error::msg)?;
     let template: TemplateKind = args.template.parse().map_err(anyhow::Error::msg)?;
     let sequence_prior: SequencePrior = args.sequence_prior.parse().map_err(anyhow::Error::msg)?;
+    let mut dmp = DmpParams::default();
+    if let Some(d) = &args.derivatives {
+        dmp.derivatives = d.parse().map_err(anyhow::Error::msg)?;
+    }
+    if let Some(n) = args.basis {
+        dmp.n_basis = n;
+    }
+    dmp.validate().context("invalid DMP parameters")?;
     let demos = args.demos.load(false, None)?;
     let spec = FitSpec {
         method,
@@ -118,10 +135,13 @@ pub fn run(args: &FitArgs) -> Result<String> {
     let fitted =
         LatentDmpModel::fit_demonstrations_observed(demos, &spec, command_line(), &mut observer);
     bar.finish_and_clear();
-    let model = match fitted {
+    let mut model = match fitted {
         Err(e @ PipelineError::UnequalLengths { .. }) => bail!(e),
         other => other.context("fit failed")?,
     };
+    if dmp != model.provenance.dmp {
+        model.set_dmp_params(dmp).context("fit failed")?;
+    }
     let json = model.to_json()?;
     fsio::write_atomic(&args.out, json.as_bytes())
         .with_context(|| format!("cannot write {}", args.out.display()))?;

@@ -159,6 +159,8 @@ def fit(
     inducing: Optional[int] = None,
     task_function: Optional[Literal["peak-wrist-height", "lwr-final-flange"]] = None,
     sequence_prior: Literal["translation", "task-aligned"] = "translation",
+    derivatives: Optional[str] = None,
+    basis: Optional[int] = None,
 ) -> Model: ...
 def load(path: _Path) -> Model: ...
 def read_amc(

@@ -762,6 +762,37 @@ impl<M: LatentModel> LatentDmpModel<M> {
         Ok((y, self.latent.predictive_variance(z)?))
     }
 
+    /// Learn the model's DMP anew with other DMP parameters (on the same latent sequence;
+    /// the latent model, demonstrations and task map stay); the model file then records
+    /// `params` in its provenance.
+    ///
+    /// ```
+    /// use latent_dmp::dmp::{Derivatives, DmpParams};
+    /// use latent_dmp::latent::{Method, fit::FitSpec};
+    /// use latent_dmp::pipeline::{Demonstrations, LatentDmpModel, LoadOptions};
+    /// use nalgebra::DMatrix;
+    /// let demo = |a: f64| DMatrix::from_fn(20, 3, |i, j| (a * i as f64 / 19.0 + j as f64).sin());
+    /// let arrays = vec![demo(1.0), demo(1.5), demo(2.0)];
+    /// let demos = Demonstrations::from_arrays(arrays, None, &LoadOptions::default(), None).unwrap();
+    /// let spec = FitSpec { method: Method::Pca, latent_dim: 2, ..FitSpec::default() };
+    /// let mut m = LatentDmpModel::fit_demonstrations(demos, &spec, vec![]).unwrap();
+    /// let fd7 = DmpParams { derivatives: Derivatives::FiniteDifference { points: 7 }, ..DmpParams::default() };
+    /// m.set_dmp_params(fd7.clone()).unwrap();
+    /// assert_eq!(m.provenance.dmp, fd7);
+    /// assert!(m.set_dmp_params(DmpParams { n_basis: 0, ..DmpParams::default() }).is_err());
+    /// ```
+    ///
+    /// # Errors
+    /// Invalid parameters (the model is left unchanged) or DMP learning errors.
+    pub fn set_dmp_params(&mut self, params: DmpParams) -> Result<(), PipelineError> {
+        params.validate()?;
+        let z = self.latent.latent_points().clone();
+        let seq = self.dmp_source.sequence(&self.training, &z, &self.demos);
+        self.dmp = modulation::learn(&params, &seq)?;
+        self.provenance.dmp = params;
+        Ok(())
+    }
+
     /// Learn the model's DMP anew on the latent sequence `source` names (its latent model,
     /// demonstrations and task map stay).
     ///
