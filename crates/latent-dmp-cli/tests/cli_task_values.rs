@@ -421,6 +421,37 @@ fn arm_demonstrations_with_the_flange_task_function() {
     let last: Vec<f64> = y.row(y.nrows() - 1).iter().copied().collect();
     let e = max_abs_diff(&flange(&last), &target);
     assert!(e < 0.01, "flange {e} m from the target");
+    // the model knows its task function, so requests are calibrated on generated movements
+    assert_eq!(v["task"]["function"], "lwr-final-flange");
+    assert_eq!(v["task"]["mode"], "calibrated");
+    // a target no demonstration reaches: the flange of the mean of two final poses
+    let mid: Vec<f64> = finals[0]
+        .iter()
+        .zip(&finals[1])
+        .map(|(a, b)| 0.5 * (a + b))
+        .collect();
+    let target = flange(&mid);
+    let nearest = finals
+        .iter()
+        .map(|q| max_abs_diff(&flange(q), &target))
+        .fold(f64::INFINITY, f64::min);
+    assert!(
+        nearest > 0.02,
+        "the new target is {nearest} m from a demonstrated one"
+    );
+    run(&[
+        "generate",
+        "--model",
+        s(&model),
+        "--task",
+        &format!("{},{},{}", target[0], target[1], target[2]),
+        "--out",
+        s(&out),
+    ]);
+    let y = read_trajectory(&out).unwrap().data;
+    let last: Vec<f64> = y.row(y.nrows() - 1).iter().copied().collect();
+    let e = max_abs_diff(&flange(&last), &target);
+    assert!(e < 1e-4, "calibrated: flange {e} m from a new target");
 
     let err = fails(&[
         "fit",

@@ -364,16 +364,17 @@ fn goals_from_a_pose_and_a_task_value() {
         .unwrap();
     let e = max_abs_diff(st.dmp().goal(), z.row(0).iter().copied());
     assert!(e < 1e-12);
-    // A task value: the goal of the regression there.
+    // A task value: the goal `generate` uses for it (calibrated on generated movements).
     let h = m.demos[2].task_scalar().unwrap();
     st.set_goal(&Goal::Task(h.into())).unwrap();
-    let p = m.task.as_ref().unwrap().predict(&[h], false).unwrap();
-    assert_eq!(st.dmp().goal(), p.g.as_slice());
+    let g = m.resolve_as_generated(&Request::task(h)).unwrap().1;
+    assert_eq!(st.dmp().goal(), g.as_slice());
+    assert_eq!(m.generate(&Request::task(h), 33).unwrap().g, g);
     // Out of range without extrapolation: an error, the goal unchanged.
     assert!(st.set_goal(&Goal::Task((h - 1.0).into())).is_err());
     assert!(st.set_goal(&Goal::Pose(vec![0.0; 3])).is_err());
     assert!(st.set_goal(&Goal::Latent(vec![f64::NAN, 0.0])).is_err());
-    assert_eq!(st.dmp().goal(), p.g.as_slice());
+    assert_eq!(st.dmp().goal(), g.as_slice());
 }
 
 #[test]

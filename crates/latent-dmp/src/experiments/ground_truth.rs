@@ -177,6 +177,7 @@ pub fn subset(d: &Demonstrations, keep: &[usize]) -> Result<Demonstrations, Expe
             .task_values
             .as_ref()
             .map(|v| keep.iter().map(|&i| v[i].clone()).collect()),
+        task_function: d.task_function,
     })
 }
 

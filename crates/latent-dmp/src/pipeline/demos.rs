@@ -140,6 +140,9 @@ pub struct Demonstrations {
     /// [`LatentDmpModel::fit_demonstrations`] for the task regression and by
     /// [`evaluate`](super::evaluate()) for the task-parameter reproduction.
     pub task_values: Option<Vec<TaskValue>>,
+    /// The task function `task_values` were computed with
+    /// ([`Demonstrations::with_task_function`]); `None` when they were given.
+    pub task_function: Option<TaskFunction>,
 }
 
 impl Demonstrations {
@@ -226,6 +229,7 @@ impl Demonstrations {
             demos,
             hand: opts.hand,
             task_values: None,
+            task_function: None,
         })
     }
 
@@ -269,6 +273,7 @@ impl Demonstrations {
         let values: Vec<TaskValue> = values.into_iter().map(Into::into).collect();
         check_task_values(&values, self.seqs.n_seq())?;
         self.task_values = Some(values);
+        self.task_function = None;
         Ok(self)
     }
 }
@@ -293,7 +298,9 @@ impl Demonstrations {
         let values = (0..self.seqs.n_seq())
             .map(|s| f.evaluate(&self.body, self.hand, &self.seqs.sequence(s)))
             .collect::<Result<Vec<_>, _>>()?;
-        self.with_task_values(values)
+        let mut d = self.with_task_values(values)?;
+        d.task_function = Some(f);
+        Ok(d)
     }
 }
 
@@ -604,6 +611,7 @@ pub fn load_demonstrations(
         demos,
         hand: opts.hand,
         task_values: None,
+        task_function: None,
     })
 }
 

@@ -11,7 +11,7 @@
 use super::demos::{DemoMeta, Demonstrations, check_task_values};
 use super::modulation;
 use super::task::{TaskMap, TaskMode, TranslationLine, solve_nearest};
-use super::{Body, Generator, PipelineError, TaskKnot, TaskRegression, TaskValue};
+use super::{Body, Generator, PipelineError, TaskFunction, TaskKnot, TaskRegression, TaskValue};
 use crate::data::punches::Hand;
 use crate::dmp::{Dmp, DmpParams};
 use crate::eval::column_variance;
@@ -535,6 +535,7 @@ impl LatentDmpModel<AnyModel> {
             });
         }
         let task_values = demos.task_values.take();
+        let task_function = demos.task_function.take();
         let (seqs, meta) = ModelMeta::from_demonstrations(demos, inputs);
         let mut spec = spec.clone();
         if spec.sequence_prior == SequencePrior::TaskAligned
@@ -550,9 +551,14 @@ impl LatentDmpModel<AnyModel> {
                 )
             })?);
         }
+        let task_mode = meta.task_mode;
         let mut model = Self::fit_observed(&seqs, &spec, meta, observer)?;
         if let Some(v) = task_values {
             model.set_task_values(&v)?;
+            if let (Some(t), Some(f)) = (model.task.as_mut(), task_function) {
+                t.function = Some(f);
+                t.mode = task_mode;
+            }
         }
         Ok(model)
     }
@@ -1020,17 +1026,8 @@ impl<M: LatentModel> LatentDmpModel<M> {
     /// # Errors
     /// Invalid requests (index, λ, task value, τ, dimensions), `n < 2`, non-finite output.
     pub fn generate(&self, req: &Request, n: usize) -> Result<Generated, PipelineError> {
-        let (mut z0, mut g, mut duration) = self.resolve(req)?;
         let mut generator = Generator::new(self, n)?;
-        if let (Target::Task { value }, Some(reg)) = (&req.target, &self.task)
-            && reg.mode == TaskMode::Calibrated
-            && self.body.has_hand(self.hand)
-            && let Some(h) = value.scalar()
-        {
-            let d;
-            (z0, g, d) = self.calibrated_task(h, &mut generator)?;
-            duration = d / req.tau.unwrap_or(1.0);
-        }
+        let (z0, g, duration) = self.resolve_with(req, &mut generator)?;
         generator.generate(&z0, &g)?;
         Ok(Generated {
             latent: generator.latent().clone(),
@@ -1041,6 +1038,157 @@ impl<M: LatentModel> LatentDmpModel<M> {
             duration,
             frame_time: duration / (n.max(2) - 1) as f64,
         })
+    }
+
+    /// Latent start, goal and duration of a request as [`generate`](Self::generate) uses
+    /// them: [`resolve`](Self::resolve), and for a task request on a calibrated task map
+    /// (see [`super::task`]) the start, goal and duration whose generated movement (of
+    /// [`default_samples`](Self::default_samples) poses) has the requested task value.
+    /// [`Stepper`](super::Stepper) starts from these.
+    ///
+    /// ```
+    /// use latent_dmp::latent::fit::FitSpec;
+    /// use latent_dmp::pipeline::{Demonstrations, LatentDmpModel, LoadOptions, Request};
+    /// use nalgebra::DMatrix;
+    /// let demos: Vec<DMatrix<f64>> = (0..3)
+    ///     .map(|s| DMatrix::from_fn(12, 2, |i, j| (1.0 + 0.2 * s as f64) * (i as f64 / 9.0 + j as f64).sin()))
+    ///     .collect();
+    /// let d = Demonstrations::from_arrays(demos, None, &LoadOptions::default(), None).unwrap()
+    ///     .with_task_values(vec![0.1, 0.2, 0.3]).unwrap();
+    /// let model = LatentDmpModel::fit_demonstrations(d, &FitSpec { iterations: 20, ..FitSpec::default() }, vec![]).unwrap();
+    /// // given task values are not measured: the same as resolve
+    /// let req = Request::task(0.15);
+    /// assert_eq!(model.resolve_as_generated(&req).unwrap(), model.resolve(&req).unwrap());
+    /// ```
+    ///
+    /// # Errors
+    /// Those of [`resolve`](Self::resolve) and of the calibration's generations.
+    pub fn resolve_as_generated(
+        &self,
+        req: &Request,
+    ) -> Result<(Vec<f64>, Vec<f64>, f64), PipelineError> {
+        let mut generator = Generator::new(self, self.default_samples().max(2))?;
+        self.resolve_with(req, &mut generator)
+    }
+
+    fn resolve_with(
+        &self,
+        req: &Request,
+        generator: &mut Generator<'_, M>,
+    ) -> Result<(Vec<f64>, Vec<f64>, f64), PipelineError> {
+        let (z0, g, duration) = self.resolve(req)?;
+        let (Target::Task { value }, Some(reg)) = (&req.target, &self.task) else {
+            return Ok((z0, g, duration));
+        };
+        if reg.mode != TaskMode::Calibrated {
+            return Ok((z0, g, duration));
+        }
+        let tau = req.tau.unwrap_or(1.0);
+        let calibrated = match (reg.function, value.scalar()) {
+            (Some(f), _) => self.calibrated_task_function(f, value, generator)?,
+            (None, Some(h)) if self.body.has_hand(self.hand) => {
+                self.calibrated_task(h, generator)?
+            }
+            _ => return Ok((z0, g, duration)),
+        };
+        Ok((calibrated.0, calibrated.1, calibrated.2 / tau))
+    }
+
+    /// As [`calibrated_task`](Self::calibrated_task) for the task function `f` of any
+    /// dimension: one-dimensional values by the same scan and bisection; vectors by
+    /// Broyden's method on the map's input, $F(r) = f(\text{generate}(r)) - v$, from
+    /// $r_0 = v$ with the inverse Jacobian started at the identity (the map reproduces
+    /// the demonstrations, so $F(r) \approx r - v$), at most 30 generations, keeping the
+    /// best point (smallest $\lVert F \rVert$, relative to the knots' range per component).
+    ///
+    /// # Errors
+    /// A value of another dimension; generation errors other than non-finite poses.
+    pub fn calibrated_task_function(
+        &self,
+        f: TaskFunction,
+        value: &TaskValue,
+        generator: &mut Generator<'_, M>,
+    ) -> Result<(Vec<f64>, Vec<f64>, f64), PipelineError> {
+        let reg = self.task.as_ref().ok_or(PipelineError::NoTaskRegression)?;
+        let target = value.as_slice();
+        let m = reg.dim();
+        if target.len() != m {
+            return Err(PipelineError::Shape {
+                what: "task value components".into(),
+                expected: m,
+                found: target.len(),
+            });
+        }
+        let (lo, hi) = reg.bounds();
+        let scale: Vec<f64> = lo
+            .iter()
+            .zip(&hi)
+            .map(|(a, b)| if b > a { b - a } else { 1.0 })
+            .collect();
+        // residual of the generated movement, scaled per component; None for a miss
+        let mut residual = |r: &[f64]| -> Result<Option<Vec<f64>>, PipelineError> {
+            let p = reg.predict(r, true)?;
+            let y = match generator.generate(&p.z0, &p.g) {
+                Ok(y) => y,
+                Err(PipelineError::NonFinite { .. }) => return Ok(None),
+                Err(e) => return Err(e),
+            };
+            let got = f.evaluate(&self.body, self.hand, y)?;
+            Ok(Some(
+                got.as_slice()
+                    .iter()
+                    .zip(target)
+                    .zip(&scale)
+                    .map(|((a, b), s)| (a - b) / s)
+                    .collect(),
+            ))
+        };
+        if m == 1 {
+            let w = scale[0];
+            let mut g1 = |s: f64| -> Result<f64, PipelineError> {
+                Ok(residual(&[s])?.map_or(f64::NAN, |e| e[0] * w))
+            };
+            let (s, _) = solve_nearest(&mut g1, lo[0] - w, hi[0] + w, 48, target[0])?;
+            let p = reg.predict(&[s], true)?;
+            return Ok((p.z0, p.g, p.duration));
+        }
+        let norm = |e: &[f64]| e.iter().map(|x| x * x).sum::<f64>().sqrt();
+        // work in scaled coordinates u = r / scale
+        let to_r =
+            |u: &DVector<f64>| -> Vec<f64> { u.iter().zip(&scale).map(|(a, s)| a * s).collect() };
+        let mut u = DVector::from_iterator(m, target.iter().zip(&scale).map(|(a, s)| a / s));
+        let Some(e0) = residual(&to_r(&u))? else {
+            let p = reg.predict(target, true)?;
+            return Ok((p.z0, p.g, p.duration));
+        };
+        let mut e = DVector::from_vec(e0);
+        let mut best = (norm(e.as_slice()), u.clone());
+        let mut h = DMatrix::<f64>::identity(m, m);
+        for _ in 0..30 {
+            if best.0 <= 1e-10 {
+                break;
+            }
+            let step = -(&h * &e);
+            let u_new = &u + &step;
+            let Some(e_new) = residual(&to_r(&u_new))? else {
+                break;
+            };
+            let e_new = DVector::from_vec(e_new);
+            let n_new = norm(e_new.as_slice());
+            if n_new < best.0 {
+                best = (n_new, u_new.clone());
+            }
+            let y = &e_new - &e;
+            let hy = &h * &y;
+            let denom = step.dot(&hy);
+            if denom.abs() > 1e-300 {
+                h += (&step - &hy) * (step.transpose() * &h) / denom;
+            }
+            u = u_new;
+            e = e_new;
+        }
+        let p = reg.predict(&to_r(&best.1), true)?;
+        Ok((p.z0, p.g, p.duration))
     }
 
     /// Latent start, goal and duration (before τ) whose generated movement has the measured

@@ -305,7 +305,7 @@ impl Stepper {
         if let Some(l) = &options.limits {
             l.validate(d)?;
         }
-        let (z0, g, duration) = model.resolve(req)?;
+        let (z0, g, duration) = model.resolve_as_generated(req)?;
         let tau = req.tau.unwrap_or(1.0);
         let m = Modulation::default()
             .with_start(z0)
@@ -464,6 +464,9 @@ impl Stepper {
     }
 
     /// Change the goal from the next step on (commanded position and velocity continuous).
+    /// A task goal is resolved as [`LatentDmpModel::resolve_as_generated`] resolves it: on a
+    /// calibrated task map that takes about a hundred generations of the whole movement
+    /// (milliseconds; call it beside the control loop's hard real-time step, not in it).
     ///
     /// # Errors
     /// Wrong lengths, non-finite values, a task value out of range without extrapolation, a
@@ -499,12 +502,12 @@ impl Stepper {
                 z.row(0).iter().copied().collect()
             }
             Goal::Task(h) => {
-                self.model
-                    .task
-                    .as_ref()
-                    .ok_or(PipelineError::NoTaskRegression)?
-                    .predict(h.as_slice(), self.extrapolate)?
-                    .g
+                if self.model.task.is_none() {
+                    return Err(PipelineError::NoTaskRegression);
+                }
+                let mut req = Request::task(h.clone());
+                req.extrapolate = self.extrapolate;
+                self.model.resolve_as_generated(&req)?.1
             }
         };
         self.dmp.set_goal_with(&g, self.options.goal_scaling)?;

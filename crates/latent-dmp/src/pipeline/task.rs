@@ -52,9 +52,16 @@
 //! a scan of $s$ over the range widened by its width on each side, then bisection on the sign
 //! change nearest $h$; without a sign change the scanned $s$ of the smallest $|m(s) - h|$).
 //! The duration follows $T(s^*)$. Calibration needs a task function that measures a
-//! movement (the punch's peak wrist height), so it applies to one-dimensional measured task
-//! parameters; caller-given values are interpolated.
+//! movement: the punch's peak wrist height, or the [`TaskFunction`] the task values were
+//! computed with (kept in [`TaskRegression::function`]). For a vector task function the
+//! map's input $r$ is solved for $F(r) = m(r) - h = 0$ by Broyden's method, started at
+//! $r_0 = h$ with the identity as inverse Jacobian, since the map reproduces every
+//! demonstration and so $F(r) \approx r - h$ near them
+//! ([`LatentDmpModel::calibrated_task_function`](super::LatentDmpModel::calibrated_task_function));
+//! values given by the caller cannot be measured and are interpolated.
 //!
+//! * C. G. Broyden, "A class of methods for solving nonlinear simultaneous equations",
+//!   Math. Comp. 19, 1965 (the inverse update of the "good" method).
 //! * J. Duchon, "Splines minimizing rotation-invariant semi-norms in Sobolev spaces", 1977;
 //!   H. Wendland, *Scattered Data Approximation*, 2005, §8.5 (conditionally positive
 //!   definite functions, solvability of the augmented system).
@@ -299,6 +306,12 @@ pub struct TaskRegression {
     /// the field) interpolates.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub line: Option<TranslationLine>,
+    /// The task function the knots' values were computed with, when they were
+    /// ([`Demonstrations::with_task_function`](super::Demonstrations::with_task_function));
+    /// calibrated requests then measure generated movements with it. `None`: values given
+    /// by the caller, or the punch's peak wrist height of a body with the hand.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub function: Option<TaskFunction>,
 }
 
 /// The solved vector interpolant: radial weights `W` (`K × p`) and the affine tail `C`
@@ -576,6 +589,7 @@ impl TaskRegression {
             mode: TaskMode::default(),
             surface: None,
             line: None,
+            function: None,
         };
         out.prepare().then_some(out)
     }
