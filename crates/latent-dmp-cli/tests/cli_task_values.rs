@@ -405,21 +405,24 @@ fn arm_demonstrations_with_the_flange_task_function() {
             .collect();
         assert!(max_abs_diff(&stored, &flange(q)) < 1e-12);
     }
-    // generating for a demonstrated target reaches it (within the DMP's convergence)
-    let target = flange(&finals[2]);
+    // `generate --task` for a flange target; how far the movement's last flange position is
     let out = dir.path().join("reach.csv");
-    run(&[
-        "generate",
-        "--model",
-        s(&model),
-        "--task",
-        &format!("{},{},{}", target[0], target[1], target[2]),
-        "--out",
-        s(&out),
-    ]);
-    let y = read_trajectory(&out).unwrap().data;
-    let last: Vec<f64> = y.row(y.nrows() - 1).iter().copied().collect();
-    let e = max_abs_diff(&flange(&last), &target);
+    let miss = |target: [f64; 3]| {
+        run(&[
+            "generate",
+            "--model",
+            s(&model),
+            "--task",
+            &format!("{},{},{}", target[0], target[1], target[2]),
+            "--out",
+            s(&out),
+        ]);
+        let y = read_trajectory(&out).unwrap().data;
+        let last: Vec<f64> = y.row(y.nrows() - 1).iter().copied().collect();
+        max_abs_diff(&flange(&last), &target)
+    };
+    // generating for a demonstrated target reaches it (within the DMP's convergence)
+    let e = miss(flange(&finals[2]));
     assert!(e < 0.01, "flange {e} m from the target");
     // the model knows its task function, so requests are calibrated on generated movements
     assert_eq!(v["task"]["function"], "lwr-final-flange");
@@ -439,18 +442,7 @@ fn arm_demonstrations_with_the_flange_task_function() {
         nearest > 0.02,
         "the new target is {nearest} m from a demonstrated one"
     );
-    run(&[
-        "generate",
-        "--model",
-        s(&model),
-        "--task",
-        &format!("{},{},{}", target[0], target[1], target[2]),
-        "--out",
-        s(&out),
-    ]);
-    let y = read_trajectory(&out).unwrap().data;
-    let last: Vec<f64> = y.row(y.nrows() - 1).iter().copied().collect();
-    let e = max_abs_diff(&flange(&last), &target);
+    let e = miss(target);
     assert!(e < 1e-4, "calibrated: flange {e} m from a new target");
 
     let err = fails(&[
