@@ -1083,15 +1083,22 @@ impl<M: LatentModel> LatentDmpModel<M> {
         if reg.mode != TaskMode::Calibrated {
             return Ok((z0, g, duration));
         }
-        let tau = req.tau.unwrap_or(1.0);
-        let calibrated = match (reg.function, value.scalar()) {
-            (Some(f), _) => self.calibrated_task_function(f, value, generator)?,
-            (None, Some(h)) if self.body.has_hand(self.hand) => {
-                self.calibrated_task(h, generator)?
-            }
-            _ => return Ok((z0, g, duration)),
+        let Some(f) = self.measured_task_function() else {
+            return Ok((z0, g, duration));
         };
-        Ok((calibrated.0, calibrated.1, calibrated.2 / tau))
+        let (z0, g, d) = self.calibrated_task_function(f, value, generator)?;
+        Ok((z0, g, d / req.tau.unwrap_or(1.0)))
+    }
+
+    /// The task function that measures a generated movement's task value: the one the task
+    /// values were computed with, else for a one-dimensional task of a body with the hand
+    /// the punch's peak wrist height (what such fits measure); `None` for given values.
+    fn measured_task_function(&self) -> Option<TaskFunction> {
+        let reg = self.task.as_ref()?;
+        reg.function.or_else(|| {
+            (reg.dim() == 1 && self.body.has_hand(self.hand))
+                .then_some(TaskFunction::PeakWristHeight)
+        })
     }
 
     /// As [`calibrated_task`](Self::calibrated_task) for the task function `f` of any
@@ -1119,13 +1126,12 @@ impl<M: LatentModel> LatentDmpModel<M> {
                 found: target.len(),
             });
         }
-        let (lo, hi) = reg.bounds();
-        let scale: Vec<f64> = lo
-            .iter()
-            .zip(&hi)
-            .map(|(a, b)| if b > a { b - a } else { 1.0 })
-            .collect();
-        // residual of the generated movement, scaled per component; None for a miss
+        if let Some(v) = target.iter().find(|v| !v.is_finite()) {
+            return Err(PipelineError::invalid("task value", v, "a finite number"));
+        }
+        let scale = reg.scale();
+        // measured minus requested value of the movement generated at map input `r`;
+        // None for a miss (non-finite poses)
         let mut residual = |r: &[f64]| -> Result<Option<Vec<f64>>, PipelineError> {
             let p = reg.predict(r, true)?;
             let y = match generator.generate(&p.z0, &p.g) {
@@ -1138,31 +1144,34 @@ impl<M: LatentModel> LatentDmpModel<M> {
                 got.as_slice()
                     .iter()
                     .zip(target)
-                    .zip(&scale)
-                    .map(|((a, b), s)| (a - b) / s)
+                    .map(|(a, b)| a - b)
                     .collect(),
             ))
         };
         if m == 1 {
-            let w = scale[0];
-            let mut g1 = |s: f64| -> Result<f64, PipelineError> {
-                Ok(residual(&[s])?.map_or(f64::NAN, |e| e[0] * w))
+            let (lo, hi) = reg.range();
+            let w = hi - lo;
+            let mut f1 = |s: f64| -> Result<f64, PipelineError> {
+                Ok(residual(&[s])?.map_or(f64::NAN, |e| e[0]))
             };
-            let (s, _) = solve_nearest(&mut g1, lo[0] - w, hi[0] + w, 48, target[0])?;
+            let (s, _) = solve_nearest(&mut f1, lo - w, hi + w, 48, target[0])?;
             let p = reg.predict(&[s], true)?;
             return Ok((p.z0, p.g, p.duration));
         }
-        let norm = |e: &[f64]| e.iter().map(|x| x * x).sum::<f64>().sqrt();
-        // work in scaled coordinates u = r / scale
+        // Broyden in scaled coordinates: input u = r / scale, residual e = F / scale
+        let mut scaled = |u: &DVector<f64>| -> Result<Option<DVector<f64>>, PipelineError> {
+            let r: Vec<f64> = u.iter().zip(&scale).map(|(a, s)| a * s).collect();
+            Ok(residual(&r)?
+                .map(|e| DVector::from_iterator(m, e.iter().zip(&scale).map(|(a, s)| a / s))))
+        };
         let to_r =
             |u: &DVector<f64>| -> Vec<f64> { u.iter().zip(&scale).map(|(a, s)| a * s).collect() };
         let mut u = DVector::from_iterator(m, target.iter().zip(&scale).map(|(a, s)| a / s));
-        let Some(e0) = residual(&to_r(&u))? else {
+        let Some(mut e) = scaled(&u)? else {
             let p = reg.predict(target, true)?;
             return Ok((p.z0, p.g, p.duration));
         };
-        let mut e = DVector::from_vec(e0);
-        let mut best = (norm(e.as_slice()), u.clone());
+        let mut best = (e.norm(), u.clone());
         let mut h = DMatrix::<f64>::identity(m, m);
         for _ in 0..30 {
             if best.0 <= 1e-10 {
@@ -1170,11 +1179,10 @@ impl<M: LatentModel> LatentDmpModel<M> {
             }
             let step = -(&h * &e);
             let u_new = &u + &step;
-            let Some(e_new) = residual(&to_r(&u_new))? else {
+            let Some(e_new) = scaled(&u_new)? else {
                 break;
             };
-            let e_new = DVector::from_vec(e_new);
-            let n_new = norm(e_new.as_slice());
+            let n_new = e_new.norm();
             if n_new < best.0 {
                 best = (n_new, u_new.clone());
             }
@@ -1204,27 +1212,11 @@ impl<M: LatentModel> LatentDmpModel<M> {
         value: f64,
         generator: &mut Generator<'_, M>,
     ) -> Result<(Vec<f64>, Vec<f64>, f64), PipelineError> {
-        let reg = self.task.as_ref().ok_or(PipelineError::NoTaskRegression)?;
-        if !value.is_finite() {
-            return Err(PipelineError::invalid(
-                "task value",
-                value,
-                "a finite number",
-            ));
-        }
-        let (lo, hi) = reg.range();
-        let w = hi - lo;
-        let mut f = |s: f64| -> Result<f64, PipelineError> {
-            let p = reg.predict(&[s], true)?;
-            match generator.generate(&p.z0, &p.g) {
-                Ok(y) => Ok(self.body.peak_hand_height(y, self.hand)? - value),
-                Err(PipelineError::NonFinite { .. }) => Ok(f64::NAN),
-                Err(e) => Err(e),
-            }
-        };
-        let (s, _) = solve_nearest(&mut f, lo - w, hi + w, 48, value)?;
-        let p = reg.predict(&[s], true)?;
-        Ok((p.z0, p.g, p.duration))
+        self.calibrated_task_function(
+            TaskFunction::PeakWristHeight,
+            &TaskValue::from(value),
+            generator,
+        )
     }
 
     /// The model as JSON.
@@ -1273,14 +1265,14 @@ impl<M: LatentModel> LatentDmpModel<M> {
             }
         }
         if let Some(t) = &self.task {
-            let Some(first) = t.knots.first() else {
+            if t.knots.len() < 2 {
                 return Err(PipelineError::invalid(
                     "task map knots",
-                    "none",
+                    t.knots.len(),
                     "at least two",
                 ));
-            };
-            let m = first.value.dim();
+            }
+            let m = t.knots[0].value.dim();
             for k in &t.knots {
                 if k.z0.len() != q || k.g.len() != q {
                     return Err(PipelineError::Shape {
@@ -1297,13 +1289,6 @@ impl<M: LatentModel> LatentDmpModel<M> {
                     });
                 }
                 TaskValue::new(k.value.as_slice().to_vec())?;
-            }
-            if t.knots.len() < 2 {
-                return Err(PipelineError::invalid(
-                    "task map knots",
-                    t.knots.len(),
-                    "at least two",
-                ));
             }
         }
         Ok(())

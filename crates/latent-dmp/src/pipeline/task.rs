@@ -332,6 +332,30 @@ fn outputs(k: &TaskKnot) -> impl Iterator<Item = f64> + '_ {
         .chain(std::iter::once(k.duration))
 }
 
+/// Smallest and largest value of every component over `knots` (all of one dimension).
+fn knot_bounds(knots: &[TaskKnot]) -> (Vec<f64>, Vec<f64>) {
+    let m = knots.first().map_or(0, |k| k.value.dim());
+    let mut lo = vec![f64::INFINITY; m];
+    let mut hi = vec![f64::NEG_INFINITY; m];
+    for k in knots {
+        for (d, &v) in k.value.as_slice().iter().enumerate() {
+            lo[d] = lo[d].min(v);
+            hi[d] = hi[d].max(v);
+        }
+    }
+    (lo, hi)
+}
+
+/// The knots' range of every component, 1 for a component that does not vary: the unit
+/// in which components of different units are compared.
+fn knot_scale(knots: &[TaskKnot]) -> Vec<f64> {
+    let (lo, hi) = knot_bounds(knots);
+    lo.iter()
+        .zip(&hi)
+        .map(|(a, b)| if b > a { b - a } else { 1.0 })
+        .collect()
+}
+
 /// Distance of `a` and `b` with every component divided by `scale`'s.
 fn distance(a: &[f64], b: &[f64], scale: &[f64]) -> f64 {
     a.iter()
@@ -350,16 +374,7 @@ impl Surface {
         let m = knots[0].value.dim();
         let p = outputs(&knots[0]).count();
         let n = k + m + 1;
-        let mut scale = vec![0.0; m];
-        for (d, s) in scale.iter_mut().enumerate() {
-            let (lo, hi) = knots
-                .iter()
-                .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), k| {
-                    let v = k.value.as_slice()[d];
-                    (lo.min(v), hi.max(v))
-                });
-            *s = if hi > lo { hi - lo } else { 1.0 };
-        }
+        let scale = knot_scale(knots);
         let mut a = DMatrix::zeros(n, n);
         let mut rhs = DMatrix::zeros(n, p);
         for (i, ki) in knots.iter().enumerate() {
@@ -628,16 +643,14 @@ impl TaskRegression {
 
     /// Smallest and largest demonstrated value of every component.
     pub fn bounds(&self) -> (Vec<f64>, Vec<f64>) {
-        let m = self.dim();
-        let mut lo = vec![f64::INFINITY; m];
-        let mut hi = vec![f64::NEG_INFINITY; m];
-        for k in &self.knots {
-            for (d, &v) in k.value.as_slice().iter().enumerate() {
-                lo[d] = lo[d].min(v);
-                hi[d] = hi[d].max(v);
-            }
-        }
-        (lo, hi)
+        knot_bounds(&self.knots)
+    }
+
+    /// The demonstrated range of every component ([`TaskRegression::bounds`]), 1 for a
+    /// component that does not vary: the unit in which the vector map and its calibration
+    /// compare components.
+    pub fn scale(&self) -> Vec<f64> {
+        knot_scale(&self.knots)
     }
 
     /// Whether `value` lies outside the demonstrated range (any component outside its
