@@ -12,6 +12,7 @@ use latent_dmp::dmp::DmpParams;
 use latent_dmp::init::Init;
 use latent_dmp::latent::Method;
 use latent_dmp::latent::fit::{FitSpec, SequencePrior, TemplateKind};
+use latent_dmp::optim::Silent;
 use latent_dmp::pipeline::{LatentDmpModel, TaskFunction};
 use pyo3::prelude::*;
 use std::path::PathBuf;
@@ -83,7 +84,6 @@ fn fit(
     if let Some(n) = basis {
         dmp.n_basis = n;
     }
-    dmp.validate().map_err(|e| value_error(e.to_string()))?;
     let (mut d, inputs) = demonstrations_of(demos, frames, None)?;
     match (task_values, task_function) {
         (Some(_), Some(_)) => {
@@ -112,13 +112,7 @@ fn fit(
         ..FitSpec::default()
     };
     let inner = py
-        .detach(|| {
-            let mut m = LatentDmpModel::fit_demonstrations(d, &spec, inputs)?;
-            if dmp != m.provenance.dmp {
-                m.set_dmp_params(dmp)?;
-            }
-            Ok::<_, latent_dmp::pipeline::PipelineError>(m)
-        })
+        .detach(|| LatentDmpModel::fit_demonstrations_observed(d, &spec, &dmp, inputs, &mut Silent))
         .map_err(py_err)?;
     Ok(PyModel {
         inner: std::sync::Arc::new(inner),

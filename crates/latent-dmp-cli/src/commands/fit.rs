@@ -100,7 +100,6 @@ pub fn run(args: &FitArgs) -> Result<String> {
     if let Some(n) = args.basis {
         dmp.n_basis = n;
     }
-    dmp.validate().context("invalid DMP parameters")?;
     let demos = args.demos.load(false, None)?;
     let spec = FitSpec {
         method,
@@ -132,16 +131,18 @@ pub fn run(args: &FitArgs) -> Result<String> {
         bar.set_position(it.iteration as u64);
         bar.set_message(format!("{:.6e}", it.objective));
     };
-    let fitted =
-        LatentDmpModel::fit_demonstrations_observed(demos, &spec, command_line(), &mut observer);
+    let fitted = LatentDmpModel::fit_demonstrations_observed(
+        demos,
+        &spec,
+        &dmp,
+        command_line(),
+        &mut observer,
+    );
     bar.finish_and_clear();
-    let mut model = match fitted {
+    let model = match fitted {
         Err(e @ PipelineError::UnequalLengths { .. }) => bail!(e),
         other => other.context("fit failed")?,
     };
-    if dmp != model.provenance.dmp {
-        model.set_dmp_params(dmp).context("fit failed")?;
-    }
     let json = model.to_json()?;
     fsio::write_atomic(&args.out, json.as_bytes())
         .with_context(|| format!("cannot write {}", args.out.display()))?;

@@ -515,17 +515,42 @@ impl LatentDmpModel<AnyModel> {
         spec: &FitSpec,
         inputs: Vec<String>,
     ) -> Result<Self, PipelineError> {
-        Self::fit_demonstrations_observed(demos, spec, inputs, &mut crate::optim::Silent)
+        Self::fit_demonstrations_observed(
+            demos,
+            spec,
+            &DmpParams::default(),
+            inputs,
+            &mut crate::optim::Silent,
+        )
     }
 
-    /// [`fit_demonstrations`](Self::fit_demonstrations), reporting every optimiser iteration
-    /// of the latent model's fit to `observer`.
+    /// [`fit_demonstrations`](Self::fit_demonstrations) with the DMP learned by `dmp`
+    /// (checked before the latent model is fitted, recorded in the model file), reporting
+    /// every optimiser iteration of the latent model's fit to `observer`.
+    ///
+    /// ```
+    /// use latent_dmp::dmp::{Derivatives, DmpParams};
+    /// use latent_dmp::latent::{Method, fit::FitSpec};
+    /// use latent_dmp::optim::Silent;
+    /// use latent_dmp::pipeline::{Demonstrations, LatentDmpModel, LoadOptions};
+    /// use nalgebra::DMatrix;
+    /// let demo = |a: f64| DMatrix::from_fn(20, 3, |i, j| (a * i as f64 / 19.0 + j as f64).sin());
+    /// let arrays = vec![demo(1.0), demo(1.5), demo(2.0)];
+    /// let demos = || Demonstrations::from_arrays(arrays.clone(), None, &LoadOptions::default(), None).unwrap();
+    /// let spec = FitSpec { method: Method::Pca, latent_dim: 2, ..FitSpec::default() };
+    /// let fd7 = DmpParams { derivatives: Derivatives::FiniteDifference { points: 7 }, ..DmpParams::default() };
+    /// let m = LatentDmpModel::fit_demonstrations_observed(demos(), &spec, &fd7, vec![], &mut Silent).unwrap();
+    /// assert_eq!(m.provenance.dmp, fd7);
+    /// let bad = DmpParams { n_basis: 0, ..DmpParams::default() };
+    /// assert!(LatentDmpModel::fit_demonstrations_observed(demos(), &spec, &bad, vec![], &mut Silent).is_err());
+    /// ```
     ///
     /// # Errors
-    /// As [`fit_demonstrations`](Self::fit_demonstrations).
+    /// As [`fit_demonstrations`](Self::fit_demonstrations); invalid DMP parameters.
     pub fn fit_demonstrations_observed(
         mut demos: Demonstrations,
         spec: &FitSpec,
+        dmp: &DmpParams,
         inputs: Vec<String>,
         observer: &mut dyn crate::optim::Observer,
     ) -> Result<Self, PipelineError> {
@@ -536,7 +561,8 @@ impl LatentDmpModel<AnyModel> {
         }
         let task_values = demos.task_values.take();
         let task_function = demos.task_function.take();
-        let (seqs, meta) = ModelMeta::from_demonstrations(demos, inputs);
+        let (seqs, mut meta) = ModelMeta::from_demonstrations(demos, inputs);
+        meta.dmp = dmp.clone();
         let mut spec = spec.clone();
         if spec.sequence_prior == SequencePrior::TaskAligned
             && spec.task_values.is_none()
@@ -766,37 +792,6 @@ impl<M: LatentModel> LatentDmpModel<M> {
             return Err(PipelineError::NonFinite { row, col });
         }
         Ok((y, self.latent.predictive_variance(z)?))
-    }
-
-    /// Learn the model's DMP anew with other DMP parameters (on the same latent sequence;
-    /// the latent model, demonstrations and task map stay); the model file then records
-    /// `params` in its provenance.
-    ///
-    /// ```
-    /// use latent_dmp::dmp::{Derivatives, DmpParams};
-    /// use latent_dmp::latent::{Method, fit::FitSpec};
-    /// use latent_dmp::pipeline::{Demonstrations, LatentDmpModel, LoadOptions};
-    /// use nalgebra::DMatrix;
-    /// let demo = |a: f64| DMatrix::from_fn(20, 3, |i, j| (a * i as f64 / 19.0 + j as f64).sin());
-    /// let arrays = vec![demo(1.0), demo(1.5), demo(2.0)];
-    /// let demos = Demonstrations::from_arrays(arrays, None, &LoadOptions::default(), None).unwrap();
-    /// let spec = FitSpec { method: Method::Pca, latent_dim: 2, ..FitSpec::default() };
-    /// let mut m = LatentDmpModel::fit_demonstrations(demos, &spec, vec![]).unwrap();
-    /// let fd7 = DmpParams { derivatives: Derivatives::FiniteDifference { points: 7 }, ..DmpParams::default() };
-    /// m.set_dmp_params(fd7.clone()).unwrap();
-    /// assert_eq!(m.provenance.dmp, fd7);
-    /// assert!(m.set_dmp_params(DmpParams { n_basis: 0, ..DmpParams::default() }).is_err());
-    /// ```
-    ///
-    /// # Errors
-    /// Invalid parameters (the model is left unchanged) or DMP learning errors.
-    pub fn set_dmp_params(&mut self, params: DmpParams) -> Result<(), PipelineError> {
-        params.validate()?;
-        let z = self.latent.latent_points().clone();
-        let seq = self.dmp_source.sequence(&self.training, &z, &self.demos);
-        self.dmp = modulation::learn(&params, &seq)?;
-        self.provenance.dmp = params;
-        Ok(())
     }
 
     /// Learn the model's DMP anew on the latent sequence `source` names (its latent model,
