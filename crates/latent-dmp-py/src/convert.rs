@@ -40,14 +40,27 @@ fn view_to_matrix(a: ArrayView2<'_, f64>) -> DMatrix<f64> {
     DMatrix::from_fn(a.nrows(), a.ncols(), |i, j| a[[i, j]])
 }
 
+/// `numpy.asarray(obj, dtype=numpy.float64)`; numpy's refusal becomes a `ValueError`
+/// "`what`: `expected`: numpy's message".
+fn asarray_f64<'py>(
+    obj: &Bound<'py, PyAny>,
+    what: &str,
+    expected: &str,
+) -> PyResult<Bound<'py, PyAny>> {
+    let py = obj.py();
+    let np = py.import("numpy")?;
+    let kwargs = PyDict::new(py);
+    kwargs.set_item("dtype", np.getattr("float64")?)?;
+    np.call_method("asarray", (obj,), Some(&kwargs))
+        .map_err(|e| value_error(format!("{what}: {expected}: {}", e.value(py))))
+}
+
 /// A 2-D float64 array (or anything `numpy.asarray` turns into one) as a matrix; `what`
 /// names the argument in errors.
 pub fn to_matrix(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<DMatrix<f64>> {
     if let Ok(a) = obj.extract::<PyReadonlyArray2<'_, f64>>() {
         return Ok(view_to_matrix(a.as_array()));
     }
-    let py = obj.py();
-    let np = py.import("numpy")?;
     if let Ok(kind) = obj
         .getattr("dtype")
         .and_then(|d| d.getattr("kind"))
@@ -58,16 +71,11 @@ pub fn to_matrix(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<DMatrix<f64>> {
             "{what}: expected real numbers, found a complex array"
         )));
     }
-    let kwargs = PyDict::new(py);
-    kwargs.set_item("dtype", np.getattr("float64")?)?;
-    let arr = np
-        .call_method("asarray", (obj,), Some(&kwargs))
-        .map_err(|e| {
-            value_error(format!(
-                "{what}: expected a 2-D array of numbers (n_steps, n_dims): {}",
-                e.value(py)
-            ))
-        })?;
+    let arr = asarray_f64(
+        obj,
+        what,
+        "expected a 2-D array of numbers (n_steps, n_dims)",
+    )?;
     match arr.extract::<PyReadonlyArray2<'_, f64>>() {
         Ok(a) => Ok(view_to_matrix(a.as_array())),
         Err(_) => {
@@ -87,13 +95,7 @@ pub fn to_vector(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<Vec<f64>> {
     if let Ok(v) = obj.extract::<Vec<f64>>() {
         return Ok(v);
     }
-    let py = obj.py();
-    let np = py.import("numpy")?;
-    let kwargs = PyDict::new(py);
-    kwargs.set_item("dtype", np.getattr("float64")?)?;
-    let arr = np
-        .call_method("asarray", (obj,), Some(&kwargs))
-        .map_err(|e| value_error(format!("{what}: expected numbers: {}", e.value(py))))?;
+    let arr = asarray_f64(obj, what, "expected numbers")?;
     let ndim: usize = arr.getattr("ndim")?.extract()?;
     if ndim != 1 {
         return Err(value_error(format!(
@@ -120,18 +122,11 @@ pub fn to_task_values(obj: &Bound<'_, PyAny>, what: &str) -> PyResult<Vec<TaskVa
     if let Ok(v) = obj.extract::<Vec<Vec<f64>>>() {
         return Ok(v.into_iter().map(TaskValue::from).collect());
     }
-    let py = obj.py();
-    let np = py.import("numpy")?;
-    let kwargs = PyDict::new(py);
-    kwargs.set_item("dtype", np.getattr("float64")?)?;
-    let arr = np
-        .call_method("asarray", (obj,), Some(&kwargs))
-        .map_err(|e| {
-            value_error(format!(
-                "{what}: expected one number or one vector per demonstration: {}",
-                e.value(py)
-            ))
-        })?;
+    let arr = asarray_f64(
+        obj,
+        what,
+        "expected one number or one vector per demonstration",
+    )?;
     let ndim: usize = arr.getattr("ndim")?.extract()?;
     let list = arr.call_method0("tolist")?;
     match ndim {
