@@ -9,7 +9,8 @@
 //! ```
 //! `iterations` defaults to 500 (the library's default); `cells` is a comma-separated list
 //! of `ss-gplvm`, `ss-gplvm-task` (the task-aligned sequence prior), `ukr`, `pca`, `gplvm`,
-//! … (default `ss-gplvm,ss-gplvm-task`), all from the lines initialisation. The
+//! … (default `ss-gplvm,ss-gplvm-task`), any with `-registered` appended (fitted on the
+//! movements registered in time), all from the lines initialisation. The
 //! environment variables `TRANSLATION_VARIANCE` and `SLOPE_VARIANCE` set $\sigma_b^2$ and
 //! $\beta^2$ of the task-aligned prior.
 
@@ -21,6 +22,10 @@ use latent_dmp::latent::fit::{FitSpec, SequencePrior};
 use latent_dmp::pipeline::baselines::Score;
 
 fn cell(name: &str) -> Cell {
+    let (name, registered) = match name.strip_suffix("-registered") {
+        Some(m) => (m, true),
+        None => (name, false),
+    };
     let (method, prior) = match name.strip_suffix("-task") {
         Some(m) => (m, SequencePrior::TaskAligned),
         None => (name, SequencePrior::Translation),
@@ -30,6 +35,7 @@ fn cell(name: &str) -> Cell {
         .unwrap_or_else(|e| panic!("unknown method {method}: {e}"));
     Cell {
         prior,
+        registered,
         ..Cell::new(method, Init::Lines)
     }
 }
@@ -77,6 +83,7 @@ fn main() {
             line("nearest task copy", &m.nearest_task_copy);
             line("blend", &m.blend);
             line("calibrated blend", &m.calibrated_blend);
+            line("registered blend", &m.registered_blend);
             line("joint DMP", &m.joint_dmp);
             line("mean demonstration (reference)", &m.mean_demo);
             baselines_shown.push(m.set.clone());
@@ -86,6 +93,10 @@ fn main() {
         for v in &m.variants {
             line(&v.name, &v.score);
         }
+    }
+    println!("registered blend by relative bandwidth κ:");
+    for b in &g.registered_blend_sensitivity {
+        line(&format!("{} κ = {}", b.set, b.kappa), &b.score);
     }
     println!("{} fits in {:.1} s", g.n_fits, g.seconds);
 }

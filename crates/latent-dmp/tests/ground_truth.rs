@@ -2,6 +2,7 @@
 //! answers, the root search and the calibrated task request, and the leave-one-out
 //! benchmark's determinism across thread counts.
 
+use latent_dmp::experiments::ground_truth::BANDWIDTH_GRID;
 use latent_dmp::experiments::ground_truth::{
     Cell, GroundTruth, GroundTruthConfig, GroundTruthSet, load_sets, run, subset,
 };
@@ -10,7 +11,8 @@ use latent_dmp::init::Init;
 use latent_dmp::latent::Method;
 use latent_dmp::latent::fit::{FitSpec, SequencePrior};
 use latent_dmp::pipeline::baselines::{
-    Judge, baseline_movements, blend, bracket, calibrate_blend, path_and_speed,
+    Judge, REGISTERED_BLEND_BANDWIDTH, baseline_movements, blend, bracket, calibrate_blend,
+    kernel_weights, path_and_speed, registered_blend,
 };
 use latent_dmp::pipeline::task::solve_nearest;
 use latent_dmp::pipeline::{LatentDmpModel, ModelMeta, Request, TaskMode};
@@ -98,6 +100,99 @@ fn calibrated_blend_solves_a_linear_task_exactly() {
 }
 
 #[test]
+fn kernel_weights_are_normalised_and_do_not_underflow() {
+    let v = [0.0, 0.1, 0.2, 0.3];
+    let w = kernel_weights(&v, 0.15, 0.05);
+    assert!((w.iter().sum::<f64>() - 1.0).abs() < 1e-15);
+    // symmetric about the centre
+    assert!((w[0] - w[3]).abs() < 1e-15 && (w[1] - w[2]).abs() < 1e-15 && w[1] > w[0]);
+    // a centre far away: all weight on the nearest value, no NaN
+    let far = kernel_weights(&v, 50.0, 1e-3);
+    assert_eq!(far, vec![0.0, 0.0, 0.0, 1.0]);
+    // no bandwidth: the plain mean
+    assert_eq!(kernel_weights(&v, 0.0, 0.0), vec![0.25; 4]);
+    assert_eq!(kernel_weights(&v, 0.0, f64::INFINITY), vec![0.25; 4]);
+}
+
+#[test]
+fn registered_blend_of_a_linear_task_reaches_the_target_and_of_equal_movements_is_them() {
+    // task = largest entry of column 0; movements 0 and a ramp to 1 with task values 0 and 1:
+    // the average at centre c is w_1(c) · ramp, its task value w_1(c) ∈ (0, 1)
+    let a = DMatrix::zeros(5, 2);
+    let b = DMatrix::from_fn(5, 2, |i, _| i as f64 / 4.0);
+    let task = |y: &DMatrix<f64>| Ok(y.column(0).max());
+    for target in [0.1, 0.5, 0.93] {
+        let (y, e) =
+            registered_blend(&[a.clone(), b.clone()], &[0.0, 1.0], target, 1.0, &task).unwrap();
+        assert!(e < 1e-8, "{target}: error {e}");
+        assert!((y.column(0).max() - target).abs() < 1e-8);
+        // a weighted average of the two: proportional to the ramp
+        assert!((&y - &b * target).abs().max() < 1e-8);
+    }
+    // identical movements: the movement itself, whatever the request and bandwidth
+    let c = DMatrix::from_fn(7, 3, |i, j| ((i + 2 * j) as f64).sin());
+    for kappa in [0.1, 1.0, 10.0] {
+        let (y, _) = registered_blend(
+            &[c.clone(), c.clone(), c.clone()],
+            &[0.1, 0.2, 0.4],
+            0.3,
+            kappa,
+            &task,
+        )
+        .unwrap();
+        assert!((&y - &c).abs().max() < 1e-12);
+    }
+    // shapes are checked
+    assert!(
+        registered_blend(
+            &[a.clone(), DMatrix::zeros(4, 2)],
+            &[0.0, 1.0],
+            0.5,
+            1.0,
+            &task
+        )
+        .is_err()
+    );
+    assert!(registered_blend(&[a], &[0.0, 1.0], 0.5, 1.0, &task).is_err());
+}
+
+#[test]
+fn the_registered_blend_bandwidth_is_the_leave_one_out_choice() {
+    // the baselines need no fit: a run without cells computes them and the sensitivity table
+    let cfg = GroundTruthConfig {
+        cells: Vec::new(),
+        sweep_cells: Vec::new(),
+        best_modulation_cells: Vec::new(),
+        ..GroundTruthConfig::quick(0)
+    };
+    let g = run(sets(), &cfg, &Counter::default()).unwrap();
+    assert_eq!(
+        g.registered_blend_sensitivity.len(),
+        2 * BANDWIDTH_GRID.len()
+    );
+    let n_of = |set: &str| g.movements.iter().filter(|m| m.set == set).count() as f64;
+    // lowest pooled nMSE among the bandwidths whose mean task error is ≤ 1 cm on both sets
+    let mut best = (f64::INFINITY, f64::NAN);
+    for &kappa in &BANDWIDTH_GRID {
+        let rows: Vec<_> = g
+            .registered_blend_sensitivity
+            .iter()
+            .filter(|b| b.kappa == kappa)
+            .collect();
+        assert_eq!(rows.len(), 2);
+        if rows.iter().any(|b| b.score.task_error_cm > 1.0) {
+            continue;
+        }
+        let total: f64 = rows.iter().map(|b| n_of(&b.set)).sum();
+        let pooled: f64 = rows.iter().map(|b| b.score.js * n_of(&b.set)).sum::<f64>() / total;
+        if pooled < best.0 {
+            best = (pooled, kappa);
+        }
+    }
+    assert_eq!(best.1, REGISTERED_BLEND_BANDWIDTH, "pooled nMSE {}", best.0);
+}
+
+#[test]
 fn path_and_speed_of_a_straight_uniform_path() {
     // 11 points, 1 cm apart: length 10 cm, peak speed 10 cm per duration
     let v: Vec<Vector3<f64>> = (0..11)
@@ -144,6 +239,11 @@ fn baselines_reproduce_a_training_movement_asked_for_at_its_own_task_value() {
         // the calibrated blend reaches the task value
         let c = judge.score(get("calibrated_blend")).unwrap();
         assert!(c.task_error_cm < 1e-6, "{}", c.task_error_cm);
+        // so does the registered blend within the benchmark's 1 cm (registration reads
+        // between frames, which can lower the peak of the highest movement below its own
+        // value)
+        let r = judge.score(get("registered_blend")).unwrap();
+        assert!(r.task_error_cm < 1.0, "{}", r.task_error_cm);
         // the mean is the mean
         let mut mean = DMatrix::zeros(33, train.seqs.dim());
         for s in 0..4 {

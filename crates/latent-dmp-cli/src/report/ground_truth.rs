@@ -3,7 +3,7 @@
 
 use latent_dmp::experiments::ground_truth::{GroundTruth, GroundTruthMean};
 use latent_dmp::experiments::results::ReproduceResults;
-use latent_dmp::pipeline::baselines::Score;
+use latent_dmp::pipeline::baselines::{REGISTERED_BLEND_BANDWIDTH, Score};
 
 use super::FigureFiles;
 use super::document::{Align, Block, Document, Rich, Table, lit, rich};
@@ -49,6 +49,10 @@ fn baselines(m: &GroundTruthMean) -> Vec<(&'static str, Score)> {
         ("baseline: nearest task copy", m.nearest_task_copy),
         ("baseline: blend (task λ)", m.blend),
         ("baseline: calibrated blend", m.calibrated_blend),
+        (
+            "baseline: registered blend (all movements, registered in time)",
+            m.registered_blend,
+        ),
         ("baseline: joint-space DMP", m.joint_dmp),
         ("reference: mean of the training movements", m.mean_demo),
         ("reference: best training movement (oracle)", m.best_demo),
@@ -152,9 +156,13 @@ fn set_table(doc: &mut Document, g: &GroundTruth, set: &str) {
             "outside"
         }
     };
+    let r = ss.registered_blend;
     doc.para(lit(format!(
         "{set}, default fit ({} from the lines): task error {} cm (goal ≤ 1 cm: {}); ≥ 10 % \
-         below the baseline in nMSE for {} of 4 baselines and in wrist RMS for {} of 4; mean \
+         below the baseline in nMSE for {} of the 4 baselines of the goal and in wrist RMS for \
+         {} of 4 (registered blend, the strongest movement made without a model: nMSE {}, \
+         wrist RMS {} cm, task error {} cm, realism {}; the model is {} in nMSE and {} in \
+         wrist RMS); mean \
          path length {} cm ({} the real movements' range {}–{} cm), mean peak speed {} cm per \
          duration ({} the range {}–{}). Mean of the training movements: nMSE {}, wrist RMS {} \
          cm, task error {} cm, realism {}.",
@@ -167,6 +175,12 @@ fn set_table(doc: &mut Document, g: &GroundTruth, set: &str) {
         },
         beats(|s| s.js),
         beats(|s| s.hand_rmse_cm),
+        fixed(r.js, 2),
+        fixed(r.hand_rmse_cm, 1),
+        fixed(r.task_error_cm, 2),
+        fixed(r.realism, 2),
+        relative(t.js, r.js),
+        relative(t.hand_rmse_cm, r.hand_rmse_cm),
         fixed(t.path_length_cm, 1),
         inside(t.path_length_cm, lmin, lmax),
         fixed(lmin, 1),
@@ -180,6 +194,51 @@ fn set_table(doc: &mut Document, g: &GroundTruth, set: &str) {
         fixed(ss.mean_demo.task_error_cm, 1),
         fixed(ss.mean_demo.realism, 2),
     )));
+}
+
+/// `a` against `b` as "x % lower" / "x % higher".
+fn relative(a: f64, b: f64) -> String {
+    let p = 100.0 * (a / b - 1.0);
+    if p <= 0.0 {
+        format!("{} % lower", fixed(-p, 0))
+    } else {
+        format!("{} % higher", fixed(p, 0))
+    }
+}
+
+/// The registered blend's leave-one-out means per relative bandwidth and set.
+fn sensitivity_table(doc: &mut Document, g: &GroundTruth) {
+    if g.registered_blend_sensitivity.is_empty() {
+        return;
+    }
+    let (mut header, mut align) = table_header();
+    header[0] = rich("set, κ");
+    header.pop();
+    align.pop();
+    let rows = g
+        .registered_blend_sensitivity
+        .iter()
+        .map(|b| {
+            let mut r = vec![lit(format!("{}, κ = {}", b.set, b.kappa))];
+            let mut c = cells(&b.score, 0);
+            c.pop();
+            r.extend(c);
+            r
+        })
+        .collect();
+    doc.table(
+        Some(lit(format!(
+            "Registered blend by relative bandwidth κ (kernel width in standard deviations of \
+             the training task values), leave-one-out means. The default κ = {} is the one of \
+             lowest pooled nMSE whose mean task error stays ≤ 1 cm on both sets.",
+            REGISTERED_BLEND_BANDWIDTH
+        ))),
+        Table {
+            header,
+            align,
+            rows,
+        },
+    );
 }
 
 /// Appends the section.
@@ -202,8 +261,10 @@ pub fn section(doc: &mut Document, r: &ReproduceResults, figures: &[FigureFiles]
          movement's measured peak wrist height with the pipeline's task request, and compared \
          with the real movement. Baselines need no latent model: the training movement nearest \
          in task value, the blend of the two bracketing movements (λ from the task values, and \
-         λ calibrated so that the blend reaches the requested height) and a joint-space DMP \
-         with blended endpoints. The mean of the training movements ignores the task; the best \
+         λ calibrated so that the blend reaches the requested height), the registered blend \
+         (every training movement registered in time at full extension, then averaged with \
+         Gaussian weights in the task value, the kernel's centre calibrated to the requested \
+         height) and a joint-space DMP with blended endpoints. The mean of the training movements ignores the task; the best \
          training movement and the best modulation see the answer (references, not \
          competitors). Realism is the geometric mean of the wrist path length and peak \
          speed ratios to the real movement: averages of misaligned movements are shorter and \
@@ -218,6 +279,7 @@ pub fn section(doc: &mut Document, r: &ReproduceResults, figures: &[FigureFiles]
     for set in sets {
         set_table(doc, g, set);
     }
+    sensitivity_table(doc, g);
     doc.para(lit(format!(
         "{} fits in {:.1} s (wall, in parallel).",
         g.n_fits, g.seconds

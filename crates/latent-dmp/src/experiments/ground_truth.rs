@@ -87,8 +87,10 @@ use crate::init::Init;
 use crate::latent::Method;
 use crate::latent::fit::{FitSpec, SequencePrior};
 use crate::pipeline::baselines::{
-    Judge, Score, baseline_movements, mean_score, path_and_speed, peak_height,
+    Judge, Score, baseline_movements, extension_landmarks, mean_score, path_and_speed, peak_height,
+    registered_blend,
 };
+use crate::pipeline::registration::register;
 use crate::pipeline::{
     DemoSource, Demonstrations, DmpSource, EvaluateOptions, LatentDmpModel, LoadOptions, ModelMeta,
     Request, TaskMap, TaskMode, evaluate, load_demonstrations,
@@ -190,6 +192,10 @@ pub struct Cell {
     pub init: Init,
     /// Sequence prior of the SS-GPLVM (ignored by the other methods).
     pub prior: SequencePrior,
+    /// Whether the training movements are registered in time (landmark: full extension,
+    /// [`crate::pipeline::registration`]) before the fit; the generated movement then has
+    /// the timing of their mean landmark.
+    pub registered: bool,
 }
 
 impl Cell {
@@ -199,15 +205,22 @@ impl Cell {
             method,
             init,
             prior: SequencePrior::Translation,
+            registered: false,
         }
     }
 
     /// Method name as reported: the method's, with `-task` appended for the SS-GPLVM
-    /// under [`SequencePrior::TaskAligned`].
+    /// under [`SequencePrior::TaskAligned`] and `-registered` for registered training
+    /// movements.
     pub fn method_name(&self) -> String {
-        match (self.method, self.prior) {
+        let name = match (self.method, self.prior) {
             (Method::SsGplvm, SequencePrior::TaskAligned) => "ss-gplvm-task".to_string(),
             (m, _) => m.name().to_string(),
+        };
+        if self.registered {
+            format!("{name}-registered")
+        } else {
+            name
         }
     }
 
@@ -250,9 +263,9 @@ pub struct GroundTruthConfig {
 }
 
 impl GroundTruthConfig {
-    /// The full grid: joint, pca, ukr, gplvm, gplvm-back, gpdm, ss-gplvm and ss-gplvm with
-    /// the task-aligned sequence prior (`ss-gplvm-task`) from the lines
-    /// initialisation on both sets, and gplvm and ss-gplvm from the five other
+    /// The full grid: joint, pca, ukr, gplvm, gplvm-back, gpdm, ss-gplvm, ss-gplvm with
+    /// the task-aligned sequence prior (`ss-gplvm-task`) and ss-gplvm fitted on registered
+    /// movements (`ss-gplvm-registered`) from the lines initialisation on both sets, and gplvm and ss-gplvm from the five other
     /// initialisations on the left jabs (on the right crosses too they would double the
     /// run time of `reproduce`); 500 iterations, the library's default.
     pub fn full(seed: u64) -> Self {
@@ -271,6 +284,10 @@ impl GroundTruthConfig {
         .collect();
         cells.push(Cell {
             prior: SequencePrior::TaskAligned,
+            ..lines(Method::SsGplvm)
+        });
+        cells.push(Cell {
+            registered: true,
             ..lines(Method::SsGplvm)
         });
         let mut sweep_cells = Vec::new();
@@ -381,6 +398,10 @@ pub struct GroundTruthRow {
     pub blend: Score,
     /// Baseline: blend of the bracketing pair, λ calibrated to the task value.
     pub calibrated_blend: Score,
+    /// Baseline: kernel-weighted average of the registered training movements, calibrated
+    /// ([`registered_blend`](crate::pipeline::baselines::registered_blend)).
+    #[serde(default)]
+    pub registered_blend: Score,
     /// Baseline: joint-space DMP with blended endpoints.
     pub joint_dmp: Score,
     /// Reference: mean of the training movements.
@@ -414,6 +435,9 @@ pub struct GroundTruthMean {
     pub blend: Score,
     /// Blend, λ calibrated.
     pub calibrated_blend: Score,
+    /// Registered blend.
+    #[serde(default)]
+    pub registered_blend: Score,
     /// Joint-space DMP.
     pub joint_dmp: Score,
     /// Mean of the training movements.
@@ -461,6 +485,21 @@ pub struct GroundTruthFigure {
     pub paths: Vec<(String, Vec<P3>)>,
 }
 
+/// Leave-one-out mean of the registered blend at one relative bandwidth
+/// ([`GroundTruth::registered_blend_sensitivity`]).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct BandwidthScore {
+    /// Set name.
+    pub set: String,
+    /// Relative bandwidth κ (kernel width in standard deviations of the training task values).
+    pub kappa: f64,
+    /// Mean scores over the held-out movements.
+    pub score: Score,
+}
+
+/// Relative bandwidths of the registered blend's sensitivity table.
+pub const BANDWIDTH_GRID: [f64; 8] = [0.25, 0.5, 1.0, 1.5, 2.0, 3.0, 5.0, 10.0];
+
 /// The benchmark's results (`results.json` key `ground_truth`).
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct GroundTruth {
@@ -472,6 +511,12 @@ pub struct GroundTruth {
     pub means: Vec<GroundTruthMean>,
     /// Hand-space paths for the figure, one per set.
     pub figures: Vec<GroundTruthFigure>,
+    /// The registered blend's leave-one-out means for every relative bandwidth of
+    /// [`BANDWIDTH_GRID`], per set: the table
+    /// [`REGISTERED_BLEND_BANDWIDTH`](crate::pipeline::baselines::REGISTERED_BLEND_BANDWIDTH)
+    /// is chosen on.
+    #[serde(default)]
+    pub registered_blend_sensitivity: Vec<BandwidthScore>,
     /// Optimiser iterations of the fits.
     pub iterations: usize,
     /// Fits run.
@@ -487,6 +532,8 @@ struct Fold {
     task_value: f64,
     extrapolated: bool,
     baselines: Vec<(&'static str, DMatrix<f64>, Score)>,
+    /// Registered blend at every bandwidth of [`BANDWIDTH_GRID`].
+    sensitivity: Vec<Score>,
 }
 
 fn fold_of(
@@ -523,12 +570,26 @@ fn baselines_of(
         let s = judge.score(&y)?;
         baselines.push((name, y, s));
     }
+    let seqs: Vec<DMatrix<f64>> = (0..train.seqs.n_seq())
+        .map(|s| train.seqs.sequence(s))
+        .collect();
+    let landmarks = extension_landmarks(&train.body, train.hand, &seqs)?;
+    let (registered, _) = register(&seqs, &landmarks)?;
+    let task = |y: &DMatrix<f64>| Ok(peak_height(&train.body.hand_vectors(y, train.hand)?));
+    let sensitivity = BANDWIDTH_GRID
+        .iter()
+        .map(|&kappa| {
+            let (y, _) = registered_blend(&registered, &values, judge.task_value, kappa, &task)?;
+            Ok(judge.score(&y)?)
+        })
+        .collect::<Result<_, ExperimentError>>()?;
     Ok(Fold {
         set,
         held_out,
         task_value: judge.task_value,
         extrapolated: judge.task_value < lo || judge.task_value > hi,
         baselines,
+        sensitivity,
     })
 }
 
@@ -560,6 +621,9 @@ fn model_of(
     if cell.prior != SequencePrior::Translation {
         id.push(cell.prior as u64);
     }
+    if cell.registered {
+        id.push(100);
+    }
     let spec = FitSpec {
         method: cell.method,
         init: cell.init,
@@ -570,6 +634,16 @@ fn model_of(
         ..cfg.base_spec.clone()
     };
     let held = subset(&sets[fold.set].demos, &[fold.held_out])?;
+    let mut train = train;
+    if cell.registered {
+        let seqs: Vec<DMatrix<f64>> = (0..train.seqs.n_seq())
+            .map(|s| train.seqs.sequence(s))
+            .collect();
+        let landmarks = extension_landmarks(&train.body, train.hand, &seqs)?;
+        let (registered, _) = register(&seqs, &landmarks)?;
+        train.seqs =
+            Sequences::new(&registered).map_err(|e| ExperimentError::Data(e.to_string()))?;
+    }
     let (seqs, meta) = ModelMeta::from_demonstrations(train, Vec::new());
     let t0 = std::time::Instant::now();
     let model = LatentDmpModel::fit(&seqs, &spec, meta)?;
@@ -733,6 +807,7 @@ pub fn run(
             nearest_task_copy: score_of(fold, "nearest_task_copy"),
             blend: score_of(fold, "blend"),
             calibrated_blend: score_of(fold, "calibrated_blend"),
+            registered_blend: score_of(fold, "registered_blend"),
             joint_dmp: score_of(fold, "joint_dmp"),
             mean_demo: score_of(fold, "mean_demo"),
             best_demo: score_of(fold, "best_demo"),
@@ -776,10 +851,25 @@ pub fn run(
                 nearest_task_copy: m(|r| r.nearest_task_copy),
                 blend: m(|r| r.blend),
                 calibrated_blend: m(|r| r.calibrated_blend),
+                registered_blend: m(|r| r.registered_blend),
                 joint_dmp: m(|r| r.joint_dmp),
                 mean_demo: m(|r| r.mean_demo),
                 best_demo: m(|r| r.best_demo),
                 best_modulation: bm.filter(|v| !v.is_empty()).map(|v| mean_score(&v)),
+            });
+        }
+    }
+    for (si, set) in sets.iter().enumerate() {
+        for (k, &kappa) in BANDWIDTH_GRID.iter().enumerate() {
+            let v: Vec<Score> = folds
+                .iter()
+                .filter(|f| f.set == si)
+                .map(|f| f.sensitivity[k])
+                .collect();
+            out.registered_blend_sensitivity.push(BandwidthScore {
+                set: set.name.clone(),
+                kappa,
+                score: mean_score(&v),
             });
         }
     }

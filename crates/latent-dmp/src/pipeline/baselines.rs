@@ -31,6 +31,15 @@
 //!   the request ([`calibrate_blend`]: scan of $\lambda \in [-1, 2]$, bisection on the
 //!   crossing nearest the task-value $\lambda$, [`solve_nearest`]; the same search as
 //!   [`TaskMode::Calibrated`](super::TaskMode::Calibrated));
+//! * `registered_blend`: the strongest of these, a kernel-weighted average of **all**
+//!   training movements after landmark registration in time ([`registered_blend`],
+//!   [`super::registration`], landmark: full extension, the peak of $\lVert v_t\rVert$), with
+//!   Gaussian weights $w_k \propto \exp(-\tfrac12 (h_k - c)^2/\ell^2)$, bandwidth $\ell =
+//!   \kappa\,\mathrm{sd}(h_k)$ ([`REGISTERED_BLEND_BANDWIDTH`]) and the centre $c$ calibrated
+//!   so that the average's task value equals the request (the same search as the calibrated
+//!   blend, over $c$ from three task ranges below the lowest to three above the highest task
+//!   value: far enough for the weights to fall on one end movement).
+//!   The average keeps the timing of the mean landmark, not of any one movement;
 //! * `joint_dmp`: a DMP in joint space learned on the nearest training movement, started at
 //!   the blended first pose and ending at the blended last pose (the clamped λ);
 //! * references, not competitors: `mean_demo` (the mean of the training movements, blind to
@@ -52,6 +61,7 @@
 //! assert_eq!(y[(0, 0)], 1.0);
 //! ```
 
+use super::registration::{peak_time, register};
 use super::task::solve_nearest;
 use super::{Body, PipelineError};
 use crate::data::punches::Hand;
@@ -208,9 +218,94 @@ pub fn calibrate_blend(
     solve_nearest(&mut f, -1.0, 2.0, 60, lambda0)
 }
 
+/// Relative bandwidth $\kappa$ of [`registered_blend`] ($\ell = \kappa\,\mathrm{sd}(h_k)$).
+///
+/// Chosen on the leave-one-out means of the ground-truth benchmark over both sets (7 left
+/// jabs, 9 right crosses; `ground_truth.registered_blend_sensitivity` of `results.json`):
+/// the $\kappa$ of lowest pooled nMSE among those whose mean task error stays ≤ 1 cm on both
+/// sets. Wider kernels average more movements (lower nMSE) but can no longer reach the
+/// extreme task values; narrower ones tend to the nearest copy.
+pub const REGISTERED_BLEND_BANDWIDTH: f64 = 1.5;
+
+/// Normalised Gaussian weights of `values` around `centre` with bandwidth `bandwidth`
+/// (uniform for a bandwidth that is not positive and finite); computed with the largest
+/// exponent subtracted, so that far centres do not underflow to zero weights.
+pub fn kernel_weights(values: &[f64], centre: f64, bandwidth: f64) -> Vec<f64> {
+    if !(bandwidth.is_finite() && bandwidth > 0.0) {
+        return vec![1.0 / values.len().max(1) as f64; values.len()];
+    }
+    let e: Vec<f64> = values
+        .iter()
+        .map(|&h| -0.5 * ((h - centre) / bandwidth).powi(2))
+        .collect();
+    let top = e.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    let w: Vec<f64> = e.iter().map(|x| (x - top).exp()).collect();
+    let sum: f64 = w.iter().sum();
+    w.into_iter().map(|x| x / sum).collect()
+}
+
+/// Landmark of full extension of each movement: the peak time of the wrist's distance from
+/// the shoulder ([`peak_time`]), kept at least half a frame inside the movement.
+pub fn extension_landmarks(
+    body: &Body,
+    hand: Hand,
+    seqs: &[DMatrix<f64>],
+) -> Result<Vec<f64>, PipelineError> {
+    seqs.iter()
+        .map(|y| {
+            let v = hand_vectors(body, hand, y)?;
+            let d: Vec<f64> = v.iter().map(|p| p.norm()).collect();
+            let edge = 0.5 / (y.nrows().max(2) - 1) as f64;
+            Ok(peak_time(&d)?.clamp(edge, 1.0 - edge))
+        })
+        .collect()
+}
+
+/// The registered blend (see the [module docs](self)): `registered` movements (already
+/// registered, one length), their task values, the requested `target` and the relative
+/// bandwidth `kappa`. Returns the movement and its |task error|.
+///
+/// # Errors
+/// No movements, movements of other lengths, or `task` failing.
+pub fn registered_blend(
+    registered: &[DMatrix<f64>],
+    values: &[f64],
+    target: f64,
+    kappa: f64,
+    task: &dyn Fn(&DMatrix<f64>) -> Result<f64, PipelineError>,
+) -> Result<(DMatrix<f64>, f64), PipelineError> {
+    let first = registered
+        .first()
+        .ok_or_else(|| PipelineError::invalid("training movements", 0, "at least one"))?;
+    if registered.len() != values.len() || registered.iter().any(|y| y.shape() != first.shape()) {
+        return Err(PipelineError::invalid(
+            "registered movements",
+            "of other shapes or counts",
+            "one task value each, all of one shape",
+        ));
+    }
+    let n = values.len() as f64;
+    let mean = values.iter().sum::<f64>() / n;
+    let sd = (values.iter().map(|h| (h - mean).powi(2)).sum::<f64>() / n).sqrt();
+    let bandwidth = kappa * sd;
+    let average = |c: f64| -> DMatrix<f64> {
+        let mut m = DMatrix::zeros(first.nrows(), first.ncols());
+        for (y, w) in registered.iter().zip(kernel_weights(values, c, bandwidth)) {
+            m += y * w;
+        }
+        m
+    };
+    let lo = values.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = values.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    let span = (hi - lo).max(f64::EPSILON);
+    let mut f = |c: f64| -> Result<f64, PipelineError> { Ok(task(&average(c))? - target) };
+    let (c, err) = solve_nearest(&mut f, lo - 3.0 * span, hi + 3.0 * span, 120, target)?;
+    Ok((average(c), err))
+}
+
 /// Movements of the baselines and references that need no latent model, for one fold:
-/// `(name, movement)` in the order nearest task copy, blend, calibrated blend, joint DMP,
-/// mean of the training movements, best training movement.
+/// `(name, movement)` in the order nearest task copy, blend, calibrated blend, registered
+/// blend, joint DMP, mean of the training movements, best training movement.
 pub fn baseline_movements(
     training: &Sequences,
     task_values: &[f64],
@@ -242,6 +337,15 @@ pub fn baseline_movements(
         Ok(peak_height(&hand_vectors(judge.body, judge.hand, y)?))
     };
     let (lc, _) = calibrate_blend(&seq[a], &seq[b], lambda, h, &task)?;
+    let landmarks = extension_landmarks(judge.body, judge.hand, &seq)?;
+    let (registered, _) = register(&seq, &landmarks)?;
+    let (reg, _) = registered_blend(
+        &registered,
+        task_values,
+        h,
+        REGISTERED_BLEND_BANDWIDTH,
+        &task,
+    )?;
     let lambda = lambda.clamp(0.0, 1.0);
     let joint = modulation::learn(dmp, &seq[nearest])?;
     let (a0, ag) = modulation::endpoints(&seq[a]);
@@ -268,6 +372,7 @@ pub fn baseline_movements(
         ("nearest_task_copy", seq[nearest].clone()),
         ("blend", blend(&seq[a], &seq[b], lambda)),
         ("calibrated_blend", blend(&seq[a], &seq[b], lc)),
+        ("registered_blend", reg),
         ("joint_dmp", yj),
         ("mean_demo", mean),
         ("best_demo", seq[best.1].clone()),

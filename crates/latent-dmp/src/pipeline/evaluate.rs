@@ -34,8 +34,8 @@
 //!    (`task_peak_error_cm`) and realism ([`super::baselines`]).
 //!
 //! Beside them, the baselines and references of [`super::baselines`] for the same task value
-//! (`nearest_task_copy_*`, `blend_*`, `calibrated_blend_*`, `mean_demo_*`), and the realism of
-//! every movement.
+//! (`nearest_task_copy_*`, `blend_*`, `calibrated_blend_*`, `registered_blend_*`,
+//! `mean_demo_*`), and the realism of every movement.
 //!
 //! Each is compared with $Y$ by the nMSE normalised by the **training** data's per-dimension
 //! variance, constant channels excluded, averaged over dimensions
@@ -180,6 +180,19 @@ pub struct NewDemoEvaluation {
     /// Baseline: calibrated blend (realism).
     #[serde(default)]
     pub calibrated_blend_realism: Option<f64>,
+    /// Baseline: kernel-weighted average of the registered training movements, calibrated
+    /// to the task value (nMSE; [`registered_blend`](super::baselines::registered_blend)).
+    #[serde(default)]
+    pub registered_blend_js: Option<f64>,
+    /// Baseline: registered blend (hand RMS, cm).
+    #[serde(default)]
+    pub registered_blend_hand_rmse_cm: Option<f64>,
+    /// Baseline: registered blend (task error, cm).
+    #[serde(default)]
+    pub registered_blend_task_error_cm: Option<f64>,
+    /// Baseline: registered blend (realism).
+    #[serde(default)]
+    pub registered_blend_realism: Option<f64>,
     /// Baseline: joint-space DMP (realism).
     #[serde(default)]
     pub joint_dmp_realism: Option<f64>,
@@ -639,6 +652,10 @@ pub fn evaluate<M: LatentModel>(
             calibrated_blend_hand_rmse_cm: pick("calibrated_blend", |s| s.hand_rmse_cm),
             calibrated_blend_task_error_cm: pick("calibrated_blend", |s| s.task_error_cm),
             calibrated_blend_realism: pick("calibrated_blend", |s| s.realism),
+            registered_blend_js: pick("registered_blend", |s| s.js),
+            registered_blend_hand_rmse_cm: pick("registered_blend", |s| s.hand_rmse_cm),
+            registered_blend_task_error_cm: pick("registered_blend", |s| s.task_error_cm),
+            registered_blend_realism: pick("registered_blend", |s| s.realism),
             joint_dmp_realism: joint_realism,
             fit_z0,
             fit_g,

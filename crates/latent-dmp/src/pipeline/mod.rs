@@ -83,6 +83,7 @@ pub mod model;
 pub mod modulation;
 pub mod output;
 pub mod pose_map;
+pub mod registration;
 pub mod stepper;
 pub mod task;
 

@@ -38,6 +38,7 @@ fn style(name: &str) -> (RGBColor, u32, bool, &'static str) {
         "nearest_task_copy" => (RGBColor(120, 120, 120), 2, true, "nearest task copy"),
         "blend" => (RGBColor(31, 90, 220), 2, true, "blend (task λ)"),
         "calibrated_blend" => (RGBColor(30, 150, 50), 2, false, "calibrated blend"),
+        "registered_blend" => (RGBColor(140, 86, 75), 2, false, "registered blend"),
         "joint_dmp" => (RGBColor(148, 103, 189), 2, true, "joint-space DMP"),
         "mean_demo" => (
             RGBColor(255, 127, 14),

@@ -1,0 +1,153 @@
+//! Landmark registration of movements in time.
+//!
+//! Movements of one kind differ in timing as well as in shape: a punch reaches full extension
+//! earlier in one recording than in another. Averaging them frame by frame then mixes
+//! different phases, and the average is slower and shorter than any of them (the `mean_demo`
+//! reference of [`super::baselines`] has realism ≈ 0.5–0.8). Landmark registration removes
+//! the timing difference at one chosen event before averaging.
+//!
+//! # Maths
+//! A movement $Y$ of $T$ frames is sampled at normalised times $u_t = t/(T-1)$ and read
+//! between frames by linear interpolation, $Y(u)$. Its landmark $\ell \in (0, 1)$ is the
+//! time of an event (for a punch: full extension, the peak of the wrist's distance from the
+//! shoulder), located to sub-frame precision by the vertex of the parabola through the
+//! largest sample of a per-frame signal $s_t$ and its two neighbours ([`peak_time`]):
+//! $$\ell = \frac{t^\* + \tfrac12\,(s_{t^\*-1} - s_{t^\*+1})/(s_{t^\*-1} - 2 s_{t^\*} +
+//! s_{t^\*+1})}{T-1}.$$
+//! The registered movement on a target landmark $\ell^\*$ is $\tilde Y(u) = Y(w(u))$ with
+//! the piecewise-linear warp $w(0) = 0$, $w(\ell^\*) = \ell$, $w(1) = 1$ ([`warp`]): start
+//! and end stay, the landmark moves to $\ell^\*$, each phase is stretched uniformly.
+//! [`register`] takes $\ell^\*$ as the mean landmark of a set, the structural mean of
+//! Kneip & Gasser.
+//!
+//! Written here: one landmark with linear warps is a dozen lines, and no crate of the
+//! dependency list does functional-data registration.
+//!
+//! # References
+//! * A. Kneip, T. Gasser, "Statistical tools to analyze data representing a sample of
+//!   curves", Annals of Statistics 20(3), 1992 (landmark registration, structural mean).
+//! * J. O. Ramsay, B. W. Silverman, *Functional Data Analysis*, 2nd ed., Springer 2005,
+//!   ch. 7 (registration).
+//!
+//! # Example
+//! ```
+//! use latent_dmp::pipeline::registration::{peak_time, register};
+//! use nalgebra::DMatrix;
+//! // two bumps peaking at 30 % and 50 % of the movement, registered on their mean, 40 %
+//! let bump = |c: f64| DMatrix::from_fn(41, 1, |t, _| (-((t as f64 / 40.0 - c) / 0.1).powi(2)).exp());
+//! let (reg, target) = register(&[bump(0.3), bump(0.5)], &[0.3, 0.5]).unwrap();
+//! assert!((target - 0.4).abs() < 1e-12);
+//! for y in &reg {
+//!     let s: Vec<f64> = y.column(0).iter().copied().collect();
+//!     assert!((peak_time(&s).unwrap() - 0.4).abs() < 0.01);
+//! }
+//! ```
+
+use super::PipelineError;
+use nalgebra::DMatrix;
+
+/// Normalised time in $[0, 1]$ of the largest value of the per-frame signal `s`, refined by
+/// the vertex of the parabola through it and its neighbours (see the [module docs](self)).
+///
+/// # Errors
+/// Fewer than 3 samples, or a non-finite sample.
+pub fn peak_time(s: &[f64]) -> Result<f64, PipelineError> {
+    if s.len() < 3 {
+        return Err(PipelineError::invalid(
+            "landmark signal",
+            format!("{} samples", s.len()),
+            "at least 3",
+        ));
+    }
+    if let Some(i) = s.iter().position(|v| !v.is_finite()) {
+        return Err(PipelineError::invalid(
+            "landmark signal",
+            format!("non-finite sample {i}"),
+            "finite values",
+        ));
+    }
+    let last = s.len() - 1;
+    let mut k = 0;
+    for (i, &v) in s.iter().enumerate() {
+        if v > s[k] {
+            k = i;
+        }
+    }
+    let mut t = k as f64;
+    if k > 0 && k < last {
+        let (a, b, c) = (s[k - 1], s[k], s[k + 1]);
+        let d = a - 2.0 * b + c;
+        if d < 0.0 {
+            t += 0.5 * (a - c) / d;
+        }
+    }
+    Ok(t / last as f64)
+}
+
+fn check_inside(name: &'static str, v: f64) -> Result<(), PipelineError> {
+    if v.is_finite() && v > 0.0 && v < 1.0 {
+        Ok(())
+    } else {
+        Err(PipelineError::invalid(
+            name,
+            v,
+            "a normalised time strictly between 0 and 1",
+        ))
+    }
+}
+
+/// The movement `y` (`T × D`, one frame per row) with its landmark moved from `landmark`
+/// to `target` by the piecewise-linear warp of the [module docs](self); `T` frames out.
+///
+/// # Errors
+/// Fewer than 2 frames, or a landmark or target not strictly inside $(0, 1)$.
+pub fn warp(y: &DMatrix<f64>, landmark: f64, target: f64) -> Result<DMatrix<f64>, PipelineError> {
+    let t = y.nrows();
+    if t < 2 {
+        return Err(PipelineError::invalid(
+            "movement",
+            format!("{t} frames"),
+            "at least 2 to warp",
+        ));
+    }
+    check_inside("landmark", landmark)?;
+    check_inside("target landmark", target)?;
+    let last = (t - 1) as f64;
+    Ok(DMatrix::from_fn(t, y.ncols(), |r, c| {
+        let u = r as f64 / last;
+        let w = if u <= target {
+            u / target * landmark
+        } else {
+            landmark + (u - target) / (1.0 - target) * (1.0 - landmark)
+        };
+        let x = (w * last).clamp(0.0, last);
+        let i = (x.floor() as usize).min(t - 2);
+        let a = x - i as f64;
+        (1.0 - a) * y[(i, c)] + a * y[(i + 1, c)]
+    }))
+}
+
+/// Every movement warped so that its landmark lies at the mean landmark; returns the
+/// registered movements and that mean.
+///
+/// # Errors
+/// No movements, a count of landmarks other than of movements, or the errors of [`warp`].
+pub fn register(
+    ys: &[DMatrix<f64>],
+    landmarks: &[f64],
+) -> Result<(Vec<DMatrix<f64>>, f64), PipelineError> {
+    if ys.is_empty() || ys.len() != landmarks.len() {
+        return Err(PipelineError::invalid(
+            "landmarks",
+            format!("{} for {} movements", landmarks.len(), ys.len()),
+            "one per movement, at least one movement",
+        ));
+    }
+    let target = landmarks.iter().sum::<f64>() / landmarks.len() as f64;
+    let out = ys
+        .iter()
+        .zip(landmarks)
+        .map(|(y, &l)| warp(y, l, target))
+        .collect::<Result<_, _>>()?;
+    Ok((out, target))
+}
