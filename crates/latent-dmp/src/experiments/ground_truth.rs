@@ -50,7 +50,10 @@
 //! | task-aligned, $\sigma_b^2 = 10^{-3}$, `dmp-first/calibrated/line` | 2.03 / 25.5 / 1.27 / 1.11 | 1.65 / 27.6 / 0.00 / 1.00 |
 //! | baseline: nearest task copy | 1.83 / 24.9 / 1.43 / 1.10 | 1.72 / 29.8 / 0.87 / 1.01 |
 //! | baseline: blend (task λ) | 1.57 / 22.9 / 3.83 / 0.96 | 1.38 / 27.1 / 2.43 / 0.94 |
+//! | SS-GPLVM fitted on registered movements (`ss-gplvm-registered`), default | 1.74 / 22.6 / 0.21 / 1.02 | 1.80 / 27.8 / 0.15 / 1.02 |
+//! | SS-GPLVM registered, `dmp-median-task/calibrated/line` | 1.79 / 21.9 / 2.89 / 1.08 | 1.63 / 23.5 / 0.00 / 0.99 |
 //! | baseline: calibrated blend | 1.70 / 24.5 / 0.33 / 1.04 | 1.54 / 27.5 / 0.00 / 0.99 |
+//! | baseline: registered blend ($\kappa = 1.5$) | 1.35 / 22.0 / 0.89 / 0.96 | 1.10 / 24.4 / 0.34 / 0.93 |
 //! | baseline: joint-space DMP | 3.41 / 28.6 / 5.65 / 1.63 | 3.71 / 45.1 / 16.0 / 2.05 |
 //! | reference: mean of the training movements | 1.04 / 19.8 / 12.0 / 0.52 | 1.02 / 24.8 / 7.33 / 0.76 |
 //!
@@ -67,6 +70,29 @@
 //! mean squared distance to another real punch is about twice the punches' variance (nMSE
 //! ≈ 2), while the blends average two punches and the (task-blind) mean averages all. The
 //! paper's prior stays the default.
+//!
+//! # Registration in time (measured)
+//! The benchmark's strongest movement needs no latent model: the **registered blend**
+//! ([`registered_blend`]), every training
+//! movement warped in time so that full extension falls at the mean landmark
+//! ([`crate::pipeline::registration`]) and averaged with Gaussian weights in the task value,
+//! the kernel's centre calibrated to the request. Averaging several movements lowers the
+//! nMSE (as the plain blend does with two), registration keeps the average as fast and long
+//! as a real punch (realism 0.96 / 0.93 where the unregistered mean has 0.52 / 0.76). It is
+//! ≥ 10 % below the four baselines of the goal in nMSE on both sets and in wrist RMS on the
+//! right crosses, but only 4 % below the plain blend's wrist RMS on the left jabs; every
+//! latent model is far behind it (SS-GPLVM 45 % / 54 % above it in nMSE, UKR 12 % / 34 %).
+//! Fitting the SS-GPLVM on the registered movements (cell `ss-gplvm-registered`, the rows
+//! above) helps the left jabs (nMSE 1.95 → 1.74, wrist RMS 25.0 → 22.6 cm, realism 0.89 →
+//! 1.02) and hurts the right crosses (1.69 → 1.80, 26.2 → 27.8 cm): the generated movement is
+//! still one punch, and the timing of full extension (0.21–0.57 of the movement on the left,
+//! 0.26–0.56 on the right) does not follow the task value, so no request can predict it.
+//! Warping the registered blend to the held-out movement's own landmark (an oracle) would
+//! lower its wrist RMS by about 3 cm (21.9 → 18.6, 24.4 → 21.2 cm). The bandwidth table
+//! ([`GroundTruth::registered_blend_sensitivity`]) is in the report; κ = 1.5 has the lowest
+//! pooled nMSE among the bandwidths whose mean task error stays ≤ 1 cm on both sets (wider
+//! kernels cannot reach the extreme heights: κ = 10 gives 1.08 / 1.03 but misses by 3.0 /
+//! 2.5 cm).
 //!
 //! Determinism: every fit is seeded by [`job_seed`] from the run's seed and the job's
 //! identity; jobs run in parallel and are collected in order.
@@ -263,9 +289,9 @@ pub struct GroundTruthConfig {
 }
 
 impl GroundTruthConfig {
-    /// The full grid: joint, pca, ukr, gplvm, gplvm-back, gpdm, ss-gplvm, ss-gplvm with
-    /// the task-aligned sequence prior (`ss-gplvm-task`) and ss-gplvm fitted on registered
-    /// movements (`ss-gplvm-registered`) from the lines initialisation on both sets, and gplvm and ss-gplvm from the five other
+    /// The full grid: joint, pca, ukr, gplvm, gplvm-back, gpdm, ss-gplvm and ss-gplvm with
+    /// the task-aligned sequence prior (`ss-gplvm-task`) from the lines initialisation on
+    /// both sets, and gplvm and ss-gplvm from the five other
     /// initialisations on the left jabs (on the right crosses too they would double the
     /// run time of `reproduce`); 500 iterations, the library's default.
     pub fn full(seed: u64) -> Self {
@@ -284,10 +310,6 @@ impl GroundTruthConfig {
         .collect();
         cells.push(Cell {
             prior: SequencePrior::TaskAligned,
-            ..lines(Method::SsGplvm)
-        });
-        cells.push(Cell {
-            registered: true,
             ..lines(Method::SsGplvm)
         });
         let mut sweep_cells = Vec::new();
@@ -399,7 +421,7 @@ pub struct GroundTruthRow {
     /// Baseline: blend of the bracketing pair, λ calibrated to the task value.
     pub calibrated_blend: Score,
     /// Baseline: kernel-weighted average of the registered training movements, calibrated
-    /// ([`registered_blend`](crate::pipeline::baselines::registered_blend)).
+    /// ([`registered_blend`]).
     #[serde(default)]
     pub registered_blend: Score,
     /// Baseline: joint-space DMP with blended endpoints.

@@ -1,0 +1,185 @@
+//! Alternatives to the task-conditioned movement measured on the ground-truth benchmark's
+//! leave-one-out folds and not kept (see the README, "Generated movements against real
+//! ones"): leave-one-out means per set of
+//!
+//! * the registered blend at the mean landmark (the benchmark's baseline) and warped to the
+//!   held-out movement's own landmark (an oracle: how much the unpredictable timing costs);
+//! * the registered blend with local-linear instead of kernel weights;
+//! * the SS-GPLVM fitted on the registered movements: its default task request; a DMP learned
+//!   per request on the kernel-weighted mean latent trajectory; and the registered, kernel-
+//!   weighted average of its modulated movements with one DMP per training sequence.
+//!
+//! It also prints every movement's task value and landmark time of full extension.
+//!
+//! ```sh
+//! cargo run --release -p latent-dmp --example ground_truth_alternatives -- [iterations]
+//! ```
+
+use latent_dmp::experiments::ground_truth::{load_sets, subset};
+use latent_dmp::latent::LatentModel;
+use latent_dmp::latent::fit::FitSpec;
+use latent_dmp::pipeline::baselines::{
+    Judge, REGISTERED_BLEND_BANDWIDTH, Score, extension_landmarks, kernel_weights, mean_score,
+    peak_height, registered_blend,
+};
+use latent_dmp::pipeline::registration::{register, warp};
+use latent_dmp::pipeline::task::solve_nearest;
+use latent_dmp::pipeline::{LatentDmpModel, ModelMeta, PipelineError, Request, modulation};
+use latent_dmp::sequences::Sequences;
+use nalgebra::DMatrix;
+use std::collections::BTreeMap;
+
+type Task<'a> = dyn Fn(&DMatrix<f64>) -> Result<f64, PipelineError> + 'a;
+
+fn sd(v: &[f64]) -> f64 {
+    let m = v.iter().sum::<f64>() / v.len() as f64;
+    (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / v.len() as f64).sqrt()
+}
+
+fn weighted(ys: &[DMatrix<f64>], w: &[f64]) -> DMatrix<f64> {
+    let mut m = DMatrix::zeros(ys[0].nrows(), ys[0].ncols());
+    for (y, wi) in ys.iter().zip(w) {
+        m += y * *wi;
+    }
+    m
+}
+
+/// Local-linear weights at `c`: kernel weights corrected for the local slope (they sum to 1
+/// and reproduce a movement linear in the task value exactly).
+fn local_linear_weights(values: &[f64], c: f64, bandwidth: f64) -> Vec<f64> {
+    let w = kernel_weights(values, c, bandwidth);
+    let s1: f64 = w.iter().zip(values).map(|(w, h)| w * (h - c)).sum();
+    let s2: f64 = w.iter().zip(values).map(|(w, h)| w * (h - c).powi(2)).sum();
+    if s2 <= 1e-12 {
+        return w;
+    }
+    let l: Vec<f64> = w
+        .iter()
+        .zip(values)
+        .map(|(w, h)| w * (s2 - (h - c) * s1))
+        .collect();
+    let sum: f64 = l.iter().sum();
+    l.into_iter().map(|x| x / sum).collect()
+}
+
+fn calibrated(
+    make: &dyn Fn(f64) -> DMatrix<f64>,
+    values: &[f64],
+    target: f64,
+    task: &Task<'_>,
+) -> Result<DMatrix<f64>, PipelineError> {
+    let lo = values.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = values.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    let span = hi - lo;
+    let mut f = |c: f64| -> Result<f64, PipelineError> { Ok(task(&make(c))? - target) };
+    let (c, _) = solve_nearest(&mut f, lo - 3.0 * span, hi + 3.0 * span, 120, target)?;
+    Ok(make(c))
+}
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let iterations = std::env::args()
+        .nth(1)
+        .map_or(Ok(500), |a| a.parse::<usize>())?;
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../../data");
+    let sets = load_sets(dir, 2, 33)?;
+    let kappa = REGISTERED_BLEND_BANDWIDTH;
+    for set in &sets {
+        let d = &set.demos;
+        let n = d.demos.len();
+        let all: Vec<DMatrix<f64>> = (0..n).map(|s| d.seqs.sequence(s)).collect();
+        let own_landmarks = extension_landmarks(&d.body, d.hand, &all)?;
+        println!(
+            "{} (n = {n}): task value (m), landmark of full extension",
+            set.name
+        );
+        for (k, y) in all.iter().enumerate() {
+            let h = peak_height(&d.body.hand_vectors(y, d.hand)?);
+            println!(
+                "  {:<12} {h:>7.3} {:>6.3}",
+                d.demos[k].label, own_landmarks[k]
+            );
+        }
+        let mut res: BTreeMap<&str, Vec<Score>> = BTreeMap::new();
+        for k in 0..n {
+            let keep: Vec<usize> = (0..n).filter(|&i| i != k).collect();
+            let train = subset(d, &keep)?;
+            let judge = Judge::new(&train.body, train.hand, train.seqs.y(), all[k].clone())?;
+            let h = judge.task_value;
+            let seqs: Vec<DMatrix<f64>> = keep.iter().map(|&i| all[i].clone()).collect();
+            let task = |y: &DMatrix<f64>| Ok(peak_height(&train.body.hand_vectors(y, train.hand)?));
+            let values: Vec<f64> = seqs
+                .iter()
+                .map(&task)
+                .collect::<Result<_, PipelineError>>()?;
+            let bandwidth = kappa * sd(&values);
+            let landmarks = extension_landmarks(&train.body, train.hand, &seqs)?;
+            let (reg, target) = register(&seqs, &landmarks)?;
+            let mut push = |name, y: &DMatrix<f64>| -> Result<(), PipelineError> {
+                res.entry(name).or_default().push(judge.score(y)?);
+                Ok(())
+            };
+            // registered blend, at the mean landmark and at the held-out movement's own
+            let (rb, _) = registered_blend(&reg, &values, h, kappa, &task)?;
+            push("registered blend (baseline)", &rb)?;
+            push(
+                "registered blend at the real landmark (oracle)",
+                &warp(&rb, target, own_landmarks[k])?,
+            )?;
+            let ll = calibrated(
+                &|c| weighted(&reg, &local_linear_weights(&values, c, bandwidth)),
+                &values,
+                h,
+                &task,
+            )?;
+            push("registered blend, local-linear weights", &ll)?;
+            // the SS-GPLVM fitted on the registered movements
+            let mut rtrain = subset(d, &keep)?;
+            rtrain.seqs = Sequences::new(&reg)?;
+            let (rseqs, meta) = ModelMeta::from_demonstrations(rtrain, Vec::new());
+            let spec = FitSpec {
+                iterations,
+                seed: k as u64,
+                ..FitSpec::default()
+            };
+            let model = LatentDmpModel::fit(&rseqs, &spec, meta)?;
+            let request = Request::task(h).extrapolating();
+            push(
+                "SS-GPLVM on registered, default request",
+                &model.generate(&request, 33)?.joints,
+            )?;
+            let z = model.latent.latent_points().clone();
+            let latent: Vec<DMatrix<f64>> = (0..reg.len())
+                .map(|s| model.training.split_rows(&z, s))
+                .collect();
+            let mut m = model.clone();
+            m.dmp = modulation::learn(
+                &m.provenance.dmp,
+                &weighted(&latent, &kernel_weights(&values, h, bandwidth)),
+            )?;
+            push(
+                "SS-GPLVM on registered, DMP on the weighted mean latent",
+                &m.generate(&request, 33)?.joints,
+            )?;
+            let mut members = Vec::new();
+            for zs in &latent {
+                let mut m = model.clone();
+                m.dmp = modulation::learn(&m.provenance.dmp, zs)?;
+                members.push(m.generate(&request, 33)?.joints);
+            }
+            let member_landmarks = extension_landmarks(&train.body, train.hand, &members)?;
+            let (members, _) = register(&members, &member_landmarks)?;
+            push(
+                "SS-GPLVM on registered, average of one DMP per sequence",
+                &weighted(&members, &kernel_weights(&values, h, bandwidth)),
+            )?;
+        }
+        for (name, v) in &res {
+            let s = mean_score(v);
+            println!(
+                "  {name:<56} nMSE {:>5.2}  wrist RMS {:>5.1} cm  task error {:>4.2} cm  realism {:>4.2}",
+                s.js, s.hand_rmse_cm, s.task_error_cm, s.realism
+            );
+        }
+    }
+    Ok(())
+}
