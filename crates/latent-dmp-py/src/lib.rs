@@ -13,6 +13,7 @@ use latent_dmp::init::Init;
 use latent_dmp::latent::Method;
 use latent_dmp::latent::fit::{FitSpec, SequencePrior, TemplateKind};
 use latent_dmp::optim::Silent;
+use latent_dmp::pipeline::registration::Registration;
 use latent_dmp::pipeline::{LatentDmpModel, TaskFunction};
 use pyo3::prelude::*;
 use std::path::PathBuf;
@@ -44,7 +45,10 @@ use model::PyModel;
 /// ``task-aligned`` (the SS-GPLVM's translations on a line in the task values, given or
 /// measured); ``derivatives`` (``gradient2``, ``central``, ``spline``, ``fd7``, ``sg7-3``, …)
 /// and ``basis``: the DMP's derivative estimator and number of basis functions (defaults
-/// ``gradient2`` and 20, as ``latent-dmp fit``); ``seed`` fixes every random choice. The GIL is released while fitting.
+/// ``gradient2`` and 20, as ``latent-dmp fit``); ``register``: register the demonstrations
+/// in time before the fit (``"none"``, the default and the paper's; ``"extension"``: full
+/// extension of the punching hand at the mean time; ``"peak-speed"``: peak joint speed at the
+/// mean time); ``seed`` fixes every random choice. The GIL is released while fitting.
 ///
 /// Example::
 ///
@@ -53,7 +57,7 @@ use model::PyModel;
 ///     demos = [np.hstack([np.sin(a * t), np.cos(a * t), a * t]) for a in (1.0, 1.5, 2.0)]
 ///     model = latent_dmp.fit(demos, iterations=50, seed=0)
 #[pyfunction]
-#[pyo3(signature = (demos, *, method="ss-gplvm", init="lines", latent_dim=2, iterations=500, sigma2=1e-3, frames=None, task_values=None, seed=0, template="line", inducing=None, task_function=None, sequence_prior="translation", derivatives=None, basis=None))]
+#[pyo3(signature = (demos, *, method="ss-gplvm", init="lines", latent_dim=2, iterations=500, sigma2=1e-3, frames=None, task_values=None, seed=0, template="line", inducing=None, task_function=None, sequence_prior="translation", derivatives=None, basis=None, register="none"))]
 #[allow(clippy::too_many_arguments)]
 fn fit(
     py: Python<'_>,
@@ -72,6 +76,7 @@ fn fit(
     sequence_prior: &str,
     derivatives: Option<&str>,
     basis: Option<usize>,
+    register: &str,
 ) -> PyResult<PyModel> {
     let method: Method = method.parse().map_err(value_error)?;
     let init: Init = init.parse().map_err(value_error)?;
@@ -99,6 +104,8 @@ fn fit(
         }
         (None, None) => {}
     }
+    let registration: Registration = register.parse().map_err(value_error)?;
+    let d = d.registered(registration).map_err(py_err)?;
     let spec = FitSpec {
         method,
         init,

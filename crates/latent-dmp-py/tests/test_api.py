@@ -123,6 +123,14 @@ def test_fit_options_and_lists() -> None:
         latent_dmp.fit(toy_demos(), sequence_prior="task-aligned", task_values=[[0.1, 0.0]] * 3, iterations=10)
     with pytest.raises(ValueError, match="unknown sequence prior"):
         latent_dmp.fit(toy_demos(), sequence_prior="x", iterations=10)  # type: ignore[arg-type]
+    # registration in time before the fit, as `latent-dmp fit --register`
+    ps = latent_dmp.fit(toy_demos(), method="pca", register="peak-speed")
+    assert json.loads(ps.to_json())["provenance"]["registration"] == "peak-speed"
+    assert json.loads(d7.to_json())["provenance"]["registration"] == "none"
+    with pytest.raises(ValueError, match="punching hand"):
+        latent_dmp.fit(toy_demos(), method="pca", register="extension")
+    with pytest.raises(ValueError, match="unknown registration"):
+        latent_dmp.fit(toy_demos(), method="pca", register="start")  # type: ignore[arg-type]
     # seeds: the same seed gives the same model, another seed another one (random init)
     r1 = latent_dmp.fit(toy_demos(), init="random", iterations=10, seed=1)
     r2 = latent_dmp.fit(toy_demos(), init="random", iterations=10, seed=1)

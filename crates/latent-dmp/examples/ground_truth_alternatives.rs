@@ -5,19 +5,20 @@
 //! * the registered blend at the mean landmark (the benchmark's baseline) and warped to the
 //!   held-out movement's own landmark (an oracle: how much the unpredictable timing costs);
 //! * the registered blend with local-linear instead of kernel weights;
-//! * the SS-GPLVM fitted on the registered movements: its default task request; a DMP learned
-//!   per request on the kernel-weighted mean latent trajectory; and the registered, kernel-
-//!   weighted average of its modulated movements with one DMP per training sequence.
+//! * each latent model of `methods` (default `ss-gplvm,ukr`) fitted on the registered
+//!   movements: its default task request; a DMP learned per request on the kernel-weighted
+//!   mean latent trajectory; and the registered, kernel-weighted average of its modulated
+//!   movements with one DMP per training sequence.
 //!
 //! It also prints every movement's task value and landmark time of full extension.
 //!
 //! ```sh
-//! cargo run --release -p latent-dmp --example ground_truth_alternatives -- [iterations]
+//! cargo run --release -p latent-dmp --example ground_truth_alternatives -- [iterations] [methods]
 //! ```
 
 use latent_dmp::experiments::ground_truth::{load_sets, subset};
-use latent_dmp::latent::LatentModel;
 use latent_dmp::latent::fit::FitSpec;
+use latent_dmp::latent::{LatentModel, Method};
 use latent_dmp::pipeline::baselines::{
     Judge, REGISTERED_BLEND_BANDWIDTH, Score, extension_landmarks, kernel_weights, mean_score,
     peak_height, registered_blend,
@@ -77,9 +78,14 @@ fn calibrated(
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let iterations = std::env::args()
-        .nth(1)
-        .map_or(Ok(500), |a| a.parse::<usize>())?;
+    let args: Vec<String> = std::env::args().collect();
+    let iterations = args.get(1).map_or(Ok(500), |a| a.parse::<usize>())?;
+    let methods: Vec<Method> = args
+        .get(2)
+        .map_or("ss-gplvm,ukr", String::as_str)
+        .split(',')
+        .map(str::parse)
+        .collect::<Result<_, _>>()?;
     let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../../data");
     let sets = load_sets(dir, 2, 33)?;
     let kappa = REGISTERED_BLEND_BANDWIDTH;
@@ -99,7 +105,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 d.demos[k].label, own_landmarks[k]
             );
         }
-        let mut res: BTreeMap<&str, Vec<Score>> = BTreeMap::new();
+        let mut res: BTreeMap<String, Vec<Score>> = BTreeMap::new();
         for k in 0..n {
             let keep: Vec<usize> = (0..n).filter(|&i| i != k).collect();
             let train = subset(d, &keep)?;
@@ -114,15 +120,15 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             let bandwidth = kappa * sd(&values);
             let landmarks = extension_landmarks(&train.body, train.hand, &seqs)?;
             let (reg, target) = register(&seqs, &landmarks)?;
-            let mut push = |name, y: &DMatrix<f64>| -> Result<(), PipelineError> {
+            let mut push = |name: String, y: &DMatrix<f64>| -> Result<(), PipelineError> {
                 res.entry(name).or_default().push(judge.score(y)?);
                 Ok(())
             };
             // registered blend, at the mean landmark and at the held-out movement's own
             let (rb, _) = registered_blend(&reg, &values, h, kappa, &task)?;
-            push("registered blend (baseline)", &rb)?;
+            push("registered blend (baseline)".into(), &rb)?;
             push(
-                "registered blend at the real landmark (oracle)",
+                "registered blend at the real landmark (oracle)".into(),
                 &warp(&rb, target, own_landmarks[k])?,
             )?;
             let ll = calibrated(
@@ -131,52 +137,56 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 h,
                 &task,
             )?;
-            push("registered blend, local-linear weights", &ll)?;
-            // the SS-GPLVM fitted on the registered movements
-            let mut rtrain = subset(d, &keep)?;
-            rtrain.seqs = Sequences::new(&reg)?;
-            let (rseqs, meta) = ModelMeta::from_demonstrations(rtrain, Vec::new());
-            let spec = FitSpec {
-                iterations,
-                seed: k as u64,
-                ..FitSpec::default()
-            };
-            let model = LatentDmpModel::fit(&rseqs, &spec, meta)?;
-            let request = Request::task(h).extrapolating();
-            push(
-                "SS-GPLVM on registered, default request",
-                &model.generate(&request, 33)?.joints,
-            )?;
-            let z = model.latent.latent_points().clone();
-            let latent: Vec<DMatrix<f64>> = (0..reg.len())
-                .map(|s| model.training.split_rows(&z, s))
-                .collect();
-            let mut m = model.clone();
-            m.dmp = modulation::learn(
-                &m.provenance.dmp,
-                &weighted(&latent, &kernel_weights(&values, h, bandwidth)),
-            )?;
-            push(
-                "SS-GPLVM on registered, DMP on the weighted mean latent",
-                &m.generate(&request, 33)?.joints,
-            )?;
-            let mut members = Vec::new();
-            for zs in &latent {
+            push("registered blend, local-linear weights".into(), &ll)?;
+            // each latent model fitted on the registered movements
+            for &method in &methods {
+                let mut rtrain = subset(d, &keep)?;
+                rtrain.seqs = Sequences::new(&reg)?;
+                let (rseqs, meta) = ModelMeta::from_demonstrations(rtrain, Vec::new());
+                let spec = FitSpec {
+                    method,
+                    iterations,
+                    seed: k as u64,
+                    ..FitSpec::default()
+                };
+                let model = LatentDmpModel::fit(&rseqs, &spec, meta)?;
+                let request = Request::task(h).extrapolating();
+                let name = |what: &str| format!("{} on registered, {what}", method.name());
+                push(
+                    name("default request"),
+                    &model.generate(&request, 33)?.joints,
+                )?;
+                let z = model.latent.latent_points().clone();
+                let latent: Vec<DMatrix<f64>> = (0..reg.len())
+                    .map(|s| model.training.split_rows(&z, s))
+                    .collect();
                 let mut m = model.clone();
-                m.dmp = modulation::learn(&m.provenance.dmp, zs)?;
-                members.push(m.generate(&request, 33)?.joints);
+                m.dmp = modulation::learn(
+                    &m.provenance.dmp,
+                    &weighted(&latent, &kernel_weights(&values, h, bandwidth)),
+                )?;
+                push(
+                    name("DMP on the weighted mean latent"),
+                    &m.generate(&request, 33)?.joints,
+                )?;
+                let mut members = Vec::new();
+                for zs in &latent {
+                    let mut m = model.clone();
+                    m.dmp = modulation::learn(&m.provenance.dmp, zs)?;
+                    members.push(m.generate(&request, 33)?.joints);
+                }
+                let member_landmarks = extension_landmarks(&train.body, train.hand, &members)?;
+                let (members, _) = register(&members, &member_landmarks)?;
+                push(
+                    name("average of one DMP per sequence"),
+                    &weighted(&members, &kernel_weights(&values, h, bandwidth)),
+                )?;
             }
-            let member_landmarks = extension_landmarks(&train.body, train.hand, &members)?;
-            let (members, _) = register(&members, &member_landmarks)?;
-            push(
-                "SS-GPLVM on registered, average of one DMP per sequence",
-                &weighted(&members, &kernel_weights(&values, h, bandwidth)),
-            )?;
         }
         for (name, v) in &res {
             let s = mean_score(v);
             println!(
-                "  {name:<56} nMSE {:>5.2}  wrist RMS {:>5.1} cm  task error {:>4.2} cm  realism {:>4.2}",
+                "  {name:<50} nMSE {:>5.2}  wrist RMS {:>5.1} cm  task error {:>4.2} cm  realism {:>4.2}",
                 s.js, s.hand_rmse_cm, s.task_error_cm, s.realism
             );
         }

@@ -144,6 +144,7 @@ fn a_custom_latent_model_runs_through_fit_generate_and_evaluate() {
         seqs: new_seqs,
         task_values: None,
         task_function: None,
+        registration: Default::default(),
     };
     let ev = evaluate(&model, Some(&new), &EvaluateOptions::default()).unwrap();
     assert!(

@@ -115,6 +115,115 @@ fn bad_inputs_are_typed_errors() {
     assert!(warp(&DMatrix::zeros(1, 2), 0.5, 0.5).is_err());
     assert!(peak_time(&[1.0, 2.0]).is_err());
     assert!(peak_time(&[1.0, f64::NAN, 2.0]).is_err());
-    assert!(register(&[y.clone()], &[0.5, 0.5]).is_err());
+    assert!(register(std::slice::from_ref(&y), &[0.5, 0.5]).is_err());
     assert!(register(&[], &[]).is_err());
+}
+
+mod common;
+
+use latent_dmp::experiments::ground_truth::load_sets;
+use latent_dmp::latent::Method;
+use latent_dmp::latent::fit::FitSpec;
+use latent_dmp::pipeline::registration::{Registration, extension_landmarks, peak_speed_landmarks};
+use latent_dmp::pipeline::{Demonstrations, LatentDmpModel, LoadOptions, TaskFunction};
+
+fn sequences(d: &Demonstrations) -> Vec<DMatrix<f64>> {
+    (0..d.seqs.n_seq()).map(|s| d.seqs.sequence(s)).collect()
+}
+
+#[test]
+fn registered_punches_reach_full_extension_together_and_the_fit_records_it() {
+    // the 7 straight left jabs of 13_17: full extension at 21–57 % of the movement
+    let raw = load_sets(common::repo_data_dir(), 2, 33)
+        .unwrap()
+        .remove(0)
+        .demos;
+    let before = extension_landmarks(&raw.body, raw.hand, &sequences(&raw)).unwrap();
+    let spread = |l: &[f64]| {
+        l.iter().copied().fold(f64::NEG_INFINITY, f64::max)
+            - l.iter().copied().fold(f64::INFINITY, f64::min)
+    };
+    let frame = 1.0 / 32.0;
+    assert!(spread(&before) > 2.0 * frame, "{before:?}");
+    let reg = raw
+        .clone()
+        .with_task_function(TaskFunction::PeakWristHeight)
+        .unwrap()
+        .registered(Registration::Extension)
+        .unwrap();
+    assert_eq!(reg.registration, Registration::Extension);
+    let after = extension_landmarks(&reg.body, reg.hand, &sequences(&reg)).unwrap();
+    let mean = before.iter().sum::<f64>() / before.len() as f64;
+    for l in &after {
+        assert!((l - mean).abs() < frame, "{after:?} against {mean}");
+    }
+    // task values of a task function are measured again on the registered movements
+    for (s, v) in reg.task_values.as_ref().unwrap().iter().enumerate() {
+        let want = reg
+            .body
+            .peak_hand_height(&reg.seqs.sequence(s), reg.hand)
+            .unwrap();
+        assert_eq!(v.scalar(), Some(want));
+    }
+    // the model file says how its training movements were registered
+    let spec = FitSpec {
+        method: Method::Pca,
+        ..FitSpec::default()
+    };
+    let model = LatentDmpModel::fit_demonstrations_observed(
+        reg,
+        &spec,
+        &Default::default(),
+        Vec::new(),
+        &mut latent_dmp::optim::Silent,
+    )
+    .unwrap();
+    assert_eq!(model.provenance.registration, Registration::Extension);
+    let back = LatentDmpModel::from_json(&model.to_json().unwrap(), "model.json").unwrap();
+    assert_eq!(back.provenance.registration, Registration::Extension);
+    // no registration: the same demonstrations, bit for bit
+    let same = raw.clone().registered(Registration::None).unwrap();
+    assert_eq!(same.seqs.y(), raw.seqs.y());
+    assert_eq!(same.registration, Registration::None);
+}
+
+#[test]
+fn peak_speed_registers_plain_trajectories_and_extension_needs_a_hand() {
+    // smooth steps whose fastest moment comes at 25 %, 50 % and 70 % of the movement
+    let step = |c: f64| {
+        DMatrix::from_fn(51, 3, |i, j| {
+            let u = i as f64 / 50.0;
+            (1.0 + j as f64) * ((u - c) / 0.08).tanh()
+        })
+    };
+    let d = Demonstrations::from_arrays(
+        vec![step(0.25), step(0.5), step(0.7)],
+        None,
+        &LoadOptions::default(),
+        None,
+    )
+    .unwrap();
+    let before = peak_speed_landmarks(&sequences(&d)).unwrap();
+    for (l, c) in before.iter().zip([0.25, 0.5, 0.7]) {
+        assert!((l - c).abs() < 0.02, "{l} against {c}");
+    }
+    let reg = d.clone().registered(Registration::PeakSpeed).unwrap();
+    let after = peak_speed_landmarks(&sequences(&reg)).unwrap();
+    for l in &after {
+        assert!((l - after[0]).abs() < 0.04, "{after:?}");
+    }
+    let err = d
+        .registered(Registration::Extension)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("punching hand") && err.contains("peak-speed"),
+        "{err}"
+    );
+    // names
+    for r in Registration::ALL {
+        assert_eq!(r.name().parse::<Registration>().unwrap(), r);
+    }
+    let e = "start".parse::<Registration>().unwrap_err();
+    assert!(e.contains("none, extension, peak-speed"), "{e}");
 }

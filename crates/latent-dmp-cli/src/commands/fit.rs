@@ -9,6 +9,7 @@ use latent_dmp::init::Init;
 use latent_dmp::latent::Method;
 use latent_dmp::latent::fit::{FitSpec, SequencePrior, TemplateKind};
 use latent_dmp::optim::Iteration;
+use latent_dmp::pipeline::registration::Registration;
 use latent_dmp::pipeline::{LatentDmpModel, PipelineError};
 use latent_dmp_cli::fsio;
 use std::io::IsTerminal;
@@ -56,6 +57,11 @@ pub struct FitArgs {
     /// Basis functions of the DMP's forcing term (default 20).
     #[arg(long, value_name = "N")]
     pub basis: Option<usize>,
+    /// Register the demonstrations in time before the fit: none (the paper's), extension
+    /// (full extension of the punching hand at the mean time) or peak-speed (peak joint
+    /// speed at the mean time, any joint trajectories).
+    #[arg(long, value_name = "LANDMARK", default_value = "none")]
+    pub register: String,
     /// Seed of every random choice.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
@@ -100,7 +106,12 @@ pub fn run(args: &FitArgs) -> Result<String> {
     if let Some(n) = args.basis {
         dmp.n_basis = n;
     }
-    let demos = args.demos.load(false, None)?;
+    let registration: Registration = args.register.parse().map_err(anyhow::Error::msg)?;
+    let demos = args
+        .demos
+        .load(false, None)?
+        .registered(registration)
+        .context("fit failed")?;
     let spec = FitSpec {
         method,
         init,

@@ -161,6 +161,7 @@ def fit(
     sequence_prior: Literal["translation", "task-aligned"] = "translation",
     derivatives: Optional[str] = None,
     basis: Optional[int] = None,
+    register: Literal["none", "extension", "peak-speed"] = "none",
 ) -> Model: ...
 def load(path: _Path) -> Model: ...
 def read_amc(

@@ -52,6 +52,7 @@
 //! | baseline: blend (task λ) | 1.57 / 22.9 / 3.83 / 0.96 | 1.38 / 27.1 / 2.43 / 0.94 |
 //! | SS-GPLVM fitted on registered movements (`ss-gplvm-registered`), default | 1.74 / 22.6 / 0.21 / 1.02 | 1.80 / 27.8 / 0.15 / 1.02 |
 //! | SS-GPLVM registered, `dmp-median-task/calibrated/line` | 1.79 / 21.9 / 2.89 / 1.08 | 1.63 / 23.5 / 0.00 / 0.99 |
+//! | UKR fitted on registered movements (`ukr-registered`), default | 1.52 / 22.4 / 0.76 / 1.13 | 1.35 / 22.7 / 0.31 / 1.01 |
 //! | baseline: calibrated blend | 1.70 / 24.5 / 0.33 / 1.04 | 1.54 / 27.5 / 0.00 / 0.99 |
 //! | baseline: registered blend ($\kappa = 1.5$) | 1.35 / 22.0 / 0.89 / 0.96 | 1.10 / 24.4 / 0.34 / 0.93 |
 //! | baseline: joint-space DMP | 3.41 / 28.6 / 5.65 / 1.63 | 3.71 / 45.1 / 16.0 / 2.05 |
@@ -87,6 +88,9 @@
 //! 1.02) and hurts the right crosses (1.69 → 1.80, 26.2 → 27.8 cm): the generated movement is
 //! still one punch, and the timing of full extension (0.21–0.57 of the movement on the left,
 //! 0.26–0.56 on the right) does not follow the task value, so no request can predict it.
+//! UKR on registered movements (`fit --method ukr --register extension`) is below every
+//! goal baseline in both measures on both sets, by 2–3 % in three of the four comparisons
+//! and 16 % in the right crosses' wrist RMS.
 //! Warping the registered blend to the held-out movement's own landmark (an oracle) would
 //! lower its wrist RMS by about 3 cm (21.9 → 18.6, 24.4 → 21.2 cm). The bandwidth table
 //! ([`GroundTruth::registered_blend_sensitivity`]) is in the report; κ = 1.5 has the lowest
@@ -116,7 +120,7 @@ use crate::pipeline::baselines::{
     Judge, Score, baseline_movements, extension_landmarks, mean_score, path_and_speed, peak_height,
     registered_blend,
 };
-use crate::pipeline::registration::register;
+use crate::pipeline::registration::{Registration, register};
 use crate::pipeline::{
     DemoSource, Demonstrations, DmpSource, EvaluateOptions, LatentDmpModel, LoadOptions, ModelMeta,
     Request, TaskMap, TaskMode, evaluate, load_demonstrations,
@@ -206,6 +210,7 @@ pub fn subset(d: &Demonstrations, keep: &[usize]) -> Result<Demonstrations, Expe
             .as_ref()
             .map(|v| keep.iter().map(|&i| v[i].clone()).collect()),
         task_function: d.task_function,
+        registration: d.registration,
     })
 }
 
@@ -656,16 +661,11 @@ fn model_of(
         ..cfg.base_spec.clone()
     };
     let held = subset(&sets[fold.set].demos, &[fold.held_out])?;
-    let mut train = train;
-    if cell.registered {
-        let seqs: Vec<DMatrix<f64>> = (0..train.seqs.n_seq())
-            .map(|s| train.seqs.sequence(s))
-            .collect();
-        let landmarks = extension_landmarks(&train.body, train.hand, &seqs)?;
-        let (registered, _) = register(&seqs, &landmarks)?;
-        train.seqs =
-            Sequences::new(&registered).map_err(|e| ExperimentError::Data(e.to_string()))?;
-    }
+    let train = if cell.registered {
+        train.registered(Registration::Extension)?
+    } else {
+        train
+    };
     let (seqs, meta) = ModelMeta::from_demonstrations(train, Vec::new());
     let t0 = std::time::Instant::now();
     let model = LatentDmpModel::fit(&seqs, &spec, meta)?;

@@ -61,7 +61,8 @@
 //! assert_eq!(y[(0, 0)], 1.0);
 //! ```
 
-use super::registration::{peak_time, register};
+pub use super::registration::extension_landmarks;
+use super::registration::register;
 use super::task::solve_nearest;
 use super::{Body, PipelineError};
 use crate::data::punches::Hand;
@@ -242,23 +243,6 @@ pub fn kernel_weights(values: &[f64], centre: f64, bandwidth: f64) -> Vec<f64> {
     let w: Vec<f64> = e.iter().map(|x| (x - top).exp()).collect();
     let sum: f64 = w.iter().sum();
     w.into_iter().map(|x| x / sum).collect()
-}
-
-/// Landmark of full extension of each movement: the peak time of the wrist's distance from
-/// the shoulder ([`peak_time`]), kept at least half a frame inside the movement.
-pub fn extension_landmarks(
-    body: &Body,
-    hand: Hand,
-    seqs: &[DMatrix<f64>],
-) -> Result<Vec<f64>, PipelineError> {
-    seqs.iter()
-        .map(|y| {
-            let v = hand_vectors(body, hand, y)?;
-            let d: Vec<f64> = v.iter().map(|p| p.norm()).collect();
-            let edge = 0.5 / (y.nrows().max(2) - 1) as f64;
-            Ok(peak_time(&d)?.clamp(edge, 1.0 - edge))
-        })
-        .collect()
 }
 
 /// The registered blend (see the [module docs](self)): `registered` movements (already

@@ -18,6 +18,7 @@
 //!   2009, §IV-B (subsampling, spline resampling to equal lengths).
 
 use super::body::bvh_rotation_channels;
+use super::registration::Registration;
 use super::{Body, LatentDmpModel, PipelineError, TaskFunction, TaskValue};
 use crate::data::punches::Hand;
 use crate::data::{
@@ -143,6 +144,8 @@ pub struct Demonstrations {
     /// The task function `task_values` were computed with
     /// ([`Demonstrations::with_task_function`]); `None` when they were given.
     pub task_function: Option<TaskFunction>,
+    /// How the sequences were registered in time ([`Demonstrations::registered`]).
+    pub registration: Registration,
 }
 
 impl Demonstrations {
@@ -230,6 +233,7 @@ impl Demonstrations {
             hand: opts.hand,
             task_values: None,
             task_function: None,
+            registration: Registration::None,
         })
     }
 
@@ -301,6 +305,48 @@ impl Demonstrations {
         let mut d = self.with_task_values(values)?;
         d.task_function = Some(f);
         Ok(d)
+    }
+}
+
+impl Demonstrations {
+    /// The demonstrations registered in time by `r` ([`super::registration`]): every
+    /// sequence warped so that its landmark falls at the mean landmark; task values computed
+    /// by a task function are computed again on the registered sequences, given ones are
+    /// kept. [`Registration::None`] changes nothing.
+    ///
+    /// # Errors
+    /// The landmark's ([`Registration::landmarks`]).
+    ///
+    /// # Example
+    /// ```
+    /// use latent_dmp::pipeline::registration::{Registration, peak_speed_landmarks};
+    /// use latent_dmp::pipeline::{Demonstrations, LoadOptions};
+    /// use nalgebra::DMatrix;
+    /// // two reaches whose fastest moment comes at 30 % and 60 % of the movement
+    /// let reach = |c: f64| DMatrix::from_fn(41, 2, |i, j| {
+    ///     let u = i as f64 / 40.0;
+    ///     (1.0 + j as f64) * (1.0 + ((u - c) / 0.1).tanh())
+    /// });
+    /// let d = Demonstrations::from_arrays(vec![reach(0.3), reach(0.6)], None, &LoadOptions::default(), None).unwrap();
+    /// let d = d.registered(Registration::PeakSpeed).unwrap();
+    /// let seqs: Vec<DMatrix<f64>> = (0..2).map(|s| d.seqs.sequence(s)).collect();
+    /// let l = peak_speed_landmarks(&seqs).unwrap();
+    /// assert!((l[0] - l[1]).abs() < 0.03);
+    /// ```
+    pub fn registered(mut self, r: Registration) -> Result<Self, PipelineError> {
+        let seqs: Vec<DMatrix<f64>> = (0..self.seqs.n_seq())
+            .map(|s| self.seqs.sequence(s))
+            .collect();
+        let Some(landmarks) = r.landmarks(&self.body, self.hand, &seqs)? else {
+            return Ok(self);
+        };
+        let (warped, _) = super::registration::register(&seqs, &landmarks)?;
+        self.seqs = Sequences::new(&warped)?;
+        if let Some(f) = self.task_function {
+            self = self.with_task_function(f)?;
+        }
+        self.registration = r;
+        Ok(self)
     }
 }
 
@@ -612,6 +658,7 @@ pub fn load_demonstrations(
         hand: opts.hand,
         task_values: None,
         task_function: None,
+        registration: Registration::None,
     })
 }
 

@@ -10,6 +10,7 @@
 
 use super::demos::{DemoMeta, Demonstrations, check_task_values};
 use super::modulation;
+use super::registration::Registration;
 use super::task::{TaskMap, TaskMode, TranslationLine, solve_nearest};
 use super::{Body, Generator, PipelineError, TaskFunction, TaskKnot, TaskRegression, TaskValue};
 use crate::data::punches::Hand;
@@ -43,6 +44,9 @@ pub struct ModelMeta {
     pub dmp_source: DmpSource,
     /// How task requests are served (default [`TaskMode::DEFAULT`]).
     pub task_mode: TaskMode,
+    /// How the demonstrations were registered in time before the fit (recorded in the
+    /// provenance; [`Demonstrations::registered`]).
+    pub registration: Registration,
 }
 
 /// The latent sequence the model's DMP is learned on.
@@ -112,6 +116,7 @@ impl ModelMeta {
             inputs: Vec::new(),
             dmp_source: DmpSource::DEFAULT,
             task_mode: TaskMode::DEFAULT,
+            registration: Registration::None,
         }
     }
 
@@ -128,6 +133,7 @@ impl ModelMeta {
                 inputs,
                 dmp_source: DmpSource::DEFAULT,
                 task_mode: TaskMode::DEFAULT,
+                registration: d.registration,
             },
         )
     }
@@ -172,6 +178,10 @@ pub struct Provenance {
     pub collapsed: bool,
     /// Library version that wrote the model.
     pub library_version: String,
+    /// How the demonstrations were registered in time before the fit (files without the
+    /// field: not registered).
+    #[serde(default)]
+    pub registration: Registration,
 }
 
 /// A fitted latent DMP model (see the [module docs](super)).
@@ -700,6 +710,7 @@ impl<M: LatentModel> LatentDmpModel<M> {
                 objective: report.objective,
                 collapsed: report.collapsed,
                 library_version: env!("CARGO_PKG_VERSION").to_string(),
+                registration: meta.registration,
             },
         })
     }

@@ -20,6 +20,12 @@
 //! [`register`] takes $\ell^\*$ as the mean landmark of a set, the structural mean of
 //! Kneip & Gasser.
 //!
+//! Landmarks ([`Registration`]): **full extension**, the peak of the wrist's distance from
+//! the shoulder $\lVert v_t\rVert$ ([`extension_landmarks`], for bodies with the punching
+//! hand), or **peak speed**, the peak of the joint-space speed $\lVert y_{t+1} -
+//! y_{t-1}\rVert$ ([`peak_speed_landmarks`], for any joint trajectories). Either is kept at
+//! least half a frame inside the movement, so that the warp is defined.
+//!
 //! Written here: one landmark with linear warps is a dozen lines, and no crate of the
 //! dependency list does functional-data registration.
 //!
@@ -43,8 +49,128 @@
 //! }
 //! ```
 
-use super::PipelineError;
+use super::{Body, PipelineError};
+use crate::data::punches::Hand;
 use nalgebra::DMatrix;
+use serde::{Deserialize, Serialize};
+
+/// How demonstrations are registered in time before a fit
+/// ([`Demonstrations::registered`](super::Demonstrations::registered)).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Registration {
+    /// Not registered (the paper's; the default).
+    #[default]
+    None,
+    /// Landmark: full extension of the punching hand ([`extension_landmarks`]).
+    Extension,
+    /// Landmark: peak joint-space speed ([`peak_speed_landmarks`]).
+    PeakSpeed,
+}
+
+impl Registration {
+    /// Every registration, in the order of their names' listing.
+    pub const ALL: [Registration; 3] = [
+        Registration::None,
+        Registration::Extension,
+        Registration::PeakSpeed,
+    ];
+
+    /// Name as on the command line (`none`, `extension`, `peak-speed`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Registration::None => "none",
+            Registration::Extension => "extension",
+            Registration::PeakSpeed => "peak-speed",
+        }
+    }
+
+    /// The landmark of every movement (`None` for [`Registration::None`]).
+    ///
+    /// # Errors
+    /// [`Registration::Extension`] on a body without the punching hand; the errors of
+    /// [`peak_time`].
+    pub fn landmarks(
+        self,
+        body: &Body,
+        hand: Hand,
+        seqs: &[DMatrix<f64>],
+    ) -> Result<Option<Vec<f64>>, PipelineError> {
+        match self {
+            Registration::None => Ok(None),
+            Registration::Extension => {
+                if !body.has_hand(hand) {
+                    return Err(PipelineError::invalid(
+                        "registration",
+                        "extension",
+                        "a skeleton with the punching hand (ASF or BVH demonstrations); \
+                         peak-speed registers joint trajectories",
+                    ));
+                }
+                extension_landmarks(body, hand, seqs).map(Some)
+            }
+            Registration::PeakSpeed => peak_speed_landmarks(seqs).map(Some),
+        }
+    }
+}
+
+impl std::str::FromStr for Registration {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        Self::ALL
+            .into_iter()
+            .find(|r| r.name() == s)
+            .ok_or_else(|| {
+                let names: Vec<&str> = Self::ALL.iter().map(|r| r.name()).collect();
+                format!("unknown registration {s:?} (expected {})", names.join(", "))
+            })
+    }
+}
+
+fn inside(t: f64, frames: usize) -> f64 {
+    let edge = 0.5 / (frames.max(2) - 1) as f64;
+    t.clamp(edge, 1.0 - edge)
+}
+
+/// Landmark of full extension of each movement: the peak time of the wrist's distance from
+/// the shoulder ([`peak_time`]), kept at least half a frame inside the movement.
+///
+/// # Errors
+/// A body without the punching hand, poses of the wrong width, fewer than 3 frames.
+pub fn extension_landmarks(
+    body: &Body,
+    hand: Hand,
+    seqs: &[DMatrix<f64>],
+) -> Result<Vec<f64>, PipelineError> {
+    seqs.iter()
+        .map(|y| {
+            let v = body.hand_vectors(y, hand)?;
+            let d: Vec<f64> = v.iter().map(|p| p.norm()).collect();
+            Ok(inside(peak_time(&d)?, y.nrows()))
+        })
+        .collect()
+}
+
+/// Landmark of peak speed of each movement: the peak time of the central-difference
+/// joint-space speed $\lVert y_{t+1} - y_{t-1}\rVert$ (one-sided at the ends), kept at least
+/// half a frame inside the movement.
+///
+/// # Errors
+/// Fewer than 3 frames, non-finite poses.
+pub fn peak_speed_landmarks(seqs: &[DMatrix<f64>]) -> Result<Vec<f64>, PipelineError> {
+    seqs.iter()
+        .map(|y| {
+            let t = y.nrows();
+            let speed: Vec<f64> = (0..t)
+                .map(|i| {
+                    let (a, b) = (i.saturating_sub(1), (i + 1).min(t.saturating_sub(1)));
+                    (y.row(b) - y.row(a)).norm() / (b - a).max(1) as f64
+                })
+                .collect();
+            Ok(inside(peak_time(&speed)?, t))
+        })
+        .collect()
+}
 
 /// Normalised time in $[0, 1]$ of the largest value of the per-frame signal `s`, refined by
 /// the vertex of the parabola through it and its neighbours (see the [module docs](self)).
