@@ -319,19 +319,22 @@ impl Demonstrations {
     ///
     /// # Example
     /// ```
-    /// use latent_dmp::pipeline::registration::{Registration, peak_speed_landmarks};
+    /// use latent_dmp::pipeline::registration::Registration;
     /// use latent_dmp::pipeline::{Demonstrations, LoadOptions};
     /// use nalgebra::DMatrix;
-    /// // two reaches whose fastest moment comes at 30 % and 60 % of the movement
+    /// // two reaches whose fastest moment comes at 30 % and 60 % of the movement (frames 12, 24)
     /// let reach = |c: f64| DMatrix::from_fn(41, 2, |i, j| {
     ///     let u = i as f64 / 40.0;
     ///     (1.0 + j as f64) * (1.0 + ((u - c) / 0.1).tanh())
     /// });
-    /// let d = Demonstrations::from_arrays(vec![reach(0.3), reach(0.6)], None, &LoadOptions::default(), None).unwrap();
+    /// let raw = vec![reach(0.3), reach(0.6)];
+    /// let d = Demonstrations::from_arrays(raw.clone(), None, &LoadOptions::default(), None).unwrap();
     /// let d = d.registered(Registration::PeakSpeed).unwrap();
-    /// let seqs: Vec<DMatrix<f64>> = (0..2).map(|s| d.seqs.sequence(s)).collect();
-    /// let l = peak_speed_landmarks(&seqs).unwrap();
-    /// assert!((l[0] - l[1]).abs() < 0.03);
+    /// // both pass their fastest pose at the mean time, 45 % (frame 18)
+    /// for (s, frame) in [(0, 12), (1, 24)] {
+    ///     let e = (d.seqs.sequence(s).row(18) - raw[s].row(frame)).abs().max();
+    ///     assert!(e < 1e-12);
+    /// }
     /// ```
     pub fn registered(mut self, r: Registration) -> Result<Self, PipelineError> {
         let seqs: Vec<DMatrix<f64>> = (0..self.seqs.n_seq())

@@ -24,7 +24,10 @@
 //! the shoulder $\lVert v_t\rVert$ ([`extension_landmarks`], for bodies with the punching
 //! hand), or **peak speed**, the peak of the joint-space speed $\lVert y_{t+1} -
 //! y_{t-1}\rVert$ ([`peak_speed_landmarks`], for any joint trajectories). Either is kept at
-//! least half a frame inside the movement, so that the warp is defined.
+//! least half a frame inside the movement, so that the warp is defined. The warp moves the
+//! pose at the landmark to $\ell^\*$ exactly; a landmark defined by a speed can come out a
+//! frame or two away, since stretching one phase and compressing the other changes the
+//! speeds on either side.
 //!
 //! Written here: one landmark with linear warps is a dozen lines, and no crate of the
 //! dependency list does functional-data registration.
