@@ -161,6 +161,10 @@ fn fit_generate_reread_and_evaluate_punches() {
             "calibrated_blend_hand_rmse_cm",
             "calibrated_blend_task_error_cm",
             "calibrated_blend_realism",
+            "registered_blend_js",
+            "registered_blend_hand_rmse_cm",
+            "registered_blend_task_error_cm",
+            "registered_blend_realism",
             "joint_dmp_realism",
         ] {
             let x = n[key].as_f64().unwrap_or(f64::NAN);

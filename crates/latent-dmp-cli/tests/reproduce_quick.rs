@@ -1,6 +1,7 @@
 //! `latent-dmp reproduce --quick` end to end: the command runs on the vendored data, writes
 //! every promised file, and `results.json` follows its schema.
 
+use latent_dmp::experiments::ground_truth::BANDWIDTH_GRID;
 use latent_dmp::experiments::results::{RESULTS_FORMAT_VERSION, ReproduceResults};
 use serde_json::Value;
 use std::path::Path;
@@ -116,6 +117,7 @@ fn check_ground_truth(g: &Value) {
             "nearest_task_copy",
             "blend",
             "calibrated_blend",
+            "registered_blend",
             "joint_dmp",
             "mean_demo",
             "best_demo",
@@ -142,6 +144,15 @@ fn check_ground_truth(g: &Value) {
     }
     assert!(rows.iter().any(|r| r["method"] == "ss-gplvm"));
     assert_eq!(g["figures"].as_array().unwrap().len(), 2);
+    // the registered blend's bandwidth table: every bandwidth on both sets
+    let sens = g["registered_blend_sensitivity"]
+        .as_array()
+        .expect("ground_truth.registered_blend_sensitivity");
+    assert_eq!(sens.len(), 2 * BANDWIDTH_GRID.len());
+    for b in sens {
+        assert!(finite(&b["kappa"], "kappa") > 0.0);
+        assert!(finite(&b["score"]["js"], "js") > 0.0);
+    }
 }
 
 #[test]
