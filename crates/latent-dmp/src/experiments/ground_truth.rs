@@ -54,7 +54,7 @@
 //! | SS-GPLVM registered, `dmp-median-task/calibrated/line` | 1.79 / 21.9 / 2.89 / 1.08 | 1.63 / 23.5 / 0.00 / 0.99 |
 //! | UKR fitted on registered movements (`ukr-registered`), default | 1.52 / 22.4 / 0.76 / 1.13 | 1.35 / 22.7 / 0.31 / 1.01 |
 //! | baseline: calibrated blend | 1.70 / 24.5 / 0.33 / 1.04 | 1.54 / 27.5 / 0.00 / 0.99 |
-//! | baseline: registered blend ($\kappa = 1.5$) | 1.35 / 22.0 / 0.89 / 0.96 | 1.10 / 24.4 / 0.34 / 0.93 |
+//! | baseline: registered blend ($\kappa = 1.5$) | 1.35 / 21.9 / 0.89 / 0.96 | 1.10 / 24.4 / 0.34 / 0.93 |
 //! | baseline: joint-space DMP | 3.41 / 28.6 / 5.65 / 1.63 | 3.71 / 45.1 / 16.0 / 2.05 |
 //! | reference: mean of the training movements | 1.04 / 19.8 / 12.0 / 0.52 | 1.02 / 24.8 / 7.33 / 0.76 |
 //!
