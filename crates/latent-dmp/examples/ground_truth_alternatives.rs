@@ -20,10 +20,10 @@ use latent_dmp::experiments::ground_truth::{load_sets, subset};
 use latent_dmp::latent::fit::FitSpec;
 use latent_dmp::latent::{LatentModel, Method};
 use latent_dmp::pipeline::baselines::{
-    Judge, REGISTERED_BLEND_BANDWIDTH, Score, extension_landmarks, kernel_weights, mean_score,
-    peak_height, registered_blend,
+    Judge, REGISTERED_BLEND_BANDWIDTH, Score, kernel_weights, mean_score, peak_height,
+    registered_blend,
 };
-use latent_dmp::pipeline::registration::{register, warp};
+use latent_dmp::pipeline::registration::{extension_landmarks, register, warp};
 use latent_dmp::pipeline::task::solve_nearest;
 use latent_dmp::pipeline::{LatentDmpModel, ModelMeta, PipelineError, Request, modulation};
 use latent_dmp::sequences::Sequences;

@@ -46,13 +46,16 @@ fn warp_keeps_the_ends_moves_the_landmark_and_is_the_identity_without_a_shift() 
         // every warped frame interpolates between the two source frames around w(u): it lies
         // inside their range, channel by channel
         let last = (t - 1) as f64;
-        for r in 0..t {
-            let u = r as f64 / last;
-            let src = if u <= target {
+        // the warp w(u) of the module docs, written out independently of the library
+        let w_of = |u: f64| {
+            if u <= target {
                 u / target * l
             } else {
                 l + (u - target) / (1.0 - target) * (1.0 - l)
-            } * last;
+            }
+        };
+        for r in 0..t {
+            let src = w_of(r as f64 / last) * last;
             let i = (src.floor() as usize).min(t - 2);
             for c in 0..4 {
                 let (a, b) = (y[(i, c)], y[(i + 1, c)]);
@@ -64,12 +67,7 @@ fn warp_keeps_the_ends_moves_the_landmark_and_is_the_identity_without_a_shift() 
         let ramp = DMatrix::from_fn(t, 2, |i, j| (j as f64 + 1.0) * i as f64 / last);
         let wr = warp(&ramp, l, target).unwrap();
         for r in 0..t {
-            let u = r as f64 / last;
-            let want = if u <= target {
-                u / target * l
-            } else {
-                l + (u - target) / (1.0 - target) * (1.0 - l)
-            };
+            let want = w_of(r as f64 / last);
             assert!((wr[(r, 0)] - want).abs() < 1e-12 && (wr[(r, 1)] - 2.0 * want).abs() < 1e-12);
         }
     }

@@ -117,10 +117,9 @@ use crate::init::Init;
 use crate::latent::Method;
 use crate::latent::fit::{FitSpec, SequencePrior};
 use crate::pipeline::baselines::{
-    Judge, Score, baseline_movements, extension_landmarks, mean_score, path_and_speed, peak_height,
-    registered_blend,
+    Judge, Score, baseline_movements, mean_score, path_and_speed, peak_height, registered_blend,
 };
-use crate::pipeline::registration::{Registration, register};
+use crate::pipeline::registration::{Registration, extension_landmarks, register};
 use crate::pipeline::{
     DemoSource, Demonstrations, DmpSource, EvaluateOptions, LatentDmpModel, LoadOptions, ModelMeta,
     Request, TaskMap, TaskMode, evaluate, load_demonstrations,

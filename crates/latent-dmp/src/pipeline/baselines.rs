@@ -61,8 +61,7 @@
 //! assert_eq!(y[(0, 0)], 1.0);
 //! ```
 
-pub use super::registration::extension_landmarks;
-use super::registration::register;
+use super::registration::{extension_landmarks, register};
 use super::task::solve_nearest;
 use super::{Body, PipelineError};
 use crate::data::punches::Hand;
