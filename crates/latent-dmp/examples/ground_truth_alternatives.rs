@@ -5,6 +5,9 @@
 //! * the registered blend at the mean landmark (the benchmark's baseline) and warped to the
 //!   held-out movement's own landmark (an oracle: how much the unpredictable timing costs);
 //! * the registered blend with local-linear instead of kernel weights;
+//! * the training movement closest to the held-out one in wrist RMS, as recorded and
+//!   registered at the held-out movement's own landmark (oracles: how close one real punch of
+//!   the actor comes);
 //! * each latent model of `methods` (default `ss-gplvm,ukr`) fitted on the registered
 //!   movements: its default task request; a DMP learned per request on the kernel-weighted
 //!   mean latent trajectory; and the registered, kernel-weighted average of its modulated
@@ -15,6 +18,8 @@
 //! ```sh
 //! cargo run --release -p latent-dmp --example ground_truth_alternatives -- [iterations] [methods]
 //! ```
+//!
+//! `methods` is a comma-separated list; `-` runs none (the baselines and oracles only).
 
 use latent_dmp::experiments::ground_truth::{load_sets, subset};
 use latent_dmp::latent::fit::FitSpec;
@@ -63,6 +68,21 @@ fn local_linear_weights(values: &[f64], c: f64, bandwidth: f64) -> Vec<f64> {
     l.into_iter().map(|x| x / sum).collect()
 }
 
+/// The movement of `ys` closest to the judge's real movement in wrist RMS.
+fn closest<'a>(
+    judge: &Judge<'_>,
+    ys: &'a [DMatrix<f64>],
+) -> Result<&'a DMatrix<f64>, PipelineError> {
+    let mut best = (f64::INFINITY, &ys[0]);
+    for y in ys {
+        let e = judge.score(y)?.hand_rmse_cm;
+        if e < best.0 {
+            best = (e, y);
+        }
+    }
+    Ok(best.1)
+}
+
 fn calibrated(
     make: &dyn Fn(f64) -> DMatrix<f64>,
     values: &[f64],
@@ -84,6 +104,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .get(2)
         .map_or("ss-gplvm,ukr", String::as_str)
         .split(',')
+        .filter(|m| *m != "-")
         .map(str::parse)
         .collect::<Result<_, _>>()?;
     let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../../data");
@@ -131,6 +152,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 "registered blend at the real landmark (oracle)".into(),
                 &warp(&rb, target, own_landmarks[k])?,
             )?;
+            let weights = kernel_weights(&values, h, bandwidth);
+            let predicted: f64 = weights.iter().zip(&landmarks).map(|(w, l)| w * l).sum();
+            push(
+                "registered blend at the kernel-weighted landmark".into(),
+                &warp(&rb, target, predicted)?,
+            )?;
             let ll = calibrated(
                 &|c| weighted(&reg, &local_linear_weights(&values, c, bandwidth)),
                 &values,
@@ -138,6 +165,19 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 &task,
             )?;
             push("registered blend, local-linear weights".into(), &ll)?;
+            // the closest single training movement in wrist RMS (sees the answer)
+            push(
+                "closest training movement in wrist RMS (oracle)".into(),
+                closest(&judge, &seqs)?,
+            )?;
+            let at_own = reg
+                .iter()
+                .map(|y| warp(y, target, own_landmarks[k]))
+                .collect::<Result<Vec<_>, _>>()?;
+            push(
+                "closest registered at the real landmark (oracle)".into(),
+                closest(&judge, &at_own)?,
+            )?;
             // each latent model fitted on the registered movements
             for &method in &methods {
                 let mut rtrain = subset(d, &keep)?;

@@ -92,7 +92,12 @@
 //! goal baseline in both measures on both sets, by 2–3 % in three of the four comparisons
 //! and 16 % in the right crosses' wrist RMS.
 //! Warping the registered blend to the held-out movement's own landmark (an oracle) would
-//! lower its wrist RMS by about 3 cm (21.9 → 18.6, 24.4 → 21.2 cm). The bandwidth table
+//! lower its wrist RMS by about 3 cm (21.9 → 18.6, 24.4 → 21.2 cm); warping it to the
+//! kernel-weighted mean of the training landmarks, all the height can say about the timing
+//! (correlation of landmark and height 0.42 left, 0.00 right), gives 22.1 / 24.5 cm. Single
+//! real punches can be within the goal (the training punch closest in wrist RMS, chosen with
+//! the answer: 16.2 / 17.1 cm), but the request does not say which
+//! (`examples/ground_truth_alternatives.rs`). The bandwidth table
 //! ([`GroundTruth::registered_blend_sensitivity`]) is in the report; κ = 1.5 has the lowest
 //! pooled nMSE among the bandwidths whose mean task error stays ≤ 1 cm on both sets (wider
 //! kernels cannot reach the extreme heights: κ = 10 gives 1.08 / 1.03 but misses by 3.0 /
