@@ -80,12 +80,12 @@ fn main() {
     for m in &g.means {
         if !baselines_shown.contains(&m.set) {
             println!("{} (n = {}): baselines and references", m.set, m.n);
-            line("nearest task copy", &m.nearest_task_copy);
-            line("blend", &m.blend);
-            line("calibrated blend", &m.calibrated_blend);
-            line("registered blend", &m.registered_blend);
-            line("joint DMP", &m.joint_dmp);
-            line("mean demonstration (reference)", &m.mean_demo);
+            line("nearest task copy", &m.baselines.nearest_task_copy);
+            line("blend", &m.baselines.blend);
+            line("calibrated blend", &m.baselines.calibrated_blend);
+            line("registered blend", &m.baselines.registered_blend);
+            line("joint DMP", &m.baselines.joint_dmp);
+            line("mean demonstration (reference)", &m.baselines.mean_demo);
             baselines_shown.push(m.set.clone());
         }
         println!("{} {} ({}):", m.set, m.method, m.init);

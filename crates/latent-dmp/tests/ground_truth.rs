@@ -11,8 +11,8 @@ use latent_dmp::init::Init;
 use latent_dmp::latent::Method;
 use latent_dmp::latent::fit::{FitSpec, SequencePrior};
 use latent_dmp::pipeline::baselines::{
-    Judge, REGISTERED_BLEND_BANDWIDTH, baseline_movements, blend, bracket, calibrate_blend,
-    kernel_weights, path_and_speed, registered_blend,
+    Baselines, Judge, REGISTERED_BLEND_BANDWIDTH, Score, baseline_movements, blend, bracket,
+    calibrate_blend, kernel_weights, mean_score, path_and_speed, registered_blend,
 };
 use latent_dmp::pipeline::task::solve_nearest;
 use latent_dmp::pipeline::{LatentDmpModel, ModelMeta, Request, TaskMode};
@@ -192,6 +192,73 @@ fn the_registered_blend_bandwidth_is_the_leave_one_out_choice() {
     assert_eq!(best.1, REGISTERED_BLEND_BANDWIDTH, "pooled nMSE {}", best.0);
 }
 
+/// Scores whose every field tells which baseline and fold it belongs to.
+fn tagged(fold: usize) -> Baselines<Score> {
+    let mut k = 0.0;
+    Baselines::<()>::default().map(|()| {
+        k += 1.0;
+        let v = 10.0 * fold as f64 + k;
+        Score {
+            js: v,
+            hand_rmse_cm: v + 0.1,
+            task_error_cm: v + 0.2,
+            realism: v + 0.3,
+            path_length_cm: v + 0.4,
+            peak_speed: v + 0.5,
+        }
+    })
+}
+
+#[test]
+fn baselines_serialise_one_key_each_and_average_field_by_field() {
+    let b = tagged(0);
+    // one top-level key per name, in order, holding that baseline's score
+    let v = serde_json::to_value(&b).unwrap();
+    let mut keys: Vec<&str> = v.as_object().unwrap().keys().map(String::as_str).collect();
+    keys.sort_unstable();
+    let mut sorted = Baselines::<Score>::NAMES.to_vec();
+    sorted.sort_unstable();
+    assert_eq!(keys, sorted);
+    for (k, (name, s)) in b.each().into_iter().enumerate() {
+        assert_eq!(name, Baselines::<Score>::NAMES[k]);
+        assert_eq!(s.js, k as f64 + 1.0);
+        assert_eq!(
+            serde_json::from_value::<Score>(v[name].clone()).unwrap(),
+            *s
+        );
+    }
+    assert_eq!(
+        serde_json::from_value::<Baselines<Score>>(v.clone()).unwrap(),
+        b
+    );
+    // files written before the registered blend existed still read, with a zero score there
+    let mut old = v.clone();
+    old.as_object_mut().unwrap().remove("registered_blend");
+    let back: Baselines<Score> = serde_json::from_value(old).unwrap();
+    assert_eq!(back.registered_blend, Score::default());
+    assert_eq!(back.joint_dmp, b.joint_dmp);
+    // any other missing key is an error naming it
+    let mut broken = v;
+    broken.as_object_mut().unwrap().remove("blend");
+    let e = serde_json::from_value::<Baselines<Score>>(broken).unwrap_err();
+    assert!(e.to_string().contains("blend"), "{e}");
+    // the mean of several folds is the field-wise mean of each baseline's scores
+    let folds = [tagged(0), tagged(1), tagged(3)];
+    let m = Baselines::mean(folds.iter());
+    for (k, (_, s)) in m.each().into_iter().enumerate() {
+        let each: Vec<Score> = folds.iter().map(|f| *f.each()[k].1).collect();
+        assert_eq!(*s, mean_score(&each));
+        assert!((s.js - (40.0 / 3.0 + k as f64 + 1.0)).abs() < 1e-12);
+    }
+    // try_map stops at the first error
+    let mut seen = 0;
+    let r: Result<Baselines<()>, usize> = b.try_map(|s| {
+        seen += 1;
+        if s.js == 3.0 { Err(seen) } else { Ok(()) }
+    });
+    assert_eq!(r, Err(3));
+}
+
 #[test]
 fn path_and_speed_of_a_straight_uniform_path() {
     // 11 points, 1 cm apart: length 10 cm, peak speed 10 cm per duration
@@ -226,33 +293,32 @@ fn baselines_reproduce_a_training_movement_asked_for_at_its_own_task_value() {
             .collect();
         assert!((judge.task_value - values[k]).abs() < 1e-15);
         let moves = baseline_movements(&train.seqs, &values, &judge, &Default::default()).unwrap();
-        let get = |n: &str| &moves.iter().find(|m| m.0 == n).unwrap().1;
         // the nearest in task value is the movement itself; so is the best training movement
-        assert_eq!(get("nearest_task_copy"), &real);
-        assert_eq!(get("best_demo"), &real);
+        assert_eq!(&moves.nearest_task_copy, &real);
+        assert_eq!(&moves.best_demo, &real);
         let s = judge.score(&real).unwrap();
         assert!(s.js == 0.0 && s.hand_rmse_cm == 0.0 && s.task_error_cm == 0.0);
         assert!((s.realism - 1.0).abs() < 1e-12);
         // the blend at λ ∈ {0, 1} of its bracketing pair is the movement itself
-        let e = (get("blend") - &real).abs().max();
+        let e = (&moves.blend - &real).abs().max();
         assert!(e < 1e-12, "blend differs by {e}");
         // the calibrated blend reaches the task value
-        let c = judge.score(get("calibrated_blend")).unwrap();
+        let c = judge.score(&moves.calibrated_blend).unwrap();
         assert!(c.task_error_cm < 1e-6, "{}", c.task_error_cm);
         // so does the registered blend within the benchmark's 1 cm (registration reads
         // between frames, which can lower the peak of the highest movement below its own
         // value)
-        let r = judge.score(get("registered_blend")).unwrap();
+        let r = judge.score(&moves.registered_blend).unwrap();
         assert!(r.task_error_cm < 1.0, "{}", r.task_error_cm);
         // the mean is the mean
         let mut mean = DMatrix::zeros(33, train.seqs.dim());
         for s in 0..4 {
             mean += train.seqs.sequence(s) / 4.0;
         }
-        assert!((get("mean_demo") - mean).abs().max() < 1e-12);
+        assert!((&moves.mean_demo - mean).abs().max() < 1e-12);
         // the joint-space DMP is the one learned on the movement itself, run between its own
         // first and last poses (the blended endpoints at λ ∈ {0, 1})
-        let j = get("joint_dmp");
+        let j = &moves.joint_dmp;
         let own = modulation::learn(&Default::default(), &real).unwrap();
         let (z0, g) = modulation::endpoints(&real);
         let want = modulation::generate(&own, &z0, &g, 33).unwrap();

@@ -46,16 +46,22 @@ fn table_header() -> (Vec<Rich>, Vec<Align>) {
 /// The baselines and references of a set (identical in every cell's means).
 fn baselines(m: &GroundTruthMean) -> Vec<(&'static str, Score)> {
     let mut v = vec![
-        ("baseline: nearest task copy", m.nearest_task_copy),
-        ("baseline: blend (task λ)", m.blend),
-        ("baseline: calibrated blend", m.calibrated_blend),
+        ("baseline: nearest task copy", m.baselines.nearest_task_copy),
+        ("baseline: blend (task λ)", m.baselines.blend),
+        ("baseline: calibrated blend", m.baselines.calibrated_blend),
         (
             "baseline: registered blend (all movements, registered in time)",
-            m.registered_blend,
+            m.baselines.registered_blend,
         ),
-        ("baseline: joint-space DMP", m.joint_dmp),
-        ("reference: mean of the training movements", m.mean_demo),
-        ("reference: best training movement (oracle)", m.best_demo),
+        ("baseline: joint-space DMP", m.baselines.joint_dmp),
+        (
+            "reference: mean of the training movements",
+            m.baselines.mean_demo,
+        ),
+        (
+            "reference: best training movement (oracle)",
+            m.baselines.best_demo,
+        ),
     ];
     if let Some(b) = m.best_modulation {
         v.push(("reference: best modulation, SS-GPLVM (oracle)", b));
@@ -127,10 +133,10 @@ fn set_table(doc: &mut Document, g: &GroundTruth, set: &str) {
     // The goals of the benchmark for the default fit.
     let t = ss.task;
     let competitors = [
-        ("nearest task copy", ss.nearest_task_copy),
-        ("blend", ss.blend),
-        ("calibrated blend", ss.calibrated_blend),
-        ("joint-space DMP", ss.joint_dmp),
+        ("nearest task copy", ss.baselines.nearest_task_copy),
+        ("blend", ss.baselines.blend),
+        ("calibrated blend", ss.baselines.calibrated_blend),
+        ("joint-space DMP", ss.baselines.joint_dmp),
     ];
     let beats = |f: fn(&Score) -> f64| {
         competitors
@@ -156,7 +162,7 @@ fn set_table(doc: &mut Document, g: &GroundTruth, set: &str) {
             "outside"
         }
     };
-    let r = ss.registered_blend;
+    let r = ss.baselines.registered_blend;
     doc.para(lit(format!(
         "{set}, default fit ({} from the lines): task error {} cm (goal ≤ 1 cm: {}); ≥ 10 % \
          below the baseline in nMSE for {} of the 4 baselines of the goal and in wrist RMS for \
@@ -189,10 +195,10 @@ fn set_table(doc: &mut Document, g: &GroundTruth, set: &str) {
         inside(t.peak_speed, smin, smax),
         fixed(smin, 1),
         fixed(smax, 1),
-        fixed(ss.mean_demo.js, 2),
-        fixed(ss.mean_demo.hand_rmse_cm, 1),
-        fixed(ss.mean_demo.task_error_cm, 1),
-        fixed(ss.mean_demo.realism, 2),
+        fixed(ss.baselines.mean_demo.js, 2),
+        fixed(ss.baselines.mean_demo.hand_rmse_cm, 1),
+        fixed(ss.baselines.mean_demo.task_error_cm, 1),
+        fixed(ss.baselines.mean_demo.realism, 2),
     )));
 }
 

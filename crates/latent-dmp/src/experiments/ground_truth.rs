@@ -122,7 +122,8 @@ use crate::init::Init;
 use crate::latent::Method;
 use crate::latent::fit::{FitSpec, SequencePrior};
 use crate::pipeline::baselines::{
-    Judge, Score, baseline_movements, mean_score, path_and_speed, peak_height, registered_blend,
+    Baselines, Judge, Score, baseline_movements, mean_score, path_and_speed, peak_height,
+    registered_blend,
 };
 use crate::pipeline::registration::{Registration, extension_landmarks, register};
 use crate::pipeline::{
@@ -423,22 +424,10 @@ pub struct GroundTruthRow {
     pub task: Score,
     /// Every way of serving the request, from the same fit.
     pub variants: Vec<Variant>,
-    /// Baseline: nearest training movement in task value, copied.
-    pub nearest_task_copy: Score,
-    /// Baseline: blend of the bracketing pair, λ from the task values.
-    pub blend: Score,
-    /// Baseline: blend of the bracketing pair, λ calibrated to the task value.
-    pub calibrated_blend: Score,
-    /// Baseline: kernel-weighted average of the registered training movements, calibrated
-    /// ([`registered_blend`]).
-    #[serde(default)]
-    pub registered_blend: Score,
-    /// Baseline: joint-space DMP with blended endpoints.
-    pub joint_dmp: Score,
-    /// Reference: mean of the training movements.
-    pub mean_demo: Score,
-    /// Reference: the training movement of lowest nMSE (oracle).
-    pub best_demo: Score,
+    /// Scores of the baselines and references (one key each: `nearest_task_copy`, `blend`,
+    /// `calibrated_blend`, `registered_blend`, `joint_dmp`, `mean_demo`, `best_demo`).
+    #[serde(flatten)]
+    pub baselines: Baselines<Score>,
     /// Reference: best modulation of the model (oracle), when computed.
     pub best_modulation: Option<Score>,
     /// Fit time, seconds.
@@ -461,20 +450,8 @@ pub struct GroundTruthMean {
     /// Every way of serving the request (means, as in [`GroundTruthRow::variants`]).
     pub variants: Vec<Variant>,
     /// Baselines and references, as in [`GroundTruthRow`].
-    pub nearest_task_copy: Score,
-    /// Blend, λ from the task values.
-    pub blend: Score,
-    /// Blend, λ calibrated.
-    pub calibrated_blend: Score,
-    /// Registered blend.
-    #[serde(default)]
-    pub registered_blend: Score,
-    /// Joint-space DMP.
-    pub joint_dmp: Score,
-    /// Mean of the training movements.
-    pub mean_demo: Score,
-    /// Best training movement (oracle).
-    pub best_demo: Score,
+    #[serde(flatten)]
+    pub baselines: Baselines<Score>,
     /// Best modulation (oracle), when computed for every held-out movement.
     pub best_modulation: Option<Score>,
 }
@@ -562,7 +539,8 @@ struct Fold {
     held_out: usize,
     task_value: f64,
     extrapolated: bool,
-    baselines: Vec<(&'static str, DMatrix<f64>, Score)>,
+    movements: Baselines<DMatrix<f64>>,
+    scores: Baselines<Score>,
     /// Registered blend at every bandwidth of [`BANDWIDTH_GRID`].
     sensitivity: Vec<Score>,
 }
@@ -595,12 +573,8 @@ fn baselines_of(
         .collect::<Result<_, ExperimentError>>()?;
     let lo = values.iter().copied().fold(f64::INFINITY, f64::min);
     let hi = values.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-    let moves = baseline_movements(&train.seqs, &values, &judge, &DmpParams::default())?;
-    let mut baselines = Vec::with_capacity(moves.len());
-    for (name, y) in moves {
-        let s = judge.score(&y)?;
-        baselines.push((name, y, s));
-    }
+    let movements = baseline_movements(&train.seqs, &values, &judge, &DmpParams::default())?;
+    let scores = movements.try_map(|y| judge.score(y))?;
     let seqs: Vec<DMatrix<f64>> = (0..train.seqs.n_seq())
         .map(|s| train.seqs.sequence(s))
         .collect();
@@ -619,7 +593,8 @@ fn baselines_of(
         held_out,
         task_value: judge.task_value,
         extrapolated: judge.task_value < lo || judge.task_value > hi,
-        baselines,
+        movements,
+        scores,
         sensitivity,
     })
 }
@@ -807,13 +782,6 @@ pub fn run(
             });
         }
     }
-    let score_of = |fold: &Fold, name: &str| {
-        fold.baselines
-            .iter()
-            .find(|b| b.0 == name)
-            .map(|b| b.2)
-            .unwrap_or_default()
-    };
     for (&(f, c), r) in jobs.iter().zip(&results) {
         let fold = &folds[f];
         let set = &sets[fold.set];
@@ -830,13 +798,7 @@ pub fn run(
             realism: r.task.realism,
             task: r.task,
             variants: r.variants.clone(),
-            nearest_task_copy: score_of(fold, "nearest_task_copy"),
-            blend: score_of(fold, "blend"),
-            calibrated_blend: score_of(fold, "calibrated_blend"),
-            registered_blend: score_of(fold, "registered_blend"),
-            joint_dmp: score_of(fold, "joint_dmp"),
-            mean_demo: score_of(fold, "mean_demo"),
-            best_demo: score_of(fold, "best_demo"),
+            baselines: fold.scores.clone(),
             best_modulation: r.best_modulation,
             fit_seconds: r.fit_seconds,
         });
@@ -874,13 +836,7 @@ pub fn run(
                 n: rows.len(),
                 task: m(|r| r.task),
                 variants,
-                nearest_task_copy: m(|r| r.nearest_task_copy),
-                blend: m(|r| r.blend),
-                calibrated_blend: m(|r| r.calibrated_blend),
-                registered_blend: m(|r| r.registered_blend),
-                joint_dmp: m(|r| r.joint_dmp),
-                mean_demo: m(|r| r.mean_demo),
-                best_demo: m(|r| r.best_demo),
+                baselines: Baselines::mean(rows.iter().map(|r| &r.baselines)),
                 best_modulation: bm.filter(|v| !v.is_empty()).map(|v| mean_score(&v)),
             });
         }
@@ -929,8 +885,8 @@ pub fn run(
             "generated".to_string(),
             to_p3(&body.hand_vectors(&results[ji].generated, hand)?),
         ));
-        for (name, y, _) in &folds[fi].baselines {
-            if *name == "best_demo" {
+        for (name, y) in folds[fi].movements.each() {
+            if name == "best_demo" {
                 continue;
             }
             paths.push((name.to_string(), to_p3(&body.hand_vectors(y, hand)?)));

@@ -89,6 +89,107 @@ pub struct Score {
     pub peak_speed: f64,
 }
 
+/// One value per baseline and reference of the [module docs](self): their movements
+/// ([`baseline_movements`]), their [`Score`]s, or means of scores. Serialised as one key per
+/// baseline (`nearest_task_copy`, `blend`, …), in the order of [`Baselines::NAMES`].
+///
+/// # Example
+/// ```
+/// use latent_dmp::pipeline::baselines::Baselines;
+/// let b = Baselines::<f64>::default().map(|x| x + 1.0);
+/// assert_eq!(b.each().len(), Baselines::<f64>::NAMES.len());
+/// assert!(b.each().iter().all(|(_, v)| **v == 1.0));
+/// ```
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(bound(deserialize = "T: Deserialize<'de> + Default"))]
+pub struct Baselines<T> {
+    /// The training movement nearest in task value, copied.
+    pub nearest_task_copy: T,
+    /// Blend of the bracketing pair, λ from the task values.
+    pub blend: T,
+    /// Blend of the bracketing pair, λ calibrated to the task value.
+    pub calibrated_blend: T,
+    /// Kernel-weighted average of the registered training movements, calibrated
+    /// ([`registered_blend`]; absent from files written before it existed).
+    #[serde(default)]
+    pub registered_blend: T,
+    /// Joint-space DMP with blended endpoints.
+    pub joint_dmp: T,
+    /// Reference: the mean of the training movements.
+    pub mean_demo: T,
+    /// Reference: the training movement of lowest nMSE (sees the answer).
+    pub best_demo: T,
+}
+
+impl<T> Baselines<T> {
+    /// The baselines' names, as serialised.
+    pub const NAMES: [&'static str; 7] = [
+        "nearest_task_copy",
+        "blend",
+        "calibrated_blend",
+        "registered_blend",
+        "joint_dmp",
+        "mean_demo",
+        "best_demo",
+    ];
+
+    /// `(name, value)` of every baseline, in the order of [`NAMES`](Self::NAMES).
+    pub fn each(&self) -> [(&'static str, &T); 7] {
+        let n = Self::NAMES;
+        [
+            (n[0], &self.nearest_task_copy),
+            (n[1], &self.blend),
+            (n[2], &self.calibrated_blend),
+            (n[3], &self.registered_blend),
+            (n[4], &self.joint_dmp),
+            (n[5], &self.mean_demo),
+            (n[6], &self.best_demo),
+        ]
+    }
+
+    /// Apply a fallible `f` to every baseline, stopping at the first error.
+    ///
+    /// # Errors
+    /// The first error of `f`.
+    pub fn try_map<U, E>(&self, mut f: impl FnMut(&T) -> Result<U, E>) -> Result<Baselines<U>, E> {
+        Ok(Baselines {
+            nearest_task_copy: f(&self.nearest_task_copy)?,
+            blend: f(&self.blend)?,
+            calibrated_blend: f(&self.calibrated_blend)?,
+            registered_blend: f(&self.registered_blend)?,
+            joint_dmp: f(&self.joint_dmp)?,
+            mean_demo: f(&self.mean_demo)?,
+            best_demo: f(&self.best_demo)?,
+        })
+    }
+
+    /// Apply `f` to every baseline.
+    pub fn map<U>(&self, mut f: impl FnMut(&T) -> U) -> Baselines<U> {
+        match self.try_map(|v| Ok::<U, std::convert::Infallible>(f(v))) {
+            Ok(b) => b,
+            Err(never) => match never {},
+        }
+    }
+}
+
+impl Baselines<Score> {
+    /// Field-wise means ([`mean_score`]) of the scores of several folds.
+    pub fn mean<'a>(v: impl IntoIterator<Item = &'a Baselines<Score>> + Clone) -> Self {
+        let m = |f: fn(&Baselines<Score>) -> Score| {
+            mean_score(&v.clone().into_iter().map(f).collect::<Vec<_>>())
+        };
+        Self {
+            nearest_task_copy: m(|b| b.nearest_task_copy),
+            blend: m(|b| b.blend),
+            calibrated_blend: m(|b| b.calibrated_blend),
+            registered_blend: m(|b| b.registered_blend),
+            joint_dmp: m(|b| b.joint_dmp),
+            mean_demo: m(|b| b.mean_demo),
+            best_demo: m(|b| b.best_demo),
+        }
+    }
+}
+
 /// Scores movements against one real movement, with a training set's nMSE normalisation.
 pub struct Judge<'a> {
     body: &'a Body,
@@ -286,15 +387,14 @@ pub fn registered_blend(
     Ok((average(c), err))
 }
 
-/// Movements of the baselines and references that need no latent model, for one fold:
-/// `(name, movement)` in the order nearest task copy, blend, calibrated blend, registered
-/// blend, joint DMP, mean of the training movements, best training movement.
+/// Movements of the baselines and references that need no latent model, for one fold (see
+/// the [module docs](self)).
 pub fn baseline_movements(
     training: &Sequences,
     task_values: &[f64],
     judge: &Judge<'_>,
     dmp: &DmpParams,
-) -> Result<Vec<(&'static str, DMatrix<f64>)>, PipelineError> {
+) -> Result<Baselines<DMatrix<f64>>, PipelineError> {
     let h = judge.task_value;
     let n = training.n_seq();
     let seq: Vec<DMatrix<f64>> = (0..n).map(|s| training.sequence(s)).collect();
@@ -351,15 +451,15 @@ pub fn baseline_movements(
             best = (s, k);
         }
     }
-    Ok(vec![
-        ("nearest_task_copy", seq[nearest].clone()),
-        ("blend", blend(&seq[a], &seq[b], lambda)),
-        ("calibrated_blend", blend(&seq[a], &seq[b], lc)),
-        ("registered_blend", reg),
-        ("joint_dmp", yj),
-        ("mean_demo", mean),
-        ("best_demo", seq[best.1].clone()),
-    ])
+    Ok(Baselines {
+        nearest_task_copy: seq[nearest].clone(),
+        blend: blend(&seq[a], &seq[b], lambda),
+        calibrated_blend: blend(&seq[a], &seq[b], lc),
+        registered_blend: reg,
+        joint_dmp: yj,
+        mean_demo: mean,
+        best_demo: seq[best.1].clone(),
+    })
 }
 
 /// Field-wise mean of scores.

@@ -51,7 +51,7 @@
 //!   2009, §IV-B (error measures).
 //! * GPmat `fgplvmOptimisePoint` (projection of new poses).
 
-use super::baselines::{Judge, Score, baseline_movements};
+use super::baselines::{Baselines, Judge, Score, baseline_movements};
 use super::demos::Demonstrations;
 use super::modulation::{self, modulation_errors};
 use super::{Generator, LatentDmpModel, PipelineError, Request, TaskValue};
@@ -546,7 +546,7 @@ pub fn evaluate<M: LatentModel>(
         let (mut task_value, mut e_task, mut task_hand, mut extrapolated) =
             (None, None, None, false);
         let given = new.task_values.as_ref().and_then(|v| v.get(s).cloned());
-        let mut task_scores: Option<(Score, Vec<(&'static str, Score)>)> = None;
+        let mut task_scores: Option<(Score, Baselines<Score>)> = None;
         if let (Some(reg), true) = (&model.task, has_hand || given.is_some()) {
             let h = match given {
                 Some(h) => h,
@@ -576,18 +576,11 @@ pub fn evaluate<M: LatentModel>(
             let values: Vec<f64> = model.demos.iter().filter_map(|r| r.task_scalar()).collect();
             let judge = Judge::new(&model.body, model.hand, model.training.y(), y.clone())?;
             let moves = baseline_movements(&training, &values, &judge, &model.provenance.dmp)?;
-            let mut scored = Vec::with_capacity(moves.len() + 1);
-            for (name, m) in &moves {
-                scored.push((*name, judge.score(m)?));
-            }
+            let scored = moves.try_map(|m| judge.score(m))?;
             let y3 = model.generate(&Request::task(h).extrapolating(), t)?.joints;
             task_scores = Some((judge.score(&y3)?, scored));
         }
-        let pick = |name: &str, f: fn(&Score) -> f64| {
-            task_scores
-                .as_ref()
-                .and_then(|(_, v)| v.iter().find(|(n, _)| *n == name).map(|(_, s)| f(s)))
-        };
+        let pick = |f: fn(&Baselines<Score>) -> f64| task_scores.as_ref().map(|(_, b)| f(b));
 
         // baselines
         let mut copy = (f64::INFINITY, 0usize, DMatrix::zeros(0, 0));
@@ -639,23 +632,23 @@ pub fn evaluate<M: LatentModel>(
             joint_dmp_hand_rmse_cm: joint_hand,
             task_peak_error_cm: task_scores.as_ref().map(|(s, _)| s.task_error_cm),
             task_realism: task_scores.as_ref().map(|(s, _)| s.realism),
-            mean_demo_js: pick("mean_demo", |s| s.js),
-            mean_demo_hand_rmse_cm: pick("mean_demo", |s| s.hand_rmse_cm),
-            mean_demo_realism: pick("mean_demo", |s| s.realism),
-            nearest_task_copy_js: pick("nearest_task_copy", |s| s.js),
-            nearest_task_copy_hand_rmse_cm: pick("nearest_task_copy", |s| s.hand_rmse_cm),
-            nearest_task_copy_realism: pick("nearest_task_copy", |s| s.realism),
-            blend_js: pick("blend", |s| s.js),
-            blend_hand_rmse_cm: pick("blend", |s| s.hand_rmse_cm),
-            blend_realism: pick("blend", |s| s.realism),
-            calibrated_blend_js: pick("calibrated_blend", |s| s.js),
-            calibrated_blend_hand_rmse_cm: pick("calibrated_blend", |s| s.hand_rmse_cm),
-            calibrated_blend_task_error_cm: pick("calibrated_blend", |s| s.task_error_cm),
-            calibrated_blend_realism: pick("calibrated_blend", |s| s.realism),
-            registered_blend_js: pick("registered_blend", |s| s.js),
-            registered_blend_hand_rmse_cm: pick("registered_blend", |s| s.hand_rmse_cm),
-            registered_blend_task_error_cm: pick("registered_blend", |s| s.task_error_cm),
-            registered_blend_realism: pick("registered_blend", |s| s.realism),
+            mean_demo_js: pick(|b| b.mean_demo.js),
+            mean_demo_hand_rmse_cm: pick(|b| b.mean_demo.hand_rmse_cm),
+            mean_demo_realism: pick(|b| b.mean_demo.realism),
+            nearest_task_copy_js: pick(|b| b.nearest_task_copy.js),
+            nearest_task_copy_hand_rmse_cm: pick(|b| b.nearest_task_copy.hand_rmse_cm),
+            nearest_task_copy_realism: pick(|b| b.nearest_task_copy.realism),
+            blend_js: pick(|b| b.blend.js),
+            blend_hand_rmse_cm: pick(|b| b.blend.hand_rmse_cm),
+            blend_realism: pick(|b| b.blend.realism),
+            calibrated_blend_js: pick(|b| b.calibrated_blend.js),
+            calibrated_blend_hand_rmse_cm: pick(|b| b.calibrated_blend.hand_rmse_cm),
+            calibrated_blend_task_error_cm: pick(|b| b.calibrated_blend.task_error_cm),
+            calibrated_blend_realism: pick(|b| b.calibrated_blend.realism),
+            registered_blend_js: pick(|b| b.registered_blend.js),
+            registered_blend_hand_rmse_cm: pick(|b| b.registered_blend.hand_rmse_cm),
+            registered_blend_task_error_cm: pick(|b| b.registered_blend.task_error_cm),
+            registered_blend_realism: pick(|b| b.registered_blend.realism),
             joint_dmp_realism: joint_realism,
             fit_z0,
             fit_g,
