@@ -25,17 +25,7 @@ fn segments(which: &str) -> Vec<String> {
 }
 
 fn mocap_args(which: &str) -> Vec<String> {
-    let mut a = vec![
-        "--asf".to_string(),
-        data().join("cmu/13.asf").display().to_string(),
-        "--amc".to_string(),
-        data().join("cmu/13_17.amc").display().to_string(),
-    ];
-    for seg in segments(which) {
-        a.push("--segment".into());
-        a.push(seg);
-    }
-    a
+    common::mocap_args(&segments(which))
 }
 
 /// Peak height of the left wrist above the left shoulder in a BVH file (joints `lhand`

@@ -13,17 +13,13 @@ use std::process::Command;
 fn fit_model(dir: &std::path::Path) -> std::path::PathBuf {
     let model = dir.join("punches.json");
     let set = load_punch_set(data().join("punches.json")).unwrap();
-    let mut args: Vec<String> = vec![
-        "fit".into(),
-        "--asf".into(),
-        data().join("cmu/13.asf").display().to_string(),
-        "--amc".into(),
-        data().join("cmu/13_17.amc").display().to_string(),
-    ];
-    for p in &set.training {
-        args.push("--segment".into());
-        args.push(format!("{}:{}", p.window.start, p.window.end));
-    }
+    let windows: Vec<String> = set
+        .training
+        .iter()
+        .map(|p| format!("{}:{}", p.window.start, p.window.end))
+        .collect();
+    let mut args = vec!["fit".to_string()];
+    args.extend(common::mocap_args(&windows));
     args.extend(["--frames", "33", "--iters", "40", "--out", s(&model)].map(String::from));
     run(&args.iter().map(String::as_str).collect::<Vec<_>>());
     model

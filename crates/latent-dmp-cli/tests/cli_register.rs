@@ -3,7 +3,7 @@
 //! fitting and no file is written.
 
 mod common;
-use common::{data, s};
+use common::s;
 
 use latent_dmp::pipeline::LatentDmpModel;
 use latent_dmp::pipeline::registration::{Registration, peak_speed_landmarks};
@@ -89,21 +89,10 @@ fn extension_without_a_hand_and_unknown_names_are_refused_and_write_nothing() {
 fn punches_registered_at_full_extension() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("punches.json");
-    let (asf, amc) = (data().join("cmu/13.asf"), data().join("cmu/13_17.amc"));
-    let o = latent_dmp(&[
-        "fit",
-        "--asf",
-        s(&asf),
-        "--amc",
-        s(&amc),
-        "--segment",
-        "2578:2647",
-        "--segment",
-        "348:405",
-        "--segment",
-        "3905:3970",
-        "--segment",
-        "2020:2096",
+    let mocap = common::mocap_args(&["2578:2647", "348:405", "3905:3970", "2020:2096"]);
+    let mut args = vec!["fit"];
+    args.extend(common::strs(&mocap));
+    args.extend([
         "--frames",
         "33",
         "--method",
@@ -113,6 +102,7 @@ fn punches_registered_at_full_extension() {
         "--out",
         s(&out),
     ]);
+    let o = latent_dmp(&args);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let model = LatentDmpModel::load(&out).unwrap();
     assert_eq!(model.provenance.registration, Registration::Extension);

@@ -6,7 +6,7 @@
 //! `LATENT_DMP_CHROMIUM` to use another binary.
 
 mod common;
-use common::{body_attribute, chromium, data, run, s};
+use common::{body_attribute, chromium, run, s};
 
 use latent_dmp_cli::viewer::{SCENE_ELEMENT_ID, ViewerScene};
 use std::path::{Path, PathBuf};
@@ -15,26 +15,11 @@ use std::time::{Duration, Instant};
 
 fn fit_punches(dir: &Path) -> PathBuf {
     let model = dir.join("punches.json");
-    let (asf, amc) = (data().join("cmu/13.asf"), data().join("cmu/13_17.amc"));
-    run(&[
-        "fit",
-        "--asf",
-        s(&asf),
-        "--amc",
-        s(&amc),
-        "--segment",
-        "2578:2647",
-        "--segment",
-        "348:405",
-        "--segment",
-        "3905:3970",
-        "--frames",
-        "33",
-        "--iters",
-        "50",
-        "--out",
-        s(&model),
-    ]);
+    let mocap = common::mocap_args(&["2578:2647", "348:405", "3905:3970"]);
+    let mut args = vec!["fit"];
+    args.extend(common::strs(&mocap));
+    args.extend(["--frames", "33", "--iters", "50", "--out", s(&model)]);
+    run(&args);
     model
 }
 

@@ -24,6 +24,27 @@ pub fn run(args: &[&str]) -> Output {
     out
 }
 
+/// `--asf`/`--amc` of the vendored CMU trial 13_17 and one `--segment` per frame window
+/// (`"start:end"`).
+pub fn mocap_args<S: AsRef<str>>(segments: &[S]) -> Vec<String> {
+    let mut a = vec![
+        "--asf".to_string(),
+        data().join("cmu/13.asf").display().to_string(),
+        "--amc".to_string(),
+        data().join("cmu/13_17.amc").display().to_string(),
+    ];
+    for seg in segments {
+        a.push("--segment".into());
+        a.push(seg.as_ref().to_string());
+    }
+    a
+}
+
+/// `owned` as the `&str` arguments [`run`] takes.
+pub fn strs(owned: &[String]) -> Vec<&str> {
+    owned.iter().map(String::as_str).collect()
+}
+
 /// A path as `&str` (the test paths are UTF-8).
 pub fn s(p: &Path) -> &str {
     p.to_str().unwrap()
