@@ -12,11 +12,13 @@ use latent_dmp::latent::Method;
 use latent_dmp::latent::fit::{FitSpec, SequencePrior};
 use latent_dmp::pipeline::baselines::{
     Baselines, Judge, REGISTERED_BLEND_BANDWIDTH, Score, baseline_movements, blend, bracket,
-    calibrate_blend, kernel_weights, mean_score, path_and_speed, registered_blend,
+    calibrate_blend, kernel_weights, mean_score, path_and_speed, realism_among, registered_blend,
 };
 use latent_dmp::pipeline::task::solve_nearest;
 use latent_dmp::pipeline::{LatentDmpModel, ModelMeta, Request, TaskMode};
 use nalgebra::{DMatrix, Vector3};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
 use std::path::PathBuf;
 use std::sync::OnceLock;
 
@@ -260,6 +262,41 @@ fn baselines_serialise_one_key_each_and_average_field_by_field() {
 }
 
 #[test]
+fn realism_among_real_movements_is_reciprocal_and_brackets_its_means() {
+    let mut rng = ChaCha8Rng::seed_from_u64(17);
+    for _ in 0..50 {
+        let n = rng.random_range(2..12);
+        let ps: Vec<(f64, f64)> = (0..n)
+            .map(|_| {
+                (
+                    rng.random_range(50.0..200.0),
+                    rng.random_range(100.0..600.0),
+                )
+            })
+            .collect();
+        let r = realism_among(&ps).unwrap();
+        // the pair (j, k) scores the reciprocal of (k, j): min·max = 1, mean ≥ 1
+        assert!((r.min * r.max - 1.0).abs() < 1e-12, "{r:?}");
+        assert!(r.mean >= 1.0 - 1e-12);
+        assert!(r.min <= r.held_out_mean_min && r.held_out_mean_min <= r.mean);
+        assert!(r.mean <= r.held_out_mean_max && r.held_out_mean_max <= r.max);
+        // it is the realism a judge gives: the longest-and-fastest judged against the slowest
+        let key = |&(l, s): &(f64, f64)| l * s;
+        let hi = ps.iter().copied().map(|p| key(&p)).fold(0.0, f64::max);
+        let lo = ps
+            .iter()
+            .copied()
+            .map(|p| key(&p))
+            .fold(f64::INFINITY, f64::min);
+        assert!((r.max - (hi / lo).sqrt()).abs() < 1e-12 * r.max);
+    }
+    assert_eq!(realism_among(&[(1.0, 1.0)]), None);
+    // equal movements: every value is 1
+    let r = realism_among(&[(3.0, 4.0); 3]).unwrap();
+    assert_eq!((r.min, r.max, r.mean), (1.0, 1.0, 1.0));
+}
+
+#[test]
 fn path_and_speed_of_a_straight_uniform_path() {
     // 11 points, 1 cm apart: length 10 cm, peak speed 10 cm per duration
     let v: Vec<Vector3<f64>> = (0..11)
@@ -406,6 +443,15 @@ fn same_seed_same_numbers_whatever_the_thread_count() {
     assert_eq!(a.means.len(), 3);
     assert!(a.means.iter().any(|m| m.method == "ss-gplvm-task"));
     assert_eq!(a.figures.len(), 1);
+    // the real movements' realism range is that of their path lengths and peak speeds
+    let ps: Vec<(f64, f64)> = a
+        .movements
+        .iter()
+        .map(|m| (m.path_length_cm, m.peak_speed))
+        .collect();
+    assert_eq!(a.real_realism.len(), 1);
+    assert_eq!(a.real_realism[0].set, a.movements[0].set);
+    assert_eq!(Some(a.real_realism[0].range), realism_among(&ps));
     for r in &a.rows {
         assert!(r.task.js.is_finite() && r.task.task_error_cm.is_finite());
         assert_eq!(r.variants.len(), 12);

@@ -120,7 +120,9 @@ fn set_table(doc: &mut Document, g: &GroundTruth, set: &str) {
             .collect();
         doc.table(
             Some(lit(format!(
-                "{set}, {} from the lines: the ways of serving the task request from the same                  fits (the latent sequence the DMP is learned on / the task map, interpolated                  or calibrated to the requested height).",
+                "{set}, {} from the lines: the ways of serving the task request from the same \
+                 fits (the latent sequence the DMP is learned on / the task map, interpolated \
+                 or calibrated to the requested height).",
                 method_label(DEFAULT.0)
             ))),
             Table {
@@ -163,6 +165,23 @@ fn set_table(doc: &mut Document, g: &GroundTruth, set: &str) {
         }
     };
     let r = ss.baselines.registered_blend;
+    let realism = match g.real_realism.iter().find(|r| r.set == set) {
+        Some(rr) => format!(
+            "mean realism {} ({} the range of the real movements judged against one another, \
+             {}–{}, and of their means per held-out movement, {}–{})",
+            fixed(t.realism, 2),
+            inside(
+                t.realism,
+                rr.range.held_out_mean_min,
+                rr.range.held_out_mean_max
+            ),
+            fixed(rr.range.min, 2),
+            fixed(rr.range.max, 2),
+            fixed(rr.range.held_out_mean_min, 2),
+            fixed(rr.range.held_out_mean_max, 2),
+        ),
+        None => format!("mean realism {}", fixed(t.realism, 2)),
+    };
     doc.para(lit(format!(
         "{set}, default fit ({} from the lines): task error {} cm (goal ≤ 1 cm: {}); ≥ 10 % \
          below the baseline in nMSE for {} of the 4 baselines of the goal and in wrist RMS for \
@@ -170,8 +189,8 @@ fn set_table(doc: &mut Document, g: &GroundTruth, set: &str) {
          wrist RMS {} cm, task error {} cm, realism {}; the model is {} in nMSE and {} in \
          wrist RMS); mean \
          path length {} cm ({} the real movements' range {}–{} cm), mean peak speed {} cm per \
-         duration ({} the range {}–{}). Mean of the training movements: nMSE {}, wrist RMS {} \
-         cm, task error {} cm, realism {}.",
+         duration ({} the range {}–{}); {}. Mean of the training movements: nMSE {}, wrist RMS {} cm, task error {} cm, realism \
+         {}.",
         method_label(DEFAULT.0),
         fixed(t.task_error_cm, 2),
         if t.task_error_cm <= 1.0 {
@@ -195,6 +214,7 @@ fn set_table(doc: &mut Document, g: &GroundTruth, set: &str) {
         inside(t.peak_speed, smin, smax),
         fixed(smin, 1),
         fixed(smax, 1),
+        realism,
         fixed(ss.baselines.mean_demo.js, 2),
         fixed(ss.baselines.mean_demo.hand_rmse_cm, 1),
         fixed(ss.baselines.mean_demo.task_error_cm, 1),

@@ -20,7 +20,11 @@
 //! with blended endpoints) and for the references that are not competitors: the mean of the
 //! training movements (blind to the task), the best training movement and the best
 //! modulation of the model ([`evaluate()`](crate::pipeline::evaluate()); both see the answer;
-//! the latter for the cells of [`GroundTruthConfig::best_modulation_cells`]).
+//! the latter for the cells of [`GroundTruthConfig::best_modulation_cells`]). The range a
+//! generated movement's realism is set against is that of the real movements judged
+//! against one another ([`GroundTruth::real_realism`],
+//! [`realism_among`]): on 13_17, 0.60–1.66 over all ordered pairs of left jabs and
+//! 0.70–1.43 of right crosses, 0.70–1.28 and 0.83–1.25 as means per held-out movement.
 //!
 //! # Task-aligned sequence prior and translation line (measured)
 //! Beyond the paper, two ways of making the SS-GPLVM's latent order follow the task were
@@ -122,8 +126,8 @@ use crate::init::Init;
 use crate::latent::Method;
 use crate::latent::fit::{FitSpec, SequencePrior};
 use crate::pipeline::baselines::{
-    Baselines, Judge, Score, baseline_movements, mean_score, path_and_speed, peak_height,
-    registered_blend,
+    Baselines, Judge, RealismRange, Score, baseline_movements, mean_score, path_and_speed,
+    peak_height, realism_among, registered_blend,
 };
 use crate::pipeline::registration::{Registration, extension_landmarks, register};
 use crate::pipeline::{
@@ -505,6 +509,17 @@ pub struct BandwidthScore {
     pub score: Score,
 }
 
+/// The realism of a set's real movements against one another
+/// ([`GroundTruth::real_realism`]).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SetRealism {
+    /// Set name.
+    pub set: String,
+    /// Range and means ([`realism_among`]).
+    #[serde(flatten)]
+    pub range: RealismRange,
+}
+
 /// Relative bandwidths of the registered blend's sensitivity table.
 pub const BANDWIDTH_GRID: [f64; 8] = [0.25, 0.5, 1.0, 1.5, 2.0, 3.0, 5.0, 10.0];
 
@@ -525,6 +540,10 @@ pub struct GroundTruth {
     /// is chosen on.
     #[serde(default)]
     pub registered_blend_sensitivity: Vec<BandwidthScore>,
+    /// Per set, the realism of every real movement judged against every other: the range
+    /// of real movements' own values that goal (iii) sets the generated movements against.
+    #[serde(default)]
+    pub real_realism: Vec<SetRealism>,
     /// Optimiser iterations of the fits.
     pub iterations: usize,
     /// Fits run.
@@ -768,9 +787,11 @@ pub fn run(
     };
     for set in sets {
         let body = &set.demos.body;
+        let mut path_speed = Vec::with_capacity(set.demos.demos.len());
         for (k, m) in set.demos.demos.iter().enumerate() {
             let v = body.hand_vectors(&set.demos.seqs.sequence(k), set.demos.hand)?;
             let (path, speed) = path_and_speed(&v);
+            path_speed.push((path, speed));
             out.movements.push(RealMovement {
                 set: set.name.clone(),
                 label: m.label.clone(),
@@ -779,6 +800,12 @@ pub fn run(
                 task_value: peak_height(&v),
                 path_length_cm: path,
                 peak_speed: speed,
+            });
+        }
+        if let Some(range) = realism_among(&path_speed) {
+            out.real_realism.push(SetRealism {
+                set: set.name.clone(),
+                range,
             });
         }
     }

@@ -89,6 +89,61 @@ pub struct Score {
     pub peak_speed: f64,
 }
 
+/// The realism of real movements against one another ([`realism_among`]): the range a
+/// generated movement's realism is set against.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct RealismRange {
+    /// Lowest realism of one real movement against another.
+    pub min: f64,
+    /// Highest.
+    pub max: f64,
+    /// Mean over all ordered pairs.
+    pub mean: f64,
+    /// Lowest of the means per held-out movement (each movement judged against the others).
+    pub held_out_mean_min: f64,
+    /// Highest of the means per held-out movement.
+    pub held_out_mean_max: f64,
+}
+
+/// Realism of every real movement as the prediction of every other, from their wrist path
+/// lengths and peak speeds `(L, S)` ([`path_and_speed`]): for the ordered pair $(j, k)$,
+/// $\sqrt{(L_j/L_k)(S_j/S_k)}$, the realism [`Judge::score`] gives movement $j$ judged
+/// against movement $k$. `None` for fewer than two movements.
+///
+/// # Example
+/// ```
+/// use latent_dmp::pipeline::baselines::realism_among;
+/// // twice as long, equally fast: realism √2 one way, 1/√2 the other
+/// let r = realism_among(&[(1.0, 1.0), (2.0, 1.0)]).unwrap();
+/// assert!((r.max - 2f64.sqrt()).abs() < 1e-12 && (r.min - 0.5f64.sqrt()).abs() < 1e-12);
+/// ```
+pub fn realism_among(path_speed: &[(f64, f64)]) -> Option<RealismRange> {
+    if path_speed.len() < 2 {
+        return None;
+    }
+    let mut all = Vec::new();
+    let mut means = Vec::new();
+    for (k, &(lk, sk)) in path_speed.iter().enumerate() {
+        let v: Vec<f64> = path_speed
+            .iter()
+            .enumerate()
+            .filter(|&(j, _)| j != k)
+            .map(|(_, &(lj, sj))| ((lj / lk) * (sj / sk)).sqrt())
+            .collect();
+        means.push(v.iter().sum::<f64>() / v.len() as f64);
+        all.extend(v);
+    }
+    let lo = |v: &[f64]| v.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = |v: &[f64]| v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    Some(RealismRange {
+        min: lo(&all),
+        max: hi(&all),
+        mean: all.iter().sum::<f64>() / all.len() as f64,
+        held_out_mean_min: lo(&means),
+        held_out_mean_max: hi(&means),
+    })
+}
+
 /// One value per baseline and reference of the [module docs](self): their movements
 /// ([`baseline_movements`]), their [`Score`]s, or means of scores. Serialised as one key per
 /// baseline (`nearest_task_copy`, `blend`, …), in the order of [`Baselines::NAMES`].
