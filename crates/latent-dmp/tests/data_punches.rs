@@ -91,6 +91,61 @@ fn fk_bone_lengths_and_rest_pose() {
 }
 
 #[test]
+fn forward_kinematics_of_a_few_bones_equals_the_full_skeletons() {
+    let t = trial();
+    let n = t.skel.bones.len();
+    let (hand, shoulder) = (
+        t.skel.require_bone("lwrist").unwrap(),
+        t.skel.require_bone("lhumerus").unwrap(),
+    );
+    // recorded frames and frames perturbed far from them, every bone set of one to four
+    for i in (0..t.motion.n_frames()).step_by(97) {
+        let mut frame = t.motion.frame(i).to_vec();
+        for (k, v) in frame.iter_mut().enumerate() {
+            *v += 40.0 * ((i * 31 + k * 7) as f64).sin();
+        }
+        for opts in [
+            FkOptions::default(),
+            FkOptions {
+                zero_root_translation: true,
+            },
+        ] {
+            let full = t.skel.forward(&frame, t.motion.unit, opts).unwrap();
+            let sets: [Vec<usize>; 4] = [
+                vec![hand, shoulder],
+                vec![(i * 13) % n],
+                vec![n - 1, 0, (i * 5) % n],
+                vec![3 % n, 3 % n, hand, (i * 3) % n],
+            ];
+            for wanted in &sets {
+                let part = t
+                    .skel
+                    .forward_bones(&frame, t.motion.unit, opts, wanted)
+                    .unwrap();
+                let expected: Vec<_> = wanted
+                    .iter()
+                    .map(|&b| (full.start[b], full.end[b]))
+                    .collect();
+                // the same operations in the same order: equal to the last bit
+                assert_eq!(part, expected, "frame {i}, bones {wanted:?}");
+            }
+        }
+    }
+    // a bone outside the skeleton and a frame of the wrong length are errors
+    let frame = t.motion.frame(0);
+    let e = t
+        .skel
+        .forward_bones(frame, t.motion.unit, FkOptions::default(), &[n])
+        .unwrap_err();
+    assert!(e.to_string().contains(&format!("bone index {n}")), "{e}");
+    assert!(
+        t.skel
+            .forward_bones(&frame[1..], t.motion.unit, FkOptions::default(), &[0])
+            .is_err()
+    );
+}
+
+#[test]
 fn training_punches_load_and_resample_to_33() {
     let (seqs, layout, skel) = training_punches(DATA, 2, Some(33)).unwrap();
     assert_eq!(seqs.lengths(), &[33, 33, 33]);

@@ -55,7 +55,9 @@ pub use punches::{
     training_punches,
 };
 pub use segment::FrameWindow;
-pub use skeleton::{AngleUnit, Bone, Channel, Dof, FkOptions, Skeleton, SkeletonPose, Units};
+pub use skeleton::{
+    AngleUnit, Bone, BoneEnds, Channel, Dof, FkOptions, Skeleton, SkeletonPose, Units,
+};
 pub use spline::{CubicSpline, resample};
 pub use trajectory::{
     Trajectory, read_trajectory, read_trajectory_csv, read_trajectory_npy, write_trajectory_csv,

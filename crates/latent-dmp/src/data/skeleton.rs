@@ -209,6 +209,9 @@ pub struct SkeletonPose {
     pub end: Vec<Vector3<f64>>,
 }
 
+/// Start and end point of one bone (metres), as [`Skeleton::forward_bones`] gives them.
+pub type BoneEnds = (Vector3<f64>, Vector3<f64>);
+
 impl Skeleton {
     /// Assemble a skeleton from bones whose `parent`/`children` are set, the root first.
     /// Reorders nothing; checks that parents precede children and names are unique, and
@@ -372,27 +375,107 @@ impl Skeleton {
             start: Vec::with_capacity(n),
             end: Vec::with_capacity(n),
         };
-        let s = self.scale();
-        for (b, bone) in self.bones.iter().enumerate() {
-            let c = self.axis_frame(b);
-            let (m, t) = self.motion_of(b, frame, unit);
-            let local = c * m * c.inverse();
-            let (rot, start) = match bone.parent {
-                None => {
-                    let p = if opts.zero_root_translation {
-                        Vector3::zeros()
-                    } else {
-                        (self.root_position + t) * s
-                    };
-                    (local, p)
-                }
-                Some(p) => (pose.rotation[p] * local, pose.end[p]),
-            };
-            let end = start + rot * (bone.direction * (bone.length * s));
+        for b in 0..n {
+            let parent = self.bones[b]
+                .parent
+                .map(|p| (pose.rotation[p], pose.end[p]));
+            let (rot, start, end) = self.bone_step(b, frame, unit, opts, parent);
             pose.rotation.push(rot);
             pose.start.push(start);
             pose.end.push(end);
         }
         Ok(pose)
+    }
+
+    /// Start and end points of the bones `wanted` (in that order) in one frame, computing
+    /// only them and their ancestors: the same numbers as [`forward`](Self::forward) at a
+    /// fraction of its cost for a short chain (a wrist and a shoulder need 9 of the 31 CMU
+    /// bones).
+    ///
+    /// ```
+    /// # fn main() -> Result<(), latent_dmp::data::DataError> {
+    /// use latent_dmp::data::{read_asf, AngleUnit, FkOptions};
+    /// let skel = read_asf(concat!(env!("CARGO_MANIFEST_DIR"), "/../../data/cmu/13.asf"))?;
+    /// let frame: Vec<f64> = (0..skel.n_channels()).map(|k| (k as f64).sin() * 20.0).collect();
+    /// let hand = skel.require_bone("lhand")?;
+    /// let full = skel.forward(&frame, AngleUnit::Degrees, FkOptions::default())?;
+    /// let part = skel.forward_bones(&frame, AngleUnit::Degrees, FkOptions::default(), &[hand])?;
+    /// assert_eq!(part, vec![(full.start[hand], full.end[hand])]);
+    /// # Ok(()) }
+    /// ```
+    ///
+    /// # Errors
+    /// [`DataError::Invalid`] for a frame of the wrong length or a bone index out of range.
+    pub fn forward_bones(
+        &self,
+        frame: &[f64],
+        unit: AngleUnit,
+        opts: FkOptions,
+        wanted: &[usize],
+    ) -> Result<Vec<BoneEnds>, DataError> {
+        if frame.len() != self.n_channels() {
+            return Err(DataError::Invalid(format!(
+                "frame has {} values, the skeleton {} channels",
+                frame.len(),
+                self.n_channels()
+            )));
+        }
+        let n = self.bones.len();
+        let mut needed = vec![false; n];
+        for &w in wanted {
+            if w >= n {
+                return Err(DataError::Invalid(format!(
+                    "bone index {w} of a skeleton of {n} bones"
+                )));
+            }
+            let mut b = Some(w);
+            while let Some(i) = b {
+                if needed[i] {
+                    break;
+                }
+                needed[i] = true;
+                b = self.bones[i].parent;
+            }
+        }
+        let zero = (Rotation3::identity(), Vector3::zeros(), Vector3::zeros());
+        let mut done = vec![zero; n];
+        for b in (0..n).filter(|&b| needed[b]) {
+            let parent = self.bones[b].parent.map(|p| (done[p].0, done[p].2));
+            done[b] = self.bone_step(b, frame, unit, opts, parent);
+        }
+        Ok(wanted.iter().map(|&w| (done[w].1, done[w].2)).collect())
+    }
+
+    /// World rotation, start and end of bone `b` given its parent's world rotation and end
+    /// point (`None` for the root).
+    fn bone_step(
+        &self,
+        b: usize,
+        frame: &[f64],
+        unit: AngleUnit,
+        opts: FkOptions,
+        parent: Option<(Rotation3<f64>, Vector3<f64>)>,
+    ) -> (Rotation3<f64>, Vector3<f64>, Vector3<f64>) {
+        let bone = &self.bones[b];
+        let s = self.scale();
+        let c = self.axis_frame(b);
+        let (m, t) = self.motion_of(b, frame, unit);
+        let local = c * m * c.inverse();
+        let (rot, start) = match parent {
+            None => {
+                let p = if opts.zero_root_translation {
+                    Vector3::zeros()
+                } else {
+                    (self.root_position + t) * s
+                };
+                (local, p)
+            }
+            Some((r, e)) => (r * local, e),
+        };
+        (
+            rot,
+            start,
+            start + rot * (bone.direction * (bone.length * s)),
+        )
     }
 }

@@ -147,13 +147,18 @@ fn check_workspace_input(what: &str, n: usize, a: &DMatrix<f64>) -> Result<(), L
 }
 
 /// First non-finite entry of the lower triangle (diagonal included) of a square matrix.
+///
+/// Each column is first summed as $\sum_i 0 \cdot a_i$, zero exactly when every entry is
+/// finite (NaN otherwise: $0 \cdot \infty$ and $0 \cdot \text{NaN}$ are NaN); the
+/// branch-free sum vectorises, and only a column that fails it is searched for the entry.
 fn lower_non_finite(a: &DMatrix<f64>) -> Option<(usize, usize)> {
     let n = a.nrows();
     (0..n).find_map(|j| {
-        a.as_slice()[j * n + j..(j + 1) * n]
-            .iter()
-            .position(|v| !v.is_finite())
-            .map(|k| (j + k, j))
+        let col = &a.as_slice()[j * n + j..(j + 1) * n];
+        if col.iter().map(|v| 0.0 * v).sum::<f64>() == 0.0 {
+            return None;
+        }
+        col.iter().position(|v| !v.is_finite()).map(|k| (j + k, j))
     })
 }
 
@@ -1272,6 +1277,14 @@ mod tests {
                 make(20).invert(&nan, 10).err(),
                 Some(LinalgError::NonFinite { row: 7, col: 3 })
             );
+            for (v, row, col) in [(f64::INFINITY, 12, 5), (f64::NEG_INFINITY, 19, 19)] {
+                let mut inf = random_spd(20, 29);
+                inf[(row, col)] = v;
+                assert_eq!(
+                    make(20).invert(&inf, 10).err(),
+                    Some(LinalgError::NonFinite { row, col })
+                );
+            }
             let mut ws0 = make(0);
             assert_eq!(ws0.invert(&DMatrix::zeros(0, 0), 10).unwrap(), 0.0);
             assert_eq!(ws0.log_det(), 0.0);

@@ -166,12 +166,19 @@ impl Body {
             Body::Asf { skeleton, .. } => {
                 let s = skeleton.require_bone(hand.shoulder_bone())?;
                 let w = skeleton.require_bone(hand.wrist_bone())?;
-                let pos = self
-                    .motion(poses)?
-                    .positions(skeleton, FkOptions::default())?;
-                Ok((0..pos.n_frames())
-                    .map(|i| pos.end(i, w) - pos.start(i, s))
-                    .collect())
+                // only the two bones' chains: a few of the skeleton's bones per frame
+                let motion = self.motion(poses)?;
+                (0..motion.n_frames())
+                    .map(|i| {
+                        let p = skeleton.forward_bones(
+                            motion.frame(i),
+                            motion.unit,
+                            FkOptions::default(),
+                            &[s, w],
+                        )?;
+                        Ok(p[1].1 - p[0].0)
+                    })
+                    .collect()
             }
             Body::Bvh { hierarchy, .. } => {
                 let (s, w) = bvh_hand_joints(hierarchy, hand).ok_or_else(|| {
