@@ -303,14 +303,16 @@ pub struct GroundTruthConfig {
 }
 
 impl GroundTruthConfig {
-    /// The full grid: joint, pca, ukr, gplvm, gplvm-back, gpdm, ss-gplvm and ss-gplvm with
-    /// the task-aligned sequence prior (`ss-gplvm-task`) from the lines initialisation on
-    /// both sets, and gplvm and ss-gplvm from the five other
+    /// The full grid: joint, pca, ukr, gplvm, gplvm-back, gpdm and ss-gplvm from the lines
+    /// initialisation on both sets, and gplvm and ss-gplvm from the five other
     /// initialisations on the left jabs (on the right crosses too they would double the
-    /// run time of `reproduce`); 500 iterations, the library's default.
+    /// run time of `reproduce`); 500 iterations, the library's default. The alternatives
+    /// measured and not kept (the task-aligned sequence prior, cell `ss-gplvm-task`; models
+    /// fitted on registered movements) are cells of the same benchmark run by
+    /// `examples/ground_truth.rs`, to keep `reproduce` within two minutes.
     pub fn full(seed: u64) -> Self {
         let lines = |method| Cell::new(method, Init::Lines);
-        let mut cells: Vec<Cell> = [
+        let cells: Vec<Cell> = [
             Method::Joint,
             Method::Pca,
             Method::Ukr,
@@ -322,10 +324,6 @@ impl GroundTruthConfig {
         .into_iter()
         .map(lines)
         .collect();
-        cells.push(Cell {
-            prior: SequencePrior::TaskAligned,
-            ..lines(Method::SsGplvm)
-        });
         let mut sweep_cells = Vec::new();
         for method in [Method::Gplvm, Method::SsGplvm] {
             for init in Init::ALL.into_iter().filter(|&i| i != Init::Lines) {
