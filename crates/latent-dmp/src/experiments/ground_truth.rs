@@ -742,7 +742,7 @@ fn to_p3(v: &[Vector3<f64>]) -> Vec<P3> {
 /// };
 /// let g = run(&sets[..1], &cfg, &Counter::default()).unwrap();
 /// assert_eq!(g.rows.len(), 7); // every left jab held out once
-/// assert!(g.rows.iter().all(|r| r.calibrated_blend.task_error_cm.is_finite()));
+/// assert!(g.rows.iter().all(|r| r.baselines.calibrated_blend.task_error_cm.is_finite()));
 /// ```
 pub fn run(
     sets: &[GroundTruthSet],
