@@ -362,13 +362,7 @@ impl Skeleton {
         unit: AngleUnit,
         opts: FkOptions,
     ) -> Result<SkeletonPose, DataError> {
-        if frame.len() != self.n_channels() {
-            return Err(DataError::Invalid(format!(
-                "frame has {} values, the skeleton {} channels",
-                frame.len(),
-                self.n_channels()
-            )));
-        }
+        self.check_frame(frame)?;
         let n = self.bones.len();
         let mut pose = SkeletonPose {
             rotation: Vec::with_capacity(n),
@@ -413,13 +407,7 @@ impl Skeleton {
         opts: FkOptions,
         wanted: &[usize],
     ) -> Result<Vec<BoneEnds>, DataError> {
-        if frame.len() != self.n_channels() {
-            return Err(DataError::Invalid(format!(
-                "frame has {} values, the skeleton {} channels",
-                frame.len(),
-                self.n_channels()
-            )));
-        }
+        self.check_frame(frame)?;
         let n = self.bones.len();
         let mut needed = vec![false; n];
         for &w in wanted {
@@ -444,6 +432,18 @@ impl Skeleton {
             done[b] = self.bone_step(b, frame, unit, opts, parent);
         }
         Ok(wanted.iter().map(|&w| (done[w].1, done[w].2)).collect())
+    }
+
+    /// A frame of this skeleton's channel count.
+    fn check_frame(&self, frame: &[f64]) -> Result<(), DataError> {
+        if frame.len() != self.n_channels() {
+            return Err(DataError::Invalid(format!(
+                "frame has {} values, the skeleton {} channels",
+                frame.len(),
+                self.n_channels()
+            )));
+        }
+        Ok(())
     }
 
     /// World rotation, start and end of bone `b` given its parent's world rotation and end
