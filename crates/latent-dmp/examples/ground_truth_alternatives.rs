@@ -25,30 +25,14 @@ use latent_dmp::experiments::ground_truth::{load_sets, subset};
 use latent_dmp::latent::fit::FitSpec;
 use latent_dmp::latent::{LatentModel, Method};
 use latent_dmp::pipeline::baselines::{
-    Judge, REGISTERED_BLEND_BANDWIDTH, Score, kernel_weights, mean_score, peak_height,
-    registered_blend,
+    Judge, REGISTERED_BLEND_BANDWIDTH, Score, calibrate_centre, kernel_weights, mean_score,
+    peak_height, registered_blend, relative_bandwidth, weighted_average,
 };
 use latent_dmp::pipeline::registration::{extension_landmarks, register, warp};
-use latent_dmp::pipeline::task::solve_nearest;
 use latent_dmp::pipeline::{LatentDmpModel, ModelMeta, PipelineError, Request, modulation};
 use latent_dmp::sequences::Sequences;
 use nalgebra::DMatrix;
 use std::collections::BTreeMap;
-
-type Task<'a> = dyn Fn(&DMatrix<f64>) -> Result<f64, PipelineError> + 'a;
-
-fn sd(v: &[f64]) -> f64 {
-    let m = v.iter().sum::<f64>() / v.len() as f64;
-    (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / v.len() as f64).sqrt()
-}
-
-fn weighted(ys: &[DMatrix<f64>], w: &[f64]) -> DMatrix<f64> {
-    let mut m = DMatrix::zeros(ys[0].nrows(), ys[0].ncols());
-    for (y, wi) in ys.iter().zip(w) {
-        m += y * *wi;
-    }
-    m
-}
 
 /// Local-linear weights at `c`: kernel weights corrected for the local slope (they sum to 1
 /// and reproduce a movement linear in the task value exactly).
@@ -81,20 +65,6 @@ fn closest<'a>(
         }
     }
     Ok(best.1)
-}
-
-fn calibrated(
-    make: &dyn Fn(f64) -> DMatrix<f64>,
-    values: &[f64],
-    target: f64,
-    task: &Task<'_>,
-) -> Result<DMatrix<f64>, PipelineError> {
-    let lo = values.iter().copied().fold(f64::INFINITY, f64::min);
-    let hi = values.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-    let span = hi - lo;
-    let mut f = |c: f64| -> Result<f64, PipelineError> { Ok(task(&make(c))? - target) };
-    let (c, _) = solve_nearest(&mut f, lo - 3.0 * span, hi + 3.0 * span, 120, target)?;
-    Ok(make(c))
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -138,7 +108,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 .iter()
                 .map(&task)
                 .collect::<Result<_, PipelineError>>()?;
-            let bandwidth = kappa * sd(&values);
+            let bandwidth = relative_bandwidth(&values, kappa);
             let landmarks = extension_landmarks(&train.body, train.hand, &seqs)?;
             let (reg, target) = register(&seqs, &landmarks)?;
             let mut push = |name: String, y: &DMatrix<f64>| -> Result<(), PipelineError> {
@@ -158,8 +128,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 "registered blend at the kernel-weighted landmark".into(),
                 &warp(&rb, target, predicted)?,
             )?;
-            let ll = calibrated(
-                &|c| weighted(&reg, &local_linear_weights(&values, c, bandwidth)),
+            let (ll, _) = calibrate_centre(
+                &|c| weighted_average(&reg, &local_linear_weights(&values, c, bandwidth)),
                 &values,
                 h,
                 &task,
@@ -203,7 +173,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 let mut m = model.clone();
                 m.dmp = modulation::learn(
                     &m.provenance.dmp,
-                    &weighted(&latent, &kernel_weights(&values, h, bandwidth)),
+                    &weighted_average(&latent, &kernel_weights(&values, h, bandwidth)),
                 )?;
                 push(
                     name("DMP on the weighted mean latent"),
@@ -219,7 +189,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 let (members, _) = register(&members, &member_landmarks)?;
                 push(
                     name("average of one DMP per sequence"),
-                    &weighted(&members, &kernel_weights(&values, h, bandwidth)),
+                    &weighted_average(&members, &kernel_weights(&values, h, bandwidth)),
                 )?;
             }
         }

@@ -423,23 +423,82 @@ pub fn registered_blend(
             "one task value each, all of one shape",
         ));
     }
+    let bandwidth = relative_bandwidth(values, kappa);
+    calibrate_centre(
+        &|c| weighted_average(registered, &kernel_weights(values, c, bandwidth)),
+        values,
+        target,
+        task,
+    )
+}
+
+/// The kernel width $\kappa\,\mathrm{sd}(h_k)$ of relative bandwidth `kappa` over the task
+/// values `values` (population standard deviation), as the registered blend uses it.
+///
+/// ```
+/// use latent_dmp::pipeline::baselines::relative_bandwidth;
+/// assert!((relative_bandwidth(&[1.0, 3.0], 1.5) - 1.5).abs() < 1e-12);
+/// ```
+pub fn relative_bandwidth(values: &[f64], kappa: f64) -> f64 {
     let n = values.len() as f64;
     let mean = values.iter().sum::<f64>() / n;
     let sd = (values.iter().map(|h| (h - mean).powi(2)).sum::<f64>() / n).sqrt();
-    let bandwidth = kappa * sd;
-    let average = |c: f64| -> DMatrix<f64> {
-        let mut m = DMatrix::zeros(first.nrows(), first.ncols());
-        for (y, w) in registered.iter().zip(kernel_weights(values, c, bandwidth)) {
-            m += y * w;
-        }
-        m
+    kappa * sd
+}
+
+/// $\sum_k w_k Y_k$ of movements of one shape (the registered blend's average; a 0 × 0
+/// matrix for no movements).
+///
+/// ```
+/// use latent_dmp::pipeline::baselines::weighted_average;
+/// use nalgebra::DMatrix;
+/// let y = weighted_average(&[DMatrix::zeros(2, 1), DMatrix::from_element(2, 1, 4.0)], &[0.5, 0.5]);
+/// assert_eq!(y, DMatrix::from_element(2, 1, 2.0));
+/// ```
+pub fn weighted_average(ys: &[DMatrix<f64>], w: &[f64]) -> DMatrix<f64> {
+    let Some(first) = ys.first() else {
+        return DMatrix::zeros(0, 0);
     };
+    let mut m = DMatrix::zeros(first.nrows(), first.ncols());
+    for (y, wk) in ys.iter().zip(w) {
+        m += y * *wk;
+    }
+    m
+}
+
+/// The centre search of the registered blend for any family of movements `make(c)`: `c`
+/// solved so that `task(make(c))` equals `target`, over three task ranges of `values` below
+/// the lowest to three above the highest ([`solve_nearest`], 120 scan steps). Returns
+/// `make(c)` and its |task error|.
+///
+/// # Errors
+/// `task` failing.
+///
+/// ```
+/// use latent_dmp::pipeline::baselines::calibrate_centre;
+/// use nalgebra::DMatrix;
+/// // a movement whose task value is twice its centre: the request 0.6 needs c = 0.3
+/// let (y, err) = calibrate_centre(
+///     &|c| DMatrix::from_element(1, 1, 2.0 * c),
+///     &[0.0, 1.0],
+///     0.6,
+///     &|y| Ok(y[(0, 0)]),
+/// )
+/// .unwrap();
+/// assert!(err < 1e-9 && (y[(0, 0)] - 0.6).abs() < 1e-9);
+/// ```
+pub fn calibrate_centre(
+    make: &dyn Fn(f64) -> DMatrix<f64>,
+    values: &[f64],
+    target: f64,
+    task: &dyn Fn(&DMatrix<f64>) -> Result<f64, PipelineError>,
+) -> Result<(DMatrix<f64>, f64), PipelineError> {
     let lo = values.iter().copied().fold(f64::INFINITY, f64::min);
     let hi = values.iter().copied().fold(f64::NEG_INFINITY, f64::max);
     let span = (hi - lo).max(f64::EPSILON);
-    let mut f = |c: f64| -> Result<f64, PipelineError> { Ok(task(&average(c))? - target) };
+    let mut f = |c: f64| -> Result<f64, PipelineError> { Ok(task(&make(c))? - target) };
     let (c, err) = solve_nearest(&mut f, lo - 3.0 * span, hi + 3.0 * span, 120, target)?;
-    Ok((average(c), err))
+    Ok((make(c), err))
 }
 
 /// Movements of the baselines and references that need no latent model, for one fold (see
