@@ -1,7 +1,9 @@
 //! Determinism: a seed fixes every random choice, and results do not depend on the number of
 //! threads. The same fits run inside rayon pools of 1 and of 2 threads must give bitwise
 //! identical serialised models (GPLVM and SS-GPLVM on the three training punches) and
-//! identical Table II rows (`experiments::punch::table2` on a reduced configuration).
+//! identical Table II rows (`experiments::punch::table2` on a reduced configuration). Needs the
+//! `parallel` feature (the thread pools are rayon's).
+#![cfg(feature = "parallel")]
 
 use latent_dmp::experiments::Counter;
 use latent_dmp::experiments::punch::{PunchConfig, PunchData, load_training, table2};

@@ -1,6 +1,8 @@
 //! Generated movements against real ones: the baselines on hand-made data with known
 //! answers, the root search and the calibrated task request, and the leave-one-out
 //! benchmark's determinism across thread counts.
+// Without the `parallel` feature the thread-count test is left out, and with it its helpers.
+#![cfg_attr(not(feature = "parallel"), allow(dead_code, unused_imports))]
 
 use latent_dmp::experiments::ground_truth::BANDWIDTH_GRID;
 use latent_dmp::experiments::ground_truth::{
@@ -426,6 +428,7 @@ fn strip(mut g: GroundTruth) -> GroundTruth {
 }
 
 #[test]
+#[cfg(feature = "parallel")]
 fn same_seed_same_numbers_whatever_the_thread_count() {
     // the left jabs only, to keep the test short
     let one = &sets()[..1];

@@ -30,14 +30,13 @@
 //!   2009, Table II (the modulation error) and §III ("a wide range of choices gives good
 //!   results" for the DMP's parameters).
 
-use super::ExperimentError;
 use super::modulation::{self, endpoints};
 use super::punch::{PunchData, PunchFit};
 use super::results::DmpSensitivityRow;
+use super::{ExperimentError, map_collect};
 use crate::dmp::{Derivatives, DmpParams};
 use crate::eval::{Summary, column_variance, nmse_per_dim, varying_dims};
 use crate::latent::LatentModel;
-use rayon::prelude::*;
 
 /// The derivative estimators of the study.
 pub fn estimators() -> Vec<Derivatives> {
@@ -138,28 +137,26 @@ pub fn study(
     let jobs: Vec<(usize, usize)> = (0..grid.len())
         .flat_map(|g| (0..fits.len()).map(move |f| (g, f)))
         .collect();
-    jobs.into_par_iter()
-        .map(|(g, f)| {
-            let (params, fit) = (&grid[g], &fits[f]);
-            let errors =
-                modulation::modulation_errors(&fit.model, &data.seqs, params, &var, &mask, None)?;
-            let js = Summary::of(&errors.e_m_js)?;
-            Ok(DmpSensitivityRow {
-                derivatives: params.derivatives.name(),
-                n_basis: params.n_basis,
-                width_overlap: params.width_overlap,
-                substeps: params.substeps,
-                degenerate_rel: params.degenerate_rel,
-                method: fit.method.name().to_string(),
-                init: fit.init.clone(),
-                latent_dim: fit.model.latent_dim(),
-                e_m_js_mean: js.mean,
-                e_m_js_median: js.median,
-                reproduction_nmse: reproduction_nmse(&fit.model, data, params)?,
-                held_out_js: None,
-            })
+    map_collect(jobs, |(g, f)| {
+        let (params, fit) = (&grid[g], &fits[f]);
+        let errors =
+            modulation::modulation_errors(&fit.model, &data.seqs, params, &var, &mask, None)?;
+        let js = Summary::of(&errors.e_m_js)?;
+        Ok(DmpSensitivityRow {
+            derivatives: params.derivatives.name(),
+            n_basis: params.n_basis,
+            width_overlap: params.width_overlap,
+            substeps: params.substeps,
+            degenerate_rel: params.degenerate_rel,
+            method: fit.method.name().to_string(),
+            init: fit.init.clone(),
+            latent_dim: fit.model.latent_dim(),
+            e_m_js_mean: js.mean,
+            e_m_js_median: js.median,
+            reproduction_nmse: reproduction_nmse(&fit.model, data, params)?,
+            held_out_js: None,
         })
-        .collect()
+    })
 }
 
 /// One parameter set of the study, summarised over the fitted models.

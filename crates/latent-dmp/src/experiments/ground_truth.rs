@@ -118,7 +118,7 @@
 //!   smoothness", IEEE TBME 59(8), 2012 (why speed-profile statistics judge movements).
 
 use super::results::P3;
-use super::{ExperimentError, Progress, job_seed};
+use super::{ExperimentError, Progress, job_seed, map_collect};
 use crate::data::punches::Hand;
 use crate::data::{FrameWindow, load_punch_set};
 use crate::dmp::DmpParams;
@@ -136,7 +136,6 @@ use crate::pipeline::{
 };
 use crate::sequences::Sequences;
 use nalgebra::{DMatrix, Vector3};
-use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -755,10 +754,7 @@ pub fn run(
         .enumerate()
         .flat_map(|(s, set)| (0..set.demos.demos.len()).map(move |k| (s, k)))
         .collect();
-    let folds: Vec<Fold> = fold_ids
-        .par_iter()
-        .map(|&(s, k)| baselines_of(sets, s, k))
-        .collect::<Result<_, _>>()?;
+    let folds: Vec<Fold> = map_collect(fold_ids, |(s, k)| baselines_of(sets, s, k))?;
     let cells_of = |set: usize| -> Vec<Cell> {
         let mut c = cfg.cells.clone();
         if cfg.sweep_sets.contains(&sets[set].name) {
@@ -770,14 +766,11 @@ pub fn run(
         .flat_map(|f| cells_of(folds[f].set).into_iter().map(move |c| (f, c)))
         .collect();
     progress.add_total(jobs.len());
-    let results: Vec<ModelResult> = jobs
-        .par_iter()
-        .map(|&(f, c)| {
-            let r = model_of(sets, &folds[f], c, cfg);
-            progress.inc(1);
-            r
-        })
-        .collect::<Result<_, _>>()?;
+    let results: Vec<ModelResult> = map_collect(jobs.clone(), |(f, c)| {
+        let r = model_of(sets, &folds[f], c, cfg);
+        progress.inc(1);
+        r
+    })?;
     let mut out = GroundTruth {
         iterations: cfg.iterations,
         n_fits: jobs.len(),
