@@ -33,6 +33,8 @@ pub mod init;
 mod json;
 pub mod kinematics;
 pub mod latent;
+#[cfg(test)]
+mod layers;
 pub mod limits;
 pub mod linalg;
 pub mod optim;

@@ -118,16 +118,20 @@
 //!   smoothness", IEEE TBME 59(8), 2012 (why speed-profile statistics judge movements).
 
 use super::results::P3;
+pub use super::results::{
+    BandwidthScore, GroundTruth, GroundTruthFigure, GroundTruthMean, GroundTruthRow, RealMovement,
+    SetRealism, Variant,
+};
 use super::{ExperimentError, Progress, job_seed, map_collect};
+use crate::data::load_punch_set;
 use crate::data::punches::Hand;
-use crate::data::{FrameWindow, load_punch_set};
 use crate::dmp::DmpParams;
 use crate::init::Init;
 use crate::latent::Method;
 use crate::latent::fit::{FitSpec, SequencePrior};
 use crate::pipeline::baselines::{
-    Baselines, Judge, RealismRange, Score, baseline_movements, mean_score, path_and_speed,
-    peak_height, realism_among, registered_blend,
+    Baselines, Judge, Score, baseline_movements, mean_score, path_and_speed, peak_height,
+    realism_among, registered_blend,
 };
 use crate::pipeline::registration::{Registration, extension_landmarks, register};
 use crate::pipeline::{
@@ -136,7 +140,6 @@ use crate::pipeline::{
 };
 use crate::sequences::Sequences;
 use nalgebra::{DMatrix, Vector3};
-use serde::{Deserialize, Serialize};
 use std::path::Path;
 
 /// One leave-one-out set: movements of one kind, one hand.
@@ -361,19 +364,6 @@ impl GroundTruthConfig {
     }
 }
 
-/// A way of serving the task request, scored.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct Variant {
-    /// `dmp-<source>/<mode>`: the latent sequence the DMP is learned on
-    /// ([`DmpSource`]: `first`, `median-task`, `mean-latent`) and the task mode
-    /// ([`TaskMode`]: `interpolated`, `calibrated`), with `/line` appended for the task map
-    /// [`TaskMap::TranslationLine`] (mean latent trajectory plus a translation linear in
-    /// the task value).
-    pub name: String,
-    /// Its scores.
-    pub score: Score,
-}
-
 /// The name of a variant.
 pub fn variant_name(source: DmpSource, mode: TaskMode) -> String {
     let s = match source {
@@ -397,157 +387,8 @@ pub fn variant_name_with(source: DmpSource, mode: TaskMode, map: TaskMap) -> Str
     }
 }
 
-/// One held-out movement under one method × initialisation.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct GroundTruthRow {
-    /// Set name.
-    pub set: String,
-    /// Method name.
-    pub method: String,
-    /// Init name.
-    pub init: String,
-    /// Label of the held-out movement.
-    pub held_out: String,
-    /// Its measured task value (peak wrist height above the shoulder, m).
-    pub task_value: f64,
-    /// Whether the task value lies outside the training movements' range.
-    pub extrapolated: bool,
-    /// Task error of the model's task-conditioned movement, cm.
-    pub task_peak_error_cm: f64,
-    /// nMSE of the model's task-conditioned movement.
-    pub e_task_js: f64,
-    /// Wrist-path RMS of the model's task-conditioned movement, cm.
-    pub task_hand_rmse_cm: f64,
-    /// Realism of the model's task-conditioned movement.
-    pub realism: f64,
-    /// All scores of the model's task-conditioned movement (the library's defaults,
-    /// [`DmpSource::DEFAULT`] and [`TaskMode::DEFAULT`]).
-    pub task: Score,
-    /// Every way of serving the request, from the same fit.
-    pub variants: Vec<Variant>,
-    /// Scores of the baselines and references (one key each: `nearest_task_copy`, `blend`,
-    /// `calibrated_blend`, `registered_blend`, `joint_dmp`, `mean_demo`, `best_demo`).
-    #[serde(flatten)]
-    pub baselines: Baselines<Score>,
-    /// Reference: best modulation of the model (oracle), when computed.
-    pub best_modulation: Option<Score>,
-    /// Fit time, seconds.
-    pub fit_seconds: f64,
-}
-
-/// Means over the held-out movements of one set, method and initialisation.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct GroundTruthMean {
-    /// Set name.
-    pub set: String,
-    /// Method name.
-    pub method: String,
-    /// Init name.
-    pub init: String,
-    /// Held-out movements.
-    pub n: usize,
-    /// The model's task-conditioned movement.
-    pub task: Score,
-    /// Every way of serving the request (means, as in [`GroundTruthRow::variants`]).
-    pub variants: Vec<Variant>,
-    /// Baselines and references, as in [`GroundTruthRow`].
-    #[serde(flatten)]
-    pub baselines: Baselines<Score>,
-    /// Best modulation (oracle), when computed for every held-out movement.
-    pub best_modulation: Option<Score>,
-}
-
-/// One real movement of a set.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct RealMovement {
-    /// Set name.
-    pub set: String,
-    /// Label.
-    pub label: String,
-    /// AMC frame of full extension.
-    pub peak_frame: usize,
-    /// Window (AMC frames).
-    pub window: Option<FrameWindow>,
-    /// Task value (m).
-    pub task_value: f64,
-    /// Wrist path length, cm.
-    pub path_length_cm: f64,
-    /// Peak wrist speed in normalised time, cm per movement duration.
-    pub peak_speed: f64,
-}
-
-/// Hand-space paths of one held-out movement (the report's figure).
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
-pub struct GroundTruthFigure {
-    /// Set name.
-    pub set: String,
-    /// Method and init of the generated movement.
-    pub method: String,
-    /// Init name.
-    pub init: String,
-    /// The held-out movement.
-    pub held_out: String,
-    /// Its task value (m).
-    pub task_value: f64,
-    /// `(name, wrist points relative to the shoulder, m)`: `real`, `generated` and the
-    /// baselines.
-    pub paths: Vec<(String, Vec<P3>)>,
-}
-
-/// Leave-one-out mean of the registered blend at one relative bandwidth
-/// ([`GroundTruth::registered_blend_sensitivity`]).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct BandwidthScore {
-    /// Set name.
-    pub set: String,
-    /// Relative bandwidth κ (kernel width in standard deviations of the training task values).
-    pub kappa: f64,
-    /// Mean scores over the held-out movements.
-    pub score: Score,
-}
-
-/// The realism of a set's real movements against one another
-/// ([`GroundTruth::real_realism`]).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct SetRealism {
-    /// Set name.
-    pub set: String,
-    /// Range and means ([`realism_among`]).
-    #[serde(flatten)]
-    pub range: RealismRange,
-}
-
 /// Relative bandwidths of the registered blend's sensitivity table.
 pub const BANDWIDTH_GRID: [f64; 8] = [0.25, 0.5, 1.0, 1.5, 2.0, 3.0, 5.0, 10.0];
-
-/// The benchmark's results (`results.json` key `ground_truth`).
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
-pub struct GroundTruth {
-    /// The real movements of every set.
-    pub movements: Vec<RealMovement>,
-    /// Every held-out movement × method × init.
-    pub rows: Vec<GroundTruthRow>,
-    /// Means per set × method × init.
-    pub means: Vec<GroundTruthMean>,
-    /// Hand-space paths for the figure, one per set.
-    pub figures: Vec<GroundTruthFigure>,
-    /// The registered blend's leave-one-out means for every relative bandwidth of
-    /// [`BANDWIDTH_GRID`], per set: the table
-    /// [`REGISTERED_BLEND_BANDWIDTH`](crate::pipeline::baselines::REGISTERED_BLEND_BANDWIDTH)
-    /// is chosen on.
-    #[serde(default)]
-    pub registered_blend_sensitivity: Vec<BandwidthScore>,
-    /// Per set, the realism of every real movement judged against every other: the range
-    /// of real movements' own values that goal (iii) sets the generated movements against.
-    #[serde(default)]
-    pub real_realism: Vec<SetRealism>,
-    /// Optimiser iterations of the fits.
-    pub iterations: usize,
-    /// Fits run.
-    pub n_fits: usize,
-    /// Wall time, seconds.
-    pub seconds: f64,
-}
 
 /// One fold of one set: held-out index and the scores of the baselines.
 struct Fold {

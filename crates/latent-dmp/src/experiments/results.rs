@@ -12,6 +12,8 @@
 //! constant dimensions are excluded. Means, standard deviations and medians are taken over
 //! all per-dimension values (and all ordered pairs of punches for modulation errors).
 
+use crate::data::FrameWindow;
+use crate::pipeline::baselines::{Baselines, RealismRange, Score};
 use serde::{Deserialize, Serialize};
 
 /// Version of the `results.json` schema.
@@ -65,7 +67,7 @@ pub struct ReproduceResults {
     /// Beyond the paper: generated movements against real ones (leave-one-out over the
     /// straight left jabs and right crosses of 13_17; empty in results written before it).
     #[serde(default)]
-    pub ground_truth: super::ground_truth::GroundTruth,
+    pub ground_truth: GroundTruth,
 }
 
 /// One (DMP parameter set, fitted punch model) cell of the DMP sensitivity study.
@@ -381,4 +383,168 @@ pub struct Finding {
     pub holds: bool,
     /// The numbers behind the verdict.
     pub detail: String,
+}
+
+// The ground-truth benchmark's results ([`super::ground_truth`]).
+
+/// A way of serving the task request, scored.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Variant {
+    /// `dmp-<source>/<mode>`: the latent sequence the DMP is learned on
+    /// ([`DmpSource`](crate::pipeline::DmpSource): `first`, `median-task`, `mean-latent`) and the task mode
+    /// ([`TaskMode`](crate::pipeline::TaskMode): `interpolated`, `calibrated`), with `/line` appended for the task map
+    /// [`TaskMap::TranslationLine`](crate::pipeline::TaskMap::TranslationLine) (mean latent trajectory plus a translation linear in
+    /// the task value).
+    pub name: String,
+    /// Its scores.
+    pub score: Score,
+}
+
+/// One held-out movement under one method × initialisation.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct GroundTruthRow {
+    /// Set name.
+    pub set: String,
+    /// Method name.
+    pub method: String,
+    /// Init name.
+    pub init: String,
+    /// Label of the held-out movement.
+    pub held_out: String,
+    /// Its measured task value (peak wrist height above the shoulder, m).
+    pub task_value: f64,
+    /// Whether the task value lies outside the training movements' range.
+    pub extrapolated: bool,
+    /// Task error of the model's task-conditioned movement, cm.
+    pub task_peak_error_cm: f64,
+    /// nMSE of the model's task-conditioned movement.
+    pub e_task_js: f64,
+    /// Wrist-path RMS of the model's task-conditioned movement, cm.
+    pub task_hand_rmse_cm: f64,
+    /// Realism of the model's task-conditioned movement.
+    pub realism: f64,
+    /// All scores of the model's task-conditioned movement (the library's defaults,
+    /// [`DmpSource::DEFAULT`](crate::pipeline::DmpSource::DEFAULT) and [`TaskMode::DEFAULT`](crate::pipeline::TaskMode::DEFAULT)).
+    pub task: Score,
+    /// Every way of serving the request, from the same fit.
+    pub variants: Vec<Variant>,
+    /// Scores of the baselines and references (one key each: `nearest_task_copy`, `blend`,
+    /// `calibrated_blend`, `registered_blend`, `joint_dmp`, `mean_demo`, `best_demo`).
+    #[serde(flatten)]
+    pub baselines: Baselines<Score>,
+    /// Reference: best modulation of the model (oracle), when computed.
+    pub best_modulation: Option<Score>,
+    /// Fit time, seconds.
+    pub fit_seconds: f64,
+}
+
+/// Means over the held-out movements of one set, method and initialisation.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct GroundTruthMean {
+    /// Set name.
+    pub set: String,
+    /// Method name.
+    pub method: String,
+    /// Init name.
+    pub init: String,
+    /// Held-out movements.
+    pub n: usize,
+    /// The model's task-conditioned movement.
+    pub task: Score,
+    /// Every way of serving the request (means, as in [`GroundTruthRow::variants`]).
+    pub variants: Vec<Variant>,
+    /// Baselines and references, as in [`GroundTruthRow`].
+    #[serde(flatten)]
+    pub baselines: Baselines<Score>,
+    /// Best modulation (oracle), when computed for every held-out movement.
+    pub best_modulation: Option<Score>,
+}
+
+/// One real movement of a set.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RealMovement {
+    /// Set name.
+    pub set: String,
+    /// Label.
+    pub label: String,
+    /// AMC frame of full extension.
+    pub peak_frame: usize,
+    /// Window (AMC frames).
+    pub window: Option<FrameWindow>,
+    /// Task value (m).
+    pub task_value: f64,
+    /// Wrist path length, cm.
+    pub path_length_cm: f64,
+    /// Peak wrist speed in normalised time, cm per movement duration.
+    pub peak_speed: f64,
+}
+
+/// Hand-space paths of one held-out movement (the report's figure).
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct GroundTruthFigure {
+    /// Set name.
+    pub set: String,
+    /// Method and init of the generated movement.
+    pub method: String,
+    /// Init name.
+    pub init: String,
+    /// The held-out movement.
+    pub held_out: String,
+    /// Its task value (m).
+    pub task_value: f64,
+    /// `(name, wrist points relative to the shoulder, m)`: `real`, `generated` and the
+    /// baselines.
+    pub paths: Vec<(String, Vec<P3>)>,
+}
+
+/// Leave-one-out mean of the registered blend at one relative bandwidth
+/// ([`GroundTruth::registered_blend_sensitivity`]).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct BandwidthScore {
+    /// Set name.
+    pub set: String,
+    /// Relative bandwidth κ (kernel width in standard deviations of the training task values).
+    pub kappa: f64,
+    /// Mean scores over the held-out movements.
+    pub score: Score,
+}
+
+/// The realism of a set's real movements against one another
+/// ([`GroundTruth::real_realism`]).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SetRealism {
+    /// Set name.
+    pub set: String,
+    /// Range and means ([`realism_among`](crate::pipeline::baselines::realism_among)).
+    #[serde(flatten)]
+    pub range: RealismRange,
+}
+
+/// The benchmark's results (`results.json` key `ground_truth`).
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct GroundTruth {
+    /// The real movements of every set.
+    pub movements: Vec<RealMovement>,
+    /// Every held-out movement × method × init.
+    pub rows: Vec<GroundTruthRow>,
+    /// Means per set × method × init.
+    pub means: Vec<GroundTruthMean>,
+    /// Hand-space paths for the figure, one per set.
+    pub figures: Vec<GroundTruthFigure>,
+    /// The registered blend's leave-one-out means for every relative bandwidth of
+    /// [`BANDWIDTH_GRID`](super::ground_truth::BANDWIDTH_GRID), per set: the table
+    /// [`REGISTERED_BLEND_BANDWIDTH`](crate::pipeline::baselines::REGISTERED_BLEND_BANDWIDTH)
+    /// is chosen on.
+    #[serde(default)]
+    pub registered_blend_sensitivity: Vec<BandwidthScore>,
+    /// Per set, the realism of every real movement judged against every other: the range
+    /// of real movements' own values that goal (iii) sets the generated movements against.
+    #[serde(default)]
+    pub real_realism: Vec<SetRealism>,
+    /// Optimiser iterations of the fits.
+    pub iterations: usize,
+    /// Fits run.
+    pub n_fits: usize,
+    /// Wall time, seconds.
+    pub seconds: f64,
 }

@@ -67,3 +67,30 @@ pub enum GpError {
     #[error(transparent)]
     Linalg(#[from] LinalgError),
 }
+
+/// Shape check of a deserialised part (of a GP or of a model that holds one):
+/// `Err("name is RxC, expected rxc")`.
+pub(crate) fn expect_shape(
+    name: &str,
+    m: &nalgebra::DMatrix<f64>,
+    rows: usize,
+    cols: usize,
+) -> Result<(), String> {
+    if m.shape() == (rows, cols) {
+        Ok(())
+    } else {
+        Err(format!(
+            "{name} is {}x{}, expected {rows}x{cols}",
+            m.nrows(),
+            m.ncols()
+        ))
+    }
+}
+
+/// Finiteness check of a deserialised part: `Err("name has a non-finite entry (element k)")`.
+pub(crate) fn expect_finite(name: &str, v: &[f64]) -> Result<(), String> {
+    match v.iter().position(|x| !x.is_finite()) {
+        None => Ok(()),
+        Some(k) => Err(format!("{name} has a non-finite entry (element {k})")),
+    }
+}

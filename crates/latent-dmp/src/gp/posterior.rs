@@ -57,7 +57,7 @@ impl GpPosterior {
     /// Shapes and values of a deserialised posterior conditioned on the `N × q` inputs `x`
     /// with `d` outputs (used by the model-file readers).
     pub(crate) fn check_consistency(&self, x: &DMatrix<f64>, d: usize) -> Result<(), String> {
-        use crate::latent::fit::{expect_finite, expect_shape};
+        use super::{expect_finite, expect_shape};
         let n = x.nrows();
         if self.x != *x {
             return Err("posterior inputs differ from the latent points".into());

@@ -145,3 +145,22 @@ pub(crate) fn invalid(
         expected: expected.into(),
     }
 }
+
+/// The shape and finiteness checks of a deserialised model part (the GP layer's, shared).
+pub(crate) use crate::gp::{expect_finite, expect_shape};
+
+/// Check of a deserialised model's sequence lengths: they add up to its `n` latent points
+/// (an overflowing sum is an inconsistency, not a wrap).
+pub(crate) fn expect_lengths(lengths: &[usize], n: usize) -> Result<(), String> {
+    let total = lengths
+        .iter()
+        .try_fold(0usize, |acc, &l| acc.checked_add(l));
+    if total == Some(n) {
+        Ok(())
+    } else {
+        Err(format!(
+            "sequence lengths {:?} do not add up to the {n} latent points",
+            &lengths[..lengths.len().min(8)]
+        ))
+    }
+}

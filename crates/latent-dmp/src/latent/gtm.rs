@@ -201,7 +201,7 @@ fn square_grid(k: usize) -> DMatrix<f64> {
 impl Gtm {
     /// Shapes and values of a deserialised model (see `AnyModel::check_consistency`).
     pub(crate) fn check_consistency(&self) -> Result<(), String> {
-        use super::fit::{expect_finite, expect_shape};
+        use super::error::{expect_finite, expect_shape};
         let m = self.centres.nrows();
         expect_shape("basis centres", &self.centres, m, 2)?;
         expect_shape("grid nodes", &self.nodes, self.nodes.nrows(), 2)?;

@@ -29,7 +29,7 @@ pub struct Identity {
 impl Identity {
     /// Shapes and values of a deserialised model (see `AnyModel::check_consistency`).
     pub(crate) fn check_consistency(&self) -> Result<(), String> {
-        super::fit::expect_finite("training data", self.y.as_slice())
+        super::error::expect_finite("training data", self.y.as_slice())
     }
 
     /// The method: [`Method::Joint`].

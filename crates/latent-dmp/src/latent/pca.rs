@@ -99,7 +99,7 @@ pub struct Pca {
 impl Pca {
     /// Shapes and values of a deserialised model (see `AnyModel::check_consistency`).
     pub(crate) fn check_consistency(&self) -> Result<(), String> {
-        use super::fit::{expect_finite, expect_shape};
+        use super::error::{expect_finite, expect_shape};
         let (d, q) = (self.mean.len(), self.params.latent_dim);
         expect_shape("components", &self.components, d, q)?;
         if self.eigenvalues.len() < q {

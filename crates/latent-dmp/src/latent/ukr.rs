@@ -375,7 +375,7 @@ fn search_scale(y: &DMatrix<f64>, xc: &DMatrix<f64>) -> f64 {
 impl Ukr {
     /// Shapes and values of a deserialised model (see `AnyModel::check_consistency`).
     pub(crate) fn check_consistency(&self) -> Result<(), String> {
-        use super::fit::{expect_finite, expect_shape};
+        use super::error::{expect_finite, expect_shape};
         expect_shape(
             "latent points",
             &self.latent,

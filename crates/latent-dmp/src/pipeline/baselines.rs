@@ -61,13 +61,13 @@
 //! assert_eq!(y[(0, 0)], 1.0);
 //! ```
 
+use super::modulation;
 use super::registration::{extension_landmarks, register};
 use super::task::solve_nearest;
 use super::{Body, PipelineError};
 use crate::data::punches::Hand;
 use crate::dmp::DmpParams;
 use crate::eval::{column_variance, nmse_per_dim, varying_dims};
-use crate::experiments::modulation;
 use crate::sequences::Sequences;
 use nalgebra::{DMatrix, DVector, Vector3};
 use serde::{Deserialize, Serialize};

@@ -146,9 +146,6 @@ pub enum PipelineError {
     /// An error measure could not be computed.
     #[error(transparent)]
     Eval(#[from] crate::eval::EvalError),
-    /// An experiment routine failed.
-    #[error(transparent)]
-    Experiment(#[from] crate::experiments::ExperimentError),
     /// Sequences could not be stacked.
     #[error(transparent)]
     Sequences(#[from] crate::sequences::SequenceError),

@@ -960,7 +960,7 @@ pub struct SparseGplvm {
 impl SparseGplvm {
     /// Shapes and values of a deserialised model (see `AnyModel::check_consistency`).
     pub(crate) fn check_consistency(&self) -> Result<(), String> {
-        use crate::latent::fit::{expect_finite, expect_lengths, expect_shape};
+        use crate::latent::error::{expect_finite, expect_lengths, expect_shape};
         let (n, q, d) = (
             self.latent.nrows(),
             self.latent.ncols(),
