@@ -4,12 +4,17 @@
 
 use latent_dmp::dmp::{
     Basis, DegenerateScaling, Derivatives, Dmp, DmpParams, Modulation, Scaling, StartVelocity,
-    finite_difference_derivatives, integrate::integrate_direct, nmse, phase, spline_derivatives,
+    finite_difference_derivatives, integrate::integrate_direct, phase, spline_derivatives,
 };
 use nalgebra::DMatrix;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::f64::consts::PI;
+
+/// nMSE of a reproduction against its demonstration (same shapes, finite).
+fn nmse(reference: &DMatrix<f64>, estimate: &DMatrix<f64>) -> f64 {
+    latent_dmp::eval::nmse(reference, estimate).expect("same shapes, finite values")
+}
 
 const K: usize = 33;
 const D: usize = 57;

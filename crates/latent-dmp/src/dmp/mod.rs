@@ -60,7 +60,7 @@
 //! # Error measure
 //! $\text{nMSE}(Y, \hat Y) = \frac{1}{d}\sum_j \frac{\frac1N\sum_i (y_{ij}-\hat y_{ij})^2}
 //! {\operatorname{var}_i(y_{ij})}$ (population variance; numerically constant dimensions are
-//! skipped), see [`nmse`].
+//! skipped), see [`eval::nmse`](crate::eval::nmse).
 //!
 //! # Example
 //! ```
@@ -74,7 +74,7 @@
 //! });
 //! let dmp = Dmp::learn(&DmpParams::default(), &times, &demo).unwrap();
 //! let repro = dmp.generate(&Modulation::default(), 33).unwrap();
-//! assert!(latent_dmp::dmp::nmse(&demo, &repro.pos) < 1e-5);
+//! assert!(latent_dmp::eval::nmse(&demo, &repro.pos).unwrap() < 1e-5);
 //! let moved = dmp
 //!     .generate(&Modulation::default().with_goal(vec![0.5, 3.0]).with_duration(1.0), 33)
 //!     .unwrap();
@@ -110,7 +110,9 @@ pub use basis::Basis;
 pub use derivatives::{derivative_operators, finite_difference_derivatives, spline_derivatives};
 pub use params::{DegenerateScaling, Derivatives, DmpParams};
 pub use phase::{phase, time_of_phase};
-pub use serialise::FORMAT_VERSION;
+/// The DMP file's format version (a model file has its own,
+/// [`MODEL_FORMAT_VERSION`](crate::pipeline::MODEL_FORMAT_VERSION)).
+pub use serialise::FORMAT_VERSION as DMP_FORMAT_VERSION;
 pub use stepwise::{DmpStepper, GoalScaling, State, phase_stop_factor};
 
 /// Errors of DMP learning, generation and loading.
@@ -482,49 +484,5 @@ impl Dmp {
                 }
             }
         }
-    }
-}
-
-/// Normalised mean squared error of `estimate` against `reference` (both `N × d`): the mean
-/// over dimensions of MSE / population variance of the reference dimension. Numerically
-/// constant dimensions (standard deviation $\le 64\,\epsilon \max_i \lvert y_{ij}\rvert$,
-/// i.e. rounding noise) are skipped; if all are, the plain mean squared error is returned.
-/// Shapes must agree (otherwise `f64::NAN`).
-///
-/// # Example
-/// ```
-/// use latent_dmp::dmp::nmse;
-/// use nalgebra::DMatrix;
-/// let y = DMatrix::from_row_slice(4, 1, &[0.0, 1.0, 2.0, 3.0]);
-/// let e = y.add_scalar(0.1);
-/// assert!((nmse(&y, &e) - 0.01 / 1.25).abs() < 1e-12);
-/// ```
-pub fn nmse(reference: &DMatrix<f64>, estimate: &DMatrix<f64>) -> f64 {
-    if reference.shape() != estimate.shape() || reference.nrows() == 0 {
-        return f64::NAN;
-    }
-    let n = reference.nrows() as f64;
-    let (mut acc, mut count, mut plain) = (0.0, 0usize, 0.0);
-    for j in 0..reference.ncols() {
-        let r = reference.column(j);
-        let mean = r.mean();
-        let var = r.iter().map(|x| (x - mean) * (x - mean)).sum::<f64>() / n;
-        let mse = r
-            .iter()
-            .zip(estimate.column(j).iter())
-            .map(|(a, b)| (a - b) * (a - b))
-            .sum::<f64>()
-            / n;
-        plain += mse;
-        let floor = 64.0 * f64::EPSILON * r.amax();
-        if var > floor * floor {
-            acc += mse / var;
-            count += 1;
-        }
-    }
-    if count > 0 {
-        acc / count as f64
-    } else {
-        plain / reference.ncols() as f64
     }
 }

@@ -107,6 +107,63 @@ pub fn varying_dims(var: &DVector<f64>) -> Vec<bool> {
     var.iter().map(|&v| v > CONSTANT_TOL * scale).collect()
 }
 
+/// Normalised mean squared error of `estimate` against `reference` (both `N × d`): the mean
+/// over dimensions of MSE / population variance of the reference dimension. Numerically
+/// constant dimensions (standard deviation $\le 64\,\epsilon \max_i \lvert y_{ij}\rvert$,
+/// i.e. rounding noise) are skipped; if all are, the plain mean squared error is returned.
+/// Shapes must agree ([`EvalError::Shape`]), with at least one row ([`EvalError::Empty`])
+/// and a finite estimate ([`EvalError::NonFinite`]).
+///
+/// # Example
+/// ```
+/// use latent_dmp::eval::{nmse, EvalError};
+/// use nalgebra::DMatrix;
+/// let y = DMatrix::from_row_slice(4, 1, &[0.0, 1.0, 2.0, 3.0]);
+/// let e = y.add_scalar(0.1);
+/// assert!((nmse(&y, &e).unwrap() - 0.01 / 1.25).abs() < 1e-12);
+/// assert!(matches!(nmse(&y, &DMatrix::zeros(3, 1)), Err(EvalError::Shape { .. })));
+/// ```
+pub fn nmse(reference: &DMatrix<f64>, estimate: &DMatrix<f64>) -> Result<f64, EvalError> {
+    if reference.shape() != estimate.shape() {
+        return Err(EvalError::Shape {
+            pred_rows: estimate.nrows(),
+            pred_cols: estimate.ncols(),
+            target_rows: reference.nrows(),
+            target_cols: reference.ncols(),
+        });
+    }
+    if reference.nrows() == 0 {
+        return Err(EvalError::Empty);
+    }
+    if let Some((row, col)) = crate::linalg::find_non_finite(estimate) {
+        return Err(EvalError::NonFinite { row, col });
+    }
+    let n = reference.nrows() as f64;
+    let (mut acc, mut count, mut plain) = (0.0, 0usize, 0.0);
+    for j in 0..reference.ncols() {
+        let r = reference.column(j);
+        let mean = r.mean();
+        let var = r.iter().map(|x| (x - mean) * (x - mean)).sum::<f64>() / n;
+        let mse = r
+            .iter()
+            .zip(estimate.column(j).iter())
+            .map(|(a, b)| (a - b) * (a - b))
+            .sum::<f64>()
+            / n;
+        plain += mse;
+        let floor = 64.0 * f64::EPSILON * r.amax();
+        if var > floor * floor {
+            acc += mse / var;
+            count += 1;
+        }
+    }
+    Ok(if count > 0 {
+        acc / count as f64
+    } else {
+        plain / reference.ncols() as f64
+    })
+}
+
 /// Per-dimension nMSE of `pred` against `target`, normalised by `var`; dimensions with
 /// `mask[d] == false` (default: constant dimensions of `var`) are skipped.
 pub fn nmse_per_dim(
