@@ -33,7 +33,7 @@
 use super::modulation::{self, endpoints};
 use super::punch::{PunchData, PunchFit};
 use super::results::DmpSensitivityRow;
-use super::{ExperimentError, map_collect};
+use super::{ExperimentError, Progress, map_collect};
 use crate::dmp::{Derivatives, DmpParams};
 use crate::eval::{Summary, column_variance, nmse_per_dim, varying_dims};
 use crate::latent::LatentModel;
@@ -126,17 +126,19 @@ pub fn reproduction_nmse(
 
 /// The study: one row per (parameter set of `grid`, fitted model of `fits`), in that order
 /// (parameter sets outermost). Runs in parallel; the result does not depend on the thread
-/// count (every row is computed independently).
+/// count (every row is computed independently). One unit of `progress` per row.
 pub fn study(
     fits: &[PunchFit],
     data: &PunchData,
     grid: &[DmpParams],
+    progress: &dyn Progress,
 ) -> Result<Vec<DmpSensitivityRow>, ExperimentError> {
     let var = column_variance(data.seqs.y());
     let mask = varying_dims(&var);
     let jobs: Vec<(usize, usize)> = (0..grid.len())
         .flat_map(|g| (0..fits.len()).map(move |f| (g, f)))
         .collect();
+    progress.add_total(jobs.len());
     map_collect(jobs, |(g, f)| {
         let (params, fit) = (&grid[g], &fits[f]);
         let errors =
@@ -156,6 +158,7 @@ pub fn study(
             reproduction_nmse: reproduction_nmse(&fit.model, data, params)?,
             held_out_js: None,
         })
+        .inspect(|_| progress.inc(1))
     })
 }
 

@@ -595,7 +595,12 @@ pub fn run(
         .enumerate()
         .flat_map(|(s, set)| (0..set.demos.demos.len()).map(move |k| (s, k)))
         .collect();
-    let folds: Vec<Fold> = map_collect(fold_ids, |(s, k)| baselines_of(sets, s, k))?;
+    progress.add_total(fold_ids.len());
+    let folds: Vec<Fold> = map_collect(fold_ids, |(s, k)| {
+        let f = baselines_of(sets, s, k);
+        progress.inc(1);
+        f
+    })?;
     let cells_of = |set: usize| -> Vec<Cell> {
         let mut c = cfg.cells.clone();
         if cfg.sweep_sets.contains(&sets[set].name) {

@@ -12,6 +12,7 @@ pub mod dmp_sensitivity;
 pub mod findings;
 pub mod ground_truth;
 pub mod punch;
+pub mod reproduce;
 pub mod results;
 
 /// The DMP operations on latent trajectories (learn, modulate, interpolate), from the pipeline.
@@ -41,6 +42,9 @@ pub enum ExperimentError {
     /// Data could not be loaded.
     #[error("data: {0}")]
     Data(String),
+    /// A run's configuration is out of range.
+    #[error("invalid configuration: {0}")]
+    Config(String),
     /// A pipeline operation (DMP on latent trajectories, generation) failed.
     #[error(transparent)]
     Pipeline(Box<crate::pipeline::PipelineError>),
@@ -78,12 +82,48 @@ impl From<crate::eval::EvalError> for ExperimentError {
     }
 }
 
+/// The phases of [`reproduce::reproduce`], in the order they run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Phase {
+    /// Table II: the punch fits.
+    Table2,
+    /// The DMP sensitivity study over the Table II models.
+    DmpSensitivity,
+    /// Fig. 9(a): the SS-GPLVM fits per template and σ².
+    Fig9a,
+    /// The ground-truth benchmark: folds (baselines), then fits.
+    GroundTruth,
+    /// Fig. 6: the arm jobs.
+    Fig6,
+}
+
+impl Phase {
+    /// Short label (`Table II`, `DMP sensitivity`, `Fig. 9(a)`, `Ground truth`, `Fig. 6`).
+    pub fn label(self) -> &'static str {
+        match self {
+            Phase::Table2 => "Table II",
+            Phase::DmpSensitivity => "DMP sensitivity",
+            Phase::Fig9a => "Fig. 9(a)",
+            Phase::GroundTruth => "Ground truth",
+            Phase::Fig6 => "Fig. 6",
+        }
+    }
+}
+
 /// Progress reporting of long experiments (implemented by the command-line tool).
+///
+/// Units are counted per phase: [`phase`](Progress::phase) starts one, `add_total` and
+/// `inc` count its work, [`phase_done`](Progress::phase_done) ends it with a summary.
 pub trait Progress: Sync {
     /// `n` more units of work are planned.
     fn add_total(&self, n: usize);
     /// `n` units of work are done.
     fn inc(&self, n: usize);
+    /// A phase begins; the units that follow are its own. By default nothing happens.
+    fn phase(&self, _phase: Phase) {}
+    /// The phase ended; `summary` says what it did (`"14 fits in 1.6 s"`). By default
+    /// nothing happens.
+    fn phase_done(&self, _phase: Phase, _summary: &str) {}
 }
 
 /// A [`Progress`] that only counts.

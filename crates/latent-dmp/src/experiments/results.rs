@@ -19,6 +19,9 @@ use serde::{Deserialize, Serialize};
 /// Version of the `results.json` schema.
 pub const RESULTS_FORMAT_VERSION: u32 = 1;
 
+/// The init name of a row whose method takes no initialisation (`joint`, `pca`, `gtm`).
+pub const NO_INIT: &str = "none";
+
 /// A 2-D point `[x, y]`.
 pub type P2 = [f64; 2];
 /// A 3-D point `[x, y, z]`.
