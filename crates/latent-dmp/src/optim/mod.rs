@@ -81,6 +81,34 @@ pub struct Iteration {
 pub trait Observer {
     /// Called after every iteration.
     fn iteration(&mut self, it: &Iteration);
+
+    /// Asked after every reported iteration: `true` stops the minimisation there, which
+    /// returns its current point with [`StopReason::Stopped`] (an interrupted fit: a
+    /// front end's Ctrl-C). The default never stops; closures never stop.
+    ///
+    /// ```
+    /// use latent_dmp::optim::{minimise_observed, Iteration, Objective, Observer, Optimiser, OptimOptions, StopReason};
+    /// struct Quad;
+    /// impl Objective for Quad {
+    ///     fn dim(&self) -> usize { 2 }
+    ///     fn value_and_gradient(&mut self, x: &[f64], g: &mut [f64]) -> f64 {
+    ///         g[0] = 2.0 * x[0];
+    ///         g[1] = 20.0 * x[1];
+    ///         x[0] * x[0] + 10.0 * x[1] * x[1]
+    ///     }
+    /// }
+    /// struct StopAfterOne(usize);
+    /// impl Observer for StopAfterOne {
+    ///     fn iteration(&mut self, it: &Iteration) { self.0 = it.iteration; }
+    ///     fn stop_requested(&mut self) -> bool { self.0 >= 1 }
+    /// }
+    /// let mut obs = StopAfterOne(0);
+    /// let (_, rep) = minimise_observed(Optimiser::Scg, &mut Quad, &[3.0, 1.0], &OptimOptions::default(), &mut obs).unwrap();
+    /// assert_eq!((rep.stop, rep.iterations), (StopReason::Stopped, 1));
+    /// ```
+    fn stop_requested(&mut self) -> bool {
+        false
+    }
 }
 
 impl<F: FnMut(&Iteration)> Observer for F {
@@ -181,6 +209,9 @@ pub enum StopReason {
     /// The solver stopped for another reason (L-BFGS line-search failure...); the best
     /// point seen is returned.
     SolverExit(String),
+    /// The observer asked to stop ([`Observer::stop_requested`]); the current point is
+    /// returned.
+    Stopped,
 }
 
 impl StopReason {
@@ -200,6 +231,7 @@ impl StopReason {
             StopReason::ZeroDirection => "ZeroDirection".into(),
             StopReason::SolverConverged => "SolverConverged".into(),
             StopReason::SolverExit(s) => format!("SolverExit({s:?})"),
+            StopReason::Stopped => "Stopped".into(),
         }
     }
 }
@@ -282,7 +314,8 @@ pub fn minimise<O: Objective + ?Sized>(
     minimise_observed(optimiser, obj, x0, opts, &mut Silent)
 }
 
-/// [`minimise`], reporting every SCG iteration to `observer` (L-BFGS runs report none).
+/// [`minimise`], reporting every SCG iteration to `observer`, which may stop it
+/// ([`Observer::stop_requested`]; L-BFGS runs report none and are not stopped).
 pub fn minimise_observed<O: Objective + ?Sized>(
     optimiser: Optimiser,
     obj: &mut O,

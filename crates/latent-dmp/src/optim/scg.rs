@@ -94,7 +94,8 @@ pub fn scg<O: Objective + ?Sized>(
 }
 
 /// [`scg`], reporting every iteration (its number and the current objective) to
-/// `observer`.
+/// `observer`; it stops with [`StopReason::Stopped`] after an iteration where
+/// [`Observer::stop_requested`] is `true`.
 pub fn scg_observed<O: Objective + ?Sized>(
     obj: &mut O,
     x0: &[f64],
@@ -254,6 +255,10 @@ pub fn scg_observed<O: Objective + ?Sized>(
             max_iterations: opts.max_iterations,
             objective: fold,
         });
+        if observer.stop_requested() {
+            stop = StopReason::Stopped;
+            break;
+        }
         j += 1;
     }
     let report = OptimReport {
