@@ -87,6 +87,21 @@ pub enum FitError {
     /// The fit would need more memory than [`crate::limits::MEMORY_BUDGET`].
     #[error(transparent)]
     Limit(#[from] crate::limits::LimitError),
+    /// The simple sequence prior (`ss-gplvm`) was given fewer than two sequences. With one
+    /// sequence the prior holds its latent path at the template up to a translation (for
+    /// the default template, the mean over sequences of the lines initialisation: the
+    /// sequence's own initial path), and the GP likelihood of a stationary kernel does not
+    /// see a translation, so no latent layout is learnt; nor is there a second
+    /// demonstration to interpolate towards.
+    #[error(
+        "the ss-gplvm's simple sequence prior needs at least 2 demonstrations, found {found}: \
+         with one, the prior fixes the latent path to its template up to a translation, so no \
+         latent space is learnt (fit a single demonstration with gplvm or joint)"
+    )]
+    TooFewSequences {
+        /// Sequences given.
+        found: usize,
+    },
     /// The sparse approximation was asked for a method that has none.
     #[error(
         "inducing points (the sparse approximation) are available for gplvm and ss-gplvm, \
@@ -273,8 +288,13 @@ impl Default for FitSpec {
     }
 }
 
+/// Training poses from which a full GP fit (`gplvm`, `ss-gplvm`) costs about a second per
+/// iteration on 2 cores ($O(N^3)$), so that [`FitSpec::suggests_sparse`] holds.
+pub const SLOW_FULL_GP_POSES: usize = 1000;
+
 impl FitSpec {
-    /// Check the spec against the training data before anything is allocated: the latent
+    /// Check the spec against the training data before anything is allocated: at least two
+    /// sequences for the simple sequence prior ([`FitError::TooFewSequences`]), the latent
     /// dimension ($1 \le q \le D$ for the methods that take one), the inducing points
     /// ($1 \le M \le N$), the iterations (at most [`MAX_ITERATIONS`]) and the memory the
     /// fit needs (within [`MEMORY_BUDGET`]; see [`crate::limits`]). [`fit`] calls it.
@@ -287,10 +307,12 @@ impl FitSpec {
     /// use latent_dmp::latent::fit::{FitError, FitSpec};
     /// use latent_dmp::Sequences;
     /// use nalgebra::DMatrix;
-    /// let seqs = Sequences::from_stacked(DMatrix::zeros(10, 3), vec![10]).unwrap();
+    /// let seqs = Sequences::from_stacked(DMatrix::zeros(20, 3), vec![10, 10]).unwrap();
     /// assert!(FitSpec::default().check(&seqs).is_ok());
     /// let wide = FitSpec { latent_dim: 100_000, ..FitSpec::default() };
     /// assert!(matches!(wide.check(&seqs), Err(FitError::Invalid { name: "latent_dim", .. })));
+    /// let one = Sequences::from_stacked(DMatrix::zeros(10, 3), vec![10]).unwrap();
+    /// assert!(matches!(FitSpec::default().check(&one), Err(FitError::TooFewSequences { found: 1 })));
     /// ```
     pub fn check(&self, seqs: &Sequences) -> Result<(), FitError> {
         let (n, d) = (seqs.n_points(), seqs.dim());
@@ -327,6 +349,11 @@ impl FitSpec {
                 format!("at least 1 and at most {n} inducing points (the training poses)"),
             ));
         }
+        if self.method == Method::SsGplvm && seqs.n_seq() < 2 {
+            return Err(FitError::TooFewSequences {
+                found: seqs.n_seq(),
+            });
+        }
         let (nf, df, qf) = (n as f64, d as f64, q as f64);
         let init = if !self.method.uses_init() {
             0.0
@@ -360,6 +387,22 @@ impl FitSpec {
             hint,
         )?;
         Ok(())
+    }
+
+    /// Whether a fit of `n_points` training poses is slow enough with the full GP (`gplvm`
+    /// or `ss-gplvm` without [`inducing_points`](Self::inducing_points), at least
+    /// [`SLOW_FULL_GP_POSES`]) that a front end should suggest the sparse approximation.
+    ///
+    /// ```
+    /// use latent_dmp::latent::fit::FitSpec;
+    /// assert!(FitSpec::default().suggests_sparse(1200));
+    /// assert!(!FitSpec::default().suggests_sparse(99));
+    /// assert!(!FitSpec { inducing_points: Some(200), ..FitSpec::default() }.suggests_sparse(1200));
+    /// ```
+    pub fn suggests_sparse(&self, n_points: usize) -> bool {
+        self.inducing_points.is_none()
+            && matches!(self.method, Method::Gplvm | Method::SsGplvm)
+            && n_points >= SLOW_FULL_GP_POSES
     }
 
     /// The GPLVM parameters this spec stands for (GPLVM-family methods only).

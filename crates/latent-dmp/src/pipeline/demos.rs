@@ -255,6 +255,59 @@ impl Demonstrations {
         Ok(self)
     }
 
+    /// The demonstrations at `indices`, in that order (repeats allowed), with their body,
+    /// channel names, provenance and task values; registration is kept as it was done on
+    /// the whole set.
+    ///
+    /// # Errors
+    /// No index ([`PipelineError::Invalid`] `demonstrations`), an index past the last
+    /// demonstration ([`PipelineError::Invalid`] `demonstration index`).
+    ///
+    /// # Example
+    /// ```
+    /// use latent_dmp::pipeline::{Demonstrations, LoadOptions};
+    /// use nalgebra::DMatrix;
+    /// let demos = (0..3).map(|s| DMatrix::from_fn(10, 2, |i, j| (s + i * j) as f64)).collect();
+    /// let d = Demonstrations::from_arrays(demos, None, &LoadOptions::default(), None).unwrap();
+    /// let d = d.with_task_values(vec![0.0, 1.0, 2.0]).unwrap();
+    /// let two = d.select(&[2, 0]).unwrap();
+    /// assert_eq!(two.seqs.sequence(0), d.seqs.sequence(2));
+    /// assert_eq!(two.demos[1].label, "demonstration 0");
+    /// assert_eq!(two.task_values.unwrap()[0].scalar(), Some(2.0));
+    /// assert!(d.select(&[3]).is_err());
+    /// ```
+    pub fn select(&self, indices: &[usize]) -> Result<Self, PipelineError> {
+        let n = self.seqs.n_seq();
+        if indices.is_empty() {
+            return Err(PipelineError::invalid(
+                "demonstrations",
+                "none",
+                "at least one",
+            ));
+        }
+        if let Some(&i) = indices.iter().find(|&&i| i >= n) {
+            return Err(PipelineError::invalid(
+                "demonstration index",
+                i,
+                format!("less than {n} (the number of demonstrations)"),
+            ));
+        }
+        let seqs: Vec<DMatrix<f64>> = indices.iter().map(|&i| self.seqs.sequence(i)).collect();
+        Ok(Self {
+            seqs: Sequences::new(&seqs)?,
+            body: self.body.clone(),
+            channel_names: self.channel_names.clone(),
+            demos: indices.iter().map(|&i| self.demos[i].clone()).collect(),
+            hand: self.hand,
+            task_values: self
+                .task_values
+                .as_ref()
+                .map(|v| indices.iter().map(|&i| v[i].clone()).collect()),
+            task_function: self.task_function,
+            registration: self.registration,
+        })
+    }
+
     /// Set the task parameter of every demonstration: one value each, a number
     /// (`f64`) or a vector (`Vec<f64>`) of one dimension for all.
     ///
