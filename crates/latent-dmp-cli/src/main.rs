@@ -23,6 +23,7 @@ struct Cli {
 #[derive(Debug, Subcommand)]
 enum Command {
     /// Regenerate every table and figure of the paper on the shipped data.
+    #[command(allow_negative_numbers = true)]
     #[command(
         after_help = "Examples:\n  latent-dmp reproduce\n  latent-dmp reproduce --quick --out /tmp/report --seed 7"
     )]
@@ -47,6 +48,7 @@ enum Command {
         gpy_seconds_per_fit: f64,
     },
     /// Fit a latent DMP model to demonstrations (motion capture or joint trajectories).
+    #[command(allow_negative_numbers = true)]
     #[command(after_help = "Examples:
   latent-dmp fit --asf data/cmu/13.asf --amc data/cmu/13_17.amc \\
       --segment 2578:2647 --segment 348:405 --segment 3905:3970 --frames 33 --out punches.json
@@ -56,6 +58,7 @@ enum Command {
 The ss-gplvm prior needs demonstrations of equal length: give --frames T to resample them.")]
     Fit(FitArgs),
     /// Generate new movements from a fitted model (.csv, .npy, .amc or .bvh by extension).
+    #[command(allow_negative_numbers = true)]
     #[command(after_help = "Examples:
   latent-dmp generate --model punches.json --between 0 2 --at 0.5 --out mid.amc
   latent-dmp generate --model punches.json --at 0,0.25,0.5 --out punch.bvh
@@ -64,12 +67,14 @@ The ss-gplvm prior needs demonstrations of equal length: give --frames T to resa
   latent-dmp generate --model m.json --z0 -1.5,0.2 --goal 1.6,0.1 --frames 50 --out new.csv")]
     Generate(GenerateArgs),
     /// Errors of a model on its demonstrations and on new ones (table or --json).
+    #[command(allow_negative_numbers = true)]
     #[command(after_help = "Examples:
   latent-dmp evaluate --model punches.json
   latent-dmp evaluate --model punches.json --amc data/cmu/13_17.amc \\
       --segment 3449:3525 --segment 2020:2096 --json")]
     Evaluate(EvaluateArgs),
     /// Write a self-contained HTML viewer of a model's movements and latent space.
+    #[command(allow_negative_numbers = true)]
     #[command(after_help = "Examples:
   latent-dmp view --model punches.json --out punches.html
   latent-dmp view --model punches.json --input mid.amc --at 0,0.5,1 --out page.html")]

@@ -346,3 +346,84 @@ fn help_shows_examples_for_each_command() {
         );
     }
 }
+
+#[test]
+fn one_demonstration_for_the_sequence_prior() {
+    check_fails(
+        &fit_args(&["--segment", "2578:2647", "--frames", "33"]),
+        Some("m.json"),
+        &[
+            "simple sequence prior needs at least 2 demonstrations, found 1",
+            "gplvm or joint",
+        ],
+    );
+}
+
+#[test]
+fn negative_numbers_reach_the_library() {
+    let m = model().to_str().unwrap().to_string();
+    check_fails(
+        &v(&["generate", "--model", &m, "--at", "0.5", "--tau", "-1"]),
+        Some("g.csv"),
+        &["invalid tau = -1"],
+    );
+    check_fails(
+        &fit_args(&[
+            "--segment",
+            "2578:2647",
+            "--segment",
+            "348:405",
+            "--frames",
+            "33",
+            "--sigma2",
+            "-1",
+        ]),
+        Some("m.json"),
+        &["invalid sigma2 = -1"],
+    );
+}
+
+/// The options that are keywords of the Python API have their names (the older CLI
+/// spellings stay as aliases).
+#[test]
+fn option_names_are_the_python_keywords() {
+    let help = |cmd: &str| {
+        let out = Command::new(env!("CARGO_BIN_EXE_latent-dmp"))
+            .args([cmd, "--help"])
+            .output()
+            .unwrap();
+        String::from_utf8_lossy(&out.stdout).into_owned()
+    };
+    let fit = help("fit");
+    assert!(
+        fit.contains("--iterations <N>") && fit.contains("[alias: --iters]"),
+        "{fit}"
+    );
+    assert!(fit.contains("[alias: --task-values]"), "{fit}");
+    let evaluate = help("evaluate");
+    assert!(
+        evaluate.contains("--fit-iterations <N>") && evaluate.contains("[alias: --fit-iters]"),
+        "{evaluate}"
+    );
+    assert!(help("generate").contains("-n, --frames <N>"));
+    // both spellings parse: the run gets as far as the method name
+    for spelling in ["--iterations", "--iters"] {
+        check_fails(
+            &fit_args(&["--segment", "2578:2647", spelling, "5", "--method", "magic"]),
+            Some("m.json"),
+            &["unknown method 'magic'"],
+        );
+    }
+    let m = model().to_str().unwrap().to_string();
+    for spelling in ["--fit-iterations", "--fit-iters"] {
+        let out = Command::new(env!("CARGO_BIN_EXE_latent-dmp"))
+            .args(["evaluate", "--model", &m, spelling, "5", "--json"])
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{spelling}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
+}

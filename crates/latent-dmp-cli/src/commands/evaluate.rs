@@ -20,7 +20,12 @@ pub struct EvaluateArgs {
     #[command(flatten)]
     pub demos: DemoArgs,
     /// L-BFGS iterations per start of the best-modulation search.
-    #[arg(long, default_value_t = 100)]
+    #[arg(
+        long = "fit-iterations",
+        visible_alias = "fit-iters",
+        value_name = "N",
+        default_value_t = 100
+    )]
     pub fit_iters: usize,
     /// Print JSON instead of a table.
     #[arg(long)]

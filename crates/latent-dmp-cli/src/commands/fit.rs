@@ -31,7 +31,12 @@ pub struct FitArgs {
     #[arg(long, default_value_t = 2)]
     pub latent_dim: usize,
     /// Optimiser iterations (GPLVM family, UKR).
-    #[arg(long, default_value_t = 500)]
+    #[arg(
+        long = "iterations",
+        visible_alias = "iters",
+        value_name = "N",
+        default_value_t = 500
+    )]
     pub iters: usize,
     /// σ² of the simple sequence prior.
     #[arg(long, default_value_t = 1e-3)]
@@ -72,10 +77,6 @@ pub struct FitArgs {
     #[arg(long)]
     pub quiet: bool,
 }
-
-/// Poses above which a full GP (gplvm, ss-gplvm without `--inducing`) is slow enough to
-/// suggest the sparse approximation: about 1 s per iteration on 2 cores.
-const SLOW_FULL_GP_POSES: usize = 1000;
 
 /// Progress of the optimiser on stderr: iterations, objective, ETA.
 fn progress_bar(args: &FitArgs, iterations: usize) -> ProgressBar {
@@ -125,11 +126,7 @@ pub fn run(args: &FitArgs) -> Result<String> {
         ..FitSpec::default()
     };
     let n = demos.seqs.n_points();
-    if args.inducing.is_none()
-        && matches!(method, Method::Gplvm | Method::SsGplvm)
-        && n >= SLOW_FULL_GP_POSES
-        && !args.quiet
-    {
+    if spec.suggests_sparse(n) && !args.quiet {
         eprintln!(
             "note: a full GP of {n} poses costs O(N³) per iteration; --inducing 200 (the sparse \
              approximation) is much faster"

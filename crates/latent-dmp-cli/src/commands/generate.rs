@@ -80,8 +80,9 @@ pub struct GenerateArgs {
     /// Rate factor τ: the movement lasts (demonstrated duration) / τ.
     #[arg(long)]
     pub tau: Option<f64>,
-    /// Poses per movement (default: the training demonstrations' length).
-    #[arg(long, value_name = "N")]
+    /// Poses per movement (default: the training demonstrations' length); `-n` as Python's
+    /// `generate(n=…)`.
+    #[arg(short = 'n', long, value_name = "N")]
     pub frames: Option<usize>,
     /// Allow λ outside [0, 1] and task values (hand heights) outside the demonstrated range.
     #[arg(long)]

@@ -53,6 +53,7 @@ pub struct DemoArgs {
     /// Replaces the measured hand height.
     #[arg(
         long = "task",
+        visible_alias = "task-values",
         value_name = "V1,V2,…",
         allow_hyphen_values = true,
         conflicts_with_all = ["task_file", "task_function"]
