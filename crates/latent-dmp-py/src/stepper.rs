@@ -3,6 +3,7 @@
 
 use crate::convert::{py_err, to_task_value, to_vector, value_error, vec_to_numpy};
 use latent_dmp::pipeline::{Goal, StepError, Stepper};
+use numpy::PyArray1;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
@@ -30,7 +31,10 @@ impl PyStepper {
     /// Advance by ``dt`` seconds; ``measured`` is the measured pose ``(D,)`` for phase
     /// stopping. Returns the command: a dict with ``time``, ``phase``, ``phase_rate``,
     /// ``tracking_error``, ``positions`` ``(D,)``, ``velocities`` ``(D,)``, ``latent``
-    /// ``(q,)``, ``latent_velocity`` ``(q,)`` and ``clamped`` (joints limited at this step).
+    /// ``(q,)``, ``latent_velocity`` ``(q,)``, ``position_clamped`` and ``velocity_clamped``
+    /// (bool ``(D,)``: the joints whose commanded position, or velocity, the joint limits
+    /// changed at this step) and ``clamped``, an int: the number of joints clamped in
+    /// position or velocity at this step (0 when no limit acted).
     /// Bad input (``dt`` ≤ 0, a wrong or non-finite measurement) is a ``ValueError`` and
     /// leaves the stepper unchanged.
     ///
@@ -58,6 +62,14 @@ impl PyStepper {
         d.set_item("velocities", vec_to_numpy(py, &c.velocities))?;
         d.set_item("latent", vec_to_numpy(py, &c.latent))?;
         d.set_item("latent_velocity", vec_to_numpy(py, &c.latent_velocity))?;
+        d.set_item(
+            "position_clamped",
+            PyArray1::from_slice(py, &c.position_clamped),
+        )?;
+        d.set_item(
+            "velocity_clamped",
+            PyArray1::from_slice(py, &c.velocity_clamped),
+        )?;
         d.set_item("clamped", c.clamped)?;
         Ok(d)
     }
@@ -121,6 +133,22 @@ impl PyStepper {
     #[getter]
     fn tau(&self) -> f64 {
         self.inner.tau()
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "Stepper(time={:.6}, phase={:.6}, duration={:.6}, tau={}, done={}, n_dims={})",
+            self.inner.time(),
+            self.inner.phase(),
+            self.inner.duration(),
+            self.inner.tau(),
+            if self.inner.is_done() {
+                "True"
+            } else {
+                "False"
+            },
+            self.inner.command().positions.len()
+        )
     }
 
     /// Commanded pose of the last step (the start pose before the first step), ``(D,)``.
