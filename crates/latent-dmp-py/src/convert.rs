@@ -31,6 +31,22 @@ pub fn py_err(e: PipelineError) -> PyErr {
     }
 }
 
+/// A size or count given as a Python int (`latent_dim=`, `n=`, `basis=`, …): the value if it
+/// is ≥ 0 (and fits the target type), else a `ValueError` naming the parameter, where PyO3's
+/// own conversion to an unsigned type would raise an `OverflowError` without a name.
+pub fn unsigned<T: TryFrom<i64>>(value: i64, name: &str) -> PyResult<T> {
+    T::try_from(value).map_err(|_| {
+        value_error(format!(
+            "invalid {name} = {value}: expected a whole number ≥ 0"
+        ))
+    })
+}
+
+/// [`unsigned`] of an optional size.
+pub fn unsigned_opt<T: TryFrom<i64>>(value: Option<i64>, name: &str) -> PyResult<Option<T>> {
+    value.map(|v| unsigned(v, name)).transpose()
+}
+
 /// `ValueError(msg)`.
 pub fn value_error(msg: impl Into<String>) -> PyErr {
     PyValueError::new_err(msg.into())

@@ -1,14 +1,15 @@
 //! `latent_dmp.Demonstrations` and the readers: motion capture segments and joint-trajectory
 //! files loaded exactly as `latent-dmp fit` loads them.
 
-use crate::convert::{py_err, to_matrix, to_numpy, value_error};
+use crate::convert::{py_err, to_matrix, to_numpy, unsigned, unsigned_opt, value_error};
 use latent_dmp::data::FrameWindow;
 use latent_dmp::data::punches::Hand;
 use latent_dmp::data::trajectory::{read_trajectory_csv, read_trajectory_npy};
 use latent_dmp::pipeline::{self, DemoSource, LoadOptions};
-use numpy::PyArray2;
+use numpy::ndarray::Array3;
+use numpy::{PyArray2, PyArray3};
 use pyo3::prelude::*;
-use pyo3::types::PyList;
+use pyo3::types::{PyList, PySlice};
 use std::path::PathBuf;
 
 /// Demonstrations loaded by a reader: a sequence of float64 arrays ``(n_steps, n_dims)``
@@ -16,14 +17,21 @@ use std::path::PathBuf;
 /// durations, so that :func:`fit` gives the same model as ``latent-dmp fit`` on the same
 /// files.
 ///
-/// Indexing returns a copy of one demonstration; ``list(demos)`` gives plain arrays (a fit of
-/// plain arrays has no body and no hand-height task parameter).
+/// ``len(demos)`` is the number of demonstrations. Indexing with an int returns a copy of
+/// one demonstration; a slice (``demos[0:2]``, ``demos[::-1]``) returns a
+/// :class:`Demonstrations` of those, with the body and task values kept (an empty slice
+/// is a ``ValueError``). Iterating, or ``list(demos)``, gives plain arrays (a fit of plain
+/// arrays has no body and no hand-height task parameter). :meth:`stack` (and
+/// ``numpy.asarray(demos)``, through ``__array__``) gives one 3-D array
+/// ``(n_demos, n_steps, n_dims)`` when every demonstration has the same length, and is a
+/// ``ValueError`` naming the lengths otherwise.
 ///
 /// Example::
 ///
 ///     demos, names = latent_dmp.read_amc("data/cmu/13.asf", "data/cmu/13_17.amc",
 ///                                        [(2578, 2647), (348, 405)], frames=33)
 ///     len(demos), demos[0].shape      # (2, (33, 59))
+///     demos[:1], demos.stack().shape  # (Demonstrations(n=1, …), (2, 33, 59))
 #[pyclass(module = "latent_dmp", name = "Demonstrations", frozen)]
 pub struct PyDemonstrations {
     pub inner: pipeline::Demonstrations,
@@ -39,16 +47,82 @@ impl PyDemonstrations {
     fn __getitem__<'py>(
         &self,
         py: Python<'py>,
-        index: isize,
-    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        index: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyAny>> {
         let n = self.inner.seqs.n_seq() as isize;
+        if let Ok(slice) = index.cast::<PySlice>() {
+            let s = slice.indices(n)?;
+            let picked: Vec<usize> = (0..s.slicelength as isize)
+                .map(|k| (s.start + k * s.step) as usize)
+                .collect();
+            let inner = self.inner.select(&picked).map_err(py_err)?;
+            let inputs = self
+                .inputs
+                .iter()
+                .map(|i| format!("{i}, demonstrations {picked:?}"))
+                .collect();
+            return Ok(Bound::new(py, PyDemonstrations { inner, inputs })?.into_any());
+        }
+        let index: isize = index.extract().map_err(|_| {
+            pyo3::exceptions::PyTypeError::new_err(format!(
+                "Demonstrations indices are ints or slices, not {}",
+                index
+                    .get_type()
+                    .name()
+                    .map(|n| n.to_string())
+                    .unwrap_or_default()
+            ))
+        })?;
         let i = if index < 0 { index + n } else { index };
         if !(0..n).contains(&i) {
             return Err(pyo3::exceptions::PyIndexError::new_err(format!(
                 "demonstration {index} does not exist; there are {n}"
             )));
         }
-        Ok(to_numpy(py, &self.inner.seqs.sequence(i as usize)))
+        Ok(to_numpy(py, &self.inner.seqs.sequence(i as usize)).into_any())
+    }
+
+    /// The demonstrations as one float64 array ``(n_demos, n_steps, n_dims)``; they must
+    /// have one length (else a ``ValueError`` naming the lengths: read them with
+    /// ``frames=T`` to resample).
+    ///
+    /// Example::
+    ///
+    ///     y = demos.stack()     # (3, 33, 59)
+    fn stack<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray3<f64>>> {
+        let seqs = &self.inner.seqs;
+        let Some(t) = seqs.equal_length() else {
+            return Err(value_error(format!(
+                "the demonstrations have different lengths {:?}: a 3-D stack needs one length \
+                 (read them with frames=T to resample)",
+                seqs.lengths()
+            )));
+        };
+        let (n, d) = (seqs.n_seq(), seqs.dim());
+        let y = seqs.y();
+        let a = Array3::from_shape_fn((n, t, d), |(s, i, j)| y[(s * t + i, j)]);
+        Ok(PyArray3::from_owned_array(py, a))
+    }
+
+    /// ``numpy.asarray(demos)``: :meth:`stack`, converted to ``dtype`` when given. Always a
+    /// new array, so ``copy=False`` is a ``ValueError``.
+    #[pyo3(signature = (dtype=None, copy=None))]
+    fn __array__<'py>(
+        &self,
+        py: Python<'py>,
+        dtype: Option<&Bound<'py, PyAny>>,
+        copy: Option<bool>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        if copy == Some(false) {
+            return Err(value_error(
+                "Demonstrations hold their poses outside numpy: converting them always copies",
+            ));
+        }
+        let a = self.stack(py)?.into_any();
+        match dtype {
+            Some(dt) => a.call_method1("astype", (dt,)),
+            None => Ok(a),
+        }
     }
 
     fn __iter__<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
@@ -198,11 +272,12 @@ pub fn read_amc(
     asf: PathBuf,
     amc: PathBuf,
     segments: Option<&Bound<'_, PyAny>>,
-    every: usize,
-    frames: Option<usize>,
+    every: i64,
+    frames: Option<i64>,
     fps: Option<f64>,
     hand: &str,
 ) -> PyResult<(PyDemonstrations, Vec<String>)> {
+    let (every, frames) = (unsigned(every, "every")?, unsigned_opt(frames, "frames")?);
     let segments = parse_segments(segments)?;
     let inputs = format!(
         "latent_dmp.read_amc({}, {}, {} segments, every={every}, frames={frames:?})",
@@ -231,10 +306,11 @@ pub fn read_bvh(
     py: Python<'_>,
     path: PathBuf,
     segments: Option<&Bound<'_, PyAny>>,
-    every: usize,
-    frames: Option<usize>,
+    every: i64,
+    frames: Option<i64>,
     hand: &str,
 ) -> PyResult<(PyDemonstrations, Vec<String>)> {
+    let (every, frames) = (unsigned(every, "every")?, unsigned_opt(frames, "frames")?);
     let segments = parse_segments(segments)?;
     let inputs = format!(
         "latent_dmp.read_bvh({}, {} segments, every={every}, frames={frames:?})",
@@ -294,6 +370,32 @@ pub fn demonstrations_of(
         return Err(value_error(
             "demonstrations: expected a list of 2-D arrays (n_steps, n_dims), found a string",
         ));
+    }
+    // One array for all demonstrations: its axes are a guess (demonstrations × steps ×
+    // channels, or steps × channels of one demonstration), so it is refused, not iterated.
+    if let Ok(shape) = demos
+        .getattr("shape")
+        .and_then(|s| s.extract::<Vec<usize>>())
+        && !demos.is_instance_of::<PyList>()
+    {
+        let hint = match shape.len() {
+            2 => "; for one demonstration give [array]",
+            3 => {
+                "; for one demonstration per first index give list(array) (axes: demonstration, \
+                 step, channel)"
+            }
+            _ => "",
+        };
+        return Err(value_error(format!(
+            "demonstrations: expected a list of 2-D arrays (n_steps, n_dims), found one \
+             {}-D array of shape ({}){hint}",
+            shape.len(),
+            shape
+                .iter()
+                .map(|s| s.to_string())
+                .collect::<Vec<_>>()
+                .join(", ")
+        )));
     }
     let iter = demos.try_iter().map_err(|_| {
         value_error(format!(

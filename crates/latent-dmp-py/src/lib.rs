@@ -12,7 +12,6 @@ use latent_dmp::dmp::DmpParams;
 use latent_dmp::init::Init;
 use latent_dmp::latent::Method;
 use latent_dmp::latent::fit::{FitSpec, SequencePrior, TemplateKind};
-use latent_dmp::optim::Silent;
 use latent_dmp::pipeline::registration::Registration;
 use latent_dmp::pipeline::{LatentDmpModel, TaskFunction};
 use pyo3::prelude::*;
@@ -21,11 +20,13 @@ use std::path::PathBuf;
 mod convert;
 mod demos;
 mod model;
+mod progress;
 mod stepper;
 
-use convert::{py_err, value_error};
+use convert::{py_err, unsigned, unsigned_opt, value_error};
 use demos::{PyDemonstrations, demonstrations_of};
 use model::PyModel;
+use progress::FitObserver;
 
 /// Fit a latent DMP model to demonstrations, as ``latent-dmp fit`` does.
 ///
@@ -48,7 +49,16 @@ use model::PyModel;
 /// ``gradient2`` and 20, as ``latent-dmp fit``); ``register``: register the demonstrations
 /// in time before the fit (``"none"``, the default and the paper's; ``"extension"``: full
 /// extension of the punching hand at the mean time; ``"peak-speed"``: peak joint speed at the
-/// mean time); ``seed`` fixes every random choice. The GIL is released while fitting.
+/// mean time); ``seed`` fixes every random choice. Sizes and counts are ints ≥ 0 (a
+/// negative one is a ``ValueError`` naming it).
+///
+/// The GIL is released while fitting. Between optimiser iterations the fit checks for
+/// signals: Ctrl-C stops it, raising ``KeyboardInterrupt`` (no model is returned).
+/// ``progress``: ``None`` (the default) draws a bar on ``sys.stderr`` when it is a terminal,
+/// ``False`` nothing, ``True`` the bar always; a callable is called after every iteration
+/// as ``progress(iteration, max_iterations, objective)`` (an exception it raises stops the
+/// fit and propagates). A full GP fit (``gplvm``, ``ss-gplvm``) of 1000 poses or more
+/// warns (``UserWarning``) that ``inducing=`` (the sparse approximation) is much faster.
 ///
 /// Example::
 ///
@@ -57,27 +67,34 @@ use model::PyModel;
 ///     demos = [np.hstack([np.sin(a * t), np.cos(a * t), a * t]) for a in (1.0, 1.5, 2.0)]
 ///     model = latent_dmp.fit(demos, iterations=50, seed=0)
 #[pyfunction]
-#[pyo3(signature = (demos, *, method="ss-gplvm", init="lines", latent_dim=2, iterations=500, sigma2=1e-3, frames=None, task_values=None, seed=0, template="line", inducing=None, task_function=None, sequence_prior="translation", derivatives=None, basis=None, register="none"))]
+#[pyo3(signature = (demos, *, method="ss-gplvm", init="lines", latent_dim=2, iterations=500, sigma2=1e-3, frames=None, task_values=None, seed=0, template="line", inducing=None, task_function=None, sequence_prior="translation", derivatives=None, basis=None, register="none", progress=None))]
 #[allow(clippy::too_many_arguments)]
 fn fit(
     py: Python<'_>,
     demos: &Bound<'_, PyAny>,
     method: &str,
     init: &str,
-    latent_dim: usize,
-    iterations: usize,
+    latent_dim: i64,
+    iterations: i64,
     sigma2: f64,
-    frames: Option<usize>,
+    frames: Option<i64>,
     task_values: Option<&Bound<'_, PyAny>>,
-    seed: u64,
+    seed: i64,
     template: &str,
-    inducing: Option<usize>,
+    inducing: Option<i64>,
     task_function: Option<&str>,
     sequence_prior: &str,
     derivatives: Option<&str>,
-    basis: Option<usize>,
+    basis: Option<i64>,
     register: &str,
+    progress: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<PyModel> {
+    let latent_dim: usize = unsigned(latent_dim, "latent_dim")?;
+    let iterations: usize = unsigned(iterations, "iterations")?;
+    let frames: Option<usize> = unsigned_opt(frames, "frames")?;
+    let seed: u64 = unsigned(seed, "seed")?;
+    let inducing: Option<usize> = unsigned_opt(inducing, "inducing")?;
+    let basis: Option<usize> = unsigned_opt(basis, "basis")?;
     let method: Method = method.parse().map_err(value_error)?;
     let init: Init = init.parse().map_err(value_error)?;
     let template: TemplateKind = template.parse().map_err(value_error)?;
@@ -118,12 +135,30 @@ fn fit(
         sequence_prior,
         ..FitSpec::default()
     };
-    let inner = py
-        .detach(|| LatentDmpModel::fit_demonstrations_observed(d, &spec, &dmp, inputs, &mut Silent))
-        .map_err(py_err)?;
+    if spec.suggests_sparse(d.seqs.n_points()) {
+        let msg = format!(
+            "a full GP of {} poses costs O(N³) per iteration; inducing=200 (the sparse \
+             approximation) is much faster",
+            d.seqs.n_points()
+        );
+        let msg = std::ffi::CString::new(msg).map_err(value_error_of)?;
+        let category = py.get_type::<pyo3::exceptions::PyUserWarning>();
+        PyErr::warn(py, category.as_any(), &msg, 1)?;
+    }
+    let mut observer = FitObserver::new(py, progress)?;
+    let fitted = py.detach(|| {
+        LatentDmpModel::fit_demonstrations_observed(d, &spec, &dmp, inputs, &mut observer)
+    });
+    // An interrupt (or an exception of the progress callable) wins over the fit's result.
+    observer.finish(py)?;
+    let inner = fitted.map_err(py_err)?;
     Ok(PyModel {
         inner: std::sync::Arc::new(inner),
     })
+}
+
+fn value_error_of(e: impl std::fmt::Display) -> PyErr {
+    value_error(e.to_string())
 }
 
 /// Read a model file written by ``latent-dmp fit`` or :meth:`Model.save`.

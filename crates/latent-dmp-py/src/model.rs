@@ -2,7 +2,7 @@
 
 use crate::convert::{
     py_err, task_value_to_py, to_matrix, to_numpy, to_task_value, to_task_values, to_vector,
-    value_error, vec_to_numpy,
+    unsigned, unsigned_opt, value_error, vec_to_numpy,
 };
 use crate::demos::demonstrations_of;
 use crate::stepper::PyStepper;
@@ -188,9 +188,10 @@ impl PyModel {
         start_pose: Option<&Bound<'py, PyAny>>,
         goal_pose: Option<&Bound<'py, PyAny>>,
         tau: f64,
-        n: Option<usize>,
+        n: Option<i64>,
         extrapolate: bool,
     ) -> PyResult<Bound<'py, PyAny>> {
+        let n: Option<usize> = unsigned_opt(n, "n")?;
         let mode = self.mode(between, at, z0, goal, task, start_pose, goal_pose)?;
         let (reqs, single) = Self::requests(mode, tau, extrapolate);
         let n = n.unwrap_or_else(|| self.inner.default_samples());
@@ -381,8 +382,9 @@ impl PyModel {
         py: Python<'py>,
         new_demos: Option<&Bound<'py, PyAny>>,
         task_values: Option<&Bound<'py, PyAny>>,
-        fit_iterations: usize,
+        fit_iterations: i64,
     ) -> PyResult<Bound<'py, PyAny>> {
+        let fit_iterations: usize = unsigned(fit_iterations, "fit_iterations")?;
         let new = match new_demos {
             Some(d) => {
                 let (mut d, _) = demonstrations_of(d, None, Some(&self.inner))?;

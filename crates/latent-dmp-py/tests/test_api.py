@@ -2,8 +2,11 @@
 
 from __future__ import annotations
 
+import _thread
 import json
 import threading
+import time
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -276,7 +279,7 @@ def test_stepper(model: latent_dmp.Model) -> None:
             cmd = s.step(dt)
         rows.append(cmd["positions"])
     assert set(cmd) == {"time", "phase", "phase_rate", "tracking_error", "positions", "velocities",
-                        "latent", "latent_velocity", "clamped"}
+                        "latent", "latent_velocity", "position_clamped", "velocity_clamped", "clamped"}
     assert cmd["velocities"].shape == (59,) and cmd["latent"].shape == (2,)
     # RK4 at 1 ms against the generator's own integration (radians; 2.7e-6 measured, against
     # 1.2e-3 with one step per frame)
@@ -304,3 +307,110 @@ def test_stepper(model: latent_dmp.Model) -> None:
         model.stepper(at=[0.1, 0.2])
     with pytest.raises(ValueError, match="unknown goal_scaling"):
         model.stepper(at=0.5, goal_scaling="x")
+
+
+def test_stepper_clamped_is_a_count_of_joints(model: latent_dmp.Model) -> None:
+    """cmd["clamped"] counts the joints the limits changed; the bool arrays say which."""
+    free = model.stepper(at=0.5).step(0.005)
+    assert free["clamped"] == 0 and not free["position_clamped"].any() and not free["velocity_clamped"].any()
+    limit = np.full(59, 1e3)
+    limit[[3, 7]] = 1e-4
+    c = model.stepper(at=0.5, max_velocity=limit).step(0.005)
+    assert c["velocity_clamped"].dtype == np.bool_ and c["velocity_clamped"].shape == (59,)
+    which = c["position_clamped"] | c["velocity_clamped"]
+    assert c["clamped"] == int(which.sum())
+    assert set(np.flatnonzero(c["velocity_clamped"])) <= {3, 7} and c["clamped"] >= 1
+
+
+def test_reprs(model: latent_dmp.Model, punches: latent_dmp.Demonstrations) -> None:
+    s = model.stepper(between=(0, 2), at=0.5)
+    assert repr(s).startswith("Stepper(time=0.000000, phase=") and "done=False, n_dims=59)" in repr(s)
+    assert repr(model).startswith("Model(method='ss-gplvm', n_demos=3")
+    assert repr(punches).startswith("Demonstrations(n=3, lengths=[33, 33, 33]")
+
+
+def test_demonstrations_slice_iterate_stack(punches: latent_dmp.Demonstrations) -> None:
+    two = punches[0:2]
+    assert isinstance(two, latent_dmp.Demonstrations)
+    assert len(two) == 2 and two.body == "asf" and two.labels == punches.labels[:2]
+    assert two.channel_names == punches.channel_names
+    assert np.array_equal(two[1], punches[1])
+    back = punches[::-1]
+    assert back.labels == punches.labels[::-1] and np.array_equal(back[0], punches[2])
+    assert [d.shape for d in iter(two)] == [(33, 59), (33, 59)]
+    y = punches.stack()
+    assert y.shape == (3, 33, 59) and np.array_equal(y[2], punches[2])
+    assert np.array_equal(np.asarray(punches), y)
+    assert np.asarray(punches, dtype=np.float32).dtype == np.float32
+    # a slice keeps the skeleton: the fit has the hand-height task values
+    assert latent_dmp.fit(two, method="pca").task_values[0] is not None
+    with pytest.raises(ValueError, match="invalid demonstrations = none: expected at least one"):
+        punches[3:]
+    with pytest.raises(TypeError, match="ints or slices, not str"):
+        punches["a"]  # type: ignore[call-overload]
+    ragged, _ = latent_dmp.read_amc(ASF, AMC, [(2578, 2647), (348, 405)])
+    with pytest.raises(ValueError, match=r"different lengths \[35, 29\]: a 3-D stack needs one length"):
+        ragged.stack()
+    with pytest.raises(ValueError, match="different lengths"):
+        np.asarray(ragged)
+
+
+def test_fit_progress_callback_and_bar(capsys: pytest.CaptureFixture[str]) -> None:
+    seen: list[tuple[int, int, float]] = []
+    latent_dmp.fit(toy_demos(), iterations=7, progress=lambda i, n, f: seen.append((i, n, f)))
+    assert [(i, n) for i, n, _ in seen] == [(k, 7) for k in range(1, 8)]
+    assert all(np.isfinite(f) for _, _, f in seen)
+    # not a terminal: no bar by default; progress=True draws one on stderr
+    latent_dmp.fit(toy_demos(), iterations=7)
+    assert capsys.readouterr().err == ""
+    latent_dmp.fit(toy_demos(), iterations=7, progress=True)
+    assert "7/7 iterations, objective" in capsys.readouterr().err
+    # an exception of the callback stops the fit and propagates
+    calls: list[int] = []
+
+    def fail(i: int, n: int, f: float) -> None:
+        calls.append(i)
+        if i == 3:
+            raise RuntimeError("enough")
+
+    with pytest.raises(RuntimeError, match="enough"):
+        latent_dmp.fit(toy_demos(), iterations=50, progress=fail)
+    assert calls == [1, 2, 3]
+    with pytest.raises(ValueError, match="progress: expected None, True, False or a callable"):
+        latent_dmp.fit(toy_demos(), iterations=7, progress="yes")  # type: ignore[arg-type]
+
+
+def test_ctrl_c_stops_a_fit() -> None:
+    """Ctrl-C during a fit raises KeyboardInterrupt at the next iteration and returns no
+    model, with or without a progress callable."""
+    demos = toy_demos(t=60)
+    seen: list[int] = []
+
+    def interrupt_at_5(i: int, n: int, f: float) -> None:
+        seen.append(i)
+        if i == 5:
+            _thread.interrupt_main()
+
+    model = None
+    with pytest.raises(KeyboardInterrupt):
+        model = latent_dmp.fit(demos, method="gplvm", init="random", iterations=100_000, progress=interrupt_at_5)
+    assert model is None and seen == [1, 2, 3, 4, 5]
+    # the default (no callable, not a terminal): a signal from another thread
+    timer = threading.Timer(0.3, _thread.interrupt_main)
+    start = time.monotonic()
+    timer.start()
+    with pytest.raises(KeyboardInterrupt):
+        model = latent_dmp.fit(demos, method="gplvm", init="random", iterations=100_000)
+    assert model is None and time.monotonic() - start < 1.5
+
+
+def test_large_full_gp_fit_warns_about_inducing() -> None:
+    big = toy_demos(t=340)  # 1020 poses
+    with pytest.warns(UserWarning, match=r"full GP of 1020 poses.*inducing=200"):
+        # iterations=0 is refused after the warning, so the test fits nothing
+        with pytest.raises(ValueError, match="invalid iterations = 0"):
+            latent_dmp.fit(big, method="gplvm", iterations=0)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        with pytest.raises(ValueError, match="invalid iterations = 0"):
+            latent_dmp.fit(big, method="gplvm", iterations=0, inducing=50)

@@ -3,6 +3,7 @@ crash, and leave no file behind."""
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -30,6 +31,53 @@ from conftest import toy_demos
 def test_bad_demonstrations(demos: object, message: str) -> None:
     with pytest.raises(ValueError, match=message):
         latent_dmp.fit(demos, iterations=3)  # type: ignore[arg-type]
+
+
+@pytest.mark.parametrize(
+    ("demos", "message"),
+    [
+        (np.zeros((3, 10, 4)), r"found one 3-D array of shape \(3, 10, 4\); .*list\(array\)"),
+        (np.zeros((10, 4)), r"found one 2-D array of shape \(10, 4\); for one demonstration give \[array\]"),
+    ],
+)
+def test_one_array_for_all_demonstrations(demos: object, message: str) -> None:
+    """A single array is refused with its shape, not iterated into demonstrations."""
+    with pytest.raises(ValueError, match=message):
+        latent_dmp.fit(demos, iterations=3)  # type: ignore[arg-type]
+
+
+def test_one_demonstration_for_the_sequence_prior() -> None:
+    with pytest.raises(ValueError, match="simple sequence prior needs at least 2 demonstrations, found 1"):
+        latent_dmp.fit(toy_demos(n=1), iterations=3)
+    # without the sequence prior one demonstration is a model
+    assert latent_dmp.fit(toy_demos(n=1), method="gplvm", iterations=3).n_demos == 1
+
+
+@pytest.mark.parametrize(
+    ("call", "name"),
+    [
+        (lambda: latent_dmp.fit(toy_demos(), latent_dim=-1), "latent_dim"),
+        (lambda: latent_dmp.fit(toy_demos(), iterations=-1), "iterations"),
+        (lambda: latent_dmp.fit(toy_demos(), frames=-3), "frames"),
+        (lambda: latent_dmp.fit(toy_demos(), seed=-1), "seed"),
+        (lambda: latent_dmp.fit(toy_demos(), inducing=-5), "inducing"),
+        (lambda: latent_dmp.fit(toy_demos(), basis=-1), "basis"),
+        (lambda: latent_dmp.read_amc("a.asf", "b.amc", every=-1), "every"),
+        (lambda: latent_dmp.read_amc("a.asf", "b.amc", frames=-2), "frames"),
+        (lambda: latent_dmp.read_bvh("a.bvh", every=-1), "every"),
+        (lambda: latent_dmp.read_bvh("a.bvh", frames=-2), "frames"),
+    ],
+)
+def test_negative_sizes_name_the_parameter(call: Callable[[], object], name: str) -> None:
+    with pytest.raises(ValueError, match=rf"invalid {name} = -\d+: expected a whole number ≥ 0"):
+        call()
+
+
+def test_negative_sizes_of_model_methods(small: latent_dmp.Model) -> None:
+    with pytest.raises(ValueError, match="invalid n = -3: expected a whole number ≥ 0"):
+        small.generate(at=0.5, n=-3)
+    with pytest.raises(ValueError, match="invalid fit_iterations = -1: expected a whole number ≥ 0"):
+        small.evaluate(fit_iterations=-1)
 
 
 def test_nan_inside_a_demonstration() -> None:

@@ -1,6 +1,6 @@
 """Type stubs of the latent_dmp package (the extension module latent_dmp._latent_dmp)."""
 
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from os import PathLike
 from typing import Any, Literal, Optional, Union, overload
 
@@ -22,8 +22,13 @@ class Demonstrations:
     that keeps the body, channel names and durations."""
 
     def __len__(self) -> int: ...
+    @overload
     def __getitem__(self, index: int) -> _Array: ...
+    @overload
+    def __getitem__(self, index: slice) -> Demonstrations: ...
     def __iter__(self) -> Iterator[_Array]: ...
+    def stack(self) -> _Array: ...
+    def __array__(self, dtype: Any = None, copy: Optional[bool] = None) -> NDArray[Any]: ...
     @property
     def channel_names(self) -> list[str]: ...
     @property
@@ -162,6 +167,7 @@ def fit(
     derivatives: Optional[str] = None,
     basis: Optional[int] = None,
     register: Literal["none", "extension", "peak-speed"] = "none",
+    progress: Union[bool, Callable[[int, int, float], object], None] = None,
 ) -> Model: ...
 def load(path: _Path) -> Model: ...
 def read_amc(
