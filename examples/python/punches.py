@@ -12,11 +12,14 @@ and on the other four left jabs of the trial: the same numbers as
         --segment 3449:3525 --segment 2020:2096 --segment 4423:4477 --segment 1172:1241
 
 Run: python examples/python/punches.py [--out DIR]
+(without --out it writes into a new temporary folder, never into the repository or the
+current folder, and prints where).
 """
 
 from __future__ import annotations
 
 import argparse
+import tempfile
 from pathlib import Path
 
 import latent_dmp
@@ -28,8 +31,12 @@ OTHER_JABS = [(3449, 3525), (2020, 2096), (4423, 4477), (1172, 1241)]
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--out", type=Path, default=Path("."), help="folder for mid.bvh and mid.amc")
+    parser.add_argument("--out", type=Path, default=None,
+                        help="folder for mid.bvh and mid.amc (default: a new temporary folder)")
     args = parser.parse_args()
+    if args.out is None:
+        args.out = Path(tempfile.mkdtemp(prefix="latent-dmp-punches-"))
+    args.out.mkdir(parents=True, exist_ok=True)
     asf, amc = str(DATA / "13.asf"), str(DATA / "13_17.amc")
 
     punches, names = latent_dmp.read_amc(asf, amc, TRAINING, frames=33)
