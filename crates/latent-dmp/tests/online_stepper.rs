@@ -367,7 +367,7 @@ fn goals_from_a_pose_and_a_task_value() {
     // A task value: the goal `generate` uses for it (calibrated on generated movements).
     let h = m.demos[2].task_scalar().unwrap();
     st.set_goal(&Goal::Task(h.into())).unwrap();
-    let g = m.resolve_as_generated(&Request::task(h)).unwrap().1;
+    let g = m.resolve(&Request::task(h)).unwrap().1;
     assert_eq!(st.dmp().goal(), g.as_slice());
     assert_eq!(m.generate(&Request::task(h), 33).unwrap().g, g);
     // Out of range without extrapolation: an error, the goal unchanged.

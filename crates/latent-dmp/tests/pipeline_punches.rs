@@ -8,7 +8,8 @@ use latent_dmp::latent::LatentModel;
 use latent_dmp::latent::fit::FitSpec;
 use latent_dmp::pipeline::{
     DemoSource, Demonstrations, EvaluateOptions, Generator, LatentDmpModel, LoadOptions, ModelMeta,
-    PipelineError, Request, evaluate, load_demonstrations,
+    PipelineError, Request, RequestParts, TASK_TOLERANCE, Target, TaskMode, evaluate,
+    load_demonstrations,
 };
 use std::path::PathBuf;
 use std::sync::OnceLock;
@@ -125,9 +126,11 @@ fn tau_changes_the_duration_only() {
 #[test]
 fn task_regression_reproduces_each_demonstration_and_orders_heights() {
     let m = model();
+    let reg = m.task.as_ref().unwrap();
     for r in &m.demos {
         let v = r.task_scalar().unwrap();
-        let (z0, g, _) = m.resolve(&Request::task(v)).unwrap();
+        let p = reg.predict(&[v], false).unwrap();
+        let (z0, g) = (p.z0, p.g);
         for k in 0..2 {
             assert!((z0[k] - r.z0[k]).abs() < 1e-12);
             assert!((g[k] - r.g[k]).abs() < 1e-12);
@@ -413,4 +416,341 @@ fn sparse_ss_gplvm_fits_generates_and_evaluates_like_the_full_model() {
     };
     let e = LatentDmpModel::fit(&seqs, &spec, meta).unwrap_err();
     assert!(e.to_string().contains("inducing_points = 100"), "{e}");
+}
+
+/// Task values above the demonstrated range, with extrapolation: either a movement whose
+/// measured peak height is the request (within 1 cm) and is reported as achieved, or a
+/// refusal naming the range the model's movements reach; never the highest demonstration
+/// passed off as the request.
+#[test]
+fn extrapolated_task_values_are_met_or_refused_with_the_reachable_range() {
+    let m = model();
+    let (lo, hi) = m.task.as_ref().unwrap().range();
+    assert!(hi < 0.095, "demonstrated {lo} … {hi}");
+    let highest = m.generate(&Request::interpolate(0, 2, 0.0), 33).unwrap();
+    for h in [0.095, 0.1, 0.2, 5.0] {
+        let req = Request::task(h).extrapolating();
+        match m.generate(&req, 33) {
+            Ok(g) => {
+                let got = g.task_value.as_ref().unwrap().scalar().unwrap();
+                let measured = m.body.peak_hand_height(&g.joints, m.hand).unwrap();
+                assert_eq!(
+                    got, measured,
+                    "h = {h}: the reported value is the measured one"
+                );
+                assert!((got - h).abs() <= TASK_TOLERANCE, "h = {h}: achieved {got}");
+                assert_eq!(g.task_error(), Some((got - h).abs()));
+                assert_ne!(
+                    g.joints, highest.joints,
+                    "h = {h}: the highest demonstration"
+                );
+                eprintln!("h = {h}: achieved {got:.4} m");
+            }
+            Err(PipelineError::TaskUnreachable {
+                value,
+                min,
+                max,
+                miss,
+                ..
+            }) => {
+                assert_eq!(value, h);
+                assert!(min <= max && min.is_finite() && max.is_finite());
+                assert!(
+                    h > max + TASK_TOLERANCE,
+                    "h = {h} is refused but {max} is reached"
+                );
+                assert!(
+                    (miss - (h - max)).abs() < 1e-9,
+                    "miss {miss}, h - max {}",
+                    h - max
+                );
+                // the same refusal from resolve, with the range in the message
+                let e = m.resolve(&req).unwrap_err().to_string();
+                assert!(
+                    e.contains("cannot be reached") && e.contains(&format!("{max:.4}")),
+                    "{e}"
+                );
+                eprintln!("h = {h}: refused, reachable {min:.4} … {max:.4} m");
+            }
+            Err(e) => panic!("h = {h}: {e}"),
+        }
+    }
+    // far beyond any reach: refused
+    assert!(matches!(
+        m.generate(&Request::task(5.0).extrapolating(), 33),
+        Err(PipelineError::TaskUnreachable { .. })
+    ));
+    // without extrapolation the range check comes first
+    assert!(matches!(
+        m.generate(&Request::task(0.2), 33),
+        Err(PipelineError::TaskOutOfRange { .. })
+    ));
+}
+
+/// `resolve` returns the start, goal and duration `generate` uses, for every request form,
+/// and an explicit request of them generates the same movement.
+#[test]
+fn resolve_is_what_generate_uses_for_every_request_form() {
+    let m = model();
+    let (lo, hi) = m.task.as_ref().unwrap().range();
+    let start = m
+        .training
+        .sequence(1)
+        .row(0)
+        .iter()
+        .copied()
+        .collect::<Vec<f64>>();
+    let end = m
+        .training
+        .sequence(2)
+        .row(32)
+        .iter()
+        .copied()
+        .collect::<Vec<f64>>();
+    let forms = [
+        RequestParts {
+            at: Some(vec![0.3]),
+            ..RequestParts::default()
+        },
+        RequestParts {
+            at: Some(vec![1.2]),
+            between: Some((1, 2)),
+            extrapolate: true,
+            ..RequestParts::default()
+        },
+        RequestParts {
+            z0: Some(m.demos[1].z0.clone()),
+            goal: Some(m.demos[0].g.clone()),
+            ..RequestParts::default()
+        },
+        RequestParts {
+            start_pose: Some(start.clone()),
+            goal_pose: Some(end.clone()),
+            duration: Some(0.7),
+            ..RequestParts::default()
+        },
+        RequestParts {
+            z0: Some(m.demos[2].z0.clone()),
+            goal_pose: Some(end),
+            tau: Some(1.5),
+            ..RequestParts::default()
+        },
+        RequestParts {
+            task: Some((0.5 * (lo + hi)).into()),
+            ..RequestParts::default()
+        },
+        RequestParts {
+            hand_height: Some(0.05),
+            tau: Some(0.8),
+            ..RequestParts::default()
+        },
+        RequestParts {
+            task: Some((lo - 0.01).into()),
+            extrapolate: true,
+            ..RequestParts::default()
+        },
+    ];
+    for parts in forms {
+        let what = format!("{parts:?}");
+        let req = parts.build(m).unwrap();
+        let (z0, g, duration) = m.resolve(&req).unwrap();
+        for n in [33, 50] {
+            let a = m.generate(&req, n).unwrap();
+            assert_eq!((&a.z0, &a.g), (&z0, &g), "{what}");
+            assert!((a.duration - duration).abs() <= 1e-12, "{what}");
+            let explicit = RequestParts {
+                z0: Some(z0.clone()),
+                goal: Some(g.clone()),
+                duration: Some(duration),
+                ..RequestParts::default()
+            }
+            .build(m)
+            .unwrap();
+            let b = m.generate(&explicit, n).unwrap();
+            assert!((&a.joints - &b.joints).abs().max() <= 1e-12, "{what}");
+            assert!((a.duration - b.duration).abs() <= 1e-12, "{what}");
+        }
+    }
+    // a task request: the calibrated start and goal, not the task map's
+    let h = 0.05;
+    let (z0, _, _) = m.resolve(&Request::task(h)).unwrap();
+    let map = m.task.as_ref().unwrap().predict(&[h], false).unwrap();
+    assert_ne!(z0, map.z0);
+}
+
+/// The 1 cm rule: a task request whose movement's measured value misses the request by more
+/// than 1 cm is a `TaskMiss` (an error under `strict`) naming both values; one within 1 cm is
+/// not. Served by the plain task map (what older model files do), the punches miss.
+#[test]
+fn task_misses_beyond_one_centimetre_are_reported() {
+    let mut m = model().clone();
+    m.task.as_mut().unwrap().mode = TaskMode::Interpolated;
+    let (lo, hi) = m.task.as_ref().unwrap().range();
+    let (mut missed, mut met) = (0, 0);
+    for k in 1..20 {
+        let h = lo + (hi - lo) * k as f64 / 20.0;
+        let g = m.generate(&Request::task(h), 33).unwrap();
+        let e = g.task_error().unwrap();
+        let got = g.task_value.as_ref().unwrap().scalar().unwrap();
+        assert!((e - (got - h).abs()).abs() < 1e-15);
+        match g.check_task(false).unwrap() {
+            Some(miss) => {
+                assert!(e > TASK_TOLERANCE);
+                assert_eq!(
+                    (miss.requested.scalar(), miss.achieved.scalar()),
+                    (Some(h), Some(got))
+                );
+                let strict = g.check_task(true).unwrap_err();
+                assert!(
+                    matches!(strict, PipelineError::TaskMissed { .. }),
+                    "{strict}"
+                );
+                let text = strict.to_string();
+                assert!(
+                    text.contains(&h.to_string()) && text.contains(&got.to_string()),
+                    "{text}"
+                );
+                missed += 1;
+            }
+            None => {
+                assert!(e <= TASK_TOLERANCE);
+                assert!(g.check_task(true).unwrap().is_none());
+                met += 1;
+            }
+        }
+    }
+    eprintln!("interpolated task map: {missed} of 19 requests miss by more than 1 cm");
+    assert!(missed > 0, "no request missed: the test checks nothing");
+    // the calibrated model meets them all
+    let c = model();
+    for k in 1..20 {
+        let h = lo + (hi - lo) * k as f64 / 20.0;
+        assert!(
+            c.generate(&Request::task(h), 33)
+                .unwrap()
+                .check_task(true)
+                .unwrap()
+                .is_none()
+        );
+    }
+    // no task request, nothing to miss; the measured value is still reported
+    let g = c.generate(&Request::interpolate(0, 2, 0.5), 33).unwrap();
+    assert!(g.task_value.is_some() && g.requested_task.is_none());
+    assert!(g.check_task(true).unwrap().is_none());
+    let _ = met;
+}
+
+/// The request builder's rules, on the punch model (the messages are the command line's and
+/// the Python package's).
+#[test]
+fn request_parts_that_do_not_go_together_are_refused() {
+    let m = model();
+    let z = Some(vec![0.0, 0.0]);
+    let pose = Some(
+        m.training
+            .sequence(0)
+            .row(0)
+            .iter()
+            .copied()
+            .collect::<Vec<f64>>(),
+    );
+    let msg = |p: RequestParts| match p.requests(m) {
+        Err(PipelineError::Request { reason }) => reason,
+        other => panic!("{other:?}"),
+    };
+    assert!(msg(RequestParts::default()).starts_with("give exactly one of"));
+    assert!(
+        msg(RequestParts {
+            at: Some(vec![0.5]),
+            task: Some(0.05.into()),
+            ..RequestParts::default()
+        })
+        .starts_with("give exactly one of")
+    );
+    assert!(
+        msg(RequestParts {
+            task: Some(0.05.into()),
+            hand_height: Some(0.05),
+            ..RequestParts::default()
+        })
+        .starts_with("give exactly one of")
+    );
+    assert_eq!(
+        msg(RequestParts {
+            z0: z.clone(),
+            start_pose: pose.clone(),
+            goal: z.clone(),
+            ..RequestParts::default()
+        }),
+        "give z0 or start_pose, not both"
+    );
+    assert_eq!(
+        msg(RequestParts {
+            z0: z.clone(),
+            ..RequestParts::default()
+        }),
+        "a start needs a goal: goal or goal_pose"
+    );
+    assert_eq!(
+        msg(RequestParts {
+            goal_pose: pose.clone(),
+            ..RequestParts::default()
+        }),
+        "a goal needs a start: z0 or start_pose"
+    );
+    assert_eq!(
+        msg(RequestParts {
+            between: Some((0, 1)),
+            task: Some(0.05.into()),
+            ..RequestParts::default()
+        }),
+        "between (i, j) needs at (λ)"
+    );
+    assert!(
+        msg(RequestParts {
+            at: Some(vec![0.5]),
+            duration: Some(1.0),
+            ..RequestParts::default()
+        })
+        .starts_with("duration applies to a start and a goal")
+    );
+    assert_eq!(
+        msg(RequestParts {
+            at: Some(vec![]),
+            ..RequestParts::default()
+        }),
+        "at: no λ given"
+    );
+    assert!(matches!(
+        RequestParts {
+            at: Some(vec![0.1, 0.2]),
+            ..RequestParts::default()
+        }
+        .build(m),
+        Err(PipelineError::Request { .. })
+    ));
+    // a non-positive duration is refused where the request is resolved
+    let req = RequestParts {
+        z0: z.clone(),
+        goal: z.clone(),
+        duration: Some(-1.0),
+        ..RequestParts::default()
+    }
+    .build(m)
+    .unwrap();
+    assert!(matches!(
+        m.resolve(&req),
+        Err(PipelineError::Invalid {
+            name: "duration",
+            ..
+        })
+    ));
+    // hand_height is the punch's task: on the punch model it is `task`
+    let a = RequestParts {
+        hand_height: Some(0.05),
+        ..RequestParts::default()
+    }
+    .build(m)
+    .unwrap();
+    assert_eq!(a.target, Target::Task { value: 0.05.into() });
 }

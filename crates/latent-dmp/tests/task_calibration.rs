@@ -108,12 +108,17 @@ fn the_stepper_starts_from_the_calibrated_request() {
             .collect::<Vec<_>>(),
     );
     let req = Request::task(target.to_vec());
-    let (z0, g, duration) = model.resolve_as_generated(&req).unwrap();
+    let (z0, g, duration) = model.resolve(&req).unwrap();
     assert_ne!(
         (z0.clone(), g.clone()),
         {
-            let (a, b, _) = model.resolve(&req).unwrap();
-            (a, b)
+            let p = model
+                .task
+                .as_ref()
+                .unwrap()
+                .predict(&target, false)
+                .unwrap();
+            (p.z0, p.g)
         },
         "calibration changed nothing"
     );

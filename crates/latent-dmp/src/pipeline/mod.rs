@@ -84,6 +84,7 @@ pub mod modulation;
 pub mod output;
 pub mod pose_map;
 pub mod registration;
+pub mod request;
 pub mod stepper;
 pub mod task;
 
@@ -99,6 +100,7 @@ pub use model::{
 };
 pub use output::{Converted, MovementFormat, convert, write_converted, write_movement};
 pub use pose_map::PoseMap;
+pub use request::{RequestParts, TASK_TOLERANCE, TaskMiss};
 pub use stepper::{Command, Goal, JointLimits, StepError, Stepper, StepperOptions};
 pub use task::{
     TaskFunction, TaskKnot, TaskMap, TaskMode, TaskPrediction, TaskRegression, TaskValue,
@@ -186,7 +188,10 @@ pub enum PipelineError {
         expected: String,
     },
     /// An interpolation parameter outside [0, 1] without extrapolation.
-    #[error("lambda = {lambda} is outside [0, 1]; extrapolation must be asked for explicitly")]
+    #[error(
+        "lambda = {lambda} is outside [0, 1]; extrapolation must be asked for explicitly \
+         (--extrapolate; Python: extrapolate=True)"
+    )]
     LambdaOutOfRange {
         /// The value.
         lambda: f64,
@@ -208,7 +213,7 @@ pub enum PipelineError {
     /// A task value outside the demonstrated range without extrapolation.
     #[error(
         "task value {value} is outside the demonstrated range [{min}, {max}]; extrapolation \
-         must be asked for explicitly"
+         must be asked for explicitly (--extrapolate; Python: extrapolate=True)"
     )]
     TaskOutOfRange {
         /// The value.
@@ -217,6 +222,50 @@ pub enum PipelineError {
         min: f64,
         /// Largest demonstrated value.
         max: f64,
+    },
+    /// A value the task map's movements do not reach: over the whole (extrapolated) map
+    /// the measured task value of the generated movement stays more than
+    /// [`TASK_TOLERANCE`] from it.
+    #[error(
+        "task value {value} cannot be reached: the model's movements reach {min:.4} to {max:.4} \
+         (the measured {function} along the{extrapolated} task map); the nearest misses by \
+         {miss:.4}"
+    )]
+    TaskUnreachable {
+        /// The value.
+        value: f64,
+        /// Smallest measured value over the map.
+        min: f64,
+        /// Largest measured value over the map.
+        max: f64,
+        /// Distance of the nearest movement's value.
+        miss: f64,
+        /// The task function that measured.
+        function: &'static str,
+        /// `" extrapolated"` or `""`.
+        extrapolated: &'static str,
+    },
+    /// A strict task request whose achieved task value misses the requested one by more
+    /// than the tolerance ([`TaskMiss`]).
+    #[error(
+        "the generated movement's task value is {achieved}, not the requested {requested} \
+         (off by {miss:.4}, more than the tolerance {tolerance})"
+    )]
+    TaskMissed {
+        /// The requested value, as text.
+        requested: String,
+        /// The measured value of the generated movement, as text.
+        achieved: String,
+        /// Largest component difference.
+        miss: f64,
+        /// The tolerance ([`TASK_TOLERANCE`]).
+        tolerance: f64,
+    },
+    /// Parts of a request that do not go together ([`RequestParts`]).
+    #[error("{reason}")]
+    Request {
+        /// What is wrong and what to give instead.
+        reason: String,
     },
     /// Demonstrations of different lengths for a method that needs one length.
     #[error(

@@ -232,12 +232,15 @@ pub enum Target {
         /// Interpolation parameter.
         lambda: f64,
     },
-    /// Explicit latent start and goal (duration of the first demonstration).
+    /// Explicit latent start and goal.
     Explicit {
         /// Latent start.
         z0: Vec<f64>,
         /// Latent goal.
         g: Vec<f64>,
+        /// Duration in seconds before τ (`None`: the first demonstration's).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        duration: Option<f64>,
     },
     /// From a task parameter value through the task regression.
     Task {
@@ -245,13 +248,15 @@ pub enum Target {
         value: TaskValue,
     },
     /// Joint-space start and goal poses (length $D$ each), projected into the latent space
-    /// by the model's own projection ([`LatentDmpModel::project_poses`], default options);
-    /// duration of the first demonstration.
+    /// by the model's own projection ([`LatentDmpModel::project_poses`], default options).
     Poses {
         /// Start pose.
         start: Vec<f64>,
         /// Goal pose.
         goal: Vec<f64>,
+        /// Duration in seconds before τ (`None`: the first demonstration's).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        duration: Option<f64>,
     },
 }
 
@@ -274,7 +279,11 @@ impl Request {
 
     /// Explicit latent start and goal.
     pub fn explicit(z0: Vec<f64>, g: Vec<f64>) -> Self {
-        Self::from(Target::Explicit { z0, g })
+        Self::from(Target::Explicit {
+            z0,
+            g,
+            duration: None,
+        })
     }
 
     /// From a task parameter value: a number, or a vector (`Vec<f64>`) for a vector task.
@@ -286,7 +295,11 @@ impl Request {
 
     /// From joint-space start and goal poses.
     pub fn poses(start: Vec<f64>, goal: Vec<f64>) -> Self {
-        Self::from(Target::Poses { start, goal })
+        Self::from(Target::Poses {
+            start,
+            goal,
+            duration: None,
+        })
     }
 
     /// Set the rate factor τ.
@@ -330,6 +343,12 @@ pub struct Generated {
     pub duration: f64,
     /// Time between samples, seconds.
     pub frame_time: f64,
+    /// The measured task value of the generated poses, for a model that measures its task
+    /// (a task function, or the punch's peak wrist height); `None` for task values given by
+    /// the caller or a model without task regression.
+    pub task_value: Option<TaskValue>,
+    /// The requested task value of a task request.
+    pub requested_task: Option<TaskValue>,
 }
 
 /// How the latent model's fit ended ([`LatentDmpModel::fit_report`]).
@@ -870,8 +889,53 @@ impl<M: LatentModel> LatentDmpModel<M> {
         self.training.equal_length()
     }
 
-    /// Latent start, goal and duration of a request, checked.
+    /// Latent start, goal and duration (after τ) of a request, checked: exactly what
+    /// [`generate`](Self::generate) and the [`Stepper`](super::Stepper) use. Interpolation,
+    /// explicit starts and goals and poses as the [`Target`] says; a task request through
+    /// the task map, and on a calibrated map (see [`super::task`]) the start, goal and
+    /// duration whose generated movement (of [`default_samples`](Self::default_samples)
+    /// poses) has the requested measured task value.
+    ///
+    /// ```
+    /// use latent_dmp::latent::fit::FitSpec;
+    /// use latent_dmp::pipeline::{Demonstrations, LatentDmpModel, LoadOptions, Request};
+    /// use nalgebra::DMatrix;
+    /// let demos: Vec<DMatrix<f64>> = (0..3)
+    ///     .map(|s| DMatrix::from_fn(12, 2, |i, j| (1.0 + 0.2 * s as f64) * (i as f64 / 9.0 + j as f64).sin()))
+    ///     .collect();
+    /// let d = Demonstrations::from_arrays(demos, None, &LoadOptions::default(), None).unwrap()
+    ///     .with_task_values(vec![0.1, 0.2, 0.3]).unwrap();
+    /// let model = LatentDmpModel::fit_demonstrations(d, &FitSpec { iterations: 20, ..FitSpec::default() }, vec![]).unwrap();
+    /// let req = Request::task(0.15).with_tau(2.0);
+    /// let (z0, g, duration) = model.resolve(&req).unwrap();
+    /// let generated = model.generate(&req, 12).unwrap();
+    /// assert_eq!((generated.z0, generated.g, generated.duration), (z0, g, duration));
+    /// ```
+    ///
+    /// # Errors
+    /// Invalid requests (index, λ, task value, τ, duration, dimensions); a task value the
+    /// calibrated map does not reach ([`PipelineError::TaskUnreachable`]); generation errors
+    /// of the calibration.
     pub fn resolve(&self, req: &Request) -> Result<(Vec<f64>, Vec<f64>, f64), PipelineError> {
+        let (z0, g, duration) = self.resolve_map(req)?;
+        let (Target::Task { value }, Some(reg)) = (&req.target, &self.task) else {
+            return Ok((z0, g, duration));
+        };
+        let Some(f) = self.measured_task_function() else {
+            return Ok((z0, g, duration));
+        };
+        if reg.mode != TaskMode::Calibrated {
+            return Ok((z0, g, duration));
+        }
+        let mut generator = Generator::new(self, self.default_samples().max(2))?;
+        let (z0, g, d) =
+            self.calibrated_task_function(f, value, req.extrapolate, &mut generator)?;
+        Ok((z0, g, d / req.tau.unwrap_or(1.0)))
+    }
+
+    /// Latent start, goal and duration (after τ) of a request read off the interpolation
+    /// or the task map, before any calibration.
+    fn resolve_map(&self, req: &Request) -> Result<(Vec<f64>, Vec<f64>, f64), PipelineError> {
         let q = self.latent_dim();
         let (z0, g, duration) = match &req.target {
             Target::Interpolate { i, j, lambda } => {
@@ -904,7 +968,7 @@ impl<M: LatentModel> LatentDmpModel<M> {
                     d.max(1e-3 * a.meta.duration.min(b.meta.duration)),
                 )
             }
-            Target::Explicit { z0, g } => {
+            Target::Explicit { z0, g, duration } => {
                 for (what, v) in [("latent start z0", z0), ("latent goal g", g)] {
                     if v.len() != q {
                         return Err(PipelineError::Shape {
@@ -921,7 +985,7 @@ impl<M: LatentModel> LatentDmpModel<M> {
                         ));
                     }
                 }
-                (z0.clone(), g.clone(), self.demos[0].meta.duration)
+                (z0.clone(), g.clone(), self.explicit_duration(*duration)?)
             }
             Target::Task { value } => {
                 let p = self
@@ -931,7 +995,11 @@ impl<M: LatentModel> LatentDmpModel<M> {
                     .predict(value.as_slice(), req.extrapolate)?;
                 (p.z0, p.g, p.duration)
             }
-            Target::Poses { start, goal } => {
+            Target::Poses {
+                start,
+                goal,
+                duration,
+            } => {
                 let d = self.data_dim();
                 let mut ends = DMatrix::zeros(2, d);
                 for (r, (what, v)) in [("start pose", start), ("goal pose", goal)]
@@ -945,7 +1013,7 @@ impl<M: LatentModel> LatentDmpModel<M> {
                 (
                     z.row(0).iter().copied().collect(),
                     z.row(1).iter().copied().collect(),
-                    self.demos[0].meta.duration,
+                    self.explicit_duration(*duration)?,
                 )
             }
         };
@@ -958,6 +1026,20 @@ impl<M: LatentModel> LatentDmpModel<M> {
             ));
         }
         Ok((z0, g, duration / tau))
+    }
+
+    /// The duration of an explicit start and goal: `given` (checked), else the first
+    /// demonstration's.
+    fn explicit_duration(&self, given: Option<f64>) -> Result<f64, PipelineError> {
+        match given {
+            None => Ok(self.demos[0].meta.duration),
+            Some(d) if d > 0.0 && d.is_finite() => Ok(d),
+            Some(d) => Err(PipelineError::invalid(
+                "duration",
+                d,
+                "a positive finite number of seconds",
+            )),
+        }
     }
 
     /// A pose of length $D$ with finite entries, or a clear error naming `what`.
@@ -1027,14 +1109,24 @@ impl<M: LatentModel> LatentDmpModel<M> {
         ))
     }
 
-    /// Generate `n` poses for `req` (see the [module docs](super)).
+    /// Generate `n` poses for `req` (see the [module docs](super)), from the start, goal
+    /// and duration of [`resolve`](Self::resolve); the movement's measured task value is
+    /// in [`Generated::task_value`].
     ///
     /// # Errors
     /// Invalid requests (index, λ, task value, τ, dimensions), `n < 2`, non-finite output.
     pub fn generate(&self, req: &Request, n: usize) -> Result<Generated, PipelineError> {
         let mut generator = Generator::new(self, n)?;
-        let (z0, g, duration) = self.resolve_with(req, &mut generator)?;
+        let (z0, g, duration) = self.resolve(req)?;
         generator.generate(&z0, &g)?;
+        let task_value = match self.measured_task_function() {
+            Some(f) => Some(f.evaluate(&self.body, self.hand, generator.poses())?),
+            None => None,
+        };
+        let requested_task = match &req.target {
+            Target::Task { value } => Some(value.clone()),
+            _ => None,
+        };
         Ok(Generated {
             latent: generator.latent().clone(),
             latent_velocity: generator.latent_velocities() / duration,
@@ -1043,63 +1135,15 @@ impl<M: LatentModel> LatentDmpModel<M> {
             g,
             duration,
             frame_time: duration / (n.max(2) - 1) as f64,
+            task_value,
+            requested_task,
         })
-    }
-
-    /// Latent start, goal and duration of a request as [`generate`](Self::generate) uses
-    /// them: [`resolve`](Self::resolve), and for a task request on a calibrated task map
-    /// (see [`super::task`]) the start, goal and duration whose generated movement (of
-    /// [`default_samples`](Self::default_samples) poses) has the requested task value.
-    /// [`Stepper`](super::Stepper) starts from these.
-    ///
-    /// ```
-    /// use latent_dmp::latent::fit::FitSpec;
-    /// use latent_dmp::pipeline::{Demonstrations, LatentDmpModel, LoadOptions, Request};
-    /// use nalgebra::DMatrix;
-    /// let demos: Vec<DMatrix<f64>> = (0..3)
-    ///     .map(|s| DMatrix::from_fn(12, 2, |i, j| (1.0 + 0.2 * s as f64) * (i as f64 / 9.0 + j as f64).sin()))
-    ///     .collect();
-    /// let d = Demonstrations::from_arrays(demos, None, &LoadOptions::default(), None).unwrap()
-    ///     .with_task_values(vec![0.1, 0.2, 0.3]).unwrap();
-    /// let model = LatentDmpModel::fit_demonstrations(d, &FitSpec { iterations: 20, ..FitSpec::default() }, vec![]).unwrap();
-    /// // given task values are not measured: the same as resolve
-    /// let req = Request::task(0.15);
-    /// assert_eq!(model.resolve_as_generated(&req).unwrap(), model.resolve(&req).unwrap());
-    /// ```
-    ///
-    /// # Errors
-    /// Those of [`resolve`](Self::resolve) and of the calibration's generations.
-    pub fn resolve_as_generated(
-        &self,
-        req: &Request,
-    ) -> Result<(Vec<f64>, Vec<f64>, f64), PipelineError> {
-        let mut generator = Generator::new(self, self.default_samples().max(2))?;
-        self.resolve_with(req, &mut generator)
-    }
-
-    fn resolve_with(
-        &self,
-        req: &Request,
-        generator: &mut Generator<'_, M>,
-    ) -> Result<(Vec<f64>, Vec<f64>, f64), PipelineError> {
-        let (z0, g, duration) = self.resolve(req)?;
-        let (Target::Task { value }, Some(reg)) = (&req.target, &self.task) else {
-            return Ok((z0, g, duration));
-        };
-        if reg.mode != TaskMode::Calibrated {
-            return Ok((z0, g, duration));
-        }
-        let Some(f) = self.measured_task_function() else {
-            return Ok((z0, g, duration));
-        };
-        let (z0, g, d) = self.calibrated_task_function(f, value, generator)?;
-        Ok((z0, g, d / req.tau.unwrap_or(1.0)))
     }
 
     /// The task function that measures a generated movement's task value: the one the task
     /// values were computed with, else for a one-dimensional task of a body with the hand
     /// the punch's peak wrist height (what such fits measure); `None` for given values.
-    fn measured_task_function(&self) -> Option<TaskFunction> {
+    pub fn measured_task_function(&self) -> Option<TaskFunction> {
         let reg = self.task.as_ref()?;
         reg.function.or_else(|| {
             (reg.dim() == 1 && self.body.has_hand(self.hand))
@@ -1114,12 +1158,21 @@ impl<M: LatentModel> LatentDmpModel<M> {
     /// the demonstrations, so $F(r) \approx r - v$), at most 30 generations, keeping the
     /// best point (smallest $\lVert F \rVert$, relative to the knots' range per component).
     ///
+    /// With `extrapolate` the one-dimensional scan also covers the requested value widened
+    /// by the range's width on each side (at the same spacing, at most 480 generations), so
+    /// that a value beyond the demonstrations is served along the extrapolated map when its
+    /// movements reach it. A one-dimensional value that no scanned movement reaches within
+    /// [`TASK_TOLERANCE`](super::TASK_TOLERANCE) is refused with the range the movements do
+    /// reach ([`PipelineError::TaskUnreachable`]), never answered by another movement.
+    ///
     /// # Errors
-    /// A value of another dimension; generation errors other than non-finite poses.
+    /// A value of another dimension; an unreachable one-dimensional value; generation errors
+    /// other than non-finite poses.
     pub fn calibrated_task_function(
         &self,
         f: TaskFunction,
         value: &TaskValue,
+        extrapolate: bool,
         generator: &mut Generator<'_, M>,
     ) -> Result<(Vec<f64>, Vec<f64>, f64), PipelineError> {
         let reg = self.task.as_ref().ok_or(PipelineError::NoTaskRegression)?;
@@ -1157,10 +1210,33 @@ impl<M: LatentModel> LatentDmpModel<M> {
         if m == 1 {
             let (lo, hi) = reg.range();
             let w = hi - lo;
-            let mut f1 = |s: f64| -> Result<f64, PipelineError> {
-                Ok(residual(&[s])?.map_or(f64::NAN, |e| e[0]))
+            let h = target[0];
+            let (a, b) = if extrapolate {
+                ((lo - w).min(h - w), (hi + w).max(h + w))
+            } else {
+                (lo - w, hi + w)
             };
-            let (s, _) = solve_nearest(&mut f1, lo - w, hi + w, 48, target[0])?;
+            let scan = ((48.0 * (b - a) / (3.0 * w)).ceil() as usize).clamp(48, 480);
+            let (mut min, mut max) = (f64::INFINITY, f64::NEG_INFINITY);
+            let mut f1 = |s: f64| -> Result<f64, PipelineError> {
+                let e = residual(&[s])?.map_or(f64::NAN, |e| e[0]);
+                if e.is_finite() {
+                    min = min.min(e + h);
+                    max = max.max(e + h);
+                }
+                Ok(e)
+            };
+            let (s, miss) = solve_nearest(&mut f1, a, b, scan, h)?;
+            if !(miss <= super::TASK_TOLERANCE) {
+                return Err(PipelineError::TaskUnreachable {
+                    value: h,
+                    min,
+                    max,
+                    miss,
+                    function: f.name(),
+                    extrapolated: if extrapolate { " extrapolated" } else { "" },
+                });
+            }
             let p = reg.predict(&[s], true)?;
             return Ok((p.z0, p.g, p.duration));
         }
@@ -1221,6 +1297,7 @@ impl<M: LatentModel> LatentDmpModel<M> {
         self.calibrated_task_function(
             TaskFunction::PeakWristHeight,
             &TaskValue::from(value),
+            false,
             generator,
         )
     }

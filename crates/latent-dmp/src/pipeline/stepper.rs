@@ -305,7 +305,7 @@ impl Stepper {
         if let Some(l) = &options.limits {
             l.validate(d)?;
         }
-        let (z0, g, duration) = model.resolve_as_generated(req)?;
+        let (z0, g, duration) = model.resolve(req)?;
         let tau = req.tau.unwrap_or(1.0);
         let m = Modulation::default()
             .with_start(z0)
@@ -464,7 +464,7 @@ impl Stepper {
     }
 
     /// Change the goal from the next step on (commanded position and velocity continuous).
-    /// A task goal is resolved as [`LatentDmpModel::resolve_as_generated`] resolves it: on a
+    /// A task goal is resolved as [`LatentDmpModel::resolve`] resolves it: on a
     /// calibrated task map that takes about a hundred generations of the whole movement
     /// (milliseconds; call it beside the control loop's hard real-time step, not in it).
     ///
@@ -507,7 +507,7 @@ impl Stepper {
                 }
                 let mut req = Request::task(h.clone());
                 req.extrapolate = self.extrapolate;
-                self.model.resolve_as_generated(&req)?.1
+                self.model.resolve(&req)?.1
             }
         };
         self.dmp.set_goal_with(&g, self.options.goal_scaling)?;
