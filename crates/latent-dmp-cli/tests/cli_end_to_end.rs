@@ -228,6 +228,7 @@ fn several_lambdas_and_trajectory_formats() {
         s(&npy),
     ]);
     assert_eq!(read_trajectory(&npy).unwrap().data.shape(), (33, 59));
+    task_values_are_reported_and_misses_warn(&model, &v, dir.path());
     let z = dir.path().join("z.csv");
     let (z0, g) = (&v["demos"][1]["z0"], &v["demos"][2]["g"]);
     run(&[
@@ -368,4 +369,80 @@ fn sparse_model_fits_generates_and_evaluates_from_the_command_line() {
     let new = r["new"].as_array().unwrap();
     assert_eq!(new.len(), 1);
     assert_eq!(new[0]["projection"], "sparse-gplvm-projection");
+}
+
+/// `generate` reports the measured task value (stderr and `--json`); a height the model's
+/// movements do not reach is refused with the reachable range, even with `--extrapolate`;
+/// a miss of more than 1 cm (the plain task map of older model files) warns, and fails
+/// under `--strict`.
+fn task_values_are_reported_and_misses_warn(model: &Path, v: &serde_json::Value, dir: &Path) {
+    let gen_ = |m: &Path, extra: &[&str]| {
+        let out = dir.join("t.npy");
+        let mut args = vec!["generate", "--model", s(m), "--out", s(&out)];
+        args.extend_from_slice(extra);
+        std::process::Command::new(env!("CARGO_BIN_EXE_latent-dmp"))
+            .args(&args)
+            .output()
+            .unwrap()
+    };
+    let h0 = v["demos"][0]["task_value"].as_f64().unwrap();
+    let h2 = v["demos"][2]["task_value"].as_f64().unwrap();
+    let mid = format!("{}", 0.5 * (h0 + h2));
+    let o = gen_(model, &["--task", &mid, "--json"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let info: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let got = info["movements"][0]["task_value"].as_f64().unwrap();
+    assert!((got - 0.5 * (h0 + h2)).abs() < 1e-6, "{got}");
+    assert_eq!(
+        info["movements"][0]["requested_task"].as_f64(),
+        Some(0.5 * (h0 + h2))
+    );
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains(&format!("measured task value {got} (requested {mid})")),
+        "{err}"
+    );
+    // far above any reach, even extrapolating: refused, not the highest demonstration
+    let o = gen_(model, &["--hand-height", "5", "--extrapolate"]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        !o.status.success() && err.contains("task value 5 cannot be reached"),
+        "{err}"
+    );
+    assert!(err.contains("the model's movements reach"), "{err}");
+    // the plain task map misses: a warning, or a failure under --strict
+    let mut plain = v.clone();
+    plain["task"]["mode"] = serde_json::json!("interpolated");
+    let pm = dir.join("plain.json");
+    std::fs::write(&pm, plain.to_string()).unwrap();
+    let mut misses = 0;
+    for k in 1..10 {
+        let h = format!("{}", h2 + (h0 - h2) * k as f64 / 10.0);
+        let o = gen_(&pm, &["--task", &h, "--json"]);
+        assert!(o.status.success());
+        let info: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        let e = info["movements"][0]["task_error"].as_f64().unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        let strict = gen_(&pm, &["--task", &h, "--strict"]);
+        if e > 0.01 {
+            misses += 1;
+            assert!(
+                err.contains("warning: the generated movement's task value is"),
+                "{err}"
+            );
+            assert!(err.contains(&format!("not the requested {h}")), "{err}");
+            let serr = String::from_utf8_lossy(&strict.stderr);
+            assert!(
+                !strict.status.success() && serr.contains(&format!("not the requested {h}")),
+                "{serr}"
+            );
+        } else {
+            assert!(!err.contains("warning"), "{err}");
+            assert!(strict.status.success());
+        }
+    }
+    assert!(
+        misses > 0,
+        "the plain task map met every height: nothing was checked"
+    );
 }

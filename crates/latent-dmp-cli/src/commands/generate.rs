@@ -13,8 +13,16 @@
 //! The movement is asked for by exactly one of: `--at λ` (interpolation between two
 //! demonstrations), a start and a goal (each a latent point, `--z0`/`--goal`, or a
 //! joint-space pose from a file, `--start-pose`/`--goal-pose`, projected by the model's own
-//! projection), `--task V` (the task regression at a value of the fit's task parameter; a
-//! comma list for a vector task) or `--hand-height H` (the punch's task parameter).
+//! projection; `--duration` sets their duration), `--task V` (the task regression at a value
+//! of the fit's task parameter; a comma list for a vector task) or `--hand-height H` (the
+//! same as `--task H` on a model whose task parameter is the punch's peak wrist height).
+//! The options are the parts of [`RequestParts`], whose one set of rules (and messages) the
+//! Python package shares.
+//!
+//! The measured task value of every movement (for a model that measures its task) is
+//! printed on stderr, and with `--json` on stdout with the start, goal and duration. A task
+//! request whose movement misses the requested value by more than 1 cm
+//! ([`latent_dmp::pipeline::TASK_TOLERANCE`]) prints a warning, or fails under `--strict`.
 //!
 //! Several λ give one file per λ: `punch.amc` with `--at 0.25,0.75` writes
 //! `punch.lambda-0.25.amc` and `punch.lambda-0.75.amc`. Every movement is generated before
@@ -24,10 +32,9 @@ use super::{extension, parse_numbers, require_file};
 use anyhow::{Context, Result, bail};
 use clap::Args;
 use latent_dmp::data::trajectory::write_trajectory_csv_to;
-use latent_dmp::latent::ProjectionOptions;
 use latent_dmp::pipeline::{
-    Generated, LatentDmpModel, MovementFormat, PoseMap, Request, TaskValue, convert, read_pose,
-    write_converted,
+    Generated, LatentDmpModel, MovementFormat, PoseMap, RequestParts, Target, TaskValue, convert,
+    read_pose, write_converted,
 };
 use latent_dmp_cli::fsio;
 use serde::Serialize;
@@ -47,20 +54,10 @@ pub struct GenerateArgs {
     #[arg(long = "at", value_name = "LAMBDA", allow_hyphen_values = true)]
     pub at: Vec<String>,
     /// Explicit latent start a,b,… (with --goal or --goal-pose).
-    #[arg(
-        long,
-        value_name = "A,B",
-        allow_hyphen_values = true,
-        conflicts_with = "start_pose"
-    )]
+    #[arg(long, value_name = "A,B", allow_hyphen_values = true)]
     pub z0: Option<String>,
     /// Explicit latent goal c,d,… (with --z0 or --start-pose).
-    #[arg(
-        long,
-        value_name = "C,D",
-        allow_hyphen_values = true,
-        conflicts_with = "goal_pose"
-    )]
+    #[arg(long, value_name = "C,D", allow_hyphen_values = true)]
     pub goal: Option<String>,
     /// Joint-space start pose from a file (CSV with optional header, or NPY: one row of the
     /// model's channels), projected into the latent space by the model's own projection.
@@ -73,10 +70,23 @@ pub struct GenerateArgs {
     /// values given to `fit --task`; for punches the peak wrist height, as --hand-height).
     #[arg(long = "task", value_name = "V1,V2,…", allow_hyphen_values = true)]
     pub task: Option<String>,
-    /// Task parameter: peak wrist height above the shoulder, metres (models fitted by this
-    /// version solve for a movement that peaks at H; older model files interpolate).
+    /// Task parameter: peak wrist height above the shoulder, metres; `--task H` on a model
+    /// whose task parameter is the peak wrist height, refused by any other (models fitted by
+    /// this version solve for a movement that peaks at H; older model files interpolate).
     #[arg(long, value_name = "H", allow_hyphen_values = true)]
     pub hand_height: Option<f64>,
+    /// Duration in seconds (before τ) of an explicit start and goal (default: the first
+    /// demonstration's).
+    #[arg(long, value_name = "SECONDS", allow_hyphen_values = true)]
+    pub duration: Option<f64>,
+    /// Fail when the movement's measured task value misses the requested one by more than
+    /// 1 cm (default: a warning).
+    #[arg(long)]
+    pub strict: bool,
+    /// Print the movements' start, goal, duration and measured task value as JSON on
+    /// stdout.
+    #[arg(long)]
+    pub json: bool,
     /// Rate factor τ: the movement lasts (demonstrated duration) / τ.
     #[arg(long)]
     pub tau: Option<f64>,
@@ -259,33 +269,40 @@ fn write(
     .with_context(|| format!("cannot write {name}"))
 }
 
-/// Run `generate`; returns a summary line.
-pub fn run(args: &GenerateArgs) -> Result<String> {
-    let format = format_of(&args.out, args.format.as_deref())?;
-    if args.time_column && format != Format::Csv {
-        bail!("--time-column applies to CSV output only");
-    }
-    let lambdas = parse_numbers(&args.at, "λ")?;
-    let explicit = args.z0.is_some()
-        || args.goal.is_some()
-        || args.start_pose.is_some()
-        || args.goal_pose.is_some();
-    let modes = [
-        !lambdas.is_empty(),
-        explicit,
-        args.hand_height.is_some(),
-        args.task.is_some(),
-    ]
-    .iter()
-    .filter(|&&b| b)
-    .count();
-    if modes != 1 {
-        bail!(
-            "give exactly one of: --at LAMBDA [--between I J], a start (--z0 A,B or \
-             --start-pose F) with a goal (--goal C,D or --goal-pose F), --task V, \
-             --hand-height H"
-        );
-    }
+/// What `--json` prints of one movement.
+#[derive(Debug, Serialize)]
+struct MovementInfo<'a> {
+    file: String,
+    z0: &'a [f64],
+    goal: &'a [f64],
+    duration: f64,
+    frame_time: f64,
+    poses: usize,
+    task_value: Option<&'a TaskValue>,
+    requested_task: Option<&'a TaskValue>,
+    task_error: Option<f64>,
+}
+
+/// The request parts of the command line (files read, numbers parsed).
+fn request_parts(args: &GenerateArgs, model: &LatentDmpModel) -> Result<RequestParts> {
+    let at = if args.at.is_empty() {
+        None
+    } else {
+        Some(parse_numbers(&args.at, "λ")?)
+    };
+    let latent = |s: &Option<String>| -> Result<Option<Vec<f64>>> {
+        s.as_ref()
+            .map(|v| parse_numbers(std::slice::from_ref(v), "latent coordinate"))
+            .transpose()
+    };
+    let pose = |p: &Option<PathBuf>| -> Result<Option<Vec<f64>>> {
+        p.as_ref()
+            .map(|p| -> Result<Vec<f64>> {
+                require_file(p)?;
+                Ok(read_pose(p, &model.channel_names)?)
+            })
+            .transpose()
+    };
     let task = match &args.task {
         Some(t) => Some(TaskValue::new(parse_numbers(
             std::slice::from_ref(t),
@@ -293,105 +310,51 @@ pub fn run(args: &GenerateArgs) -> Result<String> {
         )?)?),
         None => None,
     };
-    for p in args.start_pose.iter().chain(&args.goal_pose) {
-        require_file(p)?;
-    }
-    if args.between.is_some() && lambdas.is_empty() {
-        bail!("--between needs --at LAMBDA");
-    }
-    if !args.extrapolate
-        && let Some(l) = lambdas.iter().find(|l| !(0.0..=1.0).contains(*l))
-    {
-        bail!("λ = {l} is outside [0, 1]; pass --extrapolate to extrapolate");
+    Ok(RequestParts {
+        between: args.between.as_ref().map(|v| (v[0], v[1])),
+        at,
+        z0: latent(&args.z0)?,
+        goal: latent(&args.goal)?,
+        start_pose: pose(&args.start_pose)?,
+        goal_pose: pose(&args.goal_pose)?,
+        task,
+        hand_height: args.hand_height,
+        duration: args.duration,
+        tau: args.tau,
+        extrapolate: args.extrapolate,
+    })
+}
+
+/// Run `generate`; returns a summary line.
+pub fn run(args: &GenerateArgs) -> Result<String> {
+    let format = format_of(&args.out, args.format.as_deref())?;
+    if args.time_column && format != Format::Csv {
+        bail!("--time-column applies to CSV output only");
     }
     let model = load_model(&args.model)?;
     let n = args.frames.unwrap_or_else(|| model.default_samples());
-    let with = |r: Request| {
-        let r = match args.tau {
-            Some(t) => r.with_tau(t),
-            None => r,
+    let reqs = request_parts(args, &model)?.requests(&model)?;
+    let several = reqs.len() > 1;
+    let mut done = Vec::with_capacity(reqs.len());
+    for req in reqs {
+        let (path, what) = match &req.target {
+            Target::Interpolate { i, j, lambda } => (
+                if several {
+                    lambda_path(&args.out, *lambda)
+                } else {
+                    args.out.clone()
+                },
+                format!("λ = {lambda} between {i} and {j}"),
+            ),
+            Target::Task { value } => (args.out.clone(), format!("task value {value}")),
+            _ => (args.out.clone(), "the given start and goal".into()),
         };
-        if args.extrapolate {
-            r.extrapolating()
-        } else {
-            r
-        }
-    };
-    let mut jobs: Vec<(PathBuf, Request, String)> = Vec::new();
-    if !lambdas.is_empty() {
-        let (i, j) = match &args.between {
-            Some(v) => (v[0], v[1]),
-            None => (0, model.demos.len() - 1),
-        };
-        for &l in &lambdas {
-            let path = if lambdas.len() == 1 {
-                args.out.clone()
-            } else {
-                lambda_path(&args.out, l)
-            };
-            jobs.push((
-                path,
-                with(Request::interpolate(i, j, l)),
-                format!("λ = {l} between {i} and {j}"),
-            ));
-        }
-    } else if explicit {
-        let latent = |s: &Option<String>| -> Result<Option<Vec<f64>>> {
-            s.as_ref()
-                .map(|v| parse_numbers(std::slice::from_ref(v), "latent coordinate"))
-                .transpose()
-        };
-        let pose = |p: &Option<PathBuf>| -> Result<Option<Vec<f64>>> {
-            Ok(p.as_ref()
-                .map(|p| read_pose(p, &model.channel_names))
-                .transpose()?)
-        };
-        let (z0, g) = (latent(&args.z0)?, latent(&args.goal)?);
-        let (start, goal) = (pose(&args.start_pose)?, pose(&args.goal_pose)?);
-        let req = match (z0, start, g, goal) {
-            (None, Some(start), None, Some(goal)) => Request::poses(start, goal),
-            (z0, start, g, goal) => {
-                let project = |v: Option<Vec<f64>>| -> Result<Option<Vec<f64>>> {
-                    let Some(v) = v else { return Ok(None) };
-                    let (z, _) = model.project_poses(
-                        &nalgebra::DMatrix::from_row_slice(1, v.len(), &v),
-                        &ProjectionOptions::default(),
-                    )?;
-                    Ok(Some(z.row(0).iter().copied().collect()))
-                };
-                let z0 = match z0 {
-                    Some(z) => z,
-                    None => project(start)?
-                        .context("a goal needs a start: --z0 A,B or --start-pose F")?,
-                };
-                let g = match g {
-                    Some(g) => g,
-                    None => project(goal)?
-                        .context("a start needs a goal: --goal C,D or --goal-pose F")?,
-                };
-                Request::explicit(z0, g)
-            }
-        };
-        jobs.push((
-            args.out.clone(),
-            with(req),
-            "the given start and goal".into(),
-        ));
-    } else if let Some(v) = task {
-        let what = format!("task value {v}");
-        jobs.push((args.out.clone(), with(Request::task(v)), what));
-    } else if let Some(h) = args.hand_height {
-        jobs.push((
-            args.out.clone(),
-            with(Request::task(h)),
-            format!("hand height {h} m"),
-        ));
-    }
-    let mut done = Vec::with_capacity(jobs.len());
-    for (path, req, what) in jobs {
         let g = model
             .generate(&req, n)
             .with_context(|| format!("cannot generate {what}"))?;
+        if let Some(miss) = g.check_task(args.strict)? {
+            eprintln!("warning: {miss}");
+        }
         // Conversions are checked for every movement before anything is written.
         match format {
             Format::Amc => {
@@ -412,8 +375,40 @@ pub fn run(args: &GenerateArgs) -> Result<String> {
         write(&model, g, path, format, args.time_column)?;
         names.push(path.display().to_string());
     }
+    if args.json {
+        let info: Vec<MovementInfo<'_>> = done
+            .iter()
+            .map(|(path, g)| MovementInfo {
+                file: path.display().to_string(),
+                z0: &g.z0,
+                goal: &g.g,
+                duration: g.duration,
+                frame_time: g.frame_time,
+                poses: g.joints.nrows(),
+                task_value: g.task_value.as_ref(),
+                requested_task: g.requested_task.as_ref(),
+                task_error: g.task_error(),
+            })
+            .collect();
+        println!("{}", serde_json::json!({ "movements": info }));
+    }
+    let achieved: Vec<String> = done
+        .iter()
+        .filter_map(|(_, g)| {
+            let v = g.task_value.as_ref()?;
+            Some(match &g.requested_task {
+                Some(r) => format!("{v} (requested {r})"),
+                None => v.to_string(),
+            })
+        })
+        .collect();
+    let task = if achieved.is_empty() {
+        String::new()
+    } else {
+        format!("; measured task value {}", achieved.join(", "))
+    };
     Ok(format!(
-        "generated {} movement(s) of {n} poses ({:.3} s); wrote {}",
+        "generated {} movement(s) of {n} poses ({:.3} s){task}; wrote {}",
         done.len(),
         done[0].1.duration,
         names.join(", ")
