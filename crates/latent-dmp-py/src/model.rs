@@ -9,15 +9,15 @@ use crate::stepper::PyStepper;
 use latent_dmp::dmp::GoalScaling;
 use latent_dmp::latent::ProjectionOptions;
 use latent_dmp::pipeline::{
-    self, Converted, EvaluateOptions, LatentDmpModel, MovementFormat, Request, TaskValue, convert,
-    write_converted,
+    self, Converted, EvaluateOptions, Generated, LatentDmpModel, MovementFormat, Request,
+    RequestParts, TaskValue, convert, write_converted,
 };
 use latent_dmp::pipeline::{JointLimits, Stepper, StepperOptions};
 use nalgebra::DMatrix;
 use numpy::ndarray::Array3;
 use numpy::{PyArray2, PyArray3};
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyTuple};
+use pyo3::types::{PyDict, PyList, PyTuple};
 use std::path::PathBuf;
 use std::sync::Arc;
 
@@ -37,98 +37,66 @@ pub struct PyModel {
     pub inner: Arc<LatentDmpModel>,
 }
 
-/// The start/goal part of a request.
-enum Mode {
-    Interpolate(usize, usize, Vec<f64>, bool),
-    Explicit(Vec<f64>, Vec<f64>),
-    Task(TaskValue),
-}
-
 fn index(v: i64, what: &str) -> PyResult<usize> {
     usize::try_from(v).map_err(|_| value_error(format!("{what} = {v}: expected an index ≥ 0")))
 }
 
+/// The keyword arguments of a request, converted; the rules are [`RequestParts`]'.
+pub struct Parts<'a, 'py> {
+    pub between: Option<(i64, i64)>,
+    pub at: Option<&'a Bound<'py, PyAny>>,
+    pub z0: Option<&'a Bound<'py, PyAny>>,
+    pub goal: Option<&'a Bound<'py, PyAny>>,
+    pub task: Option<&'a Bound<'py, PyAny>>,
+    pub hand_height: Option<f64>,
+    pub start_pose: Option<&'a Bound<'py, PyAny>>,
+    pub goal_pose: Option<&'a Bound<'py, PyAny>>,
+    pub duration: Option<f64>,
+    pub tau: f64,
+    pub extrapolate: bool,
+}
+
+impl Parts<'_, '_> {
+    /// The library's request parts, and whether the result is one movement (`at` not a
+    /// sequence).
+    fn convert(&self) -> PyResult<(RequestParts, bool)> {
+        let between = match self.between {
+            Some((i, j)) => Some((index(i, "between[0]")?, index(j, "between[1]")?)),
+            None => None,
+        };
+        let (at, single) = match self.at {
+            None => (None, true),
+            Some(at) => match at.extract::<f64>() {
+                Ok(l) => (Some(vec![l]), true),
+                Err(_) => (Some(to_vector(at, "at")?), false),
+            },
+        };
+        let vector =
+            |v: Option<&Bound<'_, PyAny>>, what: &str| v.map(|v| to_vector(v, what)).transpose();
+        Ok((
+            RequestParts {
+                between,
+                at,
+                z0: vector(self.z0, "z0")?,
+                goal: vector(self.goal, "goal")?,
+                start_pose: vector(self.start_pose, "start_pose")?,
+                goal_pose: vector(self.goal_pose, "goal_pose")?,
+                task: self.task.map(|t| to_task_value(t, "task")).transpose()?,
+                hand_height: self.hand_height,
+                duration: self.duration,
+                tau: Some(self.tau),
+                extrapolate: self.extrapolate,
+            },
+            single,
+        ))
+    }
+}
+
 impl PyModel {
-    fn pose_to_latent(&self, pose: &Bound<'_, PyAny>, what: &str) -> PyResult<Vec<f64>> {
-        let v = to_vector(pose, what)?;
-        let y = DMatrix::from_row_slice(1, v.len(), &v);
-        let (z, _) = self
-            .inner
-            .project_poses(&y, &ProjectionOptions::default())
-            .map_err(py_err)?;
-        Ok(z.row(0).iter().copied().collect())
-    }
-
-    #[allow(clippy::too_many_arguments)]
-    fn mode(
-        &self,
-        between: Option<(i64, i64)>,
-        at: Option<&Bound<'_, PyAny>>,
-        z0: Option<&Bound<'_, PyAny>>,
-        goal: Option<&Bound<'_, PyAny>>,
-        task: Option<&Bound<'_, PyAny>>,
-        start_pose: Option<&Bound<'_, PyAny>>,
-        goal_pose: Option<&Bound<'_, PyAny>>,
-    ) -> PyResult<Mode> {
-        let explicit =
-            z0.is_some() || goal.is_some() || start_pose.is_some() || goal_pose.is_some();
-        let modes = [at.is_some(), explicit, task.is_some()]
-            .iter()
-            .filter(|&&b| b)
-            .count();
-        if modes != 1 {
-            return Err(value_error(
-                "give exactly one of: at=λ [between=(i, j)], a start (z0= or start_pose=) with a \
-                 goal (goal= or goal_pose=), task=h",
-            ));
-        }
-        if between.is_some() && at.is_none() {
-            return Err(value_error("between=(i, j) needs at=λ"));
-        }
-        if let Some(at) = at {
-            let (i, j) = match between {
-                Some((i, j)) => (index(i, "between[0]")?, index(j, "between[1]")?),
-                None => (0, self.inner.demos.len() - 1),
-            };
-            return Ok(match at.extract::<f64>() {
-                Ok(l) => Mode::Interpolate(i, j, vec![l], true),
-                Err(_) => Mode::Interpolate(i, j, to_vector(at, "at")?, false),
-            });
-        }
-        if let Some(h) = task {
-            return Ok(Mode::Task(to_task_value(h, "task")?));
-        }
-        let start = match (z0, start_pose) {
-            (Some(_), Some(_)) => return Err(value_error("give z0= or start_pose=, not both")),
-            (Some(z), None) => to_vector(z, "z0")?,
-            (None, Some(p)) => self.pose_to_latent(p, "start_pose")?,
-            (None, None) => return Err(value_error("a goal needs a start: z0= or start_pose=")),
-        };
-        let end = match (goal, goal_pose) {
-            (Some(_), Some(_)) => return Err(value_error("give goal= or goal_pose=, not both")),
-            (Some(g), None) => to_vector(g, "goal")?,
-            (None, Some(p)) => self.pose_to_latent(p, "goal_pose")?,
-            (None, None) => return Err(value_error("a start needs a goal: goal= or goal_pose=")),
-        };
-        Ok(Mode::Explicit(start, end))
-    }
-
-    /// The requests of a mode, and whether the result is one movement (not a stack).
-    fn requests(mode: Mode, tau: f64, extrapolate: bool) -> (Vec<Request>, bool) {
-        let with = |r: Request| {
-            let r = r.with_tau(tau);
-            if extrapolate { r.extrapolating() } else { r }
-        };
-        match mode {
-            Mode::Interpolate(i, j, ls, single) => (
-                ls.into_iter()
-                    .map(|l| with(Request::interpolate(i, j, l)))
-                    .collect(),
-                single,
-            ),
-            Mode::Explicit(z0, g) => (vec![with(Request::explicit(z0, g))], true),
-            Mode::Task(h) => (vec![with(Request::task(h))], true),
-        }
+    /// The requests of `parts`, and whether the result is one movement (not a stack).
+    fn requests(&self, parts: &Parts<'_, '_>) -> PyResult<(Vec<Request>, bool)> {
+        let (parts, single) = parts.convert()?;
+        Ok((parts.requests(&self.inner).map_err(py_err)?, single))
     }
 
     fn write_as(
@@ -162,20 +130,33 @@ impl PyModel {
     ///   start, goal and duration interpolated between demonstrations ``i`` (λ = 0) and
     ///   ``j`` (λ = 1); ``at`` may be a sequence of λ;
     /// * a latent start (``z0=``, or ``start_pose=`` projected into the latent space) and a
-    ///   latent goal (``goal=``, or ``goal_pose=``);
+    ///   latent goal (``goal=``, or ``goal_pose=``); ``duration=`` (seconds, before τ) sets
+    ///   their duration, by default the first demonstration's;
     /// * ``task=h``: start, goal and duration from the task regression (for punches: the peak
-    ///   wrist height above the shoulder, m); a sequence of numbers for a vector task.
+    ///   wrist height above the shoulder, m); a sequence of numbers for a vector task;
+    /// * ``hand_height=h``: ``task=h`` on a model whose task parameter is the punch's peak
+    ///   wrist height (refused by any other model; the command line's ``--hand-height``).
     ///
     /// ``tau`` rescales time (the movement lasts T/τ; the sampled poses do not change), ``n``
     /// is the number of poses (default the training length), ``extrapolate`` allows λ
-    /// outside [0, 1] and task values outside the demonstrated range. The same numbers as
-    /// ``latent-dmp generate``.
+    /// outside [0, 1] and task values outside the demonstrated range (a value the model's
+    /// movements do not reach is refused with the range they reach). The same rules, numbers
+    /// and messages as ``latent-dmp generate``.
+    ///
+    /// A task request whose movement's measured task value misses the requested one by more
+    /// than 1 cm warns (:class:`TaskMissWarning`), or raises :class:`TaskMissError` with
+    /// ``strict=True``. With ``return_info=True`` the result is ``(poses, info)``: ``info`` a
+    /// dict ``{"z0", "goal", "duration", "frame_time", "task_value", "requested_task",
+    /// "task_error"}`` (``task_value``: the measured task value of the movement, ``None``
+    /// for a model that does not measure its task), a list of such dicts for a sequence of λ.
     ///
     /// Example::
     ///
     ///     mid = model.generate(between=(0, 2), at=0.5)
     ///     many = model.generate(at=[0.0, 0.5, 1.0], n=50)     # (3, 50, D)
-    #[pyo3(signature = (*, between=None, at=None, z0=None, goal=None, task=None, start_pose=None, goal_pose=None, tau=1.0, n=None, extrapolate=false))]
+    ///     y, info = model.generate(task=0.05, return_info=True)
+    ///     info["task_value"]                                   # the measured peak height
+    #[pyo3(signature = (*, between=None, at=None, z0=None, goal=None, task=None, start_pose=None, goal_pose=None, hand_height=None, duration=None, tau=1.0, n=None, extrapolate=false, strict=false, return_info=false))]
     #[allow(clippy::too_many_arguments)]
     fn generate<'py>(
         &self,
@@ -187,39 +168,102 @@ impl PyModel {
         task: Option<&Bound<'py, PyAny>>,
         start_pose: Option<&Bound<'py, PyAny>>,
         goal_pose: Option<&Bound<'py, PyAny>>,
+        hand_height: Option<f64>,
+        duration: Option<f64>,
         tau: f64,
         n: Option<usize>,
         extrapolate: bool,
+        strict: bool,
+        return_info: bool,
     ) -> PyResult<Bound<'py, PyAny>> {
-        let mode = self.mode(between, at, z0, goal, task, start_pose, goal_pose)?;
-        let (reqs, single) = Self::requests(mode, tau, extrapolate);
+        let parts = Parts {
+            between,
+            at,
+            z0,
+            goal,
+            task,
+            hand_height,
+            start_pose,
+            goal_pose,
+            duration,
+            tau,
+            extrapolate,
+        };
+        let (reqs, single) = self.requests(&parts)?;
         let n = n.unwrap_or_else(|| self.inner.default_samples());
-        if single {
-            let g = self.inner.generate(&reqs[0], n).map_err(py_err)?;
-            return Ok(to_numpy(py, &g.joints).into_any());
-        }
-        let d = self.inner.data_dim();
-        let mut out = Array3::<f64>::zeros((reqs.len(), n, d));
-        for (k, r) in reqs.iter().enumerate() {
+        let mut generated = Vec::with_capacity(reqs.len());
+        for r in &reqs {
             let g = self.inner.generate(r, n).map_err(py_err)?;
-            for i in 0..n {
-                for j in 0..d {
-                    out[[k, i, j]] = g.joints[(i, j)];
+            match g.check_task(strict) {
+                Ok(Some(miss)) => {
+                    let category = py.import("latent_dmp")?.getattr("TaskMissWarning")?;
+                    let msg = std::ffi::CString::new(miss.to_string())
+                        .map_err(|e| value_error(e.to_string()))?;
+                    PyErr::warn(py, &category, &msg, 1)?;
+                }
+                Ok(None) => {}
+                Err(e) => {
+                    let cls = py.import("latent_dmp")?.getattr("TaskMissError")?;
+                    return Err(PyErr::from_value(cls.call1((e.to_string(),))?));
                 }
             }
+            generated.push(g);
         }
-        Ok(PyArray3::from_owned_array(py, out).into_any())
+        let poses = if single {
+            to_numpy(py, &generated[0].joints).into_any()
+        } else {
+            let d = self.inner.data_dim();
+            let mut out = Array3::<f64>::zeros((generated.len(), n, d));
+            for (k, g) in generated.iter().enumerate() {
+                for i in 0..n {
+                    for j in 0..d {
+                        out[[k, i, j]] = g.joints[(i, j)];
+                    }
+                }
+            }
+            PyArray3::from_owned_array(py, out).into_any()
+        };
+        if !return_info {
+            return Ok(poses);
+        }
+        let info = |g: &Generated| -> PyResult<Bound<'py, PyDict>> {
+            let d = PyDict::new(py);
+            d.set_item("z0", vec_to_numpy(py, &g.z0))?;
+            d.set_item("goal", vec_to_numpy(py, &g.g))?;
+            d.set_item("duration", g.duration)?;
+            d.set_item("frame_time", g.frame_time)?;
+            let opt = |v: &Option<TaskValue>| -> PyResult<Bound<'py, PyAny>> {
+                match v {
+                    Some(v) => task_value_to_py(py, v),
+                    None => Ok(py.None().into_bound(py)),
+                }
+            };
+            d.set_item("task_value", opt(&g.task_value)?)?;
+            d.set_item("requested_task", opt(&g.requested_task)?)?;
+            d.set_item("task_error", g.task_error())?;
+            Ok(d)
+        };
+        let info: Bound<'py, PyAny> = if single {
+            info(&generated[0])?.into_any()
+        } else {
+            let list = generated.iter().map(info).collect::<PyResult<Vec<_>>>()?;
+            PyList::new(py, list)?.into_any()
+        };
+        Ok(PyTuple::new(py, [poses, info])?.into_any())
     }
 
     /// The latent start, goal and duration (seconds, after τ) of a request given like
-    /// :meth:`generate`'s: a dict ``{"z0", "goal", "duration"}`` (stacked over λ when ``at``
-    /// is a sequence). The frame time of an ``n``-pose movement is ``duration / (n - 1)``.
+    /// :meth:`generate`'s, exactly those :meth:`generate` uses (a task request calibrated
+    /// as it is): a dict ``{"z0", "goal", "duration"}`` (stacked over λ when ``at`` is a
+    /// sequence). ``generate(z0=r["z0"], goal=r["goal"], duration=r["duration"])`` is the
+    /// movement of the request. The frame time of an ``n``-pose movement is
+    /// ``duration / (n - 1)``.
     ///
     /// Example::
     ///
     ///     r = model.resolve(between=(0, 2), at=0.5)
     ///     r["z0"], r["goal"], r["duration"]
-    #[pyo3(signature = (*, between=None, at=None, z0=None, goal=None, task=None, start_pose=None, goal_pose=None, tau=1.0, extrapolate=false))]
+    #[pyo3(signature = (*, between=None, at=None, z0=None, goal=None, task=None, start_pose=None, goal_pose=None, hand_height=None, duration=None, tau=1.0, extrapolate=false))]
     #[allow(clippy::too_many_arguments)]
     fn resolve<'py>(
         &self,
@@ -231,11 +275,25 @@ impl PyModel {
         task: Option<&Bound<'py, PyAny>>,
         start_pose: Option<&Bound<'py, PyAny>>,
         goal_pose: Option<&Bound<'py, PyAny>>,
+        hand_height: Option<f64>,
+        duration: Option<f64>,
         tau: f64,
         extrapolate: bool,
     ) -> PyResult<Bound<'py, PyDict>> {
-        let mode = self.mode(between, at, z0, goal, task, start_pose, goal_pose)?;
-        let (reqs, single) = Self::requests(mode, tau, extrapolate);
+        let parts = Parts {
+            between,
+            at,
+            z0,
+            goal,
+            task,
+            hand_height,
+            start_pose,
+            goal_pose,
+            duration,
+            tau,
+            extrapolate,
+        };
+        let (reqs, single) = self.requests(&parts)?;
         let mut z0s = Vec::new();
         let mut gs = Vec::new();
         let mut ds = Vec::new();
@@ -424,7 +482,7 @@ impl PyModel {
     ///
     ///     s = model.stepper(between=(0, 2), at=0.5, max_velocity=np.full(59, 20.0))
     ///     cmd = s.step(0.001)
-    #[pyo3(signature = (*, between=None, at=None, z0=None, goal=None, task=None, start_pose=None, goal_pose=None, tau=1.0, extrapolate=false, phase_stop_gain=0.0, lower=None, upper=None, max_velocity=None, goal_scaling="rescale"))]
+    #[pyo3(signature = (*, between=None, at=None, z0=None, goal=None, task=None, start_pose=None, goal_pose=None, hand_height=None, duration=None, tau=1.0, extrapolate=false, phase_stop_gain=0.0, lower=None, upper=None, max_velocity=None, goal_scaling="rescale"))]
     #[allow(clippy::too_many_arguments)]
     fn stepper<'py>(
         &self,
@@ -435,6 +493,8 @@ impl PyModel {
         task: Option<&Bound<'py, PyAny>>,
         start_pose: Option<&Bound<'py, PyAny>>,
         goal_pose: Option<&Bound<'py, PyAny>>,
+        hand_height: Option<f64>,
+        duration: Option<f64>,
         tau: f64,
         extrapolate: bool,
         phase_stop_gain: f64,
@@ -443,11 +503,20 @@ impl PyModel {
         max_velocity: Option<&Bound<'py, PyAny>>,
         goal_scaling: &str,
     ) -> PyResult<PyStepper> {
-        let mode = self.mode(between, at, z0, goal, task, start_pose, goal_pose)?;
-        let (reqs, single) = Self::requests(mode, tau, extrapolate);
-        if !single {
-            return Err(value_error("a stepper runs one movement: give one λ"));
-        }
+        let parts = Parts {
+            between,
+            at,
+            z0,
+            goal,
+            task,
+            hand_height,
+            start_pose,
+            goal_pose,
+            duration,
+            tau,
+            extrapolate,
+        };
+        let req = parts.convert()?.0.build(&self.inner).map_err(py_err)?;
         let d = self.inner.data_dim();
         let limits = if lower.is_some() || upper.is_some() || max_velocity.is_some() {
             let mut l = JointLimits::unlimited(d);
@@ -484,7 +553,7 @@ impl PyModel {
             goal_scaling,
             ..StepperOptions::default()
         };
-        let inner = Stepper::shared(self.inner.clone(), &reqs[0], options).map_err(py_err)?;
+        let inner = Stepper::shared(self.inner.clone(), &req, options).map_err(py_err)?;
         Ok(PyStepper { inner })
     }
 

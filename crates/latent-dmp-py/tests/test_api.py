@@ -3,8 +3,11 @@
 from __future__ import annotations
 
 import json
+import re
 import threading
+import warnings
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -61,13 +64,16 @@ def test_generate_modes(model: latent_dmp.Model, punches: latent_dmp.Demonstrati
     assert model.resolve(at=0.5, tau=2.0)["duration"] == pytest.approx(r["duration"] / 2)
     stacked = model.resolve(at=[0.0, 1.0])
     assert stacked["z0"].shape == (2, 2) and stacked["duration"].shape == (2,)
-    # task: the demonstrated height reproduces the demonstration's latent start and goal
+    # task: a movement whose measured peak height is the demonstrated height
     h = model.task_values[1]
-    assert h is not None
+    assert isinstance(h, float)
+    y, info = model.generate(task=h, return_info=True)
+    assert y.shape == (33, 59) and isinstance(info, dict)
+    assert info["requested_task"] == h and abs(info["task_value"] - h) < 1e-6
+    assert info["task_error"] == abs(info["task_value"] - h)
     rt = model.resolve(task=h)
-    rd = model.resolve(between=(1, 1), at=0.0)
-    assert np.allclose(rt["z0"], rd["z0"], atol=1e-12) and np.allclose(rt["goal"], rd["goal"], atol=1e-12)
-    assert model.generate(task=h).shape == (33, 59)
+    assert np.array_equal(rt["z0"], info["z0"]) and np.array_equal(rt["goal"], info["goal"])
+    assert rt["duration"] == info["duration"] and info["frame_time"] == info["duration"] / 32
     # poses: the start and goal projected into the latent space
     first, last = punches[0][0], punches[0][-1]
     from_poses = model.generate(start_pose=first, goal_pose=last)
@@ -304,3 +310,89 @@ def test_stepper(model: latent_dmp.Model) -> None:
         model.stepper(at=[0.1, 0.2])
     with pytest.raises(ValueError, match="unknown goal_scaling"):
         model.stepper(at=0.5, goal_scaling="x")
+
+
+def test_resolve_is_what_generate_uses(model: latent_dmp.Model, punches: latent_dmp.Demonstrations) -> None:
+    heights = sorted(h for h in model.task_values if isinstance(h, float))
+    forms: list[dict[str, Any]] = [
+        {"at": 0.3},
+        {"at": 1.2, "between": (1, 2), "extrapolate": True},
+        {"task": 0.05},
+        {"task": 0.5 * (heights[0] + heights[1]), "tau": 1.7},
+        {"hand_height": 0.06},
+        {"task": heights[0] - 0.01, "extrapolate": True},
+        {"z0": [0.1, -0.2], "goal": [0.4, 0.3], "duration": 0.45},
+        {"start_pose": punches[1][0], "goal_pose": punches[2][-1]},
+        {"z0": [0.1, -0.2], "goal_pose": punches[2][-1], "tau": 2.0},
+    ]
+    for kw in forms:
+        r = model.resolve(**kw)
+        y, info = model.generate(**kw, return_info=True)
+        assert isinstance(info, dict)
+        assert np.array_equal(r["z0"], info["z0"]) and np.array_equal(r["goal"], info["goal"]), kw
+        assert r["duration"] == info["duration"], kw
+        again = model.generate(z0=r["z0"], goal=r["goal"], duration=r["duration"])
+        assert np.max(np.abs(again - y)) <= 1e-12, kw
+
+
+def test_extrapolated_task_values_are_met_or_refused(model: latent_dmp.Model) -> None:
+    heights = [h for h in model.task_values if isinstance(h, float)]
+    top = max(heights)
+    highest = model.generate(between=(0, 0), at=0.0)
+    for h in [0.095, 0.1, 0.2, 5.0]:
+        assert h > top
+        try:
+            y, info = model.generate(task=h, extrapolate=True, return_info=True, strict=True)
+        except ValueError as e:
+            # refused with the range the movements reach, which does not contain h
+            msg = str(e)
+            m = re.match(r"task value (\S+) cannot be reached: the model's movements reach (\S+) to (\S+) ", msg)
+            assert m is not None, msg
+            assert float(m.group(1)) == h and h > float(m.group(3)) + 0.01, msg
+            continue
+        assert isinstance(info, dict)
+        assert abs(info["task_value"] - h) <= 0.01 and not np.array_equal(y, highest), (h, info)
+    with pytest.raises(ValueError, match="cannot be reached"):
+        model.generate(task=5.0, extrapolate=True)
+
+
+def test_task_misses_warn_or_raise(model: latent_dmp.Model) -> None:
+    # the plain task map (what older model files use) misses the requested heights
+    d = json.loads(model.to_json())
+    d["task"]["mode"] = "interpolated"
+    plain = latent_dmp.Model.from_json(json.dumps(d))
+    heights = sorted(h for h in model.task_values if isinstance(h, float))
+    misses = 0
+    for k in range(1, 10):
+        h = heights[0] + (heights[-1] - heights[0]) * k / 10
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            y, info = plain.generate(task=h, return_info=True)
+        assert isinstance(info, dict)
+        missed = [w for w in caught if issubclass(w.category, latent_dmp.TaskMissWarning)]
+        if info["task_error"] > 0.01:
+            misses += 1
+            assert len(missed) == 1
+            text = str(missed[0].message)
+            assert f"the requested {h}" in text and str(info["task_value"]) in text, text
+            with pytest.raises(latent_dmp.TaskMissError, match=f"the requested {h}"):
+                plain.generate(task=h, strict=True)
+        else:
+            assert not missed
+            assert np.array_equal(plain.generate(task=h, strict=True), y)
+    assert misses > 0
+    assert issubclass(latent_dmp.TaskMissError, ValueError)
+    # the calibrated model meets every request within 1 cm, strictly
+    for k in range(1, 10):
+        h = heights[0] + (heights[-1] - heights[0]) * k / 10
+        model.generate(task=h, strict=True)
+
+
+def test_hand_height_is_the_peak_wrist_height_task(model: latent_dmp.Model) -> None:
+    assert np.array_equal(model.generate(hand_height=0.05), model.generate(task=0.05))
+    toy = latent_dmp.fit(toy_demos(), task_values=[1.0, 2.0, 3.0], iterations=10)
+    with pytest.raises(ValueError, match="hand_height is the peak wrist height"):
+        toy.generate(hand_height=2.0)
+    y, info = toy.generate(task=2.0, return_info=True)
+    # given task values are not measured
+    assert isinstance(info, dict) and info["task_value"] is None and info["task_error"] is None

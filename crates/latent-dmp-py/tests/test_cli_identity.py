@@ -90,3 +90,78 @@ def test_evaluate_equals_the_cli(cli: Path, cli_model: Path, model: latent_dmp.M
     assert model.evaluate(new, fit_iterations=10) == json.loads(text)
     own = run(cli, "evaluate", "--model", str(cli_model), "--json")
     assert model.evaluate() == json.loads(own)
+
+
+# Every combination of a request's optional parts, given to the command line and to the
+# Python package: the same poses and measured task value, or the same refusal.
+PARTS = ["at", "between", "z0", "goal", "start_pose", "goal_pose", "task", "hand_height", "duration"]
+
+
+@pytest.fixture(scope="module")
+def small_model(punches: latent_dmp.Demonstrations, tmp_path_factory: pytest.TempPathFactory) -> tuple[latent_dmp.Model, Path]:
+    """A PCA model of the three punches (fast to fit and to project)."""
+    m = latent_dmp.fit(punches, method="pca")
+    path = tmp_path_factory.mktemp("parts") / "pca.json"
+    m.save(path)
+    return m, path
+
+
+def test_every_combination_of_request_parts_agrees_with_the_cli(
+    cli: Path, small_model: tuple[latent_dmp.Model, Path], punches: latent_dmp.Demonstrations, tmp_path: Path
+) -> None:
+    import itertools
+    from concurrent.futures import ThreadPoolExecutor
+
+    model, path = small_model
+    heights = sorted(h for h in model.task_values if isinstance(h, float))
+    start, end = punches[1][0], punches[2][-1]
+    np.save(tmp_path / "start.npy", start[None, :])
+    np.save(tmp_path / "end.npy", end[None, :])
+    z0 = model.resolve(at=0.3)["z0"]
+    goal = model.resolve(at=0.6)["goal"]
+    values: dict[str, tuple[list[str], Any]] = {
+        "at": (["--at", "0.25"], 0.25),
+        "between": (["--between", "0", "1"], (0, 1)),
+        "z0": (["--z0", ",".join(repr(float(v)) for v in z0)], z0),
+        "goal": (["--goal", ",".join(repr(float(v)) for v in goal)], goal),
+        "start_pose": (["--start-pose", str(tmp_path / "start.npy")], start),
+        "goal_pose": (["--goal-pose", str(tmp_path / "end.npy")], end),
+        "task": (["--task", repr(0.5 * (heights[0] + heights[1]))], 0.5 * (heights[0] + heights[1])),
+        "hand_height": (["--hand-height", repr(0.5 * (heights[1] + heights[2]))], 0.5 * (heights[1] + heights[2])),
+        "duration": (["--duration", "0.4"], 0.4),
+    }
+    combos = [c for r in range(len(PARTS) + 1) for c in itertools.combinations(PARTS, r)]
+
+    def cli_run(k: int) -> subprocess.CompletedProcess[str]:
+        args = [a for p in combos[k] for a in values[p][0]]
+        out = tmp_path / f"c{k}.npy"
+        return subprocess.run(
+            [str(cli), "generate", "--model", str(path), *args, "--json", "--out", str(out)],
+            capture_output=True,
+            text=True,
+        )
+
+    with ThreadPoolExecutor(max_workers=4) as pool:
+        results = list(pool.map(cli_run, range(len(combos))))
+    outcomes: dict[str, int] = {}
+    for k, (combo, res) in enumerate(zip(combos, results)):
+        kwargs = {p: values[p][1] for p in combo}
+        try:
+            poses, info = model.generate(**kwargs, return_info=True)
+        except ValueError as e:
+            assert res.returncode != 0, (combo, "the CLI accepted what Python refused", str(e))
+            line = res.stderr.strip().splitlines()[-1]
+            assert line.startswith("error: "), res.stderr
+            assert line[len("error: "):] == str(e) or line.endswith(": " + str(e)), (combo, line, str(e))
+            outcomes[str(e)] = outcomes.get(str(e), 0) + 1
+            continue
+        assert res.returncode == 0, (combo, res.stderr)
+        assert np.array_equal(np.load(tmp_path / f"c{k}.npy"), poses), combo
+        assert isinstance(info, dict)
+        (movement,) = json.loads(res.stdout)["movements"]
+        assert movement["task_value"] == info["task_value"], combo
+        assert movement["duration"] == info["duration"], combo
+        outcomes["ok"] = outcomes.get("ok", 0) + 1
+    assert len(combos) == 2 ** len(PARTS)
+    # every form is served somewhere, and several distinct refusals are exercised
+    assert outcomes["ok"] >= 6 and len(outcomes) >= 6, outcomes

@@ -30,6 +30,8 @@ __all__ = [
     "Demonstrations",
     "Model",
     "Stepper",
+    "TaskMissError",
+    "TaskMissWarning",
     "__version__",
     "fit",
     "load",
@@ -38,6 +40,18 @@ __all__ = [
     "read_csv",
     "read_npy",
 ]
+
+
+class TaskMissWarning(UserWarning):
+    """A task request whose generated movement's measured task value misses the requested
+    one by more than 1 cm (:meth:`Model.generate`; ``strict=True`` raises
+    :class:`TaskMissError` instead). The message names both values."""
+
+
+class TaskMissError(ValueError):
+    """A strict task request (``Model.generate(..., strict=True)``) whose generated
+    movement's measured task value misses the requested one by more than 1 cm; the message
+    names both values."""
 
 
 def _model_from_json(text: str) -> Model:

@@ -58,9 +58,13 @@ class Stepper:
     @property
     def positions(self) -> _Array: ...
 
+class TaskMissWarning(UserWarning): ...
+class TaskMissError(ValueError): ...
+
 class Model:
     """A fitted latent DMP model."""
 
+    @overload
     def generate(
         self,
         *,
@@ -71,10 +75,33 @@ class Model:
         task: Optional[_Task] = None,
         start_pose: Optional[ArrayLike] = None,
         goal_pose: Optional[ArrayLike] = None,
+        hand_height: Optional[float] = None,
+        duration: Optional[float] = None,
         tau: float = 1.0,
         n: Optional[int] = None,
         extrapolate: bool = False,
+        strict: bool = False,
+        return_info: Literal[False] = False,
     ) -> _Array: ...
+    @overload
+    def generate(
+        self,
+        *,
+        between: Optional[tuple[int, int]] = None,
+        at: Union[float, Sequence[float], NDArray[Any], None] = None,
+        z0: Optional[ArrayLike] = None,
+        goal: Optional[ArrayLike] = None,
+        task: Optional[_Task] = None,
+        start_pose: Optional[ArrayLike] = None,
+        goal_pose: Optional[ArrayLike] = None,
+        hand_height: Optional[float] = None,
+        duration: Optional[float] = None,
+        tau: float = 1.0,
+        n: Optional[int] = None,
+        extrapolate: bool = False,
+        strict: bool = False,
+        return_info: Literal[True],
+    ) -> tuple[_Array, Union[dict[str, Any], list[dict[str, Any]]]]: ...
     def resolve(
         self,
         *,
@@ -85,6 +112,8 @@ class Model:
         task: Optional[_Task] = None,
         start_pose: Optional[ArrayLike] = None,
         goal_pose: Optional[ArrayLike] = None,
+        hand_height: Optional[float] = None,
+        duration: Optional[float] = None,
         tau: float = 1.0,
         extrapolate: bool = False,
     ) -> dict[str, Any]: ...
@@ -98,6 +127,8 @@ class Model:
         task: Optional[_Task] = None,
         start_pose: Optional[ArrayLike] = None,
         goal_pose: Optional[ArrayLike] = None,
+        hand_height: Optional[float] = None,
+        duration: Optional[float] = None,
         tau: float = 1.0,
         extrapolate: bool = False,
         phase_stop_gain: float = 0.0,
