@@ -586,7 +586,7 @@ fn task_misses_beyond_one_centimetre_are_reported() {
     let mut m = model().clone();
     m.task.as_mut().unwrap().mode = TaskMode::Interpolated;
     let (lo, hi) = m.task.as_ref().unwrap().range();
-    let (mut missed, mut met) = (0, 0);
+    let mut missed = 0;
     for k in 1..20 {
         let h = lo + (hi - lo) * k as f64 / 20.0;
         let g = m.generate(&Request::task(h), 33).unwrap();
@@ -615,7 +615,6 @@ fn task_misses_beyond_one_centimetre_are_reported() {
             None => {
                 assert!(e <= TASK_TOLERANCE);
                 assert!(g.check_task(true).unwrap().is_none());
-                met += 1;
             }
         }
     }
@@ -637,7 +636,6 @@ fn task_misses_beyond_one_centimetre_are_reported() {
     let g = c.generate(&Request::interpolate(0, 2, 0.5), 33).unwrap();
     assert!(g.task_value.is_some() && g.requested_task.is_none());
     assert!(g.check_task(true).unwrap().is_none());
-    let _ = met;
 }
 
 /// The request builder's rules, on the punch model (the messages are the command line's and

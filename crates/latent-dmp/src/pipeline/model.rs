@@ -1227,7 +1227,7 @@ impl<M: LatentModel> LatentDmpModel<M> {
                 Ok(e)
             };
             let (s, miss) = solve_nearest(&mut f1, a, b, scan, h)?;
-            if !(miss <= super::TASK_TOLERANCE) {
+            if miss.is_nan() || miss > super::TASK_TOLERANCE {
                 return Err(PipelineError::TaskUnreachable {
                     value: h,
                     min,

@@ -207,7 +207,7 @@ impl RequestParts {
                     |z: &Option<Vec<f64>>, pose: &Option<Vec<f64>>, what: &str| match (z, pose) {
                         (Some(z), _) => Ok(z.clone()),
                         (None, Some(p)) => project(model, p, what),
-                        (None, None) => unreachable!("checked above"),
+                        (None, None) => Err(refuse(EXACTLY_ONE)),
                     };
                 Target::Explicit {
                     z0: latent(&self.z0, &self.start_pose, "start pose")?,
