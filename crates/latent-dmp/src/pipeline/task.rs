@@ -51,7 +51,11 @@
 //! request $h$ is served by the root $s^*$ of $m(s) = h$ nearest $s = h$ ([`solve_nearest`]:
 //! a scan of $s$ over the range widened by its width on each side, then bisection on the sign
 //! change nearest $h$; without a sign change the scanned $s$ of the smallest $|m(s) - h|$).
-//! The duration follows $T(s^*)$. Calibration needs a task function that measures a
+//! The duration follows $T(s^*)$. With extrapolation the scan also covers $h$ widened by
+//! the range's width on each side, so a value beyond the demonstrations is served along the
+//! extrapolated map; a value that no scanned movement reaches within 1 cm is refused with the
+//! range $[\min_s m(s), \max_s m(s)]$ the movements do reach
+//! ([`PipelineError::TaskUnreachable`]), never answered by the nearest movement. Calibration needs a task function that measures a
 //! movement: the punch's peak wrist height, or the [`TaskFunction`] the task values were
 //! computed with (kept in [`TaskRegression::function`]). For a vector task function the
 //! map's input $r$ is solved for $F(r) = m(r) - h = 0$ by Broyden's method, started at
