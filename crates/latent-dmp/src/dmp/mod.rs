@@ -105,6 +105,7 @@ pub mod projection;
 pub mod response;
 pub mod serialise;
 pub mod stepwise;
+pub mod weight_response;
 
 pub use basis::Basis;
 pub use derivatives::{derivative_operators, finite_difference_derivatives, spline_derivatives};
@@ -112,6 +113,7 @@ pub use params::{DegenerateScaling, Derivatives, DmpParams};
 pub use phase::{phase, time_of_phase};
 pub use serialise::FORMAT_VERSION;
 pub use stepwise::{DmpStepper, GoalScaling, State, phase_stop_factor};
+pub use weight_response::WeightResponse;
 
 /// Errors of DMP learning, generation and loading.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
