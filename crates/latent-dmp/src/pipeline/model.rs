@@ -217,6 +217,10 @@ pub struct LatentDmpModel<M = AnyModel> {
     pub data_variance: Vec<f64>,
     /// Provenance.
     pub provenance: Provenance,
+    /// The policy improvement applied to the DMP, with its task, cost and learning curve
+    /// ([`crate::improve`]; files without the field: none).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub improvement: Option<crate::improve::Improvement>,
 }
 
 /// What to generate.
@@ -712,6 +716,7 @@ impl<M: LatentModel> LatentDmpModel<M> {
                 library_version: env!("CARGO_PKG_VERSION").to_string(),
                 registration: meta.registration,
             },
+            improvement: None,
         })
     }
 

@@ -1,0 +1,516 @@
+//! The searched parameters of a latent DMP and its rollouts (see the [module docs](super)).
+
+use std::str::FromStr;
+
+use nalgebra::{DMatrix, DVector};
+use serde::{Deserialize, Serialize};
+
+use super::ImproveError;
+use crate::dmp::{Modulation, Trajectory, WeightResponse};
+use crate::latent::error::ModelError;
+use crate::latent::{LatentModel, MapWorkspace};
+use crate::pipeline::{LatentDmpModel, PipelineError};
+
+/// Which parts of the DMP are searched: the forcing weights of some latent dimensions and
+/// optionally the latent goal, the latent start and the rate $\tau$.
+///
+/// Parsed from a comma-separated list of `weights` (every dimension), `weights:J` (dimension
+/// `J`, 0-based; repeatable), `goal`, `start`, `tau`.
+///
+/// # Example
+/// ```
+/// use latent_dmp::improve::Selection;
+/// let s: Selection = "weights,tau".parse().unwrap();
+/// assert_eq!(s, Selection { tau: true, ..Selection::default() });
+/// let one: Selection = "weights:1,goal".parse().unwrap();
+/// assert_eq!(one.weight_dims, Some(vec![1]));
+/// assert!("weights,speed".parse::<Selection>().is_err());
+/// ```
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct Selection {
+    /// Latent dimensions whose weights are searched (`None`: all; `Some(vec![])`: none).
+    pub weight_dims: Option<Vec<usize>>,
+    /// Search the latent goal $g$.
+    pub goal: bool,
+    /// Search the latent start $z_0$.
+    pub start: bool,
+    /// Search the rate, as $\rho = \ln(\tau/\tau_0)$.
+    pub tau: bool,
+}
+
+impl Default for Selection {
+    /// The forcing weights of every dimension.
+    fn default() -> Self {
+        Self {
+            weight_dims: None,
+            goal: false,
+            start: false,
+            tau: false,
+        }
+    }
+}
+
+/// The names [`Selection`] parses.
+pub const SELECTION_NAMES: &str = "weights, weights:J, goal, start, tau";
+
+impl FromStr for Selection {
+    type Err = ImproveError;
+
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        let mut out = Selection {
+            weight_dims: Some(Vec::new()),
+            ..Selection::default()
+        };
+        let unknown = |name: &str| ImproveError::UnknownSelection {
+            name: name.to_string(),
+            expected: SELECTION_NAMES,
+        };
+        for part in s.split(',').map(str::trim) {
+            match part {
+                "weights" => out.weight_dims = None,
+                "goal" => out.goal = true,
+                "start" => out.start = true,
+                "tau" => out.tau = true,
+                _ => {
+                    let j = part
+                        .strip_prefix("weights:")
+                        .and_then(|j| j.parse::<usize>().ok())
+                        .ok_or_else(|| unknown(part))?;
+                    if let Some(d) = out.weight_dims.as_mut()
+                        && !d.contains(&j)
+                    {
+                        d.push(j);
+                    }
+                }
+            }
+        }
+        Ok(out)
+    }
+}
+
+/// A rollout as the cost sees it: the decoded joint-space movement and its latent
+/// trajectory.
+pub struct Rollout<'a> {
+    /// Sample times (s), $t_i = i\,T/(N-1)$.
+    pub times: &'a [f64],
+    /// Latent trajectory, `N × q`.
+    pub latent: &'a DMatrix<f64>,
+    /// Decoded poses, `N × D`.
+    pub joints: &'a DMatrix<f64>,
+    /// Joint accelerations by second differences of the poses, `N × D` (the first and last
+    /// rows repeat their neighbours'), in units per s².
+    pub joint_acc: &'a DMatrix<f64>,
+    /// The parameter vector of this rollout.
+    pub params: &'a [f64],
+    pub(crate) model: &'a dyn LatentModel,
+}
+
+impl Rollout<'_> {
+    /// The latent model's predictive variance along the latent trajectory (`N`), `None`
+    /// for models without one (PCA, joint space): the "stay natural" term.
+    ///
+    /// # Errors
+    /// Those of [`LatentModel::predictive_variance`].
+    pub fn predictive_variance(&self) -> Result<Option<DVector<f64>>, ModelError> {
+        self.model.predictive_variance(self.latent)
+    }
+
+    /// Mean over samples and channels of the squared joint accelerations.
+    pub fn mean_squared_acceleration(&self) -> f64 {
+        let n = self.joint_acc.len().max(1) as f64;
+        self.joint_acc.iter().map(|a| a * a).sum::<f64>() / n
+    }
+}
+
+/// Why a user's cost failed (it is returned inside [`ImproveError::Cost`]).
+pub type CostFailure = Box<dyn std::error::Error + Send + Sync>;
+
+/// The cost $J$ of a rollout (lower is better).
+pub trait Cost: Sync {
+    /// The cost of one rollout; must be finite.
+    ///
+    /// # Errors
+    /// Any failure of the cost, returned to the caller as [`ImproveError::Cost`].
+    fn cost(&self, rollout: &Rollout<'_>) -> Result<f64, CostFailure>;
+
+    /// The task error of a rollout in the task's unit (e.g. metres), when it has one; the
+    /// learning curve records it for the mean.
+    fn task_error(&self, _rollout: &Rollout<'_>) -> Option<f64> {
+        None
+    }
+
+    /// A short description, recorded in the model file's provenance.
+    fn describe(&self) -> String {
+        "user-supplied cost".into()
+    }
+}
+
+/// A closure as a [`Cost`].
+///
+/// # Example
+/// ```
+/// use latent_dmp::improve::{Cost, FnCost, Rollout};
+/// let c = FnCost(|r: &Rollout<'_>| r.joints[(r.joints.nrows() - 1, 0)].powi(2));
+/// assert_eq!(c.describe(), "user-supplied cost");
+/// ```
+pub struct FnCost<F>(pub F);
+
+impl<F: Fn(&Rollout<'_>) -> f64 + Sync> Cost for FnCost<F> {
+    fn cost(&self, rollout: &Rollout<'_>) -> Result<f64, CostFailure> {
+        Ok((self.0)(rollout))
+    }
+}
+
+/// Reusable buffers of one rollout (one per thread).
+#[derive(Debug, Default)]
+pub struct RolloutBuffers {
+    traj: Trajectory,
+    joints: DMatrix<f64>,
+    acc: DMatrix<f64>,
+    work: MapWorkspace,
+    delta: DVector<f64>,
+    modulation: Modulation,
+}
+
+/// The searched DMP of a model: the base movement (start, goal, rate of a request), the
+/// selected parameters and the cached weight responses.
+#[derive(Debug)]
+pub struct LatentPolicy<'m, M> {
+    model: &'m LatentDmpModel<M>,
+    n: usize,
+    z0: Vec<f64>,
+    g: Vec<f64>,
+    tau: f64,
+    dims: Vec<usize>,
+    selection: Selection,
+    response: WeightResponse,
+}
+
+impl<'m, M: LatentModel> LatentPolicy<'m, M> {
+    /// The policy of `model` around the base movement from `z0` to `g` over `duration`
+    /// seconds, in `n` samples.
+    ///
+    /// # Errors
+    /// A selection naming a latent dimension the model has not or selecting nothing
+    /// ([`ImproveError::UnknownSelection`]), bad shapes or values, `n` out of range.
+    pub fn new(
+        model: &'m LatentDmpModel<M>,
+        z0: Vec<f64>,
+        g: Vec<f64>,
+        duration: f64,
+        n: usize,
+        selection: Selection,
+    ) -> Result<Self, ImproveError> {
+        let q = model.dmp.dim();
+        let dims = match &selection.weight_dims {
+            None => (0..q).collect(),
+            Some(d) => d.clone(),
+        };
+        if let Some(j) = dims.iter().find(|&&j| j >= q) {
+            return Err(ImproveError::UnknownSelection {
+                name: format!("weights:{j} (the model's latent dimensions are 0..{q})"),
+                expected: SELECTION_NAMES,
+            });
+        }
+        if dims.is_empty() && !selection.goal && !selection.start && !selection.tau {
+            return Err(ImproveError::UnknownSelection {
+                name: "(nothing selected)".into(),
+                expected: SELECTION_NAMES,
+            });
+        }
+        if !(duration.is_finite() && duration > 0.0) {
+            return Err(ImproveError::InvalidSetting {
+                name: "duration",
+                value: duration,
+                expected: "a finite duration > 0 s",
+            });
+        }
+        let k = model.dmp.weights().nrows();
+        crate::limits::check_memory(
+            n as f64 * (3.0 * k as f64 + 3.0 * q as f64 + 3.0 * model.data_dim() as f64),
+            || format!("rollouts of {n} frames"),
+            "; ask for fewer frames",
+        )
+        .map_err(PipelineError::from)?;
+        let m = Modulation::default()
+            .with_start(z0.clone())
+            .with_goal(g.clone())
+            .with_duration(duration);
+        model
+            .dmp
+            .check_modulation(&m)
+            .map_err(PipelineError::from)?;
+        let response = model.dmp.weight_response(n).map_err(PipelineError::from)?;
+        model.dmp.precompute(n).map_err(PipelineError::from)?;
+        Ok(Self {
+            model,
+            n,
+            z0,
+            g,
+            tau: 1.0 / duration,
+            dims,
+            selection,
+            response,
+        })
+    }
+
+    /// Samples per rollout.
+    pub fn samples(&self) -> usize {
+        self.n
+    }
+
+    /// The selection.
+    pub fn selection(&self) -> &Selection {
+        &self.selection
+    }
+
+    /// Number of searched parameters: $K$ per selected dimension, then $q$ for the goal,
+    /// $q$ for the start, 1 for $\rho = \ln(\tau/\tau_0)$, in that order.
+    pub fn len(&self) -> usize {
+        let q = self.model.dmp.dim();
+        let k = self.model.dmp.weights().nrows();
+        self.dims.len() * k
+            + q * usize::from(self.selection.goal)
+            + q * usize::from(self.selection.start)
+            + usize::from(self.selection.tau)
+    }
+
+    /// Whether nothing is searched (never, for a constructed policy).
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// The parameters of the base movement: the model's weights, the base goal and start,
+    /// $\rho = 0$.
+    pub fn initial(&self) -> Vec<f64> {
+        let w = self.model.dmp.weights();
+        let mut out = Vec::with_capacity(self.len());
+        for &j in &self.dims {
+            out.extend(w.column(j).iter());
+        }
+        if self.selection.goal {
+            out.extend(&self.g);
+        }
+        if self.selection.start {
+            out.extend(&self.z0);
+        }
+        if self.selection.tau {
+            out.push(0.0);
+        }
+        out
+    }
+
+    /// Initial standard deviations: `relative` times the root mean square of each selected
+    /// dimension's weights (1 where they are all 0), times the spread (max − min) of each
+    /// latent dimension over the training latent points for goal and start, and `relative`
+    /// itself for $\rho$.
+    ///
+    /// # Errors
+    /// `relative` not finite and > 0.
+    pub fn exploration(&self, relative: f64) -> Result<Vec<f64>, ImproveError> {
+        if !(relative.is_finite() && relative > 0.0) {
+            return Err(ImproveError::InvalidSetting {
+                name: "exploration",
+                value: relative,
+                expected: "a finite relative standard deviation > 0",
+            });
+        }
+        let w = self.model.dmp.weights();
+        let mut out = Vec::with_capacity(self.len());
+        for &j in &self.dims {
+            let c = w.column(j);
+            let rms = (c.iter().map(|x| x * x).sum::<f64>() / c.len().max(1) as f64).sqrt();
+            let s = if rms > 0.0 { rms } else { 1.0 };
+            out.extend(std::iter::repeat_n(relative * s, c.len()));
+        }
+        let z = self.model.latent.latent_points();
+        let spread: Vec<f64> = (0..z.ncols())
+            .map(|j| {
+                let c = z.column(j);
+                let r = c.max() - c.min();
+                if r > 0.0 { r } else { 1.0 }
+            })
+            .collect();
+        for on in [self.selection.goal, self.selection.start] {
+            if on {
+                out.extend(spread.iter().map(|s| relative * s));
+            }
+        }
+        if self.selection.tau {
+            out.push(relative);
+        }
+        Ok(out)
+    }
+
+    /// The DMP weights (`K × q`), start, goal and duration of parameters `theta`.
+    ///
+    /// # Errors
+    /// A vector of another length.
+    pub fn decode(
+        &self,
+        theta: &[f64],
+    ) -> Result<(DMatrix<f64>, Vec<f64>, Vec<f64>, f64), ImproveError> {
+        self.check_len(theta)?;
+        let mut w = self.model.dmp.weights().clone();
+        let k = w.nrows();
+        let mut at = 0;
+        for &j in &self.dims {
+            w.column_mut(j).copy_from_slice(&theta[at..at + k]);
+            at += k;
+        }
+        let q = self.model.dmp.dim();
+        let mut take = |on: bool, base: &[f64]| {
+            if on {
+                at += q;
+                theta[at - q..at].to_vec()
+            } else {
+                base.to_vec()
+            }
+        };
+        let g = take(self.selection.goal, &self.g);
+        let z0 = take(self.selection.start, &self.z0);
+        let tau = if self.selection.tau {
+            self.tau * theta[at].exp()
+        } else {
+            self.tau
+        };
+        Ok((w, z0, g, 1.0 / tau))
+    }
+
+    fn check_len(&self, theta: &[f64]) -> Result<(), ImproveError> {
+        if theta.len() != self.len() {
+            return Err(ImproveError::InvalidSetting {
+                name: "parameter vector length",
+                value: theta.len() as f64,
+                expected: "the policy's number of parameters (LatentPolicy::len)",
+            });
+        }
+        Ok(())
+    }
+
+    /// Generate and decode the rollout of `theta` into `buf` and evaluate `cost` on it.
+    /// Allocates nothing once `buf` has served one rollout.
+    ///
+    /// # Errors
+    /// A parameter vector of another length, a generation that fails (e.g. a non-finite
+    /// rate), non-finite poses, the cost's failure ([`ImproveError::Cost`] with `update`
+    /// and `rollout` as given).
+    pub fn evaluate(
+        &self,
+        theta: &[f64],
+        cost: &dyn Cost,
+        buf: &mut RolloutBuffers,
+    ) -> Result<super::pibb::Evaluation, ImproveError> {
+        self.rollout_into(theta, buf)?;
+        let r = self.rollout(theta, buf);
+        let c = cost.cost(&r).map_err(|source| ImproveError::Cost {
+            update: 0,
+            rollout: None,
+            source,
+        })?;
+        Ok(super::pibb::Evaluation {
+            cost: c,
+            task_error: cost.task_error(&r),
+        })
+    }
+
+    /// The rollout of `theta`, generated into `buf`.
+    ///
+    /// # Errors
+    /// As [`LatentPolicy::evaluate`], without the cost.
+    pub fn rollout_into(&self, theta: &[f64], buf: &mut RolloutBuffers) -> Result<(), ImproveError> {
+        self.check_len(theta)?;
+        let dmp = &self.model.dmp;
+        let q = dmp.dim();
+        let k = dmp.weights().nrows();
+        // modulation of this rollout
+        let mut at = self.dims.len() * k;
+        let m = &mut buf.modulation;
+        let mut set = |on: bool, slot: &mut Option<Vec<f64>>, base: &[f64]| {
+            let v = slot.get_or_insert_with(|| vec![0.0; q]);
+            v.resize(q, 0.0);
+            if on {
+                v.copy_from_slice(&theta[at..at + q]);
+                at += q;
+            } else {
+                v.copy_from_slice(base);
+            }
+        };
+        set(self.selection.goal, &mut m.g, &self.g);
+        set(self.selection.start, &mut m.z0, &self.z0);
+        let tau = if self.selection.tau {
+            self.tau * theta[at].exp()
+        } else {
+            self.tau
+        };
+        m.tau = Some(tau);
+        dmp.generate_into(m, self.n, &mut buf.traj)
+            .map_err(PipelineError::from)?;
+        if !self.dims.is_empty() {
+            let s = dmp.amplification(m).map_err(PipelineError::from)?;
+            let w = dmp.weights();
+            if buf.delta.len() != k {
+                buf.delta = DVector::zeros(k);
+            }
+            for (slot, &j) in self.dims.iter().enumerate() {
+                for i in 0..k {
+                    buf.delta[i] = theta[slot * k + i] - w[(i, j)];
+                }
+                let sj = s[j];
+                let r = &self.response;
+                buf.traj.pos.column_mut(j).gemv(sj, &r.pos, &buf.delta, 1.0);
+                buf.traj
+                    .vel
+                    .column_mut(j)
+                    .gemv(sj * tau, &r.vel, &buf.delta, 1.0);
+                buf.traj
+                    .acc
+                    .column_mut(j)
+                    .gemv(sj * tau * tau, &r.acc, &buf.delta, 1.0);
+            }
+        }
+        self.model
+            .latent
+            .map_into(&buf.traj.pos, &mut buf.joints, &mut buf.work)
+            .map_err(PipelineError::from)?;
+        if let Some((row, col)) = crate::linalg::find_non_finite(&buf.joints) {
+            return Err(PipelineError::NonFinite { row, col }.into());
+        }
+        second_differences(&buf.joints, 1.0 / (tau * (self.n - 1) as f64), &mut buf.acc);
+        Ok(())
+    }
+
+    /// The rollout last generated into `buf` (by [`LatentPolicy::rollout_into`]).
+    pub fn rollout<'b>(&'b self, theta: &'b [f64], buf: &'b RolloutBuffers) -> Rollout<'b> {
+        Rollout {
+            times: &buf.traj.times,
+            latent: &buf.traj.pos,
+            joints: &buf.joints,
+            joint_acc: &buf.acc,
+            params: theta,
+            model: &self.model.latent,
+        }
+    }
+}
+
+/// Second differences $(y_{i+1} - 2y_i + y_{i-1})/\Delta t^2$ of the rows of `y`, the
+/// first and last rows copying their neighbours (zeros for fewer than 3 rows).
+pub(crate) fn second_differences(y: &DMatrix<f64>, dt: f64, out: &mut DMatrix<f64>) {
+    let (n, d) = y.shape();
+    if out.shape() != (n, d) {
+        *out = DMatrix::zeros(n, d);
+    }
+    if n < 3 {
+        out.fill(0.0);
+        return;
+    }
+    let inv = 1.0 / (dt * dt);
+    for j in 0..d {
+        for i in 1..n - 1 {
+            out[(i, j)] = (y[(i + 1, j)] - 2.0 * y[(i, j)] + y[(i - 1, j)]) * inv;
+        }
+        out[(0, j)] = out[(1, j)];
+        out[(n - 1, j)] = out[(n - 2, j)];
+    }
+}
