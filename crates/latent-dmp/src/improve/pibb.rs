@@ -136,7 +136,7 @@ impl PiBb {
 /// use latent_dmp::improve::pibb::cost_weights;
 /// let p = cost_weights(&[1.0, 2.0, 3.0], 10.0);
 /// assert!((p.iter().sum::<f64>() - 1.0).abs() < 1e-15);
-/// assert!(p[0] > 0.99 && p[2] < 1e-8);
+/// assert!((p[2] / p[0] - (-10.0f64).exp()).abs() < 1e-15);
 /// ```
 pub fn cost_weights(costs: &[f64], eliteness: f64) -> Vec<f64> {
     let lo = costs.iter().copied().fold(f64::INFINITY, f64::min);
