@@ -11,6 +11,7 @@ pub mod arm;
 pub mod dmp_sensitivity;
 pub mod findings;
 pub mod ground_truth;
+pub mod policy_improvement;
 pub mod punch;
 pub mod results;
 

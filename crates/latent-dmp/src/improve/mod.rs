@@ -232,6 +232,8 @@ pub struct Improvement {
     pub g: Vec<f64>,
     /// Improved duration (s).
     pub duration: f64,
+    /// The final mean parameter vector (the [`LatentPolicy`]'s layout).
+    pub params: Vec<f64>,
     /// The weights before the improvement (to undo it).
     pub original_weights: DMatrix<f64>,
 }
@@ -299,6 +301,7 @@ pub fn improve<M: LatentModel + Sync>(
         z0,
         g,
         duration,
+        params: out.mean.clone(),
         original_weights: model.dmp.weights().clone(),
     })
 }
@@ -343,8 +346,17 @@ impl<M: LatentModel> LatentDmpModel<M> {
     /// is the improved movement itself.
     ///
     /// # Errors
-    /// Weights of another shape than the model's DMP, or non-finite.
+    /// An improvement with a joint-space residual ([`Selection::residual`]); weights of
+    /// another shape than the model's DMP, or non-finite.
     pub fn apply_improvement(&mut self, imp: Improvement) -> Result<(), ImproveError> {
+        if imp.settings.selection.residual {
+            return Err(ImproveError::Task {
+                task: "apply",
+                reason: "an improvement with a joint-space residual is not part of the model's \
+                         generation and cannot be applied"
+                    .into(),
+            });
+        }
         self.dmp = self
             .dmp
             .with_weights(imp.weights.clone())

@@ -37,6 +37,12 @@ pub struct Selection {
     pub start: bool,
     /// Search the rate, as $\rho = \ln(\tau/\tau_0)$.
     pub tau: bool,
+    /// Search a joint-space residual added to the decoded poses: per channel a movement of
+    /// zero start and goal on the DMP's basis, $r_c = G\,\delta_c$ ($K$ parameters per
+    /// channel). The fallback when the wanted movement lies outside the latent family
+    /// (Luck et al. 2016); it is not part of the model's generation, so an improvement with
+    /// a residual is not applied to a model.
+    pub residual: bool,
 }
 
 impl Default for Selection {
@@ -47,12 +53,13 @@ impl Default for Selection {
             goal: false,
             start: false,
             tau: false,
+            residual: false,
         }
     }
 }
 
 /// The names [`Selection`] parses.
-pub const SELECTION_NAMES: &str = "weights, weights:J, goal, start, tau";
+pub const SELECTION_NAMES: &str = "weights, weights:J, goal, start, tau, residual";
 
 impl FromStr for Selection {
     type Err = ImproveError;
@@ -72,6 +79,7 @@ impl FromStr for Selection {
                 "goal" => out.goal = true,
                 "start" => out.start = true,
                 "tau" => out.tau = true,
+                "residual" => out.residual = true,
                 _ => {
                     let j = part
                         .strip_prefix("weights:")
@@ -213,7 +221,12 @@ impl<'m, M: LatentModel> LatentPolicy<'m, M> {
                 expected: SELECTION_NAMES,
             });
         }
-        if dims.is_empty() && !selection.goal && !selection.start && !selection.tau {
+        if dims.is_empty()
+            && !selection.goal
+            && !selection.start
+            && !selection.tau
+            && !selection.residual
+        {
             return Err(ImproveError::UnknownSelection {
                 name: "(nothing selected)".into(),
                 expected: SELECTION_NAMES,
@@ -266,7 +279,8 @@ impl<'m, M: LatentModel> LatentPolicy<'m, M> {
     }
 
     /// Number of searched parameters: $K$ per selected dimension, then $q$ for the goal,
-    /// $q$ for the start, 1 for $\rho = \ln(\tau/\tau_0)$, in that order.
+    /// $q$ for the start, 1 for $\rho = \ln(\tau/\tau_0)$, $K$ per pose channel for the
+    /// residual, in that order.
     pub fn len(&self) -> usize {
         let q = self.model.dmp.dim();
         let k = self.model.dmp.weights().nrows();
@@ -274,6 +288,7 @@ impl<'m, M: LatentModel> LatentPolicy<'m, M> {
             + q * usize::from(self.selection.goal)
             + q * usize::from(self.selection.start)
             + usize::from(self.selection.tau)
+            + k * self.model.data_dim() * usize::from(self.selection.residual)
     }
 
     /// Whether nothing is searched (never, for a constructed policy).
@@ -298,13 +313,18 @@ impl<'m, M: LatentModel> LatentPolicy<'m, M> {
         if self.selection.tau {
             out.push(0.0);
         }
+        if self.selection.residual {
+            out.extend(std::iter::repeat_n(0.0, w.nrows() * self.model.data_dim()));
+        }
         out
     }
 
     /// Initial standard deviations: `relative` times the root mean square of each selected
     /// dimension's weights (1 where they are all 0), times the spread (max − min) of each
-    /// latent dimension over the training latent points for goal and start, and `relative`
-    /// itself for $\rho$.
+    /// latent dimension over the training latent points for goal and start, `relative`
+    /// itself for $\rho$, and for the residual `relative` times each channel's standard
+    /// deviation over the training poses divided by the largest entry of $G$ (a residual
+    /// weight of that size moves the channel by about `relative` standard deviations).
     ///
     /// # Errors
     /// `relative` not finite and > 0.
@@ -339,6 +359,14 @@ impl<'m, M: LatentModel> LatentPolicy<'m, M> {
         }
         if self.selection.tau {
             out.push(relative);
+        }
+        if self.selection.residual {
+            let gmax = self.response.pos.amax();
+            let gmax = if gmax > 0.0 { gmax } else { 1.0 };
+            for v in &self.model.data_variance {
+                let sd = if *v > 0.0 { v.sqrt() } else { 1.0 };
+                out.extend(std::iter::repeat_n(relative * sd / gmax, w.nrows()));
+            }
         }
         Ok(out)
     }
@@ -474,6 +502,13 @@ impl<'m, M: LatentModel> LatentPolicy<'m, M> {
             .latent
             .map_into(&buf.traj.pos, &mut buf.joints, &mut buf.work)
             .map_err(PipelineError::from)?;
+        if self.selection.residual {
+            let off = self.len() - k * self.model.data_dim();
+            for c in 0..buf.joints.ncols() {
+                let d = nalgebra::DVectorView::from_slice(&theta[off + c * k..off + (c + 1) * k], k);
+                buf.joints.column_mut(c).gemv(1.0, &self.response.pos, &d, 1.0);
+            }
+        }
         if let Some((row, col)) = crate::linalg::find_non_finite(&buf.joints) {
             return Err(PipelineError::NonFinite { row, col }.into());
         }

@@ -14,12 +14,15 @@ pub const ACCELERATION_WEIGHT: f64 = 1e-4;
 /// The KUKA LWR 4+ flange passes the Cartesian point `point` (robot base frame, metres) at
 /// the fraction `at` of the movement:
 ///
-/// $$J = \lVert p_{\text{flange}}(q(t_{\text{at}})) - p_{\text{via}} \rVert^2 + w_a
+/// $$J = \lVert p_{\text{flange}}(q(t_{\text{at}})) - p_{\text{via}} \rVert + w_a
 ///   \frac{1}{N\,7}\sum_{i,j} \ddot q_{ij}^2,$$
 ///
 /// with $q(t_{\text{at}})$ interpolated linearly between the nearest samples and $w_a =
-/// 10^{-4}$ as in dmpbbo's arm demo (which penalises the distance, not its square, and the
-/// DMP's accelerations rather than second differences). The task error is the distance. The
+/// 10^{-4}$, as in dmpbbo's arm demo (`TaskViapoint`: the distance itself, not its square;
+/// dmpbbo takes the DMP's accelerations, here second differences of the decoded poses).
+/// With the squared distance the acceleration term outweighs the via-point below a few
+/// centimetres on the LWR data set (mean squared accelerations of ~10 rad²/s⁴), so 1 cm
+/// would not be the optimum. The task error is the distance. The
 /// end stays the searched DMP's goal: without `goal` in the [`Selection`](super::Selection)
 /// the movement ends at the demonstrated (requested) goal.
 ///
@@ -114,7 +117,7 @@ impl ViaPoint {
 impl Cost for ViaPoint {
     fn cost(&self, r: &Rollout<'_>) -> Result<f64, CostFailure> {
         let d = self.distance(r)?;
-        Ok(d * d + self.acceleration_weight * r.mean_squared_acceleration())
+        Ok(d + self.acceleration_weight * r.mean_squared_acceleration())
     }
 
     fn task_error(&self, r: &Rollout<'_>) -> Option<f64> {
@@ -123,7 +126,7 @@ impl Cost for ViaPoint {
 
     fn describe(&self) -> String {
         format!(
-            "via-point ({:.4}, {:.4}, {:.4}) m at {} of the movement: distance² + {:e} · mean squared joint acceleration",
+            "via-point ({:.4}, {:.4}, {:.4}) m at {} of the movement: distance + {:e} · mean squared joint acceleration",
             self.point.x, self.point.y, self.point.z, self.at, self.acceleration_weight
         )
     }
@@ -132,12 +135,14 @@ impl Cost for ViaPoint {
 /// The wrist of `hand` reaches `target`, a wrist position relative to the shoulder
 /// (metres, the skeleton's frame, Y up):
 ///
-/// $$J = \min_t \lVert v_t - v^\dagger \rVert^2 + w_a \overline{\ddot q^2} + w_\sigma
-///   \overline{\sigma^2(z_t)},$$
+/// $$J = \min_t \lVert v_t - v^\dagger \rVert + w_a \overline{\ddot q^2} / \overline{\ddot q^{*2}}
+///   + w_\sigma \overline{\sigma^2(z_t)},$$
 ///
 /// with $v_t$ the hand vectors ([`Body::hand_vectors`]), the mean squared joint acceleration
-/// and the mean GP predictive variance along the latent trajectory (the "stay natural" term;
-/// 0 for models without a variance). The task error is $\min_t \lVert v_t - v^\dagger\rVert$.
+/// relative to the demonstrations' ($\overline{\ddot q^{*2}}$, so that the term does not
+/// depend on the angle unit), and the mean GP predictive variance along the latent
+/// trajectory (the "stay natural" term; 0 for models without a variance). The task error is
+/// $\min_t \lVert v_t - v^\dagger\rVert$.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct PunchTarget {
     /// The target, wrist relative to shoulder (m).
@@ -150,6 +155,8 @@ pub struct PunchTarget {
     pub acceleration_weight: f64,
     /// Weight $w_\sigma$ of the mean predictive variance (default 0).
     pub variance_weight: f64,
+    /// The demonstrations' mean squared joint acceleration $\overline{\ddot q^{*2}}$.
+    pub demonstrated_acceleration: f64,
 }
 
 impl PunchTarget {
@@ -177,10 +184,15 @@ impl PunchTarget {
             });
         }
         let mut best: Option<(f64, Vector3<f64>)> = None;
-        for s in 0..model.training.n_seq() {
-            let v = model
-                .body
-                .hand_vectors(&model.training.sequence(s), model.hand)?;
+        let (mut acc_sum, mut acc_n) = (0.0, 0usize);
+        let mut acc = DMatrix::zeros(0, 0);
+        for (s, demo) in model.demos.iter().enumerate() {
+            let y = model.training.sequence(s);
+            let dt = demo.meta.duration / (y.nrows().max(2) - 1) as f64;
+            super::policy::second_differences(&y, dt, &mut acc);
+            acc_sum += acc.iter().map(|a| a * a).sum::<f64>();
+            acc_n += acc.len();
+            let v = model.body.hand_vectors(&y, model.hand)?;
             let peak = v.iter().map(|v| v.y).fold(f64::NEG_INFINITY, f64::max);
             let ext = v
                 .iter()
@@ -202,6 +214,11 @@ impl PunchTarget {
             body: model.body.clone(),
             acceleration_weight: ACCELERATION_WEIGHT,
             variance_weight: 0.0,
+            demonstrated_acceleration: if acc_n > 0 && acc_sum > 0.0 {
+                acc_sum / acc_n as f64
+            } else {
+                1.0
+            },
         })
     }
 
@@ -216,7 +233,9 @@ impl PunchTarget {
 impl Cost for PunchTarget {
     fn cost(&self, r: &Rollout<'_>) -> Result<f64, CostFailure> {
         let d = self.distance(r)?;
-        let mut c = d * d + self.acceleration_weight * r.mean_squared_acceleration();
+        let mut c = d
+            + self.acceleration_weight * r.mean_squared_acceleration()
+                / self.demonstrated_acceleration;
         if self.variance_weight > 0.0
             && let Some(var) = r.predictive_variance()?
         {
@@ -231,7 +250,7 @@ impl Cost for PunchTarget {
 
     fn describe(&self) -> String {
         format!(
-            "punch target ({:.4}, {:.4}, {:.4}) m from the shoulder: min distance² + {:e} · mean squared joint acceleration + {:e} · mean predictive variance",
+            "punch target ({:.4}, {:.4}, {:.4}) m from the shoulder: min distance + {:e} · mean squared joint acceleration / the demonstrations' + {:e} · mean predictive variance",
             self.target.x,
             self.target.y,
             self.target.z,

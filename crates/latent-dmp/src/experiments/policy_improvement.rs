@@ -1,0 +1,451 @@
+//! Policy improvement in latent and joint space (see [`crate::improve`]): the same PI-BB on
+//! the DMP of an SS-GPLVM latent space, of a PCA latent space and of joint space.
+//!
+//! # Arm via-point
+//! Demonstrations: every fourth of the 36 upward movements of the LWR 4+ data set
+//! ([`ArmDataset`]). The task: the flange passes a Cartesian via-point at mid-movement that
+//! no demonstration passes, and ends at the demonstrated goal of the base movement
+//! ([`ViaPoint`]: distance² + $10^{-4}$ · mean squared joint acceleration, dmpbbo's arm
+//! demo). Optimiser: dmpbbo's arm-demo PI-BB (10 rollouts per update, eliteness 10,
+//! covariance decay 0.9), the initial exploration [`PolicyConfig::exploration`] chosen on a
+//! tuning seed and via-point that are not evaluated. Measured over the seeds: the
+//! exploration rollouts until the mean's via-point error is ≤ 1 cm (capped), the final cost
+//! and the Fig. 6 constraints of the final movement (largest tool-orientation and swivel
+//! deviations from the demonstrated 180° / 30°, degrees).
+//!
+//! # Outside the latent family
+//! A via-point off the demonstrations' task plane (Luck et al. 2016's critique of latent
+//! search: the latent space holds only movements like the demonstrations): the latent
+//! search alone, and with the joint-space residual ([`Selection::residual`]).
+//!
+//! # Punch target
+//! [`punch_target`]: the wrist reaches a point at full extension 5 cm above the highest
+//! demonstrated punch ([`PunchTarget`]); measured: the task error and the largest GP
+//! predictive variance along the final punch, against the largest along the demonstrated
+//! family's movements (interpolations λ ∈ [0, 1] between every pair of demonstrations).
+
+use nalgebra::{DMatrix, Vector3};
+use serde::{Deserialize, Serialize};
+
+use super::ExperimentError;
+use crate::improve::{
+    Improve, ImproveError, LatentPolicy, NoObserver, PiBb, PunchTarget, RolloutBuffers,
+    Selection, ViaPoint, improve,
+};
+use crate::kinematics::arm_dataset::{ArmDataset, ArmDatasetParams};
+use crate::kinematics::arm_score::wrap_angle;
+use crate::latent::LatentModel;
+use crate::latent::fit::{AnyModel, FitSpec};
+use crate::latent::Method;
+use crate::pipeline::{LatentDmpModel, ModelMeta, Request};
+
+/// Configuration of the comparison.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PolicyConfig {
+    /// Arm data set.
+    pub dataset: ArmDatasetParams,
+    /// Demonstrated movements.
+    pub demos: Vec<usize>,
+    /// Base movement: demonstration index (of `demos`) whose start and goal are kept.
+    pub base: usize,
+    /// The via-point (m, robot base frame).
+    pub via: [f64; 3],
+    /// A via-point outside the latent family (off the task plane).
+    pub outside_via: [f64; 3],
+    /// When (fraction of the movement).
+    pub at: f64,
+    /// Optimiser seeds.
+    pub seeds: Vec<u64>,
+    /// The optimiser; `updates × rollouts_per_update` is the rollout cap.
+    pub pibb: PiBb,
+    /// Initial relative exploration ([`Improve::exploration`]).
+    pub exploration: f64,
+    /// Via-point error counted as reached (m).
+    pub tolerance: f64,
+    /// Iterations of the SS-GPLVM fit.
+    pub iterations: usize,
+    /// Seed of the fits.
+    pub fit_seed: u64,
+}
+
+impl Default for PolicyConfig {
+    fn default() -> Self {
+        Self {
+            dataset: ArmDatasetParams::default(),
+            demos: (0..36).step_by(4).collect(),
+            base: 4,
+            via: [0.6, 0.05, 0.47],
+            outside_via: [0.5, 0.0, 0.42],
+            at: 0.5,
+            seeds: (0..20).collect(),
+            pibb: PiBb {
+                updates: 200,
+                ..PiBb::default()
+            },
+            exploration: 0.5,
+            tolerance: 0.01,
+            iterations: 300,
+            fit_seed: 1,
+        }
+    }
+}
+
+impl PolicyConfig {
+    /// A reduced configuration for tests and `--quick`: 3 seeds, 300 rollouts, 12 samples
+    /// per movement, 100 fit iterations.
+    pub fn quick() -> Self {
+        Self {
+            dataset: ArmDatasetParams {
+                n_samples: 12,
+                ..ArmDatasetParams::default()
+            },
+            seeds: (0..3).collect(),
+            pibb: PiBb {
+                updates: 30,
+                ..PiBb::default()
+            },
+            iterations: 100,
+            ..Self::default()
+        }
+    }
+}
+
+/// Quartiles of a sample.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Quartiles {
+    /// First quartile.
+    pub q1: f64,
+    /// Median.
+    pub median: f64,
+    /// Third quartile.
+    pub q3: f64,
+}
+
+impl Quartiles {
+    /// Quartiles by linear interpolation between order statistics (NaN for no values).
+    pub fn of(values: &[f64]) -> Self {
+        let mut v: Vec<f64> = values.to_vec();
+        v.sort_by(f64::total_cmp);
+        let at = |p: f64| {
+            if v.is_empty() {
+                return f64::NAN;
+            }
+            let x = p * (v.len() - 1) as f64;
+            let i = x.floor() as usize;
+            let j = (i + 1).min(v.len() - 1);
+            v[i] + (x - i as f64) * (v[j] - v[i])
+        };
+        Self {
+            q1: at(0.25),
+            median: at(0.5),
+            q3: at(0.75),
+        }
+    }
+}
+
+/// One space's runs on one task.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SpaceResult {
+    /// `ss-gplvm`, `pca`, `joint`, or with `+residual`.
+    pub space: String,
+    /// Searched parameters.
+    pub parameters: usize,
+    /// Per seed: rollouts until the mean's task error ≤ tolerance (`None`: not within the cap).
+    pub rollouts_to_tolerance: Vec<Option<usize>>,
+    /// Quartiles of those rollouts, the cap standing for runs that did not reach it.
+    pub rollouts: Quartiles,
+    /// Runs that reached the tolerance.
+    pub reached: usize,
+    /// Per seed: final cost.
+    pub final_cost: Vec<f64>,
+    /// Per seed: final task error (m).
+    pub final_error: Vec<f64>,
+    /// Per seed: largest tool-orientation deviation of the final movement (degrees).
+    pub orientation_deg: Vec<f64>,
+    /// Per seed: largest swivel deviation of the final movement (degrees; NaN where the
+    /// swivel is undefined).
+    pub swivel_deg: Vec<f64>,
+    /// Quartiles of the final error (m).
+    pub error: Quartiles,
+    /// Quartiles of the orientation deviation (degrees).
+    pub orientation: Quartiles,
+    /// Quartiles of the swivel deviation (degrees).
+    pub swivel: Quartiles,
+    /// Median over seeds of the mean's task error at every update.
+    pub median_curve: Vec<f64>,
+    /// Wall time of all seeds (s).
+    pub seconds: f64,
+}
+
+/// The arm comparison.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ArmViaPointResult {
+    /// Configuration.
+    pub config: PolicyConfig,
+    /// Via-point error of the base movement in each space (m).
+    pub initial_error: Vec<(String, f64)>,
+    /// The in-family via-point.
+    pub via_point: Vec<SpaceResult>,
+    /// The via-point outside the latent family.
+    pub outside: Vec<SpaceResult>,
+}
+
+fn fit(seqs: &crate::Sequences, method: Method, cfg: &PolicyConfig, fps: f64) -> Result<LatentDmpModel, ExperimentError> {
+    let spec = FitSpec {
+        method,
+        latent_dim: 2,
+        iterations: cfg.iterations,
+        seed: cfg.fit_seed,
+        ..FitSpec::default()
+    };
+    Ok(LatentDmpModel::fit(seqs, &spec, ModelMeta::for_trajectories(seqs, fps))
+        .map_err(|e| ExperimentError::Kinematics(e.to_string()))?)
+}
+
+fn improve_error(e: ImproveError) -> ExperimentError {
+    ExperimentError::Kinematics(e.to_string())
+}
+
+/// Largest orientation and swivel deviations (degrees) of an arm movement.
+fn constraints(params: &ArmDatasetParams, q: &DMatrix<f64>) -> Result<(f64, f64), ExperimentError> {
+    let samples = params
+        .task_space_of(q)
+        .map_err(|e| ExperimentError::Kinematics(e.to_string()))?;
+    let mut o: f64 = 0.0;
+    let mut s: f64 = 0.0;
+    for t in &samples {
+        o = o.max(t.orientation_error);
+        s = match t.swivel {
+            Some(psi) => s.max(wrap_angle(psi - params.swivel).abs()),
+            None => f64::NAN,
+        };
+    }
+    Ok((o.to_degrees(), s.to_degrees()))
+}
+
+/// Run the search of one space on one via-point over every seed.
+fn run_space<M: LatentModel + Sync>(
+    name: &str,
+    model: &LatentDmpModel<M>,
+    cfg: &PolicyConfig,
+    via: &ViaPoint,
+    selection: &Selection,
+) -> Result<SpaceResult, ExperimentError> {
+    let t0 = std::time::Instant::now();
+    let req = Request::interpolate(cfg.base, cfg.base, 0.0);
+    let n = cfg.dataset.n_samples;
+    let cap = cfg.pibb.updates * cfg.pibb.rollouts_per_update;
+    let runs = super::map_collect(cfg.seeds.clone(), |seed| {
+        let opts = Improve {
+            pibb: cfg.pibb,
+            selection: selection.clone(),
+            exploration: cfg.exploration,
+            samples: Some(n),
+            seed,
+        };
+        let imp = improve(model, &req, via, "via-point", &opts, &mut NoObserver).map_err(improve_error)?;
+        let (z0, g, d) = model.resolve(&req)?;
+        let policy = LatentPolicy::new(model, z0, g, d, n, selection.clone()).map_err(improve_error)?;
+        let mut buf = RolloutBuffers::default();
+        policy.rollout_into(&imp.params, &mut buf).map_err(improve_error)?;
+        let q = policy.rollout(&imp.params, &buf).joints.clone();
+        let (o, s) = constraints(&cfg.dataset, &q)?;
+        Ok::<_, ExperimentError>((imp, o, s, policy.len()))
+    })?;
+    let mut out = SpaceResult {
+        space: name.to_string(),
+        parameters: runs.first().map_or(0, |r| r.3),
+        rollouts_to_tolerance: Vec::new(),
+        rollouts: Quartiles::of(&[]),
+        reached: 0,
+        final_cost: Vec::new(),
+        final_error: Vec::new(),
+        orientation_deg: Vec::new(),
+        swivel_deg: Vec::new(),
+        error: Quartiles::of(&[]),
+        orientation: Quartiles::of(&[]),
+        swivel: Quartiles::of(&[]),
+        median_curve: Vec::new(),
+        seconds: 0.0,
+    };
+    for (imp, o, s, _) in &runs {
+        let hit = imp
+            .curve
+            .iter()
+            .find(|c| c.task_error.is_some_and(|e| e <= cfg.tolerance))
+            .map(|c| c.rollouts);
+        out.rollouts_to_tolerance.push(hit);
+        out.final_cost.push(imp.final_cost());
+        out.final_error
+            .push(imp.curve.last().and_then(|c| c.task_error).unwrap_or(f64::NAN));
+        out.orientation_deg.push(*o);
+        out.swivel_deg.push(*s);
+    }
+    out.reached = out.rollouts_to_tolerance.iter().flatten().count();
+    let counts: Vec<f64> = out
+        .rollouts_to_tolerance
+        .iter()
+        .map(|r| r.unwrap_or(cap) as f64)
+        .collect();
+    out.rollouts = Quartiles::of(&counts);
+    out.error = Quartiles::of(&out.final_error);
+    out.orientation = Quartiles::of(&out.orientation_deg);
+    out.swivel = Quartiles::of(&out.swivel_deg);
+    let len = runs.iter().map(|r| r.0.curve.len()).min().unwrap_or(0);
+    out.median_curve = (0..len)
+        .map(|u| {
+            let e: Vec<f64> = runs
+                .iter()
+                .map(|r| r.0.curve[u].task_error.unwrap_or(f64::NAN))
+                .collect();
+            Quartiles::of(&e).median
+        })
+        .collect();
+    out.seconds = t0.elapsed().as_secs_f64();
+    Ok(out)
+}
+
+/// The arm via-point comparison (see the [module docs](self)).
+///
+/// # Errors
+/// Data set, fit and search failures.
+pub fn arm_via_point(cfg: &PolicyConfig) -> Result<ArmViaPointResult, ExperimentError> {
+    let data = ArmDataset::generate(&cfg.dataset).map_err(|e| ExperimentError::Kinematics(e.to_string()))?;
+    let seqs = data
+        .joint_sequences(&cfg.demos)
+        .map_err(|e| ExperimentError::Kinematics(e.to_string()))?;
+    let fps = (cfg.dataset.n_samples - 1) as f64 / cfg.dataset.duration;
+    let models = [
+        ("ss-gplvm", fit(&seqs, Method::SsGplvm, cfg, fps)?),
+        ("pca", fit(&seqs, Method::Pca, cfg, fps)?),
+        ("joint", fit(&seqs, Method::Joint, cfg, fps)?),
+    ];
+    let via = ViaPoint::new(Vector3::from(cfg.via), cfg.at).map_err(improve_error)?;
+    let outside = ViaPoint::new(Vector3::from(cfg.outside_via), cfg.at).map_err(improve_error)?;
+    let mut initial_error = Vec::new();
+    let mut in_family = Vec::new();
+    let mut off = Vec::new();
+    let weights = Selection::default();
+    let residual = Selection {
+        residual: true,
+        ..Selection::default()
+    };
+    for (name, model) in &models {
+        let g = model.generate(&Request::interpolate(cfg.base, cfg.base, 0.0), cfg.dataset.n_samples)?;
+        let e = (via.flange_at(&g.joints).map_err(|e| ExperimentError::Kinematics(e.to_string()))? - via.point).norm();
+        initial_error.push((name.to_string(), e));
+        in_family.push(run_space(name, model, cfg, &via, &weights)?);
+        off.push(run_space(name, model, cfg, &outside, &weights)?);
+        if *name != "joint" {
+            off.push(run_space(&format!("{name}+residual"), model, cfg, &outside, &residual)?);
+        }
+    }
+    Ok(ArmViaPointResult {
+        config: cfg.clone(),
+        initial_error,
+        via_point: in_family,
+        outside: off,
+    })
+}
+
+/// The punch-target result.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PunchTargetResult {
+    /// The target (wrist relative to shoulder, m).
+    pub target: [f64; 3],
+    /// Highest demonstrated peak wrist height (m).
+    pub demonstrated_peak: f64,
+    /// Task error of the base movement (m).
+    pub initial_error: f64,
+    /// Per seed: final task error (m).
+    pub final_error: Vec<f64>,
+    /// Per seed: largest predictive variance along the final punch.
+    pub final_variance: Vec<f64>,
+    /// Largest predictive variance along the demonstrated family (λ ∈ [0, 1] between every
+    /// pair of demonstrations).
+    pub family_variance: f64,
+    /// Per seed: rollouts until the task error ≤ tolerance.
+    pub rollouts_to_tolerance: Vec<Option<usize>>,
+    /// Quartiles of the final error (m).
+    pub error: Quartiles,
+    /// Wall time (s).
+    pub seconds: f64,
+}
+
+/// Largest predictive variance of a latent trajectory (0 for models without one).
+fn max_variance<M: LatentModel>(model: &LatentDmpModel<M>, z: &DMatrix<f64>) -> Result<f64, ExperimentError> {
+    Ok(model
+        .latent
+        .predictive_variance(z)
+        .map_err(|e| ExperimentError::Kinematics(e.to_string()))?
+        .map_or(0.0, |v| v.max()))
+}
+
+/// The punch target on a fitted punch model (see the [module docs](self)); the base
+/// movement is the interpolation half-way between the first and the last demonstration.
+///
+/// # Errors
+/// A model without the punching hand, search failures.
+pub fn punch_target(
+    model: &LatentDmpModel<AnyModel>,
+    pibb: &PiBb,
+    exploration: f64,
+    seeds: &[u64],
+    tolerance: f64,
+) -> Result<PunchTargetResult, ExperimentError> {
+    let t0 = std::time::Instant::now();
+    let task = PunchTarget::above_demonstrations(model, 0.05).map_err(improve_error)?;
+    let peak = task.target.y - 0.05;
+    let last = model.demos.len() - 1;
+    let req = Request::interpolate(0, last, 0.5);
+    let n = model.default_samples();
+    let base = model.generate(&req, n)?;
+    let dist = |q: &DMatrix<f64>| -> Result<f64, ExperimentError> {
+        let v = model.body.hand_vectors(q, model.hand)?;
+        Ok(v.iter().map(|v| (v - task.target).norm()).fold(f64::INFINITY, f64::min))
+    };
+    let initial_error = dist(&base.joints)?;
+    let mut family_variance: f64 = 0.0;
+    for i in 0..model.demos.len() {
+        for j in i + 1..model.demos.len() {
+            for k in 0..=10 {
+                let g = model.generate(&Request::interpolate(i, j, k as f64 / 10.0), n)?;
+                family_variance = family_variance.max(max_variance(model, &g.latent)?);
+            }
+        }
+    }
+    let runs = super::map_collect(seeds.to_vec(), |seed| {
+        let opts = Improve {
+            pibb: *pibb,
+            exploration,
+            samples: Some(n),
+            seed,
+            ..Improve::default()
+        };
+        let imp = improve(model, &req, &task, "punch-target", &opts, &mut NoObserver).map_err(improve_error)?;
+        let mut m = model.clone();
+        m.apply_improvement(imp.clone()).map_err(improve_error)?;
+        let g = m.generate(&m.improved_request().unwrap_or(req.clone()), n)?;
+        Ok::<_, ExperimentError>((imp, dist(&g.joints)?, max_variance(&m, &g.latent)?))
+    })?;
+    let final_error: Vec<f64> = runs.iter().map(|r| r.1).collect();
+    Ok(PunchTargetResult {
+        target: [task.target.x, task.target.y, task.target.z],
+        demonstrated_peak: peak,
+        initial_error,
+        error: Quartiles::of(&final_error),
+        final_error,
+        final_variance: runs.iter().map(|r| r.2).collect(),
+        family_variance,
+        rollouts_to_tolerance: runs
+            .iter()
+            .map(|r| {
+                r.0.curve
+                    .iter()
+                    .find(|c| c.task_error.is_some_and(|e| e <= tolerance))
+                    .map(|c| c.rollouts)
+            })
+            .collect(),
+        seconds: t0.elapsed().as_secs_f64(),
+    })
+}
