@@ -495,4 +495,99 @@ impl<'a> DmpStepper<'a> {
     pub fn is_done(&self) -> bool {
         self.u >= 1.0 - 1e-12
     }
+
+    /// As [`DmpStepper::step_slowed`], with an additive acceleration coupling: $\ddot z
+    /// \mathrel{+}= c$ (`coupling`, per dimension, caller's units per time², held constant
+    /// over the step's RK4 stages).
+    ///
+    /// The transformation system is linear in the state with the spring–damper
+    /// $-\alpha_v\beta_v z - \alpha_v v$, and RK4 is linear in its input, so the coupled step
+    /// is the uncoupled step plus the RK4 response of the spring–damper from rest to the
+    /// constant input $c/\tau^2$ (normalised time): $(z, v) \mathrel{+}= (c/\tau^2)\,(\zeta,
+    /// \nu)$ with $(\zeta, \nu)$ one RK4 step of $z'' = 1 - \alpha_v\beta_v z - \alpha_v z'$
+    /// from $(0, 0)$. That is the same RK4 step with $c$ added at every stage (to rounding),
+    /// and it holds for whatever inputs [`DmpStepper::step_slowed`] integrates. `coupling`
+    /// = 0 gives exactly `step_slowed`. The reported acceleration includes $c$. Allocates
+    /// nothing.
+    ///
+    /// # Errors
+    /// As [`DmpStepper::step_slowed`]; [`DmpError::DimensionMismatch`] for a coupling of the
+    /// wrong length and [`DmpError::NonFinite`] for a non-finite coupling or response, both
+    /// before anything changes. Only if adding the response overflowed a finite state would
+    /// the stepper be left after the uncoupled step, with [`DmpError::NonFinite`] (the
+    /// pipeline's stepper restores its snapshot then).
+    ///
+    /// # Example
+    /// ```
+    /// use latent_dmp::dmp::{Dmp, DmpParams, Modulation};
+    /// use nalgebra::DMatrix;
+    /// let demo = DMatrix::from_fn(20, 1, |k, _| (k as f64 / 19.0).powi(2));
+    /// let dmp = Dmp::learn_uniform(&DmpParams::default(), 1.0, &demo).unwrap();
+    /// let (mut a, mut b) = (dmp.stepper(&Modulation::default()).unwrap(), dmp.stepper(&Modulation::default()).unwrap());
+    /// a.step_coupled(1e-2, 1.0, &[0.0]).unwrap();
+    /// b.step(1e-2).unwrap();
+    /// assert_eq!(a.state().pos, b.state().pos);
+    /// a.step_coupled(1e-2, 1.0, &[5.0]).unwrap();
+    /// b.step(1e-2).unwrap();
+    /// assert!(a.state().pos[0] > b.state().pos[0]);
+    /// ```
+    pub fn step_coupled(
+        &mut self,
+        dt: f64,
+        rate: f64,
+        coupling: &[f64],
+    ) -> Result<&State, DmpError> {
+        let d = self.g.len();
+        if coupling.len() != d {
+            return Err(DmpError::DimensionMismatch {
+                what: "coupling",
+                expected: d,
+                found: coupling.len(),
+            });
+        }
+        if let Some(col) = coupling.iter().position(|c| !c.is_finite()) {
+            return Err(DmpError::NonFinite {
+                what: "coupling",
+                row: 0,
+                col,
+            });
+        }
+        let p = &self.dmp.params;
+        let (a, ab) = (p.alpha_v, p.alpha_v * p.beta_v);
+        let (h, tau2) = (self.tau * dt, self.tau * self.tau);
+        let (zeta, nu) = rk4_step(0.0, 0.0, 1.0, 1.0, 1.0, h, ab, a);
+        if let Some(col) = coupling
+            .iter()
+            .position(|c| !((c / tau2) * zeta).is_finite() || !((c / tau2) * nu).is_finite())
+        {
+            return Err(DmpError::NonFinite {
+                what: "coupling response",
+                row: 0,
+                col,
+            });
+        }
+        self.step_slowed(dt, rate)?;
+        if coupling.iter().all(|c| *c == 0.0) {
+            return Ok(&self.state);
+        }
+        let mut finite = true;
+        for (j, c) in coupling.iter().enumerate() {
+            let k = c / tau2;
+            self.state.pos[j] += k * zeta;
+            self.v[j] += k * nu;
+            finite &= self.state.pos[j].is_finite() && self.v[j].is_finite();
+        }
+        self.update_state();
+        for (acc, c) in self.state.acc.iter_mut().zip(coupling) {
+            *acc += c;
+        }
+        if !finite {
+            return Err(DmpError::NonFinite {
+                what: "coupled state",
+                row: 0,
+                col: 0,
+            });
+        }
+        Ok(&self.state)
+    }
 }

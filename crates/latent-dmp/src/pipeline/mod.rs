@@ -76,6 +76,7 @@
 
 pub mod baselines;
 pub mod body;
+pub mod coupling;
 pub mod demos;
 pub mod evaluate;
 pub mod generator;
@@ -259,6 +260,9 @@ pub enum PipelineError {
     /// A request would need more memory than [`crate::limits::MEMORY_BUDGET`].
     #[error(transparent)]
     Limit(#[from] crate::limits::LimitError),
+    /// Bad coupling or obstacle input.
+    #[error(transparent)]
+    Coupling(#[from] coupling::CouplingError),
     /// The mapping produced a non-finite value.
     #[error("the generated movement has a non-finite value at sample {row}, dimension {col}")]
     NonFinite {

@@ -1,0 +1,237 @@
+use super::*;
+use crate::Sequences;
+use crate::data::{FrameWindow, load_punch_set};
+use crate::latent::fit::FitSpec;
+use crate::latent::{LatentModel, Method};
+use crate::pipeline::{DemoSource, LoadOptions, ModelMeta, load_demonstrations};
+use nalgebra::{DMatrix, DVector};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use std::path::PathBuf;
+
+fn data() -> PathBuf {
+    PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../data"))
+}
+
+/// A PCA model of the three training punches (59 channels, ASF body).
+pub(crate) fn punch_model(method: Method) -> LatentDmpModel {
+    let set = load_punch_set(data().join("punches.json")).unwrap();
+    let src = DemoSource::Amc {
+        asf: Some(data().join("cmu/13.asf")),
+        amc: data().join("cmu/13_17.amc"),
+        segments: set
+            .training
+            .iter()
+            .map(|p| p.window)
+            .collect::<Vec<FrameWindow>>(),
+    };
+    let opts = LoadOptions {
+        frames: Some(33),
+        ..LoadOptions::default()
+    };
+    let (seqs, meta) =
+        ModelMeta::from_demonstrations(load_demonstrations(&src, &opts, None).unwrap(), vec![]);
+    let spec = FitSpec {
+        method,
+        iterations: 30,
+        ..FitSpec::default()
+    };
+    LatentDmpModel::fit(&seqs, &spec, meta).unwrap()
+}
+
+/// A GPLVM of smooth 7-joint movements near the LWR's working posture.
+pub(crate) fn arm_model() -> LatentDmpModel {
+    let demos: Vec<DMatrix<f64>> = (0..3)
+        .map(|s| {
+            DMatrix::from_fn(15, 7, |i, j| {
+                let u = i as f64 / 14.0;
+                let base = [0.1, -0.6, 0.1, 1.3, 0.0, -0.8, 0.0][j];
+                base + (0.2 + 0.1 * s as f64) * (u * 2.0 + 0.3 * j as f64).sin()
+            })
+        })
+        .collect();
+    let seqs = Sequences::new(&demos).unwrap();
+    let spec = FitSpec {
+        iterations: 30,
+        ..FitSpec::default()
+    };
+    LatentDmpModel::fit(&seqs, &spec, ModelMeta::for_trajectories(&seqs, 10.0)).unwrap()
+}
+
+fn check_composite(model: &LatentDmpModel, point: TaskPoint, seed: u64) {
+    let coupling = Coupling {
+        point: Some(point),
+        ..Coupling::default()
+    };
+    let mut c = Coupler::new(model, &coupling).unwrap();
+    let mut pm = PoseMap::new(model).unwrap();
+    let (q, d) = (model.latent_dim(), model.data_dim());
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let (mut y, mut yd) = (vec![0.0; d], vec![0.0; d]);
+    let zero = vec![0.0; q];
+    let z_all = model.latent.latent_points();
+    for _ in 0..8 {
+        let row = rng.random_range(0..z_all.nrows());
+        let z: Vec<f64> = (0..q)
+            .map(|k| z_all[(row, k)] + rng.random_range(-0.2..0.2))
+            .collect();
+        pm.map(&z, &zero, &mut y, &mut yd).unwrap();
+        let jac = c.composite_jacobian(&mut pm, &z, &y).unwrap().to_vec();
+        let mut fd = vec![0.0; 3 * q];
+        let h = 1e-6;
+        for k in 0..q {
+            let mut zp = z.clone();
+            zp[k] += h;
+            pm.map(&zp, &zero, &mut y, &mut yd).unwrap();
+            let a = c.point(&y).unwrap();
+            zp[k] -= 2.0 * h;
+            pm.map(&zp, &zero, &mut y, &mut yd).unwrap();
+            let b = c.point(&y).unwrap();
+            for r in 0..3 {
+                fd[r * q + k] = (a[r] - b[r]) / (2.0 * h);
+            }
+        }
+        let scale = fd.iter().map(|v| v.abs()).fold(1e-3, f64::max);
+        let err = jac
+            .iter()
+            .zip(&fd)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
+        assert!(err < 1e-6 * scale, "{jac:?} vs {fd:?}");
+    }
+}
+
+#[test]
+fn composite_jacobian_matches_central_differences_of_the_decoded_point() {
+    check_composite(
+        &punch_model(Method::Pca),
+        TaskPoint::Bone("lwrist".into()),
+        1,
+    );
+    check_composite(
+        &punch_model(Method::Gplvm),
+        TaskPoint::Bone("lwrist".into()),
+        2,
+    );
+    check_composite(&arm_model(), TaskPoint::LwrFlange, 3);
+}
+
+#[test]
+fn pull_back_is_damped_least_squares_with_relative_damping() {
+    let model = arm_model();
+    let coupling = Coupling {
+        point: Some(TaskPoint::LwrFlange),
+        scene: Scene {
+            obstacles: vec![Obstacle::sphere([0.0; 3], 0.01)],
+            avoidance: Avoidance::Potential { eta: 1.0 },
+            influence: 100.0,
+        },
+        latent: vec![0.5, -0.25],
+        damping: 0.3,
+    };
+    let mut c = Coupler::new(&model, &coupling).unwrap();
+    let mut pm = PoseMap::new(&model).unwrap();
+    let z = model.demos[1].z0.clone();
+    let (mut y, mut yd) = (vec![0.0; 7], vec![0.0; 7]);
+    pm.map(&z, &[0.3, -0.1], &mut y, &mut yd).unwrap();
+    let acc = c
+        .latent_acceleration(&mut pm, &z, &y, &yd, 2.0)
+        .unwrap()
+        .to_vec();
+    let a = DVector::from_column_slice(&c.report().task_acceleration);
+    assert!(a.norm() > 0.0);
+    let jac = c.composite_jacobian(&mut pm, &z, &y).unwrap().to_vec();
+    let j = DMatrix::from_row_slice(3, 2, &jac);
+    let lambda2 = 0.09 * j.norm_squared();
+    let m = &j * j.transpose() + DMatrix::identity(3, 3) * lambda2;
+    let want = j.transpose() * m.try_inverse().unwrap() * a;
+    assert!((acc[0] - 0.5 - want[0]).abs() < 1e-10 * want.norm());
+    assert!((acc[1] + 0.25 - want[1]).abs() < 1e-10 * want.norm());
+    // Latent rescaling invariance of the damping: J/c gives c z̈ (checked on the formula).
+    let js = &j / 3.0;
+    let ms = &js * js.transpose() + DMatrix::identity(3, 3) * (0.09 * js.norm_squared());
+    let a = DVector::from_column_slice(&c.report().task_acceleration);
+    let scaled = js.transpose() * ms.try_inverse().unwrap() * a;
+    assert!((&scaled - want * 3.0).norm() < 1e-9 * scaled.norm());
+}
+
+#[test]
+fn bad_couplings_are_typed_errors() {
+    let model = arm_model();
+    let bad_latent = Coupling {
+        latent: vec![1.0, 2.0, 3.0],
+        ..Coupling::default()
+    };
+    assert!(matches!(
+        Coupler::new(&model, &bad_latent),
+        Err(PipelineError::Coupling(CouplingError::PoseLength {
+            what: "latent acceleration coupling",
+            expected: 2,
+            found: 3
+        }))
+    ));
+    let bad_damping = Coupling {
+        damping: f64::NAN,
+        ..Coupling::default()
+    };
+    assert!(matches!(
+        Coupler::new(&model, &bad_damping),
+        Err(PipelineError::Coupling(CouplingError::InvalidParameter {
+            field: "damping",
+            ..
+        }))
+    ));
+    let bone = Coupling {
+        point: Some(TaskPoint::Bone("lwrist".into())),
+        ..Coupling::default()
+    };
+    let e = Coupler::new(&model, &bone).unwrap_err();
+    assert!(e.to_string().contains("ASF skeleton"), "{e}");
+}
+
+#[test]
+fn coupled_step_adds_the_closed_form_response_of_the_spring_damper() {
+    // The difference of coupled and uncoupled runs obeys δ'' = c/τ² − αβ δ − α δ' from
+    // rest (normalised time); with the default critically damped α = 25, β = 6.25:
+    // δ(u) = c/(τ²αβ) (1 − e^{−αu/2}(1 + αu/2)).
+    let demo = DMatrix::from_fn(20, 2, |k, j| (j as f64 + 1.0) * (k as f64 / 19.0).powi(2));
+    let params = crate::dmp::DmpParams::default();
+    let dmp = crate::dmp::Dmp::learn_uniform(&params, 1.0, &demo).unwrap();
+    let m = crate::dmp::Modulation::default().with_tau(0.5);
+    let (mut a, mut b) = (dmp.stepper(&m).unwrap(), dmp.stepper(&m).unwrap());
+    let c = [0.8, -1.7];
+    let dt = 1e-3;
+    for _ in 0..1500 {
+        a.step_coupled(dt, 1.0, &c).unwrap();
+        b.step(dt).unwrap();
+    }
+    let (al, ab) = (params.alpha_v, params.alpha_v * params.beta_v);
+    assert!(
+        (ab - al * al / 4.0).abs() < 1e-12,
+        "critically damped defaults"
+    );
+    let u = 0.5 * a.time();
+    for j in 0..2 {
+        let want = c[j] / (0.25 * ab) * (1.0 - (-al * u / 2.0).exp() * (1.0 + al * u / 2.0));
+        let got = a.state().pos[j] - b.state().pos[j];
+        assert!((got - want).abs() < 1e-9 * want.abs(), "{got} vs {want}");
+    }
+    // A wrong length or a non-finite coupling changes nothing.
+    let before = a.state().clone();
+    assert!(matches!(
+        a.step_coupled(dt, 1.0, &[1.0]),
+        Err(crate::dmp::DmpError::DimensionMismatch {
+            what: "coupling",
+            ..
+        })
+    ));
+    assert!(matches!(
+        a.step_coupled(dt, 1.0, &[f64::NAN, 0.0]),
+        Err(crate::dmp::DmpError::NonFinite {
+            what: "coupling",
+            col: 0,
+            ..
+        })
+    ));
+    assert_eq!(a.state(), &before);
+}
