@@ -1,6 +1,7 @@
 //! A control-loop step of the whole model (latent DMP, GP mean and Jacobian, phase stopping,
 //! joint limits) allocates nothing: a counting global allocator around `Stepper::step` for a
-//! 57-dimensional SS-GPLVM model, full and sparse.
+//! 57-dimensional SS-GPLVM model, full and sparse, and around a coupled step (three obstacles on
+//! the flange path of a 7-joint model and a latent acceleration).
 
 use latent_dmp::Sequences;
 use latent_dmp::latent::fit::FitSpec;
@@ -16,7 +17,14 @@ use common::{ALLOCS, CountingAllocator};
 #[global_allocator]
 static GLOBAL: CountingAllocator = CountingAllocator;
 
+/// The counter is global over the threads, so the checks run one after the other in one
+/// test (the harness allocates while reporting a finished test).
 #[test]
+fn steps_do_not_allocate() {
+    a_step_does_not_allocate();
+    a_coupled_step_does_not_allocate();
+}
+
 fn a_step_does_not_allocate() {
     let (t, d) = (33, 57);
     let demos: Vec<DMatrix<f64>> = (0..3)
@@ -74,4 +82,68 @@ fn a_step_does_not_allocate() {
         assert!(st.command().positions.iter().all(|v| v.is_finite()));
         assert!(st.command().clamped > 0 || st.command().phase_rate < 1.0);
     }
+}
+
+fn a_coupled_step_does_not_allocate() {
+    use latent_dmp::pipeline::coupling::{Coupling, Obstacle, TaskPoint};
+    // 7 joints near the LWR's working posture; three obstacles on the flange path, so the
+    // pull-back runs in most steps.
+    let demos: Vec<DMatrix<f64>> = (0..3)
+        .map(|s| {
+            DMatrix::from_fn(15, 7, |i, j| {
+                let u = i as f64 / 14.0;
+                let base = [0.1, -0.6, 0.1, 1.3, 0.0, -0.8, 0.0][j];
+                base + (0.2 + 0.1 * s as f64) * (u * 2.0 + 0.3 * j as f64).sin()
+            })
+        })
+        .collect();
+    let seqs = Sequences::new(&demos).unwrap();
+    let spec = FitSpec {
+        iterations: 20,
+        ..FitSpec::default()
+    };
+    let model =
+        LatentDmpModel::fit(&seqs, &spec, ModelMeta::for_trajectories(&seqs, 10.0)).unwrap();
+    let req = Request::interpolate(0, 2, 0.5);
+    let probe = Stepper::new(&model, &req, StepperOptions::default()).unwrap();
+    let mut st = probe.clone();
+    let robot = latent_dmp::kinematics::lwr::Lwr4::default();
+    let mut obstacles = Vec::new();
+    for k in 0..1400usize {
+        st.step(1e-3, None).unwrap();
+        if k == 400 || k == 700 || k == 1000 {
+            let q = latent_dmp::kinematics::lwr::JointVector::from_column_slice(
+                &st.command().positions,
+            );
+            let p = robot.arm_points(&q).flange;
+            obstacles.push(Obstacle::sphere([p.x, p.y, p.z], 0.02));
+        }
+    }
+    let options = StepperOptions {
+        coupling: Some(Coupling {
+            point: Some(TaskPoint::LwrFlange),
+            latent: vec![0.01, -0.02],
+            ..Coupling::obstacles(obstacles)
+        }),
+        ..StepperOptions::default()
+    };
+    let mut st = Stepper::new(&model, &req, options).unwrap();
+    st.step(1e-3, None).unwrap();
+    let before = ALLOCS.load(Ordering::SeqCst);
+    let mut active = 0;
+    for _ in 0..1400 {
+        st.step(1e-3, None).unwrap();
+        active += usize::from(st.coupling_report().unwrap().task_acceleration != [0.0; 3]);
+    }
+    assert!(st.step(f64::NAN, None).is_err());
+    let after = ALLOCS.load(Ordering::SeqCst);
+    assert_eq!(
+        after - before,
+        0,
+        "allocations while stepping with coupling"
+    );
+    let probe = std::hint::black_box(vec![0u8; 64]);
+    assert!(ALLOCS.load(Ordering::SeqCst) > after);
+    drop(probe);
+    assert!(active > 100, "the obstacles acted in {active} steps");
 }

@@ -33,6 +33,15 @@
 //! commanded position and velocity continuous (the DMP state is kept; see
 //! [`crate::dmp::stepwise`] for what the acceleration does).
 //!
+//! # Coupling
+//! With [`StepperOptions::coupling`] (or [`Stepper::set_obstacles`]) each step first
+//! evaluates the coupling of [`super::coupling`] at the state where the step starts: the
+//! obstacles' task-space acceleration on the task point (the wrist, the LWR flange), pulled
+//! back through the composite Jacobian of the task map and the decoder by damped least
+//! squares, plus a constant latent acceleration; it is held over the step
+//! ([`DmpStepper::step_coupled`]). Without obstacles within the influence distance the step
+//! is exactly the uncoupled one.
+//!
 //! A step allocates nothing (buffers are sized at construction; tested with a counting
 //! allocator). Bad input — `dt` not finite or not positive, a measured pose of the wrong
 //! length or with a non-finite entry — is a [`StepError`] and leaves the stepper unchanged; so
@@ -66,6 +75,7 @@
 
 use std::sync::Arc;
 
+use super::coupling::{Coupler, Coupling, CouplingReport, Obstacle};
 use super::{LatentDmpModel, PipelineError, PoseMap, Request, TaskValue};
 use crate::dmp::stepwise::Snapshot;
 use crate::dmp::{DmpError, DmpStepper, GoalScaling, Modulation, phase_stop_factor};
@@ -159,6 +169,8 @@ pub struct StepperOptions {
     pub projection: ProjectionOptions,
     /// What a goal change does to the DMP's forcing scale (default: rescaled, Table I).
     pub goal_scaling: GoalScaling,
+    /// Coupling terms: obstacles on a task point and a latent acceleration (`None`: none).
+    pub coupling: Option<Coupling>,
 }
 
 /// A new goal while running.
@@ -231,7 +243,8 @@ pub enum StepError {
     /// The step would produce a non-finite latent state or pose.
     #[error("the step would give a non-finite {what}")]
     NonFinite {
-        /// "latent state" or "pose".
+        /// "latent state", "pose" or "coupling" (the coupling term itself, or the state
+        /// it would give, is not finite).
         what: &'static str,
     },
 }
@@ -254,6 +267,8 @@ pub struct Stepper {
     raw_pos: Vec<f64>,
     raw_vel: Vec<f64>,
     command: Command,
+    coupler: Option<Coupler>,
+    coupling_acc: Vec<f64>,
 }
 
 impl Stepper {
@@ -261,7 +276,9 @@ impl Stepper {
     ///
     /// # Errors
     /// Invalid requests (as [`LatentDmpModel::resolve`]) or options (limits of the wrong
-    /// length, lower > upper, non-positive speed limits, a negative or non-finite gain).
+    /// length, lower > upper, non-positive speed limits, a negative or non-finite gain; an
+    /// invalid coupling or an obstacle containing the start's task point,
+    /// [`PipelineError::Coupling`]).
     pub fn new(
         model: &LatentDmpModel,
         req: &Request,
@@ -335,6 +352,8 @@ impl Stepper {
                 velocity_clamped: vec![false; d],
                 clamped: 0,
             },
+            coupler: None,
+            coupling_acc: vec![0.0; q],
             model,
             dmp,
             map,
@@ -342,6 +361,11 @@ impl Stepper {
         st.dmp.save(&mut st.snapshot);
         if !st.map_state() {
             return Err(PipelineError::NonFinite { row: 0, col: 0 });
+        }
+        if let Some(c) = &st.options.coupling {
+            let coupler = Coupler::new(&st.model, c)?;
+            coupler.check_start(&st.raw_pos)?;
+            st.coupler = Some(coupler);
         }
         st.command_from_raw(None, 1.0, 0.0);
         Ok(st)
@@ -442,12 +466,39 @@ impl Stepper {
             1.0
         };
         self.dmp.save(&mut self.snapshot);
-        match self.dmp.step_slowed(dt, rate) {
+        let stepped = match self.coupler.as_mut() {
+            None => self.dmp.step_slowed(dt, rate),
+            Some(c) => {
+                let duration = self.base_duration / self.tau;
+                let z = &self.dmp.state().pos;
+                // Lengths are fixed at construction, so the coupling cannot fail on them.
+                match c.latent_acceleration(
+                    &mut self.map,
+                    z,
+                    &self.raw_pos,
+                    &self.raw_vel,
+                    duration,
+                ) {
+                    Ok(acc) => self.coupling_acc.copy_from_slice(acc),
+                    Err(_) => return Err(StepError::NonFinite { what: "coupling" }),
+                }
+                if self.coupling_acc.iter().any(|v| !v.is_finite()) {
+                    return Err(StepError::NonFinite { what: "coupling" });
+                }
+                self.dmp.step_coupled(dt, rate, &self.coupling_acc)
+            }
+        };
+        match stepped {
             Ok(_) => {}
             Err(DmpError::InvalidModulation { .. }) => {
                 return Err(StepError::InvalidDt { value: dt });
             }
+            Err(DmpError::NonFinite { what, .. }) if what.starts_with("coupl") => {
+                self.dmp.restore(&self.snapshot);
+                return Err(StepError::NonFinite { what: "coupling" });
+            }
             Err(_) => {
+                self.dmp.restore(&self.snapshot);
                 return Err(StepError::NonFinite {
                     what: "latent state",
                 });
@@ -530,6 +581,67 @@ impl Stepper {
         self.dmp.set_tau(tau / self.base_duration)?;
         self.tau = tau;
         Ok(())
+    }
+
+    /// Replace the obstacles of the coupling from the next step on (with the default
+    /// avoidance and task point of [`Coupling::default`] if the stepper had no coupling).
+    /// Allocates; call it beside the control loop's hard real-time step.
+    ///
+    /// # Errors
+    /// [`PipelineError::Coupling`]: an invalid obstacle (naming the field), one containing
+    /// the current task point, a model without a task point; the stepper is then unchanged.
+    ///
+    /// # Example
+    /// ```
+    /// use latent_dmp::latent::{fit::FitSpec, Method};
+    /// use latent_dmp::pipeline::coupling::Obstacle;
+    /// use latent_dmp::pipeline::{LatentDmpModel, ModelMeta, Request, Stepper, StepperOptions};
+    /// use latent_dmp::Sequences;
+    /// use nalgebra::DMatrix;
+    /// let demos: Vec<DMatrix<f64>> = (0..2)
+    ///     .map(|s| DMatrix::from_fn(10, 7, |i, j| 0.1 * (s as f64 + 1.0) * (i as f64 / 9.0 + j as f64)))
+    ///     .collect();
+    /// let seqs = Sequences::new(&demos).unwrap();
+    /// let spec = FitSpec { method: Method::Pca, latent_dim: 2, ..FitSpec::default() };
+    /// let model = LatentDmpModel::fit(&seqs, &spec, ModelMeta::for_trajectories(&seqs, 10.0)).unwrap();
+    /// let mut st = Stepper::new(&model, &Request::interpolate(0, 1, 0.5), StepperOptions::default()).unwrap();
+    /// st.set_obstacles(&[Obstacle::sphere([0.5, 0.0, 0.5], 0.05)]).unwrap();
+    /// assert!(st.set_obstacles(&[Obstacle::sphere([0.5, 0.0, 0.5], -1.0)]).is_err());
+    /// st.step(1e-3, None).unwrap();
+    /// ```
+    pub fn set_obstacles(&mut self, obstacles: &[Obstacle]) -> Result<(), PipelineError> {
+        match &mut self.coupler {
+            Some(c) => c.set_obstacles(obstacles, &self.raw_pos)?,
+            None => {
+                let coupling = Coupling::obstacles(obstacles.to_vec());
+                let c = Coupler::new(&self.model, &coupling)?;
+                c.check_start(&self.raw_pos)?;
+                self.coupler = Some(c);
+            }
+        }
+        let scene = self.coupler.as_ref().map(|c| c.scene().clone());
+        let coupling = self.options.coupling.get_or_insert_with(Coupling::default);
+        if let Some(scene) = scene {
+            coupling.scene = scene;
+        }
+        Ok(())
+    }
+
+    /// The task-space quantities of the coupling at the start of the last step (`None`
+    /// without coupling).
+    pub fn coupling_report(&self) -> Option<&CouplingReport> {
+        self.coupler.as_ref().map(Coupler::report)
+    }
+
+    /// The latent coupling acceleration of the last step (latent units per s²; zeros without
+    /// coupling).
+    pub fn coupling_acceleration(&self) -> &[f64] {
+        &self.coupling_acc
+    }
+
+    /// The coupler (task map, scene), if any.
+    pub fn coupler(&self) -> Option<&Coupler> {
+        self.coupler.as_ref()
     }
 
     /// The last command (at $t = 0$: the start pose, at rest).

@@ -80,9 +80,11 @@
 //! * C. W. Wampler, "Manipulator inverse kinematic solutions based on vector formulations and
 //!   damped least-squares methods", IEEE SMC 16(1), 1986 (damped least squares).
 
+mod batch;
 mod obstacle;
 mod task_map;
 
+pub use batch::{BatchOptions, CoupledMovement, generate_coupled};
 pub use obstacle::{
     Avoidance, DEFAULT_BETA, DEFAULT_ETA, DEFAULT_GAMMA, DEFAULT_INFLUENCE, Obstacle,
     POTENTIAL_MIN_DISTANCE, Scene,
@@ -530,7 +532,7 @@ impl Coupler {
             frob += m[(r, r)];
         }
         let lambda2 = self.damping * self.damping * frob;
-        if !(lambda2 > 0.0) {
+        if lambda2.is_nan() || lambda2 <= 0.0 {
             return; // J = 0: the point cannot be moved through the latent space here.
         }
         for r in 0..3 {

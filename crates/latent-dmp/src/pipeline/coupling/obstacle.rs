@@ -256,7 +256,7 @@ impl Scene {
                     let r = to.cross(&xd);
                     let rn = r.norm();
                     // θ = 0 (heading at the centre) or ẋ = 0: the term vanishes (θ e^{-βθ} → 0).
-                    if !(rn > 0.0) {
+                    if rn.is_nan() || rn <= 0.0 {
                         continue;
                     }
                     let theta = rn.atan2(to.dot(&xd));
@@ -265,7 +265,7 @@ impl Scene {
                     a += rxd * (w * gamma / duration * theta * (-beta * theta).exp());
                 }
                 Avoidance::Potential { eta } => {
-                    if !(dist > 0.0) {
+                    if dist.is_nan() || dist <= 0.0 {
                         continue;
                     }
                     let n = -to / dist;

@@ -101,6 +101,9 @@ impl TaskMap for LwrFlange {
     }
 }
 
+/// Pose index, world rotation axis and pivot of each pose-sourced DOF on a chain.
+type ChainAxes = [(usize, Vector3<f64>, Vector3<f64>); MAX_CHAIN_DOFS];
+
 /// Where the angle of a rotational DOF comes from.
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum Angle {
@@ -300,11 +303,7 @@ impl SkeletonPoint {
 
     /// The point, and (when `axes` is given) the rotation axis $\omega_k$ and pivot $o_k$ of
     /// every pose-sourced DOF on the chain, with its pose index; returns the number of them.
-    fn forward(
-        &self,
-        y: &[f64],
-        mut axes: Option<&mut [(usize, Vector3<f64>, Vector3<f64>); MAX_CHAIN_DOFS]>,
-    ) -> (Vector3<f64>, usize) {
+    fn forward(&self, y: &[f64], mut axes: Option<&mut ChainAxes>) -> (Vector3<f64>, usize) {
         let mut n = 0;
         let mut push = |j: usize, w: Vector3<f64>, o: Vector3<f64>| {
             if let Some(a) = axes.as_deref_mut() {
@@ -361,7 +360,7 @@ impl TaskMap for SkeletonPoint {
         let d = self.pose_dim;
         check_len("pose", d, y.len())?;
         check_len("task Jacobian buffer", 3 * d, jac.len())?;
-        let mut axes = [(0usize, Vector3::zeros(), Vector3::zeros()); MAX_CHAIN_DOFS];
+        let mut axes: ChainAxes = [(0usize, Vector3::zeros(), Vector3::zeros()); MAX_CHAIN_DOFS];
         let (x, n) = self.forward(y, Some(&mut axes));
         jac.fill(0.0);
         for &(j, w, o) in &axes[..n] {
@@ -512,7 +511,7 @@ mod tests {
                         max_abs_diff(&jac, &fd)
                     );
                     // Entries off the chain have zero columns.
-                    assert!(jac.iter().any(|v| *v == 0.0));
+                    assert!(jac.contains(&0.0));
                 }
             }
         }

@@ -211,8 +211,8 @@ fn coupled_step_adds_the_closed_form_response_of_the_spring_damper() {
         "critically damped defaults"
     );
     let u = 0.5 * a.time();
-    for j in 0..2 {
-        let want = c[j] / (0.25 * ab) * (1.0 - (-al * u / 2.0).exp() * (1.0 + al * u / 2.0));
+    for (j, cj) in c.iter().enumerate() {
+        let want = cj / (0.25 * ab) * (1.0 - (-al * u / 2.0).exp() * (1.0 + al * u / 2.0));
         let got = a.state().pos[j] - b.state().pos[j];
         assert!((got - want).abs() < 1e-9 * want.abs(), "{got} vs {want}");
     }
@@ -234,4 +234,135 @@ fn coupled_step_adds_the_closed_form_response_of_the_spring_damper() {
         })
     ));
     assert_eq!(a.state(), &before);
+}
+
+fn batch(samples: usize) -> BatchOptions {
+    BatchOptions {
+        samples,
+        substeps: 10,
+        span: 1.0,
+    }
+}
+
+#[test]
+fn an_obstacle_beyond_the_influence_leaves_the_movement_unchanged() {
+    let model = arm_model();
+    let req = crate::pipeline::Request::interpolate(0, 2, 0.5);
+    let free = generate_coupled(&model, &req, &Coupling::default(), &batch(41)).unwrap();
+    // The flange path's bounding box, and an obstacle 0.31 m beyond it (influence 0.3).
+    let path = &free.task_path;
+    let top = (0..path.nrows())
+        .map(|i| path[(i, 2)])
+        .fold(f64::NEG_INFINITY, f64::max);
+    let far = Coupling::obstacles(vec![
+        Obstacle::sphere([path[(20, 0)], path[(20, 1)], top + 0.36], 0.05),
+        Obstacle::point([path[(10, 0)], path[(10, 1)], top + 0.31]),
+    ]);
+    let coupled = generate_coupled(&model, &req, &far, &batch(41)).unwrap();
+    assert!(coupled.min_clearance() > DEFAULT_INFLUENCE);
+    let diff = (&coupled.generated.joints - &free.generated.joints)
+        .abs()
+        .max();
+    assert!(diff <= 1e-12, "{diff}");
+    // And the stepped movement is the generated one.
+    let g = model.generate(&req, 41).unwrap();
+    assert!((&free.generated.joints - &g.joints).abs().max() < 1e-6);
+    // Within the influence, the same obstacles change it.
+    let near = Coupling {
+        scene: Scene {
+            influence: 1.0,
+            ..far.scene.clone()
+        },
+        ..far
+    };
+    let changed = generate_coupled(&model, &req, &near, &batch(41)).unwrap();
+    assert!(
+        (&changed.generated.joints - &free.generated.joints)
+            .abs()
+            .max()
+            > 1e-6
+    );
+}
+
+#[test]
+fn an_obstacle_on_the_path_is_avoided() {
+    // A 2 cm sphere centred on the uncoupled flange path at half the movement.
+    let model = arm_model();
+    let req = crate::pipeline::Request::interpolate(0, 2, 0.5);
+    let free = generate_coupled(&model, &req, &Coupling::default(), &batch(41)).unwrap();
+    let p = free.task_path.row(20);
+    let coupling = Coupling::obstacles(vec![Obstacle::sphere([p[0], p[1], p[2]], 0.02)]);
+    let uncoupled = (0..41)
+        .map(|i| {
+            let r = free.task_path.row(i);
+            coupling.scene.clearance(&[r[0], r[1], r[2]])
+        })
+        .fold(f64::INFINITY, f64::min);
+    assert!(uncoupled < -0.019);
+    let coupled = generate_coupled(&model, &req, &coupling, &batch(41)).unwrap();
+    assert!(coupled.min_clearance() > 0.0, "{}", coupled.min_clearance());
+}
+
+#[test]
+fn bad_stepper_couplings_are_typed_errors_and_leave_the_stepper_unchanged() {
+    use crate::pipeline::{Request, StepError, Stepper, StepperOptions};
+    let model = arm_model();
+    let req = Request::interpolate(0, 2, 0.5);
+    let with = |c: Coupling| StepperOptions {
+        coupling: Some(c),
+        ..StepperOptions::default()
+    };
+    let nan = Coupling::obstacles(vec![Obstacle::sphere([1.0, 0.0, 0.0], f64::NAN)]);
+    assert!(matches!(
+        Stepper::new(&model, &req, with(nan)),
+        Err(PipelineError::Coupling(CouplingError::InvalidObstacle {
+            field: "radius",
+            index: 0,
+            ..
+        }))
+    ));
+    let st = Stepper::new(&model, &req, StepperOptions::default()).unwrap();
+    let start = LwrFlange::default().point(&st.command().positions).unwrap();
+    let around = Coupling::obstacles(vec![
+        Obstacle::point([9.0, 9.0, 9.0]),
+        Obstacle::sphere(start, 0.05),
+    ]);
+    assert!(matches!(
+        Stepper::new(&model, &req, with(around)),
+        Err(PipelineError::Coupling(CouplingError::StartInside {
+            index: 1,
+            ..
+        }))
+    ));
+    let mut st = Stepper::new(&model, &req, StepperOptions::default()).unwrap();
+    for _ in 0..10 {
+        st.step(1e-3, None).unwrap();
+    }
+    let before = (st.command().clone(), st.dmp().state().clone());
+    let e = st
+        .set_obstacles(&[Obstacle::sphere([0.0; 3], -0.1)])
+        .unwrap_err();
+    assert!(e.to_string().contains("radius"), "{e}");
+    let here = LwrFlange::default().point(&st.command().positions).unwrap();
+    assert!(matches!(
+        st.set_obstacles(&[Obstacle::sphere(here, 0.01)]),
+        Err(PipelineError::Coupling(CouplingError::StartInside {
+            index: 0,
+            ..
+        }))
+    ));
+    assert!(st.coupler().is_none() && st.options().coupling.is_none());
+    assert_eq!((st.command().clone(), st.dmp().state().clone()), before);
+    // A latent coupling so large that the state would overflow.
+    let huge = Coupling {
+        latent: vec![f64::MAX, -f64::MAX],
+        ..Coupling::default()
+    };
+    let mut st = Stepper::new(&model, &req, with(huge)).unwrap();
+    let start = (st.command().clone(), st.dmp().state().clone());
+    assert_eq!(
+        st.step(1e-3, None).unwrap_err(),
+        StepError::NonFinite { what: "coupling" }
+    );
+    assert_eq!((st.command().clone(), st.dmp().state().clone()), start);
 }
