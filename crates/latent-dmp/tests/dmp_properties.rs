@@ -3,8 +3,9 @@
 #![allow(clippy::needless_range_loop)]
 
 use latent_dmp::dmp::{
-    Basis, DegenerateScaling, Derivatives, Dmp, DmpParams, Modulation, Scaling, StartVelocity,
-    finite_difference_derivatives, integrate::integrate_direct, nmse, phase, spline_derivatives,
+    Basis, DegenerateScaling, Derivatives, Dmp, DmpParams, Formulation, Modulation, Scaling,
+    StartVelocity, finite_difference_derivatives, integrate::integrate_direct, nmse, phase,
+    spline_derivatives,
 };
 use nalgebra::DMatrix;
 use rand::{Rng, SeedableRng};
@@ -706,4 +707,281 @@ fn second_order_and_smoothing_estimators_are_exact_on_quadratics_and_converge_at
         let whole_range = if first_order_ends { 1.7..2.5 } else { 3.0..6.0 };
         assert!(whole_range.contains(&whole), "{der:?}: whole ratio {whole}");
     }
+}
+
+/// [`accurate`] with the Hoffmann/Pastor transformation system.
+fn hoffmann() -> DmpParams {
+    DmpParams {
+        formulation: Formulation::Hoffmann,
+        ..accurate()
+    }
+}
+
+#[test]
+fn hoffmann_reproduces_the_demonstration_and_matches_direct_rk4() {
+    let mut rng = ChaCha8Rng::seed_from_u64(21);
+    let mut worst = 0.0f64;
+    for seed in 0..4 {
+        let times = uniform_times(K, 0.5 + seed as f64);
+        let y = demo_a(seed, &times);
+        let tab = Dmp::learn(&accurate(), &times, &y).unwrap();
+        let dmp = Dmp::learn(&hoffmann(), &times, &y).unwrap();
+        assert!(dmp.degenerate_dims().is_empty());
+        let repro = dmp.generate(&Modulation::default(), K).unwrap();
+        let e = nmse(&y, &repro.pos);
+        // As accurate as Table I on the same demonstration (same input on the demo).
+        let e_tab = nmse(&y, &tab.generate(&Modulation::default(), K).unwrap().pos);
+        assert!(e <= 1e-5, "seed {seed}: repro nMSE {e:e}");
+        assert!(
+            e <= 1.5 * e_tab + 1e-12,
+            "seed {seed}: {e:e} vs Table I {e_tab:e}"
+        );
+        worst = worst.max(e);
+        // The cached response against the plain RK4 loop, modulated, with a demo start
+        // velocity and another rate.
+        for n in [2, 33, 61] {
+            let m = random_modulation(&dmp, &mut rng)
+                .with_tau(0.8)
+                .with_start_velocity(StartVelocity::Demo);
+            let a = dmp.generate(&m, n).unwrap();
+            let b = integrate_direct(&dmp, &m, n, dmp.params().substeps).unwrap();
+            for (x, y, what) in [
+                (&a.pos, &b.pos, "pos"),
+                (&a.vel, &b.vel, "vel"),
+                (&a.acc, &b.acc, "acc"),
+            ] {
+                let dev = (x - y).abs().max();
+                assert!(
+                    dev < 1e-10 * x.abs().max().max(1.0),
+                    "seed {seed} n {n} {what}: {dev:e}"
+                );
+            }
+        }
+        // The weights are the ridge solution of the documented target, as fitted with
+        // given derivatives (the same estimator's derivatives).
+        let (d1, d2) = latent_dmp::dmp::derivative_operators(
+            &times
+                .iter()
+                .map(|t| (t - times[0]) / (times[K - 1] - times[0]))
+                .collect::<Vec<_>>(),
+            accurate().derivatives,
+        );
+        let dur = times[K - 1] - times[0];
+        let (v, a) = (&d1 * &y / dur, &d2 * &y / (dur * dur));
+        let direct = Dmp::learn_with_derivatives(&hoffmann(), &times, &y, &v, &a).unwrap();
+        let dw = (direct.weights() - dmp.weights()).abs().max();
+        assert!(
+            dw < 1e-8 * dmp.weights().abs().max(),
+            "seed {seed}: weights differ by {dw:e}"
+        );
+    }
+    // The stepper matches generation.
+    let times = uniform_times(K, 1.5);
+    let y = demo_b(4, &times);
+    let dmp = Dmp::learn(&hoffmann(), &times, &y).unwrap();
+    let m = random_modulation(&dmp, &mut rng).with_tau(0.5);
+    let tr = dmp.generate(&m, K).unwrap();
+    let mut st = dmp.stepper(&m).unwrap();
+    let sub = dmp.params().substeps;
+    let dt = 1.0 / 0.5 / ((K - 1) * sub) as f64;
+    for i in 1..K {
+        for _ in 0..sub {
+            st.step(dt).unwrap();
+        }
+        let s = st.state();
+        for j in 0..D {
+            assert!((s.pos[j] - tr.pos[(i, j)]).abs() < 1e-11);
+            assert!((s.vel[j] - tr.vel[(i, j)]).abs() < 1e-10);
+            assert!((s.acc[j] - tr.acc[(i, j)]).abs() < 1e-8 * tr.acc.abs().max());
+        }
+    }
+    println!("Hoffmann: worst reproduction nMSE {worst:e}");
+}
+
+/// A random invertible matrix (condition number bounded: identity plus a small random part,
+/// then a random rotation-like mixing) and offset.
+fn random_affine(rng: &mut ChaCha8Rng, d: usize) -> (DMatrix<f64>, Vec<f64>) {
+    loop {
+        let a = DMatrix::from_fn(d, d, |i, j| {
+            rng.random_range(-1.0..1.0) + if i == j { 1.5 } else { 0.0 }
+        });
+        let sv = a.clone().svd(false, false).singular_values;
+        if sv.min() > 0.2 {
+            let b = (0..d).map(|_| rng.random_range(-2.0..2.0)).collect();
+            return (a, b);
+        }
+    }
+}
+
+/// Rows `y A^T + b^T`.
+fn apply_affine(y: &DMatrix<f64>, a: &DMatrix<f64>, b: &[f64]) -> DMatrix<f64> {
+    let mut out = y * a.transpose();
+    for mut row in out.row_iter_mut() {
+        for (x, c) in row.iter_mut().zip(b) {
+            *x += c;
+        }
+    }
+    out
+}
+
+#[test]
+fn hoffmann_is_affine_invariant_and_table_i_is_not() {
+    let mut rng = ChaCha8Rng::seed_from_u64(77);
+    let d = 6;
+    let mut table_dev = Vec::new();
+    for seed in 0..4u64 {
+        let times = uniform_times(K, 1.0 + seed as f64);
+        let y = demo_a(seed, &times).columns(0, d).into_owned();
+        let (a, b) = random_affine(&mut rng, d);
+        let ya = apply_affine(&y, &a, &b);
+        for (params, name) in [(hoffmann(), "Hoffmann"), (accurate(), "Table I")] {
+            let dmp = Dmp::learn(&params, &times, &y).unwrap();
+            let dmp_a = Dmp::learn(&params, &times, &ya).unwrap();
+            assert!(dmp.degenerate_dims().is_empty() && dmp_a.degenerate_dims().is_empty());
+            let m = random_modulation(&dmp, &mut rng).with_start_velocity(StartVelocity::Demo);
+            let tr = dmp.generate(&m, K).unwrap();
+            let (z0, g) = (m.z0.clone().unwrap(), m.g.clone().unwrap());
+            let map = |v: &[f64]| -> Vec<f64> {
+                (0..d)
+                    .map(|i| (0..d).map(|k| a[(i, k)] * v[k]).sum::<f64>() + b[i])
+                    .collect()
+            };
+            let ma = Modulation::default()
+                .with_start(map(&z0))
+                .with_goal(map(&g))
+                .with_start_velocity(StartVelocity::Demo);
+            let tra = dmp_a.generate(&ma, K).unwrap();
+            let expect = apply_affine(&tr.pos, &a, &b);
+            let dev = (&tra.pos - &expect).abs().max();
+            let scale = expect.abs().max();
+            let dv = (&tra.vel - tr.vel.clone() * a.transpose()).abs().max();
+            if name == "Hoffmann" {
+                assert!(
+                    dev < 1e-9 * scale.max(1.0),
+                    "seed {seed}: {name} deviates by {dev:e}"
+                );
+                assert!(
+                    dv < 1e-9 * tra.vel.abs().max().max(1.0),
+                    "seed {seed}: velocity {dv:e}"
+                );
+                // The reproduction too (no modulation).
+                let r = dmp.generate(&Modulation::default(), K).unwrap();
+                let ra = dmp_a.generate(&Modulation::default(), K).unwrap();
+                let e = (&ra.pos - apply_affine(&r.pos, &a, &b)).abs().max();
+                assert!(e < 1e-9 * scale.max(1.0), "seed {seed}: reproduction {e:e}");
+            } else {
+                // Table I scales each coordinate by its own gap ratio: a mixing map changes
+                // the movement by far more than rounding (a sizeable fraction of its extent).
+                let span = (0..d).map(|j| col_range(&expect, j)).fold(0.0, f64::max);
+                assert!(
+                    dev > 1e-3 * span,
+                    "seed {seed}: Table I deviates by only {dev:e}"
+                );
+                table_dev.push(dev / span);
+            }
+        }
+    }
+    // Table I is invariant under a per-coordinate scaling and translation (diagonal A).
+    let times = uniform_times(K, 1.0);
+    let y = demo_a(9, &times).columns(0, d).into_owned();
+    let a = DMatrix::from_diagonal(&nalgebra::DVector::from_fn(d, |i, _| {
+        if i % 2 == 0 { 1.7 } else { -0.6 }
+    }));
+    let b: Vec<f64> = (0..d).map(|i| 0.3 * i as f64).collect();
+    let dmp = Dmp::learn(&accurate(), &times, &y).unwrap();
+    let dmp_a = Dmp::learn(&accurate(), &times, &apply_affine(&y, &a, &b)).unwrap();
+    let m = random_modulation(&dmp, &mut rng);
+    let (z0, g) = (m.z0.clone().unwrap(), m.g.clone().unwrap());
+    let map = |v: &[f64]| -> Vec<f64> { (0..d).map(|i| a[(i, i)] * v[i] + b[i]).collect() };
+    let tra = dmp_a
+        .generate(
+            &Modulation::default()
+                .with_start(map(&z0))
+                .with_goal(map(&g)),
+            K,
+        )
+        .unwrap();
+    let expect = apply_affine(&dmp.generate(&m, K).unwrap().pos, &a, &b);
+    assert!((&tra.pos - &expect).abs().max() < 1e-9 * expect.abs().max());
+    println!("Table I under a mixing map: relative deviation {table_dev:.3?}");
+}
+
+#[test]
+fn hoffmann_needs_no_degenerate_case() {
+    let times = uniform_times(K, 1.0);
+    let mut y = demo_a(5, &times);
+    // Dimension 3: start = goal exactly with a bump of amplitude ~1; dimension 4: constant.
+    for i in 0..K {
+        let s = times[i];
+        y[(i, 3)] = 0.2 + (PI * s).sin().powi(3);
+        y[(i, 4)] = -0.7;
+    }
+    let demo_range = col_range(&y, 3);
+    let dmp = Dmp::learn(&hoffmann(), &times, &y).unwrap();
+    assert!(dmp.degenerate_dims().is_empty());
+    assert!(dmp.scaling().iter().all(|s| *s == Scaling::Gap));
+    let repro = dmp.generate(&Modulation::default(), K).unwrap();
+    assert!(nmse(&y, &repro.pos) < 1e-5);
+    // A new goal 0.5 away in the degenerate dimension, and g = z0 in a regular one.
+    let mut g: Vec<f64> = (0..D).map(|j| y[(K - 1, j)]).collect();
+    g[3] = y[(0, 3)] + 0.5;
+    g[4] = -0.2;
+    g[0] = y[(0, 0)];
+    let m = Modulation::default().with_goal(g.clone());
+    assert!(dmp.amplification(&m).unwrap().iter().all(|&s| s == 1.0));
+    let tr = dmp.generate(&m, 2 * K).unwrap();
+    assert!(latent_dmp::linalg::find_non_finite(&tr.pos).is_none());
+    assert!(latent_dmp::linalg::find_non_finite(&tr.acc).is_none());
+    // The forcing term is not amplified: the bump keeps its shape and the goal shift is
+    // added on top, so the extent is at most the demo's plus the shift (5 % slack for the
+    // spring's overshoot of the shift).
+    let amp = col_range(&tr.pos, 3) / demo_range;
+    assert!(
+        amp <= (demo_range + 0.5) / demo_range + 0.05,
+        "extent ratio {amp}"
+    );
+    // Ends at its goals, the constant dimension monotonically.
+    for j in [0, 3, 4] {
+        let e = (tr.pos[(2 * K - 1, j)] - g[j]).abs();
+        assert!(e < 0.05, "dimension {j} ends {e} from its goal");
+    }
+    for i in 1..2 * K {
+        assert!(tr.pos[(i, 4)] >= tr.pos[(i - 1, 4)] - 1e-12);
+    }
+    // Saved and loaded (no gap-scaling check applies), the same movement.
+    let back = Dmp::from_json(&dmp.to_json().unwrap()).unwrap();
+    assert_eq!(back.params().formulation, Formulation::Hoffmann);
+    assert_eq!(back.generate(&m, 2 * K).unwrap().pos, tr.pos);
+}
+
+#[test]
+fn files_without_the_formulation_are_table_i_and_table_i_files_do_not_change() {
+    let times = uniform_times(K, 1.0);
+    let y = demo_a(1, &times).columns(0, 3).into_owned();
+    let dmp = Dmp::learn(&DmpParams::default(), &times, &y).unwrap();
+    let json = dmp.to_json().unwrap();
+    // A Table I DMP is written without the field, as before the field existed ...
+    assert!(!json.contains("formulation"), "{json}");
+    let back = Dmp::from_json(&json).unwrap();
+    assert_eq!(back.params().formulation, Formulation::TableI);
+    assert_eq!(back.params(), dmp.params());
+    // ... and parameters without it read as Table I.
+    let p: DmpParams = serde_json::from_str(r#"{"n_basis": 12}"#).unwrap();
+    assert_eq!(p.formulation, Formulation::TableI);
+    let h = Dmp::learn(&hoffmann(), &times, &y)
+        .unwrap()
+        .to_json()
+        .unwrap();
+    assert!(h.contains(r#""formulation": "hoffmann""#));
+    let bad = h.replace(r#""formulation": "hoffmann""#, r#""formulation": "pastor""#);
+    match Dmp::from_json(&bad) {
+        Err(latent_dmp::dmp::DmpError::Format { message }) => {
+            assert!(message.contains("pastor"), "{message}")
+        }
+        other => panic!("expected a format error, got {other:?}"),
+    }
+    assert_eq!("hoffmann".parse::<Formulation>(), Ok(Formulation::Hoffmann));
+    assert_eq!("table-i".parse::<Formulation>(), Ok(Formulation::TableI));
+    let e = "tablei".parse::<Formulation>().unwrap_err();
+    assert!(e.contains("tablei") && e.contains("hoffmann"), "{e}");
 }

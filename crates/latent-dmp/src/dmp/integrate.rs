@@ -1,7 +1,8 @@
 //! Classical RK4 on the transformation system, in normalised time.
 //!
 //! With $u = \tau t$ and $v = dz/du$, one dimension obeys
-//! $z' = v$, $v' = \alpha_v(\beta_v(g - z) - v) + r_F(u)$ with $r_F(u) = s f(\xi(u))$. One RK4
+//! $z' = v$, $v' = \alpha_v(\beta_v(g - z) - v) + r_F(u)$ with $r_F(u) = s f(\xi(u))$ (Table I;
+//! Hoffmann: $r_F(u) = K(f(\xi(u)) - (g - z_0)\xi(u))$, see [`super`]). One RK4
 //! step of length $H$ from $u$ uses the input at $u$, $u + H/2$ and $u + H$ (the phase is
 //! analytic, so the forcing term is evaluated exactly at the node times):
 //!
@@ -109,11 +110,21 @@ pub fn integrate_direct(
             .map(|(x, w)| x * w)
             .sum()
     };
+    let hoffmann = p.formulation == super::Formulation::Hoffmann;
     for j in 0..d {
         let (z0, g, s, v0) = dmp.resolve(m, j);
         let (mut z, mut v) = (z0, v0);
         let node = |q: usize| q as f64 / (2 * steps) as f64;
-        let mut r0 = ab * g + s * forcing(0.0, j);
+        // Table I: r = K g + s f(ξ); Hoffmann: r = K (g − (g − z0) ξ + f(ξ)).
+        let mut input = |u: f64| {
+            if hoffmann {
+                let xi = super::phase(p.alpha_xi, u);
+                ab * (g - (g - z0) * xi + forcing(u, j))
+            } else {
+                ab * g + s * forcing(u, j)
+            }
+        };
+        let mut r0 = input(0.0);
         let record = |out: &mut Trajectory, i: usize, z: f64, v: f64, r: f64| {
             out.pos[(i, j)] = z;
             out.vel[(i, j)] = tau * v;
@@ -121,8 +132,8 @@ pub fn integrate_direct(
         };
         record(&mut out, 0, z, v, r0);
         for k in 0..steps {
-            let rh = ab * g + s * forcing(node(2 * k + 1), j);
-            let r1 = ab * g + s * forcing(node(2 * k + 2), j);
+            let rh = input(node(2 * k + 1));
+            let r1 = input(node(2 * k + 2));
             (z, v) = rk4_step(z, v, r0, rh, r1, h, ab, a);
             r0 = r1;
             if (k + 1) % substeps == 0 {

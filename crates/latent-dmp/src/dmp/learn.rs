@@ -26,6 +26,10 @@
 //! default) keeps the weights bounded when a basis function sees few samples, and is
 //! invariant to the number of samples and the phase scale.
 //!
+//! With [`Formulation::Hoffmann`] the target is $F_{kj}/K + (g^*_j - z^*_{0j})\xi_k$
+//! ($K = \alpha_v\beta_v$, see [`super`]), so its weights are $W/K + c\,(g^* - z_0^*)^\top$
+//! with $c = (\Phi^\top\Phi + \lambda_{\text{eff}} I)^{-1}\Phi^\top\xi$ (cached with $P$).
+//!
 //! # References
 //! * S. Schaal, J. Peters, J. Nakanishi, A. Ijspeert, "Learning movement primitive libraries
 //!   through imitation", ISRR 2003 (locally weighted / global regression of the weights).
@@ -33,7 +37,7 @@
 use nalgebra::DMatrix;
 
 use super::projection::{Projection, regression};
-use super::{Basis, Dmp, DmpError, DmpParams, Scaling, response::ResponseCache};
+use super::{Basis, Dmp, DmpError, DmpParams, Formulation, Scaling, response::ResponseCache};
 use crate::linalg::{self, Op};
 
 /// Fewest samples a demonstration must have (the not-a-knot spline needs four).
@@ -257,6 +261,20 @@ fn fit_projected(
     let (k, d) = z.shape();
     let mut weights = DMatrix::zeros(proj.p.nrows(), d);
     linalg::gemm_into(&mut weights, false, 1.0, &proj.p, Op::N, z, Op::N);
+    if params.formulation == Formulation::Hoffmann {
+        // W_H = W / K + (A⁻¹ Φᵀ ξ)(g* − z0*)ᵀ (module docs of `super`).
+        let kk = params.alpha_v * params.beta_v;
+        for (j, col) in weights
+            .as_mut_slice()
+            .chunks_exact_mut(proj.p.nrows())
+            .enumerate()
+        {
+            let gap = z[(k - 1, j)] - z[(0, j)];
+            for (w, c) in col.iter_mut().zip(&proj.xi_fit) {
+                *w = *w / kk + c * gap;
+            }
+        }
+    }
     let (first, row) = (proj.v0_first, &proj.v0[..]);
     let start_velocity: Vec<f64> = z
         .as_slice()
@@ -293,15 +311,23 @@ fn fit(
     let basis = Basis::new(params);
     let (phi, chol) = regression(params, &basis, u)?;
     let goal: Vec<f64> = (0..d).map(|j| z[(k - 1, j)]).collect();
-    // F = z'' - α(β(g* - z) - z'), column by column.
+    // F = z'' - α(β(g* - z) - z'), column by column; Hoffmann: F / K + (g* - z0*) ξ.
     let mut target = ddz.clone();
     {
         let (zs, dzs) = (z.as_slice(), dz.as_slice());
+        let hoffmann = params.formulation == Formulation::Hoffmann;
+        let kk = a * b;
         for (j, col) in target.as_mut_slice().chunks_exact_mut(k).enumerate() {
             let (zc, dc) = (&zs[j * k..(j + 1) * k], &dzs[j * k..(j + 1) * k]);
             let g = goal[j];
             for i in 0..k {
                 col[i] -= a * (b * (g - zc[i]) - dc[i]);
+            }
+            if hoffmann {
+                let gap = g - zc[0];
+                for i in 0..k {
+                    col[i] = col[i] / kk + gap * super::phase(params.alpha_xi, u[i]);
+                }
             }
         }
     }
@@ -339,7 +365,8 @@ fn finish(
         let r = hi - lo;
         let (z0, g) = (col[0], col[k - 1]);
         let threshold = (params.degenerate_rel * r).max(params.degenerate_abs);
-        scaling.push(if (g - z0).abs() <= threshold {
+        let hoffmann = params.formulation == Formulation::Hoffmann;
+        scaling.push(if !hoffmann && (g - z0).abs() <= threshold {
             match params.degenerate_scaling {
                 super::DegenerateScaling::Translate => Scaling::Translate,
                 super::DegenerateScaling::Range => Scaling::Range,

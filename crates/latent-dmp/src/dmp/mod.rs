@@ -9,7 +9,9 @@
 //!   \Psi_i(\xi) = \exp\!\big(-h_i (\xi - c_i)^2\big), \qquad
 //!   s = \frac{g - z_0}{g^* - z_0^*},$$
 //!
-//! where $z_0^*, g^*$ are the first and last demonstrated samples. Files: [`phase`](mod@phase) (the
+//! where $z_0^*, g^*$ are the first and last demonstrated samples (Table I; the default
+//! [`Formulation::TableI`]; the alternative [`Formulation::Hoffmann`] is below). Files:
+//! [`phase`](mod@phase) (the
 //! canonical system), [`basis`] ($c_i$, $h_i$, regressors), [`derivatives`] (not-a-knot
 //! spline, finite differences), [`learn`] (weights), [`projection`] (the cached learn
 //! operator), [`integrate`] (RK4), [`response`] (the RK4 map as a linear response, used for
@@ -26,6 +28,48 @@
 //! velocities and accelerations are in the caller's time unit ($\dot z = \tau v$,
 //! $\ddot z = \tau^2\, dv/du$).
 //!
+//! # The Hoffmann/Pastor transformation system
+//! With [`Formulation::Hoffmann`] (`DmpParams::formulation`) the transformation system is
+//! that of Hoffmann, Pastor, Park & Schaal (ICRA 2009) as used by Pastor, Hoffmann, Asfour &
+//! Schaal (ICRA 2009),
+//!
+//! $$\frac{1}{\tau}\dot v = K(g - z) - D v - K(g - z_0)\xi + K f(\xi), \qquad
+//!   \frac{1}{\tau}\dot z = v,$$
+//!
+//! with $K = \alpha_v\beta_v$ and $D = \alpha_v$ (the same spring and damper as Table I, whose
+//! $\alpha_v(\beta_v(g - z) - v)$ is $K(g - z) - Dv$), the same phase and basis, and the
+//! papers' $\tau\dot x = v$ written in the rate convention below. The forcing term is not
+//! scaled: the term $-K(g - z_0)\xi$ removes the start–goal gap from the spring at the start
+//! and fades with the phase, so a goal far from the start needs no amplified forcing term.
+//! Solved for $f$ on the demonstration (normalised time), the learning target is
+//!
+//! $$f_{\text{target}} = \frac{z'' + D z'}{K} - (g^* - z) + (g^* - z_0^*)\xi,$$
+//!
+//! fitted by the same ridge problem. Since the regressors sum to $\xi$ ([`Basis`]), the
+//! extra term is representable exactly, and the Hoffmann weights are the Table I weights
+//! divided by $K$ plus the fit of $\xi (g^* - z_0^*)^\top$: on the demonstration both systems
+//! have the same input and reproduce it equally well.
+//!
+//! Properties (tested in `tests/dmp_properties.rs`):
+//! * **Affine invariance.** The system is linear in $(z, v, z_0, g, f)$ with no
+//!   per-dimension factor, so a DMP learned on $A z + b$ (any invertible $A$) and run from
+//!   $A z_0 + b$ to $A g + b$ generates exactly $A\,z(t) + b$. Table I is invariant only
+//!   under per-dimension (diagonal) scalings and translations: its
+//!   $s_j = (g_j - z_{0j})/(g^*_j - z^*_{0j})$ is taken per coordinate, so a rotation of the
+//!   coordinates changes the generated movement. Latent coordinates are defined only up to
+//!   such a rotation.
+//! * **No singular scaling.** Nothing divides by $g^* - z_0^*$, so a dimension with
+//!   $g^* = z_0^*$ (or $g = z_0$) needs no special case: the degenerate-dimension fallback
+//!   below applies to Table I only, and a Hoffmann DMP reports no degenerate dimensions
+//!   ($s = 1$ everywhere, [`Dmp::amplification`]).
+//! * **Goal changes.** A goal change $\Delta g$ changes the acceleration by
+//!   $\tau^2 K (1 - \xi)\Delta g$, without the amplification $\Delta s\, f$ of Table I
+//!   ([`stepwise`]).
+//!
+//! The system is affine in $(z_0, v_0, g, w)$ for a given phase, so generation uses the
+//! same cached responses ([`response`]) with the inputs $K\xi$ (start), $K(1 - \xi)$ (goal)
+//! and $K\varphi_i$ (weights); [`integrate::integrate_direct`] is its plain reference.
+//!
 //! # Learning
 //! Velocities and accelerations come from finite differences (7 points by default) or a
 //! not-a-knot cubic spline through the samples (non-uniform times allowed; [`derivatives`])
@@ -40,7 +84,8 @@
 //! # Degenerate dimensions
 //! When $\lvert g^* - z_0^*\rvert \le \max(\rho\,\text{range}^*, \epsilon)$ (range = max − min
 //! of the demonstrated dimension; $\rho$ = `degenerate_rel`, $\epsilon$ = `degenerate_abs`)
-//! the plain scaling $s$ would divide by (almost) zero. Such a dimension is flagged at learn
+//! the plain scaling $s$ would divide by (almost) zero (Table I only; the Hoffmann system has
+//! no such division and needs no fallback). Such a dimension is flagged at learn
 //! time ([`Dmp::degenerate_dims`], [`Dmp::scaling`]) and uses the fallback
 //! [`DegenerateScaling`] instead: a translation ($s = 1$, default) or a stretch by the new gap
 //! relative to the demonstrated range, $s = \max(1, \lvert g - z_0\rvert/\text{range}^*)$.
@@ -88,6 +133,11 @@
 //!   primitives", NIPS 2002.
 //! * A. J. Ijspeert, J. Nakanishi, H. Hoffmann, P. Pastor, S. Schaal, "Dynamical movement
 //!   primitives: learning attractor models for motor behaviors", Neural Computation 25, 2013.
+//! * H. Hoffmann, P. Pastor, D.-H. Park, S. Schaal, "Biologically-inspired dynamical systems
+//!   for movement generation: automatic real-time goal adaptation and obstacle avoidance",
+//!   IEEE ICRA 2009 (the transformation system of [`Formulation::Hoffmann`]).
+//! * P. Pastor, H. Hoffmann, T. Asfour, S. Schaal, "Learning and generalization of motor
+//!   skills by learning from demonstration", IEEE ICRA 2009.
 
 use nalgebra::DMatrix;
 use serde::{Deserialize, Serialize};
@@ -108,7 +158,7 @@ pub mod stepwise;
 
 pub use basis::Basis;
 pub use derivatives::{derivative_operators, finite_difference_derivatives, spline_derivatives};
-pub use params::{DegenerateScaling, Derivatives, DmpParams};
+pub use params::{DegenerateScaling, Derivatives, DmpParams, Formulation};
 pub use phase::{phase, time_of_phase};
 pub use serialise::FORMAT_VERSION;
 pub use stepwise::{DmpStepper, GoalScaling, State, phase_stop_factor};
@@ -212,7 +262,8 @@ pub enum DmpError {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Scaling {
-    /// The paper's $s = (g - z_0)/(g^* - z_0^*)$.
+    /// The paper's $s = (g - z_0)/(g^* - z_0^*)$ (every dimension of a
+    /// [`Formulation::Hoffmann`] DMP, which does not scale its forcing term: $s = 1$).
     Gap,
     /// Degenerate dimension, $s = 1$ (translation).
     Translate,
@@ -398,7 +449,8 @@ impl Dmp {
         &self.scaling
     }
 
-    /// Indices of the dimensions that were found degenerate at learn time.
+    /// Indices of the dimensions that were found degenerate at learn time (Table I; a
+    /// [`Formulation::Hoffmann`] DMP has none: it needs no fallback).
     pub fn degenerate_dims(&self) -> Vec<usize> {
         (0..self.dim())
             .filter(|&j| self.scaling[j] != Scaling::Gap)
@@ -410,7 +462,8 @@ impl Dmp {
         self.start_velocity.iter().map(|v| v * self.tau).collect()
     }
 
-    /// Forcing-term scale $s_j$ of every dimension under `m`.
+    /// Forcing-term scale $s_j$ of every dimension under `m` (Table I; always 1 for
+    /// [`Formulation::Hoffmann`], whose forcing term is not scaled).
     ///
     /// # Example
     /// ```
@@ -471,6 +524,9 @@ impl Dmp {
     /// Forcing-term scale $s_j$ of dimension `j` for start `z0` and goal `g`.
     #[inline]
     pub(crate) fn scale_of(&self, j: usize, z0: f64, g: f64) -> f64 {
+        if self.params.formulation == Formulation::Hoffmann {
+            return 1.0;
+        }
         match self.scaling[j] {
             Scaling::Gap => (g - z0) / (self.goal[j] - self.start[j]),
             Scaling::Translate => 1.0,

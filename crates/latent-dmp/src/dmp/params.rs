@@ -13,6 +13,7 @@
 //! | `degenerate_abs` | $10^{-10}$ | absolute floor of that test (constant dimensions) |
 //! | `degenerate_scaling` | [`DegenerateScaling::Translate`] | the scaling used by degenerate dimensions |
 //! | `derivatives` | [`Derivatives::RepeatedGradient`] | velocity/acceleration estimator of `learn` |
+//! | `formulation` | [`Formulation::TableI`] | transformation system ([`Formulation`]; see [`super`]) |
 //!
 //! Why $\alpha_\xi = -\ln 0.01$: the forcing term carries the factor $\xi$, so at the end of
 //! the demonstration it keeps 1 % of its authority. A faster decay (the common
@@ -80,6 +81,52 @@ pub enum DegenerateScaling {
     /// $s = \max(1, \lvert g - z_0 \rvert / \text{range}^*)$: the shape is stretched by the
     /// new gap relative to the demonstrated range of the dimension, never shrunk.
     Range,
+}
+
+/// The transformation system of a [`Dmp`](super::Dmp) (see the [module docs](super) for the
+/// equations).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Formulation {
+    /// Table I of Bitzer & Vijayakumar (2009): the forcing term scaled by
+    /// $s = (g - z_0)/(g^* - z_0^*)$ per dimension (default; the paper's experiments).
+    #[default]
+    TableI,
+    /// Hoffmann, Pastor, Park & Schaal (2009): the forcing term unscaled, the start–goal
+    /// gap removed along the phase, $K(g - z) - Dv - K(g - z_0)\xi + K f(\xi)$; invariant
+    /// under invertible affine maps of the coordinates, no division by $g^* - z_0^*$.
+    Hoffmann,
+}
+
+impl Formulation {
+    /// Whether this is the default ([`Formulation::TableI`]; such parameters are written
+    /// without the field, as before it existed).
+    pub fn is_table_i(&self) -> bool {
+        *self == Self::TableI
+    }
+
+    /// Name used on the command line and in Python: `table-i` or `hoffmann`.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Self::TableI => "table-i",
+            Self::Hoffmann => "hoffmann",
+        }
+    }
+}
+
+impl std::str::FromStr for Formulation {
+    type Err = String;
+    /// Parse a [`Formulation::name`].
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s {
+            "table-i" => Ok(Self::TableI),
+            "hoffmann" => Ok(Self::Hoffmann),
+            _ => Err(format!(
+                "unknown DMP formulation '{s}': expected table-i (the paper's Table I) or hoffmann \
+                 (Hoffmann et al. 2009)"
+            )),
+        }
+    }
 }
 
 /// How [`Dmp::learn`](super::Dmp::learn) estimates velocities and accelerations.
@@ -195,6 +242,10 @@ pub struct DmpParams {
     /// Derivative estimator of [`Dmp::learn`](super::Dmp::learn) (default
     /// [`Derivatives::RepeatedGradient`]).
     pub derivatives: Derivatives,
+    /// Transformation system (default [`Formulation::TableI`]; not written when default, so
+    /// files of Table I DMPs are unchanged).
+    #[serde(skip_serializing_if = "Formulation::is_table_i")]
+    pub formulation: Formulation,
 }
 
 impl Default for DmpParams {
@@ -211,6 +262,7 @@ impl Default for DmpParams {
             degenerate_abs: 1e-10,
             degenerate_scaling: DegenerateScaling::Translate,
             derivatives: Derivatives::default(),
+            formulation: Formulation::TableI,
         }
     }
 }

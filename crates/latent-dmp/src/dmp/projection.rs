@@ -101,6 +101,9 @@ pub(crate) struct Projection {
     pub(crate) v0_first: usize,
     /// The non-zeros of $e_0^\top D_1$ from `v0_first` on.
     pub(crate) v0: Vec<f64>,
+    /// $c = A^{-1}\Phi^\top\xi$ (length `n`): the fit of the phase itself, the extra
+    /// term of the Hoffmann weights ([`super::learn`]).
+    pub(crate) xi_fit: Vec<f64>,
 }
 
 /// Process-wide cache, most recently used last.
@@ -163,6 +166,16 @@ pub(crate) fn build(params: &DmpParams, u: &[f64]) -> Result<Projection, DmpErro
     for c in 0..n {
         p[(c, k - 1)] -= a * b * rhs[(c, k)];
     }
+    // Solved on its own (not as a further column of `rhs`), so that P does not depend on it.
+    let mut xi_rhs = DMatrix::zeros(n, 1);
+    for (i, &ui) in u.iter().enumerate() {
+        let xi = super::phase(params.alpha_xi, ui);
+        for c in 0..n {
+            xi_rhs[(c, 0)] += phi[(i, c)] * xi;
+        }
+    }
+    chol.solve_in_place(&mut xi_rhs);
+    let xi_fit = xi_rhs.as_slice().to_vec();
     let row: Vec<f64> = (0..k).map(|q| d1[(0, q)]).collect();
     let v0_first = row.iter().position(|&x| x != 0.0).unwrap_or(k);
     let v0_last = row.iter().rposition(|&x| x != 0.0).map_or(k, |i| i + 1);
@@ -173,6 +186,7 @@ pub(crate) fn build(params: &DmpParams, u: &[f64]) -> Result<Projection, DmpErro
         p,
         v0_first,
         v0,
+        xi_fit,
     })
 }
 

@@ -15,6 +15,11 @@
 //! RK4 once per sample count and cached in the [`Dmp`] (a few entries; thread-safe). Every
 //! later generation with that sample count costs $O(N d)$ and allocates nothing.
 //!
+//! The Hoffmann system ([`super::Formulation::Hoffmann`]) is affine in the same inputs with
+//! other input signals: $r = K\xi\, z_0 + K(1 - \xi)\, g + K \sum_k \varphi_k w_k$, so
+//! $a$ and $c$ are the responses to a unit start (initial position 1 and input $K\xi$) and
+//! to the input $K(1 - \xi)$, column $k$ of $G$ the response to $K\varphi_k$, and $s_j = 1$.
+//!
 //! The result equals [`super::integrate::integrate_direct`] up to rounding (tested).
 //!
 //! # References
@@ -26,7 +31,7 @@ use std::sync::{Arc, Mutex};
 use nalgebra::DMatrix;
 
 use super::integrate::{check_samples, fill_times, rk4_step};
-use super::{Dmp, DmpError, Modulation, Trajectory};
+use super::{Dmp, DmpError, Formulation, Modulation, Trajectory};
 use crate::linalg::{self, Op};
 
 /// Most sample counts kept in a DMP's response cache.
@@ -90,16 +95,27 @@ fn build(dmp: &Dmp, n: usize) -> Response {
     let steps = (n - 1) * m;
     let h = 1.0 / steps as f64;
     let cols = nb + 3;
-    // Inputs at the 2·steps + 1 nodes u_q = q / (2·steps): column 2 (goal) is ab, columns
-    // 3.. the regressors; columns 0, 1 have no input.
+    // Inputs at the 2·steps + 1 nodes u_q = q / (2·steps). Table I: column 2 (goal) is ab,
+    // columns 3.. the regressors; columns 0, 1 have no input. Hoffmann: column 0 (start)
+    // ab·ξ, column 2 (goal) ab·(1 − ξ), columns 3.. ab times the regressors.
+    let hoffmann = p.formulation == Formulation::Hoffmann;
     let mut phi = vec![0.0; nb];
     let mut input = |q: usize, out: &mut [f64]| {
         let u = q as f64 / (2 * steps) as f64;
-        dmp.basis.regressors(super::phase(p.alpha_xi, u), &mut phi);
-        out[0] = 0.0;
+        let xi = super::phase(p.alpha_xi, u);
+        dmp.basis.regressors(xi, &mut phi);
         out[1] = 0.0;
-        out[2] = ab;
-        out[3..].copy_from_slice(&phi);
+        if hoffmann {
+            out[0] = ab * xi;
+            out[2] = ab * (1.0 - xi);
+            for (o, f) in out[3..].iter_mut().zip(&phi) {
+                *o = ab * f;
+            }
+        } else {
+            out[0] = 0.0;
+            out[2] = ab;
+            out[3..].copy_from_slice(&phi);
+        }
     };
     let mut z = vec![0.0; cols];
     let mut v = vec![0.0; cols];

@@ -99,8 +99,9 @@ impl TryFrom<DmpFile> for Dmp {
                 return bad(format!("{name} has a non-finite entry"));
             }
         }
+        let table_i = f.params.formulation == super::Formulation::TableI;
         for j in 0..d {
-            if f.scaling[j] == Scaling::Gap && f.goal[j] == f.start[j] {
+            if table_i && f.scaling[j] == Scaling::Gap && f.goal[j] == f.start[j] {
                 return bad(format!("dimension {j} has the gap scaling but g* = z0*"));
             }
         }

@@ -52,7 +52,7 @@
 use std::borrow::Cow;
 
 use super::integrate::rk4_step;
-use super::{Dmp, DmpError, Modulation};
+use super::{Dmp, DmpError, Formulation, Modulation};
 
 /// Current state of a [`DmpStepper`] (caller's time unit).
 #[derive(Debug, Clone, PartialEq)]
@@ -224,19 +224,29 @@ impl<'a> DmpStepper<'a> {
         }
     }
 
-    /// $s_j f_j(\xi(u))$ for every dimension into `out`.
+    /// The input $r_j(u)$ of every dimension into `out`: $K g_j + s_j f_j(\xi(u))$ (Table I)
+    /// or $K(g_j - (g_j - z_{0j})\xi + f_j(\xi))$ (Hoffmann), $K = \alpha_v\beta_v$; the
+    /// acceleration in normalised time is $r - Kz - Dv$.
     fn forcing(&mut self, u: f64, out: &mut [f64]) {
         let dmp: &Dmp = &self.dmp;
-        dmp.basis
-            .regressors(super::phase(dmp.params.alpha_xi, u), &mut self.phi);
+        let p = &dmp.params;
+        let ab = p.alpha_v * p.beta_v;
+        let xi = super::phase(p.alpha_xi, u);
+        dmp.basis.regressors(xi, &mut self.phi);
         let n = self.phi.len();
-        for ((o, w), s) in out
+        let hoffmann = p.formulation == Formulation::Hoffmann;
+        for (j, (o, w)) in out
             .iter_mut()
             .zip(dmp.weights.as_slice().chunks_exact(n))
-            .zip(&self.s)
+            .enumerate()
         {
             let f: f64 = self.phi.iter().zip(w).map(|(p, w)| p * w).sum();
-            *o = s * f;
+            let g = self.g[j];
+            *o = if hoffmann {
+                ab * (g - (g - self.z0[j]) * xi + f)
+            } else {
+                ab * g + self.s[j] * f
+            };
         }
     }
 
@@ -254,7 +264,7 @@ impl<'a> DmpStepper<'a> {
         for j in 0..self.g.len() {
             let z = self.state.pos[j];
             self.state.vel[j] = tau * self.v[j];
-            self.state.acc[j] = tau2 * (ab * (self.g[j] - z) - a * self.v[j] + self.f0[j]);
+            self.state.acc[j] = tau2 * (self.f0[j] - ab * z - a * self.v[j]);
         }
     }
 
@@ -310,13 +320,12 @@ impl<'a> DmpStepper<'a> {
         let (a, ab) = (p.alpha_v, p.alpha_v * p.beta_v);
         let mut finite = true;
         for j in 0..self.g.len() {
-            let rg = ab * self.g[j];
             let (z, v) = rk4_step(
                 self.state.pos[j],
                 self.v[j],
-                rg + self.f0[j],
-                rg + fh[j],
-                rg + f1[j],
+                self.f0[j],
+                fh[j],
+                f1[j],
                 h,
                 ab,
                 a,
