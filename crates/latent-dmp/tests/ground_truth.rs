@@ -12,7 +12,8 @@ use latent_dmp::latent::Method;
 use latent_dmp::latent::fit::{FitSpec, SequencePrior};
 use latent_dmp::pipeline::baselines::{
     Baselines, Judge, REGISTERED_BLEND_BANDWIDTH, Score, baseline_movements, blend, bracket,
-    calibrate_blend, kernel_weights, mean_score, path_and_speed, realism_among, registered_blend,
+    calibrate_blend, kernel_weights, mean_score, path_and_speed, real_reference, realism_among,
+    registered_blend,
 };
 use latent_dmp::pipeline::task::solve_nearest;
 use latent_dmp::pipeline::{LatentDmpModel, ModelMeta, Request, TaskMode};
@@ -397,6 +398,68 @@ fn calibrated_task_requests_reach_the_requested_value() {
     assert!(model.generate(&Request::task(hi + 0.1), 33).is_err());
 }
 
+#[test]
+fn real_reference_of_offset_movements_has_the_known_answer_and_obeys_the_decomposition() {
+    // a real punch R, training movements R + a_k in every entry, a normalisation of variance
+    // 1 in every channel: nMSE(R + a, R) = a², so the real mean is mean(a²), the mean
+    // movement R + ā scores ā², and the spread is the variance of the a_k
+    let set = &sets()[0];
+    let real = set.demos.seqs.sequence(0);
+    let d = real.ncols();
+    let norm = DMatrix::from_fn(2, d, |i, _| 2.0 * i as f64);
+    let judge = Judge::new(&set.demos.body, set.demos.hand, &norm, real.clone()).unwrap();
+    let a = [0.1, 0.2, 0.6];
+    let moves: Vec<DMatrix<f64>> = a.iter().map(|&x| real.add_scalar(x)).collect();
+    let r = real_reference(&moves, &judge).unwrap();
+    let mean_sq = a.iter().map(|x| x * x).sum::<f64>() / 3.0;
+    let abar = a.iter().sum::<f64>() / 3.0;
+    assert!((r.real_mean.js - mean_sq).abs() < 1e-12, "{}", r.real_mean.js);
+    assert!((r.spread_js - (mean_sq - abar * abar)).abs() < 1e-12, "{}", r.spread_js);
+    // the other fields are the means of the movements' own scores
+    let each: Vec<Score> = moves.iter().map(|y| judge.score(y).unwrap()).collect();
+    assert_eq!(r.real_mean, mean_score(&each));
+    // on real punches and a random held-out one, fold by fold: real mean = mean + spread,
+    // against the benchmark's own mean movement
+    let mut rng = ChaCha8Rng::seed_from_u64(4);
+    for set in sets() {
+        let n = set.demos.demos.len();
+        let k = rng.random_range(0..n);
+        let keep: Vec<usize> = (0..n).filter(|&i| i != k).collect();
+        let train = subset(&set.demos, &keep).unwrap();
+        let real = set.demos.seqs.sequence(k);
+        let judge = Judge::new(&train.body, train.hand, train.seqs.y(), real.clone()).unwrap();
+        let values: Vec<f64> = (0..train.seqs.n_seq())
+            .map(|s| {
+                train
+                    .body
+                    .peak_hand_height(&train.seqs.sequence(s), train.hand)
+                    .unwrap()
+            })
+            .collect();
+        let b = baseline_movements(&train.seqs, &values, &judge, &Default::default()).unwrap();
+        let seqs: Vec<DMatrix<f64>> = (0..train.seqs.n_seq())
+            .map(|s| train.seqs.sequence(s))
+            .collect();
+        let r = real_reference(&seqs, &judge).unwrap();
+        let mean_js = judge.score(&b.mean_demo).unwrap().js;
+        assert!(
+            (r.real_mean.js - (mean_js + r.spread_js)).abs() < 1e-10 * r.real_mean.js,
+            "{}: {} against {} + {}",
+            set.name,
+            r.real_mean.js,
+            mean_js,
+            r.spread_js
+        );
+        // real punches differ: a real punch scores worse than their mean
+        assert!(r.spread_js > 0.0 && r.real_mean.js > mean_js);
+    }
+    // bad input is an error naming the field
+    let e = real_reference(&[], &judge).unwrap_err();
+    assert!(e.to_string().contains("training movements"), "{e}");
+    let e = real_reference(&[DMatrix::zeros(4, d)], &judge).unwrap_err();
+    assert!(e.to_string().contains("shape"), "{e}");
+}
+
 fn small(seed: u64) -> GroundTruthConfig {
     let cell = |method| Cell::new(method, Init::Lines);
     GroundTruthConfig {
@@ -441,6 +504,10 @@ fn same_seed_same_numbers_whatever_the_thread_count() {
     assert_eq!(a, b);
     assert_eq!(a.rows.len(), 7 * 3);
     assert_eq!(a.means.len(), 3);
+    for m in &a.means {
+        let gap = m.real_mean.js - (m.baselines.mean_demo.js + m.spread_js);
+        assert!(gap.abs() < 1e-10 * m.real_mean.js, "{gap}");
+    }
     assert!(a.means.iter().any(|m| m.method == "ss-gplvm-task"));
     assert_eq!(a.figures.len(), 1);
     // the real movements' realism range is that of their path lengths and peak speeds
@@ -453,6 +520,9 @@ fn same_seed_same_numbers_whatever_the_thread_count() {
     assert_eq!(a.real_realism[0].set, a.movements[0].set);
     assert_eq!(Some(a.real_realism[0].range), realism_among(&ps));
     for r in &a.rows {
+        // the real-movement reference and its decomposition, in every row
+        let gap = r.real_mean.js - (r.baselines.mean_demo.js + r.spread_js);
+        assert!(gap.abs() < 1e-10 * r.real_mean.js, "{gap}");
         assert!(r.task.js.is_finite() && r.task.task_error_cm.is_finite());
         assert_eq!(r.variants.len(), 12);
         assert_eq!(r.best_modulation.is_some(), r.method == "ss-gplvm");

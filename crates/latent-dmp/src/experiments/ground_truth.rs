@@ -20,7 +20,14 @@
 //! with blended endpoints) and for the references that are not competitors: the mean of the
 //! training movements (blind to the task), the best training movement and the best
 //! modulation of the model ([`evaluate()`](crate::pipeline::evaluate()); both see the answer;
-//! the latter for the cells of [`GroundTruthConfig::best_modulation_cells`]). The range a
+//! the latter for the cells of [`GroundTruthConfig::best_modulation_cells`]), and the
+//! real-movement reference ([`GroundTruthRow::real_mean`], [`real_reference`]): the mean over
+//! every real training movement of its scores against the held-out one, with the spread of
+//! the training movements about their mean ([`GroundTruthRow::spread_js`]). For any movement
+//! judged against real ones, the mean squared error is its distance to their mean plus that
+//! spread ([`crate::pipeline::baselines`], "What pointwise error can say"), so averages win
+//! nMSE by construction; a generated movement, one realistic movement, is fairly judged
+//! against a real one at that height: the nearest task copy and `real_mean`. The range a
 //! generated movement's realism is set against is that of the real movements judged
 //! against one another ([`GroundTruth::real_realism`],
 //! [`realism_among`]): on 13_17, 0.60–1.66 over all ordered pairs of left jabs and
@@ -70,11 +77,11 @@
 //! helps only the right crosses' nMSE (1.62–1.64) and, calibrated, misses the left jabs'
 //! heights by 2–3 cm on average (for some held-out jabs no movement on the line reaches the
 //! requested height, and the root search returns the nearest miss). No
-//! variant comes near the benchmark's goal (10 % below every baseline: nMSE ≤ 1.41 / 1.24,
-//! wrist RMS ≤ 20.6 / 24.4 cm): every generated movement is one realistic punch, whose
-//! mean squared distance to another real punch is about twice the punches' variance (nMSE
-//! ≈ 2), while the blends average two punches and the (task-blind) mean averages all. The
-//! paper's prior stays the default.
+//! variant comes near the benchmark's former goal (10 % below every baseline: nMSE ≤ 1.41 /
+//! 1.24, wrist RMS ≤ 20.6 / 24.4 cm), which is retired: every generated movement is one
+//! realistic punch, whose mean squared distance to another real punch is the distance of
+//! their mean plus the spread ([`GroundTruthRow::spread_js`]), while the blends average two
+//! punches and the (task-blind) mean averages all. The paper's prior stays the default.
 //!
 //! # Registration in time (measured)
 //! The benchmark's strongest movement needs no latent model: the **registered blend**
@@ -126,8 +133,8 @@ use crate::init::Init;
 use crate::latent::Method;
 use crate::latent::fit::{FitSpec, SequencePrior};
 use crate::pipeline::baselines::{
-    Baselines, Judge, RealismRange, Score, baseline_movements, mean_score, path_and_speed,
-    peak_height, realism_among, registered_blend,
+    Baselines, Judge, RealReference, RealismRange, Score, baseline_movements, mean_score,
+    path_and_speed, peak_height, real_reference, realism_among, registered_blend,
 };
 use crate::pipeline::registration::{Registration, extension_landmarks, register};
 use crate::pipeline::{
@@ -430,6 +437,15 @@ pub struct GroundTruthRow {
     /// `calibrated_blend`, `registered_blend`, `joint_dmp`, `mean_demo`, `best_demo`).
     #[serde(flatten)]
     pub baselines: Baselines<Score>,
+    /// Reference: the mean over every real training movement of its scores against the
+    /// held-out one ([`RealReference::real_mean`]): what a realistic movement scores
+    /// (zero in files written before it existed).
+    #[serde(default)]
+    pub real_mean: Score,
+    /// Spread of the training movements about their mean, in this fold's nMSE
+    /// ([`RealReference::spread_js`]): `real_mean.js = mean_demo.js + spread_js`.
+    #[serde(default)]
+    pub spread_js: f64,
     /// Reference: best modulation of the model (oracle), when computed.
     pub best_modulation: Option<Score>,
     /// Fit time, seconds.
@@ -454,6 +470,13 @@ pub struct GroundTruthMean {
     /// Baselines and references, as in [`GroundTruthRow`].
     #[serde(flatten)]
     pub baselines: Baselines<Score>,
+    /// Mean of [`GroundTruthRow::real_mean`] over the held-out movements.
+    #[serde(default)]
+    pub real_mean: Score,
+    /// Mean of [`GroundTruthRow::spread_js`] over the held-out movements: the spread term
+    /// of the set (`real_mean.js = mean_demo.js + spread_js` holds for the means too).
+    #[serde(default)]
+    pub spread_js: f64,
     /// Best modulation (oracle), when computed for every held-out movement.
     pub best_modulation: Option<Score>,
 }
@@ -558,6 +581,7 @@ struct Fold {
     extrapolated: bool,
     movements: Baselines<DMatrix<f64>>,
     scores: Baselines<Score>,
+    real: RealReference,
     /// Registered blend at every bandwidth of [`BANDWIDTH_GRID`].
     sensitivity: Vec<Score>,
 }
@@ -595,6 +619,7 @@ fn baselines_of(
     let seqs: Vec<DMatrix<f64>> = (0..train.seqs.n_seq())
         .map(|s| train.seqs.sequence(s))
         .collect();
+    let real = real_reference(&seqs, &judge)?;
     let landmarks = extension_landmarks(&train.body, train.hand, &seqs)?;
     let (registered, _) = register(&seqs, &landmarks)?;
     let task = |y: &DMatrix<f64>| Ok(peak_height(&train.body.hand_vectors(y, train.hand)?));
@@ -612,6 +637,7 @@ fn baselines_of(
         extrapolated: judge.task_value < lo || judge.task_value > hi,
         movements,
         scores,
+        real,
         sensitivity,
     })
 }
@@ -824,6 +850,8 @@ pub fn run(
             task: r.task,
             variants: r.variants.clone(),
             baselines: fold.scores.clone(),
+            real_mean: fold.real.real_mean,
+            spread_js: fold.real.spread_js,
             best_modulation: r.best_modulation,
             fit_seconds: r.fit_seconds,
         });
@@ -862,6 +890,9 @@ pub fn run(
                 task: m(|r| r.task),
                 variants,
                 baselines: Baselines::mean(rows.iter().map(|r| &r.baselines)),
+                real_mean: m(|r| r.real_mean),
+                spread_js: rows.iter().map(|r| r.spread_js).sum::<f64>()
+                    / rows.len().max(1) as f64,
                 best_modulation: bm.filter(|v| !v.is_empty()).map(|v| mean_score(&v)),
             });
         }

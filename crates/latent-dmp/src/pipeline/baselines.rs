@@ -46,6 +46,20 @@
 //!   the task: how much of the variation the task value can explain at all) and `best_demo`
 //!   (the training movement of lowest nMSE, chosen by looking at the answer).
 //!
+//! # What pointwise error can say: the real-movement reference
+//! For a movement $X$ judged against real movements $Y_k$ ($k = 1 \dots K$) of one condition,
+//! with $\bar Y$ their mean and any squared error that is a weighted sum over entries (the
+//! nMSE is one: the weights are $1/(T D' \operatorname{Var}_d)$), the cross term vanishes and
+//! $$\frac1K\sum_k \lVert X - Y_k\rVert^2 = \lVert X - \bar Y\rVert^2 +
+//! \underbrace{\frac1K\sum_k \lVert Y_k - \bar Y\rVert^2}_{\text{spread}}.$$
+//! So the mean of movements, and any blend of them, wins pointwise error by construction,
+//! and a *realistic* movement (one that could have been recorded) cannot beat it. The fair
+//! reference for a generator is therefore a real movement of that condition: the nearest
+//! task copy, and the mean over **all** real training movements of their scores against the
+//! held-out one ([`RealReference::real_mean`], [`real_reference`]). Taking $X$ as the held-out
+//! movement, the identity reads $\text{real\_mean.js} = \text{mean\_demo.js} +
+//! \text{spread\_js}$ ([`RealReference::spread_js`]), exactly, fold by fold.
+//!
 //! # References
 //! * S. Balasubramanian et al., "A robust and sensitive metric for quantifying movement
 //!   smoothness", IEEE TBME 59(8), 2012 (speed-profile statistics to judge movements).
@@ -245,6 +259,73 @@ impl Baselines<Score> {
     }
 }
 
+/// The real-movement reference of one held-out movement (see the
+/// [module docs](self#what-pointwise-error-can-say-the-real-movement-reference)).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct RealReference {
+    /// Field-wise mean of the scores of every training movement, each judged against the
+    /// real one as a generated movement would be: what a realistic movement scores on
+    /// average.
+    pub real_mean: Score,
+    /// Spread of the training movements about their mean in the judge's nMSE,
+    /// $\frac1K\sum_k \mathrm{nMSE}(Y_k, \bar Y)$: `real_mean.js` minus the mean
+    /// movement's nMSE.
+    pub spread_js: f64,
+}
+
+/// The [`RealReference`] of `training` movements (one shape, the real movement's) against
+/// the judge's real movement.
+///
+/// # Errors
+/// No movements, movements of another shape, or the measures failing.
+///
+/// # Example
+/// ```
+/// use latent_dmp::experiments::ground_truth::{load_sets, subset};
+/// use latent_dmp::pipeline::baselines::{Judge, real_reference};
+/// let sets = load_sets(concat!(env!("CARGO_MANIFEST_DIR"), "/../../data"), 2, 33).unwrap();
+/// let jabs = &sets[0].demos;
+/// // the first left jab held out, the other six as training movements
+/// let train = subset(jabs, &[1, 2, 3, 4, 5, 6]).unwrap();
+/// let real = jabs.seqs.sequence(0);
+/// let judge = Judge::new(&train.body, train.hand, train.seqs.y(), real.clone()).unwrap();
+/// let moves: Vec<_> = (0..6).map(|k| train.seqs.sequence(k)).collect();
+/// let r = real_reference(&moves, &judge).unwrap();
+/// // a real punch's mean nMSE = the mean punch's nMSE + the spread
+/// let mean = moves.iter().fold(real.clone() * 0.0, |m, y| m + y / 6.0);
+/// let identity = judge.nmse(&mean, &real).unwrap() + r.spread_js;
+/// assert!((r.real_mean.js - identity).abs() < 1e-12);
+/// ```
+pub fn real_reference(
+    training: &[DMatrix<f64>],
+    judge: &Judge<'_>,
+) -> Result<RealReference, PipelineError> {
+    let shape = judge.real.shape();
+    if training.is_empty() {
+        return Err(PipelineError::invalid("training movements", 0, "at least one"));
+    }
+    if training.iter().any(|y| y.shape() != shape) {
+        return Err(PipelineError::invalid(
+            "training movements",
+            "of another shape",
+            "the real movement's shape (resample them)",
+        ));
+    }
+    let scores = training
+        .iter()
+        .map(|y| judge.score(y))
+        .collect::<Result<Vec<_>, _>>()?;
+    let mean = weighted_average(training, &vec![1.0 / training.len() as f64; training.len()]);
+    let mut spread = 0.0;
+    for y in training {
+        spread += judge.nmse(y, &mean)?;
+    }
+    Ok(RealReference {
+        real_mean: mean_score(&scores),
+        spread_js: spread / training.len() as f64,
+    })
+}
+
 /// Scores movements against one real movement, with a training set's nMSE normalisation.
 pub struct Judge<'a> {
     body: &'a Body,
@@ -301,10 +382,20 @@ impl<'a> Judge<'a> {
         &self.real_hand
     }
 
+    /// Joint-space nMSE of `a` against `b` under this judge's normalisation (the training
+    /// variance per channel, constant channels excluded): [`Score::js`] for `b` the real
+    /// movement.
+    ///
+    /// # Errors
+    /// Shapes that do not match.
+    pub fn nmse(&self, a: &DMatrix<f64>, b: &DMatrix<f64>) -> Result<f64, PipelineError> {
+        let e = nmse_per_dim(a, b, &self.var, Some(&self.mask))?;
+        Ok(e.iter().sum::<f64>() / e.len().max(1) as f64)
+    }
+
     /// Score a movement (`T × D`).
     pub fn score(&self, y: &DMatrix<f64>) -> Result<Score, PipelineError> {
-        let e = nmse_per_dim(y, &self.real, &self.var, Some(&self.mask))?;
-        let js = e.iter().sum::<f64>() / e.len().max(1) as f64;
+        let js = self.nmse(y, &self.real)?;
         let v = hand_vectors(self.body, self.hand, y)?;
         let sq: f64 = v
             .iter()
