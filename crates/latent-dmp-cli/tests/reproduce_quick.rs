@@ -126,6 +126,14 @@ fn check_ground_truth(g: &Value) {
                 assert!(finite(&r[b][k], k) >= 0.0, "{b}.{k}");
             }
         }
+        // the real-movement reference: a real punch's mean nMSE is the mean punch's plus
+        // the spread
+        let (real, mean, spread) = (
+            finite(&r["real_mean"]["js"], "real_mean.js"),
+            finite(&r["mean_demo"]["js"], "mean_demo.js"),
+            finite(&r["spread_js"], "spread_js"),
+        );
+        assert!(spread > 0.0 && (real - mean - spread).abs() < 1e-9 * real);
     }
     let means = g["means"].as_array().expect("ground_truth.means");
     assert!(!means.is_empty());
@@ -165,7 +173,7 @@ fn quick_reproduce_writes_a_valid_report() {
         .status()
         .expect("the binary runs");
     assert!(status.success(), "reproduce --quick failed: {status}");
-    for f in ["results.json", "report.md", "index.html"] {
+    for f in ["results.json", "report.md", "index.html", "RESULTS.md"] {
         let p = out.join(f);
         assert!(
             std::fs::metadata(&p).map(|m| m.len() > 0).unwrap_or(false),
@@ -187,6 +195,16 @@ fn quick_reproduce_writes_a_valid_report() {
     // The typed schema parses too, and fitted models re-load.
     let typed: ReproduceResults = serde_json::from_str(&text).unwrap();
     assert!(typed.config.quick);
+    // RESULTS.md: every generated block of docs/RESULTS.md, as rendered from results.json
+    let generated = std::fs::read_to_string(out.join("RESULTS.md")).unwrap();
+    for (name, text) in latent_dmp_cli::report::results_md::blocks(&typed) {
+        assert_eq!(
+            latent_dmp_cli::report::results_md::extract(&generated, name),
+            Some(text.as_str()),
+            "{name}"
+        );
+        assert!(!text.contains("Not run"), "{name} has data in a quick run");
+    }
     // The DMP sensitivity study: every parameter set of the quick grid for every Table II
     // model, the run's own DMP parameters among them, and its section and figure rendered.
     let grid = latent_dmp::experiments::dmp_sensitivity::grid(&typed.config.dmp, true);

@@ -59,6 +59,10 @@ fn baselines(m: &GroundTruthMean) -> Vec<(&'static str, Score)> {
             m.baselines.mean_demo,
         ),
         (
+            "reference: a real training movement (mean over all of them)",
+            m.real_mean,
+        ),
+        (
             "reference: best training movement (oracle)",
             m.baselines.best_demo,
         ),
@@ -132,20 +136,10 @@ fn set_table(doc: &mut Document, g: &GroundTruth, set: &str) {
             },
         );
     }
-    // The goals of the benchmark for the default fit.
+    // The default fit judged against real movements at that height.
     let t = ss.task;
-    let competitors = [
-        ("nearest task copy", ss.baselines.nearest_task_copy),
-        ("blend", ss.baselines.blend),
-        ("calibrated blend", ss.baselines.calibrated_blend),
-        ("joint-space DMP", ss.baselines.joint_dmp),
-    ];
-    let beats = |f: fn(&Score) -> f64| {
-        competitors
-            .iter()
-            .filter(|(_, s)| f(&t) <= 0.9 * f(s))
-            .count()
-    };
+    let copy = ss.baselines.nearest_task_copy;
+    let rm = ss.real_mean;
     let real: Vec<_> = g.movements.iter().filter(|m| m.set == set).collect();
     let (lmin, lmax) = real
         .iter()
@@ -183,11 +177,15 @@ fn set_table(doc: &mut Document, g: &GroundTruth, set: &str) {
         None => format!("mean realism {}", fixed(t.realism, 2)),
     };
     doc.para(lit(format!(
-        "{set}, default fit ({} from the lines): task error {} cm (goal ≤ 1 cm: {}); ≥ 10 % \
-         below the baseline in nMSE for {} of the 4 baselines of the goal and in wrist RMS for \
-         {} of 4 (registered blend, the strongest movement made without a model: nMSE {}, \
+        "{set}, default fit ({} from the lines): task error {} cm (goal ≤ 1 cm: {}). Against \
+         a real movement at that height: nMSE {} where the nearest task copy has {} (task \
+         error {} cm) and a real training movement {} on average ({} of the real mean); \
+         wrist RMS {} cm against {} and {} cm. The pointwise decomposition, measured: a real \
+         training movement's mean nMSE to the held-out one, {}, is the mean movement's {} \
+         plus the spread of the real movements about their mean, {}. Registered blend, the \
+         strongest movement made without a model: nMSE {}, \
          wrist RMS {} cm, task error {} cm, realism {}; the model is {} in nMSE and {} in \
-         wrist RMS); mean \
+         wrist RMS. Mean \
          path length {} cm ({} the real movements' range {}–{} cm), mean peak speed {} cm per \
          duration ({} the range {}–{}); {}. Mean of the training movements: nMSE {}, wrist RMS {} cm, task error {} cm, realism \
          {}.",
@@ -198,8 +196,17 @@ fn set_table(doc: &mut Document, g: &GroundTruth, set: &str) {
         } else {
             "not reached"
         },
-        beats(|s| s.js),
-        beats(|s| s.hand_rmse_cm),
+        fixed(t.js, 2),
+        fixed(copy.js, 2),
+        fixed(copy.task_error_cm, 1),
+        fixed(rm.js, 2),
+        relative(t.js, rm.js),
+        fixed(t.hand_rmse_cm, 1),
+        fixed(copy.hand_rmse_cm, 1),
+        fixed(rm.hand_rmse_cm, 1),
+        fixed(rm.js, 2),
+        fixed(ss.baselines.mean_demo.js, 2),
+        fixed(ss.spread_js, 2),
         fixed(r.js, 2),
         fixed(r.hand_rmse_cm, 1),
         fixed(r.task_error_cm, 2),
@@ -219,6 +226,47 @@ fn set_table(doc: &mut Document, g: &GroundTruth, set: &str) {
         fixed(ss.baselines.mean_demo.hand_rmse_cm, 1),
         fixed(ss.baselines.mean_demo.task_error_cm, 1),
         fixed(ss.baselines.mean_demo.realism, 2),
+    )));
+}
+
+/// Why pointwise error cannot rank a realistic movement above an average, with the measured
+/// spread of every set, and the goal retired for it.
+fn decomposition(doc: &mut Document, g: &GroundTruth, sets: &[&str]) {
+    let per_set: Vec<String> = sets
+        .iter()
+        .filter_map(|set| {
+            let m = g
+                .means
+                .iter()
+                .find(|m| m.set == *set && (m.method.as_str(), m.init.as_str()) == DEFAULT)
+                .or_else(|| g.means.iter().find(|m| m.set == *set))?;
+            Some(format!(
+                "{set}: spread {}, mean movement {}, a real training movement {} ({} % of it \
+                 the spread)",
+                fixed(m.spread_js, 2),
+                fixed(m.baselines.mean_demo.js, 2),
+                fixed(m.real_mean.js, 2),
+                fixed(100.0 * m.spread_js / m.real_mean.js, 0)
+            ))
+        })
+        .collect();
+    if per_set.is_empty() {
+        return;
+    }
+    doc.para(lit(format!(
+        "What pointwise error can say. For any movement X judged against real movements Y_k \
+         of one condition, with Ȳ their mean, the mean squared error splits as \
+         (1/K) Σ_k ‖X − Y_k‖² = ‖X − Ȳ‖² + (1/K) Σ_k ‖Y_k − Ȳ‖², the second term the spread \
+         of the real movements; the nMSE is such an error. So the task-blind mean, and any \
+         blend of movements, wins nMSE by construction, and a realistic movement, one that \
+         could have been recorded, cannot beat it: the fair reference for a generated \
+         movement is a real movement at that height, the nearest task copy and the mean \
+         over all real training movements of their nMSE to the held-out one (rows \
+         “reference: a real training movement”). Measured per set (nMSE, means over the \
+         held-out movements): {}. The benchmark's former goal of beating every baseline by \
+         10 % in nMSE and wrist RMS is retired for this reason: the blends it included are \
+         averages, which the decomposition favours, not better movements.",
+        per_set.join("; ")
     )));
 }
 
@@ -302,9 +350,10 @@ pub fn section(doc: &mut Document, r: &ReproduceResults, figures: &[FigureFiles]
             sets.push(&m.set);
         }
     }
-    for set in sets {
+    for set in &sets {
         set_table(doc, g, set);
     }
+    decomposition(doc, g, &sets);
     sensitivity_table(doc, g);
     doc.para(lit(format!(
         "{} fits in {:.1} s (wall, in parallel).",

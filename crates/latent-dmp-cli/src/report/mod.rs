@@ -42,6 +42,7 @@ pub mod html;
 pub mod markdown;
 pub mod names;
 mod plots;
+pub mod results_md;
 pub mod sections;
 
 use std::fs;
@@ -131,7 +132,8 @@ fn render_figures(r: &ReproduceResults, problems: &mut Vec<String>) -> Vec<Rende
 }
 
 /// Renders the report of `results` into `out_dir` (created if missing): `report.md`,
-/// `index.html` and `figures/*.svg`, `figures/*.png`. Returns the paths written.
+/// `index.html`, `RESULTS.md` (the generated tables of `docs/RESULTS.md`,
+/// [`results_md`]) and `figures/*.svg`, `figures/*.png`. Returns the paths written.
 ///
 /// Every file is written atomically. Sections without data say "not run"; non-finite numbers
 /// are shown as `n/a` and listed under "Data checks"; a figure that cannot be drawn is listed
@@ -172,6 +174,7 @@ pub fn render(results: &ReproduceResults, out_dir: &Path) -> anyhow::Result<Vec<
     for (name, text) in [
         ("report.md", markdown::render(&doc, &files)),
         ("index.html", html::render(&doc, &files)),
+        ("RESULTS.md", results_md::render(results)),
     ] {
         let p = out_dir.join(name);
         fsio::write_atomic(&p, text.as_bytes())
