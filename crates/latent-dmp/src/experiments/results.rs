@@ -435,6 +435,15 @@ pub struct GroundTruthRow {
     /// `calibrated_blend`, `registered_blend`, `joint_dmp`, `mean_demo`, `best_demo`).
     #[serde(flatten)]
     pub baselines: Baselines<Score>,
+    /// Reference: the mean over every real training movement of its scores against the
+    /// held-out one ([`RealReference::real_mean`](crate::pipeline::baselines::RealReference::real_mean)): what a realistic movement scores
+    /// (zero in files written before it existed).
+    #[serde(default)]
+    pub real_mean: Score,
+    /// Spread of the training movements about their mean, in this fold's nMSE
+    /// ([`RealReference::spread_js`](crate::pipeline::baselines::RealReference::spread_js)): `real_mean.js = mean_demo.js + spread_js`.
+    #[serde(default)]
+    pub spread_js: f64,
     /// Reference: best modulation of the model (oracle), when computed.
     pub best_modulation: Option<Score>,
     /// Fit time, seconds.
@@ -459,6 +468,13 @@ pub struct GroundTruthMean {
     /// Baselines and references, as in [`GroundTruthRow`].
     #[serde(flatten)]
     pub baselines: Baselines<Score>,
+    /// Mean of [`GroundTruthRow::real_mean`] over the held-out movements.
+    #[serde(default)]
+    pub real_mean: Score,
+    /// Mean of [`GroundTruthRow::spread_js`] over the held-out movements: the spread term
+    /// of the set (`real_mean.js = mean_demo.js + spread_js` holds for the means too).
+    #[serde(default)]
+    pub spread_js: f64,
     /// Best modulation (oracle), when computed for every held-out movement.
     pub best_modulation: Option<Score>,
 }
