@@ -155,6 +155,8 @@ pub fn generate_coupled(
             g: dmp.goal().to_vec(),
             duration: span,
             frame_time: span / (n - 1) as f64,
+            task_value: None,
+            requested_task: None,
         },
         task_path,
         clearance,
