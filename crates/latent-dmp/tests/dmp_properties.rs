@@ -4,7 +4,7 @@
 
 use latent_dmp::dmp::{
     Basis, DegenerateScaling, Derivatives, Dmp, DmpParams, Formulation, Modulation, Scaling,
-    StartVelocity, finite_difference_derivatives, integrate::integrate_direct, nmse, phase,
+    StartVelocity, finite_difference_derivatives, integrate::integrate_direct, phase,
     spline_derivatives,
 };
 use nalgebra::DMatrix;
