@@ -156,3 +156,100 @@ fn evaluate_one_new_jab(bencher: Bencher) {
         divan::black_box(evaluate(m, Some(&new), &EvaluateOptions::default()).unwrap())
     });
 }
+
+/// Policy improvement: 1000 rollouts of the punch model (latent DMP through the weight
+/// responses, GP mean mapping, the punch-target cost with its forward kinematics), one
+/// thread, one set of buffers.
+#[divan::bench(sample_count = 10, sample_size = 1)]
+fn improve_1000_punch_rollouts(bencher: Bencher) {
+    use latent_dmp::improve::{Cost, LatentPolicy, PunchTarget, RolloutBuffers, Selection};
+    let m = model();
+    let (z0, g, d) = m.resolve(&Request::interpolate(0, 2, 0.5)).unwrap();
+    let policy = LatentPolicy::new(m, z0, g, d, 33, Selection::default()).unwrap();
+    let task = PunchTarget::above_demonstrations(m, 0.05).unwrap();
+    let theta0 = policy.initial();
+    let std = policy.exploration(0.1).unwrap();
+    let thetas: Vec<Vec<f64>> = (0..1000)
+        .map(|k| {
+            theta0
+                .iter()
+                .zip(&std)
+                .enumerate()
+                .map(|(i, (t, s))| t + s * (((k * 31 + i * 17) % 13) as f64 / 6.0 - 1.0))
+                .collect()
+        })
+        .collect();
+    let mut buf = RolloutBuffers::default();
+    bencher.bench_local(|| {
+        let mut total = 0.0;
+        for t in &thetas {
+            total += policy
+                .evaluate(t, &task as &dyn Cost, &mut buf)
+                .unwrap()
+                .cost;
+        }
+        divan::black_box(total);
+    });
+}
+
+/// The same 1000 rollouts without the cost (generation and decoding only).
+#[divan::bench(sample_count = 10, sample_size = 1)]
+fn improve_1000_punch_rollouts_without_cost(bencher: Bencher) {
+    use latent_dmp::improve::{LatentPolicy, RolloutBuffers, Selection};
+    let m = model();
+    let (z0, g, d) = m.resolve(&Request::interpolate(0, 2, 0.5)).unwrap();
+    let policy = LatentPolicy::new(m, z0, g, d, 33, Selection::default()).unwrap();
+    let theta0 = policy.initial();
+    let std = policy.exploration(0.1).unwrap();
+    let mut buf = RolloutBuffers::default();
+    bencher.bench_local(|| {
+        let mut t = theta0.clone();
+        for k in 0..1000 {
+            for (i, (x, s)) in t.iter_mut().zip(&std).enumerate() {
+                *x = theta0[i] + s * (((k * 31 + i * 17) % 13) as f64 / 6.0 - 1.0);
+            }
+            policy.rollout_into(&t, &mut buf).unwrap();
+        }
+        divan::black_box(policy.rollout(&t, &buf).joints[(16, 3)]);
+    });
+}
+
+/// One whole arm via-point improvement (dmpbbo's arm demo: 30 updates of 10 rollouts) of an
+/// SS-GPLVM latent DMP of nine LWR demonstrations (30 samples each), on one thread.
+#[divan::bench(sample_count = 10, sample_size = 1)]
+fn improve_arm_via_point_300_rollouts(bencher: Bencher) {
+    use latent_dmp::improve::{Improve, NoObserver, ViaPoint, improve};
+    use latent_dmp::kinematics::arm_dataset::{ArmDataset, ArmDatasetParams};
+    let params = ArmDatasetParams::default();
+    let data = ArmDataset::generate(&params).unwrap();
+    let seqs = data
+        .joint_sequences(&(0..36).step_by(4).collect::<Vec<_>>())
+        .unwrap();
+    let spec = FitSpec {
+        method: latent_dmp::latent::Method::SsGplvm,
+        latent_dim: 2,
+        iterations: 300,
+        ..FitSpec::default()
+    };
+    let m = LatentDmpModel::fit(&seqs, &spec, ModelMeta::for_trajectories(&seqs, 29.0)).unwrap();
+    let via = ViaPoint::new(nalgebra::Vector3::new(0.6, 0.05, 0.47), 0.5).unwrap();
+    let req = Request::interpolate(4, 4, 0.0);
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .unwrap();
+    bencher.bench_local(|| {
+        let imp = pool.install(|| {
+            improve(
+                &m,
+                &req,
+                &via,
+                "via-point",
+                &Improve::default(),
+                &mut NoObserver,
+            )
+            .unwrap()
+        });
+        divan::black_box(imp.final_cost());
+    });
+}

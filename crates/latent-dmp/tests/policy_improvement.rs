@@ -49,8 +49,17 @@ fn the_via_point_error_falls_and_the_same_seed_gives_the_same_curve_on_1_and_2_t
             .num_threads(threads)
             .build()
             .unwrap();
-        pool.install(|| improve(&model, &req, &via(), "via-point", &opts(15, 3), &mut NoObserver))
-            .unwrap()
+        pool.install(|| {
+            improve(
+                &model,
+                &req,
+                &via(),
+                "via-point",
+                &opts(15, 3),
+                &mut NoObserver,
+            )
+        })
+        .unwrap()
     };
     let one = run(1);
     let two = run(2);
@@ -60,7 +69,15 @@ fn the_via_point_error_falls_and_the_same_seed_gives_the_same_curve_on_1_and_2_t
     let last = one.curve.last().unwrap().task_error.unwrap();
     assert!(last < 0.5 * first, "{first} -> {last}");
     assert_eq!((one.updates, one.rollouts, one.curve.len()), (15, 150, 16));
-    let other = improve(&model, &req, &via(), "via-point", &opts(15, 4), &mut NoObserver).unwrap();
+    let other = improve(
+        &model,
+        &req,
+        &via(),
+        "via-point",
+        &opts(15, 4),
+        &mut NoObserver,
+    )
+    .unwrap();
     assert_ne!(other.curve, one.curve);
 }
 
@@ -68,7 +85,15 @@ fn the_via_point_error_falls_and_the_same_seed_gives_the_same_curve_on_1_and_2_t
 fn the_improved_model_round_trips_and_generates_the_improved_movement() {
     let mut model = arm_model(Method::Pca);
     let req = Request::interpolate(1, 2, 0.5);
-    let imp = improve(&model, &req, &via(), "via-point", &opts(10, 1), &mut NoObserver).unwrap();
+    let imp = improve(
+        &model,
+        &req,
+        &via(),
+        "via-point",
+        &opts(10, 1),
+        &mut NoObserver,
+    )
+    .unwrap();
     let final_error = imp.curve.last().unwrap().task_error.unwrap();
     let before = model.generate(&req, 12).unwrap();
     model.apply_improvement(imp.clone()).unwrap();
@@ -149,7 +174,11 @@ fn bad_settings_costs_selections_and_via_points_are_typed_errors() {
     }
     let nan = FnCost(|_: &Rollout<'_>| f64::NAN);
     match improve(&model, &req, &nan, "t", &opts(5, 0), &mut NoObserver) {
-        Err(ImproveError::NonFiniteCost { update: 0, rollout: None, value }) => {
+        Err(ImproveError::NonFiniteCost {
+            update: 0,
+            rollout: None,
+            value,
+        }) => {
             assert!(value.is_nan())
         }
         other => panic!("{other:?}"),
@@ -173,7 +202,9 @@ fn bad_settings_costs_selections_and_via_points_are_typed_errors() {
         other => panic!("{other:?}"),
     }
     match ViaPoint::new(Vector3::new(1.5, 0.0, 0.3), 0.5) {
-        Err(ImproveError::Unreachable { distance, reach, .. }) => {
+        Err(ImproveError::Unreachable {
+            distance, reach, ..
+        }) => {
             assert!(distance > reach && (reach - 0.868).abs() < 1e-9)
         }
         other => panic!("{other:?}"),

@@ -137,10 +137,10 @@ mod tests {
         let base = dmp.generate(&m, n).unwrap();
         let s = dmp.amplification(&m).unwrap();
         let tau = 0.8;
-        for j in 0..2 {
-            let dz = &g.pos * delta.column(j) * s[j];
-            let dv = &g.vel * delta.column(j) * (s[j] * tau);
-            let da = &g.acc * delta.column(j) * (s[j] * tau * tau);
+        for (j, &sj) in s.iter().enumerate() {
+            let dz = &g.pos * delta.column(j) * sj;
+            let dv = &g.vel * delta.column(j) * (sj * tau);
+            let da = &g.acc * delta.column(j) * (sj * tau * tau);
             for i in 0..n {
                 let scale = 1.0 + moved.acc[(i, j)].abs();
                 assert!((moved.pos[(i, j)] - base.pos[(i, j)] - dz[i]).abs() < 1e-10);
@@ -157,13 +157,20 @@ mod tests {
         let k = dmp.weights().nrows();
         assert!(matches!(
             dmp.with_weights(DMatrix::zeros(k, 2)),
-            Err(DmpError::ShapeMismatch { what: "weights", .. })
+            Err(DmpError::ShapeMismatch {
+                what: "weights",
+                ..
+            })
         ));
         let mut w = DMatrix::zeros(k, 1);
         w[(2, 0)] = f64::NAN;
         assert!(matches!(
             dmp.with_weights(w),
-            Err(DmpError::NonFinite { what: "weights", row: 2, col: 0 })
+            Err(DmpError::NonFinite {
+                what: "weights",
+                row: 2,
+                col: 0
+            })
         ));
     }
 }

@@ -29,14 +29,14 @@ use serde::{Deserialize, Serialize};
 
 use super::ExperimentError;
 use crate::improve::{
-    Improve, ImproveError, LatentPolicy, NoObserver, PiBb, PunchTarget, RolloutBuffers,
-    Selection, ViaPoint, improve,
+    Improve, ImproveError, LatentPolicy, NoObserver, PiBb, PunchTarget, RolloutBuffers, Selection,
+    ViaPoint, improve,
 };
 use crate::kinematics::arm_dataset::{ArmDataset, ArmDatasetParams};
 use crate::kinematics::arm_score::wrap_angle;
 use crate::latent::LatentModel;
-use crate::latent::fit::{AnyModel, FitSpec};
 use crate::latent::Method;
+use crate::latent::fit::{AnyModel, FitSpec};
 use crate::pipeline::{LatentDmpModel, ModelMeta, Request};
 
 /// Configuration of the comparison.
@@ -190,7 +190,12 @@ pub struct ArmViaPointResult {
     pub outside: Vec<SpaceResult>,
 }
 
-fn fit(seqs: &crate::Sequences, method: Method, cfg: &PolicyConfig, fps: f64) -> Result<LatentDmpModel, ExperimentError> {
+fn fit(
+    seqs: &crate::Sequences,
+    method: Method,
+    cfg: &PolicyConfig,
+    fps: f64,
+) -> Result<LatentDmpModel, ExperimentError> {
     let spec = FitSpec {
         method,
         latent_dim: 2,
@@ -198,8 +203,8 @@ fn fit(seqs: &crate::Sequences, method: Method, cfg: &PolicyConfig, fps: f64) ->
         seed: cfg.fit_seed,
         ..FitSpec::default()
     };
-    Ok(LatentDmpModel::fit(seqs, &spec, ModelMeta::for_trajectories(seqs, fps))
-        .map_err(|e| ExperimentError::Kinematics(e.to_string()))?)
+    LatentDmpModel::fit(seqs, &spec, ModelMeta::for_trajectories(seqs, fps))
+        .map_err(|e| ExperimentError::Kinematics(e.to_string()))
 }
 
 fn improve_error(e: ImproveError) -> ExperimentError {
@@ -243,11 +248,15 @@ fn run_space<M: LatentModel + Sync>(
             samples: Some(n),
             seed,
         };
-        let imp = improve(model, &req, via, "via-point", &opts, &mut NoObserver).map_err(improve_error)?;
+        let imp = improve(model, &req, via, "via-point", &opts, &mut NoObserver)
+            .map_err(improve_error)?;
         let (z0, g, d) = model.resolve(&req)?;
-        let policy = LatentPolicy::new(model, z0, g, d, n, selection.clone()).map_err(improve_error)?;
+        let policy =
+            LatentPolicy::new(model, z0, g, d, n, selection.clone()).map_err(improve_error)?;
         let mut buf = RolloutBuffers::default();
-        policy.rollout_into(&imp.params, &mut buf).map_err(improve_error)?;
+        policy
+            .rollout_into(&imp.params, &mut buf)
+            .map_err(improve_error)?;
         let q = policy.rollout(&imp.params, &buf).joints.clone();
         let (o, s) = constraints(&cfg.dataset, &q)?;
         Ok::<_, ExperimentError>((imp, o, s, policy.len()))
@@ -276,8 +285,12 @@ fn run_space<M: LatentModel + Sync>(
             .map(|c| c.rollouts);
         out.rollouts_to_tolerance.push(hit);
         out.final_cost.push(imp.final_cost());
-        out.final_error
-            .push(imp.curve.last().and_then(|c| c.task_error).unwrap_or(f64::NAN));
+        out.final_error.push(
+            imp.curve
+                .last()
+                .and_then(|c| c.task_error)
+                .unwrap_or(f64::NAN),
+        );
         out.orientation_deg.push(*o);
         out.swivel_deg.push(*s);
     }
@@ -310,7 +323,8 @@ fn run_space<M: LatentModel + Sync>(
 /// # Errors
 /// Data set, fit and search failures.
 pub fn arm_via_point(cfg: &PolicyConfig) -> Result<ArmViaPointResult, ExperimentError> {
-    let data = ArmDataset::generate(&cfg.dataset).map_err(|e| ExperimentError::Kinematics(e.to_string()))?;
+    let data = ArmDataset::generate(&cfg.dataset)
+        .map_err(|e| ExperimentError::Kinematics(e.to_string()))?;
     let seqs = data
         .joint_sequences(&cfg.demos)
         .map_err(|e| ExperimentError::Kinematics(e.to_string()))?;
@@ -331,13 +345,26 @@ pub fn arm_via_point(cfg: &PolicyConfig) -> Result<ArmViaPointResult, Experiment
         ..Selection::default()
     };
     for (name, model) in &models {
-        let g = model.generate(&Request::interpolate(cfg.base, cfg.base, 0.0), cfg.dataset.n_samples)?;
-        let e = (via.flange_at(&g.joints).map_err(|e| ExperimentError::Kinematics(e.to_string()))? - via.point).norm();
+        let g = model.generate(
+            &Request::interpolate(cfg.base, cfg.base, 0.0),
+            cfg.dataset.n_samples,
+        )?;
+        let e = (via
+            .flange_at(&g.joints)
+            .map_err(|e| ExperimentError::Kinematics(e.to_string()))?
+            - via.point)
+            .norm();
         initial_error.push((name.to_string(), e));
         in_family.push(run_space(name, model, cfg, &via, &weights)?);
         off.push(run_space(name, model, cfg, &outside, &weights)?);
         if *name != "joint" {
-            off.push(run_space(&format!("{name}+residual"), model, cfg, &outside, &residual)?);
+            off.push(run_space(
+                &format!("{name}+residual"),
+                model,
+                cfg,
+                &outside,
+                &residual,
+            )?);
         }
     }
     Ok(ArmViaPointResult {
@@ -373,7 +400,10 @@ pub struct PunchTargetResult {
 }
 
 /// Largest predictive variance of a latent trajectory (0 for models without one).
-fn max_variance<M: LatentModel>(model: &LatentDmpModel<M>, z: &DMatrix<f64>) -> Result<f64, ExperimentError> {
+fn max_variance<M: LatentModel>(
+    model: &LatentDmpModel<M>,
+    z: &DMatrix<f64>,
+) -> Result<f64, ExperimentError> {
     Ok(model
         .latent
         .predictive_variance(z)
@@ -402,7 +432,9 @@ pub fn punch_target(
     let base = model.generate(&req, n)?;
     let dist = |q: &DMatrix<f64>| -> Result<f64, ExperimentError> {
         let v = model.body.hand_vectors(q, model.hand)?;
-        Ok(v.iter().map(|v| (v - task.target).norm()).fold(f64::INFINITY, f64::min))
+        Ok(v.iter()
+            .map(|v| (v - task.target).norm())
+            .fold(f64::INFINITY, f64::min))
     };
     let initial_error = dist(&base.joints)?;
     let mut family_variance: f64 = 0.0;
@@ -422,7 +454,8 @@ pub fn punch_target(
             seed,
             ..Improve::default()
         };
-        let imp = improve(model, &req, &task, "punch-target", &opts, &mut NoObserver).map_err(improve_error)?;
+        let imp = improve(model, &req, &task, "punch-target", &opts, &mut NoObserver)
+            .map_err(improve_error)?;
         let mut m = model.clone();
         m.apply_improvement(imp.clone()).map_err(improve_error)?;
         let g = m.generate(&m.improved_request().unwrap_or(req.clone()), n)?;

@@ -146,7 +146,9 @@ pub enum ImproveError {
         source: CostFailure,
     },
     /// A task point cannot be reached.
-    #[error("{what} ({x:.3}, {y:.3}, {z:.3}) m is {distance:.3} m from the shoulder; the arm reaches {reach:.3} m")]
+    #[error(
+        "{what} ({x:.3}, {y:.3}, {z:.3}) m is {distance:.3} m from the shoulder; the arm reaches {reach:.3} m"
+    )]
     Unreachable {
         /// Which point.
         what: &'static str,
@@ -268,24 +270,34 @@ pub fn improve<M: LatentModel + Sync>(
 ) -> Result<Improvement, ImproveError> {
     opts.pibb.validate()?;
     let (z0, g, duration) = model.resolve(request)?;
-    let n = opts.samples.unwrap_or_else(|| model.default_samples()).max(2);
+    let n = opts
+        .samples
+        .unwrap_or_else(|| model.default_samples())
+        .max(2);
     let policy = LatentPolicy::new(model, z0, g, duration, n, opts.selection.clone())?;
     let mean0 = policy.initial();
     let std0 = policy.exploration(opts.exploration)?;
     let mut update = 0usize;
-    let out = pibb::minimise(&opts.pibb, &mean0, &std0, opts.seed, observer, |batch, evals| {
-        let r = evaluate_batch(&policy, cost, batch, evals);
-        let u = update;
-        update += 1;
-        r.map_err(|(i, e)| match e {
-            ImproveError::Cost { source, .. } => ImproveError::Cost {
-                update: u,
-                rollout: i.checked_sub(1),
-                source,
-            },
-            e => e,
-        })
-    })?;
+    let out = pibb::minimise(
+        &opts.pibb,
+        &mean0,
+        &std0,
+        opts.seed,
+        observer,
+        |batch, evals| {
+            let r = evaluate_batch(&policy, cost, batch, evals);
+            let u = update;
+            update += 1;
+            r.map_err(|(i, e)| match e {
+                ImproveError::Cost { source, .. } => ImproveError::Cost {
+                    update: u,
+                    rollout: i.checked_sub(1),
+                    source,
+                },
+                e => e,
+            })
+        },
+    )?;
     let (weights, z0, g, duration) = policy.decode(&out.mean)?;
     let updates = out.curve.last().map_or(0, |c| c.update);
     Ok(Improvement {

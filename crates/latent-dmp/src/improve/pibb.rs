@@ -301,7 +301,9 @@ where
     let mut mu = DVector::from_column_slice(mean);
     let mut cov = DMatrix::from_diagonal(&DVector::from_iterator(p, std.iter().map(|s| s * s)));
     let floor: Vec<f64> = match pibb.covariance {
-        CovarianceUpdate::Adapt { min_std, .. } => std.iter().map(|s| (min_std * s).powi(2)).collect(),
+        CovarianceUpdate::Adapt { min_std, .. } => {
+            std.iter().map(|s| (min_std * s).powi(2)).collect()
+        }
         CovarianceUpdate::Decay { .. } => vec![0.0; p],
     };
     let mut batch: Vec<Vec<f64>> = vec![vec![0.0; p]; k + 1];
@@ -487,9 +489,16 @@ mod tests {
     fn the_same_seed_gives_the_same_curve_and_another_seed_another() {
         let pibb = PiBb::default();
         let run = |seed| {
-            minimise(&pibb, &[0.0; 4], &[1.0; 4], seed, &mut NoObserver, quadratic(&OPT))
-                .unwrap()
-                .curve
+            minimise(
+                &pibb,
+                &[0.0; 4],
+                &[1.0; 4],
+                seed,
+                &mut NoObserver,
+                quadratic(&OPT),
+            )
+            .unwrap()
+            .curve
         };
         assert_eq!(run(3), run(3));
         assert_ne!(run(3), run(4));
@@ -515,8 +524,15 @@ mod tests {
             covariance: CovarianceUpdate::Decay { factor: 0.8 },
             ..PiBb::default()
         };
-        let out = minimise(&pibb, &[0.0; 4], &[2.0; 4], 1, &mut NoObserver, quadratic(&OPT))
-            .unwrap();
+        let out = minimise(
+            &pibb,
+            &[0.0; 4],
+            &[2.0; 4],
+            1,
+            &mut NoObserver,
+            quadratic(&OPT),
+        )
+        .unwrap();
         for (u, c) in out.curve.iter().enumerate() {
             assert!((c.exploration - 2.0 * 0.8f64.powi(u as i32)).abs() < 1e-12);
         }
@@ -526,10 +542,28 @@ mod tests {
     fn bad_settings_and_costs_are_typed_errors() {
         let ok = PiBb::default();
         let cases: [(PiBb, &str); 5] = [
-            (PiBb { rollouts_per_update: 0, ..ok }, "rollouts_per_update"),
-            (PiBb { rollouts_per_update: 1, ..ok }, "rollouts_per_update"),
+            (
+                PiBb {
+                    rollouts_per_update: 0,
+                    ..ok
+                },
+                "rollouts_per_update",
+            ),
+            (
+                PiBb {
+                    rollouts_per_update: 1,
+                    ..ok
+                },
+                "rollouts_per_update",
+            ),
             (PiBb { updates: 0, ..ok }, "updates"),
-            (PiBb { eliteness: -1.0, ..ok }, "eliteness"),
+            (
+                PiBb {
+                    eliteness: -1.0,
+                    ..ok
+                },
+                "eliteness",
+            ),
             (
                 PiBb {
                     covariance: CovarianceUpdate::Decay { factor: 0.0 },

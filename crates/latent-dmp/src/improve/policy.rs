@@ -170,6 +170,9 @@ impl<F: Fn(&Rollout<'_>) -> f64 + Sync> Cost for FnCost<F> {
     }
 }
 
+/// The weights (`K × q`), latent start, latent goal and duration (s) of a parameter vector.
+pub type Decoded = (DMatrix<f64>, Vec<f64>, Vec<f64>, f64);
+
 /// Reusable buffers of one rollout (one per thread).
 #[derive(Debug, Default)]
 pub struct RolloutBuffers {
@@ -375,10 +378,7 @@ impl<'m, M: LatentModel> LatentPolicy<'m, M> {
     ///
     /// # Errors
     /// A vector of another length.
-    pub fn decode(
-        &self,
-        theta: &[f64],
-    ) -> Result<(DMatrix<f64>, Vec<f64>, Vec<f64>, f64), ImproveError> {
+    pub fn decode(&self, theta: &[f64]) -> Result<Decoded, ImproveError> {
         self.check_len(theta)?;
         let mut w = self.model.dmp.weights().clone();
         let k = w.nrows();
@@ -447,7 +447,11 @@ impl<'m, M: LatentModel> LatentPolicy<'m, M> {
     ///
     /// # Errors
     /// As [`LatentPolicy::evaluate`], without the cost.
-    pub fn rollout_into(&self, theta: &[f64], buf: &mut RolloutBuffers) -> Result<(), ImproveError> {
+    pub fn rollout_into(
+        &self,
+        theta: &[f64],
+        buf: &mut RolloutBuffers,
+    ) -> Result<(), ImproveError> {
         self.check_len(theta)?;
         let dmp = &self.model.dmp;
         let q = dmp.dim();
@@ -505,8 +509,11 @@ impl<'m, M: LatentModel> LatentPolicy<'m, M> {
         if self.selection.residual {
             let off = self.len() - k * self.model.data_dim();
             for c in 0..buf.joints.ncols() {
-                let d = nalgebra::DVectorView::from_slice(&theta[off + c * k..off + (c + 1) * k], k);
-                buf.joints.column_mut(c).gemv(1.0, &self.response.pos, &d, 1.0);
+                let d =
+                    nalgebra::DVectorView::from_slice(&theta[off + c * k..off + (c + 1) * k], k);
+                buf.joints
+                    .column_mut(c)
+                    .gemv(1.0, &self.response.pos, &d, 1.0);
             }
         }
         if let Some((row, col)) = crate::linalg::find_non_finite(&buf.joints) {

@@ -233,9 +233,8 @@ impl PunchTarget {
 impl Cost for PunchTarget {
     fn cost(&self, r: &Rollout<'_>) -> Result<f64, CostFailure> {
         let d = self.distance(r)?;
-        let mut c = d
-            + self.acceleration_weight * r.mean_squared_acceleration()
-                / self.demonstrated_acceleration;
+        let mut c = d + self.acceleration_weight * r.mean_squared_acceleration()
+            / self.demonstrated_acceleration;
         if self.variance_weight > 0.0
             && let Some(var) = r.predictive_variance()?
         {
