@@ -29,7 +29,6 @@ pub mod eval;
 pub mod experiments;
 pub mod fsio;
 pub mod gp;
-pub mod improve;
 pub mod init;
 mod json;
 pub mod kinematics;

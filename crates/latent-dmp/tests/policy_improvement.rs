@@ -1,6 +1,6 @@
-//! Policy improvement of latent DMPs (`latent_dmp::improve`) on the LWR arm data set.
+//! Policy improvement of latent DMPs (`latent_dmp::pipeline::improve`) on the LWR arm data set.
 
-use latent_dmp::improve::{
+use latent_dmp::pipeline::improve::{
     Cost, CostFailure, FnCost, Improve, ImproveError, NoObserver, PiBb, Rollout, Selection,
     ViaPoint, improve,
 };

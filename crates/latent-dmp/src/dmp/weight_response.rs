@@ -8,7 +8,7 @@
 //! where column $k$ of $G$ ($N \times n$) is the RK4 response to the single input
 //! $\varphi_k(\xi(u))$, and likewise for the velocity ($\tau\,G_v$) and the acceleration
 //! ($\tau^2 G_a$). [`Dmp::weight_response`] returns $G, G_v, G_a$ (normalised time), so that a
-//! caller varying the weights (policy improvement, [`crate::improve`]) generates every
+//! caller varying the weights (policy improvement, [`crate::pipeline::improve`]) generates every
 //! variation in $O(N n d)$ from one generation with the learned weights, without building
 //! responses again. [`Dmp::with_weights`] is the same DMP with other weights.
 //!

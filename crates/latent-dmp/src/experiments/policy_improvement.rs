@@ -1,4 +1,4 @@
-//! Policy improvement in latent and joint space (see [`crate::improve`]): the same PI-BB on
+//! Policy improvement in latent and joint space (see [`crate::pipeline::improve`]): the same PI-BB on
 //! the DMP of an SS-GPLVM latent space, of a PCA latent space and of joint space.
 //!
 //! # Arm via-point
@@ -28,7 +28,7 @@ use nalgebra::{DMatrix, Vector3};
 use serde::{Deserialize, Serialize};
 
 use super::ExperimentError;
-use crate::improve::{
+use crate::pipeline::improve::{
     Improve, ImproveError, LatentPolicy, NoObserver, PiBb, PunchTarget, RolloutBuffers, Selection,
     ViaPoint, improve,
 };

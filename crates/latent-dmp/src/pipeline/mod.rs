@@ -80,6 +80,7 @@ pub mod coupling;
 pub mod demos;
 pub mod evaluate;
 pub mod generator;
+pub mod improve;
 pub mod model;
 pub mod modulation;
 pub mod output;

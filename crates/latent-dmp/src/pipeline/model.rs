@@ -218,9 +218,9 @@ pub struct LatentDmpModel<M = AnyModel> {
     /// Provenance.
     pub provenance: Provenance,
     /// The policy improvement applied to the DMP, with its task, cost and learning curve
-    /// ([`crate::improve`]; files without the field: none).
+    /// ([`crate::pipeline::improve`]; files without the field: none).
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub improvement: Option<crate::improve::Improvement>,
+    pub improvement: Option<crate::pipeline::improve::Improvement>,
 }
 
 /// What to generate.

@@ -35,7 +35,7 @@ pub enum CovarianceUpdate {
 ///
 /// # Example
 /// ```
-/// use latent_dmp::improve::PiBb;
+/// use latent_dmp::pipeline::improve::PiBb;
 /// let p = PiBb::default();
 /// assert_eq!((p.rollouts_per_update, p.eliteness), (10, 10.0));
 /// p.validate().unwrap();
@@ -133,7 +133,7 @@ impl PiBb {
 ///
 /// # Example
 /// ```
-/// use latent_dmp::improve::pibb::cost_weights;
+/// use latent_dmp::pipeline::improve::pibb::cost_weights;
 /// let p = cost_weights(&[1.0, 2.0, 3.0], 10.0);
 /// assert!((p.iter().sum::<f64>() - 1.0).abs() < 1e-15);
 /// assert!((p[2] / p[0] - (-10.0f64).exp()).abs() < 1e-15);
@@ -242,8 +242,8 @@ pub struct Minimised {
 ///
 /// # Example
 /// ```
-/// use latent_dmp::improve::pibb::{minimise, Evaluation, NoObserver};
-/// use latent_dmp::improve::PiBb;
+/// use latent_dmp::pipeline::improve::pibb::{minimise, Evaluation, NoObserver};
+/// use latent_dmp::pipeline::improve::PiBb;
 /// let pibb = PiBb { updates: 60, ..PiBb::default() };
 /// let out = minimise(&pibb, &[3.0, -2.0], &[1.0, 1.0], 7, &mut NoObserver, |batch, out| {
 ///     for (x, e) in batch.iter().zip(out.iter_mut()) {

@@ -58,7 +58,7 @@
 //!
 //! # Example
 //! ```
-//! use latent_dmp::improve::{improve, FnCost, Improve, NoObserver, PiBb, Rollout};
+//! use latent_dmp::pipeline::improve::{improve, FnCost, Improve, NoObserver, PiBb, Rollout};
 //! use latent_dmp::latent::{fit::FitSpec, Method};
 //! use latent_dmp::pipeline::{LatentDmpModel, ModelMeta, Request};
 //! use latent_dmp::Sequences;

@@ -19,7 +19,7 @@ use crate::pipeline::{LatentDmpModel, PipelineError};
 ///
 /// # Example
 /// ```
-/// use latent_dmp::improve::Selection;
+/// use latent_dmp::pipeline::improve::Selection;
 /// let s: Selection = "weights,tau".parse().unwrap();
 /// assert_eq!(s, Selection { tau: true, ..Selection::default() });
 /// let one: Selection = "weights:1,goal".parse().unwrap();
@@ -158,7 +158,7 @@ pub trait Cost: Sync {
 ///
 /// # Example
 /// ```
-/// use latent_dmp::improve::{Cost, FnCost, Rollout};
+/// use latent_dmp::pipeline::improve::{Cost, FnCost, Rollout};
 /// let c = FnCost(|r: &Rollout<'_>| r.joints[(r.joints.nrows() - 1, 0)].powi(2));
 /// assert_eq!(c.describe(), "user-supplied cost");
 /// ```

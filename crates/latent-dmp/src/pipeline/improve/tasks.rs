@@ -28,7 +28,7 @@ pub const ACCELERATION_WEIGHT: f64 = 1e-4;
 ///
 /// # Example
 /// ```
-/// use latent_dmp::improve::ViaPoint;
+/// use latent_dmp::pipeline::improve::ViaPoint;
 /// use nalgebra::Vector3;
 /// let v = ViaPoint::new(Vector3::new(0.6, 0.0, 0.45), 0.5).unwrap();
 /// assert!(ViaPoint::new(Vector3::new(2.0, 0.0, 0.3), 0.5).is_err());
