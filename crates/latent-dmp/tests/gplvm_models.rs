@@ -578,3 +578,84 @@ fn defaults_and_auto_traits() {
     let js = serde_json::to_string(&p).unwrap();
     assert_eq!(serde_json::from_str::<GplvmParams>(&js).unwrap(), p);
 }
+
+/// The reuse of one long run by the convergence study: the model kept at limit k is the
+/// model of a fresh fit limited to k iterations, bitwise (latent points, kernel, posterior,
+/// optimiser report), for every GPLVM-family method through `fit_checkpoints`.
+#[test]
+fn checkpoint_at_k_is_the_fit_limited_to_k() {
+    use latent_dmp::init::Init;
+    use latent_dmp::latent::fit::{FitSpec, fit, fit_checkpoints};
+    let (seqs, _) = random_problem(3, 3, 8, 5);
+    let limits = [4, 17, 40];
+    for method in [
+        Method::Gplvm,
+        Method::GplvmBack,
+        Method::Gpdm,
+        Method::SsGplvm,
+    ] {
+        let spec = FitSpec {
+            method,
+            init: Init::Pca,
+            seed: 5,
+            ..FitSpec::default()
+        };
+        let kept = fit_checkpoints(&spec, &seqs, &limits, &mut latent_dmp::optim::Silent).unwrap();
+        assert_eq!(kept.len(), limits.len());
+        for (model, &k) in kept.iter().zip(&limits) {
+            let fresh = fit(
+                &FitSpec {
+                    iterations: k,
+                    ..spec.clone()
+                },
+                &seqs,
+            )
+            .unwrap();
+            assert_eq!(model.fit_report().iterations, k, "{method} at {k}");
+            assert!(
+                model == &fresh,
+                "{method}: checkpoint at {k} differs from a fit of {k}"
+            );
+        }
+    }
+}
+
+/// A limit beyond the iteration where the tolerances stopped the run gets the converged
+/// model, as a fit with that limit does; L-BFGS and an empty list of limits are refused.
+#[test]
+fn checkpoints_after_convergence_and_refusals() {
+    let seqs = anchor_sequences();
+    let x0 = ppca(seqs.y(), 2);
+    let loose = GplvmParams {
+        x_tolerance: 1e3,
+        f_tolerance: 1e3,
+        ..GplvmParams::default()
+    };
+    let kept = loose
+        .fit_checkpoints(&seqs, &x0, &[1, 300], &mut latent_dmp::optim::Silent)
+        .unwrap();
+    let fresh = GplvmParams {
+        iterations: 300,
+        ..loose.clone()
+    }
+    .fit(&seqs, &x0)
+    .unwrap();
+    assert_eq!(fresh.report().stop, StopReason::Converged);
+    assert!(fresh.report().iterations < 300);
+    assert_eq!(kept[1], fresh);
+    let lbfgs = GplvmParams {
+        optimiser: Optimiser::Lbfgs,
+        ..GplvmParams::default()
+    };
+    assert!(matches!(
+        lbfgs.fit_checkpoints(&seqs, &x0, &[5], &mut latent_dmp::optim::Silent),
+        Err(GplvmError::InvalidParameter {
+            name: "optimiser",
+            ..
+        })
+    ));
+    assert!(matches!(
+        loose.fit_checkpoints(&seqs, &x0, &[], &mut latent_dmp::optim::Silent),
+        Err(GplvmError::InvalidParameter { name: "limits", .. })
+    ));
+}

@@ -693,6 +693,72 @@ pub fn fit_observed(
     })
 }
 
+/// One fit per iteration limit at the cost of the longest: for every $k$ in `limits`, the
+/// model [`fit`] returns with `iterations = k` (bitwise), from one SCG run of `max(limits)`
+/// iterations that keeps the iterate after each limit
+/// ([`GplvmParams::fit_checkpoints`]). `spec.iterations` is ignored. GPLVM family only,
+/// full GP (no inducing points).
+///
+/// # Errors
+/// [`FitError::Invalid`] (`method`, `inducing_points`, `iterations`) for a method other than
+/// the GPLVM family, a sparse fit or a limit above [`MAX_ITERATIONS`](crate::limits::MAX_ITERATIONS);
+/// then the errors of [`fit`].
+///
+/// # Example
+/// ```
+/// use latent_dmp::latent::fit::{fit, fit_checkpoints, FitSpec};
+/// use latent_dmp::Sequences;
+/// use nalgebra::DMatrix;
+/// let y = DMatrix::from_fn(20, 3, |i, j| ((i % 10) as f64 * 0.3 + j as f64).sin());
+/// let seqs = Sequences::from_stacked(y, vec![10, 10]).unwrap();
+/// let spec = FitSpec::default();
+/// let models = fit_checkpoints(&spec, &seqs, &[3, 10], &mut latent_dmp::optim::Silent).unwrap();
+/// let ten = fit(&FitSpec { iterations: 10, ..spec }, &seqs).unwrap();
+/// assert_eq!(models[1], ten);
+/// ```
+pub fn fit_checkpoints(
+    spec: &FitSpec,
+    seqs: &Sequences,
+    limits: &[usize],
+    observer: &mut dyn crate::optim::Observer,
+) -> Result<Vec<AnyModel>, FitError> {
+    let invalid = |name, value: String, expected: &str| FitError::Invalid {
+        name,
+        value,
+        expected: expected.to_string(),
+    };
+    if !matches!(
+        spec.method,
+        Method::Gplvm | Method::GplvmBack | Method::Gpdm | Method::SsGplvm
+    ) {
+        return Err(invalid(
+            "method",
+            spec.method.name().to_string(),
+            "one of the GPLVM family (gplvm, gplvm-back, gpdm, ss-gplvm)",
+        ));
+    }
+    if spec.inducing_points.is_some() {
+        return Err(invalid(
+            "inducing_points",
+            format!("{:?}", spec.inducing_points),
+            "none (checkpoints are kept for the full GP only)",
+        ));
+    }
+    let longest = limits.iter().copied().max().unwrap_or(0);
+    FitSpec {
+        iterations: longest,
+        ..spec.clone()
+    }
+    .check(seqs)?;
+    let (x0, _) = initial_latents(spec, seqs, spec.latent_dim)?;
+    let params = spec.gplvm_params(seqs)?;
+    Ok(params
+        .fit_checkpoints(seqs, &x0, limits, observer)?
+        .into_iter()
+        .map(AnyModel::Gplvm)
+        .collect())
+}
+
 /// Shape check of a deserialised model part: `Err("name is RxC, expected rxc")`.
 pub(crate) fn expect_shape(
     name: &str,

@@ -78,9 +78,53 @@ pub struct Iteration {
 /// minimise_observed(Optimiser::Scg, &mut Quad, &[3.0], &OptimOptions::default(), &mut record).unwrap();
 /// assert!(!seen.is_empty() && seen.last().unwrap() < &9.0);
 /// ```
+///
+/// An observer may also keep intermediate iterates ([`Observer::wants_checkpoint`],
+/// [`Observer::checkpoint`]): SCG then hands it, after the iterations it asks for, the point
+/// and the report that a run with that iteration limit would have returned. Since the first
+/// $k$ iterations of a run do not depend on its limit, one long run yields the results of
+/// every shorter one (the checkpoint at $k$ is bitwise the result of a run limited to $k$).
+///
+/// ```
+/// use latent_dmp::optim::{scg, scg_observed, Iteration, Objective, Observer, OptimReport, ScgOptions};
+/// struct Quartic;
+/// impl Objective for Quartic {
+///     fn dim(&self) -> usize { 2 }
+///     fn value_and_gradient(&mut self, x: &[f64], g: &mut [f64]) -> f64 {
+///         g[0] = 4.0 * x[0].powi(3);
+///         g[1] = 2.0 * (x[1] - 1.0);
+///         x[0].powi(4) + (x[1] - 1.0).powi(2)
+///     }
+/// }
+/// struct At(usize, Option<(Vec<f64>, OptimReport)>);
+/// impl Observer for At {
+///     fn iteration(&mut self, _it: &Iteration) {}
+///     fn wants_checkpoint(&mut self, it: &Iteration) -> bool { it.iteration == self.0 }
+///     fn checkpoint(&mut self, x: &[f64], report: &OptimReport) { self.1 = Some((x.to_vec(), report.clone())); }
+/// }
+/// let long = ScgOptions { max_iterations: 50, x_tolerance: 0.0, f_tolerance: 0.0 };
+/// let mut at = At(7, None);
+/// scg_observed(&mut Quartic, &[1.0, 0.0], &long, &mut at).unwrap();
+/// let short = scg(&mut Quartic, &[1.0, 0.0], &ScgOptions { max_iterations: 7, ..long }).unwrap();
+/// assert_eq!(at.1, Some(short));
+/// ```
 pub trait Observer {
     /// Called after every iteration.
     fn iteration(&mut self, it: &Iteration);
+
+    /// Whether [`Observer::checkpoint`] should receive the point after this iteration
+    /// (called after every iteration, before [`Observer::iteration`]; by default never).
+    fn wants_checkpoint(&mut self, it: &Iteration) -> bool {
+        let _ = it;
+        false
+    }
+
+    /// The point after an iteration [`Observer::wants_checkpoint`] asked for, with the report
+    /// a run limited to that many iterations would return (stop reason
+    /// [`StopReason::MaxIterations`]). Only SCG calls it.
+    fn checkpoint(&mut self, x: &[f64], report: &OptimReport) {
+        let _ = (x, report);
+    }
 }
 
 impl<F: FnMut(&Iteration)> Observer for F {
@@ -282,7 +326,8 @@ pub fn minimise<O: Objective + ?Sized>(
     minimise_observed(optimiser, obj, x0, opts, &mut Silent)
 }
 
-/// [`minimise`], reporting every SCG iteration to `observer` (L-BFGS runs report none).
+/// [`minimise`], reporting every SCG iteration to `observer` (L-BFGS runs report none and
+/// give no checkpoints).
 pub fn minimise_observed<O: Objective + ?Sized>(
     optimiser: Optimiser,
     obj: &mut O,

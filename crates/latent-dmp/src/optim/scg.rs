@@ -249,11 +249,30 @@ pub fn scg_observed<O: Objective + ?Sized>(
                 *di = gamma * *di - gi;
             }
         }
-        observer.iteration(&Iteration {
+        let it = Iteration {
             iteration: j,
             max_iterations: opts.max_iterations,
             objective: fold,
-        });
+        };
+        if observer.wants_checkpoint(&it) {
+            // What a run limited to j iterations returns: the loop would end here.
+            let report = OptimReport {
+                optimiser: Optimiser::Scg,
+                stop: StopReason::MaxIterations,
+                iterations: j,
+                initial_objective: f_start,
+                objective: fold,
+                function_evaluations: n_f,
+                gradient_evaluations: n_g,
+                evaluations,
+                rejected_steps: rejected,
+                non_finite_steps,
+                non_finite_probes,
+                trace: trace.clone(),
+            };
+            observer.checkpoint(&x, &report);
+        }
+        observer.iteration(&it);
         j += 1;
     }
     let report = OptimReport {

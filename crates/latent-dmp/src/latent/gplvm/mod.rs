@@ -311,17 +311,159 @@ impl GplvmParams {
             self.optimiser,
             &mut obj,
             &p0,
-            &OptimOptions {
-                max_iterations: self.iterations,
-                x_tolerance: self.x_tolerance,
-                f_tolerance: self.f_tolerance,
-                ..OptimOptions::default()
-            },
+            &self.optim_options(),
             observer,
         )?;
         // Re-evaluate at the returned point to leave its factorisation in the buffers.
         obj.evaluate(&p, None)?;
-        let (x, kernel) = obj.unpack(&p)?;
+        let max_jitter = obj.max_jitter();
+        self.assemble(&obj, seqs, &p, report, max_jitter)
+    }
+
+    fn optim_options(&self) -> OptimOptions {
+        OptimOptions {
+            max_iterations: self.iterations,
+            x_tolerance: self.x_tolerance,
+            f_tolerance: self.f_tolerance,
+            ..OptimOptions::default()
+        }
+    }
+
+    /// One SCG run of `max(limits)` iterations, returning for every iteration limit $k$ in
+    /// `limits` the model a fit with `iterations = k` returns (bitwise: the first $k$ SCG
+    /// iterations do not depend on the limit, and the iterate after iteration $k$ is kept
+    /// through the optimiser's [`Observer::checkpoint`](crate::optim::Observer::checkpoint)).
+    /// A limit at or beyond the iteration where the run stopped on its tolerances gets the
+    /// final model. `self.iterations` is ignored; `observer` sees every iteration.
+    ///
+    /// # Errors
+    /// As [`GplvmParams::fit_observed`]; [`GplvmError::InvalidParameter`] (`optimiser`) for
+    /// L-BFGS, which gives no checkpoints, and (`limits`) for an empty list.
+    ///
+    /// ```
+    /// use latent_dmp::latent::gplvm::GplvmParams;
+    /// use latent_dmp::Sequences;
+    /// use nalgebra::DMatrix;
+    /// let y = DMatrix::from_fn(16, 3, |i, j| ((i as f64) * 0.4 + j as f64).sin());
+    /// let seqs = Sequences::from_stacked(y, vec![8, 8]).unwrap();
+    /// let x0 = DMatrix::from_fn(16, 2, |i, j| if j == 0 { (i % 8) as f64 / 7.0 - 0.5 } else { (i / 8) as f64 - 0.5 });
+    /// let params = GplvmParams::default();
+    /// let models = params.fit_checkpoints(&seqs, &x0, &[5, 20], &mut latent_dmp::optim::Silent).unwrap();
+    /// let short = GplvmParams { iterations: 5, ..params }.fit(&seqs, &x0).unwrap();
+    /// assert_eq!(models[0], short);
+    /// ```
+    pub fn fit_checkpoints(
+        &self,
+        seqs: &Sequences,
+        x0: &DMatrix<f64>,
+        limits: &[usize],
+        observer: &mut dyn crate::optim::Observer,
+    ) -> Result<Vec<Gplvm>, GplvmError> {
+        use crate::optim::{Iteration, Objective, Observer};
+        use std::cell::Cell;
+        if self.optimiser != Optimiser::Scg {
+            return Err(GplvmError::InvalidParameter {
+                name: "optimiser",
+                value: f64::NAN,
+                expected: "SCG (the only optimiser that gives checkpoints)",
+            });
+        }
+        let Some(&longest) = limits.iter().max() else {
+            return Err(GplvmError::InvalidParameter {
+                name: "limits",
+                value: 0.0,
+                expected: "at least one iteration limit",
+            });
+        };
+        /// The objective, publishing the largest jitter so far after every evaluation.
+        struct Tracked<'a> {
+            obj: &'a mut GplvmObjective,
+            max_jitter: &'a Cell<f64>,
+        }
+        impl Objective for Tracked<'_> {
+            fn dim(&self) -> usize {
+                self.obj.dim()
+            }
+            fn value_and_gradient(&mut self, x: &[f64], g: &mut [f64]) -> f64 {
+                let v = self.obj.value_and_gradient(x, g);
+                self.max_jitter.set(self.obj.max_jitter());
+                v
+            }
+        }
+        /// Keeps the point, report and largest jitter after every iteration in `limits`.
+        struct Keep<'a> {
+            limits: &'a [usize],
+            max_jitter: &'a Cell<f64>,
+            kept: Vec<(usize, Vec<f64>, OptimReport, f64)>,
+            inner: &'a mut dyn Observer,
+        }
+        impl Observer for Keep<'_> {
+            fn iteration(&mut self, it: &Iteration) {
+                self.inner.iteration(it);
+            }
+            fn wants_checkpoint(&mut self, it: &Iteration) -> bool {
+                self.limits.contains(&it.iteration)
+            }
+            fn checkpoint(&mut self, x: &[f64], report: &OptimReport) {
+                self.kept.push((
+                    report.iterations,
+                    x.to_vec(),
+                    report.clone(),
+                    self.max_jitter.get(),
+                ));
+            }
+        }
+        let mut obj = GplvmObjective::new(self, seqs, x0)?;
+        let p0 = obj.initial_point();
+        let max_jitter = Cell::new(0.0);
+        let mut keep = Keep {
+            limits,
+            max_jitter: &max_jitter,
+            kept: Vec::new(),
+            inner: observer,
+        };
+        let long = GplvmParams {
+            iterations: longest,
+            ..self.clone()
+        };
+        let (p_end, report_end) = crate::optim::minimise_observed(
+            self.optimiser,
+            &mut Tracked {
+                obj: &mut obj,
+                max_jitter: &max_jitter,
+            },
+            &p0,
+            &long.optim_options(),
+            &mut keep,
+        )?;
+        let kept = keep.kept;
+        let mut models = Vec::with_capacity(limits.len());
+        for &k in limits {
+            let (p, report, jitter_so_far) = match kept.iter().find(|c| c.0 == k) {
+                Some((_, p, r, j)) => (p.as_slice(), r.clone(), *j),
+                None => (p_end.as_slice(), report_end.clone(), max_jitter.get()),
+            };
+            obj.evaluate(p, None)?;
+            // As a run limited to k: its largest jitter, then the re-evaluation's.
+            let jitter = jitter_so_far.max(obj.jitter()).max(obj.dynamics_jitter());
+            let at_k = GplvmParams {
+                iterations: k,
+                ..self.clone()
+            };
+            models.push(at_k.assemble(&obj, seqs, p, report, jitter)?);
+        }
+        Ok(models)
+    }
+
+    fn assemble(
+        &self,
+        obj: &GplvmObjective,
+        seqs: &Sequences,
+        p: &[f64],
+        report: OptimReport,
+        max_jitter: f64,
+    ) -> Result<Gplvm, GplvmError> {
+        let (x, kernel) = obj.unpack(p)?;
         let posterior = GpPosterior::fit(&x, seqs.y(), kernel)?;
         let ratio = kernel.rbf_variance / kernel.white_variance;
         Ok(Gplvm {
@@ -333,9 +475,9 @@ impl GplvmParams {
             y: seqs.y().clone(),
             lengths: seqs.lengths().to_vec(),
             dynamics_bias: obj.dynamics_bias(),
-            back_weights: obj.back_weights(&p),
+            back_weights: obj.back_weights(p),
             jitter: posterior.jitter(),
-            max_fit_jitter: obj.max_jitter(),
+            max_fit_jitter: max_jitter,
             report,
             collapse: Collapse {
                 ratio,
