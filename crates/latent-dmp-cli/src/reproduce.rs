@@ -178,6 +178,9 @@ pub fn run(opts: &ReproduceOptions) -> Result<ReproduceResults> {
         .collect();
     let fig7 = fig7(&data, opts.seed)?;
     let punch_seconds = t_punch.elapsed().as_secs_f64();
+    let b = bar(&mp, "Iterations", opts.progress);
+    let convergence = latent_dmp::experiments::convergence::run(&data, &pcfg, opts.quick, &b)?;
+    b.0.finish();
 
     // Beyond the paper: generated movements against real ones.
     let gt_sets = ground_truth::load_sets(&opts.data_dir, 2, 33)?;
@@ -350,6 +353,7 @@ pub fn run(opts: &ReproduceOptions) -> Result<ReproduceResults> {
         findings: Vec::new(),
         dmp_sensitivity,
         ground_truth,
+        convergence,
     };
     results.findings = findings::check(&results);
     results.timing.total_seconds = start.elapsed().as_secs_f64();

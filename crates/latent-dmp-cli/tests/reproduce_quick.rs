@@ -155,6 +155,55 @@ fn check_ground_truth(g: &Value) {
     }
 }
 
+/// The convergence study: the key exists, limits increase, every value is finite, and the
+/// row at Table II's own limit is Table II's row for that cell (same fit, kept at that
+/// iteration of the study's longer run).
+fn check_convergence(js: &Value, typed: &ReproduceResults) {
+    assert!(
+        js.get("convergence").is_some(),
+        "results.json lacks key convergence"
+    );
+    let c = &typed.convergence;
+    assert!(!c.limits.is_empty());
+    assert!(c.limits.windows(2).all(|w| w[0] < w[1]), "{:?}", c.limits);
+    assert_eq!(c.table2_iterations, typed.config.iterations);
+    assert!(c.limits.contains(&c.table2_iterations));
+    assert!(c.n_fits > 0 && c.seconds.is_finite());
+    assert_eq!(c.rows.len(), c.n_fits * (c.limits.len() + 1));
+    for r in &c.rows {
+        for v in [
+            r.row.e_r_mean,
+            r.row.e_r_median,
+            r.row.e_m_ls_mean,
+            r.row.e_m_ls_median,
+            r.row.e_m_js_mean,
+            r.row.e_m_js_median,
+            r.row.objective,
+        ] {
+            assert!(v.is_finite(), "{r:?}");
+        }
+        assert!(r.iterations <= r.limit.unwrap_or(c.tolerance_cap));
+    }
+    for m in &c.means {
+        assert!(m.e_m_js_mean.is_finite() && m.e_r_mean.is_finite(), "{m:?}");
+    }
+    let mut compared = 0;
+    for r in c
+        .rows
+        .iter()
+        .filter(|r| r.limit == Some(c.table2_iterations))
+    {
+        let t = typed
+            .table2
+            .iter()
+            .find(|t| t.method == r.row.method && t.init == r.row.init)
+            .expect("Table II has the cell");
+        assert_eq!(&r.row, t, "{} {}", t.method, t.init);
+        compared += 1;
+    }
+    assert_eq!(compared, c.n_fits);
+}
+
 #[test]
 fn quick_reproduce_writes_a_valid_report() {
     let out = std::env::temp_dir().join(format!("latent-dmp-quick-{}", std::process::id()));
@@ -215,8 +264,10 @@ fn quick_reproduce_writes_a_valid_report() {
             .expect("default row");
         assert_eq!(row.e_m_js_mean, t.e_m_js_mean, "{} {}", t.method, t.init);
     }
+    check_convergence(&js, &typed);
     let report = std::fs::read_to_string(out.join("report.md")).unwrap();
     assert!(report.contains("DMP learning parameters"));
+    assert!(report.contains("Convergence — Table II against the optimiser's iteration limit"));
     assert!(Path::new(&out.join("figures/dmp_sensitivity.svg")).exists());
     let model = std::fs::read_dir(out.join("models"))
         .unwrap()

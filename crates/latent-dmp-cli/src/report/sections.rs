@@ -69,6 +69,7 @@ pub fn build(r: &ReproduceResults, figures: &[FigureFiles], problems: &[String])
     configuration(&mut doc, r);
     timing(&mut doc, r);
     table2(&mut doc, r, figures);
+    convergence(&mut doc, r);
     fig6(&mut doc, r, figures);
     margins(&mut doc, r, figures);
     floor(&mut doc, r);
@@ -318,6 +319,125 @@ fn table2(doc: &mut Document, r: &ReproduceResults, figures: &[FigureFiles]) {
         "table2",
         rich("**Table II as a chart.** Joint-space modulation error e_{m}^{JS} (mean nMSE, log scale) per method and init; bars: this run, crosses: the paper's value. ")
             .push(caption),
+    );
+}
+
+/// Table II's errors of the GPLVM family against the iteration limit (`convergence`).
+fn convergence(doc: &mut Document, r: &ReproduceResults) {
+    doc.heading(
+        2,
+        "Convergence — Table II against the optimiser's iteration limit",
+        "convergence",
+    );
+    let c = &r.convergence;
+    if c.rows.is_empty() {
+        not_run(doc, "the convergence study");
+        return;
+    }
+    let stop_label = |limit: Option<usize>| match limit {
+        Some(k) if k == c.table2_iterations => format!("{k} (Table II)"),
+        Some(k) => k.to_string(),
+        None => format!("tolerance (≤ {})", c.tolerance_cap),
+    };
+    let methods = ordered_methods(
+        c.means
+            .iter()
+            .map(|m| m.method.as_str())
+            .filter(|m| *m != "all"),
+    );
+    let mut stops: Vec<Option<usize>> = c.limits.iter().map(|&k| Some(k)).collect();
+    stops.push(None);
+    let mean_of = |method: &str, limit: Option<usize>| {
+        c.means
+            .iter()
+            .find(|m| m.method == method && m.limit == limit)
+    };
+    let mut header = vec![
+        "stop".to_string(),
+        "iterations (mean)".into(),
+        "converged".into(),
+        "e_{r}".into(),
+        "e_{m}^{LS}".into(),
+        "e_{m}^{JS}".into(),
+        "e_{m}^{JS} median".into(),
+    ];
+    header.extend(
+        methods
+            .iter()
+            .map(|m| format!("{} e_{{m}}^{{JS}}", method_label(m))),
+    );
+    let mut align = vec![Align::Left];
+    align.extend(vec![Align::Right; header.len() - 1]);
+    let body = stops
+        .iter()
+        .filter_map(|&limit| {
+            let all = mean_of("all", limit)?;
+            let mut row = vec![
+                lit(stop_label(limit)),
+                lit(fixed(all.iterations, 0)),
+                lit(format!("{}/{}", all.n_converged, all.n_cells)),
+                lit(num(all.e_r_mean)),
+                lit(num(all.e_m_ls_mean)),
+                Rich(vec![super::document::Inline::Strong(num(all.e_m_js_mean))]),
+                lit(num(all.e_m_js_median)),
+            ];
+            row.extend(
+                methods
+                    .iter()
+                    .map(|m| lit(mean_of(m, limit).map_or("–".into(), |x| num(x.e_m_js_mean)))),
+            );
+            Some(row)
+        })
+        .collect();
+    doc.table(
+        Some(lit(format!(
+            "Means over the {} cells (method × init) of Table II's per-cell means (and, for the median column, medians), one SCG run per cell kept at every limit; tolerance stop: {}. {} SCG runs in {}.",
+            c.n_fits,
+            c.tolerance,
+            c.n_fits,
+            duration(c.seconds)
+        ))),
+        Table {
+            header: header.iter().map(|h| rich(h)).collect(),
+            align,
+            rows: body,
+        },
+    );
+    let cells = ordered_rows(
+        c.rows
+            .iter()
+            .map(|x| (x.row.method.as_str(), x.row.init.as_str())),
+    );
+    let mut header = vec!["method".to_string(), "init".into()];
+    header.extend(stops.iter().map(|&l| stop_label(l)));
+    let mut align = vec![Align::Left, Align::Left];
+    align.extend(vec![Align::Right; stops.len()]);
+    let body = cells
+        .iter()
+        .map(|(m, i)| {
+            let mut row = vec![lit(method_label(m)), lit(init_label(i))];
+            row.extend(stops.iter().map(|&limit| {
+                let cell = c
+                    .rows
+                    .iter()
+                    .find(|x| &x.row.method == m && &x.row.init == i && x.limit == limit);
+                lit(cell.map_or("–".into(), |x| match limit {
+                    None => format!("{} ({} it.)", num(x.row.e_m_js_mean), x.iterations),
+                    Some(_) => num(x.row.e_m_js_mean),
+                }))
+            }));
+            row
+        })
+        .collect();
+    doc.table(
+        Some(rich(
+            "Per cell: e_{m}^{JS} mean at each stop (the tolerance stop with the iterations it ran).",
+        )),
+        Table {
+            header: header.iter().map(|h| rich(h)).collect(),
+            align,
+            rows: body,
+        },
     );
 }
 

@@ -161,6 +161,21 @@ fn fit_one(
     let t0 = std::time::Instant::now();
     let model = crate::latent::fit::fit(&spec, &data.seqs)?;
     let seconds = t0.elapsed().as_secs_f64();
+    evaluate(data, cfg, &spec, model, seconds, var, mask)
+}
+
+/// Table II's errors of a model fitted by `spec` (any fit: [`table2`]'s own, or a checkpoint
+/// of the convergence study), with the data variance `var` and the mask of varying
+/// dimensions `mask` of [`table2`].
+pub(crate) fn evaluate(
+    data: &PunchData,
+    cfg: &PunchConfig,
+    spec: &FitSpec,
+    model: AnyModel,
+    seconds: f64,
+    var: &DVector<f64>,
+    mask: &[bool],
+) -> Result<PunchFit, ExperimentError> {
     let errors = modulation::modulation_errors(&model, &data.seqs, &cfg.dmp, var, mask, None)?;
     Ok(PunchFit {
         method: spec.method,
@@ -173,6 +188,20 @@ fn fit_one(
         errors,
         seconds,
     })
+}
+
+/// The fit of Table II's cell (`method`, `init`) for a method that takes an initialisation:
+/// the configuration's latent dimension, iterations and σ², and the cell's own seed.
+pub fn table2_spec(cfg: &PunchConfig, method: Method, init: Init) -> FitSpec {
+    FitSpec {
+        method,
+        init,
+        latent_dim: cfg.latent_dim,
+        iterations: cfg.iterations,
+        sigma2: cfg.sigma2,
+        seed: job_seed(cfg.seed, &[1, method as u64, init as u64]),
+        ..FitSpec::default()
+    }
 }
 
 /// Table II: every method × init, plus joint space and PCA with 2 and 10 dimensions.
@@ -210,12 +239,7 @@ pub fn table2(
     for &m in &cfg.methods {
         if m.uses_init() {
             for &init in &cfg.inits {
-                specs.push(FitSpec {
-                    method: m,
-                    init,
-                    seed: job_seed(cfg.seed, &[1, m as u64, init as u64]),
-                    ..base.clone()
-                });
+                specs.push(table2_spec(cfg, m, init));
             }
         } else if !matches!(m, Method::Joint | Method::Pca) {
             specs.push(FitSpec {

@@ -66,6 +66,16 @@ pub struct ReproduceResults {
     /// straight left jabs and right crosses of 13_17; empty in results written before it).
     #[serde(default)]
     pub ground_truth: super::ground_truth::GroundTruth,
+    /// Beyond the paper: Table II's errors of the GPLVM family against the optimiser's
+    /// iteration limit (250 … 5000) and at netlab's tolerance stop
+    /// ([`super::convergence`]): `limits`, `tolerance` (the rule in words),
+    /// `tolerance_cap`, `table2_iterations` (Table II's own limit, whose rows equal Table
+    /// II's), `rows` (per cell and stop: `limit` or `null` for the tolerance stop,
+    /// `iterations` run, `row` a [`Table2Row`]), `means` (per method and `all`, per stop:
+    /// means over cells of the per-cell means and medians, iterations, cells converged),
+    /// `n_fits` and `seconds`. Empty in results written before it.
+    #[serde(default)]
+    pub convergence: super::convergence::Convergence,
 }
 
 /// One (DMP parameter set, fitted punch model) cell of the DMP sensitivity study.
