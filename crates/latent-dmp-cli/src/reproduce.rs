@@ -181,6 +181,13 @@ pub fn run(opts: &ReproduceOptions) -> Result<ReproduceResults> {
     let b = bar(&mp, "Iterations", opts.progress);
     let convergence = latent_dmp::experiments::convergence::run(&data, &pcfg, opts.quick, &b)?;
     b.0.finish();
+    log(
+        opts,
+        &format!(
+            "Convergence: {} runs in {:.1} s",
+            convergence.n_fits, convergence.seconds
+        ),
+    );
 
     // Beyond the paper: generated movements against real ones.
     let gt_sets = ground_truth::load_sets(&opts.data_dir, 2, 33)?;

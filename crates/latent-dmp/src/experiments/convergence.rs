@@ -20,6 +20,27 @@
 //! The means over cells ([`ConvergenceMean`], per method and over all cells, `method = "all"`)
 //! are what the choice of the library's default limit is made on; Table II itself stays at
 //! the paper's 500.
+//!
+//! # Measured (seed 1, `latent-dmp reproduce`)
+//! Means over cells of Table II's per-cell $e_m^{JS}$ means (overall: 24 cells; per method:
+//! 6 inits); the tolerance stop met the tolerances in 7 of 24 cells by 5000 iterations (all
+//! six SS-GPLVM fits, after 978–4488 iterations; one GPLVM fit), so it equals the
+//! 5000 row here:
+//!
+//! | stop | mean iterations | all | all, medians | $e_r$ | GPLVM | GPLVM+back | GPDM | SS-GPLVM |
+//! |---|---|---|---|---|---|---|---|---|
+//! | 250 | 248 | 0.829 | 0.541 | 0.094 | 1.019 | **0.654** | 1.466 | 0.174 |
+//! | 500 (Table II, default) | 488 | 0.694 | 0.520 | 0.099 | 1.021 | 0.753 | **0.852** | **0.149** |
+//! | 1000 | 966 | **0.687** | **0.491** | 0.092 | **0.956** | 0.741 | 0.876 | 0.176 |
+//! | 2000 | 1866 | 0.719 | 0.531 | 0.090 | 0.971 | 0.795 | 0.939 | 0.172 |
+//! | 5000 / tolerance | 4143 | 0.734 | 0.535 | **0.089** | 0.976 | 0.858 | 0.931 | 0.172 |
+//!
+//! Longer fits reconstruct better ($e_r$ falls by 10 %) but do not modulate better: the
+//! overall mean is flat between 500 and 1000 (−1 %) and worse converged (+6 %), and the
+//! SS-GPLVM, the library's default method, is best at 500 (converged: lines 0.078 → 0.061
+//! and PPCA 0.093 → 0.067 gain, LE 0.068 → 0.272 loses). The default therefore stays at 500
+//! iterations ([`FitSpec::default`](crate::latent::fit::FitSpec)), the paper's and GPmat's
+//! setting; a fit run to convergence is `iterations` ≥ 5000 (netlab's tolerances stop it).
 
 use super::punch::{self, PunchConfig, PunchData};
 use super::results::Table2Row;

@@ -217,7 +217,9 @@ pub struct FitSpec {
     pub init_params: InitParams,
     /// Latent dimension $q$ (ignored by `joint`; GTM is always 2-D).
     pub latent_dim: usize,
-    /// Optimiser iterations (GPLVM family, UKR).
+    /// Optimiser iterations (GPLVM family, UKR). Default 500, the paper's (GPmat's) limit;
+    /// on Table II's punches longer fits reconstruct better but modulate no better on
+    /// average ([`crate::experiments::convergence`]).
     pub iterations: usize,
     /// σ² of the simple sequence prior.
     pub sigma2: f64,
