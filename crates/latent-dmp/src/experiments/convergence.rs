@@ -3,7 +3,7 @@
 //! The paper (and GPmat's `fgplvmOptimise`) runs netlab SCG for at most 500 iterations; on
 //! the punches every GPLVM-family fit stops at that limit, not on netlab's tolerances
 //! ($\max_i|\alpha d_i| < 10^{-4}$ **and** $|f_{\text{new}} - f_{\text{old}}| < 10^{-4}$,
-//! [`crate::optim::scg`]). For every cell of Table II in the GPLVM family (gplvm,
+//! [`crate::optim::scg()`]). For every cell of Table II in the GPLVM family (gplvm,
 //! gplvm-back, gpdm, ss-gplvm × the initialisations) this study reports Table II's errors
 //! ($e_r$, $e_m^{LS}$, $e_m^{JS}$: means and medians over data dimensions and ordered pairs,
 //! computed by [`PunchFit::row`](super::punch::PunchFit::row)) at each iteration limit of
