@@ -8,6 +8,7 @@
 //! number of threads.
 
 pub mod arm;
+pub mod convergence;
 pub mod dmp_sensitivity;
 pub mod findings;
 pub mod ground_truth;
@@ -92,6 +93,8 @@ pub enum Phase {
     DmpSensitivity,
     /// Fig. 9(a): the SS-GPLVM fits per template and σ².
     Fig9a,
+    /// The convergence study: Table II's GPLVM-family cells at several iteration limits.
+    Convergence,
     /// The ground-truth benchmark: folds (baselines), then fits.
     GroundTruth,
     /// Fig. 6: the arm jobs.
@@ -99,12 +102,14 @@ pub enum Phase {
 }
 
 impl Phase {
-    /// Short label (`Table II`, `DMP sensitivity`, `Fig. 9(a)`, `Ground truth`, `Fig. 6`).
+    /// Short label (`Table II`, `DMP sensitivity`, `Fig. 9(a)`, `Convergence`, `Ground truth`,
+    /// `Fig. 6`).
     pub fn label(self) -> &'static str {
         match self {
             Phase::Table2 => "Table II",
             Phase::DmpSensitivity => "DMP sensitivity",
             Phase::Fig9a => "Fig. 9(a)",
+            Phase::Convergence => "Convergence",
             Phase::GroundTruth => "Ground truth",
             Phase::Fig6 => "Fig. 6",
         }

@@ -211,6 +211,17 @@ pub fn reproduce(
     let fig7 = fig7(&data, cfg.seed)?;
     let punch_seconds = t_punch.elapsed().as_secs_f64();
 
+    // Beyond the paper: Table II's errors against the iteration limit.
+    progress.phase(Phase::Convergence);
+    let convergence = super::convergence::run(&data, &pcfg, cfg.quick, progress)?;
+    progress.phase_done(
+        Phase::Convergence,
+        &format!(
+            "{} runs in {:.1} s",
+            convergence.n_fits, convergence.seconds
+        ),
+    );
+
     // Beyond the paper: generated movements against real ones.
     let gt_sets = ground_truth::load_sets(&cfg.data_dir, 2, PUNCH_FRAMES)?;
     progress.phase(Phase::GroundTruth);
@@ -323,6 +334,7 @@ pub fn reproduce(
         findings: Vec::new(),
         dmp_sensitivity,
         ground_truth,
+        convergence,
     };
     results.findings = findings::check(&results);
     results.timing.total_seconds = start.elapsed().as_secs_f64();
