@@ -269,10 +269,9 @@ fn paths_after(rest: &str, base: &[String], out: &mut BTreeSet<String>) {
     let after = &rest[first.len()..];
     if let Some(r) = after.strip_prefix("::") {
         let second = ident(r);
+        // `crate::a::{x, y}`: only the top module `a` is recorded.
         if !second.is_empty() {
             path.push(second.to_string());
-        } else if r.starts_with('{') && path.len() == 1 {
-            // crate::a::{x, y}: only the top module matters at depth one.
         }
     }
     out.insert(path[0].clone());
@@ -372,10 +371,13 @@ fn violations() -> Vec<String> {
                 continue;
             };
             // `top::sub`: only a submodule row restricts the siblings of its own module.
-            if key.contains("::") && r_top == top && r != key && modules.contains(&r) {
-                if !allowed.contains(&r) {
-                    bad.push(format!("{}: {key} -> {r}", rel.display()));
-                }
+            if key.contains("::")
+                && r_top == top
+                && r != key
+                && modules.contains(&r)
+                && !allowed.contains(&r)
+            {
+                bad.push(format!("{}: {key} -> {r}", rel.display()));
             }
         }
     }
