@@ -666,7 +666,7 @@ fn model_of(
     let t0 = std::time::Instant::now();
     let model = LatentDmpModel::fit(&seqs, &spec, meta)?;
     let fit_seconds = t0.elapsed().as_secs_f64();
-    let g = model.generate(
+    let g = model.generate_nearest(
         &Request::task(fold.task_value).extrapolating(),
         real.nrows(),
     )?;
@@ -685,7 +685,7 @@ fn model_of(
                 if let Some(t) = m.task.as_mut() {
                     t.mode = mode;
                 }
-                let y = m.generate(
+                let y = m.generate_nearest(
                     &Request::task(fold.task_value).extrapolating(),
                     real.nrows(),
                 )?;

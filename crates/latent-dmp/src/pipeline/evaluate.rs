@@ -553,7 +553,7 @@ pub fn evaluate<M: LatentModel>(
                 None => TaskValue::from(model.body.peak_hand_height(&y, model.hand)?),
             };
             let y3 = model
-                .generate(&Request::task(h.clone()).extrapolating(), t)?
+                .generate_nearest(&Request::task(h.clone()).extrapolating(), t)?
                 .joints;
             extrapolated = reg.outside(h.as_slice());
             task_value = Some(h);
@@ -577,7 +577,9 @@ pub fn evaluate<M: LatentModel>(
             let judge = Judge::new(&model.body, model.hand, model.training.y(), y.clone())?;
             let moves = baseline_movements(&training, &values, &judge, &model.provenance.dmp)?;
             let scored = moves.try_map(|m| judge.score(m))?;
-            let y3 = model.generate(&Request::task(h).extrapolating(), t)?.joints;
+            let y3 = model
+                .generate_nearest(&Request::task(h).extrapolating(), t)?
+                .joints;
             task_scores = Some((judge.score(&y3)?, scored));
         }
         let pick = |f: fn(&Baselines<Score>) -> f64| task_scores.as_ref().map(|(_, b)| f(b));

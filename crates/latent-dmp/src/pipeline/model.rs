@@ -364,6 +364,16 @@ pub struct FitReport {
     pub collapsed: bool,
 }
 
+/// How a one-dimensional calibration treats a value that no scanned movement reaches.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Reach {
+    /// Refused with the reachable range; with extrapolation the scan covers the value.
+    Refuse,
+    /// Answered by the nearest scanned movement; the scan is the demonstrated range widened
+    /// by its width.
+    Nearest,
+}
+
 /// Description of caller-given task values in a model's task regression.
 pub const GIVEN_TASK_PARAMETER: &str = "task parameter (given with the demonstrations)";
 
@@ -917,6 +927,18 @@ impl<M: LatentModel> LatentDmpModel<M> {
     /// calibrated map does not reach ([`PipelineError::TaskUnreachable`]); generation errors
     /// of the calibration.
     pub fn resolve(&self, req: &Request) -> Result<(Vec<f64>, Vec<f64>, f64), PipelineError> {
+        self.resolve_reaching(req, Reach::Refuse, None)
+    }
+
+    /// [`resolve`](Self::resolve) with the calibration's treatment of unreached values
+    /// `reach`, on `generator` (default: one of [`default_samples`](Self::default_samples)
+    /// poses).
+    fn resolve_reaching(
+        &self,
+        req: &Request,
+        reach: Reach,
+        generator: Option<&mut Generator<'_, M>>,
+    ) -> Result<(Vec<f64>, Vec<f64>, f64), PipelineError> {
         let (z0, g, duration) = self.resolve_map(req)?;
         let (Target::Task { value }, Some(reg)) = (&req.target, &self.task) else {
             return Ok((z0, g, duration));
@@ -927,9 +949,13 @@ impl<M: LatentModel> LatentDmpModel<M> {
         if reg.mode != TaskMode::Calibrated {
             return Ok((z0, g, duration));
         }
-        let mut generator = Generator::new(self, self.default_samples().max(2))?;
-        let (z0, g, d) =
-            self.calibrated_task_function(f, value, req.extrapolate, &mut generator)?;
+        let (z0, g, d) = match generator {
+            Some(generator) => self.calibrate(f, value, req.extrapolate, reach, generator)?,
+            None => {
+                let mut generator = Generator::new(self, self.default_samples().max(2))?;
+                self.calibrate(f, value, req.extrapolate, reach, &mut generator)?
+            }
+        };
         Ok((z0, g, d / req.tau.unwrap_or(1.0)))
     }
 
@@ -1118,7 +1144,35 @@ impl<M: LatentModel> LatentDmpModel<M> {
     pub fn generate(&self, req: &Request, n: usize) -> Result<Generated, PipelineError> {
         let mut generator = Generator::new(self, n)?;
         let (z0, g, duration) = self.resolve(req)?;
+        self.generated(req, &mut generator, z0, g, duration)
+    }
+
+    /// What the evaluation and the ground-truth study generate for a task value: as
+    /// [`generate`](Self::generate) before requests were checked for their reach, i.e. the
+    /// calibration on movements of `n` poses over the demonstrated range widened by its
+    /// width, answering a value no scanned movement reaches by the nearest one (the
+    /// measured value in [`Generated::task_value`] says how near), so that every fold is
+    /// judged and the published numbers stay reproducible.
+    pub(crate) fn generate_nearest(
+        &self,
+        req: &Request,
+        n: usize,
+    ) -> Result<Generated, PipelineError> {
+        let mut generator = Generator::new(self, n)?;
+        let (z0, g, duration) = self.resolve_reaching(req, Reach::Nearest, Some(&mut generator))?;
+        self.generated(req, &mut generator, z0, g, duration)
+    }
+
+    fn generated(
+        &self,
+        req: &Request,
+        generator: &mut Generator<'_, M>,
+        z0: Vec<f64>,
+        g: Vec<f64>,
+        duration: f64,
+    ) -> Result<Generated, PipelineError> {
         generator.generate(&z0, &g)?;
+        let n = generator.poses().nrows();
         let task_value = match self.measured_task_function() {
             Some(f) => Some(f.evaluate(&self.body, self.hand, generator.poses())?),
             None => None,
@@ -1175,6 +1229,17 @@ impl<M: LatentModel> LatentDmpModel<M> {
         extrapolate: bool,
         generator: &mut Generator<'_, M>,
     ) -> Result<(Vec<f64>, Vec<f64>, f64), PipelineError> {
+        self.calibrate(f, value, extrapolate, Reach::Refuse, generator)
+    }
+
+    fn calibrate(
+        &self,
+        f: TaskFunction,
+        value: &TaskValue,
+        extrapolate: bool,
+        reach: Reach,
+        generator: &mut Generator<'_, M>,
+    ) -> Result<(Vec<f64>, Vec<f64>, f64), PipelineError> {
         let reg = self.task.as_ref().ok_or(PipelineError::NoTaskRegression)?;
         let target = value.as_slice();
         let m = reg.dim();
@@ -1211,12 +1276,17 @@ impl<M: LatentModel> LatentDmpModel<M> {
             let (lo, hi) = reg.range();
             let w = hi - lo;
             let h = target[0];
-            let (a, b) = if extrapolate {
-                ((lo - w).min(h - w), (hi + w).max(h + w))
+            // the demonstrated range widened by its width, 48 intervals (the same grid for
+            // every request inside it); with extrapolation also the request so widened, at
+            // the same spacing
+            let widen = extrapolate && reach == Reach::Refuse && (h < lo || h > hi);
+            let (a, b, scan) = if widen {
+                let (a, b) = ((lo - w).min(h - w), (hi + w).max(h + w));
+                let scan = ((48.0 * (b - a) / (3.0 * w)).ceil() as usize).clamp(48, 480);
+                (a, b, scan)
             } else {
-                (lo - w, hi + w)
+                (lo - w, hi + w, 48)
             };
-            let scan = ((48.0 * (b - a) / (3.0 * w)).ceil() as usize).clamp(48, 480);
             let (mut min, mut max) = (f64::INFINITY, f64::NEG_INFINITY);
             let mut f1 = |s: f64| -> Result<f64, PipelineError> {
                 let e = residual(&[s])?.map_or(f64::NAN, |e| e[0]);
@@ -1227,7 +1297,7 @@ impl<M: LatentModel> LatentDmpModel<M> {
                 Ok(e)
             };
             let (s, miss) = solve_nearest(&mut f1, a, b, scan, h)?;
-            if miss.is_nan() || miss > super::TASK_TOLERANCE {
+            if reach == Reach::Refuse && (miss.is_nan() || miss > super::TASK_TOLERANCE) {
                 return Err(PipelineError::TaskUnreachable {
                     value: h,
                     min,
