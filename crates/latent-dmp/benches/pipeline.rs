@@ -2,13 +2,14 @@
 //! channels): generating one new punch (DMP in latent space + GP mean mapping, allocation
 //! free), the allocating `generate` API, one control-loop step of the whole model
 //! (`Stepper::step`: latent DMP, GP mean and Jacobian; with phase stopping and joint limits;
-//! full and sparse models), fitting the SS-GPLVM model (500 iterations) and evaluating one new
+//! full and sparse models; with three obstacles coupled through the wrist), fitting the SS-GPLVM model (500 iterations) and evaluating one new
 //! jab.
 
 use divan::Bencher;
 use latent_dmp::Sequences;
 use latent_dmp::data::{FrameWindow, load_punch_set};
 use latent_dmp::latent::fit::FitSpec;
+use latent_dmp::pipeline::coupling::{Coupling, Obstacle, TaskMap, TaskPoint};
 use latent_dmp::pipeline::{
     DemoSource, EvaluateOptions, Generator, JointLimits, LatentDmpModel, LoadOptions, ModelMeta,
     Request, Stepper, StepperOptions, evaluate, load_demonstrations,
@@ -122,6 +123,37 @@ fn step_one_punch_feedback_and_limits(bencher: Bencher) {
         ..StepperOptions::default()
     };
     bench_steps(bencher, model(), options, true);
+}
+
+/// Three 5 cm spheres on the wrist path of the stepped punch (at 30, 50 and 70 % of it),
+/// with the default steering term: the pull-back (wrist FK and Jacobian, decoder Jacobian,
+/// damped least squares) runs whenever one is within the influence distance.
+fn punch_obstacles(m: &LatentDmpModel) -> Coupling {
+    let req = Request::interpolate(0, 2, 0.5);
+    let mut st = Stepper::new(m, &req, StepperOptions::default()).unwrap();
+    let wrist = TaskPoint::for_model(m).unwrap().task_map(m).unwrap();
+    let n = (st.duration() / 1e-3).round() as usize;
+    let mut obstacles = Vec::new();
+    for k in 1..=n {
+        st.step(1e-3, None).unwrap();
+        if k == 3 * n / 10 || k == n / 2 || k == 7 * n / 10 {
+            obstacles.push(Obstacle::sphere(
+                wrist.point(&st.command().positions).unwrap(),
+                0.05,
+            ));
+        }
+    }
+    Coupling::obstacles(obstacles)
+}
+
+#[divan::bench]
+fn step_one_punch_coupled_3_obstacles(bencher: Bencher) {
+    let m = model();
+    let options = StepperOptions {
+        coupling: Some(punch_obstacles(m)),
+        ..StepperOptions::default()
+    };
+    bench_steps(bencher, m, options, false);
 }
 
 #[divan::bench]
