@@ -8,6 +8,7 @@
 //! number of threads.
 
 pub mod arm;
+pub mod coupling;
 pub mod dmp_sensitivity;
 pub mod findings;
 pub mod ground_truth;
