@@ -9,6 +9,7 @@
 
 pub mod arm;
 pub mod convergence;
+pub mod coupling;
 pub mod dmp_sensitivity;
 pub mod findings;
 pub mod ground_truth;
