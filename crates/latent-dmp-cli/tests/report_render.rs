@@ -189,8 +189,8 @@ fn empty_results_say_not_run() {
     let written = report::render(&ReproduceResults::default(), dir.path()).unwrap();
     assert_eq!(
         written.len(),
-        2,
-        "only report.md and index.html: {written:?}"
+        3,
+        "only report.md, index.html and RESULTS.md: {written:?}"
     );
     let md = read(&dir.path().join("report.md"));
     for section in ["Table II", "Fig. 6", "Fig. 9(a)", "Fig. 9(b)", "margins"] {
@@ -255,4 +255,42 @@ fn missing_output_parent_is_created_and_file_in_the_way_is_an_error() {
     fs::write(&blocker, b"x").unwrap();
     let e = report::render(&ReproduceResults::default(), &blocker).unwrap_err();
     assert!(format!("{e:#}").contains("file"), "{e:#}");
+}
+
+/// docs/RESULTS.md holds every block `reproduce` generates, once and filled (the numbers are
+/// compared with a fresh run by scripts/check_results.sh), and its schema names every key
+/// of results.json and of the ground-truth benchmark.
+#[test]
+fn docs_results_has_every_generated_block_and_the_whole_schema() {
+    use latent_dmp::experiments::ground_truth::GroundTruth;
+    use latent_dmp_cli::report::results_md;
+    let doc = include_str!("../../../docs/RESULTS.md");
+    for name in results_md::BLOCKS {
+        assert_eq!(doc.matches(&results_md::begin(name)).count(), 1, "{name}");
+        let text = results_md::extract(doc, name).unwrap_or_default();
+        assert!(
+            !text.trim().is_empty() && !text.contains("Not run"),
+            "block {name} is empty: run scripts/check_results.sh --update"
+        );
+    }
+    let schema = &doc[doc
+        .find("## `results.json` schema")
+        .expect("docs/RESULTS.md has the schema")..];
+    let keys = |v: serde_json::Value| -> Vec<String> {
+        v.as_object().unwrap().keys().cloned().collect()
+    };
+    let top = keys(serde_json::to_value(ReproduceResults::default()).unwrap());
+    let gt = keys(serde_json::to_value(GroundTruth::default()).unwrap());
+    assert!(top.len() > 10 && gt.len() > 5);
+    for k in top
+        .iter()
+        .chain(&gt)
+        .map(String::as_str)
+        .chain(["real_mean", "spread_js"])
+    {
+        assert!(
+            schema.contains(&format!("`{k}`")),
+            "the schema in docs/RESULTS.md does not name `{k}`"
+        );
+    }
 }
