@@ -276,9 +276,8 @@ fn docs_results_has_every_generated_block_and_the_whole_schema() {
     let schema = &doc[doc
         .find("## `results.json` schema")
         .expect("docs/RESULTS.md has the schema")..];
-    let keys = |v: serde_json::Value| -> Vec<String> {
-        v.as_object().unwrap().keys().cloned().collect()
-    };
+    let keys =
+        |v: serde_json::Value| -> Vec<String> { v.as_object().unwrap().keys().cloned().collect() };
     let top = keys(serde_json::to_value(ReproduceResults::default()).unwrap());
     let gt = keys(serde_json::to_value(GroundTruth::default()).unwrap());
     assert!(top.len() > 10 && gt.len() > 5);

@@ -413,8 +413,16 @@ fn real_reference_of_offset_movements_has_the_known_answer_and_obeys_the_decompo
     let r = real_reference(&moves, &judge).unwrap();
     let mean_sq = a.iter().map(|x| x * x).sum::<f64>() / 3.0;
     let abar = a.iter().sum::<f64>() / 3.0;
-    assert!((r.real_mean.js - mean_sq).abs() < 1e-12, "{}", r.real_mean.js);
-    assert!((r.spread_js - (mean_sq - abar * abar)).abs() < 1e-12, "{}", r.spread_js);
+    assert!(
+        (r.real_mean.js - mean_sq).abs() < 1e-12,
+        "{}",
+        r.real_mean.js
+    );
+    assert!(
+        (r.spread_js - (mean_sq - abar * abar)).abs() < 1e-12,
+        "{}",
+        r.spread_js
+    );
     // the other fields are the means of the movements' own scores
     let each: Vec<Score> = moves.iter().map(|y| judge.score(y).unwrap()).collect();
     assert_eq!(r.real_mean, mean_score(&each));

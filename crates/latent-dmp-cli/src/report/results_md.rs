@@ -346,30 +346,36 @@ fn ground_truth(r: &ReproduceResults) -> String {
         ("baseline: nearest task copy", |m| {
             Some(m.baselines.nearest_task_copy)
         }),
-        ("baseline: blend of the bracketing pair, λ from the task values", |m| {
-            Some(m.baselines.blend)
-        }),
-        ("baseline: the same blend, λ calibrated to the height", |m| {
-            Some(m.baselines.calibrated_blend)
-        }),
-        ("baseline: registered blend (all training movements registered in time, kernel-averaged in the height, calibrated)", |m| {
-            Some(m.baselines.registered_blend)
-        }),
+        (
+            "baseline: blend of the bracketing pair, λ from the task values",
+            |m| Some(m.baselines.blend),
+        ),
+        (
+            "baseline: the same blend, λ calibrated to the height",
+            |m| Some(m.baselines.calibrated_blend),
+        ),
+        (
+            "baseline: registered blend (all training movements registered in time, kernel-averaged in the height, calibrated)",
+            |m| Some(m.baselines.registered_blend),
+        ),
         ("baseline: joint-space DMP, blended endpoints", |m| {
             Some(m.baselines.joint_dmp)
         }),
-        ("reference: a real training movement (mean over all of them)", |m| {
-            Some(m.real_mean)
-        }),
-        ("reference: mean of the training movements (ignores the task)", |m| {
-            Some(m.baselines.mean_demo)
-        }),
+        (
+            "reference: a real training movement (mean over all of them)",
+            |m| Some(m.real_mean),
+        ),
+        (
+            "reference: mean of the training movements (ignores the task)",
+            |m| Some(m.baselines.mean_demo),
+        ),
         ("reference: best training movement (sees the answer)", |m| {
             Some(m.baselines.best_demo)
         }),
-        ("reference: best modulation, SS-GPLVM (sees the answer)", |m| {
-            m.best_modulation
-        }),
+        (
+            "reference: best modulation, SS-GPLVM (sees the answer)",
+            |m| m.best_modulation,
+        ),
     ];
     for (label, pick) in &others {
         let mut c = vec![label.to_string()];
@@ -432,7 +438,11 @@ fn variants(r: &ReproduceResults) -> String {
     for v in &first.variants {
         let mut c = vec![v.name.clone()];
         for m in &defaults {
-            let score = m.variants.iter().find(|w| w.name == v.name).map(|w| &w.score);
+            let score = m
+                .variants
+                .iter()
+                .find(|w| w.name == v.name)
+                .map(|w| &w.score);
             c.extend(score_cells(score));
         }
         s.push_str(&row(&c));

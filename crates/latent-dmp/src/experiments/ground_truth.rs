@@ -891,8 +891,7 @@ pub fn run(
                 variants,
                 baselines: Baselines::mean(rows.iter().map(|r| &r.baselines)),
                 real_mean: m(|r| r.real_mean),
-                spread_js: rows.iter().map(|r| r.spread_js).sum::<f64>()
-                    / rows.len().max(1) as f64,
+                spread_js: rows.iter().map(|r| r.spread_js).sum::<f64>() / rows.len().max(1) as f64,
                 best_modulation: bm.filter(|v| !v.is_empty()).map(|v| mean_score(&v)),
             });
         }

@@ -302,7 +302,11 @@ pub fn real_reference(
 ) -> Result<RealReference, PipelineError> {
     let shape = judge.real.shape();
     if training.is_empty() {
-        return Err(PipelineError::invalid("training movements", 0, "at least one"));
+        return Err(PipelineError::invalid(
+            "training movements",
+            0,
+            "at least one",
+        ));
     }
     if training.iter().any(|y| y.shape() != shape) {
         return Err(PipelineError::invalid(
