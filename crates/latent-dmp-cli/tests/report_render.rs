@@ -155,7 +155,7 @@ fn fixture_renders_every_file() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("report");
     let written = report::render(&r, &out).unwrap();
-    assert_eq!(written.len(), 2 * FIGURES.len() + 2, "{written:?}");
+    assert_eq!(written.len(), 2 * FIGURES.len() + 3, "{written:?}");
     for p in &written {
         assert!(p.starts_with(&out), "{} inside out dir", p.display());
         assert!(
