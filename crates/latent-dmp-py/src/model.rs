@@ -6,7 +6,7 @@ use crate::convert::{
 };
 use crate::demos::demonstrations_of;
 use crate::stepper::PyStepper;
-use latent_dmp::dmp::GoalScaling;
+use latent_dmp::dmp::GoalSwitch;
 use latent_dmp::latent::ProjectionOptions;
 use latent_dmp::pipeline::{
     self, Converted, EvaluateOptions, LatentDmpModel, MovementFormat, Request, TaskValue, convert,
@@ -416,15 +416,20 @@ impl PyModel {
     /// An online stepper for a request given like :meth:`generate`'s (a start pose and a goal
     /// pose are projected by the model). ``phase_stop_gain`` (α_e ≥ 0) slows the phase when
     /// the measured pose lags the command; ``lower``/``upper`` (D,) and ``max_velocity``
-    /// (D,) are joint limits; ``goal_scaling`` (``"rescale"``, Table I, or ``"keep"``) is what
-    /// a goal change does to the forcing term. Stepping at ``dt = duration / (n - 1)``
+    /// (D,) are joint limits; ``goal_switch`` is what :meth:`Stepper.set_goal` does:
+    /// ``"filtered"`` (default: the goal follows the new one through the low-pass filter
+    /// τġ = α_g(g_new − g) with α_g = 2, the forcing scale kept, so position, velocity and
+    /// acceleration stay continuous), a number (the filter with that α_g > 0), ``"keep"``
+    /// (the goal jumps, the forcing scale kept) or ``"rescale"`` (the goal jumps and Table
+    /// I's forcing term is rescaled to it: the earlier behaviour, which can command joint
+    /// speeds many times the demonstrated ones). Stepping at ``dt = duration / (n - 1)``
     /// reproduces :meth:`generate`.
     ///
     /// Example::
     ///
     ///     s = model.stepper(between=(0, 2), at=0.5, max_velocity=np.full(59, 20.0))
     ///     cmd = s.step(0.001)
-    #[pyo3(signature = (*, between=None, at=None, z0=None, goal=None, task=None, start_pose=None, goal_pose=None, tau=1.0, extrapolate=false, phase_stop_gain=0.0, lower=None, upper=None, max_velocity=None, goal_scaling="rescale"))]
+    #[pyo3(signature = (*, between=None, at=None, z0=None, goal=None, task=None, start_pose=None, goal_pose=None, tau=1.0, extrapolate=false, phase_stop_gain=0.0, lower=None, upper=None, max_velocity=None, goal_switch=None))]
     #[allow(clippy::too_many_arguments)]
     fn stepper<'py>(
         &self,
@@ -441,7 +446,7 @@ impl PyModel {
         lower: Option<&Bound<'py, PyAny>>,
         upper: Option<&Bound<'py, PyAny>>,
         max_velocity: Option<&Bound<'py, PyAny>>,
-        goal_scaling: &str,
+        goal_switch: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<PyStepper> {
         let mode = self.mode(between, at, z0, goal, task, start_pose, goal_pose)?;
         let (reqs, single) = Self::requests(mode, tau, extrapolate);
@@ -469,19 +474,27 @@ impl PyModel {
         } else {
             None
         };
-        let goal_scaling = match goal_scaling {
-            "rescale" => GoalScaling::Rescale,
-            "keep" => GoalScaling::Keep,
-            other => {
-                return Err(value_error(format!(
-                    "unknown goal_scaling '{other}'; expected rescale or keep"
-                )));
-            }
+        let goal_switch = match goal_switch {
+            None => GoalSwitch::default(),
+            Some(v) => match v.extract::<f64>() {
+                Ok(alpha_g) => GoalSwitch::filtered(alpha_g),
+                Err(_) => match v.extract::<String>().ok().as_deref() {
+                    Some("filtered") => GoalSwitch::default(),
+                    Some("rescale") => GoalSwitch::RESCALE,
+                    Some("keep") => GoalSwitch::KEEP,
+                    _ => {
+                        return Err(value_error(format!(
+                            "unknown goal_switch {v}; expected \"filtered\", a filter gain \
+                             alpha_g > 0, \"keep\" or \"rescale\""
+                        )));
+                    }
+                },
+            },
         };
         let options = StepperOptions {
             phase_stop_gain,
             limits,
-            goal_scaling,
+            goal_switch,
             ..StepperOptions::default()
         };
         let inner = Stepper::shared(self.inner.clone(), &reqs[0], options).map_err(py_err)?;

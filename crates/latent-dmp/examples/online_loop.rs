@@ -12,7 +12,7 @@
 //! ```
 
 use latent_dmp::data::load_punch_set;
-use latent_dmp::dmp::GoalScaling;
+use latent_dmp::dmp::GoalSwitch;
 use latent_dmp::latent::fit::FitSpec;
 use latent_dmp::pipeline::{
     DemoSource, Goal, JointLimits, LatentDmpModel, LoadOptions, ModelMeta, PoseMap, Request,
@@ -59,7 +59,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         // The very low punch's goal lies 2.5 latent units from the high punch's in the
         // second latent coordinate, where the high punch's own start and goal differ by
         // 0.03: rescaling the forcing term (Table I) would amplify it about 90-fold.
-        goal_scaling: GoalScaling::Keep,
+        goal_switch: GoalSwitch::KEEP,
         ..StepperOptions::default()
     };
     let mut st = Stepper::new(&model, &Request::task(high), options)?;

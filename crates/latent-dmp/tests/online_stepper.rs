@@ -7,7 +7,7 @@
 #![allow(clippy::needless_range_loop)]
 
 use latent_dmp::Sequences;
-use latent_dmp::dmp::GoalScaling;
+use latent_dmp::dmp::{Dmp, DmpParams, Formulation, GoalScaling, GoalSwitch};
 use latent_dmp::latent::fit::FitSpec;
 use latent_dmp::latent::{LatentModel, Method};
 use latent_dmp::pipeline::{
@@ -271,11 +271,15 @@ fn jumps(
 /// 0.5 ms steps: checks continuity and convergence; returns the largest latent distance
 /// from the new goal after the switch.
 fn check_goal_switch(new_goal: &[f64], scaling: GoalScaling, name: &str) -> f64 {
+    check_goal_switch_with(new_goal, GoalSwitch::Immediate(scaling), name)
+}
+
+fn check_goal_switch_with(new_goal: &[f64], switch: GoalSwitch, name: &str) -> f64 {
     let m = model();
     let req = Request::interpolate(0, 0, 0.0);
     let duration = m.resolve(&req).unwrap().2;
     let options = StepperOptions {
-        goal_scaling: scaling,
+        goal_switch: switch,
         ..StepperOptions::default()
     };
     let mut results = Vec::new();
@@ -290,7 +294,7 @@ fn check_goal_switch(new_goal: &[f64], scaling: GoalScaling, name: &str) -> f64 
         results.push(r);
         assert_eq!(st.dmp().goal(), new_goal);
         // Converges to the new goal's pose.
-        for _ in 0..(4.0 * duration / dt) as usize {
+        for _ in 0..(6.0 * duration / dt) as usize {
             let c = st.step(dt, None).unwrap();
             excursion = excursion.max(max_abs_diff(&c.latent, new_goal.iter().copied()));
         }
@@ -340,6 +344,12 @@ fn a_goal_switch_is_continuous_and_converges_to_the_new_goal() {
     assert!(
         rescaled > 5.0 * kept,
         "rescaled excursion {rescaled} vs kept {kept}"
+    );
+    // The default (the filtered goal) is continuous and converges too, without the excursion.
+    let filtered = check_goal_switch_with(&g2, GoalSwitch::default(), "filtered");
+    assert!(
+        filtered <= 1.5 * start_gap,
+        "filtered: excursion {filtered} vs gap {start_gap}"
     );
 }
 
@@ -623,7 +633,7 @@ fn bad_input_is_a_typed_error_and_changes_nothing() {
 
 #[test]
 fn dmp_stepper_changes_at_the_start_equal_a_fresh_start() {
-    use latent_dmp::dmp::{Dmp, DmpParams, Modulation};
+    use latent_dmp::dmp::Modulation;
     let demo = DMatrix::from_fn(25, 2, |k, j| {
         let u = k as f64 / 24.0;
         (j as f64 + 1.0) * u * u * (3.0 - 2.0 * u) + 0.2 * (3.0 * u).sin()
@@ -632,7 +642,7 @@ fn dmp_stepper_changes_at_the_start_equal_a_fresh_start() {
     let (g, tau) = (vec![2.5, -1.0], 1.7);
     // Goal and rate changed before the first step (Table I rescaling) ...
     let mut a = dmp.clone().into_stepper(&Modulation::default()).unwrap();
-    a.set_goal(&g).unwrap();
+    a.set_goal_with(&g, GoalScaling::Rescale).unwrap();
     a.set_tau(tau).unwrap();
     // ... equal a stepper started with them.
     let mut b = dmp
@@ -665,4 +675,370 @@ fn the_stepper_owns_its_data() {
         st.time()
     });
     assert_eq!(handle.join().unwrap(), 1e-3);
+}
+
+/// The right-cross triple of CMU 13_17 (`data/punches.json`, `right_cross`: 4.5°, 7.9°,
+/// 15.6°), resampled to 33 poses, right hand.
+fn right_cross_model(iterations: usize) -> LatentDmpModel {
+    use latent_dmp::data::punches::Hand;
+    use latent_dmp::pipeline::{DemoSource, LoadOptions, load_demonstrations};
+    let d = common::repo_data_dir();
+    let set = latent_dmp::data::load_punch_set(d.join("punches.json")).unwrap();
+    let src = DemoSource::Amc {
+        asf: Some(d.join("cmu/13.asf")),
+        amc: d.join("cmu/13_17.amc"),
+        segments: set.right_cross.iter().map(|p| p.window).collect(),
+    };
+    let opts = LoadOptions {
+        frames: Some(33),
+        hand: Hand::R,
+        ..LoadOptions::default()
+    };
+    let demos = load_demonstrations(&src, &opts, None).unwrap();
+    let (seqs, meta) = ModelMeta::from_demonstrations(demos, vec!["test".into()]);
+    let spec = FitSpec {
+        iterations,
+        seed: 3,
+        ..FitSpec::default()
+    };
+    LatentDmpModel::fit(&seqs, &spec, meta).unwrap()
+}
+
+/// `m` with its DMP learned again (on the same latent sequence) with `formulation`.
+fn with_formulation(m: &LatentDmpModel, formulation: Formulation) -> Arc<LatentDmpModel> {
+    let mut out = m.clone();
+    let params = DmpParams {
+        formulation,
+        ..m.dmp.params().clone()
+    };
+    let z = m.training.split_rows(m.latent.latent_points(), 0);
+    let times = latent_dmp::pipeline::modulation::unit_times(z.nrows());
+    out.dmp = Dmp::learn(&params, &times, &z).unwrap();
+    Arc::new(out)
+}
+
+/// One goal switch: the movement of demonstration `from`, its goal switched to that of `to`
+/// at `frac` of its duration, run to 4 durations after the switch at 1 ms.
+#[derive(Debug, Clone, Copy)]
+struct SwitchRun {
+    /// Peak joint speed (max over joints and steps), per second.
+    peak: f64,
+    /// Time from the switch until the latent state stays within 2 % of the goal change
+    /// of the new goal, in movement durations (infinite if never).
+    reach: f64,
+    /// Largest step-to-step change of the latent acceleration at the switch, relative to
+    /// the largest one before it.
+    acc_jump: f64,
+}
+
+fn run_switch(
+    m: &Arc<LatentDmpModel>,
+    from: usize,
+    to: usize,
+    frac: Option<f64>,
+    switch: GoalSwitch,
+) -> SwitchRun {
+    let req = Request::interpolate(from, from, 0.0);
+    let options = StepperOptions {
+        goal_switch: switch,
+        ..StepperOptions::default()
+    };
+    let mut st = Stepper::shared(m.clone(), &req, options).unwrap();
+    let t_end = st.duration();
+    let dt = 1e-3;
+    let at = frac.map(|f| (f * t_end / dt).round() as usize);
+    let steps = at.unwrap_or(0) + (4.0 * t_end / dt) as usize;
+    let g_new = m.demos[to].g.clone();
+    let dist0 = max_abs_diff(&m.demos[from].g, g_new.iter().copied()).max(1e-12);
+    let (mut peak, mut last_far, mut acc_before, mut acc_at) = (0.0f64, 0usize, 0.0f64, 0.0f64);
+    let mut prev_acc = st.dmp().state().acc.clone();
+    for i in 0..steps {
+        if Some(i) == at {
+            st.set_goal(&Goal::Latent(g_new.clone())).unwrap();
+        }
+        let c = st.step(dt, None).unwrap();
+        peak = c.velocities.iter().fold(peak, |a, v| a.max(v.abs()));
+        let acc = &st.dmp().state().acc;
+        let da = max_abs_diff(acc, prev_acc.iter().copied());
+        match at {
+            Some(a) if i == a => acc_at = da,
+            Some(a) if i < a && i > 0 => acc_before = acc_before.max(da),
+            _ => {}
+        }
+        prev_acc.copy_from_slice(acc);
+        if let Some(a) = at
+            && i >= a
+            && max_abs_diff(&st.dmp().state().pos, g_new.iter().copied()) > 0.02 * dist0
+        {
+            last_far = i;
+        }
+    }
+    let reach = match at {
+        Some(a) if last_far + 1 < steps => (last_far + 1 - a) as f64 * dt / t_end,
+        Some(_) => f64::INFINITY,
+        None => 0.0,
+    };
+    SwitchRun {
+        peak,
+        reach,
+        acc_jump: acc_at / acc_before.max(1e-300),
+    }
+}
+
+/// The measurements behind the default goal switch (module docs of `dmp::stepwise`): every
+/// setting over switches at 10, 25, 50 and 75 % of the movement between the extreme
+/// demonstrations of both punch sets (both directions), both formulations. Slow (two model
+/// fits); run with `--ignored --nocapture`.
+#[test]
+#[ignore]
+fn goal_switch_study() {
+    let sets: Vec<(&str, LatentDmpModel)> = vec![
+        ("left jabs", common::punch_model(60, None)),
+        ("right crosses", right_cross_model(60)),
+    ];
+    let mut settings: Vec<(String, GoalSwitch)> = vec![
+        ("rescale".into(), GoalSwitch::RESCALE),
+        ("keep".into(), GoalSwitch::KEEP),
+    ];
+    for a in [1.0, 2.0, 3.0, 4.0, 8.0, 16.0, 32.0] {
+        settings.push((format!("filter {a} keep"), GoalSwitch::filtered(a)));
+        settings.push((
+            format!("filter {a} rescale"),
+            GoalSwitch::Filtered {
+                alpha_g: a,
+                scaling: GoalScaling::Rescale,
+            },
+        ));
+    }
+    for formulation in [Formulation::TableI, Formulation::Hoffmann] {
+        println!("== {}", formulation.name());
+        // (setting, peak ratios, times to the goal, switches over 1.5x, worst acc jump)
+        type Row = (String, Vec<f64>, Vec<f64>, usize, f64);
+        let mut table: Vec<Row> = settings
+            .iter()
+            .map(|(n, _)| (n.clone(), Vec::new(), Vec::new(), 0, 0.0))
+            .collect();
+        for (set, model) in &sets {
+            let m = with_formulation(model, formulation);
+            let pk: Vec<f64> = [0, 2]
+                .iter()
+                .map(|&i| run_switch(&m, i, i, None, GoalSwitch::KEEP).peak)
+                .collect();
+            // The recorded demonstrations' peak joint speed (central differences of the
+            // training poses at their frame time).
+            let rec: Vec<f64> = [0, 2].iter().map(|&i| recorded_peak(&m, i)).collect();
+            println!(
+                "{set}: peak joint speed of the generated movements {pk:.2?}, of the recorded \
+                 demonstrations {rec:.2?}"
+            );
+            let bound = rec[0].max(rec[1]);
+            for (k, (_, sw)) in settings.iter().enumerate() {
+                for (a, b) in [(0, 2), (2, 0)] {
+                    for frac in [0.1, 0.25, 0.5, 0.75] {
+                        let r = run_switch(&m, a, b, Some(frac), *sw);
+                        let ratio = r.peak / bound;
+                        if std::env::var("SWITCH_DETAIL").is_ok_and(|v| settings[k].0.contains(&v))
+                        {
+                            println!(
+                                "  {set} {a}->{b} at {frac}: {} peak {:.1} ({ratio:.2}x), reach {:.2} T",
+                                settings[k].0, r.peak, r.reach
+                            );
+                        }
+                        table[k].1.push(ratio);
+                        table[k].2.push(r.reach);
+                        table[k].3 += usize::from(ratio > 1.5);
+                        table[k].4 = table[k].4.max(r.acc_jump);
+                    }
+                }
+            }
+        }
+        println!(
+            "setting | mean peak / larger demo peak | worst | over 1.5x | mean time to 2 % (T) | worst | acc jump"
+        );
+        for (name, ratios, reach, over, acc) in &table {
+            let mean = ratios.iter().sum::<f64>() / ratios.len() as f64;
+            let worst = ratios.iter().fold(0.0f64, |a, &b| a.max(b));
+            let rmean = reach.iter().sum::<f64>() / reach.len() as f64;
+            let rworst = reach.iter().fold(0.0f64, |a, &b| a.max(b));
+            println!(
+                "{name} | {mean:.2} | {worst:.2} | {over}/{} | {rmean:.2} | {rworst:.2} | {acc:.1}",
+                ratios.len()
+            );
+        }
+    }
+}
+
+/// A smooth two-dimensional demonstration for the DMP-level switch tests.
+fn small_dmp(formulation: Formulation) -> Dmp {
+    let demo = DMatrix::from_fn(25, 2, |k, j| {
+        let u = k as f64 / 24.0;
+        (j as f64 + 1.0) * u * u * (3.0 - 2.0 * u) + 0.2 * (3.0 * u).sin()
+    });
+    let p = DmpParams {
+        formulation,
+        ..DmpParams::default()
+    };
+    Dmp::learn_uniform(&p, 0.6, &demo).unwrap()
+}
+
+#[test]
+fn a_filtered_goal_switch_keeps_the_acceleration_continuous_within_the_derived_bound() {
+    use latent_dmp::dmp::Modulation;
+    let target = [2.5, -1.0];
+    for formulation in [Formulation::TableI, Formulation::Hoffmann] {
+        let dmp = small_dmp(formulation);
+        let p = dmp.params().clone();
+        let (kk, dd) = (p.alpha_v * p.beta_v, p.alpha_v);
+        for alpha_g in [2.0, 8.0] {
+            let mut sizes = Vec::new();
+            for dt in [1e-3, 0.5e-3] {
+                let mut st = dmp.stepper(&Modulation::default()).unwrap();
+                st.set_goal_switch(GoalSwitch::filtered(alpha_g)).unwrap();
+                let tau = st.tau();
+                for _ in 0..(0.4 / tau / dt) as usize {
+                    st.step(dt).unwrap();
+                }
+                let mut free = st.clone();
+                let before = st.state().clone();
+                let g = st.filtered_goal().to_vec();
+                st.set_goal(&target).unwrap();
+                // At the switch nothing moves: position, velocity, acceleration exact.
+                assert_eq!(st.state(), &before);
+                assert_eq!(st.goal(), &target[..]);
+                assert_eq!(st.filtered_goal(), &g[..]);
+                let (a, b) = (st.step(dt).unwrap().clone(), free.step(dt).unwrap().clone());
+                let h = tau * dt;
+                let xi = a.phase;
+                for j in 0..2 {
+                    // Input change at the end of the step: K (1 - e^{-α_g H}) (g_t - g), times
+                    // (1 - ξ) for Hoffmann; the state has moved by it for one step only, which
+                    // changes the acceleration by at most D H + K H² of it.
+                    let weight = if formulation == Formulation::Hoffmann {
+                        1.0 - xi
+                    } else {
+                        1.0
+                    };
+                    let rho = kk * (1.0 - (-alpha_g * h).exp()) * (target[j] - g[j]).abs() * weight;
+                    let da = (a.acc[j] - b.acc[j]).abs();
+                    let (lo, hi) = (
+                        tau * tau * rho * (1.0 - dd * h - kk * h * h),
+                        tau * tau * rho * (1.0 + dd * h + kk * h * h),
+                    );
+                    assert!(
+                        da >= lo && da <= hi,
+                        "{formulation:?} α_g {alpha_g} dt {dt} dim {j}: Δacc {da:e} outside [{lo:e}, {hi:e}]"
+                    );
+                    assert!((a.pos[j] - b.pos[j]).abs() <= 0.5 * tau * tau * dt * dt * rho * 1.1);
+                    if j == 0 {
+                        sizes.push(da);
+                    }
+                }
+            }
+            // O(dt): halving the step halves the acceleration change.
+            let r = sizes[1] / sizes[0];
+            assert!(
+                (r - 0.5).abs() < 0.05,
+                "{formulation:?} α_g {alpha_g}: ratio {r}"
+            );
+        }
+        // The filtered goal converges to the target at the filter's rate, in normalised time.
+        let mut st = dmp.stepper(&Modulation::default()).unwrap();
+        let g0 = st.filtered_goal().to_vec();
+        st.set_goal(&target).unwrap();
+        let tau = st.tau();
+        let n = (0.5 / tau / 1e-3).round() as usize;
+        for _ in 0..n {
+            st.step(1e-3).unwrap();
+        }
+        let u = n as f64 * 1e-3 * tau;
+        for j in 0..2 {
+            let expect =
+                target[j] + (g0[j] - target[j]) * (-latent_dmp::dmp::DEFAULT_ALPHA_G * u).exp();
+            assert!((st.filtered_goal()[j] - expect).abs() < 1e-12 * expect.abs().max(1.0));
+        }
+        // Switching to an immediate setting moves the goal to its target now.
+        st.set_goal_switch(GoalSwitch::KEEP).unwrap();
+        assert_eq!(st.filtered_goal(), &target[..]);
+        assert!(matches!(
+            st.set_goal_switch(GoalSwitch::filtered(f64::NAN)),
+            Err(latent_dmp::dmp::DmpError::InvalidModulation {
+                what: "alpha_g",
+                ..
+            })
+        ));
+        assert_eq!(st.goal_switch(), GoalSwitch::KEEP);
+    }
+}
+
+#[test]
+fn the_default_goal_switch_keeps_punch_switches_near_the_demonstrated_speed() {
+    // Switches at 10, 25, 50, 75 % between the extreme demonstrations of both punch sets,
+    // both directions (16 per setting), peak joint speed against the larger peak of the two
+    // recorded demonstrations; the numbers of the table in the `dmp::stepwise` docs.
+    let sets = [model().as_ref().clone(), right_cross_model(60)];
+    let mut ratios = std::collections::HashMap::<(&str, &str), Vec<f64>>::new();
+    for formulation in [Formulation::TableI, Formulation::Hoffmann] {
+        for m in &sets {
+            let m = with_formulation(m, formulation);
+            let bound = recorded_peak(&m, 0).max(recorded_peak(&m, 2));
+            for (name, sw) in [
+                ("default", GoalSwitch::default()),
+                ("rescale", GoalSwitch::RESCALE),
+            ] {
+                for (a, b) in [(0, 2), (2, 0)] {
+                    for frac in [0.1, 0.25, 0.5, 0.75] {
+                        let r = run_switch(&m, a, b, Some(frac), sw);
+                        assert!(
+                            r.reach.is_finite(),
+                            "{formulation:?} {name} {a}->{b} at {frac}"
+                        );
+                        if name == "default" {
+                            // Continuous acceleration: no step changes it by more than twice
+                            // the largest change before the switch.
+                            assert!(
+                                r.acc_jump < 2.0,
+                                "{formulation:?} {a}->{b} at {frac}: {}",
+                                r.acc_jump
+                            );
+                        }
+                        ratios
+                            .entry((formulation.name(), name))
+                            .or_default()
+                            .push(r.peak / bound);
+                    }
+                }
+            }
+        }
+    }
+    let mean = |k: (&str, &str)| ratios[&k].iter().sum::<f64>() / ratios[&k].len() as f64;
+    let (h, t, t_old) = (
+        mean(("hoffmann", "default")),
+        mean(("table-i", "default")),
+        mean(("table-i", "rescale")),
+    );
+    eprintln!(
+        "mean peak / demonstrated peak: Hoffmann filtered {h:.2}, Table I filtered {t:.2}, Table I rescaled (earlier default) {t_old:.2}"
+    );
+    // The Hoffmann system with the filter stays within 1.5x on the mean of the switches
+    // (not in every one: see the docs) ...
+    assert!(h <= 1.5, "Hoffmann, filtered: mean ratio {h}");
+    // ... and Table I's filtered switch removes most of the rescaled one's excess.
+    assert!(t < 0.1 * t_old, "Table I: filtered {t} vs rescaled {t_old}");
+    for k in ratios.keys().filter(|k| k.1 == "default") {
+        assert_eq!(ratios[k].len(), 16);
+    }
+}
+
+/// Peak joint speed of recorded demonstration `i` (central differences of its training
+/// poses at its frame time).
+fn recorded_peak(m: &LatentDmpModel, i: usize) -> f64 {
+    let y = m.training.sequence(i);
+    let h = m.demos[i].meta.duration / (y.nrows() - 1) as f64;
+    let mut p = 0.0f64;
+    for r in 1..y.nrows() - 1 {
+        for j in 0..y.ncols() {
+            p = p.max(((y[(r + 1, j)] - y[(r - 1, j)]) / (2.0 * h)).abs());
+        }
+    }
+    p
 }

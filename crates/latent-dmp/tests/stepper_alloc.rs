@@ -1,11 +1,13 @@
 //! A control-loop step of the whole model (latent DMP, GP mean and Jacobian, phase stopping,
 //! joint limits) allocates nothing: a counting global allocator around `Stepper::step` for a
-//! 57-dimensional SS-GPLVM model, full and sparse.
+//! 57-dimensional SS-GPLVM model, full and sparse, Table I and Hoffmann, with the goal
+//! filter running.
 
 use latent_dmp::Sequences;
+use latent_dmp::dmp::Formulation;
 use latent_dmp::latent::fit::FitSpec;
 use latent_dmp::pipeline::{
-    JointLimits, LatentDmpModel, ModelMeta, Request, Stepper, StepperOptions,
+    Goal, JointLimits, LatentDmpModel, ModelMeta, Request, Stepper, StepperOptions,
 };
 use nalgebra::DMatrix;
 use std::sync::atomic::Ordering;
@@ -29,14 +31,19 @@ fn a_step_does_not_allocate() {
         })
         .collect();
     let seqs = Sequences::new(&demos).unwrap();
-    for inducing_points in [None, Some(20)] {
+    for (inducing_points, formulation) in [
+        (None, Formulation::TableI),
+        (Some(20), Formulation::TableI),
+        (None, Formulation::Hoffmann),
+    ] {
         let spec = FitSpec {
             iterations: 20,
             inducing_points,
             ..FitSpec::default()
         };
-        let model =
-            LatentDmpModel::fit(&seqs, &spec, ModelMeta::for_trajectories(&seqs, 60.0)).unwrap();
+        let mut meta = ModelMeta::for_trajectories(&seqs, 60.0);
+        meta.dmp.formulation = formulation;
+        let model = LatentDmpModel::fit(&seqs, &spec, meta).unwrap();
         let limits = JointLimits::unlimited(d)
             .with_positions(vec![-1.0; d], vec![1.0; d])
             .with_max_velocity(vec![5.0; d]);
@@ -48,6 +55,10 @@ fn a_step_does_not_allocate() {
         let mut st = Stepper::new(&model, &Request::interpolate(0, 2, 0.5), options).unwrap();
         let measured = vec![0.1; d];
         st.step(1e-3, Some(&measured)).unwrap();
+        // A goal switch (the default: filtered), so that the counted steps run the filter.
+        let g: Vec<f64> = model.demos[0].g.clone();
+        st.set_goal(&Goal::Latent(g)).unwrap();
+        assert_ne!(st.dmp().filtered_goal(), st.dmp().goal());
 
         let before = ALLOCS.load(Ordering::SeqCst);
         for k in 0..500usize {
@@ -64,6 +75,8 @@ fn a_step_does_not_allocate() {
         assert!(st.step(1e-3, Some(&measured[..3])).is_err());
         let after = ALLOCS.load(Ordering::SeqCst);
         assert_eq!(after - before, 0, "allocations while stepping");
+        // The filter was running throughout.
+        assert_ne!(st.dmp().filtered_goal(), st.dmp().goal());
         // Positive control: the counter sees an allocation, so the zero above is measured.
         let probe = std::hint::black_box(vec![0u8; 64]);
         assert!(

@@ -161,7 +161,9 @@ pub use derivatives::{derivative_operators, finite_difference_derivatives, splin
 pub use params::{DegenerateScaling, Derivatives, DmpParams, Formulation};
 pub use phase::{phase, time_of_phase};
 pub use serialise::FORMAT_VERSION;
-pub use stepwise::{DmpStepper, GoalScaling, State, phase_stop_factor};
+pub use stepwise::{
+    DEFAULT_ALPHA_G, DmpStepper, GoalScaling, GoalSwitch, State, phase_stop_factor,
+};
 
 /// Errors of DMP learning, generation and loading.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]

@@ -8,7 +8,22 @@
 //! nothing. A step whose result would not be finite is refused and changes nothing.
 //!
 //! # Changes while running
-//! * **Goal** ([`DmpStepper::set_goal`]): $g$ and the forcing scale $s = (g - z_0)/(g^* -
+//! * **Goal, filtered** ([`DmpStepper::set_goal`] under [`GoalSwitch::Filtered`], the
+//!   default): the new goal is a target $g_t$, and the goal $g$ of the transformation system
+//!   follows it through the low-pass filter of Ijspeert et al. (2013, §3.1),
+//!   $\tau\dot g = \alpha_g(g_t - g)$, i.e. $g' = \alpha_g(g_t - g)$ in normalised time
+//!   (the filter runs with $\tau$, not with a slowed phase). Its solution is analytic,
+//!   $g(u + \delta) = g_t + (g(u) - g_t)e^{-\alpha_g\delta}$, so RK4 evaluates the goal exactly
+//!   at its node times, as it does the phase. At the switch $g$, $s$ and the input are
+//!   unchanged: position, velocity **and acceleration** are exactly continuous. Over the
+//!   next step of $H = \tau\,dt$ the input $r$ (acceleration $\tau^2(r - Kz - Dv)$) moves by at
+//!   most $K(1 - e^{-\alpha_g H})\lvert g_t - g\rvert$ per dimension (Hoffmann: times
+//!   $(1 - \xi) \le 1$; Table I with the kept scale: exactly that, $K = \alpha_v\beta_v$): the
+//!   acceleration changes by $O(dt)$, at a rate bounded by
+//!   $\tau^3 K\alpha_g\lvert g_t - g\rvert$. Table I's forcing scale $s$ is kept
+//!   ([`GoalScaling::Keep`], default) or follows the filtered goal ([`GoalScaling::Rescale`],
+//!   as in Ijspeert et al.); a Hoffmann DMP has no such scale.
+//! * **Goal, immediate** ([`GoalSwitch::Immediate`], [`DmpStepper::set_goal_with`]): $g$ and the forcing scale $s = (g - z_0)/(g^* -
 //!   z_0^*)$ (with $z_0$ the movement's start, kept) change; the state $(z, v)$ is kept, so the
 //!   position and the velocity $\dot z = \tau v$ are continuous. The acceleration
 //!   $\ddot z = \tau^2(\alpha_v\beta_v(g - z) - \alpha_v v + s f(\xi))$ jumps by
@@ -25,6 +40,56 @@
 //!   [`GoalScaling::Keep`] ([`DmpStepper::set_goal_with`]) keeps $s$: the acceleration then
 //!   jumps by $\tau^2\alpha_v\beta_v\,\Delta g$ only and the system converges to the new goal
 //!   along the spring–damper.
+//!
+//!   With the Hoffmann system ([`super::Formulation::Hoffmann`]) an immediate change moves
+//!   the acceleration by $\tau^2 K(1 - \xi)\Delta g$ (no forcing-term amplification).
+//!
+//! ## Choosing the switch: measurements
+//! Peak joint speed of the whole model ([`crate::pipeline::Stepper`], 1 ms steps) after a
+//! switch from the goal of one extreme demonstration to the other's, at 10, 25, 50 and 75 %
+//! of the movement, both directions, on the SS-GPLVM models (60 iterations, seed 3) of
+//! both punch triples of CMU 13_17 (left jabs high/very low, right crosses 4.5°/15.6°): 16
+//! switches per setting, as the ratio to the larger peak of the two *recorded*
+//! demonstrations (32.4 and 21.0 rad/s), and the time after the switch until the latent
+//! state stays within 2 % of the goal change of the new goal, in movement durations $T$
+//! (`goal_switch_study` in `tests/online_stepper.rs`):
+//!
+//! | setting | Table I: mean peak ratio | worst | > 1.5× | time to goal | Hoffmann: mean | worst | > 1.5× | time to goal |
+//! |---|---|---|---|---|---|---|---|---|
+//! | immediate, rescale (earlier default) | 56.5 | 141 | 16/16 | 2.18 | 2.25 | 4.05 | 13/16 | 1.30 |
+//! | immediate, keep | 3.46 | 8.08 | 14/16 | 1.38 | 2.25 | 4.05 | 13/16 | 1.30 |
+//! | filter $\alpha_g = 1$, keep | 2.29 | 7.30 | 5/16 | > 4 | 1.11 | 2.04 | 2/16 | > 4 |
+//! | **filter $\alpha_g = 2$, keep (default)** | 2.31 | 7.30 | 5/16 | 2.08 | 1.29 | 2.41 | 4/16 | 2.13 |
+//! | filter $\alpha_g = 3$, keep | 2.42 | 7.30 | 8/16 | 1.44 | 1.44 | 2.63 | 8/16 | 1.46 |
+//! | filter $\alpha_g = 4$, keep | 2.52 | 7.30 | 8/16 | 1.35 | 1.51 | 2.93 | 8/16 | 1.31 |
+//! | filter $\alpha_g = 8$, keep | 2.70 | 7.30 | 11/16 | 1.37 | 1.73 | 2.91 | 9/16 | 1.28 |
+//! | filter $\alpha_g = 2$, rescale | 29.0 | 91.5 | 16/16 | 2.40 | 1.29 | 2.41 | 4/16 | 2.13 |
+//! | filter $\alpha_g = 8$, rescale | 50.7 | 137 | 16/16 | 2.18 | 1.73 | 2.91 | 9/16 | 1.28 |
+//!
+//! What the table says:
+//! * Rescaling Table I's forcing term is what commands the extreme speeds (the very low
+//!   punch's goal lies 2.5 latent units from the high punch's start in a coordinate where
+//!   the learned demonstration moves 0.026: $s \approx -95$), filtered or not; the filtered
+//!   goal must not drive $s$.
+//! * The filter removes the acceleration jump (the step-to-step change of the latent
+//!   acceleration at the switch is at most 1.0–1.9× the largest before it at $\alpha_g = 2$,
+//!   against 190–2400× for the immediate switches) and lowers the peak speed the more, the slower it is; what it costs is the
+//!   time to reach the new goal ($\approx 3.9/\alpha_g$ durations for 2 %). $\alpha_g = 2$ is
+//!   the fastest gain whose mean stays well inside 1.5× on the Hoffmann system;
+//!   $\alpha_g = 1$ does not settle within 4 durations.
+//! * The bound of 1.5× the demonstrations' peak is *not* met by every switch: with the
+//!   Hoffmann system 4 of 16 exceed it (up to 2.4×: the left jab switched from the very low
+//!   to the high punch at 10, 50 and 75 %, and the right cross switched up at 10 %). With Table I, 4 of the 5 are movements that start
+//!   on the very low punch: Table I's own generation of that demonstration from the high
+//!   punch's DMP peaks at 237 rad/s (7.3× the recorded 32.4) before any switch, while the
+//!   Hoffmann system's peaks at 49 rad/s. The joint speed is $J(z)\dot z$: a switch
+//!   crosses latent regions between the demonstrations where the mapping is steeper, which
+//!   no goal filter can see.
+//!
+//! The default is therefore the filter with $\alpha_g = 2$ and the scale kept, for both
+//! formulations; [`GoalSwitch::RESCALE`] is the earlier behaviour (a switch at $t = 0$ then
+//! gives exactly the movement generated for the new goal).
+//!
 //! * **Rate** ([`DmpStepper::set_tau`]): the scaled velocity is rescaled,
 //!   $v \leftarrow v\,\tau_{\text{old}}/\tau_{\text{new}}$, so that the velocity
 //!   $\dot z = \tau v$ is continuous; the acceleration changes with $\tau^2$. The phase keeps
@@ -47,7 +112,10 @@
 //! * See [`super::integrate`].
 //! * A. J. Ijspeert, J. Nakanishi, H. Hoffmann, P. Pastor, S. Schaal, "Dynamical movement
 //!   primitives: learning attractor models for motor behaviors", Neural Computation 25(2),
-//!   2013, §2.4 (phase stopping) and §3.1 (goal changes).
+//!   2013, §2.4 (phase stopping) and §3.1 (goal changes, the goal filter).
+//! * H. Hoffmann, P. Pastor, D.-H. Park, S. Schaal, "Biologically-inspired dynamical systems
+//!   for movement generation: automatic real-time goal adaptation and obstacle avoidance",
+//!   IEEE ICRA 2009.
 
 use std::borrow::Cow;
 
@@ -86,7 +154,7 @@ pub fn phase_stop_factor(alpha_e: f64, err2: f64) -> f64 {
 /// What a goal change does to the forcing scale $s$ (see the [module docs](self)).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
 pub enum GoalScaling {
-    /// $s = (g - z_0)/(g^* - z_0^*)$ for the new goal (Table I; default): a switch at $t = 0$
+    /// $s = (g - z_0)/(g^* - z_0^*)$ for the new goal (Table I): a switch at $t = 0$
     /// gives exactly the movement generated for that goal.
     #[default]
     Rescale,
@@ -94,6 +162,75 @@ pub enum GoalScaling {
     /// $\lvert g^* - z_0^*\rvert$ is small, rescaling multiplies the forcing term by a large
     /// factor; keeping it avoids that.
     Keep,
+}
+
+/// Default goal-filter gain $\alpha_g$ of [`GoalSwitch::Filtered`] (per unit of normalised
+/// time: the filtered goal covers $1 - e^{-\alpha_g}$ of a switch in one movement
+/// duration; chosen by the measurements in the [module docs](self)).
+pub const DEFAULT_ALPHA_G: f64 = 2.0;
+
+/// What [`DmpStepper::set_goal`] does with a new goal (see the [module docs](self)).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum GoalSwitch {
+    /// The goal $g$ the transformation system uses follows the new target $g_t$ through the
+    /// low-pass filter $\tau\dot g = \alpha_g(g_t - g)$ (Ijspeert et al. 2013), so position,
+    /// velocity and acceleration stay continuous; `scaling` says whether Table I's forcing
+    /// scale $s$ follows the filtered goal ([`GoalScaling::Rescale`]) or is kept.
+    Filtered {
+        /// Gain $\alpha_g > 0$ (normalised time; default [`DEFAULT_ALPHA_G`]).
+        alpha_g: f64,
+        /// What Table I's forcing scale does (no effect on a Hoffmann DMP).
+        scaling: GoalScaling,
+    },
+    /// The goal jumps to the new target; position and velocity stay continuous, the
+    /// acceleration jumps ([`DmpStepper::set_goal_with`]).
+    Immediate(GoalScaling),
+}
+
+impl Default for GoalSwitch {
+    /// [`GoalSwitch::Filtered`] with [`DEFAULT_ALPHA_G`] and the forcing scale kept.
+    fn default() -> Self {
+        Self::Filtered {
+            alpha_g: DEFAULT_ALPHA_G,
+            scaling: GoalScaling::Keep,
+        }
+    }
+}
+
+impl GoalSwitch {
+    /// The old immediate switch with Table I rescaling.
+    pub const RESCALE: Self = Self::Immediate(GoalScaling::Rescale);
+    /// The immediate switch keeping the forcing scale.
+    pub const KEEP: Self = Self::Immediate(GoalScaling::Keep);
+
+    /// The filter with gain `alpha_g`, the forcing scale kept (as the default).
+    pub fn filtered(alpha_g: f64) -> Self {
+        Self::Filtered {
+            alpha_g,
+            scaling: GoalScaling::Keep,
+        }
+    }
+
+    /// Check the gain: [`DmpError::InvalidModulation`] unless finite and > 0.
+    pub fn validate(&self) -> Result<(), DmpError> {
+        match *self {
+            Self::Filtered { alpha_g, .. } if !(alpha_g.is_finite() && alpha_g > 0.0) => {
+                Err(DmpError::InvalidModulation {
+                    what: "alpha_g",
+                    value: alpha_g,
+                    expected: "a finite goal-filter gain > 0",
+                })
+            }
+            _ => Ok(()),
+        }
+    }
+
+    /// What the forcing scale does.
+    pub fn scaling(&self) -> GoalScaling {
+        match *self {
+            Self::Filtered { scaling, .. } | Self::Immediate(scaling) => scaling,
+        }
+    }
 }
 
 /// Saved integration state of a [`DmpStepper`] (restored without allocating).
@@ -104,6 +241,8 @@ pub(crate) struct Snapshot {
     pos: Vec<f64>,
     v: Vec<f64>,
     f0: Vec<f64>,
+    g: Vec<f64>,
+    s: Vec<f64>,
 }
 
 /// Allocation-free RK4 stepping of a modulated [`Dmp`], borrowed ([`Dmp::stepper`]) or
@@ -128,8 +267,14 @@ pub struct DmpStepper<'a> {
     /// Phase clock $u$: $\xi = e^{-\alpha_\xi u}$.
     u: f64,
     z0: Vec<f64>,
+    /// The goal the transformation system uses now (the filter's state).
     g: Vec<f64>,
+    /// The goal set last (the filter's target; equal to `g` without filtering).
+    target: Vec<f64>,
     s: Vec<f64>,
+    switch: GoalSwitch,
+    /// Whether `g` still differs from `target`.
+    filtering: bool,
     v: Vec<f64>,
     phi: Vec<f64>,
     f0: Vec<f64>,
@@ -174,7 +319,10 @@ impl<'a> DmpStepper<'a> {
             u: 0.0,
             z0: vec![0.0; d],
             g: vec![0.0; d],
+            target: vec![0.0; d],
             s: vec![0.0; d],
+            switch: GoalSwitch::default(),
+            filtering: false,
             v: vec![0.0; d],
             phi: vec![0.0; nb],
             f0: vec![0.0; d],
@@ -195,6 +343,7 @@ impl<'a> DmpStepper<'a> {
             let (z0, g, s, v0) = st.dmp.resolve(m, j);
             st.z0[j] = z0;
             st.g[j] = g;
+            st.target[j] = g;
             st.s[j] = s;
             st.v[j] = v0;
             st.state.pos[j] = z0;
@@ -212,7 +361,10 @@ impl<'a> DmpStepper<'a> {
             u: self.u,
             z0: self.z0,
             g: self.g,
+            target: self.target,
             s: self.s,
+            switch: self.switch,
+            filtering: self.filtering,
             v: self.v,
             phi: self.phi,
             f0: self.f0,
@@ -227,32 +379,47 @@ impl<'a> DmpStepper<'a> {
     /// The input $r_j(u)$ of every dimension into `out`: $K g_j + s_j f_j(\xi(u))$ (Table I)
     /// or $K(g_j - (g_j - z_{0j})\xi + f_j(\xi))$ (Hoffmann), $K = \alpha_v\beta_v$; the
     /// acceleration in normalised time is $r - Kz - Dv$.
-    fn forcing(&mut self, u: f64, out: &mut [f64]) {
+    ///
+    /// While the goal is filtered, `w` is the filter's factor $e^{-\alpha_g \Delta}$ from the
+    /// start of the step to the node: the node's goal is $g_t + (g - g_t) w$ (and Table I's
+    /// $s$ follows it under [`GoalScaling::Rescale`]); `w = 1` uses $g$ and $s$ as they are.
+    fn forcing(&mut self, u: f64, w: f64, out: &mut [f64]) {
         let dmp: &Dmp = &self.dmp;
+        let rescale = self.switch.scaling() == GoalScaling::Rescale;
         let p = &dmp.params;
         let ab = p.alpha_v * p.beta_v;
         let xi = super::phase(p.alpha_xi, u);
         dmp.basis.regressors(xi, &mut self.phi);
         let n = self.phi.len();
         let hoffmann = p.formulation == Formulation::Hoffmann;
-        for (j, (o, w)) in out
+        for (j, (o, wj)) in out
             .iter_mut()
             .zip(dmp.weights.as_slice().chunks_exact(n))
             .enumerate()
         {
-            let f: f64 = self.phi.iter().zip(w).map(|(p, w)| p * w).sum();
-            let g = self.g[j];
+            let f: f64 = self.phi.iter().zip(wj).map(|(p, w)| p * w).sum();
+            let (g, s) = if w == 1.0 {
+                (self.g[j], self.s[j])
+            } else {
+                let g = self.target[j] + (self.g[j] - self.target[j]) * w;
+                let s = if rescale {
+                    dmp.scale_of(j, self.z0[j], g)
+                } else {
+                    self.s[j]
+                };
+                (g, s)
+            };
             *o = if hoffmann {
                 ab * (g - (g - self.z0[j]) * xi + f)
             } else {
-                ab * g + self.s[j] * f
+                ab * g + s * f
             };
         }
     }
 
     fn refresh_f0(&mut self) {
         let mut f0 = std::mem::take(&mut self.f0);
-        self.forcing(self.u, &mut f0);
+        self.forcing(self.u, 1.0, &mut f0);
         self.f0 = f0;
     }
 
@@ -314,8 +481,15 @@ impl<'a> DmpStepper<'a> {
         let (uh, u1) = (self.u + 0.5 * hp, self.u + hp);
         let mut fh = std::mem::take(&mut self.fh);
         let mut f1 = std::mem::take(&mut self.f1);
-        self.forcing(uh, &mut fh);
-        self.forcing(u1, &mut f1);
+        // The goal filter runs in normalised time over H (not slowed with the phase).
+        let (wh, w1) = match self.switch {
+            GoalSwitch::Filtered { alpha_g, .. } if self.filtering => {
+                ((-0.5 * alpha_g * h).exp(), (-alpha_g * h).exp())
+            }
+            _ => (1.0, 1.0),
+        };
+        self.forcing(uh, wh, &mut fh);
+        self.forcing(u1, w1, &mut f1);
         let p = &self.dmp.params;
         let (a, ab) = (p.alpha_v, p.alpha_v * p.beta_v);
         let mut finite = true;
@@ -348,6 +522,9 @@ impl<'a> DmpStepper<'a> {
         }
         self.state.pos.copy_from_slice(&self.next_z);
         self.v.copy_from_slice(&self.next_v);
+        if w1 != 1.0 {
+            self.advance_goal(w1);
+        }
         self.f1 = std::mem::replace(&mut self.f0, f1);
         self.u = u1;
         self.state.t += dt;
@@ -377,15 +554,80 @@ impl<'a> DmpStepper<'a> {
     /// assert!((st.state().pos[0] - 3.0).abs() < 1e-3);
     /// ```
     pub fn set_goal(&mut self, g: &[f64]) -> Result<(), DmpError> {
-        self.set_goal_with(g, GoalScaling::Rescale)
+        self.check_goal(g)?;
+        match self.switch {
+            GoalSwitch::Filtered { .. } => {
+                // g, s and the input at the current node are unchanged: the state and its
+                // acceleration are exactly continuous.
+                self.target.copy_from_slice(g);
+                self.filtering = self.target != self.g;
+                Ok(())
+            }
+            GoalSwitch::Immediate(scaling) => self.set_goal_with(g, scaling),
+        }
     }
 
-    /// As [`DmpStepper::set_goal`], with the forcing scale rescaled to the new goal (Table I)
-    /// or kept ([`GoalScaling`]).
+    /// Filter factor `w` applied to the goal (and Table I's rescaled `s`) at the end of a
+    /// step; the filter stops once the goal equals its target to rounding.
+    fn advance_goal(&mut self, w: f64) {
+        let rescale = self.switch.scaling() == GoalScaling::Rescale;
+        let mut done = true;
+        for j in 0..self.g.len() {
+            let t = self.target[j];
+            let mut g = t + (self.g[j] - t) * w;
+            if (g - t).abs() <= 4.0 * f64::EPSILON * t.abs().max(f64::MIN_POSITIVE) {
+                g = t;
+            }
+            done &= g == t;
+            self.g[j] = g;
+            if rescale {
+                self.s[j] = self.dmp.scale_of(j, self.z0[j], g);
+            }
+        }
+        self.filtering = !done;
+    }
+
+    /// How [`DmpStepper::set_goal`] switches goals from now on (default
+    /// [`GoalSwitch::default`], the filter). A filter in progress continues with the new
+    /// setting; switching to [`GoalSwitch::Immediate`] moves the goal to its target now.
     ///
     /// # Errors
-    /// As [`DmpStepper::set_goal`].
-    pub fn set_goal_with(&mut self, g: &[f64], scaling: GoalScaling) -> Result<(), DmpError> {
+    /// [`DmpError::InvalidModulation`] for a gain not finite or not positive; the stepper
+    /// is then unchanged.
+    ///
+    /// # Example
+    /// ```
+    /// use latent_dmp::dmp::{Dmp, DmpParams, GoalSwitch, Modulation};
+    /// use nalgebra::DMatrix;
+    /// let demo = DMatrix::from_fn(20, 1, |k, _| (k as f64 / 19.0).powi(2));
+    /// let dmp = Dmp::learn_uniform(&DmpParams::default(), 1.0, &demo).unwrap();
+    /// let mut st = dmp.stepper(&Modulation::default()).unwrap();
+    /// st.set_goal_switch(GoalSwitch::filtered(4.0)).unwrap();
+    /// st.step(0.01).unwrap();
+    /// let acc = st.state().acc[0];
+    /// st.set_goal(&[3.0]).unwrap();
+    /// assert_eq!(st.state().acc[0], acc); // continuous: the filtered goal has not moved yet
+    /// assert_eq!((st.goal()[0], st.filtered_goal()[0]), (3.0, 1.0));
+    /// assert!(st.set_goal_switch(GoalSwitch::filtered(-1.0)).is_err());
+    /// ```
+    pub fn set_goal_switch(&mut self, switch: GoalSwitch) -> Result<(), DmpError> {
+        switch.validate()?;
+        self.switch = switch;
+        if let GoalSwitch::Immediate(scaling) = switch
+            && self.filtering
+        {
+            let t = self.target.clone();
+            self.set_goal_with(&t, scaling)?;
+        }
+        Ok(())
+    }
+
+    /// The goal-switch setting ([`DmpStepper::set_goal_switch`]).
+    pub fn goal_switch(&self) -> GoalSwitch {
+        self.switch
+    }
+
+    fn check_goal(&self, g: &[f64]) -> Result<(), DmpError> {
         let d = self.g.len();
         if g.len() != d {
             return Err(DmpError::DimensionMismatch {
@@ -401,8 +643,20 @@ impl<'a> DmpStepper<'a> {
                 col,
             });
         }
+        Ok(())
+    }
+
+    /// As [`DmpStepper::set_goal`], with the forcing scale rescaled to the new goal (Table I)
+    /// or kept ([`GoalScaling`]).
+    ///
+    /// # Errors
+    /// As [`DmpStepper::set_goal`].
+    pub fn set_goal_with(&mut self, g: &[f64], scaling: GoalScaling) -> Result<(), DmpError> {
+        self.check_goal(g)?;
+        self.filtering = false;
         for (j, &gj) in g.iter().enumerate() {
             self.g[j] = gj;
+            self.target[j] = gj;
             if scaling == GoalScaling::Rescale {
                 self.s[j] = self.dmp.scale_of(j, self.z0[j], gj);
             }
@@ -443,19 +697,25 @@ impl<'a> DmpStepper<'a> {
             (&mut s.pos, &self.state.pos),
             (&mut s.v, &self.v),
             (&mut s.f0, &self.f0),
+            (&mut s.g, &self.g),
+            (&mut s.s, &self.s),
         ] {
             dst.clear();
             dst.extend_from_slice(src);
         }
     }
 
-    /// Restore a state saved by [`DmpStepper::save`] (goal and rate as they are now).
+    /// Restore a state saved by [`DmpStepper::save`] (the filtered goal as saved; the
+    /// target goal and the rate as they are now).
     pub(crate) fn restore(&mut self, s: &Snapshot) {
         self.u = s.u;
         self.state.t = s.t;
         self.state.pos.copy_from_slice(&s.pos);
         self.v.copy_from_slice(&s.v);
         self.f0.copy_from_slice(&s.f0);
+        self.g.copy_from_slice(&s.g);
+        self.s.copy_from_slice(&s.s);
+        self.filtering = self.g != self.target;
         self.update_state();
     }
 
@@ -489,8 +749,15 @@ impl<'a> DmpStepper<'a> {
         &self.z0
     }
 
-    /// The current goal $g$.
+    /// The goal set last, $g_t$ (the filter's target; see [`DmpStepper::filtered_goal`]).
     pub fn goal(&self) -> &[f64] {
+        &self.target
+    }
+
+    /// The goal $g$ the transformation system uses now: the filter's state under
+    /// [`GoalSwitch::Filtered`] (equal to [`DmpStepper::goal`] once it has converged, and
+    /// always under [`GoalSwitch::Immediate`]).
+    pub fn filtered_goal(&self) -> &[f64] {
         &self.g
     }
 

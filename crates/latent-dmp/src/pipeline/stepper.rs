@@ -68,7 +68,7 @@ use std::sync::Arc;
 
 use super::{LatentDmpModel, PipelineError, PoseMap, Request, TaskValue};
 use crate::dmp::stepwise::Snapshot;
-use crate::dmp::{DmpError, DmpStepper, GoalScaling, Modulation, phase_stop_factor};
+use crate::dmp::{DmpError, DmpStepper, GoalSwitch, Modulation, phase_stop_factor};
 use crate::latent::ProjectionOptions;
 use nalgebra::DMatrix;
 
@@ -157,8 +157,9 @@ pub struct StepperOptions {
     pub limits: Option<JointLimits>,
     /// Projection of joint-space goal poses ([`Goal::Pose`]).
     pub projection: ProjectionOptions,
-    /// What a goal change does to the DMP's forcing scale (default: rescaled, Table I).
-    pub goal_scaling: GoalScaling,
+    /// What a goal change does ([`GoalSwitch`]; default: the goal low-pass filtered with
+    /// [`DEFAULT_ALPHA_G`](crate::dmp::DEFAULT_ALPHA_G), the forcing scale kept).
+    pub goal_switch: GoalSwitch,
 }
 
 /// A new goal while running.
@@ -311,7 +312,8 @@ impl Stepper {
             .with_start(z0)
             .with_goal(g)
             .with_tau(1.0 / duration);
-        let dmp = model.dmp.clone().into_stepper(&m)?;
+        let mut dmp = model.dmp.clone().into_stepper(&m)?;
+        dmp.set_goal_switch(options.goal_switch)?;
         let map = PoseMap::new(&model)?;
         let q = model.latent_dim();
         let mut st = Self {
@@ -510,7 +512,7 @@ impl Stepper {
                 self.model.resolve_as_generated(&req)?.1
             }
         };
-        self.dmp.set_goal_with(&g, self.options.goal_scaling)?;
+        self.dmp.set_goal(&g)?;
         Ok(())
     }
 
