@@ -45,7 +45,10 @@ use model::PyModel;
 /// ``task-aligned`` (the SS-GPLVM's translations on a line in the task values, given or
 /// measured); ``derivatives`` (``gradient2``, ``central``, ``spline``, ``fd7``, ``sg7-3``, …)
 /// and ``basis``: the DMP's derivative estimator and number of basis functions (defaults
-/// ``gradient2`` and 20, as ``latent-dmp fit``); ``register``: register the demonstrations
+/// ``gradient2`` and 20, as ``latent-dmp fit``); ``formulation``: the DMP's transformation
+/// system, ``"table-i"`` (the paper's, default) or ``"hoffmann"`` (Hoffmann et al. 2009:
+/// the forcing term not scaled by the start–goal gap, invariant under affine maps of the
+/// latent space), recorded in the model; ``register``: register the demonstrations
 /// in time before the fit (``"none"``, the default and the paper's; ``"extension"``: full
 /// extension of the punching hand at the mean time; ``"peak-speed"``: peak joint speed at the
 /// mean time); ``seed`` fixes every random choice. The GIL is released while fitting.
@@ -57,7 +60,7 @@ use model::PyModel;
 ///     demos = [np.hstack([np.sin(a * t), np.cos(a * t), a * t]) for a in (1.0, 1.5, 2.0)]
 ///     model = latent_dmp.fit(demos, iterations=50, seed=0)
 #[pyfunction]
-#[pyo3(signature = (demos, *, method="ss-gplvm", init="lines", latent_dim=2, iterations=500, sigma2=1e-3, frames=None, task_values=None, seed=0, template="line", inducing=None, task_function=None, sequence_prior="translation", derivatives=None, basis=None, register="none"))]
+#[pyo3(signature = (demos, *, method="ss-gplvm", init="lines", latent_dim=2, iterations=500, sigma2=1e-3, frames=None, task_values=None, seed=0, template="line", inducing=None, task_function=None, sequence_prior="translation", derivatives=None, basis=None, formulation="table-i", register="none"))]
 #[allow(clippy::too_many_arguments)]
 fn fit(
     py: Python<'_>,
@@ -76,6 +79,7 @@ fn fit(
     sequence_prior: &str,
     derivatives: Option<&str>,
     basis: Option<usize>,
+    formulation: &str,
     register: &str,
 ) -> PyResult<PyModel> {
     let method: Method = method.parse().map_err(value_error)?;
@@ -89,6 +93,7 @@ fn fit(
     if let Some(n) = basis {
         dmp.n_basis = n;
     }
+    dmp.formulation = formulation.parse().map_err(value_error)?;
     let (mut d, inputs) = demonstrations_of(demos, frames, None)?;
     match (task_values, task_function) {
         (Some(_), Some(_)) => {

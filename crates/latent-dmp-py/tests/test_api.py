@@ -302,5 +302,36 @@ def test_stepper(model: latent_dmp.Model) -> None:
         s.set_goal()
     with pytest.raises(ValueError, match="one λ"):
         model.stepper(at=[0.1, 0.2])
-    with pytest.raises(ValueError, match="unknown goal_scaling"):
-        model.stepper(at=0.5, goal_scaling="x")
+    with pytest.raises(ValueError, match="unknown goal_switch"):
+        model.stepper(at=0.5, goal_switch="x")  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="alpha_g"):
+        model.stepper(at=0.5, goal_switch=-1.0)
+
+
+def test_goal_switch_and_formulation(model: latent_dmp.Model) -> None:
+    # A mid-movement switch to the very low punch's goal: the default filter keeps the
+    # commanded speed far below the earlier immediate Table I rescaling.
+    goal = model.resolve(between=(2, 2), at=0.0)["goal"]
+    peaks = {}
+    for switch in (None, "filtered", 2.0, "keep", "rescale"):
+        s = model.stepper(between=(0, 0), at=0.0, goal_switch=switch)
+        half = int(round(0.5 * s.duration / 0.001))
+        peak = 0.0
+        for i in range(half + 1500):
+            if i == half:
+                s.set_goal(goal=goal)
+            peak = max(peak, float(np.max(np.abs(s.step(0.001)["velocities"]))))
+        peaks[str(switch)] = peak
+    assert peaks["None"] == peaks["filtered"] == peaks["2.0"]
+    assert peaks["None"] < 0.2 * peaks["rescale"], peaks
+    # The formulation is a fit option, recorded in the model file.
+    demos = [np.column_stack([np.sin(a * np.linspace(0, 1, 15)), np.linspace(0, a, 15)])
+             for a in (1.0, 1.5, 2.0)]
+    h = latent_dmp.fit(demos, method="pca", latent_dim=2, formulation="hoffmann")
+    assert json.loads(h.to_json())["dmp"]["params"]["formulation"] == "hoffmann"
+    t = latent_dmp.fit(demos, method="pca", latent_dim=2)
+    # Table I (the default) is written as before the option existed: without the field.
+    assert "formulation" not in json.loads(t.to_json())["dmp"]["params"]
+    assert latent_dmp.Model.from_json(h.to_json()).to_json() == h.to_json()
+    with pytest.raises(ValueError, match="unknown DMP formulation"):
+        latent_dmp.fit(demos, method="pca", formulation="pastor")  # type: ignore[arg-type]

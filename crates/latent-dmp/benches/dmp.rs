@@ -1,11 +1,11 @@
 //! DMP benchmarks: learn from a 57-dimensional, 33-sample demonstration with 20 basis
 //! functions (warm: learn operator cached for these times; cold: including its build), generate one 33-sample movement with a new start and goal (warm: responses
 //! cached; cold: including the one-off response build), a batch of 100 modulations, and
-//! one stepper step.
+//! one stepper step (Table I; the Hoffmann system; Hoffmann with the goal filter running).
 #![allow(clippy::needless_range_loop)]
 
 use divan::{Bencher, black_box};
-use latent_dmp::dmp::{Dmp, DmpParams, Modulation, Trajectory};
+use latent_dmp::dmp::{Dmp, DmpParams, Formulation, Modulation, Trajectory};
 use nalgebra::DMatrix;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -130,6 +130,27 @@ fn stepper_step(b: Bencher) {
     let dmp = Dmp::learn(&DmpParams::default(), &t, &y).unwrap();
     let m = modulation(&dmp, 2);
     let mut st = dmp.stepper(&m).unwrap();
+    b.bench_local(|| {
+        st.step(black_box(1e-4)).unwrap();
+    });
+}
+
+#[divan::bench(args = [false, true])]
+fn stepper_step_hoffmann(b: Bencher, filtering: bool) {
+    let (t, y) = demo();
+    let p = DmpParams {
+        formulation: Formulation::Hoffmann,
+        ..DmpParams::default()
+    };
+    let dmp = Dmp::learn(&p, &t, &y).unwrap();
+    let m = modulation(&dmp, 2);
+    let mut st = dmp.stepper(&m).unwrap();
+    if filtering {
+        // A filtered switch: its gap shrinks by e^{-2·1e-4} per step, so the filter runs for
+        // about 170 000 steps before the goal equals its target to rounding.
+        let g: Vec<f64> = st.goal().iter().map(|g| g + 1.0).collect();
+        st.set_goal(&g).unwrap();
+    }
     b.bench_local(|| {
         st.step(black_box(1e-4)).unwrap();
     });

@@ -4,7 +4,7 @@ use super::{DemoArgs, command_line};
 use anyhow::{Context, Result, bail};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
-use latent_dmp::dmp::DmpParams;
+use latent_dmp::dmp::{DmpParams, Formulation};
 use latent_dmp::init::Init;
 use latent_dmp::latent::Method;
 use latent_dmp::latent::fit::{FitSpec, SequencePrior, TemplateKind};
@@ -57,6 +57,11 @@ pub struct FitArgs {
     /// Basis functions of the DMP's forcing term (default 20).
     #[arg(long, value_name = "N")]
     pub basis: Option<usize>,
+    /// Transformation system of the DMP: table-i (the paper's Table I, the default) or
+    /// hoffmann (Hoffmann et al. 2009: the forcing term not scaled by the start–goal gap,
+    /// invariant under affine maps of the latent space). Recorded in the model file.
+    #[arg(long, value_name = "NAME", default_value = "table-i")]
+    pub formulation: Formulation,
     /// Register the demonstrations in time before the fit: none (the paper's), extension
     /// (full extension of the punching hand at the mean time) or peak-speed (peak joint
     /// speed at the mean time, any joint trajectories).
@@ -106,6 +111,7 @@ pub fn run(args: &FitArgs) -> Result<String> {
     if let Some(n) = args.basis {
         dmp.n_basis = n;
     }
+    dmp.formulation = args.formulation;
     let registration: Registration = args.register.parse().map_err(anyhow::Error::msg)?;
     let demos = args
         .demos

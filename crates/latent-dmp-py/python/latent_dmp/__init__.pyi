@@ -104,7 +104,7 @@ class Model:
         lower: Optional[ArrayLike] = None,
         upper: Optional[ArrayLike] = None,
         max_velocity: Optional[ArrayLike] = None,
-        goal_scaling: str = "rescale",
+        goal_switch: Union[Literal["filtered", "keep", "rescale"], float, None] = None,
     ) -> Stepper: ...
     def project(self, poses: ArrayLike) -> _Array: ...
     @overload
@@ -161,6 +161,7 @@ def fit(
     sequence_prior: Literal["translation", "task-aligned"] = "translation",
     derivatives: Optional[str] = None,
     basis: Optional[int] = None,
+    formulation: Literal["table-i", "hoffmann"] = "table-i",
     register: Literal["none", "extension", "peak-speed"] = "none",
 ) -> Model: ...
 def load(path: _Path) -> Model: ...
