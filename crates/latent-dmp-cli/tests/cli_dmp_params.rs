@@ -1,4 +1,4 @@
-//! `fit --derivatives` and `--basis`: the DMP's learning parameters from the command line are
+//! `fit --derivatives`, `--basis` and `--formulation`: the DMP's learning parameters from the command line are
 //! recorded in the model file and change the learned DMP; invalid ones are refused before
 //! fitting, and no file is written.
 
@@ -6,7 +6,7 @@ mod common;
 use common::{run, s};
 
 use latent_dmp::data::read_trajectory;
-use latent_dmp::dmp::{Derivatives, DmpParams};
+use latent_dmp::dmp::{Derivatives, DmpParams, Formulation};
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -86,6 +86,22 @@ fn derivative_estimator_and_basis_from_the_command_line() {
     let (a, b) = (generated(&plain, "a.csv"), generated(&fd7, "b.csv"));
     assert_eq!(a.shape(), b.shape());
     assert!((a - b).abs().max() > 1e-9);
+    // The Hoffmann transformation system, recorded in the model file (Table I, the
+    // default, is written without the field).
+    let hoffmann = dir.path().join("hoffmann.json");
+    assert!(
+        fit(&demos, &hoffmann, &["--formulation", "hoffmann"])
+            .status
+            .success()
+    );
+    assert_eq!(dmp_of(&hoffmann).formulation, Formulation::Hoffmann);
+    assert!(
+        !std::fs::read_to_string(&plain)
+            .unwrap()
+            .contains("formulation")
+    );
+    let c = generated(&hoffmann, "c.csv");
+    assert_eq!(c.shape(), a.shape());
 
     for (extra, message) in [
         (["--derivatives", "fd2"], "derivatives.points"),
@@ -94,6 +110,10 @@ fn derivative_estimator_and_basis_from_the_command_line() {
             "unknown derivative estimator 'wiggle'",
         ),
         (["--basis", "0"], "n_basis"),
+        (
+            ["--formulation", "pastor"],
+            "unknown DMP formulation 'pastor'",
+        ),
     ] {
         let bad = dir.path().join("bad.json");
         let out = fit(&demos, &bad, &extra);

@@ -532,8 +532,10 @@ impl<'a> DmpStepper<'a> {
         Ok(&self.state)
     }
 
-    /// Change the goal to `g` from the next step on; position and velocity are kept (see the
-    /// [module docs](self) for what the acceleration does).
+    /// Change the goal to `g` from the next step on, as the [`GoalSwitch`] setting says
+    /// (default: low-pass filtered, so position, velocity and acceleration are continuous;
+    /// see the [module docs](self)). [`DmpStepper::goal`] is then `g`,
+    /// [`DmpStepper::filtered_goal`] the goal the system follows now.
     ///
     /// # Errors
     /// [`DmpError::DimensionMismatch`] or [`DmpError::NonFinite`]; the stepper is then
@@ -549,8 +551,8 @@ impl<'a> DmpStepper<'a> {
     /// for _ in 0..300 { st.step(1e-3).unwrap(); }
     /// let before = st.state().clone();
     /// st.set_goal(&[3.0]).unwrap();
-    /// assert_eq!((st.state().pos[0], st.state().vel[0]), (before.pos[0], before.vel[0]));
-    /// for _ in 0..3000 { st.step(1e-3).unwrap(); }
+    /// assert_eq!(st.state(), &before);
+    /// for _ in 0..6000 { st.step(1e-3).unwrap(); }
     /// assert!((st.state().pos[0] - 3.0).abs() < 1e-3);
     /// ```
     pub fn set_goal(&mut self, g: &[f64]) -> Result<(), DmpError> {

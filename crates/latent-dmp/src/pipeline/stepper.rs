@@ -30,8 +30,11 @@
 //!
 //! While running, [`Stepper::set_goal`] (a latent goal, a joint-space goal pose projected by
 //! the model, or a task value) and [`Stepper::set_tau`] take effect at the next step with the
-//! commanded position and velocity continuous (the DMP state is kept; see
-//! [`crate::dmp::stepwise`] for what the acceleration does).
+//! commanded position and velocity continuous (the DMP state is kept). A new goal is by
+//! default approached through a low-pass filter of the goal ([`GoalSwitch`],
+//! [`StepperOptions::goal_switch`]), which keeps the acceleration continuous too and the
+//! commanded joint speeds near the demonstrated ones; the immediate switches of before stay
+//! selectable (see [`crate::dmp::stepwise`] for the maths and the measurements).
 //!
 //! A step allocates nothing (buffers are sized at construction; tested with a counting
 //! allocator). Bad input — `dt` not finite or not positive, a measured pose of the wrong
