@@ -84,7 +84,8 @@ fn derivative_estimator_and_basis_from_the_command_line() {
         read_trajectory(&out).unwrap().data
     };
     let (a, b) = (generated(&plain, "a.csv"), generated(&fd7, "b.csv"));
-    assert_eq!(a.shape(), b.shape());
+    let shape = a.shape();
+    assert_eq!(shape, b.shape());
     assert!((a - b).abs().max() > 1e-9);
     // The Hoffmann transformation system, recorded in the model file (Table I, the
     // default, is written without the field).
@@ -101,7 +102,7 @@ fn derivative_estimator_and_basis_from_the_command_line() {
             .contains("formulation")
     );
     let c = generated(&hoffmann, "c.csv");
-    assert_eq!(c.shape(), a.shape());
+    assert_eq!(c.shape(), shape);
 
     for (extra, message) in [
         (["--derivatives", "fd2"], "derivatives.points"),
