@@ -164,7 +164,9 @@ pub use phase::{phase, time_of_phase};
 /// The DMP file's format version (a model file has its own,
 /// [`MODEL_FORMAT_VERSION`](crate::pipeline::MODEL_FORMAT_VERSION)).
 pub use serialise::FORMAT_VERSION as DMP_FORMAT_VERSION;
-pub use stepwise::{DmpStepper, GoalScaling, State, phase_stop_factor};
+pub use stepwise::{
+    DEFAULT_ALPHA_G, DmpStepper, GoalScaling, GoalSwitch, State, phase_stop_factor,
+};
 pub use weight_response::WeightResponse;
 
 /// Errors of DMP learning, generation and loading.

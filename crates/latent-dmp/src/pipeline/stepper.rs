@@ -30,8 +30,11 @@
 //!
 //! While running, [`Stepper::set_goal`] (a latent goal, a joint-space goal pose projected by
 //! the model, or a task value) and [`Stepper::set_tau`] take effect at the next step with the
-//! commanded position and velocity continuous (the DMP state is kept; see
-//! [`crate::dmp::stepwise`] for what the acceleration does).
+//! commanded position and velocity continuous (the DMP state is kept). A new goal is by
+//! default approached through a low-pass filter of the goal ([`GoalSwitch`],
+//! [`StepperOptions::goal_switch`]), which keeps the acceleration continuous too and the
+//! commanded joint speeds near the demonstrated ones; the immediate switches of before stay
+//! selectable (see [`crate::dmp::stepwise`] for the maths and the measurements).
 //!
 //! # Coupling
 //! With [`StepperOptions::coupling`] (or [`Stepper::set_obstacles`]) each step first
@@ -78,7 +81,7 @@ use std::sync::Arc;
 use super::coupling::{Coupler, Coupling, CouplingReport, Obstacle};
 use super::{LatentDmpModel, PipelineError, PoseMap, Request, TaskValue};
 use crate::dmp::stepwise::Snapshot;
-use crate::dmp::{DmpError, DmpStepper, GoalScaling, Modulation, phase_stop_factor};
+use crate::dmp::{DmpError, DmpStepper, GoalSwitch, Modulation, phase_stop_factor};
 use crate::latent::ProjectionOptions;
 use nalgebra::DMatrix;
 
@@ -167,8 +170,9 @@ pub struct StepperOptions {
     pub limits: Option<JointLimits>,
     /// Projection of joint-space goal poses ([`Goal::Pose`]).
     pub projection: ProjectionOptions,
-    /// What a goal change does to the DMP's forcing scale (default: rescaled, Table I).
-    pub goal_scaling: GoalScaling,
+    /// What a goal change does ([`GoalSwitch`]; default: the goal low-pass filtered with
+    /// [`DEFAULT_ALPHA_G`](crate::dmp::DEFAULT_ALPHA_G), the forcing scale kept).
+    pub goal_switch: GoalSwitch,
     /// Coupling terms: obstacles on a task point and a latent acceleration (`None`: none).
     pub coupling: Option<Coupling>,
 }
@@ -328,7 +332,8 @@ impl Stepper {
             .with_start(z0)
             .with_goal(g)
             .with_tau(1.0 / duration);
-        let dmp = model.dmp.clone().into_stepper(&m)?;
+        let mut dmp = model.dmp.clone().into_stepper(&m)?;
+        dmp.set_goal_switch(options.goal_switch)?;
         let map = PoseMap::new(&model)?;
         let q = model.latent_dim();
         let mut st = Self {
@@ -561,7 +566,7 @@ impl Stepper {
                 self.model.resolve(&req)?.1
             }
         };
-        self.dmp.set_goal_with(&g, self.options.goal_scaling)?;
+        self.dmp.set_goal(&g)?;
         Ok(())
     }
 
