@@ -1,7 +1,7 @@
 //! Bad inputs: each gives a non-zero exit, one error line on stderr naming the problem, and
 //! no output file (a pre-existing output file is left unchanged).
 
-mod common;
+use crate::common;
 use common::data;
 
 use std::path::PathBuf;

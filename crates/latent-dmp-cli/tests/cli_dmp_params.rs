@@ -2,7 +2,7 @@
 //! recorded in the model file and change the learned DMP; invalid ones are refused before
 //! fitting, and no file is written.
 
-mod common;
+use crate::common;
 use common::{run, s};
 
 use latent_dmp::data::read_trajectory;

@@ -3,7 +3,7 @@
 //! evaluate on the four other left jabs; several λ, CSV/NPY output, a BVH-recorded model and
 //! a joint-trajectory model; a sparse model.
 
-mod common;
+use crate::common;
 use common::{data, run, s};
 
 use latent_dmp::data::punches::Hand;

@@ -4,7 +4,7 @@
 //! movement and its velocities with the positions' finite differences; bad combinations are
 //! errors that leave no file.
 
-mod common;
+use crate::common;
 use common::{data, run, s};
 
 use latent_dmp::data::load_punch_set;

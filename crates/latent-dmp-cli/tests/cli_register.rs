@@ -2,7 +2,7 @@
 //! file; a landmark the demonstrations cannot give, or an unknown name, is refused before
 //! fitting and no file is written.
 
-mod common;
+use crate::common;
 use common::s;
 
 use latent_dmp::pipeline::LatentDmpModel;

@@ -7,7 +7,7 @@
 //! represents every member of the family exactly and the model's start and goal for a new
 //! value are known: the family's first and last pose.
 
-mod common;
+use crate::common;
 use common::{run, s};
 
 use latent_dmp::data::read_trajectory;

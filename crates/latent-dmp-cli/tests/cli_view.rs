@@ -5,7 +5,7 @@
 //! The Chromium case is skipped (with a message) when `/usr/bin/chromium` is absent; set
 //! `LATENT_DMP_CHROMIUM` to use another binary.
 
-mod common;
+use crate::common;
 use common::{body_attribute, chromium, run, s};
 
 use latent_dmp_cli::viewer::{SCENE_ELEMENT_ID, ViewerScene};

@@ -5,7 +5,7 @@
 //! use another binary. The page is written to `target/viewer-check/` so that a failing run
 //! leaves the page, the DOM dump and the screenshot for inspection.
 
-mod common;
+use crate::common;
 use common::{body_attribute, chromium};
 
 use std::path::{Path, PathBuf};

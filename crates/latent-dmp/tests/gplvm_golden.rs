@@ -2,7 +2,7 @@
 //! (`gplvm_reference.py`, same data, same PPCA start), and a 500-iteration SCG fit against the
 //! reference's and GPy's end states.
 
-mod common;
+use crate::common;
 use common::*;
 
 use latent_dmp::gp::KernelParams;

@@ -5,7 +5,7 @@
 //! truncation error is $O(h^2 f''')$, the rounding error about $\varepsilon |f| / h \approx
 //! 10^{-8}$ for $|f| \sim 100$).
 
-mod common;
+use crate::common;
 use common::{fd_error_over, random_kernel, random_problem};
 
 use latent_dmp::gp::{GpPosterior, Transform};

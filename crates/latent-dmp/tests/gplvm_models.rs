@@ -1,6 +1,6 @@
 //! Optimisers, posterior, fitted models, projections and error paths of the GPLVM family.
 
-mod common;
+use crate::common;
 use common::*;
 
 use latent_dmp::Sequences;

@@ -1,7 +1,7 @@
 //! Properties of the initialisations: standardisation, the exact lines layout, determinism,
 //! typed errors, LLE weight optimality and the Laplacian eigen-residual.
 
-mod common;
+use crate::common;
 use common::anchor_sequences;
 
 use latent_dmp::Sequences;

@@ -6,7 +6,7 @@
 //! * `procrustes`: $\min_{s, R^\top R = I} \lVert A - s B R \rVert_F / \lVert A \rVert_F$;
 //! * `max_abs`: the largest entry of $|A - B|$ after applying our sign convention to $B$.
 
-mod common;
+use crate::common;
 use common::read_csv;
 
 use latent_dmp::init::{

@@ -1,6 +1,6 @@
 //! GTM: EM monotonicity, stable responsibilities, continuous mapping, golden EM trace.
 
-mod common;
+use crate::common;
 use common::{anchor_sequences, floats, models_reference};
 
 use latent_dmp::Sequences;

@@ -1,6 +1,6 @@
 //! PCA as a generative latent model: residuals, orthonormality, golden explained variances.
 
-mod common;
+use crate::common;
 use common::{anchor_sequences, models_reference};
 
 use latent_dmp::Sequences;

@@ -1,7 +1,7 @@
 //! UKR: LOO objective and its gradient, fitting from initial points, the mapping, projection of
 //! new poses.
 
-mod common;
+use crate::common;
 use common::{anchor_sequences, models_reference};
 
 use latent_dmp::Sequences;

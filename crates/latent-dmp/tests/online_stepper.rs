@@ -19,7 +19,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::sync::{Arc, OnceLock};
 
-mod common;
+use crate::common;
 
 fn model() -> &'static Arc<LatentDmpModel> {
     static M: OnceLock<Arc<LatentDmpModel>> = OnceLock::new();

@@ -117,7 +117,7 @@ fn bad_inputs_are_typed_errors() {
     assert!(register(&[], &[]).is_err());
 }
 
-mod common;
+use crate::common;
 
 use latent_dmp::experiments::ground_truth::load_sets;
 use latent_dmp::latent::Method;

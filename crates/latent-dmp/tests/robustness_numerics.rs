@@ -3,7 +3,7 @@
 //! (duplicate inputs, vanishing white noise) are handled by Cholesky jitter or a typed error,
 //! never by NaN results.
 
-mod common;
+use crate::common;
 
 use common::{S, T, anchor_data, ppca};
 use latent_dmp::Sequences;

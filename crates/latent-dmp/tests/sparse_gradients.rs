@@ -5,7 +5,7 @@
 //! FD tolerance: $|g_{fd} - g| \le 10^{-6}\max(1, |g|, |g_{fd}|)$ with step $h = 10^{-6}$, per
 //! coordinate, reported separately for the blocks $X$, $X_u$ and each kernel parameter.
 
-mod common;
+use crate::common;
 use common::{fd_error_over, random_kernel, random_problem};
 
 use latent_dmp::Sequences;

@@ -2,7 +2,7 @@
 //! inducing-point posterior against the dense GP posterior for $M = N$, inducing-point
 //! initialisation, validation, serde, projection of new poses.
 
-mod common;
+use crate::common;
 use common::*;
 
 use latent_dmp::Sequences;

@@ -2,7 +2,7 @@
 //! multivariate normal, its gradient against central differences (alone and inside the
 //! GPLVM objective), determinism of a seeded fit, and the option through a model file.
 
-mod common;
+use crate::common;
 use common::{fd_error_over, random_kernel, random_problem};
 
 use latent_dmp::Sequences;
