@@ -59,7 +59,10 @@ impl Obstacle {
 }
 
 /// Default steering gain $\gamma$ of [`Avoidance::Steering`] (dimensionless, normalised
-/// time; see the [module docs](super) for how it was chosen).
+/// time): movement_primitives' default, provisional. On the arm benchmark
+/// ([`crate::experiments::coupling`]) neither it nor γ = 4000 avoids the spheres placed on
+/// the straight flange path, where the obstacle lies ahead of the velocity (θ ≈ 0, where the
+/// term vanishes).
 pub const DEFAULT_GAMMA: f64 = 1000.0;
 /// Default angular decay $\beta = 20/\pi$ of [`Avoidance::Steering`] (per radian;
 /// Ijspeert et al. 2013, movement_primitives).
