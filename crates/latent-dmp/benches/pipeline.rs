@@ -194,7 +194,9 @@ fn evaluate_one_new_jab(bencher: Bencher) {
 /// thread, one set of buffers.
 #[divan::bench(sample_count = 10, sample_size = 1)]
 fn improve_1000_punch_rollouts(bencher: Bencher) {
-    use latent_dmp::pipeline::improve::{Cost, LatentPolicy, PunchTarget, RolloutBuffers, Selection};
+    use latent_dmp::pipeline::improve::{
+        Cost, LatentPolicy, PunchTarget, RolloutBuffers, Selection,
+    };
     let m = model();
     let (z0, g, d) = m.resolve(&Request::interpolate(0, 2, 0.5)).unwrap();
     let policy = LatentPolicy::new(m, z0, g, d, 33, Selection::default()).unwrap();
@@ -250,8 +252,8 @@ fn improve_1000_punch_rollouts_without_cost(bencher: Bencher) {
 /// SS-GPLVM latent DMP of nine LWR demonstrations (30 samples each), on one thread.
 #[divan::bench(sample_count = 10, sample_size = 1)]
 fn improve_arm_via_point_300_rollouts(bencher: Bencher) {
-    use latent_dmp::pipeline::improve::{Improve, NoObserver, ViaPoint, improve};
     use latent_dmp::kinematics::arm_dataset::{ArmDataset, ArmDatasetParams};
+    use latent_dmp::pipeline::improve::{Improve, NoObserver, ViaPoint, improve};
     let params = ArmDatasetParams::default();
     let data = ArmDataset::generate(&params).unwrap();
     let seqs = data

@@ -6,8 +6,8 @@
 
 use latent_dmp::data::load_punch_set;
 use latent_dmp::experiments::policy_improvement::{PolicyConfig, arm_via_point, punch_target};
-use latent_dmp::pipeline::improve::PiBb;
 use latent_dmp::latent::fit::FitSpec;
+use latent_dmp::pipeline::improve::PiBb;
 use latent_dmp::pipeline::{
     DemoSource, LatentDmpModel, LoadOptions, ModelMeta, load_demonstrations,
 };

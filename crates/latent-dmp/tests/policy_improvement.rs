@@ -1,11 +1,11 @@
 //! Policy improvement of latent DMPs (`latent_dmp::pipeline::improve`) on the LWR arm data set.
 
+use latent_dmp::kinematics::arm_dataset::{ArmDataset, ArmDatasetParams};
+use latent_dmp::latent::{Method, fit::FitSpec};
 use latent_dmp::pipeline::improve::{
     Cost, CostFailure, FnCost, Improve, ImproveError, NoObserver, PiBb, Rollout, Selection,
     ViaPoint, improve,
 };
-use latent_dmp::kinematics::arm_dataset::{ArmDataset, ArmDatasetParams};
-use latent_dmp::latent::{Method, fit::FitSpec};
 use latent_dmp::pipeline::{LatentDmpModel, ModelMeta, Request};
 use nalgebra::Vector3;
 

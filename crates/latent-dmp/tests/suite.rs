@@ -2,10 +2,10 @@
 //! file would link the library once each). Tests that install a counting global
 //! allocator stay binaries of their own (see `Cargo.toml`).
 
-mod common;
 mod arm_dataset;
 mod arm_lwr;
 mod arm_score;
+mod common;
 mod data_bad_inputs;
 mod data_punches;
 mod determinism;

@@ -137,8 +137,8 @@ use crate::init::Init;
 use crate::latent::Method;
 use crate::latent::fit::{FitSpec, SequencePrior};
 use crate::pipeline::baselines::{
-    Baselines, Judge, RealReference, Score, baseline_movements, mean_score,
-    path_and_speed, peak_height, real_reference, realism_among, registered_blend,
+    Baselines, Judge, RealReference, Score, baseline_movements, mean_score, path_and_speed,
+    peak_height, real_reference, realism_among, registered_blend,
 };
 use crate::pipeline::registration::{Registration, extension_landmarks, register};
 use crate::pipeline::{

@@ -28,15 +28,15 @@ use nalgebra::{DMatrix, Vector3};
 use serde::{Deserialize, Serialize};
 
 use super::ExperimentError;
-use crate::pipeline::improve::{
-    Improve, ImproveError, LatentPolicy, NoObserver, PiBb, PunchTarget, RolloutBuffers, Selection,
-    ViaPoint, improve,
-};
 use crate::kinematics::arm_dataset::{ArmDataset, ArmDatasetParams};
 use crate::kinematics::arm_score::wrap_angle;
 use crate::latent::LatentModel;
 use crate::latent::Method;
 use crate::latent::fit::{AnyModel, FitSpec};
+use crate::pipeline::improve::{
+    Improve, ImproveError, LatentPolicy, NoObserver, PiBb, PunchTarget, RolloutBuffers, Selection,
+    ViaPoint, improve,
+};
 use crate::pipeline::{LatentDmpModel, ModelMeta, Request};
 
 /// Configuration of the comparison.

@@ -803,4 +803,3 @@ pub fn fit_checkpoints(
         .map(AnyModel::Gplvm)
         .collect())
 }
-
