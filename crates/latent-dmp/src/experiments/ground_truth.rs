@@ -590,8 +590,12 @@ fn to_p3(v: &[Vector3<f64>]) -> Vec<P3> {
 ///     figure_cell: pca,
 ///     ..GroundTruthConfig::quick(1)
 /// };
-/// let g = run(&sets[..1], &cfg, &Counter::default()).unwrap();
+/// let progress = Counter::default();
+/// let g = run(&sets[..1], &cfg, &progress).unwrap();
 /// assert_eq!(g.rows.len(), 7); // every left jab held out once
+/// // progress inside the phase: the 7 folds' baselines, then the 7 fits
+/// use std::sync::atomic::Ordering::Relaxed;
+/// assert_eq!((progress.total.load(Relaxed), progress.done.load(Relaxed)), (14, 14));
 /// assert!(g.rows.iter().all(|r| r.baselines.calibrated_blend.task_error_cm.is_finite()));
 /// ```
 pub fn run(
