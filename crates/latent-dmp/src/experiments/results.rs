@@ -80,7 +80,7 @@ pub struct ReproduceResults {
     /// means over cells of the per-cell means and medians, iterations, cells converged),
     /// `n_fits` and `seconds`. Empty in results written before it.
     #[serde(default)]
-    pub convergence: super::convergence::Convergence,
+    pub convergence: Convergence,
 }
 
 /// One (DMP parameter set, fitted punch model) cell of the DMP sensitivity study.
@@ -577,3 +577,64 @@ pub struct GroundTruth {
     /// Wall time, seconds.
     pub seconds: f64,
 }
+
+/// The convergence study's results ([`super::convergence`]; `results.json` key `convergence`).
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct Convergence {
+    /// Iteration limits, increasing.
+    pub limits: Vec<usize>,
+    /// The tolerance stop, in words.
+    pub tolerance: String,
+    /// Iteration cap of the tolerance stop.
+    pub tolerance_cap: usize,
+    /// Table II's iteration limit in this run (its rows equal the study's at that limit).
+    pub table2_iterations: usize,
+    /// One row per cell and stop, cells in the order method × init, stops in the order of
+    /// `limits` then the tolerance stop.
+    pub rows: Vec<ConvergenceRow>,
+    /// Means over cells per method and over all cells (`method = "all"`), per stop.
+    pub means: Vec<ConvergenceMean>,
+    /// SCG runs (one per cell).
+    pub n_fits: usize,
+    /// Wall time of the study, seconds.
+    pub seconds: f64,
+}
+
+/// Table II's errors of one cell at one stop.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct ConvergenceRow {
+    /// The iteration limit, or `None` for the tolerance stop.
+    pub limit: Option<usize>,
+    /// Iterations the fit ran (below the limit if the tolerances stopped it first).
+    pub iterations: usize,
+    /// Table II's row of the fit stopped there (method, init, errors, stop reason, objective).
+    pub row: Table2Row,
+}
+
+/// Means over cells of Table II's per-cell means and medians at one stop.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct ConvergenceMean {
+    /// Method name, or `all` for every cell of the study.
+    pub method: String,
+    /// The iteration limit, or `None` for the tolerance stop.
+    pub limit: Option<usize>,
+    /// Cells averaged.
+    pub n_cells: usize,
+    /// Mean iterations run.
+    pub iterations: f64,
+    /// Cells whose fit met the tolerances by then (stop reason `Converged`).
+    pub n_converged: usize,
+    /// Mean over cells of $e_r$ means.
+    pub e_r_mean: f64,
+    /// Mean over cells of $e_r$ medians.
+    pub e_r_median: f64,
+    /// Mean over cells of $e_m^{LS}$ means.
+    pub e_m_ls_mean: f64,
+    /// Mean over cells of $e_m^{LS}$ medians.
+    pub e_m_ls_median: f64,
+    /// Mean over cells of $e_m^{JS}$ means.
+    pub e_m_js_mean: f64,
+    /// Mean over cells of $e_m^{JS}$ medians.
+    pub e_m_js_median: f64,
+}
+
