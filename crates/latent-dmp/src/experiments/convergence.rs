@@ -44,13 +44,11 @@
 
 use super::punch::{self, PunchConfig, PunchData};
 pub use super::results::{Convergence, ConvergenceMean, ConvergenceRow};
-use super::results::Table2Row;
 use super::{ExperimentError, Progress};
 use crate::eval::{column_variance, varying_dims};
 use crate::init::Init;
 use crate::latent::fit::fit_checkpoints;
 use crate::latent::{LatentModel, Method};
-use serde::{Deserialize, Serialize};
 
 /// What the study runs.
 #[derive(Debug, Clone, PartialEq)]

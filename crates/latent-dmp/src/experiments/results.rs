@@ -637,4 +637,3 @@ pub struct ConvergenceMean {
     /// Mean over cells of $e_m^{JS}$ medians.
     pub e_m_js_median: f64,
 }
-
