@@ -133,7 +133,7 @@ def small() -> latent_dmp.Model:
         ({"z0": [0.0, 0.0]}, "a start needs a goal"),
         ({"z0": [0.0], "goal": [1.0, 1.0]}, "latent start z0: expected 2, found 1"),
         ({"z0": [0.0, float("nan")], "goal": [1.0, 1.0]}, "invalid latent coordinate = NaN"),
-        ({"start_pose": [0.0, 1.0], "goal": [1.0, 1.0]}, "poses to project \\(columns\\): expected 3, found 2"),
+        ({"start_pose": [0.0, 1.0], "goal": [1.0, 1.0]}, "start pose: expected 3, found 2"),
         ({"at": 0.5, "tau": 0.0}, "invalid tau = 0"),
         ({"at": 0.5, "n": 1}, "invalid samples = 1: expected at least 2 output samples"),
         ({"at": [[0.1, 0.2]]}, "1-D vector"),
@@ -141,7 +141,7 @@ def small() -> latent_dmp.Model:
 )
 def test_bad_generate(small: latent_dmp.Model, kwargs: dict[str, object], message: str) -> None:
     with pytest.raises(ValueError, match=message):
-        small.generate(**kwargs)  # type: ignore[arg-type]
+        small.generate(**kwargs)  # type: ignore[call-overload]
 
 
 def test_bad_project_map_evaluate(small: latent_dmp.Model) -> None:
