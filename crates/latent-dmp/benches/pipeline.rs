@@ -268,12 +268,13 @@ fn improve_arm_via_point_300_rollouts(bencher: Bencher) {
     let m = LatentDmpModel::fit(&seqs, &spec, ModelMeta::for_trajectories(&seqs, 29.0)).unwrap();
     let via = ViaPoint::new(nalgebra::Vector3::new(0.6, 0.05, 0.47), 0.5).unwrap();
     let req = Request::interpolate(4, 4, 0.0);
+    #[cfg(feature = "parallel")]
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(1)
         .build()
         .unwrap();
     bencher.bench_local(|| {
-        let imp = pool.install(|| {
+        let run = || {
             improve(
                 &m,
                 &req,
@@ -283,7 +284,11 @@ fn improve_arm_via_point_300_rollouts(bencher: Bencher) {
                 &mut NoObserver,
             )
             .unwrap()
-        });
+        };
+        #[cfg(feature = "parallel")]
+        let imp = pool.install(run);
+        #[cfg(not(feature = "parallel"))]
+        let imp = run();
         divan::black_box(imp.final_cost());
     });
 }

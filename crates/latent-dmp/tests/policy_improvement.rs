@@ -41,6 +41,7 @@ fn opts(updates: usize, seed: u64) -> Improve {
 }
 
 #[test]
+#[cfg(feature = "parallel")]
 fn the_via_point_error_falls_and_the_same_seed_gives_the_same_curve_on_1_and_2_threads() {
     let model = arm_model(Method::Gplvm);
     let req = Request::interpolate(1, 2, 0.5);
