@@ -187,8 +187,11 @@ fn generation_is_deterministic_and_serialisable() {
     assert_eq!(params.n_movements, 36);
     let seqs = a.joint_sequences(&[0, 5, 35]).unwrap();
     assert_eq!(seqs.n_points(), 90);
-    assert!(a.joint_sequences(&[]).is_err());
-    assert!(a.joint_sequences(&[36]).is_err());
+    crate::common::assert_err_contains(
+        a.joint_sequences(&[]),
+        "expected at least one movement index",
+    );
+    crate::common::assert_err_contains(a.joint_sequences(&[36]), "movement index 36 out of range");
 }
 
 #[test]
@@ -230,8 +233,11 @@ fn invalid_parameters_are_rejected() {
             Err(KinematicsError::InvalidParameter { .. })
         ));
     }
-    assert!(base.ground_truth(f64::NAN).is_err());
-    assert!(base.ground_truth_with_samples(0.0, 1).is_err());
+    crate::common::assert_err_contains(base.ground_truth(f64::NAN), "invalid parameter u = NaN");
+    crate::common::assert_err_contains(
+        base.ground_truth_with_samples(0.0, 1),
+        "invalid parameter n_samples = 1",
+    );
 }
 
 #[test]

@@ -419,7 +419,7 @@ fn non_finite_inputs_are_rejected() {
         singular_tolerance: 0.0,
         ..Lwr4::default()
     };
-    assert!(bad.check().is_err());
+    crate::common::assert_err_contains(bad.check(), "invalid parameter singular_tolerance = 0");
     assert!(Lwr4::default().check().is_ok());
 }
 

@@ -221,7 +221,10 @@ fn invalid_inputs_are_rejected() {
             Err(KinematicsError::InvalidParameter { .. })
         ));
     }
-    assert!(score(d, &q, Target::Position(f64::NAN), &m).is_err());
+    crate::common::assert_err_contains(
+        score(d, &q, Target::Position(f64::NAN), &m),
+        "invalid parameter u = NaN",
+    );
     assert_eq!(success_ratio(&[], &m), 0.0);
 }
 

@@ -138,10 +138,10 @@ fn forward_kinematics_of_a_few_bones_equals_the_full_skeletons() {
         .forward_bones(frame, t.motion.unit, FkOptions::default(), &[n])
         .unwrap_err();
     assert!(e.to_string().contains(&format!("bone index {n}")), "{e}");
-    assert!(
+    crate::common::assert_err_contains(
         t.skel
-            .forward_bones(&frame[1..], t.motion.unit, FkOptions::default(), &[0])
-            .is_err()
+            .forward_bones(&frame[1..], t.motion.unit, FkOptions::default(), &[0]),
+        "frame has 61 values, the skeleton 62 channels",
     );
 }
 
@@ -253,7 +253,10 @@ fn punch_windows_follow_the_speed_rule() {
         let w = punch_window(&t.skel, &t.pos, p.hand, p.peak, params).unwrap();
         assert_eq!(w, p.window, "{}", p.label);
     }
-    assert!(punch_window(&t.skel, &t.pos, Hand::L, 99999, params).is_err());
+    crate::common::assert_err_contains(
+        punch_window(&t.skel, &t.pos, Hand::L, 99999, params),
+        "frame window 99999..=99999 is not inside",
+    );
 }
 
 #[test]
@@ -429,8 +432,8 @@ fn segments_and_saved_files() {
         t.motion.window(4800, 4841),
         Err(DataError::WindowOutOfRange { last: 4840, .. })
     ));
-    assert!(t.motion.window(10, 9).is_err());
-    assert!(t.motion.subsample(0).is_err());
+    crate::common::assert_err_contains(t.motion.window(10, 9), "frame window 10..=9 is empty");
+    crate::common::assert_err_contains(t.motion.subsample(0), "subsampling step must be ≥ 1");
     let dir = std::env::temp_dir().join(format!("latent-dmp-seg-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     save_amc(dir.join("s.amc"), &t.skel, &s, AmcWriteOptions::default()).unwrap();

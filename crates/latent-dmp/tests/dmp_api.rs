@@ -242,7 +242,7 @@ fn bad_modulations_are_typed_errors() {
     assert_eq!(st.time(), 0.0);
     // A bad modulation anywhere in a batch fails the whole batch.
     let mods = vec![Modulation::default(), Modulation::default().with_tau(-1.0)];
-    assert!(dmp.generate_batch(&mods, 10).is_err());
+    crate::common::assert_err_contains(dmp.generate_batch(&mods, 10), "invalid tau = -1");
 }
 
 #[test]
@@ -281,7 +281,10 @@ fn json_round_trip_and_version_check() {
             expected: DMP_FORMAT_VERSION
         }
     );
-    assert!(serde_json::from_str::<Dmp>(&wrong.to_string()).is_err());
+    crate::common::assert_err_contains(
+        serde_json::from_str::<Dmp>(&wrong.to_string()),
+        "format_version Some(2)",
+    );
     let mut missing = v.clone();
     missing.as_object_mut().unwrap().remove("format_version");
     assert!(matches!(

@@ -176,9 +176,15 @@ fn projection_objective_gradient() {
             eprintln!("projection seed {seed}: max FD error {err:.2e}");
             assert!(err < TOL, "seed {seed}: projection FD error {err:e}");
             let mut g1 = [0.0; 1];
-            assert!(post.point_log_likelihood(&xs, &[0.0; 4], &mut g1).is_err());
+            crate::common::assert_err_contains(
+                post.point_log_likelihood(&xs, &[0.0; 4], &mut g1),
+                "gradient buffer: expected 2, found 1",
+            );
         }
-        assert!(PointObjective::new(&post, vec![0.0; 3], true).is_err());
+        crate::common::assert_err_contains(
+            PointObjective::new(&post, vec![0.0; 3], true),
+            "pose: expected 4, found 3",
+        );
     }
 }
 

@@ -280,8 +280,11 @@ fn template_constructors_and_length_errors() {
     }
     let s = Template::s_curve(33, 2, 0.5).unwrap();
     assert!(s.matrix()[(0, 1)].abs() < 1e-12 && s.matrix()[(16, 1)].abs() < 1e-12);
-    assert!(Template::line(1, 2).is_err());
-    assert!(Template::from_matrix(DMatrix::from_element(3, 2, f64::NAN)).is_err());
+    crate::common::assert_err_contains(Template::line(1, 2), "template length = 1 must be >= 2");
+    crate::common::assert_err_contains(
+        Template::from_matrix(DMatrix::from_element(3, 2, f64::NAN)),
+        "template has a non-finite value",
+    );
 
     // sequences of other lengths than the template: typed error
     let y = DMatrix::from_fn(20, 3, |i, j| (i as f64 * 0.1 + j as f64).sin());
@@ -319,41 +322,56 @@ fn parameter_validation() {
     let seqs = Sequences::from_stacked(y, vec![10, 10]).unwrap();
     let x0 = DMatrix::from_fn(20, 2, |i, j| (i + j) as f64 * 0.05);
     let bad = [
-        GplvmParams {
-            latent_dim: 3,
-            ..GplvmParams::default()
-        },
-        GplvmParams {
-            initial_kernel: KernelParams {
-                white_variance: 0.0,
-                ..KernelParams::default()
+        (
+            "expected 3, found 2",
+            GplvmParams {
+                latent_dim: 3,
+                ..GplvmParams::default()
             },
-            ..GplvmParams::default()
-        },
-        GplvmParams {
-            back_constraint: Some(BackConstraint {
-                inverse_width: -1.0,
-            }),
-            ..GplvmParams::default()
-        },
-        GplvmParams {
-            dynamics: Some(GpdmDynamics {
-                variance: f64::NAN,
-                ..GpdmDynamics::default()
-            }),
-            ..GplvmParams::default()
-        },
-        GplvmParams {
-            prior: LatentPrior::SimpleSequence(SimpleSequencePrior {
-                template: Template::line(10, 2).unwrap(),
-                sigma2: 0.0,
-                task: None,
-            }),
-            ..GplvmParams::default()
-        },
+        ),
+        (
+            "white_variance = 0",
+            GplvmParams {
+                initial_kernel: KernelParams {
+                    white_variance: 0.0,
+                    ..KernelParams::default()
+                },
+                ..GplvmParams::default()
+            },
+        ),
+        (
+            "inverse_width = -1",
+            GplvmParams {
+                back_constraint: Some(BackConstraint {
+                    inverse_width: -1.0,
+                }),
+                ..GplvmParams::default()
+            },
+        ),
+        (
+            "dynamics variance = NaN",
+            GplvmParams {
+                dynamics: Some(GpdmDynamics {
+                    variance: f64::NAN,
+                    ..GpdmDynamics::default()
+                }),
+                ..GplvmParams::default()
+            },
+        ),
+        (
+            "sigma2 = 0",
+            GplvmParams {
+                prior: LatentPrior::SimpleSequence(SimpleSequencePrior {
+                    template: Template::line(10, 2).unwrap(),
+                    sigma2: 0.0,
+                    task: None,
+                }),
+                ..GplvmParams::default()
+            },
+        ),
     ];
-    for p in bad {
-        assert!(p.fit(&seqs, &x0).is_err(), "{p:?}");
+    for (needle, p) in bad {
+        crate::common::assert_err_contains(p.fit(&seqs, &x0), needle);
     }
     let mut nan = x0.clone();
     nan[(4, 1)] = f64::NAN;

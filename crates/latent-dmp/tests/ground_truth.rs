@@ -148,17 +148,20 @@ fn registered_blend_of_a_linear_task_reaches_the_target_and_of_equal_movements_i
         assert!((&y - &c).abs().max() < 1e-12);
     }
     // shapes are checked
-    assert!(
+    crate::common::assert_err_contains(
         registered_blend(
             &[a.clone(), DMatrix::zeros(4, 2)],
             &[0.0, 1.0],
             0.5,
             1.0,
-            &task
-        )
-        .is_err()
+            &task,
+        ),
+        "invalid registered movements",
     );
-    assert!(registered_blend(&[a], &[0.0, 1.0], 0.5, 1.0, &task).is_err());
+    crate::common::assert_err_contains(
+        registered_blend(&[a], &[0.0, 1.0], 0.5, 1.0, &task),
+        "invalid registered movements",
+    );
 }
 
 #[test]
@@ -397,7 +400,10 @@ fn calibrated_task_requests_reach_the_requested_value() {
     // the uncalibrated map misses (the DMP learned on one punch, modulated to others)
     assert!(worst_interpolated > 1e-3, "{worst_interpolated}");
     // the range check stays
-    assert!(model.generate(&Request::task(hi + 0.1), 33).is_err());
+    crate::common::assert_err_contains(
+        model.generate(&Request::task(hi + 0.1), 33),
+        "is outside the demonstrated range",
+    );
 }
 
 #[test]

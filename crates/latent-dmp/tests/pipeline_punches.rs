@@ -175,11 +175,14 @@ fn bad_requests_are_errors() {
         m.generate(&Request::explicit(vec![0.0], vec![0.0, 0.0]), 33),
         Err(PipelineError::Shape { .. })
     ));
-    assert!(
-        m.generate(&Request::interpolate(0, 1, 0.5).with_tau(0.0), 33)
-            .is_err()
+    crate::common::assert_err_contains(
+        m.generate(&Request::interpolate(0, 1, 0.5).with_tau(0.0), 33),
+        "invalid tau = 0",
     );
-    assert!(m.generate(&Request::interpolate(0, 1, 0.5), 1).is_err());
+    crate::common::assert_err_contains(
+        m.generate(&Request::interpolate(0, 1, 0.5), 1),
+        "invalid samples = 1",
+    );
 }
 
 #[test]
@@ -200,7 +203,10 @@ fn json_round_trip_and_format_version() {
     v.as_object_mut().unwrap().remove("format_version");
     let e = LatentDmpModel::from_json(&v.to_string(), "x.json").unwrap_err();
     assert!(e.to_string().contains("none"), "{e}");
-    assert!(LatentDmpModel::from_json("{", "y.json").is_err());
+    crate::common::assert_err_contains(
+        LatentDmpModel::from_json("{", "y.json"),
+        "not a JSON model file",
+    );
 }
 
 #[test]

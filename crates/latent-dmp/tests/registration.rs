@@ -110,11 +110,20 @@ fn bad_inputs_are_typed_errors() {
     ] {
         assert!(matches!(warp(&y, l, t), Err(PipelineError::Invalid { .. })));
     }
-    assert!(warp(&DMatrix::zeros(1, 2), 0.5, 0.5).is_err());
-    assert!(peak_time(&[1.0, 2.0]).is_err());
-    assert!(peak_time(&[1.0, f64::NAN, 2.0]).is_err());
-    assert!(register(std::slice::from_ref(&y), &[0.5, 0.5]).is_err());
-    assert!(register(&[], &[]).is_err());
+    crate::common::assert_err_contains(
+        warp(&DMatrix::zeros(1, 2), 0.5, 0.5),
+        "invalid movement = 1 frames",
+    );
+    crate::common::assert_err_contains(
+        peak_time(&[1.0, 2.0]),
+        "invalid landmark signal = 2 samples",
+    );
+    crate::common::assert_err_contains(peak_time(&[1.0, f64::NAN, 2.0]), "non-finite sample 1");
+    crate::common::assert_err_contains(
+        register(std::slice::from_ref(&y), &[0.5, 0.5]),
+        "invalid landmarks = 2 for 1 movements",
+    );
+    crate::common::assert_err_contains(register(&[], &[]), "invalid landmarks = 0 for 0 movements");
 }
 
 use crate::common;

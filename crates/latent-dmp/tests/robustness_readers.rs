@@ -135,7 +135,10 @@ fn bvh_nesting_is_bounded() {
     assert!(e.to_string().contains("nested at most"), "{e}");
     // far deeper than any stack would take if recursed into
     let text = bvh_chain(200_000, "1");
-    assert!(parse_bvh(text.as_bytes(), "deepest.bvh").is_err());
+    crate::common::assert_err_contains(
+        parse_bvh(text.as_bytes(), "deepest.bvh"),
+        "nested at most 256 deep",
+    );
 }
 
 #[test]
@@ -150,7 +153,7 @@ fn json_matrix_shapes_cannot_overflow() {
     // exact length mismatch is nalgebra's own check
     let e = AnyModel::from_json(r#"{"kind":"identity","y":[[1.0],2,2]}"#).unwrap_err();
     assert!(e.to_string().contains("components"), "{e}");
-    assert!(AnyModel::from_json("{").is_err());
+    crate::common::assert_err_contains(AnyModel::from_json("{"), "EOF while parsing");
 
     let demo = DMatrix::from_fn(10, 2, |k, j| (k * (j + 1)) as f64);
     let dmp = Dmp::learn_uniform(&DmpParams::default(), 1.0, &demo).unwrap();
@@ -166,9 +169,18 @@ fn json_matrix_shapes_cannot_overflow() {
 fn asf_amc_csv_pathological_lines() {
     // long lines, odd bytes and truncations are errors, not panics
     let long = "x".repeat(1 << 16);
-    assert!(parse_asf(long.as_bytes(), "a.asf").is_err());
-    assert!(parse_asf(&b":root\n order \xff\n"[..], "a.asf").is_err());
-    assert!(parse_trajectory_csv(&b"1,2\n\"3\n"[..], "a.csv").is_err());
+    crate::common::assert_err_contains(
+        parse_asf(long.as_bytes(), "a.asf"),
+        "a.asf:1: expected a section keyword",
+    );
+    crate::common::assert_err_contains(
+        parse_asf(&b":root\n order \xff\n"[..], "a.asf"),
+        "did not contain valid UTF-8",
+    );
+    crate::common::assert_err_contains(
+        parse_trajectory_csv(&b"1,2\n\"3\n"[..], "a.csv"),
+        "a.csv:2: row 2 has 1 values, expected 2",
+    );
     let skel = latent_dmp::data::read_asf(concat!(
         env!("CARGO_MANIFEST_DIR"),
         "/tests/bad_inputs/mini.asf"
@@ -180,8 +192,11 @@ fn asf_amc_csv_pathological_lines() {
         &skel,
         "a.amc",
     );
-    assert!(e.is_err());
-    assert!(parse_amc(&b"9999999999999999999\n"[..], &skel, "a.amc").is_err());
+    crate::common::assert_err_contains(e, "is truncated: bone");
+    crate::common::assert_err_contains(
+        parse_amc(&b"9999999999999999999\n"[..], &skel, "a.amc"),
+        "a.amc:1: expected a frame number",
+    );
 }
 
 /// Every committed fuzz corpus file, through the reader of its target.

@@ -459,5 +459,8 @@ fn sparse_projection_rejects_bad_poses_with_typed_errors() {
         f_tolerance: f64::NAN,
         ..opts
     };
-    assert!(model.project(&DMatrix::zeros(1, 5), &bad).is_err());
+    crate::common::assert_err_contains(
+        model.project(&DMatrix::zeros(1, 5), &bad),
+        "f_tolerance = NaN",
+    );
 }

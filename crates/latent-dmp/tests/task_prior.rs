@@ -123,13 +123,19 @@ fn wrong_task_value_count_is_rejected() {
         iterations: 2,
         ..GplvmParams::default()
     };
-    assert!(params.fit(&seqs, &x0).is_err());
+    crate::common::assert_err_contains(
+        params.fit(&seqs, &x0),
+        "task values of the sequence prior (one per sequence): expected 3, found 2",
+    );
     let spec = FitSpec {
         sequence_prior: SequencePrior::TaskAligned,
         iterations: 2,
         ..FitSpec::default()
     };
-    assert!(latent_dmp::latent::fit::fit(&spec, &seqs).is_err());
+    crate::common::assert_err_contains(
+        latent_dmp::latent::fit::fit(&spec, &seqs),
+        "invalid task_values = None",
+    );
 }
 
 fn punches() -> (Sequences, ModelMeta) {

@@ -88,7 +88,10 @@ fn vector_map_checks_dimension_range_and_degenerate_knots() {
             ..
         })
     ));
-    assert!(reg.predict(&[0.0, f64::NAN], true).is_err());
+    crate::common::assert_err_contains(
+        reg.predict(&[0.0, f64::NAN], true),
+        "invalid task value = NaN",
+    );
     assert!(matches!(
         reg.predict(&[5.0, 0.0], false),
         Err(PipelineError::TaskOutOfRange { value: 5.0, .. })
@@ -160,24 +163,33 @@ fn model_files_keep_numbers_for_scalars_and_lists_for_vectors() {
     {
         assert!((a - b).abs() < 1e-12);
     }
-    assert!(back.generate(&Request::task(0.5), 12).is_err());
+    crate::common::assert_err_contains(
+        back.generate(&Request::task(0.5), 12),
+        "task value components: expected 2, found 1",
+    );
 
     // bad values change nothing
     let before = m.clone().to_json().unwrap();
-    assert!(
+    crate::common::assert_err_contains(
         m.set_task_values(&[
             vec![0.0, 0.0],
             vec![1.0, 1.0],
             vec![2.0, 2.0],
-            vec![3.0, 3.0]
-        ])
-        .is_err()
+            vec![3.0, 3.0],
+        ]),
+        "not all in one affine hyperplane",
     );
-    assert!(
-        m.set_task_values(&[vec![0.0, 0.0], vec![1.0], vec![2.0, 2.0], vec![3.0, 3.0]])
-            .is_err()
+    crate::common::assert_err_contains(
+        m.set_task_values(&[vec![0.0, 0.0], vec![1.0], vec![2.0, 2.0], vec![3.0, 3.0]]),
+        "task value components (the first demonstration's)",
     );
-    assert!(m.set_task_values(&[0.0, f64::NAN, 1.0, 2.0]).is_err());
-    assert!(m.set_task_values(&[0.0, 1.0]).is_err());
+    crate::common::assert_err_contains(
+        m.set_task_values(&[0.0, f64::NAN, 1.0, 2.0]),
+        "invalid task value = NaN",
+    );
+    crate::common::assert_err_contains(
+        m.set_task_values(&[0.0, 1.0]),
+        "task values (one per demonstration): expected 4, found 2",
+    );
     assert_eq!(m.to_json().unwrap(), before);
 }

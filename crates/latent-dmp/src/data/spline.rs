@@ -467,10 +467,25 @@ mod tests {
     #[test]
     fn rejects_bad_knots() {
         let y = DMatrix::from_element(3, 1, 1.0);
-        assert!(CubicSpline::not_a_knot(&[0.0, 1.0, 1.0], &y).is_err());
-        assert!(CubicSpline::not_a_knot(&[0.0], &DMatrix::zeros(1, 1)).is_err());
+        let e = CubicSpline::not_a_knot(&[0.0, 1.0, 1.0], &y)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("knots must be finite and strictly increasing"),
+            "{e}"
+        );
+        let e = CubicSpline::not_a_knot(&[0.0], &DMatrix::zeros(1, 1))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("at least 2 knots, got 1"), "{e}");
         let mut bad = y.clone();
         bad[(1, 0)] = f64::NAN;
-        assert!(CubicSpline::not_a_knot(&[0.0, 1.0, 2.0], &bad).is_err());
+        let e = CubicSpline::not_a_knot(&[0.0, 1.0, 2.0], &bad)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("non-finite spline value at row 1, column 0"),
+            "{e}"
+        );
     }
 }

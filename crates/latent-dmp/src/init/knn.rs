@@ -234,8 +234,10 @@ mod tests {
         for w in e.windows(2) {
             assert!((w[0].0, w[0].1) < (w[1].0, w[1].1));
         }
-        assert!(KnnGraph::new(&y, 40).is_err());
-        assert!(KnnGraph::new(&y, 0).is_err());
+        let e = KnnGraph::new(&y, 40).unwrap_err().to_string();
+        assert!(e.contains("invalid parameter k = 40"), "{e}");
+        let e = KnnGraph::new(&y, 0).unwrap_err().to_string();
+        assert!(e.contains("invalid parameter k = 0"), "{e}");
     }
 
     #[test]

@@ -374,6 +374,7 @@ mod tests {
             let js = serde_json::to_string(&m).unwrap();
             assert_eq!(js, format!("\"{}\"", m.name()));
         }
-        assert!("nope".parse::<Method>().is_err());
+        let e = "nope".parse::<Method>().unwrap_err().to_string();
+        assert!(e.contains("unknown method 'nope'"), "{e}");
     }
 }

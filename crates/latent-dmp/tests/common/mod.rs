@@ -205,3 +205,23 @@ pub fn punch_model(
     };
     LatentDmpModel::fit(&seqs, &spec, meta).expect("punch model")
 }
+
+/// The text of an expected error (the test fails if `r` is `Ok`).
+#[track_caller]
+pub fn err_text<T, E: std::fmt::Display>(r: Result<T, E>) -> String {
+    match r {
+        Ok(_) => panic!("expected an error, got Ok"),
+        Err(e) => e.to_string(),
+    }
+}
+
+/// Asserts that `r` is an error whose message contains `needle` — the error the test
+/// provokes, not any error at all.
+#[track_caller]
+pub fn assert_err_contains<T, E: std::fmt::Display>(r: Result<T, E>, needle: &str) {
+    let text = err_text(r);
+    assert!(
+        text.contains(needle),
+        "expected an error containing {needle:?}, got {text:?}"
+    );
+}
