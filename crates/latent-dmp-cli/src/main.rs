@@ -1,5 +1,5 @@
 //! `latent-dmp`: reproduce the paper, fit latent DMP models to demonstrations, generate,
-//! evaluate and view new movements.
+//! improve by trial, evaluate and view new movements.
 
 mod commands;
 
@@ -7,6 +7,7 @@ use clap::{Parser, Subcommand};
 use commands::evaluate::EvaluateArgs;
 use commands::fit::FitArgs;
 use commands::generate::GenerateArgs;
+use commands::improve::ImproveArgs;
 use commands::view::ViewArgs;
 use latent_dmp_cli::reproduce::{self, ReproduceOptions};
 use std::path::PathBuf;
@@ -66,6 +67,24 @@ The ss-gplvm prior needs demonstrations of equal length: give --frames T to resa
   latent-dmp generate --model punches.json --hand-height 0.1 --tau 2 --out fast.bvh
   latent-dmp generate --model m.json --z0 -1.5,0.2 --goal 1.6,0.1 --frames 50 --out new.csv")]
     Generate(GenerateArgs),
+    /// Learn a movement by trial: policy improvement (PI-BB) of the model's latent DMP for a
+    /// via-point or a punch target; writes the improved model.
+    #[command(allow_negative_numbers = true)]
+    #[command(after_help = "Examples:
+  latent-dmp improve --model arm.json --task via-point --via 0.6,0.05,0.47 --at 0.5 \\
+      --out arm-via.json --movement via.csv --curve curve.json
+  latent-dmp improve --model punches.json --task via-point --via 0.35,1.45,0.2 --point lwrist \\
+      --params weights,goal --out punch-via.json --movement via.bvh
+  latent-dmp improve --model punches.json --task punch-target --margin 0.05 --updates 60 \\
+      --out high.json
+  latent-dmp generate --model arm-via.json --out via.csv          (the improved movement)
+  latent-dmp generate --model arm-via.json --base --out base.csv  (the movement before it)
+
+Coordinates are metres: --via in the robot base frame for LWR 4+ models (7 joint angles,
+the flange), in the frame of the exported AMC/BVH for skeleton models (the skeleton as
+written, Y up, root translation included; the end of --point, default the punching hand's
+wrist); --target is the wrist relative to the shoulder.")]
+    Improve(ImproveArgs),
     /// Errors of a model on its demonstrations and on new ones (table or --json).
     #[command(allow_negative_numbers = true)]
     #[command(after_help = "Examples:
@@ -117,6 +136,7 @@ fn main() -> ExitCode {
         }),
         Command::Fit(args) => commands::fit::run(&args).map(|s| eprintln!("{s}")),
         Command::Generate(args) => commands::generate::run(&args).map(|s| eprintln!("{s}")),
+        Command::Improve(args) => commands::improve::run(&args).map(|s| eprintln!("{s}")),
         Command::Evaluate(args) => commands::evaluate::run(&args).map(|s| print!("{s}")),
         Command::View(args) => commands::view::run(&args).map(|s| eprintln!("{s}")),
     };

@@ -19,6 +19,7 @@ use std::path::PathBuf;
 
 mod convert;
 mod demos;
+mod improve;
 mod model;
 mod progress;
 mod stepper;

@@ -12,6 +12,7 @@ use latent_dmp::pipeline::{
     self, Converted, EvaluateOptions, Generated, LatentDmpModel, MovementFormat, Request,
     RequestParts, TaskValue, convert, write_converted,
 };
+use latent_dmp::pipeline::improve::preset::improved_generation;
 use latent_dmp::pipeline::{JointLimits, Stepper, StepperOptions};
 use nalgebra::DMatrix;
 use numpy::ndarray::Array3;
@@ -156,7 +157,7 @@ impl PyModel {
     ///     many = model.generate(at=[0.0, 0.5, 1.0], n=50)     # (3, 50, D)
     ///     y, info = model.generate(task=0.05, return_info=True)
     ///     info["task_value"]                                   # the measured peak height
-    #[pyo3(signature = (*, between=None, at=None, z0=None, goal=None, task=None, start_pose=None, goal_pose=None, hand_height=None, duration=None, tau=1.0, n=None, extrapolate=false, strict=false, return_info=false))]
+    #[pyo3(signature = (*, between=None, at=None, z0=None, goal=None, task=None, start_pose=None, goal_pose=None, hand_height=None, duration=None, tau=1.0, n=None, extrapolate=false, strict=false, return_info=false, base=false))]
     #[allow(clippy::too_many_arguments)]
     fn generate<'py>(
         &self,
@@ -175,6 +176,7 @@ impl PyModel {
         extrapolate: bool,
         strict: bool,
         return_info: bool,
+        base: bool,
     ) -> PyResult<Bound<'py, PyAny>> {
         let n: Option<usize> = unsigned_opt(n, "n")?;
         let parts = Parts {
@@ -190,11 +192,14 @@ impl PyModel {
             tau,
             extrapolate,
         };
-        let (reqs, single) = self.requests(&parts)?;
-        let n = n.unwrap_or_else(|| self.inner.default_samples());
+        let (parts, single) = parts.convert()?;
+        let (base_model, reqs, which) = improved_generation(&self.inner, &parts, base)
+            .map_err(|e| value_error(e.to_string()))?;
+        let model: &LatentDmpModel = base_model.as_ref().unwrap_or(&self.inner);
+        let n = n.unwrap_or_else(|| model.default_samples());
         let mut generated = Vec::with_capacity(reqs.len());
         for r in &reqs {
-            let g = self.inner.generate(r, n).map_err(py_err)?;
+            let g = model.generate(r, n).map_err(py_err)?;
             match g.check_task(strict) {
                 Ok(Some(miss)) => {
                     let category = py.import("latent_dmp")?.getattr("TaskMissWarning")?;
@@ -242,6 +247,7 @@ impl PyModel {
             d.set_item("task_value", opt(&g.task_value)?)?;
             d.set_item("requested_task", opt(&g.requested_task)?)?;
             d.set_item("task_error", g.task_error())?;
+            d.set_item("movement", which.name())?;
             Ok(d)
         };
         let info: Bound<'py, PyAny> = if single {
@@ -570,6 +576,122 @@ impl PyModel {
         };
         let inner = Stepper::shared(self.inner.clone(), &req, options).map_err(py_err)?;
         Ok(PyStepper { inner })
+    }
+
+    /// Learn a movement by trial: PI-BB over the model's latent DMP (as ``latent-dmp
+    /// improve``). Returns ``(improved, curve)``: a **new** :class:`Model` carrying the
+    /// improved DMP (``self`` is never changed, also not on error), and the learning curve,
+    /// a list of dicts ``{"update", "rollouts", "cost", "task_error", "best_rollout_cost",
+    /// "exploration"}`` of the search mean before every update and after the last.
+    ///
+    /// ``cost``: a preset name, ``"via-point"`` (``via=(x, y, z)`` metres, in the robot base
+    /// frame for LWR 4+ models, in the frame of the exported AMC/BVH for skeleton models;
+    /// ``at=`` the fraction of the movement, default 0.5; ``point=`` ``"flange"`` or a bone,
+    /// default the model's task point) or ``"punch-target"`` (``target=`` the wrist relative
+    /// to the shoulder, m, default ``margin=0.05`` m above the highest demonstration); or a
+    /// callable ``cost(rollout) -> float`` (or ``(cost, task_error)``) where ``rollout`` is a
+    /// dict of float64 arrays: ``"times"`` (n,), ``"latent"`` (n, q), ``"joints"`` (n, D),
+    /// ``"joint_acc"`` (n, D, second differences), ``"params"`` (p,) and, for models with a
+    /// task point, ``"task_points"`` (n, 3, as :meth:`task_points`). A callable runs on
+    /// the calling thread, the rollouts in order; an exception it raises propagates as
+    /// itself, a result that is not a number is a ``TypeError``, a NaN or infinite cost a
+    /// ``ValueError`` naming the update and rollout.
+    ///
+    /// ``params``: the searched parameters, ``"weights"`` (default), ``"weights:J"``,
+    /// ``"goal"``, ``"start"``, ``"tau"``, comma-separated; ``base``: the demonstration
+    /// whose movement is the start; ``rollouts_per_update`` (≥ 2), ``updates`` (≥ 1),
+    /// ``exploration`` (> 0, relative to each parameter's scale), ``eliteness`` (> 0),
+    /// ``decay`` (in (0, 1]) and ``seed`` as ``latent-dmp improve``'s options. Ctrl-C stops
+    /// between updates (``KeyboardInterrupt``); ``progress`` as for :func:`fit`, a callable
+    /// called as ``progress(update, updates, cost)``.
+    ///
+    /// Example::
+    ///
+    ///     improved, curve = arm.improve("via-point", via=(0.6, 0.05, 0.47), at=0.5, seed=0)
+    ///     y = improved.generate()        # the improved movement
+    ///     def cost(r):
+    ///         return float(np.abs(r["joints"][-1] - 0.3).sum())
+    ///     other, _ = arm.improve(cost, updates=10)
+    #[pyo3(signature = (cost, *, via=None, at=None, point=None, target=None, margin=None, params=None, base=0, rollouts_per_update=10, updates=30, exploration=0.5, eliteness=10.0, decay=0.9, seed=0, progress=None))]
+    #[allow(clippy::too_many_arguments)]
+    fn improve<'py>(
+        &self,
+        py: Python<'py>,
+        cost: &Bound<'py, PyAny>,
+        via: Option<&Bound<'py, PyAny>>,
+        at: Option<f64>,
+        point: Option<String>,
+        target: Option<&Bound<'py, PyAny>>,
+        margin: Option<f64>,
+        params: Option<String>,
+        base: i64,
+        rollouts_per_update: i64,
+        updates: i64,
+        exploration: f64,
+        eliteness: f64,
+        decay: f64,
+        seed: i64,
+        progress: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<(PyModel, Bound<'py, PyAny>)> {
+        let args = crate::improve::ImproveArgs {
+            cost,
+            via,
+            at,
+            point,
+            target,
+            margin,
+            params,
+            base: unsigned(base, "base")?,
+            rollouts_per_update: unsigned(rollouts_per_update, "rollouts_per_update")?,
+            updates: unsigned(updates, "updates")?,
+            exploration,
+            eliteness,
+            decay,
+            seed: unsigned(seed, "seed")?,
+            progress,
+        };
+        let (model, imp) = crate::improve::run(py, &self.inner, &args)?;
+        let curve = serde_json::to_string(&imp.curve).map_err(|e| value_error(e.to_string()))?;
+        let curve = py.import("json")?.call_method1("loads", (curve,))?;
+        Ok((
+            PyModel {
+                inner: Arc::new(model),
+            },
+            curve,
+        ))
+    }
+
+    /// The improvement the model carries (``None`` for a model not made by
+    /// :meth:`improve` or ``latent-dmp improve``): a dict with its ``"task"``, ``"cost"``,
+    /// ``"settings"``, ``"updates"``, ``"rollouts"``, ``"stop"``, ``"curve"`` and the
+    /// improved start, goal and duration.
+    #[getter]
+    fn improvement<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyAny>>> {
+        let Some(imp) = &self.inner.improvement else {
+            return Ok(None);
+        };
+        let text = serde_json::to_string(imp).map_err(|e| value_error(e.to_string()))?;
+        Ok(Some(py.import("json")?.call_method1("loads", (text,))?))
+    }
+
+    /// The task point of every pose ``(n, D)`` as ``(n, 3)`` metres: the LWR 4+ flange in
+    /// the robot base frame (``point="flange"``), or a bone's end in the frame of the
+    /// exported AMC/BVH (``point="lwrist"``, …); default the model's task point (the
+    /// flange for 7-joint models without a skeleton, the punching hand's wrist).
+    ///
+    /// Example::
+    ///
+    ///     p = arm.task_points(arm.generate())      # the flange path
+    #[pyo3(signature = (poses, point=None))]
+    fn task_points<'py>(
+        &self,
+        py: Python<'py>,
+        poses: &Bound<'py, PyAny>,
+        point: Option<&str>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let y = to_matrix(poses, "poses")?;
+        let p = crate::improve::task_points(&self.inner, &y, point)?;
+        Ok(to_numpy(py, &p))
     }
 
     /// Write the model file (the JSON of ``latent-dmp fit --out``) atomically.

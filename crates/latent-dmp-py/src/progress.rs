@@ -38,6 +38,9 @@ pub struct FitObserver {
     last_draw: Option<Instant>,
     drawn: bool,
     error: Option<PyErr>,
+    /// What the bar shows: the work, its unit and the value (`fit`, `iterations`,
+    /// `objective`).
+    label: (&'static str, &'static str, &'static str),
 }
 
 impl FitObserver {
@@ -79,7 +82,15 @@ impl FitObserver {
             last_draw: None,
             drawn: false,
             error: None,
+            label: ("fit", "iterations", "objective"),
         })
+    }
+
+    /// The bar's words: the work, its unit and the value shown (`improve`, `updates`,
+    /// `cost`).
+    pub fn labelled(mut self, label: (&'static str, &'static str, &'static str)) -> Self {
+        self.label = label;
+        self
     }
 
     /// The exception that stopped the fit, if any; clears the bar.
@@ -108,7 +119,7 @@ impl FitObserver {
                 {
                     self.last_draw = Some(now);
                     self.drawn = true;
-                    write_stderr(py, &bar(it, now - self.started))?;
+                    write_stderr(py, &bar(it, now - self.started, self.label))?;
                 }
             }
         }
@@ -153,7 +164,11 @@ fn write_stderr(py: Python<'_>, text: &str) -> PyResult<()> {
 }
 
 /// `fit [=======>      ] 120/500 iterations, objective -1.234568e3 (ETA 12 s)`.
-fn bar(it: &Iteration, elapsed: Duration) -> String {
+fn bar(
+    it: &Iteration,
+    elapsed: Duration,
+    (what, unit, value): (&str, &str, &str),
+) -> String {
     const WIDTH: usize = 30;
     let total = it.max_iterations.max(1);
     let done = it.iteration.min(total);
@@ -165,7 +180,7 @@ fn bar(it: &Iteration, elapsed: Duration) -> String {
     }
     let eta = elapsed.as_secs_f64() * (total - done) as f64 / done.max(1) as f64;
     format!(
-        "\rfit [{b}] {done}/{total} iterations, objective {:.6e} (ETA {:.0} s)\x1b[K",
+        "\r{what} [{b}] {done}/{total} {unit}, {value} {:.6e} (ETA {:.0} s)\x1b[K",
         it.objective, eta
     )
 }

@@ -24,6 +24,11 @@
 //! request whose movement misses the requested value by more than 1 cm
 //! ([`latent_dmp::pipeline::TASK_TOLERANCE`]) prints a warning, or fails under `--strict`.
 //!
+//! On a model written by `latent-dmp improve`, a command without a request (none of the
+//! forms above) gives the improved movement; `--base` gives the movement before the
+//! improvement ([`improved_generation`]). Which one is printed on stderr and in `--json`
+//! (`"movement": "improved"`, `"base"` or `"plain"`).
+//!
 //! Several λ give one file per λ: `punch.amc` with `--at 0.25,0.75` writes
 //! `punch.lambda-0.25.amc` and `punch.lambda-0.75.amc`. Every movement is generated before
 //! the first file is written, and each file is written atomically.
@@ -32,6 +37,7 @@ use super::{extension, parse_numbers, require_file};
 use anyhow::{Context, Result, bail};
 use clap::Args;
 use latent_dmp::data::trajectory::write_trajectory_csv_to;
+use latent_dmp::pipeline::improve::preset::{Generation, improved_generation};
 use latent_dmp::pipeline::{
     Generated, LatentDmpModel, MovementFormat, PoseMap, RequestParts, Target, TaskValue, convert,
     read_pose, write_converted,
@@ -108,11 +114,17 @@ pub struct GenerateArgs {
     /// CSV output: add a first column `time` (seconds from the start).
     #[arg(long)]
     pub time_column: bool,
+    /// On a model written by `improve`: the movement before the improvement (the original
+    /// DMP weights; without a request, the improvement's base movement). By default an
+    /// improved model gives its improved movement when no movement is named, and uses the
+    /// improved weights for any request.
+    #[arg(long)]
+    pub base: bool,
 }
 
 /// Output formats.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Format {
+pub enum Format {
     Csv,
     Npy,
     Amc,
@@ -120,7 +132,8 @@ enum Format {
     JointTrajectory,
 }
 
-fn format_of(p: &Path, given: Option<&str>) -> Result<Format> {
+/// The output format of `p` (by its extension) or `given`.
+pub fn format_of(p: &Path, given: Option<&str>) -> Result<Format> {
     if let Some(f) = given {
         return Ok(match f.to_ascii_lowercase().as_str() {
             "csv" => Format::Csv,
@@ -225,7 +238,7 @@ pub fn load_model(p: &Path) -> Result<LatentDmpModel> {
 }
 
 /// Write one movement to `path` in `format` (CSV with a time column if `time_column`).
-fn write(
+pub fn write_movement(
     model: &LatentDmpModel,
     g: &Generated,
     path: &Path,
@@ -332,9 +345,11 @@ pub fn run(args: &GenerateArgs) -> Result<String> {
     if args.time_column && format != Format::Csv {
         bail!("--time-column applies to CSV output only");
     }
-    let model = load_model(&args.model)?;
+    let loaded = load_model(&args.model)?;
+    let parts = request_parts(args, &loaded)?;
+    let (base_model, reqs, which) = improved_generation(&loaded, &parts, args.base)?;
+    let model = base_model.unwrap_or(loaded);
     let n = args.frames.unwrap_or_else(|| model.default_samples());
-    let reqs = request_parts(args, &model)?.requests(&model)?;
     let several = reqs.len() > 1;
     let mut done = Vec::with_capacity(reqs.len());
     for req in reqs {
@@ -348,6 +363,10 @@ pub fn run(args: &GenerateArgs) -> Result<String> {
                 format!("λ = {lambda} between {i} and {j}"),
             ),
             Target::Task { value } => (args.out.clone(), format!("task value {value}")),
+            _ if which == Generation::Improved => {
+                (args.out.clone(), "the improved movement".into())
+            }
+            _ if which == Generation::Base => (args.out.clone(), "the base movement".into()),
             _ => (args.out.clone(), "the given start and goal".into()),
         };
         let g = model
@@ -373,7 +392,7 @@ pub fn run(args: &GenerateArgs) -> Result<String> {
     }
     let mut names = Vec::new();
     for (path, g) in &done {
-        write(&model, g, path, format, args.time_column)?;
+        write_movement(&model, g, path, format, args.time_column)?;
         names.push(path.display().to_string());
     }
     if args.json {
@@ -391,7 +410,10 @@ pub fn run(args: &GenerateArgs) -> Result<String> {
                 task_error: g.task_error(),
             })
             .collect();
-        println!("{}", serde_json::json!({ "movements": info }));
+        println!(
+            "{}",
+            serde_json::json!({ "movements": info, "movement": which.name() })
+        );
     }
     let achieved: Vec<String> = done
         .iter()
@@ -408,8 +430,13 @@ pub fn run(args: &GenerateArgs) -> Result<String> {
     } else {
         format!("; measured task value {}", achieved.join(", "))
     };
+    let kind = match which {
+        Generation::Plain => "",
+        Generation::Improved => " with the improved DMP",
+        Generation::Base => " with the DMP before the improvement (--base)",
+    };
     Ok(format!(
-        "generated {} movement(s) of {n} poses ({:.3} s){task}; wrote {}",
+        "generated {} movement(s){kind} of {n} poses ({:.3} s){task}; wrote {}",
         done.len(),
         done[0].1.duration,
         names.join(", ")

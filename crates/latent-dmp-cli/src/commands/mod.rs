@@ -1,9 +1,10 @@
-//! The `fit`, `generate`, `evaluate` and `view` commands, one file each, and the options
+//! The `fit`, `generate`, `improve`, `evaluate` and `view` commands, one file each, and the options
 //! they share (demonstration inputs, name parsing, output paths).
 
 pub mod evaluate;
 pub mod fit;
 pub mod generate;
+pub mod improve;
 pub mod view;
 
 use anyhow::{Context, Result, bail};

@@ -17,6 +17,10 @@ _Task = Union[float, Sequence[float], NDArray[np.float64]]
 # one task value per demonstration: numbers, vectors, or a 2-D array (one row each)
 _TaskValues = Union[Sequence[float], Sequence[Sequence[float]], NDArray[np.float64]]
 
+# a user cost: the rollout's arrays ("times", "latent", "joints", "joint_acc", "params",
+# "task_points") to a cost, or to (cost, task_error)
+_Cost = Callable[[dict[str, _Array]], Union[float, tuple[float, Optional[float]]]]
+
 class Demonstrations:
     """Demonstrations loaded by a reader: a sequence of float64 arrays (n_steps, n_dims)
     that keeps the body, channel names and durations."""
@@ -87,6 +91,7 @@ class Model:
         extrapolate: bool = False,
         strict: bool = False,
         return_info: Literal[False] = False,
+        base: bool = False,
     ) -> _Array: ...
     @overload
     def generate(
@@ -106,6 +111,7 @@ class Model:
         extrapolate: bool = False,
         strict: bool = False,
         return_info: Literal[True],
+        base: bool = False,
     ) -> tuple[_Array, Union[dict[str, Any], list[dict[str, Any]]]]: ...
     def resolve(
         self,
@@ -170,6 +176,28 @@ class Model:
         *,
         fit_iterations: int = 100,
     ) -> dict[str, Any]: ...
+    def improve(
+        self,
+        cost: Union[Literal["via-point", "punch-target"], _Cost],
+        *,
+        via: Optional[ArrayLike] = None,
+        at: Optional[float] = None,
+        point: Optional[str] = None,
+        target: Optional[ArrayLike] = None,
+        margin: Optional[float] = None,
+        params: Optional[str] = None,
+        base: int = 0,
+        rollouts_per_update: int = 10,
+        updates: int = 30,
+        exploration: float = 0.5,
+        eliteness: float = 10.0,
+        decay: float = 0.9,
+        seed: int = 0,
+        progress: Union[bool, Callable[[int, int, float], object], None] = None,
+    ) -> tuple[Model, list[dict[str, Any]]]: ...
+    @property
+    def improvement(self) -> Optional[dict[str, Any]]: ...
+    def task_points(self, poses: ArrayLike, point: Optional[str] = None) -> _Array: ...
     def save(self, path: _Path) -> None: ...
     def to_json(self) -> str: ...
     @staticmethod

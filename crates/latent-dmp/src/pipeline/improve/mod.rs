@@ -97,6 +97,7 @@ use crate::pipeline::{LatentDmpModel, PipelineError, Request};
 
 pub mod pibb;
 pub mod policy;
+pub mod preset;
 pub mod tasks;
 
 pub use pibb::{CovarianceUpdate, CurvePoint, NoObserver, Observer, PiBb, Stop};
@@ -319,7 +320,8 @@ pub fn improve<M: LatentModel + Sync>(
 }
 
 /// Evaluate a batch, each rollout on its own buffers (in parallel with the `parallel`
-/// feature); the first error with its index.
+/// feature, unless the cost is not [`Cost::parallel`]: then in order on the calling
+/// thread); the first error with its index.
 fn evaluate_batch<M: LatentModel + Sync>(
     policy: &LatentPolicy<'_, M>,
     cost: &dyn Cost,
@@ -327,7 +329,7 @@ fn evaluate_batch<M: LatentModel + Sync>(
     evals: &mut [pibb::Evaluation],
 ) -> Result<(), (usize, ImproveError)> {
     #[cfg(feature = "parallel")]
-    {
+    if cost.parallel() {
         use rayon::prelude::*;
         let res: Vec<Result<pibb::Evaluation, (usize, ImproveError)>> = batch
             .par_iter()
@@ -339,9 +341,8 @@ fn evaluate_batch<M: LatentModel + Sync>(
         for (slot, r) in evals.iter_mut().zip(res) {
             *slot = r?;
         }
-        Ok(())
+        return Ok(());
     }
-    #[cfg(not(feature = "parallel"))]
     {
         let mut buf = RolloutBuffers::default();
         for (i, (theta, slot)) in batch.iter().zip(evals.iter_mut()).enumerate() {

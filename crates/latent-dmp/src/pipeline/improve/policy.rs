@@ -152,6 +152,15 @@ pub trait Cost: Sync {
     fn describe(&self) -> String {
         "user-supplied cost".into()
     }
+
+    /// Whether the rollouts of an update may be costed on several threads at once (the
+    /// default). A cost that must run on the calling thread, in the order of the rollouts
+    /// (one calling into an interpreter that holds a lock, or keeping state between calls),
+    /// returns `false`: [`improve`](super::improve) then evaluates each update's rollouts
+    /// one after another on the thread that called it.
+    fn parallel(&self) -> bool {
+        true
+    }
 }
 
 /// A closure as a [`Cost`].
