@@ -4,6 +4,7 @@
 mod cli_bad_inputs;
 mod cli_dmp_params;
 mod cli_end_to_end;
+mod cli_improve;
 mod cli_joint_trajectory;
 mod cli_limits;
 mod cli_register;

@@ -19,8 +19,8 @@ use latent_dmp::optim::{Iteration, Observer as _};
 use latent_dmp::pipeline::coupling::AnyTaskMap;
 use latent_dmp::pipeline::improve::preset::{TaskSpec, preset, rollout_task_points, task_map};
 use latent_dmp::pipeline::improve::{
-    Cost, CostFailure, CovarianceUpdate, CurvePoint, Improve, ImproveError, Improvement,
-    Observer, PiBb, Rollout, Selection, improve,
+    Cost, CostFailure, CovarianceUpdate, CurvePoint, Improve, ImproveError, Improvement, Observer,
+    PiBb, Rollout, Selection, improve,
 };
 use latent_dmp::pipeline::{LatentDmpModel, Request};
 use pyo3::exceptions::PyTypeError;

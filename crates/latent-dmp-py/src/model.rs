@@ -8,11 +8,11 @@ use crate::demos::demonstrations_of;
 use crate::stepper::PyStepper;
 use latent_dmp::dmp::GoalSwitch;
 use latent_dmp::latent::ProjectionOptions;
+use latent_dmp::pipeline::improve::preset::improved_generation;
 use latent_dmp::pipeline::{
     self, Converted, EvaluateOptions, Generated, LatentDmpModel, MovementFormat, Request,
     RequestParts, TaskValue, convert, write_converted,
 };
-use latent_dmp::pipeline::improve::preset::improved_generation;
 use latent_dmp::pipeline::{JointLimits, Stepper, StepperOptions};
 use nalgebra::DMatrix;
 use numpy::ndarray::Array3;
@@ -144,11 +144,17 @@ impl PyModel {
     /// movements do not reach is refused with the range they reach). The same rules, numbers
     /// and messages as ``latent-dmp generate``.
     ///
+    /// On a model made by :meth:`improve` (or ``latent-dmp improve``) no request gives the
+    /// improved movement, and any request uses the improved DMP; ``base=True`` gives the
+    /// movement before the improvement (without a request: the improvement's base
+    /// movement). ``info["movement"]`` says which: ``"improved"``, ``"base"`` or
+    /// ``"plain"`` (a model without an improvement).
+    ///
     /// A task request whose movement's measured task value misses the requested one by more
     /// than 1 cm warns (:class:`TaskMissWarning`), or raises :class:`TaskMissError` with
     /// ``strict=True``. With ``return_info=True`` the result is ``(poses, info)``: ``info`` a
     /// dict ``{"z0", "goal", "duration", "frame_time", "task_value", "requested_task",
-    /// "task_error"}`` (``task_value``: the measured task value of the movement, ``None``
+    /// "task_error", "movement"}`` (``task_value``: the measured task value of the movement, ``None``
     /// for a model that does not measure its task), a list of such dicts for a sequence of λ.
     ///
     /// Example::

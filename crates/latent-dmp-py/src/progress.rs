@@ -164,11 +164,7 @@ fn write_stderr(py: Python<'_>, text: &str) -> PyResult<()> {
 }
 
 /// `fit [=======>      ] 120/500 iterations, objective -1.234568e3 (ETA 12 s)`.
-fn bar(
-    it: &Iteration,
-    elapsed: Duration,
-    (what, unit, value): (&str, &str, &str),
-) -> String {
+fn bar(it: &Iteration, elapsed: Duration, (what, unit, value): (&str, &str, &str)) -> String {
     const WIDTH: usize = 30;
     let total = it.max_iterations.max(1);
     let done = it.iteration.min(total);

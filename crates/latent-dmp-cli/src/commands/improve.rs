@@ -55,19 +55,39 @@ pub struct ImproveArgs {
     #[arg(long, value_name = "I", default_value_t = 0)]
     pub base: usize,
     /// Rollouts per update (PI-BB's K ≥ 2; dmpbbo's arm demo: 10).
-    #[arg(long, visible_alias = "rollouts-per-update", value_name = "N", default_value_t = 10)]
+    #[arg(
+        long,
+        visible_alias = "rollouts-per-update",
+        value_name = "N",
+        default_value_t = 10
+    )]
     pub rollouts: usize,
     /// Updates (≥ 1).
     #[arg(long, value_name = "K", default_value_t = 30)]
     pub updates: usize,
     /// Initial exploration: standard deviation relative to each parameter's scale (> 0).
-    #[arg(long, value_name = "S", default_value_t = 0.5, allow_hyphen_values = true)]
+    #[arg(
+        long,
+        value_name = "S",
+        default_value_t = 0.5,
+        allow_hyphen_values = true
+    )]
     pub exploration: f64,
     /// Eliteness h of the reward-weighted averaging (> 0).
-    #[arg(long, value_name = "H", default_value_t = 10.0, allow_hyphen_values = true)]
+    #[arg(
+        long,
+        value_name = "H",
+        default_value_t = 10.0,
+        allow_hyphen_values = true
+    )]
     pub eliteness: f64,
     /// Decay of the exploration's standard deviation per update, in (0, 1].
-    #[arg(long, value_name = "GAMMA", default_value_t = 0.9, allow_hyphen_values = true)]
+    #[arg(
+        long,
+        value_name = "GAMMA",
+        default_value_t = 0.9,
+        allow_hyphen_values = true
+    )]
     pub decay: f64,
     /// Seed of the search.
     #[arg(long, default_value_t = 0)]
@@ -157,9 +177,11 @@ pub fn run(args: &ImproveArgs) -> Result<String> {
     } else {
         let b = ProgressBar::new(args.updates as u64);
         b.set_style(
-            ProgressStyle::with_template("improve [{bar:30}] {pos}/{len} updates, cost {msg} (ETA {eta})")
-                .unwrap_or_else(|_| ProgressStyle::default_bar())
-                .progress_chars("=> "),
+            ProgressStyle::with_template(
+                "improve [{bar:30}] {pos}/{len} updates, cost {msg} (ETA {eta})",
+            )
+            .unwrap_or_else(|_| ProgressStyle::default_bar())
+            .progress_chars("=> "),
         );
         b
     };

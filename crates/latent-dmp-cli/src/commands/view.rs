@@ -1,5 +1,7 @@
 //! `latent-dmp view`: a self-contained HTML page with the model's demonstrations, movements
-//! generated at several λ, optional generated files, and the latent space.
+//! generated at several λ, the improved movement of a model written by `improve` (its
+//! clip named with the task and the learning curve's first and last cost), optional
+//! generated files, and the latent space.
 //!
 //! Joint positions: ASF models show the skeleton (bone end points by forward kinematics, root
 //! at the origin), BVH models their hierarchy; models of plain joint trajectories have no
@@ -182,6 +184,25 @@ pub fn scene(
         scene = scene.with_clip(
             Clip::generated(name, l, fps_of(n, g.duration), jp.frames)
                 .with_latent_track(LatentTrack::Trajectory(k)),
+        );
+    }
+    if let (Some(req), Some(imp)) = (model.improved_request(), model.improvement.as_ref()) {
+        // the improved movement of a model written by `improve`
+        let g = model
+            .generate(&req, n)
+            .context("cannot generate the improved movement")?;
+        let jp = model.body.joint_positions(&g.joints)?;
+        let name = format!(
+            "improved: {} ({} updates, cost {:.3e} → {:.3e})",
+            imp.task,
+            imp.updates,
+            imp.curve.first().map_or(f64::NAN, |c| c.cost),
+            imp.final_cost()
+        );
+        plot = plot.with_trajectory(name.clone(), &g.latent);
+        scene = scene.with_clip(
+            Clip::new(name, Clip::GENERATED, fps_of(n, g.duration), jp.frames)
+                .with_latent_track(LatentTrack::Trajectory(lambdas.len())),
         );
     }
     for p in inputs {

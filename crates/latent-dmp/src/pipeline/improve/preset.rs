@@ -119,9 +119,7 @@ fn point_map(
         Some(name) => parse_task_point(name),
         None => TaskPoint::for_model(model).map_err(|e| PipelineError::Coupling(e))?,
     };
-    let map = p
-        .task_map(model)
-        .map_err(|e| PipelineError::Coupling(e))?;
+    let map = p.task_map(model).map_err(|e| PipelineError::Coupling(e))?;
     Ok((p, map))
 }
 
@@ -195,7 +193,11 @@ pub fn task_map(model: &LatentDmpModel, point: Option<&str>) -> Result<AnyTaskMa
 /// (as [`ViaPoint::flange_at`]).
 fn pose_at(q: &DMatrix<f64>, at: f64, out: &mut Vec<f64>) -> Result<(), CostFailure> {
     if q.nrows() < 2 {
-        return Err(format!("a via-point needs movements of at least 2 poses, got {}", q.nrows()).into());
+        return Err(format!(
+            "a via-point needs movements of at least 2 poses, got {}",
+            q.nrows()
+        )
+        .into());
     }
     let x = at * (q.nrows() - 1) as f64;
     let i = (x.floor() as usize).min(q.nrows() - 2);
@@ -379,10 +381,8 @@ pub fn preset(model: &LatentDmpModel, spec: &TaskSpec) -> Result<Preset, Improve
                      wrist of the model's punching hand (give target = x,y,z or margin)",
                 ));
             }
-            let mut cost = PunchTarget::above_demonstrations(
-                model,
-                spec.margin.unwrap_or(DEFAULT_MARGIN),
-            )?;
+            let mut cost =
+                PunchTarget::above_demonstrations(model, spec.margin.unwrap_or(DEFAULT_MARGIN))?;
             if let Some(t) = spec.target {
                 if spec.margin.is_some() {
                     return Err(task_error(
@@ -504,7 +504,10 @@ pub fn improved_generation(
         parts.clone().requests(model)?
     } else {
         let r = model.improved_request().ok_or_else(|| {
-            task_error("generate", "the model has an improvement but no demonstrations")
+            task_error(
+                "generate",
+                "the model has an improvement but no demonstrations",
+            )
         })?;
         vec![with_tau(r)]
     };
