@@ -216,6 +216,15 @@ fn via_point_on_the_arm_improves_and_generate_gives_the_improved_movement() {
         serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
     assert_eq!(m["improvement"]["task"], "via-point");
     assert_eq!(m["improvement"]["updates"], 12);
+
+    // the viewer shows the improved movement as a clip of its own
+    let page = dir.path().join("view.html");
+    run(&["view", "--model", s(&out), "--out", s(&page)]);
+    let html = std::fs::read_to_string(&page).unwrap();
+    assert!(
+        html.contains("improved: via-point (12 updates"),
+        "no improved clip"
+    );
 }
 
 #[test]

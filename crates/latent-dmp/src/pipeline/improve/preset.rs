@@ -117,9 +117,9 @@ fn point_map(
 ) -> Result<(TaskPoint, AnyTaskMap), ImproveError> {
     let p = match point {
         Some(name) => parse_task_point(name),
-        None => TaskPoint::for_model(model).map_err(|e| PipelineError::Coupling(e))?,
+        None => TaskPoint::for_model(model).map_err(PipelineError::Coupling)?,
     };
-    let map = p.task_map(model).map_err(|e| PipelineError::Coupling(e))?;
+    let map = p.task_map(model).map_err(PipelineError::Coupling)?;
     Ok((p, map))
 }
 
