@@ -20,6 +20,7 @@ use std::path::PathBuf;
 mod convert;
 mod demos;
 mod model;
+mod obstacles;
 mod progress;
 mod stepper;
 

@@ -5,9 +5,11 @@ use crate::convert::{
     unsigned, unsigned_opt, value_error, vec_to_numpy,
 };
 use crate::demos::demonstrations_of;
+use crate::obstacles::coupling_kwargs;
 use crate::stepper::PyStepper;
 use latent_dmp::dmp::GoalSwitch;
 use latent_dmp::latent::ProjectionOptions;
+use latent_dmp::pipeline::adapt::{CouplingSummary, generate_avoiding};
 use latent_dmp::pipeline::{
     self, Converted, EvaluateOptions, Generated, LatentDmpModel, MovementFormat, Request,
     RequestParts, TaskValue, convert, write_converted,
@@ -150,13 +152,31 @@ impl PyModel {
     /// "task_error"}`` (``task_value``: the measured task value of the movement, ``None``
     /// for a model that does not measure its task), a list of such dicts for a sequence of λ.
     ///
+    /// ``obstacles``: sphere obstacles, ``(x, y, z, r)`` tuples or an ``(n, 4)`` array in
+    /// metres (``r = 0`` for a point), in the frame of the movements :meth:`write` exports
+    /// for skeleton models (the skeleton as written, root translation included, Y up) and
+    /// the robot base frame for LWR 4+ models (7 joint channels); ``scene``: a dict as a
+    /// scene file (``{"obstacles": [{"centre": [x, y, z], "radius": r}], "avoidance":
+    /// {"kind": "steering", "gamma": g, "beta": b}, "influence": m}``; ``obstacles`` add to
+    /// its obstacles); ``point``: the task point they act on (a bone, e.g. ``"lwrist"``, or
+    /// ``"flange"``; default the punching hand's wrist, or the flange). The movement is then
+    /// stepped with the avoidance term pulled back to the latent DMP, as ``latent-dmp
+    /// generate --obstacle``; ``info`` has ``"clearance"`` (m), ``"uncoupled_clearance"``,
+    /// ``"goal_offset"`` (m between the coupled and the uncoupled end), ``"clear"``,
+    /// ``"goal_reached"``, ``"task_reached"`` and ``"problems"``. A movement that touches an
+    /// obstacle or misses the goal or task warns (:class:`CouplingMissWarning`), or raises
+    /// :class:`CouplingMissError` with ``strict=True``. Bad obstacles (a NaN or negative
+    /// radius, one containing the start, a missing field of ``scene``) raise ``ValueError``
+    /// naming the field.
+    ///
     /// Example::
     ///
     ///     mid = model.generate(between=(0, 2), at=0.5)
     ///     many = model.generate(at=[0.0, 0.5, 1.0], n=50)     # (3, 50, D)
     ///     y, info = model.generate(task=0.05, return_info=True)
     ///     info["task_value"]                                   # the measured peak height
-    #[pyo3(signature = (*, between=None, at=None, z0=None, goal=None, task=None, start_pose=None, goal_pose=None, hand_height=None, duration=None, tau=1.0, n=None, extrapolate=false, strict=false, return_info=false))]
+    ///     y, info = model.generate(at=0.5, obstacles=[(0.3, 1.2, 0.4, 0.05)], return_info=True)
+    #[pyo3(signature = (*, between=None, at=None, z0=None, goal=None, task=None, start_pose=None, goal_pose=None, hand_height=None, duration=None, tau=1.0, n=None, extrapolate=false, strict=false, return_info=false, obstacles=None, scene=None, point=None))]
     #[allow(clippy::too_many_arguments)]
     fn generate<'py>(
         &self,
@@ -175,8 +195,12 @@ impl PyModel {
         extrapolate: bool,
         strict: bool,
         return_info: bool,
+        obstacles: Option<&Bound<'py, PyAny>>,
+        scene: Option<&Bound<'py, PyAny>>,
+        point: Option<&str>,
     ) -> PyResult<Bound<'py, PyAny>> {
         let n: Option<usize> = unsigned_opt(n, "n")?;
+        let coupling = coupling_kwargs(obstacles, scene, point)?;
         let parts = Parts {
             between,
             at,
@@ -193,7 +217,33 @@ impl PyModel {
         let (reqs, single) = self.requests(&parts)?;
         let n = n.unwrap_or_else(|| self.inner.default_samples());
         let mut generated = Vec::with_capacity(reqs.len());
+        let mut summaries = Vec::with_capacity(reqs.len());
         for r in &reqs {
+            if let Some(c) = &coupling {
+                let out = py
+                    .detach(|| generate_avoiding(&self.inner, r, c, n))
+                    .map_err(py_err)?;
+                match out.check(strict) {
+                    Ok(problems) => {
+                        for p in problems {
+                            let category =
+                                py.import("latent_dmp")?.getattr("CouplingMissWarning")?;
+                            let msg = std::ffi::CString::new(p)
+                                .map_err(|e| value_error(e.to_string()))?;
+                            PyErr::warn(py, &category, &msg, 1)?;
+                        }
+                    }
+                    Err(e) => {
+                        let cls = py.import("latent_dmp")?.getattr("CouplingMissError")?;
+                        return Err(PyErr::from_value(cls.call1((e.to_string(),))?));
+                    }
+                }
+                let problems = out.problems();
+                summaries.push(Some((out.summary, problems)));
+                generated.push(out.movement.generated);
+                continue;
+            }
+            summaries.push(None);
             let g = self.inner.generate(r, n).map_err(py_err)?;
             match g.check_task(strict) {
                 Ok(Some(miss)) => {
@@ -227,8 +277,18 @@ impl PyModel {
         if !return_info {
             return Ok(poses);
         }
-        let info = |g: &Generated| -> PyResult<Bound<'py, PyDict>> {
+        let info = |(g, c): (&Generated, &Option<(CouplingSummary, Vec<String>)>)| -> PyResult<Bound<'py, PyDict>> {
             let d = PyDict::new(py);
+            if let Some((s, problems)) = c {
+                d.set_item("point", &s.point)?;
+                d.set_item("clearance", s.clearance)?;
+                d.set_item("uncoupled_clearance", s.uncoupled_clearance)?;
+                d.set_item("goal_offset", s.goal_offset)?;
+                d.set_item("clear", s.clear)?;
+                d.set_item("goal_reached", s.goal_reached)?;
+                d.set_item("task_reached", s.task_reached)?;
+                d.set_item("problems", problems)?;
+            }
             d.set_item("z0", vec_to_numpy(py, &g.z0))?;
             d.set_item("goal", vec_to_numpy(py, &g.g))?;
             d.set_item("duration", g.duration)?;
@@ -245,9 +305,13 @@ impl PyModel {
             Ok(d)
         };
         let info: Bound<'py, PyAny> = if single {
-            info(&generated[0])?.into_any()
+            info((&generated[0], &summaries[0]))?.into_any()
         } else {
-            let list = generated.iter().map(info).collect::<PyResult<Vec<_>>>()?;
+            let list = generated
+                .iter()
+                .zip(&summaries)
+                .map(info)
+                .collect::<PyResult<Vec<_>>>()?;
             PyList::new(py, list)?.into_any()
         };
         Ok(PyTuple::new(py, [poses, info])?.into_any())
@@ -485,11 +549,15 @@ impl PyModel {
     /// speeds many times the demonstrated ones). Stepping at ``dt = duration / (n - 1)``
     /// reproduces :meth:`generate`.
     ///
+    /// ``obstacles``, ``scene`` and ``point`` as in :meth:`generate`: each step then adds
+    /// the obstacles' avoidance term (:meth:`Stepper.set_obstacles` replaces them while
+    /// running).
+    ///
     /// Example::
     ///
     ///     s = model.stepper(between=(0, 2), at=0.5, max_velocity=np.full(59, 20.0))
     ///     cmd = s.step(0.001)
-    #[pyo3(signature = (*, between=None, at=None, z0=None, goal=None, task=None, start_pose=None, goal_pose=None, hand_height=None, duration=None, tau=1.0, extrapolate=false, phase_stop_gain=0.0, lower=None, upper=None, max_velocity=None, goal_switch=None))]
+    #[pyo3(signature = (*, between=None, at=None, z0=None, goal=None, task=None, start_pose=None, goal_pose=None, hand_height=None, duration=None, tau=1.0, extrapolate=false, phase_stop_gain=0.0, lower=None, upper=None, max_velocity=None, goal_switch=None, obstacles=None, scene=None, point=None))]
     #[allow(clippy::too_many_arguments)]
     fn stepper<'py>(
         &self,
@@ -509,7 +577,11 @@ impl PyModel {
         upper: Option<&Bound<'py, PyAny>>,
         max_velocity: Option<&Bound<'py, PyAny>>,
         goal_switch: Option<&Bound<'py, PyAny>>,
+        obstacles: Option<&Bound<'py, PyAny>>,
+        scene: Option<&Bound<'py, PyAny>>,
+        point: Option<&str>,
     ) -> PyResult<PyStepper> {
+        let coupling = coupling_kwargs(obstacles, scene, point)?;
         let parts = Parts {
             between,
             at,
@@ -566,6 +638,7 @@ impl PyModel {
             phase_stop_gain,
             limits,
             goal_switch,
+            coupling,
             ..StepperOptions::default()
         };
         let inner = Stepper::shared(self.inner.clone(), &req, options).map_err(py_err)?;

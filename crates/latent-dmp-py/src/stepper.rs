@@ -1,7 +1,11 @@
 //! `latent_dmp.Stepper`: online execution of a model one control-loop step at a time
 //! ([`latent_dmp::pipeline::Stepper`]).
 
-use crate::convert::{py_err, to_task_value, to_vector, value_error, vec_to_numpy};
+use crate::convert::{
+    py_err, task_value_to_py, to_task_value, to_vector, value_error, vec_to_numpy,
+};
+use crate::obstacles::obstacle_rows;
+use latent_dmp::pipeline::coupling::Scene;
 use latent_dmp::pipeline::{Goal, StepError, Stepper};
 use numpy::PyArray1;
 use pyo3::prelude::*;
@@ -94,6 +98,53 @@ impl PyStepper {
             _ => return Err(value_error("give exactly one of: goal=, goal_pose=, task=")),
         };
         self.inner.set_goal(&g).map_err(py_err)
+    }
+
+    /// Move the task target while running: ``task`` (for punches the peak wrist height
+    /// above the shoulder, m; for LWR models the flange position x, y, z, m) for the rest of
+    /// the movement. The latent goal is solved once, now, by continuing copies of the
+    /// stepper (with its obstacles and limits), not at every step; it takes a fraction of a
+    /// second. Returns ``{"goal", "predicted", "miss", "evaluations"}``. A value the rest
+    /// of the movement cannot reach within 1 cm, or out of range without ``extrapolate``,
+    /// raises ``ValueError`` and leaves the stepper unchanged.
+    ///
+    /// Example::
+    ///
+    ///     s.set_task_goal(0.05)
+    fn set_task_goal<'py>(
+        &mut self,
+        py: Python<'py>,
+        task: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let v = to_task_value(task, "task")?;
+        let r = self.inner.set_task_goal(&v).map_err(py_err)?;
+        let d = PyDict::new(py);
+        d.set_item("goal", vec_to_numpy(py, &r.goal))?;
+        d.set_item("predicted", task_value_to_py(py, &r.predicted)?)?;
+        d.set_item("miss", r.miss)?;
+        d.set_item("evaluations", r.evaluations)?;
+        Ok(d)
+    }
+
+    /// Replace the obstacles from the next step on: ``(x, y, z, r)`` tuples or an
+    /// ``(n, 4)`` array (metres, frames as :meth:`Model.generate`); an empty list removes
+    /// them. A NaN or negative radius, or an obstacle containing the current task point,
+    /// raises ``ValueError`` naming it and leaves the stepper unchanged.
+    ///
+    /// Example::
+    ///
+    ///     s.set_obstacles([(0.3, 1.2, 0.4, 0.05)])
+    fn set_obstacles(&mut self, obstacles: &Bound<'_, PyAny>) -> PyResult<()> {
+        let scene = Scene::from_rows(&obstacle_rows(Some(obstacles))?)
+            .map_err(|e| value_error(e.to_string()))?;
+        self.inner.set_obstacles(&scene.obstacles).map_err(py_err)
+    }
+
+    /// Smallest distance (m) of the task point to an obstacle's surface at the start of the
+    /// last step (``None`` without obstacles).
+    #[getter]
+    fn clearance(&self) -> Option<f64> {
+        self.inner.coupling_report().map(|r| r.clearance)
     }
 
     /// Change the rate factor τ (the rest of the movement runs τ times as fast).

@@ -108,6 +108,9 @@ pub struct GenerateArgs {
     /// CSV output: add a first column `time` (seconds from the start).
     #[arg(long)]
     pub time_column: bool,
+    /// Obstacles, their task point and the DMP's formulation.
+    #[command(flatten)]
+    pub coupling: super::coupled::CouplingArgs,
 }
 
 /// Output formats.
@@ -282,6 +285,8 @@ struct MovementInfo<'a> {
     task_value: Option<&'a TaskValue>,
     requested_task: Option<&'a TaskValue>,
     task_error: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    coupling: Option<&'a latent_dmp::pipeline::adapt::CouplingSummary>,
 }
 
 /// The request parts of the command line (files read, numbers parsed).
@@ -332,7 +337,9 @@ pub fn run(args: &GenerateArgs) -> Result<String> {
     if args.time_column && format != Format::Csv {
         bail!("--time-column applies to CSV output only");
     }
-    let model = load_model(&args.model)?;
+    let mut model = load_model(&args.model)?;
+    args.coupling.apply_formulation(&mut model)?;
+    let coupling = args.coupling.coupling()?;
     let n = args.frames.unwrap_or_else(|| model.default_samples());
     let reqs = request_parts(args, &model)?.requests(&model)?;
     let several = reqs.len() > 1;
@@ -350,12 +357,9 @@ pub fn run(args: &GenerateArgs) -> Result<String> {
             Target::Task { value } => (args.out.clone(), format!("task value {value}")),
             _ => (args.out.clone(), "the given start and goal".into()),
         };
-        let g = model
-            .generate(&req, n)
-            .with_context(|| format!("cannot generate {what}"))?;
-        if let Some(miss) = g.check_task(args.strict)? {
-            eprintln!("warning: {miss}");
-        }
+        let (g, summary) =
+            super::coupled::generate(&model, &req, n, coupling.as_ref(), args.strict)
+                .with_context(|| format!("cannot generate {what}"))?;
         // Conversions are checked for every movement before anything is written.
         match format {
             Format::Amc => {
@@ -369,17 +373,17 @@ pub fn run(args: &GenerateArgs) -> Result<String> {
             }
             _ => {}
         }
-        done.push((path, g));
+        done.push((path, g, summary));
     }
     let mut names = Vec::new();
-    for (path, g) in &done {
+    for (path, g, _) in &done {
         write(&model, g, path, format, args.time_column)?;
         names.push(path.display().to_string());
     }
     if args.json {
         let info: Vec<MovementInfo<'_>> = done
             .iter()
-            .map(|(path, g)| MovementInfo {
+            .map(|(path, g, summary)| MovementInfo {
                 file: path.display().to_string(),
                 z0: &g.z0,
                 goal: &g.g,
@@ -389,13 +393,14 @@ pub fn run(args: &GenerateArgs) -> Result<String> {
                 task_value: g.task_value.as_ref(),
                 requested_task: g.requested_task.as_ref(),
                 task_error: g.task_error(),
+                coupling: summary.as_ref(),
             })
             .collect();
         println!("{}", serde_json::json!({ "movements": info }));
     }
     let achieved: Vec<String> = done
         .iter()
-        .filter_map(|(_, g)| {
+        .filter_map(|(_, g, _)| {
             let v = g.task_value.as_ref()?;
             Some(match &g.requested_task {
                 Some(r) => format!("{v} (requested {r})"),

@@ -1,6 +1,7 @@
 //! The `fit`, `generate`, `evaluate` and `view` commands, one file each, and the options
 //! they share (demonstration inputs, name parsing, output paths).
 
+pub mod coupled;
 pub mod evaluate;
 pub mod fit;
 pub mod generate;

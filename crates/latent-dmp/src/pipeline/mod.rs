@@ -74,6 +74,7 @@
 //! * N. D. Lawrence, "Probabilistic non-linear principal component analysis with Gaussian
 //!   process latent variable models", JMLR 6, 2005 (projection of new data).
 
+pub mod adapt;
 pub mod baselines;
 pub mod body;
 pub mod coupling;
@@ -313,6 +314,13 @@ pub enum PipelineError {
     /// Bad coupling or obstacle input.
     #[error(transparent)]
     Coupling(#[from] coupling::CouplingError),
+    /// A strict coupled request ([`adapt::generate_avoiding`]) whose movement touches an
+    /// obstacle, misses the goal or the task value.
+    #[error("the coupled movement does not meet the request: {reasons}")]
+    CouplingUnmet {
+        /// What is not met.
+        reasons: String,
+    },
     /// The mapping produced a non-finite value.
     #[error("the generated movement has a non-finite value at sample {row}, dimension {col}")]
     NonFinite {

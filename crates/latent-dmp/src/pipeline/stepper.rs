@@ -570,6 +570,50 @@ impl Stepper {
         Ok(())
     }
 
+    /// Move the task target while running: the latent goal whose rest of the movement has
+    /// the task value `value` (the punch's peak wrist height above the shoulder, the LWR
+    /// flange position at rest, …), solved once, now, by continuing copies of this stepper
+    /// with its coupling and limits (see [`super::adapt`] for the maths and the measure);
+    /// it takes effect at the next step as [`set_goal`](Self::set_goal) does. Allocates and
+    /// simulates the movement about a hundred times (milliseconds to a fraction of a
+    /// second): call it beside the control loop's hard real-time step, not in it.
+    ///
+    /// # Errors
+    /// A model without task regression or that does not measure its task, a value of the
+    /// wrong dimension or out of range without extrapolation, a value the rest of the
+    /// movement cannot reach within [`TASK_TOLERANCE`](super::TASK_TOLERANCE)
+    /// ([`PipelineError::TaskMissed`]); the stepper is then unchanged.
+    ///
+    /// # Example
+    /// ```
+    /// use latent_dmp::latent::fit::FitSpec;
+    /// use latent_dmp::pipeline::{Demonstrations, LatentDmpModel, LoadOptions, Request, Stepper, StepperOptions, TaskValue};
+    /// use nalgebra::DMatrix;
+    /// let demos: Vec<DMatrix<f64>> = (0..3)
+    ///     .map(|s| DMatrix::from_fn(12, 2, |i, j| (1.0 + 0.2 * s as f64) * (i as f64 / 9.0 + j as f64).sin()))
+    ///     .collect();
+    /// let d = Demonstrations::from_arrays(demos, None, &LoadOptions::default(), None).unwrap()
+    ///     .with_task_values(vec![0.1, 0.2, 0.3]).unwrap();
+    /// let model = LatentDmpModel::fit_demonstrations(d, &FitSpec { iterations: 20, ..FitSpec::default() }, vec![]).unwrap();
+    /// let mut st = Stepper::new(&model, &Request::interpolate(0, 2, 0.5), StepperOptions::default()).unwrap();
+    /// // given task values are not measured on movements: nothing to solve for
+    /// assert!(st.set_task_goal(&TaskValue::from(0.15)).is_err());
+    /// ```
+    pub fn set_task_goal(
+        &mut self,
+        value: &TaskValue,
+    ) -> Result<super::adapt::Retarget, PipelineError> {
+        let r = super::adapt::retarget(self, value)?;
+        self.dmp.set_goal(&r.goal)?;
+        Ok(r)
+    }
+
+    /// Whether the request allowed extrapolation (task goals outside the demonstrated
+    /// range).
+    pub fn extrapolates(&self) -> bool {
+        self.extrapolate
+    }
+
     /// Change the rate factor τ (as [`Request::tau`]: the movement lasts $T/\tau$) from the
     /// next step on; the commanded velocity is continuous.
     ///

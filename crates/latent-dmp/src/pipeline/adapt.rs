@@ -1,0 +1,621 @@
+//! Online adaptation as the command line and the Python package ask for it: obstacles from
+//! rows, text and scene files; the coupled movement of a request, checked against what was
+//! asked; the DMP's transformation system; and task targets that move while a
+//! [`Stepper`] runs. Both front ends call these functions, so that their rules and
+//! messages are one.
+//!
+//! # Frames
+//! Obstacle coordinates are metres in the frame of the task point ([`TaskPoint`]): for
+//! skeleton models the frame of the exported AMC/BVH files (the skeleton as written, root
+//! translation of the body's base frame included, Y up); for LWR 4+ models (7 joint
+//! channels, no body) the robot's base frame.
+//!
+//! # Checking a coupled movement
+//! [`generate_avoiding`] steps the request's movement under the coupling
+//! ([`generate_coupled`], 10 control steps per sample over the request's duration $T$) and
+//! the uncoupled movement ([`LatentDmpModel::generate`], the same samples), and reports the
+//! smallest clearance of both, the distance between their final task points and the
+//! measured task value of the coupled movement. [`CoupledOutcome::problems`] names what the
+//! coupled movement does not meet: contact with an obstacle (clearance ≤ 0), a final task
+//! point more than [`TASK_TOLERANCE`] from the uncoupled movement's (the goal not reached
+//! within $T$), a task value missed by more than [`TASK_TOLERANCE`]. The front ends warn,
+//! or refuse under `strict` ([`PipelineError::CouplingUnmet`]); the movement returned is
+//! always the coupled one.
+//!
+//! # Moving task targets
+//! [`Stepper::set_task_goal`] re-solves the latent goal once, on the event, for the task
+//! value of the *rest* of the movement: for a candidate goal $g(r)$ on the task map
+//! ($r$ the map's input) a copy of the stepper continues from its current state, with its
+//! coupling and limits, to $\max(T, t) + T/2$ at $T/400$ steps, and the task function is
+//! evaluated on those poses followed by the pose the goal settles to, $y(g(r))$ (so that
+//! "final" tasks such as the LWR flange are judged at rest and "peak" tasks such as the
+//! punch's wrist height on the rest of the movement). One-dimensional values: the scan and
+//! bisection of [`solve_nearest`] over the demonstrated range widened by its width (49 +
+//! about 35 continuations); vectors: Broyden's method from $r_0 = v$ (at most 20). A value
+//! missed by more than [`TASK_TOLERANCE`] is refused and the stepper left unchanged.
+//!
+//! # References
+//! * A. J. Ijspeert, J. Nakanishi, H. Hoffmann, P. Pastor, S. Schaal, "Dynamical movement
+//!   primitives: learning attractor models for motor behaviors", Neural Computation 25(2),
+//!   2013, §3.1 (goal changes while running).
+//! * C. G. Broyden, "A class of methods for solving nonlinear simultaneous equations",
+//!   Mathematics of Computation 19, 1965.
+
+use super::coupling::{
+    BatchOptions, CoupledMovement, Coupler, Coupling, CouplingError, Obstacle, Scene, TaskPoint,
+    generate_coupled,
+};
+use super::task::solve_nearest;
+use super::{
+    Goal, LatentDmpModel, PipelineError, Request, Stepper, TASK_TOLERANCE, Target, TaskValue,
+};
+use crate::dmp::Formulation;
+use nalgebra::{DMatrix, DVector};
+use serde::Serialize;
+
+impl Obstacle {
+    /// An obstacle from a row `[x, y, z, r]` (metres; `r = 0` for a point), validated;
+    /// `index` names it in errors.
+    ///
+    /// ```
+    /// use latent_dmp::pipeline::coupling::Obstacle;
+    /// let o = Obstacle::from_row(0, &[0.4, 1.0, 0.2, 0.05]).unwrap();
+    /// assert_eq!((o.centre, o.radius), ([0.4, 1.0, 0.2], 0.05));
+    /// let e = Obstacle::from_row(1, &[0.4, 1.0, 0.2, -0.05]).unwrap_err();
+    /// assert!(e.to_string().contains("obstacle 1: invalid radius"));
+    /// ```
+    ///
+    /// # Errors
+    /// [`CouplingError::PoseLength`] for a row of other than 4 numbers;
+    /// [`CouplingError::InvalidObstacle`] naming the field for a NaN, infinite or negative
+    /// radius or a non-finite centre.
+    pub fn from_row(index: usize, row: &[f64]) -> Result<Self, CouplingError> {
+        if row.len() != 4 {
+            return Err(CouplingError::PoseLength {
+                what: "obstacle (x, y, z, radius)",
+                expected: 4,
+                found: row.len(),
+            });
+        }
+        let o = Obstacle::sphere([row[0], row[1], row[2]], row[3]);
+        Scene::with_obstacles(vec![o])
+            .validate()
+            .map_err(|e| match e {
+                CouplingError::InvalidObstacle {
+                    field,
+                    value,
+                    expected,
+                    ..
+                } => CouplingError::InvalidObstacle {
+                    index,
+                    field,
+                    value,
+                    expected,
+                },
+                other => other,
+            })?;
+        Ok(o)
+    }
+
+    /// An obstacle from the text `x,y,z,r` (the command line's `--obstacle`).
+    ///
+    /// ```
+    /// use latent_dmp::pipeline::coupling::Obstacle;
+    /// assert_eq!(Obstacle::parse(0, "0.1, 0.2,0.3,0").unwrap(), Obstacle::point([0.1, 0.2, 0.3]));
+    /// assert!(Obstacle::parse(0, "0.1,0.2,0.3").unwrap_err().to_string().contains("4"));
+    /// ```
+    ///
+    /// # Errors
+    /// [`CouplingError::Scene`] for a number that does not parse (field `obstacle`), then
+    /// those of [`from_row`](Self::from_row).
+    pub fn parse(index: usize, text: &str) -> Result<Self, CouplingError> {
+        let row = text
+            .split(',')
+            .map(|t| {
+                t.trim().parse::<f64>().map_err(|_| CouplingError::Scene {
+                    field: "obstacle".into(),
+                    message: format!(
+                        "obstacle {index}: '{}' in '{text}' is not a number; expected x,y,z,r \
+                         (metres, r = 0 for a point)",
+                        t.trim()
+                    ),
+                })
+            })
+            .collect::<Result<Vec<f64>, _>>()?;
+        Self::from_row(index, &row)
+    }
+}
+
+/// The field a serde message names (`missing field `x``, `unknown field `x``).
+fn serde_field(message: &str) -> String {
+    ["missing field `", "unknown field `", "unknown variant `"]
+        .iter()
+        .find_map(|p| {
+            let i = message.find(p)? + p.len();
+            Some(message[i..].split('`').next()?.to_string())
+        })
+        .unwrap_or_default()
+}
+
+impl Scene {
+    /// A scene of obstacle rows `[x, y, z, r]` with the default avoidance term and
+    /// influence, validated.
+    ///
+    /// ```
+    /// use latent_dmp::pipeline::coupling::Scene;
+    /// let s = Scene::from_rows(&[vec![0.0, 1.0, 0.5, 0.05], vec![0.2, 1.0, 0.5, 0.0]]).unwrap();
+    /// assert_eq!(s.obstacles.len(), 2);
+    /// ```
+    ///
+    /// # Errors
+    /// Those of [`Obstacle::from_row`], naming the row.
+    pub fn from_rows(rows: &[Vec<f64>]) -> Result<Self, CouplingError> {
+        let obstacles = rows
+            .iter()
+            .enumerate()
+            .map(|(i, r)| Obstacle::from_row(i, r))
+            .collect::<Result<Vec<_>, _>>()?;
+        Ok(Scene::with_obstacles(obstacles))
+    }
+
+    /// Parse a JSON scene (the format of [`Scene`]) read from `file`: every error names the
+    /// file, and the line, column and field where the parser stopped.
+    ///
+    /// ```
+    /// use latent_dmp::pipeline::coupling::Scene;
+    /// let e = Scene::from_json_file_text("{\n \"obstacles\": [\n  {\"centre\": [0, 1, 0]}\n ]\n}", "scene.json").unwrap_err();
+    /// assert_eq!(e.to_string(), "scene: scene.json: line 3, column 23: missing field `radius` (field radius)");
+    /// ```
+    ///
+    /// # Errors
+    /// [`CouplingError::Scene`] with the field (`radius`, `centre`, `obstacles`, `kind`, …).
+    pub fn from_json_file_text(text: &str, file: &str) -> Result<Self, CouplingError> {
+        let s: Scene = serde_json::from_str(text).map_err(|e| {
+            let raw = e.to_string();
+            let message = raw
+                .rsplit_once(" at line ")
+                .map_or(raw.as_str(), |(m, _)| m)
+                .to_string();
+            let field = serde_field(&message);
+            CouplingError::Scene {
+                message: format!(
+                    "{file}: line {}, column {}: {message}{}",
+                    e.line(),
+                    e.column(),
+                    if field.is_empty() {
+                        String::new()
+                    } else {
+                        format!(" (field {field})")
+                    }
+                ),
+                field,
+            }
+        })?;
+        s.validate().map_err(|e| {
+            let field = match &e {
+                CouplingError::InvalidObstacle { field, .. }
+                | CouplingError::InvalidParameter { field, .. } => (*field).to_string(),
+                _ => String::new(),
+            };
+            CouplingError::Scene {
+                message: format!("{file}: {e}"),
+                field,
+            }
+        })?;
+        Ok(s)
+    }
+
+    /// Read a JSON scene file ([`from_json_file_text`](Self::from_json_file_text)).
+    ///
+    /// # Errors
+    /// [`PipelineError::Io`] when the file cannot be read, else
+    /// [`PipelineError::Coupling`] as above.
+    pub fn read(path: impl AsRef<std::path::Path>) -> Result<Self, PipelineError> {
+        let p = path.as_ref();
+        let text = std::fs::read_to_string(p).map_err(|source| PipelineError::Io {
+            file: p.display().to_string(),
+            source,
+        })?;
+        Ok(Self::from_json_file_text(&text, &p.display().to_string())?)
+    }
+}
+
+impl TaskPoint {
+    /// A task point by name: `flange` (or `lwr-flange`) for the LWR 4+ flange, else a bone
+    /// of the skeleton (its end), e.g. `lwrist`.
+    ///
+    /// ```
+    /// use latent_dmp::pipeline::coupling::TaskPoint;
+    /// assert_eq!(TaskPoint::named("flange"), TaskPoint::LwrFlange);
+    /// assert_eq!(TaskPoint::named("rwrist"), TaskPoint::Bone("rwrist".into()));
+    /// ```
+    pub fn named(name: &str) -> Self {
+        match name {
+            "flange" | "lwr-flange" => TaskPoint::LwrFlange,
+            b => TaskPoint::Bone(b.to_string()),
+        }
+    }
+}
+
+/// The coupling of the front ends' options: obstacle rows `[x, y, z, r]` added to the
+/// obstacles of `scene` (a scene file's or dict's: its avoidance term and influence
+/// apply; default [`Scene::default`]), on `point` (default [`TaskPoint::for_model`]).
+/// `None` when neither rows nor a scene are given.
+///
+/// ```
+/// use latent_dmp::pipeline::adapt::coupling_of;
+/// assert!(coupling_of(&[], None, None).unwrap().is_none());
+/// let c = coupling_of(&[vec![0.0, 1.0, 0.0, 0.1]], None, None).unwrap().unwrap();
+/// assert_eq!(c.scene.obstacles.len(), 1);
+/// ```
+///
+/// # Errors
+/// Those of [`Scene::from_rows`] (the rows numbered after the scene's obstacles).
+pub fn coupling_of(
+    rows: &[Vec<f64>],
+    scene: Option<Scene>,
+    point: Option<TaskPoint>,
+) -> Result<Option<Coupling>, CouplingError> {
+    if rows.is_empty() && scene.is_none() && point.is_none() {
+        return Ok(None);
+    }
+    let mut scene = scene.unwrap_or_default();
+    let first = scene.obstacles.len();
+    for (i, r) in rows.iter().enumerate() {
+        scene.obstacles.push(Obstacle::from_row(first + i, r)?);
+    }
+    scene.validate()?;
+    Ok(Some(Coupling {
+        point,
+        scene,
+        ..Coupling::default()
+    }))
+}
+
+/// What [`generate_avoiding`] measured (see the [module docs](self)).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct CouplingSummary {
+    /// The task point's name (`lwrist`, `flange`, …).
+    pub point: String,
+    /// Number of obstacles.
+    pub obstacles: usize,
+    /// Smallest clearance of the coupled movement's task point (m; negative: inside).
+    pub clearance: f64,
+    /// Smallest clearance of the uncoupled movement (m).
+    pub uncoupled_clearance: f64,
+    /// Distance between the final task points of the coupled and the uncoupled movement (m).
+    pub goal_offset: f64,
+    /// Whether the coupled movement stays out of every obstacle.
+    pub clear: bool,
+    /// Whether its final task point is within [`TASK_TOLERANCE`] of the uncoupled one's.
+    pub goal_reached: bool,
+    /// Whether the task value is met (`None`: not a task request or not measured).
+    pub task_reached: Option<bool>,
+}
+
+/// A coupled movement and what it meets ([`generate_avoiding`]).
+#[derive(Debug, Clone)]
+pub struct CoupledOutcome {
+    /// The coupled movement; its [`Generated`](super::Generated) carries the measured and
+    /// the requested task value, as [`LatentDmpModel::generate`]'s does.
+    pub movement: CoupledMovement,
+    /// The measurements.
+    pub summary: CouplingSummary,
+}
+
+impl CoupledOutcome {
+    /// What the coupled movement does not meet, one sentence each (empty: all met).
+    pub fn problems(&self) -> Vec<String> {
+        let s = &self.summary;
+        let mut out = Vec::new();
+        if !s.clear {
+            out.push(format!(
+                "the {} touches an obstacle (clearance {:.4} m; uncoupled {:.4} m)",
+                s.point, s.clearance, s.uncoupled_clearance
+            ));
+        }
+        if !s.goal_reached {
+            out.push(format!(
+                "the {} ends {:.4} m from the uncoupled movement's end (more than {} m): \
+                 the goal is not reached within the movement's duration",
+                s.point, s.goal_offset, TASK_TOLERANCE
+            ));
+        }
+        if s.task_reached == Some(false) {
+            if let Ok(Some(m)) = self.movement.generated.check_task(false) {
+                out.push(m.to_string());
+            }
+        }
+        out
+    }
+
+    /// The problems (see [`problems`](Self::problems)) to warn about; under `strict` an
+    /// error if there are any.
+    ///
+    /// # Errors
+    /// [`PipelineError::CouplingUnmet`] listing them, under `strict`.
+    pub fn check(&self, strict: bool) -> Result<Vec<String>, PipelineError> {
+        let p = self.problems();
+        if strict && !p.is_empty() {
+            return Err(PipelineError::CouplingUnmet {
+                reasons: p.join("; "),
+            });
+        }
+        Ok(p)
+    }
+}
+
+/// The movement of `req` under `coupling`, `n` samples over the request's duration, with
+/// its measurements against the uncoupled movement (see the [module docs](self)).
+///
+/// ```
+/// use latent_dmp::latent::{fit::FitSpec, Method};
+/// use latent_dmp::pipeline::adapt::{coupling_of, generate_avoiding};
+/// use latent_dmp::pipeline::{LatentDmpModel, ModelMeta, Request};
+/// use latent_dmp::Sequences;
+/// use nalgebra::DMatrix;
+/// let demos: Vec<DMatrix<f64>> = (0..2)
+///     .map(|s| DMatrix::from_fn(10, 7, |i, j| 0.1 * (s as f64 + 1.0) * (i as f64 / 9.0 + j as f64)))
+///     .collect();
+/// let seqs = Sequences::new(&demos).unwrap();
+/// let spec = FitSpec { method: Method::Pca, latent_dim: 2, ..FitSpec::default() };
+/// let model = LatentDmpModel::fit(&seqs, &spec, ModelMeta::for_trajectories(&seqs, 10.0)).unwrap();
+/// let c = coupling_of(&[vec![5.0, 5.0, 5.0, 0.1]], None, None).unwrap().unwrap();
+/// let out = generate_avoiding(&model, &Request::interpolate(0, 1, 0.5), &c, 10).unwrap();
+/// assert!(out.summary.clear && out.summary.goal_reached && out.problems().is_empty());
+/// ```
+///
+/// # Errors
+/// Invalid requests and couplings (an obstacle containing the start's task point:
+/// [`CouplingError::StartInside`]); a coupling that drives the state to non-finite values
+/// ([`PipelineError::Invalid`] naming `coupling`); `n < 2`.
+pub fn generate_avoiding(
+    model: &LatentDmpModel,
+    req: &Request,
+    coupling: &Coupling,
+    n: usize,
+) -> Result<CoupledOutcome, PipelineError> {
+    let plain = model.generate(req, n)?;
+    let opts = BatchOptions {
+        samples: n,
+        ..BatchOptions::default()
+    };
+    let mut movement = generate_coupled(model, req, coupling, &opts).map_err(|e| match e {
+        PipelineError::NonFinite { row, .. } => PipelineError::invalid(
+            "coupling",
+            format!("a non-finite state at sample {row}"),
+            "a coupling that keeps the state finite (lower the avoidance gain)",
+        ),
+        other => other,
+    })?;
+    let point = match &coupling.point {
+        Some(p) => p.clone(),
+        None => TaskPoint::for_model(model)?,
+    };
+    let coupler = Coupler::new(model, coupling)?;
+    let mut uncoupled_clearance = f64::INFINITY;
+    let mut last_plain = [0.0; 3];
+    for i in 0..plain.joints.nrows() {
+        let y: Vec<f64> = plain.joints.row(i).iter().copied().collect();
+        last_plain = coupler.point(&y)?;
+        uncoupled_clearance = uncoupled_clearance.min(coupler.scene().clearance(&last_plain));
+    }
+    let k = movement.task_path.nrows() - 1;
+    let goal_offset = (0..3)
+        .map(|r| (movement.task_path[(k, r)] - last_plain[r]).powi(2))
+        .sum::<f64>()
+        .sqrt();
+    let g = &mut movement.generated;
+    g.requested_task = match &req.target {
+        Target::Task { value } => Some(value.clone()),
+        _ => None,
+    };
+    g.task_value = match model.measured_task_function() {
+        Some(f) => Some(f.evaluate(&model.body, model.hand, &g.joints)?),
+        None => None,
+    };
+    let task_reached = g.task_error().map(|e| e <= TASK_TOLERANCE);
+    let clearance = movement.min_clearance();
+    let summary = CouplingSummary {
+        point: match &point {
+            TaskPoint::Bone(b) => b.clone(),
+            TaskPoint::LwrFlange => "flange".into(),
+        },
+        obstacles: coupling.scene.obstacles.len(),
+        clearance,
+        uncoupled_clearance,
+        goal_offset,
+        clear: clearance > 0.0,
+        goal_reached: goal_offset <= TASK_TOLERANCE,
+        task_reached,
+    };
+    Ok(CoupledOutcome { movement, summary })
+}
+
+impl LatentDmpModel {
+    /// Use the transformation system `formulation` for the model's DMP: learned anew on the
+    /// latent sequence the model's DMP was learned on ([`LatentDmpModel::relearn_dmp`]),
+    /// the latent model, demonstrations and task map unchanged (task requests are
+    /// calibrated on the new DMP's movements). Returns whether anything changed.
+    ///
+    /// ```
+    /// use latent_dmp::dmp::Formulation;
+    /// use latent_dmp::latent::{fit::FitSpec, Method};
+    /// use latent_dmp::pipeline::{LatentDmpModel, ModelMeta};
+    /// use latent_dmp::Sequences;
+    /// use nalgebra::DMatrix;
+    /// let demos: Vec<DMatrix<f64>> = (0..2)
+    ///     .map(|s| DMatrix::from_fn(10, 2, |i, j| (s as f64 + 1.0) * (i as f64 / 9.0 + j as f64)))
+    ///     .collect();
+    /// let seqs = Sequences::new(&demos).unwrap();
+    /// let spec = FitSpec { method: Method::Pca, latent_dim: 2, ..FitSpec::default() };
+    /// let mut model = LatentDmpModel::fit(&seqs, &spec, ModelMeta::for_trajectories(&seqs, 10.0)).unwrap();
+    /// assert!(model.use_formulation(Formulation::Hoffmann).unwrap());
+    /// assert_eq!(model.dmp.params.formulation, Formulation::Hoffmann);
+    /// assert!(!model.use_formulation(Formulation::Hoffmann).unwrap());
+    /// ```
+    ///
+    /// # Errors
+    /// A model whose DMP was improved by policy improvement (its improved weights belong to
+    /// the stored formulation; [`PipelineError::Invalid`] naming `formulation`); DMP
+    /// learning errors.
+    pub fn use_formulation(&mut self, formulation: Formulation) -> Result<bool, PipelineError> {
+        if self.dmp.params.formulation == formulation {
+            return Ok(false);
+        }
+        if self.improvement.is_some() {
+            return Err(PipelineError::invalid(
+                "formulation",
+                formulation.name(),
+                format!(
+                    "the model's own ({}): its DMP was improved and the improved weights \
+                     belong to that formulation",
+                    self.dmp.params.formulation.name()
+                ),
+            ));
+        }
+        self.provenance.dmp.formulation = formulation;
+        self.relearn_dmp(self.dmp_source)?;
+        Ok(true)
+    }
+}
+
+/// What [`Stepper::set_task_goal`] solved.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Retarget {
+    /// The new latent goal.
+    pub goal: Vec<f64>,
+    /// The task value of the rest of the movement with it (as the module docs measure it).
+    pub predicted: TaskValue,
+    /// Its largest component difference from the requested value.
+    pub miss: f64,
+    /// Continuations of the movement simulated.
+    pub evaluations: usize,
+}
+
+/// Steps per movement duration of a continuation.
+const RETARGET_STEPS: f64 = 400.0;
+
+/// The latent goal for the task value `value` of the rest of `st`'s movement (see the
+/// [module docs](self)); `st` is not changed.
+pub(crate) fn retarget(st: &Stepper, value: &TaskValue) -> Result<Retarget, PipelineError> {
+    let model = st.model().clone();
+    let reg = model.task.as_ref().ok_or(PipelineError::NoTaskRegression)?;
+    let f = model.measured_task_function().ok_or_else(|| {
+        PipelineError::invalid(
+            "task goal",
+            value,
+            "a model that measures its task (a task function, or the punch's hand)",
+        )
+    })?;
+    let target = value.as_slice();
+    let m = reg.dim();
+    if target.len() != m {
+        return Err(PipelineError::Shape {
+            what: "task value components".into(),
+            expected: m,
+            found: target.len(),
+        });
+    }
+    let extrapolate = st.extrapolates();
+    // the range check of a task request
+    reg.predict(target, extrapolate)?;
+    let d = model.data_dim();
+    let t_end = st.duration().max(st.time()) + 0.5 * st.duration();
+    let dt = st.duration() / RETARGET_STEPS;
+    let steps = ((t_end - st.time()) / dt).ceil().max(1.0) as usize;
+    let mut evaluations = 0usize;
+    // measured task value of the rest of the movement with the goal of map input r
+    let mut measure = |r: &[f64]| -> Result<Option<(Vec<f64>, Vec<f64>)>, PipelineError> {
+        evaluations += 1;
+        let g = reg.predict(r, true)?.g;
+        let mut sim = st.clone();
+        sim.set_goal(&Goal::Latent(g.clone()))?;
+        let mut poses = DMatrix::zeros(steps + 2, d);
+        poses.row_mut(0).copy_from_slice(&sim.command().positions);
+        for i in 1..=steps {
+            match sim.step(dt, None) {
+                Ok(c) => poses.row_mut(i).copy_from_slice(&c.positions),
+                Err(_) => return Ok(None),
+            }
+        }
+        let rest = match model.map(&DMatrix::from_row_slice(1, g.len(), &g)) {
+            Ok((y, _)) => y,
+            Err(_) => return Ok(None),
+        };
+        poses.row_mut(steps + 1).copy_from(&rest.row(0));
+        let got = f.evaluate(&model.body, model.hand, &poses)?;
+        Ok(Some((got.as_slice().to_vec(), g)))
+    };
+    let (best_r, _) = if m == 1 {
+        let (lo, hi) = reg.range();
+        let w = hi - lo;
+        let h = target[0];
+        let (a, b) = ((lo - w).min(h - w), (hi + w).max(h + w));
+        let mut f1 = |s: f64| -> Result<f64, PipelineError> {
+            Ok(measure(&[s])?.map_or(f64::NAN, |(v, _)| v[0] - h))
+        };
+        let (s, miss) = solve_nearest(&mut f1, a, b, 48, h)?;
+        (vec![s], miss)
+    } else {
+        let scale = reg.scale();
+        let to_r =
+            |u: &DVector<f64>| -> Vec<f64> { u.iter().zip(&scale).map(|(a, s)| a * s).collect() };
+        let mut resid = |u: &DVector<f64>| -> Result<Option<DVector<f64>>, PipelineError> {
+            Ok(measure(&to_r(u))?.map(|(v, _)| {
+                DVector::from_iterator(
+                    m,
+                    v.iter()
+                        .zip(target)
+                        .zip(&scale)
+                        .map(|((a, b), s)| (a - b) / s),
+                )
+            }))
+        };
+        let mut u = DVector::from_iterator(m, target.iter().zip(&scale).map(|(a, s)| a / s));
+        let mut e = resid(&u)?.ok_or(PipelineError::NonFinite { row: 0, col: 0 })?;
+        let mut best = (e.norm(), u.clone());
+        let mut jinv = DMatrix::<f64>::identity(m, m);
+        for _ in 0..20 {
+            if best.0 <= 1e-8 {
+                break;
+            }
+            let step = -(&jinv * &e);
+            let u_new = &u + &step;
+            let Some(e_new) = resid(&u_new)? else { break };
+            if e_new.norm() < best.0 {
+                best = (e_new.norm(), u_new.clone());
+            }
+            let y = &e_new - &e;
+            let hy = &jinv * &y;
+            let denom = step.dot(&hy);
+            if denom.abs() > 1e-300 {
+                jinv += (&step - &hy) * (step.transpose() * &jinv) / denom;
+            }
+            u = u_new;
+            e = e_new;
+        }
+        (to_r(&best.1), best.0)
+    };
+    let (got, goal) = measure(&best_r)?.ok_or(PipelineError::NonFinite { row: 0, col: 0 })?;
+    let miss = got
+        .iter()
+        .zip(target)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max);
+    let predicted = TaskValue::new(got)?;
+    if miss.is_nan() || miss > TASK_TOLERANCE {
+        return Err(PipelineError::TaskMissed {
+            requested: value.to_string(),
+            achieved: predicted.to_string(),
+            miss,
+            tolerance: TASK_TOLERANCE,
+        });
+    }
+    Ok(Retarget {
+        goal,
+        predicted,
+        miss,
+        evaluations,
+    })
+}
