@@ -6,6 +6,7 @@ mod cli_dmp_params;
 mod cli_end_to_end;
 mod cli_joint_trajectory;
 mod cli_limits;
+mod cli_obstacles;
 mod cli_register;
 mod cli_task_values;
 mod cli_view;

@@ -27,6 +27,8 @@ from ._latent_dmp import (
 )
 
 __all__ = [
+    "CouplingMissError",
+    "CouplingMissWarning",
     "Demonstrations",
     "Model",
     "Stepper",
@@ -52,6 +54,18 @@ class TaskMissError(ValueError):
     """A strict task request (``Model.generate(..., strict=True)``) whose generated
     movement's measured task value misses the requested one by more than 1 cm; the message
     names both values."""
+
+
+class CouplingMissWarning(TaskMissWarning):
+    """A movement generated with obstacles (:meth:`Model.generate` with ``obstacles=`` or
+    ``scene=``) that touches an obstacle, ends more than 1 cm from the uncoupled movement's
+    end or misses its task value by more than 1 cm; ``strict=True`` raises
+    :class:`CouplingMissError` instead. The message says which."""
+
+
+class CouplingMissError(TaskMissError):
+    """A strict request with obstacles whose coupled movement does not meet it (see
+    :class:`CouplingMissWarning`)."""
 
 
 def _model_from_json(text: str) -> Model:

@@ -16,6 +16,8 @@ _Segment = Union[tuple[int, int], str]
 _Task = Union[float, Sequence[float], NDArray[np.float64]]
 # one task value per demonstration: numbers, vectors, or a 2-D array (one row each)
 _TaskValues = Union[Sequence[float], Sequence[Sequence[float]], NDArray[np.float64]]
+# obstacles: (x, y, z, r) rows, metres
+_Obstacles = Union[Sequence[tuple[float, float, float, float]], Sequence[Sequence[float]], NDArray[np.float64]]
 
 class Demonstrations:
     """Demonstrations loaded by a reader: a sequence of float64 arrays (n_steps, n_dims)
@@ -50,6 +52,10 @@ class Stepper:
         task: Optional[_Task] = None,
     ) -> None: ...
     def set_tau(self, tau: float) -> None: ...
+    def set_task_goal(self, task: _Task) -> dict[str, Any]: ...
+    def set_obstacles(self, obstacles: _Obstacles) -> None: ...
+    @property
+    def clearance(self) -> Optional[float]: ...
     @property
     def done(self) -> bool: ...
     @property
@@ -65,6 +71,8 @@ class Stepper:
 
 class TaskMissWarning(UserWarning): ...
 class TaskMissError(ValueError): ...
+class CouplingMissWarning(TaskMissWarning): ...
+class CouplingMissError(TaskMissError): ...
 
 class Model:
     """A fitted latent DMP model."""
@@ -87,6 +95,9 @@ class Model:
         extrapolate: bool = False,
         strict: bool = False,
         return_info: Literal[False] = False,
+        obstacles: Optional[_Obstacles] = None,
+        scene: Optional[dict[str, Any]] = None,
+        point: Optional[str] = None,
     ) -> _Array: ...
     @overload
     def generate(
@@ -106,6 +117,9 @@ class Model:
         extrapolate: bool = False,
         strict: bool = False,
         return_info: Literal[True],
+        obstacles: Optional[_Obstacles] = None,
+        scene: Optional[dict[str, Any]] = None,
+        point: Optional[str] = None,
     ) -> tuple[_Array, Union[dict[str, Any], list[dict[str, Any]]]]: ...
     def resolve(
         self,
@@ -141,6 +155,9 @@ class Model:
         upper: Optional[ArrayLike] = None,
         max_velocity: Optional[ArrayLike] = None,
         goal_switch: Union[Literal["filtered", "keep", "rescale"], float, None] = None,
+        obstacles: Optional[_Obstacles] = None,
+        scene: Optional[dict[str, Any]] = None,
+        point: Optional[str] = None,
     ) -> Stepper: ...
     def project(self, poses: ArrayLike) -> _Array: ...
     @overload
