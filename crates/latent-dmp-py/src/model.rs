@@ -162,7 +162,8 @@ impl PyModel {
     /// ``"flange"``; default the punching hand's wrist, or the flange). The movement is then
     /// stepped with the avoidance term pulled back to the latent DMP, as ``latent-dmp
     /// generate --obstacle``; ``info`` has ``"clearance"`` (m), ``"uncoupled_clearance"``,
-    /// ``"goal_offset"`` (m between the coupled and the uncoupled end), ``"clear"``,
+    /// ``"goal_offset"`` (m between the coupled and the uncoupled end), ``"task_path"`` (the
+    /// task point at every pose, ``(n, 3)``), ``"clear"``,
     /// ``"goal_reached"``, ``"task_reached"`` and ``"problems"``. A movement that touches an
     /// obstacle or misses the goal or task warns (:class:`CouplingMissWarning`), or raises
     /// :class:`CouplingMissError` with ``strict=True``. Bad obstacles (a NaN or negative
@@ -239,7 +240,7 @@ impl PyModel {
                     }
                 }
                 let problems = out.problems();
-                summaries.push(Some((out.summary, problems)));
+                summaries.push(Some((out.summary, problems, out.movement.task_path)));
                 generated.push(out.movement.generated);
                 continue;
             }
@@ -277,9 +278,11 @@ impl PyModel {
         if !return_info {
             return Ok(poses);
         }
-        let info = |(g, c): (&Generated, &Option<(CouplingSummary, Vec<String>)>)| -> PyResult<Bound<'py, PyDict>> {
+        type Coupled = Option<(CouplingSummary, Vec<String>, DMatrix<f64>)>;
+        let info = |(g, c): (&Generated, &Coupled)| -> PyResult<Bound<'py, PyDict>> {
             let d = PyDict::new(py);
-            if let Some((s, problems)) = c {
+            if let Some((s, problems, path)) = c {
+                d.set_item("task_path", to_numpy(py, path))?;
                 d.set_item("point", &s.point)?;
                 d.set_item("clearance", s.clearance)?;
                 d.set_item("uncoupled_clearance", s.uncoupled_clearance)?;

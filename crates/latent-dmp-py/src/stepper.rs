@@ -32,6 +32,25 @@ fn step_err(e: StepError) -> PyErr {
 
 #[pymethods]
 impl PyStepper {
+    /// ``Stepper(model, **kwargs)``: the same as ``model.stepper(**kwargs)`` (the request,
+    /// limits, goal switch and ``obstacles=``/``scene=``/``point=``).
+    ///
+    /// Example::
+    ///
+    ///     s = latent_dmp.Stepper(model, at=0.5, obstacles=[(0.3, 1.2, 0.4, 0.05)])
+    #[new]
+    #[pyo3(signature = (model, **kwargs))]
+    fn new(
+        model: &Bound<'_, crate::model::PyModel>,
+        kwargs: Option<&Bound<'_, PyDict>>,
+    ) -> PyResult<Self> {
+        let made = model.call_method("stepper", (), kwargs)?;
+        let st: PyRef<'_, PyStepper> = made.extract()?;
+        Ok(PyStepper {
+            inner: st.inner.clone(),
+        })
+    }
+
     /// Advance by ``dt`` seconds; ``measured`` is the measured pose ``(D,)`` for phase
     /// stopping. Returns the command: a dict with ``time``, ``phase``, ``phase_rate``,
     /// ``tracking_error``, ``positions`` ``(D,)``, ``velocities`` ``(D,)``, ``latent``
@@ -145,6 +164,15 @@ impl PyStepper {
     #[getter]
     fn clearance(&self) -> Option<f64> {
         self.inner.coupling_report().map(|r| r.clearance)
+    }
+
+    /// The task point the obstacles act on at the last command, ``(3,)`` metres (``None``
+    /// without obstacles).
+    #[getter]
+    fn task_point<'py>(&self, py: Python<'py>) -> Option<Bound<'py, numpy::PyArray1<f64>>> {
+        let c = self.inner.coupler()?;
+        let p = c.point(&self.inner.command().positions).ok()?;
+        Some(vec_to_numpy(py, &p))
     }
 
     /// Change the rate factor τ (the rest of the movement runs τ times as fast).

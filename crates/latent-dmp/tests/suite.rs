@@ -21,6 +21,7 @@ mod latent_contract;
 mod models_gtm;
 mod models_pca;
 mod models_ukr;
+mod moving_targets;
 mod online_stepper;
 mod pipeline_custom_model;
 mod pipeline_punches;

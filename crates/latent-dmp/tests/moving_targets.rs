@@ -1,0 +1,125 @@
+//! Task targets moved while a stepper runs ([`Stepper::set_task_goal`]): the punch's peak
+//! wrist height and the LWR 4+ flange position of the rest of the movement reach the new
+//! value within 1 cm in a run at 1 ms steps; values out of range or unreachable are errors
+//! that leave the stepper unchanged.
+
+use crate::common;
+use latent_dmp::latent::Method;
+use latent_dmp::latent::fit::FitSpec;
+use latent_dmp::pipeline::{
+    Demonstrations, LatentDmpModel, LoadOptions, PipelineError, Request, Stepper, StepperOptions,
+    TaskFunction, TaskValue,
+};
+use nalgebra::DMatrix;
+
+/// Step `st` at 1 ms until `until` seconds, the poses commanded.
+fn run_until(st: &mut Stepper, until: f64) -> DMatrix<f64> {
+    let d = st.command().positions.len();
+    let mut rows = Vec::new();
+    while st.time() < until {
+        rows.extend_from_slice(&st.step(1e-3, None).unwrap().positions);
+    }
+    DMatrix::from_row_slice(rows.len() / d, d, &rows)
+}
+
+#[test]
+fn a_new_hand_height_at_30_percent_is_the_peak_of_the_rest_of_the_punch() {
+    let model = common::punch_model(40, None);
+    let heights: Vec<f64> = model
+        .demos
+        .iter()
+        .map(|d| d.task_scalar().unwrap())
+        .collect();
+    let mut st = Stepper::new(
+        &model,
+        &Request::interpolate(0, 2, 0.0),
+        StepperOptions::default(),
+    )
+    .unwrap();
+    let t = st.duration();
+    run_until(&mut st, 0.3 * t);
+    // the low punch's height instead of the high one's
+    let h = heights[1];
+    let before = (st.time(), st.command().clone());
+    let r = st.set_task_goal(&TaskValue::from(h)).unwrap();
+    assert!(r.miss <= 0.01, "{r:?}");
+    assert_eq!((st.time(), st.command().clone()), before);
+    let rest = run_until(&mut st, 2.0 * t);
+    let peak = model.body.peak_hand_height(&rest, model.hand).unwrap();
+    eprintln!(
+        "heights {heights:?}: asked {h}, predicted {:?}, reached {peak} ({} continuations)",
+        r.predicted, r.evaluations
+    );
+    assert!((peak - h).abs() <= 0.01, "peak {peak} for {h}");
+
+    // out of range without extrapolation: refused, the stepper unchanged
+    let now = (st.time(), st.dmp().goal().to_vec());
+    let e = st.set_task_goal(&TaskValue::from(5.0)).unwrap_err();
+    assert!(matches!(e, PipelineError::TaskOutOfRange { .. }), "{e}");
+    assert_eq!((st.time(), st.dmp().goal().to_vec()), now);
+    let e = st
+        .set_task_goal(&TaskValue::from(vec![0.1, 0.2]))
+        .unwrap_err();
+    assert!(e.to_string().contains("task value components"), "{e}");
+}
+
+#[test]
+fn a_new_flange_target_at_30_percent_is_reached_at_rest() {
+    use latent_dmp::kinematics::lwr::{JointVector, Lwr4};
+    let finals = [
+        [0.0, 0.5, 0.0, -0.8, 0.3, 0.4, 0.0],
+        [0.3, 0.6, 0.1, -0.9, 0.2, 0.3, 0.0],
+        [-0.2, 0.4, 0.2, -0.7, 0.4, 0.5, 0.0],
+        [0.1, 0.8, -0.1, -1.1, 0.1, 0.2, 0.0],
+    ];
+    let demos: Vec<DMatrix<f64>> = finals
+        .iter()
+        .map(|q| {
+            DMatrix::from_fn(25, 7, |i, j| {
+                let u = i as f64 / 24.0;
+                u * u * (3.0 - 2.0 * u) * q[j]
+            })
+        })
+        .collect();
+    let d = Demonstrations::from_arrays(demos, None, &LoadOptions::default(), None)
+        .unwrap()
+        .with_task_function(TaskFunction::LwrFinalFlange)
+        .unwrap();
+    let spec = FitSpec {
+        method: Method::Pca,
+        latent_dim: 4,
+        ..FitSpec::default()
+    };
+    let model = LatentDmpModel::fit_demonstrations(d, &spec, vec![]).unwrap();
+    let lwr = Lwr4::new();
+    let flange = |q: &[f64]| {
+        let p = lwr
+            .flange(&JointVector::from_column_slice(q))
+            .translation
+            .vector;
+        [p.x, p.y, p.z]
+    };
+    let mut st = Stepper::new(
+        &model,
+        &Request::interpolate(0, 1, 0.0),
+        StepperOptions::default(),
+    )
+    .unwrap();
+    let t = st.duration();
+    run_until(&mut st, 0.3 * t);
+    let mid: Vec<f64> = finals[2]
+        .iter()
+        .zip(&finals[3])
+        .map(|(a, b)| 0.5 * (a + b))
+        .collect();
+    let target = flange(&mid);
+    let r = st.set_task_goal(&TaskValue::from(target.to_vec())).unwrap();
+    let rest = run_until(&mut st, 4.0 * t);
+    let last: Vec<f64> = rest.row(rest.nrows() - 1).iter().copied().collect();
+    let got = flange(&last);
+    let miss = (0..3)
+        .map(|k| (got[k] - target[k]).abs())
+        .fold(0.0, f64::max);
+    eprintln!("flange target {target:?}: reached {got:?} ({miss} m; {r:?})");
+    assert!(miss <= 0.01, "flange {miss} m from the target");
+}
