@@ -276,6 +276,23 @@ fn bad_obstacles_and_scenes_name_the_field_and_write_nothing() {
     .unwrap();
     let e = with(&["--scene", s(&scene)]);
     assert!(e.contains("beta") && e.contains("line 1"), "{e}");
+    // a coupling that drives the state to non-finite values
+    let near = amc_wrist(&{
+        let p = dir.path().join("p1.amc");
+        run(&["generate", "--model", m, "--at", "0.5", "--out", s(&p)]);
+        p
+    })[8];
+    std::fs::write(
+        &scene,
+        format!(
+            "{{\"obstacles\": [{{\"centre\": [{}, {}, {}], \"radius\": 0.01}}], \
+             \"avoidance\": {{\"kind\": \"potential\", \"eta\": 1e308}}, \"influence\": 1.0}}",
+            near[0], near[1], near[2]
+        ),
+    )
+    .unwrap();
+    let e = with(&["--scene", s(&scene)]);
+    assert!(e.contains("coupling"), "{e}");
     let e = with(&["--point", "tail", "--obstacle", "0,0,0,0"]);
     assert!(e.contains("tail"), "{e}");
     // a request the coupled movement cannot meet is refused under --strict
@@ -359,4 +376,48 @@ fn formulation_relearns_the_dmp_for_generation_only() {
         s(&b),
     ]);
     assert!(e.contains("unknown DMP formulation 'pastor'"), "{e}");
+}
+
+/// The scene embedded in a page written by `view`.
+fn page_scene(html: &Path) -> latent_dmp_cli::viewer::ViewerScene {
+    let html = std::fs::read_to_string(html).unwrap();
+    let open = format!("id=\"{}\"", latent_dmp_cli::viewer::SCENE_ELEMENT_ID);
+    let start = html.find(&open).unwrap();
+    let from = start + html[start..].find('>').unwrap() + 1;
+    let to = from + html[from..].find("</script>").unwrap();
+    serde_json::from_str(&html[from..to]).unwrap()
+}
+
+#[test]
+fn view_draws_the_obstacles_and_the_coupled_path_in_the_skeletons_frame() {
+    let dir = tempfile::tempdir().unwrap();
+    let model = punch_model(dir.path());
+    let m = s(&model);
+    let plain = dir.path().join("plain.amc");
+    run(&["generate", "--model", m, "--at", "0.5", "--out", s(&plain)]);
+    let c = amc_wrist(&plain)[13];
+    let page = dir.path().join("v.html");
+    let o = format!("{},{},{},0.03", c[0], c[1], c[2]);
+    run(&["view", "--model", m, "--at", "0.5", "--obstacle", &o, "--out", s(&page)]);
+    let scene = page_scene(&page);
+    assert_eq!(scene.obstacles.len(), 1);
+    assert_eq!(scene.paths.len(), 1);
+    assert!(scene.clips.iter().any(|c| c.name.ends_with("avoiding obstacles")));
+    // the page draws the skeleton with its root at the origin: the obstacle moves with it,
+    // and the drawn path starts at the drawn wrist of the coupled clip
+    let clip = scene
+        .clips
+        .iter()
+        .find(|c| c.name.ends_with("avoiding obstacles"))
+        .unwrap();
+    let wrist = scene.joint_names.iter().position(|n| n == "lwrist").unwrap();
+    let (p0, w0) = (scene.paths[0].1[0], clip.frames[0][wrist]);
+    assert!((0..3).all(|k| (p0[k] - w0[k]).abs() < 1e-3), "{p0:?} vs {w0:?}");
+    let uncoupled = scene.clips.iter().find(|c| c.name == "λ = 0.5 (0 → 2)").unwrap();
+    let (oc, r) = scene.obstacles[0];
+    let hit = uncoupled.frames.iter().map(|f| {
+        let w = f[wrist];
+        ((w[0] - oc[0]).powi(2) + (w[1] - oc[1]).powi(2) + (w[2] - oc[2]).powi(2)).sqrt() - r
+    });
+    assert!(hit.fold(f64::INFINITY, f64::min) < -0.029, "the drawn uncoupled wrist passes through the drawn obstacle");
 }

@@ -30,15 +30,15 @@ fn a_new_hand_height_at_30_percent_is_the_peak_of_the_rest_of_the_punch() {
         .iter()
         .map(|d| d.task_scalar().unwrap())
         .collect();
+    // heights: high, low, very low; start on the very low punch, ask for the low one's
     let mut st = Stepper::new(
         &model,
-        &Request::interpolate(0, 2, 0.0),
+        &Request::interpolate(0, 2, 1.0),
         StepperOptions::default(),
     )
     .unwrap();
     let t = st.duration();
     run_until(&mut st, 0.3 * t);
-    // the low punch's height instead of the high one's
     let h = heights[1];
     let before = (st.time(), st.command().clone());
     let r = st.set_task_goal(&TaskValue::from(h)).unwrap();
@@ -51,6 +51,20 @@ fn a_new_hand_height_at_30_percent_is_the_peak_of_the_rest_of_the_punch() {
         r.predicted, r.evaluations
     );
     assert!((peak - h).abs() <= 0.01, "peak {peak} for {h}");
+
+    // the high punch asked at 30 % for the very low one's height: its rest cannot peak that
+    // low (the wrist is already higher), which is said, and nothing changes
+    let mut high = Stepper::new(
+        &model,
+        &Request::interpolate(0, 2, 0.0),
+        StepperOptions::default(),
+    )
+    .unwrap();
+    run_until(&mut high, 0.3 * t);
+    let goal = high.dmp().goal().to_vec();
+    let e = high.set_task_goal(&TaskValue::from(heights[2])).unwrap_err();
+    assert!(matches!(e, PipelineError::TaskMissed { .. }), "{e}");
+    assert_eq!(high.dmp().goal(), goal.as_slice());
 
     // out of range without extrapolation: refused, the stepper unchanged
     let now = (st.time(), st.dmp().goal().to_vec());

@@ -24,6 +24,11 @@
 //! request whose movement misses the requested value by more than 1 cm
 //! ([`latent_dmp::pipeline::TASK_TOLERANCE`]) prints a warning, or fails under `--strict`.
 //!
+//! `--obstacle X,Y,Z,R` (repeatable) and `--scene FILE` step the movement with the
+//! obstacles' avoidance term on a task point (`--point`), and `--formulation` relearns the
+//! DMP with another transformation system for this generation (see `commands/coupled.rs`
+//! and [`latent_dmp::pipeline::adapt`]).
+//!
 //! Several λ give one file per λ: `punch.amc` with `--at 0.25,0.75` writes
 //! `punch.lambda-0.25.amc` and `punch.lambda-0.75.amc`. Every movement is generated before
 //! the first file is written, and each file is written atomically.

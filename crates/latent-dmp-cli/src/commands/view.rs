@@ -8,6 +8,13 @@
 //! `--input` files: `.csv`/`.npy` pose trajectories, `.amc` (ASF models) and `.bvh` (BVH
 //! models, or ASF models for BVH files converted from their motions: joints matched by
 //! bone name).
+//!
+//! With `--obstacle`/`--scene` (as `generate`'s) the page also shows the obstacles, one
+//! movement per λ coupled to them and the path of its task point. The obstacles are given
+//! in the exported files' frame and drawn in the page's (skeleton models: shifted with the
+//! root to the origin, as the skeleton is drawn); a model of 7 joint channels without a body
+//! is then drawn as the KUKA LWR 4+ (base, shoulder, elbow, wrist, flange by its forward
+//! kinematics; the robot's Z up drawn as the page's Y up).
 
 use super::generate::load_model;
 use super::{extension, parse_numbers, require_file};
@@ -15,6 +22,9 @@ use anyhow::{Context, Result, bail};
 use clap::Args;
 use latent_dmp::data::{Bvh, Skeleton, read_amc, read_bvh, read_trajectory};
 use latent_dmp::latent::LatentModel;
+use latent_dmp::kinematics::lwr::{JointVector, Lwr4};
+use latent_dmp::pipeline::adapt::generate_avoiding;
+use latent_dmp::pipeline::coupling::Coupling;
 use latent_dmp::pipeline::{Body, LatentDmpModel, Request};
 use latent_dmp_cli::fsio;
 use latent_dmp_cli::viewer::{Clip, LatentPlot, LatentTrack, SceneKind, ViewerScene, render_html};
@@ -43,6 +53,33 @@ pub struct ViewArgs {
     /// Page to write.
     #[arg(long, value_name = "FILE", default_value = "view.html")]
     pub out: PathBuf,
+    /// Obstacles to draw and avoid (as `generate`'s options).
+    #[command(flatten)]
+    pub coupling: super::coupled::CouplingArgs,
+}
+
+/// The LWR 4+ drawn for a coupled view: base, shoulder, elbow, wrist and flange of every
+/// pose, the robot's Z up as the page's Y up.
+fn lwr_frames(poses: &DMatrix<f64>) -> Vec<Vec<[f64; 3]>> {
+    let lwr = Lwr4::new();
+    (0..poses.nrows())
+        .map(|i| {
+            let q = JointVector::from_iterator(poses.row(i).iter().copied());
+            let a = lwr.arm_points(&q);
+            std::iter::once([0.0, 0.0, 0.0])
+                .chain(
+                    [a.shoulder, a.elbow, a.wrist, a.flange]
+                        .iter()
+                        .map(|p| lwr_to_view([p.x, p.y, p.z])),
+                )
+                .collect()
+        })
+        .collect()
+}
+
+/// The robot base frame (Z up) in the page's frame (Y up).
+fn lwr_to_view(p: [f64; 3]) -> [f64; 3] {
+    [p[0], p[2], -p[1]]
 }
 
 fn fps_of(n: usize, duration: f64) -> f64 {
@@ -138,12 +175,27 @@ pub fn scene(
     between: (usize, usize),
     lambdas: &[f64],
     inputs: &[PathBuf],
+    coupling: Option<&Coupling>,
 ) -> Result<ViewerScene> {
     let kind = match model.body {
         Body::None => SceneKind::Arm,
         _ => SceneKind::Skeleton,
     };
-    let first = model.body.joint_positions(&model.training.sequence(0))?;
+    let lwr = coupling.is_some() && matches!(model.body, Body::None) && model.data_dim() == 7;
+    let joint_positions = |y: &DMatrix<f64>| -> Result<latent_dmp::pipeline::JointPositions> {
+        if lwr {
+            Ok(latent_dmp::pipeline::JointPositions {
+                names: ["base", "shoulder", "elbow", "wrist", "flange"]
+                    .map(String::from)
+                    .to_vec(),
+                edges: vec![(0, 1), (1, 2), (2, 3), (3, 4)],
+                frames: lwr_frames(y),
+            })
+        } else {
+            Ok(model.body.joint_positions(y)?)
+        }
+    };
+    let first = joint_positions(&model.training.sequence(0))?;
     let mut scene = ViewerScene::new(
         format!(
             "{} latent DMP: {} demonstrations",
@@ -162,7 +214,7 @@ pub fn scene(
     );
     for (s, d) in model.demos.iter().enumerate() {
         let poses = model.training.sequence(s);
-        let jp = model.body.joint_positions(&poses)?;
+        let jp = joint_positions(&poses)?;
         scene = scene.with_clip(
             Clip::demonstration(
                 d.meta.label.clone(),
@@ -175,18 +227,55 @@ pub fn scene(
     let n = model.frames().unwrap_or(model.training.lengths()[0]);
     let (i, j) = between;
     for (k, &l) in lambdas.iter().enumerate() {
-        let g = model.generate(&Request::interpolate(i, j, l).extrapolating(), n)?;
-        let jp = model.body.joint_positions(&g.joints)?;
+        let req = Request::interpolate(i, j, l).extrapolating();
+        let g = model.generate(&req, n)?;
+        let jp = joint_positions(&g.joints)?;
         let name = format!("λ = {l} ({i} → {j})");
+        let track = plot.trajectories.len();
         plot = plot.with_trajectory(name.clone(), &g.latent);
         scene = scene.with_clip(
             Clip::generated(name, l, fps_of(n, g.duration), jp.frames)
-                .with_latent_track(LatentTrack::Trajectory(k)),
+                .with_latent_track(LatentTrack::Trajectory(track)),
+        );
+        let Some(c) = coupling else { continue };
+        let out = generate_avoiding(model, &req, c, n)?;
+        let cg = &out.movement.generated;
+        let cjp = joint_positions(&cg.joints)?;
+        // the exported files' frame to the page's: the LWR's axes, or the skeleton's root
+        // shift (the task point's position against its bone's drawn end at the first pose)
+        let shift = match cjp.names.iter().position(|b| *b == out.summary.point) {
+            Some(b) if !lwr => {
+                let p = cjp.frames[0][b];
+                [0, 1, 2].map(|r| out.movement.task_path[(0, r)] - p[r])
+            }
+            _ => [0.0; 3],
+        };
+        let to_view = |p: [f64; 3]| {
+            if lwr {
+                lwr_to_view(p)
+            } else {
+                [p[0] - shift[0], p[1] - shift[1], p[2] - shift[2]]
+            }
+        };
+        if k == 0 {
+            for o in &c.scene.obstacles {
+                scene = scene.with_obstacle(to_view(o.centre), o.radius);
+            }
+        }
+        let cname = format!("{name}, avoiding obstacles");
+        let path = (0..out.movement.task_path.nrows())
+            .map(|r| to_view([0, 1, 2].map(|a| out.movement.task_path[(r, a)])))
+            .collect();
+        let track = plot.trajectories.len();
+        plot = plot.with_trajectory(cname.clone(), &cg.latent);
+        scene = scene.with_path(format!("{cname}: {}", out.summary.point), path).with_clip(
+            Clip::generated(cname, l, fps_of(n, cg.duration), cjp.frames)
+                .with_latent_track(LatentTrack::Trajectory(track)),
         );
     }
     for p in inputs {
         let frames = match input_poses(model, p)? {
-            InputFrames::Poses(y) => model.body.joint_positions(&y)?.frames,
+            InputFrames::Poses(y) => joint_positions(&y)?.frames,
             InputFrames::Positions(f) => f,
         };
         let fps = fps_of(n, model.demos[0].meta.duration);
@@ -207,12 +296,14 @@ pub fn scene(
 /// Run `view`; returns a summary line.
 pub fn run(args: &ViewArgs) -> Result<String> {
     let lambdas = parse_numbers(&args.at, "λ")?;
-    let model = load_model(&args.model)?;
+    let mut model = load_model(&args.model)?;
+    args.coupling.apply_formulation(&mut model)?;
+    let coupling = args.coupling.coupling()?;
     let between = match &args.between {
         Some(v) => (v[0], v[1]),
         None => (0, model.demos.len() - 1),
     };
-    let scene = scene(&model, between, &lambdas, &args.input)?;
+    let scene = scene(&model, between, &lambdas, &args.input, coupling.as_ref())?;
     let html = render_html(&scene);
     fsio::write_atomic(&args.out, html.as_bytes())
         .with_context(|| format!("cannot write {}", args.out.display()))?;

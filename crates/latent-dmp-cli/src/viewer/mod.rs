@@ -427,6 +427,13 @@ pub struct ViewerScene {
     pub clips: Vec<Clip>,
     /// The latent space, if any.
     pub latent: Option<LatentPlot>,
+    /// Sphere obstacles drawn in the 3-D view (centre in the scene's frame, radius; metres).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub obstacles: Vec<([f64; 3], f64)>,
+    /// Named paths of a point (e.g. the task point of a movement coupled to the obstacles),
+    /// drawn as polylines in the 3-D view.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub paths: Vec<(String, Vec<[f64; 3]>)>,
 }
 
 impl ViewerScene {
@@ -445,7 +452,29 @@ impl ViewerScene {
             joint_names: Vec::new(),
             clips: Vec::new(),
             latent: None,
+            obstacles: Vec::new(),
+            paths: Vec::new(),
         }
+    }
+
+    /// The same scene with a sphere obstacle (a point for radius 0).
+    ///
+    /// ```
+    /// use latent_dmp_cli::viewer::{SceneKind, ViewerScene};
+    /// let scene = ViewerScene::new("arm", SceneKind::Arm, vec![])
+    ///     .with_obstacle([0.3, 1.0, 0.2], 0.05)
+    ///     .with_path("wrist", vec![[0.0; 3], [0.3, 1.0, 0.1]]);
+    /// assert_eq!((scene.obstacles.len(), scene.paths.len()), (1, 1));
+    /// ```
+    pub fn with_obstacle(mut self, centre: [f64; 3], radius: f64) -> Self {
+        self.obstacles.push((centre, radius));
+        self
+    }
+
+    /// The same scene with a named path.
+    pub fn with_path(mut self, name: impl Into<String>, points: Vec<[f64; 3]>) -> Self {
+        self.paths.push((name.into(), points));
+        self
     }
 
     /// The same scene with joint names.
@@ -509,6 +538,13 @@ impl ViewerScene {
                 }
             }
         };
+        for (c, r) in &mut self.obstacles {
+            c.iter_mut().for_each(round);
+            round(r);
+        }
+        for (_, path) in &mut self.paths {
+            path.iter_mut().flatten().for_each(round);
+        }
         for clip in &mut self.clips {
             clip.lambda.iter_mut().for_each(round);
             clip.frames.iter_mut().flatten().flatten().for_each(round);

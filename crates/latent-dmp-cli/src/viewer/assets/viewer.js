@@ -130,6 +130,15 @@
       }
     }
   }
+  const obstacles = Array.isArray(scene.obstacles) ? scene.obstacles : [];
+  const paths = Array.isArray(scene.paths) ? scene.paths : [];
+  for (const o of obstacles) {
+    if (!Array.isArray(o) || !isPoint3(o[0]) || !Number.isFinite(o[1])) continue;
+    for (let a = 0; a < 3; a++) {
+      bounds.min[a] = Math.min(bounds.min[a], o[0][a] - o[1]);
+      bounds.max[a] = Math.max(bounds.max[a], o[0][a] + o[1]);
+    }
+  }
   if (!Number.isFinite(bounds.min[0])) {
     bounds.min = [-0.5, 0, -0.5];
     bounds.max = [0.5, 1, 0.5];
@@ -373,6 +382,38 @@
     return segments.length;
   }
 
+  // Obstacles as shaded discs (their projected radius, at least 3 px) and paths as
+  // polylines; returns the number of obstacles drawn.
+  function drawObstacles(ctx, projector) {
+    ctx.strokeStyle = "#7a3fb0";
+    ctx.lineWidth = 2;
+    ctx.setLineDash([4, 3]);
+    for (const path of paths) {
+      const pts = Array.isArray(path) && Array.isArray(path[1]) ? path[1] : [];
+      for (let i = 1; i < pts.length; i++) {
+        if (isPoint3(pts[i - 1]) && isPoint3(pts[i])) strokeWorldSegment(ctx, projector, pts[i - 1], pts[i]);
+      }
+    }
+    ctx.setLineDash([]);
+    let drawn = 0;
+    for (const o of obstacles) {
+      if (!Array.isArray(o) || !isPoint3(o[0]) || !Number.isFinite(o[1])) continue;
+      const c = toCamera(o[0]);
+      if (c[2] < NEAR * camera.distance) continue;
+      const p = projector.project(c);
+      const r = Math.max(3, (projector.focal * o[1]) / c[2]);
+      ctx.fillStyle = "rgba(200, 60, 60, 0.35)";
+      ctx.strokeStyle = "rgba(160, 30, 30, 0.9)";
+      ctx.lineWidth = 1.5;
+      ctx.beginPath();
+      ctx.arc(p[0], p[1], r, 0, 2 * Math.PI);
+      ctx.fill();
+      ctx.stroke();
+      drawn++;
+    }
+    return drawn;
+  }
+
   function drawBone(ctx, projector, { seg, clip }) {
     const p = projector.project(seg[0]);
     const q = projector.project(seg[1]);
@@ -411,6 +452,7 @@
     const projector = makeProjector(width, height);
     drawGrid(ctx, projector);
     const drawn = drawMovements(ctx, projector);
+    document.body.dataset.obstaclesDrawn = String(drawObstacles(ctx, projector));
     drawAxesGizmo(ctx, height);
     if (clips.length === 0) {
       ctx.fillStyle = "#6b6b6b";

@@ -1,0 +1,152 @@
+"""Obstacles and moving task targets from Python: ``Model.generate(obstacles=...)`` is the
+command line's ``generate --obstacle`` movement, the stepper takes and replaces obstacles,
+bad obstacles are ``ValueError``s naming the field that leave the stepper unchanged, and a
+task target moved while running is solved for once."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import warnings
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+
+import latent_dmp
+
+from conftest import AMC, ASF, PUNCHES
+
+
+@pytest.fixture(scope="module")
+def small() -> latent_dmp.Model:
+    demos, _ = latent_dmp.read_amc(ASF, AMC, PUNCHES, frames=33)
+    return latent_dmp.fit(demos, seed=0, iterations=40)
+
+
+def wrist_path(model: latent_dmp.Model) -> np.ndarray[Any, np.dtype[np.float64]]:
+    """The uncoupled wrist path, from a coupled generation with an obstacle far away."""
+    _, info = model.generate(at=0.5, obstacles=[(50.0, 50.0, 50.0, 0.1)], return_info=True)
+    assert isinstance(info, dict)
+    path: np.ndarray[Any, np.dtype[np.float64]] = info["task_path"]
+    assert path.shape == (33, 3)
+    return path
+
+
+def test_generate_with_obstacles_is_the_command_lines_movement(
+    small: latent_dmp.Model, cli: Path, tmp_path: Path
+) -> None:
+    c = wrist_path(small)[13]
+    scene = {
+        "obstacles": [{"centre": [float(v) for v in c], "radius": 0.03}],
+        "avoidance": {"kind": "potential", "eta": 20.0},
+        "influence": 0.15,
+    }
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        y, info = small.generate(at=0.5, scene=scene, return_info=True)
+    assert isinstance(info, dict)
+    assert info["point"] == "lwrist"
+    assert info["clear"] and info["clearance"] > 0.0
+    assert abs(info["uncoupled_clearance"] + 0.03) < 1e-4
+    # a goal missed by more than 1 cm is said, as a CouplingMissWarning
+    assert info["goal_reached"] == (info["goal_offset"] <= 0.01)
+    missed = [w for w in caught if issubclass(w.category, latent_dmp.CouplingMissWarning)]
+    assert bool(missed) == (not info["goal_reached"])
+    dist = np.linalg.norm(info["task_path"] - c, axis=1) - 0.03
+    assert abs(dist.min() - info["clearance"]) < 1e-12
+
+    # the same as the command line's, bit for bit
+    model_file = tmp_path / "m.json"
+    small.save(model_file)
+    scene_file = tmp_path / "scene.json"
+    scene_file.write_text(json.dumps(scene))
+    out = tmp_path / "c.npy"
+    res = subprocess.run(
+        [str(cli), "generate", "--model", str(model_file), "--at", "0.5", "--scene",
+         str(scene_file), "--json", "--out", str(out)],
+        capture_output=True, text=True, check=True,
+    )
+    np.testing.assert_array_equal(np.load(out), y)
+    cli_info = json.loads(res.stdout)["movements"][0]["coupling"]
+    assert cli_info["clearance"] == info["clearance"]
+
+    # rows as tuples or an (n, 4) array: the same obstacles
+    row = (float(c[0]), float(c[1]), float(c[2]), 0.03)
+    a = small.generate(at=0.5, obstacles=[row])
+    b = small.generate(at=0.5, obstacles=np.array([row]))
+    np.testing.assert_array_equal(a, b)
+
+
+def test_strict_refuses_a_coupled_movement_that_misses(small: latent_dmp.Model) -> None:
+    c = wrist_path(small)[20]
+    weak = {"obstacles": [], "avoidance": {"kind": "steering", "gamma": 1e-6, "beta": 1.0}}
+    row = [(float(c[0]), float(c[1]), float(c[2]), 0.02)]
+    with pytest.raises(latent_dmp.CouplingMissError, match="touches an obstacle"):
+        small.generate(at=0.5, obstacles=row, scene=weak, strict=True)
+    with pytest.warns(latent_dmp.CouplingMissWarning, match="touches an obstacle"):
+        small.generate(at=0.5, obstacles=row, scene=weak)
+
+
+def test_bad_obstacles_name_the_field(small: latent_dmp.Model) -> None:
+    start = wrist_path(small)[0]
+    with pytest.raises(ValueError, match="obstacle 0: invalid radius = NaN"):
+        small.generate(at=0.5, obstacles=[(0.0, 1.0, 0.0, float("nan"))])
+    with pytest.raises(ValueError, match="obstacle 1: invalid radius = -0.1"):
+        small.generate(at=0.5, obstacles=[(0.0, 9.0, 0.0, 0.1), (0.0, 1.0, 0.0, -0.1)])
+    with pytest.raises(ValueError, match="obstacles: expected rows"):
+        small.generate(at=0.5, obstacles=[(0.0, 1.0, 0.0)])
+    with pytest.raises(ValueError, match="contains the task point"):
+        small.generate(at=0.5, obstacles=[(float(start[0]), float(start[1]), float(start[2]), 0.05)])
+    with pytest.raises(ValueError, match="radius"):
+        small.generate(at=0.5, scene={"obstacles": [{"centre": [0.0, 1.0, 0.0]}]})
+    with pytest.raises(ValueError, match="tail"):
+        small.generate(at=0.5, obstacles=[(0.0, 9.0, 0.0, 0.1)], point="tail")
+
+
+def test_stepper_obstacles_and_bad_input_leave_it_unchanged(small: latent_dmp.Model) -> None:
+    path = wrist_path(small)
+    c = path[13]
+    s = latent_dmp.Stepper(small, at=0.5, obstacles=[(float(c[0]), float(c[1]), float(c[2]), 0.03)])
+    assert s.task_point is not None
+    np.testing.assert_allclose(s.task_point, path[0], atol=1e-12)
+    plain = small.stepper(at=0.5)
+    assert plain.clearance is None and plain.task_point is None
+    for _ in range(100):
+        s.step(0.001)
+    clearance = s.clearance
+    assert clearance is not None and np.isfinite(clearance)
+    before = (s.time, s.positions.copy())
+    with pytest.raises(ValueError, match="radius"):
+        s.set_obstacles([(0.0, 1.0, 0.0, -1.0)])
+    here = s.task_point
+    assert here is not None
+    with pytest.raises(ValueError, match="contains the task point"):
+        s.set_obstacles([(float(here[0]), float(here[1]), float(here[2]), 0.01)])
+    assert (s.time, s.clearance) == (before[0], clearance)
+    np.testing.assert_array_equal(s.positions, before[1])
+    s.set_obstacles([])
+    s.step(0.001)
+    assert s.clearance == float("inf")
+
+
+def test_a_moved_hand_height_is_solved_once(small: latent_dmp.Model) -> None:
+    heights = [float(h) for h in small.task_values if isinstance(h, float)]
+    # from the very low punch to the low one's height at 30 % of the movement
+    s = small.stepper(between=(0, 2), at=1.0)
+    while s.time < 0.3 * s.duration:
+        s.step(0.001)
+    r = s.set_task_goal(heights[1])
+    assert r["miss"] <= 0.01 and abs(r["predicted"] - heights[1]) <= 0.01
+    assert r["goal"].shape == (2,)
+    t = s.time
+    with pytest.raises(ValueError, match="outside the demonstrated range"):
+        s.set_task_goal(5.0)
+    assert s.time == t
+    # the high punch cannot peak as low as the very low one after 30 %: refused
+    high = small.stepper(between=(0, 2), at=0.0)
+    while high.time < 0.3 * high.duration:
+        high.step(0.001)
+    with pytest.raises(ValueError, match="not the requested"):
+        high.set_task_goal(heights[2])
