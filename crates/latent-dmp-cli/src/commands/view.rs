@@ -234,7 +234,7 @@ pub fn scene(
         let track = plot.trajectories.len();
         plot = plot.with_trajectory(name.clone(), &g.latent);
         scene = scene.with_clip(
-            Clip::generated(name, l, fps_of(n, g.duration), jp.frames)
+            Clip::generated(name.clone(), l, fps_of(n, g.duration), jp.frames)
                 .with_latent_track(LatentTrack::Trajectory(track)),
         );
         let Some(c) = coupling else { continue };
