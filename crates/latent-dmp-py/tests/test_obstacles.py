@@ -74,8 +74,11 @@ def test_generate_with_obstacles_is_the_command_lines_movement(
 
     # rows as tuples or an (n, 4) array: the same obstacles
     row = (float(c[0]), float(c[1]), float(c[2]), 0.03)
-    a = small.generate(at=0.5, obstacles=[row])
-    b = small.generate(at=0.5, obstacles=np.array([row]))
+    with warnings.catch_warnings():
+        # whether the default avoidance term clears this sphere is the benchmark's question
+        warnings.simplefilter("ignore", latent_dmp.CouplingMissWarning)
+        a = small.generate(at=0.5, obstacles=[row])
+        b = small.generate(at=0.5, obstacles=np.array([row]))
     np.testing.assert_array_equal(a, b)
 
 
@@ -131,22 +134,44 @@ def test_stepper_obstacles_and_bad_input_leave_it_unchanged(small: latent_dmp.Mo
     assert s.clearance == float("inf")
 
 
-def test_a_moved_hand_height_is_solved_once(small: latent_dmp.Model) -> None:
-    heights = [float(h) for h in small.task_values if isinstance(h, float)]
-    # from the very low punch to the low one's height at 30 % of the movement
-    s = small.stepper(between=(0, 2), at=1.0)
+def test_a_moved_flange_target_is_solved_once() -> None:
+    finals = np.array([
+        [0.0, 0.5, 0.0, -0.8, 0.3, 0.4, 0.0],
+        [0.3, 0.6, 0.1, -0.9, 0.2, 0.3, 0.0],
+        [-0.2, 0.4, 0.2, -0.7, 0.4, 0.5, 0.0],
+        [0.1, 0.8, -0.1, -1.1, 0.1, 0.2, 0.0],
+    ])
+    u = np.linspace(0.0, 1.0, 25)[:, None]
+    demos = [(u * u * (3.0 - 2.0 * u)) * q for q in finals]
+    arm = latent_dmp.fit(demos, method="pca", latent_dim=4, task_function="lwr-final-flange")
+    flanges = np.array(arm.task_values, dtype=float)
+    target = 0.5 * (flanges[2] + flanges[3])
+    s = arm.stepper(between=(0, 1), at=0.0)
     while s.time < 0.3 * s.duration:
         s.step(0.001)
-    r = s.set_task_goal(heights[1])
-    assert r["miss"] <= 0.01 and abs(r["predicted"] - heights[1]) <= 0.01
-    assert r["goal"].shape == (2,)
+    r = s.set_task_goal(target)
+    assert r["miss"] <= 0.01
+    np.testing.assert_allclose(r["predicted"], target, atol=0.01)
+    # the movement to that goal ends at the target (measured by the model's task function)
+    _, info = arm.generate(z0=np.zeros(4), goal=r["goal"], duration=5.0, return_info=True)
+    assert isinstance(info, dict)
+    np.testing.assert_allclose(info["task_value"], target, atol=0.01)
     t = s.time
-    with pytest.raises(ValueError, match="outside the demonstrated range"):
-        s.set_task_goal(5.0)
+    with pytest.raises(ValueError, match="task value components"):
+        s.set_task_goal(0.1)
     assert s.time == t
-    # the high punch cannot peak as low as the very low one after 30 %: refused
+
+
+def test_a_hand_height_the_rest_cannot_reach_is_refused(small: latent_dmp.Model) -> None:
+    heights = [float(h) for h in small.task_values if isinstance(h, float)]
     high = small.stepper(between=(0, 2), at=0.0)
     while high.time < 0.3 * high.duration:
         high.step(0.001)
+    t = high.time
+    # the high punch cannot peak as low as the very low one after 30 % of the movement
     with pytest.raises(ValueError, match="not the requested"):
         high.set_task_goal(heights[2])
+    with pytest.raises(ValueError, match="outside the demonstrated range"):
+        high.set_task_goal(5.0)
+    assert high.time == t
+    high.step(0.001)
