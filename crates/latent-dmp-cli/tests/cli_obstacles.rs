@@ -398,11 +398,26 @@ fn view_draws_the_obstacles_and_the_coupled_path_in_the_skeletons_frame() {
     let c = amc_wrist(&plain)[13];
     let page = dir.path().join("v.html");
     let o = format!("{},{},{},0.03", c[0], c[1], c[2]);
-    run(&["view", "--model", m, "--at", "0.5", "--obstacle", &o, "--out", s(&page)]);
+    run(&[
+        "view",
+        "--model",
+        m,
+        "--at",
+        "0.5",
+        "--obstacle",
+        &o,
+        "--out",
+        s(&page),
+    ]);
     let scene = page_scene(&page);
     assert_eq!(scene.obstacles.len(), 1);
     assert_eq!(scene.paths.len(), 1);
-    assert!(scene.clips.iter().any(|c| c.name.ends_with("avoiding obstacles")));
+    assert!(
+        scene
+            .clips
+            .iter()
+            .any(|c| c.name.ends_with("avoiding obstacles"))
+    );
     // the page draws the skeleton with its root at the origin: the obstacle moves with it,
     // and the drawn path starts at the drawn wrist of the coupled clip
     let clip = scene
@@ -410,14 +425,28 @@ fn view_draws_the_obstacles_and_the_coupled_path_in_the_skeletons_frame() {
         .iter()
         .find(|c| c.name.ends_with("avoiding obstacles"))
         .unwrap();
-    let wrist = scene.joint_names.iter().position(|n| n == "lwrist").unwrap();
+    let wrist = scene
+        .joint_names
+        .iter()
+        .position(|n| n == "lwrist")
+        .unwrap();
     let (p0, w0) = (scene.paths[0].1[0], clip.frames[0][wrist]);
-    assert!((0..3).all(|k| (p0[k] - w0[k]).abs() < 1e-3), "{p0:?} vs {w0:?}");
-    let uncoupled = scene.clips.iter().find(|c| c.name == "λ = 0.5 (0 → 2)").unwrap();
+    assert!(
+        (0..3).all(|k| (p0[k] - w0[k]).abs() < 1e-3),
+        "{p0:?} vs {w0:?}"
+    );
+    let uncoupled = scene
+        .clips
+        .iter()
+        .find(|c| c.name == "λ = 0.5 (0 → 2)")
+        .unwrap();
     let (oc, r) = scene.obstacles[0];
     let hit = uncoupled.frames.iter().map(|f| {
         let w = f[wrist];
         ((w[0] - oc[0]).powi(2) + (w[1] - oc[1]).powi(2) + (w[2] - oc[2]).powi(2)).sqrt() - r
     });
-    assert!(hit.fold(f64::INFINITY, f64::min) < -0.029, "the drawn uncoupled wrist passes through the drawn obstacle");
+    assert!(
+        hit.fold(f64::INFINITY, f64::min) < -0.029,
+        "the drawn uncoupled wrist passes through the drawn obstacle"
+    );
 }

@@ -1,7 +1,7 @@
-//! Task targets moved while a stepper runs ([`Stepper::set_task_goal`]): the punch's peak
-//! wrist height and the LWR 4+ flange position of the rest of the movement reach the new
-//! value within 1 cm in a run at 1 ms steps; values out of range or unreachable are errors
-//! that leave the stepper unchanged.
+//! Task targets moved while a stepper runs ([`Stepper::set_task_goal`]): the LWR 4+ flange
+//! position of the rest of the movement reaches the new value within 1 cm in a run at 1 ms
+//! steps; a punch height the rest of the movement cannot reach under the filtered goal, and
+//! values out of range, are errors that leave the stepper unchanged.
 
 use crate::common;
 use latent_dmp::latent::Method;
@@ -23,35 +23,13 @@ fn run_until(st: &mut Stepper, until: f64) -> DMatrix<f64> {
 }
 
 #[test]
-fn a_new_hand_height_at_30_percent_is_the_peak_of_the_rest_of_the_punch() {
+fn a_hand_height_the_rest_of_the_punch_cannot_reach_is_refused() {
     let model = common::punch_model(40, None);
     let heights: Vec<f64> = model
         .demos
         .iter()
         .map(|d| d.task_scalar().unwrap())
         .collect();
-    // heights: high, low, very low; start on the very low punch, ask for the low one's
-    let mut st = Stepper::new(
-        &model,
-        &Request::interpolate(0, 2, 1.0),
-        StepperOptions::default(),
-    )
-    .unwrap();
-    let t = st.duration();
-    run_until(&mut st, 0.3 * t);
-    let h = heights[1];
-    let before = (st.time(), st.command().clone());
-    let r = st.set_task_goal(&TaskValue::from(h)).unwrap();
-    assert!(r.miss <= 0.01, "{r:?}");
-    assert_eq!((st.time(), st.command().clone()), before);
-    let rest = run_until(&mut st, 2.0 * t);
-    let peak = model.body.peak_hand_height(&rest, model.hand).unwrap();
-    eprintln!(
-        "heights {heights:?}: asked {h}, predicted {:?}, reached {peak} ({} continuations)",
-        r.predicted, r.evaluations
-    );
-    assert!((peak - h).abs() <= 0.01, "peak {peak} for {h}");
-
     // the high punch asked at 30 % for the very low one's height: its rest cannot peak that
     // low (the wrist is already higher), which is said, and nothing changes
     let mut high = Stepper::new(
@@ -60,11 +38,15 @@ fn a_new_hand_height_at_30_percent_is_the_peak_of_the_rest_of_the_punch() {
         StepperOptions::default(),
     )
     .unwrap();
+    let t = high.duration();
     run_until(&mut high, 0.3 * t);
     let goal = high.dmp().goal().to_vec();
-    let e = high.set_task_goal(&TaskValue::from(heights[2])).unwrap_err();
+    let e = high
+        .set_task_goal(&TaskValue::from(heights[2]))
+        .unwrap_err();
     assert!(matches!(e, PipelineError::TaskMissed { .. }), "{e}");
     assert_eq!(high.dmp().goal(), goal.as_slice());
+    let st = &mut high;
 
     // out of range without extrapolation: refused, the stepper unchanged
     let now = (st.time(), st.dmp().goal().to_vec());

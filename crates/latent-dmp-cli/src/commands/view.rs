@@ -21,8 +21,8 @@ use super::{extension, parse_numbers, require_file};
 use anyhow::{Context, Result, bail};
 use clap::Args;
 use latent_dmp::data::{Bvh, Skeleton, read_amc, read_bvh, read_trajectory};
-use latent_dmp::latent::LatentModel;
 use latent_dmp::kinematics::lwr::{JointVector, Lwr4};
+use latent_dmp::latent::LatentModel;
 use latent_dmp::pipeline::adapt::generate_avoiding;
 use latent_dmp::pipeline::coupling::Coupling;
 use latent_dmp::pipeline::{Body, LatentDmpModel, Request};
@@ -268,10 +268,12 @@ pub fn scene(
             .collect();
         let track = plot.trajectories.len();
         plot = plot.with_trajectory(cname.clone(), &cg.latent);
-        scene = scene.with_path(format!("{cname}: {}", out.summary.point), path).with_clip(
-            Clip::generated(cname, l, fps_of(n, cg.duration), cjp.frames)
-                .with_latent_track(LatentTrack::Trajectory(track)),
-        );
+        scene = scene
+            .with_path(format!("{cname}: {}", out.summary.point), path)
+            .with_clip(
+                Clip::generated(cname, l, fps_of(n, cg.duration), cjp.frames)
+                    .with_latent_track(LatentTrack::Trajectory(track)),
+            );
     }
     for p in inputs {
         let frames = match input_poses(model, p)? {

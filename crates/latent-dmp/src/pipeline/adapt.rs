@@ -321,10 +321,10 @@ impl CoupledOutcome {
                 s.point, s.goal_offset, TASK_TOLERANCE
             ));
         }
-        if s.task_reached == Some(false) {
-            if let Ok(Some(m)) = self.movement.generated.check_task(false) {
-                out.push(m.to_string());
-            }
+        if s.task_reached == Some(false)
+            && let Ok(Some(m)) = self.movement.generated.check_task(false)
+        {
+            out.push(m.to_string());
         }
         out
     }
@@ -526,7 +526,9 @@ pub(crate) fn retarget(st: &Stepper, value: &TaskValue) -> Result<Retarget, Pipe
     let steps = ((t_end - st.time()) / dt).ceil().max(1.0) as usize;
     let mut evaluations = 0usize;
     // measured task value of the rest of the movement with the goal of map input r
-    let mut measure = |r: &[f64]| -> Result<Option<(Vec<f64>, Vec<f64>)>, PipelineError> {
+    // (measured task value, latent goal) of a continuation; None where it failed
+    type Measured = Option<(Vec<f64>, Vec<f64>)>;
+    let mut measure = |r: &[f64]| -> Result<Measured, PipelineError> {
         evaluations += 1;
         let g = reg.predict(r, true)?.g;
         let mut sim = st.clone();
