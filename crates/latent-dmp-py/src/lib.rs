@@ -21,6 +21,7 @@ mod convert;
 mod demos;
 mod improve;
 mod model;
+mod obstacles;
 mod progress;
 mod stepper;
 

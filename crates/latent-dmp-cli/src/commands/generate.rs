@@ -29,6 +29,11 @@
 //! improvement ([`improved_generation`]). Which one is printed on stderr and in `--json`
 //! (`"movement": "improved"`, `"base"` or `"plain"`).
 //!
+//! `--obstacle X,Y,Z,R` (repeatable) and `--scene FILE` step the movement with the
+//! obstacles' avoidance term on a task point (`--point`), and `--formulation` relearns the
+//! DMP with another transformation system for this generation (see `commands/coupled.rs`
+//! and [`latent_dmp::pipeline::adapt`]).
+//!
 //! Several λ give one file per λ: `punch.amc` with `--at 0.25,0.75` writes
 //! `punch.lambda-0.25.amc` and `punch.lambda-0.75.amc`. Every movement is generated before
 //! the first file is written, and each file is written atomically.
@@ -120,6 +125,9 @@ pub struct GenerateArgs {
     /// improved weights for any request.
     #[arg(long)]
     pub base: bool,
+    /// Obstacles, their task point and the DMP's formulation.
+    #[command(flatten)]
+    pub coupling: super::coupled::CouplingArgs,
 }
 
 /// Output formats.
@@ -295,6 +303,8 @@ struct MovementInfo<'a> {
     task_value: Option<&'a TaskValue>,
     requested_task: Option<&'a TaskValue>,
     task_error: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    coupling: Option<&'a latent_dmp::pipeline::adapt::CouplingSummary>,
 }
 
 /// The request parts of the command line (files read, numbers parsed).
@@ -348,7 +358,9 @@ pub fn run(args: &GenerateArgs) -> Result<String> {
     let loaded = load_model(&args.model)?;
     let parts = request_parts(args, &loaded)?;
     let (base_model, reqs, which) = improved_generation(&loaded, &parts, args.base)?;
-    let model = base_model.unwrap_or(loaded);
+    let mut model = base_model.unwrap_or(loaded);
+    args.coupling.apply_formulation(&mut model)?;
+    let coupling = args.coupling.coupling()?;
     let n = args.frames.unwrap_or_else(|| model.default_samples());
     let several = reqs.len() > 1;
     let mut done = Vec::with_capacity(reqs.len());
@@ -369,12 +381,9 @@ pub fn run(args: &GenerateArgs) -> Result<String> {
             _ if which == Generation::Base => (args.out.clone(), "the base movement".into()),
             _ => (args.out.clone(), "the given start and goal".into()),
         };
-        let g = model
-            .generate(&req, n)
-            .with_context(|| format!("cannot generate {what}"))?;
-        if let Some(miss) = g.check_task(args.strict)? {
-            eprintln!("warning: {miss}");
-        }
+        let (g, summary) =
+            super::coupled::generate(&model, &req, n, coupling.as_ref(), args.strict)
+                .with_context(|| format!("cannot generate {what}"))?;
         // Conversions are checked for every movement before anything is written.
         match format {
             Format::Amc => {
@@ -388,17 +397,17 @@ pub fn run(args: &GenerateArgs) -> Result<String> {
             }
             _ => {}
         }
-        done.push((path, g));
+        done.push((path, g, summary));
     }
     let mut names = Vec::new();
-    for (path, g) in &done {
+    for (path, g, _) in &done {
         write_movement(&model, g, path, format, args.time_column)?;
         names.push(path.display().to_string());
     }
     if args.json {
         let info: Vec<MovementInfo<'_>> = done
             .iter()
-            .map(|(path, g)| MovementInfo {
+            .map(|(path, g, summary)| MovementInfo {
                 file: path.display().to_string(),
                 z0: &g.z0,
                 goal: &g.g,
@@ -408,6 +417,7 @@ pub fn run(args: &GenerateArgs) -> Result<String> {
                 task_value: g.task_value.as_ref(),
                 requested_task: g.requested_task.as_ref(),
                 task_error: g.task_error(),
+                coupling: summary.as_ref(),
             })
             .collect();
         println!(
@@ -417,7 +427,7 @@ pub fn run(args: &GenerateArgs) -> Result<String> {
     }
     let achieved: Vec<String> = done
         .iter()
-        .filter_map(|(_, g)| {
+        .filter_map(|(_, g, _)| {
             let v = g.task_value.as_ref()?;
             Some(match &g.requested_task {
                 Some(r) => format!("{v} (requested {r})"),

@@ -16,6 +16,8 @@ _Segment = Union[tuple[int, int], str]
 _Task = Union[float, Sequence[float], NDArray[np.float64]]
 # one task value per demonstration: numbers, vectors, or a 2-D array (one row each)
 _TaskValues = Union[Sequence[float], Sequence[Sequence[float]], NDArray[np.float64]]
+# obstacles: (x, y, z, r) rows, metres
+_Obstacles = Union[Sequence[tuple[float, float, float, float]], Sequence[Sequence[float]], NDArray[np.float64]]
 
 # a user cost: the rollout's arrays ("times", "latent", "joints", "joint_acc", "params",
 # "task_points") to a cost, or to (cost, task_error)
@@ -45,6 +47,8 @@ class Demonstrations:
 class Stepper:
     """Online execution of a model, one control-loop step at a time."""
 
+    def __init__(self, model: Model, **kwargs: Any) -> None: ...
+
     def step(self, dt: float, measured: Optional[ArrayLike] = None) -> dict[str, Any]: ...
     def set_goal(
         self,
@@ -54,6 +58,12 @@ class Stepper:
         task: Optional[_Task] = None,
     ) -> None: ...
     def set_tau(self, tau: float) -> None: ...
+    def set_task_goal(self, task: _Task) -> dict[str, Any]: ...
+    def set_obstacles(self, obstacles: _Obstacles) -> None: ...
+    @property
+    def clearance(self) -> Optional[float]: ...
+    @property
+    def task_point(self) -> Optional[_Array]: ...
     @property
     def done(self) -> bool: ...
     @property
@@ -69,6 +79,8 @@ class Stepper:
 
 class TaskMissWarning(UserWarning): ...
 class TaskMissError(ValueError): ...
+class CouplingMissWarning(TaskMissWarning): ...
+class CouplingMissError(TaskMissError): ...
 
 class Model:
     """A fitted latent DMP model."""
@@ -92,6 +104,9 @@ class Model:
         strict: bool = False,
         return_info: Literal[False] = False,
         base: bool = False,
+        obstacles: Optional[_Obstacles] = None,
+        scene: Optional[dict[str, Any]] = None,
+        point: Optional[str] = None,
     ) -> _Array: ...
     @overload
     def generate(
@@ -112,6 +127,9 @@ class Model:
         strict: bool = False,
         return_info: Literal[True],
         base: bool = False,
+        obstacles: Optional[_Obstacles] = None,
+        scene: Optional[dict[str, Any]] = None,
+        point: Optional[str] = None,
     ) -> tuple[_Array, Union[dict[str, Any], list[dict[str, Any]]]]: ...
     def resolve(
         self,
@@ -147,6 +165,9 @@ class Model:
         upper: Optional[ArrayLike] = None,
         max_velocity: Optional[ArrayLike] = None,
         goal_switch: Union[Literal["filtered", "keep", "rescale"], float, None] = None,
+        obstacles: Optional[_Obstacles] = None,
+        scene: Optional[dict[str, Any]] = None,
+        point: Optional[str] = None,
     ) -> Stepper: ...
     def project(self, poses: ArrayLike) -> _Array: ...
     @overload
