@@ -9,8 +9,8 @@ use crate::obstacles::coupling_kwargs;
 use crate::stepper::PyStepper;
 use latent_dmp::dmp::GoalSwitch;
 use latent_dmp::latent::ProjectionOptions;
-use latent_dmp::pipeline::improve::preset::improved_generation;
 use latent_dmp::pipeline::adapt::{CouplingSummary, generate_avoiding};
+use latent_dmp::pipeline::improve::preset::improved_generation;
 use latent_dmp::pipeline::{
     self, Converted, EvaluateOptions, Generated, LatentDmpModel, MovementFormat, Request,
     RequestParts, TaskValue, convert, write_converted,
