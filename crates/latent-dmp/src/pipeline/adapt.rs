@@ -451,7 +451,7 @@ impl LatentDmpModel {
     /// let spec = FitSpec { method: Method::Pca, latent_dim: 2, ..FitSpec::default() };
     /// let mut model = LatentDmpModel::fit(&seqs, &spec, ModelMeta::for_trajectories(&seqs, 10.0)).unwrap();
     /// assert!(model.use_formulation(Formulation::Hoffmann).unwrap());
-    /// assert_eq!(model.dmp.params.formulation, Formulation::Hoffmann);
+    /// assert_eq!(model.dmp.params().formulation, Formulation::Hoffmann);
     /// assert!(!model.use_formulation(Formulation::Hoffmann).unwrap());
     /// ```
     ///
