@@ -752,3 +752,39 @@ fn request_parts_that_do_not_go_together_are_refused() {
     .unwrap();
     assert_eq!(a.target, Target::Task { value: 0.05.into() });
 }
+
+/// The allocation-free hand vectors (only the root–shoulder and root–wrist chains, straight
+/// from the pose vector) equal the full forward kinematics through AMC frames, for both
+/// hands, on the demonstrations and on poses perturbed by up to ±0.6 rad in every channel.
+#[test]
+fn chain_hand_vectors_equal_the_full_forward_kinematics() {
+    let m = model();
+    let y = m.training.sequence(0);
+    let perturbed = nalgebra::DMatrix::from_fn(y.nrows(), y.ncols(), |i, j| {
+        y[(i, j)] + 0.6 * ((i * 7 + j * 13) as f64).sin()
+    });
+    for poses in [&y, &perturbed] {
+        for hand in [Hand::L, Hand::R] {
+            let full = m.body.hand_vectors(poses, hand).unwrap();
+            let mut seen = 0;
+            m.body
+                .for_each_hand_vector(poses, hand, |t, v| {
+                    assert!(
+                        (v - full[t]).norm() < 1e-12,
+                        "{hand:?} frame {t}: {v} vs {}",
+                        full[t]
+                    );
+                    seen += 1;
+                })
+                .unwrap();
+            assert_eq!(seen, poses.nrows());
+        }
+    }
+    let mut bad = y.clone();
+    bad[(3, 5)] = f64::NAN;
+    let e = m
+        .body
+        .for_each_hand_vector(&bad, Hand::L, |_, _| {})
+        .unwrap_err();
+    assert!(e.to_string().contains("non-finite pose entry 5"), "{e}");
+}

@@ -361,7 +361,7 @@ crate::simd::multiversion! {
     ) => fill_cross_covariance_body
 }
 
-#[inline(always)]
+#[inline]
 /// $\mu(z_m) = k(z_m, X)\,\alpha + \bar y$ into `out` (`M × D`) with $k(Z, X)$ in `ks`
 /// (`M × N`), both reshaped only when their shape differs; `z` must have `x.ncols()` columns
 /// (checked by the callers). The computation of [`GpPosterior::mean_into`], for posteriors
@@ -397,6 +397,7 @@ pub(crate) fn posterior_mean_into(
     }
 }
 
+#[inline(always)]
 fn fill_cross_covariance_body(ks: &mut [f64], z: &[f64], x: &DMatrix<f64>, p: &KernelParams) {
     let (n, q) = (x.nrows(), x.ncols());
     let m = ks.len().checked_div(n).unwrap_or(0);

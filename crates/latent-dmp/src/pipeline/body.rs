@@ -208,6 +208,74 @@ impl Body {
         }
     }
 
+    /// The hand vector $v_t$ of every pose (row `t` of `poses`) passed to `f(t, v_t)`, the
+    /// same numbers as [`hand_vectors`](Self::hand_vectors) (to rounding) without
+    /// allocating: for an ASF body only the bones from the root to the shoulder and to the
+    /// wrist are computed, straight from the pose vector (each bone's local rotation
+    /// $C_b M_b C_b^\top$ as the product of its elementary rotations about the axes $C_b e_a$,
+    /// by Rodrigues' formula; the root translation cancels in $v_t$). BVH bodies and
+    /// skeletons with chains of more than [`MAX_HAND_CHAIN`] bones take the general path.
+    ///
+    /// ```
+    /// # fn main() -> Result<(), Box<dyn std::error::Error>> {
+    /// use latent_dmp::data::{read_asf, read_amc, PoseLayout, RootOrientation, punches::Hand};
+    /// use latent_dmp::pipeline::Body;
+    /// let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../../data/cmu/");
+    /// let skeleton = read_asf(format!("{dir}13.asf"))?;
+    /// let m = read_amc(format!("{dir}13_17.amc"), &skeleton)?.window(2578, 2590)?;
+    /// let layout = PoseLayout::new(&skeleton, RootOrientation::YawPitchRoll)?;
+    /// let poses = layout.poses(&skeleton, &m)?;
+    /// let base = vec![0.0; skeleton.n_channels()];
+    /// let body = Body::Asf { skeleton, layout, unit: m.unit, base };
+    /// let all = body.hand_vectors(&poses, Hand::L)?;
+    /// body.for_each_hand_vector(&poses, Hand::L, |t, v| assert!((v - all[t]).norm() < 1e-12))?;
+    /// # Ok(()) }
+    /// ```
+    ///
+    /// # Errors
+    /// As [`hand_vectors`](Self::hand_vectors): no shoulder or wrist bone, poses of another
+    /// width, non-finite poses, a body without kinematics.
+    pub fn for_each_hand_vector(
+        &self,
+        poses: &DMatrix<f64>,
+        hand: Hand,
+        mut f: impl FnMut(usize, Vector3<f64>),
+    ) -> Result<(), PipelineError> {
+        if let Body::Asf {
+            skeleton,
+            layout,
+            unit,
+            base,
+        } = self
+            && let Some(chain) = HandChain::new(skeleton, layout, *unit, base, hand)?
+        {
+            check_dim(poses, layout.dim())?;
+            if let Some((row, col)) = crate::linalg::find_non_finite(poses) {
+                return Err(DataError::Invalid(format!(
+                    "non-finite pose entry {col} ({}) in pose {row}",
+                    layout.names[col]
+                ))
+                .into());
+            }
+            let n = poses.nrows();
+            let mut v = [[0.0; LANES]; 3];
+            let mut t0 = 0;
+            while t0 < n {
+                let m = (n - t0).min(LANES);
+                chain_block(&chain, poses.as_slice(), n, t0, &mut v);
+                for l in 0..m {
+                    f(t0 + l, Vector3::new(v[0][l], v[1][l], v[2][l]));
+                }
+                t0 += m;
+            }
+            return Ok(());
+        }
+        for (t, v) in self.hand_vectors(poses, hand)?.into_iter().enumerate() {
+            f(t, v);
+        }
+        Ok(())
+    }
+
     /// Peak wrist height above the shoulder, $\max_t v_y(t)$ (metres).
     pub fn peak_hand_height(&self, poses: &DMatrix<f64>, hand: Hand) -> Result<f64, PipelineError> {
         let v = self.hand_vectors(poses, hand)?;
@@ -296,6 +364,328 @@ impl Body {
     }
 }
 
+/// Most bones on the root–shoulder and root–wrist chains that
+/// [`Body::for_each_hand_vector`] computes without allocating.
+pub const MAX_HAND_CHAIN: usize = 16;
+
+/// A pose-vector column or a constant angle (radians).
+#[derive(Debug, Clone, Copy)]
+enum Angle {
+    Column(usize),
+    Constant(f64),
+}
+
+/// One bone of a hand chain: its parent's slot, its rest-pose offset $s\,\ell_b d_b$ and
+/// its rotational DOFs as axes $C_b e_a$ with their angles, in DOF order.
+#[derive(Debug, Clone, Copy)]
+struct ChainLink {
+    parent: Option<usize>,
+    offset: Vector3<f64>,
+    axes: [Vector3<f64>; 3],
+    angles: [Angle; 3],
+    n_dofs: usize,
+}
+
+/// The bones from the root to the shoulder and to the wrist of one hand, parents first, on
+/// the stack.
+#[derive(Debug, Clone)]
+struct HandChain {
+    links: [ChainLink; MAX_HAND_CHAIN],
+    n: usize,
+    /// Root rotation: yaw, pitch, roll angles ($R_y R_x R_z$), or a fixed rotation.
+    root: RootRotation,
+    shoulder_parent: Option<usize>,
+    wrist: usize,
+}
+
+#[derive(Debug, Clone, Copy)]
+enum RootRotation {
+    YawPitchRoll([Angle; 3], f64),
+    Fixed(nalgebra::Rotation3<f64>),
+}
+
+impl HandChain {
+    /// `None` when the chains are longer than [`MAX_HAND_CHAIN`] or a bone has more than
+    /// three rotational DOFs (the general path then serves).
+    fn new(
+        skel: &Skeleton,
+        layout: &crate::data::PoseLayout,
+        unit: AngleUnit,
+        base: &[f64],
+        hand: Hand,
+    ) -> Result<Option<Self>, PipelineError> {
+        use crate::data::skeleton::Dof;
+        use crate::data::{PoseSource, RootOrientation};
+        let s_bone = skel.require_bone(hand.shoulder_bone())?;
+        let w_bone = skel.require_bone(hand.wrist_bone())?;
+        if base.len() != skel.n_channels() {
+            return Ok(None);
+        }
+        let nb = skel.bones.len();
+        // bones needed, in index order (parents before children, as the skeleton stores them)
+        let mut needed = [usize::MAX; MAX_HAND_CHAIN];
+        let mut count = 0usize;
+        for start in [w_bone, s_bone] {
+            let mut b = Some(start);
+            while let Some(i) = b {
+                if i >= nb || i == 0 {
+                    break;
+                }
+                if !needed[..count].contains(&i) {
+                    if count == MAX_HAND_CHAIN {
+                        return Ok(None);
+                    }
+                    needed[count] = i;
+                    count += 1;
+                }
+                b = skel.bones[i].parent;
+            }
+        }
+        needed[..count].sort_unstable();
+        let column = |src: PoseSource| layout.sources.iter().position(|s| *s == src);
+        let zero = ChainLink {
+            parent: None,
+            offset: Vector3::zeros(),
+            axes: [Vector3::zeros(); 3],
+            angles: [Angle::Constant(0.0); 3],
+            n_dofs: 0,
+        };
+        let mut links = [zero; MAX_HAND_CHAIN];
+        let scale = skel.scale();
+        for (slot, &b) in needed[..count].iter().enumerate() {
+            let bone = &skel.bones[b];
+            let parent = match bone.parent {
+                Some(0) | None => None,
+                Some(p) => match needed[..slot].iter().position(|&x| x == p) {
+                    Some(k) => Some(k),
+                    None => return Ok(None),
+                },
+            };
+            let c = skel.axis_frame(b);
+            let mut link = ChainLink {
+                parent,
+                offset: bone.direction * (bone.length * scale),
+                ..zero
+            };
+            for (k, dof) in bone.dofs.iter().enumerate() {
+                if let Dof::R(a) = dof {
+                    if link.n_dofs == 3 {
+                        return Ok(None);
+                    }
+                    let ch = bone.channel_offset + k;
+                    link.axes[link.n_dofs] = c * a.unit();
+                    link.angles[link.n_dofs] = match column(PoseSource::Channel(ch)) {
+                        Some(j) => Angle::Column(j),
+                        None => Angle::Constant(unit.to_radians(base[ch])),
+                    };
+                    link.n_dofs += 1;
+                }
+            }
+            links[slot] = link;
+        }
+        let root = match layout.root {
+            RootOrientation::Dropped => RootRotation::Fixed(skel.local_rotation(0, base, unit)),
+            r => {
+                let cols = [
+                    PoseSource::RootYaw,
+                    PoseSource::RootPitch,
+                    PoseSource::RootRoll,
+                ]
+                .map(|s| column(s).map_or(Angle::Constant(0.0), Angle::Column));
+                let yaw0 = if r == RootOrientation::RelativeYaw {
+                    layout.root_angles(skel, base, unit)[0]
+                } else {
+                    0.0
+                };
+                RootRotation::YawPitchRoll(cols, yaw0)
+            }
+        };
+        let slot_of = |b: usize| needed[..count].iter().position(|&x| x == b);
+        let Some(wrist) = slot_of(w_bone) else {
+            return Ok(None);
+        };
+        let shoulder_parent = match skel.bones[s_bone].parent {
+            Some(0) | None => None,
+            Some(p) => match slot_of(p) {
+                Some(k) => Some(k),
+                None => return Ok(None),
+            },
+        };
+        Ok(Some(Self {
+            links,
+            n: count,
+            root,
+            shoulder_parent,
+            wrist,
+        }))
+    }
+}
+
+/// Frames computed together by [`chain_block`] (one AVX-512 vector).
+const LANES: usize = 8;
+type Lanes = [f64; LANES];
+
+impl Angle {
+    /// The angle at frames `t0 .. t0 + LANES` (the last frame repeated past `n`).
+    #[inline(always)]
+    fn lanes(self, data: &[f64], n: usize, t0: usize) -> Lanes {
+        match self {
+            Angle::Column(j) => {
+                let col = &data[j * n..(j + 1) * n];
+                std::array::from_fn(|l| col[(t0 + l).min(n - 1)])
+            }
+            Angle::Constant(a) => [a; LANES],
+        }
+    }
+}
+
+/// $(\sin x, \cos x)$ without branches, so that lanes vectorise: $x = k\pi/2 + r$ with
+/// $|r| \le \pi/4$ (Cody–Waite reduction with a three-part $\pi/2$), Taylor polynomials of
+/// degree 15 and 16 in $r$ (truncation below $10^{-16}$), the quadrant by $k \bmod 4$.
+/// Accurate to a few ulps for $|x| < 10^5$ (tested against `f64::sin_cos`).
+#[inline(always)]
+fn sin_cos_poly(x: f64) -> (f64, f64) {
+    const SHIFT: f64 = 6_755_399_441_055_744.0; // 1.5 · 2^52
+    const P1: f64 = 1.570_796_326_734_125_6; // π/2 in three parts (fdlibm's pio2_1, _2, _3)
+    const P2: f64 = 6.077_100_506_303_966e-11;
+    const P3: f64 = 2.022_266_248_711_166_5e-21;
+    let t = x * std::f64::consts::FRAC_2_PI + SHIFT;
+    let kf = t - SHIFT;
+    let k = (t.to_bits() as i64).wrapping_sub(SHIFT.to_bits() as i64);
+    let r = ((x - kf * P1) - kf * P2) - kf * P3;
+    let r2 = r * r;
+    // sin r = r (1 - r²/3! + r⁴/5! - ...), cos r = 1 - r²/2! + r⁴/4! - ...
+    let s = r
+        * (1.0
+            + r2 * (-1.0 / 6.0
+                + r2 * (1.0 / 120.0
+                    + r2 * (-1.0 / 5_040.0
+                        + r2 * (1.0 / 362_880.0
+                            + r2 * (-1.0 / 39_916_800.0
+                                + r2 * (1.0 / 6_227_020_800.0
+                                    + r2 * (-1.0 / 1_307_674_368_000.0))))))));
+    let c = 1.0
+        + r2 * (-0.5
+            + r2 * (1.0 / 24.0
+                + r2 * (-1.0 / 720.0
+                    + r2 * (1.0 / 40_320.0
+                        + r2 * (-1.0 / 3_628_800.0
+                            + r2 * (1.0 / 479_001_600.0
+                                + r2 * (-1.0 / 87_178_291_200.0
+                                    + r2 * (1.0 / 20_922_789_888_000.0))))))));
+    let q = k & 3;
+    let (sin, cos) = if q & 1 == 0 { (s, c) } else { (c, -s) };
+    if q & 2 == 0 { (sin, cos) } else { (-sin, -cos) }
+}
+
+crate::simd::multiversion! {
+    /// The hand vectors of frames `t0 .. t0 + LANES` of the column-major `n`-row poses
+    /// `data` into `out` (`out[i][l]`: coordinate `i` of frame `t0 + l`).
+    fn chain_block(
+        chain: &HandChain,
+        data: &[f64],
+        n: usize,
+        t0: usize,
+        out: &mut [Lanes; 3],
+    ) => chain_block_body
+}
+
+#[inline(always)]
+fn chain_block_body(chain: &HandChain, data: &[f64], n: usize, t0: usize, out: &mut [Lanes; 3]) {
+    let mut rot = [[[0.0; LANES]; 9]; MAX_HAND_CHAIN];
+    let mut end = [[[0.0; LANES]; 3]; MAX_HAND_CHAIN];
+    let mut r0 = [[0.0; LANES]; 9];
+    match chain.root {
+        RootRotation::Fixed(r) => {
+            for (i, e) in r0.iter_mut().enumerate() {
+                *e = [r.matrix()[(i / 3, i % 3)]; LANES];
+            }
+        }
+        RootRotation::YawPitchRoll(a, yaw0) => {
+            let (yaw, pitch, roll) = (
+                a[0].lanes(data, n, t0),
+                a[1].lanes(data, n, t0),
+                a[2].lanes(data, n, t0),
+            );
+            for l in 0..LANES {
+                let (sy, cy) = sin_cos_poly(yaw[l] + yaw0);
+                let (sp, cp) = sin_cos_poly(pitch[l]);
+                let (sr, cr) = sin_cos_poly(roll[l]);
+                // R_y(yaw) R_x(pitch) R_z(roll), row-major
+                let m = [
+                    cy * cr + sy * sp * sr,
+                    -cy * sr + sy * sp * cr,
+                    sy * cp,
+                    cp * sr,
+                    cp * cr,
+                    -sp,
+                    -sy * cr + cy * sp * sr,
+                    sy * sr + cy * sp * cr,
+                    cy * cp,
+                ];
+                for (e, v) in r0.iter_mut().zip(m) {
+                    e[l] = v;
+                }
+            }
+        }
+    }
+    for k in 0..chain.n {
+        let link = &chain.links[k];
+        let (mut r, e) = match link.parent {
+            Some(p) => (rot[p], end[p]),
+            None => (r0, [[0.0; LANES]; 3]),
+        };
+        // local rotation R(u_last) ... R(u_first): right-multiply from the last DOF
+        for d in (0..link.n_dofs).rev() {
+            let u = link.axes[d];
+            let (x, y, z) = (u.x, u.y, u.z);
+            let ang = link.angles[d].lanes(data, n, t0);
+            for l in 0..LANES {
+                let (s, c) = sin_cos_poly(ang[l]);
+                let v = 1.0 - c;
+                // Rodrigues: c I + s [u]x + (1 - c) u u^T, row-major
+                let a = [
+                    c + v * x * x,
+                    v * x * y - s * z,
+                    v * x * z + s * y,
+                    v * x * y + s * z,
+                    c + v * y * y,
+                    v * y * z - s * x,
+                    v * x * z - s * y,
+                    v * y * z + s * x,
+                    c + v * z * z,
+                ];
+                let old = [
+                    r[0][l], r[1][l], r[2][l], r[3][l], r[4][l], r[5][l], r[6][l], r[7][l], r[8][l],
+                ];
+                for i in 0..3 {
+                    for j in 0..3 {
+                        r[3 * i + j][l] = old[3 * i] * a[j]
+                            + old[3 * i + 1] * a[3 + j]
+                            + old[3 * i + 2] * a[6 + j];
+                    }
+                }
+            }
+        }
+        let o = link.offset;
+        let mut e2 = e;
+        for i in 0..3 {
+            for l in 0..LANES {
+                e2[i][l] += r[3 * i][l] * o.x + r[3 * i + 1][l] * o.y + r[3 * i + 2][l] * o.z;
+            }
+        }
+        rot[k] = r;
+        end[k] = e2;
+    }
+    let w = &end[chain.wrist];
+    for i in 0..3 {
+        for l in 0..LANES {
+            let sh = chain.shoulder_parent.map_or(0.0, |p| end[p][i][l]);
+            out[i][l] = w[i][l] - sh;
+        }
+    }
+}
+
 /// Where the wrist point of a BVH hierarchy is.
 #[derive(Debug, Clone, Copy)]
 enum WristPoint {
@@ -341,4 +731,27 @@ pub(crate) fn bvh_rotation_channels(h: &Bvh) -> (Vec<usize>, Vec<String>) {
         }
     }
     (idx, names)
+}
+
+#[cfg(test)]
+mod chain_tests {
+    use super::sin_cos_poly;
+
+    #[test]
+    fn polynomial_sin_cos_matches_the_standard_library() {
+        let mut worst: f64 = 0.0;
+        for i in 0..200_001 {
+            // dense over joint angles, and far out (unwrapped yaws)
+            let x = if i % 2 == 0 {
+                (i as f64 / 200_000.0 - 0.5) * 20.0
+            } else {
+                (i as f64 / 200_000.0 - 0.5) * 2.0e4
+            };
+            let (s, c) = sin_cos_poly(x);
+            let (s0, c0) = x.sin_cos();
+            worst = worst.max((s - s0).abs()).max((c - c0).abs());
+        }
+        assert!(worst < 2e-15, "worst absolute error {worst:e}");
+        assert_eq!(sin_cos_poly(0.0), (0.0, 1.0));
+    }
 }

@@ -152,6 +152,16 @@ pub trait Cost: Sync {
     fn describe(&self) -> String {
         "user-supplied cost".into()
     }
+
+    /// The cost and the task error of one rollout together (by default
+    /// [`cost`](Self::cost) then [`task_error`](Self::task_error)); a cost whose two share
+    /// their expensive part (forward kinematics) computes it once here.
+    ///
+    /// # Errors
+    /// As [`cost`](Self::cost).
+    fn cost_and_error(&self, rollout: &Rollout<'_>) -> Result<(f64, Option<f64>), CostFailure> {
+        Ok((self.cost(rollout)?, self.task_error(rollout)))
+    }
 }
 
 /// A closure as a [`Cost`].
@@ -432,14 +442,16 @@ impl<'m, M: LatentModel> LatentPolicy<'m, M> {
     ) -> Result<super::pibb::Evaluation, ImproveError> {
         self.rollout_into(theta, buf)?;
         let r = self.rollout(theta, buf);
-        let c = cost.cost(&r).map_err(|source| ImproveError::Cost {
-            update: 0,
-            rollout: None,
-            source,
-        })?;
+        let (c, task_error) = cost
+            .cost_and_error(&r)
+            .map_err(|source| ImproveError::Cost {
+                update: 0,
+                rollout: None,
+                source,
+            })?;
         Ok(super::pibb::Evaluation {
             cost: c,
-            task_error: cost.task_error(&r),
+            task_error,
         })
     }
 

@@ -116,8 +116,15 @@ impl ViaPoint {
 
 impl Cost for ViaPoint {
     fn cost(&self, r: &Rollout<'_>) -> Result<f64, CostFailure> {
+        Ok(self.cost_and_error(r)?.0)
+    }
+
+    fn cost_and_error(&self, r: &Rollout<'_>) -> Result<(f64, Option<f64>), CostFailure> {
         let d = self.distance(r)?;
-        Ok(d + self.acceleration_weight * r.mean_squared_acceleration())
+        Ok((
+            d + self.acceleration_weight * r.mean_squared_acceleration(),
+            Some(d),
+        ))
     }
 
     fn task_error(&self, r: &Rollout<'_>) -> Option<f64> {
@@ -222,16 +229,30 @@ impl PunchTarget {
         })
     }
 
+    /// $\min_t \lVert v_t - v^\dagger \rVert$ of the joint trajectory `q` (`N × D`), through
+    /// [`Body::for_each_hand_vector`] (no allocation for ASF bodies).
+    ///
+    /// # Errors
+    /// Poses the body cannot place (another width, non-finite entries).
+    pub fn distance_of(&self, q: &DMatrix<f64>) -> Result<f64, CostFailure> {
+        let mut best = f64::INFINITY;
+        self.body.for_each_hand_vector(q, self.hand, |_, v| {
+            best = best.min((v - self.target).norm());
+        })?;
+        Ok(best)
+    }
+
     fn distance(&self, r: &Rollout<'_>) -> Result<f64, CostFailure> {
-        let v = self.body.hand_vectors(r.joints, self.hand)?;
-        Ok(v.iter()
-            .map(|v| (v - self.target).norm())
-            .fold(f64::INFINITY, f64::min))
+        self.distance_of(r.joints)
     }
 }
 
 impl Cost for PunchTarget {
     fn cost(&self, r: &Rollout<'_>) -> Result<f64, CostFailure> {
+        Ok(self.cost_and_error(r)?.0)
+    }
+
+    fn cost_and_error(&self, r: &Rollout<'_>) -> Result<(f64, Option<f64>), CostFailure> {
         let d = self.distance(r)?;
         let mut c = d + self.acceleration_weight * r.mean_squared_acceleration()
             / self.demonstrated_acceleration;
@@ -240,7 +261,7 @@ impl Cost for PunchTarget {
         {
             c += self.variance_weight * var.mean();
         }
-        Ok(c)
+        Ok((c, Some(d)))
     }
 
     fn task_error(&self, r: &Rollout<'_>) -> Option<f64> {
