@@ -18,6 +18,7 @@
 //! | `fig9b` | punch-hand trajectories of interpolated DMPs (forward x, height y) |
 //! | `dmp_sensitivity` | SS-GPLVM e_m^JS and reproduction nMSE against the DMP's basis size, per derivative estimator |
 //! | `ground_truth` | wrist paths of a held-out real punch, the generated one and the baselines |
+//! | `policy_improvement` | learning curves of PI-BB in latent and joint space (median and quartiles over seeds) |
 //!
 //! Tables and text report every number of the results; a non-finite number is shown as
 //! `n/a`, left out of the figures, and listed under "Data checks". Sections the run did not
@@ -42,6 +43,7 @@ pub mod html;
 pub mod markdown;
 pub mod names;
 mod plots;
+pub mod policy_improvement;
 pub mod results_md;
 pub mod sections;
 
@@ -126,6 +128,11 @@ fn render_figures(r: &ReproduceResults, problems: &mut Vec<String>) -> Vec<Rende
     out.extend(render_one(
         "ground_truth",
         plots::ground_truth::build(r),
+        problems,
+    ));
+    out.extend(render_one(
+        "policy_improvement",
+        plots::policy_improvement::build(r),
         problems,
     ));
     out

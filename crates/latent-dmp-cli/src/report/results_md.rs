@@ -16,7 +16,7 @@ use latent_dmp::pipeline::baselines::Score;
 use super::names::{fixed, init_label, mean_std, method_label, num, ordered_rows};
 
 /// The names of the generated blocks, in document order.
-pub const BLOCKS: [&str; 8] = [
+pub const BLOCKS: [&str; 9] = [
     "table2",
     "table2-other",
     "dmp-sensitivity",
@@ -25,6 +25,7 @@ pub const BLOCKS: [&str; 8] = [
     "ground-truth",
     "ground-truth-variants",
     "registered-blend-bandwidth",
+    "policy-improvement",
 ];
 
 /// The begin marker of block `name`.
@@ -48,6 +49,7 @@ pub fn blocks(r: &ReproduceResults) -> Vec<(&'static str, String)> {
         (BLOCKS[5], ground_truth(r)),
         (BLOCKS[6], variants(r)),
         (BLOCKS[7], bandwidth(r)),
+        (BLOCKS[8], super::policy_improvement::block(r)),
     ]
 }
 

@@ -79,6 +79,7 @@ pub fn build(r: &ReproduceResults, figures: &[FigureFiles], problems: &[String])
     fig9b(&mut doc, r, figures);
     dmp_sensitivity(&mut doc, r, figures);
     super::ground_truth::section(&mut doc, r, figures);
+    super::policy_improvement::section(&mut doc, r, figures);
     findings(&mut doc, r);
     definitions(&mut doc, r);
     data_checks(&mut doc, problems);

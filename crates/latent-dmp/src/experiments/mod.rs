@@ -100,6 +100,9 @@ pub enum Phase {
     GroundTruth,
     /// Fig. 6: the arm jobs.
     Fig6,
+    /// Policy improvement: latent and joint-space search on the arm via-point and the
+    /// punch target.
+    PolicyImprovement,
 }
 
 impl Phase {
@@ -113,6 +116,7 @@ impl Phase {
             Phase::Convergence => "Convergence",
             Phase::GroundTruth => "Ground truth",
             Phase::Fig6 => "Fig. 6",
+            Phase::PolicyImprovement => "Policy improvement",
         }
     }
 }

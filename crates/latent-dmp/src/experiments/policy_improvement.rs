@@ -5,7 +5,7 @@
 //! Demonstrations: every fourth of the 36 upward movements of the LWR 4+ data set
 //! ([`ArmDataset`]). The task: the flange passes a Cartesian via-point at mid-movement that
 //! no demonstration passes, and ends at the demonstrated goal of the base movement
-//! ([`ViaPoint`]: distance² + $10^{-4}$ · mean squared joint acceleration, dmpbbo's arm
+//! ([`ViaPoint`]: distance + $10^{-4}$ · mean squared joint acceleration, dmpbbo's arm
 //! demo). Optimiser: dmpbbo's arm-demo PI-BB (10 rollouts per update, eliteness 10,
 //! covariance decay 0.9), the initial exploration [`PolicyConfig::exploration`] chosen on a
 //! tuning seed and via-point that are not evaluated. Measured over the seeds: the
@@ -27,14 +27,14 @@
 use nalgebra::{DMatrix, Vector3};
 use serde::{Deserialize, Serialize};
 
-use super::ExperimentError;
+use super::{Counter, ExperimentError, Progress};
 use crate::kinematics::arm_dataset::{ArmDataset, ArmDatasetParams};
 use crate::kinematics::arm_score::wrap_angle;
 use crate::latent::LatentModel;
 use crate::latent::Method;
 use crate::latent::fit::{AnyModel, FitSpec};
 use crate::pipeline::improve::{
-    Improve, ImproveError, LatentPolicy, NoObserver, PiBb, PunchTarget, RolloutBuffers, Selection,
+    CurvePoint, Improve, ImproveError, LatentPolicy, PiBb, PunchTarget, RolloutBuffers, Selection,
     ViaPoint, improve,
 };
 use crate::pipeline::{LatentDmpModel, ModelMeta, Request};
@@ -66,6 +66,10 @@ pub struct PolicyConfig {
     pub iterations: usize,
     /// Seed of the fits.
     pub fit_seed: u64,
+    /// Stop a search once the mean's task error is ≤ `tolerance` (its last point then
+    /// stands for the rest of the curve in the quartile curves).
+    #[serde(default)]
+    pub stop_at_tolerance: bool,
 }
 
 impl Default for PolicyConfig {
@@ -86,6 +90,7 @@ impl Default for PolicyConfig {
             tolerance: 0.01,
             iterations: 300,
             fit_seed: 1,
+            stop_at_tolerance: false,
         }
     }
 }
@@ -173,6 +178,10 @@ pub struct SpaceResult {
     pub swivel: Quartiles,
     /// Median over seeds of the mean's task error at every update.
     pub median_curve: Vec<f64>,
+    /// Quartiles over seeds of the mean's task error (m) at every update (a search stopped
+    /// at the tolerance holds its last value).
+    #[serde(default)]
+    pub curve: Vec<Quartiles>,
     /// Wall time of all seeds (s).
     pub seconds: f64,
 }
@@ -235,6 +244,7 @@ fn run_space<M: LatentModel + Sync>(
     cfg: &PolicyConfig,
     via: &ViaPoint,
     selection: &Selection,
+    progress: &dyn Progress,
 ) -> Result<SpaceResult, ExperimentError> {
     let t0 = std::time::Instant::now();
     let req = Request::interpolate(cfg.base, cfg.base, 0.0);
@@ -248,8 +258,10 @@ fn run_space<M: LatentModel + Sync>(
             samples: Some(n),
             seed,
         };
-        let imp = improve(model, &req, via, "via-point", &opts, &mut NoObserver)
-            .map_err(improve_error)?;
+        let mut stop = stop_rule(cfg);
+        let imp =
+            improve(model, &req, via, "via-point", &opts, &mut stop).map_err(improve_error)?;
+        progress.inc(1);
         let (z0, g, d) = model.resolve(&req)?;
         let policy =
             LatentPolicy::new(model, z0, g, d, n, selection.clone()).map_err(improve_error)?;
@@ -275,6 +287,7 @@ fn run_space<M: LatentModel + Sync>(
         orientation: Quartiles::of(&[]),
         swivel: Quartiles::of(&[]),
         median_curve: Vec::new(),
+        curve: Vec::new(),
         seconds: 0.0,
     };
     for (imp, o, s, _) in &runs {
@@ -304,18 +317,32 @@ fn run_space<M: LatentModel + Sync>(
     out.error = Quartiles::of(&out.final_error);
     out.orientation = Quartiles::of(&out.orientation_deg);
     out.swivel = Quartiles::of(&out.swivel_deg);
-    let len = runs.iter().map(|r| r.0.curve.len()).min().unwrap_or(0);
-    out.median_curve = (0..len)
-        .map(|u| {
-            let e: Vec<f64> = runs
-                .iter()
-                .map(|r| r.0.curve[u].task_error.unwrap_or(f64::NAN))
-                .collect();
-            Quartiles::of(&e).median
-        })
-        .collect();
+    let curves: Vec<&[CurvePoint]> = runs.iter().map(|r| r.0.curve.as_slice()).collect();
+    out.curve = quartile_curve(&curves, cfg.pibb.updates + 1);
+    out.median_curve = out.curve.iter().map(|q| q.median).collect();
     out.seconds = t0.elapsed().as_secs_f64();
     Ok(out)
+}
+
+/// The observer of a benchmark search: stop at the tolerance when the configuration says so.
+fn stop_rule(cfg: &PolicyConfig) -> impl FnMut(&CurvePoint) -> bool + use<> {
+    let (on, tol) = (cfg.stop_at_tolerance, cfg.tolerance);
+    move |p: &CurvePoint| !(on && p.task_error.is_some_and(|e| e <= tol))
+}
+
+/// Quartiles over runs of the task error at each of `len` updates; a run that stopped
+/// early holds its last value.
+fn quartile_curve(curves: &[&[CurvePoint]], len: usize) -> Vec<Quartiles> {
+    (0..len)
+        .map(|u| {
+            let e: Vec<f64> = curves
+                .iter()
+                .filter_map(|c| c.get(u).or(c.last()))
+                .map(|p| p.task_error.unwrap_or(f64::NAN))
+                .collect();
+            Quartiles::of(&e)
+        })
+        .collect()
 }
 
 /// The arm via-point comparison (see the [module docs](self)).
@@ -323,6 +350,18 @@ fn run_space<M: LatentModel + Sync>(
 /// # Errors
 /// Data set, fit and search failures.
 pub fn arm_via_point(cfg: &PolicyConfig) -> Result<ArmViaPointResult, ExperimentError> {
+    arm_via_point_with(cfg, &Counter::default())
+}
+
+/// [`arm_via_point`], counting one unit of `progress` per finished search (8 spaces and
+/// cases × the seeds).
+///
+/// # Errors
+/// As [`arm_via_point`].
+pub fn arm_via_point_with(
+    cfg: &PolicyConfig,
+    progress: &dyn Progress,
+) -> Result<ArmViaPointResult, ExperimentError> {
     let data = ArmDataset::generate(&cfg.dataset)
         .map_err(|e| ExperimentError::Kinematics(e.to_string()))?;
     let seqs = data
@@ -355,8 +394,8 @@ pub fn arm_via_point(cfg: &PolicyConfig) -> Result<ArmViaPointResult, Experiment
             - via.point)
             .norm();
         initial_error.push((name.to_string(), e));
-        in_family.push(run_space(name, model, cfg, &via, &weights)?);
-        off.push(run_space(name, model, cfg, &outside, &weights)?);
+        in_family.push(run_space(name, model, cfg, &via, &weights, progress)?);
+        off.push(run_space(name, model, cfg, &outside, &weights, progress)?);
         if *name != "joint" {
             off.push(run_space(
                 &format!("{name}+residual"),
@@ -364,6 +403,7 @@ pub fn arm_via_point(cfg: &PolicyConfig) -> Result<ArmViaPointResult, Experiment
                 cfg,
                 &outside,
                 &residual,
+                progress,
             )?);
         }
     }
@@ -395,6 +435,18 @@ pub struct PunchTargetResult {
     pub rollouts_to_tolerance: Vec<Option<usize>>,
     /// Quartiles of the final error (m).
     pub error: Quartiles,
+    /// Per seed: final cost.
+    #[serde(default)]
+    pub final_cost: Vec<f64>,
+    /// Quartiles of the rollouts to the tolerance (the cap for runs that did not reach it).
+    #[serde(default)]
+    pub rollouts: Option<Quartiles>,
+    /// Rollout cap.
+    #[serde(default)]
+    pub cap: usize,
+    /// Quartiles over seeds of the task error (m) at every update.
+    #[serde(default)]
+    pub curve: Vec<Quartiles>,
     /// Wall time (s).
     pub seconds: f64,
 }
@@ -422,6 +474,31 @@ pub fn punch_target(
     exploration: f64,
     seeds: &[u64],
     tolerance: f64,
+) -> Result<PunchTargetResult, ExperimentError> {
+    punch_target_with(
+        model,
+        pibb,
+        exploration,
+        seeds,
+        tolerance,
+        false,
+        &Counter::default(),
+    )
+}
+
+/// [`punch_target`], optionally stopping each search at the tolerance, one unit of
+/// `progress` per seed.
+///
+/// # Errors
+/// As [`punch_target`].
+pub fn punch_target_with(
+    model: &LatentDmpModel<AnyModel>,
+    pibb: &PiBb,
+    exploration: f64,
+    seeds: &[u64],
+    tolerance: f64,
+    stop_at_tolerance: bool,
+    progress: &dyn Progress,
 ) -> Result<PunchTargetResult, ExperimentError> {
     let t0 = std::time::Instant::now();
     let task = PunchTarget::above_demonstrations(model, 0.05).map_err(improve_error)?;
@@ -454,15 +531,35 @@ pub fn punch_target(
             seed,
             ..Improve::default()
         };
-        let imp = improve(model, &req, &task, "punch-target", &opts, &mut NoObserver)
-            .map_err(improve_error)?;
+        let mut stop = move |p: &CurvePoint| {
+            !(stop_at_tolerance && p.task_error.is_some_and(|e| e <= tolerance))
+        };
+        let imp =
+            improve(model, &req, &task, "punch-target", &opts, &mut stop).map_err(improve_error)?;
+        progress.inc(1);
         let mut m = model.clone();
         m.apply_improvement(imp.clone()).map_err(improve_error)?;
         let g = m.generate(&m.improved_request().unwrap_or(req.clone()), n)?;
         Ok::<_, ExperimentError>((imp, dist(&g.joints)?, max_variance(&m, &g.latent)?))
     })?;
     let final_error: Vec<f64> = runs.iter().map(|r| r.1).collect();
+    let cap = pibb.updates * pibb.rollouts_per_update;
+    let to_tol: Vec<Option<usize>> = runs
+        .iter()
+        .map(|r| {
+            r.0.curve
+                .iter()
+                .find(|c| c.task_error.is_some_and(|e| e <= tolerance))
+                .map(|c| c.rollouts)
+        })
+        .collect();
+    let counts: Vec<f64> = to_tol.iter().map(|r| r.unwrap_or(cap) as f64).collect();
+    let curves: Vec<&[CurvePoint]> = runs.iter().map(|r| r.0.curve.as_slice()).collect();
     Ok(PunchTargetResult {
+        final_cost: runs.iter().map(|r| r.0.final_cost()).collect(),
+        rollouts: Some(Quartiles::of(&counts)),
+        cap,
+        curve: quartile_curve(&curves, pibb.updates + 1),
         target: [task.target.x, task.target.y, task.target.z],
         demonstrated_peak: peak,
         initial_error,
@@ -470,15 +567,85 @@ pub fn punch_target(
         final_error,
         final_variance: runs.iter().map(|r| r.2).collect(),
         family_variance,
-        rollouts_to_tolerance: runs
-            .iter()
-            .map(|r| {
-                r.0.curve
-                    .iter()
-                    .find(|c| c.task_error.is_some_and(|e| e <= tolerance))
-                    .map(|c| c.rollouts)
-            })
-            .collect(),
+        rollouts_to_tolerance: to_tol,
+        seconds: t0.elapsed().as_secs_f64(),
+    })
+}
+
+/// The policy-improvement benchmark of `reproduce` (`results.json` key
+/// `policy_improvement`): [`arm_via_point_with`] and [`punch_target_with`] with the same
+/// optimiser, every search stopped once the task error is ≤ the tolerance (the task is then
+/// solved; the rollouts to it do not depend on what would follow) or at the cap.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct PolicyImprovement {
+    /// The arm via-point comparison (in and outside the latent family).
+    pub arm: Option<ArmViaPointResult>,
+    /// The punch target on the SS-GPLVM punch model.
+    pub punch: Option<PunchTargetResult>,
+    /// Wall time of the benchmark (s).
+    pub seconds: f64,
+}
+
+/// The benchmark's configuration: [`PolicyConfig::default`] (20 seeds, cap 2000 rollouts)
+/// or, when `quick`, [`PolicyConfig::quick`], both stopping at the tolerance.
+pub fn benchmark_config(quick: bool) -> PolicyConfig {
+    let mut c = if quick {
+        PolicyConfig::quick()
+    } else {
+        PolicyConfig::default()
+    };
+    c.stop_at_tolerance = true;
+    c
+}
+
+/// Run the benchmark on the vendored data in `data_dir` (the punch model: the default
+/// SS-GPLVM fit of the three training punches at 33 frames; 100 fit iterations when
+/// `quick`), one unit of `progress` per search.
+///
+/// # Errors
+/// Data, fit and search failures.
+pub fn benchmark(
+    data_dir: &std::path::Path,
+    quick: bool,
+    progress: &dyn Progress,
+) -> Result<PolicyImprovement, ExperimentError> {
+    use crate::data::load_punch_set;
+    use crate::pipeline::{DemoSource, LoadOptions, load_demonstrations};
+    let t0 = std::time::Instant::now();
+    let cfg = benchmark_config(quick);
+    progress.add_total(8 * cfg.seeds.len() + cfg.seeds.len());
+    let arm = arm_via_point_with(&cfg, progress)?;
+    let set = load_punch_set(data_dir.join("punches.json"))
+        .map_err(|e| ExperimentError::Data(e.to_string()))?;
+    let src = DemoSource::Amc {
+        asf: Some(data_dir.join("cmu/13.asf")),
+        amc: data_dir.join("cmu/13_17.amc"),
+        segments: set.training.iter().map(|p| p.window).collect(),
+    };
+    let opts = LoadOptions {
+        frames: Some(33),
+        ..LoadOptions::default()
+    };
+    let (seqs, meta) =
+        ModelMeta::from_demonstrations(load_demonstrations(&src, &opts, None)?, vec![]);
+    let spec = FitSpec {
+        iterations: if quick { 100 } else { 500 },
+        seed: cfg.fit_seed,
+        ..FitSpec::default()
+    };
+    let model = LatentDmpModel::fit(&seqs, &spec, meta)?;
+    let punch = punch_target_with(
+        &model,
+        &cfg.pibb,
+        cfg.exploration,
+        &cfg.seeds,
+        cfg.tolerance,
+        true,
+        progress,
+    )?;
+    Ok(PolicyImprovement {
+        arm: Some(arm),
+        punch: Some(punch),
         seconds: t0.elapsed().as_secs_f64(),
     })
 }

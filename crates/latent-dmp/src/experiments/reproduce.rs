@@ -268,6 +268,7 @@ pub fn reproduce(
         _ => Default::default(),
     };
     let arm_seconds = t_arm.elapsed().as_secs_f64();
+    let policy_improvement = policy_improvement_phase(cfg, progress)?;
 
     let n_fits = fits.len() + fig9a.len() + jobs.len() + ground_truth.n_fits;
     let gp_seconds = fits
@@ -335,10 +336,23 @@ pub fn reproduce(
         dmp_sensitivity,
         ground_truth,
         convergence,
+        policy_improvement,
     };
     results.findings = findings::check(&results);
     results.timing.total_seconds = start.elapsed().as_secs_f64();
     Ok(Reproduction { results, fits })
+}
+
+/// Beyond the paper: the policy-improvement benchmark
+/// ([`super::policy_improvement::benchmark`]) as its own phase.
+fn policy_improvement_phase(
+    cfg: &ReproduceConfig,
+    progress: &dyn Progress,
+) -> Result<super::policy_improvement::PolicyImprovement, ExperimentError> {
+    progress.phase(Phase::PolicyImprovement);
+    let out = super::policy_improvement::benchmark(&cfg.data_dir, cfg.quick, progress)?;
+    progress.phase_done(Phase::PolicyImprovement, &format!("{:.1} s", out.seconds));
+    Ok(out)
 }
 
 /// The fits of Fig. 8: the standard GPLVM with the lowest Table II modulation error, and

@@ -81,6 +81,11 @@ pub struct ReproduceResults {
     /// `n_fits` and `seconds`. Empty in results written before it.
     #[serde(default)]
     pub convergence: Convergence,
+    /// Beyond the paper: learning by trial, PI-BB in the SS-GPLVM latent space, a PCA latent
+    /// space and joint space ([`super::policy_improvement::PolicyImprovement`]). Empty in
+    /// results written before it.
+    #[serde(default)]
+    pub policy_improvement: super::policy_improvement::PolicyImprovement,
 }
 
 /// One (DMP parameter set, fitted punch model) cell of the DMP sensitivity study.

@@ -15,6 +15,7 @@ pub(crate) mod fig8;
 pub(crate) mod fig9a;
 pub(crate) mod fig9b;
 pub(crate) mod ground_truth;
+pub(crate) mod policy_improvement;
 pub(crate) mod table2;
 
 use std::ops::Range;
