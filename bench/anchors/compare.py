@@ -228,6 +228,35 @@ def run_movement_primitives(w, reps):
                 note="default step function (rk4-cython), dt = 1/32")
 
 
+def run_mp_rollouts(w, reps, n_dims=59, n_rollouts=1000):
+    """1000 rollouts of a joint-space DMP of the punch model's size (59 dimensions, 33
+    samples, 20 weights per dimension) in movement_primitives: per rollout the weights are
+    set to a perturbation of the learned ones and DMP.open_loop integrates the movement
+    (no decoding, no cost: the part of a policy-improvement rollout that it offers)."""
+    from movement_primitives.dmp import DMP
+    t = w["times"]
+    demo = np.tile(w["demo"], (1, (n_dims + DMP_DIMS - 1) // DMP_DIMS))[:, :n_dims]
+    d = DMP(n_dims=n_dims, execution_time=1.0, dt=1.0 / (DMP_SAMPLES - 1),
+            n_weights_per_dim=DMP_BASIS, alpha_y=ALPHA, beta_y=BETA)
+    d.imitate(t, demo)
+    d.configure(start_y=demo[0], goal_y=demo[-1])
+    w0 = d.get_weights().copy()
+    rng = np.random.default_rng(DMP_SEED)
+    eps = rng.standard_normal((n_rollouts, w0.size)) * 0.1 * np.abs(w0).mean()
+
+    def rollouts():
+        last = None
+        for e in eps:
+            d.set_weights(w0 + e)
+            last = d.open_loop()[1]
+        return last
+
+    t_roll, n_roll, last = median_time(rollouts, max(1, reps // 10), min_total=1.0)
+    assert last.shape == demo.shape, last.shape
+    return dict(s=t_roll, reps=n_roll, rollouts=n_rollouts, dims=n_dims,
+                samples=DMP_SAMPLES, basis=DMP_BASIS)
+
+
 def run_pydmps(w, reps):
     import pydmps.dmp_discrete
     demo = w["demo"]
@@ -360,6 +389,7 @@ def main():
     gpy = run_gpy(y, fit_reps, 10 if args.quick else 100)
     skl = run_sklearn(y, reps)
     mp = run_movement_primitives(w, reps)
+    mp_roll = run_mp_rollouts(w, reps)
     pd = run_pydmps(w, reps)
     info["loadavg_end"] = "%.2f %.2f %.2f" % os.getloadavg()
     limits.restore_original_limits()
@@ -382,6 +412,12 @@ def main():
         rows.append(("DMP learn (57 x 33, 20 basis)", lib, res["learn_s"], rt(rd, "learn_")))
         rows.append(("DMP generate, new start/goal", lib, res["generate_s"],
                      rt(rd, "generate_cold_")))
+
+    ri = rust["improve_rollouts"]
+    rows.append(("1000 rollouts: latent-dmp punch model (generate + decode + cost) vs "
+                 "joint-space DMP 59 x 33, 20 basis (set_weights + open_loop)",
+                 "movement-primitives " + info["movement_primitives"], mp_roll["s"],
+                 (ri["median_s"], ri["min_s"])))
 
     checks = []   # (name, value text, threshold text, ok)
 
@@ -473,7 +509,8 @@ def main():
                           for k, v in skl.items()},
         rust_embedding_times={k: rt(v, "") for k, v in rust["embeddings"].items()},
         rust_dmp={k: v for k, v in rd.items() if k not in ("repro", "gen")},
-        embedding_agreement=embed, movement_primitives=mp, pydmps=pd,
+        embedding_agreement=embed, movement_primitives=mp, movement_primitives_rollouts=mp_roll,
+        pydmps=pd,
         dmp_nmse=dict(latent_dmp=dict(repro=ours_repro, gen=ours_gen)),
         checks=[dict(name=n, value=v, limit=lim, ok=ok) for n, v, lim, ok in checks])
     if args.out:

@@ -163,6 +163,44 @@ fn check_ground_truth(g: &Value) {
     }
 }
 
+/// The policy-improvement benchmark: the key exists, every space ran every seed within the
+/// cap, errors and constraints are finite and non-negative, curves have one point per update,
+/// and the latent searches keep the tool orientation within Fig. 6's 5°.
+fn check_policy_improvement(js: &Value, typed: &ReproduceResults) {
+    assert!(
+        js.get("policy_improvement").is_some(),
+        "results.json lacks key policy_improvement"
+    );
+    let p = &typed.policy_improvement;
+    let arm = p.arm.as_ref().expect("arm via-point ran");
+    let cap = arm.config.pibb.updates * arm.config.pibb.rollouts_per_update;
+    let seeds = arm.config.seeds.len();
+    assert_eq!(arm.via_point.len(), 3);
+    assert_eq!(arm.outside.len(), 5);
+    for r in arm.via_point.iter().chain(&arm.outside) {
+        assert_eq!(r.final_error.len(), seeds, "{}", r.space);
+        assert!(r.rollouts_to_tolerance.iter().flatten().all(|&n| n <= cap));
+        assert!(r.rollouts.median >= 0.0 && r.rollouts.median <= cap as f64);
+        assert!(r.final_error.iter().all(|e| e.is_finite() && *e >= 0.0));
+        assert!(r.orientation_deg.iter().all(|o| o.is_finite() && *o >= 0.0));
+        assert_eq!(r.curve.len(), arm.config.pibb.updates + 1, "{}", r.space);
+    }
+    let ss = &arm.via_point[0];
+    assert_eq!(ss.space, "ss-gplvm");
+    assert!(ss.orientation.median < 5.0, "{:?}", ss.orientation);
+    let initial = arm.initial_error[0].1;
+    assert!(
+        ss.error.median < initial,
+        "{} vs {initial}",
+        ss.error.median
+    );
+    let punch = p.punch.as_ref().expect("punch target ran");
+    assert_eq!(punch.final_error.len(), seeds);
+    assert!(punch.error.median < punch.initial_error);
+    assert!(punch.family_variance > 0.0 && punch.final_variance.iter().all(|v| *v > 0.0));
+    assert!(p.seconds > 0.0);
+}
+
 /// The convergence study: the key exists, limits increase, every value is finite, and the
 /// row at Table II's own limit is Table II's row for that cell (same fit, kept at that
 /// iteration of the study's longer run).
@@ -283,9 +321,12 @@ fn quick_reproduce_writes_a_valid_report() {
         assert_eq!(row.e_m_js_mean, t.e_m_js_mean, "{} {}", t.method, t.init);
     }
     check_convergence(&js, &typed);
+    check_policy_improvement(&js, &typed);
     let report = std::fs::read_to_string(out.join("report.md")).unwrap();
     assert!(report.contains("DMP learning parameters"));
     assert!(report.contains("Convergence — Table II against the optimiser's iteration limit"));
+    assert!(report.contains("Beyond the paper: learning by trial (policy improvement)"));
+    assert!(Path::new(&out.join("figures/policy_improvement.svg")).exists());
     assert!(Path::new(&out.join("figures/dmp_sensitivity.svg")).exists());
     let model = std::fs::read_dir(out.join("models"))
         .unwrap()

@@ -22,6 +22,11 @@
 //!   start and goal, with the response cache cleared before every timed generation (cold) and
 //!   kept (warm).
 //!
+//! * `improve_rollouts`: 1000 policy-improvement rollouts of the SS-GPLVM punch model (the
+//!   three training punches of CMU 13_17 at 33 frames, 59 channels, 20 basis functions per
+//!   latent dimension): latent DMP through the weight responses, GP mean mapping and the
+//!   punch-target cost, on one thread (the divan benchmark `improve_1000_punch_rollouts`).
+//!
 //! Prints one JSON object on standard output: times in seconds, the fitted values and the
 //! embeddings / trajectories for the agreement checks.
 
@@ -252,6 +257,67 @@ fn dmp_workloads(spec: &DmpSpec, quick: bool) -> Result<Value, Box<dyn Error>> {
     }))
 }
 
+/// 1000 punch-target rollouts of the default SS-GPLVM punch model (see the module docs).
+fn improve_workload(quick: bool) -> Result<Value, Box<dyn Error>> {
+    use latent_dmp::data::load_punch_set;
+    use latent_dmp::latent::fit::FitSpec;
+    use latent_dmp::pipeline::improve::{
+        Cost, LatentPolicy, PunchTarget, RolloutBuffers, Selection,
+    };
+    use latent_dmp::pipeline::{
+        DemoSource, LatentDmpModel, LoadOptions, ModelMeta, Request, load_demonstrations,
+    };
+    let data = std::path::PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../data"));
+    let set = load_punch_set(data.join("punches.json"))?;
+    let src = DemoSource::Amc {
+        asf: Some(data.join("cmu/13.asf")),
+        amc: data.join("cmu/13_17.amc"),
+        segments: set.training.iter().map(|p| p.window).collect(),
+    };
+    let opts = LoadOptions {
+        frames: Some(33),
+        ..LoadOptions::default()
+    };
+    let (seqs, meta) =
+        ModelMeta::from_demonstrations(load_demonstrations(&src, &opts, None)?, vec![]);
+    let m = LatentDmpModel::fit(&seqs, &FitSpec::default(), meta)?;
+    let (z0, g, d) = m.resolve(&Request::interpolate(0, 2, 0.5))?;
+    let policy = LatentPolicy::new(&m, z0, g, d, 33, Selection::default())?;
+    let task = PunchTarget::above_demonstrations(&m, 0.05)?;
+    let theta0 = policy.initial();
+    let std = policy.exploration(0.1)?;
+    let thetas: Vec<Vec<f64>> = (0..1000)
+        .map(|k| {
+            theta0
+                .iter()
+                .zip(&std)
+                .enumerate()
+                .map(|(i, (t, s))| t + s * (((k * 31 + i * 17) % 13) as f64 / 6.0 - 1.0))
+                .collect()
+        })
+        .collect();
+    let mut buf = RolloutBuffers::default();
+    let reps = Reps {
+        min_reps: if quick { 3 } else { 10 },
+        min_total: if quick { 0.0 } else { 1.0 },
+    };
+    let (t, n, total) = median_time(reps, || {
+        let mut total = 0.0;
+        for th in &thetas {
+            total += policy
+                .evaluate(th, &task as &dyn Cost, &mut buf)
+                .map(|e| e.cost)
+                .unwrap_or(f64::NAN);
+        }
+        total
+    });
+    Ok(json!({
+        "median_s": t.median, "min_s": t.fastest, "reps": n, "rollouts": 1000,
+        "dims": m.data_dim(), "latent_dim": m.latent_dim(), "samples": 33,
+        "n_basis": m.dmp.weights().nrows(), "total_cost": total,
+    }))
+}
+
 fn main() -> Result<(), Box<dyn Error>> {
     let path = std::env::args()
         .nth(1)
@@ -264,12 +330,14 @@ fn main() -> Result<(), Box<dyn Error>> {
     let (fit, eval) = gplvm_workloads(&seqs, spec.quick)?;
     let embeddings = embedding_workloads(&y, spec.quick)?;
     let dmp = dmp_workloads(&spec.dmp, spec.quick)?;
+    let improve = improve_workload(spec.quick)?;
     let out = json!({
         "version": format!("latent-dmp {}", env!("CARGO_PKG_VERSION")),
         "gplvm_fit": fit,
         "objective_gradient": eval,
         "embeddings": embeddings,
         "dmp": dmp,
+        "improve_rollouts": improve,
     });
     println!("{out}");
     Ok(())

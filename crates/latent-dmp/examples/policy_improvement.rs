@@ -5,7 +5,7 @@
 //! prints a summary and writes the full result as JSON (default `policy_improvement.json`).
 
 use latent_dmp::data::load_punch_set;
-use latent_dmp::experiments::policy_improvement::{PolicyConfig, arm_via_point, punch_target};
+use latent_dmp::experiments::policy_improvement::{arm_via_point, punch_target};
 use latent_dmp::latent::fit::FitSpec;
 use latent_dmp::pipeline::improve::PiBb;
 use latent_dmp::pipeline::{
@@ -21,11 +21,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .position(|a| a == "--out")
         .and_then(|i| args.get(i + 1))
         .map_or_else(|| PathBuf::from("policy_improvement.json"), PathBuf::from);
-    let mut cfg = if quick {
-        PolicyConfig::quick()
-    } else {
-        PolicyConfig::default()
-    };
+    let mut cfg = latent_dmp::experiments::policy_improvement::benchmark_config(quick);
     if let Some(e) = args
         .iter()
         .position(|a| a == "--exploration")
@@ -60,6 +56,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         cfg.pibb.updates * cfg.pibb.rollouts_per_update
     );
     println!("initial via-point error: {:?}", arm.initial_error);
+    println!("closest decodable flange (via, outside): {:?}", arm.reach);
     for (title, rows) in [("in family", &arm.via_point), ("outside", &arm.outside)] {
         println!("-- {title}");
         for r in rows {

@@ -197,6 +197,52 @@ pub struct ArmViaPointResult {
     pub via_point: Vec<SpaceResult>,
     /// The via-point outside the latent family.
     pub outside: Vec<SpaceResult>,
+    /// Per latent space, the smallest distance (m) from the via-point (first) and from the
+    /// outside via-point (second) of the flange of any posture the latent model decodes on a
+    /// 121 × 121 grid over its training latent points' bounding box widened by a quarter on
+    /// each side: whether the latent family holds a posture at the via-point at all.
+    #[serde(default)]
+    pub reach: Vec<(String, f64, f64)>,
+}
+
+/// The smallest flange distances from `points` of the postures `model` decodes on a grid
+/// over its latent points' bounding box (widened by a quarter per side; 2-D latent spaces).
+fn latent_reach<M: LatentModel>(
+    model: &LatentDmpModel<M>,
+    points: &[&ViaPoint],
+) -> Result<Vec<f64>, ExperimentError> {
+    let z = model.latent.latent_points();
+    if z.ncols() != 2 {
+        return Ok(vec![f64::NAN; points.len()]);
+    }
+    const G: usize = 121;
+    let range = |j: usize| {
+        let (lo, hi) = (z.column(j).min(), z.column(j).max());
+        let w = 0.25 * (hi - lo);
+        (lo - w, hi + w)
+    };
+    let ((a0, a1), (b0, b1)) = (range(0), range(1));
+    let grid = DMatrix::from_fn(G * G, 2, |i, j| {
+        let (u, v) = (
+            (i % G) as f64 / (G - 1) as f64,
+            (i / G) as f64 / (G - 1) as f64,
+        );
+        if j == 0 {
+            a0 + u * (a1 - a0)
+        } else {
+            b0 + v * (b1 - b0)
+        }
+    });
+    let q = model.latent.map_to_data(&grid)?;
+    let mut best = vec![f64::INFINITY; points.len()];
+    for i in 0..q.nrows() {
+        let row = crate::kinematics::lwr::JointVector::from_fn(|j, _| q[(i, j)]);
+        for (b, p) in best.iter_mut().zip(points) {
+            let f = p.robot.flange(&row).translation.vector;
+            *b = b.min((f - p.point).norm());
+        }
+    }
+    Ok(best)
 }
 
 fn fit(
@@ -383,7 +429,12 @@ pub fn arm_via_point_with(
         residual: true,
         ..Selection::default()
     };
+    let mut reach = Vec::new();
     for (name, model) in &models {
+        if *name != "joint" {
+            let r = latent_reach(model, &[&via, &outside])?;
+            reach.push((name.to_string(), r[0], r[1]));
+        }
         let g = model.generate(
             &Request::interpolate(cfg.base, cfg.base, 0.0),
             cfg.dataset.n_samples,
@@ -412,6 +463,7 @@ pub fn arm_via_point_with(
         initial_error,
         via_point: in_family,
         outside: off,
+        reach,
     })
 }
 
