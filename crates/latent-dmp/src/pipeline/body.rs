@@ -235,6 +235,7 @@ impl Body {
     /// # Errors
     /// As [`hand_vectors`](Self::hand_vectors): no shoulder or wrist bone, poses of another
     /// width, non-finite poses, a body without kinematics.
+    #[allow(clippy::needless_range_loop)]
     pub fn for_each_hand_vector(
         &self,
         poses: &DMatrix<f64>,
@@ -591,6 +592,7 @@ crate::simd::multiversion! {
 }
 
 #[inline(always)]
+#[allow(clippy::needless_range_loop)]
 fn chain_block_body(chain: &HandChain, data: &[f64], n: usize, t0: usize, out: &mut [Lanes; 3]) {
     let mut rot = [[[0.0; LANES]; 9]; MAX_HAND_CHAIN];
     let mut end = [[[0.0; LANES]; 3]; MAX_HAND_CHAIN];
