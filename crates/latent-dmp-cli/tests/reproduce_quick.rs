@@ -163,6 +163,31 @@ fn check_ground_truth(g: &Value) {
     }
 }
 
+/// The obstacle-avoidance benchmark: the key exists, every method has sane rates, the
+/// Cartesian baseline and a figure are there.
+fn check_coupling(js: &Value, typed: &ReproduceResults) {
+    assert!(
+        js.get("coupling").is_some(),
+        "results.json lacks key coupling"
+    );
+    let c = &typed.coupling;
+    let names: Vec<&str> = c.summary.iter().map(|m| m.method.as_str()).collect();
+    assert_eq!(names, ["ss-gplvm", "joint", "cartesian-ik"]);
+    for m in &c.summary {
+        assert!(m.avoidable_scenes > 0 && m.avoidable_scenes <= 12, "{m:?}");
+        for r in [m.success_rate, m.clear_rate, m.goal_rate, m.constraint_rate] {
+            assert!((0.0..=1.0).contains(&r), "{m:?}");
+        }
+        assert!(m.success_rate <= m.clear_rate.min(m.goal_rate));
+        assert!(m.mean_path_length_ratio.is_finite() && m.mean_path_length_ratio > 0.5);
+        assert!(m.seconds_per_step > 0.0 && m.seconds_per_step < 1e-2);
+    }
+    assert_eq!(c.rows.len(), 3 * 12);
+    // Every coupled movement collides without coupling (the sphere is on its path).
+    assert!(c.rows.iter().all(|r| r.uncoupled_clearance < 0.0));
+    assert!(!c.figure.is_empty());
+}
+
 /// The convergence study: the key exists, limits increase, every value is finite, and the
 /// row at Table II's own limit is Table II's row for that cell (same fit, kept at that
 /// iteration of the study's longer run).
@@ -283,6 +308,7 @@ fn quick_reproduce_writes_a_valid_report() {
         assert_eq!(row.e_m_js_mean, t.e_m_js_mean, "{} {}", t.method, t.init);
     }
     check_convergence(&js, &typed);
+    check_coupling(&js, &typed);
     let report = std::fs::read_to_string(out.join("report.md")).unwrap();
     assert!(report.contains("DMP learning parameters"));
     assert!(report.contains("Convergence — Table II against the optimiser's iteration limit"));

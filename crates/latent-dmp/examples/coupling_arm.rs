@@ -1,8 +1,9 @@
 //! The arm obstacle-avoidance benchmark ([`latent_dmp::experiments::coupling`]): prints its
-//! summary as JSON. `cargo run --release --example coupling_arm [scenes] [gamma] [influence]`.
+//! summary as JSON and every scene's outcome on stderr.
+//! `cargo run --release --example coupling_arm [scenes] [gamma|eta=η] [influence] [beta] [methods] [results.json]`.
 
-use latent_dmp::experiments::coupling::{CouplingArmConfig, run_arm};
-use latent_dmp::pipeline::coupling::{Avoidance, DEFAULT_BETA, DEFAULT_ETA};
+use latent_dmp::experiments::coupling::{CouplingArmConfig, failure, run_arm};
+use latent_dmp::pipeline::coupling::{Avoidance, DEFAULT_BETA};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().collect();
@@ -10,23 +11,30 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     if let Some(s) = args.get(1) {
         cfg.scenes = s.parse()?;
     }
+    let beta = match args.get(4) {
+        Some(b) => b.parse()?,
+        None => DEFAULT_BETA,
+    };
     if let Some(g) = args.get(2) {
         cfg.avoidance = match g.strip_prefix("eta=") {
             Some(eta) => Avoidance::Potential { eta: eta.parse()? },
             None => Avoidance::Steering {
                 gamma: g.parse()?,
-                beta: DEFAULT_BETA,
+                beta,
             },
         };
     }
     if let Some(r) = args.get(3) {
         cfg.influence = r.parse()?;
     }
-    let _ = DEFAULT_ETA;
+    if let Some(m) = args.get(5) {
+        cfg.cartesian = m.contains("cartesian");
+        cfg.methods.retain(|x| m.contains(x.name()));
+    }
     let r = run_arm(&cfg)?;
     for row in &r.rows {
         eprintln!(
-            "{} scene {}: r {:.3} phase {:.2} unavoidable {} clearance {:.4} (free {:.4}) goal {:.4} swivel {:.2} orient {:.2} peak {:.2} {}",
+            "{} scene {}: r {:.3} phase {:.2} unavoidable {} clearance {:.4} (free {:.4}) goal {:.4} swivel {:.2} orient {:.2} peak {:.2} {} {}",
             row.method,
             row.scene,
             row.radius,
@@ -38,8 +46,17 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             row.max_swivel_error_deg,
             row.max_orientation_error_deg,
             row.peak_joint_velocity,
+            failure(row, &cfg.margins),
             row.error
         );
+    }
+    if let Some(out) = args.get(6) {
+        // A results.json with only this benchmark, for the report and RESULTS.md blocks.
+        let all = latent_dmp::experiments::results::ReproduceResults {
+            coupling: r.clone(),
+            ..Default::default()
+        };
+        std::fs::write(out, serde_json::to_string(&all)?)?;
     }
     println!(
         "{}",
@@ -47,6 +64,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             &r.avoidance,
             r.influence,
             r.demonstrated_peak_joint_velocity,
+            r.seconds,
             &r.summary
         ))?
     );

@@ -17,6 +17,7 @@
 //! | `fig9a` | templates of the sequence prior and e_m^JS against σ² (log-log) |
 //! | `fig9b` | punch-hand trajectories of interpolated DMPs (forward x, height y) |
 //! | `dmp_sensitivity` | SS-GPLVM e_m^JS and reproduction nMSE against the DMP's basis size, per derivative estimator |
+//! | `coupling` | obstacle avoidance on the arm: a few scenes' flange paths around their sphere |
 //! | `ground_truth` | wrist paths of a held-out real punch, the generated one and the baselines |
 //!
 //! Tables and text report every number of the results; a non-finite number is shown as
@@ -108,6 +109,7 @@ fn render_figures(r: &ReproduceResults, problems: &mut Vec<String>) -> Vec<Rende
         problems,
     ));
     out.extend(render_one("fig5", plots::fig5::build(r), problems));
+    out.extend(render_one("coupling", plots::coupling::build(r), problems));
     out.extend(render_one("fig2", plots::fig2::build(r), problems));
     out.extend(render_one(
         "fig2_joints",

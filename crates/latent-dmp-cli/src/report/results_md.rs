@@ -16,7 +16,7 @@ use latent_dmp::pipeline::baselines::Score;
 use super::names::{fixed, init_label, mean_std, method_label, num, ordered_rows};
 
 /// The names of the generated blocks, in document order.
-pub const BLOCKS: [&str; 8] = [
+pub const BLOCKS: [&str; 9] = [
     "table2",
     "table2-other",
     "dmp-sensitivity",
@@ -25,6 +25,7 @@ pub const BLOCKS: [&str; 8] = [
     "ground-truth",
     "ground-truth-variants",
     "registered-blend-bandwidth",
+    "coupling",
 ];
 
 /// The begin marker of block `name`.
@@ -48,6 +49,7 @@ pub fn blocks(r: &ReproduceResults) -> Vec<(&'static str, String)> {
         (BLOCKS[5], ground_truth(r)),
         (BLOCKS[6], variants(r)),
         (BLOCKS[7], bandwidth(r)),
+        (BLOCKS[8], coupling(r)),
     ]
 }
 
@@ -481,4 +483,65 @@ mod tests {
         assert_eq!(extract(&format!("{doc}{doc}"), "fig6"), None);
         assert_eq!(extract(&begin("fig6"), "fig6"), None);
     }
+}
+
+/// The obstacle-avoidance benchmark: one row per method.
+pub fn coupling(r: &ReproduceResults) -> String {
+    let c = &r.coupling;
+    if c.summary.is_empty() {
+        return not_run("the obstacle-avoidance benchmark");
+    }
+    let mut s = format!(
+        "Avoidance {}, influence {} m; {} scenes; demonstrated peak joint speed {} rad/s.\n\n",
+        serde_json::to_string(&c.avoidance).unwrap_or_default(),
+        num(c.influence),
+        c.rows.len() / c.summary.len(),
+        num(c.demonstrated_peak_joint_velocity)
+    );
+    s.push_str(&header(&[
+        "method",
+        "avoidable",
+        "success",
+        "no contact",
+        "goal ≤ 1 cm",
+        "swivel, orientation ≤ 5°",
+        "fails: contact / goal / constraints / error",
+        "min clearance mean (worst), cm",
+        "path-length ratio",
+        "peak joint speed / demonstrated (mean)",
+        "unavoidable: mean clearance cm, goal error cm",
+    ]));
+    let pct = |x: f64| format!("{:.0} %", 100.0 * x);
+    for m in &c.summary {
+        s.push_str(&row(&[
+            m.method.clone(),
+            m.avoidable_scenes.to_string(),
+            format!("**{}**", pct(m.success_rate)),
+            pct(m.clear_rate),
+            pct(m.goal_rate),
+            pct(m.constraint_rate),
+            format!(
+                "{} / {} / {} / {}",
+                m.failures[0], m.failures[1], m.failures[2], m.failures[3]
+            ),
+            format!(
+                "{:.2} ({:.2})",
+                100.0 * m.mean_min_clearance,
+                100.0 * m.worst_min_clearance
+            ),
+            format!("{:.3}", m.mean_path_length_ratio),
+            format!(
+                "{:.2} (uncoupled {:.2})",
+                m.mean_peak_velocity_ratio,
+                m.uncoupled_peak_joint_velocity / c.demonstrated_peak_joint_velocity.max(1e-300)
+            ),
+            format!(
+                "{}: {:.2}, {:.2}",
+                m.unavoidable_scenes,
+                100.0 * m.unavoidable_mean_min_clearance,
+                100.0 * m.unavoidable_mean_goal_error
+            ),
+        ]));
+    }
+    s
 }

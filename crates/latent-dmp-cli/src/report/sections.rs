@@ -74,6 +74,7 @@ pub fn build(r: &ReproduceResults, figures: &[FigureFiles], problems: &[String])
     margins(&mut doc, r, figures);
     floor(&mut doc, r);
     arm_figures(&mut doc, r, figures);
+    coupling(&mut doc, r, figures);
     latent_figures(&mut doc, r, figures);
     fig9a(&mut doc, r, figures);
     fig9b(&mut doc, r, figures);
@@ -667,6 +668,82 @@ fn arm_figures(doc: &mut Document, r: &ReproduceResults, figures: &[FigureFiles]
             ),
         );
     }
+}
+
+/// Obstacle avoidance through the latent map on the arm (`coupling`).
+fn coupling(doc: &mut Document, r: &ReproduceResults, figures: &[FigureFiles]) {
+    doc.heading(2, "Obstacle avoidance on the arm", "coupling");
+    let c = &r.coupling;
+    if c.summary.is_empty() {
+        not_run(doc, "the obstacle-avoidance benchmark");
+        return;
+    }
+    doc.para(rich(
+        "Beyond the paper: one sphere (radius 3–8 cm) per scene on the unperturbed flange path of an interpolated Fig. 6 movement, at a random phase in 0.2–0.8; the coupled movement runs to 1.5 T. \
+         Success: no contact, the flange at 1.5 T within 1 cm of the unperturbed end, swivel and tool orientation within 5° at every sample. \
+         Methods: the SS-GPLVM latent DMP coupled through the decoder and the flange Jacobian (damped least squares), the joint-space DMP coupled through the flange Jacobian, \
+         and a Cartesian flange DMP with the same coupling plus the analytic IK at the demonstrated swivel angle (`cartesian-ik`, which knows the IK). \
+         Scenes whose sphere contains the start or the end are unavoidable and left out of the rates.",
+    ));
+    let md = super::results_md::coupling(r);
+    doc.para(lit(md.lines().next().unwrap_or_default().to_string()));
+    let mut table = Table {
+        header: [
+            "method",
+            "avoidable",
+            "success",
+            "no contact",
+            "goal",
+            "constraints",
+            "fails c/g/k/e",
+            "clearance mean (worst), cm",
+            "path ratio",
+            "peak speed / demo",
+            "µs per step",
+        ]
+        .iter()
+        .map(|h| rich(h))
+        .collect(),
+        align: vec![Align::Left; 11],
+        rows: Vec::new(),
+    };
+    let pct = |x: f64| format!("{:.0} %", 100.0 * x);
+    for m in &c.summary {
+        table.rows.push(
+            [
+                m.method.clone(),
+                m.avoidable_scenes.to_string(),
+                pct(m.success_rate),
+                pct(m.clear_rate),
+                pct(m.goal_rate),
+                pct(m.constraint_rate),
+                format!(
+                    "{}/{}/{}/{}",
+                    m.failures[0], m.failures[1], m.failures[2], m.failures[3]
+                ),
+                format!(
+                    "{} ({})",
+                    num(100.0 * m.mean_min_clearance),
+                    num(100.0 * m.worst_min_clearance)
+                ),
+                num(m.mean_path_length_ratio),
+                num(m.mean_peak_velocity_ratio),
+                num(1e6 * m.seconds_per_step),
+            ]
+            .into_iter()
+            .map(lit)
+            .collect(),
+        );
+    }
+    doc.table(None, table);
+    figure(
+        doc,
+        figures,
+        "coupling",
+        rich(
+            "**Obstacle avoidance.** A few scenes in the task plane (base y, height z): the sphere (grey disc of its radius, centred on the unperturbed path), the unperturbed flange path (dashed) and each method's coupled path.",
+        ),
+    );
 }
 
 fn latent_figures(doc: &mut Document, r: &ReproduceResults, figures: &[FigureFiles]) {

@@ -19,22 +19,38 @@
 //! movements; a movement that could not be generated counts as a failure with its error).
 //!
 //! The joint-space baseline is the identity "latent" model ([`Method::Joint`]): its DMP runs
-//! on the joints, and the same pull-back goes through the kinematic Jacobian alone.
+//! on the joints, and the same pull-back goes through the kinematic Jacobian alone. The
+//! Cartesian baseline ([`CARTESIAN_IK`], what a user of a Cartesian DMP library builds) is a
+//! DMP on the flange position learned from the ground-truth movement of the request, with
+//! the same coupling on a point free in every direction (the tie-break towards the centroid
+//! of the demonstrated flange positions) and the analytic IK at the data set's swivel angle
+//! and tool orientation: it knows the IK, the latent model learned the constraint.
+//!
+//! Each method's scenes run in parallel (`parallel` feature), collected in scene order;
+//! the result does not depend on the thread count (the per-step wall times aside).
 
-use super::{ExperimentError, job_seed};
+pub use super::results::{
+    CouplingArmResult, CouplingFigureScene, CouplingMethodSummary, CouplingSceneRow,
+};
+use super::{ExperimentError, job_seed, map_collect};
+use crate::dmp::{Dmp, Modulation};
 use crate::kinematics::arm_dataset::{ArmDataset, ArmDatasetParams};
 use crate::kinematics::arm_score::{SuccessMargins, wrap_angle};
 use crate::latent::Method;
 use crate::latent::fit::FitSpec;
 use crate::pipeline::coupling::{
-    Avoidance, BatchOptions, CoupledMovement, Coupling, DEFAULT_INFLUENCE, Obstacle, Scene,
+    Avoidance, BatchOptions, CoupledMovement, Coupling, DEFAULT_INFLUENCE, Obstacle, Reach, Scene,
     TaskPoint, generate_coupled,
 };
 use crate::pipeline::{LatentDmpModel, ModelMeta, Request};
-use nalgebra::DMatrix;
+use nalgebra::{DMatrix, Isometry3, Matrix3, Translation3, Vector3};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use serde::{Deserialize, Serialize};
+
+use std::time::Instant;
+
+/// Name of the Cartesian DMP + analytic IK baseline in the rows.
+pub const CARTESIAN_IK: &str = "cartesian-ik";
 
 /// Configuration of the arm coupling benchmark.
 #[derive(Debug, Clone, PartialEq)]
@@ -57,6 +73,15 @@ pub struct CouplingArmConfig {
     pub iterations: usize,
     /// Methods coupled (the latent model and the joint-space baseline).
     pub methods: Vec<Method>,
+    /// Also run the Cartesian (flange) DMP with the same coupling and the analytic IK at
+    /// the data set's swivel angle ([`CARTESIAN_IK`]).
+    pub cartesian: bool,
+    /// Samples over $[0, 1.5\,T]$ (the sample of $T$ is `2 (samples − 1)/3`).
+    pub samples: usize,
+    /// Control steps per sample interval.
+    pub substeps: usize,
+    /// Scenes whose paths are kept for the figure.
+    pub figure_scenes: usize,
     /// Success margins (swivel and orientation; the goal tolerance is `margins.position`).
     pub margins: SuccessMargins,
     /// Seed.
@@ -75,90 +100,51 @@ impl Default for CouplingArmConfig {
             influence: DEFAULT_INFLUENCE,
             iterations: 500,
             methods: vec![Method::SsGplvm, Method::Joint],
+            cartesian: true,
+            samples: 301,
+            substeps: 5,
+            figure_scenes: 3,
             margins: SuccessMargins::default(),
             seed: 21,
         }
     }
 }
 
-/// One scene of one method.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct CouplingSceneRow {
-    /// Method name.
-    pub method: String,
-    /// Scene index.
-    pub scene: usize,
-    /// Demonstration pair and λ of the request.
-    pub pair: usize,
-    /// λ.
-    pub lambda: f64,
-    /// Phase of the obstacle on the unperturbed path.
-    pub phase: f64,
-    /// Sphere radius (m).
-    pub radius: f64,
-    /// Smallest clearance of the unperturbed movement (m, < 0: it collides).
-    pub uncoupled_clearance: f64,
-    /// Smallest clearance of the coupled movement (m).
-    pub min_clearance: f64,
-    /// Flange distance at $1.5\,T$ to the unperturbed movement's at $1.5\,T$ (m).
-    pub goal_error: f64,
-    /// Largest swivel deviation (degrees; `inf` where undefined).
-    pub max_swivel_error_deg: f64,
-    /// Largest tool-orientation error (degrees).
-    pub max_orientation_error_deg: f64,
-    /// Coupled / unperturbed flange path length over $[0, 1.5\,T]$.
-    pub path_length_ratio: f64,
-    /// Peak joint speed (rad/s).
-    pub peak_joint_velocity: f64,
-    /// The sphere contains the start or the unperturbed end (the scene cannot be solved
-    /// by any movement to that goal; excluded from the rates).
-    pub unavoidable: bool,
-    /// Why the coupled movement could not be generated (empty when it was).
-    pub error: String,
-    /// All criteria met.
-    pub success: bool,
+impl CouplingArmConfig {
+    /// The configuration of the full `reproduce`: the benchmark's defaults.
+    pub fn full() -> Self {
+        Self::default()
+    }
+
+    /// The reduced configuration of `reproduce --quick`: 12 scenes, a 100-iteration fit,
+    /// 2 ms control steps.
+    pub fn quick() -> Self {
+        Self {
+            scenes: 12,
+            iterations: 100,
+            samples: 151,
+            substeps: 5,
+            ..Self::default()
+        }
+    }
 }
 
-/// Means of one method.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct CouplingMethodSummary {
-    /// Method name.
-    pub method: String,
-    /// Scenes counted (sphere around neither the start nor the end).
-    pub avoidable_scenes: usize,
-    /// Fraction of the avoidable scenes with success.
-    pub success_rate: f64,
-    /// Fraction without contact.
-    pub clear_rate: f64,
-    /// Fraction reaching the goal within the tolerance.
-    pub goal_rate: f64,
-    /// Fraction within the swivel and orientation margins throughout.
-    pub constraint_rate: f64,
-    /// Mean of the per-scene minimum clearance (m).
-    pub mean_min_clearance: f64,
-    /// Smallest minimum clearance (m).
-    pub worst_min_clearance: f64,
-    /// Mean path-length ratio.
-    pub mean_path_length_ratio: f64,
-    /// Largest peak joint speed (rad/s).
-    pub max_peak_joint_velocity: f64,
-    /// Peak joint speed of the unperturbed movements (rad/s).
-    pub uncoupled_peak_joint_velocity: f64,
-}
-
-/// The benchmark's result.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct CouplingArmResult {
-    /// Avoidance term used.
-    pub avoidance: Avoidance,
-    /// Influence distance (m).
-    pub influence: f64,
-    /// Peak joint speed of the demonstrations (rad/s).
-    pub demonstrated_peak_joint_velocity: f64,
-    /// Per method.
-    pub summary: Vec<CouplingMethodSummary>,
-    /// Per scene and method.
-    pub rows: Vec<CouplingSceneRow>,
+/// The first criterion a scene fails (`""` on success): `error`, `contact`, `goal`,
+/// `constraints`.
+pub fn failure(row: &CouplingSceneRow, margins: &SuccessMargins) -> &'static str {
+    if !row.error.is_empty() {
+        "error"
+    } else if row.min_clearance <= 0.0 {
+        "contact"
+    } else if row.goal_error > margins.position {
+        "goal"
+    } else if row.max_swivel_error_deg > margins.swivel.to_degrees()
+        || row.max_orientation_error_deg > margins.orientation.to_degrees()
+    {
+        "constraints"
+    } else {
+        ""
+    }
 }
 
 fn peak_speed(q: &DMatrix<f64>, dt: f64) -> f64 {
@@ -181,11 +167,166 @@ fn kin(e: crate::kinematics::KinematicsError) -> ExperimentError {
     ExperimentError::Kinematics(e.to_string())
 }
 
+fn rows_of(p: &DMatrix<f64>, every: usize) -> Vec<[f64; 3]> {
+    (0..p.nrows())
+        .step_by(every.max(1))
+        .map(|i| [p[(i, 0)], p[(i, 1)], p[(i, 2)]])
+        .collect()
+}
+
+/// A movement of one method: joints and flange path sampled over $[0, 1.5\,T]$, and the
+/// wall time per control step.
+struct Run {
+    joints: DMatrix<f64>,
+    path: DMatrix<f64>,
+    frame_time: f64,
+    seconds_per_step: f64,
+}
+
+/// The scene: demonstration pair, λ, phase, radius.
+type SceneSpec = (usize, f64, f64, f64);
+
+/// What one method needs to run a scene.
+enum Runner<'a> {
+    Latent(&'a LatentDmpModel),
+    Cartesian {
+        data: &'a ArmDataset,
+        demos: &'a [usize],
+        /// Centroid of the demonstrated flange positions (the family's interior).
+        centre: Vector3<f64>,
+        params: crate::dmp::DmpParams,
+    },
+}
+
+impl Runner<'_> {
+    fn run(
+        &self,
+        cfg: &CouplingArmConfig,
+        spec: &SceneSpec,
+        scene: &Scene,
+    ) -> Result<Run, ExperimentError> {
+        let batch = BatchOptions {
+            samples: cfg.samples,
+            substeps: cfg.substeps,
+            span: 1.5,
+        };
+        let steps = (cfg.samples - 1) * cfg.substeps;
+        match self {
+            Runner::Latent(model) => {
+                let (pair, lambda, _, _) = *spec;
+                let coupling = Coupling {
+                    point: Some(TaskPoint::LwrFlange),
+                    scene: scene.clone(),
+                    ..Coupling::default()
+                };
+                let t = Instant::now();
+                let m: CoupledMovement = generate_coupled(
+                    model,
+                    &Request::interpolate(pair, pair + 1, lambda),
+                    &coupling,
+                    &batch,
+                )?;
+                Ok(Run {
+                    seconds_per_step: t.elapsed().as_secs_f64() / steps as f64,
+                    frame_time: m.generated.frame_time,
+                    joints: m.generated.joints,
+                    path: m.task_path,
+                })
+            }
+            Runner::Cartesian {
+                data,
+                demos,
+                centre,
+                params,
+            } => cartesian_run(data, demos, *centre, params, spec, scene, &batch),
+        }
+    }
+}
+
+/// The Cartesian baseline: a DMP on the flange position learned from the ground-truth
+/// movement the request asks for, coupled in task space with the same term (the point free
+/// in every direction, the same tie-break towards the demonstrated flange positions'
+/// centroid), and the analytic IK at the data set's swivel angle and tool orientation.
+#[allow(clippy::too_many_arguments)]
+fn cartesian_run(
+    data: &ArmDataset,
+    demos: &[usize],
+    centre: Vector3<f64>,
+    params: &crate::dmp::DmpParams,
+    spec: &SceneSpec,
+    scene: &Scene,
+    batch: &BatchOptions,
+) -> Result<Run, ExperimentError> {
+    let (pair, lambda, _, _) = *spec;
+    let p = data.params();
+    let (ua, ub) = (
+        data.position(demos[pair]).map_err(kin)?,
+        data.position(demos[pair + 1]).map_err(kin)?,
+    );
+    let gt = p
+        .ground_truth((1.0 - lambda) * ua + lambda * ub)
+        .map_err(kin)?;
+    let demo = DMatrix::from_fn(gt.poses.len(), 3, |i, c| gt.poses[i].translation.vector[c]);
+    let dmp = Dmp::learn_uniform(params, 1.0, &demo)
+        .map_err(|e| ExperimentError::Config(format!("Cartesian DMP: {e}")))?;
+    let duration = p.duration;
+    let mut st = dmp
+        .stepper(&Modulation::default().with_tau(1.0 / duration))
+        .map_err(|e| ExperimentError::Config(format!("Cartesian DMP: {e}")))?;
+    let n = batch.samples;
+    let dt = batch.span * duration / ((n - 1) * batch.substeps) as f64;
+    let mut path = DMatrix::zeros(n, 3);
+    let mut joints = DMatrix::zeros(n, 7);
+    let ik = p.ik_params();
+    let t = Instant::now();
+    for i in 0..n {
+        if i > 0 {
+            for _ in 0..batch.substeps {
+                let s = st.state();
+                let x = [s.pos[0], s.pos[1], s.pos[2]];
+                let xd = [s.vel[0], s.vel[1], s.vel[2]];
+                let reach = Reach {
+                    project: Matrix3::identity(),
+                    inward: centre - Vector3::from(x),
+                };
+                let acc = scene.acceleration_within(&x, &xd, duration, &reach);
+                st.step_coupled(dt, 1.0, &acc)
+                    .map_err(|e| ExperimentError::Config(format!("Cartesian DMP step: {e}")))?;
+            }
+        }
+        let s = st.state();
+        let x = Vector3::new(s.pos[0], s.pos[1], s.pos[2]);
+        for c in 0..3 {
+            path[(i, c)] = x[c];
+        }
+        let pose = Isometry3::from_parts(Translation3::from(x), p.tool_orientation);
+        let q = p.robot.inverse(&pose, &ik).map_err(|e| {
+            ExperimentError::Kinematics(format!("IK at sample {i} ({:?}): {e}", x.as_slice()))
+        })?;
+        for j in 0..7 {
+            joints[(i, j)] = q[j];
+        }
+    }
+    Ok(Run {
+        seconds_per_step: t.elapsed().as_secs_f64() / ((n - 1) * batch.substeps) as f64,
+        frame_time: batch.span * duration / (n - 1) as f64,
+        joints,
+        path,
+    })
+}
+
 /// Run the benchmark (see the [module docs](self)).
 ///
 /// # Errors
 /// Data set, fit or generation failures.
 pub fn run_arm(cfg: &CouplingArmConfig) -> Result<CouplingArmResult, ExperimentError> {
+    let t0 = Instant::now();
+    if cfg.samples < 4 || (cfg.samples - 1) % 3 != 0 || cfg.substeps == 0 {
+        return Err(ExperimentError::Config(format!(
+            "coupling benchmark: samples = {} must be 3k + 1 ≥ 4 and substeps = {} ≥ 1",
+            cfg.samples, cfg.substeps
+        )));
+    }
     let data = ArmDataset::generate(&cfg.dataset).map_err(kin)?;
     let demos: Vec<usize> = (0..data.movements().len()).step_by(cfg.width + 1).collect();
     let seqs = data.joint_sequences(&demos).map_err(kin)?;
@@ -198,7 +339,7 @@ pub fn run_arm(cfg: &CouplingArmConfig) -> Result<CouplingArmResult, ExperimentE
         .fold(0.0, f64::max);
     // Scenes: the same for every method.
     let mut rng = ChaCha8Rng::seed_from_u64(job_seed(cfg.seed, &[21]));
-    let scenes: Vec<(usize, f64, f64, f64)> = (0..cfg.scenes)
+    let scenes: Vec<SceneSpec> = (0..cfg.scenes)
         .map(|_| {
             (
                 rng.random_range(0..demos.len() - 1),
@@ -208,14 +349,8 @@ pub fn run_arm(cfg: &CouplingArmConfig) -> Result<CouplingArmResult, ExperimentE
             )
         })
         .collect();
-    let batch = BatchOptions {
-        samples: 301,
-        substeps: 5,
-        span: 1.5,
-    };
-    let at_t = 200; // sample of t = T
-    let mut rows = Vec::new();
-    let mut summary = Vec::new();
+    let at_t = 2 * (cfg.samples - 1) / 3; // sample of t = T
+    let mut models = Vec::new();
     for &method in &cfg.methods {
         let spec = FitSpec {
             method,
@@ -225,49 +360,94 @@ pub fn run_arm(cfg: &CouplingArmConfig) -> Result<CouplingArmResult, ExperimentE
             grow_k_until_connected: true,
             ..FitSpec::default()
         };
-        let model = LatentDmpModel::fit(&seqs, &spec, ModelMeta::for_trajectories(&seqs, fps))?;
-        let free_coupling = Coupling {
-            point: Some(TaskPoint::LwrFlange),
-            ..Coupling::default()
-        };
-        let mut uncoupled_peak: f64 = 0.0;
-        let mut method_rows = Vec::new();
-        for (s, &(pair, lambda, phase, radius)) in scenes.iter().enumerate() {
-            let req = Request::interpolate(pair, pair + 1, lambda);
-            let free = generate_coupled(&model, &req, &free_coupling, &batch)?;
-            let dt = free.generated.frame_time;
-            uncoupled_peak = uncoupled_peak.max(peak_speed(&free.generated.joints, dt));
+        models.push((
+            method.name().to_string(),
+            LatentDmpModel::fit(&seqs, &spec, ModelMeta::for_trajectories(&seqs, fps))?,
+        ));
+    }
+    let mut runners: Vec<(String, Runner)> = models
+        .iter()
+        .map(|(n, m)| (n.clone(), Runner::Latent(m)))
+        .collect();
+    if cfg.cartesian {
+        let mut centre = Vector3::zeros();
+        let mut count = 0.0;
+        for &k in &demos {
+            for pose in &data.movements()[k].poses {
+                centre += pose.translation.vector;
+                count += 1.0;
+            }
+        }
+        runners.push((
+            CARTESIAN_IK.to_string(),
+            Runner::Cartesian {
+                data: &data,
+                demos: &demos,
+                centre: centre / count,
+                params: models
+                    .first()
+                    .map(|(_, m)| m.dmp.params().clone())
+                    .unwrap_or_default(),
+            },
+        ));
+    }
+    let empty = Scene {
+        obstacles: Vec::new(),
+        avoidance: cfg.avoidance,
+        influence: cfg.influence,
+    };
+    let mut rows = Vec::new();
+    let mut summary = Vec::new();
+    let mut figure: Vec<CouplingFigureScene> = Vec::new();
+    for (name, runner) in &runners {
+        let jobs: Vec<(usize, SceneSpec)> = scenes.iter().copied().enumerate().collect();
+        let results = map_collect(jobs, |(s, spec)| -> Result<_, ExperimentError> {
+            let (pair, lambda, phase, radius) = spec;
+            let free = runner.run(cfg, &spec, &empty)?;
             let k = ((phase * at_t as f64).round() as usize).min(at_t);
-            let c = free.task_path.row(k);
+            let c = free.path.row(k);
             let scene = Scene {
                 obstacles: vec![Obstacle::sphere([c[0], c[1], c[2]], radius)],
-                avoidance: cfg.avoidance,
-                influence: cfg.influence,
+                ..empty.clone()
             };
-            let clearance_of = |m: &CoupledMovement| {
-                (0..m.task_path.nrows())
+            let clearance_of = |p: &DMatrix<f64>| {
+                (0..p.nrows())
                     .map(|i| {
-                        let r = m.task_path.row(i);
+                        let r = p.row(i);
                         scene.clearance(&[r[0], r[1], r[2]])
                     })
                     .fold(f64::INFINITY, f64::min)
             };
-            let uncoupled_clearance = clearance_of(&free);
-            let end = free.task_path.row(at_t);
-            let start = free.task_path.row(0);
+            let uncoupled_clearance = clearance_of(&free.path);
+            let end = free.path.row(at_t);
+            let start = free.path.row(0);
             let unavoidable = scene.clearance(&[start[0], start[1], start[2]]) <= 0.0
                 || scene.clearance(&[end[0], end[1], end[2]]) <= 0.0;
-            let coupling = Coupling {
-                scene: scene.clone(),
-                ..free_coupling.clone()
+            let mut row = CouplingSceneRow {
+                method: name.clone(),
+                scene: s,
+                pair,
+                lambda,
+                phase,
+                radius,
+                uncoupled_clearance,
+                min_clearance: f64::NEG_INFINITY,
+                goal_error: f64::INFINITY,
+                max_swivel_error_deg: f64::INFINITY,
+                max_orientation_error_deg: f64::INFINITY,
+                path_length_ratio: f64::INFINITY,
+                peak_joint_velocity: f64::INFINITY,
+                unavoidable,
+                error: String::new(),
+                success: false,
             };
-            let row = match generate_coupled(&model, &req, &coupling, &batch) {
+            let mut step_time = f64::NAN;
+            let mut paths = None;
+            match runner.run(cfg, &spec, &scene) {
                 Ok(m) => {
-                    let n = m.task_path.nrows();
-                    let goal_error = (m.task_path.row(n - 1)
-                        - free.task_path.row(free.task_path.nrows() - 1))
-                    .norm();
-                    let samples = data.task_space_of(&m.generated.joints).map_err(kin)?;
+                    let n = m.path.nrows();
+                    row.goal_error = (m.path.row(n - 1) - free.path.row(n - 1)).norm();
+                    let samples = data.task_space_of(&m.joints).map_err(kin)?;
                     let mut swivel: f64 = 0.0;
                     let mut orient: f64 = 0.0;
                     for x in &samples {
@@ -277,83 +457,54 @@ pub fn run_arm(cfg: &CouplingArmConfig) -> Result<CouplingArmResult, ExperimentE
                             None => f64::INFINITY,
                         });
                     }
-                    let min_clearance = m.min_clearance();
-                    let success = min_clearance > 0.0
-                        && goal_error <= cfg.margins.position
-                        && swivel <= cfg.margins.swivel
-                        && orient <= cfg.margins.orientation;
-                    CouplingSceneRow {
-                        method: method.name().to_string(),
-                        scene: s,
-                        pair,
-                        lambda,
-                        phase,
-                        radius,
-                        uncoupled_clearance,
-                        min_clearance,
-                        goal_error,
-                        max_swivel_error_deg: swivel.to_degrees(),
-                        max_orientation_error_deg: orient.to_degrees(),
-                        path_length_ratio: path_length(&m.task_path) / path_length(&free.task_path),
-                        peak_joint_velocity: peak_speed(&m.generated.joints, dt),
-                        unavoidable,
-                        error: String::new(),
-                        success,
-                    }
+                    row.min_clearance = clearance_of(&m.path);
+                    row.max_swivel_error_deg = swivel.to_degrees();
+                    row.max_orientation_error_deg = orient.to_degrees();
+                    row.path_length_ratio = path_length(&m.path) / path_length(&free.path);
+                    row.peak_joint_velocity = peak_speed(&m.joints, m.frame_time);
+                    row.success = failure(&row, &cfg.margins).is_empty();
+                    step_time = m.seconds_per_step;
+                    let every = (cfg.samples - 1) / 75;
+                    paths = Some((rows_of(&free.path, every), rows_of(&m.path, every)));
                 }
-                // A coupled movement that cannot be generated (non-finite) is a failure.
-                Err(e) => CouplingSceneRow {
-                    unavoidable,
-                    error: e.to_string(),
-                    method: method.name().to_string(),
-                    scene: s,
-                    pair,
-                    lambda,
-                    phase,
-                    radius,
-                    uncoupled_clearance,
-                    min_clearance: f64::NEG_INFINITY,
-                    goal_error: f64::INFINITY,
-                    max_swivel_error_deg: f64::INFINITY,
-                    max_orientation_error_deg: f64::INFINITY,
-                    path_length_ratio: f64::INFINITY,
-                    peak_joint_velocity: f64::INFINITY,
-                    success: false,
-                },
-            };
+                // A coupled movement that cannot be generated is a failure.
+                Err(e) => row.error = e.to_string(),
+            }
+            let free_peak = peak_speed(&free.joints, free.frame_time);
+            Ok((row, step_time, free_peak, scene.obstacles[0], paths))
+        })?;
+        let mut method_rows = Vec::new();
+        let mut uncoupled_peak: f64 = 0.0;
+        let mut step_times = Vec::new();
+        for (row, step_time, free_peak, obstacle, paths) in results {
+            uncoupled_peak = uncoupled_peak.max(free_peak);
+            if step_time.is_finite() {
+                step_times.push(step_time);
+            }
+            // The figure: the first avoidable scenes, in scene order.
+            if let Some((free, coupled)) = paths {
+                let room = figure.len() < cfg.figure_scenes;
+                match figure.iter_mut().find(|f| f.scene == row.scene) {
+                    Some(f) => f.paths.push((name.clone(), free, coupled)),
+                    None if !row.unavoidable && room => figure.push(CouplingFigureScene {
+                        scene: row.scene,
+                        centre: obstacle.centre,
+                        radius: obstacle.radius,
+                        paths: vec![(name.clone(), free, coupled)],
+                    }),
+                    None => {}
+                }
+            }
             method_rows.push(row);
         }
-        let counted: Vec<&CouplingSceneRow> =
-            method_rows.iter().filter(|r| !r.unavoidable).collect();
-        let n = counted.len().max(1) as f64;
-        let rate = |f: &dyn Fn(&CouplingSceneRow) -> bool| {
-            counted.iter().filter(|r| f(r)).count() as f64 / n
-        };
-        let generated: Vec<&&CouplingSceneRow> =
-            counted.iter().filter(|r| r.error.is_empty()).collect();
-        let ng = generated.len().max(1) as f64;
-        summary.push(CouplingMethodSummary {
-            method: method.name().to_string(),
-            avoidable_scenes: counted.len(),
-            success_rate: rate(&|r| r.success),
-            clear_rate: rate(&|r| r.min_clearance > 0.0),
-            goal_rate: rate(&|r| r.goal_error <= cfg.margins.position),
-            constraint_rate: rate(&|r| {
-                r.max_swivel_error_deg <= cfg.margins.swivel.to_degrees()
-                    && r.max_orientation_error_deg <= cfg.margins.orientation.to_degrees()
-            }),
-            mean_min_clearance: generated.iter().map(|r| r.min_clearance).sum::<f64>() / ng,
-            worst_min_clearance: generated
-                .iter()
-                .map(|r| r.min_clearance)
-                .fold(f64::INFINITY, f64::min),
-            mean_path_length_ratio: generated.iter().map(|r| r.path_length_ratio).sum::<f64>() / ng,
-            max_peak_joint_velocity: generated
-                .iter()
-                .map(|r| r.peak_joint_velocity)
-                .fold(0.0, f64::max),
-            uncoupled_peak_joint_velocity: uncoupled_peak,
-        });
+        summary.push(summarise(
+            name,
+            &method_rows,
+            cfg,
+            demonstrated_peak,
+            uncoupled_peak,
+            &step_times,
+        ));
         rows.extend(method_rows);
     }
     Ok(CouplingArmResult {
@@ -362,7 +513,74 @@ pub fn run_arm(cfg: &CouplingArmConfig) -> Result<CouplingArmResult, ExperimentE
         demonstrated_peak_joint_velocity: demonstrated_peak,
         summary,
         rows,
+        figure,
+        seconds: t0.elapsed().as_secs_f64(),
     })
+}
+
+fn summarise(
+    name: &str,
+    method_rows: &[CouplingSceneRow],
+    cfg: &CouplingArmConfig,
+    demonstrated_peak: f64,
+    uncoupled_peak: f64,
+    step_times: &[f64],
+) -> CouplingMethodSummary {
+    let counted: Vec<&CouplingSceneRow> = method_rows.iter().filter(|r| !r.unavoidable).collect();
+    let n = counted.len().max(1) as f64;
+    let rate =
+        |f: &dyn Fn(&CouplingSceneRow) -> bool| counted.iter().filter(|r| f(r)).count() as f64 / n;
+    let generated: Vec<&&CouplingSceneRow> =
+        counted.iter().filter(|r| r.error.is_empty()).collect();
+    let ng = generated.len().max(1) as f64;
+    let mut failures = [0; 4];
+    for r in &counted {
+        match failure(r, &cfg.margins) {
+            "contact" => failures[0] += 1,
+            "goal" => failures[1] += 1,
+            "constraints" => failures[2] += 1,
+            "error" => failures[3] += 1,
+            _ => {}
+        }
+    }
+    let blocked: Vec<&CouplingSceneRow> = method_rows
+        .iter()
+        .filter(|r| r.unavoidable && r.error.is_empty())
+        .collect();
+    let nb = blocked.len().max(1) as f64;
+    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len().max(1) as f64;
+    CouplingMethodSummary {
+        method: name.to_string(),
+        avoidable_scenes: counted.len(),
+        success_rate: rate(&|r| r.success),
+        clear_rate: rate(&|r| r.error.is_empty() && r.min_clearance > 0.0),
+        goal_rate: rate(&|r| r.goal_error <= cfg.margins.position),
+        constraint_rate: rate(&|r| {
+            r.max_swivel_error_deg <= cfg.margins.swivel.to_degrees()
+                && r.max_orientation_error_deg <= cfg.margins.orientation.to_degrees()
+        }),
+        failures,
+        mean_min_clearance: generated.iter().map(|r| r.min_clearance).sum::<f64>() / ng,
+        worst_min_clearance: generated
+            .iter()
+            .map(|r| r.min_clearance)
+            .fold(f64::INFINITY, f64::min),
+        mean_path_length_ratio: generated.iter().map(|r| r.path_length_ratio).sum::<f64>() / ng,
+        mean_peak_velocity_ratio: generated
+            .iter()
+            .map(|r| r.peak_joint_velocity / demonstrated_peak)
+            .sum::<f64>()
+            / ng,
+        max_peak_joint_velocity: generated
+            .iter()
+            .map(|r| r.peak_joint_velocity)
+            .fold(0.0, f64::max),
+        uncoupled_peak_joint_velocity: uncoupled_peak,
+        unavoidable_scenes: method_rows.iter().filter(|r| r.unavoidable).count(),
+        unavoidable_mean_min_clearance: blocked.iter().map(|r| r.min_clearance).sum::<f64>() / nb,
+        unavoidable_mean_goal_error: blocked.iter().map(|r| r.goal_error).sum::<f64>() / nb,
+        seconds_per_step: mean(step_times),
+    }
 }
 
 #[cfg(test)]
@@ -382,10 +600,16 @@ mod tests {
             iterations: 20,
             ..CouplingArmConfig::default()
         };
-        let a = run_arm(&cfg).unwrap();
-        assert_eq!(a.rows.len(), 4);
+        let mut a = run_arm(&cfg).unwrap();
+        assert_eq!(a.rows.len(), 6);
         assert!(a.rows.iter().all(|r| r.uncoupled_clearance < 0.0));
-        let b = run_arm(&cfg).unwrap();
+        let mut b = run_arm(&cfg).unwrap();
+        for r in [&mut a, &mut b] {
+            r.seconds = 0.0;
+            for s in &mut r.summary {
+                s.seconds_per_step = 0.0;
+            }
+        }
         assert_eq!(a, b);
         let json = serde_json::to_string(&a.summary).unwrap();
         assert!(json.contains("success_rate"));

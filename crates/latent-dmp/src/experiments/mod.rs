@@ -100,11 +100,13 @@ pub enum Phase {
     GroundTruth,
     /// Fig. 6: the arm jobs.
     Fig6,
+    /// Obstacle avoidance on the Fig. 6 arm ([`coupling`]).
+    Coupling,
 }
 
 impl Phase {
     /// Short label (`Table II`, `DMP sensitivity`, `Fig. 9(a)`, `Convergence`, `Ground truth`,
-    /// `Fig. 6`).
+    /// `Fig. 6`, `Obstacles`).
     pub fn label(self) -> &'static str {
         match self {
             Phase::Table2 => "Table II",
@@ -113,6 +115,7 @@ impl Phase {
             Phase::Convergence => "Convergence",
             Phase::GroundTruth => "Ground truth",
             Phase::Fig6 => "Fig. 6",
+            Phase::Coupling => "Obstacles",
         }
     }
 }

@@ -1,6 +1,6 @@
 //! Every experiment of `latent-dmp reproduce` in one call: [`reproduce`] runs the punches
 //! (Table II, the DMP sensitivity study, Figs. 7–9), the ground-truth benchmark and the arm
-//! (Figs. 2, 5, 6) on the vendored data and returns the [`ReproduceResults`] (with the
+//! (Figs. 2, 5, 6) and the obstacle-avoidance benchmark on it on the vendored data and returns the [`ReproduceResults`] (with the
 //! findings checked) and the fitted punch models. The full and the reduced (`quick`)
 //! configurations are [`ReproduceConfig::punch`], [`ReproduceConfig::arm`] and
 //! [`GroundTruthConfig::quick`]. Progress goes through [`Progress`], one [`Phase`] after the
@@ -14,6 +14,7 @@
 //! (punches, Fig. 9(a) at the SS-GPLVM mean, the arm), divided by the threads used.
 
 use super::arm::{self, ArmConfig};
+use super::coupling::CouplingArmConfig;
 use super::ground_truth::{self, GroundTruthConfig};
 use super::punch::{self, PunchConfig, PunchData, PunchFit};
 use super::results::{
@@ -87,6 +88,20 @@ impl ReproduceConfig {
             c.dataset.n_samples = 8;
         }
         c
+    }
+
+    /// The obstacle-avoidance benchmark's configuration (reduced when `quick`,
+    /// [`CouplingArmConfig::quick`]).
+    pub fn coupling(&self) -> CouplingArmConfig {
+        let c = if self.quick {
+            CouplingArmConfig::quick()
+        } else {
+            CouplingArmConfig::full()
+        };
+        CouplingArmConfig {
+            seed: c.seed.wrapping_add(self.seed.wrapping_sub(1)),
+            ..c
+        }
     }
 
     /// The ground-truth benchmark's configuration (reduced when `quick`).
@@ -269,6 +284,19 @@ pub fn reproduce(
     };
     let arm_seconds = t_arm.elapsed().as_secs_f64();
 
+    // Beyond the paper: obstacle avoidance through the latent map on the same arm.
+    progress.phase(Phase::Coupling);
+    let coupling = super::coupling::run_arm(&cfg.coupling())?;
+    progress.phase_done(
+        Phase::Coupling,
+        &format!(
+            "{} scenes x {} methods in {:.1} s",
+            coupling.rows.len() / coupling.summary.len().max(1),
+            coupling.summary.len(),
+            coupling.seconds
+        ),
+    );
+
     let n_fits = fits.len() + fig9a.len() + jobs.len() + ground_truth.n_fits;
     let gp_seconds = fits
         .iter()
@@ -335,6 +363,7 @@ pub fn reproduce(
         dmp_sensitivity,
         ground_truth,
         convergence,
+        coupling,
     };
     results.findings = findings::check(&results);
     results.timing.total_seconds = start.elapsed().as_secs_f64();

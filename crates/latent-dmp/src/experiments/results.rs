@@ -81,6 +81,11 @@ pub struct ReproduceResults {
     /// `n_fits` and `seconds`. Empty in results written before it.
     #[serde(default)]
     pub convergence: Convergence,
+    /// Beyond the paper: obstacle avoidance through the latent map on the Fig. 6 arm
+    /// ([`super::coupling`]): per method the success over the avoidable scenes, clearance,
+    /// path length, joint speed, constraint violations, and a few scenes' paths.
+    #[serde(default)]
+    pub coupling: CouplingArmResult,
 }
 
 /// One (DMP parameter set, fitted punch model) cell of the DMP sensitivity study.
@@ -636,4 +641,119 @@ pub struct ConvergenceMean {
     pub e_m_js_mean: f64,
     /// Mean over cells of $e_m^{JS}$ medians.
     pub e_m_js_median: f64,
+}
+
+// The obstacle-avoidance benchmark's results ([`super::coupling`]).
+
+/// One scene of one method.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CouplingSceneRow {
+    /// Method name.
+    pub method: String,
+    /// Scene index.
+    pub scene: usize,
+    /// Demonstration pair and λ of the request.
+    pub pair: usize,
+    /// λ.
+    pub lambda: f64,
+    /// Phase of the obstacle on the unperturbed path.
+    pub phase: f64,
+    /// Sphere radius (m).
+    pub radius: f64,
+    /// Smallest clearance of the unperturbed movement (m, < 0: it collides).
+    pub uncoupled_clearance: f64,
+    /// Smallest clearance of the coupled movement (m).
+    pub min_clearance: f64,
+    /// Flange distance at $1.5\,T$ to the unperturbed movement's at $1.5\,T$ (m).
+    pub goal_error: f64,
+    /// Largest swivel deviation (degrees; `inf` where undefined).
+    pub max_swivel_error_deg: f64,
+    /// Largest tool-orientation error (degrees).
+    pub max_orientation_error_deg: f64,
+    /// Coupled / unperturbed flange path length over $[0, 1.5\,T]$.
+    pub path_length_ratio: f64,
+    /// Peak joint speed (rad/s).
+    pub peak_joint_velocity: f64,
+    /// The sphere contains the start or the unperturbed end (the scene cannot be solved
+    /// by any movement to that goal; excluded from the rates).
+    pub unavoidable: bool,
+    /// Why the coupled movement could not be generated (empty when it was).
+    pub error: String,
+    /// All criteria met.
+    pub success: bool,
+}
+
+/// Means of one method.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CouplingMethodSummary {
+    /// Method name.
+    pub method: String,
+    /// Scenes counted (sphere around neither the start nor the end).
+    pub avoidable_scenes: usize,
+    /// Fraction of the avoidable scenes with success.
+    pub success_rate: f64,
+    /// Fraction without contact.
+    pub clear_rate: f64,
+    /// Fraction reaching the goal within the tolerance.
+    pub goal_rate: f64,
+    /// Fraction within the swivel and orientation margins throughout.
+    pub constraint_rate: f64,
+    /// Avoidable scenes failing by contact, goal, constraints, error (the first failed
+    /// criterion of each).
+    pub failures: [usize; 4],
+    /// Mean of the per-scene minimum clearance (m).
+    pub mean_min_clearance: f64,
+    /// Smallest minimum clearance (m).
+    pub worst_min_clearance: f64,
+    /// Mean path-length ratio.
+    pub mean_path_length_ratio: f64,
+    /// Mean over the scenes of the peak joint speed / the demonstrations' peak.
+    pub mean_peak_velocity_ratio: f64,
+    /// Largest peak joint speed (rad/s).
+    pub max_peak_joint_velocity: f64,
+    /// Peak joint speed of the unperturbed movements (rad/s).
+    pub uncoupled_peak_joint_velocity: f64,
+    /// Scenes whose sphere contains the start or the end.
+    pub unavoidable_scenes: usize,
+    /// Of those, the mean clearance and goal error reached (what happens there: the
+    /// movement is deflected, touches the sphere and ends at its goal inside it).
+    pub unavoidable_mean_min_clearance: f64,
+    /// Mean goal error over the unavoidable scenes (m).
+    pub unavoidable_mean_goal_error: f64,
+    /// Mean wall time of one coupled control step (s), the coupling, the DMP and the
+    /// mapping (and the IK for the Cartesian baseline).
+    pub seconds_per_step: f64,
+}
+
+/// The paths of one scene for the figure.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CouplingFigureScene {
+    /// Scene index.
+    pub scene: usize,
+    /// Sphere centre (m, base frame).
+    pub centre: [f64; 3],
+    /// Sphere radius (m).
+    pub radius: f64,
+    /// Per method: its name, the unperturbed and the coupled flange paths (rows of
+    /// $(x, y, z)$, m).
+    pub paths: Vec<(String, Vec<[f64; 3]>, Vec<[f64; 3]>)>,
+}
+
+/// The arm obstacle-avoidance benchmark's result ([`super::coupling`]).
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct CouplingArmResult {
+    /// Avoidance term used.
+    pub avoidance: crate::pipeline::coupling::Avoidance,
+    /// Influence distance (m).
+    pub influence: f64,
+    /// Peak joint speed of the demonstrations (rad/s).
+    pub demonstrated_peak_joint_velocity: f64,
+    /// Per method.
+    pub summary: Vec<CouplingMethodSummary>,
+    /// Per scene and method.
+    pub rows: Vec<CouplingSceneRow>,
+    /// A few scenes' paths.
+    pub figure: Vec<CouplingFigureScene>,
+    /// Wall time of the benchmark (s).
+    pub seconds: f64,
 }

@@ -89,6 +89,12 @@ pub struct PoseMap {
     offset: Vec<f64>,
     b: Vec<f64>,
     db: Vec<f64>,
+    /// $\nabla b$, `n_b × q` row-major, for [`PoseMap::jacobian_rows`].
+    grad: Vec<f64>,
+    /// Pose-sized scratch of the directional fallback of [`PoseMap::jacobian_rows`].
+    y_scratch: Vec<f64>,
+    yd_scratch: Vec<f64>,
+    unit: Vec<f64>,
 }
 
 /// Row-major copy of a column-major matrix.
@@ -167,7 +173,136 @@ impl PoseMap {
             offset,
             b: vec![0.0; nb],
             db: vec![0.0; nb],
+            grad: vec![0.0; nb * q],
+            y_scratch: vec![0.0; d],
+            yd_scratch: vec![0.0; d],
+            unit: vec![0.0; q],
         })
+    }
+
+    /// Rows `channels` of the decoder's Jacobian $J_y = \partial y/\partial z$ at `z`:
+    /// `out[i * q + k]` $= \partial y_{c_i}/\partial z_k$ for $c_i$ = `channels[i]`
+    /// (`out` of length `channels.len()` × $q$). For the GPLVM family, PCA and joint
+    /// space the feature gradient $\nabla b$ is formed once and combined on the given
+    /// channels only ($n_b \times |C| \times q$ multiply–adds, against $2 n_b D q$ for $q$
+    /// directional derivatives over all channels); GTM and UKR take the directional
+    /// derivatives. Allocates nothing.
+    ///
+    /// # Errors
+    /// [`PipelineError::Shape`] for `z` or `out` of the wrong length, a channel ≥ $D$.
+    ///
+    /// # Example
+    /// ```
+    /// use latent_dmp::latent::{fit::FitSpec, Method};
+    /// use latent_dmp::pipeline::{LatentDmpModel, ModelMeta, PoseMap};
+    /// use latent_dmp::Sequences;
+    /// use nalgebra::DMatrix;
+    /// let demos: Vec<DMatrix<f64>> = (0..2)
+    ///     .map(|s| DMatrix::from_fn(10, 3, |i, j| (1.0 + s as f64) * (i as f64 / 9.0 + j as f64).sin()))
+    ///     .collect();
+    /// let seqs = Sequences::new(&demos).unwrap();
+    /// let spec = FitSpec { iterations: 20, ..FitSpec::default() };
+    /// let model = LatentDmpModel::fit(&seqs, &spec, ModelMeta::for_trajectories(&seqs, 10.0)).unwrap();
+    /// let mut map = PoseMap::new(&model).unwrap();
+    /// let z = model.demos[0].z0.clone();
+    /// let mut rows = vec![0.0; 2];
+    /// map.jacobian_rows(&z, &[2], &mut rows).unwrap();
+    /// let (mut y, mut yd) = (vec![0.0; 3], vec![0.0; 3]);
+    /// map.map(&z, &[1.0, 0.0], &mut y, &mut yd).unwrap();
+    /// assert!((rows[0] - yd[2]).abs() < 1e-12);
+    /// ```
+    pub fn jacobian_rows(
+        &mut self,
+        z: &[f64],
+        channels: &[usize],
+        out: &mut [f64],
+    ) -> Result<(), PipelineError> {
+        let (q, d) = (self.q, self.d);
+        for (what, expected, found) in [
+            ("latent point", q, z.len()),
+            ("Jacobian rows buffer", channels.len() * q, out.len()),
+        ] {
+            if expected != found {
+                return Err(PipelineError::Shape {
+                    what: what.into(),
+                    expected,
+                    found,
+                });
+            }
+        }
+        if let Some(&c) = channels.iter().find(|&&c| c >= d) {
+            return Err(PipelineError::Shape {
+                what: "Jacobian channel".into(),
+                expected: d,
+                found: c,
+            });
+        }
+        match &self.features {
+            Features::Identity => {
+                out.fill(0.0);
+                for (i, &c) in channels.iter().enumerate() {
+                    out[i * q + c] = 1.0;
+                }
+                return Ok(());
+            }
+            Features::Gp {
+                x,
+                rbf_variance,
+                inverse_width,
+                ..
+            } => {
+                let c = -0.5 * inverse_width;
+                for (xi, g) in x.chunks_exact(q).zip(self.grad.chunks_exact_mut(q)) {
+                    let mut r2 = 0.0;
+                    for k in 0..q {
+                        let t = z[k] - xi[k];
+                        g[k] = t;
+                        r2 += t * t;
+                    }
+                    let e = -inverse_width * rbf_variance * crate::gp::exp_nonpositive(c * r2);
+                    for gk in g.iter_mut() {
+                        *gk *= e;
+                    }
+                }
+            }
+            Features::Linear { scale } => {
+                self.grad.fill(0.0);
+                for k in 0..q {
+                    self.grad[k * q + k] = scale[k];
+                }
+            }
+            Features::Gtm { .. } | Features::Ukr { .. } => {
+                for k in 0..q {
+                    self.unit.fill(0.0);
+                    self.unit[k] = 1.0;
+                    let unit = std::mem::take(&mut self.unit);
+                    let (mut ys, mut yds) = (
+                        std::mem::take(&mut self.y_scratch),
+                        std::mem::take(&mut self.yd_scratch),
+                    );
+                    let r = self.map(z, &unit, &mut ys, &mut yds);
+                    for (i, &ch) in channels.iter().enumerate() {
+                        out[i * q + k] = yds[ch];
+                    }
+                    self.unit = unit;
+                    self.y_scratch = ys;
+                    self.yd_scratch = yds;
+                    r?;
+                }
+                return Ok(());
+            }
+        }
+        out.fill(0.0);
+        for (row, g) in self.rows.chunks_exact(d).zip(self.grad.chunks_exact(q)) {
+            for (i, &ch) in channels.iter().enumerate() {
+                let w = row[ch];
+                let o = &mut out[i * q..(i + 1) * q];
+                for k in 0..q {
+                    o[k] += w * g[k];
+                }
+            }
+        }
+        Ok(())
     }
 
     /// Latent dimension $q$.

@@ -5,6 +5,7 @@
 //! when the run has no data for it. Non-finite values are skipped when drawing (they are
 //! reported as `n/a` in the tables and listed in the report's data checks).
 
+pub(crate) mod coupling;
 pub(crate) mod dmp_sensitivity;
 pub(crate) mod fig2;
 pub(crate) mod fig5;

@@ -50,10 +50,31 @@
 //!   with $\theta$ the angle between the velocity and the obstacle direction $o - x$ and
 //!   $R$ the rotation by 90° about $r = (o - x) \times \dot x$, so $R\dot x = \hat r \times
 //!   \dot x$; in seconds $\ddot x = (\gamma/T)\,\hat r \times \dot x\,\theta e^{-\beta\theta}$
-//!   (for $T = 1$ s exactly movement_primitives' acceleration). For a sphere, $o$ is the
-//!   nearest surface point, which lies on the line to the centre: θ and $R$ are those of
-//!   the centre, the distance is measured to the surface. $\theta = 0$ or $\dot x = 0$ give 0
-//!   (the limit of $\theta e^{-\beta\theta}$).
+//!   (for $T = 1$ s, a point obstacle and an infinite influence exactly movement_primitives'
+//!   acceleration; [`Scene::acceleration`]). Through a latent map four changes make it act
+//!   on spheres placed on the path (the textbook term fails there; measured in
+//!   [`crate::experiments::coupling`]):
+//!   1. *Reach*: $o - x$ is replaced by its projection $P_J(o - x)$ onto the task directions
+//!      the model can produce, $P_J = JJ^\top(JJ^\top + \lambda^2 I)^{-1}$ (the damping of the
+//!      pull-back): a 2-D latent space moves the point only in its family's tangent plane,
+//!      and an obstacle slightly off that plane would otherwise turn the velocity out of it,
+//!      where the pull-back loses it. With a full-rank $J$, $P_J \approx I$.
+//!   2. *Tie-break*: for an obstacle dead ahead ($r \approx 0$, where the term vanishes and
+//!      its side is decided by rounding) the apparent centre is moved by [`TIE_BREAK`] ×
+//!      the radius (at least [`TIE_BREAK_MIN_RADIUS`]) away from the family's interior
+//!      $J(\bar z - z)$ ($\bar z$ the centroid of the latent training points), normal to
+//!      the velocity: the point passes on the side of the demonstrated movements.
+//!   3. *Spheres*: the angle is measured from the sphere's tangent cone of half-angle
+//!      $\theta_c = \arcsin(\min(1, (1 + \text{TIE\_BREAK})\,r/\lVert o - x\rVert))$:
+//!      $\theta' = \max(\theta - \theta_c, 0) + \min(\theta_c, 1/\beta)$, so a velocity on
+//!      collision course steers at the peak of $\theta e^{-\beta\theta}$ and one outside the
+//!      cone as for a point at $\theta - \theta_c$ (a point, $\theta_c = 0$: $\theta$).
+//!   4. *Horizon*: the influence window below reaches only as far as the point travels in
+//!      [`STEERING_HORIZON`] of the movement at its current speed, $\rho' =
+//!      \min(\rho, h\,T\lVert\dot x\rVert)$, so the term lets go of an obstacle the point
+//!      is slow to reach (near the goal it would otherwise keep turning the velocity).
+//!
+//!   For a sphere, the distance is measured to the surface. $\dot x = 0$ gives 0.
 //! * **Distance potential**: $U(d) = \eta\,(\rho\ln(\rho/d) + d - \rho)$ for $d < \rho$,
 //!   $\ddot x = -\nabla U/T^2 = (\eta/T^2)(\rho/d - 1)\,n$ with $d$ the distance to the surface
 //!   (at least [`POTENTIAL_MIN_DISTANCE`]), $n$ the outward normal; $U$ and its gradient
@@ -61,7 +82,7 @@
 //!
 //! Both act only within the influence distance $\rho$ of the surface ([`Scene::influence`],
 //! default [`DEFAULT_INFLUENCE`]): the steering term is multiplied by the window
-//! $w(d) = 1 - S(d/\rho)$, $S(s) = 3s^2 - 2s^3$ (continuous with its derivative, 1 in contact,
+//! $w(d) = 1 - S(d/\rho')$ ($\rho'$ of the horizon above), $S(s) = 3s^2 - 2s^3$ (continuous with its derivative, 1 in contact,
 //! 0 from $\rho$ on; $\rho = \infty$ gives the textbook term everywhere). An obstacle farther
 //! than $\rho$ from every point of a movement leaves it unchanged, bit for bit.
 //!
@@ -85,9 +106,10 @@ mod obstacle;
 mod task_map;
 
 pub use batch::{BatchOptions, CoupledMovement, generate_coupled};
+pub(crate) use obstacle::Reach;
 pub use obstacle::{
     Avoidance, DEFAULT_BETA, DEFAULT_ETA, DEFAULT_GAMMA, DEFAULT_INFLUENCE, Obstacle,
-    POTENTIAL_MIN_DISTANCE, Scene,
+    POTENTIAL_MIN_DISTANCE, STEERING_HORIZON, Scene, TIE_BREAK, TIE_BREAK_MIN_RADIUS,
 };
 pub use task_map::{AnyTaskMap, LwrFlange, MAX_CHAIN_DOFS, SkeletonPoint, TaskMap};
 
@@ -310,14 +332,16 @@ pub struct Coupler {
     damping: f64,
     q: usize,
     d: usize,
+    /// The pose channels the task point depends on.
+    channels: Vec<usize>,
     /// $P$, `3 × D` row-major.
     jac_p: Vec<f64>,
-    /// $J_y$, column $k$ at `jac_y[k*D..(k+1)*D]`.
+    /// Rows `channels` of $J_y$, `|C| × q` row-major.
     jac_y: Vec<f64>,
     /// $J$, `3 × q` row-major.
     jac: Vec<f64>,
-    unit: Vec<f64>,
-    y_scratch: Vec<f64>,
+    /// Centroid of the model's latent training points (the family's interior).
+    centre: Vec<f64>,
     out: Vec<f64>,
     report: CouplingReport,
 }
@@ -361,6 +385,12 @@ impl Coupler {
             None => TaskPoint::for_model(model)?,
         };
         let map = point.task_map(model)?;
+        let channels = map.channels();
+        let zs = crate::latent::LatentModel::latent_points(&model.latent);
+        let centre = (0..q)
+            .map(|k| zs.column(k).mean())
+            .map(|v| if v.is_finite() { v } else { 0.0 })
+            .collect();
         Ok(Self {
             map,
             scene: c.scene.clone(),
@@ -369,10 +399,10 @@ impl Coupler {
             q,
             d,
             jac_p: vec![0.0; 3 * d],
-            jac_y: vec![0.0; d * q],
+            jac_y: vec![0.0; channels.len() * q],
+            channels,
             jac: vec![0.0; 3 * q],
-            unit: vec![0.0; q],
-            y_scratch: vec![0.0; d],
+            centre,
             out: vec![0.0; q],
             report: CouplingReport {
                 clearance: f64::INFINITY,
@@ -449,18 +479,18 @@ impl Coupler {
         let mut p = [0.0; 3];
         self.map.point_and_jacobian(y, &mut p, &mut self.jac_p)?;
         self.report.point = p;
-        for k in 0..q {
-            self.unit.fill(0.0);
-            self.unit[k] = 1.0;
-            let col = &mut self.jac_y[k * d..(k + 1) * d];
-            // Lengths were checked above: the mapping cannot fail.
-            let _ = pose_map.map(z, &self.unit, &mut self.y_scratch, col);
-        }
-        for r in 0..3 {
-            let prow = &self.jac_p[r * d..(r + 1) * d];
-            for k in 0..q {
-                let col = &self.jac_y[k * d..(k + 1) * d];
-                self.jac[r * q + k] = prow.iter().zip(col).map(|(a, b)| a * b).sum();
+        // Lengths were checked above and the channels are the map's: this cannot fail.
+        let _ = pose_map.jacobian_rows(z, &self.channels, &mut self.jac_y);
+        self.jac.fill(0.0);
+        for (i, &ch) in self.channels.iter().enumerate() {
+            let jy = &self.jac_y[i * q..(i + 1) * q];
+            for r in 0..3 {
+                let pc = self.jac_p[r * d + ch];
+                if pc != 0.0 {
+                    for k in 0..q {
+                        self.jac[r * q + k] += pc * jy[k];
+                    }
+                }
             }
         }
         Ok(&self.jac)
@@ -505,7 +535,8 @@ impl Coupler {
                     .sum();
             }
             self.report.velocity = xd;
-            let a = self.scene.acceleration(&x, &xd, duration);
+            let reach = self.reach(z);
+            let a = self.scene.acceleration_within(&x, &xd, duration, &reach);
             self.report.task_acceleration = a;
             if a != [0.0; 3] {
                 self.pull_back(&a);
@@ -519,8 +550,8 @@ impl Coupler {
         Ok(&self.out)
     }
 
-    /// $\ddot z_c \mathrel{+}= J^\top (JJ^\top + \lambda^2 I)^{-1} a$ with the $J$ in `jac`.
-    fn pull_back(&mut self, a: &[f64; 3]) {
+    /// $JJ^\top + \lambda^2 I$ for the $J$ in `jac` (`None` where $J = 0$).
+    fn damped_gram(&self) -> Option<Matrix3<f64>> {
         let q = self.q;
         let jm = |r: usize, k: usize| self.jac[r * q + k];
         let mut m = Matrix3::zeros();
@@ -533,11 +564,49 @@ impl Coupler {
         }
         let lambda2 = self.damping * self.damping * frob;
         if lambda2.is_nan() || lambda2 <= 0.0 {
-            return; // J = 0: the point cannot be moved through the latent space here.
+            return None;
         }
         for r in 0..3 {
             m[(r, r)] += lambda2;
         }
+        Some(m)
+    }
+
+    /// Where the task point can move at `z` (the $J$ in `jac`): the smooth projector
+    /// $JJ^\top(JJ^\top + \lambda^2 I)^{-1}$ onto the range of $J$, and the direction
+    /// $J(\bar z - z)$ towards the centroid $\bar z$ of the latent training points.
+    fn reach(&self, z: &[f64]) -> Reach {
+        let q = self.q;
+        let Some(m) = self.damped_gram() else {
+            return Reach {
+                project: Matrix3::zeros(),
+                inward: Vector3::zeros(),
+            };
+        };
+        let mut inward = Vector3::zeros();
+        for r in 0..3 {
+            inward[r] = (0..q)
+                .map(|k| self.jac[r * q + k] * (self.centre[k] - z[k]))
+                .sum();
+        }
+        // P = G (G + λ²I)^{-1} = I − λ²(G + λ²I)^{-1} (symmetric: the factors commute).
+        let lambda2 =
+            self.damping * self.damping * (m.trace() / (1.0 + 3.0 * self.damping * self.damping));
+        let project = match m.cholesky() {
+            Some(ch) => Matrix3::identity() - ch.inverse() * lambda2,
+            None => Matrix3::zeros(),
+        };
+        Reach { project, inward }
+    }
+
+    /// $\ddot z_c \mathrel{+}= J^\top (JJ^\top + \lambda^2 I)^{-1} a$ with the $J$ in `jac`.
+    fn pull_back(&mut self, a: &[f64; 3]) {
+        let q = self.q;
+        let jm = |r: usize, k: usize| self.jac[r * q + k];
+        // J = 0: the point cannot be moved through the latent space here.
+        let Some(m) = self.damped_gram() else {
+            return;
+        };
         let Some(ch) = m.cholesky() else {
             return;
         };

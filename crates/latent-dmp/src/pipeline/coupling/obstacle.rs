@@ -59,11 +59,13 @@ impl Obstacle {
 }
 
 /// Default steering gain $\gamma$ of [`Avoidance::Steering`] (dimensionless, normalised
-/// time): movement_primitives' default, provisional. On the arm benchmark
-/// ([`crate::experiments::coupling`]) neither it nor γ = 4000 avoids the spheres placed on
-/// the straight flange path, where the obstacle lies ahead of the velocity (θ ≈ 0, where the
-/// term vanishes).
-pub const DEFAULT_GAMMA: f64 = 1000.0;
+/// time). Chosen on the arm benchmark ([`crate::experiments::coupling`], 100 scenes, one
+/// sphere each on the unperturbed flange path) among 2000, 4000, 8000 and 16000 for the
+/// latent model's mean success (50.8, 50.8, 52.5, 50.8 % of the avoidable scenes) and its
+/// clearance (contact in 4 of 59 scenes at 4000, none at 8000 and 16000); the baselines'
+/// means are close (Cartesian + IK 96.7, 96.7, 93.4 % at 4000, 8000, 16000).
+/// movement_primitives' default of 1000 avoids few of these spheres.
+pub const DEFAULT_GAMMA: f64 = 8000.0;
 /// Default angular decay $\beta = 20/\pi$ of [`Avoidance::Steering`] (per radian;
 /// Ijspeert et al. 2013, movement_primitives).
 pub const DEFAULT_BETA: f64 = 20.0 / std::f64::consts::PI;
@@ -242,10 +244,41 @@ impl Scene {
 
     /// The task-space acceleration (m/s²) on a point at `x` moving at `xd` (m/s) in a
     /// movement of duration `duration` (s): the sum over the obstacles of the
-    /// [`Avoidance`] term, windowed by the influence distance.
+    /// [`Avoidance`] term, windowed by the influence distance, for a point free to move in
+    /// every direction (for point obstacles and an infinite influence the textbook
+    /// steering term).
     pub fn acceleration(&self, x: &[f64; 3], xd: &[f64; 3], duration: f64) -> [f64; 3] {
+        self.acceleration_within(x, xd, duration, &Reach::FREE)
+    }
+
+    /// [`Scene::acceleration`] for a point that moves only within `reach` (the steering
+    /// term evaluated in the directions the model can produce, a tie dead ahead broken
+    /// towards the demonstrated family's interior; see the [module docs](super)).
+    pub(crate) fn acceleration_within(
+        &self,
+        x: &[f64; 3],
+        xd: &[f64; 3],
+        duration: f64,
+        reach: &Reach,
+    ) -> [f64; 3] {
         let (x, xd) = (Vector3::from(*x), Vector3::from(*xd));
         let mut a = Vector3::zeros();
+        // The in-reach part of the interior direction normal to the velocity.
+        let inward = {
+            let v2 = xd.norm_squared();
+            let w = reach.inward
+                - if v2 > 0.0 {
+                    xd * (reach.inward.dot(&xd) / v2)
+                } else {
+                    Vector3::zeros()
+                };
+            let n = w.norm();
+            if n > 0.0 && n.is_finite() {
+                w / n
+            } else {
+                Vector3::zeros()
+            }
+        };
         for o in &self.obstacles {
             let to = Vector3::from(o.centre) - x;
             let dist = to.norm();
@@ -255,14 +288,38 @@ impl Scene {
             }
             match self.avoidance {
                 Avoidance::Steering { gamma, beta } => {
-                    let w = window(d.max(0.0), self.influence);
+                    // The window reaches as far as the point travels in STEERING_HORIZON
+                    // of the movement at its current speed (and at most ρ).
+                    let w = if self.influence == f64::INFINITY {
+                        1.0
+                    } else {
+                        let reach_d = (xd.norm() * duration * STEERING_HORIZON).min(self.influence);
+                        if d <= 0.0 {
+                            1.0
+                        } else if reach_d > d {
+                            window(d, reach_d)
+                        } else {
+                            continue;
+                        }
+                    };
+                    // The obstacle direction as the point can move, its apparent centre
+                    // moved away from the interior by a fraction of the radius.
+                    let to = reach.project * to
+                        - inward * (TIE_BREAK * o.radius.max(TIE_BREAK_MIN_RADIUS));
                     let r = to.cross(&xd);
                     let rn = r.norm();
-                    // θ = 0 (heading at the centre) or ẋ = 0: the term vanishes (θ e^{-βθ} → 0).
+                    // ẋ = 0 (or an obstacle exactly ahead of a point free in every
+                    // direction): the term vanishes (θ e^{-βθ} → 0).
                     if rn.is_nan() || rn <= 0.0 {
                         continue;
                     }
                     let theta = rn.atan2(to.dot(&xd));
+                    // A sphere: the angle from its tangent cone (half-angle θ_c, with a
+                    // margin of TIE_BREAK r), so that a velocity on collision course
+                    // steers as at the peak of θe^{-βθ} and one outside the cone as a
+                    // point obstacle at θ − θ_c would; a point (θ_c = 0): θ itself.
+                    let theta_c = ((1.0 + TIE_BREAK) * o.radius / dist).min(1.0).asin();
+                    let theta = (theta - theta_c).max(0.0) + theta_c.min(1.0 / beta);
                     // R ẋ: ẋ turned by 90° about r̂ (ẋ ⊥ r̂).
                     let rxd = (r / rn).cross(&xd);
                     a += rxd * (w * gamma / duration * theta * (-beta * theta).exp());
@@ -279,6 +336,34 @@ impl Scene {
         }
         [a.x, a.y, a.z]
     }
+}
+
+/// The horizon of the steering term (normalised time): an obstacle acts only while the
+/// point would reach it within this fraction of the movement at its current speed.
+pub const STEERING_HORIZON: f64 = 0.25;
+
+/// The fraction of a sphere's radius by which the steering term moves its apparent centre
+/// away from the demonstrated family's interior (see the [module docs](super)).
+pub const TIE_BREAK: f64 = 0.25;
+/// The radius the tie-break uses for smaller spheres and points (m).
+pub const TIE_BREAK_MIN_RADIUS: f64 = 0.01;
+
+/// Where a task point can move: the projector onto the task directions the model can
+/// produce and the direction towards the demonstrated family's interior.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Reach {
+    /// Projector (smooth) onto the range of the composite Jacobian.
+    pub project: nalgebra::Matrix3<f64>,
+    /// Task-space direction towards the interior (any length; 0: none).
+    pub inward: Vector3<f64>,
+}
+
+impl Reach {
+    /// A point free in every direction, without a preferred side.
+    pub const FREE: Reach = Reach {
+        project: nalgebra::Matrix3::new(1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0),
+        inward: Vector3::new(0.0, 0.0, 0.0),
+    };
 }
 
 /// $w(d) = 1 - S(d/\rho)$ with $S(s) = 3s^2 - 2s^3$ on $[0, 1]$ (1 for $\rho = \infty$).

@@ -301,6 +301,25 @@ impl SkeletonPoint {
         &self.bone
     }
 
+    /// The pose entries the point depends on (the root orientation's and the chain's
+    /// rotational DOFs), ascending: every other column of $\partial p/\partial y$ is 0.
+    pub fn channels(&self) -> Vec<usize> {
+        let mut c: Vec<usize> = match &self.root {
+            RootRotation::Fixed(_) => Vec::new(),
+            RootRotation::YawPitchRoll { entries, .. } => entries.to_vec(),
+        };
+        for b in &self.chain {
+            for &(_, ang) in &b.dofs {
+                if let Angle::Pose(j) = ang {
+                    c.push(j);
+                }
+            }
+        }
+        c.sort_unstable();
+        c.dedup();
+        c
+    }
+
     /// The point, and (when `axes` is given) the rotation axis $\omega_k$ and pivot $o_k$ of
     /// every pose-sourced DOF on the chain, with its pose index; returns the number of them.
     fn forward(&self, y: &[f64], mut axes: Option<&mut ChainAxes>) -> (Vector3<f64>, usize) {
@@ -387,6 +406,22 @@ pub enum AnyTaskMap {
     Skeleton(SkeletonPoint),
     /// The LWR 4+ flange.
     Lwr(LwrFlange),
+}
+
+impl AnyTaskMap {
+    /// The pose entries the point depends on, ascending (all 7 joints for the flange).
+    ///
+    /// # Example
+    /// ```
+    /// use latent_dmp::pipeline::coupling::{AnyTaskMap, LwrFlange};
+    /// assert_eq!(AnyTaskMap::Lwr(LwrFlange::default()).channels(), (0..7).collect::<Vec<_>>());
+    /// ```
+    pub fn channels(&self) -> Vec<usize> {
+        match self {
+            AnyTaskMap::Skeleton(m) => m.channels(),
+            AnyTaskMap::Lwr(_) => (0..7).collect(),
+        }
+    }
 }
 
 impl TaskMap for AnyTaskMap {
