@@ -1,6 +1,6 @@
 //! The arm obstacle-avoidance benchmark ([`latent_dmp::experiments::coupling`]): prints its
 //! summary as JSON and every scene's outcome on stderr.
-//! `cargo run --release --example coupling_arm [scenes] [gamma|eta=η] [influence] [beta] [methods] [results.json]`.
+//! `cargo run --release --example coupling_arm [scenes|full|quick] [gamma|eta=η] [influence] [beta] [methods] [results.json]`.
 
 use latent_dmp::experiments::coupling::{CouplingArmConfig, failure, run_arm};
 use latent_dmp::pipeline::coupling::{Avoidance, DEFAULT_BETA};
@@ -8,8 +8,11 @@ use latent_dmp::pipeline::coupling::{Avoidance, DEFAULT_BETA};
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().collect();
     let mut cfg = CouplingArmConfig::default();
-    if let Some(s) = args.get(1) {
-        cfg.scenes = s.parse()?;
+    match args.get(1).map(String::as_str) {
+        Some("full") => cfg = CouplingArmConfig::full(),
+        Some("quick") => cfg = CouplingArmConfig::quick(),
+        Some(s) => cfg.scenes = s.parse()?,
+        None => {}
     }
     let beta = match args.get(4) {
         Some(b) => b.parse()?,

@@ -111,9 +111,14 @@ impl Default for CouplingArmConfig {
 }
 
 impl CouplingArmConfig {
-    /// The configuration of the full `reproduce`: the benchmark's defaults.
+    /// The configuration of the full `reproduce`: the benchmark's 100 scenes with a
+    /// 100-iteration fit and 2 ms control steps (the phase's time budget).
     pub fn full() -> Self {
-        Self::default()
+        Self {
+            iterations: 100,
+            samples: 151,
+            ..Self::default()
+        }
     }
 
     /// The reduced configuration of `reproduce --quick`: 12 scenes, a 100-iteration fit,
