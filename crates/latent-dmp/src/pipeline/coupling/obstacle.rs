@@ -413,6 +413,38 @@ mod tests {
     }
 
     #[test]
+    fn a_sphere_dead_ahead_is_passed_on_the_interior_side_within_the_reach() {
+        let s = Scene {
+            obstacles: vec![Obstacle::sphere([0.0, 0.0, 0.2], 0.05)],
+            avoidance: Avoidance::default(),
+            influence: 0.3,
+        };
+        let (x, xd) = ([0.0; 3], [0.0, 0.0, 1.0]);
+        // Dead ahead of a free point the term vanishes.
+        assert_eq!(s.acceleration(&x, &xd, 1.0), [0.0; 3]);
+        // The point moves in the y–z plane only, the interior lies towards −y.
+        let reach = Reach {
+            project: nalgebra::Matrix3::new(0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0),
+            inward: Vector3::new(0.0, -1.0, 0.0),
+        };
+        let a = s.acceleration_within(&x, &xd, 1.0, &reach);
+        assert!(
+            a[0] == 0.0 && a[1] < 0.0 && a[2].abs() < 1e-12 * a[1].abs(),
+            "{a:?}"
+        );
+        // An obstacle off the plane does not turn the velocity out of it.
+        let off = Scene {
+            obstacles: vec![Obstacle::sphere([0.01, 0.0, 0.2], 0.05)],
+            ..s.clone()
+        };
+        let b = off.acceleration_within(&x, &xd, 1.0, &reach);
+        assert!(b[0] == 0.0 && b[1] < 0.0, "{b:?}");
+        // Too slow to reach the sphere within the horizon: nothing.
+        let slow = [0.0, 0.0, 0.5];
+        assert_eq!(s.acceleration_within(&x, &slow, 1.0, &reach), [0.0; 3]);
+    }
+
+    #[test]
     fn potential_pushes_out_and_vanishes_beyond_the_influence() {
         let s = Scene {
             obstacles: vec![Obstacle::sphere([0.0, 0.0, 0.1], 0.05)],
