@@ -267,8 +267,8 @@ impl PoseMap {
             }
             Features::Linear { scale } => {
                 self.grad.fill(0.0);
-                for k in 0..q {
-                    self.grad[k * q + k] = scale[k];
+                for (k, s) in scale.iter().enumerate() {
+                    self.grad[k * q + k] = *s;
                 }
             }
             Features::Gtm { .. } | Features::Ukr { .. } => {

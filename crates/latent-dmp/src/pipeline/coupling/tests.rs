@@ -267,10 +267,12 @@ fn an_obstacle_beyond_the_influence_leaves_the_movement_unchanged() {
     // And the stepped movement is the generated one.
     let g = model.generate(&req, 41).unwrap();
     assert!((&free.generated.joints - &g.joints).abs().max() < 1e-6);
-    // Within the influence, the same obstacles change it.
+    // Within the influence of a potential (the steering term's reach is also bounded by its
+    // speed horizon), the same obstacles change it.
     let near = Coupling {
         scene: Scene {
             influence: 1.0,
+            avoidance: Avoidance::Potential { eta: DEFAULT_ETA },
             ..far.scene.clone()
         },
         ..far
