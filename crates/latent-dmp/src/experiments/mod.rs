@@ -103,11 +103,13 @@ pub enum Phase {
     /// Policy improvement: latent and joint-space search on the arm via-point and the
     /// punch target.
     PolicyImprovement,
+    /// Obstacle avoidance on the Fig. 6 arm ([`coupling`]).
+    Coupling,
 }
 
 impl Phase {
     /// Short label (`Table II`, `DMP sensitivity`, `Fig. 9(a)`, `Convergence`, `Ground truth`,
-    /// `Fig. 6`).
+    /// `Fig. 6`, `Obstacles`).
     pub fn label(self) -> &'static str {
         match self {
             Phase::Table2 => "Table II",
@@ -117,6 +119,7 @@ impl Phase {
             Phase::GroundTruth => "Ground truth",
             Phase::Fig6 => "Fig. 6",
             Phase::PolicyImprovement => "Policy improvement",
+            Phase::Coupling => "Obstacles",
         }
     }
 }
