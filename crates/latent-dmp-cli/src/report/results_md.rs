@@ -16,7 +16,7 @@ use latent_dmp::pipeline::baselines::Score;
 use super::names::{fixed, init_label, mean_std, method_label, num, ordered_rows};
 
 /// The names of the generated blocks, in document order.
-pub const BLOCKS: [&str; 9] = [
+pub const BLOCKS: [&str; 10] = [
     "table2",
     "table2-other",
     "dmp-sensitivity",
