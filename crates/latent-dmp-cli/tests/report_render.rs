@@ -7,7 +7,7 @@ use std::path::Path;
 use latent_dmp::experiments::results::{ReproduceResults, Table2Row};
 use latent_dmp_cli::report::{self, CMU_ACKNOWLEDGEMENT};
 
-const FIGURES: [&str; 12] = [
+const FIGURES: [&str; 14] = [
     "table2",
     "fig6",
     "fig6_margins",
@@ -20,6 +20,8 @@ const FIGURES: [&str; 12] = [
     "fig9b",
     "dmp_sensitivity",
     "ground_truth",
+    "policy_improvement",
+    "coupling",
 ];
 
 fn fixture() -> ReproduceResults {

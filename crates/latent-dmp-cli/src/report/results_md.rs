@@ -467,26 +467,6 @@ fn bandwidth(r: &ReproduceResults) -> String {
     s
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn every_block_is_extracted_from_the_rendered_file() {
-        let r = ReproduceResults::default();
-        let run = render(&r);
-        for (name, text) in blocks(&r) {
-            assert_eq!(extract(&run, name), Some(text.as_str()), "{name}");
-            assert!(text.contains("Not run"), "{name}: {text}");
-        }
-        // a block given twice, or not closed, is not extracted
-        let doc = format!("prose\n{}\ntable\n{}\n", begin("fig6"), end("fig6"));
-        assert_eq!(extract(&doc, "fig6"), Some("table\n"));
-        assert_eq!(extract(&format!("{doc}{doc}"), "fig6"), None);
-        assert_eq!(extract(&begin("fig6"), "fig6"), None);
-    }
-}
-
 /// The obstacle-avoidance benchmark: one row per method.
 pub fn coupling(r: &ReproduceResults) -> String {
     let c = &r.coupling;
@@ -546,4 +526,24 @@ pub fn coupling(r: &ReproduceResults) -> String {
         ]));
     }
     s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_block_is_extracted_from_the_rendered_file() {
+        let r = ReproduceResults::default();
+        let run = render(&r);
+        for (name, text) in blocks(&r) {
+            assert_eq!(extract(&run, name), Some(text.as_str()), "{name}");
+            assert!(text.contains("Not run"), "{name}: {text}");
+        }
+        // a block given twice, or not closed, is not extracted
+        let doc = format!("prose\n{}\ntable\n{}\n", begin("fig6"), end("fig6"));
+        assert_eq!(extract(&doc, "fig6"), Some("table\n"));
+        assert_eq!(extract(&format!("{doc}{doc}"), "fig6"), None);
+        assert_eq!(extract(&begin("fig6"), "fig6"), None);
+    }
 }

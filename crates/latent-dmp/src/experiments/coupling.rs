@@ -326,7 +326,7 @@ fn cartesian_run(
 /// Data set, fit or generation failures.
 pub fn run_arm(cfg: &CouplingArmConfig) -> Result<CouplingArmResult, ExperimentError> {
     let t0 = Instant::now();
-    if cfg.samples < 4 || (cfg.samples - 1) % 3 != 0 || cfg.substeps == 0 {
+    if cfg.samples < 4 || !(cfg.samples - 1).is_multiple_of(3) || cfg.substeps == 0 {
         return Err(ExperimentError::Config(format!(
             "coupling benchmark: samples = {} must be 3k + 1 ≥ 4 and substeps = {} ≥ 1",
             cfg.samples, cfg.substeps

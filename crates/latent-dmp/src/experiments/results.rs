@@ -650,6 +650,21 @@ pub struct ConvergenceMean {
 
 // The obstacle-avoidance benchmark's results ([`super::coupling`]).
 
+/// A scene metric that has no value (the movement could not be generated, or the swivel
+/// is undefined) is $\pm\infty$ in memory and `null` in JSON, which holds no infinities;
+/// these read `null` back as $+\infty$ (errors, ratios, speeds) or $-\infty$ (clearance).
+fn null_as_infinity<'de, D: serde::Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+    Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::INFINITY))
+}
+
+/// See [`null_as_infinity`].
+fn null_as_neg_infinity<'de, D: serde::Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+    Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::NEG_INFINITY))
+}
+
+/// A drawn scene: its label, the uncoupled and the coupled task-point paths (m).
+pub type ScenePaths = (String, Vec<[f64; 3]>, Vec<[f64; 3]>);
+
 /// One scene of one method.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct CouplingSceneRow {
@@ -668,16 +683,22 @@ pub struct CouplingSceneRow {
     /// Smallest clearance of the unperturbed movement (m, < 0: it collides).
     pub uncoupled_clearance: f64,
     /// Smallest clearance of the coupled movement (m).
+    #[serde(deserialize_with = "null_as_neg_infinity")]
     pub min_clearance: f64,
     /// Flange distance at $1.5\,T$ to the unperturbed movement's at $1.5\,T$ (m).
+    #[serde(deserialize_with = "null_as_infinity")]
     pub goal_error: f64,
     /// Largest swivel deviation (degrees; `inf` where undefined).
+    #[serde(deserialize_with = "null_as_infinity")]
     pub max_swivel_error_deg: f64,
     /// Largest tool-orientation error (degrees).
+    #[serde(deserialize_with = "null_as_infinity")]
     pub max_orientation_error_deg: f64,
     /// Coupled / unperturbed flange path length over $[0, 1.5\,T]$.
+    #[serde(deserialize_with = "null_as_infinity")]
     pub path_length_ratio: f64,
     /// Peak joint speed (rad/s).
+    #[serde(deserialize_with = "null_as_infinity")]
     pub peak_joint_velocity: f64,
     /// The sphere contains the start or the unperturbed end (the scene cannot be solved
     /// by any movement to that goal; excluded from the rates).
@@ -741,7 +762,7 @@ pub struct CouplingFigureScene {
     pub radius: f64,
     /// Per method: its name, the unperturbed and the coupled flange paths (rows of
     /// $(x, y, z)$, m).
-    pub paths: Vec<(String, Vec<[f64; 3]>, Vec<[f64; 3]>)>,
+    pub paths: Vec<ScenePaths>,
 }
 
 /// The arm obstacle-avoidance benchmark's result ([`super::coupling`]).

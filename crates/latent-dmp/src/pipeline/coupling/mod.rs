@@ -487,8 +487,8 @@ impl Coupler {
             for r in 0..3 {
                 let pc = self.jac_p[r * d + ch];
                 if pc != 0.0 {
-                    for k in 0..q {
-                        self.jac[r * q + k] += pc * jy[k];
+                    for (o, &v) in self.jac[r * q..(r + 1) * q].iter_mut().zip(jy) {
+                        *o += pc * v;
                     }
                 }
             }
