@@ -208,11 +208,12 @@ fn empty_results_say_not_run() {
 fn non_finite_numbers_are_shown_as_na_and_flagged() {
     let mut r = fixture();
     r.table2.push(Table2Row {
-        method: "gplvm".into(),
-        init: "custom".into(),
         e_m_js_mean: f64::NAN,
         e_m_js_std: f64::INFINITY,
-        ..Default::default()
+        ..Table2Row::empty(
+            latent_dmp::latent::Method::Gplvm,
+            latent_dmp::experiments::results::RowInit::None,
+        )
     });
     r.fig6[3].success_ratio = f64::NAN;
     r.fig6_margins[0].success_ratio = f64::INFINITY;
@@ -224,7 +225,7 @@ fn non_finite_numbers_are_shown_as_na_and_flagged() {
     let md = read(&dir.path().join("report.md"));
     assert!(md.contains("n/a ± n/a"), "NaN e_m^JS shown as n/a");
     assert!(
-        md.contains("table2\\[gplvm/custom\\].e_m_js_mean: not a number"),
+        md.contains("table2\\[gplvm/none\\].e_m_js_mean: not a number"),
         "flagged: {md}"
     );
     assert!(md.contains("fig9b.dmp_learned: 1 non-finite"));

@@ -332,10 +332,11 @@ fn write_fuzz_seeds() {
 
     let results = ReproduceResults {
         table2: vec![Table2Row {
-            method: "ss-gplvm".into(),
-            init: "lines".into(),
             e_m_js_mean: 0.02,
-            ..Table2Row::default()
+            ..Table2Row::empty(
+                latent_dmp::latent::Method::SsGplvm,
+                latent_dmp::init::Init::Lines.into(),
+            )
         }],
         ..ReproduceResults::default()
     };

@@ -190,10 +190,11 @@ mod tests {
         let mut r = ReproduceResults::default();
         assert!(non_finite(&r).is_empty());
         r.table2.push(Table2Row {
-            method: "gplvm".into(),
-            init: "lle".into(),
             e_m_js_std: f64::NAN,
-            ..Default::default()
+            ..Table2Row::empty(
+                latent_dmp::latent::Method::Gplvm,
+                latent_dmp::init::Init::Lle.into(),
+            )
         });
         r.fig9b.dmp_learned.push([0.0, f64::INFINITY, 0.0]);
         let found = non_finite(&r);

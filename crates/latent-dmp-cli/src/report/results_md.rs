@@ -10,7 +10,8 @@
 
 use latent_dmp::experiments::dmp_sensitivity::summarise;
 use latent_dmp::experiments::ground_truth::GroundTruthMean;
-use latent_dmp::experiments::results::ReproduceResults;
+use latent_dmp::experiments::results::{ReproduceResults, RowInit};
+use latent_dmp::latent::Method;
 use latent_dmp::pipeline::baselines::Score;
 
 use super::names::{fixed, init_label, mean_std, method_label, num, ordered_rows};
@@ -104,13 +105,17 @@ fn table2(r: &ReproduceResults) -> String {
     head.push("paper SS-GPLVM");
     let mut s = header(&head);
     for init in ["lines", "random", "pca", "isomap", "lle", "le"] {
-        if !r.table2.iter().any(|t| t.init == init) {
+        if !r.table2.iter().any(|t| t.init.name() == init) {
             continue;
         }
         let mut cells = vec![init.to_string()];
         for m in methods {
             cells.push(
-                match r.table2.iter().find(|t| t.method == m && t.init == init) {
+                match r
+                    .table2
+                    .iter()
+                    .find(|t| t.method.name() == m && t.init.name() == init)
+                {
                     Some(t) => {
                         let v = format!(
                             "{} ({})",
@@ -135,7 +140,7 @@ fn table2(r: &ReproduceResults) -> String {
         cells.push(
             r.table2
                 .iter()
-                .find(|t| t.method == "ss-gplvm" && t.init == init)
+                .find(|t| t.method.name() == "ss-gplvm" && t.init.name() == init)
                 .and_then(|t| t.paper_e_m_js_mean)
                 .map(num)
                 .unwrap_or_else(|| "–".into()),
@@ -147,7 +152,11 @@ fn table2(r: &ReproduceResults) -> String {
 
 /// The Table II rows without an initialisation (joint space, PCA, GTM) and every fit's stop.
 fn table2_other(r: &ReproduceResults) -> String {
-    let rows: Vec<_> = r.table2.iter().filter(|t| t.init == "none").collect();
+    let rows: Vec<_> = r
+        .table2
+        .iter()
+        .filter(|t| t.init.name() == "none")
+        .collect();
     if rows.is_empty() {
         return not_run("Table II's rows without an initialisation");
     }
@@ -161,7 +170,7 @@ fn table2_other(r: &ReproduceResults) -> String {
     ]);
     for t in rows {
         s.push_str(&row(&[
-            method_label(&t.method),
+            method_label(t.method.name()),
             t.latent_dim.to_string(),
             num(t.e_r_mean),
             mean_std(t.e_m_js_mean, t.e_m_js_std),
@@ -172,7 +181,7 @@ fn table2_other(r: &ReproduceResults) -> String {
     let family: Vec<_> = r
         .table2
         .iter()
-        .filter(|t| t.init != "none" && t.method != "ukr")
+        .filter(|t| t.init != RowInit::None && t.method != Method::Ukr)
         .collect();
     let at_limit = family
         .iter()
@@ -242,13 +251,13 @@ fn fig6(r: &ReproduceResults) -> String {
     head.extend(ws.iter().map(String::as_str));
     head.push("p");
     let mut s = header(&head);
-    for (m, i) in ordered_rows(r.fig6.iter().map(|e| (e.method.as_str(), e.init.as_str()))) {
+    for (m, i) in ordered_rows(r.fig6.iter().map(|e| (e.method.name(), e.init.name()))) {
         let mut cells = vec![m.clone(), i.clone()];
         for w in &widths {
             cells.push(
                 r.fig6
                     .iter()
-                    .find(|e| e.method == m && e.init == i && e.width == *w)
+                    .find(|e| e.method.name() == m && e.init.name() == i && e.width == *w)
                     .map(|e| fixed(e.success_ratio, 2))
                     .unwrap_or_else(|| "–".into()),
             );
@@ -256,7 +265,7 @@ fn fig6(r: &ReproduceResults) -> String {
         cells.push(
             r.fig6_pvalues
                 .iter()
-                .find(|p| p.method == m && p.init == i)
+                .find(|p| p.method.name() == m && p.init.name() == i)
                 .map(|p| num(p.p_value))
                 .unwrap_or_else(|| "–".into()),
         );
@@ -317,7 +326,7 @@ fn ground_truth(r: &ReproduceResults) -> String {
     let reference = |set: &str| -> Option<&GroundTruthMean> {
         g.means
             .iter()
-            .find(|m| m.set == set && m.method == "ss-gplvm" && m.init == "lines")
+            .find(|m| m.set == set && m.method.as_str() == "ss-gplvm" && m.init.as_str() == "lines")
             .or_else(|| g.means.iter().find(|m| m.set == set))
     };
     // model rows: every method × init, in order of first appearance
@@ -340,7 +349,7 @@ fn ground_truth(r: &ReproduceResults) -> String {
             let m = g
                 .means
                 .iter()
-                .find(|m| m.set == *set && m.method == method && m.init == init);
+                .find(|m| m.set == *set && m.method.as_str() == method && m.init.as_str() == init);
             c.extend(score_cells(m.map(|m| &m.task)));
         }
         s.push_str(&row(&c));
@@ -427,7 +436,7 @@ fn variants(r: &ReproduceResults) -> String {
     let defaults: Vec<&GroundTruthMean> = g
         .means
         .iter()
-        .filter(|m| m.method == "ss-gplvm" && m.init == "lines")
+        .filter(|m| m.method.as_str() == "ss-gplvm" && m.init.as_str() == "lines")
         .collect();
     let Some(first) = defaults.first().filter(|m| !m.variants.is_empty()) else {
         return not_run("the task-request variants of the default fit");

@@ -220,11 +220,7 @@ fn table2(doc: &mut Document, r: &ReproduceResults, figures: &[FigureFiles]) {
         not_run(doc, "Table II (punch experiments)");
         return;
     }
-    let rows = ordered_rows(
-        r.table2
-            .iter()
-            .map(|t| (t.method.as_str(), t.init.as_str())),
-    );
+    let rows = ordered_rows(r.table2.iter().map(|t| (t.method.name(), t.init.name())));
     let header = [
         "method",
         "init",
@@ -244,7 +240,11 @@ fn table2(doc: &mut Document, r: &ReproduceResults, figures: &[FigureFiles]) {
     align.push(Align::Left);
     let body = rows
         .iter()
-        .filter_map(|(m, i)| r.table2.iter().find(|t| &t.method == m && &t.init == i))
+        .filter_map(|(m, i)| {
+            r.table2
+                .iter()
+                .find(|t| t.method.name() == *m && t.init.name() == *i)
+        })
         .map(|t| {
             let paper = t.paper_e_m_js_mean.map(num).unwrap_or_else(|| "–".into());
             let ratio = match t.paper_e_m_js_mean {
@@ -259,8 +259,8 @@ fn table2(doc: &mut Document, r: &ReproduceResults, figures: &[FigureFiles]) {
                 fit.push(t.stop_reason.clone());
             }
             vec![
-                lit(method_label(&t.method)),
-                lit(init_label(&t.init)),
+                lit(method_label(t.method.name())),
+                lit(init_label(t.init.name())),
                 lit(t.latent_dim.to_string()),
                 lit(mean_std(t.e_r_mean, t.e_r_std)),
                 lit(num(t.e_r_median)),
@@ -292,14 +292,14 @@ fn table2(doc: &mut Document, r: &ReproduceResults, figures: &[FigureFiles]) {
         },
     );
     // Our per-method ranges, to set beside the paper's.
-    let methods = ordered_methods(r.table2.iter().map(|t| t.method.as_str()));
+    let methods = ordered_methods(r.table2.iter().map(|t| t.method.name()));
     let ranges: Vec<String> = methods
         .iter()
         .map(|m| {
             let v: Vec<f64> = r
                 .table2
                 .iter()
-                .filter(|t| &t.method == m)
+                .filter(|t| t.method.name() == *m)
                 .map(|t| t.e_m_js_mean)
                 .filter(|v| v.is_finite())
                 .collect();
@@ -408,7 +408,7 @@ fn convergence(doc: &mut Document, r: &ReproduceResults) {
     let cells = ordered_rows(
         c.rows
             .iter()
-            .map(|x| (x.row.method.as_str(), x.row.init.as_str())),
+            .map(|x| (x.row.method.name(), x.row.init.name())),
     );
     let mut header = vec!["method".to_string(), "init".into()];
     header.extend(stops.iter().map(|&l| stop_label(l)));
@@ -419,10 +419,9 @@ fn convergence(doc: &mut Document, r: &ReproduceResults) {
         .map(|(m, i)| {
             let mut row = vec![lit(method_label(m)), lit(init_label(i))];
             row.extend(stops.iter().map(|&limit| {
-                let cell = c
-                    .rows
-                    .iter()
-                    .find(|x| &x.row.method == m && &x.row.init == i && x.limit == limit);
+                let cell = c.rows.iter().find(|x| {
+                    &x.row.method.name() == m && &x.row.init.name() == i && x.limit == limit
+                });
                 lit(cell.map_or("–".into(), |x| match limit {
                     None => format!("{} ({} it.)", num(x.row.e_m_js_mean), x.iterations),
                     Some(_) => num(x.row.e_m_js_mean),
@@ -449,7 +448,7 @@ fn fig6(doc: &mut Document, r: &ReproduceResults, figures: &[FigureFiles]) {
         not_run(doc, "Fig. 6 (arm experiment)");
         return;
     }
-    let rows = ordered_rows(r.fig6.iter().map(|e| (e.method.as_str(), e.init.as_str())));
+    let rows = ordered_rows(r.fig6.iter().map(|e| (e.method.name(), e.init.name())));
     let mut widths: Vec<usize> = r.fig6.iter().map(|e| e.width).collect();
     widths.sort_unstable();
     widths.dedup();
@@ -468,7 +467,7 @@ fn fig6(doc: &mut Document, r: &ReproduceResults, figures: &[FigureFiles]) {
                 let cell = r
                     .fig6
                     .iter()
-                    .find(|e| &e.method == m && &e.init == i && e.width == *w);
+                    .find(|e| e.method.name() == *m && e.init.name() == *i && e.width == *w);
                 row.push(lit(match cell {
                     Some(e) => {
                         if e.success_ratio.is_finite() {
@@ -487,7 +486,7 @@ fn fig6(doc: &mut Document, r: &ReproduceResults, figures: &[FigureFiles]) {
             let p = r
                 .fig6_pvalues
                 .iter()
-                .find(|p| &p.method == m && &p.init == i);
+                .find(|p| p.method.name() == *m && p.init.name() == *i);
             row.push(match p {
                 Some(p) if p.p_value.is_finite() && p.p_value < 0.05 => {
                     Rich(vec![super::document::Inline::Strong(num(p.p_value))])
@@ -514,12 +513,12 @@ fn fig6(doc: &mut Document, r: &ReproduceResults, figures: &[FigureFiles]) {
         let v: Vec<f64> = r
             .fig6
             .iter()
-            .filter(|e| e.method == m && e.width <= 5 && e.success_ratio.is_finite())
+            .filter(|e| e.method.name() == m && e.width <= 5 && e.success_ratio.is_finite())
             .map(|e| e.success_ratio)
             .collect();
         (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64)
     };
-    let methods = ordered_methods(r.fig6.iter().map(|e| e.method.as_str()));
+    let methods = ordered_methods(r.fig6.iter().map(|e| e.method.name()));
     let ours: Vec<String> = methods
         .iter()
         .filter_map(|m| up_to_5(m).map(|v| format!("{} {:.2}", method_label(m), v)))
@@ -587,9 +586,9 @@ fn floor(doc: &mut Document, r: &ReproduceResults) {
         return;
     }
     doc.heading(3, "Reproduction floor", "floor");
-    let mut keys: Vec<(String, String)> = Vec::new();
+    let mut keys = Vec::new();
     for e in &r.fig6_floor {
-        let k = (e.method.clone(), e.init.clone());
+        let k = (e.method, e.init);
         if !keys.contains(&k) {
             keys.push(k);
         }
@@ -607,7 +606,7 @@ fn floor(doc: &mut Document, r: &ReproduceResults) {
             let cells: Vec<_> = r
                 .fig6_floor
                 .iter()
-                .filter(|e| &e.method == m && &e.init == i)
+                .filter(|e| e.method == *m && e.init == *i)
                 .collect();
             let n: usize = cells.iter().map(|e| e.n_trials).sum();
             let ok: f64 = cells
@@ -615,8 +614,8 @@ fn floor(doc: &mut Document, r: &ReproduceResults) {
                 .map(|e| e.success_ratio * e.n_trials as f64)
                 .sum();
             vec![
-                lit(method_label(m)),
-                lit(i.clone()),
+                lit(method_label(m.name())),
+                lit(i.to_string()),
                 lit(fixed(if n == 0 { 0.0 } else { ok / n as f64 }, 2)),
                 lit(n.to_string()),
             ]
@@ -774,7 +773,7 @@ fn latent_figures(doc: &mut Document, r: &ReproduceResults, figures: &[FigureFil
             .map(|m| {
                 format!(
                     "{} (e_m^JS = {})",
-                    row_label(&m.method, &m.init),
+                    row_label(m.method.name(), m.init.name()),
                     num(m.e_m_js_mean)
                 )
             })
@@ -993,7 +992,11 @@ fn dmp_sensitivity(doc: &mut Document, r: &ReproduceResults, figures: &[FigureFi
     let objectives: Vec<String> = ["gplvm", "gplvm-back", "gpdm", "ss-gplvm"]
         .iter()
         .filter_map(|m| {
-            let row = |i: &str| r.table2.iter().find(|t| t.method == *m && t.init == i);
+            let row = |i: &str| {
+                r.table2
+                    .iter()
+                    .find(|t| t.method.name() == *m && t.init.name() == i)
+            };
             let (l, x) = (row("lines")?, row("random")?);
             Some(format!(
                 "{}: random {} (e_m^JS {}) against lines {} ({})",

@@ -13,7 +13,7 @@
 //! demonstrations are not scored (that would be extrapolation).
 
 use super::modulation::{self, endpoints, lerp};
-use super::results::{Fig2, Fig5, Fig6Entry, Fig6MarginEntry, Fig6PValue, P2};
+use super::results::{Fig2, Fig5, Fig6Entry, Fig6MarginEntry, Fig6PValue, P2, RowInit};
 use super::{ExperimentError, Progress, job_seed};
 use crate::dmp::DmpParams;
 use crate::eval::paired_t_test_greater;
@@ -93,8 +93,8 @@ pub fn demo_indices(n: usize, w: usize, o: usize) -> Vec<usize> {
 pub struct ArmJob {
     /// Method.
     pub method: Method,
-    /// Init name (`none` where the method takes none).
-    pub init: String,
+    /// Initialisation (none where the method takes none).
+    pub init: RowInit,
     /// Width.
     pub width: usize,
     /// Offset.
@@ -162,11 +162,7 @@ pub fn run_job(
     }
     Ok(ArmJob {
         method: spec.method,
-        init: if spec.method.uses_init() {
-            spec.init.name().to_string()
-        } else {
-            "none".to_string()
-        },
+        init: RowInit::of(spec.method, spec.init),
         width,
         offset,
         errors,
@@ -254,14 +250,14 @@ pub type Fig6Summary = (
 
 /// Fig. 6 cells, p-values and the margin sensitivity from the jobs.
 pub fn summarise(jobs: &[ArmJob], cfg: &ArmConfig) -> Result<Fig6Summary, ExperimentError> {
-    let mut keys: Vec<(Method, String)> = Vec::new();
+    let mut keys: Vec<(Method, RowInit)> = Vec::new();
     for j in jobs {
-        let k = (j.method, j.init.clone());
+        let k = (j.method, j.init);
         if !keys.contains(&k) {
             keys.push(k);
         }
     }
-    let ratio = |m: Method, init: &str, w: usize, margins: &SuccessMargins| {
+    let ratio = |m: Method, init: RowInit, w: usize, margins: &SuccessMargins| {
         let errs: Vec<&TrajectoryErrors> = jobs
             .iter()
             .filter(|j| j.method == m && j.init == init && j.width == w)
@@ -289,8 +285,8 @@ pub fn summarise(jobs: &[ArmJob], cfg: &ArmConfig) -> Result<Fig6Summary, Experi
                 .collect();
             let ok = demos.iter().filter(|e| e.within(&cfg.margins)).count();
             floor.push(Fig6Entry {
-                method: m.name().to_string(),
-                init: init.clone(),
+                method: *m,
+                init: *init,
                 width: w,
                 success_ratio: if demos.is_empty() {
                     0.0
@@ -299,10 +295,10 @@ pub fn summarise(jobs: &[ArmJob], cfg: &ArmConfig) -> Result<Fig6Summary, Experi
                 },
                 n_trials: demos.len(),
             });
-            let (r, n) = ratio(*m, init, w, &cfg.margins);
+            let (r, n) = ratio(*m, *init, w, &cfg.margins);
             fig6.push(Fig6Entry {
-                method: m.name().to_string(),
-                init: init.clone(),
+                method: *m,
+                init: *init,
                 width: w,
                 success_ratio: r,
                 n_trials: n,
@@ -310,10 +306,10 @@ pub fn summarise(jobs: &[ArmJob], cfg: &ArmConfig) -> Result<Fig6Summary, Experi
             for &s in &cfg.margin_scales {
                 margins.push(Fig6MarginEntry {
                     margin_scale: s,
-                    method: m.name().to_string(),
-                    init: init.clone(),
+                    method: *m,
+                    init: *init,
                     width: w,
-                    success_ratio: ratio(*m, init, w, &scaled(&cfg.margins, s)).0,
+                    success_ratio: ratio(*m, *init, w, &scaled(&cfg.margins, s)).0,
                 });
             }
         }
@@ -321,7 +317,7 @@ pub fn summarise(jobs: &[ArmJob], cfg: &ArmConfig) -> Result<Fig6Summary, Experi
     let joint: Vec<f64> = cfg
         .widths
         .iter()
-        .map(|&w| ratio(Method::Joint, "none", w, &cfg.margins).0)
+        .map(|&w| ratio(Method::Joint, RowInit::None, w, &cfg.margins).0)
         .collect();
     let mut pvalues = Vec::new();
     for (m, init) in &keys {
@@ -331,7 +327,7 @@ pub fn summarise(jobs: &[ArmJob], cfg: &ArmConfig) -> Result<Fig6Summary, Experi
         let r: Vec<f64> = cfg
             .widths
             .iter()
-            .map(|&w| ratio(*m, init, w, &cfg.margins).0)
+            .map(|&w| ratio(*m, *init, w, &cfg.margins).0)
             .collect();
         let p = if r.len() >= 2 {
             paired_t_test_greater(&r, &joint)?
@@ -339,8 +335,8 @@ pub fn summarise(jobs: &[ArmJob], cfg: &ArmConfig) -> Result<Fig6Summary, Experi
             f64::NAN
         };
         pvalues.push(Fig6PValue {
-            method: m.name().to_string(),
-            init: init.clone(),
+            method: *m,
+            init: *init,
             p_value: p,
         });
     }

@@ -209,7 +209,7 @@ fn means(
             let limit = (j < n_limits).then(|| stops[j]);
             let sel: Vec<&ConvergenceRow> = rows
                 .iter()
-                .filter(|r| r.limit == limit && (name == "all" || &r.row.method == name))
+                .filter(|r| r.limit == limit && (name == "all" || r.row.method.name() == name))
                 .collect();
             let n = sel.len().max(1) as f64;
             let avg =

@@ -36,7 +36,7 @@ use super::results::DmpSensitivityRow;
 use super::{ExperimentError, Progress, map_collect};
 use crate::dmp::{Derivatives, DmpParams};
 use crate::eval::{Summary, column_variance, nmse_per_dim, varying_dims};
-use crate::latent::LatentModel;
+use crate::latent::{LatentModel, Method};
 
 /// The derivative estimators of the study.
 pub fn estimators() -> Vec<Derivatives> {
@@ -150,8 +150,8 @@ pub fn study(
             width_overlap: params.width_overlap,
             substeps: params.substeps,
             degenerate_rel: params.degenerate_rel,
-            method: fit.method.name().to_string(),
-            init: fit.init.clone(),
+            method: fit.method,
+            init: fit.init,
             latent_dim: fit.model.latent_dim(),
             e_m_js_mean: js.mean,
             e_m_js_median: js.median,
@@ -232,11 +232,11 @@ pub fn summarise(rows: &[DmpSensitivityRow]) -> Vec<ConfigSummary> {
         .map(|k| {
             let of: Vec<&DmpSensitivityRow> = rows.iter().filter(|r| key(r) == k).collect();
             let ss: Vec<&&DmpSensitivityRow> =
-                of.iter().filter(|r| r.method == "ss-gplvm").collect();
+                of.iter().filter(|r| r.method == Method::SsGplvm).collect();
             let ss_js: Vec<f64> = ss.iter().map(|r| r.e_m_js_mean).collect();
             let standard: Vec<f64> = of
                 .iter()
-                .filter(|r| matches!(r.method.as_str(), "gplvm" | "gplvm-back" | "gpdm"))
+                .filter(|r| matches!(r.method, Method::Gplvm | Method::GplvmBack | Method::Gpdm))
                 .map(|r| r.e_m_js_mean)
                 .collect();
             let first = of[0];
@@ -253,7 +253,7 @@ pub fn summarise(rows: &[DmpSensitivityRow]) -> Vec<ConfigSummary> {
                 standard_mean: mean(&standard),
                 joint: of
                     .iter()
-                    .find(|r| r.method == "joint")
+                    .find(|r| r.method == Method::Joint)
                     .map(|r| r.e_m_js_mean),
                 ss_reproduction: mean(&ss.iter().map(|r| r.reproduction_nmse).collect::<Vec<_>>()),
             }
@@ -286,8 +286,8 @@ mod tests {
             width_overlap: 0.8,
             substeps: 4,
             degenerate_rel: 0.01,
-            method: method.into(),
-            init: init.into(),
+            method: method.parse().unwrap(),
+            init: init.parse().unwrap(),
             latent_dim: 2,
             e_m_js_mean: js,
             e_m_js_median: js,

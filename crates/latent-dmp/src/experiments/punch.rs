@@ -9,8 +9,8 @@
 
 use super::modulation::{self, ModulationErrors, endpoints, lerp};
 use super::results::{
-    Fig9aEntry, Fig9b, HandTrajectory, Interpolant, LatentMap, LatentScatter, P2, P3, Table2Row,
-    VarianceGrid,
+    Fig9aEntry, Fig9b, HandTrajectory, Interpolant, LatentMap, LatentScatter, P2, P3, RowInit,
+    Table2Row, VarianceGrid,
 };
 use super::{ExperimentError, Progress, job_seed};
 use crate::dmp::DmpParams;
@@ -85,24 +85,24 @@ impl Default for PunchConfig {
 }
 
 /// The paper's Table II e_m^JS means (method, init) → value.
-pub fn paper_table2(method: Method, init: &str) -> Option<f64> {
+pub fn paper_table2(method: Method, init: RowInit) -> Option<f64> {
     let col = match method {
         Method::Gplvm => 0,
         Method::GplvmBack => 1,
         Method::Gpdm => 2,
         Method::SsGplvm => 3,
-        Method::Joint => return (init == "none").then_some(0.75),
-        Method::Pca => return (init == "none").then_some(5.38),
+        Method::Joint => return (init == RowInit::None).then_some(0.75),
+        Method::Pca => return (init == RowInit::None).then_some(5.38),
         _ => return None,
     };
     let row: [f64; 4] = match init {
-        "lines" => [0.233, 0.521, 0.241, 0.022],
-        "random" => [2.080, 0.324, 12.461, 0.037],
-        "pca" => [0.649, 0.422, 0.541, 0.058],
-        "isomap" => [0.221, 0.748, 0.411, 0.040],
-        "lle" => [1.304, 0.459, 1.043, 0.019],
-        "le" => [0.708, 0.894, 0.419, 0.023],
-        _ => return None,
+        RowInit::None => return None,
+        RowInit::Init(Init::Lines) => [0.233, 0.521, 0.241, 0.022],
+        RowInit::Init(Init::Random) => [2.080, 0.324, 12.461, 0.037],
+        RowInit::Init(Init::Pca) => [0.649, 0.422, 0.541, 0.058],
+        RowInit::Init(Init::Isomap) => [0.221, 0.748, 0.411, 0.040],
+        RowInit::Init(Init::Lle) => [1.304, 0.459, 1.043, 0.019],
+        RowInit::Init(Init::Le) => [0.708, 0.894, 0.419, 0.023],
     };
     Some(row[col])
 }
@@ -111,8 +111,8 @@ pub fn paper_table2(method: Method, init: &str) -> Option<f64> {
 pub struct PunchFit {
     /// Method.
     pub method: Method,
-    /// Init name (`none` where the method takes none).
-    pub init: String,
+    /// Initialisation (none where the method takes none).
+    pub init: RowInit,
     /// The fitted model.
     pub model: AnyModel,
     /// Its errors.
@@ -131,8 +131,8 @@ impl PunchFit {
         let (collapsed, stop_reason, objective) =
             (report.collapsed, report.stop_name(), report.objective);
         Ok(Table2Row {
-            method: self.method.name().to_string(),
-            init: self.init.clone(),
+            method: self.method,
+            init: self.init,
             latent_dim: self.model.latent_dim(),
             e_r_mean: er.mean,
             e_r_std: er.std,
@@ -146,7 +146,7 @@ impl PunchFit {
             collapsed,
             stop_reason,
             objective,
-            paper_e_m_js_mean: paper_table2(self.method, &self.init),
+            paper_e_m_js_mean: paper_table2(self.method, self.init),
         })
     }
 }
@@ -179,11 +179,7 @@ pub(crate) fn evaluate(
     let errors = modulation::modulation_errors(&model, &data.seqs, &cfg.dmp, var, mask, None)?;
     Ok(PunchFit {
         method: spec.method,
-        init: if spec.method.uses_init() {
-            spec.init.name().to_string()
-        } else {
-            "none".to_string()
-        },
+        init: RowInit::of(spec.method, spec.init),
         model,
         errors,
         seconds,
@@ -301,13 +297,18 @@ fn to_p2(m: &DMatrix<f64>) -> Vec<P2> {
 }
 
 /// Latent points of a model as a coloured scatter.
-pub fn scatter(z: &DMatrix<f64>, seqs: &Sequences, labels: &[String], init: &str) -> LatentScatter {
+pub fn scatter(
+    z: &DMatrix<f64>,
+    seqs: &Sequences,
+    labels: &[String],
+    init: RowInit,
+) -> LatentScatter {
     let mut sequence = Vec::with_capacity(z.nrows());
     for s in 0..seqs.n_seq() {
         sequence.extend(std::iter::repeat_n(s, seqs.lengths()[s]));
     }
     LatentScatter {
-        init: init.to_string(),
+        init,
         points: to_p2(z),
         sequence,
         labels: labels.to_vec(),
@@ -367,10 +368,10 @@ pub fn latent_map(fit: &PunchFit, data: &PunchData, dmp: &DmpParams, grid_n: usi
         .map(|s| s.mean)
         .unwrap_or(f64::NAN);
     LatentMap {
-        method: fit.method.name().to_string(),
-        init: fit.init.clone(),
+        method: fit.method,
+        init: fit.init,
         e_m_js_mean: js,
-        scatter: scatter(z, &data.seqs, &data.labels, &fit.init),
+        scatter: scatter(z, &data.seqs, &data.labels, fit.init),
         learned: learned_traj,
         modulated,
         grid: VarianceGrid {

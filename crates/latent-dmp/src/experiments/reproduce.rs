@@ -18,7 +18,7 @@ use super::coupling::CouplingArmConfig;
 use super::ground_truth::{self, GroundTruthConfig};
 use super::punch::{self, PunchConfig, PunchData, PunchFit};
 use super::results::{
-    LatentScatter, NO_INIT, RESULTS_FORMAT_VERSION, ReproduceResults, RunConfig, Table2Row, Timing,
+    LatentScatter, RESULTS_FORMAT_VERSION, ReproduceResults, RowInit, RunConfig, Table2Row, Timing,
 };
 use super::{ExperimentError, Phase, Progress, dmp_sensitivity, findings};
 use crate::init::Init;
@@ -275,7 +275,7 @@ pub fn reproduce(
             j.method == m
                 && j.width == fig_w
                 && j.offset == 0
-                && (j.init == Init::Lines.name() || j.init == NO_INIT)
+                && matches!(j.init, RowInit::Init(Init::Lines) | RowInit::None)
         })
     };
     let fig2 = match (pick(Method::Joint), pick(Method::SsGplvm)) {
@@ -393,7 +393,7 @@ fn fig8_fits<'a>(
     let js = |f: &PunchFit| {
         table2
             .iter()
-            .find(|r| r.method == f.method.name() && r.init == f.init)
+            .find(|r| r.method == f.method && r.init == f.init)
             .map_or(f64::INFINITY, |r| r.e_m_js_mean)
     };
     let best_gplvm = fits
@@ -402,7 +402,7 @@ fn fig8_fits<'a>(
         .min_by(|a, b| js(a).total_cmp(&js(b)));
     let ss_lines = fits
         .iter()
-        .find(|f| f.method == Method::SsGplvm && f.init == Init::Lines.name())
+        .find(|f| f.method == Method::SsGplvm && f.init == RowInit::Init(Init::Lines))
         .or_else(|| fits.iter().find(|f| f.method == Method::SsGplvm));
     (best_gplvm, ss_lines)
 }
@@ -455,7 +455,7 @@ fn fig7(data: &PunchData, seed: u64) -> Result<Vec<LatentScatter>, ExperimentErr
             seed,
         )
         .map_err(FitError::from)?;
-        out.push(punch::scatter(&z, &data.seqs, &data.labels, init.name()));
+        out.push(punch::scatter(&z, &data.seqs, &data.labels, init.into()));
     }
     Ok(out)
 }

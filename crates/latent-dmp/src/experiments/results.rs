@@ -22,6 +22,86 @@ pub const RESULTS_FORMAT_VERSION: u32 = 1;
 /// The init name of a row whose method takes no initialisation (`joint`, `pca`, `gtm`).
 pub const NO_INIT: &str = "none";
 
+/// The initialisation of a result row: one of the paper's six, or none for a method that
+/// takes none (`joint`, `pca`, `gtm`). Written in `results.json` as the initialisation's
+/// name or [`NO_INIT`].
+///
+/// # Example
+/// ```
+/// use latent_dmp::experiments::results::RowInit;
+/// use latent_dmp::init::Init;
+/// use latent_dmp::latent::Method;
+/// assert_eq!(RowInit::of(Method::Pca, Init::Lines), RowInit::None);
+/// assert_eq!(RowInit::of(Method::SsGplvm, Init::Lines).name(), "lines");
+/// assert_eq!("none".parse::<RowInit>().unwrap(), RowInit::None);
+/// assert_eq!(serde_json::to_string(&RowInit::Init(Init::Le)).unwrap(), "\"le\"");
+/// ```
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum RowInit {
+    /// The method takes no initialisation.
+    #[default]
+    None,
+    /// One of the paper's initialisations.
+    Init(crate::init::Init),
+}
+
+impl RowInit {
+    /// `init` where `method` takes one, else [`RowInit::None`].
+    pub fn of(method: crate::latent::Method, init: crate::init::Init) -> Self {
+        if method.uses_init() {
+            Self::Init(init)
+        } else {
+            Self::None
+        }
+    }
+
+    /// The name in files: the initialisation's, or [`NO_INIT`].
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::None => NO_INIT,
+            Self::Init(i) => i.name(),
+        }
+    }
+}
+
+impl From<crate::init::Init> for RowInit {
+    fn from(i: crate::init::Init) -> Self {
+        Self::Init(i)
+    }
+}
+
+impl std::fmt::Display for RowInit {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl std::str::FromStr for RowInit {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        if s == NO_INIT {
+            Ok(Self::None)
+        } else {
+            s.parse()
+                .map(Self::Init)
+                .map_err(|e| format!("{e} or {NO_INIT}"))
+        }
+    }
+}
+
+impl Serialize for RowInit {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(self.name())
+    }
+}
+
+impl<'de> Deserialize<'de> for RowInit {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let s = String::deserialize(d)?;
+        s.parse().map_err(serde::de::Error::custom)
+    }
+}
+
 /// A 2-D point `[x, y]`.
 pub type P2 = [f64; 2];
 /// A 3-D point `[x, y, z]`.
@@ -94,7 +174,7 @@ pub struct ReproduceResults {
 }
 
 /// One (DMP parameter set, fitted punch model) cell of the DMP sensitivity study.
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct DmpSensitivityRow {
     /// Derivative estimator ([`Derivatives::name`](crate::dmp::Derivatives::name)).
     pub derivatives: String,
@@ -107,9 +187,9 @@ pub struct DmpSensitivityRow {
     /// Relative degenerate-dimension threshold.
     pub degenerate_rel: f64,
     /// Latent method.
-    pub method: String,
+    pub method: crate::latent::Method,
     /// Initialisation (`none` where the method takes none).
-    pub init: String,
+    pub init: RowInit,
     /// Latent dimension (PCA appears with 2 and 10).
     pub latent_dim: usize,
     /// Mean $e_m^{JS}$ over data dimensions and ordered pairs.
@@ -194,9 +274,9 @@ fn default_gpy_seconds_per_fit() -> f64 {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Fig6Entry {
     /// Method name.
-    pub method: String,
+    pub method: crate::latent::Method,
     /// Init name.
-    pub init: String,
+    pub init: RowInit,
     /// Interpolation width (number of skipped movements between two demonstrations).
     pub width: usize,
     /// Fraction of interpolated movements scored successful.
@@ -209,9 +289,9 @@ pub struct Fig6Entry {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Fig6PValue {
     /// Method name.
-    pub method: String,
+    pub method: crate::latent::Method,
     /// Init name.
-    pub init: String,
+    pub init: RowInit,
     /// p-value of H0 "mean ratio ≤ joint space's" (one-sided paired t-test over widths).
     pub p_value: f64,
 }
@@ -222,9 +302,9 @@ pub struct Fig6MarginEntry {
     /// Factor applied to every success margin.
     pub margin_scale: f64,
     /// Method name.
-    pub method: String,
+    pub method: crate::latent::Method,
     /// Init name.
-    pub init: String,
+    pub init: RowInit,
     /// Interpolation width.
     pub width: usize,
     /// Success ratio under the scaled margins.
@@ -232,12 +312,12 @@ pub struct Fig6MarginEntry {
 }
 
 /// One row of Table II.
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Table2Row {
     /// Method name.
-    pub method: String,
+    pub method: crate::latent::Method,
     /// Init name.
-    pub init: String,
+    pub init: RowInit,
     /// Latent dimension.
     pub latent_dim: usize,
     /// Reconstruction error e_r: mean nMSE.
@@ -266,6 +346,39 @@ pub struct Table2Row {
     pub objective: f64,
     /// The paper's e_m^JS mean for this cell, where it reports one.
     pub paper_e_m_js_mean: Option<f64>,
+}
+
+impl Table2Row {
+    /// A row of `method` and `init` with every error 0, no stop reason and no paper value
+    /// (to be filled in).
+    ///
+    /// # Example
+    /// ```
+    /// use latent_dmp::experiments::results::{RowInit, Table2Row};
+    /// use latent_dmp::latent::Method;
+    /// let row = Table2Row { e_m_js_mean: 0.02, ..Table2Row::empty(Method::Pca, RowInit::None) };
+    /// assert_eq!((row.method.name(), row.init.name()), ("pca", "none"));
+    /// ```
+    pub fn empty(method: crate::latent::Method, init: RowInit) -> Self {
+        Self {
+            method,
+            init,
+            latent_dim: 0,
+            e_r_mean: 0.0,
+            e_r_std: 0.0,
+            e_r_median: 0.0,
+            e_m_ls_mean: 0.0,
+            e_m_ls_std: 0.0,
+            e_m_ls_median: 0.0,
+            e_m_js_mean: 0.0,
+            e_m_js_std: 0.0,
+            e_m_js_median: 0.0,
+            collapsed: false,
+            stop_reason: String::new(),
+            objective: 0.0,
+            paper_e_m_js_mean: None,
+        }
+    }
 }
 
 /// One point of Fig. 9(a).
@@ -350,7 +463,7 @@ pub struct Fig5 {
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct LatentScatter {
     /// Init name.
-    pub init: String,
+    pub init: RowInit,
     /// Latent points (first two dimensions).
     pub points: Vec<P2>,
     /// Sequence index of each point.
@@ -360,12 +473,12 @@ pub struct LatentScatter {
 }
 
 /// A latent space with DMP trajectories and the GP predictive variance (Fig. 8).
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct LatentMap {
     /// Method name.
-    pub method: String,
+    pub method: crate::latent::Method,
     /// Init name.
-    pub init: String,
+    pub init: RowInit,
     /// e_m^JS of this model (why it was chosen).
     pub e_m_js_mean: f64,
     /// Latent points and their sequences.
@@ -611,7 +724,7 @@ pub struct Convergence {
 }
 
 /// Table II's errors of one cell at one stop.
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ConvergenceRow {
     /// The iteration limit, or `None` for the tolerance stop.
     pub limit: Option<usize>,

@@ -34,7 +34,7 @@ pub(crate) fn build(r: &ReproduceResults) -> Option<Fig6Plot> {
     if r.fig6.is_empty() {
         return None;
     }
-    let rows = ordered_rows(r.fig6.iter().map(|e| (e.method.as_str(), e.init.as_str())));
+    let rows = ordered_rows(r.fig6.iter().map(|e| (e.method.name(), e.init.name())));
     let mut widths: Vec<usize> = r.fig6.iter().map(|e| e.width).collect();
     widths.sort_unstable();
     widths.dedup();
@@ -46,7 +46,7 @@ pub(crate) fn build(r: &ReproduceResults) -> Option<Fig6Plot> {
                 .map(|w| {
                     r.fig6
                         .iter()
-                        .find(|e| &e.method == m && &e.init == i && e.width == *w)
+                        .find(|e| e.method.name() == *m && e.init.name() == *i && e.width == *w)
                         .map(|e| e.success_ratio)
                 })
                 .collect()
@@ -57,7 +57,7 @@ pub(crate) fn build(r: &ReproduceResults) -> Option<Fig6Plot> {
             .map(|(m, i)| {
                 r.fig6_pvalues
                     .iter()
-                    .find(|p| &p.method == m && &p.init == i)
+                    .find(|p| p.method.name() == *m && p.init.name() == *i)
                     .map(|p| p.p_value)
             })
             .collect()

@@ -33,7 +33,7 @@ pub(crate) fn method_means(r: &ReproduceResults) -> Vec<(String, Vec<(f64, f64)>
         .collect();
     scales.sort_by(f64::total_cmp);
     scales.dedup();
-    ordered_methods(r.fig6_margins.iter().map(|e| e.method.as_str()))
+    ordered_methods(r.fig6_margins.iter().map(|e| e.method.name()))
         .into_iter()
         .map(|m| {
             let pts = scales
@@ -42,7 +42,7 @@ pub(crate) fn method_means(r: &ReproduceResults) -> Vec<(String, Vec<(f64, f64)>
                     let v: Vec<f64> = r
                         .fig6_margins
                         .iter()
-                        .filter(|e| e.method == m && e.margin_scale == s)
+                        .filter(|e| e.method.name() == m && e.margin_scale == s)
                         .map(|e| e.success_ratio)
                         .filter(|v| v.is_finite())
                         .collect();

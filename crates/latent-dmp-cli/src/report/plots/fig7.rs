@@ -80,7 +80,7 @@ impl Plot for Fig7Plot<'_> {
             ext.add_all(&s.points);
             let (xr, yr) = ext.ranges(0.08);
             let mut chart = ChartBuilder::on(area)
-                .caption(init_label(&s.init), font(17))
+                .caption(init_label(s.init.name()), font(17))
                 .margin(10)
                 .x_label_area_size(30)
                 .y_label_area_size(45)

@@ -84,7 +84,7 @@ impl Plot for Fig8Plot<'_> {
                 .caption(
                     format!(
                         "{letter} {}, e_m^JS = {}",
-                        row_label(&m.method, &m.init),
+                        row_label(m.method.name(), m.init.name()),
                         num(m.e_m_js_mean)
                     ),
                     font(16),

@@ -20,16 +20,15 @@ pub(crate) fn build(r: &ReproduceResults) -> Option<Table2Plot> {
     if r.table2.is_empty() {
         return None;
     }
-    let methods = ordered_methods(r.table2.iter().map(|t| t.method.as_str()));
-    let rows = ordered_rows(
-        r.table2
-            .iter()
-            .map(|t| (t.method.as_str(), t.init.as_str())),
-    );
+    let methods = ordered_methods(r.table2.iter().map(|t| t.method.name()));
+    let rows = ordered_rows(r.table2.iter().map(|t| (t.method.name(), t.init.name())));
     let bars = rows
         .iter()
         .filter_map(|(m, i)| {
-            let t = r.table2.iter().find(|t| &t.method == m && &t.init == i)?;
+            let t = r
+                .table2
+                .iter()
+                .find(|t| t.method.name() == *m && t.init.name() == *i)?;
             let mi = methods.iter().position(|x| x == m).unwrap_or(0);
             Some((
                 row_label(m, i),
