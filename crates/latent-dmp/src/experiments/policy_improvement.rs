@@ -34,8 +34,8 @@ use crate::latent::LatentModel;
 use crate::latent::Method;
 use crate::latent::fit::{AnyModel, FitSpec};
 use crate::pipeline::improve::{
-    CurvePoint, Improve, ImproveError, LatentPolicy, PiBb, PunchTarget, RolloutBuffers, Selection,
-    ViaPoint, improve,
+    CurvePoint, ExplorationScale, Improve, ImproveError, LatentPolicy, PiBb, PunchTarget,
+    RolloutBuffers, Selection, ViaPoint, improve,
 };
 use crate::pipeline::{LatentDmpModel, ModelMeta, Request};
 
@@ -60,6 +60,10 @@ pub struct PolicyConfig {
     pub pibb: PiBb,
     /// Initial relative exploration ([`Improve::exploration`]).
     pub exploration: f64,
+    /// Scaling of the forcing weights' exploration ([`Improve::scale`]; results recorded
+    /// without it read as [`ExplorationScale::WeightRms`]).
+    #[serde(default = "ExplorationScale::recorded")]
+    pub scale: ExplorationScale,
     /// Via-point error counted as reached (m).
     pub tolerance: f64,
     /// Iterations of the SS-GPLVM fit.
@@ -87,6 +91,7 @@ impl Default for PolicyConfig {
                 ..PiBb::default()
             },
             exploration: 0.5,
+            scale: ExplorationScale::default(),
             tolerance: 0.01,
             iterations: 300,
             fit_seed: 1,
@@ -301,6 +306,7 @@ fn run_space<M: LatentModel + Sync>(
             pibb: cfg.pibb,
             selection: selection.clone(),
             exploration: cfg.exploration,
+            scale: cfg.scale,
             samples: Some(n),
             seed,
         };

@@ -101,7 +101,9 @@ pub mod preset;
 pub mod tasks;
 
 pub use pibb::{CovarianceUpdate, CurvePoint, NoObserver, Observer, PiBb, Stop};
-pub use policy::{Cost, CostFailure, FnCost, LatentPolicy, Rollout, RolloutBuffers, Selection};
+pub use policy::{
+    Cost, CostFailure, ExplorationScale, FnCost, LatentPolicy, Rollout, RolloutBuffers, Selection,
+};
 pub use tasks::{PunchTarget, ViaPoint};
 
 /// Errors of policy improvement.
@@ -189,6 +191,11 @@ pub struct Improve {
     /// ([`LatentPolicy::exploration`]). Default 0.5 (chosen on a tuning via-point of the arm
     /// data set, not on the evaluation seeds).
     pub exploration: f64,
+    /// How the forcing weights' initial standard deviations are scaled
+    /// ([`ExplorationScale`]; default [`ExplorationScale::Extent`], settings recorded
+    /// without it read as [`ExplorationScale::WeightRms`]).
+    #[serde(default = "ExplorationScale::recorded")]
+    pub scale: ExplorationScale,
     /// Samples per rollout (default: the model's [`default_samples`](LatentDmpModel::default_samples)).
     pub samples: Option<usize>,
     /// Seed of the search.
@@ -201,6 +208,7 @@ impl Default for Improve {
             pibb: PiBb::default(),
             selection: Selection::default(),
             exploration: 0.5,
+            scale: ExplorationScale::default(),
             samples: None,
             seed: 0,
         }
@@ -277,7 +285,7 @@ pub fn improve<M: LatentModel + Sync>(
         .max(2);
     let policy = LatentPolicy::new(model, z0, g, duration, n, opts.selection.clone())?;
     let mean0 = policy.initial();
-    let std0 = policy.exploration(opts.exploration)?;
+    let std0 = policy.exploration_scaled(opts.exploration, opts.scale)?;
     let mut update = 0usize;
     let out = pibb::minimise(
         &opts.pibb,

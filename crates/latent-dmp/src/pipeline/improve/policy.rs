@@ -189,6 +189,35 @@ impl<F: Fn(&Rollout<'_>) -> f64 + Sync> Cost for FnCost<F> {
     }
 }
 
+/// How the initial standard deviations of the forcing weights are scaled (see the [module
+/// docs](super#initial-exploration)).
+///
+/// # Example
+/// ```
+/// use latent_dmp::pipeline::improve::ExplorationScale;
+/// assert_eq!(ExplorationScale::default(), ExplorationScale::Extent);
+/// ```
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ExplorationScale {
+    /// $\sigma_{w_j} = r \cdot \operatorname{rms}(w_{0j})$: relative to the root mean
+    /// square of the dimension's own weights (the scaling of dmpbbo's arm demo, whose
+    /// exploration is set on the weights).
+    WeightRms,
+    /// $\sigma_{w_j} = r\, \Delta_j / (|s_j|\, \lVert G\rVert_F / \sqrt N)$: the
+    /// rollouts' displacement of latent dimension $j$ has root mean square $r$ times the
+    /// extent $\Delta_j$ (max − min) of the training latent points in that dimension.
+    #[default]
+    Extent,
+}
+
+impl ExplorationScale {
+    /// The scaling of settings recorded before the choice existed.
+    pub(crate) fn recorded() -> Self {
+        Self::WeightRms
+    }
+}
+
 /// The weights (`K × q`), latent start, latent goal and duration (s) of a parameter vector.
 pub type Decoded = (DMatrix<f64>, Vec<f64>, Vec<f64>, f64);
 
@@ -351,6 +380,23 @@ impl<'m, M: LatentModel> LatentPolicy<'m, M> {
     /// # Errors
     /// `relative` not finite and > 0.
     pub fn exploration(&self, relative: f64) -> Result<Vec<f64>, ImproveError> {
+        self.exploration_scaled(relative, ExplorationScale::WeightRms)
+    }
+
+    /// Initial standard deviations as [`LatentPolicy::exploration`], the forcing weights'
+    /// scaled by `scale` ([`ExplorationScale`]): with [`ExplorationScale::Extent`], those of
+    /// dimension $j$ are `relative` times the spread $\Delta_j$ of the training latent
+    /// points divided by $|s_j|\,\lVert G\rVert_F/\sqrt N$ ($s_j$ the forcing-term
+    /// amplification of the base movement, 1 where it vanishes; $G$ the `N × K` position
+    /// response to unit weights).
+    ///
+    /// # Errors
+    /// `relative` not finite and > 0; the base movement's amplification failing.
+    pub fn exploration_scaled(
+        &self,
+        relative: f64,
+        scale: ExplorationScale,
+    ) -> Result<Vec<f64>, ImproveError> {
         if !(relative.is_finite() && relative > 0.0) {
             return Err(ImproveError::InvalidSetting {
                 name: "exploration",
@@ -359,13 +405,6 @@ impl<'m, M: LatentModel> LatentPolicy<'m, M> {
             });
         }
         let w = self.model.dmp.weights();
-        let mut out = Vec::with_capacity(self.len());
-        for &j in &self.dims {
-            let c = w.column(j);
-            let rms = (c.iter().map(|x| x * x).sum::<f64>() / c.len().max(1) as f64).sqrt();
-            let s = if rms > 0.0 { rms } else { 1.0 };
-            out.extend(std::iter::repeat_n(relative * s, c.len()));
-        }
         let z = self.model.latent.latent_points();
         let spread: Vec<f64> = (0..z.ncols())
             .map(|j| {
@@ -374,6 +413,39 @@ impl<'m, M: LatentModel> LatentPolicy<'m, M> {
                 if r > 0.0 { r } else { 1.0 }
             })
             .collect();
+        let gain = match scale {
+            ExplorationScale::WeightRms => Vec::new(),
+            ExplorationScale::Extent => {
+                let m = Modulation::default()
+                    .with_start(self.z0.clone())
+                    .with_goal(self.g.clone())
+                    .with_duration(1.0 / self.tau);
+                let s = self
+                    .model
+                    .dmp
+                    .amplification(&m)
+                    .map_err(PipelineError::from)?;
+                let g = self.response.pos.norm() / (self.response.pos.nrows().max(1) as f64).sqrt();
+                s.iter()
+                    .map(|s| {
+                        let v = s.abs() * g;
+                        if v.is_finite() && v > 1e-12 { v } else { 1.0 }
+                    })
+                    .collect()
+            }
+        };
+        let mut out = Vec::with_capacity(self.len());
+        for &j in &self.dims {
+            let c = w.column(j);
+            let s = match scale {
+                ExplorationScale::WeightRms => {
+                    let rms = (c.iter().map(|x| x * x).sum::<f64>() / c.len().max(1) as f64).sqrt();
+                    if rms > 0.0 { rms } else { 1.0 }
+                }
+                ExplorationScale::Extent => spread.get(j).copied().unwrap_or(1.0) / gain[j],
+            };
+            out.extend(std::iter::repeat_n(relative * s, c.len()));
+        }
         for on in [self.selection.goal, self.selection.start] {
             if on {
                 out.extend(spread.iter().map(|s| relative * s));
