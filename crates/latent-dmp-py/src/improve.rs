@@ -19,8 +19,8 @@ use latent_dmp::optim::{Iteration, Observer as _};
 use latent_dmp::pipeline::coupling::AnyTaskMap;
 use latent_dmp::pipeline::improve::preset::{TaskSpec, preset, rollout_task_points, task_map};
 use latent_dmp::pipeline::improve::{
-    Cost, CostFailure, CovarianceUpdate, CurvePoint, Improve, ImproveError, Improvement, Observer,
-    PiBb, Rollout, Selection, improve,
+    Cost, CostFailure, CovarianceUpdate, CurvePoint, ExplorationScale, Improve, ImproveError,
+    Improvement, Observer, PiBb, Rollout, Selection, improve,
 };
 use latent_dmp::pipeline::{LatentDmpModel, Request};
 use pyo3::exceptions::PyTypeError;
@@ -157,6 +157,7 @@ pub struct ImproveArgs<'a, 'py> {
     pub rollouts_per_update: usize,
     pub updates: usize,
     pub exploration: f64,
+    pub exploration_scale: &'a str,
     pub eliteness: f64,
     pub decay: f64,
     pub seed: u64,
@@ -177,6 +178,15 @@ pub fn run(
             covariance: CovarianceUpdate::Decay { factor: a.decay },
         },
         exploration: a.exploration,
+        scale: match a.exploration_scale {
+            "extent" => ExplorationScale::Extent,
+            "weight-rms" => ExplorationScale::WeightRms,
+            other => {
+                return Err(value_error(format!(
+                    "invalid exploration_scale = {other:?}: expected \"extent\" or \"weight-rms\""
+                )));
+            }
+        },
         seed: a.seed,
         ..Improve::default()
     };

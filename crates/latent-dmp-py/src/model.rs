@@ -682,7 +682,10 @@ impl PyModel {
     /// ``params``: the searched parameters, ``"weights"`` (default), ``"weights:J"``,
     /// ``"goal"``, ``"start"``, ``"tau"``, comma-separated; ``base``: the demonstration
     /// whose movement is the start; ``rollouts_per_update`` (≥ 2), ``updates`` (≥ 1),
-    /// ``exploration`` (> 0, relative to each parameter's scale), ``eliteness`` (> 0),
+    /// ``exploration`` (> 0, relative to each parameter's scale), ``exploration_scale``
+    /// (``"extent"``: the weights' exploration a fraction of the latent extent, or
+    /// ``"weight-rms"``: of each dimension's weights, the earlier default with
+    /// ``exploration=0.5``), ``eliteness`` (> 0),
     /// ``decay`` (in (0, 1]) and ``seed`` as ``latent-dmp improve``'s options. Ctrl-C stops
     /// between updates (``KeyboardInterrupt``); ``progress`` as for :func:`fit`, a callable
     /// called as ``progress(update, updates, cost)``.
@@ -694,7 +697,7 @@ impl PyModel {
     ///     def cost(r):
     ///         return float(np.abs(r["joints"][-1] - 0.3).sum())
     ///     other, _ = arm.improve(cost, updates=10)
-    #[pyo3(signature = (cost, *, via=None, at=None, point=None, target=None, margin=None, params=None, base=0, rollouts_per_update=10, updates=30, exploration=0.5, eliteness=10.0, decay=0.9, seed=0, progress=None))]
+    #[pyo3(signature = (cost, *, via=None, at=None, point=None, target=None, margin=None, params=None, base=0, rollouts_per_update=10, updates=30, exploration=0.14, exploration_scale="extent", eliteness=10.0, decay=0.9, seed=0, progress=None))]
     #[allow(clippy::too_many_arguments)]
     fn improve<'py>(
         &self,
@@ -710,6 +713,7 @@ impl PyModel {
         rollouts_per_update: i64,
         updates: i64,
         exploration: f64,
+        exploration_scale: &str,
         eliteness: f64,
         decay: f64,
         seed: i64,
@@ -727,6 +731,7 @@ impl PyModel {
             rollouts_per_update: unsigned(rollouts_per_update, "rollouts_per_update")?,
             updates: unsigned(updates, "updates")?,
             exploration,
+            exploration_scale,
             eliteness,
             decay,
             seed: unsigned(seed, "seed")?,

@@ -2,9 +2,10 @@
 
 use latent_dmp::kinematics::arm_dataset::{ArmDataset, ArmDatasetParams};
 use latent_dmp::latent::{Method, fit::FitSpec};
+use latent_dmp::latent::LatentModel;
 use latent_dmp::pipeline::improve::{
-    Cost, CostFailure, FnCost, Improve, ImproveError, NoObserver, PiBb, Rollout, Selection,
-    ViaPoint, improve,
+    Cost, CostFailure, DEFAULT_EXPLORATION, ExplorationScale, FnCost, Improve, ImproveError,
+    LatentPolicy, NoObserver, PiBb, Rollout, RolloutBuffers, Selection, ViaPoint, improve,
 };
 use latent_dmp::pipeline::{LatentDmpModel, ModelMeta, Request};
 use nalgebra::Vector3;
@@ -214,4 +215,58 @@ fn bad_settings_costs_selections_and_via_points_are_typed_errors() {
         Err(ImproveError::InvalidSetting { name, .. }) => assert_eq!(name, "via-point time (--at)"),
         other => panic!("{other:?}"),
     }
+}
+
+#[test]
+fn extent_exploration_moves_each_latent_dimension_by_the_fraction_of_its_extent() {
+    let r = 0.14;
+    for method in [Method::Pca, Method::Joint] {
+        let model = arm_model(method);
+        let req = Request::interpolate(1, 1, 0.0);
+        let (z0, g, d) = model.resolve(&req).unwrap();
+        let n = 12;
+        let policy = LatentPolicy::new(&model, z0, g, d, n, Selection::default()).unwrap();
+        let std = policy
+            .exploration_scaled(r, ExplorationScale::Extent)
+            .unwrap();
+        // the weight scaling is the one of `exploration`
+        assert_eq!(
+            policy
+                .exploration_scaled(r, ExplorationScale::WeightRms)
+                .unwrap(),
+            policy.exploration(r).unwrap()
+        );
+        let base = policy.initial();
+        let mut buf = RolloutBuffers::default();
+        policy.rollout_into(&base, &mut buf).unwrap();
+        let z_base = policy.rollout(&base, &buf).latent.clone();
+        let q = z_base.ncols();
+        let k = base.len() / q;
+        let z = model.latent.latent_points();
+        for j in 0..q {
+            // E|s G δ|²/N with δ ~ N(0, σ² I) is the sum over unit perturbations of σ·e_i
+            let mut sq = 0.0;
+            for i in 0..k {
+                let mut theta = base.clone();
+                theta[j * k + i] += std[j * k + i];
+                policy.rollout_into(&theta, &mut buf).unwrap();
+                let dz = policy.rollout(&theta, &buf).latent.column(j) - z_base.column(j);
+                sq += dz.norm_squared();
+            }
+            let extent = z.column(j).max() - z.column(j).min();
+            let rms = (sq / n as f64).sqrt();
+            assert!(
+                (rms / (r * extent) - 1.0).abs() < 1e-9,
+                "{method:?} dim {j}: {rms} vs {}",
+                r * extent
+            );
+        }
+    }
+    // settings recorded before the scale existed read as the weight scaling
+    let mut v = serde_json::to_value(Improve::default()).unwrap();
+    assert_eq!(v["scale"], "extent");
+    v.as_object_mut().unwrap().remove("scale");
+    let old: Improve = serde_json::from_value(v).unwrap();
+    assert_eq!(old.scale, ExplorationScale::WeightRms);
+    assert_eq!(Improve::default().exploration, DEFAULT_EXPLORATION);
 }

@@ -9,7 +9,9 @@ use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use latent_dmp::pipeline::Request;
 use latent_dmp::pipeline::improve::preset::{TaskSpec, preset};
-use latent_dmp::pipeline::improve::{CurvePoint, Improve, PiBb, improve};
+use latent_dmp::pipeline::improve::{
+    CurvePoint, DEFAULT_EXPLORATION, ExplorationScale, Improve, PiBb, improve,
+};
 use latent_dmp_cli::fsio;
 use serde::Serialize;
 use std::io::IsTerminal;
@@ -69,10 +71,15 @@ pub struct ImproveArgs {
     #[arg(
         long,
         value_name = "S",
-        default_value_t = 0.5,
+        default_value_t = DEFAULT_EXPLORATION,
         allow_hyphen_values = true
     )]
     pub exploration: f64,
+    /// Scale of the forcing weights' exploration: `extent` (a fraction of the latent
+    /// extent the demonstrations span) or `weight-rms` (of the root mean square of each
+    /// dimension's weights, the earlier default with --exploration 0.5).
+    #[arg(long, value_name = "SCALE", default_value = "extent", value_parser = ["extent", "weight-rms"])]
+    pub exploration_scale: String,
     /// Eliteness h of the reward-weighted averaging (> 0).
     #[arg(
         long,
@@ -160,6 +167,11 @@ pub fn run(args: &ImproveArgs) -> Result<String> {
         },
         selection: p.selection.clone(),
         exploration: args.exploration,
+        scale: if args.exploration_scale == "weight-rms" {
+            ExplorationScale::WeightRms
+        } else {
+            ExplorationScale::Extent
+        },
         samples: None,
         seed: args.seed,
     };

@@ -7,8 +7,9 @@
 //! no demonstration passes, and ends at the demonstrated goal of the base movement
 //! ([`ViaPoint`]: distance + $10^{-4}$ · mean squared joint acceleration, dmpbbo's arm
 //! demo). Optimiser: dmpbbo's arm-demo PI-BB (10 rollouts per update, eliteness 10,
-//! covariance decay 0.9), the initial exploration [`PolicyConfig::exploration`] chosen on a
-//! tuning seed and via-point that are not evaluated. Measured over the seeds: the
+//! covariance decay 0.9), the initial exploration [`PolicyConfig::exploration`] scaled by the
+//! latent extent ([`ExplorationScale::Extent`]), both chosen on tuning seeds (1000..1020) and
+//! via-points that are not evaluated (the example `improve_tuning`), the same in every space. Measured over the seeds: the
 //! exploration rollouts until the mean's via-point error is ≤ 1 cm (capped), the final cost
 //! and the Fig. 6 constraints of the final movement (largest tool-orientation and swivel
 //! deviations from the demonstrated 180° / 30°, degrees).
@@ -90,7 +91,7 @@ impl Default for PolicyConfig {
                 updates: 200,
                 ..PiBb::default()
             },
-            exploration: 0.5,
+            exploration: crate::pipeline::improve::DEFAULT_EXPLORATION,
             scale: ExplorationScale::default(),
             tolerance: 0.01,
             iterations: 300,

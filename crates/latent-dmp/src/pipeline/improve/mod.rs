@@ -35,8 +35,33 @@
 //! \mu_u)^\top$, with a floor on its diagonal ([`CovarianceUpdate`]). These are the updates of
 //! dmpbbo's `UpdaterCovarDecay` and `UpdaterCovarAdaptation` (its decay factor also
 //! multiplies the covariance squared). The initial covariance is diagonal, its standard
-//! deviations relative to each parameter's scale ([`LatentPolicy::exploration`]), so one
-//! setting serves latent and joint-space models alike.
+//! deviations relative to each parameter's scale ([`LatentPolicy::exploration_scaled`]), so
+//! one setting serves latent and joint-space models alike.
+//!
+//! # Initial exploration
+//! A forcing weight moves its dimension's movement by the position response: for the base
+//! movement, perturbing the weights $w_j$ of latent dimension $j$ by $\delta \sim \mathcal
+//! N(0, \sigma_j^2 I_K)$ displaces $z_j$ by $s_j G \delta$ ($G$ the `N × K` response, $s_j$
+//! the forcing-term amplification), whose mean square over the $N$ samples has expectation
+//! $E\,\lVert s_j G\delta\rVert^2 / N = \sigma_j^2 s_j^2 \lVert G\rVert_F^2 / N$. The default
+//! [`ExplorationScale::Extent`] sets
+//!
+//! $$\sigma_j = r\,\frac{\Delta_j}{|s_j|\,\lVert G\rVert_F/\sqrt N},$$
+//!
+//! so that the rollouts' displacement of dimension $j$ has root mean square $r$ times the
+//! extent $\Delta_j$ (max − min) of the training latent points in that dimension (in joint
+//! space: of the demonstrated joint values): the exploration is a fraction of the space
+//! the demonstrations span, whatever the size of the weights. The alternative
+//! [`ExplorationScale::WeightRms`], $\sigma_j = r\,\operatorname{rms}(w_{0j})$, ties the
+//! exploration to the size of the dimension's own weights; in a latent space those can be
+//! small against the extent (a latent movement close to a minimum-jerk transition needs
+//! little forcing), and the search then samples too close to the base movement before the
+//! decay shrinks it further. On the arm via-point task (two via-points and 20 seeds that the
+//! benchmark does not evaluate) the extent scaling with $r = 0.14$ reaches 1 cm in a median
+//! of 30 and 35 rollouts in the SS-GPLVM latent space and 45 and 70 in joint space (20/20
+//! searches each), where the weight scaling with $r = 0.5$ reached it in 1/20 and 17/20 of
+//! the SS-GPLVM searches and 11/20 and 15/20 of the joint-space ones
+//! ([`DEFAULT_EXPLORATION`]; the example `improve_tuning` reruns the comparison).
 //!
 //! The learning curve records the cost (and task error) of the mean before every update and
 //! after the last, against the number of exploration rollouts done (the mean's own
@@ -179,6 +204,13 @@ pub enum ImproveError {
     Pipeline(#[from] PipelineError),
 }
 
+/// Default relative exploration $r$ ([`Improve::exploration`]) with the default
+/// [`ExplorationScale::Extent`]: the mean over two tuning via-points and 20 tuning seeds of
+/// the rollouts to 1 cm in the SS-GPLVM latent space and joint space is lowest at 0.12–0.17
+/// (of 0.05–0.8; see the [module docs](self#initial-exploration)). With
+/// [`ExplorationScale::WeightRms`] the earlier default was 0.5.
+pub const DEFAULT_EXPLORATION: f64 = 0.14;
+
 /// Settings of [`improve`].
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
@@ -188,8 +220,7 @@ pub struct Improve {
     /// Searched parameters (default: the forcing weights of every latent dimension).
     pub selection: Selection,
     /// Initial standard deviation relative to each parameter's scale
-    /// ([`LatentPolicy::exploration`]). Default 0.5 (chosen on a tuning via-point of the arm
-    /// data set, not on the evaluation seeds).
+    /// ([`LatentPolicy::exploration_scaled`]). Default [`DEFAULT_EXPLORATION`].
     pub exploration: f64,
     /// How the forcing weights' initial standard deviations are scaled
     /// ([`ExplorationScale`]; default [`ExplorationScale::Extent`], settings recorded
@@ -207,7 +238,7 @@ impl Default for Improve {
         Self {
             pibb: PiBb::default(),
             selection: Selection::default(),
-            exploration: 0.5,
+            exploration: DEFAULT_EXPLORATION,
             scale: ExplorationScale::default(),
             samples: None,
             seed: 0,

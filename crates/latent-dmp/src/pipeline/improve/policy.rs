@@ -190,7 +190,8 @@ impl<F: Fn(&Rollout<'_>) -> f64 + Sync> Cost for FnCost<F> {
 }
 
 /// How the initial standard deviations of the forcing weights are scaled (see the [module
-/// docs](super#initial-exploration)).
+/// docs](super#initial-exploration)); settings recorded without it read as
+/// [`ExplorationScale::WeightRms`].
 ///
 /// # Example
 /// ```
@@ -201,8 +202,8 @@ impl<F: Fn(&Rollout<'_>) -> f64 + Sync> Cost for FnCost<F> {
 #[serde(rename_all = "kebab-case")]
 pub enum ExplorationScale {
     /// $\sigma_{w_j} = r \cdot \operatorname{rms}(w_{0j})$: relative to the root mean
-    /// square of the dimension's own weights (the scaling of dmpbbo's arm demo, whose
-    /// exploration is set on the weights).
+    /// square of the dimension's own weights (the earlier default, with $r = 0.5$; dmpbbo's
+    /// arm demo sets an absolute exploration on the weights, $100 \cdot I$).
     WeightRms,
     /// $\sigma_{w_j} = r\, \Delta_j / (|s_j|\, \lVert G\rVert_F / \sqrt N)$: the
     /// rollouts' displacement of latent dimension $j$ has root mean square $r$ times the
@@ -212,8 +213,9 @@ pub enum ExplorationScale {
 }
 
 impl ExplorationScale {
-    /// The scaling of settings recorded before the choice existed.
-    pub(crate) fn recorded() -> Self {
+    /// The scaling of settings recorded before the choice existed
+    /// ([`ExplorationScale::WeightRms`]).
+    pub fn recorded() -> Self {
         Self::WeightRms
     }
 }
