@@ -389,8 +389,8 @@ impl<'m, M: LatentModel> LatentPolicy<'m, M> {
     /// scaled by `scale` ([`ExplorationScale`]): with [`ExplorationScale::Extent`], those of
     /// dimension $j$ are `relative` times the spread $\Delta_j$ of the training latent
     /// points divided by $|s_j|\,\lVert G\rVert_F/\sqrt N$ ($s_j$ the forcing-term
-    /// amplification of the base movement, 1 where it vanishes; $G$ the `N × K` position
-    /// response to unit weights).
+    /// amplification of the base movement; $G$ the `N × K` position response to unit
+    /// weights; the divisor is taken as 1 where it vanishes).
     ///
     /// # Errors
     /// `relative` not finite and > 0; the base movement's amplification failing.
