@@ -1,8 +1,8 @@
 //! Policy improvement of latent DMPs (`latent_dmp::pipeline::improve`) on the LWR arm data set.
 
 use latent_dmp::kinematics::arm_dataset::{ArmDataset, ArmDatasetParams};
-use latent_dmp::latent::{Method, fit::FitSpec};
 use latent_dmp::latent::LatentModel;
+use latent_dmp::latent::{Method, fit::FitSpec};
 use latent_dmp::pipeline::improve::{
     Cost, CostFailure, DEFAULT_EXPLORATION, ExplorationScale, FnCost, Improve, ImproveError,
     LatentPolicy, NoObserver, PiBb, Rollout, RolloutBuffers, Selection, ViaPoint, improve,
