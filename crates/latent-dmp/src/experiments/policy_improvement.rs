@@ -57,6 +57,11 @@ pub struct PolicyConfig {
     pub at: f64,
     /// Optimiser seeds.
     pub seeds: Vec<u64>,
+    /// How many of `seeds` (the first) the searches for the via-point outside the latent
+    /// family run: that case shows what happens there, and its searches run to the cap
+    /// (results recorded without it read as all the seeds).
+    #[serde(default = "all_seeds")]
+    pub outside_seeds: usize,
     /// The optimiser; `updates × rollouts_per_update` is the rollout cap.
     pub pibb: PiBb,
     /// Initial relative exploration ([`Improve::exploration`]).
@@ -77,6 +82,11 @@ pub struct PolicyConfig {
     pub stop_at_tolerance: bool,
 }
 
+/// `outside_seeds` of results recorded before the field existed: every seed.
+fn all_seeds() -> usize {
+    usize::MAX
+}
+
 impl Default for PolicyConfig {
     fn default() -> Self {
         Self {
@@ -87,6 +97,7 @@ impl Default for PolicyConfig {
             outside_via: [0.5, 0.0, 0.42],
             at: 0.5,
             seeds: (0..20).collect(),
+            outside_seeds: 5,
             pibb: PiBb {
                 updates: 200,
                 ..PiBb::default()
@@ -296,13 +307,14 @@ fn run_space<M: LatentModel + Sync>(
     cfg: &PolicyConfig,
     via: &ViaPoint,
     selection: &Selection,
+    seeds: &[u64],
     progress: &dyn Progress,
 ) -> Result<SpaceResult, ExperimentError> {
     let t0 = std::time::Instant::now();
     let req = Request::interpolate(cfg.base, cfg.base, 0.0);
     let n = cfg.dataset.n_samples;
     let cap = cfg.pibb.updates * cfg.pibb.rollouts_per_update;
-    let runs = super::map_collect(cfg.seeds.clone(), |seed| {
+    let runs = super::map_collect(seeds.to_vec(), |seed| {
         let opts = Improve {
             pibb: cfg.pibb,
             selection: selection.clone(),
@@ -406,8 +418,8 @@ pub fn arm_via_point(cfg: &PolicyConfig) -> Result<ArmViaPointResult, Experiment
     arm_via_point_with(cfg, &Counter::default())
 }
 
-/// [`arm_via_point`], counting one unit of `progress` per finished search (8 spaces and
-/// cases × the seeds).
+/// [`arm_via_point`], counting one unit of `progress` per finished search (3 spaces × the
+/// seeds, and 5 cases outside the family × `outside_seeds`).
 ///
 /// # Errors
 /// As [`arm_via_point`].
@@ -437,6 +449,7 @@ pub fn arm_via_point_with(
         ..Selection::default()
     };
     let mut reach = Vec::new();
+    let outside_seeds = &cfg.seeds[..cfg.outside_seeds.min(cfg.seeds.len())];
     for (name, model) in &models {
         if *name != "joint" {
             let r = latent_reach(model, &[&via, &outside])?;
@@ -452,8 +465,18 @@ pub fn arm_via_point_with(
             - via.point)
             .norm();
         initial_error.push((name.to_string(), e));
-        in_family.push(run_space(name, model, cfg, &via, &weights, progress)?);
-        off.push(run_space(name, model, cfg, &outside, &weights, progress)?);
+        in_family.push(run_space(
+            name, model, cfg, &via, &weights, &cfg.seeds, progress,
+        )?);
+        off.push(run_space(
+            name,
+            model,
+            cfg,
+            &outside,
+            &weights,
+            outside_seeds,
+            progress,
+        )?);
         if *name != "joint" {
             off.push(run_space(
                 &format!("{name}+residual"),
@@ -461,6 +484,7 @@ pub fn arm_via_point_with(
                 cfg,
                 &outside,
                 &residual,
+                outside_seeds,
                 progress,
             )?);
         }
@@ -672,7 +696,9 @@ pub fn benchmark(
     use crate::pipeline::{DemoSource, LoadOptions, load_demonstrations};
     let t0 = std::time::Instant::now();
     let cfg = benchmark_config(quick);
-    progress.add_total(8 * cfg.seeds.len() + cfg.seeds.len());
+    // 3 spaces in the family, 5 searches outside it, and the punch.
+    let outside = cfg.outside_seeds.min(cfg.seeds.len());
+    progress.add_total(3 * cfg.seeds.len() + 5 * outside + cfg.seeds.len());
     let arm = arm_via_point_with(&cfg, progress)?;
     let set = load_punch_set(data_dir.join("punches.json"))
         .map_err(|e| ExperimentError::Data(e.to_string()))?;
