@@ -1,7 +1,8 @@
 //! `latent-dmp improve` through the built binary: a via-point of the LWR 4+ flange on a PCA
 //! model of four reaching movements, the improved model read back by `generate` (improved by
 //! default, `--base` the movement before), the learning curve, a punch target and a bone's
-//! via-point on the CMU punches, and the errors of bad settings.
+//! via-point on the CMU punches, the errors of bad settings, and `view` of the improved
+//! model (the improved and the base movement, the learning curve, `--curve`).
 
 use crate::common;
 use common::{mocap_args, run, s, strs};
@@ -217,13 +218,102 @@ fn via_point_on_the_arm_improves_and_generate_gives_the_improved_movement() {
     assert_eq!(m["improvement"]["task"], "via-point");
     assert_eq!(m["improvement"]["updates"], 12);
 
-    // the viewer shows the improved movement as a clip of its own
+    // the viewer shows the improved and the base movement as `generate` gives them (both
+    // shown when the page opens) and the model's learning curve
     let page = dir.path().join("view.html");
     run(&["view", "--model", s(&out), "--out", s(&page)]);
-    let html = std::fs::read_to_string(&page).unwrap();
+    let scene = common::page_scene(&page);
+    scene.validate().unwrap();
+    let clip = |prefix: &str| {
+        scene
+            .clips
+            .iter()
+            .find(|c| c.name.starts_with(prefix))
+            .unwrap_or_else(|| panic!("no clip {prefix:?}"))
+    };
+    let featured: Vec<&str> = scene
+        .clips
+        .iter()
+        .filter(|c| c.featured)
+        .map(|c| c.name.as_str())
+        .collect();
+    assert_eq!(featured.len(), 2, "{featured:?}");
+    let m = latent_dmp::pipeline::LatentDmpModel::load(&out).unwrap();
+    for (prefix, file) in [
+        ("improved: via-point (12 updates", &g),
+        ("base: via-point before the improvement", &gb),
+    ] {
+        let c = clip(prefix);
+        assert!(c.featured, "{prefix}");
+        let frames = m.body.joint_positions(&csv(file)).unwrap().frames;
+        assert_eq!(c.frames.len(), frames.len());
+        let worst = c
+            .frames
+            .iter()
+            .flatten()
+            .zip(frames.iter().flatten())
+            .flat_map(|(a, b)| (0..3).map(move |k| (a[k] - b[k]).abs()))
+            .fold(0.0, f64::max);
+        assert!(worst <= 5e-5 + 1e-12, "{prefix}: {worst}"); // the page's rounding
+    }
+    let shown = scene.curve.as_ref().expect("learning curve");
+    assert_eq!(shown.title, "via-point");
+    assert_eq!(shown.points.len(), pts.len());
+    for (a, b) in shown.points.iter().zip(pts) {
+        assert_eq!(a.rollouts as u64, b["rollouts"].as_u64().unwrap());
+        assert!((a.cost - b["cost"].as_f64().unwrap()).abs() <= 1e-12 * a.cost.abs());
+        let e = a.task_error.unwrap();
+        assert!((e - b["task_error"].as_f64().unwrap()).abs() <= 1e-12 * e);
+    }
+
+    // --curve: the curve of a file written by `improve --curve`, also for a plain model
+    let page2 = dir.path().join("plain.html");
+    let o = run(&[
+        "view",
+        "--model",
+        s(&model),
+        "--curve",
+        s(&curve),
+        "--out",
+        s(&page2),
+    ]);
     assert!(
-        html.contains("improved: via-point (12 updates"),
-        "no improved clip"
+        String::from_utf8_lossy(&o.stderr).contains("a learning curve of 13 points"),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let plain = common::page_scene(&page2);
+    assert!(plain.clips.iter().all(|c| !c.featured));
+    assert_eq!(plain.curve.as_ref().map(|c| c.points.len()), Some(13));
+    assert_eq!(plain.curve.unwrap().points, shown.points);
+    let bad = dir.path().join("bad-curve.json");
+    std::fs::write(&bad, r#"{"task": "via-point", "curve": []}"#).unwrap();
+    let e = fails(&[
+        "view",
+        "--model",
+        s(&model),
+        "--curve",
+        s(&bad),
+        "--out",
+        s(&page2),
+    ]);
+    assert!(
+        e.contains("bad-curve.json") && e.contains("has no points"),
+        "{e}"
+    );
+    std::fs::write(&bad, r#"{"points": [1, 2]}"#).unwrap();
+    let e = fails(&[
+        "view",
+        "--model",
+        s(&model),
+        "--curve",
+        s(&bad),
+        "--out",
+        s(&page2),
+    ]);
+    assert!(
+        e.contains("not a learning curve written by `improve --curve`"),
+        "{e}"
     );
 }
 
@@ -265,6 +355,18 @@ fn bad_settings_are_refused_by_name_and_write_nothing() {
         (vec!["--at", "1.5"], "--at) = 1.5"),
         (vec!["--target", "0,0,0"], "options of punch-target"),
         (vec!["--point", "lwrist"], "lwrist"),
+        (
+            vec!["--variance-weight", "-1"],
+            "invalid variance_weight (--variance-weight) = -1",
+        ),
+        (
+            vec!["--variance-weight", "NaN"],
+            "(--variance-weight) = NaN",
+        ),
+        (
+            vec!["--variance-weight", "0.5"],
+            "the model's latent space (pca) has no predictive variance",
+        ),
     ] {
         let e = fails(&strs(&base(&extra)));
         assert!(e.contains(needle), "{extra:?}: {e}");

@@ -14,7 +14,9 @@ use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::{Duration, Instant};
 
-use latent_dmp_cli::viewer::{Clip, SceneKind, ViewerScene, example_scene, render_html};
+use latent_dmp_cli::viewer::{
+    Clip, LearningCurve, SceneKind, ViewerScene, example_scene, render_html,
+};
 
 const WIDTH: u32 = 1000;
 const HEIGHT: u32 = 700;
@@ -371,6 +373,66 @@ fn arm_scene_without_latent_plot() {
     assert_eq!(body_attribute(&dom, "data-latent-points"), Some("0"));
     assert!(dom.contains("<section id=\"latent-panel\" hidden=\"\">"));
     assert!(dom.contains("<section id=\"lambda-panel\" hidden=\"\">"));
+}
+
+/// A learning curve (one point without a task error) and two featured clips: the curve panel
+/// counts what it drew, and only the featured clips are visible when the page opens.
+#[test]
+fn learning_curve_and_featured_clips() {
+    let binary = require_chromium!();
+    let mut scene = example_scene();
+    let frames = scene.clips[0].frames.clone();
+    let points: Vec<(usize, f64, Option<f64>)> = (0..7)
+        .map(|u| {
+            let c = 0.2 * 0.5f64.powi(u as i32);
+            (10 * u, c + 1e-3, (u != 3).then_some(c))
+        })
+        .collect();
+    scene = scene
+        .with_clip(Clip::new("improved", Clip::GENERATED, 30.0, frames.clone()).featured())
+        .with_clip(Clip::new("base", Clip::GENERATED, 30.0, frames).featured())
+        .with_curve(LearningCurve::new(
+            "via-point",
+            "distance + accelerations",
+            &points,
+        ));
+    scene.validate().expect("valid scene");
+    let (dom, run) = dump_dom(&binary, "curve", &render_html(&scene), "play=0");
+    assert_ok(&dom, &run);
+    assert_eq!(body_attribute(&dom, "data-curve-points"), Some("7"));
+    assert_eq!(body_attribute(&dom, "data-curve-errors"), Some("6"));
+    assert_eq!(body_attribute(&dom, "data-clips-visible"), Some("2"));
+    assert!(
+        dom.contains("<section id=\"curve-panel\">"),
+        "curve panel hidden"
+    );
+    assert!(dom.contains("Learning curve: via-point"));
+    // the task error spans a factor of 64: a logarithmic axis; the cost a factor of ~50
+    assert!(
+        dom.contains("task error (right, log): 0.200 → 3.13e-3"),
+        "legend"
+    );
+    let visible: Vec<&str> = dom
+        .split("<label")
+        .filter(|row| row.contains("data-visible=\"true\""))
+        .collect();
+    assert_eq!(visible.len(), 2);
+    assert!(
+        visible
+            .iter()
+            .all(|r| r.contains(">improved<") || r.contains(">base<"))
+    );
+
+    // without a curve the panel stays hidden and the counts are 0
+    let (dom, run) = dump_dom(
+        &binary,
+        "no-curve",
+        &render_html(&example_scene()),
+        "play=0",
+    );
+    assert_ok(&dom, &run);
+    assert_eq!(body_attribute(&dom, "data-curve-points"), Some("0"));
+    assert!(dom.contains("<section id=\"curve-panel\" hidden=\"\">"));
 }
 
 /// Hostile names (closing script tags, comments, U+2028) are shown as text and inject nothing.

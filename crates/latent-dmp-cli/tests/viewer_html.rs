@@ -3,8 +3,8 @@
 //! element or inject markup.
 
 use latent_dmp_cli::viewer::{
-    Clip, LatentPlot, LatentTrack, SCENE_ELEMENT_ID, SceneKind, ViewerError, ViewerScene,
-    example_scene, frames_from_matrix, render_html,
+    Clip, LatentPlot, LatentTrack, LearningCurve, SCENE_ELEMENT_ID, SceneKind, ViewerError,
+    ViewerScene, example_scene, frames_from_matrix, render_html,
 };
 use nalgebra::DMatrix;
 use serde_json::Value;
@@ -298,4 +298,52 @@ fn rounding_bounds_the_error_and_shortens_the_page() {
     let (full, short) = (render_html(&scene).len(), render_html(&rounded).len());
     assert!(short < full, "{short} >= {full}");
     assert_eq!(rounded.validate(), Ok(()));
+}
+
+#[test]
+fn learning_curve_is_validated_embedded_and_not_rounded() {
+    let curve = LearningCurve::new(
+        "via-point",
+        "distance",
+        &[(0, 0.123456789, Some(1.5e-7)), (8, 0.01, None)],
+    );
+    let scene = example_scene().with_curve(curve.clone()).rounded(4);
+    assert_eq!(scene.curve.as_ref(), Some(&curve));
+    assert_eq!(scene.validate(), Ok(()));
+    let back: ViewerScene = serde_json::from_str(embedded_json(&render_html(&scene))).unwrap();
+    assert_eq!(back.curve, Some(curve.clone()));
+    // a scene without a curve omits the field
+    assert!(!embedded_json(&render_html(&example_scene())).contains("\"curve\""));
+
+    let with = |points: &[(usize, f64, Option<f64>)]| {
+        example_scene()
+            .with_curve(LearningCurve::new("t", "", points))
+            .validate()
+    };
+    assert_eq!(
+        with(&[]),
+        Err(ViewerError::EmptyCurve { title: "t".into() })
+    );
+    assert!(matches!(
+        with(&[(0, 1.0, None), (4, f64::INFINITY, None)]),
+        Err(ViewerError::CurvePoint {
+            index: 1,
+            what: "cost",
+            ..
+        })
+    ));
+    assert!(matches!(
+        with(&[(0, 1.0, Some(f64::NAN))]),
+        Err(ViewerError::CurvePoint {
+            index: 0,
+            what: "task error",
+            ..
+        })
+    ));
+    let e = with(&[(8, 1.0, None), (4, 0.5, None)]).unwrap_err();
+    assert!(
+        matches!(e, ViewerError::CurvePoint { index: 1, what: "rollouts", value, .. } if value == 4.0),
+        "{e:?}"
+    );
+    assert!(e.to_string().contains("rollouts 4"), "{e}");
 }

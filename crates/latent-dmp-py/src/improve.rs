@@ -8,6 +8,10 @@
 //! callable does. After every update the observer checks for signals (Ctrl-C raises
 //! `KeyboardInterrupt`) and shows progress, as fits do ([`FitObserver`]).
 //!
+//! The callable's rollout dict holds `"variance"`, the latent model's predictive variance
+//! along the latent trajectory ([`Rollout::predictive_variance`], computed for every
+//! rollout), or `None` for models without one.
+//!
 //! An exception raised by the callable propagates as itself; a result that is not a number
 //! (or a tuple `(cost, task_error)`) is a `TypeError`, a non-finite cost a `ValueError`,
 //! each naming the update and the rollout. The model is never changed: the improved model
@@ -59,6 +63,10 @@ impl Cost for PyCost {
             d.set_item("params", vec_to_numpy(py, r.params))?;
             if let Some(m) = &self.map {
                 d.set_item("task_points", to_numpy(py, &rollout_task_points(m, r)?))?;
+            }
+            match r.predictive_variance()? {
+                Some(v) => d.set_item("variance", vec_to_numpy(py, v.as_slice()))?,
+                None => d.set_item("variance", py.None())?,
             }
             let out = self.f.bind(py).call1((d,))?;
             let (c, e) = if let Ok(c) = out.extract::<f64>() {
@@ -153,6 +161,7 @@ pub struct ImproveArgs<'a, 'py> {
     pub target: Option<&'a Bound<'py, PyAny>>,
     pub margin: Option<f64>,
     pub params: Option<String>,
+    pub variance_weight: Option<f64>,
     pub base: usize,
     pub rollouts_per_update: usize,
     pub updates: usize,
@@ -199,6 +208,7 @@ pub fn run(
             target: triple(a.target, "target")?,
             margin: a.margin,
             params: a.params.clone(),
+            variance_weight: a.variance_weight,
         };
         let p = preset(model, &spec).map_err(improve_error)?;
         opts.selection = p.selection.clone();
@@ -208,10 +218,16 @@ pub fn run(
         };
         py.detach(|| improve(model, &request, &*p.cost, p.task, &opts, &mut obs))
     } else if a.cost.is_callable() {
-        if a.via.is_some() || a.at.is_some() || a.target.is_some() || a.margin.is_some() {
+        if a.via.is_some()
+            || a.at.is_some()
+            || a.target.is_some()
+            || a.margin.is_some()
+            || a.variance_weight.is_some()
+        {
             return Err(value_error(
-                "via=, at=, target= and margin= are options of the preset costs \
-                 (\"via-point\", \"punch-target\"), not of a callable",
+                "via=, at=, target=, margin= and variance_weight= are options of the preset \
+                 costs (\"via-point\", \"punch-target\"), not of a callable (it receives \
+                 rollout[\"variance\"] itself)",
             ));
         }
         opts.selection = match &a.params {

@@ -674,10 +674,17 @@ impl PyModel {
     /// callable ``cost(rollout) -> float`` (or ``(cost, task_error)``) where ``rollout`` is a
     /// dict of float64 arrays: ``"times"`` (n,), ``"latent"`` (n, q), ``"joints"`` (n, D),
     /// ``"joint_acc"`` (n, D, second differences), ``"params"`` (p,) and, for models with a
-    /// task point, ``"task_points"`` (n, 3, as :meth:`task_points`). A callable runs on
+    /// task point, ``"task_points"`` (n, 3, as :meth:`task_points`), and ``"variance"``: the
+    /// GP predictive variance (n,) along the latent trajectory (as ``map(rollout["latent"],
+    /// return_var=True)[1]``; the "stay natural" term), ``None`` for models without one
+    /// (PCA, joint space). A callable runs on
     /// the calling thread, the rollouts in order; an exception it raises propagates as
     /// itself, a result that is not a number is a ``TypeError``, a NaN or infinite cost a
     /// ``ValueError`` naming the update and rollout.
+    ///
+    /// ``variance_weight`` (≥ 0, presets only, default 0): add that times the mean
+    /// predictive variance along the latent trajectory to the preset's cost (``latent-dmp
+    /// improve --variance-weight``; refused on models without a variance).
     ///
     /// ``params``: the searched parameters, ``"weights"`` (default), ``"weights:J"``,
     /// ``"goal"``, ``"start"``, ``"tau"``, comma-separated; ``base``: the demonstration
@@ -694,7 +701,7 @@ impl PyModel {
     ///     def cost(r):
     ///         return float(np.abs(r["joints"][-1] - 0.3).sum())
     ///     other, _ = arm.improve(cost, updates=10)
-    #[pyo3(signature = (cost, *, via=None, at=None, point=None, target=None, margin=None, params=None, base=0, rollouts_per_update=10, updates=30, exploration=0.5, eliteness=10.0, decay=0.9, seed=0, progress=None))]
+    #[pyo3(signature = (cost, *, via=None, at=None, point=None, target=None, margin=None, params=None, variance_weight=None, base=0, rollouts_per_update=10, updates=30, exploration=0.5, eliteness=10.0, decay=0.9, seed=0, progress=None))]
     #[allow(clippy::too_many_arguments)]
     fn improve<'py>(
         &self,
@@ -706,6 +713,7 @@ impl PyModel {
         target: Option<&Bound<'py, PyAny>>,
         margin: Option<f64>,
         params: Option<String>,
+        variance_weight: Option<f64>,
         base: i64,
         rollouts_per_update: i64,
         updates: i64,
@@ -723,6 +731,7 @@ impl PyModel {
             target,
             margin,
             params,
+            variance_weight,
             base: unsigned(base, "base")?,
             rollouts_per_update: unsigned(rollouts_per_update, "rollouts_per_update")?,
             updates: unsigned(updates, "updates")?,

@@ -1,5 +1,6 @@
 """Model.improve: presets and Python costs, the improved model through save/load and pickle,
-the same learning curve as ``latent-dmp improve``, and the errors of bad input."""
+the same learning curve as ``latent-dmp improve``, the GP predictive variance a cost receives
+and the presets' stay-natural term, and the errors of bad input."""
 
 from __future__ import annotations
 
@@ -38,6 +39,12 @@ def arm_demos() -> list[NDArray[np.float64]]:
 @pytest.fixture(scope="module")
 def arm() -> latent_dmp.Model:
     return latent_dmp.fit(arm_demos(), method="pca", latent_dim=2)
+
+
+@pytest.fixture(scope="module")
+def gp_arm() -> latent_dmp.Model:
+    """An SS-GPLVM of the arm movements (a short fit: the model has a predictive variance)."""
+    return latent_dmp.fit(arm_demos(), latent_dim=2, iterations=30, seed=0)
 
 
 def via_point(arm: latent_dmp.Model) -> NDArray[np.float64]:
@@ -132,6 +139,58 @@ def test_the_rollout_carries_the_arrays(arm: latent_dmp.Model) -> None:
     assert len(seen) == 3 + 1 + 1  # the mean and 3 rollouts, then the final mean
 
 
+def test_the_cost_sees_the_gp_variance(gp_arm: latent_dmp.Model, arm: latent_dmp.Model) -> None:
+    seen: list[tuple[NDArray[np.float64], Any]] = []
+
+    def cost(r: dict[str, Any]) -> float:
+        seen.append((r["latent"], r["variance"]))
+        return float(np.sum(r["joints"][-1] ** 2) + 1e-3 * np.mean(r["variance"]))
+
+    gp_arm.improve(cost, updates=2, rollouts_per_update=3)
+    assert len(seen) == 2 * (3 + 1) + 1
+    for z, var in seen:
+        assert isinstance(var, np.ndarray) and var.shape == (T,) and var.dtype == np.float64
+        assert np.all(var > 0.0)
+        # the variance Model.map reports for the same latent path
+        _, expected = gp_arm.map(z, return_var=True)
+        assert np.max(np.abs(var - expected)) <= 1e-12 * float(np.max(expected))
+    # models without a predictive variance give None
+    pca_seen: list[Any] = []
+
+    def pca_cost(r: dict[str, Any]) -> float:
+        pca_seen.append(r["variance"])
+        return float(np.sum(r["joints"][-1] ** 2))
+
+    arm.improve(pca_cost, updates=1, rollouts_per_update=2)
+    assert pca_seen and all(v is None for v in pca_seen)
+
+
+def test_variance_weight_adds_the_stay_natural_term(gp_arm: latent_dmp.Model) -> None:
+    """The preset's cost with ``variance_weight=w`` is the plain one plus w times the mean
+    variance along the latent path (checked on the initial mean, the same in both runs)."""
+    via = via_point(gp_arm)
+    first: list[NDArray[np.float64]] = []
+
+    def record(r: dict[str, Any]) -> float:
+        if not first:
+            first.append(r["variance"])
+        return 0.0
+
+    gp_arm.improve(record, updates=1, rollouts_per_update=2)
+    w = 0.7
+    args: dict[str, Any] = {"via": via, "updates": 2, "rollouts_per_update": 4, "seed": 1}
+    _, plain = gp_arm.improve("via-point", **args)
+    improved, natural = gp_arm.improve("via-point", variance_weight=w, **args)
+    assert natural[0]["task_error"] == pytest.approx(plain[0]["task_error"], rel=1e-12)
+    expected = plain[0]["cost"] + w * float(np.mean(first[0]))
+    assert natural[0]["cost"] == pytest.approx(expected, rel=1e-12)
+    info = improved.improvement
+    assert info is not None and info["cost"].endswith("+ 7e-1 · mean predictive variance")
+    # punch-target and via-point take it; 0 changes nothing
+    _, zero = gp_arm.improve("via-point", variance_weight=0.0, **args)
+    assert zero == plain
+
+
 class Boom(Exception):
     pass
 
@@ -174,6 +233,9 @@ def test_cost_errors(arm: latent_dmp.Model) -> None:
         ({"via": (2.0, 0.0, 0.3)}, "the arm reaches"),
         ({"via": (0.1, 0.2)}, "expected three coordinates"),
         ({"at": 1.5}, "= 1.5"),
+        ({"variance_weight": -1.0}, r"variance_weight \(--variance-weight\) = -1"),
+        ({"variance_weight": float("nan")}, "variance_weight.* = NaN"),
+        ({"variance_weight": 0.5}, r"latent space \(pca\) has no predictive variance"),
     ],
 )
 def test_bad_input_names_the_value(arm: latent_dmp.Model, kwargs: dict[str, Any], message: str) -> None:
@@ -188,6 +250,8 @@ def test_unknown_preset_and_options(arm: latent_dmp.Model) -> None:
         arm.improve("juggle", via=(0.3, 0.0, 1.0))  # type: ignore[arg-type]
     with pytest.raises(ValueError, match="options of the preset costs"):
         arm.improve(lambda r: 0.0, via=(0.3, 0.0, 1.0))
+    with pytest.raises(ValueError, match="variance_weight= are options of the preset costs"):
+        arm.improve(lambda r: 0.0, variance_weight=0.1)
 
 
 def test_ctrl_c_stops_between_updates(arm: latent_dmp.Model) -> None:

@@ -51,6 +51,10 @@ pub struct ImproveArgs {
     /// weights, the default), weights:J (dimension J only; repeatable), goal, start, tau.
     #[arg(long, value_name = "LIST")]
     pub params: Option<String>,
+    /// Weight (≥ 0) of the "stay natural" term: the mean GP predictive variance along the
+    /// latent trajectory, added to the task's cost (default 0; GPLVM-family models only).
+    #[arg(long, value_name = "W", allow_hyphen_values = true)]
+    pub variance_weight: Option<f64>,
     /// The base movement: demonstration I's start, goal and duration (0-based).
     #[arg(long, value_name = "I", default_value_t = 0)]
     pub base: usize,
@@ -147,6 +151,7 @@ pub fn run(args: &ImproveArgs) -> Result<String> {
         target: triple(&args.target, "--target")?,
         margin: args.margin,
         params: args.params.clone(),
+        variance_weight: args.variance_weight,
     };
     let p = preset(&model, &spec)?;
     let opts = Improve {

@@ -1,7 +1,12 @@
 //! `latent-dmp view`: a self-contained HTML page with the model's demonstrations, movements
-//! generated at several λ, the improved movement of a model written by `improve` (its
-//! clip named with the task and the learning curve's first and last cost), optional
-//! generated files, and the latent space.
+//! generated at several λ, optional generated files, and the latent space.
+//!
+//! A model written by `improve` adds its improved movement (the clip named with the task and
+//! the learning curve's first and last cost, as `generate --model` gives it) and the base
+//! movement before the improvement (as `generate --base` gives it), both shown when the page
+//! opens, and the learning curve of its provenance in the learning-curve panel. `--curve`
+//! shows the curve of a file written by `improve --curve` instead (also for a model without
+//! an improvement).
 //!
 //! Joint positions: ASF models show the skeleton (bone end points by forward kinematics, root
 //! at the origin), BVH models their hierarchy; models of plain joint trajectories have no
@@ -27,10 +32,14 @@ use latent_dmp::kinematics::lwr::{JointVector, Lwr4};
 use latent_dmp::latent::LatentModel;
 use latent_dmp::pipeline::adapt::generate_avoiding;
 use latent_dmp::pipeline::coupling::Coupling;
-use latent_dmp::pipeline::{Body, LatentDmpModel, Request};
+use latent_dmp::pipeline::improve::preset::improved_generation;
+use latent_dmp::pipeline::{Body, LatentDmpModel, Request, RequestParts};
 use latent_dmp_cli::fsio;
-use latent_dmp_cli::viewer::{Clip, LatentPlot, LatentTrack, SceneKind, ViewerScene, render_html};
+use latent_dmp_cli::viewer::{
+    Clip, CurveSample, LatentPlot, LatentTrack, LearningCurve, SceneKind, ViewerScene, render_html,
+};
 use nalgebra::DMatrix;
+use serde::Deserialize;
 use std::path::{Path, PathBuf};
 
 /// Options of `view`.
@@ -52,6 +61,10 @@ pub struct ViewArgs {
         default_value = "0,0.25,0.5,0.75,1"
     )]
     pub at: Vec<String>,
+    /// Learning curve to show, a file written by `improve --curve` (default: the curve of the
+    /// model's improvement, if it has one).
+    #[arg(long, value_name = "FILE")]
+    pub curve: Option<PathBuf>,
     /// Page to write.
     #[arg(long, value_name = "FILE", default_value = "view.html")]
     pub out: PathBuf,
@@ -171,6 +184,58 @@ fn bvh_bone_ends(bvh: &Bvh, skel: &Skeleton, p: &Path) -> Result<Vec<Vec<[f64; 3
         .collect()
 }
 
+/// A curve file of `improve --curve` (its other fields are not shown).
+#[derive(Debug, Deserialize)]
+struct CurveFile {
+    #[serde(default)]
+    task: String,
+    #[serde(default)]
+    cost: String,
+    curve: Vec<CurveSample>,
+}
+
+/// The learning curve of a file written by `improve --curve`.
+pub fn read_curve(path: &Path) -> Result<LearningCurve> {
+    require_file(path)?;
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
+    let f: CurveFile = serde_json::from_str(&text).with_context(|| {
+        format!(
+            "{}: not a learning curve written by `improve --curve` (expected an object with \
+             \"curve\": [{{\"update\", \"rollouts\", \"cost\", \"task_error\"}}, …])",
+            path.display()
+        )
+    })?;
+    let curve = LearningCurve {
+        title: f.task,
+        cost: f.cost,
+        points: f.curve,
+    };
+    curve
+        .validate()
+        .with_context(|| format!("{}: bad learning curve", path.display()))?;
+    Ok(curve)
+}
+
+/// The learning curve of a model's improvement.
+fn model_curve(model: &LatentDmpModel) -> Option<LearningCurve> {
+    let imp = model.improvement.as_ref()?;
+    Some(LearningCurve {
+        title: imp.task.clone(),
+        cost: imp.cost.clone(),
+        points: imp
+            .curve
+            .iter()
+            .map(|c| CurveSample {
+                update: c.update,
+                rollouts: c.rollouts,
+                cost: c.cost,
+                task_error: c.task_error,
+            })
+            .collect(),
+    })
+}
+
 /// The scene of a model (see the [module docs](self)).
 pub fn scene(
     model: &LatentDmpModel,
@@ -178,6 +243,7 @@ pub fn scene(
     lambdas: &[f64],
     inputs: &[PathBuf],
     coupling: Option<&Coupling>,
+    curve: Option<&LearningCurve>,
 ) -> Result<ViewerScene> {
     let kind = match model.body {
         Body::None => SceneKind::Arm,
@@ -277,12 +343,9 @@ pub fn scene(
                     .with_latent_track(LatentTrack::Trajectory(track)),
             );
     }
-    if let (Some(req), Some(imp)) = (model.improved_request(), model.improvement.as_ref()) {
-        // the improved movement of a model written by `improve`
-        let g = model
-            .generate(&req, n)
-            .context("cannot generate the improved movement")?;
-        let jp = model.body.joint_positions(&g.joints)?;
+    if let Some(imp) = model.improvement.as_ref() {
+        // the improved movement of a model written by `improve` and its base movement, as
+        // `generate` gives them without and with `--base`
         let name = format!(
             "improved: {} ({} updates, cost {:.3e} → {:.3e})",
             imp.task,
@@ -290,11 +353,31 @@ pub fn scene(
             imp.curve.first().map_or(f64::NAN, |c| c.cost),
             imp.final_cost()
         );
-        plot = plot.with_trajectory(name.clone(), &g.latent);
-        scene = scene.with_clip(
-            Clip::new(name, Clip::GENERATED, fps_of(n, g.duration), jp.frames)
-                .with_latent_track(LatentTrack::Trajectory(lambdas.len())),
-        );
+        let base_name = format!("base: {} before the improvement", imp.task);
+        for (base, name) in [(false, name), (true, base_name)] {
+            let (m, reqs, _) = improved_generation(model, &RequestParts::default(), base)?;
+            let m = m.as_ref().unwrap_or(model);
+            let req = reqs
+                .first()
+                .context("the improvement gives no movement to show")?;
+            let g = m.generate(req, n).with_context(|| {
+                format!(
+                    "cannot generate the {} movement",
+                    if base { "base" } else { "improved" }
+                )
+            })?;
+            let jp = joint_positions(&g.joints)?;
+            let track = plot.trajectories.len();
+            plot = plot.with_trajectory(name.clone(), &g.latent);
+            scene = scene.with_clip(
+                Clip::new(name, Clip::GENERATED, fps_of(n, g.duration), jp.frames)
+                    .with_latent_track(LatentTrack::Trajectory(track))
+                    .featured(),
+            );
+        }
+    }
+    if let Some(c) = curve.cloned().or_else(|| model_curve(model)) {
+        scene = scene.with_curve(c);
     }
     for p in inputs {
         let frames = match input_poses(model, p)? {
@@ -326,13 +409,25 @@ pub fn run(args: &ViewArgs) -> Result<String> {
         Some(v) => (v[0], v[1]),
         None => (0, model.demos.len() - 1),
     };
-    let scene = scene(&model, between, &lambdas, &args.input, coupling.as_ref())?;
+    let curve = args.curve.as_deref().map(read_curve).transpose()?;
+    let scene = scene(
+        &model,
+        between,
+        &lambdas,
+        &args.input,
+        coupling.as_ref(),
+        curve.as_ref(),
+    )?;
     let html = render_html(&scene);
     fsio::write_atomic(&args.out, html.as_bytes())
         .with_context(|| format!("cannot write {}", args.out.display()))?;
     Ok(format!(
-        "wrote {} ({} clips)",
+        "wrote {} ({} clips{})",
         args.out.display(),
-        scene.clips.len()
+        scene.clips.len(),
+        scene.curve.as_ref().map_or(String::new(), |c| format!(
+            ", a learning curve of {} points",
+            c.points.len()
+        ))
     ))
 }

@@ -33,9 +33,27 @@
 //! nearest the slider value. A clip linked to the latent plot (see [`LatentTrack`]) highlights
 //! the latent point at the same phase `i/(n_k − 1)` of its latent sequence or trajectory.
 //!
+//! Clips marked [`Clip::featured`] (the improved movement of a model written by `latent-dmp
+//! improve` and its base movement) are the ones visible when the page opens; otherwise every
+//! clip without λ is, when there are at most 6 of them (else the first of each group), and
+//! the λ slider shows one clip with λ.
+//!
+//! # Learning curve
+//!
+//! A scene with a [`LearningCurve`] (the search mean's cost and task error per update of
+//! policy improvement) shows it in a panel: the cost `J_u` against the exploration rollouts
+//! done `r_u`, and the task error `e_u` on its own axis, each scaled to its panel height as
+//! `y = (log₁₀ v − log₁₀ v_min) / (log₁₀ v_max − log₁₀ v_min)` when all its values are
+//! positive and span more than a factor of 10 (a logarithmic axis), else linearly between its
+//! minimum and maximum. The axes are labelled with the first and last values.
+//!
+//! # Status
+//!
 //! After drawing the first frame the page sets `data-status="ok"` on `<body>` together with
-//! counts of what it drew (`data-bones-drawn`, `data-latent-points`, `data-clips-visible`);
-//! any script error sets `data-status="error"` and is listed in the `#errors` element.
+//! counts of what it drew (`data-bones-drawn`, `data-latent-points`, `data-clips-visible`,
+//! `data-obstacles-drawn`, and `data-curve-points` / `data-curve-errors`: the learning
+//! curve's points with a finite cost / task error, 0 without a curve); any script error sets
+//! `data-status="error"` and is listed in the `#errors` element.
 //!
 //! # Example
 //!
@@ -187,6 +205,24 @@ pub enum ViewerError {
         /// Index of the point.
         index: usize,
     },
+    /// A learning curve has no points.
+    #[error("the learning curve {title:?} has no points")]
+    EmptyCurve {
+        /// The curve's title.
+        title: String,
+    },
+    /// A learning curve's cost or task error is NaN or infinite, or its rollouts decrease.
+    #[error("learning curve point {index} has {what} {value}, expected {expected}")]
+    CurvePoint {
+        /// Index of the point.
+        index: usize,
+        /// `"cost"`, `"task error"` or `"rollouts"`.
+        what: &'static str,
+        /// The offending value.
+        value: f64,
+        /// What was expected.
+        expected: &'static str,
+    },
     /// A matrix of flattened joint positions does not have a multiple of 3 columns.
     #[error("matrix has {columns} columns, expected 3 per joint (x, y, z)")]
     FlatColumns {
@@ -235,6 +271,10 @@ pub struct Clip {
     /// Optional link to the latent plot (default `None`: no highlight).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub latent_track: Option<LatentTrack>,
+    /// Shown when the page opens, in place of the default selection (see the
+    /// [module docs](self)); default `false`.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub featured: bool,
 }
 
 impl Clip {
@@ -268,6 +308,7 @@ impl Clip {
             fps,
             frames,
             latent_track: None,
+            featured: false,
         }
     }
 
@@ -322,6 +363,18 @@ impl Clip {
     /// ```
     pub fn with_latent_track(mut self, track: LatentTrack) -> Self {
         self.latent_track = Some(track);
+        self
+    }
+
+    /// The same clip shown when the page opens.
+    ///
+    /// ```
+    /// use latent_dmp_cli::viewer::Clip;
+    /// let clip = Clip::new("improved", Clip::GENERATED, 60.0, vec![vec![[0.0; 3]]]).featured();
+    /// assert!(clip.featured);
+    /// ```
+    pub fn featured(mut self) -> Self {
+        self.featured = true;
         self
     }
 
@@ -412,6 +465,102 @@ impl LatentPlot {
     }
 }
 
+/// One point of a [`LearningCurve`]: the search mean after `update` updates.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct CurveSample {
+    /// Updates done.
+    pub update: usize,
+    /// Exploration rollouts done.
+    pub rollouts: usize,
+    /// Cost of the search mean.
+    pub cost: f64,
+    /// Task error of the search mean (e.g. metres), when the cost defines one.
+    #[serde(default)]
+    pub task_error: Option<f64>,
+}
+
+/// The learning curve of a policy improvement, drawn in the page's learning-curve panel
+/// (see the [module docs](self)).
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct LearningCurve {
+    /// Heading of the panel (e.g. the task).
+    pub title: String,
+    /// The cost's description, shown under the plot.
+    pub cost: String,
+    /// The points, in update order.
+    pub points: Vec<CurveSample>,
+}
+
+impl LearningCurve {
+    /// A curve from `(rollouts, cost, task error)` triples, numbered as updates 0, 1, ….
+    ///
+    /// ```
+    /// use latent_dmp_cli::viewer::LearningCurve;
+    /// let c = LearningCurve::new("via-point", "distance", &[(0, 1.0, Some(0.2)), (10, 0.5, None)]);
+    /// assert_eq!((c.points[1].update, c.points[1].rollouts), (1, 10));
+    /// ```
+    pub fn new(
+        title: impl Into<String>,
+        cost: impl Into<String>,
+        points: &[(usize, f64, Option<f64>)],
+    ) -> Self {
+        Self {
+            title: title.into(),
+            cost: cost.into(),
+            points: points
+                .iter()
+                .enumerate()
+                .map(|(update, &(rollouts, cost, task_error))| CurveSample {
+                    update,
+                    rollouts,
+                    cost,
+                    task_error,
+                })
+                .collect(),
+        }
+    }
+
+    /// Checks that the curve has points, finite costs and task errors, and rollouts that
+    /// never decrease.
+    ///
+    /// ```
+    /// use latent_dmp_cli::viewer::{LearningCurve, ViewerError};
+    /// let c = LearningCurve::new("t", "", &[(0, 1.0, None), (5, f64::NAN, None)]);
+    /// assert!(matches!(c.validate(), Err(ViewerError::CurvePoint { index: 1, what: "cost", .. })));
+    /// ```
+    pub fn validate(&self) -> Result<(), ViewerError> {
+        if self.points.is_empty() {
+            return Err(ViewerError::EmptyCurve {
+                title: self.title.clone(),
+            });
+        }
+        let mut last = 0;
+        for (index, p) in self.points.iter().enumerate() {
+            let bad = |what, value, expected| ViewerError::CurvePoint {
+                index,
+                what,
+                value,
+                expected,
+            };
+            if !p.cost.is_finite() {
+                return Err(bad("cost", p.cost, "a finite number"));
+            }
+            if let Some(e) = p.task_error.filter(|e| !e.is_finite()) {
+                return Err(bad("task error", e, "a finite number or none"));
+            }
+            if p.rollouts < last {
+                return Err(bad(
+                    "rollouts",
+                    p.rollouts as f64,
+                    "at least the previous point's",
+                ));
+            }
+            last = p.rollouts;
+        }
+        Ok(())
+    }
+}
+
 /// Everything the page shows.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ViewerScene {
@@ -434,6 +583,9 @@ pub struct ViewerScene {
     /// drawn as polylines in the 3-D view.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub paths: Vec<(String, Vec<[f64; 3]>)>,
+    /// The learning curve of a policy improvement, if any.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub curve: Option<LearningCurve>,
 }
 
 impl ViewerScene {
@@ -454,6 +606,7 @@ impl ViewerScene {
             latent: None,
             obstacles: Vec::new(),
             paths: Vec::new(),
+            curve: None,
         }
     }
 
@@ -474,6 +627,19 @@ impl ViewerScene {
     /// The same scene with a named path.
     pub fn with_path(mut self, name: impl Into<String>, points: Vec<[f64; 3]>) -> Self {
         self.paths.push((name.into(), points));
+        self
+    }
+
+    /// The same scene with a learning curve.
+    ///
+    /// ```
+    /// use latent_dmp_cli::viewer::{LearningCurve, SceneKind, ViewerScene};
+    /// let curve = LearningCurve::new("via-point", "distance", &[(0, 1.0, Some(0.1))]);
+    /// let scene = ViewerScene::new("arm", SceneKind::Arm, vec![]).with_curve(curve);
+    /// assert_eq!(scene.curve.unwrap().points.len(), 1);
+    /// ```
+    pub fn with_curve(mut self, curve: LearningCurve) -> Self {
+        self.curve = Some(curve);
         self
     }
 
@@ -518,8 +684,8 @@ impl ViewerScene {
 
     /// The same scene with joint positions, λ values and latent coordinates rounded to
     /// `decimals` decimal places (e.g. 4: 0.1 mm for positions in metres), which shortens the
-    /// embedded JSON roughly threefold. Frame rates are kept exactly; non-finite values stay
-    /// non-finite.
+    /// embedded JSON roughly threefold. Frame rates and the learning curve are kept exactly;
+    /// non-finite values stay non-finite.
     ///
     /// ```
     /// use latent_dmp_cli::viewer::{Clip, SceneKind, ViewerScene};
@@ -580,8 +746,8 @@ impl ViewerScene {
     /// Checks that the scene is consistent: bones within the joints, every frame with the
     /// same number of joints and finite positions, positive finite frame rates, non-empty
     /// clips in a known group, finite λ, latent plot with one sequence index per point and a
-    /// label per sequence (if labels are given), finite latent coordinates, and latent links
-    /// that exist. [`render_html`] renders any scene (the page skips what it cannot draw);
+    /// label per sequence (if labels are given), finite latent coordinates, latent links
+    /// that exist, and a valid learning curve ([`LearningCurve::validate`]). [`render_html`] renders any scene (the page skips what it cannot draw);
     /// call this first to report bad data instead.
     ///
     /// ```
@@ -607,6 +773,9 @@ impl ViewerScene {
         }
         if let Some(latent) = &self.latent {
             validate_latent(latent)?;
+        }
+        if let Some(curve) = &self.curve {
+            curve.validate()?;
         }
         Ok(())
     }
@@ -811,6 +980,12 @@ const BODY: &str = r#"<body data-status="loading">
       <h2>Interpolation λ</h2>
       <input id="lambda" type="range" min="0" max="1" step="any" value="0" aria-label="λ">
       <output id="lambda-value" for="lambda"></output>
+    </section>
+    <section id="curve-panel" hidden>
+      <h2 id="curve-title">Learning curve</h2>
+      <canvas id="curve" aria-label="Learning curve"></canvas>
+      <div id="curve-legend" class="legend"></div>
+      <div id="curve-cost" class="curve-cost"></div>
     </section>
     <section id="latent-panel" hidden>
       <h2>Latent space</h2>

@@ -67,3 +67,17 @@ pub fn body_attribute<'a>(dom: &'a str, name: &str) -> Option<&'a str> {
     let from = tag.find(&key)? + key.len();
     Some(&tag[from..from + tag[from..].find('"')?])
 }
+
+/// The scene embedded in a page written by `view` (the JSON of its scene element; the page
+/// escapes `<` inside it as `\u003c`, which JSON decodes).
+pub fn page_scene(html: &Path) -> latent_dmp_cli::viewer::ViewerScene {
+    let html = std::fs::read_to_string(html).expect("read page");
+    let open = format!("id=\"{}\"", latent_dmp_cli::viewer::SCENE_ELEMENT_ID);
+    let start = html.find(&open).expect("scene element");
+    let from = start + html[start..].find('>').expect("scene element tag") + 1;
+    let to = from
+        + html[from..]
+            .find("</script>")
+            .expect("end of the scene element");
+    serde_json::from_str(&html[from..to]).expect("scene JSON")
+}

@@ -20,8 +20,9 @@ _TaskValues = Union[Sequence[float], Sequence[Sequence[float]], NDArray[np.float
 _Obstacles = Union[Sequence[tuple[float, float, float, float]], Sequence[Sequence[float]], NDArray[np.float64]]
 
 # a user cost: the rollout's arrays ("times", "latent", "joints", "joint_acc", "params",
-# "task_points") to a cost, or to (cost, task_error)
-_Cost = Callable[[dict[str, _Array]], Union[float, tuple[float, Optional[float]]]]
+# "task_points") and "variance" (the GP predictive variance (n,) along the latent
+# trajectory, None for models without one) to a cost, or to (cost, task_error)
+_Cost = Callable[[dict[str, Any]], Union[float, tuple[float, Optional[float]]]]
 
 class Demonstrations:
     """Demonstrations loaded by a reader: a sequence of float64 arrays (n_steps, n_dims)
@@ -207,6 +208,7 @@ class Model:
         target: Optional[ArrayLike] = None,
         margin: Optional[float] = None,
         params: Optional[str] = None,
+        variance_weight: Optional[float] = None,
         base: int = 0,
         rollouts_per_update: int = 10,
         updates: int = 30,
@@ -215,7 +217,14 @@ class Model:
         decay: float = 0.9,
         seed: int = 0,
         progress: Union[bool, Callable[[int, int, float], object], None] = None,
-    ) -> tuple[Model, list[dict[str, Any]]]: ...
+    ) -> tuple[Model, list[dict[str, Any]]]:
+        """PI-BB over the latent DMP with a preset cost or a callable ``cost(rollout)``;
+        ``rollout`` holds float64 arrays ``"times"``, ``"latent"``, ``"joints"``,
+        ``"joint_acc"``, ``"params"``, ``"task_points"`` (models with a task point) and
+        ``"variance"``: the GP predictive variance (n,) along the latent trajectory, or
+        ``None`` for models without one (PCA, joint space). ``variance_weight`` (presets
+        only, ≥ 0) adds that times the mean variance to the preset's cost."""
+        ...
     @property
     def improvement(self) -> Optional[dict[str, Any]]: ...
     def task_points(self, poses: ArrayLike, point: Optional[str] = None) -> _Array: ...

@@ -631,6 +631,132 @@
   }
 
   // ---------------------------------------------------------------------------------------
+  // Learning curve: cost and task error of the search mean against the rollouts done, each
+  // on its own axis (cost left, task error right), logarithmic when all values are positive
+  // and span more than a factor of 10.
+
+  const curve = scene.curve && Array.isArray(scene.curve.points) ? scene.curve : null;
+  const canvasCurve = document.getElementById("curve");
+  const ctxCurve = canvasCurve.getContext("2d");
+  const curvePoints = curve
+    ? curve.points.filter((p) => p !== null && typeof p === "object" && Number.isFinite(p.rollouts))
+    : [];
+  const CURVE_SERIES = [
+    { name: "cost", value: (p) => p.cost, color: "#d62728", side: "left" },
+    { name: "task error", value: (p) => p.task_error, color: "#1f77b4", side: "right" },
+  ];
+
+  function curveValues(series) {
+    return curvePoints.map((p) => {
+      const v = series.value(p);
+      return typeof v === "number" && Number.isFinite(v) ? v : NaN;
+    });
+  }
+
+  // Maps a series' values to [0, 1] (see the comment above); null without finite values.
+  function seriesScale(values) {
+    const finite = values.filter(Number.isFinite);
+    if (finite.length === 0) return null;
+    const lo = Math.min(...finite);
+    const hi = Math.max(...finite);
+    const log = lo > 0 && hi / lo > 10;
+    const f = log ? Math.log10 : (v) => v;
+    const a = f(lo);
+    const span = f(hi) - a;
+    return { lo, hi, log, at: (v) => (span > 0 ? (f(v) - a) / span : 0.5) };
+  }
+
+  function formatValue(v) {
+    const a = Math.abs(v);
+    return a !== 0 && (a < 1e-2 || a >= 1e4) ? v.toExponential(2) : v.toPrecision(3);
+  }
+
+  // Draws the curve; returns the number of finite points of each series.
+  function drawCurve() {
+    if (!curve) return [0, 0];
+    const { width, height } = fitCanvas(canvasCurve, ctxCurve);
+    const ctx = ctxCurve;
+    ctx.clearRect(0, 0, width, height);
+    const left = 50;
+    const right = 50;
+    const top = 10;
+    const bottom = 26;
+    const plotW = Math.max(1, width - left - right);
+    const plotH = Math.max(1, height - top - bottom);
+    const xMax = Math.max(1, ...curvePoints.map((p) => p.rollouts));
+    const toX = (r) => left + (plotW * r) / xMax;
+    ctx.strokeStyle = "#d9d9d4";
+    ctx.lineWidth = 1;
+    ctx.strokeRect(left, top, plotW, plotH);
+    ctx.font = "10px system-ui, sans-serif";
+    ctx.fillStyle = "#6b6b6b";
+    ctx.textAlign = "center";
+    ctx.fillText("0", left, top + plotH + 12);
+    ctx.fillText(String(xMax), left + plotW, top + plotH + 12);
+    ctx.fillText("rollouts", left + plotW / 2, top + plotH + 22);
+    const counts = [];
+    for (const series of CURVE_SERIES) {
+      const values = curveValues(series);
+      const scale = seriesScale(values);
+      let drawn = 0;
+      if (scale) {
+        const toY = (v) => top + plotH * (1 - scale.at(v));
+        ctx.strokeStyle = series.color;
+        ctx.fillStyle = series.color;
+        ctx.lineWidth = 2;
+        ctx.beginPath();
+        let pen = false;
+        curvePoints.forEach((p, i) => {
+          if (!Number.isFinite(values[i])) {
+            pen = false;
+            return;
+          }
+          const x = toX(p.rollouts);
+          const y = toY(values[i]);
+          if (pen) ctx.lineTo(x, y);
+          else ctx.moveTo(x, y);
+          pen = true;
+        });
+        ctx.stroke();
+        curvePoints.forEach((p, i) => {
+          if (!Number.isFinite(values[i])) return;
+          ctx.fillRect(toX(p.rollouts) - 2, toY(values[i]) - 2, 4, 4);
+          drawn++;
+        });
+        ctx.textAlign = series.side === "left" ? "right" : "left";
+        const x = series.side === "left" ? left - 4 : left + plotW + 4;
+        ctx.fillText(formatValue(scale.hi), x, top + 8);
+        ctx.fillText(formatValue(scale.lo), x, top + plotH);
+      }
+      counts.push(drawn);
+    }
+    ctx.textAlign = "start";
+    return counts;
+  }
+
+  function buildCurvePanel() {
+    document.getElementById("curve-panel").hidden = false;
+    if (curve.title) document.getElementById("curve-title").textContent = "Learning curve: " + String(curve.title);
+    document.getElementById("curve-cost").textContent = curve.cost ? String(curve.cost) : "";
+    const legend = document.getElementById("curve-legend");
+    for (const series of CURVE_SERIES) {
+      const values = curveValues(series);
+      const scale = seriesScale(values);
+      if (!scale) continue;
+      const finite = values.filter(Number.isFinite);
+      const entry = document.createElement("span");
+      const swatch = document.createElement("span");
+      swatch.className = "swatch";
+      swatch.style.background = series.color;
+      const text =
+        series.name + (series.side === "left" ? " (left" : " (right") + (scale.log ? ", log)" : ")") + ": " +
+        formatValue(finite[0]) + " → " + formatValue(finite[finite.length - 1]);
+      entry.append(swatch, document.createTextNode(text));
+      legend.appendChild(entry);
+    }
+  }
+
+  // ---------------------------------------------------------------------------------------
   // Controls: clip selector, λ slider, play/pause, scrubber.
 
   const checkboxes = new Map(); // clip index -> checkbox
@@ -718,12 +844,20 @@
     slider.value = String(middle.lambda);
     slider.addEventListener("input", () => selectLambda(Number(slider.value)));
     document.getElementById("lambda-panel").hidden = false;
-    selectLambda(middle.lambda);
+    if (featuredClips.length === 0) selectLambda(middle.lambda);
+    else document.getElementById("lambda-value").textContent = "move the slider to show a clip with λ";
   }
 
-  // Initially visible: every clip without λ when there are at most 6 of them, otherwise the
-  // first of each group; the λ slider then shows one of the clips with λ.
+  // Initially visible: the featured clips (an improved movement and its base) if any;
+  // otherwise every clip without λ when there are at most 6 of them, else the first of each
+  // group, and the λ slider then shows one of the clips with λ.
+  const featuredClips = clips.filter((c) => c.featured === true);
+
   function initialVisibility() {
+    if (featuredClips.length > 0) {
+      featuredClips.forEach((c) => state.visible.add(c.index));
+      return;
+    }
     const plain = clips.filter((c) => !lambdaClips.includes(c));
     if (plain.length <= 6) {
       plain.forEach((c) => state.visible.add(c.index));
@@ -836,7 +970,10 @@
   function render() {
     const bonesDrawn = draw3d();
     const pointsDrawn = drawLatent();
+    const [curveCosts, curveErrors] = drawCurve();
     updateTimeLabel();
+    document.body.dataset.curvePoints = String(curveCosts);
+    document.body.dataset.curveErrors = String(curveErrors);
     document.body.dataset.bonesDrawn = String(bonesDrawn);
     document.body.dataset.latentPoints = String(pointsDrawn);
     document.body.dataset.clipsVisible = String(state.visible.size);
@@ -872,6 +1009,7 @@
       document.getElementById("latent-panel").hidden = false;
       buildLatentLegend();
     }
+    if (curve) buildCurvePanel();
     applyFragment();
     render();
     if (!failed) setStatus("ok", clips.length + " clips · " + bones.length + " bones");

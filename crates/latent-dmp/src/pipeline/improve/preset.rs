@@ -18,6 +18,16 @@
 //! The searched parameters are a [`Selection`] parsed from `params` (default: every
 //! latent dimension's forcing weights).
 //!
+//! # Staying natural
+//! `variance_weight` $w_\sigma > 0$ adds the mean predictive variance of the latent model
+//! along the rollout's latent trajectory, $w_\sigma \frac1N \sum_t \sigma^2(z_t)$, to either
+//! preset's cost (the "stay natural" term: a GP's variance grows away from the training
+//! points, so the term keeps the search where the decoded postures resemble the
+//! demonstrated ones; Bitzer, Howard & Vijayakumar 2010). `punch-target` sets
+//! [`PunchTarget::variance_weight`], `via-point` wraps its cost in [`StayNatural`]. Models
+//! without a predictive variance (PCA, joint space) refuse a positive weight rather than
+//! ignore it.
+//!
 //! # Generation of an improved model
 //! [`improved_generation`] chooses what a generation without a named movement gives on a
 //! model carrying an [`Improvement`]: the improved movement
@@ -29,6 +39,7 @@ use nalgebra::{DMatrix, Vector3};
 use super::tasks::ACCELERATION_WEIGHT;
 use super::{Cost, CostFailure, ImproveError, Improvement, PunchTarget, Rollout, Selection};
 use super::{ViaPoint, policy::second_differences};
+use crate::latent::LatentModel;
 use crate::pipeline::coupling::{AnyTaskMap, TaskMap, TaskPoint};
 use crate::pipeline::{LatentDmpModel, PipelineError, Request, RequestParts};
 
@@ -61,6 +72,9 @@ pub struct TaskSpec {
     /// Searched parameters, a [`Selection`] list (`weights`, `weights:J`, `goal`, `start`,
     /// `tau`).
     pub params: Option<String>,
+    /// Weight $w_\sigma \ge 0$ of the mean predictive variance along the latent trajectory
+    /// (the "stay natural" term, see the [module docs](self)); default 0.
+    pub variance_weight: Option<f64>,
 }
 
 /// A preset made by [`preset`]: its name, cost, selection and task point.
@@ -263,6 +277,103 @@ impl Cost for BoneViaPoint {
     }
 }
 
+/// A cost plus the "stay natural" term $w_\sigma \frac1N \sum_t \sigma^2(z_t)$, the mean
+/// predictive variance of the latent model along the rollout's latent trajectory
+/// ([`Rollout::predictive_variance`]); the task error is the inner cost's.
+///
+/// # Example
+/// ```
+/// use latent_dmp::pipeline::improve::preset::StayNatural;
+/// use latent_dmp::pipeline::improve::{Cost, FnCost, Rollout};
+/// let c = StayNatural {
+///     inner: Box::new(FnCost(|r: &Rollout<'_>| r.joints[(0, 0)].abs())),
+///     weight: 0.1,
+/// };
+/// assert!(c.describe().ends_with("+ 1e-1 · mean predictive variance"));
+/// ```
+pub struct StayNatural {
+    /// The task's cost.
+    pub inner: Box<dyn Cost>,
+    /// Weight $w_\sigma$ of the mean predictive variance.
+    pub weight: f64,
+}
+
+impl StayNatural {
+    /// $\frac1N \sum_t \sigma^2(z_t)$ of a rollout.
+    ///
+    /// # Errors
+    /// A model without a predictive variance, or its failure.
+    pub fn mean_variance(r: &Rollout<'_>) -> Result<f64, CostFailure> {
+        match r.predictive_variance()? {
+            Some(v) => Ok(v.mean()),
+            None => Err(
+                "the stay-natural term needs a latent model with a predictive \
+                         variance (the GPLVM family)"
+                    .into(),
+            ),
+        }
+    }
+}
+
+impl Cost for StayNatural {
+    fn cost(&self, r: &Rollout<'_>) -> Result<f64, CostFailure> {
+        Ok(self.cost_and_error(r)?.0)
+    }
+
+    fn cost_and_error(&self, r: &Rollout<'_>) -> Result<(f64, Option<f64>), CostFailure> {
+        let (c, e) = self.inner.cost_and_error(r)?;
+        Ok((c + self.weight * Self::mean_variance(r)?, e))
+    }
+
+    fn task_error(&self, r: &Rollout<'_>) -> Option<f64> {
+        self.inner.task_error(r)
+    }
+
+    fn describe(&self) -> String {
+        format!(
+            "{} + {:e} · mean predictive variance",
+            self.inner.describe(),
+            self.weight
+        )
+    }
+
+    fn parallel(&self) -> bool {
+        self.inner.parallel()
+    }
+}
+
+/// The checked `variance_weight` of `spec` (0 when not given).
+fn variance_weight(model: &LatentDmpModel, spec: &TaskSpec) -> Result<f64, ImproveError> {
+    let w = spec.variance_weight.unwrap_or(0.0);
+    if !(w.is_finite() && w >= 0.0) {
+        return Err(ImproveError::InvalidSetting {
+            name: "variance_weight (--variance-weight)",
+            value: w,
+            expected: "a finite number ≥ 0",
+        });
+    }
+    if w > 0.0 {
+        let z = model.latent.latent_points();
+        let probe = z.rows(0, z.nrows().min(1)).into_owned();
+        if model
+            .latent
+            .predictive_variance(&probe)
+            .map_err(PipelineError::from)?
+            .is_none()
+        {
+            return Err(task_error(
+                "stay natural",
+                format!(
+                    "variance_weight = {w}: the model's latent space ({}) has no predictive \
+                     variance; fit a GPLVM-family model or leave the weight at 0",
+                    model.latent.name()
+                ),
+            ));
+        }
+    }
+    Ok(w)
+}
+
 /// The demonstrations' mean squared pose acceleration (second differences), 1 when it is 0.
 fn demonstrated_acceleration(model: &LatentDmpModel) -> f64 {
     let (mut sum, mut n) = (0.0, 0usize);
@@ -328,6 +439,7 @@ pub fn preset(model: &LatentDmpModel, spec: &TaskSpec) -> Result<Preset, Improve
             expected: "finite metres",
         });
     }
+    let w_sigma = variance_weight(model, spec)?;
     match spec.task.trim() {
         "via-point" => {
             if spec.target.is_some() || spec.margin.is_some() {
@@ -346,7 +458,7 @@ pub fn preset(model: &LatentDmpModel, spec: &TaskSpec) -> Result<Preset, Improve
             })?;
             let at = spec.at.unwrap_or(DEFAULT_AT);
             let (point, map) = point_map(model, spec.point.as_deref())?;
-            let cost: Box<dyn Cost> = match map {
+            let mut cost: Box<dyn Cost> = match map {
                 AnyTaskMap::Lwr(_) => Box::new(ViaPoint::new(Vector3::from(via), at)?),
                 map @ AnyTaskMap::Skeleton(_) => {
                     // the same checks of `at` as the flange's via-point
@@ -366,6 +478,12 @@ pub fn preset(model: &LatentDmpModel, spec: &TaskSpec) -> Result<Preset, Improve
                     })
                 }
             };
+            if w_sigma > 0.0 {
+                cost = Box::new(StayNatural {
+                    inner: cost,
+                    weight: w_sigma,
+                });
+            }
             Ok(Preset {
                 task: "via-point",
                 cost,
@@ -392,6 +510,7 @@ pub fn preset(model: &LatentDmpModel, spec: &TaskSpec) -> Result<Preset, Improve
                 }
                 cost.target = Vector3::from(t);
             }
+            cost.variance_weight = w_sigma;
             Ok(Preset {
                 task: "punch-target",
                 cost: Box::new(cost),
