@@ -186,7 +186,7 @@ def test_variance_weight_adds_the_stay_natural_term(gp_arm: latent_dmp.Model) ->
     assert natural[0]["cost"] == pytest.approx(expected, rel=1e-12)
     info = improved.improvement
     assert info is not None and info["cost"].endswith("+ 7e-1 · mean predictive variance")
-    # punch-target and via-point take it; 0 changes nothing
+    # a weight of 0 changes nothing
     _, zero = gp_arm.improve("via-point", variance_weight=0.0, **args)
     assert zero == plain
 

@@ -33,10 +33,10 @@
 //! nearest the slider value. A clip linked to the latent plot (see [`LatentTrack`]) highlights
 //! the latent point at the same phase `i/(n_k − 1)` of its latent sequence or trajectory.
 //!
-//! Clips marked [`Clip::featured`] (the improved movement of a model written by `latent-dmp
-//! improve` and its base movement) are the ones visible when the page opens; otherwise every
-//! clip without λ is, when there are at most 6 of them (else the first of each group), and
-//! the λ slider shows one clip with λ.
+//! Featured clips ([`Clip::featured()`]: the improved movement of a model written by
+//! `latent-dmp improve` and its base movement) are the ones visible when the page opens;
+//! otherwise every clip without λ is, when there are at most 6 of them (else the first of
+//! each group), and the λ slider shows one clip with λ.
 //!
 //! # Learning curve
 //!
