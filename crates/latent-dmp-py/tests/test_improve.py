@@ -153,6 +153,7 @@ def test_the_cost_sees_the_gp_variance(gp_arm: latent_dmp.Model, arm: latent_dmp
         assert np.all(var > 0.0)
         # the variance Model.map reports for the same latent path
         _, expected = gp_arm.map(z, return_var=True)
+        assert expected is not None
         assert np.max(np.abs(var - expected)) <= 1e-12 * float(np.max(expected))
     # models without a predictive variance give None
     pca_seen: list[Any] = []
