@@ -33,6 +33,20 @@ Workloads (identical inputs on both sides; the anchor data set is
    demonstration z0 + r (y* - z0*) (the exact answer under the paper's scaling) is reported
    for every library.
 
+5. Obstacle avoidance on the arm scenes of latent-dmp's coupling benchmark
+   (``latent_dmp::experiments::coupling``; 100 scenes, 12 with ``--quick``): for each scene
+   the Rust side exports the flange path of the request (the ground-truth movement the
+   Cartesian baseline learns, 30 samples over T = 1 s) and the sphere (radius, phase on the
+   unperturbed path). movement-primitives 0.9.1 learns a 3-D ``DMP`` on that path (20 weights
+   per dimension, RK4 at the benchmark's 2 ms control step) and runs it to 1.5 T with its own
+   ``CouplingTermObstacleAvoidance3D`` (a point obstacle: the sphere's centre, placed on its
+   own unperturbed path at the scene's phase), at its default gamma = 1000 and at
+   latent-dmp's gamma, beta = 20/pi. Success as in the Rust benchmark, without the IK's
+   swivel and orientation constraints (the anchor has no arm): no sample inside the sphere
+   and the flange at 1.5 T within 1 cm of the unperturbed run's; scenes whose sphere holds the
+   start or the end of the unperturbed run are left out. Reported against the latent model's
+   and the Cartesian + IK baseline's success and wall time per coupled control step.
+
 Times are medians over repetitions (many for fast workloads). BLAS and OpenMP run
 single-threaded on the Python side (threadpoolctl and the environment; set before numpy is
 imported), as the numerics inside one latent-dmp fit are sequential.
@@ -345,9 +359,87 @@ def run_sklearn(y, reps):
     return out
 
 
+# --------------------------------------------------------------------------- obstacles
+MP_DEFAULT_GAMMA = 1000.0   # CouplingTermObstacleAvoidance3D's default
+
+
+def run_mp_obstacles(c):
+    """movement_primitives' obstacle coupling on the exported arm scenes (workload 5)."""
+    from movement_primitives.dmp import DMP, CouplingTermObstacleAvoidance3D
+    duration, n, sub, span = c["duration"], c["samples"], c["substeps"], c["span"]
+    dt = span * duration / ((n - 1) * sub)      # the control step of the Rust benchmark
+    at_t = 2 * (n - 1) // 3                     # sample of t = T
+    sample_t = np.linspace(0.0, span * duration, n)
+    steering = c["avoidance"]
+    beta = steering.get("beta", 20.0 / np.pi)
+    gammas = [MP_DEFAULT_GAMMA]
+    if "gamma" in steering and steering["gamma"] != MP_DEFAULT_GAMMA:
+        gammas.append(float(steering["gamma"]))
+    out = {}
+    for gamma in gammas:
+        rows, step_s = [], []
+        for s in c["scenes"]:
+            y = np.asarray(s["demonstration"], float)
+            dmp = DMP(n_dims=3, execution_time=duration, dt=dt,
+                      n_weights_per_dim=c["n_basis"], int_dt=dt)
+            dmp.imitate(np.linspace(0.0, duration, len(y)), y)
+            dmp.configure(start_y=y[0], goal_y=y[-1])
+            t_free, free = dmp.open_loop(run_t=span * duration)
+            idx = [int(np.argmin(np.abs(t_free - t))) for t in sample_t]
+            free_s = free[idx]
+            k = min(int(round(s["phase"] * at_t)), at_t)
+            centre, radius = free_s[k], s["radius"]
+
+            def clearance(p):
+                return np.linalg.norm(p - centre, axis=-1) - radius
+            unavoidable = clearance(free_s[0]) <= 0.0 or clearance(free_s[at_t]) <= 0.0
+            term = CouplingTermObstacleAvoidance3D(centre, gamma=gamma, beta=beta)
+            t0 = time.perf_counter()
+            t_c, yc = dmp.open_loop(run_t=span * duration, coupling_term=term)
+            step_s.append((time.perf_counter() - t0) / (len(t_c) - 1))
+            yc_s = yc[[int(np.argmin(np.abs(t_c - t))) for t in sample_t]]
+            min_clear = float(clearance(yc_s).min())
+            goal_err = float(np.linalg.norm(yc_s[-1] - free_s[-1]))
+            clear = bool(np.all(np.isfinite(yc_s))) and min_clear > 0.0
+            goal = goal_err <= c["goal_tolerance"]
+            rows.append(dict(scene=s["scene"], unavoidable=bool(unavoidable),
+                             min_clearance=min_clear, goal_error=goal_err,
+                             success=bool(clear and goal), clear=clear, goal=goal))
+        counted = [r for r in rows if not r["unavoidable"]]
+        nc = max(len(counted), 1)
+        out["%g" % gamma] = dict(
+            gamma=gamma, beta=beta, avoidable_scenes=len(counted),
+            success_rate=sum(r["success"] for r in counted) / nc,
+            clear_rate=sum(r["clear"] for r in counted) / nc,
+            goal_rate=sum(r["goal"] for r in counted) / nc,
+            seconds_per_step=float(np.median(step_s)), rows=rows)
+    return out
+
+
+def print_obstacles(rust_c, mp_obs):
+    """Table of workload 5: success rates and time per coupled control step."""
+    print("\nObstacle avoidance on the arm scenes (%d scenes, 1 sphere each, %.0f ms steps to "
+          "1.5 T; success = no contact and goal within %.0f cm; the Rust rows also keep the "
+          "IK's swivel and orientation within 5 deg):"
+          % (len(rust_c["scenes"]), 1e3 * rust_c["span"] * rust_c["duration"]
+             / ((rust_c["samples"] - 1) * rust_c["substeps"]), 100 * rust_c["goal_tolerance"]))
+    print("| %-52s | %9s | %7s | %7s | %6s | %13s |"
+          % ("method", "avoidable", "success", "clear", "goal", "time per step"))
+    print("|%s|%s|%s|%s|%s|%s|" % ("-" * 54, "-" * 11, "-" * 9, "-" * 9, "-" * 8, "-" * 15))
+    for r in rust_c["summary"]:
+        print("| %-52s | %9d | %6.1f%% | %6.1f%% | %5.1f%% | %13s |"
+              % ("latent-dmp " + r["method"], r["avoidable_scenes"], 100 * r["success_rate"],
+                 100 * r["clear_rate"], 100 * r["goal_rate"], fmt_time(r["seconds_per_step"])))
+    for key, r in mp_obs.items():
+        print("| %-52s | %9d | %6.1f%% | %6.1f%% | %5.1f%% | %13s |"
+              % ("movement-primitives DMP + CouplingTermObstacleAvoidance3D, gamma = %g"
+                 % r["gamma"], r["avoidable_scenes"], 100 * r["success_rate"],
+                 100 * r["clear_rate"], 100 * r["goal_rate"], fmt_time(r["seconds_per_step"])))
+
+
 # --------------------------------------------------------------------------- driver
-def run_rust(binary, workdir, w, quick):
-    spec = dict(data_csv=DATA_CSV, seq_lengths=SEQ_LENGTHS, quick=quick,
+def run_rust(binary, workdir, w, quick, only=None):
+    spec = dict(data_csv=DATA_CSV, seq_lengths=SEQ_LENGTHS, quick=quick, only=only,
                 dmp=dict(times=w["times"].tolist(), demo=w["demo"].tolist(),
                          z0=w["z0"].tolist(), g=w["g"].tolist(), n_basis=DMP_BASIS,
                          alpha=ALPHA, beta=BETA))
@@ -373,6 +465,8 @@ def main():
     ap.add_argument("--rust", required=True, help="path of the built anchor_workloads example")
     ap.add_argument("--out", default=None, help="write the JSON record here")
     ap.add_argument("--quick", action="store_true", help="fewer repetitions (smoke test)")
+    ap.add_argument("--only", choices=["coupling"], default=None,
+                    help="run only this workload (coupling: obstacle avoidance, workload 5)")
     args = ap.parse_args()
     warnings.filterwarnings("ignore")
     import threadpoolctl
@@ -385,7 +479,22 @@ def main():
     reps = 3 if args.quick else 20
 
     with tempfile.TemporaryDirectory() as tmp:
-        rust = run_rust(args.rust, tmp, w, args.quick)
+        rust = run_rust(args.rust, tmp, w, args.quick, args.only)
+    mp_obs = run_mp_obstacles(rust["coupling_arm"])
+    if args.only == "coupling":
+        limits.restore_original_limits()
+        print("machine: %s, nproc %s, load average %s (start) / %.2f %.2f %.2f (end)"
+              % (info.get("cpu"), info["nproc"], info["loadavg_start"], *os.getloadavg()))
+        print("versions: movement-primitives %s; %s"
+              % (info["movement_primitives"], rust.get("version", "?")))
+        print_obstacles(rust["coupling_arm"], mp_obs)
+        if args.out:
+            with open(args.out, "w") as fh:
+                json.dump(dict(machine=info, coupling_arm=dict(
+                    (k, v) for k, v in rust["coupling_arm"].items() if k != "scenes"),
+                    movement_primitives_obstacles=mp_obs), fh, indent=1)
+            print("record written to %s" % args.out)
+        return 0
     gpy = run_gpy(y, fit_reps, 10 if args.quick else 100)
     skl = run_sklearn(y, reps)
     mp = run_movement_primitives(w, reps)
@@ -499,18 +608,21 @@ def main():
     print("\nAgreement checks:")
     for name, value, limit, ok in checks:
         print("  [%s] %s: %s (%s)" % ("ok" if ok else "FAIL", name, value, limit))
+    print_obstacles(rust["coupling_arm"], mp_obs)
     slower = [t for t in table if t["ratio"] < 1.0 or t["ratio_fastest"] < 1.0]
     print("\nlatent-dmp faster on every row: %s" % ("yes" if not slower else
           "no (%s)" % "; ".join(t["workload"] + " vs " + t["anchor"] for t in slower)))
 
     record = dict(machine=info, table=table, rust=dict(
-        (k, v) for k, v in rust.items() if k not in ("embeddings", "dmp")),
+        (k, v) for k, v in rust.items() if k not in ("embeddings", "dmp", "coupling_arm")),
         gpy=gpy, sklearn={k: dict(label=v["label"], s=v["s"], reps=v["reps"])
                           for k, v in skl.items()},
         rust_embedding_times={k: rt(v, "") for k, v in rust["embeddings"].items()},
         rust_dmp={k: v for k, v in rd.items() if k not in ("repro", "gen")},
         embedding_agreement=embed, movement_primitives=mp, movement_primitives_rollouts=mp_roll,
         pydmps=pd,
+        coupling_arm=dict((k, v) for k, v in rust["coupling_arm"].items() if k != "scenes"),
+        movement_primitives_obstacles=mp_obs,
         dmp_nmse=dict(latent_dmp=dict(repro=ours_repro, gen=ours_gen)),
         checks=[dict(name=n, value=v, limit=lim, ok=ok) for n, v, lim, ok in checks])
     if args.out:

@@ -2,7 +2,7 @@
 # Side-by-side benchmark of latent-dmp against GPy, scikit-learn, movement-primitives and
 # pydmps, with agreement checks (see compare.py for the workloads and thresholds).
 #
-#   bench/anchors/run.sh [--quick]
+#   bench/anchors/run.sh [--quick] [--only coupling]
 #
 # Environment:
 #   ANCHORS_VENV  Python environment to create / reuse (default /tmp/latent-dmp-anchors;

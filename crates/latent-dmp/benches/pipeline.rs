@@ -88,8 +88,8 @@ fn generate_one_punch_sparse(bencher: Bencher) {
     });
 }
 
-/// One 1 ms step; the stepper starts afresh every 500 steps (0.5 s, about one punch), so
-/// the steps sample the whole movement.
+/// One 1 ms step; the stepper starts afresh every 500 steps (0.5 s, about one punch), and
+/// the 100 samples of 50 steps run ten movements, so the steps sample the whole movement.
 fn bench_steps(bencher: Bencher, m: &LatentDmpModel, options: StepperOptions, measured: bool) {
     let fresh = Stepper::new(m, &Request::interpolate(0, 2, 0.5), options).unwrap();
     let mut st = fresh.clone();
@@ -105,12 +105,12 @@ fn bench_steps(bencher: Bencher, m: &LatentDmpModel, options: StepperOptions, me
     });
 }
 
-#[divan::bench]
+#[divan::bench(sample_count = 100, sample_size = 50)]
 fn step_one_punch(bencher: Bencher) {
     bench_steps(bencher, model(), StepperOptions::default(), false);
 }
 
-#[divan::bench]
+#[divan::bench(sample_count = 100, sample_size = 50)]
 fn step_one_punch_feedback_and_limits(bencher: Bencher) {
     let d = model().data_dim();
     let options = StepperOptions {
@@ -146,7 +146,7 @@ fn punch_obstacles(m: &LatentDmpModel) -> Coupling {
     Coupling::obstacles(obstacles)
 }
 
-#[divan::bench]
+#[divan::bench(sample_count = 100, sample_size = 50)]
 fn step_one_punch_coupled_3_obstacles(bencher: Bencher) {
     let m = model();
     let options = StepperOptions {
@@ -156,7 +156,7 @@ fn step_one_punch_coupled_3_obstacles(bencher: Bencher) {
     bench_steps(bencher, m, options, false);
 }
 
-#[divan::bench]
+#[divan::bench(sample_count = 100, sample_size = 50)]
 fn step_one_punch_sparse(bencher: Bencher) {
     bench_steps(bencher, sparse_model(), StepperOptions::default(), false);
 }

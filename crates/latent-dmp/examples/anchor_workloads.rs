@@ -27,6 +27,12 @@
 //!   latent dimension): latent DMP through the weight responses, GP mean mapping and the
 //!   punch-target cost, on one thread (the divan benchmark `improve_1000_punch_rollouts`).
 //!
+//! * `coupling_arm`: the arm obstacle benchmark (`latent_dmp::experiments::coupling`, the
+//!   `reproduce` configuration: 100 scenes; 12 with `"quick": true`) for the latent model and
+//!   the Cartesian + IK baseline, with every scene's flange path and sphere exported for the
+//!   anchor's own obstacle coupling. With `"only": "coupling"` in the spec, only this
+//!   workload runs.
+//!
 //! Prints one JSON object on standard output: times in seconds, the fitted values and the
 //! embeddings / trajectories for the agreement checks.
 
@@ -51,6 +57,9 @@ struct Spec {
     seq_lengths: Vec<usize>,
     #[serde(default)]
     quick: bool,
+    /// Run only this workload (`"coupling"`; default: all).
+    #[serde(default)]
+    only: Option<String>,
     dmp: DmpSpec,
 }
 
@@ -318,12 +327,68 @@ fn improve_workload(quick: bool) -> Result<Value, Box<dyn Error>> {
     }))
 }
 
+/// The arm obstacle benchmark ([`latent_dmp::experiments::coupling`]): its scenes with the
+/// flange path of each request (for the Cartesian DMP of the anchor), and the latent model's
+/// and the Cartesian baseline's success rates and wall time per coupled control step.
+fn coupling_workload(quick: bool) -> Result<Value, Box<dyn Error>> {
+    use latent_dmp::experiments::coupling::{CouplingArmConfig, arm_scenes, run_arm};
+    use latent_dmp::latent::Method;
+    let cfg = CouplingArmConfig {
+        methods: vec![Method::SsGplvm],
+        ..if quick {
+            CouplingArmConfig::quick()
+        } else {
+            CouplingArmConfig::full()
+        }
+    };
+    let (duration, scenes) = arm_scenes(&cfg)?;
+    let result = run_arm(&cfg)?;
+    let summary: Vec<Value> = result
+        .summary
+        .iter()
+        .map(|s| {
+            json!({
+                "method": s.method, "success_rate": s.success_rate, "clear_rate": s.clear_rate,
+                "goal_rate": s.goal_rate, "avoidable_scenes": s.avoidable_scenes,
+                "seconds_per_step": s.seconds_per_step,
+            })
+        })
+        .collect();
+    let unavoidable: Vec<usize> = result
+        .rows
+        .iter()
+        .filter(|r| r.unavoidable && r.method == result.summary[0].method)
+        .map(|r| r.scene)
+        .collect();
+    Ok(json!({
+        "duration": duration,
+        "samples": cfg.samples,
+        "substeps": cfg.substeps,
+        "span": 1.5,
+        "goal_tolerance": cfg.margins.position,
+        "avoidance": serde_json::to_value(cfg.avoidance)?,
+        "n_basis": latent_dmp::dmp::DmpParams::default().n_basis,
+        "scenes": serde_json::to_value(&scenes)?,
+        "unavoidable_scenes": unavoidable,
+        "summary": summary,
+    }))
+}
+
 fn main() -> Result<(), Box<dyn Error>> {
     let path = std::env::args()
         .nth(1)
         .ok_or("usage: anchor_workloads SPEC.json")?;
     let text = std::fs::read_to_string(&path).map_err(|e| format!("{path}: {e}"))?;
     let spec: Spec = serde_json::from_str(&text).map_err(|e| format!("{path}: {e}"))?;
+    let coupling = coupling_workload(spec.quick)?;
+    if spec.only.as_deref() == Some("coupling") {
+        let out = json!({
+            "version": format!("latent-dmp {}", env!("CARGO_PKG_VERSION")),
+            "coupling_arm": coupling,
+        });
+        println!("{out}");
+        return Ok(());
+    }
     let y = read_csv(&spec.data_csv)?;
     let seqs = Sequences::from_stacked(y.clone(), spec.seq_lengths.clone())?;
 
@@ -338,6 +403,7 @@ fn main() -> Result<(), Box<dyn Error>> {
         "embeddings": embeddings,
         "dmp": dmp,
         "improve_rollouts": improve,
+        "coupling_arm": coupling,
     });
     println!("{out}");
     Ok(())

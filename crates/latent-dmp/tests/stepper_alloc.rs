@@ -2,7 +2,8 @@
 //! joint limits) allocates nothing: a counting global allocator around `Stepper::step` for a
 //! 57-dimensional SS-GPLVM model, full and sparse, Table I and Hoffmann, with the goal
 //! filter running, and around a coupled step (three obstacles on the flange path of a 7-joint
-//! model and a latent acceleration).
+//! model and a latent acceleration; three obstacles on the wrist path of the 59-channel
+//! skeleton punch model, as in the `step_one_punch_coupled_3_obstacles` benchmark).
 
 use latent_dmp::Sequences;
 use latent_dmp::dmp::Formulation;
@@ -25,6 +26,7 @@ static GLOBAL: CountingAllocator = CountingAllocator;
 fn steps_do_not_allocate() {
     a_step_does_not_allocate();
     a_coupled_step_does_not_allocate();
+    a_coupled_punch_step_does_not_allocate();
 }
 
 fn a_step_does_not_allocate() {
@@ -159,4 +161,83 @@ fn a_coupled_step_does_not_allocate() {
     assert!(ALLOCS.load(Ordering::SeqCst) > after);
     drop(probe);
     assert!(active > 100, "the obstacles acted in {active} steps");
+}
+
+fn a_coupled_punch_step_does_not_allocate() {
+    use latent_dmp::data::load_punch_set;
+    use latent_dmp::pipeline::coupling::{Coupling, Obstacle, TaskMap, TaskPoint};
+    use latent_dmp::pipeline::{DemoSource, LoadOptions, load_demonstrations};
+    // The three training punches of CMU 13_17 (33 frames, 59 channels, ASF skeleton), a
+    // short fit; the wrist is the task point.
+    let data = std::path::PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../data"));
+    let set = load_punch_set(data.join("punches.json")).unwrap();
+    let src = DemoSource::Amc {
+        asf: Some(data.join("cmu/13.asf")),
+        amc: data.join("cmu/13_17.amc"),
+        segments: set.training.iter().map(|p| p.window).collect(),
+    };
+    let opts = LoadOptions {
+        frames: Some(33),
+        ..LoadOptions::default()
+    };
+    let (seqs, meta) =
+        ModelMeta::from_demonstrations(load_demonstrations(&src, &opts, None).unwrap(), vec![]);
+    let spec = FitSpec {
+        iterations: 30,
+        ..FitSpec::default()
+    };
+    let model = LatentDmpModel::fit(&seqs, &spec, meta).unwrap();
+    assert_eq!(model.data_dim(), 59);
+    // 5 cm spheres on the wrist path at 30, 50 and 70 % of the movement.
+    let req = Request::interpolate(0, 2, 0.5);
+    let mut st = Stepper::new(&model, &req, StepperOptions::default()).unwrap();
+    let wrist = TaskPoint::for_model(&model)
+        .unwrap()
+        .task_map(&model)
+        .unwrap();
+    let n = (st.duration() / 1e-3).round() as usize;
+    let mut obstacles = Vec::new();
+    let mut free_path = vec![[0.0; 3]; n + 1];
+    for (k, p) in free_path.iter_mut().enumerate().skip(1) {
+        st.step(1e-3, None).unwrap();
+        *p = wrist.point(&st.command().positions).unwrap();
+        if k == 3 * n / 10 || k == n / 2 || k == 7 * n / 10 {
+            obstacles.push(Obstacle::sphere(
+                wrist.point(&st.command().positions).unwrap(),
+                0.05,
+            ));
+        }
+    }
+    let options = StepperOptions {
+        coupling: Some(Coupling::obstacles(obstacles)),
+        ..StepperOptions::default()
+    };
+    let mut st = Stepper::new(&model, &req, options).unwrap();
+    st.step(1e-3, None).unwrap();
+    let before = ALLOCS.load(Ordering::SeqCst);
+    let (mut active, mut moved) = (0, 0.0f64);
+    for free in &free_path[2..] {
+        st.step(1e-3, None).unwrap();
+        active += usize::from(st.coupling_report().unwrap().task_acceleration != [0.0; 3]);
+        let p = wrist.point(&st.command().positions).unwrap();
+        moved = moved.max((0..3).map(|r| (p[r] - free[r]).powi(2)).sum::<f64>().sqrt());
+    }
+    let after = ALLOCS.load(Ordering::SeqCst);
+    assert_eq!(
+        after - before,
+        0,
+        "allocations while stepping the coupled punch"
+    );
+    let probe = std::hint::black_box(vec![0u8; 64]);
+    assert!(ALLOCS.load(Ordering::SeqCst) > after);
+    drop(probe);
+    // The coupling acted in most steps and moved the wrist off the uncoupled path.
+    assert!(
+        active > n / 4,
+        "the obstacles acted in {active} of {n} steps"
+    );
+    assert!(
+        moved > 1e-3,
+        "the coupled wrist came {moved} m off the uncoupled path"
+    );
 }

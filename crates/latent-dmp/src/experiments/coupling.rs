@@ -46,6 +46,7 @@ use crate::pipeline::{LatentDmpModel, ModelMeta, Request};
 use nalgebra::{DMatrix, Isometry3, Matrix3, Translation3, Vector3};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+use serde::Serialize;
 
 use std::time::Instant;
 
@@ -320,6 +321,101 @@ fn cartesian_run(
     })
 }
 
+/// The random scenes of `cfg` for `n_demos` demonstrations: pair, λ, phase, radius.
+fn scene_specs(cfg: &CouplingArmConfig, n_demos: usize) -> Vec<SceneSpec> {
+    let mut rng = ChaCha8Rng::seed_from_u64(job_seed(cfg.seed, &[21]));
+    (0..cfg.scenes)
+        .map(|_| {
+            (
+                rng.random_range(0..n_demos - 1),
+                rng.random_range(0.0..=1.0),
+                rng.random_range(cfg.phase.0..=cfg.phase.1),
+                rng.random_range(cfg.radius.0..=cfg.radius.1),
+            )
+        })
+        .collect()
+}
+
+/// One scene of the benchmark as an implementation outside this crate needs it to run the
+/// Cartesian baseline: the request (pair, λ), the obstacle (phase on the unperturbed path,
+/// radius) and the flange path the Cartesian DMP learns (the ground-truth movement of the
+/// request, `n_samples` positions over $[0, T]$).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ArmSceneExport {
+    /// Scene index.
+    pub scene: usize,
+    /// Demonstration pair (interpolating the demonstrations `pair` and `pair + 1`).
+    pub pair: usize,
+    /// Interpolation weight λ.
+    pub lambda: f64,
+    /// Phase of the obstacle on the unperturbed path, in $[0, 1]$ of $T$.
+    pub phase: f64,
+    /// Sphere radius, m.
+    pub radius: f64,
+    /// The flange path of the request, m (rows at $t_j = T j/(n-1)$).
+    pub demonstration: Vec<[f64; 3]>,
+}
+
+/// The scenes of [`run_arm`] for `cfg` with the flange path of each request, and the
+/// movement duration $T$ (seconds), for running the same benchmark elsewhere.
+///
+/// # Errors
+/// Data set failures.
+///
+/// # Example
+/// ```
+/// use latent_dmp::experiments::coupling::{arm_scenes, CouplingArmConfig};
+/// use latent_dmp::kinematics::arm_dataset::ArmDatasetParams;
+/// let cfg = CouplingArmConfig {
+///     dataset: ArmDatasetParams { n_movements: 7, n_samples: 12, ..ArmDatasetParams::default() },
+///     width: 2,
+///     scenes: 2,
+///     ..CouplingArmConfig::default()
+/// };
+/// let (duration, scenes) = arm_scenes(&cfg).unwrap();
+/// assert_eq!(scenes.len(), 2);
+/// assert_eq!(scenes[0].demonstration.len(), 12);
+/// assert!(duration > 0.0);
+/// ```
+pub fn arm_scenes(cfg: &CouplingArmConfig) -> Result<(f64, Vec<ArmSceneExport>), ExperimentError> {
+    let data = ArmDataset::generate(&cfg.dataset).map_err(kin)?;
+    let demos: Vec<usize> = (0..data.movements().len()).step_by(cfg.width + 1).collect();
+    if demos.len() < 2 {
+        return Err(ExperimentError::Config(format!(
+            "coupling benchmark: {} demonstrations, at least 2 needed",
+            demos.len()
+        )));
+    }
+    let p = data.params();
+    let mut out = Vec::new();
+    for (s, (pair, lambda, phase, radius)) in scene_specs(cfg, demos.len()).into_iter().enumerate()
+    {
+        let (ua, ub) = (
+            data.position(demos[pair]).map_err(kin)?,
+            data.position(demos[pair + 1]).map_err(kin)?,
+        );
+        let gt = p
+            .ground_truth((1.0 - lambda) * ua + lambda * ub)
+            .map_err(kin)?;
+        out.push(ArmSceneExport {
+            scene: s,
+            pair,
+            lambda,
+            phase,
+            radius,
+            demonstration: gt
+                .poses
+                .iter()
+                .map(|x| {
+                    let v = x.translation.vector;
+                    [v.x, v.y, v.z]
+                })
+                .collect(),
+        });
+    }
+    Ok((p.duration, out))
+}
+
 /// Run the benchmark (see the [module docs](self)).
 ///
 /// # Errors
@@ -343,17 +439,7 @@ pub fn run_arm(cfg: &CouplingArmConfig) -> Result<CouplingArmResult, ExperimentE
         .map(|&k| peak_speed(&data.movements()[k].joints, demo_dt))
         .fold(0.0, f64::max);
     // Scenes: the same for every method.
-    let mut rng = ChaCha8Rng::seed_from_u64(job_seed(cfg.seed, &[21]));
-    let scenes: Vec<SceneSpec> = (0..cfg.scenes)
-        .map(|_| {
-            (
-                rng.random_range(0..demos.len() - 1),
-                rng.random_range(0.0..=1.0),
-                rng.random_range(cfg.phase.0..=cfg.phase.1),
-                rng.random_range(cfg.radius.0..=cfg.radius.1),
-            )
-        })
-        .collect();
+    let scenes = scene_specs(cfg, demos.len());
     let at_t = 2 * (cfg.samples - 1) / 3; // sample of t = T
     let mut models = Vec::new();
     for &method in &cfg.methods {

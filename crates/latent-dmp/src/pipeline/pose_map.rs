@@ -95,6 +95,12 @@ pub struct PoseMap {
     y_scratch: Vec<f64>,
     yd_scratch: Vec<f64>,
     unit: Vec<f64>,
+    /// Channels selected by [`PoseMap::select_channels`] (empty: none).
+    sel_channels: Vec<usize>,
+    /// Their entries of $W$, `n_b × |C|` row-major.
+    sel_rows: Vec<f64>,
+    /// Accumulator of the selected rows of $J_y$, `q × |C|` row-major.
+    sel_acc: Vec<f64>,
 }
 
 /// Row-major copy of a column-major matrix.
@@ -177,7 +183,62 @@ impl PoseMap {
             y_scratch: vec![0.0; d],
             yd_scratch: vec![0.0; d],
             unit: vec![0.0; q],
+            sel_channels: Vec::new(),
+            sel_rows: Vec::new(),
+            sel_acc: Vec::new(),
         })
+    }
+
+    /// Keep a contiguous copy of the entries of $W$ on `channels`, so that
+    /// [`PoseMap::jacobian_rows`] for exactly these channels (a task point's, called every
+    /// control step) reads $n_b \times |C|$ contiguous numbers instead of gathering them
+    /// from the $n_b \times D$ rows; the result is the same, bit for bit (the same products
+    /// summed in the same order). Allocates; replaces an earlier selection.
+    ///
+    /// # Errors
+    /// [`PipelineError::Shape`] for a channel ≥ $D$.
+    ///
+    /// # Example
+    /// ```
+    /// use latent_dmp::latent::fit::FitSpec;
+    /// use latent_dmp::pipeline::{LatentDmpModel, ModelMeta, PoseMap};
+    /// use latent_dmp::Sequences;
+    /// use nalgebra::DMatrix;
+    /// let demos: Vec<DMatrix<f64>> = (0..2)
+    ///     .map(|s| DMatrix::from_fn(10, 4, |i, j| (1.0 + s as f64) * (i as f64 / 9.0 + j as f64).sin()))
+    ///     .collect();
+    /// let seqs = Sequences::new(&demos).unwrap();
+    /// let spec = FitSpec { iterations: 20, ..FitSpec::default() };
+    /// let model = LatentDmpModel::fit(&seqs, &spec, ModelMeta::for_trajectories(&seqs, 10.0)).unwrap();
+    /// let mut map = PoseMap::new(&model).unwrap();
+    /// let z = model.demos[0].z0.clone();
+    /// let (mut a, mut b) = (vec![0.0; 4], vec![0.0; 4]);
+    /// map.jacobian_rows(&z, &[1, 3], &mut a).unwrap();
+    /// map.select_channels(&[1, 3]).unwrap();
+    /// map.jacobian_rows(&z, &[1, 3], &mut b).unwrap();
+    /// assert_eq!(a, b);
+    /// assert!(map.select_channels(&[4]).is_err());
+    /// ```
+    pub fn select_channels(&mut self, channels: &[usize]) -> Result<(), PipelineError> {
+        let (q, d) = (self.q, self.d);
+        if let Some(&c) = channels.iter().find(|&&c| c >= d) {
+            return Err(PipelineError::Shape {
+                what: "selected channel".into(),
+                expected: d,
+                found: c,
+            });
+        }
+        self.sel_channels = channels.to_vec();
+        self.sel_rows = if d == 0 {
+            Vec::new()
+        } else {
+            self.rows
+                .chunks_exact(d)
+                .flat_map(|row| channels.iter().map(move |&c| row[c]))
+                .collect()
+        };
+        self.sel_acc = vec![0.0; q * channels.len()];
+        Ok(())
     }
 
     /// Rows `channels` of the decoder's Jacobian $J_y = \partial y/\partial z$ at `z`:
@@ -251,15 +312,23 @@ impl PoseMap {
                 inverse_width,
                 ..
             } => {
-                let c = -0.5 * inverse_width;
-                for (xi, g) in x.chunks_exact(q).zip(self.grad.chunks_exact_mut(q)) {
-                    let mut r2 = 0.0;
+                // Differences and squared distances, the kernel factors in one vectorisable
+                // pass (in `b`, scratch here), then the gradient rows.
+                for ((xi, g), r2) in x
+                    .chunks_exact(q)
+                    .zip(self.grad.chunks_exact_mut(q))
+                    .zip(self.b.iter_mut())
+                {
+                    let mut a = 0.0;
                     for k in 0..q {
                         let t = z[k] - xi[k];
                         g[k] = t;
-                        r2 += t * t;
+                        a += t * t;
                     }
-                    let e = -inverse_width * rbf_variance * crate::gp::exp_nonpositive(c * r2);
+                    *r2 = a;
+                }
+                gp_gradient_factors(&mut self.b, *rbf_variance, *inverse_width);
+                for (g, &e) in self.grad.chunks_exact_mut(q).zip(&self.b) {
                     for gk in g.iter_mut() {
                         *gk *= e;
                     }
@@ -291,6 +360,17 @@ impl PoseMap {
                 }
                 return Ok(());
             }
+        }
+        let nc = channels.len();
+        if nc > 0 && self.sel_channels == channels {
+            // The selected channels: contiguous rows, accumulated per latent dimension.
+            accumulate_rows(&self.sel_rows, &self.grad, &mut self.sel_acc, nc, q);
+            for (i, o) in out.chunks_exact_mut(q).enumerate() {
+                for (k, v) in o.iter_mut().enumerate() {
+                    *v = self.sel_acc[k * nc + i];
+                }
+            }
+            return Ok(());
         }
         out.fill(0.0);
         for (row, g) in self.rows.chunks_exact(d).zip(self.grad.chunks_exact(q)) {
@@ -491,6 +571,41 @@ fn gp_features_body(
         let k = rbf_variance * crate::gp::exp_nonpositive(c * *bi);
         *bi = k + bias_variance;
         *dbi *= -inverse_width * k;
+    }
+}
+
+crate::simd::multiversion! {
+    /// The factors $-\gamma\,\sigma_f^2 e^{-\gamma r_i^2/2}$ of the GP feature gradient
+    /// $\nabla b_i = -\gamma\,\sigma_f^2 e^{-\gamma r_i^2/2}\,(z - x_i)$ from the squared
+    /// distances in `r2` (overwritten).
+    fn gp_gradient_factors(r2: &mut [f64], rbf_variance: f64, inverse_width: f64) =>
+        gp_gradient_factors_body
+}
+
+#[inline(always)]
+fn gp_gradient_factors_body(r2: &mut [f64], rbf_variance: f64, inverse_width: f64) {
+    let c = -0.5 * inverse_width;
+    for v in r2.iter_mut() {
+        *v = -inverse_width * rbf_variance * crate::gp::exp_nonpositive(c * *v);
+    }
+}
+
+crate::simd::multiversion! {
+    /// `acc[k * nc + i]` $= \sum_n$ `rows[n * nc + i]` `grad[n * q + k]` (the selected rows
+    /// of $J_y$, transposed; vectorised across the channels).
+    fn accumulate_rows(rows: &[f64], grad: &[f64], acc: &mut [f64], nc: usize, q: usize) =>
+        accumulate_rows_body
+}
+
+#[inline(always)]
+fn accumulate_rows_body(rows: &[f64], grad: &[f64], acc: &mut [f64], nc: usize, q: usize) {
+    acc.fill(0.0);
+    for (w, g) in rows.chunks_exact(nc).zip(grad.chunks_exact(q)) {
+        for (a, &gk) in acc.chunks_exact_mut(nc).zip(g) {
+            for (ai, &wi) in a.iter_mut().zip(w) {
+                *ai += wi * gk;
+            }
+        }
     }
 }
 

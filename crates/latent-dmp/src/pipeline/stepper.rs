@@ -370,6 +370,7 @@ impl Stepper {
         if let Some(c) = &st.options.coupling {
             let coupler = Coupler::new(&st.model, c)?;
             coupler.check_start(&st.raw_pos)?;
+            st.map.select_channels(coupler.channels())?;
             st.coupler = Some(coupler);
         }
         st.command_from_raw(None, 1.0, 0.0);
@@ -665,6 +666,7 @@ impl Stepper {
                 let coupling = Coupling::obstacles(obstacles.to_vec());
                 let c = Coupler::new(&self.model, &coupling)?;
                 c.check_start(&self.raw_pos)?;
+                self.map.select_channels(c.channels())?;
                 self.coupler = Some(c);
             }
         }

@@ -114,7 +114,7 @@ pub use obstacle::{
 pub use task_map::{AnyTaskMap, LwrFlange, MAX_CHAIN_DOFS, SkeletonPoint, TaskMap};
 
 use super::{Body, LatentDmpModel, PipelineError, PoseMap};
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::{Cholesky, Matrix3, U3, Vector3};
 use serde::{Deserialize, Serialize};
 
 /// Default relative damping $\lambda_{\mathrm{rel}}$ of the pull-back (see the
@@ -386,6 +386,20 @@ impl Coupler {
         };
         let map = point.task_map(model)?;
         let channels = map.channels();
+        // Checked once here, so that the Jacobian rows of a step cannot fail on them.
+        if map.pose_dim() != d {
+            return Err(CouplingError::TaskMap(format!(
+                "the task map takes poses of {} channels, the model has {d}",
+                map.pose_dim()
+            ))
+            .into());
+        }
+        if let Some(c) = channels.iter().find(|&&c| c >= d) {
+            return Err(CouplingError::TaskMap(format!(
+                "the task point depends on pose channel {c}, the model has {d}"
+            ))
+            .into());
+        }
         let zs = crate::latent::LatentModel::latent_points(&model.latent);
         let centre = (0..q)
             .map(|k| zs.column(k).mean())
@@ -419,6 +433,12 @@ impl Coupler {
     /// The task map.
     pub fn task_map(&self) -> &AnyTaskMap {
         &self.map
+    }
+
+    /// The pose channels the task point depends on (ascending; for
+    /// [`PoseMap::select_channels`]).
+    pub fn channels(&self) -> &[usize] {
+        &self.channels
     }
 
     /// Replace the obstacles (validated; the point `y` of the current pose must be outside
@@ -469,18 +489,35 @@ impl Coupler {
         y: &[f64],
     ) -> Result<&[f64], CouplingError> {
         let (q, d) = (self.q, self.d);
-        if z.len() != q || pose_map.latent_dim() != q || pose_map.data_dim() != d {
+        if z.len() != q {
             return Err(CouplingError::PoseLength {
                 what: "latent point",
                 expected: q,
                 found: z.len(),
             });
         }
+        if pose_map.latent_dim() != q || pose_map.data_dim() != d {
+            return Err(CouplingError::PoseLength {
+                what: "pose map's pose",
+                expected: d,
+                found: pose_map.data_dim(),
+            });
+        }
         let mut p = [0.0; 3];
         self.map.point_and_jacobian(y, &mut p, &mut self.jac_p)?;
         self.report.point = p;
-        // Lengths were checked above and the channels are the map's: this cannot fail.
-        let _ = pose_map.jacobian_rows(z, &self.channels, &mut self.jac_y);
+        // The lengths were checked above and the channels (all < D) in `new`, so this does
+        // not fail; an error would still be reported, not dropped.
+        if pose_map
+            .jacobian_rows(z, &self.channels, &mut self.jac_y)
+            .is_err()
+        {
+            return Err(CouplingError::PoseLength {
+                what: "decoder Jacobian rows",
+                expected: self.channels.len() * q,
+                found: self.jac_y.len(),
+            });
+        }
         self.jac.fill(0.0);
         for (i, &ch) in self.channels.iter().enumerate() {
             let jy = &self.jac_y[i * q..(i + 1) * q];
@@ -526,20 +563,25 @@ impl Coupler {
         self.out.fill(0.0);
         if self.report.clearance < self.scene.influence {
             self.composite_jacobian(pose_map, z, y)?;
+            // Columns of P off the task point's channels are 0.
             let mut xd = [0.0; 3];
             for (r, v) in xd.iter_mut().enumerate() {
-                *v = self.jac_p[r * d..(r + 1) * d]
-                    .iter()
-                    .zip(ydot)
-                    .map(|(a, b)| a * b)
-                    .sum();
+                let row = &self.jac_p[r * d..(r + 1) * d];
+                *v = self.channels.iter().map(|&c| row[c] * ydot[c]).sum();
             }
             self.report.velocity = xd;
-            let reach = self.reach(z);
+            // One factorisation of JJᵀ + λ²I for the reach and the pull-back.
+            let chol = self.damped_gram().and_then(|m| {
+                let trace = m.trace();
+                m.cholesky().map(|ch| (ch, trace))
+            });
+            let reach = self.reach(z, chol.as_ref());
             let a = self.scene.acceleration_within(&x, &xd, duration, &reach);
             self.report.task_acceleration = a;
             if a != [0.0; 3] {
-                self.pull_back(&a);
+                if let Some((ch, _)) = &chol {
+                    self.pull_back(ch, &a);
+                }
             }
         } else {
             self.report.task_acceleration = [0.0; 3];
@@ -575,9 +617,12 @@ impl Coupler {
     /// Where the task point can move at `z` (the $J$ in `jac`): the smooth projector
     /// $JJ^\top(JJ^\top + \lambda^2 I)^{-1}$ onto the range of $J$, and the direction
     /// $J(\bar z - z)$ towards the centroid $\bar z$ of the latent training points.
-    fn reach(&self, z: &[f64]) -> Reach {
+    ///
+    /// `chol`: the Cholesky factor of $JJ^\top + \lambda^2 I$ and its trace (`None` where
+    /// $J = 0$ or the factorisation failed: the point cannot move, the projector is 0).
+    fn reach(&self, z: &[f64], chol: Option<&(Cholesky<f64, U3>, f64)>) -> Reach {
         let q = self.q;
-        let Some(m) = self.damped_gram() else {
+        let Some((ch, trace)) = chol else {
             return Reach {
                 project: Matrix3::zeros(),
                 inward: Vector3::zeros(),
@@ -591,25 +636,16 @@ impl Coupler {
         }
         // P = G (G + λ²I)^{-1} = I − λ²(G + λ²I)^{-1} (symmetric: the factors commute).
         let lambda2 =
-            self.damping * self.damping * (m.trace() / (1.0 + 3.0 * self.damping * self.damping));
-        let project = match m.cholesky() {
-            Some(ch) => Matrix3::identity() - ch.inverse() * lambda2,
-            None => Matrix3::zeros(),
-        };
+            self.damping * self.damping * (trace / (1.0 + 3.0 * self.damping * self.damping));
+        let project = Matrix3::identity() - ch.inverse() * lambda2;
         Reach { project, inward }
     }
 
-    /// $\ddot z_c \mathrel{+}= J^\top (JJ^\top + \lambda^2 I)^{-1} a$ with the $J$ in `jac`.
-    fn pull_back(&mut self, a: &[f64; 3]) {
+    /// $\ddot z_c \mathrel{+}= J^\top (JJ^\top + \lambda^2 I)^{-1} a$ with the $J$ in `jac`
+    /// and `ch` the Cholesky factor of $JJ^\top + \lambda^2 I$.
+    fn pull_back(&mut self, ch: &Cholesky<f64, U3>, a: &[f64; 3]) {
         let q = self.q;
         let jm = |r: usize, k: usize| self.jac[r * q + k];
-        // J = 0: the point cannot be moved through the latent space here.
-        let Some(m) = self.damped_gram() else {
-            return;
-        };
-        let Some(ch) = m.cholesky() else {
-            return;
-        };
         let w = ch.solve(&Vector3::from(*a));
         for k in 0..q {
             self.out[k] += (0..3).map(|r| jm(r, k) * w[r]).sum::<f64>();
