@@ -578,10 +578,10 @@ impl Coupler {
             let reach = self.reach(z, chol.as_ref());
             let a = self.scene.acceleration_within(&x, &xd, duration, &reach);
             self.report.task_acceleration = a;
-            if a != [0.0; 3] {
-                if let Some((ch, _)) = &chol {
-                    self.pull_back(ch, &a);
-                }
+            if a != [0.0; 3]
+                && let Some((ch, _)) = &chol
+            {
+                self.pull_back(ch, &a);
             }
         } else {
             self.report.task_acceleration = [0.0; 3];
