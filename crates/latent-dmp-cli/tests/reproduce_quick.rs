@@ -224,6 +224,27 @@ fn check_coupling(js: &Value, typed: &ReproduceResults) {
     // Every coupled movement collides without coupling (the sphere is on its path).
     assert!(c.rows.iter().all(|r| r.uncoupled_clearance < 0.0));
     assert!(!c.figure.is_empty());
+    // The punch scenes: 4 spheres and 2 height changes per method.
+    assert!(
+        js["coupling"].get("punch").is_some(),
+        "results.json lacks coupling.punch"
+    );
+    let p = c.punch.as_ref().expect("punch scenes");
+    let names: Vec<&str> = p.summary.iter().map(|m| m.method.as_str()).collect();
+    assert_eq!(names, ["ss-gplvm", "joint"]);
+    assert_eq!(p.rows.len(), 2 * 6);
+    assert!(p.family_variance > p.training_variance && p.training_variance > 0.0);
+    for r in p.rows.iter().filter(|r| !r.unsolvable) {
+        assert!(r.uncoupled_clearance < 0.0, "{r:?}");
+        assert_eq!(r.variance_ratio.is_some(), r.method == "ss-gplvm", "{r:?}");
+    }
+    for m in &p.summary {
+        assert!(m.scenes + m.unsolvable_scenes == 6, "{m:?}");
+        for r in [m.success_rate, m.clear_rate, m.task_rate] {
+            assert!((0.0..=1.0).contains(&r), "{m:?}");
+        }
+        assert!(m.success_rate <= m.clear_rate.min(m.task_rate), "{m:?}");
+    }
 }
 
 /// The convergence study: the key exists, limits increase, every value is finite, and the

@@ -16,7 +16,7 @@ use latent_dmp::pipeline::baselines::Score;
 use super::names::{fixed, init_label, mean_std, method_label, num, ordered_rows};
 
 /// The names of the generated blocks, in document order.
-pub const BLOCKS: [&str; 10] = [
+pub const BLOCKS: [&str; 11] = [
     "table2",
     "table2-other",
     "dmp-sensitivity",
@@ -27,6 +27,7 @@ pub const BLOCKS: [&str; 10] = [
     "registered-blend-bandwidth",
     "policy-improvement",
     "coupling",
+    "coupling-punch",
 ];
 
 /// The begin marker of block `name`.
@@ -52,6 +53,7 @@ pub fn blocks(r: &ReproduceResults) -> Vec<(&'static str, String)> {
         (BLOCKS[7], bandwidth(r)),
         (BLOCKS[8], super::policy_improvement::block(r)),
         (BLOCKS[9], coupling(r)),
+        (BLOCKS[10], coupling_punch(r)),
     ]
 }
 
@@ -526,6 +528,85 @@ pub fn coupling(r: &ReproduceResults) -> String {
         ]));
     }
     s
+}
+
+/// The punch obstacle scenes: one row per method.
+pub fn coupling_punch(r: &ReproduceResults) -> String {
+    let Some(c) = r.coupling.punch.as_ref().filter(|c| !c.summary.is_empty()) else {
+        return not_run("the punch obstacle scenes");
+    };
+    let mut s = format!(
+        "Avoidance {}, influence {} m; {} scenes per method; re-solve on onset {}, after the \
+         obstacle {}; family variance {} (training points {}); task tolerance {} cm, variance \
+         bound {}×.\n\n",
+        serde_json::to_string(&c.avoidance).unwrap_or_default(),
+        num(c.influence),
+        c.rows.len() / c.summary.len(),
+        c.resolve.onset,
+        c.resolve.after,
+        sci(c.family_variance),
+        sci(c.training_variance),
+        num(100.0 * c.tolerance),
+        num(c.variance_bound)
+    );
+    s.push_str(&header(&[
+        "method",
+        "solvable (height change)",
+        "success",
+        "height-change success",
+        "no contact",
+        "height ≤ 1 cm",
+        "variance ≤ bound",
+        "fails: contact / height / variance / error",
+        "min clearance mean (worst), cm",
+        "height error mean (max), cm",
+        "variance ratio mean (max)",
+        "peak joint speed ratio mean (max)",
+        "unsolvable",
+    ]));
+    let pct = |x: f64| format!("{:.0} %", 100.0 * x);
+    let opt = |x: Option<f64>| x.map_or("–".to_string(), |v| format!("{v:.2}"));
+    for m in &c.summary {
+        s.push_str(&row(&[
+            m.method.clone(),
+            format!("{} ({})", m.scenes, m.height_change_scenes),
+            format!("**{}**", pct(m.success_rate)),
+            pct(m.height_change_success_rate),
+            pct(m.clear_rate),
+            pct(m.task_rate),
+            m.variance_rate.map_or("–".to_string(), pct),
+            format!(
+                "{} / {} / {} / {}",
+                m.failures[0], m.failures[1], m.failures[2], m.failures[3]
+            ),
+            format!(
+                "{:.2} ({:.2})",
+                100.0 * m.mean_min_clearance,
+                100.0 * m.worst_min_clearance
+            ),
+            format!(
+                "{:.2} ({:.2})",
+                100.0 * m.mean_task_error,
+                100.0 * m.max_task_error
+            ),
+            format!(
+                "{} ({})",
+                opt(m.mean_variance_ratio),
+                opt(m.max_variance_ratio)
+            ),
+            format!(
+                "{:.2} ({:.2})",
+                m.mean_peak_speed_ratio, m.max_peak_speed_ratio
+            ),
+            m.unsolvable_scenes.to_string(),
+        ]));
+    }
+    s
+}
+
+/// A number in scientific notation with three digits.
+fn sci(x: f64) -> String {
+    format!("{x:.2e}")
 }
 
 #[cfg(test)]

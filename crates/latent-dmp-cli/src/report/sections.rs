@@ -75,6 +75,7 @@ pub fn build(r: &ReproduceResults, figures: &[FigureFiles], problems: &[String])
     floor(&mut doc, r);
     arm_figures(&mut doc, r, figures);
     coupling(&mut doc, r, figures);
+    coupling_punch(&mut doc, r);
     latent_figures(&mut doc, r, figures);
     fig9a(&mut doc, r, figures);
     fig9b(&mut doc, r, figures);
@@ -745,6 +746,84 @@ fn coupling(doc: &mut Document, r: &ReproduceResults, figures: &[FigureFiles]) {
             "**Obstacle avoidance.** A few scenes in the task plane (base y, height z): the sphere (grey disc of its radius, centred on the unperturbed path), the unperturbed flange path (dashed) and each method's coupled path.",
         ),
     );
+}
+
+/// Obstacle avoidance on the punches (`coupling.punch`).
+fn coupling_punch(doc: &mut Document, r: &ReproduceResults) {
+    doc.heading(2, "Obstacle avoidance on the punches", "coupling-punch");
+    let Some(c) = r.coupling.punch.as_ref().filter(|c| !c.summary.is_empty()) else {
+        not_run(doc, "the punch obstacle scenes");
+        return;
+    };
+    doc.para(rich(
+        "Beyond the paper: one sphere (radius 3–6 cm) per scene on the method's own uncoupled wrist path of a jab asked for a peak wrist height in the demonstrated range, at a random phase in 0.2–0.6; \
+         the height-change scenes also ask for another demonstrated height at 30 % of the movement. \
+         Success: no wrist contact, the peak wrist height within 1 cm of the (final) request, and the largest GP predictive variance along the path at most the bound times the largest along the family's uncoupled movements (the joint-space DMP has no variance and is judged on the first two). \
+         Methods: the SS-GPLVM latent DMP coupled through the decoder and the wrist's kinematic Jacobian, and the joint-space DMP coupled through the kinematic Jacobian alone; both re-solve their goal for the height under the coupling as configured. \
+         Scenes whose sphere holds the start or the end, or whose height change is refused without an obstacle, are unsolvable and left out of the rates.",
+    ));
+    let md = super::results_md::coupling_punch(r);
+    doc.para(lit(md.lines().next().unwrap_or_default().to_string()));
+    let mut table = Table {
+        header: [
+            "method",
+            "scenes (height change)",
+            "success",
+            "height-change success",
+            "no contact",
+            "height",
+            "variance",
+            "fails c/h/v/e",
+            "clearance mean (worst), cm",
+            "height error mean (max), cm",
+            "variance ratio mean (max)",
+            "peak speed ratio",
+        ]
+        .iter()
+        .map(|h| rich(h))
+        .collect(),
+        align: vec![Align::Left; 12],
+        rows: Vec::new(),
+    };
+    let pct = |x: f64| format!("{:.0} %", 100.0 * x);
+    let opt = |x: Option<f64>| x.map_or("–".to_string(), num);
+    for m in &c.summary {
+        table.rows.push(
+            [
+                m.method.clone(),
+                format!("{} ({})", m.scenes, m.height_change_scenes),
+                pct(m.success_rate),
+                pct(m.height_change_success_rate),
+                pct(m.clear_rate),
+                pct(m.task_rate),
+                m.variance_rate.map_or("–".to_string(), pct),
+                format!(
+                    "{}/{}/{}/{}",
+                    m.failures[0], m.failures[1], m.failures[2], m.failures[3]
+                ),
+                format!(
+                    "{} ({})",
+                    num(100.0 * m.mean_min_clearance),
+                    num(100.0 * m.worst_min_clearance)
+                ),
+                format!(
+                    "{} ({})",
+                    num(100.0 * m.mean_task_error),
+                    num(100.0 * m.max_task_error)
+                ),
+                format!(
+                    "{} ({})",
+                    opt(m.mean_variance_ratio),
+                    opt(m.max_variance_ratio)
+                ),
+                num(m.mean_peak_speed_ratio),
+            ]
+            .into_iter()
+            .map(lit)
+            .collect(),
+        );
+    }
+    doc.table(None, table);
 }
 
 fn latent_figures(doc: &mut Document, r: &ReproduceResults, figures: &[FigureFiles]) {

@@ -520,6 +520,7 @@ pub fn run_arm(cfg: &CouplingArmConfig) -> Result<CouplingArmResult, ExperimentE
         rows,
         figure,
         seconds: t0.elapsed().as_secs_f64(),
+        punch: None,
     })
 }
 

@@ -10,6 +10,7 @@
 pub mod arm;
 pub mod convergence;
 pub mod coupling;
+pub mod coupling_punch;
 pub mod dmp_sensitivity;
 pub mod findings;
 pub mod ground_truth;

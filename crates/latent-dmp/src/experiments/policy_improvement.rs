@@ -650,23 +650,29 @@ pub fn benchmark_config(quick: bool) -> PolicyConfig {
     c
 }
 
-/// Run the benchmark on the vendored data in `data_dir` (the punch model: the default
-/// SS-GPLVM fit of the three training punches at 33 frames; 100 fit iterations when
-/// `quick`), one unit of `progress` per search.
+/// The benchmark's punch model: the default SS-GPLVM fit of the three training punches at
+/// 33 frames (100 fit iterations when `quick`, else 500), with the sequences and metadata
+/// it was fitted on (for baselines fitted on the same data).
+pub struct PunchModel {
+    /// The fitted model.
+    pub model: LatentDmpModel,
+    /// The training sequences.
+    pub seqs: crate::Sequences,
+    /// Their metadata (body, hand, task values).
+    pub meta: ModelMeta,
+}
+
+/// Fit the benchmark's punch model ([`PunchModel`]) on the vendored data in `data_dir`.
 ///
 /// # Errors
-/// Data, fit and search failures.
-pub fn benchmark(
+/// Data and fit failures.
+pub fn fit_punch_model(
     data_dir: &std::path::Path,
     quick: bool,
-    progress: &dyn Progress,
-) -> Result<PolicyImprovement, ExperimentError> {
+    seed: u64,
+) -> Result<PunchModel, ExperimentError> {
     use crate::data::load_punch_set;
     use crate::pipeline::{DemoSource, LoadOptions, load_demonstrations};
-    let t0 = std::time::Instant::now();
-    let cfg = benchmark_config(quick);
-    progress.add_total(8 * cfg.seeds.len() + cfg.seeds.len());
-    let arm = arm_via_point_with(&cfg, progress)?;
     let set = load_punch_set(data_dir.join("punches.json"))
         .map_err(|e| ExperimentError::Data(e.to_string()))?;
     let src = DemoSource::Amc {
@@ -682,12 +688,43 @@ pub fn benchmark(
         ModelMeta::from_demonstrations(load_demonstrations(&src, &opts, None)?, vec![]);
     let spec = FitSpec {
         iterations: if quick { 100 } else { 500 },
-        seed: cfg.fit_seed,
+        seed,
         ..FitSpec::default()
     };
-    let model = LatentDmpModel::fit(&seqs, &spec, meta)?;
+    let model = LatentDmpModel::fit(&seqs, &spec, meta.clone())?;
+    Ok(PunchModel { model, seqs, meta })
+}
+
+/// Run the benchmark on the vendored data in `data_dir` (the punch model: the default
+/// SS-GPLVM fit of the three training punches at 33 frames; 100 fit iterations when
+/// `quick`), one unit of `progress` per search.
+///
+/// # Errors
+/// Data, fit and search failures.
+pub fn benchmark(
+    data_dir: &std::path::Path,
+    quick: bool,
+    progress: &dyn Progress,
+) -> Result<PolicyImprovement, ExperimentError> {
+    Ok(benchmark_with_model(data_dir, quick, progress)?.0)
+}
+
+/// [`benchmark`], also returning its punch model.
+///
+/// # Errors
+/// As [`benchmark`].
+pub fn benchmark_with_model(
+    data_dir: &std::path::Path,
+    quick: bool,
+    progress: &dyn Progress,
+) -> Result<(PolicyImprovement, PunchModel), ExperimentError> {
+    let t0 = std::time::Instant::now();
+    let cfg = benchmark_config(quick);
+    progress.add_total(8 * cfg.seeds.len() + cfg.seeds.len());
+    let arm = arm_via_point_with(&cfg, progress)?;
+    let pm = fit_punch_model(data_dir, quick, cfg.fit_seed)?;
     let punch = punch_target_with(
-        &model,
+        &pm.model,
         &cfg.pibb,
         cfg.exploration,
         &cfg.seeds,
@@ -695,9 +732,12 @@ pub fn benchmark(
         true,
         progress,
     )?;
-    Ok(PolicyImprovement {
-        arm: Some(arm),
-        punch: Some(punch),
-        seconds: t0.elapsed().as_secs_f64(),
-    })
+    Ok((
+        PolicyImprovement {
+            arm: Some(arm),
+            punch: Some(punch),
+            seconds: t0.elapsed().as_secs_f64(),
+        },
+        pm,
+    ))
 }

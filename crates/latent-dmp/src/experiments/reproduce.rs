@@ -1,6 +1,6 @@
 //! Every experiment of `latent-dmp reproduce` in one call: [`reproduce`] runs the punches
 //! (Table II, the DMP sensitivity study, Figs. 7–9), the ground-truth benchmark and the arm
-//! (Figs. 2, 5, 6) and the obstacle-avoidance benchmark on it on the vendored data and returns the [`ReproduceResults`] (with the
+//! (Figs. 2, 5, 6) and the obstacle-avoidance benchmark on it and on the punches on the vendored data and returns the [`ReproduceResults`] (with the
 //! findings checked) and the fitted punch models. The full and the reduced (`quick`)
 //! configurations are [`ReproduceConfig::punch`], [`ReproduceConfig::arm`] and
 //! [`GroundTruthConfig::quick`]. Progress goes through [`Progress`], one [`Phase`] after the
@@ -15,6 +15,7 @@
 
 use super::arm::{self, ArmConfig};
 use super::coupling::CouplingArmConfig;
+use super::coupling_punch::CouplingPunchConfig;
 use super::ground_truth::{self, GroundTruthConfig};
 use super::punch::{self, PunchConfig, PunchData, PunchFit};
 use super::results::{
@@ -99,6 +100,20 @@ impl ReproduceConfig {
             CouplingArmConfig::full()
         };
         CouplingArmConfig {
+            seed: c.seed.wrapping_add(self.seed.wrapping_sub(1)),
+            ..c
+        }
+    }
+
+    /// The punch obstacle scenes' configuration (reduced when `quick`,
+    /// [`CouplingPunchConfig::quick`]).
+    pub fn coupling_punch(&self) -> CouplingPunchConfig {
+        let c = if self.quick {
+            CouplingPunchConfig::quick()
+        } else {
+            CouplingPunchConfig::default()
+        };
+        CouplingPunchConfig {
             seed: c.seed.wrapping_add(self.seed.wrapping_sub(1)),
             ..c
         }
@@ -283,15 +298,29 @@ pub fn reproduce(
         _ => Default::default(),
     };
     let arm_seconds = t_arm.elapsed().as_secs_f64();
-    let policy_improvement = policy_improvement_phase(cfg, progress)?;
+    let (policy_improvement, punch_model) = policy_improvement_phase(cfg, progress)?;
 
-    // Beyond the paper: obstacle avoidance through the latent map on the same arm.
+    // Beyond the paper: obstacle avoidance through the latent map on the same arm, and on
+    // the punches (the policy-improvement benchmark's punch model).
     progress.phase(Phase::Coupling);
-    let coupling = super::coupling::run_arm(&cfg.coupling())?;
+    let mut coupling = super::coupling::run_arm(&cfg.coupling())?;
+    let punch_coupling = super::coupling_punch::run_punch(
+        &punch_model.model,
+        &punch_model.seqs,
+        &punch_model.meta,
+        &cfg.coupling_punch(),
+    )?;
+    let punch_note = format!(
+        "; {} punch scenes x {} methods in {:.1} s",
+        punch_coupling.rows.len() / punch_coupling.summary.len().max(1),
+        punch_coupling.summary.len(),
+        punch_coupling.seconds
+    );
+    coupling.punch = Some(punch_coupling);
     progress.phase_done(
         Phase::Coupling,
         &format!(
-            "{} scenes x {} methods in {:.1} s",
+            "{} scenes x {} methods in {:.1} s{punch_note}",
             coupling.rows.len() / coupling.summary.len().max(1),
             coupling.summary.len(),
             coupling.seconds
@@ -373,14 +402,20 @@ pub fn reproduce(
 }
 
 /// Beyond the paper: the policy-improvement benchmark
-/// ([`super::policy_improvement::benchmark`]) as its own phase.
+/// ([`super::policy_improvement::benchmark`]) as its own phase, with its punch model.
 fn policy_improvement_phase(
     cfg: &ReproduceConfig,
     progress: &dyn Progress,
-) -> Result<super::policy_improvement::PolicyImprovement, ExperimentError> {
+) -> Result<
+    (
+        super::policy_improvement::PolicyImprovement,
+        super::policy_improvement::PunchModel,
+    ),
+    ExperimentError,
+> {
     progress.phase(Phase::PolicyImprovement);
-    let out = super::policy_improvement::benchmark(&cfg.data_dir, cfg.quick, progress)?;
-    progress.phase_done(Phase::PolicyImprovement, &format!("{:.1} s", out.seconds));
+    let out = super::policy_improvement::benchmark_with_model(&cfg.data_dir, cfg.quick, progress)?;
+    progress.phase_done(Phase::PolicyImprovement, &format!("{:.1} s", out.0.seconds));
     Ok(out)
 }
 

@@ -782,4 +782,128 @@ pub struct CouplingArmResult {
     pub figure: Vec<CouplingFigureScene>,
     /// Wall time of the benchmark (s).
     pub seconds: f64,
+    /// The punch scenes ([`super::coupling_punch`]; `None`: not run).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub punch: Option<CouplingPunchResult>,
+}
+
+/// When the latent goal is re-solved for the height under the coupling.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub struct Resolve {
+    /// When the coupling first acts (an obstacle comes within reach).
+    pub onset: bool,
+    /// When every obstacle lies behind the wrist, after the coupling has acted.
+    pub after: bool,
+}
+
+/// One punch scene of one method ([`super::coupling_punch`]).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CouplingPunchRow {
+    /// Method name (`ss-gplvm`, `joint`, …).
+    pub method: String,
+    /// Scene index.
+    pub scene: usize,
+    /// `obstacle` (one sphere) or `height-change` (one sphere and a new height at 30 %).
+    pub kind: String,
+    /// Peak wrist height requested at the start (m above the shoulder).
+    pub initial_request: f64,
+    /// Peak wrist height requested at the end (m; the same as `initial_request` without a
+    /// height change).
+    pub requested: f64,
+    /// Phase of the obstacle on the uncoupled path.
+    pub phase: f64,
+    /// Sphere radius (m).
+    pub radius: f64,
+    /// Smallest clearance of the uncoupled movement (m, < 0: it collides).
+    pub uncoupled_clearance: f64,
+    /// Smallest wrist clearance of the coupled movement (m).
+    #[serde(deserialize_with = "null_as_neg_infinity")]
+    pub min_clearance: f64,
+    /// |measured − requested| peak wrist height of the coupled movement (m).
+    #[serde(deserialize_with = "null_as_infinity")]
+    pub task_error: f64,
+    /// Largest GP predictive variance along the coupled latent path / the largest along the
+    /// uncoupled movements of the family (`None`: the model has no predictive variance).
+    pub variance_ratio: Option<f64>,
+    /// Peak joint speed / the largest of the family's uncoupled movements.
+    #[serde(deserialize_with = "null_as_infinity")]
+    pub peak_speed_ratio: f64,
+    /// Latent goals re-solved for the task value while running.
+    pub retargets: usize,
+    /// The sphere contains the start or the end of the uncoupled movement, or the height
+    /// change is refused on the uncoupled movement (excluded from the rates).
+    pub unsolvable: bool,
+    /// Why the coupled movement could not be generated (empty when it was).
+    pub error: String,
+    /// All criteria met.
+    pub success: bool,
+}
+
+/// Means of one method over the solvable punch scenes.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CouplingPunchSummary {
+    /// Method name.
+    pub method: String,
+    /// Solvable scenes counted.
+    pub scenes: usize,
+    /// Of those, the height-change scenes.
+    pub height_change_scenes: usize,
+    /// Fraction with success.
+    pub success_rate: f64,
+    /// Success rate over the height-change scenes.
+    pub height_change_success_rate: f64,
+    /// Fraction without contact.
+    pub clear_rate: f64,
+    /// Fraction with the task value within the tolerance.
+    pub task_rate: f64,
+    /// Fraction with the variance ratio within the bound (`None`: no variance).
+    pub variance_rate: Option<f64>,
+    /// Scenes failing by contact, task, variance, error (the first failed criterion).
+    pub failures: [usize; 4],
+    /// Mean of the per-scene minimum clearance (m).
+    pub mean_min_clearance: f64,
+    /// Smallest minimum clearance (m).
+    pub worst_min_clearance: f64,
+    /// Mean task error (m).
+    pub mean_task_error: f64,
+    /// Largest task error (m).
+    pub max_task_error: f64,
+    /// Mean variance ratio.
+    pub mean_variance_ratio: Option<f64>,
+    /// Largest variance ratio.
+    pub max_variance_ratio: Option<f64>,
+    /// Mean peak joint speed ratio.
+    pub mean_peak_speed_ratio: f64,
+    /// Largest peak joint speed ratio.
+    pub max_peak_speed_ratio: f64,
+    /// Scenes left out as unsolvable.
+    pub unsolvable_scenes: usize,
+}
+
+/// The punch obstacle scenes ([`super::coupling_punch`]).
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct CouplingPunchResult {
+    /// Avoidance term used.
+    pub avoidance: crate::pipeline::coupling::Avoidance,
+    /// Influence distance (m).
+    pub influence: f64,
+    /// Task tolerance (m).
+    pub tolerance: f64,
+    /// Bound on the variance ratio.
+    pub variance_bound: f64,
+    /// When the latent goal is re-solved for the task value under the coupling.
+    pub resolve: Resolve,
+    /// Largest GP predictive variance along the family's uncoupled movements.
+    pub family_variance: f64,
+    /// GP predictive variance at the latent training points (mean).
+    pub training_variance: f64,
+    /// Per method (in the order of `summary`), the largest peak joint speed of the
+    /// family's uncoupled movements (rad/s).
+    pub family_peak_speed: Vec<f64>,
+    /// Per method.
+    pub summary: Vec<CouplingPunchSummary>,
+    /// Per scene and method.
+    pub rows: Vec<CouplingPunchRow>,
+    /// Wall time (s).
+    pub seconds: f64,
 }

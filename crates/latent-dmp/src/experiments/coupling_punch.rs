@@ -1,0 +1,584 @@
+//! Obstacle avoidance on the punches (CMU subject 13's left jabs, 59 channels, task = peak
+//! wrist height above the shoulder): a latent DMP coupled through the decoder and the
+//! skeleton's wrist, against a joint-space DMP coupled through the kinematic Jacobian alone.
+//!
+//! The latent model is the SS-GPLVM punch model of the policy-improvement benchmark
+//! ([`super::policy_improvement::fit_punch_model`]); the joint-space baseline is the
+//! identity "latent" model ([`Method::Joint`]) fitted on the same sequences, with the same
+//! task regression and the same coupling ([`Coupling`] on the wrist, [`TaskPoint::for_model`]),
+//! as in the arm benchmark ([`super::coupling`]).
+//!
+//! # Scenes
+//! For each of `scenes` random scenes (fixed seed): a task request, the peak wrist height
+//! $h = h_{\min} + \lambda (h_{\max} - h_{\min})$ of the demonstrated range at
+//! $\lambda \sim U[0, 1]$, and one sphere of radius $r \sim U[r_{\min}, r_{\max}]$ centred
+//! on the method's own *uncoupled* generated wrist path at a random phase
+//! $\varphi \sim U[\varphi_{\min}, \varphi_{\max}]$ (so that the uncoupled movement
+//! collides). The height-change scenes add a new height request at 30 % of the movement
+//! ([`Stepper::set_task_goal`]): every ordered pair of the demonstrated heights (the
+//! upward changes first), the sphere
+//! on the uncoupled path *with* the change. A scene whose sphere contains the start or the
+//! end of the uncoupled movement, or whose height change is refused on the uncoupled
+//! movement (the rest of the movement cannot reach it), is `unsolvable` and left out of the
+//! rates. The movements are stepped at $T/1000$ over $[0, T]$ and sampled 101 times.
+//!
+//! # Success
+//! No wrist–obstacle contact at any sample (clearance > 0); the measured peak wrist height
+//! within [`TASK_TOLERANCE`] of the final request; and the largest GP predictive variance
+//! along the coupled latent path at most `variance_bound` (2) times the largest along the
+//! family's uncoupled movements (task requests at $\lambda = 0, 0.1, \dots, 1$), so that the
+//! postures stay on the demonstrated manifold. The joint-space model has no predictive
+//! variance: it is judged on contact and task only (its `variance_ratio` is `None`).
+//! Reported besides: the peak joint speed (finite differences of the samples) against the
+//! largest of the family's uncoupled movements.
+//!
+//! # Re-solving the goal under the coupling
+//! With [`Resolve::after`] (the default), once the coupling has acted and every obstacle lies
+//! behind the wrist ($(c - x)\cdot\dot x < 0$), the latent goal is re-solved once, on that
+//! event, for the (final) requested height ([`Stepper::set_task_goal`], which simulates the
+//! rest of the movement under the coupling); with [`Resolve::onset`], when the coupling first
+//! acts. A refused re-solve leaves the goal unchanged. Chosen on the means over the 26 full
+//! scenes (20 solvable for the latent model; γ, β the defaults): latent success 20 % without
+//! a re-solve, 40 % at the onset, 40 % after the obstacle (height within 1 cm in 50 % against
+//! 45 %, mean height error 2.2 cm against 2.3 cm), 35 % with both.
+//!
+//! Scenes run in parallel (`parallel` feature), collected in scene order; the result does
+//! not depend on the thread count.
+
+pub use super::results::{CouplingPunchResult, CouplingPunchRow, CouplingPunchSummary, Resolve};
+use super::{ExperimentError, job_seed, map_collect};
+use crate::latent::LatentModel;
+use crate::latent::Method;
+use crate::latent::fit::FitSpec;
+use crate::pipeline::coupling::{Avoidance, Coupling, DEFAULT_INFLUENCE, Obstacle, Scene};
+use crate::pipeline::{
+    LatentDmpModel, PipelineError, Request, Stepper, StepperOptions, TASK_TOLERANCE, TaskValue,
+};
+use nalgebra::DMatrix;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use std::time::Instant;
+
+/// Configuration of the punch scenes.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CouplingPunchConfig {
+    /// Number of single-sphere scenes.
+    pub scenes: usize,
+    /// Height-change scenes (at most the 6 ordered pairs of demonstrated heights).
+    pub height_changes: usize,
+    /// Sphere radii, m.
+    pub radius: (f64, f64),
+    /// Phases of the obstacle on the uncoupled path.
+    pub phase: (f64, f64),
+    /// Phase of the height change.
+    pub change_phase: f64,
+    /// Avoidance term.
+    pub avoidance: Avoidance,
+    /// Influence distance, m.
+    pub influence: f64,
+    /// When the latent goal is re-solved for the height under the coupling.
+    pub resolve: Resolve,
+    /// Bound on the variance ratio.
+    pub variance_bound: f64,
+    /// Samples over $[0, T]$.
+    pub samples: usize,
+    /// Control steps per sample interval.
+    pub substeps: usize,
+    /// Seed.
+    pub seed: u64,
+}
+
+impl Default for CouplingPunchConfig {
+    fn default() -> Self {
+        Self {
+            scenes: 20,
+            height_changes: 6,
+            radius: (0.03, 0.06),
+            phase: (0.2, 0.6),
+            change_phase: 0.3,
+            avoidance: Avoidance::default(),
+            influence: DEFAULT_INFLUENCE,
+            resolve: Resolve {
+                onset: false,
+                after: true,
+            },
+            variance_bound: 2.0,
+            samples: 101,
+            substeps: 10,
+            seed: 13,
+        }
+    }
+}
+
+impl CouplingPunchConfig {
+    /// The reduced configuration of `reproduce --quick`: 4 sphere scenes and 2 height
+    /// changes (the first two, upward).
+    pub fn quick() -> Self {
+        Self {
+            scenes: 4,
+            height_changes: 2,
+            ..Self::default()
+        }
+    }
+}
+
+/// The first criterion a row fails (`""` on success): `error`, `contact`, `task`,
+/// `variance`.
+pub fn failure(row: &CouplingPunchRow, variance_bound: f64) -> &'static str {
+    if !row.error.is_empty() {
+        "error"
+    } else if row.min_clearance <= 0.0 {
+        "contact"
+    } else if row.task_error > TASK_TOLERANCE {
+        "task"
+    } else if row.variance_ratio.is_some_and(|v| v > variance_bound) {
+        "variance"
+    } else {
+        ""
+    }
+}
+
+/// A movement: joints, latent path and wrist path at the samples, retargets done.
+struct Run {
+    joints: DMatrix<f64>,
+    latent: DMatrix<f64>,
+    path: DMatrix<f64>,
+    frame_time: f64,
+    retargets: usize,
+}
+
+/// A scene: initial height, final height, phase, radius, height change.
+#[derive(Debug, Clone, Copy)]
+struct Spec {
+    h0: f64,
+    h1: f64,
+    phase: f64,
+    radius: f64,
+    change: bool,
+}
+
+/// Step the request for height `spec.h0` under `scene`, the height change to `spec.h1` at
+/// `change_phase` if `spec.change`, and the re-solve after the obstacles if `resolve`.
+fn run(
+    model: &LatentDmpModel,
+    cfg: &CouplingPunchConfig,
+    spec: &Spec,
+    scene: &Scene,
+    resolve: Resolve,
+) -> Result<Run, PipelineError> {
+    let coupling = Coupling {
+        scene: scene.clone(),
+        ..Coupling::default()
+    };
+    let options = StepperOptions {
+        coupling: Some(coupling),
+        ..StepperOptions::default()
+    };
+    let mut st = Stepper::new(model, &Request::task(spec.h0), options)?;
+    let n = cfg.samples;
+    let t = st.duration();
+    let dt = t / ((n - 1) * cfg.substeps) as f64;
+    let change_at = (cfg.change_phase * (n - 1) as f64).round() as usize;
+    let (q, d) = (model.latent_dim(), model.data_dim());
+    let mut joints = DMatrix::zeros(n, d);
+    let mut latent = DMatrix::zeros(n, q);
+    let mut path = DMatrix::zeros(n, 3);
+    let mut retargets = 0;
+    let mut acted = false;
+    let mut resolved = !resolve.after || scene.obstacles.is_empty();
+    let step_err = |e| PipelineError::invalid("step", e, "a finite step");
+    for i in 0..n {
+        if i > 0 {
+            for _ in 0..cfg.substeps {
+                st.step(dt, None).map_err(step_err)?;
+                let c = st.coupler().expect("a coupling is set");
+                let rep = *c.report();
+                let acting = rep.task_acceleration != [0.0; 3];
+                let target = if spec.change && i > change_at {
+                    spec.h1
+                } else {
+                    spec.h0
+                };
+                if acting && !acted {
+                    acted = true;
+                    if resolve.onset && st.set_task_goal(&TaskValue::from(target)).is_ok() {
+                        retargets += 1;
+                    }
+                }
+                if acted && !resolved {
+                    let behind = scene.obstacles.iter().all(|o| {
+                        (0..3)
+                            .map(|r| (o.centre[r] - rep.point[r]) * rep.velocity[r])
+                            .sum::<f64>()
+                            < 0.0
+                    });
+                    if behind {
+                        resolved = true;
+                        if st.set_task_goal(&TaskValue::from(target)).is_ok() {
+                            retargets += 1;
+                        }
+                    }
+                }
+            }
+        }
+        if spec.change && i == change_at {
+            st.set_task_goal(&TaskValue::from(spec.h1))?;
+            retargets += 1;
+        }
+        let c = st.command();
+        joints.row_mut(i).copy_from_slice(&c.positions);
+        latent.row_mut(i).copy_from_slice(&c.latent);
+        let x = st
+            .coupler()
+            .expect("a coupling is set")
+            .point(&c.positions)?;
+        path.row_mut(i).copy_from_slice(&x);
+    }
+    Ok(Run {
+        joints,
+        latent,
+        path,
+        frame_time: t / (n - 1) as f64,
+        retargets,
+    })
+}
+
+fn peak_speed(q: &DMatrix<f64>, dt: f64) -> f64 {
+    let mut m: f64 = 0.0;
+    for i in 1..q.nrows() {
+        for j in 0..q.ncols() {
+            m = m.max((q[(i, j)] - q[(i - 1, j)]).abs() / dt);
+        }
+    }
+    m
+}
+
+fn max_variance(model: &LatentDmpModel, z: &DMatrix<f64>) -> Result<Option<f64>, ExperimentError> {
+    Ok(model
+        .latent
+        .predictive_variance(z)
+        .map_err(|e| ExperimentError::Config(format!("predictive variance: {e}")))?
+        .map(|v| v.max()))
+}
+
+/// The measured task value (peak wrist height) of poses `q`.
+fn task_of(model: &LatentDmpModel, q: &DMatrix<f64>) -> Result<f64, ExperimentError> {
+    let f = model
+        .measured_task_function()
+        .ok_or_else(|| ExperimentError::Config("the punch model measures no task".into()))?;
+    Ok(f.evaluate(&model.body, model.hand, q)?.as_slice()[0])
+}
+
+/// Run the punch scenes (see the [module docs](self)) on the SS-GPLVM punch model `latent`
+/// and a joint-space model fitted on `seqs`/`meta`.
+///
+/// # Errors
+/// Fit failures, a model without a measured task, uncoupled movements that cannot be
+/// generated.
+pub fn run_punch(
+    latent: &LatentDmpModel,
+    seqs: &crate::Sequences,
+    meta: &crate::pipeline::ModelMeta,
+    cfg: &CouplingPunchConfig,
+) -> Result<CouplingPunchResult, ExperimentError> {
+    let t0 = Instant::now();
+    if cfg.samples < 3 || cfg.substeps == 0 {
+        return Err(ExperimentError::Config(format!(
+            "punch coupling: samples = {} must be ≥ 3 and substeps = {} ≥ 1",
+            cfg.samples, cfg.substeps
+        )));
+    }
+    let joint = LatentDmpModel::fit(
+        seqs,
+        &FitSpec {
+            method: Method::Joint,
+            ..FitSpec::default()
+        },
+        meta.clone(),
+    )?;
+    let heights: Vec<f64> = latent
+        .demos
+        .iter()
+        .map(|d| d.task_scalar().unwrap_or(f64::NAN))
+        .collect();
+    let (lo, hi) = heights
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &h| {
+            (a.min(h), b.max(h))
+        });
+    if !(lo.is_finite() && hi.is_finite()) {
+        return Err(ExperimentError::Config(
+            "punch coupling: the model's demonstrations have no task values".into(),
+        ));
+    }
+    // The family's uncoupled movements: reference variance and joint speed.
+    let empty = Scene {
+        obstacles: Vec::new(),
+        avoidance: cfg.avoidance,
+        influence: cfg.influence,
+    };
+    let mut family_variance: f64 = 0.0;
+    let mut family_peak = [0.0f64; 2];
+    for k in 0..=10 {
+        let h = lo + (hi - lo) * k as f64 / 10.0;
+        let spec = Spec {
+            h0: h,
+            h1: h,
+            phase: 0.0,
+            radius: 0.0,
+            change: false,
+        };
+        for (p, m) in family_peak.iter_mut().zip([latent, &joint]) {
+            let r = run(m, cfg, &spec, &empty, Resolve::default())?;
+            *p = p.max(peak_speed(&r.joints, r.frame_time));
+            if let Some(v) = max_variance(m, &r.latent)? {
+                family_variance = family_variance.max(v);
+            }
+        }
+    }
+    let training_variance = latent
+        .latent
+        .predictive_variance(latent.latent.latent_points())
+        .map_err(|e| ExperimentError::Config(format!("predictive variance: {e}")))?
+        .map_or(0.0, |v| v.mean());
+    let mut rng = ChaCha8Rng::seed_from_u64(job_seed(cfg.seed, &[13]));
+    let mut specs: Vec<Spec> = (0..cfg.scenes)
+        .map(|_| {
+            let l: f64 = rng.random_range(0.0..=1.0);
+            let h = lo + l * (hi - lo);
+            Spec {
+                h0: h,
+                h1: h,
+                phase: rng.random_range(cfg.phase.0..=cfg.phase.1),
+                radius: rng.random_range(cfg.radius.0..=cfg.radius.1),
+                change: false,
+            }
+        })
+        .collect();
+    // every ordered pair of demonstrated heights, the upward changes first
+    let mut pairs = Vec::new();
+    for i in 0..heights.len() {
+        for j in 0..heights.len() {
+            if i != j {
+                pairs.push((heights[i], heights[j]));
+            }
+        }
+    }
+    pairs.sort_by(|a, b| (a.1 < a.0).cmp(&(b.1 < b.0)));
+    for &(h0, h1) in pairs.iter().take(cfg.height_changes) {
+        specs.push(Spec {
+            h0,
+            h1,
+            phase: rng.random_range(cfg.phase.0..=cfg.phase.1),
+            radius: rng.random_range(cfg.radius.0..=cfg.radius.1),
+            change: true,
+        });
+    }
+    let latent_name = latent
+        .provenance
+        .spec
+        .as_ref()
+        .map_or("latent", |s| s.method.name());
+    let methods: [(&str, &LatentDmpModel); 2] = [(latent_name, latent), ("joint", &joint)];
+    let mut rows = Vec::new();
+    let mut summary = Vec::new();
+    for (mi, (name, model)) in methods.into_iter().enumerate() {
+        let jobs: Vec<(usize, Spec)> = specs.iter().copied().enumerate().collect();
+        let method_rows = map_collect(jobs, |(s, spec)| -> Result<_, ExperimentError> {
+            let mut row = CouplingPunchRow {
+                method: name.to_string(),
+                scene: s,
+                kind: if spec.change {
+                    "height-change"
+                } else {
+                    "obstacle"
+                }
+                .into(),
+                initial_request: spec.h0,
+                requested: spec.h1,
+                phase: spec.phase,
+                radius: spec.radius,
+                uncoupled_clearance: f64::INFINITY,
+                min_clearance: f64::NEG_INFINITY,
+                task_error: f64::INFINITY,
+                variance_ratio: None,
+                peak_speed_ratio: f64::INFINITY,
+                retargets: 0,
+                unsolvable: false,
+                error: String::new(),
+                success: false,
+            };
+            let free = match run(model, cfg, &spec, &empty, Resolve::default()) {
+                Ok(r) => r,
+                Err(PipelineError::TaskMissed { .. }) => {
+                    // the height change cannot be met even without an obstacle
+                    row.unsolvable = true;
+                    row.error = "the height change is refused on the uncoupled movement".into();
+                    return Ok(row);
+                }
+                Err(e) => return Err(e.into()),
+            };
+            let n = free.path.nrows();
+            let k = ((spec.phase * (n - 1) as f64).round() as usize).min(n - 1);
+            let c = free.path.row(k);
+            let scene = Scene {
+                obstacles: vec![Obstacle::sphere([c[0], c[1], c[2]], spec.radius)],
+                ..empty.clone()
+            };
+            let clearance_of = |p: &DMatrix<f64>| {
+                (0..p.nrows())
+                    .map(|i| {
+                        let r = p.row(i);
+                        scene.clearance(&[r[0], r[1], r[2]])
+                    })
+                    .fold(f64::INFINITY, f64::min)
+            };
+            row.uncoupled_clearance = clearance_of(&free.path);
+            let (a, b) = (free.path.row(0), free.path.row(n - 1));
+            row.unsolvable = scene.clearance(&[a[0], a[1], a[2]]) <= 0.0
+                || scene.clearance(&[b[0], b[1], b[2]]) <= 0.0;
+            match run(model, cfg, &spec, &scene, cfg.resolve) {
+                Ok(m) => {
+                    row.min_clearance = clearance_of(&m.path);
+                    row.task_error = (task_of(model, &m.joints)? - spec.h1).abs();
+                    row.variance_ratio =
+                        max_variance(model, &m.latent)?.map(|v| v / family_variance);
+                    row.peak_speed_ratio = peak_speed(&m.joints, m.frame_time) / family_peak[mi];
+                    row.retargets = m.retargets;
+                    row.success = failure(&row, cfg.variance_bound).is_empty();
+                }
+                Err(e) => row.error = e.to_string(),
+            }
+            Ok(row)
+        })?;
+        summary.push(summarise(name, &method_rows, cfg));
+        rows.extend(method_rows);
+    }
+    Ok(CouplingPunchResult {
+        avoidance: cfg.avoidance,
+        influence: cfg.influence,
+        tolerance: TASK_TOLERANCE,
+        variance_bound: cfg.variance_bound,
+        resolve: cfg.resolve,
+        family_variance,
+        training_variance,
+        family_peak_speed: family_peak.to_vec(),
+        summary,
+        rows,
+        seconds: t0.elapsed().as_secs_f64(),
+    })
+}
+
+fn summarise(
+    name: &str,
+    method_rows: &[CouplingPunchRow],
+    cfg: &CouplingPunchConfig,
+) -> CouplingPunchSummary {
+    let counted: Vec<&CouplingPunchRow> = method_rows.iter().filter(|r| !r.unsolvable).collect();
+    let n = counted.len().max(1) as f64;
+    let rate =
+        |f: &dyn Fn(&CouplingPunchRow) -> bool| counted.iter().filter(|r| f(r)).count() as f64 / n;
+    let changes: Vec<&&CouplingPunchRow> = counted
+        .iter()
+        .filter(|r| r.kind == "height-change")
+        .collect();
+    let made: Vec<&&CouplingPunchRow> = counted.iter().filter(|r| r.error.is_empty()).collect();
+    let ng = made.len().max(1) as f64;
+    let mut failures = [0; 4];
+    for r in &counted {
+        match failure(r, cfg.variance_bound) {
+            "contact" => failures[0] += 1,
+            "task" => failures[1] += 1,
+            "variance" => failures[2] += 1,
+            "error" => failures[3] += 1,
+            _ => {}
+        }
+    }
+    let vars: Vec<f64> = made.iter().filter_map(|r| r.variance_ratio).collect();
+    let has_var = !vars.is_empty();
+    CouplingPunchSummary {
+        method: name.to_string(),
+        scenes: counted.len(),
+        height_change_scenes: changes.len(),
+        success_rate: rate(&|r| r.success),
+        height_change_success_rate: changes.iter().filter(|r| r.success).count() as f64
+            / changes.len().max(1) as f64,
+        clear_rate: rate(&|r| r.error.is_empty() && r.min_clearance > 0.0),
+        task_rate: rate(&|r| r.task_error <= TASK_TOLERANCE),
+        variance_rate: has_var.then(|| {
+            rate(&|r| {
+                r.error.is_empty() && r.variance_ratio.is_some_and(|v| v <= cfg.variance_bound)
+            })
+        }),
+        failures,
+        mean_min_clearance: made.iter().map(|r| r.min_clearance).sum::<f64>() / ng,
+        worst_min_clearance: made
+            .iter()
+            .map(|r| r.min_clearance)
+            .fold(f64::INFINITY, f64::min),
+        mean_task_error: made.iter().map(|r| r.task_error).sum::<f64>() / ng,
+        max_task_error: made.iter().map(|r| r.task_error).fold(0.0, f64::max),
+        mean_variance_ratio: has_var.then(|| vars.iter().sum::<f64>() / vars.len() as f64),
+        max_variance_ratio: has_var.then(|| vars.iter().copied().fold(0.0, f64::max)),
+        mean_peak_speed_ratio: made.iter().map(|r| r.peak_speed_ratio).sum::<f64>() / ng,
+        max_peak_speed_ratio: made.iter().map(|r| r.peak_speed_ratio).fold(0.0, f64::max),
+        unsolvable_scenes: method_rows.iter().filter(|r| r.unsolvable).count(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn row(clearance: f64, task: f64, var: Option<f64>, error: &str) -> CouplingPunchRow {
+        CouplingPunchRow {
+            method: "m".into(),
+            scene: 0,
+            kind: "obstacle".into(),
+            initial_request: 0.05,
+            requested: 0.05,
+            phase: 0.3,
+            radius: 0.04,
+            uncoupled_clearance: -0.01,
+            min_clearance: clearance,
+            task_error: task,
+            variance_ratio: var,
+            peak_speed_ratio: 1.0,
+            retargets: 0,
+            unsolvable: false,
+            error: error.into(),
+            success: false,
+        }
+    }
+
+    #[test]
+    fn failures_name_the_first_unmet_criterion_and_the_summary_counts_them() {
+        let cfg = CouplingPunchConfig::default();
+        let rows = [
+            row(0.01, 0.001, Some(1.0), ""),
+            row(-0.01, 0.001, Some(1.0), ""),
+            row(0.01, 0.02, Some(1.0), ""),
+            row(0.01, 0.001, Some(2.5), ""),
+            row(f64::NEG_INFINITY, f64::INFINITY, None, "step failed"),
+        ];
+        let names: Vec<&str> = rows.iter().map(|r| failure(r, 2.0)).collect();
+        assert_eq!(names, ["", "contact", "task", "variance", "error"]);
+        let mut rows = rows.to_vec();
+        for r in &mut rows {
+            r.success = failure(r, 2.0).is_empty();
+        }
+        let mut unsolvable = row(0.01, 0.001, Some(1.0), "");
+        unsolvable.unsolvable = true;
+        rows.push(unsolvable);
+        let s = summarise("m", &rows, &cfg);
+        assert_eq!(s.scenes, 5);
+        assert_eq!(s.unsolvable_scenes, 1);
+        assert_eq!(s.failures, [1, 1, 1, 1]);
+        assert!((s.success_rate - 0.2).abs() < 1e-12);
+        assert!((s.clear_rate - 0.6).abs() < 1e-12);
+        assert_eq!(s.variance_rate, Some(0.6));
+        assert_eq!(s.max_variance_ratio, Some(2.5));
+        assert!((s.worst_min_clearance + 0.01).abs() < 1e-12);
+        assert!((s.max_task_error - 0.02).abs() < 1e-12);
+    }
+}
