@@ -364,7 +364,7 @@ pub fn run_punch(
             }
         }
     }
-    pairs.sort_by(|a, b| (a.1 < a.0).cmp(&(b.1 < b.0)));
+    pairs.sort_by_key(|p| p.1 < p.0);
     for &(h0, h1) in pairs.iter().take(cfg.height_changes) {
         specs.push(Spec {
             h0,
