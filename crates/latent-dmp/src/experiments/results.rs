@@ -814,7 +814,9 @@ pub struct CouplingPunchRow {
     pub phase: f64,
     /// Sphere radius (m).
     pub radius: f64,
-    /// Smallest clearance of the uncoupled movement (m, < 0: it collides).
+    /// Smallest clearance of the uncoupled movement (m, < 0: it collides; `inf`: not
+    /// generated).
+    #[serde(deserialize_with = "null_as_infinity")]
     pub uncoupled_clearance: f64,
     /// Smallest wrist clearance of the coupled movement (m).
     #[serde(deserialize_with = "null_as_neg_infinity")]
@@ -861,20 +863,26 @@ pub struct CouplingPunchSummary {
     /// Scenes failing by contact, task, variance, error (the first failed criterion).
     pub failures: [usize; 4],
     /// Mean of the per-scene minimum clearance (m).
+    #[serde(deserialize_with = "null_as_infinity")]
     pub mean_min_clearance: f64,
     /// Smallest minimum clearance (m).
+    #[serde(deserialize_with = "null_as_infinity")]
     pub worst_min_clearance: f64,
     /// Mean task error (m).
+    #[serde(deserialize_with = "null_as_infinity")]
     pub mean_task_error: f64,
     /// Largest task error (m).
+    #[serde(deserialize_with = "null_as_infinity")]
     pub max_task_error: f64,
     /// Mean variance ratio.
     pub mean_variance_ratio: Option<f64>,
     /// Largest variance ratio.
     pub max_variance_ratio: Option<f64>,
     /// Mean peak joint speed ratio.
+    #[serde(deserialize_with = "null_as_infinity")]
     pub mean_peak_speed_ratio: f64,
     /// Largest peak joint speed ratio.
+    #[serde(deserialize_with = "null_as_infinity")]
     pub max_peak_speed_ratio: f64,
     /// Scenes left out as unsolvable.
     pub unsolvable_scenes: usize,
