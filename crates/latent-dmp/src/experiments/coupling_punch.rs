@@ -5,7 +5,7 @@
 //! The latent model is the SS-GPLVM punch model of the policy-improvement benchmark
 //! ([`super::policy_improvement::fit_punch_model`]); the joint-space baseline is the
 //! identity "latent" model ([`Method::Joint`]) fitted on the same sequences, with the same
-//! task regression and the same coupling ([`Coupling`] on the wrist, [`TaskPoint::for_model`]),
+//! task regression and the same coupling ([`Coupling`] on the wrist, [`crate::pipeline::coupling::TaskPoint::for_model`]),
 //! as in the arm benchmark ([`super::coupling`]).
 //!
 //! # Scenes
