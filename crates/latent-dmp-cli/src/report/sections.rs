@@ -421,7 +421,9 @@ fn convergence(doc: &mut Document, r: &ReproduceResults) {
             let mut row = vec![lit(method_label(m)), lit(init_label(i))];
             row.extend(stops.iter().map(|&limit| {
                 let cell = c.rows.iter().find(|x| {
-                    &x.row.method.name() == m && &x.row.init.name() == i && x.limit == limit
+                    x.row.method.name() == m.as_str()
+                        && x.row.init.name() == i.as_str()
+                        && x.limit == limit
                 });
                 lit(cell.map_or("–".into(), |x| match limit {
                     None => format!("{} ({} it.)", num(x.row.e_m_js_mean), x.iterations),
