@@ -4,13 +4,9 @@
 //! `cargo run --release -p latent-dmp --example policy_improvement [-- --quick] [--out FILE]`
 //! prints a summary and writes the full result as JSON (default `policy_improvement.json`).
 
-use latent_dmp::data::load_punch_set;
-use latent_dmp::experiments::policy_improvement::{arm_via_point, punch_target};
+use latent_dmp::experiments::policy_improvement::{arm_via_point, fit_punch_model, punch_target};
 use latent_dmp::latent::fit::FitSpec;
 use latent_dmp::pipeline::improve::PiBb;
-use latent_dmp::pipeline::{
-    DemoSource, LatentDmpModel, LoadOptions, ModelMeta, load_demonstrations,
-};
 use std::path::PathBuf;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -80,23 +76,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         }
     }
     let data = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../data"));
-    let set = load_punch_set(data.join("punches.json"))?;
-    let src = DemoSource::Amc {
-        asf: Some(data.join("cmu/13.asf")),
-        amc: data.join("cmu/13_17.amc"),
-        segments: set.training.iter().map(|p| p.window).collect(),
-    };
-    let opts = LoadOptions {
-        frames: Some(33),
-        ..LoadOptions::default()
-    };
-    let (seqs, meta) =
-        ModelMeta::from_demonstrations(load_demonstrations(&src, &opts, None)?, vec![]);
-    let spec = FitSpec {
-        iterations: if quick { 100 } else { 500 },
-        ..FitSpec::default()
-    };
-    let model = LatentDmpModel::fit(&seqs, &spec, meta)?;
+    let model = fit_punch_model(&data, quick, FitSpec::default().seed)?.model;
     let t1 = std::time::Instant::now();
     let pibb = PiBb {
         updates: if quick { 30 } else { 100 },

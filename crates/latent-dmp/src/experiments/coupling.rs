@@ -153,7 +153,8 @@ pub fn failure(row: &CouplingSceneRow, margins: &SuccessMargins) -> &'static str
     }
 }
 
-fn peak_speed(q: &DMatrix<f64>, dt: f64) -> f64 {
+/// The largest joint speed of poses `q` sampled every `dt` seconds (first differences).
+pub(super) fn peak_speed(q: &DMatrix<f64>, dt: f64) -> f64 {
     let mut m: f64 = 0.0;
     for i in 1..q.nrows() {
         for j in 0..q.ncols() {

@@ -45,6 +45,7 @@
 //! Scenes run in parallel (`parallel` feature), collected in scene order; the result does
 //! not depend on the thread count.
 
+use super::coupling::peak_speed;
 pub use super::results::{CouplingPunchResult, CouplingPunchRow, CouplingPunchSummary, Resolve};
 use super::{ExperimentError, job_seed, map_collect};
 use crate::latent::LatentModel;
@@ -241,16 +242,6 @@ fn run(
         frame_time: t / (n - 1) as f64,
         retargets,
     })
-}
-
-fn peak_speed(q: &DMatrix<f64>, dt: f64) -> f64 {
-    let mut m: f64 = 0.0;
-    for i in 1..q.nrows() {
-        for j in 0..q.ncols() {
-            m = m.max((q[(i, j)] - q[(i - 1, j)]).abs() / dt);
-        }
-    }
-    m
 }
 
 fn max_variance(model: &LatentDmpModel, z: &DMatrix<f64>) -> Result<Option<f64>, ExperimentError> {
