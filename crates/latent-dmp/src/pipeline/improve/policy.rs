@@ -378,6 +378,7 @@ impl<'m, M: LatentModel> LatentPolicy<'m, M> {
     /// itself for $\rho$, and for the residual `relative` times each channel's standard
     /// deviation over the training poses divided by the largest entry of $G$ (a residual
     /// weight of that size moves the channel by about `relative` standard deviations).
+    /// These are the [`ExplorationScale::WeightRms`] rules.
     ///
     /// # Errors
     /// `relative` not finite and > 0.
@@ -390,7 +391,10 @@ impl<'m, M: LatentModel> LatentPolicy<'m, M> {
     /// dimension $j$ are `relative` times the spread $\Delta_j$ of the training latent
     /// points divided by $|s_j|\,\lVert G\rVert_F/\sqrt N$ ($s_j$ the forcing-term
     /// amplification of the base movement; $G$ the `N × K` position response to unit
-    /// weights; the divisor is taken as 1 where it vanishes).
+    /// weights; the divisor is taken as 1 where it vanishes). The joint-space residual
+    /// follows the same rule with amplification 1: channel $c$'s residual weights start at
+    /// `relative` times the extent (max − min) of the channel over the training poses divided
+    /// by $\lVert G\rVert_F/\sqrt N$, as a joint-space DMP's weights do.
     ///
     /// # Errors
     /// `relative` not finite and > 0; the base movement's amplification failing.
@@ -457,11 +461,29 @@ impl<'m, M: LatentModel> LatentPolicy<'m, M> {
             out.push(relative);
         }
         if self.selection.residual {
-            let gmax = self.response.pos.amax();
-            let gmax = if gmax > 0.0 { gmax } else { 1.0 };
-            for v in &self.model.data_variance {
-                let sd = if *v > 0.0 { v.sqrt() } else { 1.0 };
-                out.extend(std::iter::repeat_n(relative * sd / gmax, w.nrows()));
+            match scale {
+                ExplorationScale::WeightRms => {
+                    let gmax = self.response.pos.amax();
+                    let gmax = if gmax > 0.0 { gmax } else { 1.0 };
+                    for v in &self.model.data_variance {
+                        let sd = if *v > 0.0 { v.sqrt() } else { 1.0 };
+                        out.extend(std::iter::repeat_n(relative * sd / gmax, w.nrows()));
+                    }
+                }
+                ExplorationScale::Extent => {
+                    // The residual adds `G w` to a pose channel directly (amplification 1):
+                    // the extent rule of a joint-space DMP's weights.
+                    let g = self.response.pos.norm()
+                        / (self.response.pos.nrows().max(1) as f64).sqrt();
+                    let g = if g.is_finite() && g > 1e-12 { g } else { 1.0 };
+                    let y = self.model.training.y();
+                    for c in 0..self.model.data_dim() {
+                        let col = y.column(c);
+                        let extent = if col.is_empty() { 0.0 } else { col.max() - col.min() };
+                        let extent = if extent > 0.0 { extent } else { 1.0 };
+                        out.extend(std::iter::repeat_n(relative * extent / g, w.nrows()));
+                    }
+                }
             }
         }
         Ok(out)
