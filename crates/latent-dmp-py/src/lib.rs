@@ -8,12 +8,7 @@
 //! `ValueError` or `OSError` with the library's message; fits, projections and evaluations
 //! release the GIL.
 
-use latent_dmp::dmp::DmpParams;
-use latent_dmp::init::Init;
-use latent_dmp::latent::Method;
-use latent_dmp::latent::fit::{FitSpec, SequencePrior, TemplateKind};
-use latent_dmp::pipeline::registration::Registration;
-use latent_dmp::pipeline::{LatentDmpModel, TaskFunction};
+use latent_dmp::pipeline::{FitOptions, FitPlan, LatentDmpModel, TaskFunction};
 use pyo3::prelude::*;
 use std::path::PathBuf;
 
@@ -101,18 +96,27 @@ fn fit(
     let seed: u64 = unsigned(seed, "seed")?;
     let inducing: Option<usize> = unsigned_opt(inducing, "inducing")?;
     let basis: Option<usize> = unsigned_opt(basis, "basis")?;
-    let method: Method = method.parse().map_err(value_error)?;
-    let init: Init = init.parse().map_err(value_error)?;
-    let template: TemplateKind = template.parse().map_err(value_error)?;
-    let sequence_prior: SequencePrior = sequence_prior.parse().map_err(value_error)?;
-    let mut dmp = DmpParams::default();
-    if let Some(d) = derivatives {
-        dmp.derivatives = d.parse().map_err(value_error)?;
+    let FitPlan {
+        spec,
+        dmp,
+        registration,
+    } = FitOptions {
+        method,
+        init,
+        latent_dim,
+        iterations,
+        sigma2,
+        template,
+        sequence_prior,
+        inducing,
+        derivatives,
+        basis,
+        formulation,
+        register,
+        seed,
     }
-    if let Some(n) = basis {
-        dmp.n_basis = n;
-    }
-    dmp.formulation = formulation.parse().map_err(value_error)?;
+    .resolve()
+    .map_err(py_err)?;
     let (mut d, inputs) = demonstrations_of(demos, frames, None)?;
     match (task_values, task_function) {
         (Some(_), Some(_)) => {
@@ -128,20 +132,7 @@ fn fit(
         }
         (None, None) => {}
     }
-    let registration: Registration = register.parse().map_err(value_error)?;
     let d = d.registered(registration).map_err(py_err)?;
-    let spec = FitSpec {
-        method,
-        init,
-        latent_dim,
-        iterations,
-        sigma2,
-        template,
-        seed,
-        inducing_points: inducing,
-        sequence_prior,
-        ..FitSpec::default()
-    };
     if spec.suggests_sparse(d.seqs.n_points()) {
         let msg = format!(
             "a full GP of {} poses costs O(N³) per iteration; inducing=200 (the sparse \

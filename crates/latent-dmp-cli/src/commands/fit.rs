@@ -4,13 +4,8 @@ use super::{DemoArgs, command_line};
 use anyhow::{Context, Result, bail};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
-use latent_dmp::dmp::{DmpParams, Formulation};
-use latent_dmp::init::Init;
-use latent_dmp::latent::Method;
-use latent_dmp::latent::fit::{FitSpec, SequencePrior, TemplateKind};
 use latent_dmp::optim::Iteration;
-use latent_dmp::pipeline::registration::Registration;
-use latent_dmp::pipeline::{LatentDmpModel, PipelineError};
+use latent_dmp::pipeline::{FitOptions, FitPlan, LatentDmpModel, PipelineError};
 use latent_dmp_cli::fsio;
 use std::io::IsTerminal;
 use std::path::PathBuf;
@@ -66,7 +61,7 @@ pub struct FitArgs {
     /// hoffmann (Hoffmann et al. 2009: the forcing term not scaled by the start–goal gap,
     /// invariant under affine maps of the latent space). Recorded in the model file.
     #[arg(long, value_name = "NAME", default_value = "table-i")]
-    pub formulation: Formulation,
+    pub formulation: String,
     /// Register the demonstrations in time before the fit: none (the paper's), extension
     /// (full extension of the punching hand at the mean time) or peak-speed (peak joint
     /// speed at the mean time, any joint trajectories).
@@ -101,36 +96,32 @@ fn progress_bar(args: &FitArgs, iterations: usize) -> ProgressBar {
 
 /// Run `fit`; returns a one-line summary.
 pub fn run(args: &FitArgs) -> Result<String> {
-    let method: Method = args.method.parse().map_err(anyhow::Error::msg)?;
-    let init: Init = args.init.parse().map_err(anyhow::Error::msg)?;
-    let template: TemplateKind = args.template.parse().map_err(anyhow::Error::msg)?;
-    let sequence_prior: SequencePrior = args.sequence_prior.parse().map_err(anyhow::Error::msg)?;
-    let mut dmp = DmpParams::default();
-    if let Some(d) = &args.derivatives {
-        dmp.derivatives = d.parse().map_err(anyhow::Error::msg)?;
+    let FitPlan {
+        spec,
+        dmp,
+        registration,
+    } = FitOptions {
+        method: &args.method,
+        init: &args.init,
+        latent_dim: args.latent_dim,
+        iterations: args.iters,
+        sigma2: args.sigma2,
+        template: &args.template,
+        sequence_prior: &args.sequence_prior,
+        inducing: args.inducing,
+        derivatives: args.derivatives.as_deref(),
+        basis: args.basis,
+        formulation: &args.formulation,
+        register: &args.register,
+        seed: args.seed,
     }
-    if let Some(n) = args.basis {
-        dmp.n_basis = n;
-    }
-    dmp.formulation = args.formulation;
-    let registration: Registration = args.register.parse().map_err(anyhow::Error::msg)?;
+    .resolve()?;
+    let method = spec.method;
     let demos = args
         .demos
         .load(false, None)?
         .registered(registration)
         .context("fit failed")?;
-    let spec = FitSpec {
-        method,
-        init,
-        latent_dim: args.latent_dim,
-        iterations: args.iters,
-        sigma2: args.sigma2,
-        template,
-        seed: args.seed,
-        inducing_points: args.inducing,
-        sequence_prior,
-        ..FitSpec::default()
-    };
     let n = demos.seqs.n_points();
     if spec.suggests_sparse(n) && !args.quiet {
         eprintln!(

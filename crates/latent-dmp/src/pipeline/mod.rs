@@ -80,6 +80,7 @@ pub mod body;
 pub mod coupling;
 pub mod demos;
 pub mod evaluate;
+pub mod fit_options;
 pub mod generator;
 pub mod improve;
 pub mod model;
@@ -96,6 +97,7 @@ pub use demos::{
     DemoMeta, DemoSource, Demonstrations, LoadOptions, load_demonstrations, read_pose,
 };
 pub use evaluate::{EvaluateOptions, Evaluation, NewDemoEvaluation, evaluate};
+pub use fit_options::{FitOptions, FitPlan};
 pub use generator::Generator;
 /// The model file's format version (a DMP file has its own,
 /// [`DMP_FORMAT_VERSION`](crate::dmp::DMP_FORMAT_VERSION)).
@@ -179,6 +181,14 @@ pub enum PipelineError {
         found: String,
         /// Version this library reads.
         expected: u32,
+    },
+    /// A setting given by name (a front end's option) that its type does not know.
+    #[error("{message}")]
+    UnknownName {
+        /// The option (`"method"`, `"init"`, …).
+        option: &'static str,
+        /// What was given and what is accepted.
+        message: String,
     },
     /// A parameter or argument is out of range.
     #[error("invalid {name} = {value}: expected {expected}")]

@@ -473,13 +473,17 @@ impl<'m, M: LatentModel> LatentPolicy<'m, M> {
                 ExplorationScale::Extent => {
                     // The residual adds `G w` to a pose channel directly (amplification 1):
                     // the extent rule of a joint-space DMP's weights.
-                    let g = self.response.pos.norm()
-                        / (self.response.pos.nrows().max(1) as f64).sqrt();
+                    let g =
+                        self.response.pos.norm() / (self.response.pos.nrows().max(1) as f64).sqrt();
                     let g = if g.is_finite() && g > 1e-12 { g } else { 1.0 };
                     let y = self.model.training.y();
                     for c in 0..self.model.data_dim() {
                         let col = y.column(c);
-                        let extent = if col.is_empty() { 0.0 } else { col.max() - col.min() };
+                        let extent = if col.is_empty() {
+                            0.0
+                        } else {
+                            col.max() - col.min()
+                        };
                         let extent = if extent > 0.0 { extent } else { 1.0 };
                         out.extend(std::iter::repeat_n(relative * extent / g, w.nrows()));
                     }
