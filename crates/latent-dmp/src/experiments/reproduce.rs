@@ -178,12 +178,117 @@ pub fn reproduce(
     cfg.check()?;
     let pcfg = cfg.punch();
     let acfg = cfg.arm();
+    let punches = punch_phases(cfg, &pcfg, progress)?;
+    let data = &punches.data;
 
-    // Punches: Table II, Figs. 7–9.
+    // Beyond the paper: Table II's errors against the iteration limit.
+    progress.phase(Phase::Convergence);
+    let convergence = super::convergence::run(data, &pcfg, cfg.quick, progress)?;
+    progress.phase_done(
+        Phase::Convergence,
+        &format!(
+            "{} runs in {:.1} s",
+            convergence.n_fits, convergence.seconds
+        ),
+    );
+
+    // Beyond the paper: generated movements against real ones.
+    let gt_sets = ground_truth::load_sets(&cfg.data_dir, 2, PUNCH_FRAMES)?;
+    progress.phase(Phase::GroundTruth);
+    let ground_truth = ground_truth::run(&gt_sets, &cfg.ground_truth(), progress)?;
+    progress.phase_done(
+        Phase::GroundTruth,
+        &format!(
+            "{} fits in {:.1} s",
+            ground_truth.n_fits, ground_truth.seconds
+        ),
+    );
+
+    let arm = arm_phase(&acfg, progress)?;
+    let (policy_improvement, punch_model) = policy_improvement_phase(cfg, progress)?;
+    let coupling = coupling_phase(cfg, &punch_model, progress)?;
+
+    let fits = punches.fits;
+    let n_fits = fits.len() + punches.fig9a.len() + arm.jobs.len() + ground_truth.n_fits;
+    let gp_seconds = fits
+        .iter()
+        .filter(|f| is_gp(f.method))
+        .map(|f| f.seconds)
+        .sum::<f64>()
+        + punches.fig9a.len() as f64 * mean_seconds(&fits, Method::SsGplvm)
+        + arm
+            .jobs
+            .iter()
+            .filter(|j| is_gp(j.method))
+            .map(|j| j.fit_seconds)
+            .sum::<f64>();
+    let ours_per_fit = mean_seconds(&fits, Method::Gplvm);
+    let gpy_ratio = if ours_per_fit > 0.0 {
+        cfg.gpy_seconds_per_fit * pcfg.iterations as f64 / 500.0 / ours_per_fit
+    } else {
+        0.0
+    };
+    let mut results = ReproduceResults {
+        format_version: RESULTS_FORMAT_VERSION,
+        config: run_config(cfg, &pcfg, &acfg),
+        timing: Timing {
+            total_seconds: 0.0,
+            arm_seconds: arm.seconds,
+            punch_seconds: punches.seconds,
+            n_fits,
+            mean_fit_seconds: mean_fit_seconds(&fits),
+            gpy_estimate_seconds: gp_seconds * gpy_ratio / threads() as f64,
+            gpy_seconds_per_fit: cfg.gpy_seconds_per_fit,
+            threads: threads(),
+        },
+        fig6: arm.fig6,
+        fig6_pvalues: arm.fig6_pvalues,
+        fig6_margins: arm.fig6_margins,
+        fig6_floor: arm.fig6_floor,
+        table2: punches.table2,
+        fig9a: punches.fig9a,
+        fig9b: punches.fig9b,
+        fig2: arm.fig2,
+        fig5: arm.fig5,
+        fig7: punches.fig7,
+        fig8: punches.fig8,
+        findings: Vec::new(),
+        dmp_sensitivity: punches.dmp_sensitivity,
+        ground_truth,
+        convergence,
+        policy_improvement,
+        coupling,
+    };
+    results.findings = findings::check(&results);
+    results.timing.total_seconds = start.elapsed().as_secs_f64();
+    Ok(Reproduction { results, fits })
+}
+
+/// What the paper's punch experiments give: the Table II fits and rows, the DMP
+/// sensitivity, Figs. 7, 8, 9(a) and 9(b), and the data they were run on.
+struct PunchPhases {
+    data: PunchData,
+    fits: Vec<PunchFit>,
+    table2: Vec<Table2Row>,
+    dmp_sensitivity: Vec<super::results::DmpSensitivityRow>,
+    fig9a: Vec<super::results::Fig9aEntry>,
+    fig9b: super::results::Fig9b,
+    fig7: Vec<LatentScatter>,
+    fig8: Vec<super::results::LatentMap>,
+    /// Wall time of all of them.
+    seconds: f64,
+}
+
+/// Punches: Table II, the DMP sensitivity study on its fits, Figs. 7–9.
+fn punch_phases(
+    cfg: &ReproduceConfig,
+    pcfg: &PunchConfig,
+    progress: &dyn Progress,
+) -> Result<PunchPhases, ExperimentError> {
     let t_punch = Instant::now();
     let data = punch::load_training(&cfg.data_dir, PUNCH_FRAMES)?;
     progress.phase(Phase::Table2);
-    let fits = punch::table2(&data, &pcfg, progress)?;
+    let fits = punch::table2(&data, pcfg, progress)?;
     progress.phase_done(
         Phase::Table2,
         &format!(
@@ -210,7 +315,7 @@ pub fn reproduce(
         ),
     );
     progress.phase(Phase::Fig9a);
-    let fig9a = punch::fig9a(&data, &pcfg, progress)?;
+    let fig9a = punch::fig9a(&data, pcfg, progress)?;
     progress.phase_done(
         Phase::Fig9a,
         &format!(
@@ -239,37 +344,39 @@ pub fn reproduce(
         })
         .collect();
     let fig7 = fig7(&data, cfg.seed)?;
-    let punch_seconds = t_punch.elapsed().as_secs_f64();
+    Ok(PunchPhases {
+        data,
+        fits,
+        table2,
+        dmp_sensitivity,
+        fig9a,
+        fig9b,
+        fig7,
+        fig8,
+        seconds: t_punch.elapsed().as_secs_f64(),
+    })
+}
 
-    // Beyond the paper: Table II's errors against the iteration limit.
-    progress.phase(Phase::Convergence);
-    let convergence = super::convergence::run(&data, &pcfg, cfg.quick, progress)?;
-    progress.phase_done(
-        Phase::Convergence,
-        &format!(
-            "{} runs in {:.1} s",
-            convergence.n_fits, convergence.seconds
-        ),
-    );
+/// What the arm experiments give: the Fig. 6 jobs, their summaries, Figs. 2 and 5.
+struct ArmPhase {
+    jobs: Vec<arm::ArmJob>,
+    fig6: Vec<super::results::Fig6Entry>,
+    fig6_pvalues: Vec<super::results::Fig6PValue>,
+    fig6_margins: Vec<super::results::Fig6MarginEntry>,
+    fig6_floor: Vec<super::results::Fig6Entry>,
+    fig2: super::results::Fig2,
+    fig5: super::results::Fig5,
+    /// Wall time.
+    seconds: f64,
+}
 
-    // Beyond the paper: generated movements against real ones.
-    let gt_sets = ground_truth::load_sets(&cfg.data_dir, 2, PUNCH_FRAMES)?;
-    progress.phase(Phase::GroundTruth);
-    let ground_truth = ground_truth::run(&gt_sets, &cfg.ground_truth(), progress)?;
-    progress.phase_done(
-        Phase::GroundTruth,
-        &format!(
-            "{} fits in {:.1} s",
-            ground_truth.n_fits, ground_truth.seconds
-        ),
-    );
-
-    // Arm: Figs. 2, 5, 6.
+/// Arm: Figs. 2, 5, 6.
+fn arm_phase(acfg: &ArmConfig, progress: &dyn Progress) -> Result<ArmPhase, ExperimentError> {
     let t_arm = Instant::now();
     let arm_data = ArmDataset::generate(&acfg.dataset)
         .map_err(|e| ExperimentError::Kinematics(format!("arm data set: {e}")))?;
     progress.phase(Phase::Fig6);
-    let jobs = arm::run(&arm_data, &acfg, progress)?;
+    let jobs = arm::run(&arm_data, acfg, progress)?;
     progress.phase_done(
         Phase::Fig6,
         &format!(
@@ -278,7 +385,7 @@ pub fn reproduce(
             t_arm.elapsed().as_secs_f64()
         ),
     );
-    let (fig6, fig6_pvalues, fig6_margins, fig6_floor) = arm::summarise(&jobs, &acfg)?;
+    let (fig6, fig6_pvalues, fig6_margins, fig6_floor) = arm::summarise(&jobs, acfg)?;
     let fig_w = if acfg.widths.contains(&5) {
         5
     } else {
@@ -297,11 +404,25 @@ pub fn reproduce(
         (Some(j), Some(s)) => arm::fig2(&arm_data, j, s),
         _ => Default::default(),
     };
-    let arm_seconds = t_arm.elapsed().as_secs_f64();
-    let (policy_improvement, punch_model) = policy_improvement_phase(cfg, progress)?;
+    Ok(ArmPhase {
+        jobs,
+        fig6,
+        fig6_pvalues,
+        fig6_margins,
+        fig6_floor,
+        fig2,
+        fig5,
+        seconds: t_arm.elapsed().as_secs_f64(),
+    })
+}
 
-    // Beyond the paper: obstacle avoidance through the latent map on the same arm, and on
-    // the punches (the policy-improvement benchmark's punch model).
+/// Beyond the paper: obstacle avoidance through the latent map on the arm, and on the
+/// punches (the policy-improvement benchmark's punch model).
+fn coupling_phase(
+    cfg: &ReproduceConfig,
+    punch_model: &super::policy_improvement::PunchModel,
+    progress: &dyn Progress,
+) -> Result<super::results::CouplingArmResult, ExperimentError> {
     progress.phase(Phase::Coupling);
     let mut coupling = super::coupling::run_arm(&cfg.coupling())?;
     let punch_coupling = super::coupling_punch::run_punch(
@@ -326,79 +447,32 @@ pub fn reproduce(
             coupling.seconds
         ),
     );
+    Ok(coupling)
+}
 
-    let n_fits = fits.len() + fig9a.len() + jobs.len() + ground_truth.n_fits;
-    let gp_seconds = fits
-        .iter()
-        .filter(|f| is_gp(f.method))
-        .map(|f| f.seconds)
-        .sum::<f64>()
-        + fig9a.len() as f64 * mean_seconds(&fits, Method::SsGplvm)
-        + jobs
-            .iter()
-            .filter(|j| is_gp(j.method))
-            .map(|j| j.fit_seconds)
-            .sum::<f64>();
-    let ours_per_fit = mean_seconds(&fits, Method::Gplvm);
-    let gpy_ratio = if ours_per_fit > 0.0 {
-        cfg.gpy_seconds_per_fit * pcfg.iterations as f64 / 500.0 / ours_per_fit
-    } else {
-        0.0
-    };
-    let mut results = ReproduceResults {
-        format_version: RESULTS_FORMAT_VERSION,
-        config: RunConfig {
-            quick: cfg.quick,
-            seed: cfg.seed,
-            iterations: pcfg.iterations,
-            methods: pcfg.methods.iter().map(|m| m.name().to_string()).collect(),
-            inits: pcfg.inits.iter().map(|i| i.name().to_string()).collect(),
-            widths: acfg.widths.clone(),
-            max_offsets: acfg.max_offsets,
-            arm_samples: acfg.dataset.n_samples,
-            punch_frames: PUNCH_FRAMES,
-            latent_dim: pcfg.latent_dim,
-            sigma2: pcfg.sigma2,
-            dmp: pcfg.dmp.clone(),
-            margins: format!(
-                "position ≤ {:.1} cm, swivel ≤ {:.1}°, orientation ≤ {:.1}° at every sample",
-                acfg.margins.position * 100.0,
-                acfg.margins.swivel.to_degrees(),
-                acfg.margins.orientation.to_degrees()
-            ),
-            notes: notes(),
-        },
-        timing: Timing {
-            total_seconds: 0.0,
-            arm_seconds,
-            punch_seconds,
-            n_fits,
-            mean_fit_seconds: mean_fit_seconds(&fits),
-            gpy_estimate_seconds: gp_seconds * gpy_ratio / threads() as f64,
-            gpy_seconds_per_fit: cfg.gpy_seconds_per_fit,
-            threads: threads(),
-        },
-        fig6,
-        fig6_pvalues,
-        fig6_margins,
-        fig6_floor,
-        table2,
-        fig9a,
-        fig9b,
-        fig2,
-        fig5,
-        fig7,
-        fig8,
-        findings: Vec::new(),
-        dmp_sensitivity,
-        ground_truth,
-        convergence,
-        policy_improvement,
-        coupling,
-    };
-    results.findings = findings::check(&results);
-    results.timing.total_seconds = start.elapsed().as_secs_f64();
-    Ok(Reproduction { results, fits })
+/// The run's configuration as results.json records it.
+fn run_config(cfg: &ReproduceConfig, pcfg: &PunchConfig, acfg: &ArmConfig) -> RunConfig {
+    RunConfig {
+        quick: cfg.quick,
+        seed: cfg.seed,
+        iterations: pcfg.iterations,
+        methods: pcfg.methods.iter().map(|m| m.name().to_string()).collect(),
+        inits: pcfg.inits.iter().map(|i| i.name().to_string()).collect(),
+        widths: acfg.widths.clone(),
+        max_offsets: acfg.max_offsets,
+        arm_samples: acfg.dataset.n_samples,
+        punch_frames: PUNCH_FRAMES,
+        latent_dim: pcfg.latent_dim,
+        sigma2: pcfg.sigma2,
+        dmp: pcfg.dmp.clone(),
+        margins: format!(
+            "position ≤ {:.1} cm, swivel ≤ {:.1}°, orientation ≤ {:.1}° at every sample",
+            acfg.margins.position * 100.0,
+            acfg.margins.swivel.to_degrees(),
+            acfg.margins.orientation.to_degrees()
+        ),
+        notes: notes(),
+    }
 }
 
 /// Beyond the paper: the policy-improvement benchmark
