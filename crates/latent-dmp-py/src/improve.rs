@@ -30,7 +30,6 @@ use latent_dmp::pipeline::{LatentDmpModel, Request};
 use pyo3::exceptions::PyTypeError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use std::sync::Mutex;
 
 /// A callable's result of another type than a number.
 #[derive(Debug)]
@@ -48,13 +47,21 @@ impl std::error::Error for WrongType {}
 struct PyCost {
     f: Py<PyAny>,
     map: Option<AnyTaskMap>,
-    /// The task error of the last call (costs run in order, on one thread).
-    last_error: Mutex<Option<f64>>,
 }
 
 impl Cost for PyCost {
     fn cost(&self, r: &Rollout<'_>) -> Result<f64, CostFailure> {
-        Python::attach(|py| -> Result<f64, CostFailure> {
+        Ok(self.cost_and_error(r)?.0)
+    }
+
+    /// The callable's task error comes with its cost, from one call
+    /// ([`Cost::cost_and_error`]); asked alone, none.
+    fn task_error(&self, _: &Rollout<'_>) -> Option<f64> {
+        None
+    }
+
+    fn cost_and_error(&self, r: &Rollout<'_>) -> Result<(f64, Option<f64>), CostFailure> {
+        Python::attach(|py| -> Result<(f64, Option<f64>), CostFailure> {
             let d = PyDict::new(py);
             d.set_item("times", vec_to_numpy(py, r.times))?;
             d.set_item("latent", to_numpy(py, r.latent))?;
@@ -76,15 +83,8 @@ impl Cost for PyCost {
             } else {
                 return Err(Box::new(WrongType(out.get_type().name()?.to_string())));
             };
-            if let Ok(mut last) = self.last_error.lock() {
-                *last = e;
-            }
-            Ok(c)
+            Ok((c, e))
         })
-    }
-
-    fn task_error(&self, _: &Rollout<'_>) -> Option<f64> {
-        self.last_error.lock().ok().and_then(|mut l| l.take())
     }
 
     fn describe(&self) -> String {
@@ -251,7 +251,6 @@ pub fn run(
         let cost = PyCost {
             f: a.cost.clone().unbind(),
             map,
-            last_error: Mutex::new(None),
         };
         let mut obs = UpdateObserver {
             inner: &mut observer,
