@@ -5,12 +5,11 @@
 //! model (the improved and the base movement, the learning curve, `--curve`).
 
 use crate::common;
-use common::{mocap_args, run, s, strs};
+use common::{fails, mocap_args, run, s, strs};
 
 use latent_dmp::data::read_trajectory;
 use latent_dmp::kinematics::lwr::{JointVector, Lwr4};
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 const T: usize = 25;
 
@@ -79,15 +78,6 @@ pub fn via_point(dir: &Path, model: &Path) -> ([f64; 3], nalgebra::DMatrix<f64>)
     let mid = JointVector::from_fn(|j, _| q[(T / 2, j)]);
     let p = Lwr4::new().flange(&mid).translation.vector;
     ([p.x + 0.1, p.y + 0.1, p.z - 0.1], q)
-}
-
-fn fails(args: &[&str]) -> String {
-    let out = Command::new(env!("CARGO_BIN_EXE_latent-dmp"))
-        .args(args)
-        .output()
-        .unwrap();
-    assert!(!out.status.success(), "latent-dmp {args:?} succeeded");
-    String::from_utf8_lossy(&out.stderr).into_owned()
 }
 
 fn csv(p: &Path) -> nalgebra::DMatrix<f64> {

@@ -5,12 +5,11 @@
 //! coupled movement, and bad obstacles are errors naming the field that leave no file.
 
 use crate::common;
-use common::{data, run, s};
+use common::{data, fails, run, s};
 
 use latent_dmp::data::{FkOptions, read_amc, read_asf, read_trajectory};
 use latent_dmp::kinematics::lwr::{JointVector, Lwr4};
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 fn punch_model(dir: &Path) -> PathBuf {
     let model = dir.join("punches.json");
@@ -42,15 +41,6 @@ fn clearance(path: &[[f64; 3]], c: [f64; 3], r: f64) -> f64 {
     path.iter()
         .map(|p| ((p[0] - c[0]).powi(2) + (p[1] - c[1]).powi(2) + (p[2] - c[2]).powi(2)).sqrt() - r)
         .fold(f64::INFINITY, f64::min)
-}
-
-fn fails(args: &[&str]) -> String {
-    let out = Command::new(env!("CARGO_BIN_EXE_latent-dmp"))
-        .args(args)
-        .output()
-        .unwrap();
-    assert!(!out.status.success(), "latent-dmp {args:?} succeeded");
-    String::from_utf8_lossy(&out.stderr).into_owned()
 }
 
 fn json_of(out: &std::process::Output) -> serde_json::Value {

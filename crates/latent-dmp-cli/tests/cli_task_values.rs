@@ -8,7 +8,7 @@
 //! value are known: the family's first and last pose.
 
 use crate::common;
-use common::{run, s};
+use common::{fails, run, s};
 
 use latent_dmp::data::read_trajectory;
 use std::path::{Path, PathBuf};
@@ -37,15 +37,6 @@ fn write_demo(dir: &Path, h: f64) -> PathBuf {
     }
     std::fs::write(&p, text).unwrap();
     p
-}
-
-fn fails(args: &[&str]) -> String {
-    let out = Command::new(env!("CARGO_BIN_EXE_latent-dmp"))
-        .args(args)
-        .output()
-        .unwrap();
-    assert!(!out.status.success(), "latent-dmp {args:?} succeeded");
-    String::from_utf8_lossy(&out.stderr).into_owned()
 }
 
 fn max_abs_diff(a: &[f64], b: &[f64]) -> f64 {

@@ -24,6 +24,16 @@ pub fn run(args: &[&str]) -> Output {
     out
 }
 
+/// Run the built `latent-dmp` with `args`, which must fail; its stderr.
+pub fn fails(args: &[&str]) -> String {
+    let out = Command::new(env!("CARGO_BIN_EXE_latent-dmp"))
+        .args(args)
+        .output()
+        .expect("run latent-dmp");
+    assert!(!out.status.success(), "latent-dmp {args:?} succeeded");
+    String::from_utf8_lossy(&out.stderr).into_owned()
+}
+
 /// `--asf`/`--amc` of the vendored CMU trial 13_17 and one `--segment` per frame window
 /// (`"start:end"`).
 pub fn mocap_args<S: AsRef<str>>(segments: &[S]) -> Vec<String> {
