@@ -64,7 +64,7 @@ pub mod prelude {
     pub use crate::init::Init;
     pub use crate::latent::fit::{AnyModel, FitSpec, fit};
     pub use crate::latent::{
-        FitReport, LatentModel, MapWorkspace, Method, ModelError, ProjectionOptions, StopReason,
+        FitReport, LatentError, LatentModel, MapWorkspace, Method, ProjectionOptions, StopReason,
     };
     pub use crate::pipeline::{
         EvaluateOptions, Evaluation, Generated, Generator, LatentDmpModel, ModelMeta,

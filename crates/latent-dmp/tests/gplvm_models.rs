@@ -5,9 +5,9 @@ use common::*;
 
 use latent_dmp::Sequences;
 use latent_dmp::gp::{GpPosterior, KernelParams};
-use latent_dmp::latent::ModelError;
+use latent_dmp::latent::LatentError;
 use latent_dmp::latent::gplvm::{
-    BackConstraint, GpdmDynamics, Gplvm, GplvmError, GplvmObjective, GplvmParams, LatentPrior,
+    BackConstraint, GpdmDynamics, Gplvm, GplvmObjective, GplvmParams, LatentPrior,
     ProjectionOptions, SimpleSequencePrior, Template,
 };
 use latent_dmp::latent::{LatentModel, Method};
@@ -219,7 +219,7 @@ fn duplicate_latent_points_with_tiny_noise_use_jitter_or_fail_typed() {
         let mut g = vec![0.0; p.len()];
         match obj.evaluate(&p, Some(&mut g)) {
             Ok(f) => assert!(f.is_finite() && g.iter().all(|v| v.is_finite())),
-            Err(e) => assert!(matches!(e, GplvmError::Linalg(_)), "{e:?}"),
+            Err(e) => assert!(matches!(e, LatentError::Linalg(_)), "{e:?}"),
         }
         if white < 1e-16 {
             // below rounding: the plain factorisation fails and the jitter escalation saves it
@@ -231,7 +231,10 @@ fn duplicate_latent_points_with_tiny_noise_use_jitter_or_fail_typed() {
                 assert!(model.latent_points().iter().all(|v| v.is_finite()));
                 assert!(model.report().trace.iter().all(|v| v.is_finite()));
             }
-            Err(e) => assert!(matches!(e, GplvmError::Linalg(_) | GplvmError::Optim(_))),
+            Err(e) => assert!(matches!(
+                e,
+                LatentError::Linalg(_) | LatentError::Optim { .. }
+            )),
         }
         // Without jitter attempts the singular case is a typed error, not a NaN.
         let strict = GplvmParams {
@@ -242,10 +245,13 @@ fn duplicate_latent_points_with_tiny_noise_use_jitter_or_fail_typed() {
         match obj.evaluate(&obj.initial_point(), None) {
             Ok(f) => assert!(f.is_finite() && white > 1e-16),
             Err(e) => {
-                assert!(matches!(e, GplvmError::Linalg(_)), "{e:?}");
+                assert!(matches!(e, LatentError::Linalg(_)), "{e:?}");
                 assert!(matches!(
                     strict.fit(&seqs, &x0),
-                    Err(GplvmError::Optim(OptimError::NonFiniteStart { .. }))
+                    Err(LatentError::Optim {
+                        source: OptimError::NonFiniteStart { .. },
+                        ..
+                    })
                 ));
             }
         }
@@ -298,7 +304,7 @@ fn template_constructors_and_length_errors() {
     };
     assert_eq!(
         params.fit(&seqs, &x0).unwrap_err(),
-        GplvmError::TemplateLength {
+        LatentError::TemplateLength {
             sequence: 0,
             length: 10,
             template: 12
@@ -309,7 +315,7 @@ fn template_constructors_and_length_errors() {
             .unwrap();
     assert!(matches!(
         Template::mean_of(&x0, &uneven),
-        Err(GplvmError::TemplateLength { sequence: 1, .. })
+        Err(LatentError::TemplateLength { sequence: 1, .. })
     ));
     // mean_of is the mean over sequences
     let t = Template::mean_of(&x0, &seqs).unwrap();
@@ -377,7 +383,8 @@ fn parameter_validation() {
     nan[(4, 1)] = f64::NAN;
     assert_eq!(
         GplvmParams::default().fit(&seqs, &nan).unwrap_err(),
-        GplvmError::NonFinite {
+        LatentError::NonFinite {
+            model: "gplvm",
             what: "initial latent points",
             row: 4,
             col: 1
@@ -420,15 +427,15 @@ fn fitted_model_mapping_variance_serde_and_methods() {
     let bad = DMatrix::zeros(2, 3);
     assert!(matches!(
         model.map_to_data(&bad),
-        Err(ModelError::Shape { .. })
+        Err(LatentError::Shape { .. })
     ));
     assert!(matches!(
         model.predictive_variance(&bad),
-        Err(ModelError::Shape { .. })
+        Err(LatentError::Shape { .. })
     ));
     assert!(matches!(
         model.try_map_to_data(&bad),
-        Err(GplvmError::Gp(_))
+        Err(LatentError::Gp(_))
     ));
     // serde round trip
     let js = serde_json::to_string(&model).unwrap();
@@ -546,7 +553,7 @@ fn projection_recovers_training_latent_points() {
     assert!(zn.iter().all(|v| v.is_finite()));
     assert!(matches!(
         model.project(&DMatrix::zeros(1, 3), &ProjectionOptions::default()),
-        Err(GplvmError::Shape { .. })
+        Err(LatentError::Shape { .. })
     ));
 }
 
@@ -667,13 +674,13 @@ fn checkpoints_after_convergence_and_refusals() {
     };
     assert!(matches!(
         lbfgs.fit_checkpoints(&seqs, &x0, &[5], &mut latent_dmp::optim::Silent),
-        Err(GplvmError::InvalidParameter {
+        Err(LatentError::InvalidParameter {
             name: "optimiser",
             ..
         })
     ));
     assert!(matches!(
         loose.fit_checkpoints(&seqs, &x0, &[], &mut latent_dmp::optim::Silent),
-        Err(GplvmError::InvalidParameter { name: "limits", .. })
+        Err(LatentError::InvalidParameter { name: "limits", .. })
     ));
 }

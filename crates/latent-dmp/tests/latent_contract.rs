@@ -1,11 +1,11 @@
 //! The latent-model contract, checked for every model through `&dyn LatentModel`: wrong-shaped
 //! and non-finite inputs of the mapping, the variance and the projection are typed errors
-//! (`ModelError::Shape`, `ModelError::NonFinite`), never a panic or an empty result; the
+//! (`LatentError::Shape`, `LatentError::NonFinite`), never a panic or an empty result; the
 //! buffered and allocating mappings agree; the fit report is consistent with the model.
 
 use latent_dmp::Sequences;
 use latent_dmp::latent::fit::{AnyModel, FitSpec, fit};
-use latent_dmp::latent::{LatentModel, MapWorkspace, Method, ModelError, ProjectionOptions};
+use latent_dmp::latent::{LatentError, LatentModel, MapWorkspace, Method, ProjectionOptions};
 use nalgebra::DMatrix;
 
 /// Three 12-frame demonstrations of a 4-D movement.
@@ -41,12 +41,12 @@ fn models() -> Vec<(String, AnyModel)> {
     out
 }
 
-fn is_shape<T: std::fmt::Debug>(r: Result<T, ModelError>) -> bool {
-    matches!(r, Err(ModelError::Shape { .. }))
+fn is_shape<T: std::fmt::Debug>(r: Result<T, LatentError>) -> bool {
+    matches!(r, Err(LatentError::Shape { .. }))
 }
 
-fn is_non_finite<T: std::fmt::Debug>(r: Result<T, ModelError>) -> bool {
-    matches!(r, Err(ModelError::NonFinite { .. }))
+fn is_non_finite<T: std::fmt::Debug>(r: Result<T, LatentError>) -> bool {
+    matches!(r, Err(LatentError::NonFinite { .. }))
 }
 
 #[test]

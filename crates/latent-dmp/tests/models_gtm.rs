@@ -5,7 +5,7 @@ use common::{anchor_sequences, floats, models_reference};
 
 use latent_dmp::Sequences;
 use latent_dmp::latent::StopReason;
-use latent_dmp::latent::error::ModelError;
+use latent_dmp::latent::error::LatentError;
 use latent_dmp::latent::gtm::{Gtm, GtmLatentPosition, GtmParams};
 use latent_dmp::latent::{LatentModel, Method};
 use nalgebra::DMatrix;
@@ -210,7 +210,7 @@ fn invalid_parameters_are_rejected() {
     for p in bad {
         assert!(matches!(
             Gtm::fit(&seqs, &p),
-            Err(ModelError::InvalidParameter { model: "gtm", .. })
+            Err(LatentError::InvalidParameter { model: "gtm", .. })
         ));
     }
     let gtm = Gtm::fit(
@@ -224,7 +224,7 @@ fn invalid_parameters_are_rejected() {
     assert_eq!(gtm.termination(), StopReason::MaxIterations);
     assert!(matches!(
         gtm.posterior(&DMatrix::zeros(1, 3)),
-        Err(ModelError::Shape { .. })
+        Err(LatentError::Shape { .. })
     ));
 }
 

@@ -4,7 +4,7 @@ use crate::common;
 use common::{anchor_sequences, models_reference};
 
 use latent_dmp::Sequences;
-use latent_dmp::latent::error::ModelError;
+use latent_dmp::latent::error::LatentError;
 use latent_dmp::latent::pca::{Pca, PcaParams};
 use latent_dmp::latent::{LatentModel, Method};
 use nalgebra::DMatrix;
@@ -154,7 +154,7 @@ fn errors_and_validation() {
     for q in [0, 58] {
         assert!(matches!(
             Pca::fit(&seqs, &PcaParams::with_latent_dim(q)),
-            Err(ModelError::InvalidParameter {
+            Err(LatentError::InvalidParameter {
                 name: "latent_dim",
                 ..
             })
@@ -163,13 +163,13 @@ fn errors_and_validation() {
     let pca = Pca::fit(&seqs, &PcaParams::default()).unwrap();
     assert!(matches!(
         pca.try_project(&DMatrix::zeros(3, 5)),
-        Err(ModelError::Shape { found_cols: 5, .. })
+        Err(LatentError::Shape { found_cols: 5, .. })
     ));
     let mut bad = DMatrix::zeros(2, 57);
     bad[(1, 4)] = f64::NAN;
     assert!(matches!(
         pca.try_project(&bad),
-        Err(ModelError::NonFinite { row: 1, col: 4, .. })
+        Err(LatentError::NonFinite { row: 1, col: 4, .. })
     ));
     // Whitening a zero-variance direction is refused: 4 points in 57-D have rank ≤ 3.
     let small = Sequences::from_stacked(seqs.y().rows(0, 4).into_owned(), vec![4]).unwrap();
@@ -181,7 +181,7 @@ fn errors_and_validation() {
                 whiten: true
             }
         ),
-        Err(ModelError::Degenerate { .. })
+        Err(LatentError::Degenerate { .. })
     ));
 }
 

@@ -5,7 +5,7 @@ use crate::common;
 use common::{anchor_sequences, models_reference};
 
 use latent_dmp::Sequences;
-use latent_dmp::latent::error::ModelError;
+use latent_dmp::latent::error::LatentError;
 use latent_dmp::latent::pca::{Pca, PcaParams};
 use latent_dmp::latent::ukr::{
     Ukr, UkrParams, UkrPointObjective, loo_error, loo_error_and_gradient,
@@ -208,17 +208,17 @@ fn invalid_inputs_are_rejected() {
     let p = UkrParams::default();
     assert!(matches!(
         Ukr::fit(&seqs, &DMatrix::zeros(98, 2), &p),
-        Err(ModelError::Shape { found_rows: 98, .. })
+        Err(LatentError::Shape { found_rows: 98, .. })
     ));
     let mut x = DMatrix::zeros(99, 2);
     x[(5, 1)] = f64::INFINITY;
     assert!(matches!(
         Ukr::fit(&seqs, &x, &p),
-        Err(ModelError::NonFinite { row: 5, col: 1, .. })
+        Err(LatentError::NonFinite { row: 5, col: 1, .. })
     ));
     assert!(matches!(
         Ukr::fit(&seqs, &DMatrix::zeros(99, 2), &p),
-        Err(ModelError::Degenerate { .. })
+        Err(LatentError::Degenerate { .. })
     ));
     for bad in [
         UkrParams {
@@ -236,7 +236,7 @@ fn invalid_inputs_are_rejected() {
     ] {
         assert!(matches!(
             Ukr::fit(&seqs, &ppca_init(&seqs, 2), &bad),
-            Err(ModelError::InvalidParameter { model: "ukr", .. })
+            Err(LatentError::InvalidParameter { model: "ukr", .. })
         ));
     }
     fn send_sync<T: Send + Sync>() {}
@@ -357,17 +357,17 @@ fn projection_rejects_bad_poses_with_typed_errors() {
     let opts = ProjectionOptions::default();
     assert!(matches!(
         ukr.project(&DMatrix::zeros(2, 56), &opts),
-        Err(ModelError::Shape { found_cols: 56, .. })
+        Err(LatentError::Shape { found_cols: 56, .. })
     ));
     let mut y = DMatrix::zeros(2, 57);
     y[(1, 4)] = f64::NAN;
     assert!(matches!(
         ukr.project(&y, &opts),
-        Err(ModelError::NonFinite { row: 1, col: 4, .. })
+        Err(LatentError::NonFinite { row: 1, col: 4, .. })
     ));
     assert!(matches!(
         UkrPointObjective::new(&ukr, vec![0.0; 3]),
-        Err(ModelError::Shape { found_cols: 3, .. })
+        Err(LatentError::Shape { found_cols: 3, .. })
     ));
     let bad = ProjectionOptions {
         x_tolerance: -1.0,
@@ -375,7 +375,7 @@ fn projection_rejects_bad_poses_with_typed_errors() {
     };
     assert!(matches!(
         ukr.project(&DMatrix::zeros(1, 57), &bad),
-        Err(ModelError::Optimiser { model: "ukr", .. })
+        Err(LatentError::Optim { model: "ukr", .. })
     ));
     // no poses: no latent points
     assert_eq!(

@@ -5,7 +5,7 @@
 use latent_dmp::Sequences;
 use latent_dmp::data::punches::Hand;
 use latent_dmp::latent::{
-    LatentModel, MapWorkspace, ModelError, ProjectionOptions, check_latent_points, check_poses,
+    LatentError, LatentModel, MapWorkspace, ProjectionOptions, check_latent_points, check_poses,
 };
 use latent_dmp::pipeline::{
     Body, DemoMeta, Demonstrations, EvaluateOptions, LatentDmpModel, ModelMeta, Request, evaluate,
@@ -61,7 +61,7 @@ impl LatentModel for Line {
         z: &DMatrix<f64>,
         out: &mut DMatrix<f64>,
         _work: &mut MapWorkspace,
-    ) -> Result<(), ModelError> {
+    ) -> Result<(), LatentError> {
         check_latent_points(self, z)?;
         if out.shape() != (z.nrows(), self.data_dim()) {
             *out = DMatrix::zeros(z.nrows(), self.data_dim());
@@ -77,7 +77,7 @@ impl LatentModel for Line {
         &self,
         y: &DMatrix<f64>,
         _opts: &ProjectionOptions,
-    ) -> Result<DMatrix<f64>, ModelError> {
+    ) -> Result<DMatrix<f64>, LatentError> {
         check_poses(self, y)?;
         Ok(DMatrix::from_fn(y.nrows(), 1, |i, _| {
             (0..self.data_dim())

@@ -350,8 +350,9 @@ fn joint_pca_gtm_and_ukr_models_generate_and_evaluate_through_the_same_api() {
 
 #[test]
 fn sparse_ss_gplvm_fits_generates_and_evaluates_like_the_full_model() {
+    use latent_dmp::latent::LatentError;
     use latent_dmp::latent::Method;
-    use latent_dmp::latent::fit::{AnyModel, FitError};
+    use latent_dmp::latent::fit::AnyModel;
     let demos = training_demos();
     let (seqs, meta) = ModelMeta::from_demonstrations(demos.clone(), vec![]);
     let spec = FitSpec {
@@ -405,7 +406,7 @@ fn sparse_ss_gplvm_fits_generates_and_evaluates_like_the_full_model() {
             ..FitSpec::default()
         };
         match LatentDmpModel::fit(&seqs, &spec, meta) {
-            Err(PipelineError::Fit(FitError::SparseUnavailable { method: m })) => {
+            Err(PipelineError::Latent(LatentError::SparseUnavailable { method: m })) => {
                 assert_eq!(m, method)
             }
             Err(PipelineError::Invalid { name, .. }) => {

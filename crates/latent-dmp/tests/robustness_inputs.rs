@@ -9,7 +9,8 @@ use latent_dmp::data::trajectory::{parse_trajectory_csv, parse_trajectory_npy};
 use latent_dmp::data::{DataError, parse_amc, parse_asf, parse_bvh, read_asf};
 use latent_dmp::dmp::{Dmp, DmpError, DmpParams};
 use latent_dmp::gp::{GpError, GpPosterior, KernelParams};
-use latent_dmp::latent::gplvm::{GplvmError, GplvmParams};
+use latent_dmp::latent::LatentError;
+use latent_dmp::latent::gplvm::GplvmParams;
 use latent_dmp::sequences::SequenceError;
 use nalgebra::DMatrix;
 
@@ -189,7 +190,7 @@ fn latent_model_inputs_name_row_and_column() {
     x0[(5, 1)] = f64::NAN;
     let e = GplvmParams::default().fit(&seqs, &x0).unwrap_err();
     assert!(
-        matches!(e, GplvmError::NonFinite { row: 5, col: 1, .. }),
+        matches!(e, LatentError::NonFinite { row: 5, col: 1, .. }),
         "{e:?}"
     );
     assert!(e.to_string().contains("(5, 1)"), "{e}");

@@ -8,8 +8,9 @@ use crate::common;
 use common::{S, T, anchor_data, ppca};
 use latent_dmp::Sequences;
 use latent_dmp::gp::{GpError, GpPosterior, KernelParams};
+use latent_dmp::latent::LatentError;
 use latent_dmp::latent::LatentModel;
-use latent_dmp::latent::gplvm::{GplvmError, GplvmParams};
+use latent_dmp::latent::gplvm::GplvmParams;
 use latent_dmp::optim::{Objective, ScgOptions, scg};
 use nalgebra::DMatrix;
 
@@ -58,7 +59,7 @@ fn gplvm_records_non_finite_steps_and_keeps_the_last_finite_point() {
     let y = anchor_data() * 1e200;
     let seqs = Sequences::from_stacked(y, vec![T; S]).unwrap();
     let e = params.fit(&seqs, &x0).unwrap_err();
-    assert!(matches!(e, GplvmError::Optim(_)), "{e:?}");
+    assert!(matches!(e, LatentError::Optim { .. }), "{e:?}");
 }
 
 /// A quadratic with its minimum at (3, 0) whose domain is the disc |x| < 2 (NaN outside):
@@ -160,7 +161,7 @@ fn gplvm_from_duplicate_latents_and_tiny_noise_stays_finite() {
         Err(e) => assert!(
             matches!(
                 e,
-                GplvmError::Linalg(_) | GplvmError::Gp(_) | GplvmError::Optim(_)
+                LatentError::Linalg(_) | LatentError::Gp(_) | LatentError::Optim { .. }
             ),
             "{e:?}"
         ),

@@ -8,7 +8,7 @@ use latent_dmp::data::trajectory::parse_trajectory_csv;
 use latent_dmp::data::trajectory::{NPY_MAX_HEADER, parse_trajectory_npy};
 use latent_dmp::data::{DataError, parse_amc, parse_asf, parse_bvh};
 use latent_dmp::dmp::{Dmp, DmpError, DmpParams};
-use latent_dmp::latent::error::ModelError;
+use latent_dmp::latent::error::LatentError;
 use latent_dmp::latent::fit::AnyModel;
 use nalgebra::DMatrix;
 
@@ -145,7 +145,7 @@ fn bvh_nesting_is_bounded() {
 fn json_matrix_shapes_cannot_overflow() {
     let e =
         AnyModel::from_json(r#"{"kind":"identity","y":[[],4294967296,4294967296]}"#).unwrap_err();
-    assert!(matches!(e, ModelError::Format { .. }), "{e:?}");
+    assert!(matches!(e, LatentError::Format { .. }), "{e:?}");
     assert!(
         e.to_string().contains("y claims 4294967296 x 4294967296"),
         "{e}"
@@ -401,7 +401,7 @@ fn inconsistent_model_files_are_rejected() {
                     continue;
                 }
                 match AnyModel::from_json(&w.to_string()) {
-                    Err(ModelError::Format { message }) => {
+                    Err(LatentError::Format { message }) => {
                         assert!(!message.is_empty());
                         rejected += 1;
                     }
@@ -512,7 +512,7 @@ fn overflowing_sequence_lengths_are_rejected() {
     }
     assert!(set_lengths(&mut v), "the model file has sequence lengths");
     match AnyModel::from_json(&v.to_string()) {
-        Err(ModelError::Format { message }) => assert!(message.contains("lengths"), "{message}"),
+        Err(LatentError::Format { message }) => assert!(message.contains("lengths"), "{message}"),
         other => panic!("expected a format error, got {other:?}"),
     }
 }

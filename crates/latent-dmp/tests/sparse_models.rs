@@ -7,13 +7,12 @@ use common::*;
 
 use latent_dmp::Sequences;
 use latent_dmp::gp::GpPosterior;
-use latent_dmp::latent::ModelError;
+use latent_dmp::latent::LatentError;
 use latent_dmp::latent::gplvm::sparse::{
     Approximation, InducingInit, SparseGplvm, SparseGplvmParams,
 };
 use latent_dmp::latent::gplvm::{
-    BackConstraint, GplvmError, GplvmParams, LatentPrior, PointObjective, SimpleSequencePrior,
-    Template,
+    BackConstraint, GplvmParams, LatentPrior, PointObjective, SimpleSequencePrior, Template,
 };
 use latent_dmp::latent::{LatentModel, Method, ProjectionOptions};
 use latent_dmp::optim::Objective;
@@ -165,20 +164,20 @@ fn simple_sequence_prior_fit_and_serde_round_trip() {
     let bad = DMatrix::zeros(2, 3);
     assert!(matches!(
         model.map_to_data(&bad),
-        Err(ModelError::Shape { .. })
+        Err(LatentError::Shape { .. })
     ));
     assert!(matches!(
         model.predictive_variance(&bad),
-        Err(ModelError::Shape { .. })
+        Err(LatentError::Shape { .. })
     ));
     assert!(matches!(
         model.try_map_to_data(&bad),
-        Err(GplvmError::Shape { .. })
+        Err(LatentError::Shape { .. })
     ));
     let nan = DMatrix::from_element(1, 2, f64::NAN);
     assert!(matches!(
         model.try_predictive_variance(&nan),
-        Err(GplvmError::NonFinite { .. })
+        Err(LatentError::NonFinite { .. })
     ));
 }
 
@@ -220,11 +219,11 @@ fn inducing_initialisation() {
     }
     assert!(matches!(
         InducingInit::EvenlySpaced.select(&x0, 12),
-        Err(GplvmError::Shape { .. })
+        Err(LatentError::Shape { .. })
     ));
     assert!(matches!(
         InducingInit::Given(DMatrix::zeros(3, 1)).select(&x0, 3),
-        Err(GplvmError::Shape { .. })
+        Err(LatentError::Shape { .. })
     ));
 }
 
@@ -244,10 +243,11 @@ fn validation_errors() {
     };
     assert_eq!(
         too_many.validate(&seqs, &x0),
-        Err(GplvmError::Shape {
-            what: "inducing points (between 1 and the number of latent points)",
-            expected: 10,
-            found: 11
+        Err(LatentError::InvalidParameter {
+            model: "sparse-gplvm",
+            name: "inducing_points",
+            value: "11".into(),
+            expected: "between 1 and 10 (the latent points)".into(),
         })
     );
     let back = SparseGplvmParams {
@@ -259,7 +259,7 @@ fn validation_errors() {
     };
     assert!(matches!(
         back.fit(&seqs, &x0),
-        Err(GplvmError::InvalidParameter {
+        Err(LatentError::InvalidParameter {
             name: "back_constraint",
             ..
         })
@@ -270,7 +270,7 @@ fn validation_errors() {
     };
     assert!(matches!(
         jit.validate(&seqs, &x0),
-        Err(GplvmError::InvalidParameter {
+        Err(LatentError::InvalidParameter {
             name: "kuu_jitter",
             ..
         })
@@ -279,7 +279,7 @@ fn validation_errors() {
     bad_x0[(3, 1)] = f64::INFINITY;
     assert!(matches!(
         ok.fit(&seqs, &bad_x0),
-        Err(GplvmError::NonFinite { row: 3, col: 1, .. })
+        Err(LatentError::NonFinite { row: 3, col: 1, .. })
     ));
     // defaults
     let d = SparseGplvmParams::default();
@@ -447,13 +447,13 @@ fn sparse_projection_rejects_bad_poses_with_typed_errors() {
     let opts = ProjectionOptions::default();
     assert!(matches!(
         model.project(&DMatrix::zeros(1, 4), &opts),
-        Err(GplvmError::Shape { found: 4, .. })
+        Err(LatentError::Shape { found_cols: 4, .. })
     ));
     let mut y = DMatrix::zeros(3, 5);
     y[(2, 1)] = f64::INFINITY;
     assert!(matches!(
         model.project(&y, &opts),
-        Err(GplvmError::NonFinite { row: 2, col: 1, .. })
+        Err(LatentError::NonFinite { row: 2, col: 1, .. })
     ));
     let bad = ProjectionOptions {
         f_tolerance: f64::NAN,

@@ -31,12 +31,9 @@ pub enum ExperimentError {
     /// A DMP could not be learned or generated.
     #[error(transparent)]
     Dmp(#[from] crate::dmp::DmpError),
-    /// A latent model could not be fitted.
+    /// A latent model could not be fitted, map or project.
     #[error(transparent)]
-    Fit(#[from] crate::latent::fit::FitError),
-    /// A latent model could not map or project.
-    #[error(transparent)]
-    Model(#[from] crate::latent::ModelError),
+    Latent(#[from] crate::latent::LatentError),
     /// An error measure could not be computed.
     #[error(transparent)]
     Eval(crate::eval::EvalError),

@@ -24,8 +24,9 @@ use super::results::{
 use super::{ExperimentError, Phase, Progress, dmp_sensitivity, findings};
 use crate::init::Init;
 use crate::kinematics::arm_dataset::ArmDataset;
+use crate::latent::LatentError;
 use crate::latent::Method;
-use crate::latent::fit::{FitError, TemplateKind};
+use crate::latent::fit::TemplateKind;
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -489,7 +490,7 @@ fn fig7(data: &PunchData, seed: u64) -> Result<Vec<LatentScatter>, ExperimentErr
             &crate::init::InitParams::default(),
             seed,
         )
-        .map_err(FitError::from)?;
+        .map_err(LatentError::from)?;
         out.push(punch::scatter(&z, &data.seqs, &data.labels, init.into()));
     }
     Ok(out)

@@ -1,26 +1,35 @@
-//! Errors of the latent-model contract ([`LatentModel`](super::LatentModel)) and of the
-//! PCA, GTM and UKR fits.
+//! The one error type of the latent layer: [`LatentError`], for every model behind
+//! [`LatentModel`](super::LatentModel) (PCA, GTM, UKR, the GPLVM family, identity), their
+//! fits and [`latent::fit`](super::fit).
 //!
-//! One enum, [`ModelError`], for every model behind the trait: invalid parameters (which
-//! model, which field, what was expected), inputs of the wrong shape, non-finite inputs,
-//! operations a model does not have, failures of the linear-algebra layer (wrapped
-//! [`LinalgError`]), of the GP layer and of the GPLVM family (wrapped), and optimiser
-//! failures.
+//! One variant per kind of failure, with one field set each: invalid parameters and inputs
+//! of the wrong shape or with non-finite entries name the model, the field or input and
+//! what was expected; the specific failures of a fit (a degenerate direction, a diverged
+//! iteration, a template or sequence mismatch, a method without a sparse approximation)
+//! have their own variants; failures of the layers below (initialisation, linear algebra,
+//! GP, optimiser, memory limits) are wrapped. The checks of deserialised model parts
+//! (`expect_*`) live here too, so that the models import this module and not one another
+//! or [`latent::fit`](super::fit).
 //!
 //! # References
 //! * linfa `linfa-reduction/src/error.rs` for the layout of a reduction-family error type.
 
+use crate::gp::GpError;
+use crate::init::InitError;
+use crate::limits::LimitError;
 use crate::linalg::LinalgError;
+use crate::optim::OptimError;
 
-/// Errors of the latent models (the [`LatentModel`](super::LatentModel) operations) and of
-/// the PCA, GTM and UKR fits.
+/// Errors of the latent models (the [`LatentModel`](super::LatentModel) operations), of
+/// their fits and of [`latent::fit`](super::fit).
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[non_exhaustive]
-pub enum ModelError {
-    /// A parameter is outside its valid range.
-    #[error("{model}: parameter `{name}` = {value} is invalid; expected {expected}")]
+pub enum LatentError {
+    /// A parameter (of a model's params or of a [`FitSpec`](super::fit::FitSpec)) is
+    /// outside its valid range.
+    #[error("{model}: invalid {name} = {value}: expected {expected}")]
     InvalidParameter {
-        /// Model whose parameter struct failed validation (`"pca"`, `"gtm"`, `"ukr"`).
+        /// Model (or method) whose parameters failed validation (`"pca"`, `"gplvm"`, …).
         model: &'static str,
         /// Field name.
         name: &'static str,
@@ -29,7 +38,7 @@ pub enum ModelError {
         /// What would have been valid.
         expected: String,
     },
-    /// An input matrix has the wrong shape.
+    /// An input matrix or vector has the wrong shape (a vector is `n x 1`).
     #[error("{model}: {what} has shape {found_rows}x{found_cols}, expected {expected}")]
     Shape {
         /// Model concerned.
@@ -75,18 +84,53 @@ pub enum ModelError {
         /// Iteration at which it happened.
         iteration: usize,
     },
+    /// A sequence does not have the template's length (simple sequence prior).
+    #[error("sequence {sequence} has {length} frames but the template has {template}")]
+    TemplateLength {
+        /// Index of the sequence.
+        sequence: usize,
+        /// Its length.
+        length: usize,
+        /// Template length.
+        template: usize,
+    },
+    /// The simple sequence prior needs sequences of one length.
+    #[error(
+        "the simple sequence prior needs sequences of equal length; got lengths {lengths:?} \
+         (resample them to a common number of frames)"
+    )]
+    UnequalLengths {
+        /// Lengths found.
+        lengths: Vec<usize>,
+    },
+    /// The simple sequence prior (`ss-gplvm`) was given fewer than two sequences. With one
+    /// sequence the prior holds its latent path at the template up to a translation (for
+    /// the default template, the mean over sequences of the lines initialisation: the
+    /// sequence's own initial path), and the GP likelihood of a stationary kernel does not
+    /// see a translation, so no latent layout is learnt; nor is there a second
+    /// demonstration to interpolate towards.
+    #[error(
+        "the ss-gplvm's simple sequence prior needs at least 2 demonstrations, found {found}: \
+         with one, the prior fixes the latent path to its template up to a translation, so no \
+         latent space is learnt (fit a single demonstration with gplvm or joint)"
+    )]
+    TooFewSequences {
+        /// Sequences given.
+        found: usize,
+    },
+    /// The sparse approximation was asked for a method that has none.
+    #[error(
+        "inducing points (the sparse approximation) are available for gplvm and ss-gplvm, \
+         not for {method}"
+    )]
+    SparseUnavailable {
+        /// The method asked for.
+        method: super::Method,
+    },
     /// A model file could not be decoded.
     #[error("invalid model file: {message}")]
     Format {
         /// Decoder message (with its line and column) or the violated check.
-        message: String,
-    },
-    /// The optimiser failed before producing any usable point.
-    #[error("{model}: optimiser failed: {message}")]
-    Optimiser {
-        /// Model concerned.
-        model: &'static str,
-        /// The optimiser's message.
         message: String,
     },
     /// The model does not have this operation (e.g. a projection of poses).
@@ -97,21 +141,27 @@ pub enum ModelError {
         /// The operation.
         what: &'static str,
     },
+    /// The initialisation of the latent points failed.
+    #[error(transparent)]
+    Init(#[from] InitError),
     /// A linear-algebra operation failed.
     #[error(transparent)]
     Linalg(#[from] LinalgError),
     /// A GP operation failed.
     #[error(transparent)]
-    Gp(#[from] crate::gp::GpError),
-    /// An operation of a GPLVM-family model failed.
+    Gp(#[from] GpError),
+    /// The optimiser failed (e.g. the objective is not finite at the initial point).
+    #[error("{model}: optimiser failed: {source}")]
+    Optim {
+        /// Model concerned.
+        model: &'static str,
+        /// The optimiser's error.
+        #[source]
+        source: OptimError,
+    },
+    /// The fit would need more memory than [`crate::limits::MEMORY_BUDGET`].
     #[error(transparent)]
-    Gplvm(Box<crate::latent::gplvm::GplvmError>),
-}
-
-impl From<crate::latent::gplvm::GplvmError> for ModelError {
-    fn from(e: crate::latent::gplvm::GplvmError) -> Self {
-        ModelError::Gplvm(Box::new(e))
-    }
+    Limit(#[from] LimitError),
 }
 
 /// `Err(NonFinite)` for the first non-finite entry of `m`.
@@ -119,9 +169,9 @@ pub(crate) fn check_finite(
     m: &nalgebra::DMatrix<f64>,
     model: &'static str,
     what: &'static str,
-) -> Result<(), ModelError> {
+) -> Result<(), LatentError> {
     match crate::linalg::find_non_finite(m) {
-        Some((row, col)) => Err(ModelError::NonFinite {
+        Some((row, col)) => Err(LatentError::NonFinite {
             model,
             what,
             row,
@@ -137,8 +187,8 @@ pub(crate) fn invalid(
     name: &'static str,
     value: impl std::fmt::Display,
     expected: impl Into<String>,
-) -> ModelError {
-    ModelError::InvalidParameter {
+) -> LatentError {
+    LatentError::InvalidParameter {
         model,
         name,
         value: value.to_string(),
@@ -163,4 +213,9 @@ pub(crate) fn expect_lengths(lengths: &[usize], n: usize) -> Result<(), String> 
             &lengths[..lengths.len().min(8)]
         ))
     }
+}
+
+/// `Err(Optim)` conversion of an optimiser failure of `model`.
+pub(crate) fn optim(model: &'static str) -> impl Fn(OptimError) -> LatentError {
+    move |source| LatentError::Optim { model, source }
 }

@@ -39,79 +39,18 @@
 
 use super::gplvm::sparse::{SparseGplvm, SparseGplvmParams};
 use super::gplvm::{
-    BackConstraint, GpdmDynamics, Gplvm, GplvmError, GplvmParams, LatentPrior, SimpleSequencePrior,
+    BackConstraint, GpdmDynamics, Gplvm, GplvmParams, LatentPrior, SimpleSequencePrior,
     TaskAlignment, Template,
 };
 use super::gtm::{Gtm, GtmParams};
 use super::identity::Identity;
 use super::pca::{Pca, PcaParams};
 use super::ukr::{Ukr, UkrParams};
-use super::{FitReport, LatentModel, MapWorkspace, Method, ProjectionOptions, error::ModelError};
+use super::{FitReport, LatentModel, MapWorkspace, Method, ProjectionOptions, error::LatentError};
 use crate::init::{Init, InitError, InitParams, initialise, lines};
 use crate::sequences::Sequences;
 use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
-
-/// Errors of fitting a latent model.
-#[derive(Debug, thiserror::Error)]
-#[non_exhaustive]
-pub enum FitError {
-    /// The initialisation failed.
-    #[error(transparent)]
-    Init(#[from] InitError),
-    /// A GPLVM-family fit failed.
-    #[error(transparent)]
-    Gplvm(#[from] GplvmError),
-    /// A PCA, GTM or UKR fit failed.
-    #[error(transparent)]
-    Model(#[from] ModelError),
-    /// The simple sequence prior needs sequences of one length.
-    #[error(
-        "the simple sequence prior needs sequences of equal length; got lengths {lengths:?} \
-         (resample them to a common number of frames)"
-    )]
-    UnequalLengths {
-        /// Lengths found.
-        lengths: Vec<usize>,
-    },
-    /// A setting is out of its range (see [`crate::limits`]).
-    #[error("invalid {name} = {value}: expected {expected}")]
-    Invalid {
-        /// Which setting.
-        name: &'static str,
-        /// The offending value, as text.
-        value: String,
-        /// What was expected.
-        expected: String,
-    },
-    /// The fit would need more memory than [`crate::limits::MEMORY_BUDGET`].
-    #[error(transparent)]
-    Limit(#[from] crate::limits::LimitError),
-    /// The simple sequence prior (`ss-gplvm`) was given fewer than two sequences. With one
-    /// sequence the prior holds its latent path at the template up to a translation (for
-    /// the default template, the mean over sequences of the lines initialisation: the
-    /// sequence's own initial path), and the GP likelihood of a stationary kernel does not
-    /// see a translation, so no latent layout is learnt; nor is there a second
-    /// demonstration to interpolate towards.
-    #[error(
-        "the ss-gplvm's simple sequence prior needs at least 2 demonstrations, found {found}: \
-         with one, the prior fixes the latent path to its template up to a translation, so no \
-         latent space is learnt (fit a single demonstration with gplvm or joint)"
-    )]
-    TooFewSequences {
-        /// Sequences given.
-        found: usize,
-    },
-    /// The sparse approximation was asked for a method that has none.
-    #[error(
-        "inducing points (the sparse approximation) are available for gplvm and ss-gplvm, \
-         not for {method}"
-    )]
-    SparseUnavailable {
-        /// The method asked for.
-        method: Method,
-    },
-}
 
 /// Shapes of the SS-GPLVM template (the paper's Fig. 9(a) compares several).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, Default)]
@@ -148,7 +87,7 @@ impl TemplateKind {
     }
 
     /// The template for sequences of `t` frames in `q` latent dimensions.
-    pub fn template(self, t: usize, q: usize) -> Result<Template, GplvmError> {
+    pub fn template(self, t: usize, q: usize) -> Result<Template, LatentError> {
         match self {
             TemplateKind::Line => Template::line(t, q),
             TemplateKind::ArcShallow => Template::arc(t, q, 0.5),
@@ -158,7 +97,7 @@ impl TemplateKind {
     }
 
     /// The template's first two coordinates, for plots.
-    pub fn curve(self, t: usize, q: usize) -> Result<Vec<[f64; 2]>, GplvmError> {
+    pub fn curve(self, t: usize, q: usize) -> Result<Vec<[f64; 2]>, LatentError> {
         let m = self.template(t, q)?;
         let m = m.matrix();
         Ok((0..m.nrows())
@@ -296,7 +235,7 @@ pub const SLOW_FULL_GP_POSES: usize = 1000;
 
 impl FitSpec {
     /// Check the spec against the training data before anything is allocated: at least two
-    /// sequences for the simple sequence prior ([`FitError::TooFewSequences`]), the latent
+    /// sequences for the simple sequence prior ([`LatentError::TooFewSequences`]), the latent
     /// dimension ($1 \le q \le D$ for the methods that take one), the inducing points
     /// ($1 \le M \le N$), the iterations (at most [`MAX_ITERATIONS`]) and the memory the
     /// fit needs (within [`MEMORY_BUDGET`]; see [`crate::limits`]). [`fit`] calls it.
@@ -306,19 +245,20 @@ impl FitSpec {
     ///
     /// # Example
     /// ```
-    /// use latent_dmp::latent::fit::{FitError, FitSpec};
+    /// use latent_dmp::latent::fit::{LatentError, FitSpec};
     /// use latent_dmp::Sequences;
     /// use nalgebra::DMatrix;
     /// let seqs = Sequences::from_stacked(DMatrix::zeros(20, 3), vec![10, 10]).unwrap();
     /// assert!(FitSpec::default().check(&seqs).is_ok());
     /// let wide = FitSpec { latent_dim: 100_000, ..FitSpec::default() };
-    /// assert!(matches!(wide.check(&seqs), Err(FitError::Invalid { name: "latent_dim", .. })));
+    /// assert!(matches!(wide.check(&seqs), Err(LatentError::Invalid { name: "latent_dim", .. })));
     /// let one = Sequences::from_stacked(DMatrix::zeros(10, 3), vec![10]).unwrap();
-    /// assert!(matches!(FitSpec::default().check(&one), Err(FitError::TooFewSequences { found: 1 })));
+    /// assert!(matches!(FitSpec::default().check(&one), Err(LatentError::TooFewSequences { found: 1 })));
     /// ```
-    pub fn check(&self, seqs: &Sequences) -> Result<(), FitError> {
+    pub fn check(&self, seqs: &Sequences) -> Result<(), LatentError> {
         let (n, d) = (seqs.n_points(), seqs.dim());
-        let invalid = |name, value: String, expected: String| FitError::Invalid {
+        let invalid = |name, value: String, expected: String| LatentError::InvalidParameter {
+            model: self.method.name(),
             name,
             value,
             expected,
@@ -352,7 +292,7 @@ impl FitSpec {
             ));
         }
         if self.method == Method::SsGplvm && seqs.n_seq() < 2 {
-            return Err(FitError::TooFewSequences {
+            return Err(LatentError::TooFewSequences {
                 found: seqs.n_seq(),
             });
         }
@@ -408,7 +348,7 @@ impl FitSpec {
     }
 
     /// The GPLVM parameters this spec stands for (GPLVM-family methods only).
-    pub fn gplvm_params(&self, seqs: &Sequences) -> Result<GplvmParams, FitError> {
+    pub fn gplvm_params(&self, seqs: &Sequences) -> Result<GplvmParams, LatentError> {
         let mut p = GplvmParams {
             latent_dim: self.latent_dim,
             iterations: self.iterations,
@@ -424,7 +364,7 @@ impl FitSpec {
             Method::SsGplvm => {
                 let t = seqs
                     .equal_length()
-                    .ok_or_else(|| FitError::UnequalLengths {
+                    .ok_or_else(|| LatentError::UnequalLengths {
                         lengths: seqs.lengths().to_vec(),
                     })?;
                 let template = match self.template {
@@ -442,7 +382,8 @@ impl FitSpec {
                             .task_values
                             .clone()
                             .filter(|v| v.len() == seqs.n_seq())
-                            .ok_or_else(|| FitError::Invalid {
+                            .ok_or_else(|| LatentError::InvalidParameter {
+                                model: self.method.name(),
                                 name: "task_values",
                                 value: format!("{:?}", self.task_values.as_ref().map(|v| v.len())),
                                 expected: format!(
@@ -522,8 +463,8 @@ impl AnyModel {
     }
 
     /// Serialise to JSON (tagged with `kind`).
-    pub fn to_json(&self) -> Result<String, ModelError> {
-        serde_json::to_string(self).map_err(|e| ModelError::Format {
+    pub fn to_json(&self) -> Result<String, LatentError> {
+        serde_json::to_string(self).map_err(|e| LatentError::Format {
             message: e.to_string(),
         })
     }
@@ -545,14 +486,14 @@ impl AnyModel {
     /// assert_eq!(back, model);
     /// assert!(AnyModel::from_json(r#"{"kind":"identity","y":[[],4294967296,4294967296]}"#).is_err());
     /// ```
-    pub fn from_json(json: &str) -> Result<Self, ModelError> {
-        let fmt = |e: serde_json::Error| ModelError::Format {
+    pub fn from_json(json: &str) -> Result<Self, LatentError> {
+        let fmt = |e: serde_json::Error| LatentError::Format {
             message: format!("line {}, column {}: {e}", e.line(), e.column()),
         };
         let value: serde_json::Value = serde_json::from_str(json).map_err(fmt)?;
         crate::json::check_matrix_shapes(&value)
-            .map_err(|message| ModelError::Format { message })?;
-        let model: Self = serde_json::from_value(value).map_err(|e| ModelError::Format {
+            .map_err(|message| LatentError::Format { message })?;
+        let model: Self = serde_json::from_value(value).map_err(|e| LatentError::Format {
             message: e.to_string(),
         })?;
         model.check_consistency()?;
@@ -562,7 +503,7 @@ impl AnyModel {
     /// Check that the parts of a model fit together (shapes, finiteness, positive
     /// parameters), so that a model read from a file maps latent points without panicking.
     /// [`from_json`](Self::from_json) calls it; a model made by a fit always passes.
-    pub fn check_consistency(&self) -> Result<(), ModelError> {
+    pub fn check_consistency(&self) -> Result<(), LatentError> {
         let res = match self {
             AnyModel::Identity(m) => m.check_consistency(),
             AnyModel::Pca(m) => m.check_consistency(),
@@ -571,7 +512,7 @@ impl AnyModel {
             AnyModel::Gplvm(m) => m.check_consistency(),
             AnyModel::SparseGplvm(m) => m.check_consistency(),
         };
-        res.map_err(|message| ModelError::Format {
+        res.map_err(|message| LatentError::Format {
             message: format!("inconsistent {:?} model: {message}", self.method()),
         })
     }
@@ -604,20 +545,20 @@ impl LatentModel for AnyModel {
         z: &DMatrix<f64>,
         out: &mut DMatrix<f64>,
         work: &mut MapWorkspace,
-    ) -> Result<(), ModelError> {
+    ) -> Result<(), LatentError> {
         self.inner().map_into(z, out, work)
     }
-    fn map_to_data(&self, z: &DMatrix<f64>) -> Result<DMatrix<f64>, ModelError> {
+    fn map_to_data(&self, z: &DMatrix<f64>) -> Result<DMatrix<f64>, LatentError> {
         self.inner().map_to_data(z)
     }
-    fn predictive_variance(&self, z: &DMatrix<f64>) -> Result<Option<DVector<f64>>, ModelError> {
+    fn predictive_variance(&self, z: &DMatrix<f64>) -> Result<Option<DVector<f64>>, LatentError> {
         self.inner().predictive_variance(z)
     }
     fn project(
         &self,
         y: &DMatrix<f64>,
         opts: &ProjectionOptions,
-    ) -> Result<DMatrix<f64>, ModelError> {
+    ) -> Result<DMatrix<f64>, LatentError> {
         self.inner().project(y, opts)
     }
     fn projection_kind(&self) -> &'static str {
@@ -637,7 +578,7 @@ pub fn initial_latents(
     spec: &FitSpec,
     seqs: &Sequences,
     q: usize,
-) -> Result<(DMatrix<f64>, InitParams), FitError> {
+) -> Result<(DMatrix<f64>, InitParams), LatentError> {
     let mut params = spec.init_params.clone();
     loop {
         match initialise(spec.init, seqs, q, &params, spec.seed) {
@@ -651,7 +592,7 @@ pub fn initial_latents(
                 if k + 1 > 3 * k0 || k + 1 >= seqs.n_points() {
                     return Err(initialise(spec.init, seqs, q, &params, spec.seed)
                         .err()
-                        .map(FitError::Init)
+                        .map(LatentError::Init)
                         .expect("failed above"));
                 }
                 match method {
@@ -669,7 +610,7 @@ pub fn initial_latents(
 ///
 /// # Errors
 /// [`FitSpec::check`] first, then the errors of the initialisation and the fit.
-pub fn fit(spec: &FitSpec, seqs: &Sequences) -> Result<AnyModel, FitError> {
+pub fn fit(spec: &FitSpec, seqs: &Sequences) -> Result<AnyModel, LatentError> {
     fit_observed(spec, seqs, &mut crate::optim::Silent)
 }
 
@@ -693,12 +634,12 @@ pub fn fit_observed(
     spec: &FitSpec,
     seqs: &Sequences,
     observer: &mut dyn crate::optim::Observer,
-) -> Result<AnyModel, FitError> {
+) -> Result<AnyModel, LatentError> {
     spec.check(seqs)?;
     let x0 = |q: usize| initial_latents(spec, seqs, q).map(|(x, _)| x);
     if let Some(m) = spec.inducing_points {
         if !matches!(spec.method, Method::Gplvm | Method::SsGplvm) {
-            return Err(FitError::SparseUnavailable {
+            return Err(LatentError::SparseUnavailable {
                 method: spec.method,
             });
         }
@@ -745,7 +686,7 @@ pub fn fit_observed(
 /// full GP (no inducing points).
 ///
 /// # Errors
-/// [`FitError::Invalid`] (`method`, `inducing_points`, `iterations`) for a method other than
+/// [`LatentError::Invalid`] (`method`, `inducing_points`, `iterations`) for a method other than
 /// the GPLVM family, a sparse fit or a limit above [`MAX_ITERATIONS`](crate::limits::MAX_ITERATIONS);
 /// then the errors of [`fit`].
 ///
@@ -766,8 +707,9 @@ pub fn fit_checkpoints(
     seqs: &Sequences,
     limits: &[usize],
     observer: &mut dyn crate::optim::Observer,
-) -> Result<Vec<AnyModel>, FitError> {
-    let invalid = |name, value: String, expected: &str| FitError::Invalid {
+) -> Result<Vec<AnyModel>, LatentError> {
+    let invalid = |name, value: String, expected: &str| LatentError::InvalidParameter {
+        model: spec.method.name(),
         name,
         value,
         expected: expected.to_string(),

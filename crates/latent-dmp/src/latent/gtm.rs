@@ -62,7 +62,7 @@
 //! * I. T. Nabney, *NETLAB*, Springer 2002 (`gtm.m`, `gtminit.m`, `gtmem.m`, `rbfsetfw.m`).
 //! * H. A. Gaspar, ugtm (`ugtm/ugtm_gtm.py`, `ugtm/ugtm_core.py`).
 
-use super::error::{ModelError, invalid};
+use super::error::{LatentError, invalid};
 use super::{
     FitReport, LatentModel, MapWorkspace, Method, ProjectionOptions, StopReason,
     check_latent_points, check_poses, shape_output,
@@ -130,7 +130,7 @@ impl Default for GtmParams {
 
 impl GtmParams {
     /// Check every field.
-    pub fn validate(&self) -> Result<(), ModelError> {
+    pub fn validate(&self) -> Result<(), LatentError> {
         if self.grid_size < 2 {
             return Err(invalid(MODEL, "grid_size", self.grid_size, ">= 2"));
         }
@@ -240,12 +240,12 @@ impl Gtm {
     /// let y0 = gtm.map_to_data(&DMatrix::from_row_slice(1, 2, &[0.1234, -0.5])).unwrap();
     /// assert_eq!(y0.shape(), (1, 5));
     /// ```
-    pub fn fit(seqs: &Sequences, params: &GtmParams) -> Result<Self, ModelError> {
+    pub fn fit(seqs: &Sequences, params: &GtmParams) -> Result<Self, LatentError> {
         params.validate()?;
         let y = seqs.y();
         let (n, d) = y.shape();
         if n < 2 || d < 2 {
-            return Err(ModelError::Shape {
+            return Err(LatentError::Shape {
                 model: MODEL,
                 what: "training data",
                 found_rows: n,
@@ -294,7 +294,7 @@ impl Gtm {
             let sse: f64 = r.iter().zip(dist.iter()).map(|(a, b)| a * b).sum();
             let beta_inv = sse / (n * d) as f64;
             if !(beta_inv.is_finite() && beta_inv > 0.0) {
-                return Err(ModelError::Diverged {
+                return Err(LatentError::Diverged {
                     model: MODEL,
                     what: "noise variance",
                     iteration: it,
@@ -304,7 +304,7 @@ impl Gtm {
             let ll_prev = ll;
             (r, ll) = e_step(&dist, model.beta, d);
             if !ll.is_finite() {
-                return Err(ModelError::Diverged {
+                return Err(LatentError::Diverged {
                     model: MODEL,
                     what: "log-likelihood",
                     iteration: it,
@@ -335,7 +335,7 @@ impl Gtm {
 
     /// netlab `gtminit` ('regular'): least-squares W from the two leading scaled PCs, bias =
     /// data mean, β⁻¹ = min(half the mean squared nearest-centre distance, λ₃).
-    fn init_netlab(&mut self, y: &DMatrix<f64>, phi: &DMatrix<f64>) -> Result<(), ModelError> {
+    fn init_netlab(&mut self, y: &DMatrix<f64>, phi: &DMatrix<f64>) -> Result<(), LatentError> {
         let (n, d) = y.shape();
         let mean = DVector::from_fn(d, |j, _| y.column(j).mean());
         let mut yc = y.clone();
@@ -379,7 +379,7 @@ impl Gtm {
             beta_inv = beta_inv.min(lam(2));
         }
         if !(beta_inv.is_finite() && beta_inv > 0.0) {
-            return Err(ModelError::Degenerate {
+            return Err(LatentError::Degenerate {
                 model: MODEL,
                 what: "initial noise variance".into(),
                 value: beta_inv,
@@ -486,7 +486,7 @@ impl Gtm {
     /// assert!((r.row(0).sum() - 1.0).abs() < 1e-12);
     /// assert_eq!(z.shape(), (20, 2));
     /// ```
-    pub fn posterior(&self, y: &DMatrix<f64>) -> Result<(DMatrix<f64>, DMatrix<f64>), ModelError> {
+    pub fn posterior(&self, y: &DMatrix<f64>) -> Result<(DMatrix<f64>, DMatrix<f64>), LatentError> {
         check_poses(self, y)?;
         let c = linalg::matmul(&self.basis(&self.nodes), Op::N, &self.w, Op::N);
         let (r, _) = e_step(&sq_distances(y, &c), self.beta, self.data_dim());
@@ -573,20 +573,20 @@ impl LatentModel for Gtm {
         z: &DMatrix<f64>,
         out: &mut DMatrix<f64>,
         _work: &mut MapWorkspace,
-    ) -> Result<(), ModelError> {
+    ) -> Result<(), LatentError> {
         let y = self.map_to_data(z)?;
         shape_output(out, y.nrows(), y.ncols());
         out.copy_from(&y);
         Ok(())
     }
 
-    fn map_to_data(&self, z: &DMatrix<f64>) -> Result<DMatrix<f64>, ModelError> {
+    fn map_to_data(&self, z: &DMatrix<f64>) -> Result<DMatrix<f64>, LatentError> {
         check_latent_points(self, z)?;
         Ok(linalg::matmul(&self.basis(z), Op::N, &self.w, Op::N))
     }
 
     /// The constant noise variance $\beta^{-1}$.
-    fn predictive_variance(&self, z: &DMatrix<f64>) -> Result<Option<DVector<f64>>, ModelError> {
+    fn predictive_variance(&self, z: &DMatrix<f64>) -> Result<Option<DVector<f64>>, LatentError> {
         check_latent_points(self, z)?;
         Ok(Some(DVector::from_element(z.nrows(), 1.0 / self.beta)))
     }
@@ -597,7 +597,7 @@ impl LatentModel for Gtm {
         &self,
         y: &DMatrix<f64>,
         _opts: &ProjectionOptions,
-    ) -> Result<DMatrix<f64>, ModelError> {
+    ) -> Result<DMatrix<f64>, LatentError> {
         let (r, z) = self.posterior(y)?;
         Ok(match self.params.latent_position {
             GtmLatentPosition::Mean => z,

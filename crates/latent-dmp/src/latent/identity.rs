@@ -3,7 +3,7 @@
 //! latent model.
 
 use super::{
-    LatentModel, MapWorkspace, Method, ModelError, ProjectionOptions, check_latent_points,
+    LatentError, LatentModel, MapWorkspace, Method, ProjectionOptions, check_latent_points,
     check_poses, shape_output,
 };
 use crate::sequences::Sequences;
@@ -63,7 +63,7 @@ impl LatentModel for Identity {
         z: &DMatrix<f64>,
         out: &mut DMatrix<f64>,
         _work: &mut MapWorkspace,
-    ) -> Result<(), ModelError> {
+    ) -> Result<(), LatentError> {
         check_latent_points(self, z)?;
         shape_output(out, z.nrows(), z.ncols());
         out.copy_from(z);
@@ -75,7 +75,7 @@ impl LatentModel for Identity {
         &self,
         y: &DMatrix<f64>,
         _opts: &ProjectionOptions,
-    ) -> Result<DMatrix<f64>, ModelError> {
+    ) -> Result<DMatrix<f64>, LatentError> {
         check_poses(self, y)?;
         Ok(y.clone())
     }

@@ -24,16 +24,16 @@ pub mod fit;
 pub mod identity;
 
 pub use crate::optim::StopReason;
-pub use error::ModelError;
+pub use error::LatentError;
 
 /// A fitted latent model with a generative mapping to data space: the contract every
 /// latent model of this crate implements and the pipeline relies on (nothing else).
 ///
-/// Every operation on user input is fallible with a typed [`ModelError`]: latent points
+/// Every operation on user input is fallible with a typed [`LatentError`]: latent points
 /// with a column count other than [`latent_dim`](Self::latent_dim) give
-/// [`ModelError::Shape`], poses with a column count other than
+/// [`LatentError::Shape`], poses with a column count other than
 /// [`data_dim`](Self::data_dim) likewise, and a NaN or infinite entry gives
-/// [`ModelError::NonFinite`] ([`check_latent_points`], [`check_poses`]).
+/// [`LatentError::NonFinite`] ([`check_latent_points`], [`check_poses`]).
 ///
 /// To implement a model: the four accessors and [`map_into`](Self::map_into) are required;
 /// override [`predictive_variance`](Self::predictive_variance),
@@ -44,7 +44,7 @@ pub use error::ModelError;
 /// # Example
 /// ```
 /// use latent_dmp::latent::fit::{fit, FitSpec};
-/// use latent_dmp::latent::{LatentModel, Method, ModelError};
+/// use latent_dmp::latent::{LatentModel, Method, LatentError};
 /// use latent_dmp::Sequences;
 /// use nalgebra::DMatrix;
 /// let y = DMatrix::from_fn(12, 3, |i, j| (i as f64 * 0.3 + j as f64).sin());
@@ -54,7 +54,7 @@ pub use error::ModelError;
 /// assert_eq!(poses.shape(), (12, 3));
 /// // three latent columns for a 2-D latent space: a typed error, not a panic
 /// let wrong = DMatrix::zeros(4, 3);
-/// assert!(matches!(model.map_to_data(&wrong), Err(ModelError::Shape { .. })));
+/// assert!(matches!(model.map_to_data(&wrong), Err(LatentError::Shape { .. })));
 /// ```
 pub trait LatentModel: Send + Sync {
     /// Short name of the model (the method name for this crate's models), used in errors.
@@ -74,20 +74,20 @@ pub trait LatentModel: Send + Sync {
     /// `work` allocate nothing for models whose mapping needs no other temporary).
     ///
     /// # Errors
-    /// [`ModelError::Shape`] or [`ModelError::NonFinite`] for unusable `z`
+    /// [`LatentError::Shape`] or [`LatentError::NonFinite`] for unusable `z`
     /// ([`check_latent_points`]); errors of the model's own computation.
     fn map_into(
         &self,
         z: &DMatrix<f64>,
         out: &mut DMatrix<f64>,
         work: &mut MapWorkspace,
-    ) -> Result<(), ModelError>;
+    ) -> Result<(), LatentError>;
 
     /// Map latent points `z` (`M × q`) to data space (`M × D`), allocating the result.
     ///
     /// # Errors
     /// As [`map_into`](Self::map_into).
-    fn map_to_data(&self, z: &DMatrix<f64>) -> Result<DMatrix<f64>, ModelError> {
+    fn map_to_data(&self, z: &DMatrix<f64>) -> Result<DMatrix<f64>, LatentError> {
         let mut out = DMatrix::zeros(0, 0);
         self.map_into(z, &mut out, &mut MapWorkspace::default())?;
         Ok(out)
@@ -97,8 +97,8 @@ pub trait LatentModel: Send + Sync {
     /// has none.
     ///
     /// # Errors
-    /// [`ModelError::Shape`] or [`ModelError::NonFinite`] for unusable `z`.
-    fn predictive_variance(&self, z: &DMatrix<f64>) -> Result<Option<DVector<f64>>, ModelError> {
+    /// [`LatentError::Shape`] or [`LatentError::NonFinite`] for unusable `z`.
+    fn predictive_variance(&self, z: &DMatrix<f64>) -> Result<Option<DVector<f64>>, LatentError> {
         check_latent_points(self, z)?;
         Ok(None)
     }
@@ -107,16 +107,16 @@ pub trait LatentModel: Send + Sync {
     /// inverse (see [`projection_kind`](Self::projection_kind)).
     ///
     /// # Errors
-    /// [`ModelError::Shape`] or [`ModelError::NonFinite`] for unusable `y`
-    /// ([`check_poses`]), [`ModelError::Unsupported`] for a model without a projection,
+    /// [`LatentError::Shape`] or [`LatentError::NonFinite`] for unusable `y`
+    /// ([`check_poses`]), [`LatentError::Unsupported`] for a model without a projection,
     /// optimiser errors for unusable `opts`.
     fn project(
         &self,
         y: &DMatrix<f64>,
         _opts: &ProjectionOptions,
-    ) -> Result<DMatrix<f64>, ModelError> {
+    ) -> Result<DMatrix<f64>, LatentError> {
         check_poses(self, y)?;
-        Err(ModelError::Unsupported {
+        Err(LatentError::Unsupported {
             model: self.name(),
             what: "projection of poses",
         })
@@ -176,24 +176,27 @@ impl FitReport {
 ///
 /// # Example
 /// ```
-/// use latent_dmp::latent::{check_latent_points, identity::Identity, ModelError};
+/// use latent_dmp::latent::{check_latent_points, identity::Identity, LatentError};
 /// use latent_dmp::Sequences;
 /// use nalgebra::DMatrix;
 /// let m = Identity::fit(&Sequences::new(&[DMatrix::zeros(3, 2)]).unwrap());
 /// assert!(check_latent_points(&m, &DMatrix::zeros(5, 2)).is_ok());
 /// let bad = DMatrix::from_element(1, 2, f64::NAN);
-/// assert!(matches!(check_latent_points(&m, &bad), Err(ModelError::NonFinite { .. })));
+/// assert!(matches!(check_latent_points(&m, &bad), Err(LatentError::NonFinite { .. })));
 /// ```
 pub fn check_latent_points<M: LatentModel + ?Sized>(
     model: &M,
     z: &DMatrix<f64>,
-) -> Result<(), ModelError> {
+) -> Result<(), LatentError> {
     check_columns(model.name(), "latent points", z, model.latent_dim())
 }
 
 /// `Err(Shape)` unless `y` has `model.data_dim()` columns, `Err(NonFinite)` for its first NaN
 /// or infinite entry: the check of every pose input of [`LatentModel`].
-pub fn check_poses<M: LatentModel + ?Sized>(model: &M, y: &DMatrix<f64>) -> Result<(), ModelError> {
+pub fn check_poses<M: LatentModel + ?Sized>(
+    model: &M,
+    y: &DMatrix<f64>,
+) -> Result<(), LatentError> {
     check_columns(model.name(), "poses", y, model.data_dim())
 }
 
@@ -202,9 +205,9 @@ fn check_columns(
     what: &'static str,
     m: &DMatrix<f64>,
     cols: usize,
-) -> Result<(), ModelError> {
+) -> Result<(), LatentError> {
     if m.ncols() != cols {
-        return Err(ModelError::Shape {
+        return Err(LatentError::Shape {
             model,
             what,
             found_rows: m.nrows(),

@@ -31,7 +31,7 @@
 //! * S. Bitzer, S. Vijayakumar, "Latent Spaces for Dynamic Movement Primitives",
 //!   Humanoids 2009, §IV-B.1 (PCA with 2 and 10 latent dimensions).
 
-use super::error::{ModelError, invalid};
+use super::error::{LatentError, invalid};
 use super::{
     LatentModel, MapWorkspace, Method, ProjectionOptions, check_latent_points, shape_output,
 };
@@ -70,7 +70,7 @@ impl PcaParams {
     }
 
     /// Check the parameters against a data dimension `d`.
-    pub fn validate(&self, d: usize) -> Result<(), ModelError> {
+    pub fn validate(&self, d: usize) -> Result<(), LatentError> {
         if self.latent_dim == 0 || self.latent_dim > d {
             return Err(invalid(
                 MODEL,
@@ -142,13 +142,13 @@ impl Pca {
     /// let recon = pca.map_to_data(pca.latent_points()).unwrap();
     /// assert!((recon - y).abs().max() < 1e-10);
     /// ```
-    pub fn fit(seqs: &Sequences, params: &PcaParams) -> Result<Self, ModelError> {
+    pub fn fit(seqs: &Sequences, params: &PcaParams) -> Result<Self, LatentError> {
         let y = seqs.y();
         let (n, d) = y.shape();
         params.validate(d)?;
         let q = params.latent_dim;
         if n < 2 {
-            return Err(ModelError::Shape {
+            return Err(LatentError::Shape {
                 model: MODEL,
                 what: "training data",
                 found_rows: n,
@@ -176,7 +176,7 @@ impl Pca {
                 let lam = eigenvalues[j];
                 if lam.is_nan() || lam <= f64::EPSILON * eigenvalues[0].abs().max(f64::MIN_POSITIVE)
                 {
-                    return Err(ModelError::Degenerate {
+                    return Err(LatentError::Degenerate {
                         model: MODEL,
                         what: format!("eigenvalue {} (whitening)", j + 1),
                         value: lam,
@@ -237,7 +237,7 @@ impl Pca {
     /// is: $z = (y - \bar y)\, U_q$. Also the model's [`LatentModel::project`].
     ///
     /// # Errors
-    /// [`ModelError::Shape`] for a column count other than $D$, [`ModelError::NonFinite`]
+    /// [`LatentError::Shape`] for a column count other than $D$, [`LatentError::NonFinite`]
     /// for a NaN or infinite entry.
     ///
     /// # Example
@@ -252,7 +252,7 @@ impl Pca {
     /// assert_eq!(z.shape(), (12, 2));
     /// assert!(pca.try_project(&DMatrix::zeros(1, 4)).is_err());
     /// ```
-    pub fn try_project(&self, y: &DMatrix<f64>) -> Result<DMatrix<f64>, ModelError> {
+    pub fn try_project(&self, y: &DMatrix<f64>) -> Result<DMatrix<f64>, LatentError> {
         super::check_poses(self, y)?;
         Ok(self.project_centred(&centre(y, &self.mean)))
     }
@@ -261,7 +261,7 @@ impl Pca {
     ///
     /// # Errors
     /// As [`Pca::try_project`].
-    pub fn reconstruct(&self, y: &DMatrix<f64>) -> Result<DMatrix<f64>, ModelError> {
+    pub fn reconstruct(&self, y: &DMatrix<f64>) -> Result<DMatrix<f64>, LatentError> {
         Ok(self.mapping(&self.try_project(y)?))
     }
 
@@ -326,7 +326,7 @@ impl LatentModel for Pca {
         z: &DMatrix<f64>,
         out: &mut DMatrix<f64>,
         _work: &mut MapWorkspace,
-    ) -> Result<(), ModelError> {
+    ) -> Result<(), LatentError> {
         check_latent_points(self, z)?;
         let y = self.mapping(z);
         shape_output(out, y.nrows(), y.ncols());
@@ -334,7 +334,7 @@ impl LatentModel for Pca {
         Ok(())
     }
 
-    fn map_to_data(&self, z: &DMatrix<f64>) -> Result<DMatrix<f64>, ModelError> {
+    fn map_to_data(&self, z: &DMatrix<f64>) -> Result<DMatrix<f64>, LatentError> {
         check_latent_points(self, z)?;
         Ok(self.mapping(z))
     }
@@ -344,7 +344,7 @@ impl LatentModel for Pca {
         &self,
         y: &DMatrix<f64>,
         _opts: &ProjectionOptions,
-    ) -> Result<DMatrix<f64>, ModelError> {
+    ) -> Result<DMatrix<f64>, LatentError> {
         self.try_project(y)
     }
 

@@ -63,14 +63,14 @@
 //! * C. Hermes, python-ukr (`src_naive/ukr.py`).
 //! * J. Nocedal, S. J. Wright, *Numerical Optimization*, Springer 2006 (L-BFGS).
 
-use super::error::{ModelError, check_finite, invalid};
+use super::error::{LatentError, check_finite, invalid, optim};
 use super::{
     FitReport, LatentModel, MapWorkspace, Method, ProjectionOptions, StopReason,
     check_latent_points, check_poses, project_rows, shape_output,
 };
 use crate::Sequences;
 use crate::linalg::{self, Op};
-use crate::optim::{LbfgsOptions, Objective, OptimError};
+use crate::optim::{LbfgsOptions, Objective};
 use nalgebra::DMatrix;
 use serde::{Deserialize, Deserializer, Serialize};
 
@@ -107,7 +107,7 @@ impl Default for UkrParams {
 
 impl UkrParams {
     /// Check every field.
-    pub fn validate(&self) -> Result<(), ModelError> {
+    pub fn validate(&self) -> Result<(), LatentError> {
         if self.lbfgs_memory == 0 {
             return Err(invalid(MODEL, "lbfgs_memory", 0, ">= 1"));
         }
@@ -179,7 +179,7 @@ fn stop_reason_or_text<'de, D: Deserializer<'de>>(d: D) -> Result<StopReason, D:
 /// let r = loo_error(&y, &x).unwrap();
 /// assert!(r.is_finite() && r > 0.0);
 /// ```
-pub fn loo_error(y: &DMatrix<f64>, x: &DMatrix<f64>) -> Result<f64, ModelError> {
+pub fn loo_error(y: &DMatrix<f64>, x: &DMatrix<f64>) -> Result<f64, LatentError> {
     check_inputs(y, x)?;
     Ok(loo(y, x, false).0)
 }
@@ -199,15 +199,15 @@ pub fn loo_error(y: &DMatrix<f64>, x: &DMatrix<f64>) -> Result<f64, ModelError> 
 pub fn loo_error_and_gradient(
     y: &DMatrix<f64>,
     x: &DMatrix<f64>,
-) -> Result<(f64, DMatrix<f64>), ModelError> {
+) -> Result<(f64, DMatrix<f64>), LatentError> {
     check_inputs(y, x)?;
     let (r, g) = loo(y, x, true);
     Ok((r, g.unwrap_or_else(|| DMatrix::zeros(x.nrows(), x.ncols()))))
 }
 
-fn check_inputs(y: &DMatrix<f64>, x: &DMatrix<f64>) -> Result<(), ModelError> {
+fn check_inputs(y: &DMatrix<f64>, x: &DMatrix<f64>) -> Result<(), LatentError> {
     if y.nrows() < 2 {
-        return Err(ModelError::Shape {
+        return Err(LatentError::Shape {
             model: MODEL,
             what: "training data",
             found_rows: y.nrows(),
@@ -216,7 +216,7 @@ fn check_inputs(y: &DMatrix<f64>, x: &DMatrix<f64>) -> Result<(), ModelError> {
         });
     }
     if x.nrows() != y.nrows() || x.ncols() == 0 {
-        return Err(ModelError::Shape {
+        return Err(LatentError::Shape {
             model: MODEL,
             what: "latent points",
             found_rows: x.nrows(),
@@ -409,7 +409,7 @@ impl Ukr {
         seqs: &Sequences,
         x0: &DMatrix<f64>,
         params: &UkrParams,
-    ) -> Result<Self, ModelError> {
+    ) -> Result<Self, LatentError> {
         params.validate()?;
         let y = seqs.y();
         check_inputs(y, x0)?;
@@ -423,7 +423,7 @@ impl Ukr {
             }
             let sd = (xc.norm_squared() / (n * q) as f64).sqrt();
             if sd.is_nan() || sd <= 0.0 {
-                return Err(ModelError::Degenerate {
+                return Err(LatentError::Degenerate {
                     model: MODEL,
                     what: "standard deviation of the initial latent points".into(),
                     value: sd,
@@ -450,11 +450,8 @@ impl Ukr {
             grad_tolerance: params.grad_tol,
         };
         let mut objective = LooObjective { y, n, q };
-        let (param, report) = crate::optim::lbfgs(&mut objective, start.as_slice(), &opts)
-            .map_err(|e: OptimError| ModelError::Optimiser {
-                model: MODEL,
-                message: e.to_string(),
-            })?;
+        let (param, report) =
+            crate::optim::lbfgs(&mut objective, start.as_slice(), &opts).map_err(optim(MODEL))?;
         let iterations = if params.max_iters == 0 {
             0
         } else {
@@ -525,8 +522,8 @@ impl Ukr {
     /// rows sum to 1).
     ///
     /// # Errors
-    /// [`ModelError::Shape`] or [`ModelError::NonFinite`] for unusable `z`.
-    pub fn weights(&self, z: &DMatrix<f64>) -> Result<DMatrix<f64>, ModelError> {
+    /// [`LatentError::Shape`] or [`LatentError::NonFinite`] for unusable `z`.
+    pub fn weights(&self, z: &DMatrix<f64>) -> Result<DMatrix<f64>, LatentError> {
         check_latent_points(self, z)?;
         Ok(nw_weights(z, &self.latent, false))
     }
@@ -542,8 +539,8 @@ impl Ukr {
     /// *Projection*). Poses are projected independently.
     ///
     /// # Errors
-    /// [`ModelError::Shape`] if `y` does not have $D$ columns, [`ModelError::NonFinite`] for
-    /// a NaN or infinite entry, [`ModelError::Optimiser`] for unusable `opts`.
+    /// [`LatentError::Shape`] if `y` does not have $D$ columns, [`LatentError::NonFinite`] for
+    /// a NaN or infinite entry, [`LatentError::Optimiser`] for unusable `opts`.
     ///
     /// # Example
     /// ```
@@ -567,7 +564,7 @@ impl Ukr {
         &self,
         y: &DMatrix<f64>,
         opts: &ProjectionOptions,
-    ) -> Result<DMatrix<f64>, ModelError> {
+    ) -> Result<DMatrix<f64>, LatentError> {
         check_poses(self, y)?;
         let recon = self.mapping(&self.latent);
         project_rows(
@@ -576,10 +573,7 @@ impl Ukr {
             y,
             opts,
             |target| UkrPointObjective::new(self, target),
-            |e| ModelError::Optimiser {
-                model: MODEL,
-                message: e.to_string(),
-            },
+            optim(MODEL),
         )
     }
 }
@@ -601,12 +595,12 @@ impl<'a> UkrPointObjective<'a> {
     /// The objective for pose `target` (length $D$).
     ///
     /// # Errors
-    /// [`ModelError::Shape`] for a length other than $D$, [`ModelError::NonFinite`] for a NaN
+    /// [`LatentError::Shape`] for a length other than $D$, [`LatentError::NonFinite`] for a NaN
     /// or infinite entry.
-    pub fn new(model: &'a Ukr, target: Vec<f64>) -> Result<Self, ModelError> {
+    pub fn new(model: &'a Ukr, target: Vec<f64>) -> Result<Self, LatentError> {
         let d = model.y.ncols();
         if target.len() != d {
-            return Err(ModelError::Shape {
+            return Err(LatentError::Shape {
                 model: MODEL,
                 what: "pose",
                 found_rows: 1,
@@ -615,7 +609,7 @@ impl<'a> UkrPointObjective<'a> {
             });
         }
         if let Some(col) = target.iter().position(|v| !v.is_finite()) {
-            return Err(ModelError::NonFinite {
+            return Err(LatentError::NonFinite {
                 model: MODEL,
                 what: "pose",
                 row: 0,
@@ -706,7 +700,7 @@ impl LatentModel for Ukr {
         z: &DMatrix<f64>,
         out: &mut DMatrix<f64>,
         _work: &mut MapWorkspace,
-    ) -> Result<(), ModelError> {
+    ) -> Result<(), LatentError> {
         check_latent_points(self, z)?;
         let y = self.mapping(z);
         shape_output(out, y.nrows(), y.ncols());
@@ -714,7 +708,7 @@ impl LatentModel for Ukr {
         Ok(())
     }
 
-    fn map_to_data(&self, z: &DMatrix<f64>) -> Result<DMatrix<f64>, ModelError> {
+    fn map_to_data(&self, z: &DMatrix<f64>) -> Result<DMatrix<f64>, LatentError> {
         check_latent_points(self, z)?;
         Ok(self.mapping(z))
     }
@@ -724,7 +718,7 @@ impl LatentModel for Ukr {
         &self,
         y: &DMatrix<f64>,
         opts: &ProjectionOptions,
-    ) -> Result<DMatrix<f64>, ModelError> {
+    ) -> Result<DMatrix<f64>, LatentError> {
         Ukr::project(self, y, opts)
     }
 

@@ -136,15 +136,9 @@ pub enum PipelineError {
         /// Last recorded frame.
         last: usize,
     },
-    /// The latent model could not be fitted.
+    /// The latent model could not be fitted, map or project.
     #[error(transparent)]
-    Fit(#[from] crate::latent::fit::FitError),
-    /// A GPLVM operation (mapping, projection) failed.
-    #[error(transparent)]
-    Gplvm(#[from] crate::latent::gplvm::GplvmError),
-    /// An operation of PCA, GTM or UKR (mapping, projection) failed.
-    #[error(transparent)]
-    Model(#[from] crate::latent::error::ModelError),
+    Latent(#[from] crate::latent::LatentError),
     /// The GP mapping failed.
     #[error(transparent)]
     Gp(#[from] crate::gp::GpError),

@@ -23,8 +23,10 @@
 //! * GPmat `mltools/kbrCreate.m`, `kbrOut.m`, `kbrOutputGrad.m`, `kbrOptimise.m`,
 //!   `fgplvm/fgplvmBackConstraintGrad.m`.
 
-use super::GplvmError;
+use super::LatentError;
+use super::MODEL;
 use crate::gp::cross_sqdist;
+use crate::latent::error::invalid;
 use crate::linalg::Cholesky;
 use nalgebra::DMatrix;
 use serde::{Deserialize, Serialize};
@@ -56,13 +58,14 @@ impl BackConstraint {
     }
 
     /// Check $\gamma_{bc}$ is finite and positive.
-    pub fn validate(&self) -> Result<(), GplvmError> {
+    pub fn validate(&self) -> Result<(), LatentError> {
         if !(self.inverse_width.is_finite() && self.inverse_width > 0.0) {
-            return Err(GplvmError::InvalidParameter {
-                name: "back-constraint inverse_width",
-                value: self.inverse_width,
-                expected: "finite and > 0",
-            });
+            return Err(invalid(
+                MODEL,
+                "back-constraint inverse_width",
+                self.inverse_width,
+                "finite and > 0",
+            ));
         }
         Ok(())
     }
@@ -77,7 +80,7 @@ impl BackConstraint {
     pub fn interpolate(
         kbc: &DMatrix<f64>,
         x0: &DMatrix<f64>,
-    ) -> Result<(DMatrix<f64>, Vec<f64>, f64), GplvmError> {
+    ) -> Result<(DMatrix<f64>, Vec<f64>, f64), LatentError> {
         let n = x0.nrows().max(1) as f64;
         let b: Vec<f64> = (0..x0.ncols()).map(|j| x0.column(j).sum() / n).collect();
         let mut xc = x0.clone();

@@ -23,9 +23,11 @@
 //! * GPmat `fgplvm/gpDynamicsCreate.m`, `gpDynamicsLogLikelihood.m`,
 //!   `gpDynamicsLatentGradients.m`.
 
-use super::GplvmError;
+use super::LatentError;
+use super::MODEL;
 use crate::Sequences;
 use crate::gp::{GaussianLikelihood, KernelParams, gradients_lower_acc, train_lower_into};
+use crate::latent::error::invalid;
 use crate::linalg::LinalgError;
 use nalgebra::DMatrix;
 use serde::{Deserialize, Serialize};
@@ -54,18 +56,14 @@ impl Default for GpdmDynamics {
 
 impl GpdmDynamics {
     /// Check that the kernel parameters are finite and positive.
-    pub fn validate(&self) -> Result<(), GplvmError> {
+    pub fn validate(&self) -> Result<(), LatentError> {
         for (name, v) in [
             ("dynamics inverse_width", self.inverse_width),
             ("dynamics variance", self.variance),
             ("dynamics white_variance", self.white_variance),
         ] {
             if !(v.is_finite() && v > 0.0) {
-                return Err(GplvmError::InvalidParameter {
-                    name,
-                    value: v,
-                    expected: "finite and > 0",
-                });
+                return Err(invalid(MODEL, name, v, "finite and > 0"));
             }
         }
         Ok(())

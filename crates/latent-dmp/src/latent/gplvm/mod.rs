@@ -65,69 +65,17 @@ pub use prior::{LatentPrior, SimpleSequencePrior, TaskAlignment, Template};
 pub use project::PointObjective;
 
 use super::{
-    FitReport, LatentModel, MapWorkspace, Method, ModelError, check_latent_points, check_poses,
+    FitReport, LatentError, LatentModel, MapWorkspace, Method, check_latent_points, check_poses,
 };
 use crate::Sequences;
-use crate::gp::{GpError, GpPosterior, KernelParams, Transform};
-use crate::linalg::LinalgError;
-use crate::optim::{OptimError, OptimOptions, OptimReport, Optimiser};
+use crate::gp::{GpPosterior, KernelParams, Transform};
+use crate::latent::error::{invalid, optim};
+use crate::optim::{OptimOptions, OptimReport, Optimiser};
 use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
 
-/// Errors of the GPLVM family.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[non_exhaustive]
-pub enum GplvmError {
-    /// A matrix or vector has the wrong size.
-    #[error("{what}: expected {expected}, found {found}")]
-    Shape {
-        /// Which quantity.
-        what: &'static str,
-        /// Expected size.
-        expected: usize,
-        /// Size found.
-        found: usize,
-    },
-    /// A sequence does not have the template's length (simple sequence prior).
-    #[error("sequence {sequence} has {length} frames but the template has {template}")]
-    TemplateLength {
-        /// Index of the sequence.
-        sequence: usize,
-        /// Its length.
-        length: usize,
-        /// Template length.
-        template: usize,
-    },
-    /// A parameter is out of range.
-    #[error("parameter {name} = {value} must be {expected}")]
-    InvalidParameter {
-        /// Parameter name.
-        name: &'static str,
-        /// Offending value.
-        value: f64,
-        /// What was expected.
-        expected: &'static str,
-    },
-    /// NaN or infinity in an input.
-    #[error("{what} has a non-finite value at ({row}, {col})")]
-    NonFinite {
-        /// Which input.
-        what: &'static str,
-        /// Row.
-        row: usize,
-        /// Column.
-        col: usize,
-    },
-    /// A covariance is not positive definite even with jitter.
-    #[error(transparent)]
-    Linalg(#[from] LinalgError),
-    /// GP layer error.
-    #[error(transparent)]
-    Gp(#[from] GpError),
-    /// Optimiser error (e.g. the objective is not finite at the initial point).
-    #[error(transparent)]
-    Optim(#[from] OptimError),
-}
+/// Model name in errors.
+const MODEL: &str = "gplvm";
 
 /// Parameters of a GPLVM fit.
 ///
@@ -211,35 +159,22 @@ impl GplvmParams {
     }
 
     /// Check the parameters against the data and the initial latent points.
-    pub fn validate(&self, seqs: &Sequences, x0: &DMatrix<f64>) -> Result<(), GplvmError> {
+    pub fn validate(&self, seqs: &Sequences, x0: &DMatrix<f64>) -> Result<(), LatentError> {
         if self.latent_dim == 0 {
-            return Err(GplvmError::InvalidParameter {
-                name: "latent_dim",
-                value: 0.0,
-                expected: ">= 1",
-            });
+            return Err(invalid(MODEL, "latent_dim", 0, ">= 1"));
         }
         if x0.shape() != (seqs.n_points(), self.latent_dim) {
-            return Err(GplvmError::Shape {
-                what: if x0.nrows() != seqs.n_points() {
-                    "initial latent points (rows)"
-                } else {
-                    "initial latent points (columns = latent_dim)"
-                },
-                expected: if x0.nrows() != seqs.n_points() {
-                    seqs.n_points()
-                } else {
-                    self.latent_dim
-                },
-                found: if x0.nrows() != seqs.n_points() {
-                    x0.nrows()
-                } else {
-                    x0.ncols()
-                },
+            return Err(LatentError::Shape {
+                model: MODEL,
+                what: "initial latent points",
+                found_rows: x0.nrows(),
+                found_cols: x0.ncols(),
+                expected: format!("{}x{}", seqs.n_points(), self.latent_dim),
             });
         }
         if let Some((row, col)) = crate::linalg::find_non_finite(x0) {
-            return Err(GplvmError::NonFinite {
+            return Err(LatentError::NonFinite {
+                model: MODEL,
                 what: "initial latent points",
                 row,
                 col,
@@ -252,19 +187,11 @@ impl GplvmParams {
             ("collapse_ratio", self.collapse_ratio),
         ] {
             if !(v >= 0.0 && v.is_finite()) {
-                return Err(GplvmError::InvalidParameter {
-                    name,
-                    value: v,
-                    expected: "finite and >= 0",
-                });
+                return Err(invalid(MODEL, name, v, "finite and >= 0"));
             }
         }
         if self.max_jitter_tries == 0 {
-            return Err(GplvmError::InvalidParameter {
-                name: "max_jitter_tries",
-                value: 0.0,
-                expected: ">= 1",
-            });
+            return Err(invalid(MODEL, "max_jitter_tries", 0, ">= 1"));
         }
         if let LatentPrior::SimpleSequence(p) = &self.prior {
             p.validate(seqs, self.latent_dim)?;
@@ -294,7 +221,7 @@ impl GplvmParams {
     /// assert_eq!(model.method(), Method::Gpdm);
     /// assert_eq!(model.report().iterations, 20);
     /// ```
-    pub fn fit(&self, seqs: &Sequences, x0: &DMatrix<f64>) -> Result<Gplvm, GplvmError> {
+    pub fn fit(&self, seqs: &Sequences, x0: &DMatrix<f64>) -> Result<Gplvm, LatentError> {
         self.fit_observed(seqs, x0, &mut crate::optim::Silent)
     }
 
@@ -304,7 +231,7 @@ impl GplvmParams {
         seqs: &Sequences,
         x0: &DMatrix<f64>,
         observer: &mut dyn crate::optim::Observer,
-    ) -> Result<Gplvm, GplvmError> {
+    ) -> Result<Gplvm, LatentError> {
         let mut obj = GplvmObjective::new(self, seqs, x0)?;
         let p0 = obj.initial_point();
         let (p, report) = crate::optim::minimise_observed(
@@ -313,7 +240,8 @@ impl GplvmParams {
             &p0,
             &self.optim_options(),
             observer,
-        )?;
+        )
+        .map_err(optim(MODEL))?;
         // Re-evaluate at the returned point to leave its factorisation in the buffers.
         obj.evaluate(&p, None)?;
         let max_jitter = obj.max_jitter();
@@ -337,7 +265,7 @@ impl GplvmParams {
     /// final model. `self.iterations` is ignored; `observer` sees every iteration.
     ///
     /// # Errors
-    /// As [`GplvmParams::fit_observed`]; [`GplvmError::InvalidParameter`] (`optimiser`) for
+    /// As [`GplvmParams::fit_observed`]; [`LatentError::InvalidParameter`] (`optimiser`) for
     /// L-BFGS, which gives no checkpoints, and (`limits`) for an empty list.
     ///
     /// ```
@@ -358,22 +286,24 @@ impl GplvmParams {
         x0: &DMatrix<f64>,
         limits: &[usize],
         observer: &mut dyn crate::optim::Observer,
-    ) -> Result<Vec<Gplvm>, GplvmError> {
+    ) -> Result<Vec<Gplvm>, LatentError> {
         use crate::optim::{Iteration, Objective, Observer};
         use std::cell::Cell;
         if self.optimiser != Optimiser::Scg {
-            return Err(GplvmError::InvalidParameter {
-                name: "optimiser",
-                value: f64::NAN,
-                expected: "SCG (the only optimiser that gives checkpoints)",
-            });
+            return Err(invalid(
+                MODEL,
+                "optimiser",
+                format!("{:?}", self.optimiser),
+                "SCG (the only optimiser that gives checkpoints)",
+            ));
         }
         let Some(&longest) = limits.iter().max() else {
-            return Err(GplvmError::InvalidParameter {
-                name: "limits",
-                value: 0.0,
-                expected: "at least one iteration limit",
-            });
+            return Err(invalid(
+                MODEL,
+                "limits",
+                "[]",
+                "at least one iteration limit",
+            ));
         };
         /// The objective, publishing the largest jitter so far after every evaluation.
         struct Tracked<'a> {
@@ -435,7 +365,8 @@ impl GplvmParams {
             &p0,
             &long.optim_options(),
             &mut keep,
-        )?;
+        )
+        .map_err(optim(MODEL))?;
         let kept = keep.kept;
         let mut models = Vec::with_capacity(limits.len());
         for &k in limits {
@@ -462,7 +393,7 @@ impl GplvmParams {
         p: &[f64],
         report: OptimReport,
         max_jitter: f64,
-    ) -> Result<Gplvm, GplvmError> {
+    ) -> Result<Gplvm, LatentError> {
         let (x, kernel) = obj.unpack(p)?;
         let posterior = GpPosterior::fit(&x, seqs.y(), kernel)?;
         let ratio = kernel.rbf_variance / kernel.white_variance;
@@ -603,12 +534,12 @@ impl Gplvm {
     }
 
     /// Posterior mean in data space at latent points `z` (`M × q`).
-    pub fn try_map_to_data(&self, z: &DMatrix<f64>) -> Result<DMatrix<f64>, GplvmError> {
+    pub fn try_map_to_data(&self, z: &DMatrix<f64>) -> Result<DMatrix<f64>, LatentError> {
         Ok(self.posterior.mean(z)?)
     }
 
     /// Posterior variance at latent points `z` (notes: includes bias and white).
-    pub fn try_predictive_variance(&self, z: &DMatrix<f64>) -> Result<DVector<f64>, GplvmError> {
+    pub fn try_predictive_variance(&self, z: &DMatrix<f64>) -> Result<DVector<f64>, LatentError> {
         Ok(self.posterior.variance(z)?)
     }
 
@@ -634,7 +565,7 @@ impl Gplvm {
         &self,
         y: &DMatrix<f64>,
         opts: &ProjectionOptions,
-    ) -> Result<DMatrix<f64>, GplvmError> {
+    ) -> Result<DMatrix<f64>, LatentError> {
         let gaussian = matches!(self.params.prior, LatentPrior::Gaussian);
         project::project_poses(&self.posterior, &self.latent, &self.y, y, gaussian, opts)
     }
@@ -664,18 +595,18 @@ impl LatentModel for Gplvm {
         z: &DMatrix<f64>,
         out: &mut DMatrix<f64>,
         work: &mut MapWorkspace,
-    ) -> Result<(), ModelError> {
+    ) -> Result<(), LatentError> {
         check_latent_points(self, z)?;
         Ok(self.posterior.mean_into(z, &mut work.cross, out)?)
     }
 
-    fn map_to_data(&self, z: &DMatrix<f64>) -> Result<DMatrix<f64>, ModelError> {
+    fn map_to_data(&self, z: &DMatrix<f64>) -> Result<DMatrix<f64>, LatentError> {
         check_latent_points(self, z)?;
         Ok(self.posterior.mean(z)?)
     }
 
     /// Posterior variance including bias and white.
-    fn predictive_variance(&self, z: &DMatrix<f64>) -> Result<Option<DVector<f64>>, ModelError> {
+    fn predictive_variance(&self, z: &DMatrix<f64>) -> Result<Option<DVector<f64>>, LatentError> {
         check_latent_points(self, z)?;
         Ok(Some(self.posterior.variance(z)?))
     }
@@ -685,9 +616,9 @@ impl LatentModel for Gplvm {
         &self,
         y: &DMatrix<f64>,
         opts: &ProjectionOptions,
-    ) -> Result<DMatrix<f64>, ModelError> {
+    ) -> Result<DMatrix<f64>, LatentError> {
         check_poses(self, y)?;
-        Ok(Gplvm::project(self, y, opts)?)
+        Gplvm::project(self, y, opts)
     }
 
     fn projection_kind(&self) -> &'static str {

@@ -31,9 +31,10 @@
 //! * GPmat `fgplvm/fgplvmLogLikelihood.m`, `fgplvmLogLikeGradients.m`,
 //!   `gp/gpLogLikeGradients.m`.
 
+use super::MODEL;
 use super::back::BackConstraint;
 use super::dynamics::DynamicsTerm;
-use super::{GplvmError, GplvmParams, LatentPrior};
+use super::{GplvmParams, LatentError, LatentPrior};
 use crate::Sequences;
 use crate::gp::{
     GaussianLikelihood, KernelParams, Transform, gradients_lower_acc, train_lower_into,
@@ -90,7 +91,7 @@ impl GplvmObjective {
         params: &GplvmParams,
         seqs: &Sequences,
         x0: &DMatrix<f64>,
-    ) -> Result<Self, GplvmError> {
+    ) -> Result<Self, LatentError> {
         params.validate(seqs, x0)?;
         let y = seqs.y();
         let (n, d) = y.shape();
@@ -161,7 +162,7 @@ impl GplvmObjective {
     }
 
     /// Latent points $X$ and kernel parameters encoded by a parameter vector.
-    pub fn unpack(&self, p: &[f64]) -> Result<(DMatrix<f64>, KernelParams), GplvmError> {
+    pub fn unpack(&self, p: &[f64]) -> Result<(DMatrix<f64>, KernelParams), LatentError> {
         self.check_len(p)?;
         let nq = self.n * self.q;
         let x = match &self.kbc {
@@ -221,23 +222,26 @@ impl GplvmObjective {
         self.last_error.as_ref()
     }
 
-    fn check_len(&self, p: &[f64]) -> Result<(), GplvmError> {
+    fn check_len(&self, p: &[f64]) -> Result<(), LatentError> {
         if p.len() != self.init.len() {
-            return Err(GplvmError::Shape {
+            return Err(LatentError::Shape {
+                model: MODEL,
                 what: "parameter vector",
-                expected: self.init.len(),
-                found: p.len(),
+                found_rows: p.len(),
+                found_cols: 1,
+                expected: format!("{}x1", self.init.len()),
             });
         }
         Ok(())
     }
 
     /// $f(p)$ and, if `grad` is given, $\nabla f(p)$.
-    pub fn evaluate(&mut self, p: &[f64], grad: Option<&mut [f64]>) -> Result<f64, GplvmError> {
+    pub fn evaluate(&mut self, p: &[f64], grad: Option<&mut [f64]>) -> Result<f64, LatentError> {
         self.check_len(p)?;
         if p.iter().any(|v| !v.is_finite()) {
             let k = p.iter().position(|v| !v.is_finite()).unwrap_or(0);
-            return Err(GplvmError::NonFinite {
+            return Err(LatentError::NonFinite {
+                model: MODEL,
                 what: "parameter vector",
                 row: k,
                 col: 0,

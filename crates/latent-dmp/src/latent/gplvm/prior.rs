@@ -54,9 +54,11 @@
 //!   2009, §III-B.1 and §IV-B.2.
 //! * GPmat `prior/gaussianPriorLogProb.m`, `prior/gaussianPriorGradient.m`.
 
-use super::GplvmError;
+use super::LatentError;
+use super::MODEL;
 use crate::Sequences;
 use crate::gp::LN_2PI;
+use crate::latent::error::invalid;
 use nalgebra::DMatrix;
 use serde::{Deserialize, Serialize};
 
@@ -140,39 +142,29 @@ impl TaskAlignment {
         })
     }
 
-    fn validate(&self, n_seq: usize) -> Result<(), GplvmError> {
+    fn validate(&self, n_seq: usize) -> Result<(), LatentError> {
         if self.values.len() != n_seq {
-            return Err(GplvmError::Shape {
+            return Err(LatentError::Shape {
+                model: MODEL,
                 what: "task values of the sequence prior (one per sequence)",
-                expected: n_seq,
-                found: self.values.len(),
+                found_rows: self.values.len(),
+                found_cols: 1,
+                expected: format!("{n_seq}x1"),
             });
         }
         if let Some(&v) = self.values.iter().find(|v| !v.is_finite()) {
-            return Err(GplvmError::InvalidParameter {
-                name: "task value",
-                value: v,
-                expected: "finite",
-            });
+            return Err(invalid(MODEL, "task value", v, "finite"));
         }
         for (name, v) in [
             ("translation_variance", self.translation_variance),
             ("slope_variance", self.slope_variance),
         ] {
             if !(v.is_finite() && v >= 0.0) {
-                return Err(GplvmError::InvalidParameter {
-                    name,
-                    value: v,
-                    expected: "finite and >= 0",
-                });
+                return Err(invalid(MODEL, name, v, "finite and >= 0"));
             }
         }
         if self.translation_variance == 0.0 {
-            return Err(GplvmError::InvalidParameter {
-                name: "translation_variance",
-                value: 0.0,
-                expected: "> 0",
-            });
+            return Err(invalid(MODEL, "translation_variance", 0.0, "> 0"));
         }
         Ok(())
     }
@@ -205,25 +197,23 @@ impl SimpleSequencePrior {
     }
 
     /// Check $\sigma^2 > 0$, the template's width and every sequence's length.
-    pub fn validate(&self, seqs: &Sequences, q: usize) -> Result<(), GplvmError> {
+    pub fn validate(&self, seqs: &Sequences, q: usize) -> Result<(), LatentError> {
         if !(self.sigma2.is_finite() && self.sigma2 > 0.0) {
-            return Err(GplvmError::InvalidParameter {
-                name: "sigma2",
-                value: self.sigma2,
-                expected: "finite and > 0",
-            });
+            return Err(invalid(MODEL, "sigma2", self.sigma2, "finite and > 0"));
         }
         let z = self.template.matrix();
         if z.ncols() != q {
-            return Err(GplvmError::Shape {
-                what: "template columns (latent dimension)",
-                expected: q,
-                found: z.ncols(),
+            return Err(LatentError::Shape {
+                model: MODEL,
+                what: "template",
+                found_rows: z.nrows(),
+                found_cols: z.ncols(),
+                expected: format!("any x {q} (the latent dimension)"),
             });
         }
         for (s, &len) in seqs.lengths().iter().enumerate() {
             if len != z.nrows() {
-                return Err(GplvmError::TemplateLength {
+                return Err(LatentError::TemplateLength {
                     sequence: s,
                     length: len,
                     template: z.nrows(),
@@ -368,29 +358,22 @@ fn unit_ramp(t: usize) -> Vec<f64> {
 }
 
 impl Template {
-    fn check(t: usize, q: usize) -> Result<(), GplvmError> {
+    fn check(t: usize, q: usize) -> Result<(), LatentError> {
         if t < 2 {
-            return Err(GplvmError::InvalidParameter {
-                name: "template length",
-                value: t as f64,
-                expected: ">= 2",
-            });
+            return Err(invalid(MODEL, "template length", t, ">= 2"));
         }
         if q == 0 {
-            return Err(GplvmError::InvalidParameter {
-                name: "latent dimension",
-                value: 0.0,
-                expected: ">= 1",
-            });
+            return Err(invalid(MODEL, "latent dimension", 0, ">= 1"));
         }
         Ok(())
     }
 
     /// A template given as data (`T × q`, finite, $T \ge 2$).
-    pub fn from_matrix(z: DMatrix<f64>) -> Result<Self, GplvmError> {
+    pub fn from_matrix(z: DMatrix<f64>) -> Result<Self, LatentError> {
         Self::check(z.nrows(), z.ncols())?;
         if let Some((row, col)) = crate::linalg::find_non_finite(&z) {
-            return Err(GplvmError::NonFinite {
+            return Err(LatentError::NonFinite {
+                model: MODEL,
                 what: "template",
                 row,
                 col,
@@ -412,7 +395,7 @@ impl Template {
     /// assert!(z.matrix().column(0).sum().abs() < 1e-12);
     /// assert!(z.matrix().column(1).iter().all(|v| *v == 0.0));
     /// ```
-    pub fn line(t: usize, q: usize) -> Result<Self, GplvmError> {
+    pub fn line(t: usize, q: usize) -> Result<Self, LatentError> {
         Self::check(t, q)?;
         let r = unit_ramp(t);
         Ok(Self(DMatrix::from_fn(t, q, |i, j| {
@@ -431,14 +414,10 @@ impl Template {
     /// // ends on the chord, middle point bulges out
     /// assert!(m[(0, 1)].abs() < 1e-12 && m[(32, 1)].abs() < 1e-12 && m[(16, 1)] > 0.1);
     /// ```
-    pub fn arc(t: usize, q: usize, curvature: f64) -> Result<Self, GplvmError> {
+    pub fn arc(t: usize, q: usize, curvature: f64) -> Result<Self, LatentError> {
         Self::check(t, q)?;
         if !curvature.is_finite() {
-            return Err(GplvmError::InvalidParameter {
-                name: "curvature",
-                value: curvature,
-                expected: "finite",
-            });
+            return Err(invalid(MODEL, "curvature", curvature, "finite"));
         }
         let r = unit_ramp(t);
         if curvature == 0.0 {
@@ -459,14 +438,10 @@ impl Template {
 
     /// An S-curve: dimension 1 as [`Template::line`], dimension 2
     /// $A \sin(\pi z_{i1}/z_{T1})$ (one full sine period over the movement).
-    pub fn s_curve(t: usize, q: usize, amplitude: f64) -> Result<Self, GplvmError> {
+    pub fn s_curve(t: usize, q: usize, amplitude: f64) -> Result<Self, LatentError> {
         Self::check(t, q)?;
         if !amplitude.is_finite() {
-            return Err(GplvmError::InvalidParameter {
-                name: "amplitude",
-                value: amplitude,
-                expected: "finite",
-            });
+            return Err(invalid(MODEL, "amplitude", amplitude, "finite"));
         }
         let r = unit_ramp(t);
         let half = r[t - 1];
@@ -480,18 +455,20 @@ impl Template {
     /// The mean over sequences of initial latent points `x0` (stacked like `seqs`, all
     /// sequences of equal length): $\bar z_i = \frac1S\sum_s z_{s,i}$ — the paper's choice
     /// when `x0` is the lines initialisation.
-    pub fn mean_of(x0: &DMatrix<f64>, seqs: &Sequences) -> Result<Self, GplvmError> {
+    pub fn mean_of(x0: &DMatrix<f64>, seqs: &Sequences) -> Result<Self, LatentError> {
         if x0.nrows() != seqs.n_points() {
-            return Err(GplvmError::Shape {
-                what: "initial latent points (rows)",
-                expected: seqs.n_points(),
-                found: x0.nrows(),
+            return Err(LatentError::Shape {
+                model: MODEL,
+                what: "initial latent points",
+                found_rows: x0.nrows(),
+                found_cols: x0.ncols(),
+                expected: format!("{} x any", seqs.n_points()),
             });
         }
         let t = seqs.lengths()[0];
         for (s, &len) in seqs.lengths().iter().enumerate() {
             if len != t {
-                return Err(GplvmError::TemplateLength {
+                return Err(LatentError::TemplateLength {
                     sequence: s,
                     length: len,
                     template: t,

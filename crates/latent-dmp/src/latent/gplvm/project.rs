@@ -22,9 +22,11 @@
 //! * GPmat `fgplvm/fgplvmOptimisePoint.m`, `fgplvmPointObjective.m`,
 //!   `fgplvmPointLogLikelihood.m`.
 
-use super::GplvmError;
+use super::LatentError;
+use super::MODEL;
 use crate::gp::{GpError, GpPosterior, LN_2PI};
 use crate::latent::ProjectionOptions;
+use crate::latent::error::optim;
 use crate::optim::Objective;
 use nalgebra::DMatrix;
 
@@ -91,17 +93,20 @@ pub(crate) fn project_poses(
     y: &DMatrix<f64>,
     gaussian_prior: bool,
     opts: &ProjectionOptions,
-) -> Result<DMatrix<f64>, GplvmError> {
+) -> Result<DMatrix<f64>, LatentError> {
     let d = posterior.output_dim();
     if y.ncols() != d {
-        return Err(GplvmError::Shape {
-            what: "poses to project (columns)",
-            expected: d,
-            found: y.ncols(),
+        return Err(LatentError::Shape {
+            model: MODEL,
+            what: "poses to project",
+            found_rows: y.nrows(),
+            found_cols: y.ncols(),
+            expected: format!("any x {d}"),
         });
     }
     if let Some((row, col)) = crate::linalg::find_non_finite(y) {
-        return Err(GplvmError::NonFinite {
+        return Err(LatentError::NonFinite {
+            model: MODEL,
             what: "poses to project",
             row,
             col,
@@ -112,7 +117,7 @@ pub(crate) fn project_poses(
         poses,
         y,
         opts,
-        |row| PointObjective::new(posterior, row, gaussian_prior).map_err(GplvmError::from),
-        GplvmError::from,
+        |row| PointObjective::new(posterior, row, gaussian_prior).map_err(LatentError::from),
+        optim(MODEL),
     )
 }

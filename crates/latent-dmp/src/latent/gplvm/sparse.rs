@@ -111,11 +111,12 @@
 //!   `gp/gpCovGrads.m`, `gp/gpPosteriorMeanVar.m`, `fgplvm/fgplvmOptions.m`,
 //!   github.com/SheffieldML/GPmat.
 
-use super::{Collapse, GplvmError, GplvmParams, LatentPrior};
+use super::{Collapse, GplvmParams, LatentPrior};
 use crate::Sequences;
 use crate::gp::{KernelParams, LN_2PI, Transform, exp_nonpositive};
+use crate::latent::error::{invalid, optim};
 use crate::latent::{
-    FitReport, LatentModel, MapWorkspace, Method, ModelError, check_latent_points, check_poses,
+    FitReport, LatentError, LatentModel, MapWorkspace, Method, check_latent_points, check_poses,
 };
 use crate::linalg::{CholeskyWorkspace, LinalgError, Op, gemm_into, syrk_lower_into};
 use crate::optim::{Objective, OptimOptions, OptimReport};
@@ -123,6 +124,9 @@ use nalgebra::{DMatrix, DVector};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
+
+/// Model name in errors.
+const SPARSE_MODEL: &str = "sparse-gplvm";
 
 /// Sparse approximation of the GP covariance.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
@@ -169,14 +173,15 @@ impl InducingInit {
     /// let km = InducingInit::KMeansPlusPlus { seed: 3 }.select(&x0, 4).unwrap();
     /// assert_eq!(km.nrows(), 4);
     /// ```
-    pub fn select(&self, x0: &DMatrix<f64>, m: usize) -> Result<DMatrix<f64>, GplvmError> {
+    pub fn select(&self, x0: &DMatrix<f64>, m: usize) -> Result<DMatrix<f64>, LatentError> {
         let (n, q) = x0.shape();
         if m == 0 || m > n {
-            return Err(GplvmError::Shape {
-                what: "inducing points (between 1 and the number of latent points)",
-                expected: n,
-                found: m,
-            });
+            return Err(invalid(
+                SPARSE_MODEL,
+                "inducing_points",
+                m,
+                format!("between 1 and {n} (the latent points)"),
+            ));
         }
         let rows: Vec<usize> = match self {
             InducingInit::EvenlySpaced => (0..m)
@@ -185,22 +190,17 @@ impl InducingInit {
             InducingInit::KMeansPlusPlus { seed } => kmeanspp_rows(x0, m, *seed),
             InducingInit::Given(xu) => {
                 if xu.shape() != (m, q) {
-                    return Err(GplvmError::Shape {
-                        what: if xu.nrows() != m {
-                            "given inducing inputs (rows = inducing_points)"
-                        } else {
-                            "given inducing inputs (columns = latent_dim)"
-                        },
-                        expected: if xu.nrows() != m { m } else { q },
-                        found: if xu.nrows() != m {
-                            xu.nrows()
-                        } else {
-                            xu.ncols()
-                        },
+                    return Err(LatentError::Shape {
+                        model: SPARSE_MODEL,
+                        what: "given inducing inputs",
+                        found_rows: xu.nrows(),
+                        found_cols: xu.ncols(),
+                        expected: format!("{m}x{q} (inducing_points x latent_dim)"),
                     });
                 }
                 if let Some((row, col)) = crate::linalg::find_non_finite(xu) {
-                    return Err(GplvmError::NonFinite {
+                    return Err(LatentError::NonFinite {
+                        model: SPARSE_MODEL,
                         what: "given inducing inputs",
                         row,
                         col,
@@ -285,36 +285,40 @@ impl Default for SparseGplvmParams {
 
 impl SparseGplvmParams {
     /// Check the parameters against the data and the initial latent points.
-    pub fn validate(&self, seqs: &Sequences, x0: &DMatrix<f64>) -> Result<(), GplvmError> {
+    pub fn validate(&self, seqs: &Sequences, x0: &DMatrix<f64>) -> Result<(), LatentError> {
         self.base.validate(seqs, x0)?;
         if self.base.back_constraint.is_some() {
-            return Err(GplvmError::InvalidParameter {
-                name: "back_constraint",
-                value: 1.0,
-                expected: "None (not available with a sparse approximation)",
-            });
+            return Err(invalid(
+                SPARSE_MODEL,
+                "back_constraint",
+                "Some(..)",
+                "None (not available with a sparse approximation)",
+            ));
         }
         if self.base.dynamics.is_some() {
-            return Err(GplvmError::InvalidParameter {
-                name: "dynamics",
-                value: 1.0,
-                expected: "None (not available with a sparse approximation)",
-            });
+            return Err(invalid(
+                SPARSE_MODEL,
+                "dynamics",
+                "Some(..)",
+                "None (not available with a sparse approximation)",
+            ));
         }
         if !(self.kuu_jitter.is_finite() && self.kuu_jitter >= 0.0) {
-            return Err(GplvmError::InvalidParameter {
-                name: "kuu_jitter",
-                value: self.kuu_jitter,
-                expected: "finite and >= 0",
-            });
+            return Err(invalid(
+                SPARSE_MODEL,
+                "kuu_jitter",
+                self.kuu_jitter,
+                "finite and >= 0",
+            ));
         }
         let n = seqs.n_points();
         if self.inducing_points == 0 || self.inducing_points > n {
-            return Err(GplvmError::Shape {
-                what: "inducing points (between 1 and the number of latent points)",
-                expected: n,
-                found: self.inducing_points,
-            });
+            return Err(invalid(
+                SPARSE_MODEL,
+                "inducing_points",
+                self.inducing_points,
+                format!("between 1 and {n} (the latent points)"),
+            ));
         }
         Ok(())
     }
@@ -344,7 +348,7 @@ impl SparseGplvmParams {
     /// let model = params.fit(&seqs, &x0).unwrap();
     /// assert_eq!(model.report().iterations, 30);
     /// ```
-    pub fn fit(&self, seqs: &Sequences, x0: &DMatrix<f64>) -> Result<SparseGplvm, GplvmError> {
+    pub fn fit(&self, seqs: &Sequences, x0: &DMatrix<f64>) -> Result<SparseGplvm, LatentError> {
         self.fit_observed(seqs, x0, &mut crate::optim::Silent)
     }
 
@@ -354,7 +358,7 @@ impl SparseGplvmParams {
         seqs: &Sequences,
         x0: &DMatrix<f64>,
         observer: &mut dyn crate::optim::Observer,
-    ) -> Result<SparseGplvm, GplvmError> {
+    ) -> Result<SparseGplvm, LatentError> {
         let mut obj = SparseObjective::new(self, seqs, x0)?;
         let p0 = obj.initial_point();
         let b = &self.base;
@@ -369,7 +373,8 @@ impl SparseGplvmParams {
                 ..OptimOptions::default()
             },
             observer,
-        )?;
+        )
+        .map_err(optim(SPARSE_MODEL))?;
         let mut g = vec![0.0; p.len()];
         obj.evaluate(&p, Some(&mut g))?;
         let (x, xu, kernel) = obj.unpack(&p)?;
@@ -467,7 +472,7 @@ impl SparseObjective {
         params: &SparseGplvmParams,
         seqs: &Sequences,
         x0: &DMatrix<f64>,
-    ) -> Result<Self, GplvmError> {
+    ) -> Result<Self, LatentError> {
         params.validate(seqs, x0)?;
         let m = params.inducing_points;
         let xu0 = params.inducing_init.select(x0, m)?;
@@ -547,7 +552,7 @@ impl SparseObjective {
     pub fn unpack(
         &self,
         p: &[f64],
-    ) -> Result<(DMatrix<f64>, DMatrix<f64>, KernelParams), GplvmError> {
+    ) -> Result<(DMatrix<f64>, DMatrix<f64>, KernelParams), LatentError> {
         self.check_len(p)?;
         let (nq, mq) = (self.n * self.q, self.m * self.q);
         Ok((
@@ -573,12 +578,14 @@ impl SparseObjective {
         self.last_error.as_ref()
     }
 
-    fn check_len(&self, p: &[f64]) -> Result<(), GplvmError> {
+    fn check_len(&self, p: &[f64]) -> Result<(), LatentError> {
         if p.len() != self.init.len() {
-            return Err(GplvmError::Shape {
+            return Err(LatentError::Shape {
+                model: SPARSE_MODEL,
                 what: "parameter vector",
-                expected: self.init.len(),
-                found: p.len(),
+                found_rows: p.len(),
+                found_cols: 1,
+                expected: format!("{}x1", self.init.len()),
             });
         }
         Ok(())
@@ -600,16 +607,17 @@ impl SparseObjective {
         (alpha, wsym)
     }
 
-    fn fail<T>(&mut self, e: LinalgError) -> Result<T, GplvmError> {
+    fn fail<T>(&mut self, e: LinalgError) -> Result<T, LatentError> {
         self.last_error = Some(e.clone());
         Err(e.into())
     }
 
     /// $f(p)$ and, if `grad` is given, $\nabla f(p)$.
-    pub fn evaluate(&mut self, p: &[f64], grad: Option<&mut [f64]>) -> Result<f64, GplvmError> {
+    pub fn evaluate(&mut self, p: &[f64], grad: Option<&mut [f64]>) -> Result<f64, LatentError> {
         self.check_len(p)?;
         if let Some(k) = p.iter().position(|v| !v.is_finite()) {
-            return Err(GplvmError::NonFinite {
+            return Err(LatentError::NonFinite {
+                model: SPARSE_MODEL,
                 what: "parameter vector",
                 row: k,
                 col: 0,
@@ -1052,16 +1060,19 @@ impl SparseGplvm {
         self.max_fit_jitter
     }
 
-    fn check_points(&self, z: &DMatrix<f64>) -> Result<(), GplvmError> {
+    fn check_points(&self, z: &DMatrix<f64>) -> Result<(), LatentError> {
         if z.ncols() != self.latent.ncols() {
-            return Err(GplvmError::Shape {
-                what: "latent points (columns)",
-                expected: self.latent.ncols(),
-                found: z.ncols(),
+            return Err(LatentError::Shape {
+                model: SPARSE_MODEL,
+                what: "latent points",
+                found_rows: z.nrows(),
+                found_cols: z.ncols(),
+                expected: format!("any x {}", self.latent.ncols()),
             });
         }
         if let Some((row, col)) = crate::linalg::find_non_finite(z) {
-            return Err(GplvmError::NonFinite {
+            return Err(LatentError::NonFinite {
+                model: SPARSE_MODEL,
                 what: "latent points",
                 row,
                 col,
@@ -1075,7 +1086,7 @@ impl SparseGplvm {
     }
 
     /// Posterior mean $k_{*u}\alpha_u + \bar y$ at latent points `z` (`P × q`), `P × D`.
-    pub fn try_map_to_data(&self, z: &DMatrix<f64>) -> Result<DMatrix<f64>, GplvmError> {
+    pub fn try_map_to_data(&self, z: &DMatrix<f64>) -> Result<DMatrix<f64>, LatentError> {
         self.check_points(z)?;
         let kzu = self.k_zu(z);
         let mut mu = crate::linalg::matmul(&kzu, Op::N, &self.alpha_u, Op::N);
@@ -1087,7 +1098,7 @@ impl SparseGplvm {
 
     /// Posterior variance $\sigma_f^2 + \sigma_b^2 + \sigma_w^2 - k_{*u}(K_{uu}^{-1} -
     /// A^{-1})k_{u*}$ at latent points `z` (the same for every output dimension).
-    pub fn try_predictive_variance(&self, z: &DMatrix<f64>) -> Result<DVector<f64>, GplvmError> {
+    pub fn try_predictive_variance(&self, z: &DMatrix<f64>) -> Result<DVector<f64>, LatentError> {
         self.check_points(z)?;
         let kzu = self.k_zu(z);
         let kw = crate::linalg::matmul(&kzu, Op::N, &self.var_w, Op::N);
@@ -1102,7 +1113,7 @@ impl SparseGplvm {
     /// $\sigma^2(x) = k(x, x) - k_{xu}(K_{uu}^{-1} - A^{-1})k_{ux}$ — the same values as
     /// [`SparseGplvm::try_map_to_data`] and [`SparseGplvm::try_predictive_variance`], with the
     /// posterior's point likelihood and its gradient.
-    pub fn posterior(&self) -> Result<crate::gp::GpPosterior, GplvmError> {
+    pub fn posterior(&self) -> Result<crate::gp::GpPosterior, LatentError> {
         Ok(crate::gp::GpPosterior::from_parts(
             self.inducing.clone(),
             self.kernel,
@@ -1121,7 +1132,7 @@ impl SparseGplvm {
     /// $K_{uu}^{-1} - A^{-1}$ in place of the training inputs, $\alpha$ and $K^{-1}$.
     ///
     /// # Errors
-    /// [`GplvmError::Shape`] if `y` does not have $D$ columns, [`GplvmError::NonFinite`] for
+    /// [`LatentError::Shape`] if `y` does not have $D$ columns, [`LatentError::NonFinite`] for
     /// a NaN or infinite entry, an optimiser error for unusable `opts`.
     ///
     /// # Example
@@ -1150,7 +1161,7 @@ impl SparseGplvm {
         &self,
         y: &DMatrix<f64>,
         opts: &crate::latent::ProjectionOptions,
-    ) -> Result<DMatrix<f64>, GplvmError> {
+    ) -> Result<DMatrix<f64>, LatentError> {
         let posterior = self.posterior()?;
         let recon = self.try_map_to_data(&self.latent)?;
         let gaussian = matches!(self.params.base.prior, LatentPrior::Gaussian);
@@ -1182,7 +1193,7 @@ impl LatentModel for SparseGplvm {
         z: &DMatrix<f64>,
         out: &mut DMatrix<f64>,
         work: &mut MapWorkspace,
-    ) -> Result<(), ModelError> {
+    ) -> Result<(), LatentError> {
         check_latent_points(self, z)?;
         crate::gp::posterior::posterior_mean_into(
             &self.inducing,
@@ -1196,13 +1207,13 @@ impl LatentModel for SparseGplvm {
         Ok(())
     }
 
-    fn map_to_data(&self, z: &DMatrix<f64>) -> Result<DMatrix<f64>, ModelError> {
+    fn map_to_data(&self, z: &DMatrix<f64>) -> Result<DMatrix<f64>, LatentError> {
         check_latent_points(self, z)?;
-        Ok(self.try_map_to_data(z)?)
+        self.try_map_to_data(z)
     }
 
     /// Posterior variance including bias and noise.
-    fn predictive_variance(&self, z: &DMatrix<f64>) -> Result<Option<DVector<f64>>, ModelError> {
+    fn predictive_variance(&self, z: &DMatrix<f64>) -> Result<Option<DVector<f64>>, LatentError> {
         check_latent_points(self, z)?;
         Ok(Some(self.try_predictive_variance(z)?))
     }
@@ -1212,9 +1223,9 @@ impl LatentModel for SparseGplvm {
         &self,
         y: &DMatrix<f64>,
         opts: &crate::latent::ProjectionOptions,
-    ) -> Result<DMatrix<f64>, ModelError> {
+    ) -> Result<DMatrix<f64>, LatentError> {
         check_poses(self, y)?;
-        Ok(SparseGplvm::project(self, y, opts)?)
+        SparseGplvm::project(self, y, opts)
     }
 
     fn projection_kind(&self) -> &'static str {

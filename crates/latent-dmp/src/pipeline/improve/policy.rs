@@ -7,7 +7,7 @@ use serde::{Deserialize, Serialize};
 
 use super::ImproveError;
 use crate::dmp::{Modulation, Trajectory, WeightResponse};
-use crate::latent::error::ModelError;
+use crate::latent::error::LatentError;
 use crate::latent::{LatentModel, MapWorkspace};
 use crate::pipeline::{LatentDmpModel, PipelineError};
 
@@ -120,7 +120,7 @@ impl Rollout<'_> {
     ///
     /// # Errors
     /// Those of [`LatentModel::predictive_variance`].
-    pub fn predictive_variance(&self) -> Result<Option<DVector<f64>>, ModelError> {
+    pub fn predictive_variance(&self) -> Result<Option<DVector<f64>>, LatentError> {
         self.model.predictive_variance(self.latent)
     }
 
