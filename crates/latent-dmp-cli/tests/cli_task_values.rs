@@ -456,3 +456,56 @@ fn arm_demonstrations_with_the_flange_task_function() {
     ]);
     assert!(err.contains("unknown task function 'elbow'"), "{err}");
 }
+
+/// `--hand R` picks the right hand of the peak-wrist-height task function, measured in the
+/// fit or named with `--task-function`: the model's task values are the right wrist's peak
+/// heights, and its task map keeps the hand; `--hand X` is refused.
+#[test]
+fn the_hand_flag_is_the_peak_wrist_height_parameter() {
+    use latent_dmp::data::punches::Hand;
+    use latent_dmp::pipeline::{DemoSource, LoadOptions, TaskFunction, load_demonstrations};
+    let segments = ["3343:3411", "2590:2681", "2055:2149"];
+    let src = DemoSource::Amc {
+        asf: Some(common::data().join("cmu/13.asf")),
+        amc: common::data().join("cmu/13_17.amc"),
+        segments: segments.iter().map(|w| w.parse().unwrap()).collect(),
+    };
+    let opts = LoadOptions {
+        frames: Some(33),
+        ..LoadOptions::default()
+    };
+    let right = load_demonstrations(&src, &opts, None)
+        .unwrap()
+        .with_task_function(TaskFunction::PeakWristHeight { hand: Hand::R })
+        .unwrap()
+        .task_values
+        .unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    for named in [false, true] {
+        let model = dir.path().join(format!("right-{named}.json"));
+        let mut args: Vec<String> = vec!["fit".into()];
+        args.extend(common::mocap_args(&segments));
+        args.extend(["--frames", "33", "--method", "pca", "--hand", "R"].map(String::from));
+        if named {
+            args.extend(["--task-function", "peak-wrist-height"].map(String::from));
+        }
+        args.extend(["--out".into(), s(&model).into()]);
+        run(&args.iter().map(String::as_str).collect::<Vec<_>>());
+        let v: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(&model).unwrap()).unwrap();
+        assert_eq!(
+            v["task"]["function"],
+            serde_json::json!({"peak-wrist-height": {"hand": "R"}})
+        );
+        for (k, h) in right.iter().enumerate() {
+            let got = v["demos"][k]["task_value"].as_f64().unwrap();
+            assert!((got - h.scalar().unwrap()).abs() < 1e-12, "{named} {k}: {got} vs {h:?}");
+        }
+    }
+    let mut args: Vec<String> = vec!["fit".into()];
+    args.extend(common::mocap_args(&segments));
+    let out = dir.path().join("x.json");
+    args.extend(["--hand".into(), "X".into(), "--out".into(), s(&out).into()]);
+    let e = fails(&args.iter().map(String::as_str).collect::<Vec<_>>());
+    assert!(e.contains("unknown hand 'X'; expected L or R"), "{e}");
+}

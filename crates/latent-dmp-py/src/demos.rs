@@ -169,13 +169,7 @@ impl PyDemonstrations {
 }
 
 fn parse_hand(hand: &str) -> PyResult<Hand> {
-    match hand {
-        "L" | "l" | "left" => Ok(Hand::L),
-        "R" | "r" | "right" => Ok(Hand::R),
-        other => Err(value_error(format!(
-            "unknown hand '{other}'; expected L or R"
-        ))),
-    }
+    hand.parse().map_err(value_error)
 }
 
 /// Segments as `(start, end)` pairs or `"start:end"` strings.
@@ -186,18 +180,11 @@ fn parse_segments(segments: Option<&Bound<'_, PyAny>>) -> PyResult<Vec<FrameWind
     let mut out = Vec::new();
     for item in segments.try_iter()? {
         let item = item?;
-        let (a, b) = if let Ok(s) = item.extract::<String>() {
-            let bad = || {
-                value_error(format!(
-                    "invalid segment '{s}': expected START:END with frame numbers START ≤ END"
-                ))
-            };
-            let (a, b) = s.split_once(':').ok_or_else(bad)?;
-            (
-                a.trim().parse::<usize>().map_err(|_| bad())?,
-                b.trim().parse::<usize>().map_err(|_| bad())?,
-            )
-        } else {
+        if let Ok(s) = item.extract::<String>() {
+            out.push(s.parse::<FrameWindow>().map_err(value_error)?);
+            continue;
+        }
+        let (a, b) = {
             let (a, b): (i64, i64) = item.extract().map_err(|_| {
                 value_error(format!(
                     "invalid segment {item}: expected a pair (start, end) of frame numbers"
@@ -218,12 +205,14 @@ fn parse_segments(segments: Option<&Bound<'_, PyAny>>) -> PyResult<Vec<FrameWind
 fn load(
     py: Python<'_>,
     src: DemoSource,
-    opts: LoadOptions,
+    (opts, hand): (LoadOptions, Hand),
     inputs: String,
 ) -> PyResult<(PyDemonstrations, Vec<String>)> {
-    let d = py
+    let mut d = py
         .detach(|| pipeline::load_demonstrations(&src, &opts, None))
         .map_err(py_err)?;
+    // the hand is the peak-wrist-height task function's
+    d.task_function = d.task_function.map(|f| f.for_hand(hand));
     let names = d.channel_names.clone();
     Ok((
         PyDemonstrations {
@@ -239,13 +228,8 @@ fn options(
     frames: Option<usize>,
     fps: Option<f64>,
     hand: &str,
-) -> PyResult<LoadOptions> {
-    Ok(LoadOptions {
-        every,
-        frames,
-        fps,
-        hand: parse_hand(hand)?,
-    })
+) -> PyResult<(LoadOptions, Hand)> {
+    Ok((LoadOptions { every, frames, fps }, parse_hand(hand)?))
 }
 
 /// Segments of an ASF/AMC recording as demonstrations, as ``latent-dmp fit --asf --amc``

@@ -123,8 +123,10 @@ fn fit(
             d = d.with_task_values(values).map_err(py_err)?;
         }
         (None, Some(f)) => {
+            // the peak wrist height of the hand the demonstrations were read with
             let f: TaskFunction = f.parse().map_err(value_error)?;
-            d = d.with_task_function(f).map_err(py_err)?;
+            let hand = d.task_hand();
+            d = d.with_task_function(f.for_hand(hand)).map_err(py_err)?;
         }
         (None, None) => {}
     }

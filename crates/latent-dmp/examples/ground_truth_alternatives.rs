@@ -84,13 +84,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let d = &set.demos;
         let n = d.demos.len();
         let all: Vec<DMatrix<f64>> = (0..n).map(|s| d.seqs.sequence(s)).collect();
-        let own_landmarks = extension_landmarks(&d.body, d.hand, &all)?;
+        let own_landmarks = extension_landmarks(&d.body, d.task_hand(), &all)?;
         println!(
             "{} (n = {n}): task value (m), landmark of full extension",
             set.name
         );
         for (k, y) in all.iter().enumerate() {
-            let h = peak_height(&d.body.hand_vectors(y, d.hand)?);
+            let h = peak_height(&d.body.hand_vectors(y, d.task_hand())?);
             println!(
                 "  {:<12} {h:>7.3} {:>6.3}",
                 d.demos[k].label, own_landmarks[k]
@@ -100,16 +100,22 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         for k in 0..n {
             let keep: Vec<usize> = (0..n).filter(|&i| i != k).collect();
             let train = subset(d, &keep)?;
-            let judge = Judge::new(&train.body, train.hand, train.seqs.y(), all[k].clone())?;
+            let judge = Judge::new(
+                &train.body,
+                train.task_hand(),
+                train.seqs.y(),
+                all[k].clone(),
+            )?;
             let h = judge.task_value;
             let seqs: Vec<DMatrix<f64>> = keep.iter().map(|&i| all[i].clone()).collect();
-            let task = |y: &DMatrix<f64>| Ok(peak_height(&train.body.hand_vectors(y, train.hand)?));
+            let task =
+                |y: &DMatrix<f64>| Ok(peak_height(&train.body.hand_vectors(y, train.task_hand())?));
             let values: Vec<f64> = seqs
                 .iter()
                 .map(&task)
                 .collect::<Result<_, PipelineError>>()?;
             let bandwidth = relative_bandwidth(&values, kappa);
-            let landmarks = extension_landmarks(&train.body, train.hand, &seqs)?;
+            let landmarks = extension_landmarks(&train.body, train.task_hand(), &seqs)?;
             let (reg, target) = register(&seqs, &landmarks)?;
             let mut push = |name: String, y: &DMatrix<f64>| -> Result<(), PipelineError> {
                 res.entry(name).or_default().push(judge.score(y)?);
@@ -185,7 +191,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                     m.dmp = modulation::learn(&m.provenance.dmp, zs)?;
                     members.push(m.generate(&request, 33)?.joints);
                 }
-                let member_landmarks = extension_landmarks(&train.body, train.hand, &members)?;
+                let member_landmarks =
+                    extension_landmarks(&train.body, train.task_hand(), &members)?;
                 let (members, _) = register(&members, &member_landmarks)?;
                 push(
                     name("average of one DMP per sequence"),

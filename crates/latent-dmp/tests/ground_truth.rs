@@ -39,7 +39,7 @@ fn both_sets_are_loaded_with_their_hands() {
     assert_eq!(s.len(), 2);
     assert_eq!((s[0].demos.demos.len(), s[1].demos.demos.len()), (7, 9));
     assert_eq!(s[0].demos.seqs.lengths(), &[33; 7]);
-    assert_ne!(s[0].demos.hand, s[1].demos.hand);
+    assert_ne!(s[0].demos.task_hand(), s[1].demos.task_hand());
 }
 
 #[test]
@@ -325,12 +325,13 @@ fn baselines_reproduce_a_training_movement_asked_for_at_its_own_task_value() {
     let train = subset(&set.demos, &[0, 1, 2, 3]).unwrap();
     for k in [0, 1, 3] {
         let real = train.seqs.sequence(k);
-        let judge = Judge::new(&train.body, train.hand, train.seqs.y(), real.clone()).unwrap();
+        let judge =
+            Judge::new(&train.body, train.task_hand(), train.seqs.y(), real.clone()).unwrap();
         let values: Vec<f64> = (0..4)
             .map(|s| {
                 train
                     .body
-                    .peak_hand_height(&train.seqs.sequence(s), train.hand)
+                    .peak_hand_height(&train.seqs.sequence(s), train.task_hand())
                     .unwrap()
             })
             .collect();
@@ -388,13 +389,19 @@ fn calibrated_task_requests_reach_the_requested_value() {
     for i in 0..=8 {
         let h = lo + (hi - lo) * i as f64 / 8.0;
         let g = model.generate(&Request::task(h), 33).unwrap();
-        let got = model.body.peak_hand_height(&g.joints, model.hand).unwrap();
+        let got = model
+            .body
+            .peak_hand_height(&g.joints, model.task_hand())
+            .unwrap();
         assert!(
             (got - h).abs() < 1e-4,
             "h {h}: calibrated movement peaks at {got}"
         );
         let g = interpolated.generate(&Request::task(h), 33).unwrap();
-        let got = model.body.peak_hand_height(&g.joints, model.hand).unwrap();
+        let got = model
+            .body
+            .peak_hand_height(&g.joints, model.task_hand())
+            .unwrap();
         worst_interpolated = worst_interpolated.max((got - h).abs());
     }
     // the uncalibrated map misses (the DMP learned on one punch, modulated to others)
@@ -415,7 +422,7 @@ fn real_reference_of_offset_movements_has_the_known_answer_and_obeys_the_decompo
     let real = set.demos.seqs.sequence(0);
     let d = real.ncols();
     let norm = DMatrix::from_fn(2, d, |i, _| 2.0 * i as f64);
-    let judge = Judge::new(&set.demos.body, set.demos.hand, &norm, real.clone()).unwrap();
+    let judge = Judge::new(&set.demos.body, set.demos.task_hand(), &norm, real.clone()).unwrap();
     let a = [0.1, 0.2, 0.6];
     let moves: Vec<DMatrix<f64>> = a.iter().map(|&x| real.add_scalar(x)).collect();
     let r = real_reference(&moves, &judge).unwrap();
@@ -443,12 +450,13 @@ fn real_reference_of_offset_movements_has_the_known_answer_and_obeys_the_decompo
         let keep: Vec<usize> = (0..n).filter(|&i| i != k).collect();
         let train = subset(&set.demos, &keep).unwrap();
         let real = set.demos.seqs.sequence(k);
-        let judge = Judge::new(&train.body, train.hand, train.seqs.y(), real.clone()).unwrap();
+        let judge =
+            Judge::new(&train.body, train.task_hand(), train.seqs.y(), real.clone()).unwrap();
         let values: Vec<f64> = (0..train.seqs.n_seq())
             .map(|s| {
                 train
                     .body
-                    .peak_hand_height(&train.seqs.sequence(s), train.hand)
+                    .peak_hand_height(&train.seqs.sequence(s), train.task_hand())
                     .unwrap()
             })
             .collect();

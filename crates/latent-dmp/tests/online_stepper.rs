@@ -681,7 +681,7 @@ fn the_stepper_owns_its_data() {
 /// 15.6°), resampled to 33 poses, right hand.
 fn right_cross_model(iterations: usize) -> LatentDmpModel {
     use latent_dmp::data::punches::Hand;
-    use latent_dmp::pipeline::{DemoSource, LoadOptions, load_demonstrations};
+    use latent_dmp::pipeline::{DemoSource, LoadOptions, TaskFunction, load_demonstrations};
     let d = common::repo_data_dir();
     let set = latent_dmp::data::load_punch_set(d.join("punches.json")).unwrap();
     let src = DemoSource::Amc {
@@ -691,10 +691,10 @@ fn right_cross_model(iterations: usize) -> LatentDmpModel {
     };
     let opts = LoadOptions {
         frames: Some(33),
-        hand: Hand::R,
         ..LoadOptions::default()
     };
-    let demos = load_demonstrations(&src, &opts, None).unwrap();
+    let mut demos = load_demonstrations(&src, &opts, None).unwrap();
+    demos.task_function = Some(TaskFunction::PeakWristHeight { hand: Hand::R });
     let (seqs, meta) = ModelMeta::from_demonstrations(demos, vec!["test".into()]);
     let spec = FitSpec {
         iterations,

@@ -3,7 +3,6 @@
 //! the trait.
 
 use latent_dmp::Sequences;
-use latent_dmp::data::punches::Hand;
 use latent_dmp::latent::{
     LatentModel, MapWorkspace, ModelError, ProjectionOptions, check_latent_points, check_poses,
 };
@@ -133,7 +132,6 @@ fn a_custom_latent_model_runs_through_fit_generate_and_evaluate() {
     let new = Demonstrations {
         channel_names: model.channel_names.clone(),
         body: Body::None,
-        hand: Hand::L,
         demos: vec![DemoMeta {
             label: "new".into(),
             source: String::new(),

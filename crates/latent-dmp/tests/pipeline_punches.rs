@@ -8,7 +8,7 @@ use latent_dmp::latent::LatentModel;
 use latent_dmp::latent::fit::FitSpec;
 use latent_dmp::pipeline::{
     DemoSource, Demonstrations, EvaluateOptions, Generator, LatentDmpModel, LoadOptions, ModelMeta,
-    PipelineError, Request, RequestParts, TASK_TOLERANCE, Target, TaskMode, evaluate,
+    PipelineError, Request, RequestParts, TASK_TOLERANCE, Target, TaskFunction, TaskMode, evaluate,
     load_demonstrations,
 };
 use std::path::PathBuf;
@@ -206,6 +206,57 @@ fn json_round_trip_and_format_version() {
     crate::common::assert_err_contains(
         LatentDmpModel::from_json("{", "y.json"),
         "not a JSON model file",
+    );
+}
+
+/// Model files written when the punching hand was a top-level field (`"hand": "L"`, the task
+/// map's function absent, or `"peak-wrist-height"` by name) load with the hand in the task
+/// function; new files keep it there.
+#[test]
+fn old_model_files_fold_their_hand_into_the_task_function() {
+    let m = model();
+    let pwh = |hand| Some(TaskFunction::PeakWristHeight { hand });
+    assert_eq!(m.measured_task_function(), pwh(Hand::L));
+    let text = m.to_json().unwrap();
+    let v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    assert!(v.get("hand").is_none());
+    assert_eq!(
+        v["task"]["function"],
+        serde_json::json!({"peak-wrist-height": {"hand": "L"}})
+    );
+    assert_eq!(
+        LatentDmpModel::from_json(&text, "new.json")
+            .unwrap()
+            .measured_task_function(),
+        pwh(Hand::L)
+    );
+    for (hand, function) in [
+        ("L", None),
+        ("R", None),
+        ("R", Some(serde_json::json!("peak-wrist-height"))),
+    ] {
+        let mut old = v.clone();
+        old["hand"] = serde_json::json!(hand);
+        let task = old["task"].as_object_mut().unwrap();
+        task.remove("function");
+        if let Some(f) = function {
+            task.insert("function".into(), f);
+        }
+        let back = LatentDmpModel::from_json(&old.to_string(), "old.json").unwrap();
+        let hand: Hand = hand.parse().unwrap();
+        assert_eq!(back.measured_task_function(), pwh(hand));
+        assert_eq!(back.task_hand(), hand);
+        let req = Request::interpolate(0, 2, 0.3);
+        assert_eq!(
+            m.generate(&req, 33).unwrap().joints,
+            back.generate(&req, 33).unwrap().joints
+        );
+    }
+    let mut bad = v.clone();
+    bad["hand"] = serde_json::json!("X");
+    crate::common::assert_err_contains(
+        LatentDmpModel::from_json(&bad.to_string(), "bad.json"),
+        "hand = \"X\"",
     );
 }
 
@@ -439,7 +490,7 @@ fn extrapolated_task_values_are_met_or_refused_with_the_reachable_range() {
         match m.generate(&req, 33) {
             Ok(g) => {
                 let got = g.task_value.as_ref().unwrap().scalar().unwrap();
-                let measured = m.body.peak_hand_height(&g.joints, m.hand).unwrap();
+                let measured = m.body.peak_hand_height(&g.joints, m.task_hand()).unwrap();
                 assert_eq!(
                     got, measured,
                     "h = {h}: the reported value is the measured one"

@@ -128,6 +128,7 @@ fn bad_inputs_are_typed_errors() {
 
 use crate::common;
 
+use latent_dmp::data::punches::Hand;
 use latent_dmp::experiments::ground_truth::load_sets;
 use latent_dmp::latent::Method;
 use latent_dmp::latent::fit::FitSpec;
@@ -145,7 +146,7 @@ fn registered_punches_reach_full_extension_together_and_the_fit_records_it() {
         .unwrap()
         .remove(0)
         .demos;
-    let before = extension_landmarks(&raw.body, raw.hand, &sequences(&raw)).unwrap();
+    let before = extension_landmarks(&raw.body, raw.task_hand(), &sequences(&raw)).unwrap();
     let spread = |l: &[f64]| {
         l.iter().copied().fold(f64::NEG_INFINITY, f64::max)
             - l.iter().copied().fold(f64::INFINITY, f64::min)
@@ -154,12 +155,12 @@ fn registered_punches_reach_full_extension_together_and_the_fit_records_it() {
     assert!(spread(&before) > 2.0 * frame, "{before:?}");
     let reg = raw
         .clone()
-        .with_task_function(TaskFunction::PeakWristHeight)
+        .with_task_function(TaskFunction::PeakWristHeight { hand: Hand::L })
         .unwrap()
         .registered(Registration::Extension)
         .unwrap();
     assert_eq!(reg.registration, Registration::Extension);
-    let after = extension_landmarks(&reg.body, reg.hand, &sequences(&reg)).unwrap();
+    let after = extension_landmarks(&reg.body, reg.task_hand(), &sequences(&reg)).unwrap();
     let mean = before.iter().sum::<f64>() / before.len() as f64;
     for l in &after {
         assert!((l - mean).abs() < frame, "{after:?} against {mean}");
@@ -168,7 +169,7 @@ fn registered_punches_reach_full_extension_together_and_the_fit_records_it() {
     for (s, v) in reg.task_values.as_ref().unwrap().iter().enumerate() {
         let want = reg
             .body
-            .peak_hand_height(&reg.seqs.sequence(s), reg.hand)
+            .peak_hand_height(&reg.seqs.sequence(s), reg.task_hand())
             .unwrap();
         assert_eq!(v.scalar(), Some(want));
     }

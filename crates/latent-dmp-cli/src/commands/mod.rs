@@ -151,14 +151,17 @@ impl DemoArgs {
     ) -> Result<Demonstrations> {
         let source = self.source(asf_optional)?;
         let opts = self.options()?;
+        let hand = self.hand()?;
         let tasks = self.task_values()?;
         let function: Option<TaskFunction> = self
             .task_function
             .as_deref()
-            .map(str::parse)
+            .map(str::parse::<TaskFunction>)
             .transpose()
-            .map_err(anyhow::Error::msg)?;
+            .map_err(anyhow::Error::msg)?
+            .map(|f| f.for_hand(hand));
         let mut demos = load_demonstrations(&source, &opts, like)?;
+        demos.task_function = demos.task_function.map(|f| f.for_hand(hand));
         if let Some(f) = function {
             demos = demos
                 .with_task_function(f)
@@ -179,29 +182,23 @@ impl DemoArgs {
 
     /// Loading options.
     pub fn options(&self) -> Result<LoadOptions> {
-        let hand = match self.hand.as_str() {
-            "L" | "l" | "left" => Hand::L,
-            "R" | "r" | "right" => Hand::R,
-            other => bail!("unknown hand '{other}'; expected L or R"),
-        };
+        self.hand()?;
         Ok(LoadOptions {
             every: self.every,
             frames: self.frames,
             fps: self.fps,
-            hand,
         })
+    }
+
+    /// The punching hand of `--hand`: the hand of the peak-wrist-height task function.
+    pub fn hand(&self) -> Result<Hand> {
+        self.hand.parse().map_err(anyhow::Error::msg)
     }
 }
 
 /// `START:END` as a frame window.
 pub fn parse_segment(s: &str) -> Result<FrameWindow> {
-    let bad = || {
-        anyhow::anyhow!("invalid segment '{s}': expected START:END with frame numbers START ≤ END")
-    };
-    let (a, b) = s.split_once(':').ok_or_else(bad)?;
-    let a: usize = a.trim().parse().map_err(|_| bad())?;
-    let b: usize = b.trim().parse().map_err(|_| bad())?;
-    FrameWindow::new(a, b).map_err(|_| bad())
+    s.parse().map_err(anyhow::Error::msg)
 }
 
 /// An error naming `p` unless it is an existing file.

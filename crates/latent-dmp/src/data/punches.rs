@@ -65,6 +65,26 @@ impl Hand {
     }
 }
 
+/// `L`/`l`/`left` or `R`/`r`/`right`, as the command line's `--hand` and the Python
+/// readers' `hand=` give it.
+///
+/// ```
+/// use latent_dmp::data::punches::Hand;
+/// assert_eq!("right".parse::<Hand>(), Ok(Hand::R));
+/// assert_eq!("X".parse::<Hand>().unwrap_err(), "unknown hand 'X'; expected L or R");
+/// ```
+impl std::str::FromStr for Hand {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "L" | "l" | "left" => Ok(Hand::L),
+            "R" | "r" | "right" => Ok(Hand::R),
+            other => Err(format!("unknown hand '{other}'; expected L or R")),
+        }
+    }
+}
+
 /// One punch of a trial.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Punch {

@@ -51,6 +51,29 @@ impl FrameWindow {
     }
 }
 
+/// `START:END` (frame numbers, `START ≤ END`, spaces around either allowed), as the
+/// command line's `--segment` and the Python readers' string segments give it.
+///
+/// ```
+/// use latent_dmp::data::FrameWindow;
+/// let w: FrameWindow = "2578: 2647".parse().unwrap();
+/// assert_eq!((w.start, w.end), (2578, 2647));
+/// let e = "50:20".parse::<FrameWindow>().unwrap_err();
+/// assert_eq!(e, "invalid segment '50:20': expected START:END with frame numbers START ≤ END");
+/// ```
+impl std::str::FromStr for FrameWindow {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Self, String> {
+        let bad =
+            || format!("invalid segment '{s}': expected START:END with frame numbers START ≤ END");
+        let (a, b) = s.split_once(':').ok_or_else(bad)?;
+        let a: usize = a.trim().parse().map_err(|_| bad())?;
+        let b: usize = b.trim().parse().map_err(|_| bad())?;
+        FrameWindow::new(a, b).map_err(|_| bad())
+    }
+}
+
 impl Motion {
     /// The frames `start..=end` (AMC frame numbers).
     ///

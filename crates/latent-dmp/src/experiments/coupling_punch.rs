@@ -257,7 +257,7 @@ fn task_of(model: &LatentDmpModel, q: &DMatrix<f64>) -> Result<f64, ExperimentEr
     let f = model
         .measured_task_function()
         .ok_or_else(|| ExperimentError::Config("the punch model measures no task".into()))?;
-    Ok(f.evaluate(&model.body, model.hand, q)?.as_slice()[0])
+    Ok(f.evaluate(&model.body, q)?.as_slice()[0])
 }
 
 /// Run the punch scenes (see the [module docs](self)) on the SS-GPLVM punch model `latent`

@@ -143,7 +143,7 @@ use crate::pipeline::baselines::{
 use crate::pipeline::registration::{Registration, extension_landmarks, register};
 use crate::pipeline::{
     DemoSource, Demonstrations, DmpSource, EvaluateOptions, LatentDmpModel, LoadOptions, ModelMeta,
-    Request, TaskMap, TaskMode, evaluate, load_demonstrations,
+    Request, TaskFunction, TaskMap, TaskMode, evaluate, load_demonstrations,
 };
 use crate::sequences::Sequences;
 use nalgebra::{DMatrix, Vector3};
@@ -199,9 +199,9 @@ pub fn load_sets(
             every,
             frames: Some(frames),
             fps: Some(set.fps),
-            hand,
         };
         let mut demos = load_demonstrations(&src, &opts, None)?;
+        demos.task_function = Some(TaskFunction::PeakWristHeight { hand });
         for (m, p) in demos.demos.iter_mut().zip(&punches) {
             m.label = p.label.clone();
         }
@@ -222,7 +222,6 @@ pub fn subset(d: &Demonstrations, keep: &[usize]) -> Result<Demonstrations, Expe
         body: d.body.clone(),
         channel_names: d.channel_names.clone(),
         demos: keep.iter().map(|&i| d.demos[i].clone()).collect(),
-        hand: d.hand,
         task_values: d
             .task_values
             .as_ref()
@@ -426,14 +425,13 @@ fn baselines_of(
     held_out: usize,
 ) -> Result<Fold, ExperimentError> {
     let (train, real) = fold_of(sets, set, held_out)?;
-    let judge = Judge::new(&train.body, train.hand, train.seqs.y(), real)?;
+    let judge = Judge::new(&train.body, train.task_hand(), train.seqs.y(), real)?;
     let values: Vec<f64> = (0..train.seqs.n_seq())
         .map(|s| {
-            Ok(peak_height(
-                &train
-                    .body
-                    .hand_vectors(&train.seqs.sequence(s), train.hand)?,
-            ))
+            Ok(peak_height(&train.body.hand_vectors(
+                &train.seqs.sequence(s),
+                train.task_hand(),
+            )?))
         })
         .collect::<Result<_, ExperimentError>>()?;
     let lo = values.iter().copied().fold(f64::INFINITY, f64::min);
@@ -444,9 +442,9 @@ fn baselines_of(
         .map(|s| train.seqs.sequence(s))
         .collect();
     let real = real_reference(&seqs, &judge)?;
-    let landmarks = extension_landmarks(&train.body, train.hand, &seqs)?;
+    let landmarks = extension_landmarks(&train.body, train.task_hand(), &seqs)?;
     let (registered, _) = register(&seqs, &landmarks)?;
-    let task = |y: &DMatrix<f64>| Ok(peak_height(&train.body.hand_vectors(y, train.hand)?));
+    let task = |y: &DMatrix<f64>| Ok(peak_height(&train.body.hand_vectors(y, train.task_hand())?));
     let sensitivity = BANDWIDTH_GRID
         .iter()
         .map(|&kappa| {
@@ -483,7 +481,7 @@ fn model_of(
 ) -> Result<ModelResult, ExperimentError> {
     let (train, real) = fold_of(sets, fold.set, fold.held_out)?;
     let body = &sets[fold.set].demos.body;
-    let judge = Judge::new(body, train.hand, train.seqs.y(), real.clone())?;
+    let judge = Judge::new(body, train.task_hand(), train.seqs.y(), real.clone())?;
     let mut id = vec![
         12,
         fold.set as u64,
@@ -640,7 +638,7 @@ pub fn run(
         let body = &set.demos.body;
         let mut path_speed = Vec::with_capacity(set.demos.demos.len());
         for (k, m) in set.demos.demos.iter().enumerate() {
-            let v = body.hand_vectors(&set.demos.seqs.sequence(k), set.demos.hand)?;
+            let v = body.hand_vectors(&set.demos.seqs.sequence(k), set.demos.task_hand())?;
             let (path, speed) = path_and_speed(&v);
             path_speed.push((path, speed));
             out.movements.push(RealMovement {
@@ -758,7 +756,7 @@ pub fn run(
             continue;
         };
         let body = &set.demos.body;
-        let hand = set.demos.hand;
+        let hand = set.demos.task_hand();
         let mut paths = vec![(
             "real".to_string(),
             to_p3(&body.hand_vectors(&set.demos.seqs.sequence(k), hand)?),

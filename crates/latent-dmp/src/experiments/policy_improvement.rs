@@ -591,7 +591,7 @@ pub fn punch_target_with(
     let n = model.default_samples();
     let base = model.generate(&req, n)?;
     let dist = |q: &DMatrix<f64>| -> Result<f64, ExperimentError> {
-        let v = model.body.hand_vectors(q, model.hand)?;
+        let v = model.body.hand_vectors(q, model.task_hand())?;
         Ok(v.iter()
             .map(|v| (v - task.target).norm())
             .fold(f64::INFINITY, f64::min))

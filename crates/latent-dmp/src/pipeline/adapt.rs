@@ -411,7 +411,7 @@ pub fn generate_avoiding(
         _ => None,
     };
     g.task_value = match model.measured_task_function() {
-        Some(f) => Some(f.evaluate(&model.body, model.hand, &g.joints)?),
+        Some(f) => Some(f.evaluate(&model.body, &g.joints)?),
         None => None,
     };
     let task_reached = g.task_error().map(|e| e <= TASK_TOLERANCE);
@@ -546,7 +546,7 @@ pub(crate) fn retarget(st: &Stepper, value: &TaskValue) -> Result<Retarget, Pipe
             Err(_) => return Ok(None),
         };
         poses.row_mut(steps + 1).copy_from(&rest.row(0));
-        let got = f.evaluate(&model.body, model.hand, &poses)?;
+        let got = f.evaluate(&model.body, &poses)?;
         Ok(Some((got.as_slice().to_vec(), g)))
     };
     let (best_r, _) = if m == 1 {

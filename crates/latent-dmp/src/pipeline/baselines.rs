@@ -281,14 +281,23 @@ pub struct RealReference {
 ///
 /// # Example
 /// ```
-/// use latent_dmp::experiments::ground_truth::{load_sets, subset};
+/// use latent_dmp::data::load_punch_set;
+/// use latent_dmp::data::punches::Hand;
 /// use latent_dmp::pipeline::baselines::{Judge, real_reference};
-/// let sets = load_sets(concat!(env!("CARGO_MANIFEST_DIR"), "/../../data"), 2, 33).unwrap();
-/// let jabs = &sets[0].demos;
+/// use latent_dmp::pipeline::{DemoSource, LoadOptions, load_demonstrations};
+/// let dir = std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../../data"));
+/// let set = load_punch_set(dir.join("punches.json")).unwrap();
+/// let src = DemoSource::Amc {
+///     asf: Some(dir.join(&set.asf)),
+///     amc: dir.join(&set.amc),
+///     segments: set.training.iter().chain(&set.left_jabs).map(|p| p.window).collect(),
+/// };
+/// let opts = LoadOptions { frames: Some(33), fps: Some(set.fps), ..LoadOptions::default() };
+/// let jabs = load_demonstrations(&src, &opts, None).unwrap();
 /// // the first left jab held out, the other six as training movements
-/// let train = subset(jabs, &[1, 2, 3, 4, 5, 6]).unwrap();
+/// let train = jabs.select(&[1, 2, 3, 4, 5, 6]).unwrap();
 /// let real = jabs.seqs.sequence(0);
-/// let judge = Judge::new(&train.body, train.hand, train.seqs.y(), real.clone()).unwrap();
+/// let judge = Judge::new(&train.body, Hand::L, train.seqs.y(), real.clone()).unwrap();
 /// let moves: Vec<_> = (0..6).map(|k| train.seqs.sequence(k)).collect();
 /// let r = real_reference(&moves, &judge).unwrap();
 /// // a real punch's mean nMSE = the mean punch's nMSE + the spread

@@ -20,7 +20,6 @@
 use super::body::bvh_rotation_channels;
 use super::registration::Registration;
 use super::{Body, LatentDmpModel, PipelineError, TaskFunction, TaskValue};
-use crate::data::punches::Hand;
 use crate::data::{
     AngleUnit, DataError, FrameWindow, PoseLayout, RootOrientation, read_amc, read_asf, read_bvh,
     read_trajectory, resample, unwrap_angle,
@@ -66,8 +65,6 @@ pub struct LoadOptions {
     /// Frames per second: of AMC recordings (default 120) and of trajectory files (default
     /// 60); BVH files carry their own frame time.
     pub fps: Option<f64>,
-    /// Punching hand whose height is the task parameter (default left).
-    pub hand: Hand,
 }
 
 impl Default for LoadOptions {
@@ -76,7 +73,6 @@ impl Default for LoadOptions {
             every: 2,
             frames: None,
             fps: None,
-            hand: Hand::L,
         }
     }
 }
@@ -134,15 +130,14 @@ pub struct Demonstrations {
     pub channel_names: Vec<String>,
     /// One entry per demonstration.
     pub demos: Vec<DemoMeta>,
-    /// Punching hand.
-    pub hand: Hand,
-    /// Task parameter of every demonstration given by the caller (`None`: measured from the
-    /// body, as the peak wrist height, where the body has the hand). Used by
-    /// [`LatentDmpModel::fit_demonstrations`] for the task regression and by
+    /// Task parameter of every demonstration given by the caller or computed by
+    /// [`Demonstrations::with_task_function`] (`None`: measured by `task_function` in the
+    /// fit). Used by [`LatentDmpModel::fit_demonstrations`] for the task regression and by
     /// [`evaluate`](super::evaluate()) for the task-parameter reproduction.
     pub task_values: Option<Vec<TaskValue>>,
-    /// The task function `task_values` were computed with
-    /// ([`Demonstrations::with_task_function`]); `None` when they were given.
+    /// The task function `task_values` were computed with, or (without values) the one the
+    /// fit measures the demonstrations with ([`ModelMeta::task_function`](super::ModelMeta::task_function));
+    /// loaders set [`TaskFunction::default_for`] the body. `None` when values were given.
     pub task_function: Option<TaskFunction>,
     /// How the sequences were registered in time ([`Demonstrations::registered`]).
     pub registration: Registration,
@@ -225,14 +220,14 @@ impl Demonstrations {
         if let Some(m) = like {
             check_model_dim(m, &seqs)?;
         }
+        let body = like.map_or(Body::None, |m| m.body.clone());
         Ok(Self {
             seqs,
-            body: like.map_or(Body::None, |m| m.body.clone()),
+            task_function: TaskFunction::default_for(&body),
+            body,
             channel_names: names,
             demos,
-            hand: opts.hand,
             task_values: None,
-            task_function: None,
             registration: Registration::None,
         })
     }
@@ -298,7 +293,6 @@ impl Demonstrations {
             body: self.body.clone(),
             channel_names: self.channel_names.clone(),
             demos: indices.iter().map(|&i| self.demos[i].clone()).collect(),
-            hand: self.hand,
             task_values: self
                 .task_values
                 .as_ref()
@@ -336,11 +330,20 @@ impl Demonstrations {
 }
 
 impl Demonstrations {
+    /// The hand whose wrist the skeleton measures for these demonstrations (hand paths,
+    /// extension landmarks): that of their peak-wrist-height task function, else the left
+    /// hand.
+    pub fn task_hand(&self) -> crate::data::punches::Hand {
+        super::task::punching_hand(self.task_function)
+    }
+
     /// Set the task parameter of every demonstration to the value of the task function `f`
     /// on it (for example the LWR 4+ flange position at the end of an arm movement).
     ///
     /// # Errors
     /// The task function's (a body without the punching hand, poses of the wrong width).
+    /// The function's parameters are its own: [`TaskFunction::for_hand`] picks the hand of
+    /// the peak wrist height.
     ///
     /// # Example
     /// ```
@@ -353,7 +356,7 @@ impl Demonstrations {
     /// ```
     pub fn with_task_function(self, f: TaskFunction) -> Result<Self, PipelineError> {
         let values = (0..self.seqs.n_seq())
-            .map(|s| f.evaluate(&self.body, self.hand, &self.seqs.sequence(s)))
+            .map(|s| f.evaluate(&self.body, &self.seqs.sequence(s)))
             .collect::<Result<Vec<_>, _>>()?;
         let mut d = self.with_task_values(values)?;
         d.task_function = Some(f);
@@ -393,12 +396,13 @@ impl Demonstrations {
         let seqs: Vec<DMatrix<f64>> = (0..self.seqs.n_seq())
             .map(|s| self.seqs.sequence(s))
             .collect();
-        let Some(landmarks) = r.landmarks(&self.body, self.hand, &seqs)? else {
+        let hand = self.task_hand();
+        let Some(landmarks) = r.landmarks(&self.body, hand, &seqs)? else {
             return Ok(self);
         };
         let (warped, _) = super::registration::register(&seqs, &landmarks)?;
         self.seqs = Sequences::new(&warped)?;
-        if let Some(f) = self.task_function {
+        if let (Some(f), Some(_)) = (self.task_function, &self.task_values) {
             self = self.with_task_function(f)?;
         }
         self.registration = r;
@@ -513,208 +517,268 @@ pub fn load_demonstrations(
     like: Option<&LatentDmpModel>,
 ) -> Result<Demonstrations, PipelineError> {
     opts.validate()?;
-    let mut seqs = Vec::new();
-    let mut demos = Vec::new();
-    let (body, names) = match src {
+    let loaded = match src {
         DemoSource::Amc { asf, amc, segments } => {
-            let (skel, layout) = match (asf, like.map(|m| &m.body)) {
-                (Some(a), _) => {
-                    let skel = read_asf(a)?;
-                    let layout = match like.map(|m| &m.body) {
-                        Some(Body::Asf { layout, .. }) => layout.clone(),
-                        _ => PoseLayout::new(&skel, RootOrientation::default())?,
-                    };
-                    (skel, layout)
-                }
-                (
-                    None,
-                    Some(Body::Asf {
-                        skeleton, layout, ..
-                    }),
-                ) => (skeleton.clone(), layout.clone()),
-                (None, _) => {
-                    return Err(PipelineError::invalid(
-                        "skeleton",
-                        "none",
-                        "an ASF file for the AMC recording",
-                    ));
-                }
-            };
-            let file = amc.display().to_string();
-            let motion = read_amc(amc, &skel)?;
-            let fps = opts.fps.unwrap_or(120.0);
-            let windows: Vec<Option<FrameWindow>> = if segments.is_empty() {
-                vec![None]
-            } else {
-                segments.iter().copied().map(Some).collect()
-            };
-            for w in windows {
-                let clip = match w {
-                    Some(w) => motion
-                        .window(w.start, w.end)
-                        .map_err(|e| segment_error(&file, e))?,
-                    None => motion.clone(),
-                };
-                let n = clip.n_frames();
-                let y = layout.poses(&skel, &clip.subsample(opts.every)?)?;
-                check_length(&file, w, y.nrows())?;
-                demos.push(DemoMeta {
-                    label: label(&file, w),
-                    source: file.clone(),
-                    segment: w,
-                    recorded_frames: y.nrows(),
-                    duration: (n.max(2) - 1) as f64 / fps,
-                });
-                seqs.push(finish(y, opts.frames)?);
-            }
-            let names = layout.names.clone();
-            let base = vec![0.0; skel.n_channels()];
-            (
-                Body::Asf {
-                    skeleton: skel,
-                    layout,
-                    unit: AngleUnit::Degrees,
-                    base,
-                },
-                names,
-            )
+            let (skel, layout) = amc_skeleton(asf.as_deref(), like)?;
+            amc_segments(skel, layout, amc, segments, opts)?
         }
-        DemoSource::Bvh { bvh, segments } => {
-            let file = bvh.display().to_string();
-            let rec = read_bvh(bvh)?;
-            let (rot, names) = bvh_rotation_channels(&rec);
-            let nf = rec.n_frames();
-            if nf == 0 {
-                return Err(DataError::Invalid(format!("{file}: no frames")).into());
-            }
-            let fps = 1.0 / rec.frame_time;
-            let windows: Vec<Option<FrameWindow>> = if segments.is_empty() {
-                vec![None]
-            } else {
-                segments.iter().copied().map(Some).collect()
-            };
-            for w in windows {
-                let (a, b) = match w {
-                    Some(w) if w.start >= 1 && w.end <= nf && w.start <= w.end => {
-                        (w.start - 1, w.end - 1)
-                    }
-                    Some(w) => {
-                        return Err(PipelineError::Segment {
-                            file,
-                            start: w.start,
-                            end: w.end,
-                            first: 1,
-                            last: nf,
-                        });
-                    }
-                    None => (0, nf - 1),
-                };
-                let rows: Vec<usize> = (a..=b).step_by(opts.every).collect();
-                let mut y = DMatrix::zeros(rows.len(), rot.len());
-                for (i, &r) in rows.iter().enumerate() {
-                    let f = rec.frame(r);
-                    for (k, &c) in rot.iter().enumerate() {
-                        let v = f[c].to_radians();
-                        y[(i, k)] = if i == 0 {
-                            v
-                        } else {
-                            unwrap_angle(v, y[(i - 1, k)])
-                        };
-                    }
-                }
-                check_length(&file, w, y.nrows())?;
-                demos.push(DemoMeta {
-                    label: label(&file, w),
-                    source: file.clone(),
-                    segment: w,
-                    recorded_frames: y.nrows(),
-                    duration: (b - a).max(1) as f64 / fps,
-                });
-                seqs.push(finish(y, opts.frames)?);
-            }
-            let base = rec.frame(0).to_vec();
-            let mut hierarchy = rec;
-            hierarchy.values.clear();
-            (
-                Body::Bvh {
-                    hierarchy,
-                    rotation_channels: rot,
-                    base,
-                },
-                names,
-            )
-        }
-        DemoSource::Files(files) => {
-            if files.is_empty() {
-                return Err(PipelineError::invalid(
-                    "demonstrations",
-                    "none",
-                    "at least one file",
-                ));
-            }
-            let fps = opts.fps.unwrap_or(60.0);
-            let mut names: Option<Vec<String>> = None;
-            let mut dim = None;
-            for f in files {
-                let file = f.display().to_string();
-                let t = read_trajectory(f)?;
-                if let Some(d) = dim
-                    && t.data.ncols() != d
-                {
-                    return Err(PipelineError::Shape {
-                        what: format!("{file}: columns (those of the first demonstration)"),
-                        expected: d,
-                        found: t.data.ncols(),
-                    });
-                }
-                dim = Some(t.data.ncols());
-                if names.is_none() {
-                    names = t.names.clone();
-                }
-                check_length(&file, None, t.data.nrows())?;
-                demos.push(DemoMeta {
-                    label: label(&file, None),
-                    source: file,
-                    segment: None,
-                    recorded_frames: t.data.nrows(),
-                    duration: (t.data.nrows() - 1) as f64 / fps,
-                });
-                seqs.push(finish(t.data, opts.frames)?);
-            }
-            let d = dim.unwrap_or(0);
-            let names = names.unwrap_or_else(|| (0..d).map(|j| format!("q{j}")).collect());
-            let body = match like {
-                Some(m) => m.body.clone(),
-                None => Body::None,
-            };
-            (body, names)
-        }
+        DemoSource::Bvh { bvh, segments } => bvh_segments(bvh, segments, opts)?,
+        DemoSource::Files(files) => trajectory_files(files, opts, like)?,
     };
+    let Loaded {
+        seqs,
+        demos,
+        mut body,
+        names,
+    } = loaded;
     let seqs = Sequences::new(&seqs)?;
     if let Some(m) = like {
         check_model_dim(m, &seqs)?;
     }
-    let body = match (&body, like) {
-        (Body::Asf { .. }, _) => {
-            let mut body = body;
-            if let Body::Asf { layout, .. } = &mut body
-                && like.is_none()
-            {
-                layout.mark_constant(seqs.y(), 1e-9)?;
-            }
-            body
-        }
-        _ => body,
-    };
+    // channels that never move in these demonstrations stay at their value when poses are
+    // written (a skeleton of their own, not one reused from `like`)
+    if let Body::Asf { layout, .. } = &mut body
+        && like.is_none()
+    {
+        layout.mark_constant(seqs.y(), 1e-9)?;
+    }
     Ok(Demonstrations {
         seqs,
+        task_function: TaskFunction::default_for(&body),
         body,
         channel_names: names,
         demos,
-        hand: opts.hand,
         task_values: None,
-        task_function: None,
         registration: Registration::None,
+    })
+}
+
+/// Demonstrations read from one source, before they are stacked.
+struct Loaded {
+    seqs: Vec<DMatrix<f64>>,
+    demos: Vec<DemoMeta>,
+    body: Body,
+    names: Vec<String>,
+}
+
+/// The segments to cut: each window, or the whole recording (`None`) when none is given.
+fn windows(segments: &[FrameWindow]) -> Vec<Option<FrameWindow>> {
+    if segments.is_empty() {
+        vec![None]
+    } else {
+        segments.iter().copied().map(Some).collect()
+    }
+}
+
+/// The skeleton of an AMC recording and its pose layout: read from `asf` (with `like`'s
+/// layout when `like` has a skeleton), or `like`'s own without a file.
+fn amc_skeleton(
+    asf: Option<&std::path::Path>,
+    like: Option<&LatentDmpModel>,
+) -> Result<(crate::data::Skeleton, PoseLayout), PipelineError> {
+    match (asf, like.map(|m| &m.body)) {
+        (Some(a), like_body) => {
+            let skel = read_asf(a)?;
+            let layout = match like_body {
+                Some(Body::Asf { layout, .. }) => layout.clone(),
+                _ => PoseLayout::new(&skel, RootOrientation::default())?,
+            };
+            Ok((skel, layout))
+        }
+        (
+            None,
+            Some(Body::Asf {
+                skeleton, layout, ..
+            }),
+        ) => Ok((skeleton.clone(), layout.clone())),
+        (None, _) => Err(PipelineError::invalid(
+            "skeleton",
+            "none",
+            "an ASF file for the AMC recording",
+        )),
+    }
+}
+
+/// Segments of an AMC recording as pose vectors of `layout`.
+fn amc_segments(
+    skel: crate::data::Skeleton,
+    layout: PoseLayout,
+    amc: &std::path::Path,
+    segments: &[FrameWindow],
+    opts: &LoadOptions,
+) -> Result<Loaded, PipelineError> {
+    let file = amc.display().to_string();
+    let motion = read_amc(amc, &skel)?;
+    let fps = opts.fps.unwrap_or(120.0);
+    let mut seqs = Vec::new();
+    let mut demos = Vec::new();
+    for w in windows(segments) {
+        let clip = match w {
+            Some(w) => motion
+                .window(w.start, w.end)
+                .map_err(|e| segment_error(&file, e))?,
+            None => motion.clone(),
+        };
+        let n = clip.n_frames();
+        let y = layout.poses(&skel, &clip.subsample(opts.every)?)?;
+        check_length(&file, w, y.nrows())?;
+        demos.push(DemoMeta {
+            label: label(&file, w),
+            source: file.clone(),
+            segment: w,
+            recorded_frames: y.nrows(),
+            duration: (n.max(2) - 1) as f64 / fps,
+        });
+        seqs.push(finish(y, opts.frames)?);
+    }
+    let names = layout.names.clone();
+    let base = vec![0.0; skel.n_channels()];
+    Ok(Loaded {
+        seqs,
+        demos,
+        body: Body::Asf {
+            skeleton: skel,
+            layout,
+            unit: AngleUnit::Degrees,
+            base,
+        },
+        names,
+    })
+}
+
+/// Segments of a BVH recording: its rotation channels in radians, unwrapped along each
+/// segment.
+fn bvh_segments(
+    bvh: &std::path::Path,
+    segments: &[FrameWindow],
+    opts: &LoadOptions,
+) -> Result<Loaded, PipelineError> {
+    let file = bvh.display().to_string();
+    let rec = read_bvh(bvh)?;
+    let (rot, names) = bvh_rotation_channels(&rec);
+    let nf = rec.n_frames();
+    if nf == 0 {
+        return Err(DataError::Invalid(format!("{file}: no frames")).into());
+    }
+    let fps = 1.0 / rec.frame_time;
+    let mut seqs = Vec::new();
+    let mut demos = Vec::new();
+    for w in windows(segments) {
+        let (a, b) = match w {
+            Some(w) if w.start >= 1 && w.end <= nf && w.start <= w.end => {
+                (w.start - 1, w.end - 1)
+            }
+            Some(w) => {
+                return Err(PipelineError::Segment {
+                    file,
+                    start: w.start,
+                    end: w.end,
+                    first: 1,
+                    last: nf,
+                });
+            }
+            None => (0, nf - 1),
+        };
+        let rows: Vec<usize> = (a..=b).step_by(opts.every).collect();
+        let y = bvh_rotations(&rec, &rot, &rows);
+        check_length(&file, w, y.nrows())?;
+        demos.push(DemoMeta {
+            label: label(&file, w),
+            source: file.clone(),
+            segment: w,
+            recorded_frames: y.nrows(),
+            duration: (b - a).max(1) as f64 / fps,
+        });
+        seqs.push(finish(y, opts.frames)?);
+    }
+    let base = rec.frame(0).to_vec();
+    let mut hierarchy = rec;
+    hierarchy.values.clear();
+    Ok(Loaded {
+        seqs,
+        demos,
+        body: Body::Bvh {
+            hierarchy,
+            rotation_channels: rot,
+            base,
+        },
+        names,
+    })
+}
+
+/// The rotation channels `rot` of the BVH frames `rows`, in radians, each unwrapped against
+/// the row before.
+fn bvh_rotations(rec: &crate::data::Bvh, rot: &[usize], rows: &[usize]) -> DMatrix<f64> {
+    let mut y = DMatrix::zeros(rows.len(), rot.len());
+    for (i, &r) in rows.iter().enumerate() {
+        let f = rec.frame(r);
+        for (k, &c) in rot.iter().enumerate() {
+            let v = f[c].to_radians();
+            y[(i, k)] = if i == 0 {
+                v
+            } else {
+                unwrap_angle(v, y[(i - 1, k)])
+            };
+        }
+    }
+    y
+}
+
+/// One demonstration per trajectory file, all of one width; the body is `like`'s (or none).
+fn trajectory_files(
+    files: &[PathBuf],
+    opts: &LoadOptions,
+    like: Option<&LatentDmpModel>,
+) -> Result<Loaded, PipelineError> {
+    if files.is_empty() {
+        return Err(PipelineError::invalid(
+            "demonstrations",
+            "none",
+            "at least one file",
+        ));
+    }
+    let fps = opts.fps.unwrap_or(60.0);
+    let mut seqs = Vec::new();
+    let mut demos = Vec::new();
+    let mut names: Option<Vec<String>> = None;
+    let mut dim = None;
+    for f in files {
+        let file = f.display().to_string();
+        let t = read_trajectory(f)?;
+        if let Some(d) = dim
+            && t.data.ncols() != d
+        {
+            return Err(PipelineError::Shape {
+                what: format!("{file}: columns (those of the first demonstration)"),
+                expected: d,
+                found: t.data.ncols(),
+            });
+        }
+        dim = Some(t.data.ncols());
+        if names.is_none() {
+            names = t.names.clone();
+        }
+        check_length(&file, None, t.data.nrows())?;
+        demos.push(DemoMeta {
+            label: label(&file, None),
+            source: file,
+            segment: None,
+            recorded_frames: t.data.nrows(),
+            duration: (t.data.nrows() - 1) as f64 / fps,
+        });
+        seqs.push(finish(t.data, opts.frames)?);
+    }
+    let d = dim.unwrap_or(0);
+    let names = names.unwrap_or_else(|| (0..d).map(|j| format!("q{j}")).collect());
+    let body = match like {
+        Some(m) => m.body.clone(),
+        None => Body::None,
+    };
+    Ok(Loaded {
+        seqs,
+        demos,
+        body,
+        names,
     })
 }
 

@@ -463,156 +463,143 @@ pub fn evaluate<M: LatentModel>(
     if let Some(v) = &new.task_values {
         super::demos::check_task_values(v, new.seqs.n_seq())?;
     }
-    let joint_dmp: Dmp = modulation::learn(&model.provenance.dmp, &model.training.sequence(0))?;
-    let has_hand = model.body.has_hand(model.hand);
-    let hand = |y: &DMatrix<f64>| -> Result<Option<Vec<Vector3<f64>>>, PipelineError> {
-        if has_hand {
-            Ok(Some(model.body.hand_vectors(y, model.hand)?))
-        } else {
-            Ok(None)
-        }
+    let ctx = NewDemoContext {
+        model,
+        opts,
+        var,
+        mask,
+        joint_dmp: modulation::learn(&model.provenance.dmp, &model.training.sequence(0))?,
+        hand: HandPaths::of(model),
+        ends: template_ends(model),
     };
-    let rmse = |a: &Option<Vec<Vector3<f64>>>, b: &Option<Vec<Vector3<f64>>>| match (a, b) {
-        (Some(a), Some(b)) => hand_rmse_cm(a, b),
-        _ => None,
-    };
-    let q = model.latent_dim();
-    let ends = template_ends(model);
     for (s, meta) in new.demos.iter().enumerate() {
-        let y = new.seqs.sequence(s);
+        let given = new.task_values.as_ref().and_then(|v| v.get(s).cloned());
+        out.new
+            .push(ctx.evaluate_one(meta, &new.seqs.sequence(s), given)?);
+    }
+    Ok(out)
+}
+
+/// Wrist paths of the model's punching hand, when its body has it (hand-trajectory RMS).
+struct HandPaths<'a> {
+    body: &'a super::Body,
+    hand: Option<crate::data::punches::Hand>,
+}
+
+impl<'a> HandPaths<'a> {
+    fn of<M>(model: &'a LatentDmpModel<M>) -> Self {
+        let hand = model.task_hand();
+        Self {
+            body: &model.body,
+            hand: model.body.has_hand(hand).then_some(hand),
+        }
+    }
+
+    /// The wrist path of `y` (`None` without the hand).
+    fn path(&self, y: &DMatrix<f64>) -> Result<Option<Vec<Vector3<f64>>>, PipelineError> {
+        match self.hand {
+            Some(h) => Ok(Some(self.body.hand_vectors(y, h)?)),
+            None => Ok(None),
+        }
+    }
+
+    /// Hand-trajectory RMS (cm) of `y` against the real path `real`.
+    fn rmse(
+        &self,
+        y: &DMatrix<f64>,
+        real: &Option<Vec<Vector3<f64>>>,
+    ) -> Result<Option<f64>, PipelineError> {
+        Ok(match (self.path(y)?, real) {
+            (Some(a), Some(b)) => hand_rmse_cm(&a, b),
+            _ => None,
+        })
+    }
+}
+
+/// What every new demonstration is evaluated with.
+struct NewDemoContext<'a, M> {
+    model: &'a LatentDmpModel<M>,
+    opts: &'a EvaluateOptions,
+    var: DVector<f64>,
+    mask: Vec<bool>,
+    /// The joint-space DMP baseline, learned on the first training demonstration.
+    joint_dmp: Dmp,
+    hand: HandPaths<'a>,
+    /// Template ends of a model with a sequence template (SS-GPLVM).
+    ends: Option<(Vec<f64>, Vec<f64>)>,
+}
+
+/// The best modulation (2) and the best template translation (2') of one new
+/// demonstration.
+struct BestModulation {
+    e_translation: Option<f64>,
+    z0: Vec<f64>,
+    g: Vec<f64>,
+}
+
+/// The task request (3) at one new demonstration's task value.
+#[derive(Default)]
+struct TaskRequest {
+    value: Option<TaskValue>,
+    e_task: Option<f64>,
+    hand_rmse: Option<f64>,
+    extrapolated: bool,
+}
+
+impl<M: LatentModel> NewDemoContext<'_, M> {
+    fn evaluate_one(
+        &self,
+        meta: &super::demos::DemoMeta,
+        y: &DMatrix<f64>,
+        given: Option<TaskValue>,
+    ) -> Result<NewDemoEvaluation, PipelineError> {
+        let model = self.model;
         let t = y.nrows();
         let scorer = Scorer {
-            var: var.clone(),
-            mask: mask.clone(),
-            target: &y,
+            var: self.var.clone(),
+            mask: self.mask.clone(),
+            target: y,
         };
-        let real_hand = hand(&y)?;
+        let real_hand = self.hand.path(y)?;
         let mut generator = Generator::new(model, t)?;
 
         // (1) endpoint projection
-        let (z0p, gp, how) = project_endpoints(model, &y, &opts.projection)?;
+        let (z0p, gp, how) = project_endpoints(model, y, &self.opts.projection)?;
         let y1 = generator.generate(&z0p, &gp)?.clone();
         let e_m_js = scorer.score(&y1)?;
-        let hand_rmse = rmse(&hand(&y1)?, &real_hand);
+        let hand_rmse = self.hand.rmse(&y1, &real_hand)?;
 
         // (2) best modulation, and the template translation for the SS-GPLVM
-        let mut starts = candidate_starts(model, &z0p, &gp);
-        let mut e_translation = None;
-        if let Some((a, b)) = &ends {
-            let offset: Vec<f64> = (0..q)
-                .map(|k| 0.5 * ((z0p[k] - a[k]) + (gp[k] - b[k])))
-                .collect();
-            let mut obj = ModulationFit {
-                generator: &mut generator,
-                scorer: &scorer,
-                ends: Some((a.clone(), b.clone())),
-                q,
-                z0: vec![0.0; q],
-                g: vec![0.0; q],
-                xp: Vec::new(),
-            };
-            let (f, o) = best_of(&mut obj, &[offset, vec![0.0; q]], 2, opts.fit_iterations);
-            if f.is_finite() {
-                e_translation = Some(f);
-                starts.push(
-                    (0..2 * q)
-                        .map(|k| {
-                            if k < q {
-                                a[k] + o[k]
-                            } else {
-                                b[k - q] + o[k - q]
-                            }
-                        })
-                        .collect(),
-                );
-            }
-        }
-        let mut obj = ModulationFit {
-            generator: &mut generator,
-            scorer: &scorer,
-            ends: None,
-            q,
-            z0: vec![0.0; q],
-            g: vec![0.0; q],
-            xp: Vec::new(),
-        };
-        let (_, x) = best_of(&mut obj, &starts, opts.fit_runs, opts.fit_iterations);
-        let (fit_z0, fit_g) = (x[..q].to_vec(), x[q..].to_vec());
-        let y2 = generator.generate(&fit_z0, &fit_g)?.clone();
+        let best = self.best_modulation(&mut generator, &scorer, &z0p, &gp);
+        let y2 = generator.generate(&best.z0, &best.g)?.clone();
         let e_fit_js = scorer.score(&y2)?;
-        let fit_hand = rmse(&hand(&y2)?, &real_hand);
+        let fit_hand = self.hand.rmse(&y2, &real_hand)?;
 
         // (3) task parameter, the model's default task request; baselines from the task
-        let (mut task_value, mut e_task, mut task_hand, mut extrapolated) =
-            (None, None, None, false);
-        let given = new.task_values.as_ref().and_then(|v| v.get(s).cloned());
-        let mut task_scores: Option<(Score, Baselines<Score>)> = None;
-        if let (Some(reg), true) = (&model.task, has_hand || given.is_some()) {
-            let h = match given {
-                Some(h) => h,
-                None => TaskValue::from(model.body.peak_hand_height(&y, model.hand)?),
-            };
-            let y3 = model
-                .generate_nearest(&Request::task(h.clone()).extrapolating(), t)?
-                .joints;
-            extrapolated = reg.outside(h.as_slice());
-            task_value = Some(h);
-            e_task = Some(scorer.score(&y3)?);
-            task_hand = rmse(&hand(&y3)?, &real_hand);
-        }
-        let scalar_task = task_value.as_ref().and_then(TaskValue::scalar);
-        if let (Some(_), true, Some(h)) = (&model.task, has_hand, scalar_task) {
-            let training: Vec<DMatrix<f64>> = (0..model.training.n_seq())
-                .map(|k| {
-                    let yk = model.training.sequence(k);
-                    if yk.nrows() == t {
-                        Ok(yk)
-                    } else {
-                        resample(&yk, t)
-                    }
-                })
-                .collect::<Result<_, _>>()?;
-            let training = Sequences::new(&training)?;
-            let values: Vec<f64> = model.demos.iter().filter_map(|r| r.task_scalar()).collect();
-            let judge = Judge::new(&model.body, model.hand, model.training.y(), y.clone())?;
-            let moves = baseline_movements(&training, &values, &judge, &model.provenance.dmp)?;
-            let scored = moves.try_map(|m| judge.score(m))?;
-            let y3 = model
-                .generate_nearest(&Request::task(h).extrapolating(), t)?
-                .joints;
-            task_scores = Some((judge.score(&y3)?, scored));
-        }
+        let task = self.task_request(y, given, &scorer, &real_hand)?;
+        let task_scores = match task.value.as_ref().and_then(TaskValue::scalar) {
+            Some(h) => self.task_baselines(y, h)?,
+            None => None,
+        };
         let pick = |f: fn(&Baselines<Score>) -> f64| task_scores.as_ref().map(|(_, b)| f(b));
 
         // baselines
-        let mut copy = (f64::INFINITY, 0usize, DMatrix::zeros(0, 0));
-        for k in 0..model.training.n_seq() {
-            let yk = model.training.sequence(k);
-            let yk = if yk.nrows() == t {
-                yk
-            } else {
-                resample(&yk, t)?
-            };
-            let e = scorer.score(&yk)?;
-            if e < copy.0 {
-                copy = (e, k, yk);
-            }
-        }
-        let copy_hand = rmse(&hand(&copy.2)?, &real_hand);
-        let (first, last) = modulation::endpoints(&y);
-        let yj = modulation::generate(&joint_dmp, &first, &last, t)?;
+        let copy = self.copy_nearest(&scorer, t)?;
+        let copy_hand = self.hand.rmse(&copy.2, &real_hand)?;
+        let (first, last) = modulation::endpoints(y);
+        let yj = modulation::generate(&self.joint_dmp, &first, &last, t)?;
         let joint_dmp_js = scorer.score(&yj)?;
-        let joint_hand = rmse(&hand(&yj)?, &real_hand);
-        let joint_realism = match (&task_scores, has_hand) {
-            (Some(_), true) => Some(
-                Judge::new(&model.body, model.hand, model.training.y(), y.clone())?
+        let joint_hand = self.hand.rmse(&yj, &real_hand)?;
+        let joint_realism = match (&task_scores, self.hand.hand) {
+            (Some(_), Some(hand)) => Some(
+                Judge::new(&model.body, hand, model.training.y(), y.clone())?
                     .score(&yj)?
                     .realism,
             ),
             _ => None,
         };
 
-        out.new.push(NewDemoEvaluation {
+        Ok(NewDemoEvaluation {
             source: meta.source.clone(),
             segment: meta.segment.map(|w| format!("{}:{}", w.start, w.end)),
             label: meta.label.clone(),
@@ -620,16 +607,16 @@ pub fn evaluate<M: LatentModel>(
             projection: how.to_string(),
             e_m_js,
             e_fit_js,
-            e_fit_translation_js: e_translation,
-            e_task_js: e_task,
+            e_fit_translation_js: best.e_translation,
+            e_task_js: task.e_task,
             copy_nearest_js: copy.0,
             copy_nearest: model.demos[copy.1].meta.label.clone(),
             joint_dmp_js,
-            task_value,
-            task_extrapolated: extrapolated,
+            task_value: task.value,
+            task_extrapolated: task.extrapolated,
             hand_rmse_cm: hand_rmse,
             fit_hand_rmse_cm: fit_hand,
-            task_hand_rmse_cm: task_hand,
+            task_hand_rmse_cm: task.hand_rmse,
             copy_nearest_hand_rmse_cm: copy_hand,
             joint_dmp_hand_rmse_cm: joint_hand,
             task_peak_error_cm: task_scores.as_ref().map(|(s, _)| s.task_error_cm),
@@ -652,9 +639,153 @@ pub fn evaluate<M: LatentModel>(
             registered_blend_task_error_cm: pick(|b| b.registered_blend.task_error_cm),
             registered_blend_realism: pick(|b| b.registered_blend.realism),
             joint_dmp_realism: joint_realism,
-            fit_z0,
-            fit_g,
-        });
+            fit_z0: best.z0,
+            fit_g: best.g,
+        })
     }
-    Ok(out)
+
+    /// (2) $z_0, g$ of the lowest nMSE from the candidate starts (and, for a model with a
+    /// template, the best template translation among them).
+    fn best_modulation(
+        &self,
+        generator: &mut Generator<'_, M>,
+        scorer: &Scorer<'_>,
+        z0p: &[f64],
+        gp: &[f64],
+    ) -> BestModulation {
+        let q = self.model.latent_dim();
+        let (runs, iterations) = (self.opts.fit_runs, self.opts.fit_iterations);
+        let mut starts = candidate_starts(self.model, z0p, gp);
+        let mut e_translation = None;
+        if let Some((a, b)) = &self.ends {
+            let offset: Vec<f64> = (0..q)
+                .map(|k| 0.5 * ((z0p[k] - a[k]) + (gp[k] - b[k])))
+                .collect();
+            let mut obj = ModulationFit {
+                generator: &mut *generator,
+                scorer,
+                ends: Some((a.clone(), b.clone())),
+                q,
+                z0: vec![0.0; q],
+                g: vec![0.0; q],
+                xp: Vec::new(),
+            };
+            let (f, o) = best_of(&mut obj, &[offset, vec![0.0; q]], 2, iterations);
+            if f.is_finite() {
+                e_translation = Some(f);
+                starts.push(
+                    (0..2 * q)
+                        .map(|k| {
+                            if k < q {
+                                a[k] + o[k]
+                            } else {
+                                b[k - q] + o[k - q]
+                            }
+                        })
+                        .collect(),
+                );
+            }
+        }
+        let mut obj = ModulationFit {
+            generator,
+            scorer,
+            ends: None,
+            q,
+            z0: vec![0.0; q],
+            g: vec![0.0; q],
+            xp: Vec::new(),
+        };
+        let (_, x) = best_of(&mut obj, &starts, runs, iterations);
+        BestModulation {
+            e_translation,
+            z0: x[..q].to_vec(),
+            g: x[q..].to_vec(),
+        }
+    }
+
+    /// (3) The model's task request at the demonstration's task value: the given one, else
+    /// the measured peak wrist height (for a body with the hand).
+    fn task_request(
+        &self,
+        y: &DMatrix<f64>,
+        given: Option<TaskValue>,
+        scorer: &Scorer<'_>,
+        real_hand: &Option<Vec<Vector3<f64>>>,
+    ) -> Result<TaskRequest, PipelineError> {
+        let model = self.model;
+        let Some(reg) = &model.task else {
+            return Ok(TaskRequest::default());
+        };
+        let h = match (given, self.hand.hand) {
+            (Some(h), _) => h,
+            (None, Some(hand)) => TaskValue::from(model.body.peak_hand_height(y, hand)?),
+            (None, None) => return Ok(TaskRequest::default()),
+        };
+        let y3 = model
+            .generate_nearest(&Request::task(h.clone()).extrapolating(), y.nrows())?
+            .joints;
+        Ok(TaskRequest {
+            extrapolated: reg.outside(h.as_slice()),
+            value: Some(h),
+            e_task: Some(scorer.score(&y3)?),
+            hand_rmse: self.hand.rmse(&y3, real_hand)?,
+        })
+    }
+
+    /// The scores of the task request and of the baselines at the scalar task value `h`
+    /// ([`super::baselines`]), for a model with a task map and a body with the hand.
+    fn task_baselines(
+        &self,
+        y: &DMatrix<f64>,
+        h: f64,
+    ) -> Result<Option<(Score, Baselines<Score>)>, PipelineError> {
+        let model = self.model;
+        let (Some(_), Some(hand)) = (&model.task, self.hand.hand) else {
+            return Ok(None);
+        };
+        let t = y.nrows();
+        let training: Vec<DMatrix<f64>> = (0..model.training.n_seq())
+            .map(|k| {
+                let yk = model.training.sequence(k);
+                if yk.nrows() == t {
+                    Ok(yk)
+                } else {
+                    resample(&yk, t)
+                }
+            })
+            .collect::<Result<_, _>>()?;
+        let training = Sequences::new(&training)?;
+        let values: Vec<f64> = model.demos.iter().filter_map(|r| r.task_scalar()).collect();
+        let judge = Judge::new(&model.body, hand, model.training.y(), y.clone())?;
+        let moves = baseline_movements(&training, &values, &judge, &model.provenance.dmp)?;
+        let scored = moves.try_map(|m| judge.score(m))?;
+        let y3 = model
+            .generate_nearest(&Request::task(h).extrapolating(), t)?
+            .joints;
+        Ok(Some((judge.score(&y3)?, scored)))
+    }
+
+    /// The training demonstration (resampled to `t` poses) of lowest nMSE: `(nMSE, index,
+    /// poses)`.
+    fn copy_nearest(
+        &self,
+        scorer: &Scorer<'_>,
+        t: usize,
+    ) -> Result<(f64, usize, DMatrix<f64>), PipelineError> {
+        let training = &self.model.training;
+        let mut copy = (f64::INFINITY, 0usize, DMatrix::zeros(0, 0));
+        for k in 0..training.n_seq() {
+            let yk = training.sequence(k);
+            let yk = if yk.nrows() == t {
+                yk
+            } else {
+                resample(&yk, t)?
+            };
+            let e = scorer.score(&yk)?;
+            if e < copy.0 {
+                copy = (e, k, yk);
+            }
+        }
+        Ok(copy)
+    }
 }

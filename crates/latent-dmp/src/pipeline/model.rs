@@ -34,8 +34,10 @@ pub struct ModelMeta {
     pub channel_names: Vec<String>,
     /// One entry per demonstration.
     pub demos: Vec<DemoMeta>,
-    /// Punching hand of the task parameter (used when the body has it).
-    pub hand: Hand,
+    /// The task function measuring every demonstration's task parameter (`None`: none is
+    /// measured). One that cannot measure the body ([`TaskFunction::measures`]: the peak
+    /// wrist height of a hand the skeleton lacks) measures nothing.
+    pub task_function: Option<TaskFunction>,
     /// DMP parameters (default: [`DmpParams::default`]).
     pub dmp: DmpParams,
     /// How the inputs were given (e.g. the command line), for provenance.
@@ -111,7 +113,7 @@ impl ModelMeta {
                     duration: (seqs.lengths()[s].max(2) - 1) as f64 / fps,
                 })
                 .collect(),
-            hand: Hand::L,
+            task_function: None,
             dmp: DmpParams::default(),
             inputs: Vec::new(),
             dmp_source: DmpSource::DEFAULT,
@@ -128,7 +130,7 @@ impl ModelMeta {
                 body: d.body,
                 channel_names: d.channel_names,
                 demos: d.demos,
-                hand: d.hand,
+                task_function: d.task_function,
                 dmp: DmpParams::default(),
                 inputs,
                 dmp_source: DmpSource::DEFAULT,
@@ -148,9 +150,9 @@ pub struct DemoRecord {
     pub z0: Vec<f64>,
     /// Latent goal $g^{(s)}$ (last latent point).
     pub g: Vec<f64>,
-    /// Task parameter: given with the demonstrations, or measured (peak wrist height above
-    /// the shoulder, metres) when the body has the hand. A JSON number for a
-    /// one-dimensional task, a list for a vector.
+    /// Task parameter: given with the demonstrations, or measured by the task function
+    /// ([`ModelMeta::task_function`]). A JSON number for a one-dimensional task, a list for
+    /// a vector.
     pub task_value: Option<TaskValue>,
 }
 
@@ -203,8 +205,6 @@ pub struct LatentDmpModel<M = AnyModel> {
     pub channel_names: Vec<String>,
     /// Kinematic structure of the poses.
     pub body: Body,
-    /// Punching hand of the task parameter.
-    pub hand: Hand,
     /// Task-parameter regression, when at least two demonstrations have distinct task values.
     pub task: Option<TaskRegression>,
     /// Which latent sequence the DMP was learned on (files without the field: the first).
@@ -348,7 +348,7 @@ pub struct Generated {
     /// Time between samples, seconds.
     pub frame_time: f64,
     /// The measured task value of the generated poses, for a model that measures its task
-    /// (a task function, or the punch's peak wrist height); `None` for task values given by
+    /// (its task function); `None` for task values given by
     /// the caller or a model without task regression.
     pub task_value: Option<TaskValue>,
     /// The requested task value of a task request.
@@ -466,13 +466,20 @@ impl LatentDmpModel<AnyModel> {
         if spec.method == Method::SsGplvm
             && spec.sequence_prior == SequencePrior::TaskAligned
             && spec.task_values.is_none()
-            && meta.body.has_hand(meta.hand)
+            && let Some(f) = meta.task_function.filter(|f| f.measures(&meta.body))
         {
-            spec.task_values = Some(
-                (0..demos.n_seq())
-                    .map(|s| meta.body.peak_hand_height(&demos.sequence(s), meta.hand))
-                    .collect::<Result<_, _>>()?,
-            );
+            let mut values = Vec::with_capacity(demos.n_seq());
+            for s in 0..demos.n_seq() {
+                let v = f.evaluate(&meta.body, &demos.sequence(s))?;
+                values.push(v.scalar().ok_or_else(|| {
+                    PipelineError::invalid(
+                        "task values for the task-aligned sequence prior",
+                        format!("vectors of {} components ({})", v.dim(), f.name()),
+                        "one number per demonstration",
+                    )
+                })?);
+            }
+            spec.task_values = Some(values);
         }
         let latent = fit_observed(&spec, demos, observer)?;
         let mut model = LatentDmpModel::from_latent(latent, demos, meta)?;
@@ -509,8 +516,19 @@ impl LatentDmpModel<AnyModel> {
             });
         }
         crate::json::check_matrix_shapes(&value).map_err(bad)?;
+        let mut value = value;
+        let old_hand = fold_old_hand(&mut value).map_err(bad)?;
         let mut model: Self = serde_json::from_value(value)
             .map_err(|e| bad(format!("not a latent-dmp model: {e}")))?;
+        // files written before the hand moved into the task function measured a
+        // one-dimensional task of a body with the hand by its peak wrist height
+        if let (Some(hand), Some(t)) = (old_hand, model.task.as_mut())
+            && t.function.is_none()
+            && t.dim() == 1
+            && model.body.has_hand(hand)
+        {
+            t.function = Some(TaskFunction::PeakWristHeight { hand });
+        }
         model
             .latent
             .check_consistency()
@@ -603,7 +621,12 @@ impl LatentDmpModel<AnyModel> {
             });
         }
         let task_values = demos.task_values.take();
-        let task_function = demos.task_function.take();
+        // with values given or computed, the function is recorded with them; without, it
+        // measures the demonstrations in the fit (`ModelMeta::task_function`)
+        let task_function = match task_values {
+            Some(_) => demos.task_function.take(),
+            None => None,
+        };
         let (seqs, mut meta) = ModelMeta::from_demonstrations(demos, inputs);
         meta.dmp = dmp.clone();
         let mut spec = spec.clone();
@@ -646,6 +669,35 @@ impl LatentDmpModel<AnyModel> {
     }
 }
 
+impl<M> LatentDmpModel<M> {
+    /// The hand whose wrist the skeleton measures for this model (hand paths, the default
+    /// task point): that of its peak-wrist-height task function, else the left hand.
+    pub fn task_hand(&self) -> Hand {
+        super::task::punching_hand(self.task.as_ref().and_then(|t| t.function))
+    }
+}
+
+/// The top-level `hand` of a model file written before the punching hand became a parameter
+/// of [`TaskFunction::PeakWristHeight`]: removed from `value` and returned; a task function
+/// written by its bare name `"peak-wrist-height"` gets that hand (the left one without it).
+fn fold_old_hand(value: &mut serde_json::Value) -> Result<Option<Hand>, String> {
+    let old = match value.as_object_mut().and_then(|o| o.remove("hand")) {
+        Some(h) => Some(
+            serde_json::from_value::<Hand>(h.clone())
+                .map_err(|_| format!("hand = {h}: expected \"L\" or \"R\""))?,
+        ),
+        None => None,
+    };
+    if let Some(f) = value.pointer_mut("/task/function")
+        && f.as_str() == Some("peak-wrist-height")
+    {
+        let hand = old.unwrap_or(Hand::L);
+        *f = serde_json::to_value(TaskFunction::PeakWristHeight { hand })
+            .map_err(|e| e.to_string())?;
+    }
+    Ok(old)
+}
+
 impl<M: LatentModel> LatentDmpModel<M> {
     /// A model around an already fitted latent model of any kind (the fit of
     /// [`LatentDmpModel::fit`] after its [`fit`](crate::latent::fit::fit)): learn the DMP on the first demonstration's
@@ -686,17 +738,14 @@ impl<M: LatentModel> LatentDmpModel<M> {
             return Err(PipelineError::NonFinite { row, col });
         }
         let z = latent.latent_points().clone();
-        let with_hand = meta.body.has_hand(meta.hand);
+        let measure = meta.task_function.filter(|f| f.measures(&meta.body));
         let mut records = Vec::with_capacity(demos.n_seq());
         for (s, m) in meta.demos.into_iter().enumerate() {
             let zs = demos.split_rows(&z, s);
             let (z0, g) = modulation::endpoints(&zs);
-            let task_value = if with_hand {
-                Some(TaskValue::from(
-                    meta.body.peak_hand_height(&demos.sequence(s), meta.hand)?,
-                ))
-            } else {
-                None
+            let task_value = match measure {
+                Some(f) => Some(f.evaluate(&meta.body, &demos.sequence(s))?),
+                None => None,
             };
             records.push(DemoRecord {
                 meta: m,
@@ -717,11 +766,12 @@ impl<M: LatentModel> LatentDmpModel<M> {
                 })
             })
             .collect();
-        let task =
-            TaskRegression::new("peak wrist height above the shoulder (m)", knots).map(|mut t| {
-                t.mode = meta.task_mode;
-                t
-            });
+        let parameter = measure.map_or(GIVEN_TASK_PARAMETER, TaskFunction::description);
+        let task = TaskRegression::new(parameter, knots).map(|mut t| {
+            t.mode = meta.task_mode;
+            t.function = measure;
+            t
+        });
         let report = latent.fit_report();
         Ok(Self {
             format_version: FORMAT_VERSION,
@@ -730,7 +780,6 @@ impl<M: LatentModel> LatentDmpModel<M> {
             demos: records,
             channel_names: meta.channel_names,
             body: meta.body,
-            hand: meta.hand,
             task,
             dmp_source: meta.dmp_source,
             training: demos.clone(),
@@ -1179,7 +1228,7 @@ impl<M: LatentModel> LatentDmpModel<M> {
         generator.generate(&z0, &g)?;
         let n = generator.poses().nrows();
         let task_value = match self.measured_task_function() {
-            Some(f) => Some(f.evaluate(&self.body, self.hand, generator.poses())?),
+            Some(f) => Some(f.evaluate(&self.body, generator.poses())?),
             None => None,
         };
         let requested_task = match &req.target {
@@ -1200,14 +1249,9 @@ impl<M: LatentModel> LatentDmpModel<M> {
     }
 
     /// The task function that measures a generated movement's task value: the one the task
-    /// values were computed with, else for a one-dimensional task of a body with the hand
-    /// the punch's peak wrist height (what such fits measure); `None` for given values.
+    /// values were computed with ([`TaskRegression::function`]); `None` for given values.
     pub fn measured_task_function(&self) -> Option<TaskFunction> {
-        let reg = self.task.as_ref()?;
-        reg.function.or_else(|| {
-            (reg.dim() == 1 && self.body.has_hand(self.hand))
-                .then_some(TaskFunction::PeakWristHeight)
-        })
+        self.task.as_ref()?.function
     }
 
     /// As [`calibrated_task`](Self::calibrated_task) for the task function `f` of any
@@ -1268,7 +1312,7 @@ impl<M: LatentModel> LatentDmpModel<M> {
                 Err(PipelineError::NonFinite { .. }) => return Ok(None),
                 Err(e) => return Err(e),
             };
-            let got = f.evaluate(&self.body, self.hand, y)?;
+            let got = f.evaluate(&self.body, y)?;
             Ok(Some(
                 got.as_slice()
                     .iter()
@@ -1370,7 +1414,9 @@ impl<M: LatentModel> LatentDmpModel<M> {
         generator: &mut Generator<'_, M>,
     ) -> Result<(Vec<f64>, Vec<f64>, f64), PipelineError> {
         self.calibrated_task_function(
-            TaskFunction::PeakWristHeight,
+            TaskFunction::PeakWristHeight {
+                hand: self.task_hand(),
+            },
             &TaskValue::from(value),
             false,
             generator,

@@ -170,7 +170,10 @@ impl RequestParts {
                 .collect());
         }
         if let Some(h) = self.hand_height {
-            if model.measured_task_function() != Some(TaskFunction::PeakWristHeight) {
+            if !matches!(
+                model.measured_task_function(),
+                Some(TaskFunction::PeakWristHeight { .. })
+            ) {
                 return Err(refuse(
                     "hand_height is the peak wrist height above the shoulder, but this \
                      model's task parameter is not (give task)",

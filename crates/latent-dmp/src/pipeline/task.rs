@@ -83,6 +83,7 @@
 //!   2009, §IV-B and Fig. 9(b) (interpolated punches are denser towards one end).
 
 use super::PipelineError;
+use crate::data::punches::Hand;
 use nalgebra::DMatrix;
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
 
@@ -311,9 +312,9 @@ pub struct TaskRegression {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub line: Option<TranslationLine>,
     /// The task function the knots' values were computed with, when they were
-    /// ([`Demonstrations::with_task_function`](super::Demonstrations::with_task_function));
-    /// calibrated requests then measure generated movements with it. `None`: values given
-    /// by the caller, or the punch's peak wrist height of a body with the hand.
+    /// ([`Demonstrations::with_task_function`](super::Demonstrations::with_task_function),
+    /// [`ModelMeta::task_function`](super::ModelMeta::task_function)); calibrated requests
+    /// then measure generated movements with it. `None`: values given by the caller.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub function: Option<TaskFunction>,
 }
@@ -863,14 +864,16 @@ mod tests {
 /// A named task function: what a demonstration's task parameter is when it is computed from
 /// the demonstration rather than given.
 ///
+/// Serialised (in a model file's task map) as its name, with its parameters where it has
+/// some: `"lwr-final-flange"`, `{"peak-wrist-height": {"hand": "L"}}`.
+///
 /// ```
 /// use latent_dmp::pipeline::{Body, TaskFunction};
-/// use latent_dmp::data::punches::Hand;
 /// use nalgebra::DMatrix;
 /// let f: TaskFunction = "lwr-final-flange".parse().unwrap();
 /// // the LWR 4+ stretched upwards: the flange straight above the base
 /// let q = DMatrix::<f64>::zeros(5, 7);
-/// let h = f.evaluate(&Body::None, Hand::L, &q).unwrap();
+/// let h = f.evaluate(&Body::None, &q).unwrap();
 /// assert_eq!(h.dim(), 3);
 /// assert!(h.as_slice()[0].abs() < 1e-12 && h.as_slice()[2] > 1.0);
 /// ```
@@ -879,9 +882,13 @@ mod tests {
 pub enum TaskFunction {
     /// The punch's task parameter: peak height of the punching hand's wrist above its
     /// shoulder over the movement, metres ([`Body::peak_hand_height`](super::Body::peak_hand_height));
-    /// needs a skeleton with the hand's shoulder and wrist. What fits of such a body use
-    /// when no task values are given.
-    PeakWristHeight,
+    /// needs a skeleton with the hand's shoulder and wrist. What loaded skeleton
+    /// demonstrations are measured with when no task values are given
+    /// ([`TaskFunction::default_for`]).
+    PeakWristHeight {
+        /// The punching hand.
+        hand: Hand,
+    },
     /// The KUKA LWR 4+ flange position $(x, y, z)$ in the base frame, metres, at the
     /// movement's last pose ([`Lwr4::flange`](crate::kinematics::lwr::Lwr4::flange)): the
     /// reaching target of an arm movement; needs 7 channels of joint angles in radians.
@@ -889,15 +896,70 @@ pub enum TaskFunction {
 }
 
 impl TaskFunction {
-    /// Every task function, by name.
-    pub const ALL: [TaskFunction; 2] =
-        [TaskFunction::PeakWristHeight, TaskFunction::LwrFinalFlange];
+    /// Every task function, by name (the peak wrist height of the left hand).
+    pub const ALL: [TaskFunction; 2] = [
+        TaskFunction::PeakWristHeight { hand: Hand::L },
+        TaskFunction::LwrFinalFlange,
+    ];
 
     /// The name on the command line and in the Python package.
     pub fn name(self) -> &'static str {
         match self {
-            TaskFunction::PeakWristHeight => "peak-wrist-height",
+            TaskFunction::PeakWristHeight { .. } => "peak-wrist-height",
             TaskFunction::LwrFinalFlange => "lwr-final-flange",
+        }
+    }
+
+    /// What the task parameter is, with its unit (the task map's
+    /// [`parameter`](TaskRegression::parameter) of a model whose demonstrations it
+    /// measured).
+    pub fn description(self) -> &'static str {
+        match self {
+            TaskFunction::PeakWristHeight { .. } => "peak wrist height above the shoulder (m)",
+            TaskFunction::LwrFinalFlange => "LWR 4+ flange position at the last pose (m)",
+        }
+    }
+
+    /// The punching hand of [`TaskFunction::PeakWristHeight`]; `None` for the others.
+    pub fn hand(self) -> Option<Hand> {
+        match self {
+            TaskFunction::PeakWristHeight { hand } => Some(hand),
+            TaskFunction::LwrFinalFlange => None,
+        }
+    }
+
+    /// The same function for the punching hand `hand` (a function without a hand is
+    /// returned as it is).
+    ///
+    /// ```
+    /// use latent_dmp::data::punches::Hand;
+    /// use latent_dmp::pipeline::TaskFunction;
+    /// let f: TaskFunction = "peak-wrist-height".parse().unwrap();
+    /// assert_eq!(f.for_hand(Hand::R), TaskFunction::PeakWristHeight { hand: Hand::R });
+    /// assert_eq!(TaskFunction::LwrFinalFlange.for_hand(Hand::R), TaskFunction::LwrFinalFlange);
+    /// ```
+    pub fn for_hand(self, hand: Hand) -> Self {
+        match self {
+            TaskFunction::PeakWristHeight { .. } => TaskFunction::PeakWristHeight { hand },
+            other => other,
+        }
+    }
+
+    /// The task function demonstrations of `body` are measured with when none is named and
+    /// no values are given: the peak wrist height of the left hand for a skeleton with it,
+    /// none otherwise.
+    pub fn default_for(body: &super::Body) -> Option<Self> {
+        body.has_hand(Hand::L)
+            .then_some(TaskFunction::PeakWristHeight { hand: Hand::L })
+    }
+
+    /// Whether the function can measure movements of `body`: the peak wrist height needs
+    /// a skeleton with its hand; the flange position needs no body (its pose width is
+    /// checked by [`evaluate`](Self::evaluate)).
+    pub fn measures(self, body: &super::Body) -> bool {
+        match self {
+            TaskFunction::PeakWristHeight { hand } => body.has_hand(hand),
+            TaskFunction::LwrFinalFlange => true,
         }
     }
 
@@ -908,11 +970,10 @@ impl TaskFunction {
     pub fn evaluate(
         self,
         body: &super::Body,
-        hand: crate::data::punches::Hand,
         poses: &DMatrix<f64>,
     ) -> Result<TaskValue, PipelineError> {
         match self {
-            TaskFunction::PeakWristHeight => {
+            TaskFunction::PeakWristHeight { hand } => {
                 if !body.has_hand(hand) {
                     return Err(PipelineError::NoTaskRegression);
                 }
@@ -938,6 +999,13 @@ impl TaskFunction {
             }
         }
     }
+}
+
+/// The punching hand of `f` when it is [`TaskFunction::PeakWristHeight`], else the left
+/// hand (that of [`TaskFunction::default_for`]): the hand whose wrist the skeleton measures
+/// (hand paths, extension landmarks, the default task point).
+pub(crate) fn punching_hand(f: Option<TaskFunction>) -> Hand {
+    f.and_then(TaskFunction::hand).unwrap_or(Hand::L)
 }
 
 impl std::str::FromStr for TaskFunction {

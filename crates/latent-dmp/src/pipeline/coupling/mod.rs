@@ -201,7 +201,7 @@ impl TaskPoint {
     /// [`CouplingError::TaskMap`] when neither applies.
     pub fn for_model(model: &LatentDmpModel) -> Result<Self, CouplingError> {
         match (&model.body, model.data_dim()) {
-            (Body::Asf { .. }, _) => Ok(TaskPoint::Bone(model.hand.wrist_bone().into())),
+            (Body::Asf { .. }, _) => Ok(TaskPoint::Bone(model.task_hand().wrist_bone().into())),
             (Body::None, 7) => Ok(TaskPoint::LwrFlange),
             (b, d) => Err(CouplingError::TaskMap(format!(
                 "no default task point for a {} body with {d} channels (an ASF skeleton or \

@@ -515,7 +515,7 @@ pub fn preset(model: &LatentDmpModel, spec: &TaskSpec) -> Result<Preset, Improve
                 task: "punch-target",
                 cost: Box::new(cost),
                 selection,
-                point: TaskPoint::Bone(model.hand.wrist_bone().into()),
+                point: TaskPoint::Bone(model.task_hand().wrist_bone().into()),
             })
         }
         other => Err(task_error(

@@ -184,7 +184,8 @@ impl PunchTarget {
                 expected: "finite metres",
             });
         }
-        if !model.body.has_hand(model.hand) {
+        let hand = model.task_hand();
+        if !model.body.has_hand(hand) {
             return Err(ImproveError::Task {
                 task: "punch-target",
                 reason: "the model's body has no shoulder and wrist of the punching hand".into(),
@@ -199,7 +200,7 @@ impl PunchTarget {
             super::policy::second_differences(&y, dt, &mut acc);
             acc_sum += acc.iter().map(|a| a * a).sum::<f64>();
             acc_n += acc.len();
-            let v = model.body.hand_vectors(&y, model.hand)?;
+            let v = model.body.hand_vectors(&y, hand)?;
             let peak = v.iter().map(|v| v.y).fold(f64::NEG_INFINITY, f64::max);
             let ext = v
                 .iter()
@@ -217,7 +218,7 @@ impl PunchTarget {
         target.y = peak + margin;
         Ok(Self {
             target,
-            hand: model.hand,
+            hand,
             body: model.body.clone(),
             acceleration_weight: ACCELERATION_WEIGHT,
             variance_weight: 0.0,
