@@ -35,7 +35,8 @@ fn failing_writer_on_new_file_creates_nothing() {
         w.write_all(b"<svg")?;
         Err::<(), io::Error>(io::Error::other("stop"))
     });
-    assert!(r.is_err());
+    let e = r.unwrap_err();
+    assert!(e.to_string().contains("stop"), "{e}");
     assert!(!path.exists());
     assert_eq!(fs::read_dir(dir.path()).unwrap().count(), 0);
 }

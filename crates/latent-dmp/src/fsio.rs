@@ -203,7 +203,8 @@ mod tests {
 
     #[test]
     fn rejects_directory_like_path() {
-        assert!(write_atomic(Path::new("/"), b"x").is_err());
+        let e = write_atomic(Path::new("/"), b"x").unwrap_err();
+        assert!(e.to_string().contains("not a file path"), "{e}");
     }
 
     #[test]

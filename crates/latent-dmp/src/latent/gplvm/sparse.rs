@@ -612,7 +612,11 @@ impl SparseObjective {
         Err(e.into())
     }
 
-    /// $f(p)$ and, if `grad` is given, $\nabla f(p)$.
+    /// $f(p)$ and, if `grad` is given, $\nabla f(p)$: the likelihood's forward pass
+    /// ([`Self::likelihood`]), then its gradient with respect to $K_{uf}$, $K_{uu}$ and
+    /// $\Lambda$ ([`Self::likelihood_gradients`]), through the kernel to the latent points,
+    /// the inducing inputs and the kernel parameters ([`Self::kernel_gradients`]), plus the
+    /// latent prior.
     pub fn evaluate(&mut self, p: &[f64], grad: Option<&mut [f64]>) -> Result<f64, LatentError> {
         self.check_len(p)?;
         if let Some(k) = p.iter().position(|v| !v.is_finite()) {
@@ -623,16 +627,49 @@ impl SparseObjective {
                 col: 0,
             });
         }
-        let (n, m, q, d) = (self.n, self.m, self.q, self.d);
-        let (nq, mq) = (n * q, m * q);
+        let kp = self.load_parameters(p);
+        let mut ll = self.likelihood(&kp)?;
+        let Some(g) = grad else {
+            let mut scratch = DMatrix::zeros(self.n, self.q);
+            ll += self.prior.log_prob_acc(&self.x, &mut scratch);
+            self.finish_ok();
+            return Ok(-ll);
+        };
+        let sum_glam = self.likelihood_gradients();
+        let gth = self.kernel_gradients(&kp, sum_glam);
+        ll += self.prior.log_prob_acc(&self.x, &mut self.gx);
+        let (nq, mq) = (self.n * self.q, self.m * self.q);
+        for (gi, v) in g[..nq].iter_mut().zip(self.gx.iter()) {
+            *gi = -v;
+        }
+        for (gi, v) in g[nq..nq + mq].iter_mut().zip(self.gxu.iter()) {
+            *gi = -v;
+        }
+        let th = kp.to_array();
+        for k in 0..4 {
+            g[nq + mq + k] = -gth[k] * self.transform.grad_factor(th[k]);
+        }
+        self.finish_ok();
+        Ok(-ll)
+    }
+
+    /// Copy the latent points and inducing inputs of `p` into place; its kernel parameters.
+    fn load_parameters(&mut self, p: &[f64]) -> KernelParams {
+        let (nq, mq) = (self.n * self.q, self.m * self.q);
         self.x.as_mut_slice().copy_from_slice(&p[..nq]);
         self.xu.as_mut_slice().copy_from_slice(&p[nq..nq + mq]);
-        let kp = KernelParams::from_unconstrained(&p[nq + mq..], self.transform);
+        KernelParams::from_unconstrained(&p[nq + mq..], self.transform)
+    }
+
+    /// The forward pass: $K_{uu}$, $\Phi = L^{-1}K_{uf}$, $\Lambda$, $\tilde A$ and
+    /// $\tilde B$ into the workspace; the log-likelihood without the prior.
+    fn likelihood(&mut self, kp: &KernelParams) -> Result<f64, LatentError> {
+        let (n, m, d) = (self.n, self.m, self.d);
         let (sf2, sb2, s2) = (kp.rbf_variance, kp.bias_variance, kp.white_variance);
         let fitc = self.approximation == Approximation::Fitc;
         // K_uu (full) and K_uf = Φ buffer before the solve.
         cross_into(
-            &kp,
+            kp,
             &self.xu,
             &self.xu,
             &mut self.r2uu,
@@ -643,7 +680,7 @@ impl SparseObjective {
             self.kuu[(i, i)] += self.eps;
         }
         cross_into(
-            &kp,
+            kp,
             &self.xu,
             &self.x,
             &mut self.r2uf,
@@ -706,13 +743,16 @@ impl SparseObjective {
             quad += self.yy[i] / self.lam[i];
         }
         let (nf, df) = (n as f64, d as f64);
-        let mut ll = -0.5 * df * logdet - 0.5 * quad - 0.5 * nf * df * LN_2PI;
-        let Some(g) = grad else {
-            let mut scratch = DMatrix::zeros(n, q);
-            ll += self.prior.log_prob_acc(&self.x, &mut scratch);
-            self.finish_ok();
-            return Ok(-ll);
-        };
+        Ok(-0.5 * df * logdet - 0.5 * quad - 0.5 * nf * df * LN_2PI)
+    }
+
+    /// The gradient of the log-likelihood with respect to $K_{uf}$ (in `bty`), $K_{uu}$ (in
+    /// `guu_t`) and $\Lambda$ (in `glam`), after [`Self::likelihood`]; returns
+    /// $\sum_i g_{\lambda_i}$.
+    fn likelihood_gradients(&mut self) -> f64 {
+        let (n, m, d) = (self.n, self.m, self.d);
+        let df = d as f64;
+        let fitc = self.approximation == Approximation::Fitc;
         // H̃ = D Ã^{-1} + B̃B̃ᵀ.
         self.chol_a.inverse_into(&mut self.ainv);
         self.ht.copy_from(&self.ainv);
@@ -792,11 +832,18 @@ impl SparseObjective {
                 self.guu_t[(j, i)] = v;
             }
         }
+        sum_glam
+    }
+
+    /// The kernel's chain rule: gradients of the latent points (`gx`), the inducing inputs
+    /// (`gxu`) and the four kernel parameters.
+    fn kernel_gradients(&mut self, kp: &KernelParams, sum_glam: f64) -> [f64; 4] {
+        let fitc = self.approximation == Approximation::Fitc;
         // Kernel gradients through K_uf and K_uu.
         self.gx.fill(0.0);
         self.gxu.fill(0.0);
         let th_uf = cross_gradients_acc(
-            &kp,
+            kp,
             &self.bty,
             &self.r2uf,
             &self.euf,
@@ -806,7 +853,7 @@ impl SparseObjective {
             Some(&mut self.gx),
         );
         let th_uu = cross_gradients_acc(
-            &kp,
+            kp,
             &self.guu_t,
             &self.r2uu,
             &self.euu,
@@ -825,19 +872,7 @@ impl SparseObjective {
             gth[1] += sum_glam;
             gth[2] += sum_glam;
         }
-        ll += self.prior.log_prob_acc(&self.x, &mut self.gx);
-        for (gi, v) in g[..nq].iter_mut().zip(self.gx.iter()) {
-            *gi = -v;
-        }
-        for (gi, v) in g[nq..nq + mq].iter_mut().zip(self.gxu.iter()) {
-            *gi = -v;
-        }
-        let th = kp.to_array();
-        for k in 0..4 {
-            g[nq + mq + k] = -gth[k] * self.transform.grad_factor(th[k]);
-        }
-        self.finish_ok();
-        Ok(-ll)
+        gth
     }
 
     fn finish_ok(&mut self) {
