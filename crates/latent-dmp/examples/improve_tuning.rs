@@ -10,17 +10,17 @@
 //! MIN), `PARAMS` a [`Selection`] list (e.g. `weights`, `weights,goal`). Every search stops
 //! once the mean's via-point error is ≤ 1 cm, as in the benchmark.
 
-use latent_dmp::experiments::policy_improvement::{PolicyConfig, Quartiles};
+use latent_dmp::experiments::policy_improvement::{
+    PolicyConfig, Quartiles, latent_reach, via_point_search,
+};
 use latent_dmp::kinematics::arm_dataset::ArmDataset;
-use latent_dmp::kinematics::arm_score::wrap_angle;
 use latent_dmp::latent::Method;
 use latent_dmp::latent::fit::FitSpec;
 use latent_dmp::pipeline::improve::{
-    CovarianceUpdate, CurvePoint, ExplorationScale, Improve, LatentPolicy, PiBb, RolloutBuffers,
-    Selection, ViaPoint, improve,
+    CovarianceUpdate, ExplorationScale, Improve, PiBb, Selection, ViaPoint,
 };
 use latent_dmp::pipeline::{LatentDmpModel, ModelMeta, Request};
-use nalgebra::{DMatrix, Vector3};
+use nalgebra::Vector3;
 
 type Res<T> = Result<T, Box<dyn std::error::Error + Send + Sync>>;
 
@@ -72,18 +72,6 @@ struct Row {
     max_swivel: f64,
 }
 
-fn constraints(cfg: &PolicyConfig, q: &DMatrix<f64>) -> Res<(f64, f64)> {
-    let samples = cfg.dataset.task_space_of(q)?;
-    let (mut o, mut s) = (0.0f64, 0.0f64);
-    for t in &samples {
-        o = o.max(t.orientation_error);
-        if let Some(psi) = t.swivel {
-            s = s.max(wrap_angle(psi - cfg.dataset.swivel).abs());
-        }
-    }
-    Ok((o.to_degrees(), s.to_degrees()))
-}
-
 fn run(
     model: &LatentDmpModel,
     cfg: &PolicyConfig,
@@ -91,7 +79,6 @@ fn run(
     v: &Variant,
     pibb: PiBb,
 ) -> Res<Row> {
-    let req = Request::interpolate(cfg.base, cfg.base, 0.0);
     let n = cfg.dataset.n_samples;
     let cap = pibb.updates * pibb.rollouts_per_update;
     let one = |seed: u64| -> Res<(Option<usize>, f64, f64, f64)> {
@@ -106,25 +93,14 @@ fn run(
             samples: Some(n),
             seed,
         };
-        let tol = cfg.tolerance;
-        let mut stop = move |p: &CurvePoint| !p.task_error.is_some_and(|e| e <= tol);
-        let imp = improve(model, &req, via, "via-point", &opts, &mut stop)?;
-        let hit = imp
-            .curve
+        let r = via_point_search(model, cfg, via, &opts)?;
+        let curve = &r.improvement.curve;
+        let hit = curve
             .iter()
-            .find(|c| c.task_error.is_some_and(|e| e <= tol))
+            .find(|c| c.task_error.is_some_and(|e| e <= cfg.tolerance))
             .map(|c| c.rollouts);
-        let (z0, g, d) = model.resolve(&req)?;
-        let policy = LatentPolicy::new(model, z0, g, d, n, v.selection.clone())?;
-        let mut buf = RolloutBuffers::default();
-        policy.rollout_into(&imp.params, &mut buf)?;
-        let (o, s) = constraints(cfg, policy.rollout(&imp.params, &buf).joints)?;
-        let e = imp
-            .curve
-            .last()
-            .and_then(|c| c.task_error)
-            .unwrap_or(f64::NAN);
-        Ok((hit, e, o, s))
+        let e = curve.last().and_then(|c| c.task_error).unwrap_or(f64::NAN);
+        Ok((hit, e, r.orientation_deg, r.swivel_deg))
     };
     let runs: Vec<Res<_>> = std::thread::scope(|sc| {
         let hs: Vec<_> = cfg
@@ -149,45 +125,19 @@ fn run(
     })
 }
 
-/// The smallest flange distance from the via-point of the postures a 2-D latent model
-/// decodes on a 121 × 121 grid over its latent points' bounding box widened by a quarter per
-/// side (NaN for other models).
+/// The smallest flange distance from the via-point of the postures the model decodes
+/// ([`latent_reach`]).
 fn reach(model: &LatentDmpModel, via: &ViaPoint) -> Res<f64> {
-    use latent_dmp::latent::LatentModel;
-    let z = model.latent.latent_points();
-    if z.ncols() != 2 {
-        return Ok(f64::NAN);
-    }
-    const G: usize = 121;
-    let range = |j: usize| {
-        let (lo, hi) = (z.column(j).min(), z.column(j).max());
-        let w = 0.25 * (hi - lo);
-        (lo - w, hi + w)
-    };
-    let ((a0, a1), (b0, b1)) = (range(0), range(1));
-    let grid = DMatrix::from_fn(G * G, 2, |i, j| {
-        let (u, v) = (
-            (i % G) as f64 / (G - 1) as f64,
-            (i / G) as f64 / (G - 1) as f64,
-        );
-        if j == 0 {
-            a0 + u * (a1 - a0)
-        } else {
-            b0 + v * (b1 - b0)
-        }
-    });
-    let q = model.latent.map_to_data(&grid)?;
-    let mut best = f64::INFINITY;
-    for i in 0..q.nrows() {
-        let row = latent_dmp::kinematics::lwr::JointVector::from_fn(|j, _| q[(i, j)]);
-        best = best.min((via.robot.flange(&row).translation.vector - via.point).norm());
-    }
-    Ok(best)
+    Ok(latent_reach(model, &[via])?[0])
 }
 
 fn main() -> Res<()> {
     let args: Vec<String> = std::env::args().skip(1).collect();
-    let mut cfg = PolicyConfig::default();
+    // Every search stops at the tolerance, as in the benchmark.
+    let mut cfg = PolicyConfig {
+        stop_at_tolerance: true,
+        ..PolicyConfig::default()
+    };
     let mut updates = 100;
     let mut vias: Vec<[f64; 3]> = Vec::new();
     let mut variants = Vec::new();

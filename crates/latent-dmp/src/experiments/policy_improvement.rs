@@ -35,8 +35,8 @@ use crate::latent::LatentModel;
 use crate::latent::Method;
 use crate::latent::fit::{AnyModel, FitSpec};
 use crate::pipeline::improve::{
-    CurvePoint, ExplorationScale, Improve, ImproveError, LatentPolicy, PiBb, PunchTarget,
-    RolloutBuffers, Selection, ViaPoint, improve,
+    CurvePoint, ExplorationScale, Improve, ImproveError, Improvement, LatentPolicy, PiBb,
+    PunchTarget, RolloutBuffers, Selection, ViaPoint, improve,
 };
 use crate::pipeline::{LatentDmpModel, ModelMeta, Request};
 
@@ -222,9 +222,13 @@ pub struct ArmViaPointResult {
     pub reach: Vec<(String, f64, f64)>,
 }
 
-/// The smallest flange distances from `points` of the postures `model` decodes on a grid
-/// over its latent points' bounding box (widened by a quarter per side; 2-D latent spaces).
-fn latent_reach<M: LatentModel>(
+/// The smallest flange distances from `points` of the postures `model` decodes on a
+/// 121 × 121 grid over its latent points' bounding box (widened by a quarter per side;
+/// NaN for latent spaces of another dimension than 2).
+///
+/// # Errors
+/// The model's mapping failing.
+pub fn latent_reach<M: LatentModel>(
     model: &LatentDmpModel<M>,
     points: &[&ViaPoint],
 ) -> Result<Vec<f64>, ExperimentError> {
@@ -311,7 +315,6 @@ fn run_space<M: LatentModel + Sync>(
     progress: &dyn Progress,
 ) -> Result<SpaceResult, ExperimentError> {
     let t0 = std::time::Instant::now();
-    let req = Request::interpolate(cfg.base, cfg.base, 0.0);
     let n = cfg.dataset.n_samples;
     let cap = cfg.pibb.updates * cfg.pibb.rollouts_per_update;
     let runs = super::map_collect(seeds.to_vec(), |seed| {
@@ -323,20 +326,9 @@ fn run_space<M: LatentModel + Sync>(
             samples: Some(n),
             seed,
         };
-        let mut stop = stop_rule(cfg);
-        let imp =
-            improve(model, &req, via, "via-point", &opts, &mut stop).map_err(improve_error)?;
+        let r = via_point_search(model, cfg, via, &opts)?;
         progress.inc(1);
-        let (z0, g, d) = model.resolve(&req)?;
-        let policy =
-            LatentPolicy::new(model, z0, g, d, n, selection.clone()).map_err(improve_error)?;
-        let mut buf = RolloutBuffers::default();
-        policy
-            .rollout_into(&imp.params, &mut buf)
-            .map_err(improve_error)?;
-        let q = policy.rollout(&imp.params, &buf).joints.clone();
-        let (o, s) = constraints(&cfg.dataset, &q)?;
-        Ok::<_, ExperimentError>((imp, o, s, policy.len()))
+        Ok::<_, ExperimentError>((r.improvement, r.orientation_deg, r.swivel_deg, r.parameters))
     })?;
     let mut out = SpaceResult {
         space: name.to_string(),
@@ -387,6 +379,56 @@ fn run_space<M: LatentModel + Sync>(
     out.median_curve = out.curve.iter().map(|q| q.median).collect();
     out.seconds = t0.elapsed().as_secs_f64();
     Ok(out)
+}
+
+/// One seeded search of [`PolicyConfig::base`]'s movement for `via` with `opts`, stopped by
+/// the configuration's rule ([`PolicyConfig::stop_at_tolerance`]), and its final movement's
+/// constraints.
+#[derive(Debug, Clone)]
+pub struct ViaPointSearch {
+    /// The improvement (learning curve, final parameters).
+    pub improvement: Improvement,
+    /// Largest deviation of the final movement's tool orientation from the demonstrated one
+    /// (degrees).
+    pub orientation_deg: f64,
+    /// Largest deviation of its swivel angle from the demonstrated one (degrees).
+    pub swivel_deg: f64,
+    /// Number of searched parameters.
+    pub parameters: usize,
+}
+
+/// One via-point search of the benchmark ([`ViaPointSearch`]); `opts` gives the optimiser,
+/// the parameter selection, the exploration and the seed, so that a study of the settings
+/// (`examples/improve_tuning.rs`) runs the benchmark's own search.
+///
+/// # Errors
+/// The search's and the kinematics' failures.
+pub fn via_point_search<M: LatentModel + Sync>(
+    model: &LatentDmpModel<M>,
+    cfg: &PolicyConfig,
+    via: &ViaPoint,
+    opts: &Improve,
+) -> Result<ViaPointSearch, ExperimentError> {
+    let req = Request::interpolate(cfg.base, cfg.base, 0.0);
+    let n = opts.samples.unwrap_or(cfg.dataset.n_samples);
+    let mut stop = stop_rule(cfg);
+    let improvement =
+        improve(model, &req, via, "via-point", opts, &mut stop).map_err(improve_error)?;
+    let (z0, g, d) = model.resolve(&req)?;
+    let policy =
+        LatentPolicy::new(model, z0, g, d, n, opts.selection.clone()).map_err(improve_error)?;
+    let mut buf = RolloutBuffers::default();
+    policy
+        .rollout_into(&improvement.params, &mut buf)
+        .map_err(improve_error)?;
+    let q = policy.rollout(&improvement.params, &buf).joints.clone();
+    let (orientation_deg, swivel_deg) = constraints(&cfg.dataset, &q)?;
+    Ok(ViaPointSearch {
+        improvement,
+        orientation_deg,
+        swivel_deg,
+        parameters: policy.len(),
+    })
 }
 
 /// The observer of a benchmark search: stop at the tolerance when the configuration says so.
