@@ -499,7 +499,10 @@ fn the_hand_flag_is_the_peak_wrist_height_parameter() {
         );
         for (k, h) in right.iter().enumerate() {
             let got = v["demos"][k]["task_value"].as_f64().unwrap();
-            assert!((got - h.scalar().unwrap()).abs() < 1e-12, "{named} {k}: {got} vs {h:?}");
+            assert!(
+                (got - h.scalar().unwrap()).abs() < 1e-12,
+                "{named} {k}: {got} vs {h:?}"
+            );
         }
     }
     let mut args: Vec<String> = vec!["fit".into()];

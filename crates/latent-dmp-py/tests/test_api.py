@@ -534,3 +534,22 @@ def test_goal_switch_and_formulation(model: latent_dmp.Model) -> None:
     assert latent_dmp.Model.from_json(h.to_json()).to_json() == h.to_json()
     with pytest.raises(ValueError, match="unknown DMP formulation"):
         latent_dmp.fit(demos, method="pca", formulation="pastor")  # type: ignore[arg-type]
+
+
+def test_the_hand_is_the_peak_wrist_height_parameter() -> None:
+    # the right-cross triple: read with hand="R", measured in the fit or named
+    crosses = [(3343, 3411), (2590, 2681), (2055, 2149)]
+    right, _ = latent_dmp.read_amc(ASF, AMC, crosses, frames=33, hand="R")
+    left, _ = latent_dmp.read_amc(ASF, AMC, crosses, frames=33)
+    measured = json.loads(latent_dmp.fit(right, method="pca").to_json())
+    named = json.loads(
+        latent_dmp.fit(right, method="pca", task_function="peak-wrist-height").to_json()
+    )
+    by_left = json.loads(latent_dmp.fit(left, method="pca").to_json())
+    for m in (measured, named):
+        assert m["task"]["function"] == {"peak-wrist-height": {"hand": "R"}}
+        assert "hand" not in m
+    assert by_left["task"]["function"] == {"peak-wrist-height": {"hand": "L"}}
+    heights = [d["task_value"] for d in measured["demos"]]
+    assert heights == pytest.approx([d["task_value"] for d in named["demos"]], abs=1e-12)
+    assert heights != pytest.approx([d["task_value"] for d in by_left["demos"]], abs=1e-3)

@@ -665,9 +665,7 @@ fn bvh_segments(
     let mut demos = Vec::new();
     for w in windows(segments) {
         let (a, b) = match w {
-            Some(w) if w.start >= 1 && w.end <= nf && w.start <= w.end => {
-                (w.start - 1, w.end - 1)
-            }
+            Some(w) if w.start >= 1 && w.end <= nf && w.start <= w.end => (w.start - 1, w.end - 1),
             Some(w) => {
                 return Err(PipelineError::Segment {
                     file,
