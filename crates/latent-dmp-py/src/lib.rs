@@ -153,9 +153,8 @@ fn fit(
         PyErr::warn(py, category.as_any(), &msg, 1)?;
     }
     let mut observer = FitObserver::new(py, progress)?;
-    let fitted = py.detach(|| {
-        LatentDmpModel::fit_demonstrations_observed(d, &spec, &dmp, inputs, &mut observer)
-    });
+    let fitted = py
+        .detach(|| LatentDmpModel::fit_demonstrations(d, &spec, &dmp, inputs, Some(&mut observer)));
     // An interrupt (or an exception of the progress callable) wins over the fit's result.
     observer.finish(py)?;
     let inner = fitted.map_err(py_err)?;

@@ -497,8 +497,8 @@ impl PyModel {
     fn fit_report<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let r = self.inner.fit_report();
         let d = PyDict::new(py);
-        d.set_item("stop_reason", r.stop_reason)?;
-        d.set_item("iterations", r.iterations)?;
+        d.set_item("stop_reason", r.stop_name())?;
+        d.set_item("iterations", r.stop.is_some().then_some(r.iterations))?;
         d.set_item("objective", r.objective)?;
         d.set_item("collapsed", r.collapsed)?;
         Ok(d)

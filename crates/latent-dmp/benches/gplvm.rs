@@ -51,7 +51,7 @@ fn objective_and_gradient_gpdm(b: Bencher) {
 fn fit_gplvm_scg_500(b: Bencher) {
     let (seqs, x0) = anchor();
     let params = GplvmParams::default();
-    b.bench_local(|| params.fit(&seqs, &x0).unwrap());
+    b.bench_local(|| params.fit(&seqs, &x0, None).unwrap());
 }
 
 #[divan::bench(sample_count = 10)]
@@ -62,7 +62,7 @@ fn fit_ss_gplvm_scg_500(b: Bencher) {
         prior: LatentPrior::SimpleSequence(SimpleSequencePrior::new(template)),
         ..GplvmParams::default()
     };
-    b.bench_local(|| params.fit(&seqs, &x0).unwrap());
+    b.bench_local(|| params.fit(&seqs, &x0, None).unwrap());
 }
 
 #[divan::bench(sample_count = 10)]
@@ -72,7 +72,7 @@ fn fit_gpdm_scg_500(b: Bencher) {
         dynamics: Some(GpdmDynamics::default()),
         ..GplvmParams::default()
     };
-    b.bench_local(|| params.fit(&seqs, &x0).unwrap());
+    b.bench_local(|| params.fit(&seqs, &x0, None).unwrap());
 }
 
 /// A well-conditioned covariance of the anchor size (rbf + bias + white at the PPCA start).

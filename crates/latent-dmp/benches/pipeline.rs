@@ -50,7 +50,7 @@ fn model() -> &'static LatentDmpModel {
     static M: OnceLock<LatentDmpModel> = OnceLock::new();
     M.get_or_init(|| {
         let (seqs, meta) = training();
-        LatentDmpModel::fit(seqs, &FitSpec::default(), meta.clone()).unwrap()
+        LatentDmpModel::fit(seqs, &FitSpec::default(), meta.clone(), None).unwrap()
     })
 }
 
@@ -74,7 +74,7 @@ fn sparse_model() -> &'static LatentDmpModel {
             inducing_points: Some(30),
             ..FitSpec::default()
         };
-        LatentDmpModel::fit(seqs, &spec, meta.clone()).unwrap()
+        LatentDmpModel::fit(seqs, &spec, meta.clone(), None).unwrap()
     })
 }
 
@@ -172,7 +172,7 @@ fn generate_api_one_punch(bencher: Bencher) {
 fn fit_three_punches_ss_gplvm_500(bencher: Bencher) {
     let (seqs, meta) = training();
     let spec = FitSpec::default();
-    bencher.bench_local(|| divan::black_box(LatentDmpModel::fit(seqs, &spec, meta.clone())));
+    bencher.bench_local(|| divan::black_box(LatentDmpModel::fit(seqs, &spec, meta.clone(), None)));
 }
 
 #[divan::bench(sample_count = 5, sample_size = 1)]
@@ -265,7 +265,8 @@ fn improve_arm_via_point_300_rollouts(bencher: Bencher) {
         iterations: 300,
         ..FitSpec::default()
     };
-    let m = LatentDmpModel::fit(&seqs, &spec, ModelMeta::for_trajectories(&seqs, 29.0)).unwrap();
+    let m =
+        LatentDmpModel::fit(&seqs, &spec, ModelMeta::for_trajectories(&seqs, 29.0), None).unwrap();
     let via = ViaPoint::new(nalgebra::Vector3::new(0.6, 0.05, 0.47), 0.5).unwrap();
     let req = Request::interpolate(4, 4, 0.0);
     #[cfg(feature = "parallel")]

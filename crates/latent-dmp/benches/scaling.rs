@@ -100,7 +100,7 @@ fn fit_full(y: &DMatrix<f64>, iterations: usize) -> Row {
         iterations,
         ..GplvmParams::default()
     };
-    let (model, wall, cpu) = timed(|| params.fit(&seqs, &x0).expect("full fit"));
+    let (model, wall, cpu) = timed(|| params.fit(&seqs, &x0, None).expect("full fit"));
     Row {
         model: "full (FTC)".into(),
         n: y.nrows(),
@@ -125,7 +125,7 @@ fn fit_sparse(y: &DMatrix<f64>, approx: Approximation, m: usize, iterations: usi
         inducing_points: m,
         ..SparseGplvmParams::default()
     };
-    let (model, wall, cpu) = timed(|| params.fit(&seqs, &x0).expect("sparse fit"));
+    let (model, wall, cpu) = timed(|| params.fit(&seqs, &x0, None).expect("sparse fit"));
     Row {
         model: format!("{approx:?} M = {m}"),
         n: y.nrows(),

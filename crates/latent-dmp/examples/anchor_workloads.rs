@@ -174,7 +174,7 @@ fn gplvm_workloads(seqs: &Sequences, quick: bool) -> Result<(Value, Value), Box<
         min_reps: if quick { 1 } else { 5 },
         min_total: 0.0,
     };
-    let (t_fit, n_fit, model) = median_time(reps, || params.fit(seqs, &x0));
+    let (t_fit, n_fit, model) = median_time(reps, || params.fit(seqs, &x0, None));
     let model = model?;
     let r = model.report();
     let k = model.kernel();
@@ -289,7 +289,7 @@ fn improve_workload(quick: bool) -> Result<Value, Box<dyn Error>> {
     };
     let (seqs, meta) =
         ModelMeta::from_demonstrations(load_demonstrations(&src, &opts, None)?, vec![]);
-    let m = LatentDmpModel::fit(&seqs, &FitSpec::default(), meta)?;
+    let m = LatentDmpModel::fit(&seqs, &FitSpec::default(), meta, None)?;
     let (z0, g, d) = m.resolve(&Request::interpolate(0, 2, 0.5))?;
     let policy = LatentPolicy::new(&m, z0, g, d, 33, Selection::default())?;
     let task = PunchTarget::above_demonstrations(&m, 0.05)?;

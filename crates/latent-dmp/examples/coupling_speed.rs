@@ -75,7 +75,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             grow_k_until_connected: true,
             ..FitSpec::default()
         };
-        let model = LatentDmpModel::fit(&seqs, &spec, ModelMeta::for_trajectories(&seqs, fps))?;
+        let model =
+            LatentDmpModel::fit(&seqs, &spec, ModelMeta::for_trajectories(&seqs, fps), None)?;
         let zs = model.latent.latent_points().clone();
         let decoded = model.latent.map_to_data(&zs)?;
         let (mut fit_r, mut replay_r, mut dense_r) = (0.0f64, 0.0f64, 0.0f64);

@@ -159,7 +159,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                     seed: k as u64,
                     ..FitSpec::default()
                 };
-                let model = LatentDmpModel::fit(&rseqs, &spec, meta)?;
+                let model = LatentDmpModel::fit(&rseqs, &spec, meta, None)?;
                 let request = Request::task(h).extrapolating();
                 let name = |what: &str| format!("{} on registered, {what}", method.name());
                 push(

@@ -244,6 +244,7 @@ fn main() -> Res<()> {
             &seqs,
             &spec,
             ModelMeta::for_trajectories(&seqs, fps),
+            None,
         )?)
     };
     let models = [

@@ -36,7 +36,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let demos = load_demonstrations(&source, &opts, None)?;
     let (seqs, meta) = ModelMeta::from_demonstrations(demos, vec!["online_loop example".into()]);
     let t0 = Instant::now();
-    let model = LatentDmpModel::fit(&seqs, &FitSpec::default(), meta)?;
+    let model = LatentDmpModel::fit(&seqs, &FitSpec::default(), meta, None)?;
     println!(
         "fitted the SS-GPLVM punch model in {:.2} s ({} channels, {} latent dimensions)",
         t0.elapsed().as_secs_f64(),

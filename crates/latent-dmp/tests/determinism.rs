@@ -30,7 +30,7 @@ fn in_pool<T: Send>(threads: usize, f: impl FnOnce() -> T + Send) -> T {
 }
 
 fn fit_json(spec: &FitSpec) -> String {
-    let model = fit(spec, &punches().seqs).expect("fit");
+    let model = fit(spec, &punches().seqs, None).expect("fit");
     serde_json::to_string(&model).expect("serialise")
 }
 

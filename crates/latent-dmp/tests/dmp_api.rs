@@ -3,8 +3,8 @@
 #![allow(clippy::needless_range_loop)]
 
 use latent_dmp::dmp::{
-    DMP_FORMAT_VERSION, DegenerateScaling, Derivatives, Dmp, DmpError, DmpParams, Modulation,
-    Scaling, StartVelocity, Trajectory,
+    DegenerateScaling, Derivatives, Dmp, DmpError, DmpParams, FORMAT_VERSION, Modulation, Scaling,
+    StartVelocity, Trajectory,
 };
 use nalgebra::DMatrix;
 
@@ -255,7 +255,7 @@ fn json_round_trip_and_version_check() {
     let dmp = Dmp::learn(&p, &t, &y).unwrap();
     let json = dmp.to_json().unwrap();
     let v: serde_json::Value = serde_json::from_str(&json).unwrap();
-    assert_eq!(v["format_version"], DMP_FORMAT_VERSION);
+    assert_eq!(v["format_version"], FORMAT_VERSION);
     let back = Dmp::from_json(&json).unwrap();
     assert_eq!(back.weights(), dmp.weights());
     assert_eq!(back.params(), dmp.params());
@@ -273,12 +273,12 @@ fn json_round_trip_and_version_check() {
     assert_eq!(again.weights(), dmp.weights());
 
     let mut wrong = v.clone();
-    wrong["format_version"] = serde_json::json!(DMP_FORMAT_VERSION + 1);
+    wrong["format_version"] = serde_json::json!(FORMAT_VERSION + 1);
     assert_eq!(
         Dmp::from_json(&wrong.to_string()).unwrap_err(),
         DmpError::VersionMismatch {
-            found: Some(u64::from(DMP_FORMAT_VERSION + 1)),
-            expected: DMP_FORMAT_VERSION
+            found: Some(u64::from(FORMAT_VERSION + 1)),
+            expected: FORMAT_VERSION
         }
     );
     crate::common::assert_err_contains(

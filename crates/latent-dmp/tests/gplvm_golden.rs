@@ -135,7 +135,7 @@ fn scg_500_iterations_reaches_reference_end_state() {
     let seqs = anchor_sequences();
     let x0 = ppca(seqs.y(), 2);
     let t0 = std::time::Instant::now();
-    let model = GplvmParams::default().fit(&seqs, &x0).unwrap();
+    let model = GplvmParams::default().fit(&seqs, &x0, None).unwrap();
     let el = t0.elapsed();
     let rep = model.report();
     let f_ref = g["D1 ref+netlab-scg forced 500 it"]["f_end"]
@@ -222,7 +222,7 @@ fn scg_500_iterations_ss_gplvm_and_gpdm_reach_reference_end_states() {
             },
         ),
     ] {
-        let model = params.fit(&seqs, &x0).unwrap();
+        let model = params.fit(&seqs, &x0, None).unwrap();
         let rep = model.report();
         let f_ref = g[label]["f_end"].as_f64().unwrap();
         let n_f = g[label]["n_f"].as_u64().unwrap() as usize;

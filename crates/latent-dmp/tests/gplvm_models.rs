@@ -225,7 +225,7 @@ fn duplicate_latent_points_with_tiny_noise_use_jitter_or_fail_typed() {
             // below rounding: the plain factorisation fails and the jitter escalation saves it
             assert!(obj.jitter() > 0.0);
         }
-        match params.fit(&seqs, &x0) {
+        match params.fit(&seqs, &x0, None) {
             Ok(model) => {
                 assert!(model.report().objective.is_finite());
                 assert!(model.latent_points().iter().all(|v| v.is_finite()));
@@ -247,7 +247,7 @@ fn duplicate_latent_points_with_tiny_noise_use_jitter_or_fail_typed() {
             Err(e) => {
                 assert!(matches!(e, LatentError::Linalg(_)), "{e:?}");
                 assert!(matches!(
-                    strict.fit(&seqs, &x0),
+                    strict.fit(&seqs, &x0, None),
                     Err(LatentError::Optim {
                         source: OptimError::NonFiniteStart { .. },
                         ..
@@ -286,7 +286,10 @@ fn template_constructors_and_length_errors() {
     }
     let s = Template::s_curve(33, 2, 0.5).unwrap();
     assert!(s.matrix()[(0, 1)].abs() < 1e-12 && s.matrix()[(16, 1)].abs() < 1e-12);
-    crate::common::assert_err_contains(Template::line(1, 2), "template length = 1 must be >= 2");
+    crate::common::assert_err_contains(
+        Template::line(1, 2),
+        "invalid template length = 1: expected >= 2",
+    );
     crate::common::assert_err_contains(
         Template::from_matrix(DMatrix::from_element(3, 2, f64::NAN)),
         "template has a non-finite value",
@@ -303,7 +306,7 @@ fn template_constructors_and_length_errors() {
         ..GplvmParams::default()
     };
     assert_eq!(
-        params.fit(&seqs, &x0).unwrap_err(),
+        params.fit(&seqs, &x0, None).unwrap_err(),
         LatentError::TemplateLength {
             sequence: 0,
             length: 10,
@@ -329,7 +332,7 @@ fn parameter_validation() {
     let x0 = DMatrix::from_fn(20, 2, |i, j| (i + j) as f64 * 0.05);
     let bad = [
         (
-            "expected 3, found 2",
+            "has shape 20x2, expected 20x3",
             GplvmParams {
                 latent_dim: 3,
                 ..GplvmParams::default()
@@ -377,12 +380,12 @@ fn parameter_validation() {
         ),
     ];
     for (needle, p) in bad {
-        crate::common::assert_err_contains(p.fit(&seqs, &x0), needle);
+        crate::common::assert_err_contains(p.fit(&seqs, &x0, None), needle);
     }
     let mut nan = x0.clone();
     nan[(4, 1)] = f64::NAN;
     assert_eq!(
-        GplvmParams::default().fit(&seqs, &nan).unwrap_err(),
+        GplvmParams::default().fit(&seqs, &nan, None).unwrap_err(),
         LatentError::NonFinite {
             model: "gplvm",
             what: "initial latent points",
@@ -395,7 +398,7 @@ fn parameter_validation() {
 fn short_fit(params: GplvmParams) -> (Gplvm, Sequences) {
     let seqs = anchor_sequences();
     let x0 = ppca(seqs.y(), 2);
-    (params.fit(&seqs, &x0).unwrap(), seqs)
+    (params.fit(&seqs, &x0, None).unwrap(), seqs)
 }
 
 #[test]
@@ -480,7 +483,7 @@ fn fitted_model_mapping_variance_serde_and_methods() {
         )),
         ..GplvmParams::default()
     }
-    .fit(&seqs, &lines)
+    .fit(&seqs, &lines, None)
     .unwrap();
     assert_eq!(ss.method(), Method::SsGplvm);
 }
@@ -511,14 +514,14 @@ fn collapse_is_reported_not_an_error() {
         },
         ..GplvmParams::default()
     };
-    let m = params.fit(&seqs, &x0).unwrap();
+    let m = params.fit(&seqs, &x0, None).unwrap();
     assert!(m.collapse().collapsed);
     assert!((m.collapse().ratio - 1e-6).abs() < 1e-18);
     let ok = GplvmParams {
         iterations: 0,
         ..GplvmParams::default()
     }
-    .fit(&seqs, &x0)
+    .fit(&seqs, &x0, None)
     .unwrap();
     assert!(!ok.collapse().collapsed);
     assert_eq!(ok.collapse().threshold, 1e-2);
@@ -634,6 +637,7 @@ fn checkpoint_at_k_is_the_fit_limited_to_k() {
                     ..spec.clone()
                 },
                 &seqs,
+                None,
             )
             .unwrap();
             assert_eq!(model.fit_report().iterations, k, "{method} at {k}");
@@ -663,7 +667,7 @@ fn checkpoints_after_convergence_and_refusals() {
         iterations: 300,
         ..loose.clone()
     }
-    .fit(&seqs, &x0)
+    .fit(&seqs, &x0, None)
     .unwrap();
     assert_eq!(fresh.report().stop, StopReason::Converged);
     assert!(fresh.report().iterations < 300);

@@ -380,7 +380,7 @@ fn calibrated_task_requests_reach_the_requested_value() {
         method: Method::Pca,
         ..FitSpec::default()
     };
-    let model = LatentDmpModel::fit(&seqs, &spec, meta).unwrap();
+    let model = LatentDmpModel::fit(&seqs, &spec, meta, None).unwrap();
     let (lo, hi) = model.task.as_ref().unwrap().range();
     let mut interpolated = model.clone();
     interpolated.task.as_mut().unwrap().mode = TaskMode::Interpolated;

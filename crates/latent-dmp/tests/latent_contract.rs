@@ -27,7 +27,7 @@ fn models() -> Vec<(String, AnyModel)> {
             iterations: 15,
             ..FitSpec::default()
         };
-        out.push((method.name().to_string(), fit(&spec, &seqs).unwrap()));
+        out.push((method.name().to_string(), fit(&spec, &seqs, None).unwrap()));
     }
     for method in [Method::Gplvm, Method::SsGplvm] {
         let spec = FitSpec {
@@ -36,7 +36,7 @@ fn models() -> Vec<(String, AnyModel)> {
             inducing_points: Some(8),
             ..FitSpec::default()
         };
-        out.push((format!("sparse {method}"), fit(&spec, &seqs).unwrap()));
+        out.push((format!("sparse {method}"), fit(&spec, &seqs, None).unwrap()));
     }
     out
 }

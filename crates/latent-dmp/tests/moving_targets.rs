@@ -86,7 +86,8 @@ fn a_new_flange_target_at_30_percent_is_reached_at_rest() {
         latent_dim: 4,
         ..FitSpec::default()
     };
-    let model = LatentDmpModel::fit_demonstrations(d, &spec, vec![]).unwrap();
+    let model =
+        LatentDmpModel::fit_demonstrations(d, &spec, &Default::default(), vec![], None).unwrap();
     let lwr = Lwr4::new();
     let flange = |q: &[f64]| {
         let p = lwr

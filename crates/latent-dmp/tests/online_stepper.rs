@@ -142,7 +142,7 @@ fn small_model(method: Method, inducing: Option<usize>) -> LatentDmpModel {
         inducing_points: inducing,
         ..FitSpec::default()
     };
-    LatentDmpModel::fit(&seqs, &spec, ModelMeta::for_trajectories(&seqs, 10.0)).unwrap()
+    LatentDmpModel::fit(&seqs, &spec, ModelMeta::for_trajectories(&seqs, 10.0), None).unwrap()
 }
 
 #[test]
@@ -701,7 +701,7 @@ fn right_cross_model(iterations: usize) -> LatentDmpModel {
         seed: 3,
         ..FitSpec::default()
     };
-    LatentDmpModel::fit(&seqs, &spec, meta).unwrap()
+    LatentDmpModel::fit(&seqs, &spec, meta, None).unwrap()
 }
 
 /// `m` with its DMP learned again (on the same latent sequence) with `formulation`.

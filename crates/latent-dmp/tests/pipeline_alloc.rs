@@ -34,7 +34,8 @@ fn generating_a_movement_does_not_allocate() {
             ..FitSpec::default()
         };
         let model =
-            LatentDmpModel::fit(&seqs, &spec, ModelMeta::for_trajectories(&seqs, 60.0)).unwrap();
+            LatentDmpModel::fit(&seqs, &spec, ModelMeta::for_trajectories(&seqs, 60.0), None)
+                .unwrap();
         check_no_allocation(&model, t, d);
     }
 }

@@ -118,7 +118,10 @@ fn a_custom_latent_model_runs_through_fit_generate_and_evaluate() {
     .unwrap();
     assert!(model.provenance.spec.is_none());
     assert_eq!(model.latent_dim(), 1);
-    assert_eq!(model.provenance.stop_reason, "");
+    assert_eq!(
+        model.provenance.fit,
+        latent_dmp::latent::FitReport::default()
+    );
 
     // generate: halfway between the first and last demonstration lies the middle one
     let mid = model

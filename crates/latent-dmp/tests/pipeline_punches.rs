@@ -51,7 +51,7 @@ fn model() -> &'static LatentDmpModel {
             seed: 3,
             ..FitSpec::default()
         };
-        LatentDmpModel::fit(&seqs, &spec, meta).unwrap()
+        LatentDmpModel::fit(&seqs, &spec, meta, None).unwrap()
     })
 }
 
@@ -312,7 +312,7 @@ fn joint_pca_gtm_and_ukr_models_generate_and_evaluate_through_the_same_api() {
             method,
             ..FitSpec::default()
         };
-        let m = LatentDmpModel::fit(&seqs, &spec, meta).unwrap();
+        let m = LatentDmpModel::fit(&seqs, &spec, meta, None).unwrap();
         let g = m.generate(&Request::interpolate(0, 2, 0.5), 33).unwrap();
         assert_eq!(g.joints.shape(), (33, 59));
         let new = load_demonstrations(
@@ -361,7 +361,7 @@ fn sparse_ss_gplvm_fits_generates_and_evaluates_like_the_full_model() {
         inducing_points: Some(30),
         ..FitSpec::default()
     };
-    let m = LatentDmpModel::fit(&seqs, &spec, meta).unwrap();
+    let m = LatentDmpModel::fit(&seqs, &spec, meta, None).unwrap();
     assert!(matches!(m.latent, AnyModel::SparseGplvm(_)));
     assert_eq!(m.latent.method(), Method::SsGplvm);
     assert_eq!(m.latent.latent_points().shape(), (99, 2));
@@ -405,11 +405,11 @@ fn sparse_ss_gplvm_fits_generates_and_evaluates_like_the_full_model() {
             inducing_points: Some(count),
             ..FitSpec::default()
         };
-        match LatentDmpModel::fit(&seqs, &spec, meta) {
+        match LatentDmpModel::fit(&seqs, &spec, meta, None) {
             Err(PipelineError::Latent(LatentError::SparseUnavailable { method: m })) => {
                 assert_eq!(m, method)
             }
-            Err(PipelineError::Invalid { name, .. }) => {
+            Err(PipelineError::Latent(LatentError::InvalidParameter { name, .. })) => {
                 assert_eq!((name, count), ("inducing_points", 0))
             }
             other => panic!("{method:?} with {count}: {other:?}"),
@@ -421,7 +421,7 @@ fn sparse_ss_gplvm_fits_generates_and_evaluates_like_the_full_model() {
         inducing_points: Some(100),
         ..FitSpec::default()
     };
-    let e = LatentDmpModel::fit(&seqs, &spec, meta).unwrap_err();
+    let e = LatentDmpModel::fit(&seqs, &spec, meta, None).unwrap_err();
     assert!(e.to_string().contains("inducing_points = 100"), "{e}");
 }
 

@@ -23,7 +23,7 @@ fn arm_model(method: Method) -> LatentDmpModel {
         iterations: 30,
         ..FitSpec::default()
     };
-    LatentDmpModel::fit(&seqs, &spec, ModelMeta::for_trajectories(&seqs, 11.0)).unwrap()
+    LatentDmpModel::fit(&seqs, &spec, ModelMeta::for_trajectories(&seqs, 11.0), None).unwrap()
 }
 
 fn via() -> ViaPoint {

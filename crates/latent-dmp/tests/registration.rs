@@ -177,14 +177,9 @@ fn registered_punches_reach_full_extension_together_and_the_fit_records_it() {
         method: Method::Pca,
         ..FitSpec::default()
     };
-    let model = LatentDmpModel::fit_demonstrations_observed(
-        reg,
-        &spec,
-        &Default::default(),
-        Vec::new(),
-        &mut latent_dmp::optim::Silent,
-    )
-    .unwrap();
+    let model =
+        LatentDmpModel::fit_demonstrations(reg, &spec, &Default::default(), Vec::new(), None)
+            .unwrap();
     assert_eq!(model.provenance.registration, Registration::Extension);
     let back = LatentDmpModel::from_json(&model.to_json().unwrap(), "model.json").unwrap();
     assert_eq!(back.provenance.registration, Registration::Extension);

@@ -188,12 +188,12 @@ fn latent_model_inputs_name_row_and_column() {
     let seqs = Sequences::from_stacked(y.clone(), vec![6, 6]).unwrap();
     let mut x0 = DMatrix::from_fn(12, 2, |i, j| 0.1 * (i as f64) - 0.2 * j as f64);
     x0[(5, 1)] = f64::NAN;
-    let e = GplvmParams::default().fit(&seqs, &x0).unwrap_err();
+    let e = GplvmParams::default().fit(&seqs, &x0, None).unwrap_err();
     assert!(
         matches!(e, LatentError::NonFinite { row: 5, col: 1, .. }),
         "{e:?}"
     );
-    assert!(e.to_string().contains("(5, 1)"), "{e}");
+    assert!(e.to_string().contains("row 5, column 1"), "{e}");
 
     let x = DMatrix::from_fn(12, 2, |i, j| 0.1 * (i as f64) - 0.2 * j as f64);
     let mut yy = y.clone();

@@ -30,7 +30,7 @@ fn gplvm_records_non_finite_steps_and_keeps_the_last_finite_point() {
         iterations: 30,
         ..GplvmParams::default()
     };
-    let m = params.fit(&seqs, &x0).unwrap();
+    let m = params.fit(&seqs, &x0, None).unwrap();
     let r = m.report();
     assert!(
         r.initial_objective.is_finite() && r.initial_objective > 1e200,
@@ -58,7 +58,7 @@ fn gplvm_records_non_finite_steps_and_keeps_the_last_finite_point() {
     // Scaled by 1e200, the objective overflows already at the start: a typed error.
     let y = anchor_data() * 1e200;
     let seqs = Sequences::from_stacked(y, vec![T; S]).unwrap();
-    let e = params.fit(&seqs, &x0).unwrap_err();
+    let e = params.fit(&seqs, &x0, None).unwrap_err();
     assert!(matches!(e, LatentError::Optim { .. }), "{e:?}");
 }
 
@@ -145,7 +145,7 @@ fn gplvm_from_duplicate_latents_and_tiny_noise_stays_finite() {
         ..GplvmParams::default()
     };
     params.initial_kernel.white_variance = 1e-300;
-    match params.fit(&seqs, &x0) {
+    match params.fit(&seqs, &x0, None) {
         Ok(m) => {
             let r = m.report();
             assert!(

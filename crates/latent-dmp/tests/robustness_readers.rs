@@ -311,7 +311,7 @@ fn write_fuzz_seeds() {
             iterations: 5,
             ..FitSpec::default()
         };
-        let model = fit(&spec, &seqs).unwrap();
+        let model = fit(&spec, &seqs, None).unwrap();
         put(
             "model_json",
             method.name(),
@@ -327,7 +327,11 @@ fn write_fuzz_seeds() {
     put(
         "model_json",
         "sparse-ss-gplvm",
-        fit(&sparse, &seqs).unwrap().to_json().unwrap().as_bytes(),
+        fit(&sparse, &seqs, None)
+            .unwrap()
+            .to_json()
+            .unwrap()
+            .as_bytes(),
     );
 
     let results = ReproduceResults {
@@ -381,7 +385,7 @@ fn inconsistent_model_files_are_rejected() {
     }
     for spec in specs {
         let method = spec.method;
-        let model = fit(&spec, &seqs).unwrap();
+        let model = fit(&spec, &seqs, None).unwrap();
         assert_eq!(
             matches!(model, AnyModel::SparseGplvm(_)),
             spec.inducing_points.is_some()
@@ -496,7 +500,7 @@ fn overflowing_sequence_lengths_are_rejected() {
         iterations: 3,
         ..FitSpec::default()
     };
-    let json = fit(&spec, &seqs).unwrap().to_json().unwrap();
+    let json = fit(&spec, &seqs, None).unwrap().to_json().unwrap();
     let mut v: serde_json::Value = serde_json::from_str(&json).unwrap();
     fn set_lengths(v: &mut serde_json::Value) -> bool {
         match v {

@@ -48,7 +48,7 @@ fn anchor_fit_with_30_inducing_points_is_close_to_the_full_model() {
     let x0 = ppca(seqs.y(), 2);
     let base = GplvmParams::default(); // 500 SCG iterations, as the paper
     let t0 = std::time::Instant::now();
-    let full = base.fit(&seqs, &x0).unwrap();
+    let full = base.fit(&seqs, &x0, None).unwrap();
     let t_full = t0.elapsed().as_secs_f64();
     let e_full = relative_reconstruction(&full, seqs.y());
     eprintln!(
@@ -64,7 +64,7 @@ fn anchor_fit_with_30_inducing_points_is_close_to_the_full_model() {
             ..SparseGplvmParams::default()
         };
         let t0 = std::time::Instant::now();
-        let model = params.fit(&seqs, &x0).unwrap();
+        let model = params.fit(&seqs, &x0, None).unwrap();
         let t = t0.elapsed().as_secs_f64();
         let e = relative_reconstruction(&model, seqs.y());
         eprintln!(
@@ -103,7 +103,7 @@ fn m_equals_n_posterior_matches_the_dense_posterior() {
             kuu_jitter: 1e-9,
             ..SparseGplvmParams::default()
         }
-        .fit(&seqs, &x0)
+        .fit(&seqs, &x0, None)
         .unwrap();
         assert_eq!(model.report().iterations, 0);
         assert_eq!(model.inducing_inputs(), &x0);
@@ -132,13 +132,13 @@ fn simple_sequence_prior_fit_and_serde_round_trip() {
         inducing_init: InducingInit::KMeansPlusPlus { seed: 7 },
         ..SparseGplvmParams::default()
     };
-    let model = params.fit(&seqs, &x0).unwrap();
+    let model = params.fit(&seqs, &x0, None).unwrap();
     assert_eq!(model.method(), Method::SsGplvm);
     assert_eq!((model.latent_dim(), model.data_dim()), (2, 57));
     assert_eq!(model.sequence_lengths(), &[33, 33, 33]);
     assert!(model.report().objective < model.report().initial_objective);
     // deterministic
-    let again = params.fit(&seqs, &x0).unwrap();
+    let again = params.fit(&seqs, &x0, None).unwrap();
     assert_eq!(again, model);
     // serde
     let js = serde_json::to_string(&model).unwrap();
@@ -219,7 +219,10 @@ fn inducing_initialisation() {
     }
     assert!(matches!(
         InducingInit::EvenlySpaced.select(&x0, 12),
-        Err(LatentError::Shape { .. })
+        Err(LatentError::InvalidParameter {
+            name: "inducing_points",
+            ..
+        })
     ));
     assert!(matches!(
         InducingInit::Given(DMatrix::zeros(3, 1)).select(&x0, 3),
@@ -258,7 +261,7 @@ fn validation_errors() {
         ..ok.clone()
     };
     assert!(matches!(
-        back.fit(&seqs, &x0),
+        back.fit(&seqs, &x0, None),
         Err(LatentError::InvalidParameter {
             name: "back_constraint",
             ..
@@ -278,7 +281,7 @@ fn validation_errors() {
     let mut bad_x0 = x0.clone();
     bad_x0[(3, 1)] = f64::INFINITY;
     assert!(matches!(
-        ok.fit(&seqs, &bad_x0),
+        ok.fit(&seqs, &bad_x0, None),
         Err(LatentError::NonFinite { row: 3, col: 1, .. })
     ));
     // defaults
@@ -303,7 +306,7 @@ fn small_fitc(prior: LatentPrior) -> (Sequences, SparseGplvm) {
         inducing_points: 12,
         ..SparseGplvmParams::default()
     };
-    let model = params.fit(&seqs, &x0).unwrap();
+    let model = params.fit(&seqs, &x0, None).unwrap();
     (seqs, model)
 }
 
@@ -320,7 +323,7 @@ fn sparse_posterior_view_matches_the_model() {
             inducing_points: 9,
             ..SparseGplvmParams::default()
         }
-        .fit(&seqs, &x0)
+        .fit(&seqs, &x0, None)
         .unwrap();
         let post = model.posterior().unwrap();
         assert_eq!(post.inputs(), model.inducing_inputs());

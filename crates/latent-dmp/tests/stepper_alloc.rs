@@ -53,7 +53,7 @@ fn a_step_does_not_allocate() {
         };
         let mut meta = ModelMeta::for_trajectories(&seqs, 60.0);
         meta.dmp.formulation = formulation;
-        let model = LatentDmpModel::fit(&seqs, &spec, meta).unwrap();
+        let model = LatentDmpModel::fit(&seqs, &spec, meta, None).unwrap();
         let limits = JointLimits::unlimited(d)
             .with_positions(vec![-1.0; d], vec![1.0; d])
             .with_max_velocity(vec![5.0; d]);
@@ -118,7 +118,7 @@ fn a_coupled_step_does_not_allocate() {
         ..FitSpec::default()
     };
     let model =
-        LatentDmpModel::fit(&seqs, &spec, ModelMeta::for_trajectories(&seqs, 10.0)).unwrap();
+        LatentDmpModel::fit(&seqs, &spec, ModelMeta::for_trajectories(&seqs, 10.0), None).unwrap();
     let req = Request::interpolate(0, 2, 0.5);
     let probe = Stepper::new(&model, &req, StepperOptions::default()).unwrap();
     let mut st = probe.clone();
@@ -186,7 +186,7 @@ fn a_coupled_punch_step_does_not_allocate() {
         iterations: 30,
         ..FitSpec::default()
     };
-    let model = LatentDmpModel::fit(&seqs, &spec, meta).unwrap();
+    let model = LatentDmpModel::fit(&seqs, &spec, meta, None).unwrap();
     assert_eq!(model.data_dim(), 59);
     // 5 cm spheres on the wrist path at 30, 50 and 70 % of the movement.
     let req = Request::interpolate(0, 2, 0.5);

@@ -18,6 +18,7 @@ mod ground_truth;
 mod init_properties;
 mod init_sklearn;
 mod latent_contract;
+mod model_file;
 mod models_gtm;
 mod models_pca;
 mod models_ukr;

@@ -47,7 +47,7 @@ fn model() -> LatentDmpModel {
         latent_dim: 7,
         ..FitSpec::default()
     };
-    LatentDmpModel::fit_demonstrations(d, &spec, vec![]).unwrap()
+    LatentDmpModel::fit_demonstrations(d, &spec, &Default::default(), vec![], None).unwrap()
 }
 
 fn miss(model: &LatentDmpModel, target: &[f64; 3]) -> f64 {

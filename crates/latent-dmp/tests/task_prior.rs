@@ -124,7 +124,7 @@ fn wrong_task_value_count_is_rejected() {
         ..GplvmParams::default()
     };
     crate::common::assert_err_contains(
-        params.fit(&seqs, &x0),
+        params.fit(&seqs, &x0, None),
         "task values of the sequence prior (one per sequence): expected 3, found 2",
     );
     let spec = FitSpec {
@@ -133,7 +133,7 @@ fn wrong_task_value_count_is_rejected() {
         ..FitSpec::default()
     };
     crate::common::assert_err_contains(
-        latent_dmp::latent::fit::fit(&spec, &seqs),
+        latent_dmp::latent::fit::fit(&spec, &seqs, None),
         "invalid task_values = None",
     );
 }
@@ -154,8 +154,8 @@ fn seeded_fit_is_deterministic_and_round_trips_through_a_model_file() {
         seed: 4,
         ..FitSpec::default()
     };
-    let a = LatentDmpModel::fit(&seqs, &spec, meta.clone()).unwrap();
-    let b = LatentDmpModel::fit(&seqs, &spec, meta.clone()).unwrap();
+    let a = LatentDmpModel::fit(&seqs, &spec, meta.clone(), None).unwrap();
+    let b = LatentDmpModel::fit(&seqs, &spec, meta.clone(), None).unwrap();
     assert_eq!(a.latent, b.latent);
     assert_eq!(a.to_json().unwrap(), b.to_json().unwrap());
     // the task values reached the prior: the measured peak heights
@@ -181,6 +181,7 @@ fn seeded_fit_is_deterministic_and_round_trips_through_a_model_file() {
             ..spec.clone()
         },
         meta,
+        None,
     )
     .unwrap();
     assert_ne!(paper.latent, a.latent);
@@ -193,7 +194,7 @@ fn model_files_without_the_new_fields_still_load() {
         iterations: 5,
         ..FitSpec::default()
     };
-    let m = LatentDmpModel::fit(&seqs, &spec, meta).unwrap();
+    let m = LatentDmpModel::fit(&seqs, &spec, meta, None).unwrap();
     let json = m.to_json().unwrap();
     // the paper's prior writes no task field
     assert!(!json.contains("\"task\":{\"values\""));

@@ -127,7 +127,7 @@ fn model() -> LatentDmpModel {
         method: Method::Pca,
         ..FitSpec::default()
     };
-    LatentDmpModel::fit(&seqs, &spec, ModelMeta::for_trajectories(&seqs, 10.0)).unwrap()
+    LatentDmpModel::fit(&seqs, &spec, ModelMeta::for_trajectories(&seqs, 10.0), None).unwrap()
 }
 
 #[test]

@@ -139,19 +139,13 @@ pub fn run(args: &FitArgs) -> Result<String> {
         );
     }
     let (n_seq, n_points, dim) = (demos.seqs.n_seq(), demos.seqs.n_points(), demos.seqs.dim());
-    spec.check(&demos.seqs).context("fit failed")?;
     let bar = progress_bar(args, args.iters);
     let mut observer = |it: &Iteration| {
         bar.set_position(it.iteration as u64);
         bar.set_message(format!("{:.6e}", it.objective));
     };
-    let fitted = LatentDmpModel::fit_demonstrations_observed(
-        demos,
-        &spec,
-        &dmp,
-        command_line(),
-        &mut observer,
-    );
+    let fitted =
+        LatentDmpModel::fit_demonstrations(demos, &spec, &dmp, command_line(), Some(&mut observer));
     bar.finish_and_clear();
     let model = match fitted {
         Err(e @ PipelineError::UnequalLengths { .. }) => bail!(e),
@@ -172,12 +166,11 @@ pub fn run(args: &FitArgs) -> Result<String> {
         n_seq,
         n_points,
         dim,
-        if p.stop_reason.is_empty() {
-            String::new()
-        } else {
-            format!("; optimiser: {}", p.stop_reason)
+        match &p.fit.stop {
+            Some(stop) => format!("; optimiser: {}", stop.name()),
+            None => String::new(),
         },
-        if p.collapsed {
+        if p.fit.collapsed {
             "; WARNING: the latent space collapsed (signal ≪ noise)"
         } else {
             ""

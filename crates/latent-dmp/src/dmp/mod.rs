@@ -161,9 +161,7 @@ pub use basis::Basis;
 pub use derivatives::{derivative_operators, finite_difference_derivatives, spline_derivatives};
 pub use params::{DegenerateScaling, Derivatives, DmpParams, Formulation};
 pub use phase::{phase, time_of_phase};
-/// The DMP file's format version (a model file has its own,
-/// [`MODEL_FORMAT_VERSION`](crate::pipeline::MODEL_FORMAT_VERSION)).
-pub use serialise::FORMAT_VERSION as DMP_FORMAT_VERSION;
+pub use serialise::FORMAT_VERSION;
 pub use stepwise::{
     DEFAULT_ALPHA_G, DmpStepper, GoalScaling, GoalSwitch, State, phase_stop_factor,
 };

@@ -15,7 +15,8 @@ use serde::{Deserialize, Serialize};
 
 use super::{Basis, Dmp, DmpError, DmpParams, Scaling, response::ResponseCache};
 
-/// Version of the JSON layout written and read by this library.
+/// Version of the JSON layouts written and read by this library: DMP files and model files
+/// ([`LatentDmpModel`](crate::pipeline::LatentDmpModel)) carry it as `format_version`.
 pub const FORMAT_VERSION: u32 = 1;
 
 /// The serialised layout of a [`Dmp`].

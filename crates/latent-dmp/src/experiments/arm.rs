@@ -124,7 +124,7 @@ pub fn run_job(
         .joint_sequences(&demos)
         .map_err(|e| ExperimentError::Kinematics(e.to_string()))?;
     let t0 = std::time::Instant::now();
-    let model: AnyModel = crate::latent::fit::fit(spec, &seqs)?;
+    let model: AnyModel = crate::latent::fit::fit(spec, &seqs, None)?;
     let fit_seconds = t0.elapsed().as_secs_f64();
     let z = model.latent_points();
     let first = seqs.split_rows(z, 0);

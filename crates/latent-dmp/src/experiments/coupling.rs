@@ -454,7 +454,7 @@ pub fn run_arm(cfg: &CouplingArmConfig) -> Result<CouplingArmResult, ExperimentE
         };
         models.push((
             method.name().to_string(),
-            LatentDmpModel::fit(&seqs, &spec, ModelMeta::for_trajectories(&seqs, fps))?,
+            LatentDmpModel::fit(&seqs, &spec, ModelMeta::for_trajectories(&seqs, fps), None)?,
         ));
     }
     let mut runners: Vec<(String, Runner)> = models

@@ -286,6 +286,7 @@ pub fn run_punch(
             ..FitSpec::default()
         },
         meta.clone(),
+        None,
     )?;
     let heights: Vec<f64> = latent
         .demos

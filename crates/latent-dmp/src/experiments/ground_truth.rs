@@ -514,7 +514,7 @@ fn model_of(
     };
     let (seqs, meta) = ModelMeta::from_demonstrations(train, Vec::new());
     let t0 = std::time::Instant::now();
-    let model = LatentDmpModel::fit(&seqs, &spec, meta)?;
+    let model = LatentDmpModel::fit(&seqs, &spec, meta, None)?;
     let fit_seconds = t0.elapsed().as_secs_f64();
     let g = model.generate_nearest(
         &Request::task(fold.task_value).extrapolating(),

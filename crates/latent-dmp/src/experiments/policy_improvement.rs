@@ -275,7 +275,7 @@ fn fit(
         seed: cfg.fit_seed,
         ..FitSpec::default()
     };
-    LatentDmpModel::fit(seqs, &spec, ModelMeta::for_trajectories(seqs, fps))
+    LatentDmpModel::fit(seqs, &spec, ModelMeta::for_trajectories(seqs, fps), None)
         .map_err(|e| ExperimentError::Kinematics(e.to_string()))
 }
 
@@ -722,7 +722,7 @@ pub fn fit_punch_model(
         seed,
         ..FitSpec::default()
     };
-    let model = LatentDmpModel::fit(&seqs, &spec, meta.clone())?;
+    let model = LatentDmpModel::fit(&seqs, &spec, meta.clone(), None)?;
     Ok(PunchModel { model, seqs, meta })
 }
 

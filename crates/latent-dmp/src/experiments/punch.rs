@@ -159,7 +159,7 @@ fn fit_one(
     mask: &[bool],
 ) -> Result<PunchFit, ExperimentError> {
     let t0 = std::time::Instant::now();
-    let model = crate::latent::fit::fit(&spec, &data.seqs)?;
+    let model = crate::latent::fit::fit(&spec, &data.seqs, None)?;
     let seconds = t0.elapsed().as_secs_f64();
     evaluate(data, cfg, &spec, model, seconds, var, mask)
 }

@@ -33,7 +33,7 @@
 //! let y = DMatrix::from_fn(20, 3, |i, j| ((i % 10) as f64 * 0.3 + j as f64).sin());
 //! let seqs = Sequences::from_stacked(y, vec![10, 10]).unwrap();
 //! let spec = FitSpec { method: Method::SsGplvm, iterations: 20, ..FitSpec::default() };
-//! let model = fit(&spec, &seqs).unwrap();
+//! let model = fit(&spec, &seqs, None).unwrap();
 //! assert_eq!(model.latent_points().shape(), (20, 2));
 //! ```
 
@@ -237,21 +237,25 @@ impl FitSpec {
     /// Check the spec against the training data before anything is allocated: at least two
     /// sequences for the simple sequence prior ([`LatentError::TooFewSequences`]), the latent
     /// dimension ($1 \le q \le D$ for the methods that take one), the inducing points
-    /// ($1 \le M \le N$), the iterations (at most [`MAX_ITERATIONS`]) and the memory the
-    /// fit needs (within [`MEMORY_BUDGET`]; see [`crate::limits`]). [`fit`] calls it.
+    /// ($1 \le M \le N$), the iterations (at least 1 for the methods with an
+    /// initialisation, at most [`MAX_ITERATIONS`]), $\sigma^2$ and the back-constraint
+    /// width (positive and finite) and the memory the fit needs (within
+    /// [`MEMORY_BUDGET`]; see [`crate::limits`]). [`fit`] calls it; it is the one check of a
+    /// spec (the pipeline, the command line and Python rely on it).
     ///
     /// [`MAX_ITERATIONS`]: crate::limits::MAX_ITERATIONS
     /// [`MEMORY_BUDGET`]: crate::limits::MEMORY_BUDGET
     ///
     /// # Example
     /// ```
-    /// use latent_dmp::latent::fit::{LatentError, FitSpec};
+    /// use latent_dmp::latent::fit::FitSpec;
+    /// use latent_dmp::latent::LatentError;
     /// use latent_dmp::Sequences;
     /// use nalgebra::DMatrix;
     /// let seqs = Sequences::from_stacked(DMatrix::zeros(20, 3), vec![10, 10]).unwrap();
     /// assert!(FitSpec::default().check(&seqs).is_ok());
     /// let wide = FitSpec { latent_dim: 100_000, ..FitSpec::default() };
-    /// assert!(matches!(wide.check(&seqs), Err(LatentError::Invalid { name: "latent_dim", .. })));
+    /// assert!(matches!(wide.check(&seqs), Err(LatentError::InvalidParameter { name: "latent_dim", .. })));
     /// let one = Sequences::from_stacked(DMatrix::zeros(10, 3), vec![10]).unwrap();
     /// assert!(matches!(FitSpec::default().check(&one), Err(LatentError::TooFewSequences { found: 1 })));
     /// ```
@@ -274,6 +278,24 @@ impl FitSpec {
                 q.to_string(),
                 format!("at least 1 and at most {d} (the pose dimension)"),
             ));
+        }
+        if self.method != Method::Joint && self.latent_dim == 0 {
+            return Err(invalid("latent_dim", "0".into(), "at least 1".into()));
+        }
+        if self.method.uses_init() && self.iterations == 0 {
+            return Err(invalid("iterations", "0".into(), "at least 1".into()));
+        }
+        for (name, v) in [
+            ("sigma2", self.sigma2),
+            ("back_inverse_width", self.back_inverse_width),
+        ] {
+            if !(v > 0.0 && v.is_finite()) {
+                return Err(invalid(
+                    name,
+                    v.to_string(),
+                    "a positive finite number".into(),
+                ));
+            }
         }
         if self.iterations > crate::limits::MAX_ITERATIONS {
             return Err(invalid(
@@ -442,14 +464,6 @@ impl AnyModel {
         }
     }
 
-    /// `(collapsed, optimiser stop reason, final objective)` for reports; non-iterative
-    /// methods give `(false, "", 0)`.
-    #[deprecated(note = "use LatentModel::fit_report, the typed report")]
-    pub fn fit_summary(&self) -> (bool, String, f64) {
-        let r = self.fit_report();
-        (r.collapsed, r.stop_name(), r.objective)
-    }
-
     /// Which method produced the model.
     pub fn method(&self) -> Method {
         match self {
@@ -481,7 +495,7 @@ impl AnyModel {
     /// let y = DMatrix::from_fn(8, 3, |i, j| (i as f64 * 0.4 + j as f64).sin());
     /// let seqs = Sequences::from_stacked(y, vec![8]).unwrap();
     /// let spec = FitSpec { method: Method::Pca, ..FitSpec::default() };
-    /// let model = fit(&spec, &seqs).unwrap();
+    /// let model = fit(&spec, &seqs, None).unwrap();
     /// let back = AnyModel::from_json(&model.to_json().unwrap()).unwrap();
     /// assert_eq!(back, model);
     /// assert!(AnyModel::from_json(r#"{"kind":"identity","y":[[],4294967296,4294967296]}"#).is_err());
@@ -606,34 +620,32 @@ pub fn initial_latents(
     }
 }
 
-/// Fit the model described by `spec` to `seqs`.
+/// Fit the model described by `spec` to `seqs`, reporting every optimiser iteration of the
+/// GPLVM family's fits to `observer` if one is given (for progress bars; the library prints
+/// nothing).
 ///
 /// # Errors
 /// [`FitSpec::check`] first, then the errors of the initialisation and the fit.
-pub fn fit(spec: &FitSpec, seqs: &Sequences) -> Result<AnyModel, LatentError> {
-    fit_observed(spec, seqs, &mut crate::optim::Silent)
-}
-
-/// [`fit`], reporting every optimiser iteration of the GPLVM family's SCG fits to
-/// `observer` (for progress bars; the library prints nothing).
 ///
 /// # Example
 /// ```
-/// use latent_dmp::latent::fit::{fit_observed, FitSpec};
+/// use latent_dmp::latent::fit::{fit, FitSpec};
 /// use latent_dmp::optim::Iteration;
 /// use latent_dmp::Sequences;
 /// use nalgebra::DMatrix;
 /// let y = DMatrix::from_fn(20, 3, |i, j| ((i % 10) as f64 * 0.3 + j as f64).sin());
 /// let seqs = Sequences::from_stacked(y, vec![10, 10]).unwrap();
-/// let mut last = None;
 /// let spec = FitSpec { iterations: 15, ..FitSpec::default() };
-/// fit_observed(&spec, &seqs, &mut |it: &Iteration| last = Some(it.iteration)).unwrap();
+/// let mut last = None;
+/// let model = fit(&spec, &seqs, Some(&mut |it: &Iteration| last = Some(it.iteration))).unwrap();
 /// assert_eq!(last, Some(15));
+/// // without an observer
+/// assert_eq!(fit(&spec, &seqs, None).unwrap(), model);
 /// ```
-pub fn fit_observed(
+pub fn fit(
     spec: &FitSpec,
     seqs: &Sequences,
-    observer: &mut dyn crate::optim::Observer,
+    observer: Option<&mut dyn crate::optim::Observer>,
 ) -> Result<AnyModel, LatentError> {
     spec.check(seqs)?;
     let x0 = |q: usize| initial_latents(spec, seqs, q).map(|(x, _)| x);
@@ -648,7 +660,7 @@ pub fn fit_observed(
             inducing_points: m,
             ..SparseGplvmParams::default()
         };
-        return Ok(AnyModel::SparseGplvm(params.fit_observed(
+        return Ok(AnyModel::SparseGplvm(params.fit(
             seqs,
             &x0(spec.latent_dim)?,
             observer,
@@ -674,7 +686,7 @@ pub fn fit_observed(
         )?),
         Method::Gplvm | Method::GplvmBack | Method::Gpdm | Method::SsGplvm => {
             let params = spec.gplvm_params(seqs)?;
-            AnyModel::Gplvm(params.fit_observed(seqs, &x0(spec.latent_dim)?, observer)?)
+            AnyModel::Gplvm(params.fit(seqs, &x0(spec.latent_dim)?, observer)?)
         }
     })
 }
@@ -699,7 +711,7 @@ pub fn fit_observed(
 /// let seqs = Sequences::from_stacked(y, vec![10, 10]).unwrap();
 /// let spec = FitSpec::default();
 /// let models = fit_checkpoints(&spec, &seqs, &[3, 10], &mut latent_dmp::optim::Silent).unwrap();
-/// let ten = fit(&FitSpec { iterations: 10, ..spec }, &seqs).unwrap();
+/// let ten = fit(&FitSpec { iterations: 10, ..spec }, &seqs, None).unwrap();
 /// assert_eq!(models[1], ten);
 /// ```
 pub fn fit_checkpoints(

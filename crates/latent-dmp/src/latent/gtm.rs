@@ -85,12 +85,6 @@ pub enum GtmLatentPosition {
     Mode,
 }
 
-/// Why EM stopped: [`StopReason::MaxIterations`] after `max_iter` M-steps,
-/// [`StopReason::Converged`] once the log-likelihood change stayed below the tolerance long
-/// enough (the stop reason shared by every iterative fit).
-#[deprecated(note = "use latent::StopReason, the stop reason of every iterative fit")]
-pub type GtmTermination = StopReason;
-
 /// Parameters of [`Gtm::fit`]; defaults are ugtm's `runGTM`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct GtmParams {

@@ -49,7 +49,7 @@ pub use error::LatentError;
 /// use nalgebra::DMatrix;
 /// let y = DMatrix::from_fn(12, 3, |i, j| (i as f64 * 0.3 + j as f64).sin());
 /// let seqs = Sequences::from_stacked(y, vec![12]).unwrap();
-/// let model = fit(&FitSpec { method: Method::Pca, ..FitSpec::default() }, &seqs).unwrap();
+/// let model = fit(&FitSpec { method: Method::Pca, ..FitSpec::default() }, &seqs, None).unwrap();
 /// let poses = model.map_to_data(model.latent_points()).unwrap();
 /// assert_eq!(poses.shape(), (12, 3));
 /// // three latent columns for a 2-D latent space: a typed error, not a panic

@@ -97,12 +97,9 @@ pub use demos::{
 };
 pub use evaluate::{EvaluateOptions, Evaluation, NewDemoEvaluation, evaluate};
 pub use generator::Generator;
-/// The model file's format version (a DMP file has its own,
-/// [`DMP_FORMAT_VERSION`](crate::dmp::DMP_FORMAT_VERSION)).
-pub use model::FORMAT_VERSION as MODEL_FORMAT_VERSION;
 pub use model::{
-    DemoRecord, DmpSource, FitReport, GIVEN_TASK_PARAMETER, Generated, LatentDmpModel, ModelMeta,
-    Provenance, Request, Target,
+    DemoRecord, DmpSource, GIVEN_TASK_PARAMETER, Generated, LatentDmpModel, ModelMeta, Provenance,
+    Request, Target,
 };
 pub use output::{Converted, MovementFormat, convert, write_converted, write_movement};
 pub use pose_map::PoseMap;

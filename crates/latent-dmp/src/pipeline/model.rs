@@ -16,14 +16,13 @@ use super::{Body, Generator, PipelineError, TaskFunction, TaskKnot, TaskRegressi
 use crate::data::punches::Hand;
 use crate::dmp::{Dmp, DmpParams};
 use crate::eval::column_variance;
-use crate::latent::fit::{AnyModel, FitSpec, SequencePrior, fit_observed};
-use crate::latent::{LatentModel, Method, ProjectionOptions};
+use crate::latent::fit::{AnyModel, FitSpec, SequencePrior, fit};
+use crate::latent::{FitReport, LatentModel, Method, ProjectionOptions};
 use crate::sequences::Sequences;
 use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
 
-/// Version of the model file format written and read by this library.
-pub const FORMAT_VERSION: u32 = 1;
+pub use crate::dmp::FORMAT_VERSION;
 
 /// What a model keeps besides the fitted numbers: body, names, provenance.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -170,12 +169,12 @@ pub struct Provenance {
     pub spec: Option<FitSpec>,
     /// DMP parameters.
     pub dmp: DmpParams,
-    /// Why the optimiser stopped (empty for non-iterative methods).
-    pub stop_reason: String,
-    /// Final objective (0 for non-iterative methods).
-    pub objective: f64,
-    /// Whether the GPLVM signal collapsed into noise.
-    pub collapsed: bool,
+    /// How the latent model's fit ended (stop reason, iterations, final objective,
+    /// collapse). Files written before the field had `stop_reason`, `objective` and
+    /// `collapsed` here instead; [`LatentDmpModel::from_json`] reads them by taking the
+    /// report from the latent model, which keeps its own.
+    #[serde(default)]
+    pub fit: FitReport,
     /// Library version that wrote the model.
     pub library_version: String,
     /// How the demonstrations were registered in time before the fit (files without the
@@ -355,19 +354,6 @@ pub struct Generated {
     pub requested_task: Option<TaskValue>,
 }
 
-/// How the latent model's fit ended ([`LatentDmpModel::fit_report`]).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct FitReport {
-    /// Why the optimiser stopped (empty for non-iterative methods).
-    pub stop_reason: String,
-    /// Optimiser iterations done (`None` for non-iterative methods).
-    pub iterations: Option<usize>,
-    /// Final objective (0 for non-iterative methods).
-    pub objective: f64,
-    /// Whether the GPLVM signal collapsed into noise.
-    pub collapsed: bool,
-}
-
 /// How a one-dimensional calibration treats a value that no scanned movement reaches.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum Reach {
@@ -381,39 +367,14 @@ enum Reach {
 /// Description of caller-given task values in a model's task regression.
 pub const GIVEN_TASK_PARAMETER: &str = "task parameter (given with the demonstrations)";
 
-fn validate_spec(spec: &FitSpec) -> Result<(), PipelineError> {
-    if spec.method != Method::Joint && spec.latent_dim == 0 {
-        return Err(PipelineError::invalid("latent_dim", 0, "at least 1"));
-    }
-    if spec.method.uses_init() && spec.iterations == 0 {
-        return Err(PipelineError::invalid("iterations", 0, "at least 1"));
-    }
-    if !(spec.sigma2 > 0.0 && spec.sigma2.is_finite()) {
-        return Err(PipelineError::invalid(
-            "sigma2",
-            spec.sigma2,
-            "a positive finite number",
-        ));
-    }
-    if spec.inducing_points == Some(0) {
-        return Err(PipelineError::invalid("inducing_points", 0, "at least 1"));
-    }
-    if !(spec.back_inverse_width > 0.0 && spec.back_inverse_width.is_finite()) {
-        return Err(PipelineError::invalid(
-            "back_inverse_width",
-            spec.back_inverse_width,
-            "a positive finite number",
-        ));
-    }
-    Ok(())
-}
-
 impl LatentDmpModel<AnyModel> {
-    /// Fit the latent model of `spec` to `demos`, learn the DMP on the first demonstration's
-    /// latent trajectory and build the task regression.
+    /// Fit the latent model of `spec` to `demos` ([`latent::fit::fit`](crate::latent::fit::fit),
+    /// reporting every optimiser iteration to `observer` if one is given), learn the DMP on
+    /// the first demonstration's latent trajectory and build the task regression.
     ///
     /// # Errors
-    /// Invalid parameters or meta data (checked before fitting), fit and DMP errors.
+    /// Invalid meta data (checked before fitting), the spec's errors
+    /// ([`FitSpec::check`], inside the fit), fit and DMP errors.
     ///
     /// # Example
     /// ```
@@ -426,24 +387,17 @@ impl LatentDmpModel<AnyModel> {
     ///     .collect();
     /// let seqs = Sequences::new(&demos).unwrap();
     /// let spec = FitSpec { method: Method::Pca, ..FitSpec::default() };
-    /// let model = LatentDmpModel::fit(&seqs, &spec, ModelMeta::for_trajectories(&seqs, 10.0)).unwrap();
+    /// let model = LatentDmpModel::fit(&seqs, &spec, ModelMeta::for_trajectories(&seqs, 10.0), None).unwrap();
     /// assert_eq!(model.demos.len(), 2);
     /// let back = LatentDmpModel::from_json(&model.to_json().unwrap(), "model.json").unwrap();
     /// assert_eq!(back.demos, model.demos);
     /// ```
-    pub fn fit(demos: &Sequences, spec: &FitSpec, meta: ModelMeta) -> Result<Self, PipelineError> {
-        Self::fit_observed(demos, spec, meta, &mut crate::optim::Silent)
-    }
-
-    /// [`fit`](Self::fit), reporting every optimiser iteration of the latent model's fit to
-    /// `observer` ([`fit_observed`]).
-    pub fn fit_observed(
+    pub fn fit(
         demos: &Sequences,
         spec: &FitSpec,
         meta: ModelMeta,
-        observer: &mut dyn crate::optim::Observer,
+        observer: Option<&mut dyn crate::optim::Observer>,
     ) -> Result<Self, PipelineError> {
-        validate_spec(spec)?;
         meta.dmp.validate()?;
         if meta.channel_names.len() != demos.dim() {
             return Err(PipelineError::Shape {
@@ -474,7 +428,7 @@ impl LatentDmpModel<AnyModel> {
                     .collect::<Result<_, _>>()?,
             );
         }
-        let latent = fit_observed(&spec, demos, observer)?;
+        let latent = fit(&spec, demos, observer)?;
         let mut model = LatentDmpModel::from_latent(latent, demos, meta)?;
         model.provenance.spec = Some(spec);
         Ok(model)
@@ -509,12 +463,19 @@ impl LatentDmpModel<AnyModel> {
             });
         }
         crate::json::check_matrix_shapes(&value).map_err(bad)?;
+        let has_report = value
+            .get("provenance")
+            .is_some_and(|p| p.get("fit").is_some());
         let mut model: Self = serde_json::from_value(value)
             .map_err(|e| bad(format!("not a latent-dmp model: {e}")))?;
         model
             .latent
             .check_consistency()
             .map_err(|e| bad(e.to_string()))?;
+        if !has_report {
+            // A file of the layout before `provenance.fit`: the latent model keeps its report.
+            model.provenance.fit = model.latent.fit_report();
+        }
         model.check().map_err(|e| bad(e.to_string()))?;
         if let Some(t) = &mut model.task
             && !t.prepare()
@@ -529,17 +490,23 @@ impl LatentDmpModel<AnyModel> {
     }
 
     /// Fit `spec` to loaded demonstrations: the [`fit`](Self::fit) of their sequences and
-    /// meta data, with `inputs` as provenance; task values given with the demonstrations
-    /// ([`Demonstrations::task_values`]) replace the measured ones. This is what
-    /// `latent-dmp fit` and the Python package's `fit` run.
+    /// meta data, with the DMP learned by `dmp` (checked before the latent model is fitted,
+    /// recorded in the model file), `inputs` as provenance and every optimiser iteration of
+    /// the latent model's fit reported to `observer` if one is given. Task values given
+    /// with the demonstrations ([`Demonstrations::task_values`]) replace the measured ones
+    /// and feed the task-aligned sequence prior. This is what `latent-dmp fit` and the
+    /// Python package's `fit` run; [`fit`](Self::fit) is the same fit on raw sequences with
+    /// their meta data built by the caller.
     ///
     /// # Errors
     /// Demonstrations of unequal lengths for the SS-GPLVM
-    /// ([`PipelineError::UnequalLengths`]), and those of [`fit`](Self::fit).
+    /// ([`PipelineError::UnequalLengths`]), invalid DMP parameters, and those of
+    /// [`fit`](Self::fit).
     ///
     /// # Example
     /// ```
-    /// use latent_dmp::latent::fit::FitSpec;
+    /// use latent_dmp::dmp::{Derivatives, DmpParams};
+    /// use latent_dmp::latent::{Method, fit::FitSpec};
     /// use latent_dmp::pipeline::{Demonstrations, LatentDmpModel, LoadOptions};
     /// use nalgebra::DMatrix;
     /// let demos: Vec<DMatrix<f64>> = (0..3)
@@ -549,53 +516,26 @@ impl LatentDmpModel<AnyModel> {
     /// let d = Demonstrations::from_arrays(demos, None, &opts, None).unwrap()
     ///     .with_task_values(vec![0.1, 0.2, 0.3]).unwrap();
     /// let spec = FitSpec { iterations: 20, ..FitSpec::default() };
-    /// let model = LatentDmpModel::fit_demonstrations(d, &spec, vec![]).unwrap();
+    /// let model = LatentDmpModel::fit_demonstrations(d, &spec, &DmpParams::default(), vec![], None).unwrap();
     /// assert_eq!(model.demos[2].task_scalar(), Some(0.3));
     /// assert!(model.task.is_some());
-    /// ```
-    pub fn fit_demonstrations(
-        demos: Demonstrations,
-        spec: &FitSpec,
-        inputs: Vec<String>,
-    ) -> Result<Self, PipelineError> {
-        Self::fit_demonstrations_observed(
-            demos,
-            spec,
-            &DmpParams::default(),
-            inputs,
-            &mut crate::optim::Silent,
-        )
-    }
-
-    /// [`fit_demonstrations`](Self::fit_demonstrations) with the DMP learned by `dmp`
-    /// (checked before the latent model is fitted, recorded in the model file), reporting
-    /// every optimiser iteration of the latent model's fit to `observer`.
     ///
-    /// ```
-    /// use latent_dmp::dmp::{Derivatives, DmpParams};
-    /// use latent_dmp::latent::{Method, fit::FitSpec};
-    /// use latent_dmp::optim::Silent;
-    /// use latent_dmp::pipeline::{Demonstrations, LatentDmpModel, LoadOptions};
-    /// use nalgebra::DMatrix;
     /// let demo = |a: f64| DMatrix::from_fn(20, 3, |i, j| (a * i as f64 / 19.0 + j as f64).sin());
     /// let arrays = vec![demo(1.0), demo(1.5), demo(2.0)];
     /// let demos = || Demonstrations::from_arrays(arrays.clone(), None, &LoadOptions::default(), None).unwrap();
     /// let spec = FitSpec { method: Method::Pca, latent_dim: 2, ..FitSpec::default() };
     /// let fd7 = DmpParams { derivatives: Derivatives::FiniteDifference { points: 7 }, ..DmpParams::default() };
-    /// let m = LatentDmpModel::fit_demonstrations_observed(demos(), &spec, &fd7, vec![], &mut Silent).unwrap();
+    /// let m = LatentDmpModel::fit_demonstrations(demos(), &spec, &fd7, vec![], None).unwrap();
     /// assert_eq!(m.provenance.dmp, fd7);
     /// let bad = DmpParams { n_basis: 0, ..DmpParams::default() };
-    /// assert!(LatentDmpModel::fit_demonstrations_observed(demos(), &spec, &bad, vec![], &mut Silent).is_err());
+    /// assert!(LatentDmpModel::fit_demonstrations(demos(), &spec, &bad, vec![], None).is_err());
     /// ```
-    ///
-    /// # Errors
-    /// As [`fit_demonstrations`](Self::fit_demonstrations); invalid DMP parameters.
-    pub fn fit_demonstrations_observed(
+    pub fn fit_demonstrations(
         mut demos: Demonstrations,
         spec: &FitSpec,
         dmp: &DmpParams,
         inputs: Vec<String>,
-        observer: &mut dyn crate::optim::Observer,
+        observer: Option<&mut dyn crate::optim::Observer>,
     ) -> Result<Self, PipelineError> {
         if spec.method == Method::SsGplvm && demos.seqs.equal_length().is_none() {
             return Err(PipelineError::UnequalLengths {
@@ -621,7 +561,7 @@ impl LatentDmpModel<AnyModel> {
             })?);
         }
         let task_mode = meta.task_mode;
-        let mut model = Self::fit_observed(&seqs, &spec, meta, observer)?;
+        let mut model = Self::fit(&seqs, &spec, meta, observer)?;
         if let Some(v) = task_values {
             model.set_task_values(&v)?;
             if let (Some(t), Some(f)) = (model.task.as_mut(), task_function) {
@@ -722,7 +662,7 @@ impl<M: LatentModel> LatentDmpModel<M> {
                 t.mode = meta.task_mode;
                 t
             });
-        let report = latent.fit_report();
+        let fit = latent.fit_report();
         Ok(Self {
             format_version: FORMAT_VERSION,
             latent,
@@ -739,9 +679,7 @@ impl<M: LatentModel> LatentDmpModel<M> {
                 inputs: meta.inputs,
                 spec: None,
                 dmp: meta.dmp,
-                stop_reason: report.stop_name(),
-                objective: report.objective,
-                collapsed: report.collapsed,
+                fit,
                 library_version: env!("CARGO_PKG_VERSION").to_string(),
                 registration: meta.registration,
             },
@@ -790,17 +728,9 @@ impl<M: LatentModel> LatentDmpModel<M> {
         Ok(())
     }
 
-    /// How the latent model's fit ended.
-    pub fn fit_report(&self) -> FitReport {
-        let p = &self.provenance;
-        let report = self.latent.fit_report();
-        let iterations = report.stop.is_some().then_some(report.iterations);
-        FitReport {
-            stop_reason: p.stop_reason.clone(),
-            iterations,
-            objective: p.objective,
-            collapsed: p.collapsed,
-        }
+    /// How the latent model's fit ended ([`Provenance::fit`]).
+    pub fn fit_report(&self) -> &FitReport {
+        &self.provenance.fit
     }
 
     /// Poses per generated movement when none is asked for: the training demonstrations'

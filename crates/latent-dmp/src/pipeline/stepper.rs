@@ -595,7 +595,7 @@ impl Stepper {
     ///     .collect();
     /// let d = Demonstrations::from_arrays(demos, None, &LoadOptions::default(), None).unwrap()
     ///     .with_task_values(vec![0.1, 0.2, 0.3]).unwrap();
-    /// let model = LatentDmpModel::fit_demonstrations(d, &FitSpec { iterations: 20, ..FitSpec::default() }, vec![]).unwrap();
+    /// let model = LatentDmpModel::fit_demonstrations(d, &FitSpec { iterations: 20, ..FitSpec::default() }, &Default::default(), vec![], None).unwrap();
     /// let mut st = Stepper::new(&model, &Request::interpolate(0, 2, 0.5), StepperOptions::default()).unwrap();
     /// // given task values are not measured on movements: nothing to solve for
     /// assert!(st.set_task_goal(&TaskValue::from(0.15)).is_err());

@@ -203,7 +203,7 @@ pub fn punch_model(
         inducing_points: inducing,
         ..FitSpec::default()
     };
-    LatentDmpModel::fit(&seqs, &spec, meta).expect("punch model")
+    LatentDmpModel::fit(&seqs, &spec, meta, None).expect("punch model")
 }
 
 /// The text of an expected error (the test fails if `r` is `Ok`).

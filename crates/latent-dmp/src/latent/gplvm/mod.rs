@@ -221,17 +221,17 @@ impl GplvmParams {
     /// assert_eq!(model.method(), Method::Gpdm);
     /// assert_eq!(model.report().iterations, 20);
     /// ```
-    pub fn fit(&self, seqs: &Sequences, x0: &DMatrix<f64>) -> Result<Gplvm, LatentError> {
-        self.fit_observed(seqs, x0, &mut crate::optim::Silent)
-    }
-
-    /// [`fit`](Self::fit), reporting every optimiser iteration to `observer`.
-    pub fn fit_observed(
+    pub fn fit(
         &self,
         seqs: &Sequences,
         x0: &DMatrix<f64>,
-        observer: &mut dyn crate::optim::Observer,
+        observer: Option<&mut dyn crate::optim::Observer>,
     ) -> Result<Gplvm, LatentError> {
+        let mut silent = crate::optim::Silent;
+        let observer: &mut dyn crate::optim::Observer = match observer {
+            Some(o) => o,
+            None => &mut silent,
+        };
         let mut obj = GplvmObjective::new(self, seqs, x0)?;
         let p0 = obj.initial_point();
         let (p, report) = crate::optim::minimise_observed(
@@ -265,7 +265,7 @@ impl GplvmParams {
     /// final model. `self.iterations` is ignored; `observer` sees every iteration.
     ///
     /// # Errors
-    /// As [`GplvmParams::fit_observed`]; [`LatentError::InvalidParameter`] (`optimiser`) for
+    /// As [`GplvmParams::fit`]; [`LatentError::InvalidParameter`] (`optimiser`) for
     /// L-BFGS, which gives no checkpoints, and (`limits`) for an empty list.
     ///
     /// ```

@@ -348,17 +348,17 @@ impl SparseGplvmParams {
     /// let model = params.fit(&seqs, &x0).unwrap();
     /// assert_eq!(model.report().iterations, 30);
     /// ```
-    pub fn fit(&self, seqs: &Sequences, x0: &DMatrix<f64>) -> Result<SparseGplvm, LatentError> {
-        self.fit_observed(seqs, x0, &mut crate::optim::Silent)
-    }
-
-    /// [`fit`](Self::fit), reporting every optimiser iteration to `observer`.
-    pub fn fit_observed(
+    pub fn fit(
         &self,
         seqs: &Sequences,
         x0: &DMatrix<f64>,
-        observer: &mut dyn crate::optim::Observer,
+        observer: Option<&mut dyn crate::optim::Observer>,
     ) -> Result<SparseGplvm, LatentError> {
+        let mut silent = crate::optim::Silent;
+        let observer: &mut dyn crate::optim::Observer = match observer {
+            Some(o) => o,
+            None => &mut silent,
+        };
         let mut obj = SparseObjective::new(self, seqs, x0)?;
         let p0 = obj.initial_point();
         let b = &self.base;

@@ -36,7 +36,7 @@ pub(crate) fn punch_model(method: Method) -> LatentDmpModel {
         iterations: 30,
         ..FitSpec::default()
     };
-    LatentDmpModel::fit(&seqs, &spec, meta).unwrap()
+    LatentDmpModel::fit(&seqs, &spec, meta, None).unwrap()
 }
 
 /// A GPLVM of smooth 7-joint movements near the LWR's working posture.
@@ -55,7 +55,7 @@ pub(crate) fn arm_model() -> LatentDmpModel {
         iterations: 30,
         ..FitSpec::default()
     };
-    LatentDmpModel::fit(&seqs, &spec, ModelMeta::for_trajectories(&seqs, 10.0)).unwrap()
+    LatentDmpModel::fit(&seqs, &spec, ModelMeta::for_trajectories(&seqs, 10.0), None).unwrap()
 }
 
 fn check_composite(model: &LatentDmpModel, point: TaskPoint, seed: u64) {
