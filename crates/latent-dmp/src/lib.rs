@@ -54,7 +54,7 @@ pub use sequences::{SequenceError, Sequences};
 ///     .collect();
 /// let seqs = Sequences::new(&demos).unwrap();
 /// let spec = FitSpec { method: Method::Pca, ..FitSpec::default() };
-/// let model = LatentDmpModel::fit(&seqs, &spec, ModelMeta::for_trajectories(&seqs, 10.0)).unwrap();
+/// let model = LatentDmpModel::fit(&seqs, &spec, ModelMeta::for_trajectories(&seqs, 10.0), None).unwrap();
 /// let movement = model.generate(&Request::interpolate(0, 1, 0.5), 10).unwrap();
 /// assert_eq!(movement.joints.shape(), (10, 3));
 /// ```

@@ -698,7 +698,7 @@ pub fn fit(
 /// full GP (no inducing points).
 ///
 /// # Errors
-/// [`LatentError::Invalid`] (`method`, `inducing_points`, `iterations`) for a method other than
+/// [`LatentError::InvalidParameter`] (`method`, `inducing_points`, `iterations`) for a method other than
 /// the GPLVM family, a sparse fit or a limit above [`MAX_ITERATIONS`](crate::limits::MAX_ITERATIONS);
 /// then the errors of [`fit`].
 ///

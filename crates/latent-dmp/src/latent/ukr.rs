@@ -540,7 +540,7 @@ impl Ukr {
     ///
     /// # Errors
     /// [`LatentError::Shape`] if `y` does not have $D$ columns, [`LatentError::NonFinite`] for
-    /// a NaN or infinite entry, [`LatentError::Optimiser`] for unusable `opts`.
+    /// a NaN or infinite entry, [`LatentError::Optim`] for unusable `opts`.
     ///
     /// # Example
     /// ```

@@ -359,7 +359,7 @@ impl CoupledOutcome {
 ///     .collect();
 /// let seqs = Sequences::new(&demos).unwrap();
 /// let spec = FitSpec { method: Method::Pca, latent_dim: 2, ..FitSpec::default() };
-/// let model = LatentDmpModel::fit(&seqs, &spec, ModelMeta::for_trajectories(&seqs, 10.0)).unwrap();
+/// let model = LatentDmpModel::fit(&seqs, &spec, ModelMeta::for_trajectories(&seqs, 10.0), None).unwrap();
 /// let c = coupling_of(&[vec![5.0, 5.0, 5.0, 0.1]], None, None).unwrap().unwrap();
 /// let out = generate_avoiding(&model, &Request::interpolate(0, 1, 0.5), &c, 10).unwrap();
 /// assert!(out.summary.clear && out.summary.goal_reached && out.problems().is_empty());
@@ -449,7 +449,7 @@ impl LatentDmpModel {
     ///     .collect();
     /// let seqs = Sequences::new(&demos).unwrap();
     /// let spec = FitSpec { method: Method::Pca, latent_dim: 2, ..FitSpec::default() };
-    /// let mut model = LatentDmpModel::fit(&seqs, &spec, ModelMeta::for_trajectories(&seqs, 10.0)).unwrap();
+    /// let mut model = LatentDmpModel::fit(&seqs, &spec, ModelMeta::for_trajectories(&seqs, 10.0), None).unwrap();
     /// assert!(model.use_formulation(Formulation::Hoffmann).unwrap());
     /// assert_eq!(model.dmp.params().formulation, Formulation::Hoffmann);
     /// assert!(!model.use_formulation(Formulation::Hoffmann).unwrap());

@@ -424,7 +424,7 @@ fn candidate_starts<M>(model: &LatentDmpModel<M>, z0p: &[f64], gp: &[f64]) -> Ve
 ///     .collect();
 /// let seqs = Sequences::new(&demos).unwrap();
 /// let spec = FitSpec { iterations: 20, ..FitSpec::default() };
-/// let model = LatentDmpModel::fit(&seqs, &spec, ModelMeta::for_trajectories(&seqs, 10.0)).unwrap();
+/// let model = LatentDmpModel::fit(&seqs, &spec, ModelMeta::for_trajectories(&seqs, 10.0), None).unwrap();
 /// let ev = evaluate(&model, None, &EvaluateOptions::default()).unwrap();
 /// assert!(ev.e_m_js.mean.is_finite() && ev.new.is_empty());
 /// ```

@@ -37,7 +37,7 @@ use nalgebra::DMatrix;
 ///     .collect();
 /// let seqs = Sequences::new(&demos).unwrap();
 /// let spec = FitSpec { iterations: 20, ..FitSpec::default() };
-/// let model = LatentDmpModel::fit(&seqs, &spec, ModelMeta::for_trajectories(&seqs, 10.0)).unwrap();
+/// let model = LatentDmpModel::fit(&seqs, &spec, ModelMeta::for_trajectories(&seqs, 10.0), None).unwrap();
 /// let mut generator = Generator::new(&model, 10).unwrap();
 /// let (z0, g) = (model.demos[1].z0.clone(), model.demos[1].g.clone());
 /// let poses = generator.generate(&z0, &g).unwrap();

@@ -165,7 +165,7 @@ impl DemoRecord {
 pub struct Provenance {
     /// How the inputs were given.
     pub inputs: Vec<String>,
-    /// The fit specification (`None` for a latent model fitted outside [`fit`](crate::latent::fit::fit)).
+    /// The fit specification (`None` for a latent model fitted outside [`fit`]).
     pub spec: Option<FitSpec>,
     /// DMP parameters.
     pub dmp: DmpParams,
@@ -588,9 +588,12 @@ impl LatentDmpModel<AnyModel> {
 
 impl<M: LatentModel> LatentDmpModel<M> {
     /// A model around an already fitted latent model of any kind (the fit of
-    /// [`LatentDmpModel::fit`] after its [`fit`](crate::latent::fit::fit)): learn the DMP on the first demonstration's
+    /// [`LatentDmpModel::fit`] after its [`fit`]): learn the DMP on the first demonstration's
     /// latent trajectory, keep every demonstration's latent start and goal and build the task
-    /// regression. `provenance.spec` is `None`.
+    /// regression. `provenance.spec` is `None`. A constructor of its own since it fits no
+    /// latent model: it takes one fitted elsewhere (any [`LatentModel`], also one defined
+    /// outside this crate), where [`fit`](LatentDmpModel::fit) fits one of the paper's
+    /// methods from a [`FitSpec`].
     ///
     /// # Errors
     /// Meta data or a latent model that does not match the demonstrations, DMP errors.
@@ -850,7 +853,7 @@ impl<M: LatentModel> LatentDmpModel<M> {
     ///     .collect();
     /// let d = Demonstrations::from_arrays(demos, None, &LoadOptions::default(), None).unwrap()
     ///     .with_task_values(vec![0.1, 0.2, 0.3]).unwrap();
-    /// let model = LatentDmpModel::fit_demonstrations(d, &FitSpec { iterations: 20, ..FitSpec::default() }, vec![]).unwrap();
+    /// let model = LatentDmpModel::fit_demonstrations(d, &FitSpec { iterations: 20, ..FitSpec::default() }, &Default::default(), vec![], None).unwrap();
     /// let req = Request::task(0.15).with_tau(2.0);
     /// let (z0, g, duration) = model.resolve(&req).unwrap();
     /// let generated = model.generate(&req, 12).unwrap();
@@ -1041,7 +1044,7 @@ impl<M: LatentModel> LatentDmpModel<M> {
     ///     .collect();
     /// let seqs = Sequences::new(&demos).unwrap();
     /// let spec = FitSpec { method: Method::Pca, latent_dim: 1, ..FitSpec::default() };
-    /// let model = LatentDmpModel::fit(&seqs, &spec, ModelMeta::for_trajectories(&seqs, 10.0)).unwrap();
+    /// let model = LatentDmpModel::fit(&seqs, &spec, ModelMeta::for_trajectories(&seqs, 10.0), None).unwrap();
     /// let (z, how) = model.project_poses(&demos[1].rows(0, 1).into_owned(), &ProjectionOptions::default()).unwrap();
     /// assert_eq!((z.shape(), how), ((1, 1), "pca-projection"));
     /// ```

@@ -150,7 +150,7 @@ pub fn write_converted(
 ///     .collect();
 /// let seqs = Sequences::new(&demos).unwrap();
 /// let spec = FitSpec { method: Method::Pca, ..FitSpec::default() };
-/// let model = LatentDmpModel::fit(&seqs, &spec, ModelMeta::for_trajectories(&seqs, 10.0)).unwrap();
+/// let model = LatentDmpModel::fit(&seqs, &spec, ModelMeta::for_trajectories(&seqs, 10.0), None).unwrap();
 /// let g = model.generate(&Request::interpolate(0, 1, 0.5), 10).unwrap();
 /// let dir = tempfile::tempdir().unwrap();
 /// write_movement(&model, &g.joints, g.frame_time, &dir.path().join("mid.csv")).unwrap();

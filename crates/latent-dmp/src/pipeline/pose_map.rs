@@ -71,7 +71,7 @@ enum Features {
 ///     .collect();
 /// let seqs = Sequences::new(&demos).unwrap();
 /// let spec = FitSpec { iterations: 20, ..FitSpec::default() };
-/// let model = LatentDmpModel::fit(&seqs, &spec, ModelMeta::for_trajectories(&seqs, 10.0)).unwrap();
+/// let model = LatentDmpModel::fit(&seqs, &spec, ModelMeta::for_trajectories(&seqs, 10.0), None).unwrap();
 /// let mut map = PoseMap::new(&model).unwrap();
 /// let z = model.demos[0].z0.clone();
 /// let (mut y, mut ydot) = (vec![0.0; 3], vec![0.0; 3]);
@@ -209,7 +209,7 @@ impl PoseMap {
     ///     .collect();
     /// let seqs = Sequences::new(&demos).unwrap();
     /// let spec = FitSpec { iterations: 20, ..FitSpec::default() };
-    /// let model = LatentDmpModel::fit(&seqs, &spec, ModelMeta::for_trajectories(&seqs, 10.0)).unwrap();
+    /// let model = LatentDmpModel::fit(&seqs, &spec, ModelMeta::for_trajectories(&seqs, 10.0), None).unwrap();
     /// let mut map = PoseMap::new(&model).unwrap();
     /// let z = model.demos[0].z0.clone();
     /// let (mut a, mut b) = (vec![0.0; 4], vec![0.0; 4]);
@@ -263,7 +263,7 @@ impl PoseMap {
     ///     .collect();
     /// let seqs = Sequences::new(&demos).unwrap();
     /// let spec = FitSpec { iterations: 20, ..FitSpec::default() };
-    /// let model = LatentDmpModel::fit(&seqs, &spec, ModelMeta::for_trajectories(&seqs, 10.0)).unwrap();
+    /// let model = LatentDmpModel::fit(&seqs, &spec, ModelMeta::for_trajectories(&seqs, 10.0), None).unwrap();
     /// let mut map = PoseMap::new(&model).unwrap();
     /// let z = model.demos[0].z0.clone();
     /// let mut rows = vec![0.0; 2];

@@ -59,7 +59,7 @@ pub const TASK_TOLERANCE: f64 = 0.01;
 ///     .collect();
 /// let seqs = Sequences::new(&demos).unwrap();
 /// let spec = FitSpec { method: Method::Pca, latent_dim: 2, ..FitSpec::default() };
-/// let model = LatentDmpModel::fit(&seqs, &spec, ModelMeta::for_trajectories(&seqs, 10.0)).unwrap();
+/// let model = LatentDmpModel::fit(&seqs, &spec, ModelMeta::for_trajectories(&seqs, 10.0), None).unwrap();
 /// // two λ between the first and the last demonstration
 /// let reqs = RequestParts { at: Some(vec![0.25, 0.75]), ..RequestParts::default() }
 ///     .requests(&model).unwrap();

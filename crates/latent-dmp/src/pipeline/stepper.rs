@@ -61,7 +61,7 @@
 //!     .collect();
 //! let seqs = Sequences::new(&demos).unwrap();
 //! let spec = FitSpec { iterations: 20, ..FitSpec::default() };
-//! let model = LatentDmpModel::fit(&seqs, &spec, ModelMeta::for_trajectories(&seqs, 10.0)).unwrap();
+//! let model = LatentDmpModel::fit(&seqs, &spec, ModelMeta::for_trajectories(&seqs, 10.0), None).unwrap();
 //! let mut stepper = Stepper::new(&model, &Request::interpolate(0, 1, 0.5), StepperOptions::default()).unwrap();
 //! while !stepper.is_done() {
 //!     let cmd = stepper.step(1e-3, None).unwrap();
@@ -305,7 +305,7 @@ impl Stepper {
     ///     .collect();
     /// let seqs = Sequences::new(&demos).unwrap();
     /// let spec = FitSpec { method: Method::Pca, latent_dim: 1, ..FitSpec::default() };
-    /// let model = Arc::new(LatentDmpModel::fit(&seqs, &spec, ModelMeta::for_trajectories(&seqs, 10.0)).unwrap());
+    /// let model = Arc::new(LatentDmpModel::fit(&seqs, &spec, ModelMeta::for_trajectories(&seqs, 10.0), None).unwrap());
     /// let a = Stepper::shared(model.clone(), &Request::interpolate(0, 1, 0.0), StepperOptions::default()).unwrap();
     /// let b = Stepper::shared(model, &Request::interpolate(0, 1, 1.0), StepperOptions::default()).unwrap();
     /// assert!(a.command().positions != b.command().positions);
@@ -540,7 +540,7 @@ impl Stepper {
     ///     .collect();
     /// let seqs = Sequences::new(&demos).unwrap();
     /// let spec = FitSpec { method: Method::Pca, latent_dim: 2, ..FitSpec::default() };
-    /// let model = LatentDmpModel::fit(&seqs, &spec, ModelMeta::for_trajectories(&seqs, 10.0)).unwrap();
+    /// let model = LatentDmpModel::fit(&seqs, &spec, ModelMeta::for_trajectories(&seqs, 10.0), None).unwrap();
     /// let mut st = Stepper::new(&model, &Request::interpolate(0, 1, 0.0), StepperOptions::default()).unwrap();
     /// for _ in 0..400 { st.step(1e-3, None).unwrap(); }
     /// st.set_goal(&Goal::Pose(vec![2.0, 3.0])).unwrap();
@@ -653,7 +653,7 @@ impl Stepper {
     ///     .collect();
     /// let seqs = Sequences::new(&demos).unwrap();
     /// let spec = FitSpec { method: Method::Pca, latent_dim: 2, ..FitSpec::default() };
-    /// let model = LatentDmpModel::fit(&seqs, &spec, ModelMeta::for_trajectories(&seqs, 10.0)).unwrap();
+    /// let model = LatentDmpModel::fit(&seqs, &spec, ModelMeta::for_trajectories(&seqs, 10.0), None).unwrap();
     /// let mut st = Stepper::new(&model, &Request::interpolate(0, 1, 0.5), StepperOptions::default()).unwrap();
     /// st.set_obstacles(&[Obstacle::sphere([0.5, 0.0, 0.5], 0.05)]).unwrap();
     /// assert!(st.set_obstacles(&[Obstacle::sphere([0.5, 0.0, 0.5], -1.0)]).is_err());

@@ -35,7 +35,7 @@
 //! let seqs = Sequences::from_stacked(y, vec![10, 10]).unwrap();
 //! let x0 = DMatrix::from_fn(20, 2, |i, j| ((i % 10) as f64 / 9.0 - 0.5) * (1.0 - j as f64) + 0.1 * j as f64 * (i / 10) as f64);
 //! let params = GplvmParams { iterations: 30, ..GplvmParams::default() };
-//! let model = params.fit(&seqs, &x0).unwrap();
+//! let model = params.fit(&seqs, &x0, None).unwrap();
 //! assert_eq!(model.method(), Method::Gplvm);
 //! assert!(model.report().objective < model.report().initial_objective);
 //! let ymap = model.map_to_data(model.latent_points()).unwrap();
@@ -217,7 +217,7 @@ impl GplvmParams {
     /// let seqs = Sequences::from_stacked(y, vec![8, 8]).unwrap();
     /// let x0 = DMatrix::from_fn(16, 2, |i, j| if j == 0 { (i % 8) as f64 / 7.0 - 0.5 } else { (i / 8) as f64 - 0.5 });
     /// let params = GplvmParams { iterations: 20, dynamics: Some(GpdmDynamics::default()), ..GplvmParams::default() };
-    /// let model = params.fit(&seqs, &x0).unwrap();
+    /// let model = params.fit(&seqs, &x0, None).unwrap();
     /// assert_eq!(model.method(), Method::Gpdm);
     /// assert_eq!(model.report().iterations, 20);
     /// ```
@@ -277,7 +277,7 @@ impl GplvmParams {
     /// let x0 = DMatrix::from_fn(16, 2, |i, j| if j == 0 { (i % 8) as f64 / 7.0 - 0.5 } else { (i / 8) as f64 - 0.5 });
     /// let params = GplvmParams::default();
     /// let models = params.fit_checkpoints(&seqs, &x0, &[5, 20], &mut latent_dmp::optim::Silent).unwrap();
-    /// let short = GplvmParams { iterations: 5, ..params }.fit(&seqs, &x0).unwrap();
+    /// let short = GplvmParams { iterations: 5, ..params }.fit(&seqs, &x0, None).unwrap();
     /// assert_eq!(models[0], short);
     /// ```
     pub fn fit_checkpoints(
@@ -555,7 +555,7 @@ impl Gplvm {
     /// let y = DMatrix::from_fn(16, 3, |i, j| ((i as f64) * 0.4 + j as f64).sin());
     /// let seqs = Sequences::from_stacked(y.clone(), vec![8, 8]).unwrap();
     /// let x0 = DMatrix::from_fn(16, 2, |i, j| if j == 0 { (i % 8) as f64 / 7.0 - 0.5 } else { (i / 8) as f64 - 0.5 });
-    /// let model = GplvmParams { iterations: 50, ..GplvmParams::default() }.fit(&seqs, &x0).unwrap();
+    /// let model = GplvmParams { iterations: 50, ..GplvmParams::default() }.fit(&seqs, &x0, None).unwrap();
     /// let z = model.project(&y.rows(3, 1).into_owned(), &ProjectionOptions::default()).unwrap();
     /// assert_eq!(z.shape(), (1, 2));
     /// let back = model.map_to_data(&z).unwrap();

@@ -94,7 +94,7 @@
 //!     inducing_points: 8,
 //!     ..SparseGplvmParams::default()
 //! };
-//! let model = params.fit(&seqs, &x0).unwrap();
+//! let model = params.fit(&seqs, &x0, None).unwrap();
 //! assert_eq!(model.inducing_inputs().shape(), (8, 2));
 //! assert!(model.report().objective < model.report().initial_objective);
 //! assert_eq!(model.map_to_data(model.latent_points()).unwrap().shape(), (40, 3));
@@ -345,7 +345,7 @@ impl SparseGplvmParams {
     ///     inducing_points: 6,
     ///     ..SparseGplvmParams::default()
     /// };
-    /// let model = params.fit(&seqs, &x0).unwrap();
+    /// let model = params.fit(&seqs, &x0, None).unwrap();
     /// assert_eq!(model.report().iterations, 30);
     /// ```
     pub fn fit(
@@ -1152,7 +1152,7 @@ impl SparseGplvm {
     ///     inducing_points: 8,
     ///     ..SparseGplvmParams::default()
     /// };
-    /// let model = params.fit(&seqs, &x0).unwrap();
+    /// let model = params.fit(&seqs, &x0, None).unwrap();
     /// let z = model.project(&y.rows(5, 1).into_owned(), &ProjectionOptions::default()).unwrap();
     /// let back = model.map_to_data(&z).unwrap();
     /// assert!((back.row(0) - y.row(5)).norm() < 0.1 * y.row(5).norm());

@@ -67,7 +67,7 @@ impl Default for BatchOptions {
 ///     .collect();
 /// let seqs = Sequences::new(&demos).unwrap();
 /// let spec = FitSpec { method: Method::Pca, latent_dim: 2, ..FitSpec::default() };
-/// let model = LatentDmpModel::fit(&seqs, &spec, ModelMeta::for_trajectories(&seqs, 10.0)).unwrap();
+/// let model = LatentDmpModel::fit(&seqs, &spec, ModelMeta::for_trajectories(&seqs, 10.0), None).unwrap();
 /// let far = Coupling::obstacles(vec![Obstacle::sphere([5.0, 5.0, 5.0], 0.1)]);
 /// let opts = BatchOptions { samples: 10, ..BatchOptions::default() };
 /// let a = generate_coupled(&model, &Request::interpolate(0, 1, 0.5), &far, &opts).unwrap();

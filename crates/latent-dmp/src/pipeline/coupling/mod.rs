@@ -314,7 +314,7 @@ pub struct CouplingReport {
 ///     .collect();
 /// let seqs = Sequences::new(&demos).unwrap();
 /// let spec = FitSpec { method: Method::Pca, latent_dim: 2, ..FitSpec::default() };
-/// let model = LatentDmpModel::fit(&seqs, &spec, ModelMeta::for_trajectories(&seqs, 10.0)).unwrap();
+/// let model = LatentDmpModel::fit(&seqs, &spec, ModelMeta::for_trajectories(&seqs, 10.0), None).unwrap();
 /// let coupling = Coupling { point: Some(TaskPoint::LwrFlange), ..Coupling::obstacles(vec![Obstacle::point([0.3, 0.0, 1.0])]) };
 /// let mut c = Coupler::new(&model, &coupling).unwrap();
 /// let mut map = PoseMap::new(&model).unwrap();

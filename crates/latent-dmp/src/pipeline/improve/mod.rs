@@ -93,7 +93,7 @@
 //!     .collect();
 //! let seqs = Sequences::new(&demos).unwrap();
 //! let spec = FitSpec { method: Method::Pca, latent_dim: 2, ..FitSpec::default() };
-//! let mut model = LatentDmpModel::fit(&seqs, &spec, ModelMeta::for_trajectories(&seqs, 20.0)).unwrap();
+//! let mut model = LatentDmpModel::fit(&seqs, &spec, ModelMeta::for_trajectories(&seqs, 20.0), None).unwrap();
 //! // pass channel 0 through 0.9 at mid-movement
 //! let cost = FnCost(|r: &Rollout<'_>| (r.joints[(10, 0)] - 0.9).powi(2));
 //! let opts = Improve { pibb: PiBb { updates: 20, ..PiBb::default() }, ..Improve::default() };

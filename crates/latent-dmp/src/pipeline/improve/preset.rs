@@ -155,7 +155,7 @@ fn point_map(
 ///     .collect();
 /// let seqs = Sequences::new(&demos).unwrap();
 /// let spec = FitSpec { method: Method::Pca, latent_dim: 2, ..FitSpec::default() };
-/// let model = LatentDmpModel::fit(&seqs, &spec, ModelMeta::for_trajectories(&seqs, 10.0)).unwrap();
+/// let model = LatentDmpModel::fit(&seqs, &spec, ModelMeta::for_trajectories(&seqs, 10.0), None).unwrap();
 /// let p = task_points(&model, None, &DMatrix::zeros(1, 7)).unwrap();
 /// assert!((p[(0, 2)] - 1.1785).abs() < 1e-12); // the flange of the zero pose
 /// ```
@@ -413,7 +413,7 @@ fn demonstrated_acceleration(model: &LatentDmpModel) -> f64 {
 ///     .collect();
 /// let seqs = Sequences::new(&demos).unwrap();
 /// let spec = FitSpec { method: Method::Pca, latent_dim: 2, ..FitSpec::default() };
-/// let model = LatentDmpModel::fit(&seqs, &spec, ModelMeta::for_trajectories(&seqs, 10.0)).unwrap();
+/// let model = LatentDmpModel::fit(&seqs, &spec, ModelMeta::for_trajectories(&seqs, 10.0), None).unwrap();
 /// let task = TaskSpec { task: "via-point".into(), via: Some([0.5, 0.0, 0.6]), ..TaskSpec::default() };
 /// let p = preset(&model, &task).unwrap();
 /// assert_eq!(p.task, "via-point");
@@ -583,7 +583,7 @@ fn names_movement(parts: &RequestParts) -> bool {
 ///     .collect();
 /// let seqs = Sequences::new(&demos).unwrap();
 /// let spec = FitSpec { method: Method::Pca, latent_dim: 2, ..FitSpec::default() };
-/// let model = LatentDmpModel::fit(&seqs, &spec, ModelMeta::for_trajectories(&seqs, 10.0)).unwrap();
+/// let model = LatentDmpModel::fit(&seqs, &spec, ModelMeta::for_trajectories(&seqs, 10.0), None).unwrap();
 /// let parts = RequestParts { at: Some(vec![0.5]), ..RequestParts::default() };
 /// let (m, reqs, which) = improved_generation(&model, &parts, false).unwrap();
 /// assert!(m.is_none() && reqs.len() == 1 && which == Generation::Plain);
