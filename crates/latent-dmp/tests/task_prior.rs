@@ -125,7 +125,7 @@ fn wrong_task_value_count_is_rejected() {
     };
     crate::common::assert_err_contains(
         params.fit(&seqs, &x0, None),
-        "task values of the sequence prior (one per sequence): expected 3, found 2",
+        "task values of the sequence prior (one per sequence) has shape 2x1, expected 3x1",
     );
     let spec = FitSpec {
         sequence_prior: SequencePrior::TaskAligned,
