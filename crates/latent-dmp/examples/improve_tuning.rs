@@ -194,6 +194,7 @@ fn main() -> Res<()> {
             &seqs,
             &spec,
             ModelMeta::for_trajectories(&seqs, fps),
+            None,
         )?)
     };
     let models = [

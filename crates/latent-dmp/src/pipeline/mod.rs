@@ -62,7 +62,7 @@
 //!     .collect();
 //! let seqs = Sequences::new(&demos).unwrap();
 //! let spec = FitSpec { iterations: 30, ..FitSpec::default() };
-//! let model = LatentDmpModel::fit(&seqs, &spec, ModelMeta::for_trajectories(&seqs, 10.0)).unwrap();
+//! let model = LatentDmpModel::fit(&seqs, &spec, ModelMeta::for_trajectories(&seqs, 10.0), None).unwrap();
 //! let new = model.generate(&Request::interpolate(0, 2, 0.5), 12).unwrap();
 //! assert_eq!(new.joints.shape(), (12, 3));
 //! ```
@@ -99,12 +99,9 @@ pub use demos::{
 pub use evaluate::{EvaluateOptions, Evaluation, NewDemoEvaluation, evaluate};
 pub use fit_options::{FitOptions, FitPlan};
 pub use generator::Generator;
-/// The model file's format version (a DMP file has its own,
-/// [`DMP_FORMAT_VERSION`](crate::dmp::DMP_FORMAT_VERSION)).
-pub use model::FORMAT_VERSION as MODEL_FORMAT_VERSION;
 pub use model::{
-    DemoRecord, DmpSource, FitReport, GIVEN_TASK_PARAMETER, Generated, LatentDmpModel, ModelMeta,
-    Provenance, Request, Target,
+    DemoRecord, DmpSource, GIVEN_TASK_PARAMETER, Generated, LatentDmpModel, ModelMeta, Provenance,
+    Request, Target,
 };
 pub use output::{Converted, MovementFormat, convert, write_converted, write_movement};
 pub use pose_map::PoseMap;
