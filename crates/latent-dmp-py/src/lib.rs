@@ -104,7 +104,7 @@ fn fit(
         method,
         init,
         latent_dim,
-        iterations,
+        max_iterations: iterations,
         sigma2,
         template,
         sequence_prior,

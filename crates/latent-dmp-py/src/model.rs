@@ -539,7 +539,7 @@ impl PyModel {
             None => None,
         };
         let opts = EvaluateOptions {
-            fit_iterations,
+            modulation_max_iterations: fit_iterations,
             ..EvaluateOptions::default()
         };
         let json = py

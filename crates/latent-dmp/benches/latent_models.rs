@@ -90,7 +90,7 @@ fn map_33_points_ukr(bencher: Bencher) {
     let seqs = common::anchor_sequences();
     let x0 = ppca(&seqs);
     let p = UkrParams {
-        max_iters: 50,
+        max_iterations: 50,
         ..UkrParams::default()
     };
     let m = Ukr::fit(&seqs, &x0, &p).unwrap();

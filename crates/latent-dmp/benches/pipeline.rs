@@ -262,7 +262,7 @@ fn improve_arm_via_point_300_rollouts(bencher: Bencher) {
     let spec = FitSpec {
         method: latent_dmp::latent::Method::SsGplvm,
         latent_dim: 2,
-        iterations: 300,
+        max_iterations: 300,
         ..FitSpec::default()
     };
     let m =

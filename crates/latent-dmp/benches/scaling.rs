@@ -97,7 +97,7 @@ fn fit_full(y: &DMatrix<f64>, iterations: usize) -> Row {
     let seqs = Sequences::from_stacked(y.clone(), vec![y.nrows()]).expect("seqs");
     let x0 = ppca(y, 2, &PpcaParams::default()).expect("ppca");
     let params = GplvmParams {
-        iterations,
+        max_iterations: iterations,
         ..GplvmParams::default()
     };
     let (model, wall, cpu) = timed(|| params.fit(&seqs, &x0, None).expect("full fit"));
@@ -118,7 +118,7 @@ fn fit_sparse(y: &DMatrix<f64>, approx: Approximation, m: usize, iterations: usi
     let x0 = ppca(y, 2, &PpcaParams::default()).expect("ppca");
     let params = SparseGplvmParams {
         base: GplvmParams {
-            iterations,
+            max_iterations: iterations,
             ..GplvmParams::default()
         },
         approximation: approx,

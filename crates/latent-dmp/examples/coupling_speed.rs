@@ -65,12 +65,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         "demonstrations: {}, peak joint speed {demonstrated:.3} rad/s",
         demos.len()
     );
-    for iterations in [cfg.iterations, 500] {
+    for iterations in [cfg.max_iterations, 500] {
         let method = Method::SsGplvm;
         let spec = FitSpec {
             method,
             latent_dim: 2,
-            iterations,
+            max_iterations: iterations,
             seed: job_seed(cfg.seed, &[21, method as u64]),
             grow_k_until_connected: true,
             ..FitSpec::default()

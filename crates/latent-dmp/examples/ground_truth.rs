@@ -71,7 +71,7 @@ fn main() {
         cells: cells.clone(),
         sweep_cells: Vec::new(),
         best_modulation_cells: Vec::new(),
-        iterations,
+        max_iterations: iterations,
         figure_cell: cells[0],
         ..GroundTruthConfig::full(0)
     };

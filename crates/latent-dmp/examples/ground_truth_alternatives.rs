@@ -161,7 +161,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 let (rseqs, meta) = ModelMeta::from_demonstrations(rtrain, Vec::new());
                 let spec = FitSpec {
                     method,
-                    iterations,
+                    max_iterations: iterations,
                     seed: k as u64,
                     ..FitSpec::default()
                 };

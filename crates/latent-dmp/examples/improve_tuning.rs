@@ -166,7 +166,7 @@ fn main() -> Res<()> {
             "--quick" => {
                 let q = PolicyConfig::quick();
                 cfg.dataset = q.dataset;
-                cfg.iterations = q.iterations;
+                cfg.max_iterations = q.max_iterations;
             }
             v => variants.push(parse_variant(v)?),
         }
@@ -186,7 +186,7 @@ fn main() -> Res<()> {
         let spec = FitSpec {
             method,
             latent_dim: 2,
-            iterations: cfg.iterations,
+            max_iterations: cfg.max_iterations,
             seed: cfg.fit_seed,
             ..FitSpec::default()
         };

@@ -57,7 +57,7 @@ fn gplvm_fit_is_bitwise_identical_across_thread_counts() {
     assert_thread_independent(FitSpec {
         method: Method::Gplvm,
         init: Init::Pca,
-        iterations: 200,
+        max_iterations: 200,
         seed: 7,
         ..FitSpec::default()
     });
@@ -68,7 +68,7 @@ fn ss_gplvm_fit_is_bitwise_identical_across_thread_counts() {
     assert_thread_independent(FitSpec {
         method: Method::SsGplvm,
         init: Init::Random,
-        iterations: 200,
+        max_iterations: 200,
         seed: 11,
         ..FitSpec::default()
     });
@@ -80,7 +80,7 @@ fn different_seeds_give_different_random_fits() {
     let spec = FitSpec {
         method: Method::SsGplvm,
         init: Init::Random,
-        iterations: 20,
+        max_iterations: 20,
         seed: 11,
         ..FitSpec::default()
     };
@@ -104,7 +104,7 @@ fn table2_rows_are_identical_across_thread_counts() {
     let cfg = PunchConfig {
         methods: vec![Method::Gplvm, Method::SsGplvm],
         inits: vec![Init::Lines, Init::Random],
-        iterations: 40,
+        max_iterations: 40,
         ..PunchConfig::default()
     };
     let one = in_pool(1, || table2_rows(&cfg));

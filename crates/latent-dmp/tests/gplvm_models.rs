@@ -211,7 +211,7 @@ fn duplicate_latent_points_with_tiny_noise_use_jitter_or_fail_typed() {
                 white_variance: white,
                 ..KernelParams::default()
             },
-            iterations: 20,
+            max_iterations: 20,
             ..GplvmParams::default()
         };
         let mut obj = GplvmObjective::new(&params, &seqs, &x0).unwrap();
@@ -404,7 +404,7 @@ fn short_fit(params: GplvmParams) -> (Gplvm, Sequences) {
 #[test]
 fn fitted_model_mapping_variance_serde_and_methods() {
     let (model, seqs) = short_fit(GplvmParams {
-        iterations: 60,
+        max_iterations: 60,
         ..GplvmParams::default()
     });
     assert_eq!(model.method(), Method::Gplvm);
@@ -455,14 +455,14 @@ fn fitted_model_mapping_variance_serde_and_methods() {
 
     // methods by configuration, with their extra state
     let (gpdm, _) = short_fit(GplvmParams {
-        iterations: 5,
+        max_iterations: 5,
         dynamics: Some(GpdmDynamics::default()),
         ..GplvmParams::default()
     });
     assert_eq!(gpdm.method(), Method::Gpdm);
     assert_eq!(gpdm.dynamics_bias().unwrap().len(), 2);
     let (back_c, _) = short_fit(GplvmParams {
-        iterations: 5,
+        max_iterations: 5,
         back_constraint: Some(BackConstraint::default()),
         ..GplvmParams::default()
     });
@@ -477,7 +477,7 @@ fn fitted_model_mapping_variance_serde_and_methods() {
         }
     });
     let ss = GplvmParams {
-        iterations: 5,
+        max_iterations: 5,
         prior: LatentPrior::SimpleSequence(SimpleSequencePrior::new(
             Template::mean_of(&lines, &seqs).unwrap(),
         )),
@@ -491,7 +491,7 @@ fn fitted_model_mapping_variance_serde_and_methods() {
 #[test]
 fn lbfgs_fit_improves_the_objective() {
     let (model, _) = short_fit(GplvmParams {
-        iterations: 100,
+        max_iterations: 100,
         optimiser: Optimiser::Lbfgs,
         ..GplvmParams::default()
     });
@@ -506,7 +506,7 @@ fn collapse_is_reported_not_an_error() {
     let x0 = ppca(seqs.y(), 2);
     // Start collapsed (signal variance far below the noise) and do not optimise.
     let params = GplvmParams {
-        iterations: 0,
+        max_iterations: 0,
         initial_kernel: KernelParams {
             rbf_variance: 1e-6,
             white_variance: 1.0,
@@ -518,7 +518,7 @@ fn collapse_is_reported_not_an_error() {
     assert!(m.collapse().collapsed);
     assert!((m.collapse().ratio - 1e-6).abs() < 1e-18);
     let ok = GplvmParams {
-        iterations: 0,
+        max_iterations: 0,
         ..GplvmParams::default()
     }
     .fit(&seqs, &x0, None)
@@ -530,7 +530,7 @@ fn collapse_is_reported_not_an_error() {
 #[test]
 fn projection_recovers_training_latent_points() {
     let (model, seqs) = short_fit(GplvmParams {
-        iterations: 150,
+        max_iterations: 150,
         ..GplvmParams::default()
     });
     let idx = [0usize, 17, 40, 98];
@@ -584,7 +584,7 @@ fn defaults_and_auto_traits() {
     send_sync::<GplvmObjective>();
     let p = GplvmParams::default();
     assert_eq!(p.latent_dim, 2);
-    assert_eq!(p.iterations, 500);
+    assert_eq!(p.max_iterations, 500);
     assert_eq!(p.optimiser, Optimiser::Scg);
     assert_eq!(p.transform, latent_dmp::gp::Transform::Exp);
     assert_eq!(p.prior, LatentPrior::Gaussian);
@@ -633,7 +633,7 @@ fn checkpoint_at_k_is_the_fit_limited_to_k() {
         for (model, &k) in kept.iter().zip(&limits) {
             let fresh = fit(
                 &FitSpec {
-                    iterations: k,
+                    max_iterations: k,
                     ..spec.clone()
                 },
                 &seqs,
@@ -664,7 +664,7 @@ fn checkpoints_after_convergence_and_refusals() {
         .fit_checkpoints(&seqs, &x0, &[1, 300], &mut latent_dmp::optim::Silent)
         .unwrap();
     let fresh = GplvmParams {
-        iterations: 300,
+        max_iterations: 300,
         ..loose.clone()
     }
     .fit(&seqs, &x0, None)

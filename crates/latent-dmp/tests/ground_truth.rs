@@ -497,8 +497,8 @@ fn small(seed: u64) -> GroundTruthConfig {
         ],
         sweep_cells: Vec::new(),
         best_modulation_cells: vec![cell(Method::SsGplvm)],
-        iterations: 8,
-        best_modulation_iterations: 3,
+        max_iterations: 8,
+        best_modulation_max_iterations: 3,
         figure_cell: cell(Method::SsGplvm),
         ..GroundTruthConfig::quick(seed)
     }

@@ -24,7 +24,7 @@ fn models() -> Vec<(String, AnyModel)> {
     for method in Method::ALL {
         let spec = FitSpec {
             method,
-            iterations: 15,
+            max_iterations: 15,
             ..FitSpec::default()
         };
         out.push((method.name().to_string(), fit(&spec, &seqs, None).unwrap()));
@@ -32,7 +32,7 @@ fn models() -> Vec<(String, AnyModel)> {
     for method in [Method::Gplvm, Method::SsGplvm] {
         let spec = FitSpec {
             method,
-            iterations: 15,
+            max_iterations: 15,
             inducing_points: Some(8),
             ..FitSpec::default()
         };

@@ -17,7 +17,7 @@ fn small_model() -> LatentDmpModel {
         .collect();
     let seqs = Sequences::new(&demos).unwrap();
     let spec = FitSpec {
-        iterations: 8,
+        max_iterations: 8,
         ..FitSpec::default()
     };
     LatentDmpModel::fit(&seqs, &spec, ModelMeta::for_trajectories(&seqs, 10.0), None).unwrap()

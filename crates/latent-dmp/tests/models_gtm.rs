@@ -66,7 +66,7 @@ fn em_never_decreases_the_penalised_log_likelihood() {
             rbf_width_factor: s,
             regularisation: lambda,
             tol: 0.0,
-            max_iter: 40,
+            max_iterations: 40,
             ..GtmParams::default()
         };
         let gtm = Gtm::fit(&seqs, &params).unwrap();
@@ -81,7 +81,7 @@ fn em_without_regularisation_never_decreases_the_log_likelihood() {
     let params = GtmParams {
         grid_size: 8,
         regularisation: 0.0,
-        max_iter: 50,
+        max_iterations: 50,
         ..GtmParams::default()
     };
     let gtm = Gtm::fit(&seqs, &params).unwrap();
@@ -101,7 +101,7 @@ fn responsibilities_are_stable_distributions() {
         let gtm = Gtm::fit(
             s,
             &GtmParams {
-                max_iter: 30,
+                max_iterations: 30,
                 ..GtmParams::default()
             },
         )
@@ -216,7 +216,7 @@ fn invalid_parameters_are_rejected() {
     let gtm = Gtm::fit(
         &seqs,
         &GtmParams {
-            max_iter: 2,
+            max_iterations: 2,
             ..Default::default()
         },
     )
@@ -234,7 +234,12 @@ fn defaults_serde_and_determinism() {
     send_sync::<Gtm>();
     let d = GtmParams::default();
     assert_eq!(
-        (d.grid_size, d.rbf_grid_size, d.max_iter, d.converged_after),
+        (
+            d.grid_size,
+            d.rbf_grid_size,
+            d.max_iterations,
+            d.converged_after
+        ),
         (16, 4, 200, 4)
     );
     assert_eq!(
@@ -243,7 +248,7 @@ fn defaults_serde_and_determinism() {
     );
     let seqs = anchor_sequences();
     let params = GtmParams {
-        max_iter: 10,
+        max_iterations: 10,
         ..GtmParams::default()
     };
     let a = Gtm::fit(&seqs, &params).unwrap();

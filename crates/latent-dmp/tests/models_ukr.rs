@@ -30,7 +30,7 @@ fn ppca_init(seqs: &Sequences, q: usize) -> DMatrix<f64> {
 fn anchor_ukr(max_iters: u64) -> (Sequences, Ukr) {
     let seqs = anchor_sequences();
     let params = UkrParams {
-        max_iters,
+        max_iterations: max_iters,
         ..UkrParams::default()
     };
     let ukr = Ukr::fit(&seqs, &ppca_init(&seqs, 2), &params).unwrap();
@@ -154,7 +154,7 @@ fn fit_from_random_init_is_deterministic_and_improves() {
     let mut rng = ChaCha8Rng::seed_from_u64(7);
     let x0 = randn(&mut rng, 99, 2);
     let params = UkrParams {
-        max_iters: 100,
+        max_iterations: 100,
         ..UkrParams::default()
     };
     let a = Ukr::fit(&seqs, &x0, &params).unwrap();
@@ -167,7 +167,7 @@ fn fit_from_random_init_is_deterministic_and_improves() {
         &x0,
         &UkrParams {
             scale_search: false,
-            max_iters: 0,
+            max_iterations: 0,
             ..UkrParams::default()
         },
     )
@@ -241,7 +241,7 @@ fn invalid_inputs_are_rejected() {
     }
     fn send_sync<T: Send + Sync>() {}
     send_sync::<Ukr>();
-    assert_eq!(UkrParams::default().max_iters, 500);
+    assert_eq!(UkrParams::default().max_iterations, 500);
 }
 
 #[test]
@@ -255,7 +255,7 @@ fn projection_gradient_matches_central_differences() {
         let x0 = randn(&mut rng, n, q) * [0.5, 1.5][case % 2];
         let seqs = Sequences::from_stacked(y.clone(), vec![n]).unwrap();
         let params = UkrParams {
-            max_iters: 5,
+            max_iterations: 5,
             scale_search: false,
             ..UkrParams::default()
         };

@@ -138,7 +138,7 @@ fn small_model(method: Method, inducing: Option<usize>) -> LatentDmpModel {
     let spec = FitSpec {
         method,
         latent_dim: 2,
-        iterations: 30,
+        max_iterations: 30,
         inducing_points: inducing,
         ..FitSpec::default()
     };
@@ -697,7 +697,7 @@ fn right_cross_model(iterations: usize) -> LatentDmpModel {
     demos.task_function = Some(TaskFunction::PeakWristHeight { hand: Hand::R });
     let (seqs, meta) = ModelMeta::from_demonstrations(demos, vec!["test".into()]);
     let spec = FitSpec {
-        iterations,
+        max_iterations: iterations,
         seed: 3,
         ..FitSpec::default()
     };

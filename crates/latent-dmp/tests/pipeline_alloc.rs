@@ -29,7 +29,7 @@ fn generating_a_movement_does_not_allocate() {
     let seqs = Sequences::new(&demos).unwrap();
     for inducing_points in [None, Some(20)] {
         let spec = FitSpec {
-            iterations: 20,
+            max_iterations: 20,
             inducing_points,
             ..FitSpec::default()
         };

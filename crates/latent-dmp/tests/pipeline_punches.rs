@@ -47,7 +47,7 @@ fn model() -> &'static LatentDmpModel {
         let demos = training_demos();
         let (seqs, meta) = ModelMeta::from_demonstrations(demos, vec!["test".into()]);
         let spec = FitSpec {
-            iterations: 60,
+            max_iterations: 60,
             seed: 3,
             ..FitSpec::default()
         };
@@ -376,7 +376,7 @@ fn joint_pca_gtm_and_ukr_models_generate_and_evaluate_through_the_same_api() {
             &m,
             Some(&new),
             &EvaluateOptions {
-                fit_iterations: 20,
+                modulation_max_iterations: 20,
                 ..EvaluateOptions::default()
             },
         )
@@ -407,7 +407,7 @@ fn sparse_ss_gplvm_fits_generates_and_evaluates_like_the_full_model() {
     let demos = training_demos();
     let (seqs, meta) = ModelMeta::from_demonstrations(demos.clone(), vec![]);
     let spec = FitSpec {
-        iterations: 60,
+        max_iterations: 60,
         seed: 3,
         inducing_points: Some(30),
         ..FitSpec::default()
@@ -452,7 +452,7 @@ fn sparse_ss_gplvm_fits_generates_and_evaluates_like_the_full_model() {
         let (seqs, meta) = ModelMeta::from_demonstrations(demos.clone(), vec![]);
         let spec = FitSpec {
             method,
-            iterations: 5,
+            max_iterations: 5,
             inducing_points: Some(count),
             ..FitSpec::default()
         };
@@ -468,7 +468,7 @@ fn sparse_ss_gplvm_fits_generates_and_evaluates_like_the_full_model() {
     }
     let (seqs, meta) = ModelMeta::from_demonstrations(demos, vec![]);
     let spec = FitSpec {
-        iterations: 5,
+        max_iterations: 5,
         inducing_points: Some(100),
         ..FitSpec::default()
     };

@@ -20,7 +20,7 @@ fn arm_model(method: Method) -> LatentDmpModel {
     let spec = FitSpec {
         method,
         latent_dim: 2,
-        iterations: 30,
+        max_iterations: 30,
         ..FitSpec::default()
     };
     LatentDmpModel::fit(&seqs, &spec, ModelMeta::for_trajectories(&seqs, 11.0), None).unwrap()

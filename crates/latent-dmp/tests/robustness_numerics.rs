@@ -27,7 +27,7 @@ fn gplvm_records_non_finite_steps_and_keeps_the_last_finite_point() {
     let seqs = Sequences::from_stacked(y, vec![T; S]).unwrap();
     let x0 = ppca(seqs.y(), 2);
     let params = GplvmParams {
-        iterations: 30,
+        max_iterations: 30,
         ..GplvmParams::default()
     };
     let m = params.fit(&seqs, &x0, None).unwrap();
@@ -141,7 +141,7 @@ fn gplvm_from_duplicate_latents_and_tiny_noise_stays_finite() {
     let n = seqs.n_points();
     let x0 = DMatrix::from_fn(n, 2, |i, j| ((i % T) as f64 / T as f64) - 0.3 * j as f64);
     let mut params = GplvmParams {
-        iterations: 60,
+        max_iterations: 60,
         ..GplvmParams::default()
     };
     params.initial_kernel.white_variance = 1e-300;

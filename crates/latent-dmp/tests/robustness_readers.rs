@@ -308,7 +308,7 @@ fn write_fuzz_seeds() {
     ] {
         let spec = FitSpec {
             method,
-            iterations: 5,
+            max_iterations: 5,
             ..FitSpec::default()
         };
         let model = fit(&spec, &seqs, None).unwrap();
@@ -320,7 +320,7 @@ fn write_fuzz_seeds() {
     }
     let sparse = FitSpec {
         method: Method::SsGplvm,
-        iterations: 5,
+        max_iterations: 5,
         inducing_points: Some(4),
         ..FitSpec::default()
     };
@@ -370,7 +370,7 @@ fn inconsistent_model_files_are_rejected() {
         .into_iter()
         .map(|method| FitSpec {
             method,
-            iterations: 5,
+            max_iterations: 5,
             ..FitSpec::default()
         })
         .collect();
@@ -378,7 +378,7 @@ fn inconsistent_model_files_are_rejected() {
     for method in [Method::Gplvm, Method::SsGplvm] {
         specs.push(FitSpec {
             method,
-            iterations: 5,
+            max_iterations: 5,
             inducing_points: Some(6),
             ..FitSpec::default()
         });
@@ -497,7 +497,7 @@ fn overflowing_sequence_lengths_are_rejected() {
     let seqs = Sequences::from_stacked(y, vec![8, 8]).unwrap();
     let spec = FitSpec {
         method: Method::SsGplvm,
-        iterations: 3,
+        max_iterations: 3,
         ..FitSpec::default()
     };
     let json = fit(&spec, &seqs, None).unwrap().to_json().unwrap();

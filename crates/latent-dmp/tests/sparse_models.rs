@@ -88,7 +88,7 @@ fn m_equals_n_posterior_matches_the_dense_posterior() {
     let x0 = ppca(seqs.y(), 2);
     let n = seqs.n_points();
     let base = GplvmParams {
-        iterations: 0,
+        max_iterations: 0,
         ..GplvmParams::default()
     };
     let dense = GpPosterior::fit(&x0, seqs.y(), base.initial_kernel).unwrap();
@@ -123,7 +123,7 @@ fn simple_sequence_prior_fit_and_serde_round_trip() {
     let template = Template::mean_of(&x0, &seqs).unwrap();
     let params = SparseGplvmParams {
         base: GplvmParams {
-            iterations: 50,
+            max_iterations: 50,
             prior: LatentPrior::SimpleSequence(SimpleSequencePrior::new(template)),
             ..GplvmParams::default()
         },
@@ -299,7 +299,7 @@ fn small_fitc(prior: LatentPrior) -> (Sequences, SparseGplvm) {
     let (seqs, x0) = random_problem(31, 4, 12, 5);
     let params = SparseGplvmParams {
         base: GplvmParams {
-            iterations: 60,
+            max_iterations: 60,
             prior,
             ..GplvmParams::default()
         },
@@ -316,7 +316,7 @@ fn sparse_posterior_view_matches_the_model() {
         let (seqs, x0) = random_problem(17, 3, 10, 4);
         let model = SparseGplvmParams {
             base: GplvmParams {
-                iterations: 30,
+                max_iterations: 30,
                 ..GplvmParams::default()
             },
             approximation: approx,

@@ -47,7 +47,7 @@ fn a_step_does_not_allocate() {
         (None, Formulation::Hoffmann),
     ] {
         let spec = FitSpec {
-            iterations: 20,
+            max_iterations: 20,
             inducing_points,
             ..FitSpec::default()
         };
@@ -114,7 +114,7 @@ fn a_coupled_step_does_not_allocate() {
         .collect();
     let seqs = Sequences::new(&demos).unwrap();
     let spec = FitSpec {
-        iterations: 20,
+        max_iterations: 20,
         ..FitSpec::default()
     };
     let model =
@@ -183,7 +183,7 @@ fn a_coupled_punch_step_does_not_allocate() {
     let (seqs, meta) =
         ModelMeta::from_demonstrations(load_demonstrations(&src, &opts, None).unwrap(), vec![]);
     let spec = FitSpec {
-        iterations: 30,
+        max_iterations: 30,
         ..FitSpec::default()
     };
     let model = LatentDmpModel::fit(&seqs, &spec, meta, None).unwrap();

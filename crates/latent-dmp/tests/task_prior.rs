@@ -120,7 +120,7 @@ fn wrong_task_value_count_is_rejected() {
         SimpleSequencePrior::new(Template::line(6, 2).unwrap()).task_aligned(vec![0.1, 0.2]);
     let params = GplvmParams {
         prior: LatentPrior::SimpleSequence(prior),
-        iterations: 2,
+        max_iterations: 2,
         ..GplvmParams::default()
     };
     crate::common::assert_err_contains(
@@ -129,7 +129,7 @@ fn wrong_task_value_count_is_rejected() {
     );
     let spec = FitSpec {
         sequence_prior: SequencePrior::TaskAligned,
-        iterations: 2,
+        max_iterations: 2,
         ..FitSpec::default()
     };
     crate::common::assert_err_contains(
@@ -150,7 +150,7 @@ fn seeded_fit_is_deterministic_and_round_trips_through_a_model_file() {
     let (seqs, meta) = punches();
     let spec = FitSpec {
         sequence_prior: SequencePrior::TaskAligned,
-        iterations: 15,
+        max_iterations: 15,
         seed: 4,
         ..FitSpec::default()
     };
@@ -191,7 +191,7 @@ fn seeded_fit_is_deterministic_and_round_trips_through_a_model_file() {
 fn model_files_without_the_new_fields_still_load() {
     let (seqs, meta) = punches();
     let spec = FitSpec {
-        iterations: 5,
+        max_iterations: 5,
         ..FitSpec::default()
     };
     let m = LatentDmpModel::fit(&seqs, &spec, meta, None).unwrap();

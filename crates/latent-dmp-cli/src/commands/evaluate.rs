@@ -51,7 +51,7 @@ pub fn run(args: &EvaluateArgs) -> Result<String> {
         None
     };
     let opts = EvaluateOptions {
-        fit_iterations: args.fit_iters,
+        modulation_max_iterations: args.fit_iters,
         ..EvaluateOptions::default()
     };
     let ev = evaluate(&model, new.as_ref(), &opts)?;

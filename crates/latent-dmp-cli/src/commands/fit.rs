@@ -104,7 +104,7 @@ pub fn run(args: &FitArgs) -> Result<String> {
         method: &args.method,
         init: &args.init,
         latent_dim: args.latent_dim,
-        iterations: args.iters,
+        max_iterations: args.iters,
         sigma2: args.sigma2,
         template: &args.template,
         sequence_prior: &args.sequence_prior,

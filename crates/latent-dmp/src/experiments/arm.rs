@@ -40,7 +40,7 @@ pub struct ArmConfig {
     /// Latent dimension.
     pub latent_dim: usize,
     /// Optimiser iterations.
-    pub iterations: usize,
+    pub max_iterations: usize,
     /// σ² of the simple sequence prior.
     pub sigma2: f64,
     /// Success margins.
@@ -73,7 +73,7 @@ impl Default for ArmConfig {
             ],
             inits: Init::ALL.to_vec(),
             latent_dim: 2,
-            iterations: 500,
+            max_iterations: 500,
             sigma2: 1e-3,
             margins: SuccessMargins::default(),
             margin_scales: vec![0.5, 1.0, 2.0, 4.0],
@@ -201,7 +201,7 @@ pub fn jobs(cfg: &ArmConfig) -> Vec<(FitSpec, usize, usize)> {
             for o in 0..(w + 1).min(cfg.max_offsets.max(1)) {
                 let s = FitSpec {
                     latent_dim: cfg.latent_dim,
-                    iterations: cfg.iterations,
+                    max_iterations: cfg.max_iterations,
                     sigma2: cfg.sigma2,
                     grow_k_until_connected: true,
                     seed: job_seed(

@@ -165,7 +165,7 @@ pub fn study(
         limits: limits.clone(),
         tolerance: TOLERANCE_RULE.into(),
         tolerance_cap: study.tolerance_cap,
-        table2_iterations: cfg.iterations,
+        table2_iterations: cfg.max_iterations,
         rows,
         means,
         n_fits,
@@ -185,7 +185,7 @@ pub fn run(
     progress: &dyn Progress,
 ) -> Result<Convergence, ExperimentError> {
     let c = if quick {
-        ConvergenceConfig::quick(cfg.iterations)
+        ConvergenceConfig::quick(cfg.max_iterations)
     } else {
         ConvergenceConfig::full()
     };

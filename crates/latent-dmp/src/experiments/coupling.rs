@@ -71,7 +71,7 @@ pub struct CouplingArmConfig {
     /// Influence distance, m.
     pub influence: f64,
     /// Latent-model iterations.
-    pub iterations: usize,
+    pub max_iterations: usize,
     /// Methods coupled (the latent model and the joint-space baseline).
     pub methods: Vec<Method>,
     /// Also run the Cartesian (flange) DMP with the same coupling and the analytic IK at
@@ -99,7 +99,7 @@ impl Default for CouplingArmConfig {
             phase: (0.2, 0.8),
             avoidance: Avoidance::default(),
             influence: DEFAULT_INFLUENCE,
-            iterations: 500,
+            max_iterations: 500,
             methods: vec![Method::SsGplvm, Method::Joint],
             cartesian: true,
             samples: 301,
@@ -116,7 +116,7 @@ impl CouplingArmConfig {
     /// 100-iteration fit and 2 ms control steps (the phase's time budget).
     pub fn full() -> Self {
         Self {
-            iterations: 100,
+            max_iterations: 100,
             samples: 151,
             ..Self::default()
         }
@@ -127,7 +127,7 @@ impl CouplingArmConfig {
     pub fn quick() -> Self {
         Self {
             scenes: 12,
-            iterations: 100,
+            max_iterations: 100,
             samples: 151,
             substeps: 5,
             ..Self::default()
@@ -447,7 +447,7 @@ pub fn run_arm(cfg: &CouplingArmConfig) -> Result<CouplingArmResult, ExperimentE
         let spec = FitSpec {
             method,
             latent_dim: if method == Method::Joint { 7 } else { 2 },
-            iterations: cfg.iterations,
+            max_iterations: cfg.max_iterations,
             seed: job_seed(cfg.seed, &[21, method as u64]),
             grow_k_until_connected: true,
             ..FitSpec::default()
@@ -690,7 +690,7 @@ mod tests {
             },
             width: 2,
             scenes: 2,
-            iterations: 20,
+            max_iterations: 20,
             ..CouplingArmConfig::default()
         };
         let mut a = run_arm(&cfg).unwrap();

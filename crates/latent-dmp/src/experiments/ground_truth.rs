@@ -296,11 +296,11 @@ pub struct GroundTruthConfig {
     /// held-out movement).
     pub best_modulation_cells: Vec<Cell>,
     /// Optimiser iterations of the fits.
-    pub iterations: usize,
+    pub max_iterations: usize,
     /// Latent dimension.
     pub latent_dim: usize,
     /// L-BFGS iterations per start of the best-modulation search.
-    pub best_modulation_iterations: usize,
+    pub best_modulation_max_iterations: usize,
     /// Seed.
     pub seed: u64,
     /// Cell and set of the figure (the held-out movement nearest the set's median height).
@@ -343,9 +343,9 @@ impl GroundTruthConfig {
             sweep_cells,
             sweep_sets: vec!["left-jabs".into()],
             best_modulation_cells: vec![lines(Method::SsGplvm)],
-            iterations: 500,
+            max_iterations: 500,
             latent_dim: 2,
-            best_modulation_iterations: 100,
+            best_modulation_max_iterations: 100,
             seed,
             figure_cell: lines(Method::SsGplvm),
             base_spec: FitSpec::default(),
@@ -363,8 +363,8 @@ impl GroundTruthConfig {
                 .collect(),
             sweep_cells: Vec::new(),
             best_modulation_cells: vec![lines(Method::SsGplvm)],
-            iterations: 50,
-            best_modulation_iterations: 20,
+            max_iterations: 50,
+            best_modulation_max_iterations: 20,
             ..Self::full(seed)
         }
     }
@@ -499,7 +499,7 @@ fn model_of(
         method: cell.method,
         init: cell.init,
         latent_dim: cfg.latent_dim,
-        iterations: cfg.iterations,
+        max_iterations: cfg.max_iterations,
         seed: job_seed(cfg.seed, &id),
         sequence_prior: cell.prior,
         ..cfg.base_spec.clone()
@@ -546,7 +546,7 @@ fn model_of(
     }
     let best_modulation = if cfg.best_modulation_cells.contains(&cell) {
         let opts = EvaluateOptions {
-            fit_iterations: cfg.best_modulation_iterations,
+            modulation_max_iterations: cfg.best_modulation_max_iterations,
             ..EvaluateOptions::default()
         };
         let ev = evaluate(&model, Some(&held), &opts)?;
@@ -630,7 +630,7 @@ pub fn run(
         r
     })?;
     let mut out = GroundTruth {
-        iterations: cfg.iterations,
+        iterations: cfg.max_iterations,
         n_fits: jobs.len(),
         ..GroundTruth::default()
     };

@@ -73,7 +73,8 @@ pub struct PolicyConfig {
     /// Via-point error counted as reached (m).
     pub tolerance: f64,
     /// Iterations of the SS-GPLVM fit.
-    pub iterations: usize,
+    #[serde(rename = "iterations")]
+    pub max_iterations: usize,
     /// Seed of the fits.
     pub fit_seed: u64,
     /// Stop a search once the mean's task error is ≤ `tolerance` (its last point then
@@ -105,7 +106,7 @@ impl Default for PolicyConfig {
             exploration: crate::pipeline::improve::DEFAULT_EXPLORATION,
             scale: ExplorationScale::default(),
             tolerance: 0.01,
-            iterations: 300,
+            max_iterations: 300,
             fit_seed: 1,
             stop_at_tolerance: false,
         }
@@ -126,7 +127,7 @@ impl PolicyConfig {
                 updates: 30,
                 ..PiBb::default()
             },
-            iterations: 100,
+            max_iterations: 100,
             ..Self::default()
         }
     }
@@ -275,7 +276,7 @@ fn fit(
     let spec = FitSpec {
         method,
         latent_dim: 2,
-        iterations: cfg.iterations,
+        max_iterations: cfg.max_iterations,
         seed: cfg.fit_seed,
         ..FitSpec::default()
     };
@@ -760,7 +761,7 @@ pub fn fit_punch_model(
     let (seqs, meta) =
         ModelMeta::from_demonstrations(load_demonstrations(&src, &opts, None)?, vec![]);
     let spec = FitSpec {
-        iterations: if quick { 100 } else { 500 },
+        max_iterations: if quick { 100 } else { 500 },
         seed,
         ..FitSpec::default()
     };

@@ -45,7 +45,7 @@ pub struct PunchConfig {
     /// Latent dimension.
     pub latent_dim: usize,
     /// Optimiser iterations.
-    pub iterations: usize,
+    pub max_iterations: usize,
     /// σ² of the simple sequence prior.
     pub sigma2: f64,
     /// σ² grid of Fig. 9(a).
@@ -73,7 +73,7 @@ impl Default for PunchConfig {
             ],
             inits: Init::ALL.to_vec(),
             latent_dim: 2,
-            iterations: 500,
+            max_iterations: 500,
             sigma2: 1e-3,
             fig9a_sigma2: vec![1e-5, 1e-4, 1e-3, 1e-2, 1e-1, 1.0],
             fig9a_templates: TemplateKind::FIG9A.to_vec(),
@@ -193,7 +193,7 @@ pub fn table2_spec(cfg: &PunchConfig, method: Method, init: Init) -> FitSpec {
         method,
         init,
         latent_dim: cfg.latent_dim,
-        iterations: cfg.iterations,
+        max_iterations: cfg.max_iterations,
         sigma2: cfg.sigma2,
         seed: job_seed(cfg.seed, &[1, method as u64, init as u64]),
         ..FitSpec::default()
@@ -212,7 +212,7 @@ pub fn table2(
     let mask = varying_dims(&var);
     let base = FitSpec {
         latent_dim: cfg.latent_dim,
-        iterations: cfg.iterations,
+        max_iterations: cfg.max_iterations,
         sigma2: cfg.sigma2,
         ..FitSpec::default()
     };
@@ -268,7 +268,7 @@ pub fn fig9a(
                 method: Method::SsGplvm,
                 init: Init::Random,
                 latent_dim: cfg.latent_dim,
-                iterations: cfg.iterations,
+                max_iterations: cfg.max_iterations,
                 sigma2,
                 template,
                 seed: job_seed(cfg.seed, &[9, Init::Random as u64]),

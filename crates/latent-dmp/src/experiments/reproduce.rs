@@ -68,7 +68,7 @@ impl ReproduceConfig {
         };
         if self.quick {
             c.inits = vec![Init::Lines, Init::Pca];
-            c.iterations = 100;
+            c.max_iterations = 100;
             c.fig9a_sigma2 = vec![1e-4, 1e-2, 1.0];
             c.fig9a_templates = TemplateKind::FIG9A[..2].to_vec();
         }
@@ -86,7 +86,7 @@ impl ReproduceConfig {
             c.max_offsets = 1;
             c.inits = vec![Init::Lines, Init::Pca];
             c.methods = vec![Method::Pca, Method::Gplvm, Method::SsGplvm];
-            c.iterations = 100;
+            c.max_iterations = 100;
             c.dataset.n_samples = 8;
         }
         c
@@ -225,7 +225,7 @@ pub fn reproduce(
             .sum::<f64>();
     let ours_per_fit = mean_seconds(&fits, Method::Gplvm);
     let gpy_ratio = if ours_per_fit > 0.0 {
-        cfg.gpy_seconds_per_fit * pcfg.iterations as f64 / 500.0 / ours_per_fit
+        cfg.gpy_seconds_per_fit * pcfg.max_iterations as f64 / 500.0 / ours_per_fit
     } else {
         0.0
     };
@@ -456,7 +456,7 @@ fn run_config(cfg: &ReproduceConfig, pcfg: &PunchConfig, acfg: &ArmConfig) -> Ru
     RunConfig {
         quick: cfg.quick,
         seed: cfg.seed,
-        iterations: pcfg.iterations,
+        iterations: pcfg.max_iterations,
         methods: pcfg.methods.iter().map(|m| m.name().to_string()).collect(),
         inits: pcfg.inits.iter().map(|i| i.name().to_string()).collect(),
         widths: acfg.widths.clone(),

@@ -32,7 +32,7 @@
 //! use nalgebra::DMatrix;
 //! let y = DMatrix::from_fn(20, 3, |i, j| ((i % 10) as f64 * 0.3 + j as f64).sin());
 //! let seqs = Sequences::from_stacked(y, vec![10, 10]).unwrap();
-//! let spec = FitSpec { method: Method::SsGplvm, iterations: 20, ..FitSpec::default() };
+//! let spec = FitSpec { method: Method::SsGplvm, max_iterations: 20, ..FitSpec::default() };
 //! let model = fit(&spec, &seqs, None).unwrap();
 //! assert_eq!(model.latent_points().shape(), (20, 2));
 //! ```
@@ -171,10 +171,12 @@ pub struct FitSpec {
     pub init_params: InitParams,
     /// Latent dimension $q$ (ignored by `joint`; GTM is always 2-D).
     pub latent_dim: usize,
-    /// Optimiser iterations (GPLVM family, UKR). Default 500, the paper's (GPmat's) limit;
-    /// on Table II's punches longer fits reconstruct better but modulate no better on
-    /// average ([`crate::experiments::convergence`]).
-    pub iterations: usize,
+    /// Iteration limit of the optimiser (GPLVM family, UKR) and of GTM's EM. Default 500,
+    /// the paper's (GPmat's) limit; on Table II's punches longer fits reconstruct better but
+    /// modulate no better on average ([`crate::experiments::convergence`]). Files written
+    /// before the name was unified spell it `iterations`.
+    #[serde(alias = "iterations")]
+    pub max_iterations: usize,
     /// σ² of the simple sequence prior.
     pub sigma2: f64,
     /// Template of the simple sequence prior.
@@ -214,7 +216,7 @@ impl Default for FitSpec {
             init: Init::Lines,
             init_params: InitParams::default(),
             latent_dim: 2,
-            iterations: 500,
+            max_iterations: 500,
             sigma2: SimpleSequencePrior::DEFAULT_SIGMA2,
             template: TemplateKind::Line,
             back_inverse_width: BackConstraint::default().inverse_width,
@@ -282,8 +284,8 @@ impl FitSpec {
         if self.method != Method::Joint && self.latent_dim == 0 {
             return Err(invalid("latent_dim", "0".into(), "at least 1".into()));
         }
-        if self.method.uses_init() && self.iterations == 0 {
-            return Err(invalid("iterations", "0".into(), "at least 1".into()));
+        if self.method.uses_init() && self.max_iterations == 0 {
+            return Err(invalid("max_iterations", "0".into(), "at least 1".into()));
         }
         for (name, v) in [
             ("sigma2", self.sigma2),
@@ -297,10 +299,10 @@ impl FitSpec {
                 ));
             }
         }
-        if self.iterations > crate::limits::MAX_ITERATIONS {
+        if self.max_iterations > crate::limits::MAX_ITERATIONS {
             return Err(invalid(
-                "iterations",
-                self.iterations.to_string(),
+                "max_iterations",
+                self.max_iterations.to_string(),
                 format!("at most {}", crate::limits::MAX_ITERATIONS),
             ));
         }
@@ -373,7 +375,7 @@ impl FitSpec {
     pub fn gplvm_params(&self, seqs: &Sequences) -> Result<GplvmParams, LatentError> {
         let mut p = GplvmParams {
             latent_dim: self.latent_dim,
-            iterations: self.iterations,
+            max_iterations: self.max_iterations,
             ..GplvmParams::default()
         };
         match self.method {
@@ -635,7 +637,7 @@ pub fn initial_latents(
 /// use nalgebra::DMatrix;
 /// let y = DMatrix::from_fn(20, 3, |i, j| ((i % 10) as f64 * 0.3 + j as f64).sin());
 /// let seqs = Sequences::from_stacked(y, vec![10, 10]).unwrap();
-/// let spec = FitSpec { iterations: 15, ..FitSpec::default() };
+/// let spec = FitSpec { max_iterations: 15, ..FitSpec::default() };
 /// let mut last = None;
 /// let model = fit(&spec, &seqs, Some(&mut |it: &Iteration| last = Some(it.iteration))).unwrap();
 /// assert_eq!(last, Some(15));
@@ -680,7 +682,7 @@ pub fn fit(
             seqs,
             &x0(spec.latent_dim)?,
             &UkrParams {
-                max_iters: spec.iterations as u64,
+                max_iterations: spec.max_iterations as u64,
                 ..UkrParams::default()
             },
         )?),
@@ -694,7 +696,7 @@ pub fn fit(
 /// One fit per iteration limit at the cost of the longest: for every $k$ in `limits`, the
 /// model [`fit`] returns with `iterations = k` (bitwise), from one SCG run of `max(limits)`
 /// iterations that keeps the iterate after each limit
-/// ([`GplvmParams::fit_checkpoints`]). `spec.iterations` is ignored. GPLVM family only,
+/// ([`GplvmParams::fit_checkpoints`]). `spec.max_iterations` is ignored. GPLVM family only,
 /// full GP (no inducing points).
 ///
 /// # Errors
@@ -711,7 +713,7 @@ pub fn fit(
 /// let seqs = Sequences::from_stacked(y, vec![10, 10]).unwrap();
 /// let spec = FitSpec::default();
 /// let models = fit_checkpoints(&spec, &seqs, &[3, 10], &mut latent_dmp::optim::Silent).unwrap();
-/// let ten = fit(&FitSpec { iterations: 10, ..spec }, &seqs, None).unwrap();
+/// let ten = fit(&FitSpec { max_iterations: 10, ..spec }, &seqs, None).unwrap();
 /// assert_eq!(models[1], ten);
 /// ```
 pub fn fit_checkpoints(
@@ -745,7 +747,7 @@ pub fn fit_checkpoints(
     }
     let longest = limits.iter().copied().max().unwrap_or(0);
     FitSpec {
-        iterations: longest,
+        max_iterations: longest,
         ..spec.clone()
     }
     .check(seqs)?;

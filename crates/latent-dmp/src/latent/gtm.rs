@@ -41,7 +41,7 @@
 //! $\beta$, then $\beta$ given the new $W$); with $\lambda = 0$ it is $\mathcal L$ itself. Both are
 //! kept per iteration ([`Gtm::log_likelihood_history`], [`Gtm::penalised_history`]).
 //!
-//! Stopping (ugtm): after `max_iter` M-steps, or once the change of the mean log-likelihood
+//! Stopping (ugtm): after `max_iterations` M-steps, or once the change of the mean log-likelihood
 //! per point, $|\Delta \mathcal L| / N$, was at most `tol` in `converged_after` consecutive
 //! iterations. The responsibilities and latent points are those of the final parameters.
 //!
@@ -97,8 +97,10 @@ pub struct GtmParams {
     pub rbf_width_factor: f64,
     /// Weight regulariser $\lambda$ (prior precision of $W$). Default 0.1. Non-negative.
     pub regularisation: f64,
-    /// Maximum number of EM iterations. Default 200.
-    pub max_iter: usize,
+    /// Iteration limit of EM. Default 200 (files written before the name was unified spell
+    /// it `max_iter`).
+    #[serde(alias = "max_iter")]
+    pub max_iterations: usize,
     /// Tolerance on $|\Delta \mathcal L| / N$. Default $10^{-4}$. Non-negative.
     pub tol: f64,
     /// Consecutive iterations within `tol` that count as convergence. Default 4. At least 1.
@@ -114,7 +116,7 @@ impl Default for GtmParams {
             rbf_grid_size: 4,
             rbf_width_factor: 0.3,
             regularisation: 0.1,
-            max_iter: 200,
+            max_iterations: 200,
             tol: 1e-4,
             converged_after: 4,
             latent_position: GtmLatentPosition::Mean,
@@ -227,7 +229,7 @@ impl Gtm {
     /// use nalgebra::DMatrix;
     /// let y = DMatrix::from_fn(30, 5, |i, j| ((i as f64) * 0.2 + j as f64).sin());
     /// let seqs = Sequences::from_stacked(y, vec![15, 15]).unwrap();
-    /// let params = GtmParams { grid_size: 6, max_iter: 20, ..GtmParams::default() };
+    /// let params = GtmParams { grid_size: 6, max_iterations: 20, ..GtmParams::default() };
     /// let gtm = Gtm::fit(&seqs, &params).unwrap();
     /// assert_eq!(gtm.latent_points().shape(), (30, 2));
     /// // The mapping is defined on the whole latent plane.
@@ -272,7 +274,7 @@ impl Gtm {
         let (mut r, mut ll) = e_step(&dist, model.beta, d);
         model.record(ll);
         let mut within = 0usize;
-        for it in 1..=params.max_iter {
+        for it in 1..=params.max_iterations {
             // M-step: W given the old β, then β given the new W.
             let g = DVector::from_fn(r.ncols(), |k, _| r.column(k).sum());
             let mut a = DMatrix::zeros(phi.ncols(), phi.ncols());
@@ -475,7 +477,7 @@ impl Gtm {
     /// # use nalgebra::DMatrix;
     /// # let y = DMatrix::from_fn(20, 3, |i, j| ((i + j) as f64 * 0.3).cos());
     /// # let seqs = Sequences::from_stacked(y.clone(), vec![20]).unwrap();
-    /// # let gtm = Gtm::fit(&seqs, &GtmParams { grid_size: 5, max_iter: 5, ..Default::default() }).unwrap();
+    /// # let gtm = Gtm::fit(&seqs, &GtmParams { grid_size: 5, max_iterations: 5, ..Default::default() }).unwrap();
     /// let (r, z) = gtm.posterior(&y).unwrap();
     /// assert!((r.row(0).sum() - 1.0).abs() < 1e-12);
     /// assert_eq!(z.shape(), (20, 2));

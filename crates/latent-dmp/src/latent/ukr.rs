@@ -35,7 +35,7 @@
 //!    dimensions) of the initialisation, which is what the comparison of initialisations in the
 //!    paper varies. [`UkrParams::scale_search`] = `false` uses $x^{(0)}$ unchanged.
 //! 2. **Optimisation.** L-BFGS ([`optim::lbfgs`](crate::optim::lbfgs()): argmin, Moré–Thuente
-//!    line search) on $R$ over all $Nq$ coordinates, at most [`UkrParams::max_iters`]
+//!    line search) on $R$ over all $Nq$ coordinates, at most [`UkrParams::max_iterations`]
 //!    iterations (500 like the GPLVM fits of the paper). python-ukr uses iRprop+ with an
 //!    "exaggeration" phase; neither is used here. The best point evaluated is kept; if the
 //!    line search fails, the reason is recorded ([`StopReason::SolverExit`]).
@@ -79,8 +79,10 @@ const MODEL: &str = "ukr";
 /// Parameters of [`Ukr::fit`].
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct UkrParams {
-    /// Maximum L-BFGS iterations. Default 500.
-    pub max_iters: u64,
+    /// Iteration limit of L-BFGS. Default 500 (files written before the name was unified
+    /// spell it `max_iters`).
+    #[serde(alias = "max_iters")]
+    pub max_iterations: u64,
     /// L-BFGS history length. Default 10.
     pub lbfgs_memory: usize,
     /// Stop when the gradient norm falls below this. Default $10^{-8}$. Non-negative.
@@ -96,7 +98,7 @@ pub struct UkrParams {
 impl Default for UkrParams {
     fn default() -> Self {
         Self {
-            max_iters: 500,
+            max_iterations: 500,
             lbfgs_memory: 10,
             grad_tol: 1e-8,
             cost_tol: 1e-12,
@@ -401,7 +403,7 @@ impl Ukr {
     /// let y = DMatrix::from_fn(20, 3, |i, j| ((i as f64) * 0.3 + j as f64).sin());
     /// let seqs = Sequences::from_stacked(y, vec![10, 10]).unwrap();
     /// let x0 = DMatrix::from_fn(20, 2, |i, j| if j == 0 { (i % 10) as f64 } else { (i / 10) as f64 });
-    /// let ukr = Ukr::fit(&seqs, &x0, &UkrParams { max_iters: 50, ..UkrParams::default() }).unwrap();
+    /// let ukr = Ukr::fit(&seqs, &x0, &UkrParams { max_iterations: 50, ..UkrParams::default() }).unwrap();
     /// assert!(ukr.loo_final() <= ukr.loo_scaled());
     /// assert_eq!(ukr.map_to_data(ukr.latent_points()).unwrap().shape(), (20, 3));
     /// ```
@@ -444,7 +446,7 @@ impl Ukr {
         let loo_scaled = loo(y, &start, false).0;
 
         let opts = LbfgsOptions {
-            max_iterations: usize::try_from(params.max_iters).unwrap_or(usize::MAX),
+            max_iterations: usize::try_from(params.max_iterations).unwrap_or(usize::MAX),
             memory: params.lbfgs_memory,
             f_tolerance: params.cost_tol,
             grad_tolerance: params.grad_tol,
@@ -452,7 +454,7 @@ impl Ukr {
         let mut objective = LooObjective { y, n, q };
         let (param, report) =
             crate::optim::lbfgs(&mut objective, start.as_slice(), &opts).map_err(optim(MODEL))?;
-        let iterations = if params.max_iters == 0 {
+        let iterations = if params.max_iterations == 0 {
             0
         } else {
             report.iterations as u64
@@ -552,7 +554,7 @@ impl Ukr {
     /// let y = DMatrix::from_fn(20, 3, |i, j| (t(i) * (j + 1) as f64).sin());
     /// let x0 = DMatrix::from_fn(20, 1, |i, _| 4.0 * t(i));
     /// let seqs = Sequences::from_stacked(y.clone(), vec![20]).unwrap();
-    /// let params = UkrParams { max_iters: 0, scale_search: false, ..UkrParams::default() };
+    /// let params = UkrParams { max_iterations: 0, scale_search: false, ..UkrParams::default() };
     /// let ukr = Ukr::fit(&seqs, &x0, &params).unwrap();
     /// // a pose the mapping produces between two training points is recovered
     /// let target = ukr.map_to_data(&DMatrix::from_element(1, 1, 2.1)).unwrap();

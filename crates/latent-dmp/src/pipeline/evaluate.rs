@@ -24,7 +24,7 @@
 //!    demonstration's, the midpoint of each pair of demonstrations'}, and for the SS-GPLVM
 //!    the best translation of the template, $z_0 = \bar z_1 + o$, $g = \bar z_T + o$ over
 //!    $o \in \mathbb R^q$ (itself fitted by L-BFGS, reported as `e_fit_translation_js`);
-//!    L-BFGS then runs from the best few (`fit_runs`). τ is not
+//!    L-BFGS then runs from the best few (`modulation_runs`). τ is not
 //!    optimised: with the sample count fixed to $T$ in normalised time it leaves the sampled
 //!    path unchanged;
 //! 3. *task parameter* (`e_task_js`): the model's task request
@@ -71,18 +71,20 @@ use serde::{Deserialize, Serialize};
 pub struct EvaluateOptions {
     /// Projection of new poses (GPLVM family).
     pub projection: ProjectionOptions,
-    /// L-BFGS iterations per start of the best-modulation search.
-    pub fit_iterations: usize,
+    /// L-BFGS iterations per start of the best-modulation search (at most).
+    #[serde(alias = "fit_iterations")]
+    pub modulation_max_iterations: usize,
     /// L-BFGS runs of the best-modulation search, from the best candidate starts.
-    pub fit_runs: usize,
+    #[serde(alias = "fit_runs")]
+    pub modulation_runs: usize,
 }
 
 impl Default for EvaluateOptions {
     fn default() -> Self {
         Self {
             projection: ProjectionOptions::default(),
-            fit_iterations: 100,
-            fit_runs: 3,
+            modulation_max_iterations: 100,
+            modulation_runs: 3,
         }
     }
 }
@@ -423,7 +425,7 @@ fn candidate_starts<M>(model: &LatentDmpModel<M>, z0p: &[f64], gp: &[f64]) -> Ve
 ///     .map(|s| DMatrix::from_fn(10, 3, |i, j| (1.0 + 0.2 * s as f64) * (i as f64 / 9.0 + j as f64).sin()))
 ///     .collect();
 /// let seqs = Sequences::new(&demos).unwrap();
-/// let spec = FitSpec { iterations: 20, ..FitSpec::default() };
+/// let spec = FitSpec { max_iterations: 20, ..FitSpec::default() };
 /// let model = LatentDmpModel::fit(&seqs, &spec, ModelMeta::for_trajectories(&seqs, 10.0), None).unwrap();
 /// let ev = evaluate(&model, None, &EvaluateOptions::default()).unwrap();
 /// assert!(ev.e_m_js.mean.is_finite() && ev.new.is_empty());
@@ -654,7 +656,10 @@ impl<M: LatentModel> NewDemoContext<'_, M> {
         gp: &[f64],
     ) -> BestModulation {
         let q = self.model.latent_dim();
-        let (runs, iterations) = (self.opts.fit_runs, self.opts.fit_iterations);
+        let (runs, iterations) = (
+            self.opts.modulation_runs,
+            self.opts.modulation_max_iterations,
+        );
         let mut starts = candidate_starts(self.model, z0p, gp);
         let mut e_translation = None;
         if let Some((a, b)) = &self.ends {

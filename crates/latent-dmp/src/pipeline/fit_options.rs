@@ -27,8 +27,8 @@ pub struct FitOptions<'a> {
     pub init: &'a str,
     /// Latent dimension $q$.
     pub latent_dim: usize,
-    /// Optimiser iteration limit of the fit ([`FitSpec::iterations`]).
-    pub iterations: usize,
+    /// Optimiser iteration limit of the fit ([`FitSpec::max_iterations`]).
+    pub max_iterations: usize,
     /// $\sigma^2$ of the simple sequence prior.
     pub sigma2: f64,
     /// Template of the simple sequence prior ([`TemplateKind`]'s names).
@@ -56,7 +56,7 @@ impl Default for FitOptions<'_> {
             method: "ss-gplvm",
             init: "lines",
             latent_dim: spec.latent_dim,
-            iterations: spec.iterations,
+            max_iterations: spec.max_iterations,
             sigma2: spec.sigma2,
             template: "line",
             sequence_prior: "translation",
@@ -98,10 +98,10 @@ impl FitOptions<'_> {
     /// use latent_dmp::pipeline::fit_options::FitOptions;
     /// use latent_dmp::pipeline::PipelineError;
     /// use latent_dmp::latent::Method;
-    /// let plan = FitOptions { method: "gpdm", iterations: 50, ..FitOptions::default() }
+    /// let plan = FitOptions { method: "gpdm", max_iterations: 50, ..FitOptions::default() }
     ///     .resolve()
     ///     .unwrap();
-    /// assert_eq!((plan.spec.method, plan.spec.iterations), (Method::Gpdm, 50));
+    /// assert_eq!((plan.spec.method, plan.spec.max_iterations), (Method::Gpdm, 50));
     /// let bad = FitOptions { init: "spiral", ..FitOptions::default() }.resolve();
     /// assert!(matches!(bad, Err(PipelineError::UnknownName { option: "init", .. })));
     /// ```
@@ -129,7 +129,7 @@ impl FitOptions<'_> {
             method,
             init,
             latent_dim: self.latent_dim,
-            iterations: self.iterations,
+            max_iterations: self.max_iterations,
             sigma2: self.sigma2,
             template,
             seed: self.seed,

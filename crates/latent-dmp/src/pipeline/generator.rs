@@ -36,7 +36,7 @@ use nalgebra::DMatrix;
 ///     .map(|s| DMatrix::from_fn(10, 3, |i, j| (1.0 + s as f64) * (i as f64 / 9.0 + j as f64).sin()))
 ///     .collect();
 /// let seqs = Sequences::new(&demos).unwrap();
-/// let spec = FitSpec { iterations: 20, ..FitSpec::default() };
+/// let spec = FitSpec { max_iterations: 20, ..FitSpec::default() };
 /// let model = LatentDmpModel::fit(&seqs, &spec, ModelMeta::for_trajectories(&seqs, 10.0), None).unwrap();
 /// let mut generator = Generator::new(&model, 10).unwrap();
 /// let (z0, g) = (model.demos[1].z0.clone(), model.demos[1].g.clone());

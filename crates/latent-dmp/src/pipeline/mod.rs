@@ -61,7 +61,7 @@
 //!     })
 //!     .collect();
 //! let seqs = Sequences::new(&demos).unwrap();
-//! let spec = FitSpec { iterations: 30, ..FitSpec::default() };
+//! let spec = FitSpec { max_iterations: 30, ..FitSpec::default() };
 //! let model = LatentDmpModel::fit(&seqs, &spec, ModelMeta::for_trajectories(&seqs, 10.0), None).unwrap();
 //! let new = model.generate(&Request::interpolate(0, 2, 0.5), 12).unwrap();
 //! assert_eq!(new.joints.shape(), (12, 3));

@@ -533,7 +533,7 @@ impl LatentDmpModel<AnyModel> {
     /// let opts = LoadOptions { frames: Some(12), ..LoadOptions::default() };
     /// let d = Demonstrations::from_arrays(demos, None, &opts, None).unwrap()
     ///     .with_task_values(vec![0.1, 0.2, 0.3]).unwrap();
-    /// let spec = FitSpec { iterations: 20, ..FitSpec::default() };
+    /// let spec = FitSpec { max_iterations: 20, ..FitSpec::default() };
     /// let model = LatentDmpModel::fit_demonstrations(d, &spec, &DmpParams::default(), vec![], None).unwrap();
     /// assert_eq!(model.demos[2].task_scalar(), Some(0.3));
     /// assert!(model.task.is_some());
@@ -902,7 +902,7 @@ impl<M: LatentModel> LatentDmpModel<M> {
     ///     .collect();
     /// let d = Demonstrations::from_arrays(demos, None, &LoadOptions::default(), None).unwrap()
     ///     .with_task_values(vec![0.1, 0.2, 0.3]).unwrap();
-    /// let model = LatentDmpModel::fit_demonstrations(d, &FitSpec { iterations: 20, ..FitSpec::default() }, &Default::default(), vec![], None).unwrap();
+    /// let model = LatentDmpModel::fit_demonstrations(d, &FitSpec { max_iterations: 20, ..FitSpec::default() }, &Default::default(), vec![], None).unwrap();
     /// let req = Request::task(0.15).with_tau(2.0);
     /// let (z0, g, duration) = model.resolve(&req).unwrap();
     /// let generated = model.generate(&req, 12).unwrap();
@@ -1300,36 +1300,12 @@ impl<M: LatentModel> LatentDmpModel<M> {
         };
         let to_r =
             |u: &DVector<f64>| -> Vec<f64> { u.iter().zip(&scale).map(|(a, s)| a * s).collect() };
-        let mut u = DVector::from_iterator(m, target.iter().zip(&scale).map(|(a, s)| a / s));
-        let Some(mut e) = scaled(&u)? else {
+        let u0 = DVector::from_iterator(m, target.iter().zip(&scale).map(|(a, s)| a / s));
+        let Some((u, _)) = super::task::broyden(u0, 30, 1e-10, &mut scaled)? else {
             let p = reg.predict(target, true)?;
             return Ok((p.z0, p.g, p.duration));
         };
-        let mut best = (e.norm(), u.clone());
-        let mut h = DMatrix::<f64>::identity(m, m);
-        for _ in 0..30 {
-            if best.0 <= 1e-10 {
-                break;
-            }
-            let step = -(&h * &e);
-            let u_new = &u + &step;
-            let Some(e_new) = scaled(&u_new)? else {
-                break;
-            };
-            let n_new = e_new.norm();
-            if n_new < best.0 {
-                best = (n_new, u_new.clone());
-            }
-            let y = &e_new - &e;
-            let hy = &h * &y;
-            let denom = step.dot(&hy);
-            if denom.abs() > 1e-300 {
-                h += (&step - &hy) * (step.transpose() * &h) / denom;
-            }
-            u = u_new;
-            e = e_new;
-        }
-        let p = reg.predict(&to_r(&best.1), true)?;
+        let p = reg.predict(&to_r(&u), true)?;
         Ok((p.z0, p.g, p.duration))
     }
 

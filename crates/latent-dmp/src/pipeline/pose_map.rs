@@ -70,7 +70,7 @@ enum Features {
 ///     .map(|s| DMatrix::from_fn(10, 3, |i, j| (1.0 + s as f64) * (i as f64 / 9.0 + j as f64).sin()))
 ///     .collect();
 /// let seqs = Sequences::new(&demos).unwrap();
-/// let spec = FitSpec { iterations: 20, ..FitSpec::default() };
+/// let spec = FitSpec { max_iterations: 20, ..FitSpec::default() };
 /// let model = LatentDmpModel::fit(&seqs, &spec, ModelMeta::for_trajectories(&seqs, 10.0), None).unwrap();
 /// let mut map = PoseMap::new(&model).unwrap();
 /// let z = model.demos[0].z0.clone();
@@ -208,7 +208,7 @@ impl PoseMap {
     ///     .map(|s| DMatrix::from_fn(10, 4, |i, j| (1.0 + s as f64) * (i as f64 / 9.0 + j as f64).sin()))
     ///     .collect();
     /// let seqs = Sequences::new(&demos).unwrap();
-    /// let spec = FitSpec { iterations: 20, ..FitSpec::default() };
+    /// let spec = FitSpec { max_iterations: 20, ..FitSpec::default() };
     /// let model = LatentDmpModel::fit(&seqs, &spec, ModelMeta::for_trajectories(&seqs, 10.0), None).unwrap();
     /// let mut map = PoseMap::new(&model).unwrap();
     /// let z = model.demos[0].z0.clone();
@@ -262,7 +262,7 @@ impl PoseMap {
     ///     .map(|s| DMatrix::from_fn(10, 3, |i, j| (1.0 + s as f64) * (i as f64 / 9.0 + j as f64).sin()))
     ///     .collect();
     /// let seqs = Sequences::new(&demos).unwrap();
-    /// let spec = FitSpec { iterations: 20, ..FitSpec::default() };
+    /// let spec = FitSpec { max_iterations: 20, ..FitSpec::default() };
     /// let model = LatentDmpModel::fit(&seqs, &spec, ModelMeta::for_trajectories(&seqs, 10.0), None).unwrap();
     /// let mut map = PoseMap::new(&model).unwrap();
     /// let z = model.demos[0].z0.clone();

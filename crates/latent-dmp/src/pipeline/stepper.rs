@@ -60,7 +60,7 @@
 //!     .map(|s| DMatrix::from_fn(12, 3, |i, j| (1.0 + 0.3 * s as f64) * (i as f64 / 11.0 + j as f64).sin()))
 //!     .collect();
 //! let seqs = Sequences::new(&demos).unwrap();
-//! let spec = FitSpec { iterations: 20, ..FitSpec::default() };
+//! let spec = FitSpec { max_iterations: 20, ..FitSpec::default() };
 //! let model = LatentDmpModel::fit(&seqs, &spec, ModelMeta::for_trajectories(&seqs, 10.0), None).unwrap();
 //! let mut stepper = Stepper::new(&model, &Request::interpolate(0, 1, 0.5), StepperOptions::default()).unwrap();
 //! while !stepper.is_done() {
@@ -595,7 +595,7 @@ impl Stepper {
     ///     .collect();
     /// let d = Demonstrations::from_arrays(demos, None, &LoadOptions::default(), None).unwrap()
     ///     .with_task_values(vec![0.1, 0.2, 0.3]).unwrap();
-    /// let model = LatentDmpModel::fit_demonstrations(d, &FitSpec { iterations: 20, ..FitSpec::default() }, &Default::default(), vec![], None).unwrap();
+    /// let model = LatentDmpModel::fit_demonstrations(d, &FitSpec { max_iterations: 20, ..FitSpec::default() }, &Default::default(), vec![], None).unwrap();
     /// let mut st = Stepper::new(&model, &Request::interpolate(0, 2, 0.5), StepperOptions::default()).unwrap();
     /// // given task values are not measured on movements: nothing to solve for
     /// assert!(st.set_task_goal(&TaskValue::from(0.15)).is_err());

@@ -84,7 +84,7 @@
 
 use super::PipelineError;
 use crate::data::punches::Hand;
-use nalgebra::DMatrix;
+use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
 
 /// A task parameter value: one number, or a vector of them.
@@ -432,6 +432,68 @@ impl Surface {
         }
         out
     }
+}
+
+/// Broyden's ("good") method for $F(u) = 0$ from `u0`, with the inverse Jacobian started at
+/// the identity (right where $F(u) \approx u - u^\star$, as for a task map that reproduces
+/// its knots): at most `max_iterations` steps $u \leftarrow u - H F(u)$, each followed by the
+/// rank-one update of $H$, stopping once $\lVert F \rVert \le$ `tolerance` or where `f`
+/// returns `None` (a failed evaluation). Returns the best point seen and its
+/// $\lVert F \rVert$, or `None` when `f(u0)` itself fails. Written here because it is a few
+/// lines on nalgebra and no maintained crate offers it without a second matrix type.
+///
+/// ```
+/// use latent_dmp::pipeline::task::broyden;
+/// use nalgebra::DVector;
+/// // F(u) = (u0 + u1³/10 − 1, u1 − 2): root (0.2, 2)
+/// let f = |u: &DVector<f64>| {
+///     Ok::<_, ()>(Some(DVector::from_vec(vec![u[0] + u[1].powi(3) / 10.0 - 1.0, u[1] - 2.0])))
+/// };
+/// let (u, e) = broyden(DVector::zeros(2), 30, 1e-12, f).unwrap().unwrap();
+/// assert!(e < 1e-10 && (u[0] - 0.2).abs() < 1e-9 && (u[1] - 2.0).abs() < 1e-9);
+/// ```
+///
+/// # Errors
+/// The first error of `f`.
+///
+/// # References
+/// C. G. Broyden, "A class of methods for solving nonlinear simultaneous equations",
+/// Mathematics of Computation 19, 1965.
+pub fn broyden<E>(
+    u0: DVector<f64>,
+    max_iterations: usize,
+    tolerance: f64,
+    mut f: impl FnMut(&DVector<f64>) -> Result<Option<DVector<f64>>, E>,
+) -> Result<Option<(DVector<f64>, f64)>, E> {
+    let mut u = u0;
+    let Some(mut e) = f(&u)? else {
+        return Ok(None);
+    };
+    let m = u.len();
+    let mut best = (u.clone(), e.norm());
+    let mut h = DMatrix::<f64>::identity(m, m);
+    for _ in 0..max_iterations {
+        if best.1 <= tolerance {
+            break;
+        }
+        let step = -(&h * &e);
+        let u_new = &u + &step;
+        let Some(e_new) = f(&u_new)? else {
+            break;
+        };
+        if e_new.norm() < best.1 {
+            best = (u_new.clone(), e_new.norm());
+        }
+        let y = &e_new - &e;
+        let hy = &h * &y;
+        let denom = step.dot(&hy);
+        if denom.abs() > 1e-300 {
+            h += (&step - &hy) * (step.transpose() * &h) / denom;
+        }
+        u = u_new;
+        e = e_new;
+    }
+    Ok(Some(best))
 }
 
 /// The root of `f(s) = 0` on `[lo, hi]` nearest `nominal`: `f` on `scan + 1` evenly spaced

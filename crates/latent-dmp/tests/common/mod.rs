@@ -198,7 +198,7 @@ pub fn punch_model(
     use latent_dmp::pipeline::{LatentDmpModel, ModelMeta};
     let (seqs, meta) = ModelMeta::from_demonstrations(training_punches(), vec!["test".into()]);
     let spec = FitSpec {
-        iterations,
+        max_iterations: iterations,
         seed: 3,
         inducing_points: inducing,
         ..FitSpec::default()

@@ -34,7 +34,7 @@
 //! let y = DMatrix::from_fn(20, 4, |i, j| ((i as f64) * 0.3 + j as f64).sin());
 //! let seqs = Sequences::from_stacked(y, vec![10, 10]).unwrap();
 //! let x0 = DMatrix::from_fn(20, 2, |i, j| ((i % 10) as f64 / 9.0 - 0.5) * (1.0 - j as f64) + 0.1 * j as f64 * (i / 10) as f64);
-//! let params = GplvmParams { iterations: 30, ..GplvmParams::default() };
+//! let params = GplvmParams { max_iterations: 30, ..GplvmParams::default() };
 //! let model = params.fit(&seqs, &x0, None).unwrap();
 //! assert_eq!(model.method(), Method::Gplvm);
 //! assert!(model.report().objective < model.report().initial_objective);
@@ -87,8 +87,10 @@ const MODEL: &str = "gplvm";
 pub struct GplvmParams {
     /// Latent dimension $q$.
     pub latent_dim: usize,
-    /// Iterations of the optimiser (netlab `options(14)`).
-    pub iterations: usize,
+    /// Iteration limit of the optimiser (netlab `options(14)`; files written before the
+    /// name was unified spell it `iterations`).
+    #[serde(alias = "iterations")]
+    pub max_iterations: usize,
     /// Optimiser.
     pub optimiser: Optimiser,
     /// SCG step tolerance (netlab `options(2)`).
@@ -115,7 +117,7 @@ impl Default for GplvmParams {
     fn default() -> Self {
         Self {
             latent_dim: 2,
-            iterations: 500,
+            max_iterations: 500,
             optimiser: Optimiser::Scg,
             x_tolerance: 1e-4,
             f_tolerance: 1e-4,
@@ -216,7 +218,7 @@ impl GplvmParams {
     /// let y = DMatrix::from_fn(16, 3, |i, j| ((i as f64) * 0.4 + j as f64).sin());
     /// let seqs = Sequences::from_stacked(y, vec![8, 8]).unwrap();
     /// let x0 = DMatrix::from_fn(16, 2, |i, j| if j == 0 { (i % 8) as f64 / 7.0 - 0.5 } else { (i / 8) as f64 - 0.5 });
-    /// let params = GplvmParams { iterations: 20, dynamics: Some(GpdmDynamics::default()), ..GplvmParams::default() };
+    /// let params = GplvmParams { max_iterations: 20, dynamics: Some(GpdmDynamics::default()), ..GplvmParams::default() };
     /// let model = params.fit(&seqs, &x0, None).unwrap();
     /// assert_eq!(model.method(), Method::Gpdm);
     /// assert_eq!(model.report().iterations, 20);
@@ -250,7 +252,7 @@ impl GplvmParams {
 
     fn optim_options(&self) -> OptimOptions {
         OptimOptions {
-            max_iterations: self.iterations,
+            max_iterations: self.max_iterations,
             x_tolerance: self.x_tolerance,
             f_tolerance: self.f_tolerance,
             ..OptimOptions::default()
@@ -277,7 +279,7 @@ impl GplvmParams {
     /// let x0 = DMatrix::from_fn(16, 2, |i, j| if j == 0 { (i % 8) as f64 / 7.0 - 0.5 } else { (i / 8) as f64 - 0.5 });
     /// let params = GplvmParams::default();
     /// let models = params.fit_checkpoints(&seqs, &x0, &[5, 20], &mut latent_dmp::optim::Silent).unwrap();
-    /// let short = GplvmParams { iterations: 5, ..params }.fit(&seqs, &x0, None).unwrap();
+    /// let short = GplvmParams { max_iterations: 5, ..params }.fit(&seqs, &x0, None).unwrap();
     /// assert_eq!(models[0], short);
     /// ```
     pub fn fit_checkpoints(
@@ -353,7 +355,7 @@ impl GplvmParams {
             inner: observer,
         };
         let long = GplvmParams {
-            iterations: longest,
+            max_iterations: longest,
             ..self.clone()
         };
         let (p_end, report_end) = crate::optim::minimise_observed(
@@ -378,7 +380,7 @@ impl GplvmParams {
             // As a run limited to k: its largest jitter, then the re-evaluation's.
             let jitter = jitter_so_far.max(obj.jitter()).max(obj.dynamics_jitter());
             let at_k = GplvmParams {
-                iterations: k,
+                max_iterations: k,
                 ..self.clone()
             };
             models.push(at_k.assemble(&obj, seqs, p, report, jitter)?);
@@ -555,7 +557,7 @@ impl Gplvm {
     /// let y = DMatrix::from_fn(16, 3, |i, j| ((i as f64) * 0.4 + j as f64).sin());
     /// let seqs = Sequences::from_stacked(y.clone(), vec![8, 8]).unwrap();
     /// let x0 = DMatrix::from_fn(16, 2, |i, j| if j == 0 { (i % 8) as f64 / 7.0 - 0.5 } else { (i / 8) as f64 - 0.5 });
-    /// let model = GplvmParams { iterations: 50, ..GplvmParams::default() }.fit(&seqs, &x0, None).unwrap();
+    /// let model = GplvmParams { max_iterations: 50, ..GplvmParams::default() }.fit(&seqs, &x0, None).unwrap();
     /// let z = model.project(&y.rows(3, 1).into_owned(), &ProjectionOptions::default()).unwrap();
     /// assert_eq!(z.shape(), (1, 2));
     /// let back = model.map_to_data(&z).unwrap();

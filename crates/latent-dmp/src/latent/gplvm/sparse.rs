@@ -89,7 +89,7 @@
 //! let seqs = Sequences::from_stacked(y, vec![20, 20]).unwrap();
 //! let x0 = DMatrix::from_fn(40, 2, |i, j| if j == 0 { (i % 20) as f64 / 19.0 - 0.5 } else { (i / 20) as f64 - 0.5 });
 //! let params = SparseGplvmParams {
-//!     base: GplvmParams { iterations: 40, ..GplvmParams::default() },
+//!     base: GplvmParams { max_iterations: 40, ..GplvmParams::default() },
 //!     approximation: Approximation::Fitc,
 //!     inducing_points: 8,
 //!     ..SparseGplvmParams::default()
@@ -340,7 +340,7 @@ impl SparseGplvmParams {
     /// let seqs = Sequences::from_stacked(y, vec![30]).unwrap();
     /// let x0 = DMatrix::from_fn(30, 1, |i, _| i as f64 / 29.0 - 0.5);
     /// let params = SparseGplvmParams {
-    ///     base: GplvmParams { latent_dim: 1, iterations: 30, ..GplvmParams::default() },
+    ///     base: GplvmParams { latent_dim: 1, max_iterations: 30, ..GplvmParams::default() },
     ///     approximation: Approximation::Dtc,
     ///     inducing_points: 6,
     ///     ..SparseGplvmParams::default()
@@ -367,7 +367,7 @@ impl SparseGplvmParams {
             &mut obj,
             &p0,
             &OptimOptions {
-                max_iterations: b.iterations,
+                max_iterations: b.max_iterations,
                 x_tolerance: b.x_tolerance,
                 f_tolerance: b.f_tolerance,
                 ..OptimOptions::default()
@@ -1183,7 +1183,7 @@ impl SparseGplvm {
     ///     if j == 0 { (i % 12) as f64 / 11.0 - 0.5 } else { (i / 12) as f64 - 0.5 }
     /// });
     /// let params = SparseGplvmParams {
-    ///     base: GplvmParams { iterations: 50, ..GplvmParams::default() },
+    ///     base: GplvmParams { max_iterations: 50, ..GplvmParams::default() },
     ///     inducing_points: 8,
     ///     ..SparseGplvmParams::default()
     /// };

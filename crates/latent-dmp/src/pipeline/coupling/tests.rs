@@ -33,7 +33,7 @@ pub(crate) fn punch_model(method: Method) -> LatentDmpModel {
         ModelMeta::from_demonstrations(load_demonstrations(&src, &opts, None).unwrap(), vec![]);
     let spec = FitSpec {
         method,
-        iterations: 30,
+        max_iterations: 30,
         ..FitSpec::default()
     };
     LatentDmpModel::fit(&seqs, &spec, meta, None).unwrap()
@@ -52,7 +52,7 @@ pub(crate) fn arm_model() -> LatentDmpModel {
         .collect();
     let seqs = Sequences::new(&demos).unwrap();
     let spec = FitSpec {
-        iterations: 30,
+        max_iterations: 30,
         ..FitSpec::default()
     };
     LatentDmpModel::fit(&seqs, &spec, ModelMeta::for_trajectories(&seqs, 10.0), None).unwrap()
