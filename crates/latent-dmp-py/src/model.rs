@@ -5,11 +5,11 @@ use crate::convert::{
     unsigned, unsigned_opt, value_error, vec_to_numpy,
 };
 use crate::demos::demonstrations_of;
-use crate::obstacles::coupling_kwargs;
+use crate::obstacles::{coupling_kwargs, speed_limit_kwarg};
 use crate::stepper::PyStepper;
 use latent_dmp::dmp::GoalSwitch;
 use latent_dmp::latent::ProjectionOptions;
-use latent_dmp::pipeline::adapt::{CouplingSummary, generate_avoiding};
+use latent_dmp::pipeline::adapt::{CouplingSummary, generate_avoiding_with};
 use latent_dmp::pipeline::improve::preset::improved_generation;
 use latent_dmp::pipeline::{
     self, Converted, EvaluateOptions, Generated, LatentDmpModel, MovementFormat, Request,
@@ -175,7 +175,10 @@ impl PyModel {
     /// obstacle or misses the goal or task warns (:class:`CouplingMissWarning`), or raises
     /// :class:`CouplingMissError` with ``strict=True``. Bad obstacles (a NaN or negative
     /// radius, one containing the start, a missing field of ``scene``) raise ``ValueError``
-    /// naming the field.
+    /// naming the field. ``speed_limit``: the coupled movement's speed envelope, as
+    /// :meth:`stepper`'s (default: no channel faster than demonstrated, the path followed
+    /// more slowly where the obstacles would make it faster; the goal may then be reached
+    /// after ``duration``, which ``"goal_reached"`` reports).
     ///
     /// Example::
     ///
@@ -184,7 +187,7 @@ impl PyModel {
     ///     y, info = model.generate(task=0.05, return_info=True)
     ///     info["task_value"]                                   # the measured peak height
     ///     y, info = model.generate(at=0.5, obstacles=[(0.3, 1.2, 0.4, 0.05)], return_info=True)
-    #[pyo3(signature = (*, between=None, at=None, z0=None, goal=None, task=None, start_pose=None, goal_pose=None, hand_height=None, duration=None, tau=1.0, n=None, extrapolate=false, strict=false, return_info=false, base=false, obstacles=None, scene=None, point=None))]
+    #[pyo3(signature = (*, between=None, at=None, z0=None, goal=None, task=None, start_pose=None, goal_pose=None, hand_height=None, duration=None, tau=1.0, n=None, extrapolate=false, strict=false, return_info=false, base=false, obstacles=None, scene=None, point=None, speed_limit=None))]
     #[allow(clippy::too_many_arguments)]
     fn generate<'py>(
         &self,
@@ -207,9 +210,11 @@ impl PyModel {
         obstacles: Option<&Bound<'py, PyAny>>,
         scene: Option<&Bound<'py, PyAny>>,
         point: Option<&str>,
+        speed_limit: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyAny>> {
         let n: Option<usize> = unsigned_opt(n, "n")?;
         let coupling = coupling_kwargs(obstacles, scene, point)?;
+        let speed_limit = speed_limit_kwarg(speed_limit)?;
         let parts = Parts {
             between,
             at,
@@ -233,7 +238,7 @@ impl PyModel {
         for r in &reqs {
             if let Some(c) = &coupling {
                 let out = py
-                    .detach(|| generate_avoiding(model, r, c, n))
+                    .detach(|| generate_avoiding_with(model, r, c, n, speed_limit))
                     .map_err(py_err)?;
                 match out.check(strict) {
                     Ok(problems) => {
@@ -561,8 +566,13 @@ impl PyModel {
     /// acceleration stay continuous), a number (the filter with that α_g > 0), ``"keep"``
     /// (the goal jumps, the forcing scale kept) or ``"rescale"`` (the goal jumps and Table
     /// I's forcing term is rescaled to it: the earlier behaviour, which can command joint
-    /// speeds many times the demonstrated ones). Stepping at ``dt = duration / (n - 1)``
-    /// reproduces :meth:`generate`.
+    /// speeds many times the demonstrated ones). ``speed_limit``: the speed envelope,
+    /// ``None`` or ``"demonstrated"`` (default: no channel commanded faster than the largest
+    /// speed of the model's demonstrations; where the movement would be faster it follows the
+    /// same path more slowly, with position, velocity and acceleration continuous, and the
+    /// command's ``speed_scale`` < 1 says so), a factor > 0 on the demonstrated speeds, or
+    /// ``"off"`` (the DMP's own timing). With ``speed_limit="off"`` stepping at
+    /// ``dt = duration / (n - 1)`` reproduces :meth:`generate`.
     ///
     /// ``obstacles``, ``scene`` and ``point`` as in :meth:`generate`: each step then adds
     /// the obstacles' avoidance term (:meth:`Stepper.set_obstacles` replaces them while
@@ -572,7 +582,7 @@ impl PyModel {
     ///
     ///     s = model.stepper(between=(0, 2), at=0.5, max_velocity=np.full(59, 20.0))
     ///     cmd = s.step(0.001)
-    #[pyo3(signature = (*, between=None, at=None, z0=None, goal=None, task=None, start_pose=None, goal_pose=None, hand_height=None, duration=None, tau=1.0, extrapolate=false, phase_stop_gain=0.0, lower=None, upper=None, max_velocity=None, goal_switch=None, obstacles=None, scene=None, point=None))]
+    #[pyo3(signature = (*, between=None, at=None, z0=None, goal=None, task=None, start_pose=None, goal_pose=None, hand_height=None, duration=None, tau=1.0, extrapolate=false, phase_stop_gain=0.0, lower=None, upper=None, max_velocity=None, goal_switch=None, obstacles=None, scene=None, point=None, speed_limit=None))]
     #[allow(clippy::too_many_arguments)]
     fn stepper<'py>(
         &self,
@@ -595,8 +605,10 @@ impl PyModel {
         obstacles: Option<&Bound<'py, PyAny>>,
         scene: Option<&Bound<'py, PyAny>>,
         point: Option<&str>,
+        speed_limit: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<PyStepper> {
         let coupling = coupling_kwargs(obstacles, scene, point)?;
+        let speed_limit = speed_limit_kwarg(speed_limit)?;
         let parts = Parts {
             between,
             at,
@@ -654,6 +666,7 @@ impl PyModel {
             limits,
             goal_switch,
             coupling,
+            speed_limit,
             ..StepperOptions::default()
         };
         let inner = Stepper::shared(self.inner.clone(), &req, options).map_err(py_err)?;

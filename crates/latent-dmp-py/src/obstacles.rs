@@ -4,6 +4,7 @@
 //! function the command line uses.
 
 use crate::convert::{to_matrix, value_error};
+use latent_dmp::pipeline::SpeedLimit;
 use latent_dmp::pipeline::adapt::coupling_of;
 use latent_dmp::pipeline::coupling::{Coupling, Scene, TaskPoint};
 use pyo3::prelude::*;
@@ -53,4 +54,27 @@ pub fn coupling_kwargs(
     let rows = obstacle_rows(obstacles)?;
     coupling_of(&rows, scene_of(scene)?, point.map(TaskPoint::named))
         .map_err(|e| value_error(e.to_string()))
+}
+
+/// The ``speed_limit`` keyword: ``None`` or ``"demonstrated"`` (the default envelope),
+/// ``"off"``, or a factor > 0 on the demonstrated speeds.
+pub fn speed_limit_kwarg(v: Option<&Bound<'_, PyAny>>) -> PyResult<SpeedLimit> {
+    let Some(v) = v else {
+        return Ok(SpeedLimit::default());
+    };
+    let limit = match v.extract::<f64>() {
+        Ok(factor) => SpeedLimit::Demonstrated { factor },
+        Err(_) => match v.extract::<String>() {
+            Ok(s) => s
+                .parse::<SpeedLimit>()
+                .map_err(|e| value_error(e.to_string()))?,
+            Err(_) => {
+                return Err(value_error(format!(
+                    "speed_limit {v}: expected \"demonstrated\", \"off\" or a factor > 0"
+                )));
+            }
+        },
+    };
+    limit.validate().map_err(|e| value_error(e.to_string()))?;
+    Ok(limit)
 }

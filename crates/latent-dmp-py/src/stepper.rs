@@ -53,7 +53,8 @@ impl PyStepper {
 
     /// Advance by ``dt`` seconds; ``measured`` is the measured pose ``(D,)`` for phase
     /// stopping. Returns the command: a dict with ``time``, ``phase``, ``phase_rate``,
-    /// ``tracking_error``, ``positions`` ``(D,)``, ``velocities`` ``(D,)``, ``latent``
+    /// ``speed_scale`` (the speed envelope's factor κ ≤ 1: the movement runs at κ times the
+    /// DMP's own speed), ``tracking_error``, ``positions`` ``(D,)``, ``velocities`` ``(D,)``, ``latent``
     /// ``(q,)``, ``latent_velocity`` ``(q,)``, ``position_clamped`` and ``velocity_clamped``
     /// (bool ``(D,)``: the joints whose commanded position, or velocity, the joint limits
     /// changed at this step) and ``clamped``, an int: the number of joints clamped in
@@ -80,6 +81,7 @@ impl PyStepper {
         d.set_item("time", c.time)?;
         d.set_item("phase", c.phase)?;
         d.set_item("phase_rate", c.phase_rate)?;
+        d.set_item("speed_scale", c.speed_scale)?;
         d.set_item("tracking_error", c.tracking_error)?;
         d.set_item("positions", vec_to_numpy(py, &c.positions))?;
         d.set_item("velocities", vec_to_numpy(py, &c.velocities))?;

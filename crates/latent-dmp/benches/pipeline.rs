@@ -12,7 +12,7 @@ use latent_dmp::latent::fit::FitSpec;
 use latent_dmp::pipeline::coupling::{Coupling, Obstacle, TaskMap, TaskPoint};
 use latent_dmp::pipeline::{
     DemoSource, EvaluateOptions, Generator, JointLimits, LatentDmpModel, LoadOptions, ModelMeta,
-    Request, Stepper, StepperOptions, evaluate, load_demonstrations,
+    Request, SpeedLimit, Stepper, StepperOptions, evaluate, load_demonstrations,
 };
 use std::path::PathBuf;
 use std::sync::OnceLock;
@@ -151,6 +151,19 @@ fn step_one_punch_coupled_3_obstacles(bencher: Bencher) {
     let m = model();
     let options = StepperOptions {
         coupling: Some(punch_obstacles(m)),
+        ..StepperOptions::default()
+    };
+    bench_steps(bencher, m, options, false);
+}
+
+/// As [`step_one_punch_coupled_3_obstacles`] without the speed envelope (its cost is the
+/// difference).
+#[divan::bench(sample_count = 100, sample_size = 50)]
+fn step_one_punch_coupled_3_obstacles_own_timing(bencher: Bencher) {
+    let m = model();
+    let options = StepperOptions {
+        coupling: Some(punch_obstacles(m)),
+        speed_limit: SpeedLimit::Off,
         ..StepperOptions::default()
     };
     bench_steps(bencher, m, options, false);

@@ -37,7 +37,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let r = run_arm(&cfg)?;
     for row in &r.rows {
         eprintln!(
-            "{} scene {}: r {:.3} phase {:.2} unavoidable {} clearance {:.4} (free {:.4}) goal {:.4} swivel {:.2} orient {:.2} peak {:.2} {} {}",
+            "{} scene {}: r {:.3} phase {:.2} unavoidable {} clearance {:?} (free {:.4}) goal {:?} swivel {:?} orient {:?} peak {:?} {} {}",
             row.method,
             row.scene,
             row.radius,

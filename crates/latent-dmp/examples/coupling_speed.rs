@@ -8,7 +8,8 @@
 //! 4. the same reproduction at 301 samples (the sampling step),
 //!
 //! and of the benchmark's requests (interpolations between neighbouring demonstrations) as
-//! the coupled generator runs them without obstacles, as `generate` samples them, and their
+//! the coupled generator runs them without obstacles and without the speed envelope, as
+//! `generate` samples them, and their
 //! ground-truth movements; for the benchmark's fit and a 500-iteration one; prints the
 //! largest ratio to the demonstrated peak at each stage.
 //! `cargo run --release --example coupling_speed`.
@@ -19,7 +20,7 @@ use latent_dmp::kinematics::arm_dataset::ArmDataset;
 use latent_dmp::latent::fit::FitSpec;
 use latent_dmp::latent::{LatentModel, Method};
 use latent_dmp::pipeline::coupling::{BatchOptions, Coupling, TaskPoint, generate_coupled};
-use latent_dmp::pipeline::{LatentDmpModel, ModelMeta, Request};
+use latent_dmp::pipeline::{LatentDmpModel, ModelMeta, Request, SpeedLimit};
 use nalgebra::DMatrix;
 
 fn peak(q: &DMatrix<f64>, dt: f64) -> f64 {
@@ -107,6 +108,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             samples: cfg.samples,
             substeps: cfg.substeps,
             span: 1.5,
+            speed_limit: SpeedLimit::Off,
         };
         let coupling = Coupling {
             point: Some(TaskPoint::LwrFlange),

@@ -11,7 +11,7 @@ use latent_dmp::dmp::{Dmp, DmpParams, Formulation, GoalScaling, GoalSwitch};
 use latent_dmp::latent::fit::FitSpec;
 use latent_dmp::latent::{LatentModel, Method};
 use latent_dmp::pipeline::{
-    Goal, JointLimits, LatentDmpModel, ModelMeta, PoseMap, Request, StepError, Stepper,
+    Goal, JointLimits, LatentDmpModel, ModelMeta, PoseMap, Request, SpeedLimit, StepError, Stepper,
     StepperOptions,
 };
 use nalgebra::DMatrix;
@@ -28,6 +28,15 @@ fn model() -> &'static Arc<LatentDmpModel> {
 
 fn stepper(req: &Request, options: StepperOptions) -> Stepper {
     Stepper::shared(model().clone(), req, options).unwrap()
+}
+
+/// The default options without the speed envelope: the latent DMP's own timing, which
+/// `generate` samples (the envelope has its tests in `speed_envelope`).
+fn own_timing() -> StepperOptions {
+    StepperOptions {
+        speed_limit: SpeedLimit::Off,
+        ..StepperOptions::default()
+    }
 }
 
 fn max_abs_diff(a: &[f64], b: impl IntoIterator<Item = f64>) -> f64 {
@@ -57,7 +66,7 @@ fn stepping_at_one_millisecond_reproduces_generate() {
         .unwrap()
         .map_rows(&generated.latent, &generated.latent_velocity)
         .unwrap();
-    let mut st = stepper(&req, StepperOptions::default());
+    let mut st = stepper(&req, own_timing());
     let mut worst = max_abs_diff(
         &st.command().positions,
         generated.joints.row(0).iter().copied(),
@@ -99,7 +108,7 @@ fn varying_steps_reach_the_generated_end_pose() {
     let m = model();
     let req = Request::interpolate(0, 1, 0.3);
     let generated = m.generate(&req, 33).unwrap();
-    let mut st = stepper(&req, StepperOptions::default());
+    let mut st = stepper(&req, own_timing());
     let mut rng = ChaCha8Rng::seed_from_u64(7);
     let mut dts: Vec<f64> = Vec::new();
     let mut total = 0.0;
@@ -223,7 +232,7 @@ fn every_method_steps_and_reproduces_its_generate() {
         let k = (d / 1e-3).round() as usize;
         let req = base.with_tau(d / (k as f64 * 1e-3));
         let generated = m.generate(&req, k + 1).unwrap();
-        let mut st = Stepper::new(&m, &req, StepperOptions::default()).unwrap();
+        let mut st = Stepper::new(&m, &req, own_timing()).unwrap();
         let mut worst = 0.0f64;
         for i in 1..=k {
             let cmd = st.step(1e-3, None).unwrap();
@@ -280,7 +289,7 @@ fn check_goal_switch_with(new_goal: &[f64], switch: GoalSwitch, name: &str) -> f
     let duration = m.resolve(&req).unwrap().2;
     let options = StepperOptions {
         goal_switch: switch,
-        ..StepperOptions::default()
+        ..own_timing()
     };
     let mut results = Vec::new();
     let mut excursion = 0.0f64;
@@ -413,7 +422,8 @@ fn a_tau_change_keeps_the_velocity_and_rescales_the_rest() {
     let duration = model().resolve(&req).unwrap().2;
     let mut results = Vec::new();
     for dt in [1e-3, 0.5e-3] {
-        let mut st = stepper(&req, StepperOptions::default());
+        // the DMP's own rate change (the speed envelope would slow the faster half)
+        let mut st = stepper(&req, own_timing());
         let half = (0.5 * duration / dt).round() as usize;
         let r = jumps(&mut st, dt, half + 10, half, &mut |s: &mut Stepper| {
             s.set_tau(2.0).unwrap()
@@ -741,7 +751,7 @@ fn run_switch(
     let req = Request::interpolate(from, from, 0.0);
     let options = StepperOptions {
         goal_switch: switch,
-        ..StepperOptions::default()
+        ..own_timing()
     };
     let mut st = Stepper::shared(m.clone(), &req, options).unwrap();
     let t_end = st.duration();

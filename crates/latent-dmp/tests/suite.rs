@@ -32,6 +32,7 @@ mod robustness_numerics;
 mod robustness_readers;
 mod sparse_gradients;
 mod sparse_models;
+mod speed_envelope;
 mod task_calibration;
 mod task_prior;
 mod task_values;

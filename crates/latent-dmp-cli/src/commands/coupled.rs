@@ -1,13 +1,13 @@
 //! The online-adaptation options of `generate`: obstacles (`--obstacle`, `--scene`), the
-//! task point they act on (`--point`) and the DMP's transformation system
-//! (`--formulation`). The rules are the library's ([`latent_dmp::pipeline::adapt`]).
+//! task point they act on (`--point`), the DMP's transformation system (`--formulation`)
+//! and the coupled movement's speed envelope (`--speed-limit`). The rules are the library's ([`latent_dmp::pipeline::adapt`]).
 
 use anyhow::{Context, Result};
 use clap::Args;
 use latent_dmp::dmp::Formulation;
-use latent_dmp::pipeline::adapt::{CouplingSummary, coupling_of, generate_avoiding};
+use latent_dmp::pipeline::adapt::{CouplingSummary, coupling_of, generate_avoiding_with};
 use latent_dmp::pipeline::coupling::{Coupling, Obstacle, Scene, TaskPoint};
-use latent_dmp::pipeline::{Generated, LatentDmpModel, Request};
+use latent_dmp::pipeline::{Generated, LatentDmpModel, Request, SpeedLimit};
 use std::path::PathBuf;
 
 /// Obstacle and formulation options (flattened into `generate`).
@@ -40,6 +40,17 @@ pub struct CouplingArgs {
     /// not changed.
     #[arg(long, value_name = "NAME")]
     pub formulation: Option<Formulation>,
+    /// Speed envelope of the coupled movement: demonstrated (the default: no channel faster
+    /// than in the model's demonstrations; where the obstacles would make the movement
+    /// faster it follows the same path more slowly, and may then reach its goal after its
+    /// duration, which the goal check reports), a factor on the demonstrated speeds (e.g.
+    /// 1.2), or off (the DMP's own timing, whatever speed it commands).
+    #[arg(
+        long,
+        value_name = "demonstrated|off|FACTOR",
+        default_value = "demonstrated"
+    )]
+    pub speed_limit: SpeedLimit,
 }
 
 impl CouplingArgs {
@@ -75,13 +86,15 @@ impl CouplingArgs {
 }
 
 /// The movement of `req`: coupled when `coupling` is given (with what it measured), else
-/// the model's; misses are printed as warnings, or refused under `strict`.
+/// the model's; misses are printed as warnings, or refused under `strict`. The coupled
+/// movement runs under the speed envelope `speed_limit`.
 pub fn generate(
     model: &LatentDmpModel,
     req: &Request,
     n: usize,
     coupling: Option<&Coupling>,
     strict: bool,
+    speed_limit: SpeedLimit,
 ) -> Result<(Generated, Option<CouplingSummary>)> {
     let Some(c) = coupling else {
         let g = model.generate(req, n)?;
@@ -90,7 +103,7 @@ pub fn generate(
         }
         return Ok((g, None));
     };
-    let out = generate_avoiding(model, req, c, n)?;
+    let out = generate_avoiding_with(model, req, c, n, speed_limit)?;
     let s = &out.summary;
     eprintln!(
         "coupled movement: {} obstacle(s) on the {}: clearance {:.4} m (uncoupled {:.4} m), \

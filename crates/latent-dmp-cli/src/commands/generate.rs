@@ -381,9 +381,15 @@ pub fn run(args: &GenerateArgs) -> Result<String> {
             _ if which == Generation::Base => (args.out.clone(), "the base movement".into()),
             _ => (args.out.clone(), "the given start and goal".into()),
         };
-        let (g, summary) =
-            super::coupled::generate(&model, &req, n, coupling.as_ref(), args.strict)
-                .with_context(|| format!("cannot generate {what}"))?;
+        let (g, summary) = super::coupled::generate(
+            &model,
+            &req,
+            n,
+            coupling.as_ref(),
+            args.strict,
+            args.coupling.speed_limit,
+        )
+        .with_context(|| format!("cannot generate {what}"))?;
         // Conversions are checked for every movement before anything is written.
         match format {
             Format::Amc => {

@@ -30,10 +30,10 @@ use clap::Args;
 use latent_dmp::data::{Bvh, Skeleton, read_amc, read_bvh, read_trajectory};
 use latent_dmp::kinematics::lwr::{JointVector, Lwr4};
 use latent_dmp::latent::LatentModel;
-use latent_dmp::pipeline::adapt::generate_avoiding;
+use latent_dmp::pipeline::adapt::generate_avoiding_with;
 use latent_dmp::pipeline::coupling::Coupling;
 use latent_dmp::pipeline::improve::preset::improved_generation;
-use latent_dmp::pipeline::{Body, LatentDmpModel, Request, RequestParts};
+use latent_dmp::pipeline::{Body, LatentDmpModel, Request, RequestParts, SpeedLimit};
 use latent_dmp_cli::fsio;
 use latent_dmp_cli::viewer::{
     Clip, CurveSample, LatentPlot, LatentTrack, LearningCurve, SceneKind, ViewerScene, render_html,
@@ -242,7 +242,7 @@ pub fn scene(
     between: (usize, usize),
     lambdas: &[f64],
     inputs: &[PathBuf],
-    coupling: Option<&Coupling>,
+    coupling: Option<(&Coupling, SpeedLimit)>,
     curve: Option<&LearningCurve>,
 ) -> Result<ViewerScene> {
     let kind = match model.body {
@@ -305,8 +305,10 @@ pub fn scene(
             Clip::generated(name.clone(), l, fps_of(n, g.duration), jp.frames)
                 .with_latent_track(LatentTrack::Trajectory(track)),
         );
-        let Some(c) = coupling else { continue };
-        let out = generate_avoiding(model, &req, c, n)?;
+        let Some((c, speed_limit)) = coupling else {
+            continue;
+        };
+        let out = generate_avoiding_with(model, &req, c, n, speed_limit)?;
         let cg = &out.movement.generated;
         let cjp = joint_positions(&cg.joints)?;
         // the exported files' frame to the page's: the LWR's axes, or the skeleton's root
@@ -415,7 +417,7 @@ pub fn run(args: &ViewArgs) -> Result<String> {
         between,
         &lambdas,
         &args.input,
-        coupling.as_ref(),
+        coupling.as_ref().map(|c| (c, args.coupling.speed_limit)),
         curve.as_ref(),
     )?;
     let html = render_html(&scene);

@@ -108,6 +108,7 @@ class Model:
         obstacles: Optional[_Obstacles] = None,
         scene: Optional[dict[str, Any]] = None,
         point: Optional[str] = None,
+        speed_limit: Union[Literal["demonstrated", "off"], float, None] = None,
     ) -> _Array: ...
     @overload
     def generate(
@@ -131,6 +132,7 @@ class Model:
         obstacles: Optional[_Obstacles] = None,
         scene: Optional[dict[str, Any]] = None,
         point: Optional[str] = None,
+        speed_limit: Union[Literal["demonstrated", "off"], float, None] = None,
     ) -> tuple[_Array, Union[dict[str, Any], list[dict[str, Any]]]]: ...
     def resolve(
         self,
@@ -169,6 +171,7 @@ class Model:
         obstacles: Optional[_Obstacles] = None,
         scene: Optional[dict[str, Any]] = None,
         point: Optional[str] = None,
+        speed_limit: Union[Literal["demonstrated", "off"], float, None] = None,
     ) -> Stepper: ...
     def project(self, poses: ArrayLike) -> _Array: ...
     @overload

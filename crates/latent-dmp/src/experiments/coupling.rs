@@ -6,7 +6,9 @@
 //! two neighbouring demonstrations at a random λ, and one sphere of radius
 //! $r \sim U[r_{\min}, r_{\max}]$ centred on the *unperturbed* flange path at a random phase
 //! $\varphi \sim U[\varphi_{\min}, \varphi_{\max}]$ of the movement (so the uncoupled movement
-//! collides). The coupled movement ([`generate_coupled`], 1 ms steps) runs to $1.5\,T$.
+//! collides). The coupled movement ([`generate_coupled`], 1 ms steps) runs to $1.5\,T$
+//! (`span`), under the stepper's speed envelope ([`CouplingArmConfig::speed_limit`]; the
+//! Cartesian baseline has none).
 //!
 //! Success: no flange–obstacle contact at any sample, the flange at $1.5\,T$ within 1 cm of
 //! the unperturbed movement's flange at $1.5\,T$ (its goal, reached by then), and the Fig. 6 task constraints at every sample
@@ -42,7 +44,7 @@ use crate::pipeline::coupling::{
     Avoidance, BatchOptions, CoupledMovement, Coupling, DEFAULT_INFLUENCE, Obstacle, Reach, Scene,
     TaskPoint, generate_coupled,
 };
-use crate::pipeline::{LatentDmpModel, ModelMeta, Request};
+use crate::pipeline::{LatentDmpModel, ModelMeta, Request, SpeedLimit};
 use nalgebra::{DMatrix, Isometry3, Matrix3, Translation3, Vector3};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -77,7 +79,7 @@ pub struct CouplingArmConfig {
     /// Also run the Cartesian (flange) DMP with the same coupling and the analytic IK at
     /// the data set's swivel angle ([`CARTESIAN_IK`]).
     pub cartesian: bool,
-    /// Samples over $[0, 1.5\,T]$ (the sample of $T$ is `2 (samples − 1)/3`).
+    /// Samples over $[0, \text{span}\,T]$ (the sample of $T$ is `(samples − 1)/span`).
     pub samples: usize,
     /// Control steps per sample interval.
     pub substeps: usize,
@@ -85,6 +87,12 @@ pub struct CouplingArmConfig {
     pub figure_scenes: usize,
     /// Success margins (swivel and orientation; the goal tolerance is `margins.position`).
     pub margins: SuccessMargins,
+    /// Span of every movement, and the time at which the goal is judged, in durations $T$
+    /// (default 1.5).
+    pub span: f64,
+    /// Speed envelope of the latent and joint-space movements (default: the demonstrated
+    /// speeds, [`SpeedLimit::default`]).
+    pub speed_limit: SpeedLimit,
     /// Seed.
     pub seed: u64,
 }
@@ -106,6 +114,8 @@ impl Default for CouplingArmConfig {
             substeps: 5,
             figure_scenes: 3,
             margins: SuccessMargins::default(),
+            span: 1.5,
+            speed_limit: SpeedLimit::default(),
             seed: 21,
         }
     }
@@ -138,14 +148,18 @@ impl CouplingArmConfig {
 /// The first criterion a scene fails (`""` on success): `error`, `contact`, `goal`,
 /// `constraints`.
 pub fn failure(row: &CouplingSceneRow, margins: &SuccessMargins) -> &'static str {
+    let within = |v: Option<f64>, bound: f64| v.is_some_and(|v| v <= bound);
     if !row.error.is_empty() {
         "error"
-    } else if row.min_clearance <= 0.0 {
+    } else if !row.min_clearance.is_some_and(|c| c > 0.0) {
         "contact"
-    } else if row.goal_error > margins.position {
+    } else if !within(row.goal_error, margins.position) {
         "goal"
-    } else if row.max_swivel_error_deg > margins.swivel.to_degrees()
-        || row.max_orientation_error_deg > margins.orientation.to_degrees()
+    } else if !within(row.max_swivel_error_deg, margins.swivel.to_degrees())
+        || !within(
+            row.max_orientation_error_deg,
+            margins.orientation.to_degrees(),
+        )
     {
         "constraints"
     } else {
@@ -215,7 +229,8 @@ impl Runner<'_> {
         let batch = BatchOptions {
             samples: cfg.samples,
             substeps: cfg.substeps,
-            span: 1.5,
+            span: cfg.span,
+            speed_limit: cfg.speed_limit,
         };
         let steps = (cfg.samples - 1) * cfg.substeps;
         match self {
@@ -423,10 +438,16 @@ pub fn arm_scenes(cfg: &CouplingArmConfig) -> Result<(f64, Vec<ArmSceneExport>),
 /// Data set, fit or generation failures.
 pub fn run_arm(cfg: &CouplingArmConfig) -> Result<CouplingArmResult, ExperimentError> {
     let t0 = Instant::now();
-    if cfg.samples < 4 || !(cfg.samples - 1).is_multiple_of(3) || cfg.substeps == 0 {
+    let at_t = ((cfg.samples.max(1) - 1) as f64 / cfg.span).round() as usize; // sample of t = T
+    if cfg.samples < 4
+        || !(cfg.span.is_finite() && cfg.span >= 1.0)
+        || (at_t as f64 * cfg.span - (cfg.samples - 1) as f64).abs() > 1e-9
+        || cfg.substeps == 0
+    {
         return Err(ExperimentError::Config(format!(
-            "coupling benchmark: samples = {} must be 3k + 1 ≥ 4 and substeps = {} ≥ 1",
-            cfg.samples, cfg.substeps
+            "coupling benchmark: samples = {} must be ≥ 4 with samples − 1 a whole multiple of \
+             span = {} ≥ 1 (e.g. 3k + 1 for 1.5), and substeps = {} ≥ 1",
+            cfg.samples, cfg.span, cfg.substeps
         )));
     }
     let data = ArmDataset::generate(&cfg.dataset).map_err(kin)?;
@@ -441,7 +462,6 @@ pub fn run_arm(cfg: &CouplingArmConfig) -> Result<CouplingArmResult, ExperimentE
         .fold(0.0, f64::max);
     // Scenes: the same for every method.
     let scenes = scene_specs(cfg, demos.len());
-    let at_t = 2 * (cfg.samples - 1) / 3; // sample of t = T
     let mut models = Vec::new();
     for &method in &cfg.methods {
         let spec = FitSpec {
@@ -523,12 +543,12 @@ pub fn run_arm(cfg: &CouplingArmConfig) -> Result<CouplingArmResult, ExperimentE
                 phase,
                 radius,
                 uncoupled_clearance,
-                min_clearance: f64::NEG_INFINITY,
-                goal_error: f64::INFINITY,
-                max_swivel_error_deg: f64::INFINITY,
-                max_orientation_error_deg: f64::INFINITY,
-                path_length_ratio: f64::INFINITY,
-                peak_joint_velocity: f64::INFINITY,
+                min_clearance: None,
+                goal_error: None,
+                max_swivel_error_deg: None,
+                max_orientation_error_deg: None,
+                path_length_ratio: None,
+                peak_joint_velocity: None,
                 unavoidable,
                 error: String::new(),
                 success: false,
@@ -538,7 +558,7 @@ pub fn run_arm(cfg: &CouplingArmConfig) -> Result<CouplingArmResult, ExperimentE
             match runner.run(cfg, &spec, &scene) {
                 Ok(m) => {
                     let n = m.path.nrows();
-                    row.goal_error = (m.path.row(n - 1) - free.path.row(n - 1)).norm();
+                    row.goal_error = Some((m.path.row(n - 1) - free.path.row(n - 1)).norm());
                     let samples = data.task_space_of(&m.joints).map_err(kin)?;
                     let mut swivel: f64 = 0.0;
                     let mut orient: f64 = 0.0;
@@ -549,11 +569,11 @@ pub fn run_arm(cfg: &CouplingArmConfig) -> Result<CouplingArmResult, ExperimentE
                             None => f64::INFINITY,
                         });
                     }
-                    row.min_clearance = clearance_of(&m.path);
-                    row.max_swivel_error_deg = swivel.to_degrees();
-                    row.max_orientation_error_deg = orient.to_degrees();
-                    row.path_length_ratio = path_length(&m.path) / path_length(&free.path);
-                    row.peak_joint_velocity = peak_speed(&m.joints, m.frame_time);
+                    row.min_clearance = Some(clearance_of(&m.path));
+                    row.max_swivel_error_deg = Some(swivel.to_degrees());
+                    row.max_orientation_error_deg = Some(orient.to_degrees());
+                    row.path_length_ratio = Some(path_length(&m.path) / path_length(&free.path));
+                    row.peak_joint_velocity = Some(peak_speed(&m.joints, m.frame_time));
                     row.success = failure(&row, &cfg.margins).is_empty();
                     step_time = m.seconds_per_step;
                     let every = (cfg.samples - 1) / 75;
@@ -642,36 +662,42 @@ fn summarise(
         .collect();
     let nb = blocked.len().max(1) as f64;
     let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len().max(1) as f64;
+    // the measures of the generated movements (all set where there is no error)
+    let of = |rows: &[&CouplingSceneRow], f: fn(&CouplingSceneRow) -> Option<f64>| -> Vec<f64> {
+        rows.iter().filter_map(|r| f(r)).collect()
+    };
+    let generated: Vec<&CouplingSceneRow> = generated.into_iter().copied().collect();
+    let clearances = of(&generated, |r| r.min_clearance);
+    let blocked_clearances = of(&blocked, |r| r.min_clearance);
     CouplingMethodSummary {
         method: name.to_string(),
         avoidable_scenes: counted.len(),
         success_rate: rate(&|r| r.success),
-        clear_rate: rate(&|r| r.error.is_empty() && r.min_clearance > 0.0),
-        goal_rate: rate(&|r| r.goal_error <= cfg.margins.position),
+        clear_rate: rate(&|r| r.error.is_empty() && r.min_clearance.is_some_and(|c| c > 0.0)),
+        goal_rate: rate(&|r| r.goal_error.is_some_and(|g| g <= cfg.margins.position)),
         constraint_rate: rate(&|r| {
-            r.max_swivel_error_deg <= cfg.margins.swivel.to_degrees()
-                && r.max_orientation_error_deg <= cfg.margins.orientation.to_degrees()
+            r.max_swivel_error_deg
+                .is_some_and(|v| v <= cfg.margins.swivel.to_degrees())
+                && r.max_orientation_error_deg
+                    .is_some_and(|v| v <= cfg.margins.orientation.to_degrees())
         }),
         failures,
-        mean_min_clearance: generated.iter().map(|r| r.min_clearance).sum::<f64>() / ng,
-        worst_min_clearance: generated
+        mean_min_clearance: clearances.iter().sum::<f64>() / ng,
+        worst_min_clearance: clearances.iter().copied().fold(f64::INFINITY, f64::min),
+        mean_path_length_ratio: of(&generated, |r| r.path_length_ratio).iter().sum::<f64>() / ng,
+        mean_peak_velocity_ratio: of(&generated, |r| r.peak_joint_velocity)
             .iter()
-            .map(|r| r.min_clearance)
-            .fold(f64::INFINITY, f64::min),
-        mean_path_length_ratio: generated.iter().map(|r| r.path_length_ratio).sum::<f64>() / ng,
-        mean_peak_velocity_ratio: generated
-            .iter()
-            .map(|r| r.peak_joint_velocity / demonstrated_peak)
+            .map(|v| v / demonstrated_peak)
             .sum::<f64>()
             / ng,
-        max_peak_joint_velocity: generated
+        max_peak_joint_velocity: of(&generated, |r| r.peak_joint_velocity)
             .iter()
-            .map(|r| r.peak_joint_velocity)
+            .copied()
             .fold(0.0, f64::max),
         uncoupled_peak_joint_velocity: uncoupled_peak,
         unavoidable_scenes: method_rows.iter().filter(|r| r.unavoidable).count(),
-        unavoidable_mean_min_clearance: blocked.iter().map(|r| r.min_clearance).sum::<f64>() / nb,
-        unavoidable_mean_goal_error: blocked.iter().map(|r| r.goal_error).sum::<f64>() / nb,
+        unavoidable_mean_min_clearance: blocked_clearances.iter().sum::<f64>() / nb,
+        unavoidable_mean_goal_error: of(&blocked, |r| r.goal_error).iter().sum::<f64>() / nb,
         seconds_per_step: mean(step_times),
     }
 }

@@ -30,14 +30,17 @@
 //! postures stay on the demonstrated manifold. The joint-space model has no predictive
 //! variance: it is judged on contact and task only (its `variance_ratio` is `None`).
 //! Reported besides: the peak joint speed (finite differences of the samples) against the
-//! largest of the family's uncoupled movements.
+//! largest of the family's uncoupled movements. Every movement, the family's too, runs under
+//! the stepper's speed envelope (`speed_limit`, by default the demonstrated speeds; see
+//! [`crate::pipeline::stepper`]): a slowed movement may not have reached its peak by $T$.
 //!
 //! # Re-solving the goal under the coupling
 //! With [`Resolve::after`] (the default), once the coupling has acted and every obstacle lies
 //! behind the wrist ($(c - x)\cdot\dot x < 0$), the latent goal is re-solved once, on that
 //! event, for the (final) requested height ([`Stepper::set_task_goal`], which simulates the
 //! rest of the movement under the coupling); with [`Resolve::onset`], when the coupling first
-//! acts. A refused re-solve leaves the goal unchanged. Chosen on the means over the 26 full
+//! acts. A refused re-solve leaves the goal unchanged. The stepper does this itself
+//! ([`StepperOptions::task_resolve`], the rule of [`crate::pipeline::adapt`]). Chosen on the means over the 26 full
 //! scenes (20 solvable for the latent model; γ, β the defaults): latent success 20 % without
 //! a re-solve, 40 % at the onset, 40 % after the obstacle (height within 1 cm in 50 % against
 //! 45 %, mean height error 2.2 cm against 2.3 cm), 35 % with both.
@@ -51,9 +54,11 @@ use super::{ExperimentError, job_seed, map_collect};
 use crate::latent::LatentModel;
 use crate::latent::Method;
 use crate::latent::fit::FitSpec;
+use crate::pipeline::adapt::TaskResolve;
 use crate::pipeline::coupling::{Avoidance, Coupling, DEFAULT_INFLUENCE, Obstacle, Scene};
 use crate::pipeline::{
-    LatentDmpModel, PipelineError, Request, Stepper, StepperOptions, TASK_TOLERANCE, TaskValue,
+    LatentDmpModel, PipelineError, Request, SpeedLimit, Stepper, StepperOptions, TASK_TOLERANCE,
+    TaskValue,
 };
 use nalgebra::DMatrix;
 use rand::{Rng, SeedableRng};
@@ -85,6 +90,9 @@ pub struct CouplingPunchConfig {
     pub samples: usize,
     /// Control steps per sample interval.
     pub substeps: usize,
+    /// Speed envelope of the movements (default: the demonstrated speeds,
+    /// [`SpeedLimit::default`]).
+    pub speed_limit: SpeedLimit,
     /// Seed.
     pub seed: u64,
 }
@@ -106,6 +114,7 @@ impl Default for CouplingPunchConfig {
             variance_bound: 2.0,
             samples: 101,
             substeps: 10,
+            speed_limit: SpeedLimit::default(),
             seed: 13,
         }
     }
@@ -173,6 +182,11 @@ fn run(
     };
     let options = StepperOptions {
         coupling: Some(coupling),
+        speed_limit: cfg.speed_limit,
+        task_resolve: TaskResolve {
+            onset: resolve.onset,
+            after: resolve.after,
+        },
         ..StepperOptions::default()
     };
     let mut st = Stepper::new(model, &Request::task(spec.h0), options)?;
@@ -185,41 +199,12 @@ fn run(
     let mut latent = DMatrix::zeros(n, q);
     let mut path = DMatrix::zeros(n, 3);
     let mut retargets = 0;
-    let mut acted = false;
-    let mut resolved = !resolve.after || scene.obstacles.is_empty();
     let step_err = |e| PipelineError::invalid("step", e, "a finite step");
     for i in 0..n {
         if i > 0 {
+            // the re-solves after the obstacle are the stepper's own (TaskResolve)
             for _ in 0..cfg.substeps {
                 st.step(dt, None).map_err(step_err)?;
-                let c = st.coupler().expect("a coupling is set");
-                let rep = *c.report();
-                let acting = rep.task_acceleration != [0.0; 3];
-                let target = if spec.change && i > change_at {
-                    spec.h1
-                } else {
-                    spec.h0
-                };
-                if acting && !acted {
-                    acted = true;
-                    if resolve.onset && st.set_task_goal(&TaskValue::from(target)).is_ok() {
-                        retargets += 1;
-                    }
-                }
-                if acted && !resolved {
-                    let behind = scene.obstacles.iter().all(|o| {
-                        (0..3)
-                            .map(|r| (o.centre[r] - rep.point[r]) * rep.velocity[r])
-                            .sum::<f64>()
-                            < 0.0
-                    });
-                    if behind {
-                        resolved = true;
-                        if st.set_task_goal(&TaskValue::from(target)).is_ok() {
-                            retargets += 1;
-                        }
-                    }
-                }
             }
         }
         if spec.change && i == change_at {
@@ -231,7 +216,7 @@ fn run(
         latent.row_mut(i).copy_from_slice(&c.latent);
         let x = st
             .coupler()
-            .expect("a coupling is set")
+            .ok_or_else(|| PipelineError::invalid("coupling", "none", "a stepper with a coupling"))?
             .point(&c.positions)?;
         path.row_mut(i).copy_from_slice(&x);
     }
@@ -240,7 +225,7 @@ fn run(
         latent,
         path,
         frame_time: t / (n - 1) as f64,
-        retargets,
+        retargets: retargets + st.task_resolves(),
     })
 }
 

@@ -795,24 +795,20 @@ pub struct CouplingSceneRow {
     pub radius: f64,
     /// Smallest clearance of the unperturbed movement (m, < 0: it collides).
     pub uncoupled_clearance: f64,
-    /// Smallest clearance of the coupled movement (m).
-    #[serde(deserialize_with = "null_as_neg_infinity")]
-    pub min_clearance: f64,
+    /// Smallest clearance of the coupled movement (m; `None`, JSON `null`, where it could
+    /// not be generated, as for the other measures of the coupled movement).
+    pub min_clearance: Option<f64>,
     /// Flange distance at $1.5\,T$ to the unperturbed movement's at $1.5\,T$ (m).
-    #[serde(deserialize_with = "null_as_infinity")]
-    pub goal_error: f64,
-    /// Largest swivel deviation (degrees; `inf` where undefined).
-    #[serde(deserialize_with = "null_as_infinity")]
-    pub max_swivel_error_deg: f64,
+    pub goal_error: Option<f64>,
+    /// Largest swivel deviation (degrees; `inf` in memory and `null` in JSON where the
+    /// swivel is undefined at a sample).
+    pub max_swivel_error_deg: Option<f64>,
     /// Largest tool-orientation error (degrees).
-    #[serde(deserialize_with = "null_as_infinity")]
-    pub max_orientation_error_deg: f64,
+    pub max_orientation_error_deg: Option<f64>,
     /// Coupled / unperturbed flange path length over $[0, 1.5\,T]$.
-    #[serde(deserialize_with = "null_as_infinity")]
-    pub path_length_ratio: f64,
+    pub path_length_ratio: Option<f64>,
     /// Peak joint speed (rad/s).
-    #[serde(deserialize_with = "null_as_infinity")]
-    pub peak_joint_velocity: f64,
+    pub peak_joint_velocity: Option<f64>,
     /// The sphere contains the start or the unperturbed end (the scene cannot be solved
     /// by any movement to that goal; excluded from the rates).
     pub unavoidable: bool,

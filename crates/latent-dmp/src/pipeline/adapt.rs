@@ -20,7 +20,10 @@
 //! point more than [`TASK_TOLERANCE`] from the uncoupled movement's (the goal not reached
 //! within $T$), a task value missed by more than [`TASK_TOLERANCE`]. The front ends warn,
 //! or refuse under `strict` ([`PipelineError::CouplingUnmet`]); the movement returned is
-//! always the coupled one.
+//! always the coupled one. The coupled movement runs under the stepper's speed envelope
+//! (by default the demonstrated speeds, [`SpeedLimit`]; [`generate_avoiding_with`] chooses
+//! it): where the coupling would make it faster than the demonstrations it follows its path
+//! more slowly, and if that makes it reach its goal after $T$ the goal check says so.
 //!
 //! # Moving task targets
 //! [`Stepper::set_task_goal`] re-solves the latent goal once, on the event, for the task
@@ -33,6 +36,28 @@
 //! bisection of [`solve_nearest`] over the demonstrated range widened by its width (49 +
 //! about 35 continuations); vectors: Broyden's method from $r_0 = v$ (at most 20). A value
 //! missed by more than [`TASK_TOLERANCE`] is refused and the stepper left unchanged.
+//!
+//! # Re-solving the task goal under obstacles
+//! The coupling moves the movement off the path its latent goal was solved for, so the
+//! task value (the punch's peak wrist height) is missed after an avoidance. With
+//! [`StepperOptions::task_resolve`](super::StepperOptions::task_resolve) a [`Stepper`]
+//! whose request is a task value (or that was given one since, by
+//! [`Stepper::set_task_goal`] or a [`Goal::Task`]) re-solves its latent goal for that value
+//! by itself, as [`Stepper::set_task_goal`] does, on these events, checked at the end of
+//! every step on the coupling of that step ([`TaskResolve`]):
+//! * `onset`: the first step on which the coupling acts (a nonzero task-space acceleration);
+//! * `after`: once the coupling has acted, the first step on which every obstacle lies
+//!   behind the task point, $(c - x)\cdot\dot x < 0$ for every obstacle centre $c$ (task
+//!   point $x$, its velocity $\dot x$); once per stepper.
+//!
+//! A refused re-solve (the value cannot be met by the rest of the movement) leaves the goal
+//! unchanged; [`Stepper::task_resolves`] counts those made. The step that makes one
+//! allocates and takes milliseconds (about a hundred continuations of the movement); the
+//! other steps are unchanged. Chosen on the means over the 26 full punch scenes of
+//! [`crate::experiments::coupling_punch`] (20 solvable for the latent model): success 20 %
+//! without a re-solve, 40 % at the onset, 40 % after the obstacle (height within 1 cm in
+//! 50 % against 45 %), 35 % with both. Default: none (a stepper keeps the goal it was
+//! given).
 //!
 //! # References
 //! * A. J. Ijspeert, J. Nakanishi, H. Hoffmann, P. Pastor, S. Schaal, "Dynamical movement
@@ -47,7 +72,8 @@ use super::coupling::{
 };
 use super::task::solve_nearest;
 use super::{
-    Goal, LatentDmpModel, PipelineError, Request, Stepper, TASK_TOLERANCE, Target, TaskValue,
+    Goal, LatentDmpModel, PipelineError, Request, SpeedLimit, Stepper, TASK_TOLERANCE, Target,
+    TaskValue,
 };
 use crate::dmp::Formulation;
 use nalgebra::{DMatrix, DVector};
@@ -375,9 +401,45 @@ pub fn generate_avoiding(
     coupling: &Coupling,
     n: usize,
 ) -> Result<CoupledOutcome, PipelineError> {
+    generate_avoiding_with(model, req, coupling, n, SpeedLimit::default())
+}
+
+/// As [`generate_avoiding`], with the stepper's speed envelope `speed_limit`
+/// ([`SpeedLimit::Off`]: the DMP's own timing, whatever speed it commands).
+///
+/// # Example
+/// ```
+/// use latent_dmp::latent::{fit::FitSpec, Method};
+/// use latent_dmp::pipeline::adapt::{coupling_of, generate_avoiding_with};
+/// use latent_dmp::pipeline::{LatentDmpModel, ModelMeta, Request, SpeedLimit};
+/// use latent_dmp::Sequences;
+/// use nalgebra::DMatrix;
+/// let demos: Vec<DMatrix<f64>> = (0..2)
+///     .map(|s| DMatrix::from_fn(10, 7, |i, j| 0.1 * (s as f64 + 1.0) * (i as f64 / 9.0 + j as f64)))
+///     .collect();
+/// let seqs = Sequences::new(&demos).unwrap();
+/// let spec = FitSpec { method: Method::Pca, latent_dim: 2, ..FitSpec::default() };
+/// let model = LatentDmpModel::fit(&seqs, &spec, ModelMeta::for_trajectories(&seqs, 10.0)).unwrap();
+/// let c = coupling_of(&[vec![5.0, 5.0, 5.0, 0.1]], None, None).unwrap().unwrap();
+/// let req = Request::interpolate(0, 1, 0.5);
+/// let out = generate_avoiding_with(&model, &req, &c, 10, SpeedLimit::Off).unwrap();
+/// assert!(out.summary.clear);
+/// ```
+///
+/// # Errors
+/// As [`generate_avoiding`]; an invalid speed factor ([`PipelineError::Invalid`] naming
+/// `speed_limit`).
+pub fn generate_avoiding_with(
+    model: &LatentDmpModel,
+    req: &Request,
+    coupling: &Coupling,
+    n: usize,
+    speed_limit: SpeedLimit,
+) -> Result<CoupledOutcome, PipelineError> {
     let plain = model.generate(req, n)?;
     let opts = BatchOptions {
         samples: n,
+        speed_limit,
         ..BatchOptions::default()
     };
     let mut movement = generate_coupled(model, req, coupling, &opts).map_err(|e| match e {
@@ -480,6 +542,73 @@ impl LatentDmpModel {
     }
 }
 
+/// When a [`Stepper`] with obstacles re-solves its latent goal for its task value by
+/// itself (see the [module docs](self); default: never).
+///
+/// # Example
+/// ```
+/// use latent_dmp::pipeline::adapt::TaskResolve;
+/// assert!(!TaskResolve::default().any());
+/// assert!(TaskResolve::AFTER.any() && !TaskResolve::AFTER.onset);
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct TaskResolve {
+    /// On the first step on which the coupling acts.
+    pub onset: bool,
+    /// Once every obstacle lies behind the task point, after the coupling has acted.
+    pub after: bool,
+}
+
+impl TaskResolve {
+    /// Re-solve once the obstacles are behind (what the punch scenes use).
+    pub const AFTER: Self = Self {
+        onset: false,
+        after: true,
+    };
+
+    /// Whether any event is on.
+    pub fn any(&self) -> bool {
+        self.onset || self.after
+    }
+}
+
+/// What a stepper remembers of the re-solve events.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub(crate) struct ResolveState {
+    /// The coupling has acted.
+    acted: bool,
+    /// The `after` event has fired.
+    after_done: bool,
+}
+
+/// How many re-solves `rule` asks for at the end of a step whose coupling reported `rep`
+/// with the obstacles of `scene`, updating `state` (see the [module docs](self)).
+pub(crate) fn resolve_events(
+    rule: TaskResolve,
+    state: &mut ResolveState,
+    rep: &super::coupling::CouplingReport,
+    scene: &Scene,
+) -> usize {
+    let mut n = 0;
+    if rep.task_acceleration != [0.0; 3] && !state.acted {
+        state.acted = true;
+        n += usize::from(rule.onset);
+    }
+    if rule.after && state.acted && !state.after_done {
+        let behind = scene.obstacles.iter().all(|o| {
+            (0..3)
+                .map(|r| (o.centre[r] - rep.point[r]) * rep.velocity[r])
+                .sum::<f64>()
+                < 0.0
+        });
+        if behind {
+            state.after_done = true;
+            n += 1;
+        }
+    }
+    n
+}
+
 /// What [`Stepper::set_task_goal`] solved.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Retarget {
@@ -521,9 +650,13 @@ pub(crate) fn retarget(st: &Stepper, value: &TaskValue) -> Result<Retarget, Pipe
     // the range check of a task request
     reg.predict(target, extrapolate)?;
     let d = model.data_dim();
-    let t_end = st.duration().max(st.time()) + 0.5 * st.duration();
+    // The continuation runs in the DMP's own time, without the speed envelope: the
+    // envelope changes the timing along the path, not the path the task is measured on.
+    let now = st.dmp().time();
+    let t_end = st.duration().max(now) + 0.5 * st.duration();
     let dt = st.duration() / RETARGET_STEPS;
-    let steps = ((t_end - st.time()) / dt).ceil().max(1.0) as usize;
+    let steps = ((t_end - now) / dt).ceil().max(1.0) as usize;
+    let base = st.continuation();
     let mut evaluations = 0usize;
     // measured task value of the rest of the movement with the goal of map input r
     // (measured task value, latent goal) of a continuation; None where it failed
@@ -531,7 +664,7 @@ pub(crate) fn retarget(st: &Stepper, value: &TaskValue) -> Result<Retarget, Pipe
     let mut measure = |r: &[f64]| -> Result<Measured, PipelineError> {
         evaluations += 1;
         let g = reg.predict(r, true)?.g;
-        let mut sim = st.clone();
+        let mut sim = base.clone();
         sim.set_goal(&Goal::Latent(g.clone()))?;
         let mut poses = DMatrix::zeros(steps + 2, d);
         poses.row_mut(0).copy_from_slice(&sim.command().positions);

@@ -107,7 +107,10 @@ pub use model::{
 pub use output::{Converted, MovementFormat, convert, write_converted, write_movement};
 pub use pose_map::PoseMap;
 pub use request::{RequestParts, TASK_TOLERANCE, TaskMiss};
-pub use stepper::{Command, Goal, JointLimits, StepError, Stepper, StepperOptions};
+pub use stepper::{
+    Command, DEFAULT_SPEED_FACTOR, Goal, JointLimits, SPEED_KNEE, SpeedLimit, StepError, Stepper,
+    StepperOptions, demonstrated_speeds,
+};
 pub use task::{
     TaskFunction, TaskKnot, TaskMap, TaskMode, TaskPrediction, TaskRegression, TaskValue,
     TranslationLine, read_task_values,

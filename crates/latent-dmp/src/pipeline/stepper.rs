@@ -36,6 +36,80 @@
 //! commanded joint speeds near the demonstrated ones; the immediate switches of before stay
 //! selectable (see [`crate::dmp::stepwise`] for the maths and the measurements).
 //!
+//! # Speed envelope (on by default)
+//! A coupling, a goal switch, a faster rate or an extrapolated request can make the
+//! decoded movement faster than anything demonstrated (the coupled arm movements reached
+//! 2.26× the demonstrated peak joint speed, the coupled punches 3.2×). By default
+//! ([`SpeedLimit::Demonstrated`], [`StepperOptions::speed_limit`]) the stepper therefore
+//! follows the same path more slowly wherever it would be faster than the demonstrations:
+//! temporal scaling of the whole DMP, the time constant adapted online as a function of the
+//! state (the temporal coupling of Ijspeert et al. 2013: $\tau$ multiplies every equation, so
+//! that changing it changes the speed along a path and not the path; Dahlin & Karayiannidis
+//! 2020 adapt it online against velocity constraints). Velocities are not clipped, which
+//! would leave the commanded positions and velocities inconsistent and the dynamics
+//! broken.
+//!
+//! The limit of channel $j$ is $\bar v_j = k\,\max\lvert\Delta y_j/\Delta t\rvert$, the
+//! largest speed of the channel in the model's training poses (first differences over each
+//! demonstration's own frame time, seconds), times the factor $k$
+//! ([`DEFAULT_SPEED_FACTOR`] = 1), computed once per stepper ([`demonstrated_speeds`]);
+//! channels that never move in the demonstrations are not limited (their decoded velocity
+//! is zero to rounding). The latent DMP, its phase, its goal filter and its coupling run in
+//! their own time $s$; the stepper advances $s$ by $\kappa\,dt$ per wall-clock step $dt$, with
+//!
+//! $$\rho = \Big(\sum_j (\dot y_j / \bar v_j)^{16}\Big)^{1/16}, \qquad
+//! \kappa = \begin{cases} 1 & \rho \le a \\ \sigma(\rho)/\rho & \rho > a \end{cases}, \qquad
+//! \sigma(\rho) = 1 - (1 - a)\,e^{-(\rho - a)/(1 - a)},$$
+//!
+//! where $\dot y = J(z)\,dz/ds$ is the decoded velocity in the DMP's own time and
+//! $a$ = [`SPEED_KNEE`] = 0.9. The commanded velocity is $\kappa\dot y$, so
+//! $\lvert\kappa\dot y_j\rvert \le \kappa\rho\,\bar v_j = \sigma(\rho)\,\bar v_j < \bar v_j$
+//! at every command ($\rho$, a smooth maximum, is never below $\max_j\lvert\dot y_j\rvert/
+//! \bar v_j$). $\kappa$ is a $C^1$ function of the state ($\sigma$ meets the identity with
+//! its slope at $a$; the 16-norm is smooth where $\rho > a$), so the commanded position,
+//! velocity $\kappa\dot y$ and acceleration $\kappa^2\ddot y + \dot\kappa\,\dot y$ are
+//! continuous, and the path $y(s)$ is the path without the envelope: the obstacle
+//! clearance, the task value and the goal are those of the unslowed movement, reached
+//! later. Below $a$ of every limit the movement is unchanged. Over a step $\kappa$ is
+//! taken at the step's middle, extrapolated from the last two commands (second order, the
+//! same sequence for the same inputs); [`Command::speed_scale`] reports it, and a scale
+//! below 1 says that the request cannot be met at its own timing. The envelope does not
+//! bound accelerations. [`SpeedLimit::Off`] restores the DMP's own timing (and the
+//! stepper then reproduces [`LatentDmpModel::generate`]).
+//!
+//! ## What the envelope costs: measurements
+//! The obstacle scenes of `reproduce` (`cargo run --release --example coupling_envelope`):
+//! the arm's 100 scenes ([`crate::experiments::coupling`], success = no contact, flange
+//! within 1 cm of the goal **at 1.5 T**, constraints) and the punches' 26
+//! ([`crate::experiments::coupling_punch`], success = no contact, peak wrist height within
+//! 1 cm, variance; sampled over $[0, T]$), means over the solvable scenes; peak speeds as
+//! first differences of the samples over the largest demonstrated speed of any channel:
+//!
+//! | envelope | arm latent: success (goal) | arm peak speed mean (max) | arm joint-space: success (goal) | punch latent: success (height, no contact) | punch joint-space: success |
+//! |---|---|---|---|---|---|
+//! | off (the earlier behaviour) | 72.9 % (72.9 %) | 2.27× (5.84×) | 19.7 % (98.4 %) | 40.0 % (50 %, 90 %) | 61.9 % |
+//! | **$k = 1$ (default)** | 16.1 % (16.1 %) | 0.90× (0.99×) | 17.9 % (44.8 %) | 35.0 % (45 %, 100 %) | 0 % |
+//! | $k = 1.25$ | 25.4 % (25.4 %) | 1.13× (1.24×) | 19.7 % (59.0 %) | 10.0 % (40 %, 90 %) | 0 % |
+//! | $k = 1.5$ | 23.7 % (23.7 %) | 1.32× (1.48×) | 19.7 % (67.2 %) | 5.0 % (50 %, 75 %) | 0 % |
+//!
+//! The envelope does what it is for (no coupled arm movement above 0.99× the demonstrated
+//! peak, against 5.8× without), and it costs time: the coupled arm movements that ran at up
+//! to 2.3× the demonstrated speed take correspondingly longer, and most of them are not yet
+//! at their goal at 1.5 T (the success definition is unchanged; the failures are "goal").
+//! Judged later (the `span` of [`crate::experiments::coupling::CouplingArmConfig`], the same
+//! 2 ms steps), the slowed latent movements get there: 50.0 % at 2.25 T and 85.5 % at 3 T,
+//! against 83.1 % at 3 T without the envelope (whose movements then peak at 13.5× the
+//! demonstrated speed after T).
+//! The joint-space punch DMP commands 1.8× the largest demonstrated speed already without an
+//! obstacle (the Table I forcing term in channels that barely move in the demonstrations),
+//! so with the envelope its punches are slowed to a third and not at their peak by $T$.
+//! Larger factors buy back little success and command speeds never demonstrated; the
+//! default is therefore $k = 1$, the only factor that keeps the project's rule (no default
+//! commands a speed the demonstrations never showed), and [`SpeedLimit::Off`] is there for
+//! a caller who accepts the faster movement. Where the coupling acts, the coupled path is the
+//! unslowed one only to the accuracy of the step (the coupling is held over each step, first
+//! order in the step of the DMP's own time, which the envelope shortens).
+//!
 //! # Coupling
 //! With [`StepperOptions::coupling`] (or [`Stepper::set_obstacles`]) each step first
 //! evaluates the coupling of [`super::coupling`] at the state where the step starts: the
@@ -72,14 +146,19 @@
 //! # References
 //! * A. J. Ijspeert, J. Nakanishi, H. Hoffmann, P. Pastor, S. Schaal, "Dynamical movement
 //!   primitives: learning attractor models for motor behaviors", Neural Computation 25(2),
-//!   2013, §2.4 (phase stopping), §3.1 (online goal changes).
+//!   2013, §2.4 (phase stopping), §3.1 (online goal changes); temporal scaling and coupling
+//!   through $\tau$.
+//! * A. Dahlin, Y. Karayiannidis, "Adaptive trajectory generation under velocity constraints
+//!   using dynamical movement primitives", IEEE Control Systems Letters 4(2), 2020
+//!   (the time constant adapted online to respect velocity limits).
 //! * S. Bitzer, S. Vijayakumar, "Latent Spaces for Dynamic Movement Primitives", Humanoids
 //!   2009, §III (the DMP runs in latent space; the GPLVM mean maps it to joint space).
 
 use std::sync::Arc;
 
+use super::adapt::{ResolveState, TaskResolve, resolve_events};
 use super::coupling::{Coupler, Coupling, CouplingReport, Obstacle};
-use super::{LatentDmpModel, PipelineError, PoseMap, Request, TaskValue};
+use super::{LatentDmpModel, PipelineError, PoseMap, Request, Target, TaskValue};
 use crate::dmp::stepwise::Snapshot;
 use crate::dmp::{DmpError, DmpStepper, GoalSwitch, Modulation, phase_stop_factor};
 use crate::latent::ProjectionOptions;
@@ -161,7 +240,139 @@ impl JointLimits {
     }
 }
 
-/// Options of a [`Stepper`]. Default: no phase stopping, no limits, the default projection.
+/// Default factor $k$ of [`SpeedLimit::Demonstrated`]: the demonstrated speeds themselves.
+pub const DEFAULT_SPEED_FACTOR: f64 = 1.0;
+
+/// Knee $a$ of the speed envelope: below $a$ times every channel's limit the movement keeps
+/// the DMP's own timing (see the [module docs](self)).
+pub const SPEED_KNEE: f64 = 0.9;
+
+/// Exponent of the smooth maximum $\rho$ of the speed envelope.
+const SPEED_NORM: i32 = 16;
+
+/// The speed envelope of a [`Stepper`] (see the [module docs](self)).
+///
+/// # Example
+/// ```
+/// use latent_dmp::pipeline::{SpeedLimit, DEFAULT_SPEED_FACTOR};
+/// assert_eq!(SpeedLimit::default(), SpeedLimit::Demonstrated { factor: DEFAULT_SPEED_FACTOR });
+/// assert!(SpeedLimit::Demonstrated { factor: 0.0 }.validate().is_err());
+/// assert!(SpeedLimit::Off.validate().is_ok());
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum SpeedLimit {
+    /// Every channel at most `factor` times its largest demonstrated speed; the movement is
+    /// slowed along its path where it would be faster.
+    Demonstrated {
+        /// Factor $k > 0$ on the demonstrated speeds (default [`DEFAULT_SPEED_FACTOR`]).
+        factor: f64,
+    },
+    /// No envelope: the latent DMP's own timing, whatever speed it commands.
+    Off,
+}
+
+impl Default for SpeedLimit {
+    /// [`SpeedLimit::Demonstrated`] with [`DEFAULT_SPEED_FACTOR`].
+    fn default() -> Self {
+        Self::Demonstrated {
+            factor: DEFAULT_SPEED_FACTOR,
+        }
+    }
+}
+
+impl SpeedLimit {
+    /// Check the factor.
+    ///
+    /// # Errors
+    /// [`PipelineError::Invalid`] naming `speed_limit` for a factor not finite or not
+    /// positive.
+    pub fn validate(&self) -> Result<(), PipelineError> {
+        match *self {
+            Self::Demonstrated { factor } if !(factor.is_finite() && factor > 0.0) => Err(
+                PipelineError::invalid("speed_limit", factor, "a finite factor > 0 (or off)"),
+            ),
+            _ => Ok(()),
+        }
+    }
+}
+
+impl std::str::FromStr for SpeedLimit {
+    type Err = PipelineError;
+
+    /// `demonstrated` (the default factor), `off`, or a factor (`1.2`: 1.2 times the
+    /// demonstrated speeds).
+    ///
+    /// ```
+    /// use latent_dmp::pipeline::SpeedLimit;
+    /// assert_eq!("off".parse::<SpeedLimit>().unwrap(), SpeedLimit::Off);
+    /// assert_eq!("1.5".parse::<SpeedLimit>().unwrap(), SpeedLimit::Demonstrated { factor: 1.5 });
+    /// assert!("-1".parse::<SpeedLimit>().unwrap_err().to_string().contains("speed_limit"));
+    /// ```
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        let l = match s.trim() {
+            "off" | "none" => Self::Off,
+            "demonstrated" => Self::default(),
+            t => Self::Demonstrated {
+                factor: t.parse().map_err(|_| {
+                    PipelineError::invalid(
+                        "speed_limit",
+                        t,
+                        "demonstrated, off, or a factor > 0 on the demonstrated speeds",
+                    )
+                })?,
+            },
+        };
+        l.validate()?;
+        Ok(l)
+    }
+}
+
+/// The largest speed of every pose channel over the model's training poses: first
+/// differences over each demonstration's frame time (its duration over its frames less
+/// one), per second. Demonstrations with fewer than two poses or without a positive
+/// duration are skipped.
+///
+/// # Example
+/// ```
+/// use latent_dmp::latent::{fit::FitSpec, Method};
+/// use latent_dmp::pipeline::{demonstrated_speeds, LatentDmpModel, ModelMeta};
+/// use latent_dmp::Sequences;
+/// use nalgebra::DMatrix;
+/// let demos: Vec<DMatrix<f64>> = (0..2)
+///     .map(|s| DMatrix::from_fn(11, 2, |i, j| (s as f64 + 1.0) * (j as f64 + 1.0) * i as f64))
+///     .collect();
+/// let seqs = Sequences::new(&demos).unwrap();
+/// let spec = FitSpec { method: Method::Pca, latent_dim: 1, ..FitSpec::default() };
+/// let model = LatentDmpModel::fit(&seqs, &spec, ModelMeta::for_trajectories(&seqs, 10.0)).unwrap();
+/// let v = demonstrated_speeds(&model);
+/// assert!((v[0] - 20.0).abs() < 1e-9 && (v[1] - 40.0).abs() < 1e-9);
+/// ```
+pub fn demonstrated_speeds(model: &LatentDmpModel) -> Vec<f64> {
+    let seqs = &model.training;
+    let y = seqs.y();
+    let mut v = vec![0.0f64; seqs.dim()];
+    for (s, meta) in model.demos.iter().enumerate().take(seqs.n_seq()) {
+        let r = seqs.range(s);
+        let n = r.len();
+        let duration = meta.meta.duration;
+        if n < 2 || !(duration.is_finite() && duration > 0.0) {
+            continue;
+        }
+        let inv_dt = (n - 1) as f64 / duration;
+        for i in r.start + 1..r.end {
+            for (j, vj) in v.iter_mut().enumerate() {
+                let d = ((y[(i, j)] - y[(i - 1, j)]) * inv_dt).abs();
+                if d.is_finite() {
+                    *vj = vj.max(d);
+                }
+            }
+        }
+    }
+    v
+}
+
+/// Options of a [`Stepper`]. Default: no phase stopping, no joint limits, the default
+/// projection, the speed envelope of the demonstrations.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct StepperOptions {
     /// Phase-stopping gain $\alpha_e \ge 0$ (per squared radian; 0: off).
@@ -175,6 +386,12 @@ pub struct StepperOptions {
     pub goal_switch: GoalSwitch,
     /// Coupling terms: obstacles on a task point and a latent acceleration (`None`: none).
     pub coupling: Option<Coupling>,
+    /// The speed envelope (default: the demonstrated speeds, [`SpeedLimit::default`];
+    /// [`SpeedLimit::Off`]: the DMP's own timing).
+    pub speed_limit: SpeedLimit,
+    /// When the stepper re-solves its latent goal for its task value under obstacles by
+    /// itself ([`TaskResolve`], see [`super::adapt`]; default: never).
+    pub task_resolve: TaskResolve,
 }
 
 /// A new goal while running.
@@ -193,12 +410,16 @@ pub enum Goal {
 /// What one step commands (and reports).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Command {
-    /// Time since the start, seconds.
+    /// Time since the start, seconds (wall clock: with the speed envelope the DMP's own
+    /// time, [`DmpStepper::time`], may lag behind it).
     pub time: f64,
     /// Phase $\xi$ after the step.
     pub phase: f64,
     /// Phase-stopping factor $c$ used by the step (1 without feedback).
     pub phase_rate: f64,
+    /// Speed-envelope factor $\kappa \in (0, 1]$ of this command: the movement runs at
+    /// $\kappa$ times the DMP's own speed (1: unslowed, and always without the envelope).
+    pub speed_scale: f64,
     /// $\lVert\tilde y - y\rVert$ of the measured pose given to the step against the pose
     /// commanded before it (0 without a measurement).
     pub tracking_error: f64,
@@ -273,6 +494,42 @@ pub struct Stepper {
     command: Command,
     coupler: Option<Coupler>,
     coupling_acc: Vec<f64>,
+    /// $1/\bar v_j$ per channel (0: not limited); empty without the envelope.
+    inv_speed: Vec<f64>,
+    /// $\kappa$ at the last command and at the one before.
+    kappa: f64,
+    kappa_prev: f64,
+    /// The step before the last (for the extrapolation of $\kappa$).
+    dt_prev: f64,
+    /// Wall-clock time since the start, seconds.
+    wall_time: f64,
+    /// The task value the goal was last solved for (`None`: a goal not given as one).
+    task_target: Option<TaskValue>,
+    resolve_state: ResolveState,
+    task_resolves: usize,
+}
+
+/// The speed-envelope factor $\kappa$ for the decoded velocity `vel` (DMP time) and the
+/// inverse limits `inv` (see the [module docs](self)).
+fn speed_scale(vel: &[f64], inv: &[f64]) -> f64 {
+    let mut m: f64 = 0.0;
+    for (v, w) in vel.iter().zip(inv) {
+        m = m.max((v * w).abs());
+    }
+    if !(m > 0.0 && m.is_finite()) {
+        return 1.0;
+    }
+    let mut sum = 0.0;
+    for (v, w) in vel.iter().zip(inv) {
+        sum += (v * w / m).powi(SPEED_NORM);
+    }
+    let rho = m * sum.powf(1.0 / f64::from(SPEED_NORM));
+    if rho <= SPEED_KNEE {
+        1.0
+    } else {
+        let w = 1.0 - SPEED_KNEE;
+        (1.0 - w * (-(rho - SPEED_KNEE) / w).exp()) / rho
+    }
 }
 
 impl Stepper {
@@ -326,6 +583,21 @@ impl Stepper {
         if let Some(l) = &options.limits {
             l.validate(d)?;
         }
+        options.speed_limit.validate()?;
+        let inv_speed = match options.speed_limit {
+            SpeedLimit::Off => Vec::new(),
+            SpeedLimit::Demonstrated { factor } => demonstrated_speeds(&model)
+                .into_iter()
+                .map(|v| {
+                    let l = factor * v;
+                    if l > 0.0 && l.is_finite() {
+                        1.0 / l
+                    } else {
+                        0.0
+                    }
+                })
+                .collect(),
+        };
         let (z0, g, duration) = model.resolve(req)?;
         let tau = req.tau.unwrap_or(1.0);
         let m = Modulation::default()
@@ -348,6 +620,7 @@ impl Stepper {
                 time: 0.0,
                 phase: 1.0,
                 phase_rate: 1.0,
+                speed_scale: 1.0,
                 tracking_error: 0.0,
                 positions: vec![0.0; d],
                 velocities: vec![0.0; d],
@@ -359,6 +632,17 @@ impl Stepper {
             },
             coupler: None,
             coupling_acc: vec![0.0; q],
+            inv_speed,
+            kappa: 1.0,
+            kappa_prev: 1.0,
+            dt_prev: 0.0,
+            wall_time: 0.0,
+            task_target: match &req.target {
+                Target::Task { value } => Some(value.clone()),
+                _ => None,
+            },
+            resolve_state: ResolveState::default(),
+            task_resolves: 0,
             model,
             dmp,
             map,
@@ -373,6 +657,8 @@ impl Stepper {
             st.map.select_channels(coupler.channels())?;
             st.coupler = Some(coupler);
         }
+        st.kappa = speed_scale(&st.raw_vel, &st.inv_speed);
+        st.kappa_prev = st.kappa;
         st.command_from_raw(None, 1.0, 0.0);
         Ok(st)
     }
@@ -396,22 +682,29 @@ impl Stepper {
     /// limit; `None` at the start, where the position limits alone apply).
     fn command_from_raw(&mut self, dt: Option<f64>, rate: f64, err: f64) {
         let s = self.dmp.state();
+        let k = self.kappa;
         let c = &mut self.command;
-        c.time = s.t;
+        c.time = self.wall_time;
         c.phase = s.phase;
         c.phase_rate = rate;
+        c.speed_scale = k;
         c.tracking_error = err;
         c.latent.copy_from_slice(&s.pos);
-        c.latent_velocity.copy_from_slice(&s.vel);
+        for (dst, v) in c.latent_velocity.iter_mut().zip(&s.vel) {
+            *dst = k * v;
+        }
         c.clamped = 0;
         let Some(l) = &self.options.limits else {
             c.positions.copy_from_slice(&self.raw_pos);
-            c.velocities.copy_from_slice(&self.raw_vel);
+            for (dst, v) in c.velocities.iter_mut().zip(&self.raw_vel) {
+                *dst = k * v;
+            }
             return;
         };
         for j in 0..self.raw_pos.len() {
             let vmax = l.max_velocity[j];
-            let mut v = self.raw_vel[j].clamp(-vmax, vmax);
+            let raw_v = k * self.raw_vel[j];
+            let mut v = raw_v.clamp(-vmax, vmax);
             let (mut lo, mut hi) = (l.lower[j], l.upper[j]);
             if let Some(dt) = dt {
                 let prev = c.positions[j];
@@ -424,7 +717,7 @@ impl Stepper {
             if (p <= l.lower[j] && v < 0.0) || (p >= l.upper[j] && v > 0.0) {
                 v = 0.0;
             }
-            let v_clamped = v != self.raw_vel[j];
+            let v_clamped = v != raw_v;
             c.positions[j] = p;
             c.velocities[j] = v;
             c.position_clamped[j] = p_clamped;
@@ -471,9 +764,22 @@ impl Stepper {
         } else {
             1.0
         };
+        // The DMP's own time advances by kappa dt, kappa at the step's middle extrapolated
+        // from the last two commands (1 without the envelope).
+        let ds = if self.inv_speed.is_empty() {
+            dt
+        } else {
+            let slope = if self.dt_prev > 0.0 {
+                (self.kappa - self.kappa_prev) / self.dt_prev
+            } else {
+                0.0
+            };
+            let mid = (self.kappa + 0.5 * dt * slope).clamp(0.5 * self.kappa, 1.0);
+            mid * dt
+        };
         self.dmp.save(&mut self.snapshot);
         let stepped = match self.coupler.as_mut() {
-            None => self.dmp.step_slowed(dt, rate),
+            None => self.dmp.step_slowed(ds, rate),
             Some(c) => {
                 let duration = self.base_duration / self.tau;
                 let z = &self.dmp.state().pos;
@@ -491,7 +797,7 @@ impl Stepper {
                 if self.coupling_acc.iter().any(|v| !v.is_finite()) {
                     return Err(StepError::NonFinite { what: "coupling" });
                 }
-                self.dmp.step_coupled(dt, rate, &self.coupling_acc)
+                self.dmp.step_coupled(ds, rate, &self.coupling_acc)
             }
         };
         match stepped {
@@ -516,8 +822,44 @@ impl Stepper {
             self.map_state();
             return Err(StepError::NonFinite { what: "pose" });
         }
+        if !self.inv_speed.is_empty() {
+            self.kappa_prev = self.kappa;
+            self.kappa = speed_scale(&self.raw_vel, &self.inv_speed);
+            self.dt_prev = dt;
+        }
+        self.wall_time += dt;
         self.command_from_raw(Some(dt), rate, err2.sqrt());
+        if self.options.task_resolve.any() {
+            self.resolve_on_events();
+        }
         Ok(&self.command)
+    }
+
+    /// The re-solves of [`StepperOptions::task_resolve`] due at the end of this step.
+    fn resolve_on_events(&mut self) {
+        let (Some(c), Some(_)) = (&self.coupler, &self.task_target) else {
+            return;
+        };
+        let n = resolve_events(
+            self.options.task_resolve,
+            &mut self.resolve_state,
+            c.report(),
+            c.scene(),
+        );
+        for _ in 0..n {
+            let Some(value) = self.task_target.clone() else {
+                return;
+            };
+            if self.set_task_goal(&value).is_ok() {
+                self.task_resolves += 1;
+            }
+        }
+    }
+
+    /// The re-solves of the latent goal the stepper made by itself
+    /// ([`StepperOptions::task_resolve`]).
+    pub fn task_resolves(&self) -> usize {
+        self.task_resolves
     }
 
     /// Change the goal from the next step on (commanded position and velocity continuous).
@@ -568,6 +910,10 @@ impl Stepper {
             }
         };
         self.dmp.set_goal(&g)?;
+        self.task_target = match goal {
+            Goal::Task(h) => Some(h.clone()),
+            _ => None,
+        };
         Ok(())
     }
 
@@ -606,6 +952,7 @@ impl Stepper {
     ) -> Result<super::adapt::Retarget, PipelineError> {
         let r = super::adapt::retarget(self, value)?;
         self.dmp.set_goal(&r.goal)?;
+        self.task_target = Some(value.clone());
         Ok(r)
     }
 
@@ -725,9 +1072,36 @@ impl Stepper {
         self.base_duration / self.tau
     }
 
-    /// Time since the start, seconds.
+    /// Time since the start, seconds (wall clock; the DMP's own time is
+    /// [`DmpStepper::time`] of [`Stepper::dmp`], behind it where the speed envelope slowed
+    /// the movement).
     pub fn time(&self) -> f64 {
-        self.dmp.time()
+        self.wall_time
+    }
+
+    /// The speed limit of every channel, per second (`None` without the envelope;
+    /// infinite for channels that never move in the demonstrations).
+    pub fn speed_limits(&self) -> Option<Vec<f64>> {
+        (!self.inv_speed.is_empty()).then(|| {
+            self.inv_speed
+                .iter()
+                .map(|w| if *w > 0.0 { 1.0 / w } else { f64::INFINITY })
+                .collect()
+        })
+    }
+
+    /// The same stepper as a continuation for [`super::adapt`]'s re-solve: without the
+    /// speed envelope (the DMP's own timing; its time as the clock) and without re-solve
+    /// events; the state, goal and coupling kept.
+    pub(crate) fn continuation(&self) -> Self {
+        let mut st = self.clone();
+        st.options.task_resolve = TaskResolve::default();
+        st.inv_speed = Vec::new();
+        st.kappa = 1.0;
+        st.kappa_prev = 1.0;
+        st.options.speed_limit = SpeedLimit::Off;
+        st.wall_time = st.dmp.time();
+        st
     }
 
     /// Current phase $\xi$.

@@ -2,7 +2,8 @@
 
 use super::Coupling;
 use crate::pipeline::{
-    Generated, LatentDmpModel, PipelineError, Request, StepError, Stepper, StepperOptions,
+    Generated, LatentDmpModel, PipelineError, Request, SpeedLimit, StepError, Stepper,
+    StepperOptions,
 };
 use nalgebra::DMatrix;
 
@@ -37,6 +38,9 @@ pub struct BatchOptions {
     /// Span sampled, in units of the request's duration $T$ (default 1; e.g. 1.5 to see
     /// the movement settle).
     pub span: f64,
+    /// The stepper's speed envelope (default: the demonstrated speeds; the movement may then
+    /// be slowed along its path and reach its goal later than $T$).
+    pub speed_limit: SpeedLimit,
 }
 
 impl Default for BatchOptions {
@@ -45,15 +49,18 @@ impl Default for BatchOptions {
             samples: 101,
             substeps: 10,
             span: 1.0,
+            speed_limit: SpeedLimit::default(),
         }
     }
 }
 
 /// Generate the movement of `req` under `coupling` by stepping a [`Stepper`] at
 /// $\Delta t = \text{span}\,T/((n-1)\,\text{substeps})$ and recording every `substeps`-th
-/// command (the positions before joint limits: none are set). With a coupling that never
+/// command (the positions before joint limits: none are set), under the speed envelope of
+/// `opts.speed_limit` (see [`crate::pipeline::stepper`]). With a coupling that never
 /// acts (no obstacle within the influence distance) the result equals the uncoupled
-/// stepper's bit for bit, and [`LatentDmpModel::generate`]'s to the RK4 step's accuracy.
+/// stepper's bit for bit, and, with [`SpeedLimit::Off`], [`LatentDmpModel::generate`]'s to
+/// the RK4 step's accuracy.
 ///
 /// # Example
 /// ```
@@ -107,6 +114,7 @@ pub fn generate_coupled(
     )?;
     let options = StepperOptions {
         coupling: Some(coupling.clone()),
+        speed_limit: opts.speed_limit,
         ..StepperOptions::default()
     };
     let mut st = Stepper::new(model, req, options)?;

@@ -241,6 +241,7 @@ fn batch(samples: usize) -> BatchOptions {
         samples,
         substeps: 10,
         span: 1.0,
+        ..BatchOptions::default()
     }
 }
 
@@ -264,9 +265,14 @@ fn an_obstacle_beyond_the_influence_leaves_the_movement_unchanged() {
         .abs()
         .max();
     assert!(diff <= 1e-12, "{diff}");
-    // And the stepped movement is the generated one.
+    // And the stepped movement in the DMP's own timing is the generated one.
+    let own = BatchOptions {
+        speed_limit: crate::pipeline::SpeedLimit::Off,
+        ..batch(41)
+    };
+    let stepped = generate_coupled(&model, &req, &Coupling::default(), &own).unwrap();
     let g = model.generate(&req, 41).unwrap();
-    assert!((&free.generated.joints - &g.joints).abs().max() < 1e-6);
+    assert!((&stepped.generated.joints - &g.joints).abs().max() < 1e-6);
     // Within the influence of a potential (the steering term's reach is also bounded by its
     // speed horizon), the same obstacles change it.
     let near = Coupling {
