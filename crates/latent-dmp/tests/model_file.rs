@@ -54,3 +54,40 @@ fn a_model_file_of_the_earlier_layout_loads_with_the_latent_models_report() {
     assert_eq!(back.fit_report(), model.fit_report());
     assert_eq!(back.provenance, model.provenance);
 }
+
+/// Files written before the iteration limit had one name still load, with the value in
+/// `max_iterations`; what is written now uses the new name.
+#[test]
+fn old_spellings_of_the_iteration_limit_load() {
+    use latent_dmp::latent::gplvm::GplvmParams;
+    use latent_dmp::latent::gtm::GtmParams;
+    use latent_dmp::latent::ukr::UkrParams;
+    use latent_dmp::pipeline::EvaluateOptions;
+    let spec: FitSpec = serde_json::from_str(r#"{"iterations": 17}"#).unwrap();
+    assert_eq!(spec.max_iterations, 17);
+    let mut gplvm = serde_json::to_value(GplvmParams::default()).unwrap();
+    let o = gplvm.as_object_mut().unwrap();
+    o.remove("max_iterations")
+        .expect("written as max_iterations");
+    o.insert("iterations".into(), 23.into());
+    let gplvm: GplvmParams = serde_json::from_value(gplvm).unwrap();
+    assert_eq!(gplvm.max_iterations, 23);
+    let mut ukr = serde_json::to_value(UkrParams::default()).unwrap();
+    let o = ukr.as_object_mut().unwrap();
+    o.remove("max_iterations").unwrap();
+    o.insert("max_iters".into(), 5.into());
+    let ukr: UkrParams = serde_json::from_value(ukr).unwrap();
+    assert_eq!(ukr.max_iterations, 5);
+    let mut gtm = serde_json::to_value(GtmParams::default()).unwrap();
+    let o = gtm.as_object_mut().unwrap();
+    o.remove("max_iterations").unwrap();
+    o.insert("max_iter".into(), 9.into());
+    let gtm: GtmParams = serde_json::from_value(gtm).unwrap();
+    assert_eq!(gtm.max_iterations, 9);
+    let opts: EvaluateOptions =
+        serde_json::from_str(r#"{"fit_iterations": 7, "fit_runs": 2}"#).unwrap();
+    assert_eq!(
+        (opts.modulation_max_iterations, opts.modulation_runs),
+        (7, 2)
+    );
+}

@@ -206,9 +206,9 @@ fn every_mapping_and_its_jacobian_agree_with_the_model_and_central_differences()
             }
         }
         // Wrong lengths are errors.
-        assert!(
-            map.map(&vec![0.0; q + 1], &zd0(q), &mut y, &mut yd)
-                .is_err()
+        common::assert_err_contains(
+            map.map(&vec![0.0; q + 1], &zd0(q), &mut y, &mut yd),
+            &format!("latent point: expected {q}, found {}", q + 1),
         );
     }
 }
@@ -390,9 +390,15 @@ fn goals_from_a_pose_and_a_task_value() {
     assert_eq!(st.dmp().goal(), g.as_slice());
     assert_eq!(m.generate(&Request::task(h), 33).unwrap().g, g);
     // Out of range without extrapolation: an error, the goal unchanged.
-    assert!(st.set_goal(&Goal::Task((h - 1.0).into())).is_err());
-    assert!(st.set_goal(&Goal::Pose(vec![0.0; 3])).is_err());
-    assert!(st.set_goal(&Goal::Latent(vec![f64::NAN, 0.0])).is_err());
+    common::assert_err_contains(st.set_goal(&Goal::Task((h - 1.0).into())), "range");
+    common::assert_err_contains(
+        st.set_goal(&Goal::Pose(vec![0.0; 3])),
+        "goal pose: expected 59, found 3",
+    );
+    common::assert_err_contains(
+        st.set_goal(&Goal::Latent(vec![f64::NAN, 0.0])),
+        "g has a non-finite value at row 0, column 0",
+    );
     assert_eq!(st.dmp().goal(), g.as_slice());
 }
 
@@ -410,9 +416,9 @@ fn a_start_pose_request_starts_at_its_projection() {
     let e = max_abs_diff(&st.command().positions, start.iter().copied());
     assert!(e < 0.2, "start pose reconstructed within {e} rad");
     assert!(m.generate(&req, 33).is_ok());
-    assert!(
-        m.resolve(&Request::poses(vec![0.0; 3], vec![0.0; 3]))
-            .is_err()
+    common::assert_err_contains(
+        m.resolve(&Request::poses(vec![0.0; 3], vec![0.0; 3])),
+        "start pose: expected 59, found 3",
     );
 }
 
@@ -449,10 +455,9 @@ fn a_tau_change_keeps_the_velocity_and_rescales_the_rest() {
         "position change at the τ change {p1} vs {pe1}"
     );
     assert!(p2 < 0.6 * p1 && v2 < 0.6 * v1, "{p1} -> {p2}, {v1} -> {v2}");
-    assert!(
-        stepper(&req, StepperOptions::default())
-            .set_tau(f64::NAN)
-            .is_err()
+    common::assert_err_contains(
+        stepper(&req, StepperOptions::default()).set_tau(f64::NAN),
+        "invalid tau = NaN",
     );
 }
 
@@ -581,7 +586,7 @@ fn joint_limits_are_respected_and_reported() {
             limits: Some(bad),
             ..StepperOptions::default()
         };
-        assert!(Stepper::shared(m.clone(), &req, o).is_err());
+        common::assert_err_contains(Stepper::shared(m.clone(), &req, o), "limit");
     }
 }
 
@@ -624,8 +629,11 @@ fn bad_input_is_a_typed_error_and_changes_nothing() {
         st.step(1e-3, Some(&inf)),
         Err(StepError::MeasuredNonFinite { index: 0, .. })
     ));
-    assert!(st.set_tau(0.0).is_err());
-    assert!(st.set_goal(&Goal::Latent(vec![1.0])).is_err());
+    common::assert_err_contains(st.set_tau(0.0), "invalid tau = 0");
+    common::assert_err_contains(
+        st.set_goal(&Goal::Latent(vec![1.0])),
+        "g has 1 entries but the DMP has 2 dimensions",
+    );
     // Nothing changed: the same command, and the next step equals that of the copy.
     assert_eq!(st.command(), before.command());
     assert_eq!(st.dmp().state(), before.dmp().state());
@@ -638,7 +646,7 @@ fn bad_input_is_a_typed_error_and_changes_nothing() {
         phase_stop_gain: f64::NAN,
         ..StepperOptions::default()
     };
-    assert!(Stepper::shared(model().clone(), &req, o).is_err());
+    common::assert_err_contains(Stepper::shared(model().clone(), &req, o), "phase_stop_gain");
 }
 
 #[test]
@@ -668,8 +676,8 @@ fn dmp_stepper_changes_at_the_start_equal_a_fresh_start() {
     a.step_slowed(1e-3, 0.0).unwrap();
     assert_eq!(a.phase(), xi);
     let before = a.state().clone();
-    assert!(a.step_slowed(1e-3, -1.0).is_err());
-    assert!(a.step_slowed(1e-3, f64::NAN).is_err());
+    common::assert_err_contains(a.step_slowed(1e-3, -1.0), "phase rate");
+    common::assert_err_contains(a.step_slowed(1e-3, f64::NAN), "phase rate");
     assert_eq!(a.state(), &before);
 }
 

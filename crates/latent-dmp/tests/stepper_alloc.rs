@@ -9,7 +9,7 @@ use latent_dmp::Sequences;
 use latent_dmp::dmp::Formulation;
 use latent_dmp::latent::fit::FitSpec;
 use latent_dmp::pipeline::{
-    Goal, JointLimits, LatentDmpModel, ModelMeta, Request, Stepper, StepperOptions,
+    Goal, JointLimits, LatentDmpModel, ModelMeta, Request, StepError, Stepper, StepperOptions,
 };
 use nalgebra::DMatrix;
 use std::sync::atomic::Ordering;
@@ -81,8 +81,14 @@ fn a_step_does_not_allocate() {
             st.step(dt, m).unwrap();
         }
         // Refused input allocates nothing either.
-        assert!(st.step(-1.0, None).is_err());
-        assert!(st.step(1e-3, Some(&measured[..3])).is_err());
+        assert!(matches!(
+            st.step(-1.0, None),
+            Err(StepError::InvalidDt { .. })
+        ));
+        assert!(matches!(
+            st.step(1e-3, Some(&measured[..3])),
+            Err(StepError::MeasuredLength { found: 3, .. })
+        ));
         let after = ALLOCS.load(Ordering::SeqCst);
         assert_eq!(after - before, 0, "allocations while stepping");
         // The filter was running throughout.
@@ -150,7 +156,10 @@ fn a_coupled_step_does_not_allocate() {
         st.step(1e-3, None).unwrap();
         active += usize::from(st.coupling_report().unwrap().task_acceleration != [0.0; 3]);
     }
-    assert!(st.step(f64::NAN, None).is_err());
+    assert!(matches!(
+        st.step(f64::NAN, None),
+        Err(StepError::InvalidDt { .. })
+    ));
     let after = ALLOCS.load(Ordering::SeqCst);
     assert_eq!(
         after - before,

@@ -229,14 +229,6 @@ fn run(
     })
 }
 
-fn max_variance(model: &LatentDmpModel, z: &DMatrix<f64>) -> Result<Option<f64>, ExperimentError> {
-    Ok(model
-        .latent
-        .predictive_variance(z)
-        .map_err(|e| ExperimentError::Config(format!("predictive variance: {e}")))?
-        .map(|v| v.max()))
-}
-
 /// The measured task value (peak wrist height) of poses `q`.
 fn task_of(model: &LatentDmpModel, q: &DMatrix<f64>) -> Result<f64, ExperimentError> {
     let f = model
@@ -308,7 +300,7 @@ pub fn run_punch(
         for (p, m) in family_peak.iter_mut().zip([latent, &joint]) {
             let r = run(m, cfg, &spec, &empty, Resolve::default())?;
             *p = p.max(peak_speed(&r.joints, r.frame_time));
-            if let Some(v) = max_variance(m, &r.latent)? {
+            if let Some(v) = super::max_variance(m, &r.latent)? {
                 family_variance = family_variance.max(v);
             }
         }
@@ -419,7 +411,7 @@ pub fn run_punch(
                     row.min_clearance = clearance_of(&m.path);
                     row.task_error = (task_of(model, &m.joints)? - spec.h1).abs();
                     row.variance_ratio =
-                        max_variance(model, &m.latent)?.map(|v| v / family_variance);
+                        super::max_variance(model, &m.latent)?.map(|v| v / family_variance);
                     row.peak_speed_ratio = peak_speed(&m.joints, m.frame_time) / family_peak[mi];
                     row.retargets = m.retargets;
                     row.success = failure(&row, cfg.variance_bound).is_empty();

@@ -172,3 +172,12 @@ pub fn job_seed(seed: u64, parts: &[u64]) -> u64 {
     }
     parts.iter().fold(mix(seed), |acc, &p| mix(acc ^ mix(p)))
 }
+
+/// The largest GP predictive variance along the latent trajectory `z` (rows are latent
+/// points); `None` for a model without a predictive variance.
+pub(crate) fn max_variance<M: crate::latent::LatentModel>(
+    model: &crate::pipeline::LatentDmpModel<M>,
+    z: &nalgebra::DMatrix<f64>,
+) -> Result<Option<f64>, ExperimentError> {
+    Ok(model.latent.predictive_variance(z)?.map(|v| v.max()))
+}

@@ -577,18 +577,6 @@ pub struct PunchTargetResult {
     pub seconds: f64,
 }
 
-/// Largest predictive variance of a latent trajectory (0 for models without one).
-fn max_variance<M: LatentModel>(
-    model: &LatentDmpModel<M>,
-    z: &DMatrix<f64>,
-) -> Result<f64, ExperimentError> {
-    Ok(model
-        .latent
-        .predictive_variance(z)
-        .map_err(|e| ExperimentError::Kinematics(e.to_string()))?
-        .map_or(0.0, |v| v.max()))
-}
-
 /// The punch target on a fitted punch model (see the [module docs](self)); the base
 /// movement is the interpolation half-way between the first and the last demonstration.
 ///
@@ -645,7 +633,8 @@ pub fn punch_target_with(
         for j in i + 1..model.demos.len() {
             for k in 0..=10 {
                 let g = model.generate(&Request::interpolate(i, j, k as f64 / 10.0), n)?;
-                family_variance = family_variance.max(max_variance(model, &g.latent)?);
+                family_variance =
+                    family_variance.max(super::max_variance(model, &g.latent)?.unwrap_or(0.0));
             }
         }
     }
@@ -666,7 +655,11 @@ pub fn punch_target_with(
         let mut m = model.clone();
         m.apply_improvement(imp.clone()).map_err(improve_error)?;
         let g = m.generate(&m.improved_request().unwrap_or(req.clone()), n)?;
-        Ok::<_, ExperimentError>((imp, dist(&g.joints)?, max_variance(&m, &g.latent)?))
+        Ok::<_, ExperimentError>((
+            imp,
+            dist(&g.joints)?,
+            super::max_variance(&m, &g.latent)?.unwrap_or(0.0),
+        ))
     })?;
     let final_error: Vec<f64> = runs.iter().map(|r| r.1).collect();
     let cap = pibb.updates * pibb.rollouts_per_update;
