@@ -2,13 +2,14 @@
 //! [`CouplingPunchConfig::default`]) under several speed envelopes of the stepper
 //! ([`SpeedLimit`]): success, goal and task rates and the peak joint speed against the
 //! demonstrated one, per method, on one line each.
-//! `cargo run --release --example coupling_envelope [arm|punch|both] [off,1,1.25,...] [data_dir] [arm span]`
+//! `cargo run --release --example coupling_envelope [arm|punch|both] [off,1,1.25,...] [data_dir] [arm span] [γ,...]`
 //! (the arm span: the time in durations $T$ at which the goal is judged, 1.5 in `reproduce`;
-//! the same 2 ms steps).
+//! the same 2 ms steps; the steering gains γ of the arm scenes, default the library's).
 
 use latent_dmp::experiments::coupling::{CouplingArmConfig, run_arm};
 use latent_dmp::experiments::coupling_punch::{CouplingPunchConfig, run_punch};
 use latent_dmp::experiments::policy_improvement::fit_punch_model;
+use latent_dmp::pipeline::coupling::{Avoidance, DEFAULT_BETA, DEFAULT_GAMMA};
 use latent_dmp::pipeline::{SpeedLimit, demonstrated_speeds};
 use std::time::Instant;
 
@@ -23,12 +24,23 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .collect::<Result<_, _>>()?;
     let dir = std::path::PathBuf::from(args.get(3).map_or("data", String::as_str));
     let span: f64 = args.get(4).map_or(Ok(1.5), |s| s.parse())?;
+    let gammas: Vec<f64> = match args.get(5) {
+        Some(g) => g.split(',').map(str::parse).collect::<Result<_, _>>()?,
+        None => vec![DEFAULT_GAMMA],
+    };
     if which != "punch" {
-        for &limit in &limits {
+        for (&limit, &gamma) in limits
+            .iter()
+            .flat_map(|l| gammas.iter().map(move |g| (l, g)))
+        {
             let t = Instant::now();
             let full = CouplingArmConfig::full();
             let cfg = CouplingArmConfig {
                 speed_limit: limit,
+                avoidance: Avoidance::Steering {
+                    gamma,
+                    beta: DEFAULT_BETA,
+                },
                 span,
                 samples: 1 + ((full.samples - 1) as f64 * span / full.span).round() as usize,
                 ..full
@@ -36,7 +48,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             let r = run_arm(&cfg)?;
             for s in &r.summary {
                 println!(
-                    "arm {limit:?} span {span} {}: success {:.1} %, goal {:.1} %, clear {:.1} %, constraints {:.1} %, \
+                    "arm {limit:?} γ {gamma} span {span} {}: success {:.1} %, goal {:.1} %, clear {:.1} %, constraints {:.1} %, \
                      fails {:?}, peak/demonstrated mean {:.3} max {:.3} (uncoupled {:.3}), \
                      path ratio {:.3}, {:.2} µs/step",
                     s.method,
@@ -52,7 +64,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                     1e6 * s.seconds_per_step,
                 );
             }
-            println!("arm {limit:?}: {:.1} s", t.elapsed().as_secs_f64());
+            println!("arm {limit:?} γ {gamma}: {:.1} s", t.elapsed().as_secs_f64());
         }
     }
     if which != "arm" {
