@@ -60,7 +60,7 @@ def main() -> None:
     print("other jabs (nMSE; hand RMS cm):  endpoint  best-fit  task  copy  joint-DMP")
     for row in ev["new"]:
         print(f"  {row['segment']:<10} {row['e_m_js']:8.2f} {row['e_fit_js']:8.2f} {row['e_task_js']:6.2f} "
-              f"{row['copy_nearest_js']:6.2f} {row['joint_dmp_js']:8.1f}   hand {row['hand_rmse_cm']:.1f} cm")
+              f"{row['copy_nearest_js']:6.2f} {row['joint_dmp_js']:8.1f}   hand {row['point_rmse_cm']:.1f} cm")
 
 
 if __name__ == "__main__":

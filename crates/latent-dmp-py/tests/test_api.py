@@ -216,7 +216,7 @@ def test_evaluate(model: latent_dmp.Model) -> None:
     row = ev["new"][0]
     assert row["segment"] == "3449:3525" and row["frames"] == 39
     assert row["projection"] == "gplvm-projection"
-    assert row["hand_rmse_cm"] is not None and row["e_m_js"] > 0
+    assert row["point_rmse_cm"] is not None and row["e_m_js"] > 0
     # plain arrays are evaluated too (no body: no hand errors)
     ev2 = model.evaluate([new[0]], fit_iterations=5)
     assert ev2["new"][0]["e_m_js"] == row["e_m_js"]

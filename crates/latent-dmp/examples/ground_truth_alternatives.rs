@@ -84,7 +84,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let d = &set.demos;
         let n = d.demos.len();
         let all: Vec<DMatrix<f64>> = (0..n).map(|s| d.seqs.sequence(s)).collect();
-        let own_landmarks = extension_landmarks(&d.body, d.task_hand(), &all)?;
+        let own_landmarks = extension_landmarks(&d.body, d.task_point().unwrap(), &all)?;
         println!(
             "{} (n = {n}): task value (m), landmark of full extension",
             set.name
@@ -102,7 +102,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             let train = subset(d, &keep)?;
             let judge = Judge::new(
                 &train.body,
-                train.task_hand(),
+                train.task_point().unwrap(),
                 train.seqs.y(),
                 all[k].clone(),
             )?;
@@ -115,7 +115,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 .map(&task)
                 .collect::<Result<_, PipelineError>>()?;
             let bandwidth = relative_bandwidth(&values, kappa);
-            let landmarks = extension_landmarks(&train.body, train.task_hand(), &seqs)?;
+            let landmarks = extension_landmarks(&train.body, train.task_point().unwrap(), &seqs)?;
             let (reg, target) = register(&seqs, &landmarks)?;
             let mut push = |name: String, y: &DMatrix<f64>| -> Result<(), PipelineError> {
                 res.entry(name).or_default().push(judge.score(y)?);
@@ -192,7 +192,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                     members.push(m.generate(&request, 33)?.joints);
                 }
                 let member_landmarks =
-                    extension_landmarks(&train.body, train.task_hand(), &members)?;
+                    extension_landmarks(&train.body, train.task_point().unwrap(), &members)?;
                 let (members, _) = register(&members, &member_landmarks)?;
                 push(
                     name("average of one DMP per sequence"),

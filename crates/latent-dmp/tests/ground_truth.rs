@@ -325,8 +325,13 @@ fn baselines_reproduce_a_training_movement_asked_for_at_its_own_task_value() {
     let train = subset(&set.demos, &[0, 1, 2, 3]).unwrap();
     for k in [0, 1, 3] {
         let real = train.seqs.sequence(k);
-        let judge =
-            Judge::new(&train.body, train.task_hand(), train.seqs.y(), real.clone()).unwrap();
+        let judge = Judge::new(
+            &train.body,
+            train.task_point().unwrap(),
+            train.seqs.y(),
+            real.clone(),
+        )
+        .unwrap();
         let values: Vec<f64> = (0..4)
             .map(|s| {
                 train
@@ -422,7 +427,13 @@ fn real_reference_of_offset_movements_has_the_known_answer_and_obeys_the_decompo
     let real = set.demos.seqs.sequence(0);
     let d = real.ncols();
     let norm = DMatrix::from_fn(2, d, |i, _| 2.0 * i as f64);
-    let judge = Judge::new(&set.demos.body, set.demos.task_hand(), &norm, real.clone()).unwrap();
+    let judge = Judge::new(
+        &set.demos.body,
+        set.demos.task_point().unwrap(),
+        &norm,
+        real.clone(),
+    )
+    .unwrap();
     let a = [0.1, 0.2, 0.6];
     let moves: Vec<DMatrix<f64>> = a.iter().map(|&x| real.add_scalar(x)).collect();
     let r = real_reference(&moves, &judge).unwrap();
@@ -450,8 +461,13 @@ fn real_reference_of_offset_movements_has_the_known_answer_and_obeys_the_decompo
         let keep: Vec<usize> = (0..n).filter(|&i| i != k).collect();
         let train = subset(&set.demos, &keep).unwrap();
         let real = set.demos.seqs.sequence(k);
-        let judge =
-            Judge::new(&train.body, train.task_hand(), train.seqs.y(), real.clone()).unwrap();
+        let judge = Judge::new(
+            &train.body,
+            train.task_point().unwrap(),
+            train.seqs.y(),
+            real.clone(),
+        )
+        .unwrap();
         let values: Vec<f64> = (0..train.seqs.n_seq())
             .map(|s| {
                 train

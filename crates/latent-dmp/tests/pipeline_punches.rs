@@ -287,7 +287,7 @@ fn best_modulation_recovers_a_movement_of_the_model() {
     assert!(n.e_fit_js < 1e-6, "best modulation {}", n.e_fit_js);
     assert!(n.e_fit_js <= n.e_m_js);
     assert!(n.copy_nearest_js > 10.0 * n.e_fit_js);
-    assert!(n.fit_hand_rmse_cm.unwrap() < 0.5);
+    assert!(n.fit_point_rmse_cm.unwrap() < 0.5);
 }
 
 #[test]
@@ -313,9 +313,9 @@ fn evaluation_of_new_jabs_is_finite_and_consistent() {
             n.e_task_js.unwrap(),
             n.copy_nearest_js,
             n.joint_dmp_js,
-            n.hand_rmse_cm.unwrap(),
-            n.fit_hand_rmse_cm.unwrap(),
-            n.copy_nearest_hand_rmse_cm.unwrap(),
+            n.point_rmse_cm.unwrap(),
+            n.fit_point_rmse_cm.unwrap(),
+            n.copy_nearest_point_rmse_cm.unwrap(),
             n.task_peak_error_cm.unwrap(),
             n.task_realism.unwrap(),
             n.mean_demo_js.unwrap(),

@@ -146,7 +146,8 @@ fn registered_punches_reach_full_extension_together_and_the_fit_records_it() {
         .unwrap()
         .remove(0)
         .demos;
-    let before = extension_landmarks(&raw.body, raw.task_hand(), &sequences(&raw)).unwrap();
+    let before =
+        extension_landmarks(&raw.body, raw.task_point().unwrap(), &sequences(&raw)).unwrap();
     let spread = |l: &[f64]| {
         l.iter().copied().fold(f64::NEG_INFINITY, f64::max)
             - l.iter().copied().fold(f64::INFINITY, f64::min)
@@ -160,7 +161,8 @@ fn registered_punches_reach_full_extension_together_and_the_fit_records_it() {
         .registered(Registration::Extension)
         .unwrap();
     assert_eq!(reg.registration, Registration::Extension);
-    let after = extension_landmarks(&reg.body, reg.task_hand(), &sequences(&reg)).unwrap();
+    let after =
+        extension_landmarks(&reg.body, reg.task_point().unwrap(), &sequences(&reg)).unwrap();
     let mean = before.iter().sum::<f64>() / before.len() as f64;
     for l in &after {
         assert!((l - mean).abs() < frame, "{after:?} against {mean}");
@@ -220,7 +222,7 @@ fn peak_speed_registers_plain_trajectories_and_extension_needs_a_hand() {
         .unwrap_err()
         .to_string();
     assert!(
-        err.contains("punching hand") && err.contains("peak-speed"),
+        err.contains("task function's point") && err.contains("peak-speed"),
         "{err}"
     );
     // names

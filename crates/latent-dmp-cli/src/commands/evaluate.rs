@@ -107,7 +107,7 @@ pub fn table(model: &latent_dmp::pipeline::LatentDmpModel, ev: &Evaluation) -> S
     }
     let _ = writeln!(
         s,
-        "new demonstrations (nMSE over varying channels, training variance; hand RMS in cm):"
+        "new demonstrations (nMSE over varying channels, training variance; task-point RMS in cm):"
     );
     let _ = writeln!(
         s,
@@ -134,17 +134,17 @@ pub fn table(model: &latent_dmp::pipeline::LatentDmpModel, ev: &Evaluation) -> S
             opt(n.e_task_js, 4),
             n.copy_nearest_js,
             n.joint_dmp_js,
-            opt(n.hand_rmse_cm, 1),
-            opt(n.fit_hand_rmse_cm, 1),
-            opt(n.task_hand_rmse_cm, 1),
-            opt(n.copy_nearest_hand_rmse_cm, 1),
-            opt(n.joint_dmp_hand_rmse_cm, 1),
+            opt(n.point_rmse_cm, 1),
+            opt(n.fit_point_rmse_cm, 1),
+            opt(n.task_point_rmse_cm, 1),
+            opt(n.copy_nearest_point_rmse_cm, 1),
+            opt(n.joint_dmp_point_rmse_cm, 1),
         );
     }
     let _ = writeln!(
         s,
-        "endpoint: projected start/end poses; best-fit: z0, g optimised; task: from the measured \
-         hand height; copy: nearest training demonstration; joint-DMP: joint-space DMP with the \
+        "endpoint: projected start/end poses; best-fit: z0, g optimised; task: from the task \
+         value; copy: nearest training demonstration; joint-DMP: joint-space DMP with the \
          new start and goal"
     );
     s

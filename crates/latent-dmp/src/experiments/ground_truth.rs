@@ -142,8 +142,8 @@ use crate::pipeline::baselines::{
 };
 use crate::pipeline::registration::{Registration, extension_landmarks, register};
 use crate::pipeline::{
-    DemoSource, Demonstrations, DmpSource, EvaluateOptions, LatentDmpModel, LoadOptions, ModelMeta,
-    Request, TaskFunction, TaskMap, TaskMode, evaluate, load_demonstrations,
+    BonePoint, DemoSource, Demonstrations, DmpSource, EvaluateOptions, LatentDmpModel, LoadOptions,
+    ModelMeta, Request, TaskFunction, TaskMap, TaskMode, evaluate, load_demonstrations,
 };
 use crate::sequences::Sequences;
 use nalgebra::{DMatrix, Vector3};
@@ -425,7 +425,12 @@ fn baselines_of(
     held_out: usize,
 ) -> Result<Fold, ExperimentError> {
     let (train, real) = fold_of(sets, set, held_out)?;
-    let judge = Judge::new(&train.body, train.task_hand(), train.seqs.y(), real)?;
+    let judge = Judge::new(
+        &train.body,
+        BonePoint::wrist(train.task_hand()),
+        train.seqs.y(),
+        real,
+    )?;
     let values: Vec<f64> = (0..train.seqs.n_seq())
         .map(|s| {
             Ok(peak_height(&train.body.hand_vectors(
@@ -442,7 +447,7 @@ fn baselines_of(
         .map(|s| train.seqs.sequence(s))
         .collect();
     let real = real_reference(&seqs, &judge)?;
-    let landmarks = extension_landmarks(&train.body, train.task_hand(), &seqs)?;
+    let landmarks = extension_landmarks(&train.body, BonePoint::wrist(train.task_hand()), &seqs)?;
     let (registered, _) = register(&seqs, &landmarks)?;
     let task = |y: &DMatrix<f64>| Ok(peak_height(&train.body.hand_vectors(y, train.task_hand())?));
     let sensitivity = BANDWIDTH_GRID
@@ -481,7 +486,12 @@ fn model_of(
 ) -> Result<ModelResult, ExperimentError> {
     let (train, real) = fold_of(sets, fold.set, fold.held_out)?;
     let body = &sets[fold.set].demos.body;
-    let judge = Judge::new(body, train.task_hand(), train.seqs.y(), real.clone())?;
+    let judge = Judge::new(
+        body,
+        BonePoint::wrist(train.task_hand()),
+        train.seqs.y(),
+        real.clone(),
+    )?;
     let mut id = vec![
         12,
         fold.set as u64,

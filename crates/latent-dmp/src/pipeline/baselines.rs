@@ -3,13 +3,14 @@
 //!
 //! # Measures
 //! With $Y$ the real movement, $\hat Y$ another one ($T \times D$, normalised time), $v_t$,
-//! $\hat v_t$ their wrist points relative to the shoulder (metres, [`Body::hand_vectors`]):
+//! $\hat v_t$ their task points relative to the point's origin (metres, a [`BonePoint`],
+//! [`Body::point_path`]; the point of the task function, [`TaskFunction::point`](super::TaskFunction::point)):
 //!
 //! * **task error** $|h(\hat Y) - h|$ in cm, $h(\cdot) = \max_t v_{t,y}$ (the requested task
 //!   value: the real movement's);
 //! * **nMSE** in joint space, normalised by the training movements' per-channel variance,
 //!   constant channels excluded ([`crate::eval`]);
-//! * **wrist-path RMS** $\sqrt{\frac1T\sum_t\lVert\hat v_t - v_t\rVert^2}$ in cm;
+//! * **task-point RMS** $\sqrt{\frac1T\sum_t\lVert\hat v_t - v_t\rVert^2}$ in cm;
 //! * **realism**: an average of misaligned movements is slower and shorter than any real
 //!   one, so it cannot score well here. With the path length $L = \sum_t \lVert v_{t+1} -
 //!   v_t\rVert$ (cm) and the peak speed in normalised time $S = (T-1)\max_t\lVert v_{t+1} -
@@ -78,8 +79,7 @@
 use super::modulation;
 use super::registration::{extension_landmarks, register};
 use super::task::solve_nearest;
-use super::{Body, PipelineError};
-use crate::data::punches::Hand;
+use super::{Body, BonePoint, PipelineError};
 use crate::dmp::DmpParams;
 use crate::eval::{column_variance, nmse_per_dim, varying_dims};
 use crate::sequences::Sequences;
@@ -91,15 +91,15 @@ use serde::{Deserialize, Serialize};
 pub struct Score {
     /// Joint-space nMSE (training variance).
     pub js: f64,
-    /// Wrist-path RMS relative to the shoulder, cm.
+    /// Task-point path RMS relative to the point's origin, cm.
     pub hand_rmse_cm: f64,
     /// |task value of the movement − requested|, cm.
     pub task_error_cm: f64,
     /// Realism: geometric mean of the path-length and peak-speed ratios to the real movement.
     pub realism: f64,
-    /// Wrist path length, cm.
+    /// Task-point path length, cm.
     pub path_length_cm: f64,
-    /// Peak wrist speed in normalised time, cm per movement duration.
+    /// Peak task-point speed in normalised time, cm per movement duration.
     pub peak_speed: f64,
 }
 
@@ -119,7 +119,7 @@ pub struct RealismRange {
     pub held_out_mean_max: f64,
 }
 
-/// Realism of every real movement as the prediction of every other, from their wrist path
+/// Realism of every real movement as the prediction of every other, from their task-point path
 /// lengths and peak speeds `(L, S)` ([`path_and_speed`]): for the ordered pair $(j, k)$,
 /// $\sqrt{(L_j/L_k)(S_j/S_k)}$, the realism [`Judge::score`] gives movement $j$ judged
 /// against movement $k$. `None` for fewer than two movements.
@@ -282,7 +282,6 @@ pub struct RealReference {
 /// # Example
 /// ```
 /// use latent_dmp::data::load_punch_set;
-/// use latent_dmp::data::punches::Hand;
 /// use latent_dmp::pipeline::baselines::{Judge, real_reference};
 /// use latent_dmp::pipeline::{DemoSource, LoadOptions, load_demonstrations};
 /// let dir = std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../../data"));
@@ -297,7 +296,8 @@ pub struct RealReference {
 /// // the first left jab held out, the other six as training movements
 /// let train = jabs.select(&[1, 2, 3, 4, 5, 6]).unwrap();
 /// let real = jabs.seqs.sequence(0);
-/// let judge = Judge::new(&train.body, Hand::L, train.seqs.y(), real.clone()).unwrap();
+/// let point = train.task_point().unwrap();
+/// let judge = Judge::new(&train.body, point, train.seqs.y(), real.clone()).unwrap();
 /// let moves: Vec<_> = (0..6).map(|k| train.seqs.sequence(k)).collect();
 /// let r = real_reference(&moves, &judge).unwrap();
 /// // a real punch's mean nMSE = the mean punch's nMSE + the spread
@@ -342,18 +342,18 @@ pub fn real_reference(
 /// Scores movements against one real movement, with a training set's nMSE normalisation.
 pub struct Judge<'a> {
     body: &'a Body,
-    hand: Hand,
+    point: BonePoint,
     var: DVector<f64>,
     mask: Vec<bool>,
     real: DMatrix<f64>,
-    real_hand: Vec<Vector3<f64>>,
+    real_points: Vec<Vector3<f64>>,
     real_path: f64,
     real_speed: f64,
     /// The requested task value (m).
     pub task_value: f64,
 }
 
-/// Path length (cm) and peak speed in normalised time (cm per duration) of wrist points.
+/// Path length (cm) and peak speed in normalised time (cm per duration) of task points.
 pub fn path_and_speed(v: &[Vector3<f64>]) -> (f64, f64) {
     let steps: Vec<f64> = v.windows(2).map(|w| 100.0 * (w[1] - w[0]).norm()).collect();
     let n = steps.len() as f64;
@@ -368,31 +368,36 @@ impl<'a> Judge<'a> {
     /// giving the nMSE normalisation.
     pub fn new(
         body: &'a Body,
-        hand: Hand,
+        point: BonePoint,
         training: &DMatrix<f64>,
         real: DMatrix<f64>,
     ) -> Result<Self, PipelineError> {
         let var = column_variance(training);
         let mask = varying_dims(&var);
-        let real_hand = hand_vectors(body, hand, &real)?;
-        let (real_path, real_speed) = path_and_speed(&real_hand);
-        let task_value = peak_height(&real_hand);
+        let real_points = body.point_path(&real, point)?;
+        let (real_path, real_speed) = path_and_speed(&real_points);
+        let task_value = peak_height(&real_points);
         Ok(Self {
             body,
-            hand,
+            point,
             var,
             mask,
             real,
-            real_hand,
+            real_points,
             real_path,
             real_speed,
             task_value,
         })
     }
 
-    /// Wrist points of the real movement.
-    pub fn real_hand(&self) -> &[Vector3<f64>] {
-        &self.real_hand
+    /// Task points of the real movement.
+    pub fn real_points(&self) -> &[Vector3<f64>] {
+        &self.real_points
+    }
+
+    /// The task point movements are measured on.
+    pub fn point(&self) -> BonePoint {
+        self.point
     }
 
     /// Joint-space nMSE of `a` against `b` under this judge's normalisation (the training
@@ -409,10 +414,10 @@ impl<'a> Judge<'a> {
     /// Score a movement (`T × D`).
     pub fn score(&self, y: &DMatrix<f64>) -> Result<Score, PipelineError> {
         let js = self.nmse(y, &self.real)?;
-        let v = hand_vectors(self.body, self.hand, y)?;
+        let v = self.body.point_path(y, self.point)?;
         let sq: f64 = v
             .iter()
-            .zip(&self.real_hand)
+            .zip(&self.real_points)
             .map(|(a, b)| (a - b).norm_squared())
             .sum();
         let hand_rmse_cm = 100.0 * (sq / v.len().max(1) as f64).sqrt();
@@ -428,15 +433,7 @@ impl<'a> Judge<'a> {
     }
 }
 
-fn hand_vectors(
-    body: &Body,
-    hand: Hand,
-    y: &DMatrix<f64>,
-) -> Result<Vec<Vector3<f64>>, PipelineError> {
-    body.hand_vectors(y, hand)
-}
-
-/// Task value of wrist points: the peak height $\max_t v_{t,y}$ (m).
+/// Task value of task points: the peak height $\max_t v_{t,y}$ (m).
 pub fn peak_height(v: &[Vector3<f64>]) -> f64 {
     v.iter().map(|p| p.y).fold(f64::NEG_INFINITY, f64::max)
 }
@@ -635,10 +632,10 @@ pub fn baseline_movements(
         PipelineError::invalid("task values", "fewer than two distinct", "at least two")
     })?;
     let task = |y: &DMatrix<f64>| -> Result<f64, PipelineError> {
-        Ok(peak_height(&hand_vectors(judge.body, judge.hand, y)?))
+        Ok(peak_height(&judge.body.point_path(y, judge.point)?))
     };
     let (lc, _) = calibrate_blend(&seq[a], &seq[b], lambda, h, &task)?;
-    let landmarks = extension_landmarks(judge.body, judge.hand, &seq)?;
+    let landmarks = extension_landmarks(judge.body, judge.point, &seq)?;
     let (registered, _) = register(&seq, &landmarks)?;
     let (reg, _) = registered_blend(
         &registered,

@@ -72,6 +72,44 @@ pub struct JointPositions {
     pub frames: Vec<Vec<[f64; 3]>>,
 }
 
+/// A point of a skeleton, measured from a point of the same skeleton: the end of bone
+/// `bone` minus the start of bone `origin` (metres, Y up, in the root's frame with the root
+/// translation cancelled). In a BVH hierarchy the end is the joint `bvh_end_joint` when
+/// given and present, else the end site of the joint `bone`; the origin is the joint
+/// `origin`.
+///
+/// ```
+/// use latent_dmp::data::punches::Hand;
+/// use latent_dmp::pipeline::BonePoint;
+/// let p = BonePoint::wrist(Hand::R);
+/// assert_eq!((p.bone, p.origin), ("rwrist", "rhumerus"));
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize)]
+pub struct BonePoint {
+    /// The bone whose end the point is.
+    pub bone: &'static str,
+    /// The bone whose start the point is measured from.
+    pub origin: &'static str,
+    /// BVH: the joint at the bone's end, when the hierarchy has one.
+    pub bvh_end_joint: Option<&'static str>,
+}
+
+impl BonePoint {
+    /// The wrist of `hand` relative to its shoulder: the end of `lwrist` minus the start of
+    /// `lhumerus` (right hand: `rwrist`, `rhumerus`); BVH: the joint `lhand` (`rhand`) or
+    /// the end site of the wrist, minus the joint of the humerus.
+    pub fn wrist(hand: Hand) -> Self {
+        Self {
+            bone: hand.wrist_bone(),
+            origin: hand.shoulder_bone(),
+            bvh_end_joint: Some(match hand {
+                Hand::L => "lhand",
+                Hand::R => "rhand",
+            }),
+        }
+    }
+}
+
 /// Largest number of links of the generic chain of [`Body::None`].
 pub const CHAIN_LINKS: usize = 12;
 
@@ -144,28 +182,34 @@ impl Body {
         }
     }
 
-    /// Whether hand vectors of `hand` can be computed.
-    pub fn has_hand(&self, hand: Hand) -> bool {
+    /// Whether the path of `point` can be computed.
+    pub fn has_point(&self, point: BonePoint) -> bool {
         match self {
             Body::Asf { skeleton, .. } => {
-                skeleton.bone_index(hand.shoulder_bone()).is_some()
-                    && skeleton.bone_index(hand.wrist_bone()).is_some()
+                skeleton.bone_index(point.origin).is_some()
+                    && skeleton.bone_index(point.bone).is_some()
             }
-            Body::Bvh { hierarchy, .. } => bvh_hand_joints(hierarchy, hand).is_some(),
+            Body::Bvh { hierarchy, .. } => bvh_point_joints(hierarchy, point).is_some(),
             Body::None => false,
         }
     }
 
-    /// Hand vectors $v_t = p_{\mathrm{wrist}} - p_{\mathrm{shoulder}}$ of every pose (metres).
-    pub fn hand_vectors(
+    /// Whether hand vectors of `hand` can be computed.
+    pub fn has_hand(&self, hand: Hand) -> bool {
+        self.has_point(BonePoint::wrist(hand))
+    }
+
+    /// The path of `point` over every pose, $p_{\mathrm{end}}(t) - p_{\mathrm{origin}}(t)$
+    /// (metres; see [`BonePoint`]).
+    pub fn point_path(
         &self,
         poses: &DMatrix<f64>,
-        hand: Hand,
+        point: BonePoint,
     ) -> Result<Vec<Vector3<f64>>, PipelineError> {
         match self {
             Body::Asf { skeleton, .. } => {
-                let s = skeleton.require_bone(hand.shoulder_bone())?;
-                let w = skeleton.require_bone(hand.wrist_bone())?;
+                let s = skeleton.require_bone(point.origin)?;
+                let w = skeleton.require_bone(point.bone)?;
                 // only the two bones' chains: a few of the skeleton's bones per frame
                 let motion = self.motion(poses)?;
                 (0..motion.n_frames())
@@ -181,40 +225,44 @@ impl Body {
                     .collect()
             }
             Body::Bvh { hierarchy, .. } => {
-                let (s, w) = bvh_hand_joints(hierarchy, hand).ok_or_else(|| {
+                let (s, w) = bvh_point_joints(hierarchy, point).ok_or_else(|| {
                     DataError::Invalid(format!(
                         "the BVH hierarchy has no joints {} and {}",
-                        hand.shoulder_bone(),
-                        hand.wrist_bone()
+                        point.origin, point.bone
                     ))
                 })?;
                 let bvh = self.bvh(poses, 1.0)?;
                 (0..bvh.n_frames())
                     .map(|i| {
                         let (p, ends) = bvh.forward(bvh.frame(i))?;
-                        let wrist = match w {
-                            WristPoint::Joint(j) => p[j],
-                            WristPoint::EndSite(j) => ends[j].unwrap_or(p[j]),
+                        let end = match w {
+                            EndPoint::Joint(j) => p[j],
+                            EndPoint::EndSite(j) => ends[j].unwrap_or(p[j]),
                         };
-                        Ok(wrist - p[s])
+                        Ok(end - p[s])
                     })
                     .collect()
             }
             Body::None => Err(PipelineError::Body {
-                what: "hand positions".into(),
+                what: format!("{} positions", point.bone),
                 needs: "an ASF skeleton or a BVH hierarchy",
                 body: "none",
             }),
         }
     }
 
-    /// The hand vector $v_t$ of every pose (row `t` of `poses`) passed to `f(t, v_t)`, the
-    /// same numbers as [`hand_vectors`](Self::hand_vectors) (to rounding) without
-    /// allocating: for an ASF body only the bones from the root to the shoulder and to the
-    /// wrist are computed, straight from the pose vector (each bone's local rotation
-    /// $C_b M_b C_b^\top$ as the product of its elementary rotations about the axes $C_b e_a$,
-    /// by Rodrigues' formula; the root translation cancels in $v_t$). BVH bodies and
-    /// skeletons with chains of more than [`MAX_HAND_CHAIN`] bones take the general path.
+    /// Hand vectors $v_t = p_{\mathrm{wrist}} - p_{\mathrm{shoulder}}$ of every pose (metres):
+    /// the path of [`BonePoint::wrist`].
+    pub fn hand_vectors(
+        &self,
+        poses: &DMatrix<f64>,
+        hand: Hand,
+    ) -> Result<Vec<Vector3<f64>>, PipelineError> {
+        self.point_path(poses, BonePoint::wrist(hand))
+    }
+
+    /// The hand vectors of `hand` passed to `f(t, v_t)`:
+    /// [`for_each_point`](Self::for_each_point) of [`BonePoint::wrist`].
     ///
     /// ```
     /// # fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -233,13 +281,32 @@ impl Body {
     /// ```
     ///
     /// # Errors
-    /// As [`hand_vectors`](Self::hand_vectors): no shoulder or wrist bone, poses of another
-    /// width, non-finite poses, a body without kinematics.
-    #[allow(clippy::needless_range_loop)]
+    /// As [`for_each_point`](Self::for_each_point).
     pub fn for_each_hand_vector(
         &self,
         poses: &DMatrix<f64>,
         hand: Hand,
+        f: impl FnMut(usize, Vector3<f64>),
+    ) -> Result<(), PipelineError> {
+        self.for_each_point(poses, BonePoint::wrist(hand), f)
+    }
+
+    /// The path of `point` at every pose (row `t` of `poses`) passed to `f(t, v_t)`, the
+    /// same numbers as [`point_path`](Self::point_path) (to rounding) without
+    /// allocating: for an ASF body only the bones from the root to the origin and to the
+    /// point's bone are computed, straight from the pose vector (each bone's local rotation
+    /// $C_b M_b C_b^\top$ as the product of its elementary rotations about the axes $C_b e_a$,
+    /// by Rodrigues' formula; the root translation cancels in $v_t$). BVH bodies and
+    /// skeletons with chains of more than [`MAX_HAND_CHAIN`] bones take the general path.
+    ///
+    /// # Errors
+    /// As [`point_path`](Self::point_path): no origin or end bone, poses of another
+    /// width, non-finite poses, a body without kinematics.
+    #[allow(clippy::needless_range_loop)]
+    pub fn for_each_point(
+        &self,
+        poses: &DMatrix<f64>,
+        point: BonePoint,
         mut f: impl FnMut(usize, Vector3<f64>),
     ) -> Result<(), PipelineError> {
         if let Body::Asf {
@@ -248,7 +315,7 @@ impl Body {
             unit,
             base,
         } = self
-            && let Some(chain) = HandChain::new(skeleton, layout, *unit, base, hand)?
+            && let Some(chain) = HandChain::new(skeleton, layout, *unit, base, point)?
         {
             check_dim(poses, layout.dim())?;
             if let Some((row, col)) = crate::linalg::find_non_finite(poses) {
@@ -271,16 +338,25 @@ impl Body {
             }
             return Ok(());
         }
-        for (t, v) in self.hand_vectors(poses, hand)?.into_iter().enumerate() {
+        for (t, v) in self.point_path(poses, point)?.into_iter().enumerate() {
             f(t, v);
         }
         Ok(())
     }
 
+    /// Peak height of `point` above its origin, $\max_t v_y(t)$ (metres).
+    pub fn peak_point_height(
+        &self,
+        poses: &DMatrix<f64>,
+        point: BonePoint,
+    ) -> Result<f64, PipelineError> {
+        let v = self.point_path(poses, point)?;
+        Ok(v.iter().map(|v| v.y).fold(f64::NEG_INFINITY, f64::max))
+    }
+
     /// Peak wrist height above the shoulder, $\max_t v_y(t)$ (metres).
     pub fn peak_hand_height(&self, poses: &DMatrix<f64>, hand: Hand) -> Result<f64, PipelineError> {
-        let v = self.hand_vectors(poses, hand)?;
-        Ok(v.iter().map(|v| v.y).fold(f64::NEG_INFINITY, f64::max))
+        self.peak_point_height(poses, BonePoint::wrist(hand))
     }
 
     /// Joint positions of every pose (see the [module docs](self) for the generic chain).
@@ -366,7 +442,7 @@ impl Body {
 }
 
 /// Most bones on the root–shoulder and root–wrist chains that
-/// [`Body::for_each_hand_vector`] computes without allocating.
+/// [`Body::for_each_point`] computes without allocating.
 pub const MAX_HAND_CHAIN: usize = 16;
 
 /// A pose-vector column or a constant angle (radians).
@@ -413,12 +489,12 @@ impl HandChain {
         layout: &crate::data::PoseLayout,
         unit: AngleUnit,
         base: &[f64],
-        hand: Hand,
+        point: BonePoint,
     ) -> Result<Option<Self>, PipelineError> {
         use crate::data::skeleton::Dof;
         use crate::data::{PoseSource, RootOrientation};
-        let s_bone = skel.require_bone(hand.shoulder_bone())?;
-        let w_bone = skel.require_bone(hand.wrist_bone())?;
+        let s_bone = skel.require_bone(point.origin)?;
+        let w_bone = skel.require_bone(point.bone)?;
         if base.len() != skel.n_channels() {
             return Ok(None);
         }
@@ -688,24 +764,20 @@ fn chain_block_body(chain: &HandChain, data: &[f64], n: usize, t0: usize, out: &
     }
 }
 
-/// Where the wrist point of a BVH hierarchy is.
+/// Where the end of a [`BonePoint`] is in a BVH hierarchy.
 #[derive(Debug, Clone, Copy)]
-enum WristPoint {
+enum EndPoint {
     Joint(usize),
     EndSite(usize),
 }
 
-fn bvh_hand_joints(h: &Bvh, hand: Hand) -> Option<(usize, WristPoint)> {
-    let s = h.joint_index(hand.shoulder_bone())?;
-    let hand_joint = match hand {
-        Hand::L => "lhand",
-        Hand::R => "rhand",
-    };
-    if let Some(j) = h.joint_index(hand_joint) {
-        return Some((s, WristPoint::Joint(j)));
+fn bvh_point_joints(h: &Bvh, point: BonePoint) -> Option<(usize, EndPoint)> {
+    let s = h.joint_index(point.origin)?;
+    if let Some(j) = point.bvh_end_joint.and_then(|name| h.joint_index(name)) {
+        return Some((s, EndPoint::Joint(j)));
     }
-    let w = h.joint_index(hand.wrist_bone())?;
-    h.joints[w].end_site.map(|_| (s, WristPoint::EndSite(w)))
+    let w = h.joint_index(point.bone)?;
+    h.joints[w].end_site.map(|_| (s, EndPoint::EndSite(w)))
 }
 
 fn check_dim(poses: &DMatrix<f64>, d: usize) -> Result<(), PipelineError> {

@@ -337,6 +337,14 @@ impl Demonstrations {
         super::task::punching_hand(self.task_function)
     }
 
+    /// The point of the body these demonstrations' task function is about (task-point
+    /// paths, extension landmarks, judges): that of their task function, or without one of
+    /// [`TaskFunction::default_for`] the body; `None` when the function is about no point
+    /// or the body lacks it.
+    pub fn task_point(&self) -> Option<super::BonePoint> {
+        super::task::point_function(self.task_function, &self.body).and_then(TaskFunction::point)
+    }
+
     /// Set the task parameter of every demonstration to the value of the task function `f`
     /// on it (for example the LWR 4+ flange position at the end of an arm movement).
     ///
@@ -396,8 +404,7 @@ impl Demonstrations {
         let seqs: Vec<DMatrix<f64>> = (0..self.seqs.n_seq())
             .map(|s| self.seqs.sequence(s))
             .collect();
-        let hand = self.task_hand();
-        let Some(landmarks) = r.landmarks(&self.body, hand, &seqs)? else {
+        let Some(landmarks) = r.landmarks(&self.body, self.task_point(), &seqs)? else {
             return Ok(self);
         };
         let (warped, _) = super::registration::register(&seqs, &landmarks)?;

@@ -29,7 +29,8 @@
 //!    path unchanged;
 //! 3. *task parameter* (`e_task_js`): the model's task request
 //!    ([`LatentDmpModel::generate`] with [`Request::task`], the model's
-//!    [`TaskMode`](super::TaskMode)) at $Y$'s measured peak wrist height (extrapolated
+//!    [`TaskMode`](super::TaskMode)) at $Y$'s task value, given or measured by the
+//!    model's task function (extrapolated
 //!    when outside the demonstrated range; flagged), with its task error
 //!    (`task_peak_error_cm`) and realism ([`super::baselines`]).
 //!
@@ -40,8 +41,9 @@
 //! Each is compared with $Y$ by the nMSE normalised by the **training** data's per-dimension
 //! variance, constant channels excluded, averaged over dimensions
 //! ($\frac{1}{|\mathcal D|}\sum_{d\in\mathcal D}\frac{1}{T}\sum_t (\hat y_{td}-y_{td})^2/
-//! \operatorname{Var}_d$), and for bodies with the hand by the hand-trajectory RMS
-//! $\sqrt{\frac1T\sum_t\lVert\hat v_t - v_t\rVert^2}$ in cm. Baselines: the training
+//! \operatorname{Var}_d$), and, when the model's task function is about a point of its body
+//! ([`TaskFunction::point`]), by the RMS of that point's path
+//! $\sqrt{\frac1T\sum_t\lVert\hat v_t - v_t\rVert^2}$ in cm (`*_point_rmse_cm`). Baselines: the training
 //! demonstration with the lowest nMSE against $Y$ (resampled to $T$ poses) copied unchanged
 //! (an oracle choice, favourable to the baseline), and a joint-space DMP learned on the first
 //! training demonstration with $Y$'s first and last poses as start and goal.
@@ -54,7 +56,9 @@
 use super::baselines::{Baselines, Judge, Score, baseline_movements};
 use super::demos::Demonstrations;
 use super::modulation::{self, modulation_errors};
-use super::{Generator, LatentDmpModel, PipelineError, Request, TaskValue};
+use super::{
+    BonePoint, Generator, LatentDmpModel, PipelineError, Request, TaskFunction, TaskValue,
+};
 use crate::data::resample;
 use crate::dmp::Dmp;
 use crate::eval::{Summary, nmse_per_dim, varying_dims};
@@ -126,16 +130,21 @@ pub struct NewDemoEvaluation {
     pub task_value: Option<TaskValue>,
     /// Whether the task regression extrapolated.
     pub task_extrapolated: bool,
-    /// Hand RMS (cm) of (1).
-    pub hand_rmse_cm: Option<f64>,
-    /// Hand RMS (cm) of (2).
-    pub fit_hand_rmse_cm: Option<f64>,
-    /// Hand RMS (cm) of (3).
-    pub task_hand_rmse_cm: Option<f64>,
-    /// Hand RMS (cm) of the copied demonstration.
-    pub copy_nearest_hand_rmse_cm: Option<f64>,
-    /// Hand RMS (cm) of the joint-space DMP.
-    pub joint_dmp_hand_rmse_cm: Option<f64>,
+    /// Task-point RMS (cm) of (1).
+    #[serde(alias = "hand_rmse_cm")]
+    pub point_rmse_cm: Option<f64>,
+    /// Task-point RMS (cm) of (2).
+    #[serde(alias = "fit_hand_rmse_cm")]
+    pub fit_point_rmse_cm: Option<f64>,
+    /// Task-point RMS (cm) of (3).
+    #[serde(alias = "task_hand_rmse_cm")]
+    pub task_point_rmse_cm: Option<f64>,
+    /// Task-point RMS (cm) of the copied demonstration.
+    #[serde(alias = "copy_nearest_hand_rmse_cm")]
+    pub copy_nearest_point_rmse_cm: Option<f64>,
+    /// Task-point RMS (cm) of the joint-space DMP.
+    #[serde(alias = "joint_dmp_hand_rmse_cm")]
+    pub joint_dmp_point_rmse_cm: Option<f64>,
     /// |measured task value of (3) − requested|, cm.
     #[serde(default)]
     pub task_peak_error_cm: Option<f64>,
@@ -145,18 +154,20 @@ pub struct NewDemoEvaluation {
     /// Reference: mean of the training demonstrations (nMSE).
     #[serde(default)]
     pub mean_demo_js: Option<f64>,
-    /// Reference: mean of the training demonstrations (hand RMS, cm).
+    /// Reference: mean of the training demonstrations (task-point RMS, cm).
     #[serde(default)]
-    pub mean_demo_hand_rmse_cm: Option<f64>,
+    #[serde(alias = "mean_demo_hand_rmse_cm")]
+    pub mean_demo_point_rmse_cm: Option<f64>,
     /// Reference: mean of the training demonstrations (realism).
     #[serde(default)]
     pub mean_demo_realism: Option<f64>,
     /// Baseline: training demonstration nearest in task value, copied (nMSE).
     #[serde(default)]
     pub nearest_task_copy_js: Option<f64>,
-    /// Baseline: nearest in task value (hand RMS, cm).
+    /// Baseline: nearest in task value (task-point RMS, cm).
     #[serde(default)]
-    pub nearest_task_copy_hand_rmse_cm: Option<f64>,
+    #[serde(alias = "nearest_task_copy_hand_rmse_cm")]
+    pub nearest_task_copy_point_rmse_cm: Option<f64>,
     /// Baseline: nearest in task value (realism).
     #[serde(default)]
     pub nearest_task_copy_realism: Option<f64>,
@@ -164,18 +175,20 @@ pub struct NewDemoEvaluation {
     /// values (nMSE).
     #[serde(default)]
     pub blend_js: Option<f64>,
-    /// Baseline: blend (hand RMS, cm).
+    /// Baseline: blend (task-point RMS, cm).
     #[serde(default)]
-    pub blend_hand_rmse_cm: Option<f64>,
+    #[serde(alias = "blend_hand_rmse_cm")]
+    pub blend_point_rmse_cm: Option<f64>,
     /// Baseline: blend (realism).
     #[serde(default)]
     pub blend_realism: Option<f64>,
     /// Baseline: blend with λ calibrated to the task value (nMSE).
     #[serde(default)]
     pub calibrated_blend_js: Option<f64>,
-    /// Baseline: calibrated blend (hand RMS, cm).
+    /// Baseline: calibrated blend (task-point RMS, cm).
     #[serde(default)]
-    pub calibrated_blend_hand_rmse_cm: Option<f64>,
+    #[serde(alias = "calibrated_blend_hand_rmse_cm")]
+    pub calibrated_blend_point_rmse_cm: Option<f64>,
     /// Baseline: calibrated blend (task error, cm).
     #[serde(default)]
     pub calibrated_blend_task_error_cm: Option<f64>,
@@ -186,9 +199,10 @@ pub struct NewDemoEvaluation {
     /// to the task value (nMSE; [`registered_blend`](super::baselines::registered_blend)).
     #[serde(default)]
     pub registered_blend_js: Option<f64>,
-    /// Baseline: registered blend (hand RMS, cm).
+    /// Baseline: registered blend (task-point RMS, cm).
     #[serde(default)]
-    pub registered_blend_hand_rmse_cm: Option<f64>,
+    #[serde(alias = "registered_blend_hand_rmse_cm")]
+    pub registered_blend_point_rmse_cm: Option<f64>,
     /// Baseline: registered blend (task error, cm).
     #[serde(default)]
     pub registered_blend_task_error_cm: Option<f64>,
@@ -319,7 +333,7 @@ impl<M: LatentModel> Objective for ModulationFit<'_, '_, '_, M> {
     }
 }
 
-fn hand_rmse_cm(a: &[Vector3<f64>], b: &[Vector3<f64>]) -> Option<f64> {
+fn point_rmse_cm(a: &[Vector3<f64>], b: &[Vector3<f64>]) -> Option<f64> {
     if a.len() != b.len() || a.is_empty() {
         return None;
     }
@@ -471,7 +485,7 @@ pub fn evaluate<M: LatentModel>(
         var,
         mask,
         joint_dmp: modulation::learn(&model.provenance.dmp, &model.training.sequence(0))?,
-        hand: HandPaths::of(model),
+        point: TaskPointPaths::of(model),
         ends: template_ends(model),
     };
     for (s, meta) in new.demos.iter().enumerate() {
@@ -482,37 +496,42 @@ pub fn evaluate<M: LatentModel>(
     Ok(out)
 }
 
-/// Wrist paths of the model's punching hand, when its body has it (hand-trajectory RMS).
-struct HandPaths<'a> {
+/// Paths of the model's task point ([`TaskFunction::point`]), when its task function is
+/// about a point its body has (task-point RMS).
+struct TaskPointPaths<'a> {
     body: &'a super::Body,
-    hand: Option<crate::data::punches::Hand>,
+    /// The task function about the point, which measures a new demonstration's task value.
+    function: Option<TaskFunction>,
+    point: Option<BonePoint>,
 }
 
-impl<'a> HandPaths<'a> {
+impl<'a> TaskPointPaths<'a> {
     fn of<M>(model: &'a LatentDmpModel<M>) -> Self {
-        let hand = model.task_hand();
+        let function =
+            super::task::point_function(model.task.as_ref().and_then(|t| t.function), &model.body);
         Self {
             body: &model.body,
-            hand: model.body.has_hand(hand).then_some(hand),
+            function,
+            point: function.and_then(TaskFunction::point),
         }
     }
 
-    /// The wrist path of `y` (`None` without the hand).
+    /// The task point's path of `y` (`None` without the point).
     fn path(&self, y: &DMatrix<f64>) -> Result<Option<Vec<Vector3<f64>>>, PipelineError> {
-        match self.hand {
-            Some(h) => Ok(Some(self.body.hand_vectors(y, h)?)),
+        match self.point {
+            Some(p) => Ok(Some(self.body.point_path(y, p)?)),
             None => Ok(None),
         }
     }
 
-    /// Hand-trajectory RMS (cm) of `y` against the real path `real`.
+    /// Task-point RMS (cm) of `y` against the real path `real`.
     fn rmse(
         &self,
         y: &DMatrix<f64>,
         real: &Option<Vec<Vector3<f64>>>,
     ) -> Result<Option<f64>, PipelineError> {
         Ok(match (self.path(y)?, real) {
-            (Some(a), Some(b)) => hand_rmse_cm(&a, b),
+            (Some(a), Some(b)) => point_rmse_cm(&a, b),
             _ => None,
         })
     }
@@ -526,7 +545,7 @@ struct NewDemoContext<'a, M> {
     mask: Vec<bool>,
     /// The joint-space DMP baseline, learned on the first training demonstration.
     joint_dmp: Dmp,
-    hand: HandPaths<'a>,
+    point: TaskPointPaths<'a>,
     /// Template ends of a model with a sequence template (SS-GPLVM).
     ends: Option<(Vec<f64>, Vec<f64>)>,
 }
@@ -544,7 +563,7 @@ struct BestModulation {
 struct TaskRequest {
     value: Option<TaskValue>,
     e_task: Option<f64>,
-    hand_rmse: Option<f64>,
+    point_rmse: Option<f64>,
     extrapolated: bool,
 }
 
@@ -562,23 +581,23 @@ impl<M: LatentModel> NewDemoContext<'_, M> {
             mask: self.mask.clone(),
             target: y,
         };
-        let real_hand = self.hand.path(y)?;
+        let real_point = self.point.path(y)?;
         let mut generator = Generator::new(model, t)?;
 
         // (1) endpoint projection
         let (z0p, gp, how) = project_endpoints(model, y, &self.opts.projection)?;
         let y1 = generator.generate(&z0p, &gp)?.clone();
         let e_m_js = scorer.score(&y1)?;
-        let hand_rmse = self.hand.rmse(&y1, &real_hand)?;
+        let point_rmse = self.point.rmse(&y1, &real_point)?;
 
         // (2) best modulation, and the template translation for the SS-GPLVM
         let best = self.best_modulation(&mut generator, &scorer, &z0p, &gp);
         let y2 = generator.generate(&best.z0, &best.g)?.clone();
         let e_fit_js = scorer.score(&y2)?;
-        let fit_hand = self.hand.rmse(&y2, &real_hand)?;
+        let fit_point = self.point.rmse(&y2, &real_point)?;
 
         // (3) task parameter, the model's default task request; baselines from the task
-        let task = self.task_request(y, given, &scorer, &real_hand)?;
+        let task = self.task_request(y, given, &scorer, &real_point)?;
         let task_scores = match task.value.as_ref().and_then(TaskValue::scalar) {
             Some(h) => self.task_baselines(y, h)?,
             None => None,
@@ -587,14 +606,14 @@ impl<M: LatentModel> NewDemoContext<'_, M> {
 
         // baselines
         let copy = self.copy_nearest(&scorer, t)?;
-        let copy_hand = self.hand.rmse(&copy.2, &real_hand)?;
+        let copy_point = self.point.rmse(&copy.2, &real_point)?;
         let (first, last) = modulation::endpoints(y);
         let yj = modulation::generate(&self.joint_dmp, &first, &last, t)?;
         let joint_dmp_js = scorer.score(&yj)?;
-        let joint_hand = self.hand.rmse(&yj, &real_hand)?;
-        let joint_realism = match (&task_scores, self.hand.hand) {
-            (Some(_), Some(hand)) => Some(
-                Judge::new(&model.body, hand, model.training.y(), y.clone())?
+        let joint_point = self.point.rmse(&yj, &real_point)?;
+        let joint_realism = match (&task_scores, self.point.point) {
+            (Some(_), Some(point)) => Some(
+                Judge::new(&model.body, point, model.training.y(), y.clone())?
                     .score(&yj)?
                     .realism,
             ),
@@ -616,28 +635,28 @@ impl<M: LatentModel> NewDemoContext<'_, M> {
             joint_dmp_js,
             task_value: task.value,
             task_extrapolated: task.extrapolated,
-            hand_rmse_cm: hand_rmse,
-            fit_hand_rmse_cm: fit_hand,
-            task_hand_rmse_cm: task.hand_rmse,
-            copy_nearest_hand_rmse_cm: copy_hand,
-            joint_dmp_hand_rmse_cm: joint_hand,
+            point_rmse_cm: point_rmse,
+            fit_point_rmse_cm: fit_point,
+            task_point_rmse_cm: task.point_rmse,
+            copy_nearest_point_rmse_cm: copy_point,
+            joint_dmp_point_rmse_cm: joint_point,
             task_peak_error_cm: task_scores.as_ref().map(|(s, _)| s.task_error_cm),
             task_realism: task_scores.as_ref().map(|(s, _)| s.realism),
             mean_demo_js: pick(|b| b.mean_demo.js),
-            mean_demo_hand_rmse_cm: pick(|b| b.mean_demo.hand_rmse_cm),
+            mean_demo_point_rmse_cm: pick(|b| b.mean_demo.hand_rmse_cm),
             mean_demo_realism: pick(|b| b.mean_demo.realism),
             nearest_task_copy_js: pick(|b| b.nearest_task_copy.js),
-            nearest_task_copy_hand_rmse_cm: pick(|b| b.nearest_task_copy.hand_rmse_cm),
+            nearest_task_copy_point_rmse_cm: pick(|b| b.nearest_task_copy.hand_rmse_cm),
             nearest_task_copy_realism: pick(|b| b.nearest_task_copy.realism),
             blend_js: pick(|b| b.blend.js),
-            blend_hand_rmse_cm: pick(|b| b.blend.hand_rmse_cm),
+            blend_point_rmse_cm: pick(|b| b.blend.hand_rmse_cm),
             blend_realism: pick(|b| b.blend.realism),
             calibrated_blend_js: pick(|b| b.calibrated_blend.js),
-            calibrated_blend_hand_rmse_cm: pick(|b| b.calibrated_blend.hand_rmse_cm),
+            calibrated_blend_point_rmse_cm: pick(|b| b.calibrated_blend.hand_rmse_cm),
             calibrated_blend_task_error_cm: pick(|b| b.calibrated_blend.task_error_cm),
             calibrated_blend_realism: pick(|b| b.calibrated_blend.realism),
             registered_blend_js: pick(|b| b.registered_blend.js),
-            registered_blend_hand_rmse_cm: pick(|b| b.registered_blend.hand_rmse_cm),
+            registered_blend_point_rmse_cm: pick(|b| b.registered_blend.hand_rmse_cm),
             registered_blend_task_error_cm: pick(|b| b.registered_blend.task_error_cm),
             registered_blend_realism: pick(|b| b.registered_blend.realism),
             joint_dmp_realism: joint_realism,
@@ -709,21 +728,21 @@ impl<M: LatentModel> NewDemoContext<'_, M> {
     }
 
     /// (3) The model's task request at the demonstration's task value: the given one, else
-    /// the measured peak wrist height (for a body with the hand).
+    /// the value measured by the task function about the task point.
     fn task_request(
         &self,
         y: &DMatrix<f64>,
         given: Option<TaskValue>,
         scorer: &Scorer<'_>,
-        real_hand: &Option<Vec<Vector3<f64>>>,
+        real_point: &Option<Vec<Vector3<f64>>>,
     ) -> Result<TaskRequest, PipelineError> {
         let model = self.model;
         let Some(reg) = &model.task else {
             return Ok(TaskRequest::default());
         };
-        let h = match (given, self.hand.hand) {
+        let h = match (given, self.point.function) {
             (Some(h), _) => h,
-            (None, Some(hand)) => TaskValue::from(model.body.peak_hand_height(y, hand)?),
+            (None, Some(f)) => f.evaluate(&model.body, y)?,
             (None, None) => return Ok(TaskRequest::default()),
         };
         let y3 = model
@@ -733,19 +752,19 @@ impl<M: LatentModel> NewDemoContext<'_, M> {
             extrapolated: reg.outside(h.as_slice()),
             value: Some(h),
             e_task: Some(scorer.score(&y3)?),
-            hand_rmse: self.hand.rmse(&y3, real_hand)?,
+            point_rmse: self.point.rmse(&y3, real_point)?,
         })
     }
 
     /// The scores of the task request and of the baselines at the scalar task value `h`
-    /// ([`super::baselines`]), for a model with a task map and a body with the hand.
+    /// ([`super::baselines`]), for a model with a task map and a body with the task point.
     fn task_baselines(
         &self,
         y: &DMatrix<f64>,
         h: f64,
     ) -> Result<Option<(Score, Baselines<Score>)>, PipelineError> {
         let model = self.model;
-        let (Some(_), Some(hand)) = (&model.task, self.hand.hand) else {
+        let (Some(_), Some(point)) = (&model.task, self.point.point) else {
             return Ok(None);
         };
         let t = y.nrows();
@@ -761,7 +780,7 @@ impl<M: LatentModel> NewDemoContext<'_, M> {
             .collect::<Result<_, _>>()?;
         let training = Sequences::new(&training)?;
         let values: Vec<f64> = model.demos.iter().filter_map(|r| r.task_scalar()).collect();
-        let judge = Judge::new(&model.body, hand, model.training.y(), y.clone())?;
+        let judge = Judge::new(&model.body, point, model.training.y(), y.clone())?;
         let moves = baseline_movements(&training, &values, &judge, &model.provenance.dmp)?;
         let scored = moves.try_map(|m| judge.score(m))?;
         let y3 = model

@@ -92,7 +92,7 @@ pub mod request;
 pub mod stepper;
 pub mod task;
 
-pub use body::{Body, JointPositions};
+pub use body::{Body, BonePoint, JointPositions};
 pub use demos::{
     DemoMeta, DemoSource, Demonstrations, LoadOptions, load_demonstrations, read_pose,
 };

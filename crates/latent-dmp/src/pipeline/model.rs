@@ -615,6 +615,14 @@ impl<M> LatentDmpModel<M> {
     pub fn task_hand(&self) -> Hand {
         super::task::punching_hand(self.task.as_ref().and_then(|t| t.function))
     }
+
+    /// The point of the body this model's task function is about (task-point paths,
+    /// judges): that of its task function, or without one of [`TaskFunction::default_for`]
+    /// the body; `None` when the function is about no point or the body lacks it.
+    pub fn task_point(&self) -> Option<super::BonePoint> {
+        super::task::point_function(self.task.as_ref().and_then(|t| t.function), &self.body)
+            .and_then(TaskFunction::point)
+    }
 }
 
 /// The top-level `hand` of a model file written before the punching hand became a parameter
@@ -1315,21 +1323,18 @@ impl<M: LatentModel> LatentDmpModel<M> {
     /// range check is the caller's ([`LatentDmpModel::resolve`]).
     ///
     /// # Errors
-    /// No task regression or no hand in the body; generation errors other than non-finite
+    /// No task regression, or no task function about a point the body has (see
+    /// [`LatentDmpModel::task_point`]); generation errors other than non-finite
     /// poses (which count as misses).
     pub fn calibrated_task(
         &self,
         value: f64,
         generator: &mut Generator<'_, M>,
     ) -> Result<(Vec<f64>, Vec<f64>, f64), PipelineError> {
-        self.calibrated_task_function(
-            TaskFunction::PeakWristHeight {
-                hand: self.task_hand(),
-            },
-            &TaskValue::from(value),
-            false,
-            generator,
-        )
+        let f =
+            super::task::point_function(self.task.as_ref().and_then(|t| t.function), &self.body)
+                .ok_or(PipelineError::NoTaskRegression)?;
+        self.calibrated_task_function(f, &TaskValue::from(value), false, generator)
     }
 
     /// The model as JSON.

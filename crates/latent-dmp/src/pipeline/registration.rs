@@ -1,7 +1,7 @@
 //! Landmark registration of movements in time.
 //!
-//! Movements of one kind differ in timing as well as in shape: a punch reaches full extension
-//! earlier in one recording than in another. Averaging them frame by frame then mixes
+//! Movements of one kind differ in timing as well as in shape: a reaching movement gets
+//! furthest out earlier in one recording than in another. Averaging them frame by frame then mixes
 //! different phases, and the average is slower and shorter than any of them (the `mean_demo`
 //! reference of [`super::baselines`] has realism ≈ 0.5–0.8). Landmark registration removes
 //! the timing difference at one chosen event before averaging.
@@ -9,8 +9,8 @@
 //! # Maths
 //! A movement $Y$ of $T$ frames is sampled at normalised times $u_t = t/(T-1)$ and read
 //! between frames by linear interpolation, $Y(u)$. Its landmark $\ell \in (0, 1)$ is the
-//! time of an event (for a punch: full extension, the peak of the wrist's distance from the
-//! shoulder), located to sub-frame precision by the vertex of the parabola through the
+//! time of an event (e.g. full extension, the peak of the task point's distance from its
+//! origin), located to sub-frame precision by the vertex of the parabola through the
 //! largest sample of a per-frame signal $s_t$ and its two neighbours ([`peak_time`]):
 //! $$\ell = \frac{t^\* + \tfrac12\,(s_{t^\*-1} - s_{t^\*+1})/(s_{t^\*-1} - 2 s_{t^\*} +
 //! s_{t^\*+1})}{T-1}.$$
@@ -20,9 +20,9 @@
 //! [`register`] takes $\ell^\*$ as the mean landmark of a set, the structural mean of
 //! Kneip & Gasser.
 //!
-//! Landmarks ([`Registration`]): **full extension**, the peak of the wrist's distance from
-//! the shoulder $\lVert v_t\rVert$ ([`extension_landmarks`], for bodies with the punching
-//! hand), or **peak speed**, the peak of the joint-space speed $\lVert y_{t+1} -
+//! Landmarks ([`Registration`]): **full extension**, the peak of the task point's distance
+//! from its origin $\lVert v_t\rVert$ ([`extension_landmarks`], for a task function about a
+//! point of the body, [`TaskFunction::point`](super::TaskFunction::point)), or **peak speed**, the peak of the joint-space speed $\lVert y_{t+1} -
 //! y_{t-1}\rVert$ ([`peak_speed_landmarks`], for any joint trajectories). Either is kept at
 //! least half a frame inside the movement, so that the warp is defined. The warp moves the
 //! pose at the landmark to $\ell^\*$ exactly; a landmark defined by a speed can come out a
@@ -52,8 +52,7 @@
 //! }
 //! ```
 
-use super::{Body, PipelineError};
-use crate::data::punches::Hand;
+use super::{Body, BonePoint, PipelineError};
 use nalgebra::DMatrix;
 use serde::{Deserialize, Serialize};
 
@@ -65,7 +64,7 @@ pub enum Registration {
     /// Not registered (the paper's; the default).
     #[default]
     None,
-    /// Landmark: full extension of the punching hand ([`extension_landmarks`]).
+    /// Landmark: full extension of the task point ([`extension_landmarks`]).
     Extension,
     /// Landmark: peak joint-space speed ([`peak_speed_landmarks`]).
     PeakSpeed,
@@ -88,29 +87,30 @@ impl Registration {
         }
     }
 
-    /// The landmark of every movement (`None` for [`Registration::None`]).
+    /// The landmark of every movement (`None` for [`Registration::None`]); `point` is the
+    /// task point full extension is measured on.
     ///
     /// # Errors
-    /// [`Registration::Extension`] on a body without the punching hand; the errors of
-    /// [`peak_time`].
+    /// [`Registration::Extension`] without a task point or on a body without it; the
+    /// errors of [`peak_time`].
     pub fn landmarks(
         self,
         body: &Body,
-        hand: Hand,
+        point: Option<BonePoint>,
         seqs: &[DMatrix<f64>],
     ) -> Result<Option<Vec<f64>>, PipelineError> {
         match self {
             Registration::None => Ok(None),
             Registration::Extension => {
-                if !body.has_hand(hand) {
+                let Some(point) = point.filter(|&p| body.has_point(p)) else {
                     return Err(PipelineError::invalid(
                         "registration",
                         "extension",
-                        "a skeleton with the punching hand (ASF or BVH demonstrations); \
-                         peak-speed registers joint trajectories",
+                        "a skeleton with the task function's point (ASF or BVH \
+                         demonstrations); peak-speed registers joint trajectories",
                     ));
-                }
-                extension_landmarks(body, hand, seqs).map(Some)
+                };
+                extension_landmarks(body, point, seqs).map(Some)
             }
             Registration::PeakSpeed => peak_speed_landmarks(seqs).map(Some),
         }
@@ -135,19 +135,19 @@ fn inside(t: f64, frames: usize) -> f64 {
     t.clamp(edge, 1.0 - edge)
 }
 
-/// Landmark of full extension of each movement: the peak time of the wrist's distance from
-/// the shoulder ([`peak_time`]), kept at least half a frame inside the movement.
+/// Landmark of full extension of each movement: the peak time of the distance of `point`
+/// from its origin ([`peak_time`]), kept at least half a frame inside the movement.
 ///
 /// # Errors
-/// A body without the punching hand, poses of the wrong width, fewer than 3 frames.
+/// A body without the point, poses of the wrong width, fewer than 3 frames.
 pub fn extension_landmarks(
     body: &Body,
-    hand: Hand,
+    point: BonePoint,
     seqs: &[DMatrix<f64>],
 ) -> Result<Vec<f64>, PipelineError> {
     seqs.iter()
         .map(|y| {
-            let v = body.hand_vectors(y, hand)?;
+            let v = body.point_path(y, point)?;
             let d: Vec<f64> = v.iter().map(|p| p.norm()).collect();
             Ok(inside(peak_time(&d)?, y.nrows()))
         })

@@ -990,6 +990,24 @@ impl TaskFunction {
         }
     }
 
+    /// The point of the body the function is about, if any: for
+    /// [`TaskFunction::PeakWristHeight`] the wrist of its hand relative to the shoulder
+    /// ([`BonePoint::wrist`](super::BonePoint::wrist)); `None` for the LWR flange (a point
+    /// of no skeleton).
+    ///
+    /// ```
+    /// use latent_dmp::pipeline::TaskFunction;
+    /// let f: TaskFunction = "peak-wrist-height".parse().unwrap();
+    /// assert_eq!(f.point().unwrap().bone, "lwrist");
+    /// assert!(TaskFunction::LwrFinalFlange.point().is_none());
+    /// ```
+    pub fn point(self) -> Option<super::BonePoint> {
+        match self {
+            TaskFunction::PeakWristHeight { hand } => Some(super::BonePoint::wrist(hand)),
+            TaskFunction::LwrFinalFlange => None,
+        }
+    }
+
     /// The same function for the punching hand `hand` (a function without a hand is
     /// returned as it is).
     ///
@@ -1068,6 +1086,15 @@ impl TaskFunction {
 /// (hand paths, extension landmarks, the default task point).
 pub(crate) fn punching_hand(f: Option<TaskFunction>) -> Hand {
     f.and_then(TaskFunction::hand).unwrap_or(Hand::L)
+}
+
+/// The task function about a point of `body` that demonstrations or a model with the task
+/// function `f` are measured with (the task point's paths, landmarks and judges): `f`, or
+/// without one that of [`TaskFunction::default_for`]; `None` when that function is about
+/// no point or `body` lacks it.
+pub(crate) fn point_function(f: Option<TaskFunction>, body: &super::Body) -> Option<TaskFunction> {
+    f.or_else(|| TaskFunction::default_for(body))
+        .filter(|f| f.point().is_some_and(|p| body.has_point(p)))
 }
 
 impl std::str::FromStr for TaskFunction {
