@@ -453,7 +453,12 @@ fn punch_target_and_a_bone_via_point_on_the_punches() {
     let e0 = pts[0]["task_error"].as_f64().unwrap();
     let e1 = pts[6]["task_error"].as_f64().unwrap();
     assert!(e0 > 0.04 && e1 < e0, "{e0} → {e1}");
-    assert!(c["cost"].as_str().unwrap().starts_with("punch target"));
+    assert!(
+        c["cost"]
+            .as_str()
+            .unwrap()
+            .starts_with("point target: lwrist")
+    );
 
     // a via-point of the left wrist in the frame of the written BVH, the movement as BVH
     let (out2, bvh) = (dir.path().join("via.json"), dir.path().join("via.bvh"));

@@ -274,6 +274,6 @@ def test_punch_target_on_the_punches(punches: latent_dmp.Demonstrations) -> None
     assert curve[0]["task_error"] > 0.04
     assert curve[-1]["task_error"] < curve[0]["task_error"]
     info = improved.improvement
-    assert info is not None and info["cost"].startswith("punch target")
+    assert info is not None and info["cost"].startswith("point target: lwrist")
     with pytest.raises(ValueError, match="give target or margin, not both"):
         model.improve("punch-target", target=(0.1, 0.2, 0.3), margin=0.1)

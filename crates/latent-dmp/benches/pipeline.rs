@@ -208,12 +208,12 @@ fn evaluate_one_new_jab(bencher: Bencher) {
 #[divan::bench(sample_count = 10, sample_size = 1)]
 fn improve_1000_punch_rollouts(bencher: Bencher) {
     use latent_dmp::pipeline::improve::{
-        Cost, LatentPolicy, PunchTarget, RolloutBuffers, Selection,
+        Cost, LatentPolicy, PointTarget, RolloutBuffers, Selection,
     };
     let m = model();
     let (z0, g, d) = m.resolve(&Request::interpolate(0, 2, 0.5)).unwrap();
     let policy = LatentPolicy::new(m, z0, g, d, 33, Selection::default()).unwrap();
-    let task = PunchTarget::above_demonstrations(m, 0.05).unwrap();
+    let task = PointTarget::above_demonstrations(m, 0.05, "punch-target").unwrap();
     let theta0 = policy.initial();
     let std = policy.exploration(0.1).unwrap();
     let thetas: Vec<Vec<f64>> = (0..1000)

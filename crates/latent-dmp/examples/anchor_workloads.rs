@@ -271,7 +271,7 @@ fn improve_workload(quick: bool) -> Result<Value, Box<dyn Error>> {
     use latent_dmp::data::load_punch_set;
     use latent_dmp::latent::fit::FitSpec;
     use latent_dmp::pipeline::improve::{
-        Cost, LatentPolicy, PunchTarget, RolloutBuffers, Selection,
+        Cost, LatentPolicy, PointTarget, RolloutBuffers, Selection,
     };
     use latent_dmp::pipeline::{
         DemoSource, LatentDmpModel, LoadOptions, ModelMeta, Request, load_demonstrations,
@@ -292,7 +292,7 @@ fn improve_workload(quick: bool) -> Result<Value, Box<dyn Error>> {
     let m = LatentDmpModel::fit(&seqs, &FitSpec::default(), meta, None)?;
     let (z0, g, d) = m.resolve(&Request::interpolate(0, 2, 0.5))?;
     let policy = LatentPolicy::new(&m, z0, g, d, 33, Selection::default())?;
-    let task = PunchTarget::above_demonstrations(&m, 0.05)?;
+    let task = PointTarget::above_demonstrations(&m, 0.05, "punch-target")?;
     let theta0 = policy.initial();
     let std = policy.exploration(0.1)?;
     let thetas: Vec<Vec<f64>> = (0..1000)

@@ -21,7 +21,7 @@
 //!
 //! # Punch target
 //! [`punch_target`]: the wrist reaches a point at full extension 5 cm above the highest
-//! demonstrated punch ([`PunchTarget`]); measured: the task error and the largest GP
+//! demonstrated punch ([`PointTarget`]); measured: the task error and the largest GP
 //! predictive variance along the final punch, against the largest along the demonstrated
 //! family's movements (interpolations λ ∈ [0, 1] between every pair of demonstrations).
 
@@ -36,7 +36,7 @@ use crate::latent::Method;
 use crate::latent::fit::{AnyModel, FitSpec};
 use crate::pipeline::improve::{
     CurvePoint, ExplorationScale, Improve, ImproveError, Improvement, LatentPolicy, PiBb,
-    PunchTarget, RolloutBuffers, Selection, ViaPoint, improve,
+    PointTarget, RolloutBuffers, Selection, ViaPoint, improve,
 };
 use crate::pipeline::{LatentDmpModel, ModelMeta, Request};
 
@@ -627,7 +627,8 @@ pub fn punch_target_with(
     progress: &dyn Progress,
 ) -> Result<PunchTargetResult, ExperimentError> {
     let t0 = std::time::Instant::now();
-    let task = PunchTarget::above_demonstrations(model, 0.05).map_err(improve_error)?;
+    let task =
+        PointTarget::above_demonstrations(model, 0.05, "punch-target").map_err(improve_error)?;
     let peak = task.target.y - 0.05;
     let last = model.demos.len() - 1;
     let req = Request::interpolate(0, last, 0.5);

@@ -5,7 +5,7 @@
 //! A [`TaskMap`] gives a point $p(y) \in \mathbb R^3$ of a pose $y$ and its analytic Jacobian
 //! $P = \partial p/\partial y$ ($3 \times D$):
 //!
-//! * [`SkeletonPoint`]: the end of a skeleton bone (the wrist for punches) by the forward
+//! * [`SkeletonPoint`]: the end of a skeleton bone (e.g. the task function's point) by the forward
 //!   kinematics of [`crate::data::skeleton`], for the skeleton as written into AMC/BVH files
 //!   (root translation of the body's base frame included; metres, Y up). Every rotational
 //!   DOF $k$ of the chain turns everything below it about the world axis
@@ -194,14 +194,16 @@ pub enum TaskPoint {
 }
 
 impl TaskPoint {
-    /// The model's natural point: the wrist of its punching hand for a skeleton body, the
-    /// LWR flange for 7-channel poses without a body.
+    /// The model's natural point: the bone of its task function's point for a skeleton body
+    /// ([`LatentDmpModel::task_point`]), the LWR flange for 7-channel poses without a body.
     ///
     /// # Errors
     /// [`CouplingError::TaskMap`] when neither applies.
     pub fn for_model(model: &LatentDmpModel) -> Result<Self, CouplingError> {
         match (&model.body, model.data_dim()) {
-            (Body::Asf { .. }, _) => Ok(TaskPoint::Bone(model.task_hand().wrist_bone().into())),
+            (Body::Asf { .. }, _) if let Some(p) = model.task_point() => {
+                Ok(TaskPoint::Bone(p.bone.into()))
+            }
             (Body::None, 7) => Ok(TaskPoint::LwrFlange),
             (b, d) => Err(CouplingError::TaskMap(format!(
                 "no default task point for a {} body with {d} channels (an ASF skeleton or \

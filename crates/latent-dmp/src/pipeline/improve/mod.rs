@@ -129,7 +129,7 @@ pub use pibb::{CovarianceUpdate, CurvePoint, NoObserver, Observer, PiBb, Stop};
 pub use policy::{
     Cost, CostFailure, ExplorationScale, FnCost, LatentPolicy, Rollout, RolloutBuffers, Selection,
 };
-pub use tasks::{PunchTarget, ViaPoint};
+pub use tasks::{PointTarget, ViaPoint};
 
 /// Errors of policy improvement.
 #[derive(Debug, thiserror::Error)]
@@ -191,7 +191,7 @@ pub enum ImproveError {
         /// The arm's reach (m).
         reach: f64,
     },
-    /// A task does not fit the model (no hand, no demonstrations, ...).
+    /// A task does not fit the model (no task point, no demonstrations, ...).
     #[error("task {task}: {reason}")]
     Task {
         /// The task.

@@ -7,13 +7,14 @@
 //!   movement (default 0.5). On a KUKA LWR 4+ model (7 joint channels) the point is the
 //!   flange and the cost is [`ViaPoint`]'s (dmpbbo's arm demo; `via` in metres in the robot
 //!   base frame; a point beyond the arm's reach is refused). On a skeleton model the point
-//!   is the end of a bone (default: the wrist of the model's punching hand, the point of its
-//!   task function), placed by the forward kinematics of the skeleton as written into
+//!   is the end of a bone (default: the point of the model's task function,
+//!   [`TaskFunction::point`](crate::pipeline::TaskFunction::point)), placed by the forward kinematics of the skeleton as written into
 //!   AMC/BVH files (metres, Y up, the root translation included: the frame of the exported
 //!   files), and the cost is [`BoneViaPoint`]'s.
-//! * `punch-target`: [`PunchTarget`]: the wrist reaches `target` (metres, wrist relative to
-//!   the shoulder, the skeleton's axes), by default `margin` (default 0.05 m) above the
-//!   highest demonstration at full extension ([`PunchTarget::above_demonstrations`]).
+//! * [`POINT_TARGET`]: [`PointTarget`]: the task function's point reaches `target` (metres,
+//!   relative to the point's origin, the skeleton's axes), by default `margin` (default
+//!   0.05 m) above the highest demonstration at full extension
+//!   ([`PointTarget::above_demonstrations`]).
 //!
 //! The searched parameters are a [`Selection`] parsed from `params` (default: every
 //! latent dimension's forcing weights).
@@ -23,8 +24,8 @@
 //! along the rollout's latent trajectory, $w_\sigma \frac1N \sum_t \sigma^2(z_t)$, to either
 //! preset's cost (the "stay natural" term: a GP's variance grows away from the training
 //! points, so the term keeps the search where the decoded postures resemble the
-//! demonstrated ones; Bitzer, Howard & Vijayakumar 2010). `punch-target` sets
-//! [`PunchTarget::variance_weight`], `via-point` wraps its cost in [`StayNatural`]. Models
+//! demonstrated ones; Bitzer, Howard & Vijayakumar 2010). [`POINT_TARGET`] sets
+//! [`PointTarget::variance_weight`], `via-point` wraps its cost in [`StayNatural`]. Models
 //! without a predictive variance (PCA, joint space) refuse a positive weight rather than
 //! ignore it.
 //!
@@ -37,11 +38,15 @@
 use nalgebra::{DMatrix, Vector3};
 
 use super::tasks::ACCELERATION_WEIGHT;
-use super::{Cost, CostFailure, ImproveError, Improvement, PunchTarget, Rollout, Selection};
+use super::{Cost, CostFailure, ImproveError, Improvement, PointTarget, Rollout, Selection};
 use super::{ViaPoint, policy::second_differences};
 use crate::latent::LatentModel;
 use crate::pipeline::coupling::{AnyTaskMap, TaskMap, TaskPoint};
 use crate::pipeline::{LatentDmpModel, PipelineError, Request, RequestParts};
+
+/// The name of the [`PointTarget`] preset: the task point reaches a target (named after the
+/// movement it was made for, a punch at a target).
+pub const POINT_TARGET: &str = "punch-target";
 
 /// The preset names [`preset`] knows.
 pub const TASK_NAMES: &str = "via-point, punch-target";
@@ -49,14 +54,14 @@ pub const TASK_NAMES: &str = "via-point, punch-target";
 /// Default fraction of the movement at which the via-point is passed.
 pub const DEFAULT_AT: f64 = 0.5;
 
-/// Default height of the punch target above the highest demonstration (m).
+/// Default height of the point target above the highest demonstration (m).
 pub const DEFAULT_MARGIN: f64 = 0.05;
 
 /// A task preset's options as the command line and the Python package take them (see the
 /// [module docs](self)); `None` for an option not given.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct TaskSpec {
-    /// `via-point` or `punch-target`.
+    /// `via-point` or [`POINT_TARGET`].
     pub task: String,
     /// Via-point (m): the robot base frame, or the frame of the exported AMC/BVH.
     pub via: Option<[f64; 3]>,
@@ -65,9 +70,9 @@ pub struct TaskSpec {
     /// The task point: `flange` (LWR models) or a bone's name (skeleton models); default
     /// [`TaskPoint::for_model`].
     pub point: Option<String>,
-    /// Punch target, wrist relative to shoulder (m).
+    /// Target of [`POINT_TARGET`], the task point relative to its origin (m).
     pub target: Option<[f64; 3]>,
-    /// Height of the default punch target above the highest demonstration (m).
+    /// Height of the default point target above the highest demonstration (m).
     pub margin: Option<f64>,
     /// Searched parameters, a [`Selection`] list (`weights`, `weights:J`, `goal`, `start`,
     /// `tau`).
@@ -79,7 +84,7 @@ pub struct TaskSpec {
 
 /// A preset made by [`preset`]: its name, cost, selection and task point.
 pub struct Preset {
-    /// The task's name (`via-point`, `punch-target`), for the provenance.
+    /// The task's name (`via-point`, [`POINT_TARGET`]), for the provenance.
     pub task: &'static str,
     /// The cost.
     pub cost: Box<dyn Cost>,
@@ -108,7 +113,7 @@ impl std::fmt::Debug for Preset {
 /// use latent_dmp::pipeline::coupling::TaskPoint;
 /// use latent_dmp::pipeline::improve::preset::parse_task_point;
 /// assert_eq!(parse_task_point("flange"), TaskPoint::LwrFlange);
-/// assert_eq!(parse_task_point("lwrist"), TaskPoint::Bone("lwrist".into()));
+/// assert_eq!(parse_task_point("head"), TaskPoint::Bone("head".into()));
 /// ```
 pub fn parse_task_point(name: &str) -> TaskPoint {
     match name.trim() {
@@ -230,7 +235,7 @@ fn pose_at(q: &DMatrix<f64>, at: f64, out: &mut Vec<f64>) -> Result<(), CostFail
 /// with $y(t_{\text{at}})$ interpolated linearly between the nearest poses, $p$ the bone's
 /// end ([`crate::pipeline::coupling::SkeletonPoint`]), the mean squared pose acceleration
 /// relative to the demonstrations' (so that the term does not depend on the angle unit, as
-/// in [`PunchTarget`]) and $w_a = 10^{-4}$. The task error is the distance.
+/// in [`PointTarget`]) and $w_a = 10^{-4}$. The task error is the distance.
 #[derive(Debug, Clone, PartialEq)]
 pub struct BoneViaPoint {
     /// The task point's map.
@@ -398,8 +403,8 @@ fn demonstrated_acceleration(model: &LatentDmpModel) -> f64 {
 /// An unknown task ([`ImproveError::Task`]) or selection
 /// ([`ImproveError::UnknownSelection`]); a missing via-point; options of the other task;
 /// a non-finite coordinate or `at` outside $[0, 1]$ ([`ImproveError::InvalidSetting`]); a
-/// via-point beyond the LWR's reach ([`ImproveError::Unreachable`]); a task point or hand
-/// the model has not.
+/// via-point beyond the LWR's reach ([`ImproveError::Unreachable`]); a task point the
+/// model has not.
 ///
 /// # Example
 /// ```
@@ -445,8 +450,10 @@ pub fn preset(model: &LatentDmpModel, spec: &TaskSpec) -> Result<Preset, Improve
             if spec.target.is_some() || spec.margin.is_some() {
                 return Err(task_error(
                     "via-point",
-                    "a target and a margin are options of punch-target; give the via-point \
-                     (via = x,y,z)",
+                    format!(
+                        "a target and a margin are options of {POINT_TARGET}; give the \
+                         via-point (via = x,y,z)"
+                    ),
                 ));
             }
             let via = spec.via.ok_or_else(|| {
@@ -491,31 +498,32 @@ pub fn preset(model: &LatentDmpModel, spec: &TaskSpec) -> Result<Preset, Improve
                 point,
             })
         }
-        "punch-target" => {
+        POINT_TARGET => {
             if spec.via.is_some() || spec.at.is_some() || spec.point.is_some() {
                 return Err(task_error(
-                    "punch-target",
-                    "via, at and point are options of via-point; the punch target is the \
-                     wrist of the model's punching hand (give target = x,y,z or margin)",
+                    POINT_TARGET,
+                    "via, at and point are options of via-point; the target is one for the \
+                     point of the model's task function (give target = x,y,z or margin)",
                 ));
             }
-            let mut cost =
-                PunchTarget::above_demonstrations(model, spec.margin.unwrap_or(DEFAULT_MARGIN))?;
+            let mut cost = PointTarget::above_demonstrations(
+                model,
+                spec.margin.unwrap_or(DEFAULT_MARGIN),
+                POINT_TARGET,
+            )?;
             if let Some(t) = spec.target {
                 if spec.margin.is_some() {
-                    return Err(task_error(
-                        "punch-target",
-                        "give target or margin, not both",
-                    ));
+                    return Err(task_error(POINT_TARGET, "give target or margin, not both"));
                 }
                 cost.target = Vector3::from(t);
             }
             cost.variance_weight = w_sigma;
+            let point = TaskPoint::Bone(cost.point.bone.into());
             Ok(Preset {
-                task: "punch-target",
+                task: POINT_TARGET,
                 cost: Box::new(cost),
                 selection,
-                point: TaskPoint::Bone(model.task_hand().wrist_bone().into()),
+                point,
             })
         }
         other => Err(task_error(

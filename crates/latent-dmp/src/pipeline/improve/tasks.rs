@@ -1,12 +1,11 @@
-//! Task costs: the arm via-point and the punch target (see the [module docs](super)).
+//! Task costs: the arm via-point and the task-point target (see the [module docs](super)).
 
 use nalgebra::{DMatrix, Vector3};
 use serde::{Deserialize, Serialize};
 
 use super::{Cost, CostFailure, ImproveError, Rollout};
-use crate::data::punches::Hand;
 use crate::kinematics::lwr::{D_BS, D_EW, D_SE, D_WF, JointVector, Lwr4};
-use crate::pipeline::{Body, LatentDmpModel};
+use crate::pipeline::{Body, BonePoint, LatentDmpModel};
 
 /// dmpbbo's arm demo weight of the mean squared acceleration.
 pub const ACCELERATION_WEIGHT: f64 = 1e-4;
@@ -139,24 +138,24 @@ impl Cost for ViaPoint {
     }
 }
 
-/// The wrist of `hand` reaches `target`, a wrist position relative to the shoulder
-/// (metres, the skeleton's frame, Y up):
+/// The task point `point` (a [`BonePoint`], relative to its origin; metres, the skeleton's
+/// frame, Y up) reaches `target`:
 ///
 /// $$J = \min_t \lVert v_t - v^\dagger \rVert + w_a \overline{\ddot q^2} / \overline{\ddot q^{*2}}
 ///   + w_\sigma \overline{\sigma^2(z_t)},$$
 ///
-/// with $v_t$ the hand vectors ([`Body::hand_vectors`]), the mean squared joint acceleration
+/// with $v_t$ the point's path ([`Body::point_path`]), the mean squared joint acceleration
 /// relative to the demonstrations' ($\overline{\ddot q^{*2}}$, so that the term does not
 /// depend on the angle unit), and the mean GP predictive variance along the latent
 /// trajectory (the "stay natural" term; 0 for models without a variance). The task error is
 /// $\min_t \lVert v_t - v^\dagger\rVert$.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct PunchTarget {
-    /// The target, wrist relative to shoulder (m).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct PointTarget {
+    /// The target, the point relative to its origin (m).
     pub target: Vector3<f64>,
-    /// The punching hand.
-    pub hand: Hand,
-    /// The body whose forward kinematics places the wrist.
+    /// The task point.
+    pub point: BonePoint,
+    /// The body whose forward kinematics places the point.
     pub body: Body,
     /// Weight $w_a$ of the mean squared joint acceleration (default [`ACCELERATION_WEIGHT`]).
     pub acceleration_weight: f64,
@@ -166,31 +165,32 @@ pub struct PunchTarget {
     pub demonstrated_acceleration: f64,
 }
 
-impl PunchTarget {
-    /// The punch target `margin` metres above the highest demonstrated punch: the wrist
-    /// vector at full extension (largest $\lVert v_t \rVert$) of the demonstration with the
-    /// highest peak wrist height, its height raised to that peak + `margin`.
+impl PointTarget {
+    /// The target `margin` metres above the highest demonstration of the model's task point
+    /// ([`LatentDmpModel::task_point`]): the point at full extension (largest $\lVert v_t
+    /// \rVert$) of the demonstration whose point peaks highest, its height raised to that
+    /// peak + `margin`. `task` names the task in errors.
     ///
     /// # Errors
-    /// A model without the hand in its body, a non-finite margin.
+    /// A model without a task point in its body, a non-finite margin.
     pub fn above_demonstrations<M>(
         model: &LatentDmpModel<M>,
         margin: f64,
+        task: &'static str,
     ) -> Result<Self, ImproveError> {
         if !margin.is_finite() {
             return Err(ImproveError::InvalidSetting {
-                name: "punch target margin",
+                name: "target margin",
                 value: margin,
                 expected: "finite metres",
             });
         }
-        let hand = model.task_hand();
-        if !model.body.has_hand(hand) {
+        let Some(point) = model.task_point() else {
             return Err(ImproveError::Task {
-                task: "punch-target",
-                reason: "the model's body has no shoulder and wrist of the punching hand".into(),
+                task,
+                reason: "the model's task function is about no point of its body".into(),
             });
-        }
+        };
         let mut best: Option<(f64, Vector3<f64>)> = None;
         let (mut acc_sum, mut acc_n) = (0.0, 0usize);
         let mut acc = DMatrix::zeros(0, 0);
@@ -200,7 +200,7 @@ impl PunchTarget {
             super::policy::second_differences(&y, dt, &mut acc);
             acc_sum += acc.iter().map(|a| a * a).sum::<f64>();
             acc_n += acc.len();
-            let v = model.body.hand_vectors(&y, hand)?;
+            let v = model.body.point_path(&y, point)?;
             let peak = v.iter().map(|v| v.y).fold(f64::NEG_INFINITY, f64::max);
             let ext = v
                 .iter()
@@ -212,13 +212,13 @@ impl PunchTarget {
             }
         }
         let (peak, mut target) = best.ok_or(ImproveError::Task {
-            task: "punch-target",
+            task,
             reason: "the model has no demonstrations".into(),
         })?;
         target.y = peak + margin;
         Ok(Self {
             target,
-            hand,
+            point,
             body: model.body.clone(),
             acceleration_weight: ACCELERATION_WEIGHT,
             variance_weight: 0.0,
@@ -231,13 +231,13 @@ impl PunchTarget {
     }
 
     /// $\min_t \lVert v_t - v^\dagger \rVert$ of the joint trajectory `q` (`N × D`), through
-    /// [`Body::for_each_hand_vector`] (no allocation for ASF bodies).
+    /// [`Body::for_each_point`] (no allocation for ASF bodies).
     ///
     /// # Errors
     /// Poses the body cannot place (another width, non-finite entries).
     pub fn distance_of(&self, q: &DMatrix<f64>) -> Result<f64, CostFailure> {
         let mut best = f64::INFINITY;
-        self.body.for_each_hand_vector(q, self.hand, |_, v| {
+        self.body.for_each_point(q, self.point, |_, v| {
             best = best.min((v - self.target).norm());
         })?;
         Ok(best)
@@ -248,7 +248,7 @@ impl PunchTarget {
     }
 }
 
-impl Cost for PunchTarget {
+impl Cost for PointTarget {
     fn cost(&self, r: &Rollout<'_>) -> Result<f64, CostFailure> {
         Ok(self.cost_and_error(r)?.0)
     }
@@ -271,10 +271,12 @@ impl Cost for PunchTarget {
 
     fn describe(&self) -> String {
         format!(
-            "punch target ({:.4}, {:.4}, {:.4}) m from the shoulder: min distance + {:e} · mean squared joint acceleration / the demonstrations' + {:e} · mean predictive variance",
+            "point target: {} at ({:.4}, {:.4}, {:.4}) m from {}: min distance + {:e} · mean squared joint acceleration / the demonstrations' + {:e} · mean predictive variance",
+            self.point.bone,
             self.target.x,
             self.target.y,
             self.target.z,
+            self.point.origin,
             self.acceleration_weight,
             self.variance_weight
         )
