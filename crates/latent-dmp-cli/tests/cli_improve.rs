@@ -419,7 +419,7 @@ fn bad_settings_are_refused_by_name_and_write_nothing() {
         "--out",
         s(&out),
     ]);
-    assert!(e.contains("punching hand"), "{e}");
+    assert!(e.contains("about no point of its body"), "{e}");
     assert!(!out.exists());
 }
 

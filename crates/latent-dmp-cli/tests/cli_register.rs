@@ -73,7 +73,7 @@ fn extension_without_a_hand_and_unknown_names_are_refused_and_write_nothing() {
     let dir = tempfile::tempdir().unwrap();
     let demos = write_demos(dir.path());
     for (name, expect) in [
-        ("extension", "punching hand"),
+        ("extension", "task function's point"),
         ("start", "none, extension, peak-speed"),
     ] {
         let out = dir.path().join(format!("{name}.json"));

@@ -135,7 +135,7 @@ def test_fit_options_and_lists() -> None:
     ps = latent_dmp.fit(toy_demos(), method="pca", register="peak-speed")
     assert json.loads(ps.to_json())["provenance"]["registration"] == "peak-speed"
     assert json.loads(d7.to_json())["provenance"]["registration"] == "none"
-    with pytest.raises(ValueError, match="punching hand"):
+    with pytest.raises(ValueError, match="task function.s point"):
         latent_dmp.fit(toy_demos(), method="pca", register="extension")
     with pytest.raises(ValueError, match="unknown registration"):
         latent_dmp.fit(toy_demos(), method="pca", register="start")  # type: ignore[arg-type]

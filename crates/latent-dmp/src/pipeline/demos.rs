@@ -6,7 +6,7 @@
 //! rate), turned into pose vectors ([`crate::data::pose`] for ASF/AMC; all rotation channels
 //! in radians, unwrapped along the segment, for BVH) and, when `frames` is given, resampled
 //! to that many poses with the not-a-knot spline ([`crate::data::resample`]; the paper
-//! resamples its punches to 33 poses). A segment's duration is $(n-1)/\text{fps}$ over its
+//! resamples its demonstrations to 33 poses). A segment's duration is $(n-1)/\text{fps}$ over its
 //! recorded frames. Trajectory files are used as they are (one demonstration per file,
 //! `fps` rows per second for the duration), resampled when `frames` is given.
 //!
@@ -330,13 +330,6 @@ impl Demonstrations {
 }
 
 impl Demonstrations {
-    /// The hand whose wrist the skeleton measures for these demonstrations (hand paths,
-    /// extension landmarks): that of their peak-wrist-height task function, else the left
-    /// hand.
-    pub fn task_hand(&self) -> crate::data::punches::Hand {
-        super::task::punching_hand(self.task_function)
-    }
-
     /// The point of the body these demonstrations' task function is about (task-point
     /// paths, extension landmarks, judges): that of their task function, or without one of
     /// [`TaskFunction::default_for`] the body; `None` when the function is about no point
@@ -349,9 +342,8 @@ impl Demonstrations {
     /// on it (for example the LWR 4+ flange position at the end of an arm movement).
     ///
     /// # Errors
-    /// The task function's (a body without the punching hand, poses of the wrong width).
-    /// The function's parameters are its own: [`TaskFunction::for_hand`] picks the hand of
-    /// the peak wrist height.
+    /// The task function's (a body without the function's point, poses of the wrong
+    /// width). The function's parameters are its own.
     ///
     /// # Example
     /// ```

@@ -8,8 +8,8 @@
 //! 2. a DMP learned on the **first** demonstration's latent trajectory $Z^{(1)}$ (or the one
 //!    [`DmpSource`] names) in normalised time $u_i = i/(T-1) \in [0, 1]$ ([`modulation`]);
 //! 3. every demonstration's latent start $z_0^{(s)}$, goal $g^{(s)}$ and recorded duration
-//!    $T^{(s)}$ (seconds); the measured task parameter (for punches: the peak wrist height
-//!    above the shoulder, metres) and its [`TaskRegression`];
+//!    $T^{(s)}$ (seconds); the task parameter (given, or measured by a [`TaskFunction`])
+//!    and its [`TaskRegression`];
 //! 4. the training poses, channel names and the body ([`Body`]: an ASF skeleton with its
 //!    [`PoseLayout`](crate::data::PoseLayout), a BVH hierarchy, or none) to turn poses into
 //!    files and joint positions; provenance.
@@ -70,7 +70,7 @@
 //! # References
 //! * S. Bitzer, S. Vijayakumar, "Latent Spaces for Dynamic Movement Primitives", IEEE-RAS
 //!   Humanoids 2009, §III (DMPs in latent spaces, learn / modulate / interpolate) and §IV-B
-//!   (punches).
+//!   (the evaluation).
 //! * N. D. Lawrence, "Probabilistic non-linear principal component analysis with Gaussian
 //!   process latent variable models", JMLR 6, 2005 (projection of new data).
 
@@ -213,8 +213,8 @@ pub enum PipelineError {
     },
     /// The model has no task-parameter regression.
     #[error(
-        "the model has no task-parameter regression (needs a skeleton with the punching hand's \
-         shoulder and wrist and at least two demonstrations)"
+        "the model has no task-parameter regression (needs task values, or a task function \
+         that measures the demonstrations' body, and at least two demonstrations)"
     )]
     NoTaskRegression,
     /// A task value outside the demonstrated range without extrapolation.

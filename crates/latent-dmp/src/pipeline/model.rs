@@ -13,7 +13,6 @@ use super::modulation;
 use super::registration::Registration;
 use super::task::{TaskMap, TaskMode, TranslationLine, solve_nearest};
 use super::{Body, Generator, PipelineError, TaskFunction, TaskKnot, TaskRegression, TaskValue};
-use crate::data::punches::Hand;
 use crate::dmp::{Dmp, DmpParams};
 use crate::eval::column_variance;
 use crate::latent::fit::{AnyModel, FitSpec, SequencePrior, fit};
@@ -34,8 +33,8 @@ pub struct ModelMeta {
     /// One entry per demonstration.
     pub demos: Vec<DemoMeta>,
     /// The task function measuring every demonstration's task parameter (`None`: none is
-    /// measured). One that cannot measure the body ([`TaskFunction::measures`]: the peak
-    /// wrist height of a hand the skeleton lacks) measures nothing.
+    /// measured). One that cannot measure the body ([`TaskFunction::measures`], e.g. one
+    /// about a point the skeleton lacks) measures nothing.
     pub task_function: Option<TaskFunction>,
     /// DMP parameters (default: [`DmpParams::default`]).
     pub dmp: DmpParams,
@@ -471,20 +470,14 @@ impl LatentDmpModel<AnyModel> {
         }
         crate::json::check_matrix_shapes(&value).map_err(bad)?;
         let mut value = value;
-        let old_hand = fold_old_hand(&mut value).map_err(bad)?;
+        let old = super::task::OldTaskParameters::fold(&mut value).map_err(bad)?;
         let has_report = value
             .get("provenance")
             .is_some_and(|p| p.get("fit").is_some());
         let mut model: Self = serde_json::from_value(value)
             .map_err(|e| bad(format!("not a latent-dmp model: {e}")))?;
-        // files written before the hand moved into the task function measured a
-        // one-dimensional task of a body with the hand by its peak wrist height
-        if let (Some(hand), Some(t)) = (old_hand, model.task.as_mut())
-            && t.function.is_none()
-            && t.dim() == 1
-            && model.body.has_hand(hand)
-        {
-            t.function = Some(TaskFunction::PeakWristHeight { hand });
+        if let Some(t) = model.task.as_mut() {
+            old.apply(t, &model.body);
         }
         model
             .latent
@@ -610,12 +603,6 @@ impl LatentDmpModel<AnyModel> {
 }
 
 impl<M> LatentDmpModel<M> {
-    /// The hand whose wrist the skeleton measures for this model (hand paths, the default
-    /// task point): that of its peak-wrist-height task function, else the left hand.
-    pub fn task_hand(&self) -> Hand {
-        super::task::punching_hand(self.task.as_ref().and_then(|t| t.function))
-    }
-
     /// The point of the body this model's task function is about (task-point paths,
     /// judges): that of its task function, or without one of [`TaskFunction::default_for`]
     /// the body; `None` when the function is about no point or the body lacks it.
@@ -623,27 +610,6 @@ impl<M> LatentDmpModel<M> {
         super::task::point_function(self.task.as_ref().and_then(|t| t.function), &self.body)
             .and_then(TaskFunction::point)
     }
-}
-
-/// The top-level `hand` of a model file written before the punching hand became a parameter
-/// of [`TaskFunction::PeakWristHeight`]: removed from `value` and returned; a task function
-/// written by its bare name `"peak-wrist-height"` gets that hand (the left one without it).
-fn fold_old_hand(value: &mut serde_json::Value) -> Result<Option<Hand>, String> {
-    let old = match value.as_object_mut().and_then(|o| o.remove("hand")) {
-        Some(h) => Some(
-            serde_json::from_value::<Hand>(h.clone())
-                .map_err(|_| format!("hand = {h}: expected \"L\" or \"R\""))?,
-        ),
-        None => None,
-    };
-    if let Some(f) = value.pointer_mut("/task/function")
-        && f.as_str() == Some("peak-wrist-height")
-    {
-        let hand = old.unwrap_or(Hand::L);
-        *f = serde_json::to_value(TaskFunction::PeakWristHeight { hand })
-            .map_err(|e| e.to_string())?;
-    }
-    Ok(old)
 }
 
 impl<M: LatentModel> LatentDmpModel<M> {

@@ -1097,6 +1097,64 @@ pub(crate) fn point_function(f: Option<TaskFunction>, body: &super::Body) -> Opt
         .filter(|f| f.point().is_some_and(|p| body.has_point(p)))
 }
 
+impl<M> super::LatentDmpModel<M> {
+    /// The hand whose wrist the skeleton measures for this model: that of its
+    /// peak-wrist-height task function, else the left hand (see
+    /// [`task_point`](super::LatentDmpModel::task_point) for the point itself).
+    pub fn task_hand(&self) -> Hand {
+        punching_hand(self.task.as_ref().and_then(|t| t.function))
+    }
+}
+
+impl super::Demonstrations {
+    /// The hand whose wrist the skeleton measures for these demonstrations: that of their
+    /// peak-wrist-height task function, else the left hand (see
+    /// [`task_point`](super::Demonstrations::task_point) for the point itself).
+    pub fn task_hand(&self) -> Hand {
+        punching_hand(self.task_function)
+    }
+}
+
+/// The task-function parameters of a model file written before they moved into
+/// [`TaskFunction`]: a top-level `hand`, the punching hand of
+/// [`TaskFunction::PeakWristHeight`].
+pub(crate) struct OldTaskParameters(Option<Hand>);
+
+impl OldTaskParameters {
+    /// The old parameters removed from the model file `value`; a task function written by
+    /// its bare name `"peak-wrist-height"` gets the old hand (the left one without it).
+    pub(crate) fn fold(value: &mut serde_json::Value) -> Result<Self, String> {
+        let old = match value.as_object_mut().and_then(|o| o.remove("hand")) {
+            Some(h) => Some(
+                serde_json::from_value::<Hand>(h.clone())
+                    .map_err(|_| format!("hand = {h}: expected \"L\" or \"R\""))?,
+            ),
+            None => None,
+        };
+        if let Some(f) = value.pointer_mut("/task/function")
+            && f.as_str() == Some("peak-wrist-height")
+        {
+            let hand = old.unwrap_or(Hand::L);
+            *f = serde_json::to_value(TaskFunction::PeakWristHeight { hand })
+                .map_err(|e| e.to_string())?;
+        }
+        Ok(Self(old))
+    }
+
+    /// Files written before the hand moved into the task function measured a
+    /// one-dimensional task of a body with the hand by its peak wrist height: the task map
+    /// `t` of such a file without a function gets that one.
+    pub(crate) fn apply(self, t: &mut TaskRegression, body: &super::Body) {
+        if let Some(hand) = self.0
+            && t.function.is_none()
+            && t.dim() == 1
+            && body.has_hand(hand)
+        {
+            t.function = Some(TaskFunction::PeakWristHeight { hand });
+        }
+    }
+}
+
 impl std::str::FromStr for TaskFunction {
     type Err = String;
 
