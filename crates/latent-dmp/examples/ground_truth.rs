@@ -43,7 +43,7 @@ fn cell(name: &str) -> Cell {
 fn line(name: &str, s: &Score) {
     println!(
         "  {name:<34} nMSE {:>6.3}  wrist RMS {:>6.2} cm  task error {:>6.2} cm  realism {:>5.3}",
-        s.js, s.hand_rmse_cm, s.task_error_cm, s.realism
+        s.js, s.point_rmse_cm, s.task_error_cm, s.realism
     );
 }
 

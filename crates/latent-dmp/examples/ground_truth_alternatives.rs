@@ -59,7 +59,7 @@ fn closest<'a>(
 ) -> Result<&'a DMatrix<f64>, PipelineError> {
     let mut best = (f64::INFINITY, &ys[0]);
     for y in ys {
-        let e = judge.score(y)?.hand_rmse_cm;
+        let e = judge.score(y)?.point_rmse_cm;
         if e < best.0 {
             best = (e, y);
         }
@@ -204,7 +204,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             let s = mean_score(v);
             println!(
                 "  {name:<50} nMSE {:>5.2}  wrist RMS {:>5.1} cm  task error {:>4.2} cm  realism {:>4.2}",
-                s.js, s.hand_rmse_cm, s.task_error_cm, s.realism
+                s.js, s.point_rmse_cm, s.task_error_cm, s.realism
             );
         }
     }

@@ -208,7 +208,7 @@ fn tagged(fold: usize) -> Baselines<Score> {
         let v = 10.0 * fold as f64 + k;
         Score {
             js: v,
-            hand_rmse_cm: v + 0.1,
+            point_rmse_cm: v + 0.1,
             task_error_cm: v + 0.2,
             realism: v + 0.3,
             path_length_cm: v + 0.4,
@@ -346,7 +346,7 @@ fn baselines_reproduce_a_training_movement_asked_for_at_its_own_task_value() {
         assert_eq!(&moves.nearest_task_copy, &real);
         assert_eq!(&moves.best_demo, &real);
         let s = judge.score(&real).unwrap();
-        assert!(s.js == 0.0 && s.hand_rmse_cm == 0.0 && s.task_error_cm == 0.0);
+        assert!(s.js == 0.0 && s.point_rmse_cm == 0.0 && s.task_error_cm == 0.0);
         assert!((s.realism - 1.0).abs() < 1e-12);
         // the blend at λ ∈ {0, 1} of its bracketing pair is the movement itself
         let e = (&moves.blend - &real).abs().max();

@@ -297,7 +297,7 @@ fn score_cells(s: Option<&Score>) -> [String; 4] {
     match s {
         Some(s) => [
             fixed(s.js, 2),
-            fixed(s.hand_rmse_cm, 1),
+            fixed(s.point_rmse_cm, 1),
             fixed(s.task_error_cm, 1),
             fixed(s.realism, 2),
         ],

@@ -680,7 +680,7 @@ pub fn run(
             extrapolated: fold.extrapolated,
             task_peak_error_cm: r.task.task_error_cm,
             e_task_js: r.task.js,
-            task_hand_rmse_cm: r.task.hand_rmse_cm,
+            task_hand_rmse_cm: r.task.point_rmse_cm,
             realism: r.task.realism,
             task: r.task,
             variants: r.variants.clone(),

@@ -91,8 +91,10 @@ use serde::{Deserialize, Serialize};
 pub struct Score {
     /// Joint-space nMSE (training variance).
     pub js: f64,
-    /// Task-point path RMS relative to the point's origin, cm.
-    pub hand_rmse_cm: f64,
+    /// Task-point path RMS relative to the point's origin, cm (the results file's key is
+    /// still the older name).
+    #[serde(rename = "hand_rmse_cm", alias = "point_rmse_cm")]
+    pub point_rmse_cm: f64,
     /// |task value of the movement − requested|, cm.
     pub task_error_cm: f64,
     /// Realism: geometric mean of the path-length and peak-speed ratios to the real movement.
@@ -420,11 +422,11 @@ impl<'a> Judge<'a> {
             .zip(&self.real_points)
             .map(|(a, b)| (a - b).norm_squared())
             .sum();
-        let hand_rmse_cm = 100.0 * (sq / v.len().max(1) as f64).sqrt();
+        let point_rmse_cm = 100.0 * (sq / v.len().max(1) as f64).sqrt();
         let (path, speed) = path_and_speed(&v);
         Ok(Score {
             js,
-            hand_rmse_cm,
+            point_rmse_cm,
             task_error_cm: 100.0 * (peak_height(&v) - self.task_value).abs(),
             realism: ((path / self.real_path) * (speed / self.real_speed)).sqrt(),
             path_length_cm: path,
@@ -683,7 +685,7 @@ pub fn mean_score(v: &[Score]) -> Score {
     let m = |f: fn(&Score) -> f64| v.iter().map(f).sum::<f64>() / n;
     Score {
         js: m(|s| s.js),
-        hand_rmse_cm: m(|s| s.hand_rmse_cm),
+        point_rmse_cm: m(|s| s.point_rmse_cm),
         task_error_cm: m(|s| s.task_error_cm),
         realism: m(|s| s.realism),
         path_length_cm: m(|s| s.path_length_cm),

@@ -3,7 +3,7 @@
 //!
 //! Time convention: every demonstrated sequence is parametrised by normalised time
 //! $t_i = i/(T-1) \in [0, 1]$, so a DMP learned on one sequence and modulated to another
-//! compares sample by sample (the punches were resampled to a common length; the paper does
+//! compares sample by sample (the demonstrations were resampled to a common length; the paper does
 //! the same). Only $z_0$ and $g$ are modulated; $\tau$ stays the learned one.
 //!
 //! * *learn*: the DMP is learned on the latent trajectory of one sequence;
