@@ -419,7 +419,7 @@ pub fn generate_avoiding(
 ///     .collect();
 /// let seqs = Sequences::new(&demos).unwrap();
 /// let spec = FitSpec { method: Method::Pca, latent_dim: 2, ..FitSpec::default() };
-/// let model = LatentDmpModel::fit(&seqs, &spec, ModelMeta::for_trajectories(&seqs, 10.0)).unwrap();
+/// let model = LatentDmpModel::fit(&seqs, &spec, ModelMeta::for_trajectories(&seqs, 10.0), None).unwrap();
 /// let c = coupling_of(&[vec![5.0, 5.0, 5.0, 0.1]], None, None).unwrap().unwrap();
 /// let req = Request::interpolate(0, 1, 0.5);
 /// let out = generate_avoiding_with(&model, &req, &c, 10, SpeedLimit::Off).unwrap();

@@ -343,7 +343,7 @@ impl std::str::FromStr for SpeedLimit {
 ///     .collect();
 /// let seqs = Sequences::new(&demos).unwrap();
 /// let spec = FitSpec { method: Method::Pca, latent_dim: 1, ..FitSpec::default() };
-/// let model = LatentDmpModel::fit(&seqs, &spec, ModelMeta::for_trajectories(&seqs, 10.0)).unwrap();
+/// let model = LatentDmpModel::fit(&seqs, &spec, ModelMeta::for_trajectories(&seqs, 10.0), None).unwrap();
 /// let v = demonstrated_speeds(&model);
 /// assert!((v[0] - 20.0).abs() < 1e-9 && (v[1] - 40.0).abs() < 1e-9);
 /// ```
