@@ -419,7 +419,7 @@ fn bad_settings_are_refused_by_name_and_write_nothing() {
         "--out",
         s(&out),
     ]);
-    assert!(e.contains("punching hand"), "{e}");
+    assert!(e.contains("about no point of its body"), "{e}");
     assert!(!out.exists());
 }
 
@@ -453,7 +453,12 @@ fn punch_target_and_a_bone_via_point_on_the_punches() {
     let e0 = pts[0]["task_error"].as_f64().unwrap();
     let e1 = pts[6]["task_error"].as_f64().unwrap();
     assert!(e0 > 0.04 && e1 < e0, "{e0} → {e1}");
-    assert!(c["cost"].as_str().unwrap().starts_with("punch target"));
+    assert!(
+        c["cost"]
+            .as_str()
+            .unwrap()
+            .starts_with("point target: lwrist")
+    );
 
     // a via-point of the left wrist in the frame of the written BVH, the movement as BVH
     let (out2, bvh) = (dir.path().join("via.json"), dir.path().join("via.bvh"));

@@ -135,7 +135,7 @@ def test_fit_options_and_lists() -> None:
     ps = latent_dmp.fit(toy_demos(), method="pca", register="peak-speed")
     assert json.loads(ps.to_json())["provenance"]["registration"] == "peak-speed"
     assert json.loads(d7.to_json())["provenance"]["registration"] == "none"
-    with pytest.raises(ValueError, match="punching hand"):
+    with pytest.raises(ValueError, match="task function.s point"):
         latent_dmp.fit(toy_demos(), method="pca", register="extension")
     with pytest.raises(ValueError, match="unknown registration"):
         latent_dmp.fit(toy_demos(), method="pca", register="start")  # type: ignore[arg-type]
@@ -216,7 +216,7 @@ def test_evaluate(model: latent_dmp.Model) -> None:
     row = ev["new"][0]
     assert row["segment"] == "3449:3525" and row["frames"] == 39
     assert row["projection"] == "gplvm-projection"
-    assert row["hand_rmse_cm"] is not None and row["e_m_js"] > 0
+    assert row["point_rmse_cm"] is not None and row["e_m_js"] > 0
     # plain arrays are evaluated too (no body: no hand errors)
     ev2 = model.evaluate([new[0]], fit_iterations=5)
     assert ev2["new"][0]["e_m_js"] == row["e_m_js"]

@@ -208,7 +208,7 @@ fn tagged(fold: usize) -> Baselines<Score> {
         let v = 10.0 * fold as f64 + k;
         Score {
             js: v,
-            hand_rmse_cm: v + 0.1,
+            point_rmse_cm: v + 0.1,
             task_error_cm: v + 0.2,
             realism: v + 0.3,
             path_length_cm: v + 0.4,
@@ -325,8 +325,13 @@ fn baselines_reproduce_a_training_movement_asked_for_at_its_own_task_value() {
     let train = subset(&set.demos, &[0, 1, 2, 3]).unwrap();
     for k in [0, 1, 3] {
         let real = train.seqs.sequence(k);
-        let judge =
-            Judge::new(&train.body, train.task_hand(), train.seqs.y(), real.clone()).unwrap();
+        let judge = Judge::new(
+            &train.body,
+            train.task_point().unwrap(),
+            train.seqs.y(),
+            real.clone(),
+        )
+        .unwrap();
         let values: Vec<f64> = (0..4)
             .map(|s| {
                 train
@@ -341,7 +346,7 @@ fn baselines_reproduce_a_training_movement_asked_for_at_its_own_task_value() {
         assert_eq!(&moves.nearest_task_copy, &real);
         assert_eq!(&moves.best_demo, &real);
         let s = judge.score(&real).unwrap();
-        assert!(s.js == 0.0 && s.hand_rmse_cm == 0.0 && s.task_error_cm == 0.0);
+        assert!(s.js == 0.0 && s.point_rmse_cm == 0.0 && s.task_error_cm == 0.0);
         assert!((s.realism - 1.0).abs() < 1e-12);
         // the blend at λ ∈ {0, 1} of its bracketing pair is the movement itself
         let e = (&moves.blend - &real).abs().max();
@@ -422,7 +427,13 @@ fn real_reference_of_offset_movements_has_the_known_answer_and_obeys_the_decompo
     let real = set.demos.seqs.sequence(0);
     let d = real.ncols();
     let norm = DMatrix::from_fn(2, d, |i, _| 2.0 * i as f64);
-    let judge = Judge::new(&set.demos.body, set.demos.task_hand(), &norm, real.clone()).unwrap();
+    let judge = Judge::new(
+        &set.demos.body,
+        set.demos.task_point().unwrap(),
+        &norm,
+        real.clone(),
+    )
+    .unwrap();
     let a = [0.1, 0.2, 0.6];
     let moves: Vec<DMatrix<f64>> = a.iter().map(|&x| real.add_scalar(x)).collect();
     let r = real_reference(&moves, &judge).unwrap();
@@ -450,8 +461,13 @@ fn real_reference_of_offset_movements_has_the_known_answer_and_obeys_the_decompo
         let keep: Vec<usize> = (0..n).filter(|&i| i != k).collect();
         let train = subset(&set.demos, &keep).unwrap();
         let real = set.demos.seqs.sequence(k);
-        let judge =
-            Judge::new(&train.body, train.task_hand(), train.seqs.y(), real.clone()).unwrap();
+        let judge = Judge::new(
+            &train.body,
+            train.task_point().unwrap(),
+            train.seqs.y(),
+            real.clone(),
+        )
+        .unwrap();
         let values: Vec<f64> = (0..train.seqs.n_seq())
             .map(|s| {
                 train
