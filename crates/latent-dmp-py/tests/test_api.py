@@ -273,7 +273,9 @@ def test_stepper(model: latent_dmp.Model) -> None:
     """Stepping at the generator's frame time reproduces generate; goal and tau changes,
     limits and bad input."""
     mid = model.generate(between=(0, 2), at=0.5)
-    s = model.stepper(between=(0, 2), at=0.5)
+    # in the DMP's own timing: the default speed envelope slows the fast frames of this
+    # interpolated punch (tests/speed_envelope.rs)
+    s = model.stepper(between=(0, 2), at=0.5, speed_limit="off")
     assert s.time == 0.0 and not s.done
     assert np.allclose(s.positions, mid[0], atol=1e-9)
     # 16 steps of about 1 ms per frame
@@ -284,8 +286,10 @@ def test_stepper(model: latent_dmp.Model) -> None:
             cmd = s.step(dt)
         rows.append(cmd["positions"])
     assert set(cmd) == {"time", "phase", "phase_rate", "tracking_error", "positions", "velocities",
-                        "latent", "latent_velocity", "position_clamped", "velocity_clamped", "clamped"}
+                        "latent", "latent_velocity", "position_clamped", "velocity_clamped", "clamped",
+                        "speed_scale"}
     assert cmd["velocities"].shape == (59,) and cmd["latent"].shape == (2,)
+    assert cmd["speed_scale"] == 1.0
     # RK4 at 1 ms against the generator's own integration (radians; 2.7e-6 measured, against
     # 1.2e-3 with one step per frame)
     assert np.max(np.abs(np.array(rows) - mid)) < 1e-5
@@ -415,11 +419,11 @@ def test_large_full_gp_fit_warns_about_inducing() -> None:
     big = toy_demos(t=340)  # 1020 poses
     with pytest.warns(UserWarning, match=r"full GP of 1020 poses.*inducing=200"):
         # iterations=0 is refused after the warning, so the test fits nothing
-        with pytest.raises(ValueError, match="invalid iterations = 0"):
+        with pytest.raises(ValueError, match="invalid max_iterations = 0"):
             latent_dmp.fit(big, method="gplvm", iterations=0)
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        with pytest.raises(ValueError, match="invalid iterations = 0"):
+        with pytest.raises(ValueError, match="invalid max_iterations = 0"):
             latent_dmp.fit(big, method="gplvm", iterations=0, inducing=50)
 def test_resolve_is_what_generate_uses(model: latent_dmp.Model, punches: latent_dmp.Demonstrations) -> None:
     heights = sorted(h for h in model.task_values if isinstance(h, float))
@@ -511,9 +515,10 @@ def test_goal_switch_and_formulation(model: latent_dmp.Model) -> None:
     # A mid-movement switch to the very low punch's goal: the default filter keeps the
     # commanded speed far below the earlier immediate Table I rescaling.
     goal = model.resolve(between=(2, 2), at=0.0)["goal"]
+    # The DMP's own timing (speed_limit="off"): the switch rule alone decides the speed.
     peaks = {}
     for switch in (None, "filtered", 2.0, "keep", "rescale"):
-        s = model.stepper(between=(0, 0), at=0.0, goal_switch=switch)
+        s = model.stepper(between=(0, 0), at=0.0, goal_switch=switch, speed_limit="off")
         half = int(round(0.5 * s.duration / 0.001))
         peak = 0.0
         for i in range(half + 1500):

@@ -26,8 +26,12 @@ def small() -> latent_dmp.Model:
 
 
 def wrist_path(model: latent_dmp.Model) -> np.ndarray[Any, np.dtype[np.float64]]:
-    """The uncoupled wrist path, from a coupled generation with an obstacle far away."""
-    _, info = model.generate(at=0.5, obstacles=[(50.0, 50.0, 50.0, 0.1)], return_info=True)
+    """The uncoupled wrist path, from a coupled generation with an obstacle far away, in the
+    DMP's own timing (the default speed envelope would slow the punch's fastest frames, so
+    that its samples fall elsewhere on the path)."""
+    _, info = model.generate(
+        at=0.5, obstacles=[(50.0, 50.0, 50.0, 0.1)], return_info=True, speed_limit="off"
+    )
     assert isinstance(info, dict)
     path: np.ndarray[Any, np.dtype[np.float64]] = info["task_path"]
     assert path.shape == (33, 3)
