@@ -64,7 +64,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                     1e6 * s.seconds_per_step,
                 );
             }
-            println!("arm {limit:?} γ {gamma}: {:.1} s", t.elapsed().as_secs_f64());
+            println!(
+                "arm {limit:?} γ {gamma}: {:.1} s",
+                t.elapsed().as_secs_f64()
+            );
         }
     }
     if which != "arm" {

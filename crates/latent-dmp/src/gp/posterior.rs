@@ -442,9 +442,13 @@ mod tests {
         post.mean_into(&z, &mut ks, &mut out).unwrap();
         let reference = post.mean(&z).unwrap();
         assert!((&out - &reference).abs().max() < 1e-12);
-        assert!(
-            post.mean_into(&DMatrix::zeros(3, 1), &mut ks, &mut out)
-                .is_err()
-        );
+        assert!(matches!(
+            post.mean_into(&DMatrix::zeros(3, 1), &mut ks, &mut out),
+            Err(GpError::Shape {
+                expected: 2,
+                found: 1,
+                ..
+            })
+        ));
     }
 }
