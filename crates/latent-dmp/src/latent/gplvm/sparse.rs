@@ -613,9 +613,9 @@ impl SparseObjective {
     }
 
     /// $f(p)$ and, if `grad` is given, $\nabla f(p)$: the likelihood's forward pass
-    /// ([`Self::likelihood`]), then its gradient with respect to $K_{uf}$, $K_{uu}$ and
-    /// $\Lambda$ ([`Self::likelihood_gradients`]), through the kernel to the latent points,
-    /// the inducing inputs and the kernel parameters ([`Self::kernel_gradients`]), plus the
+    /// (`likelihood`), then its gradient with respect to $K_{uf}$, $K_{uu}$ and
+    /// $\Lambda$ (`likelihood_gradients`), through the kernel to the latent points,
+    /// the inducing inputs and the kernel parameters (`kernel_gradients`), plus the
     /// latent prior.
     pub fn evaluate(&mut self, p: &[f64], grad: Option<&mut [f64]>) -> Result<f64, LatentError> {
         self.check_len(p)?;
