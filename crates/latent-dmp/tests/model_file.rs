@@ -65,24 +65,11 @@ fn old_spellings_of_the_iteration_limit_load() {
     use latent_dmp::pipeline::EvaluateOptions;
     let spec: FitSpec = serde_json::from_str(r#"{"iterations": 17}"#).unwrap();
     assert_eq!(spec.max_iterations, 17);
-    let mut gplvm = serde_json::to_value(GplvmParams::default()).unwrap();
-    let o = gplvm.as_object_mut().unwrap();
-    o.remove("max_iterations")
-        .expect("written as max_iterations");
-    o.insert("iterations".into(), 23.into());
-    let gplvm: GplvmParams = serde_json::from_value(gplvm).unwrap();
+    let gplvm: GplvmParams = with_old_name(GplvmParams::default(), "iterations", 23);
     assert_eq!(gplvm.max_iterations, 23);
-    let mut ukr = serde_json::to_value(UkrParams::default()).unwrap();
-    let o = ukr.as_object_mut().unwrap();
-    o.remove("max_iterations").unwrap();
-    o.insert("max_iters".into(), 5.into());
-    let ukr: UkrParams = serde_json::from_value(ukr).unwrap();
+    let ukr: UkrParams = with_old_name(UkrParams::default(), "max_iters", 5);
     assert_eq!(ukr.max_iterations, 5);
-    let mut gtm = serde_json::to_value(GtmParams::default()).unwrap();
-    let o = gtm.as_object_mut().unwrap();
-    o.remove("max_iterations").unwrap();
-    o.insert("max_iter".into(), 9.into());
-    let gtm: GtmParams = serde_json::from_value(gtm).unwrap();
+    let gtm: GtmParams = with_old_name(GtmParams::default(), "max_iter", 9);
     assert_eq!(gtm.max_iterations, 9);
     let opts: EvaluateOptions =
         serde_json::from_str(r#"{"fit_iterations": 7, "fit_runs": 2}"#).unwrap();
@@ -90,4 +77,19 @@ fn old_spellings_of_the_iteration_limit_load() {
         (opts.modulation_max_iterations, opts.modulation_runs),
         (7, 2)
     );
+}
+
+/// `params` as written, then with its `max_iterations` (which must be written under that
+/// name) renamed to `old` and set to `value`, read back.
+fn with_old_name<T: serde::Serialize + serde::de::DeserializeOwned>(
+    params: T,
+    old: &str,
+    value: u64,
+) -> T {
+    let mut json = serde_json::to_value(params).unwrap();
+    let o = json.as_object_mut().unwrap();
+    o.remove("max_iterations")
+        .expect("written as max_iterations");
+    o.insert(old.into(), value.into());
+    serde_json::from_value(json).unwrap()
 }
