@@ -210,7 +210,10 @@ fn check_coupling(js: &Value, typed: &ReproduceResults) {
     );
     let c = &typed.coupling;
     let names: Vec<&str> = c.summary.iter().map(|m| m.method.as_str()).collect();
-    assert_eq!(names, ["ss-gplvm", "joint", "cartesian-ik"]);
+    assert_eq!(
+        names,
+        ["ss-gplvm", "joint", "cartesian-ik", "cartesian-ik-envelope"]
+    );
     for m in &c.summary {
         assert!(m.avoidable_scenes > 0 && m.avoidable_scenes <= 12, "{m:?}");
         for r in [m.success_rate, m.clear_rate, m.goal_rate, m.constraint_rate] {
@@ -220,7 +223,15 @@ fn check_coupling(js: &Value, typed: &ReproduceResults) {
         assert!(m.mean_path_length_ratio.is_finite() && m.mean_path_length_ratio > 0.5);
         assert!(m.seconds_per_step > 0.0 && m.seconds_per_step < 1e-2);
     }
-    assert_eq!(c.rows.len(), 3 * 12);
+    assert_eq!(c.rows.len(), 4 * 12);
+    // Under the envelope (the latent, joint-space and enveloped Cartesian rows) no
+    // movement is faster than the demonstrations; the unlimited baseline may be.
+    for m in c.summary.iter().filter(|m| m.method != "cartesian-ik") {
+        assert!(
+            m.max_peak_joint_velocity <= c.demonstrated_peak_joint_velocity * 1.01,
+            "{m:?}"
+        );
+    }
     // Every coupled movement collides without coupling (the sphere is on its path).
     assert!(c.rows.iter().all(|r| r.uncoupled_clearance < 0.0));
     assert!(!c.figure.is_empty());

@@ -4,7 +4,7 @@
 //! demonstrated one, per method, on one line each.
 //! `cargo run --release --example coupling_envelope [arm|punch|both] [off,1,1.25,...] [data_dir] [arm span] [γ,...]`
 //! (the arm span: the time in durations $T$ at which the goal is judged, 1.5 in `reproduce`;
-//! the same 2 ms steps; the steering gains γ of the arm scenes, default the library's).
+//! the same 2 ms steps; the steering gains γ of both benchmarks, default the library's).
 
 use latent_dmp::experiments::coupling::{CouplingArmConfig, run_arm};
 use latent_dmp::experiments::coupling_punch::{CouplingPunchConfig, run_punch};
@@ -75,17 +75,24 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let demonstrated = demonstrated_speeds(&pm.model)
             .into_iter()
             .fold(0.0, f64::max);
-        for &limit in &limits {
+        for (&limit, &gamma) in limits
+            .iter()
+            .flat_map(|l| gammas.iter().map(move |g| (l, g)))
+        {
             let t = Instant::now();
             let cfg = CouplingPunchConfig {
                 speed_limit: limit,
+                avoidance: Avoidance::Steering {
+                    gamma,
+                    beta: DEFAULT_BETA,
+                },
                 ..CouplingPunchConfig::default()
             };
             let r = run_punch(&pm.model, &pm.seqs, &pm.meta, &cfg)?;
             for (s, family) in r.summary.iter().zip(&r.family_peak_speed) {
                 // the joint-space model's demonstrations are the same poses
                 println!(
-                    "punch {limit:?} {}: success {:.1} %, task {:.1} %, clear {:.1} %, fails {:?}, \
+                    "punch {limit:?} γ {gamma} {}: success {:.1} %, task {:.1} %, clear {:.1} %, fails {:?}, \
                      mean task error {:.2} cm, peak/family mean {:.3} max {:.3}, family/demonstrated {:.3}, \
                      peak/demonstrated max {:.3}",
                     s.method,

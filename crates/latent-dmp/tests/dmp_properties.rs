@@ -990,3 +990,71 @@ fn files_without_the_formulation_are_table_i_and_table_i_files_do_not_change() {
     let e = "tablei".parse::<Formulation>().unwrap_err();
     assert!(e.contains("tablei") && e.contains("hoffmann"), "{e}");
 }
+
+/// Past the end of the learned movement the stepper fades the forcing term out: from
+/// $u = 1 +$ `FORCING_FADE` on the acceleration is the spring–damper's alone, and across the
+/// fade it stays continuous (its step-to-step change halves with the step).
+#[test]
+fn forcing_term_fades_out_after_the_movement_with_a_continuous_acceleration() {
+    use latent_dmp::dmp::stepwise::FORCING_FADE;
+    // A demonstration that ends at full speed (a ramp): large weights at the end.
+    let times = uniform_times(K, 1.0);
+    let y = DMatrix::from_fn(K, 1, |k, _| times[k]);
+    for p in [DmpParams::default(), hoffmann()] {
+        let dmp = Dmp::learn(&p, &times, &y).unwrap();
+        let m = Modulation::default();
+        let (a, ab) = (p.alpha_v, p.alpha_v * p.beta_v);
+        // The spring–damper's acceleration (τ = 1; Hoffmann's start term decays with ξ).
+        let spring = |st: &latent_dmp::dmp::DmpStepper| {
+            let s = st.state();
+            let (g, z0) = (st.goal()[0], st.start()[0]);
+            let hoff = if p.formulation == Formulation::Hoffmann {
+                ab * (g - z0) * s.phase
+            } else {
+                0.0
+            };
+            ab * (g - s.pos[0]) - a * s.vel[0] - hoff
+        };
+        let largest_change = |dt: f64| -> (f64, f64) {
+            let mut st = dmp.stepper(&m).unwrap();
+            let (mut prev, mut worst, mut forcing_at_end) = (None::<f64>, 0.0f64, 0.0);
+            while st.time() < 1.0 + 1.5 * FORCING_FADE {
+                st.step(dt).unwrap();
+                let acc = st.state().acc[0];
+                if st.time() > 0.98 {
+                    if let Some(b) = prev {
+                        worst = worst.max((acc - b).abs());
+                    }
+                    prev = Some(acc);
+                }
+                if (st.time() - 1.0).abs() < 0.5 * dt {
+                    forcing_at_end = (acc - spring(&st)).abs();
+                }
+            }
+            (worst, forcing_at_end)
+        };
+        let ((coarse, forcing_at_end), (fine, _)) = (largest_change(2e-4), largest_change(1e-4));
+        // The test means something: at T the forcing term is far from negligible.
+        assert!(
+            forcing_at_end > 1.0,
+            "{:?}: {forcing_at_end}",
+            p.formulation
+        );
+        assert!(
+            fine < 0.6 * coarse,
+            "{:?}: acceleration change per step {coarse:.3e} at dt = 2e-4, {fine:.3e} at 1e-4",
+            p.formulation
+        );
+        let mut st = dmp.stepper(&m).unwrap();
+        while st.time() < 1.0 + FORCING_FADE + 0.05 {
+            st.step(1e-3).unwrap();
+        }
+        let want = spring(&st);
+        assert!(
+            (st.state().acc[0] - want).abs() <= 1e-9 * want.abs().max(1.0),
+            "{:?}: {} vs {want}",
+            p.formulation,
+            st.state().acc[0]
+        );
+    }
+}

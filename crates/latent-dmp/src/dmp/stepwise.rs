@@ -108,6 +108,27 @@
 //! without slowing, at $t = T = 1/\tau$. Stepping may continue past it (the system then
 //! converges to $g$).
 //!
+//! # After the movement: the forcing term faded out
+//! The forcing term is learned on $u \in [0, 1]$ only; past it, Table I's $\xi f(\xi)$
+//! would go on as the last basis function's weight times a phase that still decays with
+//! $e^{-\alpha_\xi u}$ (0.01 at $u = 1$, a time constant of $1/\alpha_\xi \approx 0.22$
+//! durations), a push the demonstration never showed. A demonstration that stops abruptly
+//! at its last sample makes that weight large: in a latent space the points of a
+//! sequence are spread evenly along the path (the sequence prior's template) while the
+//! poses come to rest, so the latent trajectory ends at full speed. The SS-GPLVM model of
+//! the arm's obstacle benchmark (500 iterations) then left its goal after $T$, its flange
+//! 13 cm away at $1.2\,T$ before returning at $1.6\,T$. The stepper therefore multiplies
+//! the forcing term by [`forcing_gate`]: 1 up to $u = 1$, faded to 0 over
+//! [`FORCING_FADE`] = 0.1 durations with a smoothstep, so that from $u = 1.1$ on the
+//! system is the spring–damper towards $g$ alone. The gate and its derivative are
+//! continuous, so position, velocity and acceleration stay continuous. On $[0, T]$ nothing
+//! changes (the movement of [`super::integrate`], the paper's experiments); the same arm
+//! flange stays within 2.3 cm of its goal after $T$ and settles by $1.3\,T$. (Measured:
+//! with the default speed envelope the arm benchmark's latent success at γ = 4000 goes
+//! from 22.6 to 25.8 % with the reproduce fit and from 0 to 16.1 % with the 500-iteration
+//! fit; the punch scenes are unchanged. The fade time was chosen among 0.02, 0.05, 0.1,
+//! 0.2 and 0.4 on those means: all within 1.6 points.)
+//!
 //! # References
 //! * See [`super::integrate`].
 //! * A. J. Ijspeert, J. Nakanishi, H. Hoffmann, P. Pastor, S. Schaal, "Dynamical movement
@@ -309,6 +330,34 @@ impl Dmp {
     }
 }
 
+/// Normalised time after $T$ over which the forcing term is faded out
+/// ([`forcing_gate`]).
+pub const FORCING_FADE: f64 = 0.1;
+
+/// The factor of the forcing term at normalised time `u`: 1 up to the end of the learned
+/// movement ($u \le 1$), then $1 - S((u - 1)/\delta)$ with $S(x) = 3x^2 - 2x^3$ and
+/// $\delta$ = [`FORCING_FADE`], 0 from $u = 1 + \delta$ on (see the [module docs](self)).
+///
+/// # Example
+/// ```
+/// use latent_dmp::dmp::stepwise::{forcing_gate, FORCING_FADE};
+/// assert_eq!(forcing_gate(0.7), 1.0);
+/// assert_eq!(forcing_gate(1.0), 1.0);
+/// assert!((forcing_gate(1.0 + 0.5 * FORCING_FADE) - 0.5).abs() < 1e-12);
+/// assert_eq!(forcing_gate(1.0 + FORCING_FADE), 0.0);
+/// ```
+#[inline]
+pub fn forcing_gate(u: f64) -> f64 {
+    if u <= 1.0 {
+        1.0
+    } else if u >= 1.0 + FORCING_FADE {
+        0.0
+    } else {
+        let x = (u - 1.0) / FORCING_FADE;
+        1.0 - x * x * (3.0 - 2.0 * x)
+    }
+}
+
 impl<'a> DmpStepper<'a> {
     fn new(dmp: Cow<'a, Dmp>, m: &Modulation) -> Result<Self, DmpError> {
         let tau = dmp.check_modulation(m)?;
@@ -390,6 +439,12 @@ impl<'a> DmpStepper<'a> {
         let ab = p.alpha_v * p.beta_v;
         let xi = super::phase(p.alpha_xi, u);
         dmp.basis.regressors(xi, &mut self.phi);
+        let gate = forcing_gate(u);
+        if gate != 1.0 {
+            for x in self.phi.iter_mut() {
+                *x *= gate;
+            }
+        }
         let n = self.phi.len();
         let hoffmann = p.formulation == Formulation::Hoffmann;
         for (j, (o, wj)) in out

@@ -26,7 +26,11 @@
 //! DMP on the flange position learned from the ground-truth movement of the request, with
 //! the same coupling on a point free in every direction (the tie-break towards the centroid
 //! of the demonstrated flange positions) and the analytic IK at the data set's swivel angle
-//! and tool orientation: it knows the IK, the latent model learned the constraint.
+//! and tool orientation: it knows the IK, the latent model learned the constraint. It runs
+//! twice: unlimited, as a user of a Cartesian DMP library runs it, and under the same speed
+//! envelope as the other rows ([`CARTESIAN_IK_ENVELOPE`], the demonstrated speed of every
+//! joint; the like-for-like row), its time slowed by the stepper's factor for the IK's
+//! joint velocity.
 //!
 //! Each method's scenes run in parallel (`parallel` feature), collected in scene order;
 //! the result does not depend on the thread count (the per-step wall times aside).
@@ -44,7 +48,8 @@ use crate::pipeline::coupling::{
     Avoidance, BatchOptions, CoupledMovement, Coupling, DEFAULT_INFLUENCE, Obstacle, Reach, Scene,
     TaskPoint, generate_coupled,
 };
-use crate::pipeline::{LatentDmpModel, ModelMeta, Request, SpeedLimit};
+use crate::pipeline::stepper::speed_scale;
+use crate::pipeline::{LatentDmpModel, ModelMeta, Request, SpeedLimit, demonstrated_speeds};
 use nalgebra::{DMatrix, Isometry3, Matrix3, Translation3, Vector3};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -54,6 +59,9 @@ use std::time::Instant;
 
 /// Name of the Cartesian DMP + analytic IK baseline in the rows.
 pub const CARTESIAN_IK: &str = "cartesian-ik";
+/// Name of the same baseline under the speed envelope of the latent and joint-space
+/// movements ([`CouplingArmConfig::speed_limit`]), the like-for-like row.
+pub const CARTESIAN_IK_ENVELOPE: &str = "cartesian-ik-envelope";
 
 /// Configuration of the arm coupling benchmark.
 #[derive(Debug, Clone, PartialEq)]
@@ -77,7 +85,8 @@ pub struct CouplingArmConfig {
     /// Methods coupled (the latent model and the joint-space baseline).
     pub methods: Vec<Method>,
     /// Also run the Cartesian (flange) DMP with the same coupling and the analytic IK at
-    /// the data set's swivel angle ([`CARTESIAN_IK`]).
+    /// the data set's swivel angle ([`CARTESIAN_IK`]; and, when `speed_limit` is not
+    /// [`SpeedLimit::Off`], once more under that envelope, [`CARTESIAN_IK_ENVELOPE`]).
     pub cartesian: bool,
     /// Samples over $[0, \text{span}\,T]$ (the sample of $T$ is `(samples − 1)/span`).
     pub samples: usize,
@@ -216,6 +225,8 @@ enum Runner<'a> {
         /// Centroid of the demonstrated flange positions (the family's interior).
         centre: Vector3<f64>,
         params: crate::dmp::DmpParams,
+        /// Inverse joint-speed limits of the envelope (empty: none).
+        inv_speed: Vec<f64>,
     },
 }
 
@@ -260,7 +271,8 @@ impl Runner<'_> {
                 demos,
                 centre,
                 params,
-            } => cartesian_run(data, demos, *centre, params, spec, scene, &batch),
+                inv_speed,
+            } => cartesian_run(data, demos, *centre, params, inv_speed, spec, scene, &batch),
         }
     }
 }
@@ -269,12 +281,19 @@ impl Runner<'_> {
 /// movement the request asks for, coupled in task space with the same term (the point free
 /// in every direction, the same tie-break towards the demonstrated flange positions'
 /// centroid), and the analytic IK at the data set's swivel angle and tool orientation.
+///
+/// With `inv_speed` (inverse joint-speed limits) the DMP runs under the stepper's speed
+/// envelope: its own time advances by $\kappa\,dt$, $\kappa$ the stepper's factor
+/// ([`crate::pipeline::stepper`]) for the joint velocity $\dot q = (\partial q/\partial x)
+/// \dot x$ of the IK (a central difference of the IK along $\dot x$), taken at the step's
+/// start.
 #[allow(clippy::too_many_arguments)]
 fn cartesian_run(
     data: &ArmDataset,
     demos: &[usize],
     centre: Vector3<f64>,
     params: &crate::dmp::DmpParams,
+    inv_speed: &[f64],
     spec: &SceneSpec,
     scene: &Scene,
     batch: &BatchOptions,
@@ -300,6 +319,12 @@ fn cartesian_run(
     let mut path = DMatrix::zeros(n, 3);
     let mut joints = DMatrix::zeros(n, 7);
     let ik = p.ik_params();
+    let ik_at = |x: Vector3<f64>| {
+        let pose = Isometry3::from_parts(Translation3::from(x), p.tool_orientation);
+        p.robot
+            .inverse(&pose, &ik)
+            .map_err(|e| ExperimentError::Kinematics(format!("IK at {:?}: {e}", x.as_slice())))
+    };
     let t = Instant::now();
     for i in 0..n {
         if i > 0 {
@@ -312,7 +337,21 @@ fn cartesian_run(
                     inward: centre - Vector3::from(x),
                 };
                 let acc = scene.acceleration_within(&x, &xd, duration, &reach);
-                st.step_coupled(dt, 1.0, &acc)
+                let kappa = if inv_speed.is_empty() {
+                    1.0
+                } else {
+                    let (x, xd) = (Vector3::from(x), Vector3::from(xd));
+                    let speed = xd.norm();
+                    if speed > 0.0 {
+                        let h = 1e-4 * xd / speed;
+                        let (a, b) = (ik_at(x + h)?, ik_at(x - h)?);
+                        let qd: Vec<f64> = (0..7).map(|j| (a[j] - b[j]) * speed / 2e-4).collect();
+                        speed_scale(&qd, inv_speed)
+                    } else {
+                        1.0
+                    }
+                };
+                st.step_coupled(kappa * dt, 1.0, &acc)
                     .map_err(|e| ExperimentError::Config(format!("Cartesian DMP step: {e}")))?;
             }
         }
@@ -321,10 +360,7 @@ fn cartesian_run(
         for c in 0..3 {
             path[(i, c)] = x[c];
         }
-        let pose = Isometry3::from_parts(Translation3::from(x), p.tool_orientation);
-        let q = p.robot.inverse(&pose, &ik).map_err(|e| {
-            ExperimentError::Kinematics(format!("IK at sample {i} ({:?}): {e}", x.as_slice()))
-        })?;
+        let q = ik_at(x).map_err(|e| ExperimentError::Kinematics(format!("sample {i}: {e}")))?;
         for j in 0..7 {
             joints[(i, j)] = q[j];
         }
@@ -490,18 +526,40 @@ pub fn run_arm(cfg: &CouplingArmConfig) -> Result<CouplingArmResult, ExperimentE
                 count += 1.0;
             }
         }
+        let params = models
+            .first()
+            .map(|(_, m)| m.dmp.params().clone())
+            .unwrap_or_default();
+        let centre = centre / count;
         runners.push((
             CARTESIAN_IK.to_string(),
             Runner::Cartesian {
                 data: &data,
                 demos: &demos,
-                centre: centre / count,
-                params: models
-                    .first()
-                    .map(|(_, m)| m.dmp.params().clone())
-                    .unwrap_or_default(),
+                centre,
+                params: params.clone(),
+                inv_speed: Vec::new(),
             },
         ));
+        // The same baseline under the envelope of the other rows: the demonstrated joint
+        // speeds of the same demonstrations.
+        if let (SpeedLimit::Demonstrated { factor }, Some((_, m))) =
+            (cfg.speed_limit, models.first())
+        {
+            runners.push((
+                CARTESIAN_IK_ENVELOPE.to_string(),
+                Runner::Cartesian {
+                    data: &data,
+                    demos: &demos,
+                    centre,
+                    params,
+                    inv_speed: demonstrated_speeds(m)
+                        .into_iter()
+                        .map(|v| if v > 0.0 { 1.0 / (factor * v) } else { 0.0 })
+                        .collect(),
+                },
+            ));
+        }
     }
     let empty = Scene {
         obstacles: Vec::new(),

@@ -511,7 +511,7 @@ pub struct Stepper {
 
 /// The speed-envelope factor $\kappa$ for the decoded velocity `vel` (DMP time) and the
 /// inverse limits `inv` (see the [module docs](self)).
-fn speed_scale(vel: &[f64], inv: &[f64]) -> f64 {
+pub(crate) fn speed_scale(vel: &[f64], inv: &[f64]) -> f64 {
     let mut m: f64 = 0.0;
     for (v, w) in vel.iter().zip(inv) {
         m = m.max((v * w).abs());

@@ -59,13 +59,25 @@ impl Obstacle {
 }
 
 /// Default steering gain $\gamma$ of [`Avoidance::Steering`] (dimensionless, normalised
-/// time). Chosen on the arm benchmark ([`crate::experiments::coupling`], 100 scenes, one
-/// sphere each on the unperturbed flange path) among 2000, 4000, 8000 and 16000 for the
-/// latent model's mean success (50.8, 50.8, 52.5, 50.8 % of the avoidable scenes) and its
-/// clearance (contact in 4 of 59 scenes at 4000, none at 8000 and 16000); the baselines'
-/// means are close (Cartesian + IK 96.7, 96.7, 93.4 % at 4000, 8000, 16000).
-/// movement_primitives' default of 1000 avoids few of these spheres.
-pub const DEFAULT_GAMMA: f64 = 8000.0;
+/// time). Chosen on the means over both obstacle benchmarks of `reproduce` (the arm's 100
+/// scenes, [`crate::experiments::coupling`], and the punches' 26,
+/// [`crate::experiments::coupling_punch`]) under the library's defaults (the stepper's speed
+/// envelope), among 1000–8000: the gain with the highest mean success of the latent model
+/// among those whose coupled movements touch no obstacle in any scene. Latent success, arm /
+/// punch (contacts, arm + punch):
+///
+/// | γ | 1000 | 2000 | 3000 | **4000** | 5000 | 6000 | 8000 |
+/// |---|---|---|---|---|---|---|---|
+/// | arm | 33.9 % | 32.3 % | 30.6 % | **22.6 %** | 21.0 % | 17.7 % | 16.1 % |
+/// | punch | 35 % | 35 % | 35 % | **40 %** | 40 % | 35 % | 35 % |
+/// | contacts | 15 | 6 | 1 | **0** | 0 | 1 | 0 |
+///
+/// (measured before the forcing term was faded out after $T$,
+/// [`crate::dmp::stepwise::forcing_gate`]; with it the arm's 4000 gives 25.8 %). Without the
+/// envelope 4000 gives 76.3 % on the arm (8000: 72.9 %) and 20 % on the punches (8000:
+/// 40 %, 3 contacts at 4000). movement_primitives' default of 1000 avoids few of these
+/// spheres.
+pub const DEFAULT_GAMMA: f64 = 4000.0;
 /// Default angular decay $\beta = 20/\pi$ of [`Avoidance::Steering`] (per radian;
 /// Ijspeert et al. 2013, movement_primitives).
 pub const DEFAULT_BETA: f64 = 20.0 / std::f64::consts::PI;
