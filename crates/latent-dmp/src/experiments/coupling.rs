@@ -778,7 +778,8 @@ mod tests {
             ..CouplingArmConfig::default()
         };
         let mut a = run_arm(&cfg).unwrap();
-        assert_eq!(a.rows.len(), 6);
+        // Latent, joint space, Cartesian + IK with and without the envelope.
+        assert_eq!(a.rows.len(), 8);
         assert!(a.rows.iter().all(|r| r.uncoupled_clearance < 0.0));
         let mut b = run_arm(&cfg).unwrap();
         for r in [&mut a, &mut b] {

@@ -20,7 +20,8 @@
 //! on the uncoupled path *with* the change. A scene whose sphere contains the start or the
 //! end of the uncoupled movement, or whose height change is refused on the uncoupled
 //! movement (the rest of the movement cannot reach it), is `unsolvable` and left out of the
-//! rates. The movements are stepped at $T/1000$ over $[0, T]$ and sampled 101 times.
+//! rates. The movements are stepped at $T/1000$ over $[0, 1.5\,T]$ (`span`, as the arm's)
+//! and sampled 151 times; the phases are of $T$.
 //!
 //! # Success
 //! No wrist–obstacle contact at any sample (clearance > 0); the measured peak wrist height
@@ -32,7 +33,8 @@
 //! Reported besides: the peak joint speed (finite differences of the samples) against the
 //! largest of the family's uncoupled movements. Every movement, the family's too, runs under
 //! the stepper's speed envelope (`speed_limit`, by default the demonstrated speeds; see
-//! [`crate::pipeline::stepper`]): a slowed movement may not have reached its peak by $T$.
+//! [`crate::pipeline::stepper`]): a slowed movement may not have reached its peak by
+//! $1.5\,T$.
 //!
 //! # Re-solving the goal under the coupling
 //! With [`Resolve::after`] (the default), once the coupling has acted and every obstacle lies
@@ -86,13 +88,16 @@ pub struct CouplingPunchConfig {
     pub resolve: Resolve,
     /// Bound on the variance ratio.
     pub variance_bound: f64,
-    /// Samples over $[0, T]$.
+    /// Samples over $[0, \text{span}\,T]$ (the sample of $T$ is `(samples − 1)/span`).
     pub samples: usize,
     /// Control steps per sample interval.
     pub substeps: usize,
     /// Speed envelope of the movements (default: the demonstrated speeds,
     /// [`SpeedLimit::default`]).
     pub speed_limit: SpeedLimit,
+    /// Span of every movement in durations $T$ (default 1.5, as the arm's): a movement the
+    /// envelope slows is judged on what it does by then.
+    pub span: f64,
     /// Seed.
     pub seed: u64,
 }
@@ -112,9 +117,10 @@ impl Default for CouplingPunchConfig {
                 after: true,
             },
             variance_bound: 2.0,
-            samples: 101,
+            samples: 151,
             substeps: 10,
             speed_limit: SpeedLimit::default(),
+            span: 1.5,
             seed: 13,
         }
     }
@@ -191,9 +197,9 @@ fn run(
     };
     let mut st = Stepper::new(model, &Request::task(spec.h0), options)?;
     let n = cfg.samples;
-    let t = st.duration();
+    let t = st.duration() * cfg.span;
     let dt = t / ((n - 1) * cfg.substeps) as f64;
-    let change_at = (cfg.change_phase * (n - 1) as f64).round() as usize;
+    let change_at = (cfg.change_phase * (n - 1) as f64 / cfg.span).round() as usize;
     let (q, d) = (model.latent_dim(), model.data_dim());
     let mut joints = DMatrix::zeros(n, d);
     let mut latent = DMatrix::zeros(n, q);
@@ -250,10 +256,16 @@ pub fn run_punch(
     cfg: &CouplingPunchConfig,
 ) -> Result<CouplingPunchResult, ExperimentError> {
     let t0 = Instant::now();
-    if cfg.samples < 3 || cfg.substeps == 0 {
+    let at_t = ((cfg.samples.max(1) - 1) as f64 / cfg.span).round() as usize; // sample of T
+    if cfg.samples < 3
+        || cfg.substeps == 0
+        || !(cfg.span.is_finite() && cfg.span >= 1.0)
+        || (at_t as f64 * cfg.span - (cfg.samples - 1) as f64).abs() > 1e-9
+    {
         return Err(ExperimentError::Config(format!(
-            "punch coupling: samples = {} must be ≥ 3 and substeps = {} ≥ 1",
-            cfg.samples, cfg.substeps
+            "punch coupling: samples = {} must be ≥ 3 with samples − 1 a whole multiple of \
+             span = {} ≥ 1 (e.g. 3k + 1 for 1.5), and substeps = {} ≥ 1",
+            cfg.samples, cfg.span, cfg.substeps
         )));
     }
     let joint = LatentDmpModel::fit(
@@ -388,7 +400,7 @@ pub fn run_punch(
                 Err(e) => return Err(e.into()),
             };
             let n = free.path.nrows();
-            let k = ((spec.phase * (n - 1) as f64).round() as usize).min(n - 1);
+            let k = ((spec.phase * at_t as f64).round() as usize).min(n - 1);
             let c = free.path.row(k);
             let scene = Scene {
                 obstacles: vec![Obstacle::sphere([c[0], c[1], c[2]], spec.radius)],

@@ -61,23 +61,25 @@ impl Obstacle {
 /// Default steering gain $\gamma$ of [`Avoidance::Steering`] (dimensionless, normalised
 /// time). Chosen on the means over both obstacle benchmarks of `reproduce` (the arm's 100
 /// scenes, [`crate::experiments::coupling`], and the punches' 26,
-/// [`crate::experiments::coupling_punch`]) under the library's defaults (the stepper's speed
-/// envelope), among 1000–8000: the gain with the highest mean success of the latent model
-/// among those whose coupled movements touch no obstacle in any scene. Latent success, arm /
-/// punch (contacts, arm + punch):
+/// [`crate::experiments::coupling_punch`], both judged over $1.5\,T$) under the library's
+/// defaults (the stepper's speed envelope, the forcing term faded out after $T$), among
+/// 1000–8000: first no contact with an obstacle in any scene of either benchmark (a
+/// collision is what the coupling is for), then the highest mean success of the latent
+/// model. Latent success, arm / punch, and the scenes with a contact (arm + punch):
 ///
-/// | γ | 1000 | 2000 | 3000 | **4000** | 5000 | 6000 | 8000 |
-/// |---|---|---|---|---|---|---|---|
-/// | arm | 33.9 % | 32.3 % | 30.6 % | **22.6 %** | 21.0 % | 17.7 % | 16.1 % |
-/// | punch | 35 % | 35 % | 35 % | **40 %** | 40 % | 35 % | 35 % |
-/// | contacts | 15 | 6 | 1 | **0** | 0 | 1 | 0 |
+/// | γ | 1000 | 2000 | 3000 | 4000 | 5000 | 6000 | **7000** | 8000 |
+/// |---|---|---|---|---|---|---|---|---|
+/// | arm | 41.9 % | 38.7 % | 25.8 % | 25.8 % | 21.0 % | 19.4 % | **16.1 %** | 16.1 % |
+/// | punch | 40 % | 25 % | 30 % | 35 % | 40 % | 35 % | **45 %** | 35 % |
+/// | mean | 41.0 % | 31.9 % | 27.9 % | 30.4 % | 30.5 % | 27.2 % | **30.6 %** | 25.6 % |
+/// | contacts | 10 + 5 | 2 + 7 | 0 + 3 | 0 + 3 | 0 + 3 | 0 + 3 | **0 + 0** | 0 + 0 |
 ///
-/// (measured before the forcing term was faded out after $T$,
-/// [`crate::dmp::stepwise::forcing_gate`]; with it the arm's 4000 gives 25.8 %). Without the
-/// envelope 4000 gives 76.3 % on the arm (8000: 72.9 %) and 20 % on the punches (8000:
-/// 40 %, 3 contacts at 4000). movement_primitives' default of 1000 avoids few of these
-/// spheres.
-pub const DEFAULT_GAMMA: f64 = 4000.0;
+/// The lower gains reach the arm's goals sooner (the detour is smaller) and touch more
+/// spheres; 7000 and 8000 differ by two punch scenes. Without the envelope
+/// ([`crate::pipeline::SpeedLimit::Off`]) 7000 gives 76.3 % on the arm and 25 % on the
+/// punches. movement_primitives' default of 1000 avoids few of these spheres with its
+/// textbook term.
+pub const DEFAULT_GAMMA: f64 = 7000.0;
 /// Default angular decay $\beta = 20/\pi$ of [`Avoidance::Steering`] (per radian;
 /// Ijspeert et al. 2013, movement_primitives).
 pub const DEFAULT_BETA: f64 = 20.0 / std::f64::consts::PI;
