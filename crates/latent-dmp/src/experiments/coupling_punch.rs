@@ -43,7 +43,8 @@
 //! rest of the movement under the coupling); with [`Resolve::onset`], when the coupling first
 //! acts. A refused re-solve leaves the goal unchanged. The stepper does this itself
 //! ([`StepperOptions::task_resolve`], the rule of [`crate::pipeline::adapt`]). Chosen on the means over the 26 full
-//! scenes (20 solvable for the latent model; γ, β the defaults): latent success 20 % without
+//! scenes (20 solvable for the latent model; measured at γ = 8000, without the speed
+//! envelope, sampled over $[0, T]$): latent success 20 % without
 //! a re-solve, 40 % at the onset, 40 % after the obstacle (height within 1 cm in 50 % against
 //! 45 %, mean height error 2.2 cm against 2.3 cm), 35 % with both.
 //!

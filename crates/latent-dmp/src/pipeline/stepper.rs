@@ -39,7 +39,7 @@
 //! # Speed envelope (on by default)
 //! A coupling, a goal switch, a faster rate or an extrapolated request can make the
 //! decoded movement faster than anything demonstrated (the coupled arm movements reached
-//! 2.26× the demonstrated peak joint speed, the coupled punches 3.2×). By default
+//! 2.1× the demonstrated peak joint speed on average, the coupled punches 4×). By default
 //! ([`SpeedLimit::Demonstrated`], [`StepperOptions::speed_limit`]) the stepper therefore
 //! follows the same path more slowly wherever it would be faster than the demonstrations:
 //! temporal scaling of the whole DMP, the time constant adapted online as a function of the
@@ -82,33 +82,38 @@
 //! the arm's 100 scenes ([`crate::experiments::coupling`], success = no contact, flange
 //! within 1 cm of the goal **at 1.5 T**, constraints) and the punches' 26
 //! ([`crate::experiments::coupling_punch`], success = no contact, peak wrist height within
-//! 1 cm, variance; sampled over $[0, T]$), means over the solvable scenes; peak speeds as
-//! first differences of the samples over the largest demonstrated speed of any channel:
+//! 1 cm, variance; also over $1.5\,T$), means over the solvable scenes, the default steering
+//! gain; peak speeds as first differences of the samples over the largest demonstrated speed
+//! of any channel. The Cartesian + IK row of the arm is the same baseline under the same
+//! envelope (its IK's joint velocity):
 //!
-//! | envelope | arm latent: success (goal) | arm peak speed mean (max) | arm joint-space: success (goal) | punch latent: success (height, no contact) | punch joint-space: success |
-//! |---|---|---|---|---|---|
-//! | off (the earlier behaviour) | 72.9 % (72.9 %) | 2.27× (5.84×) | 19.7 % (98.4 %) | 40.0 % (50 %, 90 %) | 61.9 % |
-//! | **$k = 1$ (default)** | 16.1 % (16.1 %) | 0.90× (0.99×) | 17.9 % (44.8 %) | 35.0 % (45 %, 100 %) | 0 % |
-//! | $k = 1.25$ | 25.4 % (25.4 %) | 1.13× (1.24×) | 19.7 % (59.0 %) | 10.0 % (40 %, 90 %) | 0 % |
-//! | $k = 1.5$ | 23.7 % (23.7 %) | 1.32× (1.48×) | 19.7 % (67.2 %) | 5.0 % (50 %, 75 %) | 0 % |
+//! | envelope | arm latent: success | arm latent peak speed, mean (max) | arm joint space | arm Cartesian + IK | punch latent: success (contacts) | punch joint space |
+//! |---|---|---|---|---|---|---|
+//! | off | 76.3 % | 2.13× (5.12×) | 21.3 % | 98.3 % | 25 % (2) | 61.9 % |
+//! | **$k = 1$ (default)** | 16.1 % | 0.90× (0.99×) | 19.4 % | 25.8 % | 45 % (0) | 0 % |
+//! | $k = 1.25$ | 42.4 % | 1.13× (1.24×) | 21.3 % | 50.0 % | 20 % (2) | 0 % |
+//! | $k = 1.5$ | 54.2 % | 1.32× (1.49×) | 21.3 % | 73.3 % | 30 % (3) | 0 % |
 //!
 //! The envelope does what it is for (no coupled arm movement above 0.99× the demonstrated
-//! peak, against 5.8× without), and it costs time: the coupled arm movements that ran at up
-//! to 2.3× the demonstrated speed take correspondingly longer, and most of them are not yet
-//! at their goal at 1.5 T (the success definition is unchanged; the failures are "goal").
-//! Judged later (the `span` of [`crate::experiments::coupling::CouplingArmConfig`], the same
-//! 2 ms steps), the slowed latent movements get there: 50.0 % at 2.25 T and 85.5 % at 3 T,
-//! against 83.1 % at 3 T without the envelope (whose movements then peak at 13.5× the
-//! demonstrated speed after T).
+//! peak, against 5.1× without), and it costs time: the detours round the spheres move the
+//! joints the demonstrations barely move (the base and the last wrist joint, whose limits
+//! are 0.18 and 0.26 rad/s against 1.11 for the fastest), so slowed they are not at their
+//! goal by 1.5 T (the failures are "goal"). The Cartesian + IK baseline under the same
+//! envelope is as late (25.8 % against 98.3 % unlimited). Judged later (the `span` of
+//! [`crate::experiments::coupling::CouplingArmConfig`], the same 2 ms steps), the slowed
+//! latent movements get there: 64.5 % at 2.25 T and 91.9 % at 3 T (Cartesian + IK under the
+//! envelope 82.3 % and 98.4 %), against 86.4 % at 3 T without the envelope (whose movements
+//! then peak at 3.3× the demonstrated speed, mean).
 //! The joint-space punch DMP commands 1.8× the largest demonstrated speed already without an
 //! obstacle (the Table I forcing term in channels that barely move in the demonstrations),
-//! so with the envelope its punches are slowed to a third and not at their peak by $T$.
-//! Larger factors buy back little success and command speeds never demonstrated; the
-//! default is therefore $k = 1$, the only factor that keeps the project's rule (no default
-//! commands a speed the demonstrations never showed), and [`SpeedLimit::Off`] is there for
-//! a caller who accepts the faster movement. Where the coupling acts, the coupled path is the
-//! unslowed one only to the accuracy of the step (the coupling is held over each step, first
-//! order in the step of the DMP's own time, which the envelope shortens).
+//! so with the envelope its punches are slowed to a third and not at their peak by 1.5 T.
+//! Larger factors buy back arm success and lose punch success, and they command speeds never
+//! demonstrated; the default is therefore $k = 1$, the only factor that keeps the project's
+//! rule (no default commands a speed the demonstrations never showed), and
+//! [`SpeedLimit::Off`] is there for a caller who accepts the faster movement. Where the
+//! coupling acts, the coupled path is the unslowed one only to the accuracy of the step (the
+//! coupling is held over each step, first order in the step of the DMP's own time, which the
+//! envelope shortens).
 //!
 //! # Coupling
 //! With [`StepperOptions::coupling`] (or [`Stepper::set_obstacles`]) each step first
