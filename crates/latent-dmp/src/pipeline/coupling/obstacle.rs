@@ -81,7 +81,11 @@ impl Obstacle {
 /// textbook term.
 pub const DEFAULT_GAMMA: f64 = 7000.0;
 /// Default angular decay $\beta = 20/\pi$ of [`Avoidance::Steering`] (per radian;
-/// Ijspeert et al. 2013, movement_primitives).
+/// Ijspeert et al. 2013, movement_primitives). Kept after a sweep on both obstacle
+/// benchmarks under the defaults (the rule of [`DEFAULT_GAMMA`]): a larger β narrows the
+/// angles the term acts on, so the detours are smaller and the arm's latent success rises
+/// (β = 8, 10, 12, 15 with γ = 7000: 29.0, 37.1, 40.3, 46.8 % against 16.1 %), but every
+/// pair of β ∈ {8, 10, 12, 15} and γ ∈ {2000, …, 20000} tried touches 1–6 punch spheres.
 pub const DEFAULT_BETA: f64 = 20.0 / std::f64::consts::PI;
 /// Default gain $\eta$ of [`Avoidance::Potential`] (metres, normalised time).
 pub const DEFAULT_ETA: f64 = 1.0;
