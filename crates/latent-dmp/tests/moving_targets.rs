@@ -119,4 +119,32 @@ fn a_new_flange_target_at_30_percent_is_reached_at_rest() {
         .fold(0.0, f64::max);
     eprintln!("flange target {target:?}: reached {got:?} ({miss} m; {r:?})");
     assert!(miss <= 0.01, "flange {miss} m from the target");
+
+    // The same target inside a sphere of the stepper's coupling: every goal that reaches it
+    // settles in the obstacle, so it is refused, said, and the stepper left unchanged.
+    use latent_dmp::pipeline::coupling::{Coupling, Obstacle, Scene, TaskPoint};
+    let coupling = Coupling {
+        point: Some(TaskPoint::LwrFlange),
+        scene: Scene::with_obstacles(vec![Obstacle::sphere(target, 0.03)]),
+        ..Coupling::default()
+    };
+    let mut st = Stepper::new(
+        &model,
+        &Request::interpolate(0, 1, 0.0),
+        StepperOptions {
+            coupling: Some(coupling),
+            ..StepperOptions::default()
+        },
+    )
+    .unwrap();
+    run_until(&mut st, 0.3 * t);
+    let before = (st.time(), st.dmp().goal().to_vec());
+    let e = st
+        .set_task_goal(&TaskValue::from(target.to_vec()))
+        .unwrap_err();
+    assert!(
+        matches!(&e, PipelineError::TaskMissed { achieved, .. } if achieved.contains("inside an obstacle")),
+        "{e}"
+    );
+    assert_eq!((st.time(), st.dmp().goal().to_vec()), before);
 }

@@ -32,7 +32,10 @@
 //! coupling and limits, to $\max(T, t) + T/2$ at $T/400$ steps, and the task function is
 //! evaluated on those poses followed by the pose the goal settles to, $y(g(r))$ (so that
 //! "final" tasks such as the LWR flange are judged at rest and "peak" tasks such as the
-//! punch's wrist height on the rest of the movement). One-dimensional values: the scan and
+//! punch's wrist height on the rest of the movement). A candidate whose rest of the movement,
+//! or the pose it settles to, brings the task point into an obstacle of the stepper's
+//! coupling is not a solution (a goal the avoidance would have to fight for the rest of the
+//! movement; the punch scenes touched spheres after $T$ that way). One-dimensional values: the scan and
 //! bisection of [`solve_nearest`] over the demonstrated range widened by its width (49 +
 //! about 35 continuations); vectors: Broyden's method from $r_0 = v$ (at most 20). A value
 //! missed by more than [`TASK_TOLERANCE`] is refused and the stepper left unchanged.
@@ -661,27 +664,40 @@ pub(crate) fn retarget(st: &Stepper, value: &TaskValue) -> Result<Retarget, Pipe
     // measured task value of the rest of the movement with the goal of map input r
     // (measured task value, latent goal) of a continuation; None where it failed
     type Measured = Option<(Vec<f64>, Vec<f64>)>;
-    let mut measure = |r: &[f64]| -> Result<Measured, PipelineError> {
+    // `clear`: a continuation whose task point touches an obstacle has failed
+    let mut measure_with = |r: &[f64], clear: bool| -> Result<Measured, PipelineError> {
         evaluations += 1;
         let g = reg.predict(r, true)?.g;
         let mut sim = base.clone();
         sim.set_goal(&Goal::Latent(g.clone()))?;
         let mut poses = DMatrix::zeros(steps + 2, d);
         poses.row_mut(0).copy_from_slice(&sim.command().positions);
+        // whether the task point touches an obstacle at pose y (never without a coupling)
+        let touches = |sim: &Stepper, y: &[f64]| {
+            sim.coupler()
+                .is_some_and(|c| c.point(y).map_or(true, |x| c.scene().clearance(&x) <= 0.0))
+        };
         for i in 1..=steps {
             match sim.step(dt, None) {
                 Ok(c) => poses.row_mut(i).copy_from_slice(&c.positions),
                 Err(_) => return Ok(None),
+            }
+            if clear && touches(&sim, &sim.command().positions) {
+                return Ok(None);
             }
         }
         let rest = match model.map(&DMatrix::from_row_slice(1, g.len(), &g)) {
             Ok((y, _)) => y,
             Err(_) => return Ok(None),
         };
+        if clear && touches(&sim, rest.row(0).clone_owned().as_slice()) {
+            return Ok(None);
+        }
         poses.row_mut(steps + 1).copy_from(&rest.row(0));
         let got = f.evaluate(&model.body, &poses)?;
         Ok(Some((got.as_slice().to_vec(), g)))
     };
+    let mut measure = |r: &[f64]| measure_with(r, true);
     let (best_r, _) = if m == 1 {
         let (lo, hi) = reg.range();
         let w = hi - lo;
@@ -708,11 +724,30 @@ pub(crate) fn retarget(st: &Stepper, value: &TaskValue) -> Result<Retarget, Pipe
             }))
         };
         let u0 = DVector::from_iterator(m, target.iter().zip(&scale).map(|(a, s)| a / s));
-        let (u, miss) = super::task::broyden(u0, 20, 1e-8, &mut resid)?
-            .ok_or(PipelineError::NonFinite { row: 0, col: 0 })?;
+        // a failed first continuation: judged (and refused) below
+        let (u, miss) =
+            super::task::broyden(u0.clone(), 20, 1e-8, &mut resid)?.unwrap_or((u0, f64::INFINITY));
         (to_r(&u), miss)
     };
-    let (got, goal) = measure(&best_r)?.ok_or(PipelineError::NonFinite { row: 0, col: 0 })?;
+    let (got, goal) = match measure(&best_r)? {
+        Some(v) => v,
+        None => {
+            // no goal keeps the rest clear: say what the nearest one would reach
+            let achieved = match measure_with(&best_r, false)? {
+                Some((v, _)) => format!(
+                    "{} with its task point inside an obstacle",
+                    TaskValue::new(v)?
+                ),
+                None => "not measurable".to_string(),
+            };
+            return Err(PipelineError::TaskMissed {
+                requested: value.to_string(),
+                achieved,
+                miss: f64::INFINITY,
+                tolerance: TASK_TOLERANCE,
+            });
+        }
+    };
     let miss = got
         .iter()
         .zip(target)

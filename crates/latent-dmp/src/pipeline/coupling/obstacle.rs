@@ -70,15 +70,15 @@ impl Obstacle {
 /// | γ | 1000 | 2000 | 3000 | 4000 | 5000 | 6000 | **7000** | 8000 |
 /// |---|---|---|---|---|---|---|---|---|
 /// | arm | 41.9 % | 38.7 % | 25.8 % | 25.8 % | 21.0 % | 19.4 % | **16.1 %** | 16.1 % |
-/// | punch | 40 % | 25 % | 30 % | 35 % | 40 % | 35 % | **45 %** | 35 % |
-/// | mean | 41.0 % | 31.9 % | 27.9 % | 30.4 % | 30.5 % | 27.2 % | **30.6 %** | 25.6 % |
-/// | contacts | 10 + 5 | 2 + 7 | 0 + 3 | 0 + 3 | 0 + 3 | 0 + 3 | **0 + 0** | 0 + 0 |
+/// | punch | 50 % | 40 % | 45 % | 40 % | 40 % | 40 % | **45 %** | 40 % |
+/// | mean | 46.0 % | 39.4 % | 35.4 % | 32.9 % | 30.5 % | 29.7 % | **30.6 %** | 28.1 % |
+/// | contacts | 10 + 2 | 2 + 4 | 0 + 1 | 0 + 2 | 0 + 1 | 0 + 2 | **0 + 0** | 0 + 0 |
 ///
 /// The lower gains reach the arm's goals sooner (the detour is smaller) and touch more
-/// spheres; 7000 and 8000 differ by two punch scenes. Without the envelope
-/// ([`crate::pipeline::SpeedLimit::Off`]) 7000 gives 76.3 % on the arm and 25 % on the
-/// punches. movement_primitives' default of 1000 avoids few of these spheres with its
-/// textbook term.
+/// spheres (the punch contacts come after $T$); 7000 and 8000 differ by one punch scene.
+/// Without the envelope ([`crate::pipeline::SpeedLimit::Off`]) 7000 gives 76.3 % on the
+/// arm and 30 % on the punches. movement_primitives' default of 1000 avoids few of these
+/// spheres with its textbook term.
 pub const DEFAULT_GAMMA: f64 = 7000.0;
 /// Default angular decay $\beta = 20/\pi$ of [`Avoidance::Steering`] (per radian;
 /// Ijspeert et al. 2013, movement_primitives). Kept after a sweep on both obstacle
