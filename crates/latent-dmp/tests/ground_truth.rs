@@ -18,7 +18,7 @@ use latent_dmp::pipeline::baselines::{
     registered_blend,
 };
 use latent_dmp::pipeline::task::solve_nearest;
-use latent_dmp::pipeline::{LatentDmpModel, ModelMeta, Request, TaskMode};
+use latent_dmp::pipeline::{Demonstrations, LatentDmpModel, ModelMeta, Request, TaskMode};
 use nalgebra::{DMatrix, Vector3};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -319,27 +319,37 @@ fn path_and_speed_of_a_straight_uniform_path() {
     assert!((l2 - 11.0).abs() < 1e-12 && (s2 - 20.0).abs() < 1e-12);
 }
 
+/// The judge of `real` against the training movements of `train`, and their measured task
+/// values (peak wrist heights).
+fn judge_and_task_values<'a>(
+    train: &'a Demonstrations,
+    real: &DMatrix<f64>,
+) -> (Judge<'a>, Vec<f64>) {
+    let judge = Judge::new(
+        &train.body,
+        train.task_point().unwrap(),
+        train.seqs.y(),
+        real.clone(),
+    )
+    .unwrap();
+    let values = (0..train.seqs.n_seq())
+        .map(|s| {
+            train
+                .body
+                .peak_hand_height(&train.seqs.sequence(s), train.task_hand())
+                .unwrap()
+        })
+        .collect();
+    (judge, values)
+}
+
 #[test]
 fn baselines_reproduce_a_training_movement_asked_for_at_its_own_task_value() {
     let set = &sets()[0];
     let train = subset(&set.demos, &[0, 1, 2, 3]).unwrap();
     for k in [0, 1, 3] {
         let real = train.seqs.sequence(k);
-        let judge = Judge::new(
-            &train.body,
-            train.task_point().unwrap(),
-            train.seqs.y(),
-            real.clone(),
-        )
-        .unwrap();
-        let values: Vec<f64> = (0..4)
-            .map(|s| {
-                train
-                    .body
-                    .peak_hand_height(&train.seqs.sequence(s), train.task_hand())
-                    .unwrap()
-            })
-            .collect();
+        let (judge, values) = judge_and_task_values(&train, &real);
         assert!((judge.task_value - values[k]).abs() < 1e-15);
         let moves = baseline_movements(&train.seqs, &values, &judge, &Default::default()).unwrap();
         // the nearest in task value is the movement itself; so is the best training movement
@@ -461,21 +471,7 @@ fn real_reference_of_offset_movements_has_the_known_answer_and_obeys_the_decompo
         let keep: Vec<usize> = (0..n).filter(|&i| i != k).collect();
         let train = subset(&set.demos, &keep).unwrap();
         let real = set.demos.seqs.sequence(k);
-        let judge = Judge::new(
-            &train.body,
-            train.task_point().unwrap(),
-            train.seqs.y(),
-            real.clone(),
-        )
-        .unwrap();
-        let values: Vec<f64> = (0..train.seqs.n_seq())
-            .map(|s| {
-                train
-                    .body
-                    .peak_hand_height(&train.seqs.sequence(s), train.task_hand())
-                    .unwrap()
-            })
-            .collect();
+        let (judge, values) = judge_and_task_values(&train, &real);
         let b = baseline_movements(&train.seqs, &values, &judge, &Default::default()).unwrap();
         let seqs: Vec<DMatrix<f64>> = (0..train.seqs.n_seq())
             .map(|s| train.seqs.sequence(s))

@@ -48,8 +48,8 @@ use crate::pipeline::coupling::{
     Avoidance, BatchOptions, CoupledMovement, Coupling, DEFAULT_INFLUENCE, Obstacle, Reach, Scene,
     TaskPoint, generate_coupled,
 };
-use crate::pipeline::stepper::speed_scale;
-use crate::pipeline::{LatentDmpModel, ModelMeta, Request, SpeedLimit, demonstrated_speeds};
+use crate::pipeline::stepper::{inverse_speed_limits, speed_scale};
+use crate::pipeline::{LatentDmpModel, ModelMeta, Request, SpeedLimit};
 use nalgebra::{DMatrix, Isometry3, Matrix3, Translation3, Vector3};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -174,6 +174,16 @@ pub fn failure(row: &CouplingSceneRow, margins: &SuccessMargins) -> &'static str
     } else {
         ""
     }
+}
+
+/// The sample of $t = T$ when `samples` samples span $[0, \text{span}\,T]$: `None` unless
+/// span is finite and at least 1 and `samples − 1` a whole multiple of it.
+pub(super) fn sample_of_duration(samples: usize, span: f64) -> Option<usize> {
+    let at_t = ((samples.max(1) - 1) as f64 / span).round() as usize;
+    (span.is_finite()
+        && span >= 1.0
+        && (at_t as f64 * span - (samples.max(1) - 1) as f64).abs() <= 1e-9)
+        .then_some(at_t)
 }
 
 /// The largest joint speed of poses `q` sampled every `dt` seconds (first differences).
@@ -345,7 +355,7 @@ fn cartesian_run(
                     if speed > 0.0 {
                         let h = 1e-4 * xd / speed;
                         let (a, b) = (ik_at(x + h)?, ik_at(x - h)?);
-                        let qd: Vec<f64> = (0..7).map(|j| (a[j] - b[j]) * speed / 2e-4).collect();
+                        let qd: [f64; 7] = std::array::from_fn(|j| (a[j] - b[j]) * speed / 2e-4);
                         speed_scale(&qd, inv_speed)
                     } else {
                         1.0
@@ -474,18 +484,14 @@ pub fn arm_scenes(cfg: &CouplingArmConfig) -> Result<(f64, Vec<ArmSceneExport>),
 /// Data set, fit or generation failures.
 pub fn run_arm(cfg: &CouplingArmConfig) -> Result<CouplingArmResult, ExperimentError> {
     let t0 = Instant::now();
-    let at_t = ((cfg.samples.max(1) - 1) as f64 / cfg.span).round() as usize; // sample of t = T
-    if cfg.samples < 4
-        || !(cfg.span.is_finite() && cfg.span >= 1.0)
-        || (at_t as f64 * cfg.span - (cfg.samples - 1) as f64).abs() > 1e-9
-        || cfg.substeps == 0
-    {
+    let at_t = sample_of_duration(cfg.samples, cfg.span);
+    let Some(at_t) = at_t.filter(|_| cfg.samples >= 4 && cfg.substeps > 0) else {
         return Err(ExperimentError::Config(format!(
             "coupling benchmark: samples = {} must be ≥ 4 with samples − 1 a whole multiple of \
              span = {} ≥ 1 (e.g. 3k + 1 for 1.5), and substeps = {} ≥ 1",
             cfg.samples, cfg.span, cfg.substeps
         )));
-    }
+    };
     let data = ArmDataset::generate(&cfg.dataset).map_err(kin)?;
     let demos: Vec<usize> = (0..data.movements().len()).step_by(cfg.width + 1).collect();
     let seqs = data.joint_sequences(&demos).map_err(kin)?;
@@ -543,9 +549,7 @@ pub fn run_arm(cfg: &CouplingArmConfig) -> Result<CouplingArmResult, ExperimentE
         ));
         // The same baseline under the envelope of the other rows: the demonstrated joint
         // speeds of the same demonstrations.
-        if let (SpeedLimit::Demonstrated { factor }, Some((_, m))) =
-            (cfg.speed_limit, models.first())
-        {
+        if let (SpeedLimit::Demonstrated { .. }, Some((_, m))) = (cfg.speed_limit, models.first()) {
             runners.push((
                 CARTESIAN_IK_ENVELOPE.to_string(),
                 Runner::Cartesian {
@@ -553,10 +557,7 @@ pub fn run_arm(cfg: &CouplingArmConfig) -> Result<CouplingArmResult, ExperimentE
                     demos: &demos,
                     centre,
                     params,
-                    inv_speed: demonstrated_speeds(m)
-                        .into_iter()
-                        .map(|v| if v > 0.0 { 1.0 / (factor * v) } else { 0.0 })
-                        .collect(),
+                    inv_speed: inverse_speed_limits(m, cfg.speed_limit),
                 },
             ));
         }

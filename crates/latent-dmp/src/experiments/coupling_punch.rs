@@ -51,7 +51,7 @@
 //! Scenes run in parallel (`parallel` feature), collected in scene order; the result does
 //! not depend on the thread count.
 
-use super::coupling::peak_speed;
+use super::coupling::{peak_speed, sample_of_duration};
 pub use super::results::{CouplingPunchResult, CouplingPunchRow, CouplingPunchSummary, Resolve};
 use super::{ExperimentError, job_seed, map_collect};
 use crate::latent::LatentModel;
@@ -257,18 +257,14 @@ pub fn run_punch(
     cfg: &CouplingPunchConfig,
 ) -> Result<CouplingPunchResult, ExperimentError> {
     let t0 = Instant::now();
-    let at_t = ((cfg.samples.max(1) - 1) as f64 / cfg.span).round() as usize; // sample of T
-    if cfg.samples < 3
-        || cfg.substeps == 0
-        || !(cfg.span.is_finite() && cfg.span >= 1.0)
-        || (at_t as f64 * cfg.span - (cfg.samples - 1) as f64).abs() > 1e-9
-    {
+    let at_t = sample_of_duration(cfg.samples, cfg.span);
+    let Some(at_t) = at_t.filter(|_| cfg.samples >= 3 && cfg.substeps > 0) else {
         return Err(ExperimentError::Config(format!(
             "punch coupling: samples = {} must be ≥ 3 with samples − 1 a whole multiple of \
              span = {} ≥ 1 (e.g. 3k + 1 for 1.5), and substeps = {} ≥ 1",
             cfg.samples, cfg.span, cfg.substeps
         )));
-    }
+    };
     let joint = LatentDmpModel::fit(
         seqs,
         &FitSpec {

@@ -514,6 +514,25 @@ pub struct Stepper {
     task_resolves: usize,
 }
 
+/// $1/\bar v_j$ per channel of `model` under `limit` (0: a channel not limited; empty for
+/// [`SpeedLimit::Off`]), the input of [`speed_scale`].
+pub(crate) fn inverse_speed_limits(model: &LatentDmpModel, limit: SpeedLimit) -> Vec<f64> {
+    match limit {
+        SpeedLimit::Off => Vec::new(),
+        SpeedLimit::Demonstrated { factor } => demonstrated_speeds(model)
+            .into_iter()
+            .map(|v| {
+                let l = factor * v;
+                if l > 0.0 && l.is_finite() {
+                    1.0 / l
+                } else {
+                    0.0
+                }
+            })
+            .collect(),
+    }
+}
+
 /// The speed-envelope factor $\kappa$ for the decoded velocity `vel` (DMP time) and the
 /// inverse limits `inv` (see the [module docs](self)).
 pub(crate) fn speed_scale(vel: &[f64], inv: &[f64]) -> f64 {
@@ -589,20 +608,7 @@ impl Stepper {
             l.validate(d)?;
         }
         options.speed_limit.validate()?;
-        let inv_speed = match options.speed_limit {
-            SpeedLimit::Off => Vec::new(),
-            SpeedLimit::Demonstrated { factor } => demonstrated_speeds(&model)
-                .into_iter()
-                .map(|v| {
-                    let l = factor * v;
-                    if l > 0.0 && l.is_finite() {
-                        1.0 / l
-                    } else {
-                        0.0
-                    }
-                })
-                .collect(),
-        };
+        let inv_speed = inverse_speed_limits(&model, options.speed_limit);
         let (z0, g, duration) = model.resolve(req)?;
         let tau = req.tau.unwrap_or(1.0);
         let m = Modulation::default()
