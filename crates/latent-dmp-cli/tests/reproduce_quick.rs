@@ -235,7 +235,7 @@ fn check_coupling(js: &Value, typed: &ReproduceResults) {
     // Every coupled movement collides without coupling (the sphere is on its path).
     assert!(c.rows.iter().all(|r| r.uncoupled_clearance < 0.0));
     assert!(!c.figure.is_empty());
-    // The punch scenes: 4 spheres and 2 height changes per method.
+    // The punch scenes: 4 spheres and 2 height changes at each of 2 phases per method.
     assert!(
         js["coupling"].get("punch").is_some(),
         "results.json lacks coupling.punch"
@@ -243,14 +243,34 @@ fn check_coupling(js: &Value, typed: &ReproduceResults) {
     let p = c.punch.as_ref().expect("punch scenes");
     let names: Vec<&str> = p.summary.iter().map(|m| m.method.as_str()).collect();
     assert_eq!(names, ["ss-gplvm", "joint"]);
-    assert_eq!(p.rows.len(), 2 * 6);
+    assert_eq!(p.rows.len(), 2 * 8);
+    assert!(p.family_peak_phase > 0.0 && p.family_peak_phase < 1.0);
     assert!(p.family_variance > p.training_variance && p.training_variance > 0.0);
     for r in p.rows.iter().filter(|r| !r.unsolvable) {
         assert!(r.uncoupled_clearance < 0.0, "{r:?}");
-        assert_eq!(r.variance_ratio.is_some(), r.method == "ss-gplvm", "{r:?}");
+        // a height change refused under the sphere is a failed scene without a movement
+        if r.error.is_empty() {
+            assert_eq!(r.variance_ratio.is_some(), r.method == "ss-gplvm", "{r:?}");
+        }
     }
     for m in &p.summary {
-        assert!(m.scenes + m.unsolvable_scenes == 6, "{m:?}");
+        assert!(m.scenes + m.unsolvable_scenes == 8, "{m:?}");
+        // per phase of the change: what was asked, refused and met adds up
+        let phases: Vec<f64> = m.height_changes.iter().map(|h| h.phase).collect();
+        assert_eq!(phases, [0.3, 0.1], "{m:?}");
+        for h in &m.height_changes {
+            assert_eq!(h.scenes, 2, "{h:?}");
+            assert!(
+                h.already_above <= h.refused && h.refused + h.solvable <= h.scenes,
+                "{h:?}"
+            );
+            assert!(h.successes <= h.solvable, "{h:?}");
+        }
+        assert_eq!(
+            m.height_change_scenes,
+            m.height_changes.iter().map(|h| h.solvable).sum::<usize>(),
+            "{m:?}"
+        );
         for r in [m.success_rate, m.clear_rate, m.task_rate] {
             assert!((0.0..=1.0).contains(&r), "{m:?}");
         }

@@ -125,9 +125,11 @@ impl PyStepper {
     /// above the shoulder, m; for LWR models the flange position x, y, z, m) for the rest of
     /// the movement. The latent goal is solved once, now, by continuing copies of the
     /// stepper (with its obstacles and limits), not at every step; it takes a fraction of a
-    /// second. Returns ``{"goal", "predicted", "miss", "evaluations"}``. A value the rest
-    /// of the movement cannot reach within 1 cm, or out of range without ``extrapolate``,
-    /// raises ``ValueError`` and leaves the stepper unchanged.
+    /// second. Returns ``{"goal", "predicted", "miss", "evaluations", "alpha_g"}``:
+    /// ``alpha_g`` is the goal filter's gain from now on, the stepper's own or up to 4 times
+    /// faster where its own cannot move the goal in time (``None`` for an immediate goal
+    /// switch). A value the rest of the movement cannot reach within 1 cm, or out of range
+    /// without ``extrapolate``, raises ``ValueError`` and leaves the stepper unchanged.
     ///
     /// Example::
     ///
@@ -144,6 +146,11 @@ impl PyStepper {
         d.set_item("predicted", task_value_to_py(py, &r.predicted)?)?;
         d.set_item("miss", r.miss)?;
         d.set_item("evaluations", r.evaluations)?;
+        let alpha_g = match r.goal_switch {
+            latent_dmp::dmp::GoalSwitch::Filtered { alpha_g, .. } => Some(alpha_g),
+            latent_dmp::dmp::GoalSwitch::Immediate(_) => None,
+        };
+        d.set_item("alpha_g", alpha_g)?;
         Ok(d)
     }
 

@@ -155,6 +155,8 @@ def test_a_moved_flange_target_is_solved_once() -> None:
         s.step(0.001)
     r = s.set_task_goal(target)
     assert r["miss"] <= 0.01
+    # the default goal filter's gain, or a faster one of at most 4 times
+    assert r["alpha_g"] in (2.0, 4.0, 8.0)
     np.testing.assert_allclose(r["predicted"], target, atol=0.01)
     # the movement to that goal ends at the target (measured by the model's task function)
     _, info = arm.generate(z0=np.zeros(4), goal=r["goal"], duration=5.0, return_info=True)

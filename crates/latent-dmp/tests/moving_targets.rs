@@ -1,11 +1,15 @@
 //! Task targets moved while a stepper runs ([`Stepper::set_task_goal`]): the LWR 4+ flange
 //! position of the rest of the movement reaches the new value within 1 cm in a run at 1 ms
-//! steps; a punch height the rest of the movement cannot reach under the filtered goal, and
-//! values out of range, are errors that leave the stepper unchanged.
+//! steps; a punch height asked early is met with the goal filter made faster; a punch height
+//! the rest of the movement cannot reach, and values out of range, are errors that leave the
+//! stepper unchanged.
 
 use crate::common;
+use latent_dmp::dmp::{DEFAULT_ALPHA_G, GoalSwitch};
 use latent_dmp::latent::Method;
 use latent_dmp::latent::fit::FitSpec;
+use latent_dmp::pipeline::adapt::RETARGET_FILTER_SPEEDUP;
+use latent_dmp::pipeline::stepper::demonstrated_speeds;
 use latent_dmp::pipeline::{
     Demonstrations, LatentDmpModel, LoadOptions, PipelineError, Request, Stepper, StepperOptions,
     TaskFunction, TaskValue,
@@ -57,6 +61,66 @@ fn a_hand_height_the_rest_of_the_punch_cannot_reach_is_refused() {
         .set_task_goal(&TaskValue::from(vec![0.1, 0.2]))
         .unwrap_err();
     assert!(e.to_string().contains("task value components"), "{e}");
+
+    // The high punch asked at 5 % for the very low one's height: its own goal filter
+    // alone is too slow to lower the peak in time (a stepper whose own gain is a quarter of
+    // the default, trying gains up to the default, refuses), so the default stepper meets
+    // it with its filter made faster, within the demonstrated speeds.
+    let start = |alpha_g: f64| {
+        let options = StepperOptions {
+            goal_switch: GoalSwitch::filtered(alpha_g),
+            ..StepperOptions::default()
+        };
+        let mut st = Stepper::new(&model, &Request::interpolate(0, 2, 0.0), options).unwrap();
+        let t = st.duration();
+        let before = run_until(&mut st, 0.05 * t);
+        (st, before)
+    };
+    let (mut slow, _) = start(DEFAULT_ALPHA_G / 4.0);
+    let e = slow
+        .set_task_goal(&TaskValue::from(heights[2]))
+        .unwrap_err();
+    assert!(matches!(e, PipelineError::TaskMissed { .. }), "{e}");
+    assert_eq!(
+        slow.dmp().goal_switch(),
+        GoalSwitch::filtered(DEFAULT_ALPHA_G / 4.0)
+    );
+    let (mut st, before) = start(DEFAULT_ALPHA_G);
+    let r = st.set_task_goal(&TaskValue::from(heights[2])).unwrap();
+    let GoalSwitch::Filtered { alpha_g, .. } = r.goal_switch else {
+        panic!("{:?}", r.goal_switch)
+    };
+    assert!(
+        alpha_g > DEFAULT_ALPHA_G && alpha_g <= RETARGET_FILTER_SPEEDUP * DEFAULT_ALPHA_G,
+        "{alpha_g}"
+    );
+    assert_eq!(st.dmp().goal_switch(), r.goal_switch);
+    let t = st.duration();
+    let limits = demonstrated_speeds(&model);
+    let mut rows = Vec::new();
+    for i in 0..before.nrows() {
+        rows.extend(before.row(i).iter());
+    }
+    let d = model.data_dim();
+    while st.time() < 1.5 * t {
+        let c = st.step(1e-3, None).unwrap();
+        for (v, l) in c.velocities.iter().zip(&limits) {
+            // rounding on channels the demonstrations never move
+            assert!(
+                v.abs() <= l * (1.0 + 1e-6) + 1e-12,
+                "{v} over the demonstrated {l}"
+            );
+        }
+        rows.extend_from_slice(&c.positions);
+    }
+    let poses = DMatrix::from_row_slice(rows.len() / d, d, &rows);
+    let f = model.measured_task_function().unwrap();
+    let got = f.evaluate(&model.body, &poses).unwrap().as_slice()[0];
+    assert!(
+        (got - heights[2]).abs() <= 0.01,
+        "peak {got} against the asked {}",
+        heights[2]
+    );
 }
 
 #[test]

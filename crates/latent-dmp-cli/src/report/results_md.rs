@@ -610,6 +610,41 @@ pub fn coupling_punch(r: &ReproduceResults) -> String {
             m.unsolvable_scenes.to_string(),
         ]));
     }
+    s.push_str(&height_changes_md(c));
+    s
+}
+
+/// One line per method: the height changes asked at each phase, refused (the wrist already
+/// above the new height) and met.
+pub(crate) fn height_changes_md(
+    c: &latent_dmp::experiments::coupling_punch::CouplingPunchResult,
+) -> String {
+    let mut s = String::new();
+    if c.summary.iter().all(|m| m.height_changes.is_empty()) {
+        return s;
+    }
+    s.push_str(&format!(
+        "\nThe family's wrist peaks at {:.0} % of the movement on average. Height changes, per phase of the change:\n\n",
+        100.0 * c.family_peak_phase
+    ));
+    for m in &c.summary {
+        let parts: Vec<String> = m
+            .height_changes
+            .iter()
+            .map(|h| {
+                format!(
+                    "at {:.0} %: {} asked, {} refused ({} with the wrist already above the new height), {} of {} solvable met",
+                    100.0 * h.phase,
+                    h.scenes,
+                    h.refused,
+                    h.already_above,
+                    h.successes,
+                    h.solvable
+                )
+            })
+            .collect();
+        s.push_str(&format!("- {}: {}.\n", m.method, parts.join("; ")));
+    }
     s
 }
 

@@ -758,7 +758,7 @@ fn coupling_punch(doc: &mut Document, r: &ReproduceResults) {
     };
     doc.para(rich(
         "Beyond the paper: one sphere (radius 3–6 cm) per scene on the method's own uncoupled wrist path of a jab asked for a peak wrist height in the demonstrated range, at a random phase in 0.2–0.6; \
-         the height-change scenes also ask for another demonstrated height at 30 % of the movement. \
+         the height-change scenes also ask for another demonstrated height while running (at 30 % and at 10 % of the movement; the wrist peaks at about 40 %). \
          Success: no wrist contact, the peak wrist height within 1 cm of the (final) request, and the largest GP predictive variance along the path at most the bound times the largest along the family's uncoupled movements (the joint-space DMP has no variance and is judged on the first two). \
          Methods: the SS-GPLVM latent DMP coupled through the decoder and the wrist's kinematic Jacobian, and the joint-space DMP coupled through the kinematic Jacobian alone; both re-solve their goal for the height under the coupling as configured. \
          Scenes whose sphere holds the start or the end, or whose height change is refused without an obstacle, are unsolvable and left out of the rates.",
@@ -825,6 +825,10 @@ fn coupling_punch(doc: &mut Document, r: &ReproduceResults) {
         );
     }
     doc.table(None, table);
+    let changes = super::results_md::height_changes_md(c);
+    for line in changes.lines().filter(|l| !l.trim().is_empty()) {
+        doc.para(lit(line.trim_start_matches("- ").to_string()));
+    }
 }
 
 fn latent_figures(doc: &mut Document, r: &ReproduceResults, figures: &[FigureFiles]) {

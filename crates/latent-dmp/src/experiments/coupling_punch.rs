@@ -14,13 +14,19 @@
 //! $\lambda \sim U[0, 1]$, and one sphere of radius $r \sim U[r_{\min}, r_{\max}]$ centred
 //! on the method's own *uncoupled* generated wrist path at a random phase
 //! $\varphi \sim U[\varphi_{\min}, \varphi_{\max}]$ (so that the uncoupled movement
-//! collides). The height-change scenes add a new height request at 30 % of the movement
-//! ([`Stepper::set_task_goal`]): every ordered pair of the demonstrated heights (the
-//! upward changes first), the sphere
-//! on the uncoupled path *with* the change. A scene whose sphere contains the start or the
-//! end of the uncoupled movement, or whose height change is refused on the uncoupled
-//! movement (the rest of the movement cannot reach it), is `unsolvable` and left out of the
-//! rates. The movements are stepped at $T/1000$ over $[0, 1.5\,T]$ (`span`, as the arm's)
+//! collides). The height-change scenes add a new height request while running
+//! ([`Stepper::set_task_goal`]) at each phase of `change_phases`: every ordered pair of the
+//! demonstrated heights (the upward changes first), the sphere on the uncoupled path *with*
+//! the change. By default the changes come at 30 % of the movement and at 10 %. A jab's
+//! wrist peaks at 35–45 % of it (the movement ends back on guard; `family_peak_phase`, the
+//! family's mean, is 42 %),
+//! so at 30 % the high jab's wrist is already above both lower heights and the upward
+//! changes have 5 % of the movement left to rise; at 10 % a change can still be met. A
+//! scene whose sphere contains the start or the end of the uncoupled movement, or whose
+//! height change is refused on the uncoupled movement, is `unsolvable` and left out of the
+//! rates; the row's `error` says whether the wrist had already risen above the new height
+//! or the rest of the movement cannot reach it, and the summary counts both per phase
+//! (`height_changes`). The movements are stepped at $T/1000$ over $[0, 1.5\,T]$ (`span`, as the arm's)
 //! and sampled 151 times; the phases are of $T$.
 //!
 //! # Success
@@ -52,7 +58,9 @@
 //! not depend on the thread count.
 
 use super::coupling::{peak_speed, sample_of_duration};
-pub use super::results::{CouplingPunchResult, CouplingPunchRow, CouplingPunchSummary, Resolve};
+pub use super::results::{
+    CouplingPunchResult, CouplingPunchRow, CouplingPunchSummary, HeightChangeRate, Resolve,
+};
 use super::{ExperimentError, job_seed, map_collect};
 use crate::latent::LatentModel;
 use crate::latent::Method;
@@ -73,14 +81,15 @@ use std::time::Instant;
 pub struct CouplingPunchConfig {
     /// Number of single-sphere scenes.
     pub scenes: usize,
-    /// Height-change scenes (at most the 6 ordered pairs of demonstrated heights).
+    /// Height-change scenes per phase of the change (at most the 6 ordered pairs of
+    /// demonstrated heights).
     pub height_changes: usize,
     /// Sphere radii, m.
     pub radius: (f64, f64),
     /// Phases of the obstacle on the uncoupled path.
     pub phase: (f64, f64),
-    /// Phase of the height change.
-    pub change_phase: f64,
+    /// Phases of the height change, of $T$ (each pair is asked at every phase).
+    pub change_phases: Vec<f64>,
     /// Avoidance term.
     pub avoidance: Avoidance,
     /// Influence distance, m.
@@ -110,7 +119,7 @@ impl Default for CouplingPunchConfig {
             height_changes: 6,
             radius: (0.03, 0.06),
             phase: (0.2, 0.6),
-            change_phase: 0.3,
+            change_phases: vec![0.3, 0.1],
             avoidance: Avoidance::default(),
             influence: DEFAULT_INFLUENCE,
             resolve: Resolve {
@@ -129,7 +138,7 @@ impl Default for CouplingPunchConfig {
 
 impl CouplingPunchConfig {
     /// The reduced configuration of `reproduce --quick`: 4 sphere scenes and 2 height
-    /// changes (the first two, upward).
+    /// changes (the first two, upward) at each phase.
     pub fn quick() -> Self {
         Self {
             scenes: 4,
@@ -164,18 +173,18 @@ struct Run {
     retargets: usize,
 }
 
-/// A scene: initial height, final height, phase, radius, height change.
+/// A scene: initial height, final height, phase, radius, phase of the height change.
 #[derive(Debug, Clone, Copy)]
 struct Spec {
     h0: f64,
     h1: f64,
     phase: f64,
     radius: f64,
-    change: bool,
+    change: Option<f64>,
 }
 
 /// Step the request for height `spec.h0` under `scene`, the height change to `spec.h1` at
-/// `change_phase` if `spec.change`, and the re-solve after the obstacles if `resolve`.
+/// the phase `spec.change` if any, and the re-solve after the obstacles if `resolve`.
 fn run(
     model: &LatentDmpModel,
     cfg: &CouplingPunchConfig,
@@ -200,7 +209,9 @@ fn run(
     let n = cfg.samples;
     let t = st.duration() * cfg.span;
     let dt = t / ((n - 1) * cfg.substeps) as f64;
-    let change_at = (cfg.change_phase * (n - 1) as f64 / cfg.span).round() as usize;
+    let change_at = spec
+        .change
+        .map(|p| (p * (n - 1) as f64 / cfg.span).round() as usize);
     let (q, d) = (model.latent_dim(), model.data_dim());
     let mut joints = DMatrix::zeros(n, d);
     let mut latent = DMatrix::zeros(n, q);
@@ -214,7 +225,7 @@ fn run(
                 st.step(dt, None).map_err(step_err)?;
             }
         }
-        if spec.change && i == change_at {
+        if change_at == Some(i) {
             st.set_task_goal(&TaskValue::from(spec.h1))?;
             retargets += 1;
         }
@@ -242,6 +253,18 @@ fn task_of(model: &LatentDmpModel, q: &DMatrix<f64>) -> Result<f64, ExperimentEr
         .measured_task_function()
         .ok_or_else(|| ExperimentError::Config("the punch model measures no task".into()))?;
     Ok(f.evaluate(&model.body, q)?.as_slice()[0])
+}
+
+/// The index of the highest wrist sample of poses `q` (the task of each pose alone).
+fn peak_sample(model: &LatentDmpModel, q: &DMatrix<f64>) -> Result<usize, ExperimentError> {
+    let mut best = (0, f64::NEG_INFINITY);
+    for i in 0..q.nrows() {
+        let h = task_of(model, &q.rows(i, 1).into_owned())?;
+        if h > best.1 {
+            best = (i, h);
+        }
+    }
+    Ok(best.0)
 }
 
 /// Run the punch scenes (see the [module docs](self)) on the SS-GPLVM punch model `latent`
@@ -297,6 +320,7 @@ pub fn run_punch(
     };
     let mut family_variance: f64 = 0.0;
     let mut family_peak = [0.0f64; 2];
+    let mut peak_phase_sum = 0.0;
     for k in 0..=10 {
         let h = lo + (hi - lo) * k as f64 / 10.0;
         let spec = Spec {
@@ -304,13 +328,16 @@ pub fn run_punch(
             h1: h,
             phase: 0.0,
             radius: 0.0,
-            change: false,
+            change: None,
         };
-        for (p, m) in family_peak.iter_mut().zip([latent, &joint]) {
+        for (mi, (p, m)) in family_peak.iter_mut().zip([latent, &joint]).enumerate() {
             let r = run(m, cfg, &spec, &empty, Resolve::default())?;
             *p = p.max(peak_speed(&r.joints, r.frame_time));
             if let Some(v) = super::max_variance(m, &r.latent)? {
                 family_variance = family_variance.max(v);
+            }
+            if mi == 0 {
+                peak_phase_sum += peak_sample(m, &r.joints)? as f64 / at_t as f64;
             }
         }
     }
@@ -329,7 +356,7 @@ pub fn run_punch(
                 h1: h,
                 phase: rng.random_range(cfg.phase.0..=cfg.phase.1),
                 radius: rng.random_range(cfg.radius.0..=cfg.radius.1),
-                change: false,
+                change: None,
             }
         })
         .collect();
@@ -343,14 +370,22 @@ pub fn run_punch(
         }
     }
     pairs.sort_by_key(|p| p.1 < p.0);
-    for &(h0, h1) in pairs.iter().take(cfg.height_changes) {
-        specs.push(Spec {
-            h0,
-            h1,
-            phase: rng.random_range(cfg.phase.0..=cfg.phase.1),
-            radius: rng.random_range(cfg.radius.0..=cfg.radius.1),
-            change: true,
-        });
+    for &change in &cfg.change_phases {
+        if !(change > 0.0 && change < cfg.span) {
+            return Err(ExperimentError::Config(format!(
+                "punch coupling: a height change at phase {change} must lie in (0, span = {})",
+                cfg.span
+            )));
+        }
+        for &(h0, h1) in pairs.iter().take(cfg.height_changes) {
+            specs.push(Spec {
+                h0,
+                h1,
+                phase: rng.random_range(cfg.phase.0..=cfg.phase.1),
+                radius: rng.random_range(cfg.radius.0..=cfg.radius.1),
+                change: Some(change),
+            });
+        }
     }
     let latent_name = latent
         .provenance
@@ -366,12 +401,13 @@ pub fn run_punch(
             let mut row = CouplingPunchRow {
                 method: name.to_string(),
                 scene: s,
-                kind: if spec.change {
+                kind: if spec.change.is_some() {
                     "height-change"
                 } else {
                     "obstacle"
                 }
                 .into(),
+                change_phase: spec.change,
                 initial_request: spec.h0,
                 requested: spec.h1,
                 phase: spec.phase,
@@ -391,7 +427,7 @@ pub fn run_punch(
                 Err(PipelineError::TaskMissed { .. }) => {
                     // the height change cannot be met even without an obstacle
                     row.unsolvable = true;
-                    row.error = "the height change is refused on the uncoupled movement".into();
+                    row.error = refusal(model, cfg, &spec, &empty)?;
                     return Ok(row);
                 }
                 Err(e) => return Err(e.into()),
@@ -441,9 +477,43 @@ pub fn run_punch(
         family_variance,
         training_variance,
         family_peak_speed: family_peak.to_vec(),
+        family_peak_phase: peak_phase_sum / 11.0,
         summary,
         rows,
         seconds: t0.elapsed().as_secs_f64(),
+    })
+}
+
+/// Why a height change is refused on the uncoupled movement: the wrist has already risen
+/// above the new height before the change (no rest of the movement can lower the peak), or
+/// the rest of the movement cannot reach it.
+fn refusal(
+    model: &LatentDmpModel,
+    cfg: &CouplingPunchConfig,
+    spec: &Spec,
+    empty: &Scene,
+) -> Result<String, ExperimentError> {
+    let before = Spec {
+        change: None,
+        h1: spec.h0,
+        ..*spec
+    };
+    let r = run(model, cfg, &before, empty, Resolve::default())?;
+    let n = r.joints.nrows();
+    let k = spec
+        .change
+        .map_or(0, |p| (p * (n - 1) as f64 / cfg.span).round() as usize)
+        .min(n - 1);
+    let so_far = task_of(model, &r.joints.rows(0, k + 1).into_owned())?;
+    Ok(if so_far > spec.h1 + TASK_TOLERANCE {
+        format!(
+            "refused on the uncoupled movement: the wrist has already risen to {:.1} cm by the change, above the new height {:.1} cm",
+            100.0 * so_far,
+            100.0 * spec.h1
+        )
+    } else {
+        "refused on the uncoupled movement: the rest of the movement cannot reach the new height"
+            .to_string()
     })
 }
 
@@ -501,6 +571,28 @@ fn summarise(
         mean_peak_speed_ratio: made.iter().map(|r| r.peak_speed_ratio).sum::<f64>() / ng,
         max_peak_speed_ratio: made.iter().map(|r| r.peak_speed_ratio).fold(0.0, f64::max),
         unsolvable_scenes: method_rows.iter().filter(|r| r.unsolvable).count(),
+        height_changes: cfg
+            .change_phases
+            .iter()
+            .map(|&p| {
+                let at: Vec<&CouplingPunchRow> = method_rows
+                    .iter()
+                    .filter(|r| r.change_phase == Some(p))
+                    .collect();
+                let refused = |r: &&&CouplingPunchRow| r.error.starts_with("refused");
+                HeightChangeRate {
+                    phase: p,
+                    scenes: at.len(),
+                    refused: at.iter().filter(refused).count(),
+                    already_above: at
+                        .iter()
+                        .filter(|r| refused(r) && r.error.contains("already"))
+                        .count(),
+                    solvable: at.iter().filter(|r| !r.unsolvable).count(),
+                    successes: at.iter().filter(|r| !r.unsolvable && r.success).count(),
+                }
+            })
+            .collect(),
     }
 }
 
@@ -513,6 +605,7 @@ mod tests {
             method: "m".into(),
             scene: 0,
             kind: "obstacle".into(),
+            change_phase: None,
             initial_request: 0.05,
             requested: 0.05,
             phase: 0.3,

@@ -912,8 +912,12 @@ pub struct CouplingPunchRow {
     pub method: String,
     /// Scene index.
     pub scene: usize,
-    /// `obstacle` (one sphere) or `height-change` (one sphere and a new height at 30 %).
+    /// `obstacle` (one sphere) or `height-change` (one sphere and a new height at
+    /// `change_phase`).
     pub kind: String,
+    /// Phase of the height change, of $T$ (`None`: no change).
+    #[serde(default)]
+    pub change_phase: Option<f64>,
     /// Peak wrist height requested at the start (m above the shoulder).
     pub initial_request: f64,
     /// Peak wrist height requested at the end (m; the same as `initial_request` without a
@@ -995,6 +999,28 @@ pub struct CouplingPunchSummary {
     pub max_peak_speed_ratio: f64,
     /// Scenes left out as unsolvable.
     pub unsolvable_scenes: usize,
+    /// The height-change scenes per phase of the change.
+    #[serde(default)]
+    pub height_changes: Vec<HeightChangeRate>,
+}
+
+/// The height changes of one method at one phase ([`super::coupling_punch`]).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct HeightChangeRate {
+    /// Phase of the change, of $T$.
+    pub phase: f64,
+    /// Height changes asked (ordered pairs of demonstrated heights).
+    pub scenes: usize,
+    /// Refused on the uncoupled movement ([`crate::pipeline::Stepper::set_task_goal`]):
+    /// no goal brings the rest of the movement within the tolerance.
+    pub refused: usize,
+    /// Of those refused, the ones whose wrist had already risen above the new height (by
+    /// more than the tolerance) before the change: no rest of the movement can meet it.
+    pub already_above: usize,
+    /// Solvable scenes (not refused, sphere clear of the start and the end).
+    pub solvable: usize,
+    /// Of those, the ones with success.
+    pub successes: usize,
 }
 
 /// The punch obstacle scenes ([`super::coupling_punch`]).
@@ -1017,6 +1043,10 @@ pub struct CouplingPunchResult {
     /// Per method (in the order of `summary`), the largest peak joint speed of the
     /// family's uncoupled movements (rad/s).
     pub family_peak_speed: Vec<f64>,
+    /// Mean phase, of $T$, at which the latent model's uncoupled movements of the family
+    /// reach their peak wrist height (a height change after it cannot change the peak).
+    #[serde(default)]
+    pub family_peak_phase: f64,
     /// Per method.
     pub summary: Vec<CouplingPunchSummary>,
     /// Per scene and method.

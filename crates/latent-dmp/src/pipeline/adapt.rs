@@ -37,8 +37,30 @@
 //! coupling is not a solution (a goal the avoidance would have to fight for the rest of the
 //! movement; the punch scenes touched spheres after $T$ that way). One-dimensional values: the scan and
 //! bisection of [`solve_nearest`] over the demonstrated range widened by its width (49 +
-//! about 35 continuations); vectors: Broyden's method from $r_0 = v$ (at most 20). A value
-//! missed by more than [`TASK_TOLERANCE`] is refused and the stepper left unchanged.
+//! about 35 continuations); vectors: Broyden's method from $r_0 = v$ (at most 20).
+//!
+//! The continuations approach the new goal through the stepper's goal filter
+//! ([`GoalSwitch::Filtered`], gain $\alpha_g$). A task that is met during the movement, such
+//! as the punch's peak, needs the goal to have moved *before* that moment, and the default
+//! gain covers only $1 - e^{-\alpha_g \Delta}$ of the switch in $\Delta$ durations (39–48 %
+//! between 10 % of a jab and its peak at 35–45 %). Where the
+//! stepper's own gain cannot meet the value, the search is repeated with the gain doubled,
+//! up to [`RETARGET_FILTER_SPEEDUP`] times (so $2\alpha_g$, then $4\alpha_g$), and the first
+//! gain that meets it is the stepper's from then on ([`Retarget::goal_switch`]); the next
+//! [`Stepper::set_task_goal`] starts again from the stepper's own. The goal stays filtered,
+//! so position, velocity and acceleration stay continuous, and the speed envelope still
+//! bounds every joint's speed by the demonstrated one. Measured on the punch benchmark's
+//! height changes at 10 % of the movement ([`crate::experiments::coupling_punch`]): 2 of the 6
+//! ordered pairs of demonstrated heights are met with $\alpha_g = 2$, 4 with the faster
+//! filters ($4\alpha_g$ and $2\alpha_g$ for one each). The peak joint acceleration of those
+//! two was at most 1.04 times the largest of the family's uncoupled movements; one met with
+//! $\alpha_g = 2$ itself reached 2.7 times (the envelope bounds speeds, not accelerations).
+//! At 30 % none is met with any gain: in the three downward changes the wrist has already
+//! risen above the new height, and the upward ones have too little of the rise left. The
+//! re-solves under obstacles below keep the stepper's own gain:
+//! with the faster ones one punch scene re-rose into its sphere after the re-solve. A value
+//! missed by more than [`TASK_TOLERANCE`] with every gain is refused (the nearest value of
+//! the fastest one is reported) and the stepper left unchanged.
 //!
 //! # Re-solving the task goal under obstacles
 //! The coupling moves the movement off the path its latent goal was solved for, so the
@@ -78,7 +100,7 @@ use super::{
     Goal, LatentDmpModel, PipelineError, Request, SpeedLimit, Stepper, TASK_TOLERANCE, Target,
     TaskValue,
 };
-use crate::dmp::Formulation;
+use crate::dmp::{Formulation, GoalSwitch};
 use nalgebra::{DMatrix, DVector};
 use serde::Serialize;
 
@@ -623,14 +645,74 @@ pub struct Retarget {
     pub miss: f64,
     /// Continuations of the movement simulated.
     pub evaluations: usize,
+    /// How the stepper approaches the new goal: its own goal switch, or its goal filter
+    /// made faster (at most [`RETARGET_FILTER_SPEEDUP`] times) where its own gain cannot
+    /// bring the rest of the movement to the value in time.
+    pub goal_switch: GoalSwitch,
 }
 
 /// Steps per movement duration of a continuation.
 const RETARGET_STEPS: f64 = 400.0;
 
+/// The largest factor by which a task-goal re-solve speeds up the stepper's goal filter
+/// (gains $\alpha_g$, $2\alpha_g$, $4\alpha_g$ are tried in turn; see the [module docs](self)).
+pub const RETARGET_FILTER_SPEEDUP: f64 = 4.0;
+
 /// The latent goal for the task value `value` of the rest of `st`'s movement (see the
-/// [module docs](self)); `st` is not changed.
-pub(crate) fn retarget(st: &Stepper, value: &TaskValue) -> Result<Retarget, PipelineError> {
+/// [module docs](self)), with the stepper's own goal filter and then, if `faster`, faster
+/// ones; `st` is not changed.
+pub(crate) fn retarget(
+    st: &Stepper,
+    value: &TaskValue,
+    faster: bool,
+) -> Result<Retarget, PipelineError> {
+    let own = st.options_goal_switch();
+    let switches: Vec<GoalSwitch> = match own {
+        GoalSwitch::Filtered { alpha_g, scaling } if faster => {
+            let mut k = 1.0;
+            let mut v = Vec::new();
+            while k <= RETARGET_FILTER_SPEEDUP {
+                v.push(GoalSwitch::Filtered {
+                    alpha_g: k * alpha_g,
+                    scaling,
+                });
+                k *= 2.0;
+            }
+            v
+        }
+        immediate => vec![immediate],
+    };
+    let mut evaluations = 0;
+    let mut missed = None;
+    for switch in switches {
+        let base = st.continuation_with(switch)?;
+        match retarget_with(&base, value, &mut evaluations) {
+            Ok(goal_predicted_miss) => {
+                let (goal, predicted, miss) = goal_predicted_miss;
+                return Ok(Retarget {
+                    goal,
+                    predicted,
+                    miss,
+                    evaluations,
+                    goal_switch: switch,
+                });
+            }
+            // the nearest value of the fastest filter is the one reported
+            Err(e @ PipelineError::TaskMissed { .. }) => missed = Some(e),
+            Err(e) => return Err(e),
+        }
+    }
+    Err(missed.unwrap_or(PipelineError::NoTaskRegression))
+}
+
+/// The latent goal, its task value and miss for the task value `value` of the rest of the
+/// continuation `base`'s movement, counting its continuations in `evaluations`.
+fn retarget_with(
+    base: &Stepper,
+    value: &TaskValue,
+    evaluations: &mut usize,
+) -> Result<(Vec<f64>, TaskValue, f64), PipelineError> {
+    let st = base;
     let model = st.model().clone();
     let reg = model.task.as_ref().ok_or(PipelineError::NoTaskRegression)?;
     let f = model.measured_task_function().ok_or_else(|| {
@@ -659,14 +741,12 @@ pub(crate) fn retarget(st: &Stepper, value: &TaskValue) -> Result<Retarget, Pipe
     let t_end = st.duration().max(now) + 0.5 * st.duration();
     let dt = st.duration() / RETARGET_STEPS;
     let steps = ((t_end - now) / dt).ceil().max(1.0) as usize;
-    let base = st.continuation();
-    let mut evaluations = 0usize;
     // measured task value of the rest of the movement with the goal of map input r
     // (measured task value, latent goal) of a continuation; None where it failed
     type Measured = Option<(Vec<f64>, Vec<f64>)>;
     // `clear`: a continuation whose task point touches an obstacle has failed
     let mut measure_with = |r: &[f64], clear: bool| -> Result<Measured, PipelineError> {
-        evaluations += 1;
+        *evaluations += 1;
         let g = reg.predict(r, true)?.g;
         let mut sim = base.clone();
         sim.set_goal(&Goal::Latent(g.clone()))?;
@@ -762,10 +842,5 @@ pub(crate) fn retarget(st: &Stepper, value: &TaskValue) -> Result<Retarget, Pipe
             tolerance: TASK_TOLERANCE,
         });
     }
-    Ok(Retarget {
-        goal,
-        predicted,
-        miss,
-        evaluations,
-    })
+    Ok((goal, predicted, miss))
 }

@@ -861,7 +861,7 @@ impl Stepper {
             let Some(value) = self.task_target.clone() else {
                 return;
             };
-            if self.set_task_goal(&value).is_ok() {
+            if self.retarget_to(&value, false).is_ok() {
                 self.task_resolves += 1;
             }
         }
@@ -961,8 +961,24 @@ impl Stepper {
         &mut self,
         value: &TaskValue,
     ) -> Result<super::adapt::Retarget, PipelineError> {
-        let r = super::adapt::retarget(self, value)?;
-        self.dmp.set_goal(&r.goal)?;
+        self.retarget_to(value, true)
+    }
+
+    /// [`set_task_goal`](Self::set_task_goal), with a faster goal filter allowed
+    /// (`faster`, for a moving target) or only the stepper's own (the re-solves under
+    /// obstacles).
+    fn retarget_to(
+        &mut self,
+        value: &TaskValue,
+        faster: bool,
+    ) -> Result<super::adapt::Retarget, PipelineError> {
+        let r = super::adapt::retarget(self, value, faster)?;
+        let before = self.dmp.goal_switch();
+        self.dmp.set_goal_switch(r.goal_switch)?;
+        if let Err(e) = self.dmp.set_goal(&r.goal) {
+            self.dmp.set_goal_switch(before)?;
+            return Err(e.into());
+        }
         self.task_target = Some(value.clone());
         Ok(r)
     }
@@ -1104,6 +1120,18 @@ impl Stepper {
     /// The same stepper as a continuation for [`super::adapt`]'s re-solve: without the
     /// speed envelope (the DMP's own timing; its time as the clock) and without re-solve
     /// events; the state, goal and coupling kept.
+    /// The goal switch the stepper was made with ([`StepperOptions::goal_switch`]).
+    pub(crate) fn options_goal_switch(&self) -> GoalSwitch {
+        self.options.goal_switch
+    }
+
+    /// [`continuation`](Self::continuation) approaching goals by `switch`.
+    pub(crate) fn continuation_with(&self, switch: GoalSwitch) -> Result<Self, PipelineError> {
+        let mut st = self.continuation();
+        st.dmp.set_goal_switch(switch)?;
+        Ok(st)
+    }
+
     pub(crate) fn continuation(&self) -> Self {
         let mut st = self.clone();
         st.options.task_resolve = TaskResolve::default();
