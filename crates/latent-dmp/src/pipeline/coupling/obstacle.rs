@@ -90,6 +90,16 @@ pub const DEFAULT_BETA: f64 = 20.0 / std::f64::consts::PI;
 /// Default gain $\eta$ of [`Avoidance::Potential`] (metres, normalised time).
 pub const DEFAULT_ETA: f64 = 1.0;
 /// Default influence distance $\rho$ (m from the obstacle's surface).
+///
+/// Kept after a sweep with [`STEERING_HORIZON`] on both obstacle benchmarks under the
+/// defaults (γ = 7000, the speed envelope; latent success, arm / punch, and the spheres
+/// touched on either): $\rho \in \{0.1, 0.15, 0.2, 0.3, 0.5\}$ m against horizons
+/// $\{0.1, 0.15, 0.25, 0.4\}$. The default (0.3, 0.25) gives 16.1 % / 50.0 %, no contact.
+/// The best contact-free pair, (0.15, 0.15), gives 19.4 % / 54.2 % (two arm scenes and one
+/// punch scene more), but its neighbours (0.15, 0.1) and (0.2, 0.15) touch 1–2 punch
+/// spheres, and every $\rho = 0.1$ touches 3–4: too fragile a gain to change the default
+/// for. A shorter horizon alone helps the arm (24.2 % at 0.1 for every $\rho$) and touches a
+/// punch sphere at $\rho$ 0.15–0.3.
 pub const DEFAULT_INFLUENCE: f64 = 0.3;
 /// Smallest surface distance the potential is evaluated at (m), so that it stays finite
 /// in contact.
