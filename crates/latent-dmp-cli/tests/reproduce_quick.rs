@@ -226,6 +226,15 @@ fn check_coupling(js: &Value, typed: &ReproduceResults) {
     assert_eq!(c.rows.len(), 4 * 12);
     // Under the envelope (the latent, joint-space and enveloped Cartesian rows) no
     // movement is faster than the demonstrations; the unlimited baseline may be.
+    // The accelerations are measured (the envelope does not bound them).
+    for m in &c.summary {
+        assert!(
+            m.mean_acceleration_ratio > 0.0
+                && m.mean_acceleration_ratio <= m.max_acceleration_ratio
+                && m.uncoupled_max_acceleration_ratio > 0.0,
+            "{m:?}"
+        );
+    }
     for m in c.summary.iter().filter(|m| m.method != "cartesian-ik") {
         assert!(
             m.max_peak_joint_velocity <= c.demonstrated_peak_joint_velocity * 1.01,

@@ -502,6 +502,7 @@ pub fn coupling(r: &ReproduceResults) -> String {
         "min clearance mean (worst), cm",
         "path-length ratio",
         "peak joint speed / demonstrated (mean)",
+        "peak joint acceleration / demonstrated, mean (max)",
         "unavoidable: mean clearance cm, goal error cm",
     ]));
     let pct = |x: f64| format!("{:.0} %", 100.0 * x);
@@ -527,6 +528,12 @@ pub fn coupling(r: &ReproduceResults) -> String {
                 "{:.2} (uncoupled {:.2})",
                 m.mean_peak_velocity_ratio,
                 m.uncoupled_peak_joint_velocity / c.demonstrated_peak_joint_velocity.max(1e-300)
+            ),
+            format!(
+                "{:.1} ({:.1}; uncoupled {:.2})",
+                m.mean_acceleration_ratio,
+                m.max_acceleration_ratio,
+                m.uncoupled_max_acceleration_ratio
             ),
             format!(
                 "{}: {:.2}, {:.2}",
@@ -571,6 +578,7 @@ pub fn coupling_punch(r: &ReproduceResults) -> String {
         "height error mean (max), cm",
         "variance ratio mean (max)",
         "peak joint speed ratio mean (max)",
+        "peak acceleration / demonstrated, mean (max)",
         "unsolvable",
     ]));
     let pct = |x: f64| format!("{:.0} %", 100.0 * x);
@@ -606,6 +614,10 @@ pub fn coupling_punch(r: &ReproduceResults) -> String {
             format!(
                 "{:.2} ({:.2})",
                 m.mean_peak_speed_ratio, m.max_peak_speed_ratio
+            ),
+            format!(
+                "{:.1} ({:.1})",
+                m.mean_acceleration_ratio, m.max_acceleration_ratio
             ),
             m.unsolvable_scenes.to_string(),
         ]));

@@ -702,12 +702,13 @@ fn coupling(doc: &mut Document, r: &ReproduceResults, figures: &[FigureFiles]) {
             "clearance mean (worst), cm",
             "path ratio",
             "peak speed / demo",
+            "peak acceleration / demo, mean (max)",
             "µs per step",
         ]
         .iter()
         .map(|h| rich(h))
         .collect(),
-        align: vec![Align::Left; 11],
+        align: vec![Align::Left; 12],
         rows: Vec::new(),
     };
     let pct = |x: f64| format!("{:.0} %", 100.0 * x);
@@ -731,6 +732,11 @@ fn coupling(doc: &mut Document, r: &ReproduceResults, figures: &[FigureFiles]) {
                 ),
                 num(m.mean_path_length_ratio),
                 num(m.mean_peak_velocity_ratio),
+                format!(
+                    "{} ({})",
+                    num(m.mean_acceleration_ratio),
+                    num(m.max_acceleration_ratio)
+                ),
                 num(1e6 * m.seconds_per_step),
             ]
             .into_iter()
@@ -779,11 +785,12 @@ fn coupling_punch(doc: &mut Document, r: &ReproduceResults) {
             "height error mean (max), cm",
             "variance ratio mean (max)",
             "peak speed ratio",
+            "peak acceleration / demo, mean (max)",
         ]
         .iter()
         .map(|h| rich(h))
         .collect(),
-        align: vec![Align::Left; 12],
+        align: vec![Align::Left; 13],
         rows: Vec::new(),
     };
     let pct = |x: f64| format!("{:.0} %", 100.0 * x);
@@ -818,6 +825,11 @@ fn coupling_punch(doc: &mut Document, r: &ReproduceResults) {
                     opt(m.max_variance_ratio)
                 ),
                 num(m.mean_peak_speed_ratio),
+                format!(
+                    "{} ({})",
+                    num(m.mean_acceleration_ratio),
+                    num(m.max_acceleration_ratio)
+                ),
             ]
             .into_iter()
             .map(lit)

@@ -48,7 +48,7 @@ use crate::pipeline::coupling::{
     Avoidance, BatchOptions, CoupledMovement, Coupling, DEFAULT_INFLUENCE, Obstacle, Reach, Scene,
     TaskPoint, generate_coupled,
 };
-use crate::pipeline::stepper::{inverse_speed_limits, speed_scale};
+use crate::pipeline::stepper::{demonstrated_accelerations, inverse_speed_limits, speed_scale};
 use crate::pipeline::{LatentDmpModel, ModelMeta, Request, SpeedLimit};
 use nalgebra::{DMatrix, Isometry3, Matrix3, Translation3, Vector3};
 use rand::{Rng, SeedableRng};
@@ -192,6 +192,24 @@ pub(super) fn peak_speed(q: &DMatrix<f64>, dt: f64) -> f64 {
     for i in 1..q.nrows() {
         for j in 0..q.ncols() {
             m = m.max((q[(i, j)] - q[(i - 1, j)]).abs() / dt);
+        }
+    }
+    m
+}
+
+/// The largest ratio, over the channels, of the peak acceleration of poses `q` sampled every
+/// `dt` seconds (second differences) to the channel's entry of `limits`; channels whose limit
+/// is below $10^{-9}$ of the largest (never accelerated in the demonstrations) are left out.
+pub(super) fn acceleration_ratio(q: &DMatrix<f64>, dt: f64, limits: &[f64]) -> f64 {
+    let top = limits.iter().copied().fold(0.0, f64::max);
+    let mut m: f64 = 0.0;
+    for (j, &l) in limits.iter().enumerate().take(q.ncols()) {
+        if l.is_nan() || l <= 1e-9 * top {
+            continue;
+        }
+        for i in 1..q.nrows().saturating_sub(1) {
+            let a = (q[(i + 1, j)] - 2.0 * q[(i, j)] + q[(i - 1, j)]).abs() / (dt * dt);
+            m = m.max(a / l);
         }
     }
     m
@@ -519,6 +537,11 @@ pub fn run_arm(cfg: &CouplingArmConfig) -> Result<CouplingArmResult, ExperimentE
             LatentDmpModel::fit(&seqs, &spec, ModelMeta::for_trajectories(&seqs, fps), None)?,
         ));
     }
+    // every model is fitted on the same demonstrations
+    let demonstrated_acc = models
+        .first()
+        .map(|(_, m)| demonstrated_accelerations(m))
+        .unwrap_or_default();
     let mut runners: Vec<(String, Runner)> = models
         .iter()
         .map(|(n, m)| (n.clone(), Runner::Latent(m)))
@@ -608,6 +631,7 @@ pub fn run_arm(cfg: &CouplingArmConfig) -> Result<CouplingArmResult, ExperimentE
                 max_orientation_error_deg: None,
                 path_length_ratio: None,
                 peak_joint_velocity: None,
+                acceleration_ratio: None,
                 unavoidable,
                 error: String::new(),
                 success: false,
@@ -633,6 +657,11 @@ pub fn run_arm(cfg: &CouplingArmConfig) -> Result<CouplingArmResult, ExperimentE
                     row.max_orientation_error_deg = Some(orient.to_degrees());
                     row.path_length_ratio = Some(path_length(&m.path) / path_length(&free.path));
                     row.peak_joint_velocity = Some(peak_speed(&m.joints, m.frame_time));
+                    row.acceleration_ratio = Some(acceleration_ratio(
+                        &m.joints,
+                        m.frame_time,
+                        &demonstrated_acc,
+                    ));
                     row.success = failure(&row, &cfg.margins).is_empty();
                     step_time = m.seconds_per_step;
                     let every = (cfg.samples - 1) / 75;
@@ -641,14 +670,19 @@ pub fn run_arm(cfg: &CouplingArmConfig) -> Result<CouplingArmResult, ExperimentE
                 // A coupled movement that cannot be generated is a failure.
                 Err(e) => row.error = e.to_string(),
             }
-            let free_peak = peak_speed(&free.joints, free.frame_time);
+            let free_peak = (
+                peak_speed(&free.joints, free.frame_time),
+                acceleration_ratio(&free.joints, free.frame_time, &demonstrated_acc),
+            );
             Ok((row, step_time, free_peak, scene.obstacles[0], paths))
         })?;
         let mut method_rows = Vec::new();
         let mut uncoupled_peak: f64 = 0.0;
+        let mut uncoupled_acc: f64 = 0.0;
         let mut step_times = Vec::new();
-        for (row, step_time, free_peak, obstacle, paths) in results {
+        for (row, step_time, (free_peak, free_acc), obstacle, paths) in results {
             uncoupled_peak = uncoupled_peak.max(free_peak);
+            uncoupled_acc = uncoupled_acc.max(free_acc);
             if step_time.is_finite() {
                 step_times.push(step_time);
             }
@@ -673,7 +707,7 @@ pub fn run_arm(cfg: &CouplingArmConfig) -> Result<CouplingArmResult, ExperimentE
             &method_rows,
             cfg,
             demonstrated_peak,
-            uncoupled_peak,
+            (uncoupled_peak, uncoupled_acc),
             &step_times,
         ));
         rows.extend(method_rows);
@@ -695,7 +729,7 @@ fn summarise(
     method_rows: &[CouplingSceneRow],
     cfg: &CouplingArmConfig,
     demonstrated_peak: f64,
-    uncoupled_peak: f64,
+    (uncoupled_peak, uncoupled_acc): (f64, f64),
     step_times: &[f64],
 ) -> CouplingMethodSummary {
     let counted: Vec<&CouplingSceneRow> = method_rows.iter().filter(|r| !r.unavoidable).collect();
@@ -754,6 +788,12 @@ fn summarise(
             .copied()
             .fold(0.0, f64::max),
         uncoupled_peak_joint_velocity: uncoupled_peak,
+        mean_acceleration_ratio: of(&generated, |r| r.acceleration_ratio).iter().sum::<f64>() / ng,
+        max_acceleration_ratio: of(&generated, |r| r.acceleration_ratio)
+            .iter()
+            .copied()
+            .fold(0.0, f64::max),
+        uncoupled_max_acceleration_ratio: uncoupled_acc,
         unavoidable_scenes: method_rows.iter().filter(|r| r.unavoidable).count(),
         unavoidable_mean_min_clearance: blocked_clearances.iter().sum::<f64>() / nb,
         unavoidable_mean_goal_error: of(&blocked, |r| r.goal_error).iter().sum::<f64>() / nb,
@@ -764,6 +804,20 @@ fn summarise(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_acceleration_ratio_is_the_largest_second_difference_over_its_limit() {
+        // channel 0: 3 t² (acceleration 6), channel 1: t³ never accelerated in the
+        // demonstrations (limit 0: left out), channel 2: 0.5 t² against a limit of 0.25
+        let dt = 0.01;
+        let q = DMatrix::from_fn(101, 3, |i, j| {
+            let t = i as f64 * dt;
+            [3.0 * t * t, t * t * t, 0.5 * t * t][j]
+        });
+        let r = acceleration_ratio(&q, dt, &[2.0, 0.0, 0.25]);
+        assert!((r - 4.0).abs() < 1e-6, "{r}");
+        assert!((acceleration_ratio(&q, dt, &[2.0, 0.0, 1.0]) - 3.0).abs() < 1e-6);
+    }
 
     #[test]
     fn a_small_arm_benchmark_runs_and_is_deterministic() {

@@ -57,7 +57,7 @@
 //! Scenes run in parallel (`parallel` feature), collected in scene order; the result does
 //! not depend on the thread count.
 
-use super::coupling::{peak_speed, sample_of_duration};
+use super::coupling::{acceleration_ratio, peak_speed, sample_of_duration};
 pub use super::results::{
     CouplingPunchResult, CouplingPunchRow, CouplingPunchSummary, HeightChangeRate, Resolve,
 };
@@ -67,6 +67,7 @@ use crate::latent::Method;
 use crate::latent::fit::FitSpec;
 use crate::pipeline::adapt::TaskResolve;
 use crate::pipeline::coupling::{Avoidance, Coupling, DEFAULT_INFLUENCE, Obstacle, Scene};
+use crate::pipeline::stepper::demonstrated_accelerations;
 use crate::pipeline::{
     LatentDmpModel, PipelineError, Request, SpeedLimit, Stepper, StepperOptions, TASK_TOLERANCE,
     TaskValue,
@@ -393,6 +394,8 @@ pub fn run_punch(
         .as_ref()
         .map_or("latent", |s| s.method.name());
     let methods: [(&str, &LatentDmpModel); 2] = [(latent_name, latent), ("joint", &joint)];
+    // both models are fitted on the same demonstrations
+    let demonstrated_acc = demonstrated_accelerations(latent);
     let mut rows = Vec::new();
     let mut summary = Vec::new();
     for (mi, (name, model)) in methods.into_iter().enumerate() {
@@ -417,6 +420,7 @@ pub fn run_punch(
                 task_error: f64::INFINITY,
                 variance_ratio: None,
                 peak_speed_ratio: f64::INFINITY,
+                acceleration_ratio: None,
                 retargets: 0,
                 unsolvable: false,
                 error: String::new(),
@@ -458,6 +462,11 @@ pub fn run_punch(
                     row.variance_ratio =
                         super::max_variance(model, &m.latent)?.map(|v| v / family_variance);
                     row.peak_speed_ratio = peak_speed(&m.joints, m.frame_time) / family_peak[mi];
+                    row.acceleration_ratio = Some(acceleration_ratio(
+                        &m.joints,
+                        m.frame_time,
+                        &demonstrated_acc,
+                    ));
                     row.retargets = m.retargets;
                     row.success = failure(&row, cfg.variance_bound).is_empty();
                 }
@@ -570,6 +579,15 @@ fn summarise(
         max_variance_ratio: has_var.then(|| vars.iter().copied().fold(0.0, f64::max)),
         mean_peak_speed_ratio: made.iter().map(|r| r.peak_speed_ratio).sum::<f64>() / ng,
         max_peak_speed_ratio: made.iter().map(|r| r.peak_speed_ratio).fold(0.0, f64::max),
+        mean_acceleration_ratio: made
+            .iter()
+            .filter_map(|r| r.acceleration_ratio)
+            .sum::<f64>()
+            / ng,
+        max_acceleration_ratio: made
+            .iter()
+            .filter_map(|r| r.acceleration_ratio)
+            .fold(0.0, f64::max),
         unsolvable_scenes: method_rows.iter().filter(|r| r.unsolvable).count(),
         height_changes: cfg
             .change_phases
@@ -615,6 +633,7 @@ mod tests {
             task_error: task,
             variance_ratio: var,
             peak_speed_ratio: 1.0,
+            acceleration_ratio: None,
             retargets: 0,
             unsolvable: false,
             error: error.into(),

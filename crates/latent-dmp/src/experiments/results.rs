@@ -809,6 +809,12 @@ pub struct CouplingSceneRow {
     pub path_length_ratio: Option<f64>,
     /// Peak joint speed (rad/s).
     pub peak_joint_velocity: Option<f64>,
+    /// The largest over the joints of the peak joint acceleration (second differences of
+    /// the samples) over the joint's demonstrated peak
+    /// ([`crate::pipeline::stepper::demonstrated_accelerations`]); the speed envelope does
+    /// not bound it.
+    #[serde(default)]
+    pub acceleration_ratio: Option<f64>,
     /// The sphere contains the start or the unperturbed end (the scene cannot be solved
     /// by any movement to that goal; excluded from the rates).
     pub unavoidable: bool,
@@ -848,6 +854,15 @@ pub struct CouplingMethodSummary {
     pub max_peak_joint_velocity: f64,
     /// Peak joint speed of the unperturbed movements (rad/s).
     pub uncoupled_peak_joint_velocity: f64,
+    /// Mean of the rows' `acceleration_ratio` over the generated movements.
+    #[serde(default)]
+    pub mean_acceleration_ratio: f64,
+    /// Largest `acceleration_ratio`.
+    #[serde(default)]
+    pub max_acceleration_ratio: f64,
+    /// Largest `acceleration_ratio` of the unperturbed movements.
+    #[serde(default)]
+    pub uncoupled_max_acceleration_ratio: f64,
     /// Scenes whose sphere contains the start or the end.
     pub unavoidable_scenes: usize,
     /// Of those, the mean clearance and goal error reached (what happens there: the
@@ -943,6 +958,10 @@ pub struct CouplingPunchRow {
     /// Peak joint speed / the largest of the family's uncoupled movements.
     #[serde(deserialize_with = "null_as_infinity")]
     pub peak_speed_ratio: f64,
+    /// The largest over the channels of the peak acceleration over the channel's
+    /// demonstrated peak, as the arm's rows (`None`: not generated).
+    #[serde(default)]
+    pub acceleration_ratio: Option<f64>,
     /// Latent goals re-solved for the task value while running.
     pub retargets: usize,
     /// The sphere contains the start or the end of the uncoupled movement, or the height
@@ -997,6 +1016,12 @@ pub struct CouplingPunchSummary {
     /// Largest peak joint speed ratio.
     #[serde(deserialize_with = "null_as_infinity")]
     pub max_peak_speed_ratio: f64,
+    /// Mean of the rows' `acceleration_ratio`.
+    #[serde(default)]
+    pub mean_acceleration_ratio: f64,
+    /// Largest `acceleration_ratio`.
+    #[serde(default)]
+    pub max_acceleration_ratio: f64,
     /// Scenes left out as unsolvable.
     pub unsolvable_scenes: usize,
     /// The height-change scenes per phase of the change.

@@ -73,9 +73,20 @@
 //! later. Below $a$ of every limit the movement is unchanged. Over a step $\kappa$ is
 //! taken at the step's middle, extrapolated from the last two commands (second order, the
 //! same sequence for the same inputs); [`Command::speed_scale`] reports it, and a scale
-//! below 1 says that the request cannot be met at its own timing. The envelope does not
-//! bound accelerations. [`SpeedLimit::Off`] restores the DMP's own timing (and the
-//! stepper then reproduces [`LatentDmpModel::generate`]).
+//! below 1 says that the request cannot be met at its own timing. [`SpeedLimit::Off`]
+//! restores the DMP's own timing (and the stepper then reproduces
+//! [`LatentDmpModel::generate`]).
+//!
+//! **The envelope does not bound accelerations.** Slowing by $\kappa$ divides the DMP's own
+//! $\ddot y$ by $\kappa^2$, but the obstacle coupling turns the path sharply, and
+//! $\dot\kappa\,\dot y$ adds the slowing itself. Measured in `reproduce` against each joint's
+//! demonstrated peak acceleration ([`demonstrated_accelerations`]; largest ratio over the
+//! joints, second differences of the samples at $T/100$): on the arm the coupled latent
+//! movements reach 15.6× (mean; 43.6× at most), the joint-space ones 7.0×, Cartesian + IK
+//! 21.8× unlimited and 15.1× under the same envelope, against 1.34× for the uncoupled latent
+//! movements. So no default coupling here keeps to the demonstrated accelerations; bounding
+//! them (a time scaling with $\lvert\kappa^2\ddot y_j + \dot\kappa\,\dot y_j\rvert \le
+//! \bar a_j$, which would slow the detours further) is not implemented.
 //!
 //! ## What the envelope costs: measurements
 //! The obstacle scenes of `reproduce` (`cargo run --release --example coupling_envelope`):
@@ -374,6 +385,53 @@ pub fn demonstrated_speeds(model: &LatentDmpModel) -> Vec<f64> {
         }
     }
     v
+}
+
+/// Per channel, the largest acceleration of the model's demonstrations (second differences
+/// of the training poses at each demonstration's frame time), the acceleration counterpart
+/// of [`demonstrated_speeds`]. The speed envelope bounds speeds, not accelerations: this is
+/// the yardstick the obstacle benchmarks report the commanded accelerations against
+/// ([`crate::experiments::coupling`]). Second differences of recorded poses amplify the
+/// recording's noise, so for motion capture this overstates what the movement itself shows.
+///
+/// # Example
+/// ```
+/// use latent_dmp::latent::{fit::FitSpec, Method};
+/// use latent_dmp::pipeline::stepper::demonstrated_accelerations;
+/// use latent_dmp::pipeline::{LatentDmpModel, ModelMeta};
+/// use latent_dmp::Sequences;
+/// use nalgebra::DMatrix;
+/// // q = (s + 1) t² at 10 frames per second: acceleration 2 (s + 1)
+/// let demos: Vec<DMatrix<f64>> = (0..2)
+///     .map(|s| DMatrix::from_fn(11, 1, |i, _| (s as f64 + 1.0) * (i as f64 / 10.0).powi(2)))
+///     .collect();
+/// let seqs = Sequences::new(&demos).unwrap();
+/// let spec = FitSpec { method: Method::Pca, latent_dim: 1, ..FitSpec::default() };
+/// let model = LatentDmpModel::fit(&seqs, &spec, ModelMeta::for_trajectories(&seqs, 10.0), None).unwrap();
+/// assert!((demonstrated_accelerations(&model)[0] - 4.0).abs() < 1e-9);
+/// ```
+pub fn demonstrated_accelerations(model: &LatentDmpModel) -> Vec<f64> {
+    let seqs = &model.training;
+    let y = seqs.y();
+    let mut a = vec![0.0f64; seqs.dim()];
+    for (s, meta) in model.demos.iter().enumerate().take(seqs.n_seq()) {
+        let r = seqs.range(s);
+        let n = r.len();
+        let duration = meta.meta.duration;
+        if n < 3 || !(duration.is_finite() && duration > 0.0) {
+            continue;
+        }
+        let inv_dt2 = ((n - 1) as f64 / duration).powi(2);
+        for i in r.start + 1..r.end - 1 {
+            for (j, aj) in a.iter_mut().enumerate() {
+                let d = ((y[(i + 1, j)] - 2.0 * y[(i, j)] + y[(i - 1, j)]) * inv_dt2).abs();
+                if d.is_finite() {
+                    *aj = aj.max(d);
+                }
+            }
+        }
+    }
+    a
 }
 
 /// Options of a [`Stepper`]. Default: no phase stopping, no joint limits, the default
