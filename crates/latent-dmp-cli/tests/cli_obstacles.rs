@@ -96,6 +96,17 @@ fn an_obstacle_on_the_exported_wrist_path_is_reported_in_that_frame_and_avoided(
     );
     assert!((uncoupled + r).abs() < 1e-4, "uncoupled {uncoupled}");
     assert_eq!(info["point"], "lwrist");
+    // the accelerations are reported beside the clearance (the envelope does not bound them)
+    assert!(
+        info["acceleration_ratio"].as_f64().is_some_and(|a| a > 0.0),
+        "{info}"
+    );
+    assert!(
+        info["uncoupled_acceleration_ratio"]
+            .as_f64()
+            .is_some_and(|a| a > 0.0),
+        "{info}"
+    );
     assert!(
         measured > 0.0,
         "the coupled wrist clears the sphere: {measured}"

@@ -171,7 +171,10 @@ impl PyModel {
     /// generate --obstacle``; ``info`` has ``"clearance"`` (m), ``"uncoupled_clearance"``,
     /// ``"goal_offset"`` (m between the coupled and the uncoupled end), ``"task_path"`` (the
     /// task point at every pose, ``(n, 3)``), ``"clear"``,
-    /// ``"goal_reached"``, ``"task_reached"`` and ``"problems"``. A movement that touches an
+    /// ``"goal_reached"``, ``"task_reached"``, ``"acceleration_ratio"`` and
+    /// ``"uncoupled_acceleration_ratio"`` (the largest over the channels of the peak
+    /// acceleration over the demonstrated peak: the speed envelope bounds speeds, not
+    /// accelerations) and ``"problems"``. A movement that touches an
     /// obstacle or misses the goal or task warns (:class:`CouplingMissWarning`), or raises
     /// :class:`CouplingMissError` with ``strict=True``. Bad obstacles (a NaN or negative
     /// radius, one containing the start, a missing field of ``scene``) raise ``ValueError``
@@ -306,6 +309,11 @@ impl PyModel {
                 d.set_item("clear", s.clear)?;
                 d.set_item("goal_reached", s.goal_reached)?;
                 d.set_item("task_reached", s.task_reached)?;
+                d.set_item("acceleration_ratio", s.acceleration_ratio)?;
+                d.set_item(
+                    "uncoupled_acceleration_ratio",
+                    s.uncoupled_acceleration_ratio,
+                )?;
                 d.set_item("problems", problems)?;
             }
             d.set_item("z0", vec_to_numpy(py, &g.z0))?;

@@ -53,6 +53,8 @@ def test_generate_with_obstacles_is_the_command_lines_movement(
     assert isinstance(info, dict)
     assert info["point"] == "lwrist"
     assert info["clear"] and info["clearance"] > 0.0
+    # reported, not bounded: the uncoupled movement is the demonstrated one, about 1x
+    assert info["acceleration_ratio"] > 0.0 and info["uncoupled_acceleration_ratio"] > 0.0
     assert abs(info["uncoupled_clearance"] + 0.03) < 1e-4
     # a goal missed by more than 1 cm is said, as a CouplingMissWarning
     assert info["goal_reached"] == (info["goal_offset"] <= 0.01)

@@ -107,8 +107,15 @@ pub fn generate(
     let s = &out.summary;
     eprintln!(
         "coupled movement: {} obstacle(s) on the {}: clearance {:.4} m (uncoupled {:.4} m), \
-         end {:.4} m from the uncoupled end",
-        s.obstacles, s.point, s.clearance, s.uncoupled_clearance, s.goal_offset
+         end {:.4} m from the uncoupled end, peak acceleration {:.1}x a channel's demonstrated \
+         (uncoupled {:.1}x; the speed envelope does not bound accelerations)",
+        s.obstacles,
+        s.point,
+        s.clearance,
+        s.uncoupled_clearance,
+        s.goal_offset,
+        s.acceleration_ratio,
+        s.uncoupled_acceleration_ratio
     );
     for p in out.check(strict)? {
         eprintln!("warning: {p}");

@@ -48,7 +48,9 @@ use crate::pipeline::coupling::{
     Avoidance, BatchOptions, CoupledMovement, Coupling, DEFAULT_INFLUENCE, Obstacle, Reach, Scene,
     TaskPoint, generate_coupled,
 };
-use crate::pipeline::stepper::{demonstrated_accelerations, inverse_speed_limits, speed_scale};
+use crate::pipeline::stepper::{
+    acceleration_ratio, demonstrated_accelerations, inverse_speed_limits, speed_scale,
+};
 use crate::pipeline::{LatentDmpModel, ModelMeta, Request, SpeedLimit};
 use nalgebra::{DMatrix, Isometry3, Matrix3, Translation3, Vector3};
 use rand::{Rng, SeedableRng};
@@ -192,24 +194,6 @@ pub(super) fn peak_speed(q: &DMatrix<f64>, dt: f64) -> f64 {
     for i in 1..q.nrows() {
         for j in 0..q.ncols() {
             m = m.max((q[(i, j)] - q[(i - 1, j)]).abs() / dt);
-        }
-    }
-    m
-}
-
-/// The largest ratio, over the channels, of the peak acceleration of poses `q` sampled every
-/// `dt` seconds (second differences) to the channel's entry of `limits`; channels whose limit
-/// is below $10^{-9}$ of the largest (never accelerated in the demonstrations) are left out.
-pub(super) fn acceleration_ratio(q: &DMatrix<f64>, dt: f64, limits: &[f64]) -> f64 {
-    let top = limits.iter().copied().fold(0.0, f64::max);
-    let mut m: f64 = 0.0;
-    for (j, &l) in limits.iter().enumerate().take(q.ncols()) {
-        if l.is_nan() || l <= 1e-9 * top {
-            continue;
-        }
-        for i in 1..q.nrows().saturating_sub(1) {
-            let a = (q[(i + 1, j)] - 2.0 * q[(i, j)] + q[(i - 1, j)]).abs() / (dt * dt);
-            m = m.max(a / l);
         }
     }
     m
@@ -804,20 +788,6 @@ fn summarise(
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn the_acceleration_ratio_is_the_largest_second_difference_over_its_limit() {
-        // channel 0: 3 t² (acceleration 6), channel 1: t³ never accelerated in the
-        // demonstrations (limit 0: left out), channel 2: 0.5 t² against a limit of 0.25
-        let dt = 0.01;
-        let q = DMatrix::from_fn(101, 3, |i, j| {
-            let t = i as f64 * dt;
-            [3.0 * t * t, t * t * t, 0.5 * t * t][j]
-        });
-        let r = acceleration_ratio(&q, dt, &[2.0, 0.0, 0.25]);
-        assert!((r - 4.0).abs() < 1e-6, "{r}");
-        assert!((acceleration_ratio(&q, dt, &[2.0, 0.0, 1.0]) - 3.0).abs() < 1e-6);
-    }
 
     #[test]
     fn a_small_arm_benchmark_runs_and_is_deterministic() {

@@ -57,7 +57,7 @@
 //! Scenes run in parallel (`parallel` feature), collected in scene order; the result does
 //! not depend on the thread count.
 
-use super::coupling::{acceleration_ratio, peak_speed, sample_of_duration};
+use super::coupling::{peak_speed, sample_of_duration};
 pub use super::results::{
     CouplingPunchResult, CouplingPunchRow, CouplingPunchSummary, HeightChangeRate, Resolve,
 };
@@ -67,7 +67,7 @@ use crate::latent::Method;
 use crate::latent::fit::FitSpec;
 use crate::pipeline::adapt::TaskResolve;
 use crate::pipeline::coupling::{Avoidance, Coupling, DEFAULT_INFLUENCE, Obstacle, Scene};
-use crate::pipeline::stepper::demonstrated_accelerations;
+use crate::pipeline::stepper::{acceleration_ratio, demonstrated_accelerations};
 use crate::pipeline::{
     LatentDmpModel, PipelineError, Request, SpeedLimit, Stepper, StepperOptions, TASK_TOLERANCE,
     TaskValue,

@@ -95,6 +95,7 @@ use super::coupling::{
     BatchOptions, CoupledMovement, Coupler, Coupling, CouplingError, Obstacle, Scene, TaskPoint,
     generate_coupled,
 };
+use super::stepper::{acceleration_ratio, demonstrated_accelerations};
 use super::task::solve_nearest;
 use super::{
     Goal, LatentDmpModel, PipelineError, Request, SpeedLimit, Stepper, TASK_TOLERANCE, Target,
@@ -342,6 +343,13 @@ pub struct CouplingSummary {
     pub goal_reached: bool,
     /// Whether the task value is met (`None`: not a task request or not measured).
     pub task_reached: Option<bool>,
+    /// The largest over the channels of the coupled movement's peak acceleration over the
+    /// channel's demonstrated peak ([`acceleration_ratio`] against
+    /// [`demonstrated_accelerations`]; above 1: faster changes of speed than any
+    /// demonstration's). The speed envelope does not bound it.
+    pub acceleration_ratio: f64,
+    /// The same of the uncoupled movement, at the same samples.
+    pub uncoupled_acceleration_ratio: f64,
 }
 
 /// A coupled movement and what it meets ([`generate_avoiding`]).
@@ -502,6 +510,7 @@ pub fn generate_avoiding_with(
         None => None,
     };
     let task_reached = g.task_error().map(|e| e <= TASK_TOLERANCE);
+    let demonstrated = demonstrated_accelerations(model);
     let clearance = movement.min_clearance();
     let summary = CouplingSummary {
         point: match &point {
@@ -515,6 +524,16 @@ pub fn generate_avoiding_with(
         clear: clearance > 0.0,
         goal_reached: goal_offset <= TASK_TOLERANCE,
         task_reached,
+        acceleration_ratio: acceleration_ratio(
+            &movement.generated.joints,
+            movement.generated.frame_time,
+            &demonstrated,
+        ),
+        uncoupled_acceleration_ratio: acceleration_ratio(
+            &plain.joints,
+            plain.frame_time,
+            &demonstrated,
+        ),
     };
     Ok(CoupledOutcome { movement, summary })
 }

@@ -434,6 +434,41 @@ pub fn demonstrated_accelerations(model: &LatentDmpModel) -> Vec<f64> {
     a
 }
 
+/// The largest ratio, over the channels, of the peak acceleration of poses `q` sampled every
+/// `dt` seconds (second differences) to the channel's entry of `limits`; channels whose limit
+/// is below $10^{-9}$ of the largest (never accelerated in the demonstrations) are left out.
+/// With `limits` = [`demonstrated_accelerations`], above 1 means a commanded acceleration
+/// the demonstrations never showed.
+///
+/// # Example
+/// ```
+/// use latent_dmp::pipeline::stepper::acceleration_ratio;
+/// use nalgebra::DMatrix;
+/// // channel 0: 3 t² (acceleration 6) against 2; channel 1 never accelerated: left out;
+/// // channel 2: 0.5 t² (acceleration 1) against 0.25
+/// let dt = 0.01;
+/// let q = DMatrix::from_fn(101, 3, |i, j| {
+///     let t = i as f64 * dt;
+///     [3.0 * t * t, t * t * t, 0.5 * t * t][j]
+/// });
+/// assert!((acceleration_ratio(&q, dt, &[2.0, 0.0, 0.25]) - 4.0).abs() < 1e-6);
+/// assert!((acceleration_ratio(&q, dt, &[2.0, 0.0, 1.0]) - 3.0).abs() < 1e-6);
+/// ```
+pub fn acceleration_ratio(q: &DMatrix<f64>, dt: f64, limits: &[f64]) -> f64 {
+    let top = limits.iter().copied().fold(0.0, f64::max);
+    let mut m: f64 = 0.0;
+    for (j, &l) in limits.iter().enumerate().take(q.ncols()) {
+        if l.is_nan() || l <= 1e-9 * top {
+            continue;
+        }
+        for i in 1..q.nrows().saturating_sub(1) {
+            let a = (q[(i + 1, j)] - 2.0 * q[(i, j)] + q[(i - 1, j)]).abs() / (dt * dt);
+            m = m.max(a / l);
+        }
+    }
+    m
+}
+
 /// Options of a [`Stepper`]. Default: no phase stopping, no joint limits, the default
 /// projection, the speed envelope of the demonstrations.
 #[derive(Debug, Clone, Default, PartialEq)]
