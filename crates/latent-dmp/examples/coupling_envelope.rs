@@ -50,7 +50,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 println!(
                     "arm {limit:?} γ {gamma} span {span} {}: success {:.1} %, goal {:.1} %, clear {:.1} %, constraints {:.1} %, \
                      fails {:?}, peak/demonstrated mean {:.3} max {:.3} (uncoupled {:.3}), \
-                     path ratio {:.3}, {:.2} µs/step",
+                     path ratio {:.3}, {:.2} µs/step, acceleration/demonstrated mean {:.1} max {:.1} \
+                     (uncoupled {:.2})",
                     s.method,
                     100.0 * s.success_rate,
                     100.0 * s.goal_rate,
@@ -62,6 +63,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                     s.uncoupled_peak_joint_velocity / r.demonstrated_peak_joint_velocity,
                     s.mean_path_length_ratio,
                     1e6 * s.seconds_per_step,
+                    s.mean_acceleration_ratio,
+                    s.max_acceleration_ratio,
+                    s.uncoupled_max_acceleration_ratio,
                 );
             }
             println!(
