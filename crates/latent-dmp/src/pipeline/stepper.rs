@@ -86,7 +86,12 @@
 //! 21.8× unlimited and 15.1× under the same envelope, against 1.34× for the uncoupled latent
 //! movements. So no default coupling here keeps to the demonstrated accelerations; bounding
 //! them (a time scaling with $\lvert\kappa^2\ddot y_j + \dot\kappa\,\dot y_j\rvert \le
-//! \bar a_j$, which would slow the detours further) is not implemented.
+//! \bar a_j$, which would slow the detours further) is not implemented. Tried and not kept:
+//! the $\kappa^2$ part alone, $\kappa \le \min_j (\bar a_j / \lvert\ddot y_j\rvert)^{1/2}$
+//! with $\ddot y$ from the last step, halves the arm's ratio (8.1× mean, 12.7× at most) but
+//! leaves the slowing's own $\dot\kappa\,\dot y$, reaches no arm goal by 1.5 T (0 %, with
+//! $2\bar a$ 6.5 %, with $4\bar a$ 16.1 %) and touches one sphere: a bound needs a
+//! time-optimal parameterisation of the coupled path, planned ahead rather than stepped.
 //!
 //! ## What the envelope costs: measurements
 //! The obstacle scenes of `reproduce` (`cargo run --release --example coupling_envelope`):
