@@ -322,8 +322,9 @@ pub fn run_punch(
     let mut family_variance: f64 = 0.0;
     let mut family_peak = [0.0f64; 2];
     let mut peak_phase_sum = 0.0;
-    for k in 0..=10 {
-        let h = lo + (hi - lo) * k as f64 / 10.0;
+    const FAMILY: usize = 10;
+    for k in 0..=FAMILY {
+        let h = lo + (hi - lo) * k as f64 / FAMILY as f64;
         let spec = Spec {
             h0: h,
             h1: h,
@@ -486,12 +487,17 @@ pub fn run_punch(
         family_variance,
         training_variance,
         family_peak_speed: family_peak.to_vec(),
-        family_peak_phase: peak_phase_sum / 11.0,
+        family_peak_phase: peak_phase_sum / (FAMILY + 1) as f64,
         summary,
         rows,
         seconds: t0.elapsed().as_secs_f64(),
     })
 }
+
+/// How the row's `error` of a height change refused on the uncoupled movement begins.
+const REFUSED: &str = "refused on the uncoupled movement";
+/// The word of that `error` that says the wrist was already above the new height.
+const ALREADY: &str = "already";
 
 /// Why a height change is refused on the uncoupled movement: the wrist has already risen
 /// above the new height before the change (no rest of the movement can lower the peak), or
@@ -516,13 +522,13 @@ fn refusal(
     let so_far = task_of(model, &r.joints.rows(0, k + 1).into_owned())?;
     Ok(if so_far > spec.h1 + TASK_TOLERANCE {
         format!(
-            "refused on the uncoupled movement: the wrist has already risen to {:.1} cm by the change, above the new height {:.1} cm",
+            "{REFUSED}: the wrist has {ALREADY} risen to {:.1} cm by the change, above the new \
+             height {:.1} cm",
             100.0 * so_far,
             100.0 * spec.h1
         )
     } else {
-        "refused on the uncoupled movement: the rest of the movement cannot reach the new height"
-            .to_string()
+        format!("{REFUSED}: the rest of the movement cannot reach the new height")
     })
 }
 
@@ -597,14 +603,14 @@ fn summarise(
                     .iter()
                     .filter(|r| r.change_phase == Some(p))
                     .collect();
-                let refused = |r: &&&CouplingPunchRow| r.error.starts_with("refused");
+                let refused = |r: &&&CouplingPunchRow| r.error.starts_with(REFUSED);
                 HeightChangeRate {
                     phase: p,
                     scenes: at.len(),
                     refused: at.iter().filter(refused).count(),
                     already_above: at
                         .iter()
-                        .filter(|r| refused(r) && r.error.contains("already"))
+                        .filter(|r| refused(r) && r.error.contains(ALREADY))
                         .count(),
                     solvable: at.iter().filter(|r| !r.unsolvable).count(),
                     successes: at.iter().filter(|r| !r.unsolvable && r.success).count(),

@@ -699,7 +699,7 @@ pub(crate) fn retarget(
             }
             v
         }
-        immediate => vec![immediate],
+        own_switch => vec![own_switch],
     };
     let mut evaluations = 0;
     let mut missed = None;
