@@ -369,27 +369,38 @@ impl std::str::FromStr for SpeedLimit {
 /// assert!((v[0] - 20.0).abs() < 1e-9 && (v[1] - 40.0).abs() < 1e-9);
 /// ```
 pub fn demonstrated_speeds(model: &LatentDmpModel) -> Vec<f64> {
+    demonstrated_peaks(model, 1)
+}
+
+/// Per channel, the largest |first (`order` 1) or second (`order` 2) difference| of the
+/// model's training poses, at each demonstration's frame time, over all demonstrations.
+fn demonstrated_peaks(model: &LatentDmpModel, order: usize) -> Vec<f64> {
     let seqs = &model.training;
     let y = seqs.y();
-    let mut v = vec![0.0f64; seqs.dim()];
+    let mut peak = vec![0.0f64; seqs.dim()];
     for (s, meta) in model.demos.iter().enumerate().take(seqs.n_seq()) {
         let r = seqs.range(s);
         let n = r.len();
         let duration = meta.meta.duration;
-        if n < 2 || !(duration.is_finite() && duration > 0.0) {
+        if n < order + 1 || !(duration.is_finite() && duration > 0.0) {
             continue;
         }
-        let inv_dt = (n - 1) as f64 / duration;
-        for i in r.start + 1..r.end {
-            for (j, vj) in v.iter_mut().enumerate() {
-                let d = ((y[(i, j)] - y[(i - 1, j)]) * inv_dt).abs();
+        let scale = ((n - 1) as f64 / duration).powi(order as i32);
+        for i in r.start + 1..r.end + 1 - order {
+            for (j, pj) in peak.iter_mut().enumerate() {
+                let diff = if order == 1 {
+                    y[(i, j)] - y[(i - 1, j)]
+                } else {
+                    y[(i + 1, j)] - 2.0 * y[(i, j)] + y[(i - 1, j)]
+                };
+                let d = (diff * scale).abs();
                 if d.is_finite() {
-                    *vj = vj.max(d);
+                    *pj = pj.max(d);
                 }
             }
         }
     }
-    v
+    peak
 }
 
 /// Per channel, the largest acceleration of the model's demonstrations (second differences
@@ -416,27 +427,7 @@ pub fn demonstrated_speeds(model: &LatentDmpModel) -> Vec<f64> {
 /// assert!((demonstrated_accelerations(&model)[0] - 4.0).abs() < 1e-9);
 /// ```
 pub fn demonstrated_accelerations(model: &LatentDmpModel) -> Vec<f64> {
-    let seqs = &model.training;
-    let y = seqs.y();
-    let mut a = vec![0.0f64; seqs.dim()];
-    for (s, meta) in model.demos.iter().enumerate().take(seqs.n_seq()) {
-        let r = seqs.range(s);
-        let n = r.len();
-        let duration = meta.meta.duration;
-        if n < 3 || !(duration.is_finite() && duration > 0.0) {
-            continue;
-        }
-        let inv_dt2 = ((n - 1) as f64 / duration).powi(2);
-        for i in r.start + 1..r.end - 1 {
-            for (j, aj) in a.iter_mut().enumerate() {
-                let d = ((y[(i + 1, j)] - 2.0 * y[(i, j)] + y[(i - 1, j)]) * inv_dt2).abs();
-                if d.is_finite() {
-                    *aj = aj.max(d);
-                }
-            }
-        }
-    }
-    a
+    demonstrated_peaks(model, 2)
 }
 
 /// The largest ratio, over the channels, of the peak acceleration of poses `q` sampled every
