@@ -96,9 +96,15 @@ fn an_obstacle_on_the_exported_wrist_path_is_reported_in_that_frame_and_avoided(
     );
     assert!((uncoupled + r).abs() < 1e-4, "uncoupled {uncoupled}");
     assert_eq!(info["point"], "lwrist");
-    // the accelerations are reported beside the clearance (the envelope does not bound them)
+    // the accelerations and the slowing are reported beside the clearance
     assert!(
         info["acceleration_ratio"].as_f64().is_some_and(|a| a > 0.0),
+        "{info}"
+    );
+    assert!(
+        info["speed_scale"]
+            .as_f64()
+            .is_some_and(|k| k > 0.0 && k <= 1.0),
         "{info}"
     );
     assert!(
@@ -155,6 +161,13 @@ fn an_obstacle_on_the_exported_wrist_path_is_reported_in_that_frame_and_avoided(
             y.row(i).iter().copied().collect::<Vec<_>>().as_slice()
         );
     }
+    // a bad limit is refused, naming the option, before anything is written
+    let bad = dir.path().join("bad.csv");
+    let mut a = base.to_vec();
+    a.extend(["--acceleration-limit", "fast", "--out", s(&bad)]);
+    let e = common::fails(&a);
+    assert!(e.contains("acceleration"), "{e}");
+    assert!(!bad.exists());
     let plain_csv = dir.path().join("p.csv");
     run(&[
         "generate",

@@ -224,9 +224,13 @@ fn check_coupling(js: &Value, typed: &ReproduceResults) {
         assert!(m.seconds_per_step > 0.0 && m.seconds_per_step < 1e-2);
     }
     assert_eq!(c.rows.len(), 4 * 12);
-    // Under the envelope (the latent, joint-space and enveloped Cartesian rows) no
-    // movement is faster than the demonstrations; the unlimited baseline may be.
-    // The accelerations are measured (the envelope does not bound them).
+    // Under the limits (the latent, joint-space and limited Cartesian rows) no movement is
+    // faster, nor accelerates faster, than the demonstrations (the planned slowing, to the
+    // accuracy of the differences); the unlimited baseline may.
+    assert_eq!(
+        (c.speed_limit, c.acceleration_limit),
+        (Some(1.0), Some(1.0))
+    );
     for m in &c.summary {
         assert!(
             m.mean_acceleration_ratio > 0.0
@@ -234,6 +238,9 @@ fn check_coupling(js: &Value, typed: &ReproduceResults) {
                 && m.uncoupled_max_acceleration_ratio > 0.0,
             "{m:?}"
         );
+        if m.method != "cartesian-ik" {
+            assert!(m.max_acceleration_ratio <= 1.02, "{m:?}");
+        }
     }
     for m in c.summary.iter().filter(|m| m.method != "cartesian-ik") {
         assert!(

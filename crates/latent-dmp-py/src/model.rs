@@ -5,7 +5,7 @@ use crate::convert::{
     unsigned, unsigned_opt, value_error, vec_to_numpy,
 };
 use crate::demos::demonstrations_of;
-use crate::obstacles::{coupling_kwargs, speed_limit_kwarg};
+use crate::obstacles::{acceleration_limit_kwarg, coupling_kwargs, speed_limit_kwarg};
 use crate::stepper::PyStepper;
 use latent_dmp::dmp::GoalSwitch;
 use latent_dmp::latent::ProjectionOptions;
@@ -173,15 +173,19 @@ impl PyModel {
     /// task point at every pose, ``(n, 3)``), ``"clear"``,
     /// ``"goal_reached"``, ``"task_reached"``, ``"acceleration_ratio"`` and
     /// ``"uncoupled_acceleration_ratio"`` (the largest over the channels of the peak
-    /// acceleration over the demonstrated peak: the speed envelope bounds speeds, not
-    /// accelerations) and ``"problems"``. A movement that touches an
+    /// acceleration over the demonstrated peak), ``"speed_scale"`` (the smallest slowing,
+    /// 1 at the movement's own timing) and ``"problems"``. A movement that touches an
     /// obstacle or misses the goal or task warns (:class:`CouplingMissWarning`), or raises
     /// :class:`CouplingMissError` with ``strict=True``. Bad obstacles (a NaN or negative
     /// radius, one containing the start, a missing field of ``scene``) raise ``ValueError``
-    /// naming the field. ``speed_limit``: the coupled movement's speed envelope, as
-    /// :meth:`stepper`'s (default: no channel faster than demonstrated, the path followed
-    /// more slowly where the obstacles would make it faster; the goal may then be reached
-    /// after ``duration``, which ``"goal_reached"`` reports).
+    /// naming the field. ``speed_limit`` and ``acceleration_limit``: the coupled movement's
+    /// limits, ``"demonstrated"`` (the default of both: no channel faster, nor accelerating
+    /// faster, than demonstrated; the path is followed more slowly where the obstacles would
+    /// make it faster, by a slowing planned over the whole movement, and the goal may then
+    /// be reached after ``duration``, which ``"goal_reached"`` reports), a factor on the
+    /// demonstrated values, or ``"off"`` (``acceleration_limit="off"``: the speed limit is
+    /// the online envelope of :meth:`stepper`, which does not bound accelerations; both
+    /// off: the DMP's own timing).
     ///
     /// Example::
     ///
@@ -190,7 +194,7 @@ impl PyModel {
     ///     y, info = model.generate(task=0.05, return_info=True)
     ///     info["task_value"]                                   # the measured peak height
     ///     y, info = model.generate(at=0.5, obstacles=[(0.3, 1.2, 0.4, 0.05)], return_info=True)
-    #[pyo3(signature = (*, between=None, at=None, z0=None, goal=None, task=None, start_pose=None, goal_pose=None, hand_height=None, duration=None, tau=1.0, n=None, extrapolate=false, strict=false, return_info=false, base=false, obstacles=None, scene=None, point=None, speed_limit=None))]
+    #[pyo3(signature = (*, between=None, at=None, z0=None, goal=None, task=None, start_pose=None, goal_pose=None, hand_height=None, duration=None, tau=1.0, n=None, extrapolate=false, strict=false, return_info=false, base=false, obstacles=None, scene=None, point=None, speed_limit=None, acceleration_limit=None))]
     #[allow(clippy::too_many_arguments)]
     fn generate<'py>(
         &self,
@@ -214,10 +218,12 @@ impl PyModel {
         scene: Option<&Bound<'py, PyAny>>,
         point: Option<&str>,
         speed_limit: Option<&Bound<'py, PyAny>>,
+        acceleration_limit: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyAny>> {
         let n: Option<usize> = unsigned_opt(n, "n")?;
         let coupling = coupling_kwargs(obstacles, scene, point)?;
         let speed_limit = speed_limit_kwarg(speed_limit)?;
+        let acceleration_limit = acceleration_limit_kwarg(acceleration_limit)?;
         let parts = Parts {
             between,
             at,
@@ -241,7 +247,9 @@ impl PyModel {
         for r in &reqs {
             if let Some(c) = &coupling {
                 let out = py
-                    .detach(|| generate_avoiding_with(model, r, c, n, speed_limit))
+                    .detach(|| {
+                        generate_avoiding_with(model, r, c, n, speed_limit, acceleration_limit)
+                    })
                     .map_err(py_err)?;
                 match out.check(strict) {
                     Ok(problems) => {
@@ -314,6 +322,7 @@ impl PyModel {
                     "uncoupled_acceleration_ratio",
                     s.uncoupled_acceleration_ratio,
                 )?;
+                d.set_item("speed_scale", s.speed_scale)?;
                 d.set_item("problems", problems)?;
             }
             d.set_item("z0", vec_to_numpy(py, &g.z0))?;

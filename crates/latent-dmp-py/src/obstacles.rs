@@ -7,6 +7,7 @@ use crate::convert::{to_matrix, value_error};
 use latent_dmp::pipeline::SpeedLimit;
 use latent_dmp::pipeline::adapt::coupling_of;
 use latent_dmp::pipeline::coupling::{Coupling, Scene, TaskPoint};
+use latent_dmp::pipeline::retime::AccelerationLimit;
 use pyo3::prelude::*;
 
 /// Obstacle rows `[x, y, z, r]` of `obstacles=` (`None` or an empty sequence: none).
@@ -71,6 +72,29 @@ pub fn speed_limit_kwarg(v: Option<&Bound<'_, PyAny>>) -> PyResult<SpeedLimit> {
             Err(_) => {
                 return Err(value_error(format!(
                     "speed_limit {v}: expected \"demonstrated\", \"off\" or a factor > 0"
+                )));
+            }
+        },
+    };
+    limit.validate().map_err(|e| value_error(e.to_string()))?;
+    Ok(limit)
+}
+
+/// The ``acceleration_limit`` keyword: ``None`` or ``"demonstrated"`` (the default),
+/// ``"off"``, or a factor > 0 on the demonstrated accelerations.
+pub fn acceleration_limit_kwarg(v: Option<&Bound<'_, PyAny>>) -> PyResult<AccelerationLimit> {
+    let Some(v) = v else {
+        return Ok(AccelerationLimit::default());
+    };
+    let limit = match v.extract::<f64>() {
+        Ok(factor) => AccelerationLimit::Demonstrated { factor },
+        Err(_) => match v.extract::<String>() {
+            Ok(s) => s
+                .parse::<AccelerationLimit>()
+                .map_err(|e| value_error(e.to_string()))?,
+            Err(_) => {
+                return Err(value_error(format!(
+                    "acceleration_limit {v}: expected \"demonstrated\", \"off\" or a factor > 0"
                 )));
             }
         },

@@ -30,7 +30,11 @@ def wrist_path(model: latent_dmp.Model) -> np.ndarray[Any, np.dtype[np.float64]]
     DMP's own timing (the default speed envelope would slow the punch's fastest frames, so
     that its samples fall elsewhere on the path)."""
     _, info = model.generate(
-        at=0.5, obstacles=[(50.0, 50.0, 50.0, 0.1)], return_info=True, speed_limit="off"
+        at=0.5,
+        obstacles=[(50.0, 50.0, 50.0, 0.1)],
+        return_info=True,
+        speed_limit="off",
+        acceleration_limit="off",
     )
     assert isinstance(info, dict)
     path: np.ndarray[Any, np.dtype[np.float64]] = info["task_path"]
@@ -53,8 +57,9 @@ def test_generate_with_obstacles_is_the_command_lines_movement(
     assert isinstance(info, dict)
     assert info["point"] == "lwrist"
     assert info["clear"] and info["clearance"] > 0.0
-    # reported, not bounded: the uncoupled movement is the demonstrated one, about 1x
+    # reported beside the slowing the demonstrated speeds and accelerations ask for
     assert info["acceleration_ratio"] > 0.0 and info["uncoupled_acceleration_ratio"] > 0.0
+    assert 0.0 < info["speed_scale"] <= 1.0
     assert abs(info["uncoupled_clearance"] + 0.03) < 1e-4
     # a goal missed by more than 1 cm is said, as a CouplingMissWarning
     assert info["goal_reached"] == (info["goal_offset"] <= 0.01)
@@ -112,6 +117,11 @@ def test_bad_obstacles_name_the_field(small: latent_dmp.Model) -> None:
         small.generate(at=0.5, scene={"obstacles": [{"centre": [0.0, 1.0, 0.0]}]})
     with pytest.raises(ValueError, match="tail"):
         small.generate(at=0.5, obstacles=[(0.0, 9.0, 0.0, 0.1)], point="tail")
+    with pytest.raises(ValueError, match="acceleration_limit"):
+        small.generate(at=0.5, obstacles=[(0.0, 9.0, 0.0, 0.1)], acceleration_limit=-1.0)
+    unknown: Any = "fast"
+    with pytest.raises(ValueError, match="acceleration_limit"):
+        small.generate(at=0.5, obstacles=[(0.0, 9.0, 0.0, 0.1)], acceleration_limit=unknown)
 
 
 def test_stepper_obstacles_and_bad_input_leave_it_unchanged(small: latent_dmp.Model) -> None:

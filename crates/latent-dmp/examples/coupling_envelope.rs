@@ -2,14 +2,17 @@
 //! [`CouplingPunchConfig::default`]) under several speed envelopes of the stepper
 //! ([`SpeedLimit`]): success, goal and task rates and the peak joint speed against the
 //! demonstrated one, per method, on one line each.
-//! `cargo run --release --example coupling_envelope [arm|punch|both] [off,1,1.25,...] [data_dir] [arm span] [γ,...]`
+//! `cargo run --release --example coupling_envelope [arm|punch|both] [off,1,1.25,...] [data_dir] [arm span] [γ,...] [acceleration limit]`
 //! (the arm span: the time in durations $T$ at which the goal is judged, 1.5 in `reproduce`;
-//! the same 2 ms steps; the steering gains γ of both benchmarks, default the library's).
+//! the same 2 ms steps; the steering gains γ of both benchmarks, default the library's; the
+//! arm's acceleration limit, default the demonstrated accelerations, `off` for the online
+//! envelope alone).
 
 use latent_dmp::experiments::coupling::{CouplingArmConfig, run_arm};
 use latent_dmp::experiments::coupling_punch::{CouplingPunchConfig, run_punch};
 use latent_dmp::experiments::policy_improvement::fit_punch_model;
 use latent_dmp::pipeline::coupling::{Avoidance, DEFAULT_BETA, DEFAULT_GAMMA};
+use latent_dmp::pipeline::retime::AccelerationLimit;
 use latent_dmp::pipeline::{SpeedLimit, demonstrated_speeds};
 use std::time::Instant;
 
@@ -28,6 +31,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         Some(g) => g.split(',').map(str::parse).collect::<Result<_, _>>()?,
         None => vec![DEFAULT_GAMMA],
     };
+    let acceleration_limit: AccelerationLimit = match args.get(6) {
+        Some(a) => a.parse()?,
+        None => AccelerationLimit::default(),
+    };
     if which != "punch" {
         for (&limit, &gamma) in limits
             .iter()
@@ -37,6 +44,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             let full = CouplingArmConfig::full();
             let cfg = CouplingArmConfig {
                 speed_limit: limit,
+                acceleration_limit,
                 avoidance: Avoidance::Steering {
                     gamma,
                     beta: DEFAULT_BETA,
@@ -48,7 +56,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             let r = run_arm(&cfg)?;
             for s in &r.summary {
                 println!(
-                    "arm {limit:?} γ {gamma} span {span} {}: success {:.1} %, goal {:.1} %, clear {:.1} %, constraints {:.1} %, \
+                    "arm {limit:?} {acceleration_limit:?} γ {gamma} span {span} {}: success {:.1} %, goal {:.1} %, clear {:.1} %, constraints {:.1} %, \
                      fails {:?}, peak/demonstrated mean {:.3} max {:.3} (uncoupled {:.3}), \
                      path ratio {:.3}, {:.2} µs/step, acceleration/demonstrated mean {:.1} max {:.1} \
                      (uncoupled {:.2})",

@@ -20,6 +20,7 @@ use latent_dmp::kinematics::arm_dataset::ArmDataset;
 use latent_dmp::latent::fit::FitSpec;
 use latent_dmp::latent::{LatentModel, Method};
 use latent_dmp::pipeline::coupling::{BatchOptions, Coupling, TaskPoint, generate_coupled};
+use latent_dmp::pipeline::retime::AccelerationLimit;
 use latent_dmp::pipeline::{LatentDmpModel, ModelMeta, Request, SpeedLimit};
 use nalgebra::DMatrix;
 
@@ -110,6 +111,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             substeps: cfg.substeps,
             span: 1.5,
             speed_limit: SpeedLimit::Off,
+            acceleration_limit: AccelerationLimit::Off,
         };
         let coupling = Coupling {
             point: Some(TaskPoint::LwrFlange),

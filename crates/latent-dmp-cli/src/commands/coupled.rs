@@ -1,12 +1,13 @@
 //! The online-adaptation options of `generate`: obstacles (`--obstacle`, `--scene`), the
 //! task point they act on (`--point`), the DMP's transformation system (`--formulation`)
-//! and the coupled movement's speed envelope (`--speed-limit`). The rules are the library's ([`latent_dmp::pipeline::adapt`]).
+//! and the coupled movement's limits (`--speed-limit`, `--acceleration-limit`). The rules are the library's ([`latent_dmp::pipeline::adapt`]).
 
 use anyhow::{Context, Result};
 use clap::Args;
 use latent_dmp::dmp::Formulation;
 use latent_dmp::pipeline::adapt::{CouplingSummary, coupling_of, generate_avoiding_with};
 use latent_dmp::pipeline::coupling::{Coupling, Obstacle, Scene, TaskPoint};
+use latent_dmp::pipeline::retime::AccelerationLimit;
 use latent_dmp::pipeline::{Generated, LatentDmpModel, Request, SpeedLimit};
 use std::path::PathBuf;
 
@@ -40,17 +41,35 @@ pub struct CouplingArgs {
     /// not changed.
     #[arg(long, value_name = "NAME")]
     pub formulation: Option<Formulation>,
-    /// Speed envelope of the coupled movement: demonstrated (the default: no channel faster
+    /// Speed limit of the coupled movement: demonstrated (the default: no channel faster
     /// than in the model's demonstrations; where the obstacles would make the movement
     /// faster it follows the same path more slowly, and may then reach its goal after its
     /// duration, which the goal check reports), a factor on the demonstrated speeds (e.g.
-    /// 1.2), or off (the DMP's own timing, whatever speed it commands).
+    /// 1.2), or off.
     #[arg(
         long,
         value_name = "demonstrated|off|FACTOR",
         default_value = "demonstrated"
     )]
     pub speed_limit: SpeedLimit,
+    /// Acceleration limit of the coupled movement: demonstrated (the default: no channel
+    /// accelerates faster than in the model's demonstrations; the slowing is planned over
+    /// the whole movement, time-optimally under both limits), a factor on the demonstrated
+    /// accelerations, or off (the speed limit is then applied online, step by step, and
+    /// does not bound accelerations). Both off: the DMP's own timing.
+    #[arg(
+        long,
+        value_name = "demonstrated|off|FACTOR",
+        default_value = "demonstrated"
+    )]
+    pub acceleration_limit: AccelerationLimit,
+}
+
+impl CouplingArgs {
+    /// The limits of the coupled movement.
+    pub fn limits(&self) -> (SpeedLimit, AccelerationLimit) {
+        (self.speed_limit, self.acceleration_limit)
+    }
 }
 
 impl CouplingArgs {
@@ -87,14 +106,14 @@ impl CouplingArgs {
 
 /// The movement of `req`: coupled when `coupling` is given (with what it measured), else
 /// the model's; misses are printed as warnings, or refused under `strict`. The coupled
-/// movement runs under the speed envelope `speed_limit`.
+/// movement keeps to the `limits` (speed, acceleration).
 pub fn generate(
     model: &LatentDmpModel,
     req: &Request,
     n: usize,
     coupling: Option<&Coupling>,
     strict: bool,
-    speed_limit: SpeedLimit,
+    (speed_limit, acceleration_limit): (SpeedLimit, AccelerationLimit),
 ) -> Result<(Generated, Option<CouplingSummary>)> {
     let Some(c) = coupling else {
         let g = model.generate(req, n)?;
@@ -103,17 +122,18 @@ pub fn generate(
         }
         return Ok((g, None));
     };
-    let out = generate_avoiding_with(model, req, c, n, speed_limit)?;
+    let out = generate_avoiding_with(model, req, c, n, speed_limit, acceleration_limit)?;
     let s = &out.summary;
     eprintln!(
         "coupled movement: {} obstacle(s) on the {}: clearance {:.4} m (uncoupled {:.4} m), \
-         end {:.4} m from the uncoupled end, peak acceleration {:.1}x a channel's demonstrated \
-         (uncoupled {:.1}x; the speed envelope does not bound accelerations)",
+         end {:.4} m from the uncoupled end, slowed to {:.2} of its own speed at most, peak \
+         acceleration {:.2}x a channel's demonstrated (uncoupled {:.2}x)",
         s.obstacles,
         s.point,
         s.clearance,
         s.uncoupled_clearance,
         s.goal_offset,
+        s.speed_scale,
         s.acceleration_ratio,
         s.uncoupled_acceleration_ratio
     );

@@ -387,7 +387,7 @@ pub fn run(args: &GenerateArgs) -> Result<String> {
             n,
             coupling.as_ref(),
             args.strict,
-            args.coupling.speed_limit,
+            args.coupling.limits(),
         )
         .with_context(|| format!("cannot generate {what}"))?;
         // Conversions are checked for every movement before anything is written.

@@ -33,6 +33,7 @@ use latent_dmp::latent::LatentModel;
 use latent_dmp::pipeline::adapt::generate_avoiding_with;
 use latent_dmp::pipeline::coupling::Coupling;
 use latent_dmp::pipeline::improve::preset::improved_generation;
+use latent_dmp::pipeline::retime::AccelerationLimit;
 use latent_dmp::pipeline::{Body, LatentDmpModel, Request, RequestParts, SpeedLimit};
 use latent_dmp_cli::fsio;
 use latent_dmp_cli::viewer::{
@@ -242,7 +243,7 @@ pub fn scene(
     between: (usize, usize),
     lambdas: &[f64],
     inputs: &[PathBuf],
-    coupling: Option<(&Coupling, SpeedLimit)>,
+    coupling: Option<(&Coupling, (SpeedLimit, AccelerationLimit))>,
     curve: Option<&LearningCurve>,
 ) -> Result<ViewerScene> {
     let kind = match model.body {
@@ -305,10 +306,10 @@ pub fn scene(
             Clip::generated(name.clone(), l, fps_of(n, g.duration), jp.frames)
                 .with_latent_track(LatentTrack::Trajectory(track)),
         );
-        let Some((c, speed_limit)) = coupling else {
+        let Some((c, (speed_limit, acceleration_limit))) = coupling else {
             continue;
         };
-        let out = generate_avoiding_with(model, &req, c, n, speed_limit)?;
+        let out = generate_avoiding_with(model, &req, c, n, speed_limit, acceleration_limit)?;
         let cg = &out.movement.generated;
         let cjp = joint_positions(&cg.joints)?;
         // the exported files' frame to the page's: the LWR's axes, or the skeleton's root
@@ -417,7 +418,7 @@ pub fn run(args: &ViewArgs) -> Result<String> {
         between,
         &lambdas,
         &args.input,
-        coupling.as_ref().map(|c| (c, args.coupling.speed_limit)),
+        coupling.as_ref().map(|c| (c, args.coupling.limits())),
         curve.as_ref(),
     )?;
     let html = render_html(&scene);

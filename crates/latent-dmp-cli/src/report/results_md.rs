@@ -484,12 +484,24 @@ pub fn coupling(r: &ReproduceResults) -> String {
     if c.summary.is_empty() {
         return not_run("the obstacle-avoidance benchmark");
     }
+    let limit = |f: Option<f64>, what: &str| match f {
+        Some(f) => format!("{} × the demonstrated {what}", num(f)),
+        None => format!("{what} not limited"),
+    };
     let mut s = format!(
-        "Avoidance {}, influence {} m; {} scenes; demonstrated peak joint speed {} rad/s.\n\n",
+        "Avoidance {}, influence {} m; {} scenes; demonstrated peak joint speed {} rad/s. \
+         Limited rows: {}, {}{}.\n\n",
         serde_json::to_string(&c.avoidance).unwrap_or_default(),
         num(c.influence),
         c.rows.len() / c.summary.len(),
-        num(c.demonstrated_peak_joint_velocity)
+        num(c.demonstrated_peak_joint_velocity),
+        limit(c.speed_limit, "speeds"),
+        limit(c.acceleration_limit, "accelerations"),
+        if c.acceleration_limit.is_some() {
+            " (planned over each movement)"
+        } else {
+            " (the speed online)"
+        }
     );
     s.push_str(&header(&[
         "method",

@@ -685,7 +685,7 @@ fn coupling(doc: &mut Document, r: &ReproduceResults, figures: &[FigureFiles]) {
         "Beyond the paper: one sphere (radius 3–8 cm) per scene on the unperturbed flange path of an interpolated Fig. 6 movement, at a random phase in 0.2–0.8; the coupled movement runs to 1.5 T. \
          Success: no contact, the flange at 1.5 T within 1 cm of the unperturbed end, swivel and tool orientation within 5° at every sample. \
          Methods: the SS-GPLVM latent DMP coupled through the decoder and the flange Jacobian (damped least squares), the joint-space DMP coupled through the flange Jacobian, \
-         and a Cartesian flange DMP with the same coupling plus the analytic IK at the demonstrated swivel angle (`cartesian-ik`, which knows the IK; unlimited, as a movement_primitives user runs it, and `cartesian-ik-envelope`, under the same speed envelope as the latent and joint-space rows). \
+         and a Cartesian flange DMP with the same coupling plus the analytic IK at the demonstrated swivel angle (`cartesian-ik`, which knows the IK; unlimited, as a movement_primitives user runs it, and `cartesian-ik-envelope`, under the same limits as the latent and joint-space rows: by default the demonstrated joint speeds and accelerations, the path slowed by a time scaling planned over the whole movement). \
          Scenes whose sphere contains the start or the end are unavoidable and left out of the rates.",
     ));
     let md = super::results_md::coupling(r);

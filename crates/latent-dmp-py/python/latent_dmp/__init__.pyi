@@ -109,6 +109,7 @@ class Model:
         scene: Optional[dict[str, Any]] = None,
         point: Optional[str] = None,
         speed_limit: Union[Literal["demonstrated", "off"], float, None] = None,
+        acceleration_limit: Union[Literal["demonstrated", "off"], float, None] = None,
     ) -> _Array: ...
     @overload
     def generate(
@@ -133,6 +134,7 @@ class Model:
         scene: Optional[dict[str, Any]] = None,
         point: Optional[str] = None,
         speed_limit: Union[Literal["demonstrated", "off"], float, None] = None,
+        acceleration_limit: Union[Literal["demonstrated", "off"], float, None] = None,
     ) -> tuple[_Array, Union[dict[str, Any], list[dict[str, Any]]]]: ...
     def resolve(
         self,

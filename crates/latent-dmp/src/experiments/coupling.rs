@@ -6,9 +6,11 @@
 //! two neighbouring demonstrations at a random λ, and one sphere of radius
 //! $r \sim U[r_{\min}, r_{\max}]$ centred on the *unperturbed* flange path at a random phase
 //! $\varphi \sim U[\varphi_{\min}, \varphi_{\max}]$ of the movement (so the uncoupled movement
-//! collides). The coupled movement ([`generate_coupled`], 1 ms steps) runs to $1.5\,T$
-//! (`span`), under the stepper's speed envelope ([`CouplingArmConfig::speed_limit`]; the
-//! Cartesian baseline has none).
+//! collides). The coupled movement ([`generate_coupled`], 2 ms steps) runs to $1.5\,T$
+//! (`span`), by default within the demonstrated joint speeds and accelerations
+//! ([`CouplingArmConfig::speed_limit`], [`CouplingArmConfig::acceleration_limit`]: the path
+//! slowed by the time-optimal scaling planned over the movement, [`TimeScaling`]; with the
+//! acceleration limit off, the stepper's online speed envelope alone).
 //!
 //! Success: no flange–obstacle contact at any sample, the flange at $1.5\,T$ within 1 cm of
 //! the unperturbed movement's flange at $1.5\,T$ (its goal, reached by then), and the Fig. 6 task constraints at every sample
@@ -27,10 +29,11 @@
 //! the same coupling on a point free in every direction (the tie-break towards the centroid
 //! of the demonstrated flange positions) and the analytic IK at the data set's swivel angle
 //! and tool orientation: it knows the IK, the latent model learned the constraint. It runs
-//! twice: unlimited, as a user of a Cartesian DMP library runs it, and under the same speed
-//! envelope as the other rows ([`CARTESIAN_IK_ENVELOPE`], the demonstrated speed of every
-//! joint; the like-for-like row), its time slowed by the stepper's factor for the IK's
-//! joint velocity.
+//! twice: unlimited, as a user of a Cartesian DMP library runs it, and under the same limits
+//! as the other rows ([`CARTESIAN_IK_ENVELOPE`], the demonstrated speed and acceleration of
+//! every joint; the like-for-like row): its IK's joint path planned by the same time
+//! scaling, or, with the acceleration limit off, its time slowed online by the stepper's
+//! factor for the IK's joint velocity.
 //!
 //! Each method's scenes run in parallel (`parallel` feature), collected in scene order;
 //! the result does not depend on the thread count (the per-step wall times aside).
@@ -48,6 +51,9 @@ use crate::pipeline::coupling::{
     Avoidance, BatchOptions, CoupledMovement, Coupling, DEFAULT_INFLUENCE, Obstacle, Reach, Scene,
     TaskPoint, generate_coupled,
 };
+use crate::pipeline::retime::{
+    AccelerationLimit, TimeScaling, finer_refinement, planned_limits, upsample,
+};
 use crate::pipeline::stepper::{
     acceleration_ratio, demonstrated_accelerations, inverse_speed_limits, speed_scale,
 };
@@ -61,8 +67,9 @@ use std::time::Instant;
 
 /// Name of the Cartesian DMP + analytic IK baseline in the rows.
 pub const CARTESIAN_IK: &str = "cartesian-ik";
-/// Name of the same baseline under the speed envelope of the latent and joint-space
-/// movements ([`CouplingArmConfig::speed_limit`]), the like-for-like row.
+/// Name of the same baseline under the limits of the latent and joint-space movements
+/// ([`CouplingArmConfig::speed_limit`], [`CouplingArmConfig::acceleration_limit`]), the
+/// like-for-like row.
 pub const CARTESIAN_IK_ENVELOPE: &str = "cartesian-ik-envelope";
 
 /// Configuration of the arm coupling benchmark.
@@ -101,9 +108,13 @@ pub struct CouplingArmConfig {
     /// Span of every movement, and the time at which the goal is judged, in durations $T$
     /// (default 1.5).
     pub span: f64,
-    /// Speed envelope of the latent and joint-space movements (default: the demonstrated
+    /// Speed limit of the latent and joint-space movements (default: the demonstrated
     /// speeds, [`SpeedLimit::default`]).
     pub speed_limit: SpeedLimit,
+    /// Acceleration limit of the latent and joint-space movements (default: the
+    /// demonstrated accelerations, planned: [`BatchOptions::acceleration_limit`]; off: the
+    /// speed limit is the stepper's online envelope).
+    pub acceleration_limit: AccelerationLimit,
     /// Seed.
     pub seed: u64,
 }
@@ -127,6 +138,7 @@ impl Default for CouplingArmConfig {
             margins: SuccessMargins::default(),
             span: 1.5,
             speed_limit: SpeedLimit::default(),
+            acceleration_limit: AccelerationLimit::default(),
             seed: 21,
         }
     }
@@ -229,6 +241,16 @@ struct Run {
 type SceneSpec = (usize, f64, f64, f64);
 
 /// What one method needs to run a scene.
+/// The joint limits of a Cartesian run.
+enum CartesianLimits {
+    /// None (as a user of a Cartesian DMP library runs it).
+    None,
+    /// The stepper's online speed envelope: the inverse joint-speed limits.
+    Online(Vec<f64>),
+    /// The joint speed and acceleration limits of a planned time scaling.
+    Planned(Vec<f64>, Vec<f64>),
+}
+
 enum Runner<'a> {
     Latent(&'a LatentDmpModel),
     Cartesian {
@@ -237,8 +259,7 @@ enum Runner<'a> {
         /// Centroid of the demonstrated flange positions (the family's interior).
         centre: Vector3<f64>,
         params: crate::dmp::DmpParams,
-        /// Inverse joint-speed limits of the envelope (empty: none).
-        inv_speed: Vec<f64>,
+        limits: CartesianLimits,
     },
 }
 
@@ -254,6 +275,7 @@ impl Runner<'_> {
             substeps: cfg.substeps,
             span: cfg.span,
             speed_limit: cfg.speed_limit,
+            acceleration_limit: cfg.acceleration_limit,
         };
         let steps = (cfg.samples - 1) * cfg.substeps;
         match self {
@@ -283,8 +305,8 @@ impl Runner<'_> {
                 demos,
                 centre,
                 params,
-                inv_speed,
-            } => cartesian_run(data, demos, *centre, params, inv_speed, spec, scene, &batch),
+                limits,
+            } => cartesian_run(data, demos, *centre, params, limits, spec, scene, &batch),
         }
     }
 }
@@ -294,7 +316,10 @@ impl Runner<'_> {
 /// in every direction, the same tie-break towards the demonstrated flange positions'
 /// centroid), and the analytic IK at the data set's swivel angle and tool orientation.
 ///
-/// With `inv_speed` (inverse joint-speed limits) the DMP runs under the stepper's speed
+/// With planned limits (joint speeds, accelerations) the DMP runs at its own timing, the IK
+/// at every step, and the joint path is slowed by the time-optimal scaling under them
+/// ([`TimeScaling`]), as the latent movements are. With online limits (inverse joint-speed
+/// limits) instead the DMP runs under the stepper's speed
 /// envelope: its own time advances by $\kappa\,dt$, $\kappa$ the stepper's factor
 /// ([`crate::pipeline::stepper`]) for the joint velocity $\dot q = (\partial q/\partial x)
 /// \dot x$ of the IK (a central difference of the IK along $\dot x$), taken at the step's
@@ -305,7 +330,7 @@ fn cartesian_run(
     demos: &[usize],
     centre: Vector3<f64>,
     params: &crate::dmp::DmpParams,
-    inv_speed: &[f64],
+    limits: &CartesianLimits,
     spec: &SceneSpec,
     scene: &Scene,
     batch: &BatchOptions,
@@ -323,13 +348,7 @@ fn cartesian_run(
     let dmp = Dmp::learn_uniform(params, 1.0, &demo)
         .map_err(|e| ExperimentError::Config(format!("Cartesian DMP: {e}")))?;
     let duration = p.duration;
-    let mut st = dmp
-        .stepper(&Modulation::default().with_tau(1.0 / duration))
-        .map_err(|e| ExperimentError::Config(format!("Cartesian DMP: {e}")))?;
     let n = batch.samples;
-    let dt = batch.span * duration / ((n - 1) * batch.substeps) as f64;
-    let mut path = DMatrix::zeros(n, 3);
-    let mut joints = DMatrix::zeros(n, 7);
     let ik = p.ik_params();
     let ik_at = |x: Vector3<f64>| {
         let pose = Isometry3::from_parts(Translation3::from(x), p.tool_orientation);
@@ -338,45 +357,92 @@ fn cartesian_run(
             .map_err(|e| ExperimentError::Kinematics(format!("IK at {:?}: {e}", x.as_slice())))
     };
     let t = Instant::now();
-    for i in 0..n {
-        if i > 0 {
-            for _ in 0..batch.substeps {
-                let s = st.state();
-                let x = [s.pos[0], s.pos[1], s.pos[2]];
-                let xd = [s.vel[0], s.vel[1], s.vel[2]];
-                let reach = Reach {
-                    project: Matrix3::identity(),
-                    inward: centre - Vector3::from(x),
-                };
-                let acc = scene.acceleration_within(&x, &xd, duration, &reach);
-                let kappa = if inv_speed.is_empty() {
-                    1.0
-                } else {
-                    let (x, xd) = (Vector3::from(x), Vector3::from(xd));
-                    let speed = xd.norm();
-                    if speed > 0.0 {
-                        let h = 1e-4 * xd / speed;
-                        let (a, b) = (ik_at(x + h)?, ik_at(x - h)?);
-                        let qd: [f64; 7] = std::array::from_fn(|j| (a[j] - b[j]) * speed / 2e-4);
-                        speed_scale(&qd, inv_speed)
-                    } else {
+    // a planned run records every step (and is planned on a finer sampling of its path
+    // where the plan slows it much, as `generate_coupled` is), the online one every
+    // `substeps`-th
+    let (joints, path) = {
+        let mut st = dmp
+            .stepper(&Modulation::default().with_tau(1.0 / duration))
+            .map_err(|e| ExperimentError::Config(format!("Cartesian DMP: {e}")))?;
+        let steps = batch.substeps;
+        let dt = batch.span * duration / ((n - 1) * steps) as f64;
+        let (inv_speed, planned): (&[f64], _) = match limits {
+            CartesianLimits::None => (&[], None),
+            CartesianLimits::Online(inv) => (inv, None),
+            CartesianLimits::Planned(v, a) => (&[], Some((v, a))),
+        };
+        let every = if planned.is_some() { 1 } else { steps };
+        let recorded = (n - 1) * (steps / every) + 1;
+        let mut path = DMatrix::zeros(recorded, 3);
+        let mut joints = DMatrix::zeros(recorded, 7);
+        for i in 0..recorded {
+            if i > 0 {
+                for _ in 0..every {
+                    let s = st.state();
+                    let x = [s.pos[0], s.pos[1], s.pos[2]];
+                    let xd = [s.vel[0], s.vel[1], s.vel[2]];
+                    let reach = Reach {
+                        project: Matrix3::identity(),
+                        inward: centre - Vector3::from(x),
+                    };
+                    let acc = scene.acceleration_within(&x, &xd, duration, &reach);
+                    let kappa = if inv_speed.is_empty() {
                         1.0
-                    }
-                };
-                st.step_coupled(kappa * dt, 1.0, &acc)
-                    .map_err(|e| ExperimentError::Config(format!("Cartesian DMP step: {e}")))?;
+                    } else {
+                        let (x, xd) = (Vector3::from(x), Vector3::from(xd));
+                        let speed = xd.norm();
+                        if speed > 0.0 {
+                            let h = 1e-4 * xd / speed;
+                            let (a, b) = (ik_at(x + h)?, ik_at(x - h)?);
+                            let qd: [f64; 7] =
+                                std::array::from_fn(|j| (a[j] - b[j]) * speed / 2e-4);
+                            speed_scale(&qd, inv_speed)
+                        } else {
+                            1.0
+                        }
+                    };
+                    st.step_coupled(kappa * dt, 1.0, &acc)
+                        .map_err(|e| ExperimentError::Config(format!("Cartesian DMP step: {e}")))?;
+                }
+            }
+            let s = st.state();
+            let x = Vector3::new(s.pos[0], s.pos[1], s.pos[2]);
+            for c in 0..3 {
+                path[(i, c)] = x[c];
+            }
+            let q =
+                ik_at(x).map_err(|e| ExperimentError::Kinematics(format!("sample {i}: {e}")))?;
+            for j in 0..7 {
+                joints[(i, j)] = q[j];
             }
         }
-        let s = st.state();
-        let x = Vector3::new(s.pos[0], s.pos[1], s.pos[2]);
-        for c in 0..3 {
-            path[(i, c)] = x[c];
+        match planned {
+            None => (joints, path),
+            Some((speed, accel)) => {
+                let span = batch.span * duration;
+                let at: Vec<f64> = (0..n).map(|i| span * i as f64 / (n - 1) as f64).collect();
+                let mut refine = 1;
+                let (mut fine_joints, mut fine_path) = (joints.clone(), path.clone());
+                loop {
+                    let scaling =
+                        TimeScaling::plan(&fine_joints, dt / refine as f64, speed, accel)?;
+                    match finer_refinement(scaling.slowest_until(span), steps, refine) {
+                        Some(finer) => {
+                            refine = finer;
+                            fine_joints = upsample(&joints, refine);
+                            fine_path = upsample(&path, refine);
+                        }
+                        None => {
+                            break (
+                                scaling.sample(&fine_joints, &at),
+                                scaling.sample(&fine_path, &at),
+                            );
+                        }
+                    }
+                }
+            }
         }
-        let q = ik_at(x).map_err(|e| ExperimentError::Kinematics(format!("sample {i}: {e}")))?;
-        for j in 0..7 {
-            joints[(i, j)] = q[j];
-        }
-    }
+    };
     Ok(Run {
         seconds_per_step: t.elapsed().as_secs_f64() / ((n - 1) * batch.substeps) as f64,
         frame_time: batch.span * duration / (n - 1) as f64,
@@ -551,7 +617,7 @@ pub fn run_arm(cfg: &CouplingArmConfig) -> Result<CouplingArmResult, ExperimentE
                 demos: &demos,
                 centre,
                 params: params.clone(),
-                inv_speed: Vec::new(),
+                limits: CartesianLimits::None,
             },
         ));
         // The same baseline under the envelope of the other rows: the demonstrated joint
@@ -564,7 +630,13 @@ pub fn run_arm(cfg: &CouplingArmConfig) -> Result<CouplingArmResult, ExperimentE
                     demos: &demos,
                     centre,
                     params,
-                    inv_speed: inverse_speed_limits(m, cfg.speed_limit),
+                    limits: match cfg.acceleration_limit.factor() {
+                        None => CartesianLimits::Online(inverse_speed_limits(m, cfg.speed_limit)),
+                        Some(f) => {
+                            let (v, a) = planned_limits(m, cfg.speed_limit, f);
+                            CartesianLimits::Planned(v, a)
+                        }
+                    },
                 },
             ));
         }
@@ -700,6 +772,11 @@ pub fn run_arm(cfg: &CouplingArmConfig) -> Result<CouplingArmResult, ExperimentE
         avoidance: cfg.avoidance,
         influence: cfg.influence,
         demonstrated_peak_joint_velocity: demonstrated_peak,
+        speed_limit: match cfg.speed_limit {
+            SpeedLimit::Demonstrated { factor } => Some(factor),
+            SpeedLimit::Off => None,
+        },
+        acceleration_limit: cfg.acceleration_limit.factor(),
         summary,
         rows,
         figure,

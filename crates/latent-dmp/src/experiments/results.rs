@@ -898,6 +898,13 @@ pub struct CouplingArmResult {
     pub influence: f64,
     /// Peak joint speed of the demonstrations (rad/s).
     pub demonstrated_peak_joint_velocity: f64,
+    /// Factor on the demonstrated speeds of the limited rows (`None`: not limited).
+    #[serde(default)]
+    pub speed_limit: Option<f64>,
+    /// Factor on the demonstrated accelerations of the limited rows, planned over each
+    /// movement (`None`: the speed limit is the stepper's online envelope).
+    #[serde(default)]
+    pub acceleration_limit: Option<f64>,
     /// Per method.
     pub summary: Vec<CouplingMethodSummary>,
     /// Per scene and method.

@@ -20,10 +20,12 @@
 //! point more than [`TASK_TOLERANCE`] from the uncoupled movement's (the goal not reached
 //! within $T$), a task value missed by more than [`TASK_TOLERANCE`]. The front ends warn,
 //! or refuse under `strict` ([`PipelineError::CouplingUnmet`]); the movement returned is
-//! always the coupled one. The coupled movement runs under the stepper's speed envelope
-//! (by default the demonstrated speeds, [`SpeedLimit`]; [`generate_avoiding_with`] chooses
-//! it): where the coupling would make it faster than the demonstrations it follows its path
-//! more slowly, and if that makes it reach its goal after $T$ the goal check says so.
+//! always the coupled one. The coupled movement keeps by default to the demonstrated speeds
+//! and accelerations ([`SpeedLimit`], [`AccelerationLimit`]; [`generate_avoiding_with`]
+//! chooses them): where the coupling would make it faster, or turn faster, than the
+//! demonstrations it follows its path more slowly, by a time scaling planned over the whole
+//! movement ([`crate::pipeline::retime`]), and if that makes it reach its goal after $T$
+//! the goal check says so, with the slowing.
 //!
 //! # Moving task targets
 //! [`Stepper::set_task_goal`] re-solves the latent goal once, on the event, for the task
@@ -95,6 +97,7 @@ use super::coupling::{
     BatchOptions, CoupledMovement, Coupler, Coupling, CouplingError, Obstacle, Scene, TaskPoint,
     generate_coupled,
 };
+use super::retime::AccelerationLimit;
 use super::stepper::{acceleration_ratio, demonstrated_accelerations};
 use super::task::solve_nearest;
 use super::{
@@ -346,10 +349,14 @@ pub struct CouplingSummary {
     /// The largest over the channels of the coupled movement's peak acceleration over the
     /// channel's demonstrated peak ([`acceleration_ratio`] against
     /// [`demonstrated_accelerations`]; above 1: faster changes of speed than any
-    /// demonstration's). The speed envelope does not bound it.
+    /// demonstration's). Bounded by the planned acceleration limit (the default; to a few
+    /// percent, the accuracy of the differences), not by the online speed envelope.
     pub acceleration_ratio: f64,
     /// The same of the uncoupled movement, at the same samples.
     pub uncoupled_acceleration_ratio: f64,
+    /// The smallest slowing of the coupled movement by the limits
+    /// ([`CoupledMovement::min_speed_scale`]: 1 at its own timing).
+    pub speed_scale: f64,
 }
 
 /// A coupled movement and what it meets ([`generate_avoiding`]).
@@ -376,8 +383,19 @@ impl CoupledOutcome {
         if !s.goal_reached {
             out.push(format!(
                 "the {} ends {:.4} m from the uncoupled movement's end (more than {} m): \
-                 the goal is not reached within the movement's duration",
-                s.point, s.goal_offset, TASK_TOLERANCE
+                 the goal is not reached within the movement's duration{}",
+                s.point,
+                s.goal_offset,
+                TASK_TOLERANCE,
+                if s.speed_scale < 1.0 {
+                    format!(
+                        " (slowed to {:.2} of its own speed to keep to the demonstrated speeds \
+                         and accelerations)",
+                        s.speed_scale
+                    )
+                } else {
+                    String::new()
+                }
             ));
         }
         if s.task_reached == Some(false)
@@ -434,16 +452,25 @@ pub fn generate_avoiding(
     coupling: &Coupling,
     n: usize,
 ) -> Result<CoupledOutcome, PipelineError> {
-    generate_avoiding_with(model, req, coupling, n, SpeedLimit::default())
+    generate_avoiding_with(
+        model,
+        req,
+        coupling,
+        n,
+        SpeedLimit::default(),
+        AccelerationLimit::default(),
+    )
 }
 
-/// As [`generate_avoiding`], with the stepper's speed envelope `speed_limit`
-/// ([`SpeedLimit::Off`]: the DMP's own timing, whatever speed it commands).
+/// As [`generate_avoiding`], with the limits `speed_limit` and `acceleration_limit`
+/// ([`BatchOptions`]; both off: the DMP's own timing, whatever speed and acceleration it
+/// commands).
 ///
 /// # Example
 /// ```
 /// use latent_dmp::latent::{fit::FitSpec, Method};
 /// use latent_dmp::pipeline::adapt::{coupling_of, generate_avoiding_with};
+/// use latent_dmp::pipeline::retime::AccelerationLimit;
 /// use latent_dmp::pipeline::{LatentDmpModel, ModelMeta, Request, SpeedLimit};
 /// use latent_dmp::Sequences;
 /// use nalgebra::DMatrix;
@@ -455,24 +482,26 @@ pub fn generate_avoiding(
 /// let model = LatentDmpModel::fit(&seqs, &spec, ModelMeta::for_trajectories(&seqs, 10.0), None).unwrap();
 /// let c = coupling_of(&[vec![5.0, 5.0, 5.0, 0.1]], None, None).unwrap().unwrap();
 /// let req = Request::interpolate(0, 1, 0.5);
-/// let out = generate_avoiding_with(&model, &req, &c, 10, SpeedLimit::Off).unwrap();
+/// let out = generate_avoiding_with(&model, &req, &c, 10, SpeedLimit::Off, AccelerationLimit::Off).unwrap();
 /// assert!(out.summary.clear);
 /// ```
 ///
 /// # Errors
-/// As [`generate_avoiding`]; an invalid speed factor ([`PipelineError::Invalid`] naming
-/// `speed_limit`).
+/// As [`generate_avoiding`]; an invalid factor ([`PipelineError::Invalid`] naming
+/// `speed_limit` or `acceleration_limit`).
 pub fn generate_avoiding_with(
     model: &LatentDmpModel,
     req: &Request,
     coupling: &Coupling,
     n: usize,
     speed_limit: SpeedLimit,
+    acceleration_limit: AccelerationLimit,
 ) -> Result<CoupledOutcome, PipelineError> {
     let plain = model.generate(req, n)?;
     let opts = BatchOptions {
         samples: n,
         speed_limit,
+        acceleration_limit,
         ..BatchOptions::default()
     };
     let mut movement = generate_coupled(model, req, coupling, &opts).map_err(|e| match e {
@@ -534,6 +563,7 @@ pub fn generate_avoiding_with(
             plain.frame_time,
             &demonstrated,
         ),
+        speed_scale: movement.min_speed_scale,
     };
     Ok(CoupledOutcome { movement, summary })
 }

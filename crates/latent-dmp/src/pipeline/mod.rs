@@ -89,6 +89,7 @@ pub mod output;
 pub mod pose_map;
 pub mod registration;
 pub mod request;
+pub mod retime;
 pub mod stepper;
 pub mod task;
 

@@ -77,7 +77,9 @@
 //! restores the DMP's own timing (and the stepper then reproduces
 //! [`LatentDmpModel::generate`]).
 //!
-//! **The envelope does not bound accelerations.** Slowing by $\kappa$ divides the DMP's own
+//! **The online envelope does not bound accelerations** (batch generation does, by a slowing
+//! planned over the whole movement: [`crate::pipeline::retime`], the default of
+//! [`crate::pipeline::coupling::generate_coupled`]). Slowing by $\kappa$ divides the DMP's own
 //! $\ddot y$ by $\kappa^2$, but the obstacle coupling turns the path sharply, and
 //! $\dot\kappa\,\dot y$ adds the slowing itself. Measured in `reproduce` against each joint's
 //! demonstrated peak acceleration ([`demonstrated_accelerations`]; largest ratio over the
@@ -91,7 +93,8 @@
 //! with $\ddot y$ from the last step, halves the arm's ratio (8.1× mean, 12.7× at most) but
 //! leaves the slowing's own $\dot\kappa\,\dot y$, reaches no arm goal by 1.5 T (0 %, with
 //! $2\bar a$ 6.5 %, with $4\bar a$ 16.1 %) and touches one sphere: a bound needs a
-//! time-optimal parameterisation of the coupled path, planned ahead rather than stepped.
+//! time-optimal parameterisation of the coupled path, planned ahead rather than stepped, which
+//! is what batch generation does ([`crate::pipeline::retime`]).
 //!
 //! ## What the envelope costs: measurements
 //! The obstacle scenes of `reproduce` (`cargo run --release --example coupling_envelope`):

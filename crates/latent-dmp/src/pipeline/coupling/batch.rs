@@ -1,6 +1,10 @@
-//! Batch generation of a coupled movement by stepping.
+//! Batch generation of a coupled movement by stepping, slowed where it must be by a planned
+//! time scaling ([`crate::pipeline::retime`]) or by the stepper's online speed envelope.
 
 use super::Coupling;
+use crate::pipeline::retime::{
+    AccelerationLimit, TimeScaling, finer_refinement, planned_limits, upsample,
+};
 use crate::pipeline::{
     Generated, LatentDmpModel, PipelineError, Request, SpeedLimit, StepError, Stepper,
     StepperOptions,
@@ -19,6 +23,10 @@ pub struct CoupledMovement {
     pub clearance: Vec<f64>,
     /// The request's nominal duration $T$ (s).
     pub nominal_duration: f64,
+    /// The smallest slowing along the movement: 1 where it ran at its own timing, 0.5 at
+    /// half its own speed (the planned scaling's $\dot s\,h$, or the envelope's
+    /// [`crate::pipeline::Command::speed_scale`]).
+    pub min_speed_scale: f64,
 }
 
 impl CoupledMovement {
@@ -38,9 +46,15 @@ pub struct BatchOptions {
     /// Span sampled, in units of the request's duration $T$ (default 1; e.g. 1.5 to see
     /// the movement settle).
     pub span: f64,
-    /// The stepper's speed envelope (default: the demonstrated speeds; the movement may then
-    /// be slowed along its path and reach its goal later than $T$).
+    /// The speed limit (default: the demonstrated speeds; the movement may then be slowed
+    /// along its path and reach its goal later than $T$).
     pub speed_limit: SpeedLimit,
+    /// The acceleration limit (default: the demonstrated accelerations). When set, the
+    /// movement is stepped at its own timing and then slowed along its path by the
+    /// time-optimal scaling under both limits, planned over the whole movement
+    /// ([`TimeScaling`]); [`AccelerationLimit::Off`] leaves the speed limit to the stepper's
+    /// online envelope, which bounds speeds but not accelerations.
+    pub acceleration_limit: AccelerationLimit,
 }
 
 impl Default for BatchOptions {
@@ -50,17 +64,28 @@ impl Default for BatchOptions {
             substeps: 10,
             span: 1.0,
             speed_limit: SpeedLimit::default(),
+            acceleration_limit: AccelerationLimit::default(),
         }
     }
 }
 
 /// Generate the movement of `req` under `coupling` by stepping a [`Stepper`] at
-/// $\Delta t = \text{span}\,T/((n-1)\,\text{substeps})$ and recording every `substeps`-th
-/// command (the positions before joint limits: none are set), under the speed envelope of
-/// `opts.speed_limit` (see [`crate::pipeline::stepper`]). With a coupling that never
-/// acts (no obstacle within the influence distance) the result equals the uncoupled
-/// stepper's bit for bit, and, with [`SpeedLimit::Off`], [`LatentDmpModel::generate`]'s to
-/// the RK4 step's accuracy.
+/// $\Delta t = \text{span}\,T/((n-1)\,\text{substeps})$ (the positions before joint limits:
+/// none are set).
+///
+/// * With an acceleration limit (the default) the stepper runs at the DMP's own timing and
+///   records every step; the path is then slowed by the time-optimal scaling under
+///   `opts.speed_limit` and `opts.acceleration_limit` of the model's demonstrated speeds and
+///   accelerations ([`TimeScaling`]: planned ahead, never faster than the path's own
+///   timing) and sampled at $n$ points of wall-clock time over the span. The path is the
+///   unslowed one; it may reach its goal after $T$, or not within the span.
+/// * With [`AccelerationLimit::Off`] every `substeps`-th command of the stepper is
+///   recorded, under its online speed envelope `opts.speed_limit` (see
+///   [`crate::pipeline::stepper`]).
+///
+/// With a coupling that never acts (no obstacle within the influence distance) the result
+/// equals the uncoupled one's bit for bit, and, with both limits off,
+/// [`LatentDmpModel::generate`]'s to the RK4 step's accuracy.
 ///
 /// # Example
 /// ```
@@ -107,47 +132,79 @@ pub fn generate_coupled(
             "a finite multiple > 0 of the duration",
         ));
     }
+    opts.acceleration_limit.validate()?;
+    opts.speed_limit.validate()?;
+    let planned = opts.acceleration_limit.factor();
+    // a planned movement records every step, the online one every `substeps`-th
+    let every = if planned.is_some() { 1 } else { opts.substeps };
+    let recorded = (n - 1) * (opts.substeps / every) + 1;
     crate::limits::check_memory(
-        n as f64 * (2 * model.latent_dim() + model.data_dim() + 4) as f64,
+        (recorded + n) as f64 * (2 * model.latent_dim() + model.data_dim() + 4) as f64,
         || format!("a coupled movement of {n} samples"),
-        "; ask for fewer samples",
+        "; ask for fewer samples or substeps",
     )?;
     let options = StepperOptions {
         coupling: Some(coupling.clone()),
-        speed_limit: opts.speed_limit,
+        speed_limit: if planned.is_some() {
+            SpeedLimit::Off
+        } else {
+            opts.speed_limit
+        },
         ..StepperOptions::default()
     };
     let mut st = Stepper::new(model, req, options)?;
     let coupler_point = |st: &Stepper, y: &[f64]| -> Result<[f64; 3], PipelineError> {
         Ok(st.coupler().expect("set above").point(y)?)
     };
-    let (q, d) = (model.latent_dim(), model.data_dim());
     let nominal = st.duration();
     let span = opts.span * nominal;
     let dt = span / ((n - 1) * opts.substeps) as f64;
-    let mut latent = DMatrix::zeros(n, q);
-    let mut latent_velocity = DMatrix::zeros(n, q);
-    let mut joints = DMatrix::zeros(n, d);
+    let mut rec = record(&mut st, dt, every, recorded, opts.substeps)?;
+    if let Some(factor) = planned {
+        let (speed, accel) = planned_limits(model, opts.speed_limit, factor);
+        let at: Vec<f64> = (0..n).map(|i| span * i as f64 / (n - 1) as f64).collect();
+        // Output samples must not be closer, in the plan's time, than the path's: where the
+        // plan slows the path that much, it is planned again on the path sampled finer.
+        let mut refine = 1;
+        let mut joints = rec.joints.clone();
+        loop {
+            let scaling = TimeScaling::plan(&joints, dt / refine as f64, &speed, &accel)?;
+            let slowest = scaling.slowest_until(span);
+            if let Some(finer) = finer_refinement(slowest, opts.substeps, refine) {
+                refine = finer;
+                crate::limits::check_memory(
+                    ((n - 1) * opts.substeps * refine + n) as f64
+                        * (2 * model.latent_dim() + model.data_dim() + 4) as f64,
+                    || format!("a coupled movement of {n} samples slowed to {slowest:.3}"),
+                    "; ask for fewer samples or substeps",
+                )?;
+                joints = upsample(&rec.joints, refine);
+                continue;
+            }
+            let (latent, latent_velocity) = (
+                upsample(&rec.latent, refine),
+                upsample(&rec.latent_velocity, refine),
+            );
+            rec = Recorded {
+                latent_velocity: scaling.sample_velocity(&latent_velocity, &at),
+                latent: scaling.sample(&latent, &at),
+                joints: scaling.sample(&joints, &at),
+                min_scale: slowest,
+            };
+            break;
+        }
+    }
+    let Recorded {
+        latent,
+        latent_velocity,
+        joints,
+        min_scale,
+    } = rec;
     let mut task_path = DMatrix::zeros(n, 3);
     let mut clearance = vec![0.0; n];
     for i in 0..n {
-        if i > 0 {
-            for _ in 0..opts.substeps {
-                st.step(dt, None).map_err(|e| match e {
-                    StepError::NonFinite { .. } => PipelineError::NonFinite { row: i, col: 0 },
-                    other => PipelineError::invalid("step", other, "a finite step"),
-                })?;
-            }
-        }
-        let c = st.command();
-        for k in 0..q {
-            latent[(i, k)] = c.latent[k];
-            latent_velocity[(i, k)] = c.latent_velocity[k];
-        }
-        for j in 0..d {
-            joints[(i, j)] = c.positions[j];
-        }
-        let x = coupler_point(&st, &c.positions)?;
+        let y: Vec<f64> = joints.row(i).iter().copied().collect();
+        let x = coupler_point(&st, &y)?;
         for r in 0..3 {
             task_path[(i, r)] = x[r];
         }
@@ -169,5 +226,56 @@ pub fn generate_coupled(
         task_path,
         clearance,
         nominal_duration: nominal,
+        min_speed_scale: min_scale,
     })
+}
+
+/// The commands of a stepped movement.
+struct Recorded {
+    latent: DMatrix<f64>,
+    latent_velocity: DMatrix<f64>,
+    joints: DMatrix<f64>,
+    /// The smallest speed scale of the commands.
+    min_scale: f64,
+}
+
+/// Step `st` at `dt`, recording the command every `every` steps, `recorded` commands from
+/// the first; `per_sample` steps make one output sample (for the error's row).
+fn record(
+    st: &mut Stepper,
+    dt: f64,
+    every: usize,
+    recorded: usize,
+    per_sample: usize,
+) -> Result<Recorded, PipelineError> {
+    let (q, d) = (st.dmp().start().len(), st.command().positions.len());
+    let mut out = Recorded {
+        latent: DMatrix::zeros(recorded, q),
+        latent_velocity: DMatrix::zeros(recorded, q),
+        joints: DMatrix::zeros(recorded, d),
+        min_scale: 1.0,
+    };
+    for i in 0..recorded {
+        if i > 0 {
+            for _ in 0..every {
+                st.step(dt, None).map_err(|e| match e {
+                    StepError::NonFinite { .. } => PipelineError::NonFinite {
+                        row: (i * every).div_ceil(per_sample),
+                        col: 0,
+                    },
+                    other => PipelineError::invalid("step", other, "a finite step"),
+                })?;
+            }
+        }
+        let c = st.command();
+        out.min_scale = out.min_scale.min(c.speed_scale);
+        for k in 0..q {
+            out.latent[(i, k)] = c.latent[k];
+            out.latent_velocity[(i, k)] = c.latent_velocity[k];
+        }
+        for j in 0..d {
+            out.joints[(i, j)] = c.positions[j];
+        }
+    }
+    Ok(out)
 }

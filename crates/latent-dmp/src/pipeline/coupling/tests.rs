@@ -268,6 +268,7 @@ fn an_obstacle_beyond_the_influence_leaves_the_movement_unchanged() {
     // And the stepped movement in the DMP's own timing is the generated one.
     let own = BatchOptions {
         speed_limit: crate::pipeline::SpeedLimit::Off,
+        acceleration_limit: crate::pipeline::retime::AccelerationLimit::Off,
         ..batch(41)
     };
     let stepped = generate_coupled(&model, &req, &Coupling::default(), &own).unwrap();
@@ -309,6 +310,61 @@ fn an_obstacle_on_the_path_is_avoided() {
     assert!(uncoupled < -0.019);
     let coupled = generate_coupled(&model, &req, &coupling, &batch(41)).unwrap();
     assert!(coupled.min_clearance() > 0.0, "{}", coupled.min_clearance());
+
+    // By default the slowing is planned: the commanded accelerations stay within the
+    // demonstrated ones (to the differences' accuracy), the speeds too, and the path is the
+    // unslowed movement's.
+    use crate::pipeline::retime::AccelerationLimit;
+    use crate::pipeline::stepper::{acceleration_ratio, demonstrated_accelerations};
+    use crate::pipeline::{SpeedLimit, demonstrated_speeds};
+    let acc = demonstrated_accelerations(&model);
+    let speeds = demonstrated_speeds(&model);
+    let span = BatchOptions {
+        samples: 151,
+        span: 1.5,
+        ..batch(151)
+    };
+    let planned = generate_coupled(&model, &req, &coupling, &span).unwrap();
+    let g = &planned.generated;
+    let ratio = acceleration_ratio(&g.joints, g.frame_time, &acc);
+    let unplanned = BatchOptions {
+        acceleration_limit: AccelerationLimit::Off,
+        speed_limit: SpeedLimit::Off,
+        ..span
+    };
+    let own = generate_coupled(&model, &req, &coupling, &unplanned).unwrap();
+    let own_ratio = acceleration_ratio(&own.generated.joints, g.frame_time, &acc);
+    assert!(ratio <= 1.02, "{ratio} (own timing {own_ratio})");
+    assert!(
+        own_ratio > 1.5 && planned.min_speed_scale < 1.0,
+        "{own_ratio}"
+    );
+    for i in 1..g.joints.nrows() {
+        for (j, v) in speeds.iter().enumerate() {
+            let s = (g.joints[(i, j)] - g.joints[(i - 1, j)]).abs() / g.frame_time;
+            assert!(s <= v * 1.001, "joint {j} at {i}: {s} > {v}");
+        }
+    }
+    let fine = generate_coupled(
+        &model,
+        &req,
+        &coupling,
+        &BatchOptions {
+            substeps: 1,
+            samples: 1501,
+            ..unplanned
+        },
+    )
+    .unwrap();
+    let off_path = (0..planned.task_path.nrows())
+        .map(|i| {
+            (0..fine.task_path.nrows())
+                .map(|k| (planned.task_path.row(i) - fine.task_path.row(k)).norm())
+                .fold(f64::INFINITY, f64::min)
+        })
+        .fold(0.0, f64::max);
+    assert!(off_path < 1e-3, "{off_path}");
+    assert!(planned.min_clearance() > 0.0);
 }
 
 #[test]
