@@ -31,9 +31,25 @@
 //! the end is free (the path may be cut before it settles). The wall-clock time of sample $i$
 //! is $t_i = \sum_{l < i} 2/(\sqrt{x_l} + \sqrt{x_{l+1}})$.
 //!
-//! The limits hold at the samples, to the accuracy of the differences: at one sample per
-//! millisecond of a one-second movement the commanded accelerations are within a few percent
-//! of the limit (tested). No crate of the dependencies does this; it is written here.
+//! The limits hold at the samples: where a kink of the path between two samples makes the
+//! planned second differences exceed a limit by more than 1 %, the limit is tightened there
+//! and the plan repeated (at most 12 times); a batch movement whose plan slows it below two
+//! path steps per output sample is planned again on its path sampled finer (cubic Hermite,
+//! the interpolation of [`TimeScaling::sample`]), so that the output never samples the path
+//! finer than it is known. No crate of the dependencies does this; it is written here.
+//!
+//! # Measured
+//! The arm obstacle benchmark of `reproduce` ([`crate::experiments::coupling`], 100 spheres
+//! on the flange paths, 2 ms steps): planned under the demonstrated joint speeds and
+//! accelerations, every latent, joint-space and limited Cartesian + IK movement keeps to 1.0×
+//! the demonstrated peak acceleration (second differences at $T/100$; 15.6×, 7.0× and 15.1×
+//! under the online speed envelope alone) and to 0.53–0.67× the demonstrated peak speed on
+//! average, on the same paths (no contact). The price is time: the latent movements reach
+//! their goals within 1 cm in none of the 60 avoidable scenes by $1.5\,T$ (16 % under the
+//! online envelope), 45 % by $2.25\,T$ and 72 % by $3\,T$; Cartesian + IK under the same
+//! limits 0 %, 58 % and 98 %. The binding joint is nearly always the last wrist joint, whose
+//! demonstrated peak acceleration is the smallest. The cost of planning is a few tens of µs
+//! per control step of the path (docs/RESULTS.md).
 //!
 //! # Example
 //! ```
@@ -580,7 +596,7 @@ mod tests {
             .map(|i| i as f64 * h)
             .collect();
         let q = s.sample(&path, &at);
-        assert!(acc_ratio(&q, h, &a) <= 1.05, "{}", acc_ratio(&q, h, &a));
+        assert!(acc_ratio(&q, h, &a) <= 1.02, "{}", acc_ratio(&q, h, &a));
         let mut vmax: f64 = 0.0;
         for i in 1..q.nrows() {
             for j in 0..2 {
@@ -595,6 +611,51 @@ mod tests {
         let vel = DMatrix::from_element(n, 1, 1.0);
         let r = s.sample_velocity(&vel, &[0.0, s.times()[1000]]);
         assert!((r[(1, 0)] - s.scale()[1000]).abs() < 1e-9);
+    }
+
+    #[test]
+    fn a_kink_between_samples_is_planned_within_the_limit() {
+        // a velocity reversal of one channel within one sample: the planned second
+        // differences at the plan's own times stay within 1 % of the limit
+        let n = 401;
+        let h = 1e-2;
+        let path = DMatrix::from_fn(n, 2, |i, j| {
+            let t = i as f64 * h;
+            if j == 0 { t } else { (t - 2.0).abs() * 0.5 }
+        });
+        let a = [1.0, 1.0];
+        let s = TimeScaling::plan(&path, h, &[10.0, 10.0], &a).unwrap();
+        let t = s.times();
+        let mut worst: f64 = 0.0;
+        for i in 1..n - 1 {
+            let (h0, h1) = (t[i] - t[i - 1], t[i + 1] - t[i]);
+            for j in 0..2 {
+                let acc = 2.0
+                    * ((path[(i + 1, j)] - path[(i, j)]) / h1
+                        - (path[(i, j)] - path[(i - 1, j)]) / h0)
+                    / (h0 + h1);
+                worst = worst.max(acc.abs() / a[j]);
+            }
+        }
+        assert!(worst <= 1.0 + TOLERANCE + 1e-9, "{worst}");
+        assert!(s.slowest_until(s.duration()) < 0.5);
+    }
+
+    #[test]
+    fn upsampling_keeps_the_samples_and_refines_only_when_slowed() {
+        let m = DMatrix::from_fn(5, 2, |i, j| (i * i + j) as f64);
+        let u = upsample(&m, 4);
+        assert_eq!(u.nrows(), 17);
+        for i in 0..5 {
+            assert_eq!(u.row(4 * i), m.row(i));
+        }
+        // a straight line stays one
+        let line = DMatrix::from_fn(5, 1, |i, _| 2.0 * i as f64);
+        assert!((upsample(&line, 3)[(4, 0)] - 8.0 / 3.0).abs() < 1e-12);
+        assert_eq!(finer_refinement(1.0, 10, 1), None);
+        assert_eq!(finer_refinement(0.1, 10, 1), Some(2));
+        assert_eq!(finer_refinement(0.01, 10, 1), Some(MAX_REFINEMENT));
+        assert_eq!(finer_refinement(0.0, 10, MAX_REFINEMENT), None);
     }
 
     #[test]

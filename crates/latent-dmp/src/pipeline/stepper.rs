@@ -97,7 +97,8 @@
 //! is what batch generation does ([`crate::pipeline::retime`]).
 //!
 //! ## What the envelope costs: measurements
-//! The obstacle scenes of `reproduce` (`cargo run --release --example coupling_envelope`):
+//! The obstacle scenes of `reproduce` under the online envelope alone (`cargo run --release
+//! --example coupling_envelope both off,1,1.25,1.5 data 1.5 7000 off`):
 //! the arm's 100 scenes ([`crate::experiments::coupling`], success = no contact, flange
 //! within 1 cm of the goal **at 1.5 T**, constraints) and the punches' 26
 //! ([`crate::experiments::coupling_punch`], success = no contact, peak wrist height within
