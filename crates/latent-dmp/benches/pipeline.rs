@@ -2,14 +2,18 @@
 //! channels): generating one new punch (DMP in latent space + GP mean mapping, allocation
 //! free), the allocating `generate` API, one control-loop step of the whole model
 //! (`Stepper::step`: latent DMP, GP mean and Jacobian; with phase stopping and joint limits;
-//! full and sparse models; with three obstacles coupled through the wrist), fitting the SS-GPLVM model (500 iterations) and evaluating one new
+//! full and sparse models; with three obstacles coupled through the wrist), a whole coupled
+//! punch in batch with its slowing planned or online, fitting the SS-GPLVM model (500 iterations) and evaluating one new
 //! jab.
 
 use divan::Bencher;
 use latent_dmp::Sequences;
 use latent_dmp::data::{FrameWindow, load_punch_set};
 use latent_dmp::latent::fit::FitSpec;
-use latent_dmp::pipeline::coupling::{Coupling, Obstacle, TaskMap, TaskPoint};
+use latent_dmp::pipeline::coupling::{
+    BatchOptions, Coupling, Obstacle, TaskMap, TaskPoint, generate_coupled,
+};
+use latent_dmp::pipeline::retime::AccelerationLimit;
 use latent_dmp::pipeline::{
     DemoSource, EvaluateOptions, Generator, JointLimits, LatentDmpModel, LoadOptions, ModelMeta,
     Request, SpeedLimit, Stepper, StepperOptions, evaluate, load_demonstrations,
@@ -167,6 +171,32 @@ fn step_one_punch_coupled_3_obstacles_own_timing(bencher: Bencher) {
         ..StepperOptions::default()
     };
     bench_steps(bencher, m, options, false);
+}
+
+/// A whole coupled punch in batch (`generate_coupled`, 33 samples, 10 steps each, the three
+/// spheres above), its slowing planned under the demonstrated speeds and accelerations (the
+/// default); against [`generate_coupled_punch_online_envelope`], the cost of the planning.
+#[divan::bench(sample_count = 20)]
+fn generate_coupled_punch_planned(bencher: Bencher) {
+    bench_coupled(bencher, AccelerationLimit::default());
+}
+
+/// As [`generate_coupled_punch_planned`] under the stepper's online speed envelope alone.
+#[divan::bench(sample_count = 20)]
+fn generate_coupled_punch_online_envelope(bencher: Bencher) {
+    bench_coupled(bencher, AccelerationLimit::Off);
+}
+
+fn bench_coupled(bencher: Bencher, acceleration_limit: AccelerationLimit) {
+    let m = model();
+    let c = punch_obstacles(m);
+    let req = Request::interpolate(0, 2, 0.5);
+    let opts = BatchOptions {
+        samples: 33,
+        acceleration_limit,
+        ..BatchOptions::default()
+    };
+    bencher.bench(|| generate_coupled(m, &req, &c, &opts).unwrap());
 }
 
 #[divan::bench(sample_count = 100, sample_size = 50)]

@@ -70,8 +70,8 @@ fn usable(l: f64) -> bool {
     l.is_finite() && l > 0.0
 }
 
-/// Bisection steps of a controllable set's bound (relative accuracy $2^{-60}$).
-const BISECTIONS: usize = 60;
+/// Bisection steps of a controllable set's bound (relative accuracy $2^{-40}$).
+const BISECTIONS: usize = 40;
 /// Re-plans with the limit tightened where the planned accelerations exceed it.
 const REFINEMENTS: usize = 12;
 /// Relative excess of a planned acceleration over its limit that is tightened.
