@@ -60,45 +60,31 @@ pub fn coupling_kwargs(
 /// The ``speed_limit`` keyword: ``None`` or ``"demonstrated"`` (the default envelope),
 /// ``"off"``, or a factor > 0 on the demonstrated speeds.
 pub fn speed_limit_kwarg(v: Option<&Bound<'_, PyAny>>) -> PyResult<SpeedLimit> {
-    let Some(v) = v else {
-        return Ok(SpeedLimit::default());
-    };
-    let limit = match v.extract::<f64>() {
-        Ok(factor) => SpeedLimit::Demonstrated { factor },
-        Err(_) => match v.extract::<String>() {
-            Ok(s) => s
-                .parse::<SpeedLimit>()
-                .map_err(|e| value_error(e.to_string()))?,
-            Err(_) => {
-                return Err(value_error(format!(
-                    "speed_limit {v}: expected \"demonstrated\", \"off\" or a factor > 0"
-                )));
-            }
-        },
-    };
-    limit.validate().map_err(|e| value_error(e.to_string()))?;
-    Ok(limit)
+    limit_kwarg(v, "speed_limit")
 }
 
 /// The ``acceleration_limit`` keyword: ``None`` or ``"demonstrated"`` (the default),
 /// ``"off"``, or a factor > 0 on the demonstrated accelerations.
 pub fn acceleration_limit_kwarg(v: Option<&Bound<'_, PyAny>>) -> PyResult<AccelerationLimit> {
+    limit_kwarg(v, "acceleration_limit")
+}
+
+/// A limit keyword `name`: `None` (the default), a factor, or the limit's text, parsed and
+/// checked by the library's `FromStr` (a float goes through its shortest exact text).
+fn limit_kwarg<T>(v: Option<&Bound<'_, PyAny>>, name: &str) -> PyResult<T>
+where
+    T: std::str::FromStr<Err = latent_dmp::pipeline::PipelineError> + Default,
+{
     let Some(v) = v else {
-        return Ok(AccelerationLimit::default());
+        return Ok(T::default());
     };
-    let limit = match v.extract::<f64>() {
-        Ok(factor) => AccelerationLimit::Demonstrated { factor },
-        Err(_) => match v.extract::<String>() {
-            Ok(s) => s
-                .parse::<AccelerationLimit>()
-                .map_err(|e| value_error(e.to_string()))?,
-            Err(_) => {
-                return Err(value_error(format!(
-                    "acceleration_limit {v}: expected \"demonstrated\", \"off\" or a factor > 0"
-                )));
-            }
-        },
+    let text = match v.extract::<f64>() {
+        Ok(factor) => factor.to_string(),
+        Err(_) => v.extract::<String>().map_err(|_| {
+            value_error(format!(
+                "{name} {v}: expected \"demonstrated\", \"off\" or a factor > 0"
+            ))
+        })?,
     };
-    limit.validate().map_err(|e| value_error(e.to_string()))?;
-    Ok(limit)
+    text.parse::<T>().map_err(|e| value_error(e.to_string()))
 }

@@ -61,7 +61,7 @@
 //! assert!((s.duration() - 2.0).abs() < 1e-6); // twice as long
 //! ```
 
-use super::stepper::demonstrated_accelerations;
+use super::stepper::{demonstrated_accelerations, parse_limit};
 use super::{LatentDmpModel, PipelineError, SpeedLimit, demonstrated_speeds};
 use nalgebra::DMatrix;
 
@@ -139,18 +139,9 @@ impl std::str::FromStr for AccelerationLimit {
 
     /// `demonstrated` (factor 1), `off`, or a factor on the demonstrated accelerations.
     fn from_str(s: &str) -> Result<Self, Self::Err> {
-        let l = match s.trim() {
-            "off" | "none" => Self::Off,
-            "demonstrated" => Self::default(),
-            t => Self::Demonstrated {
-                factor: t.parse().map_err(|_| {
-                    PipelineError::invalid(
-                        "acceleration_limit",
-                        t,
-                        "demonstrated, off, or a factor > 0 on the demonstrated accelerations",
-                    )
-                })?,
-            },
+        let l = match parse_limit(s, "acceleration_limit", "accelerations", 1.0)? {
+            None => Self::Off,
+            Some(factor) => Self::Demonstrated { factor },
         };
         l.validate()?;
         Ok(l)
@@ -290,19 +281,9 @@ impl TimeScaling {
     /// differences as tangents, so that the sampled positions have a continuous velocity
     /// however finely they are sampled.
     pub fn sample(&self, m: &DMatrix<f64>, at: &[f64]) -> DMatrix<f64> {
-        let n = m.nrows();
-        let tangent = |i: usize, c: usize| match i {
-            0 => m[(1, c)] - m[(0, c)],
-            _ if i == n - 1 => m[(n - 1, c)] - m[(n - 2, c)],
-            _ => 0.5 * (m[(i + 1, c)] - m[(i - 1, c)]),
-        };
         DMatrix::from_fn(at.len(), m.ncols(), |r, c| {
             let (i, w, _) = self.locate(at[r]);
-            let (w2, w3) = (w * w, w * w * w);
-            (2.0 * w3 - 3.0 * w2 + 1.0) * m[(i, c)]
-                + (w3 - 2.0 * w2 + w) * tangent(i, c)
-                + (-2.0 * w3 + 3.0 * w2) * m[(i + 1, c)]
-                + (w3 - w2) * tangent(i + 1, c)
+            hermite(m, i, w, c)
         })
     }
 
@@ -472,23 +453,30 @@ pub(crate) fn upsample(m: &DMatrix<f64>, factor: usize) -> DMatrix<f64> {
     if factor <= 1 || n < 2 {
         return m.clone();
     }
-    let tangent = |i: usize, c: usize| match i {
-        0 => m[(1, c)] - m[(0, c)],
-        _ if i == n - 1 => m[(n - 1, c)] - m[(n - 2, c)],
-        _ => 0.5 * (m[(i + 1, c)] - m[(i - 1, c)]),
-    };
     DMatrix::from_fn((n - 1) * factor + 1, m.ncols(), |r, c| {
         let (i, k) = (r / factor, r % factor);
         if i == n - 1 {
             return m[(n - 1, c)];
         }
-        let w = k as f64 / factor as f64;
-        let (w2, w3) = (w * w, w * w * w);
-        (2.0 * w3 - 3.0 * w2 + 1.0) * m[(i, c)]
-            + (w3 - 2.0 * w2 + w) * tangent(i, c)
-            + (-2.0 * w3 + 3.0 * w2) * m[(i + 1, c)]
-            + (w3 - w2) * tangent(i + 1, c)
+        hermite(m, i, k as f64 / factor as f64, c)
     })
+}
+
+/// Column `c` of the path `m` (rows: samples; at least 2) the fraction `w` of the way from
+/// sample `i` to `i + 1`: cubic Hermite with the central differences (one-sided at the
+/// ends) as tangents, so that the interpolation has a continuous first derivative.
+fn hermite(m: &DMatrix<f64>, i: usize, w: f64, c: usize) -> f64 {
+    let n = m.nrows();
+    let tangent = |i: usize| match i {
+        0 => m[(1, c)] - m[(0, c)],
+        _ if i == n - 1 => m[(n - 1, c)] - m[(n - 2, c)],
+        _ => 0.5 * (m[(i + 1, c)] - m[(i - 1, c)]),
+    };
+    let (w2, w3) = (w * w, w * w * w);
+    (2.0 * w3 - 3.0 * w2 + 1.0) * m[(i, c)]
+        + (w3 - 2.0 * w2 + w) * tangent(i)
+        + (-2.0 * w3 + 3.0 * w2) * m[(i + 1, c)]
+        + (w3 - w2) * tangent(i + 1)
 }
 
 /// The per-channel speed and acceleration limits of a planned movement of `model`: the

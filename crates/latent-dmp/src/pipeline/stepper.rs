@@ -334,21 +334,34 @@ impl std::str::FromStr for SpeedLimit {
     /// assert!("-1".parse::<SpeedLimit>().unwrap_err().to_string().contains("speed_limit"));
     /// ```
     fn from_str(s: &str) -> Result<Self, Self::Err> {
-        let l = match s.trim() {
-            "off" | "none" => Self::Off,
-            "demonstrated" => Self::default(),
-            t => Self::Demonstrated {
-                factor: t.parse().map_err(|_| {
-                    PipelineError::invalid(
-                        "speed_limit",
-                        t,
-                        "demonstrated, off, or a factor > 0 on the demonstrated speeds",
-                    )
-                })?,
-            },
+        let l = match parse_limit(s, "speed_limit", "speeds", DEFAULT_SPEED_FACTOR)? {
+            None => Self::Off,
+            Some(factor) => Self::Demonstrated { factor },
         };
         l.validate()?;
         Ok(l)
+    }
+}
+
+/// The text of a limit on the demonstrated `what` (`speeds`, `accelerations`): `off` or
+/// `none` → `None`, `demonstrated` → the `default` factor, a number → that factor (checked
+/// by the limit's own `validate`). The error names `field`.
+pub(crate) fn parse_limit(
+    s: &str,
+    field: &'static str,
+    what: &str,
+    default: f64,
+) -> Result<Option<f64>, PipelineError> {
+    match s.trim() {
+        "off" | "none" => Ok(None),
+        "demonstrated" => Ok(Some(default)),
+        t => t.parse().map(Some).map_err(|_| {
+            PipelineError::invalid(
+                field,
+                t,
+                format!("demonstrated, off, or a factor > 0 on the demonstrated {what}"),
+            )
+        }),
     }
 }
 
