@@ -174,7 +174,9 @@ impl PyModel {
     /// ``"goal_reached"``, ``"task_reached"``, ``"acceleration_ratio"`` and
     /// ``"uncoupled_acceleration_ratio"`` (the largest over the channels of the peak
     /// acceleration over the demonstrated peak), ``"speed_scale"`` (the smallest slowing,
-    /// 1 at the movement's own timing) and ``"problems"``. A movement that touches an
+    /// 1 at the movement's own timing), ``"requested_duration"`` (``"duration"`` is the
+    /// movement's: longer where the limits slow it, the whole path then sampled over it) and
+    /// ``"problems"``. A movement that touches an
     /// obstacle or misses the goal or task warns (:class:`CouplingMissWarning`), or raises
     /// :class:`CouplingMissError` with ``strict=True``. Bad obstacles (a NaN or negative
     /// radius, one containing the start, a missing field of ``scene``) raise ``ValueError``
@@ -323,6 +325,7 @@ impl PyModel {
                     s.uncoupled_acceleration_ratio,
                 )?;
                 d.set_item("speed_scale", s.speed_scale)?;
+                d.set_item("requested_duration", s.requested_duration)?;
                 d.set_item("problems", problems)?;
             }
             d.set_item("z0", vec_to_numpy(py, &g.z0))?;

@@ -63,8 +63,12 @@ def test_generate_with_obstacles_is_the_command_lines_movement(
     assert abs(info["uncoupled_clearance"] + 0.03) < 1e-4
     # a goal missed by more than 1 cm is said, as a CouplingMissWarning
     assert info["goal_reached"] == (info["goal_offset"] <= 0.01)
-    missed = [w for w in caught if issubclass(w.category, latent_dmp.CouplingMissWarning)]
-    assert bool(missed) == (not info["goal_reached"])
+    misses = [str(w.message) for w in caught
+              if issubclass(w.category, latent_dmp.CouplingMissWarning)]
+    assert any("goal is not reached" in m for m in misses) == (not info["goal_reached"])
+    # a movement the limits slow takes longer than asked, and says so
+    slowed = info["duration"] > 1.01 * info["requested_duration"]
+    assert any("instead of" in m for m in misses) == slowed
     dist = np.linalg.norm(info["task_path"] - c, axis=1) - 0.03
     assert abs(dist.min() - info["clearance"]) < 1e-12
 

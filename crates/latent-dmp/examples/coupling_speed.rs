@@ -112,6 +112,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             span: 1.5,
             speed_limit: SpeedLimit::Off,
             acceleration_limit: AccelerationLimit::Off,
+            whole_path: false,
         };
         let coupling = Coupling {
             point: Some(TaskPoint::LwrFlange),

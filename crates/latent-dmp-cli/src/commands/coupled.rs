@@ -126,14 +126,17 @@ pub fn generate(
     let s = &out.summary;
     eprintln!(
         "coupled movement: {} obstacle(s) on the {}: clearance {:.4} m (uncoupled {:.4} m), \
-         end {:.4} m from the uncoupled end, slowed to {:.2} of its own speed at most, peak \
-         acceleration {:.2}x a channel's demonstrated (uncoupled {:.2}x)",
+         end {:.4} m from the uncoupled end, slowed to {:.2} of its own speed at most ({:.3} s \
+         for the requested {:.3} s), peak acceleration {:.2}x a channel's demonstrated \
+         (uncoupled {:.2}x)",
         s.obstacles,
         s.point,
         s.clearance,
         s.uncoupled_clearance,
         s.goal_offset,
         s.speed_scale,
+        s.duration,
+        s.requested_duration,
         s.acceleration_ratio,
         s.uncoupled_acceleration_ratio
     );

@@ -276,6 +276,8 @@ impl Runner<'_> {
             span: cfg.span,
             speed_limit: cfg.speed_limit,
             acceleration_limit: cfg.acceleration_limit,
+            // judged at the span's wall-clock time
+            whole_path: false,
         };
         let steps = (cfg.samples - 1) * cfg.substeps;
         match self {

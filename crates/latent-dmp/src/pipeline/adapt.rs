@@ -24,8 +24,10 @@
 //! and accelerations ([`SpeedLimit`], [`AccelerationLimit`]; [`generate_avoiding_with`]
 //! chooses them): where the coupling would make it faster, or turn faster, than the
 //! demonstrations it follows its path more slowly, by a time scaling planned over the whole
-//! movement ([`crate::pipeline::retime`]), and if that makes it reach its goal after $T$
-//! the goal check says so, with the slowing.
+//! movement ([`crate::pipeline::retime`]); the movement returned is then its whole path,
+//! slowed, over the longer duration it takes, which the summary reports (`duration`) and
+//! [`CoupledOutcome::problems`] names. With the acceleration limit off, the online envelope
+//! slows it within $T$, and if that makes it reach its goal after $T$ the goal check says so.
 //!
 //! # Moving task targets
 //! [`Stepper::set_task_goal`] re-solves the latent goal once, on the event, for the task
@@ -327,6 +329,10 @@ pub fn coupling_of(
     }))
 }
 
+/// The relative excess of a coupled movement's duration over the request's that
+/// [`CoupledOutcome::problems`] names (1 %).
+pub const DURATION_TOLERANCE: f64 = 0.01;
+
 /// What [`generate_avoiding`] measured (see the [module docs](self)).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct CouplingSummary {
@@ -357,6 +363,11 @@ pub struct CouplingSummary {
     /// The smallest slowing of the coupled movement by the limits
     /// ([`CoupledMovement::min_speed_scale`]: 1 at its own timing).
     pub speed_scale: f64,
+    /// Wall-clock duration of the coupled movement (s): the request's, or, slowed by the
+    /// planned limits, the time its whole path takes.
+    pub duration: f64,
+    /// The request's duration $T$ (s).
+    pub requested_duration: f64,
 }
 
 /// A coupled movement and what it meets ([`generate_avoiding`]).
@@ -396,6 +407,13 @@ impl CoupledOutcome {
                 } else {
                     String::new()
                 }
+            ));
+        }
+        if s.duration > s.requested_duration * (1.0 + DURATION_TOLERANCE) {
+            out.push(format!(
+                "the demonstrated speeds and accelerations slow it (to {:.2} of its own speed \
+                 at most): it takes {:.3} s instead of {:.3} s",
+                s.speed_scale, s.duration, s.requested_duration
             ));
         }
         if s.task_reached == Some(false)
@@ -439,7 +457,12 @@ impl CoupledOutcome {
 /// let model = LatentDmpModel::fit(&seqs, &spec, ModelMeta::for_trajectories(&seqs, 10.0), None).unwrap();
 /// let c = coupling_of(&[vec![5.0, 5.0, 5.0, 0.1]], None, None).unwrap().unwrap();
 /// let out = generate_avoiding(&model, &Request::interpolate(0, 1, 0.5), &c, 10).unwrap();
-/// assert!(out.summary.clear && out.summary.goal_reached && out.problems().is_empty());
+/// assert!(out.summary.clear && out.summary.goal_reached);
+/// // the demonstrations move at constant speed, the DMP faster half-way: slowed to them
+/// let s = &out.summary;
+/// assert!(s.speed_scale < 1.0 && s.duration > s.requested_duration);
+/// let named = out.problems().iter().any(|p| p.contains("instead of"));
+/// assert_eq!(named, s.duration > s.requested_duration * 1.01);
 /// ```
 ///
 /// # Errors
@@ -502,6 +525,7 @@ pub fn generate_avoiding_with(
         samples: n,
         speed_limit,
         acceleration_limit,
+        whole_path: true,
         ..BatchOptions::default()
     };
     let mut movement = generate_coupled(model, req, coupling, &opts).map_err(|e| match e {
@@ -564,6 +588,8 @@ pub fn generate_avoiding_with(
             &demonstrated,
         ),
         speed_scale: movement.min_speed_scale,
+        duration: movement.generated.duration,
+        requested_duration: movement.nominal_duration,
     };
     Ok(CoupledOutcome { movement, summary })
 }

@@ -14,8 +14,10 @@ use nalgebra::DMatrix;
 /// A coupled movement ([`generate_coupled`]).
 #[derive(Debug, Clone)]
 pub struct CoupledMovement {
-    /// The movement, as [`LatentDmpModel::generate`] returns it; `duration` is the span
-    /// sampled (`span` × the request's duration) and `frame_time` its sample spacing.
+    /// The movement, as [`LatentDmpModel::generate`] returns it; `duration` is the
+    /// wall-clock time sampled (`span` × the request's duration, or with
+    /// [`BatchOptions::whole_path`] the time the slowed path of the span takes) and
+    /// `frame_time` its sample spacing.
     pub generated: Generated,
     /// The task point at every sample (`n × 3`, m).
     pub task_path: DMatrix<f64>,
@@ -55,6 +57,11 @@ pub struct BatchOptions {
     /// ([`TimeScaling`]); [`AccelerationLimit::Off`] leaves the speed limit to the stepper's
     /// online envelope, which bounds speeds but not accelerations.
     pub acceleration_limit: AccelerationLimit,
+    /// With the acceleration limit: sample the whole path of the span, slowed, over the
+    /// wall-clock time it then takes (the result's `duration`), instead of the span's
+    /// wall-clock time (default `false`: the span, so that a slowed movement may be cut
+    /// before the end of its path).
+    pub whole_path: bool,
 }
 
 impl Default for BatchOptions {
@@ -65,6 +72,7 @@ impl Default for BatchOptions {
             span: 1.0,
             speed_limit: SpeedLimit::default(),
             acceleration_limit: AccelerationLimit::default(),
+            whole_path: false,
         }
     }
 }
@@ -160,16 +168,20 @@ pub fn generate_coupled(
     let span = opts.span * nominal;
     let dt = span / ((n - 1) * opts.substeps) as f64;
     let mut rec = record(&mut st, dt, every, recorded, opts.substeps)?;
+    // the wall-clock time sampled
+    let mut sampled = span;
     if let Some(factor) = planned {
         let (speed, accel) = planned_limits(model, opts.speed_limit, factor);
-        let at: Vec<f64> = (0..n).map(|i| span * i as f64 / (n - 1) as f64).collect();
         // Output samples must not be closer, in the plan's time, than the path's: where the
         // plan slows the path that much, it is planned again on the path sampled finer.
         let mut refine = 1;
         let mut joints = rec.joints.clone();
         loop {
             let scaling = TimeScaling::plan(&joints, dt / refine as f64, &speed, &accel)?;
-            let slowest = scaling.slowest_until(span);
+            if opts.whole_path {
+                sampled = scaling.duration();
+            }
+            let slowest = scaling.slowest_until(sampled);
             if let Some(finer) = finer_refinement(slowest, opts.substeps, refine) {
                 refine = finer;
                 crate::limits::check_memory(
@@ -181,6 +193,9 @@ pub fn generate_coupled(
                 joints = upsample(&rec.joints, refine);
                 continue;
             }
+            let at: Vec<f64> = (0..n)
+                .map(|i| sampled * i as f64 / (n - 1) as f64)
+                .collect();
             let (latent, latent_velocity) = (
                 upsample(&rec.latent, refine),
                 upsample(&rec.latent_velocity, refine),
@@ -218,8 +233,8 @@ pub fn generate_coupled(
             joints,
             z0: dmp.start().to_vec(),
             g: dmp.goal().to_vec(),
-            duration: span,
-            frame_time: span / (n - 1) as f64,
+            duration: sampled,
+            frame_time: sampled / (n - 1) as f64,
             task_value: None,
             requested_task: None,
         },

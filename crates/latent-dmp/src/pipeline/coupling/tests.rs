@@ -365,6 +365,28 @@ fn an_obstacle_on_the_path_is_avoided() {
         .fold(0.0, f64::max);
     assert!(off_path < 1e-3, "{off_path}");
     assert!(planned.min_clearance() > 0.0);
+
+    // The front ends' movement is the whole path of the request, slowed, over the longer
+    // time it takes: it ends where the path at its own timing ends, and says so.
+    let out = crate::pipeline::adapt::generate_avoiding(&model, &req, &coupling, 41).unwrap();
+    let own_end = generate_coupled(
+        &model,
+        &req,
+        &coupling,
+        &BatchOptions {
+            samples: 41,
+            span: 1.0,
+            ..unplanned
+        },
+    )
+    .unwrap();
+    let (a, b) = (&out.movement.task_path, &own_end.task_path);
+    let end_gap = (a.row(a.nrows() - 1) - b.row(b.nrows() - 1)).norm();
+    assert!(end_gap < 1e-9, "{end_gap}");
+    let s = &out.summary;
+    assert!(s.duration > 1.01 * s.requested_duration, "{s:?}");
+    assert_eq!(out.movement.generated.duration, s.duration);
+    assert!(out.problems().iter().any(|p| p.contains("instead of")));
 }
 
 #[test]
