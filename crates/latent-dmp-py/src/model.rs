@@ -183,8 +183,9 @@ impl PyModel {
     /// naming the field. ``speed_limit`` and ``acceleration_limit``: the coupled movement's
     /// limits, ``"demonstrated"`` (the default of both: no channel faster, nor accelerating
     /// faster, than demonstrated; the path is followed more slowly where the obstacles would
-    /// make it faster, by a slowing planned over the whole movement, and the goal may then
-    /// be reached after ``duration``, which ``"goal_reached"`` reports), a factor on the
+    /// make it faster, by a slowing planned over the whole movement; the whole movement is
+    /// then returned over the longer time it takes, ``info["duration"]`` against
+    /// ``info["requested_duration"]``, and a warning says so), a factor on the
     /// demonstrated values, or ``"off"`` (``acceleration_limit="off"``: the speed limit is
     /// the online envelope of :meth:`stepper`, which does not bound accelerations; both
     /// off: the DMP's own timing).

@@ -43,9 +43,9 @@ pub struct CouplingArgs {
     pub formulation: Option<Formulation>,
     /// Speed limit of the coupled movement: demonstrated (the default: no channel faster
     /// than in the model's demonstrations; where the obstacles would make the movement
-    /// faster it follows the same path more slowly, and may then reach its goal after its
-    /// duration, which the goal check reports), a factor on the demonstrated speeds (e.g.
-    /// 1.2), or off.
+    /// faster it follows the same path more slowly, and then takes longer than its
+    /// duration, which the report says), a factor on the demonstrated speeds (e.g. 1.2), or
+    /// off.
     #[arg(
         long,
         value_name = "demonstrated|off|FACTOR",
