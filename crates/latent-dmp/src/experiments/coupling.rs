@@ -9,7 +9,7 @@
 //! collides). The coupled movement ([`generate_coupled`], 2 ms steps) runs to $1.5\,T$
 //! (`span`), by default within the demonstrated joint speeds and accelerations
 //! ([`CouplingArmConfig::speed_limit`], [`CouplingArmConfig::acceleration_limit`]: the path
-//! slowed by the time-optimal scaling planned over the movement, [`TimeScaling`]; with the
+//! slowed by the time-optimal scaling planned over the movement, [`TimeScaling`](crate::pipeline::retime::TimeScaling); with the
 //! acceleration limit off, the stepper's online speed envelope alone).
 //!
 //! Success: no flange–obstacle contact at any sample, the flange at $1.5\,T$ within 1 cm of
@@ -51,9 +51,7 @@ use crate::pipeline::coupling::{
     Avoidance, BatchOptions, CoupledMovement, Coupling, DEFAULT_INFLUENCE, Obstacle, Reach, Scene,
     TaskPoint, generate_coupled,
 };
-use crate::pipeline::retime::{
-    AccelerationLimit, TimeScaling, finer_refinement, planned_limits, upsample,
-};
+use crate::pipeline::retime::{AccelerationLimit, plan_for_output, planned_limits, upsample};
 use crate::pipeline::stepper::{
     acceleration_ratio, demonstrated_accelerations, inverse_speed_limits, speed_scale,
 };
@@ -320,7 +318,7 @@ impl Runner<'_> {
 ///
 /// With planned limits (joint speeds, accelerations) the DMP runs at its own timing, the IK
 /// at every step, and the joint path is slowed by the time-optimal scaling under them
-/// ([`TimeScaling`]), as the latent movements are. With online limits (inverse joint-speed
+/// ([`TimeScaling`](crate::pipeline::retime::TimeScaling)), as the latent movements are. With online limits (inverse joint-speed
 /// limits) instead the DMP runs under the stepper's speed
 /// envelope: its own time advances by $\kappa\,dt$, $\kappa$ the stepper's factor
 /// ([`crate::pipeline::stepper`]) for the joint velocity $\dot q = (\partial q/\partial x)
@@ -423,25 +421,11 @@ fn cartesian_run(
             Some((speed, accel)) => {
                 let span = batch.span * duration;
                 let at: Vec<f64> = (0..n).map(|i| span * i as f64 / (n - 1) as f64).collect();
-                let mut refine = 1;
-                let (mut fine_joints, mut fine_path) = (joints.clone(), path.clone());
-                loop {
-                    let scaling =
-                        TimeScaling::plan(&fine_joints, dt / refine as f64, speed, accel)?;
-                    match finer_refinement(scaling.slowest_until(span), steps, refine) {
-                        Some(finer) => {
-                            refine = finer;
-                            fine_joints = upsample(&joints, refine);
-                            fine_path = upsample(&path, refine);
-                        }
-                        None => {
-                            break (
-                                scaling.sample(&fine_joints, &at),
-                                scaling.sample(&fine_path, &at),
-                            );
-                        }
-                    }
-                }
+                let plan = plan_for_output(&joints, dt, (steps, n, 10), (speed, accel), |_| span)?;
+                (
+                    plan.scaling.sample(&plan.path, &at),
+                    plan.scaling.sample(&upsample(&path, plan.refine), &at),
+                )
             }
         }
     };

@@ -445,6 +445,61 @@ pub(crate) fn finer_refinement(
     })
 }
 
+/// A plan fit for sampling ([`plan_for_output`]).
+pub(crate) struct OutputPlan {
+    /// The plan, of the path upsampled `refine` times.
+    pub scaling: TimeScaling,
+    /// The refinement of the path's step: every other matrix of the path to be sampled by
+    /// `scaling` is [`upsample`]d by it.
+    pub refine: usize,
+    /// The path, upsampled `refine` times.
+    pub path: DMatrix<f64>,
+    /// The wall-clock time to be sampled (s).
+    pub until: f64,
+    /// The smallest slowing up to `until`.
+    pub slowest: f64,
+}
+
+/// [`TimeScaling::plan`] of `path` (its own step `step`, `steps_per_sample` of its steps
+/// between two of the `output_rows` output samples), planned again on the path upsampled
+/// while [`finer_refinement`] asks for it; `until` gives a plan's wall-clock time to be
+/// sampled. Each refinement is checked against the memory budget, counting `width` values
+/// per row of the refined path and of the output.
+///
+/// # Errors
+/// As [`TimeScaling::plan`]; a refinement beyond the memory budget.
+pub(crate) fn plan_for_output(
+    path: &DMatrix<f64>,
+    step: f64,
+    (steps_per_sample, output_rows, width): (usize, usize, usize),
+    (speed, accel): (&[f64], &[f64]),
+    until: impl Fn(&TimeScaling) -> f64,
+) -> Result<OutputPlan, PipelineError> {
+    let mut refine = 1;
+    let mut fine = path.clone();
+    loop {
+        let scaling = TimeScaling::plan(&fine, step / refine as f64, speed, accel)?;
+        let t = until(&scaling);
+        let slowest = scaling.slowest_until(t);
+        let Some(finer) = finer_refinement(slowest, steps_per_sample, refine) else {
+            return Ok(OutputPlan {
+                scaling,
+                refine,
+                path: fine,
+                until: t,
+                slowest,
+            });
+        };
+        refine = finer;
+        crate::limits::check_memory(
+            ((path.nrows() - 1) * refine + output_rows) as f64 * width as f64,
+            || format!("a coupled movement of {output_rows} samples slowed to {slowest:.3}"),
+            "; ask for fewer samples or substeps",
+        )?;
+        fine = upsample(path, refine);
+    }
+}
+
 /// `m` (rows: samples of a path) with `factor − 1` samples inserted between each two, cubic
 /// Hermite in the path parameter with central-difference tangents (the interpolation of
 /// [`TimeScaling::sample`]); the original samples are kept exactly.

@@ -2,9 +2,7 @@
 //! time scaling ([`crate::pipeline::retime`]) or by the stepper's online speed envelope.
 
 use super::Coupling;
-use crate::pipeline::retime::{
-    AccelerationLimit, TimeScaling, finer_refinement, planned_limits, upsample,
-};
+use crate::pipeline::retime::{AccelerationLimit, plan_for_output, planned_limits, upsample};
 use crate::pipeline::{
     Generated, LatentDmpModel, PipelineError, Request, SpeedLimit, StepError, Stepper,
     StepperOptions,
@@ -54,7 +52,7 @@ pub struct BatchOptions {
     /// The acceleration limit (default: the demonstrated accelerations). When set, the
     /// movement is stepped at its own timing and then slowed along its path by the
     /// time-optimal scaling under both limits, planned over the whole movement
-    /// ([`TimeScaling`]); [`AccelerationLimit::Off`] leaves the speed limit to the stepper's
+    /// ([`TimeScaling`](crate::pipeline::retime::TimeScaling)); [`AccelerationLimit::Off`] leaves the speed limit to the stepper's
     /// online envelope, which bounds speeds but not accelerations.
     pub acceleration_limit: AccelerationLimit,
     /// With the acceleration limit: sample the whole path of the span, slowed, over the
@@ -84,7 +82,7 @@ impl Default for BatchOptions {
 /// * With an acceleration limit (the default) the stepper runs at the DMP's own timing and
 ///   records every step; the path is then slowed by the time-optimal scaling under
 ///   `opts.speed_limit` and `opts.acceleration_limit` of the model's demonstrated speeds and
-///   accelerations ([`TimeScaling`]: planned ahead, never faster than the path's own
+///   accelerations ([`TimeScaling`](crate::pipeline::retime::TimeScaling): planned ahead, never faster than the path's own
 ///   timing) and sampled at $n$ points of wall-clock time over the span. The path is the
 ///   unslowed one; it may reach its goal after $T$, or not within the span.
 /// * With [`AccelerationLimit::Off`] every `substeps`-th command of the stepper is
@@ -174,40 +172,28 @@ pub fn generate_coupled(
         let (speed, accel) = planned_limits(model, opts.speed_limit, factor);
         // Output samples must not be closer, in the plan's time, than the path's: where the
         // plan slows the path that much, it is planned again on the path sampled finer.
-        let mut refine = 1;
-        let mut joints = rec.joints.clone();
-        loop {
-            let scaling = TimeScaling::plan(&joints, dt / refine as f64, &speed, &accel)?;
-            if opts.whole_path {
-                sampled = scaling.duration();
-            }
-            let slowest = scaling.slowest_until(sampled);
-            if let Some(finer) = finer_refinement(slowest, opts.substeps, refine) {
-                refine = finer;
-                crate::limits::check_memory(
-                    ((n - 1) * opts.substeps * refine + n) as f64
-                        * (2 * model.latent_dim() + model.data_dim() + 4) as f64,
-                    || format!("a coupled movement of {n} samples slowed to {slowest:.3}"),
-                    "; ask for fewer samples or substeps",
-                )?;
-                joints = upsample(&rec.joints, refine);
-                continue;
-            }
-            let at: Vec<f64> = (0..n)
-                .map(|i| sampled * i as f64 / (n - 1) as f64)
-                .collect();
-            let (latent, latent_velocity) = (
-                upsample(&rec.latent, refine),
-                upsample(&rec.latent_velocity, refine),
-            );
-            rec = Recorded {
-                latent_velocity: scaling.sample_velocity(&latent_velocity, &at),
-                latent: scaling.sample(&latent, &at),
-                joints: scaling.sample(&joints, &at),
-                min_scale: slowest,
-            };
-            break;
-        }
+        let plan = plan_for_output(
+            &rec.joints,
+            dt,
+            (
+                opts.substeps,
+                n,
+                2 * model.latent_dim() + model.data_dim() + 4,
+            ),
+            (&speed, &accel),
+            |s| if opts.whole_path { s.duration() } else { span },
+        )?;
+        sampled = plan.until;
+        let at: Vec<f64> = (0..n)
+            .map(|i| sampled * i as f64 / (n - 1) as f64)
+            .collect();
+        let s = &plan.scaling;
+        rec = Recorded {
+            latent_velocity: s.sample_velocity(&upsample(&rec.latent_velocity, plan.refine), &at),
+            latent: s.sample(&upsample(&rec.latent, plan.refine), &at),
+            joints: s.sample(&plan.path, &at),
+            min_scale: plan.slowest,
+        };
     }
     let Recorded {
         latent,
