@@ -587,13 +587,17 @@ impl PyModel {
     /// acceleration stay continuous), a number (the filter with that α_g > 0), ``"keep"``
     /// (the goal jumps, the forcing scale kept) or ``"rescale"`` (the goal jumps and Table
     /// I's forcing term is rescaled to it: the earlier behaviour, which can command joint
-    /// speeds many times the demonstrated ones). ``speed_limit``: the speed envelope,
-    /// ``None`` or ``"demonstrated"`` (default: no channel commanded faster than the largest
-    /// speed of the model's demonstrations; where the movement would be faster it follows the
-    /// same path more slowly, with position, velocity and acceleration continuous, and the
-    /// command's ``speed_scale`` < 1 says so), a factor > 0 on the demonstrated speeds, or
-    /// ``"off"`` (the DMP's own timing). With ``speed_limit="off"`` stepping at
-    /// ``dt = duration / (n - 1)`` reproduces :meth:`generate`.
+    /// speeds many times the demonstrated ones). ``speed_limit`` and ``acceleration_limit``:
+    /// ``None`` or ``"demonstrated"`` (default: no channel commanded faster, or with a
+    /// larger acceleration, than the model's demonstrations show), a factor > 0 on the
+    /// demonstrated values, or ``"off"``. Under both limits the stepper plans the slowing of
+    /// the rest of the movement on every event (its creation, a goal, obstacles, a rate):
+    /// where the movement would exceed them it follows the same path more slowly, slowing
+    /// ahead of a turn, and the command's ``speed_scale`` < 1 says so; after an event that
+    /// asked for more than the limits allow from the current speed,
+    /// :attr:`Stepper.acceleration_excess` is above 1. ``acceleration_limit="off"`` leaves
+    /// the speed limit to the online envelope, which bounds speeds only. With both ``"off"``
+    /// stepping at ``dt = duration / (n - 1)`` reproduces :meth:`generate`.
     ///
     /// ``obstacles``, ``scene`` and ``point`` as in :meth:`generate`: each step then adds
     /// the obstacles' avoidance term (:meth:`Stepper.set_obstacles` replaces them while
@@ -603,7 +607,7 @@ impl PyModel {
     ///
     ///     s = model.stepper(between=(0, 2), at=0.5, max_velocity=np.full(59, 20.0))
     ///     cmd = s.step(0.001)
-    #[pyo3(signature = (*, between=None, at=None, z0=None, goal=None, task=None, start_pose=None, goal_pose=None, hand_height=None, duration=None, tau=1.0, extrapolate=false, phase_stop_gain=0.0, lower=None, upper=None, max_velocity=None, goal_switch=None, obstacles=None, scene=None, point=None, speed_limit=None))]
+    #[pyo3(signature = (*, between=None, at=None, z0=None, goal=None, task=None, start_pose=None, goal_pose=None, hand_height=None, duration=None, tau=1.0, extrapolate=false, phase_stop_gain=0.0, lower=None, upper=None, max_velocity=None, goal_switch=None, obstacles=None, scene=None, point=None, speed_limit=None, acceleration_limit=None))]
     #[allow(clippy::too_many_arguments)]
     fn stepper<'py>(
         &self,
@@ -627,9 +631,11 @@ impl PyModel {
         scene: Option<&Bound<'py, PyAny>>,
         point: Option<&str>,
         speed_limit: Option<&Bound<'py, PyAny>>,
+        acceleration_limit: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<PyStepper> {
         let coupling = coupling_kwargs(obstacles, scene, point)?;
         let speed_limit = speed_limit_kwarg(speed_limit)?;
+        let acceleration_limit = acceleration_limit_kwarg(acceleration_limit)?;
         let parts = Parts {
             between,
             at,
@@ -688,6 +694,7 @@ impl PyModel {
             goal_switch,
             coupling,
             speed_limit,
+            acceleration_limit,
             ..StepperOptions::default()
         };
         let inner = Stepper::shared(self.inner.clone(), &req, options).map_err(py_err)?;

@@ -223,6 +223,15 @@ impl PyStepper {
         self.inner.tau()
     }
 
+    /// Under the acceleration limit, the largest acceleration the plan of the last event
+    /// commands, as a fraction of its limit: at most about 1 when the rest of the movement
+    /// keeps to the limits, above when the event asked for more than they allow from the
+    /// current speed (``None`` with ``acceleration_limit="off"``).
+    #[getter]
+    fn acceleration_excess(&self) -> Option<f64> {
+        self.inner.acceleration_excess()
+    }
+
     fn __repr__(&self) -> String {
         format!(
             "Stepper(time={:.6}, phase={:.6}, duration={:.6}, tau={}, done={}, n_dims={})",

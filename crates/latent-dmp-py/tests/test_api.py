@@ -273,9 +273,10 @@ def test_stepper(model: latent_dmp.Model) -> None:
     """Stepping at the generator's frame time reproduces generate; goal and tau changes,
     limits and bad input."""
     mid = model.generate(between=(0, 2), at=0.5)
-    # in the DMP's own timing: the default speed envelope slows the fast frames of this
+    # in the DMP's own timing: the default limits slow the fast frames of this
     # interpolated punch (tests/speed_envelope.rs)
-    s = model.stepper(between=(0, 2), at=0.5, speed_limit="off")
+    s = model.stepper(between=(0, 2), at=0.5, speed_limit="off", acceleration_limit="off")
+    assert s.acceleration_excess is None
     assert s.time == 0.0 and not s.done
     assert np.allclose(s.positions, mid[0], atol=1e-9)
     # 16 steps of about 1 ms per frame
@@ -293,6 +294,14 @@ def test_stepper(model: latent_dmp.Model) -> None:
     # RK4 at 1 ms against the generator's own integration (radians; 2.7e-6 measured, against
     # 1.2e-3 with one step per frame)
     assert np.max(np.abs(np.array(rows) - mid)) < 1e-5
+    # by default the slowing is planned within the demonstrated speeds and accelerations
+    planned = model.stepper(between=(0, 2), at=0.5)
+    excess = planned.acceleration_excess
+    assert excess is not None and 0.0 < excess <= 1.02
+    first = planned.step(0.001)
+    assert 0.0 < first["speed_scale"] <= 1.0
+    with pytest.raises(ValueError, match="acceleration_limit"):
+        model.stepper(at=0.5, acceleration_limit=-1.0)
     # a measured pose far from the command slows the phase
     slow = model.stepper(at=0.5, phase_stop_gain=100.0)
     c = slow.step(0.001, measured=mid[0] + 0.5)
@@ -515,10 +524,12 @@ def test_goal_switch_and_formulation(model: latent_dmp.Model) -> None:
     # A mid-movement switch to the very low punch's goal: the default filter keeps the
     # commanded speed far below the earlier immediate Table I rescaling.
     goal = model.resolve(between=(2, 2), at=0.0)["goal"]
-    # The DMP's own timing (speed_limit="off"): the switch rule alone decides the speed.
+    # The DMP's own timing (both limits off): the switch rule alone decides the speed.
     peaks = {}
     for switch in (None, "filtered", 2.0, "keep", "rescale"):
-        s = model.stepper(between=(0, 0), at=0.0, goal_switch=switch, speed_limit="off")
+        s = model.stepper(
+            between=(0, 0), at=0.0, goal_switch=switch, speed_limit="off", acceleration_limit="off"
+        )
         half = int(round(0.5 * s.duration / 0.001))
         peak = 0.0
         for i in range(half + 1500):

@@ -5,7 +5,7 @@
 //! `cargo run --release --example coupling_envelope [arm|punch|both] [off,1,1.25,...] [data_dir] [arm span] [γ,...] [acceleration limit]`
 //! (the arm span: the time in durations $T$ at which the goal is judged, 1.5 in `reproduce`;
 //! the same 2 ms steps; the steering gains γ of both benchmarks, default the library's; the
-//! arm's acceleration limit, default the demonstrated accelerations, `off` for the online
+//! acceleration limit of both, default the demonstrated accelerations, `off` for the online
 //! envelope alone).
 
 use latent_dmp::experiments::coupling::{CouplingArmConfig, run_arm};
@@ -94,6 +94,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             let t = Instant::now();
             let cfg = CouplingPunchConfig {
                 speed_limit: limit,
+                acceleration_limit,
                 avoidance: Avoidance::Steering {
                     gamma,
                     beta: DEFAULT_BETA,
@@ -106,7 +107,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 println!(
                     "punch {limit:?} γ {gamma} {}: success {:.1} %, task {:.1} %, clear {:.1} %, fails {:?}, \
                      mean task error {:.2} cm, peak/family mean {:.3} max {:.3}, family/demonstrated {:.3}, \
-                     peak/demonstrated max {:.3}",
+                     peak/demonstrated max {:.3}, acceleration/demonstrated mean {:.2} max {:.2}",
                     s.method,
                     100.0 * s.success_rate,
                     100.0 * s.task_rate,
@@ -117,9 +118,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                     s.max_peak_speed_ratio,
                     family / demonstrated,
                     s.max_peak_speed_ratio * family / demonstrated,
+                    s.mean_acceleration_ratio,
+                    s.max_acceleration_ratio,
                 );
             }
-            println!("punch {limit:?}: {:.1} s", t.elapsed().as_secs_f64());
+            println!(
+                "punch {limit:?} {acceleration_limit:?}: {:.1} s",
+                t.elapsed().as_secs_f64()
+            );
         }
     }
     Ok(())

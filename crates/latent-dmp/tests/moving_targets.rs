@@ -16,11 +16,12 @@ use latent_dmp::pipeline::{
 };
 use nalgebra::DMatrix;
 
-/// Step `st` at 1 ms until `until` seconds, the poses commanded.
+/// Step `st` at 1 ms until `until` seconds of the movement's own time (behind the wall
+/// clock where the stepper slows it), the poses commanded.
 fn run_until(st: &mut Stepper, until: f64) -> DMatrix<f64> {
     let d = st.command().positions.len();
     let mut rows = Vec::new();
-    while st.time() < until {
+    while st.dmp().time() < until {
         rows.extend_from_slice(&st.step(1e-3, None).unwrap().positions);
     }
     DMatrix::from_row_slice(rows.len() / d, d, &rows)

@@ -10,6 +10,7 @@ use latent_dmp::Sequences;
 use latent_dmp::dmp::{Dmp, DmpParams, Formulation, GoalScaling, GoalSwitch};
 use latent_dmp::latent::fit::FitSpec;
 use latent_dmp::latent::{LatentModel, Method};
+use latent_dmp::pipeline::retime::AccelerationLimit;
 use latent_dmp::pipeline::{
     Goal, JointLimits, LatentDmpModel, ModelMeta, PoseMap, Request, SpeedLimit, StepError, Stepper,
     StepperOptions,
@@ -35,6 +36,7 @@ fn stepper(req: &Request, options: StepperOptions) -> Stepper {
 fn own_timing() -> StepperOptions {
     StepperOptions {
         speed_limit: SpeedLimit::Off,
+        acceleration_limit: AccelerationLimit::Off,
         ..StepperOptions::default()
     }
 }
@@ -464,12 +466,14 @@ fn a_tau_change_keeps_the_velocity_and_rescales_the_rest() {
 #[test]
 fn phase_stopping_holds_the_phase_while_held_back_and_resumes() {
     let req = Request::interpolate(0, 2, 0.5);
+    // (at the DMP's own timing: slowed, the commanded pose moves away from a held one more
+    // slowly, and the phase stopping acts later)
     let options = StepperOptions {
         phase_stop_gain: 1e3,
-        ..StepperOptions::default()
+        ..own_timing()
     };
     let mut st = stepper(&req, options);
-    let mut free = stepper(&req, StepperOptions::default());
+    let mut free = stepper(&req, own_timing());
     let dt = 1e-3;
     // 150 ms tracking perfectly, then held at that pose for 100 ms, then released.
     for _ in 0..150 {

@@ -823,6 +823,12 @@ impl<'a> DmpStepper<'a> {
         1.0 / self.tau
     }
 
+    /// The phase clock $u \in [0, 1]$ of the movement ($\xi = e^{-\alpha_\xi u}$; 1 at its
+    /// end, then held).
+    pub fn phase_clock(&self) -> f64 {
+        self.u.min(1.0)
+    }
+
     /// Whether the phase clock has reached the end of the movement, $u \ge 1$ (to a
     /// relative $10^{-12}$; without phase slowing and rate changes, $t \ge T$).
     pub fn is_done(&self) -> bool {

@@ -67,6 +67,7 @@ use crate::latent::Method;
 use crate::latent::fit::FitSpec;
 use crate::pipeline::adapt::TaskResolve;
 use crate::pipeline::coupling::{Avoidance, Coupling, DEFAULT_INFLUENCE, Obstacle, Scene};
+use crate::pipeline::retime::AccelerationLimit;
 use crate::pipeline::stepper::{acceleration_ratio, demonstrated_accelerations};
 use crate::pipeline::{
     LatentDmpModel, PipelineError, Request, SpeedLimit, Stepper, StepperOptions, TASK_TOLERANCE,
@@ -103,9 +104,13 @@ pub struct CouplingPunchConfig {
     pub samples: usize,
     /// Control steps per sample interval.
     pub substeps: usize,
-    /// Speed envelope of the movements (default: the demonstrated speeds,
+    /// Speed limit of the movements (default: the demonstrated speeds,
     /// [`SpeedLimit::default`]).
     pub speed_limit: SpeedLimit,
+    /// Acceleration limit of the movements, planned by the stepper on its events (default:
+    /// the demonstrated accelerations; [`AccelerationLimit::Off`]: the speed limit is the
+    /// stepper's online envelope).
+    pub acceleration_limit: AccelerationLimit,
     /// Span of every movement in durations $T$ (default 1.5, as the arm's): a movement the
     /// envelope slows is judged on what it does by then.
     pub span: f64,
@@ -131,6 +136,7 @@ impl Default for CouplingPunchConfig {
             samples: 151,
             substeps: 10,
             speed_limit: SpeedLimit::default(),
+            acceleration_limit: AccelerationLimit::default(),
             span: 1.5,
             seed: 13,
         }
@@ -200,6 +206,7 @@ fn run(
     let options = StepperOptions {
         coupling: Some(coupling),
         speed_limit: cfg.speed_limit,
+        acceleration_limit: cfg.acceleration_limit,
         task_resolve: TaskResolve {
             onset: resolve.onset,
             after: resolve.after,

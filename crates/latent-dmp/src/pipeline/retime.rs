@@ -158,6 +158,34 @@ pub struct TimeScaling {
     rates: Vec<f64>,
     /// The path's own step (s).
     step: f64,
+    /// The largest planned acceleration over its limit.
+    excess: f64,
+}
+
+/// `f(i, r)` for every inner sample `i` of `path` planned at the wall-clock `times`, `r` the
+/// largest ratio over the limited channels of the planned acceleration (second differences
+/// over the times) to its limit.
+fn planned_ratios(
+    path: &DMatrix<f64>,
+    times: &[f64],
+    accel: &[f64],
+    mut f: impl FnMut(usize, f64),
+) {
+    let n = path.nrows();
+    for i in 1..n.saturating_sub(1) {
+        let (h0, h1) = (times[i] - times[i - 1], times[i + 1] - times[i]);
+        let mut r: f64 = 0.0;
+        for (j, &l) in accel.iter().enumerate() {
+            if usable(l) {
+                let a = 2.0
+                    * ((path[(i + 1, j)] - path[(i, j)]) / h1
+                        - (path[(i, j)] - path[(i - 1, j)]) / h0)
+                    / (h0 + h1);
+                r = r.max(a.abs() / l);
+            }
+        }
+        f(i, r);
+    }
 }
 
 impl TimeScaling {
@@ -174,6 +202,37 @@ impl TimeScaling {
         step: f64,
         speed: &[f64],
         accel: &[f64],
+    ) -> Result<Self, PipelineError> {
+        Self::plan_from(path, step, speed, accel, None)
+    }
+
+    /// [`plan`](Self::plan) from a given slowing at the first sample: `start` = $\dot s\,h$
+    /// there (the slowing a running movement has now; `None`: the path's own rate if the
+    /// limits allow it, as [`plan`](Self::plan)). A start faster than the limits allow for
+    /// what follows (a new turn of the path just ahead) brakes as hard as the acceleration
+    /// limits allow until the plan is back within them: the speed stays continuous, and the
+    /// limits of the path are exceeded until then.
+    ///
+    /// # Errors
+    /// As [`plan`](Self::plan); a `start` not finite and positive.
+    ///
+    /// # Example
+    /// ```
+    /// use latent_dmp::pipeline::retime::TimeScaling;
+    /// use nalgebra::DMatrix;
+    /// // a straight path of 0.1 units at 0.1 units/s, at a quarter of its speed now,
+    /// // accelerations ≤ 0.01: v² = 0.025² + 2 · 0.01 · 0.1 at the end, half its own speed
+    /// let path = DMatrix::from_fn(101, 1, |i, _| 0.001 * i as f64);
+    /// let s = TimeScaling::plan_from(&path, 0.01, &[f64::INFINITY], &[0.01], Some(0.25)).unwrap();
+    /// assert!((s.scale()[0] - 0.25).abs() < 1e-12);
+    /// assert!((s.scale()[100] - 0.002625f64.sqrt() / 0.1).abs() < 0.01);
+    /// ```
+    pub fn plan_from(
+        path: &DMatrix<f64>,
+        step: f64,
+        speed: &[f64],
+        accel: &[f64],
+        start: Option<f64>,
     ) -> Result<Self, PipelineError> {
         let (n, d) = (path.nrows(), path.ncols());
         if n < 2 {
@@ -195,26 +254,24 @@ impl TimeScaling {
                 col: k / n,
             });
         }
+        if let Some(k) = start
+            && !(k.is_finite() && k > 0.0)
+        {
+            return Err(PipelineError::invalid(
+                "start",
+                k,
+                "a finite slowing > 0 of the path's own rate",
+            ));
+        }
+        // the start as x = ṡ², samples² per s²
+        let start = start.map(|k| (k / step).powi(2));
         let mut shrink = vec![1.0; n];
-        let mut best = solve(path, step, speed, accel, &shrink)?;
+        let mut best = solve(path, step, speed, accel, &shrink, start)?;
         for _ in 0..REFINEMENTS {
-            // the accelerations the plan commands at the samples (second differences over
-            // its times); where a path's kink is not resolved by its samples they exceed the
-            // limit, which is then tightened there and the plan repeated
-            let (times, _) = &best;
+            // where a path's kink is not resolved by its samples the planned accelerations
+            // exceed the limit, which is then tightened there and the plan repeated
             let mut over = false;
-            for i in 1..n - 1 {
-                let (h0, h1) = (times[i] - times[i - 1], times[i + 1] - times[i]);
-                let mut r: f64 = 0.0;
-                for j in 0..d {
-                    if usable(accel[j]) {
-                        let a = 2.0
-                            * ((path[(i + 1, j)] - path[(i, j)]) / h1
-                                - (path[(i, j)] - path[(i - 1, j)]) / h0)
-                            / (h0 + h1);
-                        r = r.max(a.abs() / accel[j]);
-                    }
-                }
+            planned_ratios(path, &best.0, accel, |i, r| {
                 if r > 1.0 + TOLERANCE {
                     over = true;
                     let tighter = shrink[i] / r;
@@ -222,14 +279,21 @@ impl TimeScaling {
                         *k = k.min(tighter);
                     }
                 }
-            }
+            });
             if !over {
                 break;
             }
-            best = solve(path, step, speed, accel, &shrink)?;
+            best = solve(path, step, speed, accel, &shrink, start)?;
         }
         let (times, rates) = best;
-        Ok(Self { times, rates, step })
+        let mut excess: f64 = 0.0;
+        planned_ratios(path, &times, accel, |_, r| excess = excess.max(r));
+        Ok(Self {
+            times,
+            rates,
+            step,
+            excess,
+        })
     }
 
     /// The smallest slowing ([`scale`](Self::scale)) of the samples up to wall-clock time `t`.
@@ -239,6 +303,15 @@ impl TimeScaling {
             .iter()
             .map(|r| r * self.step)
             .fold(1.0, f64::min)
+    }
+
+    /// The largest planned acceleration of any limited channel over its limit (second
+    /// differences of the path over the planned times): at most 1.01 when the plan keeps
+    /// the limits, above when it cannot — a start faster than the limits allow for the
+    /// turn ahead ([`plan_from`](Self::plan_from)), or a kink the refinements did not
+    /// resolve.
+    pub fn acceleration_excess(&self) -> f64 {
+        self.excess
     }
 
     /// Wall-clock duration of the whole path (s).
@@ -299,13 +372,15 @@ impl TimeScaling {
 }
 
 /// The reachability analysis of [`TimeScaling::plan`] with the acceleration limits of sample
-/// `i` multiplied by `shrink[i]`: the times and rates of the samples.
+/// `i` multiplied by `shrink[i]`, from $x_0$ = `start` (`None`: the largest controllable):
+/// the times and rates of the samples.
 fn solve(
     path: &DMatrix<f64>,
     step: f64,
     speed: &[f64],
     accel: &[f64],
     shrink: &[f64],
+    start: Option<f64>,
 ) -> Result<(Vec<f64>, Vec<f64>), PipelineError> {
     let (n, d) = (path.nrows(), path.ncols());
     let d1 = |i: usize, j: usize| match i {
@@ -398,13 +473,20 @@ fn solve(
             top[i],
         );
     }
-    // forward: the greedy largest admissible u
+    // forward: the greedy largest admissible u; from a start above the controllable set,
+    // the hardest admissible braking until back in it (never below it)
     let mut x = vec![0.0; n];
-    x[0] = k[0];
+    x[0] = start.unwrap_or(k[0]);
     for i in 0..n - 1 {
         let (lo, hi) = interval(i, x[i]);
-        let u = hi.min(0.5 * (k[i + 1] - x[i])).max(lo.max(-0.5 * x[i]));
-        x[i + 1] = (x[i] + 2.0 * u).clamp(0.0, k[i + 1]);
+        x[i + 1] = if x[i] <= k[i] {
+            let u = hi.min(0.5 * (k[i + 1] - x[i])).max(lo.max(-0.5 * x[i]));
+            (x[i] + 2.0 * u).clamp(0.0, k[i + 1])
+        } else {
+            // no u may be admissible here: the lower bound, never accelerating
+            let u = lo.min(hi).min(0.0).max(-0.5 * x[i]);
+            (x[i] + 2.0 * u).max(k[i + 1])
+        };
     }
     let rates: Vec<f64> = x.iter().map(|v| v.sqrt()).collect();
     let mut times = vec![0.0; n];

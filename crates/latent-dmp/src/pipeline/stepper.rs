@@ -183,6 +183,7 @@ use std::sync::Arc;
 
 use super::adapt::{ResolveState, TaskResolve, resolve_events};
 use super::coupling::{Coupler, Coupling, CouplingReport, Obstacle};
+use super::retime::{AccelerationLimit, TimeScaling, planned_limits};
 use super::{LatentDmpModel, PipelineError, PoseMap, Request, Target, TaskValue};
 use crate::dmp::stepwise::Snapshot;
 use crate::dmp::{DmpError, DmpStepper, GoalSwitch, Modulation, phase_stop_factor};
@@ -497,9 +498,15 @@ pub struct StepperOptions {
     pub goal_switch: GoalSwitch,
     /// Coupling terms: obstacles on a task point and a latent acceleration (`None`: none).
     pub coupling: Option<Coupling>,
-    /// The speed envelope (default: the demonstrated speeds, [`SpeedLimit::default`];
-    /// [`SpeedLimit::Off`]: the DMP's own timing).
+    /// The speed limit (default: the demonstrated speeds, [`SpeedLimit::default`];
+    /// [`SpeedLimit::Off`]: none). With the acceleration limit it is planned with it, else
+    /// it is the online envelope.
     pub speed_limit: SpeedLimit,
+    /// The acceleration limit (default: the demonstrated accelerations,
+    /// [`AccelerationLimit::default`]): the slowing planned on every event over the rest of
+    /// the movement (see the [module docs](self)); [`AccelerationLimit::Off`]: the speed
+    /// limit is the online envelope, which bounds speeds only.
+    pub acceleration_limit: AccelerationLimit,
     /// When the stepper re-solves its latent goal for its task value under obstacles by
     /// itself ([`TaskResolve`], see [`super::adapt`]; default: never).
     pub task_resolve: TaskResolve,
@@ -612,12 +619,155 @@ pub struct Stepper {
     kappa_prev: f64,
     /// The step before the last (for the extrapolation of $\kappa$).
     dt_prev: f64,
+    /// The planned limits (speeds, accelerations per channel) with an acceleration limit.
+    plan_limits: Option<Arc<(Vec<f64>, Vec<f64>)>>,
+    /// The slowing planned at the last event (with an acceleration limit).
+    plan: Option<Plan>,
+    /// The planned stepping's grid (with an acceleration limit).
+    grid: Option<Grid>,
     /// Wall-clock time since the start, seconds.
     wall_time: f64,
     /// The task value the goal was last solved for (`None`: a goal not given as one).
     task_target: Option<TaskValue>,
     resolve_state: ResolveState,
     task_resolves: usize,
+}
+
+/// Samples of the continuation a plan is made on, per duration $T$ of the movement.
+pub const PLAN_SAMPLES: usize = 1000;
+/// Own time the continuation a plan is made on runs past the end of the movement at most,
+/// in durations $T$: it stops earlier once every channel moves at less than
+/// [`PLAN_REST`] of its largest demonstrated speed, at its own timing.
+pub const PLAN_TAIL: f64 = 4.0;
+/// The speed, as a fraction of every channel's largest demonstrated one, below which the
+/// movement after its end counts as at rest (the plan's end; its last slowing is kept).
+pub const PLAN_REST: f64 = 1e-3;
+
+/// The fraction of the limits a stepper's plan keeps to at its samples, so that the
+/// commands between them (the continuation's path stepped again at the caller's steps)
+/// keep to the limits themselves.
+pub const PLAN_MARGIN: f64 = 0.99;
+
+/// A slowing planned on an event: $\kappa$ at every sample of the continuation, by the
+/// DMP's own time.
+#[derive(Debug, Clone, PartialEq)]
+struct Plan {
+    /// The DMP's own time of the first sample (s).
+    start: f64,
+    /// The own-time step between samples (s).
+    step: f64,
+    /// $\kappa = \dot s\,h$ at every sample.
+    scale: Vec<f64>,
+    /// [`TimeScaling::acceleration_excess`] of the plan.
+    excess: f64,
+}
+
+/// A state of the planned stepping: decoded pose and velocity, latent position and
+/// velocity (velocities in the DMP's own time).
+#[derive(Debug, Clone, Default, PartialEq)]
+struct Sample {
+    pos: Vec<f64>,
+    vel: Vec<f64>,
+    z: Vec<f64>,
+    zv: Vec<f64>,
+}
+
+impl Sample {
+    fn zeros(d: usize, q: usize) -> Self {
+        Self {
+            pos: vec![0.0; d],
+            vel: vec![0.0; d],
+            z: vec![0.0; q],
+            zv: vec![0.0; q],
+        }
+    }
+
+    fn copy_from(&mut self, o: &Sample) {
+        self.pos.copy_from_slice(&o.pos);
+        self.vel.copy_from_slice(&o.vel);
+        self.z.copy_from_slice(&o.z);
+        self.zv.copy_from_slice(&o.zv);
+    }
+
+    /// The state of `pos`, `vel` decoded from the DMP state `s`.
+    fn fill(&mut self, pos: &[f64], vel: &[f64], s: &crate::dmp::stepwise::State) {
+        self.pos.copy_from_slice(pos);
+        self.vel.copy_from_slice(vel);
+        self.z.copy_from_slice(&s.pos);
+        self.zv.copy_from_slice(&s.vel);
+    }
+}
+
+/// The planned stepping's grid of the DMP's own time (see [`Stepper::step`]): the states
+/// `p0` at $s_k - h$ and `p1` at $s_k$, the DMP itself one grid step $h$ ahead at
+/// $s_k + h$; the command at own time $s \in [s_k - h/2, s_k + h/2]$ is the uniform
+/// quadratic B-spline of the three.
+#[derive(Debug, Clone, Default)]
+struct Grid {
+    /// The DMP's own time commanded (s).
+    s: f64,
+    /// Own time $s_k$ of `p1` (s).
+    s_k: f64,
+    p0: Sample,
+    p1: Sample,
+    /// The interpolated command.
+    out: Sample,
+    /// `p0`, `p1` and the DMP before a step, for a failed one.
+    saved0: Sample,
+    saved1: Sample,
+    snapshot: Snapshot,
+}
+
+impl Grid {
+    /// `out` at $u = (s - s_k)/h + 1/2 \in [0, 1]$: the uniform quadratic B-spline of `p0`,
+    /// `p1` and the state `pos`, `st` one grid step $h$ after `p1`,
+    /// $C(u) = \tfrac12(1-u)^2 P_0 + (\tfrac12 + u - u^2) P_1 + \tfrac12 u^2 P_2$. It is
+    /// $C^1$, its velocity $C'(u)/h$ runs linearly between the first differences, and its
+    /// acceleration $(P_2 - 2P_1 + P_0)/h^2$ is the second difference the plan bounds, so
+    /// that the commands keep the plan's limits however finely they sample it. (It leaves
+    /// the states by at most an eighth of their second difference, $O(h^2)$.)
+    fn interpolate(&mut self, u: f64, h: f64, pos: &[f64], st: &crate::dmp::stepwise::State) {
+        let (b0, b1, b2) = (0.5 * (1.0 - u) * (1.0 - u), 0.5 + u - u * u, 0.5 * u * u);
+        let one = |p0: &[f64], p1: &[f64], p2: &[f64], p: &mut [f64], v: &mut [f64]| {
+            for j in 0..p.len() {
+                p[j] = b0 * p0[j] + b1 * p1[j] + b2 * p2[j];
+                v[j] = ((1.0 - u) * (p1[j] - p0[j]) + u * (p2[j] - p1[j])) / h;
+            }
+        };
+        one(
+            &self.p0.pos,
+            &self.p1.pos,
+            pos,
+            &mut self.out.pos,
+            &mut self.out.vel,
+        );
+        one(
+            &self.p0.z,
+            &self.p1.z,
+            &st.pos,
+            &mut self.out.z,
+            &mut self.out.zv,
+        );
+    }
+}
+
+impl Plan {
+    /// $\kappa$ at the DMP's own time `s`: $\dot s^2$ linear between samples (constant
+    /// $\ddot s$, as planned); the last sample's after the end.
+    fn kappa_at(&self, s: f64) -> f64 {
+        let n = self.scale.len();
+        let p = (s - self.start) / self.step;
+        if p.is_nan() || p <= 0.0 {
+            return self.scale[0];
+        }
+        if p >= (n - 1) as f64 {
+            return self.scale[n - 1];
+        }
+        let i = (p.floor() as usize).min(n - 2);
+        let w = p - i as f64;
+        let (a, b) = (self.scale[i], self.scale[i + 1]);
+        ((1.0 - w) * a * a + w * b * b).sqrt()
+    }
 }
 
 /// $1/\bar v_j$ per channel of `model` under `limit` (0: a channel not limited; empty for
@@ -714,7 +864,17 @@ impl Stepper {
             l.validate(d)?;
         }
         options.speed_limit.validate()?;
-        let inv_speed = inverse_speed_limits(&model, options.speed_limit);
+        options.acceleration_limit.validate()?;
+        let plan_limits = options.acceleration_limit.factor().map(|f| {
+            let (v, a) = planned_limits(&model, options.speed_limit, f);
+            let margin = |l: Vec<f64>| l.into_iter().map(|x| PLAN_MARGIN * x).collect();
+            Arc::new((margin(v), margin(a)))
+        });
+        let inv_speed = if plan_limits.is_some() {
+            Vec::new()
+        } else {
+            inverse_speed_limits(&model, options.speed_limit)
+        };
         let (z0, g, duration) = model.resolve(req)?;
         let tau = req.tau.unwrap_or(1.0);
         let m = Modulation::default()
@@ -753,6 +913,9 @@ impl Stepper {
             kappa: 1.0,
             kappa_prev: 1.0,
             dt_prev: 0.0,
+            plan_limits,
+            plan: None,
+            grid: None,
             wall_time: 0.0,
             task_target: match &req.target {
                 Target::Task { value } => Some(value.clone()),
@@ -775,9 +938,129 @@ impl Stepper {
             st.coupler = Some(coupler);
         }
         st.kappa = speed_scale(&st.raw_vel, &st.inv_speed);
+        st.command_from(None, None, 1.0, 0.0);
+        if st.plan_limits.is_some() {
+            // the grid's first states (at rest before the start), the DMP one grid step
+            // ahead of them
+            let mut grid = Grid {
+                p0: Sample::zeros(d, q),
+                p1: Sample::zeros(d, q),
+                out: Sample::zeros(d, q),
+                saved0: Sample::zeros(d, q),
+                saved1: Sample::zeros(d, q),
+                ..Grid::default()
+            };
+            grid.p1.fill(&st.raw_pos, &st.raw_vel, st.dmp.state());
+            grid.p1.vel.fill(0.0);
+            grid.p1.zv.fill(0.0);
+            grid.p0.copy_from(&grid.p1);
+            grid.out.copy_from(&grid.p1);
+            // the B-spline's start, u = 0 of the segment of s_k = 0: the start pose at
+            // rest exactly (the commanded time half a grid step behind the DMP's clock)
+            let h = st.duration() / PLAN_SAMPLES as f64;
+            grid.s = -0.5 * h;
+            st.dmp.save(&mut grid.snapshot);
+            st.advance(h, 1.0)
+                .map_err(|_| PipelineError::NonFinite { row: 1, col: 0 })?;
+            st.grid = Some(grid);
+            st.replan(None)?;
+        }
+        let grid = st.grid.take();
+        st.command_from(grid.as_ref().map(|g| &g.out), None, 1.0, 0.0);
+        st.grid = grid;
         st.kappa_prev = st.kappa;
-        st.command_from_raw(None, 1.0, 0.0);
         Ok(st)
+    }
+
+    /// With an acceleration limit: plan the slowing of the rest of the movement on its
+    /// continuation at the DMP's own timing ([`PLAN_SAMPLES`] per duration, to
+    /// [`PLAN_TAIL`] past the end), from the slowing `start` (`None`: the path's own rate
+    /// where the limits allow it), and take $\kappa$ from it.
+    fn replan(&mut self, start: Option<f64>) -> Result<(), PipelineError> {
+        let Some(limits) = self.plan_limits.clone() else {
+            return Ok(());
+        };
+        let Some(grid) = &self.grid else {
+            return Ok(());
+        };
+        // The grid step: the nominal duration's at the first plan, kept after.
+        let h = self
+            .plan
+            .as_ref()
+            .map_or(self.duration() / PLAN_SAMPLES as f64, |p| p.step);
+        let mut c = self.continuation();
+        let tail = (PLAN_TAIL * PLAN_SAMPLES as f64).ceil() as usize;
+        // bounded: the phase clock runs at the DMP's own rate in the continuation
+        let most = ((1.0 - self.dmp.phase_clock()).max(0.0) * self.duration() / h).ceil() as usize
+            + tail
+            + 3;
+        let d = self.raw_pos.len();
+        crate::limits::check_memory(
+            (most * d) as f64,
+            || "the plan of a stepper".to_string(),
+            "; ask for a longer duration or a slower rate",
+        )?;
+        let mut rows: Vec<f64> = Vec::with_capacity(most * d);
+        rows.extend_from_slice(&grid.p0.pos);
+        rows.extend_from_slice(&grid.p1.pos);
+        rows.extend_from_slice(&self.raw_pos);
+        // (channels the demonstrations never move, at most 1e-9 of the fastest, move by
+        // rounding only)
+        let speeds = demonstrated_speeds(&self.model);
+        let top = speeds.iter().copied().fold(0.0, f64::max);
+        let rest: Vec<f64> = speeds
+            .into_iter()
+            .map(|v| {
+                if v > 1e-9 * top {
+                    PLAN_REST * v
+                } else {
+                    f64::INFINITY
+                }
+            })
+            .collect();
+        let at_rest = |c: &Stepper| c.raw_vel.iter().zip(&rest).all(|(v, r)| v.abs() <= *r);
+        let mut after = 0;
+        while after < tail && rows.len() < most * d && !(c.is_done() && at_rest(&c)) {
+            let row = rows.len() / d;
+            c.step(h, None).map_err(|e| match e {
+                StepError::NonFinite { .. } => PipelineError::NonFinite { row, col: 0 },
+                other => PipelineError::invalid("step", other, "a finite step"),
+            })?;
+            rows.extend_from_slice(&c.raw_pos);
+            if c.is_done() {
+                after += 1;
+            }
+        }
+        let path = DMatrix::from_row_slice(rows.len() / d, d, &rows);
+        let scaling = TimeScaling::plan_from(&path, h, &limits.0, &limits.1, start)?;
+        let plan = Plan {
+            start: grid.s_k - h,
+            step: h,
+            scale: scaling.scale(),
+            excess: scaling.acceleration_excess() / PLAN_MARGIN,
+        };
+        self.kappa = plan.kappa_at(grid.s);
+        self.plan = Some(plan);
+        Ok(())
+    }
+
+    /// Apply the event `f` (which leaves the stepper unchanged when it fails) and plan the
+    /// slowing again from the current one; the stepper is unchanged when either fails.
+    fn with_replan<R>(
+        &mut self,
+        f: impl FnOnce(&mut Self) -> Result<R, PipelineError>,
+    ) -> Result<R, PipelineError> {
+        if self.plan_limits.is_none() {
+            return f(self);
+        }
+        let before = self.clone();
+        let r = f(self)?;
+        let kappa = self.kappa;
+        if let Err(e) = self.replan(Some(kappa)) {
+            *self = before;
+            return Err(e);
+        }
+        Ok(r)
     }
 
     /// Map the DMP state to `raw_pos`, `raw_vel`; whether all is finite.
@@ -795,10 +1078,15 @@ impl Stepper {
             .all(|v| v.is_finite())
     }
 
-    /// The command from `raw_pos`, `raw_vel` and the limits (`dt`: the step, for the rate
-    /// limit; `None` at the start, where the position limits alone apply).
-    fn command_from_raw(&mut self, dt: Option<f64>, rate: f64, err: f64) {
+    /// The command from `src` (`None`: `raw_pos`, `raw_vel` and the DMP state), the speed
+    /// scale and the limits (`dt`: the step, for the rate limit; `None` at the start, where
+    /// the position limits alone apply).
+    fn command_from(&mut self, src: Option<&Sample>, dt: Option<f64>, rate: f64, err: f64) {
         let s = self.dmp.state();
+        let (pos, vel, z, zv) = match src {
+            Some(o) => (&o.pos, &o.vel, &o.z, &o.zv),
+            None => (&self.raw_pos, &self.raw_vel, &s.pos, &s.vel),
+        };
         let k = self.kappa;
         let c = &mut self.command;
         c.time = self.wall_time;
@@ -806,21 +1094,21 @@ impl Stepper {
         c.phase_rate = rate;
         c.speed_scale = k;
         c.tracking_error = err;
-        c.latent.copy_from_slice(&s.pos);
-        for (dst, v) in c.latent_velocity.iter_mut().zip(&s.vel) {
+        c.latent.copy_from_slice(z);
+        for (dst, v) in c.latent_velocity.iter_mut().zip(zv) {
             *dst = k * v;
         }
         c.clamped = 0;
         let Some(l) = &self.options.limits else {
-            c.positions.copy_from_slice(&self.raw_pos);
-            for (dst, v) in c.velocities.iter_mut().zip(&self.raw_vel) {
+            c.positions.copy_from_slice(pos);
+            for (dst, v) in c.velocities.iter_mut().zip(vel) {
                 *dst = k * v;
             }
             return;
         };
-        for j in 0..self.raw_pos.len() {
+        for j in 0..pos.len() {
             let vmax = l.max_velocity[j];
-            let raw_v = k * self.raw_vel[j];
+            let raw_v = k * vel[j];
             let mut v = raw_v.clamp(-vmax, vmax);
             let (mut lo, mut hi) = (l.lower[j], l.upper[j]);
             if let Some(dt) = dt {
@@ -828,7 +1116,7 @@ impl Stepper {
                 lo = lo.max(prev - vmax * dt);
                 hi = hi.min(prev + vmax * dt);
             }
-            let want = self.raw_pos[j];
+            let want = pos[j];
             let p = want.clamp(lo, hi);
             let p_clamped = p != want;
             if (p <= l.lower[j] && v < 0.0) || (p >= l.upper[j] && v > 0.0) {
@@ -881,6 +1169,27 @@ impl Stepper {
         } else {
             1.0
         };
+        if self.plan.is_some() {
+            self.step_planned(dt, rate)?;
+        } else {
+            self.step_live(dt, rate)?;
+        }
+        self.wall_time += dt;
+        if let Some(grid) = self.grid.take() {
+            self.command_from(Some(&grid.out), Some(dt), rate, err2.sqrt());
+            self.grid = Some(grid);
+        } else {
+            self.command_from(None, Some(dt), rate, err2.sqrt());
+        }
+        if self.options.task_resolve.any() {
+            self.resolve_on_events();
+        }
+        Ok(&self.command)
+    }
+
+    /// A step of the DMP itself: its own time advances by `dt` under the online speed
+    /// envelope (or at its own timing).
+    fn step_live(&mut self, dt: f64, rate: f64) -> Result<(), StepError> {
         // The DMP's own time advances by kappa dt, kappa at the step's middle extrapolated
         // from the last two commands (1 without the envelope).
         let ds = if self.inv_speed.is_empty() {
@@ -894,6 +1203,59 @@ impl Stepper {
             let mid = (self.kappa + 0.5 * dt * slope).clamp(0.5 * self.kappa, 1.0);
             mid * dt
         };
+        self.advance(ds, rate).map_err(|e| match e {
+            StepError::InvalidDt { .. } => StepError::InvalidDt { value: dt },
+            e => e,
+        })?;
+        if !self.inv_speed.is_empty() {
+            self.kappa_prev = self.kappa;
+            self.kappa = speed_scale(&self.raw_vel, &self.inv_speed);
+            self.dt_prev = dt;
+        }
+        Ok(())
+    }
+
+    /// A step along the plan: the commanded own time advances by the planned $\kappa$
+    /// times `dt`; the DMP is stepped on the plan's grid of its own time (the steps of the
+    /// continuation the plan was made on, so that it follows the planned path) as far as
+    /// the command needs, and the command interpolated between the grid's last two states.
+    fn step_planned(&mut self, dt: f64, rate: f64) -> Result<(), StepError> {
+        let (Some(plan), Some(mut grid)) = (self.plan.as_ref(), self.grid.take()) else {
+            return Ok(());
+        };
+        let s = grid.s;
+        let s_new = s + plan.kappa_at(s + 0.5 * dt * plan.kappa_at(s)) * dt;
+        let kappa = plan.kappa_at(s_new);
+        let h = plan.step;
+        self.dmp.save(&mut grid.snapshot);
+        grid.saved0.copy_from(&grid.p0);
+        grid.saved1.copy_from(&grid.p1);
+        let saved_k = grid.s_k;
+        while grid.s_k + 0.5 * h < s_new {
+            std::mem::swap(&mut grid.p0, &mut grid.p1);
+            grid.p1.fill(&self.raw_pos, &self.raw_vel, self.dmp.state());
+            grid.s_k += h;
+            if let Err(e) = self.advance(h, rate) {
+                self.dmp.restore(&grid.snapshot);
+                self.map_state();
+                grid.p0.copy_from(&grid.saved0);
+                grid.p1.copy_from(&grid.saved1);
+                grid.s_k = saved_k;
+                self.grid = Some(grid);
+                return Err(e);
+            }
+        }
+        let u = ((s_new - grid.s_k) / h + 0.5).clamp(0.0, 1.0);
+        grid.interpolate(u, h, &self.raw_pos, self.dmp.state());
+        grid.s = s_new;
+        self.kappa = kappa;
+        self.grid = Some(grid);
+        Ok(())
+    }
+
+    /// Advance the DMP by `ds` of its own time with the phase at `rate` (and the coupling),
+    /// and map its state; the stepper is unchanged on failure.
+    fn advance(&mut self, ds: f64, rate: f64) -> Result<(), StepError> {
         self.dmp.save(&mut self.snapshot);
         let stepped = match self.coupler.as_mut() {
             None => self.dmp.step_slowed(ds, rate),
@@ -920,7 +1282,7 @@ impl Stepper {
         match stepped {
             Ok(_) => {}
             Err(DmpError::InvalidModulation { .. }) => {
-                return Err(StepError::InvalidDt { value: dt });
+                return Err(StepError::InvalidDt { value: ds });
             }
             Err(DmpError::NonFinite { what, .. }) if what.starts_with("coupl") => {
                 self.dmp.restore(&self.snapshot);
@@ -939,17 +1301,7 @@ impl Stepper {
             self.map_state();
             return Err(StepError::NonFinite { what: "pose" });
         }
-        if !self.inv_speed.is_empty() {
-            self.kappa_prev = self.kappa;
-            self.kappa = speed_scale(&self.raw_vel, &self.inv_speed);
-            self.dt_prev = dt;
-        }
-        self.wall_time += dt;
-        self.command_from_raw(Some(dt), rate, err2.sqrt());
-        if self.options.task_resolve.any() {
-            self.resolve_on_events();
-        }
-        Ok(&self.command)
+        Ok(())
     }
 
     /// The re-solves of [`StepperOptions::task_resolve`] due at the end of this step.
@@ -967,7 +1319,7 @@ impl Stepper {
             let Some(value) = self.task_target.clone() else {
                 return;
             };
-            if self.retarget_to(&value, false).is_ok() {
+            if self.with_replan(|st| st.retarget_to(&value, false)).is_ok() {
                 self.task_resolves += 1;
             }
         }
@@ -1007,6 +1359,11 @@ impl Stepper {
     /// assert!((st.command().positions[1] - 3.0).abs() < 1e-3);
     /// ```
     pub fn set_goal(&mut self, goal: &Goal) -> Result<(), PipelineError> {
+        self.with_replan(|st| st.set_goal_now(goal))
+    }
+
+    /// [`set_goal`](Self::set_goal) without planning again.
+    fn set_goal_now(&mut self, goal: &Goal) -> Result<(), PipelineError> {
         let g = match goal {
             Goal::Latent(g) => g.clone(),
             Goal::Pose(y) => {
@@ -1067,7 +1424,7 @@ impl Stepper {
         &mut self,
         value: &TaskValue,
     ) -> Result<super::adapt::Retarget, PipelineError> {
-        self.retarget_to(value, true)
+        self.with_replan(|st| st.retarget_to(value, true))
     }
 
     /// [`set_task_goal`](Self::set_task_goal), with a faster goal filter allowed
@@ -1108,9 +1465,11 @@ impl Stepper {
                 "a positive finite rate factor",
             ));
         }
-        self.dmp.set_tau(tau / self.base_duration)?;
-        self.tau = tau;
-        Ok(())
+        self.with_replan(|st| {
+            st.dmp.set_tau(tau / st.base_duration)?;
+            st.tau = tau;
+            Ok(())
+        })
     }
 
     /// Replace the obstacles of the coupling from the next step on (with the default
@@ -1140,6 +1499,11 @@ impl Stepper {
     /// st.step(1e-3, None).unwrap();
     /// ```
     pub fn set_obstacles(&mut self, obstacles: &[Obstacle]) -> Result<(), PipelineError> {
+        self.with_replan(|st| st.set_obstacles_now(obstacles))
+    }
+
+    /// [`set_obstacles`](Self::set_obstacles) without planning again.
+    fn set_obstacles_now(&mut self, obstacles: &[Obstacle]) -> Result<(), PipelineError> {
         match &mut self.coupler {
             Some(c) => c.set_obstacles(obstacles, &self.raw_pos)?,
             None => {
@@ -1212,9 +1576,27 @@ impl Stepper {
         self.wall_time
     }
 
+    /// With an acceleration limit, the largest acceleration the plan of the last event
+    /// commands, as a fraction of its limit (the demonstrated accelerations times the
+    /// factor): at most about 1 when the rest of the movement keeps to the limits; above
+    /// when the event (a goal, obstacles, a rate) asked the running movement for more than
+    /// the limits allow from its current speed — it then brakes as hard as they allow, and
+    /// exceeds them until its speed is back within them. `None` without an acceleration
+    /// limit.
+    pub fn acceleration_excess(&self) -> Option<f64> {
+        self.plan.as_ref().map(|p| p.excess)
+    }
+
     /// The speed limit of every channel, per second (`None` without the envelope;
     /// infinite for channels that never move in the demonstrations).
     pub fn speed_limits(&self) -> Option<Vec<f64>> {
+        if let Some(l) = &self.plan_limits {
+            return l
+                .0
+                .iter()
+                .any(|v| v.is_finite())
+                .then(|| l.0.iter().map(|v| v / PLAN_MARGIN).collect());
+        }
         (!self.inv_speed.is_empty()).then(|| {
             self.inv_speed
                 .iter()
@@ -1245,6 +1627,10 @@ impl Stepper {
         st.kappa = 1.0;
         st.kappa_prev = 1.0;
         st.options.speed_limit = SpeedLimit::Off;
+        st.options.acceleration_limit = AccelerationLimit::Off;
+        st.plan_limits = None;
+        st.plan = None;
+        st.grid = None;
         st.wall_time = st.dmp.time();
         st
     }

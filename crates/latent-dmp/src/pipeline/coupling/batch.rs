@@ -156,6 +156,8 @@ pub fn generate_coupled(
         } else {
             opts.speed_limit
         },
+        // planned here, over the whole movement, or the online envelope
+        acceleration_limit: AccelerationLimit::Off,
         ..StepperOptions::default()
     };
     let mut st = Stepper::new(model, req, options)?;

@@ -439,12 +439,22 @@ fn bad_stepper_couplings_are_typed_errors_and_leave_the_stepper_unchanged() {
     ));
     assert!(st.coupler().is_none() && st.options().coupling.is_none());
     assert_eq!((st.command().clone(), st.dmp().state().clone()), before);
-    // A latent coupling so large that the state would overflow.
+    // A latent coupling so large that the state would overflow: refused when the stepper
+    // is made under the acceleration limit (its plan simulates the movement), ...
     let huge = Coupling {
         latent: vec![f64::MAX, -f64::MAX],
         ..Coupling::default()
     };
-    let mut st = Stepper::new(&model, &req, with(huge)).unwrap();
+    assert!(matches!(
+        Stepper::new(&model, &req, with(huge.clone())),
+        Err(PipelineError::NonFinite { .. })
+    ));
+    // ... and by the step that would overflow without it
+    let online = StepperOptions {
+        acceleration_limit: crate::pipeline::retime::AccelerationLimit::Off,
+        ..with(huge)
+    };
+    let mut st = Stepper::new(&model, &req, online).unwrap();
     let start = (st.command().clone(), st.dmp().state().clone());
     assert_eq!(
         st.step(1e-3, None).unwrap_err(),
