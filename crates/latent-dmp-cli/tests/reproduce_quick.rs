@@ -261,6 +261,10 @@ fn check_coupling(js: &Value, typed: &ReproduceResults) {
     assert_eq!(names, ["ss-gplvm", "joint"]);
     assert_eq!(p.rows.len(), 2 * 8);
     assert!(p.family_peak_phase > 0.0 && p.family_peak_phase < 1.0);
+    assert_eq!(
+        (p.speed_limit, p.acceleration_limit),
+        (Some(1.0), Some(1.0))
+    );
     assert!(p.family_variance > p.training_variance && p.training_variance > 0.0);
     for r in p.rows.iter().filter(|r| !r.unsolvable) {
         assert!(r.uncoupled_clearance < 0.0, "{r:?}");

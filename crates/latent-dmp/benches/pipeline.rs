@@ -160,17 +160,52 @@ fn step_one_punch_coupled_3_obstacles(bencher: Bencher) {
     bench_steps(bencher, m, options, false);
 }
 
-/// As [`step_one_punch_coupled_3_obstacles`] without the speed envelope (its cost is the
-/// difference).
+/// As [`step_one_punch_coupled_3_obstacles`] without the limits, at the DMP's own timing
+/// (the cost of following the plan is the difference).
 #[divan::bench(sample_count = 100, sample_size = 50)]
 fn step_one_punch_coupled_3_obstacles_own_timing(bencher: Bencher) {
     let m = model();
     let options = StepperOptions {
         coupling: Some(punch_obstacles(m)),
         speed_limit: SpeedLimit::Off,
+        acceleration_limit: AccelerationLimit::Off,
         ..StepperOptions::default()
     };
     bench_steps(bencher, m, options, false);
+}
+
+/// As [`step_one_punch_coupled_3_obstacles`] under the online speed envelope alone.
+#[divan::bench(sample_count = 100, sample_size = 50)]
+fn step_one_punch_coupled_3_obstacles_online_envelope(bencher: Bencher) {
+    let m = model();
+    let options = StepperOptions {
+        coupling: Some(punch_obstacles(m)),
+        acceleration_limit: AccelerationLimit::Off,
+        ..StepperOptions::default()
+    };
+    bench_steps(bencher, m, options, false);
+}
+
+/// One event of a stepper under the default limits: the three spheres set at a fifth of a
+/// punch, ahead of the wrist, which plans the slowing of the rest of the movement.
+#[divan::bench(sample_count = 20)]
+fn set_obstacles_one_punch_planned(bencher: Bencher) {
+    let m = model();
+    let obstacles = punch_obstacles(m).scene.obstacles;
+    let mut st = Stepper::new(
+        m,
+        &Request::interpolate(0, 2, 0.5),
+        StepperOptions::default(),
+    )
+    .unwrap();
+    while st.dmp().time() < 0.2 * st.duration() {
+        st.step(1e-3, None).unwrap();
+    }
+    bencher.bench_local(|| {
+        let mut s = st.clone();
+        s.set_obstacles(&obstacles).unwrap();
+        divan::black_box(s.acceleration_excess());
+    });
 }
 
 /// A whole coupled punch in batch (`generate_coupled`, 33 samples, 10 steps each, the three

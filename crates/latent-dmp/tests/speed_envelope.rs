@@ -193,13 +193,13 @@ fn by_default_the_slowing_is_planned_within_the_demonstrated_speeds_and_accelera
     assert!(speed_over(&free_vel, &speeds) > 2.0);
     let free_acc = acceleration_ratio(&matrix(&free_pos), dt, &accels);
     assert!(free_acc > 4.0, "{free_acc}");
-    // ... and keeps to both planned, to the step's discretisation of the accelerations
+    // ... and keeps to both planned, at every command
     assert!(min_scale < 0.6, "{min_scale}");
     let v = speed_over(&vel, &speeds);
     assert!(v <= 1.0 + 1e-9, "speed {v} of the demonstrated");
     let a = acceleration_ratio(&matrix(&pos), dt, &accels);
     assert!(
-        a <= 1.02,
+        a <= 1.0,
         "acceleration {a} of the demonstrated (own timing {free_acc})"
     );
     // the commanded velocities are those of the commanded positions: with accelerations
@@ -213,6 +213,10 @@ fn by_default_the_slowing_is_planned_within_the_demonstrated_speeds_and_accelera
             worst = worst.max(d.abs() / (accels[j] * dt));
         }
     }
+    eprintln!(
+        "planned: speed {v:.4}, acceleration {a:.4} of the demonstrated; velocity against \
+         position differences {worst:.3} ā dt"
+    );
     assert!(
         worst <= 0.26,
         "velocity against position differences: {worst} ā dt"
@@ -256,7 +260,9 @@ fn a_goal_switched_half_way_is_planned_again_within_the_demonstrated_acceleratio
     let v = speed_over(&vel, &speeds);
     assert!(v <= 1.0 + 1e-9, "speed {v} of the demonstrated");
     let a = acceleration_ratio(&matrix(&pos), dt, &accels);
-    assert!(a <= 1.02, "acceleration {a} of the demonstrated");
+    assert!(a <= 1.0, "acceleration {a} of the demonstrated");
+    let excess = st.acceleration_excess().unwrap();
+    assert!(excess <= 1.0 + 1e-6, "{excess}");
     // and it gets there
     while st.time() < 8.0 * st.duration() {
         st.step(dt, None).unwrap();

@@ -563,10 +563,14 @@ pub fn coupling_punch(r: &ReproduceResults) -> String {
     let Some(c) = r.coupling.punch.as_ref().filter(|c| !c.summary.is_empty()) else {
         return not_run("the punch obstacle scenes");
     };
+    let limit = |f: Option<f64>, what: &str| match f {
+        Some(f) => format!("{} × the demonstrated {what}", num(f)),
+        None => format!("{what} not limited"),
+    };
     let mut s = format!(
         "Avoidance {}, influence {} m; {} scenes per method; re-solve on onset {}, after the \
          obstacle {}; family variance {} (training points {}); task tolerance {} cm, variance \
-         bound {}×.\n\n",
+         bound {}×. Every movement: {}, {}{}.\n\n",
         serde_json::to_string(&c.avoidance).unwrap_or_default(),
         num(c.influence),
         c.rows.len() / c.summary.len(),
@@ -575,7 +579,14 @@ pub fn coupling_punch(r: &ReproduceResults) -> String {
         sci(c.family_variance),
         sci(c.training_variance),
         num(100.0 * c.tolerance),
-        num(c.variance_bound)
+        num(c.variance_bound),
+        limit(c.speed_limit, "speeds"),
+        limit(c.acceleration_limit, "accelerations"),
+        if c.acceleration_limit.is_some() {
+            " (planned by the stepper on its events)"
+        } else {
+            " (the speed online)"
+        }
     );
     s.push_str(&header(&[
         "method",

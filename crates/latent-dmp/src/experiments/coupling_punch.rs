@@ -37,8 +37,10 @@
 //! postures stay on the demonstrated manifold. The joint-space model has no predictive
 //! variance: it is judged on contact and task only (its `variance_ratio` is `None`).
 //! Reported besides: the peak joint speed (finite differences of the samples) against the
-//! largest of the family's uncoupled movements. Every movement, the family's too, runs under
-//! the stepper's speed envelope (`speed_limit`, by default the demonstrated speeds; see
+//! largest of the family's uncoupled movements, and the peak joint acceleration (second
+//! differences) against the demonstrated one. Every movement, the family's too, runs under
+//! the stepper's limits (`speed_limit` and `acceleration_limit`, by default the
+//! demonstrated speeds and accelerations, the slowing planned on the stepper's events; see
 //! [`crate::pipeline::stepper`]): a slowed movement may not have reached its peak by
 //! $1.5\,T$.
 //!
@@ -330,7 +332,12 @@ pub fn run_punch(
     let mut family_peak = [0.0f64; 2];
     let mut peak_phase_sum = 0.0;
     const FAMILY: usize = 10;
-    for k in 0..=FAMILY {
+    // (peak speed, largest variance, peak sample's phase) of every family movement, in
+    // parallel, folded in order
+    let jobs: Vec<(usize, usize)> = (0..=FAMILY)
+        .flat_map(|k| (0..2).map(move |mi| (k, mi)))
+        .collect();
+    let family = map_collect(jobs, |(k, mi)| -> Result<_, ExperimentError> {
         let h = lo + (hi - lo) * k as f64 / FAMILY as f64;
         let spec = Spec {
             h0: h,
@@ -339,16 +346,26 @@ pub fn run_punch(
             radius: 0.0,
             change: None,
         };
-        for (mi, (p, m)) in family_peak.iter_mut().zip([latent, &joint]).enumerate() {
-            let r = run(m, cfg, &spec, &empty, Resolve::default())?;
-            *p = p.max(peak_speed(&r.joints, r.frame_time));
-            if let Some(v) = super::max_variance(m, &r.latent)? {
-                family_variance = family_variance.max(v);
-            }
-            if mi == 0 {
-                peak_phase_sum += peak_sample(m, &r.joints)? as f64 / at_t as f64;
-            }
+        let m = [latent, &joint][mi];
+        let r = run(m, cfg, &spec, &empty, Resolve::default())?;
+        let phase = if mi == 0 {
+            peak_sample(m, &r.joints)? as f64 / at_t as f64
+        } else {
+            0.0
+        };
+        Ok((
+            mi,
+            peak_speed(&r.joints, r.frame_time),
+            super::max_variance(m, &r.latent)?,
+            phase,
+        ))
+    })?;
+    for (mi, speed, variance, phase) in family {
+        family_peak[mi] = family_peak[mi].max(speed);
+        if let Some(v) = variance {
+            family_variance = family_variance.max(v);
         }
+        peak_phase_sum += phase;
     }
     let training_variance = latent
         .latent
@@ -491,6 +508,11 @@ pub fn run_punch(
         tolerance: TASK_TOLERANCE,
         variance_bound: cfg.variance_bound,
         resolve: cfg.resolve,
+        speed_limit: match cfg.speed_limit {
+            SpeedLimit::Demonstrated { factor } => Some(factor),
+            SpeedLimit::Off => None,
+        },
+        acceleration_limit: cfg.acceleration_limit.factor(),
         family_variance,
         training_variance,
         family_peak_speed: family_peak.to_vec(),

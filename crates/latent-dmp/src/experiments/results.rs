@@ -1068,6 +1068,13 @@ pub struct CouplingPunchResult {
     pub variance_bound: f64,
     /// When the latent goal is re-solved for the task value under the coupling.
     pub resolve: Resolve,
+    /// Factor on the demonstrated speeds of every movement (`None`: not limited).
+    #[serde(default)]
+    pub speed_limit: Option<f64>,
+    /// Factor on the demonstrated accelerations, planned by the stepper on its events
+    /// (`None`: the speed limit is the stepper's online envelope).
+    #[serde(default)]
+    pub acceleration_limit: Option<f64>,
     /// Largest GP predictive variance along the family's uncoupled movements.
     pub family_variance: f64,
     /// GP predictive variance at the latent training points (mean).

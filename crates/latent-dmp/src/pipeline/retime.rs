@@ -38,6 +38,17 @@
 //! the interpolation of [`TimeScaling::sample`]), so that the output never samples the path
 //! finer than it is known. No crate of the dependencies does this; it is written here.
 //!
+//! [`TimeScaling::plan_bspline`] plans instead the uniform quadratic B-spline whose
+//! control points are the samples, for a path that is commanded as that spline (the online
+//! stepper, [`crate::pipeline::stepper`]): its samples are the spline's knots, its $q'$ there
+//! the samples' first differences and its $q''$ constant between two knots, the samples'
+//! second difference. With $\ddot s$ constant between knots, $q'u + q''x$ is linear along
+//! each segment, so the limit imposed at both of its ends holds all along it: exact, without
+//! refinement, however finely the spline is sampled. A plan may also start from a given
+//! slowing ([`TimeScaling::plan_from`]; a running movement); a start faster than the limits
+//! allow for the turn ahead brakes as hard as they allow, and
+//! [`TimeScaling::acceleration_excess`] says by how much the limits are then exceeded.
+//!
 //! # Measured
 //! The arm obstacle benchmark of `reproduce` ([`crate::experiments::coupling`], 100 spheres
 //! on the flange paths, 2 ms steps): planned under the demonstrated joint speeds and
@@ -70,8 +81,8 @@ fn usable(l: f64) -> bool {
     l.is_finite() && l > 0.0
 }
 
-/// Bisection steps of a controllable set's bound (relative accuracy $2^{-40}$).
-const BISECTIONS: usize = 40;
+/// Bisection steps of a controllable set's bound (relative accuracy $2^{-30}$).
+const BISECTIONS: usize = 30;
 /// Re-plans with the limit tightened where the planned accelerations exceed it.
 const REFINEMENTS: usize = 12;
 /// Relative excess of a planned acceleration over its limit that is tightened.
@@ -234,39 +245,12 @@ impl TimeScaling {
         accel: &[f64],
         start: Option<f64>,
     ) -> Result<Self, PipelineError> {
-        let (n, d) = (path.nrows(), path.ncols());
-        if n < 2 {
-            return Err(PipelineError::invalid("path", n, "at least 2 samples"));
-        }
-        if !(step.is_finite() && step > 0.0) {
-            return Err(PipelineError::invalid("step", step, "a finite step > 0 s"));
-        }
-        if speed.len() != d || accel.len() != d {
-            return Err(PipelineError::invalid(
-                "limits",
-                format!("{} speeds and {} accelerations", speed.len(), accel.len()),
-                format!("one of each per channel ({d})"),
-            ));
-        }
-        if let Some(k) = path.iter().position(|v| !v.is_finite()) {
-            return Err(PipelineError::NonFinite {
-                row: k % n,
-                col: k / n,
-            });
-        }
-        if let Some(k) = start
-            && !(k.is_finite() && k > 0.0)
-        {
-            return Err(PipelineError::invalid(
-                "start",
-                k,
-                "a finite slowing > 0 of the path's own rate",
-            ));
-        }
+        check(path, 2, step, speed, accel, start)?;
+        let n = path.nrows();
         // the start as x = ṡ², samples² per s²
         let start = start.map(|k| (k / step).powi(2));
         let mut shrink = vec![1.0; n];
-        let mut best = solve(path, step, speed, accel, &shrink, start)?;
+        let mut best = solve(path, step, speed, accel, &shrink, start, false)?;
         for _ in 0..REFINEMENTS {
             // where a path's kink is not resolved by its samples the planned accelerations
             // exceed the limit, which is then tightened there and the plan repeated
@@ -283,7 +267,7 @@ impl TimeScaling {
             if !over {
                 break;
             }
-            best = solve(path, step, speed, accel, &shrink, start)?;
+            best = solve(path, step, speed, accel, &shrink, start, false)?;
         }
         let (times, rates) = best;
         let mut excess: f64 = 0.0;
@@ -303,6 +287,73 @@ impl TimeScaling {
             .iter()
             .map(|r| r * self.step)
             .fold(1.0, f64::min)
+    }
+
+    /// The time-optimal scaling of the uniform quadratic B-spline whose control points are
+    /// the rows of `path` (every `step` seconds of its own time), under the same limits and
+    /// from the same `start` as [`plan_from`](Self::plan_from). Its samples are the
+    /// spline's knots, midway between the rows (one fewer): there its velocity is the first
+    /// difference of the rows, and between two knots its acceleration is constant, the
+    /// rows' second difference. With constant $\ddot s$ between knots the acceleration
+    /// constraint is then linear along each segment, so imposed at both of its ends it holds
+    /// all along it: the spline keeps the acceleration limits exactly however finely it is
+    /// sampled, and needs no refinement (the speed limit holds at the knots; between them
+    /// to the product of two linear functions). This is the plan of the online stepper,
+    /// which commands that spline.
+    ///
+    /// # Errors
+    /// As [`plan_from`](Self::plan_from); fewer than 3 rows.
+    ///
+    /// # Example
+    /// ```
+    /// use latent_dmp::pipeline::retime::TimeScaling;
+    /// use nalgebra::DMatrix;
+    /// // a parabola, acceleration 2 at its own timing, limited to 0.5: half its own speed
+    /// let path = DMatrix::from_fn(101, 1, |i, _| (0.01 * i as f64).powi(2));
+    /// let s = TimeScaling::plan_bspline(&path, 0.01, &[f64::INFINITY], &[0.5], None).unwrap();
+    /// assert_eq!(s.scale().len(), 100);
+    /// assert!(s.scale().iter().all(|k| (k - 0.5).abs() < 1e-6));
+    /// assert!(s.acceleration_excess() <= 1.0 + 1e-9);
+    /// ```
+    pub fn plan_bspline(
+        path: &DMatrix<f64>,
+        step: f64,
+        speed: &[f64],
+        accel: &[f64],
+        start: Option<f64>,
+    ) -> Result<Self, PipelineError> {
+        check(path, 3, step, speed, accel, start)?;
+        let start = start.map(|k| (k / step).powi(2));
+        let (times, rates) = solve(path, step, speed, accel, &[], start, true)?;
+        // the constraint at both ends of every segment, with its planned u
+        let mut excess: f64 = 0.0;
+        let top = accel
+            .iter()
+            .copied()
+            .filter(|a| usable(*a))
+            .fold(0.0, f64::max);
+        for i in 0..rates.len() - 1 {
+            let (x0, x1) = (rates[i] * rates[i], rates[i + 1] * rates[i + 1]);
+            let u = 0.5 * (x1 - x0);
+            for (j, &a) in accel.iter().enumerate() {
+                if !usable(a) || top <= 0.0 {
+                    continue;
+                }
+                let seg = path[(i + 2, j)] - 2.0 * path[(i + 1, j)] + path[(i, j)];
+                let (d0, d1) = (
+                    path[(i + 1, j)] - path[(i, j)],
+                    path[(i + 2, j)] - path[(i + 1, j)],
+                );
+                let worst = (d0 * u + seg * x0).abs().max((d1 * u + seg * x1).abs());
+                excess = excess.max(worst / a);
+            }
+        }
+        Ok(Self {
+            times,
+            rates,
+            step,
+            excess,
+        })
     }
 
     /// The largest planned acceleration of any limited channel over its limit (second
@@ -349,6 +400,36 @@ impl TimeScaling {
         (i, w, (r0 + u * tau).max(0.0))
     }
 
+    /// $\dot s$ at sample `i` (samples per second).
+    pub fn rate(&self, i: usize) -> f64 {
+        self.rates[i]
+    }
+
+    /// The wall-clock time at which the plan reaches the path parameter `sigma` (in
+    /// samples from the first; clamped to the path): the inverse of
+    /// [`locate`](Self::locate).
+    pub fn time_at(&self, sigma: f64) -> f64 {
+        let n = self.times.len();
+        if n < 2 || sigma.is_nan() || sigma <= 0.0 {
+            return 0.0;
+        }
+        if sigma >= (n - 1) as f64 {
+            return self.times[n - 1];
+        }
+        let i = (sigma.floor() as usize).min(n - 2);
+        let w = sigma - i as f64;
+        let (r0, r1) = (self.rates[i], self.rates[i + 1]);
+        // r0 τ + u τ² / 2 = w with u = (r1² − r0²)/2
+        let u = 0.5 * (r1 * r1 - r0 * r0);
+        let tau = if u.abs() <= 1e-12 * r0 * r0 {
+            if r0 > 0.0 { w / r0 } else { 0.0 }
+        } else {
+            let disc = (r0 * r0 + 2.0 * u * w).max(0.0);
+            2.0 * w / (r0 + disc.sqrt())
+        };
+        (self.times[i] + tau).min(self.times[i + 1])
+    }
+
     /// Row-wise samples of the path `m` (rows: the path's samples) at the wall-clock times
     /// `at`: cubic Hermite in the path parameter between samples, with the central
     /// differences as tangents, so that the sampled positions have a continuous velocity
@@ -371,6 +452,52 @@ impl TimeScaling {
     }
 }
 
+/// The input checks of [`TimeScaling::plan_from`] and [`TimeScaling::plan_bspline`]
+/// (`least` samples).
+fn check(
+    path: &DMatrix<f64>,
+    least: usize,
+    step: f64,
+    speed: &[f64],
+    accel: &[f64],
+    start: Option<f64>,
+) -> Result<(), PipelineError> {
+    let (n, d) = (path.nrows(), path.ncols());
+    if n < least {
+        return Err(PipelineError::invalid(
+            "path",
+            n,
+            format!("at least {least} samples"),
+        ));
+    }
+    if !(step.is_finite() && step > 0.0) {
+        return Err(PipelineError::invalid("step", step, "a finite step > 0 s"));
+    }
+    if speed.len() != d || accel.len() != d {
+        return Err(PipelineError::invalid(
+            "limits",
+            format!("{} speeds and {} accelerations", speed.len(), accel.len()),
+            format!("one of each per channel ({d})"),
+        ));
+    }
+    if let Some(k) = path.iter().position(|v| !v.is_finite()) {
+        return Err(PipelineError::NonFinite {
+            row: k % n,
+            col: k / n,
+        });
+    }
+    if let Some(k) = start
+        && !(k.is_finite() && k > 0.0)
+    {
+        return Err(PipelineError::invalid(
+            "start",
+            k,
+            "a finite slowing > 0 of the path's own rate",
+        ));
+    }
+    Ok(())
+}
+
 /// The reachability analysis of [`TimeScaling::plan`] with the acceleration limits of sample
 /// `i` multiplied by `shrink[i]`, from $x_0$ = `start` (`None`: the largest controllable):
 /// the times and rates of the samples.
@@ -381,25 +508,36 @@ fn solve(
     accel: &[f64],
     shrink: &[f64],
     start: Option<f64>,
+    bspline: bool,
 ) -> Result<(Vec<f64>, Vec<f64>), PipelineError> {
-    let (n, d) = (path.nrows(), path.ncols());
+    let (m, d) = (path.nrows(), path.ncols());
+    // the plan's samples: the path's (central differences), or the knots of its
+    // B-spline, midway between its samples (first differences at the knots, each
+    // segment's second difference)
+    let n = if bspline { m - 1 } else { m };
     let d1 = |i: usize, j: usize| match i {
+        _ if bspline => path[(i + 1, j)] - path[(i, j)],
         0 => path[(1, j)] - path[(0, j)],
         _ if i == n - 1 => path[(n - 1, j)] - path[(n - 2, j)],
         _ => 0.5 * (path[(i + 1, j)] - path[(i - 1, j)]),
     };
-    // one-sided at the ends (a DMP starts at rest but accelerating)
+    // one-sided at the ends (a DMP starts at rest but accelerating); for the B-spline,
+    // the segment from knot i (the last knot: the segment before it)
     let d2 = |i: usize, j: usize| {
-        let c = i.clamp(1, n.max(3) - 2).min(n - 1);
-        if n < 3 {
-            0.0
-        } else {
-            path[(c + 1, j)] - 2.0 * path[(c, j)] + path[(c - 1, j)]
+        if m < 3 {
+            return 0.0;
         }
+        let c = if bspline {
+            i.min(m - 3) + 1
+        } else {
+            i.clamp(1, m - 2)
+        };
+        path[(c + 1, j)] - 2.0 * path[(c, j)] + path[(c - 1, j)]
     };
     // x ≤ cap: never faster than the path's own rate, 1/step samples per second
     let cap = step.powi(-2);
     let mut top = vec![cap; n];
+    let shrink = |i: usize| shrink.get(i).copied().unwrap_or(1.0);
     // The acceleration rows (c_u, c_x, ā), |c_u u + c_x x| ≤ ā, of the step from sample
     // i: each limited channel at sample i, (q'_i, q''_i), and at sample i + 1 reached
     // with the same u, (q'_{i+1} + 2 q''_{i+1}, q''_{i+1}) (the interpolation scheme of
@@ -413,10 +551,21 @@ fn solve(
                 top[i] = top[i].min((speed[j] / q1).powi(2));
             }
             if usable(accel[j]) {
-                rows[i].push((q1, d2(i, j), accel[j] * shrink[i]));
+                // a row that cannot bind for any x ≤ cap and |u| ≤ cap/2 (the range the
+                // rate's own bounds leave) is left out: the same plan, sooner
+                let binds = |cu: f64, cx: f64, a: f64| (cx.abs() + 0.5 * cu.abs()) * cap > a;
+                let (cu, cx, a) = (q1, d2(i, j), accel[j] * shrink(i));
+                if binds(cu, cx, a) {
+                    rows[i].push((cu, cx, a));
+                }
                 if i + 1 < n {
-                    let (n1, n2) = (d1(i + 1, j), d2(i + 1, j));
-                    rows[i].push((n1 + 2.0 * n2, n2, accel[j] * shrink[i + 1]));
+                    // the B-spline's segment keeps its own second difference to its end
+                    let n2 = if bspline { d2(i, j) } else { d2(i + 1, j) };
+                    let n1 = d1(i + 1, j);
+                    let (cu, cx, a) = (n1 + 2.0 * n2, n2, accel[j] * shrink(i + 1));
+                    if binds(cu, cx, a) {
+                        rows[i].push((cu, cx, a));
+                    }
                 }
             }
         }
@@ -476,7 +625,20 @@ fn solve(
     // forward: the greedy largest admissible u; from a start above the controllable set,
     // the hardest admissible braking until back in it (never below it)
     let mut x = vec![0.0; n];
-    x[0] = start.unwrap_or(k[0]);
+    x[0] = match start {
+        Some(x0) => x0,
+        // the spline's start: the fastest from which it need not brake (u = 0
+        // admissible): a path that starts at rest has q' ≈ 0 there, so the fastest
+        // controllable start would be braked to a standstill at once
+        None if bspline => largest(
+            &|x| {
+                let (lo, hi) = interval(0, x);
+                lo <= 0.0 && 0.0 <= hi && x <= k[1.min(n - 1)]
+            },
+            k[0],
+        ),
+        None => k[0],
+    };
     for i in 0..n - 1 {
         let (lo, hi) = interval(i, x[i]);
         x[i + 1] = if x[i] <= k[i] {

@@ -36,7 +36,61 @@
 //! commanded joint speeds near the demonstrated ones; the immediate switches of before stay
 //! selectable (see [`crate::dmp::stepwise`] for the maths and the measurements).
 //!
-//! # Speed envelope (on by default)
+//! # Planned slowing (on by default)
+//! A coupling, a goal switch, a faster rate or an extrapolated request can make the
+//! decoded movement faster, or accelerate it harder, than anything demonstrated (coupled
+//! arm movements at their own timing: 2.1× the demonstrated peak joint speed on average and
+//! 15.6× a joint's demonstrated peak acceleration; coupled punches 4× and 8×). By default
+//! ([`StepperOptions::speed_limit`] and [`StepperOptions::acceleration_limit`], the
+//! demonstrated speeds and accelerations, [`demonstrated_speeds`] and
+//! [`demonstrated_accelerations`]) the stepper follows the same path more slowly wherever
+//! it would exceed them, slowing *ahead* of a turn as a planned movement does:
+//!
+//! 1. **On every event** — its creation, [`Stepper::set_goal`], [`Stepper::set_task_goal`],
+//!    [`Stepper::set_tau`], [`Stepper::set_obstacles`] and its own re-solves — it simulates
+//!    the rest of the movement at the DMP's own timing (a continuation with the coupling,
+//!    on a grid of its own time $h = T/$[`PLAN_SAMPLES`], until the end of the movement
+//!    and its settling: every channel below [`PLAN_REST`] of its demonstrated speed, at
+//!    most [`PLAN_TAIL`] durations on) and plans the time-optimal slowing of that path
+//!    under both limits ([`TimeScaling::plan_from`], reachability analysis; at
+//!    [`PLAN_MARGIN`] of the limits), from the slowing it has now, so that the commanded
+//!    velocity stays continuous. An event allocates and takes milliseconds (a punch of
+//!    59 channels: about 5 ms); call it beside the control loop's hard real-time step.
+//! 2. **Every step** advances the commanded own time $s$ by $\kappa(s)\,dt$, $\kappa$ the
+//!    planned slowing ($\dot s^2$ linear between the plan's samples, its constant
+//!    $\ddot s$; taken at the step's middle), steps the DMP on the plan's grid as far as
+//!    the command needs (the continuation's own steps, so that it follows the planned path
+//!    and not one integrated at other steps, which under a coupling differs), and commands
+//!    the uniform quadratic B-spline of the last three grid states: $C^1$, its acceleration
+//!    in each segment the second difference the plan bounds, so that however finely the
+//!    commands sample the plan they keep its limits to the grid's discretisation. The
+//!    commanded own time runs half a grid step behind the DMP's clock; a step allocates
+//!    nothing.
+//!
+//! [`Command::speed_scale`] is the planned $\kappa$; [`Stepper::acceleration_excess`]
+//! says whether the plan of the last event keeps the limits (about 1) or the event asked
+//! the running movement for more than they allow from its speed (above 1: it then brakes
+//! as hard as they allow, exceeding them until it is back within them; a sphere set just
+//! ahead of a fast hand, a goal re-solved just before a turn). Between events the
+//! commands follow the plan exactly; a measured pose slowing the phase (phase stopping)
+//! changes the path, which the plan of the last event then fits only approximately.
+//!
+//! Measured in `reproduce` (second differences of the commands sampled at $T/100$, against
+//! each joint's demonstrated peak acceleration): the coupled punches of the benchmark
+//! ([`crate::experiments::coupling_punch`]), 24 latent and 28 joint-space movements with
+//! obstacles, goals re-solved on events and height changes, keep to 0.99× at most (under
+//! the online envelope: 3.5× and 2.7× on average, 8.2× and 4.4× at most) and to 0.95× the
+//! family's peak speed, and the latent success rises from 50 % to 54 % (joint space 0 % to
+//! 36 %: the plan spends the slowing where the path needs it). At the control step
+//! ($T/1000$) the commands of coupled punches reach 0.990× too. The grid $T/500$ was chosen
+//! on the benchmark's means: $T/1000$ gives the same successes and accelerations at twice
+//! the cost of every event.
+//!
+//! [`AccelerationLimit::Off`] leaves the speed limit to the online envelope below, which
+//! bounds speeds only; with both limits off the stepper runs at the DMP's own timing and
+//! reproduces [`LatentDmpModel::generate`].
+//!
+//! # Speed envelope (with the acceleration limit off)
 //! A coupling, a goal switch, a faster rate or an extrapolated request can make the
 //! decoded movement faster than anything demonstrated (the coupled arm movements reached
 //! 2.1× the demonstrated peak joint speed on average, the coupled punches 4×). By default
@@ -77,24 +131,16 @@
 //! restores the DMP's own timing (and the stepper then reproduces
 //! [`LatentDmpModel::generate`]).
 //!
-//! **The online envelope does not bound accelerations** (batch generation does, by a slowing
-//! planned over the whole movement: [`crate::pipeline::retime`], the default of
-//! [`crate::pipeline::coupling::generate_coupled`]). Slowing by $\kappa$ divides the DMP's own
-//! $\ddot y$ by $\kappa^2$, but the obstacle coupling turns the path sharply, and
-//! $\dot\kappa\,\dot y$ adds the slowing itself. Measured in `reproduce` against each joint's
-//! demonstrated peak acceleration ([`demonstrated_accelerations`]; largest ratio over the
-//! joints, second differences of the samples at $T/100$): on the arm the coupled latent
-//! movements reach 15.6× (mean; 43.6× at most), the joint-space ones 7.0×, Cartesian + IK
-//! 21.8× unlimited and 15.1× under the same envelope, against 1.34× for the uncoupled latent
-//! movements. So no default coupling here keeps to the demonstrated accelerations; bounding
-//! them (a time scaling with $\lvert\kappa^2\ddot y_j + \dot\kappa\,\dot y_j\rvert \le
-//! \bar a_j$, which would slow the detours further) is not implemented. Tried and not kept:
-//! the $\kappa^2$ part alone, $\kappa \le \min_j (\bar a_j / \lvert\ddot y_j\rvert)^{1/2}$
+//! **The online envelope does not bound accelerations**, which is why it is not the
+//! default. Slowing by $\kappa$ divides the DMP's own $\ddot y$ by $\kappa^2$, but the
+//! obstacle coupling turns the path sharply, and $\dot\kappa\,\dot y$ adds the slowing
+//! itself: on the arm the coupled latent movements under the envelope alone reach 15.6×
+//! (mean; 43.6× at most) a joint's demonstrated peak acceleration, the joint-space ones
+//! 7.0×, Cartesian + IK 15.1× (second differences at $T/100$). Tried and not kept: the
+//! $\kappa^2$ part alone online, $\kappa \le \min_j (\bar a_j / \lvert\ddot y_j\rvert)^{1/2}$
 //! with $\ddot y$ from the last step, halves the arm's ratio (8.1× mean, 12.7× at most) but
-//! leaves the slowing's own $\dot\kappa\,\dot y$, reaches no arm goal by 1.5 T (0 %, with
-//! $2\bar a$ 6.5 %, with $4\bar a$ 16.1 %) and touches one sphere: a bound needs a
-//! time-optimal parameterisation of the coupled path, planned ahead rather than stepped, which
-//! is what batch generation does ([`crate::pipeline::retime`]).
+//! leaves the slowing's own $\dot\kappa\,\dot y$: a bound needs the slowing planned
+//! ahead, as above.
 //!
 //! ## What the envelope costs: measurements
 //! The obstacle scenes of `reproduce` under the online envelope alone (`cargo run --release
@@ -634,14 +680,14 @@ pub struct Stepper {
 }
 
 /// Samples of the continuation a plan is made on, per duration $T$ of the movement.
-pub const PLAN_SAMPLES: usize = 1000;
+pub const PLAN_SAMPLES: usize = 500;
 /// Own time the continuation a plan is made on runs past the end of the movement at most,
 /// in durations $T$: it stops earlier once every channel moves at less than
 /// [`PLAN_REST`] of its largest demonstrated speed, at its own timing.
 pub const PLAN_TAIL: f64 = 4.0;
 /// The speed, as a fraction of every channel's largest demonstrated one, below which the
 /// movement after its end counts as at rest (the plan's end; its last slowing is kept).
-pub const PLAN_REST: f64 = 1e-3;
+pub const PLAN_REST: f64 = 1e-2;
 
 /// The fraction of the limits a stepper's plan keeps to at its samples, so that the
 /// commands between them (the continuation's path stepped again at the caller's steps)
@@ -656,8 +702,10 @@ struct Plan {
     start: f64,
     /// The own-time step between samples (s).
     step: f64,
-    /// $\kappa = \dot s\,h$ at every sample.
-    scale: Vec<f64>,
+    /// The planned scaling of the samples.
+    scaling: TimeScaling,
+    /// The plan's wall-clock time now (s).
+    t: f64,
     /// [`TimeScaling::acceleration_excess`] of the plan.
     excess: f64,
 }
@@ -752,21 +800,19 @@ impl Grid {
 }
 
 impl Plan {
-    /// $\kappa$ at the DMP's own time `s`: $\dot s^2$ linear between samples (constant
-    /// $\ddot s$, as planned); the last sample's after the end.
-    fn kappa_at(&self, s: f64) -> f64 {
-        let n = self.scale.len();
-        let p = (s - self.start) / self.step;
-        if p.is_nan() || p <= 0.0 {
-            return self.scale[0];
+    /// The DMP's own time and $\kappa$ at the plan's wall-clock time `t`: exactly as
+    /// planned (constant $\ddot s$ between samples); after its end, on at the last
+    /// sample's rate.
+    fn at(&self, t: f64) -> (f64, f64) {
+        let sc = &self.scaling;
+        let end = sc.duration();
+        let n = sc.times().len();
+        if t >= end {
+            let k = sc.rate(n - 1) * self.step;
+            return (self.start + (n - 1) as f64 * self.step + (t - end) * k, k);
         }
-        if p >= (n - 1) as f64 {
-            return self.scale[n - 1];
-        }
-        let i = (p.floor() as usize).min(n - 2);
-        let w = p - i as f64;
-        let (a, b) = (self.scale[i], self.scale[i + 1]);
-        ((1.0 - w) * a * a + w * b * b).sqrt()
+        let (i, w, rate) = sc.locate(t);
+        (self.start + (i as f64 + w) * self.step, rate * self.step)
     }
 }
 
@@ -1032,14 +1078,18 @@ impl Stepper {
             }
         }
         let path = DMatrix::from_row_slice(rows.len() / d, d, &rows);
-        let scaling = TimeScaling::plan_from(&path, h, &limits.0, &limits.1, start)?;
+        // the plan of the B-spline the steps command: its knots midway between the rows
+        let scaling = TimeScaling::plan_bspline(&path, h, &limits.0, &limits.1, start)?;
+        let start_s = grid.s_k - 0.5 * h;
         let plan = Plan {
-            start: grid.s_k - h,
+            start: start_s,
             step: h,
-            scale: scaling.scale(),
-            excess: scaling.acceleration_excess() / PLAN_MARGIN,
+            // the commanded own time lies in the first segment
+            t: scaling.time_at((grid.s - start_s) / h),
+            excess: scaling.acceleration_excess() * PLAN_MARGIN,
+            scaling,
         };
-        self.kappa = plan.kappa_at(grid.s);
+        self.kappa = plan.at(plan.t).1;
         self.plan = Some(plan);
         Ok(())
     }
@@ -1223,9 +1273,8 @@ impl Stepper {
         let (Some(plan), Some(mut grid)) = (self.plan.as_ref(), self.grid.take()) else {
             return Ok(());
         };
-        let s = grid.s;
-        let s_new = s + plan.kappa_at(s + 0.5 * dt * plan.kappa_at(s)) * dt;
-        let kappa = plan.kappa_at(s_new);
+        let t_new = plan.t + dt;
+        let (s_new, kappa) = plan.at(t_new);
         let h = plan.step;
         self.dmp.save(&mut grid.snapshot);
         grid.saved0.copy_from(&grid.p0);
@@ -1250,6 +1299,9 @@ impl Stepper {
         grid.s = s_new;
         self.kappa = kappa;
         self.grid = Some(grid);
+        if let Some(p) = self.plan.as_mut() {
+            p.t = t_new;
+        }
         Ok(())
     }
 
