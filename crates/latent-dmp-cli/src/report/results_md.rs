@@ -478,30 +478,43 @@ fn bandwidth(r: &ReproduceResults) -> String {
     s
 }
 
+/// The limits of a benchmark's movements: the factors on the demonstrated speeds and
+/// accelerations (`None`: not limited), and how an acceleration limit is kept.
+fn limits_text(speed: Option<f64>, accel: Option<f64>, planned: &str) -> String {
+    let limit = |f: Option<f64>, what: &str| match f {
+        Some(f) => format!("{} × the demonstrated {what}", num(f)),
+        None => format!("{what} not limited"),
+    };
+    format!(
+        "{}, {} ({})",
+        limit(speed, "speeds"),
+        limit(accel, "accelerations"),
+        if accel.is_some() {
+            planned
+        } else {
+            "the speed online"
+        }
+    )
+}
+
 /// The obstacle-avoidance benchmark: one row per method.
 pub fn coupling(r: &ReproduceResults) -> String {
     let c = &r.coupling;
     if c.summary.is_empty() {
         return not_run("the obstacle-avoidance benchmark");
     }
-    let limit = |f: Option<f64>, what: &str| match f {
-        Some(f) => format!("{} × the demonstrated {what}", num(f)),
-        None => format!("{what} not limited"),
-    };
     let mut s = format!(
         "Avoidance {}, influence {} m; {} scenes; demonstrated peak joint speed {} rad/s. \
-         Limited rows: {}, {}{}.\n\n",
+         Limited rows: {}.\n\n",
         serde_json::to_string(&c.avoidance).unwrap_or_default(),
         num(c.influence),
         c.rows.len() / c.summary.len(),
         num(c.demonstrated_peak_joint_velocity),
-        limit(c.speed_limit, "speeds"),
-        limit(c.acceleration_limit, "accelerations"),
-        if c.acceleration_limit.is_some() {
-            " (planned over each movement)"
-        } else {
-            " (the speed online)"
-        }
+        limits_text(
+            c.speed_limit,
+            c.acceleration_limit,
+            "planned over each movement"
+        ),
     );
     s.push_str(&header(&[
         "method",
@@ -563,14 +576,10 @@ pub fn coupling_punch(r: &ReproduceResults) -> String {
     let Some(c) = r.coupling.punch.as_ref().filter(|c| !c.summary.is_empty()) else {
         return not_run("the punch obstacle scenes");
     };
-    let limit = |f: Option<f64>, what: &str| match f {
-        Some(f) => format!("{} × the demonstrated {what}", num(f)),
-        None => format!("{what} not limited"),
-    };
     let mut s = format!(
         "Avoidance {}, influence {} m; {} scenes per method; re-solve on onset {}, after the \
          obstacle {}; family variance {} (training points {}); task tolerance {} cm, variance \
-         bound {}×. Every movement: {}, {}{}.\n\n",
+         bound {}×. Every movement: {}.\n\n",
         serde_json::to_string(&c.avoidance).unwrap_or_default(),
         num(c.influence),
         c.rows.len() / c.summary.len(),
@@ -580,13 +589,11 @@ pub fn coupling_punch(r: &ReproduceResults) -> String {
         sci(c.training_variance),
         num(100.0 * c.tolerance),
         num(c.variance_bound),
-        limit(c.speed_limit, "speeds"),
-        limit(c.acceleration_limit, "accelerations"),
-        if c.acceleration_limit.is_some() {
-            " (planned by the stepper on its events)"
-        } else {
-            " (the speed online)"
-        }
+        limits_text(
+            c.speed_limit,
+            c.acceleration_limit,
+            "planned by the stepper on its events"
+        ),
     );
     s.push_str(&header(&[
         "method",
