@@ -327,16 +327,11 @@ impl TimeScaling {
         let (times, rates) = solve(path, step, speed, accel, &[], start, true)?;
         // the constraint at both ends of every segment, with its planned u
         let mut excess: f64 = 0.0;
-        let top = accel
-            .iter()
-            .copied()
-            .filter(|a| usable(*a))
-            .fold(0.0, f64::max);
         for i in 0..rates.len() - 1 {
             let (x0, x1) = (rates[i] * rates[i], rates[i + 1] * rates[i + 1]);
             let u = 0.5 * (x1 - x0);
             for (j, &a) in accel.iter().enumerate() {
-                if !usable(a) || top <= 0.0 {
+                if !usable(a) {
                     continue;
                 }
                 let seg = path[(i + 2, j)] - 2.0 * path[(i + 1, j)] + path[(i, j)];
@@ -357,8 +352,9 @@ impl TimeScaling {
     }
 
     /// The largest planned acceleration of any limited channel over its limit (second
-    /// differences of the path over the planned times): at most 1.01 when the plan keeps
-    /// the limits, above when it cannot — a start faster than the limits allow for the
+    /// differences of the path over the planned times; for [`plan_bspline`](Self::plan_bspline)
+    /// the spline's own acceleration at the ends of its segments): at most 1.01 (the
+    /// spline's: 1) when the plan keeps the limits, above when it cannot — a start faster than the limits allow for the
     /// turn ahead ([`plan_from`](Self::plan_from)), or a kink the refinements did not
     /// resolve.
     pub fn acceleration_excess(&self) -> f64 {

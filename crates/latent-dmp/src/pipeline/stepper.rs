@@ -52,20 +52,23 @@
 //!    on a grid of its own time $h = T/$[`PLAN_SAMPLES`], until the end of the movement
 //!    and its settling: every channel below [`PLAN_REST`] of its demonstrated speed, at
 //!    most [`PLAN_TAIL`] durations on) and plans the time-optimal slowing of that path
-//!    under both limits ([`TimeScaling::plan_from`], reachability analysis; at
+//!    under both limits ([`TimeScaling::plan_bspline`], reachability analysis; at
 //!    [`PLAN_MARGIN`] of the limits), from the slowing it has now, so that the commanded
 //!    velocity stays continuous. An event allocates and takes milliseconds (a punch of
 //!    59 channels: about 5 ms); call it beside the control loop's hard real-time step.
-//! 2. **Every step** advances the commanded own time $s$ by $\kappa(s)\,dt$, $\kappa$ the
-//!    planned slowing ($\dot s^2$ linear between the plan's samples, its constant
-//!    $\ddot s$; taken at the step's middle), steps the DMP on the plan's grid as far as
-//!    the command needs (the continuation's own steps, so that it follows the planned path
-//!    and not one integrated at other steps, which under a coupling differs), and commands
-//!    the uniform quadratic B-spline of the last three grid states: $C^1$, its acceleration
-//!    in each segment the second difference the plan bounds, so that however finely the
-//!    commands sample the plan they keep its limits to the grid's discretisation. The
-//!    commanded own time runs half a grid step behind the DMP's clock; a step allocates
-//!    nothing.
+//! 2. **Every step** advances the plan's own clock by `dt` and takes the DMP's own time
+//!    $s$ and the slowing $\kappa = \dot s\,h$ from it (exactly as planned: constant
+//!    $\ddot s$ between the plan's samples), steps the DMP on the plan's grid as far as the
+//!    command needs (the continuation's own steps, so that it follows the planned path and
+//!    not one integrated at other steps, which under a coupling differs), and commands the
+//!    uniform quadratic B-spline of the last three grid states. The plan is that spline's:
+//!    its samples are the spline's knots, midway between the grid states, where its
+//!    velocity is their first difference, and between two knots its acceleration is
+//!    constant, their second difference; with constant $\ddot s$ the acceleration limit is
+//!    then linear along each segment, so imposed at both ends it holds all along it. The
+//!    commands keep the limits however finely they sample the plan (speeds to a product of
+//!    two linear functions between knots, inside [`PLAN_MARGIN`]). The commanded own time
+//!    runs half a grid step behind the DMP's clock; a step allocates nothing.
 //!
 //! [`Command::speed_scale`] is the planned $\kappa$; [`Stepper::acceleration_excess`]
 //! says whether the plan of the last event keeps the limits (about 1) or the event asked
@@ -665,8 +668,8 @@ pub struct Stepper {
     kappa_prev: f64,
     /// The step before the last (for the extrapolation of $\kappa$).
     dt_prev: f64,
-    /// The planned limits (speeds, accelerations per channel) with an acceleration limit.
-    plan_limits: Option<Arc<(Vec<f64>, Vec<f64>)>>,
+    /// The planned limits with an acceleration limit.
+    plan_limits: Option<Arc<PlanLimits>>,
     /// The slowing planned at the last event (with an acceleration limit).
     plan: Option<Plan>,
     /// The planned stepping's grid (with an acceleration limit).
@@ -689,13 +692,26 @@ pub const PLAN_TAIL: f64 = 4.0;
 /// movement after its end counts as at rest (the plan's end; its last slowing is kept).
 pub const PLAN_REST: f64 = 1e-2;
 
-/// The fraction of the limits a stepper's plan keeps to at its samples, so that the
-/// commands between them (the continuation's path stepped again at the caller's steps)
-/// keep to the limits themselves.
+/// The fraction of the limits a stepper's plan keeps to at its knots: the accelerations
+/// hold all along the commanded spline, the speeds only at the knots (between them to a
+/// product of two linear functions), which this margin covers.
 pub const PLAN_MARGIN: f64 = 0.99;
 
-/// A slowing planned on an event: $\kappa$ at every sample of the continuation, by the
-/// DMP's own time.
+/// The per-channel limits of a stepper's plans, fixed at its creation.
+#[derive(Debug, Clone, PartialEq)]
+struct PlanLimits {
+    /// Speeds (at [`PLAN_MARGIN`]; infinite: not limited).
+    speed: Vec<f64>,
+    /// Accelerations (at [`PLAN_MARGIN`]; infinite: not limited).
+    accel: Vec<f64>,
+    /// [`PLAN_REST`] of every channel's demonstrated speed (infinite for the channels the
+    /// demonstrations never move, at most $10^{-9}$ of the fastest, which move by rounding
+    /// only): the speeds below which the continuation after the end is at rest.
+    rest: Vec<f64>,
+}
+
+/// A slowing planned on an event: the scaling of the knots of the continuation's B-spline,
+/// and where the stepper is on it.
 #[derive(Debug, Clone, PartialEq)]
 struct Plan {
     /// The DMP's own time of the first sample (s).
@@ -914,7 +930,23 @@ impl Stepper {
         let plan_limits = options.acceleration_limit.factor().map(|f| {
             let (v, a) = planned_limits(&model, options.speed_limit, f);
             let margin = |l: Vec<f64>| l.into_iter().map(|x| PLAN_MARGIN * x).collect();
-            Arc::new((margin(v), margin(a)))
+            let speeds = demonstrated_speeds(&model);
+            let top = speeds.iter().copied().fold(0.0, f64::max);
+            let rest = speeds
+                .into_iter()
+                .map(|v| {
+                    if v > 1e-9 * top {
+                        PLAN_REST * v
+                    } else {
+                        f64::INFINITY
+                    }
+                })
+                .collect();
+            Arc::new(PlanLimits {
+                speed: margin(v),
+                accel: margin(a),
+                rest,
+            })
         });
         let inv_speed = if plan_limits.is_some() {
             Vec::new()
@@ -1050,21 +1082,12 @@ impl Stepper {
         rows.extend_from_slice(&grid.p0.pos);
         rows.extend_from_slice(&grid.p1.pos);
         rows.extend_from_slice(&self.raw_pos);
-        // (channels the demonstrations never move, at most 1e-9 of the fastest, move by
-        // rounding only)
-        let speeds = demonstrated_speeds(&self.model);
-        let top = speeds.iter().copied().fold(0.0, f64::max);
-        let rest: Vec<f64> = speeds
-            .into_iter()
-            .map(|v| {
-                if v > 1e-9 * top {
-                    PLAN_REST * v
-                } else {
-                    f64::INFINITY
-                }
-            })
-            .collect();
-        let at_rest = |c: &Stepper| c.raw_vel.iter().zip(&rest).all(|(v, r)| v.abs() <= *r);
+        let at_rest = |c: &Stepper| {
+            c.raw_vel
+                .iter()
+                .zip(&limits.rest)
+                .all(|(v, r)| v.abs() <= *r)
+        };
         let mut after = 0;
         while after < tail && rows.len() < most * d && !(c.is_done() && at_rest(&c)) {
             let row = rows.len() / d;
@@ -1079,7 +1102,7 @@ impl Stepper {
         }
         let path = DMatrix::from_row_slice(rows.len() / d, d, &rows);
         // the plan of the B-spline the steps command: its knots midway between the rows
-        let scaling = TimeScaling::plan_bspline(&path, h, &limits.0, &limits.1, start)?;
+        let scaling = TimeScaling::plan_bspline(&path, h, &limits.speed, &limits.accel, start)?;
         let start_s = grid.s_k - 0.5 * h;
         let plan = Plan {
             start: start_s,
@@ -1265,10 +1288,10 @@ impl Stepper {
         Ok(())
     }
 
-    /// A step along the plan: the commanded own time advances by the planned $\kappa$
-    /// times `dt`; the DMP is stepped on the plan's grid of its own time (the steps of the
+    /// A step along the plan: the plan's clock advances by `dt`, and the commanded own time
+    /// with it as planned; the DMP is stepped on the plan's grid of its own time (the steps of the
     /// continuation the plan was made on, so that it follows the planned path) as far as
-    /// the command needs, and the command interpolated between the grid's last two states.
+    /// the command needs, and the command is the B-spline of the grid's last three states.
     fn step_planned(&mut self, dt: f64, rate: f64) -> Result<(), StepError> {
         let (Some(plan), Some(mut grid)) = (self.plan.as_ref(), self.grid.take()) else {
             return Ok(());
@@ -1644,10 +1667,10 @@ impl Stepper {
     pub fn speed_limits(&self) -> Option<Vec<f64>> {
         if let Some(l) = &self.plan_limits {
             return l
-                .0
+                .speed
                 .iter()
                 .any(|v| v.is_finite())
-                .then(|| l.0.iter().map(|v| v / PLAN_MARGIN).collect());
+                .then(|| l.speed.iter().map(|v| v / PLAN_MARGIN).collect());
         }
         (!self.inv_speed.is_empty()).then(|| {
             self.inv_speed
